@@ -1,0 +1,29 @@
+# One venv per checkout; every target that runs derive depends on it.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+JOBS   ?= 2
+
+.PHONY: demo test test-all generate check-generated bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+## demo: set up and run derive on the PUMA 560
+demo: $(STAMP)
+	$(VENV)/bin/derive jacobian robots/puma560.yaml
+
+## test: the default suite (parallel, slow tests excluded)
+test: $(STAMP)
+	$(PY) -m pytest -n $(JOBS) -m "not slow" -q
+
+## test-all: everything, slow tests included
+test-all: $(STAMP)
+	$(PY) -m pytest -n $(JOBS) -q
+
+clean:
+	rm -rf $(VENV) .pytest_cache build *.egg-info

@@ -1,0 +1,141 @@
+"""A serial chain as a list of elementary motions, and readable expressions built from it.
+
+Both DH conventions, base and tool poses (and URDF joints later) reduce to one sequence of
+elementary rotations and translations about or along x, y or z. Frames are positions in that
+sequence. Vectors are carried from one frame to another by applying the motions one at a time;
+consecutive rotations about the same axis are merged into one rotation by the sum of their
+angles before anything is multiplied out. That is what makes a planar pair come out as
+``a2*c2 + a3*c23`` rather than ``c2*(a2 + a3*c3) - a3*s2*s3``, with no simplification pass.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import sympy as sp
+
+Axis = Literal["x", "y", "z"]
+AXES: tuple[Axis, Axis, Axis] = ("x", "y", "z")
+Vec = tuple[sp.Expr, sp.Expr, sp.Expr]
+ZERO: Vec = (sp.Integer(0), sp.Integer(0), sp.Integer(0))
+
+
+def unit(axis: Axis) -> Vec:
+    i = AXES.index(axis)
+    return tuple(sp.Integer(1) if k == i else sp.Integer(0) for k in range(3))  # type: ignore
+
+
+@dataclass(frozen=True)
+class Motion:
+    """Rotation about, or translation along, one axis of the current frame.
+
+    ``joint`` is the index of the joint whose variable drives this motion, or None.
+    """
+
+    kind: Literal["rot", "trans"]
+    axis: Axis
+    value: sp.Expr
+    joint: int | None = None
+
+    def inverse(self) -> "Motion":
+        return Motion(self.kind, self.axis, -self.value, self.joint)
+
+
+def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
+    """R(axis, angle) @ v, written out so that zero and unit sines and cosines vanish."""
+    c, s = sp.cos(angle), sp.sin(angle)
+    x, y, z = v
+    if axis == "x":
+        return (x, c * y - s * z, s * y + c * z)
+    if axis == "y":
+        return (c * x + s * z, y, -s * x + c * z)
+    return (c * x - s * y, s * x + c * y, z)
+
+
+def add(u: Vec, v: Vec) -> Vec:
+    return (u[0] + v[0], u[1] + v[1], u[2] + v[2])
+
+
+def sub(u: Vec, v: Vec) -> Vec:
+    return (u[0] - v[0], u[1] - v[1], u[2] - v[2])
+
+
+def neg(v: Vec) -> Vec:
+    return (-v[0], -v[1], -v[2])
+
+
+def scale(k: sp.Expr, v: Vec) -> Vec:
+    return (k * v[0], k * v[1], k * v[2])
+
+
+def cross(u: Vec, v: Vec) -> Vec:
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+
+def dot(u: Vec, v: Vec) -> sp.Expr:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+Terms = list[tuple["Axis | None", sp.Expr, Vec]]
+
+
+def terms_of(v: Vec) -> Terms:
+    """A vector as a term list: sum over (axis, angle, vec) of R(axis, angle) @ vec."""
+    return [(None, sp.Integer(0), v)]
+
+
+def apply(motions: list[Motion], terms: Terms, *, translate: bool) -> Terms:
+    """Apply ``motions`` to the vector ``terms`` stands for; the list's first motion first.
+
+    With ``translate`` the vector is a point (translations add to it), otherwise a direction.
+    Pending rotations about one axis accumulate their angles; a rotation about another axis
+    first applies the pending one. Terms that share a pending rotation are summed before it is
+    applied, which keeps common factors outside (``c1*(a2*c2 + a3*c23)``).
+    """
+    for m in motions:
+        if m.kind == "trans":
+            if not translate or m.value == 0:
+                continue
+            terms = _merge(terms + [(None, sp.Integer(0), scale(m.value, unit(m.axis)))])
+            continue
+        if m.value == 0:
+            continue
+        moved: Terms = []
+        for axis, angle, vec in terms:
+            if axis is None or axis == m.axis:
+                moved.append((m.axis, angle + m.value, vec))
+            else:
+                moved.append((m.axis, m.value, rotate(axis, angle, vec)))
+        terms = _merge(moved)
+    return terms
+
+
+def total(terms: Terms) -> Vec:
+    out = ZERO
+    for axis, angle, vec in terms:
+        out = add(out, vec if axis is None else rotate(axis, angle, vec))
+    return out
+
+
+def map_terms(terms: Terms, axis: Axis, f) -> Terms:
+    """f applied under the pending rotations, valid when f commutes with rotations about
+    ``axis`` (a cross product with that axis, a sign change); other terms are applied first."""
+    out: Terms = []
+    for a, angle, vec in terms:
+        if a is None or a == axis:
+            out.append((a, angle, f(vec)))
+        else:
+            out.append((None, sp.Integer(0), f(rotate(a, angle, vec))))
+    return _merge(out)
+
+
+def transform(motions: list[Motion], start: Vec, *, translate: bool) -> Vec:
+    return total(apply(motions, terms_of(start), translate=translate))
+
+
+def _merge(terms: Terms) -> Terms:
+    out: dict[tuple["Axis | None", sp.Expr], Vec] = {}
+    for axis, angle, vec in terms:
+        key = (None, sp.Integer(0)) if axis is None or angle == 0 else (axis, angle)
+        out[key] = add(out[key], vec) if key in out else vec
+    return [(k[0], k[1], v) for k, v in out.items()]

@@ -1,0 +1,86 @@
+"""Printing expressions in the seeds' compact notation: s1 = sin(q1), c23 = cos(q2 + q3).
+
+Only sines and cosines of sums of joint variables with unit coefficients get the short form;
+anything else (an offset, a difference) prints as written, so nothing is hidden.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import sympy as sp
+from sympy.printing.latex import LatexPrinter
+from sympy.printing.str import StrPrinter
+
+
+def joint_indices(arg: sp.Expr, joints: Sequence[sp.Symbol]) -> list[int] | None:
+    """1-based joint indices if ``arg`` is q_i + q_j + ... with unit coefficients."""
+    index = {q: i + 1 for i, q in enumerate(joints)}
+    terms = sp.Add.make_args(arg)
+    out = []
+    for t in terms:
+        if t not in index:
+            return None
+        out.append(index[t])
+    if len(set(out)) != len(out):
+        return None
+    return sorted(out)
+
+
+def _suffix(ids: list[int]) -> str:
+    if all(i < 10 for i in ids):
+        return "".join(str(i) for i in ids)
+    return "_".join(str(i) for i in ids)
+
+
+class TrigStrPrinter(StrPrinter):
+    """StrPrinter writing sin/cos of joint sums as s1, c23."""
+
+    def __init__(self, joints: Sequence[sp.Symbol], settings: dict | None = None) -> None:
+        super().__init__(settings or {})
+        self.joints = tuple(joints)
+
+    def _short(self, expr: sp.Expr, letter: str) -> str | None:
+        ids = joint_indices(expr.args[0], self.joints)
+        return None if ids is None else letter + _suffix(ids)
+
+    def _print_sin(self, expr: sp.Expr) -> str:
+        return self._short(expr, "s") or super()._print_Function(expr)
+
+    def _print_cos(self, expr: sp.Expr) -> str:
+        return self._short(expr, "c") or super()._print_Function(expr)
+
+
+class TrigLatexPrinter(LatexPrinter):
+    """LatexPrinter writing sin/cos of joint sums as s_{1}, c_{23}."""
+
+    def __init__(self, joints: Sequence[sp.Symbol], settings: dict | None = None) -> None:
+        super().__init__(settings or {})
+        self.joints = tuple(joints)
+
+    def _print_Function(self, expr: sp.Expr, exp: str | None = None) -> str:
+        if isinstance(expr, (sp.sin, sp.cos)):
+            ids = joint_indices(expr.args[0], self.joints)
+            if ids is not None:
+                letter = "s" if isinstance(expr, sp.sin) else "c"
+                base = f"{letter}_{{{','.join(map(str, ids)) if max(ids) > 9 else _suffix(ids)}}}"
+                return f"{base}^{{{exp}}}" if exp else base
+        return super()._print_Function(expr, exp)
+
+    def _print_Symbol(self, expr: sp.Symbol, style: str = "plain") -> str:
+        name = expr.name
+        if len(name) > 1 and name[0].isalpha() and name[1:].isdigit():
+            return f"{name[0]}_{{{name[1:]}}}"
+        return super()._print_Symbol(expr, style)
+
+
+def text(expr: sp.Expr, joints: Sequence[sp.Symbol]) -> str:
+    return TrigStrPrinter(joints).doprint(expr)
+
+
+def latex(expr: sp.Expr, joints: Sequence[sp.Symbol]) -> str:
+    return TrigLatexPrinter(joints).doprint(expr)
+
+
+def plain(expr: sp.Expr) -> str:
+    """A string that ``sympy.sympify`` reads back to the same expression."""
+    return sp.sstr(expr, order=None)

@@ -1,0 +1,23 @@
+"""Numeric evaluation of symbolic results (numpy via lambdify), for checks and `--at`."""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+import sympy as sp
+
+
+def evaluator(exprs: sp.Matrix | sp.Expr, args: Sequence[sp.Symbol],
+              values: Mapping[sp.Symbol, sp.Expr] | None = None) -> Callable[..., np.ndarray]:
+    """f(*arg_values) -> ndarray of the expression(s), geometry substituted from ``values``."""
+    M = sp.Matrix(exprs) if not isinstance(exprs, sp.MatrixBase) else exprs
+    if values:
+        M = M.xreplace(dict(values))
+    shape = M.shape
+    f = sp.lambdify(list(args), list(M), modules="numpy", cse=True)
+
+    def call(*xs: object) -> np.ndarray:
+        flat = f(*xs)
+        return np.array([np.asarray(v, dtype=np.result_type(*xs, float)) for v in flat]
+                        ).reshape(shape + np.shape(flat[0]) if False else shape)
+    return call

@@ -1,0 +1,22 @@
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+ROBOTS = sorted(p for p in (ROOT / "robots").glob("*.yaml"))
+
+
+def robot_specs(kind: str = "serial") -> list[pathlib.Path]:
+    from derive.spec import load_spec
+    return [p for p in ROBOTS if load_spec(str(p)).kind == kind]
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261213)

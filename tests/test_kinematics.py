@@ -1,0 +1,172 @@
+"""Every serial robot: J, frames, points, J-dot, analytical J and velocity propagation against
+independent numeric references at random configurations."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import reference as ref
+from conftest import robot_specs
+from derive.numeric import evaluator
+from derive.serial import SerialModel, euler_rate_matrix
+from derive.spec import load_spec
+
+SERIAL = robot_specs("serial")
+IDS = [p.stem for p in SERIAL]
+CONFIGS = 4
+
+
+def _model(path) -> SerialModel:
+    return SerialModel(load_spec(str(path)))
+
+
+def _num(model: SerialModel, M: sp.Matrix, extra: tuple = ()):
+    return evaluator(M, list(model.q) + list(extra), model.spec.parameter_values())
+
+
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_fk_matches_plain_dh_matrices(path, rng):
+    model = _model(path)
+    f = _num(model, model.fk)
+    for _ in range(CONFIGS):
+        q = ref.random_q(model.spec, rng)
+        np.testing.assert_allclose(f(*q), ref.fk(model.spec, q), atol=1e-12)
+
+
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_link_frames_match_plain_dh_matrices(path, rng):
+    model = _model(path)
+    q = ref.random_q(model.spec, rng)
+    frames = ref.dh_frames(model.spec, q)
+    for i, T in enumerate(model.link_poses()):
+        np.testing.assert_allclose(_num(model, T)(*q), frames[i], atol=1e-12)
+
+
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_jacobian_matches_finite_differences(path, rng):
+    model = _model(path)
+    f = _num(model, model.J)
+    for _ in range(CONFIGS):
+        q = ref.random_q(model.spec, rng)
+        J = f(*q)
+        Jfd = ref.fd_jacobian(model.spec, q)
+        np.testing.assert_allclose(J, Jfd, atol=1e-8, rtol=1e-7)
+
+
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_frames_and_points(path, rng):
+    """J in frame k is blockdiag(R_k^T, R_k^T) J; J at point p is the shifted twist."""
+    model = _model(path)
+    q = ref.random_q(model.spec, rng)
+    frames = ref.dh_frames(model.spec, q)
+    J = _num(model, model.J)(*q)
+    p_tool = frames[-1][:3, 3]
+    targets = [("tool", frames[-1])] + [(k, frames[k]) for k in range(model.n + 1)]
+    for frame, T in targets:
+        R = T[:3, :3]
+        Jk = _num(model, model.jacobian(frame=frame))(*q)
+        np.testing.assert_allclose(Jk[:3], R.T @ J[:3], atol=1e-12)
+        np.testing.assert_allclose(Jk[3:], R.T @ J[3:], atol=1e-12)
+    for k in range(model.n + 1):
+        Jp = _num(model, model.jacobian(point=k))(*q)
+        r = p_tool - frames[k][:3, 3]          # v_p = v_tool + w x (p - p_tool)
+        shifted = J[:3] - np.cross(J[3:].T, r).T
+        np.testing.assert_allclose(Jp[:3], shifted, atol=1e-12)
+        np.testing.assert_allclose(Jp[3:], J[3:], atol=1e-12)
+
+
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_velocity_propagation_equals_jacobian(path, rng):
+    model = _model(path)
+    v, w = model.propagate_velocities()[-1]
+    R = model.fk[:3, :3]
+    twist = sp.Matrix.vstack(R * sp.Matrix(v), R * sp.Matrix(w))
+    f = _num(model, twist, model.qd)
+    g = _num(model, model.J)
+    for _ in range(CONFIGS):
+        q = ref.random_q(model.spec, rng)
+        qd = rng.normal(size=model.n)
+        np.testing.assert_allclose(f(*q, *qd).ravel(), g(*q) @ qd, atol=1e-12)
+
+
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_link_velocities_equal_link_jacobians(path, rng):
+    """Link frame k's (v_k, w_k) from the recursion equals the first k columns of J at that
+    frame's origin, expressed in frame k (later joints do not move link k)."""
+    model = _model(path)
+    q = ref.random_q(model.spec, rng)
+    qd = rng.normal(size=model.n)
+    for k, (v, w) in enumerate(model.propagate_velocities()[:-1]):
+        got = _num(model, sp.Matrix(list(v) + list(w)), model.qd)(*q, *qd).ravel()
+        Jk = _num(model, model.jacobian(frame=k, point=k))(*q)
+        np.testing.assert_allclose(got, Jk[:, :k] @ qd[:k], atol=1e-12)
+
+
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_jacobian_dot_matches_finite_differences(path, rng):
+    model = _model(path)
+    Jd = _num(model, model.jacobian_dot(), model.qd)
+    Jdqd = _num(model, model.jacobian_dot_qdot(), model.qd)
+    J = _num(model, model.J)
+    h = 1e-6
+    for _ in range(CONFIGS):
+        q = ref.random_q(model.spec, rng)
+        qd = rng.normal(size=model.n)
+        fd = (J(*(q + h * qd)) - J(*(q - h * qd))) / (2 * h)
+        got = Jd(*q, *qd)
+        np.testing.assert_allclose(got, fd, atol=1e-7, rtol=1e-6)
+        np.testing.assert_allclose(Jdqd(*q, *qd).ravel(), got @ qd, atol=1e-12)
+
+
+def _zyz(R):
+    beta = np.arctan2(np.hypot(R[0, 2], R[1, 2]), R[2, 2])
+    return np.array([np.arctan2(R[1, 2], R[0, 2]), beta, np.arctan2(R[2, 1], -R[2, 0])])
+
+
+def _rpy(R):
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])),
+                     np.arctan2(R[1, 0], R[0, 0])])
+
+
+@pytest.mark.parametrize("angles,extract", [("zyz", _zyz), ("rpy", _rpy)])
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_analytical_jacobian_is_derivative_of_angles(path, angles, extract, rng):
+    model = _model(path)
+    JA = _num(model, model.analytical_jacobian(angles))
+    h = 1e-6
+    checked = 0
+    for _ in range(20):
+        q = ref.random_q(model.spec, rng)
+        phi = extract(ref.fk(model.spec, q)[:3, :3])
+        near_singular = abs(np.sin(phi[1])) < 0.1 if angles == "zyz" else abs(np.cos(phi[1])) < 0.1
+        if near_singular:
+            continue
+        fd = np.zeros((3, model.n))
+        for k in range(model.n):
+            dq = np.zeros(model.n)
+            dq[k] = h
+            d = extract(ref.fk(model.spec, q + dq)[:3, :3]) - extract(ref.fk(model.spec, q - dq)[:3, :3])
+            fd[:, k] = (d + np.pi) % (2 * np.pi) - np.pi
+        fd /= 2 * h
+        got = JA(*q)
+        np.testing.assert_allclose(got[3:], fd, atol=1e-6, rtol=1e-6)
+        np.testing.assert_allclose(got[:3], ref.fd_jacobian(model.spec, q)[:3], atol=1e-7)
+        checked += 1
+        if checked == CONFIGS:
+            break
+    # planar arms have rank-2 orientation: ZYZ beta is always 0 there, so nothing to check
+    assert checked > 0 or angles == "zyz"
+
+
+@pytest.mark.parametrize("angles", ["zyz", "rpy"])
+def test_euler_rate_map_inverse_is_an_inverse(angles, rng):
+    from derive.serial import euler_rate_map_inverse
+    a, b, c = sp.symbols("a b c", real=True)
+    R = {"zyz": sp.rot_axis3(-a) * sp.rot_axis2(-b) * sp.rot_axis3(-c),
+         "rpy": sp.rot_axis3(-c) * sp.rot_axis2(-b) * sp.rot_axis1(-a)}[angles]
+    prod = euler_rate_map_inverse(R, angles) * euler_rate_matrix(angles, (a, b, c))
+    f = sp.lambdify((a, b, c), prod)
+    for _ in range(5):
+        x = rng.uniform(0.2, 1.3, size=3)
+        np.testing.assert_allclose(np.array(f(*x), dtype=float), np.eye(3), atol=1e-12)
