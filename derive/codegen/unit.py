@@ -13,6 +13,39 @@ Two kinds of function:
 * :class:`TemplateFunction`: an algorithm (LU solve, Newton iteration, damped least squares)
   written once per language as a jinja2 macro in ``templates/<lang>/``, calling the unit's
   expression functions. Its ``context`` carries the sizes and names the macro needs.
+
+How a template function is rendered
+-----------------------------------
+For each language ``<lang>`` in (``c``, ``python``) the file ``templates/<lang>/<macro>.jinja``
+must define these jinja2 macros (the emitter imports the file and calls them):
+
+* ``signature(f, u)`` (C only): the prototype without the trailing ``;``, e.g.
+  ``void {{ u.prefix }}_{{ f.name }}(const {{ u.scalar }} q[{{ u.sizes.N }}], ...)``. The
+  header declares it, the source defines it with the body below.
+* ``body(f, u)``: the statements of the function. In C they go between the braces of the
+  definition; in Python they are the body of ``def {{ f.name }}(...)`` whose parameters are
+  the names of ``f.inputs`` (then ``params=DEFAULT_PARAMS`` in a runtime-params build), and
+  must ``return`` the outputs in ``f.outputs`` order.
+
+``f`` is the :class:`TemplateFunction` (``f.context`` is the macro's own data: sizes, names
+of the functions it calls, tolerances). ``u`` describes the emitted unit, the same object for
+every macro:
+
+* ``u.prefix`` (C symbol prefix, the unit name), ``u.upper`` (macro prefix), ``u.sizes``
+  (``{"N": 6, ...}``, also ``#define``\ d as ``<UPPER>_<KEY>``);
+* ``u.scalar`` (``double`` or ``float``), ``u.lit(x)`` (a literal: ``0.5`` or ``0.5F``),
+  ``u.math(name)`` (``sqrt`` or ``sqrtf``; Python: ``np.sqrt``);
+* ``u.params_arg`` (``"const <prefix>_params *p, "`` in a runtime-params C build, else
+  ``""``) and ``u.params_pass`` (``"p, "`` or ``""``): put them first in every call to another
+  function of the unit and in the signature, so a template function works in both builds;
+  in Python ``u.params_pass`` is ``"params=params"`` or ``""``;
+* ``u.functions`` (name -> function) to look up a callee's arrays.
+
+C rules hold for macro code too: fixed-size local arrays only (sizes from ``u.sizes``, no
+VLAs), no recursion, no allocation, ``const`` where a value is not reassigned. Each function
+in ``requires`` must be in the unit; the emitter orders definitions so callees come first.
+The serial provider has no template function (issue 3 needs none);
+``tests/test_codegen_template.py`` renders and runs one to keep the mechanism honest.
 """
 from __future__ import annotations
 
@@ -33,6 +66,8 @@ class Array:
     shape: tuple[int, ...]
     doc: str
     symbols: tuple[sp.Symbol, ...] = ()
+    extent: str = ""          # C extent in size keys, e.g. "6*N"; empty: the number
+    sample: tuple[tuple[float, float], ...] = ()   # per-entry ranges for test inputs
 
     @property
     def size(self) -> int:
@@ -60,6 +95,8 @@ class TemplateFunction:
     name: str
     doc: str
     macro: str                                 # template file stem shared by all languages
+    inputs: tuple[Array, ...] = ()
+    outputs: tuple[Array, ...] = ()
     context: dict = field(default_factory=dict)
     requires: tuple[str, ...] = ()             # names of functions it calls
 
@@ -74,4 +111,5 @@ class Unit:
     notes: list[str]                           # header comment lines: convention, frames, ...
     sizes: dict[str, int]                      # #define <NAME>_<KEY> value
     parameters: dict[sp.Symbol, sp.Expr]       # geometry symbols -> default values
+    runtime_params: bool = False               # True: parameters are a struct argument
     functions: list[ExprFunction | TemplateFunction] = field(default_factory=list)

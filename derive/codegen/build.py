@@ -1,0 +1,76 @@
+"""The build step: a spec and the registered providers give one :class:`~.unit.Unit`.
+
+Adding a capability to the generated code is one line here: append the provider's module
+path to :data:`PROVIDERS`. A provider module (see :mod:`.serial_kinematics`, the first one)
+declares ``KINDS`` (spec kinds it serves) and ``functions(model)``, and optionally
+``notes(model)``, ``sizes(model)`` and ``oracles(model)``. A new spec kind also needs its model
+constructor in :data:`MODELS`. Providers run in the order listed; function names must be
+unique across them.
+"""
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from types import ModuleType
+from typing import Any
+
+from ..errors import SpecError
+from .unit import ExprFunction, TemplateFunction, Unit
+
+PROVIDERS: tuple[str, ...] = (
+    "derive.codegen.serial_kinematics",
+)
+
+
+def _serial_model(spec: Any, numeric_geometry: bool) -> Any:
+    from ..serial import SerialModel
+    return SerialModel(spec, numeric_geometry=numeric_geometry)
+
+
+# spec kind -> model(spec, numeric_geometry)
+MODELS: dict[str, Callable[[Any, bool], Any]] = {
+    "serial": _serial_model,
+}
+
+
+class NoProvider(SpecError):
+    """No provider emits code for this kind of spec (yet)."""
+
+
+def providers_for(kind: str) -> list[ModuleType]:
+    return [m for m in (importlib.import_module(p) for p in PROVIDERS)
+            if kind in getattr(m, "KINDS", ())]
+
+
+def model_for(spec: Any, *, runtime_params: bool = False) -> Any:
+    if spec.kind not in MODELS or not providers_for(spec.kind):
+        raise NoProvider(f"no code-generation provider for kind {spec.kind!r} yet",
+                         file=spec.path)
+    return MODELS[spec.kind](spec, not runtime_params)
+
+
+def build_unit(spec: Any, *, runtime_params: bool = False, model: Any = None) -> Unit:
+    """Collect every provider's functions for ``spec`` into one unit.
+
+    Geometry parameters are substituted by their defaults unless ``runtime_params``, in which
+    case they stay symbols and the emitted code takes them as an argument.
+    """
+    if model is None:
+        model = model_for(spec, runtime_params=runtime_params)
+    unit = Unit(name=spec.name, spec_path=spec.path, kind=spec.kind, notes=[], sizes={},
+                parameters=dict(spec.parameter_values()), runtime_params=runtime_params)
+    seen: set[str] = set()
+    for provider in providers_for(spec.kind):
+        for fn in provider.functions(model):
+            if not isinstance(fn, (ExprFunction, TemplateFunction)):
+                raise TypeError(f"{provider.__name__} returned {type(fn).__name__}")
+            if fn.name in seen:
+                raise ValueError(f"function {fn.name!r} contributed twice "
+                                 f"(second time by {provider.__name__})")
+            seen.add(fn.name)
+            unit.functions.append(fn)
+        if hasattr(provider, "notes"):
+            unit.notes.extend(provider.notes(model))
+        if hasattr(provider, "sizes"):
+            unit.sizes.update(provider.sizes(model))
+    return unit

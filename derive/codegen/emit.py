@@ -1,0 +1,279 @@
+"""The emitter: a :class:`~.unit.Unit` rendered through the jinja2 templates in ``templates/``.
+
+``emit(unit, options)`` returns ``{filename: text}`` for the files of ``<name>/`` and writes
+nothing; :mod:`.generate` writes them atomically. Everything here is deterministic: no
+timestamps, no dict or set order that depends on hashing.
+"""
+from __future__ import annotations
+
+import pathlib
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import jinja2
+import sympy as sp
+
+from .options import Options
+from .printers import CPrinter, PythonPrinter, double_literal, float_literal
+from .reference import reference_cases
+from .straightline import OpCount, Program, lower
+from .unit import Array, ExprFunction, TemplateFunction, Unit
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+TEMPLATES = REPO / "templates"
+# |got - expected| <= tol * (1 + |expected|) in test_<name>.c
+SELFTEST_TOLERANCE = {"double": 1e-9, "float": 2e-4}
+
+
+def _repo_relative(path: str) -> str:
+    p = pathlib.Path(path)
+    try:
+        return p.resolve().relative_to(REPO).as_posix()
+    except ValueError:
+        return p.as_posix()
+
+
+@dataclass
+class UnitView:
+    """``u`` in every template: names and formatting that depend on the build, not on the
+    function (documented in :mod:`derive.codegen.unit`)."""
+
+    prefix: str
+    upper: str
+    sizes: dict[str, int]
+    scalar: str
+    lang: str
+    runtime_params: bool
+    functions: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def lit(self, x: float) -> str:
+        if self.lang == "c" and self.scalar == "float":
+            return float_literal(sp.Float(x))
+        return double_literal(sp.Float(x))
+
+    def math(self, name: str) -> str:
+        if self.lang == "python":
+            return f"np.{name}"
+        return name + ("f" if self.scalar == "float" else "")
+
+    @property
+    def params_arg(self) -> str:
+        if not self.runtime_params:
+            return ""
+        return f"const {self.prefix}_params *p, " if self.lang == "c" else "params, "
+
+    @property
+    def params_pass(self) -> str:
+        if not self.runtime_params:
+            return ""
+        return "p, " if self.lang == "c" else "params=params"
+
+    def extent(self, arr: Array) -> str:
+        if not arr.extent:
+            return str(arr.size)
+        return re.sub(r"[A-Za-z_]\w*",
+                      lambda m: f"{self.upper}_{m.group()}" if m.group() in self.sizes
+                      else m.group(), arr.extent)
+
+
+@dataclass(repr=False)
+class FunctionView:
+    """One function as the templates see it."""
+
+    fn: ExprFunction | TemplateFunction
+    name: str
+    doc: str
+    inputs: tuple[Array, ...]
+    outputs: tuple[Array, ...]
+    program: Program | None = None
+    c_signature: str = ""
+    c_lines: list[str] = field(default_factory=list)
+    py_lines: list[str] = field(default_factory=list)
+    py_args: list[str] = field(default_factory=list)
+    py_shapes: str = "()"
+    ops: OpCount | None = None
+    libm: tuple[str, ...] = ()
+    temporaries: int = 0
+    unused: list[str] = field(default_factory=list)
+
+    @property
+    def is_template(self) -> bool:
+        return isinstance(self.fn, TemplateFunction)
+
+    @property
+    def returns_scalar(self) -> bool:
+        return isinstance(self.fn, ExprFunction) and self.fn.returns_scalar
+
+
+def _c_names(program: Program, runtime: bool) -> dict[sp.Symbol, str]:
+    names = {s: f"{arr}[{i}]" for s, (arr, i) in program.inputs.items()}
+    if runtime:
+        names.update({p: f"p->{p.name}" for p in program.parameters})
+    return names
+
+
+def _c_view(view: FunctionView, u: UnitView) -> None:
+    if isinstance(view.fn, TemplateFunction):
+        return
+    s = u.scalar
+    args = [u.params_arg.rstrip(", ")] if u.runtime_params else []
+    args += [f"const {s} {a.name}[{u.extent(a)}]" for a in view.inputs]
+    if view.returns_scalar:
+        ret = s
+    else:
+        ret = "void"
+        args += [f"{s} {a.name}[{u.extent(a)}]" for a in view.outputs]
+    view.c_signature = f"{ret} {u.prefix}_{view.name}({', '.join(args)})"
+    prog = view.program
+    assert prog is not None
+    printer = CPrinter(s, _c_names(prog, u.runtime_params))
+    lines = []
+    used_arrays = {prog.inputs[x][0] for a in prog.temps for x in a.expr.free_symbols
+                   if x in prog.inputs}
+    used_arrays |= {prog.inputs[x][0] for o in prog.outputs for x in o.expr.free_symbols
+                    if x in prog.inputs}
+    view.unused = [a.name for a in view.inputs if a.name not in used_arrays]
+    if u.runtime_params and not prog.parameters:
+        view.unused.insert(0, "p")
+    for a in prog.temps:
+        lines.append(f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};")
+    if view.returns_scalar:
+        lines.append(f"return {printer.doprint(prog.outputs[0].expr)};")
+    else:
+        for o in prog.outputs:
+            lines.append(f"{o.array}[{o.index}] = {printer.doprint(o.expr)};")
+    view.c_lines = lines
+
+
+def _py_view(view: FunctionView, u: UnitView) -> None:
+    if isinstance(view.fn, TemplateFunction):
+        return
+    prog = view.program
+    assert prog is not None
+    names = {p: f"p_{p.name}" for p in prog.parameters}
+    printer = PythonPrinter(names)
+    view.py_args = [s.name for s in prog.inputs] + [names[p] for p in prog.parameters]
+    lines = [f"{a.symbol.name} = {printer.doprint(a.expr)}" for a in prog.temps]
+    entries = [printer.doprint(o.expr) for o in prog.outputs]
+    lines.append("return (" + ", ".join(entries) + ("," if len(entries) == 1 else "") + ")")
+    view.py_lines = lines
+    shapes = [() if view.returns_scalar else a.shape for a in view.outputs]
+    view.py_shapes = repr(tuple(shapes))
+
+
+def function_views(unit: Unit, options: Options, u: UnitView,
+                   programs: dict[str, Program] | None = None) -> list[FunctionView]:
+    """Lowered and printed functions, callees first; ``programs`` caches lowerings."""
+    params = tuple(unit.parameters) if unit.runtime_params else ()
+    programs = {} if programs is None else programs
+    views = []
+    for fn in unit.functions:
+        if isinstance(fn, ExprFunction):
+            if fn.name not in programs:
+                programs[fn.name] = lower(fn, params, options)
+            prog = programs[fn.name]
+            v = FunctionView(fn, fn.name, fn.doc, fn.inputs, tuple(a for a, _ in fn.outputs),
+                             program=prog, ops=prog.ops, libm=prog.functions_used,
+                             temporaries=len(prog.temps))
+        else:
+            v = FunctionView(fn, fn.name, fn.doc, fn.inputs, fn.outputs)
+        views.append(v)
+    order = _callees_first(views)
+    for v in order:
+        if u.lang == "c":
+            _c_view(v, u)
+        else:
+            _py_view(v, u)
+    return order
+
+
+def _callees_first(views: list[FunctionView]) -> list[FunctionView]:
+    by_name = {v.name: v for v in views}
+    done: list[FunctionView] = []
+    state: dict[str, int] = {}
+
+    def visit(v: FunctionView) -> None:
+        if state.get(v.name) == 2:
+            return
+        if state.get(v.name) == 1:
+            raise ValueError(f"template functions call each other in a cycle at {v.name}")
+        state[v.name] = 1
+        if isinstance(v.fn, TemplateFunction):
+            for r in v.fn.requires:
+                if r not in by_name:
+                    raise ValueError(f"{v.name} requires {r}, which is not in the unit")
+                visit(by_name[r])
+        state[v.name] = 2
+        done.append(v)
+
+    for v in views:
+        visit(v)
+    return done
+
+
+def environment(template_dirs: Sequence[pathlib.Path] = ()) -> jinja2.Environment:
+    loader = jinja2.FileSystemLoader([str(p) for p in (*template_dirs, TEMPLATES)])
+    env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
+                             keep_trailing_newline=True, trim_blocks=True,
+                             lstrip_blocks=True, autoescape=False)
+    env.filters["split_lines"] = lambda text: text.split("\n")
+    env.filters["repr17"] = lambda x: double_literal(sp.Float(x))
+    env.filters["suffix"] = lambda text, s: f"{text}{s}"
+    env.filters["prefix"] = lambda text, s: f"{s}{text}"
+    return env
+
+
+def _unit_view(unit: Unit, options: Options, lang: str) -> UnitView:
+    return UnitView(prefix=unit.name, upper=unit.name.upper(), sizes=dict(unit.sizes),
+                    scalar=options.scalar if lang == "c" else "double", lang=lang,
+                    runtime_params=unit.runtime_params)
+
+
+def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("c", "python"),
+         template_dirs: Sequence[pathlib.Path] = ()) -> dict[str, str]:
+    """Every file of ``<unit.name>/`` as text, rendered in memory."""
+    if options.runtime_params != unit.runtime_params:
+        raise ValueError("options.runtime_params must match the unit's")
+    for lang in languages:
+        if lang not in ("c", "python"):
+            raise ValueError(f"unknown language {lang!r} (c, python)")
+    env = environment(template_dirs)
+    spec_path = _repo_relative(unit.spec_path)
+    params = [(p.name, double_literal(unit.parameters[p])) for p in unit.parameters]
+
+    built: dict[str, tuple[UnitView, list[FunctionView]]] = {}
+    programs: dict[str, Program] = {}
+
+    def render(lang: str, template: str, **extra: Any) -> str:
+        if lang not in built:
+            u = _unit_view(unit, options, lang)
+            views = function_views(unit, options, u, programs)
+            u.functions = {v.name: v for v in views}
+            built[lang] = (u, views)
+        u, views = built[lang]
+        macros = {v.name: env.get_template(f"{lang}/{v.fn.macro}.jinja").module
+                  for v in views if v.is_template}
+        libm = sorted({u.math(f) for v in views for f in v.libm})
+        return env.get_template(template).render(
+            unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
+            params=params, macros=macros, template=template, libm=libm,
+            max_temps=max((v.temporaries for v in views), default=0),
+            scalar_bytes=4 if u.scalar == "float" else 8,
+            width=max((len(unit.name) + 1 + len(v.name) for v in views), default=0), **extra)
+
+    files: dict[str, str] = {}
+    python = None
+    if "python" in languages or any(isinstance(f, TemplateFunction) for f in unit.functions):
+        python = render("python", "python/module.py.jinja")
+    if "c" in languages:
+        files[f"{unit.name}.h"] = render("c", "c/header.h.jinja")
+        files[f"{unit.name}.c"] = render("c", "c/source.c.jinja")
+        files[f"test_{unit.name}.c"] = render(
+            "c", "c/selftest.c.jinja", cases=reference_cases(unit, python),
+            tolerance=SELFTEST_TOLERANCE[options.scalar])
+    if "python" in languages:
+        assert python is not None
+        files[f"{unit.name}.py"] = python
+    return files

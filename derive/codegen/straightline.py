@@ -1,0 +1,413 @@
+"""From an :class:`~derive.codegen.unit.ExprFunction` to straight-line code, language-neutral.
+
+The lowering, in order:
+
+1. numeric subexpressions (``sqrt(2)/2``, ``pi/4``) fold to literals;
+2. every sin/cos of a linear combination of inputs becomes a named temporary: each joint's
+   sine and cosine once (``s1``, ``c1``), sums (``s23``, ``c23``) by the angle-addition
+   identities from the parts or, with ``trig_sums="call"``, by one libm call per sum;
+3. common subexpressions are eliminated across *all* outputs of the function at once;
+4. the base of every integer power becomes a temporary, so printers write ``t*t``, never
+   ``pow``.
+
+The result, a :class:`Program`, is what both printers (C and Python) walk. Its op count is
+the one the generated headers quote.
+"""
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from .options import Options
+from .unit import ExprFunction
+
+ALLOWED_FUNCTIONS = ("sin", "cos", "sqrt")
+
+
+class CodegenError(Exception):
+    """An expression the generator cannot emit (a function outside the allow-list, a free
+    symbol that is neither an input nor a parameter)."""
+
+
+@dataclass(frozen=True)
+class Assignment:
+    symbol: sp.Symbol
+    expr: sp.Expr
+
+
+@dataclass(frozen=True)
+class OutputEntry:
+    array: str
+    index: int           # flat, row-major
+    expr: sp.Expr
+
+
+@dataclass
+class OpCount:
+    """Operations as the printers write them: ``a - b`` is one add, ``a/b`` one div."""
+
+    add: int = 0
+    mul: int = 0
+    div: int = 0
+    neg: int = 0
+    calls: Counter = field(default_factory=Counter)
+
+    def __iadd__(self, other: "OpCount") -> "OpCount":
+        self.add += other.add
+        self.mul += other.mul
+        self.div += other.div
+        self.neg += other.neg
+        self.calls.update(other.calls)
+        return self
+
+    @property
+    def arithmetic(self) -> int:
+        return self.add + self.mul + self.div + self.neg
+
+    def summary(self) -> str:
+        parts = [f"{self.mul} mul", f"{self.add} add", f"{self.div} div", f"{self.neg} neg"]
+        parts += [f"{n} {name}" for name, n in sorted(self.calls.items())]
+        return ", ".join(parts)
+
+
+@dataclass(frozen=True)
+class Program:
+    """Straight-line code: temporaries in evaluation order, then every output entry."""
+
+    name: str
+    inputs: dict[sp.Symbol, tuple[str, int]]   # symbol -> (array, flat index)
+    parameters: tuple[sp.Symbol, ...]           # runtime geometry the code reads
+    temps: tuple[Assignment, ...]
+    outputs: tuple[OutputEntry, ...]
+    ops: OpCount
+
+    @property
+    def functions_used(self) -> tuple[str, ...]:
+        return tuple(sorted(self.ops.calls))
+
+
+# -- 1. numbers --------------------------------------------------------------------------------
+def fold_numbers(expr: sp.Expr) -> sp.Expr:
+    """Replace maximal numeric subtrees that are not rationals by 30-digit Floats."""
+    if expr.is_Atom:
+        if expr.is_number and not expr.is_Rational and not expr.is_Float:
+            return sp.Float(expr.evalf(30), 30)
+        return expr
+    if expr.is_number:
+        if expr.is_Rational:
+            return expr
+        value = expr.evalf(30)
+        if not value.is_real:
+            raise CodegenError(f"constant {expr} is not real")
+        return sp.Float(value, 30)
+    if isinstance(expr, sp.Pow) and expr.exp.is_Rational:
+        return sp.Pow(fold_numbers(expr.base), expr.exp)
+    return expr.func(*[fold_numbers(a) for a in expr.args])
+
+
+# -- 2. sines and cosines -------------------------------------------------------------------
+Term = tuple[sp.Expr, int]          # (base angle, +1 | -1); base is a Symbol, a k*Symbol or a
+Key = tuple[Term, ...]              # Float constant; a sum of terms is a sorted tuple
+
+
+class TrigTable:
+    """Names for sin/cos of every linear angle, defined once each, in dependency order."""
+
+    def __init__(self, inputs: Sequence[sp.Symbol], mode: str) -> None:
+        self.index = {s: i + 1 for i, s in enumerate(inputs)}
+        self.mode = mode
+        self.defs: list[Assignment] = []
+        self.sin_memo: dict[Key, sp.Expr] = {}
+        self.cos_memo: dict[Key, sp.Expr] = {}
+        self.names: set[str] = set()
+        self.constants = 0
+        self._keys: dict[sp.Symbol, Key] = {}
+
+    # keys ----------------------------------------------------------------------------------
+    def key_of(self, arg: sp.Expr) -> Key | None:
+        """The angle as a sum of unit terms, or None when it is not linear in symbols."""
+        terms: list[Term] = []
+        for t, coeff in arg.as_coefficients_dict().items():
+            if t == 1:
+                if coeff != 0:
+                    terms.append((sp.Float(coeff, 30), 1))
+                continue
+            if not isinstance(t, sp.Symbol) or not coeff.is_Integer:
+                return None
+            c = int(coeff)
+            base = t if abs(c) == 1 else sp.Integer(abs(c)) * t
+            terms.append((base, 1 if c > 0 else -1))
+        terms.sort(key=lambda term: (self._order(term[0]), term[1]))
+        return tuple(terms)
+
+    def _order(self, base: sp.Expr) -> tuple:
+        if base.is_Float:
+            return (2, 0, str(base))
+        sym = base if isinstance(base, sp.Symbol) else base.args[1]
+        return (0 if sym in self.index else 1, self.index.get(sym, 0), str(base))
+
+    def _part(self, term: Term) -> str:
+        base, sign = term
+        if base.is_Float:
+            self.constants += 1
+            return f"k{self.constants}"
+        if isinstance(base, sp.Symbol):
+            text = str(self.index[base]) if base in self.index else base.name
+        else:
+            k, sym = base.args
+            text = f"{k}x{self.index.get(sym, sym)}"
+        return ("m" if sign < 0 else "") + text
+
+    def _name(self, letter: str, key: Key) -> sp.Symbol:
+        parts = [self._part(t) for t in key]
+        joined = ("".join(parts) if all(len(p) == 1 for p in parts) else "_".join(parts))
+        name = f"{letter}{joined}"
+        while name in self.names:
+            name += "_"
+        self.names.add(name)
+        return sp.Symbol(name, real=True)
+
+    @staticmethod
+    def _angle(key: Key) -> sp.Expr:
+        return sp.Add(*[sign * base for base, sign in key])
+
+    # values ---------------------------------------------------------------------------------
+    def _define(self, letter: str, key: Key, expr: sp.Expr) -> sp.Symbol:
+        sym = self._name(letter, key)
+        self._keys[sym] = key
+        self.defs.append(Assignment(sym, expr))
+        return sym
+
+    def sin(self, key: Key) -> sp.Expr:
+        if key not in self.sin_memo:
+            self.sin_memo[key] = self._value("s", key)
+        return self.sin_memo[key]
+
+    def cos(self, key: Key) -> sp.Expr:
+        if key not in self.cos_memo:
+            self.cos_memo[key] = self._value("c", key)
+        return self.cos_memo[key]
+
+    def _value(self, letter: str, key: Key) -> sp.Expr:
+        fn = sp.sin if letter == "s" else sp.cos
+        if len(key) == 1:
+            base, sign = key[0]
+            if base.is_Float:
+                return sp.Float(fn(base).evalf(30), 30) if sign > 0 else \
+                    sp.Float(fn(-base).evalf(30), 30)
+            if sign < 0:   # sin(-x) = -sin(x), cos(-x) = cos(x)
+                positive = ((base, 1),)
+                return -self.sin(positive) if letter == "s" else self.cos(positive)
+            return self._define(letter, key, fn(base))
+        if self.mode == "call":
+            return self._define(letter, key, fn(self._angle(key)))
+        a, b = self._split(key)
+        if letter == "s":   # sin(a + b) = sin a cos b + cos a sin b
+            expr = self.sin(a) * self.cos(b) + self.cos(a) * self.sin(b)
+        else:               # cos(a + b) = cos a cos b - sin a sin b
+            expr = self.cos(a) * self.cos(b) - self.sin(a) * self.sin(b)
+        return self._define(letter, key, expr)
+
+    def _split(self, key: Key) -> tuple[Key, Key]:
+        """The largest sub-sum already named, and the rest; else all but the last term."""
+        known = set(self.sin_memo) | set(self.cos_memo)
+        best: Key | None = None
+        for k in known:
+            if 1 < len(k) < len(key) and set(k) <= set(key):
+                rest = tuple(t for t in key if t not in k)
+                if best is None or len(k) > len(best):
+                    best = k
+                    best_rest = rest
+        if best is not None:
+            return best, best_rest
+        return key[:-1], key[-1:]
+
+    def replace(self, exprs: list[sp.Expr]) -> list[sp.Expr]:
+        atoms: set[sp.Expr] = set()
+        for e in exprs:
+            atoms |= e.atoms(sp.sin, sp.cos)
+        # deterministic order: fewest terms first so sums can reuse named parts
+        ordered = sorted(atoms, key=lambda a: (len(sp.Add.make_args(a.args[0])),
+                                              sp.default_sort_key(a)))
+        mapping: dict[sp.Expr, sp.Expr] = {}
+        for atom in ordered:
+            arg = atom.args[0]
+            key = self.key_of(arg) if not arg.atoms(sp.sin, sp.cos) else None
+            if key is None:
+                raise CodegenError(f"sin/cos of a non-linear angle {arg} is not supported")
+            mapping[atom] = self.sin(key) if isinstance(atom, sp.sin) else self.cos(key)
+        # each joint's sin and cos side by side, then sums by size
+        self.defs.sort(key=self._def_order)
+        return [e.xreplace(mapping) for e in exprs]
+
+    def _def_order(self, a: Assignment) -> tuple:
+        key = self._keys[a.symbol]
+        return (len(key), [self._order(t[0]) for t in key], a.symbol.name[0] == "c")
+
+
+# -- 3./4. CSE and powers --------------------------------------------------------------------
+def _numbered(prefix: str, taken: set[str]):
+    i = 0
+    while True:
+        name = f"{prefix}{i}"
+        i += 1
+        if name not in taken:
+            yield sp.Symbol(name, real=True)
+
+
+def _hoist_power_bases(temps: list[Assignment], exprs: list[sp.Expr], fresh
+                       ) -> tuple[list[Assignment], list[sp.Expr]]:
+    """Give every non-symbol base of an integer power its own temporary."""
+    out: list[Assignment] = []
+    memo: dict[sp.Expr, sp.Symbol] = {}
+
+    def visit(e: sp.Expr) -> sp.Expr:
+        if e.is_Atom:
+            return e
+        args = [visit(a) for a in e.args]
+        e = e.func(*args) if args != list(e.args) else e
+        if isinstance(e, sp.Pow) and e.exp.is_Integer and abs(int(e.exp)) >= 2 \
+                and not isinstance(e.base, sp.Symbol):
+            if e.base not in memo:
+                memo[e.base] = next(fresh)
+                out.append(Assignment(memo[e.base], e.base))
+            return sp.Pow(memo[e.base], e.exp)
+        return e
+
+    new_temps = []
+    for a in temps:
+        expr = visit(a.expr)
+        new_temps.extend(out)
+        out.clear()
+        new_temps.append(Assignment(a.symbol, expr))
+    new_exprs = []
+    for e in exprs:
+        new_exprs.append(visit(e))
+    new_temps.extend(out)
+    return new_temps, new_exprs
+
+
+def count_ops(expr: sp.Expr, *, in_sum: bool = False) -> OpCount:
+    ops = OpCount()
+    if expr.is_Atom:
+        return ops
+    if isinstance(expr, sp.Add):
+        ops.add += len(expr.args) - 1
+        for a in expr.args:
+            ops += count_ops(a, in_sum=True)
+        return ops
+    if isinstance(expr, sp.Mul):
+        coeff, rest = expr.as_coeff_Mul()
+        num, den = [], []
+        for f in sp.Mul.make_args(rest):
+            if isinstance(f, sp.Pow) and f.exp.is_Rational and f.exp < 0:
+                den.append(sp.Pow(f.base, -f.exp))
+            else:
+                num.append(f)
+        if coeff not in (1, -1):
+            num.append(coeff)
+        elif coeff == -1 and not in_sum:
+            ops.neg += 1
+        ops.mul += max(len(num) - 1, 0) + max(len(den) - 1, 0)
+        ops.div += 1 if den else 0
+        for f in num + den:
+            ops += count_ops(f)
+        return ops
+    if isinstance(expr, sp.Pow):
+        e = expr.exp
+        ops += count_ops(expr.base)
+        if e.is_Integer:
+            n = int(e)
+            ops.mul += abs(n) - 1
+            ops.div += 1 if n < 0 else 0
+        elif e == sp.Rational(1, 2):
+            ops.calls["sqrt"] += 1
+        elif e == -sp.Rational(1, 2):
+            ops.calls["sqrt"] += 1
+            ops.div += 1
+        else:
+            raise CodegenError(f"power {expr} is not an integer power or a square root")
+        return ops
+    if isinstance(expr, sp.Function):
+        ops.calls[type(expr).__name__] += 1
+        for a in expr.args:
+            ops += count_ops(a)
+        return ops
+    raise CodegenError(f"cannot count operations of {type(expr).__name__}")
+
+
+def check_allowed(expr: sp.Expr, known: set[sp.Symbol],
+                  functions: Iterable[str] = ALLOWED_FUNCTIONS) -> None:
+    """Fail generation on anything outside the arithmetic + allow-list subset."""
+    allowed = set(functions)
+    for node in sp.preorder_traversal(expr):
+        if isinstance(node, sp.Symbol):
+            if node not in known:
+                raise CodegenError(f"free symbol {node} is neither an input nor a parameter")
+        elif isinstance(node, (sp.Add, sp.Mul, sp.Integer, sp.Rational, sp.Float)):
+            continue
+        elif isinstance(node, sp.Pow):
+            if not (node.exp.is_Integer or node.exp in (sp.Rational(1, 2), -sp.Rational(1, 2))):
+                raise CodegenError(f"power {node} is neither an integer power nor a sqrt")
+            if "sqrt" not in allowed and not node.exp.is_Integer:
+                raise CodegenError("sqrt is not in the allow-list")
+        elif isinstance(node, sp.Function):
+            name = type(node).__name__
+            if name not in allowed:
+                raise CodegenError(f"function {name} is not in the allow-list "
+                                   f"({', '.join(sorted(allowed))})")
+        else:
+            raise CodegenError(f"cannot emit {type(node).__name__} ({node})")
+
+
+def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
+          options: Options = Options()) -> Program:
+    """The straight-line program computing all outputs of ``fn``."""
+    inputs: dict[sp.Symbol, tuple[str, int]] = {}
+    for arr in fn.inputs:
+        for i, s in enumerate(arr.symbols):
+            inputs[s] = (arr.name, i)
+    params = tuple(parameters)
+    known = set(inputs) | set(params)
+    exprs: list[sp.Expr] = []
+    slots: list[tuple[str, int]] = []
+    for arr, M in fn.outputs:
+        if len(M) != arr.size:
+            raise CodegenError(f"{fn.name}: output {arr.name} has {len(M)} entries, "
+                               f"expected {arr.size}")
+        for i, e in enumerate(M):
+            exprs.append(fold_numbers(sp.sympify(e)))
+            slots.append((arr.name, i))
+    for e in exprs:
+        check_allowed(e, known)
+
+    angles = list(inputs) + [p for p in params if p not in inputs]
+    trig = TrigTable(angles, options.trig_sums)
+    exprs = trig.replace(exprs)
+    temps = list(trig.defs)
+    taken = {a.symbol.name for a in temps} | {s.name for s in known}
+    fresh = _numbered("t", taken)
+    if options.cse:
+        replacements, exprs = sp.cse(exprs, symbols=fresh, order="none")
+        temps += [Assignment(s, e) for s, e in replacements]
+    temps, exprs = _hoist_power_bases(temps, exprs, fresh)
+
+    ops = OpCount()
+    for a in temps:
+        ops += count_ops(a.expr)
+    for e in exprs:
+        ops += count_ops(e)
+    used = set()
+    for a in temps:
+        used |= a.expr.free_symbols
+    for e in exprs:
+        used |= e.free_symbols
+    return Program(
+        name=fn.name, inputs=inputs,
+        parameters=tuple(p for p in params if p in used),
+        temps=tuple(temps),
+        outputs=tuple(OutputEntry(arr, i, e) for (arr, i), e in zip(slots, exprs)),
+        ops=ops)
