@@ -125,7 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
-    return []
+    from .codegen import generate, verify
+    return [generate.register, verify.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

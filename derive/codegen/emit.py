@@ -232,8 +232,12 @@ def _unit_view(unit: Unit, options: Options, lang: str) -> UnitView:
 
 
 def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("c", "python"),
-         template_dirs: Sequence[pathlib.Path] = ()) -> dict[str, str]:
-    """Every file of ``<unit.name>/`` as text, rendered in memory."""
+         template_dirs: Sequence[pathlib.Path] = (), cache: dict | None = None
+         ) -> dict[str, str]:
+    """Every file of ``<unit.name>/`` as text, rendered in memory.
+
+    ``cache`` (an empty dict, reused across calls for the same unit) keeps lowerings and
+    self-test references, so a float build after a double one costs only the printing."""
     if options.runtime_params != unit.runtime_params:
         raise ValueError("options.runtime_params must match the unit's")
     for lang in languages:
@@ -244,7 +248,9 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
     params = [(p.name, double_literal(unit.parameters[p])) for p in unit.parameters]
 
     built: dict[str, tuple[UnitView, list[FunctionView]]] = {}
-    programs: dict[str, Program] = {}
+    cache = {} if cache is None else cache
+    programs: dict[str, Program] = cache.setdefault(
+        ("programs", options.trig_sums, options.cse), {})
 
     def render(lang: str, template: str, **extra: Any) -> str:
         if lang not in built:
@@ -270,8 +276,10 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
     if "c" in languages:
         files[f"{unit.name}.h"] = render("c", "c/header.h.jinja")
         files[f"{unit.name}.c"] = render("c", "c/source.c.jinja")
+        if "cases" not in cache:
+            cache["cases"] = reference_cases(unit, python)
         files[f"test_{unit.name}.c"] = render(
-            "c", "c/selftest.c.jinja", cases=reference_cases(unit, python),
+            "c", "c/selftest.c.jinja", cases=cache["cases"],
             tolerance=SELFTEST_TOLERANCE[options.scalar])
     if "python" in languages:
         assert python is not None

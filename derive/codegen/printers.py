@@ -54,7 +54,9 @@ class CPrinter(C99CodePrinter):
     def __init__(self, scalar: str = "double", names: Mapping[sp.Symbol, str] | None = None
                  ) -> None:
         alias = float32 if scalar == "float" else float64
-        super().__init__({"type_aliases": {real: alias}})
+        # order="none": print sums in sympy's canonical argument order (deterministic) and
+        # skip the lexicographic re-sort, which dominates printing time on big expressions
+        super().__init__({"type_aliases": {real: alias}, "order": "none"})
         self.scalar = scalar
         self.names = dict(names or {})
 

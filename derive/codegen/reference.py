@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import mpmath
 import sympy as sp
+from sympy.printing.pycode import MpmathPrinter as _MpmathPrinter
 
 from .unit import Array, ExprFunction, TemplateFunction, Unit
 
@@ -50,7 +51,9 @@ def _mp_evaluator(fn: ExprFunction, unit: Unit):
     args = [s for a in fn.inputs for s in a.symbols]
     values = {p: v for p, v in unit.parameters.items()}
     flat = [sp.sympify(e).xreplace(values) for _, M in fn.outputs for e in M]
-    f = sp.lambdify(args, flat, modules="mpmath")
+    f = sp.lambdify(args, flat, modules="mpmath", printer=_MpmathPrinter(
+        {"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": False,
+         "user_functions": {}, "order": "none"}))
     sizes = [a.size for a, _ in fn.outputs]
 
     def call(inputs: dict[str, list[float]]) -> list[list[float]]:

@@ -6,7 +6,7 @@ A provider is a module listed in :data:`derive.codegen.build.PROVIDERS` with
 * ``functions(model) -> list[ExprFunction | TemplateFunction]``: what it contributes to the
   unit, in the order the header lists them;
 * optionally ``notes(model) -> list[str]`` (header lines) and ``sizes(model) -> dict``;
-* optionally ``oracles(model) -> list[Oracle]`` (:mod:`derive.codegen.checks`): independent
+* optionally ``oracles(model, python) -> list[Oracle]`` (:mod:`derive.codegen.checks`): independent
   references ``derive verify`` compares the compiled functions with.
 """
 from __future__ import annotations
@@ -120,6 +120,8 @@ def sizes(model: SerialModel) -> dict[str, int]:
     return {"N": model.n}
 
 
-def oracles(model: SerialModel):
+def oracles(model: SerialModel, python: dict):
+    """Independent references for ``derive verify``; ``python`` is the emitted module's
+    namespace (for complex-step checks of the numpy code)."""
     from .checks_serial import oracles as serial_oracles
-    return serial_oracles(model)
+    return serial_oracles(model, python)
