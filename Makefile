@@ -16,6 +16,8 @@ $(STAMP): pyproject.toml
 ## demo: set up and run derive on the PUMA 560
 demo: $(STAMP)
 	$(VENV)/bin/derive jacobian robots/puma560.yaml
+	$(VENV)/bin/derive generate robots/puma560.yaml --out out
+	head -n 40 out/puma560/puma560.h
 
 ## test: the default suite (parallel, slow tests excluded)
 test: $(STAMP)
@@ -24,6 +26,18 @@ test: $(STAMP)
 ## test-all: everything, slow tests included
 test-all: $(STAMP)
 	$(PY) -m pytest -n $(JOBS) -q
+
+## generate: rebuild generated/ from every spec in robots/ (byte-identical when unchanged)
+generate: $(STAMP)
+	$(VENV)/bin/derive generate robots/*.yaml --out generated
+
+## check-generated: exit non-zero when generated/ is stale
+check-generated: $(STAMP)
+	$(VENV)/bin/derive generate --check robots/*.yaml --out generated
+
+## bench: time the emitted C and Python against casadi and sympy baselines (not a test)
+bench: $(STAMP)
+	$(PY) benchmarks/bench_codegen.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
+from sympy.printing.numpy import NumPyPrinter
 
 from ..errors import SpecError, VerificationError
 from .build import build_unit, model_for, providers_for
@@ -49,6 +50,7 @@ TOLERANCE = {"double": (1e-10, 1e-10), "float": (2e-5, 2e-5)}
 class Variant:
     scalar: str
     runtime: bool
+    tag: str                 # "" for the primary build; else its symbols get <name>_<tag>_
 
     @property
     def label(self) -> str:
@@ -59,7 +61,8 @@ class Variant:
         return self.scalar + ("_rt" if self.runtime else "")
 
 
-VARIANTS = (Variant("double", False), Variant("float", False), Variant("double", True))
+VARIANTS = (Variant("double", False, ""), Variant("float", False, "verify_f32"),
+            Variant("double", True, "verify_rt"))
 
 
 def available_compilers() -> list[str]:
@@ -71,13 +74,14 @@ def outputs_of(fn: ExprFunction | TemplateFunction) -> tuple[Array, ...]:
 
 
 class CLibrary:
-    """ctypes access to one compiled build: ``call(name, inputs, params)`` -> outputs."""
+    """ctypes access to one build: ``call(name, inputs, params)`` -> outputs (float64)."""
 
-    def __init__(self, path: pathlib.Path, unit: Unit, scalar: str) -> None:
-        self.lib = ctypes.CDLL(str(path))
+    def __init__(self, lib: ctypes.CDLL, unit: Unit, variant: Variant) -> None:
+        self.lib = lib
         self.unit = unit
-        self.ctype = ctypes.c_float if scalar == "float" else ctypes.c_double
-        self.dtype = np.float32 if scalar == "float" else np.float64
+        self.prefix = unit.name + (f"_{variant.tag}" if variant.tag else "")
+        self.ctype = ctypes.c_float if variant.scalar == "float" else ctypes.c_double
+        self.dtype = np.float32 if variant.scalar == "float" else np.float64
         self.functions = {f.name: f for f in unit.functions}
         self.params_type = None
         if unit.runtime_params:
@@ -87,7 +91,7 @@ class CLibrary:
     def call(self, name: str, inputs: dict[str, np.ndarray],
              params: dict[str, float] | None = None) -> list[np.ndarray]:
         fn = self.functions[name]
-        f = getattr(self.lib, f"{self.unit.name}_{name}")
+        f = getattr(self.lib, f"{self.prefix}_{name}")
         ptr = ctypes.POINTER(self.ctype)
         keep = []
         args: list = []
@@ -112,40 +116,81 @@ class CLibrary:
 def _run(cmd: list[str], cwd: pathlib.Path) -> None:
     res = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
     if res.returncode != 0:
-        raise VerificationError(f"compile failed: {' '.join(cmd)}\n{res.stdout}{res.stderr}")
+        raise VerificationError(f"{cmd[0]} failed in {cwd.name}: {' '.join(cmd[1:])}: "
+                                + (res.stdout + res.stderr).strip()[:2000])
 
 
-def compile_builds(unit_name: str, sources: dict[Variant, dict[str, str]],
-                   root: pathlib.Path, compilers: list[str], opt: str = "-O2"
-                   ) -> dict[tuple[str, Variant], pathlib.Path]:
-    """Write each variant's files and build, per compiler, lib<name>.so and the self-test."""
-    jobs = []
-    libs: dict[tuple[str, Variant], pathlib.Path] = {}
+def _renames(unit: Unit, variant: Variant) -> list[tuple[str, str]]:
+    """External symbols of a secondary build and their verify-only names."""
+    if not variant.tag:
+        return []
+    names = [f"{unit.name}_{f.name}" for f in unit.functions]
+    if unit.runtime_params:
+        names += [f"{unit.name}_params", f"{unit.name}_default_params"]
+    return [(n, unit.name + f"_{variant.tag}" + n[len(unit.name):]) for n in names]
+
+
+def write_combined(root: pathlib.Path, units: dict[Variant, Unit],
+                   sources: dict[Variant, dict[str, str]]) -> tuple[str, list[str]]:
+    """Every build's exact emitted files under root/<variant>/, plus one translation unit
+    that includes all the libraries and one per self-test, with the secondary builds'
+    external symbols renamed by the preprocessor, so a single compiler invocation builds
+    the library and a single one the self-tests."""
+    lib_lines = ["/* derive verify: all builds in one translation unit */"]
+    tests: list[str] = []
+    driver = ["#include <string.h>", ""]
+    calls = []
     for variant, files in sources.items():
-        for cc in compilers:
-            d = root / f"{variant.dirname}_{cc}"
-            d.mkdir(parents=True)
-            for fname, text in files.items():
-                (d / fname).write_text(text, encoding="utf-8")
-            flags = WARNINGS + (FLOAT_WARNINGS if variant.scalar == "float" else [])
-            su = ["-fstack-usage"] if cc == "gcc" else []
-            lib = d / f"lib{unit_name}.so"
-            libs[(cc, variant)] = lib
-            jobs.append((d, [
-                [cc, *flags, opt, "-fPIC", *su, "-c", f"{unit_name}.c", "-o", f"{unit_name}.o"],
-                [cc, "-shared", f"{unit_name}.o", "-o", lib.name, "-lm"],
-                [cc, *flags, "-O1", f"test_{unit_name}.c", f"{unit_name}.o", "-o",
-                 f"test_{unit_name}", "-lm"],
-            ]))
+        unit = units[variant]
+        d = root / variant.dirname
+        d.mkdir(parents=True, exist_ok=True)
+        for fname, text in files.items():
+            (d / fname).write_text(text, encoding="utf-8")
+        renames = _renames(unit, variant)
+        defines = [f"#define {a} {b}" for a, b in renames]
+        undefs = [f"#undef {a}" for a, _ in renames]
+        guard = f"#undef {unit.name.upper()}_H"
+        lib_lines += defines + [f'#include "{variant.dirname}/{unit.name}.c"'] + undefs + [guard]
+        entry = f"{unit.name}_selftest_{variant.dirname}"
+        wrapper = root / f"selftest_{variant.dirname}.c"
+        wrapper.write_text("\n".join(defines + [f"#define main {entry}",
+                                                f'#include "{variant.dirname}/test_{unit.name}.c"',
+                                                ""]), encoding="utf-8")
+        tests.append(wrapper.name)
+        driver.append(f"int {entry}(void);")
+        calls.append(f'    if (argc > 1 && strcmp(argv[1], "{variant.dirname}") == 0) '
+                     f"return {entry}();")
+    driver += ["", "int main(int argc, char **argv)", "{", *calls, "    return 2;", "}", ""]
+    (root / "selftest_main.c").write_text("\n".join(driver), encoding="utf-8")
+    (root / "all_builds.c").write_text("\n".join(lib_lines) + "\n", encoding="utf-8")
+    return "all_builds.c", ["selftest_main.c", *tests]
 
-    def build(job) -> None:
-        d, cmds = job
-        for cmd in cmds:
-            _run(cmd, d)
 
-    with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as ex:
-        list(ex.map(build, jobs))
-    return libs
+def compile_all(root: pathlib.Path, compilers: list[str], lib_source: str,
+                test_sources: list[str], opt: str) -> dict[str, pathlib.Path]:
+    """Per compiler: one invocation for the shared library, one for the self-tests."""
+    flags = WARNINGS + FLOAT_WARNINGS
+    jobs = []
+    out: dict[str, pathlib.Path] = {}
+    for cc in compilers:
+        d = root / cc
+        d.mkdir()
+        out[cc] = d
+        su = ["-fstack-usage"] if cc == "gcc" else []
+        jobs.append([cc, *flags, opt, "-fPIC", "-shared", *su, "-I", str(root),
+                     str(root / lib_source), "-o", str(d / "libbuilds.so"), "-lm"])
+        jobs.append([cc, *flags, "-O0", "-I", str(root), *[str(root / t) for t in test_sources],
+                     str(d / "libbuilds.so"), f"-Wl,-rpath,{d}", "-o", str(d / "selftests"),
+                     "-lm"])
+
+    def build(cc_jobs):             # the self-tests link the library: build it first
+        for cmd in cc_jobs:
+            _run(cmd, root)
+
+    per_cc = [jobs[i:i + 2] for i in range(0, len(jobs), 2)]
+    with ThreadPoolExecutor(max_workers=max(1, min(len(per_cc), os.cpu_count() or 1))) as ex:
+        list(ex.map(build, per_cc))
+    return out
 
 
 def _symbolic(fn: ExprFunction, unit: Unit, runtime: bool):
@@ -156,7 +201,9 @@ def _symbolic(fn: ExprFunction, unit: Unit, runtime: bool):
     if not runtime:
         flat = [e.xreplace(unit.parameters) for e in flat]
         params = []
-    f = sp.lambdify(args + params, flat, modules="numpy")
+    f = sp.lambdify(args + params, flat, modules="numpy", printer=NumPyPrinter(
+        {"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": False,
+         "user_functions": {}, "order": "none"}))
     sizes = [a.size for a, _ in fn.outputs]
 
     def call(inputs: dict[str, np.ndarray], values: dict[str, float] | None = None):
@@ -185,7 +232,7 @@ def _draw(unit: Unit, rng: np.random.Generator) -> dict[str, np.ndarray]:
 
 def _stack_usage(root: pathlib.Path) -> dict[str, int]:
     usage: dict[str, int] = {}
-    for su in root.glob("*/*.su"):
+    for su in root.glob("**/*.su"):
         for line in su.read_text().splitlines():
             m = re.match(r".*:(\w+)\t(\d+)\t", line)
             if m:
@@ -193,67 +240,98 @@ def _stack_usage(root: pathlib.Path) -> dict[str, int]:
     return usage
 
 
-def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
-                compilers: list[str] | None = None, template_dirs=(),
-                extra_functions=()) -> Report:
-    """Compile, load and compare; the report's ``ok`` is False on any failure."""
+@dataclass
+class Prepared:
+    """Everything ``derive verify`` compiles and compares, generated in memory."""
+
+    spec: object
+    model: object
+    units: dict[Variant, Unit]
+    sources: dict[Variant, dict[str, str]]
+    files: dict[str, str]              # the primary build's files, Python included
+    python: dict                       # the emitted Python module's namespace
+
+
+def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
     from ..spec import load_spec
     spec = load_spec(path)
+    model = model_for(spec)
+    try:
+        baked = build_unit(spec, model=model)
+        runtime = build_unit(spec, runtime_params=True)
+        for u in (baked, runtime):
+            u.functions.extend(extra_functions)
+        cache: dict = {}
+        files = emit(baked, Options(), ("c", "python"), template_dirs, cache=cache)
+        sources = {
+            VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
+            VARIANTS[1]: emit(baked, Options(scalar="float"), ("c",), template_dirs,
+                              cache=cache),
+            # the runtime build's self-test checks against the baked references
+            VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",), template_dirs,
+                              cache={"cases": cache["cases"]}),
+        }
+    except CodegenError as exc:
+        raise SpecError(f"cannot generate code: {exc}", file=path) from None
+    python: dict = {}
+    exec(compile(files[f"{baked.name}.py"], f"<{baked.name}.py>", "exec"), python)
+    units = {VARIANTS[0]: baked, VARIANTS[1]: baked, VARIANTS[2]: runtime}
+    return Prepared(spec, model, units, sources, files, python)
+
+
+def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
+                compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
+                extra_functions=()) -> Report:
+    """Generate, compile, load and compare; the report's ``ok`` is False on any failure."""
+    return run_checks(prepare(path, template_dirs=template_dirs,
+                              extra_functions=extra_functions),
+                      configs=configs, seed=seed, compilers=compilers, opt=opt)
+
+
+def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
+               compilers: list[str] | None = None, opt: str = "-O2") -> Report:
     compilers = available_compilers() if compilers is None else compilers
     if "gcc" not in compilers:
         raise SpecError("derive verify needs gcc on PATH")
-    model = model_for(spec)
-    try:
-        units = {False: build_unit(spec, model=model),
-                 True: build_unit(spec, runtime_params=True)}
-        for u in units.values():
-            u.functions.extend(extra_functions)
-        cache: dict = {}
-        main = emit(units[False], Options(), ("c", "python"), template_dirs, cache=cache)
-        sources = {VARIANTS[0]: {k: v for k, v in main.items() if not k.endswith(".py")},
-                   VARIANTS[1]: emit(units[False], Options(scalar="float"), ("c",),
-                                     template_dirs, cache=cache),
-                   VARIANTS[2]: emit(units[True], Options(runtime_params=True), ("c",),
-                                     template_dirs)}
-    except CodegenError as exc:
-        raise SpecError(f"cannot generate code: {exc}", file=path) from None
-    unit = units[False]
-    python: dict = {}
-    exec(compile(main[f"{unit.name}.py"], f"<{unit.name}.py>", "exec"), python)
-
+    unit = prep.units[VARIANTS[0]]
     report = Report()
     with tempfile.TemporaryDirectory(prefix="derive-verify-") as tmp:
         root = pathlib.Path(tmp)
-        libs_paths = compile_builds(unit.name, sources, root, compilers)
-        libs = {key: CLibrary(p, units[key[1].runtime], key[1].scalar)
-                for key, p in libs_paths.items()}
-        for (cc, variant), p in libs_paths.items():
-            res = subprocess.run([str(p.parent / f"test_{unit.name}")], capture_output=True,
-                                 text=True)
-            s = Score("(all)", f"test_{unit.name}.c runs, {cc} {variant.label}", 0, 0,
-                      samples=1, note=res.stdout.strip(), numeric=False)
-            if res.returncode != 0:
-                s.failed_reason = f"exit {res.returncode}: {res.stdout.strip()[-200:]}"
-            report.scores.append(s)
-        report.lines.append("compiled with: " + " ".join(WARNINGS) + " -O2 (float: + "
-                            + " ".join(FLOAT_WARNINGS) + ")")
+        lib_source, test_sources = write_combined(root, prep.units, prep.sources)
+        dirs = compile_all(root, compilers, lib_source, test_sources, opt)
+        libs = {}
+        for cc, d in dirs.items():
+            handle = ctypes.CDLL(str(d / "libbuilds.so"))
+            for variant in prep.sources:
+                libs[(cc, variant)] = CLibrary(handle, prep.units[variant], variant)
+            for variant in prep.sources:
+                res = subprocess.run([str(d / "selftests"), variant.dirname],
+                                     capture_output=True, text=True)
+                s = Score("(all)", f"test_{unit.name}.c runs, {cc} {variant.label}", 0, 0,
+                          samples=1, note=res.stdout.strip(), numeric=False)
+                if res.returncode != 0:
+                    s.failed_reason = f"exit {res.returncode}: {res.stdout.strip()[-300:]}"
+                report.scores.append(s)
+        report.lines.append(
+            f"compiled with: {' '.join(WARNINGS + FLOAT_WARNINGS)} {opt}; each compiler "
+            "builds all variants in one invocation (library) plus one (self-tests)")
         if shutil.which("g++"):
             cpp = root / "header.cpp"
             cpp.write_text(f'#include "{unit.name}.h"\nint main() {{ return 0; }}\n')
-            d = root / f"double_{compilers[0]}"
             res = subprocess.run(["g++", "-fsyntax-only", "-Wall", "-Wextra", "-Werror",
-                                  "-pedantic", "-I", str(d), str(cpp)], capture_output=True,
-                                 text=True)
+                                  "-pedantic", "-I", str(root / VARIANTS[0].dirname),
+                                  str(cpp)], capture_output=True, text=True)
             s = Score("(all)", f"{unit.name}.h compiles as C++ (g++)", 0, 0, samples=1,
                       numeric=False)
             if res.returncode != 0:
                 s.failed_reason = res.stderr.strip().splitlines()[0] if res.stderr else "g++"
             report.scores.append(s)
         usage = _stack_usage(root)
-        _compare(report, unit, units[True], libs, python, model, configs, seed)
+        _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
+                 configs, seed)
         if usage:
-            report.lines.append("stack (gcc -fstack-usage, bytes): " + ", ".join(
-                f"{k} {v}" for k, v in sorted(usage.items())))
+            report.lines.append("stack (gcc -fstack-usage, bytes, double build): " + ", ".join(
+                f"{k} {v}" for k, v in sorted(usage.items()) if "_verify_" not in k))
     return report
 
 
