@@ -13,9 +13,12 @@ import numpy as np
 import sympy as sp
 from sympy.codegen.ast import float32, float64, real
 from sympy.printing.c import C99CodePrinter
+from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.str import StrPrinter
 
 from .straightline import ALLOWED_FUNCTIONS, CodegenError
+
+_POW = PRECEDENCE["Pow"]
 
 
 def double_literal(value: sp.Expr) -> str:
@@ -43,7 +46,7 @@ def float_literal(value: sp.Expr) -> str:
 
 
 def _int_power(printer, base: sp.Expr, n: int) -> str:
-    b = printer.parenthesize(base, sp.printing.precedence.PRECEDENCE["Mul"] + 1)
+    b = printer.parenthesize(base, PRECEDENCE["Pow"])
     return "*".join([b] * n)
 
 
@@ -83,7 +86,7 @@ class CPrinter(C99CodePrinter):
             if n > 0:
                 return _int_power(self, base, n)
             if n == -1:
-                return f"{one}/{self.parenthesize(base, 1000)}"
+                return f"{one}/{self.parenthesize(base, _POW)}"
             return f"{one}/({_int_power(self, base, -n)})"
         if e == sp.Rational(1, 2):
             return f"{self._fn('sqrt')}({self._print(base)})"
@@ -133,7 +136,7 @@ class PythonPrinter(StrPrinter):
             if n > 0:
                 return _int_power(self, base, n)
             if n == -1:
-                return f"1.0/{self.parenthesize(base, 1000)}"
+                return f"1.0/{self.parenthesize(base, _POW)}"
             return f"1.0/({_int_power(self, base, -n)})"
         if e == sp.Rational(1, 2):
             return f"sqrt({self._print(base)})"

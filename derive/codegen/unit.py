@@ -32,7 +32,7 @@ of the functions it calls, tolerances). ``u`` describes the emitted unit, the sa
 every macro:
 
 * ``u.prefix`` (C symbol prefix, the unit name), ``u.upper`` (macro prefix), ``u.sizes``
-  (``{"N": 6, ...}``, also ``#define``\ d as ``<UPPER>_<KEY>``);
+  (``{"N": 6, ...}``, each also a ``#define <UPPER>_<KEY>``);
 * ``u.scalar`` (``double`` or ``float``), ``u.lit(x)`` (a literal: ``0.5`` or ``0.5F``),
   ``u.math(name)`` (``sqrt`` or ``sqrtf``; Python: ``np.sqrt``);
 * ``u.params_arg`` (``"const <prefix>_params *p, "`` in a runtime-params C build, else

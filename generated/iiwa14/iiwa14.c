@@ -364,7 +364,7 @@ void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14
     const double t47 = c1*t44 + s1*t43;
     const double t48 = t47*t47;
     const double t49 = t46 + t48;
-    const double t50 = 1.0/(t49);
+    const double t50 = 1.0/t49;
     const double t51 = t47*t50;
     const double t52 = c1*t51;
     const double t53 = t45*t50;
@@ -504,7 +504,7 @@ void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14
     const double t46 = c1*t44 - s1*t45;
     const double t47 = c1*t45 + s1*t44;
     const double t48 = t46*t46 + t47*t47;
-    const double t49 = 1.0/(t48);
+    const double t49 = 1.0/t48;
     const double t50 = t47*t49;
     const double t51 = c1*t50;
     const double t52 = t46*t49;

@@ -351,7 +351,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, q7, sin, cos, sqrt):
     t47 = c1*t44 + s1*t43
     t48 = t47*t47
     t49 = t46 + t48
-    t50 = 1.0/(t49)
+    t50 = 1.0/t49
     t51 = t47*t50
     t52 = c1*t51
     t53 = t45*t50
@@ -463,7 +463,7 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, q7, sin, cos, sqrt):
     t46 = c1*t44 - s1*t45
     t47 = c1*t45 + s1*t44
     t48 = t46*t46 + t47*t47
-    t49 = 1.0/(t48)
+    t49 = 1.0/t48
     t50 = t47*t49
     t51 = c1*t50
     t52 = t46*t49

@@ -259,7 +259,7 @@ void puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA
     const double t28 = -t27;
     const double t29 = t28*t28;
     const double t30 = t26 + t29;
-    const double t31 = 1.0/(t30);
+    const double t31 = 1.0/t30;
     const double t32 = t28*t31;
     const double t33 = c1*t32;
     const double t34 = -t22*t33 + s1*t22*t25*t31;
@@ -361,7 +361,7 @@ void puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA
     const double t25 = c1*t23 - s1*t24;
     const double t26 = c1*t24 + s1*t23;
     const double t27 = t25*t25 + t26*t26;
-    const double t28 = 1.0/(t27);
+    const double t28 = 1.0/t27;
     const double t29 = t26*t28;
     const double t30 = c1*t29;
     const double t31 = -t30 + s1*t25*t28;

@@ -258,7 +258,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t28 = -t27
     t29 = t28*t28
     t30 = t26 + t29
-    t31 = 1.0/(t30)
+    t31 = 1.0/t30
     t32 = t28*t31
     t33 = c1*t32
     t34 = -t22*t33 + s1*t22*t25*t31
@@ -338,7 +338,7 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t25 = c1*t23 - s1*t24
     t26 = c1*t24 + s1*t23
     t27 = t25*t25 + t26*t26
-    t28 = 1.0/(t27)
+    t28 = 1.0/t27
     t29 = t26*t28
     t30 = c1*t29
     t31 = -t30 + s1*t25*t28

@@ -217,7 +217,7 @@ void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doub
     const double t13 = c1*t10 + s1*t9;
     const double t14 = t13*t13;
     const double t15 = t12 + t14;
-    const double t16 = 1.0/(t15);
+    const double t16 = 1.0/t15;
     const double t17 = t13*t16;
     const double t18 = c1*t17;
     const double t19 = t11*t16;
@@ -307,7 +307,7 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
     const double t10 = c1*t8 - s1*t9;
     const double t11 = c1*t9 + s1*t8;
     const double t12 = t10*t10 + t11*t11;
-    const double t13 = 1.0/(t12);
+    const double t13 = 1.0/t12;
     const double t14 = t11*t13;
     const double t15 = c1*t14;
     const double t16 = t10*t13;

@@ -216,7 +216,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t13 = c1*t10 + s1*t9
     t14 = t13*t13
     t15 = t12 + t14
-    t16 = 1.0/(t15)
+    t16 = 1.0/t15
     t17 = t13*t16
     t18 = c1*t17
     t19 = t11*t16
@@ -284,7 +284,7 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t10 = c1*t8 - s1*t9
     t11 = c1*t9 + s1*t8
     t12 = t10*t10 + t11*t11
-    t13 = 1.0/(t12)
+    t13 = 1.0/t12
     t14 = t11*t13
     t15 = c1*t14
     t16 = t10*t13

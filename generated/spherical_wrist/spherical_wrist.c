@@ -110,7 +110,7 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     const double t5 = s1*s1;
     const double t6 = t3*t5;
     const double t7 = t4 + t6;
-    const double t8 = 1.0/(t7);
+    const double t8 = 1.0/t7;
     const double t9 = t4*t8;
     const double t10 = t6*t8;
     const double t11 = s2/sqrt(t7);
@@ -148,7 +148,7 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     const double t3 = c1*s3 + s1*t2;
     const double t4 = c1*t2 - s1*s3;
     const double t5 = t3*t3 + t4*t4;
-    const double t6 = 1.0/(t5);
+    const double t6 = 1.0/t5;
     const double t7 = c1*t6;
     const double t8 = t3*t7;
     const double t9 = s1*t6;

@@ -145,7 +145,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin, cos, sqrt):
     t5 = s1*s1
     t6 = t3*t5
     t7 = t4 + t6
-    t8 = 1.0/(t7)
+    t8 = 1.0/t7
     t9 = t4*t8
     t10 = t6*t8
     t11 = s2/sqrt(t7)
@@ -179,7 +179,7 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
     t3 = c1*s3 + s1*t2
     t4 = c1*t2 - s1*s3
     t5 = t3*t3 + t4*t4
-    t6 = 1.0/(t5)
+    t6 = 1.0/t5
     t7 = c1*t6
     t8 = t3*t7
     t9 = s1*t6

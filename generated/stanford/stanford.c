@@ -236,7 +236,7 @@ void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*ST
     const double t26 = c1*t23 + s1*t22;
     const double t27 = t26*t26;
     const double t28 = t25 + t27;
-    const double t29 = 1.0/(t28);
+    const double t29 = 1.0/t28;
     const double t30 = t26*t29;
     const double t31 = c1*t30;
     const double t32 = t24*t29;
@@ -331,7 +331,7 @@ void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*ST
     const double t24 = c1*t22 - s1*t23;
     const double t25 = c1*t23 + s1*t22;
     const double t26 = t24*t24 + t25*t25;
-    const double t27 = 1.0/(t26);
+    const double t27 = 1.0/t26;
     const double t28 = t25*t27;
     const double t29 = c1*t28;
     const double t30 = t24*t27;

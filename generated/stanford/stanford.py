@@ -235,7 +235,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t26 = c1*t23 + s1*t22
     t27 = t26*t26
     t28 = t25 + t27
-    t29 = 1.0/(t28)
+    t29 = 1.0/t28
     t30 = t26*t29
     t31 = c1*t30
     t32 = t24*t29
@@ -308,7 +308,7 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t24 = c1*t22 - s1*t23
     t25 = c1*t23 + s1*t22
     t26 = t24*t24 + t25*t25
-    t27 = 1.0/(t26)
+    t27 = 1.0/t26
     t28 = t25*t27
     t29 = c1*t28
     t30 = t24*t27

@@ -1,0 +1,114 @@
+"""Printers and lowering: allow-list, literals, powers, float mode, shared sin/cos, CSE."""
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from derive.codegen.options import Options
+from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
+from derive.codegen.straightline import CodegenError, lower
+from derive.codegen.unit import Array, ExprFunction
+
+q1, q2, q3 = sp.symbols("q1 q2 q3", real=True)
+
+
+def _fn(exprs, inputs=(q1, q2, q3), name="f"):
+    M = sp.Matrix(exprs)
+    return ExprFunction(name, "test", (Array("q", (len(inputs),), "q", tuple(inputs)),),
+                        ((Array("out", (len(M),), "out"), M),))
+
+
+def test_literals_round_trip_exactly(rng):
+    for x in np.concatenate([rng.normal(size=200) * 10.0 ** rng.integers(-8, 8, 200),
+                             [0.1, 1 / 3, 2.0 ** -30, 1e300]]):
+        assert float(double_literal(sp.Float(float(x)))) == float(x)
+        text = float_literal(sp.Float(float(x))) if abs(x) < 3e38 else None
+        if text is not None:
+            assert text.endswith("F")
+            assert np.float32(text[:-1]) == np.float32(x)
+    assert double_literal(sp.Rational(1, 4)) == "0.25"
+    assert double_literal(sp.Integer(2)) == "2.0"
+
+
+def test_integer_powers_are_products_and_division():
+    p = CPrinter()
+    x = sp.Symbol("x", real=True)
+    assert p.doprint(x ** 2) == "x*x"
+    assert p.doprint(x ** 3) == "x*x*x"
+    assert p.doprint(1 / x) == "1.0/x"
+    assert p.doprint(x ** -2) == "1.0/(x*x)"
+    assert p.doprint(sp.sqrt(x)) == "sqrt(x)"
+    assert "pow" not in p.doprint(x ** 5 + 1 / x ** 3)
+
+
+def test_float_mode_uses_float_functions_and_suffixes():
+    x = sp.Symbol("x", real=True)
+    text = CPrinter("float").doprint(sp.sin(x) * 0.4318 + sp.sqrt(x) + 2 * x)
+    assert "sinf(" in text and "sqrtf(" in text
+    numbers = re.findall(r"\d+\.\d*(?:e[-+]?\d+)?F?", text)
+    assert numbers and all(n.endswith("F") for n in numbers)
+
+
+def test_functions_outside_the_allow_list_fail_generation():
+    for bad in (sp.exp(q1), sp.tan(q1), sp.Abs(q1), sp.atan2(q1, q2), q1 ** sp.Rational(1, 3),
+                sp.Piecewise((q1, q1 > 0), (q2, True))):
+        with pytest.raises(CodegenError):
+            lower(_fn([bad + q2]))
+
+
+def test_free_symbols_must_be_inputs_or_parameters():
+    a = sp.Symbol("a", real=True)
+    with pytest.raises(CodegenError, match="free symbol a"):
+        lower(_fn([a * q1]))
+    assert lower(_fn([a * q1]), parameters=(a,)).parameters == (a,)
+
+
+def _calls(program):
+    return [t.expr for t in program.temps if isinstance(t.expr, (sp.sin, sp.cos))]
+
+
+def test_each_angle_sin_and_cos_once_and_sums_by_identity():
+    exprs = [sp.sin(q1) * sp.cos(q2 + q3), sp.cos(q2 + q3) + sp.sin(q2 + q3) * sp.sin(q2),
+             sp.cos(q1) * sp.sin(q1 + q2 + q3), sp.sin(-q3)]
+    prog = lower(_fn(exprs))
+    calls = _calls(prog)
+    assert len(calls) == len(set(calls))
+    assert all(c.args[0] in (q1, q2, q3) for c in calls)      # no call on a sum
+    assert prog.ops.calls["sin"] == 3 and prog.ops.calls["cos"] == 3
+    call_mode = lower(_fn(exprs), options=Options(trig_sums="call"))
+    assert any(len(sp.Add.make_args(c.args[0])) > 1 for c in _calls(call_mode))
+
+
+def _run_program(prog, values):
+    env = {"sin": math.sin, "cos": math.cos, "sqrt": math.sqrt}
+    pp = PythonPrinter()
+    for s, (arr, i) in prog.inputs.items():
+        env[s.name] = values[i]
+    for t in prog.temps:
+        env[t.symbol.name] = eval(pp.doprint(t.expr), env)       # noqa: S307 (test only)
+    return [eval(pp.doprint(o.expr), env) for o in prog.outputs]  # noqa: S307
+
+
+@pytest.mark.parametrize("mode", ["identity", "call"])
+def test_lowered_program_equals_expressions(mode, rng):
+    exprs = [sp.sin(q1 + q2) ** 2 * q3 + sp.cos(q1 - q3) / (2 + sp.cos(q2)),
+             sp.sqrt(1 + sp.sin(q1 + q2 + q3) ** 2) - sp.cos(q2 + q3) * sp.sin(2 * q1),
+             sp.cos(q1 + sp.Rational(1, 3)) * q2 ** 3]
+    prog = lower(_fn(exprs), options=Options(trig_sums=mode))
+    f = sp.lambdify((q1, q2, q3), exprs)
+    for _ in range(5):
+        x = rng.uniform(-3, 3, 3)
+        np.testing.assert_allclose(_run_program(prog, x), f(*x), rtol=1e-13, atol=1e-13)
+
+
+def test_cse_shares_across_outputs():
+    common = sp.sin(q1) * q2 + q3 * sp.cos(q1)
+    prog = lower(_fn([common * q1, common * q2, common * q3]))
+    # the shared sum is computed once: one add overall
+    assert prog.ops.add == 1
+    no_cse = lower(_fn([common * q1, common * q2, common * q3]), options=Options(cse=False))
+    assert no_cse.ops.add == 3
