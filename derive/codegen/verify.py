@@ -281,15 +281,19 @@ def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
 
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
-                extra_functions=()) -> Report:
+                extra_functions=(), extra_oracles=()) -> Report:
     """Generate, compile, load and compare; the report's ``ok`` is False on any failure."""
     return run_checks(prepare(path, template_dirs=template_dirs,
                               extra_functions=extra_functions),
-                      configs=configs, seed=seed, compilers=compilers, opt=opt)
+                      configs=configs, seed=seed, compilers=compilers, opt=opt,
+                      extra_oracles=extra_oracles)
 
 
 def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
-               compilers: list[str] | None = None, opt: str = "-O2") -> Report:
+               compilers: list[str] | None = None, opt: str = "-O2",
+               extra_oracles=()) -> Report:
+    """Compile ``prep``'s builds, run their self-tests and compare at random inputs; the
+    providers' oracles plus ``extra_oracles`` are the independent references."""
     compilers = available_compilers() if compilers is None else compilers
     if "gcc" not in compilers:
         raise SpecError("derive verify needs gcc on PATH")
@@ -328,7 +332,7 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
             report.scores.append(s)
         usage = _stack_usage(root)
         _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
-                 configs, seed)
+                 configs, seed, list(extra_oracles))
         if usage:
             report.lines.append("stack (gcc -fstack-usage, bytes, double build): " + ", ".join(
                 f"{k} {v}" for k, v in sorted(usage.items()) if "_verify_" not in k))
@@ -336,7 +340,7 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
 
 
 def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict, model,
-             configs: int, seed: int) -> None:
+             configs: int, seed: int, extra_oracles: list[Oracle]) -> None:
     rng = np.random.default_rng(seed)
     ref_lib = libs[("gcc", VARIANTS[0])]
     scores: dict[tuple[str, str], Score] = {}
@@ -351,7 +355,7 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
                 if isinstance(f, ExprFunction)}
     symbolic_rt = {f.name: _symbolic(f, rt_unit, True) for f in rt_unit.functions
                    if isinstance(f, ExprFunction)}
-    oracles: list[Oracle] = []
+    oracles: list[Oracle] = list(extra_oracles)
     for provider in providers_for(unit.kind):
         if hasattr(provider, "oracles"):
             oracles.extend(provider.oracles(model, python))
