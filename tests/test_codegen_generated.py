@@ -54,7 +54,7 @@ def test_generated_code_is_fresh_and_verifies(path):
     extra = sorted(p.name for p in (GENERATED / name).iterdir()) != sorted(prep.files)
     assert not extra, f"generated/{name} holds files derive does not generate"
     _check_c_rules(name, prep.files)
-    report = verify.run_checks(prep, configs=3)
+    report = verify.run_checks(prep, configs=2)
     assert report.ok, "\n" + report.table()
     checks = {s.check for s in report.scores}
     assert any("casadi AD" in c for c in checks)

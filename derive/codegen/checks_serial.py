@@ -33,6 +33,7 @@ class CasadiChain:
         q = ca.SX.sym("q", n)
         qd = ca.SX.sym("qd", n)
         T = self._pose(spec.base, params)
+        axes = []                         # each joint's axis in the base frame (0 if prismatic)
         for i, j in enumerate(spec.joints):
             var = _num(j.offset, params) + (-q[i] if j.flip else q[i])
             if j.type == "revolute":
@@ -41,9 +42,13 @@ class CasadiChain:
                 theta, d = _num(j.theta, params), var
             a, alpha = _num(j.a, params), _num(j.alpha, params)
             if spec.convention == "standard":
-                A = self._rz(theta) @ self._tr(0, 0, d) @ self._tr(a, 0, 0) @ self._rx(alpha)
+                before, A = T, (self._rz(theta) @ self._tr(0, 0, d) @ self._tr(a, 0, 0)
+                                @ self._rx(alpha))
             else:
+                before = T @ self._rx(alpha) @ self._tr(a, 0, 0)
                 A = self._rx(alpha) @ self._tr(a, 0, 0) @ self._rz(theta) @ self._tr(0, 0, d)
+            sign = -1 if j.flip else 1
+            axes.append(sign * before[:3, 2] if j.type == "revolute" else ca.SX.zeros(3))
             T = T @ A
         T = T @ self._pose(spec.tool, params)
         R, p = T[:3, :3], T[:3, 3]
@@ -72,6 +77,8 @@ class CasadiChain:
                 Jv, ca.jacobian(rpy, q))]),
             "jacobian_dot_qdot": ca.Function("Jdqd", [q, qd], [ca.jtimes(J @ qd, q, qd)]),
         }
+        # the textbook construction (AD for v, joint axes for w): what a casadi user writes
+        self.geometric_jacobian = ca.Function("J", [q], [ca.vertcat(Jv, ca.horzcat(*axes))])
         self.sin_beta = ca.Function("sb", [q], [ca.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2)])
         self.cos_pitch = ca.Function("cp", [q], [ca.sqrt(R[0, 0] ** 2 + R[1, 0] ** 2)])
 

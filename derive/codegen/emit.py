@@ -93,6 +93,8 @@ class FunctionView:
     py_lines: list[str] = field(default_factory=list)
     py_args: list[str] = field(default_factory=list)
     py_shapes: str = "()"
+    py_shape_list: list[str] = field(default_factory=list)
+    py_offsets: list[int] = field(default_factory=list)
     ops: OpCount | None = None
     libm: tuple[str, ...] = ()
     temporaries: int = 0
@@ -161,6 +163,12 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
     view.py_lines = lines
     shapes = [() if view.returns_scalar else a.shape for a in view.outputs]
     view.py_shapes = repr(tuple(shapes))
+    view.py_shape_list = [repr(tuple(s)) for s in shapes]
+    offsets, k = [], 0
+    for a in view.outputs:
+        offsets.append(k)
+        k += a.size
+    view.py_offsets = offsets
 
 
 def function_views(unit: Unit, options: Options, u: UnitView,

@@ -29,3 +29,7 @@ class Options:
     cse: bool = True
     """Eliminate common subexpressions across all outputs of a function. Off only for the
     benchmark's comparison."""
+
+    share: bool = True
+    """After sympy's CSE, share partial products and sums (:mod:`.sharing`): the pair of
+    factors or terms found in the most products or sums becomes a temporary, repeatedly."""

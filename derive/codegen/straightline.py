@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from . import sharing
 from .options import Options
 from .unit import ExprFunction
 
@@ -392,7 +393,19 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
     fresh = _numbered("t", taken)
     if options.cse:
         replacements, exprs = sp.cse(exprs, symbols=fresh, order="none")
-        temps += [Assignment(s, e) for s, e in replacements]
+        names = [s for s, _ in replacements]
+        program = [e for _, e in replacements] + list(exprs)
+        if options.share:
+            names, program = sharing.inline_negations(names, program)
+            for _ in range(3):
+                program = sharing.factor_sums(names, program)
+                names, program = sharing.share_pairs(names, program, fresh, "mul")
+                names, program = sharing.share_pairs(names, program, fresh, "add")
+                names, program = sharing.ordered(names, program)
+                names, program = sharing.drop_unused(names, program)
+        n = len(names)
+        temps += [Assignment(s, e) for s, e in zip(names, program[:n])]
+        exprs = program[n:]
     temps, exprs = _hoist_power_bases(temps, exprs, fresh)
 
     ops = OpCount()

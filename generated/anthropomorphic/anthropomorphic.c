@@ -51,7 +51,6 @@ void anthropomorphic_jacobian(const double q[ANTHROPOMORPHIC_N], double J[6*ANTH
     const double t1 = t0 + 0.5*c2;
     const double t2 = 0.4*s23;
     const double t3 = -t2 - 0.5*s2;
-    const double t4 = -c1;
     J[0] = -s1*t1;
     J[1] = c1*t3;
     J[2] = -c1*t2;
@@ -65,8 +64,8 @@ void anthropomorphic_jacobian(const double q[ANTHROPOMORPHIC_N], double J[6*ANTH
     J[10] = s1;
     J[11] = s1;
     J[12] = 0.0;
-    J[13] = t4;
-    J[14] = t4;
+    J[13] = -c1;
+    J[14] = -c1;
     J[15] = 1.0;
     J[16] = 0.0;
     J[17] = 0.0;
@@ -116,8 +115,9 @@ void anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], 
     const double t3 = -t2 - 0.5*s2;
     const double t4 = c1*c1;
     const double t5 = s1*s1;
-    const double t6 = 1.0/(t4 + t5);
-    const double t7 = t4*t6 + t5*t6;
+    const double t8 = t4 + t5;
+    const double t6 = 1.0/t8;
+    const double t7 = t6*t8;
     JA[0] = -s1*t1;
     JA[1] = c1*t3;
     JA[2] = -c1*t2;
@@ -155,7 +155,7 @@ void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], 
     const double t4 = c1*c1;
     const double t5 = c23*c23;
     const double t6 = s1*s1;
-    const double t7 = c23/sqrt(t4*t5 + t5*t6);
+    const double t7 = c23/sqrt(t5*(t4 + t6));
     const double t8 = -t4*t7 - t6*t7;
     JA[0] = -s1*t1;
     JA[1] = c1*t3;
@@ -194,7 +194,6 @@ void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const 
     const double t4 = -t3 - 0.5*s2;
     const double t5 = qd[1]*t4;
     const double t6 = qd[0]*t4;
-    const double t7 = -t1;
     const double t8 = c1*t0;
     const double t9 = qd[2]*t8;
     const double t10 = qd[2]*t3;
@@ -202,8 +201,9 @@ void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const 
     const double t12 = qd[2]*t11;
     const double t13 = c1*qd[0];
     const double t14 = qd[0]*s1;
-    Jdqd[0] = qd[0]*(-c1*t2 - s1*t5 + 0.4*qd[2]*s1*s23) + qd[1]*(-t9 - s1*t6 + c1*qd[1]*t7) + qd[2]*(-t9 - qd[1]*t8 + 0.4*qd[0]*s1*s23);
-    Jdqd[1] = qd[0]*(-c1*t10 - s1*t2 + c1*qd[1]*t4) + qd[1]*(-t12 + c1*t6 + qd[1]*s1*t7) + qd[2]*(-t12 - qd[1]*t11 - t13*t3);
+    const double t15 = c1*qd[1];
+    Jdqd[0] = qd[0]*(s1*t10 - c1*t2 - s1*t5) + qd[1]*(-t9 - s1*t6 - t1*t15) + qd[2]*(-t9 + t14*t3 - qd[1]*t8);
+    Jdqd[1] = qd[0]*(t15*t4 - c1*t10 - s1*t2) + qd[1]*(-t12 + c1*t6 - qd[1]*s1*t1) + qd[2]*(-t12 - qd[1]*t11 - t13*t3);
     Jdqd[2] = qd[1]*(t5 - t10) + qd[2]*(-t10 - qd[1]*t3);
     Jdqd[3] = qd[1]*t13 + qd[2]*t13;
     Jdqd[4] = qd[1]*t14 + qd[2]*t14;

@@ -17,11 +17,11 @@
  *   per function (184 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   anthropomorphic_fk                      14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
- *   anthropomorphic_jacobian                14 mul, 4 add, 0 div, 4 neg, 3 cos, 3 sin
+ *   anthropomorphic_jacobian                14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
  *   anthropomorphic_jacobian_tool           8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   anthropomorphic_analytical_jacobian_zyz 18 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin
- *   anthropomorphic_analytical_jacobian_rpy 21 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin, 1 sqrt
- *   anthropomorphic_jacobian_dot_qdot       52 mul, 25 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   anthropomorphic_analytical_jacobian_zyz 17 mul, 5 add, 1 div, 3 neg, 3 cos, 3 sin
+ *   anthropomorphic_analytical_jacobian_rpy 20 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+ *   anthropomorphic_jacobian_dot_qdot       47 mul, 25 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef ANTHROPOMORPHIC_H
 #define ANTHROPOMORPHIC_H
@@ -46,7 +46,7 @@ void anthropomorphic_fk(const double q[ANTHROPOMORPHIC_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, twist [v; w]
- * ops: 14 mul, 4 add, 0 div, 4 neg, 3 cos, 3 sin; 13 const temporaries
+ * ops: 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin; 12 const temporaries
  */
 void anthropomorphic_jacobian(const double q[ANTHROPOMORPHIC_N], double J[6*ANTHROPOMORPHIC_N]);
 
@@ -65,7 +65,7 @@ void anthropomorphic_jacobian_tool(const double q[ANTHROPOMORPHIC_N], double J[6
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 18 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin; 16 const temporaries
+ * ops: 17 mul, 5 add, 1 div, 3 neg, 3 cos, 3 sin; 17 const temporaries
  */
 void anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N]);
 
@@ -75,7 +75,7 @@ void anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], 
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 21 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin, 1 sqrt; 17 const temporaries
+ * ops: 20 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin, 1 sqrt; 17 const temporaries
  */
 void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N]);
 
@@ -85,7 +85,7 @@ void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], 
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[ANTHROPOMORPHIC_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 52 mul, 25 add, 0 div, 1 neg, 3 cos, 3 sin; 23 const temporaries
+ * ops: 47 mul, 25 add, 0 div, 0 neg, 3 cos, 3 sin; 23 const temporaries
  */
 void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jdqd[6]);
 

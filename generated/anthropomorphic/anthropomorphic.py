@@ -17,37 +17,31 @@ Every function takes one configuration, shape (N,), or a batch, shape (..., N), 
 batches and complex inputs (complex-step differentiation) run on numpy.
 """
 import math
+import struct
 
 import numpy as np
 
 N = 3
 
-_MATH = (math.sin, math.cos, math.sqrt)
-_NUMPY = (np.sin, np.cos, np.sqrt)
+_sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 
 
-def _evaluate(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on one real configuration or on a batch."""
+def _batch(body, inputs, sizes, shapes, extra):
+    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
-    if all(a.ndim == 1 and a.dtype.kind in "biuf" for a in arrays):
-        batch = ()
-        flat = body(*[x for a in arrays for x in a.tolist()], *extra, *_MATH)
-        values = np.array(flat, dtype=float)
-    else:
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        dtype = np.result_type(float, *arrays)
-        columns = []
-        for a, n in zip(arrays, sizes):
-            columns.extend(np.ascontiguousarray(
-                np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-        flat = body(*columns, *extra, *_NUMPY)
-        values = np.empty((len(flat),) + batch, dtype=dtype)
-        for k, v in enumerate(flat):
-            values[k] = v
-        values = np.moveaxis(values, 0, -1)
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+    dtype = np.result_type(float, *arrays)
+    columns = []
+    for a, n in zip(arrays, sizes):
+        columns.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
+    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
+    values = np.empty(batch + (len(flat),), dtype=dtype)
+    for k, v in enumerate(flat):
+        values[..., k] = v
     out = []
     start = 0
     for shape in shapes:
@@ -57,7 +51,7 @@ def _evaluate(body, inputs, sizes, shapes, extra):
     return out[0] if len(out) == 1 else tuple(out)
 
 
-def _fk(q1, q2, q3, sin, cos, sqrt):
+def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -70,6 +64,9 @@ def _fk(q1, q2, q3, sin, cos, sqrt):
     return (c1*c23, -c1*s23, s1, c1*t0, c23*s1, -s1*s23, -c1, s1*t0, s23, c23, 0.0, 0.5*s2 + 0.4*s23, 0.0, 0.0, 0.0, 1.0)
 
 
+_FK_T = struct.Struct("16d").pack
+
+
 def fk(q):
     """Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
     tool origin in T[0..2][3] (m).
@@ -78,12 +75,15 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
     """
-    return _evaluate(_fk, (q,), (3,),
-                     ((4, 4),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _fk(*q.tolist())
+        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
+    return _batch(_fk, (q,), (3,), ((4, 4),),
+                  ())
 
 
-def _jacobian(q1, q2, q3, sin, cos, sqrt):
+def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -96,8 +96,10 @@ def _jacobian(q1, q2, q3, sin, cos, sqrt):
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
     t3 = -t2 - 0.5*s2
-    t4 = -c1
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, s1, s1, 0.0, t4, t4, 1.0, 0.0, 0.0)
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, s1, s1, 0.0, -c1, -c1, 1.0, 0.0, 0.0)
+
+
+_JACOBIAN_J = struct.Struct("18d").pack
 
 
 def jacobian(q):
@@ -106,14 +108,17 @@ def jacobian(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 14 mul, 4 add, 0 div, 4 neg, 3 cos, 3 sin
+    ops: 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
     """
-    return _evaluate(_jacobian, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _jacobian(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_J(*flat)))
+    return _batch(_jacobian, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _jacobian_tool(q1, q2, q3, sin, cos, sqrt):
+def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s2 = sin(q2)
     c2 = cos(q2)
     s3 = sin(q3)
@@ -121,6 +126,9 @@ def _jacobian_tool(q1, q2, q3, sin, cos, sqrt):
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     return (0.0, 0.5*s3, 0.0, 0.0, 0.4 + 0.5*c3, 0.4, -0.5*c2 - 0.4*c23, 0.0, 0.0, s23, 0.0, 0.0, c23, 0.0, 0.0, 0.0, 1.0, 1.0)
+
+
+_JACOBIAN_TOOL_J = struct.Struct("18d").pack
 
 
 def jacobian_tool(q):
@@ -131,12 +139,15 @@ def jacobian_tool(q):
     returns: J (..., 6, 3)
     ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian_tool, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _jacobian_tool(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
+    return _batch(_jacobian_tool, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _analytical_jacobian_zyz(q1, q2, q3, sin, cos, sqrt):
+def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -151,9 +162,13 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin, cos, sqrt):
     t3 = -t2 - 0.5*s2
     t4 = c1*c1
     t5 = s1*s1
-    t6 = 1.0/(t4 + t5)
-    t7 = t4*t6 + t5*t6
+    t8 = t4 + t5
+    t6 = 1.0/t8
+    t7 = t6*t8
     return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t7, t7)
+
+
+_ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
 
 
 def analytical_jacobian_zyz(q):
@@ -163,14 +178,17 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 18 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin
+    ops: 17 mul, 5 add, 1 div, 3 neg, 3 cos, 3 sin
     """
-    return _evaluate(_analytical_jacobian_zyz, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_zyz(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
+    return _batch(_analytical_jacobian_zyz, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
+def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -186,9 +204,12 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
     t4 = c1*c1
     t5 = c23*c23
     t6 = s1*s1
-    t7 = c23/sqrt(t4*t5 + t5*t6)
+    t7 = c23/sqrt(t5*(t4 + t6))
     t8 = -t4*t7 - t6*t7
     return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t8, t8, 1.0, 0.0, 0.0)
+
+
+_ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
 
 
 def analytical_jacobian_rpy(q):
@@ -198,14 +219,17 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 21 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+    ops: 20 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin, 1 sqrt
     """
-    return _evaluate(_analytical_jacobian_rpy, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_rpy(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
+    return _batch(_analytical_jacobian_rpy, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
+def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -221,7 +245,6 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
     t4 = -t3 - 0.5*s2
     t5 = qd2*t4
     t6 = qd1*t4
-    t7 = -t1
     t8 = c1*t0
     t9 = qd3*t8
     t10 = qd3*t3
@@ -229,7 +252,11 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
     t12 = qd3*t11
     t13 = c1*qd1
     t14 = qd1*s1
-    return (qd1*(-c1*t2 - s1*t5 + 0.4*qd3*s1*s23) + qd2*(-t9 - s1*t6 + c1*qd2*t7) + qd3*(-t9 - qd2*t8 + 0.4*qd1*s1*s23), qd1*(-c1*t10 - s1*t2 + c1*qd2*t4) + qd2*(-t12 + c1*t6 + qd2*s1*t7) + qd3*(-t12 - qd2*t11 - t13*t3), qd2*(t5 - t10) + qd3*(-t10 - qd2*t3), qd2*t13 + qd3*t13, qd2*t14 + qd3*t14, 0.0)
+    t15 = c1*qd2
+    return (qd1*(s1*t10 - c1*t2 - s1*t5) + qd2*(-t9 - s1*t6 - t1*t15) + qd3*(-t9 + t14*t3 - qd2*t8), qd1*(t15*t4 - c1*t10 - s1*t2) + qd2*(-t12 + c1*t6 - qd2*s1*t1) + qd3*(-t12 - qd2*t11 - t13*t3), qd2*(t5 - t10) + qd3*(-t10 - qd2*t3), qd2*t13 + qd3*t13, qd2*t14 + qd3*t14, 0.0)
+
+
+_JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
 
 
 def jacobian_dot_qdot(q, qd):
@@ -239,8 +266,12 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 52 mul, 25 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 47 mul, 25 add, 0 div, 0 neg, 3 cos, 3 sin
     """
-    return _evaluate(_jacobian_dot_qdot, (q, qd,), (3, 3,),
-                     ((6,),),
-                     ())
+    q = np.asarray(q)
+    qd = np.asarray(qd)
+    if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
+        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
+        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
+    return _batch(_jacobian_dot_qdot, (q, qd,), (3, 3,), ((6,),),
+                  ())

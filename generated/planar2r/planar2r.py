@@ -19,37 +19,31 @@ Every function takes one configuration, shape (N,), or a batch, shape (..., N), 
 batches and complex inputs (complex-step differentiation) run on numpy.
 """
 import math
+import struct
 
 import numpy as np
 
 N = 2
 
-_MATH = (math.sin, math.cos, math.sqrt)
-_NUMPY = (np.sin, np.cos, np.sqrt)
+_sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 
 
-def _evaluate(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on one real configuration or on a batch."""
+def _batch(body, inputs, sizes, shapes, extra):
+    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
-    if all(a.ndim == 1 and a.dtype.kind in "biuf" for a in arrays):
-        batch = ()
-        flat = body(*[x for a in arrays for x in a.tolist()], *extra, *_MATH)
-        values = np.array(flat, dtype=float)
-    else:
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        dtype = np.result_type(float, *arrays)
-        columns = []
-        for a, n in zip(arrays, sizes):
-            columns.extend(np.ascontiguousarray(
-                np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-        flat = body(*columns, *extra, *_NUMPY)
-        values = np.empty((len(flat),) + batch, dtype=dtype)
-        for k, v in enumerate(flat):
-            values[k] = v
-        values = np.moveaxis(values, 0, -1)
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+    dtype = np.result_type(float, *arrays)
+    columns = []
+    for a, n in zip(arrays, sizes):
+        columns.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
+    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
+    values = np.empty(batch + (len(flat),), dtype=dtype)
+    for k, v in enumerate(flat):
+        values[..., k] = v
     out = []
     start = 0
     for shape in shapes:
@@ -59,7 +53,7 @@ def _evaluate(body, inputs, sizes, shapes, extra):
     return out[0] if len(out) == 1 else tuple(out)
 
 
-def _fk(q1, q2, sin, cos, sqrt):
+def _fk(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -67,6 +61,9 @@ def _fk(q1, q2, sin, cos, sqrt):
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
     return (c12, -s12, 0.0, 1.0*c1 + 1.0*c12, s12, c12, 0.0, 1.0*s1 + 1.0*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+
+
+_FK_T = struct.Struct("16d").pack
 
 
 def fk(q):
@@ -77,12 +74,15 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
-    return _evaluate(_fk, (q,), (2,),
-                     ((4, 4),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (2,) and q.dtype.kind in "fiu":
+        flat = _fk(*q.tolist())
+        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
+    return _batch(_fk, (q,), (2,), ((4, 4),),
+                  ())
 
 
-def _jacobian(q1, q2, sin, cos, sqrt):
+def _jacobian(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -92,6 +92,9 @@ def _jacobian(q1, q2, sin, cos, sqrt):
     t0 = 1.0*s12
     t1 = 1.0*c12
     return (-t0 - 1.0*s1, -t0, t1 + 1.0*c1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+
+
+_JACOBIAN_J = struct.Struct("12d").pack
 
 
 def jacobian(q):
@@ -102,15 +105,21 @@ def jacobian(q):
     returns: J (..., 6, 2)
     ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian, (q,), (2,),
-                     ((6, 2),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (2,) and q.dtype.kind in "fiu":
+        flat = _jacobian(*q.tolist())
+        return np.ndarray((6, 2), float, bytearray(_JACOBIAN_J(*flat)))
+    return _batch(_jacobian, (q,), (2,), ((6, 2),),
+                  ())
 
 
-def _jacobian_tool(q1, q2, sin, cos, sqrt):
+def _jacobian_tool(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s2 = sin(q2)
     c2 = cos(q2)
     return (1.0*s2, 0.0, 1.0 + 1.0*c2, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+
+
+_JACOBIAN_TOOL_J = struct.Struct("12d").pack
 
 
 def jacobian_tool(q):
@@ -121,12 +130,15 @@ def jacobian_tool(q):
     returns: J (..., 6, 2)
     ops: 2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
     """
-    return _evaluate(_jacobian_tool, (q,), (2,),
-                     ((6, 2),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (2,) and q.dtype.kind in "fiu":
+        flat = _jacobian_tool(*q.tolist())
+        return np.ndarray((6, 2), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
+    return _batch(_jacobian_tool, (q,), (2,), ((6, 2),),
+                  ())
 
 
-def _analytical_jacobian_rpy(q1, q2, sin, cos, sqrt):
+def _analytical_jacobian_rpy(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -136,6 +148,9 @@ def _analytical_jacobian_rpy(q1, q2, sin, cos, sqrt):
     t0 = 1.0*s12
     t1 = 1.0*c12
     return (-t0 - 1.0*s1, -t0, t1 + 1.0*c1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+
+
+_ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("12d").pack
 
 
 def analytical_jacobian_rpy(q):
@@ -147,12 +162,15 @@ def analytical_jacobian_rpy(q):
     returns: JA (..., 6, 2)
     ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
-    return _evaluate(_analytical_jacobian_rpy, (q,), (2,),
-                     ((6, 2),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (2,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_rpy(*q.tolist())
+        return np.ndarray((6, 2), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
+    return _batch(_analytical_jacobian_rpy, (q,), (2,), ((6, 2),),
+                  ())
 
 
-def _jacobian_dot_qdot(q1, q2, qd1, qd2, sin, cos, sqrt):
+def _jacobian_dot_qdot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -166,6 +184,9 @@ def _jacobian_dot_qdot(q1, q2, qd1, qd2, sin, cos, sqrt):
     return (qd1*(-t1 + qd1*(-t0 - 1.0*c1)) + qd2*(-t1 - qd1*t0), qd1*(-t3 + qd1*(-t2 - 1.0*s1)) + qd2*(-t3 - qd1*t2), 0.0, 0.0, 0.0, 0.0)
 
 
+_JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
+
+
 def jacobian_dot_qdot(q, qd):
     """J-dot times q-dot (6), base frame, tool origin: the tool acceleration is [a; alpha] = J
     qdd + Jdqd.
@@ -175,6 +196,10 @@ def jacobian_dot_qdot(q, qd):
     returns: Jdqd (..., 6)
     ops: 18 mul, 10 add, 0 div, 0 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian_dot_qdot, (q, qd,), (2, 2,),
-                     ((6,),),
-                     ())
+    q = np.asarray(q)
+    qd = np.asarray(qd)
+    if q.shape == (2,) and q.dtype.kind in "fiu" and qd.shape == (2,) and qd.dtype.kind in "fiu":
+        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
+        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
+    return _batch(_jacobian_dot_qdot, (q, qd,), (2, 2,), ((6,),),
+                  ())

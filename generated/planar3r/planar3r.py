@@ -19,37 +19,31 @@ Every function takes one configuration, shape (N,), or a batch, shape (..., N), 
 batches and complex inputs (complex-step differentiation) run on numpy.
 """
 import math
+import struct
 
 import numpy as np
 
 N = 3
 
-_MATH = (math.sin, math.cos, math.sqrt)
-_NUMPY = (np.sin, np.cos, np.sqrt)
+_sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 
 
-def _evaluate(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on one real configuration or on a batch."""
+def _batch(body, inputs, sizes, shapes, extra):
+    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
-    if all(a.ndim == 1 and a.dtype.kind in "biuf" for a in arrays):
-        batch = ()
-        flat = body(*[x for a in arrays for x in a.tolist()], *extra, *_MATH)
-        values = np.array(flat, dtype=float)
-    else:
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        dtype = np.result_type(float, *arrays)
-        columns = []
-        for a, n in zip(arrays, sizes):
-            columns.extend(np.ascontiguousarray(
-                np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-        flat = body(*columns, *extra, *_NUMPY)
-        values = np.empty((len(flat),) + batch, dtype=dtype)
-        for k, v in enumerate(flat):
-            values[k] = v
-        values = np.moveaxis(values, 0, -1)
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+    dtype = np.result_type(float, *arrays)
+    columns = []
+    for a, n in zip(arrays, sizes):
+        columns.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
+    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
+    values = np.empty(batch + (len(flat),), dtype=dtype)
+    for k, v in enumerate(flat):
+        values[..., k] = v
     out = []
     start = 0
     for shape in shapes:
@@ -59,7 +53,7 @@ def _evaluate(body, inputs, sizes, shapes, extra):
     return out[0] if len(out) == 1 else tuple(out)
 
 
-def _fk(q1, q2, q3, sin, cos, sqrt):
+def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -73,6 +67,9 @@ def _fk(q1, q2, q3, sin, cos, sqrt):
     return (c123, -s123, 0.0, 0.5*c123 + 1.0*c1 + 0.8*c12, s123, c123, 0.0, 0.5*s123 + 1.0*s1 + 0.8*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
+_FK_T = struct.Struct("16d").pack
+
+
 def fk(q):
     """Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
     tool origin in T[0..2][3] (m).
@@ -81,12 +78,15 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
     """
-    return _evaluate(_fk, (q,), (3,),
-                     ((4, 4),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _fk(*q.tolist())
+        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
+    return _batch(_fk, (q,), (3,), ((4, 4),),
+                  ())
 
 
-def _jacobian(q1, q2, q3, sin, cos, sqrt):
+def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -104,6 +104,9 @@ def _jacobian(q1, q2, q3, sin, cos, sqrt):
     return (-t1 - 1.0*s1, -t1, -t0, t3 + 1.0*c1, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
+_JACOBIAN_J = struct.Struct("18d").pack
+
+
 def jacobian(q):
     """Geometric Jacobian J (6xN, row-major) in the base frame at the tool origin: [v; w] = J
     qd, v the tool origin's velocity, w the angular velocity.
@@ -112,12 +115,15 @@ def jacobian(q):
     returns: J (..., 6, 3)
     ops: 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
     """
-    return _evaluate(_jacobian, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _jacobian(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_J(*flat)))
+    return _batch(_jacobian, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _jacobian_tool(q1, q2, q3, sin, cos, sqrt):
+def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s2 = sin(q2)
     c2 = cos(q2)
     s3 = sin(q3)
@@ -129,6 +135,9 @@ def _jacobian_tool(q1, q2, q3, sin, cos, sqrt):
     return (t0 + 1.0*s23, t0, 0.0, t1 + 1.0*c23, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
+_JACOBIAN_TOOL_J = struct.Struct("18d").pack
+
+
 def jacobian_tool(q):
     """Geometric Jacobian J (6xN, row-major) in the tool frame at the tool origin: [v; w] = J
     qd with both parts expressed in the tool frame.
@@ -137,12 +146,15 @@ def jacobian_tool(q):
     returns: J (..., 6, 3)
     ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian_tool, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _jacobian_tool(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
+    return _batch(_jacobian_tool, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
+def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -160,6 +172,9 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
     return (-t1 - 1.0*s1, -t1, -t0, t3 + 1.0*c1, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
+_ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
+
+
 def analytical_jacobian_rpy(q):
     """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
     phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
@@ -169,12 +184,15 @@ def analytical_jacobian_rpy(q):
     returns: JA (..., 6, 3)
     ops: 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
     """
-    return _evaluate(_analytical_jacobian_rpy, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_rpy(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
+    return _batch(_analytical_jacobian_rpy, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
+def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -187,15 +205,16 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
-    t2 = -t1
     t3 = qd3*t0
-    t4 = -t3 + qd2*t2
+    t4 = -t3 - qd2*t1
     t5 = 0.5*s123
     t6 = t5 + 0.8*s12
-    t7 = -t6
     t8 = qd3*t5
-    t9 = -t8 + qd2*t7
-    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 + qd1*t2) + qd3*(-t3 - qd1*t0 - qd2*t0), qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 + qd1*t7) + qd3*(-t8 - qd1*t5 - qd2*t5), 0.0, 0.0, 0.0, 0.0)
+    t9 = -t8 - qd2*t6
+    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 - qd1*t1) + qd3*(-t3 - qd1*t0 - qd2*t0), qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 - qd1*t6) + qd3*(-t8 - qd1*t5 - qd2*t5), 0.0, 0.0, 0.0, 0.0)
+
+
+_JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
 
 
 def jacobian_dot_qdot(q, qd):
@@ -205,8 +224,12 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 32 mul, 22 add, 0 div, 2 neg, 3 cos, 3 sin
+    ops: 32 mul, 22 add, 0 div, 0 neg, 3 cos, 3 sin
     """
-    return _evaluate(_jacobian_dot_qdot, (q, qd,), (3, 3,),
-                     ((6,),),
-                     ())
+    q = np.asarray(q)
+    qd = np.asarray(qd)
+    if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
+        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
+        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
+    return _batch(_jacobian_dot_qdot, (q, qd,), (3, 3,), ((6,),),
+                  ())

@@ -99,7 +99,7 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
     const double t3 = c1*c1;
     const double t4 = s2*s2;
     const double t5 = s1*s1;
-    const double t6 = s2/sqrt(t3*t4 + t4*t5);
+    const double t6 = s2/sqrt(t4*(t3 + t5));
     JA[0] = -q[2]*t0;
     JA[1] = c1*t1;
     JA[2] = t2;
@@ -132,7 +132,7 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
     const double t3 = c1*c1;
     const double t4 = c2*c2;
     const double t5 = s1*s1;
-    const double t6 = c2/sqrt(t3*t4 + t4*t5);
+    const double t6 = c2/sqrt(t4*(t3 + t5));
     JA[0] = -q[2]*t0;
     JA[1] = c1*t1;
     JA[2] = t2;
@@ -171,7 +171,7 @@ void polar_rrp_jacobian_dot_qdot(const double q[POLAR_RRP_N], const double qd[PO
     const double t9 = qd[1]*t8;
     const double t10 = s1*t1;
     const double t11 = qd[0]*qd[1];
-    Jdqd[0] = qd[0]*(-q[2]*t2 - q[2]*t4 - s1*t0) + qd[1]*(-c1*t6 - t3*t7 + c1*c2*qd[2]) + qd[2]*(t9 - t10);
+    Jdqd[0] = qd[0]*(-q[2]*t2 - q[2]*t4 - s1*t0) + qd[1]*(qd[2]*t8 - c1*t6 - t3*t7) + qd[2]*(t9 - t10);
     Jdqd[1] = qd[0]*(c1*t0 + q[2]*t9 - q[2]*t10) + qd[1]*(qd[2]*t3 + t7*t8 - s1*t6) + qd[2]*(t2 + t4);
     Jdqd[2] = qd[1]*(-t0 - c2*t5) - qd[1]*t0;
     Jdqd[3] = -c1*t11;

@@ -17,37 +17,31 @@ Every function takes one configuration, shape (N,), or a batch, shape (..., N), 
 batches and complex inputs (complex-step differentiation) run on numpy.
 """
 import math
+import struct
 
 import numpy as np
 
 N = 3
 
-_MATH = (math.sin, math.cos, math.sqrt)
-_NUMPY = (np.sin, np.cos, np.sqrt)
+_sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 
 
-def _evaluate(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on one real configuration or on a batch."""
+def _batch(body, inputs, sizes, shapes, extra):
+    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
-    if all(a.ndim == 1 and a.dtype.kind in "biuf" for a in arrays):
-        batch = ()
-        flat = body(*[x for a in arrays for x in a.tolist()], *extra, *_MATH)
-        values = np.array(flat, dtype=float)
-    else:
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        dtype = np.result_type(float, *arrays)
-        columns = []
-        for a, n in zip(arrays, sizes):
-            columns.extend(np.ascontiguousarray(
-                np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-        flat = body(*columns, *extra, *_NUMPY)
-        values = np.empty((len(flat),) + batch, dtype=dtype)
-        for k, v in enumerate(flat):
-            values[k] = v
-        values = np.moveaxis(values, 0, -1)
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+    dtype = np.result_type(float, *arrays)
+    columns = []
+    for a, n in zip(arrays, sizes):
+        columns.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
+    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
+    values = np.empty(batch + (len(flat),), dtype=dtype)
+    for k, v in enumerate(flat):
+        values[..., k] = v
     out = []
     start = 0
     for shape in shapes:
@@ -57,7 +51,7 @@ def _evaluate(body, inputs, sizes, shapes, extra):
     return out[0] if len(out) == 1 else tuple(out)
 
 
-def _fk(q1, q2, q3, sin, cos, sqrt):
+def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -65,6 +59,9 @@ def _fk(q1, q2, q3, sin, cos, sqrt):
     t0 = c1*s2
     t1 = s1*s2
     return (c1*c2, -s1, t0, q3*t0, c2*s1, c1, t1, q3*t1, -s2, 0.0, c2, 0.5 + c2*q3, 0.0, 0.0, 0.0, 1.0)
+
+
+_FK_T = struct.Struct("16d").pack
 
 
 def fk(q):
@@ -75,12 +72,15 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 7 mul, 1 add, 0 div, 2 neg, 2 cos, 2 sin
     """
-    return _evaluate(_fk, (q,), (3,),
-                     ((4, 4),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _fk(*q.tolist())
+        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
+    return _batch(_fk, (q,), (3,), ((4, 4),),
+                  ())
 
 
-def _jacobian(q1, q2, q3, sin, cos, sqrt):
+def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -91,6 +91,9 @@ def _jacobian(q1, q2, q3, sin, cos, sqrt):
     return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, -s1, 0.0, 0.0, c1, 0.0, 1.0, 0.0, 0.0)
 
 
+_JACOBIAN_J = struct.Struct("18d").pack
+
+
 def jacobian(q):
     """Geometric Jacobian J (6xN, row-major) in the base frame at the tool origin: [v; w] = J
     qd, v the tool origin's velocity, w the angular velocity.
@@ -99,15 +102,21 @@ def jacobian(q):
     returns: J (..., 6, 3)
     ops: 8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _jacobian(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_J(*flat)))
+    return _batch(_jacobian, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _jacobian_tool(q1, q2, q3, sin, cos, sqrt):
+def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s2 = sin(q2)
     c2 = cos(q2)
     return (0.0, q3, 0.0, q3*s2, 0.0, 0.0, 0.0, 0.0, 1.0, -s2, 0.0, 0.0, 0.0, 1.0, 0.0, c2, 0.0, 0.0)
+
+
+_JACOBIAN_TOOL_J = struct.Struct("18d").pack
 
 
 def jacobian_tool(q):
@@ -118,12 +127,15 @@ def jacobian_tool(q):
     returns: J (..., 6, 3)
     ops: 1 mul, 0 add, 0 div, 1 neg, 1 cos, 1 sin
     """
-    return _evaluate(_jacobian_tool, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _jacobian_tool(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
+    return _batch(_jacobian_tool, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _analytical_jacobian_zyz(q1, q2, q3, sin, cos, sqrt):
+def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -134,8 +146,11 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin, cos, sqrt):
     t3 = c1*c1
     t4 = s2*s2
     t5 = s1*s1
-    t6 = s2/sqrt(t3*t4 + t4*t5)
+    t6 = s2/sqrt(t4*(t3 + t5))
     return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t3*t6 + t5*t6, 0.0, 0.0, 0.0, 0.0)
+
+
+_ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
 
 
 def analytical_jacobian_zyz(q):
@@ -145,14 +160,17 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 15 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+    ops: 14 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
     """
-    return _evaluate(_analytical_jacobian_zyz, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_zyz(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
+    return _batch(_analytical_jacobian_zyz, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
+def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -163,8 +181,11 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
     t3 = c1*c1
     t4 = c2*c2
     t5 = s1*s1
-    t6 = c2/sqrt(t3*t4 + t4*t5)
+    t6 = c2/sqrt(t4*(t3 + t5))
     return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t3*t6 + t5*t6, 0.0, 1.0, 0.0, 0.0)
+
+
+_ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
 
 
 def analytical_jacobian_rpy(q):
@@ -174,14 +195,17 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 15 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+    ops: 14 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
     """
-    return _evaluate(_analytical_jacobian_rpy, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_rpy(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
+    return _batch(_analytical_jacobian_rpy, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
+def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -198,7 +222,10 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
     t9 = qd2*t8
     t10 = s1*t1
     t11 = qd1*qd2
-    return (qd1*(-q3*t2 - q3*t4 - s1*t0) + qd2*(-c1*t6 - t3*t7 + c1*c2*qd3) + qd3*(t9 - t10), qd1*(c1*t0 + q3*t9 - q3*t10) + qd2*(qd3*t3 + t7*t8 - s1*t6) + qd3*(t2 + t4), qd2*(-t0 - c2*t5) - qd2*t0, -c1*t11, -s1*t11, 0.0)
+    return (qd1*(-q3*t2 - q3*t4 - s1*t0) + qd2*(qd3*t8 - c1*t6 - t3*t7) + qd3*(t9 - t10), qd1*(c1*t0 + q3*t9 - q3*t10) + qd2*(qd3*t3 + t7*t8 - s1*t6) + qd3*(t2 + t4), qd2*(-t0 - c2*t5) - qd2*t0, -c1*t11, -s1*t11, 0.0)
+
+
+_JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
 
 
 def jacobian_dot_qdot(q, qd):
@@ -208,8 +235,12 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 36 mul, 16 add, 0 div, 2 neg, 2 cos, 2 sin
+    ops: 35 mul, 16 add, 0 div, 2 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian_dot_qdot, (q, qd,), (3, 3,),
-                     ((6,),),
-                     ())
+    q = np.asarray(q)
+    qd = np.asarray(qd)
+    if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
+        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
+        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
+    return _batch(_jacobian_dot_qdot, (q, qd,), (3, 3,), ((6,),),
+                  ())

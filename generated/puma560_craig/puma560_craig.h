@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 55 const double temporaries
- *   per function (440 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 54 const double temporaries
+ *   per function (432 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   puma560_craig_fk                      51 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
- *   puma560_craig_jacobian                37 mul, 14 add, 0 div, 8 neg, 5 cos, 5 sin
- *   puma560_craig_jacobian_tool           60 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_craig_analytical_jacobian_zyz 66 mul, 31 add, 2 div, 4 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_craig_analytical_jacobian_rpy 80 mul, 36 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_craig_jacobian_dot_qdot       129 mul, 75 add, 0 div, 5 neg, 5 cos, 5 sin
+ *   puma560_craig_fk                      49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
+ *   puma560_craig_jacobian                36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
+ *   puma560_craig_jacobian_tool           58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_craig_analytical_jacobian_zyz 64 mul, 29 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_craig_analytical_jacobian_rpy 80 mul, 36 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_craig_jacobian_dot_qdot       125 mul, 75 add, 0 div, 4 neg, 5 cos, 5 sin
  */
 #ifndef PUMA560_CRAIG_H
 #define PUMA560_CRAIG_H
@@ -37,7 +37,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 51 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin; 28 const temporaries
+ * ops: 49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin; 29 const temporaries
  */
 void puma560_craig_fk(const double q[PUMA560_CRAIG_N], double T[16]);
 
@@ -46,7 +46,7 @@ void puma560_craig_fk(const double q[PUMA560_CRAIG_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_CRAIG_N] (out): row-major 6xN, twist [v; w]
- * ops: 37 mul, 14 add, 0 div, 8 neg, 5 cos, 5 sin; 21 const temporaries
+ * ops: 36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin; 20 const temporaries
  */
 void puma560_craig_jacobian(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_CRAIG_N]);
 
@@ -55,7 +55,7 @@ void puma560_craig_jacobian(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_
  * qd with both parts expressed in the tool frame.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_CRAIG_N] (out): row-major 6xN, twist [v; w]
- * ops: 60 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin; 30 const temporaries
+ * ops: 58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin; 30 const temporaries
  */
 void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_CRAIG_N]);
 
@@ -65,7 +65,7 @@ void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUM
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 66 mul, 31 add, 2 div, 4 neg, 5 cos, 5 sin, 1 sqrt; 51 const temporaries
+ * ops: 64 mul, 29 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt; 49 const temporaries
  */
 void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -75,7 +75,7 @@ void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doub
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 80 mul, 36 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt; 55 const temporaries
+ * ops: 80 mul, 36 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt; 54 const temporaries
  */
 void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -85,7 +85,7 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_CRAIG_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 129 mul, 75 add, 0 div, 5 neg, 5 cos, 5 sin; 44 const temporaries
+ * ops: 125 mul, 75 add, 0 div, 4 neg, 5 cos, 5 sin; 40 const temporaries
  */
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6]);
 

@@ -17,37 +17,31 @@ Every function takes one configuration, shape (N,), or a batch, shape (..., N), 
 batches and complex inputs (complex-step differentiation) run on numpy.
 """
 import math
+import struct
 
 import numpy as np
 
 N = 6
 
-_MATH = (math.sin, math.cos, math.sqrt)
-_NUMPY = (np.sin, np.cos, np.sqrt)
+_sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 
 
-def _evaluate(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on one real configuration or on a batch."""
+def _batch(body, inputs, sizes, shapes, extra):
+    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
-    if all(a.ndim == 1 and a.dtype.kind in "biuf" for a in arrays):
-        batch = ()
-        flat = body(*[x for a in arrays for x in a.tolist()], *extra, *_MATH)
-        values = np.array(flat, dtype=float)
-    else:
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        dtype = np.result_type(float, *arrays)
-        columns = []
-        for a, n in zip(arrays, sizes):
-            columns.extend(np.ascontiguousarray(
-                np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-        flat = body(*columns, *extra, *_NUMPY)
-        values = np.empty((len(flat),) + batch, dtype=dtype)
-        for k, v in enumerate(flat):
-            values[k] = v
-        values = np.moveaxis(values, 0, -1)
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+    dtype = np.result_type(float, *arrays)
+    columns = []
+    for a, n in zip(arrays, sizes):
+        columns.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
+    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
+    values = np.empty(batch + (len(flat),), dtype=dtype)
+    for k, v in enumerate(flat):
+        values[..., k] = v
     out = []
     start = 0
     for shape in shapes:
@@ -57,7 +51,7 @@ def _evaluate(body, inputs, sizes, shapes, extra):
     return out[0] if len(out) == 1 else tuple(out)
 
 
-def _fk(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
+def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -73,7 +67,8 @@ def _fk(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = c4*c6
-    t1 = c5*t0 - s4*s6
+    t14 = s4*s6
+    t1 = -t14 + c5*t0
     t2 = s23*s5
     t3 = c23*t1 - c6*t2
     t4 = c4*s6
@@ -81,12 +76,15 @@ def _fk(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t6 = -t4 - c5*t5
     t7 = -t5 - c5*t4
     t8 = c23*t7 + s6*t2
-    t9 = -t0 + c5*s4*s6
+    t9 = -t0 + c5*t14
     t10 = c23*s5
     t11 = -c4*t10 - c5*s23
     t12 = s4*s5
     t13 = 0.0203*c23 + 0.4318*c2 - 0.4318*s23
-    return (c1*t3 - s1*t6, c1*t8 - s1*t9, c1*t11 - s1*t12, -0.15005*s1 + c1*t13, c1*t6 + s1*t3, c1*t9 + s1*t8, c1*t12 + s1*t11, 0.15005*c1 + s1*t13, -c6*t10 - s23*t1, s6*t10 - s23*t7, -c23*c5 + c4*s23*s5, -0.0203*s23 - 0.4318*c23 - 0.4318*s2, 0.0, 0.0, 0.0, 1.0)
+    return (c1*t3 - s1*t6, c1*t8 - s1*t9, c1*t11 - s1*t12, -0.15005*s1 + c1*t13, c1*t6 + s1*t3, c1*t9 + s1*t8, c1*t12 + s1*t11, 0.15005*c1 + s1*t13, -c6*t10 - s23*t1, s6*t10 - s23*t7, c4*t2 - c23*c5, -0.0203*s23 - 0.4318*c23 - 0.4318*s2, 0.0, 0.0, 0.0, 1.0)
+
+
+_FK_T = struct.Struct("16d").pack
 
 
 def fk(q):
@@ -95,14 +93,17 @@ def fk(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 51 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
+    ops: 49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
     """
-    return _evaluate(_fk, (q,), (6,),
-                     ((4, 4),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        flat = _fk(*q.tolist())
+        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
+    return _batch(_fk, (q,), (6,), ((4, 4),),
+                  ())
 
 
-def _jacobian(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
+def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -119,12 +120,14 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t1 = t0 + 0.4318*c2
     t2 = 0.0203*s23 + 0.4318*c23
     t3 = -t2 - 0.4318*s2
-    t4 = -t2
-    t5 = -s1
     t6 = c23*s4
-    t7 = -c5*s23 - c23*c4*s5
+    t9 = c4*s5
+    t7 = -c23*t9 - c5*s23
     t8 = s4*s5
-    return (-0.15005*c1 - s1*t1, c1*t3, c1*t4, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, s1*t4, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t5, t5, -c1*s23, c1*t6 - c4*s1, c1*t7 - s1*t8, 0.0, c1, c1, -s1*s23, c1*c4 + s1*t6, c1*t8 + s1*t7, 1.0, 0.0, 0.0, -c23, -s23*s4, -c23*c5 + c4*s23*s5)
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, -s1, -s1, -c1*s23, c1*t6 - c4*s1, c1*t7 - s1*t8, 0.0, c1, c1, -s1*s23, c1*c4 + s1*t6, c1*t8 + s1*t7, 1.0, 0.0, 0.0, -c23, -s23*s4, s23*t9 - c23*c5)
+
+
+_JACOBIAN_J = struct.Struct("36d").pack
 
 
 def jacobian(q):
@@ -133,14 +136,17 @@ def jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 37 mul, 14 add, 0 div, 8 neg, 5 cos, 5 sin
+    ops: 36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
     """
-    return _evaluate(_jacobian, (q,), (6,),
-                     ((6, 6),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        flat = _jacobian(*q.tolist())
+        return np.ndarray((6, 6), float, bytearray(_JACOBIAN_J(*flat)))
+    return _batch(_jacobian, (q,), (6,), ((6, 6),),
+                  ())
 
 
-def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
+def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     s2 = sin(q2)
     c2 = cos(q2)
     s3 = sin(q3)
@@ -169,9 +175,12 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t13 = c4*s5
     t14 = -c23*s5 - s23*t8
     t15 = -c4*s6 - c5*t12
-    t16 = -c4*c6 + c5*s4*s6
+    t16 = c5*t10 - c4*c6
     t17 = s4*s5
-    return (c6*t4 + s6*t5, c6*t9 - t10*t7, 0.4318*t10 + c6*t11, 0.0, 0.0, 0.0, c6*t5 - s6*t4, -s6*t9 - t12*t7, 0.4318*t12 - s6*t11, 0.0, 0.0, 0.0, c5*t3 - s5*t2, c5*t6 - t13*t7, 0.0203*c5 + 0.4318*t13, 0.0, 0.0, 0.0, c6*t14 + s23*t10, t15, t15, c6*s5, -s6, 0.0, s23*t12 - s6*t14, t16, t16, -s5*s6, -c6, 0.0, -c23*c5 + c4*s23*s5, t17, t17, c5, 0.0, 1.0)
+    return (c6*t4 + s6*t5, c6*t9 - t10*t7, 0.4318*t10 + c6*t11, 0.0, 0.0, 0.0, c6*t5 - s6*t4, -s6*t9 - t12*t7, 0.4318*t12 - s6*t11, 0.0, 0.0, 0.0, c5*t3 - s5*t2, c5*t6 - t13*t7, 0.0203*c5 + 0.4318*t13, 0.0, 0.0, 0.0, c6*t14 + s23*t10, t15, t15, c6*s5, -s6, 0.0, s23*t12 - s6*t14, t16, t16, -s5*s6, -c6, 0.0, s23*t13 - c23*c5, t17, t17, c5, 0.0, 1.0)
+
+
+_JACOBIAN_TOOL_J = struct.Struct("36d").pack
 
 
 def jacobian_tool(q):
@@ -180,14 +189,17 @@ def jacobian_tool(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 60 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
+    ops: 58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
     """
-    return _evaluate(_jacobian_tool, (q,), (6,),
-                     ((6, 6),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        flat = _jacobian_tool(*q.tolist())
+        return np.ndarray((6, 6), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
+    return _batch(_jacobian_tool, (q,), (6,), ((6, 6),),
+                  ())
 
 
-def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
+def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -204,7 +216,6 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t1 = t0 + 0.4318*c2
     t2 = 0.0203*s23 + 0.4318*c23
     t3 = -t2 - 0.4318*s2
-    t4 = -t2
     t5 = c23*c5
     t6 = c4*s5
     t7 = s23*t6
@@ -235,11 +246,13 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t32 = t14*t16
     t33 = 1.0/sqrt(t15)
     t34 = t11*t33
-    t35 = -t13
-    t36 = t33*t35
+    t36 = -t13*t33
     t37 = c1*t34 - s1*t36
     t38 = t18 - t20
-    return (-0.15005*c1 - s1*t1, c1*t3, c1*t4, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, s1*t4, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t21, t21, -c23 - t23*t8 - t25*t8, t28*t8 + t30*t8 - s23*s4, t7 - t5 + t31*t8 + t32*t8, 0.0, t37, t37, -t22*t36 - t24*t34, t27*t34 + t29*t36, t13*t34 + t34*t35, 0.0, t38, t38, -t23 - t25, t28 + t30, t31 + t32)
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t21, t21, -c23 - t23*t8 - t25*t8, t28*t8 + t30*t8 - s23*s4, -t8 + t31*t8 + t32*t8, 0.0, t37, t37, -t22*t36 - t24*t34, t27*t34 + t29*t36, 0.0, 0.0, t38, t38, -t23 - t25, t28 + t30, t31 + t32)
+
+
+_ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
 
 
 def analytical_jacobian_zyz(q):
@@ -249,14 +262,17 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 66 mul, 31 add, 2 div, 4 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 64 mul, 29 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
     """
-    return _evaluate(_analytical_jacobian_zyz, (q,), (6,),
-                     ((6, 6),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_zyz(*q.tolist())
+        return np.ndarray((6, 6), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
+    return _batch(_analytical_jacobian_zyz, (q,), (6,), ((6, 6),),
+                  ())
 
 
-def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
+def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -275,7 +291,6 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t1 = t0 + 0.4318*c2
     t2 = 0.0203*s23 + 0.4318*c23
     t3 = -t2 - 0.4318*s2
-    t4 = -t2
     t5 = c5*c6
     t6 = c4*t5 - s4*s6
     t7 = c6*s5
@@ -312,7 +327,10 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin, cos, sqrt):
     t38 = c1*t36 - s1*t37
     t39 = c23*t7 + s23*t6
     t40 = t15*t39 - t17*t39
-    return (-0.15005*c1 - s1*t1, c1*t3, c1*t4, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, s1*t4, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t18, t18, -t20 - t22, t25 + t27, t32 + t34, 0.0, t38, t38, -t19*t37 - t21*t36, t24*t36 + t26*t37, t31*t37 + t33*t36, 1.0, t40, t40, -c23 - t20*t39 - t22*t39, t25*t39 + t27*t39 - s23*s4, s23*t28 + t32*t39 + t34*t39 - c23*c5)
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t18, t18, -t20 - t22, t25 + t27, t32 + t34, 0.0, t38, t38, -t19*t37 - t21*t36, t24*t36 + t26*t37, t31*t37 + t33*t36, 1.0, t40, t40, -c23 - t20*t39 - t22*t39, t25*t39 + t27*t39 - s23*s4, s23*t28 + t32*t39 + t34*t39 - c23*c5)
+
+
+_ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
 
 
 def analytical_jacobian_rpy(q):
@@ -322,14 +340,17 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 80 mul, 36 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 80 mul, 36 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
     """
-    return _evaluate(_analytical_jacobian_rpy, (q,), (6,),
-                     ((6, 6),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_rpy(*q.tolist())
+        return np.ndarray((6, 6), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
+    return _batch(_analytical_jacobian_rpy, (q,), (6,), ((6, 6),),
+                  ())
 
 
-def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin, cos, sqrt):
+def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -346,19 +367,15 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t1 = t0 + 0.4318*c2
     t2 = 0.0203*s23 + 0.4318*c23
     t3 = t2 + 0.4318*s2
-    t4 = -t3
-    t5 = s1*t4
-    t6 = -t2
-    t7 = s1*t6
-    t8 = -t1
+    t5 = -s1*t3
+    t7 = -s1*t2
     t9 = c1*qd2
-    t10 = -t0
     t11 = c1*qd3
-    t12 = t10*t11
+    t12 = -t0*t11
     t13 = c1*qd1
     t14 = qd2*s1
     t15 = qd3*s1
-    t16 = t10*t15
+    t16 = -t0*t15
     t17 = qd3*t2
     t18 = c1*c4
     t19 = s1*s4
@@ -368,13 +385,16 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t23 = c5*s23
     t24 = c23*s5
     t25 = t23 + c4*t24
-    t26 = -t25
     t27 = c4*s1
     t28 = c23*c5
-    t29 = s23*s5 - c4*t28
-    t30 = -t28 + c4*s23*s5
+    t32 = s23*s5
+    t29 = t32 - c4*t28
+    t30 = -t28 + c4*t32
     t31 = c23*s4
-    return (qd1*(qd1*(0.15005*s1 - c1*t1) - qd2*t5 - qd3*t7) + qd2*(t12 + t8*t9 - qd1*t5) + qd3*(t12 + t10*t9 - qd1*t7), qd1*(qd1*(-0.15005*c1 - s1*t1) + t11*t6 + t4*t9) + qd2*(t16 + t13*t4 + t14*t8) + qd3*(t16 + t10*t14 + t13*t6), qd2*(t17 + qd2*t3) + qd3*(t17 + qd2*t2), qd4*(-c23*t11 - c23*t9 + qd1*s1*s23) + qd5*(qd1*(-t18 - c23*t19) + qd4*(t19 + c23*t18) - t20*t21 - t20*t22) + qd6*(qd1*(-s1*t26 - s5*t20) + qd4*(t20*t24 - s5*t27) + qd5*(c1*t29 - c5*t19) + t11*t30 + t30*t9) - qd1*t11 - qd1*t9, qd4*(-c23*t14 - c23*t15 - s23*t13) + qd5*(qd1*(-t27 + c23*t20) + qd4*(-t20 + c23*c4*s1) - t19*t21 - t19*t22) + qd6*(qd1*(c1*t26 - s5*t19) + qd4*(s5*t18 + t19*t24) + qd5*(c5*t20 + s1*t29) + t14*t30 + t15*t30) - qd1*t14 - qd1*t15, qd4*(t21 + t22) + qd5*(-qd2*t31 - qd3*t31 - c4*qd4*s23) + qd6*(qd2*t25 + qd3*t25 + qd5*(t24 + c4*t23) - qd4*s23*s4*s5))
+    return (qd1*(qd1*(0.15005*s1 - c1*t1) - qd2*t5 - qd3*t7) + qd2*(t12 - qd1*t5 - t1*t9) + qd3*(t12 - qd1*t7 - t0*t9), qd1*(qd1*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd2*(t16 - t1*t14 - t13*t3) + qd3*(t16 - t0*t14 - t13*t2), qd2*(t17 + qd2*t3) + qd3*(t17 + qd2*t2), qd4*(-c23*t11 - c23*t9 + qd1*s1*s23) + qd5*(qd1*(-t18 - c23*t19) + qd4*(t19 + c23*t18) - t20*t21 - t20*t22) + qd6*(qd1*(s1*t25 - s5*t20) + qd4*(t20*t24 - s5*t27) + qd5*(c1*t29 - c5*t19) + t11*t30 + t30*t9) - qd1*t11 - qd1*t9, qd4*(-c23*t14 - c23*t15 - s23*t13) + qd5*(qd1*(-t27 + c23*t20) + qd4*(-t20 + c23*t27) - t19*t21 - t19*t22) + qd6*(qd1*(-c1*t25 - s5*t19) + qd4*(s5*t18 + t19*t24) + qd5*(c5*t20 + s1*t29) + t14*t30 + t15*t30) - qd1*t14 - qd1*t15, qd4*(t21 + t22) + qd5*(-qd2*t31 - qd3*t31 - c4*qd4*s23) + qd6*(qd5*(t24 + c4*t23) + t25*(qd2 + qd3) - qd4*s4*t32))
+
+
+_JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
 
 
 def jacobian_dot_qdot(q, qd):
@@ -384,8 +404,12 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 129 mul, 75 add, 0 div, 5 neg, 5 cos, 5 sin
+    ops: 125 mul, 75 add, 0 div, 4 neg, 5 cos, 5 sin
     """
-    return _evaluate(_jacobian_dot_qdot, (q, qd,), (6, 6,),
-                     ((6,),),
-                     ())
+    q = np.asarray(q)
+    qd = np.asarray(qd)
+    if q.shape == (6,) and q.dtype.kind in "fiu" and qd.shape == (6,) and qd.dtype.kind in "fiu":
+        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
+        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
+    return _batch(_jacobian_dot_qdot, (q, qd,), (6, 6,), ((6,),),
+                  ())

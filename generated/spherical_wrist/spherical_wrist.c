@@ -157,7 +157,6 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     const double t12 = t3*t9;
     const double t13 = 1.0/sqrt(t5);
     const double t14 = c1*t13;
-    const double t15 = -t3;
     const double t16 = s1*t13;
     const double t17 = c3*s2;
     const double t18 = c3*s2*s2;
@@ -174,8 +173,8 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     JA[10] = t8 - t10;
     JA[11] = s2*t12 + t11*t7;
     JA[12] = 0.0;
-    JA[13] = t14*t4 - t15*t16;
-    JA[14] = t11*t16 + s2*t14*t15;
+    JA[13] = t14*t4 + t16*t3;
+    JA[14] = t11*t16 - s2*t14*t3;
     JA[15] = 1.0;
     JA[16] = t17*t8 - t10*t17;
     JA[17] = c2 + t12*t18 + t18*t4*t7;

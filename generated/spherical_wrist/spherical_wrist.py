@@ -17,37 +17,31 @@ Every function takes one configuration, shape (N,), or a batch, shape (..., N), 
 batches and complex inputs (complex-step differentiation) run on numpy.
 """
 import math
+import struct
 
 import numpy as np
 
 N = 3
 
-_MATH = (math.sin, math.cos, math.sqrt)
-_NUMPY = (np.sin, np.cos, np.sqrt)
+_sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 
 
-def _evaluate(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on one real configuration or on a batch."""
+def _batch(body, inputs, sizes, shapes, extra):
+    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
-    if all(a.ndim == 1 and a.dtype.kind in "biuf" for a in arrays):
-        batch = ()
-        flat = body(*[x for a in arrays for x in a.tolist()], *extra, *_MATH)
-        values = np.array(flat, dtype=float)
-    else:
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        dtype = np.result_type(float, *arrays)
-        columns = []
-        for a, n in zip(arrays, sizes):
-            columns.extend(np.ascontiguousarray(
-                np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-        flat = body(*columns, *extra, *_NUMPY)
-        values = np.empty((len(flat),) + batch, dtype=dtype)
-        for k, v in enumerate(flat):
-            values[k] = v
-        values = np.moveaxis(values, 0, -1)
+    batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+    dtype = np.result_type(float, *arrays)
+    columns = []
+    for a, n in zip(arrays, sizes):
+        columns.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
+    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
+    values = np.empty(batch + (len(flat),), dtype=dtype)
+    for k, v in enumerate(flat):
+        values[..., k] = v
     out = []
     start = 0
     for shape in shapes:
@@ -57,7 +51,7 @@ def _evaluate(body, inputs, sizes, shapes, extra):
     return out[0] if len(out) == 1 else tuple(out)
 
 
-def _fk(q1, q2, q3, sin, cos, sqrt):
+def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -73,6 +67,9 @@ def _fk(q1, q2, q3, sin, cos, sqrt):
     return (-t0 + c2*t1, -t2 - c2*t3, t4, 0.1*t4, t3 + c2*t2, t1 - c2*t0, t5, 0.1*t5, -c3*s2, s2*s3, c2, 0.1*c2, 0.0, 0.0, 0.0, 1.0)
 
 
+_FK_T = struct.Struct("16d").pack
+
+
 def fk(q):
     """Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
     tool origin in T[0..2][3] (m).
@@ -81,12 +78,15 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
     """
-    return _evaluate(_fk, (q,), (3,),
-                     ((4, 4),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _fk(*q.tolist())
+        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
+    return _batch(_fk, (q,), (3,), ((4, 4),),
+                  ())
 
 
-def _jacobian(q1, q2, q3, sin, cos, sqrt):
+def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -94,6 +94,9 @@ def _jacobian(q1, q2, q3, sin, cos, sqrt):
     t0 = 0.1*s2
     t1 = 0.1*c2
     return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, -s1, c1*s2, 0.0, c1, s1*s2, 1.0, 0.0, c2)
+
+
+_JACOBIAN_J = struct.Struct("18d").pack
 
 
 def jacobian(q):
@@ -104,12 +107,15 @@ def jacobian(q):
     returns: J (..., 6, 3)
     ops: 8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _jacobian(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_J(*flat)))
+    return _batch(_jacobian, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _jacobian_tool(q1, q2, q3, sin, cos, sqrt):
+def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s2 = sin(q2)
     c2 = cos(q2)
     s3 = sin(q3)
@@ -117,6 +123,9 @@ def _jacobian_tool(q1, q2, q3, sin, cos, sqrt):
     t0 = 0.1*s3
     t1 = 0.1*c3
     return (s2*t0, t1, 0.0, s2*t1, -t0, 0.0, 0.0, 0.0, 0.0, -c3*s2, s3, 0.0, s2*s3, c3, 0.0, c2, 0.0, 1.0)
+
+
+_JACOBIAN_TOOL_J = struct.Struct("18d").pack
 
 
 def jacobian_tool(q):
@@ -127,12 +136,15 @@ def jacobian_tool(q):
     returns: J (..., 6, 3)
     ops: 6 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian_tool, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _jacobian_tool(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
+    return _batch(_jacobian_tool, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _analytical_jacobian_zyz(q1, q2, q3, sin, cos, sqrt):
+def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -152,6 +164,9 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin, cos, sqrt):
     return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2 - c2*t10 - c2*t9, 0.0, t11*t2 + t11*t5, 0.0, 0.0, 0.0, t10 + t9)
 
 
+_ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
+
+
 def analytical_jacobian_zyz(q):
     """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
     phi_dot] = JA qd with phi the ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha)
@@ -161,12 +176,15 @@ def analytical_jacobian_zyz(q):
     returns: JA (..., 6, 3)
     ops: 17 mul, 5 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt
     """
-    return _evaluate(_analytical_jacobian_zyz, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_zyz(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
+    return _batch(_analytical_jacobian_zyz, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
+def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -188,11 +206,13 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin, cos, sqrt):
     t12 = t3*t9
     t13 = 1.0/sqrt(t5)
     t14 = c1*t13
-    t15 = -t3
     t16 = s1*t13
     t17 = c3*s2
     t18 = c3*s2*s2
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8 - t10, s2*t12 + t11*t7, 0.0, t14*t4 - t15*t16, t11*t16 + s2*t14*t15, 1.0, t17*t8 - t10*t17, c2 + t12*t18 + t18*t4*t7)
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8 - t10, s2*t12 + t11*t7, 0.0, t14*t4 + t16*t3, t11*t16 - s2*t14*t3, 1.0, t17*t8 - t10*t17, c2 + t12*t18 + t18*t4*t7)
+
+
+_ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
 
 
 def analytical_jacobian_rpy(q):
@@ -202,14 +222,17 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 36 mul, 10 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+    ops: 36 mul, 10 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt
     """
-    return _evaluate(_analytical_jacobian_rpy, (q,), (3,),
-                     ((6, 3),),
-                     ())
+    q = np.asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_rpy(*q.tolist())
+        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
+    return _batch(_analytical_jacobian_rpy, (q,), (3,), ((6, 3),),
+                  ())
 
 
-def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
+def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
     s2 = sin(q2)
@@ -225,6 +248,9 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin, cos, sqrt):
     return (qd1*(-0.1*t1 - t2*t3) + qd2*(-s1*t6 - t4*t5), qd1*(-0.1*t7 + t2*t4) + qd2*(c1*t6 - t3*t5), -t2*qd2*qd2, qd3*(-t7 + c2*t4) - qd1*t4, qd3*(t1 + c2*t3) - qd1*t3, -qd2*qd3*s2)
 
 
+_JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
+
+
 def jacobian_dot_qdot(q, qd):
     """J-dot times q-dot (6), base frame, tool origin: the tool acceleration is [a; alpha] = J
     qdd + Jdqd.
@@ -234,6 +260,10 @@ def jacobian_dot_qdot(q, qd):
     returns: Jdqd (..., 6)
     ops: 30 mul, 10 add, 0 div, 2 neg, 2 cos, 2 sin
     """
-    return _evaluate(_jacobian_dot_qdot, (q, qd,), (3, 3,),
-                     ((6,),),
-                     ())
+    q = np.asarray(q)
+    qd = np.asarray(qd)
+    if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
+        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
+        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
+    return _batch(_jacobian_dot_qdot, (q, qd,), (3, 3,), ((6,),),
+                  ())

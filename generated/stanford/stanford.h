@@ -17,11 +17,11 @@
  *   per function (496 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   stanford_fk                      45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
- *   stanford_jacobian                48 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin
- *   stanford_jacobian_tool           54 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin
- *   stanford_analytical_jacobian_zyz 78 mul, 35 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
- *   stanford_analytical_jacobian_rpy 92 mul, 41 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt
- *   stanford_jacobian_dot_qdot       182 mul, 105 add, 0 div, 3 neg, 4 cos, 4 sin
+ *   stanford_jacobian                47 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
+ *   stanford_jacobian_tool           53 mul, 19 add, 0 div, 2 neg, 4 cos, 4 sin
+ *   stanford_analytical_jacobian_zyz 75 mul, 33 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
+ *   stanford_analytical_jacobian_rpy 91 mul, 40 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+ *   stanford_jacobian_dot_qdot       171 mul, 104 add, 0 div, 0 neg, 4 cos, 4 sin
  */
 #ifndef STANFORD_H
 #define STANFORD_H
@@ -46,7 +46,7 @@ void stanford_fk(const double q[STANFORD_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 48 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin; 31 const temporaries
+ * ops: 47 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin; 32 const temporaries
  */
 void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N]);
 
@@ -55,7 +55,7 @@ void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * qd with both parts expressed in the tool frame.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 54 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin; 29 const temporaries
+ * ops: 53 mul, 19 add, 0 div, 2 neg, 4 cos, 4 sin; 29 const temporaries
  */
 void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
 
@@ -65,7 +65,7 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*STANFORD_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 78 mul, 35 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt; 55 const temporaries
+ * ops: 75 mul, 33 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt; 54 const temporaries
  */
 void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STANFORD_N]);
 
@@ -75,7 +75,7 @@ void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*ST
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*STANFORD_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 92 mul, 41 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 60 const temporaries
+ * ops: 91 mul, 40 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt; 61 const temporaries
  */
 void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STANFORD_N]);
 
@@ -85,7 +85,7 @@ void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*ST
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[STANFORD_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 182 mul, 105 add, 0 div, 3 neg, 4 cos, 4 sin; 62 const temporaries
+ * ops: 171 mul, 104 add, 0 div, 0 neg, 4 cos, 4 sin; 62 const temporaries
  */
 void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jdqd[6]);
 
