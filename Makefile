@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 JOBS   ?= 2
 
-.PHONY: demo test test-all generate check-generated bench clean
+.PHONY: demo test test-all bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,10 @@ test: $(STAMP)
 ## test-all: everything, slow tests included
 test-all: $(STAMP)
 	$(PY) -m pytest -n $(JOBS) -q
+
+## bench: derivation and generated-code benchmarks (figures, not pass/fail tests)
+bench: $(STAMP)
+	$(PY) benchmarks/bench_derivation.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info
