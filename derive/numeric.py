@@ -9,7 +9,8 @@ import sympy as sp
 
 def evaluator(exprs: sp.Matrix | sp.Expr, args: Sequence[sp.Symbol],
               values: Mapping[sp.Symbol, sp.Expr] | None = None) -> Callable[..., np.ndarray]:
-    """f(*arg_values) -> ndarray of the expression(s), geometry substituted from ``values``."""
+    """f(*arg_values) -> ndarray of the matrix's shape (plus the arguments' broadcast shape),
+    with geometry substituted from ``values``."""
     M = sp.Matrix(exprs) if not isinstance(exprs, sp.MatrixBase) else exprs
     if values:
         M = M.xreplace(dict(values))
@@ -17,7 +18,8 @@ def evaluator(exprs: sp.Matrix | sp.Expr, args: Sequence[sp.Symbol],
     f = sp.lambdify(list(args), list(M), modules="numpy", cse=True)
 
     def call(*xs: object) -> np.ndarray:
-        flat = f(*xs)
-        return np.array([np.asarray(v, dtype=np.result_type(*xs, float)) for v in flat]
-                        ).reshape(shape + np.shape(flat[0]) if False else shape)
+        batch = np.broadcast(*xs).shape if xs else ()
+        dtype = np.result_type(*xs, float) if xs else float
+        flat = [np.broadcast_to(np.asarray(v, dtype=dtype), batch) for v in f(*xs)]
+        return np.stack(flat).reshape(shape + batch) if flat else np.zeros(shape, dtype)
     return call
