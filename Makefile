@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 JOBS   ?= 2
 
-.PHONY: demo test test-all generate check-generated bench clean
+.PHONY: demo test test-all bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,8 +35,9 @@ generate: $(STAMP)
 check-generated: $(STAMP)
 	$(VENV)/bin/derive generate --check robots/*.yaml --out generated
 
-## bench: time the emitted C and Python against casadi and sympy baselines (not a test)
+## bench: derivation and generated-code benchmarks (figures, not pass/fail tests)
 bench: $(STAMP)
+	$(PY) benchmarks/bench_derivation.py
 	$(PY) benchmarks/bench_codegen.py
 
 clean:
