@@ -92,6 +92,7 @@ class FunctionView:
     c_lines: list[str] = field(default_factory=list)
     py_lines: list[str] = field(default_factory=list)
     py_args: list[str] = field(default_factory=list)
+    py_np_lines: list[str] = field(default_factory=list)
     py_shapes: str = "()"
     py_shape_list: list[str] = field(default_factory=list)
     py_offsets: list[int] = field(default_factory=list)
@@ -149,6 +150,30 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     view.c_lines = lines
 
 
+def _numpy_lines(prog: Program, printer: PythonPrinter) -> list[str]:
+    """The body's lines for numpy: each angle's sine and cosine from one ``sincos`` call
+    (on real arrays a half-angle tangent, which numpy evaluates many times faster than
+    sin and cos)."""
+    pairs: dict[sp.Expr, dict[str, sp.Symbol]] = {}
+    for a in prog.temps:
+        if isinstance(a.expr, (sp.sin, sp.cos)):
+            pairs.setdefault(a.expr.args[0], {})[type(a.expr).__name__] = a.symbol
+    lines, done = [], set()
+    for a in prog.temps:
+        if isinstance(a.expr, (sp.sin, sp.cos)):
+            arg = a.expr.args[0]
+            if arg in done:
+                continue
+            done.add(arg)
+            got = pairs[arg]
+            s_name = got["sin"].name if "sin" in got else "_"
+            c_name = got["cos"].name if "cos" in got else "_"
+            lines.append(f"{s_name}, {c_name} = sincos({printer.doprint(arg)})")
+        else:
+            lines.append(f"{a.symbol.name} = {printer.doprint(a.expr)}")
+    return lines
+
+
 def _py_view(view: FunctionView, u: UnitView) -> None:
     if isinstance(view.fn, TemplateFunction):
         return
@@ -159,8 +184,9 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
     view.py_args = [s.name for s in prog.inputs] + [names[p] for p in prog.parameters]
     lines = [f"{a.symbol.name} = {printer.doprint(a.expr)}" for a in prog.temps]
     entries = [printer.doprint(o.expr) for o in prog.outputs]
-    lines.append("return (" + ", ".join(entries) + ("," if len(entries) == 1 else "") + ")")
-    view.py_lines = lines
+    ret = "return (" + ", ".join(entries) + ("," if len(entries) == 1 else "") + ")"
+    view.py_lines = lines + [ret]
+    view.py_np_lines = _numpy_lines(prog, printer) + [ret]
     shapes = [() if view.returns_scalar else a.shape for a in view.outputs]
     view.py_shapes = repr(tuple(shapes))
     view.py_shape_list = [repr(tuple(s)) for s in shapes]

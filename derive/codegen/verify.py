@@ -422,7 +422,7 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
         batch = [np.stack([d[a.name] for d in drawn]) for a in fn.inputs]
         res = python[name](*batch)
         res = res if isinstance(res, tuple) else (res,)
-        s = score(name, "Python batch vs Python one at a time", 1e-13, 1e-13)
+        s = score(name, "Python batch (numpy) vs Python one at a time (math)", 1e-12, 1e-12)
         for k, d in enumerate(drawn):
             one = python[name](*[d[a.name] for a in fn.inputs])
             one = one if isinstance(one, tuple) else (one,)

@@ -24,24 +24,46 @@ import numpy as np
 N = 3
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
+_asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
+_CHUNK = 2048
+
+
+def _sincos_real(x):
+    # numpy's float64 tan is vectorised, its sin and cos are not: one tan of the half angle
+    # gives both, sin = 2t/(1 + t^2) and cos = (1 - t^2)/(1 + t^2)
+    t = np.tan(0.5 * x)
+    tt = t * t
+    r = 1.0 / (1.0 + tt)
+    return 2.0 * t * r, (1.0 - tt) * r
+
+
+def _sincos_complex(x):
+    return np.sin(x), np.cos(x)
 
 
 def _batch(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
+    """Run a straight-line numpy body on batches (..., n) and complex inputs, in chunks
+    that keep its temporaries in cache. Batched results are views into one array."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
     batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
     dtype = np.result_type(float, *arrays)
-    columns = []
+    count = math.prod(batch)
+    rows = []
     for a, n in zip(arrays, sizes):
-        columns.extend(np.ascontiguousarray(
-            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
-    values = np.empty(batch + (len(flat),), dtype=dtype)
-    for k, v in enumerate(flat):
-        values[..., k] = v
+        rows.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0).reshape(n, count),
+            dtype=dtype))
+    sincos = _sincos_real if dtype.kind == "f" else _sincos_complex
+    values = np.empty((sum(math.prod(s) for s in shapes), count), dtype=dtype)
+    for start in range(0, count, _CHUNK):
+        part = slice(start, start + _CHUNK)
+        flat = body(*[r[part] for r in rows], *extra, sincos, np.sqrt)
+        for k, v in enumerate(flat):
+            values[k, part] = v
+    values = np.moveaxis(values.reshape((len(values),) + batch), 0, -1)
     out = []
     start = 0
     for shape in shapes:
@@ -51,6 +73,8 @@ def _batch(body, inputs, sizes, shapes, extra):
     return out[0] if len(out) == 1 else tuple(out)
 
 
+
+
 def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
@@ -58,6 +82,16 @@ def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.5*c2 + 0.4*c23
+    return (c1*c23, -c1*s23, s1, c1*t0, c23*s1, -s1*s23, -c1, s1*t0, s23, c23, 0.0, 0.5*s2 + 0.4*s23, 0.0, 0.0, 0.0, 1.0)
+
+
+def _fk_np(q1, q2, q3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = 0.5*c2 + 0.4*c23
@@ -75,11 +109,10 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _fk(*q.tolist())
-        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
-    return _batch(_fk, (q,), (3,), ((4, 4),),
+        return _ndarray((4, 4), _F64, bytearray(_FK_T(*_fk(*q.tolist()))))
+    return _batch(_fk_np, (q,), (3,), ((4, 4),),
                   ())
 
 
@@ -90,6 +123,19 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.4*c23
+    t1 = t0 + 0.5*c2
+    t2 = 0.4*s23
+    t3 = -t2 - 0.5*s2
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, s1, s1, 0.0, -c1, -c1, 1.0, 0.0, 0.0)
+
+
+def _jacobian_np(q1, q2, q3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
@@ -110,11 +156,10 @@ def jacobian(q):
     returns: J (..., 6, 3)
     ops: 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _jacobian(*q.tolist())
-        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_J(*flat)))
-    return _batch(_jacobian, (q,), (3,), ((6, 3),),
+        return _ndarray((6, 3), _F64, bytearray(_JACOBIAN_J(*_jacobian(*q.tolist()))))
+    return _batch(_jacobian_np, (q,), (3,), ((6, 3),),
                   ())
 
 
@@ -123,6 +168,14 @@ def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    return (0.0, 0.5*s3, 0.0, 0.0, 0.4 + 0.5*c3, 0.4, -0.5*c2 - 0.4*c23, 0.0, 0.0, s23, 0.0, 0.0, c23, 0.0, 0.0, 0.0, 1.0, 1.0)
+
+
+def _jacobian_tool_np(q1, q2, q3, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     return (0.0, 0.5*s3, 0.0, 0.0, 0.4 + 0.5*c3, 0.4, -0.5*c2 - 0.4*c23, 0.0, 0.0, s23, 0.0, 0.0, c23, 0.0, 0.0, 0.0, 1.0, 1.0)
@@ -139,11 +192,10 @@ def jacobian_tool(q):
     returns: J (..., 6, 3)
     ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _jacobian_tool(*q.tolist())
-        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
-    return _batch(_jacobian_tool, (q,), (3,), ((6, 3),),
+        return _ndarray((6, 3), _F64, bytearray(_JACOBIAN_TOOL_J(*_jacobian_tool(*q.tolist()))))
+    return _batch(_jacobian_tool_np, (q,), (3,), ((6, 3),),
                   ())
 
 
@@ -154,6 +206,24 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.4*c23
+    t1 = t0 + 0.5*c2
+    t2 = 0.4*s23
+    t3 = -t2 - 0.5*s2
+    t4 = c1*c1
+    t5 = s1*s1
+    t8 = t4 + t5
+    t6 = 1.0/t8
+    t7 = t6*t8
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t7, t7)
+
+
+def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
@@ -180,11 +250,10 @@ def analytical_jacobian_zyz(q):
     returns: JA (..., 6, 3)
     ops: 17 mul, 5 add, 1 div, 3 neg, 3 cos, 3 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_zyz(*q.tolist())
-        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
-    return _batch(_analytical_jacobian_zyz, (q,), (3,), ((6, 3),),
+        return _ndarray((6, 3), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*_analytical_jacobian_zyz(*q.tolist()))))
+    return _batch(_analytical_jacobian_zyz_np, (q,), (3,), ((6, 3),),
                   ())
 
 
@@ -195,6 +264,24 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.4*c23
+    t1 = t0 + 0.5*c2
+    t2 = 0.4*s23
+    t3 = -t2 - 0.5*s2
+    t4 = c1*c1
+    t5 = c23*c23
+    t6 = s1*s1
+    t7 = c23/sqrt(t5*(t4 + t6))
+    t8 = -t4*t7 - t6*t7
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t8, t8, 1.0, 0.0, 0.0)
+
+
+def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
@@ -221,11 +308,10 @@ def analytical_jacobian_rpy(q):
     returns: JA (..., 6, 3)
     ops: 20 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_rpy(*q.tolist())
-        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
-    return _batch(_analytical_jacobian_rpy, (q,), (3,), ((6, 3),),
+        return _ndarray((6, 3), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*_analytical_jacobian_rpy(*q.tolist()))))
+    return _batch(_analytical_jacobian_rpy_np, (q,), (3,), ((6, 3),),
                   ())
 
 
@@ -236,6 +322,30 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.4*c23
+    t1 = t0 + 0.5*c2
+    t2 = qd1*t1
+    t3 = 0.4*s23
+    t4 = -t3 - 0.5*s2
+    t5 = qd2*t4
+    t6 = qd1*t4
+    t8 = c1*t0
+    t9 = qd3*t8
+    t10 = qd3*t3
+    t11 = s1*t0
+    t12 = qd3*t11
+    t13 = c1*qd1
+    t14 = qd1*s1
+    t15 = c1*qd2
+    return (qd1*(s1*t10 - c1*t2 - s1*t5) + qd2*(-t9 - s1*t6 - t1*t15) + qd3*(-t9 + t14*t3 - qd2*t8), qd1*(t15*t4 - c1*t10 - s1*t2) + qd2*(-t12 + c1*t6 - qd2*s1*t1) + qd3*(-t12 - qd2*t11 - t13*t3), qd2*(t5 - t10) + qd3*(-t10 - qd2*t3), qd2*t13 + qd3*t13, qd2*t14 + qd3*t14, 0.0)
+
+
+def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
@@ -268,10 +378,9 @@ def jacobian_dot_qdot(q, qd):
     returns: Jdqd (..., 6)
     ops: 47 mul, 25 add, 0 div, 0 neg, 3 cos, 3 sin
     """
-    q = np.asarray(q)
-    qd = np.asarray(qd)
+    q = _asarray(q)
+    qd = _asarray(qd)
     if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
-        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
-        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
-    return _batch(_jacobian_dot_qdot, (q, qd,), (3, 3,), ((6,),),
+        return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_qdot_np, (q, qd,), (3, 3,), ((6,),),
                   ())

@@ -24,24 +24,46 @@ import numpy as np
 N = 7
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
+_asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
+_CHUNK = 2048
+
+
+def _sincos_real(x):
+    # numpy's float64 tan is vectorised, its sin and cos are not: one tan of the half angle
+    # gives both, sin = 2t/(1 + t^2) and cos = (1 - t^2)/(1 + t^2)
+    t = np.tan(0.5 * x)
+    tt = t * t
+    r = 1.0 / (1.0 + tt)
+    return 2.0 * t * r, (1.0 - tt) * r
+
+
+def _sincos_complex(x):
+    return np.sin(x), np.cos(x)
 
 
 def _batch(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
+    """Run a straight-line numpy body on batches (..., n) and complex inputs, in chunks
+    that keep its temporaries in cache. Batched results are views into one array."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
     batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
     dtype = np.result_type(float, *arrays)
-    columns = []
+    count = math.prod(batch)
+    rows = []
     for a, n in zip(arrays, sizes):
-        columns.extend(np.ascontiguousarray(
-            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
-    values = np.empty(batch + (len(flat),), dtype=dtype)
-    for k, v in enumerate(flat):
-        values[..., k] = v
+        rows.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0).reshape(n, count),
+            dtype=dtype))
+    sincos = _sincos_real if dtype.kind == "f" else _sincos_complex
+    values = np.empty((sum(math.prod(s) for s in shapes), count), dtype=dtype)
+    for start in range(0, count, _CHUNK):
+        part = slice(start, start + _CHUNK)
+        flat = body(*[r[part] for r in rows], *extra, sincos, np.sqrt)
+        for k, v in enumerate(flat):
+            values[k, part] = v
+    values = np.moveaxis(values.reshape((len(values),) + batch), 0, -1)
     out = []
     start = 0
     for shape in shapes:
@@ -49,6 +71,8 @@ def _batch(body, inputs, sizes, shapes, extra):
         out.append(values[..., start:start + size].reshape(batch + shape))
         start += size
     return out[0] if len(out) == 1 else tuple(out)
+
+
 
 
 def _fk(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
@@ -106,6 +130,54 @@ def _fk(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c1*t10 - s1*t11, c1*t18 - s1*t19, c1*t28 - s1*t30, c1*t35 - s1*t36, c1*t11 + s1*t10, c1*t19 + s1*t18, c1*t30 + s1*t28, c1*t36 + s1*t35, -c2*t9 - s2*t8, -c2*t17 - s2*t16, -c2*t27 - s2*t25, 0.36 - c2*t34 - s2*t33, 0.0, 0.0, 0.0, 1.0)
 
 
+def _fk_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s7, c7 = sincos(q7)
+    t0 = s5*s7
+    t1 = c5*c7
+    t2 = -t0 + c6*t1
+    t3 = c7*s6
+    t4 = c4*t2 + s4*t3
+    t5 = c5*s7
+    t6 = c7*s5
+    t7 = t5 + c6*t6
+    t8 = c3*t4 - s3*t7
+    t9 = c4*t3 - s4*t2
+    t10 = c2*t8 - s2*t9
+    t11 = c3*t7 + s3*t4
+    t12 = -t6 - c6*t5
+    t13 = s6*s7
+    t14 = c4*t12 - s4*t13
+    t15 = t1 - c6*t0
+    t16 = c3*t14 - s3*t15
+    t17 = -c4*t13 - s4*t12
+    t18 = c2*t16 - s2*t17
+    t19 = c3*t15 + s3*t14
+    t20 = c5*s6
+    t21 = c4*t20
+    t22 = t21 - c6*s4
+    t23 = s5*s6
+    t24 = s3*t23
+    t25 = -t24 + c3*t22
+    t26 = s4*t20
+    t27 = -t26 - c4*c6
+    t28 = c2*t25 - s2*t27
+    t29 = c3*t23
+    t30 = t29 + s3*t22
+    t31 = 0.4 + 0.126*c6
+    t32 = 0.126*t21 - s4*t31
+    t33 = -0.126*t24 + c3*t32
+    t34 = -0.42 - 0.126*t26 - c4*t31
+    t35 = c2*t33 - s2*t34
+    t36 = 0.126*t29 + s3*t32
+    return (c1*t10 - s1*t11, c1*t18 - s1*t19, c1*t28 - s1*t30, c1*t35 - s1*t36, c1*t11 + s1*t10, c1*t19 + s1*t18, c1*t30 + s1*t28, c1*t36 + s1*t35, -c2*t9 - s2*t8, -c2*t17 - s2*t16, -c2*t27 - s2*t25, 0.36 - c2*t34 - s2*t33, 0.0, 0.0, 0.0, 1.0)
+
+
 _FK_T = struct.Struct("16d").pack
 
 
@@ -117,11 +189,10 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
-        flat = _fk(*q.tolist())
-        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
-    return _batch(_fk, (q,), (7,), ((4, 4),),
+        return _ndarray((4, 4), _F64, bytearray(_FK_T(*_fk(*q.tolist()))))
+    return _batch(_fk_np, (q,), (7,), ((4, 4),),
                   ())
 
 
@@ -196,6 +267,71 @@ def _jacobian(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 0.0, -s1, c1*s2, c1*t52 + c3*s1, c1*t38 + s1*t39, c1*t43 - s1*t44, c1*t50 - s1*t51, 0.0, c1, s1*s2, s1*t52 - c1*c3, s1*t38 - c1*t39, c1*t44 + s1*t43, c1*t51 + s1*t50, 1.0, 0.0, c2, -s2*s3, c2*c4 + s2*t37, -c2*t42 - s2*t41, -c2*t49 - s2*t48)
 
 
+def _jacobian_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = 0.126*c6
+    t1 = 0.4 + t0
+    t2 = 0.126*s6
+    t3 = c4*t2
+    t4 = c5*t3
+    t55 = s4*t1
+    t5 = t4 - t55
+    t6 = s5*t2
+    t7 = -c3*t6 - s3*t5
+    t8 = c1*t7
+    t9 = c3*t5 - s3*t6
+    t10 = c2*t9
+    t11 = s4*t2
+    t12 = c5*t11
+    t53 = c4*t1
+    t18 = -t12 - t53
+    t13 = 0.42 - t18
+    t54 = s2*t13
+    t14 = t10 + t54
+    t15 = c2*t13 - s2*t9
+    t17 = t55 - t4
+    t19 = c3*t18
+    t20 = c2*t19 - s2*t17
+    t21 = s3*t18
+    t22 = c5*s3
+    t23 = s5*t3
+    t24 = -c3*t23 - t2*t22
+    t25 = s5*t11
+    t26 = c2*t24 - s2*t25
+    t27 = c3*c5
+    t28 = t2*t27 - s3*t23
+    t29 = c5*t0
+    t30 = t11 + c4*t29
+    t31 = s5*t0
+    t32 = c3*t30 - s3*t31
+    t33 = t3 - s4*t29
+    t34 = c2*t32 - s2*t33
+    t35 = c3*t31 + s3*t30
+    t36 = s1*t7
+    t37 = c3*s4
+    t38 = c4*s2 - c2*t37
+    t39 = s3*s4
+    t40 = c4*s5
+    t41 = -t22 - c3*t40
+    t42 = s4*s5
+    t43 = c2*t41 - s2*t42
+    t44 = t27 - s3*t40
+    t45 = c5*s6
+    t46 = c4*t45 - c6*s4
+    t47 = s5*s6
+    t48 = c3*t46 - s3*t47
+    t49 = -c4*c6 - s4*t45
+    t50 = c2*t48 - s2*t49
+    t51 = c3*t47 + s3*t46
+    t52 = c2*s3
+    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 0.0, -s1, c1*s2, c1*t52 + c3*s1, c1*t38 + s1*t39, c1*t43 - s1*t44, c1*t50 - s1*t51, 0.0, c1, s1*s2, s1*t52 - c1*c3, s1*t38 - c1*t39, c1*t44 + s1*t43, c1*t51 + s1*t50, 1.0, 0.0, c2, -s2*s3, c2*c4 + s2*t37, -c2*t42 - s2*t41, -c2*t49 - s2*t48)
+
+
 _JACOBIAN_J = struct.Struct("42d").pack
 
 
@@ -207,11 +343,10 @@ def jacobian(q):
     returns: J (..., 6, 7)
     ops: 118 mul, 51 add, 0 div, 4 neg, 6 cos, 6 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
-        flat = _jacobian(*q.tolist())
-        return np.ndarray((6, 7), float, bytearray(_JACOBIAN_J(*flat)))
-    return _batch(_jacobian, (q,), (7,), ((6, 7),),
+        return _ndarray((6, 7), _F64, bytearray(_JACOBIAN_J(*_jacobian(*q.tolist()))))
+    return _batch(_jacobian_np, (q,), (7,), ((6, 7),),
                   ())
 
 
@@ -284,6 +419,69 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c7*t19 + s7*t20, c7*t27 + s7*t28, c7*t32 + s7*t33, c7*t36 - s7*t37, s6*t38, t39, 0.0, c7*t20 - s7*t19, c7*t28 - s7*t27, c7*t33 - s7*t32, -c7*t37 - s7*t36, s6*t39, -t38, 0.0, s6*t17 - c6*t18, s6*t25 - c6*t26, s6*t29 + s4*t0*t6, s6*t35 + c5*s6*t0, 0.0, 0.0, 0.0, c7*t45 + s7*t46, c7*t50 + s7*t51, c7*t52 - s7*t31, -c5*s7 - c7*t54, -c7*s6, s7, 0.0, c7*t46 - s7*t45, c7*t51 - s7*t50, -c7*t31 - s7*t52, s7*t54 - c5*c7, s6*s7, c7, 0.0, s6*t43 - c6*t44, s6*t48 - c6*t49, c4*c6 + s6*t53, -t6, c6, 0.0, 1.0)
 
 
+def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s7, c7 = sincos(q7)
+    t0 = 0.126*c6
+    t1 = 0.4 + t0
+    t2 = c4*s6
+    t3 = 0.126*c5
+    t4 = t2*t3
+    t5 = t4 - s4*t1
+    t6 = s5*s6
+    t7 = c3*t5 - 0.126*s3*t6
+    t8 = 0.42 + c4*t1 + s4*s6*t3
+    t9 = c2*t7 + s2*t8
+    t10 = c3*s5
+    t11 = -s3*t5 - 0.126*s6*t10
+    t12 = c2*t11
+    t13 = c3*t12 + s3*t9
+    t14 = s2*t11
+    t15 = c4*t13 + s4*t14
+    t16 = c3*t9 - s3*t12
+    t17 = c5*t15 + s5*t16
+    t18 = s4*t13 - c4*t14
+    t19 = c6*t17 + s6*t18
+    t20 = c5*t16 - s5*t15
+    t22 = c3*t8
+    t23 = c4*t22 - s4*t7
+    t24 = s3*t8
+    t25 = c5*t23 - s5*t24
+    t26 = c4*t7 + s4*t22
+    t27 = c6*t25 + s6*t26
+    t28 = -c5*t24 - s5*t23
+    t29 = s5*t5 - s5*t4
+    t30 = s6*s6
+    t31 = s4*s5
+    t32 = c6*t29 - 0.126*t30*t31
+    t33 = c5*t5 + 0.126*t2*s5*s5
+    t35 = -c5*t1
+    t36 = c6*t35 - t3*t30
+    t37 = -s5*t1
+    t38 = 0.126*s7
+    t39 = 0.126*c7
+    t40 = c3*s2
+    t41 = c2*s4 - c4*t40
+    t42 = s2*s3
+    t43 = c5*t41 + s5*t42
+    t44 = -c2*c4 - s4*t40
+    t45 = c6*t43 + s6*t44
+    t46 = c5*t42 - s5*t41
+    t47 = c4*s3
+    t48 = t10 + c5*t47
+    t49 = s3*s4
+    t50 = c6*t48 + s6*t49
+    t51 = c3*c5 - s5*t47
+    t53 = c5*s4
+    t52 = -t2 + c6*t53
+    t54 = c6*s5
+    return (c7*t19 + s7*t20, c7*t27 + s7*t28, c7*t32 + s7*t33, c7*t36 - s7*t37, s6*t38, t39, 0.0, c7*t20 - s7*t19, c7*t28 - s7*t27, c7*t33 - s7*t32, -c7*t37 - s7*t36, s6*t39, -t38, 0.0, s6*t17 - c6*t18, s6*t25 - c6*t26, s6*t29 + s4*t0*t6, s6*t35 + c5*s6*t0, 0.0, 0.0, 0.0, c7*t45 + s7*t46, c7*t50 + s7*t51, c7*t52 - s7*t31, -c5*s7 - c7*t54, -c7*s6, s7, 0.0, c7*t46 - s7*t45, c7*t51 - s7*t50, -c7*t31 - s7*t52, s7*t54 - c5*c7, s6*s7, c7, 0.0, s6*t43 - c6*t44, s6*t48 - c6*t49, c4*c6 + s6*t53, -t6, c6, 0.0, 1.0)
+
+
 _JACOBIAN_TOOL_J = struct.Struct("42d").pack
 
 
@@ -295,11 +493,10 @@ def jacobian_tool(q):
     returns: J (..., 6, 7)
     ops: 137 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
-        flat = _jacobian_tool(*q.tolist())
-        return np.ndarray((6, 7), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
-    return _batch(_jacobian_tool, (q,), (7,), ((6, 7),),
+        return _ndarray((6, 7), _F64, bytearray(_JACOBIAN_TOOL_J(*_jacobian_tool(*q.tolist()))))
+    return _batch(_jacobian_tool_np, (q,), (7,), ((6, 7),),
                   ())
 
 
@@ -403,6 +600,100 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqr
     return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 1.0, t42*t52 - t42*t54, c2 + t42*t56 + t42*t58, t42*t60 + t42*t62 - s2*s3, c2*c4 + s2*t63 + t42*t67 + t42*t69, -c2*t72 - s2*t71 + t42*t50*(t45*t75 + t47*t76), t42*(-1.0 + t84), 0.0, c1*t78 - s1*t80, t55*t80 + t57*t78, t59*t80 + t61*t78, t66*t80 + t68*t78, t75*t80 + t76*t78, 0.0, 0.0, t52 - t54, t56 + t58, t60 + t62, t67 + t69, t51*t76 + t53*t75, t84)
 
 
+def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = 0.126*c6
+    t1 = 0.4 + t0
+    t2 = 0.126*s6
+    t3 = c4*t2
+    t4 = c5*t3
+    t85 = s4*t1
+    t5 = t4 - t85
+    t6 = s5*t2
+    t7 = -c3*t6 - s3*t5
+    t8 = c1*t7
+    t9 = c3*t5 - s3*t6
+    t10 = c2*t9
+    t11 = s4*t2
+    t12 = c5*t11
+    t82 = c4*t1
+    t18 = -t12 - t82
+    t13 = 0.42 - t18
+    t83 = s2*t13
+    t14 = t10 + t83
+    t15 = c2*t13 - s2*t9
+    t17 = t85 - t4
+    t19 = c3*t18
+    t20 = c2*t19 - s2*t17
+    t21 = s3*t18
+    t22 = c5*s3
+    t23 = s5*t3
+    t24 = -c3*t23 - t2*t22
+    t25 = s5*t11
+    t26 = c2*t24 - s2*t25
+    t27 = c3*c5
+    t28 = t2*t27 - s3*t23
+    t29 = c5*t0
+    t30 = t11 + c4*t29
+    t31 = s5*t0
+    t32 = c3*t30 - s3*t31
+    t33 = t3 - s4*t29
+    t34 = c2*t32 - s2*t33
+    t35 = c3*t31 + s3*t30
+    t36 = s1*t7
+    t37 = c5*s6
+    t38 = -c4*c6 - s4*t37
+    t39 = c4*t37 - c6*s4
+    t40 = s5*s6
+    t41 = c3*t39 - s3*t40
+    t42 = c2*t38 + s2*t41
+    t43 = c2*t41 - s2*t38
+    t44 = c3*t40 + s3*t39
+    t45 = c1*t43 - s1*t44
+    t46 = t45*t45
+    t47 = c1*t44 + s1*t43
+    t48 = t47*t47
+    t49 = t46 + t48
+    t50 = 1.0/t49
+    t51 = t47*t50
+    t52 = c1*t51
+    t53 = t45*t50
+    t54 = s1*t53
+    t55 = c1*s2
+    t56 = t53*t55
+    t57 = s1*s2
+    t58 = t51*t57
+    t81 = c2*s3
+    t59 = c1*t81 + c3*s1
+    t60 = t53*t59
+    t61 = s1*t81 - c1*c3
+    t62 = t51*t61
+    t63 = c3*s4
+    t64 = c4*s2 - c2*t63
+    t65 = s3*s4
+    t66 = c1*t64 + s1*t65
+    t67 = t53*t66
+    t68 = s1*t64 - c1*t65
+    t69 = t51*t68
+    t70 = c4*s5
+    t71 = -t22 - c3*t70
+    t72 = s4*s5
+    t73 = c2*t71 - s2*t72
+    t74 = t27 - s3*t70
+    t75 = c1*t73 - s1*t74
+    t76 = c1*t74 + s1*t73
+    t77 = 1.0/sqrt(t49)
+    t78 = t45*t77
+    t80 = -t47*t77
+    t84 = t49*t50
+    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 1.0, t42*t52 - t42*t54, c2 + t42*t56 + t42*t58, t42*t60 + t42*t62 - s2*s3, c2*c4 + s2*t63 + t42*t67 + t42*t69, -c2*t72 - s2*t71 + t42*t50*(t45*t75 + t47*t76), t42*(-1.0 + t84), 0.0, c1*t78 - s1*t80, t55*t80 + t57*t78, t59*t80 + t61*t78, t66*t80 + t68*t78, t75*t80 + t76*t78, 0.0, 0.0, t52 - t54, t56 + t58, t60 + t62, t67 + t69, t51*t76 + t53*t75, t84)
+
+
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("42d").pack
 
 
@@ -415,11 +706,10 @@ def analytical_jacobian_zyz(q):
     returns: JA (..., 6, 7)
     ops: 158 mul, 72 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_zyz(*q.tolist())
-        return np.ndarray((6, 7), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
-    return _batch(_analytical_jacobian_zyz, (q,), (7,), ((6, 7),),
+        return _ndarray((6, 7), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*_analytical_jacobian_zyz(*q.tolist()))))
+    return _batch(_analytical_jacobian_zyz_np, (q,), (7,), ((6, 7),),
                   ())
 
 
@@ -534,6 +824,110 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqr
     return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 0.0, t51 - t53, t55 + t57, t59 + t61, t66 + t68, t50*t75 + t52*t74, t50*t84 + t52*t83, 0.0, c1*t86 - s1*t87, t54*t87 + t56*t86, t58*t87 + t60*t86, t65*t87 + t67*t86, t74*t87 + t75*t86, t83*t87 + t84*t86, 1.0, t51*t88 - t53*t88, c2 + t55*t88 + t57*t88, t59*t88 + t61*t88 - s2*s3, c2*c4 + s2*t62 + t66*t88 + t68*t88, t92*(t46*t74 + t47*t75) - c2*t71 - s2*t70, t92*(t46*t83 + t47*t84) - c2*t80 - s2*t79)
 
 
+def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s7, c7 = sincos(q7)
+    t0 = 0.126*c6
+    t1 = 0.4 + t0
+    t2 = 0.126*s6
+    t3 = c4*t2
+    t4 = c5*t3
+    t93 = s4*t1
+    t5 = t4 - t93
+    t6 = s5*t2
+    t7 = -c3*t6 - s3*t5
+    t8 = c1*t7
+    t9 = c3*t5 - s3*t6
+    t10 = c2*t9
+    t11 = s4*t2
+    t12 = c5*t11
+    t90 = c4*t1
+    t18 = -t12 - t90
+    t13 = 0.42 - t18
+    t91 = s2*t13
+    t14 = t10 + t91
+    t15 = c2*t13 - s2*t9
+    t17 = t93 - t4
+    t19 = c3*t18
+    t20 = c2*t19 - s2*t17
+    t21 = s3*t18
+    t22 = c5*s3
+    t23 = s5*t3
+    t24 = -c3*t23 - t2*t22
+    t25 = s5*t11
+    t26 = c2*t24 - s2*t25
+    t27 = c3*c5
+    t28 = t2*t27 - s3*t23
+    t29 = c5*t0
+    t30 = t11 + c4*t29
+    t31 = s5*t0
+    t32 = c3*t30 - s3*t31
+    t33 = t3 - s4*t29
+    t34 = c2*t32 - s2*t33
+    t35 = c3*t31 + s3*t30
+    t36 = s1*t7
+    t37 = c6*c7
+    t38 = c5*t37 - s5*s7
+    t39 = c7*s6
+    t40 = c4*t38 + s4*t39
+    t41 = c5*s7 + s5*t37
+    t42 = c3*t40 - s3*t41
+    t43 = c4*t39 - s4*t38
+    t44 = c2*t42 - s2*t43
+    t45 = c3*t41 + s3*t40
+    t46 = c1*t44 - s1*t45
+    t47 = c1*t45 + s1*t44
+    t48 = t46*t46 + t47*t47
+    t49 = 1.0/t48
+    t50 = t47*t49
+    t51 = c1*t50
+    t52 = t46*t49
+    t53 = s1*t52
+    t54 = c1*s2
+    t55 = t52*t54
+    t56 = s1*s2
+    t57 = t50*t56
+    t89 = c2*s3
+    t58 = c1*t89 + c3*s1
+    t59 = t52*t58
+    t60 = s1*t89 - c1*c3
+    t61 = t50*t60
+    t62 = c3*s4
+    t63 = c4*s2 - c2*t62
+    t64 = s3*s4
+    t65 = c1*t63 + s1*t64
+    t66 = t52*t65
+    t67 = s1*t63 - c1*t64
+    t68 = t50*t67
+    t69 = c4*s5
+    t70 = -t22 - c3*t69
+    t71 = s4*s5
+    t72 = c2*t70 - s2*t71
+    t73 = t27 - s3*t69
+    t74 = c1*t72 - s1*t73
+    t75 = c1*t73 + s1*t72
+    t76 = c5*s6
+    t77 = c4*t76 - c6*s4
+    t78 = s5*s6
+    t79 = c3*t77 - s3*t78
+    t80 = -c4*c6 - s4*t76
+    t81 = c2*t79 - s2*t80
+    t82 = c3*t78 + s3*t77
+    t83 = c1*t81 - s1*t82
+    t84 = c1*t82 + s1*t81
+    t85 = 1.0/sqrt(t48)
+    t86 = t46*t85
+    t87 = -t47*t85
+    t88 = c2*t43 + s2*t42
+    t92 = t49*t88
+    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 0.0, t51 - t53, t55 + t57, t59 + t61, t66 + t68, t50*t75 + t52*t74, t50*t84 + t52*t83, 0.0, c1*t86 - s1*t87, t54*t87 + t56*t86, t58*t87 + t60*t86, t65*t87 + t67*t86, t74*t87 + t75*t86, t83*t87 + t84*t86, 1.0, t51*t88 - t53*t88, c2 + t55*t88 + t57*t88, t59*t88 + t61*t88 - s2*s3, c2*c4 + s2*t62 + t66*t88 + t68*t88, t92*(t46*t74 + t47*t75) - c2*t71 - s2*t70, t92*(t46*t83 + t47*t84) - c2*t80 - s2*t79)
+
+
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("42d").pack
 
 
@@ -546,11 +940,10 @@ def analytical_jacobian_rpy(q):
     returns: JA (..., 6, 7)
     ops: 185 mul, 85 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_rpy(*q.tolist())
-        return np.ndarray((6, 7), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
-    return _batch(_analytical_jacobian_rpy, (q,), (7,), ((6, 7),),
+        return _ndarray((6, 7), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*_analytical_jacobian_rpy(*q.tolist()))))
+    return _batch(_analytical_jacobian_rpy_np, (q,), (7,), ((6, 7),),
                   ())
 
 
@@ -742,6 +1135,188 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     return (qd1*(qd1*(-t23 - c1*t18) + qd3*t184 + qd4*(-t32 - s1*t30) + qd5*t185 + qd6*t186 - s1*t58) + qd2*(c1*t61 + c1*t64 + c1*t67 + t59*t60 - s1*t69 - t70*t71) + qd3*(qd1*t184 + qd3*(-t23 + c2*t25) + qd4*(t15*t72 - c2*t32) + qd5*t73 + qd6*t74 - t70*t75) + qd4*(qd1*(-t82 - s1*t81) + qd3*(-c2*t82 - t72*t79) + qd4*(c1*t85 - t77*t86) + qd5*t90 + qd6*t94 + t60*t95) + qd5*(qd1*t185 + qd3*t73 + qd4*t90 + qd5*(c1*t98 - s1*t99) + qd6*t103 + t60*t63) + qd6*(qd1*t186 + qd3*t74 + qd4*t94 + qd5*t103 + qd6*(c1*t107 - s1*t108) + t109*t60), qd1*(c1*t58 + qd1*(t70 - s1*t18) + qd3*t181 + qd4*(-t112 + c1*t30) + qd5*t182 + qd6*t183) + qd2*(c1*t69 + s1*t61 + s1*t64 + s1*t67 + t117*t59 - t23*t71) + qd3*(qd1*t181 + qd3*(t70 + c2*t110) + qd4*(-c2*t112 - t118*t15) + qd5*t119 + qd6*t120 - t23*t75) + qd4*(qd1*(-t121 + c1*t81) + qd3*(t118*t79 - c2*t121) + qd4*(s1*t85 + t31*t77) + qd5*t123 + qd6*t124 + t117*t95) + qd5*(qd1*t182 + qd3*t119 + qd4*t123 + qd5*(c1*t99 + s1*t98) + qd6*t125 + t117*t63) + qd6*(qd1*t183 + qd3*t120 + qd4*t124 + qd5*t125 + qd6*(c1*t108 + s1*t107) + t109*t117), qd2*(-t58 - qd3*t127 - qd4*t30 - qd5*t44 - qd6*t55) + qd3*(s2*(qd3*t10 + qd5*t35 + qd6*t48 - qd4*s3*t15) - qd2*t127) + qd4*(qd4*(c2*t79 - c3*t78) + qd5*t130 + qd6*t131 - qd2*t81 + s3*t71*t79) + qd5*(qd4*t130 + qd5*(-c2*t14 - s2*t96) + qd6*t134 + t35*t71 - qd2*t44) + qd6*(qd4*t131 + qd5*t134 + qd6*(-c2*t106 - s2*t105) + t48*t71 - qd2*t55), qd3*(c2*t60 - s1*t135) + qd4*(qd1*(t118 - c2*t86) + qd3*(-t86 + c2*t118) - t31*t75) + qd5*(qd1*(s1*t136 + s4*t31) + qd3*(s4*t72 + t132*t31) + qd4*(c1*t138 + c4*t86) + t139*t60) + qd6*(qd1*(-c1*t140 - s1*t142) + qd3*(-s1*t141 - t140*t144) + qd4*(c1*t145 - s5*t146) + qd5*(c1*t148 - s1*t149) + t150*t60) + qd7*(qd1*(-c1*t153 - s1*t158) + qd3*(-s1*t154 - t144*t153) + qd4*(c1*t162 - t156*t86) + qd5*(c1*t164 - s1*t165) + qd6*(c1*t169 - s1*t170) + t171*t60) - qd1*t60, qd3*(c1*t135 + c2*t117) + qd4*(qd1*(t72 + c2*t31) + qd3*(t31 + c2*t72) - t75*t86) + qd5*(qd1*(t146 - c1*t136) + qd3*(-s4*t118 + s3*s4*t172) + qd4*(s1*t138 - c4*t31) + t117*t139) + qd6*(qd1*(c1*t142 - s1*t140) + qd3*(c1*t141 - t140*t172) + qd4*(s1*t145 + s4*t122) + qd5*(c1*t149 + s1*t148) + t117*t150) + qd7*(qd1*(c1*t158 - s1*t153) + qd3*(c1*t154 - t153*t172) + qd4*(s1*t162 + t156*t31) + qd5*(c1*t165 + s1*t164) + qd6*(c1*t170 + s1*t169) + t117*t171) - qd1*t117, qd4*(-c3*t71 - c2*qd2*s3) + qd5*(qd2*t136 + qd4*(-t132 + c3*t173) - qd3*s3*t41) + qd6*(qd4*(-t129 - t19*t41) + qd5*(-c5*t132 - s2*t147) + t140*t71 - qd2*t142) + qd7*(qd4*(c2*t152 - c3*t157) + qd5*(-s2*t163 - t12*t62) + qd6*(-c2*t168 - s2*t167) + t153*t71 - qd2*t158) - qd2*t71)
 
 
+def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6, qd7, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = 0.126*c6
+    t1 = 0.4 + t0
+    t2 = c4*s6
+    t3 = 0.126*t2
+    t4 = c5*t3
+    t174 = s4*t1
+    t5 = t4 - t174
+    t6 = s3*s5
+    t7 = s6*t6
+    t8 = 0.126*t7
+    t10 = -t8 + c3*t5
+    t11 = c2*t10
+    t12 = s4*s6
+    t13 = 0.126*t12
+    t14 = c5*t13
+    t176 = c4*t1
+    t15 = t14 + t176
+    t16 = 0.42 + t15
+    t180 = s2*t16
+    t18 = t11 + t180
+    t19 = c3*s5
+    t20 = s6*t19
+    t21 = 0.126*t20
+    t22 = -t21 - s3*t5
+    t23 = s1*t22
+    t25 = -c1*t10
+    t26 = c2*t23
+    t28 = -c3*t15
+    t29 = c2*t28
+    t177 = s2*t5
+    t30 = t177 + t29
+    t31 = c1*s3
+    t32 = -t15*t31
+    t33 = c3*c5
+    t34 = s6*t33
+    t88 = 0.126*s6
+    t179 = c4*t6
+    t35 = 0.126*t34 - t179*t88
+    t37 = -c1*t35
+    t38 = c5*s3
+    t39 = s6*t38
+    t40 = -0.126*t39 - t19*t3
+    t41 = s2*s4
+    t42 = s5*t41
+    t43 = s6*t42
+    t44 = -0.126*t43 + c2*t40
+    t45 = s1*t44
+    t46 = c4*t0
+    t47 = t13 + c5*t46
+    t48 = s3*t47 + t0*t19
+    t50 = -c1*t48
+    t51 = c3*t47 - t0*t6
+    t52 = c2*t51
+    t178 = s4*t0
+    t53 = t3 - c5*t178
+    t54 = s2*t53
+    t55 = t52 - t54
+    t56 = s1*t55
+    t57 = s2*t10
+    t175 = c2*t16
+    t68 = t175 - t57
+    t58 = qd2*t68
+    t59 = -t11 - t180
+    t60 = c1*qd2
+    t61 = qd4*(c2*t5 - s2*t28)
+    t62 = c2*s5
+    t63 = -s2*t40 - t13*t62
+    t64 = qd5*t63
+    t66 = s2*t51
+    t92 = c2*t53
+    t109 = -t66 - t92
+    t67 = qd6*t109
+    t69 = qd1*t68
+    t70 = c1*t22
+    t71 = qd3*s2
+    t72 = c3*s1
+    t73 = c2*t37 - s1*t40
+    t74 = c2*t50 - s1*t51
+    t75 = qd2*s2
+    t77 = t174 - t4
+    t78 = s2*t77
+    t79 = -t14 - t176
+    t80 = c3*t79
+    t81 = -t78 + c2*t80
+    t82 = t31*t79
+    t84 = c2*t77
+    t85 = c3*t84 + s2*t79
+    t86 = s1*s3
+    t173 = c4*s2
+    t87 = s5*t173
+    t89 = -t87*t88 + c2*t13*t19
+    t90 = c1*t89 - s5*t13*t86
+    t93 = c3*t92 + s2*t47
+    t94 = c1*t93 - t53*t86
+    t95 = -t84 - s2*t80
+    t96 = t8 - t3*t33
+    t97 = c5*t41
+    t98 = c2*t96 - t88*t97
+    t99 = -t21 - t3*t38
+    t100 = -t0*t38 - t19*t46
+    t101 = c2*t100 - t0*t42
+    t102 = t0*t33 - t46*t6
+    t103 = c1*t101 - s1*t102
+    t104 = t178 - t4
+    t105 = t8 + c3*t104
+    t106 = t14 + t46
+    t107 = c2*t105 - s2*t106
+    t108 = -t21 + s3*t104
+    t110 = -s1*t10
+    t111 = c2*t70
+    t112 = -t15*t86
+    t113 = c1*t44
+    t114 = -s1*t35
+    t115 = c1*t55
+    t116 = -s1*t48
+    t117 = qd2*s1
+    t118 = c1*c3
+    t119 = c1*t40 + c2*t114
+    t120 = c1*t51 + c2*t116
+    t121 = t79*t86
+    t122 = c1*t6
+    t123 = s1*t89 + t122*t13
+    t124 = s1*t93 + t31*t53
+    t125 = c1*t102 + s1*t101
+    t127 = c2*t22
+    t128 = c2*c4
+    t129 = s5*t128
+    t130 = -t129*t88 - t21*t41
+    t131 = c2*t47 - c3*t54
+    t132 = c2*s4
+    t133 = s5*t132
+    t134 = -s2*t100 - t0*t133
+    t135 = qd1*s2
+    t136 = -t173 + c3*t132
+    t138 = -t41 - c3*t128
+    t139 = t128 + c3*t41
+    t140 = t33 - t179
+    t141 = -t38 - c4*t19
+    t142 = -t42 + c2*t141
+    t144 = c1*c2
+    t145 = -t87 + t132*t19
+    t146 = s4*t86
+    t147 = t6 - c4*t33
+    t148 = -t97 + c2*t147
+    t149 = -t19 - c4*t38
+    t150 = -t133 - s2*t141
+    t151 = c6*s4
+    t152 = -t151 + c5*t2
+    t153 = t20 + s3*t152
+    t154 = -t7 + c3*t152
+    t155 = c4*c6
+    t156 = -t155 - c5*t12
+    t157 = s2*t156
+    t158 = -t157 + c2*t154
+    t161 = c2*t156
+    t162 = c3*t161 + s2*t152
+    t163 = -t39 - t19*t2
+    t164 = -t43 + c2*t163
+    t165 = t34 - t2*t6
+    t166 = t12 + c5*t155
+    t167 = c3*t166 - c6*t6
+    t168 = t2 - c5*t151
+    t169 = c2*t167 - s2*t168
+    t170 = c6*t19 + s3*t166
+    t171 = -t161 - s2*t154
+    t172 = c2*s1
+    t181 = t110 + t111
+    t182 = t113 + t114
+    t183 = t115 + t116
+    t184 = t25 - t26
+    t185 = t37 - t45
+    t186 = t50 - t56
+    return (qd1*(qd1*(-t23 - c1*t18) + qd3*t184 + qd4*(-t32 - s1*t30) + qd5*t185 + qd6*t186 - s1*t58) + qd2*(c1*t61 + c1*t64 + c1*t67 + t59*t60 - s1*t69 - t70*t71) + qd3*(qd1*t184 + qd3*(-t23 + c2*t25) + qd4*(t15*t72 - c2*t32) + qd5*t73 + qd6*t74 - t70*t75) + qd4*(qd1*(-t82 - s1*t81) + qd3*(-c2*t82 - t72*t79) + qd4*(c1*t85 - t77*t86) + qd5*t90 + qd6*t94 + t60*t95) + qd5*(qd1*t185 + qd3*t73 + qd4*t90 + qd5*(c1*t98 - s1*t99) + qd6*t103 + t60*t63) + qd6*(qd1*t186 + qd3*t74 + qd4*t94 + qd5*t103 + qd6*(c1*t107 - s1*t108) + t109*t60), qd1*(c1*t58 + qd1*(t70 - s1*t18) + qd3*t181 + qd4*(-t112 + c1*t30) + qd5*t182 + qd6*t183) + qd2*(c1*t69 + s1*t61 + s1*t64 + s1*t67 + t117*t59 - t23*t71) + qd3*(qd1*t181 + qd3*(t70 + c2*t110) + qd4*(-c2*t112 - t118*t15) + qd5*t119 + qd6*t120 - t23*t75) + qd4*(qd1*(-t121 + c1*t81) + qd3*(t118*t79 - c2*t121) + qd4*(s1*t85 + t31*t77) + qd5*t123 + qd6*t124 + t117*t95) + qd5*(qd1*t182 + qd3*t119 + qd4*t123 + qd5*(c1*t99 + s1*t98) + qd6*t125 + t117*t63) + qd6*(qd1*t183 + qd3*t120 + qd4*t124 + qd5*t125 + qd6*(c1*t108 + s1*t107) + t109*t117), qd2*(-t58 - qd3*t127 - qd4*t30 - qd5*t44 - qd6*t55) + qd3*(s2*(qd3*t10 + qd5*t35 + qd6*t48 - qd4*s3*t15) - qd2*t127) + qd4*(qd4*(c2*t79 - c3*t78) + qd5*t130 + qd6*t131 - qd2*t81 + s3*t71*t79) + qd5*(qd4*t130 + qd5*(-c2*t14 - s2*t96) + qd6*t134 + t35*t71 - qd2*t44) + qd6*(qd4*t131 + qd5*t134 + qd6*(-c2*t106 - s2*t105) + t48*t71 - qd2*t55), qd3*(c2*t60 - s1*t135) + qd4*(qd1*(t118 - c2*t86) + qd3*(-t86 + c2*t118) - t31*t75) + qd5*(qd1*(s1*t136 + s4*t31) + qd3*(s4*t72 + t132*t31) + qd4*(c1*t138 + c4*t86) + t139*t60) + qd6*(qd1*(-c1*t140 - s1*t142) + qd3*(-s1*t141 - t140*t144) + qd4*(c1*t145 - s5*t146) + qd5*(c1*t148 - s1*t149) + t150*t60) + qd7*(qd1*(-c1*t153 - s1*t158) + qd3*(-s1*t154 - t144*t153) + qd4*(c1*t162 - t156*t86) + qd5*(c1*t164 - s1*t165) + qd6*(c1*t169 - s1*t170) + t171*t60) - qd1*t60, qd3*(c1*t135 + c2*t117) + qd4*(qd1*(t72 + c2*t31) + qd3*(t31 + c2*t72) - t75*t86) + qd5*(qd1*(t146 - c1*t136) + qd3*(-s4*t118 + s3*s4*t172) + qd4*(s1*t138 - c4*t31) + t117*t139) + qd6*(qd1*(c1*t142 - s1*t140) + qd3*(c1*t141 - t140*t172) + qd4*(s1*t145 + s4*t122) + qd5*(c1*t149 + s1*t148) + t117*t150) + qd7*(qd1*(c1*t158 - s1*t153) + qd3*(c1*t154 - t153*t172) + qd4*(s1*t162 + t156*t31) + qd5*(c1*t165 + s1*t164) + qd6*(c1*t170 + s1*t169) + t117*t171) - qd1*t117, qd4*(-c3*t71 - c2*qd2*s3) + qd5*(qd2*t136 + qd4*(-t132 + c3*t173) - qd3*s3*t41) + qd6*(qd4*(-t129 - t19*t41) + qd5*(-c5*t132 - s2*t147) + t140*t71 - qd2*t142) + qd7*(qd4*(c2*t152 - c3*t157) + qd5*(-s2*t163 - t12*t62) + qd6*(-c2*t168 - s2*t167) + t153*t71 - qd2*t158) - qd2*t71)
+
+
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
 
 
@@ -754,10 +1329,9 @@ def jacobian_dot_qdot(q, qd):
     returns: Jdqd (..., 6)
     ops: 471 mul, 287 add, 0 div, 9 neg, 6 cos, 6 sin
     """
-    q = np.asarray(q)
-    qd = np.asarray(qd)
+    q = _asarray(q)
+    qd = _asarray(qd)
     if q.shape == (7,) and q.dtype.kind in "fiu" and qd.shape == (7,) and qd.dtype.kind in "fiu":
-        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
-        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
-    return _batch(_jacobian_dot_qdot, (q, qd,), (7, 7,), ((6,),),
+        return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_qdot_np, (q, qd,), (7, 7,), ((6,),),
                   ())

@@ -26,24 +26,46 @@ import numpy as np
 N = 3
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
+_asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
+_CHUNK = 2048
+
+
+def _sincos_real(x):
+    # numpy's float64 tan is vectorised, its sin and cos are not: one tan of the half angle
+    # gives both, sin = 2t/(1 + t^2) and cos = (1 - t^2)/(1 + t^2)
+    t = np.tan(0.5 * x)
+    tt = t * t
+    r = 1.0 / (1.0 + tt)
+    return 2.0 * t * r, (1.0 - tt) * r
+
+
+def _sincos_complex(x):
+    return np.sin(x), np.cos(x)
 
 
 def _batch(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
+    """Run a straight-line numpy body on batches (..., n) and complex inputs, in chunks
+    that keep its temporaries in cache. Batched results are views into one array."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
     batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
     dtype = np.result_type(float, *arrays)
-    columns = []
+    count = math.prod(batch)
+    rows = []
     for a, n in zip(arrays, sizes):
-        columns.extend(np.ascontiguousarray(
-            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
-    values = np.empty(batch + (len(flat),), dtype=dtype)
-    for k, v in enumerate(flat):
-        values[..., k] = v
+        rows.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0).reshape(n, count),
+            dtype=dtype))
+    sincos = _sincos_real if dtype.kind == "f" else _sincos_complex
+    values = np.empty((sum(math.prod(s) for s in shapes), count), dtype=dtype)
+    for start in range(0, count, _CHUNK):
+        part = slice(start, start + _CHUNK)
+        flat = body(*[r[part] for r in rows], *extra, sincos, np.sqrt)
+        for k, v in enumerate(flat):
+            values[k, part] = v
+    values = np.moveaxis(values.reshape((len(values),) + batch), 0, -1)
     out = []
     start = 0
     for shape in shapes:
@@ -53,6 +75,8 @@ def _batch(body, inputs, sizes, shapes, extra):
     return out[0] if len(out) == 1 else tuple(out)
 
 
+
+
 def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
@@ -60,6 +84,17 @@ def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    s123 = c12*s3 + c3*s12
+    c123 = c12*c3 - s12*s3
+    return (c123, -s123, 0.0, 0.5*c123 + 1.0*c1 + 0.8*c12, s123, c123, 0.0, 0.5*s123 + 1.0*s1 + 0.8*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def _fk_np(q1, q2, q3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
@@ -78,11 +113,10 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _fk(*q.tolist())
-        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
-    return _batch(_fk, (q,), (3,), ((4, 4),),
+        return _ndarray((4, 4), _F64, bytearray(_FK_T(*_fk(*q.tolist()))))
+    return _batch(_fk_np, (q,), (3,), ((4, 4),),
                   ())
 
 
@@ -93,6 +127,21 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    s123 = c12*s3 + c3*s12
+    c123 = c12*c3 - s12*s3
+    t0 = 0.5*s123
+    t1 = t0 + 0.8*s12
+    t2 = 0.5*c123
+    t3 = t2 + 0.8*c12
+    return (-t1 - 1.0*s1, -t1, -t0, t3 + 1.0*c1, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+
+
+def _jacobian_np(q1, q2, q3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
@@ -115,11 +164,10 @@ def jacobian(q):
     returns: J (..., 6, 3)
     ops: 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _jacobian(*q.tolist())
-        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_J(*flat)))
-    return _batch(_jacobian, (q,), (3,), ((6, 3),),
+        return _ndarray((6, 3), _F64, bytearray(_JACOBIAN_J(*_jacobian(*q.tolist()))))
+    return _batch(_jacobian_np, (q,), (3,), ((6, 3),),
                   ())
 
 
@@ -128,6 +176,16 @@ def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.8*s3
+    t1 = 0.5 + 0.8*c3
+    return (t0 + 1.0*s23, t0, 0.0, t1 + 1.0*c23, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+
+
+def _jacobian_tool_np(q1, q2, q3, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = 0.8*s3
@@ -146,11 +204,10 @@ def jacobian_tool(q):
     returns: J (..., 6, 3)
     ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _jacobian_tool(*q.tolist())
-        return np.ndarray((6, 3), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
-    return _batch(_jacobian_tool, (q,), (3,), ((6, 3),),
+        return _ndarray((6, 3), _F64, bytearray(_JACOBIAN_TOOL_J(*_jacobian_tool(*q.tolist()))))
+    return _batch(_jacobian_tool_np, (q,), (3,), ((6, 3),),
                   ())
 
 
@@ -161,6 +218,21 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    s123 = c12*s3 + c3*s12
+    c123 = c12*c3 - s12*s3
+    t0 = 0.5*s123
+    t1 = t0 + 0.8*s12
+    t2 = 0.5*c123
+    t3 = t2 + 0.8*c12
+    return (-t1 - 1.0*s1, -t1, -t0, t3 + 1.0*c1, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+
+
+def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
@@ -184,11 +256,10 @@ def analytical_jacobian_rpy(q):
     returns: JA (..., 6, 3)
     ops: 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_rpy(*q.tolist())
-        return np.ndarray((6, 3), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
-    return _batch(_analytical_jacobian_rpy, (q,), (3,), ((6, 3),),
+        return _ndarray((6, 3), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*_analytical_jacobian_rpy(*q.tolist()))))
+    return _batch(_analytical_jacobian_rpy_np, (q,), (3,), ((6, 3),),
                   ())
 
 
@@ -199,6 +270,25 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    s123 = c12*s3 + c3*s12
+    c123 = c12*c3 - s12*s3
+    t0 = 0.5*c123
+    t1 = t0 + 0.8*c12
+    t3 = qd3*t0
+    t4 = -t3 - qd2*t1
+    t5 = 0.5*s123
+    t6 = t5 + 0.8*s12
+    t8 = qd3*t5
+    t9 = -t8 - qd2*t6
+    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 - qd1*t1) + qd3*(-t3 - qd1*t0 - qd2*t0), qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 - qd1*t6) + qd3*(-t8 - qd1*t5 - qd2*t5), 0.0, 0.0, 0.0, 0.0)
+
+
+def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
@@ -226,10 +316,9 @@ def jacobian_dot_qdot(q, qd):
     returns: Jdqd (..., 6)
     ops: 32 mul, 22 add, 0 div, 0 neg, 3 cos, 3 sin
     """
-    q = np.asarray(q)
-    qd = np.asarray(qd)
+    q = _asarray(q)
+    qd = _asarray(qd)
     if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
-        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
-        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
-    return _batch(_jacobian_dot_qdot, (q, qd,), (3, 3,), ((6,),),
+        return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_qdot_np, (q, qd,), (3, 3,), ((6,),),
                   ())

@@ -24,24 +24,46 @@ import numpy as np
 N = 6
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
+_asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
+_CHUNK = 2048
+
+
+def _sincos_real(x):
+    # numpy's float64 tan is vectorised, its sin and cos are not: one tan of the half angle
+    # gives both, sin = 2t/(1 + t^2) and cos = (1 - t^2)/(1 + t^2)
+    t = np.tan(0.5 * x)
+    tt = t * t
+    r = 1.0 / (1.0 + tt)
+    return 2.0 * t * r, (1.0 - tt) * r
+
+
+def _sincos_complex(x):
+    return np.sin(x), np.cos(x)
 
 
 def _batch(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
+    """Run a straight-line numpy body on batches (..., n) and complex inputs, in chunks
+    that keep its temporaries in cache. Batched results are views into one array."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
     batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
     dtype = np.result_type(float, *arrays)
-    columns = []
+    count = math.prod(batch)
+    rows = []
     for a, n in zip(arrays, sizes):
-        columns.extend(np.ascontiguousarray(
-            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
-    values = np.empty(batch + (len(flat),), dtype=dtype)
-    for k, v in enumerate(flat):
-        values[..., k] = v
+        rows.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0).reshape(n, count),
+            dtype=dtype))
+    sincos = _sincos_real if dtype.kind == "f" else _sincos_complex
+    values = np.empty((sum(math.prod(s) for s in shapes), count), dtype=dtype)
+    for start in range(0, count, _CHUNK):
+        part = slice(start, start + _CHUNK)
+        flat = body(*[r[part] for r in rows], *extra, sincos, np.sqrt)
+        for k, v in enumerate(flat):
+            values[k, part] = v
+    values = np.moveaxis(values.reshape((len(values),) + batch), 0, -1)
     out = []
     start = 0
     for shape in shapes:
@@ -49,6 +71,8 @@ def _batch(body, inputs, sizes, shapes, extra):
         out.append(values[..., start:start + size].reshape(batch + shape))
         start += size
     return out[0] if len(out) == 1 else tuple(out)
+
+
 
 
 def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
@@ -88,6 +112,37 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c1*t4 - s1*t7, c1*t9 - s1*t10, c1*t12 + s1*t13, c1*t16 - s1*t17, c1*t7 + s1*t4, c1*t10 + s1*t9, s1*t12 - c1*t13, c1*t17 + s1*t16, c6*t18 + s23*t2, s23*t8 - s6*t18, c23*c5 - c4*t3, 0.4318*s2 + c23*t15 + s23*t14, 0.0, 0.0, 0.0, 1.0)
 
 
+def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = s4*s6
+    t1 = c4*c6
+    t2 = -t0 + c5*t1
+    t3 = s23*s5
+    t4 = c23*t2 - c6*t3
+    t5 = c4*s6
+    t6 = c6*s4
+    t7 = t5 + c5*t6
+    t8 = -t6 - c5*t5
+    t9 = c23*t8 + s6*t3
+    t10 = t1 - c5*t0
+    t11 = c4*s5
+    t12 = -c23*t11 - c5*s23
+    t13 = s4*s5
+    t14 = 0.0203 - 0.05*t11
+    t15 = 0.4318 + 0.05*c5
+    t16 = 0.4318*c2 + c23*t14 - s23*t15
+    t17 = -0.15005 - 0.05*t13
+    t18 = c23*s5
+    return (c1*t4 - s1*t7, c1*t9 - s1*t10, c1*t12 + s1*t13, c1*t16 - s1*t17, c1*t7 + s1*t4, c1*t10 + s1*t9, s1*t12 - c1*t13, c1*t17 + s1*t16, c6*t18 + s23*t2, s23*t8 - s6*t18, c23*c5 - c4*t3, 0.4318*s2 + c23*t15 + s23*t14, 0.0, 0.0, 0.0, 1.0)
+
+
 _FK_T = struct.Struct("16d").pack
 
 
@@ -99,11 +154,10 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _fk(*q.tolist())
-        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
-    return _batch(_fk, (q,), (6,), ((4, 4),),
+        return _ndarray((4, 4), _F64, bytearray(_FK_T(*_fk(*q.tolist()))))
+    return _batch(_fk_np, (q,), (6,), ((4, 4),),
                   ())
 
 
@@ -149,6 +203,43 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t27 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, s1, s1, -c1*s23, t13 + c1*t24, c1*t21 + s1*t22, 0.0, -c1, -c1, -s1*s23, t27 - t17, s1*t21 - c1*t22, 1.0, 0.0, 0.0, c23, t19, c23*c5 - s23*t20)
 
 
+def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.05*s5
+    t1 = s4*t0
+    t2 = 0.15005 + t1
+    t3 = 0.4318*c2
+    t4 = 0.0203 - c4*t0
+    t5 = c23*t4
+    t6 = 0.05*c5
+    t7 = 0.4318 + t6
+    t25 = s23*t7
+    t18 = t5 - t25
+    t8 = t18 + t3
+    t9 = s23*t4
+    t26 = c23*t7
+    t12 = -t26 - t9
+    t11 = t12 - 0.4318*s2
+    t13 = c4*s1
+    t14 = c4*t6
+    t15 = s23*t0 - c23*t14
+    t16 = s4*t6
+    t17 = c1*c4
+    t19 = s23*s4
+    t20 = c4*s5
+    t21 = -c23*t20 - c5*s23
+    t22 = s4*s5
+    t24 = c23*s4
+    t27 = s1*t24
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t27 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, s1, s1, -c1*s23, t13 + c1*t24, c1*t21 + s1*t22, 0.0, -c1, -c1, -s1*s23, t27 - t17, s1*t21 - c1*t22, 1.0, 0.0, 0.0, c23, t19, c23*c5 - s23*t20)
+
+
 _JACOBIAN_J = struct.Struct("36d").pack
 
 
@@ -160,11 +251,10 @@ def jacobian(q):
     returns: J (..., 6, 6)
     ops: 56 mul, 23 add, 0 div, 4 neg, 5 cos, 5 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _jacobian(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_JACOBIAN_J(*flat)))
-    return _batch(_jacobian, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_JACOBIAN_J(*_jacobian(*q.tolist()))))
+    return _batch(_jacobian_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -208,6 +298,41 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c6*t10 + s6*t11, c6*t15 - t13*t16, c6*t18 + t16*t3, -s5*t19, -t20, 0.0, c6*t11 - s6*t10, -s6*t15 - t13*t21, t21*t3 - s6*t18, -s5*t20, t19, 0.0, -c5*t9 - s5*t8, c5*t12 - t0*t13, c5*t2 + t0*t3, 0.0, 0.0, 0.0, c6*t22 - s23*t16, t23, t23, c6*s5, -s6, 0.0, -s23*t21 - s6*t22, t24, t24, -s5*s6, -c6, 0.0, c23*c5 - s23*t0, t5, t5, c5, 0.0, 1.0)
 
 
+def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = c4*s5
+    t1 = 0.05*t0
+    t2 = 0.0203 - t1
+    t3 = 0.4318 + 0.05*c5
+    t4 = 0.4318*c2 + c23*t2 - s23*t3
+    t5 = s4*s5
+    t6 = 0.15005 + 0.05*t5
+    t7 = c23*t6
+    t8 = c4*t7 + s4*t4
+    t9 = s23*t6
+    t10 = c5*t8 - s5*t9
+    t11 = c4*t4 - s4*t7
+    t12 = t2 + 0.4318*c3
+    t13 = -t3 + 0.4318*s3
+    t14 = c4*c5
+    t15 = s5*t12 + t13*t14
+    t16 = s4*s6
+    t18 = s5*t2 - t14*t3
+    t19 = 0.05*s6
+    t20 = 0.05*c6
+    t21 = c6*s4
+    t22 = c23*s5 + s23*t14
+    t23 = -c4*s6 - c5*t21
+    t24 = c5*t16 - c4*c6
+    return (c6*t10 + s6*t11, c6*t15 - t13*t16, c6*t18 + t16*t3, -s5*t19, -t20, 0.0, c6*t11 - s6*t10, -s6*t15 - t13*t21, t21*t3 - s6*t18, -s5*t20, t19, 0.0, -c5*t9 - s5*t8, c5*t12 - t0*t13, c5*t2 + t0*t3, 0.0, 0.0, 0.0, c6*t22 - s23*t16, t23, t23, c6*s5, -s6, 0.0, -s23*t21 - s6*t22, t24, t24, -s5*s6, -c6, 0.0, c23*c5 - s23*t0, t5, t5, c5, 0.0, 1.0)
+
+
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
 
 
@@ -219,11 +344,10 @@ def jacobian_tool(q):
     returns: J (..., 6, 6)
     ops: 65 mul, 29 add, 0 div, 6 neg, 5 cos, 5 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _jacobian_tool(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
-    return _batch(_jacobian_tool, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_JACOBIAN_TOOL_J(*_jacobian_tool(*q.tolist()))))
+    return _batch(_jacobian_tool_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -296,6 +420,70 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t55 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 1.0, t34, t34, c23 + t21*t37 + t21*t39, t19 - t21*t41 - t21*t43, t21 - t21*t44 - t21*t45, 0.0, t48, t48, -t36*t49 - t38*t47, t40*t49 + t42*t47, t25*t49 - t27*t47, 0.0, t50, t50, -t37 - t39, t41 + t43, t44 + t45)
 
 
+def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.05*s5
+    t1 = s4*t0
+    t2 = 0.15005 + t1
+    t3 = 0.4318*c2
+    t4 = 0.0203 - c4*t0
+    t5 = c23*t4
+    t6 = 0.05*c5
+    t7 = 0.4318 + t6
+    t52 = s23*t7
+    t18 = t5 - t52
+    t8 = t18 + t3
+    t9 = s23*t4
+    t53 = c23*t7
+    t12 = -t53 - t9
+    t11 = t12 - 0.4318*s2
+    t13 = c4*s1
+    t14 = c4*t6
+    t15 = s23*t0 - c23*t14
+    t16 = s4*t6
+    t17 = c1*c4
+    t19 = s23*s4
+    t20 = c4*s5
+    t21 = c23*c5 - s23*t20
+    t23 = -c23*t20 - c5*s23
+    t24 = s4*s5
+    t25 = c1*t23 + s1*t24
+    t26 = t25*t25
+    t27 = c1*t24 - s1*t23
+    t29 = t27*t27
+    t30 = t26 + t29
+    t31 = 1.0/t30
+    t32 = -t27*t31
+    t33 = c1*t32
+    t35 = t25*t31
+    t54 = s1*t35
+    t34 = t21*t33 - t21*t54
+    t36 = c1*s23
+    t37 = t35*t36
+    t38 = s1*s23
+    t39 = t32*t38
+    t51 = c23*s4
+    t40 = t13 + c1*t51
+    t41 = t35*t40
+    t55 = s1*t51
+    t42 = t55 - t17
+    t43 = t32*t42
+    t44 = t26*t31
+    t45 = t29*t31
+    t46 = 1.0/sqrt(t30)
+    t47 = t25*t46
+    t49 = t27*t46
+    t48 = s1*t49 - c1*t47
+    t50 = t54 - t33
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t55 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 1.0, t34, t34, c23 + t21*t37 + t21*t39, t19 - t21*t41 - t21*t43, t21 - t21*t44 - t21*t45, 0.0, t48, t48, -t36*t49 - t38*t47, t40*t49 + t42*t47, t25*t49 - t27*t47, 0.0, t50, t50, -t37 - t39, t41 + t43, t44 + t45)
+
+
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
 
 
@@ -308,11 +496,10 @@ def analytical_jacobian_zyz(q):
     returns: JA (..., 6, 6)
     ops: 86 mul, 39 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_zyz(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
-    return _batch(_analytical_jacobian_zyz, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*_analytical_jacobian_zyz(*q.tolist()))))
+    return _batch(_analytical_jacobian_zyz_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -392,6 +579,76 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t59 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, t31, t31, -t34 - t36, t38 + t40, t45 + t47, 0.0, t51, t51, -t33*t52 - t35*t49, t37*t52 + t39*t49, t44*t52 + t46*t49, 1.0, t54, t54, c23 - t34*t53 - t36*t53, t19 + t38*t53 + t40*t53, c23*c5 + t45*t53 + t47*t53 - s23*t41)
 
 
+def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.05*s5
+    t1 = s4*t0
+    t2 = 0.15005 + t1
+    t3 = 0.4318*c2
+    t4 = 0.0203 - c4*t0
+    t5 = c23*t4
+    t6 = 0.05*c5
+    t7 = 0.4318 + t6
+    t56 = s23*t7
+    t18 = t5 - t56
+    t8 = t18 + t3
+    t9 = s23*t4
+    t57 = c23*t7
+    t12 = -t57 - t9
+    t11 = t12 - 0.4318*s2
+    t13 = c4*s1
+    t14 = c4*t6
+    t15 = s23*t0 - c23*t14
+    t16 = s4*t6
+    t17 = c1*c4
+    t19 = s23*s4
+    t20 = c5*c6
+    t21 = c4*t20 - s4*s6
+    t22 = c6*s5
+    t23 = c23*t21 - s23*t22
+    t24 = c4*s6 + s4*t20
+    t25 = c1*t23 - s1*t24
+    t26 = c1*t24 + s1*t23
+    t27 = t25*t25 + t26*t26
+    t28 = 1.0/t27
+    t29 = t26*t28
+    t30 = c1*t29
+    t32 = t25*t28
+    t58 = s1*t32
+    t31 = t58 - t30
+    t33 = c1*s23
+    t34 = t32*t33
+    t35 = s1*s23
+    t36 = t29*t35
+    t55 = c23*s4
+    t37 = t13 + c1*t55
+    t38 = t32*t37
+    t59 = s1*t55
+    t39 = t59 - t17
+    t40 = t29*t39
+    t41 = c4*s5
+    t42 = -c23*t41 - c5*s23
+    t43 = s4*s5
+    t44 = c1*t42 + s1*t43
+    t45 = t32*t44
+    t46 = s1*t42 - c1*t43
+    t47 = t29*t46
+    t48 = 1.0/sqrt(t27)
+    t49 = t25*t48
+    t52 = -t26*t48
+    t51 = s1*t52 - c1*t49
+    t53 = -c23*t22 - s23*t21
+    t54 = t53*t58 - t30*t53
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t59 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, t31, t31, -t34 - t36, t38 + t40, t45 + t47, 0.0, t51, t51, -t33*t52 - t35*t49, t37*t52 + t39*t49, t44*t52 + t46*t49, 1.0, t54, t54, c23 - t34*t53 - t36*t53, t19 + t38*t53 + t40*t53, c23*c5 + t45*t53 + t47*t53 - s23*t41)
+
+
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
 
 
@@ -404,11 +661,10 @@ def analytical_jacobian_rpy(q):
     returns: JA (..., 6, 6)
     ops: 100 mul, 45 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_rpy(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
-    return _batch(_analytical_jacobian_rpy, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*_analytical_jacobian_rpy(*q.tolist()))))
+    return _batch(_analytical_jacobian_rpy_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -493,6 +749,82 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     return (qd1*(qd1*(-c1*t6 - s1*t7) + qd4*t12 + qd5*t16 - s1*t20 - s1*t21) + qd2*(t36 + t24*t25 - t26*t27) + qd3*(t36 - t23*t25 - t27*t37) + qd4*(qd1*t12 + qd4*(t38 + t11*t8) + qd5*t40 - qd2*t35 - qd3*t35) + qd5*(qd1*t16 + qd4*t40 + qd5*(t38 + c1*t41) + t25*t31 + t29*t31), qd1*(c1*t20 + c1*t21 + qd1*(c1*t7 - s1*t6) + qd4*t42 + qd5*t43) + qd2*(t48 + t24*t45 + t26*t44) + qd3*(t48 + t37*t44 - t23*t45) + qd4*(qd1*t42 + qd4*(t49 + t11*t39) + qd5*t50 - qd2*t47 - qd3*t47) + qd5*(qd1*t43 + qd4*t50 + qd5*(t49 + s1*t41) + t31*t45 + t31*t46), qd2*(t52 + qd2*t26) + qd3*(t52 + qd2*t37) + qd4*(qd2*t53 + qd3*t53 + t34*t54 + qd5*s4*t30) + qd5*(qd5*(-t13 + c4*t34) + t14*t66 + t30*t51), qd1*t25 + qd1*t29 + qd4*(s23*t27 - c23*t25 - c23*t29) + qd5*(qd1*(t8 - c23*t9) + qd4*(-t9 + c23*t8) - t15*t55 - t15*t56) + qd6*(qd1*(s5*t15 - s1*t58) + qd4*(s5*t39 + t10*t15) + qd5*(c1*t60 + c5*t9) + t25*t61 + t29*t61), qd2*t27 + qd3*t27 + qd4*(-c23*t45 - c23*t46 - s23*t44) + qd5*(qd1*(t39 + c23*t15) + qd4*(t15 + c23*t39) - t55*t9 - t56*t9) + qd6*(qd1*(c1*t58 + s5*t9) + qd4*(s5*t64 - s5*t8) + qd5*(s1*t60 - c5*t15) + t45*t61 + t46*t61), qd4*(-t55 - t56) + qd5*(qd2*t62 + qd3*t62 + s23*t54) + qd6*(qd5*(-t10 - c4*t57) + t33*t51 + t58*t66))
 
 
+def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.4318*c2
+    t1 = 0.05*s5
+    t2 = 0.0203 - c4*t1
+    t3 = c23*t2
+    t4 = 0.05*c5
+    t5 = 0.4318 + t4
+    t65 = s23*t5
+    t23 = t3 - t65
+    t6 = t0 + t23
+    t7 = 0.15005 + s4*t1
+    t8 = c1*c4
+    t9 = s1*s4
+    t10 = c23*s5
+    t11 = 0.05*t10
+    t12 = t1*t8 - t11*t9
+    t13 = c23*t4
+    t33 = s23*s5
+    t34 = 0.05*t33
+    t14 = t34 - c4*t13
+    t15 = c1*s4
+    t16 = t15*t4 - s1*t14
+    t17 = 0.4318*s2
+    t18 = s23*t2
+    t63 = c23*t5
+    t37 = -t18 - t63
+    t19 = -t37
+    t20 = qd2*(-t17 - t19)
+    t21 = -qd3*t19
+    t24 = -t0 - t23
+    t25 = c1*qd2
+    t26 = t37 - t17
+    t27 = qd1*s1
+    t29 = c1*qd3
+    t30 = s23*t4
+    t31 = t11 + c4*t30
+    t32 = qd5*t31
+    t35 = t15*t34
+    t36 = c1*t32 - qd4*t35 - t23*t29
+    t38 = -t1*t9
+    t39 = c4*s1
+    t40 = t13*t15 + t39*t4
+    t41 = t30 + c4*t11
+    t42 = t1*t39 + t11*t15
+    t43 = c1*t14 + t4*t9
+    t44 = c1*qd1
+    t45 = qd2*s1
+    t46 = qd3*s1
+    t47 = t34*t9
+    t48 = s1*t32 - qd4*t47 - t23*t46
+    t49 = t1*t15
+    t62 = c23*s4
+    t64 = s1*t62
+    t50 = t4*t64 - t4*t8
+    t51 = qd4*s4
+    t52 = qd3*t37 + qd5*t14 + t11*t51
+    t53 = s4*t11
+    t54 = c4*qd4
+    t55 = qd2*s23
+    t56 = qd3*s23
+    t57 = c5*s23
+    t58 = -t57 - c4*t10
+    t59 = c23*c5
+    t60 = t33 - c4*t59
+    t61 = -t59 + c4*t33
+    t66 = qd2 + qd3
+    return (qd1*(qd1*(-c1*t6 - s1*t7) + qd4*t12 + qd5*t16 - s1*t20 - s1*t21) + qd2*(t36 + t24*t25 - t26*t27) + qd3*(t36 - t23*t25 - t27*t37) + qd4*(qd1*t12 + qd4*(t38 + t11*t8) + qd5*t40 - qd2*t35 - qd3*t35) + qd5*(qd1*t16 + qd4*t40 + qd5*(t38 + c1*t41) + t25*t31 + t29*t31), qd1*(c1*t20 + c1*t21 + qd1*(c1*t7 - s1*t6) + qd4*t42 + qd5*t43) + qd2*(t48 + t24*t45 + t26*t44) + qd3*(t48 + t37*t44 - t23*t45) + qd4*(qd1*t42 + qd4*(t49 + t11*t39) + qd5*t50 - qd2*t47 - qd3*t47) + qd5*(qd1*t43 + qd4*t50 + qd5*(t49 + s1*t41) + t31*t45 + t31*t46), qd2*(t52 + qd2*t26) + qd3*(t52 + qd2*t37) + qd4*(qd2*t53 + qd3*t53 + t34*t54 + qd5*s4*t30) + qd5*(qd5*(-t13 + c4*t34) + t14*t66 + t30*t51), qd1*t25 + qd1*t29 + qd4*(s23*t27 - c23*t25 - c23*t29) + qd5*(qd1*(t8 - c23*t9) + qd4*(-t9 + c23*t8) - t15*t55 - t15*t56) + qd6*(qd1*(s5*t15 - s1*t58) + qd4*(s5*t39 + t10*t15) + qd5*(c1*t60 + c5*t9) + t25*t61 + t29*t61), qd2*t27 + qd3*t27 + qd4*(-c23*t45 - c23*t46 - s23*t44) + qd5*(qd1*(t39 + c23*t15) + qd4*(t15 + c23*t39) - t55*t9 - t56*t9) + qd6*(qd1*(c1*t58 + s5*t9) + qd4*(s5*t64 - s5*t8) + qd5*(s1*t60 - c5*t15) + t45*t61 + t46*t61), qd4*(-t55 - t56) + qd5*(qd2*t62 + qd3*t62 + s23*t54) + qd6*(qd5*(-t10 - c4*t57) + t33*t51 + t58*t66))
+
+
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
 
 
@@ -505,10 +837,9 @@ def jacobian_dot_qdot(q, qd):
     returns: Jdqd (..., 6)
     ops: 204 mul, 131 add, 0 div, 3 neg, 5 cos, 5 sin
     """
-    q = np.asarray(q)
-    qd = np.asarray(qd)
+    q = _asarray(q)
+    qd = _asarray(qd)
     if q.shape == (6,) and q.dtype.kind in "fiu" and qd.shape == (6,) and qd.dtype.kind in "fiu":
-        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
-        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
-    return _batch(_jacobian_dot_qdot, (q, qd,), (6, 6,), ((6,),),
+        return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_qdot_np, (q, qd,), (6, 6,), ((6,),),
                   ())

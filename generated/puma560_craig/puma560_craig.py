@@ -24,24 +24,46 @@ import numpy as np
 N = 6
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
+_asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
+_CHUNK = 2048
+
+
+def _sincos_real(x):
+    # numpy's float64 tan is vectorised, its sin and cos are not: one tan of the half angle
+    # gives both, sin = 2t/(1 + t^2) and cos = (1 - t^2)/(1 + t^2)
+    t = np.tan(0.5 * x)
+    tt = t * t
+    r = 1.0 / (1.0 + tt)
+    return 2.0 * t * r, (1.0 - tt) * r
+
+
+def _sincos_complex(x):
+    return np.sin(x), np.cos(x)
 
 
 def _batch(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
+    """Run a straight-line numpy body on batches (..., n) and complex inputs, in chunks
+    that keep its temporaries in cache. Batched results are views into one array."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
     batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
     dtype = np.result_type(float, *arrays)
-    columns = []
+    count = math.prod(batch)
+    rows = []
     for a, n in zip(arrays, sizes):
-        columns.extend(np.ascontiguousarray(
-            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
-    values = np.empty(batch + (len(flat),), dtype=dtype)
-    for k, v in enumerate(flat):
-        values[..., k] = v
+        rows.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0).reshape(n, count),
+            dtype=dtype))
+    sincos = _sincos_real if dtype.kind == "f" else _sincos_complex
+    values = np.empty((sum(math.prod(s) for s in shapes), count), dtype=dtype)
+    for start in range(0, count, _CHUNK):
+        part = slice(start, start + _CHUNK)
+        flat = body(*[r[part] for r in rows], *extra, sincos, np.sqrt)
+        for k, v in enumerate(flat):
+            values[k, part] = v
+    values = np.moveaxis(values.reshape((len(values),) + batch), 0, -1)
     out = []
     start = 0
     for shape in shapes:
@@ -49,6 +71,8 @@ def _batch(body, inputs, sizes, shapes, extra):
         out.append(values[..., start:start + size].reshape(batch + shape))
         start += size
     return out[0] if len(out) == 1 else tuple(out)
+
+
 
 
 def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
@@ -84,6 +108,33 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c1*t3 - s1*t6, c1*t8 - s1*t9, c1*t11 - s1*t12, -0.15005*s1 + c1*t13, c1*t6 + s1*t3, c1*t9 + s1*t8, c1*t12 + s1*t11, 0.15005*c1 + s1*t13, -c6*t10 - s23*t1, s6*t10 - s23*t7, c4*t2 - c23*c5, -0.0203*s23 - 0.4318*c23 - 0.4318*s2, 0.0, 0.0, 0.0, 1.0)
 
 
+def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = c4*c6
+    t14 = s4*s6
+    t1 = -t14 + c5*t0
+    t2 = s23*s5
+    t3 = c23*t1 - c6*t2
+    t4 = c4*s6
+    t5 = c6*s4
+    t6 = -t4 - c5*t5
+    t7 = -t5 - c5*t4
+    t8 = c23*t7 + s6*t2
+    t9 = -t0 + c5*t14
+    t10 = c23*s5
+    t11 = -c4*t10 - c5*s23
+    t12 = s4*s5
+    t13 = 0.0203*c23 + 0.4318*c2 - 0.4318*s23
+    return (c1*t3 - s1*t6, c1*t8 - s1*t9, c1*t11 - s1*t12, -0.15005*s1 + c1*t13, c1*t6 + s1*t3, c1*t9 + s1*t8, c1*t12 + s1*t11, 0.15005*c1 + s1*t13, -c6*t10 - s23*t1, s6*t10 - s23*t7, c4*t2 - c23*c5, -0.0203*s23 - 0.4318*c23 - 0.4318*s2, 0.0, 0.0, 0.0, 1.0)
+
+
 _FK_T = struct.Struct("16d").pack
 
 
@@ -95,11 +146,10 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _fk(*q.tolist())
-        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
-    return _batch(_fk, (q,), (6,), ((4, 4),),
+        return _ndarray((4, 4), _F64, bytearray(_FK_T(*_fk(*q.tolist()))))
+    return _batch(_fk_np, (q,), (6,), ((4, 4),),
                   ())
 
 
@@ -127,6 +177,25 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, -s1, -s1, -c1*s23, c1*t6 - c4*s1, c1*t7 - s1*t8, 0.0, c1, c1, -s1*s23, c1*c4 + s1*t6, c1*t8 + s1*t7, 1.0, 0.0, 0.0, -c23, -s23*s4, s23*t9 - c23*c5)
 
 
+def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.0203*c23 - 0.4318*s23
+    t1 = t0 + 0.4318*c2
+    t2 = 0.0203*s23 + 0.4318*c23
+    t3 = -t2 - 0.4318*s2
+    t6 = c23*s4
+    t9 = c4*s5
+    t7 = -c23*t9 - c5*s23
+    t8 = s4*s5
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, -s1, -s1, -c1*s23, c1*t6 - c4*s1, c1*t7 - s1*t8, 0.0, c1, c1, -s1*s23, c1*c4 + s1*t6, c1*t8 + s1*t7, 1.0, 0.0, 0.0, -c23, -s23*s4, s23*t9 - c23*c5)
+
+
 _JACOBIAN_J = struct.Struct("36d").pack
 
 
@@ -138,11 +207,10 @@ def jacobian(q):
     returns: J (..., 6, 6)
     ops: 36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _jacobian(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_JACOBIAN_J(*flat)))
-    return _batch(_jacobian, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_JACOBIAN_J(*_jacobian(*q.tolist()))))
+    return _batch(_jacobian_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -180,6 +248,35 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c6*t4 + s6*t5, c6*t9 - t10*t7, 0.4318*t10 + c6*t11, 0.0, 0.0, 0.0, c6*t5 - s6*t4, -s6*t9 - t12*t7, 0.4318*t12 - s6*t11, 0.0, 0.0, 0.0, c5*t3 - s5*t2, c5*t6 - t13*t7, 0.0203*c5 + 0.4318*t13, 0.0, 0.0, 0.0, c6*t14 + s23*t10, t15, t15, c6*s5, -s6, 0.0, s23*t12 - s6*t14, t16, t16, -s5*s6, -c6, 0.0, s23*t13 - c23*c5, t17, t17, c5, 0.0, 1.0)
 
 
+def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.4318*s23 - 0.0203*c23 - 0.4318*c2
+    t1 = 0.15005*c23
+    t2 = s4*t0 - c4*t1
+    t3 = 0.15005*s23
+    t4 = c5*t2 + s5*t3
+    t5 = c4*t0 + s4*t1
+    t6 = 0.0203 + 0.4318*c3
+    t7 = -0.4318 + 0.4318*s3
+    t8 = c4*c5
+    t9 = s5*t6 + t7*t8
+    t10 = s4*s6
+    t11 = 0.0203*s5 - 0.4318*t8
+    t12 = c6*s4
+    t13 = c4*s5
+    t14 = -c23*s5 - s23*t8
+    t15 = -c4*s6 - c5*t12
+    t16 = c5*t10 - c4*c6
+    t17 = s4*s5
+    return (c6*t4 + s6*t5, c6*t9 - t10*t7, 0.4318*t10 + c6*t11, 0.0, 0.0, 0.0, c6*t5 - s6*t4, -s6*t9 - t12*t7, 0.4318*t12 - s6*t11, 0.0, 0.0, 0.0, c5*t3 - s5*t2, c5*t6 - t13*t7, 0.0203*c5 + 0.4318*t13, 0.0, 0.0, 0.0, c6*t14 + s23*t10, t15, t15, c6*s5, -s6, 0.0, s23*t12 - s6*t14, t16, t16, -s5*s6, -c6, 0.0, s23*t13 - c23*c5, t17, t17, c5, 0.0, 1.0)
+
+
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
 
 
@@ -191,11 +288,10 @@ def jacobian_tool(q):
     returns: J (..., 6, 6)
     ops: 58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _jacobian_tool(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
-    return _batch(_jacobian_tool, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_JACOBIAN_TOOL_J(*_jacobian_tool(*q.tolist()))))
+    return _batch(_jacobian_tool_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -252,6 +348,54 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t21, t21, -c23 - t23*t8 - t25*t8, t28*t8 + t30*t8 - s23*s4, -t8 + t31*t8 + t32*t8, 0.0, t37, t37, -t22*t36 - t24*t34, t27*t34 + t29*t36, 0.0, 0.0, t38, t38, -t23 - t25, t28 + t30, t31 + t32)
 
 
+def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.0203*c23 - 0.4318*s23
+    t1 = t0 + 0.4318*c2
+    t2 = 0.0203*s23 + 0.4318*c23
+    t3 = -t2 - 0.4318*s2
+    t5 = c23*c5
+    t6 = c4*s5
+    t7 = s23*t6
+    t8 = t5 - t7
+    t9 = -c23*t6 - c5*s23
+    t10 = s4*s5
+    t11 = c1*t9 - s1*t10
+    t12 = t11*t11
+    t13 = c1*t10 + s1*t9
+    t14 = t13*t13
+    t15 = t12 + t14
+    t16 = 1.0/t15
+    t17 = t13*t16
+    t18 = c1*t17
+    t19 = t11*t16
+    t20 = s1*t19
+    t21 = t18*t8 - t20*t8
+    t22 = c1*s23
+    t23 = t19*t22
+    t24 = s1*s23
+    t25 = t17*t24
+    t26 = c23*s4
+    t27 = c1*c4 + s1*t26
+    t28 = t17*t27
+    t29 = c1*t26 - c4*s1
+    t30 = t19*t29
+    t31 = t12*t16
+    t32 = t14*t16
+    t33 = 1.0/sqrt(t15)
+    t34 = t11*t33
+    t36 = -t13*t33
+    t37 = c1*t34 - s1*t36
+    t38 = t18 - t20
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t21, t21, -c23 - t23*t8 - t25*t8, t28*t8 + t30*t8 - s23*s4, -t8 + t31*t8 + t32*t8, 0.0, t37, t37, -t22*t36 - t24*t34, t27*t34 + t29*t36, 0.0, 0.0, t38, t38, -t23 - t25, t28 + t30, t31 + t32)
+
+
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
 
 
@@ -264,11 +408,10 @@ def analytical_jacobian_zyz(q):
     returns: JA (..., 6, 6)
     ops: 64 mul, 29 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_zyz(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
-    return _batch(_analytical_jacobian_zyz, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*_analytical_jacobian_zyz(*q.tolist()))))
+    return _batch(_analytical_jacobian_zyz_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -330,6 +473,58 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t18, t18, -t20 - t22, t25 + t27, t32 + t34, 0.0, t38, t38, -t19*t37 - t21*t36, t24*t36 + t26*t37, t31*t37 + t33*t36, 1.0, t40, t40, -c23 - t20*t39 - t22*t39, t25*t39 + t27*t39 - s23*s4, s23*t28 + t32*t39 + t34*t39 - c23*c5)
 
 
+def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.0203*c23 - 0.4318*s23
+    t1 = t0 + 0.4318*c2
+    t2 = 0.0203*s23 + 0.4318*c23
+    t3 = -t2 - 0.4318*s2
+    t5 = c5*c6
+    t6 = c4*t5 - s4*s6
+    t7 = c6*s5
+    t8 = c23*t6 - s23*t7
+    t9 = -c4*s6 - s4*t5
+    t10 = c1*t8 - s1*t9
+    t11 = c1*t9 + s1*t8
+    t12 = t10*t10 + t11*t11
+    t13 = 1.0/t12
+    t14 = t11*t13
+    t15 = c1*t14
+    t16 = t10*t13
+    t17 = s1*t16
+    t18 = t15 - t17
+    t19 = c1*s23
+    t20 = t16*t19
+    t21 = s1*s23
+    t22 = t14*t21
+    t23 = c23*s4
+    t24 = c1*c4 + s1*t23
+    t25 = t14*t24
+    t26 = c1*t23 - c4*s1
+    t27 = t16*t26
+    t28 = c4*s5
+    t29 = -c23*t28 - c5*s23
+    t30 = s4*s5
+    t31 = c1*t29 - s1*t30
+    t32 = t16*t31
+    t33 = c1*t30 + s1*t29
+    t34 = t14*t33
+    t35 = 1.0/sqrt(t12)
+    t36 = t10*t35
+    t37 = -t11*t35
+    t38 = c1*t36 - s1*t37
+    t39 = c23*t7 + s23*t6
+    t40 = t15*t39 - t17*t39
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t18, t18, -t20 - t22, t25 + t27, t32 + t34, 0.0, t38, t38, -t19*t37 - t21*t36, t24*t36 + t26*t37, t31*t37 + t33*t36, 1.0, t40, t40, -c23 - t20*t39 - t22*t39, t25*t39 + t27*t39 - s23*s4, s23*t28 + t32*t39 + t34*t39 - c23*c5)
+
+
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
 
 
@@ -342,11 +537,10 @@ def analytical_jacobian_rpy(q):
     returns: JA (..., 6, 6)
     ops: 80 mul, 36 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_rpy(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
-    return _batch(_analytical_jacobian_rpy, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*_analytical_jacobian_rpy(*q.tolist()))))
+    return _batch(_analytical_jacobian_rpy_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -394,6 +588,45 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     return (qd1*(qd1*(0.15005*s1 - c1*t1) - qd2*t5 - qd3*t7) + qd2*(t12 - qd1*t5 - t1*t9) + qd3*(t12 - qd1*t7 - t0*t9), qd1*(qd1*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd2*(t16 - t1*t14 - t13*t3) + qd3*(t16 - t0*t14 - t13*t2), qd2*(t17 + qd2*t3) + qd3*(t17 + qd2*t2), qd4*(-c23*t11 - c23*t9 + qd1*s1*s23) + qd5*(qd1*(-t18 - c23*t19) + qd4*(t19 + c23*t18) - t20*t21 - t20*t22) + qd6*(qd1*(s1*t25 - s5*t20) + qd4*(t20*t24 - s5*t27) + qd5*(c1*t29 - c5*t19) + t11*t30 + t30*t9) - qd1*t11 - qd1*t9, qd4*(-c23*t14 - c23*t15 - s23*t13) + qd5*(qd1*(-t27 + c23*t20) + qd4*(-t20 + c23*t27) - t19*t21 - t19*t22) + qd6*(qd1*(-c1*t25 - s5*t19) + qd4*(s5*t18 + t19*t24) + qd5*(c5*t20 + s1*t29) + t14*t30 + t15*t30) - qd1*t14 - qd1*t15, qd4*(t21 + t22) + qd5*(-qd2*t31 - qd3*t31 - c4*qd4*s23) + qd6*(qd5*(t24 + c4*t23) + t25*(qd2 + qd3) - qd4*s4*t32))
 
 
+def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.0203*c23 - 0.4318*s23
+    t1 = t0 + 0.4318*c2
+    t2 = 0.0203*s23 + 0.4318*c23
+    t3 = t2 + 0.4318*s2
+    t5 = -s1*t3
+    t7 = -s1*t2
+    t9 = c1*qd2
+    t11 = c1*qd3
+    t12 = -t0*t11
+    t13 = c1*qd1
+    t14 = qd2*s1
+    t15 = qd3*s1
+    t16 = -t0*t15
+    t17 = qd3*t2
+    t18 = c1*c4
+    t19 = s1*s4
+    t20 = c1*s4
+    t21 = qd2*s23
+    t22 = qd3*s23
+    t23 = c5*s23
+    t24 = c23*s5
+    t25 = t23 + c4*t24
+    t27 = c4*s1
+    t28 = c23*c5
+    t32 = s23*s5
+    t29 = t32 - c4*t28
+    t30 = -t28 + c4*t32
+    t31 = c23*s4
+    return (qd1*(qd1*(0.15005*s1 - c1*t1) - qd2*t5 - qd3*t7) + qd2*(t12 - qd1*t5 - t1*t9) + qd3*(t12 - qd1*t7 - t0*t9), qd1*(qd1*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd2*(t16 - t1*t14 - t13*t3) + qd3*(t16 - t0*t14 - t13*t2), qd2*(t17 + qd2*t3) + qd3*(t17 + qd2*t2), qd4*(-c23*t11 - c23*t9 + qd1*s1*s23) + qd5*(qd1*(-t18 - c23*t19) + qd4*(t19 + c23*t18) - t20*t21 - t20*t22) + qd6*(qd1*(s1*t25 - s5*t20) + qd4*(t20*t24 - s5*t27) + qd5*(c1*t29 - c5*t19) + t11*t30 + t30*t9) - qd1*t11 - qd1*t9, qd4*(-c23*t14 - c23*t15 - s23*t13) + qd5*(qd1*(-t27 + c23*t20) + qd4*(-t20 + c23*t27) - t19*t21 - t19*t22) + qd6*(qd1*(-c1*t25 - s5*t19) + qd4*(s5*t18 + t19*t24) + qd5*(c5*t20 + s1*t29) + t14*t30 + t15*t30) - qd1*t14 - qd1*t15, qd4*(t21 + t22) + qd5*(-qd2*t31 - qd3*t31 - c4*qd4*s23) + qd6*(qd5*(t24 + c4*t23) + t25*(qd2 + qd3) - qd4*s4*t32))
+
+
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
 
 
@@ -406,10 +639,9 @@ def jacobian_dot_qdot(q, qd):
     returns: Jdqd (..., 6)
     ops: 125 mul, 75 add, 0 div, 4 neg, 5 cos, 5 sin
     """
-    q = np.asarray(q)
-    qd = np.asarray(qd)
+    q = _asarray(q)
+    qd = _asarray(qd)
     if q.shape == (6,) and q.dtype.kind in "fiu" and qd.shape == (6,) and qd.dtype.kind in "fiu":
-        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
-        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
-    return _batch(_jacobian_dot_qdot, (q, qd,), (6, 6,), ((6,),),
+        return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_qdot_np, (q, qd,), (6, 6,), ((6,),),
                   ())

@@ -24,24 +24,46 @@ import numpy as np
 N = 6
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
+_asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
+_CHUNK = 2048
+
+
+def _sincos_real(x):
+    # numpy's float64 tan is vectorised, its sin and cos are not: one tan of the half angle
+    # gives both, sin = 2t/(1 + t^2) and cos = (1 - t^2)/(1 + t^2)
+    t = np.tan(0.5 * x)
+    tt = t * t
+    r = 1.0 / (1.0 + tt)
+    return 2.0 * t * r, (1.0 - tt) * r
+
+
+def _sincos_complex(x):
+    return np.sin(x), np.cos(x)
 
 
 def _batch(body, inputs, sizes, shapes, extra):
-    """Run a straight-line body on numpy arrays: batches (..., n) and complex inputs."""
+    """Run a straight-line numpy body on batches (..., n) and complex inputs, in chunks
+    that keep its temporaries in cache. Batched results are views into one array."""
     arrays = [np.asarray(x) for x in inputs]
     for a, n in zip(arrays, sizes):
         if a.ndim == 0 or a.shape[-1] != n:
             raise ValueError(f"expected shape (..., {n}), got {a.shape}")
     batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
     dtype = np.result_type(float, *arrays)
-    columns = []
+    count = math.prod(batch)
+    rows = []
     for a, n in zip(arrays, sizes):
-        columns.extend(np.ascontiguousarray(
-            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0), dtype=dtype))
-    flat = body(*columns, *extra, np.sin, np.cos, np.sqrt)
-    values = np.empty(batch + (len(flat),), dtype=dtype)
-    for k, v in enumerate(flat):
-        values[..., k] = v
+        rows.extend(np.ascontiguousarray(
+            np.moveaxis(np.broadcast_to(a, batch + (n,)), -1, 0).reshape(n, count),
+            dtype=dtype))
+    sincos = _sincos_real if dtype.kind == "f" else _sincos_complex
+    values = np.empty((sum(math.prod(s) for s in shapes), count), dtype=dtype)
+    for start in range(0, count, _CHUNK):
+        part = slice(start, start + _CHUNK)
+        flat = body(*[r[part] for r in rows], *extra, sincos, np.sqrt)
+        for k, v in enumerate(flat):
+            values[k, part] = v
+    values = np.moveaxis(values.reshape((len(values),) + batch), 0, -1)
     out = []
     start = 0
     for shape in shapes:
@@ -49,6 +71,8 @@ def _batch(body, inputs, sizes, shapes, extra):
         out.append(values[..., start:start + size].reshape(batch + shape))
         start += size
     return out[0] if len(out) == 1 else tuple(out)
+
+
 
 
 def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
@@ -84,6 +108,34 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c1*t4 - s1*t7, c1*t9 - s1*t10, c1*t13 - s1*t14, c1*t16 - s1*t17, c1*t7 + s1*t4, c1*t10 + s1*t9, c1*t14 + s1*t13, c1*t17 + s1*t16, -c6*t11 - s2*t2, s6*t11 - s2*t8, -t18 + c2*c5, -0.1*t18 - c2*t15, 0.0, 0.0, 0.0, 1.0)
 
 
+def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = s4*s6
+    t1 = c4*c6
+    t2 = -t0 + c5*t1
+    t3 = s2*s5
+    t4 = c2*t2 - c6*t3
+    t5 = c4*s6
+    t6 = c6*s4
+    t7 = t5 + c5*t6
+    t8 = -t6 - c5*t5
+    t9 = c2*t8 + s6*t3
+    t10 = t1 - c5*t0
+    t11 = c2*s5
+    t12 = c4*t11
+    t13 = t12 + c5*s2
+    t14 = s4*s5
+    t15 = -q3 - 0.1*c5
+    t16 = 0.1*t12 - s2*t15
+    t17 = 0.2 + 0.1*t14
+    t18 = c4*t3
+    return (c1*t4 - s1*t7, c1*t9 - s1*t10, c1*t13 - s1*t14, c1*t16 - s1*t17, c1*t7 + s1*t4, c1*t10 + s1*t9, c1*t14 + s1*t13, c1*t17 + s1*t16, -c6*t11 - s2*t2, s6*t11 - s2*t8, -t18 + c2*c5, -0.1*t18 - c2*t15, 0.0, 0.0, 0.0, 1.0)
+
+
 _FK_T = struct.Struct("16d").pack
 
 
@@ -95,11 +147,10 @@ def fk(q):
     returns: T (..., 4, 4)
     ops: 45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _fk(*q.tolist())
-        return np.ndarray((4, 4), float, bytearray(_FK_T(*flat)))
-    return _batch(_fk, (q,), (6,), ((4, 4),),
+        return _ndarray((4, 4), _F64, bytearray(_FK_T(*_fk(*q.tolist()))))
+    return _batch(_fk_np, (q,), (6,), ((4, 4),),
                   ())
 
 
@@ -139,6 +190,38 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 0.0, -s1, 0.0, t10, -t11 - c1*t19, c1*t21 - s1*t22, 0.0, c1, 0.0, t16, t17 - s1*t19, c1*t22 + s1*t21, 1.0, 0.0, 0.0, c2, t18, c2*c5 - s2*t20)
 
 
+def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    t0 = 0.1*s5
+    t1 = s4*t0
+    t2 = -0.2 - t1
+    t3 = 0.1*c5
+    t4 = q3 + t3
+    t5 = c2*t0
+    t6 = c4*t5
+    t23 = s2*t4
+    t7 = t23 + t6
+    t8 = s2*t0
+    t9 = c2*t4 - c4*t8
+    t10 = c1*s2
+    t11 = c4*s1
+    t12 = c2*t1
+    t13 = c4*t3
+    t14 = -t8 + c2*t13
+    t15 = s4*t3
+    t16 = s1*s2
+    t17 = c1*c4
+    t18 = s2*s4
+    t19 = c2*s4
+    t20 = c4*s5
+    t21 = c2*t20 + c5*s2
+    t22 = s4*s5
+    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 0.0, -s1, 0.0, t10, -t11 - c1*t19, c1*t21 - s1*t22, 0.0, c1, 0.0, t16, t17 - s1*t19, c1*t22 + s1*t21, 1.0, 0.0, 0.0, c2, t18, c2*c5 - s2*t20)
+
+
 _JACOBIAN_J = struct.Struct("36d").pack
 
 
@@ -150,11 +233,10 @@ def jacobian(q):
     returns: J (..., 6, 6)
     ops: 47 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _jacobian(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_JACOBIAN_J(*flat)))
-    return _batch(_jacobian, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_JACOBIAN_J(*_jacobian(*q.tolist()))))
+    return _batch(_jacobian_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -191,6 +273,35 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     return (c6*t10 + s6*t11, c6*t12 - s6*t13, -t14, 0.1*t16, 0.1*c6, 0.0, c6*t11 - s6*t10, -c6*t13 - s6*t12, t16, 0.1*t14, -0.1*s6, 0.0, c5*t9 + s5*t8, t1*t21 - t0*t21, c5, 0.0, 0.0, 0.0, c6*t18 + s6*t19, c4*s6 + c6*t20, 0.0, -t14, s6, 0.0, c6*t19 - s6*t18, c4*c6 - s6*t20, 0.0, t16, c6, 0.0, c2*c5 - s5*t17, t5, 0.0, c5, 0.0, 1.0)
 
 
+def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = c2*s5
+    t3 = 0.1*c4
+    t4 = s2*t1 + t2*t3
+    t5 = s4*s5
+    t6 = -0.2 - 0.1*t5
+    t7 = c2*t6
+    t8 = c4*t7 + s4*t4
+    t9 = s2*t6
+    t10 = c5*t8 - s5*t9
+    t11 = c4*t4 - s4*t7
+    t12 = t3*s5*s5 + c4*c5*t1
+    t13 = s4*t1
+    t14 = c6*s5
+    t16 = s5*s6
+    t17 = c4*s2
+    t18 = -t2 - c5*t17
+    t19 = s2*s4
+    t20 = c5*s4
+    t21 = c4*s5
+    return (c6*t10 + s6*t11, c6*t12 - s6*t13, -t14, 0.1*t16, 0.1*c6, 0.0, c6*t11 - s6*t10, -c6*t13 - s6*t12, t16, 0.1*t14, -0.1*s6, 0.0, c5*t9 + s5*t8, t1*t21 - t0*t21, c5, 0.0, 0.0, 0.0, c6*t18 + s6*t19, c4*s6 + c6*t20, 0.0, -t14, s6, 0.0, c6*t19 - s6*t18, c4*c6 - s6*t20, 0.0, t16, c6, 0.0, c2*c5 - s5*t17, t5, 0.0, c5, 0.0, 1.0)
+
+
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
 
 
@@ -202,11 +313,10 @@ def jacobian_tool(q):
     returns: J (..., 6, 6)
     ops: 53 mul, 19 add, 0 div, 2 neg, 4 cos, 4 sin
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _jacobian_tool(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_JACOBIAN_TOOL_J(*flat)))
-    return _batch(_jacobian_tool, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_JACOBIAN_TOOL_J(*_jacobian_tool(*q.tolist()))))
+    return _batch(_jacobian_tool_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -268,6 +378,60 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 1.0, t20*t33 - t20*t31, 0.0, c2 - t20*t34 - t20*t35, t18 - t20*t38 - t20*t40, t20 - t20*t41 - t20*t42, 0.0, c1*t44 - s1*t46, 0.0, t10*t46 + t16*t44, t37*t44 + t39*t46, 0.0, 0.0, t31 - t33, 0.0, t34 + t35, t38 + t40, t41 + t42)
 
 
+def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    t0 = 0.1*s5
+    t1 = s4*t0
+    t2 = -0.2 - t1
+    t3 = 0.1*c5
+    t4 = q3 + t3
+    t5 = c2*t0
+    t6 = c4*t5
+    t47 = s2*t4
+    t7 = t47 + t6
+    t8 = s2*t0
+    t9 = c2*t4 - c4*t8
+    t10 = c1*s2
+    t11 = c4*s1
+    t12 = c2*t1
+    t13 = c4*t3
+    t14 = -t8 + c2*t13
+    t15 = s4*t3
+    t16 = s1*s2
+    t17 = c1*c4
+    t18 = s2*s4
+    t19 = c4*s5
+    t20 = c2*c5 - s2*t19
+    t22 = c2*t19 + c5*s2
+    t23 = s4*s5
+    t24 = c1*t22 - s1*t23
+    t25 = t24*t24
+    t26 = c1*t23 + s1*t22
+    t27 = t26*t26
+    t28 = t25 + t27
+    t29 = 1.0/t28
+    t30 = t26*t29
+    t31 = c1*t30
+    t32 = t24*t29
+    t33 = s1*t32
+    t34 = t10*t32
+    t35 = t16*t30
+    t36 = c2*s4
+    t37 = t17 - s1*t36
+    t38 = t30*t37
+    t39 = -t11 - c1*t36
+    t40 = t32*t39
+    t41 = t25*t29
+    t42 = t27*t29
+    t43 = 1.0/sqrt(t28)
+    t44 = t24*t43
+    t46 = -t26*t43
+    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 1.0, t20*t33 - t20*t31, 0.0, c2 - t20*t34 - t20*t35, t18 - t20*t38 - t20*t40, t20 - t20*t41 - t20*t42, 0.0, c1*t44 - s1*t46, 0.0, t10*t46 + t16*t44, t37*t44 + t39*t46, 0.0, 0.0, t31 - t33, 0.0, t34 + t35, t38 + t40, t41 + t42)
+
+
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
 
 
@@ -280,11 +444,10 @@ def analytical_jacobian_zyz(q):
     returns: JA (..., 6, 6)
     ops: 75 mul, 33 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_zyz(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat)))
-    return _batch(_analytical_jacobian_zyz, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*_analytical_jacobian_zyz(*q.tolist()))))
+    return _batch(_analytical_jacobian_zyz_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -353,6 +516,66 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 0.0, t29 - t31, 0.0, t32 + t33, t36 + t38, t43 + t45, 0.0, c1*t47 - s1*t48, 0.0, t10*t48 + t16*t47, t35*t47 + t37*t48, t42*t48 + t44*t47, 1.0, t29*t49 - t31*t49, 0.0, c2 + t32*t49 + t33*t49, t18 + t36*t49 + t38*t49, c2*c5 + t43*t49 + t45*t49 - s2*t39)
 
 
+def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = 0.1*s5
+    t1 = s4*t0
+    t2 = -0.2 - t1
+    t3 = 0.1*c5
+    t4 = q3 + t3
+    t5 = c2*t0
+    t6 = c4*t5
+    t50 = s2*t4
+    t7 = t50 + t6
+    t8 = s2*t0
+    t9 = c2*t4 - c4*t8
+    t10 = c1*s2
+    t11 = c4*s1
+    t12 = c2*t1
+    t13 = c4*t3
+    t14 = -t8 + c2*t13
+    t15 = s4*t3
+    t16 = s1*s2
+    t17 = c1*c4
+    t18 = s2*s4
+    t19 = c5*c6
+    t20 = c4*t19 - s4*s6
+    t21 = c6*s5
+    t22 = c2*t20 - s2*t21
+    t23 = c4*s6 + s4*t19
+    t24 = c1*t22 - s1*t23
+    t25 = c1*t23 + s1*t22
+    t26 = t24*t24 + t25*t25
+    t27 = 1.0/t26
+    t28 = t25*t27
+    t29 = c1*t28
+    t30 = t24*t27
+    t31 = s1*t30
+    t32 = t10*t30
+    t33 = t16*t28
+    t34 = c2*s4
+    t35 = t17 - s1*t34
+    t36 = t28*t35
+    t37 = -t11 - c1*t34
+    t38 = t30*t37
+    t39 = c4*s5
+    t40 = c2*t39 + c5*s2
+    t41 = s4*s5
+    t42 = c1*t40 - s1*t41
+    t43 = t30*t42
+    t44 = c1*t41 + s1*t40
+    t45 = t28*t44
+    t46 = 1.0/sqrt(t26)
+    t47 = t24*t46
+    t48 = -t25*t46
+    t49 = c2*t21 + s2*t20
+    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 0.0, t29 - t31, 0.0, t32 + t33, t36 + t38, t43 + t45, 0.0, c1*t47 - s1*t48, 0.0, t10*t48 + t16*t47, t35*t47 + t37*t48, t42*t48 + t44*t47, 1.0, t29*t49 - t31*t49, 0.0, c2 + t32*t49 + t33*t49, t18 + t36*t49 + t38*t49, c2*c5 + t43*t49 + t45*t49 - s2*t39)
+
+
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
 
 
@@ -365,11 +588,10 @@ def analytical_jacobian_rpy(q):
     returns: JA (..., 6, 6)
     ops: 91 mul, 40 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
     """
-    q = np.asarray(q)
+    q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
-        flat = _analytical_jacobian_rpy(*q.tolist())
-        return np.ndarray((6, 6), float, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat)))
-    return _batch(_analytical_jacobian_rpy, (q,), (6,), ((6, 6),),
+        return _ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*_analytical_jacobian_rpy(*q.tolist()))))
+    return _batch(_analytical_jacobian_rpy_np, (q,), (6,), ((6, 6),),
                   ())
 
 
@@ -439,6 +661,68 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     return (qd1*(qd1*(-c1*t6 - s1*t8) + qd4*t10 + qd5*t16 - s1*t18 - s1*t19) + qd2*(c1*t25 + qd3*t20 + qd4*t29 + t21*t22 - t27*t28) + qd3*t30 + qd4*(qd1*t10 + qd2*t29 + qd4*(t55 - t4*t9) + qd5*t32) + qd5*(qd1*t16 + qd4*t32 + qd5*(t55 + c1*t33) + t22*t24), qd1*(c1*t18 + c1*t19 + qd1*(c1*t8 - s1*t6) + qd4*t35 + qd5*t36) + qd2*(qd3*t38 + qd4*t40 + s1*t25 + t21*t39 + t27*t37) + qd3*t41 + qd4*(qd1*t35 + qd2*t40 + qd4*(-t42 - t31*t4) + qd5*t43) + qd5*(qd1*t36 + qd4*t43 + qd5*(-t42 + s1*t33) + t24*t39), qd2*(-t18 - t19 + t4*t45 - qd5*t14) + qd4*(qd4*t17 + t4*t46 + qd5*s4*t23) + qd5*(qd5*(t17 - t13) + t23*t45 - qd2*t14) - qd2*t19, qd4*t30 + qd5*(qd1*(-t9 + c2*t34) + qd4*(t34 - c2*t9) + t15*t47) + qd6*(qd1*(-s1*t49 - s5*t15) + qd4*(-s5*t31 - t15*t3) + qd5*(c1*t51 - c5*t34) + t22*t52) - qd1*t22, qd4*t41 + qd5*(qd1*(-t31 - c2*t15) + qd4*(-t15 - c2*t31) + t34*t47) + qd6*(qd1*(c1*t49 - s5*t34) + qd4*(s5*t9 - t3*t34) + qd5*(c5*t15 + s1*t51) + t39*t52) - qd2*t28, qd5*(c2*t46 + c4*t53) + qd6*(qd5*(-t3 - c4*t48) + t11*t45 - qd2*t49) - qd2*t53)
 
 
+def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t3 = c2*s5
+    t4 = 0.1*t3
+    t5 = c4*t4
+    t56 = s2*t1
+    t6 = t5 + t56
+    t7 = 0.1*s5
+    t8 = -0.2 - s4*t7
+    t9 = c1*c4
+    t34 = s1*s4
+    t55 = t34*t7
+    t10 = c2*t55 - t7*t9
+    t11 = s2*s5
+    t12 = 0.1*t11
+    t13 = c2*t0
+    t14 = -t12 + c4*t13
+    t15 = c1*s4
+    t16 = -s1*t14 - t0*t15
+    t17 = c4*t12
+    t54 = c2*t1
+    t27 = t54 - t17
+    t18 = qd2*t27
+    t19 = qd3*s2
+    t20 = c1*c2
+    t21 = -t5 - t56
+    t22 = c1*qd2
+    t23 = s2*t0
+    t24 = -t4 - c4*t23
+    t25 = qd5*t24
+    t28 = qd1*s1
+    t29 = t12*t15
+    t30 = qd2*t20 - s2*t28
+    t31 = c4*s1
+    t32 = -t0*t31 - t13*t15
+    t33 = -t23 - t5
+    t35 = -t15*t4 - t31*t7
+    t36 = c1*t14 - t0*t34
+    t37 = c1*qd1
+    t38 = c2*s1
+    t39 = qd2*s1
+    t40 = t12*t34
+    t41 = qd2*t38 + s2*t37
+    t42 = t15*t7
+    t43 = t0*t9 - t13*t34
+    t45 = qd4*s4
+    t46 = qd2*s4
+    t47 = qd2*s2
+    t48 = c5*s2
+    t49 = t48 + c4*t3
+    t50 = c2*c5
+    t51 = -t11 + c4*t50
+    t52 = t50 - c4*t11
+    t53 = qd4*s2
+    return (qd1*(qd1*(-c1*t6 - s1*t8) + qd4*t10 + qd5*t16 - s1*t18 - s1*t19) + qd2*(c1*t25 + qd3*t20 + qd4*t29 + t21*t22 - t27*t28) + qd3*t30 + qd4*(qd1*t10 + qd2*t29 + qd4*(t55 - t4*t9) + qd5*t32) + qd5*(qd1*t16 + qd4*t32 + qd5*(t55 + c1*t33) + t22*t24), qd1*(c1*t18 + c1*t19 + qd1*(c1*t8 - s1*t6) + qd4*t35 + qd5*t36) + qd2*(qd3*t38 + qd4*t40 + s1*t25 + t21*t39 + t27*t37) + qd3*t41 + qd4*(qd1*t35 + qd2*t40 + qd4*(-t42 - t31*t4) + qd5*t43) + qd5*(qd1*t36 + qd4*t43 + qd5*(-t42 + s1*t33) + t24*t39), qd2*(-t18 - t19 + t4*t45 - qd5*t14) + qd4*(qd4*t17 + t4*t46 + qd5*s4*t23) + qd5*(qd5*(t17 - t13) + t23*t45 - qd2*t14) - qd2*t19, qd4*t30 + qd5*(qd1*(-t9 + c2*t34) + qd4*(t34 - c2*t9) + t15*t47) + qd6*(qd1*(-s1*t49 - s5*t15) + qd4*(-s5*t31 - t15*t3) + qd5*(c1*t51 - c5*t34) + t22*t52) - qd1*t22, qd4*t41 + qd5*(qd1*(-t31 - c2*t15) + qd4*(-t15 - c2*t31) + t34*t47) + qd6*(qd1*(c1*t49 - s5*t34) + qd4*(s5*t9 - t3*t34) + qd5*(c5*t15 + s1*t51) + t39*t52) - qd2*t28, qd5*(c2*t46 + c4*t53) + qd6*(qd5*(-t3 - c4*t48) + t11*t45 - qd2*t49) - qd2*t53)
+
+
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
 
 
@@ -451,10 +735,9 @@ def jacobian_dot_qdot(q, qd):
     returns: Jdqd (..., 6)
     ops: 171 mul, 104 add, 0 div, 0 neg, 4 cos, 4 sin
     """
-    q = np.asarray(q)
-    qd = np.asarray(qd)
+    q = _asarray(q)
+    qd = _asarray(qd)
     if q.shape == (6,) and q.dtype.kind in "fiu" and qd.shape == (6,) and qd.dtype.kind in "fiu":
-        flat = _jacobian_dot_qdot(*q.tolist(), *qd.tolist())
-        return np.ndarray((6,), float, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*flat)))
-    return _batch(_jacobian_dot_qdot, (q, qd,), (6, 6,), ((6,),),
+        return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_qdot_np, (q, qd,), (6, 6,), ((6,),),
                   ())
