@@ -97,6 +97,7 @@ def share_pairs(names: list[sp.Symbol], slots: Slots, fresh, kind: str
     names, slots = list(names), list(slots)
     while True:
         counts: Counter = Counter()
+        signs: Counter = Counter()          # occurrences whose pair enters negated
         defined: dict[tuple, tuple[sp.Symbol, int]] = {}
         for i, e in enumerate(slots):
             top = i < len(names)
@@ -108,6 +109,7 @@ def share_pairs(names: list[sp.Symbol], slots: Slots, fresh, kind: str
                     defined[pairs[0][0]] = (names[i], pairs[0][1])
                     continue
                 counts.update(p for p, _ in pairs)
+                signs.update(p for p, sg in pairs if sg < 0)
         # reusing an existing temporary gains every occurrence, a new one all but one
         ranked = [(c - (0 if p in defined else 1), p) for p, c in counts.items()]
         ranked = [(g, p) for g, p in ranked if g >= 1]
@@ -128,6 +130,8 @@ def share_pairs(names: list[sp.Symbol], slots: Slots, fresh, kind: str
             else:
                 sym, sign = next(fresh), 1
                 new = (pair[0] * pair[1]) if kind == "mul" else (pair[0] + pair[2] * pair[1])
+                if kind == "add" and 2 * signs[pair] > counts[pair]:
+                    sign, new = -1, -new     # most uses subtract it: store the negation
             chosen.append((pair, sym, sign, new))
         rewriters = [(_mul_rewriter(pair, sign * sym) if kind == "mul"
                       else _add_rewriter(pair, sign * sym), sym)
@@ -195,18 +199,10 @@ def _add_rewriter(pair, sym):
 
 
 def factor_sums(names: list[sp.Symbol], slots: Slots) -> Slots:
-    """Inside each sum, pull a factor shared by several terms out of them (greedy)."""
-    products = {}
-    for s, e in zip(names, slots):
-        if e.is_Mul:
-            products[s] = e
-
-    def factors_of(term: sp.Expr) -> list[sp.Expr]:
-        _, fs = _split_mul(term) if term.is_Mul else (1, [term])
-        out = []
-        for f in fs:
-            out.extend(factors_of(products[f]) if f in products else [f])
-        return out
+    """Inside each sum, pull out the factor shared by several terms that saves the most
+    operations, counted exactly; a factor may sit inside a temporary that is a product
+    (``t1 = s4*t0`` lets ``t0`` be pulled out of ``c1*t1``)."""
+    products = {s: e for s, e in zip(names, slots) if e.is_Mul}
 
     def visit(e: sp.Expr) -> sp.Expr:
         if e.is_Atom:
@@ -214,45 +210,74 @@ def factor_sums(names: list[sp.Symbol], slots: Slots) -> Slots:
         args = [visit(a) for a in e.args]
         if any(a is not b for a, b in zip(args, e.args)):
             e = e.func(*args)
-        if not e.is_Add:
-            return e
-        return _factor_add(e, factors_of)
+        return _factor_add(e, products) if e.is_Add else e
 
     return [visit(e) for e in slots]
 
 
-def _factor_add(e: sp.Expr, factors_of) -> sp.Expr:
+def _cost(e: sp.Expr) -> int:
+    from .straightline import count_ops
+    return count_ops(e).arithmetic
+
+
+def _direct_factors(t: sp.Expr) -> tuple[int, list[sp.Expr]]:
+    return _split_mul(t) if t.is_Mul else (1, [t])
+
+
+def _all_factors(t: sp.Expr, products: dict, depth: int = 0) -> set[sp.Expr]:
+    _, fs = _direct_factors(t)
+    out = set(fs)
+    if depth < 4:
+        for f in fs:
+            if f in products:
+                out |= _all_factors(products[f], products, depth + 1)
+    return out
+
+
+def _divide(t: sp.Expr, f: sp.Expr, products: dict, depth: int = 0) -> sp.Expr | None:
+    """t / f when f is a factor of t or of a product temporary in t, else None."""
+    sign, fs = _direct_factors(t)
+    if f in fs:
+        fs.remove(f)
+        return sign * sp.Mul(*fs)
+    if depth < 4:
+        for i, g in enumerate(fs):
+            if g in products:
+                q = _divide(products[g], f, products, depth + 1)
+                if q is not None:
+                    fs[i] = q
+                    return sign * sp.Mul(*fs)
+    return None
+
+
+def _factor_add(e: sp.Expr, products: dict) -> sp.Expr:
     terms = list(e.args)
-    split = []
-    for t in terms:
-        sign, _ = _split_mul(t) if t.is_Mul else (1, [t])
-        split.append((sign, factors_of(t)))
+    if len(terms) < 2:
+        return e
     counts: Counter = Counter()
-    for _, fs in split:
-        counts.update(set(fs))
-    best = [(c, f) for f, c in counts.items() if c >= 2]
-    if not best:
+    for t in terms:
+        counts.update(_all_factors(t, products))
+    candidates = sorted((f for f, c in counts.items() if c >= 2 and not f == 1), key=_key)
+    if not candidates:
         return e
-    best.sort(key=lambda cf: (-cf[0], _key(cf[1])))
-    f = best[0][1]
-    inner, rest = [], []
-    for (sign, fs), t in zip(split, terms):
-        if f in fs:
-            fs = list(fs)
-            fs.remove(f)
-            inner.append(sign * sp.Mul(*fs))
-        else:
-            rest.append(t)
-    # the factored form costs fewer multiplications only if the inner terms do not
-    # grow: count the products before and after
-    before = sum(max(len(fs) - 1, 0) for _, fs in split if f in fs)
-    after = 1 + sum(max(len(fs) - 2, 0) for _, fs in split if f in fs)
-    own = sum(max(len(_split_mul(t)[1]) - 1, 0) if t.is_Mul else 0
-              for t in terms if f in factors_of(t))
-    if after >= min(before, own):
-        return e
-    inner_sum = _factor_add(sp.Add(*inner), factors_of) if len(inner) > 1 else inner[0]
-    return sp.Add(f * inner_sum, *rest)
+    base = _cost(e)
+    best: tuple[int, sp.Expr] | None = None
+    for f in candidates:
+        inner, rest = [], []
+        for t in terms:
+            q = _divide(t, f, products)
+            if q is None:
+                rest.append(t)
+            else:
+                inner.append(q)
+        if len(inner) < 2:
+            continue
+        inner_sum = _factor_add(sp.Add(*inner), products)
+        new = sp.Add(f * inner_sum, *rest)
+        gain = base - _cost(new)
+        if gain >= 0 and (best is None or gain > best[0]):
+            best = (gain, new)
+    return best[1] if best else e
 
 
 def ordered(names: list[sp.Symbol], slots: Slots) -> tuple[list[sp.Symbol], Slots]:

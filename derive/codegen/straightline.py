@@ -397,12 +397,17 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
         program = [e for _, e in replacements] + list(exprs)
         if options.share:
             names, program = sharing.inline_negations(names, program)
-            for _ in range(3):
+            best = None
+            for _ in range(8):           # until a round saves nothing
                 program = sharing.factor_sums(names, program)
                 names, program = sharing.share_pairs(names, program, fresh, "mul")
                 names, program = sharing.share_pairs(names, program, fresh, "add")
                 names, program = sharing.ordered(names, program)
                 names, program = sharing.drop_unused(names, program)
+                cost = sum(count_ops(e).arithmetic for e in program)
+                if best is not None and cost >= best:
+                    break
+                best = cost
         n = len(names)
         temps += [Assignment(s, e) for s, e in zip(names, program[:n])]
         exprs = program[n:]

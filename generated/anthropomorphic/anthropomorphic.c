@@ -155,8 +155,9 @@ void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], 
     const double t4 = c1*c1;
     const double t5 = c23*c23;
     const double t6 = s1*s1;
-    const double t7 = c23/sqrt(t5*(t4 + t6));
-    const double t8 = -t4*t7 - t6*t7;
+    const double t9 = t4 + t6;
+    const double t7 = c23/sqrt(t5*t9);
+    const double t8 = -t7*t9;
     JA[0] = -s1*t1;
     JA[1] = c1*t3;
     JA[2] = -c1*t2;
@@ -201,11 +202,13 @@ void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const 
     const double t12 = qd[2]*t11;
     const double t13 = c1*qd[0];
     const double t14 = qd[0]*s1;
-    const double t15 = c1*qd[1];
-    Jdqd[0] = qd[0]*(s1*t10 - c1*t2 - s1*t5) + qd[1]*(-t9 - s1*t6 - t1*t15) + qd[2]*(-t9 + t14*t3 - qd[1]*t8);
-    Jdqd[1] = qd[0]*(t15*t4 - c1*t10 - s1*t2) + qd[1]*(-t12 + c1*t6 - qd[1]*s1*t1) + qd[2]*(-t12 - qd[1]*t11 - t13*t3);
-    Jdqd[2] = qd[1]*(t5 - t10) + qd[2]*(-t10 - qd[1]*t3);
-    Jdqd[3] = qd[1]*t13 + qd[2]*t13;
-    Jdqd[4] = qd[1]*t14 + qd[2]*t14;
+    const double t15 = qd[1]*t1;
+    const double t16 = -qd[1] - qd[2];
+    const double t17 = t5 - t10;
+    Jdqd[0] = qd[0]*(-c1*t2 - s1*t17) + qd[1]*(-t9 - c1*t15 - s1*t6) + qd[2]*(t14*t3 + t16*t8);
+    Jdqd[1] = qd[0]*(c1*t17 - s1*t2) + qd[1]*(-t12 + c1*t6 - s1*t15) + qd[2]*(t11*t16 - t13*t3);
+    Jdqd[2] = qd[1]*t17 + t10*t16;
+    Jdqd[3] = -t13*t16;
+    Jdqd[4] = -t14*t16;
     Jdqd[5] = 0.0;
 }

@@ -273,8 +273,9 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t4 = c1*c1
     t5 = c23*c23
     t6 = s1*s1
-    t7 = c23/sqrt(t5*(t4 + t6))
-    t8 = -t4*t7 - t6*t7
+    t9 = t4 + t6
+    t7 = c23/sqrt(t5*t9)
+    t8 = -t7*t9
     return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t8, t8, 1.0, 0.0, 0.0)
 
 
@@ -291,8 +292,9 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t4 = c1*c1
     t5 = c23*c23
     t6 = s1*s1
-    t7 = c23/sqrt(t5*(t4 + t6))
-    t8 = -t4*t7 - t6*t7
+    t9 = t4 + t6
+    t7 = c23/sqrt(t5*t9)
+    t8 = -t7*t9
     return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t8, t8, 1.0, 0.0, 0.0)
 
 
@@ -306,7 +308,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 20 mul, 6 add, 1 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+    ops: 19 mul, 5 add, 1 div, 4 neg, 3 cos, 3 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -338,8 +340,10 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     t12 = qd3*t11
     t13 = c1*qd1
     t14 = qd1*s1
-    t15 = c1*qd2
-    return (qd1*(s1*t10 - c1*t2 - s1*t5) + qd2*(-t9 - s1*t6 - t1*t15) + qd3*(-t9 + t14*t3 - qd2*t8), qd1*(t15*t4 - c1*t10 - s1*t2) + qd2*(-t12 + c1*t6 - qd2*s1*t1) + qd3*(-t12 - qd2*t11 - t13*t3), qd2*(t5 - t10) + qd3*(-t10 - qd2*t3), qd2*t13 + qd3*t13, qd2*t14 + qd3*t14, 0.0)
+    t15 = qd2*t1
+    t16 = -qd2 - qd3
+    t17 = t5 - t10
+    return (qd1*(-c1*t2 - s1*t17) + qd2*(-t9 - c1*t15 - s1*t6) + qd3*(t14*t3 + t16*t8), qd1*(c1*t17 - s1*t2) + qd2*(-t12 + c1*t6 - s1*t15) + qd3*(t11*t16 - t13*t3), qd2*t17 + t10*t16, -t13*t16, -t14*t16, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -362,8 +366,10 @@ def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     t12 = qd3*t11
     t13 = c1*qd1
     t14 = qd1*s1
-    t15 = c1*qd2
-    return (qd1*(s1*t10 - c1*t2 - s1*t5) + qd2*(-t9 - s1*t6 - t1*t15) + qd3*(-t9 + t14*t3 - qd2*t8), qd1*(t15*t4 - c1*t10 - s1*t2) + qd2*(-t12 + c1*t6 - qd2*s1*t1) + qd3*(-t12 - qd2*t11 - t13*t3), qd2*(t5 - t10) + qd3*(-t10 - qd2*t3), qd2*t13 + qd3*t13, qd2*t14 + qd3*t14, 0.0)
+    t15 = qd2*t1
+    t16 = -qd2 - qd3
+    t17 = t5 - t10
+    return (qd1*(-c1*t2 - s1*t17) + qd2*(-t9 - c1*t15 - s1*t6) + qd3*(t14*t3 + t16*t8), qd1*(c1*t17 - s1*t2) + qd2*(-t12 + c1*t6 - s1*t15) + qd3*(t11*t16 - t13*t3), qd2*t17 + t10*t16, -t13*t16, -t14*t16, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -376,7 +382,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 47 mul, 25 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 41 mul, 19 add, 0 div, 2 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

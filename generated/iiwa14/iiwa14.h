@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 184 const double temporaries
- *   per function (1472 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 199 const double temporaries
+ *   per function (1592 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   iiwa14_fk                      77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
  *   iiwa14_jacobian                118 mul, 51 add, 0 div, 4 neg, 6 cos, 6 sin
- *   iiwa14_jacobian_tool           137 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin
- *   iiwa14_analytical_jacobian_zyz 158 mul, 72 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt
- *   iiwa14_analytical_jacobian_rpy 185 mul, 85 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt
- *   iiwa14_jacobian_dot_qdot       471 mul, 287 add, 0 div, 9 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian_tool           134 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin
+ *   iiwa14_analytical_jacobian_zyz 154 mul, 68 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt
+ *   iiwa14_analytical_jacobian_rpy 181 mul, 81 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt
+ *   iiwa14_jacobian_dot_qdot       448 mul, 272 add, 0 div, 9 neg, 6 cos, 6 sin
  */
 #ifndef IIWA14_H
 #define IIWA14_H
@@ -55,7 +55,7 @@ void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * qd with both parts expressed in the tool frame.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 137 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin; 65 const temporaries
+ * ops: 134 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin; 65 const temporaries
  */
 void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
 
@@ -65,7 +65,7 @@ void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 158 mul, 72 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt; 96 const temporaries
+ * ops: 154 mul, 68 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt; 100 const temporaries
  */
 void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
@@ -75,7 +75,7 @@ void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 185 mul, 85 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt; 107 const temporaries
+ * ops: 181 mul, 81 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt; 111 const temporaries
  */
 void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
@@ -85,7 +85,7 @@ void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[IIWA14_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 471 mul, 287 add, 0 div, 9 neg, 6 cos, 6 sin; 184 const temporaries
+ * ops: 448 mul, 272 add, 0 div, 9 neg, 6 cos, 6 sin; 199 const temporaries
  */
 void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jdqd[6]);
 

@@ -391,7 +391,7 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     t26 = c4*t7 + s4*t22
     t27 = c6*t25 + s6*t26
     t28 = -c5*t24 - s5*t23
-    t29 = s5*t5 - s5*t4
+    t29 = s5*(t5 - t4)
     t30 = s6*s6
     t31 = s4*s5
     t32 = c6*t29 - 0.126*t30*t31
@@ -416,7 +416,7 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     t53 = c5*s4
     t52 = -t2 + c6*t53
     t54 = c6*s5
-    return (c7*t19 + s7*t20, c7*t27 + s7*t28, c7*t32 + s7*t33, c7*t36 - s7*t37, s6*t38, t39, 0.0, c7*t20 - s7*t19, c7*t28 - s7*t27, c7*t33 - s7*t32, -c7*t37 - s7*t36, s6*t39, -t38, 0.0, s6*t17 - c6*t18, s6*t25 - c6*t26, s6*t29 + s4*t0*t6, s6*t35 + c5*s6*t0, 0.0, 0.0, 0.0, c7*t45 + s7*t46, c7*t50 + s7*t51, c7*t52 - s7*t31, -c5*s7 - c7*t54, -c7*s6, s7, 0.0, c7*t46 - s7*t45, c7*t51 - s7*t50, -c7*t31 - s7*t52, s7*t54 - c5*c7, s6*s7, c7, 0.0, s6*t43 - c6*t44, s6*t48 - c6*t49, c4*c6 + s6*t53, -t6, c6, 0.0, 1.0)
+    return (c7*t19 + s7*t20, c7*t27 + s7*t28, c7*t32 + s7*t33, c7*t36 - s7*t37, s6*t38, t39, 0.0, c7*t20 - s7*t19, c7*t28 - s7*t27, c7*t33 - s7*t32, -c7*t37 - s7*t36, s6*t39, -t38, 0.0, s6*t17 - c6*t18, s6*t25 - c6*t26, s6*(t29 + t0*t31), c5*s6*(t0 - t1), 0.0, 0.0, 0.0, c7*t45 + s7*t46, c7*t50 + s7*t51, c7*t52 - s7*t31, -c5*s7 - c7*t54, -c7*s6, s7, 0.0, c7*t46 - s7*t45, c7*t51 - s7*t50, -c7*t31 - s7*t52, s7*t54 - c5*c7, s6*s7, c7, 0.0, s6*t43 - c6*t44, s6*t48 - c6*t49, c4*c6 + s6*t53, -t6, c6, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -454,7 +454,7 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     t26 = c4*t7 + s4*t22
     t27 = c6*t25 + s6*t26
     t28 = -c5*t24 - s5*t23
-    t29 = s5*t5 - s5*t4
+    t29 = s5*(t5 - t4)
     t30 = s6*s6
     t31 = s4*s5
     t32 = c6*t29 - 0.126*t30*t31
@@ -479,7 +479,7 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     t53 = c5*s4
     t52 = -t2 + c6*t53
     t54 = c6*s5
-    return (c7*t19 + s7*t20, c7*t27 + s7*t28, c7*t32 + s7*t33, c7*t36 - s7*t37, s6*t38, t39, 0.0, c7*t20 - s7*t19, c7*t28 - s7*t27, c7*t33 - s7*t32, -c7*t37 - s7*t36, s6*t39, -t38, 0.0, s6*t17 - c6*t18, s6*t25 - c6*t26, s6*t29 + s4*t0*t6, s6*t35 + c5*s6*t0, 0.0, 0.0, 0.0, c7*t45 + s7*t46, c7*t50 + s7*t51, c7*t52 - s7*t31, -c5*s7 - c7*t54, -c7*s6, s7, 0.0, c7*t46 - s7*t45, c7*t51 - s7*t50, -c7*t31 - s7*t52, s7*t54 - c5*c7, s6*s7, c7, 0.0, s6*t43 - c6*t44, s6*t48 - c6*t49, c4*c6 + s6*t53, -t6, c6, 0.0, 1.0)
+    return (c7*t19 + s7*t20, c7*t27 + s7*t28, c7*t32 + s7*t33, c7*t36 - s7*t37, s6*t38, t39, 0.0, c7*t20 - s7*t19, c7*t28 - s7*t27, c7*t33 - s7*t32, -c7*t37 - s7*t36, s6*t39, -t38, 0.0, s6*t17 - c6*t18, s6*t25 - c6*t26, s6*(t29 + t0*t31), c5*s6*(t0 - t1), 0.0, 0.0, 0.0, c7*t45 + s7*t46, c7*t50 + s7*t51, c7*t52 - s7*t31, -c5*s7 - c7*t54, -c7*s6, s7, 0.0, c7*t46 - s7*t45, c7*t51 - s7*t50, -c7*t31 - s7*t52, s7*t54 - c5*c7, s6*s7, c7, 0.0, s6*t43 - c6*t44, s6*t48 - c6*t49, c4*c6 + s6*t53, -t6, c6, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("42d").pack
@@ -491,7 +491,7 @@ def jacobian_tool(q):
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 7)
-    ops: 137 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin
+    ops: 134 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
@@ -597,7 +597,11 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqr
     t78 = t45*t77
     t80 = -t47*t77
     t84 = t49*t50
-    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 1.0, t42*t52 - t42*t54, c2 + t42*t56 + t42*t58, t42*t60 + t42*t62 - s2*s3, c2*c4 + s2*t63 + t42*t67 + t42*t69, -c2*t72 - s2*t71 + t42*t50*(t45*t75 + t47*t76), t42*(-1.0 + t84), 0.0, c1*t78 - s1*t80, t55*t80 + t57*t78, t59*t80 + t61*t78, t66*t80 + t68*t78, t75*t80 + t76*t78, 0.0, 0.0, t52 - t54, t56 + t58, t60 + t62, t67 + t69, t51*t76 + t53*t75, t84)
+    t86 = t52 - t54
+    t87 = t56 + t58
+    t88 = t60 + t62
+    t89 = t67 + t69
+    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 1.0, t42*t86, c2 + t42*t87, t42*t88 - s2*s3, c2*c4 + s2*t63 + t42*t89, -c2*t72 - s2*t71 + t42*t50*(t45*t75 + t47*t76), t42*(-1.0 + t84), 0.0, c1*t78 - s1*t80, t55*t80 + t57*t78, t59*t80 + t61*t78, t66*t80 + t68*t78, t75*t80 + t76*t78, 0.0, 0.0, t86, t87, t88, t89, t51*t76 + t53*t75, t84)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -691,7 +695,11 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     t78 = t45*t77
     t80 = -t47*t77
     t84 = t49*t50
-    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 1.0, t42*t52 - t42*t54, c2 + t42*t56 + t42*t58, t42*t60 + t42*t62 - s2*s3, c2*c4 + s2*t63 + t42*t67 + t42*t69, -c2*t72 - s2*t71 + t42*t50*(t45*t75 + t47*t76), t42*(-1.0 + t84), 0.0, c1*t78 - s1*t80, t55*t80 + t57*t78, t59*t80 + t61*t78, t66*t80 + t68*t78, t75*t80 + t76*t78, 0.0, 0.0, t52 - t54, t56 + t58, t60 + t62, t67 + t69, t51*t76 + t53*t75, t84)
+    t86 = t52 - t54
+    t87 = t56 + t58
+    t88 = t60 + t62
+    t89 = t67 + t69
+    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 1.0, t42*t86, c2 + t42*t87, t42*t88 - s2*s3, c2*c4 + s2*t63 + t42*t89, -c2*t72 - s2*t71 + t42*t50*(t45*t75 + t47*t76), t42*(-1.0 + t84), 0.0, c1*t78 - s1*t80, t55*t80 + t57*t78, t59*t80 + t61*t78, t66*t80 + t68*t78, t75*t80 + t76*t78, 0.0, 0.0, t86, t87, t88, t89, t51*t76 + t53*t75, t84)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("42d").pack
@@ -704,7 +712,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 7)
-    ops: 158 mul, 72 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 154 mul, 68 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
@@ -821,7 +829,11 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqr
     t87 = -t47*t85
     t88 = c2*t43 + s2*t42
     t92 = t49*t88
-    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 0.0, t51 - t53, t55 + t57, t59 + t61, t66 + t68, t50*t75 + t52*t74, t50*t84 + t52*t83, 0.0, c1*t86 - s1*t87, t54*t87 + t56*t86, t58*t87 + t60*t86, t65*t87 + t67*t86, t74*t87 + t75*t86, t83*t87 + t84*t86, 1.0, t51*t88 - t53*t88, c2 + t55*t88 + t57*t88, t59*t88 + t61*t88 - s2*s3, c2*c4 + s2*t62 + t66*t88 + t68*t88, t92*(t46*t74 + t47*t75) - c2*t71 - s2*t70, t92*(t46*t83 + t47*t84) - c2*t80 - s2*t79)
+    t94 = t51 - t53
+    t95 = t55 + t57
+    t96 = t59 + t61
+    t97 = t66 + t68
+    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 0.0, t94, t95, t96, t97, t50*t75 + t52*t74, t50*t84 + t52*t83, 0.0, c1*t86 - s1*t87, t54*t87 + t56*t86, t58*t87 + t60*t86, t65*t87 + t67*t86, t74*t87 + t75*t86, t83*t87 + t84*t86, 1.0, t88*t94, c2 + t88*t95, t88*t96 - s2*s3, c2*c4 + s2*t62 + t88*t97, t92*(t46*t74 + t47*t75) - c2*t71 - s2*t70, t92*(t46*t83 + t47*t84) - c2*t80 - s2*t79)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -925,7 +937,11 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     t87 = -t47*t85
     t88 = c2*t43 + s2*t42
     t92 = t49*t88
-    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 0.0, t51 - t53, t55 + t57, t59 + t61, t66 + t68, t50*t75 + t52*t74, t50*t84 + t52*t83, 0.0, c1*t86 - s1*t87, t54*t87 + t56*t86, t58*t87 + t60*t86, t65*t87 + t67*t86, t74*t87 + t75*t86, t83*t87 + t84*t86, 1.0, t51*t88 - t53*t88, c2 + t55*t88 + t57*t88, t59*t88 + t61*t88 - s2*s3, c2*c4 + s2*t62 + t66*t88 + t68*t88, t92*(t46*t74 + t47*t75) - c2*t71 - s2*t70, t92*(t46*t83 + t47*t84) - c2*t80 - s2*t79)
+    t94 = t51 - t53
+    t95 = t55 + t57
+    t96 = t59 + t61
+    t97 = t66 + t68
+    return (t8 - s1*t14, c1*t15, c2*t8 - s1*t9, c1*t20 - s1*t21, c1*t26 - s1*t28, c1*t34 - s1*t35, 0.0, t36 + c1*t14, s1*t15, c1*t9 + c2*t36, c1*t21 + s1*t20, c1*t28 + s1*t26, c1*t35 + s1*t34, 0.0, 0.0, -t14, -s2*t7, -c2*t17 - s2*t19, -c2*t25 - s2*t24, -c2*t33 - s2*t32, 0.0, 0.0, t94, t95, t96, t97, t50*t75 + t52*t74, t50*t84 + t52*t83, 0.0, c1*t86 - s1*t87, t54*t87 + t56*t86, t58*t87 + t60*t86, t65*t87 + t67*t86, t74*t87 + t75*t86, t83*t87 + t84*t86, 1.0, t88*t94, c2 + t88*t95, t88*t96 - s2*s3, c2*c4 + s2*t62 + t88*t97, t92*(t46*t74 + t47*t75) - c2*t71 - s2*t70, t92*(t46*t83 + t47*t84) - c2*t80 - s2*t79)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("42d").pack
@@ -938,7 +954,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 7)
-    ops: 185 mul, 85 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt
+    ops: 181 mul, 81 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
@@ -965,8 +981,8 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     t2 = c4*s6
     t3 = 0.126*t2
     t4 = c5*t3
-    t174 = s4*t1
-    t5 = t4 - t174
+    t188 = s4*t1
+    t5 = t4 - t188
     t6 = s3*s5
     t7 = s6*t6
     t8 = 0.126*t7
@@ -975,11 +991,11 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     t12 = s4*s6
     t13 = 0.126*t12
     t14 = c5*t13
-    t176 = c4*t1
-    t15 = t14 + t176
+    t185 = c4*t1
+    t15 = t14 + t185
     t16 = 0.42 + t15
-    t180 = s2*t16
-    t18 = t11 + t180
+    t182 = s2*t16
+    t18 = t11 + t182
     t19 = c3*s5
     t20 = s6*t19
     t21 = 0.126*t20
@@ -989,15 +1005,16 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     t26 = c2*t23
     t28 = -c3*t15
     t29 = c2*t28
-    t177 = s2*t5
-    t30 = t177 + t29
+    t186 = s2*t5
+    t30 = t186 + t29
     t31 = c1*s3
     t32 = -t15*t31
     t33 = c3*c5
     t34 = s6*t33
     t88 = 0.126*s6
-    t179 = c4*t6
-    t35 = 0.126*t34 - t179*t88
+    t180 = c4*t6
+    t140 = t33 - t180
+    t35 = t140*t88
     t37 = -c1*t35
     t38 = c5*s3
     t39 = s6*t38
@@ -1013,16 +1030,16 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     t50 = -c1*t48
     t51 = c3*t47 - t0*t6
     t52 = c2*t51
-    t178 = s4*t0
-    t53 = t3 - c5*t178
+    t183 = s4*t0
+    t53 = t3 - c5*t183
     t54 = s2*t53
     t55 = t52 - t54
     t56 = s1*t55
     t57 = s2*t10
-    t175 = c2*t16
-    t68 = t175 - t57
+    t184 = c2*t16
+    t68 = t184 - t57
     t58 = qd2*t68
-    t59 = -t11 - t180
+    t59 = -t11 - t182
     t60 = c1*qd2
     t61 = qd4*(c2*t5 - s2*t28)
     t62 = c2*s5
@@ -1039,17 +1056,17 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     t73 = c2*t37 - s1*t40
     t74 = c2*t50 - s1*t51
     t75 = qd2*s2
-    t77 = t174 - t4
+    t77 = t188 - t4
     t78 = s2*t77
-    t79 = -t14 - t176
+    t79 = -t14 - t185
     t80 = c3*t79
     t81 = -t78 + c2*t80
     t82 = t31*t79
     t84 = c2*t77
     t85 = c3*t84 + s2*t79
     t86 = s1*s3
-    t173 = c4*s2
-    t87 = s5*t173
+    t174 = c4*s2
+    t87 = s5*t174
     t89 = -t87*t88 + c2*t13*t19
     t90 = c1*t89 - s5*t13*t86
     t93 = c3*t92 + s2*t47
@@ -1059,11 +1076,14 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     t97 = c5*t41
     t98 = c2*t96 - t88*t97
     t99 = -t21 - t3*t38
-    t100 = -t0*t38 - t19*t46
-    t101 = c2*t100 - t0*t42
-    t102 = t0*t33 - t46*t6
+    t187 = c4*t19
+    t141 = -t187 - t38
+    t201 = c2*t141
+    t142 = t201 - t42
+    t101 = t0*t142
+    t102 = t0*t140
     t103 = c1*t101 - s1*t102
-    t104 = t178 - t4
+    t104 = t183 - t4
     t105 = t8 + c3*t104
     t106 = t14 + t46
     t107 = c2*t105 - s2*t106
@@ -1091,21 +1111,19 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     t131 = c2*t47 - c3*t54
     t132 = c2*s4
     t133 = s5*t132
-    t134 = -s2*t100 - t0*t133
+    t202 = s2*t141
+    t150 = -t133 - t202
+    t134 = t0*t150
     t135 = qd1*s2
-    t136 = -t173 + c3*t132
+    t136 = -t174 + c3*t132
     t138 = -t41 - c3*t128
     t139 = t128 + c3*t41
-    t140 = t33 - t179
-    t141 = -t38 - c4*t19
-    t142 = -t42 + c2*t141
     t144 = c1*c2
     t145 = -t87 + t132*t19
     t146 = s4*t86
     t147 = t6 - c4*t33
     t148 = -t97 + c2*t147
     t149 = -t19 - c4*t38
-    t150 = -t133 - s2*t141
     t151 = c6*s4
     t152 = -t151 + c5*t2
     t153 = t20 + s3*t152
@@ -1126,13 +1144,26 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6,
     t170 = c6*t19 + s3*t166
     t171 = -t161 - s2*t154
     t172 = c2*s1
-    t181 = t110 + t111
-    t182 = t113 + t114
-    t183 = t115 + t116
-    t184 = t25 - t26
-    t185 = t37 - t45
-    t186 = t50 - t56
-    return (qd1*(qd1*(-t23 - c1*t18) + qd3*t184 + qd4*(-t32 - s1*t30) + qd5*t185 + qd6*t186 - s1*t58) + qd2*(c1*t61 + c1*t64 + c1*t67 + t59*t60 - s1*t69 - t70*t71) + qd3*(qd1*t184 + qd3*(-t23 + c2*t25) + qd4*(t15*t72 - c2*t32) + qd5*t73 + qd6*t74 - t70*t75) + qd4*(qd1*(-t82 - s1*t81) + qd3*(-c2*t82 - t72*t79) + qd4*(c1*t85 - t77*t86) + qd5*t90 + qd6*t94 + t60*t95) + qd5*(qd1*t185 + qd3*t73 + qd4*t90 + qd5*(c1*t98 - s1*t99) + qd6*t103 + t60*t63) + qd6*(qd1*t186 + qd3*t74 + qd4*t94 + qd5*t103 + qd6*(c1*t107 - s1*t108) + t109*t60), qd1*(c1*t58 + qd1*(t70 - s1*t18) + qd3*t181 + qd4*(-t112 + c1*t30) + qd5*t182 + qd6*t183) + qd2*(c1*t69 + s1*t61 + s1*t64 + s1*t67 + t117*t59 - t23*t71) + qd3*(qd1*t181 + qd3*(t70 + c2*t110) + qd4*(-c2*t112 - t118*t15) + qd5*t119 + qd6*t120 - t23*t75) + qd4*(qd1*(-t121 + c1*t81) + qd3*(t118*t79 - c2*t121) + qd4*(s1*t85 + t31*t77) + qd5*t123 + qd6*t124 + t117*t95) + qd5*(qd1*t182 + qd3*t119 + qd4*t123 + qd5*(c1*t99 + s1*t98) + qd6*t125 + t117*t63) + qd6*(qd1*t183 + qd3*t120 + qd4*t124 + qd5*t125 + qd6*(c1*t108 + s1*t107) + t109*t117), qd2*(-t58 - qd3*t127 - qd4*t30 - qd5*t44 - qd6*t55) + qd3*(s2*(qd3*t10 + qd5*t35 + qd6*t48 - qd4*s3*t15) - qd2*t127) + qd4*(qd4*(c2*t79 - c3*t78) + qd5*t130 + qd6*t131 - qd2*t81 + s3*t71*t79) + qd5*(qd4*t130 + qd5*(-c2*t14 - s2*t96) + qd6*t134 + t35*t71 - qd2*t44) + qd6*(qd4*t131 + qd5*t134 + qd6*(-c2*t106 - s2*t105) + t48*t71 - qd2*t55), qd3*(c2*t60 - s1*t135) + qd4*(qd1*(t118 - c2*t86) + qd3*(-t86 + c2*t118) - t31*t75) + qd5*(qd1*(s1*t136 + s4*t31) + qd3*(s4*t72 + t132*t31) + qd4*(c1*t138 + c4*t86) + t139*t60) + qd6*(qd1*(-c1*t140 - s1*t142) + qd3*(-s1*t141 - t140*t144) + qd4*(c1*t145 - s5*t146) + qd5*(c1*t148 - s1*t149) + t150*t60) + qd7*(qd1*(-c1*t153 - s1*t158) + qd3*(-s1*t154 - t144*t153) + qd4*(c1*t162 - t156*t86) + qd5*(c1*t164 - s1*t165) + qd6*(c1*t169 - s1*t170) + t171*t60) - qd1*t60, qd3*(c1*t135 + c2*t117) + qd4*(qd1*(t72 + c2*t31) + qd3*(t31 + c2*t72) - t75*t86) + qd5*(qd1*(t146 - c1*t136) + qd3*(-s4*t118 + s3*s4*t172) + qd4*(s1*t138 - c4*t31) + t117*t139) + qd6*(qd1*(c1*t142 - s1*t140) + qd3*(c1*t141 - t140*t172) + qd4*(s1*t145 + s4*t122) + qd5*(c1*t149 + s1*t148) + t117*t150) + qd7*(qd1*(c1*t158 - s1*t153) + qd3*(c1*t154 - t153*t172) + qd4*(s1*t162 + t156*t31) + qd5*(c1*t165 + s1*t164) + qd6*(c1*t170 + s1*t169) + t117*t171) - qd1*t117, qd4*(-c3*t71 - c2*qd2*s3) + qd5*(qd2*t136 + qd4*(-t132 + c3*t173) - qd3*s3*t41) + qd6*(qd4*(-t129 - t19*t41) + qd5*(-c5*t132 - s2*t147) + t140*t71 - qd2*t142) + qd7*(qd4*(c2*t152 - c3*t157) + qd5*(-s2*t163 - t12*t62) + qd6*(-c2*t168 - s2*t167) + t153*t71 - qd2*t158) - qd2*t71)
+    t173 = c2*t31
+    t175 = qd4*t15
+    t176 = qd2*t59
+    t177 = qd3*s4
+    t178 = t22*t71
+    t179 = c2*t86
+    t181 = qd3*t79
+    t189 = t118 - t179
+    t190 = t173 + t72
+    t191 = t110 + t111
+    t192 = t113 + t114
+    t193 = t115 + t116
+    t194 = t176 - t178
+    t195 = t25 - t26
+    t196 = t37 - t45
+    t197 = t50 - t56
+    t198 = t61 + t64
+    t199 = t194 + t198
+    t200 = t199 + t67
+    return (qd1*(qd1*(-t23 - c1*t18) + qd3*t195 + qd4*(-t32 - s1*t30) + qd5*t196 + qd6*t197 - s1*t58) + qd2*(c1*t200 - s1*t69) + qd3*(qd1*t195 + qd3*(-t23 + c2*t25) + qd5*t73 + qd6*t74 + t175*t190 - t70*t75) + qd4*(qd1*(-t82 - s1*t81) + qd4*(c1*t85 - t77*t86) + qd5*t90 + qd6*t94 + t60*t95 - t181*t190) + qd5*(qd1*t196 + qd3*t73 + qd4*t90 + qd5*(c1*t98 - s1*t99) + qd6*t103 + t60*t63) + qd6*(qd1*t197 + qd3*t74 + qd4*t94 + qd5*t103 + qd6*(c1*t107 - s1*t108) + t109*t60), qd1*(c1*t58 + qd1*(t70 - s1*t18) + qd3*t191 + qd4*(-t112 + c1*t30) + qd5*t192 + qd6*t193) + qd2*(c1*t69 + s1*t200) + qd3*(qd1*t191 + qd3*(t70 + c2*t110) + qd5*t119 + qd6*t120 - t175*t189 - t23*t75) + qd4*(qd1*(-t121 + c1*t81) + qd4*(s1*t85 + t31*t77) + qd5*t123 + qd6*t124 + t117*t95 + t181*t189) + qd5*(qd1*t192 + qd3*t119 + qd4*t123 + qd5*(c1*t99 + s1*t98) + qd6*t125 + t117*t63) + qd6*(qd1*t193 + qd3*t120 + qd4*t124 + qd5*t125 + qd6*(c1*t108 + s1*t107) + t109*t117), qd2*(-t58 - qd3*t127 - qd4*t30 - qd5*t44 - qd6*t55) + qd3*(s2*(qd3*t10 + qd5*t35 + qd6*t48 - s3*t175) - qd2*t127) + qd4*(qd4*(c2*t79 - c3*t78) + qd5*t130 + qd6*t131 - qd2*t81 + s3*t71*t79) + qd5*(qd4*t130 + qd5*(-c2*t14 - s2*t96) + qd6*t134 + t35*t71 - qd2*t44) + qd6*(qd4*t131 + qd5*t134 + qd6*(-c2*t106 - s2*t105) + t48*t71 - qd2*t55), qd3*(c2*t60 - s1*t135) + qd4*(qd1*t189 + qd3*(-t86 + c2*t118) - t31*t75) + qd5*(qd1*(s1*t136 + s4*t31) + qd4*(c1*t138 + c4*t86) + t139*t60 + t177*t190) + qd6*(qd1*(-c1*t140 - s1*t142) + qd3*(-s1*t141 - t140*t144) + qd4*(c1*t145 - s5*t146) + qd5*(c1*t148 - s1*t149) + t150*t60) + qd7*(qd1*(-c1*t153 - s1*t158) + qd3*(-s1*t154 - t144*t153) + qd4*(c1*t162 - t156*t86) + qd5*(c1*t164 - s1*t165) + qd6*(c1*t169 - s1*t170) + t171*t60) - qd1*t60, qd3*(c1*t135 + c2*t117) + qd4*(qd1*t190 + qd3*(t31 + c2*t72) - t75*t86) + qd5*(qd1*(t146 - c1*t136) + qd4*(s1*t138 - c4*t31) + t117*t139 - t177*t189) + qd6*(qd1*(c1*t142 - s1*t140) + qd3*(c1*t141 - t140*t172) + qd4*(s1*t145 + s4*t122) + qd5*(c1*t149 + s1*t148) + t117*t150) + qd7*(qd1*(c1*t158 - s1*t153) + qd3*(c1*t154 - t153*t172) + qd4*(s1*t162 + t156*t31) + qd5*(c1*t165 + s1*t164) + qd6*(c1*t170 + s1*t169) + t117*t171) - qd1*t117, qd4*(-c3*t71 - c2*qd2*s3) + qd5*(qd2*t136 + qd4*(-t132 + c3*t174) - qd3*s3*t41) + qd6*(qd4*(-t129 - t19*t41) + qd5*(-c5*t132 - s2*t147) + t140*t71 - qd2*t142) + qd7*(qd4*(c2*t152 - c3*t157) + qd5*(-s2*t163 - t12*t62) + qd6*(-c2*t168 - s2*t167) + t153*t71 - qd2*t158) - qd2*t71)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6, qd7, sincos, sqrt):
@@ -1147,8 +1178,8 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, q
     t2 = c4*s6
     t3 = 0.126*t2
     t4 = c5*t3
-    t174 = s4*t1
-    t5 = t4 - t174
+    t188 = s4*t1
+    t5 = t4 - t188
     t6 = s3*s5
     t7 = s6*t6
     t8 = 0.126*t7
@@ -1157,11 +1188,11 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, q
     t12 = s4*s6
     t13 = 0.126*t12
     t14 = c5*t13
-    t176 = c4*t1
-    t15 = t14 + t176
+    t185 = c4*t1
+    t15 = t14 + t185
     t16 = 0.42 + t15
-    t180 = s2*t16
-    t18 = t11 + t180
+    t182 = s2*t16
+    t18 = t11 + t182
     t19 = c3*s5
     t20 = s6*t19
     t21 = 0.126*t20
@@ -1171,15 +1202,16 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, q
     t26 = c2*t23
     t28 = -c3*t15
     t29 = c2*t28
-    t177 = s2*t5
-    t30 = t177 + t29
+    t186 = s2*t5
+    t30 = t186 + t29
     t31 = c1*s3
     t32 = -t15*t31
     t33 = c3*c5
     t34 = s6*t33
     t88 = 0.126*s6
-    t179 = c4*t6
-    t35 = 0.126*t34 - t179*t88
+    t180 = c4*t6
+    t140 = t33 - t180
+    t35 = t140*t88
     t37 = -c1*t35
     t38 = c5*s3
     t39 = s6*t38
@@ -1195,16 +1227,16 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, q
     t50 = -c1*t48
     t51 = c3*t47 - t0*t6
     t52 = c2*t51
-    t178 = s4*t0
-    t53 = t3 - c5*t178
+    t183 = s4*t0
+    t53 = t3 - c5*t183
     t54 = s2*t53
     t55 = t52 - t54
     t56 = s1*t55
     t57 = s2*t10
-    t175 = c2*t16
-    t68 = t175 - t57
+    t184 = c2*t16
+    t68 = t184 - t57
     t58 = qd2*t68
-    t59 = -t11 - t180
+    t59 = -t11 - t182
     t60 = c1*qd2
     t61 = qd4*(c2*t5 - s2*t28)
     t62 = c2*s5
@@ -1221,17 +1253,17 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, q
     t73 = c2*t37 - s1*t40
     t74 = c2*t50 - s1*t51
     t75 = qd2*s2
-    t77 = t174 - t4
+    t77 = t188 - t4
     t78 = s2*t77
-    t79 = -t14 - t176
+    t79 = -t14 - t185
     t80 = c3*t79
     t81 = -t78 + c2*t80
     t82 = t31*t79
     t84 = c2*t77
     t85 = c3*t84 + s2*t79
     t86 = s1*s3
-    t173 = c4*s2
-    t87 = s5*t173
+    t174 = c4*s2
+    t87 = s5*t174
     t89 = -t87*t88 + c2*t13*t19
     t90 = c1*t89 - s5*t13*t86
     t93 = c3*t92 + s2*t47
@@ -1241,11 +1273,14 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, q
     t97 = c5*t41
     t98 = c2*t96 - t88*t97
     t99 = -t21 - t3*t38
-    t100 = -t0*t38 - t19*t46
-    t101 = c2*t100 - t0*t42
-    t102 = t0*t33 - t46*t6
+    t187 = c4*t19
+    t141 = -t187 - t38
+    t201 = c2*t141
+    t142 = t201 - t42
+    t101 = t0*t142
+    t102 = t0*t140
     t103 = c1*t101 - s1*t102
-    t104 = t178 - t4
+    t104 = t183 - t4
     t105 = t8 + c3*t104
     t106 = t14 + t46
     t107 = c2*t105 - s2*t106
@@ -1273,21 +1308,19 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, q
     t131 = c2*t47 - c3*t54
     t132 = c2*s4
     t133 = s5*t132
-    t134 = -s2*t100 - t0*t133
+    t202 = s2*t141
+    t150 = -t133 - t202
+    t134 = t0*t150
     t135 = qd1*s2
-    t136 = -t173 + c3*t132
+    t136 = -t174 + c3*t132
     t138 = -t41 - c3*t128
     t139 = t128 + c3*t41
-    t140 = t33 - t179
-    t141 = -t38 - c4*t19
-    t142 = -t42 + c2*t141
     t144 = c1*c2
     t145 = -t87 + t132*t19
     t146 = s4*t86
     t147 = t6 - c4*t33
     t148 = -t97 + c2*t147
     t149 = -t19 - c4*t38
-    t150 = -t133 - s2*t141
     t151 = c6*s4
     t152 = -t151 + c5*t2
     t153 = t20 + s3*t152
@@ -1308,13 +1341,26 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, q
     t170 = c6*t19 + s3*t166
     t171 = -t161 - s2*t154
     t172 = c2*s1
-    t181 = t110 + t111
-    t182 = t113 + t114
-    t183 = t115 + t116
-    t184 = t25 - t26
-    t185 = t37 - t45
-    t186 = t50 - t56
-    return (qd1*(qd1*(-t23 - c1*t18) + qd3*t184 + qd4*(-t32 - s1*t30) + qd5*t185 + qd6*t186 - s1*t58) + qd2*(c1*t61 + c1*t64 + c1*t67 + t59*t60 - s1*t69 - t70*t71) + qd3*(qd1*t184 + qd3*(-t23 + c2*t25) + qd4*(t15*t72 - c2*t32) + qd5*t73 + qd6*t74 - t70*t75) + qd4*(qd1*(-t82 - s1*t81) + qd3*(-c2*t82 - t72*t79) + qd4*(c1*t85 - t77*t86) + qd5*t90 + qd6*t94 + t60*t95) + qd5*(qd1*t185 + qd3*t73 + qd4*t90 + qd5*(c1*t98 - s1*t99) + qd6*t103 + t60*t63) + qd6*(qd1*t186 + qd3*t74 + qd4*t94 + qd5*t103 + qd6*(c1*t107 - s1*t108) + t109*t60), qd1*(c1*t58 + qd1*(t70 - s1*t18) + qd3*t181 + qd4*(-t112 + c1*t30) + qd5*t182 + qd6*t183) + qd2*(c1*t69 + s1*t61 + s1*t64 + s1*t67 + t117*t59 - t23*t71) + qd3*(qd1*t181 + qd3*(t70 + c2*t110) + qd4*(-c2*t112 - t118*t15) + qd5*t119 + qd6*t120 - t23*t75) + qd4*(qd1*(-t121 + c1*t81) + qd3*(t118*t79 - c2*t121) + qd4*(s1*t85 + t31*t77) + qd5*t123 + qd6*t124 + t117*t95) + qd5*(qd1*t182 + qd3*t119 + qd4*t123 + qd5*(c1*t99 + s1*t98) + qd6*t125 + t117*t63) + qd6*(qd1*t183 + qd3*t120 + qd4*t124 + qd5*t125 + qd6*(c1*t108 + s1*t107) + t109*t117), qd2*(-t58 - qd3*t127 - qd4*t30 - qd5*t44 - qd6*t55) + qd3*(s2*(qd3*t10 + qd5*t35 + qd6*t48 - qd4*s3*t15) - qd2*t127) + qd4*(qd4*(c2*t79 - c3*t78) + qd5*t130 + qd6*t131 - qd2*t81 + s3*t71*t79) + qd5*(qd4*t130 + qd5*(-c2*t14 - s2*t96) + qd6*t134 + t35*t71 - qd2*t44) + qd6*(qd4*t131 + qd5*t134 + qd6*(-c2*t106 - s2*t105) + t48*t71 - qd2*t55), qd3*(c2*t60 - s1*t135) + qd4*(qd1*(t118 - c2*t86) + qd3*(-t86 + c2*t118) - t31*t75) + qd5*(qd1*(s1*t136 + s4*t31) + qd3*(s4*t72 + t132*t31) + qd4*(c1*t138 + c4*t86) + t139*t60) + qd6*(qd1*(-c1*t140 - s1*t142) + qd3*(-s1*t141 - t140*t144) + qd4*(c1*t145 - s5*t146) + qd5*(c1*t148 - s1*t149) + t150*t60) + qd7*(qd1*(-c1*t153 - s1*t158) + qd3*(-s1*t154 - t144*t153) + qd4*(c1*t162 - t156*t86) + qd5*(c1*t164 - s1*t165) + qd6*(c1*t169 - s1*t170) + t171*t60) - qd1*t60, qd3*(c1*t135 + c2*t117) + qd4*(qd1*(t72 + c2*t31) + qd3*(t31 + c2*t72) - t75*t86) + qd5*(qd1*(t146 - c1*t136) + qd3*(-s4*t118 + s3*s4*t172) + qd4*(s1*t138 - c4*t31) + t117*t139) + qd6*(qd1*(c1*t142 - s1*t140) + qd3*(c1*t141 - t140*t172) + qd4*(s1*t145 + s4*t122) + qd5*(c1*t149 + s1*t148) + t117*t150) + qd7*(qd1*(c1*t158 - s1*t153) + qd3*(c1*t154 - t153*t172) + qd4*(s1*t162 + t156*t31) + qd5*(c1*t165 + s1*t164) + qd6*(c1*t170 + s1*t169) + t117*t171) - qd1*t117, qd4*(-c3*t71 - c2*qd2*s3) + qd5*(qd2*t136 + qd4*(-t132 + c3*t173) - qd3*s3*t41) + qd6*(qd4*(-t129 - t19*t41) + qd5*(-c5*t132 - s2*t147) + t140*t71 - qd2*t142) + qd7*(qd4*(c2*t152 - c3*t157) + qd5*(-s2*t163 - t12*t62) + qd6*(-c2*t168 - s2*t167) + t153*t71 - qd2*t158) - qd2*t71)
+    t173 = c2*t31
+    t175 = qd4*t15
+    t176 = qd2*t59
+    t177 = qd3*s4
+    t178 = t22*t71
+    t179 = c2*t86
+    t181 = qd3*t79
+    t189 = t118 - t179
+    t190 = t173 + t72
+    t191 = t110 + t111
+    t192 = t113 + t114
+    t193 = t115 + t116
+    t194 = t176 - t178
+    t195 = t25 - t26
+    t196 = t37 - t45
+    t197 = t50 - t56
+    t198 = t61 + t64
+    t199 = t194 + t198
+    t200 = t199 + t67
+    return (qd1*(qd1*(-t23 - c1*t18) + qd3*t195 + qd4*(-t32 - s1*t30) + qd5*t196 + qd6*t197 - s1*t58) + qd2*(c1*t200 - s1*t69) + qd3*(qd1*t195 + qd3*(-t23 + c2*t25) + qd5*t73 + qd6*t74 + t175*t190 - t70*t75) + qd4*(qd1*(-t82 - s1*t81) + qd4*(c1*t85 - t77*t86) + qd5*t90 + qd6*t94 + t60*t95 - t181*t190) + qd5*(qd1*t196 + qd3*t73 + qd4*t90 + qd5*(c1*t98 - s1*t99) + qd6*t103 + t60*t63) + qd6*(qd1*t197 + qd3*t74 + qd4*t94 + qd5*t103 + qd6*(c1*t107 - s1*t108) + t109*t60), qd1*(c1*t58 + qd1*(t70 - s1*t18) + qd3*t191 + qd4*(-t112 + c1*t30) + qd5*t192 + qd6*t193) + qd2*(c1*t69 + s1*t200) + qd3*(qd1*t191 + qd3*(t70 + c2*t110) + qd5*t119 + qd6*t120 - t175*t189 - t23*t75) + qd4*(qd1*(-t121 + c1*t81) + qd4*(s1*t85 + t31*t77) + qd5*t123 + qd6*t124 + t117*t95 + t181*t189) + qd5*(qd1*t192 + qd3*t119 + qd4*t123 + qd5*(c1*t99 + s1*t98) + qd6*t125 + t117*t63) + qd6*(qd1*t193 + qd3*t120 + qd4*t124 + qd5*t125 + qd6*(c1*t108 + s1*t107) + t109*t117), qd2*(-t58 - qd3*t127 - qd4*t30 - qd5*t44 - qd6*t55) + qd3*(s2*(qd3*t10 + qd5*t35 + qd6*t48 - s3*t175) - qd2*t127) + qd4*(qd4*(c2*t79 - c3*t78) + qd5*t130 + qd6*t131 - qd2*t81 + s3*t71*t79) + qd5*(qd4*t130 + qd5*(-c2*t14 - s2*t96) + qd6*t134 + t35*t71 - qd2*t44) + qd6*(qd4*t131 + qd5*t134 + qd6*(-c2*t106 - s2*t105) + t48*t71 - qd2*t55), qd3*(c2*t60 - s1*t135) + qd4*(qd1*t189 + qd3*(-t86 + c2*t118) - t31*t75) + qd5*(qd1*(s1*t136 + s4*t31) + qd4*(c1*t138 + c4*t86) + t139*t60 + t177*t190) + qd6*(qd1*(-c1*t140 - s1*t142) + qd3*(-s1*t141 - t140*t144) + qd4*(c1*t145 - s5*t146) + qd5*(c1*t148 - s1*t149) + t150*t60) + qd7*(qd1*(-c1*t153 - s1*t158) + qd3*(-s1*t154 - t144*t153) + qd4*(c1*t162 - t156*t86) + qd5*(c1*t164 - s1*t165) + qd6*(c1*t169 - s1*t170) + t171*t60) - qd1*t60, qd3*(c1*t135 + c2*t117) + qd4*(qd1*t190 + qd3*(t31 + c2*t72) - t75*t86) + qd5*(qd1*(t146 - c1*t136) + qd4*(s1*t138 - c4*t31) + t117*t139 - t177*t189) + qd6*(qd1*(c1*t142 - s1*t140) + qd3*(c1*t141 - t140*t172) + qd4*(s1*t145 + s4*t122) + qd5*(c1*t149 + s1*t148) + t117*t150) + qd7*(qd1*(c1*t158 - s1*t153) + qd3*(c1*t154 - t153*t172) + qd4*(s1*t162 + t156*t31) + qd5*(c1*t165 + s1*t164) + qd6*(c1*t170 + s1*t169) + t117*t171) - qd1*t117, qd4*(-c3*t71 - c2*qd2*s3) + qd5*(qd2*t136 + qd4*(-t132 + c3*t174) - qd3*s3*t41) + qd6*(qd4*(-t129 - t19*t41) + qd5*(-c5*t132 - s2*t147) + t140*t71 - qd2*t142) + qd7*(qd4*(c2*t152 - c3*t157) + qd5*(-s2*t163 - t12*t62) + qd6*(-c2*t168 - s2*t167) + t153*t71 - qd2*t158) - qd2*t71)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -1327,7 +1373,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     qd: (..., 7) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 471 mul, 287 add, 0 div, 9 neg, 6 cos, 6 sin
+    ops: 448 mul, 272 add, 0 div, 9 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

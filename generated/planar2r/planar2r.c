@@ -112,8 +112,9 @@ void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLAN
     const double t1 = qd[1]*t0;
     const double t2 = 1.0*s12;
     const double t3 = qd[1]*t2;
-    Jdqd[0] = qd[0]*(-t1 + qd[0]*(-t0 - 1.0*c1)) + qd[1]*(-t1 - qd[0]*t0);
-    Jdqd[1] = qd[0]*(-t3 + qd[0]*(-t2 - 1.0*s1)) + qd[1]*(-t3 - qd[0]*t2);
+    const double t4 = -qd[0] - qd[1];
+    Jdqd[0] = qd[0]*(-t1 + qd[0]*(-t0 - 1.0*c1)) + t1*t4;
+    Jdqd[1] = qd[0]*(-t3 + qd[0]*(-t2 - 1.0*s1)) + t3*t4;
     Jdqd[2] = 0.0;
     Jdqd[3] = 0.0;
     Jdqd[4] = 0.0;

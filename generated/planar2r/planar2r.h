@@ -15,14 +15,14 @@
  * scalar: double
  * geometry: baked in (a1 = 1.0, a2 = 1.0)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 10 const double temporaries
- *   per function (80 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
+ *   per function (88 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   planar2r_fk                      8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian                8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian_tool           2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
  *   planar2r_analytical_jacobian_rpy 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian_dot_qdot       18 mul, 10 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_dot_qdot       16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef PLANAR2R_H
 #define PLANAR2R_H
@@ -76,7 +76,7 @@ void planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PL
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR2R_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 18 mul, 10 add, 0 div, 0 neg, 2 cos, 2 sin; 10 const temporaries
+ * ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
  */
 void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jdqd[6]);
 

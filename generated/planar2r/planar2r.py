@@ -234,7 +234,8 @@ def _jacobian_dot_qdot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
     t1 = qd2*t0
     t2 = 1.0*s12
     t3 = qd2*t2
-    return (qd1*(-t1 + qd1*(-t0 - 1.0*c1)) + qd2*(-t1 - qd1*t0), qd1*(-t3 + qd1*(-t2 - 1.0*s1)) + qd2*(-t3 - qd1*t2), 0.0, 0.0, 0.0, 0.0)
+    t4 = -qd1 - qd2
+    return (qd1*(-t1 + qd1*(-t0 - 1.0*c1)) + t1*t4, qd1*(-t3 + qd1*(-t2 - 1.0*s1)) + t3*t4, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, qd1, qd2, sincos, sqrt):
@@ -246,7 +247,8 @@ def _jacobian_dot_qdot_np(q1, q2, qd1, qd2, sincos, sqrt):
     t1 = qd2*t0
     t2 = 1.0*s12
     t3 = qd2*t2
-    return (qd1*(-t1 + qd1*(-t0 - 1.0*c1)) + qd2*(-t1 - qd1*t0), qd1*(-t3 + qd1*(-t2 - 1.0*s1)) + qd2*(-t3 - qd1*t2), 0.0, 0.0, 0.0, 0.0)
+    t4 = -qd1 - qd2
+    return (qd1*(-t1 + qd1*(-t0 - 1.0*c1)) + t1*t4, qd1*(-t3 + qd1*(-t2 - 1.0*s1)) + t3*t4, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -259,7 +261,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     qd: (..., 2) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 18 mul, 10 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -160,8 +160,10 @@ void planar3r_jacobian_dot_qdot(const double q[PLANAR3R_N], const double qd[PLAN
     const double t6 = t5 + 0.8*s12;
     const double t8 = qd[2]*t5;
     const double t9 = -t8 - qd[1]*t6;
-    Jdqd[0] = qd[0]*(t4 + qd[0]*(-t1 - 1.0*c1)) + qd[1]*(t4 - qd[0]*t1) + qd[2]*(-t3 - qd[0]*t0 - qd[1]*t0);
-    Jdqd[1] = qd[0]*(t9 + qd[0]*(-t6 - 1.0*s1)) + qd[1]*(t9 - qd[0]*t6) + qd[2]*(-t8 - qd[0]*t5 - qd[1]*t5);
+    const double t10 = -qd[0] - qd[1];
+    const double t11 = t10 - qd[2];
+    Jdqd[0] = qd[0]*(t4 + qd[0]*(-t1 - 1.0*c1)) + qd[1]*(t4 - qd[0]*t1) + t11*t3;
+    Jdqd[1] = qd[0]*(t9 + qd[0]*(-t6 - 1.0*s1)) + qd[1]*(t9 - qd[0]*t6) + t11*t8;
     Jdqd[2] = 0.0;
     Jdqd[3] = 0.0;
     Jdqd[4] = 0.0;

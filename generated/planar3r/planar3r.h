@@ -15,14 +15,14 @@
  * scalar: double
  * geometry: baked in (l1 = 1.0, l2 = 0.8, l3 = 0.5)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 18 const double temporaries
- *   per function (144 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
+ *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   planar3r_fk                      14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
  *   planar3r_jacobian                14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
  *   planar3r_jacobian_tool           8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
  *   planar3r_analytical_jacobian_rpy 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
- *   planar3r_jacobian_dot_qdot       32 mul, 22 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_dot_qdot       28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef PLANAR3R_H
 #define PLANAR3R_H
@@ -76,7 +76,7 @@ void planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PL
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 32 mul, 22 add, 0 div, 0 neg, 3 cos, 3 sin; 18 const temporaries
+ * ops: 28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin; 20 const temporaries
  */
 void planar3r_jacobian_dot_qdot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jdqd[6]);
 

@@ -282,7 +282,9 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     t6 = t5 + 0.8*s12
     t8 = qd3*t5
     t9 = -t8 - qd2*t6
-    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 - qd1*t1) + qd3*(-t3 - qd1*t0 - qd2*t0), qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 - qd1*t6) + qd3*(-t8 - qd1*t5 - qd2*t5), 0.0, 0.0, 0.0, 0.0)
+    t10 = -qd1 - qd2
+    t11 = t10 - qd3
+    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 - qd1*t1) + t11*t3, qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 - qd1*t6) + t11*t8, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -301,7 +303,9 @@ def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     t6 = t5 + 0.8*s12
     t8 = qd3*t5
     t9 = -t8 - qd2*t6
-    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 - qd1*t1) + qd3*(-t3 - qd1*t0 - qd2*t0), qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 - qd1*t6) + qd3*(-t8 - qd1*t5 - qd2*t5), 0.0, 0.0, 0.0, 0.0)
+    t10 = -qd1 - qd2
+    t11 = t10 - qd3
+    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 - qd1*t1) + t11*t3, qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 - qd1*t6) + t11*t8, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -314,7 +318,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 32 mul, 22 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

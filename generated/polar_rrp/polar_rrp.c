@@ -99,7 +99,8 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
     const double t3 = c1*c1;
     const double t4 = s2*s2;
     const double t5 = s1*s1;
-    const double t6 = s2/sqrt(t4*(t3 + t5));
+    const double t7 = t3 + t5;
+    const double t6 = s2/sqrt(t4*t7);
     JA[0] = -q[2]*t0;
     JA[1] = c1*t1;
     JA[2] = t2;
@@ -113,7 +114,7 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
     JA[10] = 0.0;
     JA[11] = 0.0;
     JA[12] = 0.0;
-    JA[13] = t3*t6 + t5*t6;
+    JA[13] = t6*t7;
     JA[14] = 0.0;
     JA[15] = 0.0;
     JA[16] = 0.0;
@@ -132,7 +133,8 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
     const double t3 = c1*c1;
     const double t4 = c2*c2;
     const double t5 = s1*s1;
-    const double t6 = c2/sqrt(t4*(t3 + t5));
+    const double t7 = t3 + t5;
+    const double t6 = c2/sqrt(t4*t7);
     JA[0] = -q[2]*t0;
     JA[1] = c1*t1;
     JA[2] = t2;
@@ -146,7 +148,7 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
     JA[10] = 0.0;
     JA[11] = 0.0;
     JA[12] = 0.0;
-    JA[13] = t3*t6 + t5*t6;
+    JA[13] = t6*t7;
     JA[14] = 0.0;
     JA[15] = 1.0;
     JA[16] = 0.0;
@@ -171,9 +173,13 @@ void polar_rrp_jacobian_dot_qdot(const double q[POLAR_RRP_N], const double qd[PO
     const double t9 = qd[1]*t8;
     const double t10 = s1*t1;
     const double t11 = qd[0]*qd[1];
-    Jdqd[0] = qd[0]*(-q[2]*t2 - q[2]*t4 - s1*t0) + qd[1]*(qd[2]*t8 - c1*t6 - t3*t7) + qd[2]*(t9 - t10);
-    Jdqd[1] = qd[0]*(c1*t0 + q[2]*t9 - q[2]*t10) + qd[1]*(qd[2]*t3 + t7*t8 - s1*t6) + qd[2]*(t2 + t4);
-    Jdqd[2] = qd[1]*(-t0 - c2*t5) - qd[1]*t0;
+    const double t12 = c2*qd[2];
+    const double t13 = t9 - t10;
+    const double t14 = t12 - t6;
+    const double t15 = t2 + t4;
+    Jdqd[0] = qd[0]*(-q[2]*t15 - s1*t0) + qd[1]*(c1*t14 - t3*t7) + qd[2]*t13;
+    Jdqd[1] = qd[0]*(c1*t0 + q[2]*t13) + qd[1]*(s1*t14 + t7*t8) + qd[2]*t15;
+    Jdqd[2] = qd[1]*(-2.0*t0 - c2*t5);
     Jdqd[3] = -c1*t11;
     Jdqd[4] = -s1*t11;
     Jdqd[5] = 0.0;

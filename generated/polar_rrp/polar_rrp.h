@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (l0 = 0.5)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 16 const double temporaries
- *   per function (128 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
+ *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   polar_rrp_fk                      7 mul, 1 add, 0 div, 2 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian                8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian_tool           1 mul, 0 add, 0 div, 1 neg, 1 cos, 1 sin
- *   polar_rrp_analytical_jacobian_zyz 14 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
- *   polar_rrp_analytical_jacobian_rpy 14 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
- *   polar_rrp_jacobian_dot_qdot       35 mul, 16 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   polar_rrp_analytical_jacobian_zyz 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+ *   polar_rrp_analytical_jacobian_rpy 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+ *   polar_rrp_jacobian_dot_qdot       32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin
  */
 #ifndef POLAR_RRP_H
 #define POLAR_RRP_H
@@ -65,7 +65,7 @@ void polar_rrp_jacobian_tool(const double q[POLAR_RRP_N], double J[6*POLAR_RRP_N
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*POLAR_RRP_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 14 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 11 const temporaries
+ * ops: 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 12 const temporaries
  */
 void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
 
@@ -75,7 +75,7 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*POLAR_RRP_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 14 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 11 const temporaries
+ * ops: 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 12 const temporaries
  */
 void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
 
@@ -85,7 +85,7 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[POLAR_RRP_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 35 mul, 16 add, 0 div, 2 neg, 2 cos, 2 sin; 16 const temporaries
+ * ops: 32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin; 20 const temporaries
  */
 void polar_rrp_jacobian_dot_qdot(const double q[POLAR_RRP_N], const double qd[POLAR_RRP_N], double Jdqd[6]);
 

@@ -189,8 +189,9 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t3 = c1*c1
     t4 = s2*s2
     t5 = s1*s1
-    t6 = s2/sqrt(t4*(t3 + t5))
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t3*t6 + t5*t6, 0.0, 0.0, 0.0, 0.0)
+    t7 = t3 + t5
+    t6 = s2/sqrt(t4*t7)
+    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 0.0, 0.0, 0.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -202,8 +203,9 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     t3 = c1*c1
     t4 = s2*s2
     t5 = s1*s1
-    t6 = s2/sqrt(t4*(t3 + t5))
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t3*t6 + t5*t6, 0.0, 0.0, 0.0, 0.0)
+    t7 = t3 + t5
+    t6 = s2/sqrt(t4*t7)
+    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 0.0, 0.0, 0.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -216,7 +218,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 14 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+    ops: 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -236,8 +238,9 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t3 = c1*c1
     t4 = c2*c2
     t5 = s1*s1
-    t6 = c2/sqrt(t4*(t3 + t5))
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t3*t6 + t5*t6, 0.0, 1.0, 0.0, 0.0)
+    t7 = t3 + t5
+    t6 = c2/sqrt(t4*t7)
+    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 1.0, 0.0, 0.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -249,8 +252,9 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t3 = c1*c1
     t4 = c2*c2
     t5 = s1*s1
-    t6 = c2/sqrt(t4*(t3 + t5))
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t3*t6 + t5*t6, 0.0, 1.0, 0.0, 0.0)
+    t7 = t3 + t5
+    t6 = c2/sqrt(t4*t7)
+    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 1.0, 0.0, 0.0)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -263,7 +267,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 14 mul, 2 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+    ops: 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -289,7 +293,11 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     t9 = qd2*t8
     t10 = s1*t1
     t11 = qd1*qd2
-    return (qd1*(-q3*t2 - q3*t4 - s1*t0) + qd2*(qd3*t8 - c1*t6 - t3*t7) + qd3*(t9 - t10), qd1*(c1*t0 + q3*t9 - q3*t10) + qd2*(qd3*t3 + t7*t8 - s1*t6) + qd3*(t2 + t4), qd2*(-t0 - c2*t5) - qd2*t0, -c1*t11, -s1*t11, 0.0)
+    t12 = c2*qd3
+    t13 = t9 - t10
+    t14 = t12 - t6
+    t15 = t2 + t4
+    return (qd1*(-q3*t15 - s1*t0) + qd2*(c1*t14 - t3*t7) + qd3*t13, qd1*(c1*t0 + q3*t13) + qd2*(s1*t14 + t7*t8) + qd3*t15, qd2*(-2.0*t0 - c2*t5), -c1*t11, -s1*t11, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -307,7 +315,11 @@ def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     t9 = qd2*t8
     t10 = s1*t1
     t11 = qd1*qd2
-    return (qd1*(-q3*t2 - q3*t4 - s1*t0) + qd2*(qd3*t8 - c1*t6 - t3*t7) + qd3*(t9 - t10), qd1*(c1*t0 + q3*t9 - q3*t10) + qd2*(qd3*t3 + t7*t8 - s1*t6) + qd3*(t2 + t4), qd2*(-t0 - c2*t5) - qd2*t0, -c1*t11, -s1*t11, 0.0)
+    t12 = c2*qd3
+    t13 = t9 - t10
+    t14 = t12 - t6
+    t15 = t2 + t4
+    return (qd1*(-q3*t15 - s1*t0) + qd2*(c1*t14 - t3*t7) + qd3*t13, qd1*(c1*t0 + q3*t13) + qd2*(s1*t14 + t7*t8) + qd3*t15, qd2*(-2.0*t0 - c2*t5), -c1*t11, -s1*t11, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -320,7 +332,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 35 mul, 16 add, 0 div, 2 neg, 2 cos, 2 sin
+    ops: 32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

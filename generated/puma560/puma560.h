@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 77 const double temporaries
- *   per function (616 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 84 const double temporaries
+ *   per function (672 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   puma560_fk                      53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
- *   puma560_jacobian                56 mul, 23 add, 0 div, 4 neg, 5 cos, 5 sin
+ *   puma560_jacobian                53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
  *   puma560_jacobian_tool           65 mul, 29 add, 0 div, 6 neg, 5 cos, 5 sin
- *   puma560_analytical_jacobian_zyz 86 mul, 39 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_analytical_jacobian_rpy 100 mul, 45 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_jacobian_dot_qdot       204 mul, 131 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_analytical_jacobian_zyz 78 mul, 32 add, 2 div, 3 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_analytical_jacobian_rpy 94 mul, 39 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_jacobian_dot_qdot       182 mul, 115 add, 0 div, 3 neg, 5 cos, 5 sin
  */
 #ifndef PUMA560_H
 #define PUMA560_H
@@ -46,7 +46,7 @@ void puma560_fk(const double q[PUMA560_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_N] (out): row-major 6xN, twist [v; w]
- * ops: 56 mul, 23 add, 0 div, 4 neg, 5 cos, 5 sin; 38 const temporaries
+ * ops: 53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin; 41 const temporaries
  */
 void puma560_jacobian(const double q[PUMA560_N], double J[6*PUMA560_N]);
 
@@ -65,7 +65,7 @@ void puma560_jacobian_tool(const double q[PUMA560_N], double J[6*PUMA560_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 86 mul, 39 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 65 const temporaries
+ * ops: 78 mul, 32 add, 2 div, 3 neg, 5 cos, 5 sin, 1 sqrt; 69 const temporaries
  */
 void puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 
@@ -75,7 +75,7 @@ void puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 100 mul, 45 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt; 72 const temporaries
+ * ops: 94 mul, 39 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt; 76 const temporaries
  */
 void puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 
@@ -85,7 +85,7 @@ void puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 204 mul, 131 add, 0 div, 3 neg, 5 cos, 5 sin; 77 const temporaries
+ * ops: 182 mul, 115 add, 0 div, 3 neg, 5 cos, 5 sin; 84 const temporaries
  */
 void puma560_jacobian_dot_qdot(const double q[PUMA560_N], const double qd[PUMA560_N], double Jdqd[6]);
 

@@ -186,8 +186,8 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     t18 = t5 - t25
     t8 = t18 + t3
     t9 = s23*t4
-    t26 = c23*t7
-    t12 = -t26 - t9
+    t27 = c23*t7
+    t12 = -t27 - t9
     t11 = t12 - 0.4318*s2
     t13 = c4*s1
     t14 = c4*t6
@@ -199,8 +199,11 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     t21 = -c23*t20 - c5*s23
     t22 = s4*s5
     t24 = c23*s4
-    t27 = s1*t24
-    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t27 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, s1, s1, -c1*s23, t13 + c1*t24, c1*t21 + s1*t22, 0.0, -c1, -c1, -s1*s23, t27 - t17, s1*t21 - c1*t22, 1.0, 0.0, 0.0, c23, t19, c23*c5 - s23*t20)
+    t26 = c1*t24
+    t28 = s1*t24
+    t29 = t13 + t26
+    t30 = t28 - t17
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t29, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t30, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, s1, s1, -c1*s23, t29, c1*t21 + s1*t22, 0.0, -c1, -c1, -s1*s23, t30, s1*t21 - c1*t22, 1.0, 0.0, 0.0, c23, t19, c23*c5 - s23*t20)
 
 
 def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -223,8 +226,8 @@ def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t18 = t5 - t25
     t8 = t18 + t3
     t9 = s23*t4
-    t26 = c23*t7
-    t12 = -t26 - t9
+    t27 = c23*t7
+    t12 = -t27 - t9
     t11 = t12 - 0.4318*s2
     t13 = c4*s1
     t14 = c4*t6
@@ -236,8 +239,11 @@ def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t21 = -c23*t20 - c5*s23
     t22 = s4*s5
     t24 = c23*s4
-    t27 = s1*t24
-    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t27 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, s1, s1, -c1*s23, t13 + c1*t24, c1*t21 + s1*t22, 0.0, -c1, -c1, -s1*s23, t27 - t17, s1*t21 - c1*t22, 1.0, 0.0, 0.0, c23, t19, c23*c5 - s23*t20)
+    t26 = c1*t24
+    t28 = s1*t24
+    t29 = t13 + t26
+    t30 = t28 - t17
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t29, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t30, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, s1, s1, -c1*s23, t29, c1*t21 + s1*t22, 0.0, -c1, -c1, -s1*s23, t30, s1*t21 - c1*t22, 1.0, 0.0, 0.0, c23, t19, c23*c5 - s23*t20)
 
 
 _JACOBIAN_J = struct.Struct("36d").pack
@@ -249,7 +255,7 @@ def jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 56 mul, 23 add, 0 div, 4 neg, 5 cos, 5 sin
+    ops: 53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -376,8 +382,8 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t18 = t5 - t52
     t8 = t18 + t3
     t9 = s23*t4
-    t53 = c23*t7
-    t12 = -t53 - t9
+    t54 = c23*t7
+    t12 = -t54 - t9
     t11 = t12 - 0.4318*s2
     t13 = c4*s1
     t14 = c4*t6
@@ -398,26 +404,30 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t32 = -t27*t31
     t33 = c1*t32
     t35 = t25*t31
-    t54 = s1*t35
-    t34 = t21*t33 - t21*t54
+    t55 = s1*t35
+    t50 = t55 - t33
+    t34 = -t21*t50
     t36 = c1*s23
     t37 = t35*t36
     t38 = s1*s23
     t39 = t32*t38
     t51 = c23*s4
-    t40 = t13 + c1*t51
+    t53 = c1*t51
+    t40 = t13 + t53
     t41 = t35*t40
-    t55 = s1*t51
-    t42 = t55 - t17
+    t56 = s1*t51
+    t42 = t56 - t17
     t43 = t32*t42
     t44 = t26*t31
     t45 = t29*t31
     t46 = 1.0/sqrt(t30)
     t47 = t25*t46
+    t48 = t46*(s1*t27 - c1*t25)
     t49 = t27*t46
-    t48 = s1*t49 - c1*t47
-    t50 = t54 - t33
-    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t55 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 1.0, t34, t34, c23 + t21*t37 + t21*t39, t19 - t21*t41 - t21*t43, t21 - t21*t44 - t21*t45, 0.0, t48, t48, -t36*t49 - t38*t47, t40*t49 + t42*t47, t25*t49 - t27*t47, 0.0, t50, t50, -t37 - t39, t41 + t43, t44 + t45)
+    t57 = t37 + t39
+    t58 = t41 + t43
+    t59 = t44 + t45
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t40, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t42, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 1.0, t34, t34, c23 + t21*t57, t19 - t21*t58, t21*(1.0 - t59), 0.0, t48, t48, -t36*t49 - t38*t47, t40*t49 + t42*t47, 0.0, 0.0, t50, t50, -t57, t58, t59)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -440,8 +450,8 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t18 = t5 - t52
     t8 = t18 + t3
     t9 = s23*t4
-    t53 = c23*t7
-    t12 = -t53 - t9
+    t54 = c23*t7
+    t12 = -t54 - t9
     t11 = t12 - 0.4318*s2
     t13 = c4*s1
     t14 = c4*t6
@@ -462,26 +472,30 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t32 = -t27*t31
     t33 = c1*t32
     t35 = t25*t31
-    t54 = s1*t35
-    t34 = t21*t33 - t21*t54
+    t55 = s1*t35
+    t50 = t55 - t33
+    t34 = -t21*t50
     t36 = c1*s23
     t37 = t35*t36
     t38 = s1*s23
     t39 = t32*t38
     t51 = c23*s4
-    t40 = t13 + c1*t51
+    t53 = c1*t51
+    t40 = t13 + t53
     t41 = t35*t40
-    t55 = s1*t51
-    t42 = t55 - t17
+    t56 = s1*t51
+    t42 = t56 - t17
     t43 = t32*t42
     t44 = t26*t31
     t45 = t29*t31
     t46 = 1.0/sqrt(t30)
     t47 = t25*t46
+    t48 = t46*(s1*t27 - c1*t25)
     t49 = t27*t46
-    t48 = s1*t49 - c1*t47
-    t50 = t54 - t33
-    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t55 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 1.0, t34, t34, c23 + t21*t37 + t21*t39, t19 - t21*t41 - t21*t43, t21 - t21*t44 - t21*t45, 0.0, t48, t48, -t36*t49 - t38*t47, t40*t49 + t42*t47, t25*t49 - t27*t47, 0.0, t50, t50, -t37 - t39, t41 + t43, t44 + t45)
+    t57 = t37 + t39
+    t58 = t41 + t43
+    t59 = t44 + t45
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t40, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t42, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 1.0, t34, t34, c23 + t21*t57, t19 - t21*t58, t21*(1.0 - t59), 0.0, t48, t48, -t36*t49 - t38*t47, t40*t49 + t42*t47, 0.0, 0.0, t50, t50, -t57, t58, t59)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -494,7 +508,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 86 mul, 39 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 78 mul, 32 add, 2 div, 3 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -530,8 +544,8 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t18 = t5 - t56
     t8 = t18 + t3
     t9 = s23*t4
-    t57 = c23*t7
-    t12 = -t57 - t9
+    t58 = c23*t7
+    t12 = -t58 - t9
     t11 = t12 - 0.4318*s2
     t13 = c4*s1
     t14 = c4*t6
@@ -551,17 +565,18 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t29 = t26*t28
     t30 = c1*t29
     t32 = t25*t28
-    t58 = s1*t32
-    t31 = t58 - t30
+    t59 = s1*t32
+    t31 = t59 - t30
     t33 = c1*s23
     t34 = t32*t33
     t35 = s1*s23
     t36 = t29*t35
     t55 = c23*s4
-    t37 = t13 + c1*t55
+    t57 = c1*t55
+    t37 = t13 + t57
     t38 = t32*t37
-    t59 = s1*t55
-    t39 = t59 - t17
+    t60 = s1*t55
+    t39 = t60 - t17
     t40 = t29*t39
     t41 = c4*s5
     t42 = -c23*t41 - c5*s23
@@ -572,11 +587,14 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t47 = t29*t46
     t48 = 1.0/sqrt(t27)
     t49 = t25*t48
+    t51 = t48*(-c1*t25 - s1*t26)
     t52 = -t26*t48
-    t51 = s1*t52 - c1*t49
     t53 = -c23*t22 - s23*t21
-    t54 = t53*t58 - t30*t53
-    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t59 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, t31, t31, -t34 - t36, t38 + t40, t45 + t47, 0.0, t51, t51, -t33*t52 - t35*t49, t37*t52 + t39*t49, t44*t52 + t46*t49, 1.0, t54, t54, c23 - t34*t53 - t36*t53, t19 + t38*t53 + t40*t53, c23*c5 + t45*t53 + t47*t53 - s23*t41)
+    t54 = t31*t53
+    t61 = -t34 - t36
+    t62 = t38 + t40
+    t63 = t45 + t47
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t37, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t39, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, t31, t31, t61, t62, t63, 0.0, t51, t51, -t33*t52 - t35*t49, t37*t52 + t39*t49, t44*t52 + t46*t49, 1.0, t54, t54, c23 + t53*t61, t19 + t53*t62, c23*c5 + t53*t63 - s23*t41)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -600,8 +618,8 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t18 = t5 - t56
     t8 = t18 + t3
     t9 = s23*t4
-    t57 = c23*t7
-    t12 = -t57 - t9
+    t58 = c23*t7
+    t12 = -t58 - t9
     t11 = t12 - 0.4318*s2
     t13 = c4*s1
     t14 = c4*t6
@@ -621,17 +639,18 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t29 = t26*t28
     t30 = c1*t29
     t32 = t25*t28
-    t58 = s1*t32
-    t31 = t58 - t30
+    t59 = s1*t32
+    t31 = t59 - t30
     t33 = c1*s23
     t34 = t32*t33
     t35 = s1*s23
     t36 = t29*t35
     t55 = c23*s4
-    t37 = t13 + c1*t55
+    t57 = c1*t55
+    t37 = t13 + t57
     t38 = t32*t37
-    t59 = s1*t55
-    t39 = t59 - t17
+    t60 = s1*t55
+    t39 = t60 - t17
     t40 = t29*t39
     t41 = c4*s5
     t42 = -c23*t41 - c5*s23
@@ -642,11 +661,14 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t47 = t29*t46
     t48 = 1.0/sqrt(t27)
     t49 = t25*t48
+    t51 = t48*(-c1*t25 - s1*t26)
     t52 = -t26*t48
-    t51 = s1*t52 - c1*t49
     t53 = -c23*t22 - s23*t21
-    t54 = t53*t58 - t30*t53
-    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t13 + c1*c23*t1, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t59 - t0*t17, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, t31, t31, -t34 - t36, t38 + t40, t45 + t47, 0.0, t51, t51, -t33*t52 - t35*t49, t37*t52 + t39*t49, t44*t52 + t46*t49, 1.0, t54, t54, c23 - t34*t53 - t36*t53, t19 + t38*t53 + t40*t53, c23*c5 + t45*t53 + t47*t53 - s23*t41)
+    t54 = t31*t53
+    t61 = -t34 - t36
+    t62 = t38 + t40
+    t63 = t45 + t47
+    return (c1*t2 - s1*t8, c1*t11, c1*t12, t0*t37, c1*t15 + s1*t16, 0.0, c1*t8 + s1*t2, s1*t11, s1*t12, t0*t39, s1*t15 - c1*t16, 0.0, 0.0, t8, t18, t0*t19, -c23*t0 - s23*t14, 0.0, 0.0, t31, t31, t61, t62, t63, 0.0, t51, t51, -t33*t52 - t35*t49, t37*t52 + t39*t49, t44*t52 + t46*t49, 1.0, t54, t54, c23 + t53*t61, t19 + t53*t62, c23*c5 + t53*t63 - s23*t41)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
@@ -659,7 +681,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 100 mul, 45 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 94 mul, 39 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -687,8 +709,8 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t3 = c23*t2
     t4 = 0.05*c5
     t5 = 0.4318 + t4
-    t65 = s23*t5
-    t23 = t3 - t65
+    t66 = s23*t5
+    t23 = t3 - t66
     t6 = t0 + t23
     t7 = 0.15005 + s4*t1
     t8 = c1*c4
@@ -704,8 +726,8 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t16 = t15*t4 - s1*t14
     t17 = 0.4318*s2
     t18 = s23*t2
-    t63 = c23*t5
-    t37 = -t18 - t63
+    t67 = c23*t5
+    t37 = -t18 - t67
     t19 = -t37
     t20 = qd2*(-t17 - t19)
     t21 = -qd3*t19
@@ -721,7 +743,9 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t36 = c1*t32 - qd4*t35 - t23*t29
     t38 = -t1*t9
     t39 = c4*s1
-    t40 = t13*t15 + t39*t4
+    t63 = c23*t15
+    t70 = t39 + t63
+    t40 = t4*t70
     t41 = t30 + c4*t11
     t42 = t1*t39 + t11*t15
     t43 = c1*t14 + t4*t9
@@ -732,11 +756,11 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t48 = s1*t32 - qd4*t47 - t23*t46
     t49 = t1*t15
     t62 = c23*s4
-    t64 = s1*t62
-    t50 = t4*t64 - t4*t8
+    t65 = s1*t62
+    t74 = t65 - t8
+    t50 = t4*t74
     t51 = qd4*s4
     t52 = qd3*t37 + qd5*t14 + t11*t51
-    t53 = s4*t11
     t54 = c4*qd4
     t55 = qd2*s23
     t56 = qd3*s23
@@ -745,8 +769,13 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t59 = c23*c5
     t60 = t33 - c4*t59
     t61 = -t59 + c4*t33
-    t66 = qd2 + qd3
-    return (qd1*(qd1*(-c1*t6 - s1*t7) + qd4*t12 + qd5*t16 - s1*t20 - s1*t21) + qd2*(t36 + t24*t25 - t26*t27) + qd3*(t36 - t23*t25 - t27*t37) + qd4*(qd1*t12 + qd4*(t38 + t11*t8) + qd5*t40 - qd2*t35 - qd3*t35) + qd5*(qd1*t16 + qd4*t40 + qd5*(t38 + c1*t41) + t25*t31 + t29*t31), qd1*(c1*t20 + c1*t21 + qd1*(c1*t7 - s1*t6) + qd4*t42 + qd5*t43) + qd2*(t48 + t24*t45 + t26*t44) + qd3*(t48 + t37*t44 - t23*t45) + qd4*(qd1*t42 + qd4*(t49 + t11*t39) + qd5*t50 - qd2*t47 - qd3*t47) + qd5*(qd1*t43 + qd4*t50 + qd5*(t49 + s1*t41) + t31*t45 + t31*t46), qd2*(t52 + qd2*t26) + qd3*(t52 + qd2*t37) + qd4*(qd2*t53 + qd3*t53 + t34*t54 + qd5*s4*t30) + qd5*(qd5*(-t13 + c4*t34) + t14*t66 + t30*t51), qd1*t25 + qd1*t29 + qd4*(s23*t27 - c23*t25 - c23*t29) + qd5*(qd1*(t8 - c23*t9) + qd4*(-t9 + c23*t8) - t15*t55 - t15*t56) + qd6*(qd1*(s5*t15 - s1*t58) + qd4*(s5*t39 + t10*t15) + qd5*(c1*t60 + c5*t9) + t25*t61 + t29*t61), qd2*t27 + qd3*t27 + qd4*(-c23*t45 - c23*t46 - s23*t44) + qd5*(qd1*(t39 + c23*t15) + qd4*(t15 + c23*t39) - t55*t9 - t56*t9) + qd6*(qd1*(c1*t58 + s5*t9) + qd4*(s5*t64 - s5*t8) + qd5*(s1*t60 - c5*t15) + t45*t61 + t46*t61), qd4*(-t55 - t56) + qd5*(qd2*t62 + qd3*t62 + s23*t54) + qd6*(qd5*(-t10 - c4*t57) + t33*t51 + t58*t66))
+    t64 = qd4*s5
+    t68 = qd2 + qd3
+    t69 = t25 + t29
+    t71 = t45 + t46
+    t72 = -t55 - t56
+    t73 = t20 + t21
+    return (qd1*(qd1*(-c1*t6 - s1*t7) + qd4*t12 + qd5*t16 - s1*t73) + qd2*(t36 + t24*t25 - t26*t27) + qd3*(t36 - t23*t25 - t27*t37) + qd4*(qd1*t12 + qd4*(t38 + t11*t8) + qd5*t40 - t35*t68) + qd5*(qd1*t16 + qd4*t40 + qd5*(t38 + c1*t41) + t31*t69), qd1*(c1*t73 + qd1*(c1*t7 - s1*t6) + qd4*t42 + qd5*t43) + qd2*(t48 + t24*t45 + t26*t44) + qd3*(t48 + t37*t44 - t23*t45) + qd4*(qd1*t42 + qd4*(t49 + t11*t39) + qd5*t50 - t47*t68) + qd5*(qd1*t43 + qd4*t50 + qd5*(t49 + s1*t41) + t31*t71), qd2*(t52 + qd2*t26) + qd3*(t52 + qd2*t37) + qd4*(s4*(qd5*t30 + t11*t68) + t34*t54) + qd5*(qd5*(-t13 + c4*t34) + t14*t68 + t30*t51), qd1*t69 + qd4*(s23*t27 - c23*t69) + qd5*(qd1*(t8 - c23*t9) + qd4*(-t9 + c23*t8) + t15*t72) + qd6*(qd1*(s5*t15 - s1*t58) + qd5*(c1*t60 + c5*t9) + t61*t69 + t64*t70), qd4*(-c23*t71 - s23*t44) + qd5*(qd1*t70 + qd4*(t15 + c23*t39) + t72*t9) + qd6*(qd1*(c1*t58 + s5*t9) + qd5*(s1*t60 - c5*t15) + t61*t71 + t64*t74) + t27*t68, qd4*t72 + qd5*(s23*t54 + t62*t68) + qd6*(qd5*(-t10 - c4*t57) + t33*t51 + t58*t68))
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -763,8 +792,8 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t3 = c23*t2
     t4 = 0.05*c5
     t5 = 0.4318 + t4
-    t65 = s23*t5
-    t23 = t3 - t65
+    t66 = s23*t5
+    t23 = t3 - t66
     t6 = t0 + t23
     t7 = 0.15005 + s4*t1
     t8 = c1*c4
@@ -780,8 +809,8 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t16 = t15*t4 - s1*t14
     t17 = 0.4318*s2
     t18 = s23*t2
-    t63 = c23*t5
-    t37 = -t18 - t63
+    t67 = c23*t5
+    t37 = -t18 - t67
     t19 = -t37
     t20 = qd2*(-t17 - t19)
     t21 = -qd3*t19
@@ -797,7 +826,9 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t36 = c1*t32 - qd4*t35 - t23*t29
     t38 = -t1*t9
     t39 = c4*s1
-    t40 = t13*t15 + t39*t4
+    t63 = c23*t15
+    t70 = t39 + t63
+    t40 = t4*t70
     t41 = t30 + c4*t11
     t42 = t1*t39 + t11*t15
     t43 = c1*t14 + t4*t9
@@ -808,11 +839,11 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t48 = s1*t32 - qd4*t47 - t23*t46
     t49 = t1*t15
     t62 = c23*s4
-    t64 = s1*t62
-    t50 = t4*t64 - t4*t8
+    t65 = s1*t62
+    t74 = t65 - t8
+    t50 = t4*t74
     t51 = qd4*s4
     t52 = qd3*t37 + qd5*t14 + t11*t51
-    t53 = s4*t11
     t54 = c4*qd4
     t55 = qd2*s23
     t56 = qd3*s23
@@ -821,8 +852,13 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t59 = c23*c5
     t60 = t33 - c4*t59
     t61 = -t59 + c4*t33
-    t66 = qd2 + qd3
-    return (qd1*(qd1*(-c1*t6 - s1*t7) + qd4*t12 + qd5*t16 - s1*t20 - s1*t21) + qd2*(t36 + t24*t25 - t26*t27) + qd3*(t36 - t23*t25 - t27*t37) + qd4*(qd1*t12 + qd4*(t38 + t11*t8) + qd5*t40 - qd2*t35 - qd3*t35) + qd5*(qd1*t16 + qd4*t40 + qd5*(t38 + c1*t41) + t25*t31 + t29*t31), qd1*(c1*t20 + c1*t21 + qd1*(c1*t7 - s1*t6) + qd4*t42 + qd5*t43) + qd2*(t48 + t24*t45 + t26*t44) + qd3*(t48 + t37*t44 - t23*t45) + qd4*(qd1*t42 + qd4*(t49 + t11*t39) + qd5*t50 - qd2*t47 - qd3*t47) + qd5*(qd1*t43 + qd4*t50 + qd5*(t49 + s1*t41) + t31*t45 + t31*t46), qd2*(t52 + qd2*t26) + qd3*(t52 + qd2*t37) + qd4*(qd2*t53 + qd3*t53 + t34*t54 + qd5*s4*t30) + qd5*(qd5*(-t13 + c4*t34) + t14*t66 + t30*t51), qd1*t25 + qd1*t29 + qd4*(s23*t27 - c23*t25 - c23*t29) + qd5*(qd1*(t8 - c23*t9) + qd4*(-t9 + c23*t8) - t15*t55 - t15*t56) + qd6*(qd1*(s5*t15 - s1*t58) + qd4*(s5*t39 + t10*t15) + qd5*(c1*t60 + c5*t9) + t25*t61 + t29*t61), qd2*t27 + qd3*t27 + qd4*(-c23*t45 - c23*t46 - s23*t44) + qd5*(qd1*(t39 + c23*t15) + qd4*(t15 + c23*t39) - t55*t9 - t56*t9) + qd6*(qd1*(c1*t58 + s5*t9) + qd4*(s5*t64 - s5*t8) + qd5*(s1*t60 - c5*t15) + t45*t61 + t46*t61), qd4*(-t55 - t56) + qd5*(qd2*t62 + qd3*t62 + s23*t54) + qd6*(qd5*(-t10 - c4*t57) + t33*t51 + t58*t66))
+    t64 = qd4*s5
+    t68 = qd2 + qd3
+    t69 = t25 + t29
+    t71 = t45 + t46
+    t72 = -t55 - t56
+    t73 = t20 + t21
+    return (qd1*(qd1*(-c1*t6 - s1*t7) + qd4*t12 + qd5*t16 - s1*t73) + qd2*(t36 + t24*t25 - t26*t27) + qd3*(t36 - t23*t25 - t27*t37) + qd4*(qd1*t12 + qd4*(t38 + t11*t8) + qd5*t40 - t35*t68) + qd5*(qd1*t16 + qd4*t40 + qd5*(t38 + c1*t41) + t31*t69), qd1*(c1*t73 + qd1*(c1*t7 - s1*t6) + qd4*t42 + qd5*t43) + qd2*(t48 + t24*t45 + t26*t44) + qd3*(t48 + t37*t44 - t23*t45) + qd4*(qd1*t42 + qd4*(t49 + t11*t39) + qd5*t50 - t47*t68) + qd5*(qd1*t43 + qd4*t50 + qd5*(t49 + s1*t41) + t31*t71), qd2*(t52 + qd2*t26) + qd3*(t52 + qd2*t37) + qd4*(s4*(qd5*t30 + t11*t68) + t34*t54) + qd5*(qd5*(-t13 + c4*t34) + t14*t68 + t30*t51), qd1*t69 + qd4*(s23*t27 - c23*t69) + qd5*(qd1*(t8 - c23*t9) + qd4*(-t9 + c23*t8) + t15*t72) + qd6*(qd1*(s5*t15 - s1*t58) + qd5*(c1*t60 + c5*t9) + t61*t69 + t64*t70), qd4*(-c23*t71 - s23*t44) + qd5*(qd1*t70 + qd4*(t15 + c23*t39) + t72*t9) + qd6*(qd1*(c1*t58 + s5*t9) + qd5*(s1*t60 - c5*t15) + t61*t71 + t64*t74) + t27*t68, qd4*t72 + qd5*(s23*t54 + t62*t68) + qd6*(qd5*(-t10 - c4*t57) + t33*t51 + t58*t68))
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -835,7 +871,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 204 mul, 131 add, 0 div, 3 neg, 5 cos, 5 sin
+    ops: 182 mul, 115 add, 0 div, 3 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -221,7 +221,8 @@ void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doub
     const double t18 = c1*t17;
     const double t19 = t11*t16;
     const double t20 = s1*t19;
-    const double t21 = t18*t8 - t20*t8;
+    const double t38 = t18 - t20;
+    const double t21 = t38*t8;
     const double t22 = c1*s23;
     const double t23 = t19*t22;
     const double t24 = s1*s23;
@@ -237,7 +238,9 @@ void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doub
     const double t34 = t11*t33;
     const double t36 = -t13*t33;
     const double t37 = c1*t34 - s1*t36;
-    const double t38 = t18 - t20;
+    const double t39 = -t23 - t25;
+    const double t40 = t28 + t30;
+    const double t41 = t31 + t32;
     JA[0] = -0.15005*c1 - s1*t1;
     JA[1] = c1*t3;
     JA[2] = -c1*t2;
@@ -259,9 +262,9 @@ void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doub
     JA[18] = 1.0;
     JA[19] = t21;
     JA[20] = t21;
-    JA[21] = -c23 - t23*t8 - t25*t8;
-    JA[22] = t28*t8 + t30*t8 - s23*s4;
-    JA[23] = -t8 + t31*t8 + t32*t8;
+    JA[21] = -c23 + t39*t8;
+    JA[22] = t40*t8 - s23*s4;
+    JA[23] = t8*(-1.0 + t41);
     JA[24] = 0.0;
     JA[25] = t37;
     JA[26] = t37;
@@ -271,9 +274,9 @@ void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doub
     JA[30] = 0.0;
     JA[31] = t38;
     JA[32] = t38;
-    JA[33] = -t23 - t25;
-    JA[34] = t28 + t30;
-    JA[35] = t31 + t32;
+    JA[33] = t39;
+    JA[34] = t40;
+    JA[35] = t41;
 }
 
 void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N])
@@ -331,7 +334,10 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
     const double t37 = -t11*t35;
     const double t38 = c1*t36 - s1*t37;
     const double t39 = c23*t7 + s23*t6;
-    const double t40 = t15*t39 - t17*t39;
+    const double t40 = t18*t39;
+    const double t41 = -t20 - t22;
+    const double t42 = t25 + t27;
+    const double t43 = t32 + t34;
     JA[0] = -0.15005*c1 - s1*t1;
     JA[1] = c1*t3;
     JA[2] = -c1*t2;
@@ -353,9 +359,9 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
     JA[18] = 0.0;
     JA[19] = t18;
     JA[20] = t18;
-    JA[21] = -t20 - t22;
-    JA[22] = t25 + t27;
-    JA[23] = t32 + t34;
+    JA[21] = t41;
+    JA[22] = t42;
+    JA[23] = t43;
     JA[24] = 0.0;
     JA[25] = t38;
     JA[26] = t38;
@@ -365,9 +371,9 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
     JA[30] = 1.0;
     JA[31] = t40;
     JA[32] = t40;
-    JA[33] = -c23 - t20*t39 - t22*t39;
-    JA[34] = t25*t39 + t27*t39 - s23*s4;
-    JA[35] = s23*t28 + t32*t39 + t34*t39 - c23*c5;
+    JA[33] = -c23 + t39*t41;
+    JA[34] = t39*t42 - s23*s4;
+    JA[35] = s23*t28 + t39*t43 - c23*c5;
 }
 
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6])
@@ -408,14 +414,23 @@ void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const doub
     const double t25 = t23 + c4*t24;
     const double t27 = c4*s1;
     const double t28 = c23*c5;
-    const double t32 = s23*s5;
-    const double t29 = t32 - c4*t28;
-    const double t30 = -t28 + c4*t32;
+    const double t29 = s23*s5 - c4*t28;
+    const double t35 = c4*s23;
+    const double t30 = -t28 + s5*t35;
     const double t31 = c23*s4;
-    Jdqd[0] = qd[0]*(qd[0]*(0.15005*s1 - c1*t1) - qd[1]*t5 - qd[2]*t7) + qd[1]*(t12 - qd[0]*t5 - t1*t9) + qd[2]*(t12 - qd[0]*t7 - t0*t9);
-    Jdqd[1] = qd[0]*(qd[0]*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd[1]*(t16 - t1*t14 - t13*t3) + qd[2]*(t16 - t0*t14 - t13*t2);
-    Jdqd[2] = qd[1]*(t17 + qd[1]*t3) + qd[2]*(t17 + qd[1]*t2);
-    Jdqd[3] = qd[3]*(-c23*t11 - c23*t9 + qd[0]*s1*s23) + qd[4]*(qd[0]*(-t18 - c23*t19) + qd[3]*(t19 + c23*t18) - t20*t21 - t20*t22) + qd[5]*(qd[0]*(s1*t25 - s5*t20) + qd[3]*(t20*t24 - s5*t27) + qd[4]*(c1*t29 - c5*t19) + t11*t30 + t30*t9) - qd[0]*t11 - qd[0]*t9;
-    Jdqd[4] = qd[3]*(-c23*t14 - c23*t15 - s23*t13) + qd[4]*(qd[0]*(-t27 + c23*t20) + qd[3]*(-t20 + c23*t27) - t19*t21 - t19*t22) + qd[5]*(qd[0]*(-c1*t25 - s5*t19) + qd[3]*(s5*t18 + t19*t24) + qd[4]*(c5*t20 + s1*t29) + t14*t30 + t15*t30) - qd[0]*t14 - qd[0]*t15;
-    Jdqd[5] = qd[3]*(t21 + t22) + qd[4]*(-qd[1]*t31 - qd[2]*t31 - c4*qd[3]*s23) + qd[5]*(qd[4]*(t24 + c4*t23) + t25*(qd[1] + qd[2]) - qd[3]*s4*t32);
+    const double t32 = qd[3]*s5;
+    const double t33 = c23*t19;
+    const double t34 = c23*t20;
+    const double t36 = -t11 - t9;
+    const double t37 = -t14 - t15;
+    const double t38 = qd[1] + qd[2];
+    const double t39 = -t21 - t22;
+    const double t40 = t18 + t33;
+    const double t41 = t34 - t27;
+    Jdqd[0] = qd[0]*(qd[0]*(0.15005*s1 - c1*t1) - qd[1]*t5 - qd[2]*t7) + qd[1]*(t12 - qd[0]*t5 - t1*t9) + qd[2]*(t0*t36 - qd[0]*t7);
+    Jdqd[1] = qd[0]*(qd[0]*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd[1]*(t16 - t1*t14 - t13*t3) + qd[2]*(t0*t37 - t13*t2);
+    Jdqd[2] = qd[1]*(t17 + qd[1]*t3) + t17*t38;
+    Jdqd[3] = qd[0]*t36 + qd[3]*(c23*t36 + qd[0]*s1*s23) + qd[4]*(qd[3]*(t19 + c23*t18) + t20*t39 - qd[0]*t40) + qd[5]*(qd[0]*(s1*t25 - s5*t20) + qd[4]*(c1*t29 - c5*t19) + t32*t41 - t30*t36);
+    Jdqd[4] = qd[0]*t37 + qd[3]*(c23*t37 - s23*t13) + qd[4]*(qd[0]*t41 + qd[3]*(-t20 + c23*t27) + t19*t39) + qd[5]*(qd[0]*(-c1*t25 - s5*t19) + qd[4]*(c5*t20 + s1*t29) + t32*t40 - t30*t37);
+    Jdqd[5] = qd[4]*(-qd[3]*t35 - t31*t38) + qd[5]*(qd[4]*(t24 + c4*t23) + t25*t38 - s23*s4*t32) - qd[3]*t39;
 }

@@ -328,7 +328,8 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t18 = c1*t17
     t19 = t11*t16
     t20 = s1*t19
-    t21 = t18*t8 - t20*t8
+    t38 = t18 - t20
+    t21 = t38*t8
     t22 = c1*s23
     t23 = t19*t22
     t24 = s1*s23
@@ -344,8 +345,10 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t34 = t11*t33
     t36 = -t13*t33
     t37 = c1*t34 - s1*t36
-    t38 = t18 - t20
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t21, t21, -c23 - t23*t8 - t25*t8, t28*t8 + t30*t8 - s23*s4, -t8 + t31*t8 + t32*t8, 0.0, t37, t37, -t22*t36 - t24*t34, t27*t34 + t29*t36, 0.0, 0.0, t38, t38, -t23 - t25, t28 + t30, t31 + t32)
+    t39 = -t23 - t25
+    t40 = t28 + t30
+    t41 = t31 + t32
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t21, t21, -c23 + t39*t8, t40*t8 - s23*s4, t8*(-1.0 + t41), 0.0, t37, t37, -t22*t36 - t24*t34, t27*t34 + t29*t36, 0.0, 0.0, t38, t38, t39, t40, t41)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -376,7 +379,8 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t18 = c1*t17
     t19 = t11*t16
     t20 = s1*t19
-    t21 = t18*t8 - t20*t8
+    t38 = t18 - t20
+    t21 = t38*t8
     t22 = c1*s23
     t23 = t19*t22
     t24 = s1*s23
@@ -392,8 +396,10 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t34 = t11*t33
     t36 = -t13*t33
     t37 = c1*t34 - s1*t36
-    t38 = t18 - t20
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t21, t21, -c23 - t23*t8 - t25*t8, t28*t8 + t30*t8 - s23*s4, -t8 + t31*t8 + t32*t8, 0.0, t37, t37, -t22*t36 - t24*t34, t27*t34 + t29*t36, 0.0, 0.0, t38, t38, -t23 - t25, t28 + t30, t31 + t32)
+    t39 = -t23 - t25
+    t40 = t28 + t30
+    t41 = t31 + t32
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t21, t21, -c23 + t39*t8, t40*t8 - s23*s4, t8*(-1.0 + t41), 0.0, t37, t37, -t22*t36 - t24*t34, t27*t34 + t29*t36, 0.0, 0.0, t38, t38, t39, t40, t41)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -406,7 +412,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 64 mul, 29 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 60 mul, 25 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -469,8 +475,11 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t37 = -t11*t35
     t38 = c1*t36 - s1*t37
     t39 = c23*t7 + s23*t6
-    t40 = t15*t39 - t17*t39
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t18, t18, -t20 - t22, t25 + t27, t32 + t34, 0.0, t38, t38, -t19*t37 - t21*t36, t24*t36 + t26*t37, t31*t37 + t33*t36, 1.0, t40, t40, -c23 - t20*t39 - t22*t39, t25*t39 + t27*t39 - s23*s4, s23*t28 + t32*t39 + t34*t39 - c23*c5)
+    t40 = t18*t39
+    t41 = -t20 - t22
+    t42 = t25 + t27
+    t43 = t32 + t34
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t18, t18, t41, t42, t43, 0.0, t38, t38, -t19*t37 - t21*t36, t24*t36 + t26*t37, t31*t37 + t33*t36, 1.0, t40, t40, -c23 + t39*t41, t39*t42 - s23*s4, s23*t28 + t39*t43 - c23*c5)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -521,8 +530,11 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t37 = -t11*t35
     t38 = c1*t36 - s1*t37
     t39 = c23*t7 + s23*t6
-    t40 = t15*t39 - t17*t39
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t18, t18, -t20 - t22, t25 + t27, t32 + t34, 0.0, t38, t38, -t19*t37 - t21*t36, t24*t36 + t26*t37, t31*t37 + t33*t36, 1.0, t40, t40, -c23 - t20*t39 - t22*t39, t25*t39 + t27*t39 - s23*s4, s23*t28 + t32*t39 + t34*t39 - c23*c5)
+    t40 = t18*t39
+    t41 = -t20 - t22
+    t42 = t25 + t27
+    t43 = t32 + t34
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t18, t18, t41, t42, t43, 0.0, t38, t38, -t19*t37 - t21*t36, t24*t36 + t26*t37, t31*t37 + t33*t36, 1.0, t40, t40, -c23 + t39*t41, t39*t42 - s23*s4, s23*t28 + t39*t43 - c23*c5)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
@@ -535,7 +547,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 80 mul, 36 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 76 mul, 32 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -581,11 +593,20 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t25 = t23 + c4*t24
     t27 = c4*s1
     t28 = c23*c5
-    t32 = s23*s5
-    t29 = t32 - c4*t28
-    t30 = -t28 + c4*t32
+    t29 = s23*s5 - c4*t28
+    t35 = c4*s23
+    t30 = -t28 + s5*t35
     t31 = c23*s4
-    return (qd1*(qd1*(0.15005*s1 - c1*t1) - qd2*t5 - qd3*t7) + qd2*(t12 - qd1*t5 - t1*t9) + qd3*(t12 - qd1*t7 - t0*t9), qd1*(qd1*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd2*(t16 - t1*t14 - t13*t3) + qd3*(t16 - t0*t14 - t13*t2), qd2*(t17 + qd2*t3) + qd3*(t17 + qd2*t2), qd4*(-c23*t11 - c23*t9 + qd1*s1*s23) + qd5*(qd1*(-t18 - c23*t19) + qd4*(t19 + c23*t18) - t20*t21 - t20*t22) + qd6*(qd1*(s1*t25 - s5*t20) + qd4*(t20*t24 - s5*t27) + qd5*(c1*t29 - c5*t19) + t11*t30 + t30*t9) - qd1*t11 - qd1*t9, qd4*(-c23*t14 - c23*t15 - s23*t13) + qd5*(qd1*(-t27 + c23*t20) + qd4*(-t20 + c23*t27) - t19*t21 - t19*t22) + qd6*(qd1*(-c1*t25 - s5*t19) + qd4*(s5*t18 + t19*t24) + qd5*(c5*t20 + s1*t29) + t14*t30 + t15*t30) - qd1*t14 - qd1*t15, qd4*(t21 + t22) + qd5*(-qd2*t31 - qd3*t31 - c4*qd4*s23) + qd6*(qd5*(t24 + c4*t23) + t25*(qd2 + qd3) - qd4*s4*t32))
+    t32 = qd4*s5
+    t33 = c23*t19
+    t34 = c23*t20
+    t36 = -t11 - t9
+    t37 = -t14 - t15
+    t38 = qd2 + qd3
+    t39 = -t21 - t22
+    t40 = t18 + t33
+    t41 = t34 - t27
+    return (qd1*(qd1*(0.15005*s1 - c1*t1) - qd2*t5 - qd3*t7) + qd2*(t12 - qd1*t5 - t1*t9) + qd3*(t0*t36 - qd1*t7), qd1*(qd1*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd2*(t16 - t1*t14 - t13*t3) + qd3*(t0*t37 - t13*t2), qd2*(t17 + qd2*t3) + t17*t38, qd1*t36 + qd4*(c23*t36 + qd1*s1*s23) + qd5*(qd4*(t19 + c23*t18) + t20*t39 - qd1*t40) + qd6*(qd1*(s1*t25 - s5*t20) + qd5*(c1*t29 - c5*t19) + t32*t41 - t30*t36), qd1*t37 + qd4*(c23*t37 - s23*t13) + qd5*(qd1*t41 + qd4*(-t20 + c23*t27) + t19*t39) + qd6*(qd1*(-c1*t25 - s5*t19) + qd5*(c5*t20 + s1*t29) + t32*t40 - t30*t37), qd5*(-qd4*t35 - t31*t38) + qd6*(qd5*(t24 + c4*t23) + t25*t38 - s23*s4*t32) - qd4*t39)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -620,11 +641,20 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t25 = t23 + c4*t24
     t27 = c4*s1
     t28 = c23*c5
-    t32 = s23*s5
-    t29 = t32 - c4*t28
-    t30 = -t28 + c4*t32
+    t29 = s23*s5 - c4*t28
+    t35 = c4*s23
+    t30 = -t28 + s5*t35
     t31 = c23*s4
-    return (qd1*(qd1*(0.15005*s1 - c1*t1) - qd2*t5 - qd3*t7) + qd2*(t12 - qd1*t5 - t1*t9) + qd3*(t12 - qd1*t7 - t0*t9), qd1*(qd1*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd2*(t16 - t1*t14 - t13*t3) + qd3*(t16 - t0*t14 - t13*t2), qd2*(t17 + qd2*t3) + qd3*(t17 + qd2*t2), qd4*(-c23*t11 - c23*t9 + qd1*s1*s23) + qd5*(qd1*(-t18 - c23*t19) + qd4*(t19 + c23*t18) - t20*t21 - t20*t22) + qd6*(qd1*(s1*t25 - s5*t20) + qd4*(t20*t24 - s5*t27) + qd5*(c1*t29 - c5*t19) + t11*t30 + t30*t9) - qd1*t11 - qd1*t9, qd4*(-c23*t14 - c23*t15 - s23*t13) + qd5*(qd1*(-t27 + c23*t20) + qd4*(-t20 + c23*t27) - t19*t21 - t19*t22) + qd6*(qd1*(-c1*t25 - s5*t19) + qd4*(s5*t18 + t19*t24) + qd5*(c5*t20 + s1*t29) + t14*t30 + t15*t30) - qd1*t14 - qd1*t15, qd4*(t21 + t22) + qd5*(-qd2*t31 - qd3*t31 - c4*qd4*s23) + qd6*(qd5*(t24 + c4*t23) + t25*(qd2 + qd3) - qd4*s4*t32))
+    t32 = qd4*s5
+    t33 = c23*t19
+    t34 = c23*t20
+    t36 = -t11 - t9
+    t37 = -t14 - t15
+    t38 = qd2 + qd3
+    t39 = -t21 - t22
+    t40 = t18 + t33
+    t41 = t34 - t27
+    return (qd1*(qd1*(0.15005*s1 - c1*t1) - qd2*t5 - qd3*t7) + qd2*(t12 - qd1*t5 - t1*t9) + qd3*(t0*t36 - qd1*t7), qd1*(qd1*(-0.15005*c1 - s1*t1) - t11*t2 - t3*t9) + qd2*(t16 - t1*t14 - t13*t3) + qd3*(t0*t37 - t13*t2), qd2*(t17 + qd2*t3) + t17*t38, qd1*t36 + qd4*(c23*t36 + qd1*s1*s23) + qd5*(qd4*(t19 + c23*t18) + t20*t39 - qd1*t40) + qd6*(qd1*(s1*t25 - s5*t20) + qd5*(c1*t29 - c5*t19) + t32*t41 - t30*t36), qd1*t37 + qd4*(c23*t37 - s23*t13) + qd5*(qd1*t41 + qd4*(-t20 + c23*t27) + t19*t39) + qd6*(qd1*(-c1*t25 - s5*t19) + qd5*(c5*t20 + s1*t29) + t32*t40 - t30*t37), qd5*(-qd4*t35 - t31*t38) + qd6*(qd5*(t24 + c4*t23) + t25*t38 - s23*s4*t32) - qd4*t39)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -637,7 +667,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 125 mul, 75 add, 0 div, 4 neg, 5 cos, 5 sin
+    ops: 112 mul, 63 add, 0 div, 4 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

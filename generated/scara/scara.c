@@ -156,8 +156,9 @@ void scara_jacobian_dot_qdot(const double q[SCARA_N], const double qd[SCARA_N], 
     const double t1 = qd[1]*t0;
     const double t2 = 0.3*s12;
     const double t3 = qd[1]*t2;
-    Jdqd[0] = qd[0]*(-t1 + qd[0]*(-t0 - 0.35*c1)) + qd[1]*(-t1 - qd[0]*t0);
-    Jdqd[1] = qd[0]*(-t3 + qd[0]*(-t2 - 0.35*s1)) + qd[1]*(-t3 - qd[0]*t2);
+    const double t4 = -qd[0] - qd[1];
+    Jdqd[0] = qd[0]*(-t1 + qd[0]*(-t0 - 0.35*c1)) + t1*t4;
+    Jdqd[1] = qd[0]*(-t3 + qd[0]*(-t2 - 0.35*s1)) + t3*t4;
     Jdqd[2] = 0.0;
     Jdqd[3] = 0.0;
     Jdqd[4] = 0.0;

@@ -15,14 +15,14 @@
  * scalar: double
  * geometry: baked in (d1 = 0.4, a1 = 0.35, a2 = 0.3, d4 = 0.05)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 10 const double temporaries
- *   per function (80 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
+ *   per function (88 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   scara_fk                      12 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
  *   scara_jacobian                8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   scara_jacobian_tool           8 mul, 3 add, 0 div, 0 neg, 2 cos, 2 sin
  *   scara_analytical_jacobian_rpy 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   scara_jacobian_dot_qdot       18 mul, 10 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   scara_jacobian_dot_qdot       16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef SCARA_H
 #define SCARA_H
@@ -76,7 +76,7 @@ void scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N]
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[SCARA_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 18 mul, 10 add, 0 div, 0 neg, 2 cos, 2 sin; 10 const temporaries
+ * ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
  */
 void scara_jacobian_dot_qdot(const double q[SCARA_N], const double qd[SCARA_N], double Jdqd[6]);
 

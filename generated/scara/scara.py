@@ -248,7 +248,8 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sin=_sin, cos=_cos, s
     t1 = qd2*t0
     t2 = 0.3*s12
     t3 = qd2*t2
-    return (qd1*(-t1 + qd1*(-t0 - 0.35*c1)) + qd2*(-t1 - qd1*t0), qd1*(-t3 + qd1*(-t2 - 0.35*s1)) + qd2*(-t3 - qd1*t2), 0.0, 0.0, 0.0, 0.0)
+    t4 = -qd1 - qd2
+    return (qd1*(-t1 + qd1*(-t0 - 0.35*c1)) + t1*t4, qd1*(-t3 + qd1*(-t2 - 0.35*s1)) + t3*t4, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
@@ -260,7 +261,8 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
     t1 = qd2*t0
     t2 = 0.3*s12
     t3 = qd2*t2
-    return (qd1*(-t1 + qd1*(-t0 - 0.35*c1)) + qd2*(-t1 - qd1*t0), qd1*(-t3 + qd1*(-t2 - 0.35*s1)) + qd2*(-t3 - qd1*t2), 0.0, 0.0, 0.0, 0.0)
+    t4 = -qd1 - qd2
+    return (qd1*(-t1 + qd1*(-t0 - 0.35*c1)) + t1*t4, qd1*(-t3 + qd1*(-t2 - 0.35*s1)) + t3*t4, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -273,7 +275,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     qd: (..., 4) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 18 mul, 10 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

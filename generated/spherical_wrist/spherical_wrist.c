@@ -114,6 +114,7 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     const double t9 = t4*t8;
     const double t10 = t6*t8;
     const double t11 = s2/sqrt(t7);
+    const double t12 = t10 + t9;
     JA[0] = -s1*t0;
     JA[1] = c1*t1;
     JA[2] = 0.0;
@@ -125,13 +126,13 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     JA[8] = 0.0;
     JA[9] = 1.0;
     JA[10] = 0.0;
-    JA[11] = c2 - c2*t10 - c2*t9;
+    JA[11] = c2*(1.0 - t12);
     JA[12] = 0.0;
-    JA[13] = t11*t2 + t11*t5;
+    JA[13] = t11*(t2 + t5);
     JA[14] = 0.0;
     JA[15] = 0.0;
     JA[16] = 0.0;
-    JA[17] = t10 + t9;
+    JA[17] = t12;
 }
 
 void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N])
@@ -153,13 +154,15 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     const double t8 = t3*t7;
     const double t9 = s1*t6;
     const double t10 = t4*t9;
-    const double t11 = s2*t4;
     const double t12 = t3*t9;
     const double t13 = 1.0/sqrt(t5);
     const double t14 = c1*t13;
     const double t16 = s1*t13;
     const double t17 = c3*s2;
     const double t18 = c3*s2*s2;
+    const double t19 = t4*t7;
+    const double t20 = t8 - t10;
+    const double t21 = t12 + t19;
     JA[0] = -s1*t0;
     JA[1] = c1*t1;
     JA[2] = 0.0;
@@ -170,14 +173,14 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     JA[7] = -t0;
     JA[8] = 0.0;
     JA[9] = 0.0;
-    JA[10] = t8 - t10;
-    JA[11] = s2*t12 + t11*t7;
+    JA[10] = t20;
+    JA[11] = s2*t21;
     JA[12] = 0.0;
     JA[13] = t14*t4 + t16*t3;
-    JA[14] = t11*t16 - s2*t14*t3;
+    JA[14] = s2*(t16*t4 - t14*t3);
     JA[15] = 1.0;
-    JA[16] = t17*t8 - t10*t17;
-    JA[17] = c2 + t12*t18 + t18*t4*t7;
+    JA[16] = t17*t20;
+    JA[17] = c2 + t18*t21;
 }
 
 void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jdqd[6])

@@ -13,14 +13,14 @@
  * scalar: double
  * geometry: baked in (d6 = 0.1)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 24 const double temporaries
- *   per function (192 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 26 const double temporaries
+ *   per function (208 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   spherical_wrist_fk                      15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
  *   spherical_wrist_jacobian                8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   spherical_wrist_jacobian_tool           6 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
- *   spherical_wrist_analytical_jacobian_zyz 17 mul, 5 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt
- *   spherical_wrist_analytical_jacobian_rpy 36 mul, 10 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt
+ *   spherical_wrist_analytical_jacobian_zyz 15 mul, 4 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+ *   spherical_wrist_analytical_jacobian_rpy 32 mul, 8 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt
  *   spherical_wrist_jacobian_dot_qdot       30 mul, 10 add, 0 div, 2 neg, 2 cos, 2 sin
  */
 #ifndef SPHERICAL_WRIST_H
@@ -65,7 +65,7 @@ void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SPHERICAL_WRIST_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 17 mul, 5 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 16 const temporaries
+ * ops: 15 mul, 4 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 17 const temporaries
  */
 void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
 
@@ -75,7 +75,7 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SPHERICAL_WRIST_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 36 mul, 10 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt; 24 const temporaries
+ * ops: 32 mul, 8 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt; 26 const temporaries
  */
 void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
 

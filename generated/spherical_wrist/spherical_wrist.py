@@ -211,7 +211,8 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t9 = t4*t8
     t10 = t6*t8
     t11 = s2/sqrt(t7)
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2 - c2*t10 - c2*t9, 0.0, t11*t2 + t11*t5, 0.0, 0.0, 0.0, t10 + t9)
+    t12 = t10 + t9
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2*(1.0 - t12), 0.0, t11*(t2 + t5), 0.0, 0.0, 0.0, t12)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -229,7 +230,8 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     t9 = t4*t8
     t10 = t6*t8
     t11 = s2/sqrt(t7)
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2 - c2*t10 - c2*t9, 0.0, t11*t2 + t11*t5, 0.0, 0.0, 0.0, t10 + t9)
+    t12 = t10 + t9
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2*(1.0 - t12), 0.0, t11*(t2 + t5), 0.0, 0.0, 0.0, t12)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -242,7 +244,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 17 mul, 5 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+    ops: 15 mul, 4 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -269,14 +271,16 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t8 = t3*t7
     t9 = s1*t6
     t10 = t4*t9
-    t11 = s2*t4
     t12 = t3*t9
     t13 = 1.0/sqrt(t5)
     t14 = c1*t13
     t16 = s1*t13
     t17 = c3*s2
     t18 = c3*s2*s2
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8 - t10, s2*t12 + t11*t7, 0.0, t14*t4 + t16*t3, t11*t16 - s2*t14*t3, 1.0, t17*t8 - t10*t17, c2 + t12*t18 + t18*t4*t7)
+    t19 = t4*t7
+    t20 = t8 - t10
+    t21 = t12 + t19
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t20, s2*t21, 0.0, t14*t4 + t16*t3, s2*(t16*t4 - t14*t3), 1.0, t17*t20, c2 + t18*t21)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -294,14 +298,16 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t8 = t3*t7
     t9 = s1*t6
     t10 = t4*t9
-    t11 = s2*t4
     t12 = t3*t9
     t13 = 1.0/sqrt(t5)
     t14 = c1*t13
     t16 = s1*t13
     t17 = c3*s2
     t18 = c3*s2*s2
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8 - t10, s2*t12 + t11*t7, 0.0, t14*t4 + t16*t3, t11*t16 - s2*t14*t3, 1.0, t17*t8 - t10*t17, c2 + t12*t18 + t18*t4*t7)
+    t19 = t4*t7
+    t20 = t8 - t10
+    t21 = t12 + t19
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t20, s2*t21, 0.0, t14*t4 + t16*t3, s2*(t16*t4 - t14*t3), 1.0, t17*t20, c2 + t18*t21)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -314,7 +320,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 36 mul, 10 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt
+    ops: 32 mul, 8 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":

@@ -151,7 +151,7 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N])
     const double t9 = s2*t6;
     const double t10 = c5*t8 - s5*t9;
     const double t11 = c4*t4 - s4*t7;
-    const double t12 = t3*s5*s5 + c4*c5*t1;
+    const double t12 = c4*(0.1*s5*s5 + c5*t1);
     const double t13 = s4*t1;
     const double t14 = c6*s5;
     const double t16 = s5*s6;
@@ -159,7 +159,6 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N])
     const double t18 = -t2 - c5*t17;
     const double t19 = s2*s4;
     const double t20 = c5*s4;
-    const double t21 = c4*s5;
     J[0] = c6*t10 + s6*t11;
     J[1] = c6*t12 - s6*t13;
     J[2] = -t14;
@@ -173,7 +172,7 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N])
     J[10] = -0.1*s6;
     J[11] = 0.0;
     J[12] = c5*t9 + s5*t8;
-    J[13] = t1*t21 - t0*t21;
+    J[13] = c4*s5*(t1 - t0);
     J[14] = c5;
     J[15] = 0.0;
     J[16] = 0.0;
@@ -254,6 +253,10 @@ void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*ST
     const double t43 = 1.0/sqrt(t28);
     const double t44 = t24*t43;
     const double t46 = -t26*t43;
+    const double t48 = t31 - t33;
+    const double t49 = t34 + t35;
+    const double t50 = t38 + t40;
+    const double t51 = t41 + t42;
     JA[0] = c1*t2 - s1*t7;
     JA[1] = c1*t9;
     JA[2] = t10;
@@ -273,11 +276,11 @@ void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*ST
     JA[16] = -t5 - s2*t13;
     JA[17] = 0.0;
     JA[18] = 1.0;
-    JA[19] = t20*t33 - t20*t31;
+    JA[19] = -t20*t48;
     JA[20] = 0.0;
-    JA[21] = c2 - t20*t34 - t20*t35;
-    JA[22] = t18 - t20*t38 - t20*t40;
-    JA[23] = t20 - t20*t41 - t20*t42;
+    JA[21] = c2 - t20*t49;
+    JA[22] = t18 - t20*t50;
+    JA[23] = t20*(1.0 - t51);
     JA[24] = 0.0;
     JA[25] = c1*t44 - s1*t46;
     JA[26] = 0.0;
@@ -285,11 +288,11 @@ void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*ST
     JA[28] = t37*t44 + t39*t46;
     JA[29] = 0.0;
     JA[30] = 0.0;
-    JA[31] = t31 - t33;
+    JA[31] = t48;
     JA[32] = 0.0;
-    JA[33] = t34 + t35;
-    JA[34] = t38 + t40;
-    JA[35] = t41 + t42;
+    JA[33] = t49;
+    JA[34] = t50;
+    JA[35] = t51;
 }
 
 void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STANFORD_N])
@@ -355,6 +358,10 @@ void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*ST
     const double t47 = t24*t46;
     const double t48 = -t25*t46;
     const double t49 = c2*t21 + s2*t20;
+    const double t51 = t29 - t31;
+    const double t52 = t32 + t33;
+    const double t53 = t36 + t38;
+    const double t54 = t43 + t45;
     JA[0] = c1*t2 - s1*t7;
     JA[1] = c1*t9;
     JA[2] = t10;
@@ -374,11 +381,11 @@ void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*ST
     JA[16] = -t5 - s2*t13;
     JA[17] = 0.0;
     JA[18] = 0.0;
-    JA[19] = t29 - t31;
+    JA[19] = t51;
     JA[20] = 0.0;
-    JA[21] = t32 + t33;
-    JA[22] = t36 + t38;
-    JA[23] = t43 + t45;
+    JA[21] = t52;
+    JA[22] = t53;
+    JA[23] = t54;
     JA[24] = 0.0;
     JA[25] = c1*t47 - s1*t48;
     JA[26] = 0.0;
@@ -386,11 +393,11 @@ void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*ST
     JA[28] = t35*t47 + t37*t48;
     JA[29] = t42*t48 + t44*t47;
     JA[30] = 1.0;
-    JA[31] = t29*t49 - t31*t49;
+    JA[31] = t49*t51;
     JA[32] = 0.0;
-    JA[33] = c2 + t32*t49 + t33*t49;
-    JA[34] = t18 + t36*t49 + t38*t49;
-    JA[35] = c2*c5 + t43*t49 + t45*t49 - s2*t39;
+    JA[33] = c2 + t49*t52;
+    JA[34] = t18 + t49*t53;
+    JA[35] = c2*c5 + t49*t54 - s2*t39;
 }
 
 void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jdqd[6])
@@ -414,8 +421,9 @@ void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STAN
     const double t8 = -0.2 - s4*t7;
     const double t9 = c1*c4;
     const double t34 = s1*s4;
-    const double t55 = t34*t7;
-    const double t10 = c2*t55 - t7*t9;
+    const double t57 = c2*t34;
+    const double t61 = t57 - t9;
+    const double t10 = t61*t7;
     const double t11 = s2*s5;
     const double t12 = 0.1*t11;
     const double t13 = c2*t0;
@@ -423,8 +431,8 @@ void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STAN
     const double t15 = c1*s4;
     const double t16 = -s1*t14 - t0*t15;
     const double t17 = c4*t12;
-    const double t54 = c2*t1;
-    const double t27 = t54 - t17;
+    const double t60 = c2*t1;
+    const double t27 = t60 - t17;
     const double t18 = qd[1]*t27;
     const double t19 = qd[2]*s2;
     const double t20 = c1*c2;
@@ -437,7 +445,9 @@ void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STAN
     const double t29 = t12*t15;
     const double t30 = qd[1]*t20 - s2*t28;
     const double t31 = c4*s1;
-    const double t32 = -t0*t31 - t13*t15;
+    const double t54 = c2*t15;
+    const double t62 = -t31 - t54;
+    const double t32 = t0*t62;
     const double t33 = -t23 - t5;
     const double t35 = -t15*t4 - t31*t7;
     const double t36 = c1*t14 - t0*t34;
@@ -447,7 +457,7 @@ void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STAN
     const double t40 = t12*t34;
     const double t41 = qd[1]*t38 + s2*t37;
     const double t42 = t15*t7;
-    const double t43 = t0*t9 - t13*t34;
+    const double t43 = -t0*t61;
     const double t45 = qd[3]*s4;
     const double t46 = qd[1]*s4;
     const double t47 = qd[1]*s2;
@@ -457,10 +467,16 @@ void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STAN
     const double t51 = -t11 + c4*t50;
     const double t52 = t50 - c4*t11;
     const double t53 = qd[3]*s2;
-    Jdqd[0] = qd[0]*(qd[0]*(-c1*t6 - s1*t8) + qd[3]*t10 + qd[4]*t16 - s1*t18 - s1*t19) + qd[1]*(c1*t25 + qd[2]*t20 + qd[3]*t29 + t21*t22 - t27*t28) + qd[2]*t30 + qd[3]*(qd[0]*t10 + qd[1]*t29 + qd[3]*(t55 - t4*t9) + qd[4]*t32) + qd[4]*(qd[0]*t16 + qd[3]*t32 + qd[4]*(t55 + c1*t33) + t22*t24);
-    Jdqd[1] = qd[0]*(c1*t18 + c1*t19 + qd[0]*(c1*t8 - s1*t6) + qd[3]*t35 + qd[4]*t36) + qd[1]*(qd[2]*t38 + qd[3]*t40 + s1*t25 + t21*t39 + t27*t37) + qd[2]*t41 + qd[3]*(qd[0]*t35 + qd[1]*t40 + qd[3]*(-t42 - t31*t4) + qd[4]*t43) + qd[4]*(qd[0]*t36 + qd[3]*t43 + qd[4]*(-t42 + s1*t33) + t24*t39);
-    Jdqd[2] = qd[1]*(-t18 - t19 + t4*t45 - qd[4]*t14) + qd[3]*(qd[3]*t17 + t4*t46 + qd[4]*s4*t23) + qd[4]*(qd[4]*(t17 - t13) + t23*t45 - qd[1]*t14) - qd[1]*t19;
-    Jdqd[3] = qd[3]*t30 + qd[4]*(qd[0]*(-t9 + c2*t34) + qd[3]*(t34 - c2*t9) + t15*t47) + qd[5]*(qd[0]*(-s1*t49 - s5*t15) + qd[3]*(-s5*t31 - t15*t3) + qd[4]*(c1*t51 - c5*t34) + t22*t52) - qd[0]*t22;
-    Jdqd[4] = qd[3]*t41 + qd[4]*(qd[0]*(-t31 - c2*t15) + qd[3]*(-t15 - c2*t31) + t34*t47) + qd[5]*(qd[0]*(c1*t49 - s5*t34) + qd[3]*(s5*t9 - t3*t34) + qd[4]*(c5*t15 + s1*t51) + t39*t52) - qd[1]*t28;
+    const double t59 = c2*t9;
+    const double t55 = qd[3]*(t34 - t59);
+    const double t58 = qd[3]*s5;
+    const double t63 = t18 + t19;
+    const double t64 = qd[0]*t61;
+    const double t65 = t55 + t64;
+    Jdqd[0] = qd[0]*(qd[0]*(-c1*t6 - s1*t8) + qd[3]*t10 + qd[4]*t16 - s1*t63) + qd[1]*(c1*t25 + qd[2]*t20 + qd[3]*t29 + t21*t22 - t27*t28) + qd[2]*t30 + qd[3]*(qd[1]*t29 + qd[4]*t32 + t65*t7) + qd[4]*(qd[0]*t16 + qd[3]*t32 + qd[4]*(c1*t33 + t34*t7) + t22*t24);
+    Jdqd[1] = qd[0]*(c1*t63 + qd[0]*(c1*t8 - s1*t6) + qd[3]*t35 + qd[4]*t36) + qd[1]*(qd[2]*t38 + qd[3]*t40 + s1*t25 + t21*t39 + t27*t37) + qd[2]*t41 + qd[3]*(qd[0]*t35 + qd[1]*t40 + qd[3]*(-t42 - t31*t4) + qd[4]*t43) + qd[4]*(qd[0]*t36 + qd[3]*t43 + qd[4]*(-t42 + s1*t33) + t24*t39);
+    Jdqd[2] = qd[1]*(-t18 - 2.0*t19 + t4*t45 - qd[4]*t14) + qd[3]*(qd[3]*t17 + s4*(qd[1]*t4 + qd[4]*t23)) + qd[4]*(qd[4]*(t17 - t13) + t23*t45 - qd[1]*t14);
+    Jdqd[3] = qd[3]*t30 + qd[4]*(t65 + t15*t47) + qd[5]*(qd[0]*(-s1*t49 - s5*t15) + qd[4]*(c1*t51 - c5*t34) + t22*t52 + t58*t62) - qd[0]*t22;
+    Jdqd[4] = qd[3]*t41 + qd[4]*(qd[0]*t62 + qd[3]*(-t15 - c2*t31) + t34*t47) + qd[5]*(qd[0]*(c1*t49 - s5*t34) + qd[4]*(c5*t15 + s1*t51) + t39*t52 - t58*t61) - qd[1]*t28;
     Jdqd[5] = qd[4]*(c2*t46 + c4*t53) + qd[5]*(qd[4]*(-t3 - c4*t48) + t11*t45 - qd[1]*t49) - qd[1]*t53;
 }

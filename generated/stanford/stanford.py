@@ -261,7 +261,7 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     t9 = s2*t6
     t10 = c5*t8 - s5*t9
     t11 = c4*t4 - s4*t7
-    t12 = t3*s5*s5 + c4*c5*t1
+    t12 = c4*(0.1*s5*s5 + c5*t1)
     t13 = s4*t1
     t14 = c6*s5
     t16 = s5*s6
@@ -269,8 +269,7 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     t18 = -t2 - c5*t17
     t19 = s2*s4
     t20 = c5*s4
-    t21 = c4*s5
-    return (c6*t10 + s6*t11, c6*t12 - s6*t13, -t14, 0.1*t16, 0.1*c6, 0.0, c6*t11 - s6*t10, -c6*t13 - s6*t12, t16, 0.1*t14, -0.1*s6, 0.0, c5*t9 + s5*t8, t1*t21 - t0*t21, c5, 0.0, 0.0, 0.0, c6*t18 + s6*t19, c4*s6 + c6*t20, 0.0, -t14, s6, 0.0, c6*t19 - s6*t18, c4*c6 - s6*t20, 0.0, t16, c6, 0.0, c2*c5 - s5*t17, t5, 0.0, c5, 0.0, 1.0)
+    return (c6*t10 + s6*t11, c6*t12 - s6*t13, -t14, 0.1*t16, 0.1*c6, 0.0, c6*t11 - s6*t10, -c6*t13 - s6*t12, t16, 0.1*t14, -0.1*s6, 0.0, c5*t9 + s5*t8, c4*s5*(t1 - t0), c5, 0.0, 0.0, 0.0, c6*t18 + s6*t19, c4*s6 + c6*t20, 0.0, -t14, s6, 0.0, c6*t19 - s6*t18, c4*c6 - s6*t20, 0.0, t16, c6, 0.0, c2*c5 - s5*t17, t5, 0.0, c5, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -290,7 +289,7 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t9 = s2*t6
     t10 = c5*t8 - s5*t9
     t11 = c4*t4 - s4*t7
-    t12 = t3*s5*s5 + c4*c5*t1
+    t12 = c4*(0.1*s5*s5 + c5*t1)
     t13 = s4*t1
     t14 = c6*s5
     t16 = s5*s6
@@ -298,8 +297,7 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t18 = -t2 - c5*t17
     t19 = s2*s4
     t20 = c5*s4
-    t21 = c4*s5
-    return (c6*t10 + s6*t11, c6*t12 - s6*t13, -t14, 0.1*t16, 0.1*c6, 0.0, c6*t11 - s6*t10, -c6*t13 - s6*t12, t16, 0.1*t14, -0.1*s6, 0.0, c5*t9 + s5*t8, t1*t21 - t0*t21, c5, 0.0, 0.0, 0.0, c6*t18 + s6*t19, c4*s6 + c6*t20, 0.0, -t14, s6, 0.0, c6*t19 - s6*t18, c4*c6 - s6*t20, 0.0, t16, c6, 0.0, c2*c5 - s5*t17, t5, 0.0, c5, 0.0, 1.0)
+    return (c6*t10 + s6*t11, c6*t12 - s6*t13, -t14, 0.1*t16, 0.1*c6, 0.0, c6*t11 - s6*t10, -c6*t13 - s6*t12, t16, 0.1*t14, -0.1*s6, 0.0, c5*t9 + s5*t8, c4*s5*(t1 - t0), c5, 0.0, 0.0, 0.0, c6*t18 + s6*t19, c4*s6 + c6*t20, 0.0, -t14, s6, 0.0, c6*t19 - s6*t18, c4*c6 - s6*t20, 0.0, t16, c6, 0.0, c2*c5 - s5*t17, t5, 0.0, c5, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
@@ -311,7 +309,7 @@ def jacobian_tool(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 53 mul, 19 add, 0 div, 2 neg, 4 cos, 4 sin
+    ops: 52 mul, 19 add, 0 div, 2 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -375,7 +373,11 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t43 = 1.0/sqrt(t28)
     t44 = t24*t43
     t46 = -t26*t43
-    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 1.0, t20*t33 - t20*t31, 0.0, c2 - t20*t34 - t20*t35, t18 - t20*t38 - t20*t40, t20 - t20*t41 - t20*t42, 0.0, c1*t44 - s1*t46, 0.0, t10*t46 + t16*t44, t37*t44 + t39*t46, 0.0, 0.0, t31 - t33, 0.0, t34 + t35, t38 + t40, t41 + t42)
+    t48 = t31 - t33
+    t49 = t34 + t35
+    t50 = t38 + t40
+    t51 = t41 + t42
+    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 1.0, -t20*t48, 0.0, c2 - t20*t49, t18 - t20*t50, t20*(1.0 - t51), 0.0, c1*t44 - s1*t46, 0.0, t10*t46 + t16*t44, t37*t44 + t39*t46, 0.0, 0.0, t48, 0.0, t49, t50, t51)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -429,7 +431,11 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t43 = 1.0/sqrt(t28)
     t44 = t24*t43
     t46 = -t26*t43
-    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 1.0, t20*t33 - t20*t31, 0.0, c2 - t20*t34 - t20*t35, t18 - t20*t38 - t20*t40, t20 - t20*t41 - t20*t42, 0.0, c1*t44 - s1*t46, 0.0, t10*t46 + t16*t44, t37*t44 + t39*t46, 0.0, 0.0, t31 - t33, 0.0, t34 + t35, t38 + t40, t41 + t42)
+    t48 = t31 - t33
+    t49 = t34 + t35
+    t50 = t38 + t40
+    t51 = t41 + t42
+    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 1.0, -t20*t48, 0.0, c2 - t20*t49, t18 - t20*t50, t20*(1.0 - t51), 0.0, c1*t44 - s1*t46, 0.0, t10*t46 + t16*t44, t37*t44 + t39*t46, 0.0, 0.0, t48, 0.0, t49, t50, t51)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -442,7 +448,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 75 mul, 33 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
+    ops: 71 mul, 29 add, 2 div, 3 neg, 4 cos, 4 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -513,7 +519,11 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t47 = t24*t46
     t48 = -t25*t46
     t49 = c2*t21 + s2*t20
-    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 0.0, t29 - t31, 0.0, t32 + t33, t36 + t38, t43 + t45, 0.0, c1*t47 - s1*t48, 0.0, t10*t48 + t16*t47, t35*t47 + t37*t48, t42*t48 + t44*t47, 1.0, t29*t49 - t31*t49, 0.0, c2 + t32*t49 + t33*t49, t18 + t36*t49 + t38*t49, c2*c5 + t43*t49 + t45*t49 - s2*t39)
+    t51 = t29 - t31
+    t52 = t32 + t33
+    t53 = t36 + t38
+    t54 = t43 + t45
+    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 0.0, t51, 0.0, t52, t53, t54, 0.0, c1*t47 - s1*t48, 0.0, t10*t48 + t16*t47, t35*t47 + t37*t48, t42*t48 + t44*t47, 1.0, t49*t51, 0.0, c2 + t49*t52, t18 + t49*t53, c2*c5 + t49*t54 - s2*t39)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -573,7 +583,11 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t47 = t24*t46
     t48 = -t25*t46
     t49 = c2*t21 + s2*t20
-    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 0.0, t29 - t31, 0.0, t32 + t33, t36 + t38, t43 + t45, 0.0, c1*t47 - s1*t48, 0.0, t10*t48 + t16*t47, t35*t47 + t37*t48, t42*t48 + t44*t47, 1.0, t29*t49 - t31*t49, 0.0, c2 + t32*t49 + t33*t49, t18 + t36*t49 + t38*t49, c2*c5 + t43*t49 + t45*t49 - s2*t39)
+    t51 = t29 - t31
+    t52 = t32 + t33
+    t53 = t36 + t38
+    t54 = t43 + t45
+    return (c1*t2 - s1*t7, c1*t9, t10, -c1*t12 - t0*t11, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t2, s1*t9, t16, t0*t17 - s1*t12, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t5 - s2*t13, 0.0, 0.0, t51, 0.0, t52, t53, t54, 0.0, c1*t47 - s1*t48, 0.0, t10*t48 + t16*t47, t35*t47 + t37*t48, t42*t48 + t44*t47, 1.0, t49*t51, 0.0, c2 + t49*t52, t18 + t49*t53, c2*c5 + t49*t54 - s2*t39)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
@@ -586,7 +600,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 91 mul, 40 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 87 mul, 36 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -615,8 +629,9 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t8 = -0.2 - s4*t7
     t9 = c1*c4
     t34 = s1*s4
-    t55 = t34*t7
-    t10 = c2*t55 - t7*t9
+    t57 = c2*t34
+    t61 = t57 - t9
+    t10 = t61*t7
     t11 = s2*s5
     t12 = 0.1*t11
     t13 = c2*t0
@@ -624,8 +639,8 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t15 = c1*s4
     t16 = -s1*t14 - t0*t15
     t17 = c4*t12
-    t54 = c2*t1
-    t27 = t54 - t17
+    t60 = c2*t1
+    t27 = t60 - t17
     t18 = qd2*t27
     t19 = qd3*s2
     t20 = c1*c2
@@ -638,7 +653,9 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t29 = t12*t15
     t30 = qd2*t20 - s2*t28
     t31 = c4*s1
-    t32 = -t0*t31 - t13*t15
+    t54 = c2*t15
+    t62 = -t31 - t54
+    t32 = t0*t62
     t33 = -t23 - t5
     t35 = -t15*t4 - t31*t7
     t36 = c1*t14 - t0*t34
@@ -648,7 +665,7 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t40 = t12*t34
     t41 = qd2*t38 + s2*t37
     t42 = t15*t7
-    t43 = t0*t9 - t13*t34
+    t43 = -t0*t61
     t45 = qd4*s4
     t46 = qd2*s4
     t47 = qd2*s2
@@ -658,7 +675,13 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t51 = -t11 + c4*t50
     t52 = t50 - c4*t11
     t53 = qd4*s2
-    return (qd1*(qd1*(-c1*t6 - s1*t8) + qd4*t10 + qd5*t16 - s1*t18 - s1*t19) + qd2*(c1*t25 + qd3*t20 + qd4*t29 + t21*t22 - t27*t28) + qd3*t30 + qd4*(qd1*t10 + qd2*t29 + qd4*(t55 - t4*t9) + qd5*t32) + qd5*(qd1*t16 + qd4*t32 + qd5*(t55 + c1*t33) + t22*t24), qd1*(c1*t18 + c1*t19 + qd1*(c1*t8 - s1*t6) + qd4*t35 + qd5*t36) + qd2*(qd3*t38 + qd4*t40 + s1*t25 + t21*t39 + t27*t37) + qd3*t41 + qd4*(qd1*t35 + qd2*t40 + qd4*(-t42 - t31*t4) + qd5*t43) + qd5*(qd1*t36 + qd4*t43 + qd5*(-t42 + s1*t33) + t24*t39), qd2*(-t18 - t19 + t4*t45 - qd5*t14) + qd4*(qd4*t17 + t4*t46 + qd5*s4*t23) + qd5*(qd5*(t17 - t13) + t23*t45 - qd2*t14) - qd2*t19, qd4*t30 + qd5*(qd1*(-t9 + c2*t34) + qd4*(t34 - c2*t9) + t15*t47) + qd6*(qd1*(-s1*t49 - s5*t15) + qd4*(-s5*t31 - t15*t3) + qd5*(c1*t51 - c5*t34) + t22*t52) - qd1*t22, qd4*t41 + qd5*(qd1*(-t31 - c2*t15) + qd4*(-t15 - c2*t31) + t34*t47) + qd6*(qd1*(c1*t49 - s5*t34) + qd4*(s5*t9 - t3*t34) + qd5*(c5*t15 + s1*t51) + t39*t52) - qd2*t28, qd5*(c2*t46 + c4*t53) + qd6*(qd5*(-t3 - c4*t48) + t11*t45 - qd2*t49) - qd2*t53)
+    t59 = c2*t9
+    t55 = qd4*(t34 - t59)
+    t58 = qd4*s5
+    t63 = t18 + t19
+    t64 = qd1*t61
+    t65 = t55 + t64
+    return (qd1*(qd1*(-c1*t6 - s1*t8) + qd4*t10 + qd5*t16 - s1*t63) + qd2*(c1*t25 + qd3*t20 + qd4*t29 + t21*t22 - t27*t28) + qd3*t30 + qd4*(qd2*t29 + qd5*t32 + t65*t7) + qd5*(qd1*t16 + qd4*t32 + qd5*(c1*t33 + t34*t7) + t22*t24), qd1*(c1*t63 + qd1*(c1*t8 - s1*t6) + qd4*t35 + qd5*t36) + qd2*(qd3*t38 + qd4*t40 + s1*t25 + t21*t39 + t27*t37) + qd3*t41 + qd4*(qd1*t35 + qd2*t40 + qd4*(-t42 - t31*t4) + qd5*t43) + qd5*(qd1*t36 + qd4*t43 + qd5*(-t42 + s1*t33) + t24*t39), qd2*(-t18 - 2.0*t19 + t4*t45 - qd5*t14) + qd4*(qd4*t17 + s4*(qd2*t4 + qd5*t23)) + qd5*(qd5*(t17 - t13) + t23*t45 - qd2*t14), qd4*t30 + qd5*(t65 + t15*t47) + qd6*(qd1*(-s1*t49 - s5*t15) + qd5*(c1*t51 - c5*t34) + t22*t52 + t58*t62) - qd1*t22, qd4*t41 + qd5*(qd1*t62 + qd4*(-t15 - c2*t31) + t34*t47) + qd6*(qd1*(c1*t49 - s5*t34) + qd5*(c5*t15 + s1*t51) + t39*t52 - t58*t61) - qd2*t28, qd5*(c2*t46 + c4*t53) + qd6*(qd5*(-t3 - c4*t48) + t11*t45 - qd2*t49) - qd2*t53)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -677,8 +700,9 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t8 = -0.2 - s4*t7
     t9 = c1*c4
     t34 = s1*s4
-    t55 = t34*t7
-    t10 = c2*t55 - t7*t9
+    t57 = c2*t34
+    t61 = t57 - t9
+    t10 = t61*t7
     t11 = s2*s5
     t12 = 0.1*t11
     t13 = c2*t0
@@ -686,8 +710,8 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t15 = c1*s4
     t16 = -s1*t14 - t0*t15
     t17 = c4*t12
-    t54 = c2*t1
-    t27 = t54 - t17
+    t60 = c2*t1
+    t27 = t60 - t17
     t18 = qd2*t27
     t19 = qd3*s2
     t20 = c1*c2
@@ -700,7 +724,9 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t29 = t12*t15
     t30 = qd2*t20 - s2*t28
     t31 = c4*s1
-    t32 = -t0*t31 - t13*t15
+    t54 = c2*t15
+    t62 = -t31 - t54
+    t32 = t0*t62
     t33 = -t23 - t5
     t35 = -t15*t4 - t31*t7
     t36 = c1*t14 - t0*t34
@@ -710,7 +736,7 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t40 = t12*t34
     t41 = qd2*t38 + s2*t37
     t42 = t15*t7
-    t43 = t0*t9 - t13*t34
+    t43 = -t0*t61
     t45 = qd4*s4
     t46 = qd2*s4
     t47 = qd2*s2
@@ -720,7 +746,13 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t51 = -t11 + c4*t50
     t52 = t50 - c4*t11
     t53 = qd4*s2
-    return (qd1*(qd1*(-c1*t6 - s1*t8) + qd4*t10 + qd5*t16 - s1*t18 - s1*t19) + qd2*(c1*t25 + qd3*t20 + qd4*t29 + t21*t22 - t27*t28) + qd3*t30 + qd4*(qd1*t10 + qd2*t29 + qd4*(t55 - t4*t9) + qd5*t32) + qd5*(qd1*t16 + qd4*t32 + qd5*(t55 + c1*t33) + t22*t24), qd1*(c1*t18 + c1*t19 + qd1*(c1*t8 - s1*t6) + qd4*t35 + qd5*t36) + qd2*(qd3*t38 + qd4*t40 + s1*t25 + t21*t39 + t27*t37) + qd3*t41 + qd4*(qd1*t35 + qd2*t40 + qd4*(-t42 - t31*t4) + qd5*t43) + qd5*(qd1*t36 + qd4*t43 + qd5*(-t42 + s1*t33) + t24*t39), qd2*(-t18 - t19 + t4*t45 - qd5*t14) + qd4*(qd4*t17 + t4*t46 + qd5*s4*t23) + qd5*(qd5*(t17 - t13) + t23*t45 - qd2*t14) - qd2*t19, qd4*t30 + qd5*(qd1*(-t9 + c2*t34) + qd4*(t34 - c2*t9) + t15*t47) + qd6*(qd1*(-s1*t49 - s5*t15) + qd4*(-s5*t31 - t15*t3) + qd5*(c1*t51 - c5*t34) + t22*t52) - qd1*t22, qd4*t41 + qd5*(qd1*(-t31 - c2*t15) + qd4*(-t15 - c2*t31) + t34*t47) + qd6*(qd1*(c1*t49 - s5*t34) + qd4*(s5*t9 - t3*t34) + qd5*(c5*t15 + s1*t51) + t39*t52) - qd2*t28, qd5*(c2*t46 + c4*t53) + qd6*(qd5*(-t3 - c4*t48) + t11*t45 - qd2*t49) - qd2*t53)
+    t59 = c2*t9
+    t55 = qd4*(t34 - t59)
+    t58 = qd4*s5
+    t63 = t18 + t19
+    t64 = qd1*t61
+    t65 = t55 + t64
+    return (qd1*(qd1*(-c1*t6 - s1*t8) + qd4*t10 + qd5*t16 - s1*t63) + qd2*(c1*t25 + qd3*t20 + qd4*t29 + t21*t22 - t27*t28) + qd3*t30 + qd4*(qd2*t29 + qd5*t32 + t65*t7) + qd5*(qd1*t16 + qd4*t32 + qd5*(c1*t33 + t34*t7) + t22*t24), qd1*(c1*t63 + qd1*(c1*t8 - s1*t6) + qd4*t35 + qd5*t36) + qd2*(qd3*t38 + qd4*t40 + s1*t25 + t21*t39 + t27*t37) + qd3*t41 + qd4*(qd1*t35 + qd2*t40 + qd4*(-t42 - t31*t4) + qd5*t43) + qd5*(qd1*t36 + qd4*t43 + qd5*(-t42 + s1*t33) + t24*t39), qd2*(-t18 - 2.0*t19 + t4*t45 - qd5*t14) + qd4*(qd4*t17 + s4*(qd2*t4 + qd5*t23)) + qd5*(qd5*(t17 - t13) + t23*t45 - qd2*t14), qd4*t30 + qd5*(t65 + t15*t47) + qd6*(qd1*(-s1*t49 - s5*t15) + qd5*(c1*t51 - c5*t34) + t22*t52 + t58*t62) - qd1*t22, qd4*t41 + qd5*(qd1*t62 + qd4*(-t15 - c2*t31) + t34*t47) + qd6*(qd1*(c1*t49 - s5*t34) + qd5*(c5*t15 + s1*t51) + t39*t52 - t58*t61) - qd2*t28, qd5*(c2*t46 + c4*t53) + qd6*(qd5*(-t3 - c4*t48) + t11*t45 - qd2*t49) - qd2*t53)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -733,7 +765,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 171 mul, 104 add, 0 div, 0 neg, 4 cos, 4 sin
+    ops: 161 mul, 95 add, 0 div, 1 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
