@@ -1,7 +1,8 @@
 """A serial chain as a list of elementary motions, and readable expressions built from it.
 
-Both DH conventions, base and tool poses (and URDF joints later) reduce to one sequence of
-elementary rotations and translations about or along x, y or z. Frames are positions in that
+Both DH conventions, base and tool poses and URDF joints reduce to one sequence of
+elementary rotations and translations about or along x, y or z (a URDF joint about any other
+direction is a coordinate-axis motion between a fixed alignment rotation and its inverse). Frames are positions in that
 sequence. Vectors are carried from one frame to another by applying the motions one at a time;
 consecutive rotations about the same axis are merged into one rotation by the sum of their
 angles before anything is multiplied out. That is what makes a planar pair come out as
@@ -39,6 +40,55 @@ class Motion:
 
     def inverse(self) -> "Motion":
         return Motion(self.kind, self.axis, -self.value, self.joint)
+
+
+def is_zero(value: sp.Expr) -> bool:
+    """Exactly zero, a Float zero included (sympy >= 1.13 has Float(0.0) != Integer(0))."""
+    return value == 0 or (isinstance(value, sp.Expr) and value.is_number and value.is_zero is True)
+
+
+def origin_motions(xyz: Vec, rpy: Vec) -> list[Motion]:
+    """Translation ``xyz``, then R = Rz(yaw) Ry(pitch) Rx(roll) (URDF's fixed-axis roll-pitch-
+    yaw, ``rpy`` = (roll, pitch, yaw)); motions by zero are left out."""
+    x, y, z = xyz
+    roll, pitch, yaw = rpy
+    motions = [Motion("trans", "x", x), Motion("trans", "y", y), Motion("trans", "z", z),
+               Motion("rot", "z", yaw), Motion("rot", "y", pitch), Motion("rot", "x", roll)]
+    return [m for m in motions if not is_zero(m.value)]
+
+
+def axis_motions(kind: Literal["rot", "trans"], direction: Vec, value: sp.Expr,
+                 joint: int | None = None) -> list[Motion]:
+    """A rotation about, or translation along, ``direction`` (any length but zero) by ``value``.
+
+    A signed coordinate axis gives one motion (``0 -1 0`` rotates about y by ``-value``). Any
+    other direction is reached by a fixed alignment rotation A taking a coordinate axis onto it:
+    A, the motion along that axis, then A^-1, so the frames before and after are the URDF's and
+    the joint still acts about one coordinate axis of the frame in between. A is one rotation
+    when the direction lies in a coordinate plane (an exact zero stays exact), else Rz Ry.
+    """
+    comps = [sp.sympify(c) for c in direction]
+    zero = [is_zero(c) for c in comps]
+    if all(zero):
+        raise ValueError("the axis direction is the zero vector")
+    if sum(zero) == 2:
+        i = zero.index(False)
+        if comps[i].is_negative is not True and comps[i].is_positive is not True:
+            raise ValueError(f"the axis component {comps[i]} has no known sign")
+        sign = -1 if comps[i].is_negative else 1
+        return [Motion(kind, AXES[i], sign * value, joint)]
+    ux, uy, uz = comps
+    if zero[0]:    # in the yz plane: Rx(a) z = (0, -sin a, cos a)
+        align, axis = [Motion("rot", "x", sp.atan2(-uy, uz))], "z"
+    elif zero[1]:  # in the zx plane: Ry(b) z = (sin b, 0, cos b)
+        align, axis = [Motion("rot", "y", sp.atan2(ux, uz))], "z"
+    elif zero[2]:  # in the xy plane: Rz(c) x = (cos c, sin c, 0)
+        align, axis = [Motion("rot", "z", sp.atan2(uy, ux))], "x"
+    else:          # Rz(phi) Ry(theta) z = (c_phi s_theta, s_phi s_theta, c_theta)
+        align = [Motion("rot", "z", sp.atan2(uy, ux)),
+                 Motion("rot", "y", sp.atan2(sp.sqrt(ux ** 2 + uy ** 2), uz))]
+        axis = "z"
+    return [*align, Motion(kind, axis, value, joint), *(m.inverse() for m in reversed(align))]
 
 
 def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
@@ -94,11 +144,11 @@ def apply(motions: list[Motion], terms: Terms, *, translate: bool) -> Terms:
     """
     for m in motions:
         if m.kind == "trans":
-            if not translate or m.value == 0:
+            if not translate or is_zero(m.value):
                 continue
             terms = _merge(terms + [(None, sp.Integer(0), scale(m.value, unit(m.axis)))])
             continue
-        if m.value == 0:
+        if is_zero(m.value):
             continue
         moved: Terms = []
         for axis, angle, vec in terms:
@@ -136,6 +186,6 @@ def transform(motions: list[Motion], start: Vec, *, translate: bool) -> Vec:
 def _merge(terms: Terms) -> Terms:
     out: dict[tuple["Axis | None", sp.Expr], Vec] = {}
     for axis, angle, vec in terms:
-        key = (None, sp.Integer(0)) if axis is None or angle == 0 else (axis, angle)
+        key = (None, sp.Integer(0)) if axis is None or is_zero(angle) else (axis, angle)
         out[key] = add(out[key], vec) if key in out else vec
     return [(k[0], k[1], v) for k, v in out.items()]

@@ -6,19 +6,24 @@ where it is simplest, then carried to the frame asked for, so entries come out i
 form a person writes (``-s1*(a2*c2 + a3*c23)``) with no call to ``simplify``.
 
 Twists are [v; w]: linear velocity first, then angular velocity. Frames are named ``"base"``
-(the world frame, before the spec's base transform), ``0`` .. ``N`` (DH link frames) and
+(the world frame, before the spec's base transform), ``0`` .. ``N`` (link frames) and
 ``"tool"``.
+
+The model needs only a chain of motions with its frame positions, so a DH table
+(:func:`dh_chain`) and a URDF chain (:meth:`derive.urdf.UrdfSpec.chain`) share all of it. For a
+URDF chain, ``"base"`` and ``0`` are both the base link's frame, ``k`` is the child link of the
+k-th moving joint and ``"tool"`` the tip link.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal, Union
+from typing import Literal, Protocol, Union
 
 import sympy as sp
 
-from .chain import (AXES, ZERO, Motion, Terms, Vec, add, apply, cross, map_terms, neg,
-                    rotate, scale, terms_of, total, unit)
+from .chain import (AXES, ZERO, Axis, Motion, Terms, Vec, add, apply, cross, map_terms, neg,
+                    origin_motions, rotate, scale, terms_of, total, unit)
 from .spec import Joint, Pose, SerialSpec
 
 Frame = Union[Literal["base", "tool"], int]
@@ -28,12 +33,7 @@ ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 def pose_motions(pose: Pose | None) -> list[Motion]:
     """Translation xyz, then R = Rz(yaw) Ry(pitch) Rx(roll) (URDF's fixed-axis rpy)."""
-    if pose is None:
-        return []
-    x, y, z = pose.xyz
-    roll, pitch, yaw = pose.rpy
-    return [Motion("trans", "x", x), Motion("trans", "y", y), Motion("trans", "z", z),
-            Motion("rot", "z", yaw), Motion("rot", "y", pitch), Motion("rot", "x", roll)]
+    return [] if pose is None else origin_motions(pose.xyz, pose.rpy)
 
 
 def joint_motions(joint: Joint, index: int, q: sp.Symbol, convention: str) -> list[Motion]:
@@ -51,45 +51,82 @@ def joint_motions(joint: Joint, index: int, q: sp.Symbol, convention: str) -> li
     return [Motion("rot", "x", joint.alpha), Motion("trans", "x", joint.a), theta, dz]
 
 
+def dh_chain(spec: SerialSpec) -> tuple[list[Motion], dict]:
+    """A DH spec's motions and frame positions: base pose, one DH row per joint, tool pose."""
+    motions: list[Motion] = list(pose_motions(spec.base))
+    frames: dict = {"base": 0, 0: len(motions)}
+    for i, joint in enumerate(spec.joints):
+        motions.extend(joint_motions(joint, i, spec.q[i], spec.convention))
+        frames[i + 1] = len(motions)
+    motions.extend(pose_motions(spec.tool))
+    frames["tool"] = len(motions)
+    return motions, frames
+
+
+class ChainSpec(Protocol):
+    """A serial spec that is not a DH table (a URDF chain): it builds its own motions.
+
+    ``chain()`` returns the motions, each joint variable driving exactly one of them by plus or
+    minus itself, and the motion positions of frames ``"base"``, ``0`` .. ``N`` and ``"tool"``.
+    """
+
+    name: str
+    path: str
+    joints: tuple
+    parameters: dict
+    symbols: dict
+
+    @property
+    def n(self) -> int: ...
+
+    @property
+    def q(self) -> tuple[sp.Symbol, ...]: ...
+
+    def parameter_values(self) -> dict: ...
+
+    def chain(self) -> tuple[list[Motion], dict]: ...
+
+
 @dataclass(frozen=True)
 class JointAxis:
-    """Where joint ``index`` acts: the frame (motion position) whose z axis is its axis."""
+    """Where joint ``index`` acts: the frame (motion position) whose ``axis`` axis is its
+    axis, ``sign`` times that axis being the positive direction."""
 
     index: int
     type: str
     position: int
-    sign: int  # -1 when the joint is flipped
+    sign: int  # -1 when the joint is flipped (DH) or its URDF axis points the negative way
+    axis: Axis = "z"
 
 
 class SerialModel:
     """Symbolic kinematics of one serial spec (geometry kept symbolic unless substituted)."""
 
-    def __init__(self, spec: SerialSpec, *, numeric_geometry: bool = False) -> None:
+    def __init__(self, spec: SerialSpec | ChainSpec, *, numeric_geometry: bool = False) -> None:
         self.spec = spec
         self.n = spec.n
         self.q = spec.q
         self.qd = tuple(sp.Symbol(f"qd{i + 1}", real=True) for i in range(self.n))
         self.numeric_geometry = numeric_geometry
         subs = spec.parameter_values() if numeric_geometry else {}
-        motions: list[Motion] = []
-        self.frame_position: dict[Frame, int] = {"base": 0}
-        self.axes: list[JointAxis] = []
-        for m in pose_motions(spec.base):
-            motions.append(m)
-        self.frame_position[0] = len(motions)
-        for i, joint in enumerate(spec.joints):
-            for m in joint_motions(joint, i, self.q[i], spec.convention):
-                if m.joint is not None:
-                    self.axes.append(JointAxis(i, joint.type, len(motions),
-                                               -1 if joint.flip else 1))
-                motions.append(m)
-            self.frame_position[i + 1] = len(motions)
-        motions.extend(pose_motions(spec.tool))
-        self.frame_position["tool"] = len(motions)
+        motions, frames = dh_chain(spec) if isinstance(spec, SerialSpec) else spec.chain()
         if subs:
             motions = [Motion(m.kind, m.axis, sp.sympify(m.value).xreplace(subs), m.joint)
                        for m in motions]
-        self.motions = motions
+        self.motions: list[Motion] = motions
+        self.frame_position: dict[Frame, int] = frames
+        self.axes: list[JointAxis] = []
+        for pos, m in enumerate(motions):
+            if m.joint is not None:
+                rate = sp.diff(m.value, self.q[m.joint])
+                if rate not in (1, -1):
+                    raise ValueError(f"joint {m.joint + 1} drives a motion by {m.value}, not "
+                                     "by plus or minus its variable")
+                self.axes.append(JointAxis(m.joint, spec.joints[m.joint].type, pos, int(rate),
+                                           m.axis))
+        if [a.index for a in self.axes] != list(range(self.n)):
+            raise ValueError("the chain must drive each joint variable by exactly one motion, "
+                             "in joint order")
 
     # -- frames ------------------------------------------------------------------------------
     def position_of(self, frame: Frame) -> int:
@@ -166,19 +203,20 @@ class SerialModel:
 
     def _on_axis(self, pos: int, ax: JointAxis) -> bool:
         r = self.origin(pos, ax.position)
-        return sp.expand(r[0]) == 0 and sp.expand(r[1]) == 0
+        return all(sp.expand(r[k]) == 0 for k in range(3) if AXES[k] != ax.axis)
 
     # -- Jacobians ---------------------------------------------------------------------------
     def joint_twist(self, ax: JointAxis, ref: int) -> tuple[Terms, Vec]:
         """Column of joint ``ax`` at reference position ``ref``, in the joint's own frame.
 
-        The linear part stays a term list: z x (Rz(t) r) = Rz(t) (z x r), so the cross product
-        goes under pending z rotations and angle sums survive into the result."""
-        z = scale(sp.Integer(ax.sign), unit("z"))
+        The linear part stays a term list: e x (Re(t) r) = Re(t) (e x r) for rotations about
+        the joint's axis e, so the cross product goes under pending rotations about e and angle
+        sums survive into the result."""
+        e = scale(sp.Integer(ax.sign), unit(ax.axis))
         if ax.type == "prismatic":
-            return terms_of(z), ZERO
-        return map_terms(self._origin_terms(ref, ax.position), "z",
-                         lambda r: cross(z, r)), z
+            return terms_of(e), ZERO
+        return map_terms(self._origin_terms(ref, ax.position), ax.axis,
+                         lambda r: cross(e, r)), e
 
     def jacobian(self, frame: Frame = "base", point: Point = "tool") -> sp.Matrix:
         """Geometric Jacobian [v; w] (6 x N): v of ``point``, both parts expressed in ``frame``."""
@@ -222,7 +260,7 @@ class SerialModel:
             m = self.motions[pos]
             rate = sp.Integer(0)
             if m.joint is not None:
-                rate = self.qd[m.joint] * (-1 if self.spec.joints[m.joint].flip else 1)
+                rate = self.qd[m.joint] * self.axes[m.joint].sign
             e = unit(m.axis)
             if m.kind == "rot":
                 w = add(w, scale(rate, e))
@@ -280,5 +318,5 @@ def twist_vector(v: Vec, w: Vec) -> sp.Matrix:
     return sp.Matrix(list(v) + list(w))
 
 
-__all__ = ["SerialModel", "ROWS", "Frame", "Point", "euler_rate_matrix",
+__all__ = ["SerialModel", "ChainSpec", "JointAxis", "dh_chain", "ROWS", "Frame", "Point", "euler_rate_matrix",
            "euler_rate_map_inverse", "twist_vector", "add"]
