@@ -31,7 +31,9 @@ def _point(text: str) -> str | int:
 
 def _serial(args: argparse.Namespace):
     from .model import load_serial_model
-    return load_serial_model(args.spec, numeric=getattr(args, "numeric", False))
+    return load_serial_model(args.spec, numeric=getattr(args, "numeric", False),
+                             base_link=getattr(args, "base", None),
+                             tip_link=getattr(args, "tip", None))
 
 
 def cmd_jacobian(args: argparse.Namespace) -> int:
@@ -90,11 +92,15 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 
 def _add_common(p: argparse.ArgumentParser, formats: bool = True) -> None:
-    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
+    p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
     if formats:
         p.add_argument("--format", choices=("text", "latex", "json"), default="text")
     p.add_argument("--numeric", action="store_true",
                    help="substitute the parameters' default values")
+    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain "
+                   "(default: the root link)")
+    p.add_argument("--tip", metavar="LINK", help="URDF input: last link of the chain, the tool "
+                   "frame (default: the one leaf below the base)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -3,11 +3,13 @@ from __future__ import annotations
 
 from .errors import SpecError
 from .serial import SerialModel
-from .spec import SerialSpec, load_spec
+from .spec import load_spec
 
 
-def load_serial_model(path: str, *, numeric: bool = False) -> SerialModel:
-    spec = load_spec(path)
-    if not isinstance(spec, SerialSpec):
+def load_serial_model(path: str, *, numeric: bool = False, base_link: str | None = None,
+                      tip_link: str | None = None) -> SerialModel:
+    """The model of a DH spec, a URDF spec or a .urdf file (chain ``base_link`` -> ``tip_link``)."""
+    spec = load_spec(path, base_link=base_link, tip_link=tip_link)
+    if spec.kind != "serial":
         raise SpecError(f"this command needs a serial chain, not kind {spec.kind!r}", file=path)
     return SerialModel(spec, numeric_geometry=numeric)

@@ -270,8 +270,19 @@ def load_serial(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]) -> Ser
                       symbols=symbols)
 
 
-def load_spec(path: str):  # -> SerialSpec | ClosedChainSpec
-    """Load and validate any spec file; raises SpecError with file, line and field."""
+def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None = None):
+    """Load and validate any spec file; raises SpecError with file, line and field.
+
+    A ``.urdf`` (or ``.xml``) file is read as a URDF, the chain running from ``base_link`` to
+    ``tip_link`` (:func:`derive.urdf.load_urdf`); a YAML spec of ``kind: urdf`` names its URDF
+    and links itself.
+    """
+    from . import urdf
+    if urdf.is_urdf_path(path):
+        return urdf.load_urdf(path, base_link, tip_link)
+    if base_link is not None or tip_link is not None:
+        raise SpecError("--base/--tip select the links of a .urdf file; a spec of kind urdf "
+                        "names them as base_link and tip_link", file=path)
     doc = read_doc(path)
     fields = doc.mapping(doc.root, "")
     kind = "serial"
@@ -279,4 +290,6 @@ def load_spec(path: str):  # -> SerialSpec | ClosedChainSpec
         kind = doc.string(fields["kind"][1], "kind")
     if kind == "serial":
         return load_serial(doc, fields)
-    raise doc.error(fields["kind"][1], "kind", f"unknown kind {kind!r} (serial)")
+    if kind == "urdf":
+        return urdf.load_urdf_kind(doc, fields)
+    raise doc.error(fields["kind"][1], "kind", f"unknown kind {kind!r} (serial, urdf)")
