@@ -79,16 +79,22 @@ def axis_motions(kind: Literal["rot", "trans"], direction: Vec, value: sp.Expr,
         return [Motion(kind, AXES[i], sign * value, joint)]
     ux, uy, uz = comps
     if zero[0]:    # in the yz plane: Rx(a) z = (0, -sin a, cos a)
-        align, axis = [Motion("rot", "x", sp.atan2(-uy, uz))], "z"
+        align, axis = [Motion("rot", "x", _angle(-uy, uz))], "z"
     elif zero[1]:  # in the zx plane: Ry(b) z = (sin b, 0, cos b)
-        align, axis = [Motion("rot", "y", sp.atan2(ux, uz))], "z"
+        align, axis = [Motion("rot", "y", _angle(ux, uz))], "z"
     elif zero[2]:  # in the xy plane: Rz(c) x = (cos c, sin c, 0)
-        align, axis = [Motion("rot", "z", sp.atan2(uy, ux))], "x"
+        align, axis = [Motion("rot", "z", _angle(uy, ux))], "x"
     else:          # Rz(phi) Ry(theta) z = (c_phi s_theta, s_phi s_theta, c_theta)
-        align = [Motion("rot", "z", sp.atan2(uy, ux)),
-                 Motion("rot", "y", sp.atan2(sp.sqrt(ux ** 2 + uy ** 2), uz))]
+        align = [Motion("rot", "z", _angle(uy, ux)),
+                 Motion("rot", "y", _angle(sp.sqrt(ux ** 2 + uy ** 2), uz))]
         axis = "z"
     return [*align, Motion(kind, axis, value, joint), *(m.inverse() for m in reversed(align))]
+
+
+def _angle(y: sp.Expr, x: sp.Expr) -> sp.Expr:
+    """atan2(y, x): exact for exact arguments, one Float (not ``0.93 - pi``) for Floats."""
+    angle = sp.atan2(y, x)
+    return angle.evalf(18) if angle.has(sp.Float) else angle
 
 
 def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:

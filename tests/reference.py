@@ -41,8 +41,40 @@ def pose_matrix(pose: Pose | None, params: dict) -> np.ndarray:
     return trans(x, y, z) @ rot("z", yw) @ rot("y", p) @ rot("x", r)
 
 
+def axis_transform(axis, kind: str, value: float) -> np.ndarray:
+    """Rotation about (Rodrigues) or translation along the normalised ``axis`` by ``value``."""
+    u = np.array([float(c) for c in axis])
+    u /= np.linalg.norm(u)
+    T = np.eye(4)
+    if kind == "prismatic":
+        T[:3, 3] = value * u
+        return T
+    K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+    T[:3, :3] = np.eye(3) + np.sin(value) * K + (1 - np.cos(value)) * K @ K
+    return T
+
+
+def urdf_frames(spec, q: np.ndarray) -> list[np.ndarray]:
+    """A URDF chain's frames 0 (base link), child link of each moving joint, tip link: origin
+    poses times axis motions, from the spec's raw joint data."""
+    T = np.eye(4)
+    frames = [T]
+    for j, qi in zip(spec.joints, q):
+        for pose in j.origins:
+            T = T @ pose_matrix(pose, {})
+        T = T @ axis_transform(j.axis, j.type, qi)
+        frames.append(T)
+    for pose in spec.tip_origins:
+        T = T @ pose_matrix(pose, {})
+    frames.append(T)
+    return frames
+
+
 def dh_frames(spec: SerialSpec, q: np.ndarray) -> list[np.ndarray]:
-    """World poses of frames 0..N and the tool, straight from the DH definitions."""
+    """World poses of frames 0..N and the tool, straight from the DH definitions (or from the
+    URDF joint data for a URDF chain)."""
+    if spec.convention == "urdf":
+        return urdf_frames(spec, q)
     params = spec.parameter_values()
     T = pose_matrix(spec.base, params)
     frames = [T]
