@@ -36,6 +36,12 @@ def _serial(args: argparse.Namespace):
                              tip_link=getattr(args, "tip", None))
 
 
+def _joint_name(joint) -> str:
+    """": shoulder_pan_joint" for joints that have names (URDF), else nothing."""
+    name = getattr(joint, "name", None)
+    return f": {name}" if name else ""
+
+
 def cmd_jacobian(args: argparse.Namespace) -> int:
     from . import render
     from .serial import ROWS
@@ -59,7 +65,8 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
               "rows first")
         print(f"frame: {args.frame}   point: {point}   convention: {spec.convention}")
         print("notation: s1 = sin(q1), c23 = cos(q2 + q3)\n")
-        cols = [f"column {i + 1} (q{i + 1}, {j.type})" for i, j in enumerate(spec.joints)]
+        cols = [f"column {i + 1} (q{i + 1}{_joint_name(j)}, {j.type})"
+                for i, j in enumerate(spec.joints)]
         print(render.matrix_text(J, model.q, ROWS, cols))
     return 0
 

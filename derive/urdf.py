@@ -378,8 +378,7 @@ def build_spec(robot: Robot, base: str, tip: str, *, name: str, path: str) -> Ur
                                 parent=j.parent, child=j.child))
         pending = []
     if not joints:
-        raise SpecError(f"no moving joint between {base!r} and {tip!r}", file=robot.path,
-                        field="tip_link")
+        raise SpecError(f"no moving joint between {base!r} and {tip!r}", field="tip_link")
     return UrdfSpec(name=name, path=path, urdf=robot.path, base_link=base, tip_link=tip,
                     joints=tuple(joints), tip_origins=tuple(pending))
 

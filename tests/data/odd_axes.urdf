@@ -63,6 +63,6 @@
   </joint>
   <joint name="tool_b" type="fixed">
     <parent link="l8"/><child link="tip_b"/>
-    <origin xyz="0 0 0.12" rpy="0.3 0 0"/>
+    <origin xyz="0.01 0 0.12" rpy="0.3 -0.2 0.5"/>
   </joint>
 </robot>
