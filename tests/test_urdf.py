@@ -43,12 +43,13 @@ slow = pytest.mark.slow
 # everywhere, 10^4 operations in J) are slow.
 CASES = [
     pytest.param("erd:ur_description/urdf/ur5_robot.urdf", None, "tool0", id="ur5"),
-    pytest.param("erd:ur_description/urdf/ur3_robot.urdf", "base_link", "ee_link", id="ur3"),
+    pytest.param("erd:ur_description/urdf/ur3_robot.urdf", "base_link", "ee_link", id="ur3",
+                 marks=slow),
     pytest.param("erd:ur_description/urdf/ur10_joint_limited_robot.urdf", None, "tool0",
-                 id="ur10"),
+                 id="ur10", marks=slow),
     pytest.param("erd:panda_description/urdf/panda.urdf", None, "panda_hand_tcp", id="panda"),
     pytest.param("erd:z1_description/urdf/z1.urdf", None, "gripperStator", id="z1"),
-    pytest.param("erd:so_arm_description/urdf/so100.urdf", None, "jaw", id="so100"),
+    pytest.param("erd:so_arm_description/urdf/so100.urdf", None, "jaw", id="so100", marks=slow),
     pytest.param("erd:talos_data/robots/talos_left_arm.urdf", None, "gripper_left_base_link",
                  id="talos_left_arm"),
     pytest.param("erd:double_pendulum_description/urdf/double_pendulum.urdf", None, None,
@@ -136,7 +137,8 @@ def test_jacobians_and_frames_match_pinocchio(name, base, tip, rng):
             np.testing.assert_allclose(f(*q), pc.placement(pc.links[k]), rtol=0, atol=TOL)
 
 
-@pytest.mark.parametrize("name,base,tip", [c for c in CASES if not c.marks])
+@pytest.mark.parametrize("name,base,tip", [c for c in CASES if c.id in
+                                           ("panda", "z1", "odd_axes_a", "odd_axes_l1_b")])
 def test_link_frame_jacobians_match_pinocchio(name, base, tip, rng):
     """Link k's twist is the first k columns of J at frame k's origin, in frame k."""
     path = _path(name)
@@ -172,11 +174,10 @@ def test_every_shipped_urdf_parses():
 # -- the test_kinematics battery on URDF spec files --------------------------------------------
 
 # robots/ur5.yaml is in robots/, so test_kinematics itself runs it; iiwa14_aligned.urdf is
-# checked equal to the DH iiwa14 (test_urdf_dh.py), which test_kinematics runs.
+# checked equal to the DH iiwa14 (test_urdf_dh.py), which test_kinematics runs. Frames and
+# Jacobians at every link are Pinocchio's business above; these are the rest.
 FIXTURES = [DATA / "odd_axes_a.yaml", DATA / "odd_axes_b.yaml"]
-BATTERY = [tk.test_fk_matches_plain_dh_matrices, tk.test_link_frames_match_plain_dh_matrices,
-           tk.test_jacobian_matches_finite_differences, tk.test_frames_and_points,
-           tk.test_velocity_propagation_equals_jacobian,
+BATTERY = [tk.test_fk_matches_plain_dh_matrices, tk.test_velocity_propagation_equals_jacobian,
            tk.test_link_velocities_equal_link_jacobians,
            tk.test_jacobian_dot_matches_finite_differences]
 

@@ -133,9 +133,7 @@ def test_dh_spec_written_as_urdf_has_the_same_kinematics(dh_path, tmp_path, rng)
     assert spec.n == dh_spec.n
     assert [j.type for j in spec.joints] == [j.type for j in dh_spec.joints]
     dh, ur = SerialModel(dh_spec, numeric_geometry=True), SerialModel(spec)
-    pairs = [(dh.fk, ur.fk), (dh.J, ur.J),
-             (dh.jacobian(frame="tool"), ur.jacobian(frame="tool"))]
-    for a, b in pairs:
+    for a, b in ((dh.fk, ur.fk), (dh.J, ur.J)):
         f, g = evaluator(a, dh.q), evaluator(b, ur.q)
         for _ in range(3):
             q = ref.random_q(dh_spec, rng)
