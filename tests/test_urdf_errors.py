@@ -2,6 +2,8 @@
 on stdout; no traceback. Also: numbers stay exact where the file writes them so."""
 from __future__ import annotations
 
+import os
+import pathlib
 import subprocess
 import sys
 
@@ -10,6 +12,8 @@ import sympy as sp
 
 from derive.cli import main
 from derive.urdf import load_urdf
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 GOOD = """<robot name="t">
   <link name="a"/>
@@ -162,15 +166,16 @@ def test_spec_file_errors_name_the_spec_line(tmp_path, capsys):
     rc, out, err = _run(capsys, ["fk", str(spec)])
     assert rc == 2 and err.startswith(f"derive: error: {tmp_path / 't.urdf'}:15: "), err
     # --base/--tip belong to .urdf files
-    rc, out, err = _run(capsys, ["jacobian", "robots/ur5.yaml", "--tip", "tool0"])
+    rc, out, err = _run(capsys, ["jacobian", str(ROOT / "robots" / "ur5.yaml"), "--tip", "tool0"])
     assert rc == 2 and "--base/--tip select the links of a .urdf file" in err
 
 
 def test_exit_code_and_no_traceback_from_the_command(tmp_path):
     path = tmp_path / "bad.urdf"
     path.write_text(LAUGHS)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.run([sys.executable, "-m", "derive", "jacobian", str(path)],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
 
