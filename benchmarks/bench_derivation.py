@@ -18,8 +18,9 @@ from derive.spec import load_spec  # noqa: E402
 TARGETS = {"puma560": 1.0, "puma560_craig": 1.0, "iiwa14": 2.0}
 
 
-def derive_everything(path: str) -> None:
-    model = SerialModel(load_spec(path))
+def derive_everything(path) -> None:
+    """Every derivation, for a spec file path or a loaded spec (a URDF chain)."""
+    model = SerialModel(load_spec(path) if isinstance(path, str) else path)
     model.fk
     model.link_poses()
     model.J
@@ -27,7 +28,10 @@ def derive_everything(path: str) -> None:
     for k in range(model.n + 1):
         model.jacobian(k)
     if model.n >= 6:
-        model.jacobian(point="wrist")
+        try:
+            model.jacobian(point="wrist")
+        except ValueError:  # no spherical wrist (UR5, Panda)
+            pass
     model.jacobian_dot()
     model.jacobian_dot_qdot()
     model.analytical_jacobian("zyz")

@@ -42,6 +42,12 @@ def _joint_name(joint) -> str:
     return f": {name}" if name else ""
 
 
+def _names_json(spec) -> dict:
+    """{"joint_names": [...]} for chains whose joints have names (URDF), else nothing."""
+    names = [getattr(j, "name", None) for j in spec.joints]
+    return {"joint_names": names} if all(names) else {}
+
+
 def cmd_jacobian(args: argparse.Namespace) -> int:
     from . import render
     from .serial import ROWS
@@ -54,7 +60,7 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
     point = args.point if isinstance(args.point, str) else f"origin of frame {args.point}"
     if args.format == "json":
         print(render.dumps({
-            "name": spec.name, "joints": [str(q) for q in model.q],
+            "name": spec.name, "joints": [str(q) for q in model.q], **_names_json(spec),
             "parameters": render.parameters_json(spec.parameters),
             "frame": args.frame, "point": args.point, "rows": list(ROWS),
             "matrix": render.matrix_json(J)}))
@@ -81,7 +87,7 @@ def cmd_fk(args: argparse.Namespace) -> int:
         raise SpecError(str(exc), file=spec.path) from None
     if args.format == "json":
         print(render.dumps({
-            "name": spec.name, "joints": [str(q) for q in model.q],
+            "name": spec.name, "joints": [str(q) for q in model.q], **_names_json(spec),
             "parameters": render.parameters_json(spec.parameters),
             "frame": args.frame, "wrt": "base", "matrix": render.matrix_json(T)}))
     elif args.format == "latex":

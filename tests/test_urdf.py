@@ -9,6 +9,7 @@ the reference, to 1e-10.
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import pathlib
 
 import numpy as np
@@ -206,3 +207,26 @@ def test_urdf_spec_looks_like_a_serial_spec():
     assert all(j.offset == 0 and j.flip is False for j in spec.joints)
     assert spec.path.endswith("ur5.yaml") and spec.urdf.endswith("ur5.urdf")
     assert (spec.base_link, spec.tip_link) == ("base_link", "tool0")
+
+
+def test_commands_print_urdf_chains(capsys):
+    from derive.cli import main
+    ur5 = str(ROOT / "robots" / "ur5.urdf")
+    assert main(["jacobian", ur5, "--format", "json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    model = SerialModel(load_urdf(ur5))
+    assert doc["joint_names"][0] == "shoulder_pan_joint" and doc["parameters"] == {}
+    M = sp.Matrix([[sp.sympify(e, locals={str(q): q for q in model.q}) for e in row]
+                   for row in doc["matrix"]])
+    q = np.linspace(-1.2, 1.3, 6)
+    np.testing.assert_allclose(evaluator(M, model.q)(*q), evaluator(model.J, model.q)(*q),
+                               rtol=0, atol=1e-12)
+    assert main(["jacobian", ur5]) == 0
+    text = capsys.readouterr().out
+    assert "column 2 (q2: shoulder_lift_joint, revolute)" in text and "convention: urdf" in text
+    assert "c23" in text and "3.14159" not in text
+    assert main(["fk", ur5, "--base", "shoulder_link", "--tip", "wrist_1_link",
+                 "--format", "json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["joint_names"] == ["shoulder_lift_joint", "elbow_joint", "wrist_1_joint"]
+    assert doc["matrix"][3] == ["0", "0", "0", "1"]
