@@ -172,6 +172,41 @@ def test_every_shipped_urdf_parses():
         assert "has no <link>" in failed["ur3.urdf"]
 
 
+@slow
+def test_every_chain_of_every_shipped_urdf_matches_pinocchio(rng):
+    """Root to every leaf of every shipped URDF (about 400 chains of 1..7 moving joints; chains
+    through mimic joints, or with no moving joint, are refused and counted)."""
+    if ERD is None:
+        pytest.skip("example-robot-data is not installed")
+    from derive.errors import SpecError
+    checked = refused = 0
+    for f in sorted(ERD.rglob("*.urdf")):
+        try:
+            robot = read_urdf(str(f))
+        except SpecError:
+            continue
+        parents = {j.parent for j in robot.joints.values()}
+        for leaf in (link for link in robot.links if link not in parents):
+            try:
+                spec = load_urdf(str(f), None, leaf)
+            except SpecError as exc:
+                assert "mimic" in exc.message or "no moving joint" in exc.message \
+                    or "same link" in exc.message, exc
+                refused += 1
+                continue
+            if spec.n > 7:
+                continue
+            model = SerialModel(spec)
+            pc = PinocchioChain(str(f), spec)
+            q = ref.random_q(spec, rng)
+            pc.configure(q)
+            np.testing.assert_allclose(evaluator(model.J, model.q)(*q),
+                                       pc.jacobian(pc.tip, local=False), rtol=0, atol=TOL,
+                                       err_msg=f"{f.name} -> {leaf}")
+            checked += 1
+    assert checked > 300 and refused < checked
+
+
 # -- the test_kinematics battery on URDF spec files --------------------------------------------
 
 # robots/ur5.yaml is in robots/, so test_kinematics itself runs it; iiwa14_aligned.urdf is
