@@ -27,8 +27,9 @@ import sympy as sp
 
 from .chain import Motion, Vec, axis_motions, is_zero, origin_motions
 from .errors import SpecError
-from .spec import Pose, joint_symbols, load_name
+from .spec import _C_KEYWORDS, Pose, joint_symbols, load_name
 from .xmltree import Element, read_xml
+from .yamlnodes import Doc
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
@@ -36,7 +37,8 @@ URDF_SUFFIXES = (".urdf", ".xml")
 
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
 _INTEGER = re.compile(r"[+-]?\d+\Z")
-_PI_MULTIPLES = {float(k * sp.pi / 4): k * sp.pi / 4 for k in range(-8, 9) if k}
+# the double nearest to each k pi/4 (evaluated past double precision, then rounded once)
+_PI_MULTIPLES = {float(sp.N(k * sp.pi / 4, 30)): k * sp.pi / 4 for k in range(-8, 9) if k}
 _C_NAME = re.compile(r"[^A-Za-z0-9_]")
 _IDENTITY = Pose((sp.Integer(0),) * 3, (sp.Integer(0),) * 3)
 
@@ -80,8 +82,10 @@ class _Located:
     def __init__(self, path: str) -> None:
         self.path = path
 
-    def error(self, el: Element | None, field: str | None, message: str) -> SpecError:
-        return SpecError(message, file=self.path, line=el.line if el else None, field=field)
+    def error(self, at: Element | int | None, field: str | None, message: str) -> SpecError:
+        """An error at an element (or a line number)."""
+        line = at.line if isinstance(at, Element) else at
+        return SpecError(message, file=self.path, line=line, field=field)
 
     def attr(self, el: Element, name: str, field: str) -> str:
         if name not in el.attrib:
@@ -209,7 +213,7 @@ def read_urdf(path: str) -> Robot:
     roots = [name for name in links if name not in parent_joint]
     if not roots:
         j = next(iter(joints.values()))
-        raise loc.error(_line(j), f"joint {j.name}", "the joints form a loop: no link is "
+        raise loc.error(j.line, f"joint {j.name}", "the joints form a loop: no link is "
                         "without a parent")
     for name in links:  # every link must reach a root; one that does not sits on a loop
         seen = [name]
@@ -218,19 +222,15 @@ def read_urdf(path: str) -> Robot:
             link = parent_joint[link].parent
             if link in seen:
                 j = parent_joint[link]
-                raise loc.error(_line(j), f"joint {j.name}", "the joints form a loop: "
+                raise loc.error(j.line, f"joint {j.name}", "the joints form a loop: "
                                 + " -> ".join(seen[seen.index(link):] + [link]))
             seen.append(link)
     if len(roots) > 1:
-        raise loc.error(Element("link", {}, links[roots[1]]), f"link {roots[1]}",
+        raise loc.error(links[roots[1]], f"link {roots[1]}",
                         f"a second root link besides {roots[0]!r} (line {links[roots[0]]}): "
                         "every link but one must be a joint's child")
     return Robot(name=root.attrib.get("name", "").strip(), path=path, links=links,
                  joints=joints, parent_joint=parent_joint, root=roots[0])
-
-
-def _line(j: RobotJoint) -> Element:
-    return Element("joint", {}, j.line)
 
 
 # -- the chain between two links --------------------------------------------------------------
@@ -364,10 +364,10 @@ def build_spec(robot: Robot, base: str, tip: str, *, name: str, path: str) -> Ur
     pending: list[Pose] = []
     for j in chain_joints(robot, base, tip):
         if j.type in ("floating", "planar"):
-            raise loc.error(_line(j), f"joint {j.name} type", f"a {j.type} joint is not a "
+            raise loc.error(j.line, f"joint {j.name} type", f"a {j.type} joint is not a "
                             "single-axis joint (revolute, continuous, prismatic or fixed)")
         if j.type != "fixed" and j.mimic_line is not None:
-            raise loc.error(Element("mimic", {}, j.mimic_line), f"joint {j.name} <mimic>",
+            raise loc.error(j.mimic_line, f"joint {j.name} <mimic>",
                             "mimic joints on the chain are not supported")
         pending.append(j.origin)
         if j.type == "fixed":
@@ -386,7 +386,7 @@ def build_spec(robot: Robot, base: str, tip: str, *, name: str, path: str) -> Ur
 def c_name(text: str) -> str:
     """A C identifier made from a robot name (used as the generated code's prefix)."""
     name = _C_NAME.sub("_", text).strip("_") or "robot"
-    if not name[0].isalpha():
+    if not name[0].isalpha() or name in _C_KEYWORDS:
         name = "r_" + name
     return name[:40]
 
@@ -418,7 +418,7 @@ def load_urdf(path: str, base_link: str | None = None, tip_link: str | None = No
 URDF_FIELDS = {"name", "kind", "urdf", "base_link", "tip_link", "description"}
 
 
-def load_urdf_kind(doc, fields) -> UrdfSpec:
+def load_urdf_kind(doc: Doc, fields: dict) -> UrdfSpec:
     """A spec file of ``kind: urdf``: name, urdf (path relative to the spec), base_link and
     tip_link (optional, defaults as for :func:`load_urdf`)."""
     doc.check_keys(fields, URDF_FIELDS, "")
