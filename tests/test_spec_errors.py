@@ -90,11 +90,11 @@ CASES = [
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
-def test_bad_spec_one_line_error(case, tmp_path, capsys):
+def test_bad_spec_one_line_error(case, tmp_path, capsys, monkeypatch):
     name, text, line, field, words = case
     path = tmp_path / "bad.yaml"
     path.write_text(text)
-    os.chdir(tmp_path)
+    monkeypatch.chdir(tmp_path)
     code = main(["jacobian", str(path)])
     out, err = capsys.readouterr()
     assert code == 2
