@@ -57,8 +57,12 @@ def build_unit(spec: Any, *, runtime_params: bool = False, model: Any = None) ->
     """
     if model is None:
         model = model_for(spec, runtime_params=runtime_params)
+    params = dict(spec.parameter_values())
     unit = Unit(name=spec.name, spec_path=spec.path, kind=spec.kind, notes=[], sizes={},
-                parameters=dict(spec.parameter_values()), runtime_params=runtime_params)
+                parameters=params, runtime_params=runtime_params and bool(params))
+    if runtime_params and not params:
+        unit.notes.append("geometry: the spec names no parameters, so a runtime-params build "
+                          "has the same signatures as a baked one")
     seen: set[str] = set()
     for provider in providers_for(spec.kind):
         for fn in provider.functions(model):

@@ -1,6 +1,6 @@
 """Independent oracles for the serial-kinematics functions.
 
-* casadi: an FK built here straight from the DH table (casadi SX matrices, nothing from
+* casadi: an FK built here straight from the DH table or the URDF joints (casadi SX, nothing from
   derive's symbolic chain), differentiated by casadi's AD into J, the tool-frame J, the
   analytical Jacobians (from atan2 Euler angles) and J-dot q-dot;
 * central finite differences of the compiled FK (J) and of the compiled J (J-dot q-dot);
@@ -34,7 +34,9 @@ class CasadiChain:
         qd = ca.SX.sym("qd", n)
         T = self._pose(spec.base, params)
         axes = []                         # each joint's axis in the base frame (0 if prismatic)
-        for i, j in enumerate(spec.joints):
+        if spec.convention == "urdf":
+            T, axes = self._urdf_chain(spec, q)
+        for i, j in enumerate(spec.joints if spec.convention != "urdf" else ()):
             var = _num(j.offset, params) + (-q[i] if j.flip else q[i])
             if j.type == "revolute":
                 theta, d = var, _num(j.d, params)
@@ -81,6 +83,32 @@ class CasadiChain:
         self.geometric_jacobian = ca.Function("J", [q], [ca.vertcat(Jv, ca.horzcat(*axes))])
         self.sin_beta = ca.Function("sb", [q], [ca.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2)])
         self.cos_pitch = ca.Function("cp", [q], [ca.sqrt(R[0, 0] ** 2 + R[1, 0] ** 2)])
+
+    def _urdf_chain(self, spec, q):
+        """URDF semantics: each joint's <origin> (translation, then R = Rz(y) Ry(p) Rx(r)),
+        then a rotation about, or translation along, its unit <axis>."""
+        ca = self.ca
+        T = ca.SX.eye(4)
+        axes = []
+        for i, j in enumerate(spec.joints):
+            for pose in j.origins:
+                T = T @ self._pose(pose, {})
+            axis = np.array([float(v) for v in j.axis])
+            axis = axis / np.linalg.norm(axis)
+            if j.type == "revolute":
+                axes.append(T[:3, :3] @ ca.DM(axis))
+                K = ca.DM([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]],
+                           [-axis[1], axis[0], 0]])
+                R = ca.DM.eye(3) + ca.sin(q[i]) * K + (1 - ca.cos(q[i])) * (K @ K)
+                M = ca.SX.eye(4)
+                M[:3, :3] = R
+            else:
+                axes.append(ca.SX.zeros(3))
+                M = self._tr(*(q[i] * float(a) for a in axis))
+            T = T @ M
+        for pose in spec.tip_origins:
+            T = T @ self._pose(pose, {})
+        return T, axes
 
     def _rz(self, t):
         ca = self.ca
@@ -164,7 +192,7 @@ def oracles(model: SerialModel, python_module: dict | None = None) -> list[Oracl
         return ref
 
     for name in sorted(names):
-        out.append(Oracle(name, "casadi AD of DH-table FK", ad(name), atol=1e-10, rtol=1e-9))
+        out.append(Oracle(name, "casadi AD of an FK built from the spec", ad(name), atol=1e-10, rtol=1e-9))
 
     def fd_j(inputs: Inputs, call: Caller):
         return [_fd_jacobian(call, inputs["q"]).ravel()]

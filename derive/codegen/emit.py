@@ -6,6 +6,7 @@ timestamps, no dict or set order that depends on hashing.
 """
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 import re
 from collections.abc import Sequence
@@ -272,8 +273,8 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
 
     ``cache`` (an empty dict, reused across calls for the same unit) keeps lowerings and
     self-test references, so a float build after a double one costs only the printing."""
-    if options.runtime_params != unit.runtime_params:
-        raise ValueError("options.runtime_params must match the unit's")
+    # the unit decides: a spec without parameters has nothing to pass at run time
+    options = dataclasses.replace(options, runtime_params=unit.runtime_params)
     for lang in languages:
         if lang not in ("c", "python"):
             raise ValueError(f"unknown language {lang!r} (c, python)")

@@ -12,6 +12,7 @@ A provider is a module listed in :data:`derive.codegen.build.PROVIDERS` with
 from __future__ import annotations
 
 import math
+import pathlib
 
 import sympy as sp
 
@@ -100,8 +101,12 @@ def functions(model: SerialModel) -> list[ExprFunction]:
 
 def notes(model: SerialModel) -> list[str]:
     spec = model.spec
+    convention = _CONVENTION.get(spec.convention) or (
+        f"URDF chain {pathlib.Path(spec.urdf).name} ({spec.base_link} -> {spec.tip_link}): "
+        "each joint's <origin> (xyz, then rpy as Rz Ry Rx), then a rotation about "
+        "(translation along) its unit <axis>")
     lines = [
-        f"convention: {_CONVENTION[spec.convention]}",
+        f"convention: {convention}",
         "frames: base = world frame (the spec's base transform places link frame 0 in it); "
         "tool = link frame N moved by the spec's tool transform",
         "twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angular "

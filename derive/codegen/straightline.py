@@ -214,7 +214,8 @@ class TrigTable:
 
     def _split(self, key: Key) -> tuple[Key, Key]:
         """The largest sub-sum already named, and the rest; else all but the last term."""
-        known = set(self.sin_memo) | set(self.cos_memo)
+        known = sorted(set(self.sin_memo) | set(self.cos_memo),      # fixed order: ties
+                       key=lambda k: [(self._order(b), sg) for b, sg in k])  # break alike
         best: Key | None = None
         for k in known:
             if 1 < len(k) < len(key) and set(k) <= set(key):
