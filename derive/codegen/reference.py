@@ -51,7 +51,8 @@ def _mp_evaluator(fn: ExprFunction, unit: Unit):
     args = [s for a in fn.inputs for s in a.symbols]
     values = {p: v for p, v in unit.parameters.items()}
     flat = [sp.sympify(e).xreplace(values) for _, M in fn.outputs for e in M]
-    f = sp.lambdify(args, flat, modules="mpmath", printer=_MpmathPrinter(
+    # cse=True shares repeated subtrees while evaluating; nothing is simplified
+    f = sp.lambdify(args, flat, modules="mpmath", cse=True, printer=_MpmathPrinter(
         {"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": False,
          "user_functions": {}, "order": "none"}))
     sizes = [a.size for a, _ in fn.outputs]
