@@ -6,7 +6,9 @@ The lowering, in order:
 2. every sin/cos of a linear combination of inputs becomes a named temporary: each joint's
    sine and cosine once (``s1``, ``c1``), sums (``s23``, ``c23``) by the angle-addition
    identities from the parts or, with ``trig_sums="call"``, by one libm call per sum;
-3. common subexpressions are eliminated across *all* outputs of the function at once;
+3. common subexpressions are eliminated across *all* outputs of the function at once
+   (``sympy.cse``), then partial products and sums are shared and common factors pulled out
+   of sums (:mod:`.sharing`) until a round saves nothing;
 4. the base of every integer power becomes a temporary, so printers write ``t*t``, never
    ``pow``.
 
