@@ -150,3 +150,14 @@ def test_generation_does_not_depend_on_hash_seeds(tmp_path):
                               "--out", str(ROOT / "generated")], env=env, capture_output=True,
                              text=True, cwd=ROOT)
         assert res.returncode == 0, res.stderr
+
+
+def test_verify_compiles_exactly_what_generate_writes():
+    from derive.codegen import generate, verify
+    from derive.codegen.options import Options
+    spec = str(ROOT / "robots" / "planar3r.yaml")
+    prep = verify.prepare(spec)
+    for variant, options in ((verify.VARIANTS[1], Options(scalar="float")),
+                             (verify.VARIANTS[2], Options(runtime_params=True))):
+        _, files = generate.render_spec(spec, options, ("c",))
+        assert files == prep.sources[variant]

@@ -199,7 +199,8 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
 
 
 def function_views(unit: Unit, options: Options, u: UnitView,
-                   programs: dict[str, Program] | None = None) -> list[FunctionView]:
+                   programs: dict[str, Program] | None = None,
+                   choice: dict[str, int] | None = None) -> list[FunctionView]:
     """Lowered and printed functions, callees first; ``programs`` caches lowerings."""
     params = tuple(unit.parameters) if unit.runtime_params else ()
     programs = {} if programs is None else programs
@@ -207,7 +208,7 @@ def function_views(unit: Unit, options: Options, u: UnitView,
     for fn in unit.functions:
         if isinstance(fn, ExprFunction):
             if fn.name not in programs:
-                programs[fn.name] = lower(fn, params, options)
+                programs[fn.name] = lower(fn, params, options, choice)
             prog = programs[fn.name]
             v = FunctionView(fn, fn.name, fn.doc, fn.inputs, tuple(a for a, _ in fn.outputs),
                              program=prog, ops=prog.ops, libm=prog.functions_used,
@@ -290,7 +291,8 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
     def render(lang: str, template: str, **extra: Any) -> str:
         if lang not in built:
             u = _unit_view(unit, options, lang)
-            views = function_views(unit, options, u, programs)
+            views = function_views(unit, options, u, programs,
+                                   cache.setdefault("cse_choice", {}))
             u.functions = {v.name: v for v in views}
             built[lang] = (u, views)
         u, views = built[lang]

@@ -38,9 +38,27 @@ def render_spec(path: str, options: Options, langs: tuple[str, ...]) -> tuple[st
     spec = load_spec(path)
     try:
         unit = build_unit(spec, runtime_params=options.runtime_params)
-        return spec.name, emit(unit, options, langs)
+        cache: dict = {}
+        if unit.runtime_params:
+            cache["cse_choice"] = baked_choices(spec, options)
+        return spec.name, emit(unit, options, langs, cache=cache)
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
+
+
+def baked_choices(spec, options: Options) -> dict[str, int]:
+    """Which CSE variant wins for each function of the baked build. A runtime-parameter
+    build takes the same (its lowering is the slow one), so ``derive generate
+    --runtime-params`` and ``derive verify`` emit the same text."""
+    import dataclasses
+    from .straightline import lower
+    from .unit import ExprFunction
+    choice: dict[str, int] = {}
+    baked = build_unit(spec)
+    for fn in baked.functions:
+        if isinstance(fn, ExprFunction):
+            lower(fn, (), dataclasses.replace(options, runtime_params=False), choice)
+    return choice
 
 
 def write_atomically(out: pathlib.Path, name: str, files: dict[str, str]) -> None:

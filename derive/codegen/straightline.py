@@ -367,9 +367,51 @@ def check_allowed(expr: sp.Expr, known: set[sp.Symbol],
             raise CodegenError(f"cannot emit {type(node).__name__} ({node})")
 
 
+def _cse_and_share(exprs: list[sp.Expr], fresh, options: Options, cse_options: dict
+                   ) -> tuple[list[sp.Symbol], list[sp.Expr]]:
+    replacements, reduced = sp.cse(exprs, symbols=fresh, order="none", **cse_options)
+    names = [s for s, _ in replacements]
+    program = [e for _, e in replacements] + list(reduced)
+    if options.share:
+        names, program = sharing.inline_negations(names, program)
+        best = None
+        for _ in range(8):           # until a round saves nothing
+            program = sharing.factor_sums(names, program)
+            names, program = sharing.share_pairs(names, program, fresh, "mul")
+            names, program = sharing.share_pairs(names, program, fresh, "add")
+            names, program = sharing.ordered(names, program)
+            names, program = sharing.drop_unused(names, program)
+            cost = sum(count_ops(e).arithmetic for e in program)
+            if best is not None and cost >= best:
+                break
+            best = cost
+    return names, program
+
+
+def _emittable(names: list[sp.Symbol], program: list[sp.Expr], known: set[sp.Symbol],
+               trig: "TrigTable") -> bool:
+    symbols = known | set(names) | {a.symbol for a in trig.defs}
+    try:
+        for e in program:
+            check_allowed(e, symbols)
+    except CodegenError:
+        return False
+    return True
+
+
+def _renumber(names: list[sp.Symbol], program: list[sp.Expr], fresh
+              ) -> tuple[list[sp.Symbol], list[sp.Expr]]:
+    """Temporaries named t0, t1, ... in evaluation order."""
+    mapping = {old: next(fresh) for old in names}
+    return [mapping[s] for s in names], [e.xreplace(mapping) for e in program]
+
+
 def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
-          options: Options = Options()) -> Program:
-    """The straight-line program computing all outputs of ``fn``."""
+          options: Options = Options(), choice: dict[str, int] | None = None) -> Program:
+    """The straight-line program computing all outputs of ``fn``.
+
+    ``choice`` (function name -> which CSE variant won) lets a second lowering of the same
+    function, e.g. with runtime parameters, skip the variant that lost the first time."""
     inputs: dict[sp.Symbol, tuple[str, int]] = {}
     for arr in fn.inputs:
         for i, s in enumerate(arr.symbols):
@@ -395,25 +437,26 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
     taken = {a.symbol.name for a in temps} | {s.name for s in known}
     fresh = _numbered("t", taken)
     if options.cse:
-        replacements, exprs = sp.cse(exprs, symbols=fresh, order="none")
-        names = [s for s, _ in replacements]
-        program = [e for _, e in replacements] + list(exprs)
-        if options.share:
-            names, program = sharing.inline_negations(names, program)
-            best = None
-            for _ in range(8):           # until a round saves nothing
-                program = sharing.factor_sums(names, program)
-                names, program = sharing.share_pairs(names, program, fresh, "mul")
-                names, program = sharing.share_pairs(names, program, fresh, "add")
-                names, program = sharing.ordered(names, program)
-                names, program = sharing.drop_unused(names, program)
-                cost = sum(count_ops(e).arithmetic for e in program)
-                if best is not None and cost >= best:
-                    break
-                best = cost
+        # sympy's CSE with and without its "basic" pre-optimisations: neither wins on every
+        # function (PUMA J favours plain, J-dot q-dot basic), so both go through sharing and
+        # the cheaper program is kept
+        variants = [{}, {"optimizations": "basic"}]
+        if choice is not None and fn.name in choice:     # decided by an earlier lowering
+            variants = [variants[choice[fn.name]]]
+        attempts = [(k, _cse_and_share(exprs, fresh, options, v))
+                    for k, v in enumerate(variants)]
+        # sympy's rewriting may introduce functions we do not emit (Abs from sqrt(x**2))
+        attempts = [a for a in attempts if _emittable(a[1][0], a[1][1], known, trig)] or \
+            [(0, _cse_and_share(exprs, fresh, options, {}))]
+        k, (names, program) = min(attempts, key=lambda a: sum(count_ops(e).arithmetic
+                                                               for e in a[1][1]))
+        if choice is not None and len(variants) > 1:
+            choice[fn.name] = k
+        names, program = _renumber(names, program, _numbered("t", taken))
         n = len(names)
         temps += [Assignment(s, e) for s, e in zip(names, program[:n])]
         exprs = program[n:]
+        fresh = _numbered("u", taken | {s.name for s in names})
     temps, exprs = _hoist_power_bases(temps, exprs, fresh)
 
     ops = OpCount()

@@ -269,7 +269,8 @@ def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
                               cache=cache),
             # the runtime build's self-test checks against the baked references
             VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",), template_dirs,
-                              cache={"cases": cache["cases"]}),
+                              cache={"cases": cache["cases"],
+                                     "cse_choice": cache["cse_choice"]}),
         }
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None

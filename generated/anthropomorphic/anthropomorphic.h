@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (a2 = 0.5, a3 = 0.4)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 25 const double temporaries
- *   per function (200 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 22 const double temporaries
+ *   per function (176 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   anthropomorphic_fk                      14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
  *   anthropomorphic_jacobian                14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
  *   anthropomorphic_jacobian_tool           8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   anthropomorphic_analytical_jacobian_zyz 17 mul, 5 add, 1 div, 3 neg, 3 cos, 3 sin
+ *   anthropomorphic_analytical_jacobian_zyz 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
  *   anthropomorphic_analytical_jacobian_rpy 19 mul, 5 add, 1 div, 4 neg, 3 cos, 3 sin, 1 sqrt
- *   anthropomorphic_jacobian_dot_qdot       41 mul, 19 add, 0 div, 2 neg, 3 cos, 3 sin
+ *   anthropomorphic_jacobian_dot_qdot       41 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef ANTHROPOMORPHIC_H
 #define ANTHROPOMORPHIC_H
@@ -65,7 +65,7 @@ void anthropomorphic_jacobian_tool(const double q[ANTHROPOMORPHIC_N], double J[6
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 17 mul, 5 add, 1 div, 3 neg, 3 cos, 3 sin; 17 const temporaries
+ * ops: 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin; 12 const temporaries
  */
 void anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N]);
 
@@ -85,7 +85,7 @@ void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], 
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[ANTHROPOMORPHIC_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 41 mul, 19 add, 0 div, 2 neg, 3 cos, 3 sin; 25 const temporaries
+ * ops: 41 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin; 22 const temporaries
  */
 void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jdqd[6]);
 

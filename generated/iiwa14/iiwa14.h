@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 199 const double temporaries
- *   per function (1592 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 178 const double temporaries
+ *   per function (1424 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   iiwa14_fk                      77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
- *   iiwa14_jacobian                118 mul, 51 add, 0 div, 4 neg, 6 cos, 6 sin
- *   iiwa14_jacobian_tool           134 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin
- *   iiwa14_analytical_jacobian_zyz 154 mul, 68 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt
- *   iiwa14_analytical_jacobian_rpy 181 mul, 81 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt
- *   iiwa14_jacobian_dot_qdot       448 mul, 272 add, 0 div, 9 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian                109 mul, 44 add, 0 div, 5 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian_tool           127 mul, 51 add, 0 div, 3 neg, 6 cos, 6 sin
+ *   iiwa14_analytical_jacobian_zyz 145 mul, 58 add, 2 div, 12 neg, 6 cos, 6 sin, 1 sqrt
+ *   iiwa14_analytical_jacobian_rpy 172 mul, 70 add, 2 div, 7 neg, 7 cos, 7 sin, 1 sqrt
+ *   iiwa14_jacobian_dot_qdot       342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin
  */
 #ifndef IIWA14_H
 #define IIWA14_H
@@ -46,7 +46,7 @@ void iiwa14_fk(const double q[IIWA14_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 118 mul, 51 add, 0 div, 4 neg, 6 cos, 6 sin; 67 const temporaries
+ * ops: 109 mul, 44 add, 0 div, 5 neg, 6 cos, 6 sin; 59 const temporaries
  */
 void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
 
@@ -55,7 +55,7 @@ void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * qd with both parts expressed in the tool frame.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 134 mul, 55 add, 0 div, 5 neg, 6 cos, 6 sin; 65 const temporaries
+ * ops: 127 mul, 51 add, 0 div, 3 neg, 6 cos, 6 sin; 70 const temporaries
  */
 void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
 
@@ -65,7 +65,7 @@ void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 154 mul, 68 add, 2 div, 3 neg, 6 cos, 6 sin, 1 sqrt; 100 const temporaries
+ * ops: 145 mul, 58 add, 2 div, 12 neg, 6 cos, 6 sin, 1 sqrt; 89 const temporaries
  */
 void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
@@ -75,7 +75,7 @@ void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 181 mul, 81 add, 2 div, 3 neg, 7 cos, 7 sin, 1 sqrt; 111 const temporaries
+ * ops: 172 mul, 70 add, 2 div, 7 neg, 7 cos, 7 sin, 1 sqrt; 102 const temporaries
  */
 void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
@@ -85,7 +85,7 @@ void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[IIWA14_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 448 mul, 272 add, 0 div, 9 neg, 6 cos, 6 sin; 199 const temporaries
+ * ops: 342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin; 178 const temporaries
  */
 void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jdqd[6]);
 

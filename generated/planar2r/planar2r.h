@@ -22,7 +22,7 @@
  *   planar2r_jacobian                8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian_tool           2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
  *   planar2r_analytical_jacobian_rpy 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian_dot_qdot       16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_dot_qdot       14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef PLANAR2R_H
 #define PLANAR2R_H
@@ -76,7 +76,7 @@ void planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PL
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR2R_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
+ * ops: 14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
  */
 void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jdqd[6]);
 

@@ -230,12 +230,12 @@ def _jacobian_dot_qdot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*c12
-    t1 = qd2*t0
-    t2 = 1.0*s12
-    t3 = qd2*t2
-    t4 = -qd1 - qd2
-    return (qd1*(-t1 + qd1*(-t0 - 1.0*c1)) + t1*t4, qd1*(-t3 + qd1*(-t2 - 1.0*s1)) + t3*t4, 0.0, 0.0, 0.0, 0.0)
+    t0 = c12*qd2
+    t1 = qd1 + qd2
+    t2 = qd2*s12
+    t3 = 1.0*qd1
+    t4 = 1.0*t1
+    return (-t0*t4 - t3*(t0 + qd1*(c1 + c12)), -t2*t4 - t3*(t2 + qd1*(s1 + s12)), 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, qd1, qd2, sincos, sqrt):
@@ -243,12 +243,12 @@ def _jacobian_dot_qdot_np(q1, q2, qd1, qd2, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*c12
-    t1 = qd2*t0
-    t2 = 1.0*s12
-    t3 = qd2*t2
-    t4 = -qd1 - qd2
-    return (qd1*(-t1 + qd1*(-t0 - 1.0*c1)) + t1*t4, qd1*(-t3 + qd1*(-t2 - 1.0*s1)) + t3*t4, 0.0, 0.0, 0.0, 0.0)
+    t0 = c12*qd2
+    t1 = qd1 + qd2
+    t2 = qd2*s12
+    t3 = 1.0*qd1
+    t4 = 1.0*t1
+    return (-t0*t4 - t3*(t0 + qd1*(c1 + c12)), -t2*t4 - t3*(t2 + qd1*(s1 + s12)), 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -261,7 +261,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     qd: (..., 2) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

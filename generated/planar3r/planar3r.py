@@ -276,15 +276,15 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
-    t3 = qd3*t0
-    t4 = -t3 - qd2*t1
-    t5 = 0.5*s123
-    t6 = t5 + 0.8*s12
-    t8 = qd3*t5
-    t9 = -t8 - qd2*t6
-    t10 = -qd1 - qd2
-    t11 = t10 - qd3
-    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 - qd1*t1) + t11*t3, qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 - qd1*t6) + t11*t8, 0.0, 0.0, 0.0, 0.0)
+    t2 = qd3*t0
+    t3 = -t2 - qd2*t1
+    t4 = 0.5*s123
+    t5 = t4 + 0.8*s12
+    t6 = qd3*t4
+    t7 = -t6 - qd2*t5
+    t8 = -qd1 - qd2
+    t9 = t8 - qd3
+    return (qd1*(t3 + qd1*(-t1 - 1.0*c1)) + qd2*(t3 - qd1*t1) + t2*t9, qd1*(t7 + qd1*(-t5 - 1.0*s1)) + qd2*(t7 - qd1*t5) + t6*t9, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -297,15 +297,15 @@ def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
-    t3 = qd3*t0
-    t4 = -t3 - qd2*t1
-    t5 = 0.5*s123
-    t6 = t5 + 0.8*s12
-    t8 = qd3*t5
-    t9 = -t8 - qd2*t6
-    t10 = -qd1 - qd2
-    t11 = t10 - qd3
-    return (qd1*(t4 + qd1*(-t1 - 1.0*c1)) + qd2*(t4 - qd1*t1) + t11*t3, qd1*(t9 + qd1*(-t6 - 1.0*s1)) + qd2*(t9 - qd1*t6) + t11*t8, 0.0, 0.0, 0.0, 0.0)
+    t2 = qd3*t0
+    t3 = -t2 - qd2*t1
+    t4 = 0.5*s123
+    t5 = t4 + 0.8*s12
+    t6 = qd3*t4
+    t7 = -t6 - qd2*t5
+    t8 = -qd1 - qd2
+    t9 = t8 - qd3
+    return (qd1*(t3 + qd1*(-t1 - 1.0*c1)) + qd2*(t3 - qd1*t1) + t2*t9, qd1*(t7 + qd1*(-t5 - 1.0*s1)) + qd2*(t7 - qd1*t5) + t6*t9, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack

@@ -99,8 +99,8 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
     const double t3 = c1*c1;
     const double t4 = s2*s2;
     const double t5 = s1*s1;
-    const double t7 = t3 + t5;
-    const double t6 = s2/sqrt(t4*t7);
+    const double t6 = t3 + t5;
+    const double t7 = s2/sqrt(t4*t6);
     JA[0] = -q[2]*t0;
     JA[1] = c1*t1;
     JA[2] = t2;
@@ -133,8 +133,8 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
     const double t3 = c1*c1;
     const double t4 = c2*c2;
     const double t5 = s1*s1;
-    const double t7 = t3 + t5;
-    const double t6 = c2/sqrt(t4*t7);
+    const double t6 = t3 + t5;
+    const double t7 = c2/sqrt(t4*t6);
     JA[0] = -q[2]*t0;
     JA[1] = c1*t1;
     JA[2] = t2;

@@ -189,8 +189,8 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t3 = c1*c1
     t4 = s2*s2
     t5 = s1*s1
-    t7 = t3 + t5
-    t6 = s2/sqrt(t4*t7)
+    t6 = t3 + t5
+    t7 = s2/sqrt(t4*t6)
     return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -203,8 +203,8 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     t3 = c1*c1
     t4 = s2*s2
     t5 = s1*s1
-    t7 = t3 + t5
-    t6 = s2/sqrt(t4*t7)
+    t6 = t3 + t5
+    t7 = s2/sqrt(t4*t6)
     return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -238,8 +238,8 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t3 = c1*c1
     t4 = c2*c2
     t5 = s1*s1
-    t7 = t3 + t5
-    t6 = c2/sqrt(t4*t7)
+    t6 = t3 + t5
+    t7 = c2/sqrt(t4*t6)
     return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 1.0, 0.0, 0.0)
 
 
@@ -252,8 +252,8 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t3 = c1*c1
     t4 = c2*c2
     t5 = s1*s1
-    t7 = t3 + t5
-    t6 = c2/sqrt(t4*t7)
+    t6 = t3 + t5
+    t7 = c2/sqrt(t4*t6)
     return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 1.0, 0.0, 0.0)
 
 

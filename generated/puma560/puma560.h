@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 84 const double temporaries
- *   per function (672 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 88 const double temporaries
+ *   per function (704 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   puma560_fk                      53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_jacobian                53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
  *   puma560_jacobian_tool           65 mul, 29 add, 0 div, 6 neg, 5 cos, 5 sin
  *   puma560_analytical_jacobian_zyz 78 mul, 32 add, 2 div, 3 neg, 5 cos, 5 sin, 1 sqrt
  *   puma560_analytical_jacobian_rpy 94 mul, 39 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_jacobian_dot_qdot       182 mul, 115 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_jacobian_dot_qdot       158 mul, 96 add, 0 div, 0 neg, 5 cos, 5 sin
  */
 #ifndef PUMA560_H
 #define PUMA560_H
@@ -85,7 +85,7 @@ void puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 182 mul, 115 add, 0 div, 3 neg, 5 cos, 5 sin; 84 const temporaries
+ * ops: 158 mul, 96 add, 0 div, 0 neg, 5 cos, 5 sin; 88 const temporaries
  */
 void puma560_jacobian_dot_qdot(const double q[PUMA560_N], const double qd[PUMA560_N], double Jdqd[6]);
 

@@ -19,9 +19,9 @@
  *   puma560_craig_fk                      49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_craig_jacobian                36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
  *   puma560_craig_jacobian_tool           58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_craig_analytical_jacobian_zyz 60 mul, 25 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_craig_analytical_jacobian_zyz 57 mul, 22 add, 2 div, 8 neg, 5 cos, 5 sin, 1 sqrt
  *   puma560_craig_analytical_jacobian_rpy 76 mul, 32 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_craig_jacobian_dot_qdot       112 mul, 63 add, 0 div, 4 neg, 5 cos, 5 sin
+ *   puma560_craig_jacobian_dot_qdot       110 mul, 58 add, 0 div, 0 neg, 5 cos, 5 sin
  */
 #ifndef PUMA560_CRAIG_H
 #define PUMA560_CRAIG_H
@@ -65,7 +65,7 @@ void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUM
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 60 mul, 25 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt; 52 const temporaries
+ * ops: 57 mul, 22 add, 2 div, 8 neg, 5 cos, 5 sin, 1 sqrt; 44 const temporaries
  */
 void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -85,7 +85,7 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_CRAIG_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 112 mul, 63 add, 0 div, 4 neg, 5 cos, 5 sin; 49 const temporaries
+ * ops: 110 mul, 58 add, 0 div, 0 neg, 5 cos, 5 sin; 50 const temporaries
  */
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6]);
 

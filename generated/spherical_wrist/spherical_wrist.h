@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (d6 = 0.1)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 26 const double temporaries
- *   per function (208 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
+ *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   spherical_wrist_fk                      15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
  *   spherical_wrist_jacobian                8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   spherical_wrist_jacobian_tool           6 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
  *   spherical_wrist_analytical_jacobian_zyz 15 mul, 4 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt
- *   spherical_wrist_analytical_jacobian_rpy 32 mul, 8 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt
- *   spherical_wrist_jacobian_dot_qdot       30 mul, 10 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   spherical_wrist_analytical_jacobian_rpy 29 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+ *   spherical_wrist_jacobian_dot_qdot       28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin
  */
 #ifndef SPHERICAL_WRIST_H
 #define SPHERICAL_WRIST_H
@@ -75,7 +75,7 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SPHERICAL_WRIST_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 32 mul, 8 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt; 26 const temporaries
+ * ops: 29 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt; 20 const temporaries
  */
 void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
 
@@ -85,7 +85,7 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[SPHERICAL_WRIST_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 30 mul, 10 add, 0 div, 2 neg, 2 cos, 2 sin; 12 const temporaries
+ * ops: 28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin; 13 const temporaries
  */
 void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jdqd[6]);
 

@@ -267,20 +267,14 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t4 = c1*t2 - s1*s3
     t5 = t3*t3 + t4*t4
     t6 = 1.0/t5
-    t7 = c1*t6
-    t8 = t3*t7
-    t9 = s1*t6
-    t10 = t4*t9
-    t12 = t3*t9
-    t13 = 1.0/sqrt(t5)
-    t14 = c1*t13
-    t16 = s1*t13
-    t17 = c3*s2
-    t18 = c3*s2*s2
-    t19 = t4*t7
-    t20 = t8 - t10
-    t21 = t12 + t19
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t20, s2*t21, 0.0, t14*t4 + t16*t3, s2*(t16*t4 - t14*t3), 1.0, t17*t20, c2 + t18*t21)
+    t7 = c1*t3 - s1*t4
+    t8 = t6*t7
+    t9 = c1*t4
+    t10 = s1*t3
+    t11 = t10 + t9
+    t12 = 1.0/sqrt(t5)
+    t13 = c3*t6*s2*s2
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8, s2*t11*t6, 0.0, t11*t12, -s2*t12*t7, 1.0, c3*s2*t8, c2 + t11*t13)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -294,20 +288,14 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t4 = c1*t2 - s1*s3
     t5 = t3*t3 + t4*t4
     t6 = 1.0/t5
-    t7 = c1*t6
-    t8 = t3*t7
-    t9 = s1*t6
-    t10 = t4*t9
-    t12 = t3*t9
-    t13 = 1.0/sqrt(t5)
-    t14 = c1*t13
-    t16 = s1*t13
-    t17 = c3*s2
-    t18 = c3*s2*s2
-    t19 = t4*t7
-    t20 = t8 - t10
-    t21 = t12 + t19
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t20, s2*t21, 0.0, t14*t4 + t16*t3, s2*(t16*t4 - t14*t3), 1.0, t17*t20, c2 + t18*t21)
+    t7 = c1*t3 - s1*t4
+    t8 = t6*t7
+    t9 = c1*t4
+    t10 = s1*t3
+    t11 = t10 + t9
+    t12 = 1.0/sqrt(t5)
+    t13 = c3*t6*s2*s2
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8, s2*t11*t6, 0.0, t11*t12, -s2*t12*t7, 1.0, c3*s2*t8, c2 + t11*t13)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -320,7 +308,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 32 mul, 8 add, 2 div, 2 neg, 3 cos, 3 sin, 1 sqrt
+    ops: 29 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -334,29 +322,31 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    t0 = qd1*s2
-    t1 = c1*t0
-    t2 = 0.1*c2
-    t3 = qd2*s1
-    t4 = c1*qd2
-    t5 = 0.1*s2
-    t6 = qd1*t2
-    t7 = s1*t0
-    return (qd1*(-0.1*t1 - t2*t3) + qd2*(-s1*t6 - t4*t5), qd1*(-0.1*t7 + t2*t4) + qd2*(c1*t6 - t3*t5), -t2*qd2*qd2, qd3*(-t7 + c2*t4) - qd1*t4, qd3*(t1 + c2*t3) - qd1*t3, -qd2*qd3*s2)
+    t0 = c1*s2
+    t1 = c2*s1
+    t2 = qd1*t0 + qd2*t1
+    t3 = c1*c2
+    t4 = s1*s2
+    t5 = qd2*t3 - qd1*t4
+    t6 = qd1*qd2
+    t7 = 0.1*qd1
+    t8 = 0.1*qd2
+    return (-t2*t7 - t8*(qd1*t1 + qd2*t0), t5*t7 + t8*(qd1*t3 - qd2*t4), -0.1*c2*qd2*qd2, qd3*t5 - c1*t6, qd3*t2 - s1*t6, -qd2*qd3*s2)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    t0 = qd1*s2
-    t1 = c1*t0
-    t2 = 0.1*c2
-    t3 = qd2*s1
-    t4 = c1*qd2
-    t5 = 0.1*s2
-    t6 = qd1*t2
-    t7 = s1*t0
-    return (qd1*(-0.1*t1 - t2*t3) + qd2*(-s1*t6 - t4*t5), qd1*(-0.1*t7 + t2*t4) + qd2*(c1*t6 - t3*t5), -t2*qd2*qd2, qd3*(-t7 + c2*t4) - qd1*t4, qd3*(t1 + c2*t3) - qd1*t3, -qd2*qd3*s2)
+    t0 = c1*s2
+    t1 = c2*s1
+    t2 = qd1*t0 + qd2*t1
+    t3 = c1*c2
+    t4 = s1*s2
+    t5 = qd2*t3 - qd1*t4
+    t6 = qd1*qd2
+    t7 = 0.1*qd1
+    t8 = 0.1*qd2
+    return (-t2*t7 - t8*(qd1*t1 + qd2*t0), t5*t7 + t8*(qd1*t3 - qd2*t4), -0.1*c2*qd2*qd2, qd3*t5 - c1*t6, qd3*t2 - s1*t6, -qd2*qd3*s2)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -369,7 +359,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 30 mul, 10 add, 0 div, 2 neg, 2 cos, 2 sin
+    ops: 28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

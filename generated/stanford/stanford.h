@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (d2 = 0.2, d6 = 0.1)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 71 const double temporaries
- *   per function (568 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 78 const double temporaries
+ *   per function (624 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   stanford_fk                      45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
  *   stanford_jacobian                47 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
- *   stanford_jacobian_tool           52 mul, 19 add, 0 div, 2 neg, 4 cos, 4 sin
- *   stanford_analytical_jacobian_zyz 71 mul, 29 add, 2 div, 3 neg, 4 cos, 4 sin, 1 sqrt
+ *   stanford_jacobian_tool           51 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
+ *   stanford_analytical_jacobian_zyz 72 mul, 25 add, 2 div, 5 neg, 4 cos, 4 sin, 1 sqrt
  *   stanford_analytical_jacobian_rpy 87 mul, 36 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
- *   stanford_jacobian_dot_qdot       161 mul, 95 add, 0 div, 1 neg, 4 cos, 4 sin
+ *   stanford_jacobian_dot_qdot       141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin
  */
 #ifndef STANFORD_H
 #define STANFORD_H
@@ -55,7 +55,7 @@ void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * qd with both parts expressed in the tool frame.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 52 mul, 19 add, 0 div, 2 neg, 4 cos, 4 sin; 28 const temporaries
+ * ops: 51 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin; 30 const temporaries
  */
 void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
 
@@ -65,7 +65,7 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*STANFORD_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 71 mul, 29 add, 2 div, 3 neg, 4 cos, 4 sin, 1 sqrt; 58 const temporaries
+ * ops: 72 mul, 25 add, 2 div, 5 neg, 4 cos, 4 sin, 1 sqrt; 44 const temporaries
  */
 void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STANFORD_N]);
 
@@ -85,7 +85,7 @@ void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*ST
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[STANFORD_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 161 mul, 95 add, 0 div, 1 neg, 4 cos, 4 sin; 71 const temporaries
+ * ops: 141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin; 78 const temporaries
  */
 void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jdqd[6]);
 

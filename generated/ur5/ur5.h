@@ -13,15 +13,15 @@
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 63 const double temporaries
- *   per function (504 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 66 const double temporaries
+ *   per function (528 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   ur5_fk                      45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin
  *   ur5_jacobian                42 mul, 17 add, 0 div, 15 neg, 5 cos, 5 sin
- *   ur5_jacobian_tool           58 mul, 26 add, 0 div, 5 neg, 5 cos, 5 sin
- *   ur5_analytical_jacobian_zyz 63 mul, 25 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt
- *   ur5_analytical_jacobian_rpy 73 mul, 30 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt
- *   ur5_jacobian_dot_qdot       132 mul, 86 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   ur5_jacobian_tool           58 mul, 26 add, 0 div, 4 neg, 5 cos, 5 sin
+ *   ur5_analytical_jacobian_zyz 61 mul, 23 add, 2 div, 11 neg, 5 cos, 5 sin, 1 sqrt
+ *   ur5_analytical_jacobian_rpy 70 mul, 28 add, 2 div, 13 neg, 6 cos, 6 sin, 1 sqrt
+ *   ur5_jacobian_dot_qdot       119 mul, 73 add, 0 div, 0 neg, 5 cos, 5 sin
  */
 #ifndef UR5_H
 #define UR5_H
@@ -55,7 +55,7 @@ void ur5_jacobian(const double q[UR5_N], double J[6*UR5_N]);
  * qd with both parts expressed in the tool frame.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*UR5_N] (out): row-major 6xN, twist [v; w]
- * ops: 58 mul, 26 add, 0 div, 5 neg, 5 cos, 5 sin; 30 const temporaries
+ * ops: 58 mul, 26 add, 0 div, 4 neg, 5 cos, 5 sin; 30 const temporaries
  */
 void ur5_jacobian_tool(const double q[UR5_N], double J[6*UR5_N]);
 
@@ -65,7 +65,7 @@ void ur5_jacobian_tool(const double q[UR5_N], double J[6*UR5_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*UR5_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 63 mul, 25 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt; 49 const temporaries
+ * ops: 61 mul, 23 add, 2 div, 11 neg, 5 cos, 5 sin, 1 sqrt; 42 const temporaries
  */
 void ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N]);
 
@@ -75,7 +75,7 @@ void ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N]);
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*UR5_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 73 mul, 30 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt; 56 const temporaries
+ * ops: 70 mul, 28 add, 2 div, 13 neg, 6 cos, 6 sin, 1 sqrt; 56 const temporaries
  */
 void ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
 
@@ -85,7 +85,7 @@ void ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[UR5_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 132 mul, 86 add, 0 div, 3 neg, 5 cos, 5 sin; 63 const temporaries
+ * ops: 119 mul, 73 add, 0 div, 0 neg, 5 cos, 5 sin; 66 const temporaries
  */
 void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double Jdqd[6]);
 
