@@ -16,6 +16,7 @@ $(STAMP): pyproject.toml
 ## demo: set up and run derive on the PUMA 560
 demo: $(STAMP)
 	$(VENV)/bin/derive jacobian robots/puma560.yaml
+	$(VENV)/bin/derive singularities robots/puma560.yaml
 
 ## test: the default suite (parallel, slow tests excluded)
 test: $(STAMP)
@@ -28,6 +29,7 @@ test-all: $(STAMP)
 ## bench: derivation and generated-code benchmarks (figures, not pass/fail tests)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_derivation.py
+	$(PY) benchmarks/bench_singularities.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

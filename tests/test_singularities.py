@@ -176,10 +176,6 @@ def _same(a: sp.Expr, b: sp.Expr) -> bool:
     return sp.expand(sp.expand_trig(a - b)) == 0
 
 
-def _factor_set(res) -> set[str]:
-    return {str(f.expr) for f in res.determinant.factors}
-
-
 def test_planar_2r_seed():
     res = result("planar2r")
     a1, a2 = (res.model.spec.symbols[k] for k in ("a1", "a2"))
@@ -278,7 +274,7 @@ def test_every_factor_vanishes_and_drops_rank_on_its_zero_set(path, rng):
 def test_conditions_solutions_and_limits():
     conds = {str(c.factor.expr): c for c in explain(result("puma560"))}
     s5 = conds["sin(q5)"]
-    assert s5.solutions == (0, sp.pi) and s5.note == "partly outside the joint limits"
+    assert s5.solutions == (0, sp.pi) and s5.note == "pi outside the joint limits"
     stanford = {str(c.factor.expr): c for c in explain(result("stanford"))}
     assert stanford["q3"].solutions == (0,) and stanford["q3"].note == "outside the joint limits"
     elbow = conds["a3*sin(q3) + d4*cos(q3)"]
@@ -352,7 +348,7 @@ def run_main(capsys, *args: str) -> tuple[int, str, str]:
 
 def test_json_redundant_has_minors(rng):
     from derive.singular.command import to_json
-    res = result("iiwa14", True)
+    res = result("iiwa14")
     doc = json.loads(to_json(res, explain(res), [(m, explain(res, m)) for m in res.minors],
                              None))
     assert set(doc) == {"name", "joints", "parameters", "determinant", "constant", "factors",
@@ -361,11 +357,11 @@ def test_json_redundant_has_minors(rng):
     assert all({"joints", "determinant", "constant", "factors"} == set(m) for m in doc["minors"])
     assert doc["minors"][3] == {"joints": ["q1", "q2", "q3", "q5", "q6", "q7"],
                                 "determinant": "0", "constant": "0", "factors": []}
-    names = {f"q{i}": sp.Symbol(f"q{i}", real=True) for i in range(1, 8)}
-    q = rng.uniform(-2, 2, 7)
+    names = {k: sp.Symbol(k, real=True) for k in doc["joints"] + list(doc["parameters"])}
+    q = [*rng.uniform(-2, 2, 7), *doc["parameters"].values()]
     for m in doc["minors"]:
         det = sp.lambdify(list(names.values()), sp.sympify(m["determinant"], locals=names))
-        prod = sp.lambdify(list(names.values()), sp.sympify(m["constant"]) * sp.Mul(*[
+        prod = sp.lambdify(list(names.values()), sp.sympify(m["constant"], locals=names) * sp.Mul(*[
             sp.sympify(f["expression"], locals=names) ** f["multiplicity"]
             for f in m["factors"]]))
         assert det(*q) == pytest.approx(prod(*q), rel=1e-9, abs=1e-12)

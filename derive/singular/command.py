@@ -200,7 +200,8 @@ def to_text(result: Singularities, conditions, minors, loc: Local | None) -> str
         common = [c for c in conditions if c.factor.poly is not None]
         lines += _condition_lines(common, q) if common else ["  none"]
         lines += _architecture(det, q)
-        lines += ["", "manipulability: w = sqrt(det(J J^T)) = sqrt(sum of squared minors)"]
+        lines += ["", "manipulability: w = sqrt(det(J J^T)) = sqrt(sum of squared minors)",
+                  f"  = sqrt({product_text(det, q)})"]
     else:
         lines.append(f"det J = {product_text(det, q)}")
         lines += ["", "singular when:"] + _condition_lines(conditions, q)

@@ -151,18 +151,15 @@ def zero_set(ring: TrigRing, factor: Factor, model: SerialModel, values: dict[sp
     out: list[np.ndarray] = []
     for _ in range(20 * count):
         q = random_configuration(model, rng)
+        size = 1.0 + abs(roots.value(q))          # the factor's magnitude off its zero set
         for x in roots.solve(q, j):
             z = q.copy()
             z[j] = x
-            if abs(roots.value(z)) < 1e-9 * max(1.0, _size(roots, q)):
+            if abs(roots.value(z)) < 1e-9 * size:
                 out.append(z)
         if len(out) >= count:
             break
     return out
-
-
-def _size(roots: FactorRoots, q: np.ndarray) -> float:
-    return abs(roots.value(q)) + 1.0
 
 
 def _solve_joint(ring: TrigRing, factor: Factor) -> int:
@@ -236,7 +233,8 @@ def _limit_note(model: SerialModel, factor: Factor, sols: tuple[sp.Expr, ...]) -
               for v in sols]
     if not any(inside):
         return "outside the joint limits"
-    return "" if all(inside) else "partly outside the joint limits"
+    outside = [sp.sstr(v) for v, ok in zip(sols, inside) if not ok]
+    return f"{' and '.join(outside)} outside the joint limits" if outside else ""
 
 
 # -- labels -----------------------------------------------------------------------------------
@@ -252,10 +250,6 @@ class Geometry:
         Ts = self.chain.transforms(q)
         dirs, points = self.chain.axes(q, Ts)
         return dirs, points, Ts[self.point_pos][:3, 3]
-
-    def distance_to_axis(self, q: np.ndarray, k: int) -> float:
-        dirs, points, p = self.at(q)
-        return float(np.linalg.norm(np.cross(dirs[k], p - points[k])))
 
 
 def label(model: SerialModel, geometry: Geometry, factor: Factor, samples: list[np.ndarray],
@@ -344,9 +338,12 @@ def explain(result: Singularities, det: Determinant | None = None, *, verify: bo
                                  ()))
             continue
         samples = zero_set(ring, factor, model, values, rng)
+        sols = solutions(ring, factor)
+        if not samples:             # e.g. 2 + c2: a factor, but never zero for these lengths
+            out.append(Condition(factor, sols, "", (), "no real zero for the default geometry"))
+            continue
         if verify:
             _verify(result, det, factor, samples, chain, rng)
-        sols = solutions(ring, factor)
         out.append(Condition(factor, sols, label(model, geometry, factor, samples, str(point),
                                                   rng, det.columns), tuple(samples),
                              _limit_note(model, factor, sols)))
@@ -359,8 +356,6 @@ def _verify(result: Singularities, det: Determinant, factor: Factor, samples: li
     idx = row_indices(result.rows)
     cols = list(det.columns)
     name = sp.sstr(factor.expr)
-    if not samples:
-        raise VerificationError(f"found no configuration where {name} = 0")
 
     def ratio(q) -> float:
         sv = np.linalg.svd(chain.jacobian(q)[idx][:, cols], compute_uv=False)

@@ -173,10 +173,6 @@ def prepare(model: SerialModel, rows: tuple[str, ...] | None = None) -> Setup:
                             "fewer or other rows", file=model.spec.path, field="--rows")
     if rank == 0:
         raise SpecError("the Jacobian is zero", file=model.spec.path)
-    if rank > model.n:
-        raise SpecError(f"{len(rows)} rows but only {model.n} joints: a square or redundant "
-                        "task needs at most as many rows as joints", file=model.spec.path,
-                        field="--rows")
     revolute = [ax.type == "revolute" for ax in model.axes]
     params = [] if model.numeric_geometry else [model.spec.symbols[k]
                                                 for k in model.spec.parameters]

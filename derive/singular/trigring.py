@@ -19,7 +19,7 @@ drops u^2 + v^2 (which is 1), pairs the odd (half-angle) factors back into trig 
 """
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 
 import sympy as sp
 
@@ -76,7 +76,7 @@ class TrigRing:
     def joints(self, P: sp.Poly) -> tuple[int, ...]:
         """0-based indices of the joints ``P`` depends on."""
         used = set()
-        for k, g in enumerate(P.gens):
+        for g in P.gens:
             if P.degree(g) > 0:
                 j = self.joint_of(g)
                 if j is not None:
