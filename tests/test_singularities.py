@@ -285,9 +285,10 @@ def test_conditions_solutions_and_limits():
 
 
 # -- redundant arms ----------------------------------------------------------------------------
-def test_redundant_minors_cauchy_binet(rng):
-    """iiwa14: each maximal minor equals the reference minor; their squares sum to
-    det(J J^T); the common factor s4 (elbow stretched) drops the rank."""
+def test_redundant_arm_iiwa14(rng):
+    """iiwa14 (one test, one analysis): each maximal minor equals the reference minor; their
+    squares sum to det(J J^T); the common factor s4 (elbow stretched) drops the rank; the JSON
+    lists the minors; the emitted functions evaluate correctly."""
     res = result("iiwa14")
     model = res.model
     assert res.redundant and res.rows == ROWS
@@ -308,6 +309,29 @@ def test_redundant_minors_cauchy_binet(rng):
     q[3] = 0.0
     sv = np.linalg.svd(ref.fd_jacobian(model.spec, q), compute_uv=False)
     assert sv[-1] < 1e-6 * sv[0]
+    check_redundant_json(res, rng)
+    funcs = check_emitted(res, rng)
+    assert {"det_jjt", "maximal_minors", "manipulability", "singularity_elbow"} <= set(funcs)
+
+
+def check_redundant_json(res, rng) -> None:
+    from derive.singular.command import to_json
+    doc = json.loads(to_json(res, explain(res), [(m, explain(res, m)) for m in res.minors],
+                             None))
+    assert set(doc) == {"name", "joints", "parameters", "determinant", "constant", "factors",
+                        "minors"}
+    assert len(doc["minors"]) == 7
+    assert all({"joints", "determinant", "constant", "factors"} == set(m) for m in doc["minors"])
+    assert doc["minors"][3] == {"joints": ["q1", "q2", "q3", "q5", "q6", "q7"],
+                                "determinant": "0", "constant": "0", "factors": []}
+    names = {k: sp.Symbol(k, real=True) for k in doc["joints"] + list(doc["parameters"])}
+    q = [*rng.uniform(-2, 2, 7), *doc["parameters"].values()]
+    for m in doc["minors"]:
+        det = sp.lambdify(list(names.values()), sp.sympify(m["determinant"], locals=names))
+        prod = sp.lambdify(list(names.values()), sp.sympify(m["constant"], locals=names) * sp.Mul(*[
+            sp.sympify(f["expression"], locals=names) ** f["multiplicity"]
+            for f in m["factors"]]))
+        assert det(*q) == pytest.approx(prod(*q), rel=1e-9, abs=1e-12)
 
 
 # -- the command line ---------------------------------------------------------------------------
@@ -344,27 +368,6 @@ def run_main(capsys, *args: str) -> tuple[int, str, str]:
     code = main([str(ROOT / a) if a.startswith("robots/") else a for a in args])
     out = capsys.readouterr()
     return code, out.out, out.err
-
-
-def test_json_redundant_has_minors(rng):
-    from derive.singular.command import to_json
-    res = result("iiwa14")
-    doc = json.loads(to_json(res, explain(res), [(m, explain(res, m)) for m in res.minors],
-                             None))
-    assert set(doc) == {"name", "joints", "parameters", "determinant", "constant", "factors",
-                        "minors"}
-    assert len(doc["minors"]) == 7
-    assert all({"joints", "determinant", "constant", "factors"} == set(m) for m in doc["minors"])
-    assert doc["minors"][3] == {"joints": ["q1", "q2", "q3", "q5", "q6", "q7"],
-                                "determinant": "0", "constant": "0", "factors": []}
-    names = {k: sp.Symbol(k, real=True) for k in doc["joints"] + list(doc["parameters"])}
-    q = [*rng.uniform(-2, 2, 7), *doc["parameters"].values()]
-    for m in doc["minors"]:
-        det = sp.lambdify(list(names.values()), sp.sympify(m["determinant"], locals=names))
-        prod = sp.lambdify(list(names.values()), sp.sympify(m["constant"], locals=names) * sp.Mul(*[
-            sp.sympify(f["expression"], locals=names) ** f["multiplicity"]
-            for f in m["factors"]]))
-        assert det(*q) == pytest.approx(prod(*q), rel=1e-9, abs=1e-12)
 
 
 def test_cli_text_and_at(capsys):
@@ -409,12 +412,18 @@ def test_cli_rows_option_and_latex(capsys):
 
 
 # -- emitted functions -----------------------------------------------------------------------------
-@pytest.mark.parametrize("stem", ["puma560", "stanford", "planar2r", "iiwa14"])
+@pytest.mark.parametrize("stem", ["puma560", "stanford", "planar2r"])
 def test_emitted_expressions(stem, rng):
+    funcs = check_emitted(result(stem), rng)
+    assert ("det_jacobian" in funcs) and ("manipulability" in funcs)
+    if stem == "puma560":
+        assert {"singularity_wrist", "singularity_elbow", "singularity_shoulder"} <= set(funcs)
+
+
+def check_emitted(res, rng) -> dict:
     """The provider's functions, evaluated: det_jacobian is numpy's det of the evaluated
     symbolic Jacobian, manipulability is sqrt(det(J J^T)), each factor zeroes det."""
     from derive.singular.emit import functions_of
-    res = result(stem)
     model = res.model
     funcs = {f.name: f for f in functions_of(res)}
     idx = [ROWS.index(r) for r in res.rows]
@@ -439,5 +448,11 @@ def test_emitted_expressions(stem, rng):
         for q in zero_set(res.ring, c, model, vals, rng, count=2):
             sv = np.linalg.svd(np.array(Jf(*q), dtype=float), compute_uv=False)
             assert sv[-1] < 1e-6 * sv[0]
-    if stem == "puma560":
-        assert {"singularity_wrist", "singularity_elbow", "singularity_shoulder"} <= set(funcs)
+    return funcs
+
+
+def test_readme_shows_the_current_puma_output():
+    from derive.singular.command import to_text
+    res = result("puma560")
+    text = to_text(res, explain(res), [], None)
+    assert f"```\n{text}\n```" in (ROOT / "README.md").read_text()
