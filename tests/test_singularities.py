@@ -456,3 +456,21 @@ def test_readme_shows_the_current_puma_output():
     res = result("puma560")
     text = to_text(res, explain(res), [], None)
     assert f"```\n{text}\n```" in (ROOT / "README.md").read_text()
+
+
+def test_closed_chain_specs_go_to_the_closed_chain_command(monkeypatch, capsys):
+    """A spec that is not serial is handed, arguments and all, to
+    derive.closed.singularities.run (stand-ins for that module and its spec here)."""
+    import types
+    import derive.singular.command as command
+    seen = []
+    fake = types.ModuleType("derive.closed.singularities")
+    fake.run = lambda args: seen.append(args) or 7
+    monkeypatch.setitem(sys.modules, "derive.closed", types.ModuleType("derive.closed"))
+    monkeypatch.setitem(sys.modules, "derive.closed.singularities", fake)
+    monkeypatch.setattr(command, "load_spec", lambda path: types.SimpleNamespace(
+        kind="closed_chain"))
+    code, out, _ = run_main(capsys, "singularities", "robots/fourbar.yaml", "--format", "json")
+    assert code == 7 and len(seen) == 1
+    assert seen[0].spec.endswith("robots/fourbar.yaml") and seen[0].format == "json"
+    assert out == ""
