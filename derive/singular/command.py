@@ -102,8 +102,9 @@ def _title(result: Singularities) -> str:
     rows = " ".join(result.rows)
     kind = "numeric" if model.numeric_geometry else "symbolic"
     shape = f"{len(result.rows)}x{model.n}"
+    source = f"{spec.convention} DH" if getattr(spec, "convention", None) else "URDF chain"
     return (f"{spec.name}: singularities of the geometric Jacobian rows {rows} ({shape}), "
-            f"{spec.convention} DH, {kind} geometry")
+            f"{source}, {kind} geometry")
 
 
 def _where(det: Determinant) -> list[str]:

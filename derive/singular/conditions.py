@@ -224,7 +224,7 @@ def _limit_note(model: SerialModel, factor: Factor, sols: tuple[sp.Expr, ...]) -
     if len(factor.joints) != 1 or not sols or not all(v.is_number for v in sols):
         return ""
     j = factor.joints[0]
-    lim = model.spec.joints[j].qlim
+    lim = getattr(model.spec.joints[j], "qlim", None)
     if lim is None:
         return ""
     lo, hi = float(lim[0]), float(lim[1])

@@ -54,7 +54,9 @@ class NumericChain:
              ) -> tuple[np.ndarray, np.ndarray]:
         """Joint axis directions (N x 3, flipped joints negated) and a point on each axis."""
         Ts = Ts if Ts is not None else self.transforms(q)
-        dirs = np.array([ax.sign * Ts[ax.position][:3, 2] for ax in self.model.axes])
+        # a joint acts along one coordinate axis of its frame (z for DH rows)
+        dirs = np.array([ax.sign * Ts[ax.position][:3, "xyz".index(getattr(ax, "axis", "z"))]
+                         for ax in self.model.axes])
         points = np.array([Ts[ax.position][:3, 3] for ax in self.model.axes])
         return dirs, points
 
