@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -247,7 +248,7 @@ def to_latex(result: Singularities, conditions, minors, loc: Local | None) -> st
 
 def _latex_label(c: Condition) -> str:
     joints = ", ".join(f"$q_{{{j + 1}}}$" for j in c.joints)
-    text = f"{c.label}; " if c.label else ""
+    text = re.sub(r"\bq(\d+)\b", r"$q_{\1}$", f"{c.label}; ") if c.label else ""
     return f"{text}joints {joints}"
 
 
