@@ -315,7 +315,7 @@ def test_redundant_arm_iiwa14(rng):
 
 
 def check_redundant_json(res, rng) -> None:
-    from derive.singular.command import to_json
+    from derive.singular.report import to_json
     doc = json.loads(to_json(res, explain(res), [(m, explain(res, m)) for m in res.minors],
                              None))
     assert set(doc) == {"name", "joints", "parameters", "determinant", "constant", "factors",
@@ -452,7 +452,7 @@ def check_emitted(res, rng) -> dict:
 
 
 def test_readme_shows_the_current_puma_output():
-    from derive.singular.command import to_text
+    from derive.singular.report import to_text
     res = result("puma560")
     text = to_text(res, explain(res), [], None)
     assert f"```\n{text}\n```" in (ROOT / "README.md").read_text()
@@ -462,13 +462,13 @@ def test_closed_chain_specs_go_to_the_closed_chain_command(monkeypatch, capsys):
     """A spec that is not serial is handed, arguments and all, to
     derive.closed.singularities.run (stand-ins for that module and its spec here)."""
     import types
-    import derive.singular.command as command
+    import derive.spec
     seen = []
     fake = types.ModuleType("derive.closed.singularities")
     fake.run = lambda args: seen.append(args) or 7
     monkeypatch.setitem(sys.modules, "derive.closed", types.ModuleType("derive.closed"))
     monkeypatch.setitem(sys.modules, "derive.closed.singularities", fake)
-    monkeypatch.setattr(command, "load_spec", lambda path: types.SimpleNamespace(
+    monkeypatch.setattr(derive.spec, "load_spec", lambda path: types.SimpleNamespace(
         kind="closed_chain"))
     code, out, _ = run_main(capsys, "singularities", "robots/fourbar.yaml", "--format", "json")
     assert code == 7 and len(seen) == 1
