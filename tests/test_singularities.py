@@ -474,3 +474,39 @@ def test_closed_chain_specs_go_to_the_closed_chain_command(monkeypatch, capsys):
     assert code == 7 and len(seen) == 1
     assert seen[0].spec.endswith("robots/fourbar.yaml") and seen[0].format == "json"
     assert out == ""
+
+
+UR5 = """
+name: ur5
+convention: standard
+parameters: {d1: 0.089159, a2: -0.425, a3: -0.39225, d4: 0.10915, d5: 0.09465, d6: 0.0823}
+joints:
+  - {type: revolute, a: 0,  alpha: pi/2,  d: d1}
+  - {type: revolute, a: a2, alpha: 0,     d: 0}
+  - {type: revolute, a: a3, alpha: 0,     d: 0}
+  - {type: revolute, a: 0,  alpha: pi/2,  d: d4}
+  - {type: revolute, a: 0,  alpha: -pi/2, d: d5}
+  - {type: revolute, a: 0,  alpha: 0,     d: d6}
+"""
+
+
+def test_arm_without_a_spherical_wrist_ur5(tmp_path, rng):
+    """A UR5 (no spherical wrist, no point where J12 = 0): the published
+    det J = a2 a3 s3 s5 (a2 c2 + a3 c23 + d5 s234), with its three classic labels."""
+    path = tmp_path / "ur5.yaml"
+    path.write_text(UR5)
+    model = SerialModel(load_spec(str(path)))
+    res = analyse(model)
+    sym = model.spec.symbols
+    q = model.q
+    expected = (sym["a2"] * sym["a3"] * sp.sin(q[2]) * sp.sin(q[4]) *
+                (sym["a2"] * sp.cos(q[1]) + sym["a3"] * sp.cos(q[1] + q[2]) +
+                 sym["d5"] * sp.sin(q[1] + q[2] + q[3])))
+    assert res.determinant.expr == expected
+    det = numeric(model, res.determinant.expr)
+    for _ in range(3):
+        x = ref.random_q(model.spec, rng)
+        J = ref.fd_jacobian(model.spec, x)
+        assert det(x) == pytest.approx(np.linalg.det(J), abs=1e-7 * _scale(J))
+    labels = [c.label.split(":")[0] for c in explain(res)]
+    assert labels == ["elbow", "shoulder", "wrist"]

@@ -272,36 +272,42 @@ def label(model: SerialModel, geometry: Geometry, factor: Factor, samples: list[
     def parallel(a: int, b: int):
         return lambda g: np.linalg.norm(np.cross(g[0][a], g[0][b])) < 1e-6
 
-    def off_axis(k: int):
-        return lambda g: float(np.linalg.norm(np.cross(g[0][k], g[2] - g[1][k])))
+    def off_axis(k: int, on: int | None = None):
+        """Distance from axis k of the reference point (or of the point on axis ``on``)."""
+        return lambda g: float(np.linalg.norm(np.cross(g[0][k], (g[2] if on is None else
+                                                                 g[1][on]) - g[1][k])))
 
     aligned = [(a, b) for i, a in enumerate(cols) for b in cols[i + 1:]
                if revolute[a] and revolute[b] and holds(parallel(a, b))]
-    wrist = set(range(model.n - 3, model.n)) if has_wrist(model) else set()
-    for a, b in aligned:
+    # the wrist: the last three joints (an N = 3 arm only if they meet like one)
+    wrist = set(range(model.n - 3, model.n)) if model.n > 3 or has_wrist(model) else set()
+    for a, b in sorted(aligned, key=lambda p: (-p[0], p[1])):
         if {a, b} <= wrist:
             return f"wrist: axes of q{a + 1} and q{b + 1} aligned (workspace interior)"
     where = {"wrist": "wrist centre", "tool": "tool point"}.get(point, f"origin of frame {point}")
     first = cols[0]
     # elbow: one joint past the shoulder (or a planar arm's second joint) at a stationary
-    # distance of the reference point from the previous axis: stretched or folded
+    # distance from the previous axis of the reference point, or of the next joint's axis:
+    # the arm stretched or folded
     j = factor.joints[0] if len(factor.joints) == 1 else None
     if j is not None and j in cols and cols.index(j) >= 1:
-        k = cols[cols.index(j) - 1]
+        at = cols.index(j)
+        k = cols[at - 1]
         planar_pair = len(cols) > 1 and all(parallel(cols[0], cols[1])(g) for g in at_generic)
-        if cols.index(j) >= 2 or planar_pair:
-            def stationary(q, j=j, k=k) -> bool:
+        if at >= 2 or planar_pair:
+            def stationary(q, d) -> bool:
                 h = 1e-6
                 up, dn = q.copy(), q.copy()
                 up[j] += h
                 dn[j] -= h
-                d = off_axis(k)
                 g = (d(geometry.at(up)) ** 2 - d(geometry.at(dn)) ** 2) / (2 * h)
                 return abs(g) < 1e-6 * L * L
-            if all(stationary(q) for q in samples) and not all(stationary(q) for q in generic):
-                what = "arm stretched or folded" if revolute[j] else \
-                    "slide retracted onto the previous axis"
-                return f"elbow: {what} (workspace boundary)"
+            for d in [off_axis(k)] + ([off_axis(k, cols[at + 1])] if at + 1 < len(cols) else []):
+                if all(stationary(q, d) for q in samples) and \
+                        not all(stationary(q, d) for q in generic):
+                    what = "arm stretched or folded" if revolute[j] else \
+                        "slide retracted onto the previous axis"
+                    return f"elbow: {what} (workspace boundary)"
     if revolute[first] and all(off_axis(first)(g) < 1e-6 * L for g in at_samples):
         return f"shoulder: {where} on the first axis (workspace interior)"
     if len(cols) >= 2 and revolute[first]:
@@ -313,7 +319,7 @@ def label(model: SerialModel, geometry: Geometry, factor: Factor, samples: list[
         if holds(coplanar):
             return f"shoulder: {where} in the plane of the first two axes (workspace interior)"
     if aligned:
-        a, b = aligned[0]
+        a, b = max(aligned, key=lambda p: (p[0], -p[1]))     # the nearest pair, last first
         return f"axes of q{a + 1} and q{b + 1} aligned (workspace interior)"
     return ""
 
