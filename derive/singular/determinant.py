@@ -28,7 +28,7 @@ from ..errors import SpecError
 from ..serial import ROWS, Frame, Point, SerialModel
 from . import blocks
 from .frames import NumericChain, maximal_minors, numeric_rank, row_indices
-from .trigring import TrigRing
+from .trigring import NotTrigPolynomial, TrigRing
 
 ROW_SETS: dict[str, tuple[str, ...]] = {
     "all": ROWS, "position": ROWS[:3], "orientation": ROWS[3:], "planar": ("vx", "vy", "wz")}
@@ -420,6 +420,14 @@ def _decimals(expr: sp.Expr) -> sp.Expr:
 def analyse(model: SerialModel, rows: tuple[str, ...] | None = None) -> Singularities:
     """Factored det J over ``rows`` (chosen automatically when None), or the maximal minors
     and det(J J^T) when the arm has more joints than independent rows."""
+    try:
+        return _analyse(model, rows)
+    except NotTrigPolynomial as exc:
+        raise SpecError(f"cannot factor this chain's determinant: {exc}",
+                        file=model.spec.path) from None
+
+
+def _analyse(model: SerialModel, rows: tuple[str, ...] | None) -> Singularities:
     setup = prepare(model, rows)
     if setup.rank == model.n:
         det = determinant(setup, tuple(range(model.n)))

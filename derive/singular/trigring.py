@@ -23,9 +23,6 @@ from collections.abc import Iterable, Sequence
 
 import sympy as sp
 
-Monomial = tuple[int, ...]
-
-
 def exact(value: sp.Float) -> sp.Rational:
     """A float as the rational its shortest decimal form denotes (0.4318 -> 2159/5000)."""
     return sp.Rational(format(float(value), ".15g"))
@@ -107,11 +104,7 @@ class TrigRing:
         if expr.has(*self.q):
             raise NotTrigPolynomial(f"{expr} is not a polynomial in sines and cosines of the "
                                     "joint angles")
-        if expr.is_number:
-            value = sp.nsimplify(expr) if expr.has(sp.Float) else expr
-            if value.is_Rational:
-                return value
-        return self._opaque(expr)
+        return self._opaque(expr)             # sqrt(2), pi, sin(alpha): exact, as a generator
 
     def _opaque(self, expr: sp.Expr) -> sp.Dummy:
         if expr not in self.opaque:
