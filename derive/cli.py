@@ -31,7 +31,21 @@ def _point(text: str) -> str | int:
 
 def _serial(args: argparse.Namespace):
     from .model import load_serial_model
-    return load_serial_model(args.spec, numeric=getattr(args, "numeric", False))
+    return load_serial_model(args.spec, numeric=getattr(args, "numeric", False),
+                             base_link=getattr(args, "base", None),
+                             tip_link=getattr(args, "tip", None))
+
+
+def _joint_name(joint) -> str:
+    """": shoulder_pan_joint" for joints that have names (URDF), else nothing."""
+    name = getattr(joint, "name", None)
+    return f": {name}" if name else ""
+
+
+def _names_json(spec) -> dict:
+    """{"joint_names": [...]} for chains whose joints have names (URDF), else nothing."""
+    names = [getattr(j, "name", None) for j in spec.joints]
+    return {"joint_names": names} if all(names) else {}
 
 
 def cmd_jacobian(args: argparse.Namespace) -> int:
@@ -46,7 +60,7 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
     point = args.point if isinstance(args.point, str) else f"origin of frame {args.point}"
     if args.format == "json":
         print(render.dumps({
-            "name": spec.name, "joints": [str(q) for q in model.q],
+            "name": spec.name, "joints": [str(q) for q in model.q], **_names_json(spec),
             "parameters": render.parameters_json(spec.parameters),
             "frame": args.frame, "point": args.point, "rows": list(ROWS),
             "matrix": render.matrix_json(J)}))
@@ -57,7 +71,8 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
               "rows first")
         print(f"frame: {args.frame}   point: {point}   convention: {spec.convention}")
         print("notation: s1 = sin(q1), c23 = cos(q2 + q3)\n")
-        cols = [f"column {i + 1} (q{i + 1}, {j.type})" for i, j in enumerate(spec.joints)]
+        cols = [f"column {i + 1} (q{i + 1}{_joint_name(j)}, {j.type})"
+                for i, j in enumerate(spec.joints)]
         print(render.matrix_text(J, model.q, ROWS, cols))
     return 0
 
@@ -72,7 +87,7 @@ def cmd_fk(args: argparse.Namespace) -> int:
         raise SpecError(str(exc), file=spec.path) from None
     if args.format == "json":
         print(render.dumps({
-            "name": spec.name, "joints": [str(q) for q in model.q],
+            "name": spec.name, "joints": [str(q) for q in model.q], **_names_json(spec),
             "parameters": render.parameters_json(spec.parameters),
             "frame": args.frame, "wrt": "base", "matrix": render.matrix_json(T)}))
     elif args.format == "latex":
@@ -90,11 +105,15 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 
 def _add_common(p: argparse.ArgumentParser, formats: bool = True) -> None:
-    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
+    p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
     if formats:
         p.add_argument("--format", choices=("text", "latex", "json"), default="text")
     p.add_argument("--numeric", action="store_true",
                    help="substitute the parameters' default values")
+    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain "
+                   "(default: the root link)")
+    p.add_argument("--tip", metavar="LINK", help="URDF input: last link of the chain, the tool "
+                   "frame (default: the one leaf below the base)")
 
 
 def build_parser() -> argparse.ArgumentParser:
