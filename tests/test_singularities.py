@@ -468,7 +468,7 @@ def test_closed_chain_specs_go_to_the_closed_chain_command(monkeypatch, capsys):
     fake.run = lambda args: seen.append(args) or 7
     monkeypatch.setitem(sys.modules, "derive.closed", types.ModuleType("derive.closed"))
     monkeypatch.setitem(sys.modules, "derive.closed.singularities", fake)
-    monkeypatch.setattr(derive.spec, "load_spec", lambda path: types.SimpleNamespace(
+    monkeypatch.setattr(derive.spec, "load_spec", lambda path, **links: types.SimpleNamespace(
         kind="closed_chain"))
     code, out, _ = run_main(capsys, "singularities", "robots/fourbar.yaml", "--format", "json")
     assert code == 7 and len(seen) == 1

@@ -10,11 +10,9 @@ from ..errors import SpecError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from ..cli import _add_common           # spec, --format, --numeric, --base, --tip
     p = sub.add_parser("singularities", help="print the factored singularity conditions")
-    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
-    p.add_argument("--format", choices=("text", "latex", "json"), default="text")
-    p.add_argument("--numeric", action="store_true",
-                   help="substitute the parameters' default values before factoring")
+    _add_common(p)
     p.add_argument("--rows", default=None,
                    help="task rows of J [v; w]: a comma list of vx vy vz wx wy wz, or "
                         "position, orientation, planar, all (default: chosen from the rank)")
@@ -30,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from .conditions import explain, local
     from .determinant import analyse, parse_rows
     from .report import parse_configuration, to_json, to_latex, to_text
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip)
     if spec.kind != "serial":
         from ..closed.singularities import run as closed_run  # the closed-chain capability
         return closed_run(args)

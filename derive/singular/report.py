@@ -66,7 +66,8 @@ def _title(result: Singularities) -> str:
     rows = " ".join(result.rows)
     kind = "numeric" if model.numeric_geometry else "symbolic"
     shape = f"{len(result.rows)}x{model.n}"
-    source = f"{spec.convention} DH" if getattr(spec, "convention", None) else "URDF chain"
+    convention = getattr(spec, "convention", None)
+    source = f"{convention} DH" if convention in ("standard", "modified") else "URDF chain"
     return (f"{spec.name}: singularities of the geometric Jacobian rows {rows} ({shape}), "
             f"{source}, {kind} geometry")
 
