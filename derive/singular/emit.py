@@ -13,9 +13,11 @@ import sympy as sp
 
 from ..codegen.unit import Array, ExprFunction
 from ..serial import SerialModel
-from .printing import product_text, sum_text
 from .conditions import Condition, explain
 from .determinant import Singularities, analyse
+from .printing import product_text, sum_text
+
+KINDS = ("serial",)          # spec kinds served (read by the codegen provider registry)
 
 
 def functions(model: SerialModel) -> list[ExprFunction]:
