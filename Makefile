@@ -18,6 +18,7 @@ demo: $(STAMP)
 	$(VENV)/bin/derive jacobian robots/puma560.yaml
 	$(VENV)/bin/derive generate robots/puma560.yaml --out out
 	head -n 40 out/puma560/puma560.h
+	$(VENV)/bin/derive singularities robots/puma560.yaml
 
 ## test: the default suite (parallel, slow tests excluded)
 test: $(STAMP)
@@ -40,6 +41,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_derivation.py
 	$(PY) benchmarks/bench_urdf.py
 	$(PY) benchmarks/bench_codegen.py
+	$(PY) benchmarks/bench_singularities.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

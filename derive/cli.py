@@ -145,7 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
     from .codegen import generate, verify
-    return [generate.register, verify.register]
+    from .singular.command import register as singularities
+    return [singularities, generate.register, verify.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
