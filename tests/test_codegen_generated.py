@@ -30,7 +30,8 @@ def _check_c_rules(name: str, files: dict[str, str]) -> None:
         assert "pow(" not in body and "malloc" not in body
         assert not re.search(r"\b_[A-Z]\w*", body), "reserved identifier"
         for m in re.finditer(r"\b([a-z]\w*)\(", body):
-            assert m.group(1) in {"sin", "cos", "sqrt"} or m.group(1).startswith(name + "_"), \
+            assert m.group(1) in {"sin", "cos", "sqrt", "fabs"} or \
+                m.group(1).startswith(name + "_"), \
                 m.group(1)
     # every definition is prefixed; no mutable file-scope objects
     for line in _c_body(source).splitlines():

@@ -54,7 +54,7 @@ def test_float_mode_uses_float_functions_and_suffixes():
 
 
 def test_functions_outside_the_allow_list_fail_generation():
-    for bad in (sp.exp(q1), sp.tan(q1), sp.Abs(q1), sp.atan2(q1, q2), q1 ** sp.Rational(1, 3),
+    for bad in (sp.exp(q1), sp.tan(q1), sp.sign(q1), sp.atan2(q1, q2), q1 ** sp.Rational(1, 3),
                 sp.Piecewise((q1, q1 > 0), (q2, True))):
         with pytest.raises(CodegenError):
             lower(_fn([bad + q2]))

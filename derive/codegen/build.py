@@ -9,6 +9,7 @@ unique across them.
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from collections.abc import Callable
 from types import ModuleType
@@ -19,6 +20,7 @@ from .unit import ExprFunction, TemplateFunction, Unit
 
 PROVIDERS: tuple[str, ...] = (
     "derive.codegen.serial_kinematics",
+    "derive.singular.emit",
 )
 
 
@@ -31,6 +33,19 @@ def _serial_model(spec: Any, numeric_geometry: bool) -> Any:
 MODELS: dict[str, Callable[[Any, bool], Any]] = {
     "serial": _serial_model,
 }
+
+
+def _shared_inputs(fn, inputs: dict):
+    """One description per input array name across providers (the first one's: its doc,
+    C extent and test ranges), so every signature spells ``q`` alike."""
+    if not isinstance(fn, ExprFunction):
+        return fn
+    arrays = []
+    for a in fn.inputs:
+        first = inputs.setdefault(a.name, a)
+        same = first.shape == a.shape and first.symbols == a.symbols
+        arrays.append(first if same else a)
+    return dataclasses.replace(fn, inputs=tuple(arrays))
 
 
 class NoProvider(SpecError):
@@ -64,6 +79,7 @@ def build_unit(spec: Any, *, runtime_params: bool = False, model: Any = None) ->
         unit.notes.append("geometry: the spec names no parameters, so a runtime-params build "
                           "has the same signatures as a baked one")
     seen: set[str] = set()
+    inputs: dict = {}
     for provider in providers_for(spec.kind):
         for fn in provider.functions(model):
             if not isinstance(fn, (ExprFunction, TemplateFunction)):
@@ -72,7 +88,7 @@ def build_unit(spec: Any, *, runtime_params: bool = False, model: Any = None) ->
                 raise ValueError(f"function {fn.name!r} contributed twice "
                                  f"(second time by {provider.__name__})")
             seen.add(fn.name)
-            unit.functions.append(fn)
+            unit.functions.append(_shared_inputs(fn, inputs))
         if hasattr(provider, "notes"):
             unit.notes.extend(provider.notes(model))
         if hasattr(provider, "sizes"):

@@ -101,9 +101,10 @@ class CPrinter(C99CodePrinter):
         name = type(expr).__name__
         if name not in ALLOWED_FUNCTIONS:
             raise CodegenError(f"function {name} is not in the allow-list")
-        return f"{self._fn(name)}({', '.join(self._print(a) for a in expr.args)})"
+        cname = "fabs" if name == "Abs" else name
+        return f"{self._fn(cname)}({', '.join(self._print(a) for a in expr.args)})"
 
-    _print_sin = _print_cos = _print_sqrt = _print_Function
+    _print_sin = _print_cos = _print_sqrt = _print_Abs = _print_Function
 
     def _print_Piecewise(self, expr: sp.Expr) -> str:
         raise CodegenError("Piecewise is not emitted (no branches in generated code)")
@@ -148,7 +149,9 @@ class PythonPrinter(StrPrinter):
         name = type(expr).__name__
         if name not in ALLOWED_FUNCTIONS:
             raise CodegenError(f"function {name} is not in the allow-list")
-        return f"{name}({', '.join(self._print(a) for a in expr.args)})"
+        return f"{name.lower()}({', '.join(self._print(a) for a in expr.args)})"
+
+    _print_Abs = _print_Function
 
     def _print_Piecewise(self, expr: sp.Expr) -> str:
         raise CodegenError("Piecewise is not emitted")

@@ -27,7 +27,9 @@ from . import sharing
 from .options import Options
 from .unit import ExprFunction
 
-ALLOWED_FUNCTIONS = ("sin", "cos", "sqrt")
+# libm's sin, cos, sqrt; Abs prints as fabs (a sign-bit operation, no call), which
+# |det J| manipulability needs
+ALLOWED_FUNCTIONS = ("sin", "cos", "sqrt", "Abs")
 
 
 class CodegenError(Exception):
@@ -336,7 +338,8 @@ def count_ops(expr: sp.Expr, *, in_sum: bool = False) -> OpCount:
             raise CodegenError(f"power {expr} is not an integer power or a square root")
         return ops
     if isinstance(expr, sp.Function):
-        ops.calls[type(expr).__name__] += 1
+        name = type(expr).__name__
+        ops.calls["fabs" if name == "Abs" else name] += 1
         for a in expr.args:
             ops += count_ops(a)
         return ops

@@ -267,10 +267,10 @@ def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
             VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
             VARIANTS[1]: emit(baked, Options(scalar="float"), ("c",), template_dirs,
                               cache=cache),
-            # the runtime build's self-test checks against the baked references
+            # its own references: a provider may normalise symbolic results differently
+            # (a singularity factor a2*c2 + ... against 0.4318*c2 + ...)
             VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",), template_dirs,
-                              cache={"cases": cache["cases"],
-                                     "cse_choice": cache["cse_choice"]}),
+                              cache={"cse_choice": cache["cse_choice"]}),
         }
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None

@@ -204,3 +204,39 @@ void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const 
     Jdqd[4] = t12*t6;
     Jdqd[5] = 0.0;
 }
+
+double anthropomorphic_det_jacobian(const double q[ANTHROPOMORPHIC_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double c23 = c2*c3 - s2*s3;
+    return -0.1*s3*(c2 + 0.8*c23);
+}
+
+double anthropomorphic_manipulability(const double q[ANTHROPOMORPHIC_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double c23 = c2*c3 - s2*s3;
+    return 0.1*fabs(s3*(c2 + 0.8*c23));
+}
+
+double anthropomorphic_singularity_elbow(const double q[ANTHROPOMORPHIC_N])
+{
+    const double s3 = sin(q[2]);
+    return s3;
+}
+
+double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double c23 = c2*c3 - s2*s3;
+    return c2 + 0.8*c23;
+}

@@ -12,7 +12,7 @@
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
  * geometry: baked in (a2 = 0.5, a3 = 0.4)
- * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 22 const double temporaries
  *   per function (176 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
@@ -22,6 +22,10 @@
  *   anthropomorphic_analytical_jacobian_zyz 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
  *   anthropomorphic_analytical_jacobian_rpy 19 mul, 5 add, 1 div, 4 neg, 3 cos, 3 sin, 1 sqrt
  *   anthropomorphic_jacobian_dot_qdot       41 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   anthropomorphic_det_jacobian            5 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   anthropomorphic_manipulability          5 mul, 2 add, 0 div, 0 neg, 2 cos, 1 fabs, 2 sin
+ *   anthropomorphic_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   anthropomorphic_singularity_shoulder    3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef ANTHROPOMORPHIC_H
 #define ANTHROPOMORPHIC_H
@@ -88,6 +92,42 @@ void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], 
  * ops: 41 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin; 22 const temporaries
  */
 void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jdqd[6]);
+
+/*
+ * det of the 3x3 Jacobian rows vx vy vz (geometric Jacobian, twist [v; w], base frame,
+ * tool point; the value does not depend on the frame) = -0.1 * s3 * (c2 + 0.8*c23)
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 5 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin; 5 const temporaries
+ */
+double anthropomorphic_det_jacobian(const double q[ANTHROPOMORPHIC_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows vx vy vz
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 5 mul, 2 add, 0 div, 0 neg, 2 cos, 1 fabs, 2 sin; 5 const temporaries
+ */
+double anthropomorphic_manipulability(const double q[ANTHROPOMORPHIC_N]);
+
+/*
+ * s3 = 0 (q3): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double anthropomorphic_singularity_elbow(const double q[ANTHROPOMORPHIC_N]);
+
+/*
+ * c2 + 0.8*c23 = 0 (q2 q3): shoulder: tool point on the first axis (workspace interior).
+ * Returns the factor: zero on that singularity, its magnitude a measure of the distance
+ * from it
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin; 5 const temporaries
+ */
+double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N]);
 
 #ifdef __cplusplus
 }

@@ -374,3 +374,133 @@ def jacobian_dot_qdot(q, qd):
         return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
     return _batch(_jacobian_dot_qdot_np, (q, qd,), (3, 3,), ((6,),),
                   ())
+
+
+def _det_jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    c23 = c2*c3 - s2*s3
+    return (-0.1*s3*(c2 + 0.8*c23),)
+
+
+def _det_jacobian_np(q1, q2, q3, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    c23 = c2*c3 - s2*s3
+    return (-0.1*s3*(c2 + 0.8*c23),)
+
+
+_DET_JACOBIAN_DET_JACOBIAN = struct.Struct("1d").pack
+
+
+def det_jacobian(q):
+    """det of the 3x3 Jacobian rows vx vy vz (geometric Jacobian, twist [v; w], base frame,
+    tool point; the value does not depend on the frame) = -0.1 * s3 * (c2 + 0.8*c23)
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: det_jacobian (..., 1)
+    ops: 5 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _det_jacobian(*q.tolist())[0]
+    return _batch(_det_jacobian_np, (q,), (3,), ((),),
+                  ())
+
+
+def _manipulability(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    c23 = c2*c3 - s2*s3
+    return (0.1*abs(s3*(c2 + 0.8*c23)),)
+
+
+def _manipulability_np(q1, q2, q3, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    c23 = c2*c3 - s2*s3
+    return (0.1*abs(s3*(c2 + 0.8*c23)),)
+
+
+_MANIPULABILITY_MANIPULABILITY = struct.Struct("1d").pack
+
+
+def manipulability(q):
+    """Yoshikawa manipulability |det J| of rows vx vy vz
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: manipulability (..., 1)
+    ops: 5 mul, 2 add, 0 div, 0 neg, 2 cos, 1 fabs, 2 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _manipulability(*q.tolist())[0]
+    return _batch(_manipulability_np, (q,), (3,), ((),),
+                  ())
+
+
+def _singularity_elbow(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s3 = sin(q3)
+    return (s3,)
+
+
+def _singularity_elbow_np(q1, q2, q3, sincos, sqrt):
+    s3, _ = sincos(q3)
+    return (s3,)
+
+
+_SINGULARITY_ELBOW_SINGULARITY_ELBOW = struct.Struct("1d").pack
+
+
+def singularity_elbow(q):
+    """s3 = 0 (q3): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+    zero on that singularity, its magnitude a measure of the distance from it
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_elbow (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _singularity_elbow(*q.tolist())[0]
+    return _batch(_singularity_elbow_np, (q,), (3,), ((),),
+                  ())
+
+
+def _singularity_shoulder(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    c23 = c2*c3 - s2*s3
+    return (c2 + 0.8*c23,)
+
+
+def _singularity_shoulder_np(q1, q2, q3, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    c23 = c2*c3 - s2*s3
+    return (c2 + 0.8*c23,)
+
+
+_SINGULARITY_SHOULDER_SINGULARITY_SHOULDER = struct.Struct("1d").pack
+
+
+def singularity_shoulder(q):
+    """c2 + 0.8*c23 = 0 (q2 q3): shoulder: tool point on the first axis (workspace interior).
+    Returns the factor: zero on that singularity, its magnitude a measure of the distance
+    from it
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_shoulder (..., 1)
+    ops: 3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _singularity_shoulder(*q.tolist())[0]
+    return _batch(_singularity_shoulder_np, (q,), (3,), ((),),
+                  ())

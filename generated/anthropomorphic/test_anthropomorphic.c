@@ -71,6 +71,18 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     -0.15033039785796262, 0.26562566156602907, 0.7866303029599013, -0.01650402343811327,
     0.07669714811495348, 0.0,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    -0.008157277045239174,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.008157277045239174,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    0.15585008899655703,
+};
+static const double singularity_shoulder_singularity_shoulder_0[1] = {
+    0.523405350472362,
+};
 
 /* case 1 */
 static const double q_1[3] = {0.587151, -2.389555, -0.978546};
@@ -112,6 +124,18 @@ static const double analytical_jacobian_rpy_JA_1[18] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     0.45932201404311473, 0.010324998167452797, 0.10537764508291408, 0.09917525214584764,
     0.065994909072074, 0.0,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    -0.12527135601786712,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.12527135601786712,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    -0.8296865821106117,
+};
+static const double singularity_shoulder_singularity_shoulder_1[1] = {
+    -1.5098635884793212,
 };
 
 /* case 2 */
@@ -155,6 +179,18 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     -0.29231780645085903, -0.0735205786647793, 0.08846325791084292, -0.0663064933006364,
     -0.0037049213704900517, 0.0,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    -0.030428239067090593,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.030428239067090593,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    -0.6013523767949314,
+};
+static const double singularity_shoulder_singularity_shoulder_2[1] = {
+    -0.505996820520874,
+};
 
 int main(void)
 {
@@ -166,6 +202,10 @@ int main(void)
     double analytical_jacobian_zyz_JA[18];
     double analytical_jacobian_rpy_JA[18];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_elbow_singularity_elbow[1];
+    double singularity_shoulder_singularity_shoulder[1];
     anthropomorphic_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -184,6 +224,18 @@ int main(void)
     anthropomorphic_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = anthropomorphic_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = anthropomorphic_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = anthropomorphic_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_0);
+    failures += check("singularity_shoulder", "singularity_shoulder", 0, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
+    checks += 1;
     anthropomorphic_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -202,6 +254,18 @@ int main(void)
     anthropomorphic_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = anthropomorphic_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = anthropomorphic_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = anthropomorphic_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 1, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
+    checks += 1;
     anthropomorphic_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -220,6 +284,18 @@ int main(void)
     anthropomorphic_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = anthropomorphic_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = anthropomorphic_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = anthropomorphic_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_2);
+    failures += check("singularity_shoulder", "singularity_shoulder", 2, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_anthropomorphic: %d of %d checks FAILED\n", failures, checks);
         return 1;

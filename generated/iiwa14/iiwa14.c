@@ -770,3 +770,79 @@ void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N
     Jdqd[4] = qd[2]*(c1*t125 + c2*t110) + qd[3]*(qd[0]*t53 + qd[2]*(t25 + c2*t52) - t126*t73) + qd[4]*(t110*t119 - qd[0]*t77 - qd[3]*(c4*t25 + s1*t127) - t107*t128) + qd[5]*t163 + qd[6]*(t38 + qd[0]*t100 + qd[2]*(c1*t92 - c2*t99) + t132*t47 - qd[3]*(s1*t130 + t25*t93) - t110*t131) - qd[0]*t110;
     Jdqd[5] = -qd[1]*t66 - qd[3]*(c3*t66 + c2*qd[1]*s3) - qd[4]*(qd[3]*(t67 - c3*t75) + t140*t45 - qd[1]*t76) - qd[5]*t160 - qd[6]*(t63 + qd[1]*t96 + qd[3]*(-c2*t90 - c3*t94) + t132*t68 - t66*t98);
 }
+
+double iiwa14_det_jjt(const double q[IIWA14_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s6 = sin(q[5]);
+    const double c6 = cos(q[5]);
+    const double t0 = s4*s4;
+    const double t1 = s2*s2;
+    const double t2 = 0.004978713599999999*t1;
+    const double t3 = s6*s6;
+    const double t4 = t0*t3;
+    const double t5 = 0.004515839999999999*t4;
+    const double u0 = s6*(0.9523809523809523 + c4) - c5*c6*s4;
+    const double u1 = s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4;
+    return t0*(t2*(u0*u0 + t0*(c5*c5 + t3*s5*s5)) + t5*(c3*c3 + t1*s3*s3) + 0.004978713599999999*t3*u1*u1);
+}
+
+void iiwa14_maximal_minors(const double q[IIWA14_N], double minors[6])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s6 = sin(q[5]);
+    const double c6 = cos(q[5]);
+    const double t0 = s4*s4;
+    const double t1 = 0.07056*s2;
+    const double t2 = t0*t1;
+    const double t3 = 0.0672*s6*t0;
+    minors[0] = c5*t2;
+    minors[1] = s5*s6*t2;
+    minors[2] = s4*t1*(s6*(0.9523809523809523 + c4) - c5*c6*s4);
+    minors[3] = -0.07056*s4*s6*(s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4);
+    minors[4] = -s2*s3*t3;
+    minors[5] = -c3*t3;
+}
+
+double iiwa14_manipulability(const double q[IIWA14_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s6 = sin(q[5]);
+    const double c6 = cos(q[5]);
+    const double t0 = s2*s2;
+    const double t1 = 0.004978713599999999*t0;
+    const double t2 = s6*s6;
+    const double t3 = s4*s4;
+    const double t4 = t2*t3;
+    const double t5 = 0.004515839999999999*t4;
+    const double u0 = s6*(0.9523809523809523 + c4) - c5*c6*s4;
+    const double u1 = s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4;
+    return sqrt(t1*(u0*u0 + t3*(c5*c5 + t2*s5*s5)) + t5*(c3*c3 + t0*s3*s3) + 0.004978713599999999*t2*u1*u1)*fabs(s4);
+}
+
+double iiwa14_singularity_elbow(const double q[IIWA14_N])
+{
+    const double s4 = sin(q[3]);
+    return s4;
+}

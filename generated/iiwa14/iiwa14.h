@@ -12,7 +12,7 @@
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
- * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 178 const double temporaries
  *   per function (1424 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
@@ -22,6 +22,10 @@
  *   iiwa14_analytical_jacobian_zyz 145 mul, 58 add, 2 div, 12 neg, 6 cos, 6 sin, 1 sqrt
  *   iiwa14_analytical_jacobian_rpy 172 mul, 70 add, 2 div, 7 neg, 7 cos, 7 sin, 1 sqrt
  *   iiwa14_jacobian_dot_qdot       342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin
+ *   iiwa14_det_jjt                 28 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   iiwa14_maximal_minors          24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin
+ *   iiwa14_manipulability          28 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt
+ *   iiwa14_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
  */
 #ifndef IIWA14_H
 #define IIWA14_H
@@ -88,6 +92,43 @@ void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14
  * ops: 342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin; 178 const temporaries
  */
 void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jdqd[6]);
+
+/*
+ * det(J J^T) of the 6x7 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w],
+ * base frame, tool point; the value does not depend on the frame or the point): the sum of
+ * the squared maximal minors
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 28 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin; 18 const temporaries
+ */
+double iiwa14_det_jjt(const double q[IIWA14_N]);
+
+/*
+ * the 6 maximal minors of rows vx vy vz wx wy wz that are not identically zero (without
+ * q7, without q6, without q5, without q3, without q2, without q1); the arm is singular
+ * where all vanish
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   minors[6] (out): the 6 maximal minors of rows vx vy vz wx wy wz that are not identically zero (without q7, without q6, without q5, without q3, without q2, without q1); the arm is singular where all vanish
+ * ops: 24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin; 14 const temporaries
+ */
+void iiwa14_maximal_minors(const double q[IIWA14_N], double minors[6]);
+
+/*
+ * Yoshikawa manipulability sqrt(det(J J^T)) of rows vx vy vz wx wy wz
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 28 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt; 18 const temporaries
+ */
+double iiwa14_manipulability(const double q[IIWA14_N]);
+
+/*
+ * s4 = 0 (q4): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double iiwa14_singularity_elbow(const double q[IIWA14_N]);
 
 #ifdef __cplusplus
 }

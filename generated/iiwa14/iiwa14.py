@@ -1293,3 +1293,195 @@ def jacobian_dot_qdot(q, qd):
         return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
     return _batch(_jacobian_dot_qdot_np, (q, qd,), (7, 7,), ((6,),),
                   ())
+
+
+def _det_jjt(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    s6 = sin(q6)
+    c6 = cos(q6)
+    t0 = s4*s4
+    t1 = s2*s2
+    t2 = 0.004978713599999999*t1
+    t3 = s6*s6
+    t4 = t0*t3
+    t5 = 0.004515839999999999*t4
+    u0 = s6*(0.9523809523809523 + c4) - c5*c6*s4
+    u1 = s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4
+    return (t0*(t2*(u0*u0 + t0*(c5*c5 + t3*s5*s5)) + t5*(c3*c3 + t1*s3*s3) + 0.004978713599999999*t3*u1*u1),)
+
+
+def _det_jjt_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = s4*s4
+    t1 = s2*s2
+    t2 = 0.004978713599999999*t1
+    t3 = s6*s6
+    t4 = t0*t3
+    t5 = 0.004515839999999999*t4
+    u0 = s6*(0.9523809523809523 + c4) - c5*c6*s4
+    u1 = s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4
+    return (t0*(t2*(u0*u0 + t0*(c5*c5 + t3*s5*s5)) + t5*(c3*c3 + t1*s3*s3) + 0.004978713599999999*t3*u1*u1),)
+
+
+_DET_JJT_DET_JJT = struct.Struct("1d").pack
+
+
+def det_jjt(q):
+    """det(J J^T) of the 6x7 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w],
+    base frame, tool point; the value does not depend on the frame or the point): the sum of
+    the squared maximal minors
+
+    q: (..., 7) joint positions (rad for revolute, m for prismatic)
+    returns: det_jjt (..., 1)
+    ops: 28 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin
+    """
+    q = _asarray(q)
+    if q.shape == (7,) and q.dtype.kind in "fiu":
+        return _det_jjt(*q.tolist())[0]
+    return _batch(_det_jjt_np, (q,), (7,), ((),),
+                  ())
+
+
+def _maximal_minors(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    s6 = sin(q6)
+    c6 = cos(q6)
+    t0 = s4*s4
+    t1 = 0.07056*s2
+    t2 = t0*t1
+    t3 = 0.0672*s6*t0
+    return (c5*t2, s5*s6*t2, s4*t1*(s6*(0.9523809523809523 + c4) - c5*c6*s4), -0.07056*s4*s6*(s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4), -s2*s3*t3, -c3*t3)
+
+
+def _maximal_minors_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = s4*s4
+    t1 = 0.07056*s2
+    t2 = t0*t1
+    t3 = 0.0672*s6*t0
+    return (c5*t2, s5*s6*t2, s4*t1*(s6*(0.9523809523809523 + c4) - c5*c6*s4), -0.07056*s4*s6*(s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4), -s2*s3*t3, -c3*t3)
+
+
+_MAXIMAL_MINORS_MINORS = struct.Struct("6d").pack
+
+
+def maximal_minors(q):
+    """the 6 maximal minors of rows vx vy vz wx wy wz that are not identically zero (without
+    q7, without q6, without q5, without q3, without q2, without q1); the arm is singular
+    where all vanish
+
+    q: (..., 7) joint positions (rad for revolute, m for prismatic)
+    returns: minors (..., 6)
+    ops: 24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin
+    """
+    q = _asarray(q)
+    if q.shape == (7,) and q.dtype.kind in "fiu":
+        return _ndarray((6,), _F64, bytearray(_MAXIMAL_MINORS_MINORS(*_maximal_minors(*q.tolist()))))
+    return _batch(_maximal_minors_np, (q,), (7,), ((6,),),
+                  ())
+
+
+def _manipulability(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    s6 = sin(q6)
+    c6 = cos(q6)
+    t0 = s2*s2
+    t1 = 0.004978713599999999*t0
+    t2 = s6*s6
+    t3 = s4*s4
+    t4 = t2*t3
+    t5 = 0.004515839999999999*t4
+    u0 = s6*(0.9523809523809523 + c4) - c5*c6*s4
+    u1 = s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4
+    return (sqrt(t1*(u0*u0 + t3*(c5*c5 + t2*s5*s5)) + t5*(c3*c3 + t0*s3*s3) + 0.004978713599999999*t2*u1*u1)*abs(s4),)
+
+
+def _manipulability_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = s2*s2
+    t1 = 0.004978713599999999*t0
+    t2 = s6*s6
+    t3 = s4*s4
+    t4 = t2*t3
+    t5 = 0.004515839999999999*t4
+    u0 = s6*(0.9523809523809523 + c4) - c5*c6*s4
+    u1 = s2 + 0.9523809523809523*c4*s2 - 0.9523809523809523*c2*c3*s4
+    return (sqrt(t1*(u0*u0 + t3*(c5*c5 + t2*s5*s5)) + t5*(c3*c3 + t0*s3*s3) + 0.004978713599999999*t2*u1*u1)*abs(s4),)
+
+
+_MANIPULABILITY_MANIPULABILITY = struct.Struct("1d").pack
+
+
+def manipulability(q):
+    """Yoshikawa manipulability sqrt(det(J J^T)) of rows vx vy vz wx wy wz
+
+    q: (..., 7) joint positions (rad for revolute, m for prismatic)
+    returns: manipulability (..., 1)
+    ops: 28 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt
+    """
+    q = _asarray(q)
+    if q.shape == (7,) and q.dtype.kind in "fiu":
+        return _manipulability(*q.tolist())[0]
+    return _batch(_manipulability_np, (q,), (7,), ((),),
+                  ())
+
+
+def _singularity_elbow(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s4 = sin(q4)
+    return (s4,)
+
+
+def _singularity_elbow_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    s4, _ = sincos(q4)
+    return (s4,)
+
+
+_SINGULARITY_ELBOW_SINGULARITY_ELBOW = struct.Struct("1d").pack
+
+
+def singularity_elbow(q):
+    """s4 = 0 (q4): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+    zero on that singularity, its magnitude a measure of the distance from it
+
+    q: (..., 7) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_elbow (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (7,) and q.dtype.kind in "fiu":
+        return _singularity_elbow(*q.tolist())[0]
+    return _batch(_singularity_elbow_np, (q,), (7,), ((),),
+                  ())

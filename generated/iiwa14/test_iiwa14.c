@@ -95,6 +95,19 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     0.32103110998157913, -0.21481513464096916, -0.21845172395625267, -3.207836705067035,
     0.5416657144897875, -0.1751167372867833,
 };
+static const double det_jjt_det_jjt_0[1] = {
+    0.00034622028010635733,
+};
+static const double maximal_minors_minors_0[6] = {
+    8.266819773011694e-05, -0.0008635132410153462, 0.013442639869188191, -0.012792719774989433,
+    0.00012165645627766278, -0.0010463005163837754,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.018606995461555777,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    -0.12546944363597828,
+};
 
 /* case 1 */
 static const double q_1[7] = {-2.357711, 0.814493, 2.227043, -1.214376, 2.447142, -1.943493, 1.672669};
@@ -160,6 +173,19 @@ static const double analytical_jacobian_rpy_JA_1[42] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     0.9141544749637578, 0.6278800781636041, -0.5090888868494442, 0.737186989439052,
     1.3570362187414262, 0.581206089335193,
+};
+static const double det_jjt_det_jjt_1[1] = {
+    0.007480956890292106,
+};
+static const double maximal_minors_minors_1[6] = {
+    -0.03463609542892622, -0.026866187227776634, 0.04568140103207533, -0.036667248773094255,
+    0.03167704109403598, -0.03353793825293908,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.08649252505443523,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    -0.937151851305752,
 };
 
 /* case 2 */
@@ -227,6 +253,19 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     0.025940865103254402, -1.0325453886822937, -0.3331199486441824, -1.6721673763534695,
     -0.3289193783681293, 0.6279573209675718,
 };
+static const double det_jjt_det_jjt_2[1] = {
+    0.012420830684064839,
+};
+static const double maximal_minors_minors_2[6] = {
+    0.06331180900764831, 0.021785260565114612, -0.028235470369697556, 0.061227206123388646,
+    0.05747840314882749, -0.009384485129235039,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.11144878054095002,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    -0.9990943887086455,
+};
 
 int main(void)
 {
@@ -238,6 +277,10 @@ int main(void)
     double analytical_jacobian_zyz_JA[42];
     double analytical_jacobian_rpy_JA[42];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jjt_det_jjt[1];
+    double maximal_minors_minors[6];
+    double manipulability_manipulability[1];
+    double singularity_elbow_singularity_elbow[1];
     iiwa14_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -256,6 +299,18 @@ int main(void)
     iiwa14_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jjt_det_jjt[0] = iiwa14_det_jjt(q_0);
+    failures += check("det_jjt", "det_jjt", 0, det_jjt_det_jjt, det_jjt_det_jjt_0, 1);
+    checks += 1;
+    iiwa14_maximal_minors(q_0, maximal_minors_minors);
+    failures += check("maximal_minors", "minors", 0, maximal_minors_minors, maximal_minors_minors_0, 6);
+    checks += 6;
+    manipulability_manipulability[0] = iiwa14_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = iiwa14_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
     iiwa14_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -274,6 +329,18 @@ int main(void)
     iiwa14_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jjt_det_jjt[0] = iiwa14_det_jjt(q_1);
+    failures += check("det_jjt", "det_jjt", 1, det_jjt_det_jjt, det_jjt_det_jjt_1, 1);
+    checks += 1;
+    iiwa14_maximal_minors(q_1, maximal_minors_minors);
+    failures += check("maximal_minors", "minors", 1, maximal_minors_minors, maximal_minors_minors_1, 6);
+    checks += 6;
+    manipulability_manipulability[0] = iiwa14_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = iiwa14_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
     iiwa14_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -292,6 +359,18 @@ int main(void)
     iiwa14_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jjt_det_jjt[0] = iiwa14_det_jjt(q_2);
+    failures += check("det_jjt", "det_jjt", 2, det_jjt_det_jjt, det_jjt_det_jjt_2, 1);
+    checks += 1;
+    iiwa14_maximal_minors(q_2, maximal_minors_minors);
+    failures += check("maximal_minors", "minors", 2, maximal_minors_minors, maximal_minors_minors_2, 6);
+    checks += 6;
+    manipulability_manipulability[0] = iiwa14_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = iiwa14_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_iiwa14: %d of %d checks FAILED\n", failures, checks);
         return 1;

@@ -120,3 +120,21 @@ void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLAN
     Jdqd[4] = 0.0;
     Jdqd[5] = 0.0;
 }
+
+double planar2r_det_jacobian(const double q[PLANAR2R_N])
+{
+    const double s2 = sin(q[1]);
+    return s2;
+}
+
+double planar2r_manipulability(const double q[PLANAR2R_N])
+{
+    const double s2 = sin(q[1]);
+    return fabs(s2);
+}
+
+double planar2r_singularity_elbow(const double q[PLANAR2R_N])
+{
+    const double s2 = sin(q[1]);
+    return s2;
+}

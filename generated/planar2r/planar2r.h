@@ -14,7 +14,7 @@
  *   this arm
  * scalar: double
  * geometry: baked in (a1 = 1.0, a2 = 1.0)
- * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
  *   per function (88 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
@@ -23,6 +23,9 @@
  *   planar2r_jacobian_tool           2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
  *   planar2r_analytical_jacobian_rpy 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian_dot_qdot       14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_det_jacobian            0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar2r_manipulability          0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   planar2r_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
  */
 #ifndef PLANAR2R_H
 #define PLANAR2R_H
@@ -79,6 +82,32 @@ void planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PL
  * ops: 14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
  */
 void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jdqd[6]);
+
+/*
+ * det of the 2x2 Jacobian rows vx vy (geometric Jacobian, twist [v; w], base frame, tool
+ * point; the value does not depend on the frame) = s2
+ *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double planar2r_det_jacobian(const double q[PLANAR2R_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows vx vy
+ *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin; 1 const temporaries
+ */
+double planar2r_manipulability(const double q[PLANAR2R_N]);
+
+/*
+ * s2 = 0 (q2): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double planar2r_singularity_elbow(const double q[PLANAR2R_N]);
 
 #ifdef __cplusplus
 }

@@ -58,6 +58,15 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     -0.00042679147055176437, 0.0024703331044217945, 0.0, 0.0,
     0.0, 0.0,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    -0.9744737705353346,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.9744737705353346,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    -0.9744737705353346,
+};
 
 /* case 1 */
 static const double q_1[2] = {1.764248, 2.339086};
@@ -86,6 +95,15 @@ static const double analytical_jacobian_rpy_JA_1[12] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     0.19502413010647257, 0.2356932983864872, 0.0, 0.0,
     0.0, 0.0,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    0.7191002377597105,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.7191002377597105,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    0.7191002377597105,
 };
 
 /* case 2 */
@@ -116,6 +134,15 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     -0.13874773935918597, 0.2790247355793034, 0.0, 0.0,
     0.0, 0.0,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    -0.9675985191764022,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.9675985191764022,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    -0.9675985191764022,
+};
 
 int main(void)
 {
@@ -126,6 +153,9 @@ int main(void)
     double jacobian_tool_J[12];
     double analytical_jacobian_rpy_JA[12];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_elbow_singularity_elbow[1];
     planar2r_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -141,6 +171,15 @@ int main(void)
     planar2r_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = planar2r_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = planar2r_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
     planar2r_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -156,6 +195,15 @@ int main(void)
     planar2r_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = planar2r_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = planar2r_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
     planar2r_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -171,6 +219,15 @@ int main(void)
     planar2r_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = planar2r_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = planar2r_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_planar2r: %d of %d checks FAILED\n", failures, checks);
         return 1;

@@ -169,3 +169,21 @@ void planar3r_jacobian_dot_qdot(const double q[PLANAR3R_N], const double qd[PLAN
     Jdqd[4] = 0.0;
     Jdqd[5] = 0.0;
 }
+
+double planar3r_det_jacobian(const double q[PLANAR3R_N])
+{
+    const double s2 = sin(q[1]);
+    return 0.8*s2;
+}
+
+double planar3r_manipulability(const double q[PLANAR3R_N])
+{
+    const double s2 = sin(q[1]);
+    return 0.8*fabs(s2);
+}
+
+double planar3r_singularity_elbow(const double q[PLANAR3R_N])
+{
+    const double s2 = sin(q[1]);
+    return s2;
+}

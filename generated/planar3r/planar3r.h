@@ -14,7 +14,7 @@
  *   this arm
  * scalar: double
  * geometry: baked in (l1 = 1.0, l2 = 0.8, l3 = 0.5)
- * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
  *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
@@ -23,6 +23,9 @@
  *   planar3r_jacobian_tool           8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
  *   planar3r_analytical_jacobian_rpy 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
  *   planar3r_jacobian_dot_qdot       28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_det_jacobian            1 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar3r_manipulability          1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   planar3r_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
  */
 #ifndef PLANAR3R_H
 #define PLANAR3R_H
@@ -79,6 +82,32 @@ void planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PL
  * ops: 28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin; 20 const temporaries
  */
 void planar3r_jacobian_dot_qdot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jdqd[6]);
+
+/*
+ * det of the 3x3 Jacobian rows vx vy wz (geometric Jacobian, twist [v; w], base frame,
+ * tool point; the value does not depend on the frame) = 0.8 * s2
+ *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 1 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double planar3r_det_jacobian(const double q[PLANAR3R_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows vx vy wz
+ *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin; 1 const temporaries
+ */
+double planar3r_manipulability(const double q[PLANAR3R_N]);
+
+/*
+ * s2 = 0 (q2): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double planar3r_singularity_elbow(const double q[PLANAR3R_N]);
 
 #ifdef __cplusplus
 }

@@ -326,3 +326,86 @@ def jacobian_dot_qdot(q, qd):
         return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
     return _batch(_jacobian_dot_qdot_np, (q, qd,), (3, 3,), ((6,),),
                   ())
+
+
+def _det_jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (0.8*s2,)
+
+
+def _det_jacobian_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (0.8*s2,)
+
+
+_DET_JACOBIAN_DET_JACOBIAN = struct.Struct("1d").pack
+
+
+def det_jacobian(q):
+    """det of the 3x3 Jacobian rows vx vy wz (geometric Jacobian, twist [v; w], base frame,
+    tool point; the value does not depend on the frame) = 0.8 * s2
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: det_jacobian (..., 1)
+    ops: 1 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _det_jacobian(*q.tolist())[0]
+    return _batch(_det_jacobian_np, (q,), (3,), ((),),
+                  ())
+
+
+def _manipulability(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (0.8*abs(s2),)
+
+
+def _manipulability_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (0.8*abs(s2),)
+
+
+_MANIPULABILITY_MANIPULABILITY = struct.Struct("1d").pack
+
+
+def manipulability(q):
+    """Yoshikawa manipulability |det J| of rows vx vy wz
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: manipulability (..., 1)
+    ops: 1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _manipulability(*q.tolist())[0]
+    return _batch(_manipulability_np, (q,), (3,), ((),),
+                  ())
+
+
+def _singularity_elbow(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (s2,)
+
+
+def _singularity_elbow_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (s2,)
+
+
+_SINGULARITY_ELBOW_SINGULARITY_ELBOW = struct.Struct("1d").pack
+
+
+def singularity_elbow(q):
+    """s2 = 0 (q2): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+    zero on that singularity, its magnitude a measure of the distance from it
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_elbow (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _singularity_elbow(*q.tolist())[0]
+    return _batch(_singularity_elbow_np, (q,), (3,), ((),),
+                  ())

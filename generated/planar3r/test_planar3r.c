@@ -64,6 +64,15 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     0.8244065412393375, 0.5239995748670518, 0.0, 0.0,
     0.0, 0.0,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    -0.7795790164282677,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.7795790164282677,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    -0.9744737705353346,
+};
 
 /* case 1 */
 static const double q_1[3] = {0.587151, -2.389555, -0.978546};
@@ -98,6 +107,15 @@ static const double analytical_jacobian_rpy_JA_1[18] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     0.007949817055481746, -0.07791157375116937, 0.0, 0.0,
     0.0, 0.0,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    -0.5465026178794737,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.5465026178794737,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    -0.6831282723493421,
 };
 
 /* case 2 */
@@ -134,6 +152,15 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     -0.7238007498688694, -0.2713220568471277, 0.0, 0.0,
     0.0, 0.0,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    -0.27913841762107944,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.27913841762107944,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    -0.3489230220263493,
+};
 
 int main(void)
 {
@@ -144,6 +171,9 @@ int main(void)
     double jacobian_tool_J[18];
     double analytical_jacobian_rpy_JA[18];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_elbow_singularity_elbow[1];
     planar3r_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -159,6 +189,15 @@ int main(void)
     planar3r_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = planar3r_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = planar3r_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
     planar3r_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -174,6 +213,15 @@ int main(void)
     planar3r_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = planar3r_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = planar3r_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
     planar3r_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -189,6 +237,15 @@ int main(void)
     planar3r_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = planar3r_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = planar3r_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_planar3r: %d of %d checks FAILED\n", failures, checks);
         return 1;

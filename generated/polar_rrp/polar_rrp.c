@@ -96,11 +96,6 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
     const double t0 = s1*s2;
     const double t1 = c2*q[2];
     const double t2 = c1*s2;
-    const double t3 = c1*c1;
-    const double t4 = s2*s2;
-    const double t5 = s1*s1;
-    const double t6 = t3 + t5;
-    const double t7 = s2/sqrt(t4*t6);
     JA[0] = -q[2]*t0;
     JA[1] = c1*t1;
     JA[2] = t2;
@@ -114,7 +109,7 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
     JA[10] = 0.0;
     JA[11] = 0.0;
     JA[12] = 0.0;
-    JA[13] = t6*t7;
+    JA[13] = s2*sqrt(c1*c1 + s1*s1)/fabs(s2);
     JA[14] = 0.0;
     JA[15] = 0.0;
     JA[16] = 0.0;
@@ -130,11 +125,6 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
     const double t0 = s1*s2;
     const double t1 = c2*q[2];
     const double t2 = c1*s2;
-    const double t3 = c1*c1;
-    const double t4 = c2*c2;
-    const double t5 = s1*s1;
-    const double t6 = t3 + t5;
-    const double t7 = c2/sqrt(t4*t6);
     JA[0] = -q[2]*t0;
     JA[1] = c1*t1;
     JA[2] = t2;
@@ -148,7 +138,7 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
     JA[10] = 0.0;
     JA[11] = 0.0;
     JA[12] = 0.0;
-    JA[13] = t6*t7;
+    JA[13] = c2*sqrt(c1*c1 + s1*s1)/fabs(c2);
     JA[14] = 0.0;
     JA[15] = 1.0;
     JA[16] = 0.0;
@@ -183,4 +173,27 @@ void polar_rrp_jacobian_dot_qdot(const double q[POLAR_RRP_N], const double qd[PO
     Jdqd[3] = -c1*t11;
     Jdqd[4] = -s1*t11;
     Jdqd[5] = 0.0;
+}
+
+double polar_rrp_det_jacobian(const double q[POLAR_RRP_N])
+{
+    const double s2 = sin(q[1]);
+    return -s2*q[2]*q[2];
+}
+
+double polar_rrp_manipulability(const double q[POLAR_RRP_N])
+{
+    const double s2 = sin(q[1]);
+    return q[2]*q[2]*fabs(s2);
+}
+
+double polar_rrp_singularity_shoulder(const double q[POLAR_RRP_N])
+{
+    const double s2 = sin(q[1]);
+    return s2;
+}
+
+double polar_rrp_singularity_elbow(const double q[POLAR_RRP_N])
+{
+    return q[2];
 }

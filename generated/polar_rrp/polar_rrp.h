@@ -12,16 +12,20 @@
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
  * geometry: baked in (l0 = 0.5)
- * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
  *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   polar_rrp_fk                      7 mul, 1 add, 0 div, 2 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian                8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian_tool           1 mul, 0 add, 0 div, 1 neg, 1 cos, 1 sin
- *   polar_rrp_analytical_jacobian_zyz 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
- *   polar_rrp_analytical_jacobian_rpy 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+ *   polar_rrp_analytical_jacobian_zyz 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
+ *   polar_rrp_analytical_jacobian_rpy 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
  *   polar_rrp_jacobian_dot_qdot       32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   polar_rrp_det_jacobian            2 mul, 0 add, 0 div, 1 neg, 1 sin
+ *   polar_rrp_manipulability          2 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   polar_rrp_singularity_shoulder    0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   polar_rrp_singularity_elbow       0 mul, 0 add, 0 div, 0 neg
  */
 #ifndef POLAR_RRP_H
 #define POLAR_RRP_H
@@ -65,7 +69,7 @@ void polar_rrp_jacobian_tool(const double q[POLAR_RRP_N], double J[6*POLAR_RRP_N
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*POLAR_RRP_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 12 const temporaries
+ * ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 7 const temporaries
  */
 void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
 
@@ -75,7 +79,7 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*POLAR_RRP_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 12 const temporaries
+ * ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 7 const temporaries
  */
 void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
 
@@ -88,6 +92,41 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
  * ops: 32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin; 20 const temporaries
  */
 void polar_rrp_jacobian_dot_qdot(const double q[POLAR_RRP_N], const double qd[POLAR_RRP_N], double Jdqd[6]);
+
+/*
+ * det of the 3x3 Jacobian rows vx vy vz (geometric Jacobian, twist [v; w], base frame,
+ * tool point; the value does not depend on the frame) = -s2 * q3**2
+ *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 2 mul, 0 add, 0 div, 1 neg, 1 sin; 1 const temporaries
+ */
+double polar_rrp_det_jacobian(const double q[POLAR_RRP_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows vx vy vz
+ *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 2 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin; 1 const temporaries
+ */
+double polar_rrp_manipulability(const double q[POLAR_RRP_N]);
+
+/*
+ * s2 = 0 (q2): shoulder: tool point on the first axis (workspace interior). Returns the
+ * factor: zero on that singularity, its magnitude a measure of the distance from it
+ *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double polar_rrp_singularity_shoulder(const double q[POLAR_RRP_N]);
+
+/*
+ * q3 = 0 (q3): elbow: slide retracted onto the previous axis (workspace boundary). Returns
+ * the factor: zero on that singularity, its magnitude a measure of the distance from it
+ *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg; 0 const temporaries
+ */
+double polar_rrp_singularity_elbow(const double q[POLAR_RRP_N]);
 
 #ifdef __cplusplus
 }

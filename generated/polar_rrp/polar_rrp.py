@@ -186,12 +186,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t0 = s1*s2
     t1 = c2*q3
     t2 = c1*s2
-    t3 = c1*c1
-    t4 = s2*s2
-    t5 = s1*s1
-    t6 = t3 + t5
-    t7 = s2/sqrt(t4*t6)
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 0.0, 0.0, 0.0)
+    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, s2*sqrt(c1*c1 + s1*s1)/abs(s2), 0.0, 0.0, 0.0, 0.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -200,12 +195,7 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     t0 = s1*s2
     t1 = c2*q3
     t2 = c1*s2
-    t3 = c1*c1
-    t4 = s2*s2
-    t5 = s1*s1
-    t6 = t3 + t5
-    t7 = s2/sqrt(t4*t6)
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 0.0, 0.0, 0.0)
+    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, s2*sqrt(c1*c1 + s1*s1)/abs(s2), 0.0, 0.0, 0.0, 0.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -218,7 +208,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+    ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -235,12 +225,7 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t0 = s1*s2
     t1 = c2*q3
     t2 = c1*s2
-    t3 = c1*c1
-    t4 = c2*c2
-    t5 = s1*s1
-    t6 = t3 + t5
-    t7 = c2/sqrt(t4*t6)
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 1.0, 0.0, 0.0)
+    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, c2*sqrt(c1*c1 + s1*s1)/abs(c2), 0.0, 1.0, 0.0, 0.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -249,12 +234,7 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t0 = s1*s2
     t1 = c2*q3
     t2 = c1*s2
-    t3 = c1*c1
-    t4 = c2*c2
-    t5 = s1*s1
-    t6 = t3 + t5
-    t7 = c2/sqrt(t4*t6)
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, t6*t7, 0.0, 1.0, 0.0, 0.0)
+    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, c2*sqrt(c1*c1 + s1*s1)/abs(c2), 0.0, 1.0, 0.0, 0.0)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -267,7 +247,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 13 mul, 1 add, 1 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+    ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -339,4 +319,113 @@ def jacobian_dot_qdot(q, qd):
     if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
         return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
     return _batch(_jacobian_dot_qdot_np, (q, qd,), (3, 3,), ((6,),),
+                  ())
+
+
+def _det_jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (-s2*q3*q3,)
+
+
+def _det_jacobian_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (-s2*q3*q3,)
+
+
+_DET_JACOBIAN_DET_JACOBIAN = struct.Struct("1d").pack
+
+
+def det_jacobian(q):
+    """det of the 3x3 Jacobian rows vx vy vz (geometric Jacobian, twist [v; w], base frame,
+    tool point; the value does not depend on the frame) = -s2 * q3**2
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: det_jacobian (..., 1)
+    ops: 2 mul, 0 add, 0 div, 1 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _det_jacobian(*q.tolist())[0]
+    return _batch(_det_jacobian_np, (q,), (3,), ((),),
+                  ())
+
+
+def _manipulability(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (q3*q3*abs(s2),)
+
+
+def _manipulability_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (q3*q3*abs(s2),)
+
+
+_MANIPULABILITY_MANIPULABILITY = struct.Struct("1d").pack
+
+
+def manipulability(q):
+    """Yoshikawa manipulability |det J| of rows vx vy vz
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: manipulability (..., 1)
+    ops: 2 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _manipulability(*q.tolist())[0]
+    return _batch(_manipulability_np, (q,), (3,), ((),),
+                  ())
+
+
+def _singularity_shoulder(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (s2,)
+
+
+def _singularity_shoulder_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (s2,)
+
+
+_SINGULARITY_SHOULDER_SINGULARITY_SHOULDER = struct.Struct("1d").pack
+
+
+def singularity_shoulder(q):
+    """s2 = 0 (q2): shoulder: tool point on the first axis (workspace interior). Returns the
+    factor: zero on that singularity, its magnitude a measure of the distance from it
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_shoulder (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _singularity_shoulder(*q.tolist())[0]
+    return _batch(_singularity_shoulder_np, (q,), (3,), ((),),
+                  ())
+
+
+def _singularity_elbow(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    return (q3,)
+
+
+def _singularity_elbow_np(q1, q2, q3, sincos, sqrt):
+    return (q3,)
+
+
+_SINGULARITY_ELBOW_SINGULARITY_ELBOW = struct.Struct("1d").pack
+
+
+def singularity_elbow(q):
+    """q3 = 0 (q3): elbow: slide retracted onto the previous axis (workspace boundary). Returns
+    the factor: zero on that singularity, its magnitude a measure of the distance from it
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_elbow (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _singularity_elbow(*q.tolist())[0]
+    return _batch(_singularity_elbow_np, (q,), (3,), ((),),
                   ())

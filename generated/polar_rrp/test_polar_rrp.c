@@ -71,6 +71,18 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     0.15365882893663269, -0.34097037361385796, 0.7743751331686299, 0.0070959803957683695,
     -0.03297628978023738, 0.0,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    0.3192950351348774,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.3192950351348774,
+};
+static const double singularity_shoulder_singularity_shoulder_0[1] = {
+    -0.9744737705353346,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    0.572415,
+};
 
 /* case 1 */
 static const double q_1[3] = {0.587151, -2.389555, 0.409834};
@@ -112,6 +124,18 @@ static const double analytical_jacobian_rpy_JA_1[18] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     0.9125930886797965, 0.1087969237925505, -0.4992481947116774, 0.27355022585018335,
     0.18203051558749186, 0.0,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    0.11474089398577487,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.11474089398577487,
+};
+static const double singularity_shoulder_singularity_shoulder_1[1] = {
+    -0.6831282723493421,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    0.409834,
 };
 
 /* case 2 */
@@ -155,6 +179,18 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     -0.8594395311809992, -0.1001866588412958, -0.20211664251562894, 0.2914434551173902,
     0.01628460549494198, 0.0,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    0.012918631303525753,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.012918631303525753,
+};
+static const double singularity_shoulder_singularity_shoulder_2[1] = {
+    -0.3489230220263493,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    0.192417,
+};
 
 int main(void)
 {
@@ -166,6 +202,10 @@ int main(void)
     double analytical_jacobian_zyz_JA[18];
     double analytical_jacobian_rpy_JA[18];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_shoulder_singularity_shoulder[1];
+    double singularity_elbow_singularity_elbow[1];
     polar_rrp_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -184,6 +224,18 @@ int main(void)
     polar_rrp_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = polar_rrp_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = polar_rrp_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = polar_rrp_singularity_shoulder(q_0);
+    failures += check("singularity_shoulder", "singularity_shoulder", 0, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
     polar_rrp_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -202,6 +254,18 @@ int main(void)
     polar_rrp_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = polar_rrp_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = polar_rrp_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = polar_rrp_singularity_shoulder(q_1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 1, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
     polar_rrp_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -220,6 +284,18 @@ int main(void)
     polar_rrp_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = polar_rrp_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = polar_rrp_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = polar_rrp_singularity_shoulder(q_2);
+    failures += check("singularity_shoulder", "singularity_shoulder", 2, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_polar_rrp: %d of %d checks FAILED\n", failures, checks);
         return 1;

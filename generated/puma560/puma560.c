@@ -540,3 +540,51 @@ void puma560_jacobian_dot_qdot(const double q[PUMA560_N], const double qd[PUMA56
     Jdqd[4] = qd[4]*t75 + t29*t68 - qd[3]*(c23*t70 + s23*t46) - qd[5]*(qd[0]*t45 + qd[4]*t15 + t26*t58 + t64*t70);
     Jdqd[5] = qd[4]*(c4*t67 + t57*t68) - qd[5]*(t34 + t44*t68 - qd[3]*s4*t9) - t67*t68;
 }
+
+double puma560_det_jacobian(const double q[PUMA560_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s5 = sin(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    return 0.080509645432*s5*(c3 + 0.04701250578971746*s3)*(c2 - s23 + 0.04701250578971746*c23);
+}
+
+double puma560_manipulability(const double q[PUMA560_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s5 = sin(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    return 0.080509645432*fabs(s5*(c3 + 0.04701250578971746*s3)*(c2 - s23 + 0.04701250578971746*c23));
+}
+
+double puma560_singularity_elbow(const double q[PUMA560_N])
+{
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    return c3 + 0.04701250578971746*s3;
+}
+
+double puma560_singularity_shoulder(const double q[PUMA560_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    return c2 - s23 + 0.04701250578971746*c23;
+}
+
+double puma560_singularity_wrist(const double q[PUMA560_N])
+{
+    const double s5 = sin(q[4]);
+    return s5;
+}

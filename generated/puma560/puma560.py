@@ -887,3 +887,174 @@ def jacobian_dot_qdot(q, qd):
         return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
     return _batch(_jacobian_dot_qdot_np, (q, qd,), (6, 6,), ((6,),),
                   ())
+
+
+def _det_jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s5 = sin(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    return (0.080509645432*s5*(c3 + 0.04701250578971746*s3)*(c2 - s23 + 0.04701250578971746*c23),)
+
+
+def _det_jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s5, _ = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    return (0.080509645432*s5*(c3 + 0.04701250578971746*s3)*(c2 - s23 + 0.04701250578971746*c23),)
+
+
+_DET_JACOBIAN_DET_JACOBIAN = struct.Struct("1d").pack
+
+
+def det_jacobian(q):
+    """det of the 6x6 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w], base
+    frame, tool point; the value does not depend on the frame or the point) = 0.080509645432
+    * (0.0470125057897175*s3 + c3) * (c2 + 0.0470125057897175*c23 - s23) * s5
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    returns: det_jacobian (..., 1)
+    ops: 9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
+    """
+    q = _asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        return _det_jacobian(*q.tolist())[0]
+    return _batch(_det_jacobian_np, (q,), (6,), ((),),
+                  ())
+
+
+def _manipulability(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s5 = sin(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    return (0.080509645432*abs(s5*(c3 + 0.04701250578971746*s3)*(c2 - s23 + 0.04701250578971746*c23)),)
+
+
+def _manipulability_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s5, _ = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    return (0.080509645432*abs(s5*(c3 + 0.04701250578971746*s3)*(c2 - s23 + 0.04701250578971746*c23)),)
+
+
+_MANIPULABILITY_MANIPULABILITY = struct.Struct("1d").pack
+
+
+def manipulability(q):
+    """Yoshikawa manipulability |det J| of rows vx vy vz wx wy wz
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    returns: manipulability (..., 1)
+    ops: 9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
+    """
+    q = _asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        return _manipulability(*q.tolist())[0]
+    return _batch(_manipulability_np, (q,), (6,), ((),),
+                  ())
+
+
+def _singularity_elbow(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s3 = sin(q3)
+    c3 = cos(q3)
+    return (c3 + 0.04701250578971746*s3,)
+
+
+def _singularity_elbow_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s3, c3 = sincos(q3)
+    return (c3 + 0.04701250578971746*s3,)
+
+
+_SINGULARITY_ELBOW_SINGULARITY_ELBOW = struct.Struct("1d").pack
+
+
+def singularity_elbow(q):
+    """0.0470125057897175*s3 + c3 = 0 (q3): elbow: arm stretched or folded (workspace
+    boundary). Returns the factor: zero on that singularity, its magnitude a measure of the
+    distance from it
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_elbow (..., 1)
+    ops: 1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        return _singularity_elbow(*q.tolist())[0]
+    return _batch(_singularity_elbow_np, (q,), (6,), ((),),
+                  ())
+
+
+def _singularity_shoulder(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    return (c2 - s23 + 0.04701250578971746*c23,)
+
+
+def _singularity_shoulder_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    return (c2 - s23 + 0.04701250578971746*c23,)
+
+
+_SINGULARITY_SHOULDER_SINGULARITY_SHOULDER = struct.Struct("1d").pack
+
+
+def singularity_shoulder(q):
+    """c2 + 0.0470125057897175*c23 - s23 = 0 (q2 q3): shoulder: wrist centre in the plane of
+    the first two axes (workspace interior). Returns the factor: zero on that singularity,
+    its magnitude a measure of the distance from it
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_shoulder (..., 1)
+    ops: 5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    """
+    q = _asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        return _singularity_shoulder(*q.tolist())[0]
+    return _batch(_singularity_shoulder_np, (q,), (6,), ((),),
+                  ())
+
+
+def _singularity_wrist(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s5 = sin(q5)
+    return (s5,)
+
+
+def _singularity_wrist_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
+    s5, _ = sincos(q5)
+    return (s5,)
+
+
+_SINGULARITY_WRIST_SINGULARITY_WRIST = struct.Struct("1d").pack
+
+
+def singularity_wrist(q):
+    """s5 = 0 (q5): wrist: axes of q4 and q6 aligned (workspace interior). Returns the factor:
+    zero on that singularity, its magnitude a measure of the distance from it
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_wrist (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        return _singularity_wrist(*q.tolist())[0]
+    return _batch(_singularity_wrist_np, (q,), (6,), ((),),
+                  ())

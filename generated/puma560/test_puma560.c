@@ -87,6 +87,21 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     -0.131215243780952, 0.5213053928447432, -0.21491022703001111, -0.7617527829169911,
     0.9057173963801988, 0.7212623963833347,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    0.09110626769525546,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.09110626769525546,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    0.9986255244441931,
+};
+static const double singularity_shoulder_singularity_shoulder_0[1] = {
+    1.3643293630620383,
+};
+static const double singularity_wrist_singularity_wrist_0[1] = {
+    0.8305742316951843,
+};
 
 /* case 1 */
 static const double q_1[6] = {-2.742911, -1.702049, -1.8723, 1.805459, 1.310025, -2.691868};
@@ -144,6 +159,21 @@ static const double analytical_jacobian_rpy_JA_1[36] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     -0.451933016953189, 0.5134821175826287, 0.42214689881019574, -0.1889620957997417,
     -1.9225794388525692, -1.2620739012253204,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    0.015766937349869566,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.015766937349869566,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    -0.3418482066190326,
+};
+static const double singularity_shoulder_singularity_shoulder_1[1] = {
+    -0.5929293598044827,
+};
+static const double singularity_wrist_singularity_wrist_1[1] = {
+    0.9661913975616139,
 };
 
 /* case 2 */
@@ -203,6 +233,21 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     -0.28136634650121817, -0.45580132961932823, -0.004617465233308522, -0.7127594666761804,
     -2.104269287957879, 0.4253042264447672,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    -0.10324822815831099,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.10324822815831099,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    0.6984458481854645,
+};
+static const double singularity_shoulder_singularity_shoulder_2[1] = {
+    1.8499044802023827,
+};
+static const double singularity_wrist_singularity_wrist_2[1] = {
+    -0.9925505839131517,
+};
 
 int main(void)
 {
@@ -214,6 +259,11 @@ int main(void)
     double analytical_jacobian_zyz_JA[36];
     double analytical_jacobian_rpy_JA[36];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_elbow_singularity_elbow[1];
+    double singularity_shoulder_singularity_shoulder[1];
+    double singularity_wrist_singularity_wrist[1];
     puma560_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -232,6 +282,21 @@ int main(void)
     puma560_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = puma560_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = puma560_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = puma560_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = puma560_singularity_shoulder(q_0);
+    failures += check("singularity_shoulder", "singularity_shoulder", 0, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = puma560_singularity_wrist(q_0);
+    failures += check("singularity_wrist", "singularity_wrist", 0, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_0, 1);
+    checks += 1;
     puma560_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -250,6 +315,21 @@ int main(void)
     puma560_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = puma560_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = puma560_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = puma560_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = puma560_singularity_shoulder(q_1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 1, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = puma560_singularity_wrist(q_1);
+    failures += check("singularity_wrist", "singularity_wrist", 1, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_1, 1);
+    checks += 1;
     puma560_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -268,6 +348,21 @@ int main(void)
     puma560_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = puma560_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = puma560_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = puma560_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = puma560_singularity_shoulder(q_2);
+    failures += check("singularity_shoulder", "singularity_shoulder", 2, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = puma560_singularity_wrist(q_2);
+    failures += check("singularity_wrist", "singularity_wrist", 2, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_puma560: %d of %d checks FAILED\n", failures, checks);
         return 1;

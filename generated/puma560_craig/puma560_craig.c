@@ -427,3 +427,51 @@ void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const doub
     Jdqd[4] = qd[4]*(qd[0]*t30 - qd[3]*(t19 - c23*t29) - t14*t32) + qd[5]*(qd[4]*(c5*t19 - s1*t26) + t18*t36 - qd[0]*(c1*t23 + s5*t17) - t14*t33) - qd[3]*(s23*t11 + t14*t31) - t14*t9;
     Jdqd[5] = qd[5]*(qd[4]*(t22 + c4*t21) + t14*t23 - qd[3]*s4*t24) + t14*t35 - qd[4]*(c4*t35 + t14*t34);
 }
+
+double puma560_craig_det_jacobian(const double q[PUMA560_CRAIG_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s5 = sin(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    return -0.080509645432*s5*(c3 + 0.04701250578971746*s3)*(c2 - s23 + 0.04701250578971746*c23);
+}
+
+double puma560_craig_manipulability(const double q[PUMA560_CRAIG_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s5 = sin(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    return 0.080509645432*fabs(s5*(c3 + 0.04701250578971746*s3)*(c2 - s23 + 0.04701250578971746*c23));
+}
+
+double puma560_craig_singularity_elbow(const double q[PUMA560_CRAIG_N])
+{
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    return c3 + 0.04701250578971746*s3;
+}
+
+double puma560_craig_singularity_shoulder(const double q[PUMA560_CRAIG_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    return c2 - s23 + 0.04701250578971746*c23;
+}
+
+double puma560_craig_singularity_wrist(const double q[PUMA560_CRAIG_N])
+{
+    const double s5 = sin(q[4]);
+    return s5;
+}

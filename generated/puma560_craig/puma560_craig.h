@@ -12,7 +12,7 @@
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
- * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 57 const double temporaries
  *   per function (456 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
@@ -22,6 +22,11 @@
  *   puma560_craig_analytical_jacobian_zyz 57 mul, 22 add, 2 div, 8 neg, 5 cos, 5 sin, 1 sqrt
  *   puma560_craig_analytical_jacobian_rpy 76 mul, 32 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
  *   puma560_craig_jacobian_dot_qdot       110 mul, 58 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_craig_det_jacobian            9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
+ *   puma560_craig_manipulability          9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
+ *   puma560_craig_singularity_elbow       1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
+ *   puma560_craig_singularity_shoulder    5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   puma560_craig_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
  */
 #ifndef PUMA560_CRAIG_H
 #define PUMA560_CRAIG_H
@@ -88,6 +93,54 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
  * ops: 110 mul, 58 add, 0 div, 0 neg, 5 cos, 5 sin; 50 const temporaries
  */
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6]);
+
+/*
+ * det of the 6x6 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w], base
+ * frame, tool point; the value does not depend on the frame or the point) =
+ * -0.080509645432 * (0.0470125057897175*s3 + c3) * (c2 + 0.0470125057897175*c23 - s23) *
+ * s5
+ *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin; 7 const temporaries
+ */
+double puma560_craig_det_jacobian(const double q[PUMA560_CRAIG_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows vx vy vz wx wy wz
+ *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin; 7 const temporaries
+ */
+double puma560_craig_manipulability(const double q[PUMA560_CRAIG_N]);
+
+/*
+ * 0.0470125057897175*s3 + c3 = 0 (q3): elbow: arm stretched or folded (workspace
+ * boundary). Returns the factor: zero on that singularity, its magnitude a measure of the
+ * distance from it
+ *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin; 2 const temporaries
+ */
+double puma560_craig_singularity_elbow(const double q[PUMA560_CRAIG_N]);
+
+/*
+ * c2 + 0.0470125057897175*c23 - s23 = 0 (q2 q3): shoulder: wrist centre in the plane of
+ * the first two axes (workspace interior). Returns the factor: zero on that singularity,
+ * its magnitude a measure of the distance from it
+ *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ */
+double puma560_craig_singularity_shoulder(const double q[PUMA560_CRAIG_N]);
+
+/*
+ * s5 = 0 (q5): wrist: axes of q4 and q6 aligned (workspace interior). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double puma560_craig_singularity_wrist(const double q[PUMA560_CRAIG_N]);
 
 #ifdef __cplusplus
 }

@@ -87,6 +87,21 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     -0.18044049886442, 0.5164063905473503, -0.07964390889277637, 0.20649691824024932,
     0.5784487396295441, -0.787580189505735,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    -0.09195899849996586,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.09195899849996586,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    0.9951076226828449,
+};
+static const double singularity_shoulder_singularity_shoulder_0[1] = {
+    1.1696445045192596,
+};
+static const double singularity_wrist_singularity_wrist_0[1] = {
+    0.9813465074074067,
+};
 
 /* case 1 */
 static const double q_1[6] = {-3.085775, -2.785171, -2.4964, 1.221739, 2.358045, -1.821565};
@@ -144,6 +159,21 @@ static const double analytical_jacobian_rpy_JA_1[36] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     -0.9231172736125969, 0.12466832739205191, -0.09360388372521983, 0.8768864102300298,
     0.11585798997125434, 0.16076100525860493,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    -0.08245851032538623,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.08245851032538623,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    -0.8272550111725858,
+};
+static const double singularity_shoulder_singularity_shoulder_1[1] = {
+    -1.7541564194757604,
+};
+static const double singularity_wrist_singularity_wrist_1[1] = {
+    0.7057970631965791,
 };
 
 /* case 2 */
@@ -203,6 +233,21 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     0.015051792022717152, -0.5259524042698328, -0.12866461797344875, -1.1338871279539382,
     -0.05246790627882533, 0.22273009372132016,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    0.00705705115011143,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.00705705115011143,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    0.49881001437734745,
+};
+static const double singularity_shoulder_singularity_shoulder_2[1] = {
+    1.8659914752325801,
+};
+static const double singularity_wrist_singularity_wrist_2[1] = {
+    -0.09417389474531603,
+};
 
 int main(void)
 {
@@ -214,6 +259,11 @@ int main(void)
     double analytical_jacobian_zyz_JA[36];
     double analytical_jacobian_rpy_JA[36];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_elbow_singularity_elbow[1];
+    double singularity_shoulder_singularity_shoulder[1];
+    double singularity_wrist_singularity_wrist[1];
     puma560_craig_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -232,6 +282,21 @@ int main(void)
     puma560_craig_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = puma560_craig_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = puma560_craig_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = puma560_craig_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = puma560_craig_singularity_shoulder(q_0);
+    failures += check("singularity_shoulder", "singularity_shoulder", 0, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = puma560_craig_singularity_wrist(q_0);
+    failures += check("singularity_wrist", "singularity_wrist", 0, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_0, 1);
+    checks += 1;
     puma560_craig_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -250,6 +315,21 @@ int main(void)
     puma560_craig_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = puma560_craig_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = puma560_craig_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = puma560_craig_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = puma560_craig_singularity_shoulder(q_1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 1, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = puma560_craig_singularity_wrist(q_1);
+    failures += check("singularity_wrist", "singularity_wrist", 1, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_1, 1);
+    checks += 1;
     puma560_craig_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -268,6 +348,21 @@ int main(void)
     puma560_craig_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = puma560_craig_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = puma560_craig_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = puma560_craig_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = puma560_craig_singularity_shoulder(q_2);
+    failures += check("singularity_shoulder", "singularity_shoulder", 2, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = puma560_craig_singularity_wrist(q_2);
+    failures += check("singularity_wrist", "singularity_wrist", 2, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_puma560_craig: %d of %d checks FAILED\n", failures, checks);
         return 1;

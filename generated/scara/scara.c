@@ -164,3 +164,21 @@ void scara_jacobian_dot_qdot(const double q[SCARA_N], const double qd[SCARA_N], 
     Jdqd[4] = 0.0;
     Jdqd[5] = 0.0;
 }
+
+double scara_det_jacobian(const double q[SCARA_N])
+{
+    const double s2 = sin(q[1]);
+    return 0.105*s2;
+}
+
+double scara_manipulability(const double q[SCARA_N])
+{
+    const double s2 = sin(q[1]);
+    return 0.105*fabs(s2);
+}
+
+double scara_singularity_elbow(const double q[SCARA_N])
+{
+    const double s2 = sin(q[1]);
+    return s2;
+}

@@ -14,7 +14,7 @@
  *   this arm
  * scalar: double
  * geometry: baked in (d1 = 0.4, a1 = 0.35, a2 = 0.3, d4 = 0.05)
- * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
  *   per function (88 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
@@ -23,6 +23,9 @@
  *   scara_jacobian_tool           8 mul, 3 add, 0 div, 0 neg, 2 cos, 2 sin
  *   scara_analytical_jacobian_rpy 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   scara_jacobian_dot_qdot       16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   scara_det_jacobian            1 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   scara_manipulability          1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   scara_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
  */
 #ifndef SCARA_H
 #define SCARA_H
@@ -79,6 +82,32 @@ void scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N]
  * ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
  */
 void scara_jacobian_dot_qdot(const double q[SCARA_N], const double qd[SCARA_N], double Jdqd[6]);
+
+/*
+ * det of the 4x4 Jacobian rows vx vy vz wz (geometric Jacobian, twist [v; w], base frame,
+ * tool point; the value does not depend on the frame) = 0.105 * s2
+ *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 1 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double scara_det_jacobian(const double q[SCARA_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows vx vy vz wz
+ *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin; 1 const temporaries
+ */
+double scara_manipulability(const double q[SCARA_N]);
+
+/*
+ * s2 = 0 (q2): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double scara_singularity_elbow(const double q[SCARA_N]);
 
 #ifdef __cplusplus
 }

@@ -283,3 +283,86 @@ def jacobian_dot_qdot(q, qd):
         return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
     return _batch(_jacobian_dot_qdot_np, (q, qd,), (4, 4,), ((6,),),
                   ())
+
+
+def _det_jacobian(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (0.105*s2,)
+
+
+def _det_jacobian_np(q1, q2, q3, q4, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (0.105*s2,)
+
+
+_DET_JACOBIAN_DET_JACOBIAN = struct.Struct("1d").pack
+
+
+def det_jacobian(q):
+    """det of the 4x4 Jacobian rows vx vy vz wz (geometric Jacobian, twist [v; w], base frame,
+    tool point; the value does not depend on the frame) = 0.105 * s2
+
+    q: (..., 4) joint positions (rad for revolute, m for prismatic)
+    returns: det_jacobian (..., 1)
+    ops: 1 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (4,) and q.dtype.kind in "fiu":
+        return _det_jacobian(*q.tolist())[0]
+    return _batch(_det_jacobian_np, (q,), (4,), ((),),
+                  ())
+
+
+def _manipulability(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (0.105*abs(s2),)
+
+
+def _manipulability_np(q1, q2, q3, q4, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (0.105*abs(s2),)
+
+
+_MANIPULABILITY_MANIPULABILITY = struct.Struct("1d").pack
+
+
+def manipulability(q):
+    """Yoshikawa manipulability |det J| of rows vx vy vz wz
+
+    q: (..., 4) joint positions (rad for revolute, m for prismatic)
+    returns: manipulability (..., 1)
+    ops: 1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (4,) and q.dtype.kind in "fiu":
+        return _manipulability(*q.tolist())[0]
+    return _batch(_manipulability_np, (q,), (4,), ((),),
+                  ())
+
+
+def _singularity_elbow(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (s2,)
+
+
+def _singularity_elbow_np(q1, q2, q3, q4, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (s2,)
+
+
+_SINGULARITY_ELBOW_SINGULARITY_ELBOW = struct.Struct("1d").pack
+
+
+def singularity_elbow(q):
+    """s2 = 0 (q2): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+    zero on that singularity, its magnitude a measure of the distance from it
+
+    q: (..., 4) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_elbow (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (4,) and q.dtype.kind in "fiu":
+        return _singularity_elbow(*q.tolist())[0]
+    return _batch(_singularity_elbow_np, (q,), (4,), ((),),
+                  ())

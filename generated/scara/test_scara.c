@@ -67,6 +67,15 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     0.4401774040658115, 0.32515330363141476, 0.0, 0.0,
     0.0, 0.0,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    -0.10231974590621012,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.10231974590621012,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    -0.9744737705353346,
+};
 
 /* case 1 */
 static const double q_1[4] = {-0.978546, -1.826053, 0.234795, -2.4198};
@@ -104,6 +113,15 @@ static const double analytical_jacobian_rpy_JA_1[24] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     0.800272158995013, 0.6265871835978908, 0.0, 0.0,
     0.0, 0.0,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    -0.10159784451352222,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.10159784451352222,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    -0.9675985191764022,
 };
 
 /* case 2 */
@@ -143,6 +161,15 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     0.048548437570894054, -0.08943552056863778, 0.0, 0.0,
     0.0, 0.0,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    -0.10171580608245027,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.10171580608245027,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    -0.9687219626900027,
+};
 
 int main(void)
 {
@@ -153,6 +180,9 @@ int main(void)
     double jacobian_tool_J[24];
     double analytical_jacobian_rpy_JA[24];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_elbow_singularity_elbow[1];
     scara_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -168,6 +198,15 @@ int main(void)
     scara_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = scara_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = scara_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
     scara_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -183,6 +222,15 @@ int main(void)
     scara_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = scara_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = scara_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
     scara_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -198,6 +246,15 @@ int main(void)
     scara_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = scara_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = scara_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_scara: %d of %d checks FAILED\n", failures, checks);
         return 1;

@@ -105,16 +105,9 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     const double t0 = 0.1*s2;
     const double t1 = 0.1*c2;
     const double t2 = c1*c1;
-    const double t3 = s2*s2;
-    const double t4 = t2*t3;
-    const double t5 = s1*s1;
-    const double t6 = t3*t5;
-    const double t7 = t4 + t6;
-    const double t8 = 1.0/t7;
-    const double t9 = t4*t8;
-    const double t10 = t6*t8;
-    const double t11 = s2/sqrt(t7);
-    const double t12 = t10 + t9;
+    const double t3 = s1*s1;
+    const double t4 = t2 + t3;
+    const double t5 = 1.0/t4;
     JA[0] = -s1*t0;
     JA[1] = c1*t1;
     JA[2] = 0.0;
@@ -126,13 +119,13 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     JA[8] = 0.0;
     JA[9] = 1.0;
     JA[10] = 0.0;
-    JA[11] = c2*(1.0 - t12);
+    JA[11] = c2*(1.0 - t4*t5);
     JA[12] = 0.0;
-    JA[13] = t11*(t2 + t5);
+    JA[13] = s2*sqrt(t4)/fabs(s2);
     JA[14] = 0.0;
     JA[15] = 0.0;
     JA[16] = 0.0;
-    JA[17] = t12;
+    JA[17] = 1.0;
 }
 
 void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N])
@@ -198,4 +191,22 @@ void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const 
     Jdqd[3] = qd[2]*t5 - c1*t6;
     Jdqd[4] = qd[2]*t2 - s1*t6;
     Jdqd[5] = -qd[1]*qd[2]*s2;
+}
+
+double spherical_wrist_det_jacobian(const double q[SPHERICAL_WRIST_N])
+{
+    const double s2 = sin(q[1]);
+    return -s2;
+}
+
+double spherical_wrist_manipulability(const double q[SPHERICAL_WRIST_N])
+{
+    const double s2 = sin(q[1]);
+    return fabs(s2);
+}
+
+double spherical_wrist_singularity_wrist(const double q[SPHERICAL_WRIST_N])
+{
+    const double s2 = sin(q[1]);
+    return s2;
 }

@@ -12,16 +12,19 @@
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
  * geometry: baked in (d6 = 0.1)
- * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
  *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   spherical_wrist_fk                      15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
  *   spherical_wrist_jacobian                8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   spherical_wrist_jacobian_tool           6 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
- *   spherical_wrist_analytical_jacobian_zyz 15 mul, 4 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+ *   spherical_wrist_analytical_jacobian_zyz 11 mul, 2 add, 2 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
  *   spherical_wrist_analytical_jacobian_rpy 29 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
  *   spherical_wrist_jacobian_dot_qdot       28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   spherical_wrist_det_jacobian            0 mul, 0 add, 0 div, 1 neg, 1 sin
+ *   spherical_wrist_manipulability          0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   spherical_wrist_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
  */
 #ifndef SPHERICAL_WRIST_H
 #define SPHERICAL_WRIST_H
@@ -65,7 +68,7 @@ void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SPHERICAL_WRIST_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 15 mul, 4 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt; 17 const temporaries
+ * ops: 11 mul, 2 add, 2 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 10 const temporaries
  */
 void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
 
@@ -88,6 +91,32 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
  * ops: 28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin; 13 const temporaries
  */
 void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jdqd[6]);
+
+/*
+ * det of the 3x3 Jacobian rows wx wy wz (geometric Jacobian, twist [v; w], base frame,
+ * tool point; the value does not depend on the frame) = -s2
+ *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 1 neg, 1 sin; 1 const temporaries
+ */
+double spherical_wrist_det_jacobian(const double q[SPHERICAL_WRIST_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows wx wy wz
+ *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin; 1 const temporaries
+ */
+double spherical_wrist_manipulability(const double q[SPHERICAL_WRIST_N]);
+
+/*
+ * s2 = 0 (q2): wrist: axes of q1 and q3 aligned (workspace interior). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double spherical_wrist_singularity_wrist(const double q[SPHERICAL_WRIST_N]);
 
 #ifdef __cplusplus
 }

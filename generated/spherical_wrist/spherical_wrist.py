@@ -202,17 +202,10 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t0 = 0.1*s2
     t1 = 0.1*c2
     t2 = c1*c1
-    t3 = s2*s2
-    t4 = t2*t3
-    t5 = s1*s1
-    t6 = t3*t5
-    t7 = t4 + t6
-    t8 = 1.0/t7
-    t9 = t4*t8
-    t10 = t6*t8
-    t11 = s2/sqrt(t7)
-    t12 = t10 + t9
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2*(1.0 - t12), 0.0, t11*(t2 + t5), 0.0, 0.0, 0.0, t12)
+    t3 = s1*s1
+    t4 = t2 + t3
+    t5 = 1.0/t4
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2*(1.0 - t4*t5), 0.0, s2*sqrt(t4)/abs(s2), 0.0, 0.0, 0.0, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -221,17 +214,10 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     t0 = 0.1*s2
     t1 = 0.1*c2
     t2 = c1*c1
-    t3 = s2*s2
-    t4 = t2*t3
-    t5 = s1*s1
-    t6 = t3*t5
-    t7 = t4 + t6
-    t8 = 1.0/t7
-    t9 = t4*t8
-    t10 = t6*t8
-    t11 = s2/sqrt(t7)
-    t12 = t10 + t9
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2*(1.0 - t12), 0.0, t11*(t2 + t5), 0.0, 0.0, 0.0, t12)
+    t3 = s1*s1
+    t4 = t2 + t3
+    t5 = 1.0/t4
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2*(1.0 - t4*t5), 0.0, s2*sqrt(t4)/abs(s2), 0.0, 0.0, 0.0, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -244,7 +230,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 15 mul, 4 add, 2 div, 2 neg, 2 cos, 2 sin, 1 sqrt
+    ops: 11 mul, 2 add, 2 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -366,4 +352,87 @@ def jacobian_dot_qdot(q, qd):
     if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
         return _ndarray((6,), _F64, bytearray(_JACOBIAN_DOT_QDOT_JDQD(*_jacobian_dot_qdot(*q.tolist(), *qd.tolist()))))
     return _batch(_jacobian_dot_qdot_np, (q, qd,), (3, 3,), ((6,),),
+                  ())
+
+
+def _det_jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (-s2,)
+
+
+def _det_jacobian_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (-s2,)
+
+
+_DET_JACOBIAN_DET_JACOBIAN = struct.Struct("1d").pack
+
+
+def det_jacobian(q):
+    """det of the 3x3 Jacobian rows wx wy wz (geometric Jacobian, twist [v; w], base frame,
+    tool point; the value does not depend on the frame) = -s2
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: det_jacobian (..., 1)
+    ops: 0 mul, 0 add, 0 div, 1 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _det_jacobian(*q.tolist())[0]
+    return _batch(_det_jacobian_np, (q,), (3,), ((),),
+                  ())
+
+
+def _manipulability(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (abs(s2),)
+
+
+def _manipulability_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (abs(s2),)
+
+
+_MANIPULABILITY_MANIPULABILITY = struct.Struct("1d").pack
+
+
+def manipulability(q):
+    """Yoshikawa manipulability |det J| of rows wx wy wz
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: manipulability (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _manipulability(*q.tolist())[0]
+    return _batch(_manipulability_np, (q,), (3,), ((),),
+                  ())
+
+
+def _singularity_wrist(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s2 = sin(q2)
+    return (s2,)
+
+
+def _singularity_wrist_np(q1, q2, q3, sincos, sqrt):
+    s2, _ = sincos(q2)
+    return (s2,)
+
+
+_SINGULARITY_WRIST_SINGULARITY_WRIST = struct.Struct("1d").pack
+
+
+def singularity_wrist(q):
+    """s2 = 0 (q2): wrist: axes of q1 and q3 aligned (workspace interior). Returns the factor:
+    zero on that singularity, its magnitude a measure of the distance from it
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: singularity_wrist (..., 1)
+    ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        return _singularity_wrist(*q.tolist())[0]
+    return _batch(_singularity_wrist_np, (q,), (3,), ((),),
                   ())

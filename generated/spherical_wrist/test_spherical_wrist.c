@@ -71,6 +71,15 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     0.005058342833284413, -0.030706455021348347, -0.007080071504830238, 0.06944803829951222,
     -0.1155772993319408, 0.40745126223650197,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    0.9744737705353346,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.9744737705353346,
+};
+static const double singularity_wrist_singularity_wrist_0[1] = {
+    -0.9744737705353346,
+};
 
 /* case 1 */
 static const double q_1[3] = {0.587151, -2.389555, -0.978546};
@@ -112,6 +121,15 @@ static const double analytical_jacobian_rpy_JA_1[18] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     0.01080113333041822, 0.06483432858304909, 0.02333754945683231, 0.7077134118033884,
     0.10357241638124041, -0.29744670357629577,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    0.6831282723493421,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.6831282723493421,
+};
+static const double singularity_wrist_singularity_wrist_1[1] = {
+    -0.6831282723493421,
 };
 
 /* case 2 */
@@ -155,6 +173,15 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     -0.027948160825407183, 0.053234250185783046, 0.052797595432008716, -0.11138780416539756,
     -0.085024597515695, -0.15185409585901857,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    0.3489230220263493,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.3489230220263493,
+};
+static const double singularity_wrist_singularity_wrist_2[1] = {
+    -0.3489230220263493,
+};
 
 int main(void)
 {
@@ -166,6 +193,9 @@ int main(void)
     double analytical_jacobian_zyz_JA[18];
     double analytical_jacobian_rpy_JA[18];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_wrist_singularity_wrist[1];
     spherical_wrist_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -184,6 +214,15 @@ int main(void)
     spherical_wrist_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = spherical_wrist_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = spherical_wrist_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_0);
+    failures += check("singularity_wrist", "singularity_wrist", 0, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_0, 1);
+    checks += 1;
     spherical_wrist_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -202,6 +241,15 @@ int main(void)
     spherical_wrist_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = spherical_wrist_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = spherical_wrist_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_1);
+    failures += check("singularity_wrist", "singularity_wrist", 1, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_1, 1);
+    checks += 1;
     spherical_wrist_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -220,6 +268,15 @@ int main(void)
     spherical_wrist_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = spherical_wrist_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = spherical_wrist_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_2);
+    failures += check("singularity_wrist", "singularity_wrist", 2, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_spherical_wrist: %d of %d checks FAILED\n", failures, checks);
         return 1;

@@ -475,3 +475,34 @@ void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STAN
     Jdqd[4] = qd[3]*t42 + qd[5]*(t12 + qd[0]*t35 + s1*t51 + t18*t52) - qd[1]*t20 - qd[4]*t67;
     Jdqd[5] = qd[4]*(c2*t49 + c4*t53) - qd[1]*t53 - qd[5]*(t24 + qd[1]*t34 - qd[3]*s4*t7);
 }
+
+double stanford_det_jacobian(const double q[STANFORD_N])
+{
+    const double s2 = sin(q[1]);
+    const double s5 = sin(q[4]);
+    return s2*s5*q[2]*q[2];
+}
+
+double stanford_manipulability(const double q[STANFORD_N])
+{
+    const double s2 = sin(q[1]);
+    const double s5 = sin(q[4]);
+    return q[2]*q[2]*fabs(s2*s5);
+}
+
+double stanford_singularity_shoulder(const double q[STANFORD_N])
+{
+    const double s2 = sin(q[1]);
+    return s2;
+}
+
+double stanford_singularity_elbow(const double q[STANFORD_N])
+{
+    return q[2];
+}
+
+double stanford_singularity_wrist(const double q[STANFORD_N])
+{
+    const double s5 = sin(q[4]);
+    return s5;
+}

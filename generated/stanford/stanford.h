@@ -12,7 +12,7 @@
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
  * geometry: baked in (d2 = 0.2, d6 = 0.1)
- * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 78 const double temporaries
  *   per function (624 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
@@ -22,6 +22,11 @@
  *   stanford_analytical_jacobian_zyz 72 mul, 25 add, 2 div, 5 neg, 4 cos, 4 sin, 1 sqrt
  *   stanford_analytical_jacobian_rpy 87 mul, 36 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
  *   stanford_jacobian_dot_qdot       141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin
+ *   stanford_det_jacobian            3 mul, 0 add, 0 div, 0 neg, 2 sin
+ *   stanford_manipulability          3 mul, 0 add, 0 div, 0 neg, 1 fabs, 2 sin
+ *   stanford_singularity_shoulder    0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   stanford_singularity_elbow       0 mul, 0 add, 0 div, 0 neg
+ *   stanford_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
  */
 #ifndef STANFORD_H
 #define STANFORD_H
@@ -88,6 +93,52 @@ void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*ST
  * ops: 141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin; 78 const temporaries
  */
 void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jdqd[6]);
+
+/*
+ * det of the 6x6 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w], base
+ * frame, tool point; the value does not depend on the frame or the point) = s2 * q3**2 *
+ * s5
+ *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 3 mul, 0 add, 0 div, 0 neg, 2 sin; 2 const temporaries
+ */
+double stanford_det_jacobian(const double q[STANFORD_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows vx vy vz wx wy wz
+ *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 3 mul, 0 add, 0 div, 0 neg, 1 fabs, 2 sin; 2 const temporaries
+ */
+double stanford_manipulability(const double q[STANFORD_N]);
+
+/*
+ * s2 = 0 (q2): shoulder: wrist centre in the plane of the first two axes (workspace
+ * interior). Returns the factor: zero on that singularity, its magnitude a measure of the
+ * distance from it
+ *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double stanford_singularity_shoulder(const double q[STANFORD_N]);
+
+/*
+ * q3 = 0 (q3): elbow: slide retracted onto the previous axis (workspace boundary). Returns
+ * the factor: zero on that singularity, its magnitude a measure of the distance from it
+ *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg; 0 const temporaries
+ */
+double stanford_singularity_elbow(const double q[STANFORD_N]);
+
+/*
+ * s5 = 0 (q5): wrist: axes of q4 and q6 aligned (workspace interior). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double stanford_singularity_wrist(const double q[STANFORD_N]);
 
 #ifdef __cplusplus
 }

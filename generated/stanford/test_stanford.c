@@ -87,6 +87,21 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     0.18897553315178967, -0.4741955026672545, 0.3462503032189117, 0.45002905915012237,
     -0.15949188662533795, 0.7832668922524688,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    -0.36751141799316006,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.36751141799316006,
+};
+static const double singularity_shoulder_singularity_shoulder_0[1] = {
+    -0.9744737705353346,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    0.619925,
+};
+static const double singularity_wrist_singularity_wrist_0[1] = {
+    0.9813465074074067,
+};
 
 /* case 1 */
 static const double q_1[6] = {-3.085775, -2.785171, 0.282148, 1.221739, 2.358045, -1.821565};
@@ -144,6 +159,21 @@ static const double analytical_jacobian_rpy_JA_1[36] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     -1.0328457857000066, 0.4679364130793263, -0.4154140852460878, 1.1309335100737845,
     1.0224138847455415, -0.8424560154374559,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    -0.019604845515615494,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.019604845515615494,
+};
+static const double singularity_shoulder_singularity_shoulder_1[1] = {
+    -0.3489230220263493,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    0.282148,
+};
+static const double singularity_wrist_singularity_wrist_1[1] = {
+    0.7057970631965791,
 };
 
 /* case 2 */
@@ -203,6 +233,21 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     -0.33132399101784715, -1.5156654626202537, -0.9312871155227328, -0.31298662617661444,
     1.3462504047032084, 0.13935411329846362,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    0.010548649814583142,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.010548649814583142,
+};
+static const double singularity_shoulder_singularity_shoulder_2[1] = {
+    -0.5019509435629561,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    0.472392,
+};
+static const double singularity_wrist_singularity_wrist_2[1] = {
+    -0.09417389474531603,
+};
 
 int main(void)
 {
@@ -214,6 +259,11 @@ int main(void)
     double analytical_jacobian_zyz_JA[36];
     double analytical_jacobian_rpy_JA[36];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_shoulder_singularity_shoulder[1];
+    double singularity_elbow_singularity_elbow[1];
+    double singularity_wrist_singularity_wrist[1];
     stanford_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -232,6 +282,21 @@ int main(void)
     stanford_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = stanford_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = stanford_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = stanford_singularity_shoulder(q_0);
+    failures += check("singularity_shoulder", "singularity_shoulder", 0, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = stanford_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = stanford_singularity_wrist(q_0);
+    failures += check("singularity_wrist", "singularity_wrist", 0, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_0, 1);
+    checks += 1;
     stanford_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -250,6 +315,21 @@ int main(void)
     stanford_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = stanford_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = stanford_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = stanford_singularity_shoulder(q_1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 1, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = stanford_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = stanford_singularity_wrist(q_1);
+    failures += check("singularity_wrist", "singularity_wrist", 1, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_1, 1);
+    checks += 1;
     stanford_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -268,6 +348,21 @@ int main(void)
     stanford_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = stanford_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = stanford_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = stanford_singularity_shoulder(q_2);
+    failures += check("singularity_shoulder", "singularity_shoulder", 2, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = stanford_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = stanford_singularity_wrist(q_2);
+    failures += check("singularity_wrist", "singularity_wrist", 2, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_stanford: %d of %d checks FAILED\n", failures, checks);
         return 1;

@@ -87,6 +87,21 @@ static const double jacobian_dot_qdot_Jdqd_0[6] = {
     -0.509178763095567, -0.05810653989189011, -0.45697520976310946, 1.0480086572266871,
     0.6845251665880124, -0.1601055074793097,
 };
+static const double det_jacobian_det_jacobian_0[1] = {
+    -0.0066863621502763005,
+};
+static const double manipulability_manipulability_0[1] = {
+    0.0066863621502763005,
+};
+static const double singularity_elbow_singularity_elbow_0[1] = {
+    0.15585008899655703,
+};
+static const double singularity_shoulder_singularity_shoulder_0[1] = {
+    -1.604835124849596,
+};
+static const double singularity_wrist_singularity_wrist_0[1] = {
+    -0.3773215477960865,
+};
 
 /* case 1 */
 static const double q_1[6] = {-6.17155, -5.570341, -2.4964, 2.443478, 4.71609, -3.643129};
@@ -144,6 +159,21 @@ static const double analytical_jacobian_rpy_JA_1[36] = {
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
     0.02327342949689366, 0.16332281969051662, 0.17276172501166892, -0.3666939552635399,
     -0.6038576537489199, 0.11127453583192184,
+};
+static const double det_jacobian_det_jacobian_1[1] = {
+    -0.018111114071117183,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.018111114071117183,
+};
+static const double singularity_elbow_singularity_elbow_1[1] = {
+    -0.6013523767949314,
+};
+static const double singularity_shoulder_singularity_shoulder_1[1] = {
+    0.425087462547467,
+};
+static const double singularity_wrist_singularity_wrist_1[1] = {
+    -0.9999931512347211,
 };
 
 /* case 2 */
@@ -203,6 +233,21 @@ static const double jacobian_dot_qdot_Jdqd_2[6] = {
     0.19153251141823152, -0.01687112936041536, -0.24864391645545608, 0.5356125067947571,
     0.7247457166890422, 1.1938608151133219,
 };
+static const double det_jacobian_det_jacobian_2[1] = {
+    -0.0010686141567493165,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.0010686141567493165,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    -0.8426726888260471,
+};
+static const double singularity_shoulder_singularity_shoulder_2[1] = {
+    -0.09545370697421682,
+};
+static const double singularity_wrist_singularity_wrist_2[1] = {
+    0.18751170956711558,
+};
 
 int main(void)
 {
@@ -214,6 +259,11 @@ int main(void)
     double analytical_jacobian_zyz_JA[36];
     double analytical_jacobian_rpy_JA[36];
     double jacobian_dot_qdot_Jdqd[6];
+    double det_jacobian_det_jacobian[1];
+    double manipulability_manipulability[1];
+    double singularity_elbow_singularity_elbow[1];
+    double singularity_shoulder_singularity_shoulder[1];
+    double singularity_wrist_singularity_wrist[1];
     ur5_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -232,6 +282,21 @@ int main(void)
     ur5_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = ur5_det_jacobian(q_0);
+    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    checks += 1;
+    manipulability_manipulability[0] = ur5_manipulability(q_0);
+    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = ur5_singularity_elbow(q_0);
+    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = ur5_singularity_shoulder(q_0);
+    failures += check("singularity_shoulder", "singularity_shoulder", 0, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = ur5_singularity_wrist(q_0);
+    failures += check("singularity_wrist", "singularity_wrist", 0, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_0, 1);
+    checks += 1;
     ur5_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -250,6 +315,21 @@ int main(void)
     ur5_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = ur5_det_jacobian(q_1);
+    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    checks += 1;
+    manipulability_manipulability[0] = ur5_manipulability(q_1);
+    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = ur5_singularity_elbow(q_1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = ur5_singularity_shoulder(q_1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 1, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = ur5_singularity_wrist(q_1);
+    failures += check("singularity_wrist", "singularity_wrist", 1, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_1, 1);
+    checks += 1;
     ur5_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -268,6 +348,21 @@ int main(void)
     ur5_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
     failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
+    det_jacobian_det_jacobian[0] = ur5_det_jacobian(q_2);
+    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    checks += 1;
+    manipulability_manipulability[0] = ur5_manipulability(q_2);
+    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    checks += 1;
+    singularity_elbow_singularity_elbow[0] = ur5_singularity_elbow(q_2);
+    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    singularity_shoulder_singularity_shoulder[0] = ur5_singularity_shoulder(q_2);
+    failures += check("singularity_shoulder", "singularity_shoulder", 2, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
+    checks += 1;
+    singularity_wrist_singularity_wrist[0] = ur5_singularity_wrist(q_2);
+    failures += check("singularity_wrist", "singularity_wrist", 2, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_2, 1);
+    checks += 1;
     if (failures) {
         printf("test_ur5: %d of %d checks FAILED\n", failures, checks);
         return 1;

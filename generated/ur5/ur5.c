@@ -445,3 +445,59 @@ void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double
     Jdqd[4] = -qd[4]*(s234*t33 + t45*t50) - qd[5]*(qd[4]*t9 + t46*t50 - qd[0]*t26) - t17*t50;
     Jdqd[5] = t20*t50 - qd[5]*(c5*t20 + t47*t50);
 }
+
+double ur5_det_jacobian(const double q[UR5_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    const double s234 = c23*s4 + c4*s23;
+    return -0.07085015625*s3*s5*(c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234);
+}
+
+double ur5_manipulability(const double q[UR5_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    const double s234 = c23*s4 + c4*s23;
+    return 0.07085015625*fabs(s3*s5*(c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234));
+}
+
+double ur5_singularity_elbow(const double q[UR5_N])
+{
+    const double s3 = sin(q[2]);
+    return s3;
+}
+
+double ur5_singularity_shoulder(const double q[UR5_N])
+{
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    const double s234 = c23*s4 + c4*s23;
+    return c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234;
+}
+
+double ur5_singularity_wrist(const double q[UR5_N])
+{
+    const double s5 = sin(q[4]);
+    return s5;
+}

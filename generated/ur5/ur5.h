@@ -12,7 +12,7 @@
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
- * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 66 const double temporaries
  *   per function (528 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
@@ -22,6 +22,11 @@
  *   ur5_analytical_jacobian_zyz 61 mul, 23 add, 2 div, 11 neg, 5 cos, 5 sin, 1 sqrt
  *   ur5_analytical_jacobian_rpy 70 mul, 28 add, 2 div, 13 neg, 6 cos, 6 sin, 1 sqrt
  *   ur5_jacobian_dot_qdot       119 mul, 73 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   ur5_det_jacobian            11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin
+ *   ur5_manipulability          11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin
+ *   ur5_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   ur5_singularity_shoulder    8 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   ur5_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
  */
 #ifndef UR5_H
 #define UR5_H
@@ -88,6 +93,52 @@ void ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
  * ops: 119 mul, 73 add, 0 div, 0 neg, 5 cos, 5 sin; 66 const temporaries
  */
 void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double Jdqd[6]);
+
+/*
+ * det of the 6x6 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w], base
+ * frame, tool point; the value does not depend on the frame or the point) = -0.07085015625
+ * * s3 * (c2 + 0.922941176470588*c23 - 0.222705882352941*s234) * s5
+ *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin; 10 const temporaries
+ */
+double ur5_det_jacobian(const double q[UR5_N]);
+
+/*
+ * Yoshikawa manipulability |det J| of rows vx vy vz wx wy wz
+ *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin; 10 const temporaries
+ */
+double ur5_manipulability(const double q[UR5_N]);
+
+/*
+ * s3 = 0 (q3): elbow: arm stretched or folded (workspace boundary). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double ur5_singularity_elbow(const double q[UR5_N]);
+
+/*
+ * c2 + 0.922941176470588*c23 - 0.222705882352941*s234 = 0 (q2 q3 q4): shoulder: origin of
+ * frame 6 in the plane of the first two axes (workspace interior). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 8 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin; 9 const temporaries
+ */
+double ur5_singularity_shoulder(const double q[UR5_N]);
+
+/*
+ * s5 = 0 (q5): wrist: axes of q4 and q6 aligned (workspace interior). Returns the factor:
+ * zero on that singularity, its magnitude a measure of the distance from it
+ *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
+ *   returns the value (double)
+ * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
+ */
+double ur5_singularity_wrist(const double q[UR5_N]);
 
 #ifdef __cplusplus
 }
