@@ -42,7 +42,10 @@ every macro:
 * ``u.functions`` (name -> function) to look up a callee's arrays.
 
 C rules hold for macro code too: fixed-size local arrays only (sizes from ``u.sizes``, no
-VLAs), no recursion, no allocation, ``const`` where a value is not reassigned. Each function
+VLAs), no recursion, no allocation, ``const`` where a value is not reassigned, and no
+file-scope helpers (``derive verify`` compiles several builds of one unit in a single
+translation unit, renaming only the unit's functions): a helper is a TemplateFunction of its
+own, listed in ``requires``. Each function
 in ``requires`` must be in the unit; the emitter orders definitions so callees come first.
 The serial provider has no template function (issue 3 needs none);
 ``tests/test_codegen_template.py`` renders and runs one to keep the mechanism honest.
