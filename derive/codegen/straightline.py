@@ -372,6 +372,9 @@ def check_allowed(expr: sp.Expr, known: set[sp.Symbol],
 
 def _cse_and_share(exprs: list[sp.Expr], fresh, options: Options, cse_options: dict
                    ) -> tuple[list[sp.Symbol], list[sp.Expr]]:
+    cse_options = dict(cse_options)
+    if cse_options.pop("factor_first", False):
+        exprs = sharing.factor_sums([], list(exprs))
     replacements, reduced = sp.cse(exprs, symbols=fresh, order="none", **cse_options)
     names = [s for s, _ in replacements]
     program = [e for _, e in replacements] + list(reduced)
@@ -440,10 +443,13 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
     taken = {a.symbol.name for a in temps} | {s.name for s in known}
     fresh = _numbered("t", taken)
     if options.cse:
-        # sympy's CSE with and without its "basic" pre-optimisations: neither wins on every
-        # function (PUMA J favours plain, J-dot q-dot basic), so both go through sharing and
-        # the cheaper program is kept
-        variants = [{}, {"optimizations": "basic"}]
+        # three starts for sympy's CSE: the expressions as derived, sympy's "basic"
+        # pre-optimisations (factor_terms), and our exact-cost factoring of the raw sums
+        # (sharing.factor_sums). None wins on every function (PUMA J: plain or ours; J-dot
+        # q-dot: basic; analytical Jacobians: ours), so all go through sharing and the
+        # cheapest program is kept
+        variants = [{}, {"optimizations": "basic"}] + ([{"factor_first": True}]
+                                                       if options.share else [])
         if choice is not None and fn.name in choice:     # decided by an earlier lowering
             variants = [variants[choice[fn.name]]]
         attempts = [(k, _cse_and_share(exprs, fresh, options, v))

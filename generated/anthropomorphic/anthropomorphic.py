@@ -211,8 +211,8 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
-    t3 = t2 + 0.5*s2
-    return (-s1*t1, -c1*t3, -c1*t2, c1*t1, -s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    t3 = -t2 - 0.5*s2
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -224,8 +224,8 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
-    t3 = t2 + 0.5*s2
-    return (-s1*t1, -c1*t3, -c1*t2, c1*t1, -s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    t3 = -t2 - 0.5*s2
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -238,7 +238,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
+    ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -260,13 +260,9 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
     t3 = -t2 - 0.5*s2
-    t4 = c1*c1
-    t5 = c23*c23
-    t6 = s1*s1
-    t7 = t4 + t6
-    t8 = c23/sqrt(t5*t7)
-    t9 = -t7*t8
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t9, t9, 1.0, 0.0, 0.0)
+    t4 = c1*c1 + s1*s1
+    t5 = -c23*sqrt(t4)/abs(c23)
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t5, t5, 1.0, 0.0, 0.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -279,13 +275,9 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
     t3 = -t2 - 0.5*s2
-    t4 = c1*c1
-    t5 = c23*c23
-    t6 = s1*s1
-    t7 = t4 + t6
-    t8 = c23/sqrt(t5*t7)
-    t9 = -t7*t8
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t9, t9, 1.0, 0.0, 0.0)
+    t4 = c1*c1 + s1*s1
+    t5 = -c23*sqrt(t4)/abs(c23)
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t5, t5, 1.0, 0.0, 0.0)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -298,7 +290,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 19 mul, 5 add, 1 div, 4 neg, 3 cos, 3 sin, 1 sqrt
+    ops: 17 mul, 5 add, 1 div, 4 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -317,20 +309,19 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = 0.4*s23
-    t1 = t0 + 0.5*s2
-    t2 = qd2*t1
-    t3 = 0.4*c23
-    t4 = t3 + 0.5*c2
-    t5 = qd3*s1
-    t6 = qd1*s1
-    t7 = c1*c23
-    t8 = 0.4*qd3
-    t9 = qd3*t0
-    t10 = c1*qd1
-    t11 = qd2*s1
-    t12 = qd2 + qd3
-    t13 = t2 + t9
-    return (-qd1*(t10*t4 - s1*t13) - qd2*(c1*(qd2*t4 + qd3*t3) - t1*t6) - t8*(t12*t7 - s23*t6), -qd1*(c1*t13 + t4*t6) - qd2*(t1*t10 + t11*t4 + t3*t5) - t8*(c23*(t11 + t5) + s23*t10), -qd2*t13 - t12*t9, t10*t12, t12*t6, 0.0)
+    t1 = -t0 - 0.5*s2
+    t2 = qd3*t0
+    t3 = -t2 + qd2*t1
+    t4 = 0.4*c23
+    t5 = t4 + 0.5*c2
+    t6 = qd1*t5
+    t7 = -qd2*t5 - qd3*t4
+    t8 = qd1*t1
+    t9 = qd2 + qd3
+    t10 = qd1*t0
+    t11 = qd1*t9
+    t12 = t4*t9
+    return (qd1*(-c1*t6 - s1*t3) + qd2*(c1*t7 - s1*t8) + qd3*(s1*t10 - c1*t12), qd1*(c1*t3 - s1*t6) + qd2*(c1*t8 + s1*t7) + qd3*(-c1*t10 - s1*t12), qd2*t3 - t2*t9, c1*t11, s1*t11, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -340,20 +331,19 @@ def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
     t0 = 0.4*s23
-    t1 = t0 + 0.5*s2
-    t2 = qd2*t1
-    t3 = 0.4*c23
-    t4 = t3 + 0.5*c2
-    t5 = qd3*s1
-    t6 = qd1*s1
-    t7 = c1*c23
-    t8 = 0.4*qd3
-    t9 = qd3*t0
-    t10 = c1*qd1
-    t11 = qd2*s1
-    t12 = qd2 + qd3
-    t13 = t2 + t9
-    return (-qd1*(t10*t4 - s1*t13) - qd2*(c1*(qd2*t4 + qd3*t3) - t1*t6) - t8*(t12*t7 - s23*t6), -qd1*(c1*t13 + t4*t6) - qd2*(t1*t10 + t11*t4 + t3*t5) - t8*(c23*(t11 + t5) + s23*t10), -qd2*t13 - t12*t9, t10*t12, t12*t6, 0.0)
+    t1 = -t0 - 0.5*s2
+    t2 = qd3*t0
+    t3 = -t2 + qd2*t1
+    t4 = 0.4*c23
+    t5 = t4 + 0.5*c2
+    t6 = qd1*t5
+    t7 = -qd2*t5 - qd3*t4
+    t8 = qd1*t1
+    t9 = qd2 + qd3
+    t10 = qd1*t0
+    t11 = qd1*t9
+    t12 = t4*t9
+    return (qd1*(-c1*t6 - s1*t3) + qd2*(c1*t7 - s1*t8) + qd3*(s1*t10 - c1*t12), qd1*(c1*t3 - s1*t6) + qd2*(c1*t8 + s1*t7) + qd3*(-c1*t10 - s1*t12), qd2*t3 - t2*t9, c1*t11, s1*t11, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -366,7 +356,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 41 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 39 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

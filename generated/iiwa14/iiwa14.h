@@ -17,10 +17,10 @@
  *   per function (1424 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   iiwa14_fk                      77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
- *   iiwa14_jacobian                109 mul, 44 add, 0 div, 5 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian                107 mul, 45 add, 0 div, 4 neg, 6 cos, 6 sin
  *   iiwa14_jacobian_tool           127 mul, 51 add, 0 div, 3 neg, 6 cos, 6 sin
- *   iiwa14_analytical_jacobian_zyz 145 mul, 58 add, 2 div, 12 neg, 6 cos, 6 sin, 1 sqrt
- *   iiwa14_analytical_jacobian_rpy 172 mul, 70 add, 2 div, 7 neg, 7 cos, 7 sin, 1 sqrt
+ *   iiwa14_analytical_jacobian_zyz 141 mul, 58 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt
+ *   iiwa14_analytical_jacobian_rpy 170 mul, 71 add, 2 div, 4 neg, 7 cos, 7 sin, 1 sqrt
  *   iiwa14_jacobian_dot_qdot       342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin
  *   iiwa14_det_jjt                 28 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin
  *   iiwa14_maximal_minors          24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin
@@ -50,7 +50,7 @@ void iiwa14_fk(const double q[IIWA14_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 109 mul, 44 add, 0 div, 5 neg, 6 cos, 6 sin; 59 const temporaries
+ * ops: 107 mul, 45 add, 0 div, 4 neg, 6 cos, 6 sin; 63 const temporaries
  */
 void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
 
@@ -69,7 +69,7 @@ void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 145 mul, 58 add, 2 div, 12 neg, 6 cos, 6 sin, 1 sqrt; 89 const temporaries
+ * ops: 141 mul, 58 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt; 85 const temporaries
  */
 void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
@@ -79,7 +79,7 @@ void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 172 mul, 70 add, 2 div, 7 neg, 7 cos, 7 sin, 1 sqrt; 102 const temporaries
+ * ops: 170 mul, 71 add, 2 div, 4 neg, 7 cos, 7 sin, 1 sqrt; 99 const temporaries
  */
 void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 

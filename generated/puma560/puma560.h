@@ -19,8 +19,8 @@
  *   puma560_fk                      53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_jacobian                53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
  *   puma560_jacobian_tool           65 mul, 29 add, 0 div, 6 neg, 5 cos, 5 sin
- *   puma560_analytical_jacobian_zyz 78 mul, 32 add, 2 div, 3 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_analytical_jacobian_rpy 94 mul, 39 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_analytical_jacobian_zyz 72 mul, 28 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_analytical_jacobian_rpy 93 mul, 37 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
  *   puma560_jacobian_dot_qdot       158 mul, 96 add, 0 div, 0 neg, 5 cos, 5 sin
  *   puma560_det_jacobian            9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
  *   puma560_manipulability          9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
@@ -70,7 +70,7 @@ void puma560_jacobian_tool(const double q[PUMA560_N], double J[6*PUMA560_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 78 mul, 32 add, 2 div, 3 neg, 5 cos, 5 sin, 1 sqrt; 69 const temporaries
+ * ops: 72 mul, 28 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 53 const temporaries
  */
 void puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 
@@ -80,7 +80,7 @@ void puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 94 mul, 39 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt; 76 const temporaries
+ * ops: 93 mul, 37 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt; 63 const temporaries
  */
 void puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 

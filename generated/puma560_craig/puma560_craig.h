@@ -13,15 +13,15 @@
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 57 const double temporaries
- *   per function (456 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 51 const double temporaries
+ *   per function (408 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   puma560_craig_fk                      49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_craig_jacobian                36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
  *   puma560_craig_jacobian_tool           58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_craig_analytical_jacobian_zyz 57 mul, 22 add, 2 div, 8 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_craig_analytical_jacobian_rpy 76 mul, 32 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_craig_jacobian_dot_qdot       110 mul, 58 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_craig_analytical_jacobian_zyz 55 mul, 21 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_craig_analytical_jacobian_rpy 76 mul, 30 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_craig_jacobian_dot_qdot       106 mul, 57 add, 0 div, 3 neg, 5 cos, 5 sin
  *   puma560_craig_det_jacobian            9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
  *   puma560_craig_manipulability          9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
  *   puma560_craig_singularity_elbow       1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
@@ -70,7 +70,7 @@ void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUM
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 57 mul, 22 add, 2 div, 8 neg, 5 cos, 5 sin, 1 sqrt; 44 const temporaries
+ * ops: 55 mul, 21 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt; 41 const temporaries
  */
 void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -80,7 +80,7 @@ void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doub
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 76 mul, 32 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt; 57 const temporaries
+ * ops: 76 mul, 30 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt; 51 const temporaries
  */
 void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -90,7 +90,7 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_CRAIG_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 110 mul, 58 add, 0 div, 0 neg, 5 cos, 5 sin; 50 const temporaries
+ * ops: 106 mul, 57 add, 0 div, 3 neg, 5 cos, 5 sin; 41 const temporaries
  */
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6]);
 

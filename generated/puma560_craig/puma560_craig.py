@@ -311,36 +311,33 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t0 = 0.0203*c23 - 0.4318*s23
     t1 = t0 + 0.4318*c2
     t2 = 0.0203*s23 + 0.4318*c23
-    t3 = t2 + 0.4318*s2
-    t4 = c23*c5
-    t5 = c4*s5
-    t6 = s23*t5
-    t7 = t4 - t6
-    t8 = c23*t5 + c5*s23
-    t9 = s4*s5
-    t10 = c1*t8 + s1*t9
-    t11 = t10*t10
-    t12 = c1*t9 - s1*t8
-    t13 = t12*t12
-    t14 = t11 + t13
-    t15 = 1.0/t14
-    t16 = c1*t12 + s1*t10
-    t17 = t15*t16
-    t18 = t17*t7
-    t19 = t15*t7
+    t3 = -t2 - 0.4318*s2
+    t4 = c4*s5
+    t5 = c23*c5 - s23*t4
+    t6 = -c23*t4 - c5*s23
+    t7 = s4*s5
+    t8 = c1*t6 - s1*t7
+    t9 = c1*t7 + s1*t6
+    t10 = t8*t8 + t9*t9
+    t11 = 1.0/t10
+    t12 = s1*t8
+    t13 = c1*t9
+    t14 = t13 - t12
+    t15 = t11*t14
+    t16 = t15*t5
+    t17 = c1*t8
+    t18 = s1*t9
+    t19 = -t17 - t18
     t20 = c23*s4
-    t21 = c1*t20 - c4*s1
-    t22 = t10*t21
-    t23 = c1*c4 + s1*t20
-    t24 = 1.0/sqrt(t14)
-    t25 = c1*t10
-    t26 = s1*t12
-    t27 = t25 - t26
-    t28 = -t24*t27
-    t29 = t12*t23
-    t30 = t29 - t22
-    t31 = s23*t27
-    return (-0.15005*c1 - s1*t1, -c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, -s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t18, t18, -c23 + t19*t31, t19*t30 - s23*s4, -t7 + t14*t19, 0.0, t28, t28, s23*t16*t24, -t24*(t10*t23 + t12*t21), 0.0, 0.0, t17, t17, t15*t31, t15*t30, 1.0)
+    t21 = c1*c4 + s1*t20
+    t22 = c1*t20 - c4*s1
+    t23 = t21*t9 + t22*t8
+    t24 = 1.0/sqrt(t10)
+    t25 = -t19*t24
+    t26 = s23*t11
+    t27 = t19*t26
+    t28 = t11*t23
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t16, t16, -c23 + t27*t5, t28*t5 - s23*s4, 0.0, 0.0, t25, t25, s23*t14*t24, t24*(t21*t8 - t22*t9), 0.0, 0.0, t15, t15, t27, t28, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -354,36 +351,33 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t0 = 0.0203*c23 - 0.4318*s23
     t1 = t0 + 0.4318*c2
     t2 = 0.0203*s23 + 0.4318*c23
-    t3 = t2 + 0.4318*s2
-    t4 = c23*c5
-    t5 = c4*s5
-    t6 = s23*t5
-    t7 = t4 - t6
-    t8 = c23*t5 + c5*s23
-    t9 = s4*s5
-    t10 = c1*t8 + s1*t9
-    t11 = t10*t10
-    t12 = c1*t9 - s1*t8
-    t13 = t12*t12
-    t14 = t11 + t13
-    t15 = 1.0/t14
-    t16 = c1*t12 + s1*t10
-    t17 = t15*t16
-    t18 = t17*t7
-    t19 = t15*t7
+    t3 = -t2 - 0.4318*s2
+    t4 = c4*s5
+    t5 = c23*c5 - s23*t4
+    t6 = -c23*t4 - c5*s23
+    t7 = s4*s5
+    t8 = c1*t6 - s1*t7
+    t9 = c1*t7 + s1*t6
+    t10 = t8*t8 + t9*t9
+    t11 = 1.0/t10
+    t12 = s1*t8
+    t13 = c1*t9
+    t14 = t13 - t12
+    t15 = t11*t14
+    t16 = t15*t5
+    t17 = c1*t8
+    t18 = s1*t9
+    t19 = -t17 - t18
     t20 = c23*s4
-    t21 = c1*t20 - c4*s1
-    t22 = t10*t21
-    t23 = c1*c4 + s1*t20
-    t24 = 1.0/sqrt(t14)
-    t25 = c1*t10
-    t26 = s1*t12
-    t27 = t25 - t26
-    t28 = -t24*t27
-    t29 = t12*t23
-    t30 = t29 - t22
-    t31 = s23*t27
-    return (-0.15005*c1 - s1*t1, -c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, -s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t18, t18, -c23 + t19*t31, t19*t30 - s23*s4, -t7 + t14*t19, 0.0, t28, t28, s23*t16*t24, -t24*(t10*t23 + t12*t21), 0.0, 0.0, t17, t17, t15*t31, t15*t30, 1.0)
+    t21 = c1*c4 + s1*t20
+    t22 = c1*t20 - c4*s1
+    t23 = t21*t9 + t22*t8
+    t24 = 1.0/sqrt(t10)
+    t25 = -t19*t24
+    t26 = s23*t11
+    t27 = t19*t26
+    t28 = t11*t23
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t16, t16, -c23 + t27*t5, t28*t5 - s23*s4, 0.0, 0.0, t25, t25, s23*t14*t24, t24*(t21*t8 - t22*t9), 0.0, 0.0, t15, t15, t27, t28, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -396,7 +390,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 57 mul, 22 add, 2 div, 8 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 55 mul, 21 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -433,37 +427,31 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t10 = c1*t8 + s1*t7
     t11 = t10*t10 + t9*t9
     t12 = 1.0/t11
-    t13 = t10*t12
-    t14 = c1*t13
-    t15 = t12*t9
-    t16 = s1*t15
-    t17 = t14 - t16
-    t18 = c1*s23
-    t19 = t15*t18
-    t20 = s1*s23
-    t21 = t13*t20
-    t22 = c23*s4
-    t23 = c1*c4 + s1*t22
-    t24 = t13*t23
-    t25 = c1*t22 - c4*s1
-    t26 = t15*t25
-    t27 = c4*s5
-    t28 = -c23*t27 - c5*s23
-    t29 = s4*s5
-    t30 = c1*t28 - s1*t29
-    t31 = t15*t30
-    t32 = c1*t29 + s1*t28
-    t33 = t13*t32
-    t34 = 1.0/sqrt(t11)
-    t35 = t34*t9
-    t36 = -t10*t34
-    t37 = c1*t35 - s1*t36
-    t38 = c23*t6 + s23*t5
-    t39 = t17*t38
-    t40 = -t19 - t21
-    t41 = t24 + t26
-    t42 = t31 + t33
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t17, t17, t40, t41, t42, 0.0, t37, t37, -t18*t36 - t20*t35, t23*t35 + t25*t36, t30*t36 + t32*t35, 1.0, t39, t39, -c23 + t38*t40, t38*t41 - s23*s4, s23*t27 + t38*t42 - c23*c5)
+    t13 = s1*t9
+    t14 = c1*t10
+    t15 = t14 - t13
+    t16 = t12*t15
+    t17 = c1*t9
+    t18 = s1*t10
+    t19 = -t17 - t18
+    t20 = c23*s4
+    t21 = c1*c4 + s1*t20
+    t22 = c1*t20 - c4*s1
+    t23 = t10*t21 + t22*t9
+    t24 = c4*s5
+    t25 = -c23*t24 - c5*s23
+    t26 = s4*s5
+    t27 = c1*t25 - s1*t26
+    t28 = c1*t26 + s1*t25
+    t29 = t12*(t10*t28 + t27*t9)
+    t30 = 1.0/sqrt(t11)
+    t31 = -t19*t30
+    t32 = c23*t6 + s23*t5
+    t33 = t16*t32
+    t34 = s23*t12
+    t35 = t12*t23
+    t36 = t19*t34
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t16, t16, t36, t35, t29, 0.0, t31, t31, s23*t15*t30, t30*(t21*t9 - t10*t22), t30*(t28*t9 - t10*t27), 1.0, t33, t33, -c23 + t32*t36, t32*t35 - s23*s4, s23*t24 + t29*t32 - c23*c5)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -488,37 +476,31 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t10 = c1*t8 + s1*t7
     t11 = t10*t10 + t9*t9
     t12 = 1.0/t11
-    t13 = t10*t12
-    t14 = c1*t13
-    t15 = t12*t9
-    t16 = s1*t15
-    t17 = t14 - t16
-    t18 = c1*s23
-    t19 = t15*t18
-    t20 = s1*s23
-    t21 = t13*t20
-    t22 = c23*s4
-    t23 = c1*c4 + s1*t22
-    t24 = t13*t23
-    t25 = c1*t22 - c4*s1
-    t26 = t15*t25
-    t27 = c4*s5
-    t28 = -c23*t27 - c5*s23
-    t29 = s4*s5
-    t30 = c1*t28 - s1*t29
-    t31 = t15*t30
-    t32 = c1*t29 + s1*t28
-    t33 = t13*t32
-    t34 = 1.0/sqrt(t11)
-    t35 = t34*t9
-    t36 = -t10*t34
-    t37 = c1*t35 - s1*t36
-    t38 = c23*t6 + s23*t5
-    t39 = t17*t38
-    t40 = -t19 - t21
-    t41 = t24 + t26
-    t42 = t31 + t33
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t17, t17, t40, t41, t42, 0.0, t37, t37, -t18*t36 - t20*t35, t23*t35 + t25*t36, t30*t36 + t32*t35, 1.0, t39, t39, -c23 + t38*t40, t38*t41 - s23*s4, s23*t27 + t38*t42 - c23*c5)
+    t13 = s1*t9
+    t14 = c1*t10
+    t15 = t14 - t13
+    t16 = t12*t15
+    t17 = c1*t9
+    t18 = s1*t10
+    t19 = -t17 - t18
+    t20 = c23*s4
+    t21 = c1*c4 + s1*t20
+    t22 = c1*t20 - c4*s1
+    t23 = t10*t21 + t22*t9
+    t24 = c4*s5
+    t25 = -c23*t24 - c5*s23
+    t26 = s4*s5
+    t27 = c1*t25 - s1*t26
+    t28 = c1*t26 + s1*t25
+    t29 = t12*(t10*t28 + t27*t9)
+    t30 = 1.0/sqrt(t11)
+    t31 = -t19*t30
+    t32 = c23*t6 + s23*t5
+    t33 = t16*t32
+    t34 = s23*t12
+    t35 = t12*t23
+    t36 = t19*t34
+    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t16, t16, t36, t35, t29, 0.0, t31, t31, s23*t15*t30, t30*(t21*t9 - t10*t22), t30*(t28*t9 - t10*t27), 1.0, t33, t33, -c23 + t32*t36, t32*t35 - s23*s4, s23*t24 + t29*t32 - c23*c5)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
@@ -531,7 +513,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 76 mul, 32 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 76 mul, 30 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -555,43 +537,34 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     c23 = c2*c3 - s2*s3
     t0 = 0.0203*c23 - 0.4318*s23
     t1 = t0 + 0.4318*c2
-    t2 = c1*t1
-    t3 = 0.0203*s23 + 0.4318*c23
-    t4 = t3 + 0.4318*s2
-    t5 = qd2*t4
-    t6 = qd3*t3
-    t7 = c1*t0
-    t8 = qd3*t7
-    t9 = qd1*s1
-    t10 = s1*t1
+    t2 = 0.0203*s23 + 0.4318*c23
+    t3 = t2 + 0.4318*s2
+    t4 = qd3*t2
+    t5 = qd2*t3
+    t6 = -t4 - t5
+    t7 = -qd2*t1 - qd3*t0
+    t8 = qd1*s1
+    t9 = qd2 + qd3
+    t10 = -t0*t9
     t11 = c1*qd1
-    t12 = s1*t0
-    t13 = qd3*t12
-    t14 = qd2 + qd3
-    t15 = c1*c23
-    t16 = c1*c4
-    t17 = s1*s4
-    t18 = t16 + c23*t17
-    t19 = c1*s4
-    t20 = s23*t19
-    t21 = c5*s23
-    t22 = c23*s5
-    t23 = t21 + c4*t22
-    t24 = s23*s5
-    t25 = c23*c5
-    t26 = -t24 + c4*t25
-    t27 = t25 - c4*t24
-    t28 = c1*t27
-    t29 = c4*s1
-    t30 = -t29 + c23*t19
-    t31 = c23*s1
-    t32 = s23*t17
-    t33 = s1*t27
-    t34 = c23*s4
-    t35 = qd4*s23
-    t36 = qd4*s5
-    t37 = t5 + t6
-    return (-qd1*(qd1*(t2 - 0.15005*s1) - s1*t37) - qd2*(t8 + qd2*t2 - t4*t9) - qd3*(t14*t7 - t3*t9), -qd1*(c1*t37 + qd1*(t10 + 0.15005*c1)) - qd2*(t13 + qd2*t10 + t11*t4) - qd3*(t11*t3 + t12*t14), qd2*t37 + t14*t6, qd6*(t30*t36 - qd1*(s5*t19 - s1*t23) - qd5*(c1*t26 + c5*t17) - t14*t28) - qd4*(t14*t15 - s23*t9) - qd5*(qd1*t18 + t14*t20 - qd4*(t17 + c23*t16)) - t11*t14, qd5*(qd1*t30 - qd4*(t19 - c23*t29) - t14*t32) + qd6*(qd5*(c5*t19 - s1*t26) + t18*t36 - qd1*(c1*t23 + s5*t17) - t14*t33) - qd4*(s23*t11 + t14*t31) - t14*t9, qd6*(qd5*(t22 + c4*t21) + t14*t23 - qd4*s4*t24) + t14*t35 - qd5*(c4*t35 + t14*t34))
+    t12 = -c23*t9
+    t13 = c1*c4
+    t14 = s1*s4
+    t15 = t13 + c23*t14
+    t16 = c1*s4
+    t17 = -s23*t9
+    t18 = c5*s23
+    t19 = c23*s5
+    t20 = t18 + c4*t19
+    t21 = c23*c5
+    t22 = s23*s5
+    t23 = t22 - c4*t21
+    t24 = t9*(-t21 + c4*t22)
+    t25 = c23*t16 - c4*s1
+    t26 = qd4*s5
+    t27 = qd4*s23
+    t28 = c23*s1
+    return (qd1*(qd1*(0.15005*s1 - c1*t1) - s1*t6) + qd2*(c1*t7 + t3*t8) + qd3*(c1*t10 + t2*t8), qd1*(c1*t6 + qd1*(-0.15005*c1 - s1*t1)) + qd2*(s1*t7 - t11*t3) + qd3*(s1*t10 - t11*t2), t4*t9 - qd2*t6, qd4*(c1*t12 + s23*t8) + qd5*(qd4*(t14 + c23*t13) + t16*t17 - qd1*t15) + qd6*(c1*t24 + qd1*(s1*t20 - s5*t16) + qd5*(c1*t23 - c5*t14) + t25*t26) - t11*t9, qd4*(-s23*t11 - t28*t9) + qd5*(qd1*t25 + qd4*(-t16 + c4*t28) + t14*t17) + qd6*(qd1*(-c1*t20 - s5*t14) + qd5*(c5*t16 + s1*t23) + s1*t24 + t15*t26) - t8*t9, qd5*(s4*t12 - c4*t27) + qd6*(qd5*(t19 + c4*t18) + t20*t9 - qd4*s4*t22) + t27*t9)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -604,43 +577,34 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     c23 = c2*c3 - s2*s3
     t0 = 0.0203*c23 - 0.4318*s23
     t1 = t0 + 0.4318*c2
-    t2 = c1*t1
-    t3 = 0.0203*s23 + 0.4318*c23
-    t4 = t3 + 0.4318*s2
-    t5 = qd2*t4
-    t6 = qd3*t3
-    t7 = c1*t0
-    t8 = qd3*t7
-    t9 = qd1*s1
-    t10 = s1*t1
+    t2 = 0.0203*s23 + 0.4318*c23
+    t3 = t2 + 0.4318*s2
+    t4 = qd3*t2
+    t5 = qd2*t3
+    t6 = -t4 - t5
+    t7 = -qd2*t1 - qd3*t0
+    t8 = qd1*s1
+    t9 = qd2 + qd3
+    t10 = -t0*t9
     t11 = c1*qd1
-    t12 = s1*t0
-    t13 = qd3*t12
-    t14 = qd2 + qd3
-    t15 = c1*c23
-    t16 = c1*c4
-    t17 = s1*s4
-    t18 = t16 + c23*t17
-    t19 = c1*s4
-    t20 = s23*t19
-    t21 = c5*s23
-    t22 = c23*s5
-    t23 = t21 + c4*t22
-    t24 = s23*s5
-    t25 = c23*c5
-    t26 = -t24 + c4*t25
-    t27 = t25 - c4*t24
-    t28 = c1*t27
-    t29 = c4*s1
-    t30 = -t29 + c23*t19
-    t31 = c23*s1
-    t32 = s23*t17
-    t33 = s1*t27
-    t34 = c23*s4
-    t35 = qd4*s23
-    t36 = qd4*s5
-    t37 = t5 + t6
-    return (-qd1*(qd1*(t2 - 0.15005*s1) - s1*t37) - qd2*(t8 + qd2*t2 - t4*t9) - qd3*(t14*t7 - t3*t9), -qd1*(c1*t37 + qd1*(t10 + 0.15005*c1)) - qd2*(t13 + qd2*t10 + t11*t4) - qd3*(t11*t3 + t12*t14), qd2*t37 + t14*t6, qd6*(t30*t36 - qd1*(s5*t19 - s1*t23) - qd5*(c1*t26 + c5*t17) - t14*t28) - qd4*(t14*t15 - s23*t9) - qd5*(qd1*t18 + t14*t20 - qd4*(t17 + c23*t16)) - t11*t14, qd5*(qd1*t30 - qd4*(t19 - c23*t29) - t14*t32) + qd6*(qd5*(c5*t19 - s1*t26) + t18*t36 - qd1*(c1*t23 + s5*t17) - t14*t33) - qd4*(s23*t11 + t14*t31) - t14*t9, qd6*(qd5*(t22 + c4*t21) + t14*t23 - qd4*s4*t24) + t14*t35 - qd5*(c4*t35 + t14*t34))
+    t12 = -c23*t9
+    t13 = c1*c4
+    t14 = s1*s4
+    t15 = t13 + c23*t14
+    t16 = c1*s4
+    t17 = -s23*t9
+    t18 = c5*s23
+    t19 = c23*s5
+    t20 = t18 + c4*t19
+    t21 = c23*c5
+    t22 = s23*s5
+    t23 = t22 - c4*t21
+    t24 = t9*(-t21 + c4*t22)
+    t25 = c23*t16 - c4*s1
+    t26 = qd4*s5
+    t27 = qd4*s23
+    t28 = c23*s1
+    return (qd1*(qd1*(0.15005*s1 - c1*t1) - s1*t6) + qd2*(c1*t7 + t3*t8) + qd3*(c1*t10 + t2*t8), qd1*(c1*t6 + qd1*(-0.15005*c1 - s1*t1)) + qd2*(s1*t7 - t11*t3) + qd3*(s1*t10 - t11*t2), t4*t9 - qd2*t6, qd4*(c1*t12 + s23*t8) + qd5*(qd4*(t14 + c23*t13) + t16*t17 - qd1*t15) + qd6*(c1*t24 + qd1*(s1*t20 - s5*t16) + qd5*(c1*t23 - c5*t14) + t25*t26) - t11*t9, qd4*(-s23*t11 - t28*t9) + qd5*(qd1*t25 + qd4*(-t16 + c4*t28) + t14*t17) + qd6*(qd1*(-c1*t20 - s5*t14) + qd5*(c5*t16 + s1*t23) + s1*t24 + t15*t26) - t8*t9, qd5*(s4*t12 - c4*t27) + qd6*(qd5*(t19 + c4*t18) + t20*t9 - qd4*s4*t22) + t27*t9)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -653,7 +617,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 110 mul, 58 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 106 mul, 57 add, 0 div, 3 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -104,10 +104,7 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     const double c2 = cos(q[1]);
     const double t0 = 0.1*s2;
     const double t1 = 0.1*c2;
-    const double t2 = c1*c1;
-    const double t3 = s1*s1;
-    const double t4 = t2 + t3;
-    const double t5 = 1.0/t4;
+    const double t2 = c1*c1 + s1*s1;
     JA[0] = -s1*t0;
     JA[1] = c1*t1;
     JA[2] = 0.0;
@@ -119,9 +116,9 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     JA[8] = 0.0;
     JA[9] = 1.0;
     JA[10] = 0.0;
-    JA[11] = c2*(1.0 - t4*t5);
+    JA[11] = 0.0;
     JA[12] = 0.0;
-    JA[13] = s2*sqrt(t4)/fabs(s2);
+    JA[13] = s2*sqrt(t2)/fabs(s2);
     JA[14] = 0.0;
     JA[15] = 0.0;
     JA[16] = 0.0;
@@ -143,13 +140,15 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     const double t4 = c1*t2 - s1*s3;
     const double t5 = t3*t3 + t4*t4;
     const double t6 = 1.0/t5;
-    const double t7 = c1*t3 - s1*t4;
-    const double t8 = t6*t7;
-    const double t9 = c1*t4;
-    const double t10 = s1*t3;
-    const double t11 = t10 + t9;
-    const double t12 = 1.0/sqrt(t5);
-    const double t13 = c3*t6*s2*s2;
+    const double t7 = s1*t4;
+    const double t8 = c1*t3;
+    const double t9 = t7 - t8;
+    const double t10 = -t6*t9;
+    const double t11 = c1*t4;
+    const double t12 = s1*t3;
+    const double t13 = t11 + t12;
+    const double t14 = t13*t6;
+    const double t15 = 1.0/sqrt(t5);
     JA[0] = -s1*t0;
     JA[1] = c1*t1;
     JA[2] = 0.0;
@@ -160,14 +159,14 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     JA[7] = -t0;
     JA[8] = 0.0;
     JA[9] = 0.0;
-    JA[10] = t8;
-    JA[11] = s2*t11*t6;
+    JA[10] = t10;
+    JA[11] = s2*t14;
     JA[12] = 0.0;
-    JA[13] = t11*t12;
-    JA[14] = -s2*t12*t7;
+    JA[13] = t13*t15;
+    JA[14] = s2*t15*t9;
     JA[15] = 1.0;
-    JA[16] = c3*s2*t8;
-    JA[17] = c2 + t11*t13;
+    JA[16] = c3*s2*t10;
+    JA[17] = c2 + c3*t14*s2*s2;
 }
 
 void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jdqd[6])

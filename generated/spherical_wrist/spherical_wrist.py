@@ -201,11 +201,8 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     t0 = 0.1*s2
     t1 = 0.1*c2
-    t2 = c1*c1
-    t3 = s1*s1
-    t4 = t2 + t3
-    t5 = 1.0/t4
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2*(1.0 - t4*t5), 0.0, s2*sqrt(t4)/abs(s2), 0.0, 0.0, 0.0, 1.0)
+    t2 = c1*c1 + s1*s1
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, 0.0, 0.0, s2*sqrt(t2)/abs(s2), 0.0, 0.0, 0.0, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -213,11 +210,8 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     s2, c2 = sincos(q2)
     t0 = 0.1*s2
     t1 = 0.1*c2
-    t2 = c1*c1
-    t3 = s1*s1
-    t4 = t2 + t3
-    t5 = 1.0/t4
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, c2*(1.0 - t4*t5), 0.0, s2*sqrt(t4)/abs(s2), 0.0, 0.0, 0.0, 1.0)
+    t2 = c1*c1 + s1*s1
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, 0.0, 0.0, s2*sqrt(t2)/abs(s2), 0.0, 0.0, 0.0, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -230,7 +224,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 11 mul, 2 add, 2 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
+    ops: 9 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -253,14 +247,16 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t4 = c1*t2 - s1*s3
     t5 = t3*t3 + t4*t4
     t6 = 1.0/t5
-    t7 = c1*t3 - s1*t4
-    t8 = t6*t7
-    t9 = c1*t4
-    t10 = s1*t3
-    t11 = t10 + t9
-    t12 = 1.0/sqrt(t5)
-    t13 = c3*t6*s2*s2
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8, s2*t11*t6, 0.0, t11*t12, -s2*t12*t7, 1.0, c3*s2*t8, c2 + t11*t13)
+    t7 = s1*t4
+    t8 = c1*t3
+    t9 = t7 - t8
+    t10 = -t6*t9
+    t11 = c1*t4
+    t12 = s1*t3
+    t13 = t11 + t12
+    t14 = t13*t6
+    t15 = 1.0/sqrt(t5)
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t10, s2*t14, 0.0, t13*t15, s2*t15*t9, 1.0, c3*s2*t10, c2 + c3*t14*s2*s2)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -274,14 +270,16 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t4 = c1*t2 - s1*s3
     t5 = t3*t3 + t4*t4
     t6 = 1.0/t5
-    t7 = c1*t3 - s1*t4
-    t8 = t6*t7
-    t9 = c1*t4
-    t10 = s1*t3
-    t11 = t10 + t9
-    t12 = 1.0/sqrt(t5)
-    t13 = c3*t6*s2*s2
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8, s2*t11*t6, 0.0, t11*t12, -s2*t12*t7, 1.0, c3*s2*t8, c2 + t11*t13)
+    t7 = s1*t4
+    t8 = c1*t3
+    t9 = t7 - t8
+    t10 = -t6*t9
+    t11 = c1*t4
+    t12 = s1*t3
+    t13 = t11 + t12
+    t14 = t13*t6
+    t15 = 1.0/sqrt(t5)
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t10, s2*t14, 0.0, t13*t15, s2*t15*t9, 1.0, c3*s2*t10, c2 + c3*t14*s2*s2)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -294,7 +292,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 29 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+    ops: 28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":

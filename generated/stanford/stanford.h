@@ -17,10 +17,10 @@
  *   per function (624 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   stanford_fk                      45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
- *   stanford_jacobian                47 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
+ *   stanford_jacobian                44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin
  *   stanford_jacobian_tool           51 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
- *   stanford_analytical_jacobian_zyz 72 mul, 25 add, 2 div, 5 neg, 4 cos, 4 sin, 1 sqrt
- *   stanford_analytical_jacobian_rpy 87 mul, 36 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+ *   stanford_analytical_jacobian_zyz 65 mul, 23 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
+ *   stanford_analytical_jacobian_rpy 86 mul, 32 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
  *   stanford_jacobian_dot_qdot       141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin
  *   stanford_det_jacobian            3 mul, 0 add, 0 div, 0 neg, 2 sin
  *   stanford_manipulability          3 mul, 0 add, 0 div, 0 neg, 1 fabs, 2 sin
@@ -51,7 +51,7 @@ void stanford_fk(const double q[STANFORD_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 47 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin; 32 const temporaries
+ * ops: 44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin; 30 const temporaries
  */
 void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N]);
 
@@ -70,7 +70,7 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*STANFORD_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 72 mul, 25 add, 2 div, 5 neg, 4 cos, 4 sin, 1 sqrt; 44 const temporaries
+ * ops: 65 mul, 23 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt; 43 const temporaries
  */
 void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STANFORD_N]);
 
@@ -80,7 +80,7 @@ void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*ST
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*STANFORD_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 87 mul, 36 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt; 65 const temporaries
+ * ops: 86 mul, 32 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt; 53 const temporaries
  */
 void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STANFORD_N]);
 

@@ -164,30 +164,28 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     s5 = sin(q5)
     c5 = cos(q5)
     t0 = 0.1*s5
-    t1 = s4*t0
-    t2 = -0.2 - t1
-    t3 = 0.1*c5
-    t4 = q3 + t3
-    t5 = c2*t0
-    t6 = c4*t5
-    t7 = s2*t4
-    t8 = t6 + t7
-    t9 = s2*t0
-    t10 = c2*t4 - c4*t9
-    t11 = c1*s2
-    t12 = c4*s1
-    t13 = c2*t1
-    t14 = c4*t3
-    t15 = -t9 + c2*t14
-    t16 = s4*t3
-    t17 = s1*s2
-    t18 = c1*c4
-    t19 = s2*s4
-    t20 = c2*s4
-    t21 = c4*s5
-    t22 = c2*t21 + c5*s2
-    t23 = s4*s5
-    return (c1*t2 - s1*t8, c1*t10, t11, -c1*t13 - t0*t12, c1*t15 - s1*t16, 0.0, c1*t8 + s1*t2, s1*t10, t17, t0*t18 - s1*t13, c1*t16 + s1*t15, 0.0, 0.0, -t8, c2, t0*t19, -t5 - s2*t14, 0.0, 0.0, -s1, 0.0, t11, -t12 - c1*t20, c1*t22 - s1*t23, 0.0, c1, 0.0, t17, t18 - s1*t20, c1*t23 + s1*t22, 1.0, 0.0, 0.0, c2, t19, c2*c5 - s2*t21)
+    t1 = -0.2 - s4*t0
+    t2 = 0.1*c5
+    t3 = q3 + t2
+    t4 = c2*t0
+    t5 = c4*t4
+    t6 = s2*t3
+    t7 = t5 + t6
+    t8 = s2*t0
+    t9 = c2*t3 - c4*t8
+    t10 = c1*s2
+    t11 = c2*s4
+    t12 = -c1*t11 - c4*s1
+    t13 = c4*t2
+    t14 = -t8 + c2*t13
+    t15 = s4*t2
+    t16 = s1*s2
+    t17 = c1*c4 - s1*t11
+    t18 = s2*s4
+    t19 = c4*s5
+    t20 = c2*t19 + c5*s2
+    t21 = s4*s5
+    return (c1*t1 - s1*t7, c1*t9, t10, t0*t12, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t1, s1*t9, t16, t0*t17, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t4 - s2*t13, 0.0, 0.0, -s1, 0.0, t10, t12, c1*t20 - s1*t21, 0.0, c1, 0.0, t16, t17, c1*t21 + s1*t20, 1.0, 0.0, 0.0, c2, t18, c2*c5 - s2*t19)
 
 
 def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -196,30 +194,28 @@ def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     t0 = 0.1*s5
-    t1 = s4*t0
-    t2 = -0.2 - t1
-    t3 = 0.1*c5
-    t4 = q3 + t3
-    t5 = c2*t0
-    t6 = c4*t5
-    t7 = s2*t4
-    t8 = t6 + t7
-    t9 = s2*t0
-    t10 = c2*t4 - c4*t9
-    t11 = c1*s2
-    t12 = c4*s1
-    t13 = c2*t1
-    t14 = c4*t3
-    t15 = -t9 + c2*t14
-    t16 = s4*t3
-    t17 = s1*s2
-    t18 = c1*c4
-    t19 = s2*s4
-    t20 = c2*s4
-    t21 = c4*s5
-    t22 = c2*t21 + c5*s2
-    t23 = s4*s5
-    return (c1*t2 - s1*t8, c1*t10, t11, -c1*t13 - t0*t12, c1*t15 - s1*t16, 0.0, c1*t8 + s1*t2, s1*t10, t17, t0*t18 - s1*t13, c1*t16 + s1*t15, 0.0, 0.0, -t8, c2, t0*t19, -t5 - s2*t14, 0.0, 0.0, -s1, 0.0, t11, -t12 - c1*t20, c1*t22 - s1*t23, 0.0, c1, 0.0, t17, t18 - s1*t20, c1*t23 + s1*t22, 1.0, 0.0, 0.0, c2, t19, c2*c5 - s2*t21)
+    t1 = -0.2 - s4*t0
+    t2 = 0.1*c5
+    t3 = q3 + t2
+    t4 = c2*t0
+    t5 = c4*t4
+    t6 = s2*t3
+    t7 = t5 + t6
+    t8 = s2*t0
+    t9 = c2*t3 - c4*t8
+    t10 = c1*s2
+    t11 = c2*s4
+    t12 = -c1*t11 - c4*s1
+    t13 = c4*t2
+    t14 = -t8 + c2*t13
+    t15 = s4*t2
+    t16 = s1*s2
+    t17 = c1*c4 - s1*t11
+    t18 = s2*s4
+    t19 = c4*s5
+    t20 = c2*t19 + c5*s2
+    t21 = s4*s5
+    return (c1*t1 - s1*t7, c1*t9, t10, t0*t12, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t1, s1*t9, t16, t0*t17, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t4 - s2*t13, 0.0, 0.0, -s1, 0.0, t10, t12, c1*t20 - s1*t21, 0.0, c1, 0.0, t16, t17, c1*t21 + s1*t20, 1.0, 0.0, 0.0, c2, t18, c2*c5 - s2*t19)
 
 
 _JACOBIAN_J = struct.Struct("36d").pack
@@ -231,7 +227,7 @@ def jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 47 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
+    ops: 44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -332,42 +328,41 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     s5 = sin(q5)
     c5 = cos(q5)
     t0 = 0.1*s5
-    t1 = 0.2 + s4*t0
-    t2 = q3 + 0.1*c5
-    t3 = c2*s5
-    t4 = c4*t3
-    t5 = 0.1*t4 + s2*t2
-    t6 = s2*s5
-    t7 = c4*t6
-    t8 = -0.1*t7 + c2*t2
-    t9 = c1*s2
+    t1 = -0.2 - s4*t0
+    t2 = 0.1*c5
+    t3 = q3 + t2
+    t4 = c2*t0
+    t5 = c4*t4
+    t6 = s2*t3
+    t7 = t5 + t6
+    t8 = s2*t0
+    t9 = c2*t3 - c4*t8
     t10 = c2*s4
-    t11 = c1*t10 + c4*s1
-    t12 = c2*c5
-    t13 = -t6 + c4*t12
-    t14 = c5*s4
-    t15 = s1*s2
-    t16 = c1*c4 - s1*t10
-    t17 = c5*s2
-    t18 = t17 + t4
-    t19 = s4*s5
-    t20 = c1*t19 + s1*t18
-    t21 = c1*t18 - s1*t19
-    t22 = c1*t20 - s1*t21
-    t23 = t21*t21
-    t24 = t20*t20
-    t25 = t23 + t24
-    t26 = 1.0/t25
-    t27 = t12 - t7
-    t28 = t26*t27
-    t29 = t11*t21
-    t30 = t16*t20
-    t31 = 1.0/sqrt(t25)
-    t32 = c1*t21 + s1*t20
-    t33 = 0.1*c1
-    t34 = 0.1*s1
-    t35 = t29 - t30
-    return (-c1*t1 - s1*t5, c1*t8, t9, -t0*t11, t13*t33 - t14*t34, 0.0, c1*t5 - s1*t1, s1*t8, t15, t0*t16, t13*t34 + t14*t33, 0.0, 0.0, -t5, c2, 0.1*s4*t6, -0.1*t3 - 0.1*c4*t17, 0.0, 1.0, -t22*t28, 0.0, c2 + t28*(-t15*t20 - t21*t9), s2*s4 + t28*t35, t27 - t25*t28, 0.0, t31*t32, 0.0, -s2*t22*t31, t31*(t11*t20 + t16*t21), 0.0, 0.0, t22*t26, 0.0, s2*t26*t32, -t26*t35, 1.0)
+    t11 = -c1*t10 - c4*s1
+    t12 = c4*t2
+    t13 = -t8 + c2*t12
+    t14 = s4*t2
+    t15 = c1*c4 - s1*t10
+    t16 = s2*s4
+    t17 = c4*s5
+    t18 = s2*t17 - c2*c5
+    t19 = c2*t17 + c5*s2
+    t20 = s4*s5
+    t21 = c1*t19 - s1*t20
+    t22 = c1*t20 + s1*t19
+    t23 = t21*t21 + t22*t22
+    t24 = 1.0/t23
+    t25 = s1*t21
+    t26 = c1*t22
+    t27 = t25 - t26
+    t28 = -t24*t27
+    t29 = c1*t21
+    t30 = s1*t22
+    t31 = t29 + t30
+    t32 = s2*t24*t31
+    t33 = t24*(t11*t21 + t15*t22)
+    t34 = 1.0/sqrt(t23)
+    return (c1*t1 - s1*t7, c1*t9, c1*s2, t0*t11, c1*t13 - s1*t14, 0.0, c1*t7 + s1*t1, s1*t9, s1*s2, t0*t15, c1*t14 + s1*t13, 0.0, 0.0, -t7, c2, t0*t16, -t4 - s2*t12, 0.0, 1.0, t18*t28, 0.0, c2 + t18*t32, t16 + t18*t33, 0.0, 0.0, t31*t34, 0.0, s2*t27*t34, t34*(t15*t21 - t11*t22), 0.0, 0.0, t28, 0.0, t32, t33, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -376,42 +371,41 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     t0 = 0.1*s5
-    t1 = 0.2 + s4*t0
-    t2 = q3 + 0.1*c5
-    t3 = c2*s5
-    t4 = c4*t3
-    t5 = 0.1*t4 + s2*t2
-    t6 = s2*s5
-    t7 = c4*t6
-    t8 = -0.1*t7 + c2*t2
-    t9 = c1*s2
+    t1 = -0.2 - s4*t0
+    t2 = 0.1*c5
+    t3 = q3 + t2
+    t4 = c2*t0
+    t5 = c4*t4
+    t6 = s2*t3
+    t7 = t5 + t6
+    t8 = s2*t0
+    t9 = c2*t3 - c4*t8
     t10 = c2*s4
-    t11 = c1*t10 + c4*s1
-    t12 = c2*c5
-    t13 = -t6 + c4*t12
-    t14 = c5*s4
-    t15 = s1*s2
-    t16 = c1*c4 - s1*t10
-    t17 = c5*s2
-    t18 = t17 + t4
-    t19 = s4*s5
-    t20 = c1*t19 + s1*t18
-    t21 = c1*t18 - s1*t19
-    t22 = c1*t20 - s1*t21
-    t23 = t21*t21
-    t24 = t20*t20
-    t25 = t23 + t24
-    t26 = 1.0/t25
-    t27 = t12 - t7
-    t28 = t26*t27
-    t29 = t11*t21
-    t30 = t16*t20
-    t31 = 1.0/sqrt(t25)
-    t32 = c1*t21 + s1*t20
-    t33 = 0.1*c1
-    t34 = 0.1*s1
-    t35 = t29 - t30
-    return (-c1*t1 - s1*t5, c1*t8, t9, -t0*t11, t13*t33 - t14*t34, 0.0, c1*t5 - s1*t1, s1*t8, t15, t0*t16, t13*t34 + t14*t33, 0.0, 0.0, -t5, c2, 0.1*s4*t6, -0.1*t3 - 0.1*c4*t17, 0.0, 1.0, -t22*t28, 0.0, c2 + t28*(-t15*t20 - t21*t9), s2*s4 + t28*t35, t27 - t25*t28, 0.0, t31*t32, 0.0, -s2*t22*t31, t31*(t11*t20 + t16*t21), 0.0, 0.0, t22*t26, 0.0, s2*t26*t32, -t26*t35, 1.0)
+    t11 = -c1*t10 - c4*s1
+    t12 = c4*t2
+    t13 = -t8 + c2*t12
+    t14 = s4*t2
+    t15 = c1*c4 - s1*t10
+    t16 = s2*s4
+    t17 = c4*s5
+    t18 = s2*t17 - c2*c5
+    t19 = c2*t17 + c5*s2
+    t20 = s4*s5
+    t21 = c1*t19 - s1*t20
+    t22 = c1*t20 + s1*t19
+    t23 = t21*t21 + t22*t22
+    t24 = 1.0/t23
+    t25 = s1*t21
+    t26 = c1*t22
+    t27 = t25 - t26
+    t28 = -t24*t27
+    t29 = c1*t21
+    t30 = s1*t22
+    t31 = t29 + t30
+    t32 = s2*t24*t31
+    t33 = t24*(t11*t21 + t15*t22)
+    t34 = 1.0/sqrt(t23)
+    return (c1*t1 - s1*t7, c1*t9, c1*s2, t0*t11, c1*t13 - s1*t14, 0.0, c1*t7 + s1*t1, s1*t9, s1*s2, t0*t15, c1*t14 + s1*t13, 0.0, 0.0, -t7, c2, t0*t16, -t4 - s2*t12, 0.0, 1.0, t18*t28, 0.0, c2 + t18*t32, t16 + t18*t33, 0.0, 0.0, t31*t34, 0.0, s2*t27*t34, t34*(t15*t21 - t11*t22), 0.0, 0.0, t28, 0.0, t32, t33, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -424,7 +418,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 72 mul, 25 add, 2 div, 5 neg, 4 cos, 4 sin, 1 sqrt
+    ops: 65 mul, 23 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -445,61 +439,49 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     s6 = sin(q6)
     c6 = cos(q6)
     t0 = 0.1*s5
-    t1 = s4*t0
-    t2 = -0.2 - t1
-    t3 = 0.1*c5
-    t4 = q3 + t3
-    t5 = c2*t0
-    t6 = c4*t5
-    t7 = s2*t4
-    t8 = t6 + t7
-    t9 = s2*t0
-    t10 = c2*t4 - c4*t9
-    t11 = c1*s2
-    t12 = c4*s1
-    t13 = c2*t1
-    t14 = c4*t3
-    t15 = -t9 + c2*t14
-    t16 = s4*t3
-    t17 = s1*s2
-    t18 = c1*c4
-    t19 = s2*s4
-    t20 = c5*c6
-    t21 = c4*t20 - s4*s6
-    t22 = c6*s5
-    t23 = c2*t21 - s2*t22
-    t24 = c4*s6 + s4*t20
-    t25 = c1*t23 - s1*t24
-    t26 = c1*t24 + s1*t23
-    t27 = t25*t25 + t26*t26
-    t28 = 1.0/t27
-    t29 = t26*t28
-    t30 = c1*t29
-    t31 = t25*t28
-    t32 = s1*t31
-    t33 = t11*t31
-    t34 = t17*t29
-    t35 = c2*s4
-    t36 = t18 - s1*t35
-    t37 = t29*t36
-    t38 = -t12 - c1*t35
-    t39 = t31*t38
-    t40 = c4*s5
-    t41 = c2*t40 + c5*s2
-    t42 = s4*s5
-    t43 = c1*t41 - s1*t42
-    t44 = t31*t43
-    t45 = c1*t42 + s1*t41
-    t46 = t29*t45
-    t47 = 1.0/sqrt(t27)
-    t48 = t25*t47
-    t49 = -t26*t47
-    t50 = c2*t22 + s2*t21
-    t51 = t30 - t32
-    t52 = t33 + t34
-    t53 = t37 + t39
-    t54 = t44 + t46
-    return (c1*t2 - s1*t8, c1*t10, t11, -c1*t13 - t0*t12, c1*t15 - s1*t16, 0.0, c1*t8 + s1*t2, s1*t10, t17, t0*t18 - s1*t13, c1*t16 + s1*t15, 0.0, 0.0, -t8, c2, t0*t19, -t5 - s2*t14, 0.0, 0.0, t51, 0.0, t52, t53, t54, 0.0, c1*t48 - s1*t49, 0.0, t11*t49 + t17*t48, t36*t48 + t38*t49, t43*t49 + t45*t48, 1.0, t50*t51, 0.0, c2 + t50*t52, t19 + t50*t53, c2*c5 + t50*t54 - s2*t40)
+    t1 = -0.2 - s4*t0
+    t2 = 0.1*c5
+    t3 = q3 + t2
+    t4 = c2*t0
+    t5 = c4*t4
+    t6 = s2*t3
+    t7 = t5 + t6
+    t8 = s2*t0
+    t9 = c2*t3 - c4*t8
+    t10 = c2*s4
+    t11 = -c1*t10 - c4*s1
+    t12 = c4*t2
+    t13 = -t8 + c2*t12
+    t14 = s4*t2
+    t15 = c1*c4 - s1*t10
+    t16 = s2*s4
+    t17 = c5*c6
+    t18 = c4*t17 - s4*s6
+    t19 = c6*s5
+    t20 = c2*t18 - s2*t19
+    t21 = c4*s6 + s4*t17
+    t22 = c1*t20 - s1*t21
+    t23 = c1*t21 + s1*t20
+    t24 = t22*t22 + t23*t23
+    t25 = 1.0/t24
+    t26 = s1*t22
+    t27 = c1*t23
+    t28 = t26 - t27
+    t29 = -t25*t28
+    t30 = c1*t22
+    t31 = s1*t23
+    t32 = t30 + t31
+    t33 = s2*t25*t32
+    t34 = t25*(t11*t22 + t15*t23)
+    t35 = c4*s5
+    t36 = c2*t35 + c5*s2
+    t37 = s4*s5
+    t38 = c1*t36 - s1*t37
+    t39 = c1*t37 + s1*t36
+    t40 = t25*(t22*t38 + t23*t39)
+    t41 = 1.0/sqrt(t24)
+    t42 = c2*t19 + s2*t18
+    return (c1*t1 - s1*t7, c1*t9, c1*s2, t0*t11, c1*t13 - s1*t14, 0.0, c1*t7 + s1*t1, s1*t9, s1*s2, t0*t15, c1*t14 + s1*t13, 0.0, 0.0, -t7, c2, t0*t16, -t4 - s2*t12, 0.0, 0.0, t29, 0.0, t33, t34, t40, 0.0, t32*t41, 0.0, s2*t28*t41, t41*(t15*t22 - t11*t23), t41*(t22*t39 - t23*t38), 1.0, t29*t42, 0.0, c2 + t33*t42, t16 + t34*t42, c2*c5 + t40*t42 - s2*t35)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -509,61 +491,49 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
     t0 = 0.1*s5
-    t1 = s4*t0
-    t2 = -0.2 - t1
-    t3 = 0.1*c5
-    t4 = q3 + t3
-    t5 = c2*t0
-    t6 = c4*t5
-    t7 = s2*t4
-    t8 = t6 + t7
-    t9 = s2*t0
-    t10 = c2*t4 - c4*t9
-    t11 = c1*s2
-    t12 = c4*s1
-    t13 = c2*t1
-    t14 = c4*t3
-    t15 = -t9 + c2*t14
-    t16 = s4*t3
-    t17 = s1*s2
-    t18 = c1*c4
-    t19 = s2*s4
-    t20 = c5*c6
-    t21 = c4*t20 - s4*s6
-    t22 = c6*s5
-    t23 = c2*t21 - s2*t22
-    t24 = c4*s6 + s4*t20
-    t25 = c1*t23 - s1*t24
-    t26 = c1*t24 + s1*t23
-    t27 = t25*t25 + t26*t26
-    t28 = 1.0/t27
-    t29 = t26*t28
-    t30 = c1*t29
-    t31 = t25*t28
-    t32 = s1*t31
-    t33 = t11*t31
-    t34 = t17*t29
-    t35 = c2*s4
-    t36 = t18 - s1*t35
-    t37 = t29*t36
-    t38 = -t12 - c1*t35
-    t39 = t31*t38
-    t40 = c4*s5
-    t41 = c2*t40 + c5*s2
-    t42 = s4*s5
-    t43 = c1*t41 - s1*t42
-    t44 = t31*t43
-    t45 = c1*t42 + s1*t41
-    t46 = t29*t45
-    t47 = 1.0/sqrt(t27)
-    t48 = t25*t47
-    t49 = -t26*t47
-    t50 = c2*t22 + s2*t21
-    t51 = t30 - t32
-    t52 = t33 + t34
-    t53 = t37 + t39
-    t54 = t44 + t46
-    return (c1*t2 - s1*t8, c1*t10, t11, -c1*t13 - t0*t12, c1*t15 - s1*t16, 0.0, c1*t8 + s1*t2, s1*t10, t17, t0*t18 - s1*t13, c1*t16 + s1*t15, 0.0, 0.0, -t8, c2, t0*t19, -t5 - s2*t14, 0.0, 0.0, t51, 0.0, t52, t53, t54, 0.0, c1*t48 - s1*t49, 0.0, t11*t49 + t17*t48, t36*t48 + t38*t49, t43*t49 + t45*t48, 1.0, t50*t51, 0.0, c2 + t50*t52, t19 + t50*t53, c2*c5 + t50*t54 - s2*t40)
+    t1 = -0.2 - s4*t0
+    t2 = 0.1*c5
+    t3 = q3 + t2
+    t4 = c2*t0
+    t5 = c4*t4
+    t6 = s2*t3
+    t7 = t5 + t6
+    t8 = s2*t0
+    t9 = c2*t3 - c4*t8
+    t10 = c2*s4
+    t11 = -c1*t10 - c4*s1
+    t12 = c4*t2
+    t13 = -t8 + c2*t12
+    t14 = s4*t2
+    t15 = c1*c4 - s1*t10
+    t16 = s2*s4
+    t17 = c5*c6
+    t18 = c4*t17 - s4*s6
+    t19 = c6*s5
+    t20 = c2*t18 - s2*t19
+    t21 = c4*s6 + s4*t17
+    t22 = c1*t20 - s1*t21
+    t23 = c1*t21 + s1*t20
+    t24 = t22*t22 + t23*t23
+    t25 = 1.0/t24
+    t26 = s1*t22
+    t27 = c1*t23
+    t28 = t26 - t27
+    t29 = -t25*t28
+    t30 = c1*t22
+    t31 = s1*t23
+    t32 = t30 + t31
+    t33 = s2*t25*t32
+    t34 = t25*(t11*t22 + t15*t23)
+    t35 = c4*s5
+    t36 = c2*t35 + c5*s2
+    t37 = s4*s5
+    t38 = c1*t36 - s1*t37
+    t39 = c1*t37 + s1*t36
+    t40 = t25*(t22*t38 + t23*t39)
+    t41 = 1.0/sqrt(t24)
+    t42 = c2*t19 + s2*t18
+    return (c1*t1 - s1*t7, c1*t9, c1*s2, t0*t11, c1*t13 - s1*t14, 0.0, c1*t7 + s1*t1, s1*t9, s1*s2, t0*t15, c1*t14 + s1*t13, 0.0, 0.0, -t7, c2, t0*t16, -t4 - s2*t12, 0.0, 0.0, t29, 0.0, t33, t34, t40, 0.0, t32*t41, 0.0, s2*t28*t41, t41*(t15*t22 - t11*t23), t41*(t22*t39 - t23*t38), 1.0, t29*t42, 0.0, c2 + t33*t42, t16 + t34*t42, c2*c5 + t40*t42 - s2*t35)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
@@ -576,7 +546,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 87 mul, 36 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 86 mul, 32 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":

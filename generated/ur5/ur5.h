@@ -13,15 +13,15 @@
  * units: metres and radians (prismatic joints in metres)
  * scalar: double
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 66 const double temporaries
- *   per function (528 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 53 const double temporaries
+ *   per function (424 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   ur5_fk                      45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin
  *   ur5_jacobian                42 mul, 17 add, 0 div, 15 neg, 5 cos, 5 sin
  *   ur5_jacobian_tool           58 mul, 26 add, 0 div, 4 neg, 5 cos, 5 sin
- *   ur5_analytical_jacobian_zyz 61 mul, 23 add, 2 div, 11 neg, 5 cos, 5 sin, 1 sqrt
- *   ur5_analytical_jacobian_rpy 70 mul, 28 add, 2 div, 13 neg, 6 cos, 6 sin, 1 sqrt
- *   ur5_jacobian_dot_qdot       119 mul, 73 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   ur5_analytical_jacobian_zyz 56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt
+ *   ur5_analytical_jacobian_rpy 71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt
+ *   ur5_jacobian_dot_qdot       117 mul, 72 add, 0 div, 2 neg, 5 cos, 5 sin
  *   ur5_det_jacobian            11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin
  *   ur5_manipulability          11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin
  *   ur5_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
@@ -70,7 +70,7 @@ void ur5_jacobian_tool(const double q[UR5_N], double J[6*UR5_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*UR5_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 61 mul, 23 add, 2 div, 11 neg, 5 cos, 5 sin, 1 sqrt; 42 const temporaries
+ * ops: 56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt; 40 const temporaries
  */
 void ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N]);
 
@@ -80,7 +80,7 @@ void ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N]);
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*UR5_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 70 mul, 28 add, 2 div, 13 neg, 6 cos, 6 sin, 1 sqrt; 56 const temporaries
+ * ops: 71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt; 52 const temporaries
  */
 void ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
 
@@ -90,7 +90,7 @@ void ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[UR5_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 119 mul, 73 add, 0 div, 0 neg, 5 cos, 5 sin; 66 const temporaries
+ * ops: 117 mul, 72 add, 0 div, 2 neg, 5 cos, 5 sin; 53 const temporaries
  */
 void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double Jdqd[6]);
 

@@ -321,34 +321,32 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     s234 = c23*s4 + c4*s23
     c234 = c23*c4 - s23*s4
     t0 = 0.0823*c5
-    t1 = 0.10915 + t0
+    t1 = -0.10915 - t0
     t2 = 0.0823*s5
     t3 = -0.09465*s234 + c234*t2
     t4 = t3 + 0.39225*c23
     t5 = t4 + 0.425*c2
     t6 = 0.09465*c234 + s234*t2
     t7 = t6 + 0.39225*s23
-    t8 = t7 + 0.425*s2
-    t9 = s1*s5
-    t10 = c1*c5
-    t11 = c1*s5
-    t12 = t10 + c234*t9
-    t13 = t12*t12
-    t14 = c5*s1
-    t15 = -t14 + c234*t11
-    t16 = t15*t15
-    t17 = t13 + t16
-    t18 = 1.0/t17
-    t19 = c1*t12 - s1*t15
-    t20 = t18*t19
-    t21 = s234*s5
-    t22 = t20*t21
-    t23 = t18*s234*s234
-    t24 = 1.0/sqrt(t17)
-    t25 = c1*t15 + s1*t12
-    t26 = t24*t25
-    t27 = 0.0823*c234
-    return (-c1*t1 - s1*t5, -c1*t8, -c1*t7, -c1*t6, 0.0823*t9 + t10*t27, 0.0, c1*t5 - s1*t1, -s1*t8, -s1*t7, -s1*t6, -0.0823*t11 + t14*t27, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 1.0, t22, t22, t22, -c234 + t23*(-t11*t15 - t12*t9), t21*(-1.0 + t17*t18), 0.0, t26, t26, t26, s234*t19*t24, 0.0, 0.0, t20, t20, t20, -s234*t18*t25, 1.0)
+    t8 = -t7 - 0.425*s2
+    t9 = c234*s5
+    t10 = c1*c5 + s1*t9
+    t11 = c1*t9 - c5*s1
+    t12 = t10*t10 + t11*t11
+    t13 = 1.0/t12
+    t14 = s1*t11
+    t15 = c1*t10
+    t16 = t15 - t14
+    t17 = t13*t16
+    t18 = s234*s5*t17
+    t19 = c1*t11
+    t20 = s1*t10
+    t21 = -t19 - t20
+    t22 = 1.0/sqrt(t12)
+    t23 = -t21*t22
+    t24 = t13*t21
+    t25 = c234*t0
+    return (c1*t1 - s1*t5, c1*t8, -c1*t7, -c1*t6, c1*t25 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t8, -s1*t7, -s1*t6, s1*t25 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 1.0, t18, t18, t18, -c234 + s5*t24*s234*s234, 0.0, 0.0, t23, t23, t23, s234*t16*t22, 0.0, 0.0, t17, t17, t17, s234*t24, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -362,34 +360,32 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s234 = c23*s4 + c4*s23
     c234 = c23*c4 - s23*s4
     t0 = 0.0823*c5
-    t1 = 0.10915 + t0
+    t1 = -0.10915 - t0
     t2 = 0.0823*s5
     t3 = -0.09465*s234 + c234*t2
     t4 = t3 + 0.39225*c23
     t5 = t4 + 0.425*c2
     t6 = 0.09465*c234 + s234*t2
     t7 = t6 + 0.39225*s23
-    t8 = t7 + 0.425*s2
-    t9 = s1*s5
-    t10 = c1*c5
-    t11 = c1*s5
-    t12 = t10 + c234*t9
-    t13 = t12*t12
-    t14 = c5*s1
-    t15 = -t14 + c234*t11
-    t16 = t15*t15
-    t17 = t13 + t16
-    t18 = 1.0/t17
-    t19 = c1*t12 - s1*t15
-    t20 = t18*t19
-    t21 = s234*s5
-    t22 = t20*t21
-    t23 = t18*s234*s234
-    t24 = 1.0/sqrt(t17)
-    t25 = c1*t15 + s1*t12
-    t26 = t24*t25
-    t27 = 0.0823*c234
-    return (-c1*t1 - s1*t5, -c1*t8, -c1*t7, -c1*t6, 0.0823*t9 + t10*t27, 0.0, c1*t5 - s1*t1, -s1*t8, -s1*t7, -s1*t6, -0.0823*t11 + t14*t27, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 1.0, t22, t22, t22, -c234 + t23*(-t11*t15 - t12*t9), t21*(-1.0 + t17*t18), 0.0, t26, t26, t26, s234*t19*t24, 0.0, 0.0, t20, t20, t20, -s234*t18*t25, 1.0)
+    t8 = -t7 - 0.425*s2
+    t9 = c234*s5
+    t10 = c1*c5 + s1*t9
+    t11 = c1*t9 - c5*s1
+    t12 = t10*t10 + t11*t11
+    t13 = 1.0/t12
+    t14 = s1*t11
+    t15 = c1*t10
+    t16 = t15 - t14
+    t17 = t13*t16
+    t18 = s234*s5*t17
+    t19 = c1*t11
+    t20 = s1*t10
+    t21 = -t19 - t20
+    t22 = 1.0/sqrt(t12)
+    t23 = -t21*t22
+    t24 = t13*t21
+    t25 = c234*t0
+    return (c1*t1 - s1*t5, c1*t8, -c1*t7, -c1*t6, c1*t25 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t8, -s1*t7, -s1*t6, s1*t25 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 1.0, t18, t18, t18, -c234 + s5*t24*s234*s234, 0.0, 0.0, t23, t23, t23, s234*t16*t22, 0.0, 0.0, t17, t17, t17, s234*t24, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -402,7 +398,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 61 mul, 23 add, 2 div, 11 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -429,46 +425,42 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     s234 = c23*s4 + c4*s23
     c234 = c23*c4 - s23*s4
     t0 = 0.0823*c5
-    t1 = 0.10915 + t0
-    t2 = 0.0823*c234
-    t3 = -0.09465*s234 + s5*t2
+    t1 = -0.10915 - t0
+    t2 = 0.0823*s5
+    t3 = -0.09465*s234 + c234*t2
     t4 = t3 + 0.39225*c23
     t5 = t4 + 0.425*c2
     t6 = s234*s5
     t7 = 0.0823*t6 + 0.09465*c234
     t8 = t7 + 0.39225*s23
-    t9 = t8 + 0.425*s2
-    t10 = s1*s5
-    t11 = c1*c5
-    t12 = c1*s5
-    t13 = c5*c6
-    t14 = c234*t13 - s234*s6
-    t15 = c1*t14 + c6*t10
-    t16 = c6*t12
-    t17 = s1*t14
-    t18 = t16 - t17
-    t19 = t15*t15 + t18*t18
-    t20 = 1.0/t19
-    t21 = s1*t15
-    t22 = t21 + c1*t18
-    t23 = t20*t22
-    t24 = c1*t15
-    t25 = s1*t18
-    t26 = t24 - t25
-    t27 = s234*t20
-    t28 = t11 + c234*t10
-    t29 = t18*t28
-    t30 = c5*s1
-    t31 = -t30 + c234*t12
-    t32 = 1.0/sqrt(t19)
-    t33 = -t26*t32
-    t34 = c234*s6 + s234*t13
-    t35 = -t23*t34
-    t36 = t15*t31
-    t37 = t29 - t36
-    t38 = t20*t37
-    t39 = t26*t27
-    return (-c1*t1 - s1*t5, -c1*t9, -c1*t8, -c1*t7, 0.0823*t10 + t11*t2, 0.0, c1*t5 - s1*t1, -s1*t9, -s1*t8, -s1*t7, -0.0823*t12 + t2*t30, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 0.0, t23, t23, t23, t39, t38, 0.0, t33, t33, t33, s234*t22*t32, -t32*(t15*t28 + t18*t31), 1.0, t35, t35, t35, -c234 - t34*t39, -t6 - t34*t38)
+    t9 = -t8 - 0.425*s2
+    t10 = c5*c6
+    t11 = s234*s6 - c234*t10
+    t12 = c6*s5
+    t13 = c1*t11 - s1*t12
+    t14 = c1*t12 + s1*t11
+    t15 = t13*t13 + t14*t14
+    t16 = 1.0/t15
+    t17 = s1*t13
+    t18 = c1*t14
+    t19 = t18 - t17
+    t20 = t16*t19
+    t21 = c1*t13
+    t22 = s1*t14
+    t23 = -t21 - t22
+    t24 = c234*s5
+    t25 = c1*c5 + s1*t24
+    t26 = c1*t24 - c5*s1
+    t27 = t13*t26 + t14*t25
+    t28 = 1.0/sqrt(t15)
+    t29 = -t23*t28
+    t30 = -c234*s6 - s234*t10
+    t31 = t20*t30
+    t32 = s234*t16
+    t33 = c234*t0
+    t34 = t16*t27
+    t35 = t23*t32
+    return (c1*t1 - s1*t5, c1*t9, -c1*t8, -c1*t7, c1*t33 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t9, -s1*t8, -s1*t7, s1*t33 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 0.0, t20, t20, t20, t35, t34, 0.0, t29, t29, t29, s234*t19*t28, t28*(t13*t25 - t14*t26), 1.0, t31, t31, t31, -c234 + t30*t35, -t6 + t30*t34)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -483,46 +475,42 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s234 = c23*s4 + c4*s23
     c234 = c23*c4 - s23*s4
     t0 = 0.0823*c5
-    t1 = 0.10915 + t0
-    t2 = 0.0823*c234
-    t3 = -0.09465*s234 + s5*t2
+    t1 = -0.10915 - t0
+    t2 = 0.0823*s5
+    t3 = -0.09465*s234 + c234*t2
     t4 = t3 + 0.39225*c23
     t5 = t4 + 0.425*c2
     t6 = s234*s5
     t7 = 0.0823*t6 + 0.09465*c234
     t8 = t7 + 0.39225*s23
-    t9 = t8 + 0.425*s2
-    t10 = s1*s5
-    t11 = c1*c5
-    t12 = c1*s5
-    t13 = c5*c6
-    t14 = c234*t13 - s234*s6
-    t15 = c1*t14 + c6*t10
-    t16 = c6*t12
-    t17 = s1*t14
-    t18 = t16 - t17
-    t19 = t15*t15 + t18*t18
-    t20 = 1.0/t19
-    t21 = s1*t15
-    t22 = t21 + c1*t18
-    t23 = t20*t22
-    t24 = c1*t15
-    t25 = s1*t18
-    t26 = t24 - t25
-    t27 = s234*t20
-    t28 = t11 + c234*t10
-    t29 = t18*t28
-    t30 = c5*s1
-    t31 = -t30 + c234*t12
-    t32 = 1.0/sqrt(t19)
-    t33 = -t26*t32
-    t34 = c234*s6 + s234*t13
-    t35 = -t23*t34
-    t36 = t15*t31
-    t37 = t29 - t36
-    t38 = t20*t37
-    t39 = t26*t27
-    return (-c1*t1 - s1*t5, -c1*t9, -c1*t8, -c1*t7, 0.0823*t10 + t11*t2, 0.0, c1*t5 - s1*t1, -s1*t9, -s1*t8, -s1*t7, -0.0823*t12 + t2*t30, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 0.0, t23, t23, t23, t39, t38, 0.0, t33, t33, t33, s234*t22*t32, -t32*(t15*t28 + t18*t31), 1.0, t35, t35, t35, -c234 - t34*t39, -t6 - t34*t38)
+    t9 = -t8 - 0.425*s2
+    t10 = c5*c6
+    t11 = s234*s6 - c234*t10
+    t12 = c6*s5
+    t13 = c1*t11 - s1*t12
+    t14 = c1*t12 + s1*t11
+    t15 = t13*t13 + t14*t14
+    t16 = 1.0/t15
+    t17 = s1*t13
+    t18 = c1*t14
+    t19 = t18 - t17
+    t20 = t16*t19
+    t21 = c1*t13
+    t22 = s1*t14
+    t23 = -t21 - t22
+    t24 = c234*s5
+    t25 = c1*c5 + s1*t24
+    t26 = c1*t24 - c5*s1
+    t27 = t13*t26 + t14*t25
+    t28 = 1.0/sqrt(t15)
+    t29 = -t23*t28
+    t30 = -c234*s6 - s234*t10
+    t31 = t20*t30
+    t32 = s234*t16
+    t33 = c234*t0
+    t34 = t16*t27
+    t35 = t23*t32
+    return (c1*t1 - s1*t5, c1*t9, -c1*t8, -c1*t7, c1*t33 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t9, -s1*t8, -s1*t7, s1*t33 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 0.0, t20, t20, t20, t35, t34, 0.0, t29, t29, t29, s234*t19*t28, t28*(t13*t25 - t14*t26), 1.0, t31, t31, t31, -c234 + t30*t35, -t6 + t30*t34)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
@@ -535,7 +523,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 70 mul, 28 add, 2 div, 13 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -563,55 +551,42 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     t1 = -0.09465*s234 + c234*t0
     t2 = t1 + 0.39225*c23
     t3 = t2 + 0.425*c2
-    t4 = c1*t3
-    t5 = 0.0823*c5
-    t6 = 0.10915 + t5
-    t7 = c1*s5
-    t8 = c5*s1
+    t4 = 0.0823*c5
+    t5 = -0.10915 - t4
+    t6 = c1*s5
+    t7 = 0.0823*t6
+    t8 = s1*t4
     t9 = t7 - c234*t8
-    t10 = 0.0823*qd5
-    t11 = 0.09465*c234 + s234*t0
+    t10 = s234*t0
+    t11 = t10 + 0.09465*c234
     t12 = t11 + 0.39225*s23
     t13 = t12 + 0.425*s2
-    t14 = qd2*t13
-    t15 = qd3*t12
-    t16 = qd4*t11
-    t17 = qd1*s1
-    t18 = c1*t2
-    t19 = c1*t1
-    t20 = qd5*s234
-    t21 = t20*t5
-    t22 = qd4*t1
-    t23 = t21 + t22
-    t24 = c1*t23
-    t25 = t24 + qd3*t18
-    t26 = -t8 + c234*t7
-    t27 = c1*c5
-    t28 = s234*t27
-    t29 = s1*t3
+    t14 = qd4*t11
+    t15 = qd2*t13
+    t16 = qd3*t12
+    t17 = t15 + t16
+    t18 = -t14 - t17
+    t19 = qd5*s234
+    t20 = t19*t4
+    t21 = -t20 - qd4*t1
+    t22 = t21 - qd2*t3 - qd3*t2
+    t23 = qd1*s1
+    t24 = qd2 + qd3
+    t25 = t21 - t2*t24
+    t26 = qd4 + t24
+    t27 = -t20 - t1*t26
+    t28 = c1*t4
+    t29 = -s234*t26
     t30 = s1*s5
-    t31 = t30 + c234*t27
-    t32 = qd5*t31
+    t31 = 0.0823*t30
+    t32 = t31 + c234*t28
     t33 = c1*qd1
-    t34 = s1*t2
-    t35 = s1*t1
-    t36 = s1*t23
-    t37 = t36 + qd3*t34
-    t38 = t27 + c234*t30
-    t39 = s234*t8
-    t40 = t16 - c234*qd5*t5
-    t41 = t15 + t40
-    t42 = c234*c5
-    t43 = c1*c234
-    t44 = s234*t7
-    t45 = c234*s1
-    t46 = s234*t30
-    t47 = c234*s5
-    t48 = qd2 + qd3
-    t49 = t14 + t15
-    t50 = qd4 + t48
-    t51 = t16 + t49
-    return (-qd1*(qd1*(t4 - s1*t6) - s1*t51 - t10*t9) - qd2*(t25 + qd2*t4 - t13*t17) - qd3*(t25 + qd2*t18 - t12*t17) - qd4*(t24 + t19*t48 - t11*t17) - t10*(qd5*t26 + t28*t50 - qd1*t9), -qd1*(-0.0823*t32 + c1*t51 + qd1*(t29 + c1*t6)) - qd2*(t37 + qd2*t29 + t13*t33) - qd3*(t37 + qd2*t34 + t12*t33) - qd4*(t36 + t11*t33 + t35*t48) - t10*(qd5*t38 + t39*t50 - qd1*t31), qd2*(t14 + t41) + qd3*(t41 + qd2*t12) + qd4*(t40 + t11*t48) - t10*(t42*t50 - s5*t20), -qd5*(t43*t50 - s234*t17) - qd6*(-t32 + qd1*t38 + t44*t50) - t33*t50, -qd5*(s234*t33 + t45*t50) - qd6*(qd5*t9 + t46*t50 - qd1*t26) - t17*t50, t20*t50 - qd6*(c5*t20 + t47*t50))
+    t34 = c234*qd5*t4
+    t35 = t14 - t34
+    t36 = -c234*t26
+    t37 = c1*c5
+    t38 = c5*s1
+    return (qd1*(qd1*(-c1*t3 - s1*t5) + qd5*t9 - s1*t18) + qd2*(c1*t22 + t13*t23) + qd3*(c1*t25 + t12*t23) + qd4*(c1*t27 + t11*t23) + qd5*(qd1*t9 + qd5*(0.0823*t38 - c234*t7) + t28*t29), qd1*(c1*t18 + qd1*(c1*t5 - s1*t3) + qd5*t32) + qd2*(s1*t22 - t13*t33) + qd3*(s1*t25 - t12*t33) + qd4*(s1*t27 - t11*t33) + qd5*(qd1*t32 + qd5*(-t28 - c234*t31) + t29*t8), qd2*(t17 + t35) + qd3*(t35 + t12*t24) + qd4*(-t34 + t11*t26) + qd5*(qd5*t10 + t36*t4), qd5*(c1*t36 + s234*t23) + qd6*(qd1*(-t37 - c234*t30) + qd5*(t30 + c234*t37) + t29*t6) - t26*t33, qd5*(s1*t36 - s234*t33) + qd6*(qd1*(-t38 + c234*t6) + qd5*(-t6 + c234*t38) + t29*t30) - t23*t26, qd6*(s5*t36 - c5*t19) + t19*t26)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -628,55 +603,42 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     t1 = -0.09465*s234 + c234*t0
     t2 = t1 + 0.39225*c23
     t3 = t2 + 0.425*c2
-    t4 = c1*t3
-    t5 = 0.0823*c5
-    t6 = 0.10915 + t5
-    t7 = c1*s5
-    t8 = c5*s1
+    t4 = 0.0823*c5
+    t5 = -0.10915 - t4
+    t6 = c1*s5
+    t7 = 0.0823*t6
+    t8 = s1*t4
     t9 = t7 - c234*t8
-    t10 = 0.0823*qd5
-    t11 = 0.09465*c234 + s234*t0
+    t10 = s234*t0
+    t11 = t10 + 0.09465*c234
     t12 = t11 + 0.39225*s23
     t13 = t12 + 0.425*s2
-    t14 = qd2*t13
-    t15 = qd3*t12
-    t16 = qd4*t11
-    t17 = qd1*s1
-    t18 = c1*t2
-    t19 = c1*t1
-    t20 = qd5*s234
-    t21 = t20*t5
-    t22 = qd4*t1
-    t23 = t21 + t22
-    t24 = c1*t23
-    t25 = t24 + qd3*t18
-    t26 = -t8 + c234*t7
-    t27 = c1*c5
-    t28 = s234*t27
-    t29 = s1*t3
+    t14 = qd4*t11
+    t15 = qd2*t13
+    t16 = qd3*t12
+    t17 = t15 + t16
+    t18 = -t14 - t17
+    t19 = qd5*s234
+    t20 = t19*t4
+    t21 = -t20 - qd4*t1
+    t22 = t21 - qd2*t3 - qd3*t2
+    t23 = qd1*s1
+    t24 = qd2 + qd3
+    t25 = t21 - t2*t24
+    t26 = qd4 + t24
+    t27 = -t20 - t1*t26
+    t28 = c1*t4
+    t29 = -s234*t26
     t30 = s1*s5
-    t31 = t30 + c234*t27
-    t32 = qd5*t31
+    t31 = 0.0823*t30
+    t32 = t31 + c234*t28
     t33 = c1*qd1
-    t34 = s1*t2
-    t35 = s1*t1
-    t36 = s1*t23
-    t37 = t36 + qd3*t34
-    t38 = t27 + c234*t30
-    t39 = s234*t8
-    t40 = t16 - c234*qd5*t5
-    t41 = t15 + t40
-    t42 = c234*c5
-    t43 = c1*c234
-    t44 = s234*t7
-    t45 = c234*s1
-    t46 = s234*t30
-    t47 = c234*s5
-    t48 = qd2 + qd3
-    t49 = t14 + t15
-    t50 = qd4 + t48
-    t51 = t16 + t49
-    return (-qd1*(qd1*(t4 - s1*t6) - s1*t51 - t10*t9) - qd2*(t25 + qd2*t4 - t13*t17) - qd3*(t25 + qd2*t18 - t12*t17) - qd4*(t24 + t19*t48 - t11*t17) - t10*(qd5*t26 + t28*t50 - qd1*t9), -qd1*(-0.0823*t32 + c1*t51 + qd1*(t29 + c1*t6)) - qd2*(t37 + qd2*t29 + t13*t33) - qd3*(t37 + qd2*t34 + t12*t33) - qd4*(t36 + t11*t33 + t35*t48) - t10*(qd5*t38 + t39*t50 - qd1*t31), qd2*(t14 + t41) + qd3*(t41 + qd2*t12) + qd4*(t40 + t11*t48) - t10*(t42*t50 - s5*t20), -qd5*(t43*t50 - s234*t17) - qd6*(-t32 + qd1*t38 + t44*t50) - t33*t50, -qd5*(s234*t33 + t45*t50) - qd6*(qd5*t9 + t46*t50 - qd1*t26) - t17*t50, t20*t50 - qd6*(c5*t20 + t47*t50))
+    t34 = c234*qd5*t4
+    t35 = t14 - t34
+    t36 = -c234*t26
+    t37 = c1*c5
+    t38 = c5*s1
+    return (qd1*(qd1*(-c1*t3 - s1*t5) + qd5*t9 - s1*t18) + qd2*(c1*t22 + t13*t23) + qd3*(c1*t25 + t12*t23) + qd4*(c1*t27 + t11*t23) + qd5*(qd1*t9 + qd5*(0.0823*t38 - c234*t7) + t28*t29), qd1*(c1*t18 + qd1*(c1*t5 - s1*t3) + qd5*t32) + qd2*(s1*t22 - t13*t33) + qd3*(s1*t25 - t12*t33) + qd4*(s1*t27 - t11*t33) + qd5*(qd1*t32 + qd5*(-t28 - c234*t31) + t29*t8), qd2*(t17 + t35) + qd3*(t35 + t12*t24) + qd4*(-t34 + t11*t26) + qd5*(qd5*t10 + t36*t4), qd5*(c1*t36 + s234*t23) + qd6*(qd1*(-t37 - c234*t30) + qd5*(t30 + c234*t37) + t29*t6) - t26*t33, qd5*(s1*t36 - s234*t33) + qd6*(qd1*(-t38 + c234*t6) + qd5*(-t6 + c234*t38) + t29*t30) - t23*t26, qd6*(s5*t36 - c5*t19) + t19*t26)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -689,7 +651,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 119 mul, 73 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 117 mul, 72 add, 0 div, 2 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
