@@ -166,17 +166,20 @@ int main(int argc, char **argv)
     int repeats = argc > 1 ? atoi(argv[1]) : 15;
     int only = argc > 2 ? atoi(argv[2]) : -1;       /* callgrind: run one function */
     int calls = argc > 3 ? atoi(argv[3]) : %(calls)d;
-    int i, k, f, r;
+    int i, k, f = 0, r;
     for (i = 0; i < %(configs)d; ++i)
         for (k = 0; k < %(n)d; ++k) {
             s ^= s << 13; s ^= s >> 7; s ^= s << 17;
             qs[i][k] = -3.0 + 6.0 * (double)(s >> 11) / 9007199254740992.0;
         }
     if (repeats > 64) repeats = 64;
-    /* interleaved: round r times every function once, so load changes hit all alike */
+    /* interleaved: round r times every function once, so load changes hit all alike, and
+       starts at function r mod nfns, so no function always runs first */
     for (r = 0; r < repeats; ++r) {
-        for (f = 0; f < nfns; ++f) {
+        int k2;
+        for (k2 = 0; k2 < nfns; ++k2) {
             double t0;
+            f = (k2 + r) %% nfns;
             if (only >= 0 && f != only) continue;
             t0 = now();
             for (i = 0; i < calls; ++i) {
