@@ -72,6 +72,8 @@ class SerialSpec:
     path: str
     symbols: dict[str, sp.Symbol] = field(repr=False)
     source: str = ""                       # where the chain came from when not a DH file
+    # inverse-kinematics task rows (derive.ik.tasks): ((name, (row indices)), ...); () = default
+    tasks: tuple[tuple[str, tuple[int, ...]], ...] = ()
 
     kind = "serial"
 
@@ -227,7 +229,7 @@ def _load_joint(doc: Doc, node: yaml.Node, index: int, symbols: dict[str, sp.Exp
 
 
 SERIAL_FIELDS = {"name", "kind", "convention", "parameters", "joints", "tool", "base",
-                 "description"}
+                 "description", "tasks"}
 
 
 def load_name(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]) -> str:
@@ -265,9 +267,13 @@ def load_serial(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]) -> Ser
                    for i, it in enumerate(items))
     base = _load_pose(doc, fields["base"][1], "base", sym_env) if "base" in fields else None
     tool = _load_pose(doc, fields["tool"][1], "tool", sym_env) if "tool" in fields else None
+    tasks = ()
+    if "tasks" in fields:
+        from .ik.tasks import load_tasks
+        tasks = load_tasks(doc, fields["tasks"][1])
     return SerialSpec(name=name, convention=convention,  # type: ignore[arg-type]
                       parameters=values, joints=joints, base=base, tool=tool, path=doc.path,
-                      symbols=symbols)
+                      symbols=symbols, tasks=tasks)
 
 
 def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None = None):

@@ -7,6 +7,7 @@ timestamps, no dict or set order that depends on hashing.
 from __future__ import annotations
 
 import dataclasses
+import keyword
 import pathlib
 import re
 from collections.abc import Sequence
@@ -258,6 +259,8 @@ def environment(template_dirs: Sequence[pathlib.Path] = ()) -> jinja2.Environmen
     env.filters["repr17"] = lambda x: double_literal(sp.Float(x))
     env.filters["suffix"] = lambda text, s: f"{text}{s}"
     env.filters["prefix"] = lambda text, s: f"{s}{text}"
+    # a C parameter may be a Python keyword (lambda): Python spells it with a trailing _
+    env.filters["pyname"] = lambda text: f"{text}_" if keyword.iskeyword(text) else text
     return env
 
 

@@ -43,7 +43,11 @@ def draw(arrays: dict[str, Array], rnd: random.Random) -> dict[str, list[float]]
     out = {}
     for name, a in arrays.items():
         ranges = a.sample or ((-1.0, 1.0),) * a.size
-        out[name] = [round(rnd.uniform(lo, hi), 6) for lo, hi in ranges]
+        if a.by_value == "int":
+            out[name] = [float(min(int(hi), math.floor(rnd.uniform(lo, hi + 1))))
+                         for lo, hi in ranges]
+        else:
+            out[name] = [round(rnd.uniform(lo, hi), 6) for lo, hi in ranges]
     return out
 
 

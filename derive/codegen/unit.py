@@ -41,6 +41,11 @@ every macro:
   in Python ``u.params_pass`` is ``"params=params"`` or ``""``;
 * ``u.functions`` (name -> function) to look up a callee's arrays.
 
+An input :class:`Array` with ``by_value`` set (``"scalar"`` or ``"int"``) is one value passed
+by value in C; the signature macro spells it (``double lambda``, ``int scheme``). Python
+receives a float or int, or an array of shape (..., 1) in batches. A template function may
+return ``int`` (a status) in C; the self-test and ``derive verify`` compare its outputs.
+
 C rules hold for macro code too: fixed-size local arrays only (sizes from ``u.sizes``, no
 VLAs), no recursion, no allocation, ``const`` where a value is not reassigned, and no
 file-scope helpers (``derive verify`` compiles several builds of one unit in a single
@@ -71,6 +76,10 @@ class Array:
     symbols: tuple[sp.Symbol, ...] = ()
     extent: str = ""          # C extent in size keys, e.g. "6*N"; empty: the number
     sample: tuple[tuple[float, float], ...] = ()   # per-entry ranges for test inputs
+    # "" an array (pointer); "scalar": one value of the unit's scalar type passed by value
+    # (C ``double lambda``); "int": a C ``int`` by value (an enumeration; ``sample`` holds the
+    # inclusive range its test values are drawn from). Shape (1,) either way.
+    by_value: str = ""
 
     @property
     def size(self) -> int:

@@ -100,6 +100,11 @@ class CLibrary:
             args.append(ctypes.byref(self.params_type(*[values[p.name]
                                                         for p in self.unit.parameters])))
         for a in fn.inputs:
+            if a.by_value:
+                value = float(np.ravel(inputs[a.name])[0])
+                args.append(ctypes.c_int(int(value)) if a.by_value == "int"
+                            else self.ctype(value))
+                continue
             x = np.ascontiguousarray(inputs[a.name], dtype=self.dtype)
             keep.append(x)
             args.append(x.ctypes.data_as(ptr))
@@ -226,7 +231,11 @@ def _draw(unit: Unit, rng: np.random.Generator) -> dict[str, np.ndarray]:
     out = {}
     for name, a in arrays.items():
         ranges = a.sample or ((-1.0, 1.0),) * a.size
-        out[name] = np.array([rng.uniform(lo, hi) for lo, hi in ranges])
+        if a.by_value == "int":
+            out[name] = np.array([float(rng.integers(int(lo), int(hi) + 1))
+                                  for lo, hi in ranges])
+        else:
+            out[name] = np.array([rng.uniform(lo, hi) for lo, hi in ranges])
     return out
 
 
@@ -395,6 +404,9 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
                 if (cc, variant) == ("gcc", VARIANTS[0]) and label != "unsimplified symbolic":
                     continue
                 atol, rtol = TOLERANCE[variant.scalar]
+                if variant.scalar == "float" and isinstance(fn, TemplateFunction):
+                    # an algorithm may declare its float accuracy (a solve loses cond(A))
+                    atol, rtol = fn.context.get("float_tolerance", (atol, rtol))
                 if variant.runtime:
                     if want_rt is None:
                         continue
