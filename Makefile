@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 JOBS   ?= 2
 
-.PHONY: demo test test-all generate check-generated bench clean
+.PHONY: demo test test-all generate check-generated bench clean clik-demo
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -42,6 +42,10 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_urdf.py
 	$(PY) benchmarks/bench_codegen.py
 	$(PY) benchmarks/bench_singularities.py
+
+## clik-demo: seed 004's comparison of CLIK schemes through the emitted C (table + plots)
+clik-demo: $(STAMP)
+	$(PY) -m derive.ik.clik --plots build/clik-demo
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info
