@@ -235,3 +235,135 @@ double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N])
     const double c23 = c2*c3 - s2*s3;
     return c2 + 0.8*c23;
 }
+
+void anthropomorphic_jacobian_dot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jd[6*ANTHROPOMORPHIC_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    const double t0 = 0.4*s23;
+    const double t1 = -t0 - 0.5*s2;
+    const double t2 = qd[1]*t1 - qd[2]*t0;
+    const double t3 = 0.4*c23;
+    const double t4 = t3 + 0.5*c2;
+    const double t5 = c1*qd[0];
+    const double t6 = -qd[1]*t4 - qd[2]*t3;
+    const double t7 = qd[0]*s1;
+    const double t8 = -qd[1] - qd[2];
+    const double t9 = t3*t8;
+    Jd[0] = -s1*t2 - t4*t5;
+    Jd[1] = c1*t6 - t1*t7;
+    Jd[2] = c1*t9 + t0*t7;
+    Jd[3] = c1*t2 - t4*t7;
+    Jd[4] = s1*t6 + t1*t5;
+    Jd[5] = s1*t9 - t0*t5;
+    Jd[6] = 0.0;
+    Jd[7] = t2;
+    Jd[8] = t0*t8;
+    Jd[9] = 0.0;
+    Jd[10] = t5;
+    Jd[11] = t5;
+    Jd[12] = 0.0;
+    Jd[13] = t7;
+    Jd[14] = t7;
+    Jd[15] = 0.0;
+    Jd[16] = 0.0;
+    Jd[17] = 0.0;
+}
+
+void anthropomorphic_rates_dls(const double q[ANTHROPOMORPHIC_N], const double twist[6], double lambda, double qdot[ANTHROPOMORPHIC_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * ANTHROPOMORPHIC_N];
+    double Jt[6 * ANTHROPOMORPHIC_N];
+    anthropomorphic_jacobian(q, Jfull);
+    for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
+        Jt[0 * ANTHROPOMORPHIC_N + c] = Jfull[0 * ANTHROPOMORPHIC_N + c];
+        Jt[1 * ANTHROPOMORPHIC_N + c] = Jfull[1 * ANTHROPOMORPHIC_N + c];
+        Jt[2 * ANTHROPOMORPHIC_N + c] = Jfull[2 * ANTHROPOMORPHIC_N + c];
+        Jt[3 * ANTHROPOMORPHIC_N + c] = Jfull[3 * ANTHROPOMORPHIC_N + c];
+        Jt[4 * ANTHROPOMORPHIC_N + c] = Jfull[4 * ANTHROPOMORPHIC_N + c];
+        Jt[5 * ANTHROPOMORPHIC_N + c] = Jfull[5 * ANTHROPOMORPHIC_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
+                    acc += Jt[i * ANTHROPOMORPHIC_N + c] * Jt[j * ANTHROPOMORPHIC_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+            S[i * 6 + i] += lambda * lambda;
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 0.0 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * ANTHROPOMORPHIC_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+
+}

@@ -10,6 +10,11 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
+ *   identically zero); M = 6
+ * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+ *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+ *   0 = ok; libm sqrt, fabs, sin, cos, atan2
  * scalar: double
  * geometry: baked in (a2 = 0.5, a3 = 0.4)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -26,6 +31,7 @@
  *   anthropomorphic_manipulability          5 mul, 2 add, 0 div, 0 neg, 2 cos, 1 fabs, 2 sin
  *   anthropomorphic_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
  *   anthropomorphic_singularity_shoulder    3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   anthropomorphic_jacobian_dot            28 mul, 13 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef ANTHROPOMORPHIC_H
 #define ANTHROPOMORPHIC_H
@@ -35,6 +41,7 @@ extern "C" {
 #endif
 
 #define ANTHROPOMORPHIC_N 3
+#define ANTHROPOMORPHIC_M 6
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -128,6 +135,28 @@ double anthropomorphic_singularity_elbow(const double q[ANTHROPOMORPHIC_N]);
  * ops: 3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin; 5 const temporaries
  */
 double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N]);
+
+/*
+ * Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+ * (q, qd); with qd = e_i it is dJ/dq_i.
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   qd[ANTHROPOMORPHIC_N]: joint velocities (rad/s, m/s)
+ *   Jd[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, twist [v; w]
+ * ops: 28 mul, 13 add, 0 div, 0 neg, 3 cos, 3 sin; 18 const temporaries
+ */
+void anthropomorphic_jacobian_dot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jd[6*ANTHROPOMORPHIC_N]);
+
+/*
+ * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+ * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+ * wx, wy, wz (default: the rows of J not identically zero).
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   lambda: damping factor (>= 0)
+ *   qdot[ANTHROPOMORPHIC_N] (out): joint rates (rad/s, m/s)
+ */
+void anthropomorphic_rates_dls(const double q[ANTHROPOMORPHIC_N], const double twist[6], double lambda, double qdot[ANTHROPOMORPHIC_N]);
 
 #ifdef __cplusplus
 }

@@ -843,3 +843,1134 @@ double iiwa14_singularity_elbow(const double q[IIWA14_N])
     const double s4 = sin(q[3]);
     return s4;
 }
+
+void iiwa14_jacobian_dot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jd[6*IIWA14_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s6 = sin(q[5]);
+    const double c6 = cos(q[5]);
+    const double t0 = 0.4 + 0.126*c6;
+    const double t1 = c4*s6;
+    const double t2 = c5*t1;
+    const double t3 = 0.126*t2 - s4*t0;
+    const double t4 = c3*t3;
+    const double t5 = s3*s5;
+    const double t6 = s6*t5;
+    const double t7 = t4 - 0.126*t6;
+    const double t8 = c2*t7;
+    const double t9 = s4*s6;
+    const double t10 = c5*t9;
+    const double t11 = 0.126*t10 + c4*t0;
+    const double t12 = 0.42 + t11;
+    const double t13 = t8 + s2*t12;
+    const double t14 = c1*t13;
+    const double t15 = s3*t3;
+    const double t16 = c3*s5;
+    const double t17 = s6*t16;
+    const double t18 = t15 + 0.126*t17;
+    const double t19 = s1*t18;
+    const double t20 = c1*t7 - c2*t19;
+    const double t21 = c2*t11;
+    const double t22 = c3*t21;
+    const double t23 = -s2*t3;
+    const double t24 = t22 + t23;
+    const double t25 = c1*s3;
+    const double t26 = t11*t25;
+    const double t27 = c4*c6;
+    const double t28 = t9 + c5*t27;
+    const double t29 = c6*t16 + s3*t28;
+    const double t30 = c1*t29;
+    const double t31 = c3*t28 - c6*t5;
+    const double t32 = c2*t31;
+    const double t33 = c6*s4;
+    const double t34 = t1 - c5*t33;
+    const double t35 = s2*t34;
+    const double t36 = t32 - t35;
+    const double t37 = t30 + s1*t36;
+    const double t38 = qd[5]*t37;
+    const double t39 = c2*t12 - s2*t7;
+    const double t40 = c3*c5;
+    const double t41 = t40 - c4*t5;
+    const double t42 = c1*t41;
+    const double t43 = c5*s3;
+    const double t44 = t43 + c4*t16;
+    const double t45 = s2*s4;
+    const double t46 = c2*t44 + s5*t45;
+    const double t47 = t42 - s1*t46;
+    const double t48 = qd[4]*s6;
+    const double t49 = t47*t48;
+    const double t50 = qd[0]*s1;
+    const double t51 = s2*t11;
+    const double t52 = c3*t51;
+    const double t53 = c2*t3;
+    const double t54 = t52 + t53;
+    const double t55 = c2*t34;
+    const double t56 = t55 + s2*t31;
+    const double t57 = qd[5]*t56;
+    const double t58 = 0.126*t57;
+    const double t59 = c2*s4;
+    const double t60 = s5*t59 - s2*t44;
+    const double t61 = t48*t60;
+    const double t62 = 0.126*t61;
+    const double t63 = c2*t30 + s1*t31;
+    const double t64 = 0.126*qd[5];
+    const double t65 = c3*s1;
+    const double t66 = t65 + c2*t25;
+    const double t67 = c2*t42 - s1*t44;
+    const double t68 = 0.126*t48;
+    const double t69 = t22 + t23;
+    const double t70 = t51 + c2*t4;
+    const double t71 = c3*t55 + s2*t28;
+    const double t72 = s1*s3;
+    const double t73 = c1*t71 - t34*t72;
+    const double t74 = c1*qd[1];
+    const double t75 = c4*s2;
+    const double t76 = -t75 + c3*t59;
+    const double t77 = c1*t76 - s4*t72;
+    const double t78 = s5*t68;
+    const double t79 = s1*t41;
+    const double t80 = t79 + c1*t46;
+    const double t81 = c6*t80;
+    const double t82 = qd[0]*t47;
+    const double t83 = qd[2]*t67;
+    const double t84 = -t5 + c4*t40;
+    const double t85 = c2*t84 + c5*t45;
+    const double t86 = t16 + c4*t43;
+    const double t87 = s1*t86 - c1*t85;
+    const double t88 = t60*t74;
+    const double t89 = t2 - t33;
+    const double t90 = c3*t89;
+    const double t91 = t90 - t6;
+    const double t92 = t10 + t27;
+    const double t93 = s2*t92;
+    const double t94 = c2*t91;
+    const double t95 = t93 + t94;
+    const double t96 = s3*t89;
+    const double t97 = t17 + t96;
+    const double t98 = s1*t97;
+    const double t99 = -t98 + c1*t95;
+    const double t100 = c1*t18;
+    const double t101 = s1*t13;
+    const double t102 = c2*t100 + s1*t7;
+    const double t103 = s1*t29;
+    const double t104 = -t103 + c1*t36;
+    const double t105 = t48*t80;
+    const double t106 = c1*qd[0];
+    const double t107 = qd[2]*s2;
+    const double t108 = c1*t31 - c2*t103;
+    const double t109 = c1*c3;
+    const double t110 = t109 - c2*t72;
+    const double t111 = c1*t44 + c2*t79;
+    const double t112 = s1*t71 + t25*t34;
+    const double t113 = qd[1]*s1;
+    const double t114 = s1*t76 + s4*t25;
+    const double t115 = qd[0]*t80;
+    const double t116 = qd[2]*t111;
+    const double t117 = qd[4]*(c1*t86 + s1*t85);
+    const double t118 = t113*t60;
+    const double t119 = s3*t51;
+    const double t120 = c3*t35 - c2*t28;
+    const double t121 = c2*c4;
+    const double t122 = t121 + c3*t45;
+    const double t123 = c6*t60;
+    const double t124 = qd[4]*(c5*t59 - s2*t84);
+    const double t125 = qd[3]*s5;
+    const double t126 = t122*t125;
+    const double t127 = c2*t92;
+    const double t128 = qd[1]*s2;
+    const double t129 = t45 + c3*t121;
+    const double t130 = qd[2]*s4;
+    const double t131 = c1*t97;
+    const double t132 = c3*t127 - s2*t89;
+    const double t133 = -t127 + s2*t91;
+    const double t134 = c6*t47;
+    const double t135 = s3*t11;
+    const double t136 = 0.126*qd[3];
+    const double t137 = c2*t18;
+    const double t138 = qd[2]*t11;
+    const double t139 = qd[4]*t87;
+    const double t140 = t107*t41;
+    const double t141 = t125*t77;
+    const double t142 = 0.126*qd[4];
+    const double t143 = c1*t24;
+    const double t144 = qd[3]*t11;
+    const double t145 = t107*t18;
+    const double t146 = t114*t125;
+    const double t147 = 0.126*s6;
+    const double t148 = qd[1]*t13;
+    const double t149 = qd[3]*t54;
+    const double t150 = 0.126*qd[0];
+    const double t151 = qd[1]*t46;
+    const double t152 = 0.126*qd[2];
+    const double t153 = 0.126*t56;
+    const double t154 = -t58 - t62;
+    const double t155 = -t82 - t83;
+    const double t156 = t139 - t88;
+    const double t157 = -t115 - t116;
+    const double t158 = -t117 - t118;
+    const double t159 = -t124 - t126;
+    const double t160 = t140 + t151;
+    const double t161 = t145 - t148;
+    const double t162 = t141 + t155;
+    const double t163 = t146 + t157;
+    const double t164 = t149 + t154;
+    const double t165 = t159 + t160;
+    const double t166 = t156 + t162;
+    const double t167 = t158 + t163;
+    const double t168 = t161 + t164;
+    const double t169 = s1*t95;
+    const double t170 = t131 + t169;
+    Jd[0] = -0.126*t38 - 0.126*t49 - qd[0]*(t14 - t19) - qd[2]*t20 - qd[3]*(-t26 - s1*t24) - t113*t39;
+    Jd[1] = c1*t168 - t39*t50;
+    Jd[2] = t100*t128 + t144*t66 - qd[0]*t20 - qd[2]*(-t19 + c1*t8) - t63*t64 - t67*t68;
+    Jd[3] = qd[0]*(t26 + s1*t69) + qd[3]*(t3*t72 - c1*t70) + t138*t66 + t54*t74 + t64*t73 + t77*t78;
+    Jd[4] = t147*t166 - t64*t81;
+    Jd[5] = t136*t73 - t142*t81 - t150*t37 - t152*t63 - t153*t74 - t64*t99;
+    Jd[6] = 0.0;
+    Jd[7] = -0.126*t105 + qd[3]*(-t143 + s1*t135) + t104*t64 + t39*t74 - qd[0]*(t100 + t101) - qd[2]*t102;
+    Jd[8] = s1*t168 + t106*t39;
+    Jd[9] = t108*t64 - qd[0]*t102 - qd[2]*(t100 + s1*t8) - t110*t144 - t111*t68 + s2*t113*t18;
+    Jd[10] = qd[0]*(-t143 + t11*t72) + t112*t64 + t113*t54 + t114*t78 - qd[3]*(c1*t15 + s1*t70) - t110*t138;
+    Jd[11] = t134*t64 + t147*t167;
+    Jd[12] = t104*t150 + t108*t152 + t112*t136 + t134*t142 - t113*t153 - t170*t64;
+    Jd[13] = 0.0;
+    Jd[14] = 0.0;
+    Jd[15] = qd[2]*t137 + qd[3]*t24 + t46*t68 - qd[1]*t39 - t36*t64;
+    Jd[16] = qd[1]*t137 + s2*(qd[2]*t7 + t29*t64 + t41*t68 - qd[3]*t135);
+    Jd[17] = qd[1]*t69 - qd[2]*t119 - qd[3]*(t21 + c3*t23) - t120*t64 - t122*t78;
+    Jd[18] = t147*t165 - t123*t64;
+    Jd[19] = t133*t64 - t120*t136 - t123*t142 + 0.126*t107*t29 - 0.126*qd[1]*t36;
+    Jd[20] = 0.0;
+    Jd[21] = 0.0;
+    Jd[22] = -t106;
+    Jd[23] = c2*t74 - s2*t50;
+    Jd[24] = qd[0]*t110 + qd[2]*(-t72 + c2*t109) - t128*t25;
+    Jd[25] = qd[0]*t114 + t122*t74 + t130*t66 - qd[3]*(c1*t129 - c4*t72);
+    Jd[26] = t166;
+    Jd[27] = -t105 + qd[3]*(t72*t92 - c1*t132) + qd[5]*t104 - qd[0]*t170 - qd[2]*(c2*t131 + s1*t91) - t133*t74;
+    Jd[28] = 0.0;
+    Jd[29] = -t50;
+    Jd[30] = c2*t113 + s2*t106;
+    Jd[31] = qd[0]*t66 + qd[2]*(t25 + c2*t65) - t128*t72;
+    Jd[32] = t113*t122 - qd[0]*t77 - qd[3]*(c4*t25 + s1*t129) - t110*t130;
+    Jd[33] = t167;
+    Jd[34] = t38 + t49 + qd[0]*t99 + qd[2]*(c1*t91 - c2*t98) - qd[3]*(s1*t132 + t25*t92) - t113*t133;
+    Jd[35] = 0.0;
+    Jd[36] = 0.0;
+    Jd[37] = -t128;
+    Jd[38] = -c3*t107 - c2*qd[1]*s3;
+    Jd[39] = qd[1]*t76 - qd[3]*(t59 - c3*t75) - qd[2]*s3*t45;
+    Jd[40] = t165;
+    Jd[41] = -t57 - t61 + t107*t97 - qd[1]*t95 - qd[3]*(-c2*t89 - c3*t93);
+}
+
+void iiwa14_joint_limits_gradient(const double q[IIWA14_N], double grad[IIWA14_N])
+{
+    grad[0] = -0.004056854115189995*q[0];
+    grad[1] = -0.008141880828402143*q[1];
+    grad[2] = -0.004056854115189995*q[2];
+    grad[3] = -0.008141880828402143*q[3];
+    grad[4] = -0.004056854115189995*q[4];
+    grad[5] = -0.008141880828402143*q[5];
+    grad[6] = -0.003828345597681334*q[6];
+}
+
+int iiwa14_rates_pinv(const double q[IIWA14_N], const double twist[6], double qdot[IIWA14_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * IIWA14_N];
+    double Jt[6 * IIWA14_N];
+    iiwa14_jacobian(q, Jfull);
+    for (c = 0; c < IIWA14_N; ++c) {
+        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < IIWA14_N; ++c) {
+                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 1e-13 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < IIWA14_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return 1;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < IIWA14_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * IIWA14_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+    return 0;
+
+}
+
+void iiwa14_rates_dls(const double q[IIWA14_N], const double twist[6], double lambda, double qdot[IIWA14_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * IIWA14_N];
+    double Jt[6 * IIWA14_N];
+    iiwa14_jacobian(q, Jfull);
+    for (c = 0; c < IIWA14_N; ++c) {
+        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < IIWA14_N; ++c) {
+                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+            S[i * 6 + i] += lambda * lambda;
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 0.0 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < IIWA14_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < IIWA14_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * IIWA14_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+
+}
+
+int iiwa14_rates_nullspace(const double q[IIWA14_N], const double twist[6], const double qdot_a[IIWA14_N], double qdot[IIWA14_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * IIWA14_N];
+    double Jt[6 * IIWA14_N];
+    iiwa14_jacobian(q, Jfull);
+    for (c = 0; c < IIWA14_N; ++c) {
+        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
+    for (i = 0; i < 6; ++i) {
+        for (c = 0; c < IIWA14_N; ++c) {
+            y[i] -= Jt[i * IIWA14_N + c] * qdot_a[c];
+        }
+    }
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < IIWA14_N; ++c) {
+                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 1e-13 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < IIWA14_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return 1;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < IIWA14_N; ++c) {
+        double acc = qdot_a[c];
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * IIWA14_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+    return 0;
+
+}
+
+int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double w = 1.0;
+    double Y[6 * IIWA14_N];
+    double e[IIWA14_N];
+    double Jd[6 * IIWA14_N];
+    double Jfull[6 * IIWA14_N];
+    double Jt[6 * IIWA14_N];
+    iiwa14_jacobian(q, Jfull);
+    for (c = 0; c < IIWA14_N; ++c) {
+        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+    }
+    double S[6 * 6];
+    for (i = 0; i < 6; ++i) {
+        for (j = 0; j <= i; ++j) {
+            double acc = 0.0;
+            for (c = 0; c < IIWA14_N; ++c) {
+                acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+            }
+            S[i * 6 + j] = acc;
+            S[j * 6 + i] = acc;
+        }
+    }
+    double scale = 0.0;
+    for (k = 0; k < 6; ++k) {
+        if (S[k * 6 + k] > scale) {
+            scale = S[k * 6 + k];
+        }
+    }
+    for (k = 0; k < 6 && !singular; ++k) {
+        double d = S[k * 6 + k];
+        for (j = 0; j < k; ++j) {
+            d -= S[k * 6 + j] * S[k * 6 + j];
+        }
+        if (!(d > 1e-13 * scale)) {
+            singular = 1;
+        } else {
+            d = sqrt(d);
+            S[k * 6 + k] = d;
+            for (i = k + 1; i < 6; ++i) {
+                double x = S[i * 6 + k];
+                for (j = 0; j < k; ++j) {
+                    x -= S[i * 6 + j] * S[k * 6 + j];
+                }
+                S[i * 6 + k] = x / d;
+            }
+        }
+    }
+    if (singular) {
+        for (c = 0; c < IIWA14_N; ++c) {
+            grad[c] = 0.0;
+        }
+        return 1;
+    }
+    for (k = 0; k < 6; ++k) {
+        w *= S[k * 6 + k];
+    }
+    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
+    for (c = 0; c < IIWA14_N; ++c) {
+        double y[6];
+        for (i = 0; i < 6; ++i) {
+            y[i] = Jt[i * IIWA14_N + c];
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 0; i < 6; ++i) {
+            Y[i * IIWA14_N + c] = y[i];
+        }
+    }
+    for (c = 0; c < IIWA14_N; ++c) {
+        e[c] = 0.0;
+    }
+    for (k = 0; k < IIWA14_N; ++k) {
+        double acc = 0.0;
+        e[k] = 1.0;
+        iiwa14_jacobian_dot(q, e, Jd);
+        e[k] = 0.0;
+        for (c = 0; c < IIWA14_N; ++c) {
+            acc += Y[0 * IIWA14_N + c] * Jd[0 * IIWA14_N + c];
+            acc += Y[1 * IIWA14_N + c] * Jd[1 * IIWA14_N + c];
+            acc += Y[2 * IIWA14_N + c] * Jd[2 * IIWA14_N + c];
+            acc += Y[3 * IIWA14_N + c] * Jd[3 * IIWA14_N + c];
+            acc += Y[4 * IIWA14_N + c] * Jd[4 * IIWA14_N + c];
+            acc += Y[5 * IIWA14_N + c] * Jd[5 * IIWA14_N + c];
+        }
+        grad[k] = w * acc;
+    }
+    return 0;
+}
+
+int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[IIWA14_N], double dt, int scheme, int orientation, double q_next[IIWA14_N], double qd_next[IIWA14_N], double e[6])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double T[16];
+    double R[9];
+    double Rd[9];
+    double Qd[4];
+    double W[6];
+    double Jdqd[6];
+    double target[6];
+    double y[6];
+    double x[IIWA14_N];
+    double A3[9];
+    double b3[3];
+    int piv3[3];
+    double nq;
+    double Jfull[6 * IIWA14_N];
+    double Jt[6 * IIWA14_N];
+    iiwa14_jacobian(q, Jfull);
+    for (c = 0; c < IIWA14_N; ++c) {
+        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+    }
+    for (c = 0; c < 6; ++c) {
+        e[c] = 0.0;
+    }
+    for (c = 0; c < IIWA14_N; ++c) {
+        q_next[c] = q[c];
+        qd_next[c] = 0.0;
+    }
+    if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
+        return 2;
+    }
+    nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
+    if (!(nq > 0.0)) {
+        return 2;
+    }
+    for (c = 0; c < 4; ++c) {
+        Qd[c] = pose_d[3 + c] / nq;
+    }
+    /* R_d from the unit quaternion (eta, eps) */
+    Rd[0] = 1.0 - 2.0 * (Qd[2] * Qd[2] + Qd[3] * Qd[3]);
+    Rd[1] = 2.0 * (Qd[1] * Qd[2] - Qd[0] * Qd[3]);
+    Rd[2] = 2.0 * (Qd[1] * Qd[3] + Qd[0] * Qd[2]);
+    Rd[3] = 2.0 * (Qd[1] * Qd[2] + Qd[0] * Qd[3]);
+    Rd[4] = 1.0 - 2.0 * (Qd[1] * Qd[1] + Qd[3] * Qd[3]);
+    Rd[5] = 2.0 * (Qd[2] * Qd[3] - Qd[0] * Qd[1]);
+    Rd[6] = 2.0 * (Qd[1] * Qd[3] - Qd[0] * Qd[2]);
+    Rd[7] = 2.0 * (Qd[2] * Qd[3] + Qd[0] * Qd[1]);
+    Rd[8] = 1.0 - 2.0 * (Qd[1] * Qd[1] + Qd[2] * Qd[2]);
+    iiwa14_fk(q, T);
+    for (i = 0; i < 3; ++i) {
+        e[i] = pose_d[i] - T[i * 4 + 3];
+        for (j = 0; j < 3; ++j) {
+            R[i * 3 + j] = T[i * 4 + j];
+        }
+    }
+    /* current twist v = J qd (second order) */
+    for (i = 0; i < 6; ++i) {
+        double acc = 0.0;
+        for (c = 0; c < IIWA14_N; ++c) {
+            acc += Jfull[i * IIWA14_N + c] * qd[c];
+        }
+        W[i] = acc;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (scheme == 0) {
+            target[i] = v_d[i] + K[i] * e[i];
+        } else if (scheme == 1) {
+            target[i] = K[i] * e[i];
+        } else {
+            target[i] = a_d[i] + KD[i] * (v_d[i] - W[i]) + K[i] * e[i];
+        }
+    }
+    if (orientation == 0) {
+        /* angle-axis: e_O = 1/2 sum_k x_k x x_dk over the columns n, s, a;
+           L = -1/2 sum_k S(x_dk) S(x_k) = 1/2 (tr(R_d^T R) I - R R_d^T) */
+        double tr = 0.0;
+        for (i = 0; i < 9; ++i) {
+            tr += R[i] * Rd[i];
+        }
+        for (k = 0; k < 3; ++k) {
+            e[3] += 0.5 * (R[3 + k] * Rd[6 + k] - R[6 + k] * Rd[3 + k]);
+            e[4] += 0.5 * (R[6 + k] * Rd[k] - R[k] * Rd[6 + k]);
+            e[5] += 0.5 * (R[k] * Rd[3 + k] - R[3 + k] * Rd[k]);
+        }
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                double acc = 0.0;
+                for (k = 0; k < 3; ++k) {
+                    acc += R[i * 3 + k] * Rd[j * 3 + k];
+                }
+                A3[i * 3 + j] = (i == j ? 0.5 * tr : 0.0) - 0.5 * acc;
+            }
+        }
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                b3[i] = K[3 + i] * e[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    b3[i] += A3[j * 3 + i] * v_d[3 + j];
+                }
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            if (singular) {
+                return 1;
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = b3[k];
+                b3[k] = b3[piv3[k]];
+                b3[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    b3[i] -= A3[i * 3 + k] * b3[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    b3[i] -= A3[i * 3 + j] * b3[j];
+                }
+                b3[i] /= A3[i * 3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = b3[i];
+            }
+        }
+    } else if (orientation == 1) {
+        /* unit quaternion of R (largest-pivot branch), signed so that Q . Q_d >= 0 */
+        double Q[4];
+        const double t = R[0] + R[4] + R[8];
+        if (t >= R[0] && t >= R[4] && t >= R[8]) {
+            Q[0] = 0.5 * sqrt(1.0 + t);
+            Q[1] = (R[7] - R[5]) / (4.0 * Q[0]);
+            Q[2] = (R[2] - R[6]) / (4.0 * Q[0]);
+            Q[3] = (R[3] - R[1]) / (4.0 * Q[0]);
+        } else if (R[0] >= R[4] && R[0] >= R[8]) {
+            Q[1] = 0.5 * sqrt(1.0 + R[0] - R[4] - R[8]);
+            Q[0] = (R[7] - R[5]) / (4.0 * Q[1]);
+            Q[2] = (R[1] + R[3]) / (4.0 * Q[1]);
+            Q[3] = (R[2] + R[6]) / (4.0 * Q[1]);
+        } else if (R[4] >= R[8]) {
+            Q[2] = 0.5 * sqrt(1.0 - R[0] + R[4] - R[8]);
+            Q[0] = (R[2] - R[6]) / (4.0 * Q[2]);
+            Q[1] = (R[1] + R[3]) / (4.0 * Q[2]);
+            Q[3] = (R[5] + R[7]) / (4.0 * Q[2]);
+        } else {
+            Q[3] = 0.5 * sqrt(1.0 - R[0] - R[4] + R[8]);
+            Q[0] = (R[3] - R[1]) / (4.0 * Q[3]);
+            Q[1] = (R[2] + R[6]) / (4.0 * Q[3]);
+            Q[2] = (R[5] + R[7]) / (4.0 * Q[3]);
+        }
+        if (Q[0] * Qd[0] + Q[1] * Qd[1] + Q[2] * Qd[2] + Q[3] * Qd[3] < 0.0) {
+            for (c = 0; c < 4; ++c) {
+                Q[c] = -Q[c];
+            }
+        }
+        /* e_O = eta eps_d - eta_d eps - eps_d x eps */
+        e[3] = Q[0] * Qd[1] - Qd[0] * Q[1] - (Qd[2] * Q[3] - Qd[3] * Q[2]);
+        e[4] = Q[0] * Qd[2] - Qd[0] * Q[2] - (Qd[3] * Q[1] - Qd[1] * Q[3]);
+        e[5] = Q[0] * Qd[3] - Qd[0] * Q[3] - (Qd[1] * Q[2] - Qd[2] * Q[1]);
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = v_d[3 + i] + K[3 + i] * e[3 + i];
+            }
+        }
+    } else {
+        /* ZYZ Euler angles, R = Rz(alpha) Ry(beta) Rz(gamma), sin(beta) >= 0 */
+        const double al = atan2(R[5], R[2]);
+        const double be = atan2(sqrt(R[2] * R[2] + R[5] * R[5]), R[8]);
+        const double ga = atan2(R[7], -R[6]);
+        const double ald = atan2(Rd[5], Rd[2]);
+        const double bed = atan2(sqrt(Rd[2] * Rd[2] + Rd[5] * Rd[5]), Rd[8]);
+        const double gad = atan2(Rd[7], -Rd[6]);
+        const double sa = sin(al);
+        const double ca = cos(al);
+        const double sb = sin(be);
+        const double cb = cos(be);
+        double Tphi[9];
+        double phid[3];
+        e[3] = atan2(sin(ald - al), cos(ald - al));
+        e[4] = atan2(sin(bed - be), cos(bed - be));
+        e[5] = atan2(sin(gad - ga), cos(gad - ga));
+        if (!(fabs(sb) > 1e-12)) {
+            return 1;
+        }
+        /* w = T(phi) phidot */
+        Tphi[0] = 0.0;
+        Tphi[1] = -sa;
+        Tphi[2] = ca * sb;
+        Tphi[3] = 0.0;
+        Tphi[4] = ca;
+        Tphi[5] = sa * sb;
+        Tphi[6] = 1.0;
+        Tphi[7] = 0.0;
+        Tphi[8] = cb;
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                double acc = 0.0;
+                for (j = 0; j < 3; ++j) {
+                    acc += Tphi[i * 3 + j] * (v_d[3 + j] + K[3 + j] * e[3 + j]);
+                }
+                target[3 + i] = acc;
+            }
+        } else if (scheme == 1) {
+            /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 3; ++i) {
+                b3[i] = K[3 + i] * e[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    A3[i * 3 + j] = Tphi[j * 3 + i];
+                }
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = b3[k];
+                b3[k] = b3[piv3[k]];
+                b3[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    b3[i] -= A3[i * 3 + k] * b3[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    b3[i] -= A3[i * 3 + j] * b3[j];
+                }
+                b3[i] /= A3[i * 3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = b3[i];
+            }
+        } else {
+            /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
+            double Tdot[9];
+            for (i = 0; i < 9; ++i) {
+                A3[i] = Tphi[i];
+            }
+            for (i = 0; i < 3; ++i) {
+                phid[i] = W[3 + i];
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = phid[k];
+                phid[k] = phid[piv3[k]];
+                phid[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    phid[i] -= A3[i * 3 + k] * phid[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    phid[i] -= A3[i * 3 + j] * phid[j];
+                }
+                phid[i] /= A3[i * 3 + i];
+            }
+            Tdot[0] = 0.0;
+            Tdot[1] = -ca * phid[0];
+            Tdot[2] = -sa * phid[0] * sb + ca * cb * phid[1];
+            Tdot[3] = 0.0;
+            Tdot[4] = -sa * phid[0];
+            Tdot[5] = ca * phid[0] * sb + sa * cb * phid[1];
+            Tdot[6] = 0.0;
+            Tdot[7] = 0.0;
+            Tdot[8] = -sb * phid[1];
+            for (i = 0; i < 3; ++i) {
+                b3[i] = a_d[3 + i] + KD[3 + i] * (v_d[3 + i] - phid[i]) + K[3 + i] * e[3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                double acc = 0.0;
+                for (j = 0; j < 3; ++j) {
+                    acc += Tphi[i * 3 + j] * b3[j] + Tdot[i * 3 + j] * phid[j];
+                }
+                target[3 + i] = acc;
+            }
+        }
+    }
+    if (orientation != 2) {
+        for (i = 3; i < 6; ++i) {
+            if (scheme == 1) {
+                target[i] = K[i] * e[i];
+            } else if (scheme == 2) {
+                target[i] = a_d[i] + KD[i] * (v_d[i] - W[i]) + K[i] * e[i];
+            }
+        }
+    }
+    if (scheme == 1) {
+        for (c = 0; c < IIWA14_N; ++c) {
+            x[c] = 0.0;
+            x[c] += Jt[0 * IIWA14_N + c] * target[0];
+            x[c] += Jt[1 * IIWA14_N + c] * target[1];
+            x[c] += Jt[2 * IIWA14_N + c] * target[2];
+            x[c] += Jt[3 * IIWA14_N + c] * target[3];
+            x[c] += Jt[4 * IIWA14_N + c] * target[4];
+            x[c] += Jt[5 * IIWA14_N + c] * target[5];
+        }
+    } else {
+        if (scheme == 2) {
+            iiwa14_jacobian_dot_qdot(q, qd, Jdqd);
+        } else {
+            for (i = 0; i < 6; ++i) {
+                Jdqd[i] = 0.0;
+            }
+        }
+        y[0] = target[0] - Jdqd[0];
+        y[1] = target[1] - Jdqd[1];
+        y[2] = target[2] - Jdqd[2];
+        y[3] = target[3] - Jdqd[3];
+        y[4] = target[4] - Jdqd[4];
+        y[5] = target[5] - Jdqd[5];
+        for (i = 0; i < 6; ++i) {
+            for (c = 0; c < IIWA14_N; ++c) {
+                y[i] -= Jt[i * IIWA14_N + c] * qdot_a[c];
+            }
+        }
+        {
+            double S[6 * 6];
+            for (i = 0; i < 6; ++i) {
+                for (j = 0; j <= i; ++j) {
+                    double acc = 0.0;
+                    for (c = 0; c < IIWA14_N; ++c) {
+                        acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                    }
+                    S[i * 6 + j] = acc;
+                    S[j * 6 + i] = acc;
+                }
+            }
+            double scale = 0.0;
+            for (k = 0; k < 6; ++k) {
+                if (S[k * 6 + k] > scale) {
+                    scale = S[k * 6 + k];
+                }
+            }
+            for (k = 0; k < 6 && !singular; ++k) {
+                double d = S[k * 6 + k];
+                for (j = 0; j < k; ++j) {
+                    d -= S[k * 6 + j] * S[k * 6 + j];
+                }
+                if (!(d > 1e-13 * scale)) {
+                    singular = 1;
+                } else {
+                    d = sqrt(d);
+                    S[k * 6 + k] = d;
+                    for (i = k + 1; i < 6; ++i) {
+                        double x = S[i * 6 + k];
+                        for (j = 0; j < k; ++j) {
+                            x -= S[i * 6 + j] * S[k * 6 + j];
+                        }
+                        S[i * 6 + k] = x / d;
+                    }
+                }
+            }
+            if (singular) {
+                return 1;
+            }
+            for (i = 0; i < 6; ++i) {
+                for (j = 0; j < i; ++j) {
+                    y[i] -= S[i * 6 + j] * y[j];
+                }
+                y[i] /= S[i * 6 + i];
+            }
+            for (i = 6 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 6; ++j) {
+                    y[i] -= S[j * 6 + i] * y[j];
+                }
+                y[i] /= S[i * 6 + i];
+            }
+        }
+        for (c = 0; c < IIWA14_N; ++c) {
+            double acc = qdot_a[c];
+            for (i = 0; i < 6; ++i) {
+                acc += Jt[i * IIWA14_N + c] * y[i];
+            }
+            x[c] = acc;
+        }
+    }
+    for (c = 0; c < IIWA14_N; ++c) {
+        if (scheme == 2) {
+            q_next[c] = q[c] + qd[c] * dt;
+            qd_next[c] = qd[c] + x[c] * dt;
+        } else {
+            q_next[c] = q[c] + x[c] * dt;
+            qd_next[c] = x[c];
+        }
+    }
+    return 0;
+}

@@ -10,11 +10,16 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
+ *   identically zero); M = 6
+ * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+ *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+ *   0 = ok; libm sqrt, fabs, sin, cos, atan2
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 178 const double temporaries
- *   per function (1424 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 183 const double temporaries
+ *   per function (1464 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   iiwa14_fk                      77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
  *   iiwa14_jacobian                107 mul, 45 add, 0 div, 4 neg, 6 cos, 6 sin
@@ -26,6 +31,8 @@
  *   iiwa14_maximal_minors          24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin
  *   iiwa14_manipulability          28 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt
  *   iiwa14_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   iiwa14_jacobian_dot            318 mul, 184 add, 0 div, 4 neg, 6 cos, 6 sin
+ *   iiwa14_joint_limits_gradient   7 mul, 0 add, 0 div, 0 neg
  */
 #ifndef IIWA14_H
 #define IIWA14_H
@@ -35,6 +42,7 @@ extern "C" {
 #endif
 
 #define IIWA14_N 7
+#define IIWA14_M 6
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -129,6 +137,99 @@ double iiwa14_manipulability(const double q[IIWA14_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double iiwa14_singularity_elbow(const double q[IIWA14_N]);
+
+/*
+ * Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+ * (q, qd); with qd = e_i it is dJ/dq_i.
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   qd[IIWA14_N]: joint velocities (rad/s, m/s)
+ *   Jd[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
+ * ops: 318 mul, 184 add, 0 div, 4 neg, 6 cos, 6 sin; 183 const temporaries
+ */
+void iiwa14_jacobian_dot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jd[6*IIWA14_N]);
+
+/*
+ * Gradient (N) of the distance from the joint limits (seed 004) w(q) = -1/(2N) sum_i ((q_i
+ * - qbar_i)/(q_iM - q_im))^2, qbar the middle of qlim; secondary task qdot_a = k_a * grad.
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   grad[IIWA14_N] (out): dw/dq
+ * ops: 7 mul, 0 add, 0 div, 0 neg; 0 const temporaries
+ */
+void iiwa14_joint_limits_gradient(const double q[IIWA14_N], double grad[IIWA14_N]);
+
+/*
+ * Joint rates qdot = J_t^+ v_t = J_t^T (J_t J_t^T)^-1 v_t, the least-norm solution
+ * (Cholesky of J_t J_t^T). Returns 0, or 1 with qdot = 0 when J_t J_t^T is singular (a
+ * Cholesky pivot below 1e-13, float 1e-6, of its largest diagonal entry). On the task rows
+ * vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   qdot[IIWA14_N] (out): joint rates (rad/s, m/s)
+ */
+int iiwa14_rates_pinv(const double q[IIWA14_N], const double twist[6], double qdot[IIWA14_N]);
+
+/*
+ * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+ * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+ * wx, wy, wz (default: the rows of J not identically zero).
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   lambda: damping factor (>= 0)
+ *   qdot[IIWA14_N] (out): joint rates (rad/s, m/s)
+ */
+void iiwa14_rates_dls(const double q[IIWA14_N], const double twist[6], double lambda, double qdot[IIWA14_N]);
+
+/*
+ * Joint rates qdot = J_t^+ v_t + (I - J_t^+ J_t) qdot_a: the task rates plus the secondary
+ * velocity qdot_a projected into the null space of J_t (e.g. qdot_a = k_a * a gradient
+ * below). Returns 0, or 1 with qdot = 0 as rates_pinv. On the task rows vx, vy, vz, wx,
+ * wy, wz (default: the rows of J not identically zero).
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   qdot_a[IIWA14_N]: secondary joint velocity (rad/s, m/s)
+ *   qdot[IIWA14_N] (out): joint rates (rad/s, m/s)
+ */
+int iiwa14_rates_nullspace(const double q[IIWA14_N], const double twist[6], const double qdot_a[IIWA14_N], double qdot[IIWA14_N]);
+
+/*
+ * Gradient (N) of the manipulability measure w(q) = sqrt(det(J_t J_t^T)) (seed 004), from
+ * dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i). Returns 0,
+ * or 1 with grad = 0 at a singularity. On the task rows vx, vy, vz, wx, wy, wz (default:
+ * the rows of J not identically zero).
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   grad[IIWA14_N] (out): dw/dq
+ */
+int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_N]);
+
+/*
+ * One Euler step of closed-loop inverse kinematics (seed 004). e_P = p_d - p(q); e_O = 1/2
+ * (n x n_d + s x s_d + a x a_d) (angle-axis), eta eps_d - eta_d eps - S(eps_d) eps
+ * (quaternion, sign chosen so that Q.Q_d >= 0) or phi_d - phi(q) wrapped to [-pi, pi]
+ * (ZYZ, R = Rz Ry Rz, sin(beta) >= 0). scheme 0: qdot = J_t^-1 (or J_t^+ with the null-
+ * space term) of [pdot_d + K_P e_P; w*], w* = L^-1 (L^T w_d + K_O e_O) (angle-axis), w_d +
+ * K_O e_O (quaternion), T(phi)(phidot_d + K_O e_O) (ZYZ). scheme 1: qdot = J_t^T K e (ZYZ:
+ * J_A^T K e). scheme 2: qddot = J_t^-1 (a* - Jdot qdot) with a* = a_d + KD (v_d - v) + K e
+ * (angle-axis and quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0;
+ * 1 at a singular J_t, L or T(phi) (outputs q_next = q, qd_next = 0); 2 for an unknown
+ * scheme or orientation. On the task rows vx, vy, vz, wx, wy, wz (default: the rows of J
+ * not identically zero).
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   qd[IIWA14_N]: joint velocities (rad/s, m/s); second_order only
+ *   pose_d[7]: desired pose: position p_d (m), then unit quaternion (eta, eps_x, eps_y, eps_z) of R_d (normalised here)
+ *   v_d[6]: desired velocity: pdot_d (m/s), then w_d (rad/s; zyz: the ZYZ angle rates phidot_d)
+ *   a_d[6]: desired acceleration pddot_d, wdot_d (zyz: phiddot_d); second_order only
+ *   K[6]: proportional gains, diagonal, per twist row (K_P; K_O)
+ *   KD[6]: derivative gains per twist row; second_order only
+ *   qdot_a[IIWA14_N]: secondary joint velocity (acceleration for second_order) projected into the null space of J_t when M < N
+ *   dt: time step (s)
+ *   scheme: 0 Jacobian (pseudo-)inverse, 1 Jacobian transpose, 2 second order
+ *   orientation: orientation error: 0 angle-axis, 1 unit quaternion, 2 ZYZ Euler angles
+ *   q_next[IIWA14_N] (out): q + qdot dt (second_order: q + qd dt)
+ *   qd_next[IIWA14_N] (out): the rates used, qdot (second_order: qd + qddot dt)
+ *   e[6] (out): error [e_P; e_O] at q, before the step (e_O per orientation)
+ */
+int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[IIWA14_N], double dt, int scheme, int orientation, double q_next[IIWA14_N], double qd_next[IIWA14_N], double e[6]);
 
 #ifdef __cplusplus
 }

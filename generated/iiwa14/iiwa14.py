@@ -10,6 +10,11 @@ twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angula
   velocity
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
+inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
+  identically zero); M = 6
+inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+  lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+  0 = ok; libm sqrt, fabs, sin, cos, atan2
 geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -22,6 +27,7 @@ import struct
 import numpy as np
 
 N = 7
+M = 6
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 _asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
@@ -1479,3 +1485,749 @@ def singularity_elbow(q):
         return _singularity_elbow(*q.tolist())[0]
     return _batch(_singularity_elbow_np, (q,), (7,), ((),),
                   ())
+
+
+def _jacobian_dot(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6, qd7, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    s6 = sin(q6)
+    c6 = cos(q6)
+    t0 = 0.4 + 0.126*c6
+    t1 = c4*s6
+    t2 = c5*t1
+    t3 = 0.126*t2 - s4*t0
+    t4 = c3*t3
+    t5 = s3*s5
+    t6 = s6*t5
+    t7 = t4 - 0.126*t6
+    t8 = c2*t7
+    t9 = s4*s6
+    t10 = c5*t9
+    t11 = 0.126*t10 + c4*t0
+    t12 = 0.42 + t11
+    t13 = t8 + s2*t12
+    t14 = c1*t13
+    t15 = s3*t3
+    t16 = c3*s5
+    t17 = s6*t16
+    t18 = t15 + 0.126*t17
+    t19 = s1*t18
+    t20 = c1*t7 - c2*t19
+    t21 = c2*t11
+    t22 = c3*t21
+    t23 = -s2*t3
+    t24 = t22 + t23
+    t25 = c1*s3
+    t26 = t11*t25
+    t27 = c4*c6
+    t28 = t9 + c5*t27
+    t29 = c6*t16 + s3*t28
+    t30 = c1*t29
+    t31 = c3*t28 - c6*t5
+    t32 = c2*t31
+    t33 = c6*s4
+    t34 = t1 - c5*t33
+    t35 = s2*t34
+    t36 = t32 - t35
+    t37 = t30 + s1*t36
+    t38 = qd6*t37
+    t39 = c2*t12 - s2*t7
+    t40 = c3*c5
+    t41 = t40 - c4*t5
+    t42 = c1*t41
+    t43 = c5*s3
+    t44 = t43 + c4*t16
+    t45 = s2*s4
+    t46 = c2*t44 + s5*t45
+    t47 = t42 - s1*t46
+    t48 = qd5*s6
+    t49 = t47*t48
+    t50 = qd1*s1
+    t51 = s2*t11
+    t52 = c3*t51
+    t53 = c2*t3
+    t54 = t52 + t53
+    t55 = c2*t34
+    t56 = t55 + s2*t31
+    t57 = qd6*t56
+    t58 = 0.126*t57
+    t59 = c2*s4
+    t60 = s5*t59 - s2*t44
+    t61 = t48*t60
+    t62 = 0.126*t61
+    t63 = c2*t30 + s1*t31
+    t64 = 0.126*qd6
+    t65 = c3*s1
+    t66 = t65 + c2*t25
+    t67 = c2*t42 - s1*t44
+    t68 = 0.126*t48
+    t69 = t22 + t23
+    t70 = t51 + c2*t4
+    t71 = c3*t55 + s2*t28
+    t72 = s1*s3
+    t73 = c1*t71 - t34*t72
+    t74 = c1*qd2
+    t75 = c4*s2
+    t76 = -t75 + c3*t59
+    t77 = c1*t76 - s4*t72
+    t78 = s5*t68
+    t79 = s1*t41
+    t80 = t79 + c1*t46
+    t81 = c6*t80
+    t82 = qd1*t47
+    t83 = qd3*t67
+    t84 = -t5 + c4*t40
+    t85 = c2*t84 + c5*t45
+    t86 = t16 + c4*t43
+    t87 = s1*t86 - c1*t85
+    t88 = t60*t74
+    t89 = t2 - t33
+    t90 = c3*t89
+    t91 = t90 - t6
+    t92 = t10 + t27
+    t93 = s2*t92
+    t94 = c2*t91
+    t95 = t93 + t94
+    t96 = s3*t89
+    t97 = t17 + t96
+    t98 = s1*t97
+    t99 = -t98 + c1*t95
+    t100 = c1*t18
+    t101 = s1*t13
+    t102 = c2*t100 + s1*t7
+    t103 = s1*t29
+    t104 = -t103 + c1*t36
+    t105 = t48*t80
+    t106 = c1*qd1
+    t107 = qd3*s2
+    t108 = c1*t31 - c2*t103
+    t109 = c1*c3
+    t110 = t109 - c2*t72
+    t111 = c1*t44 + c2*t79
+    t112 = s1*t71 + t25*t34
+    t113 = qd2*s1
+    t114 = s1*t76 + s4*t25
+    t115 = qd1*t80
+    t116 = qd3*t111
+    t117 = qd5*(c1*t86 + s1*t85)
+    t118 = t113*t60
+    t119 = s3*t51
+    t120 = c3*t35 - c2*t28
+    t121 = c2*c4
+    t122 = t121 + c3*t45
+    t123 = c6*t60
+    t124 = qd5*(c5*t59 - s2*t84)
+    t125 = qd4*s5
+    t126 = t122*t125
+    t127 = c2*t92
+    t128 = qd2*s2
+    t129 = t45 + c3*t121
+    t130 = qd3*s4
+    t131 = c1*t97
+    t132 = c3*t127 - s2*t89
+    t133 = -t127 + s2*t91
+    t134 = c6*t47
+    t135 = s3*t11
+    t136 = 0.126*qd4
+    t137 = c2*t18
+    t138 = qd3*t11
+    t139 = qd5*t87
+    t140 = t107*t41
+    t141 = t125*t77
+    t142 = 0.126*qd5
+    t143 = c1*t24
+    t144 = qd4*t11
+    t145 = t107*t18
+    t146 = t114*t125
+    t147 = 0.126*s6
+    t148 = qd2*t13
+    t149 = qd4*t54
+    t150 = 0.126*qd1
+    t151 = qd2*t46
+    t152 = 0.126*qd3
+    t153 = 0.126*t56
+    t154 = -t58 - t62
+    t155 = -t82 - t83
+    t156 = t139 - t88
+    t157 = -t115 - t116
+    t158 = -t117 - t118
+    t159 = -t124 - t126
+    t160 = t140 + t151
+    t161 = t145 - t148
+    t162 = t141 + t155
+    t163 = t146 + t157
+    t164 = t149 + t154
+    t165 = t159 + t160
+    t166 = t156 + t162
+    t167 = t158 + t163
+    t168 = t161 + t164
+    t169 = s1*t95
+    t170 = t131 + t169
+    return (-0.126*t38 - 0.126*t49 - qd1*(t14 - t19) - qd3*t20 - qd4*(-t26 - s1*t24) - t113*t39, c1*t168 - t39*t50, t100*t128 + t144*t66 - qd1*t20 - qd3*(-t19 + c1*t8) - t63*t64 - t67*t68, qd1*(t26 + s1*t69) + qd4*(t3*t72 - c1*t70) + t138*t66 + t54*t74 + t64*t73 + t77*t78, t147*t166 - t64*t81, t136*t73 - t142*t81 - t150*t37 - t152*t63 - t153*t74 - t64*t99, 0.0, -0.126*t105 + qd4*(-t143 + s1*t135) + t104*t64 + t39*t74 - qd1*(t100 + t101) - qd3*t102, s1*t168 + t106*t39, t108*t64 - qd1*t102 - qd3*(t100 + s1*t8) - t110*t144 - t111*t68 + s2*t113*t18, qd1*(-t143 + t11*t72) + t112*t64 + t113*t54 + t114*t78 - qd4*(c1*t15 + s1*t70) - t110*t138, t134*t64 + t147*t167, t104*t150 + t108*t152 + t112*t136 + t134*t142 - t113*t153 - t170*t64, 0.0, 0.0, qd3*t137 + qd4*t24 + t46*t68 - qd2*t39 - t36*t64, qd2*t137 + s2*(qd3*t7 + t29*t64 + t41*t68 - qd4*t135), qd2*t69 - qd3*t119 - qd4*(t21 + c3*t23) - t120*t64 - t122*t78, t147*t165 - t123*t64, t133*t64 - t120*t136 - t123*t142 + 0.126*t107*t29 - 0.126*qd2*t36, 0.0, 0.0, -t106, c2*t74 - s2*t50, qd1*t110 + qd3*(-t72 + c2*t109) - t128*t25, qd1*t114 + t122*t74 + t130*t66 - qd4*(c1*t129 - c4*t72), t166, -t105 + qd4*(t72*t92 - c1*t132) + qd6*t104 - qd1*t170 - qd3*(c2*t131 + s1*t91) - t133*t74, 0.0, -t50, c2*t113 + s2*t106, qd1*t66 + qd3*(t25 + c2*t65) - t128*t72, t113*t122 - qd1*t77 - qd4*(c4*t25 + s1*t129) - t110*t130, t167, t38 + t49 + qd1*t99 + qd3*(c1*t91 - c2*t98) - qd4*(s1*t132 + t25*t92) - t113*t133, 0.0, 0.0, -t128, -c3*t107 - c2*qd2*s3, qd2*t76 - qd4*(t59 - c3*t75) - qd3*s3*t45, t165, -t57 - t61 + t107*t97 - qd2*t95 - qd4*(-c2*t89 - c3*t93))
+
+
+def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, q7, qd1, qd2, qd3, qd4, qd5, qd6, qd7, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = 0.4 + 0.126*c6
+    t1 = c4*s6
+    t2 = c5*t1
+    t3 = 0.126*t2 - s4*t0
+    t4 = c3*t3
+    t5 = s3*s5
+    t6 = s6*t5
+    t7 = t4 - 0.126*t6
+    t8 = c2*t7
+    t9 = s4*s6
+    t10 = c5*t9
+    t11 = 0.126*t10 + c4*t0
+    t12 = 0.42 + t11
+    t13 = t8 + s2*t12
+    t14 = c1*t13
+    t15 = s3*t3
+    t16 = c3*s5
+    t17 = s6*t16
+    t18 = t15 + 0.126*t17
+    t19 = s1*t18
+    t20 = c1*t7 - c2*t19
+    t21 = c2*t11
+    t22 = c3*t21
+    t23 = -s2*t3
+    t24 = t22 + t23
+    t25 = c1*s3
+    t26 = t11*t25
+    t27 = c4*c6
+    t28 = t9 + c5*t27
+    t29 = c6*t16 + s3*t28
+    t30 = c1*t29
+    t31 = c3*t28 - c6*t5
+    t32 = c2*t31
+    t33 = c6*s4
+    t34 = t1 - c5*t33
+    t35 = s2*t34
+    t36 = t32 - t35
+    t37 = t30 + s1*t36
+    t38 = qd6*t37
+    t39 = c2*t12 - s2*t7
+    t40 = c3*c5
+    t41 = t40 - c4*t5
+    t42 = c1*t41
+    t43 = c5*s3
+    t44 = t43 + c4*t16
+    t45 = s2*s4
+    t46 = c2*t44 + s5*t45
+    t47 = t42 - s1*t46
+    t48 = qd5*s6
+    t49 = t47*t48
+    t50 = qd1*s1
+    t51 = s2*t11
+    t52 = c3*t51
+    t53 = c2*t3
+    t54 = t52 + t53
+    t55 = c2*t34
+    t56 = t55 + s2*t31
+    t57 = qd6*t56
+    t58 = 0.126*t57
+    t59 = c2*s4
+    t60 = s5*t59 - s2*t44
+    t61 = t48*t60
+    t62 = 0.126*t61
+    t63 = c2*t30 + s1*t31
+    t64 = 0.126*qd6
+    t65 = c3*s1
+    t66 = t65 + c2*t25
+    t67 = c2*t42 - s1*t44
+    t68 = 0.126*t48
+    t69 = t22 + t23
+    t70 = t51 + c2*t4
+    t71 = c3*t55 + s2*t28
+    t72 = s1*s3
+    t73 = c1*t71 - t34*t72
+    t74 = c1*qd2
+    t75 = c4*s2
+    t76 = -t75 + c3*t59
+    t77 = c1*t76 - s4*t72
+    t78 = s5*t68
+    t79 = s1*t41
+    t80 = t79 + c1*t46
+    t81 = c6*t80
+    t82 = qd1*t47
+    t83 = qd3*t67
+    t84 = -t5 + c4*t40
+    t85 = c2*t84 + c5*t45
+    t86 = t16 + c4*t43
+    t87 = s1*t86 - c1*t85
+    t88 = t60*t74
+    t89 = t2 - t33
+    t90 = c3*t89
+    t91 = t90 - t6
+    t92 = t10 + t27
+    t93 = s2*t92
+    t94 = c2*t91
+    t95 = t93 + t94
+    t96 = s3*t89
+    t97 = t17 + t96
+    t98 = s1*t97
+    t99 = -t98 + c1*t95
+    t100 = c1*t18
+    t101 = s1*t13
+    t102 = c2*t100 + s1*t7
+    t103 = s1*t29
+    t104 = -t103 + c1*t36
+    t105 = t48*t80
+    t106 = c1*qd1
+    t107 = qd3*s2
+    t108 = c1*t31 - c2*t103
+    t109 = c1*c3
+    t110 = t109 - c2*t72
+    t111 = c1*t44 + c2*t79
+    t112 = s1*t71 + t25*t34
+    t113 = qd2*s1
+    t114 = s1*t76 + s4*t25
+    t115 = qd1*t80
+    t116 = qd3*t111
+    t117 = qd5*(c1*t86 + s1*t85)
+    t118 = t113*t60
+    t119 = s3*t51
+    t120 = c3*t35 - c2*t28
+    t121 = c2*c4
+    t122 = t121 + c3*t45
+    t123 = c6*t60
+    t124 = qd5*(c5*t59 - s2*t84)
+    t125 = qd4*s5
+    t126 = t122*t125
+    t127 = c2*t92
+    t128 = qd2*s2
+    t129 = t45 + c3*t121
+    t130 = qd3*s4
+    t131 = c1*t97
+    t132 = c3*t127 - s2*t89
+    t133 = -t127 + s2*t91
+    t134 = c6*t47
+    t135 = s3*t11
+    t136 = 0.126*qd4
+    t137 = c2*t18
+    t138 = qd3*t11
+    t139 = qd5*t87
+    t140 = t107*t41
+    t141 = t125*t77
+    t142 = 0.126*qd5
+    t143 = c1*t24
+    t144 = qd4*t11
+    t145 = t107*t18
+    t146 = t114*t125
+    t147 = 0.126*s6
+    t148 = qd2*t13
+    t149 = qd4*t54
+    t150 = 0.126*qd1
+    t151 = qd2*t46
+    t152 = 0.126*qd3
+    t153 = 0.126*t56
+    t154 = -t58 - t62
+    t155 = -t82 - t83
+    t156 = t139 - t88
+    t157 = -t115 - t116
+    t158 = -t117 - t118
+    t159 = -t124 - t126
+    t160 = t140 + t151
+    t161 = t145 - t148
+    t162 = t141 + t155
+    t163 = t146 + t157
+    t164 = t149 + t154
+    t165 = t159 + t160
+    t166 = t156 + t162
+    t167 = t158 + t163
+    t168 = t161 + t164
+    t169 = s1*t95
+    t170 = t131 + t169
+    return (-0.126*t38 - 0.126*t49 - qd1*(t14 - t19) - qd3*t20 - qd4*(-t26 - s1*t24) - t113*t39, c1*t168 - t39*t50, t100*t128 + t144*t66 - qd1*t20 - qd3*(-t19 + c1*t8) - t63*t64 - t67*t68, qd1*(t26 + s1*t69) + qd4*(t3*t72 - c1*t70) + t138*t66 + t54*t74 + t64*t73 + t77*t78, t147*t166 - t64*t81, t136*t73 - t142*t81 - t150*t37 - t152*t63 - t153*t74 - t64*t99, 0.0, -0.126*t105 + qd4*(-t143 + s1*t135) + t104*t64 + t39*t74 - qd1*(t100 + t101) - qd3*t102, s1*t168 + t106*t39, t108*t64 - qd1*t102 - qd3*(t100 + s1*t8) - t110*t144 - t111*t68 + s2*t113*t18, qd1*(-t143 + t11*t72) + t112*t64 + t113*t54 + t114*t78 - qd4*(c1*t15 + s1*t70) - t110*t138, t134*t64 + t147*t167, t104*t150 + t108*t152 + t112*t136 + t134*t142 - t113*t153 - t170*t64, 0.0, 0.0, qd3*t137 + qd4*t24 + t46*t68 - qd2*t39 - t36*t64, qd2*t137 + s2*(qd3*t7 + t29*t64 + t41*t68 - qd4*t135), qd2*t69 - qd3*t119 - qd4*(t21 + c3*t23) - t120*t64 - t122*t78, t147*t165 - t123*t64, t133*t64 - t120*t136 - t123*t142 + 0.126*t107*t29 - 0.126*qd2*t36, 0.0, 0.0, -t106, c2*t74 - s2*t50, qd1*t110 + qd3*(-t72 + c2*t109) - t128*t25, qd1*t114 + t122*t74 + t130*t66 - qd4*(c1*t129 - c4*t72), t166, -t105 + qd4*(t72*t92 - c1*t132) + qd6*t104 - qd1*t170 - qd3*(c2*t131 + s1*t91) - t133*t74, 0.0, -t50, c2*t113 + s2*t106, qd1*t66 + qd3*(t25 + c2*t65) - t128*t72, t113*t122 - qd1*t77 - qd4*(c4*t25 + s1*t129) - t110*t130, t167, t38 + t49 + qd1*t99 + qd3*(c1*t91 - c2*t98) - qd4*(s1*t132 + t25*t92) - t113*t133, 0.0, 0.0, -t128, -c3*t107 - c2*qd2*s3, qd2*t76 - qd4*(t59 - c3*t75) - qd3*s3*t45, t165, -t57 - t61 + t107*t97 - qd2*t95 - qd4*(-c2*t89 - c3*t93))
+
+
+_JACOBIAN_DOT_JD = struct.Struct("42d").pack
+
+
+def jacobian_dot(q, qd):
+    """Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+    (q, qd); with qd = e_i it is dJ/dq_i.
+
+    q: (..., 7) joint positions (rad for revolute, m for prismatic)
+    qd: (..., 7) joint velocities (rad/s, m/s)
+    returns: Jd (..., 6, 7)
+    ops: 318 mul, 184 add, 0 div, 4 neg, 6 cos, 6 sin
+    """
+    q = _asarray(q)
+    qd = _asarray(qd)
+    if q.shape == (7,) and q.dtype.kind in "fiu" and qd.shape == (7,) and qd.dtype.kind in "fiu":
+        return _ndarray((6, 7), _F64, bytearray(_JACOBIAN_DOT_JD(*_jacobian_dot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_np, (q, qd,), (7, 7,), ((6, 7),),
+                  ())
+
+
+def _joint_limits_gradient(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
+    return (-0.004056854115189995*q1, -0.008141880828402143*q2, -0.004056854115189995*q3, -0.008141880828402143*q4, -0.004056854115189995*q5, -0.008141880828402143*q6, -0.003828345597681334*q7)
+
+
+def _joint_limits_gradient_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
+    return (-0.004056854115189995*q1, -0.008141880828402143*q2, -0.004056854115189995*q3, -0.008141880828402143*q4, -0.004056854115189995*q5, -0.008141880828402143*q6, -0.003828345597681334*q7)
+
+
+_JOINT_LIMITS_GRADIENT_GRAD = struct.Struct("7d").pack
+
+
+def joint_limits_gradient(q):
+    """Gradient (N) of the distance from the joint limits (seed 004) w(q) = -1/(2N) sum_i ((q_i
+    - qbar_i)/(q_iM - q_im))^2, qbar the middle of qlim; secondary task qdot_a = k_a * grad.
+
+    q: (..., 7) joint positions (rad for revolute, m for prismatic)
+    returns: grad (..., 7)
+    ops: 7 mul, 0 add, 0 div, 0 neg
+    """
+    q = _asarray(q)
+    if q.shape == (7,) and q.dtype.kind in "fiu":
+        return _ndarray((7,), _F64, bytearray(_JOINT_LIMITS_GRADIENT_GRAD(*_joint_limits_gradient(*q.tolist()))))
+    return _batch(_joint_limits_gradient_np, (q,), (7,), ((7,),),
+                  ())
+
+
+def rates_pinv(q, twist):
+    """Joint rates qdot = J_t^+ v_t = J_t^T (J_t J_t^T)^-1 v_t, the least-norm solution
+    (Cholesky of J_t J_t^T). Returns 0, or 1 with qdot = 0 when J_t J_t^T is singular (a
+    Cholesky pivot below 1e-13, float 1e-6, of its largest diagonal entry). On the task rows
+    vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
+        zero = np.zeros(7)
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(6):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(6 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist,), (False, False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((7,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def rates_dls(q, twist, lambda_):
+    """Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+    - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+    singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+    wx, wy, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist, lam):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
+        zero = np.zeros(7)
+        S = Jt @ Jt.T + lam * lam * np.eye(6)
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 0.0 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(6):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(6 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist, lambda_,), (False, False, True, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((7,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def rates_nullspace(q, twist, qdot_a):
+    """Joint rates qdot = J_t^+ v_t + (I - J_t^+ J_t) qdot_a: the task rates plus the secondary
+    velocity qdot_a projected into the null space of J_t (e.g. qdot_a = k_a * a gradient
+    below). Returns 0, or 1 with qdot = 0 as rates_pinv. On the task rows vx, vy, vz, wx,
+    wy, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist, qdot_a):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
+        zero = np.zeros(7)
+        qdot_a = np.asarray(qdot_a, dtype=float)
+        y = y - Jt @ qdot_a
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(6):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(6 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y + qdot_a
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist, qdot_a,), (False, False, False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((7,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def manipulability_gradient(q):
+    """Gradient (N) of the manipulability measure w(q) = sqrt(det(J_t J_t^T)) (seed 004), from
+    dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i). Returns 0,
+    or 1 with grad = 0 at a singularity. On the task rows vx, vy, vz, wx, wy, wz (default:
+    the rows of J not identically zero).
+    """
+    def _one(q):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return np.zeros(7)
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        w = np.prod(L.diagonal())
+        Y = np.linalg.solve(S, Jt)
+        grad = np.empty(7)
+        for k in range(7):
+            e = np.zeros(7)
+            e[k] = 1.0
+            Jd = np.asarray(jacobian_dot(q, e))[[0, 1, 2, 3, 4, 5], :]
+            grad[k] = w * np.sum(Y * Jd)
+        return grad
+
+
+    _args = []
+    for _x, _scalar in zip((q,), (False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((7,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
+    """One Euler step of closed-loop inverse kinematics (seed 004). e_P = p_d - p(q); e_O = 1/2
+    (n x n_d + s x s_d + a x a_d) (angle-axis), eta eps_d - eta_d eps - S(eps_d) eps
+    (quaternion, sign chosen so that Q.Q_d >= 0) or phi_d - phi(q) wrapped to [-pi, pi]
+    (ZYZ, R = Rz Ry Rz, sin(beta) >= 0). scheme 0: qdot = J_t^-1 (or J_t^+ with the null-
+    space term) of [pdot_d + K_P e_P; w*], w* = L^-1 (L^T w_d + K_O e_O) (angle-axis), w_d +
+    K_O e_O (quaternion), T(phi)(phidot_d + K_O e_O) (ZYZ). scheme 1: qdot = J_t^T K e (ZYZ:
+    J_A^T K e). scheme 2: qddot = J_t^-1 (a* - Jdot qdot) with a* = a_d + KD (v_d - v) + K e
+    (angle-axis and quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0;
+    1 at a singular J_t, L or T(phi) (outputs q_next = q, qd_next = 0); 2 for an unknown
+    scheme or orientation. On the task rows vx, vy, vz, wx, wy, wz (default: the rows of J
+    not identically zero).
+    """
+    def lu_solve(A, b, tol):
+        # the C code's LU with partial pivoting and pivot test; None when singular
+        A = np.array(A, dtype=float)
+        b = np.array(b, dtype=float)
+        amax = np.abs(A).max()
+        m = len(b)
+        for k in range(m):
+            p = k + int(np.argmax(np.abs(A[k:, k])))
+            if not abs(A[p, k]) > tol * amax:
+                return None
+            A[[k, p]] = A[[p, k]]
+            b[[k, p]] = b[[p, k]]
+            A[k + 1:, k] /= A[k, k]
+            A[k + 1:, k + 1:] -= np.outer(A[k + 1:, k], A[k, k + 1:])
+            b[k + 1:] -= A[k + 1:, k] * b[k]
+        for i in range(m - 1, -1, -1):
+            b[i] = (b[i] - A[i, i + 1:] @ b[i + 1:]) / A[i, i]
+        return b
+
+
+    def _one(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
+        tol = 1e-12
+        scheme, orientation = int(scheme), int(orientation)
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        e = np.zeros(6)
+        stay = (q.copy(), np.zeros(7), e)
+        if scheme not in (0, 1, 2) or orientation not in (0, 1, 2):
+            return stay
+        nq = np.sqrt(np.sum(np.asarray(pose_d[3:7]) ** 2))
+        if not nq > 0:
+            return stay
+        eta_d, ex, ey, ez = np.asarray(pose_d[3:7]) / nq
+        eps_d = np.array([ex, ey, ez])
+        Rd = np.array([[1 - 2 * (ey * ey + ez * ez), 2 * (ex * ey - eta_d * ez), 2 * (ex * ez + eta_d * ey)],
+                       [2 * (ex * ey + eta_d * ez), 1 - 2 * (ex * ex + ez * ez), 2 * (ey * ez - eta_d * ex)],
+                       [2 * (ex * ez - eta_d * ey), 2 * (ey * ez + eta_d * ex), 1 - 2 * (ex * ex + ey * ey)]])
+        T = np.asarray(fk(q))
+        R = T[:3, :3]
+        J = np.asarray(jacobian(q))
+        Jt = J[[0, 1, 2, 3, 4, 5], :]
+        W = J @ qd
+        e[:3] = np.asarray(pose_d[:3]) - T[:3, 3]
+        K, KD, v_d, a_d = (np.asarray(x, dtype=float) for x in (K, KD, v_d, a_d))
+        target = np.zeros(6)
+        if scheme == 0:
+            target[:3] = v_d[:3] + K[:3] * e[:3]
+        elif scheme == 1:
+            target[:3] = K[:3] * e[:3]
+        else:
+            target[:3] = a_d[:3] + KD[:3] * (v_d[:3] - W[:3]) + K[:3] * e[:3]
+        if orientation == 0:
+            e[3:] = 0.5 * sum(np.cross(R[:, k], Rd[:, k]) for k in range(3))
+            L = 0.5 * (np.sum(R * Rd) * np.eye(3) - R @ Rd.T)
+            if scheme == 0:
+                w = lu_solve(L, L.T @ v_d[3:] + K[3:] * e[3:], tol)
+                if w is None:
+                    return stay
+                target[3:] = w
+        elif orientation == 1:
+            t = np.trace(R)
+            if t >= R[0, 0] and t >= R[1, 1] and t >= R[2, 2]:
+                eta = 0.5 * np.sqrt(1 + t)
+                Q = np.array([eta, (R[2, 1] - R[1, 2]) / (4 * eta), (R[0, 2] - R[2, 0]) / (4 * eta),
+                              (R[1, 0] - R[0, 1]) / (4 * eta)])
+            elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
+                x = 0.5 * np.sqrt(1 + R[0, 0] - R[1, 1] - R[2, 2])
+                Q = np.array([(R[2, 1] - R[1, 2]) / (4 * x), x, (R[0, 1] + R[1, 0]) / (4 * x),
+                              (R[0, 2] + R[2, 0]) / (4 * x)])
+            elif R[1, 1] >= R[2, 2]:
+                y = 0.5 * np.sqrt(1 - R[0, 0] + R[1, 1] - R[2, 2])
+                Q = np.array([(R[0, 2] - R[2, 0]) / (4 * y), (R[0, 1] + R[1, 0]) / (4 * y), y,
+                              (R[1, 2] + R[2, 1]) / (4 * y)])
+            else:
+                z = 0.5 * np.sqrt(1 - R[0, 0] - R[1, 1] + R[2, 2])
+                Q = np.array([(R[1, 0] - R[0, 1]) / (4 * z), (R[0, 2] + R[2, 0]) / (4 * z),
+                              (R[1, 2] + R[2, 1]) / (4 * z), z])
+            if Q @ np.array([eta_d, ex, ey, ez]) < 0:
+                Q = -Q
+            e[3:] = Q[0] * eps_d - eta_d * Q[1:] - np.cross(eps_d, Q[1:])
+            if scheme == 0:
+                target[3:] = v_d[3:] + K[3:] * e[3:]
+        else:
+            def zyz(M):
+                return np.array([np.arctan2(M[1, 2], M[0, 2]),
+                                 np.arctan2(np.sqrt(M[0, 2] ** 2 + M[1, 2] ** 2), M[2, 2]),
+                                 np.arctan2(M[2, 1], -M[2, 0])])
+            phi = zyz(R)
+            d = zyz(Rd) - phi
+            e[3:] = np.arctan2(np.sin(d), np.cos(d))
+            sa, ca, sb, cb = np.sin(phi[0]), np.cos(phi[0]), np.sin(phi[1]), np.cos(phi[1])
+            if not abs(sb) > tol:
+                return stay
+            Tphi = np.array([[0, -sa, ca * sb], [0, ca, sa * sb], [1, 0, cb]])
+            if scheme == 0:
+                target[3:] = Tphi @ (v_d[3:] + K[3:] * e[3:])
+            elif scheme == 1:
+                target[3:] = lu_solve(Tphi.T, K[3:] * e[3:], tol)
+            else:
+                phid = lu_solve(Tphi, W[3:], tol)
+                Tdot = np.array([[0, -ca * phid[0], -sa * phid[0] * sb + ca * cb * phid[1]],
+                                 [0, -sa * phid[0], ca * phid[0] * sb + sa * cb * phid[1]],
+                                 [0, 0, -sb * phid[1]]])
+                target[3:] = Tphi @ (a_d[3:] + KD[3:] * (v_d[3:] - phid) + K[3:] * e[3:]) + Tdot @ phid
+        if orientation != 2:
+            if scheme == 1:
+                target[3:] = K[3:] * e[3:]
+            elif scheme == 2:
+                target[3:] = a_d[3:] + KD[3:] * (v_d[3:] - W[3:]) + K[3:] * e[3:]
+        if scheme == 1:
+            x = Jt.T @ target[[0, 1, 2, 3, 4, 5]]
+        else:
+            Jdqd = np.asarray(jacobian_dot_qdot(q, qd)) if scheme == 2 else np.zeros(6)
+            y = target[[0, 1, 2, 3, 4, 5]] - Jdqd[[0, 1, 2, 3, 4, 5]]
+            qdot_a = np.asarray(qdot_a, dtype=float)
+            y = y - Jt @ qdot_a
+            S = Jt @ Jt.T
+            scale = S.diagonal().max()
+            L = np.zeros_like(S)
+            for k in range(6):
+                dk = S[k, k] - L[k, :k] @ L[k, :k]
+                if not dk > 1e-13 * scale:
+                    return stay
+                L[k, k] = np.sqrt(dk)
+                L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+            x = qdot_a + Jt.T @ np.linalg.solve(S, y)
+        if scheme == 2:
+            return q + qd * dt, qd + x * dt, e
+        return q + x * dt, x, e
+
+
+    _args = []
+    for _x, _scalar in zip((q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation,), (False, False, False, False, False, False, False, False, True, True, True, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((7,), (7,), (6,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)

@@ -138,3 +138,116 @@ double planar2r_singularity_elbow(const double q[PLANAR2R_N])
     const double s2 = sin(q[1]);
     return s2;
 }
+
+void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jd[6*PLANAR2R_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s12 = c1*s2 + c2*s1;
+    const double c12 = c1*c2 - s1*s2;
+    const double t0 = 1.0*c12;
+    const double t1 = qd[1]*t0;
+    const double t2 = 1.0*s12;
+    const double t3 = qd[1]*t2;
+    const double t4 = -qd[0] - qd[1];
+    Jd[0] = -t1 + qd[0]*(-t0 - 1.0*c1);
+    Jd[1] = t0*t4;
+    Jd[2] = -t3 + qd[0]*(-t2 - 1.0*s1);
+    Jd[3] = t2*t4;
+    Jd[4] = 0.0;
+    Jd[5] = 0.0;
+    Jd[6] = 0.0;
+    Jd[7] = 0.0;
+    Jd[8] = 0.0;
+    Jd[9] = 0.0;
+    Jd[10] = 0.0;
+    Jd[11] = 0.0;
+}
+
+void planar2r_rates_dls(const double q[PLANAR2R_N], const double twist[6], double lambda, double qdot[PLANAR2R_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[3];
+    double Jfull[6 * PLANAR2R_N];
+    double Jt[3 * PLANAR2R_N];
+    planar2r_jacobian(q, Jfull);
+    for (c = 0; c < PLANAR2R_N; ++c) {
+        Jt[0 * PLANAR2R_N + c] = Jfull[0 * PLANAR2R_N + c];
+        Jt[1 * PLANAR2R_N + c] = Jfull[1 * PLANAR2R_N + c];
+        Jt[2 * PLANAR2R_N + c] = Jfull[5 * PLANAR2R_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[5];
+    {
+        double S[3 * 3];
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < PLANAR2R_N; ++c) {
+                    acc += Jt[i * PLANAR2R_N + c] * Jt[j * PLANAR2R_N + c];
+                }
+                S[i * 3 + j] = acc;
+                S[j * 3 + i] = acc;
+            }
+            S[i * 3 + i] += lambda * lambda;
+        }
+        double scale = 0.0;
+        for (k = 0; k < 3; ++k) {
+            if (S[k * 3 + k] > scale) {
+                scale = S[k * 3 + k];
+            }
+        }
+        for (k = 0; k < 3 && !singular; ++k) {
+            double d = S[k * 3 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 3 + j] * S[k * 3 + j];
+            }
+            if (!(d > 0.0 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 3 + k] = d;
+                for (i = k + 1; i < 3; ++i) {
+                    double x = S[i * 3 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 3 + j] * S[k * 3 + j];
+                    }
+                    S[i * 3 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < PLANAR2R_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return;
+        }
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 3 + j] * y[j];
+            }
+            y[i] /= S[i * 3 + i];
+        }
+        for (i = 3 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 3; ++j) {
+                y[i] -= S[j * 3 + i] * y[j];
+            }
+            y[i] /= S[i * 3 + i];
+        }
+    }
+    for (c = 0; c < PLANAR2R_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 3; ++i) {
+            acc += Jt[i * PLANAR2R_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+
+}

@@ -12,6 +12,11 @@
  * units: metres and radians (prismatic joints in metres)
  * analytical_jacobian_zyz omitted: that angle set is singular at every configuration of
  *   this arm
+ * inverse kinematics: task rows vx, vy, wz of [v; w] (default: rows of J not identically
+ *   zero); M = 3
+ * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+ *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+ *   0 = ok; libm sqrt, fabs, sin, cos, atan2
  * scalar: double
  * geometry: baked in (a1 = 1.0, a2 = 1.0)
  * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -26,6 +31,7 @@
  *   planar2r_det_jacobian            0 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar2r_manipulability          0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   planar2r_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar2r_jacobian_dot            14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef PLANAR2R_H
 #define PLANAR2R_H
@@ -35,6 +41,7 @@ extern "C" {
 #endif
 
 #define PLANAR2R_N 2
+#define PLANAR2R_M 3
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -108,6 +115,28 @@ double planar2r_manipulability(const double q[PLANAR2R_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double planar2r_singularity_elbow(const double q[PLANAR2R_N]);
+
+/*
+ * Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+ * (q, qd); with qd = e_i it is dJ/dq_i.
+ *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
+ *   qd[PLANAR2R_N]: joint velocities (rad/s, m/s)
+ *   Jd[6*PLANAR2R_N] (out): row-major 6xN, twist [v; w]
+ * ops: 14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
+ */
+void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jd[6*PLANAR2R_N]);
+
+/*
+ * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+ * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, wz
+ * (default: the rows of J not identically zero).
+ *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   lambda: damping factor (>= 0)
+ *   qdot[PLANAR2R_N] (out): joint rates (rad/s, m/s)
+ */
+void planar2r_rates_dls(const double q[PLANAR2R_N], const double twist[6], double lambda, double qdot[PLANAR2R_N]);
 
 #ifdef __cplusplus
 }

@@ -12,6 +12,11 @@ layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
 analytical_jacobian_zyz omitted: that angle set is singular at every configuration of
   this arm
+inverse kinematics: task rows vx, vy, wz of [v; w] (default: rows of J not identically
+  zero); M = 3
+inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+  lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+  0 = ok; libm sqrt, fabs, sin, cos, atan2
 geometry: baked in (a1 = 1.0, a2 = 1.0)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -24,6 +29,7 @@ import struct
 import numpy as np
 
 N = 2
+M = 3
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 _asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
@@ -352,3 +358,93 @@ def singularity_elbow(q):
         return _singularity_elbow(*q.tolist())[0]
     return _batch(_singularity_elbow_np, (q,), (2,), ((),),
                   ())
+
+
+def _jacobian_dot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    t0 = 1.0*c12
+    t1 = qd2*t0
+    t2 = 1.0*s12
+    t3 = qd2*t2
+    t4 = -qd1 - qd2
+    return (-t1 + qd1*(-t0 - 1.0*c1), t0*t4, -t3 + qd1*(-t2 - 1.0*s1), t2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def _jacobian_dot_np(q1, q2, qd1, qd2, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    t0 = 1.0*c12
+    t1 = qd2*t0
+    t2 = 1.0*s12
+    t3 = qd2*t2
+    t4 = -qd1 - qd2
+    return (-t1 + qd1*(-t0 - 1.0*c1), t0*t4, -t3 + qd1*(-t2 - 1.0*s1), t2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+_JACOBIAN_DOT_JD = struct.Struct("12d").pack
+
+
+def jacobian_dot(q, qd):
+    """Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+    (q, qd); with qd = e_i it is dJ/dq_i.
+
+    q: (..., 2) joint positions (rad for revolute, m for prismatic)
+    qd: (..., 2) joint velocities (rad/s, m/s)
+    returns: Jd (..., 6, 2)
+    ops: 14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin
+    """
+    q = _asarray(q)
+    qd = _asarray(qd)
+    if q.shape == (2,) and q.dtype.kind in "fiu" and qd.shape == (2,) and qd.dtype.kind in "fiu":
+        return _ndarray((6, 2), _F64, bytearray(_JACOBIAN_DOT_JD(*_jacobian_dot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_np, (q, qd,), (2, 2,), ((6, 2),),
+                  ())
+
+
+def rates_dls(q, twist, lambda_):
+    """Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+    - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+    singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, wz
+    (default: the rows of J not identically zero).
+    """
+    def _one(q, twist, lam):
+        Jt = np.asarray(jacobian(q))[[0, 1, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 5]]
+        zero = np.zeros(2)
+        S = Jt @ Jt.T + lam * lam * np.eye(3)
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(3):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 0.0 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(3):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(3 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist, lambda_,), (False, False, True, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((2,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)

@@ -33,6 +33,8 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[2] = {-1.358844, -1.344365};
 static const double qd_0[2] = {0.049812, -0.060065};
+static const double twist_0[6] = {0.561577, 0.744554, 0.186896, -0.760619, -0.311481, -0.581251};
+static const double lambda_0[1] = {0.402192};
 static const double fk_T_0[16] = {
     -0.9054389467796544, 0.424476517200363, 0.0, -0.6950700094661534,
     -0.424476517200363, -0.9054389467796544, 0.0, -1.4020985864140179,
@@ -67,81 +69,109 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double jacobian_dot_Jd_0[12] = {
+    -0.01976236302679191, -0.009283465521331795, 0.04434515278081526, -0.004352157730855321,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+};
+static const double rates_dls_qdot_0[2] = {
+    0.5562242455550657, -1.04282908690018,
+};
 
 /* case 1 */
-static const double q_1[2] = {1.764248, 2.339086};
-static const double qd_1[2] = {0.186896, -0.760619};
+static const double q_1[2] = {-2.4198, -3.085775};
+static const double qd_1[2] = {-0.886547, -0.794629};
+static const double twist_1[6] = {0.388892, 0.750589, -0.579822, 0.82477, -0.92795, 0.547639};
+static const double lambda_1[1] = {0.080593};
 static const double fk_T_1[16] = {
-    -0.5720926209581773, 0.8201890227534159, 0.0, -0.7643399418739304,
-    -0.8201890227534159, -0.5720926209581773, 0.0, 0.16115748465399085,
+    0.7125921283097628, -0.7015785477556754, 0.0, -0.038030345161261005,
+    0.7015785477556754, 0.7125921283097628, 0.0, 0.0408472087681546,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[12] = {
-    -0.16115748465399085, 0.8201890227534159, -0.7643399418739304, -0.5720926209581773,
+    -0.0408472087681546, -0.7015785477556754, -0.038030345161261005, 0.7125921283097628,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_tool_J_1[12] = {
-    0.7191002377597105, 0.0, 0.3050936408019223, 1.0,
+    -0.055788673760497065, 0.0, 0.0015574008086169271, 1.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[12] = {
-    -0.16115748465399085, 0.8201890227534159, -0.7643399418739304, -0.5720926209581773,
+    -0.0408472087681546, -0.7015785477556754, -0.038030345161261005, 0.7125921283097628,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.19502413010647257, 0.2356932983864872, 0.0, 0.0,
+    -1.4240732863399685, -1.4635963606705815, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    0.7191002377597105,
+    -0.055788673760497065,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.7191002377597105,
+    0.055788673760497065,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    0.7191002377597105,
+    -0.055788673760497065,
+};
+static const double jacobian_dot_Jd_1[12] = {
+    0.5325306819149781, 1.1979927839032938, 0.5937076302163258, 1.1794770166016955,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+};
+static const double rates_dls_qdot_1[2] = {
+    0.1943561283024433, 0.3065074364531952,
 };
 
 /* case 2 */
-static const double q_2[2] = {-0.978546, -1.826053};
-static const double qd_2[2] = {0.565298, -0.770246};
+static const double q_2[2] = {-3.070491, 2.031643};
+static const double qd_2[2] = {0.596813, -0.167384};
+static const double twist_2[6] = {-0.319019, -0.542649, -0.969979, -0.618226, -0.581927, -0.770322};
+static const double lambda_2[1] = {0.485585};
 static const double fk_T_2[16] = {
-    -0.9437529813793234, 0.33065134225893955, 0.0, -0.3855234806669274,
-    -0.33065134225893955, -0.9437529813793234, 0.0, -1.1603379243695513,
+    0.5072134107793915, 0.8618204893860067, 0.0, -0.49025993136647206,
+    -0.8618204893860067, 0.5072134107793915, 0.0, -0.9328622496989444,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[12] = {
-    1.1603379243695513, 0.33065134225893955, -0.3855234806669274, -0.9437529813793234,
+    0.9328622496989444, 0.8618204893860067, -0.49025993136647206, 0.5072134107793915,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_tool_J_2[12] = {
-    -0.9675985191764022, 0.0, 0.7475062264378907, 1.0,
+    0.895676297433741, 0.0, 0.5552933886084167, 1.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[12] = {
-    1.1603379243695513, 0.33065134225893955, -0.3855234806669274, -0.9437529813793234,
+    0.9328622496989444, 0.8618204893860067, -0.49025993136647206, 0.5072134107793915,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    -0.13874773935918597, 0.2790247355793034, 0.0, 0.0,
+    0.26175094462064297, 0.1842317470802429, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    -0.9675985191764022,
+    0.895676297433741,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.9675985191764022,
+    0.895676297433741,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    -0.9675985191764022,
+    0.895676297433741,
+};
+static const double jacobian_dot_Jd_2[12] = {
+    0.377492909968516, -0.21781214777758334, 0.41248935703418876, 0.37009071093654355,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+};
+static const double rates_dls_qdot_2[2] = {
+    0.09229162700835714, -0.6548185159423927,
 };
 
 int main(void)
@@ -156,6 +186,8 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double jacobian_dot_Jd[12];
+    double rates_dls_qdot[2];
     planar2r_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -180,6 +212,12 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
     checks += 1;
+    planar2r_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 0, jacobian_dot_Jd, jacobian_dot_Jd_0, 12);
+    checks += 12;
+    planar2r_rates_dls(q_0, twist_0, lambda_0[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 0, rates_dls_qdot, rates_dls_qdot_0, 2);
+    checks += 2;
     planar2r_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -204,6 +242,12 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    planar2r_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 1, jacobian_dot_Jd, jacobian_dot_Jd_1, 12);
+    checks += 12;
+    planar2r_rates_dls(q_1, twist_1, lambda_1[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 1, rates_dls_qdot, rates_dls_qdot_1, 2);
+    checks += 2;
     planar2r_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -228,6 +272,12 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
     checks += 1;
+    planar2r_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 2, jacobian_dot_Jd, jacobian_dot_Jd_2, 12);
+    checks += 12;
+    planar2r_rates_dls(q_2, twist_2, lambda_2[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 2, rates_dls_qdot, rates_dls_qdot_2, 2);
+    checks += 2;
     if (failures) {
         printf("test_planar2r: %d of %d checks FAILED\n", failures, checks);
         return 1;

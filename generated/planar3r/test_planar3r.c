@@ -33,6 +33,17 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.156488};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
+static const double twist_0[6] = {0.186896, -0.760619, -0.311481, -0.581251, 0.565298, -0.770246};
+static const double lambda_0[1] = {0.053998};
+static const double qdot_a_0[3] = {-0.886547, -0.794629, 0.388892};
+static const double pose_d_0[7] = {0.750589, -0.579822, 0.82477, -0.92795, 0.547639, -0.864032, -0.977368};
+static const double v_d_0[6] = {0.646692, 0.596813, -0.167384, -0.319019, -0.542649, -0.969979};
+static const double a_d_0[6] = {-0.618226, -0.581927, -0.770322, 0.935934, -0.96369, -0.875813};
+static const double K_0[6] = {9.671872, 7.629222, 9.35598, 2.591463, 5.921527, 0.043195};
+static const double KD_0[6] = {0.971144, 8.431916, 0.660019, 0.863037, 8.83737, 9.050586};
+static const double dt_0[1] = {0.004826};
+static const double scheme_0[1] = {2.0};
+static const double orientation_0[1] = {0.0};
 static const double fk_T_0[16] = {
     -0.8282204313049591, 0.5604024599955173, 0.0, -0.9280924357627022,
     -0.5604024599955173, -0.8282204313049591, 0.0, -1.597404512971704,
@@ -73,93 +84,211 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double jacobian_dot_Jd_0[18] = {
+    0.8919152678588446, 0.8792794576391091, 0.5160086599772227, 0.46073240994641973,
+    0.5194532795337379, 0.34914922585838715, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0,
+};
+static const double rates_inverse_qdot_0[3] = {
+    -0.0960729120118241, 1.5585886682215107, -2.2327617562096864,
+};
+static const double rates_pinv_qdot_0[3] = {
+    -0.09607291201182644, 1.5585886682215104, -2.232761756209683,
+};
+static const double rates_dls_qdot_0[3] = {
+    -0.08891112993271122, 1.524777696239398, -2.1936424209514938,
+};
+static const double rates_nullspace_qdot_0[3] = {
+    -0.09607291201182622, 1.5585886682215082, -2.2327617562096815,
+};
+static const double manipulability_gradient_grad_0[3] = {
+    6.924052588426369e-16, -0.17960110563338638, 2.8128963640482125e-16,
+};
+static const double clik_step_q_next_0[3] = {
+    -1.35913387369, -1.341654829398, 0.160081217604,
+};
+static const double clik_step_qd_next_0[3] = {
+    0.05555059070351056, 0.40936758450910155, 0.6800152190330396,
+};
+static const double clik_step_e_0[6] = {
+    1.678681435762702, 1.0175825129717042, 0.82477, -0.30806023096671814,
+    -0.35953526736487396, -0.5432000287187632,
+};
 
 /* case 1 */
-static const double q_1[3] = {0.587151, -2.389555, -0.978546};
-static const double qd_1[3] = {-0.581251, 0.565298, -0.770246};
+static const double q_1[3] = {0.239764, 1.90061, -0.409518};
+static const double qd_1[3] = {-0.913036, -0.07922, 0.345309};
+static const double twist_1[6] = {0.633743, -0.522522, 0.401914, 0.044045, 0.243664, 0.750666};
+static const double lambda_1[1] = {0.320065};
+static const double qdot_a_1[3] = {-0.471597, -0.049361, 0.87015};
+static const double pose_d_1[7] = {-0.011086, -0.292495, 0.783266, -0.786262, 0.073377, -0.093511, -0.629519};
+static const double v_d_1[6] = {0.946366, -0.537578, -0.815193, -0.424836, -0.70736, -0.60832};
+static const double a_d_1[6] = {-0.800026, 0.984875, -0.857127, 0.403823, 0.387386, -0.140346};
+static const double K_1[6] = {9.108654, 0.917549, 0.02177, 6.154995, 3.758358, 7.903033};
+static const double KD_1[6] = {1.241401, 7.637017, 6.766475, 2.350498, 0.874498, 1.783029};
+static const double dt_1[1] = {0.007497};
+static const double scheme_1[1] = {0.0};
+static const double orientation_1[1] = {0.0};
 static const double fk_T_1[16] = {
-    -0.9356702401285232, 0.3528756179418347, 0.0, 0.18105320466365846,
-    -0.3528756179418347, -0.9356702401285232, 0.0, -0.4010852896103449,
+    -0.15937711734671803, -0.987217774589908, 0.0, 0.46028433232439575,
+    0.987217774589908, -0.15937711734671803, 0.0, 1.4047853122613003,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[18] = {
-    0.4010852896103449, 0.9550767077965961, 0.17643780897091735, 0.18105320466365846,
-    -0.6514691725587115, -0.4678351200642616, 0.0, 0.0,
+    -1.4047853122613003, -1.1673119282136457, -0.493608887294954, 0.46028433232439575,
+    -0.5111097132971301, -0.07968855867335901, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_tool_J_1[18] = {
-    -0.43917283071776764, -0.6637492656884895, 0.0, -0.02787287606505378,
-    0.9465836005699169, 0.5, 0.0, 0.0,
+    0.6782915077951068, -0.3185337835693488, 0.0, 1.313470239701469,
+    1.2338502767765338, 0.5, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[18] = {
-    0.4010852896103449, 0.9550767077965961, 0.17643780897091735, 0.18105320466365846,
-    -0.6514691725587115, -0.4678351200642616, 0.0, 0.0,
+    -1.4047853122613003, -1.1673119282136457, -0.493608887294954, 0.46028433232439575,
+    -0.5111097132971301, -0.07968855867335901, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.007949817055481746, -0.07791157375116937, 0.0, 0.0,
+    -0.3516697612443675, -1.0678704634085596, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    -0.5465026178794737,
+    0.7568821640037856,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.5465026178794737,
+    0.7568821640037856,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    -0.6831282723493421,
+    0.946102705004732,
+};
+static const double jacobian_dot_Jd_1[18] = {
+    0.4072832306676773, -0.47963450317041817, -0.05155427396805359, 1.2046464220559603,
+    0.9878246733786259, 0.3193387888088086, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0,
+};
+static const double rates_inverse_qdot_1[3] = {
+    -0.9842893295162355, -0.15944291485243928, 1.8943982443686747,
+};
+static const double rates_pinv_qdot_1[3] = {
+    -0.9842893295162352, -0.159442914852439, 1.8943982443686758,
+};
+static const double rates_dls_qdot_1[3] = {
+    -0.7847723198101506, 0.04705592034723605, 1.259616537578438,
+};
+static const double rates_nullspace_qdot_1[3] = {
+    -0.9842893295162356, -0.1594429148524399, 1.8943982443686755,
+};
+static const double manipulability_gradient_grad_1[3] = {
+    3.361232021620466e-16, -0.25909339978653767, -4.2015400270255826e-17,
+};
+static const double clik_step_q_next_1[3] = {
+    0.24634704741546792, 1.9507480860103177, -0.4959846790906878,
+};
+static const double clik_step_qd_next_1[3] = {
+    0.8780908917524239, 6.687753236003445, -11.533503947003842,
+};
+static const double clik_step_e_1[6] = {
+    -0.4713703323243958, -1.6972803122613003, 0.783266, -0.22839455963056127,
+    0.009148364218548477, -0.3663608651191167,
 };
 
 /* case 2 */
-static const double q_2[3] = {-3.085775, -2.785171, -2.4964};
-static const double qd_2[3] = {0.388892, 0.750589, -0.579822};
+static const double q_2[3] = {2.193083, 0.633842, 2.613767};
+static const double qd_2[3] = {-0.104045, -0.980557, -0.39977};
+static const double twist_2[6] = {0.705667, -0.142228, 0.60896, 0.943195, -0.163472, 0.774383};
+static const double lambda_2[1] = {0.358276};
+static const double qdot_a_2[3] = {0.73608, 0.475429, -0.529746};
+static const double pose_d_2[7] = {0.971505, -0.317801, 0.71743, 0.766604, 0.110468, -0.333382, -0.691466};
+static const double v_d_2[6] = {-0.421078, -0.279204, -0.962937, -0.37468, 0.004091, -0.134818};
+static const double a_d_2[6] = {-0.75076, -0.253237, 0.722984, -0.593778, 0.407714, -0.269164};
+static const double K_2[6] = {2.574078, 9.263785, 9.464776, 2.018787, 9.290881, 4.960803};
+static const double KD_2[6] = {3.840386, 1.096027, 3.703003, 9.899124, 7.897726, 3.333557};
+static const double dt_2[1] = {0.003092};
+static const double scheme_2[1] = {0.0};
+static const double orientation_2[1] = {2.0};
 static const double fk_T_2[16] = {
-    -0.49111071048775407, 0.8710971645254124, 0.0, -0.5110172221281296,
-    -0.8710971645254124, -0.49111071048775407, 0.0, -0.17080762234403346,
+    0.6656041290605139, 0.7463049935365532, 0.0, -1.0108120836005596,
+    -0.7463049935365532, 0.6656041290605139, 0.0, 0.6869955639739845,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[18] = {
-    0.17080762234403346, 0.1150189485835364, 0.4355485822627062, -0.5110172221281296,
-    0.48742537706325345, -0.24555535524387703, 0.0, 0.0,
+    -0.6869955639739845, 0.12555212848044064, 0.3731524967682766, -1.0108120836005596,
+    -0.4279173697053409, 0.33280206453025696, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_tool_J_2[18] = {
-    0.3612602004533643, -0.4810819014359451, 0.0, 0.39975606653403917,
-    -0.13918714326148307, 0.5, 0.0, 0.0,
+    0.29710702149084506, 0.40292488496104073, 0.0, -1.1855089164800392,
+    -0.1911233877384936, 0.5, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[18] = {
-    0.17080762234403346, 0.1150189485835364, 0.4355485822627062, -0.5110172221281296,
-    0.48742537706325345, -0.24555535524387703, 0.0, 0.0,
+    -0.6869955639739845, 0.12555212848044064, 0.3731524967682766, -1.0108120836005596,
+    -0.4279173697053409, 0.33280206453025696, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    -0.7238007498688694, -0.2713220568471277, 0.0, 0.0,
+    0.1679082649159395, 0.5221257095624663, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    -0.27913841762107944,
+    0.4737958750598819,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.27913841762107944,
+    0.4737958750598819,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    -0.3489230220263493,
+    0.5922448438248523,
+};
+static const double jacobian_dot_Jd_2[18] = {
+    -0.39172303418711935, -0.33107575367989134, 0.4940020661309066, -0.20080773862577617,
+    -0.28534926328719684, -0.5538971179329203, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0,
+};
+static const double rates_inverse_qdot_2[3] = {
+    -0.8780600201122503, 2.0766107134562013, -0.4241676933439512,
+};
+static const double rates_pinv_qdot_2[3] = {
+    -0.8780600201122502, 2.076610713456204, -0.424167693343952,
+};
+static const double rates_dls_qdot_2[3] = {
+    -0.2865670372719817, 0.7948193644958144, 0.2816450150540496,
+};
+static const double rates_nullspace_qdot_2[3] = {
+    -0.8780600201122492, 2.0766107134562035, -0.42416769334395243,
+};
+static const double manipulability_gradient_grad_2[3] = {
+    1.70956204075769e-15, 0.6446064448764404, -2.1040763578556185e-16,
+};
+static const double clik_step_q_next_2[3] = {
+    2.193083, 0.633842, 2.613767,
+};
+static const double clik_step_qd_next_2[3] = {
+    0.0, 0.0, 0.0,
+};
+static const double clik_step_e_2[6] = {
+    1.9823170836005595, -1.0047965639739846, 0.71743, 2.727651010939903,
+    0.6558218596707553, -1.0538807615733692,
 };
 
 int main(void)
@@ -174,6 +303,15 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double jacobian_dot_Jd[18];
+    double rates_inverse_qdot[3];
+    double rates_pinv_qdot[3];
+    double rates_dls_qdot[3];
+    double rates_nullspace_qdot[3];
+    double manipulability_gradient_grad[3];
+    double clik_step_q_next[3];
+    double clik_step_qd_next[3];
+    double clik_step_e[6];
     planar3r_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -198,6 +336,31 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
     checks += 1;
+    planar3r_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 0, jacobian_dot_Jd, jacobian_dot_Jd_0, 18);
+    checks += 18;
+    planar3r_rates_inverse(q_0, twist_0, rates_inverse_qdot);
+    failures += check("rates_inverse", "qdot", 0, rates_inverse_qdot, rates_inverse_qdot_0, 3);
+    checks += 3;
+    planar3r_rates_pinv(q_0, twist_0, rates_pinv_qdot);
+    failures += check("rates_pinv", "qdot", 0, rates_pinv_qdot, rates_pinv_qdot_0, 3);
+    checks += 3;
+    planar3r_rates_dls(q_0, twist_0, lambda_0[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 0, rates_dls_qdot, rates_dls_qdot_0, 3);
+    checks += 3;
+    planar3r_rates_nullspace(q_0, twist_0, qdot_a_0, rates_nullspace_qdot);
+    failures += check("rates_nullspace", "qdot", 0, rates_nullspace_qdot, rates_nullspace_qdot_0, 3);
+    checks += 3;
+    planar3r_manipulability_gradient(q_0, manipulability_gradient_grad);
+    failures += check("manipulability_gradient", "grad", 0, manipulability_gradient_grad, manipulability_gradient_grad_0, 3);
+    checks += 3;
+    planar3r_clik_step(q_0, qd_0, pose_d_0, v_d_0, a_d_0, K_0, KD_0, qdot_a_0, dt_0[0], (int)scheme_0[0], (int)orientation_0[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
+    failures += check("clik_step", "q_next", 0, clik_step_q_next, clik_step_q_next_0, 3);
+    checks += 3;
+    failures += check("clik_step", "qd_next", 0, clik_step_qd_next, clik_step_qd_next_0, 3);
+    checks += 3;
+    failures += check("clik_step", "e", 0, clik_step_e, clik_step_e_0, 6);
+    checks += 6;
     planar3r_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -222,6 +385,31 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    planar3r_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 1, jacobian_dot_Jd, jacobian_dot_Jd_1, 18);
+    checks += 18;
+    planar3r_rates_inverse(q_1, twist_1, rates_inverse_qdot);
+    failures += check("rates_inverse", "qdot", 1, rates_inverse_qdot, rates_inverse_qdot_1, 3);
+    checks += 3;
+    planar3r_rates_pinv(q_1, twist_1, rates_pinv_qdot);
+    failures += check("rates_pinv", "qdot", 1, rates_pinv_qdot, rates_pinv_qdot_1, 3);
+    checks += 3;
+    planar3r_rates_dls(q_1, twist_1, lambda_1[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 1, rates_dls_qdot, rates_dls_qdot_1, 3);
+    checks += 3;
+    planar3r_rates_nullspace(q_1, twist_1, qdot_a_1, rates_nullspace_qdot);
+    failures += check("rates_nullspace", "qdot", 1, rates_nullspace_qdot, rates_nullspace_qdot_1, 3);
+    checks += 3;
+    planar3r_manipulability_gradient(q_1, manipulability_gradient_grad);
+    failures += check("manipulability_gradient", "grad", 1, manipulability_gradient_grad, manipulability_gradient_grad_1, 3);
+    checks += 3;
+    planar3r_clik_step(q_1, qd_1, pose_d_1, v_d_1, a_d_1, K_1, KD_1, qdot_a_1, dt_1[0], (int)scheme_1[0], (int)orientation_1[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
+    failures += check("clik_step", "q_next", 1, clik_step_q_next, clik_step_q_next_1, 3);
+    checks += 3;
+    failures += check("clik_step", "qd_next", 1, clik_step_qd_next, clik_step_qd_next_1, 3);
+    checks += 3;
+    failures += check("clik_step", "e", 1, clik_step_e, clik_step_e_1, 6);
+    checks += 6;
     planar3r_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -246,6 +434,31 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
     checks += 1;
+    planar3r_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 2, jacobian_dot_Jd, jacobian_dot_Jd_2, 18);
+    checks += 18;
+    planar3r_rates_inverse(q_2, twist_2, rates_inverse_qdot);
+    failures += check("rates_inverse", "qdot", 2, rates_inverse_qdot, rates_inverse_qdot_2, 3);
+    checks += 3;
+    planar3r_rates_pinv(q_2, twist_2, rates_pinv_qdot);
+    failures += check("rates_pinv", "qdot", 2, rates_pinv_qdot, rates_pinv_qdot_2, 3);
+    checks += 3;
+    planar3r_rates_dls(q_2, twist_2, lambda_2[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 2, rates_dls_qdot, rates_dls_qdot_2, 3);
+    checks += 3;
+    planar3r_rates_nullspace(q_2, twist_2, qdot_a_2, rates_nullspace_qdot);
+    failures += check("rates_nullspace", "qdot", 2, rates_nullspace_qdot, rates_nullspace_qdot_2, 3);
+    checks += 3;
+    planar3r_manipulability_gradient(q_2, manipulability_gradient_grad);
+    failures += check("manipulability_gradient", "grad", 2, manipulability_gradient_grad, manipulability_gradient_grad_2, 3);
+    checks += 3;
+    planar3r_clik_step(q_2, qd_2, pose_d_2, v_d_2, a_d_2, K_2, KD_2, qdot_a_2, dt_2[0], (int)scheme_2[0], (int)orientation_2[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
+    failures += check("clik_step", "q_next", 2, clik_step_q_next, clik_step_q_next_2, 3);
+    checks += 3;
+    failures += check("clik_step", "qd_next", 2, clik_step_qd_next, clik_step_qd_next_2, 3);
+    checks += 3;
+    failures += check("clik_step", "e", 2, clik_step_e, clik_step_e_2, 6);
+    checks += 6;
     if (failures) {
         printf("test_planar3r: %d of %d checks FAILED\n", failures, checks);
         return 1;

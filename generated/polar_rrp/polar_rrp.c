@@ -197,3 +197,136 @@ double polar_rrp_singularity_elbow(const double q[POLAR_RRP_N])
 {
     return q[2];
 }
+
+void polar_rrp_jacobian_dot(const double q[POLAR_RRP_N], const double qd[POLAR_RRP_N], double Jd[6*POLAR_RRP_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double t0 = qd[2]*s2;
+    const double t1 = c1*qd[0];
+    const double t2 = s2*t1;
+    const double t3 = c2*s1;
+    const double t4 = qd[1]*t3;
+    const double t5 = qd[1]*s2;
+    const double t6 = q[2]*t5;
+    const double t7 = qd[0]*s1;
+    const double t8 = c2*q[2];
+    const double t9 = c1*c2*qd[1];
+    const double t10 = s2*t7;
+    const double t11 = c2*qd[2];
+    const double t12 = t9 - t10;
+    const double t13 = t11 - t6;
+    const double t14 = t2 + t4;
+    Jd[0] = -q[2]*t14 - s1*t0;
+    Jd[1] = c1*t13 - t7*t8;
+    Jd[2] = t12;
+    Jd[3] = c1*t0 + q[2]*t12;
+    Jd[4] = s1*t13 + t1*t8;
+    Jd[5] = t14;
+    Jd[6] = 0.0;
+    Jd[7] = -t0 - qd[1]*t8;
+    Jd[8] = -t5;
+    Jd[9] = 0.0;
+    Jd[10] = -t1;
+    Jd[11] = 0.0;
+    Jd[12] = 0.0;
+    Jd[13] = -t7;
+    Jd[14] = 0.0;
+    Jd[15] = 0.0;
+    Jd[16] = 0.0;
+    Jd[17] = 0.0;
+}
+
+void polar_rrp_rates_dls(const double q[POLAR_RRP_N], const double twist[6], double lambda, double qdot[POLAR_RRP_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * POLAR_RRP_N];
+    double Jt[6 * POLAR_RRP_N];
+    polar_rrp_jacobian(q, Jfull);
+    for (c = 0; c < POLAR_RRP_N; ++c) {
+        Jt[0 * POLAR_RRP_N + c] = Jfull[0 * POLAR_RRP_N + c];
+        Jt[1 * POLAR_RRP_N + c] = Jfull[1 * POLAR_RRP_N + c];
+        Jt[2 * POLAR_RRP_N + c] = Jfull[2 * POLAR_RRP_N + c];
+        Jt[3 * POLAR_RRP_N + c] = Jfull[3 * POLAR_RRP_N + c];
+        Jt[4 * POLAR_RRP_N + c] = Jfull[4 * POLAR_RRP_N + c];
+        Jt[5 * POLAR_RRP_N + c] = Jfull[5 * POLAR_RRP_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < POLAR_RRP_N; ++c) {
+                    acc += Jt[i * POLAR_RRP_N + c] * Jt[j * POLAR_RRP_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+            S[i * 6 + i] += lambda * lambda;
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 0.0 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < POLAR_RRP_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < POLAR_RRP_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * POLAR_RRP_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+
+}

@@ -10,6 +10,11 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
+ *   identically zero); M = 6
+ * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+ *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+ *   0 = ok; libm sqrt, fabs, sin, cos, atan2
  * scalar: double
  * geometry: baked in (l0 = 0.5)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -26,6 +31,7 @@
  *   polar_rrp_manipulability          2 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   polar_rrp_singularity_shoulder    0 mul, 0 add, 0 div, 0 neg, 1 sin
  *   polar_rrp_singularity_elbow       0 mul, 0 add, 0 div, 0 neg
+ *   polar_rrp_jacobian_dot            22 mul, 8 add, 0 div, 3 neg, 2 cos, 2 sin
  */
 #ifndef POLAR_RRP_H
 #define POLAR_RRP_H
@@ -35,6 +41,7 @@ extern "C" {
 #endif
 
 #define POLAR_RRP_N 3
+#define POLAR_RRP_M 6
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -127,6 +134,28 @@ double polar_rrp_singularity_shoulder(const double q[POLAR_RRP_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg; 0 const temporaries
  */
 double polar_rrp_singularity_elbow(const double q[POLAR_RRP_N]);
+
+/*
+ * Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+ * (q, qd); with qd = e_i it is dJ/dq_i.
+ *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
+ *   qd[POLAR_RRP_N]: joint velocities (rad/s, m/s)
+ *   Jd[6*POLAR_RRP_N] (out): row-major 6xN, twist [v; w]
+ * ops: 22 mul, 8 add, 0 div, 3 neg, 2 cos, 2 sin; 19 const temporaries
+ */
+void polar_rrp_jacobian_dot(const double q[POLAR_RRP_N], const double qd[POLAR_RRP_N], double Jd[6*POLAR_RRP_N]);
+
+/*
+ * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+ * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+ * wx, wy, wz (default: the rows of J not identically zero).
+ *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   lambda: damping factor (>= 0)
+ *   qdot[POLAR_RRP_N] (out): joint rates (rad/s, m/s)
+ */
+void polar_rrp_rates_dls(const double q[POLAR_RRP_N], const double twist[6], double lambda, double qdot[POLAR_RRP_N]);
 
 #ifdef __cplusplus
 }

@@ -559,3 +559,1126 @@ double puma560_singularity_wrist(const double q[PUMA560_N])
     const double s5 = sin(q[4]);
     return s5;
 }
+
+void puma560_jacobian_dot(const double q[PUMA560_N], const double qd[PUMA560_N], double Jd[6*PUMA560_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    const double t0 = 0.05*s5;
+    const double t1 = -0.0203 + c4*t0;
+    const double t2 = 0.4318 + 0.05*c5;
+    const double t3 = s23*t2;
+    const double t4 = c23*t1;
+    const double t5 = -t3 - t4;
+    const double t6 = 0.4318*c2;
+    const double t7 = -t5 - t6;
+    const double t8 = 0.15005 + s4*t0;
+    const double t9 = s23*s5;
+    const double t10 = c23*c5;
+    const double t11 = -t9 + c4*t10;
+    const double t12 = c1*s4;
+    const double t13 = c5*t12;
+    const double t14 = s1*t11;
+    const double t15 = t13 + t14;
+    const double t16 = 0.05*qd[4];
+    const double t17 = 0.4318*s2;
+    const double t18 = c23*t2;
+    const double t19 = s23*t1;
+    const double t20 = t18 - t19;
+    const double t21 = t17 + t20;
+    const double t22 = qd[1]*t21;
+    const double t23 = qd[2]*t20;
+    const double t24 = c1*c4;
+    const double t25 = s1*s4;
+    const double t26 = t24 - c23*t25;
+    const double t27 = t5 + t6;
+    const double t28 = c1*qd[1];
+    const double t29 = c1*qd[2];
+    const double t30 = c23*s5;
+    const double t31 = c5*s23;
+    const double t32 = t30 + c4*t31;
+    const double t33 = 0.05*qd[3];
+    const double t34 = t33*t9;
+    const double t35 = t16*t32;
+    const double t36 = qd[2]*t5;
+    const double t37 = s4*t34;
+    const double t38 = t36 + t37;
+    const double t39 = t38 - t35;
+    const double t40 = c1*t39;
+    const double t41 = qd[0]*s1;
+    const double t42 = c4*s1;
+    const double t43 = t42 + c23*t12;
+    const double t44 = c5*t43;
+    const double t45 = -t25 + c23*t24;
+    const double t46 = t31 + c4*t30;
+    const double t47 = c1*t46 - s5*t25;
+    const double t48 = c1*t11 - c5*t25;
+    const double t49 = qd[4]*t48;
+    const double t50 = c1*qd[0];
+    const double t51 = qd[1]*s1;
+    const double t52 = qd[2]*s1;
+    const double t53 = s1*t39;
+    const double t54 = c5*t26;
+    const double t55 = t12 + c23*t42;
+    const double t56 = s1*t46 + s5*t12;
+    const double t57 = c23*s4;
+    const double t58 = qd[3]*s5;
+    const double t59 = t23 + t11*t16 - 0.05*t57*t58;
+    const double t60 = c4*t9;
+    const double t61 = t10 - t60;
+    const double t62 = s23*t12;
+    const double t63 = s23*t25;
+    const double t64 = t43*t58;
+    const double t65 = qd[0]*t43;
+    const double t66 = qd[3]*t45;
+    const double t67 = -qd[1] - qd[2];
+    const double t68 = t62*t67;
+    const double t69 = 0.05*qd[0];
+    const double t70 = qd[3]*t55;
+    const double t71 = 0.05*t32;
+    const double t72 = qd[0]*t26;
+    const double t73 = t63*t67;
+    const double t74 = -t28 - t29;
+    const double t75 = -t51 - t52;
+    const double t76 = t65 + t70;
+    const double t77 = t66 + t68;
+    const double t78 = t22 + t23;
+    const double t79 = t72 + t77;
+    const double t80 = t73 + t76;
+    Jd[0] = s1*t78 + t15*t16 - qd[0]*(s1*t8 - c1*t7) + qd[3]*t0*t26;
+    Jd[1] = -t40 + t21*t41 - t27*t28;
+    Jd[2] = -t40 + t20*t41 - t28*t5;
+    Jd[3] = t0*t79 + t16*t44;
+    Jd[4] = t15*t69 + t16*t47 + t33*t44 - t71*t74;
+    Jd[5] = 0.0;
+    Jd[6] = 0.05*t64 - 0.05*t49 + qd[0]*(c1*t8 + s1*t7) - c1*t78;
+    Jd[7] = -t53 - t21*t50 - t27*t51;
+    Jd[8] = -t53 - t20*t50 - t5*t51;
+    Jd[9] = t0*t80 - t16*t54;
+    Jd[10] = t16*t56 - t33*t54 - t48*t69 - t71*t75;
+    Jd[11] = 0.0;
+    Jd[12] = 0.0;
+    Jd[13] = -t22 - t59;
+    Jd[14] = -t59 - qd[1]*t20;
+    Jd[15] = t33*t60 + 0.05*s4*(qd[4]*t31 - t30*t67);
+    Jd[16] = -t16*t61 + 0.05*t11*t67 + s4*t31*t33;
+    Jd[17] = 0.0;
+    Jd[18] = 0.0;
+    Jd[19] = t50;
+    Jd[20] = t50;
+    Jd[21] = c23*t74 + s23*t41;
+    Jd[22] = t79;
+    Jd[23] = t64 - t49 + qd[0]*t56 + t61*t74;
+    Jd[24] = 0.0;
+    Jd[25] = t41;
+    Jd[26] = t41;
+    Jd[27] = c23*t75 - s23*t50;
+    Jd[28] = t80;
+    Jd[29] = t61*t75 - qd[0]*t47 - qd[4]*t15 - t26*t58;
+    Jd[30] = 0.0;
+    Jd[31] = 0.0;
+    Jd[32] = 0.0;
+    Jd[33] = s23*t67;
+    Jd[34] = -t57*t67 + c4*qd[3]*s23;
+    Jd[35] = t46*t67 - qd[4]*t32 + s23*s4*t58;
+}
+
+void puma560_joint_limits_gradient(const double q[PUMA560_N], double grad[PUMA560_N])
+{
+    grad[0] = -0.005343109293638906*q[0];
+    grad[1] = -0.011304429579930247*q[1];
+    grad[2] = -0.007505272862395391*q[2];
+    grad[3] = -0.001933173129023065*q[3];
+    grad[4] = -0.013678359791715599*q[4];
+    grad[5] = -0.001933173129023065*q[5];
+}
+
+int puma560_rates_inverse(const double q[PUMA560_N], const double twist[6], double qdot[PUMA560_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * PUMA560_N];
+    double Jt[6 * PUMA560_N];
+    puma560_jacobian(q, Jfull);
+    for (c = 0; c < PUMA560_N; ++c) {
+        Jt[0 * PUMA560_N + c] = Jfull[0 * PUMA560_N + c];
+        Jt[1 * PUMA560_N + c] = Jfull[1 * PUMA560_N + c];
+        Jt[2 * PUMA560_N + c] = Jfull[2 * PUMA560_N + c];
+        Jt[3 * PUMA560_N + c] = Jfull[3 * PUMA560_N + c];
+        Jt[4 * PUMA560_N + c] = Jfull[4 * PUMA560_N + c];
+        Jt[5 * PUMA560_N + c] = Jfull[5 * PUMA560_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    {
+        int piv[6];
+        {
+            double amax = 0.0;
+            for (i = 0; i < 6 * 6; ++i) {
+                if (fabs(Jt[i]) > amax) {
+                    amax = fabs(Jt[i]);
+                }
+            }
+            for (k = 0; k < 6 && !singular; ++k) {
+                int p = k;
+                for (i = k + 1; i < 6; ++i) {
+                    if (fabs(Jt[i * 6 + k]) > fabs(Jt[p * 6 + k])) {
+                        p = i;
+                    }
+                }
+                piv[k] = p;
+                if (!(fabs(Jt[p * 6 + k]) > 1e-12 * amax)) {
+                    singular = 1;
+                } else {
+                    if (p != k) {
+                        for (j = 0; j < 6; ++j) {
+                            const double t = Jt[k * 6 + j];
+                            Jt[k * 6 + j] = Jt[p * 6 + j];
+                            Jt[p * 6 + j] = t;
+                        }
+                    }
+                    for (i = k + 1; i < 6; ++i) {
+                        const double m = Jt[i * 6 + k] / Jt[k * 6 + k];
+                        Jt[i * 6 + k] = m;
+                        for (j = k + 1; j < 6; ++j) {
+                            Jt[i * 6 + j] -= m * Jt[k * 6 + j];
+                        }
+                    }
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < PUMA560_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return 1;
+        }
+        for (k = 0; k < 6; ++k) {
+            const double t = y[k];
+            y[k] = y[piv[k]];
+            y[piv[k]] = t;
+        }
+        for (k = 0; k < 6; ++k) {
+            for (i = k + 1; i < 6; ++i) {
+                y[i] -= Jt[i * 6 + k] * y[k];
+            }
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= Jt[i * 6 + j] * y[j];
+            }
+            y[i] /= Jt[i * 6 + i];
+        }
+    }
+    for (c = 0; c < PUMA560_N; ++c) {
+        qdot[c] = y[c];
+    }
+    (void)j;
+    return 0;
+
+}
+
+int puma560_rates_pinv(const double q[PUMA560_N], const double twist[6], double qdot[PUMA560_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * PUMA560_N];
+    double Jt[6 * PUMA560_N];
+    puma560_jacobian(q, Jfull);
+    for (c = 0; c < PUMA560_N; ++c) {
+        Jt[0 * PUMA560_N + c] = Jfull[0 * PUMA560_N + c];
+        Jt[1 * PUMA560_N + c] = Jfull[1 * PUMA560_N + c];
+        Jt[2 * PUMA560_N + c] = Jfull[2 * PUMA560_N + c];
+        Jt[3 * PUMA560_N + c] = Jfull[3 * PUMA560_N + c];
+        Jt[4 * PUMA560_N + c] = Jfull[4 * PUMA560_N + c];
+        Jt[5 * PUMA560_N + c] = Jfull[5 * PUMA560_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < PUMA560_N; ++c) {
+                    acc += Jt[i * PUMA560_N + c] * Jt[j * PUMA560_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 1e-13 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < PUMA560_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return 1;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < PUMA560_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * PUMA560_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+    return 0;
+
+}
+
+void puma560_rates_dls(const double q[PUMA560_N], const double twist[6], double lambda, double qdot[PUMA560_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * PUMA560_N];
+    double Jt[6 * PUMA560_N];
+    puma560_jacobian(q, Jfull);
+    for (c = 0; c < PUMA560_N; ++c) {
+        Jt[0 * PUMA560_N + c] = Jfull[0 * PUMA560_N + c];
+        Jt[1 * PUMA560_N + c] = Jfull[1 * PUMA560_N + c];
+        Jt[2 * PUMA560_N + c] = Jfull[2 * PUMA560_N + c];
+        Jt[3 * PUMA560_N + c] = Jfull[3 * PUMA560_N + c];
+        Jt[4 * PUMA560_N + c] = Jfull[4 * PUMA560_N + c];
+        Jt[5 * PUMA560_N + c] = Jfull[5 * PUMA560_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < PUMA560_N; ++c) {
+                    acc += Jt[i * PUMA560_N + c] * Jt[j * PUMA560_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+            S[i * 6 + i] += lambda * lambda;
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 0.0 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < PUMA560_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < PUMA560_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * PUMA560_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+
+}
+
+int puma560_rates_nullspace(const double q[PUMA560_N], const double twist[6], const double qdot_a[PUMA560_N], double qdot[PUMA560_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * PUMA560_N];
+    double Jt[6 * PUMA560_N];
+    puma560_jacobian(q, Jfull);
+    for (c = 0; c < PUMA560_N; ++c) {
+        Jt[0 * PUMA560_N + c] = Jfull[0 * PUMA560_N + c];
+        Jt[1 * PUMA560_N + c] = Jfull[1 * PUMA560_N + c];
+        Jt[2 * PUMA560_N + c] = Jfull[2 * PUMA560_N + c];
+        Jt[3 * PUMA560_N + c] = Jfull[3 * PUMA560_N + c];
+        Jt[4 * PUMA560_N + c] = Jfull[4 * PUMA560_N + c];
+        Jt[5 * PUMA560_N + c] = Jfull[5 * PUMA560_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
+    for (i = 0; i < 6; ++i) {
+        for (c = 0; c < PUMA560_N; ++c) {
+            y[i] -= Jt[i * PUMA560_N + c] * qdot_a[c];
+        }
+    }
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < PUMA560_N; ++c) {
+                    acc += Jt[i * PUMA560_N + c] * Jt[j * PUMA560_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 1e-13 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < PUMA560_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return 1;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < PUMA560_N; ++c) {
+        double acc = qdot_a[c];
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * PUMA560_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+    return 0;
+
+}
+
+int puma560_manipulability_gradient(const double q[PUMA560_N], double grad[PUMA560_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double w = 1.0;
+    double Y[6 * PUMA560_N];
+    double e[PUMA560_N];
+    double Jd[6 * PUMA560_N];
+    double Jfull[6 * PUMA560_N];
+    double Jt[6 * PUMA560_N];
+    puma560_jacobian(q, Jfull);
+    for (c = 0; c < PUMA560_N; ++c) {
+        Jt[0 * PUMA560_N + c] = Jfull[0 * PUMA560_N + c];
+        Jt[1 * PUMA560_N + c] = Jfull[1 * PUMA560_N + c];
+        Jt[2 * PUMA560_N + c] = Jfull[2 * PUMA560_N + c];
+        Jt[3 * PUMA560_N + c] = Jfull[3 * PUMA560_N + c];
+        Jt[4 * PUMA560_N + c] = Jfull[4 * PUMA560_N + c];
+        Jt[5 * PUMA560_N + c] = Jfull[5 * PUMA560_N + c];
+    }
+    double S[6 * 6];
+    for (i = 0; i < 6; ++i) {
+        for (j = 0; j <= i; ++j) {
+            double acc = 0.0;
+            for (c = 0; c < PUMA560_N; ++c) {
+                acc += Jt[i * PUMA560_N + c] * Jt[j * PUMA560_N + c];
+            }
+            S[i * 6 + j] = acc;
+            S[j * 6 + i] = acc;
+        }
+    }
+    double scale = 0.0;
+    for (k = 0; k < 6; ++k) {
+        if (S[k * 6 + k] > scale) {
+            scale = S[k * 6 + k];
+        }
+    }
+    for (k = 0; k < 6 && !singular; ++k) {
+        double d = S[k * 6 + k];
+        for (j = 0; j < k; ++j) {
+            d -= S[k * 6 + j] * S[k * 6 + j];
+        }
+        if (!(d > 1e-13 * scale)) {
+            singular = 1;
+        } else {
+            d = sqrt(d);
+            S[k * 6 + k] = d;
+            for (i = k + 1; i < 6; ++i) {
+                double x = S[i * 6 + k];
+                for (j = 0; j < k; ++j) {
+                    x -= S[i * 6 + j] * S[k * 6 + j];
+                }
+                S[i * 6 + k] = x / d;
+            }
+        }
+    }
+    if (singular) {
+        for (c = 0; c < PUMA560_N; ++c) {
+            grad[c] = 0.0;
+        }
+        return 1;
+    }
+    for (k = 0; k < 6; ++k) {
+        w *= S[k * 6 + k];
+    }
+    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
+    for (c = 0; c < PUMA560_N; ++c) {
+        double y[6];
+        for (i = 0; i < 6; ++i) {
+            y[i] = Jt[i * PUMA560_N + c];
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 0; i < 6; ++i) {
+            Y[i * PUMA560_N + c] = y[i];
+        }
+    }
+    for (c = 0; c < PUMA560_N; ++c) {
+        e[c] = 0.0;
+    }
+    for (k = 0; k < PUMA560_N; ++k) {
+        double acc = 0.0;
+        e[k] = 1.0;
+        puma560_jacobian_dot(q, e, Jd);
+        e[k] = 0.0;
+        for (c = 0; c < PUMA560_N; ++c) {
+            acc += Y[0 * PUMA560_N + c] * Jd[0 * PUMA560_N + c];
+            acc += Y[1 * PUMA560_N + c] * Jd[1 * PUMA560_N + c];
+            acc += Y[2 * PUMA560_N + c] * Jd[2 * PUMA560_N + c];
+            acc += Y[3 * PUMA560_N + c] * Jd[3 * PUMA560_N + c];
+            acc += Y[4 * PUMA560_N + c] * Jd[4 * PUMA560_N + c];
+            acc += Y[5 * PUMA560_N + c] * Jd[5 * PUMA560_N + c];
+        }
+        grad[k] = w * acc;
+    }
+    return 0;
+}
+
+int puma560_clik_step(const double q[PUMA560_N], const double qd[PUMA560_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[PUMA560_N], double dt, int scheme, int orientation, double q_next[PUMA560_N], double qd_next[PUMA560_N], double e[6])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double T[16];
+    double R[9];
+    double Rd[9];
+    double Qd[4];
+    double W[6];
+    double Jdqd[6];
+    double target[6];
+    double y[6];
+    double x[PUMA560_N];
+    double A3[9];
+    double b3[3];
+    int piv3[3];
+    double nq;
+    double Jfull[6 * PUMA560_N];
+    double Jt[6 * PUMA560_N];
+    puma560_jacobian(q, Jfull);
+    for (c = 0; c < PUMA560_N; ++c) {
+        Jt[0 * PUMA560_N + c] = Jfull[0 * PUMA560_N + c];
+        Jt[1 * PUMA560_N + c] = Jfull[1 * PUMA560_N + c];
+        Jt[2 * PUMA560_N + c] = Jfull[2 * PUMA560_N + c];
+        Jt[3 * PUMA560_N + c] = Jfull[3 * PUMA560_N + c];
+        Jt[4 * PUMA560_N + c] = Jfull[4 * PUMA560_N + c];
+        Jt[5 * PUMA560_N + c] = Jfull[5 * PUMA560_N + c];
+    }
+    for (c = 0; c < 6; ++c) {
+        e[c] = 0.0;
+    }
+    for (c = 0; c < PUMA560_N; ++c) {
+        q_next[c] = q[c];
+        qd_next[c] = 0.0;
+    }
+    if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
+        return 2;
+    }
+    nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
+    if (!(nq > 0.0)) {
+        return 2;
+    }
+    for (c = 0; c < 4; ++c) {
+        Qd[c] = pose_d[3 + c] / nq;
+    }
+    /* R_d from the unit quaternion (eta, eps) */
+    Rd[0] = 1.0 - 2.0 * (Qd[2] * Qd[2] + Qd[3] * Qd[3]);
+    Rd[1] = 2.0 * (Qd[1] * Qd[2] - Qd[0] * Qd[3]);
+    Rd[2] = 2.0 * (Qd[1] * Qd[3] + Qd[0] * Qd[2]);
+    Rd[3] = 2.0 * (Qd[1] * Qd[2] + Qd[0] * Qd[3]);
+    Rd[4] = 1.0 - 2.0 * (Qd[1] * Qd[1] + Qd[3] * Qd[3]);
+    Rd[5] = 2.0 * (Qd[2] * Qd[3] - Qd[0] * Qd[1]);
+    Rd[6] = 2.0 * (Qd[1] * Qd[3] - Qd[0] * Qd[2]);
+    Rd[7] = 2.0 * (Qd[2] * Qd[3] + Qd[0] * Qd[1]);
+    Rd[8] = 1.0 - 2.0 * (Qd[1] * Qd[1] + Qd[2] * Qd[2]);
+    puma560_fk(q, T);
+    for (i = 0; i < 3; ++i) {
+        e[i] = pose_d[i] - T[i * 4 + 3];
+        for (j = 0; j < 3; ++j) {
+            R[i * 3 + j] = T[i * 4 + j];
+        }
+    }
+    /* current twist v = J qd (second order) */
+    for (i = 0; i < 6; ++i) {
+        double acc = 0.0;
+        for (c = 0; c < PUMA560_N; ++c) {
+            acc += Jfull[i * PUMA560_N + c] * qd[c];
+        }
+        W[i] = acc;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (scheme == 0) {
+            target[i] = v_d[i] + K[i] * e[i];
+        } else if (scheme == 1) {
+            target[i] = K[i] * e[i];
+        } else {
+            target[i] = a_d[i] + KD[i] * (v_d[i] - W[i]) + K[i] * e[i];
+        }
+    }
+    if (orientation == 0) {
+        /* angle-axis: e_O = 1/2 sum_k x_k x x_dk over the columns n, s, a;
+           L = -1/2 sum_k S(x_dk) S(x_k) = 1/2 (tr(R_d^T R) I - R R_d^T) */
+        double tr = 0.0;
+        for (i = 0; i < 9; ++i) {
+            tr += R[i] * Rd[i];
+        }
+        for (k = 0; k < 3; ++k) {
+            e[3] += 0.5 * (R[3 + k] * Rd[6 + k] - R[6 + k] * Rd[3 + k]);
+            e[4] += 0.5 * (R[6 + k] * Rd[k] - R[k] * Rd[6 + k]);
+            e[5] += 0.5 * (R[k] * Rd[3 + k] - R[3 + k] * Rd[k]);
+        }
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                double acc = 0.0;
+                for (k = 0; k < 3; ++k) {
+                    acc += R[i * 3 + k] * Rd[j * 3 + k];
+                }
+                A3[i * 3 + j] = (i == j ? 0.5 * tr : 0.0) - 0.5 * acc;
+            }
+        }
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                b3[i] = K[3 + i] * e[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    b3[i] += A3[j * 3 + i] * v_d[3 + j];
+                }
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            if (singular) {
+                return 1;
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = b3[k];
+                b3[k] = b3[piv3[k]];
+                b3[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    b3[i] -= A3[i * 3 + k] * b3[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    b3[i] -= A3[i * 3 + j] * b3[j];
+                }
+                b3[i] /= A3[i * 3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = b3[i];
+            }
+        }
+    } else if (orientation == 1) {
+        /* unit quaternion of R (largest-pivot branch), signed so that Q . Q_d >= 0 */
+        double Q[4];
+        const double t = R[0] + R[4] + R[8];
+        if (t >= R[0] && t >= R[4] && t >= R[8]) {
+            Q[0] = 0.5 * sqrt(1.0 + t);
+            Q[1] = (R[7] - R[5]) / (4.0 * Q[0]);
+            Q[2] = (R[2] - R[6]) / (4.0 * Q[0]);
+            Q[3] = (R[3] - R[1]) / (4.0 * Q[0]);
+        } else if (R[0] >= R[4] && R[0] >= R[8]) {
+            Q[1] = 0.5 * sqrt(1.0 + R[0] - R[4] - R[8]);
+            Q[0] = (R[7] - R[5]) / (4.0 * Q[1]);
+            Q[2] = (R[1] + R[3]) / (4.0 * Q[1]);
+            Q[3] = (R[2] + R[6]) / (4.0 * Q[1]);
+        } else if (R[4] >= R[8]) {
+            Q[2] = 0.5 * sqrt(1.0 - R[0] + R[4] - R[8]);
+            Q[0] = (R[2] - R[6]) / (4.0 * Q[2]);
+            Q[1] = (R[1] + R[3]) / (4.0 * Q[2]);
+            Q[3] = (R[5] + R[7]) / (4.0 * Q[2]);
+        } else {
+            Q[3] = 0.5 * sqrt(1.0 - R[0] - R[4] + R[8]);
+            Q[0] = (R[3] - R[1]) / (4.0 * Q[3]);
+            Q[1] = (R[2] + R[6]) / (4.0 * Q[3]);
+            Q[2] = (R[5] + R[7]) / (4.0 * Q[3]);
+        }
+        if (Q[0] * Qd[0] + Q[1] * Qd[1] + Q[2] * Qd[2] + Q[3] * Qd[3] < 0.0) {
+            for (c = 0; c < 4; ++c) {
+                Q[c] = -Q[c];
+            }
+        }
+        /* e_O = eta eps_d - eta_d eps - eps_d x eps */
+        e[3] = Q[0] * Qd[1] - Qd[0] * Q[1] - (Qd[2] * Q[3] - Qd[3] * Q[2]);
+        e[4] = Q[0] * Qd[2] - Qd[0] * Q[2] - (Qd[3] * Q[1] - Qd[1] * Q[3]);
+        e[5] = Q[0] * Qd[3] - Qd[0] * Q[3] - (Qd[1] * Q[2] - Qd[2] * Q[1]);
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = v_d[3 + i] + K[3 + i] * e[3 + i];
+            }
+        }
+    } else {
+        /* ZYZ Euler angles, R = Rz(alpha) Ry(beta) Rz(gamma), sin(beta) >= 0 */
+        const double al = atan2(R[5], R[2]);
+        const double be = atan2(sqrt(R[2] * R[2] + R[5] * R[5]), R[8]);
+        const double ga = atan2(R[7], -R[6]);
+        const double ald = atan2(Rd[5], Rd[2]);
+        const double bed = atan2(sqrt(Rd[2] * Rd[2] + Rd[5] * Rd[5]), Rd[8]);
+        const double gad = atan2(Rd[7], -Rd[6]);
+        const double sa = sin(al);
+        const double ca = cos(al);
+        const double sb = sin(be);
+        const double cb = cos(be);
+        double Tphi[9];
+        double phid[3];
+        e[3] = atan2(sin(ald - al), cos(ald - al));
+        e[4] = atan2(sin(bed - be), cos(bed - be));
+        e[5] = atan2(sin(gad - ga), cos(gad - ga));
+        if (!(fabs(sb) > 1e-12)) {
+            return 1;
+        }
+        /* w = T(phi) phidot */
+        Tphi[0] = 0.0;
+        Tphi[1] = -sa;
+        Tphi[2] = ca * sb;
+        Tphi[3] = 0.0;
+        Tphi[4] = ca;
+        Tphi[5] = sa * sb;
+        Tphi[6] = 1.0;
+        Tphi[7] = 0.0;
+        Tphi[8] = cb;
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                double acc = 0.0;
+                for (j = 0; j < 3; ++j) {
+                    acc += Tphi[i * 3 + j] * (v_d[3 + j] + K[3 + j] * e[3 + j]);
+                }
+                target[3 + i] = acc;
+            }
+        } else if (scheme == 1) {
+            /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 3; ++i) {
+                b3[i] = K[3 + i] * e[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    A3[i * 3 + j] = Tphi[j * 3 + i];
+                }
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = b3[k];
+                b3[k] = b3[piv3[k]];
+                b3[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    b3[i] -= A3[i * 3 + k] * b3[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    b3[i] -= A3[i * 3 + j] * b3[j];
+                }
+                b3[i] /= A3[i * 3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = b3[i];
+            }
+        } else {
+            /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
+            double Tdot[9];
+            for (i = 0; i < 9; ++i) {
+                A3[i] = Tphi[i];
+            }
+            for (i = 0; i < 3; ++i) {
+                phid[i] = W[3 + i];
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = phid[k];
+                phid[k] = phid[piv3[k]];
+                phid[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    phid[i] -= A3[i * 3 + k] * phid[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    phid[i] -= A3[i * 3 + j] * phid[j];
+                }
+                phid[i] /= A3[i * 3 + i];
+            }
+            Tdot[0] = 0.0;
+            Tdot[1] = -ca * phid[0];
+            Tdot[2] = -sa * phid[0] * sb + ca * cb * phid[1];
+            Tdot[3] = 0.0;
+            Tdot[4] = -sa * phid[0];
+            Tdot[5] = ca * phid[0] * sb + sa * cb * phid[1];
+            Tdot[6] = 0.0;
+            Tdot[7] = 0.0;
+            Tdot[8] = -sb * phid[1];
+            for (i = 0; i < 3; ++i) {
+                b3[i] = a_d[3 + i] + KD[3 + i] * (v_d[3 + i] - phid[i]) + K[3 + i] * e[3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                double acc = 0.0;
+                for (j = 0; j < 3; ++j) {
+                    acc += Tphi[i * 3 + j] * b3[j] + Tdot[i * 3 + j] * phid[j];
+                }
+                target[3 + i] = acc;
+            }
+        }
+    }
+    if (orientation != 2) {
+        for (i = 3; i < 6; ++i) {
+            if (scheme == 1) {
+                target[i] = K[i] * e[i];
+            } else if (scheme == 2) {
+                target[i] = a_d[i] + KD[i] * (v_d[i] - W[i]) + K[i] * e[i];
+            }
+        }
+    }
+    if (scheme == 1) {
+        for (c = 0; c < PUMA560_N; ++c) {
+            x[c] = 0.0;
+            x[c] += Jt[0 * PUMA560_N + c] * target[0];
+            x[c] += Jt[1 * PUMA560_N + c] * target[1];
+            x[c] += Jt[2 * PUMA560_N + c] * target[2];
+            x[c] += Jt[3 * PUMA560_N + c] * target[3];
+            x[c] += Jt[4 * PUMA560_N + c] * target[4];
+            x[c] += Jt[5 * PUMA560_N + c] * target[5];
+        }
+    } else {
+        if (scheme == 2) {
+            puma560_jacobian_dot_qdot(q, qd, Jdqd);
+        } else {
+            for (i = 0; i < 6; ++i) {
+                Jdqd[i] = 0.0;
+            }
+        }
+        y[0] = target[0] - Jdqd[0];
+        y[1] = target[1] - Jdqd[1];
+        y[2] = target[2] - Jdqd[2];
+        y[3] = target[3] - Jdqd[3];
+        y[4] = target[4] - Jdqd[4];
+        y[5] = target[5] - Jdqd[5];
+        (void)qdot_a;   /* no null space in a square task */
+        {
+            int piv[6];
+            {
+                double amax = 0.0;
+                for (i = 0; i < 6 * 6; ++i) {
+                    if (fabs(Jt[i]) > amax) {
+                        amax = fabs(Jt[i]);
+                    }
+                }
+                for (k = 0; k < 6 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 6; ++i) {
+                        if (fabs(Jt[i * 6 + k]) > fabs(Jt[p * 6 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv[k] = p;
+                    if (!(fabs(Jt[p * 6 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 6; ++j) {
+                                const double t = Jt[k * 6 + j];
+                                Jt[k * 6 + j] = Jt[p * 6 + j];
+                                Jt[p * 6 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 6; ++i) {
+                            const double m = Jt[i * 6 + k] / Jt[k * 6 + k];
+                            Jt[i * 6 + k] = m;
+                            for (j = k + 1; j < 6; ++j) {
+                                Jt[i * 6 + j] -= m * Jt[k * 6 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            if (singular) {
+                return 1;
+            }
+            for (k = 0; k < 6; ++k) {
+                const double t = y[k];
+                y[k] = y[piv[k]];
+                y[piv[k]] = t;
+            }
+            for (k = 0; k < 6; ++k) {
+                for (i = k + 1; i < 6; ++i) {
+                    y[i] -= Jt[i * 6 + k] * y[k];
+                }
+            }
+            for (i = 6 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 6; ++j) {
+                    y[i] -= Jt[i * 6 + j] * y[j];
+                }
+                y[i] /= Jt[i * 6 + i];
+            }
+        }
+        for (c = 0; c < PUMA560_N; ++c) {
+            x[c] = y[c];
+        }
+    }
+    for (c = 0; c < PUMA560_N; ++c) {
+        if (scheme == 2) {
+            q_next[c] = q[c] + qd[c] * dt;
+            qd_next[c] = qd[c] + x[c] * dt;
+        } else {
+            q_next[c] = q[c] + x[c] * dt;
+            qd_next[c] = x[c];
+        }
+    }
+    return 0;
+}

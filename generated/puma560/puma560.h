@@ -10,11 +10,16 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
+ *   identically zero); M = 6
+ * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+ *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+ *   0 = ok; libm sqrt, fabs, sin, cos, atan2
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 88 const double temporaries
- *   per function (704 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 93 const double temporaries
+ *   per function (744 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   puma560_fk                      53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_jacobian                53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
@@ -27,6 +32,8 @@
  *   puma560_singularity_elbow       1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
  *   puma560_singularity_shoulder    5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
  *   puma560_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   puma560_jacobian_dot            135 mul, 75 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_joint_limits_gradient   6 mul, 0 add, 0 div, 0 neg
  */
 #ifndef PUMA560_H
 #define PUMA560_H
@@ -36,6 +43,7 @@ extern "C" {
 #endif
 
 #define PUMA560_N 6
+#define PUMA560_M 6
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -140,6 +148,109 @@ double puma560_singularity_shoulder(const double q[PUMA560_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double puma560_singularity_wrist(const double q[PUMA560_N]);
+
+/*
+ * Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+ * (q, qd); with qd = e_i it is dJ/dq_i.
+ *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
+ *   qd[PUMA560_N]: joint velocities (rad/s, m/s)
+ *   Jd[6*PUMA560_N] (out): row-major 6xN, twist [v; w]
+ * ops: 135 mul, 75 add, 0 div, 0 neg, 5 cos, 5 sin; 93 const temporaries
+ */
+void puma560_jacobian_dot(const double q[PUMA560_N], const double qd[PUMA560_N], double Jd[6*PUMA560_N]);
+
+/*
+ * Gradient (N) of the distance from the joint limits (seed 004) w(q) = -1/(2N) sum_i ((q_i
+ * - qbar_i)/(q_iM - q_im))^2, qbar the middle of qlim; secondary task qdot_a = k_a * grad.
+ *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
+ *   grad[PUMA560_N] (out): dw/dq
+ * ops: 6 mul, 0 add, 0 div, 0 neg; 0 const temporaries
+ */
+void puma560_joint_limits_gradient(const double q[PUMA560_N], double grad[PUMA560_N]);
+
+/*
+ * Joint rates qdot = J_t^-1 v_t (LU with partial pivoting). Returns 0, or 1 with qdot = 0
+ * when J_t is singular (a pivot below 1e-12, float 1e-6, of max |J_t|). On the task rows
+ * vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+ *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   qdot[PUMA560_N] (out): joint rates (rad/s, m/s)
+ */
+int puma560_rates_inverse(const double q[PUMA560_N], const double twist[6], double qdot[PUMA560_N]);
+
+/*
+ * Joint rates qdot = J_t^+ v_t = J_t^T (J_t J_t^T)^-1 v_t, the least-norm solution
+ * (Cholesky of J_t J_t^T). Returns 0, or 1 with qdot = 0 when J_t J_t^T is singular (a
+ * Cholesky pivot below 1e-13, float 1e-6, of its largest diagonal entry). On the task rows
+ * vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+ *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   qdot[PUMA560_N] (out): joint rates (rad/s, m/s)
+ */
+int puma560_rates_pinv(const double q[PUMA560_N], const double twist[6], double qdot[PUMA560_N]);
+
+/*
+ * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+ * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+ * wx, wy, wz (default: the rows of J not identically zero).
+ *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   lambda: damping factor (>= 0)
+ *   qdot[PUMA560_N] (out): joint rates (rad/s, m/s)
+ */
+void puma560_rates_dls(const double q[PUMA560_N], const double twist[6], double lambda, double qdot[PUMA560_N]);
+
+/*
+ * Joint rates qdot = J_t^+ v_t + (I - J_t^+ J_t) qdot_a: the task rates plus the secondary
+ * velocity qdot_a projected into the null space of J_t (e.g. qdot_a = k_a * a gradient
+ * below). Returns 0, or 1 with qdot = 0 as rates_pinv. On the task rows vx, vy, vz, wx,
+ * wy, wz (default: the rows of J not identically zero).
+ *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   qdot_a[PUMA560_N]: secondary joint velocity (rad/s, m/s)
+ *   qdot[PUMA560_N] (out): joint rates (rad/s, m/s)
+ */
+int puma560_rates_nullspace(const double q[PUMA560_N], const double twist[6], const double qdot_a[PUMA560_N], double qdot[PUMA560_N]);
+
+/*
+ * Gradient (N) of the manipulability measure w(q) = sqrt(det(J_t J_t^T)) (seed 004), from
+ * dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i). Returns 0,
+ * or 1 with grad = 0 at a singularity. On the task rows vx, vy, vz, wx, wy, wz (default:
+ * the rows of J not identically zero).
+ *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
+ *   grad[PUMA560_N] (out): dw/dq
+ */
+int puma560_manipulability_gradient(const double q[PUMA560_N], double grad[PUMA560_N]);
+
+/*
+ * One Euler step of closed-loop inverse kinematics (seed 004). e_P = p_d - p(q); e_O = 1/2
+ * (n x n_d + s x s_d + a x a_d) (angle-axis), eta eps_d - eta_d eps - S(eps_d) eps
+ * (quaternion, sign chosen so that Q.Q_d >= 0) or phi_d - phi(q) wrapped to [-pi, pi]
+ * (ZYZ, R = Rz Ry Rz, sin(beta) >= 0). scheme 0: qdot = J_t^-1 (or J_t^+ with the null-
+ * space term) of [pdot_d + K_P e_P; w*], w* = L^-1 (L^T w_d + K_O e_O) (angle-axis), w_d +
+ * K_O e_O (quaternion), T(phi)(phidot_d + K_O e_O) (ZYZ). scheme 1: qdot = J_t^T K e (ZYZ:
+ * J_A^T K e). scheme 2: qddot = J_t^-1 (a* - Jdot qdot) with a* = a_d + KD (v_d - v) + K e
+ * (angle-axis and quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0;
+ * 1 at a singular J_t, L or T(phi) (outputs q_next = q, qd_next = 0); 2 for an unknown
+ * scheme or orientation. On the task rows vx, vy, vz, wx, wy, wz (default: the rows of J
+ * not identically zero).
+ *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
+ *   qd[PUMA560_N]: joint velocities (rad/s, m/s); second_order only
+ *   pose_d[7]: desired pose: position p_d (m), then unit quaternion (eta, eps_x, eps_y, eps_z) of R_d (normalised here)
+ *   v_d[6]: desired velocity: pdot_d (m/s), then w_d (rad/s; zyz: the ZYZ angle rates phidot_d)
+ *   a_d[6]: desired acceleration pddot_d, wdot_d (zyz: phiddot_d); second_order only
+ *   K[6]: proportional gains, diagonal, per twist row (K_P; K_O)
+ *   KD[6]: derivative gains per twist row; second_order only
+ *   qdot_a[PUMA560_N]: secondary joint velocity (acceleration for second_order) projected into the null space of J_t when M < N
+ *   dt: time step (s)
+ *   scheme: 0 Jacobian (pseudo-)inverse, 1 Jacobian transpose, 2 second order
+ *   orientation: orientation error: 0 angle-axis, 1 unit quaternion, 2 ZYZ Euler angles
+ *   q_next[PUMA560_N] (out): q + qdot dt (second_order: q + qd dt)
+ *   qd_next[PUMA560_N] (out): the rates used, qdot (second_order: qd + qddot dt)
+ *   e[6] (out): error [e_P; e_O] at q, before the step (e_O per orientation)
+ */
+int puma560_clik_step(const double q[PUMA560_N], const double qd[PUMA560_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[PUMA560_N], double dt, int scheme, int orientation, double q_next[PUMA560_N], double qd_next[PUMA560_N], double e[6]);
 
 #ifdef __cplusplus
 }

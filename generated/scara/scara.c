@@ -182,3 +182,996 @@ double scara_singularity_elbow(const double q[SCARA_N])
     const double s2 = sin(q[1]);
     return s2;
 }
+
+void scara_jacobian_dot(const double q[SCARA_N], const double qd[SCARA_N], double Jd[6*SCARA_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s12 = c1*s2 + c2*s1;
+    const double c12 = c1*c2 - s1*s2;
+    const double t0 = 0.3*c12;
+    const double t1 = qd[1]*t0;
+    const double t2 = 0.3*s12;
+    const double t3 = qd[1]*t2;
+    const double t4 = -qd[0] - qd[1];
+    Jd[0] = -t1 + qd[0]*(-t0 - 0.35*c1);
+    Jd[1] = t0*t4;
+    Jd[2] = 0.0;
+    Jd[3] = 0.0;
+    Jd[4] = -t3 + qd[0]*(-t2 - 0.35*s1);
+    Jd[5] = t2*t4;
+    Jd[6] = 0.0;
+    Jd[7] = 0.0;
+    Jd[8] = 0.0;
+    Jd[9] = 0.0;
+    Jd[10] = 0.0;
+    Jd[11] = 0.0;
+    Jd[12] = 0.0;
+    Jd[13] = 0.0;
+    Jd[14] = 0.0;
+    Jd[15] = 0.0;
+    Jd[16] = 0.0;
+    Jd[17] = 0.0;
+    Jd[18] = 0.0;
+    Jd[19] = 0.0;
+    Jd[20] = 0.0;
+    Jd[21] = 0.0;
+    Jd[22] = 0.0;
+    Jd[23] = 0.0;
+}
+
+int scara_rates_inverse(const double q[SCARA_N], const double twist[6], double qdot[SCARA_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[4];
+    double Jfull[6 * SCARA_N];
+    double Jt[4 * SCARA_N];
+    scara_jacobian(q, Jfull);
+    for (c = 0; c < SCARA_N; ++c) {
+        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[5];
+    {
+        int piv[4];
+        {
+            double amax = 0.0;
+            for (i = 0; i < 4 * 4; ++i) {
+                if (fabs(Jt[i]) > amax) {
+                    amax = fabs(Jt[i]);
+                }
+            }
+            for (k = 0; k < 4 && !singular; ++k) {
+                int p = k;
+                for (i = k + 1; i < 4; ++i) {
+                    if (fabs(Jt[i * 4 + k]) > fabs(Jt[p * 4 + k])) {
+                        p = i;
+                    }
+                }
+                piv[k] = p;
+                if (!(fabs(Jt[p * 4 + k]) > 1e-12 * amax)) {
+                    singular = 1;
+                } else {
+                    if (p != k) {
+                        for (j = 0; j < 4; ++j) {
+                            const double t = Jt[k * 4 + j];
+                            Jt[k * 4 + j] = Jt[p * 4 + j];
+                            Jt[p * 4 + j] = t;
+                        }
+                    }
+                    for (i = k + 1; i < 4; ++i) {
+                        const double m = Jt[i * 4 + k] / Jt[k * 4 + k];
+                        Jt[i * 4 + k] = m;
+                        for (j = k + 1; j < 4; ++j) {
+                            Jt[i * 4 + j] -= m * Jt[k * 4 + j];
+                        }
+                    }
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < SCARA_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return 1;
+        }
+        for (k = 0; k < 4; ++k) {
+            const double t = y[k];
+            y[k] = y[piv[k]];
+            y[piv[k]] = t;
+        }
+        for (k = 0; k < 4; ++k) {
+            for (i = k + 1; i < 4; ++i) {
+                y[i] -= Jt[i * 4 + k] * y[k];
+            }
+        }
+        for (i = 4 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 4; ++j) {
+                y[i] -= Jt[i * 4 + j] * y[j];
+            }
+            y[i] /= Jt[i * 4 + i];
+        }
+    }
+    for (c = 0; c < SCARA_N; ++c) {
+        qdot[c] = y[c];
+    }
+    (void)j;
+    return 0;
+
+}
+
+int scara_rates_pinv(const double q[SCARA_N], const double twist[6], double qdot[SCARA_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[4];
+    double Jfull[6 * SCARA_N];
+    double Jt[4 * SCARA_N];
+    scara_jacobian(q, Jfull);
+    for (c = 0; c < SCARA_N; ++c) {
+        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[5];
+    {
+        double S[4 * 4];
+        for (i = 0; i < 4; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < SCARA_N; ++c) {
+                    acc += Jt[i * SCARA_N + c] * Jt[j * SCARA_N + c];
+                }
+                S[i * 4 + j] = acc;
+                S[j * 4 + i] = acc;
+            }
+        }
+        double scale = 0.0;
+        for (k = 0; k < 4; ++k) {
+            if (S[k * 4 + k] > scale) {
+                scale = S[k * 4 + k];
+            }
+        }
+        for (k = 0; k < 4 && !singular; ++k) {
+            double d = S[k * 4 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 4 + j] * S[k * 4 + j];
+            }
+            if (!(d > 1e-13 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 4 + k] = d;
+                for (i = k + 1; i < 4; ++i) {
+                    double x = S[i * 4 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 4 + j] * S[k * 4 + j];
+                    }
+                    S[i * 4 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < SCARA_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return 1;
+        }
+        for (i = 0; i < 4; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 4 + j] * y[j];
+            }
+            y[i] /= S[i * 4 + i];
+        }
+        for (i = 4 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 4; ++j) {
+                y[i] -= S[j * 4 + i] * y[j];
+            }
+            y[i] /= S[i * 4 + i];
+        }
+    }
+    for (c = 0; c < SCARA_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 4; ++i) {
+            acc += Jt[i * SCARA_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+    return 0;
+
+}
+
+void scara_rates_dls(const double q[SCARA_N], const double twist[6], double lambda, double qdot[SCARA_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[4];
+    double Jfull[6 * SCARA_N];
+    double Jt[4 * SCARA_N];
+    scara_jacobian(q, Jfull);
+    for (c = 0; c < SCARA_N; ++c) {
+        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[5];
+    {
+        double S[4 * 4];
+        for (i = 0; i < 4; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < SCARA_N; ++c) {
+                    acc += Jt[i * SCARA_N + c] * Jt[j * SCARA_N + c];
+                }
+                S[i * 4 + j] = acc;
+                S[j * 4 + i] = acc;
+            }
+            S[i * 4 + i] += lambda * lambda;
+        }
+        double scale = 0.0;
+        for (k = 0; k < 4; ++k) {
+            if (S[k * 4 + k] > scale) {
+                scale = S[k * 4 + k];
+            }
+        }
+        for (k = 0; k < 4 && !singular; ++k) {
+            double d = S[k * 4 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 4 + j] * S[k * 4 + j];
+            }
+            if (!(d > 0.0 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 4 + k] = d;
+                for (i = k + 1; i < 4; ++i) {
+                    double x = S[i * 4 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 4 + j] * S[k * 4 + j];
+                    }
+                    S[i * 4 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < SCARA_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return;
+        }
+        for (i = 0; i < 4; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 4 + j] * y[j];
+            }
+            y[i] /= S[i * 4 + i];
+        }
+        for (i = 4 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 4; ++j) {
+                y[i] -= S[j * 4 + i] * y[j];
+            }
+            y[i] /= S[i * 4 + i];
+        }
+    }
+    for (c = 0; c < SCARA_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 4; ++i) {
+            acc += Jt[i * SCARA_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+
+}
+
+int scara_rates_nullspace(const double q[SCARA_N], const double twist[6], const double qdot_a[SCARA_N], double qdot[SCARA_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[4];
+    double Jfull[6 * SCARA_N];
+    double Jt[4 * SCARA_N];
+    scara_jacobian(q, Jfull);
+    for (c = 0; c < SCARA_N; ++c) {
+        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[5];
+    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
+    for (i = 0; i < 4; ++i) {
+        for (c = 0; c < SCARA_N; ++c) {
+            y[i] -= Jt[i * SCARA_N + c] * qdot_a[c];
+        }
+    }
+    {
+        double S[4 * 4];
+        for (i = 0; i < 4; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < SCARA_N; ++c) {
+                    acc += Jt[i * SCARA_N + c] * Jt[j * SCARA_N + c];
+                }
+                S[i * 4 + j] = acc;
+                S[j * 4 + i] = acc;
+            }
+        }
+        double scale = 0.0;
+        for (k = 0; k < 4; ++k) {
+            if (S[k * 4 + k] > scale) {
+                scale = S[k * 4 + k];
+            }
+        }
+        for (k = 0; k < 4 && !singular; ++k) {
+            double d = S[k * 4 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 4 + j] * S[k * 4 + j];
+            }
+            if (!(d > 1e-13 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 4 + k] = d;
+                for (i = k + 1; i < 4; ++i) {
+                    double x = S[i * 4 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 4 + j] * S[k * 4 + j];
+                    }
+                    S[i * 4 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < SCARA_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return 1;
+        }
+        for (i = 0; i < 4; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 4 + j] * y[j];
+            }
+            y[i] /= S[i * 4 + i];
+        }
+        for (i = 4 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 4; ++j) {
+                y[i] -= S[j * 4 + i] * y[j];
+            }
+            y[i] /= S[i * 4 + i];
+        }
+    }
+    for (c = 0; c < SCARA_N; ++c) {
+        double acc = qdot_a[c];
+        for (i = 0; i < 4; ++i) {
+            acc += Jt[i * SCARA_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+    return 0;
+
+}
+
+int scara_manipulability_gradient(const double q[SCARA_N], double grad[SCARA_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double w = 1.0;
+    double Y[4 * SCARA_N];
+    double e[SCARA_N];
+    double Jd[6 * SCARA_N];
+    double Jfull[6 * SCARA_N];
+    double Jt[4 * SCARA_N];
+    scara_jacobian(q, Jfull);
+    for (c = 0; c < SCARA_N; ++c) {
+        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+    }
+    double S[4 * 4];
+    for (i = 0; i < 4; ++i) {
+        for (j = 0; j <= i; ++j) {
+            double acc = 0.0;
+            for (c = 0; c < SCARA_N; ++c) {
+                acc += Jt[i * SCARA_N + c] * Jt[j * SCARA_N + c];
+            }
+            S[i * 4 + j] = acc;
+            S[j * 4 + i] = acc;
+        }
+    }
+    double scale = 0.0;
+    for (k = 0; k < 4; ++k) {
+        if (S[k * 4 + k] > scale) {
+            scale = S[k * 4 + k];
+        }
+    }
+    for (k = 0; k < 4 && !singular; ++k) {
+        double d = S[k * 4 + k];
+        for (j = 0; j < k; ++j) {
+            d -= S[k * 4 + j] * S[k * 4 + j];
+        }
+        if (!(d > 1e-13 * scale)) {
+            singular = 1;
+        } else {
+            d = sqrt(d);
+            S[k * 4 + k] = d;
+            for (i = k + 1; i < 4; ++i) {
+                double x = S[i * 4 + k];
+                for (j = 0; j < k; ++j) {
+                    x -= S[i * 4 + j] * S[k * 4 + j];
+                }
+                S[i * 4 + k] = x / d;
+            }
+        }
+    }
+    if (singular) {
+        for (c = 0; c < SCARA_N; ++c) {
+            grad[c] = 0.0;
+        }
+        return 1;
+    }
+    for (k = 0; k < 4; ++k) {
+        w *= S[k * 4 + k];
+    }
+    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
+    for (c = 0; c < SCARA_N; ++c) {
+        double y[4];
+        for (i = 0; i < 4; ++i) {
+            y[i] = Jt[i * SCARA_N + c];
+        }
+        for (i = 0; i < 4; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 4 + j] * y[j];
+            }
+            y[i] /= S[i * 4 + i];
+        }
+        for (i = 4 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 4; ++j) {
+                y[i] -= S[j * 4 + i] * y[j];
+            }
+            y[i] /= S[i * 4 + i];
+        }
+        for (i = 0; i < 4; ++i) {
+            Y[i * SCARA_N + c] = y[i];
+        }
+    }
+    for (c = 0; c < SCARA_N; ++c) {
+        e[c] = 0.0;
+    }
+    for (k = 0; k < SCARA_N; ++k) {
+        double acc = 0.0;
+        e[k] = 1.0;
+        scara_jacobian_dot(q, e, Jd);
+        e[k] = 0.0;
+        for (c = 0; c < SCARA_N; ++c) {
+            acc += Y[0 * SCARA_N + c] * Jd[0 * SCARA_N + c];
+            acc += Y[1 * SCARA_N + c] * Jd[1 * SCARA_N + c];
+            acc += Y[2 * SCARA_N + c] * Jd[2 * SCARA_N + c];
+            acc += Y[3 * SCARA_N + c] * Jd[5 * SCARA_N + c];
+        }
+        grad[k] = w * acc;
+    }
+    return 0;
+}
+
+int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[SCARA_N], double dt, int scheme, int orientation, double q_next[SCARA_N], double qd_next[SCARA_N], double e[6])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double T[16];
+    double R[9];
+    double Rd[9];
+    double Qd[4];
+    double W[6];
+    double Jdqd[6];
+    double target[6];
+    double y[4];
+    double x[SCARA_N];
+    double A3[9];
+    double b3[3];
+    int piv3[3];
+    double nq;
+    double Jfull[6 * SCARA_N];
+    double Jt[4 * SCARA_N];
+    scara_jacobian(q, Jfull);
+    for (c = 0; c < SCARA_N; ++c) {
+        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+    }
+    for (c = 0; c < 6; ++c) {
+        e[c] = 0.0;
+    }
+    for (c = 0; c < SCARA_N; ++c) {
+        q_next[c] = q[c];
+        qd_next[c] = 0.0;
+    }
+    if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
+        return 2;
+    }
+    nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
+    if (!(nq > 0.0)) {
+        return 2;
+    }
+    for (c = 0; c < 4; ++c) {
+        Qd[c] = pose_d[3 + c] / nq;
+    }
+    /* R_d from the unit quaternion (eta, eps) */
+    Rd[0] = 1.0 - 2.0 * (Qd[2] * Qd[2] + Qd[3] * Qd[3]);
+    Rd[1] = 2.0 * (Qd[1] * Qd[2] - Qd[0] * Qd[3]);
+    Rd[2] = 2.0 * (Qd[1] * Qd[3] + Qd[0] * Qd[2]);
+    Rd[3] = 2.0 * (Qd[1] * Qd[2] + Qd[0] * Qd[3]);
+    Rd[4] = 1.0 - 2.0 * (Qd[1] * Qd[1] + Qd[3] * Qd[3]);
+    Rd[5] = 2.0 * (Qd[2] * Qd[3] - Qd[0] * Qd[1]);
+    Rd[6] = 2.0 * (Qd[1] * Qd[3] - Qd[0] * Qd[2]);
+    Rd[7] = 2.0 * (Qd[2] * Qd[3] + Qd[0] * Qd[1]);
+    Rd[8] = 1.0 - 2.0 * (Qd[1] * Qd[1] + Qd[2] * Qd[2]);
+    scara_fk(q, T);
+    for (i = 0; i < 3; ++i) {
+        e[i] = pose_d[i] - T[i * 4 + 3];
+        for (j = 0; j < 3; ++j) {
+            R[i * 3 + j] = T[i * 4 + j];
+        }
+    }
+    /* current twist v = J qd (second order) */
+    for (i = 0; i < 6; ++i) {
+        double acc = 0.0;
+        for (c = 0; c < SCARA_N; ++c) {
+            acc += Jfull[i * SCARA_N + c] * qd[c];
+        }
+        W[i] = acc;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (scheme == 0) {
+            target[i] = v_d[i] + K[i] * e[i];
+        } else if (scheme == 1) {
+            target[i] = K[i] * e[i];
+        } else {
+            target[i] = a_d[i] + KD[i] * (v_d[i] - W[i]) + K[i] * e[i];
+        }
+    }
+    if (orientation == 0) {
+        /* angle-axis: e_O = 1/2 sum_k x_k x x_dk over the columns n, s, a;
+           L = -1/2 sum_k S(x_dk) S(x_k) = 1/2 (tr(R_d^T R) I - R R_d^T) */
+        double tr = 0.0;
+        for (i = 0; i < 9; ++i) {
+            tr += R[i] * Rd[i];
+        }
+        for (k = 0; k < 3; ++k) {
+            e[3] += 0.5 * (R[3 + k] * Rd[6 + k] - R[6 + k] * Rd[3 + k]);
+            e[4] += 0.5 * (R[6 + k] * Rd[k] - R[k] * Rd[6 + k]);
+            e[5] += 0.5 * (R[k] * Rd[3 + k] - R[3 + k] * Rd[k]);
+        }
+        for (i = 0; i < 3; ++i) {
+            for (j = 0; j < 3; ++j) {
+                double acc = 0.0;
+                for (k = 0; k < 3; ++k) {
+                    acc += R[i * 3 + k] * Rd[j * 3 + k];
+                }
+                A3[i * 3 + j] = (i == j ? 0.5 * tr : 0.0) - 0.5 * acc;
+            }
+        }
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                b3[i] = K[3 + i] * e[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    b3[i] += A3[j * 3 + i] * v_d[3 + j];
+                }
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            if (singular) {
+                return 1;
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = b3[k];
+                b3[k] = b3[piv3[k]];
+                b3[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    b3[i] -= A3[i * 3 + k] * b3[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    b3[i] -= A3[i * 3 + j] * b3[j];
+                }
+                b3[i] /= A3[i * 3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = b3[i];
+            }
+        }
+    } else if (orientation == 1) {
+        /* unit quaternion of R (largest-pivot branch), signed so that Q . Q_d >= 0 */
+        double Q[4];
+        const double t = R[0] + R[4] + R[8];
+        if (t >= R[0] && t >= R[4] && t >= R[8]) {
+            Q[0] = 0.5 * sqrt(1.0 + t);
+            Q[1] = (R[7] - R[5]) / (4.0 * Q[0]);
+            Q[2] = (R[2] - R[6]) / (4.0 * Q[0]);
+            Q[3] = (R[3] - R[1]) / (4.0 * Q[0]);
+        } else if (R[0] >= R[4] && R[0] >= R[8]) {
+            Q[1] = 0.5 * sqrt(1.0 + R[0] - R[4] - R[8]);
+            Q[0] = (R[7] - R[5]) / (4.0 * Q[1]);
+            Q[2] = (R[1] + R[3]) / (4.0 * Q[1]);
+            Q[3] = (R[2] + R[6]) / (4.0 * Q[1]);
+        } else if (R[4] >= R[8]) {
+            Q[2] = 0.5 * sqrt(1.0 - R[0] + R[4] - R[8]);
+            Q[0] = (R[2] - R[6]) / (4.0 * Q[2]);
+            Q[1] = (R[1] + R[3]) / (4.0 * Q[2]);
+            Q[3] = (R[5] + R[7]) / (4.0 * Q[2]);
+        } else {
+            Q[3] = 0.5 * sqrt(1.0 - R[0] - R[4] + R[8]);
+            Q[0] = (R[3] - R[1]) / (4.0 * Q[3]);
+            Q[1] = (R[2] + R[6]) / (4.0 * Q[3]);
+            Q[2] = (R[5] + R[7]) / (4.0 * Q[3]);
+        }
+        if (Q[0] * Qd[0] + Q[1] * Qd[1] + Q[2] * Qd[2] + Q[3] * Qd[3] < 0.0) {
+            for (c = 0; c < 4; ++c) {
+                Q[c] = -Q[c];
+            }
+        }
+        /* e_O = eta eps_d - eta_d eps - eps_d x eps */
+        e[3] = Q[0] * Qd[1] - Qd[0] * Q[1] - (Qd[2] * Q[3] - Qd[3] * Q[2]);
+        e[4] = Q[0] * Qd[2] - Qd[0] * Q[2] - (Qd[3] * Q[1] - Qd[1] * Q[3]);
+        e[5] = Q[0] * Qd[3] - Qd[0] * Q[3] - (Qd[1] * Q[2] - Qd[2] * Q[1]);
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = v_d[3 + i] + K[3 + i] * e[3 + i];
+            }
+        }
+    } else {
+        /* ZYZ Euler angles, R = Rz(alpha) Ry(beta) Rz(gamma), sin(beta) >= 0 */
+        const double al = atan2(R[5], R[2]);
+        const double be = atan2(sqrt(R[2] * R[2] + R[5] * R[5]), R[8]);
+        const double ga = atan2(R[7], -R[6]);
+        const double ald = atan2(Rd[5], Rd[2]);
+        const double bed = atan2(sqrt(Rd[2] * Rd[2] + Rd[5] * Rd[5]), Rd[8]);
+        const double gad = atan2(Rd[7], -Rd[6]);
+        const double sa = sin(al);
+        const double ca = cos(al);
+        const double sb = sin(be);
+        const double cb = cos(be);
+        double Tphi[9];
+        double phid[3];
+        e[3] = atan2(sin(ald - al), cos(ald - al));
+        e[4] = atan2(sin(bed - be), cos(bed - be));
+        e[5] = atan2(sin(gad - ga), cos(gad - ga));
+        if (!(fabs(sb) > 1e-12)) {
+            return 1;
+        }
+        /* w = T(phi) phidot */
+        Tphi[0] = 0.0;
+        Tphi[1] = -sa;
+        Tphi[2] = ca * sb;
+        Tphi[3] = 0.0;
+        Tphi[4] = ca;
+        Tphi[5] = sa * sb;
+        Tphi[6] = 1.0;
+        Tphi[7] = 0.0;
+        Tphi[8] = cb;
+        if (scheme == 0) {
+            for (i = 0; i < 3; ++i) {
+                double acc = 0.0;
+                for (j = 0; j < 3; ++j) {
+                    acc += Tphi[i * 3 + j] * (v_d[3 + j] + K[3 + j] * e[3 + j]);
+                }
+                target[3 + i] = acc;
+            }
+        } else if (scheme == 1) {
+            /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 3; ++i) {
+                b3[i] = K[3 + i] * e[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    A3[i * 3 + j] = Tphi[j * 3 + i];
+                }
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = b3[k];
+                b3[k] = b3[piv3[k]];
+                b3[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    b3[i] -= A3[i * 3 + k] * b3[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    b3[i] -= A3[i * 3 + j] * b3[j];
+                }
+                b3[i] /= A3[i * 3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                target[3 + i] = b3[i];
+            }
+        } else {
+            /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
+            double Tdot[9];
+            for (i = 0; i < 9; ++i) {
+                A3[i] = Tphi[i];
+            }
+            for (i = 0; i < 3; ++i) {
+                phid[i] = W[3 + i];
+            }
+            {
+                double amax = 0.0;
+                for (i = 0; i < 3 * 3; ++i) {
+                    if (fabs(A3[i]) > amax) {
+                        amax = fabs(A3[i]);
+                    }
+                }
+                for (k = 0; k < 3 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 3; ++i) {
+                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv3[k] = p;
+                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 3; ++j) {
+                                const double t = A3[k * 3 + j];
+                                A3[k * 3 + j] = A3[p * 3 + j];
+                                A3[p * 3 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 3; ++i) {
+                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
+                            A3[i * 3 + k] = m;
+                            for (j = k + 1; j < 3; ++j) {
+                                A3[i * 3 + j] -= m * A3[k * 3 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            for (k = 0; k < 3; ++k) {
+                const double t = phid[k];
+                phid[k] = phid[piv3[k]];
+                phid[piv3[k]] = t;
+            }
+            for (k = 0; k < 3; ++k) {
+                for (i = k + 1; i < 3; ++i) {
+                    phid[i] -= A3[i * 3 + k] * phid[k];
+                }
+            }
+            for (i = 3 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 3; ++j) {
+                    phid[i] -= A3[i * 3 + j] * phid[j];
+                }
+                phid[i] /= A3[i * 3 + i];
+            }
+            Tdot[0] = 0.0;
+            Tdot[1] = -ca * phid[0];
+            Tdot[2] = -sa * phid[0] * sb + ca * cb * phid[1];
+            Tdot[3] = 0.0;
+            Tdot[4] = -sa * phid[0];
+            Tdot[5] = ca * phid[0] * sb + sa * cb * phid[1];
+            Tdot[6] = 0.0;
+            Tdot[7] = 0.0;
+            Tdot[8] = -sb * phid[1];
+            for (i = 0; i < 3; ++i) {
+                b3[i] = a_d[3 + i] + KD[3 + i] * (v_d[3 + i] - phid[i]) + K[3 + i] * e[3 + i];
+            }
+            for (i = 0; i < 3; ++i) {
+                double acc = 0.0;
+                for (j = 0; j < 3; ++j) {
+                    acc += Tphi[i * 3 + j] * b3[j] + Tdot[i * 3 + j] * phid[j];
+                }
+                target[3 + i] = acc;
+            }
+        }
+    }
+    if (orientation != 2) {
+        for (i = 3; i < 6; ++i) {
+            if (scheme == 1) {
+                target[i] = K[i] * e[i];
+            } else if (scheme == 2) {
+                target[i] = a_d[i] + KD[i] * (v_d[i] - W[i]) + K[i] * e[i];
+            }
+        }
+    }
+    if (scheme == 1) {
+        for (c = 0; c < SCARA_N; ++c) {
+            x[c] = 0.0;
+            x[c] += Jt[0 * SCARA_N + c] * target[0];
+            x[c] += Jt[1 * SCARA_N + c] * target[1];
+            x[c] += Jt[2 * SCARA_N + c] * target[2];
+            x[c] += Jt[3 * SCARA_N + c] * target[5];
+        }
+    } else {
+        if (scheme == 2) {
+            scara_jacobian_dot_qdot(q, qd, Jdqd);
+        } else {
+            for (i = 0; i < 6; ++i) {
+                Jdqd[i] = 0.0;
+            }
+        }
+        y[0] = target[0] - Jdqd[0];
+        y[1] = target[1] - Jdqd[1];
+        y[2] = target[2] - Jdqd[2];
+        y[3] = target[5] - Jdqd[5];
+        (void)qdot_a;   /* no null space in a square task */
+        {
+            int piv[4];
+            {
+                double amax = 0.0;
+                for (i = 0; i < 4 * 4; ++i) {
+                    if (fabs(Jt[i]) > amax) {
+                        amax = fabs(Jt[i]);
+                    }
+                }
+                for (k = 0; k < 4 && !singular; ++k) {
+                    int p = k;
+                    for (i = k + 1; i < 4; ++i) {
+                        if (fabs(Jt[i * 4 + k]) > fabs(Jt[p * 4 + k])) {
+                            p = i;
+                        }
+                    }
+                    piv[k] = p;
+                    if (!(fabs(Jt[p * 4 + k]) > 1e-12 * amax)) {
+                        singular = 1;
+                    } else {
+                        if (p != k) {
+                            for (j = 0; j < 4; ++j) {
+                                const double t = Jt[k * 4 + j];
+                                Jt[k * 4 + j] = Jt[p * 4 + j];
+                                Jt[p * 4 + j] = t;
+                            }
+                        }
+                        for (i = k + 1; i < 4; ++i) {
+                            const double m = Jt[i * 4 + k] / Jt[k * 4 + k];
+                            Jt[i * 4 + k] = m;
+                            for (j = k + 1; j < 4; ++j) {
+                                Jt[i * 4 + j] -= m * Jt[k * 4 + j];
+                            }
+                        }
+                    }
+                }
+            }
+            if (singular) {
+                return 1;
+            }
+            for (k = 0; k < 4; ++k) {
+                const double t = y[k];
+                y[k] = y[piv[k]];
+                y[piv[k]] = t;
+            }
+            for (k = 0; k < 4; ++k) {
+                for (i = k + 1; i < 4; ++i) {
+                    y[i] -= Jt[i * 4 + k] * y[k];
+                }
+            }
+            for (i = 4 - 1; i >= 0; --i) {
+                for (j = i + 1; j < 4; ++j) {
+                    y[i] -= Jt[i * 4 + j] * y[j];
+                }
+                y[i] /= Jt[i * 4 + i];
+            }
+        }
+        for (c = 0; c < SCARA_N; ++c) {
+            x[c] = y[c];
+        }
+    }
+    for (c = 0; c < SCARA_N; ++c) {
+        if (scheme == 2) {
+            q_next[c] = q[c] + qd[c] * dt;
+            qd_next[c] = qd[c] + x[c] * dt;
+        } else {
+            q_next[c] = q[c] + x[c] * dt;
+            qd_next[c] = x[c];
+        }
+    }
+    return 0;
+}

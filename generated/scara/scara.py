@@ -12,6 +12,11 @@ layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
 analytical_jacobian_zyz omitted: that angle set is singular at every configuration of
   this arm
+inverse kinematics: task rows vx, vy, vz, wz of [v; w] (default: rows of J not
+  identically zero); M = 4
+inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+  lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+  0 = ok; libm sqrt, fabs, sin, cos, atan2
 geometry: baked in (d1 = 0.4, a1 = 0.35, a2 = 0.3, d4 = 0.05)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -24,6 +29,7 @@ import struct
 import numpy as np
 
 N = 4
+M = 4
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 _asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
@@ -366,3 +372,416 @@ def singularity_elbow(q):
         return _singularity_elbow(*q.tolist())[0]
     return _batch(_singularity_elbow_np, (q,), (4,), ((),),
                   ())
+
+
+def _jacobian_dot(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    t0 = 0.3*c12
+    t1 = qd2*t0
+    t2 = 0.3*s12
+    t3 = qd2*t2
+    t4 = -qd1 - qd2
+    return (-t1 + qd1*(-t0 - 0.35*c1), t0*t4, 0.0, 0.0, -t3 + qd1*(-t2 - 0.35*s1), t2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def _jacobian_dot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    t0 = 0.3*c12
+    t1 = qd2*t0
+    t2 = 0.3*s12
+    t3 = qd2*t2
+    t4 = -qd1 - qd2
+    return (-t1 + qd1*(-t0 - 0.35*c1), t0*t4, 0.0, 0.0, -t3 + qd1*(-t2 - 0.35*s1), t2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+_JACOBIAN_DOT_JD = struct.Struct("24d").pack
+
+
+def jacobian_dot(q, qd):
+    """Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+    (q, qd); with qd = e_i it is dJ/dq_i.
+
+    q: (..., 4) joint positions (rad for revolute, m for prismatic)
+    qd: (..., 4) joint velocities (rad/s, m/s)
+    returns: Jd (..., 6, 4)
+    ops: 14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin
+    """
+    q = _asarray(q)
+    qd = _asarray(qd)
+    if q.shape == (4,) and q.dtype.kind in "fiu" and qd.shape == (4,) and qd.dtype.kind in "fiu":
+        return _ndarray((6, 4), _F64, bytearray(_JACOBIAN_DOT_JD(*_jacobian_dot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_np, (q, qd,), (4, 4,), ((6, 4),),
+                  ())
+
+
+def rates_inverse(q, twist):
+    """Joint rates qdot = J_t^-1 v_t (LU with partial pivoting). Returns 0, or 1 with qdot = 0
+    when J_t is singular (a pivot below 1e-12, float 1e-6, of max |J_t|). On the task rows
+    vx, vy, vz, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 5]]
+        zero = np.zeros(4)
+        # LU with partial pivoting, the pivot test of the C code
+        A = Jt.copy()
+        amax = np.abs(A).max()
+        for k in range(4):
+            p = k + int(np.argmax(np.abs(A[k:, k])))
+            if not abs(A[p, k]) > 1e-12 * amax:
+                return zero
+            A[[k, p]] = A[[p, k]]
+            y[[k, p]] = y[[p, k]]
+            A[k + 1:, k] /= A[k, k]
+            A[k + 1:, k + 1:] -= np.outer(A[k + 1:, k], A[k, k + 1:])
+            y[k + 1:] -= A[k + 1:, k] * y[k]
+        for i in range(4 - 1, -1, -1):
+            y[i] = (y[i] - A[i, i + 1:] @ y[i + 1:]) / A[i, i]
+        return y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist,), (False, False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((4,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def rates_pinv(q, twist):
+    """Joint rates qdot = J_t^+ v_t = J_t^T (J_t J_t^T)^-1 v_t, the least-norm solution
+    (Cholesky of J_t J_t^T). Returns 0, or 1 with qdot = 0 when J_t J_t^T is singular (a
+    Cholesky pivot below 1e-13, float 1e-6, of its largest diagonal entry). On the task rows
+    vx, vy, vz, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 5]]
+        zero = np.zeros(4)
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(4):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(4):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(4 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist,), (False, False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((4,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def rates_dls(q, twist, lambda_):
+    """Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+    - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+    singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+    wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist, lam):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 5]]
+        zero = np.zeros(4)
+        S = Jt @ Jt.T + lam * lam * np.eye(4)
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(4):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 0.0 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(4):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(4 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist, lambda_,), (False, False, True, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((4,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def rates_nullspace(q, twist, qdot_a):
+    """Joint rates qdot = J_t^+ v_t + (I - J_t^+ J_t) qdot_a: the task rates plus the secondary
+    velocity qdot_a projected into the null space of J_t (e.g. qdot_a = k_a * a gradient
+    below). Returns 0, or 1 with qdot = 0 as rates_pinv. On the task rows vx, vy, vz, wz
+    (default: the rows of J not identically zero).
+    """
+    def _one(q, twist, qdot_a):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 5]]
+        zero = np.zeros(4)
+        qdot_a = np.asarray(qdot_a, dtype=float)
+        y = y - Jt @ qdot_a
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(4):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(4):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(4 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y + qdot_a
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist, qdot_a,), (False, False, False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((4,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def manipulability_gradient(q):
+    """Gradient (N) of the manipulability measure w(q) = sqrt(det(J_t J_t^T)) (seed 004), from
+    dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i). Returns 0,
+    or 1 with grad = 0 at a singularity. On the task rows vx, vy, vz, wz (default: the rows
+    of J not identically zero).
+    """
+    def _one(q):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 5], :]
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(4):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return np.zeros(4)
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        w = np.prod(L.diagonal())
+        Y = np.linalg.solve(S, Jt)
+        grad = np.empty(4)
+        for k in range(4):
+            e = np.zeros(4)
+            e[k] = 1.0
+            Jd = np.asarray(jacobian_dot(q, e))[[0, 1, 2, 5], :]
+            grad[k] = w * np.sum(Y * Jd)
+        return grad
+
+
+    _args = []
+    for _x, _scalar in zip((q,), (False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((4,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
+    """One Euler step of closed-loop inverse kinematics (seed 004). e_P = p_d - p(q); e_O = 1/2
+    (n x n_d + s x s_d + a x a_d) (angle-axis), eta eps_d - eta_d eps - S(eps_d) eps
+    (quaternion, sign chosen so that Q.Q_d >= 0) or phi_d - phi(q) wrapped to [-pi, pi]
+    (ZYZ, R = Rz Ry Rz, sin(beta) >= 0). scheme 0: qdot = J_t^-1 (or J_t^+ with the null-
+    space term) of [pdot_d + K_P e_P; w*], w* = L^-1 (L^T w_d + K_O e_O) (angle-axis), w_d +
+    K_O e_O (quaternion), T(phi)(phidot_d + K_O e_O) (ZYZ). scheme 1: qdot = J_t^T K e (ZYZ:
+    J_A^T K e). scheme 2: qddot = J_t^-1 (a* - Jdot qdot) with a* = a_d + KD (v_d - v) + K e
+    (angle-axis and quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0;
+    1 at a singular J_t, L or T(phi) (outputs q_next = q, qd_next = 0); 2 for an unknown
+    scheme or orientation. On the task rows vx, vy, vz, wz (default: the rows of J not
+    identically zero).
+    """
+    def lu_solve(A, b, tol):
+        # the C code's LU with partial pivoting and pivot test; None when singular
+        A = np.array(A, dtype=float)
+        b = np.array(b, dtype=float)
+        amax = np.abs(A).max()
+        m = len(b)
+        for k in range(m):
+            p = k + int(np.argmax(np.abs(A[k:, k])))
+            if not abs(A[p, k]) > tol * amax:
+                return None
+            A[[k, p]] = A[[p, k]]
+            b[[k, p]] = b[[p, k]]
+            A[k + 1:, k] /= A[k, k]
+            A[k + 1:, k + 1:] -= np.outer(A[k + 1:, k], A[k, k + 1:])
+            b[k + 1:] -= A[k + 1:, k] * b[k]
+        for i in range(m - 1, -1, -1):
+            b[i] = (b[i] - A[i, i + 1:] @ b[i + 1:]) / A[i, i]
+        return b
+
+
+    def _one(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
+        tol = 1e-12
+        scheme, orientation = int(scheme), int(orientation)
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        e = np.zeros(6)
+        stay = (q.copy(), np.zeros(4), e)
+        if scheme not in (0, 1, 2) or orientation not in (0, 1, 2):
+            return stay
+        nq = np.sqrt(np.sum(np.asarray(pose_d[3:7]) ** 2))
+        if not nq > 0:
+            return stay
+        eta_d, ex, ey, ez = np.asarray(pose_d[3:7]) / nq
+        eps_d = np.array([ex, ey, ez])
+        Rd = np.array([[1 - 2 * (ey * ey + ez * ez), 2 * (ex * ey - eta_d * ez), 2 * (ex * ez + eta_d * ey)],
+                       [2 * (ex * ey + eta_d * ez), 1 - 2 * (ex * ex + ez * ez), 2 * (ey * ez - eta_d * ex)],
+                       [2 * (ex * ez - eta_d * ey), 2 * (ey * ez + eta_d * ex), 1 - 2 * (ex * ex + ey * ey)]])
+        T = np.asarray(fk(q))
+        R = T[:3, :3]
+        J = np.asarray(jacobian(q))
+        Jt = J[[0, 1, 2, 5], :]
+        W = J @ qd
+        e[:3] = np.asarray(pose_d[:3]) - T[:3, 3]
+        K, KD, v_d, a_d = (np.asarray(x, dtype=float) for x in (K, KD, v_d, a_d))
+        target = np.zeros(6)
+        if scheme == 0:
+            target[:3] = v_d[:3] + K[:3] * e[:3]
+        elif scheme == 1:
+            target[:3] = K[:3] * e[:3]
+        else:
+            target[:3] = a_d[:3] + KD[:3] * (v_d[:3] - W[:3]) + K[:3] * e[:3]
+        if orientation == 0:
+            e[3:] = 0.5 * sum(np.cross(R[:, k], Rd[:, k]) for k in range(3))
+            L = 0.5 * (np.sum(R * Rd) * np.eye(3) - R @ Rd.T)
+            if scheme == 0:
+                w = lu_solve(L, L.T @ v_d[3:] + K[3:] * e[3:], tol)
+                if w is None:
+                    return stay
+                target[3:] = w
+        elif orientation == 1:
+            t = np.trace(R)
+            if t >= R[0, 0] and t >= R[1, 1] and t >= R[2, 2]:
+                eta = 0.5 * np.sqrt(1 + t)
+                Q = np.array([eta, (R[2, 1] - R[1, 2]) / (4 * eta), (R[0, 2] - R[2, 0]) / (4 * eta),
+                              (R[1, 0] - R[0, 1]) / (4 * eta)])
+            elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
+                x = 0.5 * np.sqrt(1 + R[0, 0] - R[1, 1] - R[2, 2])
+                Q = np.array([(R[2, 1] - R[1, 2]) / (4 * x), x, (R[0, 1] + R[1, 0]) / (4 * x),
+                              (R[0, 2] + R[2, 0]) / (4 * x)])
+            elif R[1, 1] >= R[2, 2]:
+                y = 0.5 * np.sqrt(1 - R[0, 0] + R[1, 1] - R[2, 2])
+                Q = np.array([(R[0, 2] - R[2, 0]) / (4 * y), (R[0, 1] + R[1, 0]) / (4 * y), y,
+                              (R[1, 2] + R[2, 1]) / (4 * y)])
+            else:
+                z = 0.5 * np.sqrt(1 - R[0, 0] - R[1, 1] + R[2, 2])
+                Q = np.array([(R[1, 0] - R[0, 1]) / (4 * z), (R[0, 2] + R[2, 0]) / (4 * z),
+                              (R[1, 2] + R[2, 1]) / (4 * z), z])
+            if Q @ np.array([eta_d, ex, ey, ez]) < 0:
+                Q = -Q
+            e[3:] = Q[0] * eps_d - eta_d * Q[1:] - np.cross(eps_d, Q[1:])
+            if scheme == 0:
+                target[3:] = v_d[3:] + K[3:] * e[3:]
+        else:
+            def zyz(M):
+                return np.array([np.arctan2(M[1, 2], M[0, 2]),
+                                 np.arctan2(np.sqrt(M[0, 2] ** 2 + M[1, 2] ** 2), M[2, 2]),
+                                 np.arctan2(M[2, 1], -M[2, 0])])
+            phi = zyz(R)
+            d = zyz(Rd) - phi
+            e[3:] = np.arctan2(np.sin(d), np.cos(d))
+            sa, ca, sb, cb = np.sin(phi[0]), np.cos(phi[0]), np.sin(phi[1]), np.cos(phi[1])
+            if not abs(sb) > tol:
+                return stay
+            Tphi = np.array([[0, -sa, ca * sb], [0, ca, sa * sb], [1, 0, cb]])
+            if scheme == 0:
+                target[3:] = Tphi @ (v_d[3:] + K[3:] * e[3:])
+            elif scheme == 1:
+                target[3:] = lu_solve(Tphi.T, K[3:] * e[3:], tol)
+            else:
+                phid = lu_solve(Tphi, W[3:], tol)
+                Tdot = np.array([[0, -ca * phid[0], -sa * phid[0] * sb + ca * cb * phid[1]],
+                                 [0, -sa * phid[0], ca * phid[0] * sb + sa * cb * phid[1]],
+                                 [0, 0, -sb * phid[1]]])
+                target[3:] = Tphi @ (a_d[3:] + KD[3:] * (v_d[3:] - phid) + K[3:] * e[3:]) + Tdot @ phid
+        if orientation != 2:
+            if scheme == 1:
+                target[3:] = K[3:] * e[3:]
+            elif scheme == 2:
+                target[3:] = a_d[3:] + KD[3:] * (v_d[3:] - W[3:]) + K[3:] * e[3:]
+        if scheme == 1:
+            x = Jt.T @ target[[0, 1, 2, 5]]
+        else:
+            Jdqd = np.asarray(jacobian_dot_qdot(q, qd)) if scheme == 2 else np.zeros(6)
+            y = target[[0, 1, 2, 5]] - Jdqd[[0, 1, 2, 5]]
+            x = lu_solve(Jt, y, tol)
+            if x is None:
+                return stay
+        if scheme == 2:
+            return q + qd * dt, qd + x * dt, e
+        return q + x * dt, x, e
+
+
+    _args = []
+    for _x, _scalar in zip((q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation,), (False, False, False, False, False, False, False, False, True, True, True, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((4,), (4,), (6,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)

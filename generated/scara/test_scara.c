@@ -33,6 +33,17 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[4] = {-1.358844, -1.344365, 0.157472, -0.188701};
 static const double qd_0[4] = {0.561577, 0.744554, 0.186896, -0.760619};
+static const double twist_0[6] = {-0.311481, -0.581251, 0.565298, -0.770246, -0.982233, -0.886547};
+static const double lambda_0[1] = {0.096209};
+static const double qdot_a_0[4] = {0.388892, 0.750589, -0.579822, 0.82477};
+static const double pose_d_0[7] = {-0.92795, 0.547639, -0.864032, -0.977368, 0.646692, 0.596813, -0.167384};
+static const double v_d_0[6] = {-0.319019, -0.542649, -0.969979, -0.618226, -0.581927, -0.770322};
+static const double a_d_0[6] = {0.935934, -0.96369, -0.875813, 0.934374, 0.525844, 0.871196};
+static const double K_0[6] = {2.591463, 5.921527, 0.043195, 0.971144, 8.431916, 0.660019};
+static const double KD_0[6] = {0.863037, 8.83737, 9.050586, 4.2515, 7.893412, 1.971138};
+static const double dt_0[1] = {0.005843};
+static const double scheme_0[1] = {2.0};
+static const double orientation_0[1] = {1.0};
 static const double fk_T_0[16] = {
     -0.8097416331249935, -0.586786577542524, 0.0, -0.19800255597417096,
     -0.586786577542524, 0.8097416331249935, 0.0, -0.4695106793848881,
@@ -76,99 +87,220 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double jacobian_dot_Jd_0[24] = {
+    0.31343813825048067, 0.3547865630988771, 0.0, 0.0,
+    0.358480105433207, 0.1663265813662282, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+};
+static const double rates_inverse_qdot_0[4] = {
+    -1.5503002592454933, 3.2699219791575906, -0.565298, 2.6061687199120973,
+};
+static const double rates_pinv_qdot_0[4] = {
+    -1.5503002592454935, 3.2699219791575906, -0.565298, 2.6061687199120964,
+};
+static const double rates_dls_qdot_0[4] = {
+    -1.1781872568138052, 2.3490899136351495, -0.5601134933447564, 2.038580208426659,
+};
+static const double rates_nullspace_qdot_0[4] = {
+    -1.5503002592454938, 3.2699219791575906, -0.565298, 2.6061687199120964,
+};
+static const double manipulability_gradient_grad_0[4] = {
+    1.1359773777887005e-17, -0.023572645114381938, 0.0, 0.0,
+};
+static const double clik_step_q_next_0[4] = {
+    -1.355562705589, -1.340014570978, 0.158564033328, -0.19314529681700002,
+};
+static const double clik_step_qd_next_0[4] = {
+    0.5505519185988114, 0.6943262734946796, 0.23369148352513144, -0.791961744396403,
+};
+static const double clik_step_e_0[6] = {
+    -0.7299474440258291, 1.0171496793848882, -1.0565600000000002, -0.34747646468287774,
+    0.6623268919397872, -0.6028495975817585,
+};
 
 /* case 1 */
-static const double q_1[4] = {-0.978546, -1.826053, 0.234795, -2.4198};
-static const double qd_1[4] = {-0.982233, -0.886547, -0.794629, 0.388892};
+static const double q_1[4] = {-2.868387, -0.248878, 0.201796, 1.990962};
+static const double qd_1[4] = {-0.522522, 0.401914, 0.044045, 0.243664};
+static const double twist_1[6] = {0.750666, 0.20029, -0.471597, -0.049361, 0.87015, -0.011086};
+static const double lambda_1[1] = {0.209189};
+static const double qdot_a_1[4] = {0.783266, -0.786262, 0.073377, -0.093511};
+static const double pose_d_1[7] = {-0.629519, 0.946366, -0.537578, -0.815193, -0.424836, -0.70736, -0.60832};
+static const double v_d_1[6] = {-0.800026, 0.984875, -0.857127, 0.403823, 0.387386, -0.140346};
+static const double a_d_1[6] = {0.821731, -0.81649, -0.995646, 0.230999, -0.248328, 0.580607};
+static const double K_1[6] = {1.241401, 7.637017, 6.766475, 2.350498, 0.874498, 1.783029};
+static const double KD_1[6] = {7.218945, 2.289126, 0.978846, 8.4904, 6.00879, 9.159939};
+static const double dt_1[1] = {0.005032};
+static const double scheme_1[1] = {0.0};
+static const double orientation_1[1] = {0.0};
 static const double fk_T_1[16] = {
-    0.926873901337371, -0.375372842677306, 0.0, -0.0877455691644584,
-    -0.375372842677306, -0.926873901337371, 0.0, -0.38958570641639595,
-    0.0, 0.0, -1.0, 0.11520500000000003,
+    0.3855815428225726, 0.922673763490956, 0.0, -0.6369300432199005,
+    0.922673763490956, -0.3855815428225726, 0.0, -0.10173442798884262,
+    0.0, 0.0, -1.0, 0.14820400000000003,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[24] = {
-    0.38958570641639595, 0.09919540267768186, 0.0, 0.0,
-    -0.0877455691644584, -0.28312589441379704, 0.0, 0.0,
+    0.10173442798884262, 0.007297576200727051, 0.0, 0.0,
+    -0.6369300432199005, -0.2999112291688902, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_tool_J_1[24] = {
-    0.3940341273410415, 0.19821940169625624, 0.0, 0.0,
-    -0.06491081606743923, 0.22518674204130712, 0.0, 0.0,
+    -0.548451722356053, -0.2739064118401169, 0.0, 0.0,
+    0.3394561562838422, 0.12237351655024169, 0.0, 0.0,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     -1.0, -1.0, 0.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[24] = {
-    0.38958570641639595, 0.09919540267768186, 0.0, 0.0,
-    -0.0877455691644584, -0.28312589441379704, 0.0, 0.0,
+    0.10173442798884262, 0.007297576200727051, 0.0, 0.0,
+    -0.6369300432199005, -0.2999112291688902, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.800272158995013, 0.6265871835978908, 0.0, 0.0,
+    0.09637858644214276, 0.025890174574670164, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    -0.10159784451352222,
+    -0.02586325182199814,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.10159784451352222,
+    0.02586325182199814,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    -0.9675985191764022,
+    -0.24631668401902992,
+};
+static const double jacobian_dot_Jd_1[24] = {
+    -0.21227143828316355, -0.03617169352760152, 0.0, 0.0,
+    -0.05022547874044702, -0.0008801460704172886, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+};
+static const double rates_inverse_qdot_1[4] = {
+    8.76126466432215, -19.274378946486333, 0.471597, -10.502028282164183,
+};
+static const double rates_pinv_qdot_1[4] = {
+    8.761264664322134, -19.274378946486273, 0.471597, -10.502028282164142,
+};
+static const double rates_dls_qdot_1[4] = {
+    0.11299102226733004, -0.46367459082512436, 0.451825115885553, -0.32535981095740085,
+};
+static const double rates_nullspace_qdot_1[4] = {
+    8.761264664322136, -19.274378946486273, 0.47159700000000004, -10.502028282164146,
+};
+static const double manipulability_gradient_grad_1[4] = {
+    3.8315213946015027e-16, -0.10176488689716028, 0.0, 0.0,
+};
+static const double clik_step_q_next_1[4] = {
+    -2.9017695076724115, -0.32880669252779327, 0.2294591873125204, 1.880742618205577,
+};
+static const double clik_step_qd_next_1[4] = {
+    -6.634043655089757, -15.884080391055903, 5.49745375845, -21.903692725441726,
+};
+static const double clik_step_e_1[6] = {
+    0.007411043219900493, 1.0481004279888426, -0.685782, -0.2967569666979932,
+    -0.8329953384299733, 0.3071414848007109,
 };
 
 /* case 2 */
-static const double q_2[4] = {2.358045, -1.821565, 0.273716, -2.91524};
-static const double qd_2[4] = {0.547639, -0.864032, -0.977368, 0.646692};
+static const double q_2[4] = {2.216919, -0.446823, 0.241344, 2.963133};
+static const double qd_2[4] = {-0.163472, 0.774383, 0.370114, 0.73608};
+static const double twist_2[6] = {0.475429, -0.529746, 0.971505, -0.317801, 0.71743, 0.766604};
+static const double lambda_2[1] = {0.299855};
+static const double qdot_a_2[4] = {-0.333382, -0.691466, -0.421078, -0.279204};
+static const double pose_d_2[7] = {-0.962937, -0.37468, 0.004091, -0.134818, -0.75076, -0.253237, 0.722984};
+static const double v_d_2[6] = {-0.593778, 0.407714, -0.269164, -0.485184, 0.852757, 0.892955};
+static const double a_d_2[6] = {-0.596243, 0.858176, -0.007839, -0.231923, -0.780795, -0.259399};
+static const double K_2[6] = {9.899124, 7.897726, 3.333557, 2.324953, 3.254254, 9.130269};
+static const double KD_2[6] = {1.601016, 6.324867, 9.292518, 5.012278, 0.106824, 9.410868};
+static const double dt_2[1] = {0.00586};
+static const double scheme_2[1] = {0.0};
+static const double orientation_2[1] = {1.0};
 static const double fk_T_2[16] = {
-    -0.9522947140415166, -0.3051799102309755, 0.0, 0.009909009574160979,
-    -0.3051799102309755, 0.9522947140415166, 0.0, 0.40036307556602746,
-    0.0, 0.0, -1.0, 0.07628400000000002,
+    0.3688387060643883, -0.9294934152046198, 0.0, -0.27012819014587897,
+    -0.9294934152046198, -0.3688387060643883, 0.0, 0.5735101512241668,
+    0.0, 0.0, -1.0, 0.10865600000000003,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[24] = {
-    -0.40036307556602746, -0.1533341034472248, 0.0, 0.0,
-    0.009909009574160979, 0.257853936793751, 0.0, 0.0,
+    -0.5735101512241668, -0.2940616412834993, 0.0, 0.0,
+    -0.27012819014587897, -0.05939487457394409, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_tool_J_2[24] = {
-    0.3782396099066119, 0.0673274149116667, 0.0, 0.0,
-    0.1316190648998978, 0.29234742892885557, 0.0, 0.0,
+    0.039549631909422615, -0.053254170460790874, 0.0, 0.0,
+    0.6327076412407898, 0.2952354879219858, 0.0, 0.0,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     -1.0, -1.0, 0.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[24] = {
-    -0.40036307556602746, -0.1533341034472248, 0.0, 0.0,
-    0.009909009574160979, 0.257853936793751, 0.0, 0.0,
+    -0.5735101512241668, -0.2940616412834993, 0.0, 0.0,
+    -0.27012819014587897, -0.05939487457394409, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    0.048548437570894054, -0.08943552056863778, 0.0, 0.0,
+    0.02779834113969267, -0.11721513577726884, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    -0.10171580608245027,
+    -0.04537077545239527,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.10171580608245027,
+    0.04537077545239527,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    -0.9687219626900027,
+    -0.4321026233561454,
+};
+static const double jacobian_dot_Jd_2[24] = {
+    0.0018359856576674223, 0.03628498222084276, 0.0, 0.0,
+    -0.13396348452112308, -0.17964549133814386, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+};
+static const double rates_inverse_qdot_2[4] = {
+    4.055827175364478, -9.526870095856893, -0.971505, -6.2376469204924145,
+};
+static const double rates_pinv_qdot_2[4] = {
+    4.05582717536447, -9.52687009585689, -0.971505, -6.237646920492416,
+};
+static const double rates_dls_qdot_2[4] = {
+    -0.06750125400451168, -0.1031380582196979, -0.8913601188894463, -0.8599248693650675,
+};
+static const double rates_nullspace_qdot_2[4] = {
+    4.05582717536447, -9.526870095856887, -0.9715050000000001, -6.237646920492416,
+};
+static const double manipulability_gradient_grad_2[4] = {
+    1.2844778285848512e-16, -0.09469156633432707, 0.0, 0.0,
+};
+static const double clik_step_q_next_2[4] = {
+    2.42868544321862, -0.7113308480728532, 0.2449639410919513, 2.873916626573928,
+};
+static const double clik_step_qd_next_2[4] = {
+    36.137618296692786, -45.137858032910096, 0.6177373877050001, -15.224637103425199,
+};
+static const double clik_step_e_2[6] = {
+    -0.6928088098541212, -0.9481901512241668, -0.10456500000000003, 0.2725270545215306,
+    0.6233414914611148, 0.5839304808224041,
 };
 
 int main(void)
@@ -183,6 +315,15 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double jacobian_dot_Jd[24];
+    double rates_inverse_qdot[4];
+    double rates_pinv_qdot[4];
+    double rates_dls_qdot[4];
+    double rates_nullspace_qdot[4];
+    double manipulability_gradient_grad[4];
+    double clik_step_q_next[4];
+    double clik_step_qd_next[4];
+    double clik_step_e[6];
     scara_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -207,6 +348,31 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
     checks += 1;
+    scara_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 0, jacobian_dot_Jd, jacobian_dot_Jd_0, 24);
+    checks += 24;
+    scara_rates_inverse(q_0, twist_0, rates_inverse_qdot);
+    failures += check("rates_inverse", "qdot", 0, rates_inverse_qdot, rates_inverse_qdot_0, 4);
+    checks += 4;
+    scara_rates_pinv(q_0, twist_0, rates_pinv_qdot);
+    failures += check("rates_pinv", "qdot", 0, rates_pinv_qdot, rates_pinv_qdot_0, 4);
+    checks += 4;
+    scara_rates_dls(q_0, twist_0, lambda_0[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 0, rates_dls_qdot, rates_dls_qdot_0, 4);
+    checks += 4;
+    scara_rates_nullspace(q_0, twist_0, qdot_a_0, rates_nullspace_qdot);
+    failures += check("rates_nullspace", "qdot", 0, rates_nullspace_qdot, rates_nullspace_qdot_0, 4);
+    checks += 4;
+    scara_manipulability_gradient(q_0, manipulability_gradient_grad);
+    failures += check("manipulability_gradient", "grad", 0, manipulability_gradient_grad, manipulability_gradient_grad_0, 4);
+    checks += 4;
+    scara_clik_step(q_0, qd_0, pose_d_0, v_d_0, a_d_0, K_0, KD_0, qdot_a_0, dt_0[0], (int)scheme_0[0], (int)orientation_0[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
+    failures += check("clik_step", "q_next", 0, clik_step_q_next, clik_step_q_next_0, 4);
+    checks += 4;
+    failures += check("clik_step", "qd_next", 0, clik_step_qd_next, clik_step_qd_next_0, 4);
+    checks += 4;
+    failures += check("clik_step", "e", 0, clik_step_e, clik_step_e_0, 6);
+    checks += 6;
     scara_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -231,6 +397,31 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    scara_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 1, jacobian_dot_Jd, jacobian_dot_Jd_1, 24);
+    checks += 24;
+    scara_rates_inverse(q_1, twist_1, rates_inverse_qdot);
+    failures += check("rates_inverse", "qdot", 1, rates_inverse_qdot, rates_inverse_qdot_1, 4);
+    checks += 4;
+    scara_rates_pinv(q_1, twist_1, rates_pinv_qdot);
+    failures += check("rates_pinv", "qdot", 1, rates_pinv_qdot, rates_pinv_qdot_1, 4);
+    checks += 4;
+    scara_rates_dls(q_1, twist_1, lambda_1[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 1, rates_dls_qdot, rates_dls_qdot_1, 4);
+    checks += 4;
+    scara_rates_nullspace(q_1, twist_1, qdot_a_1, rates_nullspace_qdot);
+    failures += check("rates_nullspace", "qdot", 1, rates_nullspace_qdot, rates_nullspace_qdot_1, 4);
+    checks += 4;
+    scara_manipulability_gradient(q_1, manipulability_gradient_grad);
+    failures += check("manipulability_gradient", "grad", 1, manipulability_gradient_grad, manipulability_gradient_grad_1, 4);
+    checks += 4;
+    scara_clik_step(q_1, qd_1, pose_d_1, v_d_1, a_d_1, K_1, KD_1, qdot_a_1, dt_1[0], (int)scheme_1[0], (int)orientation_1[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
+    failures += check("clik_step", "q_next", 1, clik_step_q_next, clik_step_q_next_1, 4);
+    checks += 4;
+    failures += check("clik_step", "qd_next", 1, clik_step_qd_next, clik_step_qd_next_1, 4);
+    checks += 4;
+    failures += check("clik_step", "e", 1, clik_step_e, clik_step_e_1, 6);
+    checks += 6;
     scara_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -255,6 +446,31 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
     checks += 1;
+    scara_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
+    failures += check("jacobian_dot", "Jd", 2, jacobian_dot_Jd, jacobian_dot_Jd_2, 24);
+    checks += 24;
+    scara_rates_inverse(q_2, twist_2, rates_inverse_qdot);
+    failures += check("rates_inverse", "qdot", 2, rates_inverse_qdot, rates_inverse_qdot_2, 4);
+    checks += 4;
+    scara_rates_pinv(q_2, twist_2, rates_pinv_qdot);
+    failures += check("rates_pinv", "qdot", 2, rates_pinv_qdot, rates_pinv_qdot_2, 4);
+    checks += 4;
+    scara_rates_dls(q_2, twist_2, lambda_2[0], rates_dls_qdot);
+    failures += check("rates_dls", "qdot", 2, rates_dls_qdot, rates_dls_qdot_2, 4);
+    checks += 4;
+    scara_rates_nullspace(q_2, twist_2, qdot_a_2, rates_nullspace_qdot);
+    failures += check("rates_nullspace", "qdot", 2, rates_nullspace_qdot, rates_nullspace_qdot_2, 4);
+    checks += 4;
+    scara_manipulability_gradient(q_2, manipulability_gradient_grad);
+    failures += check("manipulability_gradient", "grad", 2, manipulability_gradient_grad, manipulability_gradient_grad_2, 4);
+    checks += 4;
+    scara_clik_step(q_2, qd_2, pose_d_2, v_d_2, a_d_2, K_2, KD_2, qdot_a_2, dt_2[0], (int)scheme_2[0], (int)orientation_2[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
+    failures += check("clik_step", "q_next", 2, clik_step_q_next, clik_step_q_next_2, 4);
+    checks += 4;
+    failures += check("clik_step", "qd_next", 2, clik_step_qd_next, clik_step_qd_next_2, 4);
+    checks += 4;
+    failures += check("clik_step", "e", 2, clik_step_e, clik_step_e_2, 6);
+    checks += 6;
     if (failures) {
         printf("test_scara: %d of %d checks FAILED\n", failures, checks);
         return 1;

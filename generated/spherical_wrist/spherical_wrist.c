@@ -209,3 +209,129 @@ double spherical_wrist_singularity_wrist(const double q[SPHERICAL_WRIST_N])
     const double s2 = sin(q[1]);
     return s2;
 }
+
+void spherical_wrist_jacobian_dot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jd[6*SPHERICAL_WRIST_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double t0 = c1*qd[0];
+    const double t1 = c2*qd[1];
+    const double t2 = s1*t1 + s2*t0;
+    const double t3 = qd[1]*s2;
+    const double t4 = qd[0]*s1;
+    const double t5 = c1*t1 - s2*t4;
+    const double t6 = 0.1*c2;
+    const double t7 = 0.1*t3;
+    Jd[0] = -0.1*t2;
+    Jd[1] = -c1*t7 - t4*t6;
+    Jd[2] = 0.0;
+    Jd[3] = 0.1*t5;
+    Jd[4] = t0*t6 - s1*t7;
+    Jd[5] = 0.0;
+    Jd[6] = 0.0;
+    Jd[7] = -0.1*t1;
+    Jd[8] = 0.0;
+    Jd[9] = 0.0;
+    Jd[10] = -t0;
+    Jd[11] = t5;
+    Jd[12] = 0.0;
+    Jd[13] = -t4;
+    Jd[14] = t2;
+    Jd[15] = 0.0;
+    Jd[16] = 0.0;
+    Jd[17] = -t3;
+}
+
+void spherical_wrist_rates_dls(const double q[SPHERICAL_WRIST_N], const double twist[6], double lambda, double qdot[SPHERICAL_WRIST_N])
+{
+    int i;
+    int j;
+    int k;
+    int c;
+    int singular = 0;
+    double y[6];
+    double Jfull[6 * SPHERICAL_WRIST_N];
+    double Jt[6 * SPHERICAL_WRIST_N];
+    spherical_wrist_jacobian(q, Jfull);
+    for (c = 0; c < SPHERICAL_WRIST_N; ++c) {
+        Jt[0 * SPHERICAL_WRIST_N + c] = Jfull[0 * SPHERICAL_WRIST_N + c];
+        Jt[1 * SPHERICAL_WRIST_N + c] = Jfull[1 * SPHERICAL_WRIST_N + c];
+        Jt[2 * SPHERICAL_WRIST_N + c] = Jfull[2 * SPHERICAL_WRIST_N + c];
+        Jt[3 * SPHERICAL_WRIST_N + c] = Jfull[3 * SPHERICAL_WRIST_N + c];
+        Jt[4 * SPHERICAL_WRIST_N + c] = Jfull[4 * SPHERICAL_WRIST_N + c];
+        Jt[5 * SPHERICAL_WRIST_N + c] = Jfull[5 * SPHERICAL_WRIST_N + c];
+    }
+    y[0] = twist[0];
+    y[1] = twist[1];
+    y[2] = twist[2];
+    y[3] = twist[3];
+    y[4] = twist[4];
+    y[5] = twist[5];
+    {
+        double S[6 * 6];
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double acc = 0.0;
+                for (c = 0; c < SPHERICAL_WRIST_N; ++c) {
+                    acc += Jt[i * SPHERICAL_WRIST_N + c] * Jt[j * SPHERICAL_WRIST_N + c];
+                }
+                S[i * 6 + j] = acc;
+                S[j * 6 + i] = acc;
+            }
+            S[i * 6 + i] += lambda * lambda;
+        }
+        double scale = 0.0;
+        for (k = 0; k < 6; ++k) {
+            if (S[k * 6 + k] > scale) {
+                scale = S[k * 6 + k];
+            }
+        }
+        for (k = 0; k < 6 && !singular; ++k) {
+            double d = S[k * 6 + k];
+            for (j = 0; j < k; ++j) {
+                d -= S[k * 6 + j] * S[k * 6 + j];
+            }
+            if (!(d > 0.0 * scale)) {
+                singular = 1;
+            } else {
+                d = sqrt(d);
+                S[k * 6 + k] = d;
+                for (i = k + 1; i < 6; ++i) {
+                    double x = S[i * 6 + k];
+                    for (j = 0; j < k; ++j) {
+                        x -= S[i * 6 + j] * S[k * 6 + j];
+                    }
+                    S[i * 6 + k] = x / d;
+                }
+            }
+        }
+        if (singular) {
+            for (c = 0; c < SPHERICAL_WRIST_N; ++c) {
+                qdot[c] = 0.0;
+            }
+            return;
+        }
+        for (i = 0; i < 6; ++i) {
+            for (j = 0; j < i; ++j) {
+                y[i] -= S[i * 6 + j] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+        for (i = 6 - 1; i >= 0; --i) {
+            for (j = i + 1; j < 6; ++j) {
+                y[i] -= S[j * 6 + i] * y[j];
+            }
+            y[i] /= S[i * 6 + i];
+        }
+    }
+    for (c = 0; c < SPHERICAL_WRIST_N; ++c) {
+        double acc = 0.0;
+        for (i = 0; i < 6; ++i) {
+            acc += Jt[i * SPHERICAL_WRIST_N + c] * y[i];
+        }
+        qdot[c] = acc;
+    }
+
+}

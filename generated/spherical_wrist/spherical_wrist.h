@@ -10,6 +10,11 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
+ *   identically zero); M = 6
+ * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+ *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+ *   0 = ok; libm sqrt, fabs, sin, cos, atan2
  * scalar: double
  * geometry: baked in (d6 = 0.1)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -25,6 +30,7 @@
  *   spherical_wrist_det_jacobian            0 mul, 0 add, 0 div, 1 neg, 1 sin
  *   spherical_wrist_manipulability          0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   spherical_wrist_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   spherical_wrist_jacobian_dot            17 mul, 4 add, 0 div, 3 neg, 2 cos, 2 sin
  */
 #ifndef SPHERICAL_WRIST_H
 #define SPHERICAL_WRIST_H
@@ -34,6 +40,7 @@ extern "C" {
 #endif
 
 #define SPHERICAL_WRIST_N 3
+#define SPHERICAL_WRIST_M 6
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -117,6 +124,28 @@ double spherical_wrist_manipulability(const double q[SPHERICAL_WRIST_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double spherical_wrist_singularity_wrist(const double q[SPHERICAL_WRIST_N]);
+
+/*
+ * Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+ * (q, qd); with qd = e_i it is dJ/dq_i.
+ *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
+ *   qd[SPHERICAL_WRIST_N]: joint velocities (rad/s, m/s)
+ *   Jd[6*SPHERICAL_WRIST_N] (out): row-major 6xN, twist [v; w]
+ * ops: 17 mul, 4 add, 0 div, 3 neg, 2 cos, 2 sin; 12 const temporaries
+ */
+void spherical_wrist_jacobian_dot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jd[6*SPHERICAL_WRIST_N]);
+
+/*
+ * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+ * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+ * wx, wy, wz (default: the rows of J not identically zero).
+ *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
+ *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
+ *   lambda: damping factor (>= 0)
+ *   qdot[SPHERICAL_WRIST_N] (out): joint rates (rad/s, m/s)
+ */
+void spherical_wrist_rates_dls(const double q[SPHERICAL_WRIST_N], const double twist[6], double lambda, double qdot[SPHERICAL_WRIST_N]);
 
 #ifdef __cplusplus
 }

@@ -10,6 +10,11 @@ twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angula
   velocity
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
+inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
+  identically zero); M = 6
+inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+  lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+  0 = ok; libm sqrt, fabs, sin, cos, atan2
 geometry: baked in (d6 = 0.1)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -22,6 +27,7 @@ import struct
 import numpy as np
 
 N = 3
+M = 6
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 _asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
@@ -434,3 +440,95 @@ def singularity_wrist(q):
         return _singularity_wrist(*q.tolist())[0]
     return _batch(_singularity_wrist_np, (q,), (3,), ((),),
                   ())
+
+
+def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    t0 = c1*qd1
+    t1 = c2*qd2
+    t2 = s1*t1 + s2*t0
+    t3 = qd2*s2
+    t4 = qd1*s1
+    t5 = c1*t1 - s2*t4
+    t6 = 0.1*c2
+    t7 = 0.1*t3
+    return (-0.1*t2, -c1*t7 - t4*t6, 0.0, 0.1*t5, t0*t6 - s1*t7, 0.0, 0.0, -0.1*t1, 0.0, 0.0, -t0, t5, 0.0, -t4, t2, 0.0, 0.0, -t3)
+
+
+def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    t0 = c1*qd1
+    t1 = c2*qd2
+    t2 = s1*t1 + s2*t0
+    t3 = qd2*s2
+    t4 = qd1*s1
+    t5 = c1*t1 - s2*t4
+    t6 = 0.1*c2
+    t7 = 0.1*t3
+    return (-0.1*t2, -c1*t7 - t4*t6, 0.0, 0.1*t5, t0*t6 - s1*t7, 0.0, 0.0, -0.1*t1, 0.0, 0.0, -t0, t5, 0.0, -t4, t2, 0.0, 0.0, -t3)
+
+
+_JACOBIAN_DOT_JD = struct.Struct("18d").pack
+
+
+def jacobian_dot(q, qd):
+    """Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+    (q, qd); with qd = e_i it is dJ/dq_i.
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    qd: (..., 3) joint velocities (rad/s, m/s)
+    returns: Jd (..., 6, 3)
+    ops: 17 mul, 4 add, 0 div, 3 neg, 2 cos, 2 sin
+    """
+    q = _asarray(q)
+    qd = _asarray(qd)
+    if q.shape == (3,) and q.dtype.kind in "fiu" and qd.shape == (3,) and qd.dtype.kind in "fiu":
+        return _ndarray((6, 3), _F64, bytearray(_JACOBIAN_DOT_JD(*_jacobian_dot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_np, (q, qd,), (3, 3,), ((6, 3),),
+                  ())
+
+
+def rates_dls(q, twist, lambda_):
+    """Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+    - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+    singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+    wx, wy, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist, lam):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
+        zero = np.zeros(3)
+        S = Jt @ Jt.T + lam * lam * np.eye(6)
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 0.0 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(6):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(6 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist, lambda_,), (False, False, True, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((3,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)

@@ -10,6 +10,11 @@ twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angula
   velocity
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
+inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
+  identically zero); M = 6
+inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
+  lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
+  0 = ok; libm sqrt, fabs, sin, cos, atan2
 geometry: baked in (d2 = 0.2, d6 = 0.1)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -22,6 +27,7 @@ import struct
 import numpy as np
 
 N = 6
+M = 6
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 _asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
@@ -876,3 +882,534 @@ def singularity_wrist(q):
         return _singularity_wrist(*q.tolist())[0]
     return _batch(_singularity_wrist_np, (q,), (6,), ((),),
                   ())
+
+
+def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    t0 = q3 + 0.1*c5
+    t1 = c2*s5
+    t2 = c4*t1
+    t3 = 0.1*t2 + s2*t0
+    t4 = c1*t3
+    t5 = 0.1*s5
+    t6 = 0.2 + s4*t5
+    t7 = s2*s5
+    t8 = c2*c5
+    t9 = -t7 + c4*t8
+    t10 = c1*s4
+    t11 = c5*t10 + s1*t9
+    t12 = qd5*t11
+    t13 = qd3*s2
+    t14 = c4*s2
+    t15 = c2*t0 - t14*t5
+    t16 = c1*c4
+    t17 = s1*s4
+    t18 = t16 - c2*t17
+    t19 = qd4*t5
+    t20 = qd1*s1
+    t21 = c5*s2
+    t22 = t1 + c4*t21
+    t23 = qd5*t22
+    t24 = 0.1*t23
+    t25 = c1*qd2
+    t26 = c2*t25 - s2*t20
+    t27 = c4*s1
+    t28 = t27 + c2*t10
+    t29 = c5*t28
+    t30 = qd1*t18
+    t31 = qd4*(-t17 + c2*t16)
+    t32 = t2 + t21
+    t33 = c1*t32 - s5*t17
+    t34 = qd2*t22
+    t35 = s1*t3
+    t36 = c1*t9 - c5*t17
+    t37 = c1*qd1
+    t38 = c2*s1
+    t39 = qd2*t38 + s2*t37
+    t40 = c5*t18
+    t41 = qd1*t28
+    t42 = qd4*(t10 + c2*t27)
+    t43 = s1*t32 + s5*t10
+    t44 = -qd2*s2
+    t45 = qd2*s4
+    t46 = c4*t7
+    t47 = t8 - t46
+    t48 = qd2*t47
+    t49 = qd4*s5
+    t50 = 0.1*qd5
+    t51 = s2*s4
+    t52 = 0.1*qd4
+    t53 = qd2*t15
+    t54 = t49*t51
+    t55 = t25*t51
+    t56 = 0.1*qd1
+    t57 = 0.1*s1
+    t58 = 0.1*s4
+    t59 = -t13 - t53
+    t60 = -t30 - t31
+    t61 = -t41 - t42
+    t62 = t55 + t60
+    return (-0.1*t12 + s1*t59 - qd1*(t4 - s1*t6) - t18*t19, c1*(-t24 + 0.1*t54 + c2*qd3 - qd2*t3) - t15*t20, t26, t5*t62 - t29*t50, -t11*t56 - t29*t52 - t33*t50 - 0.1*c1*t34, 0.0, t36*t50 - c1*t59 - qd1*(t35 + c1*t6) - t19*t28, qd3*t38 + t15*t37 + t57*(-t23 + qd4*s4*t7) - qd2*t35, t39, t40*t50 + t5*(t61 - t17*t44), t36*t56 + t40*t52 - t34*t57 - t43*t50, 0.0, 0.0, t59 - t50*t9 + c2*t49*t58, t44, t46*t52 + t58*(qd2*t1 + qd5*t21), -t47*t50 - 0.1*qd2*t9 + c5*t51*t52, 0.0, 0.0, -t37, 0.0, t26, t62, c1*t48 + qd5*t36 - qd1*t43 - t28*t49, 0.0, -t20, 0.0, t39, t61 + qd2*s1*t51, t12 + qd1*t33 + s1*t48 + t18*t49, 0.0, 0.0, 0.0, t44, c2*t45 + qd4*t14, t54 - t23 - qd2*t32)
+
+
+def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    t0 = q3 + 0.1*c5
+    t1 = c2*s5
+    t2 = c4*t1
+    t3 = 0.1*t2 + s2*t0
+    t4 = c1*t3
+    t5 = 0.1*s5
+    t6 = 0.2 + s4*t5
+    t7 = s2*s5
+    t8 = c2*c5
+    t9 = -t7 + c4*t8
+    t10 = c1*s4
+    t11 = c5*t10 + s1*t9
+    t12 = qd5*t11
+    t13 = qd3*s2
+    t14 = c4*s2
+    t15 = c2*t0 - t14*t5
+    t16 = c1*c4
+    t17 = s1*s4
+    t18 = t16 - c2*t17
+    t19 = qd4*t5
+    t20 = qd1*s1
+    t21 = c5*s2
+    t22 = t1 + c4*t21
+    t23 = qd5*t22
+    t24 = 0.1*t23
+    t25 = c1*qd2
+    t26 = c2*t25 - s2*t20
+    t27 = c4*s1
+    t28 = t27 + c2*t10
+    t29 = c5*t28
+    t30 = qd1*t18
+    t31 = qd4*(-t17 + c2*t16)
+    t32 = t2 + t21
+    t33 = c1*t32 - s5*t17
+    t34 = qd2*t22
+    t35 = s1*t3
+    t36 = c1*t9 - c5*t17
+    t37 = c1*qd1
+    t38 = c2*s1
+    t39 = qd2*t38 + s2*t37
+    t40 = c5*t18
+    t41 = qd1*t28
+    t42 = qd4*(t10 + c2*t27)
+    t43 = s1*t32 + s5*t10
+    t44 = -qd2*s2
+    t45 = qd2*s4
+    t46 = c4*t7
+    t47 = t8 - t46
+    t48 = qd2*t47
+    t49 = qd4*s5
+    t50 = 0.1*qd5
+    t51 = s2*s4
+    t52 = 0.1*qd4
+    t53 = qd2*t15
+    t54 = t49*t51
+    t55 = t25*t51
+    t56 = 0.1*qd1
+    t57 = 0.1*s1
+    t58 = 0.1*s4
+    t59 = -t13 - t53
+    t60 = -t30 - t31
+    t61 = -t41 - t42
+    t62 = t55 + t60
+    return (-0.1*t12 + s1*t59 - qd1*(t4 - s1*t6) - t18*t19, c1*(-t24 + 0.1*t54 + c2*qd3 - qd2*t3) - t15*t20, t26, t5*t62 - t29*t50, -t11*t56 - t29*t52 - t33*t50 - 0.1*c1*t34, 0.0, t36*t50 - c1*t59 - qd1*(t35 + c1*t6) - t19*t28, qd3*t38 + t15*t37 + t57*(-t23 + qd4*s4*t7) - qd2*t35, t39, t40*t50 + t5*(t61 - t17*t44), t36*t56 + t40*t52 - t34*t57 - t43*t50, 0.0, 0.0, t59 - t50*t9 + c2*t49*t58, t44, t46*t52 + t58*(qd2*t1 + qd5*t21), -t47*t50 - 0.1*qd2*t9 + c5*t51*t52, 0.0, 0.0, -t37, 0.0, t26, t62, c1*t48 + qd5*t36 - qd1*t43 - t28*t49, 0.0, -t20, 0.0, t39, t61 + qd2*s1*t51, t12 + qd1*t33 + s1*t48 + t18*t49, 0.0, 0.0, 0.0, t44, c2*t45 + qd4*t14, t54 - t23 - qd2*t32)
+
+
+_JACOBIAN_DOT_JD = struct.Struct("36d").pack
+
+
+def jacobian_dot(q, qd):
+    """Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at
+    (q, qd); with qd = e_i it is dJ/dq_i.
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    qd: (..., 6) joint velocities (rad/s, m/s)
+    returns: Jd (..., 6, 6)
+    ops: 126 mul, 63 add, 0 div, 3 neg, 4 cos, 4 sin
+    """
+    q = _asarray(q)
+    qd = _asarray(qd)
+    if q.shape == (6,) and q.dtype.kind in "fiu" and qd.shape == (6,) and qd.dtype.kind in "fiu":
+        return _ndarray((6, 6), _F64, bytearray(_JACOBIAN_DOT_JD(*_jacobian_dot(*q.tolist(), *qd.tolist()))))
+    return _batch(_jacobian_dot_np, (q, qd,), (6, 6,), ((6, 6),),
+                  ())
+
+
+def rates_inverse(q, twist):
+    """Joint rates qdot = J_t^-1 v_t (LU with partial pivoting). Returns 0, or 1 with qdot = 0
+    when J_t is singular (a pivot below 1e-12, float 1e-6, of max |J_t|). On the task rows
+    vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
+        zero = np.zeros(6)
+        # LU with partial pivoting, the pivot test of the C code
+        A = Jt.copy()
+        amax = np.abs(A).max()
+        for k in range(6):
+            p = k + int(np.argmax(np.abs(A[k:, k])))
+            if not abs(A[p, k]) > 1e-12 * amax:
+                return zero
+            A[[k, p]] = A[[p, k]]
+            y[[k, p]] = y[[p, k]]
+            A[k + 1:, k] /= A[k, k]
+            A[k + 1:, k + 1:] -= np.outer(A[k + 1:, k], A[k, k + 1:])
+            y[k + 1:] -= A[k + 1:, k] * y[k]
+        for i in range(6 - 1, -1, -1):
+            y[i] = (y[i] - A[i, i + 1:] @ y[i + 1:]) / A[i, i]
+        return y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist,), (False, False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((6,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def rates_pinv(q, twist):
+    """Joint rates qdot = J_t^+ v_t = J_t^T (J_t J_t^T)^-1 v_t, the least-norm solution
+    (Cholesky of J_t J_t^T). Returns 0, or 1 with qdot = 0 when J_t J_t^T is singular (a
+    Cholesky pivot below 1e-13, float 1e-6, of its largest diagonal entry). On the task rows
+    vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
+        zero = np.zeros(6)
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(6):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(6 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist,), (False, False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((6,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def rates_dls(q, twist, lambda_):
+    """Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
+    - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
+    singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
+    wx, wy, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist, lam):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
+        zero = np.zeros(6)
+        S = Jt @ Jt.T + lam * lam * np.eye(6)
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 0.0 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(6):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(6 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist, lambda_,), (False, False, True, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((6,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def rates_nullspace(q, twist, qdot_a):
+    """Joint rates qdot = J_t^+ v_t + (I - J_t^+ J_t) qdot_a: the task rates plus the secondary
+    velocity qdot_a projected into the null space of J_t (e.g. qdot_a = k_a * a gradient
+    below). Returns 0, or 1 with qdot = 0 as rates_pinv. On the task rows vx, vy, vz, wx,
+    wy, wz (default: the rows of J not identically zero).
+    """
+    def _one(q, twist, qdot_a):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
+        zero = np.zeros(6)
+        qdot_a = np.asarray(qdot_a, dtype=float)
+        y = y - Jt @ qdot_a
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return zero
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        for i in range(6):
+            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
+        for i in range(6 - 1, -1, -1):
+            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
+        return Jt.T @ y + qdot_a
+
+
+    _args = []
+    for _x, _scalar in zip((q, twist, qdot_a,), (False, False, False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((6,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def manipulability_gradient(q):
+    """Gradient (N) of the manipulability measure w(q) = sqrt(det(J_t J_t^T)) (seed 004), from
+    dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i). Returns 0,
+    or 1 with grad = 0 at a singularity. On the task rows vx, vy, vz, wx, wy, wz (default:
+    the rows of J not identically zero).
+    """
+    def _one(q):
+        Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
+        S = Jt @ Jt.T
+        scale = S.diagonal().max()
+        L = np.zeros_like(S)
+        for k in range(6):
+            d = S[k, k] - L[k, :k] @ L[k, :k]
+            if not d > 1e-13 * scale:
+                return np.zeros(6)
+            L[k, k] = np.sqrt(d)
+            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
+        w = np.prod(L.diagonal())
+        Y = np.linalg.solve(S, Jt)
+        grad = np.empty(6)
+        for k in range(6):
+            e = np.zeros(6)
+            e[k] = 1.0
+            Jd = np.asarray(jacobian_dot(q, e))[[0, 1, 2, 3, 4, 5], :]
+            grad[k] = w * np.sum(Y * Jd)
+        return grad
+
+
+    _args = []
+    for _x, _scalar in zip((q,), (False, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((6,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
+
+
+def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
+    """One Euler step of closed-loop inverse kinematics (seed 004). e_P = p_d - p(q); e_O = 1/2
+    (n x n_d + s x s_d + a x a_d) (angle-axis), eta eps_d - eta_d eps - S(eps_d) eps
+    (quaternion, sign chosen so that Q.Q_d >= 0) or phi_d - phi(q) wrapped to [-pi, pi]
+    (ZYZ, R = Rz Ry Rz, sin(beta) >= 0). scheme 0: qdot = J_t^-1 (or J_t^+ with the null-
+    space term) of [pdot_d + K_P e_P; w*], w* = L^-1 (L^T w_d + K_O e_O) (angle-axis), w_d +
+    K_O e_O (quaternion), T(phi)(phidot_d + K_O e_O) (ZYZ). scheme 1: qdot = J_t^T K e (ZYZ:
+    J_A^T K e). scheme 2: qddot = J_t^-1 (a* - Jdot qdot) with a* = a_d + KD (v_d - v) + K e
+    (angle-axis and quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0;
+    1 at a singular J_t, L or T(phi) (outputs q_next = q, qd_next = 0); 2 for an unknown
+    scheme or orientation. On the task rows vx, vy, vz, wx, wy, wz (default: the rows of J
+    not identically zero).
+    """
+    def lu_solve(A, b, tol):
+        # the C code's LU with partial pivoting and pivot test; None when singular
+        A = np.array(A, dtype=float)
+        b = np.array(b, dtype=float)
+        amax = np.abs(A).max()
+        m = len(b)
+        for k in range(m):
+            p = k + int(np.argmax(np.abs(A[k:, k])))
+            if not abs(A[p, k]) > tol * amax:
+                return None
+            A[[k, p]] = A[[p, k]]
+            b[[k, p]] = b[[p, k]]
+            A[k + 1:, k] /= A[k, k]
+            A[k + 1:, k + 1:] -= np.outer(A[k + 1:, k], A[k, k + 1:])
+            b[k + 1:] -= A[k + 1:, k] * b[k]
+        for i in range(m - 1, -1, -1):
+            b[i] = (b[i] - A[i, i + 1:] @ b[i + 1:]) / A[i, i]
+        return b
+
+
+    def _one(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
+        tol = 1e-12
+        scheme, orientation = int(scheme), int(orientation)
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        e = np.zeros(6)
+        stay = (q.copy(), np.zeros(6), e)
+        if scheme not in (0, 1, 2) or orientation not in (0, 1, 2):
+            return stay
+        nq = np.sqrt(np.sum(np.asarray(pose_d[3:7]) ** 2))
+        if not nq > 0:
+            return stay
+        eta_d, ex, ey, ez = np.asarray(pose_d[3:7]) / nq
+        eps_d = np.array([ex, ey, ez])
+        Rd = np.array([[1 - 2 * (ey * ey + ez * ez), 2 * (ex * ey - eta_d * ez), 2 * (ex * ez + eta_d * ey)],
+                       [2 * (ex * ey + eta_d * ez), 1 - 2 * (ex * ex + ez * ez), 2 * (ey * ez - eta_d * ex)],
+                       [2 * (ex * ez - eta_d * ey), 2 * (ey * ez + eta_d * ex), 1 - 2 * (ex * ex + ey * ey)]])
+        T = np.asarray(fk(q))
+        R = T[:3, :3]
+        J = np.asarray(jacobian(q))
+        Jt = J[[0, 1, 2, 3, 4, 5], :]
+        W = J @ qd
+        e[:3] = np.asarray(pose_d[:3]) - T[:3, 3]
+        K, KD, v_d, a_d = (np.asarray(x, dtype=float) for x in (K, KD, v_d, a_d))
+        target = np.zeros(6)
+        if scheme == 0:
+            target[:3] = v_d[:3] + K[:3] * e[:3]
+        elif scheme == 1:
+            target[:3] = K[:3] * e[:3]
+        else:
+            target[:3] = a_d[:3] + KD[:3] * (v_d[:3] - W[:3]) + K[:3] * e[:3]
+        if orientation == 0:
+            e[3:] = 0.5 * sum(np.cross(R[:, k], Rd[:, k]) for k in range(3))
+            L = 0.5 * (np.sum(R * Rd) * np.eye(3) - R @ Rd.T)
+            if scheme == 0:
+                w = lu_solve(L, L.T @ v_d[3:] + K[3:] * e[3:], tol)
+                if w is None:
+                    return stay
+                target[3:] = w
+        elif orientation == 1:
+            t = np.trace(R)
+            if t >= R[0, 0] and t >= R[1, 1] and t >= R[2, 2]:
+                eta = 0.5 * np.sqrt(1 + t)
+                Q = np.array([eta, (R[2, 1] - R[1, 2]) / (4 * eta), (R[0, 2] - R[2, 0]) / (4 * eta),
+                              (R[1, 0] - R[0, 1]) / (4 * eta)])
+            elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
+                x = 0.5 * np.sqrt(1 + R[0, 0] - R[1, 1] - R[2, 2])
+                Q = np.array([(R[2, 1] - R[1, 2]) / (4 * x), x, (R[0, 1] + R[1, 0]) / (4 * x),
+                              (R[0, 2] + R[2, 0]) / (4 * x)])
+            elif R[1, 1] >= R[2, 2]:
+                y = 0.5 * np.sqrt(1 - R[0, 0] + R[1, 1] - R[2, 2])
+                Q = np.array([(R[0, 2] - R[2, 0]) / (4 * y), (R[0, 1] + R[1, 0]) / (4 * y), y,
+                              (R[1, 2] + R[2, 1]) / (4 * y)])
+            else:
+                z = 0.5 * np.sqrt(1 - R[0, 0] - R[1, 1] + R[2, 2])
+                Q = np.array([(R[1, 0] - R[0, 1]) / (4 * z), (R[0, 2] + R[2, 0]) / (4 * z),
+                              (R[1, 2] + R[2, 1]) / (4 * z), z])
+            if Q @ np.array([eta_d, ex, ey, ez]) < 0:
+                Q = -Q
+            e[3:] = Q[0] * eps_d - eta_d * Q[1:] - np.cross(eps_d, Q[1:])
+            if scheme == 0:
+                target[3:] = v_d[3:] + K[3:] * e[3:]
+        else:
+            def zyz(M):
+                return np.array([np.arctan2(M[1, 2], M[0, 2]),
+                                 np.arctan2(np.sqrt(M[0, 2] ** 2 + M[1, 2] ** 2), M[2, 2]),
+                                 np.arctan2(M[2, 1], -M[2, 0])])
+            phi = zyz(R)
+            d = zyz(Rd) - phi
+            e[3:] = np.arctan2(np.sin(d), np.cos(d))
+            sa, ca, sb, cb = np.sin(phi[0]), np.cos(phi[0]), np.sin(phi[1]), np.cos(phi[1])
+            if not abs(sb) > tol:
+                return stay
+            Tphi = np.array([[0, -sa, ca * sb], [0, ca, sa * sb], [1, 0, cb]])
+            if scheme == 0:
+                target[3:] = Tphi @ (v_d[3:] + K[3:] * e[3:])
+            elif scheme == 1:
+                target[3:] = lu_solve(Tphi.T, K[3:] * e[3:], tol)
+            else:
+                phid = lu_solve(Tphi, W[3:], tol)
+                Tdot = np.array([[0, -ca * phid[0], -sa * phid[0] * sb + ca * cb * phid[1]],
+                                 [0, -sa * phid[0], ca * phid[0] * sb + sa * cb * phid[1]],
+                                 [0, 0, -sb * phid[1]]])
+                target[3:] = Tphi @ (a_d[3:] + KD[3:] * (v_d[3:] - phid) + K[3:] * e[3:]) + Tdot @ phid
+        if orientation != 2:
+            if scheme == 1:
+                target[3:] = K[3:] * e[3:]
+            elif scheme == 2:
+                target[3:] = a_d[3:] + KD[3:] * (v_d[3:] - W[3:]) + K[3:] * e[3:]
+        if scheme == 1:
+            x = Jt.T @ target[[0, 1, 2, 3, 4, 5]]
+        else:
+            Jdqd = np.asarray(jacobian_dot_qdot(q, qd)) if scheme == 2 else np.zeros(6)
+            y = target[[0, 1, 2, 3, 4, 5]] - Jdqd[[0, 1, 2, 3, 4, 5]]
+            x = lu_solve(Jt, y, tol)
+            if x is None:
+                return stay
+        if scheme == 2:
+            return q + qd * dt, qd + x * dt, e
+        return q + x * dt, x, e
+
+
+    _args = []
+    for _x, _scalar in zip((q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation,), (False, False, False, False, False, False, False, False, True, True, True, )):
+        _x = np.asarray(_x, dtype=float)
+        _args.append(_x[..., 0] if _scalar and _x.ndim else _x)
+    _batch = _args[0].shape[:-1]
+    if not _batch:
+        return _one(*_args)
+    _out = [np.empty(_batch + s) for s in ((6,), (6,), (6,), )]
+    for _idx in np.ndindex(*_batch):
+        _res = _one(*[a[_idx] if a.ndim else a for a in _args])
+        _res = _res if isinstance(_res, tuple) else (_res,)
+        for _o, _r in zip(_out, _res):
+            _o[_idx] = _r
+    return _out[0] if len(_out) == 1 else tuple(_out)
