@@ -125,7 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
-    return []
+    from .closed.cli import register as closed_chains
+    return [closed_chains]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -279,4 +279,7 @@ def load_spec(path: str):  # -> SerialSpec | ClosedChainSpec
         kind = doc.string(fields["kind"][1], "kind")
     if kind == "serial":
         return load_serial(doc, fields)
-    raise doc.error(fields["kind"][1], "kind", f"unknown kind {kind!r} (serial)")
+    if kind == "closed_chain":
+        from .closed.spec import load_closed_chain
+        return load_closed_chain(doc, fields)
+    raise doc.error(fields["kind"][1], "kind", f"unknown kind {kind!r} (serial, closed_chain)")
