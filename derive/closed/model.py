@@ -134,7 +134,7 @@ class ClosedChainModel:
         rng = np.random.default_rng(0)
         vals = [f(*rng.uniform(0.2, 1.2, len(self.variables))) for _ in range(5)]
         if all(abs(float(x[0, 0])) <= 1e-12 * max(float(x[1, 0]) ** 2, 1e-300) for x in vals):
-            raise self.spec.error(self.spec.output.line, "output.body",
+            raise self.spec.error(self.spec.output.body_line, "output.body",
                                   "the three body points are collinear; they cannot define "
                                   "an orientation")
 

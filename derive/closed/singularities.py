@@ -306,8 +306,10 @@ def _ratio(sv: np.ndarray) -> float:
     return 0.0 if sv.size == 0 or sv[0] == 0 else float(sv[-1] / sv[0])
 
 
-def _rank(sv: np.ndarray, tol: float) -> int:
-    return 0 if sv.size == 0 or sv[0] == 0 else int(np.sum(sv > tol * sv[0]))
+def _rank(sv: np.ndarray, tol: float, scale: float | None = None) -> int:
+    """Singular values above tol times ``scale`` (default: the largest of them)."""
+    ref = (sv[0] if sv.size else 0.0) if scale is None else scale
+    return 0 if ref == 0 else int(np.sum(sv > tol * ref))
 
 
 def classify(model: ClosedChainModel, theta, phi, rows: list[str], tol: float = DEFAULT_TOL,
@@ -323,8 +325,11 @@ def classify(model: ClosedChainModel, theta, phi, rows: list[str], tol: float = 
     c_sv = np.linalg.svd(np.hstack([K, Ks]), compute_uv=False)
     m, n = model.m, model.n
     kinds: list[str] = []
+    # K* and J_eq are judged against the size of the whole constraint and output Jacobians,
+    # so a 1 x 1 K* or a single-column J_eq can be rank deficient too
     crank = _rank(c_sv, tol)
-    gain = _rank(ks_sv, tol) < m
+    ks_rank = _rank(ks_sv, tol, c_sv[0] if c_sv.size else 0.0)
+    gain = ks_rank < m
     jeq_sv = None
     lost_dirs: list[np.ndarray] = []
     lost_motions: list[np.ndarray] = []
@@ -333,7 +338,7 @@ def classify(model: ClosedChainModel, theta, phi, rows: list[str], tol: float = 
     target = min(len(rows), n)
     if gain:
         Js_full = model.numeric("Jstar", theta, phi)
-        null = [ks_vt[k] for k in range(_rank(ks_sv, tol), m)]
+        null = [ks_vt[k] for k in range(ks_rank, m)]
         gained = [Js_full @ v for v in null]
         # both: an actuated motion compatible with the constraints that leaves the output still
         S = np.vstack([np.hstack([K, Ks]), np.hstack([J, Js])])
@@ -351,7 +356,9 @@ def classify(model: ClosedChainModel, theta, phi, rows: list[str], tol: float = 
     else:
         Jeq = J - Js @ np.linalg.solve(Ks, K)
         u, jeq_sv, vt = np.linalg.svd(Jeq)
-        r = _rank(jeq_sv, tol)
+        out_scale = max(jeq_sv[0] if jeq_sv.size else 0.0,
+                        float(np.linalg.norm(np.hstack([J, Js]), 2)))
+        r = _rank(jeq_sv, tol, out_scale)
         if r < target:
             kinds.append("loss")
             lost_dirs = [u[:, k] for k in range(r, u.shape[1])] if len(rows) <= n else \

@@ -115,6 +115,7 @@ class Output:
     point: str
     body: tuple[str, str, str] | str | None
     line: int
+    body_line: int | None = None
 
 
 @dataclass(frozen=True)
@@ -244,7 +245,7 @@ def _load_chains(doc: Doc, node: yaml.Node, params: dict[str, sp.Expr],
         fields = doc.mapping(cnode, where)
         doc.check_keys(fields, {"convention", "base", "tool", "joints"}, where)
         if "convention" not in fields:
-            raise doc.error(cnode, f"{where}.convention",
+            raise doc.error(knode, f"{where}.convention",
                             "missing convention (standard or modified); there is no default")
         vnode = fields["convention"][1]
         convention = doc.string(vnode, f"{where}.convention")
@@ -252,7 +253,7 @@ def _load_chains(doc: Doc, node: yaml.Node, params: dict[str, sp.Expr],
             raise doc.error(vnode, f"{where}.convention",
                             f"unknown convention {convention!r} (standard or modified)")
         if "joints" not in fields:
-            raise doc.error(cnode, f"{where}.joints", "missing joint list")
+            raise doc.error(knode, f"{where}.joints", "missing joint list")
         jnode = fields["joints"][1]
         items = doc.sequence(jnode, f"{where}.joints")
         if not items:
@@ -320,7 +321,7 @@ def _load_bodies(doc: Doc, node: yaml.Node, params: dict[str, sp.Expr],
         fields = doc.mapping(bnode, where)
         doc.check_keys(fields, {"xyz", "rpy", "points"}, where)
         if "xyz" not in fields:
-            raise doc.error(bnode, f"{where}.xyz", "missing xyz (the body origin in the base "
+            raise doc.error(knode, f"{where}.xyz", "missing xyz (the body origin in the base "
                             "frame, as expressions of the variables)")
         xyz = _vector(doc, fields["xyz"][1], f"{where}.xyz", env)
         zero = sp.Integer(0)
@@ -457,7 +458,8 @@ def _load_output(doc: Doc, node: yaml.Node, known: set[str], chains: dict, bodie
                 raise doc.error(bnode, "output.body", f"{name!r} is neither a chain nor a "
                                 "body; give a chain or body name or three points [p1, p2, p3]")
             body = name
-    return Output(point=point, body=body, line=line_of(node))
+    return Output(point=point, body=body, line=line_of(node),
+                  body_line=line_of(fields["body"][0]) if "body" in fields else None)
 
 
 def load_closed_chain(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]

@@ -27,6 +27,13 @@ def reduce_pythagorean(expr: sp.Expr) -> sp.Expr:
     return sp.expand(e.xreplace(rep))
 
 
+def ring_normal(expr: sp.Expr) -> sp.Expr:
+    """The normal form in R[s_i, c_i]/(s_i^2 + c_i^2 - 1) over the single variables: sines and
+    cosines of sums expanded first. Two expressions are equal as functions iff their normal
+    forms are (for polynomials in sines and cosines of the variables)."""
+    return reduce_pythagorean(sp.expand_trig(expr))
+
+
 def fold(expr: sp.Expr) -> sp.Expr:
     """A small sum of products of sines and cosines folded into functions of sums."""
     if not expr.has(sp.sin, sp.cos) or sp.count_ops(expr) > FOLD_LIMIT:
