@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from closed_helpers import central_difference, close, model
+from closed_helpers import ROBOTS, central_difference, close, model
 from conftest import robot_specs
 from derive.closed import solve
 from derive.closed.trig import product
+from derive.spec import load_spec
 
 CLOSED = [p.stem for p in robot_specs("closed_chain")]
 
@@ -116,7 +117,7 @@ def test_Jeq_matches_a_path_that_resolves_the_passive_variables(name, rng):
         assert close(Jeq, solve.jacobian_eq_by_resolving(m, theta, phi), rtol=1e-6, atol=1e-6)
 
 
-@pytest.mark.parametrize("name", [n for n in CLOSED if model(n).m <= 3])
+@pytest.mark.parametrize("name", [n for n in CLOSED if load_spec(str(ROBOTS / f"{n}.yaml")).m <= 3])
 def test_symbolic_Jeq_and_factored_det_Kstar_match_numerics(name, rng):
     m = model(name)
     sym = m.Jeq_symbolic

@@ -170,7 +170,12 @@ def test_closed_command_json_reads_back(capsys):
         back = sp.Matrix([[sp.sympify(e, locals=names) for e in row] for row in data[key]])
         assert back == M
     assert data["det_Kstar"]["factors"][-1]["expression"] == "sin(-phi1 + phi2 + theta1)"
-    assert data["Jeq"]["denominator"]
+    Jeq = sp.Matrix([[sp.sympify(e, locals=names) for e in row] for row in data["Jeq"]])
+    t1, p1, p2 = m.variables
+    l1 = m.spec.symbols["l1"]
+    # the tip rides on the rocker, v along (-sin phi1, cos phi1), printed in closed form
+    assert Jeq[0] == -l1 * sp.sin(p1) * sp.sin(p2) / sp.sin(-p1 + p2 + t1)
+    assert Jeq[1] == l1 * sp.sin(p2) * sp.cos(p1) / sp.sin(-p1 + p2 + t1)
 
 
 def test_closed_command_at_prints_numbers(capsys):

@@ -133,8 +133,7 @@ def cmd_closed(args: argparse.Namespace) -> int:
             out["det_K"] = _det_json(model.det_K) if model.n == model.m else None
         if "Jeq" in show:
             sym = model.Jeq_symbolic
-            out["Jeq"] = None if sym is None else {"numerator": render.matrix_json(sym[0]),
-                                                   "denominator": sp.sstr(sym[1], order=None)}
+            out["Jeq"] = None if sym is None else render.matrix_json(model.Jeq_display)
         print(render.dumps(out))
         return 0
     if args.format == "latex":
@@ -170,8 +169,8 @@ def cmd_closed(args: argparse.Namespace) -> int:
             print(f"J_eq: m = {model.m} passive variables, composed numerically by an LU "
                   "solve (derive closed --at ..., emitted <name>_jacobian_eq)")
         else:
-            print("J_eq = N / d, d = det K*, N = J d - J* adj(K*) K  (6 x n)")
-            print("\n".join(_matrix_text(sym[0], spec, list(ROWS), theta_names)))
+            print("J_eq = J - J* K*^-1 K (6 x n), from adj(K*) / det K*")
+            print("\n".join(_matrix_text(model.Jeq_display, spec, list(ROWS), theta_names)))
     return 0
 
 

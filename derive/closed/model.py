@@ -25,12 +25,15 @@ from ..numeric import evaluator
 from ..serial import ROWS, SerialModel, euler_rate_matrix, pose_motions
 from ..spec import SerialSpec
 from .spec import ClosedChainSpec, Constraint
-from .trig import factor_det, product, reduce_pythagorean, sparse_adjugate, sparse_det
+from .trig import (factor_det, factor_list, product, quotient, reduce_pythagorean,
+                   sparse_adjugate, sparse_det)
 
 # J_eq is kept symbolic (adjugate over det K*) only up to this many passive variables.
 SYMBOLIC_JEQ_MAX_M = 3
 # ... and determinants are expanded and factored only up to this size.
 SYMBOLIC_DET_MAX = 4
+# J_eq entries whose numerator has more operations than this are printed unfactored.
+JEQ_FACTOR_LIMIT = 600
 
 
 class ClosedChainModel:
@@ -258,6 +261,24 @@ class ClosedChainModel:
         d = product(*self.det_Kstar) if self.det_Kstar is not None else sparse_det(self.Kstar)
         N = self.J * d - self.Jstar * (adj * self.K)
         return N, d
+
+    @cached_property
+    def Jeq_display(self) -> sp.Matrix | None:
+        """J_eq entry by entry as a person writes it: numerator factored in the trig ring,
+        factors shared with det K* cancelled; entries too large to factor stay N / d."""
+        sym = self.Jeq_symbolic
+        if sym is None:
+            return None
+        N, d = sym
+        out = []
+        for e in N:
+            if e == 0:
+                out.append(sp.Integer(0))
+            elif self.det_Kstar is None or sp.count_ops(e) > JEQ_FACTOR_LIMIT:
+                out.append(e / d)
+            else:
+                out.append(quotient(factor_list(e), self.det_Kstar))
+        return sp.Matrix(N.rows, N.cols, out)
 
     # -- numeric ---------------------------------------------------------------------------
     def parameter_values(self) -> dict[sp.Symbol, sp.Expr]:

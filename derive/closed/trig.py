@@ -46,7 +46,8 @@ def factor_list(expr: sp.Expr) -> tuple[sp.Expr, list[tuple[sp.Expr, int]]]:
     """(constant, [(factor, multiplicity)]) of ``expr`` in the trig ring.
 
     The multiplicative pieces ``expr`` already has (``l1*l2*(a11*a22 + a12*a21)``, as a sparse
-    determinant expansion gives them) are factored one at a time in the ring normal form. A
+    determinant expansion gives them) are factored one at a time in the ring normal form
+    (:func:`ring_normal`, sines and cosines of sums expanded). A
     piece that stays irreducible keeps its own printed shape, so ``a11*a22*a33 + a12*a23*a31``
     is not replaced by its expansion; the other factors are folded (``s1*c2 + c1*s2`` ->
     ``sin(theta1 + theta2)``) when that makes them smaller. Factors without symbols go into
@@ -61,7 +62,7 @@ def factor_list(expr: sp.Expr) -> tuple[sp.Expr, list[tuple[sp.Expr, int]]]:
         if not base.free_symbols:
             const *= base ** k
             continue
-        reduced = reduce_pythagorean(base)
+        reduced = ring_normal(base)
         if reduced == 0:
             return sp.Integer(0), []
         c, facs = sp.factor_list(reduced)
@@ -136,6 +137,31 @@ def factor_det(M: sp.Matrix) -> tuple[sp.Expr, list[tuple[sp.Expr, int]]]:
     """det M factored: entries with their common factors pulled out, expanded along the
     sparsity pattern, then factored piece by piece in the trig ring."""
     return factor_list(sparse_det(M.applyfunc(sp.factor_terms)))
+
+
+def quotient(num: tuple[sp.Expr, list[tuple[sp.Expr, int]]],
+             den: tuple[sp.Expr, list[tuple[sp.Expr, int]]]) -> sp.Expr:
+    """num / den with the factors they share (up to sign) cancelled."""
+    c = num[0] / den[0]
+    top = list(num[1])
+    bottom = [list(fk) for fk in den[1]]
+    kept = []
+    for g, k in top:
+        for entry in bottom:
+            h, j = entry
+            if j == 0:
+                continue
+            same = ring_normal(g - h) == 0
+            if same or ring_normal(g + h) == 0:
+                used = min(k, j)
+                c *= 1 if same else (-1) ** used
+                entry[1] -= used
+                k -= used
+            if k == 0:
+                break
+        if k:
+            kept.append((g, k))
+    return product(c, kept) / product(sp.Integer(1), [(h, j) for h, j in bottom if j])
 
 
 def product(const: sp.Expr, factors: list[tuple[sp.Expr, int]]) -> sp.Expr:
