@@ -8,6 +8,8 @@ sums (``s1*c2 + c1*s2`` -> ``sin(theta1 + theta2)``) one small factor at a time.
 """
 from __future__ import annotations
 
+import random
+
 import sympy as sp
 from sympy.simplify.fu import TR10i
 
@@ -73,12 +75,10 @@ def factor_list(expr: sp.Expr) -> tuple[sp.Expr, list[tuple[sp.Expr, int]]]:
                 const *= f ** (j * k)
                 continue
             for entry in found:
-                if sp.expand(entry[0] - f) == 0:
+                rel = sign_relation(entry[0], f)
+                if rel:
                     entry[2] += j * k
-                    break
-                if sp.expand(entry[0] + f) == 0:
-                    entry[2] += j * k
-                    const *= (-1) ** (j * k)
+                    const *= rel ** (j * k)
                     break
             else:
                 if single and isinstance(base, sp.Add):
@@ -139,6 +139,23 @@ def factor_det(M: sp.Matrix) -> tuple[sp.Expr, list[tuple[sp.Expr, int]]]:
     return factor_list(sparse_det(M.applyfunc(sp.factor_terms)))
 
 
+def sign_relation(g: sp.Expr, h: sp.Expr) -> int:
+    """1 if g = h, -1 if g = -h (as functions), else 0. A numeric look at two random points
+    rules most pairs out before the ring normal forms are compared."""
+    if g.free_symbols != h.free_symbols:
+        return 0
+    rng = random.Random(0)
+    symbols = sorted(g.free_symbols, key=sp.default_sort_key)
+    for _ in range(2):
+        point = {x: sp.Float(rng.uniform(0.3, 1.3)) for x in symbols}
+        a, b = complex(g.evalf(subs=point)), complex(h.evalf(subs=point))
+        if abs(a - b) > 1e-9 * (1 + abs(a)) and abs(a + b) > 1e-9 * (1 + abs(a)):
+            return 0
+    if ring_normal(g - h) == 0:
+        return 1
+    return -1 if ring_normal(g + h) == 0 else 0
+
+
 def quotient(num: tuple[sp.Expr, list[tuple[sp.Expr, int]]],
              den: tuple[sp.Expr, list[tuple[sp.Expr, int]]]) -> sp.Expr:
     """num / den with the factors they share (up to sign) cancelled."""
@@ -151,10 +168,10 @@ def quotient(num: tuple[sp.Expr, list[tuple[sp.Expr, int]]],
             h, j = entry
             if j == 0:
                 continue
-            same = ring_normal(g - h) == 0
-            if same or ring_normal(g + h) == 0:
+            rel = sign_relation(g, h)
+            if rel:
                 used = min(k, j)
-                c *= 1 if same else (-1) ** used
+                c *= rel ** used
                 entry[1] -= used
                 k -= used
             if k == 0:
