@@ -162,14 +162,21 @@ def default_rows(model: ClosedChainModel) -> list[str]:
     return linear if len(linear) >= model.n else nonzero
 
 
+ROW_GROUPS = {"position": ["vx", "vy", "vz"], "orientation": ["wx", "wy", "wz"],
+              "planar": ["vx", "vy", "wz"], "all": list(ROWS)}
+
+
 def parse_rows(text: str | list[str] | None, model: ClosedChainModel) -> list[str]:
+    """Row names (vx,vy,...) or one of position, orientation, planar, all; None: default."""
     if text is None:
         return default_rows(model)
+    if isinstance(text, str) and text.strip() in ROW_GROUPS:
+        return list(ROW_GROUPS[text.strip()])
     names = text if isinstance(text, list) else [t.strip() for t in text.split(",")]
     bad = [n for n in names if n not in ROWS]
     if bad or not names or len(set(names)) != len(names):
-        raise SpecError(f"rows must be distinct names among {', '.join(ROWS)}, got "
-                        f"{','.join(names)!r}", field="--rows")
+        raise SpecError(f"rows must be distinct names among {', '.join(ROWS)} or one of "
+                        f"{', '.join(ROW_GROUPS)}, got {','.join(names)!r}", field="--rows")
     return sorted(names, key=ROWS.index)
 
 
