@@ -527,12 +527,14 @@ def _classification_json(c: Classification) -> dict:
             "classification": c.kinds or ["regular"]}
 
 
-def _model_with(spec: ClosedChainSpec, overrides: dict[str, float]) -> ClosedChainModel:
+def _model_with(spec: ClosedChainSpec, overrides: dict[str, float],
+                numeric: bool = False) -> ClosedChainModel:
     if not overrides:
-        return ClosedChainModel(spec)
+        return ClosedChainModel(spec, numeric_geometry=numeric)
     params = dict(spec.parameters)
     params.update({k: sp.Float(v) for k, v in overrides.items()})
-    return ClosedChainModel(dataclasses.replace(spec, parameters=params))
+    return ClosedChainModel(dataclasses.replace(spec, parameters=params),
+                            numeric_geometry=numeric)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -545,13 +547,14 @@ def run(args: argparse.Namespace) -> int:
                         file=args.spec)
     fmt = getattr(args, "format", "text") or "text"
     tol = getattr(args, "tol", None) or DEFAULT_TOL
+    numeric = bool(getattr(args, "numeric", False))
     header = {"name": spec.name, "kind": spec.kind,
               "actuated": [v.name for v in spec.actuated],
               "passive": [v.name for v in spec.passive],
               "parameters": render.parameters_json(spec.parameters)}
     if getattr(args, "at", None):
         values, overrides = parse_at(args.at, spec)
-        model = _model_with(spec, overrides)
+        model = _model_with(spec, overrides, numeric)
         rows = parse_rows(getattr(args, "rows", None), model)
         theta, phi, solved = configuration_at(model, values)
         shown = dict(values)
@@ -564,7 +567,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{spec.name}: closed chain, n = {spec.n} actuated, m = {spec.m} passive")
             print("\n".join(_classification_text(c, model)))
         return 0
-    model = ClosedChainModel(spec)
+    model = ClosedChainModel(spec, numeric_geometry=numeric)
     rows = parse_rows(getattr(args, "rows", None), model)
     conditions = [gain_condition(model), loss_condition(model, rows),
                   constraint_condition(model), det_K_condition(model)]
