@@ -141,3 +141,23 @@ def test_solve_passive_recovers_a_perturbed_configuration(name, rng):
         assert sol.status == solve.OK
         assert np.allclose(sol.phi, phi, atol=1e-9)
         assert np.abs(m.numeric("eta", theta, sol.phi)).max() <= solve.TOLERANCE
+
+
+FIVE_BAR_LINK_BODY = (ROBOTS / "five_bar.yaml").read_text().replace(
+    "  point: left                   # the tip; no output body, so rows wx, wy, wz are zero",
+    "  point: left\n  body: left")
+
+
+def test_a_chain_as_output_body(tmp_path, rng):
+    """output.body naming a chain: the angular rows are that chain's (its distal link)."""
+    path = tmp_path / "five_bar_body.yaml"
+    path.write_text(FIVE_BAR_LINK_BODY)
+    from derive.closed.model import ClosedChainModel
+    m = ClosedChainModel(load_spec(str(path)))
+    assert m.angular_defined and "chain 'left'" in m.angular_note
+    for theta, phi in solve.sample_configurations(m, rng, 2):
+        J, Js = m.numeric("J", theta, phi), m.numeric("Jstar", theta, phi)
+        assert np.allclose(J[5], [1, 0]) and np.allclose(Js[5], [1, 0])   # wz = theta1' + phi1'
+        assert close(J[3:], _angular_difference(m, theta, phi, "theta"), rtol=1e-5)
+        Jeq, _ = solve.jacobian_eq(m, theta, phi)
+        assert close(Jeq, solve.jacobian_eq_by_resolving(m, theta, phi), rtol=1e-6, atol=1e-6)
