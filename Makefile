@@ -31,6 +31,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_derivation.py
 	$(PY) benchmarks/bench_urdf.py
 	$(PY) benchmarks/bench_singularities.py
+	$(PY) benchmarks/bench_closed.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info
