@@ -65,7 +65,7 @@ def test_generated_code_is_fresh_and_verifies(path):
 
 
 def test_no_generated_directory_without_a_spec():
-    names = {pathlib.Path(p).stem for p in SERIAL}
     from derive.spec import load_spec
-    names = {load_spec(str(p)).name for p in SERIAL}
+    # closed chains have their own freshness test (tests/test_closed_codegen.py)
+    names = {load_spec(str(p)).name for p in SERIAL + robot_specs("closed_chain")}
     assert {p.name for p in GENERATED.iterdir() if p.is_dir()} == names

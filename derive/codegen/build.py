@@ -21,6 +21,7 @@ from .unit import ExprFunction, TemplateFunction, Unit
 PROVIDERS: tuple[str, ...] = (
     "derive.codegen.serial_kinematics",
     "derive.singular.emit",
+    "derive.closed.emit",
 )
 
 
@@ -29,9 +30,15 @@ def _serial_model(spec: Any, numeric_geometry: bool) -> Any:
     return SerialModel(spec, numeric_geometry=numeric_geometry)
 
 
+def _closed_chain_model(spec: Any, numeric_geometry: bool) -> Any:
+    from ..closed.model import ClosedChainModel
+    return ClosedChainModel(spec, numeric_geometry=numeric_geometry)
+
+
 # spec kind -> model(spec, numeric_geometry)
 MODELS: dict[str, Callable[[Any, bool], Any]] = {
     "serial": _serial_model,
+    "closed_chain": _closed_chain_model,
 }
 
 

@@ -41,6 +41,14 @@ every macro:
   in Python ``u.params_pass`` is ``"params=params"`` or ``""``;
 * ``u.functions`` (name -> function) to look up a callee's arrays.
 
+``returns`` makes the last of ``f.outputs`` (size 1) the C return value: ``"int"`` for a
+status (0 ok), ``"scalar"`` for a number; Python returns it last, as an array. An input named
+in ``inout`` is also an output of the same name: C receives one non-const array (the guess
+in, the result out); Python takes it as an input and returns the result. A macro file may
+define ``selftest(f, u, args, outs)``, the statements ``test_<name>.c`` runs to call the
+function for one case (``args``: the inputs' C names, ``outs``: the output buffers'); without
+it the self-test calls ``<prefix>_<name>(args..., outs...)``.
+
 C rules hold for macro code too: fixed-size local arrays only (sizes from ``u.sizes``, no
 VLAs), no recursion, no allocation, ``const`` where a value is not reassigned, and no
 file-scope helpers (``derive verify`` compiles several builds of one unit in a single
@@ -102,6 +110,8 @@ class TemplateFunction:
     outputs: tuple[Array, ...] = ()
     context: dict = field(default_factory=dict)
     requires: tuple[str, ...] = ()             # names of functions it calls
+    returns: str = ""                          # "int" or "scalar": the last output is returned
+    inout: tuple[str, ...] = ()                # inputs the C function overwrites (outputs too)
 
 
 @dataclass

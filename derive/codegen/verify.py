@@ -99,18 +99,29 @@ class CLibrary:
             values = params or {p.name: float(v) for p, v in self.unit.parameters.items()}
             args.append(ctypes.byref(self.params_type(*[values[p.name]
                                                         for p in self.unit.parameters])))
+        inout = fn.inout if isinstance(fn, TemplateFunction) else ()
+        written: dict[str, np.ndarray] = {}
         for a in fn.inputs:
-            x = np.ascontiguousarray(inputs[a.name], dtype=self.dtype)
+            x = np.array(inputs[a.name], dtype=self.dtype)      # a copy: inout arrays change
             keep.append(x)
             args.append(x.ctypes.data_as(ptr))
+            if a.name in inout:
+                written[a.name] = x
         outs = outputs_of(fn)
         if isinstance(fn, ExprFunction) and fn.returns_scalar:
             f.restype = self.ctype
             return [np.array([f(*args)], dtype=float)]
-        f.restype = None
-        bufs = [np.zeros(a.size, dtype=self.dtype) for a in outs]
-        f(*args, *[b.ctypes.data_as(ptr) for b in bufs])
-        return [b.astype(float) for b in bufs]
+        returns = fn.returns if isinstance(fn, TemplateFunction) else ""
+        f.restype = {"int": ctypes.c_int, "scalar": self.ctype}.get(returns)
+        passed = outs[:-1] if returns else outs
+        bufs = {a.name: np.zeros(a.size, dtype=self.dtype) for a in passed
+                if a.name not in written}
+        value = f(*args, *[b.ctypes.data_as(ptr) for b in bufs.values()])
+        bufs.update(written)
+        result = [bufs[a.name].astype(float) for a in passed]
+        if returns:
+            result.append(np.array([value], dtype=float))
+        return result
 
 
 def _run(cmd: list[str], cwd: pathlib.Path) -> None:
@@ -334,6 +345,14 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
         usage = _stack_usage(root)
         _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
                  configs, seed, list(extra_oracles))
+        for provider in providers_for(unit.kind):
+            # checks that need several calls per configuration (closed chains: along the
+            # constraint manifold, re-solving the passive variables)
+            if hasattr(provider, "checks"):
+                ref = libs[("gcc", VARIANTS[0])]
+                report.scores += provider.checks(prep.model, lambda name, x: ref.call(name, x),
+                                                 prep.python, np.random.default_rng(seed + 1),
+                                                 configs)
         if usage:
             report.lines.append("stack (gcc -fstack-usage, bytes, double build): " + ", ".join(
                 f"{k} {v}" for k, v in sorted(usage.items()) if "_verify_" not in k))
