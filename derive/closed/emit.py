@@ -133,8 +133,9 @@ def functions(model: ClosedChainModel) -> list[ExprFunction | TemplateFunction]:
         TemplateFunction(
             "jacobian_eq", "Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output "
             "twist [v; w] per actuated rate on the constraint manifold, base frame. K*^-1 K by "
-            "LU with partial pivoting (no inverse). Returns 0, or 2 when K* is numerically "
-            "singular (a pivot below 1e-12 of its largest entry; Jeq is then not written).",
+            "LU with partial pivoting (no inverse). C returns 0, or 2 when K* is numerically "
+            "singular (a pivot below 1e-12 of its largest entry, float builds 1e-6), leaving Jeq "
+            "unwritten; Python returns (Jeq, status) with Jeq NaN there.",
             "closed_jacobian_eq", inputs=ins,
             outputs=(Array("Jeq", (6, n), "row-major 6xN, twist [v; w]", extent="6*N"),
                      singular),

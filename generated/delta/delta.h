@@ -117,8 +117,9 @@ double delta_kstar_rcond(const double theta[DELTA_N], const double phi[DELTA_M])
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
  * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, or 2 when K* is numerically singular (a pivot below
- * 1e-12 of its largest entry; Jeq is then not written).
+ * pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
+ * 1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
+ * (Jeq, status) with Jeq NaN there.
  *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
  *   Jeq[6*DELTA_N] (out): row-major 6xN, twist [v; w]

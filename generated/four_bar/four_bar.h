@@ -109,8 +109,9 @@ double four_bar_kstar_rcond(const double theta[FOUR_BAR_N], const double phi[FOU
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
  * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, or 2 when K* is numerically singular (a pivot below
- * 1e-12 of its largest entry; Jeq is then not written).
+ * pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
+ * 1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
+ * (Jeq, status) with Jeq NaN there.
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Jeq[6*FOUR_BAR_N] (out): row-major 6xN, twist [v; w]

@@ -118,8 +118,9 @@ double planar_3rrr_kstar_rcond(const double theta[PLANAR_3RRR_N], const double p
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
  * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, or 2 when K* is numerically singular (a pivot below
- * 1e-12 of its largest entry; Jeq is then not written).
+ * pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
+ * 1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
+ * (Jeq, status) with Jeq NaN there.
  *   theta[PLANAR_3RRR_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[PLANAR_3RRR_M]: passive variables x (m), y (m), psi (rad)
  *   Jeq[6*PLANAR_3RRR_N] (out): row-major 6xN, twist [v; w]

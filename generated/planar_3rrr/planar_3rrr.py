@@ -473,8 +473,9 @@ def kstar_rcond(theta, phi):
 def jacobian_eq(theta, phi):
     """Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
     actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
-    pivoting (no inverse). Returns 0, or 2 when K* is numerically singular (a pivot below
-    1e-12 of its largest entry; Jeq is then not written).
+    pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
+    1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
+    (Jeq, status) with Jeq NaN there.
     """
     def _lu(A):
         A = np.array(A, dtype=float)

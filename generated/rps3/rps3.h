@@ -120,8 +120,9 @@ double rps3_kstar_rcond(const double theta[RPS3_N], const double phi[RPS3_M]);
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
  * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, or 2 when K* is numerically singular (a pivot below
- * 1e-12 of its largest entry; Jeq is then not written).
+ * pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
+ * 1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
+ * (Jeq, status) with Jeq NaN there.
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   Jeq[6*RPS3_N] (out): row-major 6xN, twist [v; w]

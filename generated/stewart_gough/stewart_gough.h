@@ -119,8 +119,9 @@ double stewart_gough_kstar_rcond(const double theta[STEWART_GOUGH_N], const doub
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
  * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, or 2 when K* is numerically singular (a pivot below
- * 1e-12 of its largest entry; Jeq is then not written).
+ * pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
+ * 1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
+ * (Jeq, status) with Jeq NaN there.
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   Jeq[6*STEWART_GOUGH_N] (out): row-major 6xN, twist [v; w]
