@@ -42,6 +42,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_urdf.py
 	$(PY) benchmarks/bench_codegen.py
 	$(PY) benchmarks/bench_singularities.py
+	$(PY) benchmarks/bench_closed.py
 
 ## clik-demo: seed 004's comparison of CLIK schemes through the emitted C (table + plots)
 clik-demo: $(STAMP)

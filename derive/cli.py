@@ -144,9 +144,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
+    from .closed.cli import register as closed_chains
     from .codegen import generate, verify
     from .singular.command import register as singularities
-    return [singularities, generate.register, verify.register]
+    return [singularities, closed_chains, generate.register, verify.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -298,4 +298,8 @@ def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None =
         return load_serial(doc, fields)
     if kind == "urdf":
         return urdf.load_urdf_kind(doc, fields)
-    raise doc.error(fields["kind"][1], "kind", f"unknown kind {kind!r} (serial, urdf)")
+    if kind == "closed_chain":
+        from .closed.spec import load_closed_chain
+        return load_closed_chain(doc, fields)
+    raise doc.error(fields["kind"][1], "kind",
+                    f"unknown kind {kind!r} (serial, urdf, closed_chain)")
