@@ -5,7 +5,8 @@
  *
  * Evaluates every function at 3 configurations and compares each entry with
  * values computed at generation time (mpmath, 30 digits, from the unsimplified symbolic
- * expressions): |got - expected| <= 1e-09 * (1 + |expected|).
+ * expressions): |got - expected| <= 1e-09 * (1 + |expected|) (in a float build, an
+ * algorithm that declares its float accuracy uses that relative tolerance instead).
  * Build: cc -std=c99 test_anthropomorphic.c anthropomorphic.c -lm && ./a.out ; exit status 0 = pass.
  */
 #include <math.h>
@@ -13,7 +14,7 @@
 
 #include "anthropomorphic.h"
 
-static int check(const char *function, const char *output, int which, const double *got,
+static int check(const char *function, const char *output, int which, double tol, const double *got,
                  const double *expected, int n)
 {
     int failures = 0;
@@ -21,7 +22,7 @@ static int check(const char *function, const char *output, int which, const doub
     for (i = 0; i < n; ++i) {
         const double g = (double)got[i];
         const double err = fabs(g - expected[i]);
-        if (!(err <= 1e-09 * (1.0 + fabs(expected[i])))) {
+        if (!(err <= tol * (1.0 + fabs(expected[i])))) {
             printf("FAIL %s %s case %d entry %d: got %.17g expected %.17g\n", function, output,
                    which, i, g, expected[i]);
             ++failures;
@@ -245,112 +246,112 @@ int main(void)
     double jacobian_dot_Jd[18];
     double rates_dls_qdot[3];
     anthropomorphic_fk(q_0, fk_T);
-    failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
+    failures += check("fk", "T", 0, 1e-09, fk_T, fk_T_0, 16);
     checks += 16;
     anthropomorphic_jacobian(q_0, jacobian_J);
-    failures += check("jacobian", "J", 0, jacobian_J, jacobian_J_0, 18);
+    failures += check("jacobian", "J", 0, 1e-09, jacobian_J, jacobian_J_0, 18);
     checks += 18;
     anthropomorphic_jacobian_tool(q_0, jacobian_tool_J);
-    failures += check("jacobian_tool", "J", 0, jacobian_tool_J, jacobian_tool_J_0, 18);
+    failures += check("jacobian_tool", "J", 0, 1e-09, jacobian_tool_J, jacobian_tool_J_0, 18);
     checks += 18;
     anthropomorphic_analytical_jacobian_zyz(q_0, analytical_jacobian_zyz_JA);
-    failures += check("analytical_jacobian_zyz", "JA", 0, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_0, 18);
+    failures += check("analytical_jacobian_zyz", "JA", 0, 1e-09, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_0, 18);
     checks += 18;
     anthropomorphic_analytical_jacobian_rpy(q_0, analytical_jacobian_rpy_JA);
-    failures += check("analytical_jacobian_rpy", "JA", 0, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_0, 18);
+    failures += check("analytical_jacobian_rpy", "JA", 0, 1e-09, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_0, 18);
     checks += 18;
     anthropomorphic_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
-    failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
+    failures += check("jacobian_dot_qdot", "Jdqd", 0, 1e-09, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
     det_jacobian_det_jacobian[0] = anthropomorphic_det_jacobian(q_0);
-    failures += check("det_jacobian", "det_jacobian", 0, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
+    failures += check("det_jacobian", "det_jacobian", 0, 1e-09, det_jacobian_det_jacobian, det_jacobian_det_jacobian_0, 1);
     checks += 1;
     manipulability_manipulability[0] = anthropomorphic_manipulability(q_0);
-    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    failures += check("manipulability", "manipulability", 0, 1e-09, manipulability_manipulability, manipulability_manipulability_0, 1);
     checks += 1;
     singularity_elbow_singularity_elbow[0] = anthropomorphic_singularity_elbow(q_0);
-    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    failures += check("singularity_elbow", "singularity_elbow", 0, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
     checks += 1;
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_0);
-    failures += check("singularity_shoulder", "singularity_shoulder", 0, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 0, 1e-09, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
     checks += 1;
     anthropomorphic_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
-    failures += check("jacobian_dot", "Jd", 0, jacobian_dot_Jd, jacobian_dot_Jd_0, 18);
+    failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 18);
     checks += 18;
     anthropomorphic_rates_dls(q_0, twist_0, lambda_0[0], rates_dls_qdot);
-    failures += check("rates_dls", "qdot", 0, rates_dls_qdot, rates_dls_qdot_0, 3);
+    failures += check("rates_dls", "qdot", 0, 1e-09, rates_dls_qdot, rates_dls_qdot_0, 3);
     checks += 3;
     anthropomorphic_fk(q_1, fk_T);
-    failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
+    failures += check("fk", "T", 1, 1e-09, fk_T, fk_T_1, 16);
     checks += 16;
     anthropomorphic_jacobian(q_1, jacobian_J);
-    failures += check("jacobian", "J", 1, jacobian_J, jacobian_J_1, 18);
+    failures += check("jacobian", "J", 1, 1e-09, jacobian_J, jacobian_J_1, 18);
     checks += 18;
     anthropomorphic_jacobian_tool(q_1, jacobian_tool_J);
-    failures += check("jacobian_tool", "J", 1, jacobian_tool_J, jacobian_tool_J_1, 18);
+    failures += check("jacobian_tool", "J", 1, 1e-09, jacobian_tool_J, jacobian_tool_J_1, 18);
     checks += 18;
     anthropomorphic_analytical_jacobian_zyz(q_1, analytical_jacobian_zyz_JA);
-    failures += check("analytical_jacobian_zyz", "JA", 1, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_1, 18);
+    failures += check("analytical_jacobian_zyz", "JA", 1, 1e-09, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_1, 18);
     checks += 18;
     anthropomorphic_analytical_jacobian_rpy(q_1, analytical_jacobian_rpy_JA);
-    failures += check("analytical_jacobian_rpy", "JA", 1, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_1, 18);
+    failures += check("analytical_jacobian_rpy", "JA", 1, 1e-09, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_1, 18);
     checks += 18;
     anthropomorphic_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
-    failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
+    failures += check("jacobian_dot_qdot", "Jdqd", 1, 1e-09, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
     det_jacobian_det_jacobian[0] = anthropomorphic_det_jacobian(q_1);
-    failures += check("det_jacobian", "det_jacobian", 1, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
+    failures += check("det_jacobian", "det_jacobian", 1, 1e-09, det_jacobian_det_jacobian, det_jacobian_det_jacobian_1, 1);
     checks += 1;
     manipulability_manipulability[0] = anthropomorphic_manipulability(q_1);
-    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    failures += check("manipulability", "manipulability", 1, 1e-09, manipulability_manipulability, manipulability_manipulability_1, 1);
     checks += 1;
     singularity_elbow_singularity_elbow[0] = anthropomorphic_singularity_elbow(q_1);
-    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_1);
-    failures += check("singularity_shoulder", "singularity_shoulder", 1, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 1, 1e-09, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
     checks += 1;
     anthropomorphic_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
-    failures += check("jacobian_dot", "Jd", 1, jacobian_dot_Jd, jacobian_dot_Jd_1, 18);
+    failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 18);
     checks += 18;
     anthropomorphic_rates_dls(q_1, twist_1, lambda_1[0], rates_dls_qdot);
-    failures += check("rates_dls", "qdot", 1, rates_dls_qdot, rates_dls_qdot_1, 3);
+    failures += check("rates_dls", "qdot", 1, 1e-09, rates_dls_qdot, rates_dls_qdot_1, 3);
     checks += 3;
     anthropomorphic_fk(q_2, fk_T);
-    failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
+    failures += check("fk", "T", 2, 1e-09, fk_T, fk_T_2, 16);
     checks += 16;
     anthropomorphic_jacobian(q_2, jacobian_J);
-    failures += check("jacobian", "J", 2, jacobian_J, jacobian_J_2, 18);
+    failures += check("jacobian", "J", 2, 1e-09, jacobian_J, jacobian_J_2, 18);
     checks += 18;
     anthropomorphic_jacobian_tool(q_2, jacobian_tool_J);
-    failures += check("jacobian_tool", "J", 2, jacobian_tool_J, jacobian_tool_J_2, 18);
+    failures += check("jacobian_tool", "J", 2, 1e-09, jacobian_tool_J, jacobian_tool_J_2, 18);
     checks += 18;
     anthropomorphic_analytical_jacobian_zyz(q_2, analytical_jacobian_zyz_JA);
-    failures += check("analytical_jacobian_zyz", "JA", 2, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_2, 18);
+    failures += check("analytical_jacobian_zyz", "JA", 2, 1e-09, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_2, 18);
     checks += 18;
     anthropomorphic_analytical_jacobian_rpy(q_2, analytical_jacobian_rpy_JA);
-    failures += check("analytical_jacobian_rpy", "JA", 2, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_2, 18);
+    failures += check("analytical_jacobian_rpy", "JA", 2, 1e-09, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_2, 18);
     checks += 18;
     anthropomorphic_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
-    failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
+    failures += check("jacobian_dot_qdot", "Jdqd", 2, 1e-09, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
     det_jacobian_det_jacobian[0] = anthropomorphic_det_jacobian(q_2);
-    failures += check("det_jacobian", "det_jacobian", 2, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
+    failures += check("det_jacobian", "det_jacobian", 2, 1e-09, det_jacobian_det_jacobian, det_jacobian_det_jacobian_2, 1);
     checks += 1;
     manipulability_manipulability[0] = anthropomorphic_manipulability(q_2);
-    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    failures += check("manipulability", "manipulability", 2, 1e-09, manipulability_manipulability, manipulability_manipulability_2, 1);
     checks += 1;
     singularity_elbow_singularity_elbow[0] = anthropomorphic_singularity_elbow(q_2);
-    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    failures += check("singularity_elbow", "singularity_elbow", 2, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
     checks += 1;
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_2);
-    failures += check("singularity_shoulder", "singularity_shoulder", 2, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
+    failures += check("singularity_shoulder", "singularity_shoulder", 2, 1e-09, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
     checks += 1;
     anthropomorphic_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
-    failures += check("jacobian_dot", "Jd", 2, jacobian_dot_Jd, jacobian_dot_Jd_2, 18);
+    failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 18);
     checks += 18;
     anthropomorphic_rates_dls(q_2, twist_2, lambda_2[0], rates_dls_qdot);
-    failures += check("rates_dls", "qdot", 2, rates_dls_qdot, rates_dls_qdot_2, 3);
+    failures += check("rates_dls", "qdot", 2, 1e-09, rates_dls_qdot, rates_dls_qdot_2, 3);
     checks += 3;
     if (failures) {
         printf("test_anthropomorphic: %d of %d checks FAILED\n", failures, checks);

@@ -5,7 +5,8 @@
  *
  * Evaluates every function at 3 configurations and compares each entry with
  * values computed at generation time (mpmath, 30 digits, from the unsimplified symbolic
- * expressions): |got - expected| <= 1e-09 * (1 + |expected|).
+ * expressions): |got - expected| <= 1e-09 * (1 + |expected|) (in a float build, an
+ * algorithm that declares its float accuracy uses that relative tolerance instead).
  * Build: cc -std=c99 test_iiwa14.c iiwa14.c -lm && ./a.out ; exit status 0 = pass.
  */
 #include <math.h>
@@ -13,7 +14,7 @@
 
 #include "iiwa14.h"
 
-static int check(const char *function, const char *output, int which, const double *got,
+static int check(const char *function, const char *output, int which, double tol, const double *got,
                  const double *expected, int n)
 {
     int failures = 0;
@@ -21,7 +22,7 @@ static int check(const char *function, const char *output, int which, const doub
     for (i = 0; i < n; ++i) {
         const double g = (double)got[i];
         const double err = fabs(g - expected[i]);
-        if (!(err <= 1e-09 * (1.0 + fabs(expected[i])))) {
+        if (!(err <= tol * (1.0 + fabs(expected[i])))) {
             printf("FAIL %s %s case %d entry %d: got %.17g expected %.17g\n", function, output,
                    which, i, g, expected[i]);
             ++failures;
@@ -459,169 +460,169 @@ int main(void)
     double clik_step_qd_next[7];
     double clik_step_e[6];
     iiwa14_fk(q_0, fk_T);
-    failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
+    failures += check("fk", "T", 0, 1e-09, fk_T, fk_T_0, 16);
     checks += 16;
     iiwa14_jacobian(q_0, jacobian_J);
-    failures += check("jacobian", "J", 0, jacobian_J, jacobian_J_0, 42);
+    failures += check("jacobian", "J", 0, 1e-09, jacobian_J, jacobian_J_0, 42);
     checks += 42;
     iiwa14_jacobian_tool(q_0, jacobian_tool_J);
-    failures += check("jacobian_tool", "J", 0, jacobian_tool_J, jacobian_tool_J_0, 42);
+    failures += check("jacobian_tool", "J", 0, 1e-09, jacobian_tool_J, jacobian_tool_J_0, 42);
     checks += 42;
     iiwa14_analytical_jacobian_zyz(q_0, analytical_jacobian_zyz_JA);
-    failures += check("analytical_jacobian_zyz", "JA", 0, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_0, 42);
+    failures += check("analytical_jacobian_zyz", "JA", 0, 1e-09, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_0, 42);
     checks += 42;
     iiwa14_analytical_jacobian_rpy(q_0, analytical_jacobian_rpy_JA);
-    failures += check("analytical_jacobian_rpy", "JA", 0, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_0, 42);
+    failures += check("analytical_jacobian_rpy", "JA", 0, 1e-09, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_0, 42);
     checks += 42;
     iiwa14_jacobian_dot_qdot(q_0, qd_0, jacobian_dot_qdot_Jdqd);
-    failures += check("jacobian_dot_qdot", "Jdqd", 0, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
+    failures += check("jacobian_dot_qdot", "Jdqd", 0, 1e-09, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_0, 6);
     checks += 6;
     det_jjt_det_jjt[0] = iiwa14_det_jjt(q_0);
-    failures += check("det_jjt", "det_jjt", 0, det_jjt_det_jjt, det_jjt_det_jjt_0, 1);
+    failures += check("det_jjt", "det_jjt", 0, 1e-09, det_jjt_det_jjt, det_jjt_det_jjt_0, 1);
     checks += 1;
     iiwa14_maximal_minors(q_0, maximal_minors_minors);
-    failures += check("maximal_minors", "minors", 0, maximal_minors_minors, maximal_minors_minors_0, 6);
+    failures += check("maximal_minors", "minors", 0, 1e-09, maximal_minors_minors, maximal_minors_minors_0, 6);
     checks += 6;
     manipulability_manipulability[0] = iiwa14_manipulability(q_0);
-    failures += check("manipulability", "manipulability", 0, manipulability_manipulability, manipulability_manipulability_0, 1);
+    failures += check("manipulability", "manipulability", 0, 1e-09, manipulability_manipulability, manipulability_manipulability_0, 1);
     checks += 1;
     singularity_elbow_singularity_elbow[0] = iiwa14_singularity_elbow(q_0);
-    failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    failures += check("singularity_elbow", "singularity_elbow", 0, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
     checks += 1;
     iiwa14_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
-    failures += check("jacobian_dot", "Jd", 0, jacobian_dot_Jd, jacobian_dot_Jd_0, 42);
+    failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 42);
     checks += 42;
     iiwa14_joint_limits_gradient(q_0, joint_limits_gradient_grad);
-    failures += check("joint_limits_gradient", "grad", 0, joint_limits_gradient_grad, joint_limits_gradient_grad_0, 7);
+    failures += check("joint_limits_gradient", "grad", 0, 1e-09, joint_limits_gradient_grad, joint_limits_gradient_grad_0, 7);
     checks += 7;
     iiwa14_rates_pinv(q_0, twist_0, rates_pinv_qdot);
-    failures += check("rates_pinv", "qdot", 0, rates_pinv_qdot, rates_pinv_qdot_0, 7);
+    failures += check("rates_pinv", "qdot", 0, 1e-09, rates_pinv_qdot, rates_pinv_qdot_0, 7);
     checks += 7;
     iiwa14_rates_dls(q_0, twist_0, lambda_0[0], rates_dls_qdot);
-    failures += check("rates_dls", "qdot", 0, rates_dls_qdot, rates_dls_qdot_0, 7);
+    failures += check("rates_dls", "qdot", 0, 1e-09, rates_dls_qdot, rates_dls_qdot_0, 7);
     checks += 7;
     iiwa14_rates_nullspace(q_0, twist_0, qdot_a_0, rates_nullspace_qdot);
-    failures += check("rates_nullspace", "qdot", 0, rates_nullspace_qdot, rates_nullspace_qdot_0, 7);
+    failures += check("rates_nullspace", "qdot", 0, 1e-09, rates_nullspace_qdot, rates_nullspace_qdot_0, 7);
     checks += 7;
     iiwa14_manipulability_gradient(q_0, manipulability_gradient_grad);
-    failures += check("manipulability_gradient", "grad", 0, manipulability_gradient_grad, manipulability_gradient_grad_0, 7);
+    failures += check("manipulability_gradient", "grad", 0, 1e-09, manipulability_gradient_grad, manipulability_gradient_grad_0, 7);
     checks += 7;
     iiwa14_clik_step(q_0, qd_0, pose_d_0, v_d_0, a_d_0, K_0, KD_0, qdot_a_0, dt_0[0], (int)scheme_0[0], (int)orientation_0[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
-    failures += check("clik_step", "q_next", 0, clik_step_q_next, clik_step_q_next_0, 7);
+    failures += check("clik_step", "q_next", 0, 1e-09, clik_step_q_next, clik_step_q_next_0, 7);
     checks += 7;
-    failures += check("clik_step", "qd_next", 0, clik_step_qd_next, clik_step_qd_next_0, 7);
+    failures += check("clik_step", "qd_next", 0, 1e-09, clik_step_qd_next, clik_step_qd_next_0, 7);
     checks += 7;
-    failures += check("clik_step", "e", 0, clik_step_e, clik_step_e_0, 6);
+    failures += check("clik_step", "e", 0, 1e-09, clik_step_e, clik_step_e_0, 6);
     checks += 6;
     iiwa14_fk(q_1, fk_T);
-    failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
+    failures += check("fk", "T", 1, 1e-09, fk_T, fk_T_1, 16);
     checks += 16;
     iiwa14_jacobian(q_1, jacobian_J);
-    failures += check("jacobian", "J", 1, jacobian_J, jacobian_J_1, 42);
+    failures += check("jacobian", "J", 1, 1e-09, jacobian_J, jacobian_J_1, 42);
     checks += 42;
     iiwa14_jacobian_tool(q_1, jacobian_tool_J);
-    failures += check("jacobian_tool", "J", 1, jacobian_tool_J, jacobian_tool_J_1, 42);
+    failures += check("jacobian_tool", "J", 1, 1e-09, jacobian_tool_J, jacobian_tool_J_1, 42);
     checks += 42;
     iiwa14_analytical_jacobian_zyz(q_1, analytical_jacobian_zyz_JA);
-    failures += check("analytical_jacobian_zyz", "JA", 1, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_1, 42);
+    failures += check("analytical_jacobian_zyz", "JA", 1, 1e-09, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_1, 42);
     checks += 42;
     iiwa14_analytical_jacobian_rpy(q_1, analytical_jacobian_rpy_JA);
-    failures += check("analytical_jacobian_rpy", "JA", 1, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_1, 42);
+    failures += check("analytical_jacobian_rpy", "JA", 1, 1e-09, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_1, 42);
     checks += 42;
     iiwa14_jacobian_dot_qdot(q_1, qd_1, jacobian_dot_qdot_Jdqd);
-    failures += check("jacobian_dot_qdot", "Jdqd", 1, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
+    failures += check("jacobian_dot_qdot", "Jdqd", 1, 1e-09, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_1, 6);
     checks += 6;
     det_jjt_det_jjt[0] = iiwa14_det_jjt(q_1);
-    failures += check("det_jjt", "det_jjt", 1, det_jjt_det_jjt, det_jjt_det_jjt_1, 1);
+    failures += check("det_jjt", "det_jjt", 1, 1e-09, det_jjt_det_jjt, det_jjt_det_jjt_1, 1);
     checks += 1;
     iiwa14_maximal_minors(q_1, maximal_minors_minors);
-    failures += check("maximal_minors", "minors", 1, maximal_minors_minors, maximal_minors_minors_1, 6);
+    failures += check("maximal_minors", "minors", 1, 1e-09, maximal_minors_minors, maximal_minors_minors_1, 6);
     checks += 6;
     manipulability_manipulability[0] = iiwa14_manipulability(q_1);
-    failures += check("manipulability", "manipulability", 1, manipulability_manipulability, manipulability_manipulability_1, 1);
+    failures += check("manipulability", "manipulability", 1, 1e-09, manipulability_manipulability, manipulability_manipulability_1, 1);
     checks += 1;
     singularity_elbow_singularity_elbow[0] = iiwa14_singularity_elbow(q_1);
-    failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
+    failures += check("singularity_elbow", "singularity_elbow", 1, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
     iiwa14_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
-    failures += check("jacobian_dot", "Jd", 1, jacobian_dot_Jd, jacobian_dot_Jd_1, 42);
+    failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 42);
     checks += 42;
     iiwa14_joint_limits_gradient(q_1, joint_limits_gradient_grad);
-    failures += check("joint_limits_gradient", "grad", 1, joint_limits_gradient_grad, joint_limits_gradient_grad_1, 7);
+    failures += check("joint_limits_gradient", "grad", 1, 1e-09, joint_limits_gradient_grad, joint_limits_gradient_grad_1, 7);
     checks += 7;
     iiwa14_rates_pinv(q_1, twist_1, rates_pinv_qdot);
-    failures += check("rates_pinv", "qdot", 1, rates_pinv_qdot, rates_pinv_qdot_1, 7);
+    failures += check("rates_pinv", "qdot", 1, 1e-09, rates_pinv_qdot, rates_pinv_qdot_1, 7);
     checks += 7;
     iiwa14_rates_dls(q_1, twist_1, lambda_1[0], rates_dls_qdot);
-    failures += check("rates_dls", "qdot", 1, rates_dls_qdot, rates_dls_qdot_1, 7);
+    failures += check("rates_dls", "qdot", 1, 1e-09, rates_dls_qdot, rates_dls_qdot_1, 7);
     checks += 7;
     iiwa14_rates_nullspace(q_1, twist_1, qdot_a_1, rates_nullspace_qdot);
-    failures += check("rates_nullspace", "qdot", 1, rates_nullspace_qdot, rates_nullspace_qdot_1, 7);
+    failures += check("rates_nullspace", "qdot", 1, 1e-09, rates_nullspace_qdot, rates_nullspace_qdot_1, 7);
     checks += 7;
     iiwa14_manipulability_gradient(q_1, manipulability_gradient_grad);
-    failures += check("manipulability_gradient", "grad", 1, manipulability_gradient_grad, manipulability_gradient_grad_1, 7);
+    failures += check("manipulability_gradient", "grad", 1, 1e-09, manipulability_gradient_grad, manipulability_gradient_grad_1, 7);
     checks += 7;
     iiwa14_clik_step(q_1, qd_1, pose_d_1, v_d_1, a_d_1, K_1, KD_1, qdot_a_1, dt_1[0], (int)scheme_1[0], (int)orientation_1[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
-    failures += check("clik_step", "q_next", 1, clik_step_q_next, clik_step_q_next_1, 7);
+    failures += check("clik_step", "q_next", 1, 1e-09, clik_step_q_next, clik_step_q_next_1, 7);
     checks += 7;
-    failures += check("clik_step", "qd_next", 1, clik_step_qd_next, clik_step_qd_next_1, 7);
+    failures += check("clik_step", "qd_next", 1, 1e-09, clik_step_qd_next, clik_step_qd_next_1, 7);
     checks += 7;
-    failures += check("clik_step", "e", 1, clik_step_e, clik_step_e_1, 6);
+    failures += check("clik_step", "e", 1, 1e-09, clik_step_e, clik_step_e_1, 6);
     checks += 6;
     iiwa14_fk(q_2, fk_T);
-    failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
+    failures += check("fk", "T", 2, 1e-09, fk_T, fk_T_2, 16);
     checks += 16;
     iiwa14_jacobian(q_2, jacobian_J);
-    failures += check("jacobian", "J", 2, jacobian_J, jacobian_J_2, 42);
+    failures += check("jacobian", "J", 2, 1e-09, jacobian_J, jacobian_J_2, 42);
     checks += 42;
     iiwa14_jacobian_tool(q_2, jacobian_tool_J);
-    failures += check("jacobian_tool", "J", 2, jacobian_tool_J, jacobian_tool_J_2, 42);
+    failures += check("jacobian_tool", "J", 2, 1e-09, jacobian_tool_J, jacobian_tool_J_2, 42);
     checks += 42;
     iiwa14_analytical_jacobian_zyz(q_2, analytical_jacobian_zyz_JA);
-    failures += check("analytical_jacobian_zyz", "JA", 2, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_2, 42);
+    failures += check("analytical_jacobian_zyz", "JA", 2, 1e-09, analytical_jacobian_zyz_JA, analytical_jacobian_zyz_JA_2, 42);
     checks += 42;
     iiwa14_analytical_jacobian_rpy(q_2, analytical_jacobian_rpy_JA);
-    failures += check("analytical_jacobian_rpy", "JA", 2, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_2, 42);
+    failures += check("analytical_jacobian_rpy", "JA", 2, 1e-09, analytical_jacobian_rpy_JA, analytical_jacobian_rpy_JA_2, 42);
     checks += 42;
     iiwa14_jacobian_dot_qdot(q_2, qd_2, jacobian_dot_qdot_Jdqd);
-    failures += check("jacobian_dot_qdot", "Jdqd", 2, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
+    failures += check("jacobian_dot_qdot", "Jdqd", 2, 1e-09, jacobian_dot_qdot_Jdqd, jacobian_dot_qdot_Jdqd_2, 6);
     checks += 6;
     det_jjt_det_jjt[0] = iiwa14_det_jjt(q_2);
-    failures += check("det_jjt", "det_jjt", 2, det_jjt_det_jjt, det_jjt_det_jjt_2, 1);
+    failures += check("det_jjt", "det_jjt", 2, 1e-09, det_jjt_det_jjt, det_jjt_det_jjt_2, 1);
     checks += 1;
     iiwa14_maximal_minors(q_2, maximal_minors_minors);
-    failures += check("maximal_minors", "minors", 2, maximal_minors_minors, maximal_minors_minors_2, 6);
+    failures += check("maximal_minors", "minors", 2, 1e-09, maximal_minors_minors, maximal_minors_minors_2, 6);
     checks += 6;
     manipulability_manipulability[0] = iiwa14_manipulability(q_2);
-    failures += check("manipulability", "manipulability", 2, manipulability_manipulability, manipulability_manipulability_2, 1);
+    failures += check("manipulability", "manipulability", 2, 1e-09, manipulability_manipulability, manipulability_manipulability_2, 1);
     checks += 1;
     singularity_elbow_singularity_elbow[0] = iiwa14_singularity_elbow(q_2);
-    failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    failures += check("singularity_elbow", "singularity_elbow", 2, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
     checks += 1;
     iiwa14_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
-    failures += check("jacobian_dot", "Jd", 2, jacobian_dot_Jd, jacobian_dot_Jd_2, 42);
+    failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 42);
     checks += 42;
     iiwa14_joint_limits_gradient(q_2, joint_limits_gradient_grad);
-    failures += check("joint_limits_gradient", "grad", 2, joint_limits_gradient_grad, joint_limits_gradient_grad_2, 7);
+    failures += check("joint_limits_gradient", "grad", 2, 1e-09, joint_limits_gradient_grad, joint_limits_gradient_grad_2, 7);
     checks += 7;
     iiwa14_rates_pinv(q_2, twist_2, rates_pinv_qdot);
-    failures += check("rates_pinv", "qdot", 2, rates_pinv_qdot, rates_pinv_qdot_2, 7);
+    failures += check("rates_pinv", "qdot", 2, 1e-09, rates_pinv_qdot, rates_pinv_qdot_2, 7);
     checks += 7;
     iiwa14_rates_dls(q_2, twist_2, lambda_2[0], rates_dls_qdot);
-    failures += check("rates_dls", "qdot", 2, rates_dls_qdot, rates_dls_qdot_2, 7);
+    failures += check("rates_dls", "qdot", 2, 1e-09, rates_dls_qdot, rates_dls_qdot_2, 7);
     checks += 7;
     iiwa14_rates_nullspace(q_2, twist_2, qdot_a_2, rates_nullspace_qdot);
-    failures += check("rates_nullspace", "qdot", 2, rates_nullspace_qdot, rates_nullspace_qdot_2, 7);
+    failures += check("rates_nullspace", "qdot", 2, 1e-09, rates_nullspace_qdot, rates_nullspace_qdot_2, 7);
     checks += 7;
     iiwa14_manipulability_gradient(q_2, manipulability_gradient_grad);
-    failures += check("manipulability_gradient", "grad", 2, manipulability_gradient_grad, manipulability_gradient_grad_2, 7);
+    failures += check("manipulability_gradient", "grad", 2, 1e-09, manipulability_gradient_grad, manipulability_gradient_grad_2, 7);
     checks += 7;
     iiwa14_clik_step(q_2, qd_2, pose_d_2, v_d_2, a_d_2, K_2, KD_2, qdot_a_2, dt_2[0], (int)scheme_2[0], (int)orientation_2[0], clik_step_q_next, clik_step_qd_next, clik_step_e);
-    failures += check("clik_step", "q_next", 2, clik_step_q_next, clik_step_q_next_2, 7);
+    failures += check("clik_step", "q_next", 2, 1e-09, clik_step_q_next, clik_step_q_next_2, 7);
     checks += 7;
-    failures += check("clik_step", "qd_next", 2, clik_step_qd_next, clik_step_qd_next_2, 7);
+    failures += check("clik_step", "qd_next", 2, 1e-09, clik_step_qd_next, clik_step_qd_next_2, 7);
     checks += 7;
-    failures += check("clik_step", "e", 2, clik_step_e, clik_step_e_2, 6);
+    failures += check("clik_step", "e", 2, 1e-09, clik_step_e, clik_step_e_2, 6);
     checks += 6;
     if (failures) {
         printf("test_iiwa14: %d of %d checks FAILED\n", failures, checks);

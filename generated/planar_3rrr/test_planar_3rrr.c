@@ -5,7 +5,8 @@
  *
  * Evaluates every function at 3 configurations and compares each entry with
  * values computed at generation time (mpmath, 30 digits, from the unsimplified symbolic
- * expressions): |got - expected| <= 1e-09 * (1 + |expected|).
+ * expressions): |got - expected| <= 1e-09 * (1 + |expected|) (in a float build, an
+ * algorithm that declares its float accuracy uses that relative tolerance instead).
  * Build: cc -std=c99 test_planar_3rrr.c planar_3rrr.c -lm && ./a.out ; exit status 0 = pass.
  */
 #include <math.h>
@@ -13,7 +14,7 @@
 
 #include "planar_3rrr.h"
 
-static int check(const char *function, const char *output, int which, const double *got,
+static int check(const char *function, const char *output, int which, double tol, const double *got,
                  const double *expected, int n)
 {
     int failures = 0;
@@ -21,7 +22,7 @@ static int check(const char *function, const char *output, int which, const doub
     for (i = 0; i < n; ++i) {
         const double g = (double)got[i];
         const double err = fabs(g - expected[i]);
-        if (!(err <= 1e-09 * (1.0 + fabs(expected[i])))) {
+        if (!(err <= tol * (1.0 + fabs(expected[i])))) {
             printf("FAIL %s %s case %d entry %d: got %.17g expected %.17g\n", function, output,
                    which, i, g, expected[i]);
             ++failures;
@@ -221,115 +222,115 @@ int main(void)
     double solve_passive_phi[3];
     double solve_passive_status[1];
     planar_3rrr_constraints(theta_0, phi_0, constraints_eta);
-    failures += check("constraints", "eta", 0, constraints_eta, constraints_eta_0, 3);
+    failures += check("constraints", "eta", 0, 1e-09, constraints_eta, constraints_eta_0, 3);
     checks += 3;
     planar_3rrr_K(theta_0, phi_0, K_K);
-    failures += check("K", "K", 0, K_K, K_K_0, 9);
+    failures += check("K", "K", 0, 1e-09, K_K, K_K_0, 9);
     checks += 9;
     planar_3rrr_Kstar(theta_0, phi_0, Kstar_Kstar);
-    failures += check("Kstar", "Kstar", 0, Kstar_Kstar, Kstar_Kstar_0, 9);
+    failures += check("Kstar", "Kstar", 0, 1e-09, Kstar_Kstar, Kstar_Kstar_0, 9);
     checks += 9;
     planar_3rrr_jacobian(theta_0, phi_0, jacobian_J);
-    failures += check("jacobian", "J", 0, jacobian_J, jacobian_J_0, 18);
+    failures += check("jacobian", "J", 0, 1e-09, jacobian_J, jacobian_J_0, 18);
     checks += 18;
     planar_3rrr_jacobian_passive(theta_0, phi_0, jacobian_passive_Jp);
-    failures += check("jacobian_passive", "Jp", 0, jacobian_passive_Jp, jacobian_passive_Jp_0, 18);
+    failures += check("jacobian_passive", "Jp", 0, 1e-09, jacobian_passive_Jp, jacobian_passive_Jp_0, 18);
     checks += 18;
     planar_3rrr_output_point(theta_0, phi_0, output_point_point);
-    failures += check("output_point", "point", 0, output_point_point, output_point_point_0, 3);
+    failures += check("output_point", "point", 0, 1e-09, output_point_point, output_point_point_0, 3);
     checks += 3;
     planar_3rrr_output_rotation(theta_0, phi_0, output_rotation_R);
-    failures += check("output_rotation", "R", 0, output_rotation_R, output_rotation_R_0, 9);
+    failures += check("output_rotation", "R", 0, 1e-09, output_rotation_R, output_rotation_R_0, 9);
     checks += 9;
     kstar_rcond_rcond[0] = planar_3rrr_kstar_rcond(theta_0, phi_0);
-    failures += check("kstar_rcond", "rcond", 0, kstar_rcond_rcond, kstar_rcond_rcond_0, 1);
+    failures += check("kstar_rcond", "rcond", 0, 1e-09, kstar_rcond_rcond, kstar_rcond_rcond_0, 1);
     checks += 1;
     jacobian_eq_status[0] = (double)planar_3rrr_jacobian_eq(theta_0, phi_0, jacobian_eq_Jeq);
-    failures += check("jacobian_eq", "Jeq", 0, jacobian_eq_Jeq, jacobian_eq_Jeq_0, 18);
+    failures += check("jacobian_eq", "Jeq", 0, 1e-09, jacobian_eq_Jeq, jacobian_eq_Jeq_0, 18);
     checks += 18;
-    failures += check("jacobian_eq", "status", 0, jacobian_eq_status, jacobian_eq_status_0, 1);
+    failures += check("jacobian_eq", "status", 0, 1e-09, jacobian_eq_status, jacobian_eq_status_0, 1);
     checks += 1;
     for (int i = 0; i < PLANAR_3RRR_M; ++i) {
         solve_passive_phi[i] = phi_0[i];
     }
     solve_passive_status[0] = (double)planar_3rrr_solve_passive(theta_0, solve_passive_phi);
-    failures += check("solve_passive", "phi", 0, solve_passive_phi, solve_passive_phi_0, 3);
+    failures += check("solve_passive", "phi", 0, 1e-09, solve_passive_phi, solve_passive_phi_0, 3);
     checks += 3;
-    failures += check("solve_passive", "status", 0, solve_passive_status, solve_passive_status_0, 1);
+    failures += check("solve_passive", "status", 0, 1e-09, solve_passive_status, solve_passive_status_0, 1);
     checks += 1;
     planar_3rrr_constraints(theta_1, phi_1, constraints_eta);
-    failures += check("constraints", "eta", 1, constraints_eta, constraints_eta_1, 3);
+    failures += check("constraints", "eta", 1, 1e-09, constraints_eta, constraints_eta_1, 3);
     checks += 3;
     planar_3rrr_K(theta_1, phi_1, K_K);
-    failures += check("K", "K", 1, K_K, K_K_1, 9);
+    failures += check("K", "K", 1, 1e-09, K_K, K_K_1, 9);
     checks += 9;
     planar_3rrr_Kstar(theta_1, phi_1, Kstar_Kstar);
-    failures += check("Kstar", "Kstar", 1, Kstar_Kstar, Kstar_Kstar_1, 9);
+    failures += check("Kstar", "Kstar", 1, 1e-09, Kstar_Kstar, Kstar_Kstar_1, 9);
     checks += 9;
     planar_3rrr_jacobian(theta_1, phi_1, jacobian_J);
-    failures += check("jacobian", "J", 1, jacobian_J, jacobian_J_1, 18);
+    failures += check("jacobian", "J", 1, 1e-09, jacobian_J, jacobian_J_1, 18);
     checks += 18;
     planar_3rrr_jacobian_passive(theta_1, phi_1, jacobian_passive_Jp);
-    failures += check("jacobian_passive", "Jp", 1, jacobian_passive_Jp, jacobian_passive_Jp_1, 18);
+    failures += check("jacobian_passive", "Jp", 1, 1e-09, jacobian_passive_Jp, jacobian_passive_Jp_1, 18);
     checks += 18;
     planar_3rrr_output_point(theta_1, phi_1, output_point_point);
-    failures += check("output_point", "point", 1, output_point_point, output_point_point_1, 3);
+    failures += check("output_point", "point", 1, 1e-09, output_point_point, output_point_point_1, 3);
     checks += 3;
     planar_3rrr_output_rotation(theta_1, phi_1, output_rotation_R);
-    failures += check("output_rotation", "R", 1, output_rotation_R, output_rotation_R_1, 9);
+    failures += check("output_rotation", "R", 1, 1e-09, output_rotation_R, output_rotation_R_1, 9);
     checks += 9;
     kstar_rcond_rcond[0] = planar_3rrr_kstar_rcond(theta_1, phi_1);
-    failures += check("kstar_rcond", "rcond", 1, kstar_rcond_rcond, kstar_rcond_rcond_1, 1);
+    failures += check("kstar_rcond", "rcond", 1, 1e-09, kstar_rcond_rcond, kstar_rcond_rcond_1, 1);
     checks += 1;
     jacobian_eq_status[0] = (double)planar_3rrr_jacobian_eq(theta_1, phi_1, jacobian_eq_Jeq);
-    failures += check("jacobian_eq", "Jeq", 1, jacobian_eq_Jeq, jacobian_eq_Jeq_1, 18);
+    failures += check("jacobian_eq", "Jeq", 1, 1e-09, jacobian_eq_Jeq, jacobian_eq_Jeq_1, 18);
     checks += 18;
-    failures += check("jacobian_eq", "status", 1, jacobian_eq_status, jacobian_eq_status_1, 1);
+    failures += check("jacobian_eq", "status", 1, 1e-09, jacobian_eq_status, jacobian_eq_status_1, 1);
     checks += 1;
     for (int i = 0; i < PLANAR_3RRR_M; ++i) {
         solve_passive_phi[i] = phi_1[i];
     }
     solve_passive_status[0] = (double)planar_3rrr_solve_passive(theta_1, solve_passive_phi);
-    failures += check("solve_passive", "phi", 1, solve_passive_phi, solve_passive_phi_1, 3);
+    failures += check("solve_passive", "phi", 1, 1e-09, solve_passive_phi, solve_passive_phi_1, 3);
     checks += 3;
-    failures += check("solve_passive", "status", 1, solve_passive_status, solve_passive_status_1, 1);
+    failures += check("solve_passive", "status", 1, 1e-09, solve_passive_status, solve_passive_status_1, 1);
     checks += 1;
     planar_3rrr_constraints(theta_2, phi_2, constraints_eta);
-    failures += check("constraints", "eta", 2, constraints_eta, constraints_eta_2, 3);
+    failures += check("constraints", "eta", 2, 1e-09, constraints_eta, constraints_eta_2, 3);
     checks += 3;
     planar_3rrr_K(theta_2, phi_2, K_K);
-    failures += check("K", "K", 2, K_K, K_K_2, 9);
+    failures += check("K", "K", 2, 1e-09, K_K, K_K_2, 9);
     checks += 9;
     planar_3rrr_Kstar(theta_2, phi_2, Kstar_Kstar);
-    failures += check("Kstar", "Kstar", 2, Kstar_Kstar, Kstar_Kstar_2, 9);
+    failures += check("Kstar", "Kstar", 2, 1e-09, Kstar_Kstar, Kstar_Kstar_2, 9);
     checks += 9;
     planar_3rrr_jacobian(theta_2, phi_2, jacobian_J);
-    failures += check("jacobian", "J", 2, jacobian_J, jacobian_J_2, 18);
+    failures += check("jacobian", "J", 2, 1e-09, jacobian_J, jacobian_J_2, 18);
     checks += 18;
     planar_3rrr_jacobian_passive(theta_2, phi_2, jacobian_passive_Jp);
-    failures += check("jacobian_passive", "Jp", 2, jacobian_passive_Jp, jacobian_passive_Jp_2, 18);
+    failures += check("jacobian_passive", "Jp", 2, 1e-09, jacobian_passive_Jp, jacobian_passive_Jp_2, 18);
     checks += 18;
     planar_3rrr_output_point(theta_2, phi_2, output_point_point);
-    failures += check("output_point", "point", 2, output_point_point, output_point_point_2, 3);
+    failures += check("output_point", "point", 2, 1e-09, output_point_point, output_point_point_2, 3);
     checks += 3;
     planar_3rrr_output_rotation(theta_2, phi_2, output_rotation_R);
-    failures += check("output_rotation", "R", 2, output_rotation_R, output_rotation_R_2, 9);
+    failures += check("output_rotation", "R", 2, 1e-09, output_rotation_R, output_rotation_R_2, 9);
     checks += 9;
     kstar_rcond_rcond[0] = planar_3rrr_kstar_rcond(theta_2, phi_2);
-    failures += check("kstar_rcond", "rcond", 2, kstar_rcond_rcond, kstar_rcond_rcond_2, 1);
+    failures += check("kstar_rcond", "rcond", 2, 1e-09, kstar_rcond_rcond, kstar_rcond_rcond_2, 1);
     checks += 1;
     jacobian_eq_status[0] = (double)planar_3rrr_jacobian_eq(theta_2, phi_2, jacobian_eq_Jeq);
-    failures += check("jacobian_eq", "Jeq", 2, jacobian_eq_Jeq, jacobian_eq_Jeq_2, 18);
+    failures += check("jacobian_eq", "Jeq", 2, 1e-09, jacobian_eq_Jeq, jacobian_eq_Jeq_2, 18);
     checks += 18;
-    failures += check("jacobian_eq", "status", 2, jacobian_eq_status, jacobian_eq_status_2, 1);
+    failures += check("jacobian_eq", "status", 2, 1e-09, jacobian_eq_status, jacobian_eq_status_2, 1);
     checks += 1;
     for (int i = 0; i < PLANAR_3RRR_M; ++i) {
         solve_passive_phi[i] = phi_2[i];
     }
     solve_passive_status[0] = (double)planar_3rrr_solve_passive(theta_2, solve_passive_phi);
-    failures += check("solve_passive", "phi", 2, solve_passive_phi, solve_passive_phi_2, 3);
+    failures += check("solve_passive", "phi", 2, 1e-09, solve_passive_phi, solve_passive_phi_2, 3);
     checks += 3;
-    failures += check("solve_passive", "status", 2, solve_passive_status, solve_passive_status_2, 1);
+    failures += check("solve_passive", "status", 2, 1e-09, solve_passive_status, solve_passive_status_2, 1);
     checks += 1;
     if (failures) {
         printf("test_planar_3rrr: %d of %d checks FAILED\n", failures, checks);
