@@ -34,7 +34,7 @@ generate: $(STAMP)
 
 ## check-generated: exit non-zero when generated/ is stale
 check-generated: $(STAMP)
-	$(VENV)/bin/derive generate --check robots/*.yaml --out generated
+	ls robots/*.yaml | xargs -P $(JOBS) -n 3 $(VENV)/bin/derive generate --check --out generated
 
 ## bench: derivation and generated-code benchmarks (figures, not pass/fail tests)
 bench: $(STAMP)
