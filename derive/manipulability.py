@@ -1,0 +1,357 @@
+"""Manipulability: Yoshikawa's measure, velocity and force ellipsoids, condition number and
+isotropy (seeds 000 and 004).
+
+Linear and angular velocity have different units, so every quantity is taken for one *part*
+of the Jacobian at a time: ``"linear"`` (rows vx vy vz) or ``"angular"`` (wx wy wz). Rows that
+vanish identically (vz, wx, wy of a planar arm) are dropped, which leaves the 2 x N linear part
+of a planar arm, whose ellipses the seeds draw.
+
+With unit joint rates (qd^T qd = 1) the tip of v = J qd lies on the velocity ellipsoid
+v^T (J J^T)^-1 v = 1: semi-axes are the singular values sigma_i of J, directions its left
+singular vectors u_i. With unit joint torques the force ellipsoid is f^T (J J^T) f = 1: the same
+directions, semi-axes 1 / sigma_i (kineto-statics duality). Yoshikawa's measure
+w = sqrt(det(J J^T)) is the product of the sigma_i (|det J| when square); the condition
+number is sigma_max / sigma_min. The symbolic forms here work in the trig ring
+(:mod:`derive.trigring`); the numeric ones on numpy arrays from :func:`part_evaluator`.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import sympy as sp
+
+from .numeric import evaluator
+from .serial import ROWS, Frame, SerialModel
+from .trigring import from_ring, reduce_ring, ring_symbols, to_ring, trig_factor
+
+Part = Literal["linear", "angular"]
+PART_ROWS: dict[str, tuple[int, int, int]] = {"linear": (0, 1, 2), "angular": (3, 4, 5)}
+
+
+# -- which rows ------------------------------------------------------------------------------
+def part_rows(J: sp.Matrix, part: Part) -> list[int]:
+    """Rows of ``part`` that are not identically zero."""
+    return [r for r in PART_ROWS[part] if any(sp.expand(e) != 0 for e in J.row(r))]
+
+
+def part_jacobian(model: SerialModel, part: Part, frame: Frame = "base"
+                  ) -> tuple[sp.Matrix, list[str]]:
+    """The non-vanishing rows of one part of J (tool point, expressed in ``frame``), with the
+    row names. The rows are chosen in the base frame, so every frame gives the same set."""
+    rows = part_rows(model.J, part)
+    J = model.J if frame == "base" else model.jacobian(frame)
+    return J.extract(rows, list(range(model.n))), [ROWS[r] for r in rows]
+
+
+def part_evaluator(model: SerialModel, part: Part) -> tuple[Callable[..., np.ndarray],
+                                                            list[str]]:
+    """f(*q) -> numeric part Jacobian (geometry at the spec's default values), row names."""
+    Jp, names = part_jacobian(model, part)
+    return evaluator(Jp, model.q, model.spec.parameter_values()), names
+
+
+def grid_evaluator(M: sp.Matrix, args: Sequence[sp.Symbol],
+                   values: dict[sp.Symbol, sp.Expr] | None = None
+                   ) -> Callable[..., np.ndarray]:
+    """f(*arrays) -> ndarray of shape (*broadcast shape, rows, cols): ``M`` evaluated at many
+    points at once (constant entries broadcast), geometry substituted from ``values``."""
+    M = M.xreplace(dict(values)) if values else M
+    rows, cols = M.shape
+    f = sp.lambdify(list(args), list(M), modules="numpy", cse=True)
+
+    def call(*xs: object) -> np.ndarray:
+        arrays = [np.asarray(x, dtype=float) for x in xs]
+        shape = np.broadcast_shapes(*(a.shape for a in arrays)) if arrays else ()
+        flat = [np.broadcast_to(np.asarray(v, dtype=float), shape) for v in f(*arrays)]
+        return np.stack(flat, axis=-1).reshape(shape + (rows, cols))
+    return call
+
+
+@dataclass(frozen=True)
+class TaskJacobian:
+    """The rows of J a task uses: square when N of them can be controlled by N joints."""
+
+    rows: tuple[int, ...]
+    names: tuple[str, ...]
+    matrix: sp.Matrix
+    why: str
+
+    @property
+    def square(self) -> bool:
+        return self.matrix.rows == self.matrix.cols
+
+
+def task_jacobian(model: SerialModel) -> TaskJacobian:
+    """The non-vanishing rows of J if there are N of them (planar 3R: vx vy wz; SCARA: vx vy
+    vz wz; 6-joint arms: all six); otherwise a part with N non-vanishing rows and full rank
+    (anthropomorphic arm: linear; spherical wrist: angular); a redundant arm keeps all its
+    non-vanishing rows (wide J)."""
+    J = model.J
+    n = model.n
+    nonzero = [r for r in range(6) if any(sp.expand(e) != 0 for e in J.row(r))]
+
+    def make(rows: list[int], why: str) -> TaskJacobian:
+        return TaskJacobian(tuple(rows), tuple(ROWS[r] for r in rows),
+                            J.extract(rows, list(range(n))), why)
+    if len(nonzero) == n:
+        return make(nonzero, "the non-vanishing rows of J")
+    if len(nonzero) < n:
+        return make(nonzero, f"redundant: {n} joints for {len(nonzero)} task coordinates")
+    f = evaluator(J, model.q, model.spec.parameter_values())
+    Jn = f(*nominal_configuration(model.spec))
+    for part in ("linear", "angular"):
+        rows = [r for r in part_rows(J, part)]  # type: ignore[arg-type]
+        if len(rows) == n and np.linalg.matrix_rank(Jn[rows]) == n:
+            return make(rows, f"the {part} part (N = {n} rows of full rank)")
+    rows = part_rows(J, "linear")
+    return make(rows, "the linear part")
+
+
+def nominal_configuration(spec) -> np.ndarray:
+    """A fixed interior configuration for maps and tables: 62% of the way through each joint's
+    limits, or 0.7 rad (0.5 for a prismatic joint) without limits. It avoids the q = 0
+    alignments at which most DH tables start singular."""
+    out = []
+    for j in spec.joints:
+        if j.qlim is not None:
+            lo, hi = float(j.qlim[0]), float(j.qlim[1])
+            out.append(lo + 0.62 * (hi - lo))
+        else:
+            out.append(0.7 if j.type == "revolute" else 0.5)
+    return np.array(out)
+
+
+# -- numeric ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Ellipsoid:
+    """Semi-axes ``semi_axes[i]`` along the unit directions ``directions[:, i]``.
+
+    Velocity: semi-axes sigma_i in descending order (zeros where J loses rank, including the
+    missing ones when J has fewer columns than rows). Force: 1 / sigma_i along the same
+    directions (inf where sigma_i = 0), so the velocity ellipsoid's major axis is the force
+    ellipsoid's minor one."""
+
+    kind: Literal["velocity", "force"]
+    semi_axes: np.ndarray
+    directions: np.ndarray
+
+    def boundary(self, count: int = 181) -> np.ndarray:
+        """Points on a planar (2-D) ellipse, shape (2, count)."""
+        if self.directions.shape[0] != 2:
+            raise ValueError("boundary points are for planar (2-D) ellipses")
+        t = np.linspace(0.0, 2 * np.pi, count)
+        return self.directions @ (self.semi_axes[:, None] * np.vstack([np.cos(t), np.sin(t)]))
+
+
+def _svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    U, s, _ = np.linalg.svd(np.asarray(J, dtype=float), full_matrices=True)
+    sigma = np.zeros(U.shape[0])
+    sigma[:len(s)] = s
+    return U, sigma
+
+
+def velocity_ellipsoid(J: np.ndarray) -> Ellipsoid:
+    U, sigma = _svd(J)
+    return Ellipsoid("velocity", sigma, U)
+
+
+def force_ellipsoid(J: np.ndarray) -> Ellipsoid:
+    U, sigma = _svd(J)
+    with np.errstate(divide="ignore"):
+        axes = np.where(sigma > 0, 1.0 / np.where(sigma > 0, sigma, 1.0), np.inf)
+    return Ellipsoid("force", axes, U)
+
+
+def yoshikawa(J: np.ndarray) -> float:
+    """sqrt(det(J J^T)): the product of the singular values (0 when J has fewer columns)."""
+    J = np.asarray(J, dtype=float)
+    if J.shape[1] < J.shape[0]:
+        return 0.0
+    return float(np.prod(np.linalg.svd(J, compute_uv=False)))
+
+
+def condition_number(J: np.ndarray) -> float:
+    """sigma_max / sigma_min of the velocity ellipsoid (inf at a singularity)."""
+    sigma = _svd(J)[1]
+    return float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else math.inf
+
+
+def transmission_ratios(J: np.ndarray, u: np.ndarray) -> tuple[float, float]:
+    """Seed 004's ratios along the unit direction u: velocity
+    beta = (u^T (J J^T)^-1 u)^-1/2 (0 where J J^T is singular and u leaves its range) and
+    force alpha = (u^T J J^T u)^-1/2 (inf along a direction no joint torque resists)."""
+    U, sigma = _svd(J)
+    u = np.asarray(u, dtype=float) / np.linalg.norm(u)
+    p2 = (U.T @ u) ** 2
+    tiny = 1e-12 * max(float(sigma[0]), 1e-300)
+    inv = np.inf if np.any((sigma <= tiny) & (p2 > 1e-24)) else \
+        float(np.sum(p2[sigma > tiny] / sigma[sigma > tiny] ** 2))
+    fwd = float(np.sum(p2 * sigma ** 2))
+    beta = 0.0 if inv == np.inf else 1.0 / math.sqrt(inv)
+    alpha = math.inf if fwd == 0 else 1.0 / math.sqrt(fwd)
+    return beta, alpha
+
+
+# -- symbolic --------------------------------------------------------------------------------
+def gram(J: sp.Matrix) -> sp.Matrix:
+    """The smaller Gram matrix: J^T J (seed 000's [g], joint space) when J is square or tall,
+    J J^T when J is wide. Its eigenvalues are the sigma_i^2 either way."""
+    return J.T * J if J.rows >= J.cols else J * J.T
+
+
+def gram_reduced(J: sp.Matrix, q: Sequence[sp.Symbol]) -> sp.Matrix:
+    """:func:`gram` in trig-ring normal form (polynomials in S_k, C_k)."""
+    G = gram(J)
+    return G.applyfunc(lambda e: reduce_ring(to_ring(e, q), q))
+
+
+def yoshikawa_symbolic(J: sp.Matrix, q: Sequence[sp.Symbol]) -> sp.Expr:
+    """Yoshikawa's w, factored: |det J| for square J, sqrt(det(J J^T)) for wide J, 0 for
+    tall J (fewer joints than rows: the ellipsoid is flat)."""
+    if J.rows == J.cols:
+        return sp.Abs(trig_factor(J.det(method="berkowitz"), q))
+    if J.cols < J.rows:
+        return sp.Integer(0)
+    return sp.sqrt(trig_factor((J * J.T).det(method="berkowitz"), q))
+
+
+def simplest_frame(model: SerialModel, part: Part) -> Frame:
+    """The frame in which ``part`` of J involves the fewest joints (then operations), among
+    those that keep the part's vanishing rows vanishing. J J^T = lambda I holds in every
+    frame or in none, so isotropy conditions may be written in this one."""
+    rows = part_rows(model.J, part)
+    others = [r for r in PART_ROWS[part] if r not in rows]
+    best: tuple[tuple[int, int], Frame] | None = None
+    for frame in ["base", *range(model.n + 1), "tool"]:
+        J = model.J if frame == "base" else model.jacobian(frame)
+        if any(sp.expand(e) != 0 for r in others for e in J.row(r)):
+            continue
+        P = J.extract(rows, list(range(model.n)))
+        key = (sum(1 for qk in model.q if P.has(qk)), sp.count_ops(P))
+        if best is None or key < best[0]:
+            best = (key, frame)
+    return best[1] if best else "base"
+
+
+@dataclass(frozen=True)
+class Isotropy:
+    """Isotropy of one part: J^T J (or J J^T) = lambda I.
+
+    ``conditions`` are the equations (each ``expr = 0``) in sin/cos of single joints, factored,
+    written in ``frame``: g_ii - g_11 for i > 1 and g_ij for i < j. ``solutions`` solve them for
+    ``unknowns`` (joint angles as exact values in (-pi, pi], geometry parameters as expressions
+    in the rest), keeping real solutions with positive lengths inside the joint limits;
+    ``solved`` is False when the system has more unknowns than equations and was not
+    attempted. ``unit_dependent`` is True when revolute and prismatic columns mix, so J^T J
+    adds m^2 to dimensionless terms and the answer changes with the length unit (seed 000's
+    warning about the condition number)."""
+
+    part: str
+    rows: tuple[str, ...]
+    frame: Frame
+    conditions: tuple[sp.Expr, ...]
+    unknowns: tuple[sp.Symbol, ...]
+    solutions: tuple[dict[sp.Symbol, sp.Expr], ...]
+    solved: bool
+    unit_dependent: bool
+    note: str = ""
+
+
+def isotropy_conditions(J: sp.Matrix, q: Sequence[sp.Symbol]) -> list[sp.Expr]:
+    """Ring-reduced polynomials (in S_k, C_k) whose common zeros are the isotropic points."""
+    G = gram_reduced(J, q)
+    k = G.rows
+    out = [sp.expand(G[i, i] - G[0, 0]) for i in range(1, k)]
+    out += [G[i, j] for i, j in itertools.combinations(range(k), 2)]
+    return [e for e in out if e != 0]
+
+
+MAX_ISOTROPY_JOINTS = 4
+
+
+def isotropy(model: SerialModel, part: Part, *, solve_for: Sequence[sp.Symbol] | None = None
+             ) -> Isotropy:
+    """Isotropy conditions of one part of J and, where the system is determined, its solutions.
+
+    ``solve_for`` defaults to the joints the conditions involve plus every geometry parameter
+    but the last one the conditions involve (which sets the scale): for the planar 2R the
+    unknowns are q2 and a1, and the answer comes out as a1 = sqrt(2) a2, q2 = +-3 pi/4.
+    Arms with more than MAX_ISOTROPY_JOINTS joints are not attempted (the symbolic Gram
+    matrix of a 6-joint arm is too large to be worth solving); ``note`` says so."""
+    if model.n > MAX_ISOTROPY_JOINTS:
+        names = [ROWS[r] for r in part_rows(model.J, part)]
+        return Isotropy(part, tuple(names), "base", (), (), (), False, False,
+                        f"not attempted: {model.n} joints (symbolic isotropy is solved for "
+                        f"arms of up to {MAX_ISOTROPY_JOINTS})")
+    frame = simplest_frame(model, part)
+    J, names = part_jacobian(model, part, frame)
+    q = model.q
+    types = {model.spec.joints[i].type for i in range(model.n) if any(e != 0 for e in J.col(i))}
+    mixed = len(types) > 1
+    polys = isotropy_conditions(J, q)
+    S, C = ring_symbols(q)
+    shown = tuple(trig_factor(from_ring(p, q), q) for p in polys)
+    if not polys:
+        return Isotropy(part, tuple(names), frame, (), (), (), False, mixed)
+    free = set().union(*(p.free_symbols for p in polys))
+    joints = [qk for qk in q if S[qk] in free or C[qk] in free or qk in free]
+    params = [s for s in model.spec.symbols.values() if s in free]
+    unknowns = list(solve_for) if solve_for is not None else joints + params[:-1]
+    ring_unknowns: list[sp.Symbol] = []
+    eqs = list(polys)
+    for u in unknowns:
+        if u in q and model.spec.joints[q.index(u)].type == "revolute":
+            ring_unknowns += [S[u], C[u]]
+            eqs.append(S[u] ** 2 + C[u] ** 2 - 1)
+        else:
+            ring_unknowns.append(u)
+    if len(ring_unknowns) > len(eqs):
+        return Isotropy(part, tuple(names), frame, shown, tuple(unknowns), (), False, mixed)
+    raw = sp.solve(eqs, ring_unknowns, dict=True)
+    sols = [s for s in (_from_ring_solution(r, unknowns, model) for r in raw) if s is not None]
+    values = model.spec.parameter_values()
+    sols.sort(key=lambda s: [float(sp.N(s[u].xreplace(values))) for u in unknowns])
+    return Isotropy(part, tuple(names), frame, shown, tuple(unknowns), tuple(sols), True, mixed)
+
+
+def _from_ring_solution(sol: dict, unknowns: Sequence[sp.Symbol], model: SerialModel
+                        ) -> dict[sp.Symbol, sp.Expr] | None:
+    """Angles from (S, C) values; None unless real, with positive lengths and joint values
+    inside the limits (at the parameters' default values)."""
+    q = model.q
+    S, C = ring_symbols(q)
+    values = model.spec.parameter_values()
+    out: dict[sp.Symbol, sp.Expr] = {}
+    for u in unknowns:
+        revolute = u in q and model.spec.joints[q.index(u)].type == "revolute"
+        keys = (S[u], C[u]) if revolute else (u,)
+        if any(k not in sol for k in keys):
+            return None
+        if any(not sp.N(sol[k].xreplace(values)).is_real for k in keys):
+            return None
+        out[u] = sp.atan2(sol[S[u]], sol[C[u]]) if revolute else sol[u]
+        value = float(sp.N(out[u].xreplace(values)))
+        if u in values and not value > 0:
+            return None
+        if u in q:
+            lim = model.spec.joints[q.index(u)].qlim
+            if lim is not None and not float(lim[0]) <= value <= float(lim[1]):
+                return None
+    return out
+
+
+def solution_text(sol: dict[sp.Symbol, sp.Expr], model: SerialModel) -> str:
+    """``q2 = 3*pi/4 (135 deg), a1 = sqrt(2)*a2``."""
+    parts = []
+    for u, v in sol.items():
+        text = f"{u} = {sp.sstr(v)}"
+        if (u in model.q and model.spec.joints[model.q.index(u)].type == "revolute"
+                and v.is_number):
+            text += f" ({float(v) * 180 / math.pi:.6g} deg)"
+        parts.append(text)
+    return ", ".join(parts)
