@@ -1,0 +1,79 @@
+"""``derive report``: what a person reads about one robot, as Markdown and as one
+self-contained HTML page.
+
+:func:`build_report` derives everything and returns a :class:`~.document.Report` (sections of
+blocks, figures with the numbers behind them); :func:`write_report` renders it and writes the
+files only once everything has been built, so a failure leaves no half-written report.
+"""
+from __future__ import annotations
+
+import pathlib
+from typing import TextIO
+
+import numpy as np
+
+from .document import Report, Section
+from .sections import (Progress, figure_section, kinematics_section, manipulability_section,
+                       pending_section, spec_section, statics_section, timing_section)
+
+SEED = 20261213
+
+
+def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool = True
+                 ) -> Report:
+    from ..manipulability import task_jacobian
+    from ..model import load_serial_model
+    from ..statics import joint_torques
+    model = load_serial_model(spec_path)
+    name = model.spec.name
+    prog = Progress(name, stream, progress)
+    rng = np.random.default_rng(SEED)
+    sections: list[Section] = [spec_section(model), kinematics_section(model, prog, rng),
+                               statics_section(model, prog, rng)]
+    with prog.step("task Jacobian"):
+        task = task_jacobian(model)
+    manip, _ = manipulability_section(model, task, prog)
+    sections.append(manip)
+    sections.append(pending_section(
+        "Singularity conditions", "`derive singularities --format json` (branch singular)",
+        "The factored conditions det J = 0, one factor per line with its meaning, come from "
+        "the singularity analysis; the singular loci in the figures below are computed here "
+        "numerically from det J of the task Jacobian."))
+    sections.append(figure_section(model, task, prog))
+    sections.append(pending_section(
+        "Verification of the emitted code", "`derive verify` (branch codegen)",
+        "The table of maximum errors of every emitted C and Python function against finite "
+        "differences and casadi comes from the code generator; the checks above (J against "
+        "differences of the forward kinematics, the two statics routes) are run by this "
+        "report itself."))
+    with prog.step("operation counts"):
+        exprs = {"forward kinematics T": model.fk[:3, :], "Jacobian J": model.J,
+                 "joint torques J^T gamma": joint_torques(model)}
+    sections.append(timing_section(model, prog, exprs))
+    return Report(name=name, title=f"derive report: {name}", sections=sections,
+                  seconds=dict(prog.seconds))
+
+
+def render_report(report: Report) -> dict[str, bytes]:
+    """File name -> contents: ``<name>.md``, ``<name>.html`` and the figures' PNGs."""
+    from . import html, markdown
+    files = {f"{report.name}.md": markdown.render(report).encode("utf-8"),
+             f"{report.name}.html": html.render(report).encode("utf-8")}
+    for fig in report.figures():
+        files[markdown.figure_file(report, fig)] = fig.png
+    return files
+
+
+def write_report(report: Report, outdir: str | pathlib.Path) -> list[pathlib.Path]:
+    files = render_report(report)
+    out = pathlib.Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, data in files.items():
+        p = out / name
+        p.write_bytes(data)
+        paths.append(p)
+    return paths
+
+
+__all__ = ["build_report", "render_report", "write_report", "Report"]

@@ -1,0 +1,31 @@
+"""The ``derive report`` subcommand."""
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from . import build_report, write_report
+    from ..spec import load_spec
+    outdir = args.output
+    if outdir is None:
+        outdir = str(pathlib.Path("out") / "report" / load_spec(args.spec).name)
+    report = build_report(args.spec, progress=not args.quiet)
+    paths = write_report(report, outdir)
+    for p in paths:
+        print(p)
+    for title, source in report.pending():
+        print(f"note: section '{title}' is pending: waits for {source}", file=sys.stderr)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("report", help="write a Markdown and a self-contained HTML report "
+                       "(formulas, statics, manipulability, plots)")
+    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
+    p.add_argument("-o", "--output", metavar="DIR",
+                   help="output directory (default out/report/<name>)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(handler=cmd_report)

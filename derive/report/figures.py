@@ -1,0 +1,226 @@
+"""The report's plots (matplotlib, headless Agg) and the numbers they are drawn from.
+
+Every figure function returns a :class:`~derive.report.document.Figure` whose ``data`` holds
+exactly the arrays that were drawn, so tests can check the numbers, not just the picture:
+
+* :func:`planar_ellipses`: velocity and force ellipses of the linear part at configurations
+  spread over the workspace of a planar arm (seeds 000 and 004);
+* :func:`manipulability_map`: Yoshikawa's w of the task Jacobian over two joints;
+* :func:`singular_loci`: the curves det J = 0 over the same two joints (square task J).
+"""
+from __future__ import annotations
+
+import io
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import contourpy  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure as MplFigure  # noqa: E402
+
+from ..manipulability import (TaskJacobian, grid_evaluator, nominal_configuration,  # noqa: E402
+                              part_jacobian)
+from ..serial import SerialModel  # noqa: E402
+from .document import Figure  # noqa: E402
+
+_RC = {"font.size": 9, "svg.hashsalt": "derive", "mathtext.fontset": "cm"}
+ELLIPSE_POINTS = 181
+MAP_POINTS = 121
+LOCI_POINTS = 241
+
+
+def _png(fig: MplFigure) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
+    return buf.getvalue()
+
+
+def joint_range(model: SerialModel, k: int) -> tuple[float, float]:
+    """The limits, or [-pi, pi] (revolute) and [0, 1] (prismatic) without them."""
+    j = model.spec.joints[k]
+    if j.qlim is not None:
+        return float(j.qlim[0]), float(j.qlim[1])
+    return (-math.pi, math.pi) if j.type == "revolute" else (0.0, 1.0)
+
+
+def is_planar(model: SerialModel) -> bool:
+    """All motion in the base x-y plane: vz, wx and wy vanish identically."""
+    import sympy as sp
+    return all(sp.expand(e) == 0 for r in (2, 3, 4) for e in model.J.row(r))
+
+
+def _unit(model: SerialModel, k: int) -> str:
+    return "rad" if model.spec.joints[k].type == "revolute" else "m"
+
+
+def _task_measure(J: np.ndarray) -> np.ndarray:
+    """Yoshikawa's w over stacked Jacobians (..., m, n): |det| if square, else
+    sqrt(det(J J^T))."""
+    if J.shape[-1] == J.shape[-2]:
+        return np.abs(np.linalg.det(J))
+    G = J @ np.swapaxes(J, -1, -2)
+    return np.sqrt(np.clip(np.linalg.det(G), 0.0, None))
+
+
+# -- planar ellipses ---------------------------------------------------------------------------
+def _ellipse_grid(model: SerialModel) -> np.ndarray:
+    """Configurations over the first two joints (others nominal): 6 values of q1 across its
+    range and 5 of q2, both kept away from the ends of the range."""
+    q0 = nominal_configuration(model.spec)
+    lo1, hi1 = joint_range(model, 0)
+    lo2, hi2 = joint_range(model, 1)
+    q1s = lo1 + (hi1 - lo1) * np.linspace(0.5, 0.95, 6) if model.spec.joints[0].qlim is None \
+        else np.linspace(lo1, hi1, 8)[1:-1]
+    q2s = lo2 + (hi2 - lo2) * np.array([0.6, 0.675, 0.75, 0.825, 0.9])
+    out = []
+    for a in q1s:
+        for b in q2s:
+            q = q0.copy()
+            q[0], q[1] = a, b
+            out.append(q)
+    return np.array(out)
+
+
+def planar_ellipses(model: SerialModel) -> Figure:
+    """Velocity (semi-axes sigma_i) and force (1/sigma_i) ellipses of the linear part, drawn at
+    the tool positions of a grid of configurations, each family with one common scale."""
+    Jv, rows = part_jacobian(model, "linear")
+    values = model.spec.parameter_values()
+    fJ = grid_evaluator(Jv, model.q, values)
+    fp = grid_evaluator(model.fk[:2, 3], model.q, values)
+    Q = _ellipse_grid(model)
+    cols = [Q[:, k] for k in range(model.n)]
+    J = fJ(*cols)                                  # (k, 2, n)
+    P = fp(*cols)[:, :, 0]                         # (k, 2)
+    U, S, _ = np.linalg.svd(J)
+    reach = float(np.max(np.linalg.norm(P, axis=1)))
+    vel_scale = 0.11 * reach / float(np.max(S))
+    force_axes = 1.0 / S
+    force_scale = 0.11 * reach / float(np.max(force_axes))
+    t = np.linspace(0.0, 2 * np.pi, ELLIPSE_POINTS)
+    circle = np.stack([np.cos(t), np.sin(t)])      # (2, m)
+    vel = P[:, :, None] + vel_scale * np.einsum("kij,kj,jm->kim", U, S, circle)
+    force = P[:, :, None] + force_scale * np.einsum("kij,kj,jm->kim", U, force_axes, circle)
+    with matplotlib.rc_context(_RC):
+        fig = MplFigure(figsize=(10, 4.6))
+        for ax, curves, title, scale in (
+                (fig.add_subplot(1, 2, 1), vel, "velocity ellipses (semi-axes $\\sigma_i$)",
+                 vel_scale),
+                (fig.add_subplot(1, 2, 2), force, "force ellipses (semi-axes $1/\\sigma_i$)",
+                 force_scale)):
+            for c in curves:
+                ax.plot(c[0], c[1], lw=0.9, color="tab:blue" if curves is vel else "tab:red")
+            ax.plot(P[:, 0], P[:, 1], ".", color="black", ms=2.5)
+            ax.plot([0], [0], "k+", ms=8)
+            ax.set_aspect("equal")
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel("y (m)")
+            ax.set_title(f"{title}, scale {scale:.3g}")
+            ax.grid(alpha=0.3)
+        fig.suptitle(f"{model.spec.name}: unit joint rates / unit joint torques, "
+                     f"linear part ({', '.join(rows)})")
+        fig.tight_layout()
+        png = _png(fig)
+    caption = (f"Velocity and force ellipses of {model.spec.name} at {len(Q)} configurations "
+               f"(q1 and q2 over their ranges; other joints at the nominal configuration). "
+               f"Each velocity ellipse is {{J q̇ : |q̇| = 1}} scaled by {vel_scale:.3g}; "
+               f"each force ellipse is {{f : |J^T f| = 1}} scaled by {force_scale:.3g}. "
+               "Major and minor axes swap between the two (kineto-statics duality).")
+    return Figure("ellipses", png, caption, {
+        "q": Q, "positions": P, "jacobians": J, "velocity_axes": S, "force_axes": force_axes,
+        "directions": U, "velocity_scale": vel_scale, "force_scale": force_scale,
+        "velocity_curves": vel, "force_curves": force})
+
+
+# -- maps over two joints -----------------------------------------------------------------------
+def choose_map_joints(model: SerialModel, task: TaskJacobian, samples: int = 24
+                      ) -> tuple[int, int]:
+    """The two joints along which w varies most (relative spread along a sweep of each joint,
+    averaged over fixed pseudo-random configurations), in index order."""
+    if model.n == 2:
+        return 0, 1
+    f = grid_evaluator(task.matrix, model.q, model.spec.parameter_values())
+    rng = np.random.default_rng(6)
+    ranges = [joint_range(model, k) for k in range(model.n)]
+    base = np.array([[rng.uniform(lo, hi) for lo, hi in ranges] for _ in range(samples)])
+    score = []
+    for k in range(model.n):
+        sweep = np.linspace(*ranges[k], 25)
+        Q = np.repeat(base[:, None, :], len(sweep), axis=1)
+        Q[:, :, k] = sweep
+        w = _task_measure(f(*(Q[..., i] for i in range(model.n))))
+        score.append(float(np.mean(np.std(w, axis=1) / (np.mean(w, axis=1) + 1e-300))))
+    order = sorted(range(model.n), key=lambda k: (-round(score[k], 9), k))
+    i, j = sorted(order[:2])
+    return i, j
+
+
+def _plane(model: SerialModel, i: int, j: int, points: int
+           ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]:
+    q0 = nominal_configuration(model.spec)
+    xi = np.linspace(*joint_range(model, i), points)
+    xj = np.linspace(*joint_range(model, j), points)
+    Xi, Xj = np.meshgrid(xi, xj)                   # rows follow q_j, columns q_i
+    cols = [np.full_like(Xi, q0[k]) for k in range(model.n)]
+    cols[i], cols[j] = Xi, Xj
+    return xi, xj, cols, q0
+
+
+def manipulability_map(model: SerialModel, task: TaskJacobian, joints: tuple[int, int]
+                       ) -> Figure:
+    i, j = joints
+    xi, xj, cols, q0 = _plane(model, i, j, MAP_POINTS)
+    f = grid_evaluator(task.matrix, model.q, model.spec.parameter_values())
+    W = _task_measure(f(*cols))                    # (points_j, points_i)
+    kind = "|det J|" if task.square else "sqrt(det(J J^T))"
+    with matplotlib.rc_context(_RC):
+        fig = MplFigure(figsize=(6.4, 4.8))
+        ax = fig.add_subplot(1, 1, 1)
+        mesh = ax.pcolormesh(xi, xj, W, shading="auto", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label=f"w = {kind}")
+        ax.plot([q0[i]], [q0[j]], "w+", ms=10)
+        ax.set_xlabel(f"q{i + 1} ({_unit(model, i)})")
+        ax.set_ylabel(f"q{j + 1} ({_unit(model, j)})")
+        ax.set_title(f"{model.spec.name}: manipulability over q{i + 1}, q{j + 1} "
+                     f"(rows {' '.join(task.names)})")
+        fig.tight_layout()
+        png = _png(fig)
+    others = ", ".join(f"q{k + 1} = {q0[k]:.4g}" for k in range(model.n) if k not in joints)
+    caption = (f"Yoshikawa's measure w = {kind} of the task Jacobian (rows "
+               f"{', '.join(task.names)}) over q{i + 1} and q{j + 1}"
+               + (f"; {others} (nominal, marked +)." if others else "."))
+    return Figure("manipulability", png, caption, {
+        "joints": joints, "qi": xi, "qj": xj, "w": W, "fixed": q0})
+
+
+def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int]) -> Figure:
+    """det J = 0 over two joints, as contour segments of the signed determinant."""
+    if not task.square:
+        raise ValueError("singular loci as det J = 0 need a square task Jacobian")
+    i, j = joints
+    xi, xj, cols, q0 = _plane(model, i, j, LOCI_POINTS)
+    f = grid_evaluator(task.matrix, model.q, model.spec.parameter_values())
+    D = np.linalg.det(f(*cols))
+    scale = float(np.max(np.abs(D)))
+    segments = [np.asarray(s) for s in
+                contourpy.contour_generator(xi, xj, D / scale if scale > 0 else D).lines(0.0)]
+    with matplotlib.rc_context(_RC):
+        fig = MplFigure(figsize=(6.4, 4.8))
+        ax = fig.add_subplot(1, 1, 1)
+        ax.contourf(xi, xj, np.sign(D), levels=[-1.5, 0, 1.5], colors=["#f3d9d9", "#d9e6f3"])
+        for s in segments:
+            ax.plot(s[:, 0], s[:, 1], color="black", lw=1.4)
+        ax.plot([q0[i]], [q0[j]], "k+", ms=10)
+        ax.set_xlabel(f"q{i + 1} ({_unit(model, i)})")
+        ax.set_ylabel(f"q{j + 1} ({_unit(model, j)})")
+        ax.set_title(f"{model.spec.name}: singular loci det J = 0 over q{i + 1}, q{j + 1}")
+        fig.tight_layout()
+        png = _png(fig)
+    others = ", ".join(f"q{k + 1} = {q0[k]:.4g}" for k in range(model.n) if k not in joints)
+    caption = (f"Curves det J = 0 of the task Jacobian (rows {', '.join(task.names)}) over "
+               f"q{i + 1} and q{j + 1}; shading gives the sign of det J"
+               + (f"; {others}." if others else "."))
+    return Figure("singular_loci", png, caption, {
+        "joints": joints, "qi": xi, "qj": xj, "det": D, "segments": segments, "fixed": q0})

@@ -1,0 +1,370 @@
+"""What the report says about one serial spec: its sections, built from the model.
+
+Each builder returns a :class:`~derive.report.document.Section`. Sections whose data comes
+from a capability that has not landed (the factored singularity conditions of
+``derive singularities``, the verification table of ``derive verify``, the emitted
+functions' op counts) are marked pending with the reason, and show nothing invented.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+import numpy as np
+import sympy as sp
+
+from .. import notation
+from ..manipulability import (Isotropy, TaskJacobian, condition_number, force_ellipsoid,
+                              grid_evaluator, isotropy, nominal_configuration, part_jacobian,
+                              part_rows, solution_text, task_jacobian, velocity_ellipsoid,
+                              yoshikawa, yoshikawa_symbolic)
+from ..serial import ROWS, SerialModel
+from ..statics import (WRENCH_ROWS, inward_recursion, joint_torques,
+                       joint_torques_by_recursion, wrench_symbols)
+from . import figures
+from .document import Code, Figure, Line, Math, Section, Table, Text
+
+LONG_LATEX = 420          # longer entries are shown as text, not typeset
+CHECK_CONFIGS = 8
+SYMBOLIC_MAX_JOINTS = 4   # tau and w printed (and proved in the trig ring) up to this size
+
+
+class Progress:
+    """Timed steps, reported on stderr as they finish (long derivations show progress)."""
+
+    def __init__(self, name: str, stream=None, enabled: bool = True) -> None:
+        self.name = name
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = enabled
+        self.seconds: dict[str, float] = {}
+
+    @contextmanager
+    def step(self, what: str) -> Iterator[None]:
+        if self.enabled:
+            print(f"derive report {self.name}: {what} ...", file=self.stream, flush=True)
+        t0 = time.perf_counter()
+        yield
+        dt = time.perf_counter() - t0
+        self.seconds[what] = self.seconds.get(what, 0.0) + dt
+        if self.enabled:
+            print(f"derive report {self.name}: {what} done in {dt:.2f} s", file=self.stream,
+                  flush=True)
+
+
+def _wrench_names() -> dict[sp.Symbol, str]:
+    names = {}
+    for prefix, mark in (("", ""), ("t", "'")):
+        for sym, row in zip(wrench_symbols(prefix), WRENCH_ROWS):
+            names[sym] = f"{row[0]}{mark}_{{{row[1]}}}"
+    return names
+
+
+_SYMBOL_NAMES = _wrench_names()
+
+
+def _tex(expr: sp.Expr, model: SerialModel) -> Math | Code:
+    latex = notation.TrigLatexPrinter(model.q, {"symbol_names": _SYMBOL_NAMES}).doprint(expr)
+    if len(latex) > LONG_LATEX:
+        return Code(notation.text(expr, model.q))
+    return Math(latex)
+
+
+def _num(value: float) -> str:
+    if value == 0 or math.isfinite(value) and 1e-3 <= abs(value) < 1e5:
+        return f"{value:.6g}"
+    return f"{value:.3e}"
+
+
+def _entries(M: sp.Matrix, model: SerialModel, row_names, col_names, caption: str) -> Table:
+    """A matrix as one line per entry, grouped by column (wide matrices stay readable)."""
+    rows = []
+    for c, cname in enumerate(col_names):
+        for r, rname in enumerate(row_names):
+            rows.append((cname if r == 0 else "", rname, _tex(M[r, c], model)))
+    return Table(("column", "entry", "value"), tuple(rows), caption)
+
+
+# -- spec ----------------------------------------------------------------------------------------
+def spec_section(model: SerialModel) -> Section:
+    spec = model.spec
+    q = model.q
+    s = Section("Robot")
+    s.blocks.append(Line((f"{spec.name}: {spec.n} joints, ", "convention " + spec.convention +
+                          (" (standard DH: T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i))"
+                           if spec.convention == "standard" else
+                           " (Craig's modified DH: T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) "
+                           "Rz(theta_i) Tz(d_i))"), f", spec file {spec.path}.")))
+    if spec.parameters:
+        s.blocks.append(Table(("parameter", "default value"),
+                              tuple((Math(notation.latex(spec.symbols[k], q)), _num(float(v)))
+                                    for k, v in spec.parameters.items()),
+                              "Named geometry (kept symbolic in every formula below)."))
+    a_name, alpha_name = ("a", "alpha") if spec.convention == "standard" else \
+        ("a_{i-1}", "alpha_{i-1}")
+    rows = []
+    for i, j in enumerate(spec.joints):
+        var = j.variable_value(q[i])
+        theta = var if j.type == "revolute" else j.theta
+        d = j.d if j.type == "revolute" else var
+        lim = "" if j.qlim is None else \
+            f"[{_num(float(j.qlim[0]))}, {_num(float(j.qlim[1]))}]"
+        rows.append((str(i + 1), j.type, Math(notation.latex(j.a, q)),
+                     Math(notation.latex(j.alpha, q)), Math(notation.latex(theta, q)),
+                     Math(notation.latex(d, q)), lim))
+    s.blocks.append(Table(("joint", "type", a_name, alpha_name, "theta", "d", "qlim"),
+                          tuple(rows), "DH table; the joint variables are q1..qN."))
+    for what, pose in (("base", spec.base), ("tool", spec.tool)):
+        if pose is not None and not pose.is_identity:
+            s.blocks.append(Line((f"{what} transform: xyz = (" +
+                                  ", ".join(notation.text(v, q) for v in pose.xyz) +
+                                  "), rpy = (" + ", ".join(notation.text(v, q) for v in pose.rpy)
+                                  + ")",)))
+    return s
+
+
+def kinematics_section(model: SerialModel, progress: Progress, rng: np.random.Generator
+                       ) -> Section:
+    s = Section("Forward kinematics and Jacobian")
+    s.blocks.append(Line(("Notation of the seeds: ", Math("s_{1} = \\sin q_{1}"), ", ",
+                          Math("c_{23} = \\cos(q_{2} + q_{3})"),
+                          ". Twists are [v; w], linear rows first; J is the geometric Jacobian "
+                          "of the tool origin, both parts in the base frame.")))
+    with progress.step("forward kinematics"):
+        T = model.fk
+    names = ["R11", "R21", "R31", "px", "R12", "R22", "R32", "py", "R13", "R23", "R33", "pz"]
+    entries = []
+    for c in range(4):
+        for r in range(3):
+            entries.append((names[4 * c + r] if c < 3 else ("px", "py", "pz")[r],
+                            _tex(T[r, c], model)))
+    s.blocks.append(Table(("entry", "value"), tuple(entries),
+                          "Tool pose in the base frame: rotation columns, then position."))
+    with progress.step("Jacobian"):
+        J = model.J
+    cols = [f"q{i + 1} ({j.type})" for i, j in enumerate(model.spec.joints)]
+    s.blocks.append(_entries(J, model, ROWS, cols, f"J ({J.rows} x {J.cols}), by column."))
+    with progress.step("Jacobian check"):
+        err, scale = jacobian_fd_error(model, rng)
+    s.blocks.append(Table(("check", "configurations", "max abs difference", "max abs entry"),
+                          (("J against central differences of the forward kinematics "
+                            "(h = 1e-6)", str(CHECK_CONFIGS), _num(err), _num(scale)),), ""))
+    return s
+
+
+def jacobian_fd_error(model: SerialModel, rng: np.random.Generator) -> tuple[float, float]:
+    """max |J - J_fd| over random configurations, J_fd from differences of the tool pose:
+    position rows from dp/dq, angular rows from the skew part of (dR/dq) R^T."""
+    values = model.spec.parameter_values()
+    fT = grid_evaluator(model.fk, model.q, values)
+    fJ = grid_evaluator(model.J, model.q, values)
+    h = 1e-6
+    err = scale = 0.0
+    for _ in range(CHECK_CONFIGS):
+        q = _random_q(model, rng)
+        J = fJ(*q)
+        R = fT(*q)[:3, :3]
+        Jfd = np.zeros_like(J)
+        for k in range(model.n):
+            dq = np.zeros(model.n)
+            dq[k] = h
+            Tp, Tm = fT(*(q + dq)), fT(*(q - dq))
+            Jfd[:3, k] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * h)
+            Wm = (Tp[:3, :3] - Tm[:3, :3]) / (2 * h) @ R.T
+            Jfd[3:, k] = (Wm[2, 1], Wm[0, 2], Wm[1, 0])
+        err = max(err, float(np.max(np.abs(J - Jfd))))
+        scale = max(scale, float(np.max(np.abs(J))))
+    return err, scale
+
+
+# -- statics -------------------------------------------------------------------------------------
+def statics_section(model: SerialModel, progress: Progress, rng: np.random.Generator
+                    ) -> Section:
+    s = Section("Statics")
+    s.blocks.append(Line((
+        "The tool applies the wrench ", Math("\\gamma = [f;\\, n]"),
+        " (force, and moment about the tool origin, both in the base frame). The joint torques "
+        "(forces for prismatic joints) that hold it are ", Math("\\tau = J^{T} \\gamma"),
+        " (virtual work). The second route is the inward recursion of seed 000, ",
+        Math("f_{i} = R\\, f_{i+1}"), ", ", Math("n_{i} = R\\, n_{i+1} + O_{i+1} \\times f_{i+1}"),
+        ", with ", Math("\\tau_{i} = n_{i} \\cdot z_{i}"), " (revolute) or ",
+        Math("f_{i} \\cdot z_{i}"), " (prismatic); it never forms J.")))
+    W = wrench_symbols()
+    with progress.step("joint torques tau = J^T gamma"):
+        tau = joint_torques(model)
+    with progress.step("inward force/moment recursion"):
+        tau_rec = joint_torques_by_recursion(model)
+    if model.n <= SYMBOLIC_MAX_JOINTS:
+        s.blocks.append(Table(("torque", "tau = J^T gamma"),
+                              tuple((f"tau{i + 1}", _tex(tau[i], model))
+                                    for i in range(model.n)), ""))
+        tw = wrench_symbols("t")
+        with progress.step("recursion in the tool frame"):
+            rec = inward_recursion(model, tw[:3], tw[3:])
+        s.blocks.append(Table(
+            ("torque", "by the recursion, tool-frame wrench (f', n')"),
+            tuple((f"tau{i + 1}", _tex(rec.tau[i], model)) for i in range(model.n)),
+            "The same torques with the wrench given in the tool frame, as seed 000 writes "
+            "its 3R example."))
+    else:
+        s.blocks.append(Line((f"With {model.n} joints each tau_i = (column i of J) . gamma; "
+                              "the entries are J's (above), so they are not repeated.",)))
+    with progress.step("statics check"):
+        f1 = grid_evaluator(tau, list(model.q) + list(W), model.spec.parameter_values())
+        f2 = grid_evaluator(tau_rec, list(model.q) + list(W), model.spec.parameter_values())
+        err = 0.0
+        scale = 0.0
+        for _ in range(CHECK_CONFIGS):
+            x = np.concatenate([_random_q(model, rng), rng.uniform(-10, 10, 6)])
+            a, b = f1(*x), f2(*x)
+            err = max(err, float(np.max(np.abs(a - b))))
+            scale = max(scale, float(np.max(np.abs(a))))
+    s.blocks.append(Table(("check", "configurations", "max abs difference", "max abs tau"),
+                          (("J^T gamma against the recursion (random q, random gamma)",
+                            str(CHECK_CONFIGS), _num(err), _num(scale)),), ""))
+    return s
+
+
+def _random_q(model: SerialModel, rng: np.random.Generator) -> np.ndarray:
+    return np.array([rng.uniform(*figures.joint_range(model, k)) for k in range(model.n)])
+
+
+# -- manipulability --------------------------------------------------------------------------------
+def manipulability_section(model: SerialModel, task: TaskJacobian, progress: Progress
+                           ) -> tuple[Section, list[Isotropy]]:
+    s = Section("Manipulability")
+    s.blocks.append(Line((
+        "With unit joint rates the tool velocity lies on the ellipsoid ",
+        Math("v^{T} (J J^{T})^{-1} v = 1"), ": semi-axes are the singular values ",
+        Math("\\sigma_i"), " of J, directions its left singular vectors; the force ellipsoid ",
+        Math("f^{T} J J^{T} f = 1"), " has semi-axes ", Math("1/\\sigma_i"),
+        " along the same directions. Yoshikawa's measure ",
+        Math("w = \\sqrt{\\det(J J^{T})}"), ", condition number ",
+        Math("\\kappa = \\sigma_{max} / \\sigma_{min}"),
+        ". Linear and angular parts are taken separately (their units differ); rows that "
+        "vanish identically are left out.")))
+    q0 = nominal_configuration(model.spec)
+    values = model.spec.parameter_values()
+    rows = []
+    isos: list[Isotropy] = []
+    for part in ("linear", "angular"):
+        Jp, names = part_jacobian(model, part)  # type: ignore[arg-type]
+        if not names:
+            continue
+        Jn = grid_evaluator(Jp, model.q, values)(*q0)
+        ve, fe = velocity_ellipsoid(Jn), force_ellipsoid(Jn)
+        dirs = "; ".join("(" + ", ".join(f"{x:.4f}" for x in ve.directions[:, k]) + ")"
+                         for k in range(len(names)))
+        rows.append((f"{part} ({' '.join(names)})",
+                     ", ".join(_num(x) for x in ve.semi_axes),
+                     ", ".join(_num(x) for x in fe.semi_axes), dirs,
+                     _num(yoshikawa(Jn)), _num(condition_number(Jn))))
+    s.blocks.append(Table(("part", "velocity semi-axes sigma_i", "force semi-axes 1/sigma_i",
+                           "directions u_i", "w", "kappa"), tuple(rows),
+                          "At the nominal configuration q = (" +
+                          ", ".join(f"{x:.4g}" for x in q0) + ")."))
+    if model.n <= SYMBOLIC_MAX_JOINTS:
+        with progress.step("Yoshikawa measure (symbolic)"):
+            lines = []
+            for part in ("linear", "angular"):
+                Jp, names = part_jacobian(model, part)  # type: ignore[arg-type]
+                if len(names) >= 2:
+                    lines.append((f"{part} ({' '.join(names)})",
+                                  _tex(yoshikawa_symbolic(Jp, model.q), model)))
+            lines.append((f"task ({' '.join(task.names)})",
+                          _tex(yoshikawa_symbolic(task.matrix, model.q), model)))
+        s.blocks.append(Table(("Jacobian", "w"), tuple(lines),
+                              "Yoshikawa's measure, factored in the ring of s_i, c_i."))
+        s.blocks.append(Text("Isotropy (all sigma_i equal: J^T J = lambda I, or J J^T = lambda I "
+                             "for a wide part) is solved symbolically for the joints it "
+                             "involves and all but one geometry parameter."))
+        with progress.step("isotropy conditions"):
+            for part in ("linear", "angular"):
+                if len(part_rows(model.J, part)) >= 2:  # type: ignore[arg-type]
+                    isos.append(isotropy(model, part))  # type: ignore[arg-type]
+        for iso in isos:
+            s.blocks.extend(_isotropy_blocks(iso, model))
+    else:
+        s.blocks.append(Text(f"Symbolic measures and isotropy are derived for arms of up to "
+                             f"{SYMBOLIC_MAX_JOINTS} joints; this one has {model.n} (see the "
+                             "manipulability map below for w over two joints)."))
+    return s, isos
+
+
+def _isotropy_blocks(iso: Isotropy, model: SerialModel) -> list:
+    out: list = []
+    head = f"Isotropy of the {iso.part} part ({' '.join(iso.rows)}), conditions written in " \
+           f"frame {iso.frame}:"
+    out.append(Text(head))
+    if not iso.conditions:
+        out.append(Text("no conditions (the Gram matrix is a multiple of I everywhere)."))
+        return out
+    out.append(Table(("condition", ""), tuple((_tex(c, model), "= 0")
+                                            for c in iso.conditions), ""))
+    if any(c.is_number for c in iso.conditions):
+        out.append(Text("A condition is a non-zero constant: this part is never isotropic."))
+    elif not iso.solved:
+        out.append(Text("More unknowns than equations: the isotropic set is a family, "
+                        "left as the conditions above."))
+    elif not iso.solutions:
+        out.append(Text(f"No real solution for {', '.join(map(str, iso.unknowns))} with "
+                        "positive lengths inside the joint limits: never isotropic."))
+    else:
+        out.append(Table(("isotropic solutions",),
+                         tuple((Code(solution_text(sol, model)),) for sol in iso.solutions),
+                         ""))
+    if iso.unit_dependent:
+        out.append(Text("Revolute and prismatic columns mix here, so this answer depends on "
+                        "the length unit (seed 000's caution about the condition number)."))
+    return out
+
+
+# -- pending sources -------------------------------------------------------------------------------
+def pending_section(title: str, source: str, what: str) -> Section:
+    return Section(title, [Text(what)], pending=source)
+
+
+def timing_section(model: SerialModel, progress: Progress, expressions: dict[str, sp.Matrix]
+                   ) -> Section:
+    s = Section("Operation counts and timings")
+    rows = []
+    for name, M in expressions.items():
+        raw = sp.count_ops(list(M))
+        repl, reduced = sp.cse(list(M))
+        shared = sum(sp.count_ops(e) for _, e in repl) + sp.count_ops(reduced)
+        rows.append((name, f"{M.rows} x {M.cols}", str(raw), str(shared)))
+    s.blocks.append(Table(("expression", "shape", "operations", "after common subexpressions"),
+                          tuple(rows), "sympy's count_ops of the symbolic results."))
+    s.blocks.append(Table(("step", "seconds"),
+                          tuple((k, f"{v:.3f}") for k, v in progress.seconds.items()),
+                          "Wall-clock time of each step of this report (the plots included), "
+                          "on the machine that built it."))
+    return s
+
+
+# -- figures ----------------------------------------------------------------------------------------
+def figure_section(model: SerialModel, task: TaskJacobian, progress: Progress) -> Section:
+    s = Section("Figures")
+    if figures.is_planar(model):
+        with progress.step("velocity and force ellipses"):
+            s.blocks.append(figures.planar_ellipses(model))
+    with progress.step("choosing the joints of the maps"):
+        joints = figures.choose_map_joints(model, task)
+    with progress.step("manipulability map"):
+        s.blocks.append(figures.manipulability_map(model, task, joints))
+    if task.square:
+        with progress.step("singular loci"):
+            s.blocks.append(figures.singular_loci(model, task, joints))
+    else:
+        s.blocks.append(Text(f"No singular-loci plot: the task Jacobian is "
+                             f"{task.matrix.rows} x {task.matrix.cols} ({task.why}), so det J "
+                             "is not defined; w = 0 in the map marks its singular set."))
+    return s
+
+
+SectionBuilder = Callable[..., Section]
+__all__ = ["Progress", "spec_section", "kinematics_section", "statics_section",
+           "manipulability_section", "pending_section", "timing_section", "figure_section",
+           "Figure", "WRENCH_ROWS"]
