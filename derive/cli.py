@@ -126,7 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
     from .report.cli import register as register_report
-    return [register_report]
+    from .statics_cmd import register as register_statics
+    return [register_statics, register_report]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

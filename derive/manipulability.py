@@ -149,9 +149,15 @@ class Ellipsoid:
 
 
 def _svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    U, s, _ = np.linalg.svd(np.asarray(J, dtype=float), full_matrices=True)
+    """U and the singular values padded to J's row count; values below numpy's rank
+    tolerance (max(m, n) * eps * sigma_max) are set to exactly 0, so a rank-deficient J has a
+    flat ellipsoid, w = 0 and kappa = inf rather than round-off."""
+    J = np.asarray(J, dtype=float)
+    U, s, _ = np.linalg.svd(J, full_matrices=True)
     sigma = np.zeros(U.shape[0])
     sigma[:len(s)] = s
+    if len(s):
+        sigma[sigma <= max(J.shape) * np.finfo(float).eps * s[0]] = 0.0
     return U, sigma
 
 
@@ -172,7 +178,7 @@ def yoshikawa(J: np.ndarray) -> float:
     J = np.asarray(J, dtype=float)
     if J.shape[1] < J.shape[0]:
         return 0.0
-    return float(np.prod(np.linalg.svd(J, compute_uv=False)))
+    return float(np.prod(_svd(J)[1]))
 
 
 def condition_number(J: np.ndarray) -> float:

@@ -19,8 +19,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .chain import (ZERO, Terms, Vec, apply, cross, map_terms, scale, terms_of, total, unit,
-                    _merge)
+from .chain import Terms, Vec, _merge, apply, cross, map_terms, scale, terms_of, total, unit
 from .serial import Frame, Point, SerialModel
 
 WRENCH_ROWS = ("fx", "fy", "fz", "nx", "ny", "nz")
@@ -145,4 +144,4 @@ def frame_wrench_transform(model: SerialModel, src: Frame, dst: Frame) -> sp.Mat
 
 __all__ = ["WRENCH_ROWS", "wrench_symbols", "joint_torques", "StaticRecursion",
            "inward_recursion", "joint_torques_by_recursion", "skew", "twist_transform",
-           "wrench_transform", "frame_twist_transform", "frame_wrench_transform", "ZERO"]
+           "wrench_transform", "frame_twist_transform", "frame_wrench_transform"]

@@ -205,3 +205,21 @@ def test_trig_ring_normal_form():
                                  m.q) - sp.sin(q2)) == 0
     with pytest.raises(ValueError, match="single joints"):
         is_zero(sp.sin(sp.sqrt(q1)), m.q)
+
+
+def test_cli_manipulability(capsys):
+    import json
+    from derive.cli import main
+    m = model("planar2r")
+    assert main(["manipulability", m.spec.path, "--at", "0.3,135deg", "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    lin = data["parts"]["linear"]
+    assert lin["isotropy"]["solutions"] == ["q2 = -3*pi/4 (-135 deg), a1 = sqrt(2)*a2",
+                                            "q2 = 3*pi/4 (135 deg), a1 = sqrt(2)*a2"]
+    Jfd = ref.fd_jacobian(m.spec, np.array([0.3, 3 * np.pi / 4]))[:2]
+    np.testing.assert_allclose(lin["velocity_semi_axes"],
+                               np.linalg.svd(Jfd, compute_uv=False), rtol=1e-7)
+    assert lin["w_text"] == "Abs(a1*a2*s2)"
+    assert main(["manipulability", m.spec.path, "--at", "0.3"]) == 2
+    err = capsys.readouterr().err
+    assert err == "derive: error: --at: expected 2 values, got 1\n"

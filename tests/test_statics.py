@@ -180,3 +180,24 @@ def test_twist_and_wrench_transform_formulas(rng):
     x = rng.uniform(-1, 1, 3)
     np.testing.assert_allclose(np.array(skew(sp.Matrix(r)), dtype=float) @ x, np.cross(r, x),
                                atol=1e-15)
+
+
+# -- command line --------------------------------------------------------------------------------
+def test_cli_statics_json_reads_back(capsys):
+    import json
+    from derive.cli import main
+    m = model("planar3r")
+    assert main(["statics", m.spec.path, "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["wrench"] == ["fx", "fy", "fz", "nx", "ny", "nz"] and data["frame"] == "base"
+    names = {s.name: s for s in list(m.q) + list(m.spec.symbols.values()) + list(W)}
+    back = sp.Matrix([sp.sympify(e, locals=names) for e in data["tau"]])
+    assert all(sp.expand(e) == 0 for e in back - joint_torques(m))
+
+
+def test_cli_statics_tool_frame_prints_the_seed_form(capsys):
+    from derive.cli import main
+    assert main(["statics", model("planar3r").spec.path, "--tool-frame"]) == 0
+    out = capsys.readouterr().out
+    assert "tau1  = l1*(tfx*s23 + tfy*c23) + l2*(tfx*s3 + tfy*c3) + l3*tfy + tnz" in out
+    assert "tau3  = l3*tfy + tnz" in out

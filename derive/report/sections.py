@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 
 import numpy as np
@@ -19,13 +19,13 @@ import sympy as sp
 from .. import notation
 from ..manipulability import (Isotropy, TaskJacobian, condition_number, force_ellipsoid,
                               grid_evaluator, isotropy, nominal_configuration, part_jacobian,
-                              part_rows, solution_text, task_jacobian, velocity_ellipsoid,
+                              part_rows, solution_text, velocity_ellipsoid,
                               yoshikawa, yoshikawa_symbolic)
 from ..serial import ROWS, SerialModel
 from ..statics import (WRENCH_ROWS, inward_recursion, joint_torques,
                        joint_torques_by_recursion, wrench_symbols)
 from . import figures
-from .document import Code, Figure, Line, Math, Section, Table, Text
+from .document import Code, Line, Math, Section, Table, Text
 
 LONG_LATEX = 420          # longer entries are shown as text, not typeset
 CHECK_CONFIGS = 8
@@ -364,7 +364,3 @@ def figure_section(model: SerialModel, task: TaskJacobian, progress: Progress) -
     return s
 
 
-SectionBuilder = Callable[..., Section]
-__all__ = ["Progress", "spec_section", "kinematics_section", "statics_section",
-           "manipulability_section", "pending_section", "timing_section", "figure_section",
-           "Figure", "WRENCH_ROWS"]

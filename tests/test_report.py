@@ -1,0 +1,252 @@
+"""derive report: the numbers behind every figure, the Markdown and the self-contained HTML,
+the command line, and (slow) the page in headless Chromium."""
+from __future__ import annotations
+
+import json
+import pathlib
+import re
+import shutil
+import subprocess
+import tempfile
+
+import numpy as np
+import pytest
+
+import reference as ref
+from derive.cli import main
+from derive.manipulability import task_jacobian
+from derive.report import figures, mathsvg
+from derive.report.document import Code, Math
+from test_seeds import model
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PLANAR2R = str(ROOT / "robots" / "planar2r.yaml")
+
+
+# -- the numbers behind the figures ------------------------------------------------------------
+def test_planar_ellipses_numbers():
+    m = model("planar2r")
+    d = figures.planar_ellipses(m).data
+    for q, p, sv, sf, U, vc, fc in zip(d["q"], d["positions"], d["velocity_axes"],
+                                       d["force_axes"], d["directions"],
+                                       d["velocity_curves"], d["force_curves"]):
+        np.testing.assert_allclose(p, ref.fk(m.spec, q)[:2, 3], atol=1e-12)
+        Jfd = ref.fd_jacobian(m.spec, q)[:2]
+        G = Jfd @ Jfd.T
+        np.testing.assert_allclose(sv, np.sqrt(np.linalg.eigvalsh(G)[::-1]), rtol=1e-7)
+        np.testing.assert_allclose(sf, 1 / sv, rtol=1e-12)
+        # every drawn point is on the scaled quadric: velocity v^T G^-1 v = s^2, force f^T G f
+        v = (vc - p[:, None]) / d["velocity_scale"]
+        f = (fc - p[:, None]) / d["force_scale"]
+        np.testing.assert_allclose(np.einsum("im,ij,jm->m", v, np.linalg.inv(G), v), 1,
+                                   rtol=1e-6)
+        np.testing.assert_allclose(np.einsum("im,ij,jm->m", f, G, f), 1, rtol=1e-6)
+    # seed 000: the same q2 gives the same ellipse whatever q1
+    by_q2: dict[float, np.ndarray] = {}
+    for q, sv in zip(d["q"], d["velocity_axes"]):
+        by_q2.setdefault(round(q[1], 12), sv)
+        np.testing.assert_allclose(sv, by_q2[round(q[1], 12)], rtol=1e-12)
+    assert len(by_q2) == 5 and len(d["q"]) == 30
+
+
+def test_manipulability_map_numbers(rng):
+    m = model("anthropomorphic")
+    task = task_jacobian(m)
+    joints = figures.choose_map_joints(m, task)
+    assert joints == (1, 2)                      # w = a2 a3 |s3 (a2 c2 + a3 c23)|: q2 and q3
+    d = figures.manipulability_map(m, task, joints).data
+    for _ in range(6):
+        a, b = rng.integers(0, len(d["qi"])), rng.integers(0, len(d["qj"]))
+        q = d["fixed"].copy()
+        q[1], q[2] = d["qi"][a], d["qj"][b]
+        Jv = ref.fd_jacobian(m.spec, q)[:3]
+        assert d["w"][b, a] == pytest.approx(abs(np.linalg.det(Jv)), abs=1e-8)
+        a2, a3 = 0.5, 0.4
+        closed = a2 * a3 * abs(np.sin(q[2]) * (a2 * np.cos(q[1]) + a3 * np.cos(q[1] + q[2])))
+        assert d["w"][b, a] == pytest.approx(closed, abs=1e-12)
+
+
+def test_singular_loci_of_the_2r_are_q2_0_and_pi():
+    m = model("planar2r")
+    task = task_jacobian(m)
+    d = figures.singular_loci(m, task, (0, 1)).data
+    pts = np.vstack(d["segments"])
+    assert len(pts) > 100
+    # every vertex on s2 = 0, within the grid's interpolation error
+    assert np.max(np.abs(np.sin(pts[:, 1]))) < 1e-9
+    covered = {round(float(v), 6) for v in pts[:, 1]}
+    assert covered <= {0.0, round(np.pi, 6), round(-np.pi, 6)} and 0.0 in covered
+
+
+def test_singular_loci_vertices_zero_det(rng):
+    """Anthropomorphic arm over (q2, q3): each contour vertex makes det J_P (from finite
+    differences of plain DH matrices) vanish to the grid's resolution."""
+    m = model("anthropomorphic")
+    task = task_jacobian(m)
+    d = figures.singular_loci(m, task, (1, 2)).data
+    pts = np.vstack(d["segments"])
+    scale = np.max(np.abs(d["det"]))
+    step = max(np.diff(d["qi"])[0], np.diff(d["qj"])[0])
+    for k in rng.choice(len(pts), 12, replace=False):
+        q = d["fixed"].copy()
+        q[1], q[2] = pts[k]
+        det = np.linalg.det(ref.fd_jacobian(m.spec, q)[:3])
+        assert abs(det) < 2 * step * scale * 0.05
+    # and the loci include the elbow singularities s3 = 0 (q3 = 0 across the q2 range)
+    elbow = pts[np.abs(pts[:, 1]) < 1e-9]
+    assert elbow[:, 0].min() < -3 and elbow[:, 0].max() > 3
+
+
+def test_singular_loci_need_a_square_task():
+    m = model("iiwa14")
+    with pytest.raises(ValueError, match="square"):
+        figures.singular_loci(m, task_jacobian(m), (1, 3))
+
+
+# -- the report and its command line ---------------------------------------------------------------
+def _write_2r(tmp_path, capsys) -> tuple[dict[str, bytes], str]:
+    out = tmp_path / "r"
+    assert main(["report", PLANAR2R, "-o", str(out)]) == 0
+    io = capsys.readouterr()
+    files = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert io.out.split() == [str(out / n) for n in
+                              ["planar2r.md", "planar2r.html", "planar2r_ellipses.png",
+                               "planar2r_manipulability.png", "planar2r_singular_loci.png"]]
+    return files, io.err
+
+
+def _math_count(md: str) -> int:
+    assert "$$" not in md
+    return md.count("$") // 2
+
+
+def test_report_of_the_planar_2r(tmp_path, capsys):
+    """One build (they cost seconds): files, progress, sections, the seed results, the
+    checks, and the self-contained HTML with every formula typeset."""
+    files, err = _write_2r(tmp_path, capsys)
+    assert "derive report planar2r: Jacobian" in err and "isotropy conditions done" in err
+    assert "section 'Singularity conditions' is pending" in err
+    assert "section 'Verification of the emitted code' is pending" in err
+    md = files["planar2r.md"].decode()
+    titles = re.findall(r"^## (.+)$", md, re.M)
+    assert titles == ["Robot", "Forward kinematics and Jacobian", "Statics", "Manipulability",
+                      "Singularity conditions", "Figures", "Verification of the emitted code",
+                      "Operation counts and timings"]
+    # pending sections say what they wait for and show no table or figure
+    for title, source in (("Singularity conditions", "derive singularities"),
+                          ("Verification of the emitted code", "derive verify")):
+        body = md.split(f"## {title}\n")[1].split("\n## ")[0]
+        assert "**Pending:**" in body and source in body
+        assert "|---" not in body and "![" not in body
+    assert "`q2 = 3*pi/4 (135 deg), a1 = sqrt(2)*a2`" in md
+    assert "`q2 = -3*pi/4 (-135 deg), a1 = sqrt(2)*a2`" in md
+    assert r"$\left\|{a_{1} a_{2} s_{2}}\right\|$" in md    # w = |a1 a2 s2| (seed 004)
+    assert r"$- a_{1} s_{1} - a_{2} s_{12}$" in md           # J in seed notation
+    assert r"$a_{2} f'_{y} + n'_{z}$" in md                  # tau2 by the recursion
+    checks = re.findall(r"^\| (J against [^|]*|J\^T gamma against [^|]*) \| 8 \| ([^|]+) \| "
+                        r"([^|]+) \|$", md, re.M)
+    assert len(checks) == 2
+    for _, err_value, scale in checks:
+        assert float(err_value) < 1e-8 and float(scale) > 0.1
+    for name in ("ellipses", "manipulability", "singular_loci"):
+        assert f"](planar2r_{name}.png)" in md
+        assert files[f"planar2r_{name}.png"][:8] == b"\x89PNG\r\n\x1a\n"
+    page = files["planar2r.html"].decode()
+    refs = re.findall(r'(?:src|href)="([^"]*)"', page)
+    assert refs and all(r.startswith(("#", "data:image/png;base64,")) for r in refs)
+    assert "<script" not in page and "@import" not in page and "url(" not in page
+    assert "formula-text" not in page                      # nothing fell back to raw LaTeX
+    assert page.count('<svg class="formula"') == _math_count(md) > 40
+    ids = re.findall(r' id="([^"]+)"', page)
+    assert len(ids) == len(set(ids))                       # many inline SVGs, no id clashes
+    assert page.count('<img alt="') == 3
+
+
+def test_cli_bad_spec_writes_nothing(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nconvention: standard\njoints:\n  - {type: revolute, a: 1}\n")
+    out = tmp_path / "r"
+    assert main(["report", str(bad), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "bad.yaml:4" in err and "alpha" in err
+    assert not out.exists()
+
+
+def test_formula_svg_is_deterministic_and_sized():
+    mathsvg.svg.cache_clear()
+    a = mathsvg.svg(r"\left(a_{2} c_{2} + a_{3} c_{23}\right) s_{1}")
+    mathsvg.svg.cache_clear()
+    b = mathsvg.svg(r"\left(a_{2} c_{2} + a_{3} c_{23}\right) s_{1}")
+    assert a == b and "<metadata>" not in a
+    w, h = (float(x) for x in re.search(r'width="([\d.]+)pt" height="([\d.]+)pt"', a).groups())
+    assert 50 < w < 150 and 8 < h < 30
+    with pytest.raises(mathsvg.FormulaError):
+        mathsvg.svg(r"\begin{bmatrix} 1 \end{bmatrix}")
+
+
+def test_long_entries_become_text(monkeypatch):
+    from derive.report import sections
+    monkeypatch.setattr(sections, "LONG_LATEX", 200)
+    m = model("iiwa14")
+    cells = [sections._tex(e, m) for e in m.J]
+    assert any(isinstance(c, Code) for c in cells)
+    assert any(isinstance(c, Math) for c in cells)
+    assert all(len(c.latex) <= 200 for c in cells if isinstance(c, Math))
+
+
+# -- headless Chromium ---------------------------------------------------------------------------
+MEASURE = """<script>
+window.addEventListener('load', () => {
+  const box = e => { const r = e.getBoundingClientRect(); return [r.width, r.height]; };
+  const out = {formulas: [...document.querySelectorAll('svg.formula')].map(box),
+               images: [...document.querySelectorAll('img')].map(i => [i.naturalWidth,
+                                                                        i.naturalHeight])};
+  const p = document.createElement('pre'); p.id = 'measure';
+  p.textContent = JSON.stringify(out); document.body.appendChild(p);
+});
+</script>"""
+
+
+def _chromium() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def _run_chromium(exe: str, profile: str, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu",
+                           "--disable-background-networking", f"--user-data-dir={profile}",
+                           *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.slow
+def test_html_renders_in_headless_chromium(tmp_path, capsys):
+    exe = _chromium()
+    if exe is None:
+        pytest.skip("chromium is not installed (apt-get install -y chromium; .ci/run does it)")
+    from PIL import Image
+    files_2r, _ = _write_2r(tmp_path, capsys)
+    n_formulas = _math_count(files_2r["planar2r.md"].decode())
+    with tempfile.TemporaryDirectory() as tmp:
+        tmpdir = pathlib.Path(tmp)
+        page = tmpdir / "planar2r.html"
+        page.write_bytes(files_2r["planar2r.html"])
+        probe = tmpdir / "probe.html"
+        probe.write_text(files_2r["planar2r.html"].decode().replace("</body>",
+                                                                    MEASURE + "</body>"))
+        dom = _run_chromium(exe, str(tmpdir / "profile1"), "--virtual-time-budget=5000",
+                            "--dump-dom", probe.as_uri())
+        found = re.search(r'<pre id="measure">(.*?)</pre>', dom.stdout, re.S)
+        assert found, dom.stderr[-2000:]
+        measured = json.loads(found.group(1).replace("&quot;", '"'))
+        assert len(measured["formulas"]) == n_formulas
+        assert all(w > 2 and h > 5 for w, h in measured["formulas"])
+        assert len(measured["images"]) == 3 and all(w > 300 and h > 200
+                                                     for w, h in measured["images"])
+        shot = tmpdir / "shot.png"
+        _run_chromium(exe, str(tmpdir / "profile2"), "--window-size=1200,1600",
+                      f"--screenshot={shot}", page.as_uri())
+        img = np.asarray(Image.open(shot).convert("L"), dtype=float)
+        assert img.shape == (1600, 1200)
+        dark = img < 128
+        assert 0.005 < dark.mean() < 0.5 and img.std() > 10       # text drawn, not blank
+        # the formulas of the DH table and the FK sit in the left 60% of the page
+        assert dark[:, :720].mean() > dark[:, 720:].mean()
