@@ -58,17 +58,12 @@ def part_evaluator(model: SerialModel, part: Part) -> tuple[Callable[..., np.nda
 def grid_evaluator(M: sp.Matrix, args: Sequence[sp.Symbol],
                    values: dict[sp.Symbol, sp.Expr] | None = None
                    ) -> Callable[..., np.ndarray]:
-    """f(*arrays) -> ndarray of shape (*broadcast shape, rows, cols): ``M`` evaluated at many
-    points at once (constant entries broadcast), geometry substituted from ``values``."""
-    M = M.xreplace(dict(values)) if values else M
-    rows, cols = M.shape
-    f = sp.lambdify(list(args), list(M), modules="numpy", cse=True)
+    """:func:`derive.numeric.evaluator` with the matrix axes last: f(*arrays) has shape
+    (*broadcast shape, rows, cols), the stacked layout numpy's linalg works on."""
+    f = evaluator(M, args, values)
 
     def call(*xs: object) -> np.ndarray:
-        arrays = [np.asarray(x, dtype=float) for x in xs]
-        shape = np.broadcast_shapes(*(a.shape for a in arrays)) if arrays else ()
-        flat = [np.broadcast_to(np.asarray(v, dtype=float), shape) for v in f(*arrays)]
-        return np.stack(flat, axis=-1).reshape(shape + (rows, cols))
+        return np.moveaxis(f(*(np.asarray(x, dtype=float) for x in xs)), (0, 1), (-2, -1))
     return call
 
 
