@@ -46,6 +46,15 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
         "differences and casadi comes from the code generator; the checks above (J against "
         "differences of the forward kinematics, the two statics routes) are run by this "
         "report itself."))
+    from . import mathsvg
+    from .document import section_formulas
+    latex = sorted(set(section_formulas(sections)))
+    with prog.step(f"typesetting {len(latex)} formulas"):
+        for text in latex:                 # fills mathsvg's cache for the HTML writer
+            try:
+                mathsvg.svg(text)
+            except mathsvg.FormulaError:
+                pass                       # the page shows such a formula as text
     with prog.step("operation counts"):
         exprs = {"forward kinematics T": model.fk[:3, :], "Jacobian J": model.J,
                  "joint torques J^T gamma": joint_torques(model)}

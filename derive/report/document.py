@@ -85,5 +85,22 @@ class Report:
     def figures(self) -> list[Figure]:
         return [b for s in self.sections for b in s.blocks if isinstance(b, Figure)]
 
+    def formulas(self) -> list[str]:
+        """Every formula's LaTeX, in page order."""
+        return section_formulas(self.sections)
+
     def pending(self) -> list[tuple[str, str]]:
         return [(s.title, s.pending) for s in self.sections if s.pending]
+
+
+def section_formulas(sections: list[Section]) -> list[str]:
+    out: list[str] = []
+    for s in sections:
+        for b in s.blocks:
+            if isinstance(b, Math):
+                out.append(b.latex)
+            elif isinstance(b, Line):
+                out += [p.latex for p in b.parts if isinstance(p, Math)]
+            elif isinstance(b, Table):
+                out += [c.latex for r in b.rows for c in r if isinstance(c, Math)]
+    return out

@@ -204,6 +204,8 @@ def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int
     f = grid_evaluator(task.matrix, model.q, model.spec.parameter_values())
     D = np.linalg.det(f(*cols))
     scale = float(np.max(np.abs(D)))
+    # round-off around an exact zero (s2 at q2 = pi) would draw a ragged line of sign flips
+    D[np.abs(D) <= 1e-12 * scale] = 0.0
     segments = [np.asarray(s) for s in
                 contourpy.contour_generator(xi, xj, D / scale if scale > 0 else D).lines(0.0)]
     with matplotlib.rc_context(_RC):

@@ -19,7 +19,8 @@ import sympy as sp
 from .. import notation
 from ..manipulability import (Isotropy, TaskJacobian, condition_number, force_ellipsoid,
                               grid_evaluator, isotropy, nominal_configuration, part_jacobian,
-                              part_rows, solution_text, velocity_ellipsoid,
+                              part_rows, simplest_frame, solution_text,
+                              velocity_ellipsoid,
                               yoshikawa, yoshikawa_symbolic)
 from ..serial import ROWS, SerialModel
 from ..statics import (WRENCH_ROWS, inward_recursion, joint_torques,
@@ -269,7 +270,9 @@ def manipulability_section(model: SerialModel, task: TaskJacobian, progress: Pro
         with progress.step("Yoshikawa measure (symbolic)"):
             lines = []
             for part in ("linear", "angular"):
-                Jp, names = part_jacobian(model, part)  # type: ignore[arg-type]
+                # w is frame-invariant: take the frame where the part is simplest
+                frame = simplest_frame(model, part)  # type: ignore[arg-type]
+                Jp, names = part_jacobian(model, part, frame)  # type: ignore[arg-type]
                 if len(names) >= 2:
                     lines.append((f"{part} ({' '.join(names)})",
                                   _tex(yoshikawa_symbolic(Jp, model.q), model)))
