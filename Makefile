@@ -28,6 +28,7 @@ test-all: $(STAMP)
 ## bench: derivation and generated-code benchmarks (figures, not pass/fail tests)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_derivation.py
+	$(PY) benchmarks/bench_statics.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info
