@@ -29,6 +29,7 @@ test-all: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_derivation.py
 	$(PY) benchmarks/bench_statics.py
+	$(PY) benchmarks/bench_urdf.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

@@ -34,7 +34,7 @@ def _f(m: SerialModel, M: sp.Matrix):
 
 
 def moment_balance_torques(spec, q: np.ndarray, gamma: np.ndarray) -> np.ndarray:
-    """Independent of derive's chain: from plain DH frames, a revolute joint balances the
+    """Independent of derive's chain: from plain DH (or URDF) frames, a revolute joint balances the
     moment of gamma about its own axis, z . ((p_tool - o_axis) x f + n); a prismatic joint
     the force along its axis, z . f."""
     frames = ref.dh_frames(spec, q)
@@ -42,9 +42,13 @@ def moment_balance_torques(spec, q: np.ndarray, gamma: np.ndarray) -> np.ndarray
     f, n = gamma[:3], gamma[3:]
     tau = []
     for i, j in enumerate(spec.joints):
-        # joint i+1 turns about z_i (standard) or z_{i+1} (modified); both origins lie on it
+        # joint i+1 turns about z_i (standard) or z_{i+1} (modified); both origins lie on it.
+        # A URDF joint's axis is its own `axis`, unchanged by the motion along it.
         T = frames[i] if spec.convention == "standard" else frames[i + 1]
         z, o = T[:3, 2], T[:3, 3]
+        if spec.convention == "urdf":
+            u = np.array([float(c) for c in j.axis])
+            z = T[:3, :3] @ (u / np.linalg.norm(u))
         sign = -1.0 if j.flip else 1.0
         if j.type == "revolute":
             tau.append(sign * z @ (np.cross(p_tool - o, f) + n))
