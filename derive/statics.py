@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .chain import Terms, Vec, _merge, apply, cross, map_terms, scale, terms_of, total, unit
+from .chain import AXES, Terms, Vec, _merge, apply, cross, map_terms, scale, terms_of, total, unit
 from .serial import Frame, Point, SerialModel
 
 WRENCH_ROWS = ("fx", "fy", "fz", "nx", "ny", "nz")
@@ -48,8 +48,9 @@ class StaticRecursion:
 
     ``links[i]`` is (f_i, n_i) for link frames 0..N, expressed in frame i with n_i about O_i:
     the force and moment the rest of the chain beyond frame i's joint exerts, as in seed 000.
-    ``axes[k]`` is the same pair in the frame whose z axis is joint k's axis (frame k - 1 in
-    the standard convention, frame k in the modified one). ``tau`` is N x 1.
+    ``axes[k]`` is the same pair in the frame one of whose axes is joint k's axis (z of frame
+    k - 1 in the standard convention, z of frame k in the modified one, the aligned axis of a
+    URDF joint). ``tau`` is N x 1.
     """
 
     links: tuple[tuple[Vec, Vec], ...]
@@ -82,7 +83,7 @@ def inward_recursion(model: SerialModel, force: Vec, moment: Vec) -> StaticRecur
         fa, na = (total(t) for t in at[ax.position])
         axes.append((fa, na))
         along = fa if ax.type == "prismatic" else na
-        tau.append(ax.sign * along[2])
+        tau.append(ax.sign * along[AXES.index(ax.axis)])
     return StaticRecursion(links=links, axes=tuple(axes), tau=sp.Matrix(tau))
 
 

@@ -9,15 +9,21 @@ import numpy as np
 from .errors import SpecError
 
 
-def _model(path: str):
+def _model(args: argparse.Namespace):
     from .model import load_serial_model
-    return load_serial_model(path)
+    return load_serial_model(args.spec, base_link=args.base, tip_link=args.tip)
+
+
+def _add_spec(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
+    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain")
+    p.add_argument("--tip", metavar="LINK", help="URDF input: last link, the tool frame")
 
 
 def cmd_statics(args: argparse.Namespace) -> int:
     from . import notation, render
     from .statics import inward_recursion, joint_torques, wrench_symbols
-    model = _model(args.spec)
+    model = _model(args)
     spec = model.spec
     if args.tool_frame:
         w = wrench_symbols("t")
@@ -82,7 +88,7 @@ def cmd_manipulability(args: argparse.Namespace) -> int:
                                  isotropy, part_evaluator, part_rows, solution_text,
                                  velocity_ellipsoid, yoshikawa, yoshikawa_symbolic,
                                  part_jacobian)
-    model = _model(args.spec)
+    model = _model(args)
     try:
         q = _configuration(args.at, model)
     except UsageError as exc:
@@ -152,7 +158,7 @@ def cmd_manipulability(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("statics", help="print the joint torques tau = J^T gamma holding a "
                        "tool wrench")
-    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
+    _add_spec(p)
     p.add_argument("--format", choices=("text", "latex", "json"), default="text")
     p.add_argument("--tool-frame", action="store_true",
                    help="wrench given in the tool frame, torques by the inward recursion")
@@ -160,7 +166,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("manipulability", help="print Yoshikawa's measure, isotropy "
                        "conditions and the velocity/force ellipsoids")
-    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
+    _add_spec(p)
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.add_argument("--at", metavar="Q1,Q2,...",
                    help="configuration (radians, or e.g. 135deg; default: the nominal one)")

@@ -250,3 +250,14 @@ def test_html_renders_in_headless_chromium(tmp_path, capsys):
         assert 0.005 < dark.mean() < 0.5 and img.std() > 10       # text drawn, not blank
         # the formulas of the DH table and the FK sit in the left 60% of the page
         assert dark[:, :720].mean() > dark[:, 720:].mean()
+
+
+def test_urdf_chains_get_a_joint_table():
+    from derive.model import load_serial_model
+    from derive.report.sections import spec_section
+    from derive.report.document import Table
+    m = load_serial_model(str(ROOT / "robots" / "ur5.yaml"))
+    table = [b for b in spec_section(m).blocks if isinstance(b, Table)][0]
+    assert table.header[:5] == ("variable", "joint", "type", "links", "axis")
+    assert table.rows[1][1:5] == ("shoulder_lift_joint", "revolute",
+                                  "shoulder_link -> upper_arm_link", "(0, 1, 0)")

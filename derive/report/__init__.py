@@ -19,12 +19,12 @@ from .sections import (Progress, figure_section, kinematics_section, manipulabil
 SEED = 20261213
 
 
-def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool = True
-                 ) -> Report:
+def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool = True,
+                 base_link: str | None = None, tip_link: str | None = None) -> Report:
     from ..manipulability import task_jacobian
     from ..model import load_serial_model
     from ..statics import joint_torques
-    model = load_serial_model(spec_path)
+    model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link)
     name = model.spec.name
     prog = Progress(name, stream, progress)
     rng = np.random.default_rng(SEED)

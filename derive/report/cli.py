@@ -11,8 +11,10 @@ def cmd_report(args: argparse.Namespace) -> int:
     from ..spec import load_spec
     outdir = args.output
     if outdir is None:
-        outdir = str(pathlib.Path("out") / "report" / load_spec(args.spec).name)
-    report = build_report(args.spec, progress=not args.quiet)
+        name = load_spec(args.spec, base_link=args.base, tip_link=args.tip).name
+        outdir = str(pathlib.Path("out") / "report" / name)
+    report = build_report(args.spec, progress=not args.quiet, base_link=args.base,
+                          tip_link=args.tip)
     paths = write_report(report, outdir)
     for p in paths:
         print(p)
@@ -24,7 +26,9 @@ def cmd_report(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("report", help="write a Markdown and a self-contained HTML report "
                        "(formulas, statics, manipulability, plots)")
-    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
+    p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
+    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain")
+    p.add_argument("--tip", metavar="LINK", help="URDF input: last link, the tool frame")
     p.add_argument("-o", "--output", metavar="DIR",
                    help="output directory (default out/report/<name>)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")

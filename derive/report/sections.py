@@ -93,16 +93,20 @@ def spec_section(model: SerialModel) -> Section:
     spec = model.spec
     q = model.q
     s = Section("Robot")
-    s.blocks.append(Line((f"{spec.name}: {spec.n} joints, ", "convention " + spec.convention +
-                          (" (standard DH: T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i))"
-                           if spec.convention == "standard" else
-                           " (Craig's modified DH: T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) "
-                           "Rz(theta_i) Tz(d_i))"), f", spec file {spec.path}.")))
+    described = {"standard": " (standard DH: T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i))",
+                 "modified": " (Craig's modified DH: T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) "
+                             "Rz(theta_i) Tz(d_i))",
+                 "urdf": f" (a URDF chain: {spec.source})"}[spec.convention]
+    s.blocks.append(Line((f"{spec.name}: {spec.n} joints, convention {spec.convention}"
+                          f"{described}, spec file {spec.path}.",)))
     if spec.parameters:
         s.blocks.append(Table(("parameter", "default value"),
                               tuple((Math(notation.latex(spec.symbols[k], q)), _num(float(v)))
                                     for k, v in spec.parameters.items()),
                               "Named geometry (kept symbolic in every formula below)."))
+    if spec.convention == "urdf":
+        s.blocks.append(_urdf_table(model))
+        return s
     a_name, alpha_name = ("a", "alpha") if spec.convention == "standard" else \
         ("a_{i-1}", "alpha_{i-1}")
     rows = []
@@ -124,6 +128,23 @@ def spec_section(model: SerialModel) -> Section:
                                   "), rpy = (" + ", ".join(notation.text(v, q) for v in pose.rpy)
                                   + ")",)))
     return s
+
+
+def _urdf_table(model: SerialModel) -> Table:
+    spec = model.spec
+    rows = []
+    for i, j in enumerate(spec.joints):
+        lim = "" if j.qlim is None else \
+            f"[{_num(float(j.qlim[0]))}, {_num(float(j.qlim[1]))}]"
+        last = j.origins[-1] if j.origins else None
+        origin = "" if last is None else (
+            "xyz (" + ", ".join(_num(float(v)) for v in last.xyz) + "), rpy (" +
+            ", ".join(_num(float(v)) for v in last.rpy) + ")")
+        rows.append((f"q{i + 1}", j.name, j.type, f"{j.parent} -> {j.child}",
+                     "(" + ", ".join(_num(float(v)) for v in j.axis) + ")", origin, lim))
+    return Table(("variable", "joint", "type", "links", "axis", "origin", "limits"),
+                 tuple(rows), "Moving joints of the chain; the origin is the joint's own "
+                 "<origin> (fixed joints before it are folded into the chain).")
 
 
 def kinematics_section(model: SerialModel, progress: Progress, rng: np.random.Generator
