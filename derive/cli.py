@@ -145,8 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
 def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
     from .report.cli import register as register_report
+    from .singular.command import register as singularities
     from .statics_cmd import register as register_statics
-    return [register_statics, register_report]
+    return [singularities, register_statics, register_report]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
