@@ -11,8 +11,9 @@ v^T (J J^T)^-1 v = 1: semi-axes are the singular values sigma_i of J, directions
 singular vectors u_i. With unit joint torques the force ellipsoid is f^T (J J^T) f = 1: the same
 directions, semi-axes 1 / sigma_i (kineto-statics duality). Yoshikawa's measure
 w = sqrt(det(J J^T)) is the product of the sigma_i (|det J| when square); the condition
-number is sigma_max / sigma_min. The symbolic forms here work in the trig ring
-(:mod:`derive.trigring`); the numeric ones on numpy arrays from :func:`part_evaluator`.
+number is sigma_max / sigma_min. The symbolic forms here work in the trig ring of the
+singularity analysis (:mod:`derive.singular.trigring`); the numeric ones on numpy arrays from
+:func:`part_evaluator`.
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ import sympy as sp
 
 from .numeric import evaluator
 from .serial import ROWS, Frame, SerialModel
-from .trigring import from_ring, reduce_ring, ring_symbols, to_ring, trig_factor
+from .singular.trigring import TrigRing
 
 Part = Literal["linear", "angular"]
 PART_ROWS: dict[str, tuple[int, int, int]] = {"linear": (0, 1, 2), "angular": (3, 4, 5)}
@@ -199,26 +200,50 @@ def transmission_ratios(J: np.ndarray, u: np.ndarray) -> tuple[float, float]:
 
 
 # -- symbolic --------------------------------------------------------------------------------
+def trig_ring(model: SerialModel) -> TrigRing:
+    """The ring of s_i, c_i of the model's joints (:mod:`derive.singular.trigring`), where
+    expressions are tested for zero and factored modulo s_i^2 + c_i^2 = 1."""
+    spec = model.spec
+    return TrigRing(model.q, [j.type == "revolute" for j in spec.joints],
+                    tuple(spec.symbols.values()))
+
+
+def factored(expr: sp.Expr, model: SerialModel) -> sp.Expr:
+    """``expr`` factored in the trig ring, angle sums contracted (``a2*c2 + a3*c23``), each
+    factor written with a positive first term and the sign taken into the constant."""
+    ring = trig_ring(model)
+    constant, parts = ring.factor(ring.poly(expr))
+    out: list[sp.Expr] = []
+    for F, m in parts:
+        f = ring.contracted(F, floats=ring.saw_float)
+        if f.could_extract_minus_sign():
+            f = -f
+            constant = -constant if m % 2 else constant
+        out.append(f ** m)
+    c = sp.Float(constant, 15) if ring.saw_float and not constant.is_Integer else constant
+    return c * sp.Mul(*out)
+
+
+def vanishes(expr: sp.Expr, model: SerialModel) -> bool:
+    """True when ``expr`` is identically zero given s_i^2 + c_i^2 = 1 for every joint."""
+    ring = trig_ring(model)
+    return ring.factor(ring.poly(expr))[0] == 0
+
+
 def gram(J: sp.Matrix) -> sp.Matrix:
     """The smaller Gram matrix: J^T J (seed 000's [g], joint space) when J is square or tall,
     J J^T when J is wide. Its eigenvalues are the sigma_i^2 either way."""
     return J.T * J if J.rows >= J.cols else J * J.T
 
 
-def gram_reduced(J: sp.Matrix, q: Sequence[sp.Symbol]) -> sp.Matrix:
-    """:func:`gram` in trig-ring normal form (polynomials in S_k, C_k)."""
-    G = gram(J)
-    return G.applyfunc(lambda e: reduce_ring(to_ring(e, q), q))
-
-
-def yoshikawa_symbolic(J: sp.Matrix, q: Sequence[sp.Symbol]) -> sp.Expr:
+def yoshikawa_symbolic(J: sp.Matrix, model: SerialModel) -> sp.Expr:
     """Yoshikawa's w, factored: |det J| for square J, sqrt(det(J J^T)) for wide J, 0 for
     tall J (fewer joints than rows: the ellipsoid is flat)."""
     if J.rows == J.cols:
-        return sp.Abs(trig_factor(J.det(method="berkowitz"), q))
+        return sp.Abs(factored(J.det(method="berkowitz"), model))
     if J.cols < J.rows:
         return sp.Integer(0)
-    return sp.sqrt(trig_factor((J * J.T).det(method="berkowitz"), q))
+    return sp.sqrt(factored((J * J.T).det(method="berkowitz"), model))
 
 
 def simplest_frame(model: SerialModel, part: Part) -> Frame:
@@ -263,13 +288,14 @@ class Isotropy:
     note: str = ""
 
 
-def isotropy_conditions(J: sp.Matrix, q: Sequence[sp.Symbol]) -> list[sp.Expr]:
-    """Ring-reduced polynomials (in S_k, C_k) whose common zeros are the isotropic points."""
-    G = gram_reduced(J, q)
+def isotropy_conditions(J: sp.Matrix, model: SerialModel) -> list[sp.Expr]:
+    """g_ii - g_11 (i > 1) and g_ij (i < j) of :func:`gram`, those not identically zero: their
+    common zeros are the isotropic points."""
+    G = gram(J)
     k = G.rows
-    out = [sp.expand(G[i, i] - G[0, 0]) for i in range(1, k)]
+    out = [G[i, i] - G[0, 0] for i in range(1, k)]
     out += [G[i, j] for i, j in itertools.combinations(range(k), 2)]
-    return [e for e in out if e != 0]
+    return [e for e in out if not vanishes(e, model)]
 
 
 MAX_ISOTROPY_JOINTS = 4
@@ -282,6 +308,7 @@ def isotropy(model: SerialModel, part: Part, *, solve_for: Sequence[sp.Symbol] |
     ``solve_for`` defaults to the joints the conditions involve plus every geometry parameter
     but the last one the conditions involve (which sets the scale): for the planar 2R the
     unknowns are q2 and a1, and the answer comes out as a1 = sqrt(2) a2, q2 = +-3 pi/4.
+    The system is polynomial in s_k, c_k (with s_k^2 + c_k^2 = 1) and the parameters.
     Arms with more than MAX_ISOTROPY_JOINTS joints are not attempted (the symbolic Gram
     matrix of a 6-joint arm is too large to be worth solving); ``note`` says so."""
     if model.n > MAX_ISOTROPY_JOINTS:
@@ -294,53 +321,57 @@ def isotropy(model: SerialModel, part: Part, *, solve_for: Sequence[sp.Symbol] |
     q = model.q
     types = {model.spec.joints[i].type for i in range(model.n) if any(e != 0 for e in J.col(i))}
     mixed = len(types) > 1
-    polys = isotropy_conditions(J, q)
-    S, C = ring_symbols(q)
-    shown = tuple(trig_factor(from_ring(p, q), q) for p in polys)
-    if not polys:
+    conditions = isotropy_conditions(J, model)
+    shown = tuple(factored(c, model) for c in conditions)
+    if not conditions:
         return Isotropy(part, tuple(names), frame, (), (), (), False, mixed)
+    ring = trig_ring(model)
+    polys = [sp.expand(ring.to_ring(c)) for c in conditions]
+    polys = [p.xreplace({d: e for e, d in ring.opaque.items()}) for p in polys]
     free = set().union(*(p.free_symbols for p in polys))
-    joints = [qk for qk in q if S[qk] in free or C[qk] in free or qk in free]
+    joints = [qk for i, qk in enumerate(q)
+              if qk in free or (i in ring.s and (ring.s[i] in free or ring.c[i] in free))]
     params = [s for s in model.spec.symbols.values() if s in free]
     unknowns = list(solve_for) if solve_for is not None else joints + params[:-1]
     ring_unknowns: list[sp.Symbol] = []
     eqs = list(polys)
     for u in unknowns:
-        if u in q and model.spec.joints[q.index(u)].type == "revolute":
-            ring_unknowns += [S[u], C[u]]
-            eqs.append(S[u] ** 2 + C[u] ** 2 - 1)
+        i = q.index(u) if u in q else None
+        if i is not None and i in ring.s:
+            ring_unknowns += [ring.s[i], ring.c[i]]
+            eqs.append(ring.s[i] ** 2 + ring.c[i] ** 2 - 1)
         else:
             ring_unknowns.append(u)
     if len(ring_unknowns) > len(eqs):
         return Isotropy(part, tuple(names), frame, shown, tuple(unknowns), (), False, mixed)
     raw = sp.solve(eqs, ring_unknowns, dict=True)
-    sols = [s for s in (_from_ring_solution(r, unknowns, model) for r in raw) if s is not None]
+    sols = [s for s in (_angles(r, unknowns, model, ring) for r in raw) if s is not None]
     values = model.spec.parameter_values()
     sols.sort(key=lambda s: [float(sp.N(s[u].xreplace(values))) for u in unknowns])
     return Isotropy(part, tuple(names), frame, shown, tuple(unknowns), tuple(sols), True, mixed)
 
 
-def _from_ring_solution(sol: dict, unknowns: Sequence[sp.Symbol], model: SerialModel
-                        ) -> dict[sp.Symbol, sp.Expr] | None:
-    """Angles from (S, C) values; None unless real, with positive lengths and joint values
+def _angles(sol: dict, unknowns: Sequence[sp.Symbol], model: SerialModel, ring: TrigRing
+            ) -> dict[sp.Symbol, sp.Expr] | None:
+    """Angles from (s, c) values; None unless real, with positive lengths and joint values
     inside the limits (at the parameters' default values)."""
     q = model.q
-    S, C = ring_symbols(q)
     values = model.spec.parameter_values()
     out: dict[sp.Symbol, sp.Expr] = {}
     for u in unknowns:
-        revolute = u in q and model.spec.joints[q.index(u)].type == "revolute"
-        keys = (S[u], C[u]) if revolute else (u,)
+        i = q.index(u) if u in q else None
+        revolute = i is not None and i in ring.s
+        keys = (ring.s[i], ring.c[i]) if revolute else (u,)
         if any(k not in sol for k in keys):
             return None
         if any(not sp.N(sol[k].xreplace(values)).is_real for k in keys):
             return None
-        out[u] = sp.atan2(sol[S[u]], sol[C[u]]) if revolute else sol[u]
+        out[u] = sp.atan2(sol[ring.s[i]], sol[ring.c[i]]) if revolute else sol[u]
         value = float(sp.N(out[u].xreplace(values)))
         if u in values and not value > 0:
             return None
-        if u in q:
-            lim = model.spec.joints[q.index(u)].qlim
+        if i is not None:
+            lim = model.spec.joints[i].qlim
             if lim is not None and not float(lim[0]) <= value <= float(lim[1]):
                 return None
     return out

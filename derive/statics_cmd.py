@@ -107,8 +107,8 @@ def cmd_manipulability(args: argparse.Namespace) -> int:
                  "condition_number": _finite(condition_number(J))}
         if model.n <= MAX_ISOTROPY_JOINTS:
             Jp, _ = part_jacobian(model, part)
-            entry["w_symbolic"] = notation.plain(yoshikawa_symbolic(Jp, model.q))
-            entry["w_text"] = notation.text(yoshikawa_symbolic(Jp, model.q), model.q)
+            entry["w_symbolic"] = notation.plain(yoshikawa_symbolic(Jp, model))
+            entry["w_text"] = notation.text(yoshikawa_symbolic(Jp, model), model.q)
             if len(names) >= 2:
                 iso = isotropy(model, part)
                 entry["isotropy"] = {

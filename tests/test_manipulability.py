@@ -9,11 +9,10 @@ import pytest
 import sympy as sp
 
 import reference as ref
-from derive.manipulability import (condition_number, force_ellipsoid, grid_evaluator,
+from derive.manipulability import (condition_number, factored, force_ellipsoid, grid_evaluator,
                                    isotropy, part_jacobian, solution_text, task_jacobian,
                                    transmission_ratios, velocity_ellipsoid, yoshikawa,
-                                   yoshikawa_symbolic)
-from derive.trigring import is_zero, trig_factor, trig_reduce
+                                   vanishes, yoshikawa_symbolic)
 from test_seeds import identical, model, trig
 
 SMALL = ["planar2r", "planar3r", "anthropomorphic", "polar_rrp", "scara", "spherical_wrist"]
@@ -107,14 +106,14 @@ def test_seed_004_two_link_measure():
     m = model("planar2r")
     Jp, _ = part_jacobian(m, "linear")
     a1, a2 = m.spec.symbols["a1"], m.spec.symbols["a2"]
-    assert sp.expand(yoshikawa_symbolic(Jp, m.q) - sp.Abs(a1 * a2 * sp.sin(m.q[1]))) == 0
+    assert sp.expand(yoshikawa_symbolic(Jp, m) - sp.Abs(a1 * a2 * sp.sin(m.q[1]))) == 0
 
 
 @pytest.mark.parametrize("name", SMALL)
 def test_symbolic_measure_matches_numeric(name, rng):
     m = model(name)
     task = task_jacobian(m)
-    w = yoshikawa_symbolic(task.matrix, m.q)
+    w = yoshikawa_symbolic(task.matrix, m)
     fw = grid_evaluator(sp.Matrix([w]), m.q, m.spec.parameter_values())
     fJ = grid_evaluator(task.matrix, m.q, m.spec.parameter_values())
     for _ in range(4):
@@ -126,7 +125,7 @@ def test_anthropomorphic_measure_factors_like_the_textbook():
     """|det J_P| = a2 a3 |s3 (a2 c2 + a3 c23)|: elbow and shoulder singularities."""
     m = model("anthropomorphic")
     Jp, _ = part_jacobian(m, "linear")
-    det = trig_factor(Jp.det(), m.q)
+    det = factored(Jp.det(), m)
     assert identical(sp.Matrix([sp.Abs(det)]),
                      sp.Matrix([sp.Abs(trig(m, "[a2*a3*s3*(a2*c2 + a3*c23)]")[0])]))
 
@@ -196,15 +195,15 @@ def test_task_jacobians():
     assert not t.square and t.matrix.shape == (6, 7)
 
 
-def test_trig_ring_normal_form():
+def test_vanishes_modulo_the_circle():
     m = model("planar3r")
     q1, q2, q3 = m.q
-    assert is_zero(sp.sin(q1 + q2) ** 2 + sp.cos(q1 + q2) ** 2 - 1, m.q)
-    assert not is_zero(sp.sin(q1) * sp.cos(q2) - sp.sin(q1 + q2), m.q)
-    assert sp.expand(trig_reduce(sp.cos(q1) ** 2 * sp.sin(q2) + sp.sin(q1) ** 2 * sp.sin(q2),
-                                 m.q) - sp.sin(q2)) == 0
-    with pytest.raises(ValueError, match="single joints"):
-        is_zero(sp.sin(sp.sqrt(q1)), m.q)
+    l1 = m.spec.symbols["l1"]
+    assert vanishes(sp.sin(q1 + q2) ** 2 + sp.cos(q1 + q2) ** 2 - 1, m)
+    assert vanishes(l1 * (sp.cos(q1) ** 2 * sp.sin(q2) + sp.sin(q1) ** 2 * sp.sin(q2)
+                          - sp.sin(q2)), m)
+    assert not vanishes(sp.sin(q1) * sp.cos(q2) - sp.sin(q1 + q2), m)
+    assert not vanishes(l1 * sp.sin(q3) ** 2, m)
 
 
 def test_cli_manipulability(capsys):

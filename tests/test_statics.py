@@ -14,7 +14,7 @@ from derive.spec import load_spec
 from derive.statics import (frame_twist_transform, frame_wrench_transform, inward_recursion,
                             joint_torques, joint_torques_by_recursion, skew, twist_transform,
                             wrench_symbols, wrench_transform)
-from derive.trigring import is_zero
+from derive.manipulability import vanishes
 from test_seeds import identical, model, trig
 
 SERIAL = robot_specs("serial")
@@ -76,7 +76,7 @@ def test_two_routes_and_moment_balance_agree(path, rng):
 def test_two_routes_agree_symbolically(name):
     m = model(name)
     diff = joint_torques(m) - joint_torques_by_recursion(m)
-    assert all(is_zero(e, m.q) for e in diff)
+    assert all(vanishes(e, m) for e in diff)
 
 
 def test_seed_000_planar_3r_recursion():
@@ -110,7 +110,7 @@ def test_seed_000_equation_34_is_j_transpose():
     assert identical(tau, seed * sp.Matrix([fx, fy, 0, 0, 0, nz]))
     # and the recursion from the same base-frame wrench proves equal in the trig ring
     rec = joint_torques_by_recursion(m, sp.Matrix([fx, fy, 0, 0, 0, nz]))
-    assert all(is_zero(e, m.q) for e in rec - tau)
+    assert all(vanishes(e, m) for e in rec - tau)
 
 
 def test_seed_002_example_5_1():

@@ -296,9 +296,9 @@ def manipulability_section(model: SerialModel, task: TaskJacobian, progress: Pro
                 Jp, names = part_jacobian(model, part, frame)  # type: ignore[arg-type]
                 if len(names) >= 2:
                     lines.append((f"{part} ({' '.join(names)})",
-                                  _tex(yoshikawa_symbolic(Jp, model.q), model)))
+                                  _tex(yoshikawa_symbolic(Jp, model), model)))
             lines.append((f"task ({' '.join(task.names)})",
-                          _tex(yoshikawa_symbolic(task.matrix, model.q), model)))
+                          _tex(yoshikawa_symbolic(task.matrix, model), model)))
         s.blocks.append(Table(("Jacobian", "w"), tuple(lines),
                               "Yoshikawa's measure, factored in the ring of s_i, c_i."))
         s.blocks.append(Text("Isotropy (all sigma_i equal: J^T J = lambda I, or J J^T = lambda I "
