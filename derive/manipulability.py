@@ -82,24 +82,27 @@ class TaskJacobian:
         return self.matrix.rows == self.matrix.cols
 
 
-def task_jacobian(model: SerialModel) -> TaskJacobian:
-    """The non-vanishing rows of J if there are N of them (planar 3R: vx vy wz; SCARA: vx vy
-    vz wz; 6-joint arms: all six); otherwise a part with N non-vanishing rows and full rank
+def task_jacobian(model: SerialModel, rows: Sequence[str] | None = None) -> TaskJacobian:
+    """The rows named (e.g. those ``derive singularities`` chose), or by default: the
+    non-vanishing rows of J if there are N of them (planar 3R: vx vy wz; SCARA: vx vy vz wz;
+    6-joint arms: all six); otherwise a part with N non-vanishing rows and full rank
     (anthropomorphic arm: linear; spherical wrist: angular); a redundant arm keeps all its
     non-vanishing rows (wide J)."""
     J = model.J
     n = model.n
-    nonzero = [r for r in range(6) if any(sp.expand(e) != 0 for e in J.row(r))]
 
     def make(rows: list[int], why: str) -> TaskJacobian:
         return TaskJacobian(tuple(rows), tuple(ROWS[r] for r in rows),
                             J.extract(rows, list(range(n))), why)
+    if rows is not None:
+        return make([ROWS.index(r) for r in rows], "the rows of the singularity analysis")
+    nonzero = [r for r in range(6) if any(sp.expand(e) != 0 for e in J.row(r))]
     if len(nonzero) == n:
         return make(nonzero, "the non-vanishing rows of J")
     if len(nonzero) < n:
         return make(nonzero, f"redundant: {n} joints for {len(nonzero)} task coordinates")
     f = evaluator(J, model.q, model.spec.parameter_values())
-    Jn = f(*nominal_configuration(model.spec))
+    Jn = f(*nominal_configuration(model))
     for part in ("linear", "angular"):
         rows = [r for r in part_rows(J, part)]  # type: ignore[arg-type]
         if len(rows) == n and np.linalg.matrix_rank(Jn[rows]) == n:
@@ -108,18 +111,37 @@ def task_jacobian(model: SerialModel) -> TaskJacobian:
     return make(rows, "the linear part")
 
 
-def nominal_configuration(spec) -> np.ndarray:
-    """A fixed interior configuration for maps and tables: 62% of the way through each joint's
-    limits, or 0.7 rad (0.5 for a prismatic joint) without limits. It avoids the q = 0
-    alignments at which most DH tables start singular."""
-    out = []
-    for j in spec.joints:
-        if j.qlim is not None:
-            lo, hi = float(j.qlim[0]), float(j.qlim[1])
-            out.append(lo + 0.62 * (hi - lo))
-        else:
-            out.append(0.7 if j.type == "revolute" else 0.5)
-    return np.array(out)
+def joint_range(model: SerialModel, k: int) -> tuple[float, float]:
+    """The limits, or [-pi, pi] (revolute) and [0, 1] (prismatic) without them."""
+    j = model.spec.joints[k]
+    if j.qlim is not None:
+        return float(j.qlim[0]), float(j.qlim[1])
+    return (-math.pi, math.pi) if j.type == "revolute" else (0.0, 1.0)
+
+
+NOMINAL_SPREADS = ((0.62,), (0.38,), (0.7,), (0.3,), (0.62, 0.38), (0.38, 0.62), (0.7, 0.3),
+                   (0.3, 0.7))
+
+
+def nominal_configuration(model: SerialModel) -> np.ndarray:
+    """A fixed interior configuration for maps and tables, away from the q = 0 alignments at
+    which most DH tables start singular: of a few spreads through the joint ranges (joint k at
+    fraction spread[k % len(spread)] of its range), the one where the non-vanishing rows of J
+    are best conditioned."""
+    J = model.J
+    rows = [r for r in range(6) if any(sp.expand(e) != 0 for e in J.row(r))]
+    f = evaluator(J.extract(rows, list(range(model.n))), model.q,
+                  model.spec.parameter_values())
+    ranges = [joint_range(model, k) for k in range(model.n)]
+    best: tuple[float, np.ndarray] | None = None
+    for spread in NOMINAL_SPREADS:
+        q = np.array([lo + spread[k % len(spread)] * (hi - lo)
+                      for k, (lo, hi) in enumerate(ranges)])
+        kappa = condition_number(f(*q))
+        if best is None or kappa < best[0]:
+            best = (kappa, q)
+    assert best is not None
+    return best[1]
 
 
 # -- numeric ---------------------------------------------------------------------------------

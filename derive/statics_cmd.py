@@ -59,7 +59,7 @@ class UsageError(Exception):
 def _configuration(text: str | None, model) -> np.ndarray:
     from .manipulability import nominal_configuration
     if text is None:
-        return nominal_configuration(model.spec)
+        return nominal_configuration(model)
     from .expr import parse_expression
     values = []
     for item in text.split(","):

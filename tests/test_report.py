@@ -10,6 +10,7 @@ import subprocess
 import tempfile
 
 import numpy as np
+import sympy as sp
 import pytest
 
 import reference as ref
@@ -116,8 +117,9 @@ def _write_2r(tmp_path, capsys) -> tuple[dict[str, bytes], str]:
 
 
 def _math_count(md: str) -> int:
-    assert "$$" not in md
-    return md.count("$") // 2
+    """Formulas in the Markdown: $$...$$ displays and $...$ inline ones."""
+    displays = md.count("$$") // 2
+    return displays + md.replace("$$", "").count("$") // 2
 
 
 def test_report_of_the_planar_2r(tmp_path, capsys):
@@ -125,16 +127,19 @@ def test_report_of_the_planar_2r(tmp_path, capsys):
     checks, and the self-contained HTML with every formula typeset."""
     files, err = _write_2r(tmp_path, capsys)
     assert "derive report planar2r: Jacobian" in err and "isotropy conditions done" in err
-    assert "section 'Singularity conditions' is pending" in err
+    assert "section 'Singularity conditions' is pending" not in err
     assert "section 'Verification of the emitted code' is pending" in err
     md = files["planar2r.md"].decode()
     titles = re.findall(r"^## (.+)$", md, re.M)
     assert titles == ["Robot", "Forward kinematics and Jacobian", "Statics", "Manipulability",
                       "Singularity conditions", "Figures", "Verification of the emitted code",
                       "Operation counts and timings"]
+    # the conditions come from derive singularities
+    sing = md.split("## Singularity conditions\n")[1].split("\n## ")[0]
+    assert "| $s_{2} = 0$ | q2 | 0 or pi | elbow" in sing
+    assert "$$\na_{1} a_{2} s_{2}\n$$" in sing
     # pending sections say what they wait for and show no table or figure
-    for title, source in (("Singularity conditions", "derive singularities"),
-                          ("Verification of the emitted code", "derive verify")):
+    for title, source in (("Verification of the emitted code", "derive verify"),):
         body = md.split(f"## {title}\n")[1].split("\n## ")[0]
         assert "**Pending:**" in body and source in body
         assert "|---" not in body and "![" not in body
@@ -261,3 +266,34 @@ def test_urdf_chains_get_a_joint_table():
     assert table.header[:5] == ("variable", "joint", "type", "links", "axis")
     assert table.rows[1][1:5] == ("shoulder_lift_joint", "revolute",
                                   "shoulder_link -> upper_arm_link", "(0, 1, 0)")
+
+
+def test_singular_loci_draw_each_factored_condition(rng):
+    """PUMA 560 over (q2, q3), factors from derive singularities: every vertex of a factor's
+    curve zeroes that factor and det J from finite differences of plain DH matrices; every
+    vertex of the numeric det J = 0 curve lies on some factor's zero set; s5 (not in the
+    plane) is listed as not drawn."""
+    from derive.singular.conditions import explain
+    from derive.singular.determinant import analyse
+    from derive.numeric import evaluator
+    m = model("puma560")
+    result = analyse(m)
+    factors = [(c.factor.expr, c.label) for c in explain(result)]
+    task = task_jacobian(m, result.rows)
+    d = figures.singular_loci(m, task, (1, 2), factors).data
+    assert [t for t, _, _ in d["factors"]] == ["a3*s3 + d4*c3", "a2*c2 + a3*c23 - d4*s23"]
+    assert d["not_drawn"] == [("s5", "does not involve either joint of the plane")]
+    values = m.spec.parameter_values()
+    fs = [evaluator(sp.Matrix([e]), m.q, values) for e, _ in factors[:2]]
+    for k, (_, _, segs) in enumerate(d["factors"]):
+        pts = np.vstack(segs)
+        for p in pts[rng.choice(len(pts), 6, replace=False)]:
+            q = d["fixed"].copy()
+            q[1], q[2] = p
+            assert abs(fs[k](*q)[0, 0]) < 2e-3
+            assert abs(np.linalg.det(ref.fd_jacobian(m.spec, q))) < 2e-5
+    det_pts = np.vstack(d["segments"])
+    for p in det_pts[rng.choice(len(det_pts), 12, replace=False)]:
+        q = d["fixed"].copy()
+        q[1], q[2] = p
+        assert min(abs(f(*q)[0, 0]) for f in fs) < 2e-3

@@ -14,7 +14,8 @@ import numpy as np
 
 from .document import Report, Section
 from .sections import (Progress, figure_section, kinematics_section, manipulability_section,
-                       pending_section, spec_section, statics_section, timing_section)
+                       pending_section, singularity_section, spec_section, statics_section,
+                       timing_section)
 
 SEED = 20261213
 
@@ -30,16 +31,15 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
     rng = np.random.default_rng(SEED)
     sections: list[Section] = [spec_section(model), kinematics_section(model, prog, rng),
                                statics_section(model, prog, rng)]
+    singular, analysis, conditions = singularity_section(model, prog)
     with prog.step("task Jacobian"):
-        task = task_jacobian(model)
+        # the rows the singularity analysis chose, so that maps, loci and conditions agree
+        task = task_jacobian(model, analysis.rows if analysis is not None else None)
     manip, _ = manipulability_section(model, task, prog)
     sections.append(manip)
-    sections.append(pending_section(
-        "Singularity conditions", "`derive singularities --format json` (branch singular)",
-        "The factored conditions det J = 0, one factor per line with its meaning, come from "
-        "the singularity analysis; the singular loci in the figures below are computed here "
-        "numerically from det J of the task Jacobian."))
-    sections.append(figure_section(model, task, prog))
+    sections.append(singular)
+    factors = [(c.factor.expr, c.label) for c in conditions]
+    sections.append(figure_section(model, task, prog, factors))
     sections.append(pending_section(
         "Verification of the emitted code", "`derive verify` (branch codegen)",
         "The table of maximum errors of every emitted C and Python function against finite "

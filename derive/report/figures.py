@@ -11,17 +11,19 @@ exactly the arrays that were drawn, so tests can check the numbers, not just the
 from __future__ import annotations
 
 import io
-import math
+from collections.abc import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
 import contourpy  # noqa: E402
 import numpy as np  # noqa: E402
+import sympy as sp  # noqa: E402
 from matplotlib.figure import Figure as MplFigure  # noqa: E402
 
-from ..manipulability import (TaskJacobian, grid_evaluator, nominal_configuration,  # noqa: E402
-                              part_jacobian)
+from ..manipulability import (TaskJacobian, grid_evaluator, joint_range,  # noqa: E402
+                              nominal_configuration, part_jacobian)
+from .. import notation  # noqa: E402
 from ..serial import SerialModel  # noqa: E402
 from .document import Figure  # noqa: E402
 
@@ -37,17 +39,8 @@ def _png(fig: MplFigure) -> bytes:
     return buf.getvalue()
 
 
-def joint_range(model: SerialModel, k: int) -> tuple[float, float]:
-    """The limits, or [-pi, pi] (revolute) and [0, 1] (prismatic) without them."""
-    j = model.spec.joints[k]
-    if j.qlim is not None:
-        return float(j.qlim[0]), float(j.qlim[1])
-    return (-math.pi, math.pi) if j.type == "revolute" else (0.0, 1.0)
-
-
 def is_planar(model: SerialModel) -> bool:
     """All motion in the base x-y plane: vz, wx and wy vanish identically."""
-    import sympy as sp
     return all(sp.expand(e) == 0 for r in (2, 3, 4) for e in model.J.row(r))
 
 
@@ -68,7 +61,7 @@ def _task_measure(J: np.ndarray) -> np.ndarray:
 def _ellipse_grid(model: SerialModel) -> np.ndarray:
     """Configurations over the first two joints (others nominal): 6 values of q1 across its
     range and 5 of q2, both kept away from the ends of the range."""
-    q0 = nominal_configuration(model.spec)
+    q0 = nominal_configuration(model)
     lo1, hi1 = joint_range(model, 0)
     lo2, hi2 = joint_range(model, 1)
     q1s = lo1 + (hi1 - lo1) * np.linspace(0.5, 0.95, 6) if model.spec.joints[0].qlim is None \
@@ -159,7 +152,7 @@ def choose_map_joints(model: SerialModel, task: TaskJacobian, samples: int = 24
 
 def _plane(model: SerialModel, i: int, j: int, points: int
            ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]:
-    q0 = nominal_configuration(model.spec)
+    q0 = nominal_configuration(model)
     xi = np.linspace(*joint_range(model, i), points)
     xj = np.linspace(*joint_range(model, j), points)
     Xi, Xj = np.meshgrid(xi, xj)                   # rows follow q_j, columns q_i
@@ -195,34 +188,79 @@ def manipulability_map(model: SerialModel, task: TaskJacobian, joints: tuple[int
         "joints": joints, "qi": xi, "qj": xj, "w": W, "fixed": q0})
 
 
-def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int]) -> Figure:
-    """det J = 0 over two joints, as contour segments of the signed determinant."""
-    if not task.square:
-        raise ValueError("singular loci as det J = 0 need a square task Jacobian")
+def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int],
+                  factors: Sequence[tuple[sp.Expr, str]] = ()) -> Figure:
+    """Singular loci over two joints: the curves det J = 0 of a square task Jacobian (contour
+    segments of the signed determinant, black) and, for each factored condition given
+    (expression, meaning), its own zero curves in colour. Conditions that do not change sign
+    on the plane (squares, sums of squares) or do not involve either joint draw nothing and
+    are listed in ``data["not_drawn"]``."""
+    if not task.square and not factors:
+        raise ValueError("singular loci as det J = 0 need a square task Jacobian, or the "
+                         "factored conditions")
     i, j = joints
     xi, xj, cols, q0 = _plane(model, i, j, LOCI_POINTS)
-    f = grid_evaluator(task.matrix, model.q, model.spec.parameter_values())
-    D = np.linalg.det(f(*cols))
-    scale = float(np.max(np.abs(D)))
-    # round-off around an exact zero (s2 at q2 = pi) would draw a ragged line of sign flips
-    D[np.abs(D) <= 1e-12 * scale] = 0.0
-    segments = [np.asarray(s) for s in
-                contourpy.contour_generator(xi, xj, D / scale if scale > 0 else D).lines(0.0)]
+    values = model.spec.parameter_values()
+    segments: list[np.ndarray] = []
+    D = None
+    if task.square:
+        f = grid_evaluator(task.matrix, model.q, values)
+        D = np.linalg.det(f(*cols))
+        scale = float(np.max(np.abs(D)))
+        # round-off around an exact zero (s2 at q2 = pi) would draw a ragged line of sign flips
+        D[np.abs(D) <= 1e-12 * scale] = 0.0
+        segments = [np.asarray(s) for s in
+                    contourpy.contour_generator(xi, xj, D / scale if scale > 0 else D).lines(0.0)]
+    drawn: list[tuple[str, str, list[np.ndarray]]] = []
+    not_drawn: list[tuple[str, str]] = []
+    for expr, meaning in factors:
+        text = notation.text(expr, model.q)
+        if not (expr.has(model.q[i]) or expr.has(model.q[j])):
+            not_drawn.append((text, "does not involve either joint of the plane"))
+            continue
+        F = grid_evaluator(sp.Matrix([expr]), model.q, values)(*cols)[..., 0, 0]
+        fscale = float(np.max(np.abs(F)))
+        if fscale > 0:
+            F = np.where(np.abs(F) <= 1e-12 * fscale, 0.0, F / fscale)
+        segs = [np.asarray(s) for s in contourpy.contour_generator(xi, xj, F).lines(0.0)]
+        if segs and (F.min() < 0 < F.max() or np.any(F == 0)):
+            drawn.append((text, meaning, segs))
+        else:
+            not_drawn.append((text, "does not change sign on this plane"))
     with matplotlib.rc_context(_RC):
-        fig = MplFigure(figsize=(6.4, 4.8))
+        fig = MplFigure(figsize=(7.6, 5.2))
         ax = fig.add_subplot(1, 1, 1)
-        ax.contourf(xi, xj, np.sign(D), levels=[-1.5, 0, 1.5], colors=["#f3d9d9", "#d9e6f3"])
-        for s in segments:
-            ax.plot(s[:, 0], s[:, 1], color="black", lw=1.4)
+        if D is not None:
+            ax.contourf(xi, xj, np.sign(D), levels=[-1.5, 0, 1.5],
+                        colors=["#f3d9d9", "#d9e6f3"])
+            for k, seg in enumerate(segments):
+                ax.plot(seg[:, 0], seg[:, 1], color="black", lw=3.2, alpha=0.35,
+                        label="det J = 0" if k == 0 else None)
+        for n, (text, meaning, segs) in enumerate(drawn):
+            color = _COLORS[n % len(_COLORS)]
+            for k, seg in enumerate(segs):
+                ax.plot(seg[:, 0], seg[:, 1], color=color, lw=1.4,
+                        label=f"{text} = 0" if k == 0 else None)
         ax.plot([q0[i]], [q0[j]], "k+", ms=10)
         ax.set_xlabel(f"q{i + 1} ({_unit(model, i)})")
         ax.set_ylabel(f"q{j + 1} ({_unit(model, j)})")
-        ax.set_title(f"{model.spec.name}: singular loci det J = 0 over q{i + 1}, q{j + 1}")
+        ax.set_title(f"{model.spec.name}: singular loci over q{i + 1}, q{j + 1}")
+        if segments or drawn:
+            ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
         fig.tight_layout()
         png = _png(fig)
     others = ", ".join(f"q{k + 1} = {q0[k]:.4g}" for k in range(model.n) if k not in joints)
-    caption = (f"Curves det J = 0 of the task Jacobian (rows {', '.join(task.names)}) over "
-               f"q{i + 1} and q{j + 1}; shading gives the sign of det J"
-               + (f"; {others}." if others else "."))
+    caption = (f"Singular loci over q{i + 1} and q{j + 1}"
+               + (f" ({others})" if others else "") + ". "
+               + (f"Grey: det J = 0 of the task Jacobian (rows {', '.join(task.names)}), "
+                  "computed numerically; shading gives its sign. " if D is not None else "")
+               + ("Colours: the factored conditions of the singularity analysis. "
+                  if drawn else "")
+               + ("Not drawn: " + "; ".join(f"{t} ({why})" for t, why in not_drawn) + "."
+                  if not_drawn else ""))
     return Figure("singular_loci", png, caption, {
-        "joints": joints, "qi": xi, "qj": xj, "det": D, "segments": segments, "fixed": q0})
+        "joints": joints, "qi": xi, "qj": xj, "det": D, "segments": segments, "fixed": q0,
+        "factors": drawn, "not_drawn": not_drawn})
+
+
+_COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]

@@ -18,10 +18,9 @@ import sympy as sp
 
 from .. import notation
 from ..manipulability import (Isotropy, TaskJacobian, condition_number, force_ellipsoid,
-                              grid_evaluator, isotropy, nominal_configuration, part_jacobian,
-                              part_rows, simplest_frame, solution_text,
-                              velocity_ellipsoid,
-                              yoshikawa, yoshikawa_symbolic)
+                              grid_evaluator, isotropy, joint_range, nominal_configuration,
+                              part_jacobian, part_rows, simplest_frame, solution_text,
+                              velocity_ellipsoid, yoshikawa, yoshikawa_symbolic)
 from ..serial import ROWS, SerialModel
 from ..statics import (WRENCH_ROWS, inward_recursion, joint_torques,
                        joint_torques_by_recursion, wrench_symbols)
@@ -250,7 +249,7 @@ def statics_section(model: SerialModel, progress: Progress, rng: np.random.Gener
 
 
 def _random_q(model: SerialModel, rng: np.random.Generator) -> np.ndarray:
-    return np.array([rng.uniform(*figures.joint_range(model, k)) for k in range(model.n)])
+    return np.array([rng.uniform(*joint_range(model, k)) for k in range(model.n)])
 
 
 # -- manipulability --------------------------------------------------------------------------------
@@ -267,7 +266,7 @@ def manipulability_section(model: SerialModel, task: TaskJacobian, progress: Pro
         Math("\\kappa = \\sigma_{max} / \\sigma_{min}"),
         ". Linear and angular parts are taken separately (their units differ); rows that "
         "vanish identically are left out.")))
-    q0 = nominal_configuration(model.spec)
+    q0 = nominal_configuration(model)
     values = model.spec.parameter_values()
     rows = []
     isos: list[Isotropy] = []
@@ -345,6 +344,58 @@ def _isotropy_blocks(iso: Isotropy, model: SerialModel) -> list:
     return out
 
 
+# -- singularities ---------------------------------------------------------------------------------
+def singularity_section(model: SerialModel, progress: Progress) -> tuple[Section, object, list]:
+    """The factored conditions of ``derive singularities`` (:mod:`derive.singular`): det J over
+    the rows it chooses, one ``factor = 0`` per line with the joints, the solutions and the
+    meaning. Returns the section, the analysis (None if it could not be made) and the
+    conditions."""
+    from ..errors import SpecError
+    from ..singular.conditions import explain
+    from ..singular.determinant import analyse
+    from ..singular.printing import product_text, sum_text
+    from ..singular.trigring import NotTrigPolynomial
+    s = Section("Singularity conditions")
+    try:
+        with progress.step("singularity conditions"):
+            result = analyse(model)
+            conditions = explain(result)
+    except (SpecError, NotTrigPolynomial, ValueError) as exc:
+        s.blocks.append(Text(f"derive singularities could not analyse this chain: {exc}"))
+        return s, None, []
+    q = model.q
+    det = result.determinant
+    rows = " ".join(result.rows)
+    what = ("det(J J^T), the sum of the squared maximal minors (a redundant arm)"
+            if result.redundant else "det J")
+    s.blocks.append(Line((f"From derive singularities: {what} over rows {rows}, factored in "
+                          "the ring of s_i, c_i:",)))
+    latex = product_text(det, q, notation.latex, times=" ")
+    s.blocks.append(Math(latex, display=True) if len(latex) <= LONG_LATEX else
+                    Code(product_text(det, q)))
+    rows_out = []
+    for c in conditions:
+        sols = " or ".join(sp.sstr(v) for v in c.solutions)
+        if c.note:
+            sols = f"{sols} ({c.note})" if sols else c.note
+        body = sum_text(c.factor.expr, q, notation.latex)
+        cell = Math(body + " = 0") if len(body) <= LONG_LATEX else \
+            Code(sum_text(c.factor.expr, q) + " = 0")
+        rows_out.append((cell, " ".join(f"q{j + 1}" for j in c.joints), sols, c.label))
+    for e, _ in det.architecture:
+        rows_out.append((Math(notation.latex(e, q) + " = 0"), "-", "",
+                         "architecture: singular at every configuration"))
+    if rows_out:
+        s.blocks.append(Table(("condition", "joints", "solutions", "meaning"), tuple(rows_out),
+                              "One factor per line; each factor's zero set is verified against "
+                              "the rank of J by the singularity analysis."))
+    else:
+        s.blocks.append(Text("None: the determinant never vanishes."))
+    s.blocks.append(Text(f"The same as data: derive singularities {model.spec.path} "
+                         "--format json."))
+    return s, result, conditions
+
+
 # -- pending sources -------------------------------------------------------------------------------
 def pending_section(title: str, source: str, what: str) -> Section:
     return Section(title, [Text(what)], pending=source)
@@ -369,7 +420,8 @@ def timing_section(model: SerialModel, progress: Progress, expressions: dict[str
 
 
 # -- figures ----------------------------------------------------------------------------------------
-def figure_section(model: SerialModel, task: TaskJacobian, progress: Progress) -> Section:
+def figure_section(model: SerialModel, task: TaskJacobian, progress: Progress,
+                   factors: list[tuple[sp.Expr, str]] = ()) -> Section:
     s = Section("Figures")
     if figures.is_planar(model):
         with progress.step("velocity and force ellipses"):
@@ -378,13 +430,12 @@ def figure_section(model: SerialModel, task: TaskJacobian, progress: Progress) -
         joints = figures.choose_map_joints(model, task)
     with progress.step("manipulability map"):
         s.blocks.append(figures.manipulability_map(model, task, joints))
-    if task.square:
+    if task.square or factors:
         with progress.step("singular loci"):
-            s.blocks.append(figures.singular_loci(model, task, joints))
+            s.blocks.append(figures.singular_loci(model, task, joints, factors))
     else:
         s.blocks.append(Text(f"No singular-loci plot: the task Jacobian is "
                              f"{task.matrix.rows} x {task.matrix.cols} ({task.why}), so det J "
-                             "is not defined; w = 0 in the map marks its singular set."))
+                             "is not defined, and no factored conditions are available; "
+                             "w = 0 in the map marks its singular set."))
     return s
-
-
