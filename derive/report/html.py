@@ -28,6 +28,7 @@ figcaption { font-size: .9em; color: #444; }
 code, pre { font-family: "DejaVu Sans Mono", monospace; font-size: .88em; }
 pre { background: #f6f6f6; padding: .6em; overflow-x: auto; }
 svg.formula { overflow: visible; }
+div.display { text-align: center; margin: .8em 0; overflow-x: auto; }
 nav ol { columns: 2; }
 """
 
@@ -76,7 +77,7 @@ def render(report: Report) -> str:
                 body.append("<p>" + "".join(tex(p) if isinstance(p, Math) else html.escape(p)
                                             for p in b.parts) + "</p>")
             elif isinstance(b, Math):
-                body.append(f"<p>{tex(b)}</p>")
+                body.append(tex(b) if b.display else f"<p>{tex(b)}</p>")
             elif isinstance(b, Code):
                 body.append(f"<pre>{html.escape(b.text)}</pre>")
             elif isinstance(b, Table):
