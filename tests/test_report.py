@@ -297,3 +297,21 @@ def test_singular_loci_draw_each_factored_condition(rng):
         q = d["fixed"].copy()
         q[1], q[2] = p
         assert min(abs(f(*q)[0, 0]) for f in fs) < 2e-3
+
+
+def test_ellipsoid_sections_numbers():
+    """Each drawn section lies in its coordinate plane on v^T (J J^T)^-1 v = 1; the principal
+    semi-axes are the singular values of a finite-difference J_v."""
+    m = model("anthropomorphic")
+    q = np.array([0.3, 0.8, -1.1])
+    Jv = ref.fd_jacobian(m.spec, q)[:3]
+    fig = figures.ellipsoid_sections(Jv, "t", "c")
+    d = fig.data
+    Ginv = np.linalg.inv(Jv @ Jv.T)
+    for plane, pts in d["sections"].items():
+        off = "xyz".replace(plane[0], "").replace(plane[1], "")
+        assert np.all(pts["xyz".index(off)] == 0)
+        np.testing.assert_allclose(np.einsum("im,ij,jm->m", pts, Ginv, pts), 1, rtol=1e-10)
+    np.testing.assert_allclose(d["semi_axes"], np.linalg.svd(Jv, compute_uv=False))
+    with pytest.raises(ValueError, match="flat"):
+        figures.ellipsoid_sections(np.array([[1.0, 0, 0], [0, 1, 0], [0, 0, 0]]), "t", "c")

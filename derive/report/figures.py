@@ -264,3 +264,70 @@ def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int
 
 
 _COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
+
+
+# -- sections of a velocity ellipsoid ----------------------------------------------------------
+PLANES = (("x", "y"), ("y", "z"), ("z", "x"))
+
+
+def ellipsoid_sections(J: np.ndarray, title: str, caption: str, name: str = "ellipsoid"
+                       ) -> Figure:
+    """The velocity ellipsoid {J qd : |qd| = 1} of a 3-row J (linear velocity of a point):
+    its sections by the coordinate planes xy, yz, zx (the ellipses v^T (J J^T)^-1 v = 1 with
+    the third component 0) and a 3-D view with its principal axes (seed 000's figure 6)."""
+    J = np.asarray(J, dtype=float)
+    if J.shape[0] != 3:
+        raise ValueError("ellipsoid sections are for 3-row (linear velocity) Jacobians")
+    U, S, _ = np.linalg.svd(J, full_matrices=True)
+    sigma = np.zeros(3)
+    sigma[:len(S)] = S
+    if sigma[-1] <= 1e-12 * sigma[0]:
+        raise ValueError("the ellipsoid is flat (J has rank < 3): no elliptic sections")
+    Ginv = np.linalg.inv(J @ J.T)
+    t = np.linspace(0.0, 2 * np.pi, ELLIPSE_POINTS)
+    sections = {}
+    for a, b in PLANES:
+        ia, ib = "xyz".index(a), "xyz".index(b)
+        A = Ginv[np.ix_([ia, ib], [ia, ib])]
+        lam, V = np.linalg.eigh(A)
+        pts2 = V @ (np.vstack([np.cos(t), np.sin(t)]) / np.sqrt(lam)[:, None])
+        pts = np.zeros((3, len(t)))
+        pts[ia], pts[ib] = pts2
+        sections[a + b] = pts
+    with matplotlib.rc_context(_RC):
+        fig = MplFigure(figsize=(11, 3.6))
+        lim = 1.1 * sigma[0]
+        for k, (a, b) in enumerate(PLANES):
+            ax = fig.add_subplot(1, 4, k + 1)
+            pts = sections[a + b]
+            ia, ib = "xyz".index(a), "xyz".index(b)
+            ax.plot(pts[ia], pts[ib], color="tab:blue")
+            ax.set_xlim(-lim, lim)
+            ax.set_ylim(-lim, lim)
+            ax.set_aspect("equal")
+            ax.grid(alpha=0.3)
+            ax.set_xlabel(f"v{a} (m/s)")
+            ax.set_ylabel(f"v{b} (m/s)")
+            ax.set_title(f"section v{'xyz'[3 - ia - ib]} = 0")
+        ax = fig.add_subplot(1, 4, 4, projection="3d")
+        u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(0, np.pi, 13))
+        sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
+        surf = np.einsum("ij,j,jkl->ikl", U, sigma, sphere)
+        ax.plot_wireframe(surf[0], surf[1], surf[2], color="tab:blue", lw=0.4)
+        for k in range(3):
+            axis = U[:, k] * sigma[k]
+            ax.plot([-axis[0], axis[0]], [-axis[1], axis[1]], [-axis[2], axis[2]],
+                    color="tab:red", lw=1.2)
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_zlim(-lim, lim)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_xlabel("vx")
+        ax.set_ylabel("vy")
+        ax.set_zlabel("vz")
+        ax.set_title("3-D view, principal axes")
+        fig.suptitle(title)
+        fig.tight_layout()
+        png = _png(fig)
+    return Figure(name, png, caption, {"J": J, "semi_axes": sigma, "directions": U,
+                                        "sections": sections})

@@ -426,6 +426,19 @@ def figure_section(model: SerialModel, task: TaskJacobian, progress: Progress,
     if figures.is_planar(model):
         with progress.step("velocity and force ellipses"):
             s.blocks.append(figures.planar_ellipses(model))
+    else:
+        Jv, names = part_jacobian(model, "linear")
+        if len(names) == 3:
+            q0 = nominal_configuration(model)
+            J = grid_evaluator(Jv, model.q, model.spec.parameter_values())(*q0)
+            if np.linalg.matrix_rank(J) == 3:
+                with progress.step("velocity ellipsoid sections"):
+                    s.blocks.append(figures.ellipsoid_sections(
+                        J, f"{model.spec.name}: velocity ellipsoid of the tool origin at the "
+                        "nominal configuration",
+                        "Sections by the coordinate planes of the base frame and a 3-D view of "
+                        "{J_v q̇ : |q̇| = 1} at q = (" + ", ".join(f"{x:.4g}" for x in q0) +
+                        "); red: principal axes sigma_i u_i."))
     with progress.step("choosing the joints of the maps"):
         joints = figures.choose_map_joints(model, task)
     with progress.step("manipulability map"):
