@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 JOBS   ?= 2
 
-.PHONY: demo test test-all bench clean
+.PHONY: demo test test-all generate check-generated bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +16,8 @@ $(STAMP): pyproject.toml
 ## demo: set up and run derive on the PUMA 560
 demo: $(STAMP)
 	$(VENV)/bin/derive jacobian robots/puma560.yaml
+	$(VENV)/bin/derive generate robots/puma560.yaml --out out
+	head -n 40 out/puma560/puma560.h
 	$(VENV)/bin/derive singularities robots/puma560.yaml
 
 ## test: the default suite (parallel, slow tests excluded)
@@ -26,11 +28,20 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(PY) -m pytest -n $(JOBS) -q
 
+## generate: rebuild generated/ from every spec in robots/ (byte-identical when unchanged)
+generate: $(STAMP)
+	$(VENV)/bin/derive generate robots/*.yaml --out generated
+
+## check-generated: exit non-zero when generated/ is stale
+check-generated: $(STAMP)
+	$(VENV)/bin/derive generate --check robots/*.yaml --out generated
+
 ## bench: derivation and generated-code benchmarks (figures, not pass/fail tests)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_derivation.py
 	$(PY) benchmarks/bench_statics.py
 	$(PY) benchmarks/bench_urdf.py
+	$(PY) benchmarks/bench_codegen.py
 	$(PY) benchmarks/bench_singularities.py
 
 clean:

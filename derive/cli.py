@@ -144,10 +144,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
+    from .codegen import generate, verify
     from .report.cli import register as register_report
     from .singular.command import register as singularities
     from .statics_cmd import register as register_statics
-    return [singularities, register_statics, register_report]
+    return [singularities, generate.register, verify.register, register_statics,
+            register_report]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
