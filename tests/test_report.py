@@ -127,8 +127,8 @@ def test_report_of_the_planar_2r(tmp_path, capsys):
     checks, and the self-contained HTML with every formula typeset."""
     files, err = _write_2r(tmp_path, capsys)
     assert "derive report planar2r: Jacobian" in err and "isotropy conditions done" in err
-    assert "section 'Singularity conditions' is pending" not in err
-    assert "section 'Verification of the emitted code' is pending" in err
+    assert "is pending" not in err
+    assert "derive verify (8 configurations, compile and compare) done" in err
     md = files["planar2r.md"].decode()
     titles = re.findall(r"^## (.+)$", md, re.M)
     assert titles == ["Robot", "Forward kinematics and Jacobian", "Statics", "Manipulability",
@@ -138,11 +138,22 @@ def test_report_of_the_planar_2r(tmp_path, capsys):
     sing = md.split("## Singularity conditions\n")[1].split("\n## ")[0]
     assert "| $s_{2} = 0$ | q2 | 0 or pi | elbow" in sing
     assert "$$\na_{1} a_{2} s_{2}\n$$" in sing
-    # pending sections say what they wait for and show no table or figure
-    for title, source in (("Verification of the emitted code", "derive verify"),):
-        body = md.split(f"## {title}\n")[1].split("\n## ")[0]
-        assert "**Pending:**" in body and source in body
-        assert "|---" not in body and "![" not in body
+    # the verification table comes from derive verify: every emitted function, all passed
+    ver = md.split("## Verification of the emitted code\n")[1].split("\n## ")[0]
+    assert re.search(r"derive verify \S+planar2r.yaml: \d+ checks at 8 random configurations; "
+                     "all passed.", ver)
+    table = dict((r[0], r[1:]) for r in (
+        [c.strip() for c in line.strip("|").split("|")] for line in ver.splitlines()
+        if line.startswith("| ") and not line.startswith("| function")))
+    for fn in ("fk", "jacobian", "manipulability", "joint_torques",
+               "velocity_ellipsoid_linear", "velocity_ellipsoid_angular"):
+        done, total = table[fn][0].split("/")
+        assert done == total and int(total) >= 6
+        assert float(table[fn][1]) < 1e-9 and float(table[fn][2]) < 2e-5
+    assert "SVD (numpy) of J by casadi AD" in table["velocity_ellipsoid_linear"][3]
+    assert "J^T F, J by casadi AD" in table["joint_torques"][3]
+    ops = md.split("## Operation counts and timings\n")[1]
+    assert "| joint_torques | 10 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin |" in ops
     assert "`q2 = 3*pi/4 (135 deg), a1 = sqrt(2)*a2`" in md
     assert "`q2 = -3*pi/4 (-135 deg), a1 = sqrt(2)*a2`" in md
     assert r"$\left\|{a_{1} a_{2} s_{2}}\right\|$" in md    # w = |a1 a2 s2| (seed 004)

@@ -21,6 +21,7 @@ from .unit import ExprFunction, TemplateFunction, Unit
 PROVIDERS: tuple[str, ...] = (
     "derive.codegen.serial_kinematics",
     "derive.singular.emit",
+    "derive.statics_emit",
 )
 
 

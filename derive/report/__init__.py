@@ -14,14 +14,17 @@ import numpy as np
 
 from .document import Report, Section
 from .sections import (Progress, figure_section, kinematics_section, manipulability_section,
-                       pending_section, singularity_section, spec_section, statics_section,
-                       timing_section)
+                       singularity_section, spec_section, statics_section, timing_section,
+                       verification_section)
 
 SEED = 20261213
 
 
 def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool = True,
-                 base_link: str | None = None, tip_link: str | None = None) -> Report:
+                 base_link: str | None = None, tip_link: str | None = None,
+                 verify: bool = True) -> Report:
+    """Everything the report shows; ``verify`` runs ``derive verify`` (compiles the emitted
+    code, seconds) for its section."""
     from ..manipulability import task_jacobian
     from ..model import load_serial_model
     from ..statics import joint_torques
@@ -40,12 +43,9 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
     sections.append(singular)
     factors = [(c.factor.expr, c.label) for c in conditions]
     sections.append(figure_section(model, task, prog, factors))
-    sections.append(pending_section(
-        "Verification of the emitted code", "`derive verify` (branch codegen)",
-        "The table of maximum errors of every emitted C and Python function against finite "
-        "differences and casadi comes from the code generator; the checks above (J against "
-        "differences of the forward kinematics, the two statics routes) are run by this "
-        "report itself."))
+    verification, emitted_ops, verified = verification_section(
+        spec_path, prog, run=verify, urdf_links=base_link is not None or tip_link is not None)
+    sections.append(verification)
     from . import mathsvg
     from .document import section_formulas
     latex = sorted(set(section_formulas(sections)))
@@ -58,9 +58,9 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
     with prog.step("operation counts"):
         exprs = {"forward kinematics T": model.fk[:3, :], "Jacobian J": model.J,
                  "joint torques J^T gamma": joint_torques(model)}
-    sections.append(timing_section(model, prog, exprs))
+    sections.append(timing_section(model, prog, exprs, emitted_ops))
     return Report(name=name, title=f"derive report: {name}", sections=sections,
-                  seconds=dict(prog.seconds))
+                  seconds=dict(prog.seconds), verified=verified)
 
 
 def render_report(report: Report) -> dict[str, bytes]:

@@ -5,6 +5,8 @@ import argparse
 import pathlib
 import sys
 
+from ..errors import VerificationError
+
 
 def cmd_report(args: argparse.Namespace) -> int:
     from . import build_report, write_report
@@ -14,12 +16,15 @@ def cmd_report(args: argparse.Namespace) -> int:
         name = load_spec(args.spec, base_link=args.base, tip_link=args.tip).name
         outdir = str(pathlib.Path("out") / "report" / name)
     report = build_report(args.spec, progress=not args.quiet, base_link=args.base,
-                          tip_link=args.tip)
+                          tip_link=args.tip, verify=not args.no_verify)
     paths = write_report(report, outdir)
     for p in paths:
         print(p)
     for title, source in report.pending():
         print(f"note: section '{title}' is pending: waits for {source}", file=sys.stderr)
+    if not report.verified:
+        raise VerificationError(f"the emitted code of {report.name} failed derive verify; "
+                                f"the report ({outdir}) shows which checks")
     return 0
 
 
@@ -32,4 +37,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", metavar="DIR",
                    help="output directory (default out/report/<name>)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--no-verify", action="store_true",
+                   help="skip derive verify (compiling and running the emitted code)")
     p.set_defaults(handler=cmd_report)

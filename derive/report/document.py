@@ -81,6 +81,7 @@ class Report:
     title: str
     sections: list[Section]
     seconds: dict[str, float] = field(default_factory=dict)
+    verified: bool = True              # False when derive verify ran and a check failed
 
     def figures(self) -> list[Figure]:
         return [b for s in self.sections for b in s.blocks if isinstance(b, Figure)]

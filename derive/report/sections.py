@@ -396,14 +396,82 @@ def singularity_section(model: SerialModel, progress: Progress) -> tuple[Section
     return s, result, conditions
 
 
+# -- verification of the emitted code ---------------------------------------------------------------
+VERIFY_CONFIGS = 8
+
+
+def verification_section(spec_path: str, progress: Progress, *, run: bool = True,
+                         urdf_links: bool = False) -> tuple[Section, list[tuple], bool]:
+    """``derive verify`` on this spec: every emitted function compiled (gcc and clang; double,
+    float, runtime parameters), run and compared with its references. Returns the section,
+    the op counts of the emitted expression functions (name, ops summary) and whether every
+    check passed (True when verification was not run)."""
+    from ..codegen import verify
+    from ..codegen.build import NoProvider
+    from ..codegen.straightline import lower
+    from ..codegen.unit import ExprFunction
+    from ..errors import SpecError
+    s = Section("Verification of the emitted code")
+    if urdf_links:
+        s.blocks.append(Text("Not run: derive verify takes a spec file; a .urdf chain chosen "
+                             "with --base/--tip needs a spec of kind urdf naming its links."))
+        return s, [], True
+    try:
+        with progress.step("generating code"):
+            prep = verify.prepare(spec_path)
+    except NoProvider as exc:
+        s.blocks.append(Text(f"Not run: {exc.message}."))
+        return s, [], True
+    unit = prep.units[verify.VARIANTS[0]]
+    with progress.step("op counts of the emitted code"):
+        ops = [(f.name, lower(f).ops.summary()) for f in unit.functions
+               if isinstance(f, ExprFunction)]
+    if not run:
+        s.blocks.append(Text("Not run (--no-verify)."))
+        return s, ops, True
+    try:
+        with progress.step(f"derive verify ({VERIFY_CONFIGS} configurations, compile and "
+                           "compare)"):
+            result = verify.run_checks(prep, configs=VERIFY_CONFIGS)
+    except SpecError as exc:
+        s.blocks.append(Text(f"Not run: {exc.message}."))
+        return s, ops, True
+    s.blocks.append(Text(f"derive verify {spec_path}: {len(result.scores)} checks at "
+                         f"{VERIFY_CONFIGS} random configurations; "
+                         + ("all passed." if result.ok else
+                            f"{sum(not x.ok for x in result.scores)} FAILED.")))
+    rows = []
+    for name in [f.name for f in unit.functions]:
+        mine = [x for x in result.scores if x.function == name]
+        numeric = [x for x in mine if x.numeric and x.samples]
+        double = [x.max_abs for x in numeric if "float" not in x.check]
+        single = [x.max_abs for x in numeric if "float" in x.check]
+        refs = sorted({x.check.split(" vs ", 1)[1] for x in numeric if " vs " in x.check})
+        rows.append((name, f"{sum(x.ok for x in mine)}/{len(mine)}",
+                     _num(max(double, default=0.0)), _num(max(single, default=0.0)),
+                     "; ".join(refs)))
+    s.blocks.append(Table(("function", "checks passed", "max abs error (double)",
+                           "max abs error (float)", "compared with"), tuple(rows),
+                          "Worst absolute errors over every build (gcc and clang; double, "
+                          "float, runtime parameters) and reference; tolerances 1e-10 + "
+                          "1e-10 |x| (double), 2e-5 + 2e-5 |x| (float)."))
+    s.blocks.append(Code(result.table() + "\n" + "\n".join(result.lines)))
+    return s, ops, result.ok
+
+
 # -- pending sources -------------------------------------------------------------------------------
 def pending_section(title: str, source: str, what: str) -> Section:
     return Section(title, [Text(what)], pending=source)
 
 
-def timing_section(model: SerialModel, progress: Progress, expressions: dict[str, sp.Matrix]
-                   ) -> Section:
+def timing_section(model: SerialModel, progress: Progress, expressions: dict[str, sp.Matrix],
+                   emitted_ops: list[tuple] = ()) -> Section:
     s = Section("Operation counts and timings")
+    if emitted_ops:
+        s.blocks.append(Table(("emitted function", "operations (as printed in C)"),
+                              tuple(emitted_ops), "From the code generator's lowering: shared "
+                              "sin/cos and common subexpressions, before compiler "
+                              "optimisation."))
     rows = []
     for name, M in expressions.items():
         raw = sp.count_ops(list(M))

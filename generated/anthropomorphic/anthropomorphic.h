@@ -10,22 +10,25 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * geometry: baked in (a2 = 0.5, a3 = 0.4)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 21 const double temporaries
  *   per function (168 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   anthropomorphic_fk                      14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
- *   anthropomorphic_jacobian                14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
- *   anthropomorphic_jacobian_tool           8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   anthropomorphic_analytical_jacobian_zyz 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
- *   anthropomorphic_analytical_jacobian_rpy 17 mul, 5 add, 1 div, 4 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
- *   anthropomorphic_jacobian_dot_qdot       39 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
- *   anthropomorphic_det_jacobian            5 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
- *   anthropomorphic_manipulability          5 mul, 2 add, 0 div, 0 neg, 2 cos, 1 fabs, 2 sin
- *   anthropomorphic_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   anthropomorphic_singularity_shoulder    3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   anthropomorphic_fk                         14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
+ *   anthropomorphic_jacobian                   14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
+ *   anthropomorphic_jacobian_tool              8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   anthropomorphic_analytical_jacobian_zyz    14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
+ *   anthropomorphic_analytical_jacobian_rpy    17 mul, 5 add, 1 div, 4 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
+ *   anthropomorphic_jacobian_dot_qdot          39 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   anthropomorphic_det_jacobian               5 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   anthropomorphic_manipulability             5 mul, 2 add, 0 div, 0 neg, 2 cos, 1 fabs, 2 sin
+ *   anthropomorphic_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   anthropomorphic_singularity_shoulder       3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   anthropomorphic_joint_torques              19 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef ANTHROPOMORPHIC_H
 #define ANTHROPOMORPHIC_H
@@ -128,6 +131,38 @@ double anthropomorphic_singularity_elbow(const double q[ANTHROPOMORPHIC_N]);
  * ops: 3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin; 5 const temporaries
  */
 double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[ANTHROPOMORPHIC_N] (out): joint torques / forces
+ * ops: 19 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 18 const temporaries
+ */
+void anthropomorphic_joint_torques(const double q[ANTHROPOMORPHIC_N], const double wrench[6], double tau[ANTHROPOMORPHIC_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void anthropomorphic_velocity_ellipsoid_linear(const double q[ANTHROPOMORPHIC_N], double axes[3], double directions[9]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void anthropomorphic_velocity_ellipsoid_angular(const double q[ANTHROPOMORPHIC_N], double axes[3], double directions[9]);
 
 #ifdef __cplusplus
 }

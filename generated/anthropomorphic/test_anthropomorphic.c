@@ -33,6 +33,7 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.156488};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
 static const double fk_T_0[16] = {
     0.07860013774692463, 0.1951335648538616, -0.9776220692136549, 0.055054113681535684,
     -0.36526889514165567, -0.9068205690518838, -0.21036893731350106, -0.25584631088314436,
@@ -83,113 +84,172 @@ static const double singularity_elbow_singularity_elbow_0[1] = {
 static const double singularity_shoulder_singularity_shoulder_0[1] = {
     0.523405350472362,
 };
+static const double joint_torques_tau_0[3] = {
+    -3.821524763877599, 5.198789056528608, 3.4662833197945537,
+};
+static const double velocity_ellipsoid_linear_axes_0[3] = {
+    0.9818882545228054, 0.261702675236181, 0.031744974701281015,
+};
+static const double velocity_ellipsoid_linear_directions_0[9] = {
+    -0.20031962065264303, 0.977622069213655, -0.06424281569166254, 0.9309210977031581,
+    0.2103689373135011, 0.29854785221926333, -0.3053816619129708, 0.0,
+    0.9522300355309489,
+};
+static const double velocity_ellipsoid_angular_axes_0[3] = {
+    1.4142135623730951, 1.0, 0.0,
+};
+static const double velocity_ellipsoid_angular_directions_0[9] = {
+    0.9776220692136548, 0.0, -0.21036893731350104, 0.21036893731350104,
+    0.0, 0.9776220692136548, 0.0, 1.0,
+    0.0,
+};
 
 /* case 1 */
-static const double q_1[3] = {0.587151, -2.389555, -0.978546};
-static const double qd_1[3] = {-0.581251, 0.565298, -0.770246};
+static const double q_1[3] = {-3.085775, -2.785171, -2.4964};
+static const double qd_1[3] = {0.388892, 0.750589, -0.579822};
+static const double wrench_1[6] = {4.12385, -4.639748, 2.738197, -4.320159, -4.886839, 3.233461};
 static const double fk_T_1[16] = {
-    -0.8112568224278806, -0.18696490750995032, 0.5539914181862513, -0.6284976119811513,
-    -0.5398405254517851, -0.12441341770064263, -0.83252237722237, -0.4182257353247208,
-    0.22457643497072186, -0.9744564766349707, 0.0, -0.2517335621863823,
-    0.0, 0.0, 0.0, 1.0,
-};
-static const double jacobian_J_1[18] = {
-    0.4182257353247208, 0.20957382361806232, -0.07478596300398013, -0.6284976119811513,
-    0.13945823312071082, -0.049765367080257056, 0.0, -0.7549317942396606,
-    -0.3897825906539883, 0.0, 0.5539914181862513, 0.5539914181862513,
-    0.0, -0.83252237722237, -0.83252237722237, 1.0,
-    0.0, 0.0,
-};
-static const double jacobian_tool_J_1[18] = {
-    0.0, -0.4148432910553059, 0.0, 0.0,
-    0.6791147503561981, 0.4, 0.7549317942396606, 0.0,
-    0.0, 0.22457643497072186, 0.0, 0.0,
-    -0.9744564766349707, 0.0, 0.0, 0.0,
-    1.0, 1.0,
-};
-static const double analytical_jacobian_zyz_JA_1[18] = {
-    0.4182257353247208, 0.20957382361806232, -0.07478596300398013, -0.6284976119811513,
-    0.13945823312071082, -0.049765367080257056, 0.0, -0.7549317942396606,
-    -0.3897825906539883, 1.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    1.0, 1.0,
-};
-static const double analytical_jacobian_rpy_JA_1[18] = {
-    0.4182257353247208, 0.20957382361806232, -0.07478596300398013, -0.6284976119811513,
-    0.13945823312071082, -0.049765367080257056, 0.0, -0.7549317942396606,
-    -0.3897825906539883, 0.0, 0.0, 0.0,
-    0.0, 1.0, 1.0, 1.0,
-    0.0, 0.0,
-};
-static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.45932201404311473, 0.010324998167452797, 0.10537764508291408, 0.09917525214584764,
-    0.065994909072074, 0.0,
-};
-static const double det_jacobian_det_jacobian_1[1] = {
-    -0.12527135601786712,
-};
-static const double manipulability_manipulability_1[1] = {
-    0.12527135601786712,
-};
-static const double singularity_elbow_singularity_elbow_1[1] = {
-    -0.8296865821106117,
-};
-static const double singularity_shoulder_singularity_shoulder_1[1] = {
-    -1.5098635884793212,
-};
-
-/* case 2 */
-static const double q_2[3] = {-3.085775, -2.785171, -2.4964};
-static const double qd_2[3] = {0.388892, 0.750589, -0.579822};
-static const double fk_T_2[16] = {
     -0.5381038592047881, 0.8410302376186949, -0.055788673760497065, 0.2526043903317186,
     -0.030066926906717518, 0.046993148717034056, 0.9984425991913831, 0.014114445771943915,
     0.8423421018893094, 0.5389432097955222, 0.0, 0.16247532974254913,
     0.0, 0.0, 0.0, 1.0,
 };
-static const double jacobian_J_2[18] = {
+static const double jacobian_J_1[18] = {
     -0.014114445771943915, 0.16222229053262777, 0.336412095047478, 0.2526043903317186,
     0.009064283165136258, 0.018797259486813624, 0.0, -0.252998410260437,
     0.2155772839182089, 0.0, -0.055788673760497065, -0.055788673760497065,
     0.0, 0.9984425991913831, 0.9984425991913831, 1.0,
     0.0, 0.0,
 };
-static const double jacobian_tool_J_2[18] = {
+static const double jacobian_tool_J_1[18] = {
     0.0, -0.3006761883974657, 0.0, 0.0,
     0.0005080354615731239, 0.4, 0.252998410260437, 0.0,
     0.0, 0.8423421018893094, 0.0, 0.0,
     0.5389432097955222, 0.0, 0.0, 0.0,
     1.0, 1.0,
 };
-static const double analytical_jacobian_zyz_JA_2[18] = {
+static const double analytical_jacobian_zyz_JA_1[18] = {
     -0.014114445771943915, 0.16222229053262777, 0.336412095047478, 0.2526043903317186,
     0.009064283165136258, 0.018797259486813624, 0.0, -0.252998410260437,
     0.2155772839182089, 1.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0,
 };
-static const double analytical_jacobian_rpy_JA_2[18] = {
+static const double analytical_jacobian_rpy_JA_1[18] = {
     -0.014114445771943915, 0.16222229053262777, 0.336412095047478, 0.2526043903317186,
     0.009064283165136258, 0.018797259486813624, 0.0, -0.252998410260437,
     0.2155772839182089, 0.0, 0.0, 0.0,
     0.0, -1.0, -1.0, 1.0,
     0.0, 0.0,
 };
-static const double jacobian_dot_qdot_Jdqd_2[6] = {
+static const double jacobian_dot_qdot_Jdqd_1[6] = {
     -0.29231780645085903, -0.0735205786647793, 0.08846325791084292, -0.0663064933006364,
     -0.0037049213704900517, 0.0,
 };
-static const double det_jacobian_det_jacobian_2[1] = {
+static const double det_jacobian_det_jacobian_1[1] = {
     -0.030428239067090593,
 };
-static const double manipulability_manipulability_2[1] = {
+static const double manipulability_manipulability_1[1] = {
     0.030428239067090593,
 };
-static const double singularity_elbow_singularity_elbow_2[1] = {
+static const double singularity_elbow_singularity_elbow_1[1] = {
     -0.6013523767949314,
 };
-static const double singularity_shoulder_singularity_shoulder_2[1] = {
+static const double singularity_shoulder_singularity_shoulder_1[1] = {
     -0.505996820520874,
+};
+static const double joint_torques_tau_1[3] = {
+    2.0032344279705585, -4.7040473767991395, -2.7478207488002386,
+};
+static const double velocity_ellipsoid_linear_axes_1[3] = {
+    0.4000007417282495, 0.3006756308484424, 0.252998410260437,
+};
+static const double velocity_ellipsoid_linear_directions_1[9] = {
+    0.8422093036061077, -0.5362565736654049, -0.05578867376049712, 0.04705902984807464,
+    -0.029963708544056944, 0.9984425991913831, 0.5370930428045713, 0.8435230070193265,
+    0.0,
+};
+static const double velocity_ellipsoid_angular_axes_1[3] = {
+    1.414213562373095, 1.0, 4.9065389333867974e-18,
+};
+static const double velocity_ellipsoid_angular_directions_1[9] = {
+    -0.055788673760497065, 0.0, 0.9984425991913831, 0.998442599191383,
+    0.0, 0.055788673760497065, 0.0, 1.0,
+    0.0,
+};
+
+/* case 2 */
+static const double q_2[3] = {1.874943, -0.525853, -1.002228};
+static const double qd_2[3] = {-0.542649, -0.969979, -0.618226};
+static const double wrench_2[6] = {-2.909637, -3.851609, 4.67967, -4.81845, -4.379067, 4.671872};
+static const double fk_T_2[16] = {
+    -0.012788458802726596, -0.29920594967775993, 0.954102853469625, -0.13462454502548163,
+    0.0407424227790339, 0.9532325581855537, 0.2994791228134597, 0.4288968838601434,
+    -0.999087839135051, 0.04270233825511872, 0.0, -0.6506106074354985,
+    0.0, 0.0, 0.0, 1.0,
+};
+static const double jacobian_J_2[18] = {
+    -0.4288968838601434, -0.19484429400791523, -0.11968237987110399, -0.13462454502548163,
+    0.6207494370518151, 0.38129302327422154, 0.0, 0.4495289813885855,
+    0.01708093530204749, 0.0, 0.954102853469625, 0.954102853469625,
+    0.0, 0.2994791228134597, 0.2994791228134597, 1.0,
+    0.0, 0.0,
+};
+static const double jacobian_tool_J_2[18] = {
+    0.0, -0.42133634441302353, 0.0, 0.0,
+    0.6692130845198094, 0.4, -0.4495289813885855, 0.0,
+    0.0, -0.999087839135051, 0.0, 0.0,
+    0.04270233825511872, 0.0, 0.0, 0.0,
+    1.0, 1.0,
+};
+static const double analytical_jacobian_zyz_JA_2[18] = {
+    -0.4288968838601434, -0.19484429400791523, -0.11968237987110399, -0.13462454502548163,
+    0.6207494370518151, 0.38129302327422154, 0.0, 0.4495289813885855,
+    0.01708093530204749, 1.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    1.0, 1.0,
+};
+static const double analytical_jacobian_rpy_JA_2[18] = {
+    -0.4288968838601434, -0.19484429400791523, -0.11968237987110399, -0.13462454502548163,
+    0.6207494370518151, 0.38129302327422154, 0.0, 0.4495289813885855,
+    0.01708093530204749, 0.0, 0.0, 0.0,
+    0.0, -1.0, -1.0, 1.0,
+    0.0, 0.0,
+};
+static const double jacobian_dot_qdot_Jdqd_2[6] = {
+    -0.7349096606583274, -0.8410200076126778, 1.244170313532653, -0.25810244483631023,
+    0.8222819567265757, 0.0,
+};
+static const double det_jacobian_det_jacobian_2[1] = {
+    0.07576115909039069,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.07576115909039069,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    -0.8426726888260471,
+};
+static const double singularity_shoulder_singularity_shoulder_2[1] = {
+    0.899057962777171,
+};
+static const double joint_torques_tau_2[3] = {
+    6.438327351705226, -5.629046701276757, -6.949162257056332,
+};
+static const double velocity_ellipsoid_linear_axes_2[3] = {
+    0.8645028009668477, 0.44952898138858544, 0.1949496723165301,
+};
+static const double velocity_ellipsoid_linear_directions_2[9] = {
+    -0.26250063510645066, 0.954102853469625, 0.14415672571832835, 0.8362940382614115,
+    0.2994791228134597, -0.45926521375704255, 0.4813581807107171, 0.0,
+    0.876523988184504,
+};
+static const double velocity_ellipsoid_angular_axes_2[3] = {
+    1.4142135623730951, 1.0, 1.5700924586837747e-16,
+};
+static const double velocity_ellipsoid_angular_directions_2[9] = {
+    0.9541028534696251, 0.0, -0.2994791228134597, 0.2994791228134599,
+    0.0, 0.9541028534696251, 0.0, 1.0,
+    0.0,
 };
 
 int main(void)
@@ -206,6 +266,11 @@ int main(void)
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
     double singularity_shoulder_singularity_shoulder[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[3];
+    double velocity_ellipsoid_linear_directions[9];
+    double velocity_ellipsoid_angular_axes[3];
+    double velocity_ellipsoid_angular_directions[9];
     anthropomorphic_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -236,6 +301,19 @@ int main(void)
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_0);
     failures += check("singularity_shoulder", "singularity_shoulder", 0, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
     checks += 1;
+    anthropomorphic_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    anthropomorphic_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 9);
+    checks += 9;
+    anthropomorphic_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 9);
+    checks += 9;
     anthropomorphic_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -266,6 +344,19 @@ int main(void)
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_1);
     failures += check("singularity_shoulder", "singularity_shoulder", 1, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
     checks += 1;
+    anthropomorphic_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    anthropomorphic_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 9);
+    checks += 9;
+    anthropomorphic_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 9);
+    checks += 9;
     anthropomorphic_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -296,6 +387,19 @@ int main(void)
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_2);
     failures += check("singularity_shoulder", "singularity_shoulder", 2, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
     checks += 1;
+    anthropomorphic_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    anthropomorphic_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 9);
+    checks += 9;
+    anthropomorphic_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 9);
+    checks += 9;
     if (failures) {
         printf("test_anthropomorphic: %d of %d checks FAILED\n", failures, checks);
         return 1;

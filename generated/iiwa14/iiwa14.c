@@ -843,3 +843,251 @@ double iiwa14_singularity_elbow(const double q[IIWA14_N])
     const double s4 = sin(q[3]);
     return s4;
 }
+
+void iiwa14_joint_torques(const double q[IIWA14_N], const double wrench[6], double tau[IIWA14_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s6 = sin(q[5]);
+    const double c6 = cos(q[5]);
+    const double t0 = 0.4 + 0.126*c6;
+    const double t1 = c4*s6;
+    const double t2 = c5*t1;
+    const double t3 = 0.126*t2 - s4*t0;
+    const double t4 = s5*s6;
+    const double t5 = s3*t4;
+    const double t6 = -0.126*t5 + c3*t3;
+    const double t7 = s4*s6;
+    const double t8 = c5*t7;
+    const double t9 = 0.126*t8 + c4*t0;
+    const double t10 = 0.42 + t9;
+    const double t11 = c2*t6 + s2*t10;
+    const double t12 = c3*t4;
+    const double t13 = 0.126*t12 + s3*t3;
+    const double t14 = s1*t13;
+    const double t15 = c1*t13;
+    const double t16 = c2*t10 - s2*t6;
+    const double t17 = c3*t9;
+    const double t18 = s2*t3 - c2*t17;
+    const double t19 = s3*t9;
+    const double t20 = c2*s3;
+    const double t21 = c3*s4;
+    const double t22 = c2*t21 - c4*s2;
+    const double t23 = s3*s4;
+    const double t24 = c4*s5;
+    const double t25 = c3*t24 + c5*s3;
+    const double t26 = s4*s5;
+    const double t27 = c2*t25 + s2*t26;
+    const double t28 = c3*c5 - s3*t24;
+    const double t29 = c1*t27 + s1*t28;
+    const double t30 = 0.126*wrench[0];
+    const double t31 = c2*t26 - s2*t25;
+    const double t32 = 0.126*wrench[2];
+    const double t33 = c1*t28 - s1*t27;
+    const double t34 = c4*c6;
+    const double t35 = t7 + c5*t34;
+    const double t36 = c6*s5;
+    const double t37 = c3*t35 - s3*t36;
+    const double t38 = c6*s4;
+    const double t39 = t1 - c5*t38;
+    const double t40 = c2*t37 - s2*t39;
+    const double t41 = c3*t36 + s3*t35;
+    const double t42 = t2 - t38;
+    const double t43 = -t5 + c3*t42;
+    const double t44 = t34 + t8;
+    const double t45 = c2*t43 + s2*t44;
+    const double t46 = t12 + s3*t42;
+    tau[0] = wrench[5] + wrench[1]*(-t14 + c1*t11) - wrench[0]*(t15 + s1*t11);
+    tau[1] = c1*(wrench[4] + wrench[0]*t16) + s1*(-wrench[3] + wrench[1]*t16) - wrench[2]*t11;
+    tau[2] = c2*wrench[5] + wrench[1]*(c1*t6 - c2*t14) + s2*(c1*wrench[3] + wrench[2]*t13 + wrench[4]*s1) - wrench[0]*(c2*t15 + s1*t6);
+    tau[3] = wrench[0]*(c1*t18 + s1*t19) + wrench[1]*(s1*t18 - c1*t19) + wrench[2]*(c2*t3 + s2*t17) + wrench[3]*(c1*t20 + c3*s1) - wrench[4]*(c1*c3 - s1*t20) - wrench[5]*s2*s3;
+    tau[4] = wrench[5]*(c2*c4 + s2*t21) - wrench[3]*(c1*t22 - s1*t23) - wrench[4]*(c1*t23 + s1*t22) + 0.126*s6*(wrench[1]*t33 - wrench[0]*t29 - wrench[2]*t31);
+    tau[5] = wrench[4]*t33 + t30*(c1*t40 - s1*t41) - wrench[3]*t29 - wrench[5]*t31 - t32*(c2*t39 + s2*t37) + 0.126*wrench[1]*(c1*t41 + s1*t40);
+    tau[6] = wrench[3]*(c1*t45 - s1*t46) + wrench[4]*(c1*t46 + s1*t45) - wrench[5]*(s2*t43 - c2*t44);
+}
+
+void iiwa14_velocity_ellipsoid_linear(const double q[IIWA14_N], double axes[3], double directions[9])
+{
+    double J[6 * IIWA14_N];
+    double A[3][IIWA14_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    iiwa14_jacobian(q, J);
+    for (k = 0; k < IIWA14_N; ++k) {    A[0][k] = J[0 * IIWA14_N + k];    A[1][k] = J[1 * IIWA14_N + k];    A[2][k] = J[2 * IIWA14_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < IIWA14_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < IIWA14_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < IIWA14_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}
+
+void iiwa14_velocity_ellipsoid_angular(const double q[IIWA14_N], double axes[3], double directions[9])
+{
+    double J[6 * IIWA14_N];
+    double A[3][IIWA14_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    iiwa14_jacobian(q, J);
+    for (k = 0; k < IIWA14_N; ++k) {    A[0][k] = J[3 * IIWA14_N + k];    A[1][k] = J[4 * IIWA14_N + k];    A[2][k] = J[5 * IIWA14_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < IIWA14_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < IIWA14_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < IIWA14_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}

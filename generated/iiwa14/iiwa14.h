@@ -10,22 +10,25 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 178 const double temporaries
  *   per function (1424 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   iiwa14_fk                      77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
- *   iiwa14_jacobian                107 mul, 45 add, 0 div, 4 neg, 6 cos, 6 sin
- *   iiwa14_jacobian_tool           127 mul, 51 add, 0 div, 3 neg, 6 cos, 6 sin
- *   iiwa14_analytical_jacobian_zyz 141 mul, 58 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt
- *   iiwa14_analytical_jacobian_rpy 170 mul, 71 add, 2 div, 4 neg, 7 cos, 7 sin, 1 sqrt
- *   iiwa14_jacobian_dot_qdot       342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin
- *   iiwa14_det_jjt                 28 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin
- *   iiwa14_maximal_minors          24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin
- *   iiwa14_manipulability          28 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt
- *   iiwa14_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   iiwa14_fk                         77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
+ *   iiwa14_jacobian                   107 mul, 45 add, 0 div, 4 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian_tool              127 mul, 51 add, 0 div, 3 neg, 6 cos, 6 sin
+ *   iiwa14_analytical_jacobian_zyz    141 mul, 58 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt
+ *   iiwa14_analytical_jacobian_rpy    170 mul, 71 add, 2 div, 4 neg, 7 cos, 7 sin, 1 sqrt
+ *   iiwa14_jacobian_dot_qdot          342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin
+ *   iiwa14_det_jjt                    28 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   iiwa14_maximal_minors             24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin
+ *   iiwa14_manipulability             28 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt
+ *   iiwa14_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   iiwa14_joint_torques              135 mul, 72 add, 0 div, 0 neg, 6 cos, 6 sin
  */
 #ifndef IIWA14_H
 #define IIWA14_H
@@ -129,6 +132,38 @@ double iiwa14_manipulability(const double q[IIWA14_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double iiwa14_singularity_elbow(const double q[IIWA14_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[IIWA14_N] (out): joint torques / forces
+ * ops: 135 mul, 72 add, 0 div, 0 neg, 6 cos, 6 sin; 59 const temporaries
+ */
+void iiwa14_joint_torques(const double q[IIWA14_N], const double wrench[6], double tau[IIWA14_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void iiwa14_velocity_ellipsoid_linear(const double q[IIWA14_N], double axes[3], double directions[9]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void iiwa14_velocity_ellipsoid_angular(const double q[IIWA14_N], double axes[3], double directions[9]);
 
 #ifdef __cplusplus
 }

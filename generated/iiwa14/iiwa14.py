@@ -10,6 +10,8 @@ twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angula
   velocity
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
+statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+  [f; n]
 geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -1479,3 +1481,171 @@ def singularity_elbow(q):
         return _singularity_elbow(*q.tolist())[0]
     return _batch(_singularity_elbow_np, (q,), (7,), ((),),
                   ())
+
+
+def _joint_torques(q1, q2, q3, q4, q5, q6, q7, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    s6 = sin(q6)
+    c6 = cos(q6)
+    t0 = 0.4 + 0.126*c6
+    t1 = c4*s6
+    t2 = c5*t1
+    t3 = 0.126*t2 - s4*t0
+    t4 = s5*s6
+    t5 = s3*t4
+    t6 = -0.126*t5 + c3*t3
+    t7 = s4*s6
+    t8 = c5*t7
+    t9 = 0.126*t8 + c4*t0
+    t10 = 0.42 + t9
+    t11 = c2*t6 + s2*t10
+    t12 = c3*t4
+    t13 = 0.126*t12 + s3*t3
+    t14 = s1*t13
+    t15 = c1*t13
+    t16 = c2*t10 - s2*t6
+    t17 = c3*t9
+    t18 = s2*t3 - c2*t17
+    t19 = s3*t9
+    t20 = c2*s3
+    t21 = c3*s4
+    t22 = c2*t21 - c4*s2
+    t23 = s3*s4
+    t24 = c4*s5
+    t25 = c3*t24 + c5*s3
+    t26 = s4*s5
+    t27 = c2*t25 + s2*t26
+    t28 = c3*c5 - s3*t24
+    t29 = c1*t27 + s1*t28
+    t30 = 0.126*fx
+    t31 = c2*t26 - s2*t25
+    t32 = 0.126*fz
+    t33 = c1*t28 - s1*t27
+    t34 = c4*c6
+    t35 = t7 + c5*t34
+    t36 = c6*s5
+    t37 = c3*t35 - s3*t36
+    t38 = c6*s4
+    t39 = t1 - c5*t38
+    t40 = c2*t37 - s2*t39
+    t41 = c3*t36 + s3*t35
+    t42 = t2 - t38
+    t43 = -t5 + c3*t42
+    t44 = t34 + t8
+    t45 = c2*t43 + s2*t44
+    t46 = t12 + s3*t42
+    return (nz + fy*(-t14 + c1*t11) - fx*(t15 + s1*t11), c1*(ny + fx*t16) + s1*(-nx + fy*t16) - fz*t11, c2*nz + fy*(c1*t6 - c2*t14) + s2*(c1*nx + fz*t13 + ny*s1) - fx*(c2*t15 + s1*t6), fx*(c1*t18 + s1*t19) + fy*(s1*t18 - c1*t19) + fz*(c2*t3 + s2*t17) + nx*(c1*t20 + c3*s1) - ny*(c1*c3 - s1*t20) - nz*s2*s3, nz*(c2*c4 + s2*t21) - nx*(c1*t22 - s1*t23) - ny*(c1*t23 + s1*t22) + 0.126*s6*(fy*t33 - fx*t29 - fz*t31), ny*t33 + t30*(c1*t40 - s1*t41) - nx*t29 - nz*t31 - t32*(c2*t39 + s2*t37) + 0.126*fy*(c1*t41 + s1*t40), nx*(c1*t45 - s1*t46) + ny*(c1*t46 + s1*t45) - nz*(s2*t43 - c2*t44))
+
+
+def _joint_torques_np(q1, q2, q3, q4, q5, q6, q7, fx, fy, fz, nx, ny, nz, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s6, c6 = sincos(q6)
+    t0 = 0.4 + 0.126*c6
+    t1 = c4*s6
+    t2 = c5*t1
+    t3 = 0.126*t2 - s4*t0
+    t4 = s5*s6
+    t5 = s3*t4
+    t6 = -0.126*t5 + c3*t3
+    t7 = s4*s6
+    t8 = c5*t7
+    t9 = 0.126*t8 + c4*t0
+    t10 = 0.42 + t9
+    t11 = c2*t6 + s2*t10
+    t12 = c3*t4
+    t13 = 0.126*t12 + s3*t3
+    t14 = s1*t13
+    t15 = c1*t13
+    t16 = c2*t10 - s2*t6
+    t17 = c3*t9
+    t18 = s2*t3 - c2*t17
+    t19 = s3*t9
+    t20 = c2*s3
+    t21 = c3*s4
+    t22 = c2*t21 - c4*s2
+    t23 = s3*s4
+    t24 = c4*s5
+    t25 = c3*t24 + c5*s3
+    t26 = s4*s5
+    t27 = c2*t25 + s2*t26
+    t28 = c3*c5 - s3*t24
+    t29 = c1*t27 + s1*t28
+    t30 = 0.126*fx
+    t31 = c2*t26 - s2*t25
+    t32 = 0.126*fz
+    t33 = c1*t28 - s1*t27
+    t34 = c4*c6
+    t35 = t7 + c5*t34
+    t36 = c6*s5
+    t37 = c3*t35 - s3*t36
+    t38 = c6*s4
+    t39 = t1 - c5*t38
+    t40 = c2*t37 - s2*t39
+    t41 = c3*t36 + s3*t35
+    t42 = t2 - t38
+    t43 = -t5 + c3*t42
+    t44 = t34 + t8
+    t45 = c2*t43 + s2*t44
+    t46 = t12 + s3*t42
+    return (nz + fy*(-t14 + c1*t11) - fx*(t15 + s1*t11), c1*(ny + fx*t16) + s1*(-nx + fy*t16) - fz*t11, c2*nz + fy*(c1*t6 - c2*t14) + s2*(c1*nx + fz*t13 + ny*s1) - fx*(c2*t15 + s1*t6), fx*(c1*t18 + s1*t19) + fy*(s1*t18 - c1*t19) + fz*(c2*t3 + s2*t17) + nx*(c1*t20 + c3*s1) - ny*(c1*c3 - s1*t20) - nz*s2*s3, nz*(c2*c4 + s2*t21) - nx*(c1*t22 - s1*t23) - ny*(c1*t23 + s1*t22) + 0.126*s6*(fy*t33 - fx*t29 - fz*t31), ny*t33 + t30*(c1*t40 - s1*t41) - nx*t29 - nz*t31 - t32*(c2*t39 + s2*t37) + 0.126*fy*(c1*t41 + s1*t40), nx*(c1*t45 - s1*t46) + ny*(c1*t46 + s1*t45) - nz*(s2*t43 - c2*t44))
+
+
+_JOINT_TORQUES_TAU = struct.Struct("7d").pack
+
+
+def joint_torques(q, wrench):
+    """Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+    the tool applies (force and moment about the tool origin, base frame).
+
+    q: (..., 7) joint positions (rad for revolute, m for prismatic)
+    wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+    returns: tau (..., 7)
+    ops: 135 mul, 72 add, 0 div, 0 neg, 6 cos, 6 sin
+    """
+    q = _asarray(q)
+    wrench = _asarray(wrench)
+    if q.shape == (7,) and q.dtype.kind in "fiu" and wrench.shape == (6,) and wrench.dtype.kind in "fiu":
+        return _ndarray((7,), _F64, bytearray(_JOINT_TORQUES_TAU(*_joint_torques(*q.tolist(), *wrench.tolist()))))
+    return _batch(_joint_torques_np, (q, wrench,), (7, 6,), ((7,),),
+                  ())
+
+
+def velocity_ellipsoid_linear(q):
+    """Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [0, 1, 2], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)
+
+
+def velocity_ellipsoid_angular(q):
+    """Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [3, 4, 5], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)

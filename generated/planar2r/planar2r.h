@@ -12,20 +12,23 @@
  * units: metres and radians (prismatic joints in metres)
  * analytical_jacobian_zyz omitted: that angle set is singular at every configuration of
  *   this arm
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * geometry: baked in (a1 = 1.0, a2 = 1.0)
  * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
  *   per function (88 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   planar2r_fk                      8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian                8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian_tool           2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
- *   planar2r_analytical_jacobian_rpy 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian_dot_qdot       14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
- *   planar2r_det_jacobian            0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   planar2r_manipulability          0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
- *   planar2r_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar2r_fk                         8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian                   8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_tool              2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
+ *   planar2r_analytical_jacobian_rpy    8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_dot_qdot          14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_det_jacobian               0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar2r_manipulability             0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   planar2r_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar2r_joint_torques              10 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef PLANAR2R_H
 #define PLANAR2R_H
@@ -108,6 +111,38 @@ double planar2r_manipulability(const double q[PLANAR2R_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double planar2r_singularity_elbow(const double q[PLANAR2R_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[PLANAR2R_N] (out): joint torques / forces
+ * ops: 10 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
+ */
+void planar2r_joint_torques(const double q[PLANAR2R_N], const double wrench[6], double tau[PLANAR2R_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy) for unit joint rates: semi-axes
+ * sigma_1 >= .. >= sigma_2 (the singular values) and directions u_i (columns of the row-
+ * major 2x2 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[2] (out): semi-axes sigma_i, descending
+ *   directions[4] (out): row-major 2x2, column i = u_i
+ */
+void planar2r_velocity_ellipsoid_linear(const double q[PLANAR2R_N], double axes[2], double directions[4]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wz) for unit joint rates: semi-axes
+ * sigma_1 >= .. >= sigma_1 (the singular values) and directions u_i (columns of the row-
+ * major 1x1 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[1] (out): semi-axes sigma_i, descending
+ *   directions[1] (out): row-major 1x1, column i = u_i
+ */
+void planar2r_velocity_ellipsoid_angular(const double q[PLANAR2R_N], double axes[1], double directions[1]);
 
 #ifdef __cplusplus
 }

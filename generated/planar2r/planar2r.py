@@ -12,6 +12,8 @@ layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
 analytical_jacobian_zyz omitted: that angle set is singular at every configuration of
   this arm
+statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+  [f; n]
 geometry: baked in (a1 = 1.0, a2 = 1.0)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -352,3 +354,73 @@ def singularity_elbow(q):
         return _singularity_elbow(*q.tolist())[0]
     return _batch(_singularity_elbow_np, (q,), (2,), ((),),
                   ())
+
+
+def _joint_torques(q1, q2, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    t0 = 1.0*fy
+    t1 = 1.0*fx
+    return (nz + t0*(c1 + c12) - t1*(s1 + s12), nz + c12*t0 - s12*t1)
+
+
+def _joint_torques_np(q1, q2, fx, fy, fz, nx, ny, nz, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s12 = c1*s2 + c2*s1
+    c12 = c1*c2 - s1*s2
+    t0 = 1.0*fy
+    t1 = 1.0*fx
+    return (nz + t0*(c1 + c12) - t1*(s1 + s12), nz + c12*t0 - s12*t1)
+
+
+_JOINT_TORQUES_TAU = struct.Struct("2d").pack
+
+
+def joint_torques(q, wrench):
+    """Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+    the tool applies (force and moment about the tool origin, base frame).
+
+    q: (..., 2) joint positions (rad for revolute, m for prismatic)
+    wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+    returns: tau (..., 2)
+    ops: 10 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin
+    """
+    q = _asarray(q)
+    wrench = _asarray(wrench)
+    if q.shape == (2,) and q.dtype.kind in "fiu" and wrench.shape == (6,) and wrench.dtype.kind in "fiu":
+        return _ndarray((2,), _F64, bytearray(_JOINT_TORQUES_TAU(*_joint_torques(*q.tolist(), *wrench.tolist()))))
+    return _batch(_joint_torques_np, (q, wrench,), (2, 6,), ((2,),),
+                  ())
+
+
+def velocity_ellipsoid_linear(q):
+    """Velocity ellipsoid of the linear part of J (rows vx vy) for unit joint rates: semi-axes
+    sigma_1 >= .. >= sigma_2 (the singular values) and directions u_i (columns of the row-
+    major 2x2 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [0, 1], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)
+
+
+def velocity_ellipsoid_angular(q):
+    """Velocity ellipsoid of the angular part of J (rows wz) for unit joint rates: semi-axes
+    sigma_1 >= .. >= sigma_1 (the singular values) and directions u_i (columns of the row-
+    major 1x1 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [5], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)

@@ -33,6 +33,7 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[2] = {-1.358844, -1.344365};
 static const double qd_0[2] = {0.049812, -0.060065};
+static const double wrench_0[6] = {2.807887, 3.722771, 0.93448, -3.803095, -1.557404, -2.906253};
 static const double fk_T_0[16] = {
     -0.9054389467796544, 0.424476517200363, 0.0, -0.6950700094661534,
     -0.424476517200363, -0.9054389467796544, 0.0, -1.4020985864140179,
@@ -67,81 +68,128 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double joint_torques_tau_0[2] = {
+    -1.5569050807000238, -5.085112758889665,
+};
+static const double velocity_ellipsoid_linear_axes_0[2] = {
+    1.774058178819838, 0.5492907629351741,
+};
+static const double velocity_ellipsoid_linear_directions_0[4] = {
+    0.8050753127992215, 0.5931726061790412, -0.5931726061790412, 0.8050753127992214,
+};
+static const double velocity_ellipsoid_angular_axes_0[1] = {
+    1.4142135623730951,
+};
+static const double velocity_ellipsoid_angular_directions_0[1] = {
+    1.0,
+};
 
 /* case 1 */
-static const double q_1[2] = {1.764248, 2.339086};
-static const double qd_1[2] = {0.186896, -0.760619};
+static const double q_1[2] = {1.775937, -2.4198};
+static const double qd_1[2] = {-0.982233, -0.886547};
+static const double wrench_1[6] = {-3.973144, 1.944458, 3.752945, -2.89911, 4.12385, -4.639748};
 static const double fk_T_1[16] = {
-    -0.5720926209581773, 0.8201890227534159, 0.0, -0.7643399418739304,
-    -0.8201890227534159, -0.5720926209581773, 0.0, 0.16115748465399085,
+    0.7997828128946126, 0.6002894736694798, 0.0, 0.596077927357795,
+    -0.6002894736694798, 0.7997828128946126, 0.0, 0.3787428647179874,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[12] = {
-    -0.16115748465399085, 0.8201890227534159, -0.7643399418739304, -0.5720926209581773,
+    -0.3787428647179874, 0.6002894736694798, 0.596077927357795, 0.7997828128946126,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_tool_J_1[12] = {
-    0.7191002377597105, 0.0, 0.3050936408019223, 1.0,
+    -0.6607313389875208, 0.0, 0.2493775265289762, 1.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[12] = {
-    -0.16115748465399085, 0.8201890227534159, -0.7643399418739304, -0.5720926209581773,
+    -0.3787428647179874, 0.6002894736694798, 0.596077927357795, 0.7997828128946126,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.19502413010647257, 0.2356932983864872, 0.0, 0.0,
+    -2.596581720889813, 1.1518617023549207, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    0.7191002377597105,
+    -0.6607313389875208,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.7191002377597105,
+    0.6607313389875208,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    0.7191002377597105,
+    -0.6607313389875208,
+};
+static const double joint_torques_tau_1[2] = {
+    -1.9758995650286335, -5.469640431777619,
+};
+static const double velocity_ellipsoid_linear_axes_1[2] = {
+    1.0502057003560412, 0.6291446892389934,
+};
+static const double velocity_ellipsoid_linear_directions_1[4] = {
+    0.39075947947420675, 0.9204928186580531, 0.920492818658053, -0.39075947947420675,
+};
+static const double velocity_ellipsoid_angular_axes_1[1] = {
+    1.4142135623730951,
+};
+static const double velocity_ellipsoid_angular_directions_1[1] = {
+    1.0,
 };
 
 /* case 2 */
-static const double q_2[2] = {-0.978546, -1.826053};
-static const double qd_2[2] = {0.565298, -0.770246};
+static const double q_2[2] = {1.72046, -2.714436};
+static const double qd_2[2] = {-0.977368, 0.646692};
+static const double wrench_2[6] = {2.984064, -0.836921, -1.595095, -2.713246, -4.849895, -3.091129};
 static const double fk_T_2[16] = {
-    -0.9437529813793234, 0.33065134225893955, 0.0, -0.3855234806669274,
-    -0.33065134225893955, -0.9437529813793234, 0.0, -1.1603379243695513,
+    0.5453614930517524, 0.8382009555568184, 0.0, 0.3962559192313127,
+    -0.8382009555568184, 0.5453614930517524, 0.0, 0.15062032650363436,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[12] = {
-    1.1603379243695513, 0.33065134225893955, -0.3855234806669274, -0.9437529813793234,
+    -0.15062032650363436, 0.8382009555568184, 0.3962559192313127, 0.5453614930517524,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_tool_J_2[12] = {
-    -0.9675985191764022, 0.0, 0.7475062264378907, 1.0,
+    -0.41428461629069624, 0.0, 0.08985261814095702, 1.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[12] = {
-    1.1603379243695513, 0.33065134225893955, -0.3855234806669274, -0.9437529813793234,
+    -0.15062032650363436, 0.8382009555568184, 0.3962559192313127, 0.5453614930517524,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    -0.13874773935918597, 0.2790247355793034, 0.0, 0.0,
+    0.08279939781471247, -0.8529153183147604, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    -0.9675985191764022,
+    -0.41428461629069624,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.9675985191764022,
+    0.41428461629069624,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    -0.9675985191764022,
+    -0.41428461629069624,
+};
+static const double joint_torques_tau_2[2] = {
+    -3.8722245941667306, -1.046308189883664,
+};
+static const double velocity_ellipsoid_linear_axes_2[2] = {
+    1.0048516540909151, 0.4122843552121111,
+};
+static const double velocity_ellipsoid_linear_directions_2[4] = {
+    0.8131766555055251, -0.5820169472969399, 0.5820169472969396, 0.8131766555055251,
+};
+static const double velocity_ellipsoid_angular_axes_2[1] = {
+    1.4142135623730951,
+};
+static const double velocity_ellipsoid_angular_directions_2[1] = {
+    1.0,
 };
 
 int main(void)
@@ -156,6 +204,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[2];
+    double velocity_ellipsoid_linear_axes[2];
+    double velocity_ellipsoid_linear_directions[4];
+    double velocity_ellipsoid_angular_axes[1];
+    double velocity_ellipsoid_angular_directions[1];
     planar2r_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -179,6 +232,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    planar2r_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, joint_torques_tau, joint_torques_tau_0, 2);
+    checks += 2;
+    planar2r_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 4);
+    checks += 4;
+    planar2r_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 1);
     checks += 1;
     planar2r_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
@@ -204,6 +270,19 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    planar2r_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, joint_torques_tau, joint_torques_tau_1, 2);
+    checks += 2;
+    planar2r_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 4);
+    checks += 4;
+    planar2r_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 1);
+    checks += 1;
     planar2r_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -227,6 +306,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    planar2r_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, joint_torques_tau, joint_torques_tau_2, 2);
+    checks += 2;
+    planar2r_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 4);
+    checks += 4;
+    planar2r_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 1);
     checks += 1;
     if (failures) {
         printf("test_planar2r: %d of %d checks FAILED\n", failures, checks);

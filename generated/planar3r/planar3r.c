@@ -187,3 +187,202 @@ double planar3r_singularity_elbow(const double q[PLANAR3R_N])
     const double s2 = sin(q[1]);
     return s2;
 }
+
+void planar3r_joint_torques(const double q[PLANAR3R_N], const double wrench[6], double tau[PLANAR3R_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s12 = c1*s2 + c2*s1;
+    const double c12 = c1*c2 - s1*s2;
+    const double s123 = c12*s3 + c3*s12;
+    const double c123 = c12*c3 - s12*s3;
+    const double t0 = 0.5*s123;
+    const double t1 = t0 + 0.8*s12;
+    const double t2 = 0.5*c123;
+    const double t3 = t2 + 0.8*c12;
+    tau[0] = wrench[5] + wrench[0]*(-t1 - 1.0*s1) + wrench[1]*(t3 + 1.0*c1);
+    tau[1] = wrench[5] + wrench[1]*t3 - wrench[0]*t1;
+    tau[2] = wrench[5] + wrench[1]*t2 - wrench[0]*t0;
+}
+
+void planar3r_velocity_ellipsoid_linear(const double q[PLANAR3R_N], double axes[2], double directions[4])
+{
+    double J[6 * PLANAR3R_N];
+    double A[2][PLANAR3R_N];
+    double U[2][2];
+    double norm[2];
+    int order[2];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    planar3r_jacobian(q, J);
+    for (k = 0; k < PLANAR3R_N; ++k) {    A[0][k] = J[0 * PLANAR3R_N + k];    A[1][k] = J[1 * PLANAR3R_N + k];}
+    for (i = 0; i < 2; ++i) {
+        for (j = 0; j < 2; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 2 - 1; ++i) {
+            for (j = i + 1; j < 2; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < PLANAR3R_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < PLANAR3R_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 2; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 2; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < PLANAR3R_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 2 - 1; ++i) {
+        for (j = i + 1; j < 2; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 2; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 2; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 2; ++k) {
+            directions[k * 2 + i] = sign * U[k][col];
+        }
+    }
+}
+
+void planar3r_velocity_ellipsoid_angular(const double q[PLANAR3R_N], double axes[1], double directions[1])
+{
+    double J[6 * PLANAR3R_N];
+    double A[1][PLANAR3R_N];
+    double U[1][1];
+    double norm[1];
+    int order[1];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    planar3r_jacobian(q, J);
+    for (k = 0; k < PLANAR3R_N; ++k) {    A[0][k] = J[5 * PLANAR3R_N + k];}
+    for (i = 0; i < 1; ++i) {
+        for (j = 0; j < 1; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 1 - 1; ++i) {
+            for (j = i + 1; j < 1; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < PLANAR3R_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < PLANAR3R_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 1; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 1; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < PLANAR3R_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 1 - 1; ++i) {
+        for (j = i + 1; j < 1; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 1; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 1; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 1; ++k) {
+            directions[k * 1 + i] = sign * U[k][col];
+        }
+    }
+}

@@ -12,20 +12,23 @@
  * units: metres and radians (prismatic joints in metres)
  * analytical_jacobian_zyz omitted: that angle set is singular at every configuration of
  *   this arm
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * geometry: baked in (l1 = 1.0, l2 = 0.8, l3 = 0.5)
  * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
  *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   planar3r_fk                      14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_jacobian                14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
- *   planar3r_jacobian_tool           8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
- *   planar3r_analytical_jacobian_rpy 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
- *   planar3r_jacobian_dot_qdot       28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
- *   planar3r_det_jacobian            1 mul, 0 add, 0 div, 0 neg, 1 sin
- *   planar3r_manipulability          1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
- *   planar3r_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar3r_fk                         14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_jacobian                   14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_tool              8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar3r_analytical_jacobian_rpy    14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_dot_qdot          28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_det_jacobian               1 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar3r_manipulability             1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   planar3r_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar3r_joint_torques              20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef PLANAR3R_H
 #define PLANAR3R_H
@@ -108,6 +111,38 @@ double planar3r_manipulability(const double q[PLANAR3R_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double planar3r_singularity_elbow(const double q[PLANAR3R_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[PLANAR3R_N] (out): joint torques / forces
+ * ops: 20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ */
+void planar3r_joint_torques(const double q[PLANAR3R_N], const double wrench[6], double tau[PLANAR3R_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy) for unit joint rates: semi-axes
+ * sigma_1 >= .. >= sigma_2 (the singular values) and directions u_i (columns of the row-
+ * major 2x2 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[2] (out): semi-axes sigma_i, descending
+ *   directions[4] (out): row-major 2x2, column i = u_i
+ */
+void planar3r_velocity_ellipsoid_linear(const double q[PLANAR3R_N], double axes[2], double directions[4]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wz) for unit joint rates: semi-axes
+ * sigma_1 >= .. >= sigma_1 (the singular values) and directions u_i (columns of the row-
+ * major 1x1 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[1] (out): semi-axes sigma_i, descending
+ *   directions[1] (out): row-major 1x1, column i = u_i
+ */
+void planar3r_velocity_ellipsoid_angular(const double q[PLANAR3R_N], double axes[1], double directions[1]);
 
 #ifdef __cplusplus
 }

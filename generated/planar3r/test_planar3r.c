@@ -33,6 +33,7 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.156488};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
 static const double fk_T_0[16] = {
     -0.8282204313049591, 0.5604024599955173, 0.0, -0.9280924357627022,
     -0.5604024599955173, -0.8282204313049591, 0.0, -1.597404512971704,
@@ -73,93 +74,140 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double joint_torques_tau_0[3] = {
+    1.1711342712687516, 1.0576190536822645, -2.014489063994828,
+};
+static const double velocity_ellipsoid_linear_axes_0[2] = {
+    2.2363269701316946, 0.5849128188210267,
+};
+static const double velocity_ellipsoid_linear_directions_0[4] = {
+    0.757335299564851, 0.6530262200195465, -0.6530262200195465, 0.757335299564851,
+};
+static const double velocity_ellipsoid_angular_axes_0[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_0[1] = {
+    1.0,
+};
 
 /* case 1 */
-static const double q_1[3] = {0.587151, -2.389555, -0.978546};
-static const double qd_1[3] = {-0.581251, 0.565298, -0.770246};
+static const double q_1[3] = {-3.085775, -2.785171, -2.4964};
+static const double qd_1[3] = {0.388892, 0.750589, -0.579822};
+static const double wrench_1[6] = {4.12385, -4.639748, 2.738197, -4.320159, -4.886839, 3.233461};
 static const double fk_T_1[16] = {
-    -0.9356702401285232, 0.3528756179418347, 0.0, 0.18105320466365846,
-    -0.3528756179418347, -0.9356702401285232, 0.0, -0.4010852896103449,
-    0.0, 0.0, 1.0, 0.0,
-    0.0, 0.0, 0.0, 1.0,
-};
-static const double jacobian_J_1[18] = {
-    0.4010852896103449, 0.9550767077965961, 0.17643780897091735, 0.18105320466365846,
-    -0.6514691725587115, -0.4678351200642616, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 1.0,
-    1.0, 1.0,
-};
-static const double jacobian_tool_J_1[18] = {
-    -0.43917283071776764, -0.6637492656884895, 0.0, -0.02787287606505378,
-    0.9465836005699169, 0.5, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 1.0,
-    1.0, 1.0,
-};
-static const double analytical_jacobian_rpy_JA_1[18] = {
-    0.4010852896103449, 0.9550767077965961, 0.17643780897091735, 0.18105320466365846,
-    -0.6514691725587115, -0.4678351200642616, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 1.0,
-    1.0, 1.0,
-};
-static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.007949817055481746, -0.07791157375116937, 0.0, 0.0,
-    0.0, 0.0,
-};
-static const double det_jacobian_det_jacobian_1[1] = {
-    -0.5465026178794737,
-};
-static const double manipulability_manipulability_1[1] = {
-    0.5465026178794737,
-};
-static const double singularity_elbow_singularity_elbow_1[1] = {
-    -0.6831282723493421,
-};
-
-/* case 2 */
-static const double q_2[3] = {-3.085775, -2.785171, -2.4964};
-static const double qd_2[3] = {0.388892, 0.750589, -0.579822};
-static const double fk_T_2[16] = {
     -0.49111071048775407, 0.8710971645254124, 0.0, -0.5110172221281296,
     -0.8710971645254124, -0.49111071048775407, 0.0, -0.17080762234403346,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
-static const double jacobian_J_2[18] = {
+static const double jacobian_J_1[18] = {
     0.17080762234403346, 0.1150189485835364, 0.4355485822627062, -0.5110172221281296,
     0.48742537706325345, -0.24555535524387703, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
-static const double jacobian_tool_J_2[18] = {
+static const double jacobian_tool_J_1[18] = {
     0.3612602004533643, -0.4810819014359451, 0.0, 0.39975606653403917,
     -0.13918714326148307, 0.5, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
-static const double analytical_jacobian_rpy_JA_2[18] = {
+static const double analytical_jacobian_rpy_JA_1[18] = {
     0.17080762234403346, 0.1150189485835364, 0.4355485822627062, -0.5110172221281296,
     0.48742537706325345, -0.24555535524387703, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
-static const double jacobian_dot_qdot_Jdqd_2[6] = {
+static const double jacobian_dot_qdot_Jdqd_1[6] = {
     -0.7238007498688694, -0.2713220568471277, 0.0, 0.0,
     0.0, 0.0,
 };
-static const double det_jacobian_det_jacobian_2[1] = {
+static const double det_jacobian_det_jacobian_1[1] = {
     -0.27913841762107944,
 };
-static const double manipulability_manipulability_2[1] = {
+static const double manipulability_manipulability_1[1] = {
     0.27913841762107944,
 };
-static const double singularity_elbow_singularity_elbow_2[1] = {
+static const double singularity_elbow_singularity_elbow_1[1] = {
     -0.3489230220263493,
+};
+static const double joint_torques_tau_1[3] = {
+    6.308837147737988, 1.4462509727377406, 6.168912989346129,
+};
+static const double velocity_ellipsoid_linear_axes_1[2] = {
+    0.7807661986197609, 0.4260643671955413,
+};
+static const double velocity_ellipsoid_linear_directions_1[4] = {
+    -0.34373105275373406, 0.9390681356391614, 0.9390681356391611, 0.3437310527537339,
+};
+static const double velocity_ellipsoid_angular_axes_1[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_1[1] = {
+    1.0,
+};
+
+/* case 2 */
+static const double q_2[3] = {1.874943, -0.525853, -1.002228};
+static const double qd_2[3] = {-0.542649, -0.969979, -0.618226};
+static const double wrench_2[6] = {-2.909637, -3.851609, 4.67967, -4.81845, -4.379067, 4.671872};
+static const double fk_T_2[16] = {
+    0.9404440993828272, -0.3399483724567938, 0.0, 0.34665853051507806,
+    0.3399483724567938, 0.9404440993828272, 0.0, 1.9044959659145677,
+    0.0, 0.0, 1.0, 0.0,
+    0.0, 0.0, 0.0, 1.0,
+};
+static const double jacobian_J_2[18] = {
+    -1.9044959659145677, -0.9503931124449427, -0.1699741862283969, 0.34665853051507806,
+    0.6461376533285378, 0.4702220496914136, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 1.0,
+    1.0, 1.0,
+};
+static const double jacobian_tool_J_2[18] = {
+    -1.6732259901958886, -0.6741381510608376, 0.0, 0.9734432734868137,
+    0.930740935231695, 0.5, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 1.0,
+    1.0, 1.0,
+};
+static const double analytical_jacobian_rpy_JA_2[18] = {
+    -1.9044959659145677, -0.9503931124449427, -0.1699741862283969, 0.34665853051507806,
+    0.6461376533285378, 0.4702220496914136, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 1.0,
+    1.0, 1.0,
+};
+static const double jacobian_dot_qdot_Jdqd_2[6] = {
+    -2.4493769948183735, -2.8383595066639473, 0.0, 0.0,
+    0.0, 0.0,
+};
+static const double det_jacobian_det_jacobian_2[1] = {
+    -0.4015607548503649,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.4015607548503649,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    -0.5019509435629561,
+};
+static const double joint_torques_tau_2[3] = {
+    8.878070812717116, 4.94850136371589, 3.355323702705138,
+};
+static const double velocity_ellipsoid_linear_axes_2[2] = {
+    2.2343721672888113, 0.5706128058855038,
+};
+static const double velocity_ellipsoid_linear_directions_2[4] = {
+    0.9524597960279106, 0.30466430206125433, -0.30466430206125444, 0.9524597960279102,
+};
+static const double velocity_ellipsoid_angular_axes_2[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_2[1] = {
+    1.0,
 };
 
 int main(void)
@@ -174,6 +222,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[2];
+    double velocity_ellipsoid_linear_directions[4];
+    double velocity_ellipsoid_angular_axes[1];
+    double velocity_ellipsoid_angular_directions[1];
     planar3r_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -197,6 +250,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    planar3r_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    planar3r_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 4);
+    checks += 4;
+    planar3r_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 1);
     checks += 1;
     planar3r_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
@@ -222,6 +288,19 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    planar3r_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    planar3r_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 4);
+    checks += 4;
+    planar3r_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 1);
+    checks += 1;
     planar3r_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -245,6 +324,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    planar3r_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    planar3r_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 4);
+    checks += 4;
+    planar3r_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 1);
     checks += 1;
     if (failures) {
         printf("test_planar3r: %d of %d checks FAILED\n", failures, checks);

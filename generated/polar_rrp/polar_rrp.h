@@ -10,22 +10,27 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
+ * velocity_ellipsoid_angular omitted: two of its semi-axes are equal at every
+ *   configuration, so its directions are not unique
  * scalar: double
  * geometry: baked in (l0 = 0.5)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
  *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   polar_rrp_fk                      7 mul, 1 add, 0 div, 2 neg, 2 cos, 2 sin
- *   polar_rrp_jacobian                8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
- *   polar_rrp_jacobian_tool           1 mul, 0 add, 0 div, 1 neg, 1 cos, 1 sin
- *   polar_rrp_analytical_jacobian_zyz 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
- *   polar_rrp_analytical_jacobian_rpy 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
- *   polar_rrp_jacobian_dot_qdot       32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin
- *   polar_rrp_det_jacobian            2 mul, 0 add, 0 div, 1 neg, 1 sin
- *   polar_rrp_manipulability          2 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
- *   polar_rrp_singularity_shoulder    0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   polar_rrp_singularity_elbow       0 mul, 0 add, 0 div, 0 neg
+ *   polar_rrp_fk                        7 mul, 1 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   polar_rrp_jacobian                  8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
+ *   polar_rrp_jacobian_tool             1 mul, 0 add, 0 div, 1 neg, 1 cos, 1 sin
+ *   polar_rrp_analytical_jacobian_zyz   11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
+ *   polar_rrp_analytical_jacobian_rpy   11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
+ *   polar_rrp_jacobian_dot_qdot         32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   polar_rrp_det_jacobian              2 mul, 0 add, 0 div, 1 neg, 1 sin
+ *   polar_rrp_manipulability            2 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   polar_rrp_singularity_shoulder      0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   polar_rrp_singularity_elbow         0 mul, 0 add, 0 div, 0 neg
+ *   polar_rrp_joint_torques             13 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef POLAR_RRP_H
 #define POLAR_RRP_H
@@ -127,6 +132,27 @@ double polar_rrp_singularity_shoulder(const double q[POLAR_RRP_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg; 0 const temporaries
  */
 double polar_rrp_singularity_elbow(const double q[POLAR_RRP_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[POLAR_RRP_N] (out): joint torques / forces
+ * ops: 13 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin; 9 const temporaries
+ */
+void polar_rrp_joint_torques(const double q[POLAR_RRP_N], const double wrench[6], double tau[POLAR_RRP_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void polar_rrp_velocity_ellipsoid_linear(const double q[POLAR_RRP_N], double axes[3], double directions[9]);
 
 #ifdef __cplusplus
 }

@@ -33,6 +33,7 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.572415};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
 static const double fk_T_0[16] = {
     0.047228117165531665, 0.9776220692136549, -0.2049990115473988, -0.11734450919490429,
     -0.2194775056529642, 0.21036893731350106, 0.9526670639451861, 0.5453209174081837,
@@ -83,113 +84,148 @@ static const double singularity_shoulder_singularity_shoulder_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     0.572415,
 };
+static const double joint_torques_tau_0[3] = {
+    -3.914551174703005, -2.6122823515171407, -4.164290174262754,
+};
+static const double velocity_ellipsoid_linear_axes_0[3] = {
+    1.0000000000000002, 0.572415, 0.5578034033609834,
+};
+static const double velocity_ellipsoid_linear_directions_0[9] = {
+    -0.20499901154739886, 0.04722811716553168, 0.9776220692136548, 0.952667063945186,
+    -0.21947750565296423, 0.21036893731350112, 0.2245013820417329, 0.9744737705353343,
+    0.0,
+};
 
 /* case 1 */
-static const double q_1[3] = {0.587151, -2.389555, 0.409834};
-static const double qd_1[3] = {-0.581251, 0.565298, -0.770246};
+static const double q_1[3] = {-3.085775, -2.785171, 0.192417};
+static const double qd_1[3] = {0.388892, 0.750589, -0.579822};
+static const double wrench_1[6] = {4.12385, -4.639748, 2.738197, -4.320159, -4.886839, 3.233461};
 static const double fk_T_1[16] = {
-    -0.6079897660199981, -0.5539914181862513, -0.5687195732440848, -0.23308061758091628,
-    -0.40457905028801355, 0.83252237722237, -0.37844720040193575, -0.15510052992952691,
-    0.6831282723493421, 0.0, -0.7302984071713446, 0.20069888259533916,
-    0.0, 0.0, 0.0, 1.0,
-};
-static const double jacobian_J_1[18] = {
-    0.15510052992952691, -0.2491748777670399, -0.5687195732440848, -0.23308061758091628,
-    -0.16581025049573775, -0.37844720040193575, 0.0, 0.27996919237002027,
-    -0.7302984071713446, 0.0, -0.5539914181862513, 0.0,
-    0.0, 0.83252237722237, 0.0, 1.0,
-    0.0, 0.0,
-};
-static const double jacobian_tool_J_1[18] = {
-    0.0, 0.409834, 0.0, -0.27996919237002027,
-    0.0, 0.0, 0.0, 0.0,
-    1.0, 0.6831282723493421, 0.0, 0.0,
-    0.0, 1.0, 0.0, -0.7302984071713446,
-    0.0, 0.0,
-};
-static const double analytical_jacobian_zyz_JA_1[18] = {
-    0.15510052992952691, -0.2491748777670399, -0.5687195732440848, -0.23308061758091628,
-    -0.16581025049573775, -0.37844720040193575, 0.0, 0.27996919237002027,
-    -0.7302984071713446, 1.0, 0.0, 0.0,
-    0.0, -1.0, 0.0, 0.0,
-    0.0, 0.0,
-};
-static const double analytical_jacobian_rpy_JA_1[18] = {
-    0.15510052992952691, -0.2491748777670399, -0.5687195732440848, -0.23308061758091628,
-    -0.16581025049573775, -0.37844720040193575, 0.0, 0.27996919237002027,
-    -0.7302984071713446, 0.0, 0.0, 0.0,
-    0.0, -1.0, 0.0, 1.0,
-    0.0, 0.0,
-};
-static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.9125930886797965, 0.1087969237925505, -0.4992481947116774, 0.27355022585018335,
-    0.18203051558749186, 0.0,
-};
-static const double det_jacobian_det_jacobian_1[1] = {
-    0.11474089398577487,
-};
-static const double manipulability_manipulability_1[1] = {
-    0.11474089398577487,
-};
-static const double singularity_shoulder_singularity_shoulder_1[1] = {
-    -0.6831282723493421,
-};
-static const double singularity_elbow_singularity_elbow_1[1] = {
-    0.409834,
-};
-
-/* case 2 */
-static const double q_2[3] = {-3.085775, -2.785171, 0.192417};
-static const double qd_2[3] = {0.388892, 0.750589, -0.579822};
-static const double fk_T_2[16] = {
     0.9356918680272678, 0.055788673760497065, 0.3483796090297004, 0.06703415923066786,
     0.05228243306926184, -0.9984425991913831, 0.019465952643354732, 0.0037455802097763873,
     0.3489230220263493, 0.0, -0.937151388357292, 0.31967614130645494,
     0.0, 0.0, 0.0, 1.0,
 };
-static const double jacobian_J_2[18] = {
+static const double jacobian_J_1[18] = {
     -0.0037455802097763873, 0.1800430221702028, 0.3483796090297004, 0.06703415923066786,
     0.010060028923888157, 0.019465952643354732, 0.0, 0.06713872112924406,
     -0.937151388357292, 0.0, 0.055788673760497065, 0.0,
     0.0, -0.9984425991913831, 0.0, 1.0,
     0.0, 0.0,
 };
-static const double jacobian_tool_J_2[18] = {
+static const double jacobian_tool_J_1[18] = {
     0.0, 0.192417, 0.0, -0.06713872112924406,
     0.0, 0.0, 0.0, 0.0,
     1.0, 0.3489230220263493, 0.0, 0.0,
     0.0, 1.0, 0.0, -0.937151388357292,
     0.0, 0.0,
 };
-static const double analytical_jacobian_zyz_JA_2[18] = {
+static const double analytical_jacobian_zyz_JA_1[18] = {
     -0.0037455802097763873, 0.1800430221702028, 0.3483796090297004, 0.06703415923066786,
     0.010060028923888157, 0.019465952643354732, 0.0, 0.06713872112924406,
     -0.937151388357292, 1.0, 0.0, 0.0,
     0.0, -1.0, 0.0, 0.0,
     0.0, 0.0,
 };
-static const double analytical_jacobian_rpy_JA_2[18] = {
+static const double analytical_jacobian_rpy_JA_1[18] = {
     -0.0037455802097763873, 0.1800430221702028, 0.3483796090297004, 0.06703415923066786,
     0.010060028923888157, 0.019465952643354732, 0.0, 0.06713872112924406,
     -0.937151388357292, 0.0, 0.0, 0.0,
     0.0, -1.0, 0.0, 1.0,
     0.0, 0.0,
 };
-static const double jacobian_dot_qdot_Jdqd_2[6] = {
+static const double jacobian_dot_qdot_Jdqd_1[6] = {
     -0.8594395311809992, -0.1001866588412958, -0.20211664251562894, 0.2914434551173902,
     0.01628460549494198, 0.0,
 };
-static const double det_jacobian_det_jacobian_2[1] = {
+static const double det_jacobian_det_jacobian_1[1] = {
     0.012918631303525753,
 };
-static const double manipulability_manipulability_2[1] = {
+static const double manipulability_manipulability_1[1] = {
     0.012918631303525753,
 };
-static const double singularity_shoulder_singularity_shoulder_2[1] = {
+static const double singularity_shoulder_singularity_shoulder_1[1] = {
     -0.3489230220263493,
 };
-static const double singularity_elbow_singularity_elbow_2[1] = {
+static const double singularity_elbow_singularity_elbow_1[1] = {
     0.192417,
+};
+static const double joint_torques_tau_1[3] = {
+    2.906993182829741, 5.517845754622315, -1.2197569842937415,
+};
+static const double velocity_ellipsoid_linear_axes_1[3] = {
+    1.0, 0.19241700000000003, 0.06713872112924404,
+};
+static const double velocity_ellipsoid_linear_directions_1[9] = {
+    -0.34837960902970033, 0.9356918680272678, -0.05578867376049712, -0.019465952643354822,
+    0.05228243306926195, 0.9984425991913831, 0.937151388357292, 0.3489230220263493,
+    0.0,
+};
+
+/* case 2 */
+static const double q_2[3] = {1.874943, -0.525853, 0.406441};
+static const double qd_2[3] = {-0.542649, -0.969979, -0.618226};
+static const double wrench_2[6] = {-2.909637, -3.851609, 4.67967, -4.81845, -4.379067, 4.671872};
+static const double fk_T_2[16] = {
+    -0.25901832300878197, -0.954102853469625, 0.1503238282736225, 0.0610977670873594,
+    0.8251998294970596, -0.2994791228134597, -0.47891282755518716, -0.19464980854435782,
+    0.5019509435629561, 0.0, 0.8648960921730761, 0.8515292325989172,
+    0.0, 0.0, 0.0, 1.0,
+};
+static const double jacobian_J_2[18] = {
+    0.19464980854435782, -0.10527566622201236, 0.1503238282736225, 0.0610977670873594,
+    0.3353950439006144, -0.47891282755518716, 0.0, 0.20401344345267144,
+    0.8648960921730761, 0.0, -0.954102853469625, 0.0,
+    0.0, -0.2994791228134597, 0.0, 1.0,
+    0.0, 0.0,
+};
+static const double jacobian_tool_J_2[18] = {
+    0.0, 0.406441, 0.0, -0.20401344345267144,
+    0.0, 0.0, 0.0, 0.0,
+    1.0, 0.5019509435629561, 0.0, 0.0,
+    0.0, 1.0, 0.0, 0.8648960921730761,
+    0.0, 0.0,
+};
+static const double analytical_jacobian_zyz_JA_2[18] = {
+    0.19464980854435782, -0.10527566622201236, 0.1503238282736225, 0.0610977670873594,
+    0.3353950439006144, -0.47891282755518716, 0.0, 0.20401344345267144,
+    0.8648960921730761, 1.0, 0.0, 0.0,
+    0.0, -1.0, 0.0, 0.0,
+    0.0, 0.0,
+};
+static const double analytical_jacobian_rpy_JA_2[18] = {
+    0.19464980854435782, -0.10527566622201236, 0.1503238282736225, 0.0610977670873594,
+    0.3353950439006144, -0.47891282755518716, 0.0, 0.20401344345267144,
+    0.8648960921730761, 0.0, 0.0, 0.0,
+    0.0, 1.0, 0.0, 1.0,
+    0.0, 0.0,
+};
+static const double jacobian_dot_qdot_Jdqd_2[6] = {
+    -0.41786955561404093, 1.2201809412901392, 0.27126653341857615, 0.15763327236715624,
+    -0.5021997979503194, 0.0,
+};
+static const double det_jacobian_det_jacobian_2[1] = {
+    0.08291942797034724,
+};
+static const double manipulability_manipulability_2[1] = {
+    0.08291942797034724,
+};
+static const double singularity_shoulder_singularity_shoulder_2[1] = {
+    -0.5019509435629561,
+};
+static const double singularity_elbow_singularity_elbow_2[1] = {
+    0.406441,
+};
+static const double joint_torques_tau_2[3] = {
+    3.8701870054228427, 5.877955033120462, 5.454625479760007,
+};
+static const double velocity_ellipsoid_linear_axes_2[3] = {
+    0.9999999999999999, 0.40644100000000005, 0.20401344345267142,
+};
+static const double velocity_ellipsoid_linear_directions_2[9] = {
+    0.1503238282736226, -0.25901832300878214, 0.9541028534696252, -0.4789128275551873,
+    0.8251998294970598, 0.29947912281345973, 0.8648960921730763, 0.5019509435629559,
+    0.0,
 };
 
 int main(void)
@@ -206,6 +242,9 @@ int main(void)
     double manipulability_manipulability[1];
     double singularity_shoulder_singularity_shoulder[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[3];
+    double velocity_ellipsoid_linear_directions[9];
     polar_rrp_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -236,6 +275,14 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
     checks += 1;
+    polar_rrp_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    polar_rrp_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 9);
+    checks += 9;
     polar_rrp_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -266,6 +313,14 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    polar_rrp_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    polar_rrp_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 9);
+    checks += 9;
     polar_rrp_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -296,6 +351,14 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
     checks += 1;
+    polar_rrp_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    polar_rrp_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 9);
+    checks += 9;
     if (failures) {
         printf("test_polar_rrp: %d of %d checks FAILED\n", failures, checks);
         return 1;

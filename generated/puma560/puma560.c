@@ -559,3 +559,235 @@ double puma560_singularity_wrist(const double q[PUMA560_N])
     const double s5 = sin(q[4]);
     return s5;
 }
+
+void puma560_joint_torques(const double q[PUMA560_N], const double wrench[6], double tau[PUMA560_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    const double t0 = 0.05*s5;
+    const double t1 = s4*t0;
+    const double t2 = 0.15005 + t1;
+    const double t3 = 0.4318*c2;
+    const double t4 = 0.0203 - c4*t0;
+    const double t5 = c23*t4;
+    const double t6 = 0.05*c5;
+    const double t7 = 0.4318 + t6;
+    const double t8 = s23*t7;
+    const double t9 = t5 - t8;
+    const double t10 = t3 + t9;
+    const double t11 = s23*t4;
+    const double t12 = c23*t7;
+    const double t13 = -t11 - t12;
+    const double t14 = t13 - 0.4318*s2;
+    const double t15 = c1*wrench[0];
+    const double t16 = wrench[1]*s1;
+    const double t17 = wrench[3]*s1 - c1*wrench[4];
+    const double t18 = c4*s1;
+    const double t19 = c1*c4;
+    const double t20 = c4*t6;
+    const double t21 = s23*t0 - c23*t20;
+    const double t22 = s4*t6;
+    const double t23 = c4*s5;
+    const double t24 = -c23*t23 - c5*s23;
+    const double t25 = s4*s5;
+    const double t26 = c23*s4;
+    const double t27 = c1*t26;
+    const double t28 = s1*t26;
+    const double t29 = t15 + t16;
+    const double t30 = t18 + t27;
+    const double t31 = t28 - t19;
+    tau[0] = wrench[5] + wrench[0]*(c1*t2 - s1*t10) + wrench[1]*(c1*t10 + s1*t2);
+    tau[1] = t17 + wrench[2]*t10 + t14*t29;
+    tau[2] = t17 + wrench[2]*t9 + t13*t29;
+    tau[3] = c23*wrench[5] + s23*(wrench[2]*t1 - c1*wrench[3] - wrench[4]*s1) + t0*(wrench[0]*t30 + wrench[1]*t31);
+    tau[4] = wrench[0]*(c1*t21 + s1*t22) + wrench[1]*(s1*t21 - c1*t22) + wrench[2]*(-c23*t0 - s23*t20) + wrench[3]*t30 + wrench[4]*t31 + wrench[5]*s23*s4;
+    tau[5] = wrench[3]*(c1*t24 + s1*t25) + wrench[4]*(s1*t24 - c1*t25) + wrench[5]*(c23*c5 - s23*t23);
+}
+
+void puma560_velocity_ellipsoid_linear(const double q[PUMA560_N], double axes[3], double directions[9])
+{
+    double J[6 * PUMA560_N];
+    double A[3][PUMA560_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    puma560_jacobian(q, J);
+    for (k = 0; k < PUMA560_N; ++k) {    A[0][k] = J[0 * PUMA560_N + k];    A[1][k] = J[1 * PUMA560_N + k];    A[2][k] = J[2 * PUMA560_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < PUMA560_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < PUMA560_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < PUMA560_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}
+
+void puma560_velocity_ellipsoid_angular(const double q[PUMA560_N], double axes[3], double directions[9])
+{
+    double J[6 * PUMA560_N];
+    double A[3][PUMA560_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    puma560_jacobian(q, J);
+    for (k = 0; k < PUMA560_N; ++k) {    A[0][k] = J[3 * PUMA560_N + k];    A[1][k] = J[4 * PUMA560_N + k];    A[2][k] = J[5 * PUMA560_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < PUMA560_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < PUMA560_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < PUMA560_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}

@@ -10,6 +10,8 @@ twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angula
   velocity
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
+statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+  [f; n]
 geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -1000,3 +1002,142 @@ def singularity_wrist(q):
         return _singularity_wrist(*q.tolist())[0]
     return _batch(_singularity_wrist_np, (q,), (6,), ((),),
                   ())
+
+
+def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.05*s5
+    t1 = s4*t0
+    t2 = 0.15005 + t1
+    t3 = 0.4318*c2
+    t4 = 0.0203 - c4*t0
+    t5 = c23*t4
+    t6 = 0.05*c5
+    t7 = 0.4318 + t6
+    t8 = s23*t7
+    t9 = t5 - t8
+    t10 = t3 + t9
+    t11 = s23*t4
+    t12 = c23*t7
+    t13 = -t11 - t12
+    t14 = t13 - 0.4318*s2
+    t15 = c1*fx
+    t16 = fy*s1
+    t17 = nx*s1 - c1*ny
+    t18 = c4*s1
+    t19 = c1*c4
+    t20 = c4*t6
+    t21 = s23*t0 - c23*t20
+    t22 = s4*t6
+    t23 = c4*s5
+    t24 = -c23*t23 - c5*s23
+    t25 = s4*s5
+    t26 = c23*s4
+    t27 = c1*t26
+    t28 = s1*t26
+    t29 = t15 + t16
+    t30 = t18 + t27
+    t31 = t28 - t19
+    return (nz + fx*(c1*t2 - s1*t10) + fy*(c1*t10 + s1*t2), t17 + fz*t10 + t14*t29, t17 + fz*t9 + t13*t29, c23*nz + s23*(fz*t1 - c1*nx - ny*s1) + t0*(fx*t30 + fy*t31), fx*(c1*t21 + s1*t22) + fy*(s1*t21 - c1*t22) + fz*(-c23*t0 - s23*t20) + nx*t30 + ny*t31 + nz*s23*s4, nx*(c1*t24 + s1*t25) + ny*(s1*t24 - c1*t25) + nz*(c23*c5 - s23*t23))
+
+
+def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    t0 = 0.05*s5
+    t1 = s4*t0
+    t2 = 0.15005 + t1
+    t3 = 0.4318*c2
+    t4 = 0.0203 - c4*t0
+    t5 = c23*t4
+    t6 = 0.05*c5
+    t7 = 0.4318 + t6
+    t8 = s23*t7
+    t9 = t5 - t8
+    t10 = t3 + t9
+    t11 = s23*t4
+    t12 = c23*t7
+    t13 = -t11 - t12
+    t14 = t13 - 0.4318*s2
+    t15 = c1*fx
+    t16 = fy*s1
+    t17 = nx*s1 - c1*ny
+    t18 = c4*s1
+    t19 = c1*c4
+    t20 = c4*t6
+    t21 = s23*t0 - c23*t20
+    t22 = s4*t6
+    t23 = c4*s5
+    t24 = -c23*t23 - c5*s23
+    t25 = s4*s5
+    t26 = c23*s4
+    t27 = c1*t26
+    t28 = s1*t26
+    t29 = t15 + t16
+    t30 = t18 + t27
+    t31 = t28 - t19
+    return (nz + fx*(c1*t2 - s1*t10) + fy*(c1*t10 + s1*t2), t17 + fz*t10 + t14*t29, t17 + fz*t9 + t13*t29, c23*nz + s23*(fz*t1 - c1*nx - ny*s1) + t0*(fx*t30 + fy*t31), fx*(c1*t21 + s1*t22) + fy*(s1*t21 - c1*t22) + fz*(-c23*t0 - s23*t20) + nx*t30 + ny*t31 + nz*s23*s4, nx*(c1*t24 + s1*t25) + ny*(s1*t24 - c1*t25) + nz*(c23*c5 - s23*t23))
+
+
+_JOINT_TORQUES_TAU = struct.Struct("6d").pack
+
+
+def joint_torques(q, wrench):
+    """Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+    the tool applies (force and moment about the tool origin, base frame).
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+    returns: tau (..., 6)
+    ops: 71 mul, 41 add, 0 div, 0 neg, 5 cos, 5 sin
+    """
+    q = _asarray(q)
+    wrench = _asarray(wrench)
+    if q.shape == (6,) and q.dtype.kind in "fiu" and wrench.shape == (6,) and wrench.dtype.kind in "fiu":
+        return _ndarray((6,), _F64, bytearray(_JOINT_TORQUES_TAU(*_joint_torques(*q.tolist(), *wrench.tolist()))))
+    return _batch(_joint_torques_np, (q, wrench,), (6, 6,), ((6,),),
+                  ())
+
+
+def velocity_ellipsoid_linear(q):
+    """Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [0, 1, 2], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)
+
+
+def velocity_ellipsoid_angular(q):
+    """Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [3, 4, 5], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)

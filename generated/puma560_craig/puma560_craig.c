@@ -457,3 +457,215 @@ double puma560_craig_singularity_wrist(const double q[PUMA560_CRAIG_N])
     const double s5 = sin(q[4]);
     return s5;
 }
+
+void puma560_craig_joint_torques(const double q[PUMA560_CRAIG_N], const double wrench[6], double tau[PUMA560_CRAIG_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    const double t0 = 0.0203*c23 - 0.4318*s23;
+    const double t1 = t0 + 0.4318*c2;
+    const double t2 = 0.0203*s23 + 0.4318*c23;
+    const double t3 = -t2 - 0.4318*s2;
+    const double t4 = c1*wrench[0];
+    const double t5 = wrench[1]*s1;
+    const double t6 = c1*wrench[4] - wrench[3]*s1;
+    const double t7 = c23*s4;
+    const double t8 = c4*s5;
+    const double t9 = -c23*t8 - c5*s23;
+    const double t10 = s4*s5;
+    const double t11 = t4 + t5;
+    tau[0] = wrench[5] + wrench[0]*(-0.15005*c1 - s1*t1) + wrench[1]*(-0.15005*s1 + c1*t1);
+    tau[1] = t6 + t11*t3 - wrench[2]*t1;
+    tau[2] = t6 - wrench[2]*t0 - t11*t2;
+    tau[3] = s23*(-c1*wrench[3] - wrench[4]*s1) - c23*wrench[5];
+    tau[4] = wrench[3]*(c1*t7 - c4*s1) + wrench[4]*(c1*c4 + s1*t7) - wrench[5]*s23*s4;
+    tau[5] = wrench[3]*(c1*t9 - s1*t10) + wrench[4]*(c1*t10 + s1*t9) + wrench[5]*(s23*t8 - c23*c5);
+}
+
+void puma560_craig_velocity_ellipsoid_linear(const double q[PUMA560_CRAIG_N], double axes[3], double directions[9])
+{
+    double J[6 * PUMA560_CRAIG_N];
+    double A[3][PUMA560_CRAIG_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    puma560_craig_jacobian(q, J);
+    for (k = 0; k < PUMA560_CRAIG_N; ++k) {    A[0][k] = J[0 * PUMA560_CRAIG_N + k];    A[1][k] = J[1 * PUMA560_CRAIG_N + k];    A[2][k] = J[2 * PUMA560_CRAIG_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < PUMA560_CRAIG_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < PUMA560_CRAIG_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < PUMA560_CRAIG_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}
+
+void puma560_craig_velocity_ellipsoid_angular(const double q[PUMA560_CRAIG_N], double axes[3], double directions[9])
+{
+    double J[6 * PUMA560_CRAIG_N];
+    double A[3][PUMA560_CRAIG_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    puma560_craig_jacobian(q, J);
+    for (k = 0; k < PUMA560_CRAIG_N; ++k) {    A[0][k] = J[3 * PUMA560_CRAIG_N + k];    A[1][k] = J[4 * PUMA560_CRAIG_N + k];    A[2][k] = J[5 * PUMA560_CRAIG_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < PUMA560_CRAIG_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < PUMA560_CRAIG_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < PUMA560_CRAIG_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}

@@ -10,23 +10,26 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 51 const double temporaries
  *   per function (408 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   puma560_craig_fk                      49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
- *   puma560_craig_jacobian                36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
- *   puma560_craig_jacobian_tool           58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_craig_analytical_jacobian_zyz 55 mul, 21 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_craig_analytical_jacobian_rpy 76 mul, 30 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_craig_jacobian_dot_qdot       106 mul, 57 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_craig_det_jacobian            9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
- *   puma560_craig_manipulability          9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
- *   puma560_craig_singularity_elbow       1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
- *   puma560_craig_singularity_shoulder    5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   puma560_craig_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   puma560_craig_fk                         49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
+ *   puma560_craig_jacobian                   36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
+ *   puma560_craig_jacobian_tool              58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_craig_analytical_jacobian_zyz    55 mul, 21 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_craig_analytical_jacobian_rpy    76 mul, 30 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_craig_jacobian_dot_qdot          106 mul, 57 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_craig_det_jacobian               9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
+ *   puma560_craig_manipulability             9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
+ *   puma560_craig_singularity_elbow          1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
+ *   puma560_craig_singularity_shoulder       5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   puma560_craig_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   puma560_craig_joint_torques              50 mul, 28 add, 0 div, 0 neg, 5 cos, 5 sin
  */
 #ifndef PUMA560_CRAIG_H
 #define PUMA560_CRAIG_H
@@ -141,6 +144,38 @@ double puma560_craig_singularity_shoulder(const double q[PUMA560_CRAIG_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double puma560_craig_singularity_wrist(const double q[PUMA560_CRAIG_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[PUMA560_CRAIG_N] (out): joint torques / forces
+ * ops: 50 mul, 28 add, 0 div, 0 neg, 5 cos, 5 sin; 24 const temporaries
+ */
+void puma560_craig_joint_torques(const double q[PUMA560_CRAIG_N], const double wrench[6], double tau[PUMA560_CRAIG_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void puma560_craig_velocity_ellipsoid_linear(const double q[PUMA560_CRAIG_N], double axes[3], double directions[9]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void puma560_craig_velocity_ellipsoid_angular(const double q[PUMA560_CRAIG_N], double axes[3], double directions[9]);
 
 #ifdef __cplusplus
 }

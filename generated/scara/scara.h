@@ -12,20 +12,23 @@
  * units: metres and radians (prismatic joints in metres)
  * analytical_jacobian_zyz omitted: that angle set is singular at every configuration of
  *   this arm
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * geometry: baked in (d1 = 0.4, a1 = 0.35, a2 = 0.3, d4 = 0.05)
  * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
  *   per function (88 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   scara_fk                      12 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
- *   scara_jacobian                8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   scara_jacobian_tool           8 mul, 3 add, 0 div, 0 neg, 2 cos, 2 sin
- *   scara_analytical_jacobian_rpy 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   scara_jacobian_dot_qdot       16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
- *   scara_det_jacobian            1 mul, 0 add, 0 div, 0 neg, 1 sin
- *   scara_manipulability          1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
- *   scara_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   scara_fk                         12 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   scara_jacobian                   8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   scara_jacobian_tool              8 mul, 3 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   scara_analytical_jacobian_rpy    8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   scara_jacobian_dot_qdot          16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   scara_det_jacobian               1 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   scara_manipulability             1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   scara_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   scara_joint_torques              12 mul, 8 add, 0 div, 2 neg, 2 cos, 2 sin
  */
 #ifndef SCARA_H
 #define SCARA_H
@@ -108,6 +111,38 @@ double scara_manipulability(const double q[SCARA_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double scara_singularity_elbow(const double q[SCARA_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[SCARA_N] (out): joint torques / forces
+ * ops: 12 mul, 8 add, 0 div, 2 neg, 2 cos, 2 sin; 8 const temporaries
+ */
+void scara_joint_torques(const double q[SCARA_N], const double wrench[6], double tau[SCARA_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void scara_velocity_ellipsoid_linear(const double q[SCARA_N], double axes[3], double directions[9]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wz) for unit joint rates: semi-axes
+ * sigma_1 >= .. >= sigma_1 (the singular values) and directions u_i (columns of the row-
+ * major 1x1 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[1] (out): semi-axes sigma_i, descending
+ *   directions[1] (out): row-major 1x1, column i = u_i
+ */
+void scara_velocity_ellipsoid_angular(const double q[SCARA_N], double axes[1], double directions[1]);
 
 #ifdef __cplusplus
 }

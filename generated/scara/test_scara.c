@@ -33,6 +33,7 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[4] = {-1.358844, -1.344365, 0.157472, -0.188701};
 static const double qd_0[4] = {0.561577, 0.744554, 0.186896, -0.760619};
+static const double wrench_0[6] = {-1.557404, -2.906253, 2.826491, -3.851232, -4.911164, -4.432737};
 static const double fk_T_0[16] = {
     -0.8097416331249935, -0.586786577542524, 0.0, -0.19800255597417096,
     -0.586786577542524, 0.8097416331249935, 0.0, -0.4695106793848881,
@@ -76,99 +77,152 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double joint_torques_tau_0[4] = {
+    -4.58850928780914, -3.8416310311196114, -2.826491, 4.432737,
+};
+static const double velocity_ellipsoid_linear_axes_0[3] = {
+    1.0, 0.56264965629282, 0.18185338738207596,
+};
+static const double velocity_ellipsoid_linear_directions_0[9] = {
+    0.0, 0.8474112312569756, 0.5309371009258408, 0.0,
+    -0.5309371009258408, 0.8474112312569756, 1.0, 0.0,
+    0.0,
+};
+static const double velocity_ellipsoid_angular_axes_0[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_0[1] = {
+    1.0,
+};
 
 /* case 1 */
-static const double q_1[4] = {-0.978546, -1.826053, 0.234795, -2.4198};
-static const double qd_1[4] = {-0.982233, -0.886547, -0.794629, 0.388892};
+static const double q_1[4] = {-2.4964, 1.221739, 0.262588, -1.821565};
+static const double qd_1[4] = {0.82477, -0.92795, 0.547639, -0.864032};
+static const double wrench_1[6] = {-4.886839, 3.233461, 2.984064, -0.836921, -1.595095, -2.713246};
 static const double fk_T_1[16] = {
-    0.926873901337371, -0.375372842677306, 0.0, -0.0877455691644584,
-    -0.375372842677306, -0.926873901337371, 0.0, -0.38958570641639595,
-    0.0, 0.0, -1.0, 0.11520500000000003,
+    0.8541386733224992, 0.520045312193929, 0.0, -0.19209659149003952,
+    0.520045312193929, -0.8541386733224992, 0.0, -0.49741476418021835,
+    0.0, 0.0, -1.0, 0.08741200000000005,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[24] = {
-    0.38958570641639595, 0.09919540267768186, 0.0, 0.0,
-    -0.0877455691644584, -0.28312589441379704, 0.0, 0.0,
+    0.49741476418021835, 0.28694143230199237, 0.0, 0.0,
+    -0.19209659149003952, 0.08754778368685931, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_tool_J_1[24] = {
-    0.3940341273410415, 0.19821940169625624, 0.0, 0.0,
-    -0.06491081606743923, 0.22518674204130712, 0.0, 0.0,
+    0.32496225487508823, 0.2906165888070008, 0.0, 0.0,
+    0.42275534413304766, 0.07444459893224363, 0.0, 0.0,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     -1.0, -1.0, 0.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[24] = {
-    0.38958570641639595, 0.09919540267768186, 0.0, 0.0,
-    -0.0877455691644584, -0.28312589441379704, 0.0, 0.0,
+    0.49741476418021835, 0.28694143230199237, 0.0, 0.0,
+    -0.19209659149003952, 0.08754778368685931, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.800272158995013, 0.6265871835978908, 0.0, 0.0,
+    0.18929479906208338, 0.14622835875471302, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    -0.10159784451352222,
+    0.09866803127958255,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.10159784451352222,
+    0.09866803127958255,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    -0.9675985191764022,
+    0.9396955359960244,
+};
+static const double joint_torques_tau_1[4] = {
+    -5.765168705587668, -3.83240023790134, -2.984064, 2.713246,
+};
+static const double velocity_ellipsoid_linear_axes_1[3] = {
+    1.0, 0.5883893525175505, 0.16769173483070376,
+};
+static const double velocity_ellipsoid_linear_directions_1[9] = {
+    0.0, 0.973806344508041, 0.22737898626717068, 0.0,
+    -0.22737898626717068, 0.973806344508041, 1.0, 0.0,
+    0.0,
+};
+static const double velocity_ellipsoid_angular_axes_1[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_1[1] = {
+    1.0,
 };
 
 /* case 2 */
-static const double q_2[4] = {2.358045, -1.821565, 0.273716, -2.91524};
-static const double qd_2[4] = {0.547639, -0.864032, -0.977368, 0.646692};
+static const double q_2[4] = {-3.047279, -1.942214, 0.062711, -2.420037};
+static const double qd_2[4] = {0.935934, -0.96369, -0.875813, 0.934374};
+static const double wrench_2[6] = {2.629222, 4.35598, -2.408537, 0.921527, -4.956805, -4.028856};
 static const double fk_T_2[16] = {
-    -0.9522947140415166, -0.3051799102309755, 0.0, 0.009909009574160979,
-    -0.3051799102309755, 0.9522947140415166, 0.0, 0.40036307556602746,
-    0.0, 0.0, -1.0, 0.07628400000000002,
+    -0.8407460475257597, -0.5414296663185468, 0.0, -0.2663731283334883,
+    -0.5414296663185468, 0.8407460475257597, 0.0, 0.25559465514595425,
+    0.0, 0.0, -1.0, 0.287289,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[24] = {
-    -0.40036307556602746, -0.1533341034472248, 0.0, 0.0,
-    0.009909009574160979, 0.257853936793751, 0.0, 0.0,
+    -0.25559465514595425, -0.28855551830681486, 0.0, 0.0,
+    -0.2663731283334883, 0.08207138877029825, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_tool_J_2[24] = {
-    0.3782396099066119, 0.0673274149116667, 0.0, 0.0,
-    0.1316190648998978, 0.29234742892885557, 0.0, 0.0,
+    0.3591125100724986, 0.19816602687199925, 0.0, 0.0,
+    -0.08556562596497419, 0.22523371371481238, 0.0, 0.0,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     -1.0, -1.0, 0.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[24] = {
-    -0.40036307556602746, -0.1533341034472248, 0.0, 0.0,
-    0.009909009574160979, 0.257853936793751, 0.0, 0.0,
+    -0.25559465514595425, -0.28855551830681486, 0.0, 0.0,
+    -0.2663731283334883, 0.08207138877029825, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    0.048548437570894054, -0.08943552056863778, 0.0, 0.0,
+    0.30516457072586417, 0.02865050625159787, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    -0.10171580608245027,
+    -0.09784044441937136,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.10171580608245027,
+    0.09784044441937136,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    -0.9687219626900027,
+    -0.9318137563749653,
+};
+static const double joint_torques_tau_2[4] = {
+    -5.861187109950265, -4.430031188898036, 2.408537, 4.028856,
+};
+static const double velocity_ellipsoid_linear_axes_2[3] = {
+    1.0, 0.41226152550844114, 0.2373261591624515,
+};
+static const double velocity_ellipsoid_linear_directions_2[9] = {
+    0.0, 0.9010952454223492, -0.4336212156678174, 0.0,
+    0.4336212156678174, 0.9010952454223492, 1.0, 0.0,
+    0.0,
+};
+static const double velocity_ellipsoid_angular_axes_2[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_2[1] = {
+    1.0,
 };
 
 int main(void)
@@ -183,6 +237,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[4];
+    double velocity_ellipsoid_linear_axes[3];
+    double velocity_ellipsoid_linear_directions[9];
+    double velocity_ellipsoid_angular_axes[1];
+    double velocity_ellipsoid_angular_directions[1];
     scara_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -206,6 +265,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    scara_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, joint_torques_tau, joint_torques_tau_0, 4);
+    checks += 4;
+    scara_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 9);
+    checks += 9;
+    scara_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 1);
     checks += 1;
     scara_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
@@ -231,6 +303,19 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    scara_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, joint_torques_tau, joint_torques_tau_1, 4);
+    checks += 4;
+    scara_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 9);
+    checks += 9;
+    scara_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 1);
+    checks += 1;
     scara_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -254,6 +339,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    scara_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, joint_torques_tau, joint_torques_tau_2, 4);
+    checks += 4;
+    scara_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 9);
+    checks += 9;
+    scara_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 1);
     checks += 1;
     if (failures) {
         printf("test_scara: %d of %d checks FAILED\n", failures, checks);

@@ -10,21 +10,24 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * geometry: baked in (d6 = 0.1)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 22 const double temporaries
  *   per function (176 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   spherical_wrist_fk                      15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
- *   spherical_wrist_jacobian                8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
- *   spherical_wrist_jacobian_tool           6 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
- *   spherical_wrist_analytical_jacobian_zyz 9 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
- *   spherical_wrist_analytical_jacobian_rpy 28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
- *   spherical_wrist_jacobian_dot_qdot       28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin
- *   spherical_wrist_det_jacobian            0 mul, 0 add, 0 div, 1 neg, 1 sin
- *   spherical_wrist_manipulability          0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
- *   spherical_wrist_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   spherical_wrist_fk                         15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   spherical_wrist_jacobian                   8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
+ *   spherical_wrist_jacobian_tool              6 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   spherical_wrist_analytical_jacobian_zyz    9 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
+ *   spherical_wrist_analytical_jacobian_rpy    28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+ *   spherical_wrist_jacobian_dot_qdot          28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   spherical_wrist_det_jacobian               0 mul, 0 add, 0 div, 1 neg, 1 sin
+ *   spherical_wrist_manipulability             0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
+ *   spherical_wrist_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   spherical_wrist_joint_torques              14 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef SPHERICAL_WRIST_H
 #define SPHERICAL_WRIST_H
@@ -117,6 +120,38 @@ double spherical_wrist_manipulability(const double q[SPHERICAL_WRIST_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double spherical_wrist_singularity_wrist(const double q[SPHERICAL_WRIST_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[SPHERICAL_WRIST_N] (out): joint torques / forces
+ * ops: 14 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ */
+void spherical_wrist_joint_torques(const double q[SPHERICAL_WRIST_N], const double wrench[6], double tau[SPHERICAL_WRIST_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void spherical_wrist_velocity_ellipsoid_linear(const double q[SPHERICAL_WRIST_N], double axes[3], double directions[9]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void spherical_wrist_velocity_ellipsoid_angular(const double q[SPHERICAL_WRIST_N], double axes[3], double directions[9]);
 
 #ifdef __cplusplus
 }

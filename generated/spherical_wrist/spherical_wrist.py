@@ -10,6 +10,8 @@ twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angula
   velocity
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
+statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+  [f; n]
 geometry: baked in (d6 = 0.1)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -434,3 +436,69 @@ def singularity_wrist(q):
         return _singularity_wrist(*q.tolist())[0]
     return _batch(_singularity_wrist_np, (q,), (3,), ((),),
                   ())
+
+
+def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    t0 = 0.1*s2
+    t1 = 0.1*c2
+    return (nz + t0*(c1*fy - fx*s1), c1*(ny + fx*t1) + s1*(-nx + fy*t1) - fz*t0, c2*nz + s2*(c1*nx + ny*s1))
+
+
+def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    t0 = 0.1*s2
+    t1 = 0.1*c2
+    return (nz + t0*(c1*fy - fx*s1), c1*(ny + fx*t1) + s1*(-nx + fy*t1) - fz*t0, c2*nz + s2*(c1*nx + ny*s1))
+
+
+_JOINT_TORQUES_TAU = struct.Struct("3d").pack
+
+
+def joint_torques(q, wrench):
+    """Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+    the tool applies (force and moment about the tool origin, base frame).
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+    returns: tau (..., 3)
+    ops: 14 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin
+    """
+    q = _asarray(q)
+    wrench = _asarray(wrench)
+    if q.shape == (3,) and q.dtype.kind in "fiu" and wrench.shape == (6,) and wrench.dtype.kind in "fiu":
+        return _ndarray((3,), _F64, bytearray(_JOINT_TORQUES_TAU(*_joint_torques(*q.tolist(), *wrench.tolist()))))
+    return _batch(_joint_torques_np, (q, wrench,), (3, 6,), ((3,),),
+                  ())
+
+
+def velocity_ellipsoid_linear(q):
+    """Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [0, 1, 2], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)
+
+
+def velocity_ellipsoid_angular(q):
+    """Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [3, 4, 5], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)

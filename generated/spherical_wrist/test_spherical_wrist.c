@@ -33,6 +33,7 @@ static int check(const char *function, const char *output, int which, const doub
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.156488};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
 static const double fk_T_0[16] = {
     0.19901351004500267, 0.9583157246357575, -0.2049990115473988, -0.02049990115473988,
     -0.18400963083928948, 0.24200396904275573, 0.9526670639451861, 0.09526670639451862,
@@ -80,107 +81,166 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_wrist_singularity_wrist_0[1] = {
     -0.9744737705353346,
 };
+static const double joint_torques_tau_0[3] = {
+    -3.8622937602094645, -2.310493344805888, 2.4238769679808083,
+};
+static const double velocity_ellipsoid_linear_axes_0[3] = {
+    0.1, 0.09744737705353346, 0.0,
+};
+static const double velocity_ellipsoid_linear_directions_0[9] = {
+    0.04722811716553168, 0.977622069213655, -0.20499901154739886, -0.21947750565296426,
+    0.2103689373135011, 0.9526670639451861, 0.9744737705353346, 0.0,
+    0.22450138204173287,
+};
+static const double velocity_ellipsoid_angular_axes_0[3] = {
+    1.1065719054999241, 1.0, 0.8806239935172485,
+};
+static const double velocity_ellipsoid_angular_directions_0[9] = {
+    -0.13099572696653372, 0.9776220692136549, -0.1646062249822925, 0.6087605674611675,
+    0.21036893731350115, 0.7649545618649158, 0.7824644982495157, 0.0,
+    -0.6226951974916245,
+};
 
 /* case 1 */
-static const double q_1[3] = {0.587151, -2.389555, -0.978546};
-static const double qd_1[3] = {-0.581251, 0.565298, -0.770246};
+static const double q_1[3] = {-3.085775, -2.785171, -2.4964};
+static const double qd_1[3] = {0.388892, 0.750589, -0.579822};
+static const double wrench_1[6] = {4.12385, -4.639748, 2.738197, -4.320159, -4.886839, 3.233461};
 static const double fk_T_1[16] = {
-    0.12024142274997138, -0.8136953037004261, -0.5687195732440848, -0.056871957324408494,
-    -0.9165806069292028, 0.12906474154172135, -0.37844720040193575, -0.037844720040193576,
-    0.381342354396095, 0.5667823614286528, -0.7302984071713446, -0.07302984071713446,
-    0.0, 0.0, 0.0, 1.0,
-};
-static const double jacobian_J_1[18] = {
-    0.037844720040193576, -0.060798976601999816, 0.0, -0.056871957324408494,
-    -0.04045790502880136, 0.0, 0.0, 0.06831282723493422,
-    0.0, 0.0, -0.5539914181862513, -0.5687195732440848,
-    0.0, 0.83252237722237, -0.37844720040193575, 1.0,
-    0.0, -0.7302984071713446,
-};
-static const double jacobian_tool_J_1[18] = {
-    0.05667823614286529, 0.055822950071239615, 0.0, -0.038134235439609504,
-    0.08296865821106118, 0.0, 0.0, 0.0,
-    0.0, 0.381342354396095, -0.8296865821106117, 0.0,
-    0.5667823614286528, 0.5582295007123961, 0.0, -0.7302984071713446,
-    0.0, 1.0,
-};
-static const double analytical_jacobian_zyz_JA_1[18] = {
-    0.037844720040193576, -0.060798976601999816, 0.0, -0.056871957324408494,
-    -0.04045790502880136, 0.0, 0.0, 0.06831282723493422,
-    0.0, 1.0, 0.0, 0.0,
-    0.0, -1.0, 0.0, 0.0,
-    0.0, 1.0,
-};
-static const double analytical_jacobian_rpy_JA_1[18] = {
-    0.037844720040193576, -0.060798976601999816, 0.0, -0.056871957324408494,
-    -0.04045790502880136, 0.0, 0.0, 0.06831282723493422,
-    0.0, 0.0, -0.97087284439998, 0.32588448468486314,
-    0.0, -0.4409986712743846, -0.613112922720879, 1.0,
-    0.370234936302722, -0.8545719638222284,
-};
-static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.01080113333041822, 0.06483432858304909, 0.02333754945683231, 0.7077134118033884,
-    0.10357241638124041, -0.29744670357629577,
-};
-static const double det_jacobian_det_jacobian_1[1] = {
-    0.6831282723493421,
-};
-static const double manipulability_manipulability_1[1] = {
-    0.6831282723493421,
-};
-static const double singularity_wrist_singularity_wrist_1[1] = {
-    -0.6831282723493421,
-};
-
-/* case 2 */
-static const double q_2[3] = {-3.085775, -2.785171, -2.4964};
-static const double qd_2[3] = {0.388892, 0.750589, -0.579822};
-static const double fk_T_2[16] = {
     -0.7811514166857993, 0.518106275026738, 0.3483796090297004, 0.03483796090297004,
     0.5586430063216707, 0.8291797562504601, 0.019465952643354732, 0.0019465952643354732,
     -0.27878388708398216, 0.20982568861401532, -0.937151388357292, -0.0937151388357292,
     0.0, 0.0, 0.0, 1.0,
 };
-static const double jacobian_J_2[18] = {
+static const double jacobian_J_1[18] = {
     -0.0019465952643354732, 0.09356918680272679, 0.0, 0.03483796090297004,
     0.005228243306926185, 0.0, 0.0, 0.03489230220263493,
     0.0, 0.0, 0.055788673760497065, 0.3483796090297004,
     0.0, -0.9984425991913831, 0.019465952643354732, 1.0,
     0.0, -0.937151388357292,
 };
-static const double jacobian_tool_J_2[18] = {
+static const double jacobian_tool_J_1[18] = {
     0.020982568861401533, -0.07989839290768538, 0.0, 0.02787838870839822,
     0.060135237679493136, 0.0, 0.0, 0.0,
     0.0, -0.27878388708398216, -0.6013523767949314, 0.0,
     0.20982568861401532, -0.7989839290768538, 0.0, -0.937151388357292,
     0.0, 1.0,
 };
-static const double analytical_jacobian_zyz_JA_2[18] = {
+static const double analytical_jacobian_zyz_JA_1[18] = {
     -0.0019465952643354732, 0.09356918680272679, 0.0, 0.03483796090297004,
     0.005228243306926185, 0.0, 0.0, 0.03489230220263493,
     0.0, 1.0, 0.0, -9.860761315262648e-32,
     0.0, -1.0, 0.0, 0.0,
     0.0, 1.0,
 };
-static const double analytical_jacobian_rpy_JA_2[18] = {
+static const double analytical_jacobian_rpy_JA_1[18] = {
     -0.0019465952643354732, 0.09356918680272679, 0.0, 0.03483796090297004,
     0.005228243306926185, 0.0, 0.0, 0.03489230220263493,
     0.0, 0.0, -0.652028314527806, -0.28327930338087187,
     0.0, 0.7796802058030656, -0.21848788915891434, 1.0,
     -0.18177498801287909, -1.016125093684254,
 };
-static const double jacobian_dot_qdot_Jdqd_2[6] = {
+static const double jacobian_dot_qdot_Jdqd_1[6] = {
     -0.027948160825407183, 0.053234250185783046, 0.052797595432008716, -0.11138780416539756,
     -0.085024597515695, -0.15185409585901857,
 };
-static const double det_jacobian_det_jacobian_2[1] = {
+static const double det_jacobian_det_jacobian_1[1] = {
     0.3489230220263493,
+};
+static const double manipulability_manipulability_1[1] = {
+    0.3489230220263493,
+};
+static const double singularity_wrist_singularity_wrist_1[1] = {
+    -0.3489230220263493,
+};
+static const double joint_torques_tau_1[3] = {
+    3.0637941736955367, 5.0953618487292935, -4.630424745264998,
+};
+static const double velocity_ellipsoid_linear_axes_1[3] = {
+    0.10000000000000003, 0.03489230220263493, 0.0,
+};
+static const double velocity_ellipsoid_linear_directions_1[9] = {
+    0.9356918680272681, -0.0557886737604969, -0.3483796090297003, 0.052282433069261613,
+    0.9984425991913831, -0.01946595264335471, 0.34892302202634917, 5.513537874416619e-17,
+    0.937151388357292,
+};
+static const double velocity_ellipsoid_angular_axes_1[3] = {
+    1.391815860075352, 1.0, 0.25069625374685617,
+};
+static const double velocity_ellipsoid_angular_directions_1[9] = {
+    -0.17699294212575112, -0.05578867376049701, 0.9826296974535804, -0.009889603582780765,
+    0.998442599191383, 0.05490511689205857, 0.9841624328222683, 0.0,
+    0.17726902104246534,
+};
+
+/* case 2 */
+static const double q_2[3] = {1.874943, -0.525853, -1.002228};
+static const double qd_2[3] = {-0.542649, -0.969979, -0.618226};
+static const double wrench_2[6] = {-2.909637, -3.851609, 4.67967, -4.81845, -4.379067, 4.671872};
+static const double fk_T_2[16] = {
+    0.6645341735811678, -0.7319816109684428, 0.1503238282736225, 0.01503238282736225,
+    0.6966720605567325, 0.5341259623372863, -0.47891282755518716, -0.04789128275551872,
+    0.27026352358842437, 0.4229803512709676, 0.8648960921730761, 0.08648960921730761,
+    0.0, 0.0, 0.0, 1.0,
+};
+static const double jacobian_J_2[18] = {
+    0.04789128275551872, -0.025901832300878197, 0.0, 0.01503238282736225,
+    0.08251998294970597, 0.0, 0.0, 0.050195094356295614,
+    0.0, 0.0, -0.954102853469625, 0.1503238282736225,
+    0.0, -0.2994791228134597, -0.47891282755518716, 1.0,
+    0.0, 0.8648960921730761,
+};
+static const double jacobian_tool_J_2[18] = {
+    0.04229803512709676, 0.05384261690396188, 0.0, -0.027026352358842435,
+    0.0842672688826047, 0.0, 0.0, 0.0,
+    0.0, 0.27026352358842437, -0.8426726888260471, 0.0,
+    0.4229803512709676, 0.5384261690396187, 0.0, 0.8648960921730761,
+    0.0, 1.0,
+};
+static const double analytical_jacobian_zyz_JA_2[18] = {
+    0.04789128275551872, -0.025901832300878197, 0.0, 0.01503238282736225,
+    0.08251998294970597, 0.0, 0.0, 0.050195094356295614,
+    0.0, 1.0, 0.0, -6.162975822039155e-32,
+    0.0, -1.0, 0.0, 0.0,
+    0.0, 1.0,
+};
+static const double analytical_jacobian_rpy_JA_2[18] = {
+    0.04789128275551872, -0.025901832300878197, 0.0, 0.01503238282736225,
+    0.08251998294970597, 0.0, 0.0, 0.050195094356295614,
+    0.0, 0.0, -0.9090735795659153, -0.25216887848357783,
+    0.0, 0.48368225351615995, -0.43932938478774625, 1.0,
+    0.24568942881462608, 0.933048141811389,
+};
+static const double jacobian_dot_qdot_Jdqd_2[6] = {
+    -0.10544003989947508, 0.03189412386449407, -0.08137454976402714, 0.1629742708440485,
+    0.04307527470670594, 0.30100303361249287,
+};
+static const double det_jacobian_det_jacobian_2[1] = {
+    0.5019509435629561,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.3489230220263493,
+    0.5019509435629561,
 };
 static const double singularity_wrist_singularity_wrist_2[1] = {
-    -0.3489230220263493,
+    -0.5019509435629561,
+};
+static const double joint_torques_tau_2[3] = {
+    4.474626890727767, 5.901162736029906, 5.413547344611387,
+};
+static const double velocity_ellipsoid_linear_axes_2[3] = {
+    0.1, 0.05019509435629561, 0.0,
+};
+static const double velocity_ellipsoid_linear_directions_2[9] = {
+    -0.25901832300878197, 0.954102853469625, 0.1503238282736225, 0.8251998294970598,
+    0.2994791228134596, -0.4789128275551871, 0.5019509435629561, -2.328057253993866e-17,
+    0.8648960921730761,
+};
+static const double velocity_ellipsoid_angular_axes_2[3] = {
+    1.3656119844864705, 0.9999999999999999, 0.36756483486172065,
+};
+static const double velocity_ellipsoid_angular_directions_2[9] = {
+    0.07783689624412016, 0.9541028534696251, -0.2891870719520517, -0.24797857063977125,
+    0.29947912281345934, 0.9213136726991172, 0.9656334947000015, 0.0,
+    0.25990758725643615,
 };
 
 int main(void)
@@ -196,6 +256,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_wrist_singularity_wrist[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[3];
+    double velocity_ellipsoid_linear_directions[9];
+    double velocity_ellipsoid_angular_axes[3];
+    double velocity_ellipsoid_angular_directions[9];
     spherical_wrist_fk(q_0, fk_T);
     failures += check("fk", "T", 0, fk_T, fk_T_0, 16);
     checks += 16;
@@ -223,6 +288,19 @@ int main(void)
     singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_0);
     failures += check("singularity_wrist", "singularity_wrist", 0, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_0, 1);
     checks += 1;
+    spherical_wrist_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    spherical_wrist_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 9);
+    checks += 9;
+    spherical_wrist_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 9);
+    checks += 9;
     spherical_wrist_fk(q_1, fk_T);
     failures += check("fk", "T", 1, fk_T, fk_T_1, 16);
     checks += 16;
@@ -250,6 +328,19 @@ int main(void)
     singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_1);
     failures += check("singularity_wrist", "singularity_wrist", 1, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_1, 1);
     checks += 1;
+    spherical_wrist_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    spherical_wrist_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 9);
+    checks += 9;
+    spherical_wrist_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 9);
+    checks += 9;
     spherical_wrist_fk(q_2, fk_T);
     failures += check("fk", "T", 2, fk_T, fk_T_2, 16);
     checks += 16;
@@ -277,6 +368,19 @@ int main(void)
     singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_2);
     failures += check("singularity_wrist", "singularity_wrist", 2, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_2, 1);
     checks += 1;
+    spherical_wrist_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    spherical_wrist_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 9);
+    checks += 9;
+    spherical_wrist_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 9);
+    checks += 9;
     if (failures) {
         printf("test_spherical_wrist: %d of %d checks FAILED\n", failures, checks);
         return 1;

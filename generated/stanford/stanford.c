@@ -491,3 +491,222 @@ double stanford_singularity_wrist(const double q[STANFORD_N])
     const double s5 = sin(q[4]);
     return s5;
 }
+
+void stanford_joint_torques(const double q[STANFORD_N], const double wrench[6], double tau[STANFORD_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double t0 = q[2] + 0.1*c5;
+    const double t1 = c2*s5;
+    const double t2 = c4*t1;
+    const double t3 = 0.1*t2 + s2*t0;
+    const double t4 = s4*s5;
+    const double t5 = 0.2 + 0.1*t4;
+    const double t6 = s2*s5;
+    const double t7 = c4*t6;
+    const double t8 = -0.1*t7 + c2*t0;
+    const double t9 = c1*wrench[0];
+    const double t10 = wrench[1]*s1;
+    const double t11 = c2*s4;
+    const double t12 = c1*c4 - s1*t11;
+    const double t13 = 0.1*wrench[1];
+    const double t14 = c1*t11 + c4*s1;
+    const double t15 = 0.1*wrench[0];
+    const double t16 = 0.1*wrench[2];
+    const double t17 = c2*c5;
+    const double t18 = -t6 + c4*t17;
+    const double t19 = c5*s4;
+    const double t20 = c5*s2;
+    const double t21 = t2 + t20;
+    const double t22 = t10 + t9;
+    tau[0] = wrench[5] + wrench[1]*(c1*t3 - s1*t5) - wrench[0]*(c1*t5 + s1*t3);
+    tau[1] = c1*wrench[4] + t22*t8 - wrench[2]*t3 - wrench[3]*s1;
+    tau[2] = c2*wrench[2] + s2*t22;
+    tau[3] = c2*wrench[5] + s2*(c1*wrench[3] + wrench[4]*s1 + t16*t4) + s5*(t12*t13 - t14*t15);
+    tau[4] = wrench[4]*t12 + t13*(c1*t19 + s1*t18) + t15*(c1*t18 - s1*t19) - wrench[3]*t14 - t16*(t1 + c4*t20) + wrench[5]*s2*s4;
+    tau[5] = wrench[3]*(c1*t21 - s1*t4) + wrench[4]*(c1*t4 + s1*t21) + wrench[5]*(t17 - t7);
+}
+
+void stanford_velocity_ellipsoid_linear(const double q[STANFORD_N], double axes[3], double directions[9])
+{
+    double J[6 * STANFORD_N];
+    double A[3][STANFORD_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    stanford_jacobian(q, J);
+    for (k = 0; k < STANFORD_N; ++k) {    A[0][k] = J[0 * STANFORD_N + k];    A[1][k] = J[1 * STANFORD_N + k];    A[2][k] = J[2 * STANFORD_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < STANFORD_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < STANFORD_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < STANFORD_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}
+
+void stanford_velocity_ellipsoid_angular(const double q[STANFORD_N], double axes[3], double directions[9])
+{
+    double J[6 * STANFORD_N];
+    double A[3][STANFORD_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    stanford_jacobian(q, J);
+    for (k = 0; k < STANFORD_N; ++k) {    A[0][k] = J[3 * STANFORD_N + k];    A[1][k] = J[4 * STANFORD_N + k];    A[2][k] = J[5 * STANFORD_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < STANFORD_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < STANFORD_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < STANFORD_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}

@@ -10,23 +10,26 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * geometry: baked in (d2 = 0.2, d6 = 0.1)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 78 const double temporaries
  *   per function (624 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   stanford_fk                      45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
- *   stanford_jacobian                44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin
- *   stanford_jacobian_tool           51 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
- *   stanford_analytical_jacobian_zyz 65 mul, 23 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
- *   stanford_analytical_jacobian_rpy 86 mul, 32 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
- *   stanford_jacobian_dot_qdot       141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin
- *   stanford_det_jacobian            3 mul, 0 add, 0 div, 0 neg, 2 sin
- *   stanford_manipulability          3 mul, 0 add, 0 div, 0 neg, 1 fabs, 2 sin
- *   stanford_singularity_shoulder    0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   stanford_singularity_elbow       0 mul, 0 add, 0 div, 0 neg
- *   stanford_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   stanford_fk                         45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   stanford_jacobian                   44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin
+ *   stanford_jacobian_tool              51 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
+ *   stanford_analytical_jacobian_zyz    65 mul, 23 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
+ *   stanford_analytical_jacobian_rpy    86 mul, 32 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+ *   stanford_jacobian_dot_qdot          141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin
+ *   stanford_det_jacobian               3 mul, 0 add, 0 div, 0 neg, 2 sin
+ *   stanford_manipulability             3 mul, 0 add, 0 div, 0 neg, 1 fabs, 2 sin
+ *   stanford_singularity_shoulder       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   stanford_singularity_elbow          0 mul, 0 add, 0 div, 0 neg
+ *   stanford_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   stanford_joint_torques              64 mul, 35 add, 0 div, 0 neg, 4 cos, 4 sin
  */
 #ifndef STANFORD_H
 #define STANFORD_H
@@ -139,6 +142,38 @@ double stanford_singularity_elbow(const double q[STANFORD_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double stanford_singularity_wrist(const double q[STANFORD_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[STANFORD_N] (out): joint torques / forces
+ * ops: 64 mul, 35 add, 0 div, 0 neg, 4 cos, 4 sin; 31 const temporaries
+ */
+void stanford_joint_torques(const double q[STANFORD_N], const double wrench[6], double tau[STANFORD_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void stanford_velocity_ellipsoid_linear(const double q[STANFORD_N], double axes[3], double directions[9]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void stanford_velocity_ellipsoid_angular(const double q[STANFORD_N], double axes[3], double directions[9]);
 
 #ifdef __cplusplus
 }

@@ -10,6 +10,8 @@ twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angula
   velocity
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
+statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+  [f; n]
 geometry: baked in (d2 = 0.2, d6 = 0.1)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -876,3 +878,117 @@ def singularity_wrist(q):
         return _singularity_wrist(*q.tolist())[0]
     return _batch(_singularity_wrist_np, (q,), (6,), ((),),
                   ())
+
+
+def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    t0 = q3 + 0.1*c5
+    t1 = c2*s5
+    t2 = c4*t1
+    t3 = 0.1*t2 + s2*t0
+    t4 = s4*s5
+    t5 = 0.2 + 0.1*t4
+    t6 = s2*s5
+    t7 = c4*t6
+    t8 = -0.1*t7 + c2*t0
+    t9 = c1*fx
+    t10 = fy*s1
+    t11 = c2*s4
+    t12 = c1*c4 - s1*t11
+    t13 = 0.1*fy
+    t14 = c1*t11 + c4*s1
+    t15 = 0.1*fx
+    t16 = 0.1*fz
+    t17 = c2*c5
+    t18 = -t6 + c4*t17
+    t19 = c5*s4
+    t20 = c5*s2
+    t21 = t2 + t20
+    t22 = t10 + t9
+    return (nz + fy*(c1*t3 - s1*t5) - fx*(c1*t5 + s1*t3), c1*ny + t22*t8 - fz*t3 - nx*s1, c2*fz + s2*t22, c2*nz + s2*(c1*nx + ny*s1 + t16*t4) + s5*(t12*t13 - t14*t15), ny*t12 + t13*(c1*t19 + s1*t18) + t15*(c1*t18 - s1*t19) - nx*t14 - t16*(t1 + c4*t20) + nz*s2*s4, nx*(c1*t21 - s1*t4) + ny*(c1*t4 + s1*t21) + nz*(t17 - t7))
+
+
+def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    t0 = q3 + 0.1*c5
+    t1 = c2*s5
+    t2 = c4*t1
+    t3 = 0.1*t2 + s2*t0
+    t4 = s4*s5
+    t5 = 0.2 + 0.1*t4
+    t6 = s2*s5
+    t7 = c4*t6
+    t8 = -0.1*t7 + c2*t0
+    t9 = c1*fx
+    t10 = fy*s1
+    t11 = c2*s4
+    t12 = c1*c4 - s1*t11
+    t13 = 0.1*fy
+    t14 = c1*t11 + c4*s1
+    t15 = 0.1*fx
+    t16 = 0.1*fz
+    t17 = c2*c5
+    t18 = -t6 + c4*t17
+    t19 = c5*s4
+    t20 = c5*s2
+    t21 = t2 + t20
+    t22 = t10 + t9
+    return (nz + fy*(c1*t3 - s1*t5) - fx*(c1*t5 + s1*t3), c1*ny + t22*t8 - fz*t3 - nx*s1, c2*fz + s2*t22, c2*nz + s2*(c1*nx + ny*s1 + t16*t4) + s5*(t12*t13 - t14*t15), ny*t12 + t13*(c1*t19 + s1*t18) + t15*(c1*t18 - s1*t19) - nx*t14 - t16*(t1 + c4*t20) + nz*s2*s4, nx*(c1*t21 - s1*t4) + ny*(c1*t4 + s1*t21) + nz*(t17 - t7))
+
+
+_JOINT_TORQUES_TAU = struct.Struct("6d").pack
+
+
+def joint_torques(q, wrench):
+    """Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+    the tool applies (force and moment about the tool origin, base frame).
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+    returns: tau (..., 6)
+    ops: 64 mul, 35 add, 0 div, 0 neg, 4 cos, 4 sin
+    """
+    q = _asarray(q)
+    wrench = _asarray(wrench)
+    if q.shape == (6,) and q.dtype.kind in "fiu" and wrench.shape == (6,) and wrench.dtype.kind in "fiu":
+        return _ndarray((6,), _F64, bytearray(_JOINT_TORQUES_TAU(*_joint_torques(*q.tolist(), *wrench.tolist()))))
+    return _batch(_joint_torques_np, (q, wrench,), (6, 6,), ((6,),),
+                  ())
+
+
+def velocity_ellipsoid_linear(q):
+    """Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [0, 1, 2], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)
+
+
+def velocity_ellipsoid_angular(q):
+    """Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [3, 4, 5], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)

@@ -482,3 +482,220 @@ double ur5_singularity_wrist(const double q[UR5_N])
     const double s5 = sin(q[4]);
     return s5;
 }
+
+void ur5_joint_torques(const double q[UR5_N], const double wrench[6], double tau[UR5_N])
+{
+    const double s1 = sin(q[0]);
+    const double c1 = cos(q[0]);
+    const double s2 = sin(q[1]);
+    const double c2 = cos(q[1]);
+    const double s3 = sin(q[2]);
+    const double c3 = cos(q[2]);
+    const double s4 = sin(q[3]);
+    const double c4 = cos(q[3]);
+    const double s5 = sin(q[4]);
+    const double c5 = cos(q[4]);
+    const double s23 = c2*s3 + c3*s2;
+    const double c23 = c2*c3 - s2*s3;
+    const double s234 = c23*s4 + c4*s23;
+    const double c234 = c23*c4 - s23*s4;
+    const double t0 = 0.0823*c5;
+    const double t1 = -0.10915 - t0;
+    const double t2 = 0.0823*s5;
+    const double t3 = -0.09465*s234 + c234*t2;
+    const double t4 = t3 + 0.39225*c23;
+    const double t5 = t4 + 0.425*c2;
+    const double t6 = 0.09465*c234 + s234*t2;
+    const double t7 = t6 + 0.39225*s23;
+    const double t8 = -t7 - 0.425*s2;
+    const double t9 = c1*wrench[0];
+    const double t10 = wrench[1]*s1;
+    const double t11 = c1*wrench[4] - wrench[3]*s1;
+    const double t12 = c234*s5;
+    const double t13 = c234*t0;
+    const double t14 = -t10 - t9;
+    tau[0] = wrench[5] + wrench[0]*(c1*t1 - s1*t5) + wrench[1]*(c1*t5 + s1*t1);
+    tau[1] = t11 - wrench[2]*t5 - t14*t8;
+    tau[2] = t11 + t14*t7 - wrench[2]*t4;
+    tau[3] = t11 + t14*t6 - wrench[2]*t3;
+    tau[4] = wrench[0]*(c1*t13 + s1*t2) + wrench[1]*(s1*t13 - c1*t2) + s234*(-c1*wrench[3] - wrench[2]*t0 - wrench[4]*s1) - c234*wrench[5];
+    tau[5] = wrench[3]*(c1*t12 - c5*s1) + wrench[4]*(c1*c5 + s1*t12) - wrench[5]*s234*s5;
+}
+
+void ur5_velocity_ellipsoid_linear(const double q[UR5_N], double axes[3], double directions[9])
+{
+    double J[6 * UR5_N];
+    double A[3][UR5_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    ur5_jacobian(q, J);
+    for (k = 0; k < UR5_N; ++k) {    A[0][k] = J[0 * UR5_N + k];    A[1][k] = J[1 * UR5_N + k];    A[2][k] = J[2 * UR5_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < UR5_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < UR5_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < UR5_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}
+
+void ur5_velocity_ellipsoid_angular(const double q[UR5_N], double axes[3], double directions[9])
+{
+    double J[6 * UR5_N];
+    double A[3][UR5_N];
+    double U[3][3];
+    double norm[3];
+    int order[3];
+    int i;
+    int j;
+    int k;
+    int sweep;
+    ur5_jacobian(q, J);
+    for (k = 0; k < UR5_N; ++k) {    A[0][k] = J[3 * UR5_N + k];    A[1][k] = J[4 * UR5_N + k];    A[2][k] = J[5 * UR5_N + k];}
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            U[i][j] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (sweep = 0; sweep < 30; ++sweep) {
+        int rotated = 0;
+        for (i = 0; i < 3 - 1; ++i) {
+            for (j = i + 1; j < 3; ++j) {
+                double alpha = 0.0;
+                double beta = 0.0;
+                double gamma = 0.0;
+                for (k = 0; k < UR5_N; ++k) {
+                    alpha += A[i][k] * A[i][k];
+                    beta += A[j][k] * A[j][k];
+                    gamma += A[i][k] * A[j][k];
+                }
+                if (fabs(gamma) > 1e-15 * sqrt(alpha * beta)) {
+                    const double zeta = (beta - alpha) / (2.0 * gamma);
+                    const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    const double cr = 1.0 / sqrt(1.0 + t * t);
+                    const double sr = cr * t;
+                    rotated = 1;
+                    for (k = 0; k < UR5_N; ++k) {
+                        const double a = A[i][k];
+                        const double b = A[j][k];
+                        A[i][k] = cr * a - sr * b;
+                        A[j][k] = sr * a + cr * b;
+                    }
+                    for (k = 0; k < 3; ++k) {
+                        const double a = U[k][i];
+                        const double b = U[k][j];
+                        U[k][i] = cr * a - sr * b;
+                        U[k][j] = sr * a + cr * b;
+                    }
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        double acc = 0.0;
+        for (k = 0; k < UR5_N; ++k) {
+            acc += A[i][k] * A[i][k];
+        }
+        norm[i] = sqrt(acc);
+        order[i] = i;
+    }
+    for (i = 0; i < 3 - 1; ++i) {
+        for (j = i + 1; j < 3; ++j) {
+            if (norm[order[j]] > norm[order[i]]) {
+                const int swap = order[i];
+                order[i] = order[j];
+                order[j] = swap;
+            }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        const int col = order[i];
+        int big = 0;
+        double sign;
+        for (k = 1; k < 3; ++k) {
+            if (fabs(U[k][col]) > fabs(U[big][col])) {
+                big = k;
+            }
+        }
+        sign = U[big][col] < 0.0 ? -1.0 : 1.0;
+        axes[i] = norm[col];
+        for (k = 0; k < 3; ++k) {
+            directions[k * 3 + i] = sign * U[k][col];
+        }
+    }
+}

@@ -11,22 +11,25 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * scalar: double
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 53 const double temporaries
  *   per function (424 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   ur5_fk                      45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin
- *   ur5_jacobian                42 mul, 17 add, 0 div, 15 neg, 5 cos, 5 sin
- *   ur5_jacobian_tool           58 mul, 26 add, 0 div, 4 neg, 5 cos, 5 sin
- *   ur5_analytical_jacobian_zyz 56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt
- *   ur5_analytical_jacobian_rpy 71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt
- *   ur5_jacobian_dot_qdot       117 mul, 72 add, 0 div, 2 neg, 5 cos, 5 sin
- *   ur5_det_jacobian            11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin
- *   ur5_manipulability          11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin
- *   ur5_singularity_elbow       0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   ur5_singularity_shoulder    8 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
- *   ur5_singularity_wrist       0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   ur5_fk                         45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin
+ *   ur5_jacobian                   42 mul, 17 add, 0 div, 15 neg, 5 cos, 5 sin
+ *   ur5_jacobian_tool              58 mul, 26 add, 0 div, 4 neg, 5 cos, 5 sin
+ *   ur5_analytical_jacobian_zyz    56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt
+ *   ur5_analytical_jacobian_rpy    71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt
+ *   ur5_jacobian_dot_qdot          117 mul, 72 add, 0 div, 2 neg, 5 cos, 5 sin
+ *   ur5_det_jacobian               11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin
+ *   ur5_manipulability             11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin
+ *   ur5_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   ur5_singularity_shoulder       8 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   ur5_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   ur5_joint_torques              55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin
  */
 #ifndef UR5_H
 #define UR5_H
@@ -139,6 +142,38 @@ double ur5_singularity_shoulder(const double q[UR5_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double ur5_singularity_wrist(const double q[UR5_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[UR5_N] (out): joint torques / forces
+ * ops: 55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin; 29 const temporaries
+ */
+void ur5_joint_torques(const double q[UR5_N], const double wrench[6], double tau[UR5_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void ur5_velocity_ellipsoid_linear(const double q[UR5_N], double axes[3], double directions[9]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+ * axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+ * row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[3] (out): semi-axes sigma_i, descending
+ *   directions[9] (out): row-major 3x3, column i = u_i
+ */
+void ur5_velocity_ellipsoid_angular(const double q[UR5_N], double axes[3], double directions[9]);
 
 #ifdef __cplusplus
 }

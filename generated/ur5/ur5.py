@@ -11,6 +11,8 @@ twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angula
   velocity
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians (prismatic joints in metres)
+statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+  [f; n]
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
 (..., rows, cols). Real inputs of shape (N,) run on the math module (fastest for one call);
@@ -843,3 +845,112 @@ def singularity_wrist(q):
         return _singularity_wrist(*q.tolist())[0]
     return _batch(_singularity_wrist_np, (q,), (6,), ((),),
                   ())
+
+
+def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
+    s1 = sin(q1)
+    c1 = cos(q1)
+    s2 = sin(q2)
+    c2 = cos(q2)
+    s3 = sin(q3)
+    c3 = cos(q3)
+    s4 = sin(q4)
+    c4 = cos(q4)
+    s5 = sin(q5)
+    c5 = cos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    s234 = c23*s4 + c4*s23
+    c234 = c23*c4 - s23*s4
+    t0 = 0.0823*c5
+    t1 = -0.10915 - t0
+    t2 = 0.0823*s5
+    t3 = -0.09465*s234 + c234*t2
+    t4 = t3 + 0.39225*c23
+    t5 = t4 + 0.425*c2
+    t6 = 0.09465*c234 + s234*t2
+    t7 = t6 + 0.39225*s23
+    t8 = -t7 - 0.425*s2
+    t9 = c1*fx
+    t10 = fy*s1
+    t11 = c1*ny - nx*s1
+    t12 = c234*s5
+    t13 = c234*t0
+    t14 = -t10 - t9
+    return (nz + fx*(c1*t1 - s1*t5) + fy*(c1*t5 + s1*t1), t11 - fz*t5 - t14*t8, t11 + t14*t7 - fz*t4, t11 + t14*t6 - fz*t3, fx*(c1*t13 + s1*t2) + fy*(s1*t13 - c1*t2) + s234*(-c1*nx - fz*t0 - ny*s1) - c234*nz, nx*(c1*t12 - c5*s1) + ny*(c1*c5 + s1*t12) - nz*s234*s5)
+
+
+def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sqrt):
+    s1, c1 = sincos(q1)
+    s2, c2 = sincos(q2)
+    s3, c3 = sincos(q3)
+    s4, c4 = sincos(q4)
+    s5, c5 = sincos(q5)
+    s23 = c2*s3 + c3*s2
+    c23 = c2*c3 - s2*s3
+    s234 = c23*s4 + c4*s23
+    c234 = c23*c4 - s23*s4
+    t0 = 0.0823*c5
+    t1 = -0.10915 - t0
+    t2 = 0.0823*s5
+    t3 = -0.09465*s234 + c234*t2
+    t4 = t3 + 0.39225*c23
+    t5 = t4 + 0.425*c2
+    t6 = 0.09465*c234 + s234*t2
+    t7 = t6 + 0.39225*s23
+    t8 = -t7 - 0.425*s2
+    t9 = c1*fx
+    t10 = fy*s1
+    t11 = c1*ny - nx*s1
+    t12 = c234*s5
+    t13 = c234*t0
+    t14 = -t10 - t9
+    return (nz + fx*(c1*t1 - s1*t5) + fy*(c1*t5 + s1*t1), t11 - fz*t5 - t14*t8, t11 + t14*t7 - fz*t4, t11 + t14*t6 - fz*t3, fx*(c1*t13 + s1*t2) + fy*(s1*t13 - c1*t2) + s234*(-c1*nx - fz*t0 - ny*s1) - c234*nz, nx*(c1*t12 - c5*s1) + ny*(c1*c5 + s1*t12) - nz*s234*s5)
+
+
+_JOINT_TORQUES_TAU = struct.Struct("6d").pack
+
+
+def joint_torques(q, wrench):
+    """Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+    the tool applies (force and moment about the tool origin, base frame).
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+    returns: tau (..., 6)
+    ops: 55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin
+    """
+    q = _asarray(q)
+    wrench = _asarray(wrench)
+    if q.shape == (6,) and q.dtype.kind in "fiu" and wrench.shape == (6,) and wrench.dtype.kind in "fiu":
+        return _ndarray((6,), _F64, bytearray(_JOINT_TORQUES_TAU(*_joint_torques(*q.tolist(), *wrench.tolist()))))
+    return _batch(_joint_torques_np, (q, wrench,), (6, 6,), ((6,),),
+                  ())
+
+
+def velocity_ellipsoid_linear(q):
+    """Velocity ellipsoid of the linear part of J (rows vx vy vz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [0, 1, 2], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)
+
+
+def velocity_ellipsoid_angular(q):
+    """Velocity ellipsoid of the angular part of J (rows wx wy wz) for unit joint rates: semi-
+    axes sigma_1 >= .. >= sigma_3 (the singular values) and directions u_i (columns of the
+    row-major 3x3 matrix, largest component positive). The force ellipsoid has semi-axes
+    1/sigma_i along the same directions.
+    """
+    A = np.asarray(jacobian(q))[..., [3, 4, 5], :]
+    U, s, _ = np.linalg.svd(A)
+    axes = np.zeros(A.shape[:-1])
+    axes[..., :s.shape[-1]] = s
+    big = np.take_along_axis(U, np.argmax(np.abs(U), axis=-2)[..., None, :], axis=-2)
+    return axes, U * np.where(big < 0, -1.0, 1.0)
