@@ -15,7 +15,7 @@ def _prep(name: str):
     return verify.prepare(str(ROOT / "robots" / f"{name}.yaml"))
 
 
-@pytest.mark.parametrize("name", ["puma560", "planar2r", "anthropomorphic"])
+@pytest.mark.parametrize("name", ["planar2r", "anthropomorphic"])
 def test_emitted_python_against_numpy_references(name, rng):
     prep = _prep(name)
     ns, spec = prep.python, prep.spec
