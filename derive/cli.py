@@ -144,12 +144,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
+    from .closed.cli import register as closed_chains
     from .codegen import generate, verify
     from .report.cli import register as register_report
     from .singular.command import register as singularities
     from .statics_cmd import register as register_statics
-    return [singularities, generate.register, verify.register, register_statics,
-            register_report]
+    return [singularities, closed_chains, generate.register, verify.register,
+            register_statics, register_report]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
