@@ -326,3 +326,44 @@ def test_ellipsoid_sections_numbers():
     np.testing.assert_allclose(d["semi_axes"], np.linalg.svd(Jv, compute_uv=False))
     with pytest.raises(ValueError, match="flat"):
         figures.ellipsoid_sections(np.array([[1.0, 0, 0], [0, 1, 0], [0, 0, 0]]), "t", "c")
+
+
+def test_closed_chain_report_from_j_eq():
+    """3-RPS (seed 000): the report's J_eq table is the seed's [J_V]_eq and [J_w]_eq; the
+    ellipsoid sections and the manipulability table are those of J_eq from an independent
+    route (finite differences along the leg lengths with the R angles re-solved), and the
+    actuator forces are J_eq^T F by that route too."""
+    from derive.closed import solve
+    from derive.report.closed import closed_sections
+    from derive.report.document import Figure, Table
+    from derive.report.sections import Progress
+    name, sections, _, model, (theta, phi) = closed_sections(
+        str(ROOT / "robots" / "rps3.yaml"), Progress("rps3", enabled=False))
+    assert name == "rps3"
+    titles = [s.title for s in sections]
+    assert titles == ["Mechanism", "Loop closure and the equivalent Jacobian", "Statics",
+                      "Manipulability", "Singularity conditions", "Figures"]
+    Jfd = solve.jacobian_eq_by_resolving(model, theta, phi)
+    blocks = {s.title: s.blocks for s in sections}
+    jeq = [b for b in blocks["Loop closure and the equivalent Jacobian"]
+           if isinstance(b, Table) and b.header[0] == "row"][0]
+    table = np.array([[float(x) for x in r[1:]] for r in jeq.rows])
+    seed = np.array([[-0.2313, 0.5372, 0.0114], [0.0722, -0.6758, 0.1951],
+                     [1.1765, -1.6830, 0.9223], [2.1409, -6.4331, 0.4665],
+                     [0.0072, -4.1216, 1.6048], [0.1565, 0.4570, -0.3285]])
+    np.testing.assert_allclose(table, seed, atol=1e-4)
+    fig = [b for b in blocks["Figures"] if isinstance(b, Figure)][0]
+    d = fig.data
+    np.testing.assert_allclose(d["semi_axes"], np.linalg.svd(Jfd[:3], compute_uv=False),
+                               rtol=1e-6)
+    Ginv = np.linalg.inv(Jfd[:3] @ Jfd[:3].T)
+    for pts in d["sections"].values():
+        np.testing.assert_allclose(np.einsum("im,ij,jm->m", pts, Ginv, pts), 1, rtol=1e-5)
+    manip = [b for b in blocks["Manipulability"] if isinstance(b, Table)][0]
+    lin = [float(x) for x in manip.rows[0][1].split(", ")]
+    np.testing.assert_allclose(lin, np.linalg.svd(Jfd[:3], compute_uv=False), rtol=1e-5)
+    forces = [b for b in blocks["Statics"] if isinstance(b, Table)][0]
+    fz = [float(x) for x in forces.rows[0][1].split(", ")]
+    np.testing.assert_allclose(fz, Jfd.T @ np.array([0, 0, 1.0, 0, 0, 0]), rtol=1e-4)
+    sing = [b for b in blocks["Singularity conditions"] if isinstance(b, Code)][0].text
+    assert "gain singularities: det K* = 0" in sing and "loss singularities" in sing

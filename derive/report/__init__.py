@@ -27,7 +27,11 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
     code, seconds) for its section."""
     from ..manipulability import task_jacobian
     from ..model import load_serial_model
+    from ..spec import load_spec
     from ..statics import joint_torques
+    spec = load_spec(spec_path, base_link=base_link, tip_link=tip_link)
+    if spec.kind == "closed_chain":
+        return _closed_report(spec_path, stream, progress, verify)
     model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link)
     name = model.spec.name
     prog = Progress(name, stream, progress)
@@ -46,21 +50,40 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
     verification, emitted_ops, verified = verification_section(
         spec_path, prog, run=verify, urdf_links=base_link is not None or tip_link is not None)
     sections.append(verification)
-    from . import mathsvg
-    from .document import section_formulas
-    latex = sorted(set(section_formulas(sections)))
-    with prog.step(f"typesetting {len(latex)} formulas"):
-        for text in latex:                 # fills mathsvg's cache for the HTML writer
-            try:
-                mathsvg.svg(text)
-            except mathsvg.FormulaError:
-                pass                       # the page shows such a formula as text
+    _typeset(sections, prog)
     with prog.step("operation counts"):
         exprs = {"forward kinematics T": model.fk[:3, :], "Jacobian J": model.J,
                  "joint torques J^T gamma": joint_torques(model)}
     sections.append(timing_section(model, prog, exprs, emitted_ops))
     return Report(name=name, title=f"derive report: {name}", sections=sections,
                   seconds=dict(prog.seconds), verified=verified)
+
+
+def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Report:
+    from ..spec import load_spec
+    from .closed import closed_sections
+    name = load_spec(spec_path).name
+    prog = Progress(name, stream, progress)
+    name, sections, exprs, _, _ = closed_sections(spec_path, prog)
+    verification, emitted_ops, verified = verification_section(spec_path, prog, run=verify)
+    sections.append(verification)
+    _typeset(sections, prog)
+    sections.append(timing_section(None, prog, exprs, emitted_ops))
+    return Report(name=name, title=f"derive report: {name} (closed chain)", sections=sections,
+                  seconds=dict(prog.seconds), verified=verified)
+
+
+def _typeset(sections: list[Section], prog: Progress) -> None:
+    """Render every formula once, timed as a step (the HTML writer then reads the cache)."""
+    from . import mathsvg
+    from .document import section_formulas
+    latex = sorted(set(section_formulas(sections)))
+    with prog.step(f"typesetting {len(latex)} formulas"):
+        for text in latex:
+            try:
+                mathsvg.svg(text)
+            except mathsvg.FormulaError:
+                pass                       # the page shows such a formula as text
 
 
 def render_report(report: Report) -> dict[str, bytes]:

@@ -270,14 +270,15 @@ _COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:
 PLANES = (("x", "y"), ("y", "z"), ("z", "x"))
 
 
-def ellipsoid_sections(J: np.ndarray, title: str, caption: str, name: str = "ellipsoid"
-                       ) -> Figure:
-    """The velocity ellipsoid {J qd : |qd| = 1} of a 3-row J (linear velocity of a point):
-    its sections by the coordinate planes xy, yz, zx (the ellipses v^T (J J^T)^-1 v = 1 with
-    the third component 0) and a 3-D view with its principal axes (seed 000's figure 6)."""
+def ellipsoid_sections(J: np.ndarray, title: str, caption: str, name: str = "ellipsoid",
+                       quantity: str = "v", unit: str = "m/s") -> Figure:
+    """The velocity ellipsoid {J qd : |qd| = 1} of a 3-row J (the linear velocity ``v`` of a
+    point, or the angular velocity ``w`` of a body): its sections by the coordinate planes xy,
+    yz, zx (the ellipses v^T (J J^T)^-1 v = 1 with the third component 0) and a 3-D view with
+    its principal axes (seed 000's figure 6)."""
     J = np.asarray(J, dtype=float)
     if J.shape[0] != 3:
-        raise ValueError("ellipsoid sections are for 3-row (linear velocity) Jacobians")
+        raise ValueError("ellipsoid sections are for 3-row Jacobians (one part of J)")
     U, S, _ = np.linalg.svd(J, full_matrices=True)
     sigma = np.zeros(3)
     sigma[:len(S)] = S
@@ -306,9 +307,9 @@ def ellipsoid_sections(J: np.ndarray, title: str, caption: str, name: str = "ell
             ax.set_ylim(-lim, lim)
             ax.set_aspect("equal")
             ax.grid(alpha=0.3)
-            ax.set_xlabel(f"v{a} (m/s)")
-            ax.set_ylabel(f"v{b} (m/s)")
-            ax.set_title(f"section v{'xyz'[3 - ia - ib]} = 0")
+            ax.set_xlabel(f"{quantity}{a} ({unit})")
+            ax.set_ylabel(f"{quantity}{b} ({unit})")
+            ax.set_title(f"section {quantity}{'xyz'[3 - ia - ib]} = 0")
         ax = fig.add_subplot(1, 4, 4, projection="3d")
         u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(0, np.pi, 13))
         sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
@@ -322,9 +323,9 @@ def ellipsoid_sections(J: np.ndarray, title: str, caption: str, name: str = "ell
         ax.set_ylim(-lim, lim)
         ax.set_zlim(-lim, lim)
         ax.set_box_aspect((1, 1, 1))
-        ax.set_xlabel("vx")
-        ax.set_ylabel("vy")
-        ax.set_zlabel("vz")
+        ax.set_xlabel(f"{quantity}x")
+        ax.set_ylabel(f"{quantity}y")
+        ax.set_zlabel(f"{quantity}z")
         ax.set_title("3-D view, principal axes")
         fig.suptitle(title)
         fig.tight_layout()

@@ -464,7 +464,8 @@ def pending_section(title: str, source: str, what: str) -> Section:
     return Section(title, [Text(what)], pending=source)
 
 
-def timing_section(model: SerialModel, progress: Progress, expressions: dict[str, sp.Matrix],
+def timing_section(model: SerialModel | None, progress: Progress,
+                   expressions: dict[str, sp.Matrix],
                    emitted_ops: list[tuple] = ()) -> Section:
     s = Section("Operation counts and timings")
     if emitted_ops:
