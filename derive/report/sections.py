@@ -459,11 +459,7 @@ def verification_section(spec_path: str, progress: Progress, *, run: bool = True
     return s, ops, result.ok
 
 
-# -- pending sources -------------------------------------------------------------------------------
-def pending_section(title: str, source: str, what: str) -> Section:
-    return Section(title, [Text(what)], pending=source)
-
-
+# -- op counts and timings -------------------------------------------------------------------------
 def timing_section(model: SerialModel | None, progress: Progress,
                    expressions: dict[str, sp.Matrix],
                    emitted_ops: list[tuple] = ()) -> Section:
