@@ -39,6 +39,7 @@ check-generated: $(STAMP)
 ## bench: derivation and generated-code benchmarks (figures, not pass/fail tests)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_derivation.py
+	$(PY) benchmarks/bench_statics.py
 	$(PY) benchmarks/bench_urdf.py
 	$(PY) benchmarks/bench_codegen.py
 	$(PY) benchmarks/bench_singularities.py

@@ -34,8 +34,9 @@ static int check(const char *function, const char *output, int which, double tol
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.156488};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
-static const double twist_0[6] = {0.186896, -0.760619, -0.311481, -0.581251, 0.565298, -0.770246};
-static const double lambda_0[1] = {0.053998};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
+static const double twist_0[6] = {-0.982233, -0.886547, -0.794629, 0.388892, 0.750589, -0.579822};
+static const double lambda_0[1] = {0.460573};
 static const double fk_T_0[16] = {
     0.07860013774692463, 0.1951335648538616, -0.9776220692136549, 0.055054113681535684,
     -0.36526889514165567, -0.9068205690518838, -0.21036893731350106, -0.25584631088314436,
@@ -86,6 +87,25 @@ static const double singularity_elbow_singularity_elbow_0[1] = {
 static const double singularity_shoulder_singularity_shoulder_0[1] = {
     0.523405350472362,
 };
+static const double joint_torques_tau_0[3] = {
+    -3.821524763877599, 5.198789056528608, 3.4662833197945537,
+};
+static const double velocity_ellipsoid_linear_axes_0[3] = {
+    0.9818882545228054, 0.261702675236181, 0.031744974701281015,
+};
+static const double velocity_ellipsoid_linear_directions_0[9] = {
+    -0.20031962065264303, 0.977622069213655, -0.06424281569166254, 0.9309210977031581,
+    0.2103689373135011, 0.29854785221926333, -0.3053816619129708, 0.0,
+    0.9522300355309489,
+};
+static const double velocity_ellipsoid_angular_axes_0[3] = {
+    1.4142135623730951, 1.0, 0.0,
+};
+static const double velocity_ellipsoid_angular_directions_0[9] = {
+    0.9776220692136548, 0.0, -0.21036893731350104, 0.21036893731350104,
+    0.0, 0.9776220692136548, 0.0, 1.0,
+    0.0,
+};
 static const double jacobian_dot_Jd_0[18] = {
     0.7445753638933768, -0.10472418737291962, -0.06285210159825193, 0.14414195556913637,
     0.24161745866466758, 0.1861473318829275, 0.0, 0.7582362979503222,
@@ -94,139 +114,179 @@ static const double jacobian_dot_Jd_0[18] = {
     0.0, 0.0,
 };
 static const double rates_dls_qdot_0[3] = {
-    -0.7133672263893338, 1.0323162287763026, -0.608960839096774,
+    -0.6871153421151385, 0.3382900542778712, -0.634917433342458,
 };
 
 /* case 1 */
-static const double q_1[3] = {-2.785171, -2.4964, 1.221739};
-static const double qd_1[3] = {0.750589, -0.579822, 0.82477};
-static const double twist_1[6] = {-0.92795, 0.547639, -0.864032, -0.977368, 0.646692, 0.596813};
-static const double lambda_1[1] = {0.237339};
+static const double q_1[3] = {-2.91524, 1.72046, -2.714436};
+static const double qd_1[3] = {-0.977368, 0.646692, 0.596813};
+static const double wrench_1[6] = {-0.836921, -1.595095, -2.713246, -4.849895, -3.091129, -2.909637};
+static const double twist_1[6] = {-0.770322, 0.935934, -0.96369, -0.875813, 0.934374, 0.525844};
+static const double lambda_1[1] = {0.471019};
 static const double fk_T_1[16] = {
-    -0.2734850900991469, -0.8963585388634736, -0.3489230220263493, 0.26499041316511,
-    -0.1018247908524269, -0.33373490567793435, 0.937151388357292, 0.09866202720102031,
-    -0.9564714410066414, 0.29182594562286435, 0.0, -0.6832647648001222,
+    -0.5314501011016058, -0.8168196476091527, -0.22442471637222236, -0.139928988531697,
+    -0.12239259839847125, -0.1881130117137647, 0.974491429762852, -0.03222555130230368,
+    -0.8382009555568184, 0.5453614930517524, 0.0, 0.15913025880749898,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[18] = {
-    -0.09866202720102031, -0.640322522948053, -0.35854341554538943, 0.26499041316511,
-    -0.23840680657818142, -0.13349396227117374, 0.0, -0.28276158628928116,
-    0.11673037824914576, 0.0, -0.3489230220263493, -0.3489230220263493,
-    0.0, 0.937151388357292, 0.937151388357292, 1.0,
+    0.03222555130230368, 0.15507107342385237, -0.3267278590436611, -0.139928988531697,
+    0.0357127631991113, -0.0752452046855059, 0.0, 0.14359181031048113,
+    0.21814459722070098, 0.0, -0.22442471637222236, -0.22442471637222236,
+    0.0, 0.974491429762852, 0.974491429762852, 1.0,
     0.0, 0.0,
 };
 static const double jacobian_tool_J_1[18] = {
-    0.0, 0.4698477679980122, 0.0, 0.0,
-    0.5710060668727461, 0.4, 0.28276158628928116, 0.0,
-    0.0, -0.9564714410066414, 0.0, 0.0,
-    0.29182594562286435, 0.0, 0.0, 0.0,
+    0.0, -0.20714230814534812, 0.0, 0.0,
+    -0.05507369092952147, 0.4, -0.14359181031048113, 0.0,
+    0.0, -0.8382009555568184, 0.0, 0.0,
+    0.5453614930517524, 0.0, 0.0, 0.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_zyz_JA_1[18] = {
-    -0.09866202720102031, -0.640322522948053, -0.35854341554538943, 0.26499041316511,
-    -0.23840680657818142, -0.13349396227117374, 0.0, -0.28276158628928116,
-    0.11673037824914576, 1.0, 0.0, 0.0,
+    0.03222555130230368, 0.15507107342385237, -0.3267278590436611, -0.139928988531697,
+    0.0357127631991113, -0.0752452046855059, 0.0, 0.14359181031048113,
+    0.21814459722070098, 1.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[18] = {
-    -0.09866202720102031, -0.640322522948053, -0.35854341554538943, 0.26499041316511,
-    -0.23840680657818142, -0.13349396227117374, 0.0, -0.28276158628928116,
-    0.11673037824914576, 0.0, 0.0, 0.0,
+    0.03222555130230368, 0.15507107342385237, -0.3267278590436611, -0.139928988531697,
+    0.0357127631991113, -0.0752452046855059, 0.0, 0.14359181031048113,
+    0.21814459722070098, 0.0, 0.0, 0.0,
     0.0, -1.0, -1.0, 1.0,
     0.0, 0.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    -0.31082404944063247, 0.013421366547848397, 0.12404052766031372, -0.17230022563453065,
-    -0.06415133794936186, 0.0,
+    0.3893599814323923, 0.28462598346313545, 0.3116778832449869, 1.1843598480310638,
+    0.2727572709815454, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    0.05314196007743843,
+    0.011897575607392822,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.05314196007743843,
+    0.011897575607392822,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    0.9396955359960244,
+    -0.41428461629069624,
 };
 static const double singularity_shoulder_singularity_shoulder_1[1] = {
-    -0.5655231725785623,
+    0.28718362062096225,
+};
+static const double joint_torques_tau_1[3] = {
+    -2.713407210659508, -2.5001898017950777, -2.122253708525527,
+};
+static const double velocity_ellipsoid_linear_axes_1[3] = {
+    0.4051011236132508, 0.20453392604569165, 0.14359181031048115,
+};
+static const double velocity_ellipsoid_linear_directions_1[9] = {
+    0.863028691706774, 0.4525649389558822, -0.22442471637222217, 0.19875492327779365,
+    0.10422539897544603, 0.9744914297628517, -0.4644114100275017, 0.8856195809918996,
+    0.0,
+};
+static const double velocity_ellipsoid_angular_axes_1[3] = {
+    1.4142135623730951, 1.0, 1.9626155733547187e-17,
+};
+static const double velocity_ellipsoid_angular_directions_1[9] = {
+    -0.22442471637222236, 0.0, 0.9744914297628519, 0.9744914297628519,
+    0.0, 0.22442471637222233, 0.0, 1.0,
+    0.0,
 };
 static const double jacobian_dot_Jd_1[18] = {
-    -0.22703058536856507, 0.4228177169893604, 0.12699494998700037, 0.0015026007266285024,
-    -0.3898198151407637, -0.2591420321829102, 0.0, -0.08062436229631738,
-    0.09371430661267795, 0.0, -0.7034155234357113, -0.7034155234357113,
-    0.0, -0.26189778217973547, -0.26189778217973547, 0.0,
+    -0.11494995757803649, 0.2522660010694303, 0.19080208797507747, -0.12620843375003654,
+    -0.10150330113613965, 0.3802116773663814, 0.0, 0.09719142542675345,
+    0.41692283169587263, 0.0, 0.9524367397244592, 0.9524367397244592,
+    0.0, 0.21934553619128622, 0.21934553619128622, 0.0,
     0.0, 0.0,
 };
 static const double rates_dls_qdot_1[3] = {
-    0.7335187109245145, 1.4845836878452938, -0.5901743278957552,
+    0.2978369016953971, 0.20787934469965996, 0.6330827368120148,
 };
 
 /* case 2 */
-static const double q_2[3] = {-1.002228, -1.704783, -3.047279};
-static const double qd_2[3] = {-0.618226, -0.581927, -0.770322};
-static const double twist_2[6] = {0.935934, -0.96369, -0.875813, 0.934374, 0.525844, 0.871196};
-static const double lambda_2[1] = {0.166616};
+static const double q_2[3] = {-1.513329, 0.579012, -3.114452};
+static const double qd_2[3] = {-0.805771, 0.686383, -0.867996};
+static const double wrench_2[6] = {-4.136963, 3.83737, 4.050586, -0.7485, 2.893412, -3.028862};
+static const double twist_2[6] = {0.076319, 0.604983, -0.130354, -0.913036, -0.07922, 0.345309};
+static const double lambda_2[1] = {0.417592};
 static const double fk_T_2[16] = {
-    0.021355388889845745, -0.5380024970871823, -0.8426726888260471, -0.027420979952601406,
-    -0.03342260092749697, 0.8420096141022151, -0.5384261690396187, 0.0429156535019818,
-    0.9992131289732961, 0.03966261321944469, 0.0, -0.09583335161344657,
+    -0.047203299241478695, 0.032721679388692165, -0.998349207561514, 0.005155627161937828,
+    0.8204892686304559, -0.5687692856518912, -0.05743570110390353, -0.0896152774785826,
+    -0.5697097582128807, -0.8218459657362935, 0.0, 0.04571471889139361,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[18] = {
-    -0.0429156535019818, 0.051599184375454805, -0.21520099883487293, -0.027420979952601406,
-    -0.08075614808331501, 0.33680384564088606, 0.0, -0.05092802231643333,
-    0.015865045287777876, 0.0, -0.8426726888260471, -0.8426726888260471,
-    0.0, -0.5384261690396187, -0.5384261690396187, 1.0,
+    0.0896152774785826, -0.0026256569302950555, 0.013088671755476868, 0.005155627161937828,
+    0.045639253379120184, -0.22750771426075653, 0.0, 0.08976345831682436,
+    -0.3287383862945174, 0.0, -0.998349207561514, -0.998349207561514,
+    0.0, -0.05743570110390353, -0.05743570110390353, 1.0,
     0.0, 0.0,
 };
 static const double jacobian_tool_J_2[18] = {
-    0.0, -0.04708694737265801, 0.0, 0.0,
-    -0.09777788157683795, 0.4, 0.05092802231643333, 0.0,
-    0.0, 0.9992131289732961, 0.0, 0.0,
-    0.03966261321944469, 0.0, 0.0, 0.0,
+    0.0, -0.013568660838369447, 0.0, 0.0,
+    -0.09981585753460571, 0.4, -0.08976345831682436, 0.0,
+    0.0, -0.5697097582128807, 0.0, 0.0,
+    -0.8218459657362935, 0.0, 0.0, 0.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_zyz_JA_2[18] = {
-    -0.0429156535019818, 0.051599184375454805, -0.21520099883487293, -0.027420979952601406,
-    -0.08075614808331501, 0.33680384564088606, 0.0, -0.05092802231643333,
-    0.015865045287777876, 1.0, 0.0, 0.0,
+    0.0896152774785826, -0.0026256569302950555, 0.013088671755476868, 0.005155627161937828,
+    0.045639253379120184, -0.22750771426075653, 0.0, 0.08976345831682436,
+    -0.3287383862945174, 1.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[18] = {
-    -0.0429156535019818, 0.051599184375454805, -0.21520099883487293, -0.027420979952601406,
-    -0.08075614808331501, 0.33680384564088606, 0.0, -0.05092802231643333,
-    0.015865045287777876, 0.0, 0.0, 0.0,
-    0.0, -1.0, -1.0, 1.0,
+    0.0896152774785826, -0.0026256569302950555, 0.013088671755476868, 0.005155627161937828,
+    0.045639253379120184, -0.22750771426075653, 0.0, 0.08976345831682436,
+    -0.3287383862945174, 0.0, 0.0, 0.0,
+    0.0, 1.0, 1.0, 1.0,
     0.0, 0.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    -0.2556492992778772, -0.17886115772177863, -0.5630534605980402, 0.4501218491626277,
-    -0.7044705676356411, 0.0,
+    0.3546747644524474, 0.26541197386120174, -0.1213818678526152, 0.008405053692547616,
+    -0.1460969141525217, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    -0.0009592180426429796,
+    0.0004871879686320412,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.0009592180426429796,
+    0.0004871879686320412,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    -0.09417389474531603,
+    -0.027137321676738893,
 };
 static const double singularity_shoulder_singularity_shoulder_2[1] = {
-    -0.10185604463286665,
+    0.17952691663364873,
+};
+static const double joint_torques_tau_2[3] = {
+    -3.3798130381612244, 1.1306707899378166, -1.6776824983741707,
+};
+static const double velocity_ellipsoid_linear_axes_2[3] = {
+    0.4122790424384889, 0.08976345831682436, 0.0131645409459724,
+};
+static const double velocity_ellipsoid_linear_directions_2[9] = {
+    -0.0323441226208218, 0.9983492075615141, -0.0474628011519146, 0.5622065817452919,
+    0.05743570110390352, 0.8249999392005897, 0.8263640947997213, 0.0,
+    -0.5631362027305977,
+};
+static const double velocity_ellipsoid_angular_axes_2[3] = {
+    1.4142135623730951, 1.0, 0.0,
+};
+static const double velocity_ellipsoid_angular_directions_2[9] = {
+    0.9983492075615138, 0.0, -0.0574357011039035, 0.05743570110390339,
+    0.0, 0.9983492075615139, 0.0, 1.0,
+    0.0,
 };
 static const double jacobian_dot_Jd_2[18] = {
-    0.1955008662439224, -0.05930234865367149, 0.21977201558354445, 0.16227867806033788,
-    -0.017224645780920693, 0.11496458123304541, 0.0, 0.2521183275704288,
-    0.5404739817764043, 0.0, -0.3328690567806874, -0.3328690567806874,
-    0.0, 0.5209621657221718, 0.5209621657221718, 0.0,
+    -0.22464753874569846, 0.016847142024892063, -0.1867482115416611, -0.0853725127590486,
+    0.34849864249762724, 0.04905813488843085, 0.0, -0.22918012241273047,
+    -0.04138667932732637, 0.0, -0.04628002231419345, -0.04628002231419345,
+    0.0, 0.8044408393260487, 0.8044408393260487, 0.0,
     0.0, 0.0,
 };
 static const double rates_dls_qdot_2[3] = {
-    0.8321942197830601, 1.537098058149264, -2.5993137739561423,
+    0.3004526638334337, 0.688903575676726, 0.12057528992433056,
 };
 
 int main(void)
@@ -243,6 +303,11 @@ int main(void)
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
     double singularity_shoulder_singularity_shoulder[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[3];
+    double velocity_ellipsoid_linear_directions[9];
+    double velocity_ellipsoid_angular_axes[3];
+    double velocity_ellipsoid_angular_directions[9];
     double jacobian_dot_Jd[18];
     double rates_dls_qdot[3];
     anthropomorphic_fk(q_0, fk_T);
@@ -275,6 +340,19 @@ int main(void)
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_0);
     failures += check("singularity_shoulder", "singularity_shoulder", 0, 1e-09, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_0, 1);
     checks += 1;
+    anthropomorphic_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, 1e-09, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    anthropomorphic_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 9);
+    checks += 9;
+    anthropomorphic_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 9);
+    checks += 9;
     anthropomorphic_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 18);
     checks += 18;
@@ -311,6 +389,19 @@ int main(void)
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_1);
     failures += check("singularity_shoulder", "singularity_shoulder", 1, 1e-09, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_1, 1);
     checks += 1;
+    anthropomorphic_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, 1e-09, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    anthropomorphic_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 9);
+    checks += 9;
+    anthropomorphic_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 9);
+    checks += 9;
     anthropomorphic_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 18);
     checks += 18;
@@ -347,6 +438,19 @@ int main(void)
     singularity_shoulder_singularity_shoulder[0] = anthropomorphic_singularity_shoulder(q_2);
     failures += check("singularity_shoulder", "singularity_shoulder", 2, 1e-09, singularity_shoulder_singularity_shoulder, singularity_shoulder_singularity_shoulder_2, 1);
     checks += 1;
+    anthropomorphic_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, 1e-09, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    anthropomorphic_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 9);
+    checks += 9;
+    anthropomorphic_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 9);
+    checks += 9;
     anthropomorphic_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 18);
     checks += 18;

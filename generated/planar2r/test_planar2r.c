@@ -34,8 +34,9 @@ static int check(const char *function, const char *output, int which, double tol
 /* case 0 */
 static const double q_0[2] = {-1.358844, -1.344365};
 static const double qd_0[2] = {0.049812, -0.060065};
-static const double twist_0[6] = {0.561577, 0.744554, 0.186896, -0.760619, -0.311481, -0.581251};
-static const double lambda_0[1] = {0.402192};
+static const double wrench_0[6] = {2.807887, 3.722771, 0.93448, -3.803095, -1.557404, -2.906253};
+static const double twist_0[6] = {0.565298, -0.770246, -0.982233, -0.886547, -0.794629, 0.388892};
+static const double lambda_0[1] = {0.443883};
 static const double fk_T_0[16] = {
     -0.9054389467796544, 0.424476517200363, 0.0, -0.6950700094661534,
     -0.424476517200363, -0.9054389467796544, 0.0, -1.4020985864140179,
@@ -70,109 +71,156 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double joint_torques_tau_0[2] = {
+    -1.5569050807000238, -5.085112758889665,
+};
+static const double velocity_ellipsoid_linear_axes_0[2] = {
+    1.774058178819838, 0.5492907629351741,
+};
+static const double velocity_ellipsoid_linear_directions_0[4] = {
+    0.8050753127992215, 0.5931726061790412, -0.5931726061790412, 0.8050753127992214,
+};
+static const double velocity_ellipsoid_angular_axes_0[1] = {
+    1.4142135623730951,
+};
+static const double velocity_ellipsoid_angular_directions_0[1] = {
+    1.0,
+};
 static const double jacobian_dot_Jd_0[12] = {
     -0.01976236302679191, -0.009283465521331795, 0.04434515278081526, -0.004352157730855321,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
 };
 static const double rates_dls_qdot_0[2] = {
-    0.5562242455550657, -1.04282908690018,
+    0.26836788185566296, 0.3319358525833209,
 };
 
 /* case 1 */
-static const double q_1[2] = {-2.4198, -3.085775};
-static const double qd_1[2] = {-0.886547, -0.794629};
-static const double twist_1[6] = {0.388892, 0.750589, -0.579822, 0.82477, -0.92795, 0.547639};
-static const double lambda_1[1] = {0.080593};
+static const double q_1[2] = {-1.821565, 2.591091};
+static const double qd_1[2] = {-0.92795, 0.547639};
+static const double wrench_1[6] = {-4.320159, -4.886839, 3.233461, 2.984064, -0.836921, -1.595095};
+static const double twist_1[6] = {-0.542649, -0.969979, -0.618226, -0.581927, -0.770322, 0.935934};
+static const double lambda_1[1] = {0.05817};
 static const double fk_T_1[16] = {
-    0.7125921283097628, -0.7015785477556754, 0.0, -0.038030345161261005,
-    0.7015785477556754, 0.7125921283097628, 0.0, 0.0408472087681546,
+    0.7182405570530495, -0.6957948707802646, 0.0, 0.4700918939455707,
+    0.6957948707802646, 0.7182405570530495, 0.0, -0.2729270919097381,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[12] = {
-    -0.0408472087681546, -0.7015785477556754, -0.038030345161261005, 0.7125921283097628,
+    0.2729270919097381, -0.6957948707802646, 0.4700918939455707, 0.7182405570530495,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_tool_J_1[12] = {
-    -0.055788673760497065, 0.0, 0.0015574008086169271, 1.0,
+    0.5231148351308273, 0.0, 0.14773779312582017, 1.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[12] = {
-    -0.0408472087681546, -0.7015785477556754, -0.038030345161261005, 0.7125921283097628,
+    0.2729270919097381, -0.6957948707802646, 0.4700918939455707, 0.7182405570530495,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    -1.4240732863399685, -1.4635963606705815, 0.0, 0.0,
+    0.10979486146851596, 0.7335206550265911, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    -0.055788673760497065,
+    0.5231148351308273,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.055788673760497065,
+    0.5231148351308273,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    -0.055788673760497065,
+    0.5231148351308273,
+};
+static const double joint_torques_tau_1[2] = {
+    -5.071446833374761, -2.09907649243337,
+};
+static const double velocity_ellipsoid_linear_axes_1[2] = {
+    1.0147542397921143, 0.5155088933040519,
+};
+static const double velocity_ellipsoid_linear_directions_1[4] = {
+    -0.6191524292738824, 0.7852708254635781, 0.7852708254635783, 0.6191524292738824,
+};
+static const double velocity_ellipsoid_angular_axes_1[1] = {
+    1.4142135623730951,
+};
+static const double velocity_ellipsoid_angular_directions_1[1] = {
+    1.0,
 };
 static const double jacobian_dot_Jd_1[12] = {
-    0.5325306819149781, 1.1979927839032938, 0.5937076302163258, 1.1794770166016955,
+    0.0428852325628174, 0.27315478449340236, -0.6343071021768748, 0.26461844310131327,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
 };
 static const double rates_dls_qdot_1[2] = {
-    0.1943561283024433, 0.3065074364531952,
+    -0.03357053737136084, 0.3271256983993851,
 };
 
 /* case 2 */
-static const double q_2[2] = {-3.070491, 2.031643};
-static const double qd_2[2] = {0.596813, -0.167384};
-static const double twist_2[6] = {-0.319019, -0.542649, -0.969979, -0.618226, -0.581927, -0.770322};
-static const double lambda_2[1] = {0.485585};
+static const double q_2[2] = {-2.751449, 2.935424};
+static const double qd_2[2] = {0.525844, 0.871196};
+static const double wrench_2[6] = {-2.408537, 0.921527, -4.956805, -4.028856, 3.431916, -4.339981};
+static const double twist_2[6] = {-0.827393, 0.767474, 0.810117, -0.1497, 0.578682, -0.605772};
+static const double lambda_2[1] = {0.292172};
 static const double fk_T_2[16] = {
-    0.5072134107793915, 0.8618204893860067, 0.0, -0.49025993136647206,
-    -0.8618204893860067, 0.5072134107793915, 0.0, -0.9328622496989444,
+    0.9831242794454288, -0.1829389274181592, 0.0, 0.058269844561933404,
+    0.1829389274181592, 0.9831242794454288, 0.0, -0.1973823502883747,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[12] = {
-    0.9328622496989444, 0.8618204893860067, -0.49025993136647206, 0.5072134107793915,
+    0.1973823502883747, -0.1829389274181592, 0.058269844561933404, 0.9831242794454288,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_tool_J_2[12] = {
-    0.895676297433741, 0.0, 0.5552933886084167, 1.0,
+    0.20471120376748653, 0.0, 0.021177583495317263, 1.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[12] = {
-    0.9328622496989444, 0.8618204893860067, -0.49025993136647206, 0.5072134107793915,
+    0.1973823502883747, -0.1829389274181592, 0.058269844561933404, 0.9831242794454288,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    0.26175094462064297, 0.1842317470802429, 0.0, 0.0,
+    -1.6630507990046175, -0.25188233894615214, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    0.895676297433741,
+    0.20471120376748653,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.895676297433741,
+    0.20471120376748653,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    0.895676297433741,
+    0.20471120376748653,
+};
+static const double joint_torques_tau_2[2] = {
+    -4.761686458766886, -2.9933902567085413,
+};
+static const double velocity_ellipsoid_linear_axes_2[2] = {
+    1.000234021249777, 0.20466330820431708,
+};
+static const double velocity_ellipsoid_linear_directions_2[4] = {
+    -0.17849072280084066, 0.9839415947473883, 0.9839415947473883, 0.17849072280084063,
+};
+static const double velocity_ellipsoid_angular_axes_2[1] = {
+    1.4142135623730951,
+};
+static const double velocity_ellipsoid_angular_directions_2[1] = {
+    1.0,
 };
 static const double jacobian_dot_Jd_2[12] = {
-    0.377492909968516, -0.21781214777758334, 0.41248935703418876, 0.37009071093654355,
+    -0.887134787899565, -1.3734639433564417, -0.055583337205950524, -0.2555729991602651,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
 };
 static const double rates_dls_qdot_2[2] = {
-    0.09229162700835714, -0.6548185159423927,
+    -1.3882097812522174, 0.823703213267622,
 };
 
 int main(void)
@@ -187,6 +235,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[2];
+    double velocity_ellipsoid_linear_axes[2];
+    double velocity_ellipsoid_linear_directions[4];
+    double velocity_ellipsoid_angular_axes[1];
+    double velocity_ellipsoid_angular_directions[1];
     double jacobian_dot_Jd[12];
     double rates_dls_qdot[2];
     planar2r_fk(q_0, fk_T);
@@ -212,6 +265,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    planar2r_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, 1e-09, joint_torques_tau, joint_torques_tau_0, 2);
+    checks += 2;
+    planar2r_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 4);
+    checks += 4;
+    planar2r_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 1);
     checks += 1;
     planar2r_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 12);
@@ -243,6 +309,19 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    planar2r_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, 1e-09, joint_torques_tau, joint_torques_tau_1, 2);
+    checks += 2;
+    planar2r_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 4);
+    checks += 4;
+    planar2r_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 1);
+    checks += 1;
     planar2r_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 12);
     checks += 12;
@@ -272,6 +351,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar2r_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    planar2r_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, 1e-09, joint_torques_tau, joint_torques_tau_2, 2);
+    checks += 2;
+    planar2r_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 4);
+    checks += 4;
+    planar2r_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 1);
     checks += 1;
     planar2r_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 12);

@@ -34,17 +34,18 @@ static int check(const char *function, const char *output, int which, double tol
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.156488};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
-static const double twist_0[6] = {0.186896, -0.760619, -0.311481, -0.581251, 0.565298, -0.770246};
-static const double lambda_0[1] = {0.053998};
-static const double qdot_a_0[3] = {-0.886547, -0.794629, 0.388892};
-static const double pose_d_0[7] = {0.750589, -0.579822, 0.82477, -0.92795, 0.547639, -0.864032, -0.977368};
-static const double v_d_0[6] = {0.646692, 0.596813, -0.167384, -0.319019, -0.542649, -0.969979};
-static const double a_d_0[6] = {-0.618226, -0.581927, -0.770322, 0.935934, -0.96369, -0.875813};
-static const double K_0[6] = {9.671872, 7.629222, 9.35598, 2.591463, 5.921527, 0.043195};
-static const double KD_0[6] = {0.971144, 8.431916, 0.660019, 0.863037, 8.83737, 9.050586};
-static const double dt_0[1] = {0.004826};
-static const double scheme_0[1] = {2.0};
-static const double orientation_0[1] = {0.0};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
+static const double twist_0[6] = {-0.982233, -0.886547, -0.794629, 0.388892, 0.750589, -0.579822};
+static const double lambda_0[1] = {0.460573};
+static const double qdot_a_0[3] = {-0.92795, 0.547639, -0.864032};
+static const double pose_d_0[7] = {-0.977368, 0.646692, 0.596813, -0.167384, -0.319019, -0.542649, -0.969979};
+static const double v_d_0[6] = {-0.618226, -0.581927, -0.770322, 0.935934, -0.96369, -0.875813};
+static const double a_d_0[6] = {0.934374, 0.525844, 0.871196, -0.481707, 0.184305, -0.991361};
+static const double K_0[6] = {0.971144, 8.431916, 0.660019, 0.863037, 8.83737, 9.050586};
+static const double KD_0[6] = {4.2515, 7.893412, 1.971138, 5.381596, 8.024915, 4.348232};
+static const double dt_0[1] = {0.001391};
+static const double scheme_0[1] = {1.0};
+static const double orientation_0[1] = {2.0};
 static const double fk_T_0[16] = {
     -0.8282204313049591, 0.5604024599955173, 0.0, -0.9280924357627022,
     -0.5604024599955173, -0.8282204313049591, 0.0, -1.597404512971704,
@@ -85,6 +86,21 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double joint_torques_tau_0[3] = {
+    1.1711342712687516, 1.0576190536822645, -2.014489063994828,
+};
+static const double velocity_ellipsoid_linear_axes_0[2] = {
+    2.2363269701316946, 0.5849128188210267,
+};
+static const double velocity_ellipsoid_linear_directions_0[4] = {
+    0.757335299564851, 0.6530262200195465, -0.6530262200195465, 0.757335299564851,
+};
+static const double velocity_ellipsoid_angular_axes_0[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_0[1] = {
+    1.0,
+};
 static const double jacobian_dot_Jd_0[18] = {
     0.8919152678588446, 0.8792794576391091, 0.5160086599772227, 0.46073240994641973,
     0.5194532795337379, 0.34914922585838715, 0.0, 0.0,
@@ -93,203 +109,235 @@ static const double jacobian_dot_Jd_0[18] = {
     0.0, 0.0,
 };
 static const double rates_inverse_qdot_0[3] = {
-    -0.0960729120118241, 1.5585886682215107, -2.2327617562096864,
+    -1.25245827815877, 2.4441163401467354, -1.7714800619879654,
 };
 static const double rates_pinv_qdot_0[3] = {
-    -0.09607291201182644, 1.5585886682215104, -2.232761756209683,
+    -1.252458278158774, 2.4441163401467363, -1.7714800619879618,
 };
 static const double rates_dls_qdot_0[3] = {
-    -0.08891112993271122, 1.524777696239398, -2.1936424209514938,
+    -0.7618282174397508, 1.0759337082857778, -0.5897807212536901,
 };
 static const double rates_nullspace_qdot_0[3] = {
-    -0.09607291201182622, 1.5585886682215082, -2.2327617562096815,
+    -1.2524582781587714, 2.444116340146736, -1.7714800619879632,
 };
 static const double manipulability_gradient_grad_0[3] = {
     6.924052588426369e-16, -0.17960110563338638, 2.8128963640482125e-16,
 };
 static const double clik_step_q_next_0[3] = {
-    -1.35913387369, -1.341654829398, 0.160081217604,
+    -1.358844, -1.344365, 0.156488,
 };
 static const double clik_step_qd_next_0[3] = {
-    0.05555059070351056, 0.40936758450910155, 0.6800152190330396,
+    0.0, 0.0, 0.0,
 };
 static const double clik_step_e_0[6] = {
-    1.678681435762702, 1.0175825129717042, 0.82477, -0.30806023096671814,
-    -0.35953526736487396, -0.5432000287187632,
+    -0.04927556423729795, 2.244096512971704, 0.596813, 0.8684457266539403,
+    1.137927128702658, -1.2102089725304004,
 };
 
 /* case 1 */
-static const double q_1[3] = {0.239764, 1.90061, -0.409518};
-static const double qd_1[3] = {-0.913036, -0.07922, 0.345309};
-static const double twist_1[6] = {0.633743, -0.522522, 0.401914, 0.044045, 0.243664, 0.750666};
-static const double lambda_1[1] = {0.320065};
-static const double qdot_a_1[3] = {-0.471597, -0.049361, 0.87015};
-static const double pose_d_1[7] = {-0.011086, -0.292495, 0.783266, -0.786262, 0.073377, -0.093511, -0.629519};
-static const double v_d_1[6] = {0.946366, -0.537578, -0.815193, -0.424836, -0.70736, -0.60832};
-static const double a_d_1[6] = {-0.800026, 0.984875, -0.857127, 0.403823, 0.387386, -0.140346};
-static const double K_1[6] = {9.108654, 0.917549, 0.02177, 6.154995, 3.758358, 7.903033};
-static const double KD_1[6] = {1.241401, 7.637017, 6.766475, 2.350498, 0.874498, 1.783029};
-static const double dt_1[1] = {0.007497};
-static const double scheme_1[1] = {0.0};
-static const double orientation_1[1] = {0.0};
+static const double q_1[3] = {1.990962, -1.641551, 1.262651};
+static const double qd_1[3] = {0.044045, 0.243664, 0.750666};
+static const double wrench_1[6] = {1.00145, -2.357985, -0.246803, 4.35075, -0.055431, -1.462474};
+static const double twist_1[6] = {0.783266, -0.786262, 0.073377, -0.093511, -0.629519, 0.946366};
+static const double lambda_1[1] = {0.154045};
+static const double qdot_a_1[3] = {-0.815193, -0.424836, -0.70736};
+static const double pose_d_1[7] = {-0.60832, -0.800026, 0.984875, -0.857127, 0.403823, 0.387386, -0.140346};
+static const double v_d_1[6] = {0.821731, -0.81649, -0.995646, 0.230999, -0.248328, 0.580607};
+static const double a_d_1[6] = {-0.75172, 0.527403, 0.353295, -0.5299, -0.8251, -0.643394};
+static const double K_1[6] = {7.218945, 2.289126, 0.978846, 8.4904, 6.00879, 9.159939};
+static const double KD_1[6] = {4.479777, 0.097213, 3.00115, 8.528337, 4.288859, 8.044802};
+static const double dt_1[1] = {0.009744};
+static const double scheme_1[1] = {1.0};
+static const double orientation_1[1] = {2.0};
 static const double fk_T_1[16] = {
-    -0.15937711734671803, -0.987217774589908, 0.0, 0.46028433232439575,
-    0.987217774589908, -0.15937711734671803, 0.0, 1.4047853122613003,
+    -0.04125396262049588, -0.999148692922183, 0.0, 0.3231209102158025,
+    0.999148692922183, -0.04125396262049588, 0.0, 1.6864712852457628,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[18] = {
-    -1.4047853122613003, -1.1673119282136457, -0.493608887294954, 0.46028433232439575,
-    -0.5111097132971301, -0.07968855867335901, 0.0, 0.0,
+    -1.6864712852457628, -0.7734499124453732, -0.4995743464610915, 0.3231209102158025,
+    0.7310326320499415, -0.02062698131024794, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_tool_J_1[18] = {
-    0.6782915077951068, -0.3185337835693488, 0.0, 1.313470239701469,
-    1.2338502767765338, 0.5, 0.0, 0.0,
+    0.39241945846001347, 0.7623181725730094, 0.0, 1.6717055623521546,
+    0.7426334761836205, 0.5, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[18] = {
-    -1.4047853122613003, -1.1673119282136457, -0.493608887294954, 0.46028433232439575,
-    -0.5111097132971301, -0.07968855867335901, 0.0, 0.0,
+    -1.6864712852457628, -0.7734499124453732, -0.4995743464610915, 0.3231209102158025,
+    0.7310326320499415, -0.02062698131024794, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    -0.3516697612443675, -1.0678704634085596, 0.0, 0.0,
+    -0.03918791693771363, -0.5630940500312219, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    0.7568821640037856,
+    -0.7979983457576779,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.7568821640037856,
+    0.7979983457576779,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    0.946102705004732,
+    -0.9974979321970974,
+};
+static const double joint_torques_tau_1[3] = {
+    -3.913304928084578, -3.9608093957027, -1.914134616738615,
+};
+static const double velocity_ellipsoid_linear_axes_1[2] = {
+    2.011735230869468, 0.5330547398151257,
+};
+static const double velocity_ellipsoid_linear_directions_1[4] = {
+    0.9516478801287321, 0.307191002873604, -0.307191002873604, 0.951647880128732,
+};
+static const double velocity_ellipsoid_angular_axes_1[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_1[1] = {
+    1.0,
 };
 static const double jacobian_dot_Jd_1[18] = {
-    0.4072832306676773, -0.47963450317041817, -0.05155427396805359, 1.2046464220559603,
-    0.9878246733786259, 0.3193387888088086, 0.0, 0.0,
+    -0.17687422219403337, -0.194840693982218, 0.021418541718028705, -0.6377560035853008,
+    -0.5975419772203077, -0.518745512006536, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double rates_inverse_qdot_1[3] = {
-    -0.9842893295162355, -0.15944291485243928, 1.8943982443686747,
+    -0.919961140535735, -0.5993492477883167, 2.465676388324052,
 };
 static const double rates_pinv_qdot_1[3] = {
-    -0.9842893295162352, -0.159442914852439, 1.8943982443686758,
+    -0.9199611405357331, -0.5993492477883171, 2.4656763883240482,
 };
 static const double rates_dls_qdot_1[3] = {
-    -0.7847723198101506, 0.04705592034723605, 1.259616537578438,
+    -0.8709040459886004, -0.5264915843517533, 2.2705936594573655,
 };
 static const double rates_nullspace_qdot_1[3] = {
-    -0.9842893295162356, -0.1594429148524399, 1.8943982443686755,
+    -0.9199611405357323, -0.5993492477883171, 2.465676388324047,
 };
 static const double manipulability_gradient_grad_1[3] = {
-    3.361232021620466e-16, -0.25909339978653767, -4.2015400270255826e-17,
+    1.7719122741459227e-16, 0.056556521887485035, -3.322335514023605e-16,
 };
 static const double clik_step_q_next_1[3] = {
-    0.24634704741546792, 1.9507480860103177, -0.4959846790906878,
+    1.990962, -1.641551, 1.262651,
 };
 static const double clik_step_qd_next_1[3] = {
-    0.8780908917524239, 6.687753236003445, -11.533503947003842,
+    0.0, 0.0, 0.0,
 };
 static const double clik_step_e_1[6] = {
-    -0.4713703323243958, -1.6972803122613003, 0.783266, -0.22839455963056127,
-    0.009148364218548477, -0.3663608651191167,
+    -0.9314409102158024, -2.486497285245763, 0.984875, 2.4977227357694445,
+    1.14469745858749, 0.9684695056225732,
 };
 
 /* case 2 */
-static const double q_2[3] = {2.193083, 0.633842, 2.613767};
-static const double qd_2[3] = {-0.104045, -0.980557, -0.39977};
-static const double twist_2[6] = {0.705667, -0.142228, 0.60896, 0.943195, -0.163472, 0.774383};
-static const double lambda_2[1] = {0.358276};
-static const double qdot_a_2[3] = {0.73608, 0.475429, -0.529746};
-static const double pose_d_2[7] = {0.971505, -0.317801, 0.71743, 0.766604, 0.110468, -0.333382, -0.691466};
-static const double v_d_2[6] = {-0.421078, -0.279204, -0.962937, -0.37468, 0.004091, -0.134818};
-static const double a_d_2[6] = {-0.75076, -0.253237, 0.722984, -0.593778, 0.407714, -0.269164};
-static const double K_2[6] = {2.574078, 9.263785, 9.464776, 2.018787, 9.290881, 4.960803};
-static const double KD_2[6] = {3.840386, 1.096027, 3.703003, 9.899124, 7.897726, 3.333557};
-static const double dt_2[1] = {0.003092};
+static const double q_2[3] = {1.162747, 2.312464, 1.493603};
+static const double qd_2[3] = {-0.529746, 0.971505, -0.317801};
+static const double wrench_2[6] = {3.587151, 3.83302, 0.55234, -1.666912, -3.45733, -2.105391};
+static const double twist_2[6] = {-0.279204, -0.962937, -0.37468, 0.004091, -0.134818, -0.75076};
+static const double lambda_2[1] = {0.218022};
+static const double qdot_a_2[3] = {0.722984, -0.593778, 0.407714};
+static const double pose_d_2[7] = {-0.269164, -0.485184, 0.852757, 0.892955, -0.596243, 0.858176, -0.007839};
+static const double v_d_2[6] = {-0.231923, -0.780795, -0.259399, 0.979825, 0.579545, -0.333289};
+static const double a_d_2[6] = {-0.535009, -0.349149, 0.826054, -0.679797, 0.264973, 0.858504};
+static const double K_2[6] = {5.012278, 0.106824, 9.410868, 5.400359, 1.901731, 4.609544};
+static const double KD_2[6] = {2.746846, 4.070878, 2.15567, 7.236072, 0.438425, 1.542552};
+static const double dt_2[1] = {0.003204};
 static const double scheme_2[1] = {0.0};
-static const double orientation_2[1] = {2.0};
+static const double orientation_2[1] = {0.0};
 static const double fk_T_2[16] = {
-    0.6656041290605139, 0.7463049935365532, 0.0, -1.0108120836005596,
-    -0.7463049935365532, 0.6656041290605139, 0.0, 0.6869955639739845,
+    0.25362409123012836, 0.9673028586475342, 0.0, -0.23225930919448462,
+    -0.9673028586475342, 0.25362409123012836, 0.0, 0.17227399778365649,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[18] = {
-    -0.6869955639739845, 0.12555212848044064, 0.3731524967682766, -1.0108120836005596,
-    -0.4279173697053409, 0.33280206453025696, 0.0, 0.0,
+    -0.17227399778365649, 0.7456226361956662, 0.4836514293237671, -0.23225930919448462,
+    -0.6290788769194512, 0.12681204561506418, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_tool_J_2[18] = {
-    0.29710702149084506, 0.40292488496104073, 0.0, -1.1855089164800392,
-    -0.1911233877384936, 0.5, 0.0, 0.0,
+    0.18097225760086547, 0.7976176594647039, 0.0, -0.22554768675095846,
+    0.5616933489936127, 0.5, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[18] = {
-    -0.6869955639739845, 0.12555212848044064, 0.3731524967682766, -1.0108120836005596,
-    -0.4279173697053409, 0.33280206453025696, 0.0, 0.0,
+    -0.17227399778365649, 0.7456226361956662, 0.4836514293237671, -0.23225930919448462,
+    -0.6290788769194512, 0.12681204561506418, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    0.1679082649159395, 0.5221257095624663, 0.0, 0.0,
+    0.03420453622968659, -0.1990345550158484, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    0.4737958750598819,
+    0.5898744323826618,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.4737958750598819,
+    0.5898744323826618,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    0.5922448438248523,
+    0.7373430404783272,
+};
+static const double joint_torques_tau_2[3] = {
+    -3.613618420752285, -1.8420019317578746, 0.11561281543363376,
+};
+static const double velocity_ellipsoid_linear_axes_2[2] = {
+    1.025038677248042, 0.4843673979109859,
+};
+static const double velocity_ellipsoid_linear_directions_2[4] = {
+    0.8466138327816937, 0.5322076832803997, -0.5322076832803997, 0.8466138327816938,
+};
+static const double velocity_ellipsoid_angular_axes_2[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_2[1] = {
+    1.0,
 };
 static const double jacobian_dot_Jd_2[18] = {
-    -0.39172303418711935, -0.33107575367989134, 0.4940020661309066, -0.20080773862577617,
-    -0.28534926328719684, -0.5538971179329203, 0.0, 0.0,
+    0.5284158292216029, 0.3182022504975728, -0.015719367550352113, 0.661932672516649,
+    0.17568060225263873, 0.059952463876115476, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double rates_inverse_qdot_2[3] = {
-    -0.8780600201122503, 2.0766107134562013, -0.4241676933439512,
+    0.2778554403435266, 1.0159688869575147, -2.0445843273010413,
 };
 static const double rates_pinv_qdot_2[3] = {
-    -0.8780600201122502, 2.076610713456204, -0.424167693343952,
+    0.27785544034352627, 1.0159688869575147, -2.044584327301041,
 };
 static const double rates_dls_qdot_2[3] = {
-    -0.2865670372719817, 0.7948193644958144, 0.2816450150540496,
+    0.17360869755298147, 0.8398211038528683, -1.7245192594099579,
 };
 static const double rates_nullspace_qdot_2[3] = {
-    -0.8780600201122492, 2.0766107134562035, -0.42416769334395243,
+    0.2778554403435266, 1.0159688869575145, -2.044584327301041,
 };
 static const double manipulability_gradient_grad_2[3] = {
-    1.70956204075769e-15, 0.6446064448764404, -2.1040763578556185e-16,
+    -1.3916458749964685e-16, -0.5404147981145898, -1.964676529406779e-16,
 };
 static const double clik_step_q_next_2[3] = {
-    2.193083, 0.633842, 2.613767,
+    1.1658227332778202, 2.3146481750797028, 1.4885695242630097,
 };
 static const double clik_step_qd_next_2[3] = {
-    0.0, 0.0, 0.0,
+    0.959966690955141, 0.681702584176874, -1.5709974210331932,
 };
 static const double clik_step_e_2[6] = {
-    1.9823170836005595, -1.0047965639739846, 0.71743, 2.727651010939903,
-    0.6558218596707553, -1.0538807615733692,
+    -0.03690469080551534, -0.6574579977836565, 0.852757, 0.03932673478257642,
+    0.7863193834764025, 0.4063121063583368,
 };
 
 int main(void)
@@ -304,6 +352,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[2];
+    double velocity_ellipsoid_linear_directions[4];
+    double velocity_ellipsoid_angular_axes[1];
+    double velocity_ellipsoid_angular_directions[1];
     double jacobian_dot_Jd[18];
     double rates_inverse_qdot[3];
     double rates_pinv_qdot[3];
@@ -336,6 +389,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    planar3r_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, 1e-09, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    planar3r_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 4);
+    checks += 4;
+    planar3r_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 1);
     checks += 1;
     planar3r_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 18);
@@ -386,6 +452,19 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    planar3r_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, 1e-09, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    planar3r_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 4);
+    checks += 4;
+    planar3r_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 1);
+    checks += 1;
     planar3r_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 18);
     checks += 18;
@@ -434,6 +513,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar3r_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    planar3r_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, 1e-09, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    planar3r_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 4);
+    checks += 4;
+    planar3r_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 1);
     checks += 1;
     planar3r_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 18);

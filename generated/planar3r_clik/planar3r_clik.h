@@ -12,6 +12,8 @@
  * units: metres and radians (prismatic joints in metres)
  * analytical_jacobian_zyz omitted: that angle set is singular at every configuration of
  *   this arm
+ * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
+ *   [f; n]
  * inverse kinematics: task rows vx, vy, wz of [v; w] (spec task 'pose'); M = 3
  * inverse kinematics (functions *_position): task rows vx, vy of [v; w] (spec task
  *   'position'); M = 2
@@ -32,6 +34,7 @@
  *   planar3r_clik_det_jacobian                     1 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar3r_clik_manipulability                   1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   planar3r_clik_singularity_elbow                0 mul, 0 add, 0 div, 0 neg, 1 sin
+ *   planar3r_clik_joint_torques                    16 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_jacobian_dot                     24 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_joint_limits_gradient            3 mul, 1 add, 0 div, 0 neg
  */
@@ -118,6 +121,38 @@ double planar3r_clik_manipulability(const double q[PLANAR3R_CLIK_N]);
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries
  */
 double planar3r_clik_singularity_elbow(const double q[PLANAR3R_CLIK_N]);
+
+/*
+ * Joint torques (N m; N for prismatic joints) tau = J^T [f; n] that hold the wrench [f; n]
+ * the tool applies (force and moment about the tool origin, base frame).
+ *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
+ *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
+ *   tau[PLANAR3R_CLIK_N] (out): joint torques / forces
+ * ops: 16 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ */
+void planar3r_clik_joint_torques(const double q[PLANAR3R_CLIK_N], const double wrench[6], double tau[PLANAR3R_CLIK_N]);
+
+/*
+ * Velocity ellipsoid of the linear part of J (rows vx vy) for unit joint rates: semi-axes
+ * sigma_1 >= .. >= sigma_2 (the singular values) and directions u_i (columns of the row-
+ * major 2x2 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[2] (out): semi-axes sigma_i, descending
+ *   directions[4] (out): row-major 2x2, column i = u_i
+ */
+void planar3r_clik_velocity_ellipsoid_linear(const double q[PLANAR3R_CLIK_N], double axes[2], double directions[4]);
+
+/*
+ * Velocity ellipsoid of the angular part of J (rows wz) for unit joint rates: semi-axes
+ * sigma_1 >= .. >= sigma_1 (the singular values) and directions u_i (columns of the row-
+ * major 1x1 matrix, largest component positive). The force ellipsoid has semi-axes
+ * 1/sigma_i along the same directions.
+ *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
+ *   axes[1] (out): semi-axes sigma_i, descending
+ *   directions[1] (out): row-major 1x1, column i = u_i
+ */
+void planar3r_clik_velocity_ellipsoid_angular(const double q[PLANAR3R_CLIK_N], double axes[1], double directions[1]);
 
 /*
  * Time derivative of the base-frame Jacobian at the tool origin, J-dot (6xN, row-major) at

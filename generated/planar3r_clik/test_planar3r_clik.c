@@ -34,17 +34,18 @@ static int check(const char *function, const char *output, int which, double tol
 /* case 0 */
 static const double q_0[3] = {-2.717689, -0.672183, -3.063349};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
-static const double twist_0[6] = {0.186896, -0.760619, -0.311481, -0.581251, 0.565298, -0.770246};
-static const double lambda_0[1] = {0.053998};
-static const double qdot_a_0[3] = {-0.886547, -0.794629, 0.388892};
-static const double pose_d_0[7] = {0.750589, -0.579822, 0.82477, -0.92795, 0.547639, -0.864032, -0.977368};
-static const double v_d_0[6] = {0.646692, 0.596813, -0.167384, -0.319019, -0.542649, -0.969979};
-static const double a_d_0[6] = {-0.618226, -0.581927, -0.770322, 0.935934, -0.96369, -0.875813};
-static const double K_0[6] = {9.671872, 7.629222, 9.35598, 2.591463, 5.921527, 0.043195};
-static const double KD_0[6] = {0.971144, 8.431916, 0.660019, 0.863037, 8.83737, 9.050586};
-static const double dt_0[1] = {0.004826};
-static const double scheme_0[1] = {2.0};
-static const double orientation_0[1] = {0.0};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
+static const double twist_0[6] = {-0.982233, -0.886547, -0.794629, 0.388892, 0.750589, -0.579822};
+static const double lambda_0[1] = {0.460573};
+static const double qdot_a_0[3] = {-0.92795, 0.547639, -0.864032};
+static const double pose_d_0[7] = {-0.977368, 0.646692, 0.596813, -0.167384, -0.319019, -0.542649, -0.969979};
+static const double v_d_0[6] = {-0.618226, -0.581927, -0.770322, 0.935934, -0.96369, -0.875813};
+static const double a_d_0[6] = {0.934374, 0.525844, 0.871196, -0.481707, 0.184305, -0.991361};
+static const double K_0[6] = {0.971144, 8.431916, 0.660019, 0.863037, 8.83737, 9.050586};
+static const double KD_0[6] = {4.2515, 7.893412, 1.971138, 5.381596, 8.024915, 4.348232};
+static const double dt_0[1] = {0.001391};
+static const double scheme_0[1] = {1.0};
+static const double orientation_0[1] = {2.0};
 static const double fk_T_0[16] = {
     0.9855787276865532, 0.169217527259309, 0.0, -0.4476240938848371,
     -0.169217527259309, 0.9855787276865532, 0.0, -0.1674014080780769,
@@ -85,6 +86,21 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.622695588723796,
 };
+static const double joint_torques_tau_0[3] = {
+    -1.992441778846244, -3.9178697108028797, -5.646291568248906,
+};
+static const double velocity_ellipsoid_linear_axes_0[2] = {
+    0.6678503313187053, 0.18410929491355807,
+};
+static const double velocity_ellipsoid_linear_directions_0[4] = {
+    -0.0816780129284429, 0.9966587691903687, 0.996658769190369, 0.08167801292844301,
+};
+static const double velocity_ellipsoid_angular_axes_0[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_0[1] = {
+    1.0,
+};
 static const double jacobian_dot_Jd_0[18] = {
     -0.3983554123721476, -0.3709810819871352, -0.6140480714467363, 0.031455199559441836,
     0.043808219118326434, 0.10542810366094907, 0.0, 0.0,
@@ -96,275 +112,307 @@ static const double joint_limits_gradient_grad_0[3] = {
     0.005736655546911694, 0.02270212572808584, -0.0026425798647396305,
 };
 static const double rates_inverse_qdot_0[3] = {
-    1.085519987625936, -1.3200524690605524, -0.5357135185653837,
+    -2.431101663244446, 5.956769521313155, -4.105489858068709,
 };
 static const double rates_pinv_qdot_0[3] = {
-    1.0855199876259363, -1.3200524690605526, -0.5357135185653836,
+    -2.4311016632444433, 5.956769521313151, -4.105489858068709,
 };
 static const double rates_dls_qdot_0[3] = {
-    1.0069676787192865, -1.170978352103744, -0.6037856380973462,
+    0.12287353978334628, 0.28076238219097804, -1.0110578466397036,
 };
 static const double rates_nullspace_qdot_0[3] = {
-    1.085519987625936, -1.3200524690605522, -0.5357135185653835,
+    -2.431101663244444, 5.956769521313152, -4.105489858068709,
 };
 static const double manipulability_gradient_grad_0[3] = {
     -3.8887367621269234e-17, -0.19561604672545468, 8.641637249170941e-17,
 };
 static const double clik_step_q_next_0[3] = {
-    -2.71797887369, -0.669472829398, -3.059755782396,
+    -2.717689, -0.672183, -3.063349,
 };
 static const double clik_step_qd_next_0[3] = {
-    0.11893700111078101, 0.13314437444595656, 0.8930942703735552,
+    0.0, 0.0, 0.0,
 };
 static const double clik_step_e_0[6] = {
-    1.198213093884837, -0.41242059192192304, 0.82477, -0.2776880943786909,
-    0.5335226824232724, 0.6189066843209841,
+    -0.529743906115163, 0.814093408078077, 0.596813, 0.8684457266539403,
+    1.137927128702658, -1.2102089725304004,
 };
 static const double rates_pinv_position_qdot_0[3] = {
-    1.27438813314131, -0.1566803927223922, -0.383327595094835,
+    -3.212765453117467, 1.1419511000198084, -4.736165603511413,
 };
 static const double rates_dls_position_qdot_0[3] = {
-    1.2314158865954434, -0.1456845440117634, -0.4140139913533514,
+    0.004500932734550767, 0.14642376721107808, -1.1234331951753935,
 };
 static const double rates_nullspace_position_qdot_0[3] = {
-    1.1362965260960032, -1.007283966844397, -0.49474509753130724,
+    -3.1686108484268303, 1.4139304430618396, -4.700540007713352,
 };
 static const double manipulability_gradient_position_grad_0[3] = {
     3.071479410981671e-17, -0.20133639501738435, -0.3806270537810875,
 };
 static const double clik_step_position_q_next_0[3] = {
-    -2.71797887369, -0.669472829398, -3.059755782396,
+    -2.717689, -0.672183, -3.063349,
 };
 static const double clik_step_position_qd_next_0[3] = {
-    0.1773762584517568, 0.4931129650566848, 0.940245261201242,
+    0.0, 0.0, 0.0,
 };
 static const double clik_step_position_e_0[6] = {
-    1.198213093884837, -0.41242059192192304, 0.82477, -0.2776880943786909,
-    0.5335226824232724, 0.6189066843209841,
+    -0.529743906115163, 0.814093408078077, 0.596813, 0.8684457266539403,
+    1.137927128702658, -1.2102089725304004,
 };
 
 /* case 1 */
-static const double q_1[3] = {0.479527, 0.950305, -3.346351};
-static const double qd_1[3] = {-0.913036, -0.07922, 0.345309};
-static const double twist_1[6] = {0.633743, -0.522522, 0.401914, 0.044045, 0.243664, 0.750666};
-static const double lambda_1[1] = {0.320065};
-static const double qdot_a_1[3] = {-0.471597, -0.049361, 0.87015};
-static const double pose_d_1[7] = {-0.011086, -0.292495, 0.783266, -0.786262, 0.073377, -0.093511, -0.629519};
-static const double v_d_1[6] = {0.946366, -0.537578, -0.815193, -0.424836, -0.70736, -0.60832};
-static const double a_d_1[6] = {-0.800026, 0.984875, -0.857127, 0.403823, 0.387386, -0.140346};
-static const double K_1[6] = {9.108654, 0.917549, 0.02177, 6.154995, 3.758358, 7.903033};
-static const double KD_1[6] = {1.241401, 7.637017, 6.766475, 2.350498, 0.874498, 1.783029};
-static const double dt_1[1] = {0.007497};
-static const double scheme_1[1] = {0.0};
-static const double orientation_1[1] = {0.0};
+static const double q_1[3] = {3.981925, -0.820775, -2.510267};
+static const double qd_1[3] = {0.044045, 0.243664, 0.750666};
+static const double wrench_1[6] = {1.00145, -2.357985, -0.246803, 4.35075, -0.055431, -1.462474};
+static const double twist_1[6] = {0.783266, -0.786262, 0.073377, -0.093511, -0.629519, 0.946366};
+static const double lambda_1[1] = {0.154045};
+static const double qdot_a_1[3] = {-0.815193, -0.424836, -0.70736};
+static const double pose_d_1[7] = {-0.60832, -0.800026, 0.984875, -0.857127, 0.403823, 0.387386, -0.140346};
+static const double v_d_1[6] = {0.821731, -0.81649, -0.995646, 0.230999, -0.248328, 0.580607};
+static const double a_d_1[6] = {-0.75172, 0.527403, 0.353295, -0.5299, -0.8251, -0.643394};
+static const double K_1[6] = {7.218945, 2.289126, 0.978846, 8.4904, 6.00879, 9.159939};
+static const double KD_1[6] = {4.479777, 0.097213, 3.00115, 8.528337, 4.288859, 8.044802};
+static const double dt_1[1] = {0.009744};
+static const double scheme_1[1] = {1.0};
+static const double orientation_1[1] = {2.0};
 static const double fk_T_1[16] = {
-    -0.33887667888946055, 0.9408308012096805, 0.0, 0.3444172538200999,
-    -0.9408308012096805, -0.33887667888946055, 0.0, 0.2553048723737136,
+    0.7955491086733623, -0.605889111710236, 0.0, -0.435737481019533,
+    0.605889111710236, 0.7955491086733623, 0.0, -0.07926594784633334,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[18] = {
-    -0.2553048723737136, -0.024625084722735176, 0.4704154006048403, 0.3444172538200999,
-    -0.09918936872886461, -0.16943833944473027, 0.0, 0.0,
+    0.07926594784633334, -0.2931665060118839, -0.302944555855118, -0.435737481019533,
+    -0.1021298262615121, 0.39777455433668113, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_tool_J_1[18] = {
-    -0.2375214936077009, 0.10166528018087222, 0.0, -0.35691366275488,
-    0.01044492566643255, 0.5, 0.0, 0.0,
+    -0.200948641156481, -0.2951077022633464, 0.0, -0.3946769393701504,
+    0.0963771016594226, 0.5, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[18] = {
-    -0.2553048723737136, -0.024625084722735176, 0.4704154006048403, 0.3444172538200999,
-    -0.09918936872886461, -0.16943833944473027, 0.0, 0.0,
+    0.07926594784633334, -0.2931665060118839, -0.302944555855118, -0.435737481019533,
+    -0.1021298262615121, 0.39777455433668113, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    -0.3680542638145929, -0.48281781009276453, 0.0, 0.0,
+    -0.386862024864768, -0.32510978172310095, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    0.2033982200737303,
+    -0.1829185828843489,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.2033982200737303,
+    0.1829185828843489,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    0.8135928802949212,
+    -0.7316743315373956,
+};
+static const double joint_torques_tau_1[3] = {
+    -0.35563067234744583, -1.5152449990683494, -2.703804257968687,
+};
+static const double velocity_ellipsoid_linear_axes_1[2] = {
+    0.6509921129042454, 0.34458179500535774,
+};
+static const double velocity_ellipsoid_linear_directions_1[4] = {
+    -0.4625549231467486, 0.8865906287981535, 0.8865906287981535, 0.4625549231467486,
+};
+static const double velocity_ellipsoid_angular_axes_1[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_1[1] = {
+    1.0,
 };
 static const double jacobian_dot_Jd_1[18] = {
-    0.36511615352350846, -0.03991266270210792, -0.1096176253887499, 0.3974920102317978,
-    0.1868730596340991, -0.3043338321750996, 0.0, 0.0,
+    -0.2545184142680087, -0.2692121634218257, -0.4130391528593513, -0.29535303281352593,
+    -0.31175682024371115, -0.3145700531860582, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double joint_limits_gradient_grad_1[3] = {
-    -0.001012213400592902, -0.03209534247374393, 0.006915452672976653,
+    -0.008405278211979497, 0.027720631501346595, -0.021322220828496795,
 };
 static const double rates_inverse_qdot_1[3] = {
-    -0.8652554400723258, 0.7015896104862545, 0.9143318295860713,
+    2.8619833762808673, -2.4460583317291844, 0.5304409554483173,
 };
 static const double rates_pinv_qdot_1[3] = {
-    -0.8652554400723257, 0.7015896104862542, 0.9143318295860713,
+    2.861983376280868, -2.446058331729188, 0.53044095544832,
 };
 static const double rates_dls_qdot_1[3] = {
-    -0.5215310837952615, 0.3556880810205417, 0.8933756354187627,
+    2.1157049772448557, -1.1350730719121307, -0.08800891528672983,
 };
 static const double rates_nullspace_qdot_1[3] = {
-    -0.8652554400723256, 0.7015896104862537, 0.914331829586072,
+    2.861983376280868, -2.446058331729189, 0.5304409554483187,
 };
 static const double manipulability_gradient_grad_1[3] = {
-    -2.2581738709363017e-17, 0.14535874267080873, 1.354904322561781e-16,
+    -4.0616084470001814e-17, -0.17041359111168763, 4.2646888693501906e-16,
 };
 static const double clik_step_q_next_1[3] = {
-    0.4550082003617382, 1.02246060326197, -3.3924049382479993,
+    3.981925, -0.820775, -2.510267,
 };
 static const double clik_step_qd_next_1[3] = {
-    -3.270481477692648, 9.624596940372166, -6.142982292650323,
+    0.0, 0.0, 0.0,
 };
 static const double clik_step_e_1[6] = {
-    -0.35550325382009995, -0.5477998723737136, 0.783266, -0.00420490801128133,
-    -0.013941961177295487, -0.12315612185603105,
+    -0.1725825189804669, -0.7207600521536667, 0.984875, 2.4977227357694445,
+    1.14469745858749, 0.9684695056225732,
 };
 static const double rates_pinv_position_qdot_1[3] = {
-    -1.0655172748225843, 0.23371611406865134, 0.7811532674673682,
+    0.691707207173496, -0.9682451680211005, -1.4675296555988813,
 };
 static const double rates_dls_position_qdot_1[3] = {
-    -0.731497008716857, 0.1066986606860553, 0.7251126315332216,
+    0.6965479469052331, -0.8197586032041698, -1.3629587190273433,
 };
 static const double rates_nullspace_position_qdot_1[3] = {
-    -1.066712895198316, 0.23092277560613533, 0.7803581533974393,
+    0.18239811832184627, -0.6214396846384456, -1.9364029750176506,
 };
 static const double manipulability_gradient_position_grad_1[3] = {
-    0.0, 0.153659384891632, 0.24137942327602743,
+    -5.60351841924455e-17, 0.15545868780898803, 0.48179488359165107,
 };
 static const double clik_step_position_q_next_1[3] = {
-    0.4385612182874435, 0.9840353735210448, -3.403342546138081,
+    3.981925, -0.820775, -2.510267,
 };
 static const double clik_step_position_qd_next_1[3] = {
-    -5.464289944318593, 4.499182809263011, -7.601913583844353,
+    0.0, 0.0, 0.0,
 };
 static const double clik_step_position_e_1[6] = {
-    -0.35550325382009995, -0.5477998723737136, 0.783266, -0.00420490801128133,
-    -0.013941961177295487, -0.12315612185603105,
+    -0.1725825189804669, -0.7207600521536667, 0.984875, 2.4977227357694445,
+    1.14469745858749, 0.9684695056225732,
 };
 
 /* case 2 */
-static const double q_2[3] = {4.386166, 0.316921, -1.834709};
-static const double qd_2[3] = {-0.104045, -0.980557, -0.39977};
-static const double twist_2[6] = {0.705667, -0.142228, 0.60896, 0.943195, -0.163472, 0.774383};
-static const double lambda_2[1] = {0.358276};
-static const double qdot_a_2[3] = {0.73608, 0.475429, -0.529746};
-static const double pose_d_2[7] = {0.971505, -0.317801, 0.71743, 0.766604, 0.110468, -0.333382, -0.691466};
-static const double v_d_2[6] = {-0.421078, -0.279204, -0.962937, -0.37468, 0.004091, -0.134818};
-static const double a_d_2[6] = {-0.75076, -0.253237, 0.722984, -0.593778, 0.407714, -0.269164};
-static const double K_2[6] = {2.574078, 9.263785, 9.464776, 2.018787, 9.290881, 4.960803};
-static const double KD_2[6] = {3.840386, 1.096027, 3.703003, 9.899124, 7.897726, 3.333557};
-static const double dt_2[1] = {0.003092};
+static const double q_2[3] = {2.325495, 1.156232, -2.394791};
+static const double qd_2[3] = {-0.529746, 0.971505, -0.317801};
+static const double wrench_2[6] = {3.587151, 3.83302, 0.55234, -1.666912, -3.45733, -2.105391};
+static const double twist_2[6] = {-0.279204, -0.962937, -0.37468, 0.004091, -0.134818, -0.75076};
+static const double lambda_2[1] = {0.218022};
+static const double qdot_a_2[3] = {0.722984, -0.593778, 0.407714};
+static const double pose_d_2[7] = {-0.269164, -0.485184, 0.852757, 0.892955, -0.596243, 0.858176, -0.007839};
+static const double v_d_2[6] = {-0.231923, -0.780795, -0.259399, 0.979825, 0.579545, -0.333289};
+static const double a_d_2[6] = {-0.535009, -0.349149, 0.826054, -0.679797, 0.264973, 0.858504};
+static const double K_2[6] = {5.012278, 0.106824, 9.410868, 5.400359, 1.901731, 4.609544};
+static const double KD_2[6] = {2.746846, 4.070878, 2.15567, 7.236072, 0.438425, 1.542552};
+static const double dt_2[1] = {0.003204};
 static const double scheme_2[1] = {0.0};
-static const double orientation_2[1] = {2.0};
+static const double orientation_2[1] = {0.0};
 static const double fk_T_2[16] = {
-    -0.9629084688734144, -0.26982824272462036, 0.0, -0.6463389100697733,
-    0.26982824272462036, -0.9629084688734144, 0.0, -0.8386940018033394,
+    0.46519981656370735, -0.8852056996365834, 0.0, -0.5812896137413572,
+    0.8852056996365834, 0.46519981656370735, 0.0, 0.6400349803778027,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[18] = {
-    0.8386940018033394, 0.365064247083897, -0.13491412136231018, -0.6463389100697733,
-    -0.4861051575567622, -0.4814542344367072, 0.0, 0.0,
+    -0.6400349803778027, -0.2757959774003389, -0.4426028498182917, -0.5812896137413572,
+    -0.2387550188316123, 0.23259990828185367, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_tool_J_2[18] = {
-    -0.9819860494384436, -0.482688355642897, 0.0, 0.3960618815783223,
-    0.3695701287022172, 0.5, 0.0, 0.0,
+    -0.8123050346895073, -0.33964754158222904, 0.0, 0.2961467909143521,
+    0.13306738016749178, 0.5, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[18] = {
-    0.8386940018033394, 0.365064247083897, -0.13491412136231018, -0.6463389100697733,
-    -0.4861051575567622, -0.4814542344367072, 0.0, 0.0,
+    -0.6400349803778027, -0.2757959774003389, -0.4426028498182917, -0.5812896137413572,
+    -0.2387550188316123, 0.23259990828185367, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 1.0,
     1.0, 1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    1.0680228701036798, 0.2960181061690462, 0.0, 0.0,
+    0.18453712397364114, -0.07646501346668177, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    0.07791059457489799,
+    0.22882297317216896,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.07791059457489799,
+    0.22882297317216896,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    0.31164237829959196,
+    0.9152918926886758,
+};
+static const double joint_torques_tau_2[3] = {
+    -6.629387835160113, -4.00986557840955, -2.801514154886024,
+};
+static const double velocity_ellipsoid_linear_axes_2[2] = {
+    0.9590962386807431, 0.4590688143042757,
+};
+static const double velocity_ellipsoid_linear_directions_2[4] = {
+    0.8148660024513101, -0.5796493750958599, 0.5796493750958598, 0.8148660024513104,
+};
+static const double velocity_ellipsoid_angular_axes_2[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_2[1] = {
+    1.0,
 };
 static const double jacobian_dot_Jd_2[18] = {
-    -0.7363731061773581, -0.7197015853971419, -0.714657184879284, -0.39129360204846253,
-    -0.34201479421867814, 0.2002627441548151, 0.0, 0.0,
+    -0.002063669699142202, 0.17939266181591557, -0.028832619430801995, 0.2117784279660062,
+    0.018824273094706634, -0.054864164057775756, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double joint_limits_gradient_grad_2[3] = {
-    -0.009258573557745377, -0.010703603613704444, -0.04413833288818026,
+    -0.004908789707382047, -0.03905026493504916, -0.025222275829257648,
 };
 static const double rates_inverse_qdot_2[3] = {
-    -1.5282120317723857, 4.596242547927813, -2.293647516155427,
+    1.8342807923339293, -1.494821808240251, -1.0902189840936787,
 };
 static const double rates_pinv_qdot_2[3] = {
-    -1.5282120317723553, 4.596242547927744, -2.2936475161553815,
+    1.834280792333932, -1.4948218082402542, -1.0902189840936773,
 };
 static const double rates_dls_qdot_2[3] = {
-    0.5066910644554411, 0.3320604839398037, -0.18340399789907147,
+    1.317653740073561, -0.7695242357120757, -1.1893351057882477,
 };
 static const double rates_nullspace_qdot_2[3] = {
-    -1.5282120317723638, 4.596242547927746, -2.293647516155386,
+    1.8342807923339306, -1.4948218082402525, -1.0902189840936782,
 };
 static const double manipulability_gradient_grad_2[3] = {
-    -1.1071761402788898e-15, 0.23754986687638088, 8.649813595928827e-18,
+    -1.5242672002735562e-16, 0.10069780011821938, -5.080890667578521e-17,
 };
 static const double clik_step_q_next_2[3] = {
-    4.386166, 0.316921, -1.834709,
+    2.308391852075207, 1.198812105802552, -2.4062375115012804,
 };
 static const double clik_step_qd_next_2[3] = {
-    0.0, 0.0, 0.0,
+    -5.338061150060273, 13.289670974579336, -3.572569132734127,
 };
 static const double clik_step_e_2[6] = {
-    1.6178439100697732, 0.5208930018033393, 0.71743, 2.727651010939903,
-    0.6558218596707553, -1.0538807615733692,
+    0.31212561374135733, -1.1252189803778028, 0.852757, -0.7678134260244178,
+    0.3429900573916287, -0.3769942030394584,
 };
 static const double rates_pinv_position_qdot_2[3] = {
-    0.6880113568349013, 0.08753537774361475, -0.7166037484036335,
+    1.036702584382272, 0.4126755664195761, -1.1254698871621762,
 };
 static const double rates_dls_position_qdot_2[3] = {
-    0.5520987188291616, 0.12435549316221622, -0.4203381056202624,
+    0.9448270510818111, 0.37856855946781975, -0.8923156621361017,
 };
 static const double rates_nullspace_position_qdot_2[3] = {
-    0.5802912786070995, 0.30668218919555085, -0.7932563452962449,
+    1.3582092047517524, -0.3562434288292375, -1.1112601224048984,
 };
 static const double manipulability_gradient_position_grad_2[3] = {
-    6.366286303128236e-17, -0.08645408561819781, 0.06797912303107945,
+    0.0, -0.07832405491209603, 0.16339793624923743,
 };
 static const double clik_step_position_q_next_2[3] = {
-    4.386166, 0.316921, -1.834709,
+    2.3271917300873746, 1.153850097569865, -2.405406605301864,
 };
 static const double clik_step_position_qd_next_2[3] = {
-    0.0, 0.0, 0.0,
+    0.5295661945612623, -0.7434152403667268, -3.3132351129412325,
 };
 static const double clik_step_position_e_2[6] = {
-    1.6178439100697732, 0.5208930018033393, 0.71743, 2.727651010939903,
-    0.6558218596707553, -1.0538807615733692,
+    0.31212561374135733, -1.1252189803778028, 0.852757, -0.7678134260244178,
+    0.3429900573916287, -0.3769942030394584,
 };
 
 int main(void)
@@ -379,6 +427,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[2];
+    double velocity_ellipsoid_linear_directions[4];
+    double velocity_ellipsoid_angular_axes[1];
+    double velocity_ellipsoid_angular_directions[1];
     double jacobian_dot_Jd[18];
     double joint_limits_gradient_grad[3];
     double rates_inverse_qdot[3];
@@ -419,6 +472,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar3r_clik_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    planar3r_clik_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, 1e-09, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    planar3r_clik_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 4);
+    checks += 4;
+    planar3r_clik_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 1);
     checks += 1;
     planar3r_clik_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 18);
@@ -491,6 +557,19 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = planar3r_clik_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    planar3r_clik_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, 1e-09, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    planar3r_clik_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 4);
+    checks += 4;
+    planar3r_clik_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 1);
+    checks += 1;
     planar3r_clik_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 18);
     checks += 18;
@@ -561,6 +640,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = planar3r_clik_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    planar3r_clik_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, 1e-09, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    planar3r_clik_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 2);
+    checks += 2;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 4);
+    checks += 4;
+    planar3r_clik_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 1);
     checks += 1;
     planar3r_clik_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 18);

@@ -34,8 +34,9 @@ static int check(const char *function, const char *output, int which, double tol
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.572415};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
-static const double twist_0[6] = {0.186896, -0.760619, -0.311481, -0.581251, 0.565298, -0.770246};
-static const double lambda_0[1] = {0.053998};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
+static const double twist_0[6] = {-0.982233, -0.886547, -0.794629, 0.388892, 0.750589, -0.579822};
+static const double lambda_0[1] = {0.460573};
 static const double fk_T_0[16] = {
     0.047228117165531665, 0.9776220692136549, -0.2049990115473988, -0.11734450919490429,
     -0.2194775056529642, 0.21036893731350106, 0.9526670639451861, 0.5453209174081837,
@@ -86,6 +87,17 @@ static const double singularity_shoulder_singularity_shoulder_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     0.572415,
 };
+static const double joint_torques_tau_0[3] = {
+    -3.914551174703005, -2.6122823515171407, -4.164290174262754,
+};
+static const double velocity_ellipsoid_linear_axes_0[3] = {
+    1.0000000000000002, 0.572415, 0.5578034033609834,
+};
+static const double velocity_ellipsoid_linear_directions_0[9] = {
+    -0.20499901154739886, 0.04722811716553168, 0.9776220692136548, 0.952667063945186,
+    -0.21947750565296423, 0.21036893731350112, 0.2245013820417329, 0.9744737705353343,
+    0.0,
+};
 static const double jacobian_dot_Jd_0[18] = {
     -0.6458082078851046, 0.09351576191024565, 0.08374417154933537, -0.10469641408624918,
     -0.47127634175588584, -0.11094025356348017, 0.0, 0.6533812298796567,
@@ -94,139 +106,163 @@ static const double jacobian_dot_Jd_0[18] = {
     0.0, 0.0,
 };
 static const double rates_dls_qdot_0[3] = {
-    -0.5957943961670509, -0.39265515015001995, -0.8304367056900297,
+    0.0392849197950742, 0.11668394098901114, -0.6778351700226513,
 };
 
 /* case 1 */
-static const double q_1[3] = {-2.785171, -2.4964, 0.725001};
-static const double qd_1[3] = {0.750589, -0.579822, 0.82477};
-static const double twist_1[6] = {-0.92795, 0.547639, -0.864032, -0.977368, 0.646692, 0.596813};
-static const double lambda_1[1] = {0.237339};
+static const double q_1[3] = {-2.91524, 1.72046, 0.161186};
+static const double qd_1[3] = {-0.977368, 0.646692, 0.596813};
+static const double wrench_1[6] = {-0.836921, -1.595095, -2.713246, -4.849895, -3.091129, -2.909637};
+static const double twist_1[6] = {-0.770322, 0.935934, -0.96369, -0.875813, 0.934374, 0.525844};
+static const double lambda_1[1] = {0.471019};
 static const double fk_T_1[16] = {
-    0.7487688984095376, 0.3489230220263493, 0.5635582148053272, 0.408580269292077,
-    0.27878388708398216, -0.937151388357292, 0.20982568861401532, 0.15212383407084973,
-    0.6013523767949314, 0.0, -0.7989839290768538, -0.07926414756464809,
+    0.14530210381789074, 0.22442471637222236, -0.963597864935027, -0.15531848545741725,
+    0.03346297611416964, -0.974491429762852, -0.22191593576923438, -0.035769742022899814,
+    -0.9888212820604527, 0.0, -0.14910557382043968, 0.4759662689781786,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[18] = {
-    -0.15212383407084973, 0.5428582001158132, 0.5635582148053272, 0.408580269292077,
-    0.20211859691977416, 0.20982568861401532, 0.0, 0.435981074528702,
-    -0.7989839290768538, 0.0, 0.3489230220263493, 0.0,
-    0.0, -0.937151388357292, 0.0, 1.0,
+    0.035769742022899814, 0.023420664905990537, -0.963597864935027, -0.15531848545741725,
+    0.005393763267938547, -0.22191593576923438, 0.0, -0.15938414717019614,
+    -0.14910557382043968, 0.0, 0.22442471637222236, 0.0,
+    0.0, -0.974491429762852, 0.0, 1.0,
     0.0, 0.0,
 };
 static const double jacobian_tool_J_1[18] = {
-    0.0, 0.725001, 0.0, -0.435981074528702,
+    0.0, 0.161186, 0.0, 0.15938414717019614,
     0.0, 0.0, 0.0, 0.0,
-    1.0, 0.6013523767949314, 0.0, 0.0,
-    0.0, 1.0, 0.0, -0.7989839290768538,
+    1.0, -0.9888212820604527, 0.0, 0.0,
+    0.0, 1.0, 0.0, -0.14910557382043968,
     0.0, 0.0,
 };
 static const double analytical_jacobian_zyz_JA_1[18] = {
-    -0.15212383407084973, 0.5428582001158132, 0.5635582148053272, 0.408580269292077,
-    0.20211859691977416, 0.20982568861401532, 0.0, 0.435981074528702,
-    -0.7989839290768538, 1.0, 0.0, 0.0,
-    0.0, -1.0, 0.0, 0.0,
+    0.035769742022899814, 0.023420664905990537, -0.963597864935027, -0.15531848545741725,
+    0.005393763267938547, -0.22191593576923438, 0.0, -0.15938414717019614,
+    -0.14910557382043968, 1.0, 0.0, 0.0,
+    0.0, 1.0, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double analytical_jacobian_rpy_JA_1[18] = {
-    -0.15212383407084973, 0.5428582001158132, 0.5635582148053272, 0.408580269292077,
-    0.20211859691977416, 0.20982568861401532, 0.0, 0.435981074528702,
-    -0.7989839290768538, 0.0, 0.0, 0.0,
+    0.035769742022899814, 0.023420664905990537, -0.963597864935027, -0.15531848545741725,
+    0.005393763267938547, -0.22191593576923438, 0.0, -0.15938414717019614,
+    -0.14910557382043968, 0.0, 0.0, 0.0,
     0.0, -1.0, 0.0, 1.0,
     0.0, 0.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    -1.1675652831492933, -0.178243182287973, -0.3804123446913246, -0.407855795629541,
-    -0.15185409585901857, 0.0,
+    0.07341200506186292, 1.1694969643590993, -0.753228279381084, -0.61593322008589,
+    -0.14184900349061527, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    0.3160867150143835,
+    -0.025690493145775234,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.3160867150143835,
+    0.025690493145775234,
 };
 static const double singularity_shoulder_singularity_shoulder_1[1] = {
-    -0.6013523767949314,
+    0.9888212820604527,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    0.725001,
+    0.161186,
+};
+static const double joint_torques_tau_1[3] = {
+    -2.6918257087028485, 2.3280859976406427, 1.5649923900311273,
+};
+static const double velocity_ellipsoid_linear_axes_1[3] = {
+    0.9999999999999998, 0.161186, 0.15938414717019614,
+};
+static const double velocity_ellipsoid_linear_directions_1[9] = {
+    0.9635978649350269, -0.14530210381789072, -0.2244247163722224, 0.22191593576923452,
+    -0.03346297611416964, 0.974491429762852, 0.14910557382043965, 0.9888212820604527,
+    0.0,
 };
 static const double jacobian_dot_Jd_1[18] = {
-    -0.36254097984263495, 0.7027579576992886, -0.59164553400472, 0.03586230502603373,
-    0.7256007258356123, 0.261355565915707, 0.0, 0.16010730323992617,
-    -0.34867733781799065, 0.0, 0.7034155234357113, 0.0,
-    0.0, 0.26189778217973547, 0.0, 0.0,
+    -0.022849105675570608, 0.1924330981009535, -0.12292782618870567, -0.594901977157521,
+    0.020212536754060893, 0.9634299570050421, 0.0, -0.5745989742283812,
+    -0.6394628125382383, 0.0, -0.9524367397244592, 0.0,
+    0.0, -0.21934553619128622, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double rates_dls_qdot_1[3] = {
-    0.7716011130991611, -1.0852596847206728, 0.2672485116109402,
+    0.2829572868310267, -0.7745303990129471, 0.5551160747195047,
 };
 
 /* case 2 */
-static const double q_2[3] = {-1.002228, -1.704783, 0.113509};
-static const double qd_2[3] = {-0.618226, -0.581927, -0.770322};
-static const double twist_2[6] = {0.935934, -0.96369, -0.875813, 0.934374, 0.525844, 0.871196};
-static const double lambda_2[1] = {0.166616};
+static const double q_2[3] = {-1.513329, 0.579012, 0.103888};
+static const double qd_2[3] = {-0.805771, 0.686383, -0.867996};
+static const double wrench_2[6] = {-4.136963, 3.83737, 4.050586, -0.7485, 2.893412, -3.028862};
+static const double twist_2[6] = {0.076319, 0.604983, -0.130354, -0.913036, -0.07922, 0.345309};
+static const double lambda_2[1] = {0.417592};
 static const double fk_T_2[16] = {
-    -0.07192627101707941, 0.8426726888260471, -0.5336003664206554, -0.06056844399204218,
-    0.11256938774596117, 0.5384261690396187, 0.8351199874484021, 0.09479363465528068,
-    0.9910372064055301, 0.0, -0.1335861352084224, 0.4848367713786272,
+    0.04807389371705861, 0.998349207561514, 0.03142865737154385, 0.003265060357014947,
+    -0.8356219698615299, 0.05743570110390353, -0.5462939352797535, -0.05675338434834302,
+    -0.5471972443530918, 0.0, 0.8370036892226835, 0.5869546392659661,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[18] = {
-    -0.09479363465528068, -0.008164279096877666, -0.5336003664206554, -0.06056844399204218,
-    0.012777638633656307, 0.8351199874484021, 0.0, 0.11249164226188531,
-    -0.1335861352084224, 0.0, 0.8426726888260471, 0.0,
-    0.0, 0.5384261690396187, 0.0, 1.0,
+    0.05675338434834302, 0.004994300670477785, 0.03142865737154385, 0.003265060357014947,
+    -0.08681109520497461, -0.5462939352797535, 0.0, -0.056847227321354006,
+    0.8370036892226835, 0.0, 0.998349207561514, 0.0,
+    0.0, 0.05743570110390353, 0.0, 1.0,
     0.0, 0.0,
 };
 static const double jacobian_tool_J_2[18] = {
-    0.0, 0.113509, 0.0, -0.11249164226188531,
+    0.0, 0.103888, 0.0, 0.056847227321354006,
     0.0, 0.0, 0.0, 0.0,
-    1.0, 0.9910372064055301, 0.0, 0.0,
-    0.0, 1.0, 0.0, -0.1335861352084224,
+    1.0, -0.5471972443530918, 0.0, 0.0,
+    0.0, 1.0, 0.0, 0.8370036892226835,
     0.0, 0.0,
 };
 static const double analytical_jacobian_zyz_JA_2[18] = {
-    -0.09479363465528068, -0.008164279096877666, -0.5336003664206554, -0.06056844399204218,
-    0.012777638633656307, 0.8351199874484021, 0.0, 0.11249164226188531,
-    -0.1335861352084224, 1.0, 0.0, 0.0,
-    0.0, -1.0, 0.0, 0.0,
+    0.05675338434834302, 0.004994300670477785, 0.03142865737154385, 0.003265060357014947,
+    -0.08681109520497461, -0.5462939352797535, 0.0, -0.056847227321354006,
+    0.8370036892226835, 1.0, 0.0, 0.0,
+    0.0, 1.0, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double analytical_jacobian_rpy_JA_2[18] = {
-    -0.09479363465528068, -0.008164279096877666, -0.5336003664206554, -0.06056844399204218,
-    0.012777638633656307, 0.8351199874484021, 0.0, 0.11249164226188531,
-    -0.1335861352084224, 0.0, 0.0, 0.0,
-    0.0, -1.0, 0.0, 1.0,
+    0.05675338434834302, 0.004994300670477785, 0.03142865737154385, 0.003265060357014947,
+    -0.08681109520497461, -0.5462939352797535, 0.0, -0.056847227321354006,
+    0.8370036892226835, 0.0, 0.0, 0.0,
+    0.0, 1.0, 0.0, 1.0,
     0.0, 0.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    -0.8254420137851121, -0.48151875328016, 0.8936416781195098, -0.19370549160521505,
-    0.30316195021220627, 0.0,
+    0.6071968802696481, 1.0977141211358077, 0.6110496189461151, 0.03176582055608304,
+    -0.5521545166191313, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    0.012768813821504339,
+    -0.0059057447519608244,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.012768813821504339,
+    0.0059057447519608244,
 };
 static const double singularity_shoulder_singularity_shoulder_2[1] = {
-    -0.9910372064055301,
+    0.5471972443530918,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    0.113509,
+    0.103888,
+};
+static const double joint_torques_tau_2[3] = {
+    -3.251119406511676, -1.1651313476753948, 1.1640042744035315,
+};
+static const double velocity_ellipsoid_linear_axes_2[3] = {
+    0.9999999999999999, 0.10388799999999998, 0.056847227321354,
+};
+static const double velocity_ellipsoid_linear_directions_2[9] = {
+    0.03142865737154384, -0.048073893717058606, 0.9983492075615139, -0.5462939352797535,
+    0.8356219698615299, 0.05743570110390352, 0.8370036892226835, 0.5471972443530919,
+    0.0,
 };
 static const double jacobian_dot_Jd_2[18] = {
-    0.6133019650329714, 0.028059444457392318, 0.5581487284744319, 0.4743990054822964,
-    -0.02650433086425449, 0.2643784540279322, 0.0, -0.7722416550546702,
-    -0.5767113084119508, 0.0, 0.3328690567806874, 0.0,
-    0.0, -0.5209621657221718, 0.0, 0.0,
+    -0.41196439973807647, -0.1139188923682686, -0.40719070713310634, -0.06958217706651472,
+    0.7602468229155457, -0.5988810152183928, 0.0, 0.41528083314621467,
+    -0.3755868861708082, 0.0, 0.04628002231419345, 0.0,
+    0.0, -0.8044408393260487, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double rates_dls_qdot_2[3] = {
-    0.8081817420641719, 0.9148392592175919, -1.1551471184435842,
+    0.2985829506156583, -0.8106870226938556, -0.37228628977026634,
 };
 
 int main(void)
@@ -243,6 +279,9 @@ int main(void)
     double manipulability_manipulability[1];
     double singularity_shoulder_singularity_shoulder[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[3];
+    double velocity_ellipsoid_linear_directions[9];
     double jacobian_dot_Jd[18];
     double rates_dls_qdot[3];
     polar_rrp_fk(q_0, fk_T);
@@ -275,6 +314,14 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
     checks += 1;
+    polar_rrp_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, 1e-09, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    polar_rrp_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 9);
+    checks += 9;
     polar_rrp_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 18);
     checks += 18;
@@ -311,6 +358,14 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    polar_rrp_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, 1e-09, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    polar_rrp_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 9);
+    checks += 9;
     polar_rrp_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 18);
     checks += 18;
@@ -347,6 +402,14 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = polar_rrp_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
     checks += 1;
+    polar_rrp_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, 1e-09, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    polar_rrp_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 9);
+    checks += 9;
     polar_rrp_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 18);
     checks += 18;

@@ -34,17 +34,18 @@ static int check(const char *function, const char *output, int which, double tol
 /* case 0 */
 static const double q_0[4] = {-1.358844, -1.344365, 0.157472, -0.188701};
 static const double qd_0[4] = {0.561577, 0.744554, 0.186896, -0.760619};
-static const double twist_0[6] = {-0.311481, -0.581251, 0.565298, -0.770246, -0.982233, -0.886547};
-static const double lambda_0[1] = {0.096209};
-static const double qdot_a_0[4] = {0.388892, 0.750589, -0.579822, 0.82477};
-static const double pose_d_0[7] = {-0.92795, 0.547639, -0.864032, -0.977368, 0.646692, 0.596813, -0.167384};
-static const double v_d_0[6] = {-0.319019, -0.542649, -0.969979, -0.618226, -0.581927, -0.770322};
-static const double a_d_0[6] = {0.935934, -0.96369, -0.875813, 0.934374, 0.525844, 0.871196};
-static const double K_0[6] = {2.591463, 5.921527, 0.043195, 0.971144, 8.431916, 0.660019};
-static const double KD_0[6] = {0.863037, 8.83737, 9.050586, 4.2515, 7.893412, 1.971138};
-static const double dt_0[1] = {0.005843};
-static const double scheme_0[1] = {2.0};
-static const double orientation_0[1] = {1.0};
+static const double wrench_0[6] = {-1.557404, -2.906253, 2.826491, -3.851232, -4.911164, -4.432737};
+static const double twist_0[6] = {-0.794629, 0.388892, 0.750589, -0.579822, 0.82477, -0.92795};
+static const double lambda_0[1] = {0.398219};
+static const double qdot_a_0[4] = {-0.864032, -0.977368, 0.646692, 0.596813};
+static const double pose_d_0[7] = {-0.167384, -0.319019, -0.542649, -0.969979, -0.618226, -0.581927, -0.770322};
+static const double v_d_0[6] = {0.935934, -0.96369, -0.875813, 0.934374, 0.525844, 0.871196};
+static const double a_d_0[6] = {-0.481707, 0.184305, -0.991361, -0.805771, 0.686383, -0.867996};
+static const double K_0[6] = {0.863037, 8.83737, 9.050586, 4.2515, 7.893412, 1.971138};
+static const double KD_0[6] = {5.381596, 8.024915, 4.348232, 0.434821, 4.603898, 6.726547};
+static const double dt_0[1] = {0.008352};
+static const double scheme_0[1] = {0.0};
+static const double orientation_0[1] = {2.0};
 static const double fk_T_0[16] = {
     -0.8097416331249935, -0.586786577542524, 0.0, -0.19800255597417096,
     -0.586786577542524, 0.8097416331249935, 0.0, -0.4695106793848881,
@@ -88,6 +89,23 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_elbow_singularity_elbow_0[1] = {
     -0.9744737705353346,
 };
+static const double joint_torques_tau_0[4] = {
+    -4.58850928780914, -3.8416310311196114, -2.826491, 4.432737,
+};
+static const double velocity_ellipsoid_linear_axes_0[3] = {
+    1.0, 0.56264965629282, 0.18185338738207596,
+};
+static const double velocity_ellipsoid_linear_directions_0[9] = {
+    0.0, 0.8474112312569756, 0.5309371009258408, 0.0,
+    -0.5309371009258408, 0.8474112312569756, 1.0, 0.0,
+    0.0,
+};
+static const double velocity_ellipsoid_angular_axes_0[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_0[1] = {
+    1.0,
+};
 static const double jacobian_dot_Jd_0[24] = {
     0.31343813825048067, 0.3547865630988771, 0.0, 0.0,
     0.358480105433207, 0.1663265813662282, 0.0, 0.0,
@@ -97,211 +115,247 @@ static const double jacobian_dot_Jd_0[24] = {
     0.0, 0.0, 0.0, 0.0,
 };
 static const double rates_inverse_qdot_0[4] = {
-    -1.5503002592454933, 3.2699219791575906, -0.565298, 2.6061687199120973,
+    -1.6255294172300245, -0.24677909285753916, -0.750589, -0.9443585100875637,
 };
 static const double rates_pinv_qdot_0[4] = {
-    -1.5503002592454935, 3.2699219791575906, -0.565298, 2.6061687199120964,
+    -1.6255294172300256, -0.24677909285753885, -0.750589, -0.944358510087564,
 };
 static const double rates_dls_qdot_0[4] = {
-    -1.1781872568138052, 2.3490899136351495, -0.5601134933447564, 2.038580208426659,
+    -0.9179850009026176, -0.26963631374449637, -0.6478534539960031, -0.22412926128389268,
 };
 static const double rates_nullspace_qdot_0[4] = {
-    -1.5503002592454938, 3.2699219791575906, -0.565298, 2.6061687199120964,
+    -1.6255294172300245, -0.24677909285753885, -0.750589, -0.944358510087564,
 };
 static const double manipulability_gradient_grad_0[4] = {
     1.1359773777887005e-17, -0.023572645114381938, 0.0, 0.0,
 };
 static const double clik_step_q_next_0[4] = {
-    -1.355562705589, -1.340014570978, 0.158564033328, -0.19314529681700002,
+    -1.358844, -1.344365, 0.157472, -0.188701,
 };
 static const double clik_step_qd_next_0[4] = {
-    0.5505519185988114, 0.6943262734946796, 0.23369148352513144, -0.791961744396403,
+    0.0, 0.0, 0.0, 0.0,
 };
 static const double clik_step_e_0[6] = {
-    -0.7299474440258291, 1.0171496793848882, -1.0565600000000002, -0.34747646468287774,
-    0.6623268919397872, -0.6028495975817585,
+    0.03061855597417093, 0.1504916793848881, -0.7351770000000001, -0.14446224943845493,
+    -1.9398142055144687, -1.6547863905159963,
 };
 
 /* case 1 */
-static const double q_1[4] = {-2.868387, -0.248878, 0.201796, 1.990962};
-static const double qd_1[4] = {-0.522522, 0.401914, 0.044045, 0.243664};
-static const double twist_1[6] = {0.750666, 0.20029, -0.471597, -0.049361, 0.87015, -0.011086};
-static const double lambda_1[1] = {0.209189};
-static const double qdot_a_1[4] = {0.783266, -0.786262, 0.073377, -0.093511};
-static const double pose_d_1[7] = {-0.629519, 0.946366, -0.537578, -0.815193, -0.424836, -0.70736, -0.60832};
-static const double v_d_1[6] = {-0.800026, 0.984875, -0.857127, 0.403823, 0.387386, -0.140346};
-static const double a_d_1[6] = {0.821731, -0.81649, -0.995646, 0.230999, -0.248328, 0.580607};
-static const double K_1[6] = {1.241401, 7.637017, 6.766475, 2.350498, 0.874498, 1.783029};
-static const double KD_1[6] = {7.218945, 2.289126, 0.978846, 8.4904, 6.00879, 9.159939};
-static const double dt_1[1] = {0.005032};
-static const double scheme_1[1] = {0.0};
-static const double orientation_1[1] = {0.0};
+static const double q_1[4] = {0.138371, 0.765494, 0.2626, 0.629229};
+static const double qd_1[4] = {-0.471597, -0.049361, 0.87015, -0.011086};
+static const double wrench_1[6] = {-1.462474, 3.916328, -3.931309, 0.366883, -0.467556, -3.147593};
+static const double twist_1[6] = {0.946366, -0.537578, -0.815193, -0.424836, -0.70736, -0.60832};
+static const double lambda_1[1] = {0.094994};
+static const double qdot_a_1[4] = {0.984875, -0.857127, 0.403823, 0.387386};
+static const double pose_d_1[7] = {-0.140346, 0.821731, -0.81649, -0.995646, 0.230999, -0.248328, 0.580607};
+static const double v_d_1[6] = {-0.75172, 0.527403, 0.353295, -0.5299, -0.8251, -0.643394};
+static const double a_d_1[6] = {0.443789, -0.542175, -0.804231, 0.69808, 0.201758, 0.831988};
+static const double K_1[6] = {4.479777, 0.097213, 3.00115, 8.528337, 4.288859, 8.044802};
+static const double KD_1[6] = {9.715973, 4.182641, 8.871915, 6.85057, 8.680401, 7.377143};
+static const double dt_1[1] = {0.003116};
+static const double scheme_1[1] = {2.0};
+static const double orientation_1[1] = {1.0};
 static const double fk_T_1[16] = {
-    0.3855815428225726, 0.922673763490956, 0.0, -0.6369300432199005,
-    0.922673763490956, -0.3855815428225726, 0.0, -0.10173442798884262,
-    0.0, 0.0, -1.0, 0.14820400000000003,
+    0.9625239769523635, 0.27119659620247094, 0.0, 0.5322280316326432,
+    0.27119659620247094, -0.9625239769523635, 0.0, 0.2839925265500451,
+    0.0, 0.0, -1.0, 0.08740000000000003,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[24] = {
-    0.10173442798884262, 0.007297576200727051, 0.0, 0.0,
-    -0.6369300432199005, -0.2999112291688902, 0.0, 0.0,
+    -0.2839925265500451, -0.23571707262712638, 0.0, 0.0,
+    0.5322280316326432, 0.18557333233010076, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_tool_J_1[24] = {
-    -0.548451722356053, -0.2739064118401169, 0.0, 0.0,
-    0.3394561562838422, 0.12237351655024169, 0.0, 0.0,
+    -0.12901118549738522, -0.1765564781067575, 0.0, 0.0,
+    -0.5893000481998921, -0.2425444496139585, 0.0, 0.0,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     -1.0, -1.0, 0.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[24] = {
-    0.10173442798884262, 0.007297576200727051, 0.0, 0.0,
-    -0.6369300432199005, -0.2999112291688902, 0.0, 0.0,
+    -0.2839925265500451, -0.23571707262712638, 0.0, 0.0,
+    0.5322280316326432, 0.18557333233010076, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    0.09637858644214276, 0.025890174574670164, 0.0, 0.0,
+    -0.12746138808574575, -0.07470960344446319, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    -0.02586325182199814,
+    0.07275379407780781,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.02586325182199814,
+    0.07275379407780781,
 };
 static const double singularity_elbow_singularity_elbow_1[1] = {
-    -0.24631668401902992,
+    0.6928932769315029,
+};
+static const double joint_torques_tau_1[4] = {
+    -0.647881771058443, -2.076096872469037, 3.931309, 3.147593,
+};
+static const double velocity_ellipsoid_linear_axes_1[3] = {
+    1.0, 0.6647867888484692, 0.10943928985687354,
+};
+static const double velocity_ellipsoid_linear_directions_1[9] = {
+    0.0, -0.53753872373771, 0.8432390648460459, 0.0,
+    0.8432390648460459, 0.53753872373771, 1.0, 0.0,
+    0.0,
+};
+static const double velocity_ellipsoid_angular_axes_1[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_1[1] = {
+    1.0,
 };
 static const double jacobian_dot_Jd_1[24] = {
-    -0.21227143828316355, -0.03617169352760152, 0.0, 0.0,
-    -0.05022547874044702, -0.0008801460704172886, 0.0, 0.0,
+    0.26015722829100574, 0.09667591206402462, 0.0, 0.0,
+    0.1455652539653692, 0.1227986947216825, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
 };
 static const double rates_inverse_qdot_1[4] = {
-    8.76126466432215, -19.274378946486333, 0.471597, -10.502028282164183,
+    0.672184597037806, -4.824688298330386, 0.815193, -3.5441837012925803,
 };
 static const double rates_pinv_qdot_1[4] = {
-    8.761264664322134, -19.274378946486273, 0.471597, -10.502028282164142,
+    0.6721845970378038, -4.824688298330386, 0.815193, -3.544183701292577,
 };
 static const double rates_dls_qdot_1[4] = {
-    0.11299102226733004, -0.46367459082512436, 0.451825115885553, -0.32535981095740085,
+    -0.2947120439627682, -2.5637728276383136, 0.8079026000147462, -2.2300412911155543,
 };
 static const double rates_nullspace_qdot_1[4] = {
-    8.761264664322136, -19.274378946486273, 0.47159700000000004, -10.502028282164146,
+    0.6721845970378066, -4.824688298330386, 0.815193, -3.544183701292578,
 };
 static const double manipulability_gradient_grad_1[4] = {
-    3.8315213946015027e-16, -0.10176488689716028, 0.0, 0.0,
+    -9.692752477682354e-17, 0.07570921639591788, 0.0, 0.0,
 };
 static const double clik_step_q_next_1[4] = {
-    -2.9017695076724115, -0.32880669252779327, 0.2294591873125204, 1.880742618205577,
+    0.136901503748, 0.765340191124, 0.2653113874, 0.629194456024,
 };
 static const double clik_step_qd_next_1[4] = {
-    -6.634043655089757, -15.884080391055903, 5.49745375845, -21.903692725441726,
+    -0.5312302547055997, 0.1700084271431483, 0.8472867875684287, 0.15491927658054983,
 };
 static const double clik_step_e_1[6] = {
-    0.007411043219900493, 1.0481004279888426, -0.685782, -0.2967569666979932,
-    -0.8329953384299733, 0.3071414848007109,
+    -0.6725740316326433, 0.5377384734499548, -0.9038900000000001, 0.8870661771899956,
+    -0.36527253914619795, -0.23106656099915934,
 };
 
 /* case 2 */
-static const double q_2[4] = {2.216919, -0.446823, 0.241344, 2.963133};
-static const double qd_2[4] = {-0.163472, 0.774383, 0.370114, 0.73608};
-static const double twist_2[6] = {0.475429, -0.529746, 0.971505, -0.317801, 0.71743, 0.766604};
-static const double lambda_2[1] = {0.299855};
-static const double qdot_a_2[4] = {-0.333382, -0.691466, -0.421078, -0.279204};
-static const double pose_d_2[7] = {-0.962937, -0.37468, 0.004091, -0.134818, -0.75076, -0.253237, 0.722984};
-static const double v_d_2[6] = {-0.593778, 0.407714, -0.269164, -0.485184, 0.852757, 0.892955};
-static const double a_d_2[6] = {-0.596243, 0.858176, -0.007839, -0.231923, -0.780795, -0.259399};
-static const double K_2[6] = {9.899124, 7.897726, 3.333557, 2.324953, 3.254254, 9.130269};
-static const double KD_2[6] = {1.601016, 6.324867, 9.292518, 5.012278, 0.106824, 9.410868};
-static const double dt_2[1] = {0.00586};
-static const double scheme_2[1] = {0.0};
-static const double orientation_2[1] = {1.0};
+static const double q_2[4] = {2.253873, 2.408358, 0.16657, -1.047352};
+static const double qd_2[4] = {-0.691466, -0.421078, -0.279204, -0.962937};
+static const double wrench_2[6] = {-1.873399, 0.020454, -0.674088, -3.753798, -1.266186, 3.614921};
+static const double twist_2[6] = {-0.593778, 0.407714, -0.269164, -0.485184, 0.852757, 0.892955};
+static const double lambda_2[1] = {0.140845};
+static const double qdot_a_2[4] = {0.858176, -0.007839, -0.231923, -0.780795};
+static const double pose_d_2[7] = {-0.259399, 0.979825, 0.579545, -0.333289, -0.535009, -0.349149, 0.826054};
+static const double v_d_2[6] = {-0.679797, 0.264973, 0.858504, 0.002456, -0.978635, 0.882174};
+static const double a_d_2[6] = {0.080072, -0.619654, -0.078091, -0.450631, -0.185824, -0.568866};
+static const double K_2[6] = {7.236072, 0.438425, 1.542552, 2.448867, 0.088905, 0.796133};
+static const double KD_2[6] = {3.476973, 8.20721, 1.767193, 2.426751, 1.340664, 5.127964};
+static const double dt_2[1] = {0.001677};
+static const double scheme_2[1] = {2.0};
+static const double orientation_2[1] = {0.0};
 static const double fk_T_2[16] = {
-    0.3688387060643883, -0.9294934152046198, 0.0, -0.27012819014587897,
-    -0.9294934152046198, -0.3688387060643883, 0.0, 0.5735101512241668,
-    0.0, 0.0, -1.0, 0.10865600000000003,
+    0.8399515964556756, -0.5426613268066575, 0.0, -0.23595491894931203,
+    -0.5426613268066575, -0.8399515964556756, 0.0, -0.028150647832836224,
+    0.0, 0.0, -1.0, 0.18343000000000004,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[24] = {
-    -0.5735101512241668, -0.2940616412834993, 0.0, 0.0,
-    -0.27012819014587897, -0.05939487457394409, 0.0, 0.0,
+    0.028150647832836224, 0.2996227056609917, 0.0, 0.0,
+    -0.23595491894931203, -0.015041085479004889, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_tool_J_2[24] = {
-    0.039549631909422615, -0.053254170460790874, 0.0, 0.0,
-    0.6327076412407898, 0.2952354879219858, 0.0, 0.0,
+    0.1516887909720433, 0.2598307853569681, 0.0, 0.0,
+    0.18291444295961032, -0.14995987123487792, 0.0, 0.0,
     0.0, 0.0, 1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     -1.0, -1.0, 0.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[24] = {
-    -0.5735101512241668, -0.2940616412834993, 0.0, 0.0,
-    -0.27012819014587897, -0.05939487457394409, 0.0, 0.0,
+    0.028150647832836224, 0.2996227056609917, 0.0, 0.0,
+    -0.23595491894931203, -0.015041085479004889, 0.0, 0.0,
     0.0, 0.0, -1.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     1.0, 1.0, 0.0, -1.0,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    0.02779834113969267, -0.11721513577726884, 0.0, 0.0,
+    0.12424164325298362, 0.2410616080876528, 0.0, 0.0,
     0.0, 0.0,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    -0.04537077545239527,
+    0.07027403492926983,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.04537077545239527,
+    0.07027403492926983,
 };
 static const double singularity_elbow_singularity_elbow_2[1] = {
-    -0.4321026233561454,
+    0.6692765231359031,
+};
+static const double joint_torques_tau_2[4] = {
+    3.5573573825884233, 3.053300472475016, 0.674088, -3.614921,
+};
+static const double velocity_ellipsoid_linear_axes_2[3] = {
+    1.0, 0.30633690798595486, 0.2294011367787644,
+};
+static const double velocity_ellipsoid_linear_directions_2[9] = {
+    0.0, 0.959435868943366, 0.2819269646289399, 0.0,
+    -0.2819269646289399, 0.959435868943366, 1.0, 0.0,
+    0.0,
+};
+static const double velocity_ellipsoid_angular_axes_2[1] = {
+    1.7320508075688772,
+};
+static const double velocity_ellipsoid_angular_directions_2[1] = {
+    1.0,
 };
 static const double jacobian_dot_Jd_2[24] = {
-    0.0018359856576674223, 0.03628498222084276, 0.0, 0.0,
-    -0.13396348452112308, -0.17964549133814386, 0.0, 0.0,
+    -0.16948827417753343, -0.016733869403154016, 0.0, 0.0,
+    -0.145629745508699, -0.33334344344690237, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
 };
 static const double rates_inverse_qdot_2[4] = {
-    4.055827175364478, -9.526870095856893, -0.971505, -6.2376469204924145,
+    -1.6112538048551963, -1.8303691649814895, 0.269164, -4.334577969836686,
 };
 static const double rates_pinv_qdot_2[4] = {
-    4.05582717536447, -9.52687009585689, -0.971505, -6.237646920492416,
+    -1.611253804855198, -1.8303691649814882, 0.269164, -4.334577969836686,
 };
 static const double rates_dls_qdot_2[4] = {
-    -0.06750125400451168, -0.1031380582196979, -0.8913601188894463, -0.8599248693650675,
+    -0.6244673266721934, -1.1373177604670022, 0.2639283700433438, -2.6031015443646717,
 };
 static const double rates_nullspace_qdot_2[4] = {
-    4.05582717536447, -9.526870095856887, -0.9715050000000001, -6.237646920492416,
+    -1.6112538048551983, -1.8303691649814888, 0.26916400000000007, -4.334577969836688,
 };
 static const double manipulability_gradient_grad_2[4] = {
-    1.2844778285848512e-16, -0.09469156633432707, 0.0, 0.0,
+    1.1702977741768175e-17, -0.07801640862510761, 0.0, 0.0,
 };
 static const double clik_step_q_next_2[4] = {
-    2.42868544321862, -0.7113308480728532, 0.2449639410919513, 2.873916626573928,
+    2.252713411518, 2.4076518521940002, 0.166101774892, -1.048966845349,
 };
 static const double clik_step_qd_next_2[4] = {
-    36.137618296692786, -45.137858032910096, 0.6177373877050001, -15.224637103425199,
+    -0.693331464602991, -0.43249474828895823, -0.28181453876016727, -0.9845858832960942,
 };
 static const double clik_step_e_2[6] = {
-    -0.6928088098541212, -0.9481901512241668, -0.10456500000000003, 0.2725270545215306,
-    0.6233414914611148, 0.5839304808224041,
+    -0.02344408105068796, 1.007975647832836, 0.39611499999999994, -0.059314715277386076,
+    0.611513733230217, 0.3353713318636926,
 };
 
 int main(void)
@@ -316,6 +370,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_elbow_singularity_elbow[1];
+    double joint_torques_tau[4];
+    double velocity_ellipsoid_linear_axes[3];
+    double velocity_ellipsoid_linear_directions[9];
+    double velocity_ellipsoid_angular_axes[1];
+    double velocity_ellipsoid_angular_directions[1];
     double jacobian_dot_Jd[24];
     double rates_inverse_qdot[4];
     double rates_pinv_qdot[4];
@@ -348,6 +407,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_0);
     failures += check("singularity_elbow", "singularity_elbow", 0, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_0, 1);
+    checks += 1;
+    scara_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, 1e-09, joint_torques_tau, joint_torques_tau_0, 4);
+    checks += 4;
+    scara_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 9);
+    checks += 9;
+    scara_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 1);
     checks += 1;
     scara_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 24);
@@ -398,6 +470,19 @@ int main(void)
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_1);
     failures += check("singularity_elbow", "singularity_elbow", 1, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_1, 1);
     checks += 1;
+    scara_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, 1e-09, joint_torques_tau, joint_torques_tau_1, 4);
+    checks += 4;
+    scara_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 9);
+    checks += 9;
+    scara_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 1);
+    checks += 1;
     scara_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 24);
     checks += 24;
@@ -446,6 +531,19 @@ int main(void)
     checks += 1;
     singularity_elbow_singularity_elbow[0] = scara_singularity_elbow(q_2);
     failures += check("singularity_elbow", "singularity_elbow", 2, 1e-09, singularity_elbow_singularity_elbow, singularity_elbow_singularity_elbow_2, 1);
+    checks += 1;
+    scara_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, 1e-09, joint_torques_tau, joint_torques_tau_2, 4);
+    checks += 4;
+    scara_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 9);
+    checks += 9;
+    scara_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 1);
+    checks += 1;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 1);
     checks += 1;
     scara_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 24);

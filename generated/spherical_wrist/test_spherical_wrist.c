@@ -34,8 +34,9 @@ static int check(const char *function, const char *output, int which, double tol
 /* case 0 */
 static const double q_0[3] = {-1.358844, -1.344365, 0.156488};
 static const double qd_0[3] = {-0.060065, 0.561577, 0.744554};
-static const double twist_0[6] = {0.186896, -0.760619, -0.311481, -0.581251, 0.565298, -0.770246};
-static const double lambda_0[1] = {0.053998};
+static const double wrench_0[6] = {0.93448, -3.803095, -1.557404, -2.906253, 2.826491, -3.851232};
+static const double twist_0[6] = {-0.982233, -0.886547, -0.794629, 0.388892, 0.750589, -0.579822};
+static const double lambda_0[1] = {0.460573};
 static const double fk_T_0[16] = {
     0.19901351004500267, 0.9583157246357575, -0.2049990115473988, -0.02049990115473988,
     -0.18400963083928948, 0.24200396904275573, 0.9526670639451861, 0.09526670639451862,
@@ -83,6 +84,25 @@ static const double manipulability_manipulability_0[1] = {
 static const double singularity_wrist_singularity_wrist_0[1] = {
     -0.9744737705353346,
 };
+static const double joint_torques_tau_0[3] = {
+    -3.8622937602094645, -2.310493344805888, 2.4238769679808083,
+};
+static const double velocity_ellipsoid_linear_axes_0[3] = {
+    0.1, 0.09744737705353346, 0.0,
+};
+static const double velocity_ellipsoid_linear_directions_0[9] = {
+    0.04722811716553168, 0.977622069213655, -0.20499901154739886, -0.21947750565296426,
+    0.2103689373135011, 0.9526670639451861, 0.9744737705353346, 0.0,
+    0.22450138204173287,
+};
+static const double velocity_ellipsoid_angular_axes_0[3] = {
+    1.1065719054999241, 1.0, 0.8806239935172485,
+};
+static const double velocity_ellipsoid_angular_directions_0[9] = {
+    -0.13099572696653372, 0.9776220692136549, -0.1646062249822925, 0.6087605674611675,
+    0.21036893731350115, 0.7649545618649158, 0.7824644982495157, 0.0,
+    -0.6226951974916245,
+};
 static const double jacobian_dot_Jd_0[18] = {
     0.011094025356348017, 0.010193981353070829, 0.0, 0.008374417154933539,
     -0.05378326686266935, 0.0, 0.0, -0.012607481262285026,
@@ -91,133 +111,173 @@ static const double jacobian_dot_Jd_0[18] = {
     0.0, 0.5472420566359216,
 };
 static const double rates_dls_qdot_0[3] = {
-    -0.9156242533035432, -0.45620685240644165, 0.688327271512687,
+    -0.47594648768961234, 0.38905459184041824, 0.5049128520553532,
 };
 
 /* case 1 */
-static const double q_1[3] = {-2.785171, -2.4964, 1.221739};
-static const double qd_1[3] = {0.750589, -0.579822, 0.82477};
-static const double twist_1[6] = {-0.92795, 0.547639, -0.864032, -0.977368, 0.646692, 0.596813};
-static const double lambda_1[1] = {0.237339};
+static const double q_1[3] = {-2.91524, 1.72046, -2.714436};
+static const double qd_1[3] = {-0.977368, 0.646692, 0.596813};
+static const double wrench_1[6] = {-0.836921, -1.595095, -2.713246, -4.849895, -3.091129, -2.909637};
+static const double twist_1[6] = {-0.770322, 0.935934, -0.96369, -0.875813, 0.934374, 0.525844};
+static const double lambda_1[1] = {0.471019};
 static const double fk_T_1[16] = {
-    0.5839694548317106, -0.5842788840519461, 0.5635582148053272, 0.056355821480532725,
-    -0.7852895041163687, -0.5824891201750656, 0.20982568861401532, 0.020982568861401533,
-    0.20566980952055772, -0.5650881440347962, -0.7989839290768538, -0.07989839290768538,
+    -0.22522203687687858, -0.1440631417042107, -0.963597864935027, -0.0963597864935027,
+    0.3732605679583519, 0.9007940196621388, -0.22191593576923438, -0.02219159357692344,
+    0.8999731009938233, -0.40965344541848897, -0.14910557382043968, -0.014910557382043969,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_1[18] = {
-    -0.020982568861401533, 0.07487688984095377, 0.0, 0.056355821480532725,
-    0.02787838870839822, 0.0, 0.0, 0.060135237679493136,
-    0.0, 0.0, 0.3489230220263493, 0.5635582148053272,
-    0.0, -0.937151388357292, 0.20982568861401532, 1.0,
-    0.0, -0.7989839290768538,
+    0.02219159357692344, 0.014530210381789076, 0.0, -0.0963597864935027,
+    0.003346297611416964, 0.0, 0.0, -0.09888212820604528,
+    0.0, 0.0, 0.22442471637222236, -0.963597864935027,
+    0.0, -0.974491429762852, -0.22191593576923438, 1.0,
+    0.0, -0.14910557382043968,
 };
 static const double jacobian_tool_J_1[18] = {
-    -0.05650881440347962, 0.034201213374549226, 0.0, -0.020566980952055773,
-    -0.09396955359960243, 0.0, 0.0, 0.0,
-    0.0, 0.20566980952055772, 0.9396955359960244, 0.0,
-    -0.5650881440347962, 0.3420121337454923, 0.0, -0.7989839290768538,
+    -0.0409653445418489, -0.0910147381859043, 0.0, -0.08999731009938233,
+    0.04142846162906962, 0.0, 0.0, 0.0,
+    0.0, 0.8999731009938233, -0.41428461629069624, 0.0,
+    -0.40965344541848897, -0.910147381859043, 0.0, -0.14910557382043968,
     0.0, 1.0,
 };
 static const double analytical_jacobian_zyz_JA_1[18] = {
-    -0.020982568861401533, 0.07487688984095377, 0.0, 0.056355821480532725,
-    0.02787838870839822, 0.0, 0.0, 0.060135237679493136,
-    0.0, 1.0, 0.0, 9.860761315262648e-32,
-    0.0, -1.0, 0.0, 0.0,
+    0.02219159357692344, 0.014530210381789076, 0.0, -0.0963597864935027,
+    0.003346297611416964, 0.0, 0.0, -0.09888212820604528,
+    0.0, 1.0, 0.0, -2.465190328815662e-32,
+    0.0, 1.0, 0.0, 0.0,
     0.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_1[18] = {
-    -0.020982568861401533, 0.07487688984095377, 0.0, 0.056355821480532725,
-    0.02787838870839822, 0.0, 0.0, 0.060135237679493136,
-    0.0, 0.0, 0.9812003813490312, 0.1715849270212331,
-    0.0, -0.27923177062920085, 0.5774328243621244, 1.0,
-    -0.20180329553355383, -0.8342737683339096,
+    0.02219159357692344, 0.014530210381789076, 0.0, -0.0963597864935027,
+    0.003346297611416964, 0.0, 0.0, -0.09888212820604528,
+    0.0, 0.0, -2.1798898500052535, 0.7060885190239863,
+    0.0, 0.3112959523260626, 0.93968973571722, 1.0,
+    1.9618422281341883, -0.7845662478625928,
 };
 static const double jacobian_dot_qdot_Jdqd_1[6] = {
-    -0.02643062685253503, -0.08404948993016126, 0.026861324485478462, -0.8958272827106138,
-    0.06370413424127913, -0.2875786079121441,
+    0.13657628734764987, 0.012111423137864917, 0.0062357522971494325, -0.68929814481705,
+    0.43313851943943493, -0.38163971953938364,
 };
 static const double det_jacobian_det_jacobian_1[1] = {
-    0.6013523767949314,
+    -0.9888212820604527,
 };
 static const double manipulability_manipulability_1[1] = {
-    0.6013523767949314,
+    0.9888212820604527,
 };
 static const double singularity_wrist_singularity_wrist_1[1] = {
-    -0.6013523767949314,
+    0.9888212820604527,
+};
+static const double joint_torques_tau_1[3] = {
+    -2.774506597051139, 2.1746356470164745, 5.793162346271663,
+};
+static const double velocity_ellipsoid_linear_axes_1[3] = {
+    0.09999999999999999, 0.09888212820604528, 0.0,
+};
+static const double velocity_ellipsoid_linear_directions_1[9] = {
+    -0.14530210381789088, -0.22442471637222217, 0.9635978649350269, -0.03346297611416889,
+    0.9744914297628519, 0.22191593576923452, 0.9888212820604527, -7.715432995488126e-16,
+    0.14910557382043965,
+};
+static const double velocity_ellipsoid_angular_axes_1[3] = {
+    1.071963420001093, 0.9999999999999998, 0.9224393888920618,
+};
+static const double velocity_ellipsoid_angular_directions_1[9] = {
+    0.6356248468177597, -0.2244247163722226, 0.7386572959019267, 0.1463839717922687,
+    0.9744914297628517, 0.1701122750452555, 0.7579926034666957, 0.0,
+    -0.6522631471191519,
 };
 static const double jacobian_dot_Jd_1[18] = {
-    -0.026135556591570706, 0.011751133220237535, 0.0, -0.059164553400472004,
-    0.0683679249111872, 0.0, 0.0, -0.04632684597251995,
-    0.0, 0.0, 0.7034155234357113, -0.59164553400472,
-    0.0, 0.26189778217973547, 0.261355565915707, 0.0,
-    0.0, -0.34867733781799065,
+    -0.09634299570050421, 0.06558566725093162, 0.0, -0.012292782618870568,
+    0.00014976337301934872, 0.0, 0.0, 0.00964253817450878,
+    0.0, 0.0, -0.9524367397244592, -0.12292782618870567,
+    0.0, -0.21934553619128622, 0.9634299570050421, 0.0,
+    0.0, -0.6394628125382383,
 };
 static const double rates_dls_qdot_1[3] = {
-    -0.06037640968156821, -0.9877319264813047, -0.8900581493980497,
+    0.40107243935920145, -0.8279055738871313, 0.5057661911674344,
 };
 
 /* case 2 */
-static const double q_2[3] = {-1.002228, -1.704783, -3.047279};
-static const double qd_2[3] = {-0.618226, -0.581927, -0.770322};
-static const double twist_2[6] = {0.935934, -0.96369, -0.875813, 0.934374, 0.525844, 0.871196};
-static const double lambda_2[1] = {0.166616};
+static const double q_2[3] = {-1.513329, 0.579012, -3.114452};
+static const double qd_2[3] = {-0.805771, 0.686383, -0.867996};
+static const double wrench_2[6] = {-4.136963, 3.83737, 4.050586, -0.7485, 2.893412, -3.028862};
+static const double twist_2[6] = {0.076319, 0.604983, -0.130354, -0.913036, -0.07922, 0.345309};
+static const double lambda_2[1] = {0.417592};
 static const double fk_T_2[16] = {
-    -0.007751155469049984, -0.8457012288891609, -0.5336003664206554, -0.053360036642065546,
-    -0.16277479209643322, -0.525432177947015, 0.8351199874484021, 0.08351199874484022,
-    -0.9866328023367446, 0.09332983356472642, -0.1335861352084224, -0.013358613520842241,
+    -0.07514871241775246, -0.9966769338746513, 0.03142865737154385, 0.0031428657371543847,
+    0.8337555717856084, -0.08009109059698023, -0.5462939352797535, -0.05462939352797534,
+    0.5469957198538276, -0.014849467640634948, 0.8370036892226835, 0.08370036892226837,
     0.0, 0.0, 0.0, 1.0,
 };
 static const double jacobian_J_2[18] = {
-    -0.08351199874484022, -0.007192627101707942, 0.0, -0.053360036642065546,
-    0.011256938774596117, 0.0, 0.0, 0.099103720640553,
-    0.0, 0.0, 0.8426726888260471, -0.5336003664206554,
-    0.0, 0.5384261690396187, 0.8351199874484021, 1.0,
-    0.0, -0.1335861352084224,
+    0.05462939352797534, 0.004807389371705862, 0.0, 0.0031428657371543847,
+    -0.083562196986153, 0.0, 0.0, -0.05471972443530919,
+    0.0, 0.0, 0.998349207561514, 0.03142865737154385,
+    0.0, 0.05743570110390353, -0.5462939352797535, 1.0,
+    0.0, 0.8370036892226835,
 };
 static const double jacobian_tool_J_2[18] = {
-    0.009332983356472643, -0.0995555763153676, 0.0, 0.09866328023367446,
-    0.009417389474531603, 0.0, 0.0, 0.0,
-    0.0, -0.9866328023367446, -0.09417389474531603, 0.0,
-    0.09332983356472642, -0.995555763153676, 0.0, -0.1335861352084224,
+    -0.001484946764063495, -0.09996317150692115, 0.0, -0.054699571985382764,
+    0.0027137321676738895, 0.0, 0.0, 0.0,
+    0.0, 0.5469957198538276, -0.027137321676738893, 0.0,
+    -0.014849467640634948, -0.9996317150692114, 0.0, 0.8370036892226835,
     0.0, 1.0,
 };
 static const double analytical_jacobian_zyz_JA_2[18] = {
-    -0.08351199874484022, -0.007192627101707942, 0.0, -0.053360036642065546,
-    0.011256938774596117, 0.0, 0.0, 0.099103720640553,
-    0.0, 1.0, 0.0, 1.232595164407831e-32,
-    0.0, -1.0, 0.0, 0.0,
+    0.05462939352797534, 0.004807389371705862, 0.0, 0.0031428657371543847,
+    -0.083562196986153, 0.0, 0.0, -0.05471972443530919,
+    0.0, 1.0, 0.0, 2.465190328815662e-32,
+    0.0, 1.0, 0.0, 0.0,
     0.0, 1.0,
 };
 static const double analytical_jacobian_rpy_JA_2[18] = {
-    -0.08351199874484022, -0.007192627101707942, 0.0, -0.053360036642065546,
-    0.011256938774596117, 0.0, 0.0, 0.099103720640553,
-    0.0, 0.0, -3.546276219093623, -4.963167856999954,
-    0.0, 0.8161086671548464, -0.5727188868094276, 1.0,
-    -3.4988724439044963, -5.030410346427941,
+    0.05462939352797534, 0.004807389371705862, 0.0, 0.0031428657371543847,
+    -0.083562196986153, 0.0, 0.0, -0.05471972443530919,
+    0.0, 0.0, -0.03872358571248211, -0.6533108678673444,
+    0.0, -0.9994744346895741, 0.017738429879631742, 1.0,
+    0.02118163564212055, 1.1943619376801105,
 };
 static const double jacobian_dot_qdot_Jdqd_2[6] = {
-    0.03036453131174666, -0.06537426490652759, 0.0045237479693137255, -0.6236597364210963,
-    0.09950541074850146, 0.44425340851851075,
+    -0.09595230420045384, 0.055888523953488, -0.039433053626327014, 0.3852057255847908,
+    -0.03232819093362728, 0.32600791484871683,
 };
 static const double det_jacobian_det_jacobian_2[1] = {
-    0.9910372064055301,
+    -0.5471972443530918,
 };
 static const double manipulability_manipulability_2[1] = {
-    0.9910372064055301,
+    0.5471972443530918,
 };
 static const double singularity_wrist_singularity_wrist_2[1] = {
-    -0.9910372064055301,
+    0.5471972443530918,
+};
+static const double joint_torques_tau_2[3] = {
+    -3.2428014410438895, -1.1432732445849612, -4.139346446054659,
+};
+static const double velocity_ellipsoid_linear_axes_2[3] = {
+    0.1, 0.05471972443530918, 0.0,
+};
+static const double velocity_ellipsoid_linear_directions_2[9] = {
+    -0.04807389371705861, 0.9983492075615139, 0.03142865737154385, 0.8356219698615301,
+    0.05743570110390353, -0.5462939352797535, 0.5471972443530919, -6.7746898448306795e-18,
+    0.8370036892226835,
+};
+static const double velocity_ellipsoid_angular_axes_2[3] = {
+    1.3553610918211734, 1.0, 0.4037280158439793,
+};
+static const double velocity_ellipsoid_angular_directions_2[9] = {
+    0.016396676048259673, 0.998349207561514, -0.05504551549277545, -0.28500755148456447,
+    0.057435701103903586, 0.9568029242406593, 0.9583850189831549, 0.0,
+    0.28547881775826767,
 };
 static const double jacobian_dot_Jd_2[18] = {
-    -0.026437845402793224, -0.024092313812143815, 0.0, 0.05581487284744319,
-    0.053044555976169125, 0.0, 0.0, -0.007773737890343162,
-    0.0, 0.0, 0.3328690567806874, 0.5581487284744319,
-    0.0, -0.5209621657221718, 0.2643784540279322, 0.0,
-    0.0, -0.5767113084119508,
+    0.05988810152183928, -0.06948920464099473, 0.0, -0.040719070713310636,
+    0.0336230320764835, 0.0, 0.0, -0.057450510321973326,
+    0.0, 0.0, 0.04628002231419345, -0.40719070713310634,
+    0.0, -0.8044408393260487, -0.5988810152183928, 0.0,
+    0.0, -0.3755868861708082,
 };
 static const double rates_dls_qdot_2[3] = {
-    0.8053212647022099, 0.9309690496808578, -0.06639620748144343,
+    0.23241513905543462, -0.809816282643313, 0.09287811621471234,
 };
 
 int main(void)
@@ -233,6 +293,11 @@ int main(void)
     double det_jacobian_det_jacobian[1];
     double manipulability_manipulability[1];
     double singularity_wrist_singularity_wrist[1];
+    double joint_torques_tau[3];
+    double velocity_ellipsoid_linear_axes[3];
+    double velocity_ellipsoid_linear_directions[9];
+    double velocity_ellipsoid_angular_axes[3];
+    double velocity_ellipsoid_angular_directions[9];
     double jacobian_dot_Jd[18];
     double rates_dls_qdot[3];
     spherical_wrist_fk(q_0, fk_T);
@@ -262,6 +327,19 @@ int main(void)
     singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_0);
     failures += check("singularity_wrist", "singularity_wrist", 0, 1e-09, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_0, 1);
     checks += 1;
+    spherical_wrist_joint_torques(q_0, wrench_0, joint_torques_tau);
+    failures += check("joint_torques", "tau", 0, 1e-09, joint_torques_tau, joint_torques_tau_0, 3);
+    checks += 3;
+    spherical_wrist_velocity_ellipsoid_linear(q_0, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 0, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 0, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_0, 9);
+    checks += 9;
+    spherical_wrist_velocity_ellipsoid_angular(q_0, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 0, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_0, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 0, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_0, 9);
+    checks += 9;
     spherical_wrist_jacobian_dot(q_0, qd_0, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 0, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_0, 18);
     checks += 18;
@@ -295,6 +373,19 @@ int main(void)
     singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_1);
     failures += check("singularity_wrist", "singularity_wrist", 1, 1e-09, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_1, 1);
     checks += 1;
+    spherical_wrist_joint_torques(q_1, wrench_1, joint_torques_tau);
+    failures += check("joint_torques", "tau", 1, 1e-09, joint_torques_tau, joint_torques_tau_1, 3);
+    checks += 3;
+    spherical_wrist_velocity_ellipsoid_linear(q_1, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 1, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 1, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_1, 9);
+    checks += 9;
+    spherical_wrist_velocity_ellipsoid_angular(q_1, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 1, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_1, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 1, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_1, 9);
+    checks += 9;
     spherical_wrist_jacobian_dot(q_1, qd_1, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 1, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_1, 18);
     checks += 18;
@@ -328,6 +419,19 @@ int main(void)
     singularity_wrist_singularity_wrist[0] = spherical_wrist_singularity_wrist(q_2);
     failures += check("singularity_wrist", "singularity_wrist", 2, 1e-09, singularity_wrist_singularity_wrist, singularity_wrist_singularity_wrist_2, 1);
     checks += 1;
+    spherical_wrist_joint_torques(q_2, wrench_2, joint_torques_tau);
+    failures += check("joint_torques", "tau", 2, 1e-09, joint_torques_tau, joint_torques_tau_2, 3);
+    checks += 3;
+    spherical_wrist_velocity_ellipsoid_linear(q_2, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_directions);
+    failures += check("velocity_ellipsoid_linear", "axes", 2, 1e-09, velocity_ellipsoid_linear_axes, velocity_ellipsoid_linear_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_linear", "directions", 2, 1e-09, velocity_ellipsoid_linear_directions, velocity_ellipsoid_linear_directions_2, 9);
+    checks += 9;
+    spherical_wrist_velocity_ellipsoid_angular(q_2, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_directions);
+    failures += check("velocity_ellipsoid_angular", "axes", 2, 1e-09, velocity_ellipsoid_angular_axes, velocity_ellipsoid_angular_axes_2, 3);
+    checks += 3;
+    failures += check("velocity_ellipsoid_angular", "directions", 2, 1e-09, velocity_ellipsoid_angular_directions, velocity_ellipsoid_angular_directions_2, 9);
+    checks += 9;
     spherical_wrist_jacobian_dot(q_2, qd_2, jacobian_dot_Jd);
     failures += check("jacobian_dot", "Jd", 2, 1e-09, jacobian_dot_Jd, jacobian_dot_Jd_2, 18);
     checks += 18;
