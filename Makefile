@@ -21,8 +21,10 @@ demo: $(STAMP)
 	$(VENV)/bin/derive singularities robots/puma560.yaml
 
 ## test: the default suite (parallel, slow tests excluded)
+# A fixed hash seed makes runs reproducible: sympy's term order (and so the cost of some
+# factorizations) follows set iteration order. Generated code does not depend on it (tested).
 test: $(STAMP)
-	$(PY) -m pytest -n $(JOBS) -m "not slow" -q
+	PYTHONHASHSEED=0 $(PY) -m pytest -n $(JOBS) -m "not slow" -q
 
 ## test-all: everything, slow tests included
 test-all: $(STAMP)
