@@ -152,7 +152,7 @@ def apply(motions: list[Motion], terms: Terms, *, translate: bool) -> Terms:
         if m.kind == "trans":
             if not translate or is_zero(m.value):
                 continue
-            terms = _merge(terms + [(None, sp.Integer(0), scale(m.value, unit(m.axis)))])
+            terms = add_terms(terms, terms_of(scale(m.value, unit(m.axis))))
             continue
         if is_zero(m.value):
             continue
@@ -164,6 +164,11 @@ def apply(motions: list[Motion], terms: Terms, *, translate: bool) -> Terms:
                 moved.append((m.axis, m.value, rotate(axis, angle, vec)))
         terms = _merge(moved)
     return terms
+
+
+def add_terms(a: Terms, b: Terms) -> Terms:
+    """The term list of the sum of the vectors ``a`` and ``b`` stand for."""
+    return _merge(a + b)
 
 
 def total(terms: Terms) -> Vec:

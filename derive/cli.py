@@ -78,7 +78,7 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
 
 
 def cmd_fk(args: argparse.Namespace) -> int:
-    from . import render
+    from . import notation, render
     model = _serial(args)
     spec = model.spec
     try:
@@ -99,7 +99,6 @@ def cmd_fk(args: argparse.Namespace) -> int:
                  "R31", "R32", "R33", "pz"]
         for r in range(3):
             for c in range(4):
-                from . import notation
                 print(f"  {names[4 * r + c]:<3} = {notation.text(T[r, c], model.q)}")
     return 0
 

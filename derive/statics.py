@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .chain import AXES, Terms, Vec, _merge, apply, cross, map_terms, scale, terms_of, total, unit
+from .chain import AXES, Terms, Vec, add_terms, apply, cross, map_terms, scale, terms_of, total, unit
 from .serial import Frame, Point, SerialModel
 
 WRENCH_ROWS = ("fx", "fy", "fz", "nx", "ny", "nz")
@@ -73,7 +73,7 @@ def inward_recursion(model: SerialModel, force: Vec, moment: Vec) -> StaticRecur
         elif m.value != 0:
             # frame pos+1 sits at t e_axis in frame pos: moment about O_pos gains t e x f
             t = scale(m.value, unit(m.axis))
-            n = _merge(n + map_terms(f, m.axis, lambda v, t=t: cross(t, v)))
+            n = add_terms(n, map_terms(f, m.axis, lambda v, t=t: cross(t, v)))
         at[pos] = (f, n)
     links = tuple((total(at[model.frame_position[i]][0]), total(at[model.frame_position[i]][1]))
                   for i in range(model.n + 1))
