@@ -1,315 +1,402 @@
-"""Operation sharing after sympy's CSE: what ``sympy.cse`` leaves on the table.
+"""The op-count optimiser: common subexpressions, common factors and shared parts of sums and
+products, over the hash-consed :class:`~derive.codegen.dag.Dag`.
 
-``sympy.cse`` shares whole repeated subtrees. Straight-line kinematics code also repeats
-*parts* of products and sums: ``0.05*s5`` inside ``0.05*s23*s5``, ``c23*t10 - t9`` inside
-``c23*t10 - 0.4318*s2 - t9``. These passes, applied to the whole program of one function,
-remove them greedily:
+Hash-consing alone eliminates every repeated subtree (CSE across all outputs of a
+function). Straight-line kinematics code also repeats *parts* of products and sums
+(``0.05*s5`` inside ``0.05*s23*s5``, ``c23*t10 - t9`` inside ``c23*t10 - 0.4318*s2 - t9``)
+and sums whose terms share a factor. Three passes rewrite the DAG bottom-up, each in one
+sweep over its live nodes:
 
-* :func:`inline_negations`: a temporary ``t = -x`` is replaced by ``-x`` at its uses, where
-  the sign folds into a subtraction;
-* :func:`share_pairs`: the pair of factors (or of signed terms) occurring in the most
-  products (sums) becomes one temporary, repeated until no pair occurs twice; a numeric
-  coefficient is a factor like any other;
-* :func:`factor_sums`: ``a*f + b*f`` becomes ``f*(a + b)`` inside one sum, looking through
-  temporaries that are plain products.
+* :func:`factor_sums`: inside each sum, the factor shared by several terms whose extraction
+  saves the most operations (counted exactly on the sum's inline tree, shared nodes free) is
+  pulled out, ``a*f + b*f -> f*(a + b)``, recursively inside the new inner sum; a factor may
+  sit inside a factor that is itself a product;
+* :func:`share_pairs` (``"mul"``): the pair of factors occurring in the most products
+  becomes one node, every non-overlapping best pair per round, until no pair occurs twice;
+  a numeric coefficient is a factor like any other;
+* :func:`share_pairs` (``"add"``): the same for pairs of signed terms in sums.
 
-Each pass keeps the program's value exactly (same operations up to association; the
-numeric checks in ``derive verify`` measure the rounding). Evaluation order is restored by
-:func:`ordered`.
+:func:`optimise` alternates them until a round saves nothing and keeps the cheapest DAG seen.
+Every rewrite keeps the value exactly (same operations up to association and distribution;
+``derive verify`` measures the rounding). Work per round is proportional to the live DAG
+times the (small, bounded) number of factors or terms per node; nothing rebuilds sympy
+trees until the final program is printed.
 """
 from __future__ import annotations
 
-import itertools
-from collections import Counter
-from collections.abc import Iterator
+import heapq
+from collections.abc import Callable, Sequence
 
-import sympy as sp
+from .dag import Dag, Signed
 
-Slots = list[sp.Expr]          # temps' expressions followed by the outputs'
-
-
-def _split_mul(m: sp.Expr) -> tuple[int, list[sp.Expr]]:
-    """sign and factors of a product; a numeric coefficient other than +-1 is a factor."""
-    coeff, rest = m.as_coeff_mul()
-    sign = -1 if coeff < 0 else 1
-    factors = list(rest)
-    if abs(coeff) != 1:
-        factors.append(abs(coeff))
-    return sign, factors
+Roots = list[Signed]
+LOOK_THROUGH = 4          # how deep a factor is looked for inside product factors
 
 
-def _split_term(t: sp.Expr) -> tuple[int, sp.Expr]:
-    coeff, _ = t.as_coeff_Mul()
-    return (-1, -t) if coeff < 0 else (1, t)
+def rebuilt(dag: Dag, n: int, new: dict[int, Signed]) -> Signed:
+    """Node n built again from its children as rewritten in ``new``."""
+    k, d = dag.kind[n], dag.data[n]
+    if k == "add":
+        return dag.add([(new[c][0], s * new[c][1]) for c, s in d])
+    if k == "mul":
+        return dag.mul([(new[c], e) for c, e in d])
+    if k == "sqrt":
+        return dag.sqrt(new[d])
+    if k == "neg":
+        return new[d][0], -new[d][1]
+    if k == "fn":
+        return dag.fn(d[0], new[d[1]])
+    return n, 1
 
 
-def _key(e: sp.Expr):
-    return sp.default_sort_key(e)
+def rebuild(dag: Dag, roots: Sequence[Signed],
+            transform: Callable[[Signed], Signed]) -> Roots:
+    """Every live node rebuilt from its rewritten children, children first, then passed
+    through ``transform``; the roots as rewritten."""
+    new: dict[int, Signed] = {}
+    for n in dag.live(roots)[0]:
+        n2, s2 = rebuilt(dag, n, new)
+        t2, ts = transform((n2, 1))
+        new[n] = (t2, ts * s2)
+    return [(new[n][0], s * new[n][1]) for n, s in roots]
 
 
-def inline_negations(names: list[sp.Symbol], slots: Slots) -> tuple[list[sp.Symbol], Slots]:
-    """Drop temporaries that only negate another value."""
-    n = len(names)
-    keep_names, keep_slots = [], []
-    mapping: dict[sp.Symbol, sp.Expr] = {}
-    for i, e in enumerate(slots):
-        e = e.xreplace(mapping) if mapping else e
-        if i < n:
-            coeff, rest = e.as_coeff_Mul()
-            if coeff == -1 and (rest.is_Symbol or rest.is_Number):
-                mapping[names[i]] = e
+def flatten(dag: Dag, roots: Sequence[Signed]) -> Roots:
+    """Products inside products and sums inside sums merged where the inner one has no
+    other use (as the printed code would write them), so every pass sees all of a node's
+    factors or terms at once."""
+    nodes, refs = dag.live(roots)
+    new: dict[int, Signed] = {}
+    for n in nodes:
+        k = dag.kind[n]
+        if k == "mul":
+            entries: list[tuple[Signed, int]] = []
+            sign = 1
+            for c, e in dag.data[n]:
+                m, ms = new[c]
+                if e == 1 and refs[c] == 1 and dag.kind[c] == "mul" and dag.kind[m] == "mul":
+                    sign *= ms
+                    entries.extend(((x, 1), ex) for x, ex in dag.data[m])
+                else:
+                    entries.append(((m, ms), e))
+            m, ms = dag.mul(entries)
+            new[n] = (m, ms * sign)
+        elif k == "add":
+            terms: list[Signed] = []
+            for c, sg in dag.data[n]:
+                m, ms = new[c]
+                if refs[c] == 1 and dag.kind[c] == "add" and dag.kind[m] == "add":
+                    terms.extend((x, sg * ms * sx) for x, sx in dag.data[m])
+                else:
+                    terms.append((m, sg * ms))
+            new[n] = dag.add(terms)
+        else:
+            new[n] = rebuilt(dag, n, new)
+    return [(new[n][0], s * new[n][1]) for n, s in roots]
+
+
+# -- factoring sums ----------------------------------------------------------------------------
+class _Factoring:
+    def __init__(self, dag: Dag, roots: Sequence[Signed]) -> None:
+        self.dag = dag
+        _, refs = dag.live(roots)
+        self.shared = {n for n, r in refs.items() if r >= 2}
+        self.memo: dict[int, Signed] = {}
+
+    def tree_cost(self, roots: Sequence[Signed]) -> int:
+        """Ops of the inline trees under ``roots``; nodes shared before the pass are paid."""
+        dag, seen, total = self.dag, set(), 0
+        stack = [n for n, _ in roots]
+        tops = set(stack)
+        while stack:
+            n = stack.pop()
+            if n in seen or (n in self.shared and n not in tops):
                 continue
-            keep_names.append(names[i])
-        keep_slots.append(e)
-    return keep_names, keep_slots
+            seen.add(n)
+            total += dag.own_cost(n)
+            stack.extend(dag.children(n))
+        return total
 
+    def factors(self, t: int, depth: int = 0) -> list[tuple[int, int]]:
+        """(node, +1) for every factor of t, (node, -1) for every divisor, looking into
+        product factors."""
+        dag = self.dag
+        if dag.kind[t] != "mul":
+            return [(t, 1)]
+        out = []
+        for c, e in dag.data[t]:
+            out.append((c, 1 if e > 0 else -1))
+            if depth < LOOK_THROUGH and e == 1 and dag.kind[c] == "mul":
+                out.extend(self.factors(c, depth + 1))
+        return out
 
-def _muls(e: sp.Expr) -> Iterator[sp.Expr]:
-    for node in sp.preorder_traversal(e):
-        if node.is_Mul:
-            yield node
+    def divide(self, t: int, f: tuple[int, int], depth: int = 0) -> Signed | None:
+        """t / f (t * c for a divisor f = (c, -1)) when f is a factor of t or of a product
+        factor of t, else None."""
+        dag = self.dag
+        node, direction = f
+        if t == node and direction > 0:
+            return dag.num(1)
+        if dag.kind[t] != "mul":
+            return None
+        entries = dag.data[t]
+        for i, (c, e) in enumerate(entries):
+            if c == node and e * direction > 0:
+                rest = [((x, 1), ex) for x, ex in entries]
+                rest[i] = ((c, 1), e - direction)
+                return dag.mul(rest)
+        if depth < LOOK_THROUGH:
+            for i, (c, e) in enumerate(entries):
+                if e == 1 and dag.kind[c] == "mul":
+                    q = self.divide(c, f, depth + 1)
+                    if q is not None:
+                        rest = [((x, 1), ex) for x, ex in entries]
+                        rest[i] = (q, 1)
+                        return dag.mul(rest)
+        return None
 
+    def sum(self, sn: Signed) -> Signed:
+        n, s = sn
+        if self.dag.kind[n] != "add":
+            return sn
+        got = self.memo.get(n)
+        if got is None:
+            got = self._factor(n)
+            self.memo[n] = got
+        return got[0], s * got[1]
 
-def _adds(e: sp.Expr) -> Iterator[sp.Expr]:
-    for node in sp.preorder_traversal(e):
-        if node.is_Add:
-            yield node
-
-
-def _mul_pairs(m: sp.Expr):
-    """((x, y), sign): x*y occurs in m, and m = sign*|...|."""
-    sign, factors = _split_mul(m)
-    uniq = sorted(set(factors), key=_key)
-    for pair in itertools.combinations(uniq, 2):
-        yield pair, sign
-
-
-def _add_pairs(a: sp.Expr):
-    """((a, b, rel), sa): sa*(a + rel*b) occurs in the sum."""
-    terms = sorted((_split_term(t) for t in a.args), key=lambda st: _key(st[1]))
-    for (sa, ca), (sb, cb) in itertools.combinations(terms, 2):
-        yield (ca, cb, sa * sb), sa
-
-
-def share_pairs(names: list[sp.Symbol], slots: Slots, fresh, kind: str
-                ) -> tuple[list[sp.Symbol], Slots]:
-    """Greedy pair extraction for products (``kind="mul"``) or sums (``"add"``)."""
-    names, slots = list(names), list(slots)
-    while True:
-        counts: Counter = Counter()
-        signs: Counter = Counter()          # occurrences whose pair enters negated
-        defined: dict[tuple, tuple[sp.Symbol, int]] = {}
-        for i, e in enumerate(slots):
-            top = i < len(names)
-            nodes = _muls(e) if kind == "mul" else _adds(e)
-            for node in nodes:
-                pairs = list(_mul_pairs(node) if kind == "mul" else _add_pairs(node))
-                if top and node is e and len(pairs) == 1:
-                    # t = sign*(pair) already exists
-                    defined[pairs[0][0]] = (names[i], pairs[0][1])
-                    continue
-                counts.update(p for p, _ in pairs)
-                signs.update(p for p, sg in pairs if sg < 0)
-        # reusing an existing temporary gains every occurrence, a new one all but one
-        ranked = [(c - (0 if p in defined else 1), p) for p, c in counts.items()]
-        ranked = [(g, p) for g, p in ranked if g >= 1]
-        if not ranked:
-            return names, slots
-        ranked.sort(key=lambda gp: (-gp[0], [_key(x) for x in gp[1][:2]], gp[1][2:]))
-        # one round applies every pair that shares no element with a better one, so the
-        # counts of all of them are still exact
-        chosen, used = [], set()
-        for _, pair in ranked:
-            elems = set(pair[:2])
-            if elems & used:
+    def _factor(self, a: int) -> Signed:
+        dag = self.dag
+        terms = dag.data[a]
+        counts: dict[int, int] = {}
+        for t, _ in terms:
+            for f in set(self.factors(t)):
+                counts[f] = counts.get(f, 0) + 1
+        candidates = sorted(f for f, c in counts.items()
+                            if c >= 2 and not dag.is_num(f[0], 1))
+        if not candidates:
+            return a, 1
+        base = self.tree_cost([(a, 1)])
+        best: tuple[int, Signed] | None = None
+        for f in candidates:
+            inner, rest = [], []
+            for t, s in terms:
+                q = self.divide(t, f)
+                if q is None:
+                    rest.append((t, s))
+                else:
+                    inner.append((q[0], s * q[1]))
+            if len(inner) < 2:
                 continue
-            used |= elems
-            if pair in defined:
-                sym, sign = defined[pair]
-                new = None
-            else:
-                sym, sign = next(fresh), 1
-                new = (pair[0] * pair[1]) if kind == "mul" else (pair[0] + pair[2] * pair[1])
-                if kind == "add" and 2 * signs[pair] > counts[pair]:
-                    sign, new = -1, -new     # most uses subtract it: store the negation
-            chosen.append((pair, sym, sign, new))
-        rewriters = [(_mul_rewriter(pair, sign * sym) if kind == "mul"
-                      else _add_rewriter(pair, sign * sym), sym)
-                     for pair, sym, sign, _ in chosen]
-        changed = False
-        for i, e in enumerate(slots):
-            own = names[i] if i < len(names) else None
-            fs = [f for f, sym in rewriters if sym != own]
-            new_e = _rewrite(e, lambda x: _apply_all(x, fs))
-            changed |= new_e != e
-            slots[i] = new_e
-        for pair, sym, sign, new in chosen:
-            if new is not None:
-                names.append(sym)
-                slots.insert(len(names) - 1, new)
-        if not changed:          # nothing to gain (should not happen); avoid looping
-            return names, slots
+            inner_sum = self.sum(dag.add(inner))
+            new = dag.add([dag.mul([((f[0], 1), f[1]), (inner_sum, 1)])] + rest)
+            gain = base - self.tree_cost([new])
+            if gain >= 0 and (best is None or gain > best[0]):
+                best = (gain, new)
+        if best is None:
+            return a, 1
+        gain, new = best
+        if gain > 0:            # the extracted product is one term now: look again
+            new = self.sum(new)
+        return new
 
 
-def _apply_all(e: sp.Expr, fs) -> sp.Expr:
-    for f in fs:
-        e = f(e)
-    return e
+def factor_sums(dag: Dag, roots: Sequence[Signed]) -> Roots:
+    """Common factors pulled out of every sum (see the module docstring)."""
+    f = _Factoring(dag, roots)
+    return rebuild(dag, roots, f.sum)
 
 
-def _rewrite(e: sp.Expr, f) -> sp.Expr:
-    if e.is_Atom:
-        return e
-    args = [_rewrite(a, f) for a in e.args]
-    if any(a is not b for a, b in zip(args, e.args)):
-        e = e.func(*args)
-    return f(e)
+# -- sharing pairs ----------------------------------------------------------------------------
+def _pair_key(kind: str, x: tuple[int, int], y: tuple[int, int]) -> tuple[tuple, int]:
+    """The pair of entries x, y of one node as (key, sign of its occurrence)."""
+    if x[0] > y[0]:
+        x, y = y, x
+    if kind == "mul":
+        return (x, y), 1
+    return (x[0], y[0], x[1] * y[1]), x[1]
 
 
-def _mul_rewriter(pair, sym):
-    x, y = pair
-
-    def f(e: sp.Expr) -> sp.Expr:
-        if not e.is_Mul:
-            return e
-        sign, factors = _split_mul(e)
-        if x not in factors or y not in factors:
-            return e
-        factors.remove(x)
-        factors.remove(y)
-        return sign * sp.Mul(sym, *factors)
-    return f
+def _pair_node(dag: Dag, key, kind: str) -> int:
+    if kind == "mul":
+        (a, ea), (b, eb) = key
+        return dag.mul([((a, 1), ea), ((b, 1), eb)])[0]
+    a, b, rel = key
+    return dag.add([(a, 1), (b, rel)])[0]
 
 
-def _add_rewriter(pair, sym):
-    a, b, rel = pair
-
-    def f(e: sp.Expr) -> sp.Expr:
-        if not e.is_Add:
-            return e
-        terms = [_split_term(t) for t in e.args]
-        ia = next((k for k, (s, c) in enumerate(terms) if c == a), None)
-        ib = next((k for k, (s, c) in enumerate(terms) if c == b), None)
-        if ia is None or ib is None or terms[ia][0] * terms[ib][0] != rel:
-            return e
-        sign = terms[ia][0]
-        rest = [s * c for k, (s, c) in enumerate(terms) if k not in (ia, ib)]
-        return sp.Add(sign * sym, *rest)
-    return f
-
-
-def factor_sums(names: list[sp.Symbol], slots: Slots) -> Slots:
-    """Inside each sum, pull out the factor shared by several terms that saves the most
-    operations, counted exactly; a factor may sit inside a temporary that is a product
-    (``t1 = s4*t0`` lets ``t0`` be pulled out of ``c1*t1``)."""
-    products = {s: e for s, e in zip(names, slots) if e.is_Mul}
-
-    def visit(e: sp.Expr) -> sp.Expr:
-        if e.is_Atom:
-            return e
-        args = [visit(a) for a in e.args]
-        if any(a is not b for a, b in zip(args, e.args)):
-            e = e.func(*args)
-        return _factor_add(e, products) if e.is_Add else e
-
-    return [visit(e) for e in slots]
-
-
-def _cost(e: sp.Expr) -> int:
-    from .straightline import count_ops
-    return count_ops(e).arithmetic
-
-
-def _direct_factors(t: sp.Expr) -> tuple[int, list[sp.Expr]]:
-    return _split_mul(t) if t.is_Mul else (1, [t])
-
-
-def _all_factors(t: sp.Expr, products: dict, depth: int = 0) -> set[sp.Expr]:
-    _, fs = _direct_factors(t)
-    out = set(fs)
-    if depth < 4:
-        for f in fs:
-            if f in products:
-                out |= _all_factors(products[f], products, depth + 1)
-    return out
-
-
-def _divide(t: sp.Expr, f: sp.Expr, products: dict, depth: int = 0) -> sp.Expr | None:
-    """t / f when f is a factor of t or of a product temporary in t, else None."""
-    sign, fs = _direct_factors(t)
-    if f in fs:
-        fs.remove(f)
-        return sign * sp.Mul(*fs)
-    if depth < 4:
-        for i, g in enumerate(fs):
-            if g in products:
-                q = _divide(products[g], f, products, depth + 1)
-                if q is not None:
-                    fs[i] = q
-                    return sign * sp.Mul(*fs)
-    return None
-
-
-def _factor_add(e: sp.Expr, products: dict) -> sp.Expr:
-    terms = list(e.args)
-    if len(terms) < 2:
-        return e
-    counts: Counter = Counter()
-    for t in terms:
-        counts.update(_all_factors(t, products))
-    candidates = sorted((f for f, c in counts.items() if c >= 2 and not f == 1), key=_key)
-    if not candidates:
-        return e
-    base = _cost(e)
-    best: tuple[int, sp.Expr] | None = None
-    for f in candidates:
-        inner, rest = [], []
-        for t in terms:
-            q = _divide(t, f, products)
-            if q is None:
-                rest.append(t)
-            else:
-                inner.append(q)
-        if len(inner) < 2:
+def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool = False
+                ) -> Roots:
+    """Greedy pair extraction for products (``kind="mul"``) or sums (``"add"``), one pair
+    at a time as a sequential greedy would, with occurrence counts kept up to date
+    incrementally (the Re-Pair scheme): the pair found in the most nodes becomes one node
+    and replaces both elements wherever it occurs. A pair that already is a node of its
+    own gains every occurrence, a new one all but one; among equal gains reuse goes
+    first, then the pair of the oldest nodes (or of the newest)."""
+    nodes, _ = dag.live(roots)
+    work: dict[int, dict[int, int]] = {}        # node -> {child: exp or sign}
+    where: dict[tuple, set[int]] = {}           # pair key -> nodes holding it
+    defined: set[tuple] = set()
+    for n in nodes:
+        if dag.kind[n] != kind:
             continue
-        inner_sum = _factor_add(sp.Add(*inner), products)
-        new = sp.Add(f * inner_sum, *rest)
-        gain = base - _cost(new)
-        if gain >= 0 and (best is None or gain > best[0]):
-            best = (gain, new)
-    return best[1] if best else e
+        entries = dict(dag.data[n])
+        if len(entries) == 2:
+            defined.add(_pair_key(kind, *dag.data[n])[0])
+            continue
+        work[n] = entries
+        items = list(dag.data[n])
+        for i in range(len(items)):
+            for j in range(i + 1, len(items)):
+                where.setdefault(_pair_key(kind, items[i], items[j])[0], set()).add(n)
+    flip = -1 if newest_first else 1
+
+    def rank(key) -> tuple:
+        gain = len(where.get(key, ())) - (0 if key in defined else 1)
+        return (-gain, key not in defined, tuple(flip * x for x in _flat(key)), key)
+
+    heap = [rank(key) for key in where]
+    heapq.heapify(heap)
+    made: dict[int, tuple] = {}                 # pair node -> its key
+    while heap:
+        entry = heapq.heappop(heap)
+        key = entry[-1]
+        current = rank(key)
+        if current != entry:
+            if -current[0] >= 1:
+                heapq.heappush(heap, current)
+            continue
+        if -entry[0] < 1:
+            break
+        p = _pair_node(dag, key, kind)
+        made[p] = key
+        defined.add(key)
+        if kind == "mul":
+            (a, _), (b, _) = key
+        else:
+            a, b, _ = key
+        for n in sorted(where.pop(key)):
+            entries = work[n]
+            sign = entries[a] if kind == "add" else 1
+            others = [(c, v) for c, v in entries.items() if c != a and c != b]
+            for c, v in others:
+                for gone in (a, b):
+                    k2 = _pair_key(kind, (gone, entries[gone]), (c, v))[0]
+                    holders = where.get(k2)
+                    if holders is not None:
+                        holders.discard(n)
+            del entries[a], entries[b]
+            value = 1 if kind == "mul" else sign
+            if len(others) == 1:        # the node is now a definition of its own pair
+                k2 = _pair_key(kind, (p, value), others[0])[0]
+                defined.add(k2)
+                heapq.heappush(heap, rank(k2))
+            elif others:
+                for c, v in others:
+                    k2 = _pair_key(kind, (p, value), (c, v))[0]
+                    where.setdefault(k2, set()).add(n)
+                    heapq.heappush(heap, rank(k2))
+            entries[p] = value
+    if not made:
+        return list(roots)
+
+    def build(entries: list[tuple[Signed, int]]) -> Signed:
+        if kind == "mul":
+            return dag.mul(entries)
+        return dag.add([(sn[0], sn[1] * v) for sn, v in entries])
+
+    new: dict[int, Signed] = {}
+    resolved: dict[int, Signed] = {}
+
+    def resolve(x: int) -> Signed:
+        """x rewritten: an old node as rebuilt, a pair node from its rewritten parts."""
+        if x in new:
+            return new[x]
+        got = resolved.get(x)
+        if got is None:
+            key = made[x]
+            if kind == "mul":
+                (c1, v1), (c2, v2) = key
+            else:
+                c1, v1, c2, v2 = key[0], 1, key[1], key[2]
+            got = build([(resolve(c1), v1), (resolve(c2), v2)])
+            resolved[x] = got
+        return got
+
+    for n in dag.live(roots)[0]:
+        if n in work:
+            new[n] = build([(resolve(c), v) for c, v in sorted(work[n].items())])
+        else:
+            new[n] = rebuilt(dag, n, new)
+    return [(new[n][0], s * new[n][1]) for n, s in roots]
 
 
-def ordered(names: list[sp.Symbol], slots: Slots) -> tuple[list[sp.Symbol], Slots]:
-    """Temporaries in an order where each is defined before use (stable otherwise)."""
-    n = len(names)
-    index = {s: i for i, s in enumerate(names)}
-    deps = [[index[x] for x in slots[i].free_symbols if x in index] for i in range(n)]
-    done: list[int] = []
-    seen = set()
-
-    def visit(i: int) -> None:
-        if i in seen:
-            return
-        seen.add(i)
-        for d in sorted(deps[i]):
-            visit(d)
-        done.append(i)
-
-    for i in range(n):
-        visit(i)
-    return [names[i] for i in done], [slots[i] for i in done] + slots[n:]
+def _flat(key) -> tuple[int, ...]:
+    out: list[int] = []
+    for x in key:
+        out.extend(x if isinstance(x, tuple) else (x,))
+    return tuple(out)
 
 
-def drop_unused(names: list[sp.Symbol], slots: Slots) -> tuple[list[sp.Symbol], Slots]:
-    n = len(names)
-    used: set[sp.Symbol] = set()
-    for e in slots[n:]:
-        used |= e.free_symbols
-    keep = [False] * n
-    for i in range(n - 1, -1, -1):
-        if names[i] in used:
-            keep[i] = True
-            used |= slots[i].free_symbols
-    return ([s for s, k in zip(names, keep) if k],
-            [e for e, k in zip(slots[:n], keep) if k] + slots[n:])
+def share_reciprocals(dag: Dag, roots: Sequence[Signed]) -> Roots:
+    """A divisor used by several products becomes one reciprocal node (``t = 1/x``), so
+    factoring and pair sharing can treat it as a factor like any other."""
+    nodes, _ = dag.live(roots)
+    uses: dict[int, int] = {}
+    for n in nodes:
+        if dag.kind[n] == "mul" and len(dag.data[n]) > 1:
+            for c, e in dag.data[n]:
+                if e < 0:
+                    uses[c] = uses.get(c, 0) + 1
+    shared = {c for c, k in uses.items() if k >= 2}
+    if not shared:
+        return list(roots)
+    recip = {c: dag.mul([((c, 1), -1)])[0] for c in sorted(shared)}
+
+    def apply(sn: Signed) -> Signed:
+        n, s = sn
+        if dag.kind[n] != "mul" or len(dag.data[n]) < 2:
+            return sn
+        entries = [((recip[c], 1), -e) if e < 0 and c in recip else ((c, 1), e)
+                   for c, e in dag.data[n]]
+        n2, s2 = dag.mul(entries)
+        return n2, s * s2
+    return rebuild(dag, roots, apply)
+
+
+# -- the whole optimiser ----------------------------------------------------------------------
+STRATEGIES = tuple(f"{order}{recip}{ties}"
+                   for order in ("factor-first", "pairs-first", "pairs-only")
+                   for recip in ("", "+reciprocals")
+                   for ties in ("", "+newest"))
+"""The variants :func:`optimise` tries, the cheapest result kept: none wins everywhere
+(factoring first loses on J-dot q-dot, pairs first on analytical Jacobians; shared
+reciprocals cost a division before they pay; greedy ties decide the rest)."""
+
+MAX_ROUNDS = 8
+
+
+def optimise(dag: Dag, roots: Sequence[Signed], strategy: str) -> Roots:
+    """The cheapest DAG found by alternating the passes in ``strategy``'s order."""
+    order = strategy.split("+")[0]
+    newest = "+newest" in strategy
+
+    def one_round(r: Roots) -> Roots:
+        if order == "factor-first":
+            r = factor_sums(dag, r)
+        r = flatten(dag, r)
+        r = share_pairs(dag, r, "mul", newest)
+        r = share_pairs(dag, r, "add", newest)
+        if order == "pairs-first":
+            r = factor_sums(dag, r)
+        return r
+
+    best_roots, best = list(roots), dag.cost(roots)
+    current = share_reciprocals(dag, roots) if "+reciprocals" in strategy else list(roots)
+    for _ in range(MAX_ROUNDS):
+        current = one_round(current)
+        cost = dag.cost(current)
+        if cost >= best:
+            break
+        best_roots, best = current, cost
+    return best_roots

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from . import sharing
+from .dag import Dag
 from .options import Options
 from .unit import ExprFunction
 
@@ -370,39 +371,21 @@ def check_allowed(expr: sp.Expr, known: set[sp.Symbol],
             raise CodegenError(f"cannot emit {type(node).__name__} ({node})")
 
 
-def _cse_and_share(exprs: list[sp.Expr], fresh, options: Options, cse_options: dict
-                   ) -> tuple[list[sp.Symbol], list[sp.Expr]]:
-    cse_options = dict(cse_options)
-    if cse_options.pop("factor_first", False):
-        exprs = sharing.factor_sums([], list(exprs))
-    replacements, reduced = sp.cse(exprs, symbols=fresh, order="none", **cse_options)
-    names = [s for s, _ in replacements]
-    program = [e for _, e in replacements] + list(reduced)
-    if options.share:
-        names, program = sharing.inline_negations(names, program)
-        best = None
-        for _ in range(8):           # until a round saves nothing
-            program = sharing.factor_sums(names, program)
-            names, program = sharing.share_pairs(names, program, fresh, "mul")
-            names, program = sharing.share_pairs(names, program, fresh, "add")
-            names, program = sharing.ordered(names, program)
-            names, program = sharing.drop_unused(names, program)
-            cost = sum(count_ops(e).arithmetic for e in program)
-            if best is not None and cost >= best:
-                break
-            best = cost
-    return names, program
-
-
-def _emittable(names: list[sp.Symbol], program: list[sp.Expr], known: set[sp.Symbol],
-               trig: "TrigTable") -> bool:
-    symbols = known | set(names) | {a.symbol for a in trig.defs}
-    try:
-        for e in program:
-            check_allowed(e, symbols)
-    except CodegenError:
-        return False
-    return True
+def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None]
+               ) -> tuple[int, Dag, list]:
+    """(index of the winning strategy, the DAG, its roots): common subexpressions shared
+    through the hash-consed DAG and, for a strategy other than None, optimised by
+    :func:`.sharing.optimise`; the DAG's op count is the printed program's."""
+    dag = Dag()
+    start = [dag.from_sympy(e) for e in exprs]
+    best = None
+    for k, strategy in enumerate(strategies):
+        roots = start if strategy is None else sharing.optimise(dag, start, strategy)
+        cost = dag.cost(roots)
+        if best is None or cost < best[0]:
+            best = (cost, k, roots)
+    assert best is not None
+    return best[1], dag, best[2]
 
 
 def _renumber(names: list[sp.Symbol], program: list[sp.Expr], fresh
@@ -443,24 +426,16 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
     taken = {a.symbol.name for a in temps} | {s.name for s in known}
     fresh = _numbered("t", taken)
     if options.cse:
-        # three starts for sympy's CSE: the expressions as derived, sympy's "basic"
-        # pre-optimisations (factor_terms), and our exact-cost factoring of the raw sums
-        # (sharing.factor_sums). None wins on every function (PUMA J: plain or ours; J-dot
-        # q-dot: basic; analytical Jacobians: ours), so all go through sharing and the
-        # cheapest program is kept
-        variants = [{}, {"optimizations": "basic"}] + ([{"factor_first": True}]
-                                                       if options.share else [])
+        # the optimiser's strategies (none wins on every function) all run, linear in the
+        # DAG each, and the cheapest program is kept; a second lowering of the same function
+        # (runtime parameters) takes the strategy that won the first
+        variants: list[str | None] = list(sharing.STRATEGIES) if options.share else [None]
         if choice is not None and fn.name in choice:     # decided by an earlier lowering
             variants = [variants[choice[fn.name]]]
-        attempts = [(k, _cse_and_share(exprs, fresh, options, v))
-                    for k, v in enumerate(variants)]
-        # sympy's rewriting may introduce functions we do not emit (Abs from sqrt(x**2))
-        attempts = [a for a in attempts if _emittable(a[1][0], a[1][1], known, trig)] or \
-            [(0, _cse_and_share(exprs, fresh, options, {}))]
-        k, (names, program) = min(attempts, key=lambda a: sum(count_ops(e).arithmetic
-                                                               for e in a[1][1]))
+        k, dag, roots = _optimised(exprs, variants)
         if choice is not None and len(variants) > 1:
             choice[fn.name] = k
+        names, program = dag.to_sympy(roots, fresh)
         names, program = _renumber(names, program, _numbered("t", taken))
         n = len(names)
         temps += [Assignment(s, e) for s, e in zip(names, program[:n])]

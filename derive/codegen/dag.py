@@ -1,0 +1,408 @@
+"""A hash-consed expression DAG: the compact representation the op-count optimiser works on.
+
+Every node is a small tuple interned in one table and named by an integer, so structural
+equality is an integer comparison and common subexpressions are shared by construction.
+Signs live on edges, not in nodes: ``a - b`` and ``b - a`` are one node reached with
+opposite signs, so a subtraction and its negation share their work.
+
+Node kinds (``Dag.kind[n]``, ``Dag.data[n]``):
+
+* ``sym``: a sympy Symbol; ``num``: a positive sympy Number (zero only as a whole value);
+* ``add``: ``((child, sign), ...)``, two or more terms, sorted by child, first sign ``+1``;
+* ``mul``: ``((child, exp), ...)`` with non-zero integer exponents, sorted by child, at most
+  one ``num`` child; a numeric coefficient is a factor like any other;
+* ``sqrt``: ``child``; ``fn``: ``(sympy function class, child)`` (Abs; sin and cos are named
+  before this stage); ``neg``: ``child``, a negation that no edge can carry (a function's
+  argument).
+
+A *signed node* is ``(node, sign)``. Node ids grow in creation order and a node's children
+are always older, so sorting by id is a topological order, and every order used here is
+independent of Python's hash seed.
+
+Op counts follow :func:`~derive.codegen.straightline.count_ops` on the printed program: a sum
+of k terms costs k - 1 adds whatever its signs, a product of P numerator and D denominator
+factors P - 1 + D - 1 muls (plus |e| - 1 per power) and one div when D > 0, a negation one
+neg unless it folds into a sum. Each live node is paid for once: shared ones become
+temporaries, the others are printed inline where their single use is.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import sympy as sp
+
+Signed = tuple[int, int]
+
+
+def _num_key(x: sp.Number) -> tuple:
+    if x.is_Float:
+        return ("f", x._mpf_)
+    return ("q", int(x.p), int(x.q))
+
+
+class Dag:
+    """The table of interned nodes; constructors return signed nodes."""
+
+    def __init__(self) -> None:
+        self.kind: list[str] = []
+        self.data: list = []
+        self._ids: dict[tuple, int] = {}
+        self._from: dict[sp.Expr, Signed] = {}
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    def _intern(self, kind: str, data, key=None) -> int:
+        k = (kind, data if key is None else key)
+        n = self._ids.get(k)
+        if n is None:
+            n = len(self.kind)
+            self._ids[k] = n
+            self.kind.append(kind)
+            self.data.append(data)
+        return n
+
+    # leaves ---------------------------------------------------------------------------------
+    def sym(self, s: sp.Symbol) -> Signed:
+        return self._intern("sym", s, ("s", s.name, tuple(sorted(s.assumptions0.items())))), 1
+
+    def num(self, x) -> Signed:
+        x = sp.sympify(x)
+        sign = -1 if x < 0 else 1
+        x = -x if sign < 0 else x
+        return self._intern("num", x, _num_key(x)), sign
+
+    def is_leaf(self, n: int) -> bool:
+        return self.kind[n] in ("sym", "num")
+
+    def is_num(self, n: int, value=None) -> bool:
+        if self.kind[n] != "num":
+            return False
+        return value is None or self.data[n] == value
+
+    def is_one(self, n: int) -> bool:
+        """1 or 1.0: a factor that multiplies by nothing (x*1.0 == x exactly)."""
+        if self.kind[n] != "num":
+            return False
+        x = self.data[n]
+        return x._mpf_ == (0, 1, 0, 1) if x.is_Float else x == 1
+
+    # compound nodes ------------------------------------------------------------------------
+    def add(self, terms: Iterable[Signed]) -> Signed:
+        coeff: dict[int, int] = {}
+        nums: list[Signed] = []
+        kind = self.kind
+        for n, s in terms:
+            if kind[n] == "neg":
+                n, s = self.data[n], -s
+            if kind[n] == "num":
+                nums.append((n, s))
+                continue
+            coeff[n] = coeff.get(n, 0) + s
+        out: list[Signed] = []
+        for n, c in coeff.items():
+            if c == 0:
+                continue
+            if c == 1 or c == -1:
+                out.append((n, c))
+            else:
+                m, _ = self.mul([(self.num(abs(c)), 1), ((n, 1), 1)])
+                out.append((m, 1 if c > 0 else -1))
+        if len(nums) == 1:
+            if not self.is_num(nums[0][0], 0):
+                out.append(nums[0])
+        elif nums:
+            const = sum((s * self.data[n] for n, s in nums), sp.Integer(0))
+            if const != 0:
+                out.append(self.num(const))
+        if not out:
+            return self.num(0)
+        if len(out) == 1:
+            return out[0]
+        out.sort()
+        sign = out[0][1]
+        if sign < 0:
+            out = [(n, -s) for n, s in out]
+        return self._intern("add", tuple(out)), sign
+
+    def mul(self, factors: Iterable[tuple[Signed, int]]) -> Signed:
+        sign = 1
+        exps: dict[int, int] = {}
+        nums: list[tuple[int, int]] = []
+        kind = self.kind
+        for (n, s), e in factors:
+            if s < 0 and e % 2:
+                sign = -sign
+            if kind[n] == "num":
+                if self.data[n] == 0:
+                    if e < 0:
+                        raise ZeroDivisionError("division by zero in generated code")
+                    return self.num(0)
+                nums.append((n, e))
+                continue
+            exps[n] = exps.get(n, 0) + e
+        for n in [n for n in exps if kind[n] == "sqrt" and self.data[n] in exps]:
+            # x**a * sqrt(x)**b = x**q * sqrt(x)**r with 2q + r = 2a + b, r in {0, 1}
+            x = self.data[n]
+            q, r = divmod(2 * exps[x] + exps[n], 2)
+            exps[x], exps[n] = q, r
+        out = sorted((n, e) for n, e in exps.items() if e != 0)
+        nums = [(n, e) for n, e in nums if not self.is_one(n)]
+        if len(nums) == 1 and nums[0][1] == 1:
+            if True:
+                out.append((nums[0][0], 1))
+                out.sort()
+        elif nums:
+            coeff = sp.Integer(1)
+            for n, e in nums:
+                coeff *= self.data[n] ** e
+            if coeff != 1:
+                out.append((self.num(coeff)[0], 1))
+                out.sort()
+        if not out:
+            return self.num(1)[0], sign
+        if len(out) == 1 and out[0][1] == 1:
+            return out[0][0], sign
+        return self._intern("mul", tuple(out)), sign
+
+    def unsigned(self, sn: Signed) -> int:
+        n, s = sn
+        if s > 0:
+            return n
+        if self.kind[n] == "neg":
+            return self.data[n]
+        return self._intern("neg", n)
+
+    def sqrt(self, sn: Signed) -> Signed:
+        return self._intern("sqrt", self.unsigned(sn)), 1
+
+    def fn(self, func, sn: Signed) -> Signed:
+        if func is sp.Abs:
+            sn = (sn[0], 1)
+        return self._intern("fn", (func, self.unsigned(sn)), (func.__name__, self.unsigned(sn))), 1
+
+    # sympy in and out -----------------------------------------------------------------------
+    def from_sympy(self, e: sp.Expr) -> Signed:
+        got = self._from.get(e)
+        if got is not None:
+            return got
+        if e.is_Symbol:
+            out = self.sym(e)
+        elif e.is_Number:
+            out = self.num(e)
+        elif e.is_Add:
+            out = self.add([self.from_sympy(a) for a in e.args])
+        elif e.is_Mul:
+            out = self.mul([f for a in e.args for f in self._factor(a)])
+        elif e.is_Pow:
+            out = self.mul(self._factor(e))
+        elif isinstance(e, sp.Function) and len(e.args) == 1:
+            out = self.fn(type(e), self.from_sympy(e.args[0]))
+        else:
+            raise ValueError(f"cannot represent {type(e).__name__} ({e})")
+        self._from[e] = out
+        return out
+
+    def _factor(self, e: sp.Expr) -> list[tuple[Signed, int]]:
+        """The factors (signed node, exponent) that ``e`` contributes to a product."""
+        if e.is_Pow:
+            b, x = e.args
+            if x.is_Integer:
+                return [(self.from_sympy(b), int(x))]
+            if abs(x) == sp.Rational(1, 2):
+                # common factors out of the radicand first, so that sympy takes the
+                # square ones out of the root: sqrt(s2**2*(c1**2 + s1**2)) is
+                # Abs(s2)*sqrt(c1**2 + s1**2); the radicand is small
+                sign = 1 if x > 0 else -1
+                root = sp.sqrt(sp.factor_terms(b))
+                parts = sp.Mul.make_args(root)
+                out = []
+                for p in parts:
+                    if p.is_Pow and p.exp == sp.Rational(1, 2):
+                        out.append((self.sqrt(self.from_sympy(p.base)), sign))
+                    else:
+                        out.extend((sn, k * sign) for sn, k in self._factor(p))
+                return out
+            raise ValueError(f"power {e} is not an integer power or a square root")
+        return [(self.from_sympy(e), 1)]
+
+    def children(self, n: int) -> list[int]:
+        k = self.kind[n]
+        if k in ("add", "mul"):
+            return [c for c, _ in self.data[n]]
+        if k in ("sqrt", "neg"):
+            return [self.data[n]]
+        if k == "fn":
+            return [self.data[n][1]]
+        return []
+
+    def live(self, roots: Sequence[Signed]) -> tuple[list[int], dict[int, int]]:
+        """Nodes reachable from ``roots`` in topological order (by id) and their use counts
+        (edges from live parents plus root references)."""
+        refs: dict[int, int] = {}
+        stack = []
+        for n, _ in roots:
+            if n not in refs:
+                stack.append(n)
+                refs[n] = 0
+            refs[n] += 1
+        seen = set(refs)
+        while stack:
+            n = stack.pop()
+            for c in self.children(n):
+                refs[c] = refs.get(c, 0) + 1
+                if c not in seen:
+                    seen.add(c)
+                    stack.append(c)
+        return sorted(seen), refs
+
+    def own_cost(self, n: int) -> int:
+        """Arithmetic ops of node ``n`` itself, its children taken as computed."""
+        k = self.kind[n]
+        if k == "add":
+            return len(self.data[n]) - 1
+        if k == "mul":
+            num = den = powers = 0
+            for _, e in self.data[n]:
+                if e > 0:
+                    num += 1
+                else:
+                    den += 1
+                powers += abs(e) - 1
+            return max(num - 1, 0) + max(den - 1, 0) + powers + (1 if den else 0)
+        if k == "neg":
+            return 1
+        return 0
+
+    def temporaries(self, nodes: Sequence[int], refs: dict[int, int]) -> set[int]:
+        """The live nodes printed as temporaries: every shared one, and those sympy would
+        otherwise reshape (it distributes a number over a sum and a power over a product),
+        so the printed program keeps the shape the op count assumes."""
+        temp = {n for n in nodes if refs[n] >= 2 and not self.is_leaf(n)}
+        for n in nodes:
+            if self.kind[n] != "mul":
+                continue
+            entries = self.data[n]
+            for c, e in entries:
+                if self.is_leaf(c):
+                    continue
+                if abs(e) != 1 or (self.kind[c] == "mul" and e < 0):
+                    temp.add(c)
+                elif self.kind[c] == "add" and len(entries) == 2 and any(
+                        self.is_num(o) for o, _ in entries):
+                    temp.add(c)
+        return temp
+
+    def _sign_support(self, n: int, temp: set[int]) -> list[int]:
+        """The sums whose orientation sets the sign node n is printed with."""
+        if self.kind[n] == "add":
+            return [n]
+        out: list[int] = []
+        if self.kind[n] == "mul":
+            for c, e in self.data[n]:
+                if e % 2:
+                    out.extend(self._sign_support(c, temp))
+        return out
+
+    def _root_neg(self, n: int, sign: int, temp: set[int]) -> int:
+        """1 when a root printed with ``sign`` costs a negation."""
+        if sign > 0:
+            return 0
+        if n not in temp and self.kind[n] == "add":
+            return 0            # -(a - b) prints as b - a
+        if n not in temp and self.kind[n] == "mul" and any(
+                self.is_num(c) for c, _ in self.data[n]):
+            return 0            # the sign goes into the coefficient
+        return 1
+
+    def orientation(self, roots: Sequence[Signed], temp: set[int]
+                    ) -> tuple[set[int], int]:
+        """Which sums to print negated (``b - a`` for ``a - b``, the sign moving to every
+        use) so that the fewest roots need a negation, and that number. Signs fold for free
+        into sums, so only the roots' signs cost; a greedy sweep flips a sum whenever that
+        removes more negations than it adds."""
+        supports = [self._sign_support(n, temp) for n, _ in roots]
+        by_add: dict[int, list[int]] = {}
+        for i, sup in enumerate(supports):
+            for a in sup:
+                by_add.setdefault(a, []).append(i)
+        flipped: set[int] = set()
+
+        def root_sign(i: int) -> int:
+            s = roots[i][1]
+            for a in supports[i]:
+                if a in flipped:
+                    s = -s
+            return s
+
+        def cost_of(i: int) -> int:
+            return self._root_neg(roots[i][0], root_sign(i), temp)
+
+        for _ in range(4):
+            changed = False
+            for a in sorted(by_add):
+                affected = sorted(set(by_add[a]))
+                before = sum(cost_of(i) for i in affected)
+                flipped.symmetric_difference_update({a})
+                after = sum(cost_of(i) for i in affected)
+                if after < before:
+                    changed = True
+                else:
+                    flipped.symmetric_difference_update({a})
+            if not changed:
+                break
+        return flipped, sum(cost_of(i) for i in range(len(roots)))
+
+    def cost(self, roots: Sequence[Signed]) -> int:
+        nodes, refs = self.live(roots)
+        temp = self.temporaries(nodes, refs)
+        _, negs = self.orientation(roots, temp)
+        return sum(self.own_cost(n) for n in nodes) + negs
+
+    def to_sympy(self, roots: Sequence[Signed], fresh
+                 ) -> tuple[list[sp.Symbol], list[sp.Expr]]:
+        """(temporary names, their expressions followed by the roots'): temporaries in id
+        order (children first), the rest written inline."""
+        nodes, refs = self.live(roots)
+        temp = self.temporaries(nodes, refs)
+        flipped, _ = self.orientation(roots, temp)
+        names: list[sp.Symbol] = []
+        values: list[sp.Expr] = []
+        expr: dict[int, sp.Expr] = {}
+        sigma: dict[int, int] = {}      # node n prints as sigma[n] * its value
+        for n in nodes:
+            e, sigma[n] = self._build(n, expr, sigma, n in flipped)
+            if n in temp:
+                s = next(fresh)
+                names.append(s)
+                values.append(e)
+                expr[n] = s
+            else:
+                expr[n] = e
+        outs = [expr[n] if s * sigma[n] > 0 else -expr[n] for n, s in roots]
+        return names, values + outs
+
+    def _build(self, n: int, expr: dict[int, sp.Expr], sigma: dict[int, int],
+               flip: bool) -> tuple[sp.Expr, int]:
+        k, d = self.kind[n], self.data[n]
+        if k in ("sym", "num"):
+            return d, 1
+        if k == "add":
+            f = -1 if flip else 1
+            return sp.Add(*[expr[c] if s * sigma[c] * f > 0 else -expr[c]
+                            for c, s in d]), f
+        if k == "mul":
+            sign = 1
+            for c, e in d:
+                if e % 2 and sigma[c] < 0:
+                    sign = -sign
+            return sp.Mul(*[expr[c] if e == 1 else sp.Pow(expr[c], e) for c, e in d]), sign
+
+        def exact(c: int) -> sp.Expr:
+            return expr[c] if sigma[c] > 0 else -expr[c]
+        if k == "sqrt":
+            return sp.sqrt(exact(d)), 1
+        if k == "neg":
+            return -exact(d), 1
+        func, c = d
+        return func(exact(c)), 1
