@@ -46,6 +46,8 @@ class Dag:
     def __init__(self) -> None:
         self.kind: list[str] = []
         self.data: list = []
+        self.kids: list[tuple[int, ...]] = []     # children, by node
+        self.ops: list[int] = []                  # own_cost, by node
         self._ids: dict[tuple, int] = {}
         self._from: dict[sp.Expr, Signed] = {}
 
@@ -60,6 +62,8 @@ class Dag:
             self._ids[k] = n
             self.kind.append(kind)
             self.data.append(data)
+            self.kids.append(self._children(kind, data))
+            self.ops.append(self._own_cost(kind, data))
         return n
 
     # leaves ---------------------------------------------------------------------------------
@@ -216,6 +220,9 @@ class Dag:
                 sign = 1 if x > 0 else -1
                 root = sp.sqrt(sp.factor_terms(b))
                 parts = sp.Mul.make_args(root)
+                if all(p.is_Number or (p.is_Pow and p.exp == sp.Rational(1, 2))
+                       for p in parts):       # nothing came out of the root
+                    parts = (sp.sqrt(b),)
                 out = []
                 for p in parts:
                     if p.is_Pow and p.exp == sp.Rational(1, 2):
@@ -226,15 +233,18 @@ class Dag:
             raise ValueError(f"power {e} is not an integer power or a square root")
         return [(self.from_sympy(e), 1)]
 
-    def children(self, n: int) -> list[int]:
-        k = self.kind[n]
+    def children(self, n: int) -> tuple[int, ...]:
+        return self.kids[n]
+
+    @staticmethod
+    def _children(k: str, d) -> tuple[int, ...]:
         if k in ("add", "mul"):
-            return [c for c, _ in self.data[n]]
+            return tuple(c for c, _ in d)
         if k in ("sqrt", "neg"):
-            return [self.data[n]]
+            return (d,)
         if k == "fn":
-            return [self.data[n][1]]
-        return []
+            return (d[1],)
+        return ()
 
     def live(self, roots: Sequence[Signed]) -> tuple[list[int], dict[int, int]]:
         """Nodes reachable from ``roots`` in topological order (by id) and their use counts
@@ -246,24 +256,28 @@ class Dag:
                 stack.append(n)
                 refs[n] = 0
             refs[n] += 1
-        seen = set(refs)
+        kids = self.kids
         while stack:
             n = stack.pop()
-            for c in self.children(n):
-                refs[c] = refs.get(c, 0) + 1
-                if c not in seen:
-                    seen.add(c)
+            for c in kids[n]:
+                if c in refs:
+                    refs[c] += 1
+                else:
+                    refs[c] = 1
                     stack.append(c)
-        return sorted(seen), refs
+        return sorted(refs), refs
 
     def own_cost(self, n: int) -> int:
         """Arithmetic ops of node ``n`` itself, its children taken as computed."""
-        k = self.kind[n]
+        return self.ops[n]
+
+    @staticmethod
+    def _own_cost(k: str, d) -> int:
         if k == "add":
-            return len(self.data[n]) - 1
+            return len(d) - 1
         if k == "mul":
             num = den = powers = 0
-            for _, e in self.data[n]:
+            for _, e in d:
                 if e > 0:
                     num += 1
                 else:
@@ -294,15 +308,23 @@ class Dag:
         return temp
 
     def _sign_support(self, n: int, temp: set[int]) -> list[int]:
-        """The sums whose orientation sets the sign node n is printed with."""
-        if self.kind[n] == "add":
+        """The nodes whose orientation sets the sign node n is printed with: sums, and
+        temporaries that are products (each prints either way round, ``t = s5*s6`` or
+        ``t = -s5*s6``); an inline product passes on its factors' signs."""
+        k = self.kind[n]
+        if k == "add" or (k == "mul" and n in temp):
             return [n]
+        return self._factor_support(n, temp) if k == "mul" else []
+
+    def _factor_support(self, n: int, temp: set[int]) -> list[int]:
         out: list[int] = []
-        if self.kind[n] == "mul":
-            for c, e in self.data[n]:
-                if e % 2:
-                    out.extend(self._sign_support(c, temp))
+        for c, e in self.data[n]:
+            if e % 2:
+                out.extend(self._sign_support(c, temp))
         return out
+
+    def _has_coefficient(self, n: int) -> bool:
+        return any(self.is_num(c) for c, _ in self.data[n])
 
     def _root_neg(self, n: int, sign: int, temp: set[int]) -> int:
         """1 when a root printed with ``sign`` costs a negation."""
@@ -310,38 +332,45 @@ class Dag:
             return 0
         if n not in temp and self.kind[n] == "add":
             return 0            # -(a - b) prints as b - a
-        if n not in temp and self.kind[n] == "mul" and any(
-                self.is_num(c) for c, _ in self.data[n]):
+        if self.kind[n] == "mul" and self._has_coefficient(n):
             return 0            # the sign goes into the coefficient
         return 1
 
     def orientation(self, roots: Sequence[Signed], temp: set[int]
                     ) -> tuple[set[int], int]:
-        """Which sums to print negated (``b - a`` for ``a - b``, the sign moving to every
-        use) so that the fewest roots need a negation, and that number. Signs fold for free
-        into sums, so only the roots' signs cost; a greedy sweep flips a sum whenever that
-        removes more negations than it adds."""
-        supports = [self._sign_support(n, temp) for n, _ in roots]
-        by_add: dict[int, list[int]] = {}
-        for i, sup in enumerate(supports):
+        """Which sums and product temporaries to print negated (``b - a`` for ``a - b``,
+        ``-s5*s6`` for ``s5*s6``, the sign moving to every use) so that the fewest
+        negations are printed, and that number. Signs fold for free into sums, so only the
+        roots' signs cost, and a product temporary's own definition when its sign does not
+        fold into a coefficient; a greedy sweep flips a node whenever that removes more
+        negations than it adds."""
+        # sign constraints: (boundary nodes, base sign, node whose rule prices a minus);
+        # a product temporary's definition is one, priced like a root of its own
+        checks: list[tuple[list[int], int, int]] = [
+            (self._sign_support(n, temp), s, n) for n, s in roots]
+        for n in sorted(temp):
+            if self.kind[n] == "mul":
+                checks.append(([n] + self._factor_support(n, temp), 1, -1 - n))
+        by_node: dict[int, list[int]] = {}
+        for i, (sup, _, _) in enumerate(checks):
             for a in sup:
-                by_add.setdefault(a, []).append(i)
+                by_node.setdefault(a, []).append(i)
         flipped: set[int] = set()
 
-        def root_sign(i: int) -> int:
-            s = roots[i][1]
-            for a in supports[i]:
+        def cost_of(i: int) -> int:
+            sup, s, who = checks[i]
+            for a in sup:
                 if a in flipped:
                     s = -s
-            return s
-
-        def cost_of(i: int) -> int:
-            return self._root_neg(roots[i][0], root_sign(i), temp)
+            if who >= 0:
+                return self._root_neg(who, s, temp)
+            m = -1 - who
+            return 0 if s > 0 or self._has_coefficient(m) else 1
 
         for _ in range(4):
             changed = False
-            for a in sorted(by_add):
-                affected = sorted(set(by_add[a]))
+            for a in sorted(by_node):
+                affected = sorted(set(by_node[a]))
                 before = sum(cost_of(i) for i in affected)
                 flipped.symmetric_difference_update({a})
                 after = sum(cost_of(i) for i in affected)
@@ -351,7 +380,7 @@ class Dag:
                     flipped.symmetric_difference_update({a})
             if not changed:
                 break
-        return flipped, sum(cost_of(i) for i in range(len(roots)))
+        return flipped, sum(cost_of(i) for i in range(len(checks)))
 
     def cost(self, roots: Sequence[Signed]) -> int:
         nodes, refs = self.live(roots)
@@ -371,7 +400,7 @@ class Dag:
         expr: dict[int, sp.Expr] = {}
         sigma: dict[int, int] = {}      # node n prints as sigma[n] * its value
         for n in nodes:
-            e, sigma[n] = self._build(n, expr, sigma, n in flipped)
+            e, sigma[n] = self._build(n, expr, sigma, n in flipped, n in temp)
             if n in temp:
                 s = next(fresh)
                 names.append(s)
@@ -383,7 +412,7 @@ class Dag:
         return names, values + outs
 
     def _build(self, n: int, expr: dict[int, sp.Expr], sigma: dict[int, int],
-               flip: bool) -> tuple[sp.Expr, int]:
+               flip: bool, is_temp: bool) -> tuple[sp.Expr, int]:
         k, d = self.kind[n], self.data[n]
         if k in ("sym", "num"):
             return d, 1
@@ -396,7 +425,11 @@ class Dag:
             for c, e in d:
                 if e % 2 and sigma[c] < 0:
                     sign = -sign
-            return sp.Mul(*[expr[c] if e == 1 else sp.Pow(expr[c], e) for c, e in d]), sign
+            product = sp.Mul(*[expr[c] if e == 1 else sp.Pow(expr[c], e) for c, e in d])
+            if is_temp:         # a temporary prints with the orientation chosen for it
+                want = -1 if flip else 1
+                return (product if sign == want else -product), want
+            return product, sign
 
         def exact(c: int) -> sp.Expr:
             return expr[c] if sigma[c] > 0 else -expr[c]

@@ -95,6 +95,74 @@ def flatten(dag: Dag, roots: Sequence[Signed]) -> Roots:
     return [(new[n][0], s * new[n][1]) for n, s in roots]
 
 
+EXPAND_LIMIT = 64         # most terms a sum may grow to when products are distributed
+
+
+def distribute(dag: Dag, roots: Sequence[Signed], limit: int = EXPAND_LIMIT) -> Roots:
+    """Products of unshared sums multiplied out (``a*(b + c) -> a*b + a*c``) while the sum
+    stays within ``limit`` terms, so that factoring starts again from the flat polynomial
+    and may choose other factors than the derivation's nesting did."""
+    nodes, refs = dag.live(roots)
+    new: dict[int, Signed] = {}
+    fresh = set()                                  # nodes made here, unshared
+
+    def inline(m: int, c: int | None) -> bool:
+        return m in fresh or (c is not None and refs.get(c, 0) == 1)
+
+    for n in nodes:
+        k = dag.kind[n]
+        if k == "add":
+            terms: list[Signed] = []
+            for c, sg in dag.data[n]:
+                m, ms = new[c]
+                if dag.kind[m] == "add" and inline(m, c):
+                    terms.extend((x, sg * ms * sx) for x, sx in dag.data[m])
+                else:
+                    terms.append((m, sg * ms))
+            out = dag.add(terms)
+        elif k == "mul":
+            sign, plain, sums = 1, [], []
+            for c, e in dag.data[n]:
+                m, ms = new[c]
+                sign *= ms if e % 2 else 1
+                if e == 1 and dag.kind[m] == "add" and inline(m, c):
+                    sums.append(list(dag.data[m]))
+                elif e == 1 and dag.kind[m] == "mul" and inline(m, c):
+                    plain.extend(dag.data[m])
+                else:
+                    plain.append((m, e))
+            size = 1
+            for t in sums:
+                size *= len(t)
+            if not sums or size > limit:
+                out = dag.mul([((m, 1), e) for m, e in plain]
+                              + [(dag.add(t), 1) for t in sums])
+            else:
+                combos: list[tuple[list[tuple[int, int]], int]] = [(plain, 1)]
+                for t in sums:
+                    combos = [(es + _entries(dag, x, inline(x, x)), cs * sx)
+                              for es, cs in combos for x, sx in t]
+                parts = []
+                for es, cs in combos:
+                    m, ms = dag.mul([((x, 1), e) for x, e in es])
+                    fresh.add(m)
+                    parts.append((m, cs * ms))
+                out = dag.add(parts)
+            out = (out[0], out[1] * sign)
+        else:
+            out = rebuilt(dag, n, new)
+        if out[0] not in refs:
+            fresh.add(out[0])
+        new[n] = out
+    return [(new[n][0], s * new[n][1]) for n, s in roots]
+
+
+def _entries(dag: Dag, x: int, unshared: bool) -> list[tuple[int, int]]:
+    """x as the entries it contributes to a product: its own factors when it is an
+    unshared product."""
+    return list(dag.data[x]) if unshared and dag.kind[x] == "mul" else [(x, 1)]
+
+
 # -- factoring sums ----------------------------------------------------------------------------
 class _Factoring:
     def __init__(self, dag: Dag, roots: Sequence[Signed]) -> None:
@@ -105,16 +173,17 @@ class _Factoring:
 
     def tree_cost(self, roots: Sequence[Signed]) -> int:
         """Ops of the inline trees under ``roots``; nodes shared before the pass are paid."""
-        dag, seen, total = self.dag, set(), 0
+        ops, kids, shared = self.dag.ops, self.dag.kids, self.shared
         stack = [n for n, _ in roots]
-        tops = set(stack)
+        seen = set(stack)
+        total = 0
         while stack:
             n = stack.pop()
-            if n in seen or (n in self.shared and n not in tops):
-                continue
-            seen.add(n)
-            total += dag.own_cost(n)
-            stack.extend(dag.children(n))
+            total += ops[n]
+            for c in kids[n]:
+                if c not in seen and c not in shared:
+                    seen.add(c)
+                    stack.append(c)
         return total
 
     def factors(self, t: int, depth: int = 0) -> list[tuple[int, int]]:
@@ -338,26 +407,27 @@ def _flat(key) -> tuple[int, ...]:
     return tuple(out)
 
 
-def share_reciprocals(dag: Dag, roots: Sequence[Signed]) -> Roots:
-    """A divisor used by several products becomes one reciprocal node (``t = 1/x``), so
-    factoring and pair sharing can treat it as a factor like any other."""
+def share_powers(dag: Dag, roots: Sequence[Signed], reciprocals: bool = False) -> Roots:
+    """A power (``x**2``) used by several products becomes one node, computed once; with
+    ``reciprocals`` so does a divisor (``t = 1/x``), which costs a division before factoring
+    and pair sharing can treat it as a factor like any other."""
     nodes, _ = dag.live(roots)
-    uses: dict[int, int] = {}
+    uses: dict[tuple[int, int], int] = {}
     for n in nodes:
-        if dag.kind[n] == "mul" and len(dag.data[n]) > 1:
+        if dag.kind[n] == "mul":
             for c, e in dag.data[n]:
-                if e < 0:
-                    uses[c] = uses.get(c, 0) + 1
-    shared = {c for c, k in uses.items() if k >= 2}
+                if e >= 2 or (reciprocals and e < 0):
+                    uses[(c, e)] = uses.get((c, e), 0) + 1
+    shared = {ce: dag.mul([((ce[0], 1), ce[1])])[0]
+              for ce, k in sorted(uses.items()) if k >= 2}
     if not shared:
         return list(roots)
-    recip = {c: dag.mul([((c, 1), -1)])[0] for c in sorted(shared)}
 
     def apply(sn: Signed) -> Signed:
         n, s = sn
         if dag.kind[n] != "mul" or len(dag.data[n]) < 2:
             return sn
-        entries = [((recip[c], 1), -e) if e < 0 and c in recip else ((c, 1), e)
+        entries = [((shared[(c, e)], 1), 1) if (c, e) in shared else ((c, 1), e)
                    for c, e in dag.data[n]]
         n2, s2 = dag.mul(entries)
         return n2, s * s2
@@ -366,7 +436,8 @@ def share_reciprocals(dag: Dag, roots: Sequence[Signed]) -> Roots:
 
 # -- the whole optimiser ----------------------------------------------------------------------
 STRATEGIES = tuple(f"{order}{recip}{ties}"
-                   for order in ("factor-first", "pairs-first", "pairs-only")
+                   for order in ("factor-first", "pairs-first", "pairs-only", "expanded",
+                                 "expanded-pairs-first")
                    for recip in ("", "+reciprocals")
                    for ties in ("", "+newest"))
 """The variants :func:`optimise` tries, the cheapest result kept: none wins everywhere
@@ -382,17 +453,20 @@ def optimise(dag: Dag, roots: Sequence[Signed], strategy: str) -> Roots:
     newest = "+newest" in strategy
 
     def one_round(r: Roots) -> Roots:
-        if order == "factor-first":
+        if order in ("factor-first", "expanded"):
             r = factor_sums(dag, r)
         r = flatten(dag, r)
+        r = share_powers(dag, r)
         r = share_pairs(dag, r, "mul", newest)
         r = share_pairs(dag, r, "add", newest)
-        if order == "pairs-first":
+        if order in ("pairs-first", "expanded-pairs-first"):
             r = factor_sums(dag, r)
         return r
 
     best_roots, best = list(roots), dag.cost(roots)
-    current = share_reciprocals(dag, roots) if "+reciprocals" in strategy else list(roots)
+    current = distribute(dag, roots) if order.startswith("expanded") else list(roots)
+    if "+reciprocals" in strategy:
+        current = share_powers(dag, current, True)
     for _ in range(MAX_ROUNDS):
         current = one_round(current)
         cost = dag.cost(current)
