@@ -8,8 +8,11 @@ of one timing executable, called through a function pointer:
 
 * derive: our emitted ``<name>_jacobian`` (sin/cos sums by identities; and, for comparison,
   the ``trig_sums="call"`` variant with one libm call per sum);
-* casadi: ``casadi.CodeGenerator`` output for an SX Jacobian built from the DH table (AD for
-  the linear rows, the joint axes for the angular rows);
+* casadi strong: ``casadi.CodeGenerator`` output for casadi's strongest construction, SX DH
+  A-matrices entry by entry with the structural zeros left out and the geometric columns
+  z_i x (p_e - p_i), z_i written directly (:func:`strong_casadi_jacobian`);
+* casadi (AD): the same generator on an SX Jacobian by AD of the FK for the linear rows, the
+  joint axes for the angular rows;
 * sympy cse: the textbook Jacobian from sympy DH matrix products, ``sympy.cse`` + ``ccode``;
 * sympy simplify + cse (PUMA only; slow to derive): each entry ``sympy.simplify``-ed first.
 
@@ -110,11 +113,112 @@ def sympy_c(name: str, J: sp.Matrix, q: list[sp.Symbol]) -> tuple[str, int]:
     return "#include <math.h>\n" + "\n".join(lines) + "\n", int(ops)
 
 
-def casadi_c(name: str, spec, out: pathlib.Path) -> tuple[str, int, int, int]:
+def strong_casadi_jacobian(spec, x):
+    """casadi's strongest construction of J, as a speed-minded casadi user writes it: SX DH
+    A-matrices built entry by entry with the structural zeros and ones left out (no
+    multiplications by 0 or 1 ever reach the graph), chained, then the geometric columns
+    z_i x (p_e - p_i) and z_i directly; no AD."""
     import casadi as ca
-    f = CasadiChain(spec).geometric_jacobian
+    params = spec.parameter_values()
+
+    def num(e) -> float:
+        return float(sp.sympify(e).xreplace(params))
+
+    def mul(a, b):
+        if isinstance(a, float) and a == 0.0 or isinstance(b, float) and b == 0.0:
+            return 0.0
+        if isinstance(a, float) and a == 1.0:
+            return b
+        if isinstance(b, float) and b == 1.0:
+            return a
+        return a * b
+
+    def add(terms):
+        terms = [t for t in terms if not (isinstance(t, float) and t == 0.0)]
+        if not terms:
+            return 0.0
+        out = terms[0]
+        for t in terms[1:]:
+            out = out + t
+        return out
+
+    def matmul(A, B):
+        return [[add([mul(A[i][k], B[k][j]) for k in range(4)]) for j in range(4)]
+                for i in range(4)]
+
+    def trig(t):
+        if isinstance(t, float):
+            return float(np.cos(t)), float(np.sin(t))
+        return ca.cos(t), ca.sin(t)
+
+    def clean(v: float) -> float:       # cos(pi/2) is 6e-17: a structural zero
+        return 0.0 if abs(v) < 1e-15 else (1.0 if abs(v - 1) < 1e-15 else
+                                           (-1.0 if abs(v + 1) < 1e-15 else v))
+
+    def dh(theta, d, a, alpha, modified: bool):
+        ct, st = trig(theta)
+        ca_, sa = (clean(float(np.cos(alpha))), clean(float(np.sin(alpha))))
+        if isinstance(ct, float):
+            ct, st = clean(ct), clean(st)
+        if not modified:   # Rz(theta) Tz(d) Tx(a) Rx(alpha)
+            return [[ct, mul(-1.0, mul(st, ca_)), mul(st, sa), mul(a, ct)],
+                    [st, mul(ct, ca_), mul(-1.0, mul(ct, sa)), mul(a, st)],
+                    [0.0, sa, ca_, d], [0.0, 0.0, 0.0, 1.0]]
+        # Rx(alpha) Tx(a) Rz(theta) Tz(d)
+        return [[ct, mul(-1.0, st), 0.0, a],
+                [mul(st, ca_), mul(ct, ca_), -sa, mul(-1.0, mul(sa, d))],
+                [mul(st, sa), mul(ct, sa), ca_, mul(ca_, d)], [0.0, 0.0, 0.0, 1.0]]
+
+    T = [[1.0 if i == j else 0.0 for j in range(4)] for i in range(4)]
+    axes = []
+    for i, j in enumerate(spec.joints):
+        qi = -x[i] if j.flip else x[i]
+        off = num(j.offset)
+        var = qi + off if off != 0.0 else qi
+        theta, d = (var, num(j.d)) if j.type == "revolute" else (num(j.theta), var)
+        a, alpha = num(j.a), num(j.alpha)
+        modified = spec.convention != "standard"
+        if modified:     # the joint axis is z after Rx(alpha) Tx(a)
+            pre = matmul(T, dh(0.0, 0.0, a, alpha, True))
+            axes.append((j.type, [pre[r][2] for r in range(3)], [pre[r][3] for r in range(3)]))
+        else:
+            axes.append((j.type, [T[r][2] for r in range(3)], [T[r][3] for r in range(3)]))
+        T = matmul(T, dh(theta, d, a, alpha, modified))
+    if spec.tool is not None:
+        tx, ty, tz = (num(v) for v in spec.tool.xyz)
+        T = matmul(T, [[1.0, 0.0, 0.0, tx], [0.0, 1.0, 0.0, ty], [0.0, 0.0, 1.0, tz],
+                       [0.0, 0.0, 0.0, 1.0]])
+    p = [T[r][3] for r in range(3)]
+    cols = []
+    for jtype, z, o in axes:
+        if jtype == "revolute":
+            r = [add([p[k], mul(-1.0, o[k])]) for k in range(3)]
+            v = [add([mul(z[1], r[2]), mul(-1.0, mul(z[2], r[1]))]),
+                 add([mul(z[2], r[0]), mul(-1.0, mul(z[0], r[2]))]),
+                 add([mul(z[0], r[1]), mul(-1.0, mul(z[1], r[0]))])]
+            cols.append(v + z)
+        else:
+            cols.append(z + [0.0, 0.0, 0.0])
+    J = ca.SX.zeros(6, spec.n)
+    for c, col in enumerate(cols):
+        for r, e in enumerate(col):
+            J[r, c] = e
+    return J
+
+
+def casadi_c(name: str, spec, out: pathlib.Path, strong: bool = False
+             ) -> tuple[str, int, int, int]:
+    import casadi as ca
     x = ca.SX.sym("q", spec.n)
-    f = ca.Function(name, [x], [f(x)])
+    if strong:
+        f = ca.Function(name, [x], [strong_casadi_jacobian(spec, x)])
+        ad = ca.Function("ad", [x], [CasadiChain(spec).geometric_jacobian(x)])
+        for qv in np.random.default_rng(1).uniform(-3, 3, (5, spec.n)):
+            err = np.abs(np.array(f(qv)) - np.array(ad(qv))).max()
+            if err > 1e-9:
+                raise RuntimeError(f"casadi strong construction disagrees with AD: {err:g}")
+    else:
+        f = ca.Function(name, [x], [CasadiChain(spec).geometric_jacobian(x)])
     cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     cg.add(f)
     cg.generate(str(out) + "/")
@@ -253,6 +357,8 @@ def bench_robot(name: str, repeats: int, simplify_baseline: bool) -> dict:
                 (tmp / fname).write_text(text)
         cas_src, cas_instr, cas_w, cas_nodes = casadi_c(f"casadi_{name}", spec, tmp)
         result["casadi_instructions"] = cas_instr
+        strong_src, strong_instr, _, _ = casadi_c(f"casadi_strong_{name}", spec, tmp, True)
+        result["casadi_strong_instructions"] = strong_instr
         t0 = time.perf_counter()
         J, q = textbook_jacobian(spec)
         cse_src, cse_ops = sympy_c(f"sympy_cse_{name}", J, q)
@@ -260,8 +366,9 @@ def bench_robot(name: str, repeats: int, simplify_baseline: bool) -> dict:
         result["sympy_cse_ops"] = cse_ops
         (tmp / "sympy_cse.c").write_text(cse_src)
         entries = [("derive", f"{name}_jacobian"), ("derive_calls", f"{name}_calls_jacobian"),
+                   ("casadi_strong", f"casadi_strong_{name}_call"),
                    ("casadi", f"casadi_{name}_call"), ("sympy_cse", f"sympy_cse_{name}")]
-        sources = [f"{name}.c", f"{name}_calls.c", cas_src, "sympy_cse.c"]
+        sources = [f"{name}.c", f"{name}_calls.c", strong_src, cas_src, "sympy_cse.c"]
         if simplify_baseline:
             t0 = time.perf_counter()
             Js = J.applyfunc(sp.simplify)          # entry by entry: the baseline, not derive
@@ -301,7 +408,8 @@ def report(results: list[dict]) -> str:
         lines.append(f"## {r['name']} jacobian ({r['n']} joints)")
         lines.append(f"derive ops: {r['ops']}")
         lines.append(f"derive ops, one call per sum: {r['ops_call']}")
-        lines.append(f"casadi instructions: {r['casadi_instructions']}; sympy cse count_ops: "
+        lines.append(f"casadi instructions: strong {r['casadi_strong_instructions']}, AD "
+                     f"{r['casadi_instructions']}; sympy cse count_ops: "
                      f"{r['sympy_cse_ops']} ({r['sympy_cse_s']:.1f} s to derive)")
         if "sympy_simplify_ops" in r:
             lines.append(f"sympy simplify+cse count_ops: {r['sympy_simplify_ops']} "
@@ -313,10 +421,12 @@ def report(results: list[dict]) -> str:
             cells = ", ".join(f"{k} {v:.1f} ns" for k, v in t.items())
             lines.append(f"{cc} -O2: {cells}")
             ratio = t["derive"] / t["casadi"]
+            strong = t["derive"] / t["casadi_strong"]
             extra = ""
             if "sympy_simplify_cse" in t:
                 extra = f", derive/sympy_simplify_cse = {t['derive'] / t['sympy_simplify_cse']:.2f}"
-            lines.append(f"{cc} ratios: derive/casadi = {ratio:.2f}, derive/sympy_cse = "
+            lines.append(f"{cc} ratios: derive/casadi_strong = {strong:.2f}, "
+                         f"derive/casadi(AD) = {ratio:.2f}, derive/sympy_cse = "
                          f"{t['derive'] / t['sympy_cse']:.2f}{extra}, identities/calls = "
                          f"{t['derive'] / t['derive_calls']:.2f}")
         if r.get("ir"):
