@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 JOBS   ?= 2
 
-.PHONY: demo test test-all generate check-generated bench clean clik-demo
+.PHONY: demo test test-all generate check-generated bench clean clik-demo firmware-test
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,18 @@ generate: $(STAMP)
 ## check-generated: exit non-zero when generated/ is stale
 check-generated: $(STAMP)
 	ls robots/*.yaml | xargs -P $(JOBS) -n 3 $(VENV)/bin/derive generate --check --out generated
+
+## firmware-test: every generated robot's self-test, float and double, on QEMU's Cortex-M4F
+## (mps2-an386, hard float) and Cortex-M3 (mps2-an385); prints .text and stack per function
+# Installs the Arm toolchain and QEMU with apt-get if missing; where it cannot, it says what is
+# missing and skips (exit 0), unless FIRMWARE_REQUIRED=1.
+firmware-test: $(STAMP)
+	@bash tests/firmware/toolchain.sh; rc=$$?; \
+	if [ $$rc -eq 3 ]; then \
+	  echo "firmware-test: SKIPPED: the Arm toolchain or QEMU is missing (above)"; \
+	  [ "$${FIRMWARE_REQUIRED:-0}" = 0 ]; \
+	elif [ $$rc -ne 0 ]; then exit $$rc; \
+	else $(PY) tests/firmware/harness.py --jobs $(JOBS); fi
 
 ## bench: derivation and generated-code benchmarks (figures, not pass/fail tests)
 bench: $(STAMP)
