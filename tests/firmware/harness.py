@@ -55,8 +55,8 @@ COMMON = (OPT, "-ffunction-sections", "-fdata-sections")
 
 # Run-time routines gcc calls for double arithmetic and conversions (ARM EABI names and the
 # generic libgcc ones), and libm's double functions: none belongs in a float build.
-DOUBLE_HELPER = re.compile(r"^(__aeabi_(d[a-z0-9]+|[fil]2d|ul2d|l2d|ui2d)|__[a-z]+df[0-9]?|"
-                           r"__extendsfdf2|__truncdfsf2)$")
+DOUBLE_HELPER = re.compile(r"^(__aeabi_(d(?!iv0)[a-z0-9]+|[fil]2d|ul2d|l2d|ui2d)"
+                           r"|__[a-z]*df[a-z0-9]*)$")
 DOUBLE_LIBM = frozenset("""sin cos tan asin acos atan atan2 sinh cosh tanh exp log log10 pow
     sqrt cbrt hypot fabs floor ceil round trunc fmod fmin fmax copysign sincos""".split())
 
