@@ -32,7 +32,9 @@ if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
   fi
   [ -z "$need" ] && exit 0
   echo "firmware: apt-get could not install: $need"
+elif ! command -v apt-get >/dev/null 2>&1; then
+  echo "firmware: missing $need, and there is no apt-get to install them"
 else
-  echo "firmware: missing $need (install them with apt-get as root)"
+  echo "firmware: missing $need; installing them needs root (apt-get install $need)"
 fi
 exit 3
