@@ -74,6 +74,7 @@ class Build:
     stack: dict[str, int] = dataclasses.field(default_factory=dict)
     dynamic_stack: list[str] = dataclasses.field(default_factory=list)
     double_refs: list[str] = dataclasses.field(default_factory=list)
+    header_arrays: dict[str, int] = dataclasses.field(default_factory=dict)
 
     @property
     def label(self) -> str:
@@ -147,8 +148,19 @@ def double_references(obj: pathlib.Path) -> list[str]:
     return sorted(n for n in names if DOUBLE_HELPER.match(n) or n in DOUBLE_LIBM)
 
 
+def header_arrays(header: pathlib.Path) -> dict[str, int]:
+    """The header's stack note: local-array bytes it states per function (none where the
+    header states none)."""
+    text = header.read_text()
+    if "local arrays" not in text:
+        return {}
+    note = text.split("local arrays", 1)[1].split(" * ops", 1)[0]
+    return {fn: int(n) for fn, n in re.findall(r"^ \*\s+(\w+)\s+(\d+) bytes$", note, re.M)}
+
+
 def build_and_run(b: Build, src: pathlib.Path) -> Build:
     b.dir.mkdir(parents=True, exist_ok=True)
+    b.header_arrays = header_arrays(src / f"{b.robot}.h")
     flags = [*b.target.cflags, *COMMON]
     robot_warn = [*WARN, "-Wdouble-promotion"] if b.scalar == "float" else list(WARN)
     steps = [
@@ -304,13 +316,16 @@ def casadi_comparison(robot: str, ours: Build, out: pathlib.Path) -> dict:
 def print_table(robot: str, builds: list[Build]) -> None:
     cols = [b for b in builds if b.robot == robot]
     fns = sorted({fn for b in cols for fn in b.text})
+    declared = {s: next(b.header_arrays for b in cols if b.scalar == s) for s in SCALARS}
     head = " ".join(f"{b.target.name + ' ' + b.scalar:>16}" for b in cols)
-    print(f"\n{robot}: .text bytes / worst stack bytes ({OPT})")
-    print(f"  {'function':<40}{head}")
+    print(f"\n{robot}: .text bytes / worst stack bytes ({OPT}); the header's local-array "
+          f"bytes")
+    print(f"  {'function':<40}{head} {'header ' + '/'.join(SCALARS):>20}")
     for fn in fns:
         cells = " ".join(f"{str(b.text.get(fn, '-')) + ' / ' + str(b.stack.get(fn, '-')):>16}"
                          for b in cols)
-        print(f"  {fn:<40}{cells}")
+        arrays = " / ".join(str(declared[s].get(fn, "-")) for s in SCALARS)
+        print(f"  {fn:<40}{cells} {arrays:>20}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -335,7 +350,8 @@ def main(argv: list[str] | None = None) -> int:
     report = {"opt": OPT, "builds": [
         {"robot": b.robot, "target": b.target.name, "machine": b.target.machine,
          "scalar": b.scalar, "ok": b.ok, "checks": b.checks, "detail": b.detail,
-         "text": b.text, "stack": b.stack, "double_refs": b.double_refs} for b in done]}
+         "text": b.text, "stack": b.stack, "double_refs": b.double_refs,
+         "header_arrays": b.header_arrays} for b in done]}
     if not args.no_casadi and "puma560" in robots:
         ours = next(b for b in done if (b.robot, b.target.name, b.scalar)
                     == ("puma560", "M4F", "float"))
