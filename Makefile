@@ -49,7 +49,7 @@ bench: $(STAMP)
 
 ## clik-demo: seed 004's comparison of CLIK schemes through the emitted C (table + plots)
 clik-demo: $(STAMP)
-	$(PY) -m derive.ik.clik --plots build/clik-demo
+	$(PY) -m derive.cli.clik_demo --plots build/clik-demo
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

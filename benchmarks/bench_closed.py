@@ -15,9 +15,10 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
-from derive.closed import singularities, solve  # noqa: E402
-from derive.closed.model import ClosedChainModel  # noqa: E402
-from derive.spec import load_spec  # noqa: E402
+from derive.analysis.singularities import closed as singularities
+from derive.kinematics import closed_solve as solve  # noqa: E402
+from derive.kinematics.closed import ClosedChainModel  # noqa: E402
+from derive.spec.load import load_spec  # noqa: E402
 
 ROBOTS = ("four_bar", "five_bar", "rps3", "delta", "planar_3rrr", "stewart_gough")
 

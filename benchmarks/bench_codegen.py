@@ -39,11 +39,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from derive.codegen.build import build_unit  # noqa: E402
-from derive.codegen.checks_serial import CasadiChain  # noqa: E402
+from derive.codegen.oracles.serial import CasadiChain  # noqa: E402
 from derive.codegen.emit import emit  # noqa: E402
 from derive.codegen.options import Options  # noqa: E402
 from derive.codegen.straightline import lower  # noqa: E402
-from derive.spec import load_spec  # noqa: E402
+from derive.spec.load import load_spec  # noqa: E402
 
 CONFIGS = 1024
 CALLS = 1 << 16

@@ -12,8 +12,8 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from derive.serial import SerialModel  # noqa: E402
-from derive.spec import load_spec  # noqa: E402
+from derive.kinematics.serial import SerialModel  # noqa: E402
+from derive.spec.load import load_spec  # noqa: E402
 
 TARGETS = {"puma560": 1.0, "puma560_craig": 1.0, "iiwa14": 2.0}
 

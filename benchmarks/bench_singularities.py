@@ -16,10 +16,10 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from derive.serial import SerialModel  # noqa: E402
-from derive.singular.conditions import explain  # noqa: E402
-from derive.singular.determinant import analyse  # noqa: E402
-from derive.spec import load_spec  # noqa: E402
+from derive.kinematics.serial import SerialModel  # noqa: E402
+from derive.analysis.singularities.conditions import explain  # noqa: E402
+from derive.analysis.singularities.determinant import analyse  # noqa: E402
+from derive.spec.load import load_spec  # noqa: E402
 
 CASES = [  # (robot, numeric geometry, target seconds for the factored determinant / minors)
     ("puma560", False, 1.0), ("puma560", True, 1.0), ("puma560_craig", False, 1.0),

@@ -16,11 +16,11 @@ sys.path.insert(0, str(ROOT))
 
 from sympy.core.cache import clear_cache  # noqa: E402
 
-from derive.manipulability import MAX_ISOTROPY_JOINTS, isotropy  # noqa: E402
+from derive.analysis.manipulability import MAX_ISOTROPY_JOINTS, isotropy  # noqa: E402
 from derive.report import build_report, render_report  # noqa: E402
-from derive.serial import SerialModel  # noqa: E402
-from derive.spec import load_spec  # noqa: E402
-from derive.statics import joint_torques, joint_torques_by_recursion  # noqa: E402
+from derive.kinematics.serial import SerialModel  # noqa: E402
+from derive.spec.load import load_spec  # noqa: E402
+from derive.analysis.statics import joint_torques, joint_torques_by_recursion  # noqa: E402
 
 ROBOTS = ["planar2r", "planar3r", "anthropomorphic", "puma560", "iiwa14"]
 

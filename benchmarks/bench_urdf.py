@@ -19,8 +19,8 @@ import sympy as sp  # noqa: E402
 from sympy.core.cache import clear_cache  # noqa: E402
 
 from bench_derivation import derive_everything  # noqa: E402
-from derive.serial import SerialModel  # noqa: E402
-from derive.urdf import load_urdf  # noqa: E402
+from derive.kinematics.serial import SerialModel  # noqa: E402
+from derive.spec.urdf import load_urdf  # noqa: E402
 
 SHIPPED = [("ur_description/urdf/ur5_robot.urdf", None, "tool0"),
            ("panda_description/urdf/panda.urdf", None, "panda_hand_tcp"),

@@ -1,4 +1,4 @@
-"""The one error type users see, and its one-line format."""
+"""The error types: bad input (its one-line format), failed verification, unemittable code."""
 from __future__ import annotations
 
 
@@ -32,3 +32,8 @@ class SpecError(Exception):
 
 class VerificationError(Exception):
     """A numeric check failed (exit code 1)."""
+
+
+class CodegenError(Exception):
+    """An expression the generator cannot emit (a function outside the allow-list, a free
+    symbol that is neither an input nor a parameter)."""

@@ -6,8 +6,8 @@ import pathlib
 
 import numpy as np
 
-from derive.closed.model import ClosedChainModel
-from derive.spec import load_spec
+from derive.kinematics.closed import ClosedChainModel
+from derive.spec.load import load_spec
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"

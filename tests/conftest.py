@@ -13,7 +13,7 @@ ROBOTS = sorted(p for p in (ROOT / "robots").glob("*.yaml"))
 
 
 def robot_specs(kind: str = "serial") -> list[pathlib.Path]:
-    from derive.spec import load_spec
+    from derive.spec.load import load_spec
     return [p for p in ROBOTS if load_spec(str(p)).kind == kind]
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from derive.spec import Pose, SerialSpec
+from derive.spec.serial import Pose, SerialSpec
 
 
 def rot(axis: str, t: float) -> np.ndarray:

@@ -9,9 +9,9 @@ import sys
 import pytest
 import sympy as sp
 
-from derive.cli import main
-from derive.serial import SerialModel
-from derive.spec import load_spec
+from derive.cli.main import main
+from derive.kinematics.serial import SerialModel
+from derive.spec.load import load_spec
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PUMA = str(ROOT / "robots" / "puma560.yaml")
@@ -81,7 +81,7 @@ def test_help_lists_every_command():
     res = subprocess.run([sys.executable, "-m", "derive", "--help"], capture_output=True,
                          text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
     assert res.returncode == 0
-    from derive.cli import build_parser
+    from derive.cli.main import build_parser
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     for name in sub.choices:
         assert name in res.stdout

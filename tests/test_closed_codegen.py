@@ -11,11 +11,11 @@ import subprocess
 
 import numpy as np
 import pytest
-
 from closed_helpers import model
 from conftest import ROOT, robot_specs
-from derive.closed import solve
+
 from derive.codegen import verify
+from derive.kinematics import closed_solve as solve
 
 CLOSED = robot_specs("closed_chain")
 GENERATED = ROOT / "generated"

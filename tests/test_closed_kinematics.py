@@ -15,12 +15,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy as sp
-
 from closed_helpers import ROBOTS, central_difference, close, model
 from conftest import robot_specs
-from derive.closed import solve
-from derive.closed.trig import product
-from derive.spec import load_spec
+
+from derive.kinematics import closed_solve as solve
+from derive.simplify.trig import product
+from derive.spec.load import load_spec
 
 CLOSED = [p.stem for p in robot_specs("closed_chain")]
 
@@ -152,7 +152,7 @@ def test_a_chain_as_output_body(tmp_path, rng):
     """output.body naming a chain: the angular rows are that chain's (its distal link)."""
     path = tmp_path / "five_bar_body.yaml"
     path.write_text(FIVE_BAR_LINK_BODY)
-    from derive.closed.model import ClosedChainModel
+    from derive.kinematics.closed import ClosedChainModel
     m = ClosedChainModel(load_spec(str(path)))
     assert m.angular_defined and "chain 'left'" in m.angular_note
     for theta, phi in solve.sample_configurations(m, rng, 2):

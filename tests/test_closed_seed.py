@@ -14,12 +14,14 @@ import itertools
 import numpy as np
 import pytest
 import sympy as sp
-
 from closed_helpers import model
-from derive.closed import singularities, solve, statics
-from derive.closed.model import ClosedChainModel
-from derive.closed.trig import product, ring_normal
-from derive.spec import load_spec
+
+from derive.analysis import closed_statics as statics
+from derive.analysis.singularities import closed as singularities
+from derive.kinematics import closed_solve as solve
+from derive.kinematics.closed import ClosedChainModel
+from derive.simplify.trig import product, ring_normal
+from derive.spec.load import load_spec
 
 ISSUE_FOUR_BAR = """\
 name: four_bar

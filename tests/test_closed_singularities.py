@@ -8,11 +8,11 @@ import pathlib
 import numpy as np
 import pytest
 import sympy as sp
-
 from closed_helpers import model
-from derive.cli import main
-from derive.closed import singularities as S
-from derive.closed import solve
+
+from derive.analysis.singularities import closed as S
+from derive.cli.main import main
+from derive.kinematics import closed_solve as solve
 
 ROBOTS = pathlib.Path(__file__).resolve().parent.parent / "robots"
 SMALL = ["four_bar", "five_bar", "delta", "planar_3rrr"]

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from derive.cli import main
+from derive.cli.main import main
 
 GOOD = """\
 name: mech

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy as sp
-
 from closed_helpers import model
 from conftest import robot_specs
-from derive.closed import solve, statics
-from derive.closed.trig import product, ring_normal
+
+from derive.analysis import closed_statics as statics
+from derive.kinematics import closed_solve as solve
+from derive.simplify.trig import product, ring_normal
 
 CLOSED = [p.stem for p in robot_specs("closed_chain")]
 

@@ -5,9 +5,9 @@ import shutil
 
 import numpy as np
 import pytest
-
 from conftest import ROOT
-from derive.cli import main
+
+from derive.cli.main import main
 
 PLANAR = str(ROOT / "robots" / "planar2r.yaml")
 
@@ -133,7 +133,8 @@ def test_runtime_params_python_matches_baked(tmp_path, rng):
     T1 = ns["fk"](q, ns["DEFAULT_PARAMS"]._replace(l3=ns["DEFAULT_PARAMS"].l3 + 0.1))
     np.testing.assert_allclose(T1[:3, 3] - T0[:3, 3], 0.1 * T0[:3, 0], atol=1e-15)
     import reference as ref
-    from derive.spec import load_spec
+
+    from derive.spec.load import load_spec
     np.testing.assert_allclose(T0, ref.fk(load_spec(str(spec)), q), atol=1e-14)
 
 

@@ -7,8 +7,8 @@ import pathlib
 import re
 
 import pytest
-
 from conftest import ROOT, robot_specs
+
 from derive.codegen import verify
 
 SERIAL = robot_specs("serial")
@@ -66,7 +66,8 @@ def test_generated_code_is_fresh_and_verifies(path):
 
 
 def test_no_generated_directory_without_a_spec():
-    from derive.spec import load_spec
+    from derive.spec.load import load_spec
+
     # closed chains have their own freshness test (tests/test_closed_codegen.py)
     names = {load_spec(str(p)).name for p in SERIAL + robot_specs("closed_chain")}
     assert {p.name for p in GENERATED.iterdir() if p.is_dir()} == names

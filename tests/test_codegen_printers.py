@@ -10,8 +10,9 @@ import sympy as sp
 
 from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
-from derive.codegen.straightline import CodegenError, lower
+from derive.codegen.straightline import lower
 from derive.codegen.unit import Array, ExprFunction
+from derive.errors import CodegenError
 
 q1, q2, q3 = sp.symbols("q1 q2 q3", real=True)
 

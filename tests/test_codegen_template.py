@@ -3,8 +3,8 @@ in every build, calls the unit's expression functions and verifies numerically."
 from __future__ import annotations
 
 import numpy as np
-
 from conftest import ROOT
+
 from derive.codegen import verify
 from derive.codegen.checks import Oracle
 from derive.codegen.unit import Array, TemplateFunction

@@ -5,7 +5,7 @@ import pytest
 import sympy as sp
 
 from derive.errors import SpecError
-from derive.expr import parse_expression
+from derive.spec.expr import parse_expression
 
 a = sp.Symbol("a", real=True)
 

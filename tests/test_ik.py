@@ -7,11 +7,11 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import ROOT
+
 from derive.errors import SpecError
-from derive.ik import clik
-from derive.spec import load_spec
+from derive.report import clik
+from derive.spec.load import load_spec
 
 LO = np.array([-2 * math.pi, -math.pi / 2, -3 * math.pi / 2])
 HI = np.array([2 * math.pi, math.pi / 2, -math.pi / 2])

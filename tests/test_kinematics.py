@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import sympy as sp
-
 import reference as ref
+import sympy as sp
 from conftest import robot_specs
-from derive.numeric import evaluator
-from derive.serial import SerialModel, euler_rate_matrix
-from derive.spec import load_spec
+
+from derive.kinematics.numeric import evaluator
+from derive.kinematics.serial import SerialModel, euler_rate_matrix
+from derive.spec.load import load_spec
 
 SERIAL = robot_specs("serial")
 IDS = [p.stem for p in SERIAL]
@@ -161,7 +161,7 @@ def test_analytical_jacobian_is_derivative_of_angles(path, angles, extract, rng)
 
 @pytest.mark.parametrize("angles", ["zyz", "rpy"])
 def test_euler_rate_map_inverse_is_an_inverse(angles, rng):
-    from derive.serial import euler_rate_map_inverse
+    from derive.kinematics.serial import euler_rate_map_inverse
     a, b, c = sp.symbols("a b c", real=True)
     R = {"zyz": sp.rot_axis3(-a) * sp.rot_axis2(-b) * sp.rot_axis3(-c),
          "rpy": sp.rot_axis3(-c) * sp.rot_axis2(-b) * sp.rot_axis1(-a)}[angles]

@@ -6,14 +6,14 @@ import math
 
 import numpy as np
 import pytest
-import sympy as sp
-
 import reference as ref
-from derive.manipulability import (condition_number, factored, force_ellipsoid, grid_evaluator,
-                                   isotropy, part_jacobian, solution_text, task_jacobian,
-                                   transmission_ratios, velocity_ellipsoid, yoshikawa,
-                                   vanishes, yoshikawa_symbolic)
+import sympy as sp
 from test_seeds import identical, model, trig
+
+from derive.analysis.manipulability import (condition_number, factored, force_ellipsoid,
+                                            grid_evaluator, isotropy, part_jacobian, solution_text,
+                                            task_jacobian, transmission_ratios, vanishes,
+                                            velocity_ellipsoid, yoshikawa, yoshikawa_symbolic)
 
 SMALL = ["planar2r", "planar3r", "anthropomorphic", "polar_rrp", "scara", "spherical_wrist"]
 
@@ -208,7 +208,8 @@ def test_vanishes_modulo_the_circle():
 
 def test_cli_manipulability(capsys):
     import json
-    from derive.cli import main
+
+    from derive.cli.main import main
     m = model("planar2r")
     assert main(["manipulability", m.spec.path, "--at", "0.3,135deg", "--format", "json"]) == 0
     data = json.loads(capsys.readouterr().out)

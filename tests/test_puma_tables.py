@@ -11,9 +11,9 @@ import pathlib
 import numpy as np
 import sympy as sp
 
-from derive.numeric import evaluator
-from derive.serial import SerialModel
-from derive.spec import load_spec
+from derive.kinematics.numeric import evaluator
+from derive.kinematics.serial import SerialModel
+from derive.spec.load import load_spec
 
 ROBOTS = pathlib.Path(__file__).resolve().parent.parent / "robots"
 OFFSET = np.array([np.pi, np.pi, 0, 0, 0, 0])

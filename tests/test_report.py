@@ -10,15 +10,15 @@ import subprocess
 import tempfile
 
 import numpy as np
-import sympy as sp
 import pytest
-
 import reference as ref
-from derive.cli import main
-from derive.manipulability import task_jacobian
+import sympy as sp
+from test_seeds import model
+
+from derive.analysis.manipulability import task_jacobian
+from derive.cli.main import main
 from derive.report import figures, mathsvg
 from derive.report.document import Code, Math
-from test_seeds import model
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PLANAR2R = str(ROOT / "robots" / "planar2r.yaml")
@@ -269,9 +269,9 @@ def test_html_renders_in_headless_chromium(tmp_path, capsys):
 
 
 def test_urdf_chains_get_a_joint_table():
-    from derive.model import load_serial_model
-    from derive.report.sections import spec_section
+    from derive.kinematics.model import load_serial_model
     from derive.report.document import Table
+    from derive.report.sections import spec_section
     m = load_serial_model(str(ROOT / "robots" / "ur5.yaml"))
     table = [b for b in spec_section(m).blocks if isinstance(b, Table)][0]
     assert table.header[:5] == ("variable", "joint", "type", "links", "axis")
@@ -284,9 +284,9 @@ def test_singular_loci_draw_each_factored_condition(rng):
     curve zeroes that factor and det J from finite differences of plain DH matrices; every
     vertex of the numeric det J = 0 curve lies on some factor's zero set; s5 (not in the
     plane) is listed as not drawn."""
-    from derive.singular.conditions import explain
-    from derive.singular.determinant import analyse
-    from derive.numeric import evaluator
+    from derive.analysis.singularities.conditions import explain
+    from derive.analysis.singularities.determinant import analyse
+    from derive.kinematics.numeric import evaluator
     m = model("puma560")
     result = analyse(m)
     factors = [(c.factor.expr, c.label) for c in explain(result)]
@@ -333,7 +333,7 @@ def test_closed_chain_report_from_j_eq():
     ellipsoid sections and the manipulability table are those of J_eq from an independent
     route (finite differences along the leg lengths with the R angles re-solved), and the
     actuator forces are J_eq^T F by that route too."""
-    from derive.closed import solve
+    from derive.kinematics import closed_solve as solve
     from derive.report.closed import closed_sections
     from derive.report.document import Figure, Table
     from derive.report.sections import Progress

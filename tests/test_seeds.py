@@ -5,8 +5,8 @@ import pathlib
 
 import sympy as sp
 
-from derive.serial import SerialModel
-from derive.spec import load_spec
+from derive.kinematics.serial import SerialModel
+from derive.spec.load import load_spec
 
 ROBOTS = pathlib.Path(__file__).resolve().parent.parent / "robots"
 

@@ -10,15 +10,15 @@ from itertools import combinations
 
 import numpy as np
 import pytest
-import sympy as sp
-
 import reference as ref
+import sympy as sp
 from conftest import ROOT, robot_specs
-from derive.serial import ROWS, SerialModel
-from derive.singular.conditions import explain, zero_set
-from derive.singular.determinant import analyse
-from derive.singular.trigring import TrigRing
-from derive.spec import load_spec
+
+from derive.analysis.singularities.conditions import explain, zero_set
+from derive.analysis.singularities.determinant import analyse
+from derive.kinematics.serial import ROWS, SerialModel
+from derive.simplify.trig import TrigRing
+from derive.spec.load import load_spec
 
 SERIAL = robot_specs("serial")
 IDS = [p.stem for p in SERIAL]
@@ -315,7 +315,7 @@ def test_redundant_arm_iiwa14(rng):
 
 
 def check_redundant_json(res, rng) -> None:
-    from derive.singular.report import to_json
+    from derive.printing.singularities import to_json
     doc = json.loads(to_json(res, explain(res), [(m, explain(res, m)) for m in res.minors],
                              None))
     assert set(doc) == {"name", "joints", "parameters", "determinant", "constant", "factors",
@@ -364,7 +364,7 @@ def test_cli_json_contract(rng):
 
 
 def run_main(capsys, *args: str) -> tuple[int, str, str]:
-    from derive.cli import main
+    from derive.cli.main import main
     code = main([str(ROOT / a) if a.startswith("robots/") else a for a in args])
     out = capsys.readouterr()
     return code, out.out, out.err
@@ -423,7 +423,7 @@ def test_emitted_expressions(stem, rng):
 def check_emitted(res, rng) -> dict:
     """The provider's functions, evaluated: det_jacobian is numpy's det of the evaluated
     symbolic Jacobian, manipulability is sqrt(det(J J^T)), each factor zeroes det."""
-    from derive.singular.emit import functions_of
+    from derive.codegen.providers.singularities import functions_of
     model = res.model
     funcs = {f.name: f for f in functions_of(res)}
     idx = [ROWS.index(r) for r in res.rows]
@@ -452,23 +452,22 @@ def check_emitted(res, rng) -> dict:
 
 
 def test_readme_shows_the_current_puma_output():
-    from derive.singular.report import to_text
+    from derive.printing.singularities import to_text
     res = result("puma560")
     text = to_text(res, explain(res), [], None)
     assert f"```\n{text}\n```" in (ROOT / "README.md").read_text()
 
 
 def test_closed_chain_specs_go_to_the_closed_chain_command(monkeypatch, capsys):
-    """A spec that is not serial is handed, arguments and all, to
-    derive.closed.singularities.run (stand-ins for that module and its spec here)."""
+    """A spec that is not serial is handed, arguments and all, to the closed-chain handler
+    (stand-ins for that handler and the spec here)."""
     import types
-    import derive.spec
+
+    import derive.cli.singularities as command
+    import derive.spec.load
     seen = []
-    fake = types.ModuleType("derive.closed.singularities")
-    fake.run = lambda args: seen.append(args) or 7
-    monkeypatch.setitem(sys.modules, "derive.closed", types.ModuleType("derive.closed"))
-    monkeypatch.setitem(sys.modules, "derive.closed.singularities", fake)
-    monkeypatch.setattr(derive.spec, "load_spec", lambda path, **links: types.SimpleNamespace(
+    monkeypatch.setattr(command, "closed_chain", lambda args: seen.append(args) or 7)
+    monkeypatch.setattr(derive.spec.load, "load_spec", lambda path, **links: types.SimpleNamespace(
         kind="closed_chain"))
     code, out, _ = run_main(capsys, "singularities", "robots/fourbar.yaml", "--format", "json")
     assert code == 7 and len(seen) == 1

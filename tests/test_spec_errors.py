@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from derive.cli import main
+from derive.cli.main import main
 
 GOOD = """\
 name: arm

@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import sympy as sp
-
 import reference as ref
+import sympy as sp
 from conftest import robot_specs
-from derive.numeric import evaluator
-from derive.serial import SerialModel
-from derive.spec import load_spec
-from derive.statics import (frame_twist_transform, frame_wrench_transform, inward_recursion,
-                            joint_torques, joint_torques_by_recursion, skew, twist_transform,
-                            wrench_symbols, wrench_transform)
-from derive.manipulability import vanishes
 from test_seeds import identical, model, trig
+
+from derive.analysis.manipulability import vanishes
+from derive.analysis.statics import (frame_twist_transform, frame_wrench_transform,
+                                     inward_recursion, joint_torques, joint_torques_by_recursion,
+                                     skew, twist_transform, wrench_symbols, wrench_transform)
+from derive.kinematics.numeric import evaluator
+from derive.kinematics.serial import SerialModel
+from derive.spec.load import load_spec
 
 SERIAL = robot_specs("serial")
 
@@ -189,7 +189,8 @@ def test_twist_and_wrench_transform_formulas(rng):
 # -- command line --------------------------------------------------------------------------------
 def test_cli_statics_json_reads_back(capsys):
     import json
-    from derive.cli import main
+
+    from derive.cli.main import main
     m = model("planar3r")
     assert main(["statics", m.spec.path, "--format", "json"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -200,7 +201,7 @@ def test_cli_statics_json_reads_back(capsys):
 
 
 def test_cli_statics_tool_frame_prints_the_seed_form(capsys):
-    from derive.cli import main
+    from derive.cli.main import main
     assert main(["statics", model("planar3r").spec.path, "--tool-frame"]) == 0
     out = capsys.readouterr().out
     assert "tau1  = l1*(tfx*s23 + tfy*c23) + l2*(tfx*s3 + tfy*c3) + l3*tfy + tnz" in out

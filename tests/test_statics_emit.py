@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import reference as ref
 from conftest import ROOT
+
 from derive.codegen import verify
-from derive.statics_emit import canonical_svd, repeated_everywhere
+from derive.codegen.providers.statics import canonical_svd, repeated_everywhere
 
 
 def _prep(name: str):

@@ -14,14 +14,14 @@ import pathlib
 
 import numpy as np
 import pytest
-import sympy as sp
-
 import reference as ref
+import sympy as sp
 import test_kinematics as tk
-from derive.numeric import evaluator
-from derive.serial import SerialModel
-from derive.spec import load_spec
-from derive.urdf import load_urdf, read_urdf
+
+from derive.kinematics.numeric import evaluator
+from derive.kinematics.serial import SerialModel
+from derive.spec.load import load_spec
+from derive.spec.urdf import load_urdf, read_urdf
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
@@ -245,7 +245,7 @@ def test_urdf_spec_looks_like_a_serial_spec():
 
 
 def test_commands_print_urdf_chains(capsys):
-    from derive.cli import main
+    from derive.cli.main import main
     ur5 = str(ROOT / "robots" / "ur5.urdf")
     assert main(["jacobian", ur5, "--format", "json"]) == 0
     doc = json.loads(capsys.readouterr().out)

@@ -12,14 +12,15 @@ import pathlib
 
 import numpy as np
 import pytest
-import sympy as sp
-
 import reference as ref
+import sympy as sp
 from conftest import robot_specs
-from derive.numeric import evaluator
-from derive.serial import SerialModel
-from derive.spec import SerialSpec, load_spec
-from derive.urdf import load_urdf
+
+from derive.kinematics.numeric import evaluator
+from derive.kinematics.serial import SerialModel
+from derive.spec.load import load_spec
+from derive.spec.serial import SerialSpec
+from derive.spec.urdf import load_urdf
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DH = [p for p in robot_specs("serial") if isinstance(load_spec(str(p)), SerialSpec)]

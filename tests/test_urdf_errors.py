@@ -10,8 +10,8 @@ import sys
 import pytest
 import sympy as sp
 
-from derive.cli import main
-from derive.urdf import load_urdf
+from derive.cli.main import main
+from derive.spec.urdf import load_urdf
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 

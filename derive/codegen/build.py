@@ -1,7 +1,8 @@
 """The build step: a spec and the registered providers give one :class:`~.unit.Unit`.
 
 Adding a capability to the generated code is one line here: append the provider's module
-path to :data:`PROVIDERS`. A provider module (see :mod:`.serial_kinematics`, the first one)
+path to :data:`PROVIDERS`. A provider module (``derive/codegen/providers/``; see
+:mod:`.providers.serial_kinematics`, the first one)
 declares ``KINDS`` (spec kinds it serves) and ``functions(model)``, and optionally
 ``notes(model)``, ``sizes(model)`` and ``oracles(model, python)``. A new spec kind also needs its model
 constructor in :data:`MODELS`. Providers run in the order listed; function names must be
@@ -15,25 +16,25 @@ from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
-from ..errors import SpecError
-from .unit import ExprFunction, TemplateFunction, Unit
+from derive.codegen.unit import ExprFunction, TemplateFunction, Unit
+from derive.errors import SpecError
 
 PROVIDERS: tuple[str, ...] = (
-    "derive.codegen.serial_kinematics",
-    "derive.singular.emit",
-    "derive.statics_emit",
-    "derive.closed.emit",
-    "derive.ik.emit",
+    "derive.codegen.providers.serial_kinematics",
+    "derive.codegen.providers.singularities",
+    "derive.codegen.providers.statics",
+    "derive.codegen.providers.closed",
+    "derive.codegen.providers.ik",
 )
 
 
 def _serial_model(spec: Any, numeric_geometry: bool) -> Any:
-    from ..serial import SerialModel
+    from derive.kinematics.serial import SerialModel
     return SerialModel(spec, numeric_geometry=numeric_geometry)
 
 
 def _closed_chain_model(spec: Any, numeric_geometry: bool) -> Any:
-    from ..closed.model import ClosedChainModel
+    from derive.kinematics.closed import ClosedChainModel
     return ClosedChainModel(spec, numeric_geometry=numeric_geometry)
 
 

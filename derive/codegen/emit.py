@@ -17,11 +17,12 @@ from typing import Any
 import jinja2
 import sympy as sp
 
-from .options import Options
-from .printers import CPrinter, PythonPrinter, double_literal, float_literal
-from .reference import reference_cases
-from .straightline import OpCount, Program, lower
-from .unit import Array, ExprFunction, TemplateFunction, Unit
+from derive.codegen.opcount import OpCount
+from derive.codegen.options import Options
+from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
+from derive.codegen.reference import reference_cases
+from derive.codegen.straightline import Program, lower
+from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 TEMPLATES = REPO / "templates"

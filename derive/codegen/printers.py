@@ -16,7 +16,8 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.str import StrPrinter
 
-from .straightline import ALLOWED_FUNCTIONS, CodegenError
+from derive.codegen.straightline import ALLOWED_FUNCTIONS
+from derive.errors import CodegenError
 
 _POW = PRECEDENCE["Pow"]
 

@@ -16,7 +16,7 @@ import mpmath
 import sympy as sp
 from sympy.printing.pycode import MpmathPrinter as _MpmathPrinter
 
-from .unit import Array, ExprFunction, TemplateFunction, Unit
+from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 
 SEED = 20261213
 CASES = 3

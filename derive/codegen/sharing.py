@@ -25,6 +25,8 @@ from collections.abc import Iterator
 
 import sympy as sp
 
+from derive.codegen.opcount import count_ops
+
 Slots = list[sp.Expr]          # temps' expressions followed by the outputs'
 
 
@@ -216,7 +218,6 @@ def factor_sums(names: list[sp.Symbol], slots: Slots) -> Slots:
 
 
 def _cost(e: sp.Expr) -> int:
-    from .straightline import count_ops
     return count_ops(e).arithmetic
 
 

@@ -9,14 +9,13 @@ function is then compared with
 * a direct numpy evaluation of its unsimplified symbolic outputs (each build, each compiler;
   the runtime-parameter build at randomly perturbed geometry);
 * the emitted Python, one configuration at a time and as one batch;
-* the oracles its provider returns (:mod:`.checks`), e.g. casadi AD and finite differences.
+* the oracles its provider returns (:mod:`derive.codegen.oracles`), e.g. casadi AD and finite differences.
 
 The table lists the worst absolute and relative error of each comparison; any failure
 raises :class:`~derive.errors.VerificationError` (exit 1).
 """
 from __future__ import annotations
 
-import argparse
 import ctypes
 import os
 import pathlib
@@ -31,13 +30,12 @@ import numpy as np
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
-from ..errors import SpecError, VerificationError
-from .build import build_unit, model_for, providers_for
-from .checks import Oracle, Report, Score
-from .emit import emit
-from .options import Options
-from .straightline import CodegenError
-from .unit import Array, ExprFunction, TemplateFunction, Unit
+from derive.codegen.build import build_unit, model_for, providers_for
+from derive.codegen.checks import Oracle, Report, Score
+from derive.codegen.emit import emit
+from derive.codegen.options import Options
+from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
+from derive.errors import CodegenError, SpecError, VerificationError
 
 WARNINGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wvla"]
 FLOAT_WARNINGS = ["-Wdouble-promotion"]
@@ -273,7 +271,7 @@ class Prepared:
 
 
 def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
-    from ..spec import load_spec
+    from derive.spec.load import load_spec
     spec = load_spec(path)
     model = model_for(spec)
     try:
@@ -461,27 +459,3 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
             s.add([np.ravel(r[k]) for r in res], [np.ravel(o) for o in one])
     order = {n: i for i, n in enumerate(names)}
     report.scores += sorted(scores.values(), key=lambda s: (order[s.function], s.check))
-
-
-def cmd_verify(args: argparse.Namespace) -> int:
-    report = verify_spec(args.spec, configs=args.configs, seed=args.seed)
-    print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
-          f"{args.configs} random configurations (seed {args.seed})\n")
-    print(report.table())
-    for line in report.lines:
-        print(line)
-    failed = [s for s in report.scores if not s.ok]
-    if failed:
-        raise VerificationError(f"{len(failed)} of {len(report.scores)} checks failed "
-                                f"(first: {failed[0].function}: {failed[0].check})")
-    print(f"\nall {len(report.scores)} checks passed")
-    return 0
-
-
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("verify", help="compile the generated C and prove it numerically",
-                       description=__doc__.split("\n\n")[0] if __doc__ else None)
-    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
-    p.add_argument("--configs", type=int, default=8, help="random configurations (default 8)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.set_defaults(handler=cmd_verify)

@@ -12,10 +12,10 @@ from typing import TextIO
 
 import numpy as np
 
-from .document import Report, Section
-from .sections import (Progress, figure_section, kinematics_section, manipulability_section,
-                       singularity_section, spec_section, statics_section, timing_section,
-                       verification_section)
+from derive.report.document import Report, Section
+from derive.report.sections import (Progress, figure_section, kinematics_section,
+                                    manipulability_section, singularity_section, spec_section,
+                                    statics_section, timing_section, verification_section)
 
 SEED = 20261213
 
@@ -25,10 +25,10 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
                  verify: bool = True) -> Report:
     """Everything the report shows; ``verify`` runs ``derive verify`` (compiles the emitted
     code, seconds) for its section."""
-    from ..manipulability import task_jacobian
-    from ..model import load_serial_model
-    from ..spec import load_spec
-    from ..statics import joint_torques
+    from derive.analysis.manipulability import task_jacobian
+    from derive.analysis.statics import joint_torques
+    from derive.kinematics.model import load_serial_model
+    from derive.spec.load import load_spec
     spec = load_spec(spec_path, base_link=base_link, tip_link=tip_link)
     if spec.kind == "closed_chain":
         return _closed_report(spec_path, stream, progress, verify)
@@ -60,8 +60,8 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
 
 
 def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Report:
-    from ..spec import load_spec
-    from .closed import closed_sections
+    from derive.report.closed import closed_sections
+    from derive.spec.load import load_spec
     name = load_spec(spec_path).name
     prog = Progress(name, stream, progress)
     name, sections, exprs, _, _ = closed_sections(spec_path, prog)
@@ -75,8 +75,8 @@ def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Repo
 
 def _typeset(sections: list[Section], prog: Progress) -> None:
     """Render every formula once, timed as a step (the HTML writer then reads the cache)."""
-    from . import mathsvg
-    from .document import section_formulas
+    from derive.report import mathsvg
+    from derive.report.document import section_formulas
     latex = sorted(set(section_formulas(sections)))
     with prog.step(f"typesetting {len(latex)} formulas"):
         for text in latex:
@@ -88,7 +88,7 @@ def _typeset(sections: list[Section], prog: Progress) -> None:
 
 def render_report(report: Report) -> dict[str, bytes]:
     """File name -> contents: ``<name>.md``, ``<name>.html`` and the figures' PNGs."""
-    from . import html, markdown
+    from derive.report import html, markdown
     files = {f"{report.name}.md": markdown.render(report).encode("utf-8"),
              f"{report.name}.html": html.render(report).encode("utf-8")}
     for fig in report.figures():

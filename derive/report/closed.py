@@ -3,27 +3,24 @@ manipulability from J_eq, the closed-chain singularity analysis, velocity-ellips
 
 Everything numeric is taken at the spec's home configuration (passive variables solved by the
 closed-chain model's Newton iteration); the ellipsoids, measures and condition numbers are
-:mod:`derive.manipulability`'s, applied to J_eq's linear and angular parts separately.
+:mod:`derive.analysis.manipulability`'s, applied to J_eq's linear and angular parts separately.
 """
 from __future__ import annotations
-
-import contextlib
-import io
-from types import SimpleNamespace
 
 import numpy as np
 import sympy as sp
 
-from ..manipulability import condition_number, force_ellipsoid, velocity_ellipsoid, yoshikawa
-from . import figures
-from .document import Code, Line, Math, Section, Table, Text
-from .sections import LONG_LATEX, Progress, _num
+from derive.analysis.manipulability import (condition_number, force_ellipsoid, velocity_ellipsoid,
+                                            yoshikawa)
+from derive.report import figures
+from derive.report.document import Code, Line, Math, Section, Table, Text
+from derive.report.sections import LONG_LATEX, Progress, number_text
 
 ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 
 def _tex(expr: sp.Expr, spec) -> Math | Code:
-    from ..closed import printing
+    from derive.printing import closed as printing
     latex = printing.latex(expr, spec)
     return Math(latex) if len(latex) <= LONG_LATEX else Code(printing.text(expr, spec))
 
@@ -39,9 +36,11 @@ def _matrix(M: sp.Matrix, spec, row_names, col_names, caption: str) -> Table:
 def closed_sections(spec_path: str, progress: Progress
                     ) -> tuple[str, list[Section], dict[str, sp.Matrix], object, tuple]:
     """(name, sections, symbolic expressions for op counts, model, (theta, phi) at home)."""
-    from ..closed import printing, solve, statics
-    from ..closed.model import ClosedChainModel
-    from ..spec import load_spec
+    from derive.analysis import closed_statics as statics
+    from derive.kinematics import closed_solve as solve
+    from derive.kinematics.closed import ClosedChainModel
+    from derive.printing import closed as printing
+    from derive.spec.load import load_spec
     spec = load_spec(spec_path)
     with progress.step("closed-chain model (eta, K, K*, J, J*)"):
         model = ClosedChainModel(spec)
@@ -56,12 +55,12 @@ def closed_sections(spec_path: str, progress: Progress
                           f"variables, {len(model.eta)} loop-closure equations, spec file "
                           f"{spec.path}. {printing.legend(spec)}.",)))
     s.blocks.append(Table(("variable", "kind", "type", "home value"), tuple(
-        [(v.name, "actuated", v.type, _num(float(x))) for v, x in zip(spec.actuated, theta)]
-        + [(v.name, "passive", v.type, _num(float(x))) for v, x in zip(spec.passive, phi)]),
+        [(v.name, "actuated", v.type, number_text(float(x))) for v, x in zip(spec.actuated, theta)]
+        + [(v.name, "passive", v.type, number_text(float(x))) for v, x in zip(spec.passive, phi)]),
         "Home: the spec's values with the passive ones solved to |eta| < 1e-12."))
     if spec.parameters:
         s.blocks.append(Table(("parameter", "default value"), tuple(
-            (k, _num(float(v))) for k, v in spec.parameters.items()), ""))
+            (k, number_text(float(v))) for k, v in spec.parameters.items()), ""))
     s.blocks.append(Table(("equation", "eta = 0"), tuple(
         (label, _tex(e, spec)) for label, e in zip(model.eta_labels, model.eta)), ""))
     sections.append(s)
@@ -87,7 +86,7 @@ def closed_sections(spec_path: str, progress: Progress
     err = float(np.max(np.abs(Jeq - Jfd)))
     s.blocks.append(Table(("check", "max abs difference", "max abs entry"), ((
         "J_eq against central differences along theta with the passive variables re-solved "
-        "(no K, K* or J)", _num(err), _num(float(np.max(np.abs(Jeq))))),), ""))
+        "(no K, K* or J)", number_text(err), number_text(float(np.max(np.abs(Jeq))))),), ""))
     sections.append(s)
 
     s = Section("Statics")
@@ -126,24 +125,22 @@ def closed_sections(spec_path: str, progress: Progress
         dirs = "; ".join("(" + ", ".join(f"{x:.4f}" for x in ve.directions[:, k]) + ")"
                          for k in range(len(use)))
         mrows.append((f"{part} ({' '.join(ROWS[i] for i in use)})",
-                      ", ".join(_num(x) for x in ve.semi_axes),
-                      ", ".join(_num(x) for x in fe.semi_axes), dirs, _num(yoshikawa(A)),
-                      _num(condition_number(A))))
+                      ", ".join(number_text(x) for x in ve.semi_axes),
+                      ", ".join(number_text(x) for x in fe.semi_axes), dirs, number_text(yoshikawa(A)),
+                      number_text(condition_number(A))))
     s.blocks.append(Table(("part", "velocity semi-axes sigma_i", "force semi-axes 1/sigma_i",
                            "directions u_i", "w", "kappa"), tuple(mrows), "At home."))
     sections.append(s)
 
     s = Section("Singularity conditions")
     with progress.step("closed-chain singularities (derive singularities)"):
-        from ..closed.singularities import run
-        args = SimpleNamespace(spec=spec_path, format="text", rows=None, at=None,
-                               numeric=False, base=None, tip=None)
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out):
-            run(args)
+        from derive.analysis.singularities.closed import conditions, parse_rows
+        from derive.printing.closed_singularities import conditions_text
+        rows_shown = parse_rows(None, model)
+        text = conditions_text(model, rows_shown, conditions(model, rows_shown))
     s.blocks.append(Text("From derive singularities (gain: det K* = 0; loss: rank J_eq drops; "
                          "constraint: rank [K K*] < m):"))
-    s.blocks.append(Code(out.getvalue().rstrip()))
+    s.blocks.append(Code(text.rstrip()))
     sections.append(s)
 
     s = Section("Figures")

@@ -21,11 +21,11 @@ import numpy as np  # noqa: E402
 import sympy as sp  # noqa: E402
 from matplotlib.figure import Figure as MplFigure  # noqa: E402
 
-from ..manipulability import (TaskJacobian, grid_evaluator, joint_range,  # noqa: E402
-                              nominal_configuration, part_jacobian)
-from .. import notation  # noqa: E402
-from ..serial import SerialModel  # noqa: E402
-from .document import Figure  # noqa: E402
+from derive.analysis.manipulability import (TaskJacobian, grid_evaluator, joint_range,
+                                            nominal_configuration, part_jacobian)
+from derive.kinematics.serial import SerialModel  # noqa: E402
+from derive.printing import notation  # noqa: E402
+from derive.report.document import Figure  # noqa: E402
 
 _RC = {"font.size": 9, "svg.hashsalt": "derive", "mathtext.fontset": "cm"}
 ELLIPSE_POINTS = 181

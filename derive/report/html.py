@@ -7,8 +7,8 @@ import html
 import itertools
 import re
 
-from . import mathsvg
-from .document import Code, Figure, Line, Math, Report, Table, Text
+from derive.report import mathsvg
+from derive.report.document import Code, Figure, Line, Math, Report, Table, Text
 
 CSS = """
 body { font-family: "DejaVu Sans", Arial, sans-serif; font-size: 15px; color: #1b1b1b;

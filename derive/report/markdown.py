@@ -2,7 +2,7 @@
 next to it."""
 from __future__ import annotations
 
-from .document import Code, Figure, Line, Math, Report, Table, Text
+from derive.report.document import Code, Figure, Line, Math, Report, Table, Text
 
 
 def figure_file(report: Report, fig: Figure) -> str:

@@ -16,16 +16,17 @@ from contextlib import contextmanager
 import numpy as np
 import sympy as sp
 
-from .. import notation
-from ..manipulability import (Isotropy, TaskJacobian, condition_number, force_ellipsoid,
-                              grid_evaluator, isotropy, joint_range, nominal_configuration,
-                              part_jacobian, part_rows, simplest_frame, solution_text,
-                              velocity_ellipsoid, yoshikawa, yoshikawa_symbolic)
-from ..serial import ROWS, SerialModel
-from ..statics import (WRENCH_ROWS, inward_recursion, joint_torques,
-                       joint_torques_by_recursion, wrench_symbols)
-from . import figures
-from .document import Code, Line, Math, Section, Table, Text
+from derive.analysis.manipulability import (Isotropy, TaskJacobian, condition_number,
+                                            force_ellipsoid, grid_evaluator, isotropy, joint_range,
+                                            nominal_configuration, part_jacobian, part_rows,
+                                            simplest_frame, solution_text, velocity_ellipsoid,
+                                            yoshikawa, yoshikawa_symbolic)
+from derive.analysis.statics import (WRENCH_ROWS, inward_recursion, joint_torques,
+                                     joint_torques_by_recursion, wrench_symbols)
+from derive.kinematics.serial import ROWS, SerialModel
+from derive.printing import notation
+from derive.report import figures
+from derive.report.document import Code, Line, Math, Section, Table, Text
 
 LONG_LATEX = 420          # longer entries are shown as text, not typeset
 CHECK_CONFIGS = 8
@@ -72,7 +73,7 @@ def _tex(expr: sp.Expr, model: SerialModel) -> Math | Code:
     return Math(latex)
 
 
-def _num(value: float) -> str:
+def number_text(value: float) -> str:
     if value == 0 or math.isfinite(value) and 1e-3 <= abs(value) < 1e5:
         return f"{value:.6g}"
     return f"{value:.3e}"
@@ -100,7 +101,7 @@ def spec_section(model: SerialModel) -> Section:
                           f"{described}, spec file {spec.path}.",)))
     if spec.parameters:
         s.blocks.append(Table(("parameter", "default value"),
-                              tuple((Math(notation.latex(spec.symbols[k], q)), _num(float(v)))
+                              tuple((Math(notation.latex(spec.symbols[k], q)), number_text(float(v)))
                                     for k, v in spec.parameters.items()),
                               "Named geometry (kept symbolic in every formula below)."))
     if spec.convention == "urdf":
@@ -114,7 +115,7 @@ def spec_section(model: SerialModel) -> Section:
         theta = var if j.type == "revolute" else j.theta
         d = j.d if j.type == "revolute" else var
         lim = "" if j.qlim is None else \
-            f"[{_num(float(j.qlim[0]))}, {_num(float(j.qlim[1]))}]"
+            f"[{number_text(float(j.qlim[0]))}, {number_text(float(j.qlim[1]))}]"
         rows.append((str(i + 1), j.type, Math(notation.latex(j.a, q)),
                      Math(notation.latex(j.alpha, q)), Math(notation.latex(theta, q)),
                      Math(notation.latex(d, q)), lim))
@@ -134,13 +135,13 @@ def _urdf_table(model: SerialModel) -> Table:
     rows = []
     for i, j in enumerate(spec.joints):
         lim = "" if j.qlim is None else \
-            f"[{_num(float(j.qlim[0]))}, {_num(float(j.qlim[1]))}]"
+            f"[{number_text(float(j.qlim[0]))}, {number_text(float(j.qlim[1]))}]"
         last = j.origins[-1] if j.origins else None
         origin = "" if last is None else (
-            "xyz (" + ", ".join(_num(float(v)) for v in last.xyz) + "), rpy (" +
-            ", ".join(_num(float(v)) for v in last.rpy) + ")")
+            "xyz (" + ", ".join(number_text(float(v)) for v in last.xyz) + "), rpy (" +
+            ", ".join(number_text(float(v)) for v in last.rpy) + ")")
         rows.append((f"q{i + 1}", j.name, j.type, f"{j.parent} -> {j.child}",
-                     "(" + ", ".join(_num(float(v)) for v in j.axis) + ")", origin, lim))
+                     "(" + ", ".join(number_text(float(v)) for v in j.axis) + ")", origin, lim))
     return Table(("variable", "joint", "type", "links", "axis", "origin", "limits"),
                  tuple(rows), "Moving joints of the chain; the origin is the joint's own "
                  "<origin> (fixed joints before it are folded into the chain).")
@@ -171,7 +172,7 @@ def kinematics_section(model: SerialModel, progress: Progress, rng: np.random.Ge
         err, scale = jacobian_fd_error(model, rng)
     s.blocks.append(Table(("check", "configurations", "max abs difference", "max abs entry"),
                           (("J against central differences of the forward kinematics "
-                            "(h = 1e-6)", str(CHECK_CONFIGS), _num(err), _num(scale)),), ""))
+                            "(h = 1e-6)", str(CHECK_CONFIGS), number_text(err), number_text(scale)),), ""))
     return s
 
 
@@ -244,7 +245,7 @@ def statics_section(model: SerialModel, progress: Progress, rng: np.random.Gener
             scale = max(scale, float(np.max(np.abs(a))))
     s.blocks.append(Table(("check", "configurations", "max abs difference", "max abs tau"),
                           (("J^T gamma against the recursion (random q, random gamma)",
-                            str(CHECK_CONFIGS), _num(err), _num(scale)),), ""))
+                            str(CHECK_CONFIGS), number_text(err), number_text(scale)),), ""))
     return s
 
 
@@ -279,9 +280,9 @@ def manipulability_section(model: SerialModel, task: TaskJacobian, progress: Pro
         dirs = "; ".join("(" + ", ".join(f"{x:.4f}" for x in ve.directions[:, k]) + ")"
                          for k in range(len(names)))
         rows.append((f"{part} ({' '.join(names)})",
-                     ", ".join(_num(x) for x in ve.semi_axes),
-                     ", ".join(_num(x) for x in fe.semi_axes), dirs,
-                     _num(yoshikawa(Jn)), _num(condition_number(Jn))))
+                     ", ".join(number_text(x) for x in ve.semi_axes),
+                     ", ".join(number_text(x) for x in fe.semi_axes), dirs,
+                     number_text(yoshikawa(Jn)), number_text(condition_number(Jn))))
     s.blocks.append(Table(("part", "velocity semi-axes sigma_i", "force semi-axes 1/sigma_i",
                            "directions u_i", "w", "kappa"), tuple(rows),
                           "At the nominal configuration q = (" +
@@ -346,15 +347,15 @@ def _isotropy_blocks(iso: Isotropy, model: SerialModel) -> list:
 
 # -- singularities ---------------------------------------------------------------------------------
 def singularity_section(model: SerialModel, progress: Progress) -> tuple[Section, object, list]:
-    """The factored conditions of ``derive singularities`` (:mod:`derive.singular`): det J over
+    """The factored conditions of ``derive singularities`` (:mod:`derive.analysis.singularities`): det J over
     the rows it chooses, one ``factor = 0`` per line with the joints, the solutions and the
     meaning. Returns the section, the analysis (None if it could not be made) and the
     conditions."""
-    from ..errors import SpecError
-    from ..singular.conditions import explain
-    from ..singular.determinant import analyse
-    from ..singular.printing import product_text, sum_text
-    from ..singular.trigring import NotTrigPolynomial
+    from derive.analysis.singularities.conditions import explain
+    from derive.analysis.singularities.determinant import analyse
+    from derive.errors import SpecError
+    from derive.printing.factors import product_text, sum_text
+    from derive.simplify.trig import NotTrigPolynomial
     s = Section("Singularity conditions")
     try:
         with progress.step("singularity conditions"):
@@ -406,11 +407,11 @@ def verification_section(spec_path: str, progress: Progress, *, run: bool = True
     float, runtime parameters), run and compared with its references. Returns the section,
     the op counts of the emitted expression functions (name, ops summary) and whether every
     check passed (True when verification was not run)."""
-    from ..codegen import verify
-    from ..codegen.build import NoProvider
-    from ..codegen.straightline import lower
-    from ..codegen.unit import ExprFunction
-    from ..errors import SpecError
+    from derive.codegen import verify
+    from derive.codegen.build import NoProvider
+    from derive.codegen.straightline import lower
+    from derive.codegen.unit import ExprFunction
+    from derive.errors import SpecError
     s = Section("Verification of the emitted code")
     if urdf_links:
         s.blocks.append(Text("Not run: derive verify takes a spec file; a .urdf chain chosen "
@@ -448,7 +449,7 @@ def verification_section(spec_path: str, progress: Progress, *, run: bool = True
         single = [x.max_abs for x in numeric if "float" in x.check]
         refs = sorted({x.check.split(" vs ", 1)[1] for x in numeric if " vs " in x.check})
         rows.append((name, f"{sum(x.ok for x in mine)}/{len(mine)}",
-                     _num(max(double, default=0.0)), _num(max(single, default=0.0)),
+                     number_text(max(double, default=0.0)), number_text(max(single, default=0.0)),
                      "; ".join(refs)))
     s.blocks.append(Table(("function", "checks passed", "max abs error (double)",
                            "max abs error (float)", "compared with"), tuple(rows),

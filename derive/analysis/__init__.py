@@ -1,0 +1,2 @@
+"""Stage 4, what is derived from a model: singularities, statics, manipulability and the
+inverse-kinematics objectives."""

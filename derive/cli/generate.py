@@ -1,0 +1,70 @@
+"""``derive generate SPEC... [--lang] [--scalar] [--runtime-params] [--out DIR] [--check]``."""
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+
+from derive.codegen.build import NoProvider
+from derive.codegen.generate import DEFAULT_OUT, render_spec, stale_files, write_atomically
+from derive.codegen.options import LANGUAGES, Options
+from derive.errors import SpecError, VerificationError
+
+
+def languages(text: str) -> tuple[str, ...]:
+    langs = tuple(x.strip() for x in text.split(",") if x.strip())
+    bad = [x for x in langs if x not in LANGUAGES]
+    if bad or not langs:
+        raise argparse.ArgumentTypeError(
+            f"--lang takes a comma-separated list of {', '.join(LANGUAGES)}, got {text!r}")
+    return langs
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    options = Options(scalar=args.scalar, runtime_params=args.runtime_params)
+    out = pathlib.Path(args.out)
+    rendered: list[tuple[str, dict[str, str]]] = []
+    for path in args.spec:
+        try:
+            rendered.append(render_spec(path, options, args.lang))
+        except NoProvider as exc:
+            print(f"derive: skip {path}: {exc.message}", file=sys.stderr)
+    if not rendered:
+        raise SpecError("nothing to generate: no spec has a code-generation provider",
+                        file=args.spec[0] if len(args.spec) == 1 else None)
+    names = [n for n, _ in rendered]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise SpecError(f"two specs share the name {dupes[0]!r}; output directories would "
+                        "collide")
+    if args.check:
+        problems = [p for name, files in rendered for p in stale_files(out, name, files)]
+        for p in problems:
+            print(p, file=sys.stderr)
+        if problems:
+            raise VerificationError(f"{len(problems)} generated file(s) are stale; run "
+                                    "`make generate`")
+        print(f"{out}: up to date ({len(rendered)} specs)")
+        return 0
+    for name, files in rendered:
+        write_atomically(out, name, files)
+        print(f"{out / name}/: {', '.join(sorted(files))}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("generate", help="emit C and Python code for one or more specs",
+                       description="Write DIR/<name>/ for each SPEC: <name>.h, <name>.c, "
+                       "test_<name>.c (C) and <name>.py (Python).")
+    p.add_argument("spec", nargs="+", help="robot spec file(s) (robots/<name>.yaml)")
+    p.add_argument("--lang", type=languages, default=LANGUAGES,
+                   help="comma-separated languages: c,python (default both)")
+    p.add_argument("--scalar", choices=("double", "float"), default="double",
+                   help="C scalar type (default double)")
+    p.add_argument("--runtime-params", action="store_true",
+                   help="pass geometry as a const struct argument instead of baking it in")
+    p.add_argument("--out", default=DEFAULT_OUT, help="output directory (default generated/)")
+    p.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 if DIR/<name>/ differs from what would be "
+                   "generated")
+    p.set_defaults(handler=cmd_generate)

@@ -1,0 +1,100 @@
+"""``derive singularities SPEC [--format text|latex|json] [--rows ...] [--at q1=..,q2=..]``.
+
+Serial chains: :mod:`derive.analysis.singularities.determinant` and ``.conditions``, printed by
+:mod:`derive.printing.singularities`. Closed chains: :mod:`derive.analysis.singularities.closed`,
+printed by :mod:`derive.printing.closed_singularities`. Registering imports nothing heavy.
+"""
+from __future__ import annotations
+
+import argparse
+
+from derive.cli.common import add_common
+from derive.errors import SpecError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("singularities", help="print the factored singularity conditions")
+    add_common(p)
+    p.add_argument("--rows", default=None,
+                   help="task rows of J [v; w]: a comma list of vx vy vz wx wy wz, or "
+                        "position, orientation, planar, all (default: chosen from the rank)")
+    p.add_argument("--at", default=None, metavar="q1=..,q2=..",
+                   help="also report rank, smallest singular value and lost directions at "
+                        "this configuration (every joint; values like pi/2 or 30deg)")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from derive.analysis.singularities.conditions import explain, local
+    from derive.analysis.singularities.determinant import analyse, parse_rows
+    from derive.kinematics.serial import SerialModel
+    from derive.printing.singularities import parse_configuration, to_json, to_latex, to_text
+    from derive.spec.load import load_spec
+    spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip)
+    if spec.kind != "serial":
+        return closed_chain(args)
+    model = SerialModel(spec, numeric_geometry=args.numeric)
+    try:
+        rows = parse_rows(args.rows) if args.rows is not None else None
+        at = parse_configuration(args.at, model) if args.at is not None else None
+    except SpecError as exc:
+        raise exc.located(file=args.spec) from None
+    result = analyse(model, rows)
+    conditions = explain(result)
+    minors = [(m, explain(result, m)) for m in result.minors]
+    loc = local(result, at, conditions) if at is not None else None
+    out = {"json": to_json, "latex": to_latex, "text": to_text}[args.format]
+    print(out(result, conditions, minors, loc))
+    return 0
+
+
+def closed_chain(args: argparse.Namespace) -> int:
+    """``derive singularities`` for a closed-chain spec: the symbolic conditions, or with
+    ``args.at`` the classification of one configuration. Returns the exit code."""
+    from derive.analysis.singularities.closed import (DEFAULT_TOL, classify, conditions,
+                                                      configuration_at, model_with, parse_at,
+                                                      parse_rows)
+    from derive.kinematics.closed import ClosedChainModel
+    from derive.printing import closed_singularities as show
+    from derive.printing import render
+    from derive.spec.closed import ClosedChainSpec
+    from derive.spec.load import load_spec
+    spec = load_spec(args.spec)
+    if not isinstance(spec, ClosedChainSpec):
+        raise SpecError("this singularity analysis is for closed chains (kind: closed_chain)",
+                        file=args.spec)
+    fmt = getattr(args, "format", "text") or "text"
+    tol = getattr(args, "tol", None) or DEFAULT_TOL
+    numeric = bool(getattr(args, "numeric", False))
+    header = {"name": spec.name, "kind": spec.kind,
+              "actuated": [v.name for v in spec.actuated],
+              "passive": [v.name for v in spec.passive],
+              "parameters": render.parameters_json(spec.parameters)}
+    if getattr(args, "at", None):
+        values, overrides = parse_at(args.at, spec)
+        model = model_with(spec, overrides, numeric)
+        rows = parse_rows(getattr(args, "rows", None), model)
+        theta, phi, solved = configuration_at(model, values)
+        shown = dict(values)
+        shown.update({v.name: float(x) for v, x in zip(spec.passive, phi)})
+        c = classify(model, theta, phi, rows, tol, shown, solved)
+        if fmt == "json":
+            header["parameters"].update(overrides)
+            print(render.dumps({**header, "at": show.classification_json(c)}))
+        else:
+            print(f"{spec.name}: closed chain, n = {spec.n} actuated, m = {spec.m} passive")
+            print("\n".join(show.classification_text(c, model)))
+        return 0
+    model = ClosedChainModel(spec, numeric_geometry=numeric)
+    rows = parse_rows(getattr(args, "rows", None), model)
+    found = conditions(model, rows)
+    if fmt == "json":
+        print(render.dumps({**header, **{c.kind: show.condition_json(c) for c in found
+                                          if c is not None}}))
+    elif fmt == "latex":
+        text = show.conditions_latex(spec, found)
+        if text:
+            print(text)
+    else:
+        print(show.conditions_text(model, rows, found))
+    return 0

@@ -1,0 +1,32 @@
+"""``derive verify SPEC [--configs N] [--seed S]``."""
+from __future__ import annotations
+
+import argparse
+
+from derive.errors import VerificationError
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from derive.codegen.verify import available_compilers, verify_spec
+    report = verify_spec(args.spec, configs=args.configs, seed=args.seed)
+    print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
+          f"{args.configs} random configurations (seed {args.seed})\n")
+    print(report.table())
+    for line in report.lines:
+        print(line)
+    failed = [s for s in report.scores if not s.ok]
+    if failed:
+        raise VerificationError(f"{len(failed)} of {len(report.scores)} checks failed "
+                                f"(first: {failed[0].function}: {failed[0].check})")
+    print(f"\nall {len(report.scores)} checks passed")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("verify", help="compile the generated C and prove it numerically",
+                       description="``derive verify SPEC``: compile the emitted C, load it, "
+                       "and prove it numerically.")
+    p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
+    p.add_argument("--configs", type=int, default=8, help="random configurations (default 8)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.set_defaults(handler=cmd_verify)

@@ -1,0 +1,1 @@
+"""Independent references that ``derive verify`` compares emitted functions with."""

@@ -1,0 +1,132 @@
+"""Code-generation provider: forward kinematics and Jacobians of a serial chain.
+
+A provider is a module listed in :data:`derive.codegen.build.PROVIDERS` with
+
+* ``KINDS``: the spec kinds it serves (``("serial",)`` here);
+* ``functions(model) -> list[ExprFunction | TemplateFunction]``: what it contributes to the
+  unit, in the order the header lists them;
+* optionally ``notes(model) -> list[str]`` (header lines) and ``sizes(model) -> dict``;
+* optionally ``oracles(model, python) -> list[Oracle]`` (:mod:`derive.codegen.checks`): independent
+  references ``derive verify`` compares the compiled functions with.
+"""
+from __future__ import annotations
+
+import math
+import pathlib
+
+import sympy as sp
+
+from derive.codegen.unit import Array, ExprFunction
+from derive.kinematics.serial import SerialModel
+
+KINDS = ("serial",)
+
+_CONVENTION = {
+    "standard": "standard DH: T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)",
+    "modified": "Craig's modified DH: T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i)",
+}
+
+
+def joint_ranges(model: SerialModel) -> tuple[tuple[float, float], ...]:
+    """Where test configurations are drawn: qlim, else a full turn or +-1 m."""
+    out = []
+    for j in model.spec.joints:
+        if j.qlim is not None:
+            out.append((float(j.qlim[0]), float(j.qlim[1])))
+        elif j.type == "revolute":
+            out.append((-math.pi, math.pi))
+        else:
+            out.append((-1.0, 1.0))
+    return tuple(out)
+
+
+def q_array(model: SerialModel) -> Array:
+    return Array("q", (model.n,), "joint positions (rad for revolute, m for prismatic)",
+                 tuple(model.q), extent="N", sample=joint_ranges(model))
+
+
+def qd_array(model: SerialModel) -> Array:
+    return Array("qd", (model.n,), "joint velocities (rad/s, m/s)", tuple(model.qd),
+                 extent="N", sample=((-1.0, 1.0),) * model.n)
+
+
+def singular_everywhere(model: SerialModel, angles: str) -> bool:
+    """ZYZ angles of a planar arm have sin(beta) = 0 at every configuration."""
+    R = model.fk[:3, :3]
+    value = R[0, 2] ** 2 + R[1, 2] ** 2 if angles == "zyz" else R[0, 0] ** 2 + R[1, 0] ** 2
+    return sp.expand(value) == 0
+
+
+def functions(model: SerialModel) -> list[ExprFunction]:
+    n = model.n
+    q = q_array(model)
+    jac = Array("J", (6, n), "row-major 6xN, twist [v; w]", extent="6*N")
+    out = [
+        ExprFunction(
+            "fk", "Pose of the tool frame in the base frame: T (4x4, row-major), rotation in "
+            "T[0..2][0..2], tool origin in T[0..2][3] (m).",
+            (q,), ((Array("T", (4, 4), "row-major 4x4 homogeneous transform"), model.fk),)),
+        ExprFunction(
+            "jacobian", "Geometric Jacobian J (6xN, row-major) in the base frame at the tool "
+            "origin: [v; w] = J qd, v the tool origin's velocity, w the angular velocity.",
+            (q,), ((jac, model.J),)),
+        ExprFunction(
+            "jacobian_tool", "Geometric Jacobian J (6xN, row-major) in the tool frame at the "
+            "tool origin: [v; w] = J qd with both parts expressed in the tool frame.",
+            (q,), ((jac, model.jacobian("tool")),)),
+    ]
+    descriptions = {
+        "zyz": "ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha) Ry(beta) Rz(gamma), "
+               "branch sin(beta) > 0, singular where sin(beta) = 0",
+        "rpy": "roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch) Rx(roll), branch "
+               "cos(pitch) > 0, singular where cos(pitch) = 0",
+    }
+    for angles in ("zyz", "rpy"):
+        if singular_everywhere(model, angles):
+            continue
+        out.append(ExprFunction(
+            f"analytical_jacobian_{angles}",
+            f"Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: "
+            f"[v; phi_dot] = JA qd with phi the {descriptions[angles]}.",
+            (q,), ((Array("JA", (6, n), "row-major 6xN, [v; phi_dot]", extent="6*N"),
+                    model.analytical_jacobian(angles)),)))  # type: ignore[arg-type]
+    out.append(ExprFunction(
+        "jacobian_dot_qdot", "J-dot times q-dot (6), base frame, tool origin: the tool "
+        "acceleration is [a; alpha] = J qdd + Jdqd.",
+        (q, qd_array(model)),
+        ((Array("Jdqd", (6,), "[linear; angular] bias acceleration"),
+          model.jacobian_dot_qdot()),)))
+    return out
+
+
+def notes(model: SerialModel) -> list[str]:
+    spec = model.spec
+    convention = _CONVENTION.get(spec.convention) or (
+        f"URDF chain {pathlib.Path(spec.urdf).name} ({spec.base_link} -> {spec.tip_link}): "
+        "each joint's <origin> (xyz, then rpy as Rz Ry Rx), then a rotation about "
+        "(translation along) its unit <axis>")
+    lines = [
+        f"convention: {convention}",
+        "frames: base = world frame (the spec's base transform places link frame 0 in it); "
+        "tool = link frame N moved by the spec's tool transform",
+        "twist order [v; w]: rows 0-2 linear velocity of the tool origin, rows 3-5 angular "
+        "velocity",
+        "layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]",
+        "units: metres and radians (prismatic joints in metres)",
+    ]
+    for angles in ("zyz", "rpy"):
+        if singular_everywhere(model, angles):
+            lines.append(f"analytical_jacobian_{angles} omitted: that angle set is singular at "
+                         "every configuration of this arm")
+    return lines
+
+
+def sizes(model: SerialModel) -> dict[str, int]:
+    return {"N": model.n}
+
+
+def oracles(model: SerialModel, python: dict):
+    """Independent references for ``derive verify``; ``python`` is the emitted module's
+    namespace (for complex-step checks of the numpy code)."""
+    from derive.codegen.oracles.serial import oracles as serial_oracles
+    return serial_oracles(model, python)

@@ -1,0 +1,82 @@
+"""Singularity functions for generated code (a codegen provider, see derive.codegen.unit).
+
+For a square task: ``det_jacobian``, ``manipulability`` (= |det J|) and one
+``singularity_<kind>`` per factor, so firmware can watch how far it is from each singular
+configuration. For a redundant arm: ``det_jjt`` (det(J J^T), the sum of squared maximal
+minors), ``maximal_minors``, ``manipulability`` (= sqrt(det(J J^T))) and one function per
+factor common to all minors. Every expression is the factored form, which is also the
+cheap one to evaluate.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from derive.analysis.singularities.conditions import Condition, explain
+from derive.analysis.singularities.determinant import Singularities, analyse
+from derive.codegen.unit import Array, ExprFunction
+from derive.kinematics.serial import SerialModel
+from derive.printing.factors import product_text, sum_text
+
+KINDS = ("serial",)          # spec kinds served (read by the codegen provider registry)
+
+
+def functions(model: SerialModel) -> list[ExprFunction]:
+    """The provider: singularity functions of ``model`` for its default task rows."""
+    return functions_of(analyse(model))
+
+
+def functions_of(result: Singularities) -> list[ExprFunction]:
+    model = result.model
+    q = Array("q", (model.n,), f"joint positions q1..q{model.n} (rad for revolute joints, "
+              "m for prismatic)", tuple(model.q))
+    rows = " ".join(result.rows)
+    det = result.determinant
+    shape = f"{len(result.rows)}x{model.n}"
+    where = ("geometric Jacobian, twist [v; w], base frame, tool point; the value does not "
+             "depend on the frame" + (" or the point" if len(result.rows) == 6 else ""))
+    out: list[ExprFunction] = []
+
+    def scalar(name: str, doc: str, expr: sp.Expr) -> ExprFunction:
+        return ExprFunction(name, doc, (q,), ((Array(name, (1,), doc), sp.Matrix([[expr]])),),
+                            returns_scalar=True)
+
+    conditions = explain(result, verify=False)
+    if not result.redundant:
+        out.append(scalar("det_jacobian",
+                          f"det of the {shape} Jacobian rows {rows} ({where}) = "
+                          f"{product_text(det, model.q)}", det.expr))
+        out.append(scalar("manipulability", f"Yoshikawa manipulability |det J| of rows {rows}",
+                          sp.Abs(det.expr)))
+    else:
+        live = [m for m in result.minors if not m.is_zero]
+        out.append(scalar("det_jjt", f"det(J J^T) of the {shape} Jacobian rows {rows} "
+                          f"({where}): the sum of the squared maximal minors", det.expr))
+        names = ", ".join(f"without q{_dropped(model.n, m.columns)}" for m in live)
+        doc = (f"the {len(live)} maximal minors of rows {rows} that are not identically zero "
+               f"({names}); the arm is singular where all vanish")
+        out.append(ExprFunction("maximal_minors", doc, (q,),
+                                ((Array("minors", (len(live),), doc),
+                                  sp.Matrix([m.expr for m in live])),)))
+        out.append(scalar("manipulability", f"Yoshikawa manipulability sqrt(det(J J^T)) of rows "
+                          f"{rows}", result.manipulability))
+        conditions = [c for c in conditions if c.factor.poly is not None]
+    used: dict[str, int] = {}
+    for k, c in enumerate(conditions):
+        tag = _tag(c, k)
+        used[tag] = used.get(tag, 0) + 1
+        name = f"singularity_{tag}" if used[tag] == 1 else f"singularity_{tag}_{used[tag]}"
+        joints = " ".join(f"q{j + 1}" for j in c.joints)
+        doc = (f"{sum_text(c.factor.expr, model.q)} = 0 ({joints})"
+               f"{': ' + c.label if c.label else ''}. Returns the factor: zero on that "
+               "singularity, its magnitude a measure of the distance from it")
+        out.append(scalar(name, doc, c.factor.expr))
+    return out
+
+
+def _tag(c: Condition, k: int) -> str:
+    head = c.label.split(":")[0] if ":" in c.label else ""
+    return head if head in ("wrist", "elbow", "shoulder") else f"factor{k + 1}"
+
+
+def _dropped(n: int, columns: tuple[int, ...]) -> str:
+    return ",".join(str(j + 1) for j in range(n) if j not in columns)

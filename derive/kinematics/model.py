@@ -1,0 +1,15 @@
+"""Spec file to symbolic model: the one entry point commands use."""
+from __future__ import annotations
+
+from derive.errors import SpecError
+from derive.kinematics.serial import SerialModel
+from derive.spec.load import load_spec
+
+
+def load_serial_model(path: str, *, numeric: bool = False, base_link: str | None = None,
+                      tip_link: str | None = None) -> SerialModel:
+    """The model of a DH spec, a URDF spec or a .urdf file (chain ``base_link`` -> ``tip_link``)."""
+    spec = load_spec(path, base_link=base_link, tip_link=tip_link)
+    if spec.kind != "serial":
+        raise SpecError(f"this command needs a serial chain, not kind {spec.kind!r}", file=path)
+    return SerialModel(spec, numeric_geometry=numeric)

@@ -1,0 +1,39 @@
+"""Any spec file to its frozen spec object: DH tables, URDF chains and closed chains.
+
+The one entry point of the input stage: :func:`load_spec` reads the file and hands it to the
+loader of its kind (:mod:`.serial`, :mod:`.urdf`, :mod:`.closed`).
+"""
+from __future__ import annotations
+
+from derive.errors import SpecError
+from derive.spec import urdf
+from derive.spec.closed import load_closed_chain
+from derive.spec.serial import load_serial
+from derive.spec.yamlnodes import read_doc
+
+
+def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None = None):
+    """Load and validate any spec file; raises SpecError with file, line and field.
+
+    A ``.urdf`` (or ``.xml``) file is read as a URDF, the chain running from ``base_link`` to
+    ``tip_link`` (:func:`derive.urdf.load_urdf`); a YAML spec of ``kind: urdf`` names its URDF
+    and links itself.
+    """
+    if urdf.is_urdf_path(path):
+        return urdf.load_urdf(path, base_link, tip_link)
+    if base_link is not None or tip_link is not None:
+        raise SpecError("--base/--tip select the links of a .urdf file; a spec of kind urdf "
+                        "names them as base_link and tip_link", file=path)
+    doc = read_doc(path)
+    fields = doc.mapping(doc.root, "")
+    kind = "serial"
+    if "kind" in fields:
+        kind = doc.string(fields["kind"][1], "kind")
+    if kind == "serial":
+        return load_serial(doc, fields)
+    if kind == "urdf":
+        return urdf.load_urdf_kind(doc, fields)
+    if kind == "closed_chain":
+        return load_closed_chain(doc, fields)
+    raise doc.error(fields["kind"][1], "kind",
+                    f"unknown kind {kind!r} (serial, urdf, closed_chain)")

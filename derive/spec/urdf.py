@@ -1,0 +1,440 @@
+"""URDF input: the serial chain between two links of a ROS robot description.
+
+A URDF is a tree of links joined by joints. Each joint has a fixed ``<origin xyz rpy>`` from
+the parent link's frame to the joint frame (R = Rz(yaw) Ry(pitch) Rx(roll)) and moves the
+child link about or along ``<axis>``, given in the joint frame. The chain from ``base_link`` to
+``tip_link`` becomes a :class:`UrdfSpec`: fixed joints are folded into the origins of the
+next moving joint (or of the tip), each revolute, continuous or prismatic joint is one joint
+variable q_k, and ``<limit lower upper>`` becomes its qlim. ``<visual>``, ``<collision>``,
+``<inertial>`` and everything but links and joints are ignored.
+
+Numbers are kept as the file writes them: integers stay exact (``0``, ``1``, ``-1``), decimals
+become sympy Floats (``1.5708`` stays 1.5708), a decimal equal to zero becomes an exact 0, and
+an angle whose double is exactly the double nearest to a multiple of pi/4
+(``1.5707963267948966``, what ``repr(math.pi / 2)`` prints) becomes that exact multiple of pi,
+since no double is nearer to it. So an axis-aligned URDF gives the same short expressions as
+its DH table. Any error names the file, the element's line and the field.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from typing import Literal
+
+import sympy as sp
+
+from derive.errors import SpecError
+from derive.kinematics.chain import Motion, Vec, axis_motions, is_zero, origin_motions
+from derive.spec.serial import C_KEYWORDS, Pose, joint_symbols, load_name
+from derive.spec.xmltree import Element, read_xml
+from derive.spec.yamlnodes import Doc
+
+MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+URDF_SUFFIXES = (".urdf", ".xml")
+
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
+_INTEGER = re.compile(r"[+-]?\d+\Z")
+# the double nearest to each k pi/4 (evaluated past double precision, then rounded once)
+_PI_MULTIPLES = {float(sp.N(k * sp.pi / 4, 30)): k * sp.pi / 4 for k in range(-8, 9) if k}
+_C_NAME = re.compile(r"[^A-Za-z0-9_]")
+_IDENTITY = Pose((sp.Integer(0),) * 3, (sp.Integer(0),) * 3)
+
+
+def is_urdf_path(path: str) -> bool:
+    return path.lower().endswith(URDF_SUFFIXES)
+
+
+# -- the file: links and joints -----------------------------------------------------------
+
+@dataclass(frozen=True)
+class RobotJoint:
+    """One ``<joint>`` element as the file gives it (any type)."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: Pose
+    axis: Vec
+    qlim: tuple[sp.Expr, sp.Expr] | None
+    mimic_line: int | None
+    line: int
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A URDF's kinematic tree: link name -> line, joint name -> joint, child link -> joint."""
+
+    name: str
+    path: str
+    links: dict[str, int]
+    joints: dict[str, RobotJoint]
+    parent_joint: dict[str, RobotJoint]
+    root: str
+
+
+class _Located:
+    """Builds SpecErrors for one file."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+
+    def error(self, at: Element | int | None, field: str | None, message: str) -> SpecError:
+        """An error at an element (or a line number)."""
+        line = at.line if isinstance(at, Element) else at
+        return SpecError(message, file=self.path, line=line, field=field)
+
+    def attr(self, el: Element, name: str, field: str) -> str:
+        if name not in el.attrib:
+            raise self.error(el, field, f"<{el.tag}> has no {name!r} attribute")
+        value = el.attrib[name].strip()
+        if not value:
+            raise self.error(el, field, f"<{el.tag}> {name!r} is empty")
+        return value
+
+    def one(self, parent: Element, tag: str, field: str, *, required: bool) -> Element | None:
+        found = parent.find_all(tag)
+        if len(found) > 1:
+            raise self.error(found[1], field, f"more than one <{tag}> (first on line "
+                             f"{found[0].line})")
+        if not found and required:
+            raise self.error(parent, field, f"missing <{tag}>")
+        return found[0] if found else None
+
+    def number(self, el: Element, text: str, field: str, *, angle: bool = False) -> sp.Expr:
+        """One URDF number: exact if written as an integer, else a Float (see module doc)."""
+        if not _NUMBER.match(text):
+            hint = " (an unexpanded xacro expression: run xacro first)" if "$" in text else ""
+            raise self.error(el, field, f"malformed number {text!r}{hint}")
+        if _INTEGER.match(text):
+            return sp.Integer(int(text))
+        value = float(text)
+        if not math.isfinite(value):
+            raise self.error(el, field, f"{text!r} is not a finite number")
+        if value == 0:
+            return sp.Integer(0)
+        if angle and value in _PI_MULTIPLES:
+            return _PI_MULTIPLES[value]
+        return sp.Float(text)  # sympy keeps every digit written (at least 15)
+
+    def triple(self, el: Element, name: str, field: str, *, angle: bool = False) -> Vec:
+        if name not in el.attrib:
+            return (sp.Integer(0),) * 3  # type: ignore[return-value]
+        parts = el.attrib[name].split()
+        if len(parts) != 3:
+            raise self.error(el, field, f"expected 3 numbers, got {len(parts)} in "
+                             f"{el.attrib[name]!r}")
+        return tuple(self.number(el, p, field, angle=angle) for p in parts)  # type: ignore
+
+
+def _parse_joint(loc: _Located, el: Element, links: dict[str, int]) -> RobotJoint:
+    name = loc.attr(el, "name", "joint name")
+    where = f"joint {name}"
+    jtype = loc.attr(el, "type", f"{where} type")
+    if jtype not in JOINT_TYPES:
+        raise loc.error(el, f"{where} type", f"unknown joint type {jtype!r} "
+                        f"({', '.join(JOINT_TYPES)})")
+    ends = {}
+    for tag in ("parent", "child"):
+        end = loc.one(el, tag, f"{where} <{tag}>", required=True)
+        assert end is not None
+        link = loc.attr(end, "link", f"{where} <{tag}> link")
+        if link not in links:
+            raise loc.error(end, f"{where} <{tag}> link", f"no link named {link!r}")
+        ends[tag] = link
+    if ends["parent"] == ends["child"]:
+        raise loc.error(el, where, f"joins link {ends['child']!r} to itself (a loop)")
+    origin_el = loc.one(el, "origin", f"{where} <origin>", required=False)
+    origin = _IDENTITY
+    if origin_el is not None:
+        origin = Pose(loc.triple(origin_el, "xyz", f"{where} <origin> xyz"),
+                      loc.triple(origin_el, "rpy", f"{where} <origin> rpy", angle=True))
+    axis: Vec = (sp.Integer(1), sp.Integer(0), sp.Integer(0))  # URDF's default
+    axis_el = loc.one(el, "axis", f"{where} <axis>", required=False)
+    if axis_el is not None and jtype != "fixed":
+        axis = loc.triple(axis_el, "xyz", f"{where} <axis> xyz")
+        if "xyz" not in axis_el.attrib:
+            raise loc.error(axis_el, f"{where} <axis> xyz", "<axis> has no 'xyz' attribute")
+        if jtype in MOVING and all(is_zero(c) for c in axis):
+            raise loc.error(axis_el, f"{where} <axis> xyz", "the axis is the zero vector")
+    qlim = None
+    limit_el = loc.one(el, "limit", f"{where} <limit>", required=jtype in ("revolute",
+                                                                           "prismatic"))
+    if limit_el is not None and jtype in ("revolute", "prismatic"):
+        given = [k for k in ("lower", "upper") if k in limit_el.attrib]
+        if given:  # an absent bound is 0, as in urdfdom
+            lo, hi = (loc.number(limit_el, limit_el.attrib.get(k, "0"), f"{where} <limit> {k}",
+                                 angle=jtype == "revolute") for k in ("lower", "upper"))
+            if float(lo) > float(hi):
+                raise loc.error(limit_el, f"{where} <limit>", f"lower limit {lo} is above "
+                                f"upper limit {hi}")
+            # lower == upper (CAD exporters write 0 0) gives no range: treat as unlimited
+            qlim = (lo, hi) if float(lo) < float(hi) else None
+    mimic = loc.one(el, "mimic", f"{where} <mimic>", required=False)
+    return RobotJoint(name=name, type=jtype, parent=ends["parent"], child=ends["child"],
+                      origin=origin, axis=axis, qlim=qlim,
+                      mimic_line=mimic.line if mimic is not None else None, line=el.line)
+
+
+def read_urdf(path: str) -> Robot:
+    """Parse and validate the links and joints of a URDF file."""
+    loc = _Located(path)
+    root = read_xml(path)
+    if root.tag != "robot":
+        raise loc.error(root, None, f"the root element is <{root.tag}>, not <robot>")
+    for el in root.children:
+        if el.tag.startswith("xacro:"):
+            raise loc.error(el, el.tag, "a xacro macro file: expand it with xacro first")
+    links: dict[str, int] = {}
+    for el in root.find_all("link"):
+        name = loc.attr(el, "name", "link name")
+        if name in links:
+            raise loc.error(el, f"link {name}", f"duplicate link name (first on line "
+                            f"{links[name]})")
+        links[name] = el.line
+    if not links:
+        raise loc.error(root, None, "the robot has no <link>")
+    joints: dict[str, RobotJoint] = {}
+    parent_joint: dict[str, RobotJoint] = {}
+    for el in root.find_all("joint"):
+        j = _parse_joint(loc, el, links)
+        if j.name in joints:
+            raise loc.error(el, f"joint {j.name}", f"duplicate joint name (first on line "
+                            f"{joints[j.name].line})")
+        if j.child in parent_joint:
+            other = parent_joint[j.child]
+            raise loc.error(el, f"joint {j.name}", f"link {j.child!r} is already the child of "
+                            f"joint {other.name!r} (line {other.line}); a URDF is a tree")
+        joints[j.name] = j
+        parent_joint[j.child] = j
+    roots = [name for name in links if name not in parent_joint]
+    if not roots:
+        j = next(iter(joints.values()))
+        raise loc.error(j.line, f"joint {j.name}", "the joints form a loop: no link is "
+                        "without a parent")
+    for name in links:  # every link must reach a root; one that does not sits on a loop
+        seen = [name]
+        link = name
+        while link in parent_joint:
+            link = parent_joint[link].parent
+            if link in seen:
+                j = parent_joint[link]
+                raise loc.error(j.line, f"joint {j.name}", "the joints form a loop: "
+                                + " -> ".join(seen[seen.index(link):] + [link]))
+            seen.append(link)
+    if len(roots) > 1:
+        raise loc.error(links[roots[1]], f"link {roots[1]}",
+                        f"a second root link besides {roots[0]!r} (line {links[roots[0]]}): "
+                        "every link but one must be a joint's child")
+    return Robot(name=root.attrib.get("name", "").strip(), path=path, links=links,
+                 joints=joints, parent_joint=parent_joint, root=roots[0])
+
+
+# -- the chain between two links --------------------------------------------------------------
+
+def default_tip(robot: Robot, base: str) -> str:
+    """The one leaf below ``base``; a SpecError listing the leaves when there are several."""
+    children: dict[str, list[str]] = {}
+    for j in robot.joints.values():
+        children.setdefault(j.parent, []).append(j.child)
+    leaves, stack = [], [base]
+    while stack:
+        link = stack.pop()
+        below = children.get(link, [])
+        if not below and link != base:
+            leaves.append(link)
+        stack.extend(reversed(below))
+    if len(leaves) != 1:
+        listed = ", ".join(leaves[:8]) + (", ..." if len(leaves) > 8 else "")
+        raise SpecError(f"link {base!r} has {len(leaves)} leaf links below it ({listed or 'none'})"
+                        "; name the tip link", field="tip_link")
+    return leaves[0]
+
+
+def chain_joints(robot: Robot, base: str, tip: str) -> list[RobotJoint]:
+    """The joints from ``base`` down to ``tip``, in order (SpecErrors carry no file line)."""
+    for role, link in (("base_link", base), ("tip_link", tip)):
+        if link not in robot.links:
+            raise SpecError(f"no link named {link!r}", field=role)
+    if base == tip:
+        raise SpecError(f"base and tip are the same link {base!r}", field="tip_link")
+    path: list[RobotJoint] = []
+    link = tip
+    while link != base:
+        if link not in robot.parent_joint:
+            raise SpecError(f"no path from {base!r} to {tip!r}: {base!r} is not an ancestor "
+                            f"of {tip!r} (the chain runs from parent to child links)",
+                            field="base_link")
+        j = robot.parent_joint[link]
+        path.append(j)
+        link = j.parent
+    return path[::-1]
+
+
+# -- the spec object --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One moving joint of the chain, with the fixed transforms leading to it.
+
+    ``origins`` are the ``<origin>`` poses from the previous moving joint's child link (or the
+    base link) to this joint's frame: those of folded fixed joints first, its own last.
+    ``axis`` is as written (not normalised), in the joint frame.
+    """
+
+    name: str
+    type: Literal["revolute", "prismatic"]
+    urdf_type: str                       # revolute | continuous | prismatic
+    origins: tuple[Pose, ...]
+    axis: Vec
+    qlim: tuple[sp.Expr, sp.Expr] | None
+    line: int
+    parent: str
+    child: str
+    offset: sp.Expr = sp.Integer(0)      # the URDF's zero is the joint's zero
+    flip: bool = False                   # direction is carried by the axis' sign instead
+
+
+@dataclass(frozen=True)
+class UrdfSpec:
+    """A URDF chain with the attributes of :class:`derive.spec.SerialSpec` where they apply.
+
+    Same: ``name``, ``kind`` ("serial"), ``n``, ``q``, ``joints`` (each with ``type``
+    revolute|prismatic, ``qlim``, ``line``, ``offset`` 0 and ``flip`` False),
+    ``parameters`` and ``symbols`` (empty: geometry is numeric), ``parameter_values()``,
+    ``path`` (the file the user named), ``source``. Different: ``convention`` is "urdf";
+    joints have no DH fields (a, alpha, d, theta) but ``name``, ``origins`` and ``axis``;
+    ``base`` and ``tool`` are None because the fixed transforms are in ``joints[k].origins``
+    and ``tip_origins``. :class:`derive.serial.SerialModel` takes it through :meth:`chain`.
+    """
+
+    name: str
+    path: str
+    urdf: str
+    base_link: str
+    tip_link: str
+    joints: tuple[UrdfJoint, ...]
+    tip_origins: tuple[Pose, ...]
+    parameters: dict[str, sp.Expr] = field(default_factory=dict)
+    symbols: dict[str, sp.Symbol] = field(default_factory=dict, repr=False)
+
+    kind = "serial"
+    convention = "urdf"
+    base = None
+    tool = None
+
+    @property
+    def source(self) -> str:
+        return f"{self.urdf} ({self.base_link} -> {self.tip_link})"
+
+    @property
+    def n(self) -> int:
+        return len(self.joints)
+
+    @property
+    def q(self) -> tuple[sp.Symbol, ...]:
+        return joint_symbols(self.n)
+
+    def parameter_values(self) -> dict[sp.Symbol, sp.Expr]:
+        return {}
+
+    def chain(self) -> tuple[list[Motion], dict]:
+        """Motions base link -> tip link and the positions of frames base, 0..N, tool."""
+        motions: list[Motion] = []
+        frames: dict = {"base": 0, 0: 0}
+        for k, (joint, qk) in enumerate(zip(self.joints, self.q)):
+            for pose in joint.origins:
+                motions.extend(origin_motions(pose.xyz, pose.rpy))
+            kind = "rot" if joint.type == "revolute" else "trans"
+            motions.extend(axis_motions(kind, joint.axis, qk, k))
+            frames[k + 1] = len(motions)
+        for pose in self.tip_origins:
+            motions.extend(origin_motions(pose.xyz, pose.rpy))
+        frames["tool"] = len(motions)
+        return motions, frames
+
+
+def build_spec(robot: Robot, base: str, tip: str, *, name: str, path: str) -> UrdfSpec:
+    """The chain from ``base`` to ``tip`` as a spec (SpecErrors located in the URDF)."""
+    loc = _Located(robot.path)
+    joints: list[UrdfJoint] = []
+    pending: list[Pose] = []
+    for j in chain_joints(robot, base, tip):
+        if j.type in ("floating", "planar"):
+            raise loc.error(j.line, f"joint {j.name} type", f"a {j.type} joint is not a "
+                            "single-axis joint (revolute, continuous, prismatic or fixed)")
+        if j.type != "fixed" and j.mimic_line is not None:
+            raise loc.error(j.mimic_line, f"joint {j.name} <mimic>",
+                            "mimic joints on the chain are not supported")
+        pending.append(j.origin)
+        if j.type == "fixed":
+            continue
+        joints.append(UrdfJoint(name=j.name, type=MOVING[j.type],  # type: ignore[arg-type]
+                                urdf_type=j.type, origins=tuple(pending), axis=j.axis,
+                                qlim=j.qlim if j.type != "continuous" else None, line=j.line,
+                                parent=j.parent, child=j.child))
+        pending = []
+    if not joints:
+        raise SpecError(f"no moving joint between {base!r} and {tip!r}", field="tip_link")
+    return UrdfSpec(name=name, path=path, urdf=robot.path, base_link=base, tip_link=tip,
+                    joints=tuple(joints), tip_origins=tuple(pending))
+
+
+def c_name(text: str) -> str:
+    """A C identifier made from a robot name (used as the generated code's prefix)."""
+    name = _C_NAME.sub("_", text).strip("_") or "robot"
+    if not name[0].isalpha() or name in C_KEYWORDS:
+        name = "r_" + name
+    return name[:40]
+
+
+def select_links(robot: Robot, base: str | None, tip: str | None) -> tuple[str, str]:
+    """The base (default: the root link) and tip (default: the one leaf below the base)."""
+    base = robot.root if base is None else base
+    if base not in robot.links:
+        raise SpecError(f"no link named {base!r}", field="base_link")
+    return base, default_tip(robot, base) if tip is None else tip
+
+
+def load_urdf(path: str, base_link: str | None = None, tip_link: str | None = None) -> UrdfSpec:
+    """A .urdf file named directly, e.g. ``derive jacobian arm.urdf --base b --tip t``: the
+    chain from ``base_link`` (default: the root link) to ``tip_link`` (default: the one leaf
+    below the base), named after the ``<robot name>``."""
+    robot = read_urdf(path)
+    name = c_name(robot.name or os.path.splitext(os.path.basename(path))[0])
+    try:
+        base, tip = select_links(robot, base_link, tip_link)
+        return build_spec(robot, base, tip, name=name, path=path)
+    except SpecError as exc:
+        if exc.file is not None:   # located in the URDF already
+            raise
+        option = {"base_link": "--base", "tip_link": "--tip"}.get(exc.field or "", exc.field)
+        raise SpecError(exc.message, file=path, field=option) from None
+
+
+URDF_FIELDS = {"name", "kind", "urdf", "base_link", "tip_link", "description"}
+
+
+def load_urdf_kind(doc: Doc, fields: dict) -> UrdfSpec:
+    """A spec file of ``kind: urdf``: name, urdf (path relative to the spec), base_link and
+    tip_link (optional, defaults as for :func:`load_urdf`)."""
+    doc.check_keys(fields, URDF_FIELDS, "")
+    name = load_name(doc, fields)
+    if "urdf" not in fields:
+        raise doc.error(doc.root, "urdf", "missing urdf (the URDF file, relative to this spec)")
+    rel = doc.string(fields["urdf"][1], "urdf")
+    robot = read_urdf(os.path.join(os.path.dirname(doc.path), rel))
+    links = {key: doc.string(fields[key][1], key) for key in ("base_link", "tip_link")
+             if key in fields}
+    try:
+        base, tip = select_links(robot, links.get("base_link"), links.get("tip_link"))
+        return build_spec(robot, base, tip, name=name, path=doc.path)
+    except SpecError as exc:
+        if exc.file is not None:
+            raise
+        key = exc.field or ""
+        node = fields[key][1] if key in fields else doc.root
+        raise doc.error(node, key, exc.message) from None
