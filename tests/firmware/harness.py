@@ -258,8 +258,8 @@ def casadi_comparison(robot: str, ours: Build, out: pathlib.Path) -> dict:
     references of its object, and what each pulls into a firmware image that calls it."""
     import casadi as ca
 
-    from derive.codegen.checks_serial import CasadiChain
-    from derive.spec import load_spec
+    from derive.codegen.oracles.serial import CasadiChain
+    from derive.spec.load import load_spec
 
     spec = load_spec(str(ROOT / "robots" / f"{robot}.yaml"))
     name = f"casadi_{robot}_jacobian"
