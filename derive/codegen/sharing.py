@@ -27,7 +27,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Callable, Sequence
 
-from .dag import Dag, Signed
+from derive.codegen.dag import Dag, Signed
 
 Roots = list[Signed]
 LOOK_THROUGH = 4          # how deep a factor is looked for inside product factors
