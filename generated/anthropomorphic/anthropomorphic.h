@@ -20,15 +20,15 @@
  * scalar: double
  * geometry: baked in (a2 = 0.5, a3 = 0.4)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 21 const double temporaries
- *   per function (168 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
+ *   per function (160 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   anthropomorphic_fk                         14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
- *   anthropomorphic_jacobian                   14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
+ *   anthropomorphic_jacobian                   14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
  *   anthropomorphic_jacobian_tool              8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   anthropomorphic_analytical_jacobian_zyz    14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
- *   anthropomorphic_analytical_jacobian_rpy    17 mul, 5 add, 1 div, 4 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
- *   anthropomorphic_jacobian_dot_qdot          39 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   anthropomorphic_analytical_jacobian_zyz    14 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   anthropomorphic_analytical_jacobian_rpy    17 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
+ *   anthropomorphic_jacobian_dot_qdot          31 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
  *   anthropomorphic_det_jacobian               5 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
  *   anthropomorphic_manipulability             5 mul, 2 add, 0 div, 0 neg, 2 cos, 1 fabs, 2 sin
  *   anthropomorphic_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
@@ -60,7 +60,7 @@ void anthropomorphic_fk(const double q[ANTHROPOMORPHIC_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, twist [v; w]
- * ops: 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin; 12 const temporaries
+ * ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin; 12 const temporaries
  */
 void anthropomorphic_jacobian(const double q[ANTHROPOMORPHIC_N], double J[6*ANTHROPOMORPHIC_N]);
 
@@ -79,7 +79,7 @@ void anthropomorphic_jacobian_tool(const double q[ANTHROPOMORPHIC_N], double J[6
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin; 12 const temporaries
+ * ops: 14 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin; 12 const temporaries
  */
 void anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N]);
 
@@ -89,7 +89,7 @@ void anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], 
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 17 mul, 5 add, 1 div, 4 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt; 14 const temporaries
+ * ops: 17 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt; 13 const temporaries
  */
 void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N]);
 
@@ -99,7 +99,7 @@ void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], 
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[ANTHROPOMORPHIC_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 39 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin; 21 const temporaries
+ * ops: 31 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 20 const temporaries
  */
 void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jdqd[6]);
 
@@ -145,7 +145,7 @@ double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N]);
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[ANTHROPOMORPHIC_N] (out): joint torques / forces
- * ops: 19 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 18 const temporaries
+ * ops: 19 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 13 const temporaries
  */
 void anthropomorphic_joint_torques(const double q[ANTHROPOMORPHIC_N], const double wrench[6], double tau[ANTHROPOMORPHIC_N]);
 

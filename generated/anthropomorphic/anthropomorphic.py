@@ -135,9 +135,9 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
-    t2 = 0.4*s23
-    t3 = -t2 - 0.5*s2
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, s1, s1, 0.0, -c1, -c1, 1.0, 0.0, 0.0)
+    t2 = -0.4*s23
+    t3 = t2 - 0.5*s2
+    return (-s1*t1, c1*t3, c1*t2, c1*t1, s1*t3, s1*t2, 0.0, t1, t0, 0.0, s1, s1, 0.0, -c1, -c1, 1.0, 0.0, 0.0)
 
 
 def _jacobian_np(q1, q2, q3, sincos, sqrt):
@@ -148,9 +148,9 @@ def _jacobian_np(q1, q2, q3, sincos, sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
-    t2 = 0.4*s23
-    t3 = -t2 - 0.5*s2
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, s1, s1, 0.0, -c1, -c1, 1.0, 0.0, 0.0)
+    t2 = -0.4*s23
+    t3 = t2 - 0.5*s2
+    return (-s1*t1, c1*t3, c1*t2, c1*t1, s1*t3, s1*t2, 0.0, t1, t0, 0.0, s1, s1, 0.0, -c1, -c1, 1.0, 0.0, 0.0)
 
 
 _JACOBIAN_J = struct.Struct("18d").pack
@@ -162,7 +162,7 @@ def jacobian(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin
+    ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -218,9 +218,9 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
-    t2 = 0.4*s23
-    t3 = -t2 - 0.5*s2
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    t2 = -0.4*s23
+    t3 = t2 - 0.5*s2
+    return (-s1*t1, c1*t3, c1*t2, c1*t1, s1*t3, s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -231,9 +231,9 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
-    t2 = 0.4*s23
-    t3 = -t2 - 0.5*s2
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    t2 = -0.4*s23
+    t3 = t2 - 0.5*s2
+    return (-s1*t1, c1*t3, c1*t2, c1*t1, s1*t3, s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -246,7 +246,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
+    ops: 14 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -266,11 +266,10 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
-    t2 = 0.4*s23
-    t3 = -t2 - 0.5*s2
-    t4 = c1*c1 + s1*s1
-    t5 = -c23*sqrt(t4)/abs(c23)
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t5, t5, 1.0, 0.0, 0.0)
+    t2 = -0.4*s23
+    t3 = t2 - 0.5*s2
+    t4 = -c23*sqrt(c1*c1 + s1*s1)/abs(c23)
+    return (-s1*t1, c1*t3, c1*t2, c1*t1, s1*t3, s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t4, t4, 1.0, 0.0, 0.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -281,11 +280,10 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
-    t2 = 0.4*s23
-    t3 = -t2 - 0.5*s2
-    t4 = c1*c1 + s1*s1
-    t5 = -c23*sqrt(t4)/abs(c23)
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t5, t5, 1.0, 0.0, 0.0)
+    t2 = -0.4*s23
+    t3 = t2 - 0.5*s2
+    t4 = -c23*sqrt(c1*c1 + s1*s1)/abs(c23)
+    return (-s1*t1, c1*t3, c1*t2, c1*t1, s1*t3, s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t4, t4, 1.0, 0.0, 0.0)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -298,7 +296,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 17 mul, 5 add, 1 div, 4 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
+    ops: 17 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -316,20 +314,19 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c3 = cos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.4*s23
-    t1 = -t0 - 0.5*s2
-    t2 = qd3*t0
-    t3 = -t2 + qd2*t1
-    t4 = 0.4*c23
-    t5 = t4 + 0.5*c2
-    t6 = qd1*t5
-    t7 = -qd2*t5 - qd3*t4
-    t8 = qd1*t1
-    t9 = qd2 + qd3
-    t10 = qd1*t0
-    t11 = qd1*t9
-    t12 = t4*t9
-    return (qd1*(-c1*t6 - s1*t3) + qd2*(c1*t7 - s1*t8) + qd3*(s1*t10 - c1*t12), qd1*(c1*t3 - s1*t6) + qd2*(c1*t8 + s1*t7) + qd3*(-c1*t10 - s1*t12), qd2*t3 - t2*t9, c1*t11, s1*t11, 0.0)
+    t0 = 0.5*s2 + 0.4*s23
+    t1 = c1*qd1
+    t2 = qd1*s1
+    t3 = qd2*t1
+    t4 = qd3*t1
+    t5 = qd2*t2
+    t6 = qd3*t2
+    t7 = qd2*qd2
+    t8 = 0.8*s23
+    t9 = 2.0*t0
+    t10 = 0.4*qd3*(qd3 + 2.0*qd2)
+    t11 = c23*t10 + (t7 + qd1*qd1)*(0.5*c2 + 0.4*c23)
+    return (t5*t9 + t6*t8 - c1*t11, -s1*t11 - t3*t9 - t4*t8, -s23*t10 - t0*t7, t3 + t4, t5 + t6, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -338,20 +335,19 @@ def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.4*s23
-    t1 = -t0 - 0.5*s2
-    t2 = qd3*t0
-    t3 = -t2 + qd2*t1
-    t4 = 0.4*c23
-    t5 = t4 + 0.5*c2
-    t6 = qd1*t5
-    t7 = -qd2*t5 - qd3*t4
-    t8 = qd1*t1
-    t9 = qd2 + qd3
-    t10 = qd1*t0
-    t11 = qd1*t9
-    t12 = t4*t9
-    return (qd1*(-c1*t6 - s1*t3) + qd2*(c1*t7 - s1*t8) + qd3*(s1*t10 - c1*t12), qd1*(c1*t3 - s1*t6) + qd2*(c1*t8 + s1*t7) + qd3*(-c1*t10 - s1*t12), qd2*t3 - t2*t9, c1*t11, s1*t11, 0.0)
+    t0 = 0.5*s2 + 0.4*s23
+    t1 = c1*qd1
+    t2 = qd1*s1
+    t3 = qd2*t1
+    t4 = qd3*t1
+    t5 = qd2*t2
+    t6 = qd3*t2
+    t7 = qd2*qd2
+    t8 = 0.8*s23
+    t9 = 2.0*t0
+    t10 = 0.4*qd3*(qd3 + 2.0*qd2)
+    t11 = c23*t10 + (t7 + qd1*qd1)*(0.5*c2 + 0.4*c23)
+    return (t5*t9 + t6*t8 - c1*t11, -s1*t11 - t3*t9 - t4*t8, -s23*t10 - t0*t7, t3 + t4, t5 + t6, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -364,7 +360,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 39 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 31 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -515,15 +511,10 @@ def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
-    t2 = c1*ny
-    t3 = 0.4*s23
-    t4 = -t3 - 0.5*s2
-    t5 = c1*fx
-    t6 = fy*s1
-    t7 = nx*s1
-    t8 = t7 - t2
-    t9 = t5 + t6
-    return (nz + t1*(c1*fy - fx*s1), t8 + fz*t1 + t4*t9, t8 + fz*t0 - t3*t9)
+    t2 = 0.4*s23
+    t3 = c1*fx + fy*s1
+    t4 = nx*s1 - c1*ny
+    return (nz + t1*(c1*fy - fx*s1), t4 + fz*t1 - t3*(t2 + 0.5*s2), t4 + fz*t0 - t2*t3)
 
 
 def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
@@ -534,15 +525,10 @@ def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
-    t2 = c1*ny
-    t3 = 0.4*s23
-    t4 = -t3 - 0.5*s2
-    t5 = c1*fx
-    t6 = fy*s1
-    t7 = nx*s1
-    t8 = t7 - t2
-    t9 = t5 + t6
-    return (nz + t1*(c1*fy - fx*s1), t8 + fz*t1 + t4*t9, t8 + fz*t0 - t3*t9)
+    t2 = 0.4*s23
+    t3 = c1*fx + fy*s1
+    t4 = nx*s1 - c1*ny
+    return (nz + t1*(c1*fy - fx*s1), t4 + fz*t1 - t3*(t2 + 0.5*s2), t4 + fz*t0 - t2*t3)
 
 
 _JOINT_TORQUES_TAU = struct.Struct("3d").pack
@@ -602,17 +588,17 @@ def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c3 = cos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.4*s23
-    t1 = -t0 - 0.5*s2
-    t2 = qd2*t1 - qd3*t0
-    t3 = 0.4*c23
-    t4 = t3 + 0.5*c2
-    t5 = c1*qd1
-    t6 = -qd2*t4 - qd3*t3
-    t7 = qd1*s1
-    t8 = -qd2 - qd3
-    t9 = t3*t8
-    return (-s1*t2 - t4*t5, c1*t6 - t1*t7, c1*t9 + t0*t7, c1*t2 - t4*t7, s1*t6 + t1*t5, s1*t9 - t0*t5, 0.0, t2, t0*t8, 0.0, t5, t5, 0.0, t7, t7, 0.0, 0.0, 0.0)
+    t0 = 0.4*c23
+    t1 = t0 + 0.5*c2
+    t2 = -0.4*s23
+    t3 = -t2 + 0.5*s2
+    t4 = c1*qd1
+    t5 = qd1*s1
+    t6 = qd2 + qd3
+    t7 = qd3*t2 - qd2*t3
+    t8 = qd2*t1 + qd3*t0
+    t9 = t0*t6
+    return (-s1*t7 - t1*t4, t3*t5 - c1*t8, -c1*t9 - t2*t5, c1*t7 - t1*t5, -s1*t8 - t3*t4, t2*t4 - s1*t9, 0.0, t7, t2*t6, 0.0, t4, t4, 0.0, t5, t5, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -621,17 +607,17 @@ def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.4*s23
-    t1 = -t0 - 0.5*s2
-    t2 = qd2*t1 - qd3*t0
-    t3 = 0.4*c23
-    t4 = t3 + 0.5*c2
-    t5 = c1*qd1
-    t6 = -qd2*t4 - qd3*t3
-    t7 = qd1*s1
-    t8 = -qd2 - qd3
-    t9 = t3*t8
-    return (-s1*t2 - t4*t5, c1*t6 - t1*t7, c1*t9 + t0*t7, c1*t2 - t4*t7, s1*t6 + t1*t5, s1*t9 - t0*t5, 0.0, t2, t0*t8, 0.0, t5, t5, 0.0, t7, t7, 0.0, 0.0, 0.0)
+    t0 = 0.4*c23
+    t1 = t0 + 0.5*c2
+    t2 = -0.4*s23
+    t3 = -t2 + 0.5*s2
+    t4 = c1*qd1
+    t5 = qd1*s1
+    t6 = qd2 + qd3
+    t7 = qd3*t2 - qd2*t3
+    t8 = qd2*t1 + qd3*t0
+    t9 = t0*t6
+    return (-s1*t7 - t1*t4, t3*t5 - c1*t8, -c1*t9 - t2*t5, c1*t7 - t1*t5, -s1*t8 - t3*t4, t2*t4 - s1*t9, 0.0, t7, t2*t6, 0.0, t4, t4, 0.0, t5, t5, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_JD = struct.Struct("18d").pack

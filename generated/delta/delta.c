@@ -16,16 +16,15 @@ void delta_constraints(const double theta[DELTA_N], const double phi[DELTA_M], d
     const double c2 = cos(theta[1]);
     const double s3 = sin(theta[2]);
     const double c3 = cos(theta[2]);
-    const double t0 = 0.4*phi[2];
-    const double t1 = phi[0]*phi[0] + phi[1]*phi[1] + phi[2]*phi[2];
-    const double t2 = 0.2598076211353316*phi[1];
-    const double t3 = 0.2*phi[0];
-    const double t4 = 0.34641016151377546*phi[1];
-    const double t5 = -0.1875 + t1 + 0.15000000000000002*phi[0];
-    const double t6 = 0.06000000000000001 + t3;
-    eta[0] = -0.18749999999999997 + t1 - 0.30000000000000004*phi[0] + c1*(0.06000000000000001 - 0.4*phi[0]) + s1*t0;
-    eta[1] = t5 - t2 + c2*(t6 - t4) + s2*t0;
-    eta[2] = t2 + t5 + c3*(t4 + t6) + s3*t0;
+    const double t0 = 0.2598076211353316*phi[1];
+    const double t1 = 0.34641016151377546*phi[1];
+    const double t2 = 0.06000000000000001 + 0.2*phi[0];
+    const double t3 = 0.4*phi[2];
+    const double t4 = phi[0]*phi[0] + phi[1]*phi[1] + phi[2]*phi[2];
+    const double t5 = 0.1875 - t4 - 0.15000000000000002*phi[0];
+    eta[0] = -0.18749999999999997 + t4 + 0.06000000000000001*c1 + s1*t3 - phi[0]*(0.30000000000000004 + 0.4*c1);
+    eta[1] = -t0 - t5 + s2*t3 - c2*(t1 - t2);
+    eta[2] = t0 - t5 + c3*(t1 + t2) + s3*t3;
 }
 
 void delta_K(const double theta[DELTA_N], const double phi[DELTA_M], double K[DELTA_M*DELTA_N])
@@ -36,19 +35,18 @@ void delta_K(const double theta[DELTA_N], const double phi[DELTA_M], double K[DE
     const double c2 = cos(theta[1]);
     const double s3 = sin(theta[2]);
     const double c3 = cos(theta[2]);
-    const double t0 = 0.4*phi[2];
-    const double t1 = 0.34641016151377546*phi[1];
-    const double t2 = 0.2*phi[0];
-    const double t3 = -0.06000000000000001 - t2;
-    K[0] = c1*t0 + s1*(-0.06000000000000001 + 0.4*phi[0]);
+    const double t0 = 0.34641016151377546*phi[1];
+    const double t1 = 0.4*phi[2];
+    const double t2 = 0.06000000000000001 + 0.2*phi[0];
+    K[0] = c1*t1 - s1*(0.06000000000000001 - 0.4*phi[0]);
     K[1] = 0.0;
     K[2] = 0.0;
     K[3] = 0.0;
-    K[4] = c2*t0 + s2*(t1 + t3);
+    K[4] = c2*t1 + s2*(t0 - t2);
     K[5] = 0.0;
     K[6] = 0.0;
     K[7] = 0.0;
-    K[8] = c3*t0 + s3*(t3 - t1);
+    K[8] = c3*t1 - s3*(t0 + t2);
 }
 
 void delta_Kstar(const double theta[DELTA_N], const double phi[DELTA_M], double Kstar[DELTA_M*DELTA_M])
@@ -59,19 +57,19 @@ void delta_Kstar(const double theta[DELTA_N], const double phi[DELTA_M], double 
     const double c2 = cos(theta[1]);
     const double s3 = sin(theta[2]);
     const double c3 = cos(theta[2]);
-    const double t0 = 2.0*phi[1];
-    const double t1 = 2.0*phi[2];
-    const double t2 = 2.0*phi[0];
-    const double t3 = 0.15000000000000002 + t2;
-    Kstar[0] = -0.30000000000000004 + t2 - 0.4*c1;
-    Kstar[1] = t0;
-    Kstar[2] = t1 + 0.4*s1;
+    const double t0 = 2.0*phi[0];
+    const double t1 = 2.0*phi[1];
+    const double t2 = 2.0*phi[2];
+    const double t3 = 0.15000000000000002 + t0;
+    Kstar[0] = -0.30000000000000004 + t0 - 0.4*c1;
+    Kstar[1] = t1;
+    Kstar[2] = t2 + 0.4*s1;
     Kstar[3] = t3 + 0.2*c2;
-    Kstar[4] = -0.2598076211353316 + t0 - 0.34641016151377546*c2;
-    Kstar[5] = t1 + 0.4*s2;
+    Kstar[4] = -0.2598076211353316 + t1 - 0.34641016151377546*c2;
+    Kstar[5] = t2 + 0.4*s2;
     Kstar[6] = t3 + 0.2*c3;
-    Kstar[7] = 0.2598076211353316 + t0 + 0.34641016151377546*c3;
-    Kstar[8] = t1 + 0.4*s3;
+    Kstar[7] = 0.2598076211353316 + t1 + 0.34641016151377546*c3;
+    Kstar[8] = t2 + 0.4*s3;
 }
 
 void delta_jacobian(const double theta[DELTA_N], const double phi[DELTA_M], double J[6*DELTA_N])

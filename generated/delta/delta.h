@@ -13,8 +13,8 @@
  * scalar: double
  * geometry: baked in (rb = 0.2, rp = 0.05, la = 0.2, lb = 0.5)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 13 const double temporaries
- *   per function (104 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 12 const double temporaries
+ *   per function (96 bytes before register allocation)
  *   except these algorithms, with fixed-size local arrays:
  *   delta_kstar_rcond: 18 double and 8 int locals (176 bytes)
  *   delta_jacobian_eq: 40 double and 8 int locals (352 bytes)
@@ -44,7 +44,7 @@ extern "C" {
  *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
  *   eta[DELTA_M] (out): eta(theta, phi)
- * ops: 16 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin; 13 const temporaries
+ * ops: 16 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin; 12 const temporaries
  */
 void delta_constraints(const double theta[DELTA_N], const double phi[DELTA_M], double eta[DELTA_M]);
 
@@ -53,7 +53,7 @@ void delta_constraints(const double theta[DELTA_N], const double phi[DELTA_M], d
  *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
  *   K[DELTA_M*DELTA_N] (out): row-major MxN
- * ops: 10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin; 10 const temporaries
+ * ops: 10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin; 9 const temporaries
  */
 void delta_K(const double theta[DELTA_N], const double phi[DELTA_M], double K[DELTA_M*DELTA_N]);
 

@@ -83,7 +83,7 @@ static const double jacobian_eq_status_0[1] = {
     0.0,
 };
 static const double solve_passive_phi_0[3] = {
-    0.0024563872995173727, 0.004174231954611592, -0.47798631180485435,
+    0.0024563872995173796, 0.004174231954611592, -0.47798631180485435,
 };
 static const double solve_passive_status_0[1] = {
     0.0,
@@ -141,7 +141,7 @@ static const double jacobian_eq_status_1[1] = {
     0.0,
 };
 static const double solve_passive_phi_1[3] = {
-    -0.007289616383767542, 0.003896898244794309, -0.47761941167491484,
+    -0.007289616383767543, 0.0038968982447942905, -0.47761941167491484,
 };
 static const double solve_passive_status_1[1] = {
     0.0,
@@ -199,7 +199,7 @@ static const double jacobian_eq_status_2[1] = {
     0.0,
 };
 static const double solve_passive_phi_2[3] = {
-    0.001401711500712398, 0.00078877200537593, -0.4700513501185275,
+    0.001401711500712396, 0.00078877200537593, -0.4700513501185275,
 };
 static const double solve_passive_status_2[1] = {
     0.0,

@@ -22,8 +22,12 @@ void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_
     const double c13 = c1*c3 - s1*s3;
     const double s24 = c2*s4 + c4*s2;
     const double c24 = c2*c4 - s2*s4;
-    eta[0] = -0.3 + 0.25*c1 + 0.35*c13 - 0.25*c2 - 0.35*c24;
-    eta[1] = 0.25*s1 + 0.35*s13 - 0.25*s2 - 0.35*s24;
+    const double t0 = c1 - c2;
+    const double t1 = c13 - c24;
+    const double t2 = s1 - s2;
+    const double t3 = s13 - s24;
+    eta[0] = -0.3 + 0.25*t0 + 0.35*t1;
+    eta[1] = 0.25*t2 + 0.35*t3;
 }
 
 void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double K[FIVE_BAR_M*FIVE_BAR_N])

@@ -14,14 +14,14 @@
  * scalar: double
  * geometry: baked in (d = 0.3, l1 = 0.25, l2 = 0.35)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 12 const double temporaries
- *   per function (96 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 16 const double temporaries
+ *   per function (128 bytes before register allocation)
  *   except these algorithms, with fixed-size local arrays:
  *   five_bar_kstar_rcond: 12 double and 7 int locals (124 bytes)
  *   five_bar_jacobian_eq: 24 double and 7 int locals (220 bytes)
  *   five_bar_solve_passive: 21 double and 9 int locals (204 bytes)
  * ops (as printed, before compiler optimisation):
- *   five_bar_constraints      16 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   five_bar_constraints      12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
  *   five_bar_K                16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
  *   five_bar_Kstar            12 mul, 4 add, 0 div, 0 neg, 4 cos, 4 sin
  *   five_bar_jacobian         8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
@@ -44,7 +44,7 @@ extern "C" {
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   eta[FIVE_BAR_M] (out): eta(theta, phi)
- * ops: 16 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin; 12 const temporaries
+ * ops: 12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin; 16 const temporaries
  */
 void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double eta[FIVE_BAR_M]);
 

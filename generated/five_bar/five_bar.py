@@ -90,7 +90,11 @@ def _constraints(theta1, theta2, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c13 = c1*c3 - s1*s3
     s24 = c2*s4 + c4*s2
     c24 = c2*c4 - s2*s4
-    return (-0.3 + 0.25*c1 + 0.35*c13 - 0.25*c2 - 0.35*c24, 0.25*s1 + 0.35*s13 - 0.25*s2 - 0.35*s24)
+    t0 = c1 - c2
+    t1 = c13 - c24
+    t2 = s1 - s2
+    t3 = s13 - s24
+    return (-0.3 + 0.25*t0 + 0.35*t1, 0.25*t2 + 0.35*t3)
 
 
 def _constraints_np(theta1, theta2, phi1, phi2, sincos, sqrt):
@@ -102,7 +106,11 @@ def _constraints_np(theta1, theta2, phi1, phi2, sincos, sqrt):
     c13 = c1*c3 - s1*s3
     s24 = c2*s4 + c4*s2
     c24 = c2*c4 - s2*s4
-    return (-0.3 + 0.25*c1 + 0.35*c13 - 0.25*c2 - 0.35*c24, 0.25*s1 + 0.35*s13 - 0.25*s2 - 0.35*s24)
+    t0 = c1 - c2
+    t1 = c13 - c24
+    t2 = s1 - s2
+    t3 = s13 - s24
+    return (-0.3 + 0.25*t0 + 0.35*t1, 0.25*t2 + 0.35*t3)
 
 
 _CONSTRAINTS_ETA = struct.Struct("2d").pack
@@ -115,7 +123,7 @@ def constraints(theta, phi):
     theta: (..., 2) actuated variables theta1 (rad), theta2 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: eta (..., 2)
-    ops: 16 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
+    ops: 12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)

@@ -68,7 +68,7 @@ static const double jacobian_eq_status_0[1] = {
     0.0,
 };
 static const double solve_passive_phi_0[2] = {
-    -1.4154105422073429, 1.4388801945710321,
+    -1.415410542207343, 1.438880194571032,
 };
 static const double solve_passive_status_0[1] = {
     0.0,
@@ -111,7 +111,7 @@ static const double jacobian_eq_status_1[1] = {
     0.0,
 };
 static const double solve_passive_phi_1[2] = {
-    -1.436016655513264, 1.4002658209061816,
+    -1.436016655513264, 1.4002658209061818,
 };
 static const double solve_passive_status_1[1] = {
     0.0,

@@ -18,8 +18,8 @@ void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_
     const double c3 = cos(phi[1]);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
-    eta[0] = -1.0 + 1.0*c13 + 0.4*c1 - 0.8*c2;
-    eta[1] = 1.0*s13 + 0.4*s1 - 0.8*s2;
+    eta[0] = -1.0 + c13 + 0.4*c1 - 0.8*c2;
+    eta[1] = s13 + 0.4*s1 - 0.8*s2;
 }
 
 void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double K[FOUR_BAR_M*FOUR_BAR_N])
@@ -30,8 +30,8 @@ void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], do
     const double c3 = cos(phi[1]);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
-    K[0] = -1.0*s13 - 0.4*s1;
-    K[1] = 1.0*c13 + 0.4*c1;
+    K[0] = -s13 - 0.4*s1;
+    K[1] = c13 + 0.4*c1;
 }
 
 void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Kstar[FOUR_BAR_M*FOUR_BAR_M])
@@ -45,9 +45,9 @@ void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M]
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     Kstar[0] = 0.8*s2;
-    Kstar[1] = -1.0*s13;
+    Kstar[1] = -s13;
     Kstar[2] = -0.8*c2;
-    Kstar[3] = 1.0*c13;
+    Kstar[3] = c13;
 }
 
 void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double J[6*FOUR_BAR_N])
@@ -58,8 +58,8 @@ void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR
     const double c3 = cos(phi[1]);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
-    J[0] = -1.0*s13 - 0.4*s1;
-    J[1] = 1.0*c13 + 0.4*c1;
+    J[0] = -s13 - 0.4*s1;
+    J[1] = c13 + 0.4*c1;
     J[2] = 0.0;
     J[3] = 0.0;
     J[4] = 0.0;
@@ -75,9 +75,9 @@ void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     Jp[0] = 0.0;
-    Jp[1] = -1.0*s13;
+    Jp[1] = -s13;
     Jp[2] = 0.0;
-    Jp[3] = 1.0*c13;
+    Jp[3] = c13;
     Jp[4] = 0.0;
     Jp[5] = 0.0;
     Jp[6] = 0.0;
@@ -96,8 +96,8 @@ void four_bar_output_point(const double theta[FOUR_BAR_N], const double phi[FOUR
     const double c3 = cos(phi[1]);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
-    point[0] = 1.0*c13 + 0.4*c1;
-    point[1] = 1.0*s13 + 0.4*s1;
+    point[0] = c13 + 0.4*c1;
+    point[1] = s13 + 0.4*s1;
     point[2] = 0.0;
 }
 

@@ -21,12 +21,12 @@
  *   four_bar_jacobian_eq: 22 double and 7 int locals (204 bytes)
  *   four_bar_solve_passive: 21 double and 9 int locals (204 bytes)
  * ops (as printed, before compiler optimisation):
- *   four_bar_constraints      10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
- *   four_bar_K                8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   four_bar_Kstar            8 mul, 2 add, 0 div, 0 neg, 3 cos, 3 sin
- *   four_bar_jacobian         8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   four_bar_jacobian_passive 6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
- *   four_bar_output_point     8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_constraints      8 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   four_bar_K                6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_Kstar            6 mul, 2 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   four_bar_jacobian         6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_jacobian_passive 4 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   four_bar_output_point     6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef FOUR_BAR_H
 #define FOUR_BAR_H
@@ -44,7 +44,7 @@ extern "C" {
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   eta[FOUR_BAR_M] (out): eta(theta, phi)
- * ops: 10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin; 8 const temporaries
+ * ops: 8 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin; 8 const temporaries
  */
 void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double eta[FOUR_BAR_M]);
 
@@ -53,7 +53,7 @@ void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   K[FOUR_BAR_M*FOUR_BAR_N] (out): row-major MxN
- * ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double K[FOUR_BAR_M*FOUR_BAR_N]);
 
@@ -62,7 +62,7 @@ void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], do
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Kstar[FOUR_BAR_M*FOUR_BAR_M] (out): row-major MxM
- * ops: 8 mul, 2 add, 0 div, 0 neg, 3 cos, 3 sin; 8 const temporaries
+ * ops: 6 mul, 2 add, 0 div, 1 neg, 3 cos, 3 sin; 8 const temporaries
  */
 void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Kstar[FOUR_BAR_M*FOUR_BAR_M]);
 
@@ -73,7 +73,7 @@ void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M]
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   J[6*FOUR_BAR_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double J[6*FOUR_BAR_N]);
 
@@ -83,7 +83,7 @@ void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Jp[6*FOUR_BAR_M] (out): row-major 6xM, twist [v; w]
- * ops: 6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 4 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Jp[6*FOUR_BAR_M]);
 
@@ -92,7 +92,7 @@ void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   point[3] (out): x, y, z
- * ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void four_bar_output_point(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double point[3]);
 

@@ -86,7 +86,7 @@ def _constraints(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c3 = cos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (-1.0 + 1.0*c13 + 0.4*c1 - 0.8*c2, 1.0*s13 + 0.4*s1 - 0.8*s2)
+    return (-1.0 + c13 + 0.4*c1 - 0.8*c2, s13 + 0.4*s1 - 0.8*s2)
 
 
 def _constraints_np(theta1, phi1, phi2, sincos, sqrt):
@@ -95,7 +95,7 @@ def _constraints_np(theta1, phi1, phi2, sincos, sqrt):
     s3, c3 = sincos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (-1.0 + 1.0*c13 + 0.4*c1 - 0.8*c2, 1.0*s13 + 0.4*s1 - 0.8*s2)
+    return (-1.0 + c13 + 0.4*c1 - 0.8*c2, s13 + 0.4*s1 - 0.8*s2)
 
 
 _CONSTRAINTS_ETA = struct.Struct("2d").pack
@@ -108,7 +108,7 @@ def constraints(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: eta (..., 2)
-    ops: 10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 8 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -125,7 +125,7 @@ def _K(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c3 = cos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (-1.0*s13 - 0.4*s1, 1.0*c13 + 0.4*c1)
+    return (-s13 - 0.4*s1, c13 + 0.4*c1)
 
 
 def _K_np(theta1, phi1, phi2, sincos, sqrt):
@@ -133,7 +133,7 @@ def _K_np(theta1, phi1, phi2, sincos, sqrt):
     s3, c3 = sincos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (-1.0*s13 - 0.4*s1, 1.0*c13 + 0.4*c1)
+    return (-s13 - 0.4*s1, c13 + 0.4*c1)
 
 
 _K_K = struct.Struct("2d").pack
@@ -145,7 +145,7 @@ def K(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: K (..., 2, 1)
-    ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -164,7 +164,7 @@ def _Kstar(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c3 = cos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (0.8*s2, -1.0*s13, -0.8*c2, 1.0*c13)
+    return (0.8*s2, -s13, -0.8*c2, c13)
 
 
 def _Kstar_np(theta1, phi1, phi2, sincos, sqrt):
@@ -173,7 +173,7 @@ def _Kstar_np(theta1, phi1, phi2, sincos, sqrt):
     s3, c3 = sincos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (0.8*s2, -1.0*s13, -0.8*c2, 1.0*c13)
+    return (0.8*s2, -s13, -0.8*c2, c13)
 
 
 _KSTAR_KSTAR = struct.Struct("4d").pack
@@ -185,7 +185,7 @@ def Kstar(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: Kstar (..., 2, 2)
-    ops: 8 mul, 2 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 6 mul, 2 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -202,7 +202,7 @@ def _jacobian(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c3 = cos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (-1.0*s13 - 0.4*s1, 1.0*c13 + 0.4*c1, 0.0, 0.0, 0.0, 0.0)
+    return (-s13 - 0.4*s1, c13 + 0.4*c1, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_np(theta1, phi1, phi2, sincos, sqrt):
@@ -210,7 +210,7 @@ def _jacobian_np(theta1, phi1, phi2, sincos, sqrt):
     s3, c3 = sincos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (-1.0*s13 - 0.4*s1, 1.0*c13 + 0.4*c1, 0.0, 0.0, 0.0, 0.0)
+    return (-s13 - 0.4*s1, c13 + 0.4*c1, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_J = struct.Struct("6d").pack
@@ -224,7 +224,7 @@ def jacobian(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: J (..., 6, 1)
-    ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -241,7 +241,7 @@ def _jacobian_passive(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c3 = cos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (0.0, -1.0*s13, 0.0, 1.0*c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return (0.0, -s13, 0.0, c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_passive_np(theta1, phi1, phi2, sincos, sqrt):
@@ -249,7 +249,7 @@ def _jacobian_passive_np(theta1, phi1, phi2, sincos, sqrt):
     s3, c3 = sincos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (0.0, -1.0*s13, 0.0, 1.0*c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return (0.0, -s13, 0.0, c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_PASSIVE_JP = struct.Struct("12d").pack
@@ -262,7 +262,7 @@ def jacobian_passive(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: Jp (..., 6, 2)
-    ops: 6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 4 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -279,7 +279,7 @@ def _output_point(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c3 = cos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (1.0*c13 + 0.4*c1, 1.0*s13 + 0.4*s1, 0.0)
+    return (c13 + 0.4*c1, s13 + 0.4*s1, 0.0)
 
 
 def _output_point_np(theta1, phi1, phi2, sincos, sqrt):
@@ -287,7 +287,7 @@ def _output_point_np(theta1, phi1, phi2, sincos, sqrt):
     s3, c3 = sincos(phi2)
     s13 = c1*s3 + c3*s1
     c13 = c1*c3 - s1*s3
-    return (1.0*c13 + 0.4*c1, 1.0*s13 + 0.4*s1, 0.0)
+    return (c13 + 0.4*c1, s13 + 0.4*s1, 0.0)
 
 
 _OUTPUT_POINT_POINT = struct.Struct("3d").pack
@@ -299,7 +299,7 @@ def output_point(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: point (..., 3)
-    ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)

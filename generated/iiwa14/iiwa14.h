@@ -20,21 +20,21 @@
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 183 const double temporaries
- *   per function (1464 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 118 const double temporaries
+ *   per function (944 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   iiwa14_fk                         77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
- *   iiwa14_jacobian                   107 mul, 45 add, 0 div, 4 neg, 6 cos, 6 sin
- *   iiwa14_jacobian_tool              127 mul, 51 add, 0 div, 3 neg, 6 cos, 6 sin
- *   iiwa14_analytical_jacobian_zyz    141 mul, 58 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt
- *   iiwa14_analytical_jacobian_rpy    170 mul, 71 add, 2 div, 4 neg, 7 cos, 7 sin, 1 sqrt
- *   iiwa14_jacobian_dot_qdot          342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin
- *   iiwa14_det_jjt                    28 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin
- *   iiwa14_maximal_minors             24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin
- *   iiwa14_manipulability             28 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt
+ *   iiwa14_fk                         76 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
+ *   iiwa14_jacobian                   106 mul, 44 add, 0 div, 2 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian_tool              128 mul, 55 add, 0 div, 2 neg, 6 cos, 6 sin
+ *   iiwa14_analytical_jacobian_zyz    130 mul, 57 add, 11 div, 4 neg, 6 cos, 6 sin, 1 sqrt
+ *   iiwa14_analytical_jacobian_rpy    156 mul, 70 add, 13 div, 4 neg, 7 cos, 7 sin, 1 sqrt
+ *   iiwa14_jacobian_dot_qdot          278 mul, 155 add, 0 div, 0 neg, 6 cos, 6 sin
+ *   iiwa14_det_jjt                    26 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   iiwa14_maximal_minors             19 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin
+ *   iiwa14_manipulability             26 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt
  *   iiwa14_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   iiwa14_joint_torques              135 mul, 72 add, 0 div, 0 neg, 6 cos, 6 sin
- *   iiwa14_jacobian_dot               318 mul, 184 add, 0 div, 4 neg, 6 cos, 6 sin
+ *   iiwa14_joint_torques              101 mul, 57 add, 0 div, 0 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian_dot               320 mul, 178 add, 0 div, 3 neg, 6 cos, 6 sin
  *   iiwa14_joint_limits_gradient      7 mul, 0 add, 0 div, 0 neg
  */
 #ifndef IIWA14_H
@@ -52,7 +52,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin; 51 const temporaries
+ * ops: 76 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin; 50 const temporaries
  */
 void iiwa14_fk(const double q[IIWA14_N], double T[16]);
 
@@ -61,7 +61,7 @@ void iiwa14_fk(const double q[IIWA14_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 107 mul, 45 add, 0 div, 4 neg, 6 cos, 6 sin; 63 const temporaries
+ * ops: 106 mul, 44 add, 0 div, 2 neg, 6 cos, 6 sin; 53 const temporaries
  */
 void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
 
@@ -70,7 +70,7 @@ void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * qd with both parts expressed in the tool frame.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 127 mul, 51 add, 0 div, 3 neg, 6 cos, 6 sin; 70 const temporaries
+ * ops: 128 mul, 55 add, 0 div, 2 neg, 6 cos, 6 sin; 60 const temporaries
  */
 void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
 
@@ -80,7 +80,7 @@ void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 141 mul, 58 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt; 85 const temporaries
+ * ops: 130 mul, 57 add, 11 div, 4 neg, 6 cos, 6 sin, 1 sqrt; 69 const temporaries
  */
 void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
@@ -90,7 +90,7 @@ void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 170 mul, 71 add, 2 div, 4 neg, 7 cos, 7 sin, 1 sqrt; 99 const temporaries
+ * ops: 156 mul, 70 add, 13 div, 4 neg, 7 cos, 7 sin, 1 sqrt; 82 const temporaries
  */
 void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
@@ -100,7 +100,7 @@ void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[IIWA14_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 342 mul, 211 add, 0 div, 1 neg, 6 cos, 6 sin; 178 const temporaries
+ * ops: 278 mul, 155 add, 0 div, 0 neg, 6 cos, 6 sin; 100 const temporaries
  */
 void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jdqd[6]);
 
@@ -110,7 +110,7 @@ void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N
  * the squared maximal minors
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
- * ops: 28 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin; 18 const temporaries
+ * ops: 26 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin; 17 const temporaries
  */
 double iiwa14_det_jjt(const double q[IIWA14_N]);
 
@@ -120,7 +120,7 @@ double iiwa14_det_jjt(const double q[IIWA14_N]);
  * where all vanish
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   minors[6] (out): the 6 maximal minors of rows vx vy vz wx wy wz that are not identically zero (without q7, without q6, without q5, without q3, without q2, without q1); the arm is singular where all vanish
- * ops: 24 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin; 14 const temporaries
+ * ops: 19 mul, 4 add, 0 div, 2 neg, 5 cos, 5 sin; 19 const temporaries
  */
 void iiwa14_maximal_minors(const double q[IIWA14_N], double minors[6]);
 
@@ -128,7 +128,7 @@ void iiwa14_maximal_minors(const double q[IIWA14_N], double minors[6]);
  * Yoshikawa manipulability sqrt(det(J J^T)) of rows vx vy vz wx wy wz
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
- * ops: 28 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt; 18 const temporaries
+ * ops: 26 mul, 9 add, 0 div, 0 neg, 5 cos, 1 fabs, 5 sin, 1 sqrt; 17 const temporaries
  */
 double iiwa14_manipulability(const double q[IIWA14_N]);
 
@@ -147,7 +147,7 @@ double iiwa14_singularity_elbow(const double q[IIWA14_N]);
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[IIWA14_N] (out): joint torques / forces
- * ops: 135 mul, 72 add, 0 div, 0 neg, 6 cos, 6 sin; 59 const temporaries
+ * ops: 101 mul, 57 add, 0 div, 0 neg, 6 cos, 6 sin; 47 const temporaries
  */
 void iiwa14_joint_torques(const double q[IIWA14_N], const double wrench[6], double tau[IIWA14_N]);
 
@@ -179,7 +179,7 @@ void iiwa14_velocity_ellipsoid_angular(const double q[IIWA14_N], double axes[3],
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[IIWA14_N]: joint velocities (rad/s, m/s)
  *   Jd[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 318 mul, 184 add, 0 div, 4 neg, 6 cos, 6 sin; 183 const temporaries
+ * ops: 320 mul, 178 add, 0 div, 3 neg, 6 cos, 6 sin; 118 const temporaries
  */
 void iiwa14_jacobian_dot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jd[6*IIWA14_N]);
 

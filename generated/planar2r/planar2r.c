@@ -19,11 +19,11 @@ void planar2r_fk(const double q[PLANAR2R_N], double T[16])
     T[0] = c12;
     T[1] = -s12;
     T[2] = 0.0;
-    T[3] = 1.0*c1 + 1.0*c12;
+    T[3] = c1 + c12;
     T[4] = s12;
     T[5] = c12;
     T[6] = 0.0;
-    T[7] = 1.0*s1 + 1.0*s12;
+    T[7] = s1 + s12;
     T[8] = 0.0;
     T[9] = 0.0;
     T[10] = 1.0;
@@ -42,12 +42,10 @@ void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
     const double c2 = cos(q[1]);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
-    const double t0 = 1.0*s12;
-    const double t1 = 1.0*c12;
-    J[0] = -t0 - 1.0*s1;
-    J[1] = -t0;
-    J[2] = t1 + 1.0*c1;
-    J[3] = t1;
+    J[0] = -s1 - s12;
+    J[1] = -s12;
+    J[2] = c1 + c12;
+    J[3] = c12;
     J[4] = 0.0;
     J[5] = 0.0;
     J[6] = 0.0;
@@ -62,9 +60,9 @@ void planar2r_jacobian_tool(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
 {
     const double s2 = sin(q[1]);
     const double c2 = cos(q[1]);
-    J[0] = 1.0*s2;
+    J[0] = s2;
     J[1] = 0.0;
-    J[2] = 1.0 + 1.0*c2;
+    J[2] = 1.0 + c2;
     J[3] = 1.0;
     J[4] = 0.0;
     J[5] = 0.0;
@@ -84,12 +82,10 @@ void planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PL
     const double c2 = cos(q[1]);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
-    const double t0 = 1.0*s12;
-    const double t1 = 1.0*c12;
-    JA[0] = -t0 - 1.0*s1;
-    JA[1] = -t0;
-    JA[2] = t1 + 1.0*c1;
-    JA[3] = t1;
+    JA[0] = -s1 - s12;
+    JA[1] = -s12;
+    JA[2] = c1 + c12;
+    JA[3] = c12;
     JA[4] = 0.0;
     JA[5] = 0.0;
     JA[6] = 0.0;
@@ -109,12 +105,10 @@ void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLAN
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double t0 = c12*qd[1];
-    const double t1 = qd[0] + qd[1];
-    const double t2 = qd[1]*s12;
-    const double t3 = 1.0*qd[0];
-    const double t4 = 1.0*t1;
-    Jdqd[0] = -t0*t4 - t3*(t0 + qd[0]*(c1 + c12));
-    Jdqd[1] = -t2*t4 - t3*(t2 + qd[0]*(s1 + s12));
+    const double t1 = qd[1]*s12;
+    const double t2 = qd[0] + qd[1];
+    Jdqd[0] = -qd[0]*(t0 + qd[0]*(c1 + c12)) - t0*t2;
+    Jdqd[1] = -qd[0]*(t1 + qd[0]*(s1 + s12)) - t1*t2;
     Jdqd[2] = 0.0;
     Jdqd[3] = 0.0;
     Jdqd[4] = 0.0;
@@ -147,10 +141,9 @@ void planar2r_joint_torques(const double q[PLANAR2R_N], const double wrench[6], 
     const double c2 = cos(q[1]);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
-    const double t0 = 1.0*wrench[1];
-    const double t1 = 1.0*wrench[0];
-    tau[0] = wrench[5] + t0*(c1 + c12) - t1*(s1 + s12);
-    tau[1] = wrench[5] + c12*t0 - s12*t1;
+    const double t0 = wrench[5] + c12*wrench[1] - wrench[0]*s12;
+    tau[0] = t0 + c1*wrench[1] - wrench[0]*s1;
+    tau[1] = t0;
 }
 
 void planar2r_velocity_ellipsoid_linear(const double q[PLANAR2R_N], double axes[2], double directions[4])
@@ -339,15 +332,13 @@ void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_
     const double c2 = cos(q[1]);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
-    const double t0 = 1.0*c12;
-    const double t1 = qd[1]*t0;
-    const double t2 = 1.0*s12;
-    const double t3 = qd[1]*t2;
-    const double t4 = -qd[0] - qd[1];
-    Jd[0] = -t1 + qd[0]*(-t0 - 1.0*c1);
-    Jd[1] = t0*t4;
-    Jd[2] = -t3 + qd[0]*(-t2 - 1.0*s1);
-    Jd[3] = t2*t4;
+    const double t0 = qd[0] + qd[1];
+    const double t1 = c12*t0;
+    const double t2 = s12*t0;
+    Jd[0] = -t1 - c1*qd[0];
+    Jd[1] = -t1;
+    Jd[2] = -t2 - qd[0]*s1;
+    Jd[3] = -t2;
     Jd[4] = 0.0;
     Jd[5] = 0.0;
     Jd[6] = 0.0;

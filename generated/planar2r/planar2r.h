@@ -22,19 +22,19 @@
  * scalar: double
  * geometry: baked in (a1 = 1.0, a2 = 1.0)
  * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
- *   per function (88 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 9 const double temporaries
+ *   per function (72 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   planar2r_fk                         8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian                   8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian_tool              2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
- *   planar2r_analytical_jacobian_rpy    8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian_dot_qdot          14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_fk                         4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian                   4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_tool              0 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
+ *   planar2r_analytical_jacobian_rpy    4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_dot_qdot          12 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
  *   planar2r_det_jacobian               0 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar2r_manipulability             0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   planar2r_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   planar2r_joint_torques              10 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin
- *   planar2r_jacobian_dot               14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_joint_torques              8 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_dot               8 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
  */
 #ifndef PLANAR2R_H
 #define PLANAR2R_H
@@ -51,7 +51,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void planar2r_fk(const double q[PLANAR2R_N], double T[16]);
 
@@ -60,7 +60,7 @@ void planar2r_fk(const double q[PLANAR2R_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR2R_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N]);
 
@@ -69,7 +69,7 @@ void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N]);
  * qd with both parts expressed in the tool frame.
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR2R_N] (out): row-major 6xN, twist [v; w]
- * ops: 2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin; 2 const temporaries
+ * ops: 0 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin; 2 const temporaries
  */
 void planar2r_jacobian_tool(const double q[PLANAR2R_N], double J[6*PLANAR2R_N]);
 
@@ -79,7 +79,7 @@ void planar2r_jacobian_tool(const double q[PLANAR2R_N], double J[6*PLANAR2R_N]);
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PLANAR2R_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLANAR2R_N]);
 
@@ -89,7 +89,7 @@ void planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PL
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR2R_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
+ * ops: 12 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 9 const temporaries
  */
 void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jdqd[6]);
 
@@ -125,7 +125,7 @@ double planar2r_singularity_elbow(const double q[PLANAR2R_N]);
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PLANAR2R_N] (out): joint torques / forces
- * ops: 10 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 8 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin; 7 const temporaries
  */
 void planar2r_joint_torques(const double q[PLANAR2R_N], const double wrench[6], double tau[PLANAR2R_N]);
 
@@ -157,7 +157,7 @@ void planar2r_velocity_ellipsoid_angular(const double q[PLANAR2R_N], double axes
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR2R_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PLANAR2R_N] (out): row-major 6xN, twist [v; w]
- * ops: 14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
+ * ops: 8 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin; 9 const temporaries
  */
 void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jd[6*PLANAR2R_N]);
 

@@ -92,7 +92,7 @@ def _fk(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    return (c12, -s12, 0.0, 1.0*c1 + 1.0*c12, s12, c12, 0.0, 1.0*s1 + 1.0*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    return (c12, -s12, 0.0, c1 + c12, s12, c12, 0.0, s1 + s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, sincos, sqrt):
@@ -100,7 +100,7 @@ def _fk_np(q1, q2, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    return (c12, -s12, 0.0, 1.0*c1 + 1.0*c12, s12, c12, 0.0, 1.0*s1 + 1.0*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    return (c12, -s12, 0.0, c1 + c12, s12, c12, 0.0, s1 + s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 _FK_T = struct.Struct("16d").pack
@@ -112,7 +112,7 @@ def fk(q):
 
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (2,) and q.dtype.kind in "fiu":
@@ -128,9 +128,7 @@ def _jacobian(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*s12
-    t1 = 1.0*c12
-    return (-t0 - 1.0*s1, -t0, t1 + 1.0*c1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 def _jacobian_np(q1, q2, sincos, sqrt):
@@ -138,9 +136,7 @@ def _jacobian_np(q1, q2, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*s12
-    t1 = 1.0*c12
-    return (-t0 - 1.0*s1, -t0, t1 + 1.0*c1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 _JACOBIAN_J = struct.Struct("12d").pack
@@ -152,7 +148,7 @@ def jacobian(q):
 
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 2)
-    ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (2,) and q.dtype.kind in "fiu":
@@ -164,12 +160,12 @@ def jacobian(q):
 def _jacobian_tool(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s2 = sin(q2)
     c2 = cos(q2)
-    return (1.0*s2, 0.0, 1.0 + 1.0*c2, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    return (s2, 0.0, 1.0 + c2, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, sincos, sqrt):
     s2, c2 = sincos(q2)
-    return (1.0*s2, 0.0, 1.0 + 1.0*c2, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    return (s2, 0.0, 1.0 + c2, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("12d").pack
@@ -181,7 +177,7 @@ def jacobian_tool(q):
 
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 2)
-    ops: 2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
+    ops: 0 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
     """
     q = _asarray(q)
     if q.shape == (2,) and q.dtype.kind in "fiu":
@@ -197,9 +193,7 @@ def _analytical_jacobian_rpy(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*s12
-    t1 = 1.0*c12
-    return (-t0 - 1.0*s1, -t0, t1 + 1.0*c1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, sincos, sqrt):
@@ -207,9 +201,7 @@ def _analytical_jacobian_rpy_np(q1, q2, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*s12
-    t1 = 1.0*c12
-    return (-t0 - 1.0*s1, -t0, t1 + 1.0*c1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("12d").pack
@@ -222,7 +214,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 2)
-    ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (2,) and q.dtype.kind in "fiu":
@@ -239,11 +231,9 @@ def _jacobian_dot_qdot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
     t0 = c12*qd2
-    t1 = qd1 + qd2
-    t2 = qd2*s12
-    t3 = 1.0*qd1
-    t4 = 1.0*t1
-    return (-t0*t4 - t3*(t0 + qd1*(c1 + c12)), -t2*t4 - t3*(t2 + qd1*(s1 + s12)), 0.0, 0.0, 0.0, 0.0)
+    t1 = qd2*s12
+    t2 = qd1 + qd2
+    return (-qd1*(t0 + qd1*(c1 + c12)) - t0*t2, -qd1*(t1 + qd1*(s1 + s12)) - t1*t2, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, qd1, qd2, sincos, sqrt):
@@ -252,11 +242,9 @@ def _jacobian_dot_qdot_np(q1, q2, qd1, qd2, sincos, sqrt):
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
     t0 = c12*qd2
-    t1 = qd1 + qd2
-    t2 = qd2*s12
-    t3 = 1.0*qd1
-    t4 = 1.0*t1
-    return (-t0*t4 - t3*(t0 + qd1*(c1 + c12)), -t2*t4 - t3*(t2 + qd1*(s1 + s12)), 0.0, 0.0, 0.0, 0.0)
+    t1 = qd2*s12
+    t2 = qd1 + qd2
+    return (-qd1*(t0 + qd1*(c1 + c12)) - t0*t2, -qd1*(t1 + qd1*(s1 + s12)) - t1*t2, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -269,7 +257,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     qd: (..., 2) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 12 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -369,9 +357,8 @@ def _joint_torques(q1, q2, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqr
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*fy
-    t1 = 1.0*fx
-    return (nz + t0*(c1 + c12) - t1*(s1 + s12), nz + c12*t0 - s12*t1)
+    t0 = nz + c12*fy - fx*s12
+    return (t0 + c1*fy - fx*s1, t0)
 
 
 def _joint_torques_np(q1, q2, fx, fy, fz, nx, ny, nz, sincos, sqrt):
@@ -379,9 +366,8 @@ def _joint_torques_np(q1, q2, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*fy
-    t1 = 1.0*fx
-    return (nz + t0*(c1 + c12) - t1*(s1 + s12), nz + c12*t0 - s12*t1)
+    t0 = nz + c12*fy - fx*s12
+    return (t0 + c1*fy - fx*s1, t0)
 
 
 _JOINT_TORQUES_TAU = struct.Struct("2d").pack
@@ -394,7 +380,7 @@ def joint_torques(q, wrench):
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 2)
-    ops: 10 mul, 8 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 8 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -439,12 +425,10 @@ def _jacobian_dot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*c12
-    t1 = qd2*t0
-    t2 = 1.0*s12
-    t3 = qd2*t2
-    t4 = -qd1 - qd2
-    return (-t1 + qd1*(-t0 - 1.0*c1), t0*t4, -t3 + qd1*(-t2 - 1.0*s1), t2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    t0 = qd1 + qd2
+    t1 = c12*t0
+    t2 = s12*t0
+    return (-t1 - c1*qd1, -t1, -t2 - qd1*s1, -t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_np(q1, q2, qd1, qd2, sincos, sqrt):
@@ -452,12 +436,10 @@ def _jacobian_dot_np(q1, q2, qd1, qd2, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 1.0*c12
-    t1 = qd2*t0
-    t2 = 1.0*s12
-    t3 = qd2*t2
-    t4 = -qd1 - qd2
-    return (-t1 + qd1*(-t0 - 1.0*c1), t0*t4, -t3 + qd1*(-t2 - 1.0*s1), t2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    t0 = qd1 + qd2
+    t1 = c12*t0
+    t2 = s12*t0
+    return (-t1 - c1*qd1, -t1, -t2 - qd1*s1, -t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_JD = struct.Struct("12d").pack
@@ -470,7 +452,7 @@ def jacobian_dot(q, qd):
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     qd: (..., 2) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 2)
-    ops: 14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 8 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -22,19 +22,19 @@
  * scalar: double
  * geometry: baked in (l1 = 1.0, l2 = 0.8, l3 = 0.5)
  * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
- *   per function (160 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 19 const double temporaries
+ *   per function (152 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   planar3r_fk                         14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_jacobian                   14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
- *   planar3r_jacobian_tool              8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
- *   planar3r_analytical_jacobian_rpy    14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
- *   planar3r_jacobian_dot_qdot          28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_fk                         12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_jacobian                   12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_tool              6 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar3r_analytical_jacobian_rpy    12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_dot_qdot          26 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_det_jacobian               1 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar3r_manipulability             1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   planar3r_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   planar3r_joint_torques              20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
- *   planar3r_jacobian_dot               24 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_joint_torques              16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_dot               22 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef PLANAR3R_H
 #define PLANAR3R_H
@@ -51,7 +51,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 10 const temporaries
+ * ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 10 const temporaries
  */
 void planar3r_fk(const double q[PLANAR3R_N], double T[16]);
 
@@ -60,7 +60,7 @@ void planar3r_fk(const double q[PLANAR3R_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_N] (out): row-major 6xN, twist [v; w]
- * ops: 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
 
@@ -69,7 +69,7 @@ void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
  * qd with both parts expressed in the tool frame.
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 6 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
  */
 void planar3r_jacobian_tool(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
 
@@ -79,7 +79,7 @@ void planar3r_jacobian_tool(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PLANAR3R_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PLANAR3R_N]);
 
@@ -89,7 +89,7 @@ void planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PL
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin; 20 const temporaries
+ * ops: 26 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin; 19 const temporaries
  */
 void planar3r_jacobian_dot_qdot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jdqd[6]);
 
@@ -125,7 +125,7 @@ double planar3r_singularity_elbow(const double q[PLANAR3R_N]);
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PLANAR3R_N] (out): joint torques / forces
- * ops: 20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_joint_torques(const double q[PLANAR3R_N], const double wrench[6], double tau[PLANAR3R_N]);
 
@@ -157,7 +157,7 @@ void planar3r_velocity_ellipsoid_angular(const double q[PLANAR3R_N], double axes
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PLANAR3R_N] (out): row-major 6xN, twist [v; w]
- * ops: 24 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin; 20 const temporaries
+ * ops: 22 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin; 18 const temporaries
  */
 void planar3r_jacobian_dot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jd[6*PLANAR3R_N]);
 

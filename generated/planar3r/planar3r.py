@@ -96,7 +96,7 @@ def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    return (c123, -s123, 0.0, 0.5*c123 + 1.0*c1 + 0.8*c12, s123, c123, 0.0, 0.5*s123 + 1.0*s1 + 0.8*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    return (c123, -s123, 0.0, c1 + 0.5*c123 + 0.8*c12, s123, c123, 0.0, s1 + 0.5*s123 + 0.8*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, q3, sincos, sqrt):
@@ -107,7 +107,7 @@ def _fk_np(q1, q2, q3, sincos, sqrt):
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    return (c123, -s123, 0.0, 0.5*c123 + 1.0*c1 + 0.8*c12, s123, c123, 0.0, 0.5*s123 + 1.0*s1 + 0.8*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    return (c123, -s123, 0.0, c1 + 0.5*c123 + 0.8*c12, s123, c123, 0.0, s1 + 0.5*s123 + 0.8*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 _FK_T = struct.Struct("16d").pack
@@ -119,7 +119,7 @@ def fk(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -140,10 +140,10 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
     t0 = 0.5*s123
-    t1 = t0 + 0.8*s12
+    t1 = -t0 - 0.8*s12
     t2 = 0.5*c123
     t3 = t2 + 0.8*c12
-    return (-t1 - 1.0*s1, -t1, -t0, t3 + 1.0*c1, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    return (t1 - s1, t1, -t0, c1 + t3, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _jacobian_np(q1, q2, q3, sincos, sqrt):
@@ -155,10 +155,10 @@ def _jacobian_np(q1, q2, q3, sincos, sqrt):
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
     t0 = 0.5*s123
-    t1 = t0 + 0.8*s12
+    t1 = -t0 - 0.8*s12
     t2 = 0.5*c123
     t3 = t2 + 0.8*c12
-    return (-t1 - 1.0*s1, -t1, -t0, t3 + 1.0*c1, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    return (t1 - s1, t1, -t0, c1 + t3, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _JACOBIAN_J = struct.Struct("18d").pack
@@ -170,7 +170,7 @@ def jacobian(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
+    ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -188,7 +188,7 @@ def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.8*s3
     t1 = 0.5 + 0.8*c3
-    return (t0 + 1.0*s23, t0, 0.0, t1 + 1.0*c23, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    return (s23 + t0, t0, 0.0, c23 + t1, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, sincos, sqrt):
@@ -198,7 +198,7 @@ def _jacobian_tool_np(q1, q2, q3, sincos, sqrt):
     c23 = c2*c3 - s2*s3
     t0 = 0.8*s3
     t1 = 0.5 + 0.8*c3
-    return (t0 + 1.0*s23, t0, 0.0, t1 + 1.0*c23, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    return (s23 + t0, t0, 0.0, c23 + t1, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("18d").pack
@@ -210,7 +210,7 @@ def jacobian_tool(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 6 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -231,10 +231,10 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
     t0 = 0.5*s123
-    t1 = t0 + 0.8*s12
+    t1 = -t0 - 0.8*s12
     t2 = 0.5*c123
     t3 = t2 + 0.8*c12
-    return (-t1 - 1.0*s1, -t1, -t0, t3 + 1.0*c1, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    return (t1 - s1, t1, -t0, c1 + t3, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -246,10 +246,10 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
     t0 = 0.5*s123
-    t1 = t0 + 0.8*s12
+    t1 = -t0 - 0.8*s12
     t2 = 0.5*c123
     t3 = t2 + 0.8*c12
-    return (-t1 - 1.0*s1, -t1, -t0, t3 + 1.0*c1, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    return (t1 - s1, t1, -t0, c1 + t3, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -262,7 +262,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 14 mul, 8 add, 0 div, 2 neg, 3 cos, 3 sin
+    ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -284,15 +284,14 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
-    t2 = qd3*t0
-    t3 = -t2 - qd2*t1
-    t4 = 0.5*s123
-    t5 = t4 + 0.8*s12
-    t6 = qd3*t4
-    t7 = -t6 - qd2*t5
-    t8 = -qd1 - qd2
-    t9 = t8 - qd3
-    return (qd1*(t3 + qd1*(-t1 - 1.0*c1)) + qd2*(t3 - qd1*t1) + t2*t9, qd1*(t7 + qd1*(-t5 - 1.0*s1)) + qd2*(t7 - qd1*t5) + t6*t9, 0.0, 0.0, 0.0, 0.0)
+    t2 = 0.5*s123
+    t3 = t2 + 0.8*s12
+    t4 = qd1 + qd2 + qd3
+    t5 = qd3*t0
+    t6 = qd3*t2
+    t7 = t5 + qd2*t1
+    t8 = t6 + qd2*t3
+    return (-qd1*(t7 + qd1*(c1 + t1)) - qd2*(t7 + qd1*t1) - t4*t5, -qd1*(t8 + qd1*(s1 + t3)) - qd2*(t8 + qd1*t3) - t4*t6, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -305,15 +304,14 @@ def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
-    t2 = qd3*t0
-    t3 = -t2 - qd2*t1
-    t4 = 0.5*s123
-    t5 = t4 + 0.8*s12
-    t6 = qd3*t4
-    t7 = -t6 - qd2*t5
-    t8 = -qd1 - qd2
-    t9 = t8 - qd3
-    return (qd1*(t3 + qd1*(-t1 - 1.0*c1)) + qd2*(t3 - qd1*t1) + t2*t9, qd1*(t7 + qd1*(-t5 - 1.0*s1)) + qd2*(t7 - qd1*t5) + t6*t9, 0.0, 0.0, 0.0, 0.0)
+    t2 = 0.5*s123
+    t3 = t2 + 0.8*s12
+    t4 = qd1 + qd2 + qd3
+    t5 = qd3*t0
+    t6 = qd3*t2
+    t7 = t5 + qd2*t1
+    t8 = t6 + qd2*t3
+    return (-qd1*(t7 + qd1*(c1 + t1)) - qd2*(t7 + qd1*t1) - t4*t5, -qd1*(t8 + qd1*(s1 + t3)) - qd2*(t8 + qd1*t3) - t4*t6, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -326,7 +324,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 28 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 26 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -430,11 +428,11 @@ def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    t0 = 0.5*s123
-    t1 = t0 + 0.8*s12
-    t2 = 0.5*c123
-    t3 = t2 + 0.8*c12
-    return (nz + fx*(-t1 - 1.0*s1) + fy*(t3 + 1.0*c1), nz + fy*t3 - fx*t1, nz + fy*t2 - fx*t0)
+    t0 = c123*fy - fx*s123
+    t1 = nz + 0.5*t0
+    t2 = fx*s12 - c12*fy
+    t3 = t1 - 0.8*t2
+    return (t3 + c1*fy - fx*s1, t3, t1)
 
 
 def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
@@ -445,11 +443,11 @@ def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    t0 = 0.5*s123
-    t1 = t0 + 0.8*s12
-    t2 = 0.5*c123
-    t3 = t2 + 0.8*c12
-    return (nz + fx*(-t1 - 1.0*s1) + fy*(t3 + 1.0*c1), nz + fy*t3 - fx*t1, nz + fy*t2 - fx*t0)
+    t0 = c123*fy - fx*s123
+    t1 = nz + 0.5*t0
+    t2 = fx*s12 - c12*fy
+    t3 = t1 - 0.8*t2
+    return (t3 + c1*fy - fx*s1, t3, t1)
 
 
 _JOINT_TORQUES_TAU = struct.Struct("3d").pack
@@ -462,7 +460,7 @@ def joint_torques(q, wrench):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 3)
-    ops: 20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -513,15 +511,13 @@ def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
-    t2 = qd3*t0
-    t3 = -t2 - qd2*t1
-    t4 = 0.5*s123
-    t5 = t4 + 0.8*s12
-    t6 = qd3*t4
-    t7 = -t6 - qd2*t5
-    t8 = -qd1 - qd2
-    t9 = t8 - qd3
-    return (t3 + qd1*(-t1 - 1.0*c1), t3 - qd1*t1, t0*t9, t7 + qd1*(-t5 - 1.0*s1), t7 - qd1*t5, t4*t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    t2 = 0.5*s123
+    t3 = t2 + 0.8*s12
+    t4 = qd1 + qd2
+    t5 = qd3*t0
+    t6 = qd3*t2
+    t7 = -qd3 - t4
+    return (-t5 - qd1*(c1 + t1) - qd2*t1, -t5 - t1*t4, t0*t7, -t6 - qd1*(s1 + t3) - qd2*t3, -t6 - t3*t4, t2*t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -534,15 +530,13 @@ def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
-    t2 = qd3*t0
-    t3 = -t2 - qd2*t1
-    t4 = 0.5*s123
-    t5 = t4 + 0.8*s12
-    t6 = qd3*t4
-    t7 = -t6 - qd2*t5
-    t8 = -qd1 - qd2
-    t9 = t8 - qd3
-    return (t3 + qd1*(-t1 - 1.0*c1), t3 - qd1*t1, t0*t9, t7 + qd1*(-t5 - 1.0*s1), t7 - qd1*t5, t4*t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    t2 = 0.5*s123
+    t3 = t2 + 0.8*s12
+    t4 = qd1 + qd2
+    t5 = qd3*t0
+    t6 = qd3*t2
+    t7 = -qd3 - t4
+    return (-t5 - qd1*(c1 + t1) - qd2*t1, -t5 - t1*t4, t0*t7, -t6 - qd1*(s1 + t3) - qd2*t3, -t6 - t3*t4, t2*t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_JD = struct.Struct("18d").pack
@@ -555,7 +549,7 @@ def jacobian_dot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 3)
-    ops: 24 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 22 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

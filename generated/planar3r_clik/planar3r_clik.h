@@ -23,19 +23,19 @@
  * scalar: double
  * geometry: baked in (a1 = 0.5, a2 = 0.5, a3 = 0.5)
  * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
- *   per function (160 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 21 const double temporaries
+ *   per function (168 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   planar3r_clik_fk                               14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_clik_jacobian                         14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_clik_fk                               10 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_clik_jacobian                         14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_jacobian_tool                    8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
- *   planar3r_clik_analytical_jacobian_rpy          14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_clik_jacobian_dot_qdot                25 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_analytical_jacobian_rpy          14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_jacobian_dot_qdot                21 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_det_jacobian                     1 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar3r_clik_manipulability                   1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   planar3r_clik_singularity_elbow                0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   planar3r_clik_joint_torques                    16 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
- *   planar3r_clik_jacobian_dot                     24 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_joint_torques                    16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_jacobian_dot                     23 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_joint_limits_gradient            3 mul, 1 add, 0 div, 0 neg
  */
 #ifndef PLANAR3R_CLIK_H
@@ -54,7 +54,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 10 const temporaries
+ * ops: 10 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 12 const temporaries
  */
 void planar3r_clik_fk(const double q[PLANAR3R_CLIK_N], double T[16]);
 
@@ -63,7 +63,7 @@ void planar3r_clik_fk(const double q[PLANAR3R_CLIK_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_CLIK_N] (out): row-major 6xN, twist [v; w]
- * ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_clik_jacobian(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R_CLIK_N]);
 
@@ -72,7 +72,7 @@ void planar3r_clik_jacobian(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R
  * qd with both parts expressed in the tool frame.
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_CLIK_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 9 const temporaries
  */
 void planar3r_clik_jacobian_tool(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R_CLIK_N]);
 
@@ -82,7 +82,7 @@ void planar3r_clik_jacobian_tool(const double q[PLANAR3R_CLIK_N], double J[6*PLA
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PLANAR3R_CLIK_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_clik_analytical_jacobian_rpy(const double q[PLANAR3R_CLIK_N], double JA[6*PLANAR3R_CLIK_N]);
 
@@ -92,7 +92,7 @@ void planar3r_clik_analytical_jacobian_rpy(const double q[PLANAR3R_CLIK_N], doub
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_CLIK_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 25 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin; 20 const temporaries
+ * ops: 21 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin; 16 const temporaries
  */
 void planar3r_clik_jacobian_dot_qdot(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], double Jdqd[6]);
 
@@ -128,7 +128,7 @@ double planar3r_clik_singularity_elbow(const double q[PLANAR3R_CLIK_N]);
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PLANAR3R_CLIK_N] (out): joint torques / forces
- * ops: 16 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_clik_joint_torques(const double q[PLANAR3R_CLIK_N], const double wrench[6], double tau[PLANAR3R_CLIK_N]);
 
@@ -160,7 +160,7 @@ void planar3r_clik_velocity_ellipsoid_angular(const double q[PLANAR3R_CLIK_N], d
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_CLIK_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PLANAR3R_CLIK_N] (out): row-major 6xN, twist [v; w]
- * ops: 24 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin; 20 const temporaries
+ * ops: 23 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin; 21 const temporaries
  */
 void planar3r_clik_jacobian_dot(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], double Jd[6*PLANAR3R_CLIK_N]);
 

@@ -98,7 +98,9 @@ def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    return (c123, -s123, 0.0, 0.5*c1 + 0.5*c12 + 0.5*c123, s123, c123, 0.0, 0.5*s1 + 0.5*s12 + 0.5*s123, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    t0 = c1 + c12 + c123
+    t1 = s1 + s12 + s123
+    return (c123, -s123, 0.0, 0.5*t0, s123, c123, 0.0, 0.5*t1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, q3, sincos, sqrt):
@@ -109,7 +111,9 @@ def _fk_np(q1, q2, q3, sincos, sqrt):
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    return (c123, -s123, 0.0, 0.5*c1 + 0.5*c12 + 0.5*c123, s123, c123, 0.0, 0.5*s1 + 0.5*s12 + 0.5*s123, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    t0 = c1 + c12 + c123
+    t1 = s1 + s12 + s123
+    return (c123, -s123, 0.0, 0.5*t0, s123, c123, 0.0, 0.5*t1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 _FK_T = struct.Struct("16d").pack
@@ -121,7 +125,7 @@ def fk(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 10 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -143,9 +147,9 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c123 = c12*c3 - s12*s3
     t0 = s12 + s123
     t1 = c12 + c123
-    t2 = 0.5*t0
-    t3 = 0.5*t1
-    return (-t2 - 0.5*s1, -t2, -0.5*s123, t3 + 0.5*c1, t3, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t2 = s1 + t0
+    t3 = c1 + t1
+    return (-0.5*t2, -0.5*t0, -0.5*s123, 0.5*t3, 0.5*t1, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _jacobian_np(q1, q2, q3, sincos, sqrt):
@@ -158,9 +162,9 @@ def _jacobian_np(q1, q2, q3, sincos, sqrt):
     c123 = c12*c3 - s12*s3
     t0 = s12 + s123
     t1 = c12 + c123
-    t2 = 0.5*t0
-    t3 = 0.5*t1
-    return (-t2 - 0.5*s1, -t2, -0.5*s123, t3 + 0.5*c1, t3, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t2 = s1 + t0
+    t3 = c1 + t1
+    return (-0.5*t2, -0.5*t0, -0.5*s123, 0.5*t3, 0.5*t1, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _JACOBIAN_J = struct.Struct("18d").pack
@@ -172,7 +176,7 @@ def jacobian(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -188,9 +192,10 @@ def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c3 = cos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.5*s3
-    t1 = 0.5 + 0.5*c3
-    return (t0 + 0.5*s23, t0, 0.0, t1 + 0.5*c23, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t0 = s23 + s3
+    t1 = 1.0 + c3
+    t2 = c23 + t1
+    return (0.5*t0, 0.5*s3, 0.0, 0.5*t2, 0.5*t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, sincos, sqrt):
@@ -198,9 +203,10 @@ def _jacobian_tool_np(q1, q2, q3, sincos, sqrt):
     s3, c3 = sincos(q3)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.5*s3
-    t1 = 0.5 + 0.5*c3
-    return (t0 + 0.5*s23, t0, 0.0, t1 + 0.5*c23, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t0 = s23 + s3
+    t1 = 1.0 + c3
+    t2 = c23 + t1
+    return (0.5*t0, 0.5*s3, 0.0, 0.5*t2, 0.5*t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("18d").pack
@@ -234,9 +240,9 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c123 = c12*c3 - s12*s3
     t0 = s12 + s123
     t1 = c12 + c123
-    t2 = 0.5*t0
-    t3 = 0.5*t1
-    return (-t2 - 0.5*s1, -t2, -0.5*s123, t3 + 0.5*c1, t3, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t2 = s1 + t0
+    t3 = c1 + t1
+    return (-0.5*t2, -0.5*t0, -0.5*s123, 0.5*t3, 0.5*t1, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -249,9 +255,9 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     c123 = c12*c3 - s12*s3
     t0 = s12 + s123
     t1 = c12 + c123
-    t2 = 0.5*t0
-    t3 = 0.5*t1
-    return (-t2 - 0.5*s1, -t2, -0.5*s123, t3 + 0.5*c1, t3, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t2 = s1 + t0
+    t3 = c1 + t1
+    return (-0.5*t2, -0.5*t0, -0.5*s123, 0.5*t3, 0.5*t1, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -264,7 +270,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -284,17 +290,13 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    t0 = c12 + c123
-    t1 = c123*qd3
-    t2 = t1 + qd2*t0
-    t3 = qd1 + qd2 + qd3
-    t4 = s12 + s123
-    t5 = qd3*s123
-    t6 = t5 + qd2*t4
-    t7 = 0.5*qd1
-    t8 = 0.5*qd2
-    t9 = 0.5*t3
-    return (-t1*t9 - t7*(t2 + qd1*(c1 + t0)) - t8*(t2 + qd1*t0), -t5*t9 - t7*(t6 + qd1*(s1 + t4)) - t8*(t6 + qd1*t4), 0.0, 0.0, 0.0, 0.0)
+    t0 = qd1 + qd2
+    t1 = qd1*qd1
+    t2 = t1 + qd3*(qd3 + 2.0*t0)
+    t3 = qd2*(qd2 + 2.0*qd1)
+    t4 = c123*t2 + t1*(c1 + c12) + t3*(c12 + c123)
+    t5 = s123*t2 + t1*(s1 + s12) + t3*(s12 + s123)
+    return (-0.5*t4, -0.5*t5, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -305,17 +307,13 @@ def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    t0 = c12 + c123
-    t1 = c123*qd3
-    t2 = t1 + qd2*t0
-    t3 = qd1 + qd2 + qd3
-    t4 = s12 + s123
-    t5 = qd3*s123
-    t6 = t5 + qd2*t4
-    t7 = 0.5*qd1
-    t8 = 0.5*qd2
-    t9 = 0.5*t3
-    return (-t1*t9 - t7*(t2 + qd1*(c1 + t0)) - t8*(t2 + qd1*t0), -t5*t9 - t7*(t6 + qd1*(s1 + t4)) - t8*(t6 + qd1*t4), 0.0, 0.0, 0.0, 0.0)
+    t0 = qd1 + qd2
+    t1 = qd1*qd1
+    t2 = t1 + qd3*(qd3 + 2.0*t0)
+    t3 = qd2*(qd2 + 2.0*qd1)
+    t4 = c123*t2 + t1*(c1 + c12) + t3*(c12 + c123)
+    t5 = s123*t2 + t1*(s1 + s12) + t3*(s12 + s123)
+    return (-0.5*t4, -0.5*t5, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -328,7 +326,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 25 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 21 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -432,11 +430,11 @@ def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    t0 = c12 + c123
+    t0 = 0.5*fx
     t1 = 0.5*fy
-    t2 = s12 + s123
-    t3 = 0.5*fx
-    return (nz + t1*(c1 + t0) - t3*(s1 + t2), nz + t0*t1 - t2*t3, nz + c123*t1 - s123*t3)
+    t2 = nz + c123*t1 - s123*t0
+    t3 = t2 + c12*t1 - s12*t0
+    return (t3 + c1*t1 - s1*t0, t3, t2)
 
 
 def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
@@ -447,11 +445,11 @@ def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     c12 = c1*c2 - s1*s2
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
-    t0 = c12 + c123
+    t0 = 0.5*fx
     t1 = 0.5*fy
-    t2 = s12 + s123
-    t3 = 0.5*fx
-    return (nz + t1*(c1 + t0) - t3*(s1 + t2), nz + t0*t1 - t2*t3, nz + c123*t1 - s123*t3)
+    t2 = nz + c123*t1 - s123*t0
+    t3 = t2 + c12*t1 - s12*t0
+    return (t3 + c1*t1 - s1*t0, t3, t2)
 
 
 _JOINT_TORQUES_TAU = struct.Struct("3d").pack
@@ -464,7 +462,7 @@ def joint_torques(q, wrench):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 3)
-    ops: 16 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -514,16 +512,17 @@ def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
-    t1 = t0 + 0.5*c12
-    t2 = qd3*t0
-    t3 = -t2 - qd2*t1
-    t4 = 0.5*s123
-    t5 = t4 + 0.5*s12
-    t6 = qd3*t4
-    t7 = -t6 - qd2*t5
-    t8 = -qd1 - qd2
-    t9 = t8 - qd3
-    return (t3 + qd1*(-t1 - 0.5*c1), t3 - qd1*t1, t0*t9, t7 + qd1*(-t5 - 0.5*s1), t7 - qd1*t5, t4*t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    t1 = 0.5*s123
+    t2 = c12 + c123
+    t3 = 0.5*t2
+    t4 = qd1 + qd2
+    t5 = 0.5*qd1
+    t6 = s12 + s123
+    t7 = 0.5*t6
+    t8 = qd3*t0
+    t9 = qd3*t1
+    t10 = -qd3 - t4
+    return (-t8 - qd2*t3 - t5*(c1 + t2), -t8 - t3*t4, t0*t10, -t9 - qd2*t7 - t5*(s1 + t6), -t9 - t4*t7, t1*t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
@@ -535,16 +534,17 @@ def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s123 = c12*s3 + c3*s12
     c123 = c12*c3 - s12*s3
     t0 = 0.5*c123
-    t1 = t0 + 0.5*c12
-    t2 = qd3*t0
-    t3 = -t2 - qd2*t1
-    t4 = 0.5*s123
-    t5 = t4 + 0.5*s12
-    t6 = qd3*t4
-    t7 = -t6 - qd2*t5
-    t8 = -qd1 - qd2
-    t9 = t8 - qd3
-    return (t3 + qd1*(-t1 - 0.5*c1), t3 - qd1*t1, t0*t9, t7 + qd1*(-t5 - 0.5*s1), t7 - qd1*t5, t4*t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    t1 = 0.5*s123
+    t2 = c12 + c123
+    t3 = 0.5*t2
+    t4 = qd1 + qd2
+    t5 = 0.5*qd1
+    t6 = s12 + s123
+    t7 = 0.5*t6
+    t8 = qd3*t0
+    t9 = qd3*t1
+    t10 = -qd3 - t4
+    return (-t8 - qd2*t3 - t5*(c1 + t2), -t8 - t3*t4, t0*t10, -t9 - qd2*t7 - t5*(s1 + t6), -t9 - t4*t7, t1*t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_JD = struct.Struct("18d").pack
@@ -557,7 +557,7 @@ def jacobian_dot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 3)
-    ops: 24 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 23 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -14,16 +14,16 @@
  * scalar: double
  * geometry: baked in (ra = 1.0, rp = 0.25, l1 = 0.6, l2 = 0.6)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 32 const double temporaries
- *   per function (256 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 26 const double temporaries
+ *   per function (208 bytes before register allocation)
  *   except these algorithms, with fixed-size local arrays:
  *   planar_3rrr_kstar_rcond: 18 double and 8 int locals (176 bytes)
  *   planar_3rrr_jacobian_eq: 40 double and 8 int locals (352 bytes)
  *   planar_3rrr_solve_passive: 30 double and 10 int locals (280 bytes)
  * ops (as printed, before compiler optimisation):
- *   planar_3rrr_constraints      28 mul, 30 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   planar_3rrr_constraints      27 mul, 30 add, 0 div, 0 neg, 4 cos, 4 sin
  *   planar_3rrr_K                14 mul, 14 add, 0 div, 0 neg, 4 cos, 4 sin
- *   planar_3rrr_Kstar            32 mul, 34 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   planar_3rrr_Kstar            31 mul, 34 add, 0 div, 0 neg, 4 cos, 4 sin
  *   planar_3rrr_jacobian         0 mul, 0 add, 0 div, 0 neg
  *   planar_3rrr_jacobian_passive 0 mul, 0 add, 0 div, 0 neg
  *   planar_3rrr_output_point     0 mul, 0 add, 0 div, 0 neg
@@ -45,7 +45,7 @@ extern "C" {
  *   theta[PLANAR_3RRR_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[PLANAR_3RRR_M]: passive variables x (m), y (m), psi (rad)
  *   eta[PLANAR_3RRR_M] (out): eta(theta, phi)
- * ops: 28 mul, 30 add, 0 div, 0 neg, 4 cos, 4 sin; 32 const temporaries
+ * ops: 27 mul, 30 add, 0 div, 0 neg, 4 cos, 4 sin; 22 const temporaries
  */
 void planar_3rrr_constraints(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double eta[PLANAR_3RRR_M]);
 
@@ -54,7 +54,7 @@ void planar_3rrr_constraints(const double theta[PLANAR_3RRR_N], const double phi
  *   theta[PLANAR_3RRR_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[PLANAR_3RRR_M]: passive variables x (m), y (m), psi (rad)
  *   K[PLANAR_3RRR_M*PLANAR_3RRR_N] (out): row-major MxN
- * ops: 14 mul, 14 add, 0 div, 0 neg, 4 cos, 4 sin; 18 const temporaries
+ * ops: 14 mul, 14 add, 0 div, 0 neg, 4 cos, 4 sin; 14 const temporaries
  */
 void planar_3rrr_K(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double K[PLANAR_3RRR_M*PLANAR_3RRR_N]);
 
@@ -63,7 +63,7 @@ void planar_3rrr_K(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3R
  *   theta[PLANAR_3RRR_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[PLANAR_3RRR_M]: passive variables x (m), y (m), psi (rad)
  *   Kstar[PLANAR_3RRR_M*PLANAR_3RRR_M] (out): row-major MxM
- * ops: 32 mul, 34 add, 0 div, 0 neg, 4 cos, 4 sin; 28 const temporaries
+ * ops: 31 mul, 34 add, 0 div, 0 neg, 4 cos, 4 sin; 26 const temporaries
  */
 void planar_3rrr_Kstar(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double Kstar[PLANAR_3RRR_M*PLANAR_3RRR_M]);
 

@@ -22,15 +22,15 @@
  * scalar: double
  * geometry: baked in (l0 = 0.5)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
- *   per function (160 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
+ *   per function (88 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   polar_rrp_fk                        7 mul, 1 add, 0 div, 2 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian                  8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian_tool             1 mul, 0 add, 0 div, 1 neg, 1 cos, 1 sin
  *   polar_rrp_analytical_jacobian_zyz   11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
  *   polar_rrp_analytical_jacobian_rpy   11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
- *   polar_rrp_jacobian_dot_qdot         32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   polar_rrp_jacobian_dot_qdot         21 mul, 6 add, 0 div, 1 neg, 2 cos, 2 sin
  *   polar_rrp_det_jacobian              2 mul, 0 add, 0 div, 1 neg, 1 sin
  *   polar_rrp_manipulability            2 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   polar_rrp_singularity_shoulder      0 mul, 0 add, 0 div, 0 neg, 1 sin
@@ -62,7 +62,7 @@ void polar_rrp_fk(const double q[POLAR_RRP_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*POLAR_RRP_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin; 7 const temporaries
+ * ops: 8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void polar_rrp_jacobian(const double q[POLAR_RRP_N], double J[6*POLAR_RRP_N]);
 
@@ -81,7 +81,7 @@ void polar_rrp_jacobian_tool(const double q[POLAR_RRP_N], double J[6*POLAR_RRP_N
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*POLAR_RRP_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 7 const temporaries
+ * ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 6 const temporaries
  */
 void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
 
@@ -91,7 +91,7 @@ void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*POLAR_RRP_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 7 const temporaries
+ * ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 6 const temporaries
  */
 void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
 
@@ -101,7 +101,7 @@ void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[POLAR_RRP_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin; 20 const temporaries
+ * ops: 21 mul, 6 add, 0 div, 1 neg, 2 cos, 2 sin; 10 const temporaries
  */
 void polar_rrp_jacobian_dot_qdot(const double q[POLAR_RRP_N], const double qd[POLAR_RRP_N], double Jdqd[6]);
 
@@ -146,7 +146,7 @@ double polar_rrp_singularity_elbow(const double q[POLAR_RRP_N]);
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[POLAR_RRP_N] (out): joint torques / forces
- * ops: 13 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin; 9 const temporaries
+ * ops: 13 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin; 5 const temporaries
  */
 void polar_rrp_joint_torques(const double q[POLAR_RRP_N], const double wrench[6], double tau[POLAR_RRP_N]);
 
@@ -167,7 +167,7 @@ void polar_rrp_velocity_ellipsoid_linear(const double q[POLAR_RRP_N], double axe
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[POLAR_RRP_N]: joint velocities (rad/s, m/s)
  *   Jd[6*POLAR_RRP_N] (out): row-major 6xN, twist [v; w]
- * ops: 22 mul, 8 add, 0 div, 3 neg, 2 cos, 2 sin; 19 const temporaries
+ * ops: 22 mul, 8 add, 0 div, 3 neg, 2 cos, 2 sin; 11 const temporaries
  */
 void polar_rrp_jacobian_dot(const double q[POLAR_RRP_N], const double qd[POLAR_RRP_N], double Jd[6*POLAR_RRP_N]);
 

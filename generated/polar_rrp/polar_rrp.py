@@ -126,19 +126,17 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    t0 = s1*s2
+    t0 = q3*s2
     t1 = c2*q3
-    t2 = c1*s2
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, -s1, 0.0, 0.0, c1, 0.0, 1.0, 0.0, 0.0)
+    return (-s1*t0, c1*t1, c1*s2, c1*t0, s1*t1, s1*s2, 0.0, -t0, c2, 0.0, -s1, 0.0, 0.0, c1, 0.0, 1.0, 0.0, 0.0)
 
 
 def _jacobian_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    t0 = s1*s2
+    t0 = q3*s2
     t1 = c2*q3
-    t2 = c1*s2
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, -s1, 0.0, 0.0, c1, 0.0, 1.0, 0.0, 0.0)
+    return (-s1*t0, c1*t1, c1*s2, c1*t0, s1*t1, s1*s2, 0.0, -t0, c2, 0.0, -s1, 0.0, 0.0, c1, 0.0, 1.0, 0.0, 0.0)
 
 
 _JACOBIAN_J = struct.Struct("18d").pack
@@ -193,19 +191,17 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    t0 = s1*s2
+    t0 = q3*s2
     t1 = c2*q3
-    t2 = c1*s2
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, s2*sqrt(c1*c1 + s1*s1)/abs(s2), 0.0, 0.0, 0.0, 0.0)
+    return (-s1*t0, c1*t1, c1*s2, c1*t0, s1*t1, s1*s2, 0.0, -t0, c2, 1.0, 0.0, 0.0, 0.0, s2*sqrt(c1*c1 + s1*s1)/abs(s2), 0.0, 0.0, 0.0, 0.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    t0 = s1*s2
+    t0 = q3*s2
     t1 = c2*q3
-    t2 = c1*s2
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 1.0, 0.0, 0.0, 0.0, s2*sqrt(c1*c1 + s1*s1)/abs(s2), 0.0, 0.0, 0.0, 0.0)
+    return (-s1*t0, c1*t1, c1*s2, c1*t0, s1*t1, s1*s2, 0.0, -t0, c2, 1.0, 0.0, 0.0, 0.0, s2*sqrt(c1*c1 + s1*s1)/abs(s2), 0.0, 0.0, 0.0, 0.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -232,19 +228,17 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    t0 = s1*s2
+    t0 = q3*s2
     t1 = c2*q3
-    t2 = c1*s2
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, c2*sqrt(c1*c1 + s1*s1)/abs(c2), 0.0, 1.0, 0.0, 0.0)
+    return (-s1*t0, c1*t1, c1*s2, c1*t0, s1*t1, s1*s2, 0.0, -t0, c2, 0.0, 0.0, 0.0, 0.0, c2*sqrt(c1*c1 + s1*s1)/abs(c2), 0.0, 1.0, 0.0, 0.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    t0 = s1*s2
+    t0 = q3*s2
     t1 = c2*q3
-    t2 = c1*s2
-    return (-q3*t0, c1*t1, t2, q3*t2, s1*t1, t0, 0.0, -q3*s2, c2, 0.0, 0.0, 0.0, 0.0, c2*sqrt(c1*c1 + s1*s1)/abs(c2), 0.0, 1.0, 0.0, 0.0)
+    return (-s1*t0, c1*t1, c1*s2, c1*t0, s1*t1, s1*s2, 0.0, -t0, c2, 0.0, 0.0, 0.0, 0.0, c2*sqrt(c1*c1 + s1*s1)/abs(c2), 0.0, 1.0, 0.0, 0.0)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -271,45 +265,25 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    t0 = qd3*s2
-    t1 = qd1*s2
-    t2 = c1*t1
-    t3 = c2*s1
-    t4 = qd2*t3
-    t5 = q3*qd2
-    t6 = s2*t5
-    t7 = q3*qd1
-    t8 = c1*c2
-    t9 = qd2*t8
-    t10 = s1*t1
-    t11 = qd1*qd2
-    t12 = c2*qd3
-    t13 = t9 - t10
-    t14 = t12 - t6
-    t15 = t2 + t4
-    return (qd1*(-q3*t15 - s1*t0) + qd2*(c1*t14 - t3*t7) + qd3*t13, qd1*(c1*t0 + q3*t13) + qd2*(s1*t14 + t7*t8) + qd3*t15, qd2*(-2.0*t0 - c2*t5), -c1*t11, -s1*t11, 0.0)
+    t0 = c2*q3
+    t1 = -qd1*qd2
+    t2 = 2.0*qd3
+    t3 = s2*t2
+    t4 = qd1*t3 - 2.0*t0*t1
+    t5 = c2*qd2*t2 - q3*s2*(qd1*qd1 + qd2*qd2)
+    return (c1*t5 - s1*t4, c1*t4 + s1*t5, qd2*(-t3 - qd2*t0), c1*t1, s1*t1, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    t0 = qd3*s2
-    t1 = qd1*s2
-    t2 = c1*t1
-    t3 = c2*s1
-    t4 = qd2*t3
-    t5 = q3*qd2
-    t6 = s2*t5
-    t7 = q3*qd1
-    t8 = c1*c2
-    t9 = qd2*t8
-    t10 = s1*t1
-    t11 = qd1*qd2
-    t12 = c2*qd3
-    t13 = t9 - t10
-    t14 = t12 - t6
-    t15 = t2 + t4
-    return (qd1*(-q3*t15 - s1*t0) + qd2*(c1*t14 - t3*t7) + qd3*t13, qd1*(c1*t0 + q3*t13) + qd2*(s1*t14 + t7*t8) + qd3*t15, qd2*(-2.0*t0 - c2*t5), -c1*t11, -s1*t11, 0.0)
+    t0 = c2*q3
+    t1 = -qd1*qd2
+    t2 = 2.0*qd3
+    t3 = s2*t2
+    t4 = qd1*t3 - 2.0*t0*t1
+    t5 = c2*qd2*t2 - q3*s2*(qd1*qd1 + qd2*qd2)
+    return (c1*t5 - s1*t4, c1*t4 + s1*t5, qd2*(-t3 - qd2*t0), c1*t1, s1*t1, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -322,7 +296,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin
+    ops: 21 mul, 6 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -446,23 +420,15 @@ def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    t0 = q3*s2
-    t1 = c1*fx
-    t2 = c2*q3
-    t3 = fy*s1
-    t4 = t1 + t3
-    return (nz + t0*(c1*fy - fx*s1), c1*ny + t2*t4 - fz*t0 - nx*s1, c2*fz + s2*t4)
+    t0 = c1*fx + fy*s1
+    return (nz + q3*s2*(c1*fy - fx*s1), c1*ny - nx*s1 - q3*(fz*s2 - c2*t0), c2*fz + s2*t0)
 
 
 def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    t0 = q3*s2
-    t1 = c1*fx
-    t2 = c2*q3
-    t3 = fy*s1
-    t4 = t1 + t3
-    return (nz + t0*(c1*fy - fx*s1), c1*ny + t2*t4 - fz*t0 - nx*s1, c2*fz + s2*t4)
+    t0 = c1*fx + fy*s1
+    return (nz + q3*s2*(c1*fy - fx*s1), c1*ny - nx*s1 - q3*(fz*s2 - c2*t0), c2*fz + s2*t0)
 
 
 _JOINT_TORQUES_TAU = struct.Struct("3d").pack
@@ -504,43 +470,27 @@ def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    t0 = qd3*s2
-    t1 = c1*qd1
-    t2 = s2*t1
-    t3 = c2*s1
-    t4 = qd2*t3
-    t5 = qd2*s2
-    t6 = q3*t5
-    t7 = qd1*s1
-    t8 = c2*q3
-    t9 = c1*c2*qd2
-    t10 = s2*t7
-    t11 = c2*qd3
-    t12 = t9 - t10
-    t13 = t11 - t6
-    t14 = t2 + t4
-    return (-q3*t14 - s1*t0, c1*t13 - t7*t8, t12, c1*t0 + q3*t12, s1*t13 + t1*t8, t14, 0.0, -t0 - qd2*t8, -t5, 0.0, -t1, 0.0, 0.0, -t7, 0.0, 0.0, 0.0, 0.0)
+    t0 = c1*qd1
+    t1 = qd1*s1
+    t2 = c2*q3
+    t3 = c2*qd2
+    t4 = -qd2*t2 - qd3*s2
+    t5 = q3*s2
+    t6 = c2*qd3 - qd2*t5
+    return (s1*t4 - t0*t5, c1*t6 - t1*t2, c1*t3 - s2*t1, -c1*t4 - t1*t5, s1*t6 + t0*t2, s1*t3 + s2*t0, 0.0, t4, -qd2*s2, 0.0, -t0, 0.0, 0.0, -t1, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    t0 = qd3*s2
-    t1 = c1*qd1
-    t2 = s2*t1
-    t3 = c2*s1
-    t4 = qd2*t3
-    t5 = qd2*s2
-    t6 = q3*t5
-    t7 = qd1*s1
-    t8 = c2*q3
-    t9 = c1*c2*qd2
-    t10 = s2*t7
-    t11 = c2*qd3
-    t12 = t9 - t10
-    t13 = t11 - t6
-    t14 = t2 + t4
-    return (-q3*t14 - s1*t0, c1*t13 - t7*t8, t12, c1*t0 + q3*t12, s1*t13 + t1*t8, t14, 0.0, -t0 - qd2*t8, -t5, 0.0, -t1, 0.0, 0.0, -t7, 0.0, 0.0, 0.0, 0.0)
+    t0 = c1*qd1
+    t1 = qd1*s1
+    t2 = c2*q3
+    t3 = c2*qd2
+    t4 = -qd2*t2 - qd3*s2
+    t5 = q3*s2
+    t6 = c2*qd3 - qd2*t5
+    return (s1*t4 - t0*t5, c1*t6 - t1*t2, c1*t3 - s2*t1, -c1*t4 - t1*t5, s1*t6 + t0*t2, s1*t3 + s2*t0, 0.0, t4, -qd2*s2, 0.0, -t0, 0.0, 0.0, -t1, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_JD = struct.Struct("18d").pack

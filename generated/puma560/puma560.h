@@ -20,22 +20,22 @@
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 93 const double temporaries
- *   per function (744 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 65 const double temporaries
+ *   per function (520 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   puma560_fk                         53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_jacobian                   53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
- *   puma560_jacobian_tool              65 mul, 29 add, 0 div, 6 neg, 5 cos, 5 sin
- *   puma560_analytical_jacobian_zyz    72 mul, 28 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_analytical_jacobian_rpy    93 mul, 37 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_jacobian_dot_qdot          158 mul, 96 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_jacobian_tool              66 mul, 29 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_analytical_jacobian_zyz    66 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_analytical_jacobian_rpy    85 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_jacobian_dot_qdot          118 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin
  *   puma560_det_jacobian               9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
  *   puma560_manipulability             9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
  *   puma560_singularity_elbow          1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
  *   puma560_singularity_shoulder       5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
  *   puma560_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   puma560_joint_torques              71 mul, 41 add, 0 div, 0 neg, 5 cos, 5 sin
- *   puma560_jacobian_dot               135 mul, 75 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_joint_torques              55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_jacobian_dot               134 mul, 68 add, 0 div, 1 neg, 5 cos, 5 sin
  *   puma560_joint_limits_gradient      6 mul, 0 add, 0 div, 0 neg
  */
 #ifndef PUMA560_H
@@ -53,7 +53,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin; 33 const temporaries
+ * ops: 53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin; 32 const temporaries
  */
 void puma560_fk(const double q[PUMA560_N], double T[16]);
 
@@ -62,7 +62,7 @@ void puma560_fk(const double q[PUMA560_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_N] (out): row-major 6xN, twist [v; w]
- * ops: 53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin; 41 const temporaries
+ * ops: 53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin; 34 const temporaries
  */
 void puma560_jacobian(const double q[PUMA560_N], double J[6*PUMA560_N]);
 
@@ -71,7 +71,7 @@ void puma560_jacobian(const double q[PUMA560_N], double J[6*PUMA560_N]);
  * qd with both parts expressed in the tool frame.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_N] (out): row-major 6xN, twist [v; w]
- * ops: 65 mul, 29 add, 0 div, 6 neg, 5 cos, 5 sin; 36 const temporaries
+ * ops: 66 mul, 29 add, 0 div, 3 neg, 5 cos, 5 sin; 34 const temporaries
  */
 void puma560_jacobian_tool(const double q[PUMA560_N], double J[6*PUMA560_N]);
 
@@ -81,7 +81,7 @@ void puma560_jacobian_tool(const double q[PUMA560_N], double J[6*PUMA560_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 72 mul, 28 add, 2 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 53 const temporaries
+ * ops: 66 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 47 const temporaries
  */
 void puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 
@@ -91,7 +91,7 @@ void puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 93 mul, 37 add, 2 div, 1 neg, 6 cos, 6 sin, 1 sqrt; 63 const temporaries
+ * ops: 85 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt; 53 const temporaries
  */
 void puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 
@@ -101,7 +101,7 @@ void puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 158 mul, 96 add, 0 div, 0 neg, 5 cos, 5 sin; 88 const temporaries
+ * ops: 118 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin; 55 const temporaries
  */
 void puma560_jacobian_dot_qdot(const double q[PUMA560_N], const double qd[PUMA560_N], double Jdqd[6]);
 
@@ -158,7 +158,7 @@ double puma560_singularity_wrist(const double q[PUMA560_N]);
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PUMA560_N] (out): joint torques / forces
- * ops: 71 mul, 41 add, 0 div, 0 neg, 5 cos, 5 sin; 44 const temporaries
+ * ops: 55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin; 27 const temporaries
  */
 void puma560_joint_torques(const double q[PUMA560_N], const double wrench[6], double tau[PUMA560_N]);
 
@@ -190,7 +190,7 @@ void puma560_velocity_ellipsoid_angular(const double q[PUMA560_N], double axes[3
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PUMA560_N] (out): row-major 6xN, twist [v; w]
- * ops: 135 mul, 75 add, 0 div, 0 neg, 5 cos, 5 sin; 93 const temporaries
+ * ops: 134 mul, 68 add, 0 div, 1 neg, 5 cos, 5 sin; 65 const temporaries
  */
 void puma560_jacobian_dot(const double q[PUMA560_N], const double qd[PUMA560_N], double Jd[6*PUMA560_N]);
 

@@ -20,22 +20,22 @@
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 51 const double temporaries
- *   per function (408 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 47 const double temporaries
+ *   per function (376 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
- *   puma560_craig_fk                         49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
- *   puma560_craig_jacobian                   36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
- *   puma560_craig_jacobian_tool              58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_craig_analytical_jacobian_zyz    55 mul, 21 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_craig_analytical_jacobian_rpy    76 mul, 30 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_craig_jacobian_dot_qdot          106 mul, 57 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_craig_fk                         47 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
+ *   puma560_craig_jacobian                   36 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin
+ *   puma560_craig_jacobian_tool              57 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_craig_analytical_jacobian_zyz    49 mul, 23 add, 7 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_craig_analytical_jacobian_rpy    68 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_craig_jacobian_dot_qdot          65 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin
  *   puma560_craig_det_jacobian               9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
  *   puma560_craig_manipulability             9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
  *   puma560_craig_singularity_elbow          1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
  *   puma560_craig_singularity_shoulder       5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
  *   puma560_craig_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   puma560_craig_joint_torques              50 mul, 28 add, 0 div, 0 neg, 5 cos, 5 sin
- *   puma560_craig_jacobian_dot               93 mul, 45 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_craig_joint_torques              38 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_craig_jacobian_dot               76 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin
  */
 #ifndef PUMA560_CRAIG_H
 #define PUMA560_CRAIG_H
@@ -52,7 +52,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin; 29 const temporaries
+ * ops: 47 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin; 31 const temporaries
  */
 void puma560_craig_fk(const double q[PUMA560_CRAIG_N], double T[16]);
 
@@ -61,7 +61,7 @@ void puma560_craig_fk(const double q[PUMA560_CRAIG_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_CRAIG_N] (out): row-major 6xN, twist [v; w]
- * ops: 36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin; 20 const temporaries
+ * ops: 36 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin; 20 const temporaries
  */
 void puma560_craig_jacobian(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_CRAIG_N]);
 
@@ -70,7 +70,7 @@ void puma560_craig_jacobian(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_
  * qd with both parts expressed in the tool frame.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_CRAIG_N] (out): row-major 6xN, twist [v; w]
- * ops: 58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin; 30 const temporaries
+ * ops: 57 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin; 32 const temporaries
  */
 void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_CRAIG_N]);
 
@@ -80,7 +80,7 @@ void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUM
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 55 mul, 21 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt; 41 const temporaries
+ * ops: 49 mul, 23 add, 7 div, 2 neg, 5 cos, 5 sin, 1 sqrt; 38 const temporaries
  */
 void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -90,7 +90,7 @@ void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doub
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 76 mul, 30 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt; 51 const temporaries
+ * ops: 68 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt; 47 const temporaries
  */
 void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -100,7 +100,7 @@ void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doub
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_CRAIG_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 106 mul, 57 add, 0 div, 3 neg, 5 cos, 5 sin; 41 const temporaries
+ * ops: 65 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin; 32 const temporaries
  */
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6]);
 
@@ -158,7 +158,7 @@ double puma560_craig_singularity_wrist(const double q[PUMA560_CRAIG_N]);
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PUMA560_CRAIG_N] (out): joint torques / forces
- * ops: 50 mul, 28 add, 0 div, 0 neg, 5 cos, 5 sin; 24 const temporaries
+ * ops: 38 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin; 22 const temporaries
  */
 void puma560_craig_joint_torques(const double q[PUMA560_CRAIG_N], const double wrench[6], double tau[PUMA560_CRAIG_N]);
 
@@ -190,7 +190,7 @@ void puma560_craig_velocity_ellipsoid_angular(const double q[PUMA560_CRAIG_N], d
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_CRAIG_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PUMA560_CRAIG_N] (out): row-major 6xN, twist [v; w]
- * ops: 93 mul, 45 add, 0 div, 3 neg, 5 cos, 5 sin; 49 const temporaries
+ * ops: 76 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin; 34 const temporaries
  */
 void puma560_craig_jacobian_dot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jd[6*PUMA560_CRAIG_N]);
 

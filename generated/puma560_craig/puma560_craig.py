@@ -98,22 +98,24 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c6 = cos(q6)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = c4*c6
-    t1 = s4*s6
-    t2 = -t1 + c5*t0
-    t3 = s23*s5
-    t4 = c23*t2 - c6*t3
-    t5 = c4*s6
-    t6 = c6*s4
-    t7 = -t5 - c5*t6
-    t8 = -t6 - c5*t5
-    t9 = c23*t8 + s6*t3
-    t10 = -t0 + c5*t1
-    t11 = c23*s5
-    t12 = -c4*t11 - c5*s23
-    t13 = s4*s5
-    t14 = 0.0203*c23 + 0.4318*c2 - 0.4318*s23
-    return (c1*t4 - s1*t7, c1*t9 - s1*t10, c1*t12 - s1*t13, -0.15005*s1 + c1*t14, c1*t7 + s1*t4, c1*t10 + s1*t9, c1*t13 + s1*t12, 0.15005*c1 + s1*t14, -c6*t11 - s23*t2, s6*t11 - s23*t8, c4*t3 - c23*c5, -0.0203*s23 - 0.4318*c23 - 0.4318*s2, 0.0, 0.0, 0.0, 1.0)
+    t0 = s4*s6
+    t1 = c4*s6
+    t2 = c6*s4
+    t3 = c4*c6
+    t4 = s23 - c2
+    t5 = 0.0203*c23 - 0.4318*t4
+    t6 = c23 + s2
+    t7 = c23*s5
+    t8 = s23*s5
+    t9 = s4*s5
+    t10 = t0 - c5*t3
+    t11 = c23*t10 + c6*t8
+    t12 = t1 + c5*t2
+    t13 = t2 + c5*t1
+    t14 = c23*t13 - s6*t8
+    t15 = t3 - c5*t0
+    t16 = c4*t7 + c5*s23
+    return (s1*t12 - c1*t11, s1*t15 - c1*t14, -c1*t16 - s1*t9, -0.15005*s1 + c1*t5, -c1*t12 - s1*t11, -c1*t15 - s1*t14, c1*t9 - s1*t16, 0.15005*c1 + s1*t5, s23*t10 - c6*t7, s23*t13 + s6*t7, c4*t8 - c23*c5, -0.0203*s23 - 0.4318*t6, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -125,22 +127,24 @@ def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s6, c6 = sincos(q6)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = c4*c6
-    t1 = s4*s6
-    t2 = -t1 + c5*t0
-    t3 = s23*s5
-    t4 = c23*t2 - c6*t3
-    t5 = c4*s6
-    t6 = c6*s4
-    t7 = -t5 - c5*t6
-    t8 = -t6 - c5*t5
-    t9 = c23*t8 + s6*t3
-    t10 = -t0 + c5*t1
-    t11 = c23*s5
-    t12 = -c4*t11 - c5*s23
-    t13 = s4*s5
-    t14 = 0.0203*c23 + 0.4318*c2 - 0.4318*s23
-    return (c1*t4 - s1*t7, c1*t9 - s1*t10, c1*t12 - s1*t13, -0.15005*s1 + c1*t14, c1*t7 + s1*t4, c1*t10 + s1*t9, c1*t13 + s1*t12, 0.15005*c1 + s1*t14, -c6*t11 - s23*t2, s6*t11 - s23*t8, c4*t3 - c23*c5, -0.0203*s23 - 0.4318*c23 - 0.4318*s2, 0.0, 0.0, 0.0, 1.0)
+    t0 = s4*s6
+    t1 = c4*s6
+    t2 = c6*s4
+    t3 = c4*c6
+    t4 = s23 - c2
+    t5 = 0.0203*c23 - 0.4318*t4
+    t6 = c23 + s2
+    t7 = c23*s5
+    t8 = s23*s5
+    t9 = s4*s5
+    t10 = t0 - c5*t3
+    t11 = c23*t10 + c6*t8
+    t12 = t1 + c5*t2
+    t13 = t2 + c5*t1
+    t14 = c23*t13 - s6*t8
+    t15 = t3 - c5*t0
+    t16 = c4*t7 + c5*s23
+    return (s1*t12 - c1*t11, s1*t15 - c1*t14, -c1*t16 - s1*t9, -0.15005*s1 + c1*t5, -c1*t12 - s1*t11, -c1*t15 - s1*t14, c1*t9 - s1*t16, 0.15005*c1 + s1*t5, s23*t10 - c6*t7, s23*t13 + s6*t7, c4*t8 - c23*c5, -0.0203*s23 - 0.4318*t6, 0.0, 0.0, 0.0, 1.0)
 
 
 _FK_T = struct.Struct("16d").pack
@@ -152,7 +156,7 @@ def fk(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
+    ops: 47 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -174,15 +178,15 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = -t2 - 0.4318*s2
-    t4 = c23*s4
-    t5 = c4*s5
-    t6 = -c23*t5 - c5*s23
-    t7 = s4*s5
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, -s1, -s1, -c1*s23, c1*t4 - c4*s1, c1*t6 - s1*t7, 0.0, c1, c1, -s1*s23, c1*c4 + s1*t4, c1*t7 + s1*t6, 1.0, 0.0, 0.0, -c23, -s23*s4, s23*t5 - c23*c5)
+    t0 = -0.0203*s23 - 0.4318*c23
+    t1 = 0.4318*s23 - 0.0203*c23
+    t2 = c1*s4
+    t3 = s1*s4
+    t4 = c4*s5
+    t5 = c23*t4 + c5*s23
+    t6 = t1 - 0.4318*c2
+    t7 = t0 - 0.4318*s2
+    return (-0.15005*c1 + s1*t6, c1*t7, c1*t0, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t6, s1*t7, s1*t0, 0.0, 0.0, 0.0, 0.0, t6, t1, 0.0, 0.0, 0.0, 0.0, -s1, -s1, -c1*s23, c23*t2 - c4*s1, -c1*t5 - s5*t3, 0.0, c1, c1, -s1*s23, c1*c4 + c23*t3, s5*t2 - s1*t5, 1.0, 0.0, 0.0, -c23, -s23*s4, s23*t4 - c23*c5)
 
 
 def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -193,15 +197,15 @@ def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s5, c5 = sincos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = -t2 - 0.4318*s2
-    t4 = c23*s4
-    t5 = c4*s5
-    t6 = -c23*t5 - c5*s23
-    t7 = s4*s5
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, -s1, -s1, -c1*s23, c1*t4 - c4*s1, c1*t6 - s1*t7, 0.0, c1, c1, -s1*s23, c1*c4 + s1*t4, c1*t7 + s1*t6, 1.0, 0.0, 0.0, -c23, -s23*s4, s23*t5 - c23*c5)
+    t0 = -0.0203*s23 - 0.4318*c23
+    t1 = 0.4318*s23 - 0.0203*c23
+    t2 = c1*s4
+    t3 = s1*s4
+    t4 = c4*s5
+    t5 = c23*t4 + c5*s23
+    t6 = t1 - 0.4318*c2
+    t7 = t0 - 0.4318*s2
+    return (-0.15005*c1 + s1*t6, c1*t7, c1*t0, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t6, s1*t7, s1*t0, 0.0, 0.0, 0.0, 0.0, t6, t1, 0.0, 0.0, 0.0, 0.0, -s1, -s1, -c1*s23, c23*t2 - c4*s1, -c1*t5 - s5*t3, 0.0, c1, c1, -s1*s23, c1*c4 + c23*t3, s5*t2 - s1*t5, 1.0, 0.0, 0.0, -c23, -s23*s4, s23*t4 - c23*c5)
 
 
 _JACOBIAN_J = struct.Struct("36d").pack
@@ -213,7 +217,7 @@ def jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin
+    ops: 36 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -235,25 +239,27 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c6 = cos(q6)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.4318*s23 - 0.0203*c23 - 0.4318*c2
-    t1 = 0.15005*c23
-    t2 = s4*t0 - c4*t1
-    t3 = 0.15005*s23
-    t4 = c5*t2 + s5*t3
-    t5 = c4*t0 + s4*t1
-    t6 = 0.0203 + 0.4318*c3
-    t7 = -0.4318 + 0.4318*s3
+    t0 = 0.0203 + 0.4318*c3
+    t1 = s4*s5
+    t2 = s23 - c2
+    t3 = 0.0203*c23 - 0.4318*t2
+    t4 = -1.0 + s3
+    t5 = 0.4318*t4
+    t6 = c6*s4
+    t7 = s4*s6
     t8 = c4*c5
-    t9 = s5*t6 + t7*t8
-    t10 = s4*s6
-    t11 = 0.0203*s5 - 0.4318*t8
-    t12 = c6*s4
-    t13 = c4*s5
-    t14 = -c23*s5 - s23*t8
-    t15 = -c4*s6 - c5*t12
-    t16 = c5*t10 - c4*c6
-    t17 = s4*s5
-    return (c6*t4 + s6*t5, c6*t9 - t10*t7, 0.4318*t10 + c6*t11, 0.0, 0.0, 0.0, c6*t5 - s6*t4, -s6*t9 - t12*t7, 0.4318*t12 - s6*t11, 0.0, 0.0, 0.0, c5*t3 - s5*t2, c5*t6 - t13*t7, 0.0203*c5 + 0.4318*t13, 0.0, 0.0, 0.0, c6*t14 + s23*t10, t15, t15, c6*s5, -s6, 0.0, s23*t12 - s6*t14, t16, t16, -s5*s6, -c6, 0.0, s23*t13 - c23*c5, t17, t17, c5, 0.0, 1.0)
+    t9 = c4*s5
+    t10 = 0.15005*s23
+    t11 = 0.15005*c23
+    t12 = 0.0203*s5 - 0.4318*t8
+    t13 = c23*s5 + s23*t8
+    t14 = -c4*s6 - c5*t6
+    t15 = c5*t7 - c4*c6
+    t16 = c4*t11 + s4*t3
+    t17 = s5*t10 - c5*t16
+    t18 = c4*t3 - s4*t11
+    t19 = s5*t0 + t5*t8
+    return (c6*t17 - s6*t18, c6*t19 - t5*t7, 0.4318*t7 + c6*t12, 0.0, 0.0, 0.0, -c6*t18 - s6*t17, -s6*t19 - t5*t6, 0.4318*t6 - s6*t12, 0.0, 0.0, 0.0, c5*t10 + s5*t16, c5*t0 - t5*t9, 0.0203*c5 + 0.4318*t9, 0.0, 0.0, 0.0, s23*t7 - c6*t13, t14, t14, c6*s5, -s6, 0.0, s23*t6 + s6*t13, t15, t15, -s5*s6, -c6, 0.0, s23*t9 - c23*c5, t1, t1, c5, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -264,25 +270,27 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s6, c6 = sincos(q6)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.4318*s23 - 0.0203*c23 - 0.4318*c2
-    t1 = 0.15005*c23
-    t2 = s4*t0 - c4*t1
-    t3 = 0.15005*s23
-    t4 = c5*t2 + s5*t3
-    t5 = c4*t0 + s4*t1
-    t6 = 0.0203 + 0.4318*c3
-    t7 = -0.4318 + 0.4318*s3
+    t0 = 0.0203 + 0.4318*c3
+    t1 = s4*s5
+    t2 = s23 - c2
+    t3 = 0.0203*c23 - 0.4318*t2
+    t4 = -1.0 + s3
+    t5 = 0.4318*t4
+    t6 = c6*s4
+    t7 = s4*s6
     t8 = c4*c5
-    t9 = s5*t6 + t7*t8
-    t10 = s4*s6
-    t11 = 0.0203*s5 - 0.4318*t8
-    t12 = c6*s4
-    t13 = c4*s5
-    t14 = -c23*s5 - s23*t8
-    t15 = -c4*s6 - c5*t12
-    t16 = c5*t10 - c4*c6
-    t17 = s4*s5
-    return (c6*t4 + s6*t5, c6*t9 - t10*t7, 0.4318*t10 + c6*t11, 0.0, 0.0, 0.0, c6*t5 - s6*t4, -s6*t9 - t12*t7, 0.4318*t12 - s6*t11, 0.0, 0.0, 0.0, c5*t3 - s5*t2, c5*t6 - t13*t7, 0.0203*c5 + 0.4318*t13, 0.0, 0.0, 0.0, c6*t14 + s23*t10, t15, t15, c6*s5, -s6, 0.0, s23*t12 - s6*t14, t16, t16, -s5*s6, -c6, 0.0, s23*t13 - c23*c5, t17, t17, c5, 0.0, 1.0)
+    t9 = c4*s5
+    t10 = 0.15005*s23
+    t11 = 0.15005*c23
+    t12 = 0.0203*s5 - 0.4318*t8
+    t13 = c23*s5 + s23*t8
+    t14 = -c4*s6 - c5*t6
+    t15 = c5*t7 - c4*c6
+    t16 = c4*t11 + s4*t3
+    t17 = s5*t10 - c5*t16
+    t18 = c4*t3 - s4*t11
+    t19 = s5*t0 + t5*t8
+    return (c6*t17 - s6*t18, c6*t19 - t5*t7, 0.4318*t7 + c6*t12, 0.0, 0.0, 0.0, -c6*t18 - s6*t17, -s6*t19 - t5*t6, 0.4318*t6 - s6*t12, 0.0, 0.0, 0.0, c5*t10 + s5*t16, c5*t0 - t5*t9, 0.0203*c5 + 0.4318*t9, 0.0, 0.0, 0.0, s23*t7 - c6*t13, t14, t14, c6*s5, -s6, 0.0, s23*t6 + s6*t13, t15, t15, -s5*s6, -c6, 0.0, s23*t9 - c23*c5, t1, t1, c5, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
@@ -294,7 +302,7 @@ def jacobian_tool(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 58 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
+    ops: 57 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -316,36 +324,33 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c5 = cos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = -t2 - 0.4318*s2
-    t4 = c4*s5
-    t5 = c23*c5 - s23*t4
-    t6 = -c23*t4 - c5*s23
-    t7 = s4*s5
-    t8 = c1*t6 - s1*t7
-    t9 = c1*t7 + s1*t6
-    t10 = t8*t8 + t9*t9
-    t11 = 1.0/t10
-    t12 = s1*t8
-    t13 = c1*t9
-    t14 = t13 - t12
-    t15 = t11*t14
-    t16 = t15*t5
-    t17 = c1*t8
-    t18 = s1*t9
-    t19 = -t17 - t18
-    t20 = c23*s4
-    t21 = c1*c4 + s1*t20
-    t22 = c1*t20 - c4*s1
-    t23 = t21*t9 + t22*t8
-    t24 = 1.0/sqrt(t10)
-    t25 = -t19*t24
-    t26 = s23*t11
-    t27 = t19*t26
-    t28 = t11*t23
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t16, t16, -c23 + t27*t5, t28*t5 - s23*s4, 0.0, 0.0, t25, t25, s23*t14*t24, t24*(t21*t8 - t22*t9), 0.0, 0.0, t15, t15, t27, t28, 1.0)
+    t0 = 0.0203*c23
+    t1 = 0.0203*s23
+    t2 = -t1 - 0.4318*c23
+    t3 = c2 - s23
+    t4 = -t0 - 0.4318*t3
+    t5 = c23 + s2
+    t6 = -t1 - 0.4318*t5
+    t7 = c1*s4
+    t8 = s1*s4
+    t9 = c4*s5
+    t10 = c23*t9 + c5*s23
+    t11 = c1*t10 + s5*t8
+    t12 = s1*t10 - s5*t7
+    t13 = t11*t11 + t12*t12
+    t14 = c23*c5 - s23*t9
+    t15 = c1*c4 + c23*t8
+    t16 = c4*s1 - c23*t7
+    t17 = sqrt(t13)
+    t18 = s1*t11 - c1*t12
+    t19 = t18/t13
+    t20 = c1*t11 + s1*t12
+    t21 = t11*t16 - t12*t15
+    t22 = -t20/t17
+    t23 = t14/t13
+    t24 = t18*t23
+    t25 = s23*t20
+    return (-0.15005*c1 + s1*t4, c1*t6, c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t4, s1*t6, s1*t2, 0.0, 0.0, 0.0, 0.0, t4, -t0 + 0.4318*s23, 0.0, 0.0, 0.0, 1.0, t24, t24, -c23 + t23*t25, t21*t23 - s23*s4, -t14, 0.0, t22, t22, s23*t18/t17, (-t11*t15 - t12*t16)/t17, 0.0, 0.0, t19, t19, t25/t13, t21/t13, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -356,36 +361,33 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s5, c5 = sincos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = -t2 - 0.4318*s2
-    t4 = c4*s5
-    t5 = c23*c5 - s23*t4
-    t6 = -c23*t4 - c5*s23
-    t7 = s4*s5
-    t8 = c1*t6 - s1*t7
-    t9 = c1*t7 + s1*t6
-    t10 = t8*t8 + t9*t9
-    t11 = 1.0/t10
-    t12 = s1*t8
-    t13 = c1*t9
-    t14 = t13 - t12
-    t15 = t11*t14
-    t16 = t15*t5
-    t17 = c1*t8
-    t18 = s1*t9
-    t19 = -t17 - t18
-    t20 = c23*s4
-    t21 = c1*c4 + s1*t20
-    t22 = c1*t20 - c4*s1
-    t23 = t21*t9 + t22*t8
-    t24 = 1.0/sqrt(t10)
-    t25 = -t19*t24
-    t26 = s23*t11
-    t27 = t19*t26
-    t28 = t11*t23
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 1.0, t16, t16, -c23 + t27*t5, t28*t5 - s23*s4, 0.0, 0.0, t25, t25, s23*t14*t24, t24*(t21*t8 - t22*t9), 0.0, 0.0, t15, t15, t27, t28, 1.0)
+    t0 = 0.0203*c23
+    t1 = 0.0203*s23
+    t2 = -t1 - 0.4318*c23
+    t3 = c2 - s23
+    t4 = -t0 - 0.4318*t3
+    t5 = c23 + s2
+    t6 = -t1 - 0.4318*t5
+    t7 = c1*s4
+    t8 = s1*s4
+    t9 = c4*s5
+    t10 = c23*t9 + c5*s23
+    t11 = c1*t10 + s5*t8
+    t12 = s1*t10 - s5*t7
+    t13 = t11*t11 + t12*t12
+    t14 = c23*c5 - s23*t9
+    t15 = c1*c4 + c23*t8
+    t16 = c4*s1 - c23*t7
+    t17 = sqrt(t13)
+    t18 = s1*t11 - c1*t12
+    t19 = t18/t13
+    t20 = c1*t11 + s1*t12
+    t21 = t11*t16 - t12*t15
+    t22 = -t20/t17
+    t23 = t14/t13
+    t24 = t18*t23
+    t25 = s23*t20
+    return (-0.15005*c1 + s1*t4, c1*t6, c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t4, s1*t6, s1*t2, 0.0, 0.0, 0.0, 0.0, t4, -t0 + 0.4318*s23, 0.0, 0.0, 0.0, 1.0, t24, t24, -c23 + t23*t25, t21*t23 - s23*s4, -t14, 0.0, t22, t22, s23*t18/t17, (-t11*t15 - t12*t16)/t17, 0.0, 0.0, t19, t19, t25/t13, t21/t13, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -398,7 +400,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 55 mul, 21 add, 2 div, 5 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 49 mul, 23 add, 7 div, 2 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -422,44 +424,40 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c6 = cos(q6)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = -t2 - 0.4318*s2
-    t4 = c5*c6
-    t5 = c4*t4 - s4*s6
-    t6 = c6*s5
-    t7 = c23*t5 - s23*t6
-    t8 = -c4*s6 - s4*t4
-    t9 = c1*t7 - s1*t8
-    t10 = c1*t8 + s1*t7
-    t11 = t10*t10 + t9*t9
-    t12 = 1.0/t11
-    t13 = s1*t9
-    t14 = c1*t10
-    t15 = t14 - t13
-    t16 = t12*t15
-    t17 = c1*t9
-    t18 = s1*t10
-    t19 = -t17 - t18
-    t20 = c23*s4
-    t21 = c1*c4 + s1*t20
-    t22 = c1*t20 - c4*s1
-    t23 = t10*t21 + t22*t9
-    t24 = c4*s5
-    t25 = -c23*t24 - c5*s23
-    t26 = s4*s5
-    t27 = c1*t25 - s1*t26
-    t28 = c1*t26 + s1*t25
-    t29 = t12*(t10*t28 + t27*t9)
-    t30 = 1.0/sqrt(t11)
-    t31 = -t19*t30
-    t32 = c23*t6 + s23*t5
-    t33 = t16*t32
-    t34 = s23*t12
-    t35 = t12*t23
-    t36 = t19*t34
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t16, t16, t36, t35, t29, 0.0, t31, t31, s23*t15*t30, t30*(t21*t9 - t10*t22), t30*(t28*t9 - t10*t27), 1.0, t33, t33, -c23 + t32*t36, t32*t35 - s23*s4, s23*t24 + t29*t32 - c23*c5)
+    t0 = 0.0203*c23
+    t1 = 0.0203*s23
+    t2 = -t1 - 0.4318*c23
+    t3 = c2 - s23
+    t4 = -t0 - 0.4318*t3
+    t5 = c23 + s2
+    t6 = -t1 - 0.4318*t5
+    t7 = c5*c6
+    t8 = s4*s6 - c4*t7
+    t9 = c4*s6 + s4*t7
+    t10 = c6*s5
+    t11 = c4*s5
+    t12 = s4*s5
+    t13 = c23*s4
+    t14 = c23*t8 + s23*t10
+    t15 = s1*t9 - c1*t14
+    t16 = c1*t9 + s1*t14
+    t17 = -t15*t15 - t16*t16
+    t18 = c1*c4 + s1*t13
+    t19 = c4*s1 - c1*t13
+    t20 = c23*t11 + c5*s23
+    t21 = c1*t20 + s1*t12
+    t22 = s1*t20 - c1*t12
+    t23 = sqrt(-t17)
+    t24 = c1*t16 + s1*t15
+    t25 = t24/t17
+    t26 = c1*t15 - s1*t16
+    t27 = t15*t19 + t16*t18
+    t28 = t15*t21 - t16*t22
+    t29 = t26/t23
+    t30 = s23*t26
+    t31 = (c23*t10 - s23*t8)/t17
+    t32 = t24*t31
+    return (-0.15005*c1 + s1*t4, c1*t6, c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t4, s1*t6, s1*t2, 0.0, 0.0, 0.0, 0.0, t4, -t0 + 0.4318*s23, 0.0, 0.0, 0.0, 0.0, t25, t25, t30/t17, t27/t17, t28/t17, 0.0, t29, t29, -s23*t24/t23, (t15*t18 - t16*t19)/t23, (-t15*t22 - t16*t21)/t23, 1.0, t32, t32, -c23 + t30*t31, t27*t31 - s23*s4, s23*t11 + t28*t31 - c23*c5)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -471,44 +469,40 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s6, c6 = sincos(q6)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = -t2 - 0.4318*s2
-    t4 = c5*c6
-    t5 = c4*t4 - s4*s6
-    t6 = c6*s5
-    t7 = c23*t5 - s23*t6
-    t8 = -c4*s6 - s4*t4
-    t9 = c1*t7 - s1*t8
-    t10 = c1*t8 + s1*t7
-    t11 = t10*t10 + t9*t9
-    t12 = 1.0/t11
-    t13 = s1*t9
-    t14 = c1*t10
-    t15 = t14 - t13
-    t16 = t12*t15
-    t17 = c1*t9
-    t18 = s1*t10
-    t19 = -t17 - t18
-    t20 = c23*s4
-    t21 = c1*c4 + s1*t20
-    t22 = c1*t20 - c4*s1
-    t23 = t10*t21 + t22*t9
-    t24 = c4*s5
-    t25 = -c23*t24 - c5*s23
-    t26 = s4*s5
-    t27 = c1*t25 - s1*t26
-    t28 = c1*t26 + s1*t25
-    t29 = t12*(t10*t28 + t27*t9)
-    t30 = 1.0/sqrt(t11)
-    t31 = -t19*t30
-    t32 = c23*t6 + s23*t5
-    t33 = t16*t32
-    t34 = s23*t12
-    t35 = t12*t23
-    t36 = t19*t34
-    return (-0.15005*c1 - s1*t1, c1*t3, -c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 + c1*t1, s1*t3, -s1*t2, 0.0, 0.0, 0.0, 0.0, -t1, -t0, 0.0, 0.0, 0.0, 0.0, t16, t16, t36, t35, t29, 0.0, t31, t31, s23*t15*t30, t30*(t21*t9 - t10*t22), t30*(t28*t9 - t10*t27), 1.0, t33, t33, -c23 + t32*t36, t32*t35 - s23*s4, s23*t24 + t29*t32 - c23*c5)
+    t0 = 0.0203*c23
+    t1 = 0.0203*s23
+    t2 = -t1 - 0.4318*c23
+    t3 = c2 - s23
+    t4 = -t0 - 0.4318*t3
+    t5 = c23 + s2
+    t6 = -t1 - 0.4318*t5
+    t7 = c5*c6
+    t8 = s4*s6 - c4*t7
+    t9 = c4*s6 + s4*t7
+    t10 = c6*s5
+    t11 = c4*s5
+    t12 = s4*s5
+    t13 = c23*s4
+    t14 = c23*t8 + s23*t10
+    t15 = s1*t9 - c1*t14
+    t16 = c1*t9 + s1*t14
+    t17 = -t15*t15 - t16*t16
+    t18 = c1*c4 + s1*t13
+    t19 = c4*s1 - c1*t13
+    t20 = c23*t11 + c5*s23
+    t21 = c1*t20 + s1*t12
+    t22 = s1*t20 - c1*t12
+    t23 = sqrt(-t17)
+    t24 = c1*t16 + s1*t15
+    t25 = t24/t17
+    t26 = c1*t15 - s1*t16
+    t27 = t15*t19 + t16*t18
+    t28 = t15*t21 - t16*t22
+    t29 = t26/t23
+    t30 = s23*t26
+    t31 = (c23*t10 - s23*t8)/t17
+    t32 = t24*t31
+    return (-0.15005*c1 + s1*t4, c1*t6, c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t4, s1*t6, s1*t2, 0.0, 0.0, 0.0, 0.0, t4, -t0 + 0.4318*s23, 0.0, 0.0, 0.0, 0.0, t25, t25, t30/t17, t27/t17, t28/t17, 0.0, t29, t29, -s23*t24/t23, (t15*t18 - t16*t19)/t23, (-t15*t22 - t16*t21)/t23, 1.0, t32, t32, -c23 + t30*t31, t27*t31 - s23*s4, s23*t11 + t28*t31 - c23*c5)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
@@ -521,7 +515,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 76 mul, 30 add, 2 div, 5 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 68 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -543,36 +537,27 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     c5 = cos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = t2 + 0.4318*s2
-    t4 = qd3*t2
-    t5 = qd2*t3
-    t6 = -t4 - t5
-    t7 = -qd2*t1 - qd3*t0
-    t8 = qd1*s1
-    t9 = qd2 + qd3
-    t10 = -t0*t9
-    t11 = c1*qd1
-    t12 = -c23*t9
-    t13 = c1*c4
-    t14 = s1*s4
-    t15 = t13 + c23*t14
-    t16 = c1*s4
-    t17 = -s23*t9
-    t18 = c5*s23
-    t19 = c23*s5
-    t20 = t18 + c4*t19
-    t21 = c23*c5
-    t22 = s23*s5
-    t23 = t22 - c4*t21
-    t24 = t9*(-t21 + c4*t22)
-    t25 = c23*t16 - c4*s1
-    t26 = qd4*s5
-    t27 = qd4*s23
-    t28 = c23*s1
-    return (qd1*(qd1*(0.15005*s1 - c1*t1) - s1*t6) + qd2*(c1*t7 + t3*t8) + qd3*(c1*t10 + t2*t8), qd1*(c1*t6 + qd1*(-0.15005*c1 - s1*t1)) + qd2*(s1*t7 - t11*t3) + qd3*(s1*t10 - t11*t2), t4*t9 - qd2*t6, qd4*(c1*t12 + s23*t8) + qd5*(qd4*(t14 + c23*t13) + t16*t17 - qd1*t15) + qd6*(c1*t24 + qd1*(s1*t20 - s5*t16) + qd5*(c1*t23 - c5*t14) + t25*t26) - t11*t9, qd4*(-s23*t11 - t28*t9) + qd5*(qd1*t25 + qd4*(-t16 + c4*t28) + t14*t17) + qd6*(qd1*(-c1*t20 - s5*t14) + qd5*(c5*t16 + s1*t23) + s1*t24 + t15*t26) - t8*t9, qd5*(s4*t12 - c4*t27) + qd6*(qd5*(t19 + c4*t18) + t20*t9 - qd4*s4*t22) + t27*t9)
+    t0 = 0.0203*s23 + 0.4318*c23
+    t1 = 0.0203*c23 - 0.4318*s23
+    t2 = qd3*t0
+    t3 = s23*s5
+    t4 = c23*c5
+    t5 = qd2 + qd3
+    t6 = qd2*(t0 + 0.4318*s2)
+    t7 = t2 + t6
+    t8 = qd1*qd1
+    t9 = qd6*(c5*s23 + c23*c4*s5)
+    t10 = c4*qd5
+    t11 = qd5*s4
+    t12 = c5*qd6
+    t13 = qd6*s5
+    t14 = t11*t12 - qd1*(t9 + qd4*s23 - c23*t11) - qd4*(t11 - c4*t13)
+    t15 = t10 + s4*t13
+    t16 = (t1 + 0.4318*c2)*(t8 + qd2*qd2) + qd3*t1*(qd3 + 2.0*qd2)
+    t17 = qd4*(t5 - t15)
+    t18 = c23*t17 + qd1*(t15 + t5) + t5*(qd6*(t4 - c4*t3) + s23*t11) - qd5*qd6*(t3 - c4*t4)
+    t19 = 0.15005*t8 + 2.0*qd1*t7
+    return (s1*t19 - c1*t16, -c1*t19 - s1*t16, qd2*(t6 + 2.0*t2) + qd3*t2, -c1*t18 - s1*t14, c1*t14 - s1*t18, s23*(t17 + t10*t12) + t5*t9 - c23*qd5*(-t13 + s4*t5))
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -583,36 +568,27 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     s5, c5 = sincos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = t2 + 0.4318*s2
-    t4 = qd3*t2
-    t5 = qd2*t3
-    t6 = -t4 - t5
-    t7 = -qd2*t1 - qd3*t0
-    t8 = qd1*s1
-    t9 = qd2 + qd3
-    t10 = -t0*t9
-    t11 = c1*qd1
-    t12 = -c23*t9
-    t13 = c1*c4
-    t14 = s1*s4
-    t15 = t13 + c23*t14
-    t16 = c1*s4
-    t17 = -s23*t9
-    t18 = c5*s23
-    t19 = c23*s5
-    t20 = t18 + c4*t19
-    t21 = c23*c5
-    t22 = s23*s5
-    t23 = t22 - c4*t21
-    t24 = t9*(-t21 + c4*t22)
-    t25 = c23*t16 - c4*s1
-    t26 = qd4*s5
-    t27 = qd4*s23
-    t28 = c23*s1
-    return (qd1*(qd1*(0.15005*s1 - c1*t1) - s1*t6) + qd2*(c1*t7 + t3*t8) + qd3*(c1*t10 + t2*t8), qd1*(c1*t6 + qd1*(-0.15005*c1 - s1*t1)) + qd2*(s1*t7 - t11*t3) + qd3*(s1*t10 - t11*t2), t4*t9 - qd2*t6, qd4*(c1*t12 + s23*t8) + qd5*(qd4*(t14 + c23*t13) + t16*t17 - qd1*t15) + qd6*(c1*t24 + qd1*(s1*t20 - s5*t16) + qd5*(c1*t23 - c5*t14) + t25*t26) - t11*t9, qd4*(-s23*t11 - t28*t9) + qd5*(qd1*t25 + qd4*(-t16 + c4*t28) + t14*t17) + qd6*(qd1*(-c1*t20 - s5*t14) + qd5*(c5*t16 + s1*t23) + s1*t24 + t15*t26) - t8*t9, qd5*(s4*t12 - c4*t27) + qd6*(qd5*(t19 + c4*t18) + t20*t9 - qd4*s4*t22) + t27*t9)
+    t0 = 0.0203*s23 + 0.4318*c23
+    t1 = 0.0203*c23 - 0.4318*s23
+    t2 = qd3*t0
+    t3 = s23*s5
+    t4 = c23*c5
+    t5 = qd2 + qd3
+    t6 = qd2*(t0 + 0.4318*s2)
+    t7 = t2 + t6
+    t8 = qd1*qd1
+    t9 = qd6*(c5*s23 + c23*c4*s5)
+    t10 = c4*qd5
+    t11 = qd5*s4
+    t12 = c5*qd6
+    t13 = qd6*s5
+    t14 = t11*t12 - qd1*(t9 + qd4*s23 - c23*t11) - qd4*(t11 - c4*t13)
+    t15 = t10 + s4*t13
+    t16 = (t1 + 0.4318*c2)*(t8 + qd2*qd2) + qd3*t1*(qd3 + 2.0*qd2)
+    t17 = qd4*(t5 - t15)
+    t18 = c23*t17 + qd1*(t15 + t5) + t5*(qd6*(t4 - c4*t3) + s23*t11) - qd5*qd6*(t3 - c4*t4)
+    t19 = 0.15005*t8 + 2.0*qd1*t7
+    return (s1*t19 - c1*t16, -c1*t19 - s1*t16, qd2*(t6 + 2.0*t2) + qd3*t2, -c1*t18 - s1*t14, c1*t14 - s1*t18, s23*(t17 + t10*t12) + t5*t9 - c23*qd5*(-t13 + s4*t5))
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -625,7 +601,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 106 mul, 57 add, 0 div, 3 neg, 5 cos, 5 sin
+    ops: 65 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -820,19 +796,17 @@ def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos
     c5 = cos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = -t2 - 0.4318*s2
-    t4 = c1*fx
-    t5 = fy*s1
-    t6 = c1*ny - nx*s1
-    t7 = c23*s4
-    t8 = c4*s5
-    t9 = -c23*t8 - c5*s23
-    t10 = s4*s5
-    t11 = t4 + t5
-    return (nz + fx*(-0.15005*c1 - s1*t1) + fy*(-0.15005*s1 + c1*t1), t6 + t11*t3 - fz*t1, t6 - fz*t0 - t11*t2, s23*(-c1*nx - ny*s1) - c23*nz, nx*(c1*t7 - c4*s1) + ny*(c1*c4 + s1*t7) - nz*s23*s4, nx*(c1*t9 - s1*t10) + ny*(c1*t10 + s1*t9) + nz*(s23*t8 - c23*c5))
+    t0 = 0.0203*c23
+    t1 = 0.0203*s23 + 0.4318*c23
+    t2 = c23*nz
+    t3 = c2 - s23
+    t4 = t0 + 0.4318*t3
+    t5 = c1*fx + fy*s1
+    t6 = c1*nx + ny*s1
+    t7 = c4*s5
+    t8 = c1*ny - nx*s1
+    t9 = nz*s23
+    return (nz - 0.15005*t5 - t4*(fx*s1 - c1*fy), t8 - fz*t4 - t5*(t1 + 0.4318*s2), t8 - fz*(t0 - 0.4318*s23) - t1*t5, -t2 - s23*t6, c4*t8 - s4*(t9 - c23*t6), t7*t9 - c5*t2 - t6*(c23*t7 + c5*s23) + s4*s5*t8)
 
 
 def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sqrt):
@@ -843,19 +817,17 @@ def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sq
     s5, c5 = sincos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = 0.0203*s23 + 0.4318*c23
-    t3 = -t2 - 0.4318*s2
-    t4 = c1*fx
-    t5 = fy*s1
-    t6 = c1*ny - nx*s1
-    t7 = c23*s4
-    t8 = c4*s5
-    t9 = -c23*t8 - c5*s23
-    t10 = s4*s5
-    t11 = t4 + t5
-    return (nz + fx*(-0.15005*c1 - s1*t1) + fy*(-0.15005*s1 + c1*t1), t6 + t11*t3 - fz*t1, t6 - fz*t0 - t11*t2, s23*(-c1*nx - ny*s1) - c23*nz, nx*(c1*t7 - c4*s1) + ny*(c1*c4 + s1*t7) - nz*s23*s4, nx*(c1*t9 - s1*t10) + ny*(c1*t10 + s1*t9) + nz*(s23*t8 - c23*c5))
+    t0 = 0.0203*c23
+    t1 = 0.0203*s23 + 0.4318*c23
+    t2 = c23*nz
+    t3 = c2 - s23
+    t4 = t0 + 0.4318*t3
+    t5 = c1*fx + fy*s1
+    t6 = c1*nx + ny*s1
+    t7 = c4*s5
+    t8 = c1*ny - nx*s1
+    t9 = nz*s23
+    return (nz - 0.15005*t5 - t4*(fx*s1 - c1*fy), t8 - fz*t4 - t5*(t1 + 0.4318*s2), t8 - fz*(t0 - 0.4318*s23) - t1*t5, -t2 - s23*t6, c4*t8 - s4*(t9 - c23*t6), t7*t9 - c5*t2 - t6*(c23*t7 + c5*s23) + s4*s5*t8)
 
 
 _JOINT_TORQUES_TAU = struct.Struct("6d").pack
@@ -868,7 +840,7 @@ def joint_torques(q, wrench):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 6)
-    ops: 50 mul, 28 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 38 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -919,44 +891,29 @@ def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin
     c5 = cos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = c1*t1
-    t3 = 0.0203*s23 + 0.4318*c23
-    t4 = t3 + 0.4318*s2
-    t5 = qd2*t4
-    t6 = qd3*t3
-    t7 = c1*t0
-    t8 = qd3*t7
-    t9 = s1*t1
-    t10 = c1*qd1
-    t11 = s1*t0
-    t12 = qd3*t11
-    t13 = qd2 + qd3
-    t14 = c1*c23
-    t15 = c1*c4
-    t16 = s1*s4
-    t17 = t15 + c23*t16
-    t18 = c1*s4
-    t19 = s23*t18
-    t20 = c5*s23
-    t21 = c23*s5
-    t22 = t20 + c4*t21
-    t23 = s23*s5
-    t24 = c23*c5
-    t25 = -t23 + c4*t24
-    t26 = t24 - c4*t23
-    t27 = c1*t26
-    t28 = c4*s1
-    t29 = -t28 + c23*t18
-    t30 = -qd1*s1
-    t31 = c23*s1
-    t32 = s23*t16
-    t33 = s1*t26
-    t34 = c23*s4
-    t35 = qd4*s5
-    t36 = t5 + t6
-    return (s1*t36 - qd1*(t2 - 0.15005*s1), -t8 - qd2*t2 - t30*t4, -t13*t7 - t3*t30, 0.0, 0.0, 0.0, -c1*t36 - qd1*(t9 + 0.15005*c1), -t12 - qd2*t9 - t10*t4, -t10*t3 - t11*t13, 0.0, 0.0, 0.0, 0.0, t36, t13*t3, 0.0, 0.0, 0.0, 0.0, -t10, -t10, -s23*t30 - t13*t14, qd4*(t16 + c23*t15) - qd1*t17 - t13*t19, t29*t35 - qd1*(s5*t18 - s1*t22) - qd5*(c1*t25 + c5*t16) - t13*t27, 0.0, t30, t30, -s23*t10 - t13*t31, qd1*t29 - qd4*(t18 - c23*t28) - t13*t32, qd5*(c5*t18 - s1*t25) + t17*t35 - qd1*(c1*t22 + s5*t16) - t13*t33, 0.0, 0.0, 0.0, s23*t13, -t13*t34 - c4*qd4*s23, qd5*(t21 + c4*t20) + t13*t22 - qd4*s4*t23)
+    t0 = 0.0203*s23 + 0.4318*c23
+    t1 = 0.0203*c23 - 0.4318*s23
+    t2 = -c1*qd1
+    t3 = -qd1*s1
+    t4 = qd2 + qd3
+    t5 = c1*t4
+    t6 = s1*t4
+    t7 = c23*c4
+    t8 = c5*s23 + s5*t7
+    t9 = t1 + 0.4318*c2
+    t10 = t0 + 0.4318*s2
+    t11 = qd2*t10 + qd3*t0
+    t12 = qd2*t9 + qd3*t1
+    t13 = s4*(qd4 - c23*qd1)
+    t14 = qd1 - c23*qd4
+    t15 = c5*qd5
+    t16 = s23*s4
+    t17 = c4*t14 + t16*t4
+    t18 = t11 + 0.15005*qd1
+    t19 = c4*s23
+    t20 = s4*t15 - qd1*t8 + c4*qd4*s5
+    t21 = t4*(c23*c5 - s5*t19) - qd5*(s23*s5 - c5*t7) + s4*s5*t14
+    return (s1*t18 + t2*t9, -c1*t12 - t10*t3, -t0*t3 - t1*t5, 0.0, 0.0, 0.0, t3*t9 - c1*t18, t10*t2 - s1*t12, t0*t2 - t1*t6, 0.0, 0.0, 0.0, 0.0, t11, t0*t4, 0.0, 0.0, 0.0, 0.0, t2, t2, -c23*t5 - s23*t3, s1*t13 - c1*t17, -c1*t21 - s1*t20, 0.0, t3, t3, s23*t2 - c23*t6, -c1*t13 - s1*t17, c1*t20 - s1*t21, 0.0, 0.0, 0.0, s23*t4, -qd4*t19 - c23*s4*t4, s5*(c23*qd5 - qd4*t16) + t15*t19 + t4*t8)
 
 
 def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -967,44 +924,29 @@ def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sinco
     s5, c5 = sincos(q5)
     s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    t0 = 0.0203*c23 - 0.4318*s23
-    t1 = t0 + 0.4318*c2
-    t2 = c1*t1
-    t3 = 0.0203*s23 + 0.4318*c23
-    t4 = t3 + 0.4318*s2
-    t5 = qd2*t4
-    t6 = qd3*t3
-    t7 = c1*t0
-    t8 = qd3*t7
-    t9 = s1*t1
-    t10 = c1*qd1
-    t11 = s1*t0
-    t12 = qd3*t11
-    t13 = qd2 + qd3
-    t14 = c1*c23
-    t15 = c1*c4
-    t16 = s1*s4
-    t17 = t15 + c23*t16
-    t18 = c1*s4
-    t19 = s23*t18
-    t20 = c5*s23
-    t21 = c23*s5
-    t22 = t20 + c4*t21
-    t23 = s23*s5
-    t24 = c23*c5
-    t25 = -t23 + c4*t24
-    t26 = t24 - c4*t23
-    t27 = c1*t26
-    t28 = c4*s1
-    t29 = -t28 + c23*t18
-    t30 = -qd1*s1
-    t31 = c23*s1
-    t32 = s23*t16
-    t33 = s1*t26
-    t34 = c23*s4
-    t35 = qd4*s5
-    t36 = t5 + t6
-    return (s1*t36 - qd1*(t2 - 0.15005*s1), -t8 - qd2*t2 - t30*t4, -t13*t7 - t3*t30, 0.0, 0.0, 0.0, -c1*t36 - qd1*(t9 + 0.15005*c1), -t12 - qd2*t9 - t10*t4, -t10*t3 - t11*t13, 0.0, 0.0, 0.0, 0.0, t36, t13*t3, 0.0, 0.0, 0.0, 0.0, -t10, -t10, -s23*t30 - t13*t14, qd4*(t16 + c23*t15) - qd1*t17 - t13*t19, t29*t35 - qd1*(s5*t18 - s1*t22) - qd5*(c1*t25 + c5*t16) - t13*t27, 0.0, t30, t30, -s23*t10 - t13*t31, qd1*t29 - qd4*(t18 - c23*t28) - t13*t32, qd5*(c5*t18 - s1*t25) + t17*t35 - qd1*(c1*t22 + s5*t16) - t13*t33, 0.0, 0.0, 0.0, s23*t13, -t13*t34 - c4*qd4*s23, qd5*(t21 + c4*t20) + t13*t22 - qd4*s4*t23)
+    t0 = 0.0203*s23 + 0.4318*c23
+    t1 = 0.0203*c23 - 0.4318*s23
+    t2 = -c1*qd1
+    t3 = -qd1*s1
+    t4 = qd2 + qd3
+    t5 = c1*t4
+    t6 = s1*t4
+    t7 = c23*c4
+    t8 = c5*s23 + s5*t7
+    t9 = t1 + 0.4318*c2
+    t10 = t0 + 0.4318*s2
+    t11 = qd2*t10 + qd3*t0
+    t12 = qd2*t9 + qd3*t1
+    t13 = s4*(qd4 - c23*qd1)
+    t14 = qd1 - c23*qd4
+    t15 = c5*qd5
+    t16 = s23*s4
+    t17 = c4*t14 + t16*t4
+    t18 = t11 + 0.15005*qd1
+    t19 = c4*s23
+    t20 = s4*t15 - qd1*t8 + c4*qd4*s5
+    t21 = t4*(c23*c5 - s5*t19) - qd5*(s23*s5 - c5*t7) + s4*s5*t14
+    return (s1*t18 + t2*t9, -c1*t12 - t10*t3, -t0*t3 - t1*t5, 0.0, 0.0, 0.0, t3*t9 - c1*t18, t10*t2 - s1*t12, t0*t2 - t1*t6, 0.0, 0.0, 0.0, 0.0, t11, t0*t4, 0.0, 0.0, 0.0, 0.0, t2, t2, -c23*t5 - s23*t3, s1*t13 - c1*t17, -c1*t21 - s1*t20, 0.0, t3, t3, s23*t2 - c23*t6, -c1*t13 - s1*t17, c1*t20 - s1*t21, 0.0, 0.0, 0.0, s23*t4, -qd4*t19 - c23*s4*t4, s5*(c23*qd5 - qd4*t16) + t15*t19 + t4*t8)
 
 
 _JACOBIAN_DOT_JD = struct.Struct("36d").pack
@@ -1017,7 +959,7 @@ def jacobian_dot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 6)
-    ops: 93 mul, 45 add, 0 div, 3 neg, 5 cos, 5 sin
+    ops: 76 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -15,20 +15,20 @@
  * scalar: double
  * geometry: baked in (rb = 1.0, a = 0.5)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 37 const double temporaries
- *   per function (296 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 35 const double temporaries
+ *   per function (280 bytes before register allocation)
  *   except these algorithms, with fixed-size local arrays:
  *   rps3_kstar_rcond: 18 double and 8 int locals (176 bytes)
  *   rps3_jacobian_eq: 40 double and 8 int locals (352 bytes)
  *   rps3_solve_passive: 30 double and 10 int locals (280 bytes)
  * ops (as printed, before compiler optimisation):
- *   rps3_constraints      20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
- *   rps3_K                21 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   rps3_constraints      19 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   rps3_K                20 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
  *   rps3_Kstar            21 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
- *   rps3_jacobian         73 mul, 32 add, 2 div, 0 neg, 3 cos, 3 sin
- *   rps3_jacobian_passive 76 mul, 32 add, 2 div, 0 neg, 3 cos, 3 sin
- *   rps3_output_point     13 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
- *   rps3_output_rotation  37 mul, 17 add, 2 div, 0 neg, 3 cos, 3 sin, 2 sqrt
+ *   rps3_jacobian         64 mul, 32 add, 6 div, 2 neg, 3 cos, 3 sin
+ *   rps3_jacobian_passive 68 mul, 32 add, 6 div, 1 neg, 3 cos, 3 sin
+ *   rps3_output_point     10 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   rps3_output_rotation  32 mul, 17 add, 7 div, 0 neg, 3 cos, 3 sin, 2 sqrt
  */
 #ifndef RPS3_H
 #define RPS3_H
@@ -46,7 +46,7 @@ extern "C" {
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   eta[RPS3_M] (out): eta(theta, phi)
- * ops: 20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 15 const temporaries
+ * ops: 19 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 11 const temporaries
  */
 void rps3_constraints(const double theta[RPS3_N], const double phi[RPS3_M], double eta[RPS3_M]);
 
@@ -55,7 +55,7 @@ void rps3_constraints(const double theta[RPS3_N], const double phi[RPS3_M], doub
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   K[RPS3_M*RPS3_N] (out): row-major MxN
- * ops: 21 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 24 const temporaries
+ * ops: 20 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 13 const temporaries
  */
 void rps3_K(const double theta[RPS3_N], const double phi[RPS3_M], double K[RPS3_M*RPS3_N]);
 
@@ -75,7 +75,7 @@ void rps3_Kstar(const double theta[RPS3_N], const double phi[RPS3_M], double Kst
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   J[6*RPS3_N] (out): row-major 6xN, twist [v; w]
- * ops: 73 mul, 32 add, 2 div, 0 neg, 3 cos, 3 sin; 32 const temporaries
+ * ops: 64 mul, 32 add, 6 div, 2 neg, 3 cos, 3 sin; 30 const temporaries
  */
 void rps3_jacobian(const double theta[RPS3_N], const double phi[RPS3_M], double J[6*RPS3_N]);
 
@@ -85,7 +85,7 @@ void rps3_jacobian(const double theta[RPS3_N], const double phi[RPS3_M], double 
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   Jp[6*RPS3_M] (out): row-major 6xM, twist [v; w]
- * ops: 76 mul, 32 add, 2 div, 0 neg, 3 cos, 3 sin; 37 const temporaries
+ * ops: 68 mul, 32 add, 6 div, 1 neg, 3 cos, 3 sin; 35 const temporaries
  */
 void rps3_jacobian_passive(const double theta[RPS3_N], const double phi[RPS3_M], double Jp[6*RPS3_M]);
 
@@ -94,7 +94,7 @@ void rps3_jacobian_passive(const double theta[RPS3_N], const double phi[RPS3_M],
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   point[3] (out): x, y, z
- * ops: 13 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin; 9 const temporaries
+ * ops: 10 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin; 11 const temporaries
  */
 void rps3_output_point(const double theta[RPS3_N], const double phi[RPS3_M], double point[3]);
 
@@ -103,7 +103,7 @@ void rps3_output_point(const double theta[RPS3_N], const double phi[RPS3_M], dou
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   R[9] (out): row-major 3x3 rotation
- * ops: 37 mul, 17 add, 2 div, 0 neg, 3 cos, 3 sin, 2 sqrt; 28 const temporaries
+ * ops: 32 mul, 17 add, 7 div, 0 neg, 3 cos, 3 sin, 2 sqrt; 25 const temporaries
  */
 void rps3_output_rotation(const double theta[RPS3_N], const double phi[RPS3_M], double R[9]);
 

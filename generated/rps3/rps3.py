@@ -86,15 +86,11 @@ def _constraints(l1, l2, l3, theta1, theta2, theta3, sin=_sin, cos=_cos, sqrt=_s
     s6 = sin(theta3)
     c6 = cos(theta3)
     t0 = c4*l1
-    t1 = c5*l2
-    t2 = 2.0*l2*s5
-    t3 = l1*s4
-    t4 = 2.25 + l2*l2 - 3.0*t1
-    t5 = l1*l1 - 3.0*t0
-    t6 = c6*l3
-    t7 = l3*s6
-    t8 = l3*l3 - 3.0*t6
-    return (t4 + t5 + t0*t1 - t2*t3, t4 + t8 + t1*t6 - t2*t7, 2.25 + t5 + t8 + t0*t6 - 2.0*t3*t7)
+    t1 = l2 - 3.0*c5
+    t2 = l3 - 3.0*c6
+    t3 = 2.0*l1*s4
+    t4 = 2.25 + l1*(l1 - 3.0*c4)
+    return (t4 + l2*(t1 + c5*t0 - s5*t3), 2.25 + l2*(t1 + l3*(c5*c6 - 2.0*s5*s6)) + l3*t2, t4 + l3*(t2 + c6*t0 - s6*t3))
 
 
 def _constraints_np(l1, l2, l3, theta1, theta2, theta3, sincos, sqrt):
@@ -102,15 +98,11 @@ def _constraints_np(l1, l2, l3, theta1, theta2, theta3, sincos, sqrt):
     s5, c5 = sincos(theta2)
     s6, c6 = sincos(theta3)
     t0 = c4*l1
-    t1 = c5*l2
-    t2 = 2.0*l2*s5
-    t3 = l1*s4
-    t4 = 2.25 + l2*l2 - 3.0*t1
-    t5 = l1*l1 - 3.0*t0
-    t6 = c6*l3
-    t7 = l3*s6
-    t8 = l3*l3 - 3.0*t6
-    return (t4 + t5 + t0*t1 - t2*t3, t4 + t8 + t1*t6 - t2*t7, 2.25 + t5 + t8 + t0*t6 - 2.0*t3*t7)
+    t1 = l2 - 3.0*c5
+    t2 = l3 - 3.0*c6
+    t3 = 2.0*l1*s4
+    t4 = 2.25 + l1*(l1 - 3.0*c4)
+    return (t4 + l2*(t1 + c5*t0 - s5*t3), 2.25 + l2*(t1 + l3*(c5*c6 - 2.0*s5*s6)) + l3*t2, t4 + l3*(t2 + c6*t0 - s6*t3))
 
 
 _CONSTRAINTS_ETA = struct.Struct("3d").pack
@@ -123,7 +115,7 @@ def constraints(theta, phi):
     theta: (..., 3) actuated variables l1 (m), l2 (m), l3 (m)
     phi: (..., 3) passive variables theta1 (rad), theta2 (rad), theta3 (rad)
     returns: eta (..., 3)
-    ops: 20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 19 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -140,50 +132,28 @@ def _K(l1, l2, l3, theta1, theta2, theta3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(theta2)
     s6 = sin(theta3)
     c6 = cos(theta3)
-    t0 = c4*c5
-    t1 = 2.0*l2
-    t2 = s4*s5
-    t3 = 2.0*l1
-    t4 = t3 - 3.0*c4
-    t5 = t1 - 3.0*c5
-    t6 = c5*c6
-    t7 = 2.0*l3
-    t8 = s5*s6
-    t9 = t7 - 3.0*c6
-    t10 = c4*c6
-    t11 = s4*s6
-    t12 = 2.0*t11
-    t13 = 2.0*t2
-    t14 = 2.0*t8
-    t15 = t0 - t13
-    t16 = t10 - t12
-    t17 = t6 - t14
-    return (t4 + l2*t15, t5 + l1*t15, 0.0, 0.0, t5 + l3*t17, t9 + l2*t17, t4 + l3*t16, 0.0, t9 + l1*t16)
+    t0 = c5*c6 - 2.0*s5*s6
+    t1 = 2.0*s4
+    t2 = c4*c5 - s5*t1
+    t3 = c4*c6 - s6*t1
+    t4 = -2.0*l1 + 3.0*c4
+    t5 = -2.0*l2 + 3.0*c5
+    t6 = -2.0*l3 + 3.0*c6
+    return (-t4 + l2*t2, -t5 + l1*t2, 0.0, 0.0, -t5 + l3*t0, -t6 + l2*t0, -t4 + l3*t3, 0.0, -t6 + l1*t3)
 
 
 def _K_np(l1, l2, l3, theta1, theta2, theta3, sincos, sqrt):
     s4, c4 = sincos(theta1)
     s5, c5 = sincos(theta2)
     s6, c6 = sincos(theta3)
-    t0 = c4*c5
-    t1 = 2.0*l2
-    t2 = s4*s5
-    t3 = 2.0*l1
-    t4 = t3 - 3.0*c4
-    t5 = t1 - 3.0*c5
-    t6 = c5*c6
-    t7 = 2.0*l3
-    t8 = s5*s6
-    t9 = t7 - 3.0*c6
-    t10 = c4*c6
-    t11 = s4*s6
-    t12 = 2.0*t11
-    t13 = 2.0*t2
-    t14 = 2.0*t8
-    t15 = t0 - t13
-    t16 = t10 - t12
-    t17 = t6 - t14
-    return (t4 + l2*t15, t5 + l1*t15, 0.0, 0.0, t5 + l3*t17, t9 + l2*t17, t4 + l3*t16, 0.0, t9 + l1*t16)
+    t0 = c5*c6 - 2.0*s5*s6
+    t1 = 2.0*s4
+    t2 = c4*c5 - s5*t1
+    t3 = c4*c6 - s6*t1
+    t4 = -2.0*l1 + 3.0*c4
+    t5 = -2.0*l2 + 3.0*c5
+    t6 = -2.0*l3 + 3.0*c6
+    return (-t4 + l2*t2, -t5 + l1*t2, 0.0, 0.0, -t5 + l3*t0, -t6 + l2*t0, -t4 + l3*t3, 0.0, -t6 + l1*t3)
 
 
 _K_K = struct.Struct("9d").pack
@@ -195,7 +165,7 @@ def K(theta, phi):
     theta: (..., 3) actuated variables l1 (m), l2 (m), l3 (m)
     phi: (..., 3) passive variables theta1 (rad), theta2 (rad), theta3 (rad)
     returns: K (..., 3, 3)
-    ops: 21 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 20 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -212,44 +182,44 @@ def _Kstar(l1, l2, l3, theta1, theta2, theta3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(theta2)
     s6 = sin(theta3)
     c6 = cos(theta3)
-    t0 = l1*s4
-    t1 = -3.0*t0
-    t2 = c5*l2
-    t3 = t0*t2
+    t0 = c5*l2
+    t1 = c4*l1
+    t2 = c6*l3
+    t3 = l1*s4
     t4 = l2*s5
-    t5 = c4*l1
-    t6 = t4*t5
-    t7 = -3.0*t4
-    t8 = c6*l3
-    t9 = t4*t8
-    t10 = l3*s6
-    t11 = t10*t2
-    t12 = -3.0*t10
-    t13 = t0*t8
-    t14 = t10*t5
-    return (-t1 - t3 - 2.0*t6, -t6 - t7 - 2.0*t3, 0.0, 0.0, -t7 - t9 - 2.0*t11, -t11 - t12 - 2.0*t9, -t1 - t13 - 2.0*t14, 0.0, -t12 - t14 - 2.0*t13)
+    t5 = l3*s6
+    t6 = t0*t3
+    t7 = t0*t5
+    t8 = t1*t4
+    t9 = t1*t5
+    t10 = t2*t3
+    t11 = t2*t4
+    t12 = 3.0*t3
+    t13 = 3.0*t4
+    t14 = 3.0*t5
+    return (t12 - t6 - 2.0*t8, t13 - t8 - 2.0*t6, 0.0, 0.0, t13 - t11 - 2.0*t7, t14 - t7 - 2.0*t11, t12 - t10 - 2.0*t9, 0.0, t14 - t9 - 2.0*t10)
 
 
 def _Kstar_np(l1, l2, l3, theta1, theta2, theta3, sincos, sqrt):
     s4, c4 = sincos(theta1)
     s5, c5 = sincos(theta2)
     s6, c6 = sincos(theta3)
-    t0 = l1*s4
-    t1 = -3.0*t0
-    t2 = c5*l2
-    t3 = t0*t2
+    t0 = c5*l2
+    t1 = c4*l1
+    t2 = c6*l3
+    t3 = l1*s4
     t4 = l2*s5
-    t5 = c4*l1
-    t6 = t4*t5
-    t7 = -3.0*t4
-    t8 = c6*l3
-    t9 = t4*t8
-    t10 = l3*s6
-    t11 = t10*t2
-    t12 = -3.0*t10
-    t13 = t0*t8
-    t14 = t10*t5
-    return (-t1 - t3 - 2.0*t6, -t6 - t7 - 2.0*t3, 0.0, 0.0, -t7 - t9 - 2.0*t11, -t11 - t12 - 2.0*t9, -t1 - t13 - 2.0*t14, 0.0, -t12 - t14 - 2.0*t13)
+    t5 = l3*s6
+    t6 = t0*t3
+    t7 = t0*t5
+    t8 = t1*t4
+    t9 = t1*t5
+    t10 = t2*t3
+    t11 = t2*t4
+    t12 = 3.0*t3
+    t13 = 3.0*t4
+    t14 = 3.0*t5
+    return (t12 - t6 - 2.0*t8, t13 - t8 - 2.0*t6, 0.0, 0.0, t13 - t11 - 2.0*t7, t14 - t7 - 2.0*t11, t12 - t10 - 2.0*t9, 0.0, t14 - t9 - 2.0*t10)
 
 
 _KSTAR_KSTAR = struct.Struct("9d").pack
@@ -278,66 +248,62 @@ def _jacobian(l1, l2, l3, theta1, theta2, theta3, sin=_sin, cos=_cos, sqrt=_sqrt
     c5 = cos(theta2)
     s6 = sin(theta3)
     c6 = cos(theta3)
-    t0 = c5*l2
-    t1 = 0.8660254037844386 - 0.8660254037844386*t0
-    t2 = l1*s4
-    t3 = -t2 + l2*s5
-    t4 = -1.5 + c4*l1
-    t5 = t4 + t0/2.0
-    t6 = t1*t1 + t3*t3 + t5*t5
-    t7 = 1.0/t6
-    t8 = -t2 + l3*s6
-    t9 = c6*l3
-    t10 = -0.8660254037844386 + 0.8660254037844386*t9
-    t11 = t1*t8 - t10*t3
-    t12 = t4 + t9/2.0
-    t13 = t10*t5 - t1*t12
-    t14 = t12*t3 - t5*t8
-    t15 = 1.0/(t11*t11 + t13*t13 + t14*t14)
-    t16 = c4*t11 - s4*t13
-    t17 = t1*t10 + t12*t5 + t3*t8
-    t18 = t16*(t6 - t17)
-    t19 = 0.8660254037844386*c5
-    t20 = t11/2.0
-    t21 = 0.8660254037844386*t14
-    t22 = t15*t17*(c5*(t20 - t21) + s5*t13)
-    t23 = t15*(c6*(t20 + t21) + s6*t13)
-    t24 = c5/2.0
-    t25 = t15*t18
-    return (-c4/3.0, c5/6.0, c6/6.0, 0.0, -0.28867513459481287*c5, 0.28867513459481287*c6, s4/3.0, s5/3.0, s6/3.0, t7*(t25*t5 - s4*t1), t7*(s5*t1 + t19*t3 - t22*t5), t23*t5, t7*(c4*t3 + s4*t5 + t1*t25), t7*(t24*t3 - s5*t5 - t1*t22), t1*t23, t7*(t25*t3 - c4*t1), t7*(-t1*t24 - t19*t5 - t22*t3), t23*t3)
+    t0 = l1*s4
+    t1 = -t0 + l2*s5
+    t2 = t0 - l3*s6
+    t3 = 1.5 - c4*l1
+    t4 = 0.8660254037844386*c5
+    t5 = c5/2.0
+    t6 = 0.8660254037844386*c6
+    t7 = c6/2.0
+    t8 = 0.8660254037844386 - l2*t4
+    t9 = 0.8660254037844386 - l3*t6
+    t10 = t2*t8 - t1*t9
+    t11 = t3 - l2*t5
+    t12 = t1*t1 + t11*t11 + t8*t8
+    t13 = t8/t12
+    t14 = t3 - l3*t7
+    t15 = t11*t9 + t14*t8
+    t16 = t1*t14 + t11*t2
+    t17 = t10*t10 + t15*t15 + t16*t16
+    t18 = t1*t2 + t8*t9 - t11*t14
+    t19 = (t10*t7 + t16*t6 - s6*t15)/t17
+    t20 = t11/t12
+    t21 = t18*(t10*t5 - s5*t15 - t16*t4)/t17
+    t22 = t1/t12
+    t23 = (t12 + t18)*(c4*t10 + s4*t15)/t17
+    return (-c4/3.0, c5/6.0, c6/6.0, 0.0, -0.28867513459481287*c5, 0.28867513459481287*c6, s4/3.0, s5/3.0, s6/3.0, t20*t23 - s4*t13, s5*t13 + t20*t21 + t22*t4, t11*t19, c4*t22 - s4*t20 - t13*t23, s5*t20 + t22*t5 - t13*t21, -t19*t8, -c4*t13 - t22*t23, t20*t4 - t13*t5 - t21*t22, -t1*t19)
 
 
 def _jacobian_np(l1, l2, l3, theta1, theta2, theta3, sincos, sqrt):
     s4, c4 = sincos(theta1)
     s5, c5 = sincos(theta2)
     s6, c6 = sincos(theta3)
-    t0 = c5*l2
-    t1 = 0.8660254037844386 - 0.8660254037844386*t0
-    t2 = l1*s4
-    t3 = -t2 + l2*s5
-    t4 = -1.5 + c4*l1
-    t5 = t4 + t0/2.0
-    t6 = t1*t1 + t3*t3 + t5*t5
-    t7 = 1.0/t6
-    t8 = -t2 + l3*s6
-    t9 = c6*l3
-    t10 = -0.8660254037844386 + 0.8660254037844386*t9
-    t11 = t1*t8 - t10*t3
-    t12 = t4 + t9/2.0
-    t13 = t10*t5 - t1*t12
-    t14 = t12*t3 - t5*t8
-    t15 = 1.0/(t11*t11 + t13*t13 + t14*t14)
-    t16 = c4*t11 - s4*t13
-    t17 = t1*t10 + t12*t5 + t3*t8
-    t18 = t16*(t6 - t17)
-    t19 = 0.8660254037844386*c5
-    t20 = t11/2.0
-    t21 = 0.8660254037844386*t14
-    t22 = t15*t17*(c5*(t20 - t21) + s5*t13)
-    t23 = t15*(c6*(t20 + t21) + s6*t13)
-    t24 = c5/2.0
-    t25 = t15*t18
-    return (-c4/3.0, c5/6.0, c6/6.0, 0.0, -0.28867513459481287*c5, 0.28867513459481287*c6, s4/3.0, s5/3.0, s6/3.0, t7*(t25*t5 - s4*t1), t7*(s5*t1 + t19*t3 - t22*t5), t23*t5, t7*(c4*t3 + s4*t5 + t1*t25), t7*(t24*t3 - s5*t5 - t1*t22), t1*t23, t7*(t25*t3 - c4*t1), t7*(-t1*t24 - t19*t5 - t22*t3), t23*t3)
+    t0 = l1*s4
+    t1 = -t0 + l2*s5
+    t2 = t0 - l3*s6
+    t3 = 1.5 - c4*l1
+    t4 = 0.8660254037844386*c5
+    t5 = c5/2.0
+    t6 = 0.8660254037844386*c6
+    t7 = c6/2.0
+    t8 = 0.8660254037844386 - l2*t4
+    t9 = 0.8660254037844386 - l3*t6
+    t10 = t2*t8 - t1*t9
+    t11 = t3 - l2*t5
+    t12 = t1*t1 + t11*t11 + t8*t8
+    t13 = t8/t12
+    t14 = t3 - l3*t7
+    t15 = t11*t9 + t14*t8
+    t16 = t1*t14 + t11*t2
+    t17 = t10*t10 + t15*t15 + t16*t16
+    t18 = t1*t2 + t8*t9 - t11*t14
+    t19 = (t10*t7 + t16*t6 - s6*t15)/t17
+    t20 = t11/t12
+    t21 = t18*(t10*t5 - s5*t15 - t16*t4)/t17
+    t22 = t1/t12
+    t23 = (t12 + t18)*(c4*t10 + s4*t15)/t17
+    return (-c4/3.0, c5/6.0, c6/6.0, 0.0, -0.28867513459481287*c5, 0.28867513459481287*c6, s4/3.0, s5/3.0, s6/3.0, t20*t23 - s4*t13, s5*t13 + t20*t21 + t22*t4, t11*t19, c4*t22 - s4*t20 - t13*t23, s5*t20 + t22*t5 - t13*t21, -t19*t8, -c4*t13 - t22*t23, t20*t4 - t13*t5 - t21*t22, -t1*t19)
 
 
 _JACOBIAN_J = struct.Struct("18d").pack
@@ -351,7 +317,7 @@ def jacobian(theta, phi):
     theta: (..., 3) actuated variables l1 (m), l2 (m), l3 (m)
     phi: (..., 3) passive variables theta1 (rad), theta2 (rad), theta3 (rad)
     returns: J (..., 6, 3)
-    ops: 73 mul, 32 add, 2 div, 0 neg, 3 cos, 3 sin
+    ops: 64 mul, 32 add, 6 div, 2 neg, 3 cos, 3 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -368,76 +334,72 @@ def _jacobian_passive(l1, l2, l3, theta1, theta2, theta3, sin=_sin, cos=_cos, sq
     c5 = cos(theta2)
     s6 = sin(theta3)
     c6 = cos(theta3)
-    t0 = l1*s4
-    t1 = l2*s5
-    t2 = l3*s6
+    t0 = l2*s5
+    t1 = l1*s4
+    t2 = t0 - t1
     t3 = c4*l1
-    t4 = c5*l2
-    t5 = c6*l3
-    t6 = 0.8660254037844386 - 0.8660254037844386*t4
-    t7 = t1 - t0
-    t8 = -1.5 + t3
-    t9 = t8 + t4/2.0
-    t10 = t6*t6 + t7*t7 + t9*t9
-    t11 = 1.0/t10
-    t12 = t11*t6
-    t13 = t2 - t0
-    t14 = -0.8660254037844386 + 0.8660254037844386*t5
-    t15 = t13*t6 - t14*t7
-    t16 = t8 + t5/2.0
-    t17 = t14*t9 - t16*t6
-    t18 = t16*t7 - t13*t9
-    t19 = 1.0/(t15*t15 + t17*t17 + t18*t18)
-    t20 = -t0*t15 - t17*t3
-    t21 = t13*t7 + t14*t6 + t16*t9
-    t22 = t20*(t10 - t21)
-    t23 = 0.8660254037844386*t1
-    t24 = t15/2.0
-    t25 = t11*t19
-    t26 = 0.8660254037844386*t18
-    t27 = t21*t25*(t1*(t26 - t24) + t17*t4)
-    t28 = l3*t19*(c6*t17 + s6*(-t24 - t26))
-    t29 = t22*t25
-    t30 = t1/2.0
-    return (t0/3.0, -t1/6.0, -t2/6.0, 0.0, 0.28867513459481287*t1, -0.28867513459481287*t2, t3/3.0, t4/3.0, t5/3.0, t11*(-t3*t6 + t19*t22*t9), t11*(t4*t6 - t23*t7) - t27*t9, t28*t9, t11*(t3*t9 - t0*t7) + t29*t6, t11*(-t30*t7 - t4*t9) - t27*t6, t28*t6, t0*t12 + t29*t7, t11*(t23*t9 + t30*t6) - t27*t7, t28*t7)
+    t4 = l3*s6
+    t5 = t1 - t4
+    t6 = c5*l2
+    t7 = 1.0 - t6
+    t8 = -0.8660254037844386*t7
+    t9 = c6*l3
+    t10 = 1.0 - t9
+    t11 = t5*t7 - t10*t2
+    t12 = 0.8660254037844386*t11
+    t13 = t11/2.0
+    t14 = -0.8660254037844386*t8
+    t15 = 1.5 - t3
+    t16 = t15 - t6/2.0
+    t17 = t9/2.0 - t15
+    t18 = t17*t2 - t16*t5
+    t19 = -t16*t16 - t2*t2 - t8*t8
+    t20 = t17*t7 - t10*t16
+    t21 = 0.8660254037844386*t20
+    t22 = t12*t12 + t18*t18 + t21*t21
+    t23 = t10*t14 + t16*t17 + t2*t5
+    t24 = -0.8660254037844386/t19
+    t25 = t0*t2
+    t26 = 0.8660254037844386*(t20*t9 - t4*(t13 - t18))/t22
+    t27 = (t23 - t19)*(t1*t11 + t20*t3)/t22
+    t28 = t23*(t20*t6 - t0*(t13 + t18))/t22
+    return (t1/3.0, -t0/6.0, -t4/6.0, 0.0, 0.28867513459481287*t0, -0.28867513459481287*t4, t3/3.0, t6/3.0, t9/3.0, t24*(-t16*t27 - t3*t7), t24*(-t25 + t16*t28 + t6*t7), t16*t26, (t1*t2 + t16*t3 - t14*t27)/t19, (t25/2.0 + t14*t28 - t16*t6)/t19, t26*t8, t24*(t1*t7 + t2*t27), t24*(t0*(t7/2.0 - t16) - t2*t28), -t2*t26)
 
 
 def _jacobian_passive_np(l1, l2, l3, theta1, theta2, theta3, sincos, sqrt):
     s4, c4 = sincos(theta1)
     s5, c5 = sincos(theta2)
     s6, c6 = sincos(theta3)
-    t0 = l1*s4
-    t1 = l2*s5
-    t2 = l3*s6
+    t0 = l2*s5
+    t1 = l1*s4
+    t2 = t0 - t1
     t3 = c4*l1
-    t4 = c5*l2
-    t5 = c6*l3
-    t6 = 0.8660254037844386 - 0.8660254037844386*t4
-    t7 = t1 - t0
-    t8 = -1.5 + t3
-    t9 = t8 + t4/2.0
-    t10 = t6*t6 + t7*t7 + t9*t9
-    t11 = 1.0/t10
-    t12 = t11*t6
-    t13 = t2 - t0
-    t14 = -0.8660254037844386 + 0.8660254037844386*t5
-    t15 = t13*t6 - t14*t7
-    t16 = t8 + t5/2.0
-    t17 = t14*t9 - t16*t6
-    t18 = t16*t7 - t13*t9
-    t19 = 1.0/(t15*t15 + t17*t17 + t18*t18)
-    t20 = -t0*t15 - t17*t3
-    t21 = t13*t7 + t14*t6 + t16*t9
-    t22 = t20*(t10 - t21)
-    t23 = 0.8660254037844386*t1
-    t24 = t15/2.0
-    t25 = t11*t19
-    t26 = 0.8660254037844386*t18
-    t27 = t21*t25*(t1*(t26 - t24) + t17*t4)
-    t28 = l3*t19*(c6*t17 + s6*(-t24 - t26))
-    t29 = t22*t25
-    t30 = t1/2.0
-    return (t0/3.0, -t1/6.0, -t2/6.0, 0.0, 0.28867513459481287*t1, -0.28867513459481287*t2, t3/3.0, t4/3.0, t5/3.0, t11*(-t3*t6 + t19*t22*t9), t11*(t4*t6 - t23*t7) - t27*t9, t28*t9, t11*(t3*t9 - t0*t7) + t29*t6, t11*(-t30*t7 - t4*t9) - t27*t6, t28*t6, t0*t12 + t29*t7, t11*(t23*t9 + t30*t6) - t27*t7, t28*t7)
+    t4 = l3*s6
+    t5 = t1 - t4
+    t6 = c5*l2
+    t7 = 1.0 - t6
+    t8 = -0.8660254037844386*t7
+    t9 = c6*l3
+    t10 = 1.0 - t9
+    t11 = t5*t7 - t10*t2
+    t12 = 0.8660254037844386*t11
+    t13 = t11/2.0
+    t14 = -0.8660254037844386*t8
+    t15 = 1.5 - t3
+    t16 = t15 - t6/2.0
+    t17 = t9/2.0 - t15
+    t18 = t17*t2 - t16*t5
+    t19 = -t16*t16 - t2*t2 - t8*t8
+    t20 = t17*t7 - t10*t16
+    t21 = 0.8660254037844386*t20
+    t22 = t12*t12 + t18*t18 + t21*t21
+    t23 = t10*t14 + t16*t17 + t2*t5
+    t24 = -0.8660254037844386/t19
+    t25 = t0*t2
+    t26 = 0.8660254037844386*(t20*t9 - t4*(t13 - t18))/t22
+    t27 = (t23 - t19)*(t1*t11 + t20*t3)/t22
+    t28 = t23*(t20*t6 - t0*(t13 + t18))/t22
+    return (t1/3.0, -t0/6.0, -t4/6.0, 0.0, 0.28867513459481287*t0, -0.28867513459481287*t4, t3/3.0, t6/3.0, t9/3.0, t24*(-t16*t27 - t3*t7), t24*(-t25 + t16*t28 + t6*t7), t16*t26, (t1*t2 + t16*t3 - t14*t27)/t19, (t25/2.0 + t14*t28 - t16*t6)/t19, t26*t8, t24*(t1*t7 + t2*t27), t24*(t0*(t7/2.0 - t16) - t2*t28), -t2*t26)
 
 
 _JACOBIAN_PASSIVE_JP = struct.Struct("18d").pack
@@ -450,7 +412,7 @@ def jacobian_passive(theta, phi):
     theta: (..., 3) actuated variables l1 (m), l2 (m), l3 (m)
     phi: (..., 3) passive variables theta1 (rad), theta2 (rad), theta3 (rad)
     returns: Jp (..., 6, 3)
-    ops: 76 mul, 32 add, 2 div, 0 neg, 3 cos, 3 sin
+    ops: 68 mul, 32 add, 6 div, 1 neg, 3 cos, 3 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -467,20 +429,24 @@ def _output_point(l1, l2, l3, theta1, theta2, theta3, sin=_sin, cos=_cos, sqrt=_
     c5 = cos(theta2)
     s6 = sin(theta3)
     c6 = cos(theta3)
-    t0 = l1/3.0
-    t1 = c5*l2
-    t2 = c6*l3
-    return (t1/6.0 + t2/6.0 - c4*t0, 0.28867513459481287*t2 - 0.28867513459481287*t1, s4*t0 + l2*s5/3.0 + l3*s6/3.0)
+    t0 = c5*l2
+    t1 = c6*l3
+    t2 = t0 + t1
+    t3 = t0 - t1
+    t4 = l1*s4 + l2*s5 + l3*s6
+    return (t2/6.0 - c4*l1/3.0, -0.28867513459481287*t3, t4/3.0)
 
 
 def _output_point_np(l1, l2, l3, theta1, theta2, theta3, sincos, sqrt):
     s4, c4 = sincos(theta1)
     s5, c5 = sincos(theta2)
     s6, c6 = sincos(theta3)
-    t0 = l1/3.0
-    t1 = c5*l2
-    t2 = c6*l3
-    return (t1/6.0 + t2/6.0 - c4*t0, 0.28867513459481287*t2 - 0.28867513459481287*t1, s4*t0 + l2*s5/3.0 + l3*s6/3.0)
+    t0 = c5*l2
+    t1 = c6*l3
+    t2 = t0 + t1
+    t3 = t0 - t1
+    t4 = l1*s4 + l2*s5 + l3*s6
+    return (t2/6.0 - c4*l1/3.0, -0.28867513459481287*t3, t4/3.0)
 
 
 _OUTPUT_POINT_POINT = struct.Struct("3d").pack
@@ -492,7 +458,7 @@ def output_point(theta, phi):
     theta: (..., 3) actuated variables l1 (m), l2 (m), l3 (m)
     phi: (..., 3) passive variables theta1 (rad), theta2 (rad), theta3 (rad)
     returns: point (..., 3)
-    ops: 13 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 10 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -509,58 +475,52 @@ def _output_rotation(l1, l2, l3, theta1, theta2, theta3, sin=_sin, cos=_cos, sqr
     c5 = cos(theta2)
     s6 = sin(theta3)
     c6 = cos(theta3)
-    t0 = c5*l2
-    t1 = 0.8660254037844386 - 0.8660254037844386*t0
-    t2 = l1*s4
-    t3 = -t2 + l2*s5
-    t4 = -1.5 + c4*l1
-    t5 = t4 + t0/2.0
-    t6 = 1.0/sqrt(t1*t1 + t3*t3 + t5*t5)
-    t7 = t5*t6
-    t8 = t1*t6
-    t9 = -t2 + l3*s6
-    t10 = c6*l3
-    t11 = -0.8660254037844386 + 0.8660254037844386*t10
-    t12 = t1*t9 - t11*t3
-    t13 = t4 + t10/2.0
-    t14 = t11*t5 - t1*t13
-    t15 = t13*t3 - t5*t9
-    t16 = 1.0/sqrt(t12*t12 + t14*t14 + t15*t15)
-    t17 = t14*t16
-    t18 = t12*t16
-    t19 = t3*t6
-    t20 = t15*t16
-    t21 = t16*t6
-    return (t7, t21*(t15*t3 - t1*t14), t18, t8, t21*(t14*t5 - t12*t3), t20, t19, t18*t8 - t20*t7, t17)
+    t0 = l1*s4
+    t1 = -t0 + l2*s5
+    t2 = t0 - l3*s6
+    t3 = c5*l2
+    t4 = c6*l3
+    t5 = 1.5 - c4*l1
+    t6 = t3/2.0 - t5
+    t7 = t4/2.0 - t5
+    t8 = t1*t7 + t2*t6
+    t9 = 0.8660254037844386 - 0.8660254037844386*t3
+    t10 = 0.8660254037844386 - 0.8660254037844386*t4
+    t11 = t1*t10 - t2*t9
+    t12 = sqrt(t1*t1 + t6*t6 + t9*t9)
+    t13 = -t10*t6 - t7*t9
+    t14 = sqrt(t11*t11 + t13*t13 + t8*t8)
+    t15 = 1.0/(t12*t14)
+    t16 = t1*t15
+    t17 = t15*t9
+    t18 = t15*t6
+    return (t6/t12, t16*t8 - t13*t17, t11/t14, t9/t12, t13*t18 - t11*t16, t8/t14, t1/t12, t11*t17 - t18*t8, t13/t14)
 
 
 def _output_rotation_np(l1, l2, l3, theta1, theta2, theta3, sincos, sqrt):
     s4, c4 = sincos(theta1)
     s5, c5 = sincos(theta2)
     s6, c6 = sincos(theta3)
-    t0 = c5*l2
-    t1 = 0.8660254037844386 - 0.8660254037844386*t0
-    t2 = l1*s4
-    t3 = -t2 + l2*s5
-    t4 = -1.5 + c4*l1
-    t5 = t4 + t0/2.0
-    t6 = 1.0/sqrt(t1*t1 + t3*t3 + t5*t5)
-    t7 = t5*t6
-    t8 = t1*t6
-    t9 = -t2 + l3*s6
-    t10 = c6*l3
-    t11 = -0.8660254037844386 + 0.8660254037844386*t10
-    t12 = t1*t9 - t11*t3
-    t13 = t4 + t10/2.0
-    t14 = t11*t5 - t1*t13
-    t15 = t13*t3 - t5*t9
-    t16 = 1.0/sqrt(t12*t12 + t14*t14 + t15*t15)
-    t17 = t14*t16
-    t18 = t12*t16
-    t19 = t3*t6
-    t20 = t15*t16
-    t21 = t16*t6
-    return (t7, t21*(t15*t3 - t1*t14), t18, t8, t21*(t14*t5 - t12*t3), t20, t19, t18*t8 - t20*t7, t17)
+    t0 = l1*s4
+    t1 = -t0 + l2*s5
+    t2 = t0 - l3*s6
+    t3 = c5*l2
+    t4 = c6*l3
+    t5 = 1.5 - c4*l1
+    t6 = t3/2.0 - t5
+    t7 = t4/2.0 - t5
+    t8 = t1*t7 + t2*t6
+    t9 = 0.8660254037844386 - 0.8660254037844386*t3
+    t10 = 0.8660254037844386 - 0.8660254037844386*t4
+    t11 = t1*t10 - t2*t9
+    t12 = sqrt(t1*t1 + t6*t6 + t9*t9)
+    t13 = -t10*t6 - t7*t9
+    t14 = sqrt(t11*t11 + t13*t13 + t8*t8)
+    t15 = 1.0/(t12*t14)
+    t16 = t1*t15
+    t17 = t15*t9
+    t18 = t15*t6
+    return (t6/t12, t16*t8 - t13*t17, t11/t14, t9/t12, t13*t18 - t11*t16, t8/t14, t1/t12, t11*t17 - t18*t8, t13/t14)
 
 
 _OUTPUT_ROTATION_R = struct.Struct("9d").pack
@@ -572,7 +532,7 @@ def output_rotation(theta, phi):
     theta: (..., 3) actuated variables l1 (m), l2 (m), l3 (m)
     phi: (..., 3) passive variables theta1 (rad), theta2 (rad), theta3 (rad)
     returns: R (..., 3, 3)
-    ops: 37 mul, 17 add, 2 div, 0 neg, 3 cos, 3 sin, 2 sqrt
+    ops: 32 mul, 17 add, 7 div, 0 neg, 3 cos, 3 sin, 2 sqrt
     """
     theta = _asarray(theta)
     phi = _asarray(phi)

@@ -29,12 +29,12 @@
  *   scara_jacobian                   8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   scara_jacobian_tool              8 mul, 3 add, 0 div, 0 neg, 2 cos, 2 sin
  *   scara_analytical_jacobian_rpy    8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   scara_jacobian_dot_qdot          16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   scara_jacobian_dot_qdot          13 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
  *   scara_det_jacobian               1 mul, 0 add, 0 div, 0 neg, 1 sin
  *   scara_manipulability             1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   scara_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   scara_joint_torques              12 mul, 8 add, 0 div, 2 neg, 2 cos, 2 sin
- *   scara_jacobian_dot               14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   scara_joint_torques              10 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   scara_jacobian_dot               10 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
  */
 #ifndef SCARA_H
 #define SCARA_H
@@ -89,7 +89,7 @@ void scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N]
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[SCARA_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
+ * ops: 13 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin; 10 const temporaries
  */
 void scara_jacobian_dot_qdot(const double q[SCARA_N], const double qd[SCARA_N], double Jdqd[6]);
 
@@ -125,7 +125,7 @@ double scara_singularity_elbow(const double q[SCARA_N]);
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[SCARA_N] (out): joint torques / forces
- * ops: 12 mul, 8 add, 0 div, 2 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 10 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin; 9 const temporaries
  */
 void scara_joint_torques(const double q[SCARA_N], const double wrench[6], double tau[SCARA_N]);
 
@@ -157,7 +157,7 @@ void scara_velocity_ellipsoid_angular(const double q[SCARA_N], double axes[1], d
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[SCARA_N]: joint velocities (rad/s, m/s)
  *   Jd[6*SCARA_N] (out): row-major 6xN, twist [v; w]
- * ops: 14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin; 11 const temporaries
+ * ops: 10 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin; 11 const temporaries
  */
 void scara_jacobian_dot(const double q[SCARA_N], const double qd[SCARA_N], double Jd[6*SCARA_N]);
 

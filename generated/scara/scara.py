@@ -173,17 +173,17 @@ def _jacobian_tool(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s4 = sin(q4)
     c4 = cos(q4)
-    t0 = -0.3 - 0.35*c2
+    t0 = 0.3 + 0.35*c2
     t1 = 0.35*s2
-    return (c4*t1 + s4*t0, -0.3*s4, 0.0, 0.0, c4*t0 - s4*t1, -0.3*c4, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 1.0)
+    return (c4*t1 - s4*t0, -0.3*s4, 0.0, 0.0, -c4*t0 - s4*t1, -0.3*c4, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, sincos, sqrt):
     s2, c2 = sincos(q2)
     s4, c4 = sincos(q4)
-    t0 = -0.3 - 0.35*c2
+    t0 = 0.3 + 0.35*c2
     t1 = 0.35*s2
-    return (c4*t1 + s4*t0, -0.3*s4, 0.0, 0.0, c4*t0 - s4*t1, -0.3*c4, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 1.0)
+    return (c4*t1 - s4*t0, -0.3*s4, 0.0, 0.0, -c4*t0 - s4*t1, -0.3*c4, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("24d").pack
@@ -252,12 +252,11 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sin=_sin, cos=_cos, s
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 0.3*c12
-    t1 = qd2*t0
-    t2 = 0.3*s12
-    t3 = qd2*t2
-    t4 = -qd1 - qd2
-    return (qd1*(-t1 + qd1*(-t0 - 0.35*c1)) + t1*t4, qd1*(-t3 + qd1*(-t2 - 0.35*s1)) + t3*t4, 0.0, 0.0, 0.0, 0.0)
+    t0 = qd1*qd1
+    t1 = t0 + qd2*(qd2 + 2.0*qd1)
+    t2 = 0.3*t1
+    t3 = 0.35*t0
+    return (-c1*t3 - c12*t2, -s1*t3 - s12*t2, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
@@ -265,12 +264,11 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 0.3*c12
-    t1 = qd2*t0
-    t2 = 0.3*s12
-    t3 = qd2*t2
-    t4 = -qd1 - qd2
-    return (qd1*(-t1 + qd1*(-t0 - 0.35*c1)) + t1*t4, qd1*(-t3 + qd1*(-t2 - 0.35*s1)) + t3*t4, 0.0, 0.0, 0.0, 0.0)
+    t0 = qd1*qd1
+    t1 = t0 + qd2*(qd2 + 2.0*qd1)
+    t2 = 0.3*t1
+    t3 = 0.35*t0
+    return (-c1*t3 - c12*t2, -s1*t3 - s12*t2, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -283,7 +281,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     qd: (..., 4) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 16 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 13 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -383,9 +381,10 @@ def _joint_torques(q1, q2, q3, q4, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, s
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 0.3*s12
-    t1 = 0.3*c12
-    return (nz + fx*(-t0 - 0.35*s1) + fy*(t1 + 0.35*c1), nz + fy*t1 - fx*t0, -fz, -nz)
+    t0 = c12*fy - fx*s12
+    t1 = nz + 0.3*t0
+    t2 = fx*s1 - c1*fy
+    return (t1 - 0.35*t2, t1, -fz, -nz)
 
 
 def _joint_torques_np(q1, q2, q3, q4, fx, fy, fz, nx, ny, nz, sincos, sqrt):
@@ -393,9 +392,10 @@ def _joint_torques_np(q1, q2, q3, q4, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 0.3*s12
-    t1 = 0.3*c12
-    return (nz + fx*(-t0 - 0.35*s1) + fy*(t1 + 0.35*c1), nz + fy*t1 - fx*t0, -fz, -nz)
+    t0 = c12*fy - fx*s12
+    t1 = nz + 0.3*t0
+    t2 = fx*s1 - c1*fy
+    return (t1 - 0.35*t2, t1, -fz, -nz)
 
 
 _JOINT_TORQUES_TAU = struct.Struct("4d").pack
@@ -408,7 +408,7 @@ def joint_torques(q, wrench):
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 4)
-    ops: 12 mul, 8 add, 0 div, 2 neg, 2 cos, 2 sin
+    ops: 10 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -453,12 +453,12 @@ def _jacobian_dot(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sin=_sin, cos=_cos, sqrt=_
     c2 = cos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 0.3*c12
-    t1 = qd2*t0
-    t2 = 0.3*s12
-    t3 = qd2*t2
-    t4 = -qd1 - qd2
-    return (-t1 + qd1*(-t0 - 0.35*c1), t0*t4, 0.0, 0.0, -t3 + qd1*(-t2 - 0.35*s1), t2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    t0 = qd1 + qd2
+    t1 = 0.3*t0
+    t2 = c12*t1
+    t3 = s12*t1
+    t4 = 0.35*qd1
+    return (-t2 - c1*t4, -t2, 0.0, 0.0, -t3 - s1*t4, -t3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_dot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
@@ -466,12 +466,12 @@ def _jacobian_dot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
     s2, c2 = sincos(q2)
     s12 = c1*s2 + c2*s1
     c12 = c1*c2 - s1*s2
-    t0 = 0.3*c12
-    t1 = qd2*t0
-    t2 = 0.3*s12
-    t3 = qd2*t2
-    t4 = -qd1 - qd2
-    return (-t1 + qd1*(-t0 - 0.35*c1), t0*t4, 0.0, 0.0, -t3 + qd1*(-t2 - 0.35*s1), t2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    t0 = qd1 + qd2
+    t1 = 0.3*t0
+    t2 = c12*t1
+    t3 = s12*t1
+    t4 = 0.35*qd1
+    return (-t2 - c1*t4, -t2, 0.0, 0.0, -t3 - s1*t4, -t3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 _JACOBIAN_DOT_JD = struct.Struct("24d").pack
@@ -484,7 +484,7 @@ def jacobian_dot(q, qd):
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     qd: (..., 4) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 4)
-    ops: 14 mul, 7 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 10 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

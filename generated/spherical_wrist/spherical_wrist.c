@@ -17,17 +17,17 @@ void spherical_wrist_fk(const double q[SPHERICAL_WRIST_N], double T[16])
     const double s3 = sin(q[2]);
     const double c3 = cos(q[2]);
     const double t0 = s1*s3;
-    const double t1 = c1*c3;
-    const double t2 = c3*s1;
+    const double t1 = c3*s1;
+    const double t2 = c1*s2;
     const double t3 = c1*s3;
-    const double t4 = c1*s2;
+    const double t4 = c1*c3;
     const double t5 = s1*s2;
-    T[0] = -t0 + c2*t1;
-    T[1] = -t2 - c2*t3;
-    T[2] = t4;
-    T[3] = 0.1*t4;
-    T[4] = t3 + c2*t2;
-    T[5] = t1 - c2*t0;
+    T[0] = -t0 + c2*t4;
+    T[1] = -t1 - c2*t3;
+    T[2] = t2;
+    T[3] = 0.1*t2;
+    T[4] = t3 + c2*t1;
+    T[5] = t4 - c2*t0;
     T[6] = t5;
     T[7] = 0.1*t5;
     T[8] = -c3*s2;
@@ -74,13 +74,13 @@ void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6
     const double c2 = cos(q[1]);
     const double s3 = sin(q[2]);
     const double c3 = cos(q[2]);
-    const double t0 = 0.1*s3;
-    const double t1 = 0.1*c3;
-    J[0] = s2*t0;
-    J[1] = t1;
+    const double t0 = 0.1*c3;
+    const double t1 = 0.1*s3;
+    J[0] = s2*t1;
+    J[1] = t0;
     J[2] = 0.0;
-    J[3] = s2*t1;
-    J[4] = -t0;
+    J[3] = s2*t0;
+    J[4] = -t1;
     J[5] = 0.0;
     J[6] = 0.0;
     J[7] = 0.0;
@@ -104,7 +104,6 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     const double c2 = cos(q[1]);
     const double t0 = 0.1*s2;
     const double t1 = 0.1*c2;
-    const double t2 = c1*c1 + s1*s1;
     JA[0] = -s1*t0;
     JA[1] = c1*t1;
     JA[2] = 0.0;
@@ -118,7 +117,7 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
     JA[10] = 0.0;
     JA[11] = 0.0;
     JA[12] = 0.0;
-    JA[13] = s2*sqrt(t2)/fabs(s2);
+    JA[13] = s2*sqrt(c1*c1 + s1*s1)/fabs(s2);
     JA[14] = 0.0;
     JA[15] = 0.0;
     JA[16] = 0.0;
@@ -137,18 +136,13 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     const double t1 = 0.1*c2;
     const double t2 = c2*c3;
     const double t3 = c1*s3 + s1*t2;
-    const double t4 = c1*t2 - s1*s3;
+    const double t4 = s1*s3 - c1*t2;
     const double t5 = t3*t3 + t4*t4;
-    const double t6 = 1.0/t5;
-    const double t7 = s1*t4;
-    const double t8 = c1*t3;
-    const double t9 = t7 - t8;
-    const double t10 = -t6*t9;
-    const double t11 = c1*t4;
-    const double t12 = s1*t3;
-    const double t13 = t11 + t12;
-    const double t14 = t13*t6;
-    const double t15 = 1.0/sqrt(t5);
+    const double t6 = sqrt(t5);
+    const double t7 = c1*t3 + s1*t4;
+    const double t8 = t7/t5;
+    const double t9 = c1*t4 - s1*t3;
+    const double t10 = t9/t5;
     JA[0] = -s1*t0;
     JA[1] = c1*t1;
     JA[2] = 0.0;
@@ -159,14 +153,14 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
     JA[7] = -t0;
     JA[8] = 0.0;
     JA[9] = 0.0;
-    JA[10] = t10;
-    JA[11] = s2*t14;
+    JA[10] = t8;
+    JA[11] = -s2*t10;
     JA[12] = 0.0;
-    JA[13] = t13*t15;
-    JA[14] = s2*t15*t9;
+    JA[13] = -t9/t6;
+    JA[14] = -s2*t7/t6;
     JA[15] = 1.0;
-    JA[16] = c3*s2*t10;
-    JA[17] = c2 + c3*t14*s2*s2;
+    JA[16] = c3*s2*t8;
+    JA[17] = c2 - c3*t10*s2*s2;
 }
 
 void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jdqd[6])
@@ -175,21 +169,18 @@ void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const 
     const double c1 = cos(q[0]);
     const double s2 = sin(q[1]);
     const double c2 = cos(q[1]);
-    const double t0 = c1*s2;
-    const double t1 = c2*s1;
-    const double t2 = qd[0]*t0 + qd[1]*t1;
-    const double t3 = c1*c2;
-    const double t4 = s1*s2;
-    const double t5 = qd[1]*t3 - qd[0]*t4;
-    const double t6 = qd[0]*qd[1];
-    const double t7 = 0.1*qd[0];
-    const double t8 = 0.1*qd[1];
-    Jdqd[0] = -t2*t7 - t8*(qd[0]*t1 + qd[1]*t0);
-    Jdqd[1] = t5*t7 + t8*(qd[0]*t3 - qd[1]*t4);
-    Jdqd[2] = -0.1*c2*qd[1]*qd[1];
-    Jdqd[3] = qd[2]*t5 - c1*t6;
-    Jdqd[4] = qd[2]*t2 - s1*t6;
-    Jdqd[5] = -qd[1]*qd[2]*s2;
+    const double t0 = qd[1]*qd[1];
+    const double t1 = qd[1]*(qd[0] - c2*qd[2]);
+    const double t2 = qd[2]*s2;
+    const double t3 = qd[0]*t2;
+    const double t4 = 0.1*s2*(t0 + qd[0]*qd[0]);
+    const double t5 = 0.2*c2*qd[0]*qd[1];
+    Jdqd[0] = -c1*t4 - s1*t5;
+    Jdqd[1] = c1*t5 - s1*t4;
+    Jdqd[2] = -0.1*c2*t0;
+    Jdqd[3] = -c1*t1 - s1*t3;
+    Jdqd[4] = c1*t3 - s1*t1;
+    Jdqd[5] = -qd[1]*t2;
 }
 
 double spherical_wrist_det_jacobian(const double q[SPHERICAL_WRIST_N])
@@ -219,7 +210,7 @@ void spherical_wrist_joint_torques(const double q[SPHERICAL_WRIST_N], const doub
     const double t0 = 0.1*s2;
     const double t1 = 0.1*c2;
     tau[0] = wrench[5] + t0*(c1*wrench[1] - wrench[0]*s1);
-    tau[1] = c1*(wrench[4] + wrench[0]*t1) + s1*(-wrench[3] + wrench[1]*t1) - wrench[2]*t0;
+    tau[1] = c1*(wrench[4] + wrench[0]*t1) - wrench[2]*t0 - s1*(wrench[3] - wrench[1]*t1);
     tau[2] = c2*wrench[5] + s2*(c1*wrench[3] + wrench[4]*s1);
 }
 
@@ -408,31 +399,31 @@ void spherical_wrist_jacobian_dot(const double q[SPHERICAL_WRIST_N], const doubl
     const double s2 = sin(q[1]);
     const double c2 = cos(q[1]);
     const double t0 = c1*qd[0];
-    const double t1 = c2*qd[1];
-    const double t2 = s1*t1 + s2*t0;
-    const double t3 = qd[1]*s2;
-    const double t4 = qd[0]*s1;
-    const double t5 = c1*t1 - s2*t4;
-    const double t6 = 0.1*c2;
-    const double t7 = 0.1*t3;
-    Jd[0] = -0.1*t2;
-    Jd[1] = -c1*t7 - t4*t6;
+    const double t1 = qd[0]*s1;
+    const double t2 = qd[1]*s2;
+    const double t3 = c2*qd[1];
+    const double t4 = c1*t3 - s2*t1;
+    const double t5 = s1*t3 + s2*t0;
+    const double t6 = c1*t2 + c2*t1;
+    const double t7 = c2*t0 - s1*t2;
+    Jd[0] = -0.1*t5;
+    Jd[1] = -0.1*t6;
     Jd[2] = 0.0;
-    Jd[3] = 0.1*t5;
-    Jd[4] = t0*t6 - s1*t7;
+    Jd[3] = 0.1*t4;
+    Jd[4] = 0.1*t7;
     Jd[5] = 0.0;
     Jd[6] = 0.0;
-    Jd[7] = -0.1*t1;
+    Jd[7] = -0.1*t3;
     Jd[8] = 0.0;
     Jd[9] = 0.0;
     Jd[10] = -t0;
-    Jd[11] = t5;
+    Jd[11] = t4;
     Jd[12] = 0.0;
-    Jd[13] = -t4;
-    Jd[14] = t2;
+    Jd[13] = -t1;
+    Jd[14] = t5;
     Jd[15] = 0.0;
     Jd[16] = 0.0;
-    Jd[17] = -t3;
+    Jd[17] = -t2;
 }
 
 void spherical_wrist_rates_dls(const double q[SPHERICAL_WRIST_N], const double twist[6], double lambda, double qdot[SPHERICAL_WRIST_N])

@@ -20,15 +20,15 @@
  * scalar: double
  * geometry: baked in (d6 = 0.1)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 22 const double temporaries
- *   per function (176 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 17 const double temporaries
+ *   per function (136 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   spherical_wrist_fk                         15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
  *   spherical_wrist_jacobian                   8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   spherical_wrist_jacobian_tool              6 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
  *   spherical_wrist_analytical_jacobian_zyz    9 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
- *   spherical_wrist_analytical_jacobian_rpy    28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
- *   spherical_wrist_jacobian_dot_qdot          28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   spherical_wrist_analytical_jacobian_rpy    24 mul, 6 add, 4 div, 5 neg, 3 cos, 3 sin, 1 sqrt
+ *   spherical_wrist_jacobian_dot_qdot          22 mul, 6 add, 0 div, 1 neg, 2 cos, 2 sin
  *   spherical_wrist_det_jacobian               0 mul, 0 add, 0 div, 1 neg, 1 sin
  *   spherical_wrist_manipulability             0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   spherical_wrist_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
@@ -78,7 +78,7 @@ void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SPHERICAL_WRIST_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 9 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 7 const temporaries
+ * ops: 9 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 6 const temporaries
  */
 void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
 
@@ -88,7 +88,7 @@ void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], 
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SPHERICAL_WRIST_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt; 22 const temporaries
+ * ops: 24 mul, 6 add, 4 div, 5 neg, 3 cos, 3 sin, 1 sqrt; 17 const temporaries
  */
 void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
 
@@ -98,7 +98,7 @@ void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], 
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[SPHERICAL_WRIST_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin; 13 const temporaries
+ * ops: 22 mul, 6 add, 0 div, 1 neg, 2 cos, 2 sin; 10 const temporaries
  */
 void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jdqd[6]);
 

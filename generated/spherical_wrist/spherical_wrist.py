@@ -91,12 +91,12 @@ def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s3 = sin(q3)
     c3 = cos(q3)
     t0 = s1*s3
-    t1 = c1*c3
-    t2 = c3*s1
+    t1 = c3*s1
+    t2 = c1*s2
     t3 = c1*s3
-    t4 = c1*s2
+    t4 = c1*c3
     t5 = s1*s2
-    return (-t0 + c2*t1, -t2 - c2*t3, t4, 0.1*t4, t3 + c2*t2, t1 - c2*t0, t5, 0.1*t5, -c3*s2, s2*s3, c2, 0.1*c2, 0.0, 0.0, 0.0, 1.0)
+    return (-t0 + c2*t4, -t1 - c2*t3, t2, 0.1*t2, t3 + c2*t1, t4 - c2*t0, t5, 0.1*t5, -c3*s2, s2*s3, c2, 0.1*c2, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, q3, sincos, sqrt):
@@ -104,12 +104,12 @@ def _fk_np(q1, q2, q3, sincos, sqrt):
     s2, c2 = sincos(q2)
     s3, c3 = sincos(q3)
     t0 = s1*s3
-    t1 = c1*c3
-    t2 = c3*s1
+    t1 = c3*s1
+    t2 = c1*s2
     t3 = c1*s3
-    t4 = c1*s2
+    t4 = c1*c3
     t5 = s1*s2
-    return (-t0 + c2*t1, -t2 - c2*t3, t4, 0.1*t4, t3 + c2*t2, t1 - c2*t0, t5, 0.1*t5, -c3*s2, s2*s3, c2, 0.1*c2, 0.0, 0.0, 0.0, 1.0)
+    return (-t0 + c2*t4, -t1 - c2*t3, t2, 0.1*t2, t3 + c2*t1, t4 - c2*t0, t5, 0.1*t5, -c3*s2, s2*s3, c2, 0.1*c2, 0.0, 0.0, 0.0, 1.0)
 
 
 _FK_T = struct.Struct("16d").pack
@@ -171,17 +171,17 @@ def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
-    t0 = 0.1*s3
-    t1 = 0.1*c3
-    return (s2*t0, t1, 0.0, s2*t1, -t0, 0.0, 0.0, 0.0, 0.0, -c3*s2, s3, 0.0, s2*s3, c3, 0.0, c2, 0.0, 1.0)
+    t0 = 0.1*c3
+    t1 = 0.1*s3
+    return (s2*t1, t0, 0.0, s2*t0, -t1, 0.0, 0.0, 0.0, 0.0, -c3*s2, s3, 0.0, s2*s3, c3, 0.0, c2, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, sincos, sqrt):
     s2, c2 = sincos(q2)
     s3, c3 = sincos(q3)
-    t0 = 0.1*s3
-    t1 = 0.1*c3
-    return (s2*t0, t1, 0.0, s2*t1, -t0, 0.0, 0.0, 0.0, 0.0, -c3*s2, s3, 0.0, s2*s3, c3, 0.0, c2, 0.0, 1.0)
+    t0 = 0.1*c3
+    t1 = 0.1*s3
+    return (s2*t1, t0, 0.0, s2*t0, -t1, 0.0, 0.0, 0.0, 0.0, -c3*s2, s3, 0.0, s2*s3, c3, 0.0, c2, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("18d").pack
@@ -209,8 +209,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     t0 = 0.1*s2
     t1 = 0.1*c2
-    t2 = c1*c1 + s1*s1
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, 0.0, 0.0, s2*sqrt(t2)/abs(s2), 0.0, 0.0, 0.0, 1.0)
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, 0.0, 0.0, s2*sqrt(c1*c1 + s1*s1)/abs(s2), 0.0, 0.0, 0.0, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -218,8 +217,7 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     s2, c2 = sincos(q2)
     t0 = 0.1*s2
     t1 = 0.1*c2
-    t2 = c1*c1 + s1*s1
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, 0.0, 0.0, s2*sqrt(t2)/abs(s2), 0.0, 0.0, 0.0, 1.0)
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 1.0, 0.0, 0.0, 0.0, s2*sqrt(c1*c1 + s1*s1)/abs(s2), 0.0, 0.0, 0.0, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
@@ -252,19 +250,14 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t1 = 0.1*c2
     t2 = c2*c3
     t3 = c1*s3 + s1*t2
-    t4 = c1*t2 - s1*s3
+    t4 = s1*s3 - c1*t2
     t5 = t3*t3 + t4*t4
-    t6 = 1.0/t5
-    t7 = s1*t4
-    t8 = c1*t3
-    t9 = t7 - t8
-    t10 = -t6*t9
-    t11 = c1*t4
-    t12 = s1*t3
-    t13 = t11 + t12
-    t14 = t13*t6
-    t15 = 1.0/sqrt(t5)
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t10, s2*t14, 0.0, t13*t15, s2*t15*t9, 1.0, c3*s2*t10, c2 + c3*t14*s2*s2)
+    t6 = sqrt(t5)
+    t7 = c1*t3 + s1*t4
+    t8 = t7/t5
+    t9 = c1*t4 - s1*t3
+    t10 = t9/t5
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8, -s2*t10, 0.0, -t9/t6, -s2*t7/t6, 1.0, c3*s2*t8, c2 - c3*t10*s2*s2)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -275,19 +268,14 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t1 = 0.1*c2
     t2 = c2*c3
     t3 = c1*s3 + s1*t2
-    t4 = c1*t2 - s1*s3
+    t4 = s1*s3 - c1*t2
     t5 = t3*t3 + t4*t4
-    t6 = 1.0/t5
-    t7 = s1*t4
-    t8 = c1*t3
-    t9 = t7 - t8
-    t10 = -t6*t9
-    t11 = c1*t4
-    t12 = s1*t3
-    t13 = t11 + t12
-    t14 = t13*t6
-    t15 = 1.0/sqrt(t5)
-    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t10, s2*t14, 0.0, t13*t15, s2*t15*t9, 1.0, c3*s2*t10, c2 + c3*t14*s2*s2)
+    t6 = sqrt(t5)
+    t7 = c1*t3 + s1*t4
+    t8 = t7/t5
+    t9 = c1*t4 - s1*t3
+    t10 = t9/t5
+    return (-s1*t0, c1*t1, 0.0, c1*t0, s1*t1, 0.0, 0.0, -t0, 0.0, 0.0, t8, -s2*t10, 0.0, -t9/t6, -s2*t7/t6, 1.0, c3*s2*t8, c2 - c3*t10*s2*s2)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
@@ -300,7 +288,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3)
-    ops: 28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+    ops: 24 mul, 6 add, 4 div, 5 neg, 3 cos, 3 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -314,31 +302,25 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    t0 = c1*s2
-    t1 = c2*s1
-    t2 = qd1*t0 + qd2*t1
-    t3 = c1*c2
-    t4 = s1*s2
-    t5 = qd2*t3 - qd1*t4
-    t6 = qd1*qd2
-    t7 = 0.1*qd1
-    t8 = 0.1*qd2
-    return (-t2*t7 - t8*(qd1*t1 + qd2*t0), t5*t7 + t8*(qd1*t3 - qd2*t4), -0.1*c2*qd2*qd2, qd3*t5 - c1*t6, qd3*t2 - s1*t6, -qd2*qd3*s2)
+    t0 = qd2*qd2
+    t1 = qd2*(qd1 - c2*qd3)
+    t2 = qd3*s2
+    t3 = qd1*t2
+    t4 = 0.1*s2*(t0 + qd1*qd1)
+    t5 = 0.2*c2*qd1*qd2
+    return (-c1*t4 - s1*t5, c1*t5 - s1*t4, -0.1*c2*t0, -c1*t1 - s1*t3, c1*t3 - s1*t1, -qd2*t2)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    t0 = c1*s2
-    t1 = c2*s1
-    t2 = qd1*t0 + qd2*t1
-    t3 = c1*c2
-    t4 = s1*s2
-    t5 = qd2*t3 - qd1*t4
-    t6 = qd1*qd2
-    t7 = 0.1*qd1
-    t8 = 0.1*qd2
-    return (-t2*t7 - t8*(qd1*t1 + qd2*t0), t5*t7 + t8*(qd1*t3 - qd2*t4), -0.1*c2*qd2*qd2, qd3*t5 - c1*t6, qd3*t2 - s1*t6, -qd2*qd3*s2)
+    t0 = qd2*qd2
+    t1 = qd2*(qd1 - c2*qd3)
+    t2 = qd3*s2
+    t3 = qd1*t2
+    t4 = 0.1*s2*(t0 + qd1*qd1)
+    t5 = 0.2*c2*qd1*qd2
+    return (-c1*t4 - s1*t5, c1*t5 - s1*t4, -0.1*c2*t0, -c1*t1 - s1*t3, c1*t3 - s1*t1, -qd2*t2)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -351,7 +333,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 22 mul, 6 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -451,7 +433,7 @@ def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=
     c2 = cos(q2)
     t0 = 0.1*s2
     t1 = 0.1*c2
-    return (nz + t0*(c1*fy - fx*s1), c1*(ny + fx*t1) + s1*(-nx + fy*t1) - fz*t0, c2*nz + s2*(c1*nx + ny*s1))
+    return (nz + t0*(c1*fy - fx*s1), c1*(ny + fx*t1) - fz*t0 - s1*(nx - fy*t1), c2*nz + s2*(c1*nx + ny*s1))
 
 
 def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
@@ -459,7 +441,7 @@ def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s2, c2 = sincos(q2)
     t0 = 0.1*s2
     t1 = 0.1*c2
-    return (nz + t0*(c1*fy - fx*s1), c1*(ny + fx*t1) + s1*(-nx + fy*t1) - fz*t0, c2*nz + s2*(c1*nx + ny*s1))
+    return (nz + t0*(c1*fy - fx*s1), c1*(ny + fx*t1) - fz*t0 - s1*(nx - fy*t1), c2*nz + s2*(c1*nx + ny*s1))
 
 
 _JOINT_TORQUES_TAU = struct.Struct("3d").pack
@@ -516,28 +498,28 @@ def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s2 = sin(q2)
     c2 = cos(q2)
     t0 = c1*qd1
-    t1 = c2*qd2
-    t2 = s1*t1 + s2*t0
-    t3 = qd2*s2
-    t4 = qd1*s1
-    t5 = c1*t1 - s2*t4
-    t6 = 0.1*c2
-    t7 = 0.1*t3
-    return (-0.1*t2, -c1*t7 - t4*t6, 0.0, 0.1*t5, t0*t6 - s1*t7, 0.0, 0.0, -0.1*t1, 0.0, 0.0, -t0, t5, 0.0, -t4, t2, 0.0, 0.0, -t3)
+    t1 = qd1*s1
+    t2 = qd2*s2
+    t3 = c2*qd2
+    t4 = c1*t3 - s2*t1
+    t5 = s1*t3 + s2*t0
+    t6 = c1*t2 + c2*t1
+    t7 = c2*t0 - s1*t2
+    return (-0.1*t5, -0.1*t6, 0.0, 0.1*t4, 0.1*t7, 0.0, 0.0, -0.1*t3, 0.0, 0.0, -t0, t4, 0.0, -t1, t5, 0.0, 0.0, -t2)
 
 
 def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
     t0 = c1*qd1
-    t1 = c2*qd2
-    t2 = s1*t1 + s2*t0
-    t3 = qd2*s2
-    t4 = qd1*s1
-    t5 = c1*t1 - s2*t4
-    t6 = 0.1*c2
-    t7 = 0.1*t3
-    return (-0.1*t2, -c1*t7 - t4*t6, 0.0, 0.1*t5, t0*t6 - s1*t7, 0.0, 0.0, -0.1*t1, 0.0, 0.0, -t0, t5, 0.0, -t4, t2, 0.0, 0.0, -t3)
+    t1 = qd1*s1
+    t2 = qd2*s2
+    t3 = c2*qd2
+    t4 = c1*t3 - s2*t1
+    t5 = s1*t3 + s2*t0
+    t6 = c1*t2 + c2*t1
+    t7 = c2*t0 - s1*t2
+    return (-0.1*t5, -0.1*t6, 0.0, 0.1*t4, 0.1*t7, 0.0, 0.0, -0.1*t3, 0.0, 0.0, -t0, t4, 0.0, -t1, t5, 0.0, 0.0, -t2)
 
 
 _JACOBIAN_DOT_JD = struct.Struct("18d").pack

@@ -20,22 +20,22 @@
  * scalar: double
  * geometry: baked in (d2 = 0.2, d6 = 0.1)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 78 const double temporaries
- *   per function (624 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 58 const double temporaries
+ *   per function (464 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   stanford_fk                         45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
- *   stanford_jacobian                   44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin
- *   stanford_jacobian_tool              51 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
- *   stanford_analytical_jacobian_zyz    65 mul, 23 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
- *   stanford_analytical_jacobian_rpy    86 mul, 32 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
- *   stanford_jacobian_dot_qdot          141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin
+ *   stanford_jacobian                   43 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin
+ *   stanford_jacobian_tool              52 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin
+ *   stanford_analytical_jacobian_zyz    61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt
+ *   stanford_analytical_jacobian_rpy    79 mul, 32 add, 9 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+ *   stanford_jacobian_dot_qdot          121 mul, 66 add, 0 div, 0 neg, 4 cos, 4 sin
  *   stanford_det_jacobian               3 mul, 0 add, 0 div, 0 neg, 2 sin
  *   stanford_manipulability             3 mul, 0 add, 0 div, 0 neg, 1 fabs, 2 sin
  *   stanford_singularity_shoulder       0 mul, 0 add, 0 div, 0 neg, 1 sin
  *   stanford_singularity_elbow          0 mul, 0 add, 0 div, 0 neg
  *   stanford_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   stanford_joint_torques              64 mul, 35 add, 0 div, 0 neg, 4 cos, 4 sin
- *   stanford_jacobian_dot               126 mul, 63 add, 0 div, 3 neg, 4 cos, 4 sin
+ *   stanford_joint_torques              48 mul, 28 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   stanford_jacobian_dot               120 mul, 62 add, 0 div, 3 neg, 4 cos, 4 sin
  */
 #ifndef STANFORD_H
 #define STANFORD_H
@@ -61,7 +61,7 @@ void stanford_fk(const double q[STANFORD_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin; 30 const temporaries
+ * ops: 43 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin; 26 const temporaries
  */
 void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N]);
 
@@ -70,7 +70,7 @@ void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * qd with both parts expressed in the tool frame.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 51 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin; 30 const temporaries
+ * ops: 52 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin; 25 const temporaries
  */
 void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
 
@@ -80,7 +80,7 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*STANFORD_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 65 mul, 23 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt; 43 const temporaries
+ * ops: 61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt; 35 const temporaries
  */
 void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STANFORD_N]);
 
@@ -90,7 +90,7 @@ void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*ST
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*STANFORD_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 86 mul, 32 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt; 53 const temporaries
+ * ops: 79 mul, 32 add, 9 div, 2 neg, 5 cos, 5 sin, 1 sqrt; 45 const temporaries
  */
 void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STANFORD_N]);
 
@@ -100,7 +100,7 @@ void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*ST
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[STANFORD_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin; 78 const temporaries
+ * ops: 121 mul, 66 add, 0 div, 0 neg, 4 cos, 4 sin; 57 const temporaries
  */
 void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jdqd[6]);
 
@@ -156,7 +156,7 @@ double stanford_singularity_wrist(const double q[STANFORD_N]);
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[STANFORD_N] (out): joint torques / forces
- * ops: 64 mul, 35 add, 0 div, 0 neg, 4 cos, 4 sin; 31 const temporaries
+ * ops: 48 mul, 28 add, 0 div, 0 neg, 4 cos, 4 sin; 22 const temporaries
  */
 void stanford_joint_torques(const double q[STANFORD_N], const double wrench[6], double tau[STANFORD_N]);
 
@@ -188,7 +188,7 @@ void stanford_velocity_ellipsoid_angular(const double q[STANFORD_N], double axes
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[STANFORD_N]: joint velocities (rad/s, m/s)
  *   Jd[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 126 mul, 63 add, 0 div, 3 neg, 4 cos, 4 sin; 71 const temporaries
+ * ops: 120 mul, 62 add, 0 div, 3 neg, 4 cos, 4 sin; 58 const temporaries
  */
 void stanford_jacobian_dot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jd[6*STANFORD_N]);
 

@@ -95,25 +95,25 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     s6 = sin(q6)
     c6 = cos(q6)
     t0 = s4*s6
-    t1 = c4*c6
-    t2 = -t0 + c5*t1
-    t3 = s2*s5
-    t4 = c2*t2 - c6*t3
-    t5 = c4*s6
-    t6 = c6*s4
-    t7 = t5 + c5*t6
-    t8 = -t6 - c5*t5
-    t9 = c2*t8 + s6*t3
-    t10 = t1 - c5*t0
-    t11 = c2*s5
-    t12 = c4*t11
-    t13 = t12 + c5*s2
-    t14 = s4*s5
-    t15 = -q3 - 0.1*c5
-    t16 = 0.1*t12 - s2*t15
-    t17 = 0.2 + 0.1*t14
-    t18 = c4*t3
-    return (c1*t4 - s1*t7, c1*t9 - s1*t10, c1*t13 - s1*t14, c1*t16 - s1*t17, c1*t7 + s1*t4, c1*t10 + s1*t9, c1*t14 + s1*t13, c1*t17 + s1*t16, -c6*t11 - s2*t2, s6*t11 - s2*t8, -t18 + c2*c5, -0.1*t18 - c2*t15, 0.0, 0.0, 0.0, 1.0)
+    t1 = c4*s6
+    t2 = c6*s4
+    t3 = c4*c6
+    t4 = q3 + 0.1*c5
+    t5 = c2*s5
+    t6 = s2*s5
+    t7 = s4*s5
+    t8 = c4*t5
+    t9 = c4*t6
+    t10 = t0 - c5*t3
+    t11 = c2*t10 + c6*t6
+    t12 = t1 + c5*t2
+    t13 = t2 + c5*t1
+    t14 = c2*t13 - s6*t6
+    t15 = t3 - c5*t0
+    t16 = t8 + c5*s2
+    t17 = 0.1*t8 + s2*t4
+    t18 = 0.2 + 0.1*t7
+    return (-c1*t11 - s1*t12, -c1*t14 - s1*t15, c1*t16 - s1*t7, c1*t17 - s1*t18, c1*t12 - s1*t11, c1*t15 - s1*t14, c1*t7 + s1*t16, c1*t18 + s1*t17, s2*t10 - c6*t5, s2*t13 + s6*t5, -t9 + c2*c5, -0.1*t9 + c2*t4, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -123,25 +123,25 @@ def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
     t0 = s4*s6
-    t1 = c4*c6
-    t2 = -t0 + c5*t1
-    t3 = s2*s5
-    t4 = c2*t2 - c6*t3
-    t5 = c4*s6
-    t6 = c6*s4
-    t7 = t5 + c5*t6
-    t8 = -t6 - c5*t5
-    t9 = c2*t8 + s6*t3
-    t10 = t1 - c5*t0
-    t11 = c2*s5
-    t12 = c4*t11
-    t13 = t12 + c5*s2
-    t14 = s4*s5
-    t15 = -q3 - 0.1*c5
-    t16 = 0.1*t12 - s2*t15
-    t17 = 0.2 + 0.1*t14
-    t18 = c4*t3
-    return (c1*t4 - s1*t7, c1*t9 - s1*t10, c1*t13 - s1*t14, c1*t16 - s1*t17, c1*t7 + s1*t4, c1*t10 + s1*t9, c1*t14 + s1*t13, c1*t17 + s1*t16, -c6*t11 - s2*t2, s6*t11 - s2*t8, -t18 + c2*c5, -0.1*t18 - c2*t15, 0.0, 0.0, 0.0, 1.0)
+    t1 = c4*s6
+    t2 = c6*s4
+    t3 = c4*c6
+    t4 = q3 + 0.1*c5
+    t5 = c2*s5
+    t6 = s2*s5
+    t7 = s4*s5
+    t8 = c4*t5
+    t9 = c4*t6
+    t10 = t0 - c5*t3
+    t11 = c2*t10 + c6*t6
+    t12 = t1 + c5*t2
+    t13 = t2 + c5*t1
+    t14 = c2*t13 - s6*t6
+    t15 = t3 - c5*t0
+    t16 = t8 + c5*s2
+    t17 = 0.1*t8 + s2*t4
+    t18 = 0.2 + 0.1*t7
+    return (-c1*t11 - s1*t12, -c1*t14 - s1*t15, c1*t16 - s1*t7, c1*t17 - s1*t18, c1*t12 - s1*t11, c1*t15 - s1*t14, c1*t7 + s1*t16, c1*t18 + s1*t17, s2*t10 - c6*t5, s2*t13 + s6*t5, -t9 + c2*c5, -0.1*t9 + c2*t4, 0.0, 0.0, 0.0, 1.0)
 
 
 _FK_T = struct.Struct("16d").pack
@@ -171,29 +171,25 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    t0 = 0.1*s5
-    t1 = -0.2 - s4*t0
-    t2 = 0.1*c5
-    t3 = q3 + t2
-    t4 = c2*t0
-    t5 = c4*t4
-    t6 = s2*t3
-    t7 = t5 + t6
-    t8 = s2*t0
-    t9 = c2*t3 - c4*t8
-    t10 = c1*s2
-    t11 = c2*s4
-    t12 = -c1*t11 - c4*s1
-    t13 = c4*t2
-    t14 = -t8 + c2*t13
-    t15 = s4*t2
-    t16 = s1*s2
-    t17 = c1*c4 - s1*t11
-    t18 = s2*s4
-    t19 = c4*s5
-    t20 = c2*t19 + c5*s2
-    t21 = s4*s5
-    return (c1*t1 - s1*t7, c1*t9, t10, t0*t12, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t1, s1*t9, t16, t0*t17, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t4 - s2*t13, 0.0, 0.0, -s1, 0.0, t10, t12, c1*t20 - s1*t21, 0.0, c1, 0.0, t16, t17, c1*t21 + s1*t20, 1.0, 0.0, 0.0, c2, t18, c2*c5 - s2*t19)
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = c1*s2
+    t3 = s1*s2
+    t4 = 0.1*s5
+    t5 = c1*s4
+    t6 = s1*s4
+    t7 = c4*s2
+    t8 = c2*c4
+    t9 = 0.2 + s4*t4
+    t10 = -c2*t5 - c4*s1
+    t11 = c5*s2 + s5*t8
+    t12 = c1*c4 - c2*t6
+    t13 = s2*t4
+    t14 = c2*t4
+    t15 = -c4*t14 - s2*t1
+    t16 = c2*t1 - c4*t13
+    t17 = t13 - t0*t8
+    return (s1*t15 - c1*t9, c1*t16, t2, t10*t4, -c1*t17 - t0*t6, 0.0, -c1*t15 - s1*t9, s1*t16, t3, t12*t4, t0*t5 - s1*t17, 0.0, 0.0, t15, c2, s4*t13, -t14 - t0*t7, 0.0, 0.0, -s1, 0.0, t2, t10, c1*t11 - s5*t6, 0.0, c1, 0.0, t3, t12, s1*t11 + s5*t5, 1.0, 0.0, 0.0, c2, s2*s4, c2*c5 - s5*t7)
 
 
 def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -201,29 +197,25 @@ def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s2, c2 = sincos(q2)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    t0 = 0.1*s5
-    t1 = -0.2 - s4*t0
-    t2 = 0.1*c5
-    t3 = q3 + t2
-    t4 = c2*t0
-    t5 = c4*t4
-    t6 = s2*t3
-    t7 = t5 + t6
-    t8 = s2*t0
-    t9 = c2*t3 - c4*t8
-    t10 = c1*s2
-    t11 = c2*s4
-    t12 = -c1*t11 - c4*s1
-    t13 = c4*t2
-    t14 = -t8 + c2*t13
-    t15 = s4*t2
-    t16 = s1*s2
-    t17 = c1*c4 - s1*t11
-    t18 = s2*s4
-    t19 = c4*s5
-    t20 = c2*t19 + c5*s2
-    t21 = s4*s5
-    return (c1*t1 - s1*t7, c1*t9, t10, t0*t12, c1*t14 - s1*t15, 0.0, c1*t7 + s1*t1, s1*t9, t16, t0*t17, c1*t15 + s1*t14, 0.0, 0.0, -t7, c2, t0*t18, -t4 - s2*t13, 0.0, 0.0, -s1, 0.0, t10, t12, c1*t20 - s1*t21, 0.0, c1, 0.0, t16, t17, c1*t21 + s1*t20, 1.0, 0.0, 0.0, c2, t18, c2*c5 - s2*t19)
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = c1*s2
+    t3 = s1*s2
+    t4 = 0.1*s5
+    t5 = c1*s4
+    t6 = s1*s4
+    t7 = c4*s2
+    t8 = c2*c4
+    t9 = 0.2 + s4*t4
+    t10 = -c2*t5 - c4*s1
+    t11 = c5*s2 + s5*t8
+    t12 = c1*c4 - c2*t6
+    t13 = s2*t4
+    t14 = c2*t4
+    t15 = -c4*t14 - s2*t1
+    t16 = c2*t1 - c4*t13
+    t17 = t13 - t0*t8
+    return (s1*t15 - c1*t9, c1*t16, t2, t10*t4, -c1*t17 - t0*t6, 0.0, -c1*t15 - s1*t9, s1*t16, t3, t12*t4, t0*t5 - s1*t17, 0.0, 0.0, t15, c2, s4*t13, -t14 - t0*t7, 0.0, 0.0, -s1, 0.0, t2, t10, c1*t11 - s5*t6, 0.0, c1, 0.0, t3, t12, s1*t11 + s5*t5, 1.0, 0.0, 0.0, c2, s2*s4, c2*c5 - s5*t7)
 
 
 _JACOBIAN_J = struct.Struct("36d").pack
@@ -235,7 +227,7 @@ def jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin
+    ops: 43 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -253,29 +245,24 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    t0 = q3 + 0.1*c5
-    t1 = c2*s5
-    t2 = s2*t0 + 0.1*c4*t1
-    t3 = s4*s5
-    t4 = 0.2 + 0.1*t3
-    t5 = c2*t4
-    t6 = c4*t5 - s4*t2
-    t7 = c4*t2 + s4*t5
-    t8 = 0.1*s5*s5 + c5*t0
-    t9 = c4*c6
-    t10 = s4*t0
-    t11 = c6*s5
-    t12 = s5*s6
-    t13 = s2*t4
-    t14 = c4*s6
-    t15 = c4*s5
-    t16 = t1 + c4*c5*s2
-    t17 = c5*s4
-    t18 = c5*t6
-    t19 = s2*s4
-    t20 = s5*t13
-    t21 = t20 - t18
-    return (c6*t21 + s6*t7, t8*t9 - s6*t10, -t11, 0.1*t12, 0.1*c6, 0.0, c6*t7 - s6*t21, -c6*t10 - t14*t8, t12, 0.1*t11, -0.1*s6, 0.0, -c5*t13 - s5*t6, q3*t15, c5, 0.0, 0.0, 0.0, s6*t19 - c6*t16, t14 + c6*t17, 0.0, -t11, s6, 0.0, c6*t19 + s6*t16, t9 - s6*t17, 0.0, t12, c6, 0.0, c2*c5 - s2*t15, t3, 0.0, c5, 0.0, 1.0)
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = -c6*s5
+    t3 = s5*s6
+    t4 = c4*(0.1*s5*s5 + c5*t1)
+    t5 = 0.1*s5
+    t6 = c6*s4
+    t7 = s4*s6
+    t8 = c5*s2
+    t9 = s2*s5
+    t10 = c2*c4
+    t11 = s2*t1 + t10*t5
+    t12 = 0.2 + s4*t5
+    t13 = s4*t11 - t10*t12
+    t14 = c5*t13 + t12*t9
+    t15 = c4*t11 + c2*s4*t12
+    t16 = c2*s5 + c4*t8
+    return (c6*t14 + s6*t15, c6*t4 - t1*t7, t2, s6*t5, 0.1*c6, 0.0, c6*t15 - s6*t14, -s6*t4 - t1*t6, t3, c6*t5, -0.1*s6, 0.0, s5*t13 - t12*t8, c4*s5*(t1 - t0), c5, 0.0, 0.0, 0.0, s2*t7 - c6*t16, c4*s6 + c5*t6, 0.0, t2, s6, 0.0, s2*t6 + s6*t16, c4*c6 - c5*t7, 0.0, t3, c6, 0.0, c2*c5 - c4*t9, s4*s5, 0.0, c5, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -283,29 +270,24 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    t0 = q3 + 0.1*c5
-    t1 = c2*s5
-    t2 = s2*t0 + 0.1*c4*t1
-    t3 = s4*s5
-    t4 = 0.2 + 0.1*t3
-    t5 = c2*t4
-    t6 = c4*t5 - s4*t2
-    t7 = c4*t2 + s4*t5
-    t8 = 0.1*s5*s5 + c5*t0
-    t9 = c4*c6
-    t10 = s4*t0
-    t11 = c6*s5
-    t12 = s5*s6
-    t13 = s2*t4
-    t14 = c4*s6
-    t15 = c4*s5
-    t16 = t1 + c4*c5*s2
-    t17 = c5*s4
-    t18 = c5*t6
-    t19 = s2*s4
-    t20 = s5*t13
-    t21 = t20 - t18
-    return (c6*t21 + s6*t7, t8*t9 - s6*t10, -t11, 0.1*t12, 0.1*c6, 0.0, c6*t7 - s6*t21, -c6*t10 - t14*t8, t12, 0.1*t11, -0.1*s6, 0.0, -c5*t13 - s5*t6, q3*t15, c5, 0.0, 0.0, 0.0, s6*t19 - c6*t16, t14 + c6*t17, 0.0, -t11, s6, 0.0, c6*t19 + s6*t16, t9 - s6*t17, 0.0, t12, c6, 0.0, c2*c5 - s2*t15, t3, 0.0, c5, 0.0, 1.0)
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = -c6*s5
+    t3 = s5*s6
+    t4 = c4*(0.1*s5*s5 + c5*t1)
+    t5 = 0.1*s5
+    t6 = c6*s4
+    t7 = s4*s6
+    t8 = c5*s2
+    t9 = s2*s5
+    t10 = c2*c4
+    t11 = s2*t1 + t10*t5
+    t12 = 0.2 + s4*t5
+    t13 = s4*t11 - t10*t12
+    t14 = c5*t13 + t12*t9
+    t15 = c4*t11 + c2*s4*t12
+    t16 = c2*s5 + c4*t8
+    return (c6*t14 + s6*t15, c6*t4 - t1*t7, t2, s6*t5, 0.1*c6, 0.0, c6*t15 - s6*t14, -s6*t4 - t1*t6, t3, c6*t5, -0.1*s6, 0.0, s5*t13 - t12*t8, c4*s5*(t1 - t0), c5, 0.0, 0.0, 0.0, s2*t7 - c6*t16, c4*s6 + c5*t6, 0.0, t2, s6, 0.0, s2*t6 + s6*t16, c4*c6 - c5*t7, 0.0, t3, c6, 0.0, c2*c5 - c4*t9, s4*s5, 0.0, c5, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
@@ -317,7 +299,7 @@ def jacobian_tool(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 51 mul, 18 add, 0 div, 2 neg, 4 cos, 4 sin
+    ops: 52 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -335,42 +317,34 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    t0 = 0.1*s5
-    t1 = -0.2 - s4*t0
-    t2 = 0.1*c5
-    t3 = q3 + t2
-    t4 = c2*t0
-    t5 = c4*t4
-    t6 = s2*t3
-    t7 = t5 + t6
-    t8 = s2*t0
-    t9 = c2*t3 - c4*t8
-    t10 = c2*s4
-    t11 = -c1*t10 - c4*s1
-    t12 = c4*t2
-    t13 = -t8 + c2*t12
-    t14 = s4*t2
-    t15 = c1*c4 - s1*t10
-    t16 = s2*s4
-    t17 = c4*s5
-    t18 = s2*t17 - c2*c5
-    t19 = c2*t17 + c5*s2
-    t20 = s4*s5
-    t21 = c1*t19 - s1*t20
-    t22 = c1*t20 + s1*t19
-    t23 = t21*t21 + t22*t22
-    t24 = 1.0/t23
-    t25 = s1*t21
-    t26 = c1*t22
-    t27 = t25 - t26
-    t28 = -t24*t27
-    t29 = c1*t21
-    t30 = s1*t22
-    t31 = t29 + t30
-    t32 = s2*t24*t31
-    t33 = t24*(t11*t21 + t15*t22)
-    t34 = 1.0/sqrt(t23)
-    return (c1*t1 - s1*t7, c1*t9, c1*s2, t0*t11, c1*t13 - s1*t14, 0.0, c1*t7 + s1*t1, s1*t9, s1*s2, t0*t15, c1*t14 + s1*t13, 0.0, 0.0, -t7, c2, t0*t16, -t4 - s2*t12, 0.0, 1.0, t18*t28, 0.0, c2 + t18*t32, t16 + t18*t33, 0.0, 0.0, t31*t34, 0.0, s2*t27*t34, t34*(t15*t21 - t11*t22), 0.0, 0.0, t28, 0.0, t32, t33, 1.0)
+    t0 = q3 + 0.1*c5
+    t1 = s2*s4
+    t2 = 0.1*s5
+    t3 = c1*s4
+    t4 = s1*s4
+    t5 = c4*s2
+    t6 = c2*c4
+    t7 = 0.2 + s4*t2
+    t8 = -s2*t0 - t2*t6
+    t9 = c2*t0 - t2*t5
+    t10 = c5*s2 + s5*t6
+    t11 = c1*t10 - s5*t4
+    t12 = s1*t10 + s5*t3
+    t13 = t11*t11 + t12*t12
+    t14 = c2*c5 - s5*t5
+    t15 = c1*c4 - c2*t4
+    t16 = -c2*t3 - c4*s1
+    t17 = sqrt(t13)
+    t18 = s2*s5 - c5*t6
+    t19 = c1*t18 + c5*t4
+    t20 = c5*t3 - s1*t18
+    t21 = c2*s5 + c5*t5
+    t22 = s1*t11 - c1*t12
+    t23 = c1*t11 + s1*t12
+    t24 = t11*t16 + t12*t15
+    t25 = t14/t13
+    t26 = s2*t23
+    return (s1*t8 - c1*t7, c1*t9, c1*s2, t16*t2, -0.1*t19, 0.0, -c1*t8 - s1*t7, s1*t9, s1*s2, t15*t2, 0.1*t20, 0.0, 0.0, t8, c2, t1*t2, -0.1*t21, 0.0, 1.0, t22*t25, 0.0, c2 - t25*t26, t1 - t24*t25, t14, 0.0, t23/t17, 0.0, s2*t22/t17, (t11*t15 - t12*t16)/t17, 0.0, 0.0, -t22/t13, 0.0, t26/t13, t24/t13, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -378,42 +352,34 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s2, c2 = sincos(q2)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    t0 = 0.1*s5
-    t1 = -0.2 - s4*t0
-    t2 = 0.1*c5
-    t3 = q3 + t2
-    t4 = c2*t0
-    t5 = c4*t4
-    t6 = s2*t3
-    t7 = t5 + t6
-    t8 = s2*t0
-    t9 = c2*t3 - c4*t8
-    t10 = c2*s4
-    t11 = -c1*t10 - c4*s1
-    t12 = c4*t2
-    t13 = -t8 + c2*t12
-    t14 = s4*t2
-    t15 = c1*c4 - s1*t10
-    t16 = s2*s4
-    t17 = c4*s5
-    t18 = s2*t17 - c2*c5
-    t19 = c2*t17 + c5*s2
-    t20 = s4*s5
-    t21 = c1*t19 - s1*t20
-    t22 = c1*t20 + s1*t19
-    t23 = t21*t21 + t22*t22
-    t24 = 1.0/t23
-    t25 = s1*t21
-    t26 = c1*t22
-    t27 = t25 - t26
-    t28 = -t24*t27
-    t29 = c1*t21
-    t30 = s1*t22
-    t31 = t29 + t30
-    t32 = s2*t24*t31
-    t33 = t24*(t11*t21 + t15*t22)
-    t34 = 1.0/sqrt(t23)
-    return (c1*t1 - s1*t7, c1*t9, c1*s2, t0*t11, c1*t13 - s1*t14, 0.0, c1*t7 + s1*t1, s1*t9, s1*s2, t0*t15, c1*t14 + s1*t13, 0.0, 0.0, -t7, c2, t0*t16, -t4 - s2*t12, 0.0, 1.0, t18*t28, 0.0, c2 + t18*t32, t16 + t18*t33, 0.0, 0.0, t31*t34, 0.0, s2*t27*t34, t34*(t15*t21 - t11*t22), 0.0, 0.0, t28, 0.0, t32, t33, 1.0)
+    t0 = q3 + 0.1*c5
+    t1 = s2*s4
+    t2 = 0.1*s5
+    t3 = c1*s4
+    t4 = s1*s4
+    t5 = c4*s2
+    t6 = c2*c4
+    t7 = 0.2 + s4*t2
+    t8 = -s2*t0 - t2*t6
+    t9 = c2*t0 - t2*t5
+    t10 = c5*s2 + s5*t6
+    t11 = c1*t10 - s5*t4
+    t12 = s1*t10 + s5*t3
+    t13 = t11*t11 + t12*t12
+    t14 = c2*c5 - s5*t5
+    t15 = c1*c4 - c2*t4
+    t16 = -c2*t3 - c4*s1
+    t17 = sqrt(t13)
+    t18 = s2*s5 - c5*t6
+    t19 = c1*t18 + c5*t4
+    t20 = c5*t3 - s1*t18
+    t21 = c2*s5 + c5*t5
+    t22 = s1*t11 - c1*t12
+    t23 = c1*t11 + s1*t12
+    t24 = t11*t16 + t12*t15
+    t25 = t14/t13
+    t26 = s2*t23
+    return (s1*t8 - c1*t7, c1*t9, c1*s2, t16*t2, -0.1*t19, 0.0, -c1*t8 - s1*t7, s1*t9, s1*s2, t15*t2, 0.1*t20, 0.0, 0.0, t8, c2, t1*t2, -0.1*t21, 0.0, 1.0, t22*t25, 0.0, c2 - t25*t26, t1 - t24*t25, t14, 0.0, t23/t17, 0.0, s2*t22/t17, (t11*t15 - t12*t16)/t17, 0.0, 0.0, -t22/t13, 0.0, t26/t13, t24/t13, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -426,7 +392,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 65 mul, 23 add, 2 div, 2 neg, 4 cos, 4 sin, 1 sqrt
+    ops: 61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -446,50 +412,42 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    t0 = 0.1*s5
-    t1 = -0.2 - s4*t0
-    t2 = 0.1*c5
-    t3 = q3 + t2
-    t4 = c2*t0
-    t5 = c4*t4
-    t6 = s2*t3
-    t7 = t5 + t6
-    t8 = s2*t0
-    t9 = c2*t3 - c4*t8
-    t10 = c2*s4
-    t11 = -c1*t10 - c4*s1
-    t12 = c4*t2
-    t13 = -t8 + c2*t12
-    t14 = s4*t2
-    t15 = c1*c4 - s1*t10
-    t16 = s2*s4
-    t17 = c5*c6
-    t18 = c4*t17 - s4*s6
-    t19 = c6*s5
-    t20 = c2*t18 - s2*t19
-    t21 = c4*s6 + s4*t17
-    t22 = c1*t20 - s1*t21
-    t23 = c1*t21 + s1*t20
-    t24 = t22*t22 + t23*t23
-    t25 = 1.0/t24
-    t26 = s1*t22
-    t27 = c1*t23
-    t28 = t26 - t27
-    t29 = -t25*t28
-    t30 = c1*t22
-    t31 = s1*t23
-    t32 = t30 + t31
-    t33 = s2*t25*t32
-    t34 = t25*(t11*t22 + t15*t23)
-    t35 = c4*s5
-    t36 = c2*t35 + c5*s2
-    t37 = s4*s5
-    t38 = c1*t36 - s1*t37
-    t39 = c1*t37 + s1*t36
-    t40 = t25*(t22*t38 + t23*t39)
-    t41 = 1.0/sqrt(t24)
-    t42 = c2*t19 + s2*t18
-    return (c1*t1 - s1*t7, c1*t9, c1*s2, t0*t11, c1*t13 - s1*t14, 0.0, c1*t7 + s1*t1, s1*t9, s1*s2, t0*t15, c1*t14 + s1*t13, 0.0, 0.0, -t7, c2, t0*t16, -t4 - s2*t12, 0.0, 0.0, t29, 0.0, t33, t34, t40, 0.0, t32*t41, 0.0, s2*t28*t41, t41*(t15*t22 - t11*t23), t41*(t22*t39 - t23*t38), 1.0, t29*t42, 0.0, c2 + t33*t42, t16 + t34*t42, c2*c5 + t40*t42 - s2*t35)
+    t0 = q3 + 0.1*c5
+    t1 = s2*s5
+    t2 = c2*s5
+    t3 = 0.1*s5
+    t4 = c4*c5
+    t5 = c4*t3
+    t6 = s4*t3
+    t7 = 0.2 + t6
+    t8 = -c2*t5 - s2*t0
+    t9 = c2*t0 - s2*t5
+    t10 = s4*s6 - c6*t4
+    t11 = c2*t10 + c6*t1
+    t12 = c4*t2 + c5*s2
+    t13 = t1 - c2*t4
+    t14 = t2 + s2*t4
+    t15 = c5*s4
+    t16 = c2*s4
+    t17 = s4*s5
+    t18 = c4*s6 + c6*t15
+    t19 = c1*t11 + s1*t18
+    t20 = s1*t11 - c1*t18
+    t21 = -t19*t19 - t20*t20
+    t22 = c1*c4 - s1*t16
+    t23 = -c1*t16 - c4*s1
+    t24 = c1*t12 - s1*t17
+    t25 = c1*t17 + s1*t12
+    t26 = sqrt(-t21)
+    t27 = c1*t13 + s1*t15
+    t28 = s1*t13 - c1*t15
+    t29 = c1*t20 - s1*t19
+    t30 = c1*t19 + s1*t20
+    t31 = t19*t23 + t20*t22
+    t32 = t19*t24 + t20*t25
+    t33 = s2*t30
+    t34 = (c6*t2 - s2*t10)/t21
+    return (s1*t8 - c1*t7, c1*t9, c1*s2, t23*t3, -0.1*t27, 0.0, -c1*t8 - s1*t7, s1*t9, s1*s2, t22*t3, -0.1*t28, 0.0, 0.0, t8, c2, s2*t6, -0.1*t14, 0.0, 0.0, t29/t21, 0.0, t33/t21, t31/t21, t32/t21, 0.0, -t30/t26, 0.0, s2*t29/t26, (t20*t23 - t19*t22)/t26, (t20*t24 - t19*t25)/t26, 1.0, t29*t34, 0.0, c2 + t33*t34, s2*s4 + t31*t34, c2*c5 + t32*t34 - c4*t1)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -498,50 +456,42 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    t0 = 0.1*s5
-    t1 = -0.2 - s4*t0
-    t2 = 0.1*c5
-    t3 = q3 + t2
-    t4 = c2*t0
-    t5 = c4*t4
-    t6 = s2*t3
-    t7 = t5 + t6
-    t8 = s2*t0
-    t9 = c2*t3 - c4*t8
-    t10 = c2*s4
-    t11 = -c1*t10 - c4*s1
-    t12 = c4*t2
-    t13 = -t8 + c2*t12
-    t14 = s4*t2
-    t15 = c1*c4 - s1*t10
-    t16 = s2*s4
-    t17 = c5*c6
-    t18 = c4*t17 - s4*s6
-    t19 = c6*s5
-    t20 = c2*t18 - s2*t19
-    t21 = c4*s6 + s4*t17
-    t22 = c1*t20 - s1*t21
-    t23 = c1*t21 + s1*t20
-    t24 = t22*t22 + t23*t23
-    t25 = 1.0/t24
-    t26 = s1*t22
-    t27 = c1*t23
-    t28 = t26 - t27
-    t29 = -t25*t28
-    t30 = c1*t22
-    t31 = s1*t23
-    t32 = t30 + t31
-    t33 = s2*t25*t32
-    t34 = t25*(t11*t22 + t15*t23)
-    t35 = c4*s5
-    t36 = c2*t35 + c5*s2
-    t37 = s4*s5
-    t38 = c1*t36 - s1*t37
-    t39 = c1*t37 + s1*t36
-    t40 = t25*(t22*t38 + t23*t39)
-    t41 = 1.0/sqrt(t24)
-    t42 = c2*t19 + s2*t18
-    return (c1*t1 - s1*t7, c1*t9, c1*s2, t0*t11, c1*t13 - s1*t14, 0.0, c1*t7 + s1*t1, s1*t9, s1*s2, t0*t15, c1*t14 + s1*t13, 0.0, 0.0, -t7, c2, t0*t16, -t4 - s2*t12, 0.0, 0.0, t29, 0.0, t33, t34, t40, 0.0, t32*t41, 0.0, s2*t28*t41, t41*(t15*t22 - t11*t23), t41*(t22*t39 - t23*t38), 1.0, t29*t42, 0.0, c2 + t33*t42, t16 + t34*t42, c2*c5 + t40*t42 - s2*t35)
+    t0 = q3 + 0.1*c5
+    t1 = s2*s5
+    t2 = c2*s5
+    t3 = 0.1*s5
+    t4 = c4*c5
+    t5 = c4*t3
+    t6 = s4*t3
+    t7 = 0.2 + t6
+    t8 = -c2*t5 - s2*t0
+    t9 = c2*t0 - s2*t5
+    t10 = s4*s6 - c6*t4
+    t11 = c2*t10 + c6*t1
+    t12 = c4*t2 + c5*s2
+    t13 = t1 - c2*t4
+    t14 = t2 + s2*t4
+    t15 = c5*s4
+    t16 = c2*s4
+    t17 = s4*s5
+    t18 = c4*s6 + c6*t15
+    t19 = c1*t11 + s1*t18
+    t20 = s1*t11 - c1*t18
+    t21 = -t19*t19 - t20*t20
+    t22 = c1*c4 - s1*t16
+    t23 = -c1*t16 - c4*s1
+    t24 = c1*t12 - s1*t17
+    t25 = c1*t17 + s1*t12
+    t26 = sqrt(-t21)
+    t27 = c1*t13 + s1*t15
+    t28 = s1*t13 - c1*t15
+    t29 = c1*t20 - s1*t19
+    t30 = c1*t19 + s1*t20
+    t31 = t19*t23 + t20*t22
+    t32 = t19*t24 + t20*t25
+    t33 = s2*t30
+    t34 = (c6*t2 - s2*t10)/t21
+    return (s1*t8 - c1*t7, c1*t9, c1*s2, t23*t3, -0.1*t27, 0.0, -c1*t8 - s1*t7, s1*t9, s1*s2, t22*t3, -0.1*t28, 0.0, 0.0, t8, c2, s2*t6, -0.1*t14, 0.0, 0.0, t29/t21, 0.0, t33/t21, t31/t21, t32/t21, 0.0, -t30/t26, 0.0, s2*t29/t26, (t20*t23 - t19*t22)/t26, (t20*t24 - t19*t25)/t26, 1.0, t29*t34, 0.0, c2 + t33*t34, s2*s4 + t31*t34, c2*c5 + t32*t34 - c4*t1)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
@@ -554,7 +504,7 @@ def analytical_jacobian_rpy(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 86 mul, 32 add, 2 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 79 mul, 32 add, 9 div, 2 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -572,77 +522,56 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    t0 = q3 + 0.1*c5
-    t1 = c2*s5
-    t2 = c4*t1
-    t3 = 0.1*t2 + s2*t0
-    t4 = c1*t3
-    t5 = 0.1*s5
-    t6 = 0.2 + s4*t5
-    t7 = s2*s5
-    t8 = c2*c5
-    t9 = -t7 + c4*t8
-    t10 = c1*s4
-    t11 = c5*t10 + s1*t9
-    t12 = qd5*t11
-    t13 = qd3*s2
-    t14 = c2*t0 - c4*s2*t5
-    t15 = -qd2*t14
-    t16 = c1*c4
-    t17 = s1*s4
-    t18 = t16 - c2*t17
-    t19 = qd4*t5
-    t20 = qd1*s1
-    t21 = c1*c2
-    t22 = c5*s2
-    t23 = t1 + c4*t22
-    t24 = qd5*t23
-    t25 = 0.1*t24
-    t26 = 0.1*qd4
-    t27 = t26*t7
-    t28 = qd2*t21 - s2*t20
-    t29 = c4*s1
-    t30 = t29 + c2*t10
-    t31 = c5*t30
-    t32 = qd1*t18
-    t33 = qd4*(-t17 + c2*t16)
-    t34 = t2 + t22
-    t35 = c1*t34 - s5*t17
-    t36 = qd2*t23
-    t37 = 0.1*qd5
-    t38 = s1*t3
-    t39 = c1*t9 - c5*t17
-    t40 = c1*qd1
-    t41 = c2*s1
-    t42 = qd2*t41 + s2*t40
-    t43 = s1*t34 + s5*t10
-    t44 = c5*t18
-    t45 = t10 + c2*t29
-    t46 = c4*t7
-    t47 = t8 - t46
-    t48 = s4*t22
-    t49 = qd2*s4
-    t50 = qd2*s2
-    t51 = qd2*t47
-    t52 = qd4*s5
-    t53 = qd4*s2
-    t54 = c2*qd3
-    t55 = qd1*t30
-    t56 = qd5*t39
-    t57 = qd2*t3
-    t58 = qd4*t45
-    t59 = s4*t27
-    t60 = t10*t50
-    t61 = t17*t50
-    t62 = t54 - t57
-    t63 = t55 + t58
-    t64 = t59 - t25
-    t65 = t32 - t60
-    t66 = t13 - t15
-    t67 = t63 - t61
-    t68 = t62 + t64
-    t69 = t33 + t65
-    return (qd3*t28 - qd1*(0.1*t12 + qd1*(t4 - s1*t6) + s1*t66 + t18*t19) - qd2*(t14*t20 - c1*t68) - t26*(qd5*t31 + s5*t69) - t37*(c1*t36 + qd1*t11 + qd4*t31 + qd5*t35), qd1*(0.1*t56 + c1*t66 - qd1*(t38 + c1*t6) - t19*t30) + qd2*(s1*t68 + t14*t40) + qd3*t42 + t37*(qd1*t39 + qd4*t44 - qd5*t43 - s1*t36) - t26*(s5*t67 - qd5*t44), qd2*(t15 - 2.0*t13 - t37*t9 + s4*t1*t26) + t26*(qd4*t46 + qd5*t48 + t1*t49) - t37*(qd2*t9 + qd5*t47 - qd4*t48), qd4*t28 + qd6*(t56 + c1*t51 - qd1*t43 - t30*t52) - qd2*t40 - qd5*t69, qd4*t42 + qd6*(t12 + qd1*t35 + s1*t51 + t18*t52) - qd2*t20 - qd5*t67, qd5*(c2*t49 + c4*t53) - qd2*t53 - qd6*(t24 + qd2*t34 - qd4*s4*t7))
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = c1*c4
+    t3 = s1*s4
+    t4 = c5*s2
+    t5 = c4*s1
+    t6 = c1*s4
+    t7 = c2*c4
+    t8 = c4*s2
+    t9 = qd4*s5
+    t10 = c1*qd1
+    t11 = qd1*s1
+    t12 = s2*t11
+    t13 = s2*t10
+    t14 = t4 + s5*t7
+    t15 = 0.1*s5
+    t16 = qd2*s2
+    t17 = t2 - c2*t3
+    t18 = t5 + c2*t6
+    t19 = qd1*qd1
+    t20 = qd2*qd2
+    t21 = qd4*qd4
+    t22 = qd5*qd5
+    t23 = t21 + t22
+    t24 = c2*qd5
+    t25 = qd4*qd5
+    t26 = qd6*s5
+    t27 = t15*t7
+    t28 = t15*t8
+    t29 = -t28 + c2*t1
+    t30 = c2*qd2
+    t31 = t12 - c1*t30
+    t32 = t13 + s1*t30
+    t33 = qd5*qd6
+    t34 = 2.0*qd5
+    t35 = qd2*qd6
+    t36 = qd2*t34
+    t37 = qd1*t34
+    t38 = s2*t15 - t0*t7
+    t39 = qd6*t14
+    t40 = t25 - c5*t33
+    t41 = 2.0*qd1
+    t42 = 0.2*s4
+    t43 = t21*t27 + t36*(c2*t15 + t0*t8) + (t19 + t20)*(t27 + s2*t1) - qd3*t30 + 0.1*t14*t22 - t16*t42*t9
+    t44 = 2.0*t0*t25
+    t45 = qd4*t41
+    t46 = t40 + qd1*t24
+    t47 = t19*(0.2 + s4*t15) - qd2*t29*t41
+    t48 = qd1*(qd2 + c4*qd5) + t25*t7 + t33*(s2*s5 - c5*t7) - s4*(qd5*t16 - t26*(qd1 + c2*qd4)) - t35*(c2*c5 - s5*t8)
+    return (s1*t47 + t15*(t23*t3 - t17*t45) - c1*t43 - qd3*(t12 + t31) - t18*t44 - t37*(t0*t6 - s1*t38), qd3*(t13 + t32) + t17*t44 - c1*t47 - s1*t43 - t15*(t18*t45 + t23*t6) - t37*(c1*t38 + t0*t3), t21*t28 + t36*t38 + t42*(t25*t4 + t30*t9) - t20*t29 - t22*(-t28 + c2*t0) - 2.0*qd3*t16, t3*t46 - c1*t48 - qd4*(t31 + t26*t5) - t11*t39, qd4*(t32 + t2*t26) + t10*t39 - s1*t48 - t46*t6, t24*(-t26 + qd2*s4) - s2*(qd4*(qd2 - s4*t26) - c4*t40) - t14*t35)
 
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -650,77 +579,56 @@ def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, 
     s2, c2 = sincos(q2)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    t0 = q3 + 0.1*c5
-    t1 = c2*s5
-    t2 = c4*t1
-    t3 = 0.1*t2 + s2*t0
-    t4 = c1*t3
-    t5 = 0.1*s5
-    t6 = 0.2 + s4*t5
-    t7 = s2*s5
-    t8 = c2*c5
-    t9 = -t7 + c4*t8
-    t10 = c1*s4
-    t11 = c5*t10 + s1*t9
-    t12 = qd5*t11
-    t13 = qd3*s2
-    t14 = c2*t0 - c4*s2*t5
-    t15 = -qd2*t14
-    t16 = c1*c4
-    t17 = s1*s4
-    t18 = t16 - c2*t17
-    t19 = qd4*t5
-    t20 = qd1*s1
-    t21 = c1*c2
-    t22 = c5*s2
-    t23 = t1 + c4*t22
-    t24 = qd5*t23
-    t25 = 0.1*t24
-    t26 = 0.1*qd4
-    t27 = t26*t7
-    t28 = qd2*t21 - s2*t20
-    t29 = c4*s1
-    t30 = t29 + c2*t10
-    t31 = c5*t30
-    t32 = qd1*t18
-    t33 = qd4*(-t17 + c2*t16)
-    t34 = t2 + t22
-    t35 = c1*t34 - s5*t17
-    t36 = qd2*t23
-    t37 = 0.1*qd5
-    t38 = s1*t3
-    t39 = c1*t9 - c5*t17
-    t40 = c1*qd1
-    t41 = c2*s1
-    t42 = qd2*t41 + s2*t40
-    t43 = s1*t34 + s5*t10
-    t44 = c5*t18
-    t45 = t10 + c2*t29
-    t46 = c4*t7
-    t47 = t8 - t46
-    t48 = s4*t22
-    t49 = qd2*s4
-    t50 = qd2*s2
-    t51 = qd2*t47
-    t52 = qd4*s5
-    t53 = qd4*s2
-    t54 = c2*qd3
-    t55 = qd1*t30
-    t56 = qd5*t39
-    t57 = qd2*t3
-    t58 = qd4*t45
-    t59 = s4*t27
-    t60 = t10*t50
-    t61 = t17*t50
-    t62 = t54 - t57
-    t63 = t55 + t58
-    t64 = t59 - t25
-    t65 = t32 - t60
-    t66 = t13 - t15
-    t67 = t63 - t61
-    t68 = t62 + t64
-    t69 = t33 + t65
-    return (qd3*t28 - qd1*(0.1*t12 + qd1*(t4 - s1*t6) + s1*t66 + t18*t19) - qd2*(t14*t20 - c1*t68) - t26*(qd5*t31 + s5*t69) - t37*(c1*t36 + qd1*t11 + qd4*t31 + qd5*t35), qd1*(0.1*t56 + c1*t66 - qd1*(t38 + c1*t6) - t19*t30) + qd2*(s1*t68 + t14*t40) + qd3*t42 + t37*(qd1*t39 + qd4*t44 - qd5*t43 - s1*t36) - t26*(s5*t67 - qd5*t44), qd2*(t15 - 2.0*t13 - t37*t9 + s4*t1*t26) + t26*(qd4*t46 + qd5*t48 + t1*t49) - t37*(qd2*t9 + qd5*t47 - qd4*t48), qd4*t28 + qd6*(t56 + c1*t51 - qd1*t43 - t30*t52) - qd2*t40 - qd5*t69, qd4*t42 + qd6*(t12 + qd1*t35 + s1*t51 + t18*t52) - qd2*t20 - qd5*t67, qd5*(c2*t49 + c4*t53) - qd2*t53 - qd6*(t24 + qd2*t34 - qd4*s4*t7))
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = c1*c4
+    t3 = s1*s4
+    t4 = c5*s2
+    t5 = c4*s1
+    t6 = c1*s4
+    t7 = c2*c4
+    t8 = c4*s2
+    t9 = qd4*s5
+    t10 = c1*qd1
+    t11 = qd1*s1
+    t12 = s2*t11
+    t13 = s2*t10
+    t14 = t4 + s5*t7
+    t15 = 0.1*s5
+    t16 = qd2*s2
+    t17 = t2 - c2*t3
+    t18 = t5 + c2*t6
+    t19 = qd1*qd1
+    t20 = qd2*qd2
+    t21 = qd4*qd4
+    t22 = qd5*qd5
+    t23 = t21 + t22
+    t24 = c2*qd5
+    t25 = qd4*qd5
+    t26 = qd6*s5
+    t27 = t15*t7
+    t28 = t15*t8
+    t29 = -t28 + c2*t1
+    t30 = c2*qd2
+    t31 = t12 - c1*t30
+    t32 = t13 + s1*t30
+    t33 = qd5*qd6
+    t34 = 2.0*qd5
+    t35 = qd2*qd6
+    t36 = qd2*t34
+    t37 = qd1*t34
+    t38 = s2*t15 - t0*t7
+    t39 = qd6*t14
+    t40 = t25 - c5*t33
+    t41 = 2.0*qd1
+    t42 = 0.2*s4
+    t43 = t21*t27 + t36*(c2*t15 + t0*t8) + (t19 + t20)*(t27 + s2*t1) - qd3*t30 + 0.1*t14*t22 - t16*t42*t9
+    t44 = 2.0*t0*t25
+    t45 = qd4*t41
+    t46 = t40 + qd1*t24
+    t47 = t19*(0.2 + s4*t15) - qd2*t29*t41
+    t48 = qd1*(qd2 + c4*qd5) + t25*t7 + t33*(s2*s5 - c5*t7) - s4*(qd5*t16 - t26*(qd1 + c2*qd4)) - t35*(c2*c5 - s5*t8)
+    return (s1*t47 + t15*(t23*t3 - t17*t45) - c1*t43 - qd3*(t12 + t31) - t18*t44 - t37*(t0*t6 - s1*t38), qd3*(t13 + t32) + t17*t44 - c1*t47 - s1*t43 - t15*(t18*t45 + t23*t6) - t37*(c1*t38 + t0*t3), t21*t28 + t36*t38 + t42*(t25*t4 + t30*t9) - t20*t29 - t22*(-t28 + c2*t0) - 2.0*qd3*t16, t3*t46 - c1*t48 - qd4*(t31 + t26*t5) - t11*t39, qd4*(t32 + t2*t26) + t10*t39 - s1*t48 - t46*t6, t24*(-t26 + qd2*s4) - s2*(qd4*(qd2 - s4*t26) - c4*t40) - t14*t35)
 
 
 _JACOBIAN_DOT_QDOT_JDQD = struct.Struct("6d").pack
@@ -733,7 +641,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 141 mul, 78 add, 0 div, 1 neg, 4 cos, 4 sin
+    ops: 121 mul, 66 add, 0 div, 0 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -895,30 +803,21 @@ def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    t0 = q3 + 0.1*c5
-    t1 = c2*s5
-    t2 = c4*t1
-    t3 = 0.1*t2 + s2*t0
-    t4 = s4*s5
-    t5 = 0.2 + 0.1*t4
-    t6 = s2*s5
-    t7 = c4*t6
-    t8 = -0.1*t7 + c2*t0
-    t9 = c1*fx
-    t10 = fy*s1
-    t11 = c2*s4
-    t12 = c1*c4 - s1*t11
-    t13 = 0.1*fy
-    t14 = c1*t11 + c4*s1
-    t15 = 0.1*fx
-    t16 = 0.1*fz
-    t17 = c2*c5
-    t18 = -t6 + c4*t17
-    t19 = c5*s4
-    t20 = c5*s2
-    t21 = t2 + t20
-    t22 = t10 + t9
-    return (nz + fy*(c1*t3 - s1*t5) - fx*(c1*t5 + s1*t3), c1*ny + t22*t8 - fz*t3 - nx*s1, c2*fz + s2*t22, c2*nz + s2*(c1*nx + ny*s1 + t16*t4) + s5*(t12*t13 - t14*t15), ny*t12 + t13*(c1*t19 + s1*t18) + t15*(c1*t18 - s1*t19) - nx*t14 - t16*(t1 + c4*t20) + nz*s2*s4, nx*(c1*t21 - s1*t4) + ny*(c1*t4 + s1*t21) + nz*(t17 - t7))
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = c2*fz
+    t3 = c2*nz
+    t4 = c1*fx + fy*s1
+    t5 = c1*nx + ny*s1
+    t6 = 0.1*s5
+    t7 = c2*c4
+    t8 = s4*t6
+    t9 = c4*t6
+    t10 = c2*t9 + s2*t1
+    t11 = fx*s1 - c1*fy
+    t12 = nz*s2
+    t13 = c1*ny - nx*s1
+    return (nz - t10*t11 - t4*(0.2 + t8), t13 + t4*(c2*t1 - s2*t9) - fz*t10, t2 + s2*t4, t3 + s2*(t5 + fz*t8) - t6*(c4*t11 + c2*s4*t4), c4*(t13 - fz*s2*t0) + s4*(t12 - c2*t5 - t0*t11) - t2*t6 - t4*(s2*t6 - t0*t7), c5*t3 + s5*(s4*t13 - c4*t12) + t5*(c5*s2 + s5*t7))
 
 
 def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sqrt):
@@ -926,30 +825,21 @@ def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sq
     s2, c2 = sincos(q2)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    t0 = q3 + 0.1*c5
-    t1 = c2*s5
-    t2 = c4*t1
-    t3 = 0.1*t2 + s2*t0
-    t4 = s4*s5
-    t5 = 0.2 + 0.1*t4
-    t6 = s2*s5
-    t7 = c4*t6
-    t8 = -0.1*t7 + c2*t0
-    t9 = c1*fx
-    t10 = fy*s1
-    t11 = c2*s4
-    t12 = c1*c4 - s1*t11
-    t13 = 0.1*fy
-    t14 = c1*t11 + c4*s1
-    t15 = 0.1*fx
-    t16 = 0.1*fz
-    t17 = c2*c5
-    t18 = -t6 + c4*t17
-    t19 = c5*s4
-    t20 = c5*s2
-    t21 = t2 + t20
-    t22 = t10 + t9
-    return (nz + fy*(c1*t3 - s1*t5) - fx*(c1*t5 + s1*t3), c1*ny + t22*t8 - fz*t3 - nx*s1, c2*fz + s2*t22, c2*nz + s2*(c1*nx + ny*s1 + t16*t4) + s5*(t12*t13 - t14*t15), ny*t12 + t13*(c1*t19 + s1*t18) + t15*(c1*t18 - s1*t19) - nx*t14 - t16*(t1 + c4*t20) + nz*s2*s4, nx*(c1*t21 - s1*t4) + ny*(c1*t4 + s1*t21) + nz*(t17 - t7))
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = c2*fz
+    t3 = c2*nz
+    t4 = c1*fx + fy*s1
+    t5 = c1*nx + ny*s1
+    t6 = 0.1*s5
+    t7 = c2*c4
+    t8 = s4*t6
+    t9 = c4*t6
+    t10 = c2*t9 + s2*t1
+    t11 = fx*s1 - c1*fy
+    t12 = nz*s2
+    t13 = c1*ny - nx*s1
+    return (nz - t10*t11 - t4*(0.2 + t8), t13 + t4*(c2*t1 - s2*t9) - fz*t10, t2 + s2*t4, t3 + s2*(t5 + fz*t8) - t6*(c4*t11 + c2*s4*t4), c4*(t13 - fz*s2*t0) + s4*(t12 - c2*t5 - t0*t11) - t2*t6 - t4*(s2*t6 - t0*t7), c5*t3 + s5*(s4*t13 - c4*t12) + t5*(c5*s2 + s5*t7))
 
 
 _JOINT_TORQUES_TAU = struct.Struct("6d").pack
@@ -962,7 +852,7 @@ def joint_torques(q, wrench):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 6)
-    ops: 64 mul, 35 add, 0 div, 0 neg, 4 cos, 4 sin
+    ops: 48 mul, 28 add, 0 div, 0 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -1009,70 +899,57 @@ def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    t0 = q3 + 0.1*c5
-    t1 = c2*s5
-    t2 = c4*t1
-    t3 = 0.1*t2 + s2*t0
-    t4 = c1*t3
-    t5 = 0.1*s5
-    t6 = 0.2 + s4*t5
-    t7 = s2*s5
-    t8 = c2*c5
-    t9 = -t7 + c4*t8
-    t10 = c1*s4
-    t11 = c5*t10 + s1*t9
-    t12 = qd5*t11
-    t13 = qd3*s2
-    t14 = c4*s2
-    t15 = c2*t0 - t14*t5
-    t16 = c1*c4
-    t17 = s1*s4
-    t18 = t16 - c2*t17
-    t19 = qd4*t5
-    t20 = qd1*s1
-    t21 = c5*s2
-    t22 = t1 + c4*t21
-    t23 = qd5*t22
-    t24 = 0.1*t23
-    t25 = c1*qd2
-    t26 = c2*t25 - s2*t20
-    t27 = c4*s1
-    t28 = t27 + c2*t10
-    t29 = c5*t28
-    t30 = qd1*t18
-    t31 = qd4*(-t17 + c2*t16)
-    t32 = t2 + t21
-    t33 = c1*t32 - s5*t17
-    t34 = qd2*t22
-    t35 = s1*t3
-    t36 = c1*t9 - c5*t17
-    t37 = c1*qd1
-    t38 = c2*s1
-    t39 = qd2*t38 + s2*t37
-    t40 = c5*t18
-    t41 = qd1*t28
-    t42 = qd4*(t10 + c2*t27)
-    t43 = s1*t32 + s5*t10
-    t44 = -qd2*s2
-    t45 = qd2*s4
-    t46 = c4*t7
-    t47 = t8 - t46
-    t48 = qd2*t47
-    t49 = qd4*s5
-    t50 = 0.1*qd5
-    t51 = s2*s4
-    t52 = 0.1*qd4
-    t53 = qd2*t15
-    t54 = t49*t51
-    t55 = t25*t51
-    t56 = 0.1*qd1
-    t57 = 0.1*s1
-    t58 = 0.1*s4
-    t59 = -t13 - t53
-    t60 = -t30 - t31
-    t61 = -t41 - t42
-    t62 = t55 + t60
-    return (-0.1*t12 + s1*t59 - qd1*(t4 - s1*t6) - t18*t19, c1*(-t24 + 0.1*t54 + c2*qd3 - qd2*t3) - t15*t20, t26, t5*t62 - t29*t50, -t11*t56 - t29*t52 - t33*t50 - 0.1*c1*t34, 0.0, t36*t50 - c1*t59 - qd1*(t35 + c1*t6) - t19*t28, qd3*t38 + t15*t37 + t57*(-t23 + qd4*s4*t7) - qd2*t35, t39, t40*t50 + t5*(t61 - t17*t44), t36*t56 + t40*t52 - t34*t57 - t43*t50, 0.0, 0.0, t59 - t50*t9 + c2*t49*t58, t44, t46*t52 + t58*(qd2*t1 + qd5*t21), -t47*t50 - 0.1*qd2*t9 + c5*t51*t52, 0.0, 0.0, -t37, 0.0, t26, t62, c1*t48 + qd5*t36 - qd1*t43 - t28*t49, 0.0, -t20, 0.0, t39, t61 + qd2*s1*t51, t12 + qd1*t33 + s1*t48 + t18*t49, 0.0, 0.0, 0.0, t44, c2*t45 + qd4*t14, t54 - t23 - qd2*t32)
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = -qd2*s2
+    t3 = c1*qd1
+    t4 = s1*s4
+    t5 = c5*s2
+    t6 = s2*s5
+    t7 = c2*c5
+    t8 = qd1*s1
+    t9 = c1*s4
+    t10 = c2*s5
+    t11 = qd4*s5
+    t12 = c1*qd2
+    t13 = qd2*s1
+    t14 = c1*c4 - c2*t4
+    t15 = c2*t9 + c4*s1
+    t16 = 0.1*s5
+    t17 = c2*t16
+    t18 = s2*t16
+    t19 = s2*t0
+    t20 = qd4*s4
+    t21 = c4*t17 + s2*t1
+    t22 = c2*t1 - c4*t18
+    t23 = t17 + c4*t19
+    t24 = c2*t12 - s2*t8
+    t25 = c2*t13 + s2*t3
+    t26 = t5 + c4*t10
+    t27 = t6 - c4*t7
+    t28 = c1*t27 + c5*t4
+    t29 = qd5*t28
+    t30 = t7 - c4*t6
+    t31 = c5*t9 - s1*t27
+    t32 = qd5*t31
+    t33 = qd2*t22 + qd3*s2
+    t34 = qd5*t27 + t10*t20
+    t35 = qd2*t27 + t20*t5 - qd5*t30
+    t36 = qd5*t0
+    t37 = qd1 + c2*qd4
+    t38 = c4*qd4
+    t39 = c1*t38
+    t40 = s1*t38
+    t41 = c2*qd3 + t18*t20 - qd2*t21 - qd5*t23
+    t42 = qd4*t4 - c2*t39 - qd1*t14 - t2*t9
+    t43 = -c2*t40 - qd1*t15 - qd4*t9 - t2*t4
+    t44 = c5*qd4
+    t45 = qd1*t31 + qd5*(c1*t26 - s5*t4) + t15*t44
+    t46 = qd1*t28 + qd5*(s1*t26 + s5*t9) - t14*t44
+    t47 = t33 - qd1*(0.2 + s4*t16)
+    t48 = t32 + t11*t14
+    t49 = t29 + t11*t15
+    return (-0.1*t48 - s1*t47 - t21*t3, c1*t41 - t22*t8, t24, t16*t42 - t15*t36, -0.1*t45 - t12*t23, 0.0, -0.1*t49 + c1*t47 - t21*t8, s1*t41 + t22*t3, t25, t14*t36 + t16*t43, -0.1*t46 - t13*t23, 0.0, 0.0, -t33 + 0.1*t34, t2, s4*(qd2*t17 + qd5*t19) + t18*t38, 0.1*t35, 0.0, 0.0, -t3, 0.0, t24, t42, -t29 + t12*t30 - s5*(t40 + t37*t9) - t26*t8, 0.0, -t8, 0.0, t25, t43, t32 + s5*(t39 - t37*t4) + t13*t30 + t26*t3, 0.0, 0.0, 0.0, t2, s2*t38 + c2*qd2*s4, -qd2*t26 - qd5*t10 - s2*(-s5*t20 + c4*c5*qd5))
 
 
 def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
@@ -1080,70 +957,57 @@ def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sinco
     s2, c2 = sincos(q2)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    t0 = q3 + 0.1*c5
-    t1 = c2*s5
-    t2 = c4*t1
-    t3 = 0.1*t2 + s2*t0
-    t4 = c1*t3
-    t5 = 0.1*s5
-    t6 = 0.2 + s4*t5
-    t7 = s2*s5
-    t8 = c2*c5
-    t9 = -t7 + c4*t8
-    t10 = c1*s4
-    t11 = c5*t10 + s1*t9
-    t12 = qd5*t11
-    t13 = qd3*s2
-    t14 = c4*s2
-    t15 = c2*t0 - t14*t5
-    t16 = c1*c4
-    t17 = s1*s4
-    t18 = t16 - c2*t17
-    t19 = qd4*t5
-    t20 = qd1*s1
-    t21 = c5*s2
-    t22 = t1 + c4*t21
-    t23 = qd5*t22
-    t24 = 0.1*t23
-    t25 = c1*qd2
-    t26 = c2*t25 - s2*t20
-    t27 = c4*s1
-    t28 = t27 + c2*t10
-    t29 = c5*t28
-    t30 = qd1*t18
-    t31 = qd4*(-t17 + c2*t16)
-    t32 = t2 + t21
-    t33 = c1*t32 - s5*t17
-    t34 = qd2*t22
-    t35 = s1*t3
-    t36 = c1*t9 - c5*t17
-    t37 = c1*qd1
-    t38 = c2*s1
-    t39 = qd2*t38 + s2*t37
-    t40 = c5*t18
-    t41 = qd1*t28
-    t42 = qd4*(t10 + c2*t27)
-    t43 = s1*t32 + s5*t10
-    t44 = -qd2*s2
-    t45 = qd2*s4
-    t46 = c4*t7
-    t47 = t8 - t46
-    t48 = qd2*t47
-    t49 = qd4*s5
-    t50 = 0.1*qd5
-    t51 = s2*s4
-    t52 = 0.1*qd4
-    t53 = qd2*t15
-    t54 = t49*t51
-    t55 = t25*t51
-    t56 = 0.1*qd1
-    t57 = 0.1*s1
-    t58 = 0.1*s4
-    t59 = -t13 - t53
-    t60 = -t30 - t31
-    t61 = -t41 - t42
-    t62 = t55 + t60
-    return (-0.1*t12 + s1*t59 - qd1*(t4 - s1*t6) - t18*t19, c1*(-t24 + 0.1*t54 + c2*qd3 - qd2*t3) - t15*t20, t26, t5*t62 - t29*t50, -t11*t56 - t29*t52 - t33*t50 - 0.1*c1*t34, 0.0, t36*t50 - c1*t59 - qd1*(t35 + c1*t6) - t19*t28, qd3*t38 + t15*t37 + t57*(-t23 + qd4*s4*t7) - qd2*t35, t39, t40*t50 + t5*(t61 - t17*t44), t36*t56 + t40*t52 - t34*t57 - t43*t50, 0.0, 0.0, t59 - t50*t9 + c2*t49*t58, t44, t46*t52 + t58*(qd2*t1 + qd5*t21), -t47*t50 - 0.1*qd2*t9 + c5*t51*t52, 0.0, 0.0, -t37, 0.0, t26, t62, c1*t48 + qd5*t36 - qd1*t43 - t28*t49, 0.0, -t20, 0.0, t39, t61 + qd2*s1*t51, t12 + qd1*t33 + s1*t48 + t18*t49, 0.0, 0.0, 0.0, t44, c2*t45 + qd4*t14, t54 - t23 - qd2*t32)
+    t0 = 0.1*c5
+    t1 = q3 + t0
+    t2 = -qd2*s2
+    t3 = c1*qd1
+    t4 = s1*s4
+    t5 = c5*s2
+    t6 = s2*s5
+    t7 = c2*c5
+    t8 = qd1*s1
+    t9 = c1*s4
+    t10 = c2*s5
+    t11 = qd4*s5
+    t12 = c1*qd2
+    t13 = qd2*s1
+    t14 = c1*c4 - c2*t4
+    t15 = c2*t9 + c4*s1
+    t16 = 0.1*s5
+    t17 = c2*t16
+    t18 = s2*t16
+    t19 = s2*t0
+    t20 = qd4*s4
+    t21 = c4*t17 + s2*t1
+    t22 = c2*t1 - c4*t18
+    t23 = t17 + c4*t19
+    t24 = c2*t12 - s2*t8
+    t25 = c2*t13 + s2*t3
+    t26 = t5 + c4*t10
+    t27 = t6 - c4*t7
+    t28 = c1*t27 + c5*t4
+    t29 = qd5*t28
+    t30 = t7 - c4*t6
+    t31 = c5*t9 - s1*t27
+    t32 = qd5*t31
+    t33 = qd2*t22 + qd3*s2
+    t34 = qd5*t27 + t10*t20
+    t35 = qd2*t27 + t20*t5 - qd5*t30
+    t36 = qd5*t0
+    t37 = qd1 + c2*qd4
+    t38 = c4*qd4
+    t39 = c1*t38
+    t40 = s1*t38
+    t41 = c2*qd3 + t18*t20 - qd2*t21 - qd5*t23
+    t42 = qd4*t4 - c2*t39 - qd1*t14 - t2*t9
+    t43 = -c2*t40 - qd1*t15 - qd4*t9 - t2*t4
+    t44 = c5*qd4
+    t45 = qd1*t31 + qd5*(c1*t26 - s5*t4) + t15*t44
+    t46 = qd1*t28 + qd5*(s1*t26 + s5*t9) - t14*t44
+    t47 = t33 - qd1*(0.2 + s4*t16)
+    t48 = t32 + t11*t14
+    t49 = t29 + t11*t15
+    return (-0.1*t48 - s1*t47 - t21*t3, c1*t41 - t22*t8, t24, t16*t42 - t15*t36, -0.1*t45 - t12*t23, 0.0, -0.1*t49 + c1*t47 - t21*t8, s1*t41 + t22*t3, t25, t14*t36 + t16*t43, -0.1*t46 - t13*t23, 0.0, 0.0, -t33 + 0.1*t34, t2, s4*(qd2*t17 + qd5*t19) + t18*t38, 0.1*t35, 0.0, 0.0, -t3, 0.0, t24, t42, -t29 + t12*t30 - s5*(t40 + t37*t9) - t26*t8, 0.0, -t8, 0.0, t25, t43, t32 + s5*(t39 - t37*t4) + t13*t30 + t26*t3, 0.0, 0.0, 0.0, t2, s2*t38 + c2*qd2*s4, -qd2*t26 - qd5*t10 - s2*(-s5*t20 + c4*c5*qd5))
 
 
 _JACOBIAN_DOT_JD = struct.Struct("36d").pack
@@ -1156,7 +1020,7 @@ def jacobian_dot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 6)
-    ops: 126 mul, 63 add, 0 div, 3 neg, 4 cos, 4 sin
+    ops: 120 mul, 62 add, 0 div, 3 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

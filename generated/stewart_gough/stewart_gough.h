@@ -14,16 +14,16 @@
  * scalar: double
  * geometry: baked in (rb = 1.0, rp = 0.6, beta_b = 0.26179938779914946, beta_p = 0.7853981633974483)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 150 const double temporaries
- *   per function (1200 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 73 const double temporaries
+ *   per function (584 bytes before register allocation)
  *   except these algorithms, with fixed-size local arrays:
  *   stewart_gough_kstar_rcond: 48 double and 11 int locals (428 bytes)
  *   stewart_gough_jacobian_eq: 112 double and 11 int locals (940 bytes)
  *   stewart_gough_solve_passive: 69 double and 13 int locals (604 bytes)
  * ops (as printed, before compiler optimisation):
- *   stewart_gough_constraints      72 mul, 61 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   stewart_gough_constraints      44 mul, 40 add, 0 div, 0 neg, 3 cos, 3 sin
  *   stewart_gough_K                6 mul, 0 add, 0 div, 0 neg
- *   stewart_gough_Kstar            137 mul, 128 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   stewart_gough_Kstar            90 mul, 91 add, 0 div, 0 neg, 3 cos, 3 sin
  *   stewart_gough_jacobian         0 mul, 0 add, 0 div, 0 neg
  *   stewart_gough_jacobian_passive 2 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
  *   stewart_gough_output_point     0 mul, 0 add, 0 div, 0 neg
@@ -46,7 +46,7 @@ extern "C" {
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   eta[STEWART_GOUGH_M] (out): eta(theta, phi)
- * ops: 72 mul, 61 add, 0 div, 0 neg, 3 cos, 3 sin; 67 const temporaries
+ * ops: 44 mul, 40 add, 0 div, 0 neg, 3 cos, 3 sin; 22 const temporaries
  */
 void stewart_gough_constraints(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double eta[STEWART_GOUGH_M]);
 
@@ -64,7 +64,7 @@ void stewart_gough_K(const double theta[STEWART_GOUGH_N], const double phi[STEWA
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   Kstar[STEWART_GOUGH_M*STEWART_GOUGH_M] (out): row-major MxM
- * ops: 137 mul, 128 add, 0 div, 0 neg, 3 cos, 3 sin; 150 const temporaries
+ * ops: 90 mul, 91 add, 0 div, 0 neg, 3 cos, 3 sin; 73 const temporaries
  */
 void stewart_gough_Kstar(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double Kstar[STEWART_GOUGH_M*STEWART_GOUGH_M]);
 

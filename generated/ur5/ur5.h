@@ -20,22 +20,22 @@
  *   0 = ok; libm sqrt, fabs, sin, cos, atan2
  * scalar: double
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 53 const double temporaries
- *   per function (424 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 52 const double temporaries
+ *   per function (416 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   ur5_fk                         45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin
- *   ur5_jacobian                   42 mul, 17 add, 0 div, 15 neg, 5 cos, 5 sin
+ *   ur5_jacobian                   42 mul, 17 add, 0 div, 7 neg, 5 cos, 5 sin
  *   ur5_jacobian_tool              58 mul, 26 add, 0 div, 4 neg, 5 cos, 5 sin
- *   ur5_analytical_jacobian_zyz    56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt
- *   ur5_analytical_jacobian_rpy    71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt
- *   ur5_jacobian_dot_qdot          117 mul, 72 add, 0 div, 2 neg, 5 cos, 5 sin
+ *   ur5_analytical_jacobian_zyz    52 mul, 21 add, 4 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+ *   ur5_analytical_jacobian_rpy    65 mul, 28 add, 7 div, 2 neg, 6 cos, 6 sin, 1 sqrt
+ *   ur5_jacobian_dot_qdot          77 mul, 49 add, 0 div, 0 neg, 5 cos, 5 sin
  *   ur5_det_jacobian               11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin
  *   ur5_manipulability             11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin
  *   ur5_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
  *   ur5_singularity_shoulder       8 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
  *   ur5_singularity_wrist          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   ur5_joint_torques              55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin
- *   ur5_jacobian_dot               95 mul, 56 add, 0 div, 9 neg, 5 cos, 5 sin
+ *   ur5_joint_torques              43 mul, 29 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   ur5_jacobian_dot               93 mul, 52 add, 0 div, 2 neg, 5 cos, 5 sin
  *   ur5_joint_limits_gradient      6 mul, 0 add, 0 div, 0 neg
  */
 #ifndef UR5_H
@@ -53,7 +53,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin; 28 const temporaries
+ * ops: 45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin; 27 const temporaries
  */
 void ur5_fk(const double q[UR5_N], double T[16]);
 
@@ -62,7 +62,7 @@ void ur5_fk(const double q[UR5_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*UR5_N] (out): row-major 6xN, twist [v; w]
- * ops: 42 mul, 17 add, 0 div, 15 neg, 5 cos, 5 sin; 26 const temporaries
+ * ops: 42 mul, 17 add, 0 div, 7 neg, 5 cos, 5 sin; 28 const temporaries
  */
 void ur5_jacobian(const double q[UR5_N], double J[6*UR5_N]);
 
@@ -81,7 +81,7 @@ void ur5_jacobian_tool(const double q[UR5_N], double J[6*UR5_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*UR5_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt; 40 const temporaries
+ * ops: 52 mul, 21 add, 4 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 38 const temporaries
  */
 void ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N]);
 
@@ -91,7 +91,7 @@ void ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N]);
  * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*UR5_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt; 52 const temporaries
+ * ops: 65 mul, 28 add, 7 div, 2 neg, 6 cos, 6 sin, 1 sqrt; 45 const temporaries
  */
 void ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
 
@@ -101,7 +101,7 @@ void ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[UR5_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 117 mul, 72 add, 0 div, 2 neg, 5 cos, 5 sin; 53 const temporaries
+ * ops: 77 mul, 49 add, 0 div, 0 neg, 5 cos, 5 sin; 50 const temporaries
  */
 void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double Jdqd[6]);
 
@@ -157,7 +157,7 @@ double ur5_singularity_wrist(const double q[UR5_N]);
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[UR5_N] (out): joint torques / forces
- * ops: 55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin; 29 const temporaries
+ * ops: 43 mul, 29 add, 0 div, 0 neg, 5 cos, 5 sin; 26 const temporaries
  */
 void ur5_joint_torques(const double q[UR5_N], const double wrench[6], double tau[UR5_N]);
 
@@ -189,7 +189,7 @@ void ur5_velocity_ellipsoid_angular(const double q[UR5_N], double axes[3], doubl
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[UR5_N]: joint velocities (rad/s, m/s)
  *   Jd[6*UR5_N] (out): row-major 6xN, twist [v; w]
- * ops: 95 mul, 56 add, 0 div, 9 neg, 5 cos, 5 sin; 53 const temporaries
+ * ops: 93 mul, 52 add, 0 div, 2 neg, 5 cos, 5 sin; 52 const temporaries
  */
 void ur5_jacobian_dot(const double q[UR5_N], const double qd[UR5_N], double Jd[6*UR5_N]);
 
