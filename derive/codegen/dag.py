@@ -93,6 +93,7 @@ class Dag:
 
     # compound nodes ------------------------------------------------------------------------
     def add(self, terms: Iterable[Signed]) -> Signed:
+        terms = self._cancel_through(list(terms))
         coeff: dict[int, int] = {}
         nums: list[Signed] = []
         kind = self.kind
@@ -128,6 +129,22 @@ class Dag:
         if sign < 0:
             out = [(n, -s) for n, s in out]
         return self._intern("add", tuple(out)), sign
+
+    def _cancel_through(self, terms: list[Signed]) -> list[Signed]:
+        """A sum term that is itself a sum is opened when its terms cancel enough of their
+        siblings to save operations: (q3 + t0) - t0 is q3."""
+        if not any(self.kind[n] == "add" for n, _ in terms):
+            return terms
+        for i, (n, s) in enumerate(terms):
+            if self.kind[n] != "add":
+                continue
+            siblings = {(m, sm) for j, (m, sm) in enumerate(terms) if j != i}
+            inner = self.data[n]
+            cancelled = sum((c, -s * sc) in siblings for c, sc in inner)
+            if len(inner) - 2 * cancelled - 1 < 0:
+                return self._cancel_through(
+                    terms[:i] + terms[i + 1:] + [(c, s * sc) for c, sc in inner])
+        return terms
 
     def mul(self, factors: Iterable[tuple[Signed, int]]) -> Signed:
         sign = 1
@@ -328,8 +345,8 @@ class Dag:
 
     def _root_neg(self, n: int, sign: int, temp: set[int]) -> int:
         """1 when a root printed with ``sign`` costs a negation."""
-        if sign > 0:
-            return 0
+        if sign > 0 or self.kind[n] == "num":
+            return 0            # a negative literal costs nothing
         if n not in temp and self.kind[n] == "add":
             return 0            # -(a - b) prints as b - a
         if self.kind[n] == "mul" and self._has_coefficient(n):

@@ -346,6 +346,8 @@ def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
             a, b, _ = key
         for n in sorted(where.pop(key)):
             entries = work[n]
+            if p in entries:        # the pair is already a term (factor) here: leave it
+                continue
             sign = entries[a] if kind == "add" else 1
             others = [(c, v) for c, v in entries.items() if c != a and c != b]
             for c, v in others:

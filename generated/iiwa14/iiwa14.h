@@ -25,8 +25,8 @@
  * ops (as printed, before compiler optimisation):
  *   iiwa14_fk                         76 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
  *   iiwa14_jacobian                   106 mul, 44 add, 0 div, 2 neg, 6 cos, 6 sin
- *   iiwa14_jacobian_tool              128 mul, 55 add, 0 div, 2 neg, 6 cos, 6 sin
- *   iiwa14_analytical_jacobian_zyz    130 mul, 57 add, 11 div, 4 neg, 6 cos, 6 sin, 1 sqrt
+ *   iiwa14_jacobian_tool              126 mul, 51 add, 0 div, 2 neg, 6 cos, 6 sin
+ *   iiwa14_analytical_jacobian_zyz    130 mul, 57 add, 11 div, 3 neg, 6 cos, 6 sin, 1 sqrt
  *   iiwa14_analytical_jacobian_rpy    156 mul, 70 add, 13 div, 4 neg, 7 cos, 7 sin, 1 sqrt
  *   iiwa14_jacobian_dot_qdot          278 mul, 155 add, 0 div, 0 neg, 6 cos, 6 sin
  *   iiwa14_det_jjt                    26 mul, 9 add, 0 div, 0 neg, 5 cos, 5 sin
@@ -70,7 +70,7 @@ void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * qd with both parts expressed in the tool frame.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 128 mul, 55 add, 0 div, 2 neg, 6 cos, 6 sin; 60 const temporaries
+ * ops: 126 mul, 51 add, 0 div, 2 neg, 6 cos, 6 sin; 58 const temporaries
  */
 void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
 
@@ -80,7 +80,7 @@ void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 130 mul, 57 add, 11 div, 4 neg, 6 cos, 6 sin, 1 sqrt; 69 const temporaries
+ * ops: 130 mul, 57 add, 11 div, 3 neg, 6 cos, 6 sin, 1 sqrt; 68 const temporaries
  */
 void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 

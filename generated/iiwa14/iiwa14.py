@@ -341,55 +341,53 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     c6 = cos(q6)
     s7 = sin(q7)
     c7 = cos(q7)
-    t0 = 0.126*c6
-    t1 = 0.4 + t0
-    t2 = c3*s5
-    t3 = -s5*s6
-    t4 = 0.126*s6*s6
-    t5 = c5*(t4 + c6*t1)
-    t6 = 0.126*s6
-    t7 = s3*s5
-    t8 = c7*s5
-    t9 = c5*s3
-    t10 = s5*s7
-    t11 = c5*s4
-    t12 = c4*t6
-    t13 = c5*t12
-    t14 = -t13 + s4*t1
-    t15 = c3*t14 + t6*t7
-    t16 = 0.42 + c4*t1 + t11*t6
-    t17 = c2*t15 - s2*t16
-    t18 = s3*t14 - t2*t6
-    t19 = c2*t18
-    t20 = s3*t17 - c3*t19
-    t21 = s2*t18
-    t22 = c4*t20 - s4*t21
-    t23 = c3*t17 + s3*t19
-    t24 = c5*t22 + s5*t23
-    t25 = c4*t21 + s4*t20
-    t26 = c6*t24 + s6*t25
-    t27 = c5*t23 - s5*t22
-    t28 = c5*t14 - t12*s5*s5
-    t29 = t2 + c4*t9
-    t30 = c3*c5 - c4*t7
-    t31 = t13 + t14
-    t32 = s5*(c6*t31 + s4*t4)
-    t33 = c3*s2
-    t34 = s3*s4
-    t35 = c3*t16
-    t36 = c4*t35 + s4*t15
-    t37 = t16*t7 - c5*t36
-    t38 = c4*t15 - s4*t35
-    t39 = c6*t37 + s6*t38
-    t40 = s5*t36 + t16*t9
-    t41 = c2*s4 - c4*t33
-    t42 = c5*t41 + s2*t7
-    t43 = c2*c4 + s4*t33
-    t44 = c6*t42 - s6*t43
-    t45 = s2*t9 - s5*t41
-    t46 = c6*t29 + s6*t34
-    t47 = c4*s6 - c6*t11
-    return (-c7*t26 - s7*t27, -c7*t39 - s7*t40, -c7*t32 - s7*t28, t1*t10 - c7*t5, s7*t6, 0.126*c7, 0.0, s7*t26 - c7*t27, s7*t39 - c7*t40, s7*t32 - c7*t28, s7*t5 + t1*t8, c7*t6, -0.126*s7, 0.0, c6*t25 - s6*t24, c6*t38 - s6*t37, t3*(t31 - s4*t0), c5*s6*(t0 - t1), 0.0, 0.0, 0.0, c7*t44 + s7*t45, c7*t46 + s7*t30, -c7*t47 - s4*t10, -c5*s7 - c6*t8, -c7*s6, s7, 0.0, c7*t45 - s7*t44, c7*t30 - s7*t46, s7*t47 - s4*t8, c6*t10 - c5*c7, s6*s7, c7, 0.0, c6*t43 + s6*t42, s6*t29 - c6*t34, c4*c6 + s6*t11, t3, c6, 0.0, 1.0)
+    t0 = 0.4 + 0.126*c6
+    t1 = c3*s5
+    t2 = 0.126*s6*s6 + c6*t0
+    t3 = c5*t2
+    t4 = -0.4*s6
+    t5 = 0.126*s6
+    t6 = s3*s5
+    t7 = s4*s5
+    t8 = c5*s3
+    t9 = c5*s4
+    t10 = c7*s5
+    t11 = c3*c4
+    t12 = c4*t5
+    t13 = s3*s4
+    t14 = c3*s4
+    t15 = s5*s7
+    t16 = s4*t0 - c5*t12
+    t17 = c3*t16 + t5*t6
+    t18 = 0.42 + c4*t0 + t5*t9
+    t19 = c2*t17 - s2*t18
+    t20 = s3*t16 - t1*t5
+    t21 = c2*t20
+    t22 = s3*t19 - c3*t21
+    t23 = s2*t20
+    t24 = c4*t22 - s4*t23
+    t25 = c3*t19 + s3*t21
+    t26 = c5*t24 + s5*t25
+    t27 = c4*t23 + s4*t22
+    t28 = c6*t26 + s6*t27
+    t29 = c5*t25 - s5*t24
+    t30 = s4*t17 + t11*t18
+    t31 = c5*t30 - t18*t6
+    t32 = c4*t17 - t14*t18
+    t33 = c6*t31 - s6*t32
+    t34 = s5*t30 + t18*t8
+    t35 = c5*t16 - t12*s5*s5
+    t36 = c2*s4 - s2*t11
+    t37 = c5*t36 + s2*t6
+    t38 = c2*c4 + s2*t14
+    t39 = c6*t37 - s6*t38
+    t40 = s5*t36 - s2*t8
+    t41 = t1 + c4*t8
+    t42 = c6*t41 + s6*t13
+    t43 = c3*c5 - c4*t6
+    t44 = c4*s6 - c6*t9
+    t45 = t2*t7
+    return (-c7*t28 - s7*t29, c7*t33 - s7*t34, -c7*t45 - s7*t35, t0*t15 - c7*t3, s7*t5, 0.126*c7, 0.0, s7*t28 - c7*t29, -c7*t34 - s7*t33, s7*t45 - c7*t35, s7*t3 + t0*t10, c7*t5, -0.126*s7, 0.0, c6*t27 - s6*t26, c6*t32 + s6*t31, t4*t7, c5*t4, 0.0, 0.0, 0.0, c7*t39 - s7*t40, c7*t42 + s7*t43, -c7*t44 - s7*t7, -c5*s7 - c6*t10, -c7*s6, s7, 0.0, -c7*t40 - s7*t39, c7*t43 - s7*t42, s7*t44 - c7*t7, c6*t15 - c5*c7, s6*s7, c7, 0.0, c6*t38 + s6*t37, s6*t41 - c6*t13, c4*c6 + s6*t9, -s5*s6, c6, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -399,55 +397,53 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
     s7, c7 = sincos(q7)
-    t0 = 0.126*c6
-    t1 = 0.4 + t0
-    t2 = c3*s5
-    t3 = -s5*s6
-    t4 = 0.126*s6*s6
-    t5 = c5*(t4 + c6*t1)
-    t6 = 0.126*s6
-    t7 = s3*s5
-    t8 = c7*s5
-    t9 = c5*s3
-    t10 = s5*s7
-    t11 = c5*s4
-    t12 = c4*t6
-    t13 = c5*t12
-    t14 = -t13 + s4*t1
-    t15 = c3*t14 + t6*t7
-    t16 = 0.42 + c4*t1 + t11*t6
-    t17 = c2*t15 - s2*t16
-    t18 = s3*t14 - t2*t6
-    t19 = c2*t18
-    t20 = s3*t17 - c3*t19
-    t21 = s2*t18
-    t22 = c4*t20 - s4*t21
-    t23 = c3*t17 + s3*t19
-    t24 = c5*t22 + s5*t23
-    t25 = c4*t21 + s4*t20
-    t26 = c6*t24 + s6*t25
-    t27 = c5*t23 - s5*t22
-    t28 = c5*t14 - t12*s5*s5
-    t29 = t2 + c4*t9
-    t30 = c3*c5 - c4*t7
-    t31 = t13 + t14
-    t32 = s5*(c6*t31 + s4*t4)
-    t33 = c3*s2
-    t34 = s3*s4
-    t35 = c3*t16
-    t36 = c4*t35 + s4*t15
-    t37 = t16*t7 - c5*t36
-    t38 = c4*t15 - s4*t35
-    t39 = c6*t37 + s6*t38
-    t40 = s5*t36 + t16*t9
-    t41 = c2*s4 - c4*t33
-    t42 = c5*t41 + s2*t7
-    t43 = c2*c4 + s4*t33
-    t44 = c6*t42 - s6*t43
-    t45 = s2*t9 - s5*t41
-    t46 = c6*t29 + s6*t34
-    t47 = c4*s6 - c6*t11
-    return (-c7*t26 - s7*t27, -c7*t39 - s7*t40, -c7*t32 - s7*t28, t1*t10 - c7*t5, s7*t6, 0.126*c7, 0.0, s7*t26 - c7*t27, s7*t39 - c7*t40, s7*t32 - c7*t28, s7*t5 + t1*t8, c7*t6, -0.126*s7, 0.0, c6*t25 - s6*t24, c6*t38 - s6*t37, t3*(t31 - s4*t0), c5*s6*(t0 - t1), 0.0, 0.0, 0.0, c7*t44 + s7*t45, c7*t46 + s7*t30, -c7*t47 - s4*t10, -c5*s7 - c6*t8, -c7*s6, s7, 0.0, c7*t45 - s7*t44, c7*t30 - s7*t46, s7*t47 - s4*t8, c6*t10 - c5*c7, s6*s7, c7, 0.0, c6*t43 + s6*t42, s6*t29 - c6*t34, c4*c6 + s6*t11, t3, c6, 0.0, 1.0)
+    t0 = 0.4 + 0.126*c6
+    t1 = c3*s5
+    t2 = 0.126*s6*s6 + c6*t0
+    t3 = c5*t2
+    t4 = -0.4*s6
+    t5 = 0.126*s6
+    t6 = s3*s5
+    t7 = s4*s5
+    t8 = c5*s3
+    t9 = c5*s4
+    t10 = c7*s5
+    t11 = c3*c4
+    t12 = c4*t5
+    t13 = s3*s4
+    t14 = c3*s4
+    t15 = s5*s7
+    t16 = s4*t0 - c5*t12
+    t17 = c3*t16 + t5*t6
+    t18 = 0.42 + c4*t0 + t5*t9
+    t19 = c2*t17 - s2*t18
+    t20 = s3*t16 - t1*t5
+    t21 = c2*t20
+    t22 = s3*t19 - c3*t21
+    t23 = s2*t20
+    t24 = c4*t22 - s4*t23
+    t25 = c3*t19 + s3*t21
+    t26 = c5*t24 + s5*t25
+    t27 = c4*t23 + s4*t22
+    t28 = c6*t26 + s6*t27
+    t29 = c5*t25 - s5*t24
+    t30 = s4*t17 + t11*t18
+    t31 = c5*t30 - t18*t6
+    t32 = c4*t17 - t14*t18
+    t33 = c6*t31 - s6*t32
+    t34 = s5*t30 + t18*t8
+    t35 = c5*t16 - t12*s5*s5
+    t36 = c2*s4 - s2*t11
+    t37 = c5*t36 + s2*t6
+    t38 = c2*c4 + s2*t14
+    t39 = c6*t37 - s6*t38
+    t40 = s5*t36 - s2*t8
+    t41 = t1 + c4*t8
+    t42 = c6*t41 + s6*t13
+    t43 = c3*c5 - c4*t6
+    t44 = c4*s6 - c6*t9
+    t45 = t2*t7
+    return (-c7*t28 - s7*t29, c7*t33 - s7*t34, -c7*t45 - s7*t35, t0*t15 - c7*t3, s7*t5, 0.126*c7, 0.0, s7*t28 - c7*t29, -c7*t34 - s7*t33, s7*t45 - c7*t35, s7*t3 + t0*t10, c7*t5, -0.126*s7, 0.0, c6*t27 - s6*t26, c6*t32 + s6*t31, t4*t7, c5*t4, 0.0, 0.0, 0.0, c7*t39 - s7*t40, c7*t42 + s7*t43, -c7*t44 - s7*t7, -c5*s7 - c6*t10, -c7*s6, s7, 0.0, -c7*t40 - s7*t39, c7*t43 - s7*t42, s7*t44 - c7*t7, c6*t15 - c5*c7, s6*s7, c7, 0.0, c6*t38 + s6*t37, s6*t41 - c6*t13, c4*c6 + s6*t9, -s5*s6, c6, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("42d").pack
@@ -459,7 +455,7 @@ def jacobian_tool(q):
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 7)
-    ops: 128 mul, 55 add, 0 div, 2 neg, 6 cos, 6 sin
+    ops: 126 mul, 51 add, 0 div, 2 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":
@@ -507,38 +503,37 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqr
     t23 = c1*t21 - s1*t22
     t24 = c1*t22 + s1*t21
     t25 = -t23*t23 - t24*t24
-    t26 = c2*t20 + s2*t19
-    t27 = c2*t4 + c3*s1
-    t28 = c1*c3 - c2*t5
-    t29 = c4*s2 - c2*t8
-    t30 = c1*t29 + s4*t5
-    t31 = s1*t29 - s4*t4
-    t32 = c4*t3 + c5*s3
-    t33 = c2*t32 + s2*t9
-    t34 = c3*c5 - c4*t2
-    t35 = -c1*t33 - s1*t34
-    t36 = c1*t34 - s1*t33
-    t37 = sqrt(-t25)
-    t38 = c6*t7 + s4*s6
-    t39 = c6*t2 - c3*t38
-    t40 = c4*s6 - c6*t6
-    t41 = c2*t39 + s2*t40
-    t42 = c6*t3 + s3*t38
-    t43 = c1*t41 + s1*t42
-    t44 = c1*t42 - s1*t41
-    t45 = s2*t32 - c2*t9
-    t46 = c2*t40 - s2*t39
-    t47 = c1*t24 - s1*t23
-    t48 = c1*t23 + s1*t24
-    t49 = t23*t27 - t24*t28
-    t50 = t23*t30 + t24*t31
-    t51 = t23*t35 + t24*t36
-    t52 = -t26/t25
-    t53 = s2*t48
-    t54 = 0.42 + t14
-    t55 = c2*t13 - s2*t54
-    t56 = c2*t54 + s2*t13
-    return (t12 + s1*t55, c1*t56, c2*t12 + s1*t13, t14*t5 - c1*t16, t1*t35, -0.126*t43, 0.0, t17 - c1*t55, s1*t56, c2*t17 - c1*t13, -s1*t16 - t14*t4, t1*t36, 0.126*t44, 0.0, 0.0, t55, -s2*t11, s2*t15 - c2*t10, t1*t45, -0.126*t46, 0.0, 1.0, t47*t52, c2 + t52*t53, t49*t52 - s2*s3, c2*c4 + s2*t8 + t50*t52, t45 + t51*t52, t26, 0.0, -t48/t37, s2*t47/t37, (t23*t28 + t24*t27)/t37, (t24*t30 - t23*t31)/t37, (t24*t35 - t23*t36)/t37, 0.0, 0.0, t47/t25, t53/t25, t49/t25, t50/t25, t51/t25, 1.0)
+    t26 = c2*t4 + c3*s1
+    t27 = c1*c3 - c2*t5
+    t28 = c4*s2 - c2*t8
+    t29 = c1*t28 + s4*t5
+    t30 = s1*t28 - s4*t4
+    t31 = c4*t3 + c5*s3
+    t32 = c2*t31 + s2*t9
+    t33 = c3*c5 - c4*t2
+    t34 = -c1*t32 - s1*t33
+    t35 = c1*t33 - s1*t32
+    t36 = sqrt(-t25)
+    t37 = c6*t7 + s4*s6
+    t38 = c6*t2 - c3*t37
+    t39 = c4*s6 - c6*t6
+    t40 = c2*t38 + s2*t39
+    t41 = c6*t3 + s3*t37
+    t42 = c1*t40 + s1*t41
+    t43 = c1*t41 - s1*t40
+    t44 = s2*t31 - c2*t9
+    t45 = c2*t39 - s2*t38
+    t46 = c1*t24 - s1*t23
+    t47 = c1*t23 + s1*t24
+    t48 = t23*t26 - t24*t27
+    t49 = t23*t29 + t24*t30
+    t50 = t23*t34 + t24*t35
+    t51 = (-c2*t20 - s2*t19)/t25
+    t52 = s2*t47
+    t53 = 0.42 + t14
+    t54 = c2*t13 - s2*t53
+    t55 = c2*t53 + s2*t13
+    return (t12 + s1*t54, c1*t55, c2*t12 + s1*t13, t14*t5 - c1*t16, t1*t34, -0.126*t42, 0.0, t17 - c1*t54, s1*t55, c2*t17 - c1*t13, -s1*t16 - t14*t4, t1*t35, 0.126*t43, 0.0, 0.0, t54, -s2*t11, s2*t15 - c2*t10, t1*t44, -0.126*t45, 0.0, 1.0, t46*t51, c2 + t51*t52, t48*t51 - s2*s3, c2*c4 + s2*t8 + t49*t51, t44 + t50*t51, 0.0, 0.0, -t47/t36, s2*t46/t36, (t23*t27 + t24*t26)/t36, (t24*t29 - t23*t30)/t36, (t24*t34 - t23*t35)/t36, 0.0, 0.0, t46/t25, t52/t25, t48/t25, t49/t25, t50/t25, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -574,38 +569,37 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     t23 = c1*t21 - s1*t22
     t24 = c1*t22 + s1*t21
     t25 = -t23*t23 - t24*t24
-    t26 = c2*t20 + s2*t19
-    t27 = c2*t4 + c3*s1
-    t28 = c1*c3 - c2*t5
-    t29 = c4*s2 - c2*t8
-    t30 = c1*t29 + s4*t5
-    t31 = s1*t29 - s4*t4
-    t32 = c4*t3 + c5*s3
-    t33 = c2*t32 + s2*t9
-    t34 = c3*c5 - c4*t2
-    t35 = -c1*t33 - s1*t34
-    t36 = c1*t34 - s1*t33
-    t37 = sqrt(-t25)
-    t38 = c6*t7 + s4*s6
-    t39 = c6*t2 - c3*t38
-    t40 = c4*s6 - c6*t6
-    t41 = c2*t39 + s2*t40
-    t42 = c6*t3 + s3*t38
-    t43 = c1*t41 + s1*t42
-    t44 = c1*t42 - s1*t41
-    t45 = s2*t32 - c2*t9
-    t46 = c2*t40 - s2*t39
-    t47 = c1*t24 - s1*t23
-    t48 = c1*t23 + s1*t24
-    t49 = t23*t27 - t24*t28
-    t50 = t23*t30 + t24*t31
-    t51 = t23*t35 + t24*t36
-    t52 = -t26/t25
-    t53 = s2*t48
-    t54 = 0.42 + t14
-    t55 = c2*t13 - s2*t54
-    t56 = c2*t54 + s2*t13
-    return (t12 + s1*t55, c1*t56, c2*t12 + s1*t13, t14*t5 - c1*t16, t1*t35, -0.126*t43, 0.0, t17 - c1*t55, s1*t56, c2*t17 - c1*t13, -s1*t16 - t14*t4, t1*t36, 0.126*t44, 0.0, 0.0, t55, -s2*t11, s2*t15 - c2*t10, t1*t45, -0.126*t46, 0.0, 1.0, t47*t52, c2 + t52*t53, t49*t52 - s2*s3, c2*c4 + s2*t8 + t50*t52, t45 + t51*t52, t26, 0.0, -t48/t37, s2*t47/t37, (t23*t28 + t24*t27)/t37, (t24*t30 - t23*t31)/t37, (t24*t35 - t23*t36)/t37, 0.0, 0.0, t47/t25, t53/t25, t49/t25, t50/t25, t51/t25, 1.0)
+    t26 = c2*t4 + c3*s1
+    t27 = c1*c3 - c2*t5
+    t28 = c4*s2 - c2*t8
+    t29 = c1*t28 + s4*t5
+    t30 = s1*t28 - s4*t4
+    t31 = c4*t3 + c5*s3
+    t32 = c2*t31 + s2*t9
+    t33 = c3*c5 - c4*t2
+    t34 = -c1*t32 - s1*t33
+    t35 = c1*t33 - s1*t32
+    t36 = sqrt(-t25)
+    t37 = c6*t7 + s4*s6
+    t38 = c6*t2 - c3*t37
+    t39 = c4*s6 - c6*t6
+    t40 = c2*t38 + s2*t39
+    t41 = c6*t3 + s3*t37
+    t42 = c1*t40 + s1*t41
+    t43 = c1*t41 - s1*t40
+    t44 = s2*t31 - c2*t9
+    t45 = c2*t39 - s2*t38
+    t46 = c1*t24 - s1*t23
+    t47 = c1*t23 + s1*t24
+    t48 = t23*t26 - t24*t27
+    t49 = t23*t29 + t24*t30
+    t50 = t23*t34 + t24*t35
+    t51 = (-c2*t20 - s2*t19)/t25
+    t52 = s2*t47
+    t53 = 0.42 + t14
+    t54 = c2*t13 - s2*t53
+    t55 = c2*t53 + s2*t13
+    return (t12 + s1*t54, c1*t55, c2*t12 + s1*t13, t14*t5 - c1*t16, t1*t34, -0.126*t42, 0.0, t17 - c1*t54, s1*t55, c2*t17 - c1*t13, -s1*t16 - t14*t4, t1*t35, 0.126*t43, 0.0, 0.0, t54, -s2*t11, s2*t15 - c2*t10, t1*t44, -0.126*t45, 0.0, 1.0, t46*t51, c2 + t51*t52, t48*t51 - s2*s3, c2*c4 + s2*t8 + t49*t51, t44 + t50*t51, 0.0, 0.0, -t47/t36, s2*t46/t36, (t23*t27 + t24*t26)/t36, (t24*t29 - t23*t30)/t36, (t24*t34 - t23*t35)/t36, 0.0, 0.0, t46/t25, t52/t25, t48/t25, t49/t25, t50/t25, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("42d").pack
@@ -618,7 +612,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 7)
-    ops: 130 mul, 57 add, 11 div, 4 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 130 mul, 57 add, 11 div, 3 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":

@@ -81,7 +81,7 @@ void puma560_jacobian_tool(const double q[PUMA560_N], double J[6*PUMA560_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 66 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 47 const temporaries
+ * ops: 66 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 46 const temporaries
  */
 void puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 

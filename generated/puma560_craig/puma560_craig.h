@@ -26,7 +26,7 @@
  *   puma560_craig_fk                         47 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_craig_jacobian                   36 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin
  *   puma560_craig_jacobian_tool              57 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_craig_analytical_jacobian_zyz    49 mul, 23 add, 7 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_craig_analytical_jacobian_zyz    49 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
  *   puma560_craig_analytical_jacobian_rpy    68 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt
  *   puma560_craig_jacobian_dot_qdot          65 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin
  *   puma560_craig_det_jacobian               9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
@@ -80,7 +80,7 @@ void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUM
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 49 mul, 23 add, 7 div, 2 neg, 5 cos, 5 sin, 1 sqrt; 38 const temporaries
+ * ops: 49 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 37 const temporaries
  */
 void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 

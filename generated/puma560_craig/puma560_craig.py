@@ -338,19 +338,18 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t11 = c1*t10 + s5*t8
     t12 = s1*t10 - s5*t7
     t13 = t11*t11 + t12*t12
-    t14 = c23*c5 - s23*t9
-    t15 = c1*c4 + c23*t8
-    t16 = c4*s1 - c23*t7
-    t17 = sqrt(t13)
-    t18 = s1*t11 - c1*t12
-    t19 = t18/t13
-    t20 = c1*t11 + s1*t12
-    t21 = t11*t16 - t12*t15
-    t22 = -t20/t17
-    t23 = t14/t13
-    t24 = t18*t23
-    t25 = s23*t20
-    return (-0.15005*c1 + s1*t4, c1*t6, c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t4, s1*t6, s1*t2, 0.0, 0.0, 0.0, 0.0, t4, -t0 + 0.4318*s23, 0.0, 0.0, 0.0, 1.0, t24, t24, -c23 + t23*t25, t21*t23 - s23*s4, -t14, 0.0, t22, t22, s23*t18/t17, (-t11*t15 - t12*t16)/t17, 0.0, 0.0, t19, t19, t25/t13, t21/t13, 1.0)
+    t14 = c1*c4 + c23*t8
+    t15 = c4*s1 - c23*t7
+    t16 = sqrt(t13)
+    t17 = s1*t11 - c1*t12
+    t18 = t17/t13
+    t19 = c1*t11 + s1*t12
+    t20 = t11*t15 - t12*t14
+    t21 = -t19/t16
+    t22 = (c23*c5 - s23*t9)/t13
+    t23 = t17*t22
+    t24 = s23*t19
+    return (-0.15005*c1 + s1*t4, c1*t6, c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t4, s1*t6, s1*t2, 0.0, 0.0, 0.0, 0.0, t4, -t0 + 0.4318*s23, 0.0, 0.0, 0.0, 1.0, t23, t23, -c23 + t22*t24, t20*t22 - s23*s4, 0.0, 0.0, t21, t21, s23*t17/t16, (-t11*t14 - t12*t15)/t16, 0.0, 0.0, t18, t18, t24/t13, t20/t13, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -375,19 +374,18 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t11 = c1*t10 + s5*t8
     t12 = s1*t10 - s5*t7
     t13 = t11*t11 + t12*t12
-    t14 = c23*c5 - s23*t9
-    t15 = c1*c4 + c23*t8
-    t16 = c4*s1 - c23*t7
-    t17 = sqrt(t13)
-    t18 = s1*t11 - c1*t12
-    t19 = t18/t13
-    t20 = c1*t11 + s1*t12
-    t21 = t11*t16 - t12*t15
-    t22 = -t20/t17
-    t23 = t14/t13
-    t24 = t18*t23
-    t25 = s23*t20
-    return (-0.15005*c1 + s1*t4, c1*t6, c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t4, s1*t6, s1*t2, 0.0, 0.0, 0.0, 0.0, t4, -t0 + 0.4318*s23, 0.0, 0.0, 0.0, 1.0, t24, t24, -c23 + t23*t25, t21*t23 - s23*s4, -t14, 0.0, t22, t22, s23*t18/t17, (-t11*t15 - t12*t16)/t17, 0.0, 0.0, t19, t19, t25/t13, t21/t13, 1.0)
+    t14 = c1*c4 + c23*t8
+    t15 = c4*s1 - c23*t7
+    t16 = sqrt(t13)
+    t17 = s1*t11 - c1*t12
+    t18 = t17/t13
+    t19 = c1*t11 + s1*t12
+    t20 = t11*t15 - t12*t14
+    t21 = -t19/t16
+    t22 = (c23*c5 - s23*t9)/t13
+    t23 = t17*t22
+    t24 = s23*t19
+    return (-0.15005*c1 + s1*t4, c1*t6, c1*t2, 0.0, 0.0, 0.0, -0.15005*s1 - c1*t4, s1*t6, s1*t2, 0.0, 0.0, 0.0, 0.0, t4, -t0 + 0.4318*s23, 0.0, 0.0, 0.0, 1.0, t23, t23, -c23 + t22*t24, t20*t22 - s23*s4, 0.0, 0.0, t21, t21, s23*t17/t16, (-t11*t14 - t12*t15)/t16, 0.0, 0.0, t18, t18, t24/t13, t20/t13, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
@@ -400,7 +398,7 @@ def analytical_jacobian_zyz(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6)
-    ops: 49 mul, 23 add, 7 div, 2 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 49 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":

@@ -25,7 +25,7 @@
  * ops (as printed, before compiler optimisation):
  *   stanford_fk                         45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
  *   stanford_jacobian                   43 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin
- *   stanford_jacobian_tool              52 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin
+ *   stanford_jacobian_tool              52 mul, 18 add, 0 div, 1 neg, 4 cos, 4 sin
  *   stanford_analytical_jacobian_zyz    61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt
  *   stanford_analytical_jacobian_rpy    79 mul, 32 add, 9 div, 2 neg, 5 cos, 5 sin, 1 sqrt
  *   stanford_jacobian_dot_qdot          121 mul, 66 add, 0 div, 0 neg, 4 cos, 4 sin
@@ -70,7 +70,7 @@ void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * qd with both parts expressed in the tool frame.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 52 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin; 25 const temporaries
+ * ops: 52 mul, 18 add, 0 div, 1 neg, 4 cos, 4 sin; 24 const temporaries
  */
 void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
 
@@ -80,7 +80,7 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*STANFORD_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt; 35 const temporaries
+ * ops: 61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt; 34 const temporaries
  */
 void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STANFORD_N]);
 

@@ -245,24 +245,23 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    t0 = 0.1*c5
-    t1 = q3 + t0
-    t2 = -c6*s5
-    t3 = s5*s6
-    t4 = c4*(0.1*s5*s5 + c5*t1)
-    t5 = 0.1*s5
-    t6 = c6*s4
-    t7 = s4*s6
-    t8 = c5*s2
-    t9 = s2*s5
-    t10 = c2*c4
-    t11 = s2*t1 + t10*t5
-    t12 = 0.2 + s4*t5
-    t13 = s4*t11 - t10*t12
-    t14 = c5*t13 + t12*t9
-    t15 = c4*t11 + c2*s4*t12
-    t16 = c2*s5 + c4*t8
-    return (c6*t14 + s6*t15, c6*t4 - t1*t7, t2, s6*t5, 0.1*c6, 0.0, c6*t15 - s6*t14, -s6*t4 - t1*t6, t3, c6*t5, -0.1*s6, 0.0, s5*t13 - t12*t8, c4*s5*(t1 - t0), c5, 0.0, 0.0, 0.0, s2*t7 - c6*t16, c4*s6 + c5*t6, 0.0, t2, s6, 0.0, s2*t6 + s6*t16, c4*c6 - c5*t7, 0.0, t3, c6, 0.0, c2*c5 - c4*t9, s4*s5, 0.0, c5, 0.0, 1.0)
+    t0 = q3 + 0.1*c5
+    t1 = -c6*s5
+    t2 = s5*s6
+    t3 = c4*(0.1*s5*s5 + c5*t0)
+    t4 = 0.1*s5
+    t5 = c6*s4
+    t6 = s4*s6
+    t7 = c5*s2
+    t8 = s2*s5
+    t9 = c2*c4
+    t10 = s2*t0 + t4*t9
+    t11 = 0.2 + s4*t4
+    t12 = s4*t10 - t11*t9
+    t13 = c5*t12 + t11*t8
+    t14 = c4*t10 + c2*s4*t11
+    t15 = c2*s5 + c4*t7
+    return (c6*t13 + s6*t14, c6*t3 - t0*t6, t1, s6*t4, 0.1*c6, 0.0, c6*t14 - s6*t13, -s6*t3 - t0*t5, t2, c6*t4, -0.1*s6, 0.0, s5*t12 - t11*t7, c4*q3*s5, c5, 0.0, 0.0, 0.0, s2*t6 - c6*t15, c4*s6 + c5*t5, 0.0, t1, s6, 0.0, s2*t5 + s6*t15, c4*c6 - c5*t6, 0.0, t2, c6, 0.0, c2*c5 - c4*t8, s4*s5, 0.0, c5, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -270,24 +269,23 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    t0 = 0.1*c5
-    t1 = q3 + t0
-    t2 = -c6*s5
-    t3 = s5*s6
-    t4 = c4*(0.1*s5*s5 + c5*t1)
-    t5 = 0.1*s5
-    t6 = c6*s4
-    t7 = s4*s6
-    t8 = c5*s2
-    t9 = s2*s5
-    t10 = c2*c4
-    t11 = s2*t1 + t10*t5
-    t12 = 0.2 + s4*t5
-    t13 = s4*t11 - t10*t12
-    t14 = c5*t13 + t12*t9
-    t15 = c4*t11 + c2*s4*t12
-    t16 = c2*s5 + c4*t8
-    return (c6*t14 + s6*t15, c6*t4 - t1*t7, t2, s6*t5, 0.1*c6, 0.0, c6*t15 - s6*t14, -s6*t4 - t1*t6, t3, c6*t5, -0.1*s6, 0.0, s5*t13 - t12*t8, c4*s5*(t1 - t0), c5, 0.0, 0.0, 0.0, s2*t7 - c6*t16, c4*s6 + c5*t6, 0.0, t2, s6, 0.0, s2*t6 + s6*t16, c4*c6 - c5*t7, 0.0, t3, c6, 0.0, c2*c5 - c4*t9, s4*s5, 0.0, c5, 0.0, 1.0)
+    t0 = q3 + 0.1*c5
+    t1 = -c6*s5
+    t2 = s5*s6
+    t3 = c4*(0.1*s5*s5 + c5*t0)
+    t4 = 0.1*s5
+    t5 = c6*s4
+    t6 = s4*s6
+    t7 = c5*s2
+    t8 = s2*s5
+    t9 = c2*c4
+    t10 = s2*t0 + t4*t9
+    t11 = 0.2 + s4*t4
+    t12 = s4*t10 - t11*t9
+    t13 = c5*t12 + t11*t8
+    t14 = c4*t10 + c2*s4*t11
+    t15 = c2*s5 + c4*t7
+    return (c6*t13 + s6*t14, c6*t3 - t0*t6, t1, s6*t4, 0.1*c6, 0.0, c6*t14 - s6*t13, -s6*t3 - t0*t5, t2, c6*t4, -0.1*s6, 0.0, s5*t12 - t11*t7, c4*q3*s5, c5, 0.0, 0.0, 0.0, s2*t6 - c6*t15, c4*s6 + c5*t5, 0.0, t1, s6, 0.0, s2*t5 + s6*t15, c4*c6 - c5*t6, 0.0, t2, c6, 0.0, c2*c5 - c4*t8, s4*s5, 0.0, c5, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
@@ -299,7 +297,7 @@ def jacobian_tool(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 52 mul, 19 add, 0 div, 1 neg, 4 cos, 4 sin
+    ops: 52 mul, 18 add, 0 div, 1 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -331,20 +329,19 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t11 = c1*t10 - s5*t4
     t12 = s1*t10 + s5*t3
     t13 = t11*t11 + t12*t12
-    t14 = c2*c5 - s5*t5
-    t15 = c1*c4 - c2*t4
-    t16 = -c2*t3 - c4*s1
-    t17 = sqrt(t13)
-    t18 = s2*s5 - c5*t6
-    t19 = c1*t18 + c5*t4
-    t20 = c5*t3 - s1*t18
-    t21 = c2*s5 + c5*t5
-    t22 = s1*t11 - c1*t12
-    t23 = c1*t11 + s1*t12
-    t24 = t11*t16 + t12*t15
-    t25 = t14/t13
-    t26 = s2*t23
-    return (s1*t8 - c1*t7, c1*t9, c1*s2, t16*t2, -0.1*t19, 0.0, -c1*t8 - s1*t7, s1*t9, s1*s2, t15*t2, 0.1*t20, 0.0, 0.0, t8, c2, t1*t2, -0.1*t21, 0.0, 1.0, t22*t25, 0.0, c2 - t25*t26, t1 - t24*t25, t14, 0.0, t23/t17, 0.0, s2*t22/t17, (t11*t15 - t12*t16)/t17, 0.0, 0.0, -t22/t13, 0.0, t26/t13, t24/t13, 1.0)
+    t14 = c1*c4 - c2*t4
+    t15 = -c2*t3 - c4*s1
+    t16 = sqrt(t13)
+    t17 = s2*s5 - c5*t6
+    t18 = c1*t17 + c5*t4
+    t19 = c5*t3 - s1*t17
+    t20 = c2*s5 + c5*t5
+    t21 = s1*t11 - c1*t12
+    t22 = c1*t11 + s1*t12
+    t23 = t11*t15 + t12*t14
+    t24 = (c2*c5 - s5*t5)/t13
+    t25 = s2*t22
+    return (s1*t8 - c1*t7, c1*t9, c1*s2, t15*t2, -0.1*t18, 0.0, -c1*t8 - s1*t7, s1*t9, s1*s2, t14*t2, 0.1*t19, 0.0, 0.0, t8, c2, t1*t2, -0.1*t20, 0.0, 1.0, t21*t24, 0.0, c2 - t24*t25, t1 - t23*t24, 0.0, 0.0, t22/t16, 0.0, s2*t21/t16, (t11*t14 - t12*t15)/t16, 0.0, 0.0, -t21/t13, 0.0, t25/t13, t23/t13, 1.0)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -366,20 +363,19 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t11 = c1*t10 - s5*t4
     t12 = s1*t10 + s5*t3
     t13 = t11*t11 + t12*t12
-    t14 = c2*c5 - s5*t5
-    t15 = c1*c4 - c2*t4
-    t16 = -c2*t3 - c4*s1
-    t17 = sqrt(t13)
-    t18 = s2*s5 - c5*t6
-    t19 = c1*t18 + c5*t4
-    t20 = c5*t3 - s1*t18
-    t21 = c2*s5 + c5*t5
-    t22 = s1*t11 - c1*t12
-    t23 = c1*t11 + s1*t12
-    t24 = t11*t16 + t12*t15
-    t25 = t14/t13
-    t26 = s2*t23
-    return (s1*t8 - c1*t7, c1*t9, c1*s2, t16*t2, -0.1*t19, 0.0, -c1*t8 - s1*t7, s1*t9, s1*s2, t15*t2, 0.1*t20, 0.0, 0.0, t8, c2, t1*t2, -0.1*t21, 0.0, 1.0, t22*t25, 0.0, c2 - t25*t26, t1 - t24*t25, t14, 0.0, t23/t17, 0.0, s2*t22/t17, (t11*t15 - t12*t16)/t17, 0.0, 0.0, -t22/t13, 0.0, t26/t13, t24/t13, 1.0)
+    t14 = c1*c4 - c2*t4
+    t15 = -c2*t3 - c4*s1
+    t16 = sqrt(t13)
+    t17 = s2*s5 - c5*t6
+    t18 = c1*t17 + c5*t4
+    t19 = c5*t3 - s1*t17
+    t20 = c2*s5 + c5*t5
+    t21 = s1*t11 - c1*t12
+    t22 = c1*t11 + s1*t12
+    t23 = t11*t15 + t12*t14
+    t24 = (c2*c5 - s5*t5)/t13
+    t25 = s2*t22
+    return (s1*t8 - c1*t7, c1*t9, c1*s2, t15*t2, -0.1*t18, 0.0, -c1*t8 - s1*t7, s1*t9, s1*s2, t14*t2, 0.1*t19, 0.0, 0.0, t8, c2, t1*t2, -0.1*t20, 0.0, 1.0, t21*t24, 0.0, c2 - t24*t25, t1 - t23*t24, 0.0, 0.0, t22/t16, 0.0, s2*t21/t16, (t11*t14 - t12*t15)/t16, 0.0, 0.0, -t21/t13, 0.0, t25/t13, t23/t13, 1.0)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
