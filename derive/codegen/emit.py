@@ -25,7 +25,16 @@ from derive.codegen.straightline import Program, lower
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-TEMPLATES = REPO / "templates"
+
+
+def templates_dir() -> pathlib.Path:
+    """The templates: ``templates/`` of the checkout, or the copy an installed wheel carries as
+    the package data ``derive.templates`` (pyproject.toml maps that package to ``templates/``)."""
+    installed = pathlib.Path(__file__).resolve().parents[1] / "templates"
+    return installed if installed.is_dir() else REPO / "templates"
+
+
+TEMPLATES = templates_dir()
 # |got - expected| <= tol * (1 + |expected|) in test_<name>.c
 SELFTEST_TOLERANCE = {"double": 1e-9, "float": 2e-4}
 
