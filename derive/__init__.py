@@ -1,3 +1,22 @@
-"""derive: symbolic velocity kinematics and code generation for robot manipulators."""
+"""derive: symbolic velocity kinematics and code generation for robot manipulators.
 
-__version__ = "0.1.0"
+``derive.load(path)`` returns a :class:`derive.api.Model` (see the README, "Python API").
+The API is imported on first use, so ``import derive`` stays cheap.
+"""
+from __future__ import annotations
+
+from importlib import metadata
+
+try:
+    __version__ = metadata.version("derive")
+except metadata.PackageNotFoundError:          # a checkout on sys.path, not installed
+    __version__ = "0.1.0"
+
+__all__ = ["load", "Model", "Matrix", "__version__"]
+
+
+def __getattr__(name: str):
+    if name in ("load", "Model", "Matrix", "Singularities", "ClosedSingularities"):
+        from derive import api
+        return getattr(api, name)
+    raise AttributeError(f"module 'derive' has no attribute {name!r}")

@@ -15,13 +15,11 @@ QUANTITIES = ("eta", "K", "Kstar", "det", "J", "Jstar", "Jeq", "H")
 
 
 def _load(path: str, numeric: bool):
-    from derive.kinematics.closed import ClosedChainModel
-    from derive.spec.closed import ClosedChainSpec
-    from derive.spec.load import load_spec
-    spec = load_spec(path)
-    if not isinstance(spec, ClosedChainSpec):
-        raise SpecError(f"this command needs a closed chain, not kind {spec.kind!r}", file=path)
-    return ClosedChainModel(spec, numeric_geometry=numeric)
+    from derive.api import load
+    robot = load(path, numeric=numeric)
+    if robot.kind != "closed_chain":
+        raise SpecError(f"this command needs a closed chain, not kind {robot.kind!r}", file=path)
+    return robot.closed()
 
 
 def _matrix_text(M: sp.Matrix, spec, rows, cols) -> list[str]:

@@ -20,11 +20,17 @@ def point_arg(text: str) -> str | int:
     raise argparse.ArgumentTypeError(f"point must be tool, wrist or a link number, got {text!r}")
 
 
-def serial_model(args: argparse.Namespace):
-    from derive.kinematics.model import load_serial_model
-    return load_serial_model(args.spec, numeric=getattr(args, "numeric", False),
-                             base_link=getattr(args, "base", None),
-                             tip_link=getattr(args, "tip", None))
+def loaded(args: argparse.Namespace, *, serial: bool = True):
+    """The :class:`derive.api.Model` of ``args.spec`` (``--base``, ``--tip``, ``--numeric``
+    where the command has them); with ``serial``, a closed chain is bad input."""
+    from derive.api import load
+    from derive.errors import SpecError
+    model = load(args.spec, base=getattr(args, "base", None), tip=getattr(args, "tip", None),
+                 numeric=getattr(args, "numeric", False))
+    if serial and model.kind != "serial":
+        raise SpecError(f"this command needs a serial chain, not kind {model.kind!r}",
+                        file=args.spec)
+    return model
 
 
 def add_common(p: argparse.ArgumentParser, formats: bool = True) -> None:

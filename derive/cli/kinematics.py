@@ -3,8 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from derive.cli.common import add_common, frame_arg, point_arg, serial_model
-from derive.errors import SpecError
+from derive.cli.common import add_common, frame_arg, loaded, point_arg
 
 
 def joint_label(joint) -> str:
@@ -22,12 +21,9 @@ def names_json(spec) -> dict:
 def cmd_jacobian(args: argparse.Namespace) -> int:
     from derive.kinematics.serial import ROWS
     from derive.printing import render
-    model = serial_model(args)
-    spec = model.spec
-    try:
-        J = model.jacobian(args.frame, args.point)
-    except ValueError as exc:
-        raise SpecError(str(exc), file=spec.path) from None
+    robot = loaded(args)
+    model, spec = robot.serial, robot.spec
+    J = robot.jacobian(args.frame, args.point)
     point = args.point if isinstance(args.point, str) else f"origin of frame {args.point}"
     if args.format == "json":
         print(render.dumps({
@@ -50,12 +46,9 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
 
 def cmd_fk(args: argparse.Namespace) -> int:
     from derive.printing import notation, render
-    model = serial_model(args)
-    spec = model.spec
-    try:
-        T = model.pose(args.frame, "base")
-    except ValueError as exc:
-        raise SpecError(str(exc), file=spec.path) from None
+    robot = loaded(args)
+    model, spec = robot.serial, robot.spec
+    T = robot.fk(args.frame, "base")
     if args.format == "json":
         print(render.dumps({
             "name": spec.name, "joints": [str(q) for q in model.q], **names_json(spec),

@@ -25,26 +25,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from derive.analysis.singularities.conditions import explain, local
-    from derive.analysis.singularities.determinant import analyse, parse_rows
-    from derive.kinematics.serial import SerialModel
-    from derive.printing.singularities import parse_configuration, to_json, to_latex, to_text
-    from derive.spec.load import load_spec
-    spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip)
-    if spec.kind != "serial":
+    from derive.cli.common import loaded
+    from derive.printing.singularities import to_json, to_latex, to_text
+    robot = loaded(args, serial=False)
+    if robot.kind != "serial":
         return closed_chain(args)
-    model = SerialModel(spec, numeric_geometry=args.numeric)
-    try:
-        rows = parse_rows(args.rows) if args.rows is not None else None
-        at = parse_configuration(args.at, model) if args.at is not None else None
-    except SpecError as exc:
-        raise exc.located(file=args.spec) from None
-    result = analyse(model, rows)
-    conditions = explain(result)
-    minors = [(m, explain(result, m)) for m in result.minors]
-    loc = local(result, at, conditions) if at is not None else None
+    s = robot.singularities(args.rows, args.at)
     out = {"json": to_json, "latex": to_latex, "text": to_text}[args.format]
-    print(out(result, conditions, minors, loc))
+    print(out(s.analysis, s.conditions, s.minor_conditions, s.local))
     return 0
 
 

@@ -6,12 +6,12 @@ import sys
 
 import numpy as np
 
+from derive.cli.common import loaded
 from derive.errors import SpecError
 
 
 def _model(args: argparse.Namespace):
-    from derive.kinematics.model import load_serial_model
-    return load_serial_model(args.spec, base_link=args.base, tip_link=args.tip)
+    return loaded(args).serial
 
 
 def _add_spec(p: argparse.ArgumentParser) -> None:
