@@ -6,7 +6,8 @@ import pathlib
 import sys
 
 from derive.codegen.build import NoProvider
-from derive.codegen.generate import DEFAULT_OUT, render_spec, stale_files, write_atomically
+from derive.codegen.generate import (BUILDS, DEFAULT_OUT, foreign_output, render_spec,
+                                     stale_files, write_atomically)
 from derive.codegen.options import LANGUAGES, Options
 from derive.errors import SpecError, VerificationError
 
@@ -20,13 +21,25 @@ def languages(text: str) -> tuple[str, ...]:
     return langs
 
 
+def builds(text: str) -> tuple[str, ...]:
+    chosen = tuple(x.strip() for x in text.split(",") if x.strip())
+    bad = [x for x in chosen if x not in BUILDS]
+    if bad or not chosen:
+        raise argparse.ArgumentTypeError(
+            f"--build takes a comma-separated list of {', '.join(BUILDS)}, got {text!r}")
+    return chosen
+
+
 def cmd_generate(args: argparse.Namespace) -> int:
     options = Options(scalar=args.scalar, runtime_params=args.runtime_params)
     out = pathlib.Path(args.out)
+    if args.prefix is not None and len(args.spec) > 1:
+        raise SpecError("--prefix names one output; give one spec with it", field="--prefix")
     rendered: list[tuple[str, dict[str, str]]] = []
     for path in args.spec:
         try:
-            rendered.append(render_spec(path, options, args.lang))
+            rendered.append(render_spec(path, options, args.lang, prefix=args.prefix,
+                                        build=args.build))
         except NoProvider as exc:
             print(f"derive: skip {path}: {exc.message}", file=sys.stderr)
     if not rendered:
@@ -46,6 +59,12 @@ def cmd_generate(args: argparse.Namespace) -> int:
                                     "`make generate`")
         print(f"{out}: up to date ({len(rendered)} specs)")
         return 0
+    if not args.force:
+        for name, files in rendered:
+            problem = foreign_output(out, name, files)
+            if problem:
+                raise SpecError(f"{problem}; refusing to replace it (--force replaces it)",
+                                field="--out")
     for name, files in rendered:
         write_atomically(out, name, files)
         print(f"{out / name}/: {', '.join(sorted(files))}")
@@ -64,6 +83,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--runtime-params", action="store_true",
                    help="pass geometry as a const struct argument instead of baking it in")
     p.add_argument("--out", default=DEFAULT_OUT, help="output directory (default generated/)")
+    p.add_argument("--prefix", metavar="NAME", default=None,
+                   help="C symbol prefix, Python module and folder name (default: the spec's "
+                   "name)")
+    p.add_argument("--build", type=builds, default=(), metavar="cmake,pkgconfig",
+                   help="also write build-system files: CMakeLists.txt (static library "
+                   "<name>::<name>, install rules, <name>Config.cmake) and <name>.pc.in")
+    p.add_argument("--force", action="store_true",
+                   help="replace an output folder generated from another spec, or holding "
+                   "files derive did not generate")
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 if DIR/<name>/ differs from what would be "
                    "generated")

@@ -47,6 +47,12 @@ def _repo_relative(path: str) -> str:
         return p.as_posix()
 
 
+def comment_path(path: str) -> str:
+    """The spec path as a line comment of a build file may show it: repository-relative, and
+    anything but printable ASCII (a newline would end the comment) replaced by ``?``."""
+    return re.sub(r"[^\x20-\x7e]", "?", _repo_relative(path))
+
+
 @dataclass
 class UnitView:
     """``u`` in every template: names and formatting that depend on the build, not on the

@@ -233,15 +233,27 @@ SERIAL_FIELDS = {"name", "kind", "convention", "parameters", "joints", "tool", "
                  "description", "tasks"}
 
 
+def c_prefix_problem(name: str) -> str | None:
+    """Why ``name`` cannot prefix every generated C symbol (None if it can): it must be an
+    identifier, not a C keyword, and at most 40 characters."""
+    if not _IDENT.match(name):
+        return (f"name {name!r} is not an identifier (letters, digits, underscore; starting "
+                "with a letter)")
+    if name in C_KEYWORDS:
+        return f"name {name!r} is a C keyword"
+    if len(name) > 40:
+        return "name longer than 40 characters"
+    return None
+
+
 def load_name(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]) -> str:
     if "name" not in fields:
         raise doc.error(doc.root, "name", "missing robot name (a C identifier)")
     nnode = fields["name"][1]
     name = check_identifier(doc, nnode, "name", "name")
-    if name in C_KEYWORDS:
-        raise doc.error(nnode, "name", f"name {name!r} is a C keyword")
-    if len(name) > 40:
-        raise doc.error(nnode, "name", "name longer than 40 characters")
+    problem = c_prefix_problem(name)
+    if problem:
+        raise doc.error(nnode, "name", problem)
     return name
 
 
