@@ -286,11 +286,12 @@ class Model:
         write_atomically(root, name, files)
         return [root / name / f for f in sorted(files)]
 
-    def verify(self, *, configs: int = 8, seed: int = 0):
-        """Compile the emitted C and prove it numerically (``derive verify``): a report whose
-        ``table()`` is what the command prints and whose ``ok`` says whether all passed."""
+    def verify(self, *, configs: int = 8, seed: int = 0, directory: str | None = None):
+        """Compile the emitted C and prove it numerically (``derive verify``, with
+        ``directory`` the files already generated there): a report whose ``table()`` is what
+        the command prints and whose ``ok`` says whether all passed."""
         from derive.codegen.verify import verify_spec
-        return verify_spec(self.spec.path, configs=configs, seed=seed)
+        return verify_spec(self.spec.path, configs=configs, seed=seed, directory=directory)
 
 
 def _determinant(det: Any, conditions: Sequence[Any], q: Sequence[sp.Symbol]) -> Determinant:

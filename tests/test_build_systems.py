@@ -144,3 +144,33 @@ def test_two_specs_with_one_output_folder_are_an_error(tmp_path, capsys):
     code, _, err = generate(capsys, SPEC, str(ROOT / "robots" / "scara.yaml"), "--prefix", "x",
                             "--out", str(tmp_path / "out"))
     assert code == 2 and "--prefix" in err
+
+
+def verify(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(["verify", SPEC, "--configs", "2", *argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_verify_dir_checks_the_files_on_disk(tmp_path, capsys):
+    assert generate(capsys, SPEC, "--out", str(tmp_path), "--scalar", "float")[0] == 0
+    code, out, _ = verify(capsys, "--dir", str(tmp_path))
+    assert code == 0 and "the float build, as derive generates it now" in out
+    source = tmp_path / "planar2r" / "planar2r.c"
+    text = source.read_text()
+    body = text.index("planar2r_jacobian(")
+    k = text.index(" + ", body)
+    source.write_text(text[:k] + " - " + text[k + 3:])        # a wrong sign on disk
+    code, out, err = verify(capsys, "--dir", str(tmp_path / "planar2r"))
+    assert code == 1 and "which differ from what derive generates now" in out
+    failed = [line for line in out.splitlines() if "FAIL" in line]
+    assert any(line.startswith("jacobian ") for line in failed)
+    assert not any(line.startswith(("fk ", "jacobian_dot ")) for line in failed)
+
+
+def test_verify_dir_refuses_files_of_another_spec(tmp_path, capsys):
+    other = tmp_path / "other.yaml"
+    other.write_text((ROOT / "robots" / "planar2r.yaml").read_text())
+    assert generate(capsys, str(other), "--out", str(tmp_path / "out"))[0] == 0
+    code, _, err = verify(capsys, "--dir", str(tmp_path / "out"))
+    assert code == 2 and "not from" in err and err.count("\n") == 1

@@ -8,7 +8,7 @@ from derive.errors import VerificationError
 
 def cmd_verify(args: argparse.Namespace) -> int:
     from derive.codegen.verify import available_compilers, verify_spec
-    report = verify_spec(args.spec, configs=args.configs, seed=args.seed)
+    report = verify_spec(args.spec, configs=args.configs, seed=args.seed, directory=args.dir)
     print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
           f"{args.configs} random configurations (seed {args.seed})\n")
     print(report.table())
@@ -29,4 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
     p.add_argument("--configs", type=int, default=8, help="random configurations (default 8)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--dir", metavar="DIR", default=None,
+                   help="check the files already generated in DIR (or DIR/<name>/) instead "
+                   "of generating them afresh; they must come from this spec")
     p.set_defaults(handler=cmd_verify)

@@ -298,14 +298,73 @@ def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
     return Prepared(spec, model, units, sources, files, python)
 
 
+_PROTOTYPE = re.compile(r"^(?:int|void|double|float) (\w+)\(", re.M)
+
+
+def on_disk(prep: Prepared, folder: pathlib.Path) -> tuple[Prepared, str]:
+    """``prep`` with the files a user generated into ``folder`` in place of the in-memory
+    ones, after checking they came from this spec and declare the functions it generates;
+    returns it with a note saying what was taken from disk."""
+    import dataclasses
+
+    from derive.codegen.generate import banner_source
+    name = prep.units[VARIANTS[0]].name
+    if not (folder / f"{name}.h").is_file() and (folder / name / f"{name}.h").is_file():
+        folder = folder / name
+    header = folder / f"{name}.h"
+    if not header.is_file():
+        raise SpecError(f"{folder} holds no {name}.h: not generated from this spec (or "
+                        "generated with another --prefix)", field="--dir")
+    text = header.read_text(encoding="utf-8", errors="replace")
+    mine, theirs = banner_source(prep.files[f"{name}.h"]), banner_source(text)
+    if theirs != mine:
+        raise SpecError(f"{header} was generated from {theirs or 'something other than derive'}"
+                        f", not from {mine}", field="--dir")
+    def build_of(h: str) -> tuple:
+        """The functions a header declares and its scalar and geometry notes."""
+        return (set(_PROTOTYPE.findall(h)),
+                tuple(re.findall(r"^ \* (?:scalar|geometry): .*$", h, re.M)))
+    variant = next((v for v in VARIANTS
+                    if build_of(prep.sources[v][f"{name}.h"]) == build_of(text)), None)
+    if variant is None:
+        raise SpecError(f"{header} declares other functions than derive generates from "
+                        f"{mine} now (edited, or made by another version): regenerate it",
+                        field="--dir")
+    sources = dict(prep.sources)
+    taken = []
+    for fname in sorted(sources[variant]):
+        if (folder / fname).is_file():
+            sources[variant] = {**sources[variant],
+                                fname: (folder / fname).read_text(encoding="utf-8")}
+            taken.append(fname)
+    files, python = dict(prep.files), prep.python
+    if (folder / f"{name}.py").is_file():
+        files[f"{name}.py"] = (folder / f"{name}.py").read_text(encoding="utf-8")
+        python = {}
+        exec(compile(files[f"{name}.py"], str(folder / f"{name}.py"), "exec"), python)
+        taken.append(f"{name}.py")
+    same = all(sources[variant][f] == prep.sources[variant][f] for f in taken if f in
+               sources[variant]) and files[f"{name}.py"] == prep.files[f"{name}.py"]
+    note = (f"checked the files in {folder}: {', '.join(taken)} (the {variant.label} build"
+            f"{', as derive generates it now' if same else ', which differ from what derive generates now'})")
+    return dataclasses.replace(prep, sources=sources, files=files, python=python), note
+
+
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
-                extra_functions=(), extra_oracles=()) -> Report:
-    """Generate, compile, load and compare; the report's ``ok`` is False on any failure."""
-    return run_checks(prepare(path, template_dirs=template_dirs,
-                              extra_functions=extra_functions),
-                      configs=configs, seed=seed, compilers=compilers, opt=opt,
-                      extra_oracles=extra_oracles)
+                extra_functions=(), extra_oracles=(), directory: str | None = None) -> Report:
+    """Generate, compile, load and compare; the report's ``ok`` is False on any failure.
+    With ``directory``, the files already generated there are compiled and checked instead
+    of freshly generated ones (:func:`on_disk`)."""
+    prep = prepare(path, template_dirs=template_dirs, extra_functions=extra_functions)
+    note = None
+    if directory is not None:
+        prep, note = on_disk(prep, pathlib.Path(directory))
+    report = run_checks(prep, configs=configs, seed=seed, compilers=compilers, opt=opt,
+                        extra_oracles=extra_oracles)
+    if note:
+        report.lines.insert(0, note)
+    return report
 
 
 def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
