@@ -5,12 +5,7 @@ The API is imported on first use, so ``import derive`` stays cheap.
 """
 from __future__ import annotations
 
-from importlib import metadata
-
-try:
-    __version__ = metadata.version("derive")
-except metadata.PackageNotFoundError:          # a checkout on sys.path, not installed
-    __version__ = "0.1.0"
+from derive.version import VERSION as __version__
 
 __all__ = ["load", "Model", "Matrix", "__version__"]
 

@@ -29,11 +29,19 @@ def test_generate_writes_every_file(tmp_path):
 def test_generate_replaces_the_directory_and_is_byte_identical(tmp_path):
     assert main(["generate", PLANAR, "--out", str(tmp_path)]) == 0
     first = {p.name: p.read_bytes() for p in (tmp_path / "planar2r").iterdir()}
-    (tmp_path / "planar2r" / "leftover.txt").write_text("old")
+    # a file an earlier generation of this spec wrote (its banner names the spec) goes ...
+    old = first["planar2r.h"].decode().replace("planar2r.h:", "old_file.h:")
+    (tmp_path / "planar2r" / "old_file.h").write_text(old)
     assert main(["generate", PLANAR, "--out", str(tmp_path)]) == 0
     again = {p.name: p.read_bytes() for p in (tmp_path / "planar2r").iterdir()}
     assert again == first
     assert [p.name for p in tmp_path.iterdir()] == ["planar2r"]      # no temporaries left
+    # ... a file derive did not write stays unless --force
+    (tmp_path / "planar2r" / "leftover.txt").write_text("old")
+    assert main(["generate", PLANAR, "--out", str(tmp_path)]) == 2
+    assert (tmp_path / "planar2r" / "leftover.txt").exists()
+    assert main(["generate", PLANAR, "--out", str(tmp_path), "--force"]) == 0
+    assert {p.name: p.read_bytes() for p in (tmp_path / "planar2r").iterdir()} == first
 
 
 def test_float_and_runtime_params_builds(tmp_path):

@@ -139,10 +139,10 @@ def test_every_stage_is_a_package_of_its_own(stage):
 
 
 def test_no_module_is_left_loose_at_the_top():
-    """Beyond the stages, the top level holds the entry points, the Python API and the error
-    types only."""
+    """Beyond the stages, the top level holds the entry points, the Python API, the error
+    types and the version only."""
     loose = sorted(p.name for p in PACKAGE.glob("*.py"))
-    assert loose == ["__init__.py", "__main__.py", "api.py", "errors.py"]
+    assert loose == ["__init__.py", "__main__.py", "api.py", "errors.py", "version.py"]
 
 
 def test_argparse_lives_in_the_cli_package_only():
@@ -156,7 +156,7 @@ def test_argparse_lives_in_the_cli_package_only():
 
 # Stages in import order: a module may import its own stage and those before it.
 # ``derive`` is the package itself (its public API may import any stage).
-ORDER = ("errors", "simplify", "spec", "kinematics", "analysis", "printing", "codegen", "report",
+ORDER = ("errors", "version", "simplify", "spec", "kinematics", "analysis", "printing", "codegen", "report",
          "api", "cli", "__main__", "derive")
 # The two upstream imports the layout allows, each for a reason the README states: a URDF joint
 # becomes the elementary motions of kinematics/chain.py (which imports nothing of derive), and

@@ -18,6 +18,7 @@ from derive.codegen.build import build_unit
 from derive.codegen.emit import emit
 from derive.codegen.options import Options
 from derive.errors import CodegenError, SpecError
+from derive.version import VERSION
 
 DEFAULT_OUT = "generated"
 
@@ -59,10 +60,9 @@ def build_files(name: str, source: str, build: tuple[str, ...], prefixed: bool
                 ) -> dict[str, str]:
     """CMakeLists.txt (static library ``name::name``, install rules, exported config) and
     ``name.pc.in`` (pkg-config, filled in by the CMake install), from templates/build/."""
-    from derive import __version__
     from derive.codegen.emit import comment_path, environment
     env = environment()
-    view = {"name": name, "source": comment_path(source), "version": __version__,
+    view = {"name": name, "source": comment_path(source), "version": VERSION,
             "command": f"derive generate {comment_path(source)} --build {','.join(build)}"
                        + (f" --prefix {name}" if prefixed else ""),
             "pkgconfig": "pkgconfig" in build,
