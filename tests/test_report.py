@@ -279,6 +279,22 @@ def test_urdf_chains_get_a_joint_table():
                                   "shoulder_link -> upper_arm_link", "(0, 1, 0)")
 
 
+def test_the_robot_section_shows_the_spec_as_written(monkeypatch):
+    """Limits in the units the spec used, decimals as written, paths relative to where the
+    report is made rather than absolute."""
+    from derive.kinematics.model import load_serial_model
+    from derive.report.document import Line, Table
+    from derive.report.sections import spec_section
+    monkeypatch.chdir(ROOT)
+    m = load_serial_model(str(ROOT / "robots" / "puma560.yaml"))
+    blocks = spec_section(m).blocks
+    dh = [b for b in blocks if isinstance(b, Table)][-1]
+    assert [r[-1] for r in dh.rows][:2] == ["[-160deg, 160deg]", "[-110deg, 110deg]"]
+    lines = [" ".join(map(str, b.parts)) for b in blocks if isinstance(b, Line)]
+    assert "spec file robots/puma560.yaml." in lines[0] and str(ROOT) not in lines[0]
+    assert any("tool transform: xyz = (0, 0, 0.05), rpy = (0, 0, 0)" in x for x in lines)
+
+
 def test_singular_loci_draw_each_factored_condition(rng):
     """PUMA 560 over (q2, q3), factors from derive singularities: every vertex of a factor's
     curve zeroes that factor and det J from finite differences of plain DH matrices; every

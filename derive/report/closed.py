@@ -14,7 +14,7 @@ from derive.analysis.manipulability import (condition_number, force_ellipsoid, v
                                             yoshikawa)
 from derive.report import figures
 from derive.report.document import Code, Line, Math, Section, Table, Text
-from derive.report.sections import LONG_LATEX, Progress, number_text
+from derive.report.sections import LONG_LATEX, Progress, number_text, shown_path
 
 ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
 
@@ -53,7 +53,7 @@ def closed_sections(spec_path: str, progress: Progress
     s = Section("Mechanism")
     s.blocks.append(Line((f"{spec.name}: closed chain, {model.n} actuated and {model.m} passive "
                           f"variables, {len(model.eta)} loop-closure equations, spec file "
-                          f"{spec.path}. {printing.legend(spec)}.",)))
+                          f"{shown_path(spec.path)}. {printing.legend(spec)}.",)))
     s.blocks.append(Table(("variable", "kind", "type", "home value"), tuple(
         [(v.name, "actuated", v.type, number_text(float(x))) for v, x in zip(spec.actuated, theta)]
         + [(v.name, "passive", v.type, number_text(float(x))) for v, x in zip(spec.passive, phi)]),

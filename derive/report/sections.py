@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+import pathlib
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -96,9 +97,11 @@ def spec_section(model: SerialModel) -> Section:
     described = {"standard": " (standard DH: T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i))",
                  "modified": " (Craig's modified DH: T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) "
                              "Rz(theta_i) Tz(d_i))",
-                 "urdf": f" (a URDF chain: {spec.source})"}[spec.convention]
+                 "urdf": f" (a URDF chain: {shown_path(spec.urdf)} ({spec.base_link} -> "
+                         f"{spec.tip_link}))" if spec.convention == "urdf" else ""
+                 }[spec.convention]
     s.blocks.append(Line((f"{spec.name}: {spec.n} joints, convention {spec.convention}"
-                          f"{described}, spec file {spec.path}.",)))
+                          f"{described}, spec file {shown_path(spec.path)}.",)))
     if spec.parameters:
         s.blocks.append(Table(("parameter", "default value"),
                               tuple((Math(notation.latex(spec.symbols[k], q)), number_text(float(v)))
@@ -114,8 +117,7 @@ def spec_section(model: SerialModel) -> Section:
         var = j.variable_value(q[i])
         theta = var if j.type == "revolute" else j.theta
         d = j.d if j.type == "revolute" else var
-        lim = "" if j.qlim is None else \
-            f"[{number_text(float(j.qlim[0]))}, {number_text(float(j.qlim[1]))}]"
+        lim = "" if j.qlim is None else "[" + ", ".join(j.qlim_text) + "]"
         rows.append((str(i + 1), j.type, Math(notation.latex(j.a, q)),
                      Math(notation.latex(j.alpha, q)), Math(notation.latex(theta, q)),
                      Math(notation.latex(d, q)), lim))
@@ -124,10 +126,30 @@ def spec_section(model: SerialModel) -> Section:
     for what, pose in (("base", spec.base), ("tool", spec.tool)):
         if pose is not None and not pose.is_identity:
             s.blocks.append(Line((f"{what} transform: xyz = (" +
-                                  ", ".join(notation.text(v, q) for v in pose.xyz) +
-                                  "), rpy = (" + ", ".join(notation.text(v, q) for v in pose.rpy)
+                                  ", ".join(as_written(v, q) for v in pose.xyz) +
+                                  "), rpy = (" + ", ".join(as_written(v, q) for v in pose.rpy)
                                   + ")",)))
     return s
+
+
+def as_written(value: sp.Expr, q) -> str:
+    """A spec value as a person wrote it: decimals in their shortest form (0.05, not
+    0.0500000000000000), anything else in the compact notation."""
+    if isinstance(value, sp.Float):
+        return format(float(value), ".15g")
+    return notation.text(value, q)
+
+
+def shown_path(path: str) -> str:
+    """A path as a shared report should show it: relative to the working directory when it
+    lies below it (the user gave it that way or could have), else as given."""
+    p = pathlib.Path(path)
+    if p.is_absolute():
+        try:
+            return p.relative_to(pathlib.Path.cwd()).as_posix()
+        except ValueError:
+            return path
+    return path
 
 
 def _urdf_table(model: SerialModel) -> Table:
@@ -392,7 +414,7 @@ def singularity_section(model: SerialModel, progress: Progress) -> tuple[Section
                               "the rank of J by the singularity analysis."))
     else:
         s.blocks.append(Text("None: the determinant never vanishes."))
-    s.blocks.append(Text(f"The same as data: derive singularities {model.spec.path} "
+    s.blocks.append(Text(f"The same as data: derive singularities {shown_path(model.spec.path)} "
                          "--format json."))
     return s, result, conditions
 
@@ -437,7 +459,7 @@ def verification_section(spec_path: str, progress: Progress, *, run: bool = True
     except SpecError as exc:
         s.blocks.append(Text(f"Not run: {exc.message}."))
         return s, ops, True
-    s.blocks.append(Text(f"derive verify {spec_path}: {len(result.scores)} checks at "
+    s.blocks.append(Text(f"derive verify {shown_path(spec_path)}: {len(result.scores)} checks at "
                          f"{VERIFY_CONFIGS} random configurations; "
                          + ("all passed." if result.ok else
                             f"{sum(not x.ok for x in result.scores)} FAILED.")))

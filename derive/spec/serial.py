@@ -56,6 +56,7 @@ class Joint:
     flip: bool
     qlim: tuple[sp.Expr, sp.Expr] | None
     line: int
+    qlim_text: tuple[str, str] | None = None     # the limits as the spec wrote them (-160deg)
 
     def variable_value(self, q: sp.Expr) -> sp.Expr:
         """theta (revolute) or d (prismatic) as a function of the joint variable q."""
@@ -223,10 +224,11 @@ def load_joint(doc: Doc, node: yaml.Node, index: int, symbols: dict[str, sp.Expr
         if not float(lo) < float(hi):
             raise doc.error(lnode, f"{where}.qlim", f"lower limit {lo} is not below upper {hi}")
         qlim = (lo, hi)
+        qlim_text = tuple(" ".join(str(it.value).split()) for it in items)
     zero = sp.Integer(0)
     return Joint(type=jtype, a=values["a"], alpha=values["alpha"], d=values.get("d", zero),
                  theta=values.get("theta", zero), offset=offset, flip=flip, qlim=qlim,
-                 line=line_of(node))
+                 line=line_of(node), qlim_text=qlim_text if qlim else None)
 
 
 SERIAL_FIELDS = {"name", "kind", "convention", "parameters", "joints", "tool", "base",
