@@ -20,6 +20,8 @@ import contourpy  # noqa: E402
 import numpy as np  # noqa: E402
 import sympy as sp  # noqa: E402
 from matplotlib.figure import Figure as MplFigure  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from derive.analysis.manipulability import (TaskJacobian, grid_evaluator, joint_range,
                                             nominal_configuration, part_jacobian)
@@ -233,6 +235,7 @@ def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int
         if D is not None:
             ax.contourf(xi, xj, np.sign(D), levels=[-1.5, 0, 1.5],
                         colors=["#f3d9d9", "#d9e6f3"])
+
             for k, seg in enumerate(segments):
                 ax.plot(seg[:, 0], seg[:, 1], color="black", lw=3.2, alpha=0.35,
                         label="det J = 0" if k == 0 else None)
@@ -241,12 +244,17 @@ def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int
             for k, seg in enumerate(segs):
                 ax.plot(seg[:, 0], seg[:, 1], color=color, lw=1.4,
                         label=f"{text} = 0" if k == 0 else None)
-        ax.plot([q0[i]], [q0[j]], "k+", ms=10)
+        ax.plot([q0[i]], [q0[j]], "k+", ms=10, ls="none",
+                label=f"q{i + 1}, q{j + 1} of the nominal configuration")
         ax.set_xlabel(f"q{i + 1} ({_unit(model, i)})")
         ax.set_ylabel(f"q{j + 1} ({_unit(model, j)})")
         ax.set_title(f"{model.spec.name}: singular loci over q{i + 1}, q{j + 1}")
-        if segments or drawn:
-            ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
+        handles, _ = ax.get_legend_handles_labels()
+        if D is not None:
+            # the shading in the legend too: which side of det J = 0 is which
+            handles += [Patch(facecolor="#d9e6f3", label="shaded: det J > 0"),
+                        Patch(facecolor="#f3d9d9", label="shaded: det J < 0")]
+        ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
         fig.tight_layout()
         png = _png(fig)
     others = ", ".join(f"q{k + 1} = {q0[k]:.4g}" for k in range(model.n) if k not in joints)
@@ -322,10 +330,15 @@ def ellipsoid_sections(J: np.ndarray, title: str, caption: str, name: str = "ell
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
         ax.set_zlim(-lim, lim)
-        ax.set_box_aspect((1, 1, 1))
-        ax.set_xlabel(f"{quantity}x")
-        ax.set_ylabel(f"{quantity}y")
-        ax.set_zlabel(f"{quantity}z")
+        # three ticks an axis, small and close to it, and the box zoomed out a little, so
+        # that the labels of a panel this size neither overlap nor fall off the figure
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_major_locator(MaxNLocator(3, symmetric=True))
+        ax.tick_params(labelsize=7, pad=0)
+        ax.set_box_aspect((1, 1, 1), zoom=0.8)
+        ax.set_xlabel(f"{quantity}x ({unit})", fontsize=8, labelpad=-2)
+        ax.set_ylabel(f"{quantity}y ({unit})", fontsize=8, labelpad=-2)
+        ax.set_zlabel(f"{quantity}z ({unit})", fontsize=8, labelpad=-2)
         ax.set_title("3-D view, principal axes")
         fig.suptitle(title)
         fig.tight_layout()
