@@ -190,3 +190,32 @@ def test_bad_command_line_values(argv, words, capsys):
     assert main(["singularities", spec, *argv]) == 2
     out, err = capsys.readouterr()
     assert out == "" and len(err.strip().splitlines()) == 1 and words in err, err
+
+
+SLIDER_CRANK = """
+name: slider_crank
+kind: closed_chain
+parameters: {r: 0.1, l: 0.3}
+actuated: [theta1]
+passive: [phi2, %s]
+constraints:
+  - r*cos(theta1) + l*cos(phi2) - x
+  - r*sin(theta1) - l*sin(phi2)
+points:
+  slider: [x, 0, 0]
+output: {point: slider}
+"""
+
+
+@pytest.mark.parametrize("declared, expected", [("x", "prismatic"),
+                                                ("{name: x, type: prismatic}", "prismatic"),
+                                                ("{name: x, type: revolute}", "revolute")])
+def test_a_bare_slider_variable_is_a_length(tmp_path, declared, expected):
+    """A bare name that drives no joint is typed from its use: outside sin/cos a length; a
+    declared type always wins; the angle phi2 stays revolute."""
+    from derive.spec.load import load_spec
+    path = tmp_path / "slider.yaml"
+    path.write_text(SLIDER_CRANK % declared)
+    spec = load_spec(str(path))
+    assert [(v.name, v.type) for v in spec.passive] == [("phi2", "revolute"), ("x", expected)]
+    assert spec.actuated[0].type == "revolute"

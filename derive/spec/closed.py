@@ -16,6 +16,7 @@ Every error names file, line and field (:class:`derive.errors.SpecError`, exit c
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -462,6 +463,27 @@ def _load_output(doc: Doc, node: yaml.Node, known: set[str], chains: dict, bodie
                   body_line=line_of(fields["body"][0]) if "body" in fields else None)
 
 
+def _variable_uses(constraints, points, bodies) -> tuple[set[sp.Symbol], set[sp.Symbol]]:
+    """(symbols turned by a sine, cosine or a body's rpy; symbols appearing elsewhere)."""
+    angles: set[sp.Symbol] = set()
+    plain: list[sp.Expr] = []
+    for c in constraints:
+        plain += [e for e in (c.expr, c.length) if e is not None]
+    for pt in points.values():
+        plain += list(pt.coords or ())
+    for body in bodies.values():
+        plain += list(body.pose.xyz)
+        for e in body.pose.rpy:
+            angles |= sp.sympify(e).free_symbols
+    lengths: set[sp.Symbol] = set()
+    for e in plain:
+        e = sp.sympify(e)
+        for f in e.atoms(sp.sin, sp.cos, sp.tan):
+            angles |= f.args[0].free_symbols
+        lengths |= e.free_symbols
+    return angles, lengths
+
+
 def load_closed_chain(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]
                       ) -> ClosedChainSpec:
     doc.check_keys(fields, CLOSED_FIELDS, "")
@@ -510,6 +532,16 @@ def load_closed_chain(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]
                         "equations eta(theta, phi) = 0)")
     cnode = fields["constraints"][1]
     constraints = _load_constraints(doc, cnode, env, {v.symbol for v in variables}, known)
+    untyped = {e["name"] for e in entries if e["type"] is None}
+    if untyped:
+        # a bare name that drives no joint: an angle if it turns something (inside sin or
+        # cos, or a body's rpy), a length if it only appears outside them (a slider)
+        angles, lengths = _variable_uses(constraints, points, bodies)
+        variables = [dataclasses.replace(v, type="prismatic")
+                     if v.name in untyped and v.symbol in lengths and v.symbol not in angles
+                     else v for v in variables]
+        actuated = tuple(v for v in variables if v.role == "actuated")
+        passive = tuple(v for v in variables if v.role == "passive")
     count = sum(c.count for c in constraints)
     if count != len(passive):
         raise doc.error(cnode, "constraints", f"{count} equations for {len(passive)} passive "
