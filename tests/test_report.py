@@ -77,6 +77,9 @@ def test_singular_loci_of_the_2r_are_q2_0_and_pi():
     assert np.max(np.abs(np.sin(pts[:, 1]))) < 1e-9
     covered = {round(float(v), 6) for v in pts[:, 1]}
     assert covered <= {0.0, round(np.pi, 6), round(-np.pi, 6)} and 0.0 in covered
+    # the legend says what the shading and the cross mean
+    assert {"shaded: det J > 0", "shaded: det J < 0", "det J = 0",
+            "q1, q2 of the nominal configuration"} <= set(d["legend"])
 
 
 def test_singular_loci_vertices_zero_det(rng):

@@ -254,7 +254,8 @@ def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int
             # the shading in the legend too: which side of det J = 0 is which
             handles += [Patch(facecolor="#d9e6f3", label="shaded: det J > 0"),
                         Patch(facecolor="#f3d9d9", label="shaded: det J < 0")]
-        ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
+        legend = ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
+        labels = [t.get_text() for t in legend.get_texts()]
         fig.tight_layout()
         png = _png(fig)
     others = ", ".join(f"q{k + 1} = {q0[k]:.4g}" for k in range(model.n) if k not in joints)
@@ -268,7 +269,7 @@ def singular_loci(model: SerialModel, task: TaskJacobian, joints: tuple[int, int
                   if not_drawn else ""))
     return Figure("singular_loci", png, caption, {
         "joints": joints, "qi": xi, "qj": xj, "det": D, "segments": segments, "fixed": q0,
-        "factors": drawn, "not_drawn": not_drawn})
+        "factors": drawn, "not_drawn": not_drawn, "legend": labels})
 
 
 _COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
