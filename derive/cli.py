@@ -8,7 +8,8 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-from .errors import SpecError, VerificationError
+from . import budget
+from .errors import SpecError, VerificationError, reset_warnings
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -54,7 +55,8 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
     model = _serial(args)
     spec = model.spec
     try:
-        J = model.jacobian(args.frame, args.point)
+        with budget.stage("deriving the Jacobian"):
+            J = model.jacobian(args.frame, args.point)
     except ValueError as exc:
         raise SpecError(str(exc), file=spec.path) from None
     point = args.point if isinstance(args.point, str) else f"origin of frame {args.point}"
@@ -82,7 +84,8 @@ def cmd_fk(args: argparse.Namespace) -> int:
     model = _serial(args)
     spec = model.spec
     try:
-        T = model.pose(args.frame, "base")
+        with budget.stage("deriving the pose"):
+            T = model.pose(args.frame, "base")
     except ValueError as exc:
         raise SpecError(str(exc), file=spec.path) from None
     if args.format == "json":
@@ -119,6 +122,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="derive",
         description="Symbolic velocity kinematics and code generation for manipulators.")
+    parser.add_argument("--budget", type=_seconds, default=budget.DEFAULT_SECONDS,
+                        metavar="SECONDS", help="CPU seconds of symbolic work a command may "
+                        f"spend before it stops with an error (default {budget.DEFAULT_SECONDS:g}"
+                        "; 0: no limit)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -152,13 +159,41 @@ def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
             register_statics, register_report]
 
 
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0 <= value < 1e9:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}")
+    return value
+
+
+def _input_file(args: argparse.Namespace) -> str | None:
+    """The one spec file the command reads, to name in errors raised without a file."""
+    spec = getattr(args, "spec", None)
+    if isinstance(spec, list):
+        spec = spec[0] if len(spec) == 1 else None
+    return spec if isinstance(spec, str) else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    budget.reset()
+    reset_warnings()
     try:
-        return args.handler(args)
+        with budget.limited(args.budget), budget.stage(f"derive {args.command}"):
+            return args.handler(args)
     except SpecError as exc:
-        print(f"derive: error: {exc}", file=sys.stderr)
+        print(f"derive: error: {exc.located(file=_input_file(args))}", file=sys.stderr)
+        return 2
+    except (RecursionError, MemoryError) as exc:
+        # the last guard: bounds at parse time and the budget should stop bad input first
+        what = "nested too deeply" if isinstance(exc, RecursionError) else "too large"
+        error = SpecError(f"{budget.failed_stage()}: the expressions are {what} to derive "
+                          f"({type(exc).__name__})", file=_input_file(args))
+        print(f"derive: error: {error}", file=sys.stderr)
         return 2
     except VerificationError as exc:
         print(f"derive: verification failed: {exc}", file=sys.stderr)

@@ -1,6 +1,8 @@
 """The one error type users see, and its one-line format."""
 from __future__ import annotations
 
+import unicodedata
+
 
 class SpecError(Exception):
     """Bad input: reported as ``file:line: field: message`` and exit code 2."""
@@ -21,13 +23,39 @@ class SpecError(Exception):
                          field=self.field or field)
 
     def __str__(self) -> str:
-        where = self.file or "<input>"
+        where = one_line(self.file) if self.file else "<input>"
         if self.line is not None:
             where += f":{self.line}"
         text = f"{where}: "
         if self.field:
-            text += f"{self.field}: "
-        return text + " ".join(self.message.split())
+            text += f"{one_line(self.field)}: "
+        return text + one_line(" ".join(self.message.split()))
+
+
+def one_line(text: str) -> str:
+    """``text`` with every control, line or paragraph separator escaped as Python writes it
+    (a file named ``a\nb.yaml`` prints as ``a\\nb.yaml``), so a message stays one line and
+    puts no terminal escape on the user's screen."""
+    return "".join(repr(c)[1:-1] if unicodedata.category(c) in ("Cc", "Zl", "Zp") else c
+                   for c in text)
+
+
+_warned: set[str] = set()
+
+
+def warn(warning: SpecError) -> None:
+    """Print ``warning`` (located like an error) once on stderr: input derive accepts but that
+    is probably not what the user meant."""
+    import sys
+    text = str(warning)
+    if text not in _warned:
+        _warned.add(text)
+        print(f"derive: warning: {text}", file=sys.stderr)
+
+
+def reset_warnings() -> None:
+    """Forget which warnings were printed (a new command starts)."""
+    _warned.clear()
 
 
 class VerificationError(Exception):

@@ -10,6 +10,14 @@ not in the grammar.
     unary  := ('+' | '-') unary | power
     power  := atom (('^' | '**') unary)?
     atom   := NUMBER ['deg'] | NAME ['deg'] | FUNC '(' expr ')' | '(' expr ')' ['deg']
+
+Values are bounded as they are built, so no spec can make derive hang or exhaust memory on
+its arithmetic: an exponent must be a small integer or a simple rational (``MAX_EXPONENT``,
+``MAX_ROOT``), a power of numbers is sized by logarithms before it is computed, and every
+result is checked (:func:`check_bounded`) for its tree size (``MAX_NODES``, counting shared
+subtrees each time they occur, which is what a substituted parameter chain multiplies) and the
+magnitude of every number in it (between ``1/MAX_MAGNITUDE`` and ``MAX_MAGNITUDE``, or zero).
+Digits are ASCII only: ``１.５`` or ``١.٥`` is an unexpected character, not a number.
 """
 from __future__ import annotations
 
@@ -22,6 +30,11 @@ from .errors import SpecError
 
 MAX_LENGTH = 2000
 MAX_DEPTH = 60
+MAX_EXPONENT = 64            # |n| of an integer exponent
+MAX_ROOT = 12                # q of a rational exponent p/q
+MAX_MAGNITUDE_DIGITS = 100   # |x| <= 10^100 and, unless x == 0, |x| >= 10^-100
+MAX_MAGNITUDE = sp.Integer(10) ** MAX_MAGNITUDE_DIGITS
+MAX_NODES = 2000             # nodes of one value's expression tree
 
 FUNCTIONS: dict[str, Callable[[sp.Expr], sp.Expr]] = {
     "sqrt": sp.sqrt,
@@ -35,8 +48,8 @@ CONSTANTS: dict[str, sp.Expr] = {
 RESERVED = frozenset(FUNCTIONS) | frozenset(CONSTANTS)
 
 _TOKEN = re.compile(r"""
-    (?P<ws>\s+)
-  | (?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)
+    (?P<ws>[ \t\r\n]+)
+  | (?P<number>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)
   | (?P<name>[A-Za-z][A-Za-z0-9_]*)
   | (?P<op>\*\*|[-+*/^(),])
 """, re.VERBOSE)
@@ -58,13 +71,72 @@ def _tokens(text: str) -> list[tuple[str, str, int]]:
     return out
 
 
+RANGE = (f"outside the range derive accepts (10^-{MAX_MAGNITUDE_DIGITS} to "
+         f"10^{MAX_MAGNITUDE_DIGITS} or 0, at most {MAX_MAGNITUDE_DIGITS} digits)")
+
+
+def check_number_text(text: str) -> None:
+    """Refuse a decimal literal (ASCII digits, optional point and exponent, no sign) whose
+    value is out of range, judged from its digits alone, before any big number is built."""
+    mantissa, _, exponent = text.lower().partition("e")
+    whole, _, fraction = mantissa.partition(".")
+    digits = whole + fraction
+    first = len(digits) - len(digits.lstrip("0"))
+    if first == len(digits):
+        return  # zero
+    if len(exponent.lstrip("+-")) > 6 or len(digits) > 10 * MAX_MAGNITUDE_DIGITS:
+        raise SpecError(f"number {_short(text)} is {RANGE}")
+    lead = len(whole) - 1 - first + int(exponent or 0)  # decimal exponent of the first digit
+    if not -MAX_MAGNITUDE_DIGITS <= lead < MAX_MAGNITUDE_DIGITS:
+        raise SpecError(f"number {_short(text)} is {RANGE}")
+
+
 def _number(text: str) -> sp.Expr:
-    if re.fullmatch(r"\d+", text):
+    check_number_text(text)
+    if re.fullmatch(r"[0-9]+", text):
         return sp.Integer(text)
-    value = sp.Float(text)
-    if not value.is_finite:
-        raise SpecError(f"number {text!r} is not finite")
-    return value
+    return sp.Float(text)
+
+
+def _short(text: str) -> str:
+    return repr(text if len(text) <= 40 else text[:37] + "...")
+
+
+def _out_of_range(x: sp.Expr) -> bool:
+    """|x| above MAX_MAGNITUDE, or nonzero below 1/MAX_MAGNITUDE, or a fraction of more than
+    MAX_MAGNITUDE_DIGITS digits, for a number x."""
+    if isinstance(x, sp.Rational):
+        return abs(x.p) > MAX_MAGNITUDE or x.q > MAX_MAGNITUDE
+    if x.is_zero:
+        return False
+    parts = sp.N(x, 15).as_real_imag()
+    return any(not p.is_Float and not p.is_zero or p.is_Float and not p.is_zero and not (
+        _TINY <= abs(p) <= _HUGE) for p in parts)
+
+
+_TINY = sp.Float(f"1e-{MAX_MAGNITUDE_DIGITS}")
+_HUGE = sp.Float(f"1e{MAX_MAGNITUDE_DIGITS}")
+
+
+def check_bounded(value: sp.Expr) -> None:
+    """Raise a SpecError unless ``value`` is small enough for every later stage: at most
+    MAX_NODES nodes (shared subtrees counted at every occurrence, as printing and substitution
+    see them), every number and every power of numbers in it within range, and every power of
+    a symbol of exponent at most MAX_EXPONENT."""
+    for count, node in enumerate(sp.preorder_traversal(value)):
+        if count >= MAX_NODES:
+            raise SpecError(f"expression grows past {MAX_NODES} terms (parameters substituted)")
+        if node.is_Number and _out_of_range(node):
+            raise SpecError(f"a number in the expression is {RANGE}")
+        if node.is_Pow:
+            if node.base.is_number:
+                if _out_of_range(node):
+                    raise SpecError(f"a power in the expression is {RANGE}")
+            elif not node.exp.is_Rational or abs(node.exp) > MAX_EXPONENT:
+                raise SpecError(f"exponent {_short(sp.sstr(node.exp))} is too large (at most "
+                                f"{MAX_EXPONENT})")
+    if value.is_number and _out_of_range(value):
+        raise SpecError(f"the value is {RANGE}")
 
 
 class _Parser:
@@ -117,7 +189,7 @@ class _Parser:
             if tok[1] == "*":
                 value = value * rhs
             else:
-                if rhs == 0:
+                if rhs.is_zero:
                     raise SpecError(f"division by zero in {self.text!r}")
                 value = value / rhs
         return value
@@ -140,10 +212,29 @@ class _Parser:
             self._enter()
             exponent = self.unary()
             self.depth -= 1
-            if base == 0 and exponent.is_negative:
+            exponent = self._exponent(exponent, base.is_number)
+            if base.is_zero and exponent.is_negative:
                 raise SpecError(f"division by zero in {self.text!r}")
+            if base.is_number and not base.is_zero:
+                # log10 |base^e| before computing it: 9^9^9 is refused, not evaluated
+                size = abs(exponent) * abs(sp.log(abs(sp.N(base, 15)), 10))
+                if size > MAX_MAGNITUDE_DIGITS:
+                    raise SpecError(f"power in {_short(self.text)} is {RANGE}")
             return base ** exponent
         return base
+
+    def _exponent(self, e: sp.Expr, numeric_base: bool) -> sp.Expr:
+        """An exponent: a rational p/q with q <= MAX_ROOT (a decimal such as 0.5 is read as
+        the rational it writes), |p/q| <= MAX_EXPONENT unless the base is a number (whose
+        power is then sized by its logarithm)."""
+        limit = MAX_MAGNITUDE_DIGITS * 40 if numeric_base else MAX_EXPONENT
+        if isinstance(e, sp.Float) and abs(e) <= limit:
+            e = sp.Rational(str(e))
+        if not isinstance(e, sp.Rational) or e.q > MAX_ROOT or abs(e) > limit:
+            raise SpecError(f"exponent in {_short(self.text)} must be an integer of at most "
+                            f"{limit} or a fraction p/q with q <= {MAX_ROOT}, got "
+                            f"{_short(sp.sstr(e))}")
+        return e
 
     def _degrees(self, value: sp.Expr) -> sp.Expr:
         tok = self.peek()
@@ -185,4 +276,6 @@ def parse_expression(text: str, symbols: Mapping[str, sp.Expr]) -> sp.Expr:
     """The sympy value of ``text``, built only from numbers, ``symbols`` and the whitelist."""
     if len(text) > MAX_LENGTH:
         raise SpecError(f"expression longer than {MAX_LENGTH} characters")
-    return _Parser(text, symbols).parse()
+    value = _Parser(text, symbols).parse()
+    check_bounded(value)
+    return value

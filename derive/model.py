@@ -1,6 +1,7 @@
 """Spec file to symbolic model: the one entry point commands use."""
 from __future__ import annotations
 
+from . import budget
 from .errors import SpecError
 from .serial import SerialModel
 from .spec import load_spec
@@ -12,4 +13,5 @@ def load_serial_model(path: str, *, numeric: bool = False, base_link: str | None
     spec = load_spec(path, base_link=base_link, tip_link=tip_link)
     if spec.kind != "serial":
         raise SpecError(f"this command needs a serial chain, not kind {spec.kind!r}", file=path)
-    return SerialModel(spec, numeric_geometry=numeric)
+    with budget.stage("building the kinematic model"):
+        return SerialModel(spec, numeric_geometry=numeric)

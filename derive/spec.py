@@ -15,13 +15,19 @@ import sympy as sp
 import yaml
 from sympy.abc import _clash as _SYMPY_CLASH
 
-from .errors import SpecError
+from . import budget
+from .errors import SpecError, warn
 from .expr import RESERVED, parse_expression
 from .yamlnodes import Doc, line_of, read_doc
 
 Convention = Literal["standard", "modified"]
 JointType = Literal["revolute", "prismatic"]
 
+# Longer chains are refused at load time: past this, expressions nest deeper than sympy
+# recurses, and well before it generic geometry exceeds any budget (derive.budget).
+MAX_JOINTS = 24
+
+_UNIT_WORDS = re.compile(r"\b(?:deg|pi)\b|[0-9.]deg\b")
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _JOINT_VAR = re.compile(r"q\d+\Z")
 # C keywords and names our generated code uses, so `name` can prefix every C symbol safely.
@@ -114,8 +120,17 @@ def check_new_symbol_name(doc: Doc, node: yaml.Node, field: str, name: str,
                         "choose another")
 
 
-def number_value(doc: Doc, node: yaml.Node, field: str, symbols: dict[str, sp.Expr]) -> sp.Expr:
-    """A finite real value parsed from an expression scalar."""
+def check_joint_count(doc: Doc, node: yaml.Node, field: str, count: int) -> None:
+    if count > MAX_JOINTS:
+        raise doc.error(node, field, f"{count} joints; derive handles chains of at most "
+                        f"{MAX_JOINTS}")
+
+
+def number_value(doc: Doc, node: yaml.Node, field: str, symbols: dict[str, sp.Expr], *,
+                 angle: bool = False) -> sp.Expr:
+    """A finite real value parsed from an expression scalar. An ``angle`` written as a bare
+    number beyond 2 pi (``offset: -90``) is read as radians, with a warning suggesting
+    ``-90deg``."""
     text = doc.expression_text(node, field)
     try:
         value = parse_expression(text, symbols)
@@ -130,6 +145,10 @@ def number_value(doc: Doc, node: yaml.Node, field: str, symbols: dict[str, sp.Ex
             raise doc.error(node, field, f"{text!r} is not a finite real value") from None
         if not math.isfinite(f):
             raise doc.error(node, field, f"{text!r} is not a finite real value")
+        if angle and abs(f) > 2 * math.pi and not _UNIT_WORDS.search(text):
+            warn(doc.error(node, field, f"angle {text} has no unit and is more than 2 pi: it "
+                           f"is read as {text} radians; for degrees write "
+                           f"{text.strip()}deg"))
     return value
 
 
@@ -167,7 +186,8 @@ def _load_pose(doc: Doc, node: yaml.Node, fieldname: str, symbols: dict[str, sp.
         items = doc.sequence(vnode, f"{fieldname}.{key}")
         if len(items) != 3:
             raise doc.error(vnode, f"{fieldname}.{key}", f"expected 3 values, got {len(items)}")
-        triples[key] = tuple(number_value(doc, it, f"{fieldname}.{key}[{i}]", symbols)
+        triples[key] = tuple(number_value(doc, it, f"{fieldname}.{key}[{i}]", symbols,
+                                          angle=key == "rpy")
                              for i, it in enumerate(items))
     return Pose(xyz=triples["xyz"], rpy=triples["rpy"])
 
@@ -205,8 +225,10 @@ def _load_joint(doc: Doc, node: yaml.Node, index: int, symbols: dict[str, sp.Exp
     for key in required:
         if key not in fields:
             raise doc.error(node, f"{where}.{key}", f"missing {key} ({axis_note[key]})")
-        values[key] = number_value(doc, fields[key][1], f"{where}.{key}", symbols)
-    offset = (number_value(doc, fields["offset"][1], f"{where}.offset", symbols)
+        values[key] = number_value(doc, fields[key][1], f"{where}.{key}", symbols,
+                                   angle=key in ("alpha", "theta"))
+    offset = (number_value(doc, fields["offset"][1], f"{where}.offset", symbols,
+                           angle=jtype == "revolute")
               if "offset" in fields else sp.Integer(0))
     flip = doc.boolean(fields["flip"][1], f"{where}.flip") if "flip" in fields else False
     qlim = None
@@ -216,7 +238,8 @@ def _load_joint(doc: Doc, node: yaml.Node, index: int, symbols: dict[str, sp.Exp
         if len(items) != 2:
             raise doc.error(lnode, f"{where}.qlim", f"expected [lower, upper], got "
                             f"{len(items)} values")
-        lo, hi = (number_value(doc, it, f"{where}.qlim", symbols) for it in items)
+        lo, hi = (number_value(doc, it, f"{where}.qlim", symbols, angle=jtype == "revolute")
+                  for it in items)
         if not (lo.is_number and hi.is_number):
             raise doc.error(lnode, f"{where}.qlim", "limits must be numbers")
         if not float(lo) < float(hi):
@@ -263,6 +286,7 @@ def load_serial(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]) -> Ser
     items = doc.sequence(jnode, "joints")
     if not items:
         raise doc.error(jnode, "joints", "the joint list is empty")
+    check_joint_count(doc, jnode, "joints", len(items))
     joints = tuple(_load_joint(doc, it, i, sym_env, convention)  # type: ignore[arg-type]
                    for i, it in enumerate(items))
     base = _load_pose(doc, fields["base"][1], "base", sym_env) if "base" in fields else None
@@ -283,6 +307,11 @@ def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None =
     ``tip_link`` (:func:`derive.urdf.load_urdf`); a YAML spec of ``kind: urdf`` names its URDF
     and links itself.
     """
+    with budget.stage("reading the spec"):
+        return _load_any(path, base_link, tip_link)
+
+
+def _load_any(path: str, base_link: str | None, tip_link: str | None):
     from . import urdf
     if urdf.is_urdf_path(path):
         return urdf.load_urdf(path, base_link, tip_link)

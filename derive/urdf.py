@@ -27,7 +27,9 @@ import sympy as sp
 
 from .chain import Motion, Vec, axis_motions, is_zero, origin_motions
 from .errors import SpecError
-from .spec import _C_KEYWORDS, Pose, joint_symbols, load_name
+from .expr import check_number_text
+from .inputfile import file_problem
+from .spec import _C_KEYWORDS, MAX_JOINTS, Pose, joint_symbols, load_name
 from .xmltree import Element, read_xml
 from .yamlnodes import Doc
 
@@ -35,8 +37,8 @@ MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prisma
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 URDF_SUFFIXES = (".urdf", ".xml")
 
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
-_INTEGER = re.compile(r"[+-]?\d+\Z")
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+_INTEGER = re.compile(r"[+-]?[0-9]+\Z")
 # the double nearest to each k pi/4 (evaluated past double precision, then rounded once)
 _PI_MULTIPLES = {float(sp.N(k * sp.pi / 4, 30)): k * sp.pi / 4 for k in range(-8, 9) if k}
 _C_NAME = re.compile(r"[^A-Za-z0-9_]")
@@ -109,6 +111,10 @@ class _Located:
         if not _NUMBER.match(text):
             hint = " (an unexpanded xacro expression: run xacro first)" if "$" in text else ""
             raise self.error(el, field, f"malformed number {text!r}{hint}")
+        try:
+            check_number_text(text.lstrip("+-"))
+        except SpecError as exc:
+            raise self.error(el, field, exc.message) from None
         if _INTEGER.match(text):
             return sp.Integer(int(text))
         value = float(text)
@@ -215,22 +221,35 @@ def read_urdf(path: str) -> Robot:
         j = next(iter(joints.values()))
         raise loc.error(j.line, f"joint {j.name}", "the joints form a loop: no link is "
                         "without a parent")
-    for name in links:  # every link must reach a root; one that does not sits on a loop
-        seen = [name]
-        link = name
-        while link in parent_joint:
-            link = parent_joint[link].parent
-            if link in seen:
-                j = parent_joint[link]
-                raise loc.error(j.line, f"joint {j.name}", "the joints form a loop: "
-                                + " -> ".join(seen[seen.index(link):] + [link]))
-            seen.append(link)
+    _check_no_loop(loc, links, parent_joint)
     if len(roots) > 1:
         raise loc.error(links[roots[1]], f"link {roots[1]}",
                         f"a second root link besides {roots[0]!r} (line {links[roots[0]]}): "
                         "every link but one must be a joint's child")
     return Robot(name=root.attrib.get("name", "").strip(), path=path, links=links,
                  joints=joints, parent_joint=parent_joint, root=roots[0])
+
+
+def _check_no_loop(loc: _Located, links: dict[str, int],
+                   parent_joint: dict[str, "RobotJoint"]) -> None:
+    """Every link must reach a root; one that does not sits on a loop. Each link is walked up
+    once (links already known to reach a root end the walk), so this is linear in the links."""
+    reaches_root: set[str] = set()
+    for name in links:
+        path: list[str] = []
+        on_path: set[str] = set()
+        link = name
+        while link not in reaches_root and link in parent_joint:
+            if link in on_path:
+                j = parent_joint[link]
+                cycle = path[path.index(link):] + [link]
+                raise loc.error(j.line, f"joint {j.name}", "the joints form a loop: "
+                                + " -> ".join(cycle))
+            path.append(link)
+            on_path.add(link)
+            link = parent_joint[link].parent
+        reaches_root.update(path)
+        reaches_root.add(link)
 
 
 # -- the chain between two links --------------------------------------------------------------
@@ -379,6 +398,10 @@ def build_spec(robot: Robot, base: str, tip: str, *, name: str, path: str) -> Ur
         pending = []
     if not joints:
         raise SpecError(f"no moving joint between {base!r} and {tip!r}", field="tip_link")
+    if len(joints) > MAX_JOINTS:
+        raise loc.error(joints[MAX_JOINTS].line, f"joint {joints[MAX_JOINTS].name}",
+                        f"the chain from {base!r} to {tip!r} has {len(joints)} moving joints; "
+                        f"derive handles chains of at most {MAX_JOINTS}")
     return UrdfSpec(name=name, path=path, urdf=robot.path, base_link=base, tip_link=tip,
                     joints=tuple(joints), tip_origins=tuple(pending))
 
@@ -425,8 +448,13 @@ def load_urdf_kind(doc: Doc, fields: dict) -> UrdfSpec:
     name = load_name(doc, fields)
     if "urdf" not in fields:
         raise doc.error(doc.root, "urdf", "missing urdf (the URDF file, relative to this spec)")
-    rel = doc.string(fields["urdf"][1], "urdf")
-    robot = read_urdf(os.path.join(os.path.dirname(doc.path), rel))
+    unode = fields["urdf"][1]
+    rel = doc.string(unode, "urdf")
+    target = os.path.join(os.path.dirname(doc.path), rel)
+    problem = file_problem(target)
+    if problem is not None:
+        raise doc.error(unode, "urdf", f"{rel!r}: {problem}")
+    robot = read_urdf(target)
     links = {key: doc.string(fields[key][1], key) for key in ("base_link", "tip_link")
              if key in fields}
     try:

@@ -4,7 +4,9 @@ URDF carries its values in attributes, so an element here is its tag, attributes
 children; text content is dropped. ``xml.etree`` keeps no line numbers, so the tree is built
 from expat's events directly. A document type declaration is rejected outright: with no DTD
 there are no entity declarations, so neither entity expansion ("billion laughs") nor external
-entity reads can happen, and expat itself refuses any undefined entity reference.
+entity reads can happen, and expat itself refuses any undefined entity reference. Processing
+instructions and XML versions other than 1.0 are refused too. Nesting is bounded
+(``MAX_DEPTH``).
 """
 from __future__ import annotations
 
@@ -12,8 +14,10 @@ from dataclasses import dataclass, field
 from xml.parsers import expat
 
 from .errors import SpecError
+from .inputfile import read_input
 
 MAX_BYTES = 20_000_000
+MAX_DEPTH = 100
 
 
 @dataclass
@@ -43,6 +47,9 @@ def parse_xml(raw: bytes, path: str) -> Element:
     roots: list[Element] = []
 
     def start(tag: str, attrib: dict[str, str]) -> None:
+        if len(stack) >= MAX_DEPTH:
+            raise _Rejected(f"elements nested more than {MAX_DEPTH} levels deep",
+                            parser.CurrentLineNumber)
         el = Element(tag, attrib, parser.CurrentLineNumber)
         (stack[-1].children if stack else roots).append(el)
         stack.append(el)
@@ -52,10 +59,18 @@ def parse_xml(raw: bytes, path: str) -> Element:
 
     def reject(what: str):
         def handler(*_args) -> None:
-            raise _Rejected(f"{what} is not allowed in a URDF (no DTDs or entities)",
+            raise _Rejected(f"{what} is not allowed in a URDF (no DTDs, entities or "
+                            "processing instructions)",
                             parser.CurrentLineNumber)
         return handler
 
+    def declaration(version: str | None, encoding: str | None, standalone: int) -> None:
+        if version != "1.0":
+            raise _Rejected(f"XML version {version!r} is not supported (1.0 only)",
+                            parser.CurrentLineNumber)
+
+    parser.XmlDeclHandler = declaration
+    parser.ProcessingInstructionHandler = reject("a processing instruction")
     parser.StartElementHandler = start
     parser.EndElementHandler = end
     parser.StartDoctypeDeclHandler = reject("a DOCTYPE declaration")
@@ -69,8 +84,8 @@ def parse_xml(raw: bytes, path: str) -> Element:
     except expat.ExpatError as exc:
         raise SpecError(f"invalid XML: {expat.ErrorString(exc.code)}", file=path,
                         line=exc.lineno) from None
-    except ValueError as exc:  # e.g. an encoding expat does not know
-        raise SpecError(f"invalid XML: {exc}", file=path) from None
+    except (ValueError, LookupError) as exc:  # e.g. an encoding Python does not know
+        raise SpecError(f"invalid XML: {exc}", file=path, line=1) from None
     if len(roots) != 1:
         raise SpecError("invalid XML: no root element", file=path)
     return roots[0]
@@ -78,11 +93,5 @@ def parse_xml(raw: bytes, path: str) -> Element:
 
 def read_xml(path: str) -> Element:
     """Parse the file at ``path``; I/O failures are SpecErrors too."""
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_BYTES + 1)
-    except OSError as exc:
-        raise SpecError(f"cannot read file: {exc.strerror or exc}", file=path) from None
-    if len(raw) > MAX_BYTES:
-        raise SpecError(f"file larger than {MAX_BYTES} bytes", file=path)
+    raw = read_input(path, MAX_BYTES)
     return parse_xml(raw, path)

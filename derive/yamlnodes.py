@@ -2,6 +2,9 @@
 
 PyYAML's composer gives nodes with marks; this module turns them into checked Python values
 field by field, and rejects what plain ``yaml.safe_load`` would silently accept (duplicate keys).
+Nesting depth (``MAX_DEPTH``) and what aliases expand to (``MAX_EXPANDED``: every node counted
+each time an alias repeats it, so a "billion laughs" document stops at composing) are bounded,
+and an alias inside the node it names (a cycle) is refused.
 """
 from __future__ import annotations
 
@@ -10,6 +13,7 @@ from collections.abc import Iterator, Mapping
 import yaml
 
 from .errors import SpecError
+from .inputfile import read_input
 
 # Tags PyYAML's SafeLoader resolves plain scalars to.
 _INT = "tag:yaml.org,2002:int"
@@ -24,6 +28,75 @@ _KIND = {_INT: "an integer", _FLOAT: "a number", _BOOL: "a boolean", _NULL: "nul
          _STR: "a string", _MAP: "a mapping", _SEQ: "a list"}
 
 MAX_BYTES = 1_000_000
+MAX_DEPTH = 50
+MAX_EXPANDED = 100_000
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with the composer's recursion bounded by MAX_DEPTH."""
+
+    depth = 0
+
+    def compose_node(self, parent, index):  # type: ignore[no-untyped-def]
+        self.depth += 1
+        try:
+            if self.depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise SpecError(f"YAML nested more than {MAX_DEPTH} levels deep",
+                                line=mark.line + 1)
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
+
+
+def _compose(text: str) -> yaml.Node | None:
+    loader = _BoundedLoader(text)
+    try:
+        return loader.get_single_node()
+    finally:
+        loader.dispose()
+
+
+def _check_expansion(root: yaml.Node) -> None:
+    """Reject alias cycles and documents whose aliases expand past MAX_EXPANDED nodes.
+
+    The expanded size of a node is computed once per node (children first, by an explicit
+    stack), so the check is linear in the nodes written, however much they would expand."""
+    size: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        children = _children(node)
+        if done:
+            on_path.discard(key)
+            size[key] = 1 + sum(size[id(c)] for c in children)
+            if size[key] > MAX_EXPANDED:
+                raise SpecError(f"YAML aliases expand to more than {MAX_EXPANDED} values",
+                                line=line_of(node))
+            continue
+        if key in size:
+            continue
+        if key in on_path:
+            raise SpecError("a YAML alias refers to a node that contains it",
+                            line=line_of(node))
+        on_path.add(key)
+        stack.append((node, True))
+        for c in children:
+            if id(c) in on_path:
+                raise SpecError("a YAML alias refers to a node that contains it",
+                                line=line_of(c))
+            if id(c) not in size:
+                stack.append((c, False))
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [x for kv in node.value for x in kv]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
 
 
 def line_of(node: yaml.Node) -> int:
@@ -101,19 +174,17 @@ class Doc:
 
 def read_doc(path: str) -> Doc:
     """Parse ``path`` into a :class:`Doc`, turning every I/O or YAML failure into a SpecError."""
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_BYTES + 1)
-    except OSError as exc:
-        raise SpecError(f"cannot read file: {exc.strerror or exc}", file=path) from None
-    if len(raw) > MAX_BYTES:
-        raise SpecError(f"file larger than {MAX_BYTES} bytes", file=path)
+    raw = read_input(path, MAX_BYTES)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise SpecError(f"not UTF-8 text (byte {exc.start})", file=path) from None
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = _compose(text)
+        if root is not None:
+            _check_expansion(root)
+    except SpecError as exc:
+        raise exc.located(file=path) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None

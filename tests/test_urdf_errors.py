@@ -47,7 +47,7 @@ CASES = [
     ("count", [('xyz="0 0 0.2"', 'xyz="0 0.2"')], [], 15, "expected 3 numbers, got 2"),
     ("nan", [('rpy="0 0 0"/>\n    <axis xyz="0 1 0"', 'rpy="nan 0 0"/>\n    <axis xyz="0 1 0"')],
      [], 15, "malformed number 'nan'"),
-    ("huge", [('xyz="0 0 0.2"', 'xyz="0 0 1e999"')], [], 15, "'1e999' is not a finite number"),
+    ("huge", [('xyz="0 0 0.2"', 'xyz="0 0 1e999"')], [], 15, "'1e999' is outside the range"),
     ("xacro_expr", [('xyz="0 0 0.2"', 'xyz="0 0 ${d1}"')], [], 15, "run xacro first"),
     ("unknown_type", [('"j2" type="revolute"', '"j2" type="revolut"')], [], 12,
      "joint j2 type: unknown joint type 'revolut'"),

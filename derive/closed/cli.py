@@ -9,6 +9,7 @@ import numpy as np
 import sympy as sp
 
 from .. import render
+from .. import budget
 from ..errors import SpecError
 from ..serial import ROWS
 
@@ -22,7 +23,8 @@ def _load(path: str, numeric: bool):
     spec = load_spec(path)
     if not isinstance(spec, ClosedChainSpec):
         raise SpecError(f"this command needs a closed chain, not kind {spec.kind!r}", file=path)
-    return ClosedChainModel(spec, numeric_geometry=numeric)
+    with budget.stage("building the closed-chain model"):
+        return ClosedChainModel(spec, numeric_geometry=numeric)
 
 
 def _matrix_text(M: sp.Matrix, spec, rows, cols) -> list[str]:

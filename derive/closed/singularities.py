@@ -418,7 +418,10 @@ def configuration_at(model: ClosedChainModel, values: dict[str, float]
     absent = [v.name for v in spec.passive if v.name not in values]
     if not absent:
         return theta, np.array([values[v.name] for v in spec.passive]), False
-    _, phi_home = home_configuration(model)
+    try:
+        _, phi_home = home_configuration(model)
+    except SpecError as exc:
+        raise SpecError(f"with the values given, {exc.message}", field="--at") from None
     guess = np.array([values.get(v.name, phi_home[i]) for i, v in enumerate(spec.passive)])
     sol = solve_passive(model, theta, guess)
     if sol.status != 0:

@@ -148,18 +148,22 @@ def home_configuration(model: ClosedChainModel) -> tuple[np.ndarray, np.ndarray]
         phi0 = np.array([float(spec.home[s]) for s in model.phi])
         sol = solve_passive(model, theta, phi0)
         if sol.status != OK:
-            raise ArithmeticError(f"{spec.path}: home: the passive variables do not solve from "
-                                  f"the home values ({STATUS_TEXT[sol.status]})")
+            raise spec.error(spec.lines.get("home"), "home", "the mechanism does not "
+                             "assemble at home: the passive variables do not solve from the "
+                             f"home values ({STATUS_TEXT[sol.status]}); check the lengths "
+                             "and the home values")
         return theta, sol.phi
     rng = np.random.default_rng(12345)
-    for _ in range(200):
-        theta = _draw(model, rng, model.spec.actuated)
-        phi0 = _draw(model, rng, model.spec.passive)
-        sol = solve_passive(model, theta, phi0)
-        if sol.status == OK and kstar_rcond(model, theta, sol.phi) > 1e-3:
-            return theta, sol.phi
-    raise ArithmeticError(f"{spec.path}: no assembled configuration found from 200 random "
-                          "starts; give one as home")
+    with np.errstate(all="ignore"):
+        for _ in range(200):
+            theta = _draw(model, rng, model.spec.actuated)
+            phi0 = _draw(model, rng, model.spec.passive)
+            sol = solve_passive(model, theta, phi0)
+            if sol.status == OK and kstar_rcond(model, theta, sol.phi) > 1e-3:
+                return theta, sol.phi
+    raise spec.error(spec.lines.get("constraints"), "constraints", "no assembled "
+                     "configuration found from 200 random starts: the constraints may be "
+                     "inconsistent (check the lengths), or give one as home")
 
 
 def _draw(model: ClosedChainModel, rng: np.random.Generator, variables) -> np.ndarray:
@@ -199,6 +203,8 @@ def sample_configurations(model: ClosedChainModel, rng: np.random.Generator, cou
         if ok and kstar_rcond(model, target, phi) > min_rcond:
             out.append((target, phi))
     if len(out) < count:
-        raise ArithmeticError(f"{model.spec.path}: only {len(out)} of {count} configurations "
-                              "assembled near home")
+        spec = model.spec
+        raise spec.error(spec.lines.get("home"), "home", f"only {len(out)} of {count} "
+                         "configurations assemble near home: the mechanism is at or near a "
+                         "singularity there; choose another home")
     return out

@@ -23,8 +23,9 @@ import sympy as sp
 import yaml
 
 from ..errors import SpecError
-from ..spec import (Convention, Joint, Pose, _load_joint, _load_pose, check_identifier,
-                    check_new_symbol_name, load_name, load_parameters, number_value)
+from ..spec import (MAX_JOINTS, Convention, Joint, Pose, _load_joint, _load_pose,
+                    check_identifier, check_new_symbol_name, load_name, load_parameters,
+                    number_value)
 from ..yamlnodes import Doc, line_of
 
 VarType = Literal["revolute", "prismatic"]
@@ -173,6 +174,9 @@ def _load_variables(doc: Doc, fields, key: Role, taken: set[str],
     items = doc.sequence(node, key)
     if not items:
         raise doc.error(node, key, f"the list of {key} variables is empty")
+    if len(items) + len(taken) - len(params) > MAX_JOINTS:
+        raise doc.error(node, key, f"more than {MAX_JOINTS} actuated and passive variables; "
+                        f"derive handles closed chains of at most {MAX_JOINTS}")
     out = []
     for i, item in enumerate(items):
         where = f"{key}[{i + 1}]"
@@ -204,11 +208,11 @@ def _load_variables(doc: Doc, fields, key: Role, taken: set[str],
     return out
 
 
-def _qlim(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr]):
+def _qlim(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr], angle: bool):
     items = doc.sequence(node, where)
     if len(items) != 2:
         raise doc.error(node, where, f"expected [lower, upper], got {len(items)} values")
-    lo, hi = (number_value(doc, it, where, env) for it in items)
+    lo, hi = (number_value(doc, it, where, env, angle=angle) for it in items)
     if not (lo.is_number and hi.is_number):
         raise doc.error(node, where, "limits must be numbers")
     if not float(lo) < float(hi):
@@ -217,17 +221,19 @@ def _qlim(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr]):
 
 
 # -- geometry helpers -----------------------------------------------------------------------
-def _vector(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr]) -> Vec:
+def _vector(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr], *,
+            angle: bool = False) -> Vec:
     items = doc.sequence(node, where)
     if len(items) != 3:
         raise doc.error(node, where, f"expected [x, y, z], got {len(items)} values")
-    return tuple(_expression(doc, it, f"{where}[{i}]", env)  # type: ignore[return-value]
+    return tuple(_expression(doc, it, f"{where}[{i}]", env, angle=angle)  # type: ignore
                  for i, it in enumerate(items))
 
 
-def _expression(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr]) -> sp.Expr:
+def _expression(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr], *,
+                angle: bool = False) -> sp.Expr:
     """A real expression of parameters and variables."""
-    return number_value(doc, node, where, env)
+    return number_value(doc, node, where, env, angle=angle)
 
 
 def _relocated(exc: SpecError, prefix: str) -> SpecError:
@@ -325,8 +331,8 @@ def _load_bodies(doc: Doc, node: yaml.Node, params: dict[str, sp.Expr],
                             "frame, as expressions of the variables)")
         xyz = _vector(doc, fields["xyz"][1], f"{where}.xyz", env)
         zero = sp.Integer(0)
-        rpy = (_vector(doc, fields["rpy"][1], f"{where}.rpy", env) if "rpy" in fields
-               else (zero, zero, zero))
+        rpy = (_vector(doc, fields["rpy"][1], f"{where}.rpy", env, angle=True)
+               if "rpy" in fields else (zero, zero, zero))
         points: dict[str, Vec] = {}
         if "points" in fields:
             for pname, (pk, pnode) in doc.mapping(fields["points"][1],
@@ -498,7 +504,8 @@ def load_closed_chain(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]
     for e in entries:
         qlim = e["qlim"]
         if e["qlim_node"] is not None:
-            qlim = _qlim(doc, e["qlim_node"], f"{e['field']}.qlim", dict(params))
+            qlim = _qlim(doc, e["qlim_node"], f"{e['field']}.qlim", dict(params),
+                         angle=(e["type"] or "revolute") == "revolute")
         variables.append(Variable(name=e["name"], symbol=sp.Symbol(e["name"], real=True),
                                   type=e["type"] or "revolute", role=e["role"], qlim=qlim,
                                   line=e["line"]))
@@ -541,7 +548,8 @@ def _load_home(doc: Doc, node: yaml.Node, variables: list[Variable],
                         "every variable)")
     out: dict[sp.Symbol, sp.Expr] = {}
     for key, (_, vnode) in fields.items():
-        value = number_value(doc, vnode, f"home.{key}", dict(params))
+        value = number_value(doc, vnode, f"home.{key}", dict(params),
+                             angle=names[key].type == "revolute")
         if not value.is_number:
             raise doc.error(vnode, f"home.{key}", "home values must be numbers")
         out[names[key].symbol] = value

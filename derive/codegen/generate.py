@@ -14,6 +14,7 @@ import shutil
 import sys
 import tempfile
 
+from .. import budget
 from ..errors import SpecError, VerificationError
 from .build import NoProvider, build_unit
 from .emit import emit
@@ -37,11 +38,13 @@ def render_spec(path: str, options: Options, langs: tuple[str, ...]) -> tuple[st
     from ..spec import load_spec
     spec = load_spec(path)
     try:
-        unit = build_unit(spec, runtime_params=options.runtime_params)
-        cache: dict = {}
-        if unit.runtime_params:
-            cache["cse_choice"] = baked_choices(spec, options)
-        return spec.name, emit(unit, options, langs, cache=cache)
+        with budget.stage("deriving the functions to emit"):
+            unit = build_unit(spec, runtime_params=options.runtime_params)
+        with budget.stage("simplifying and emitting code"):
+            cache: dict = {}
+            if unit.runtime_params:
+                cache["cse_choice"] = baked_choices(spec, options)
+            return spec.name, emit(unit, options, langs, cache=cache)
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
 

@@ -31,6 +31,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
+from .. import budget
 from ..errors import SpecError, VerificationError
 from .build import build_unit, model_for, providers_for
 from .checks import Oracle, Report, Score
@@ -275,23 +276,25 @@ class Prepared:
 def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
     from ..spec import load_spec
     spec = load_spec(path)
-    model = model_for(spec)
     try:
-        baked = build_unit(spec, model=model)
-        runtime = build_unit(spec, runtime_params=True)
+        with budget.stage("deriving the functions to emit"):
+            model = model_for(spec)
+            baked = build_unit(spec, model=model)
+            runtime = build_unit(spec, runtime_params=True)
         for u in (baked, runtime):
             u.functions.extend(extra_functions)
-        cache: dict = {}
-        files = emit(baked, Options(), ("c", "python"), template_dirs, cache=cache)
-        sources = {
-            VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
-            VARIANTS[1]: emit(baked, Options(scalar="float"), ("c",), template_dirs,
-                              cache=cache),
-            # its own references: a provider may normalise symbolic results differently
-            # (a singularity factor a2*c2 + ... against 0.4318*c2 + ...)
-            VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",), template_dirs,
-                              cache={"cse_choice": cache["cse_choice"]}),
-        }
+        with budget.stage("simplifying and emitting code"):
+            cache: dict = {}
+            files = emit(baked, Options(), ("c", "python"), template_dirs, cache=cache)
+            sources = {
+                VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
+                VARIANTS[1]: emit(baked, Options(scalar="float"), ("c",), template_dirs,
+                                  cache=cache),
+                # its own references: a provider may normalise symbolic results differently
+                # (a singularity factor a2*c2 + ... against 0.4318*c2 + ...)
+                VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",),
+                                  template_dirs, cache={"cse_choice": cache["cse_choice"]}),
+            }
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
     python: dict = {}
@@ -304,10 +307,10 @@ def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
                 extra_functions=(), extra_oracles=()) -> Report:
     """Generate, compile, load and compare; the report's ``ok`` is False on any failure."""
-    return run_checks(prepare(path, template_dirs=template_dirs,
-                              extra_functions=extra_functions),
-                      configs=configs, seed=seed, compilers=compilers, opt=opt,
-                      extra_oracles=extra_oracles)
+    prep = prepare(path, template_dirs=template_dirs, extra_functions=extra_functions)
+    with budget.stage("compiling and comparing the emitted code"):
+        return run_checks(prep, configs=configs, seed=seed, compilers=compilers, opt=opt,
+                          extra_oracles=extra_oracles)
 
 
 def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,

@@ -16,7 +16,7 @@ from contextlib import contextmanager
 import numpy as np
 import sympy as sp
 
-from .. import notation
+from .. import budget, notation
 from ..manipulability import (Isotropy, TaskJacobian, condition_number, force_ellipsoid,
                               grid_evaluator, isotropy, joint_range, nominal_configuration,
                               part_jacobian, part_rows, simplest_frame, solution_text,
@@ -46,7 +46,8 @@ class Progress:
         if self.enabled:
             print(f"derive report {self.name}: {what} ...", file=self.stream, flush=True)
         t0 = time.perf_counter()
-        yield
+        with budget.stage(what):
+            yield
         dt = time.perf_counter() - t0
         self.seconds[what] = self.seconds.get(what, 0.0) + dt
         if self.enabled:

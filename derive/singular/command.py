@@ -23,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .. import budget
     from ..serial import SerialModel
     from ..spec import load_spec
     from .conditions import explain, local
@@ -38,9 +39,10 @@ def run(args: argparse.Namespace) -> int:
         at = parse_configuration(args.at, model) if args.at is not None else None
     except SpecError as exc:
         raise exc.located(file=args.spec) from None
-    result = analyse(model, rows)
-    conditions = explain(result)
-    minors = [(m, explain(result, m)) for m in result.minors]
+    with budget.stage("deriving the singularity conditions"):
+        result = analyse(model, rows)
+        conditions = explain(result)
+        minors = [(m, explain(result, m)) for m in result.minors]
     loc = local(result, at, conditions) if at is not None else None
     out = {"json": to_json, "latex": to_latex, "text": to_text}[args.format]
     print(out(result, conditions, minors, loc))
