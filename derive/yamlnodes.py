@@ -178,7 +178,8 @@ def read_doc(path: str) -> Doc:
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise SpecError(f"not UTF-8 text (byte {exc.start})", file=path) from None
+        raise SpecError(f"not UTF-8 text (byte {exc.start})", file=path,
+                        line=raw.count(b"\n", 0, exc.start) + 1) from None
     try:
         root = _compose(text)
         if root is not None:

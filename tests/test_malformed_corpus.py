@@ -1,0 +1,127 @@
+"""Every malformed input of the corpus (tests/malformed.py): exit 2, one line naming file,
+line and field, no traceback, nothing written; through `generate` and the kind's own command.
+
+The CLI runs in-process (derive.cli.main) so the few hundred cases stay fast; a sample runs
+as a real subprocess to prove no traceback reaches stderr. Cases that build a model before
+they fail (closed chains that do not assemble, a 100k-link URDF) are marked slow.
+"""
+from __future__ import annotations
+
+import collections
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+from derive.cli import main
+from derive.errors import one_line
+from malformed import Case, corpus, handwritten, robot_mutations, urdf_mutations
+
+CASES = corpus()
+COMMAND = {"serial": "jacobian", "urdf": "jacobian", "closed_chain": "closed"}
+
+
+def _params(cases: list[Case]):
+    return [pytest.param(c, id=c.id, marks=[pytest.mark.slow] if c.slow else [])
+            for c in cases]
+
+
+def test_the_corpus_is_large_and_half_mutations():
+    mutations = len(robot_mutations()) + len(urdf_mutations())
+    assert len(CASES) >= 200
+    assert mutations >= len(CASES) / 2
+    ids = collections.Counter(c.id for c in CASES)
+    assert not [i for i, n in ids.items() if n > 1]
+    assert len(handwritten()) >= 150
+
+
+def _write(case: Case, root: pathlib.Path) -> str:
+    inputs = root / "in"
+    inputs.mkdir()
+    for name, data in {**case.files, **{k: v.encode() for k, v in case.aux.items()}}.items():
+        p = inputs / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_bytes(data)
+    return str(inputs / case.entry)
+
+
+def check_error(case: Case, path: str, rc: int, out: str, err: str) -> None:
+    assert rc == 2, (rc, err)
+    assert out == ""
+    assert "Traceback" not in err
+    assert err.endswith("\n") and err.count("\n") == 1, err
+    prefix = f"derive: error: {one_line(path)}"
+    assert err.startswith(prefix), err
+    rest = err[len(prefix):]
+    if case.line is not None:
+        assert rest.startswith(f":{case.line}: "), err
+        rest = rest[len(f":{case.line}: "):]
+    else:
+        rest = rest.split(": ", 1)[1] if rest.startswith(":") else rest[2:]
+    if case.field is not None:
+        assert rest.startswith(case.field), err
+    assert case.needs in err
+
+
+@pytest.mark.parametrize("case", _params(CASES))
+def test_malformed_input_is_one_located_line(case: Case, tmp_path, capsys):
+    path = _write(case, tmp_path)
+    out_dir = tmp_path / "out"
+    commands = [["generate", path, "--out", str(out_dir), *case.extra]]
+    if not case.extra:
+        commands.append([COMMAND[case.kind], path])
+    for argv in commands:
+        rc = main(argv)
+        captured = capsys.readouterr()
+        check_error(case, path, rc, captured.out, captured.err)
+        assert not out_dir.exists() or not any(out_dir.iterdir())
+
+
+SUBPROCESS_SAMPLE = ["power-0", "nest-flow-5000", "alias-bomb", "urdf-entity-bomb",
+                     "newline-in-name", "closed-tower-constraint"]
+
+
+@pytest.mark.parametrize("cid", SUBPROCESS_SAMPLE)
+def test_no_traceback_reaches_stderr(cid, tmp_path):
+    case = next(c for c in CASES if c.id == cid)
+    path = _write(case, tmp_path)
+    env = dict(os.environ, PYTHONPATH=str(pathlib.Path(__file__).resolve().parent.parent))
+    p = subprocess.run([sys.executable, "-m", "derive", "generate", path, "--out",
+                        str(tmp_path / "out")], capture_output=True, text=True, env=env,
+                       timeout=600)
+    check_error(case, path, p.returncode, p.stdout, p.stderr)
+    assert not (tmp_path / "out").exists()
+
+
+def test_budget_stops_generic_geometry_naming_the_stage(tmp_path, capsys):
+    """Eight joints with generic twists are within the joint limit but take the simplifier
+    many minutes: the budget stops it with one line naming the stage, nothing written."""
+    rows = "".join(f"  - {{type: revolute, a: 0.{i + 1}, alpha: {0.3 + i / 10}, d: 0.{i + 2}}}\n"
+                   for i in range(8))
+    spec = tmp_path / "g8.yaml"
+    spec.write_text(f"name: g8\nconvention: standard\njoints:\n{rows}")
+    rc = main(["--budget", "2", "generate", str(spec), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"derive: error: {spec}: ") and "2 s of CPU time" in err, err
+    stage = err.split(": ")[2]
+    assert stage in ("building the kinematic model", "deriving the functions to emit",
+                     "simplifying and emitting code"), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_angle_that_looks_like_degrees_warns(tmp_path, capsys):
+    spec = tmp_path / "s.yaml"
+    spec.write_text("name: arm\nconvention: standard\njoints:\n"
+                    "  - {type: revolute, a: 1, alpha: 0, d: 0, offset: -90}\n"
+                    "  - {type: revolute, a: 1, alpha: 90deg, d: 0, qlim: [-3*pi, 170]}\n"
+                    "  - {type: prismatic, a: 1, alpha: 0, theta: 0, offset: 100}\n")
+    assert main(["jacobian", str(spec)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        f"derive: warning: {spec}:4: joints[1].offset: angle -90 has no unit and is more "
+        "than 2 pi: it is read as -90 radians; for degrees write -90deg",
+        f"derive: warning: {spec}:5: joints[2].qlim: angle 170 has no unit and is more than "
+        "2 pi: it is read as 170 radians; for degrees write 170deg"]
