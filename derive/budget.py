@@ -17,7 +17,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from .errors import SpecError
+from derive.errors import SpecError
 
 DEFAULT_SECONDS = 300.0
 _RETRY_SECONDS = 0.25   # re-raise this often if library code swallowed the first raise

@@ -15,7 +15,7 @@ import sys
 
 import pytest
 
-from derive.cli import main
+from derive.cli.main import main
 from derive.errors import one_line
 from malformed import Case, corpus, handwritten, robot_mutations, urdf_mutations
 
