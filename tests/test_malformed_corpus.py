@@ -106,7 +106,7 @@ def test_budget_stops_generic_geometry_naming_the_stage(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1, err
     assert err.startswith(f"derive: error: {spec}: ") and "2 s of CPU time" in err, err
-    stage = err.split(": ")[2]
+    stage = err.split(": ")[3]
     assert stage in ("building the kinematic model", "deriving the functions to emit",
                      "simplifying and emitting code"), err
     assert not (tmp_path / "out").exists()
