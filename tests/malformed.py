@@ -33,6 +33,8 @@ class Case:
     kind: str = "serial"           # serial | closed_chain | urdf (which commands to run)
     slow: bool = False
     extra: tuple[str, ...] = ()    # extra arguments after the spec
+    # the commands that must refuse it; None: generate and the kind's own command
+    commands: tuple[str, ...] | None = None
     needs: str = ""                # words the message must contain
     aux: dict[str, str] = field(default_factory=dict)
 
@@ -336,9 +338,13 @@ def _closed_cases() -> list[Case]:
         assert old in FOUR_BAR, old
         return FOUR_BAR.replace(old, new, 1).encode("utf-8")
 
-    def closed(cid, data, line, field, slow=False, extra=(), needs=""):
+    def closed(cid, data, line, field, slow=False, extra=(), needs="", commands=None):
         return Case(cid, {"c.yaml": data}, "c.yaml", line, field, kind="closed_chain",
-                    slow=slow, extra=extra, needs=needs)
+                    slow=slow, extra=extra, needs=needs, commands=commands)
+
+    # `closed` and `singularities` derive symbolically and need no assembled configuration;
+    # generate (its self-test references) does, and `closed --at` solves from home
+    assembly = ("generate",)
 
     c.append(closed("closed-too-few-equations", fb(
         "  - l1*sin(theta1) + l2*sin(theta1 + phi2) - l3*sin(phi1)\n", ""), 10,
@@ -362,11 +368,12 @@ def _closed_cases() -> list[Case]:
     # inconsistent chains: they load, but no configuration assembles (found at generation)
     c.append(closed("closed-home-cannot-assemble", fb(
         "  point: tip", "  point: tip\nhome: {theta1: 0.5, phi1: 1.0, phi2: 0.5}").replace(
-        b"l2: 1.0", b"l2: 5.0"), 16, "home", slow=True))
+        b"l2: 1.0", b"l2: 5.0"), 16, "home", slow=True,
+        commands=assembly))
     c.append(closed("closed-lengths-cannot-close", fb("l2: 1.0", "l2: 50.0"), 9,
-                    "constraints", slow=True))
+                    "constraints", slow=True, commands=assembly))
     c.append(closed("closed-at-zero-length", FOUR_BAR.encode(), None, "--at",
-                    extra=("--at", "theta1=0.5,l2=0"), slow=True))
+                    extra=("--at", "theta1=0.5,l2=0"), slow=True, commands=("closed",)))
     for name, (old, new), line in (
             ("delta-length-typo", ("lb: 0.5", "lb: 0.05"), 44),
             ("five_bar-length-typo", ("l1: ", "l1: 10"), None)):
@@ -375,8 +382,9 @@ def _closed_cases() -> list[Case]:
         assert old in text
         mutated = text.replace(old, new, 1)
         home = [i + 1 for i, ln in enumerate(mutated.split("\n")) if ln.startswith("home:")]
+        # the delta's is the typo the fuzz run found most likely: kept in the default suite
         c.append(closed(f"closed-{name}", mutated.encode(), home[0] if home else line, "home",
-                        slow=True))
+                        slow=robot != "delta", commands=assembly))
     return c
 
 

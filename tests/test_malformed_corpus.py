@@ -69,10 +69,10 @@ def check_error(case: Case, path: str, rc: int, out: str, err: str) -> None:
 def test_malformed_input_is_one_located_line(case: Case, tmp_path, capsys):
     path = _write(case, tmp_path)
     out_dir = tmp_path / "out"
-    commands = [["generate", path, "--out", str(out_dir), *case.extra]]
-    if not case.extra:
-        commands.append([COMMAND[case.kind], path])
-    for argv in commands:
+    for command in case.commands or ("generate", COMMAND[case.kind]):
+        argv = [command, path, *case.extra]
+        if command == "generate":
+            argv += ["--out", str(out_dir)]
         rc = main(argv)
         captured = capsys.readouterr()
         check_error(case, path, rc, captured.out, captured.err)
