@@ -20,7 +20,7 @@ from sympy.core.cache import clear_cache  # noqa: E402
 
 from bench_derivation import derive_everything  # noqa: E402
 from derive.kinematics.serial import SerialModel  # noqa: E402
-from derive.spec.urdf import load_urdf  # noqa: E402
+from derive.spec.urdf import load_urdf, read_urdf  # noqa: E402
 
 SHIPPED = [("ur_description/urdf/ur5_robot.urdf", None, "tool0"),
            ("panda_description/urdf/panda.urdf", None, "panda_hand_tcp"),
@@ -55,7 +55,27 @@ def main() -> int:
         ops = sp.count_ops(SerialModel(spec).J)
         print(f"{label:<22}{spec.n:>7}{ops:>9}{statistics.median(loads):>10.3f}"
               f"{statistics.median(runs):>16.3f}")
+    reading_scales()
     return 0
+
+
+def reading_scales() -> None:
+    """Reading (parsing and validating the link tree) a long chain of fixed joints: linear
+    in the links, so the CPU time per link stays flat from 1k to 100k links."""
+    import tempfile
+    print(f"\n{'links':>8}{'read (s CPU)':>14}{'us/link':>9}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in (1_000, 10_000, 100_000):
+            body = [f'<link name="l{i}"/>' for i in range(n)] + [
+                f'<joint name="j{i}" type="{"revolute" if i == n // 2 else "fixed"}">'
+                f'<parent link="l{i - 1}"/><child link="l{i}"/><origin xyz="0 0 0.{i % 97}"/>'
+                '<axis xyz="0 0 1"/><limit lower="-1" upper="1"/></joint>' for i in range(1, n)]
+            path = pathlib.Path(tmp) / f"chain{n}.urdf"
+            path.write_text('<robot name="chain">' + "\n".join(body) + "</robot>\n")
+            t0 = time.process_time()
+            read_urdf(str(path))
+            dt = time.process_time() - t0
+            print(f"{n:>8}{dt:>14.2f}{1e6 * dt / n:>9.1f}")
 
 
 if __name__ == "__main__":
