@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 
+from derive import budget
 from derive.cli.common import add_common
 from derive.errors import SpecError
 
@@ -30,7 +31,8 @@ def run(args: argparse.Namespace) -> int:
     robot = loaded(args, serial=False)
     if robot.kind != "serial":
         return closed_chain(args)
-    s = robot.singularities(args.rows, args.at)
+    with budget.stage("deriving the singularity conditions"):
+        s = robot.singularities(args.rows, args.at)
     out = {"json": to_json, "latex": to_latex, "text": to_text}[args.format]
     print(out(s.analysis, s.conditions, s.minor_conditions, s.local))
     return 0
