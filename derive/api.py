@@ -203,12 +203,24 @@ class Model:
 
     def statics(self, wrench: Sequence[Any] | None = None) -> Matrix:
         """tau = J^T [f; n] (N x 1) for a wrench at the tool origin in the base frame; symbols
-        fx..nz unless ``wrench`` gives its six components."""
-        from derive.analysis.statics import joint_torques
-        w = None if wrench is None else sp.Matrix([sp.sympify(x) for x in wrench])
-        if w is not None and w.shape != (6, 1):
+        fx..nz unless ``wrench`` gives its six components. Closed chains: tau = J_eq^T F for a
+        wrench at the output point, where J_eq is symbolic (m <= 3 passive variables);
+        ``derive closed --at ... --wrench`` evaluates it anywhere."""
+        from derive.analysis.statics import wrench_symbols
+        w = sp.Matrix(wrench_symbols()) if wrench is None else \
+            sp.Matrix([sp.sympify(x) for x in wrench])
+        if w.shape != (6, 1):
             raise SpecError("a wrench has six components: fx, fy, fz, nx, ny, nz")
-        return _matrix(joint_torques(self.serial, w))
+        if self.kind == "closed_chain":
+            from derive.analysis.closed_statics import actuator_forces_symbolic
+            JeqT = actuator_forces_symbolic(self.closed())
+            if JeqT is None:
+                raise NotApplicable(f"{self.spec.name}: J_eq is composed numerically (more "
+                                    "than three passive variables); use derive closed --at "
+                                    "... --wrench", file=self.spec.path)
+            return _matrix(JeqT * w)
+        from derive.analysis.statics import joint_torques
+        return _matrix(joint_torques(self.serial, None if wrench is None else w))
 
     def _located(self, build: Callable[[], sp.Matrix]) -> sp.Matrix:
         try:

@@ -107,3 +107,21 @@ def test_import_derive_is_cheap():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout.split()
     assert out == ["False", derive.__version__, "True"]
+
+
+def test_closed_chain_statics_is_jeq_transposed_times_the_wrench():
+    """tau = J_eq^T F symbolically, against the numeric J_eq (LU of K*) at home."""
+    import numpy as np
+
+    from derive.analysis.closed_statics import actuator_forces
+    from derive.kinematics import closed_solve
+    four_bar = derive.load(ROOT / "robots" / "four_bar.yaml")
+    model = four_bar.closed()
+    theta, phi = closed_solve.home_configuration(model)
+    F = [0.3, -1.2, 0.0, 0.0, 0.0, 0.7]
+    tau = four_bar.statics(F)
+    at = {**dict(zip(model.theta, theta)), **dict(zip(model.phi, phi)),
+          **model.parameter_values()}
+    value = np.array(tau.subs(at).evalf(), dtype=float).ravel()
+    expected, status = actuator_forces(model, theta, phi, F)
+    assert status == 0 and np.allclose(value, expected, rtol=1e-10, atol=1e-12)
