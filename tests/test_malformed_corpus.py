@@ -125,3 +125,13 @@ def test_an_angle_that_looks_like_degrees_warns(tmp_path, capsys):
         "than 2 pi: it is read as -90 radians; for degrees write -90deg",
         f"derive: warning: {spec}:5: joints[2].qlim: angle 170 has no unit and is more than "
         "2 pi: it is read as 170 radians; for degrees write 170deg"]
+
+
+def test_an_output_directory_that_cannot_be_made_is_one_line(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    spec = pathlib.Path(__file__).resolve().parent.parent / "robots" / "planar2r.yaml"
+    rc = main(["generate", str(spec), "--out", str(blocker / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert err.startswith(f"derive: error: {blocker}") and "cannot write" in err, err

@@ -76,3 +76,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:
+        # an output that cannot be written (--out under a file, a full disk): inputs are read
+        # through derive.spec.inputfile, which reports its own errors
+        name = exc.filename if isinstance(exc.filename, str) else _input_file(args)
+        error = SpecError(f"cannot write: {exc.strerror or exc}", file=name)
+        print(f"derive: error: {error}", file=sys.stderr)
+        return 2

@@ -109,9 +109,11 @@ def _out_of_range(x: sp.Expr) -> bool:
         return abs(x.p) > MAX_MAGNITUDE or x.q > MAX_MAGNITUDE
     if x.is_zero:
         return False
-    parts = sp.N(x, 15).as_real_imag()
-    return any(not p.is_Float and not p.is_zero or p.is_Float and not p.is_zero and not (
-        _TINY <= abs(p) <= _HUGE) for p in parts)
+    for part in sp.N(x, 15).as_real_imag():
+        # a part that does not evaluate to a float counts as out of range
+        if not part.is_zero and not (part.is_Float and _TINY <= abs(part) <= _HUGE):
+            return True
+    return False
 
 
 _TINY = sp.Float(f"1e-{MAX_MAGNITUDE_DIGITS}")
