@@ -14,6 +14,7 @@ import pathlib
 import shutil
 import tempfile
 
+from derive import budget
 from derive.codegen.build import build_unit
 from derive.codegen.emit import emit
 from derive.codegen.options import Options
@@ -42,11 +43,13 @@ def render_spec(path: str, options: Options, langs: tuple[str, ...], *,
             raise SpecError(problem.replace("name", "prefix", 1), field="--prefix")
         spec = dataclasses.replace(spec, name=prefix)
     try:
-        unit = build_unit(spec, runtime_params=options.runtime_params)
-        cache: dict = {}
-        if unit.runtime_params:
-            cache["cse_choice"] = baked_choices(spec, options)
-        files = emit(unit, options, langs, cache=cache)
+        with budget.stage("deriving the functions to emit"):
+            unit = build_unit(spec, runtime_params=options.runtime_params)
+        with budget.stage("simplifying and emitting code"):
+            cache: dict = {}
+            if unit.runtime_params:
+                cache["cse_choice"] = baked_choices(spec, options)
+            files = emit(unit, options, langs, cache=cache)
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
     if build:
