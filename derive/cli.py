@@ -145,11 +145,12 @@ def _registrations() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Subcommands that live with the capability they expose."""
     from .closed.cli import register as closed_chains
     from .codegen import generate, verify
+    from .dh_cmd import register as register_dh
     from .report.cli import register as register_report
     from .singular.command import register as singularities
     from .statics_cmd import register as register_statics
     return [singularities, closed_chains, generate.register, verify.register,
-            register_statics, register_report]
+            register_statics, register_report, register_dh]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

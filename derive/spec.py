@@ -232,6 +232,18 @@ SERIAL_FIELDS = {"name", "kind", "convention", "parameters", "joints", "tool", "
                  "description", "tasks"}
 
 
+def check_name_text(name: str) -> str | None:
+    """Why ``name`` cannot name a robot (it prefixes every generated C symbol), or None."""
+    if not _IDENT.match(name):
+        return f"name {name!r} is not an identifier (letters, digits, underscore; starting " \
+            "with a letter)"
+    if name in _C_KEYWORDS:
+        return f"name {name!r} is a C keyword"
+    if len(name) > 40:
+        return "name longer than 40 characters"
+    return None
+
+
 def load_name(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]) -> str:
     if "name" not in fields:
         raise doc.error(doc.root, "name", "missing robot name (a C identifier)")

@@ -359,12 +359,17 @@ def explain(result: Singularities, det: Determinant | None = None, *, verify: bo
 def _verify(result: Singularities, det: Determinant, factor: Factor, samples: list[np.ndarray],
             chain: NumericChain, rng: np.random.Generator) -> None:
     model = result.model
-    idx = row_indices(result.rows)
+    idx = row_indices(det.rows or result.rows)   # a tall chain's minor keeps some rows
     cols = list(det.columns)
     name = sp.sstr(factor.expr)
 
+    where: dict = {}
+    if det.rows and det.blocks:        # a tall chain's minor: in the frame and at the point
+        where = {"frame": model.position_of(det.blocks[0].frame),   # it was computed in
+                 "point": model.point_position(det.point)}
+
     def ratio(q) -> float:
-        sv = np.linalg.svd(chain.jacobian(q)[idx][:, cols], compute_uv=False)
+        sv = np.linalg.svd(chain.jacobian(q, **where)[idx][:, cols], compute_uv=False)
         return sv[-1] / sv[0]
     if min(ratio(random_configuration(model, rng)) for _ in range(GENERIC)) < 1e-6:
         return                      # singular for these default lengths anyway: nothing to show

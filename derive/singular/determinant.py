@@ -71,6 +71,7 @@ class Determinant:
     point: Point | None = None
     blocks: tuple[Block, ...] = ()
     block_sign: int = 1                   # det = block_sign * prod(det(block))
+    rows: tuple[str, ...] = ()            # a tall chain's minor: the rows it keeps
 
     @property
     def expr(self) -> sp.Expr:
@@ -96,7 +97,15 @@ class Singularities:
 
     @property
     def redundant(self) -> bool:
+        """Singular where every maximal minor vanishes (more joints than rows, or more rows
+        than joints: see :attr:`tall`)."""
         return bool(self.minors)
+
+    @property
+    def tall(self) -> bool:
+        """Fewer joints than rows: the minors are the N x N ones over row subsets and the
+        determinant is det(J^T J)."""
+        return bool(self.minors) and bool(self.minors[0].rows)
 
     @property
     def manipulability(self) -> sp.Expr:
@@ -164,10 +173,15 @@ def prepare(model: SerialModel, rows: tuple[str, ...] | None = None) -> Setup:
     samples = [random_configuration(model, rng) for _ in range(SAMPLES)]
     full = [chain.jacobian(q) for q in samples]
     if rows is None:
-        rows, rank = _default_rows(full)
+        rows, rank = _default_rows(full, model.n)
     else:
         rank = min(numeric_rank(J[row_indices(rows)]) for J in full)
-        if rank < len(rows):
+        # fewer joints than rows is a task (the rank drops where all N x N minors vanish),
+        # unless a row never moves: then the rows were mistaken
+        scale = max(np.abs(J).max() for J in full)
+        dead = any(max(abs(J[i]).max() for J in full) <= 1e-12 * scale
+                   for i in row_indices(rows))
+        if rank < len(rows) and (rank != model.n or dead):
             raise SpecError(f"rows {' '.join(rows)} have rank {rank} < {len(rows)} at every "
                             "configuration (their determinant is identically zero); choose "
                             "fewer or other rows", file=model.spec.path, field="--rows")
@@ -182,12 +196,19 @@ def prepare(model: SerialModel, rows: tuple[str, ...] | None = None) -> Setup:
     return setup
 
 
-def _default_rows(full: list[np.ndarray]) -> tuple[tuple[str, ...], int]:
+def _default_rows(full: list[np.ndarray], n: int) -> tuple[tuple[str, ...], int]:
     rank = max(numeric_rank(J) for J in full)
     candidates = [ROWS] if rank == 6 else [t for t in TASKS if len(t) == rank]
     for rows in candidates:
         if all(numeric_rank(J[row_indices(rows)]) == rank for J in full):
             return rows, rank
+    if rank == n:
+        # fewer joints than task rows (a 5-joint arm): keep every row that moves at all; the
+        # rank drops where all N x N minors over row subsets vanish
+        scale = max(np.abs(J).max() for J in full)
+        live = tuple(r for r, i in zip(ROWS, range(6))
+                     if max(np.abs(J[i]).max() for J in full) > 1e-12 * scale)
+        return live, rank
     chosen: list[str] = []
     for r in ROWS:
         trial = [x for x in ROWS if x in chosen or x == r]
@@ -200,6 +221,8 @@ def _admissible(setup: Setup) -> tuple[list[tuple[Frame, int]], list[tuple[Point
     """Frames and points at which every maximal minor of the rows equals its value at
     (base, tool): the transforms between them have unit determinant on these rows."""
     model = setup.model
+    if len(setup.rows) > setup.rank:
+        return _admissible_tall(setup)
     idx = row_indices(setup.rows)
     frames: dict[int, Frame] = {}
     for label in [*range(model.n + 1), "base", "tool"]:
@@ -225,6 +248,41 @@ def _admissible(setup: Setup) -> tuple[list[tuple[Frame, int]], list[tuple[Point
     ok_points = [(label, pos) for pos, label in points.items() if same(0, pos)]
     # points on the last joints' axes first (the wrist centre, a planar arm's last axis):
     # those joints then move it not at all, and their columns lose their linear part
+    trailing = {pos: _axes_through(setup, pos, Ts) for _, pos in ok_points}
+    ok_points.sort(key=lambda p: -trailing[p[1]])
+    return ok_frames, ok_points
+
+
+def _admissible_tall(setup: Setup) -> tuple[list[tuple[Frame, int]], list[tuple[Point, int]]]:
+    """Frames and points for a chain with fewer joints than rows.
+
+    Its row-subset minors change with the frame and the point, but their common factors do
+    not where the change is unimodular over the ring (J' = A(q) J, det A = 1, A^-1
+    polynomial: by Cauchy-Binet each minor of J' is a ring combination of minors of J and
+    back). A rotation is, on rows closed under it (all six, position, orientation); moving
+    the point (v' = v + w x r) is, on all six rows or on angular rows only. Other row sets
+    keep the base frame and the tool point."""
+    model = setup.model
+    rows = set(setup.rows)
+    linear, angular = set(ROWS[:3]), set(ROWS[3:])
+    frames: dict[int, Frame] = {}
+    if rows in (set(ROWS), linear, angular):
+        for label in [*range(model.n + 1), "base", "tool"]:
+            frames.setdefault(model.position_of(label), label)
+    else:
+        frames[model.position_of("base")] = "base"
+    points: dict[int, Point] = {}
+    if rows == set(ROWS) or rows <= angular:
+        labels: list[Point] = ["tool", *range(model.n, -1, -1)]
+        if has_wrist(model):
+            labels.insert(0, "wrist")
+        for label in labels:
+            points.setdefault(model.point_position(label), label)
+    else:
+        points[model.point_position("tool")] = "tool"
+    ok_frames = [(label, pos) for pos, label in frames.items()]
+    ok_points = [(label, pos) for pos, label in points.items()]
+    Ts = [setup.chain.transforms(q) for q in setup.samples]
     trailing = {pos: _axes_through(setup, pos, Ts) for _, pos in ok_points}
     ok_points.sort(key=lambda p: -trailing[p[1]])
     return ok_frames, ok_points
@@ -429,6 +487,8 @@ def analyse(model: SerialModel, rows: tuple[str, ...] | None = None) -> Singular
 
 def _analyse(model: SerialModel, rows: tuple[str, ...] | None) -> Singularities:
     setup = prepare(model, rows)
+    if len(setup.rows) > setup.rank:
+        return _tall(setup)
     if setup.rank == model.n:
         det = determinant(setup, tuple(range(model.n)))
         return Singularities(model, setup.ring, setup.rows, det, (), setup.ring.saw_float, setup)
@@ -436,6 +496,36 @@ def _analyse(model: SerialModel, rows: tuple[str, ...] | None) -> Singularities:
     gram = _gram(setup, minors)
     return Singularities(model, setup.ring, setup.rows, gram, minors, setup.ring.saw_float,
                          setup)
+
+
+def _tall(setup: Setup) -> Singularities:
+    """A chain with fewer joints than rows: the N x N minors over every row subset, all in
+    the one frame and at the one point where J is shortest (their common factors do not
+    depend on that choice, see :func:`_admissible_tall`), and det(J^T J) = sum of their
+    squares (Cauchy-Binet)."""
+    n = setup.model.n
+    columns = tuple(range(n))
+    point = setup.points[0]            # the point on the most trailing axes
+    frame = min(setup.frames, key=lambda f: sum(
+        terms(e) for e in setup.jacobian(f[0], point[0])))
+    minors = []
+    for subset in combinations(setup.rows, n):
+        sub = replace(setup, rows=subset, frames=[frame], points=[point], jacobians={})
+        M = setup.jacobian(frame[0], point[0])
+        sub.jacobians[(frame[0], point[0])] = M[[setup.rows.index(r) for r in subset], :]
+        idx = row_indices(subset)
+        values = [np.linalg.det(setup.chain.jacobian(q, frame[1], point[1])[idx])
+                  for q in setup.samples]
+        scale = max(np.abs(setup.chain.jacobian(q, frame[1], point[1])).max()
+                    for q in setup.samples)
+        if max(abs(v) for v in values) < 1e-10 * scale ** n:
+            det = Determinant(columns, sp.Integer(0), ())
+        else:
+            det = determinant(sub, columns)
+        minors.append(replace(det, rows=subset))
+    gram = _gram(setup, tuple(minors))
+    return Singularities(setup.model, setup.ring, setup.rows, gram, tuple(minors),
+                         setup.ring.saw_float, setup)
 
 
 def _minor(setup: Setup, columns: tuple[int, ...]) -> Determinant:

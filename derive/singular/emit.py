@@ -47,6 +47,25 @@ def functions_of(result: Singularities) -> list[ExprFunction]:
                           f"{product_text(det, model.q)}", det.expr))
         out.append(scalar("manipulability", f"Yoshikawa manipulability |det J| of rows {rows}",
                           sp.Abs(det.expr)))
+    elif result.tall:
+        live = [m for m in result.minors if not m.is_zero]
+        at = _point_text(live[0]) if live else "the tool point"
+        where = (f"geometric Jacobian, twist [v; w], v of {at}; the rank, and so where this "
+                 "vanishes, does not depend on the frame or the point")
+        out.append(scalar("det_jtj", f"det(J^T J) of the {shape} Jacobian rows {rows} "
+                          f"({where}): the sum of the squared {model.n}x{model.n} minors",
+                          det.expr))
+        names = ", ".join(f"without {_dropped_rows(result.rows, m.rows)}" for m in live)
+        doc = (f"the {len(live)} {model.n}x{model.n} minors of rows {rows} that are not "
+               f"identically zero ({names}; each in the frame and at the point it was "
+               "computed in, so only their common zeros mean anything); the rank drops where "
+               "all vanish")
+        out.append(ExprFunction("maximal_minors", doc, (q,),
+                                ((Array("minors", (len(live),), doc),
+                                  sp.Matrix([m.expr for m in live])),)))
+        out.append(scalar("manipulability", f"Yoshikawa manipulability sqrt(det(J^T J)) of rows "
+                          f"{rows}", result.manipulability))
+        conditions = [c for c in conditions if c.factor.poly is not None]
     else:
         live = [m for m in result.minors if not m.is_zero]
         out.append(scalar("det_jjt", f"det(J J^T) of the {shape} Jacobian rows {rows} "
@@ -76,6 +95,17 @@ def functions_of(result: Singularities) -> list[ExprFunction]:
 def _tag(c: Condition, k: int) -> str:
     head = c.label.split(":")[0] if ":" in c.label else ""
     return head if head in ("wrist", "elbow", "shoulder") else f"factor{k + 1}"
+
+
+def _point_text(det) -> str:
+    point = {"wrist": "the wrist centre", "tool": "the tool point"}.get(
+        det.point, f"the origin of frame {det.point}")
+    frame = det.blocks[0].frame if det.blocks else "base"
+    return f"{point}, in frame {frame}"
+
+
+def _dropped_rows(rows: tuple[str, ...], kept: tuple[str, ...]) -> str:
+    return " ".join(r for r in rows if r not in kept)
 
 
 def _dropped(n: int, columns: tuple[int, ...]) -> str:

@@ -149,13 +149,31 @@ def to_text(result: Singularities, conditions, minors, loc: Local | None) -> str
     if not result.redundant:
         lines += _where(det)
     lines += ["notation: s1 = sin(q1), c23 = cos(q2 + q3)", ""]
-    if result.redundant:
+    if result.tall:
+        n = model.n
+        lines.append(f"{n} joints, {len(result.rows)} rows: the rank drops below {n} where "
+                     f"every {n}x{n} minor (one per choice of {n} rows) vanishes; "
+                     "det(J^T J) = sum of squared minors")
+        live = [m for m in result.minors if not m.is_zero and m.point is not None]
+        if live:
+            point = {"wrist": "the wrist centre", "tool": "the tool point"}.get(
+                live[0].point, f"the origin of frame {live[0].point}")
+            lines.append(f"(v of {point}, in frame {live[0].blocks[0].frame}: the rank, and "
+                         "so every condition, is the same at every point and in every frame)")
+    elif result.redundant:
         lines.append(f"{model.n} joints, {len(result.rows)} independent rows: singular where "
                      f"every maximal minor vanishes, det(J J^T) = sum of squared minors")
+    if result.redundant:
         for m, conds in minors:
             cols = _joint_names(m.columns)
-            lines += ["", f"minor without {_joint_names(sorted(set(range(model.n)) - set(m.columns)))}"
-                      f" (joints {cols}):"]
+            if m.rows:
+                dropped = " ".join(r for r in result.rows if r not in m.rows)
+                lines += ["", f"minor without row{'s' if ' ' in dropped else ''} {dropped} "
+                          f"(rows {' '.join(m.rows)}):"]
+            else:
+                lines += ["", f"minor without "
+                          f"{_joint_names(sorted(set(range(model.n)) - set(m.columns)))}"
+                          f" (joints {cols}):"]
             if m.is_zero:
                 lines.append("  identically zero")
                 continue
@@ -165,8 +183,12 @@ def to_text(result: Singularities, conditions, minors, loc: Local | None) -> str
         lines += ["", "common to all minors (singular when):"]
         common = [c for c in conditions if c.factor.poly is not None]
         lines += _condition_lines(common, q) if common else ["  none"]
+        if any(c.factor.poly is None for c in conditions):
+            lines += ["  and where the minors divided by these factors all vanish together "
+                      "(a locus of lower dimension: the sum of their squares below is zero)"]
         lines += _architecture(det, q)
-        lines += ["", "manipulability: w = sqrt(det(J J^T)) = sqrt(sum of squared minors)",
+        gram = "det(J^T J)" if result.tall else "det(J J^T)"
+        lines += ["", f"manipulability: w = sqrt({gram}) = sqrt(sum of squared minors)",
                   f"  = sqrt({product_text(det, q)})"]
     else:
         lines.append(f"det J = {product_text(det, q)}")
@@ -232,7 +254,8 @@ def to_json(result: Singularities, conditions, minors, loc: Local | None) -> str
                  "parameters": render.parameters_json(spec.parameters)}
     out.update(_det_json(result.determinant, conditions))
     if result.redundant:
-        out["minors"] = [{"joints": [f"q{j + 1}" for j in m.columns], **_det_json(m, conds)}
+        out["minors"] = [{"joints": [f"q{j + 1}" for j in m.columns],
+                          **({"rows": list(m.rows)} if m.rows else {}), **_det_json(m, conds)}
                          for m, conds in minors]
     if loc is not None:
         out["at"] = {"q": loc.q.tolist(), "rank": loc.rank,
