@@ -34,7 +34,10 @@ def _variable(value: sp.Expr, q: str, flip: bool) -> str:
     from .dh_from_urdf import spec_text
     if value == 0:
         return f"-{q}" if flip else q
-    return f"{spec_text(value)} - {q}" if flip else f"{q} + {spec_text(value)}"
+    if flip:
+        return f"{spec_text(value)} - {q}"
+    negative = float(value) < 0
+    return f"{q} {'-' if negative else '+'} {spec_text(-value if negative else value)}"
 
 
 def table_rows(conv) -> list[dict[str, str]]:

@@ -378,7 +378,7 @@ def _decimal(r: sp.Rational) -> str | None:
 def _float_text(x: float) -> str:
     if x == 0:
         return "0"
-    return repr(float(x))
+    return repr(float(f"{x:.15g}"))       # the digits the 15-digit inputs support
 
 
 def spec_text(x: sp.Expr) -> str:
@@ -490,7 +490,10 @@ def convert(model: SerialModel, convention: Convention, *, name: str, source: st
     spec = model.spec
     names = [getattr(j, "name", None) or f"q{k + 1}" for k, j in enumerate(spec.joints)]
     axes, tip = chain_at_zero(model)
-    table = dh_table(axes, tip, names)
+    try:
+        table = dh_table(axes, tip, names)
+    except NoDHTable as exc:
+        raise NoDHTable(exc.message, file=spec.path) from None
     qlims = [getattr(j, "qlim", None) for j in spec.joints]
     text = to_yaml(table, convention, name=name, source=source,
                    names=[getattr(j, "name", "") for j in spec.joints], qlims=qlims)

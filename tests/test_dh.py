@@ -153,7 +153,7 @@ def test_spec_text_is_the_spec_grammar():
         text = spec_text(value)
         assert abs(float(parse_expression(text, {})) - float(value)) < 1e-15, text
     assert spec_text(sp.Rational("-0.425")) == "-0.425"
-    assert spec_text(sp.atan2(3, 4)) == repr(float(sp.atan2(3, 4)))
+    assert spec_text(sp.atan2(3, 4)) == "0.643501108793284"      # 15 digits
 
 
 # -- example-robot-data arms against Pinocchio -------------------------------------------------
@@ -171,7 +171,8 @@ ARMS = [
 ]
 
 
-@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("convention", ["standard",
+                                        pytest.param("modified", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("name,base,tip", ARMS, ids=[a[0].split("/")[-1][:-5] for a in ARMS])
 def test_vendor_arms_dh_fk_equals_pinocchio(name, base, tip, convention, tmp_path, rng):
     if ERD is None:
