@@ -366,8 +366,13 @@ def singularity_section(model: SerialModel, progress: Progress) -> tuple[Section
     q = model.q
     det = result.determinant
     rows = " ".join(result.rows)
-    what = ("det(J J^T), the sum of the squared maximal minors (a redundant arm)"
-            if result.redundant else "det J")
+    if result.tall:
+        what = (f"det(J^T J), the sum of the squared {model.n}x{model.n} minors (fewer joints "
+                "than rows: the conditions are the minors' common factors)")
+    elif result.redundant:
+        what = "det(J J^T), the sum of the squared maximal minors (a redundant arm)"
+    else:
+        what = "det J"
     s.blocks.append(Line((f"From derive singularities: {what} over rows {rows}, factored in "
                           "the ring of s_i, c_i:",)))
     latex = product_text(det, q, notation.latex, times=" ")
