@@ -464,10 +464,11 @@ class Conversion:
 
 def _fk_deviation(a: SerialModel, b: SerialModel, rng: np.random.Generator
                   ) -> tuple[float, float]:
-    from .singular.frames import NumericChain
-    ca = NumericChain(a, {s: float(v) for s, v in a.spec.parameter_values().items()})
-    cb = NumericChain(b, {s: float(v) for s, v in b.spec.parameter_values().items()})
-    pa, pb = a.position_of("tool"), b.position_of("tool")
+    """Largest difference of the two chains' tool poses (position, rotation entries) at
+    random configurations within the joint limits."""
+    from .numeric import evaluator
+    fa = evaluator(a.fk, a.q, a.spec.parameter_values())
+    fb = evaluator(b.fk, b.q, b.spec.parameter_values())
     dp = dr = 0.0
     for _ in range(CHECKS):
         q = []
@@ -476,7 +477,7 @@ def _fk_deviation(a: SerialModel, b: SerialModel, rng: np.random.Generator
             lo, hi = (float(lim[0]), float(lim[1])) if lim is not None else (
                 (-math.pi, math.pi) if j.type == "revolute" else (-0.5, 0.5))
             q.append(rng.uniform(lo, hi))
-        Ta, Tb = ca.transforms(q)[pa], cb.transforms(q)[pb]
+        Ta, Tb = fa(*q), fb(*q)
         dp = max(dp, float(np.abs(Ta[:3, 3] - Tb[:3, 3]).max()))
         R = Ta[:3, :3].T @ Tb[:3, :3]
         dr = max(dr, float(np.abs(R - np.eye(3)).max()))   # ~ the angle, when small
