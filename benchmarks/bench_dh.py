@@ -16,10 +16,10 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from derive.dh_from_urdf import convert, is_float  # noqa: E402
-from derive.serial import SerialModel  # noqa: E402
-from derive.singular.determinant import analyse  # noqa: E402
-from derive.spec import load_spec  # noqa: E402
+from derive.kinematics.dh_table import convert, is_float  # noqa: E402
+from derive.kinematics.serial import SerialModel  # noqa: E402
+from derive.analysis.singularities.determinant import analyse  # noqa: E402
+from derive.spec.load import load_spec  # noqa: E402
 
 ARMS = [("ur5 (robots/)", None, None, None),
         ("ur3", "ur_description/urdf/ur3_robot.urdf", "base_link", "ee_link"),

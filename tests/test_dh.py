@@ -15,12 +15,12 @@ import pytest
 import sympy as sp
 
 import reference as ref
-from derive.cli import main
-from derive.dh_from_urdf import NoDHTable, convert, spec_text
-from derive.numeric import evaluator
-from derive.serial import SerialModel
-from derive.spec import load_spec
-from derive.urdf import load_urdf
+from derive.cli.main import main
+from derive.kinematics.dh_table import NoDHTable, convert, spec_text
+from derive.kinematics.numeric import evaluator
+from derive.kinematics.serial import SerialModel
+from derive.spec.load import load_spec
+from derive.spec.urdf import load_urdf
 from test_urdf import ERD, PinocchioChain
 from test_urdf_dh import DH, ODD_DH, dh_as_urdf
 
@@ -146,7 +146,7 @@ def test_nearly_parallel_axes_have_no_usable_table(tmp_path, capsys):
 
 
 def test_spec_text_is_the_spec_grammar():
-    from derive.expr import parse_expression
+    from derive.spec.expr import parse_expression
     for value in (sp.pi / 2, -5 * sp.pi / 12, sp.Rational("0.089159"), sp.Rational(1, 3),
                   sp.sqrt(50773) / 1000, sp.sqrt(2) * sp.Rational(17, 40), sp.Float(0.3),
                   sp.Integer(-2)):

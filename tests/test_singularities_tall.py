@@ -13,12 +13,12 @@ import json
 import numpy as np
 import pytest
 
-from derive.cli import main
-from derive.serial import SerialModel
-from derive.singular.conditions import default_values, explain, zero_set
-from derive.singular.determinant import analyse
-from derive.singular.frames import NumericChain
-from derive.spec import load_spec
+from derive.cli.main import main
+from derive.kinematics.serial import SerialModel
+from derive.analysis.singularities.conditions import default_values, explain, zero_set
+from derive.analysis.singularities.determinant import analyse
+from derive.analysis.singularities.frames import NumericChain
+from derive.spec.load import load_spec
 
 ARM5 = """name: arm5
 convention: standard
