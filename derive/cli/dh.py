@@ -116,14 +116,14 @@ def run(args: argparse.Namespace) -> int:
     from derive.kinematics.dh_table import convert
     from derive.kinematics.serial import SerialModel
     from derive.spec.load import load_spec
-    from derive.spec.serial import check_name_text
+    from derive.spec.serial import c_prefix_problem
     from derive.spec.urdf import c_name
     spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip)
     if spec.kind != "serial":
         raise SpecError(f"derive dh converts serial chains; this is a {spec.kind} spec",
                         file=args.spec)
     name = args.name if args.name is not None else c_name(f"{spec.name}_dh")
-    problem = check_name_text(name)
+    problem = c_prefix_problem(name)
     if problem:
         raise SpecError(problem, field="--name")
     model = SerialModel(spec, numeric_geometry=True)
