@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 import sympy as sp
 
+from derive import budget
 from derive.errors import SpecError
 from derive.kinematics.serial import ROWS
 from derive.printing import render
@@ -19,7 +20,8 @@ def _load(path: str, numeric: bool):
     robot = load(path, numeric=numeric)
     if robot.kind != "closed_chain":
         raise SpecError(f"this command needs a closed chain, not kind {robot.kind!r}", file=path)
-    return robot.closed()
+    with budget.stage("building the closed-chain model"):
+        return robot.closed()
 
 
 def _matrix_text(M: sp.Matrix, spec, rows, cols) -> list[str]:

@@ -30,6 +30,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
+from derive import budget
 from derive.codegen.build import build_unit, model_for, providers_for
 from derive.codegen.checks import Oracle, Report, Score
 from derive.codegen.emit import emit
@@ -273,23 +274,25 @@ class Prepared:
 def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
     from derive.spec.load import load_spec
     spec = load_spec(path)
-    model = model_for(spec)
     try:
-        baked = build_unit(spec, model=model)
-        runtime = build_unit(spec, runtime_params=True)
+        with budget.stage("deriving the functions to emit"):
+            model = model_for(spec)
+            baked = build_unit(spec, model=model)
+            runtime = build_unit(spec, runtime_params=True)
         for u in (baked, runtime):
             u.functions.extend(extra_functions)
-        cache: dict = {}
-        files = emit(baked, Options(), ("c", "python"), template_dirs, cache=cache)
-        sources = {
-            VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
-            VARIANTS[1]: emit(baked, Options(scalar="float"), ("c",), template_dirs,
-                              cache=cache),
-            # its own references: a provider may normalise symbolic results differently
-            # (a singularity factor a2*c2 + ... against 0.4318*c2 + ...)
-            VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",), template_dirs,
-                              cache={"cse_choice": cache["cse_choice"]}),
-        }
+        with budget.stage("simplifying and emitting code"):
+            cache: dict = {}
+            files = emit(baked, Options(), ("c", "python"), template_dirs, cache=cache)
+            sources = {
+                VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
+                VARIANTS[1]: emit(baked, Options(scalar="float"), ("c",), template_dirs,
+                                  cache=cache),
+                # its own references: a provider may normalise symbolic results differently
+                # (a singularity factor a2*c2 + ... against 0.4318*c2 + ...)
+                VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",),
+                                  template_dirs, cache={"cse_choice": cache["cse_choice"]}),
+            }
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
     python: dict = {}
@@ -360,8 +363,9 @@ def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
     note = None
     if directory is not None:
         prep, note = on_disk(prep, pathlib.Path(directory))
-    report = run_checks(prep, configs=configs, seed=seed, compilers=compilers, opt=opt,
-                        extra_oracles=extra_oracles)
+    with budget.stage("compiling and comparing the emitted code"):
+        report = run_checks(prep, configs=configs, seed=seed, compilers=compilers, opt=opt,
+                            extra_oracles=extra_oracles)
     if note:
         report.lines.insert(0, note)
     return report
