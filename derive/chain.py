@@ -92,9 +92,21 @@ def axis_motions(kind: Literal["rot", "trans"], direction: Vec, value: sp.Expr,
 
 
 def _angle(y: sp.Expr, x: sp.Expr) -> sp.Expr:
-    """atan2(y, x): exact for exact arguments, one Float (not ``0.93 - pi``) for Floats."""
+    """atan2(y, x): exact for exact arguments, one Float (not ``0.93 - pi``) for Floats.
+
+    sympy leaves atan2(sin(pi/12), cos(pi/12)) unevaluated (``atan((-sqrt(2)/4 + ...)``), so an
+    exact direction at a multiple of pi/12 (a recognised URDF axis) is checked for it: the
+    candidate k pi/12 nearest in floats is taken when y cos - x sin is exactly 0 and x cos +
+    y sin is positive."""
     angle = sp.atan2(y, x)
-    return angle.evalf(18) if angle.has(sp.Float) else angle
+    if angle.has(sp.Float):
+        return angle.evalf(18)
+    if not angle.is_Atom and not isinstance(angle, sp.Mul):
+        k = sp.Integer(round(float(angle) / (float(sp.pi) / 12)))
+        c, s = sp.cos(k * sp.pi / 12), sp.sin(k * sp.pi / 12)
+        if sp.expand(y * c - x * s) == 0 and sp.expand(x * c + y * s).is_positive:
+            return k * sp.pi / 12
+    return angle
 
 
 def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:

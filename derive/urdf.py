@@ -8,12 +8,14 @@ next moving joint (or of the tip), each revolute, continuous or prismatic joint 
 variable q_k, and ``<limit lower upper>`` becomes its qlim. ``<visual>``, ``<collision>``,
 ``<inertial>`` and everything but links and joints are ignored.
 
-Numbers are kept as the file writes them: integers stay exact (``0``, ``1``, ``-1``), decimals
+Numbers are read as the file writes them: integers stay exact (``0``, ``1``, ``-1``), decimals
 become sympy Floats (``1.5708`` stays 1.5708), a decimal equal to zero becomes an exact 0, and
 an angle whose double is exactly the double nearest to a multiple of pi/4
 (``1.5707963267948966``, what ``repr(math.pi / 2)`` prints) becomes that exact multiple of pi,
-since no double is nearer to it. So an axis-aligned URDF gives the same short expressions as
-its DH table. Any error names the file, the element's line and the field.
+since no double is nearer to it. The chain then recognises the geometry the file meant
+(:mod:`derive.snap`: ``1.5708`` is pi/2, ``5.19179e-17`` is 0), within a tolerance the caller
+sets (``--snap``, or None for ``--exact-input``), and keeps every change in ``UrdfSpec.snaps``.
+Any error names the file, the element's line and the field.
 """
 from __future__ import annotations
 
@@ -21,12 +23,15 @@ import math
 import os
 import re
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import sympy as sp
 
 from .chain import Motion, Vec, axis_motions, is_zero, origin_motions
 from .errors import SpecError
+from .snap import (Deviation, Snap, Tolerance, exact_angle, exact_axis, exact_length,
+                   frame_deviation, numeric_joint, parse_tolerance, summary)
 from .spec import _C_KEYWORDS, Pose, joint_symbols, load_name
 from .xmltree import Element, read_xml
 from .yamlnodes import Doc
@@ -62,6 +67,8 @@ class RobotJoint:
     qlim: tuple[sp.Expr, sp.Expr] | None
     mimic_line: int | None
     line: int
+    origin_text: tuple[int, str, str] | None = None   # line, xyz and rpy as written
+    axis_text: tuple[int, str] | None = None           # line, xyz as written
 
 
 @dataclass(frozen=True)
@@ -174,9 +181,14 @@ def _parse_joint(loc: _Located, el: Element, links: dict[str, int]) -> RobotJoin
             # lower == upper (CAD exporters write 0 0) gives no range: treat as unlimited
             qlim = (lo, hi) if float(lo) < float(hi) else None
     mimic = loc.one(el, "mimic", f"{where} <mimic>", required=False)
+    origin_text = None if origin_el is None else (
+        origin_el.line, origin_el.attrib.get("xyz", "0 0 0"), origin_el.attrib.get("rpy", "0 0 0"))
+    axis_text = None if axis_el is None or jtype == "fixed" else (axis_el.line,
+                                                                  axis_el.attrib["xyz"])
     return RobotJoint(name=name, type=jtype, parent=ends["parent"], child=ends["child"],
                       origin=origin, axis=axis, qlim=qlim,
-                      mimic_line=mimic.line if mimic is not None else None, line=el.line)
+                      mimic_line=mimic.line if mimic is not None else None, line=el.line,
+                      origin_text=origin_text, axis_text=axis_text)
 
 
 def read_urdf(path: str) -> Robot:
@@ -282,7 +294,8 @@ class UrdfJoint:
 
     ``origins`` are the ``<origin>`` poses from the previous moving joint's child link (or the
     base link) to this joint's frame: those of folded fixed joints first, its own last.
-    ``axis`` is as written (not normalised), in the joint frame.
+    ``axis`` is in the joint frame, any nonzero length. Both are the recognised geometry
+    (:mod:`derive.snap`); ``written_origins`` and ``written_axis`` are the file's.
     """
 
     name: str
@@ -296,6 +309,8 @@ class UrdfJoint:
     child: str
     offset: sp.Expr = sp.Integer(0)      # the URDF's zero is the joint's zero
     flip: bool = False                   # direction is carried by the axis' sign instead
+    written_origins: tuple[Pose, ...] = ()   # origins and axis as the file writes them
+    written_axis: Vec | None = None
 
 
 @dataclass(frozen=True)
@@ -320,6 +335,9 @@ class UrdfSpec:
     tip_origins: tuple[Pose, ...]
     parameters: dict[str, sp.Expr] = field(default_factory=dict)
     symbols: dict[str, sp.Symbol] = field(default_factory=dict, repr=False)
+    written_tip_origins: tuple[Pose, ...] = ()
+    tolerance: Tolerance | None = None   # None: read exactly as written
+    snaps: tuple[Snap, ...] = ()
 
     kind = "serial"
     convention = "urdf"
@@ -341,6 +359,34 @@ class UrdfSpec:
     def parameter_values(self) -> dict[sp.Symbol, sp.Expr]:
         return {}
 
+    @cached_property
+    def deviation(self) -> Deviation | None:
+        """How far the recognised chain's link frames are from the file's (None: no snap)."""
+        if not self.snaps:
+            return None
+        written = [numeric_joint(j.written_origins, j.written_axis, j.type == "revolute",
+                                 j.qlim) for j in self.joints]
+        used = [numeric_joint(j.origins, j.axis, j.type == "revolute", j.qlim)
+                for j in self.joints]
+        tip = [numeric_joint(self.written_tip_origins, (1, 0, 0), True, None),
+               numeric_joint(self.tip_origins, (1, 0, 0), True, None)]
+        return frame_deviation(written, tip[0].origins, used, tip[1].origins)
+
+    def snap_summary(self) -> str:
+        """What recognition changed, for text output (never empty: no snap is silent)."""
+        return summary(self.snaps, self.deviation, self.tolerance)
+
+    def snap_json(self) -> dict:
+        """``snapped``: every change (line, field, written, used); ``snap``: tolerances and the
+        frames' deviation."""
+        dev = self.deviation
+        return {"snapped": [s.json() for s in self.snaps],
+                "snap": {"exact_input": self.tolerance is None,
+                         **({} if self.tolerance is None else
+                            {"angle_tolerance_rad": self.tolerance.angle,
+                             "length_tolerance_m": self.tolerance.length}),
+                         "frame_deviation": None if dev is None else dev.json()}}
+
     def chain(self) -> tuple[list[Motion], dict]:
         """Motions base link -> tip link and the positions of frames base, 0..N, tool."""
         motions: list[Motion] = []
@@ -357,11 +403,45 @@ class UrdfSpec:
         return motions, frames
 
 
-def build_spec(robot: Robot, base: str, tip: str, *, name: str, path: str) -> UrdfSpec:
-    """The chain from ``base`` to ``tip`` as a spec (SpecErrors located in the URDF)."""
+def _recognised_joint(j: RobotJoint, tol: Tolerance, snaps: list[Snap]) -> tuple[Pose, Vec]:
+    """The origin and axis of ``j`` with recognised values exact; each change in ``snaps``."""
+    where = f"joint {j.name}"
+    xyz, rpy = list(j.origin.xyz), list(j.origin.rpy)
+    if j.origin_text is not None:
+        line, xyz_text, rpy_text = j.origin_text
+        for values, texts, names, field, recognise, limit, unit in (
+                (xyz, xyz_text, "xyz", "xyz", exact_length, tol.length, "m"),
+                (rpy, rpy_text, ("roll", "pitch", "yaw"), "rpy", exact_angle, tol.angle, "rad")):
+            for i, (value, text) in enumerate(zip(values, texts.split())):
+                if not isinstance(value, sp.Float):
+                    continue   # written as an integer, or already the double nearest k pi/4
+                used = recognise(float(value), limit)
+                if used is None:
+                    continue
+                values[i] = used
+                snaps.append(Snap(line, f"{where} <origin> {field} {names[i]}", text, used,
+                                  abs(float(value) - float(used)), unit))
+    axis = j.axis
+    if j.axis_text is not None and any(isinstance(c, sp.Float) for c in axis):
+        line, text = j.axis_text
+        found = exact_axis(tuple(float(c) for c in axis), tol.angle)
+        if found is not None:
+            exact, change = found
+            axis = exact  # type: ignore[assignment]
+            if any(float(a) != float(b) for a, b in zip(exact, j.axis)):
+                snaps.append(Snap(line, f"{where} <axis> xyz", text, exact, change, "rad"))
+    return Pose(tuple(xyz), tuple(rpy)), axis  # type: ignore[arg-type]
+
+
+def build_spec(robot: Robot, base: str, tip: str, *, name: str, path: str,
+               tolerance: Tolerance | None) -> UrdfSpec:
+    """The chain from ``base`` to ``tip`` as a spec (SpecErrors located in the URDF), with the
+    geometry recognised within ``tolerance`` (:mod:`derive.snap`; None: exactly as written)."""
     loc = _Located(robot.path)
     joints: list[UrdfJoint] = []
     pending: list[Pose] = []
+    written: list[Pose] = []
+    snaps: list[Snap] = []
     for j in chain_joints(robot, base, tip):
         if j.type in ("floating", "planar"):
             raise loc.error(j.line, f"joint {j.name} type", f"a {j.type} joint is not a "
@@ -369,18 +449,24 @@ def build_spec(robot: Robot, base: str, tip: str, *, name: str, path: str) -> Ur
         if j.type != "fixed" and j.mimic_line is not None:
             raise loc.error(j.mimic_line, f"joint {j.name} <mimic>",
                             "mimic joints on the chain are not supported")
-        pending.append(j.origin)
+        origin, axis = (j.origin, j.axis) if tolerance is None else \
+            _recognised_joint(j, tolerance, snaps)
+        pending.append(origin)
+        written.append(j.origin)
         if j.type == "fixed":
             continue
         joints.append(UrdfJoint(name=j.name, type=MOVING[j.type],  # type: ignore[arg-type]
-                                urdf_type=j.type, origins=tuple(pending), axis=j.axis,
+                                urdf_type=j.type, origins=tuple(pending), axis=axis,
                                 qlim=j.qlim if j.type != "continuous" else None, line=j.line,
-                                parent=j.parent, child=j.child))
-        pending = []
+                                parent=j.parent, child=j.child, written_origins=tuple(written),
+                                written_axis=j.axis))
+        pending, written = [], []
     if not joints:
         raise SpecError(f"no moving joint between {base!r} and {tip!r}", field="tip_link")
     return UrdfSpec(name=name, path=path, urdf=robot.path, base_link=base, tip_link=tip,
-                    joints=tuple(joints), tip_origins=tuple(pending))
+                    joints=tuple(joints), tip_origins=tuple(pending),
+                    written_tip_origins=tuple(written), tolerance=tolerance,
+                    snaps=tuple(snaps))
 
 
 def c_name(text: str) -> str:
@@ -399,15 +485,20 @@ def select_links(robot: Robot, base: str | None, tip: str | None) -> tuple[str, 
     return base, default_tip(robot, base) if tip is None else tip
 
 
-def load_urdf(path: str, base_link: str | None = None, tip_link: str | None = None) -> UrdfSpec:
+DEFAULT_RECOGNITION = Tolerance()
+
+
+def load_urdf(path: str, base_link: str | None = None, tip_link: str | None = None,
+              tolerance: Tolerance | None = DEFAULT_RECOGNITION) -> UrdfSpec:
     """A .urdf file named directly, e.g. ``derive jacobian arm.urdf --base b --tip t``: the
     chain from ``base_link`` (default: the root link) to ``tip_link`` (default: the one leaf
-    below the base), named after the ``<robot name>``."""
+    below the base), named after the ``<robot name>``, its geometry recognised within
+    ``tolerance`` (None: exactly as written)."""
     robot = read_urdf(path)
     name = c_name(robot.name or os.path.splitext(os.path.basename(path))[0])
     try:
         base, tip = select_links(robot, base_link, tip_link)
-        return build_spec(robot, base, tip, name=name, path=path)
+        return build_spec(robot, base, tip, name=name, path=path, tolerance=tolerance)
     except SpecError as exc:
         if exc.file is not None:   # located in the URDF already
             raise
@@ -415,23 +506,56 @@ def load_urdf(path: str, base_link: str | None = None, tip_link: str | None = No
         raise SpecError(exc.message, file=path, field=option) from None
 
 
-URDF_FIELDS = {"name", "kind", "urdf", "base_link", "tip_link", "description"}
+URDF_FIELDS = {"name", "kind", "urdf", "base_link", "tip_link", "snap", "description"}
+SNAP_FIELDS = ("angle", "length")
 
 
-def load_urdf_kind(doc: Doc, fields: dict) -> UrdfSpec:
+def _spec_tolerance(doc: Doc, fields: dict) -> Tolerance | None:
+    """``snap: false`` (read exactly as written) or ``snap: {angle: rad, length: m}``."""
+    if "snap" not in fields:
+        return DEFAULT_RECOGNITION
+    node = fields["snap"][1]
+    if getattr(node, "tag", "").endswith(":bool"):
+        if doc.boolean(node, "snap"):
+            return DEFAULT_RECOGNITION
+        return None
+    given = doc.mapping(node, "snap")
+    doc.check_keys(given, SNAP_FIELDS, "snap")
+    values = {}
+    for key in SNAP_FIELDS:
+        if key in given:
+            text = doc.expression_text(given[key][1], f"snap.{key}")
+            try:
+                values[key] = float(text)
+            except ValueError:
+                raise doc.error(given[key][1], f"snap.{key}", f"expected a number, got "
+                                f"{text!r}") from None
+    try:
+        return parse_tolerance(f"{values.get('angle', DEFAULT_RECOGNITION.angle)!r},"
+                               f"{values.get('length', DEFAULT_RECOGNITION.length)!r}")
+    except ValueError as exc:
+        raise doc.error(node, "snap", str(exc)) from None
+
+
+def load_urdf_kind(doc: Doc, fields: dict, tolerance: Tolerance | None | str = "spec"
+                   ) -> UrdfSpec:
     """A spec file of ``kind: urdf``: name, urdf (path relative to the spec), base_link and
-    tip_link (optional, defaults as for :func:`load_urdf`)."""
+    tip_link (optional, defaults as for :func:`load_urdf`), snap (optional: ``false`` reads
+    the file exactly as written, ``{angle: rad, length: m}`` sets the tolerances). A
+    ``tolerance`` other than "spec" (the command line's) overrides the spec's snap."""
     doc.check_keys(fields, URDF_FIELDS, "")
     name = load_name(doc, fields)
     if "urdf" not in fields:
         raise doc.error(doc.root, "urdf", "missing urdf (the URDF file, relative to this spec)")
     rel = doc.string(fields["urdf"][1], "urdf")
+    spec_tolerance = _spec_tolerance(doc, fields)
     robot = read_urdf(os.path.join(os.path.dirname(doc.path), rel))
     links = {key: doc.string(fields[key][1], key) for key in ("base_link", "tip_link")
              if key in fields}
     try:
         base, tip = select_links(robot, links.get("base_link"), links.get("tip_link"))
-        return build_spec(robot, base, tip, name=name, path=doc.path)
+        return build_spec(robot, base, tip, name=name, path=doc.path,
+                          tolerance=spec_tolerance if tolerance == "spec" else tolerance)
     except SpecError as exc:
         if exc.file is not None:
             raise

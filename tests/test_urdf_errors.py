@@ -186,10 +186,15 @@ def test_numbers_stay_as_written(tmp_path):
                    '<limit lower="-3.141592653589793" upper="1.5"/>')])
     path = tmp_path / "n.urdf"
     path.write_text(text)
-    spec = load_urdf(str(path))
+    spec = load_urdf(str(path), tolerance=None)     # --exact-input
     (x, y, z), (roll, pitch, yaw) = spec.joints[0].origins[0].xyz, spec.joints[0].origins[0].rpy
     assert x is sp.S.Zero and y is sp.S.One and z is sp.S.Zero
     assert isinstance(roll, sp.Float) and roll == sp.Float("1.5708")
+    assert spec.snaps == () and "exactly as written" in spec.snap_summary()
+    recognised = load_urdf(str(path))                  # 1.5708 is 3.7e-6 from pi/2
+    assert recognised.joints[0].origins[0].rpy == (sp.pi / 2, sp.pi / 2, sp.Integer(-3))
+    assert [(s.line, s.field, s.written, s.used) for s in recognised.snaps] == \
+        [(spec.joints[0].line + 3, "joint j1 <origin> rpy roll", "1.5708", sp.pi / 2)]
     assert pitch == sp.pi / 2 and yaw == sp.Integer(-3)
     assert spec.joints[0].qlim == (-sp.pi, sp.Float("1.5"))
     assert spec.joints[1].axis == (0, 1, 0) and all(isinstance(c, sp.Integer)
