@@ -110,14 +110,70 @@ def _angle(y: sp.Expr, x: sp.Expr) -> sp.Expr:
 
 
 def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
-    """R(axis, angle) @ v, written out so that zero and unit sines and cosines vanish."""
+    """R(axis, angle) @ v, written out so that zero and unit sines and cosines vanish.
+
+    A numeric angle that is not a multiple of pi/12 (a rotation the file did not mean to be
+    special: ``-1.8``, ``-1``) has no exact sine worth keeping (``cos(1)**2 + sin(1)**2``
+    would never cancel): its sine and cosine are Floats, and the roundoff their products
+    leave is dropped (:func:`drop_roundoff`, relative to v's size, which a rotation keeps)."""
     c, s = sp.cos(angle), sp.sin(angle)
+    floats = False
+    if angle.is_number and (c.has(sp.cos, sp.sin) or s.has(sp.cos, sp.sin) or
+                            c.has(sp.Float) or s.has(sp.Float)):
+        c, s = sp.Float(c.evalf(18), 18), sp.Float(s.evalf(18), 18)
+        floats = True
     x, y, z = v
     if axis == "x":
-        return (x, c * y - s * z, s * y + c * z)
-    if axis == "y":
-        return (c * x + s * z, y, -s * x + c * z)
-    return (c * x - s * y, s * x + c * y, z)
+        out = (x, c * y - s * z, s * y + c * z)
+    elif axis == "y":
+        out = (c * x + s * z, y, -s * x + c * z)
+    else:
+        out = (c * x - s * y, s * x + c * y, z)
+    if not (floats or any(e.has(sp.Float) for e in v)):
+        return out
+    size = max(magnitude(e) for e in v)
+    return tuple(drop_roundoff(e, ROUNDOFF * size) for e in out)  # type: ignore[return-value]
+
+
+ROUNDOFF = 1e-12   # relative size below which a coefficient of a Float product is roundoff
+
+
+def magnitude(e: sp.Expr) -> float:
+    """An upper bound of |e| with every sine, cosine and symbol taken as 1 (its size)."""
+    if e.is_Number:
+        return abs(float(e))
+    if e.is_Add:
+        return sum(magnitude(a) for a in e.args)
+    if e.is_Mul:
+        out = 1.0
+        for a in e.args:
+            out *= magnitude(a)
+        return out
+    if e.is_Pow and e.exp.is_Integer and e.exp > 0:
+        return magnitude(e.base) ** int(e.exp)
+    return 1.0
+
+
+def drop_roundoff(e: sp.Expr, below: float) -> sp.Expr:
+    """e without the terms whose size (:func:`magnitude`, times that of the factors they are
+    multiplied by) is below ``below``: what is left of terms that cancelled in floating
+    point. Sums are walked wherever they sit (``(0.36*s4 + 8.5e-18)*c2``)."""
+    if e.is_Add:
+        kept = [drop_roundoff(a, below) for a in e.args if magnitude(a) >= below]
+        return sp.Add(*kept)
+    if e.is_Mul:
+        sizes = [magnitude(a) for a in e.args]
+        total = 1.0
+        for m in sizes:
+            total *= m
+        if total < below:
+            return sp.Integer(0)
+        args = []
+        for a, m in zip(e.args, sizes):
+            others = total / m if m else 0.0
+            args.append(drop_roundoff(a, below / others) if a.is_Add and others else a)
+        return sp.Mul(*args)
+    return e
 
 
 def add(u: Vec, v: Vec) -> Vec:
