@@ -375,6 +375,9 @@ def _assemble(setup: Setup, columns, constant: sp.Expr, polys: list[sp.Poly], po
         joints = ring.joints(F)
         if not joints:
             expr = ring.to_expr(F)
+            if not expr.free_symbols:    # a number (sqrt(2)): part of the constant, no condition
+                k *= expr ** m
+                continue
             architecture.append((_decimals(expr) if ring.saw_float else expr, m))
             continue
         scale, F, expr = present(ring, F)
@@ -384,7 +387,7 @@ def _assemble(setup: Setup, columns, constant: sp.Expr, polys: list[sp.Poly], po
     architecture.sort(key=lambda t: str(t[0]))
     number = constant * k
     if ring.saw_float:
-        number = sp.Float(number, 15) if not number.is_Integer else number
+        number = sp.Float(number.evalf(15), 15) if not number.is_Integer else number
     const = number * sp.Mul(*[e ** m for e, m in architecture])
     return Determinant(columns, const, tuple(factors), tuple(architecture), point, used)
 
