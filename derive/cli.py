@@ -33,7 +33,37 @@ def _serial(args: argparse.Namespace):
     from .model import load_serial_model
     return load_serial_model(args.spec, numeric=getattr(args, "numeric", False),
                              base_link=getattr(args, "base", None),
-                             tip_link=getattr(args, "tip", None))
+                             tip_link=getattr(args, "tip", None), snap=recognition(args))
+
+
+def _tolerance(text: str):
+    from .snap import parse_tolerance
+    try:
+        return parse_tolerance(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_recognition(p: argparse.ArgumentParser) -> None:
+    """``--snap TOL`` and ``--exact-input``: how URDF geometry is recognised (derive.snap)."""
+    from .snap import DEFAULT_ANGLE, DEFAULT_LENGTH
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--snap", metavar="ANGLE[,LENGTH]", type=_tolerance, default=None,
+                   help="URDF input: take angles within ANGLE rad of a multiple of pi/12, "
+                   "axes within ANGLE of an exact direction and lengths below LENGTH m as "
+                   f"exact (default {DEFAULT_ANGLE:g},{DEFAULT_LENGTH:g}); every change is "
+                   "reported")
+    g.add_argument("--exact-input", action="store_true",
+                   help="URDF input: use every number exactly as the file writes it")
+
+
+def recognition(args: argparse.Namespace):
+    """The ``snap`` argument of load_spec from --snap / --exact-input."""
+    from .spec import SPEC_SNAP
+    if getattr(args, "exact_input", False):
+        return None
+    snap = getattr(args, "snap", None)
+    return SPEC_SNAP if snap is None else snap
 
 
 def _joint_name(joint) -> str:
@@ -51,6 +81,7 @@ def _names_json(spec) -> dict:
 def cmd_jacobian(args: argparse.Namespace) -> int:
     from . import render
     from .serial import ROWS
+    from .urdf import recognition_json, recognition_lines
     model = _serial(args)
     spec = model.spec
     try:
@@ -63,13 +94,15 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
             "name": spec.name, "joints": [str(q) for q in model.q], **_names_json(spec),
             "parameters": render.parameters_json(spec.parameters),
             "frame": args.frame, "point": args.point, "rows": list(ROWS),
-            "matrix": render.matrix_json(J)}))
+            "matrix": render.matrix_json(J), **recognition_json(spec)}))
     elif args.format == "latex":
+        print("".join(f"% {line}\n" for line in recognition_lines(spec)), end="")
         print(render.matrix_latex(J, model.q, "J"))
     else:
         print(f"{spec.name}: geometric Jacobian J ({J.rows}x{J.cols}), twist [v; w], linear "
               "rows first")
         print(f"frame: {args.frame}   point: {point}   convention: {spec.convention}")
+        print("\n".join(recognition_lines(spec)), end="\n" if recognition_lines(spec) else "")
         print("notation: s1 = sin(q1), c23 = cos(q2 + q3)\n")
         cols = [f"column {i + 1} (q{i + 1}{_joint_name(j)}, {j.type})"
                 for i, j in enumerate(spec.joints)]
@@ -79,6 +112,7 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
 
 def cmd_fk(args: argparse.Namespace) -> int:
     from . import notation, render
+    from .urdf import recognition_json, recognition_lines
     model = _serial(args)
     spec = model.spec
     try:
@@ -89,11 +123,14 @@ def cmd_fk(args: argparse.Namespace) -> int:
         print(render.dumps({
             "name": spec.name, "joints": [str(q) for q in model.q], **_names_json(spec),
             "parameters": render.parameters_json(spec.parameters),
-            "frame": args.frame, "wrt": "base", "matrix": render.matrix_json(T)}))
+            "frame": args.frame, "wrt": "base", "matrix": render.matrix_json(T),
+            **recognition_json(spec)}))
     elif args.format == "latex":
+        print("".join(f"% {line}\n" for line in recognition_lines(spec)), end="")
         print(render.matrix_latex(T, model.q, "T"))
     else:
         print(f"{spec.name}: pose of frame {args.frame} in the base frame (4x4 homogeneous)")
+        print("\n".join(recognition_lines(spec)), end="\n" if recognition_lines(spec) else "")
         print("notation: s1 = sin(q1), c23 = cos(q2 + q3)\n")
         names = ["R11", "R12", "R13", "px", "R21", "R22", "R23", "py",
                  "R31", "R32", "R33", "pz"]
@@ -113,6 +150,7 @@ def _add_common(p: argparse.ArgumentParser, formats: bool = True) -> None:
                    "(default: the root link)")
     p.add_argument("--tip", metavar="LINK", help="URDF input: last link of the chain, the tool "
                    "frame (default: the one leaf below the base)")
+    add_recognition(p)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -3,13 +3,14 @@ from __future__ import annotations
 
 from .errors import SpecError
 from .serial import SerialModel
-from .spec import load_spec
+from .spec import SPEC_SNAP, load_spec
 
 
 def load_serial_model(path: str, *, numeric: bool = False, base_link: str | None = None,
-                      tip_link: str | None = None) -> SerialModel:
-    """The model of a DH spec, a URDF spec or a .urdf file (chain ``base_link`` -> ``tip_link``)."""
-    spec = load_spec(path, base_link=base_link, tip_link=tip_link)
+                      tip_link: str | None = None, snap=SPEC_SNAP) -> SerialModel:
+    """The model of a DH spec, a URDF spec or a .urdf file (chain ``base_link`` -> ``tip_link``;
+    ``snap`` as for :func:`derive.spec.load_spec`)."""
+    spec = load_spec(path, base_link=base_link, tip_link=tip_link, snap=snap)
     if spec.kind != "serial":
         raise SpecError(f"this command needs a serial chain, not kind {spec.kind!r}", file=path)
     return SerialModel(spec, numeric_geometry=numeric)

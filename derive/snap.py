@@ -314,15 +314,15 @@ def summary(snaps: tuple[Snap, ...], deviation: Deviation | None,
             tolerance: Tolerance | None) -> str:
     """One paragraph for text output: what was snapped, by how much, and what it does."""
     if tolerance is None:
-        return "geometry read exactly as written (--exact-input): nothing snapped"
+        return "read exactly as written (--exact-input): nothing snapped"
     if not snaps:
-        return f"geometry recognition ({tolerance.describe()}): nothing snapped"
+        return f"nothing snapped (tolerances: {tolerance.describe()})"
     by_unit: dict[str, float] = {}
     for s in snaps:
         by_unit[s.unit] = max(by_unit.get(s.unit, 0.0), s.change)
     largest = ", ".join(f"{v:.2g} {u}" for u, v in sorted(by_unit.items(), reverse=True))
     text = (f"snapped {len(snaps)} value{'s' if len(snaps) != 1 else ''} to exact geometry "
-            f"({tolerance.describe()}; largest change {largest})")
+            f"(tolerances: {tolerance.describe()}; largest change {largest})")
     if deviation is not None:
         text += (f"; link frames move by at most {deviation.position:.2g} m, "
                  f"{deviation.orientation:.2g} rad at {deviation.configurations}, by at most "

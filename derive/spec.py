@@ -276,16 +276,23 @@ def load_serial(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]) -> Ser
                       symbols=symbols, tasks=tasks)
 
 
-def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None = None):
+SPEC_SNAP = "spec"   # load_spec's snap: recognition as the spec says (default tolerances)
+
+
+def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None = None,
+              snap=SPEC_SNAP):
     """Load and validate any spec file; raises SpecError with file, line and field.
 
     A ``.urdf`` (or ``.xml``) file is read as a URDF, the chain running from ``base_link`` to
     ``tip_link`` (:func:`derive.urdf.load_urdf`); a YAML spec of ``kind: urdf`` names its URDF
-    and links itself.
+    and links itself. ``snap`` is the command line's recognition of URDF geometry
+    (:mod:`derive.snap`): a Tolerance, None (``--exact-input``) or SPEC_SNAP (the spec's own
+    ``snap`` field, else the default tolerances).
     """
     from . import urdf
     if urdf.is_urdf_path(path):
-        return urdf.load_urdf(path, base_link, tip_link)
+        return urdf.load_urdf(path, base_link, tip_link,
+                              urdf.DEFAULT_RECOGNITION if snap == SPEC_SNAP else snap)
     if base_link is not None or tip_link is not None:
         raise SpecError("--base/--tip select the links of a .urdf file; a spec of kind urdf "
                         "names them as base_link and tip_link", file=path)
@@ -297,7 +304,10 @@ def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None =
     if kind == "serial":
         return load_serial(doc, fields)
     if kind == "urdf":
-        return urdf.load_urdf_kind(doc, fields)
+        return urdf.load_urdf_kind(doc, fields, snap)
+    if snap != SPEC_SNAP:
+        raise SpecError("--snap/--exact-input recognise the geometry of URDF input; a spec "
+                        f"of kind {kind} writes its geometry exactly", file=path)
     if kind == "closed_chain":
         from .closed.spec import load_closed_chain
         return load_closed_chain(doc, fields)

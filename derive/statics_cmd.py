@@ -10,19 +10,24 @@ from .errors import SpecError
 
 
 def _model(args: argparse.Namespace):
+    from .cli import recognition
     from .model import load_serial_model
-    return load_serial_model(args.spec, base_link=args.base, tip_link=args.tip)
+    return load_serial_model(args.spec, base_link=args.base, tip_link=args.tip,
+                             snap=recognition(args))
 
 
 def _add_spec(p: argparse.ArgumentParser) -> None:
+    from .cli import add_recognition
     p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
     p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain")
     p.add_argument("--tip", metavar="LINK", help="URDF input: last link, the tool frame")
+    add_recognition(p)
 
 
 def cmd_statics(args: argparse.Namespace) -> int:
     from . import notation, render
     from .statics import inward_recursion, joint_torques, wrench_symbols
+    from .urdf import recognition_json, recognition_lines
     model = _model(args)
     spec = model.spec
     if args.tool_frame:
@@ -37,12 +42,16 @@ def cmd_statics(args: argparse.Namespace) -> int:
         print(render.dumps({"name": spec.name, "joints": [str(q) for q in model.q],
                             "parameters": render.parameters_json(spec.parameters),
                             "wrench": [str(s) for s in w], "frame": frame,
-                            "tau": [notation.plain(e) for e in tau]}))
+                            "tau": [notation.plain(e) for e in tau],
+                            **recognition_json(spec)}))
     elif args.format == "latex":
+        print("".join(f"% {line}\n" for line in recognition_lines(spec)), end="")
         print(render.matrix_latex(tau, model.q, "\\tau"))
     else:
         print(f"{spec.name}: joint torques (forces for prismatic joints) holding the tool "
               f"wrench, by {route}")
+        for line in recognition_lines(spec):
+            print(line)
         print(f"wrench [{' '.join(str(s) for s in w)}]: force, and moment about the tool "
               f"origin, in the {frame} frame")
         print("notation: s1 = sin(q1), c23 = cos(q2 + q3)\n")
@@ -88,6 +97,7 @@ def cmd_manipulability(args: argparse.Namespace) -> int:
                                  isotropy, part_evaluator, part_rows, solution_text,
                                  velocity_ellipsoid, yoshikawa, yoshikawa_symbolic,
                                  part_jacobian)
+    from .urdf import recognition_json, recognition_lines
     model = _model(args)
     try:
         q = _configuration(args.at, model)
@@ -119,9 +129,11 @@ def cmd_manipulability(args: argparse.Namespace) -> int:
                     "solutions": [solution_text(s, model) for s in iso.solutions]}
         out["parts"][part] = entry
     if args.format == "json":
-        print(render.dumps(out))
+        print(render.dumps({**out, **recognition_json(model.spec)}))
         return 0
     print(f"{model.spec.name}: manipulability, linear and angular parts of J separately")
+    for line in recognition_lines(model.spec):
+        print(line)
     print("at q = (" + ", ".join(f"{x:.6g}" for x in q) + ")\n")
     for part, e in out["parts"].items():
         print(f"{part} part ({' '.join(e['rows'])})")

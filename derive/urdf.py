@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import textwrap
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Literal
@@ -32,7 +33,7 @@ from .chain import Motion, Vec, axis_motions, is_zero, origin_motions
 from .errors import SpecError
 from .snap import (Deviation, Snap, Tolerance, exact_angle, exact_axis, exact_length,
                    frame_deviation, numeric_joint, parse_tolerance, summary)
-from .spec import _C_KEYWORDS, Pose, joint_symbols, load_name
+from .spec import _C_KEYWORDS, SPEC_SNAP, Pose, joint_symbols, load_name
 from .xmltree import Element, read_xml
 from .yamlnodes import Doc
 
@@ -537,12 +538,12 @@ def _spec_tolerance(doc: Doc, fields: dict) -> Tolerance | None:
         raise doc.error(node, "snap", str(exc)) from None
 
 
-def load_urdf_kind(doc: Doc, fields: dict, tolerance: Tolerance | None | str = "spec"
+def load_urdf_kind(doc: Doc, fields: dict, tolerance: Tolerance | None | str = SPEC_SNAP
                    ) -> UrdfSpec:
     """A spec file of ``kind: urdf``: name, urdf (path relative to the spec), base_link and
     tip_link (optional, defaults as for :func:`load_urdf`), snap (optional: ``false`` reads
     the file exactly as written, ``{angle: rad, length: m}`` sets the tolerances). A
-    ``tolerance`` other than "spec" (the command line's) overrides the spec's snap."""
+    ``tolerance`` other than SPEC_SNAP (the command line's) overrides the spec's snap."""
     doc.check_keys(fields, URDF_FIELDS, "")
     name = load_name(doc, fields)
     if "urdf" not in fields:
@@ -555,10 +556,24 @@ def load_urdf_kind(doc: Doc, fields: dict, tolerance: Tolerance | None | str = "
     try:
         base, tip = select_links(robot, links.get("base_link"), links.get("tip_link"))
         return build_spec(robot, base, tip, name=name, path=doc.path,
-                          tolerance=spec_tolerance if tolerance == "spec" else tolerance)
+                          tolerance=spec_tolerance if tolerance == SPEC_SNAP else tolerance)
     except SpecError as exc:
         if exc.file is not None:
             raise
         key = exc.field or ""
         node = fields[key][1] if key in fields else doc.root
         raise doc.error(node, key, exc.message) from None
+
+
+def recognition_lines(spec, width: int = 96) -> list[str]:
+    """What recognition did to a URDF chain, wrapped for text output; nothing for other
+    specs (a DH table is exact as written)."""
+    if not isinstance(spec, UrdfSpec):
+        return []
+    return textwrap.wrap("geometry: " + spec.snap_summary(), width,
+                         subsequent_indent="  ")
+
+
+def recognition_json(spec) -> dict:
+    """``snapped`` and ``snap`` (:meth:`UrdfSpec.snap_json`) for URDF chains, else nothing."""
+    return spec.snap_json() if isinstance(spec, UrdfSpec) else {}

@@ -32,10 +32,12 @@ def languages(text: str) -> tuple[str, ...]:
     return langs
 
 
-def render_spec(path: str, options: Options, langs: tuple[str, ...]) -> tuple[str, dict[str, str]]:
-    """(name, {filename: text}) for one spec; raises NoProvider for kinds without one."""
+def render_spec(path: str, options: Options, langs: tuple[str, ...], snap="spec"
+                ) -> tuple[str, dict[str, str]]:
+    """(name, {filename: text}) for one spec; raises NoProvider for kinds without one.
+    ``snap``: URDF recognition, as for :func:`derive.spec.load_spec`."""
     from ..spec import load_spec
-    spec = load_spec(path)
+    spec = load_spec(path, snap=snap)
     try:
         unit = build_unit(spec, runtime_params=options.runtime_params)
         cache: dict = {}
@@ -98,12 +100,13 @@ def stale_files(out: pathlib.Path, name: str, files: dict[str, str]) -> list[str
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    from ..cli import recognition
     options = Options(scalar=args.scalar, runtime_params=args.runtime_params)
     out = pathlib.Path(args.out)
     rendered: list[tuple[str, dict[str, str]]] = []
     for path in args.spec:
         try:
-            rendered.append(render_spec(path, options, args.lang))
+            rendered.append(render_spec(path, options, args.lang, recognition(args)))
         except NoProvider as exc:
             print(f"derive: skip {path}: {exc.message}", file=sys.stderr)
     if not rendered:
@@ -144,4 +147,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 if DIR/<name>/ differs from what would be "
                    "generated")
+    from ..cli import add_recognition
+    add_recognition(p)
     p.set_defaults(handler=cmd_generate)

@@ -114,6 +114,8 @@ def notes(model: SerialModel) -> list[str]:
         "layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]",
         "units: metres and radians (prismatic joints in metres)",
     ]
+    if spec.convention == "urdf":   # what recognition changed against the file as written
+        lines.append("URDF geometry: " + spec.snap_summary())
     for angles in ("zyz", "rpy"):
         if singular_everywhere(model, angles):
             lines.append(f"analytical_jacobian_{angles} omitted: that angle set is singular at "

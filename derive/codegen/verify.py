@@ -272,9 +272,9 @@ class Prepared:
     python: dict                       # the emitted Python module's namespace
 
 
-def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
+def prepare(path: str, *, template_dirs=(), extra_functions=(), snap="spec") -> Prepared:
     from ..spec import load_spec
-    spec = load_spec(path)
+    spec = load_spec(path, snap=snap)
     model = model_for(spec)
     try:
         baked = build_unit(spec, model=model)
@@ -302,10 +302,11 @@ def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
 
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
-                extra_functions=(), extra_oracles=()) -> Report:
-    """Generate, compile, load and compare; the report's ``ok`` is False on any failure."""
+                extra_functions=(), extra_oracles=(), snap="spec") -> Report:
+    """Generate, compile, load and compare; the report's ``ok`` is False on any failure.
+    ``snap``: URDF recognition, as for :func:`derive.spec.load_spec`."""
     return run_checks(prepare(path, template_dirs=template_dirs,
-                              extra_functions=extra_functions),
+                              extra_functions=extra_functions, snap=snap),
                       configs=configs, seed=seed, compilers=compilers, opt=opt,
                       extra_oracles=extra_oracles)
 
@@ -464,7 +465,9 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    report = verify_spec(args.spec, configs=args.configs, seed=args.seed)
+    from ..cli import recognition
+    report = verify_spec(args.spec, configs=args.configs, seed=args.seed,
+                         snap=recognition(args))
     print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
           f"{args.configs} random configurations (seed {args.seed})\n")
     print(report.table())
@@ -484,4 +487,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
     p.add_argument("--configs", type=int, default=8, help="random configurations (default 8)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    from ..cli import add_recognition
+    add_recognition(p)
     p.set_defaults(handler=cmd_verify)

@@ -11,6 +11,7 @@ from .. import notation, render
 from ..errors import SpecError
 from ..expr import parse_expression
 from ..serial import SerialModel
+from ..urdf import recognition_json, recognition_lines
 from .conditions import Condition, Local
 from .determinant import Determinant, Singularities
 from .printing import plain, product_text, sum_text, text
@@ -145,7 +146,7 @@ def to_text(result: Singularities, conditions, minors, loc: Local | None) -> str
     model = result.model
     q = model.q
     det = result.determinant
-    lines = [_title(result)]
+    lines = [_title(result)] + recognition_lines(model.spec)
     if not result.redundant:
         lines += _where(det)
     lines += ["notation: s1 = sin(q1), c23 = cos(q2 + q3)", ""]
@@ -194,9 +195,10 @@ def to_latex(result: Singularities, conditions, minors, loc: Local | None) -> st
         if lines:
             out += ["\\begin{aligned}", " \\\\\n".join(lines), "\\end{aligned}"]
         return out
+    comments = [f"% {line}" for line in recognition_lines(result.model.spec)]
     if not result.redundant:
-        return "\n".join(block(result.determinant, conditions, "\\det J"))
-    out = []
+        return "\n".join(comments + block(result.determinant, conditions, "\\det J"))
+    out = comments
     for m, conds in minors:
         if m.is_zero:
             continue
@@ -231,6 +233,7 @@ def to_json(result: Singularities, conditions, minors, loc: Local | None) -> str
     out: dict = {"name": spec.name, "joints": [str(q) for q in result.model.q],
                  "parameters": render.parameters_json(spec.parameters)}
     out.update(_det_json(result.determinant, conditions))
+    out.update(recognition_json(spec))
     if result.redundant:
         out["minors"] = [{"joints": [f"q{j + 1}" for j in m.columns], **_det_json(m, conds)}
                          for m, conds in minors]
