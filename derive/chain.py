@@ -11,6 +11,7 @@ angles before anything is multiplied out. That is what makes a planar pair come 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import sympy as sp
@@ -100,7 +101,7 @@ def _angle(y: sp.Expr, x: sp.Expr) -> sp.Expr:
     y sin is positive."""
     angle = sp.atan2(y, x)
     if angle.has(sp.Float):
-        return angle.evalf(18)
+        return angle.evalf(TRIG_DIGITS)
     if not angle.is_Atom and not isinstance(angle, sp.Mul):
         k = sp.Integer(round(float(angle) / (float(sp.pi) / 12)))
         c, s = sp.cos(k * sp.pi / 12), sp.sin(k * sp.pi / 12)
@@ -115,12 +116,18 @@ def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
     A numeric angle that is not a multiple of pi/12 (a rotation the file did not mean to be
     special: ``-1.8``, ``-1``) has no exact sine worth keeping (``cos(1)**2 + sin(1)**2``
     would never cancel): its sine and cosine are Floats, and the roundoff their products
-    leave is dropped (:func:`drop_roundoff`, relative to v's size, which a rotation keeps)."""
+    leave is dropped (:func:`drop_roundoff`, relative to v's size, which a rotation keeps).
+
+    Those sines are computed to TRIG_DIGITS digits, more than a double written in a file
+    carries, and sympy keeps the larger precision in every product: a Float of that precision
+    marks a value that went through such a product, the only kind that can cancel to
+    roundoff (sums of lengths as written cannot). Vectors without one are left alone."""
     c, s = sp.cos(angle), sp.sin(angle)
     floats = False
     if angle.is_number and (c.has(sp.cos, sp.sin) or s.has(sp.cos, sp.sin) or
                             c.has(sp.Float) or s.has(sp.Float)):
-        c, s = sp.Float(c.evalf(18), 18), sp.Float(s.evalf(18), 18)
+        c, s = sp.Float(c.evalf(TRIG_DIGITS), TRIG_DIGITS), \
+            sp.Float(s.evalf(TRIG_DIGITS), TRIG_DIGITS)
         floats = True
     x, y, z = v
     if axis == "x":
@@ -129,49 +136,67 @@ def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
         out = (c * x + s * z, y, -s * x + c * z)
     else:
         out = (c * x - s * y, s * x + c * y, z)
-    if not (floats or any(e.has(sp.Float) for e in v)):
+    if not (floats or any(_computed(e) for e in v)):
         return out
-    size = max(magnitude(e) for e in v)
-    return tuple(drop_roundoff(e, ROUNDOFF * size) for e in out)  # type: ignore[return-value]
+    sizes: dict = {}
+    size = max(magnitude(e, sizes) for e in v)
+    return tuple(drop_roundoff(e, ROUNDOFF * size, sizes) for e in out)  # type: ignore
 
 
 ROUNDOFF = 1e-12   # relative size below which a coefficient of a Float product is roundoff
+TRIG_DIGITS = 18   # digits of the Float sine and cosine of a numeric angle
+_DOUBLE_BITS = 53
 
 
-def magnitude(e: sp.Expr) -> float:
+@lru_cache(maxsize=1 << 16)
+def _computed(e: sp.Expr) -> bool:
+    """e holds a Float of more than double precision: a product of Float sines (memoised:
+    the chain meets the same subexpressions again and again)."""
+    if isinstance(e, sp.Float):
+        return e._prec > _DOUBLE_BITS
+    return any(_computed(a) for a in e.args)
+
+
+def magnitude(e: sp.Expr, memo: dict | None = None) -> float:
     """An upper bound of |e| with every sine, cosine and symbol taken as 1 (its size)."""
     if e.is_Number:
         return abs(float(e))
+    if memo is not None and e in memo:
+        return memo[e]
+    out = 1.0
     if e.is_Add:
-        return sum(magnitude(a) for a in e.args)
-    if e.is_Mul:
-        out = 1.0
+        out = sum(magnitude(a, memo) for a in e.args)
+    elif e.is_Mul:
         for a in e.args:
-            out *= magnitude(a)
-        return out
-    if e.is_Pow and e.exp.is_Integer and e.exp > 0:
-        return magnitude(e.base) ** int(e.exp)
-    return 1.0
+            out *= magnitude(a, memo)
+    elif e.is_Pow and e.exp.is_Integer and e.exp > 0:
+        out = magnitude(e.base, memo) ** int(e.exp)
+    if memo is not None:
+        memo[e] = out
+    return out
 
 
-def drop_roundoff(e: sp.Expr, below: float) -> sp.Expr:
+def drop_roundoff(e: sp.Expr, below: float, memo: dict | None = None) -> sp.Expr:
     """e without the terms whose size (:func:`magnitude`, times that of the factors they are
     multiplied by) is below ``below``: what is left of terms that cancelled in floating
     point. Sums are walked wherever they sit (``(0.36*s4 + 8.5e-18)*c2``)."""
+    memo = {} if memo is None else memo
     if e.is_Add:
-        kept = [drop_roundoff(a, below) for a in e.args if magnitude(a) >= below]
+        kept = [drop_roundoff(a, below, memo) for a in e.args if magnitude(a, memo) >= below]
         return sp.Add(*kept)
     if e.is_Mul:
-        sizes = [magnitude(a) for a in e.args]
+        sizes = [magnitude(a, memo) for a in e.args]
         total = 1.0
         for m in sizes:
             total *= m
         if total < below:
             return sp.Integer(0)
+        if not any(a.is_Add for a in e.args):
+            return e
         args = []
         for a, m in zip(e.args, sizes):
             others = total / m if m else 0.0
-            args.append(drop_roundoff(a, below / others) if a.is_Add and others else a)
+            args.append(drop_roundoff(a, below / others, memo) if a.is_Add and others else a)
         return sp.Mul(*args)
     return e
 
