@@ -12,27 +12,28 @@ from typing import TextIO
 
 import numpy as np
 
-from .document import Report, Section
-from .sections import (Progress, figure_section, kinematics_section, manipulability_section,
-                       singularity_section, spec_section, statics_section, timing_section,
-                       verification_section)
+from derive.report.document import Report, Section
+from derive.report.sections import (Progress, figure_section, kinematics_section,
+                                    manipulability_section, singularity_section, spec_section,
+                                    statics_section, timing_section, verification_section)
 
 SEED = 20261213
 
 
 def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool = True,
                  base_link: str | None = None, tip_link: str | None = None,
-                 verify: bool = True) -> Report:
+                 verify: bool = True, snap="spec") -> Report:
     """Everything the report shows; ``verify`` runs ``derive verify`` (compiles the emitted
-    code, seconds) for its section."""
-    from ..manipulability import task_jacobian
-    from ..model import load_serial_model
-    from ..spec import load_spec
-    from ..statics import joint_torques
-    spec = load_spec(spec_path, base_link=base_link, tip_link=tip_link)
+    code, seconds) for its section; ``snap``: URDF recognition, as for
+    :func:`derive.spec.load.load_spec`."""
+    from derive.analysis.manipulability import task_jacobian
+    from derive.analysis.statics import joint_torques
+    from derive.kinematics.model import load_serial_model
+    from derive.spec.load import load_spec
+    spec = load_spec(spec_path, base_link=base_link, tip_link=tip_link, snap=snap)
     if spec.kind == "closed_chain":
         return _closed_report(spec_path, stream, progress, verify)
-    model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link)
+    model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link, snap=snap)
     name = model.spec.name
     prog = Progress(name, stream, progress)
     rng = np.random.default_rng(SEED)
@@ -60,8 +61,8 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
 
 
 def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Report:
-    from ..spec import load_spec
-    from .closed import closed_sections
+    from derive.report.closed import closed_sections
+    from derive.spec.load import load_spec
     name = load_spec(spec_path).name
     prog = Progress(name, stream, progress)
     name, sections, exprs, _, _ = closed_sections(spec_path, prog)
@@ -75,8 +76,8 @@ def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Repo
 
 def _typeset(sections: list[Section], prog: Progress) -> None:
     """Render every formula once, timed as a step (the HTML writer then reads the cache)."""
-    from . import mathsvg
-    from .document import section_formulas
+    from derive.report import mathsvg
+    from derive.report.document import section_formulas
     latex = sorted(set(section_formulas(sections)))
     with prog.step(f"typesetting {len(latex)} formulas"):
         for text in latex:
@@ -88,7 +89,7 @@ def _typeset(sections: list[Section], prog: Progress) -> None:
 
 def render_report(report: Report) -> dict[str, bytes]:
     """File name -> contents: ``<name>.md``, ``<name>.html`` and the figures' PNGs."""
-    from . import html, markdown
+    from derive.report import html, markdown
     files = {f"{report.name}.md": markdown.render(report).encode("utf-8"),
              f"{report.name}.html": html.render(report).encode("utf-8")}
     for fig in report.figures():

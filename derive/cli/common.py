@@ -1,0 +1,70 @@
+"""What every subcommand that reads a spec shares: its arguments and the serial model."""
+from __future__ import annotations
+
+import argparse
+
+
+def frame_arg(text: str) -> str | int:
+    if text in ("base", "tool"):
+        return text
+    if text.isdigit():
+        return int(text)
+    raise argparse.ArgumentTypeError(f"frame must be base, tool or a link number, got {text!r}")
+
+
+def point_arg(text: str) -> str | int:
+    if text in ("tool", "wrist"):
+        return text
+    if text.isdigit():
+        return int(text)
+    raise argparse.ArgumentTypeError(f"point must be tool, wrist or a link number, got {text!r}")
+
+
+def serial_model(args: argparse.Namespace):
+    from derive.kinematics.model import load_serial_model
+    return load_serial_model(args.spec, numeric=getattr(args, "numeric", False),
+                             base_link=getattr(args, "base", None),
+                             tip_link=getattr(args, "tip", None), snap=recognition(args))
+
+
+def tolerance_arg(text: str):
+    from derive.spec.snap import parse_tolerance
+    try:
+        return parse_tolerance(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_recognition(p: argparse.ArgumentParser) -> None:
+    """``--snap`` and ``--exact-input``: how URDF geometry is recognised (derive.spec.snap)."""
+    from derive.spec.snap import DEFAULT_ANGLE, DEFAULT_LENGTH
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--snap", metavar="ANGLE[,LENGTH]", type=tolerance_arg, default=None,
+                   help="URDF input: take angles within ANGLE rad of a multiple of pi/12, "
+                   "axes within ANGLE of an exact direction and lengths below LENGTH m as "
+                   f"exact (default {DEFAULT_ANGLE:g},{DEFAULT_LENGTH:g}); every change is "
+                   "reported")
+    g.add_argument("--exact-input", action="store_true",
+                   help="URDF input: use every number exactly as the file writes it")
+
+
+def recognition(args: argparse.Namespace):
+    """The ``snap`` argument of load_spec from --snap / --exact-input."""
+    from derive.spec.snap import SPEC_SNAP
+    if getattr(args, "exact_input", False):
+        return None
+    snap = getattr(args, "snap", None)
+    return SPEC_SNAP if snap is None else snap
+
+
+def add_common(p: argparse.ArgumentParser, formats: bool = True) -> None:
+    p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
+    if formats:
+        p.add_argument("--format", choices=("text", "latex", "json"), default="text")
+    p.add_argument("--numeric", action="store_true",
+                   help="substitute the parameters' default values")
+    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain "
+                   "(default: the root link)")
+    p.add_argument("--tip", metavar="LINK", help="URDF input: last link of the chain, the tool "
+                   "frame (default: the one leaf below the base)")
+    add_recognition(p)

@@ -1,0 +1,47 @@
+"""Any spec file to its frozen spec object: DH tables, URDF chains and closed chains.
+
+The one entry point of the input stage: :func:`load_spec` reads the file and hands it to the
+loader of its kind (:mod:`.serial`, :mod:`.urdf`, :mod:`.closed`).
+"""
+from __future__ import annotations
+
+from derive.errors import SpecError
+from derive.spec import urdf
+from derive.spec.closed import load_closed_chain
+from derive.spec.serial import load_serial
+from derive.spec.snap import SPEC_SNAP
+from derive.spec.yamlnodes import read_doc
+
+
+def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None = None,
+              snap=SPEC_SNAP):
+    """Load and validate any spec file; raises SpecError with file, line and field.
+
+    A ``.urdf`` (or ``.xml``) file is read as a URDF, the chain running from ``base_link`` to
+    ``tip_link`` (:func:`derive.spec.urdf.load_urdf`); a YAML spec of ``kind: urdf`` names its
+    URDF and links itself. ``snap`` is the command line's recognition of URDF geometry
+    (:mod:`derive.spec.snap`): a Tolerance, None (``--exact-input``) or SPEC_SNAP (the spec's
+    own ``snap`` field, else the default tolerances).
+    """
+    if urdf.is_urdf_path(path):
+        return urdf.load_urdf(path, base_link, tip_link,
+                              urdf.DEFAULT_RECOGNITION if snap == SPEC_SNAP else snap)
+    if base_link is not None or tip_link is not None:
+        raise SpecError("--base/--tip select the links of a .urdf file; a spec of kind urdf "
+                        "names them as base_link and tip_link", file=path)
+    doc = read_doc(path)
+    fields = doc.mapping(doc.root, "")
+    kind = "serial"
+    if "kind" in fields:
+        kind = doc.string(fields["kind"][1], "kind")
+    if kind == "serial":
+        return load_serial(doc, fields)
+    if kind == "urdf":
+        return urdf.load_urdf_kind(doc, fields, snap)
+    if snap != SPEC_SNAP:
+        raise SpecError("--snap/--exact-input recognise the geometry of URDF input; a spec "
+                        f"of kind {kind} writes its geometry exactly", file=path)
+    if kind == "closed_chain":
+        return load_closed_chain(doc, fields)
+    raise doc.error(fields["kind"][1], "kind",
+                    f"unknown kind {kind!r} (serial, urdf, closed_chain)")
