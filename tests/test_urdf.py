@@ -63,6 +63,10 @@ CASES = [
                  marks=slow),
     pytest.param("erd:baxter_description/urdf/baxter.urdf", "torso", "left_hand_link",
                  id="baxter_left", marks=slow),
+    pytest.param("erd:tiago_description/robots/tiago_no_hand.urdf", "torso_lift_link",
+                 "arm_tool_link", id="tiago_arm", marks=slow),
+    pytest.param("erd:so_arm_description/urdf/so101.urdf", "base_link", "gripper_frame_link",
+                 id="so101_frame", marks=slow),
     pytest.param("robots/ur5.urdf", None, None, id="robots_ur5"),
     pytest.param("tests/data/odd_axes.urdf", None, "tip_a", id="odd_axes_a"),
     pytest.param("tests/data/odd_axes.urdf", None, "tip_b", id="odd_axes_b"),
@@ -117,25 +121,50 @@ class PinocchioChain:
         return np.vstack([R.T @ J[:3], R.T @ J[3:]])
 
 
+def bounds(spec) -> tuple[float, float, float]:
+    """(position m, orientation rad, linear Jacobian entries) by which the recognised chain
+    may differ from Pinocchio's reading of the file as written: TOL plus the printed bound;
+    a linear column w x r changes by at most |dw| |r| + 2 dp (r at most the chain's reach)."""
+    dev = spec.deviation
+    if dev is None:
+        return TOL, TOL, TOL
+    reach = sum(float(np.linalg.norm([float(c) for c in p.xyz]))
+                for j in spec.joints for p in j.written_origins) + \
+        sum(float(np.linalg.norm([float(c) for c in p.xyz])) for p in spec.written_tip_origins)
+    dp, dr = dev.bound_position, dev.bound_orientation
+    return TOL + dp, TOL + dr, TOL + dr * reach + 2 * dp
+
+
+def assert_pose_near(T: np.ndarray, expected: np.ndarray, dp: float, dr: float, msg="") -> None:
+    from derive.spec.snap import rotation_distance
+    assert np.linalg.norm(T[:3, 3] - expected[:3, 3]) <= dp, msg
+    assert rotation_distance(T[:3, :3], expected[:3, :3]) <= dr, msg
+
+
 @pytest.mark.parametrize("name,base,tip", CASES)
 def test_jacobians_and_frames_match_pinocchio(name, base, tip, rng):
+    """The recognised chain against Pinocchio on the file as written, within the printed
+    deviation bound; the chain read with --exact-input to 1e-10."""
     path = _path(name)
-    spec = load_urdf(path, base, tip)
-    model = SerialModel(spec)
-    pc = PinocchioChain(path, spec)
-    J = evaluator(model.J, model.q)
-    J_tool = evaluator(model.jacobian(frame="tool"), model.q)
-    T = evaluator(model.fk, model.q)
-    links = [evaluator(model.pose(k + 1), model.q) for k in range(model.n)]
-    for _ in range(3):
-        q = ref.random_q(spec, rng)
-        pc.configure(q)
-        np.testing.assert_allclose(J(*q), pc.jacobian(pc.tip, local=False), rtol=0, atol=TOL)
-        np.testing.assert_allclose(J_tool(*q), pc.jacobian(pc.tip, local=True), rtol=0,
-                                   atol=TOL)
-        np.testing.assert_allclose(T(*q), pc.placement(pc.tip), rtol=0, atol=TOL)
-        for k, f in enumerate(links):
-            np.testing.assert_allclose(f(*q), pc.placement(pc.links[k]), rtol=0, atol=TOL)
+    pc = None
+    for spec in (load_urdf(path, base, tip), load_urdf(path, base, tip, tolerance=None)):
+        model = SerialModel(spec)
+        pc = pc or PinocchioChain(path, spec)
+        dp, dr, dj = bounds(spec)
+        J = evaluator(model.J, model.q)
+        J_tool = evaluator(model.jacobian(frame="tool"), model.q)
+        T = evaluator(model.fk, model.q)
+        links = [evaluator(model.pose(k + 1), model.q) for k in range(model.n)]
+        for _ in range(3):
+            q = ref.random_q(spec, rng)
+            pc.configure(q)
+            for got, ref_J in ((J(*q), pc.jacobian(pc.tip, local=False)),
+                               (J_tool(*q), pc.jacobian(pc.tip, local=True))):
+                np.testing.assert_allclose(got[:3], ref_J[:3], rtol=0, atol=dj)
+                np.testing.assert_allclose(got[3:], ref_J[3:], rtol=0, atol=dr)
+            assert_pose_near(T(*q), pc.placement(pc.tip), dp, dr)
+            for k, f in enumerate(links):
+                assert_pose_near(f(*q), pc.placement(pc.links[k]), dp, dr, f"link {k + 1}")
 
 
 @pytest.mark.parametrize("name,base,tip", [c for c in CASES if c.id in
@@ -200,8 +229,11 @@ def test_every_chain_of_every_shipped_urdf_matches_pinocchio(rng):
             pc = PinocchioChain(str(f), spec)
             q = ref.random_q(spec, rng)
             pc.configure(q)
-            np.testing.assert_allclose(evaluator(model.J, model.q)(*q),
-                                       pc.jacobian(pc.tip, local=False), rtol=0, atol=TOL,
+            _, dr, dj = bounds(spec)
+            J, expected = evaluator(model.J, model.q)(*q), pc.jacobian(pc.tip, local=False)
+            np.testing.assert_allclose(J[:3], expected[:3], rtol=0, atol=dj,
+                                       err_msg=f"{f.name} -> {leaf}")
+            np.testing.assert_allclose(J[3:], expected[3:], rtol=0, atol=dr,
                                        err_msg=f"{f.name} -> {leaf}")
             checked += 1
     assert checked > 300 and refused < checked

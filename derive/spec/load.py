@@ -34,13 +34,13 @@ def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None =
     kind = "serial"
     if "kind" in fields:
         kind = doc.string(fields["kind"][1], "kind")
-    if kind == "serial":
-        return load_serial(doc, fields)
     if kind == "urdf":
         return urdf.load_urdf_kind(doc, fields, snap)
     if snap != SPEC_SNAP:
         raise SpecError("--snap/--exact-input recognise the geometry of URDF input; a spec "
                         f"of kind {kind} writes its geometry exactly", file=path)
+    if kind == "serial":
+        return load_serial(doc, fields)
     if kind == "closed_chain":
         return load_closed_chain(doc, fields)
     raise doc.error(fields["kind"][1], "kind",
