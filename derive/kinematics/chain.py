@@ -154,11 +154,13 @@ def _computed(e: sp.Expr) -> bool:
     the chain meets the same subexpressions again and again)."""
     if isinstance(e, sp.Float):
         return e._prec > _DOUBLE_BITS
-    return any(_computed(a) for a in e.args)
+    return isinstance(e, sp.Basic) and any(_computed(a) for a in e.args)
 
 
 def magnitude(e: sp.Expr, memo: dict | None = None) -> float:
     """An upper bound of |e| with every sine, cosine and symbol taken as 1 (its size)."""
+    if not isinstance(e, sp.Basic):
+        return abs(float(e))
     if e.is_Number:
         return abs(float(e))
     if memo is not None and e in memo:
@@ -181,6 +183,8 @@ def drop_roundoff(e: sp.Expr, below: float, memo: dict | None = None) -> sp.Expr
     multiplied by) is below ``below``: what is left of terms that cancelled in floating
     point. Sums are walked wherever they sit (``(0.36*s4 + 8.5e-18)*c2``)."""
     memo = {} if memo is None else memo
+    if not isinstance(e, sp.Basic):
+        return e
     if e.is_Add:
         kept = [drop_roundoff(a, below, memo) for a in e.args if magnitude(a, memo) >= below]
         return sp.Add(*kept)

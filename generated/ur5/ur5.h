@@ -11,6 +11,7 @@
  *   velocity
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians (prismatic joints in metres)
+ * URDF geometry: nothing snapped (tolerances: angles 5e-05 rad, lengths 1e-06 m)
  * statics: wrench [f; n] = force and moment about the tool origin, base frame; tau = J^T
  *   [f; n]
  * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
