@@ -73,6 +73,8 @@ class TrigRing:
         self._own = set(self.s.values()) | set(self.c.values())
         self.saw_float = False
         self._gens: tuple[sp.Symbol, ...] | None = None
+        self._known: list[sp.Poly] = []           # irreducible factors met so far
+        self._halves: dict[sp.Poly, tuple] = {}   # raw factor -> its half-angle factoring
 
     # -- generators ---------------------------------------------------------------------------
     @property
@@ -217,7 +219,7 @@ class TrigRing:
         normal form (degree <= 1 in each s_i)."""
         if P.is_zero:
             return sp.Integer(0), []
-        constant, raw = P.factor_list()
+        constant, raw = self._factor_list(P)
         constant = sp.Rational(constant)
         forms: list[tuple[sp.Poly, int]] = []        # (half-angle form or plain factor, mult)
         for R, m in raw:
@@ -229,10 +231,12 @@ class TrigRing:
                 # factors do go through, so that (1 - c)(1 + c) becomes s^2.
                 forms.append((R, m))
                 continue
-            H = self._homogenize(R)
-            if H.is_zero:
+            if R not in self._halves:
+                H = self._homogenize(R)
+                self._halves[R] = (sp.Integer(0), []) if H.is_zero else H.factor_list()
+            content, parts = self._halves[R]
+            if content == 0:
                 return sp.Integer(0), []
-            content, parts = H.factor_list()
             constant *= sp.Rational(content) ** m
             forms += [(F, e * m) for F, e in parts]
         out: dict[sp.Poly, int] = {}
@@ -244,6 +248,32 @@ class TrigRing:
             else:
                 out[G] = out.get(G, 0) + m
         return constant, sorted(out.items(), key=lambda t: _poly_key(t[0]))
+
+    def _factor_list(self, P: sp.Poly) -> tuple[sp.Expr, list[tuple[sp.Poly, int]]]:
+        """P.factor_list(), with the irreducible factors of earlier calls divided out first.
+
+        The minors of a redundant arm, and the blocks of one determinant, share most of their
+        factors (s2, c5, an elbow factor): exact division by a known factor is cheap next to
+        multivariate factoring, and what is left to factor is smaller."""
+        found: list[tuple[sp.Poly, int]] = []
+        rest = P
+        for K in self._known:
+            if K.gens != rest.gens:
+                continue
+            m = 0
+            while rest.total_degree() >= K.total_degree() and all(
+                    a >= b for a, b in zip(rest.degree_list(), K.degree_list())):
+                quotient, remainder = rest.div(K)
+                if not remainder.is_zero:
+                    break
+                rest, m = quotient, m + 1
+            if m:
+                found.append((K, m))
+        constant, raw = rest.factor_list()
+        for R, _ in raw:
+            if R not in self._known:
+                self._known.append(R)
+        return constant, found + raw
 
     def _multilinear(self, R: sp.Poly) -> bool:
         pos = {g: k for k, g in enumerate(R.gens)}
