@@ -25,7 +25,16 @@ from derive.codegen.straightline import Program, lower
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-TEMPLATES = REPO / "templates"
+
+
+def templates_dir() -> pathlib.Path:
+    """The templates: ``templates/`` of the checkout, or the copy an installed wheel carries as
+    the package data ``derive.templates`` (pyproject.toml maps that package to ``templates/``)."""
+    installed = pathlib.Path(__file__).resolve().parents[1] / "templates"
+    return installed if installed.is_dir() else REPO / "templates"
+
+
+TEMPLATES = templates_dir()
 # |got - expected| <= tol * (1 + |expected|) in test_<name>.c
 SELFTEST_TOLERANCE = {"double": 1e-9, "float": 2e-4}
 
@@ -36,6 +45,12 @@ def _repo_relative(path: str) -> str:
         return p.resolve().relative_to(REPO).as_posix()
     except ValueError:
         return p.as_posix()
+
+
+def comment_path(path: str) -> str:
+    """The spec path as a line comment of a build file may show it: repository-relative, and
+    anything but printable ASCII (a newline would end the comment) replaced by ``?``."""
+    return re.sub(r"[^\x20-\x7e]", "?", _repo_relative(path))
 
 
 @dataclass
