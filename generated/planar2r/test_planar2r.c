@@ -92,7 +92,7 @@ static const double jacobian_dot_Jd_0[12] = {
     0.0, 0.0, 0.0, 0.0,
 };
 static const double rates_dls_qdot_0[2] = {
-    0.26836788185566296, 0.3319358525833209,
+    0.2683678818556632, 0.3319358525833209,
 };
 
 /* case 1 */
@@ -156,7 +156,7 @@ static const double jacobian_dot_Jd_1[12] = {
     0.0, 0.0, 0.0, 0.0,
 };
 static const double rates_dls_qdot_1[2] = {
-    -0.03357053737136084, 0.3271256983993851,
+    -0.033570537371304, 0.3271256983993851,
 };
 
 /* case 2 */
@@ -206,7 +206,7 @@ static const double velocity_ellipsoid_linear_axes_2[2] = {
     1.000234021249777, 0.20466330820431708,
 };
 static const double velocity_ellipsoid_linear_directions_2[4] = {
-    -0.17849072280084066, 0.9839415947473883, 0.9839415947473883, 0.17849072280084063,
+    -0.17849072280084066, 0.9839415947473883, 0.9839415947473883, 0.17849072280084066,
 };
 static const double velocity_ellipsoid_angular_axes_2[1] = {
     1.4142135623730951,
