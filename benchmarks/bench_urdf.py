@@ -1,60 +1,125 @@
-"""URDF chains: load + every derivation of bench_derivation, per robot (median of 3 fresh
-runs), with the size of J (sympy operation count). Real arms from example-robot-data when it is
-installed: general float rotations (Kinova, xArm, Baxter) make J large, exact ones (UR5, Panda)
-keep it as short as a DH table.
+"""URDF chains of real arms: what recognition snaps, how large J is, and how long the
+singularity analysis and code generation take (figures, not pass/fail tests).
+
+Every serial arm example-robot-data ships (UR3/5/10, Panda, JACO2, xArm7, Z1, SO-100, SO-101,
+the arms of Baxter, Talos and TIAGo) plus robots/ur5.urdf, each with derive's default
+recognition (derive.spec.snap). Columns:
+
+- snaps: values recognised; dev: the printed bound on how far any link frame moves (m, rad);
+- J/joint: characters of ``derive jacobian --format json``'s matrix per joint (target 2,000);
+- ops(J) and, where a published DH table of the same robot is in benchmarks/dh_tables/, the
+  ratio to that table's ops(J) (target at most 1.5);
+- sing: ``derive singularities`` (analyse and explain; for 7-joint arms the maximal minors),
+  CPU seconds, with the number of factors and how many got a label;
+- gen: ``derive generate`` of a ``kind: urdf`` spec (C and Python), CPU seconds.
+
+CPU seconds (time.process_time) are given because the machine may be shared; wall seconds on an
+idle machine are about the same. ``--quick`` skips code generation.
 """
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import pathlib
-import statistics
 import sys
+import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import sympy as sp  # noqa: E402
 from sympy.core.cache import clear_cache  # noqa: E402
 
-from bench_derivation import derive_everything  # noqa: E402
+from derive.analysis.singularities.conditions import explain  # noqa: E402
+from derive.analysis.singularities.determinant import analyse  # noqa: E402
+from derive.codegen.generate import render_spec  # noqa: E402
+from derive.codegen.options import Options  # noqa: E402
 from derive.kinematics.serial import SerialModel  # noqa: E402
+from derive.printing import render  # noqa: E402
+from derive.spec.load import load_spec  # noqa: E402
 from derive.spec.urdf import load_urdf  # noqa: E402
 
-SHIPPED = [("ur_description/urdf/ur5_robot.urdf", None, "tool0"),
-           ("panda_description/urdf/panda.urdf", None, "panda_hand_tcp"),
-           ("kinova_description/robots/kinova.urdf", None, "j2s6s200_end_effector"),
-           ("xarm_description/urdf/xarm7.urdf", None, "link_eef"),
-           ("baxter_description/urdf/baxter.urdf", "torso", "left_hand_link")]
+DH = ROOT / "benchmarks" / "dh_tables"
+# (label, file under example-robot-data's robots/, base link or None, tip link, DH table)
+ARMS = [
+    ("UR3", "ur_description/urdf/ur3_robot.urdf", "base_link", "ee_link", "ur3"),
+    ("UR5", "ur_description/urdf/ur5_robot.urdf", None, "tool0", "ur5"),
+    ("UR10", "ur_description/urdf/ur10_robot.urdf", None, "tool0", "ur10"),
+    ("Panda", "panda_description/urdf/panda.urdf", None, "panda_hand_tcp", "panda"),
+    ("JACO2", "kinova_description/robots/kinova.urdf", None, "j2s6s200_end_effector", None),
+    ("xArm7", "xarm_description/urdf/xarm7.urdf", None, "link_eef", None),
+    ("Z1", "z1_description/urdf/z1.urdf", None, "gripperStator", None),
+    ("SO-100", "so_arm_description/urdf/so100.urdf", None, "jaw", None),
+    ("SO-101", "so_arm_description/urdf/so101.urdf", "base_link", "gripper_frame_link", None),
+    ("Baxter left", "baxter_description/urdf/baxter.urdf", "torso", "left_hand_link", None),
+    ("Talos left", "talos_data/robots/talos_left_arm.urdf", None, "gripper_left_base_link",
+     None),
+    ("TIAGo arm", "tiago_description/robots/tiago_no_hand.urdf", "torso_lift_link",
+     "arm_tool_link", None),
+]
 
 
-def cases() -> list[tuple[str, str, str | None, str | None]]:
-    out = [("robots/ur5.urdf", str(ROOT / "robots" / "ur5.urdf"), None, None)]
+def robots_dir() -> pathlib.Path | None:
     try:
         dist = importlib.metadata.distribution("example-robot-data")
-        erd = pathlib.Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
-        out += [(rel.split("/")[-1], str(erd / rel), base, tip) for rel, base, tip in SHIPPED]
     except importlib.metadata.PackageNotFoundError:
-        print("(example-robot-data not installed: robots/ur5.urdf only)")
-    return out
+        return None
+    path = pathlib.Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+    return path if path.is_dir() else None
+
+
+def cpu(f):
+    clear_cache()
+    t0 = time.process_time()
+    out = f()
+    return out, time.process_time() - t0
+
+
+def row(label: str, path: str, base, tip, dh, generate: bool) -> str:
+    spec, _ = cpu(lambda: load_urdf(path, base, tip))
+    dev = spec.deviation
+    model = SerialModel(spec)
+    J = model.J
+    chars = len(json.dumps(render.matrix_json(J)))
+    ops = sp.count_ops(J)
+    ratio = "-"
+    if dh:
+        dh_ops = sp.count_ops(SerialModel(load_spec(str(DH / f"{dh}.yaml")),
+                                          numeric_geometry=True).J)
+        ratio = f"{ops / dh_ops:.2f}"
+
+    def singularities():
+        result = analyse(SerialModel(spec), None)
+        conds = explain(result)
+        minors = [explain(result, m) for m in result.minors]
+        everything = conds + [c for cs in minors for c in cs]
+        return len(everything), sum(1 for c in everything if c.label)
+    (factors, labelled), t_sing = cpu(singularities)
+    gen = "-"
+    if generate:
+        with tempfile.TemporaryDirectory() as tmp:
+            yaml = pathlib.Path(tmp) / "arm.yaml"
+            yaml.write_text(f"name: arm\nkind: urdf\nurdf: {path}\n"
+                            + (f"base_link: {base}\n" if base else "") + f"tip_link: {tip}\n")
+            _, t_gen = cpu(lambda: render_spec(str(yaml), Options(), ("c", "python")))
+        gen = f"{t_gen:.1f}"
+    bound = "-" if dev is None else f"{dev.bound_position:.1e} m {dev.bound_orientation:.1e}"
+    return (f"{label:<12}{spec.n:>3}{len(spec.snaps):>6}  {bound:<20}{chars // spec.n:>8}"
+            f"{ops:>7}{ratio:>6}{t_sing:>8.1f}  {labelled:>2}/{factors:<3}{gen:>7}")
 
 
 def main() -> int:
-    print(f"{'urdf':<22}{'joints':>7}{'ops(J)':>9}{'load (s)':>10}{'derivation (s)':>16}")
-    for label, path, base, tip in cases():
-        loads, runs = [], []
-        for _ in range(3):
-            clear_cache()
-            t0 = time.perf_counter()
-            spec = load_urdf(path, base, tip)
-            t1 = time.perf_counter()
-            derive_everything(spec)
-            runs.append(time.perf_counter() - t1)
-            loads.append(t1 - t0)
-        ops = sp.count_ops(SerialModel(spec).J)
-        print(f"{label:<22}{spec.n:>7}{ops:>9}{statistics.median(loads):>10.3f}"
-              f"{statistics.median(runs):>16.3f}")
+    generate = "--quick" not in sys.argv
+    erd = robots_dir()
+    print(f"{'arm':<12}{'n':>3}{'snaps':>6}  {'dev (m, rad)':<20}{'J/joint':>8}{'ops(J)':>7}"
+          f"{'/DH':>6}{'sing s':>8}  {'lab':>6}{'gen s':>7}")
+    print(row("robots/ur5", str(ROOT / "robots" / "ur5.urdf"), None, None, "ur5", generate))
+    if erd is None:
+        print("(example-robot-data is not installed: robots/ur5.urdf only)")
+        return 0
+    for label, rel, base, tip, dh in ARMS:
+        print(row(label, str(erd / rel), base, tip, dh, generate), flush=True)
     return 0
 
 
