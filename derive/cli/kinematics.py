@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 
+from derive import budget
 from derive.cli.common import add_common, frame_arg, loaded, point_arg
 
 
@@ -24,7 +25,8 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
     from derive.spec.urdf import recognition_json, recognition_lines
     robot = loaded(args)
     model, spec = robot.serial, robot.spec
-    J = robot.jacobian(args.frame, args.point)
+    with budget.stage("deriving the Jacobian"):
+        J = robot.jacobian(args.frame, args.point)
     point = args.point if isinstance(args.point, str) else f"origin of frame {args.point}"
     if args.format == "json":
         print(render.dumps({
@@ -53,7 +55,8 @@ def cmd_fk(args: argparse.Namespace) -> int:
     from derive.spec.urdf import recognition_json, recognition_lines
     robot = loaded(args)
     model, spec = robot.serial, robot.spec
-    T = robot.fk(args.frame, "base")
+    with budget.stage("deriving the pose"):
+        T = robot.fk(args.frame, "base")
     if args.format == "json":
         print(render.dumps({
             "name": spec.name, "joints": [str(q) for q in model.q], **names_json(spec),

@@ -10,8 +10,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from derive import budget
 from derive.cli import closed, generate, kinematics, report, singularities, statics, verify
-from derive.errors import SpecError, VerificationError
+from derive.errors import SpecError, VerificationError, reset_warnings
 
 # in the order `derive --help` lists them
 SUBCOMMANDS = (kinematics, singularities, closed, generate, verify, statics, report)
@@ -21,6 +22,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="derive",
         description="Symbolic velocity kinematics and code generation for manipulators.")
+    parser.add_argument("--budget", type=_seconds, default=budget.DEFAULT_SECONDS,
+                        metavar="SECONDS", help="CPU seconds of symbolic work a command may "
+                        f"spend before it stops with an error (default {budget.DEFAULT_SECONDS:g}"
+                        "; 0: no limit)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for module in SUBCOMMANDS:
@@ -28,13 +33,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0 <= value < 1e9:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}")
+    return value
+
+
+def _input_file(args: argparse.Namespace) -> str | None:
+    """The one spec file the command reads, to name in errors raised without a file."""
+    spec = getattr(args, "spec", None)
+    if isinstance(spec, list):
+        spec = spec[0] if len(spec) == 1 else None
+    return spec if isinstance(spec, str) else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    budget.reset()
+    reset_warnings()
     try:
-        return args.handler(args)
+        with budget.limited(args.budget), budget.stage(f"derive {args.command}"):
+            return args.handler(args)
     except SpecError as exc:
-        print(f"derive: error: {exc}", file=sys.stderr)
+        print(f"derive: error: {exc.located(file=_input_file(args))}", file=sys.stderr)
+        return 2
+    except (RecursionError, MemoryError) as exc:
+        # the last guard: bounds at parse time and the budget should stop bad input first
+        what = "nested too deeply" if isinstance(exc, RecursionError) else "too large"
+        error = SpecError(f"{budget.failed_stage()}: the expressions are {what} to derive "
+                          f"({type(exc).__name__})", file=_input_file(args))
+        print(f"derive: error: {error}", file=sys.stderr)
         return 2
     except VerificationError as exc:
         print(f"derive: verification failed: {exc}", file=sys.stderr)
@@ -43,3 +76,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:
+        # an output that cannot be written (--out under a file, a full disk): inputs are read
+        # through derive.spec.inputfile, which reports its own errors
+        name = exc.filename if isinstance(exc.filename, str) else _input_file(args)
+        error = SpecError(f"cannot write: {exc.strerror or exc}", file=name)
+        print(f"derive: error: {error}", file=sys.stderr)
+        return 2

@@ -5,6 +5,7 @@ loader of its kind (:mod:`.serial`, :mod:`.urdf`, :mod:`.closed`).
 """
 from __future__ import annotations
 
+from derive import budget
 from derive.errors import SpecError
 from derive.spec import urdf
 from derive.spec.closed import load_closed_chain
@@ -23,6 +24,11 @@ def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None =
     (:mod:`derive.spec.snap`): a Tolerance, None (``--exact-input``) or SPEC_SNAP (the spec's
     own ``snap`` field, else the default tolerances).
     """
+    with budget.stage("reading the spec"):
+        return _load_any(path, base_link, tip_link)
+
+
+def _load_any(path: str, base_link: str | None, tip_link: str | None):
     if urdf.is_urdf_path(path):
         return urdf.load_urdf(path, base_link, tip_link,
                               urdf.DEFAULT_RECOGNITION if snap == SPEC_SNAP else snap)
