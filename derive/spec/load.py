@@ -25,10 +25,10 @@ def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None =
     own ``snap`` field, else the default tolerances).
     """
     with budget.stage("reading the spec"):
-        return _load_any(path, base_link, tip_link)
+        return _load_any(path, base_link, tip_link, snap)
 
 
-def _load_any(path: str, base_link: str | None, tip_link: str | None):
+def _load_any(path: str, base_link: str | None, tip_link: str | None, snap):
     if urdf.is_urdf_path(path):
         return urdf.load_urdf(path, base_link, tip_link,
                               urdf.DEFAULT_RECOGNITION if snap == SPEC_SNAP else snap)
