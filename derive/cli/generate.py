@@ -5,6 +5,7 @@ import argparse
 import pathlib
 import sys
 
+from derive.cli.common import add_recognition, recognition
 from derive.codegen.build import NoProvider
 from derive.codegen.generate import (BUILDS, DEFAULT_OUT, foreign_output, render_spec,
                                      stale_files, write_atomically)
@@ -39,7 +40,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     for path in args.spec:
         try:
             rendered.append(render_spec(path, options, args.lang, prefix=args.prefix,
-                                        build=args.build))
+                                        build=args.build, snap=recognition(args)))
         except NoProvider as exc:
             print(f"derive: skip {path}: {exc.message}", file=sys.stderr)
     if not rendered:
@@ -95,4 +96,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 if DIR/<name>/ differs from what would be "
                    "generated")
+    add_recognition(p)
     p.set_defaults(handler=cmd_generate)

@@ -3,12 +3,14 @@ from __future__ import annotations
 
 import argparse
 
+from derive.cli.common import add_recognition, recognition
 from derive.errors import VerificationError
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
     from derive.codegen.verify import available_compilers, verify_spec
-    report = verify_spec(args.spec, configs=args.configs, seed=args.seed, directory=args.dir)
+    report = verify_spec(args.spec, configs=args.configs, seed=args.seed, directory=args.dir,
+                         snap=recognition(args))
     print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
           f"{args.configs} random configurations (seed {args.seed})\n")
     print(report.table())
@@ -32,4 +34,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dir", metavar="DIR", default=None,
                    help="check the files already generated in DIR (or DIR/<name>/) instead "
                    "of generating them afresh; they must come from this spec")
+    add_recognition(p)
     p.set_defaults(handler=cmd_verify)

@@ -28,15 +28,16 @@ BUILDS = ("cmake", "pkgconfig")
 
 
 def render_spec(path: str, options: Options, langs: tuple[str, ...], *,
-                prefix: str | None = None, build: tuple[str, ...] = ()
+                prefix: str | None = None, build: tuple[str, ...] = (), snap="spec"
                 ) -> tuple[str, dict[str, str]]:
     """(name, {filename: text}) for one spec; raises NoProvider for kinds without one.
 
     ``prefix`` replaces the spec's name as the C symbol prefix, Python module name and folder
-    name; ``build`` adds build-system files (:data:`BUILDS`)."""
+    name; ``build`` adds build-system files (:data:`BUILDS`); ``snap``: URDF recognition, as
+    for :func:`derive.spec.load.load_spec`."""
     from derive.spec.load import load_spec
     from derive.spec.serial import c_prefix_problem
-    spec = load_spec(path)
+    spec = load_spec(path, snap=snap)
     if prefix is not None:
         problem = c_prefix_problem(prefix)
         if problem:

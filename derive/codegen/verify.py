@@ -271,9 +271,9 @@ class Prepared:
     python: dict                       # the emitted Python module's namespace
 
 
-def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
+def prepare(path: str, *, template_dirs=(), extra_functions=(), snap="spec") -> Prepared:
     from derive.spec.load import load_spec
-    spec = load_spec(path)
+    spec = load_spec(path, snap=snap)
     try:
         with budget.stage("deriving the functions to emit"):
             model = model_for(spec)
@@ -355,11 +355,14 @@ def on_disk(prep: Prepared, folder: pathlib.Path) -> tuple[Prepared, str]:
 
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
-                extra_functions=(), extra_oracles=(), directory: str | None = None) -> Report:
+                extra_functions=(), extra_oracles=(), directory: str | None = None,
+                snap="spec") -> Report:
     """Generate, compile, load and compare; the report's ``ok`` is False on any failure.
     With ``directory``, the files already generated there are compiled and checked instead
-    of freshly generated ones (:func:`on_disk`)."""
-    prep = prepare(path, template_dirs=template_dirs, extra_functions=extra_functions)
+    of freshly generated ones (:func:`on_disk`). ``snap``: URDF recognition, as for
+    :func:`derive.spec.load.load_spec`."""
+    prep = prepare(path, template_dirs=template_dirs, extra_functions=extra_functions,
+                   snap=snap)
     note = None
     if directory is not None:
         prep, note = on_disk(prep, pathlib.Path(directory))

@@ -14,6 +14,7 @@ from derive.kinematics.serial import SerialModel
 from derive.printing import notation, render
 from derive.printing.factors import plain, product_text, sum_text, text
 from derive.spec.expr import parse_expression
+from derive.spec.urdf import recognition_json, recognition_lines
 
 
 def parse_configuration(text: str, model: SerialModel) -> np.ndarray:
@@ -145,7 +146,7 @@ def to_text(result: Singularities, conditions, minors, loc: Local | None) -> str
     model = result.model
     q = model.q
     det = result.determinant
-    lines = [_title(result)]
+    lines = [_title(result)] + recognition_lines(model.spec)
     if not result.redundant:
         lines += _where(det)
     lines += ["notation: s1 = sin(q1), c23 = cos(q2 + q3)", ""]
@@ -216,9 +217,10 @@ def to_latex(result: Singularities, conditions, minors, loc: Local | None) -> st
         if lines:
             out += ["\\begin{aligned}", " \\\\\n".join(lines), "\\end{aligned}"]
         return out
+    comments = [f"% {line}" for line in recognition_lines(result.model.spec)]
     if not result.redundant:
-        return "\n".join(block(result.determinant, conditions, "\\det J"))
-    out = []
+        return "\n".join(comments + block(result.determinant, conditions, "\\det J"))
+    out = comments
     for m, conds in minors:
         if m.is_zero:
             continue
@@ -253,6 +255,7 @@ def to_json(result: Singularities, conditions, minors, loc: Local | None) -> str
     out: dict = {"name": spec.name, "joints": [str(q) for q in result.model.q],
                  "parameters": render.parameters_json(spec.parameters)}
     out.update(_det_json(result.determinant, conditions))
+    out.update(recognition_json(spec))
     if result.redundant:
         out["minors"] = [{"joints": [f"q{j + 1}" for j in m.columns],
                           **({"rows": list(m.rows)} if m.rows else {}), **_det_json(m, conds)}

@@ -22,17 +22,18 @@ SEED = 20261213
 
 def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool = True,
                  base_link: str | None = None, tip_link: str | None = None,
-                 verify: bool = True) -> Report:
+                 verify: bool = True, snap="spec") -> Report:
     """Everything the report shows; ``verify`` runs ``derive verify`` (compiles the emitted
-    code, seconds) for its section."""
+    code, seconds) for its section; ``snap``: URDF recognition, as for
+    :func:`derive.spec.load.load_spec`."""
     from derive.analysis.manipulability import task_jacobian
     from derive.analysis.statics import joint_torques
     from derive.kinematics.model import load_serial_model
     from derive.spec.load import load_spec
-    spec = load_spec(spec_path, base_link=base_link, tip_link=tip_link)
+    spec = load_spec(spec_path, base_link=base_link, tip_link=tip_link, snap=snap)
     if spec.kind == "closed_chain":
         return _closed_report(spec_path, stream, progress, verify)
-    model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link)
+    model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link, snap=snap)
     name = model.spec.name
     prog = Progress(name, stream, progress)
     rng = np.random.default_rng(SEED)
