@@ -136,8 +136,9 @@ def test_nearly_parallel_axes_have_no_usable_table(tmp_path, capsys):
     path = tmp_path / "skewed.urdf"
     path.write_text(NEARLY_PARALLEL)
     with pytest.raises(NoDHTable, match=r"joints j1 and j2 .* from parallel"):
-        convert(SerialModel(load_urdf(str(path))), "standard", name="x", source="x")
-    assert main(["dh", str(path)]) == 2
+        convert(SerialModel(load_urdf(str(path), tolerance=None)), "standard", name="x",
+                source="x")
+    assert main(["dh", str(path), "--exact-input"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "no usable DH table" in err
     # exactly parallel at the same offset is fine: a planar pair
@@ -178,7 +179,7 @@ def test_vendor_arms_dh_fk_equals_pinocchio(name, base, tip, convention, tmp_pat
     if ERD is None:
         pytest.skip("example-robot-data is not installed")
     path = str(ERD / name)
-    spec = load_urdf(path, base, tip)
+    spec = load_urdf(path, base, tip, tolerance=None)     # the file as written, as Pinocchio
     _, written = _write_and_load(spec, convention, tmp_path)
     pc = PinocchioChain(path, spec)
     model = SerialModel(written, numeric_geometry=True)

@@ -13,7 +13,7 @@ import tempfile
 
 import sympy as sp
 
-from derive.cli.common import add_common
+from derive.cli.common import add_common, recognition
 from derive.errors import SpecError
 
 
@@ -83,7 +83,8 @@ def to_text(conv, spec, source: str) -> str:
         table.append([f"{i + 1}{' ' + name if name else ''}", row["type"],
                       *(row[k] for k in keys)])
     widths = [max(len(r[c]) for r in table) for c in range(len(table[0]))]
-    lines = [f"{spec.name}: DH table of {source}", title, ""]
+    from derive.spec.urdf import recognition_lines
+    lines = [f"{spec.name}: DH table of {source}", *recognition_lines(spec), title, ""]
     lines += ["  " + "   ".join(cell.ljust(w) for cell, w in zip(r, widths)).rstrip()
               for r in table]
     n = len(rows)
@@ -105,7 +106,9 @@ def to_json(conv, spec, source: str) -> str:
 
     def pose(p):
         return {"xyz": [spec_text(v) for v in p[0]], "rpy": [spec_text(v) for v in p[1]]}
-    return json.dumps({"name": spec.name, "source": source, "convention": conv.convention,
+    from derive.spec.urdf import recognition_json
+    return json.dumps({**recognition_json(spec),
+                       "name": spec.name, "source": source, "convention": conv.convention,
                        "rows": rows, "base": pose(conv.table.base_pose()),
                        "tool": pose(conv.table.tool_pose()),
                        "fk_deviation": {"position": conv.position_error,
@@ -118,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     from derive.spec.load import load_spec
     from derive.spec.serial import c_prefix_problem
     from derive.spec.urdf import c_name
-    spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip)
+    spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip, snap=recognition(args))
     if spec.kind != "serial":
         raise SpecError(f"derive dh converts serial chains; this is a {spec.kind} spec",
                         file=args.spec)

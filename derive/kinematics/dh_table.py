@@ -510,9 +510,11 @@ def convert(model: SerialModel, convention: Convention, *, name: str, source: st
                                 f"chain's FK (deviation {dp:.2g} m, {dr:.2g} rad)")
     note = (f"FK equals the source's within {max(dp, 1e-16):.1g} m and {max(dr, 1e-16):.1g} rad "
             f"at {CHECKS} random configurations")
+    from derive.spec.urdf import recognition_lines
+    snapped = "\n# ".join(recognition_lines(spec))
     text = to_yaml(table, convention, name=name, source=source,
                    names=[getattr(j, "name", "") for j in spec.joints], qlims=qlims,
-                   deviation=note)
+                   deviation=note + (f"\n# the source as read: {snapped}" if snapped else ""))
     return Conversion(table, convention, text, loaded, dp, dr)
 
 
