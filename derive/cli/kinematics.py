@@ -22,6 +22,7 @@ def names_json(spec) -> dict:
 def cmd_jacobian(args: argparse.Namespace) -> int:
     from derive.kinematics.serial import ROWS
     from derive.printing import render
+    from derive.spec.urdf import recognition_json, recognition_lines
     robot = loaded(args)
     model, spec = robot.serial, robot.spec
     with budget.stage("deriving the Jacobian"):
@@ -32,13 +33,16 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
             "name": spec.name, "joints": [str(q) for q in model.q], **names_json(spec),
             "parameters": render.parameters_json(spec.parameters),
             "frame": args.frame, "point": args.point, "rows": list(ROWS),
-            "matrix": render.matrix_json(J)}))
+            "matrix": render.matrix_json(J), **recognition_json(spec)}))
     elif args.format == "latex":
+        print("".join(f"% {line}\n" for line in recognition_lines(spec)), end="")
         print(render.matrix_latex(J, model.q, "J"))
     else:
         print(f"{spec.name}: geometric Jacobian J ({J.rows}x{J.cols}), twist [v; w], linear "
               "rows first")
         print(f"frame: {args.frame}   point: {point}   convention: {spec.convention}")
+        for line in recognition_lines(spec):
+            print(line)
         print("notation: s1 = sin(q1), c23 = cos(q2 + q3)\n")
         cols = [f"column {i + 1} (q{i + 1}{joint_label(j)}, {j.type})"
                 for i, j in enumerate(spec.joints)]
@@ -48,6 +52,7 @@ def cmd_jacobian(args: argparse.Namespace) -> int:
 
 def cmd_fk(args: argparse.Namespace) -> int:
     from derive.printing import notation, render
+    from derive.spec.urdf import recognition_json, recognition_lines
     robot = loaded(args)
     model, spec = robot.serial, robot.spec
     with budget.stage("deriving the pose"):
@@ -56,11 +61,15 @@ def cmd_fk(args: argparse.Namespace) -> int:
         print(render.dumps({
             "name": spec.name, "joints": [str(q) for q in model.q], **names_json(spec),
             "parameters": render.parameters_json(spec.parameters),
-            "frame": args.frame, "wrt": "base", "matrix": render.matrix_json(T)}))
+            "frame": args.frame, "wrt": "base", "matrix": render.matrix_json(T),
+            **recognition_json(spec)}))
     elif args.format == "latex":
+        print("".join(f"% {line}\n" for line in recognition_lines(spec)), end="")
         print(render.matrix_latex(T, model.q, "T"))
     else:
         print(f"{spec.name}: pose of frame {args.frame} in the base frame (4x4 homogeneous)")
+        for line in recognition_lines(spec):
+            print(line)
         print("notation: s1 = sin(q1), c23 = cos(q2 + q3)\n")
         names = ["R11", "R12", "R13", "px", "R21", "R22", "R23", "py",
                  "R31", "R32", "R33", "pz"]

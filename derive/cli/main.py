@@ -11,11 +11,12 @@ import sys
 from collections.abc import Sequence
 
 from derive import budget
-from derive.cli import closed, generate, kinematics, report, singularities, statics, verify
+from derive.cli import (closed, dh, generate, kinematics, report, singularities, statics,
+                        verify)
 from derive.errors import SpecError, VerificationError, reset_warnings
 
 # in the order `derive --help` lists them
-SUBCOMMANDS = (kinematics, singularities, closed, generate, verify, statics, report)
+SUBCOMMANDS = (kinematics, singularities, closed, generate, verify, statics, report, dh)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -11,6 +11,7 @@ angles before anything is multiplied out. That is what makes a planar pair come 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import sympy as sp
@@ -92,20 +93,116 @@ def axis_motions(kind: Literal["rot", "trans"], direction: Vec, value: sp.Expr,
 
 
 def _angle(y: sp.Expr, x: sp.Expr) -> sp.Expr:
-    """atan2(y, x): exact for exact arguments, one Float (not ``0.93 - pi``) for Floats."""
+    """atan2(y, x): exact for exact arguments, one Float (not ``0.93 - pi``) for Floats.
+
+    sympy leaves atan2(sin(pi/12), cos(pi/12)) unevaluated (``atan((-sqrt(2)/4 + ...)``), so an
+    exact direction at a multiple of pi/12 (a recognised URDF axis) is checked for it: the
+    candidate k pi/12 nearest in floats is taken when y cos - x sin is exactly 0 and x cos +
+    y sin is positive."""
     angle = sp.atan2(y, x)
-    return angle.evalf(18) if angle.has(sp.Float) else angle
+    if angle.has(sp.Float):
+        return angle.evalf(TRIG_DIGITS)
+    if not angle.is_Atom and not isinstance(angle, sp.Mul):
+        k = sp.Integer(round(float(angle) / (float(sp.pi) / 12)))
+        c, s = sp.cos(k * sp.pi / 12), sp.sin(k * sp.pi / 12)
+        if sp.expand(y * c - x * s) == 0 and sp.expand(x * c + y * s).is_positive:
+            return k * sp.pi / 12
+    return angle
 
 
 def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
-    """R(axis, angle) @ v, written out so that zero and unit sines and cosines vanish."""
+    """R(axis, angle) @ v, written out so that zero and unit sines and cosines vanish.
+
+    A numeric angle that is not a multiple of pi/12 (a rotation the file did not mean to be
+    special: ``-1.8``, ``-1``) has no exact sine worth keeping (``cos(1)**2 + sin(1)**2``
+    would never cancel): its sine and cosine are Floats, and the roundoff their products
+    leave is dropped (:func:`drop_roundoff`, relative to v's size, which a rotation keeps).
+
+    Those sines are computed to TRIG_DIGITS digits, more than a double written in a file
+    carries, and sympy keeps the larger precision in every product: a Float of that precision
+    marks a value that went through such a product, the only kind that can cancel to
+    roundoff (sums of lengths as written cannot). Vectors without one are left alone."""
     c, s = sp.cos(angle), sp.sin(angle)
+    floats = False
+    if angle.is_number and (c.has(sp.cos, sp.sin) or s.has(sp.cos, sp.sin) or
+                            c.has(sp.Float) or s.has(sp.Float)):
+        c, s = sp.Float(c.evalf(TRIG_DIGITS), TRIG_DIGITS), \
+            sp.Float(s.evalf(TRIG_DIGITS), TRIG_DIGITS)
+        floats = True
     x, y, z = v
     if axis == "x":
-        return (x, c * y - s * z, s * y + c * z)
-    if axis == "y":
-        return (c * x + s * z, y, -s * x + c * z)
-    return (c * x - s * y, s * x + c * y, z)
+        out = (x, c * y - s * z, s * y + c * z)
+    elif axis == "y":
+        out = (c * x + s * z, y, -s * x + c * z)
+    else:
+        out = (c * x - s * y, s * x + c * y, z)
+    if not (floats or any(_computed(e) for e in v)):
+        return out
+    sizes: dict = {}
+    size = max(magnitude(e, sizes) for e in v)
+    return tuple(drop_roundoff(e, ROUNDOFF * size, sizes) for e in out)  # type: ignore
+
+
+ROUNDOFF = 1e-12   # relative size below which a coefficient of a Float product is roundoff
+TRIG_DIGITS = 18   # digits of the Float sine and cosine of a numeric angle
+_DOUBLE_BITS = 53
+
+
+@lru_cache(maxsize=1 << 16)
+def _computed(e: sp.Expr) -> bool:
+    """e holds a Float of more than double precision: a product of Float sines (memoised:
+    the chain meets the same subexpressions again and again)."""
+    if isinstance(e, sp.Float):
+        return e._prec > _DOUBLE_BITS
+    return isinstance(e, sp.Basic) and any(_computed(a) for a in e.args)
+
+
+def magnitude(e: sp.Expr, memo: dict | None = None) -> float:
+    """An upper bound of |e| with every sine, cosine and symbol taken as 1 (its size)."""
+    if not isinstance(e, sp.Basic):
+        return abs(float(e))
+    if e.is_Number:
+        return abs(float(e))
+    if memo is not None and e in memo:
+        return memo[e]
+    out = 1.0
+    if e.is_Add:
+        out = sum(magnitude(a, memo) for a in e.args)
+    elif e.is_Mul:
+        for a in e.args:
+            out *= magnitude(a, memo)
+    elif e.is_Pow and e.exp.is_Integer and e.exp > 0:
+        out = magnitude(e.base, memo) ** int(e.exp)
+    if memo is not None:
+        memo[e] = out
+    return out
+
+
+def drop_roundoff(e: sp.Expr, below: float, memo: dict | None = None) -> sp.Expr:
+    """e without the terms whose size (:func:`magnitude`, times that of the factors they are
+    multiplied by) is below ``below``: what is left of terms that cancelled in floating
+    point. Sums are walked wherever they sit (``(0.36*s4 + 8.5e-18)*c2``)."""
+    memo = {} if memo is None else memo
+    if not isinstance(e, sp.Basic):
+        return e
+    if e.is_Add:
+        kept = [drop_roundoff(a, below, memo) for a in e.args if magnitude(a, memo) >= below]
+        return sp.Add(*kept)
+    if e.is_Mul:
+        sizes = [magnitude(a, memo) for a in e.args]
+        total = 1.0
+        for m in sizes:
+            total *= m
+        if total < below:
+            return sp.Integer(0)
+        if not any(a.is_Add for a in e.args):
+            return e
+        args = []
+        for a, m in zip(e.args, sizes):
+            others = total / m if m else 0.0
+            args.append(drop_roundoff(a, below / others, memo) if a.is_Add and others else a)
+        return sp.Mul(*args)
+    return e
 
 
 def add(u: Vec, v: Vec) -> Vec:
