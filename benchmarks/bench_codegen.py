@@ -7,7 +7,8 @@ is compiled with the same compiler and flags (``-O2 -std=c99``) into its own tra
 of one timing executable, called through a function pointer:
 
 * derive: our emitted ``<name>_jacobian`` (sin/cos sums by identities; and, for comparison,
-  the ``trig_sums="call"`` variant with one libm call per sum);
+  the ``trig_sums="call"`` variant with one libm call per sum, and ``--trig poly``, each
+  joint's sin and cos from derive's own inline sincos instead of libm);
 * casadi: ``casadi.CodeGenerator`` output for an SX Jacobian built from the DH table (AD for
   the linear rows, the joint axes for the angular rows);
 * sympy cse: the textbook Jacobian from sympy DH matrix products, ``sympy.cse`` + ``ccode``;
@@ -247,7 +248,8 @@ def bench_robot(name: str, repeats: int, simplify_baseline: bool) -> dict:
     with tempfile.TemporaryDirectory(prefix="derive-bench-") as tmpdir:
         tmp = pathlib.Path(tmpdir)
         # derive, twice (identities and calls for sums), each its own prefix and TU
-        for tag, opts in (("", Options()), ("_calls", Options(trig_sums="call"))):
+        for tag, opts in (("", Options()), ("_calls", Options(trig_sums="call")),
+                          ("_poly", Options(trig="poly"))):
             variant = dataclasses.replace(unit, name=name + tag)
             for fname, text in emit(variant, opts, ("c",)).items():
                 (tmp / fname).write_text(text)
@@ -260,8 +262,9 @@ def bench_robot(name: str, repeats: int, simplify_baseline: bool) -> dict:
         result["sympy_cse_ops"] = cse_ops
         (tmp / "sympy_cse.c").write_text(cse_src)
         entries = [("derive", f"{name}_jacobian"), ("derive_calls", f"{name}_calls_jacobian"),
+                   ("derive_trig_poly", f"{name}_poly_jacobian"),
                    ("casadi", f"casadi_{name}_call"), ("sympy_cse", f"sympy_cse_{name}")]
-        sources = [f"{name}.c", f"{name}_calls.c", cas_src, "sympy_cse.c"]
+        sources = [f"{name}.c", f"{name}_calls.c", f"{name}_poly.c", cas_src, "sympy_cse.c"]
         if simplify_baseline:
             t0 = time.perf_counter()
             Js = J.applyfunc(sp.simplify)          # entry by entry: the baseline, not derive
@@ -318,7 +321,8 @@ def report(results: list[dict]) -> str:
                 extra = f", derive/sympy_simplify_cse = {t['derive'] / t['sympy_simplify_cse']:.2f}"
             lines.append(f"{cc} ratios: derive/casadi = {ratio:.2f}, derive/sympy_cse = "
                          f"{t['derive'] / t['sympy_cse']:.2f}{extra}, identities/calls = "
-                         f"{t['derive'] / t['derive_calls']:.2f}")
+                         f"{t['derive'] / t['derive_calls']:.2f}, derive_trig_poly/casadi = "
+                         f"{t['derive_trig_poly'] / t['casadi']:.2f}")
         if r.get("ir"):
             lines.append("callgrind instructions per call (gcc): " + ", ".join(
                 f"{k} {v:.0f}" for k, v in r["ir"].items() if v is not None))

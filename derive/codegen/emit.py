@@ -17,6 +17,7 @@ from typing import Any
 import jinja2
 import sympy as sp
 
+from . import trig_poly
 from .options import Options
 from .printers import CPrinter, PythonPrinter, double_literal, float_literal
 from .reference import reference_cases
@@ -48,6 +49,7 @@ class UnitView:
     scalar: str
     lang: str
     runtime_params: bool
+    trig: str = "libm"
     functions: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def lit(self, x: float) -> str:
@@ -142,7 +144,15 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     view.unused = [a.name for a in view.inputs if a.name not in used_arrays]
     if u.runtime_params and not prog.parameters:
         view.unused.insert(0, "p")
+    pairs = _sincos_pairs(prog) if u.trig == "poly" else {}
     for a in prog.temps:
+        if a.symbol in pairs:
+            pair, field_name, first = pairs[a.symbol]
+            if first:
+                arg = printer.doprint(a.expr.args[0])
+                lines.append(f"const {u.prefix}_sincos_pair {pair} = {u.prefix}_sincos({arg});")
+            lines.append(f"const {s} {a.symbol.name} = {pair}.{field_name};")
+            continue
         lines.append(f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};")
     if view.returns_scalar:
         lines.append(f"return {printer.doprint(prog.outputs[0].expr)};")
@@ -150,6 +160,33 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
         for o in prog.outputs:
             lines.append(f"{o.array}[{o.index}] = {printer.doprint(o.expr)};")
     view.c_lines = lines
+
+
+def _sincos_pairs(prog: Program) -> dict[sp.Symbol, tuple[str, str, bool]]:
+    """--trig poly: temporary -> (its angle's pair variable, "s" or "c", whether it is the
+    angle's first temporary, which calls the sincos)."""
+    taken = {a.symbol.name for a in prog.temps}
+    pair_of: dict[sp.Expr, str] = {}
+    out: dict[sp.Symbol, tuple[str, str, bool]] = {}
+    for a in prog.temps:
+        if not isinstance(a.expr, (sp.sin, sp.cos)):
+            continue
+        arg = a.expr.args[0]
+        first = arg not in pair_of
+        if first:
+            name = "sc" + a.symbol.name[1:]
+            while name in taken:
+                name += "_"
+            taken.add(name)
+            pair_of[arg] = name
+        out[a.symbol] = (pair_of[arg], "s" if isinstance(a.expr, sp.sin) else "c", first)
+    return out
+
+
+def uses_sincos(views: Sequence["FunctionView"]) -> bool:
+    """Whether any printed function calls the --trig poly sincos."""
+    return any(v.program is not None and any(isinstance(a.expr, (sp.sin, sp.cos))
+                                             for a in v.program.temps) for v in views)
 
 
 def _numpy_lines(prog: Program, printer: PythonPrinter) -> list[str]:
@@ -267,7 +304,8 @@ def environment(template_dirs: Sequence[pathlib.Path] = ()) -> jinja2.Environmen
 def _unit_view(unit: Unit, options: Options, lang: str) -> UnitView:
     return UnitView(prefix=unit.name, upper=unit.name.upper(), sizes=dict(unit.sizes),
                     scalar=options.scalar if lang == "c" else "double", lang=lang,
-                    runtime_params=unit.runtime_params)
+                    runtime_params=unit.runtime_params,
+                    trig=options.trig if lang == "c" else "libm")
 
 
 def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("c", "python"),
@@ -302,7 +340,11 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         macros = {v.name: env.get_template(f"{lang}/{v.fn.macro}.jinja").module
                   for v in views if v.is_template}
         libm = sorted({u.math(f) for v in views for f in v.libm})
-        return env.get_template(template).render(
+        sincos = None
+        if u.trig == "poly" and uses_sincos(views):
+            sincos = {"constants": trig_poly.CONSTANTS[u.scalar],
+                      "x_max": f"{trig_poly.X_MAX:g}", "error_ulp": f"{trig_poly.ERROR_ULP:g}"}
+        return env.get_template(template).render(sincos=sincos,
             unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
             params=params, macros=macros, template=template, libm=libm,
             max_temps=max((v.temporaries for v in views), default=0),

@@ -17,7 +17,7 @@ import tempfile
 from ..errors import SpecError, VerificationError
 from .build import NoProvider, build_unit
 from .emit import emit
-from .options import LANGUAGES, Options
+from .options import LANGUAGES, TRIG, Options
 from .straightline import CodegenError
 
 DEFAULT_OUT = "generated"
@@ -98,7 +98,7 @@ def stale_files(out: pathlib.Path, name: str, files: dict[str, str]) -> list[str
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    options = Options(scalar=args.scalar, runtime_params=args.runtime_params)
+    options = Options(scalar=args.scalar, runtime_params=args.runtime_params, trig=args.trig)
     out = pathlib.Path(args.out)
     rendered: list[tuple[str, dict[str, str]]] = []
     for path in args.spec:
@@ -140,6 +140,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="C scalar type (default double)")
     p.add_argument("--runtime-params", action="store_true",
                    help="pass geometry as a const struct argument instead of baking it in")
+    p.add_argument("--trig", choices=TRIG, default="libm",
+                   help="C sines and cosines: libm calls (default) or poly, one inline sincos "
+                   "of derive's own per angle (2 ulp for |q| <= 1e4, libm beyond; the Python "
+                   "output ignores it)")
     p.add_argument("--out", default=DEFAULT_OUT, help="output directory (default generated/)")
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 if DIR/<name>/ differs from what would be "

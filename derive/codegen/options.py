@@ -6,6 +6,8 @@ from typing import Literal
 
 Scalar = Literal["double", "float"]
 TrigSums = Literal["identity", "call"]
+Trig = Literal["libm", "poly"]
+TRIG = ("libm", "poly")
 LANGUAGES = ("c", "python")
 
 
@@ -25,6 +27,12 @@ class Options:
     """How sin/cos of joint sums (q2 + q3) are computed from each joint's own sin and cos:
     ``identity`` by the angle-addition formulas (a few multiplies), ``call`` by one libm call
     per sum. ``make bench`` measures both; identity is the faster on this machine."""
+
+    trig: Trig = "libm"
+    """How C computes each angle's sine and cosine: ``libm`` calls ``sin`` and ``cos`` (the
+    default); ``poly`` calls one inline ``<name>_sincos`` of our own per angle (Cody-Waite
+    reduction and minimax polynomials, :mod:`.trig_poly`; within 2 ulp for |q| <= 1e4 rad,
+    libm beyond). The Python output ignores it and always uses numpy's sin and cos."""
 
     cse: bool = True
     """Eliminate common subexpressions across all outputs of a function. Off only for the

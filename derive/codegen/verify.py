@@ -35,7 +35,7 @@ from ..errors import SpecError, VerificationError
 from .build import build_unit, model_for, providers_for
 from .checks import Oracle, Report, Score
 from .emit import emit
-from .options import Options
+from .options import TRIG, Options
 from .straightline import CodegenError
 from .unit import Array, ExprFunction, TemplateFunction, Unit
 
@@ -137,10 +137,12 @@ def _run(cmd: list[str], cwd: pathlib.Path) -> None:
 
 
 def _renames(unit: Unit, variant: Variant) -> list[tuple[str, str]]:
-    """External symbols of a secondary build and their verify-only names."""
+    """File-scope symbols of a secondary build and their verify-only names."""
     if not variant.tag:
         return []
     names = [f"{unit.name}_{f.name}" for f in unit.functions]
+    # file-scope names of --trig poly (static, but every build shares one translation unit)
+    names += [f"{unit.name}_sincos", f"{unit.name}_sincos_pair"]
     if unit.runtime_params:
         names += [f"{unit.name}_params", f"{unit.name}_default_params"]
     return [(n, unit.name + f"_{variant.tag}" + n[len(unit.name):]) for n in names]
@@ -272,7 +274,8 @@ class Prepared:
     python: dict                       # the emitted Python module's namespace
 
 
-def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
+def prepare(path: str, *, template_dirs=(), extra_functions=(), trig: str = "libm"
+            ) -> Prepared:
     from ..spec import load_spec
     spec = load_spec(path)
     model = model_for(spec)
@@ -282,14 +285,15 @@ def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
         for u in (baked, runtime):
             u.functions.extend(extra_functions)
         cache: dict = {}
-        files = emit(baked, Options(), ("c", "python"), template_dirs, cache=cache)
+        files = emit(baked, Options(trig=trig), ("c", "python"), template_dirs, cache=cache)
         sources = {
             VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
-            VARIANTS[1]: emit(baked, Options(scalar="float"), ("c",), template_dirs,
+            VARIANTS[1]: emit(baked, Options(scalar="float", trig=trig), ("c",), template_dirs,
                               cache=cache),
             # its own references: a provider may normalise symbolic results differently
             # (a singularity factor a2*c2 + ... against 0.4318*c2 + ...)
-            VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",), template_dirs,
+            VARIANTS[2]: emit(runtime, Options(runtime_params=True, trig=trig), ("c",),
+                              template_dirs,
                               cache={"cse_choice": cache["cse_choice"]}),
         }
     except CodegenError as exc:
@@ -302,10 +306,10 @@ def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
 
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
-                extra_functions=(), extra_oracles=()) -> Report:
+                extra_functions=(), extra_oracles=(), trig: str = "libm") -> Report:
     """Generate, compile, load and compare; the report's ``ok`` is False on any failure."""
     return run_checks(prepare(path, template_dirs=template_dirs,
-                              extra_functions=extra_functions),
+                              extra_functions=extra_functions, trig=trig),
                       configs=configs, seed=seed, compilers=compilers, opt=opt,
                       extra_oracles=extra_oracles)
 
@@ -464,9 +468,10 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    report = verify_spec(args.spec, configs=args.configs, seed=args.seed)
+    report = verify_spec(args.spec, configs=args.configs, seed=args.seed, trig=args.trig)
+    trig = "" if args.trig == "libm" else f"; --trig {args.trig}"
     print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
-          f"{args.configs} random configurations (seed {args.seed})\n")
+          f"{args.configs} random configurations (seed {args.seed}){trig}\n")
     print(report.table())
     for line in report.lines:
         print(line)
@@ -484,4 +489,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
     p.add_argument("--configs", type=int, default=8, help="random configurations (default 8)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--trig", choices=TRIG, default="libm",
+                   help="verify the C emitted with this --trig (default libm)")
     p.set_defaults(handler=cmd_verify)
