@@ -122,9 +122,11 @@ def _math_count(md: str) -> int:
     return displays + md.replace("$$", "").count("$") // 2
 
 
-def test_report_of_the_planar_2r(tmp_path, capsys):
+def test_report_of_the_planar_2r(tmp_path, capsys, monkeypatch):
     """One build (they cost seconds): files, progress, sections, the seed results, the
     checks, and the self-contained HTML with every formula typeset."""
+    import derive.progress
+    monkeypatch.setattr(derive.progress, "THRESHOLD_SECONDS", 0.0)   # every stage prints
     files, err = _write_2r(tmp_path, capsys)
     assert "derive report planar2r: Jacobian" in err and "isotropy conditions done" in err
     assert "is pending" not in err

@@ -17,6 +17,7 @@ from typing import Any
 import jinja2
 import sympy as sp
 
+from ..progress import Progress
 from . import trig_poly
 from .options import Options
 from .printers import CPrinter, PythonPrinter, double_literal, float_literal
@@ -238,15 +239,18 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
 
 def function_views(unit: Unit, options: Options, u: UnitView,
                    programs: dict[str, Program] | None = None,
-                   choice: dict[str, int] | None = None) -> list[FunctionView]:
+                   choice: dict[str, int] | None = None,
+                   progress: Progress | None = None) -> list[FunctionView]:
     """Lowered and printed functions, callees first; ``programs`` caches lowerings."""
     params = tuple(unit.parameters) if unit.runtime_params else ()
     programs = {} if programs is None else programs
+    progress = progress or Progress.quiet()
     views = []
     for fn in unit.functions:
         if isinstance(fn, ExprFunction):
             if fn.name not in programs:
-                programs[fn.name] = lower(fn, params, options, choice)
+                with progress.step(f"simplifying {fn.name} (cse, sharing)"):
+                    programs[fn.name] = lower(fn, params, options, choice)
             prog = programs[fn.name]
             v = FunctionView(fn, fn.name, fn.doc, fn.inputs, tuple(a for a, _ in fn.outputs),
                              program=prog, ops=prog.ops, libm=prog.functions_used,
@@ -309,12 +313,14 @@ def _unit_view(unit: Unit, options: Options, lang: str) -> UnitView:
 
 
 def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("c", "python"),
-         template_dirs: Sequence[pathlib.Path] = (), cache: dict | None = None
-         ) -> dict[str, str]:
+         template_dirs: Sequence[pathlib.Path] = (), cache: dict | None = None,
+         progress: Progress | None = None) -> dict[str, str]:
     """Every file of ``<unit.name>/`` as text, rendered in memory.
 
     ``cache`` (an empty dict, reused across calls for the same unit) keeps lowerings and
-    self-test references, so a float build after a double one costs only the printing."""
+    self-test references, so a float build after a double one costs only the printing.
+    ``progress`` times the stages: lowering each function, printing, the references."""
+    progress = progress or Progress.quiet()
     # the unit decides: a spec without parameters has nothing to pass at run time
     options = dataclasses.replace(options, runtime_params=unit.runtime_params)
     for lang in languages:
@@ -333,7 +339,7 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         if lang not in built:
             u = _unit_view(unit, options, lang)
             views = function_views(unit, options, u, programs,
-                                   cache.setdefault("cse_choice", {}))
+                                   cache.setdefault("cse_choice", {}), progress)
             u.functions = {v.name: v for v in views}
             built[lang] = (u, views)
         u, views = built[lang]
@@ -344,12 +350,15 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         if u.trig == "poly" and uses_sincos(views):
             sincos = {"constants": trig_poly.CONSTANTS[u.scalar],
                       "x_max": f"{trig_poly.X_MAX:g}", "error_ulp": f"{trig_poly.ERROR_ULP:g}"}
-        return env.get_template(template).render(sincos=sincos,
-            unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
-            params=params, macros=macros, template=template, libm=libm,
-            max_temps=max((v.temporaries for v in views), default=0),
-            scalar_bytes=4 if u.scalar == "float" else 8,
-            width=max((len(unit.name) + 1 + len(v.name) for v in views), default=0), **extra)
+        with progress.step(f"printing {template.split('/')[-1].split('.')[0]} ({u.lang}, "
+                           f"{u.scalar})"):
+            return env.get_template(template).render(
+                unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
+                params=params, macros=macros, template=template, libm=libm, sincos=sincos,
+                max_temps=max((v.temporaries for v in views), default=0),
+                scalar_bytes=4 if u.scalar == "float" else 8,
+                width=max((len(unit.name) + 1 + len(v.name) for v in views), default=0),
+                **extra)
 
     files: dict[str, str] = {}
     python = None
@@ -359,7 +368,8 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         files[f"{unit.name}.h"] = render("c", "c/header.h.jinja")
         files[f"{unit.name}.c"] = render("c", "c/source.c.jinja")
         if "cases" not in cache:
-            cache["cases"] = reference_cases(unit, python)
+            with progress.step("self-test reference values (mpmath, 30 digits)"):
+                cache["cases"] = reference_cases(unit, python)
         files[f"test_{unit.name}.c"] = render(
             "c", "c/selftest.c.jinja", cases=cache["cases"],
             tolerance=SELFTEST_TOLERANCE[options.scalar])

@@ -15,6 +15,7 @@ import sys
 import tempfile
 
 from ..errors import SpecError, VerificationError
+from ..progress import Progress
 from .build import NoProvider, build_unit
 from .emit import emit
 from .options import LANGUAGES, TRIG, Options
@@ -32,16 +33,21 @@ def languages(text: str) -> tuple[str, ...]:
     return langs
 
 
-def render_spec(path: str, options: Options, langs: tuple[str, ...]) -> tuple[str, dict[str, str]]:
-    """(name, {filename: text}) for one spec; raises NoProvider for kinds without one."""
+def render_spec(path: str, options: Options, langs: tuple[str, ...],
+                progress: Progress | None = None) -> tuple[str, dict[str, str]]:
+    """(name, {filename: text}) for one spec; raises NoProvider for kinds without one.
+    ``progress`` (a command's, any spec) reports this spec's long stages."""
     from ..spec import load_spec
     spec = load_spec(path)
+    prog = (progress or Progress.quiet()).for_spec(spec.name)
     try:
-        unit = build_unit(spec, runtime_params=options.runtime_params)
+        with prog.step("deriving the model and every function's expressions"):
+            unit = build_unit(spec, runtime_params=options.runtime_params)
         cache: dict = {}
         if unit.runtime_params:
-            cache["cse_choice"] = baked_choices(spec, options)
-        return spec.name, emit(unit, options, langs, cache=cache)
+            with prog.step("choosing each function's CSE variant on the baked build"):
+                cache["cse_choice"] = baked_choices(spec, options)
+        return spec.name, emit(unit, options, langs, cache=cache, progress=prog)
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
 
@@ -100,10 +106,11 @@ def stale_files(out: pathlib.Path, name: str, files: dict[str, str]) -> list[str
 def cmd_generate(args: argparse.Namespace) -> int:
     options = Options(scalar=args.scalar, runtime_params=args.runtime_params, trig=args.trig)
     out = pathlib.Path(args.out)
+    progress = Progress("generate", enabled=not args.quiet)
     rendered: list[tuple[str, dict[str, str]]] = []
     for path in args.spec:
         try:
-            rendered.append(render_spec(path, options, args.lang))
+            rendered.append(render_spec(path, options, args.lang, progress))
         except NoProvider as exc:
             print(f"derive: skip {path}: {exc.message}", file=sys.stderr)
     if not rendered:
@@ -145,6 +152,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "of derive's own per angle (2 ulp for |q| <= 1e4, libm beyond; the Python "
                    "output ignores it)")
     p.add_argument("--out", default=DEFAULT_OUT, help="output directory (default generated/)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr (stages over a second print one)")
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 if DIR/<name>/ differs from what would be "
                    "generated")

@@ -25,13 +25,14 @@ import shutil
 import subprocess
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from ..errors import SpecError, VerificationError
+from ..progress import Progress
 from .build import build_unit, model_for, providers_for
 from .checks import Oracle, Report, Score
 from .emit import emit
@@ -272,44 +273,50 @@ class Prepared:
     sources: dict[Variant, dict[str, str]]
     files: dict[str, str]              # the primary build's files, Python included
     python: dict                       # the emitted Python module's namespace
+    progress: Progress = field(default_factory=Progress.quiet)   # this spec's stages
 
 
-def prepare(path: str, *, template_dirs=(), extra_functions=(), trig: str = "libm"
-            ) -> Prepared:
+def prepare(path: str, *, template_dirs=(), extra_functions=(), trig: str = "libm",
+            progress: Progress | None = None) -> Prepared:
+    """Every build's files in memory; ``progress`` (the command's) reports long stages."""
     from ..spec import load_spec
     spec = load_spec(path)
-    model = model_for(spec)
+    prog = (progress or Progress.quiet()).for_spec(spec.name)
     try:
-        baked = build_unit(spec, model=model)
-        runtime = build_unit(spec, runtime_params=True)
+        with prog.step("deriving the model and every function's expressions"):
+            model = model_for(spec)
+            baked = build_unit(spec, model=model)
+            runtime = build_unit(spec, runtime_params=True)
         for u in (baked, runtime):
             u.functions.extend(extra_functions)
         cache: dict = {}
-        files = emit(baked, Options(trig=trig), ("c", "python"), template_dirs, cache=cache)
+        files = emit(baked, Options(trig=trig), ("c", "python"), template_dirs, cache=cache,
+                     progress=prog)
         sources = {
             VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
             VARIANTS[1]: emit(baked, Options(scalar="float", trig=trig), ("c",), template_dirs,
-                              cache=cache),
+                              cache=cache, progress=prog),
             # its own references: a provider may normalise symbolic results differently
             # (a singularity factor a2*c2 + ... against 0.4318*c2 + ...)
             VARIANTS[2]: emit(runtime, Options(runtime_params=True, trig=trig), ("c",),
-                              template_dirs,
-                              cache={"cse_choice": cache["cse_choice"]}),
+                              template_dirs, cache={"cse_choice": cache["cse_choice"]},
+                              progress=prog.for_spec(f"{spec.name} (runtime parameters)")),
         }
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
     python: dict = {}
     exec(compile(files[f"{baked.name}.py"], f"<{baked.name}.py>", "exec"), python)
     units = {VARIANTS[0]: baked, VARIANTS[1]: baked, VARIANTS[2]: runtime}
-    return Prepared(spec, model, units, sources, files, python)
+    return Prepared(spec, model, units, sources, files, python, prog)
 
 
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
-                extra_functions=(), extra_oracles=(), trig: str = "libm") -> Report:
+                extra_functions=(), extra_oracles=(), trig: str = "libm",
+                progress: Progress | None = None) -> Report:
     """Generate, compile, load and compare; the report's ``ok`` is False on any failure."""
     return run_checks(prepare(path, template_dirs=template_dirs,
-                              extra_functions=extra_functions, trig=trig),
+                              extra_functions=extra_functions, trig=trig, progress=progress),
                       configs=configs, seed=seed, compilers=compilers, opt=opt,
                       extra_oracles=extra_oracles)
 
@@ -324,10 +331,12 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
         raise SpecError("derive verify needs gcc on PATH")
     unit = prep.units[VARIANTS[0]]
     report = Report()
+    prog = prep.progress
     with tempfile.TemporaryDirectory(prefix="derive-verify-") as tmp:
         root = pathlib.Path(tmp)
         lib_source, test_sources = write_combined(root, prep.units, prep.sources)
-        dirs = compile_all(root, compilers, lib_source, test_sources, opt)
+        with prog.step(f"compiling every build ({', '.join(compilers)})"):
+            dirs = compile_all(root, compilers, lib_source, test_sources, opt)
         libs = {}
         for cc, d in dirs.items():
             handle = ctypes.CDLL(str(d / "libbuilds.so"))
@@ -356,16 +365,18 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
                 s.failed_reason = res.stderr.strip().splitlines()[0] if res.stderr else "g++"
             report.scores.append(s)
         usage = _stack_usage(root)
-        _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
-                 configs, seed, list(extra_oracles))
+        with prog.step(f"comparing at {configs} configurations with every reference"):
+            _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
+                     configs, seed, list(extra_oracles))
         for provider in providers_for(unit.kind):
             # checks that need several calls per configuration (closed chains: along the
             # constraint manifold, re-solving the passive variables)
             if hasattr(provider, "checks"):
                 ref = libs[("gcc", VARIANTS[0])]
-                report.scores += provider.checks(prep.model, lambda name, x: ref.call(name, x),
-                                                 prep.python, np.random.default_rng(seed + 1),
-                                                 configs)
+                with prog.step(f"checks of {provider.__name__.rsplit('.', 1)[-1]}"):
+                    report.scores += provider.checks(
+                        prep.model, lambda name, x: ref.call(name, x), prep.python,
+                        np.random.default_rng(seed + 1), configs)
         if usage:
             report.lines.append("stack (gcc -fstack-usage, bytes, double build): " + ", ".join(
                 f"{k} {v}" for k, v in sorted(usage.items()) if "_verify_" not in k))
@@ -468,7 +479,8 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    report = verify_spec(args.spec, configs=args.configs, seed=args.seed, trig=args.trig)
+    report = verify_spec(args.spec, configs=args.configs, seed=args.seed, trig=args.trig,
+                         progress=Progress("verify", enabled=not args.quiet))
     trig = "" if args.trig == "libm" else f"; --trig {args.trig}"
     print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
           f"{args.configs} random configurations (seed {args.seed}){trig}\n")
@@ -491,4 +503,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--trig", choices=TRIG, default="libm",
                    help="verify the C emitted with this --trig (default libm)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr (stages over a second print one)")
     p.set_defaults(handler=cmd_verify)

@@ -13,7 +13,8 @@ from typing import TextIO
 import numpy as np
 
 from .document import Report, Section
-from .sections import (Progress, figure_section, kinematics_section, manipulability_section,
+from ..progress import Progress
+from .sections import (figure_section, kinematics_section, manipulability_section,
                        singularity_section, spec_section, statics_section, timing_section,
                        verification_section)
 
@@ -34,7 +35,7 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
         return _closed_report(spec_path, stream, progress, verify)
     model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link)
     name = model.spec.name
-    prog = Progress(name, stream, progress)
+    prog = Progress("report", name, enabled=progress, stream=stream)
     rng = np.random.default_rng(SEED)
     sections: list[Section] = [spec_section(model), kinematics_section(model, prog, rng),
                                statics_section(model, prog, rng)]
@@ -63,7 +64,7 @@ def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Repo
     from ..spec import load_spec
     from .closed import closed_sections
     name = load_spec(spec_path).name
-    prog = Progress(name, stream, progress)
+    prog = Progress("report", name, enabled=progress, stream=stream)
     name, sections, exprs, _, _ = closed_sections(spec_path, prog)
     verification, emitted_ops, verified = verification_section(spec_path, prog, run=verify)
     sections.append(verification)

@@ -17,7 +17,8 @@ import sympy as sp
 from ..manipulability import condition_number, force_ellipsoid, velocity_ellipsoid, yoshikawa
 from . import figures
 from .document import Code, Line, Math, Section, Table, Text
-from .sections import LONG_LATEX, Progress, _num
+from ..progress import Progress
+from .sections import LONG_LATEX, _num
 
 ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
 

@@ -8,10 +8,6 @@ functions' op counts) are marked pending with the reason, and show nothing inven
 from __future__ import annotations
 
 import math
-import sys
-import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 import numpy as np
 import sympy as sp
@@ -21,6 +17,7 @@ from ..manipulability import (Isotropy, TaskJacobian, condition_number, force_el
                               grid_evaluator, isotropy, joint_range, nominal_configuration,
                               part_jacobian, part_rows, simplest_frame, solution_text,
                               velocity_ellipsoid, yoshikawa, yoshikawa_symbolic)
+from ..progress import Progress
 from ..serial import ROWS, SerialModel
 from ..statics import (WRENCH_ROWS, inward_recursion, joint_torques,
                        joint_torques_by_recursion, wrench_symbols)
@@ -30,28 +27,6 @@ from .document import Code, Line, Math, Section, Table, Text
 LONG_LATEX = 420          # longer entries are shown as text, not typeset
 CHECK_CONFIGS = 8
 SYMBOLIC_MAX_JOINTS = 4   # tau and w printed (and proved in the trig ring) up to this size
-
-
-class Progress:
-    """Timed steps, reported on stderr as they finish (long derivations show progress)."""
-
-    def __init__(self, name: str, stream=None, enabled: bool = True) -> None:
-        self.name = name
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = enabled
-        self.seconds: dict[str, float] = {}
-
-    @contextmanager
-    def step(self, what: str) -> Iterator[None]:
-        if self.enabled:
-            print(f"derive report {self.name}: {what} ...", file=self.stream, flush=True)
-        t0 = time.perf_counter()
-        yield
-        dt = time.perf_counter() - t0
-        self.seconds[what] = self.seconds.get(what, 0.0) + dt
-        if self.enabled:
-            print(f"derive report {self.name}: {what} done in {dt:.2f} s", file=self.stream,
-                  flush=True)
 
 
 def _wrench_names() -> dict[sp.Symbol, str]:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import SpecError
+from ..progress import Progress
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,6 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--at", default=None, metavar="q1=..,q2=..",
                    help="also report rank, smallest singular value and lost directions at "
                         "this configuration (every joint; values like pi/2 or 30deg)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr (stages over a second print one)")
     p.set_defaults(handler=run)
 
 
@@ -29,19 +32,27 @@ def run(args: argparse.Namespace) -> int:
     from .determinant import analyse, parse_rows
     from .report import parse_configuration, to_json, to_latex, to_text
     spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip)
+    prog = Progress("singularities", spec.name, enabled=not args.quiet)
     if spec.kind != "serial":
         from ..closed.singularities import run as closed_run  # the closed-chain capability
-        return closed_run(args)
+        with prog.step("closed-chain singularity analysis"):
+            return closed_run(args)
     model = SerialModel(spec, numeric_geometry=args.numeric)
     try:
         rows = parse_rows(args.rows) if args.rows is not None else None
         at = parse_configuration(args.at, model) if args.at is not None else None
     except SpecError as exc:
         raise exc.located(file=args.spec) from None
-    result = analyse(model, rows)
-    conditions = explain(result)
-    minors = [(m, explain(result, m)) for m in result.minors]
-    loc = local(result, at, conditions) if at is not None else None
+    with prog.step("Jacobian, determinant and minors"):
+        result = analyse(model, rows)
+    with prog.step("factoring and explaining the conditions"):
+        conditions = explain(result)
+    with prog.step(f"conditions of {len(result.minors)} minors"):
+        minors = [(m, explain(result, m)) for m in result.minors]
+    with prog.step("analysis at the --at configuration"):
+        loc = local(result, at, conditions) if at is not None else None
     out = {"json": to_json, "latex": to_latex, "text": to_text}[args.format]
-    print(out(result, conditions, minors, loc))
+    with prog.step("formatting"):
+        text = out(result, conditions, minors, loc)
+    print(text)
     return 0
