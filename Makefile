@@ -44,6 +44,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_statics.py
 	$(PY) benchmarks/bench_urdf.py
 	$(PY) benchmarks/bench_codegen.py
+	$(PY) benchmarks/bench_m4f.py
 	$(PY) benchmarks/bench_singularities.py
 	$(PY) benchmarks/bench_closed.py
 
