@@ -32,11 +32,10 @@ def run(args: argparse.Namespace) -> int:
     from .determinant import analyse, parse_rows
     from .report import parse_configuration, to_json, to_latex, to_text
     spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip)
-    prog = Progress("singularities", spec.name, enabled=not args.quiet)
     if spec.kind != "serial":
         from ..closed.singularities import run as closed_run  # the closed-chain capability
-        with prog.step("closed-chain singularity analysis"):
-            return closed_run(args)
+        return closed_run(args)
+    prog = Progress("singularities", spec.name, enabled=not args.quiet)
     model = SerialModel(spec, numeric_geometry=args.numeric)
     try:
         rows = parse_rows(args.rows) if args.rows is not None else None
