@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 from derive.codegen.build import build_unit  # noqa: E402
 from derive.codegen.emit import emit  # noqa: E402
 from derive.codegen.options import Options  # noqa: E402
-from derive.spec import load_spec  # noqa: E402
+from derive.spec.load import load_spec  # noqa: E402
 
 CC = "arm-none-eabi-gcc"
 QEMU = "qemu-system-arm"

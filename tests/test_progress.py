@@ -1,6 +1,6 @@
 """Progress of long commands: one stderr line per stage over the threshold, never on stdout,
-none with --quiet; one mechanism (derive.progress) for generate, verify, singularities and
-report."""
+none with --quiet; one mechanism (derive.printing.progress) for generate, verify,
+singularities and report."""
 from __future__ import annotations
 
 import io
@@ -10,9 +10,9 @@ import re
 
 import pytest
 
-import derive.progress
-from derive.cli import main
-from derive.progress import Progress
+import derive.printing.progress
+from derive.cli.main import main
+from derive.printing.progress import Progress
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PLANAR2R = str(ROOT / "robots" / "planar2r.yaml")
@@ -27,11 +27,11 @@ def progress_lines(text: str, command: str) -> list[str]:
 def test_only_stages_over_the_threshold_print(monkeypatch):
     out = io.StringIO()
     prog = Progress("generate", "puma560", stream=out)
-    monkeypatch.setattr(derive.progress, "THRESHOLD_SECONDS", 3600.0)
+    monkeypatch.setattr(derive.printing.progress, "THRESHOLD_SECONDS", 3600.0)
     with prog.step("quick"):
         pass
     assert out.getvalue() == "" and "quick" in prog.seconds
-    monkeypatch.setattr(derive.progress, "THRESHOLD_SECONDS", 0.0)
+    monkeypatch.setattr(derive.printing.progress, "THRESHOLD_SECONDS", 0.0)
     with prog.step("slow"):
         pass
     assert progress_lines(out.getvalue(), "generate") == ["slow"]
@@ -59,7 +59,7 @@ COMMANDS = {
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_progress_goes_to_stderr_only_and_quiet_silences_it(command, tmp_path, capsys,
                                                              monkeypatch):
-    monkeypatch.setattr(derive.progress, "THRESHOLD_SECONDS", 0.0)   # every stage prints
+    monkeypatch.setattr(derive.printing.progress, "THRESHOLD_SECONDS", 0.0)  # all stages print
     code, out, err = _run(COMMANDS[command](tmp_path / "a"), capsys)
     assert code == 0, err
     stages = progress_lines(err, command)

@@ -22,7 +22,7 @@ from derive.codegen.build import build_unit
 from derive.codegen.emit import emit
 from derive.codegen.options import Options
 from derive.codegen.unit import ExprFunction
-from derive.spec import load_spec
+from derive.spec.load import load_spec
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SPEC = str(ROOT / "robots" / "planar2r.yaml")
