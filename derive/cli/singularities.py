@@ -27,33 +27,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from derive.analysis.singularities.conditions import explain, local
-    from derive.analysis.singularities.determinant import analyse, parse_rows
-    from derive.kinematics.serial import SerialModel
-    from derive.printing.singularities import parse_configuration, to_json, to_latex, to_text
+    from derive.cli.common import loaded
     from derive.printing.progress import Progress
-    from derive.spec.load import load_spec
-    spec = load_spec(args.spec, base_link=args.base, tip_link=args.tip)
-    if spec.kind != "serial":
+    from derive.printing.singularities import to_json, to_latex, to_text
+    robot = loaded(args, serial=False)
+    if robot.kind != "serial":
         return closed_chain(args)
-    prog = Progress("singularities", spec.name, enabled=not args.quiet)
-    model = SerialModel(spec, numeric_geometry=args.numeric)
-    try:
-        rows = parse_rows(args.rows) if args.rows is not None else None
-        at = parse_configuration(args.at, model) if args.at is not None else None
-    except SpecError as exc:
-        raise exc.located(file=args.spec) from None
-    with prog.step("Jacobian, determinant and minors"):
-        result = analyse(model, rows)
-    with prog.step("factoring and explaining the conditions"):
-        conditions = explain(result)
-    with prog.step(f"conditions of {len(result.minors)} minors"):
-        minors = [(m, explain(result, m)) for m in result.minors]
-    with prog.step("analysis at the --at configuration"):
-        loc = local(result, at, conditions) if at is not None else None
+    prog = Progress("singularities", robot.spec.name, enabled=not args.quiet)
+    s = robot.singularities(args.rows, args.at, progress=prog)
     out = {"json": to_json, "latex": to_latex, "text": to_text}[args.format]
     with prog.step("formatting"):
-        text = out(result, conditions, minors, loc)
+        text = out(s.analysis, s.conditions, s.minor_conditions, s.local)
     print(text)
     return 0
 
