@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 
+from derive import budget
 from derive.cli.common import add_common
 from derive.errors import SpecError
 
@@ -34,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     if robot.kind != "serial":
         return closed_chain(args)
     prog = Progress("singularities", robot.spec.name, enabled=not args.quiet)
-    s = robot.singularities(args.rows, args.at, progress=prog)
+    with budget.stage("deriving the singularity conditions"):
+        s = robot.singularities(args.rows, args.at, progress=prog)
     out = {"json": to_json, "latex": to_latex, "text": to_text}[args.format]
     with prog.step("formatting"):
         text = out(s.analysis, s.conditions, s.minor_conditions, s.local)

@@ -1,4 +1,4 @@
-"""``derive verify SPEC [--configs N] [--seed S] [--trig libm|poly] [--quiet]``."""
+"""``derive verify SPEC [--configs N] [--seed S] [--dir DIR] [--trig libm|poly] [--quiet]``."""
 from __future__ import annotations
 
 import argparse
@@ -10,8 +10,8 @@ from derive.errors import VerificationError
 def cmd_verify(args: argparse.Namespace) -> int:
     from derive.codegen.verify import available_compilers, verify_spec
     from derive.printing.progress import Progress
-    report = verify_spec(args.spec, configs=args.configs, seed=args.seed, trig=args.trig,
-                         progress=Progress("verify", enabled=not args.quiet))
+    report = verify_spec(args.spec, configs=args.configs, seed=args.seed, directory=args.dir,
+                         trig=args.trig, progress=Progress("verify", enabled=not args.quiet))
     trig = "" if args.trig == "libm" else f"; --trig {args.trig}"
     print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
           f"{args.configs} random configurations (seed {args.seed}){trig}\n")
@@ -33,6 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("spec", help="robot spec file (robots/<name>.yaml)")
     p.add_argument("--configs", type=int, default=8, help="random configurations (default 8)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--dir", metavar="DIR", default=None,
+                   help="check the files already generated in DIR (or DIR/<name>/) instead "
+                   "of generating them afresh; they must come from this spec")
     p.add_argument("--trig", choices=TRIG, default="libm",
                    help="verify the C emitted with this --trig (default libm)")
     p.add_argument("-q", "--quiet", action="store_true",

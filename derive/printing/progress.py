@@ -19,6 +19,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TextIO
 
+from derive import budget
+
 THRESHOLD_SECONDS = 1.0     # shorter stages print nothing (read when a stage ends)
 
 
@@ -44,8 +46,10 @@ class Progress:
 
     @contextmanager
     def step(self, what: str) -> Iterator[None]:
+        """Time the body; a step is also the budget's stage (its errors name it)."""
         t0 = time.perf_counter()
-        yield
+        with budget.stage(what):
+            yield
         dt = time.perf_counter() - t0
         self.seconds[what] = self.seconds.get(what, 0.0) + dt
         if self.enabled and dt >= THRESHOLD_SECONDS:
