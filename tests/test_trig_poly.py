@@ -210,3 +210,15 @@ def test_libm_default_is_unchanged():
     assert emit(unit, Options(trig="libm"), ("c", "python")) == default
     assert "sincos" not in default["planar2r.c"]
     assert "sin(q[0])" in default["planar2r.c"]
+
+
+def test_verify_passes_with_trig_poly():
+    """derive verify --trig poly: every build (double, float, runtime parameters) with the
+    sincos, its self-test and every comparison."""
+    from derive.codegen import verify
+    prep = verify.prepare(SPEC, trig="poly")
+    assert all("planar2r_sincos(" in files["planar2r.c"] for files in prep.sources.values())
+    report = verify.run_checks(prep, configs=3)
+    failed = [s for s in report.scores if not s.ok]
+    assert not failed, "\n" + report.table()
+    assert any("test_planar2r.c runs" in s.check for s in report.scores)
