@@ -77,6 +77,9 @@ def test_singular_loci_of_the_2r_are_q2_0_and_pi():
     assert np.max(np.abs(np.sin(pts[:, 1]))) < 1e-9
     covered = {round(float(v), 6) for v in pts[:, 1]}
     assert covered <= {0.0, round(np.pi, 6), round(-np.pi, 6)} and 0.0 in covered
+    # the legend says what the shading and the cross mean
+    assert {"shaded: det J > 0", "shaded: det J < 0", "det J = 0",
+            "q1, q2 of the nominal configuration"} <= set(d["legend"])
 
 
 def test_singular_loci_vertices_zero_det(rng):
@@ -279,6 +282,22 @@ def test_urdf_chains_get_a_joint_table():
     assert table.header[:5] == ("variable", "joint", "type", "links", "axis")
     assert table.rows[1][1:5] == ("shoulder_lift_joint", "revolute",
                                   "shoulder_link -> upper_arm_link", "(0, 1, 0)")
+
+
+def test_the_robot_section_shows_the_spec_as_written(monkeypatch):
+    """Limits in the units the spec used, decimals as written, paths relative to where the
+    report is made rather than absolute."""
+    from derive.kinematics.model import load_serial_model
+    from derive.report.document import Line, Table
+    from derive.report.sections import spec_section
+    monkeypatch.chdir(ROOT)
+    m = load_serial_model(str(ROOT / "robots" / "puma560.yaml"))
+    blocks = spec_section(m).blocks
+    dh = [b for b in blocks if isinstance(b, Table)][-1]
+    assert [r[-1] for r in dh.rows][:2] == ["[-160deg, 160deg]", "[-110deg, 110deg]"]
+    lines = [" ".join(map(str, b.parts)) for b in blocks if isinstance(b, Line)]
+    assert "spec file robots/puma560.yaml." in lines[0] and str(ROOT) not in lines[0]
+    assert any("tool transform: xyz = (0, 0, 0.05), rpy = (0, 0, 0)" in x for x in lines)
 
 
 def test_singular_loci_draw_each_factored_condition(rng):
