@@ -102,7 +102,8 @@ def test_budget_stops_generic_geometry_naming_the_stage(tmp_path, capsys):
                    for i in range(8))
     spec = tmp_path / "g8.yaml"
     spec.write_text(f"name: g8\nconvention: standard\njoints:\n{rows}")
-    rc = main(["--budget", "2", "generate", str(spec), "--out", str(tmp_path / "out")])
+    rc = main(["--budget", "2", "generate", str(spec), "--out", str(tmp_path / "out"),
+               "--quiet"])
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1, err
     assert err.startswith(f"derive: error: {spec}: ") and "2 s of CPU time" in err, err
@@ -131,7 +132,7 @@ def test_an_output_directory_that_cannot_be_made_is_one_line(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("")
     spec = pathlib.Path(__file__).resolve().parent.parent / "robots" / "planar2r.yaml"
-    rc = main(["generate", str(spec), "--out", str(blocker / "out")])
+    rc = main(["generate", str(spec), "--out", str(blocker / "out"), "--quiet"])
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err, err
     assert err.startswith(f"derive: error: {blocker}") and "cannot write" in err, err

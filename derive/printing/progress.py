@@ -16,7 +16,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from typing import TextIO
 
 from derive import budget
@@ -28,11 +28,12 @@ class Progress:
     """Timed stages of one command on one spec; prints on ``stream`` (stderr by default)."""
 
     def __init__(self, command: str, name: str = "", *, enabled: bool = True,
-                 stream: TextIO | None = None) -> None:
+                 stream: TextIO | None = None, budget_stages: bool = False) -> None:
         self.command = command
         self.name = name
         self.enabled = enabled
         self.stream = stream
+        self.budget_stages = budget_stages     # each step also a budget stage (report)
         self.seconds: dict[str, float] = {}
 
     @classmethod
@@ -42,13 +43,15 @@ class Progress:
 
     def for_spec(self, name: str) -> "Progress":
         """The same command and switches, for another spec (its own stage times)."""
-        return Progress(self.command, name, enabled=self.enabled, stream=self.stream)
+        return Progress(self.command, name, enabled=self.enabled, stream=self.stream,
+                        budget_stages=self.budget_stages)
 
     @contextmanager
     def step(self, what: str) -> Iterator[None]:
-        """Time the body; a step is also the budget's stage (its errors name it)."""
+        """Time the body (with ``budget_stages``, also as the budget's stage: a budget error
+        names it)."""
         t0 = time.perf_counter()
-        with budget.stage(what):
+        with budget.stage(what) if self.budget_stages else nullcontext():
             yield
         dt = time.perf_counter() - t0
         self.seconds[what] = self.seconds.get(what, 0.0) + dt

@@ -35,7 +35,7 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
         return _closed_report(spec_path, stream, progress, verify)
     model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link)
     name = model.spec.name
-    prog = Progress("report", name, enabled=progress, stream=stream)
+    prog = Progress("report", name, enabled=progress, stream=stream, budget_stages=True)
     rng = np.random.default_rng(SEED)
     sections: list[Section] = [spec_section(model), kinematics_section(model, prog, rng),
                                statics_section(model, prog, rng)]
@@ -64,7 +64,7 @@ def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Repo
     from derive.report.closed import closed_sections
     from derive.spec.load import load_spec
     name = load_spec(spec_path).name
-    prog = Progress("report", name, enabled=progress, stream=stream)
+    prog = Progress("report", name, enabled=progress, stream=stream, budget_stages=True)
     name, sections, exprs, _, _ = closed_sections(spec_path, prog)
     verification, emitted_ops, verified = verification_section(spec_path, prog, run=verify)
     sections.append(verification)
