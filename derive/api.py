@@ -321,9 +321,11 @@ def _determinant(det: Any, conditions: Sequence[Any], q: Sequence[sp.Symbol]) ->
 
 
 def load(path: str | pathlib.Path, *, base: str | None = None, tip: str | None = None,
-         numeric: bool = False) -> Model:
+         numeric: bool = False, snap: Any = "spec") -> Model:
     """Load any spec file (DH table, ``kind: urdf``, ``kind: closed_chain``) or a ``.urdf``
     file (the chain from link ``base`` to link ``tip``). Bad input raises
-    :class:`derive.errors.SpecError` naming file, line and field."""
+    :class:`derive.errors.SpecError` naming file, line and field. ``snap`` recognises URDF
+    geometry (:mod:`derive.spec.snap`): a ``Tolerance``, None to read the file exactly as
+    written, or "spec" (the spec's own ``snap`` field, else the default tolerances)."""
     from derive.spec.load import load_spec
-    return Model(load_spec(str(path), base_link=base, tip_link=tip), numeric=numeric)
+    return Model(load_spec(str(path), base_link=base, tip_link=tip, snap=snap), numeric=numeric)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 
+from derive.cli.common import add_recognition, recognition
 from derive.codegen.options import TRIG
 from derive.errors import VerificationError
 
@@ -11,7 +12,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
     from derive.codegen.verify import available_compilers, verify_spec
     from derive.printing.progress import Progress
     report = verify_spec(args.spec, configs=args.configs, seed=args.seed, directory=args.dir,
-                         trig=args.trig, progress=Progress("verify", enabled=not args.quiet))
+                         snap=recognition(args), trig=args.trig,
+                         progress=Progress("verify", enabled=not args.quiet))
     trig = "" if args.trig == "libm" else f"; --trig {args.trig}"
     print(f"derive verify {args.spec}: compilers {', '.join(available_compilers())}; "
           f"{args.configs} random configurations (seed {args.seed}){trig}\n")
@@ -40,4 +42,5 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="verify the C emitted with this --trig (default libm)")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress lines on stderr (stages over a second print one)")
+    add_recognition(p)
     p.set_defaults(handler=cmd_verify)

@@ -275,12 +275,12 @@ class Prepared:
     progress: Progress = field(default_factory=Progress.quiet)   # this spec's stages
 
 
-def prepare(path: str, *, template_dirs=(), extra_functions=(), trig: str = "libm",
-            progress: Progress | None = None) -> Prepared:
+def prepare(path: str, *, template_dirs=(), extra_functions=(), snap="spec",
+            trig: str = "libm", progress: Progress | None = None) -> Prepared:
     """Every build's files in memory, emitted with ``--trig trig``; ``progress`` (the
     command's) reports long stages."""
     from derive.spec.load import load_spec
-    spec = load_spec(path)
+    spec = load_spec(path, snap=snap)
     prog = (progress or Progress.quiet()).for_spec(spec.name)
     try:
         with budget.stage("deriving the functions to emit"), \
@@ -367,12 +367,13 @@ def on_disk(prep: Prepared, folder: pathlib.Path) -> tuple[Prepared, str]:
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
                 extra_functions=(), extra_oracles=(), directory: str | None = None,
-                trig: str = "libm", progress: Progress | None = None) -> Report:
+                snap="spec", trig: str = "libm", progress: Progress | None = None) -> Report:
     """Generate, compile, load and compare; the report's ``ok`` is False on any failure.
     With ``directory``, the files already generated there are compiled and checked instead
-    of freshly generated ones (:func:`on_disk`). ``trig``: the ``--trig`` of the C builds."""
+    of freshly generated ones (:func:`on_disk`). ``snap``: URDF recognition, as for
+    :func:`derive.spec.load.load_spec`; ``trig``: the ``--trig`` of the C builds."""
     prep = prepare(path, template_dirs=template_dirs, extra_functions=extra_functions,
-                   trig=trig, progress=progress)
+                   snap=snap, trig=trig, progress=progress)
     note = None
     if directory is not None:
         prep, note = on_disk(prep, pathlib.Path(directory))

@@ -83,6 +83,7 @@ def spec_section(model: SerialModel) -> Section:
                                     for k, v in spec.parameters.items()),
                               "Named geometry (kept symbolic in every formula below)."))
     if spec.convention == "urdf":
+        s.blocks.append(Text("URDF geometry: " + spec.snap_summary() + "."))
         s.blocks.append(_urdf_table(model))
         return s
     a_name, alpha_name = ("a", "alpha") if spec.convention == "standard" else \
