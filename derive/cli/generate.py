@@ -1,4 +1,5 @@
-"""``derive generate SPEC... [--lang] [--scalar] [--runtime-params] [--out DIR] [--check]``."""
+"""``derive generate SPEC... [--lang] [--scalar] [--runtime-params] [--trig] [--quiet]
+[--out DIR] [--check]``."""
 from __future__ import annotations
 
 import argparse
@@ -9,8 +10,9 @@ from derive.cli.common import add_recognition, recognition
 from derive.codegen.build import NoProvider
 from derive.codegen.generate import (BUILDS, DEFAULT_OUT, foreign_output, render_spec,
                                      stale_files, write_atomically)
-from derive.codegen.options import LANGUAGES, Options
+from derive.codegen.options import LANGUAGES, TRIG, Options
 from derive.errors import SpecError, VerificationError
+from derive.printing.progress import Progress
 
 
 def languages(text: str) -> tuple[str, ...]:
@@ -32,15 +34,17 @@ def builds(text: str) -> tuple[str, ...]:
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    options = Options(scalar=args.scalar, runtime_params=args.runtime_params)
+    options = Options(scalar=args.scalar, runtime_params=args.runtime_params, trig=args.trig)
     out = pathlib.Path(args.out)
+    progress = Progress("generate", enabled=not args.quiet)
     if args.prefix is not None and len(args.spec) > 1:
         raise SpecError("--prefix names one output; give one spec with it", field="--prefix")
     rendered: list[tuple[str, dict[str, str]]] = []
     for path in args.spec:
         try:
             rendered.append(render_spec(path, options, args.lang, prefix=args.prefix,
-                                        build=args.build, snap=recognition(args)))
+                                        build=args.build, snap=recognition(args),
+                                        progress=progress))
         except NoProvider as exc:
             print(f"derive: skip {path}: {exc.message}", file=sys.stderr)
     if not rendered:
@@ -83,6 +87,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="C scalar type (default double)")
     p.add_argument("--runtime-params", action="store_true",
                    help="pass geometry as a const struct argument instead of baking it in")
+    p.add_argument("--trig", choices=TRIG, default="libm",
+                   help="C sines and cosines: libm calls (default) or poly, one inline sincos "
+                   "of derive's own per joint angle (2 ulp for |q| <= 1e4, libm beyond; the "
+                   "Python output ignores it)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr (stages over a second print one)")
     p.add_argument("--out", default=DEFAULT_OUT, help="output directory (default generated/)")
     p.add_argument("--prefix", metavar="NAME", default=None,
                    help="C symbol prefix, Python module and folder name (default: the spec's "

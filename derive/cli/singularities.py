@@ -22,19 +22,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--at", default=None, metavar="q1=..,q2=..",
                    help="also report rank, smallest singular value and lost directions at "
                         "this configuration (every joint; values like pi/2 or 30deg)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr (stages over a second print one)")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from derive.cli.common import loaded
+    from derive.printing.progress import Progress
     from derive.printing.singularities import to_json, to_latex, to_text
     robot = loaded(args, serial=False)
     if robot.kind != "serial":
         return closed_chain(args)
+    prog = Progress("singularities", robot.spec.name, enabled=not args.quiet)
     with budget.stage("deriving the singularity conditions"):
-        s = robot.singularities(args.rows, args.at)
+        s = robot.singularities(args.rows, args.at, progress=prog)
     out = {"json": to_json, "latex": to_latex, "text": to_text}[args.format]
-    print(out(s.analysis, s.conditions, s.minor_conditions, s.local))
+    with prog.step("formatting"):
+        text = out(s.analysis, s.conditions, s.minor_conditions, s.local)
+    print(text)
     return 0
 
 
@@ -47,6 +53,7 @@ def closed_chain(args: argparse.Namespace) -> int:
     from derive.kinematics.closed import ClosedChainModel
     from derive.printing import closed_singularities as show
     from derive.printing import render
+    from derive.printing.progress import Progress
     from derive.spec.closed import ClosedChainSpec
     from derive.spec.load import load_spec
     spec = load_spec(args.spec)
@@ -75,9 +82,12 @@ def closed_chain(args: argparse.Namespace) -> int:
             print(f"{spec.name}: closed chain, n = {spec.n} actuated, m = {spec.m} passive")
             print("\n".join(show.classification_text(c, model)))
         return 0
-    model = ClosedChainModel(spec, numeric_geometry=numeric)
+    prog = Progress("singularities", spec.name, enabled=not getattr(args, "quiet", False))
+    with prog.step("closed-chain model (eta, K, K*)"):
+        model = ClosedChainModel(spec, numeric_geometry=numeric)
     rows = parse_rows(getattr(args, "rows", None), model)
-    found = conditions(model, rows)
+    with prog.step("closed-chain singularity conditions"):
+        found = conditions(model, rows)
     if fmt == "json":
         print(render.dumps({**header, **{c.kind: show.condition_json(c) for c in found
                                           if c is not None}}))

@@ -17,12 +17,14 @@ from typing import Any
 import jinja2
 import sympy as sp
 
+from derive.codegen import trig_poly
 from derive.codegen.opcount import OpCount
 from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
 from derive.codegen.reference import reference_cases
 from derive.codegen.straightline import Program, lower
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
+from derive.printing.progress import Progress
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
@@ -64,6 +66,7 @@ class UnitView:
     scalar: str
     lang: str
     runtime_params: bool
+    trig: str = "libm"
     functions: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def lit(self, x: float) -> str:
@@ -158,7 +161,15 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     view.unused = [a.name for a in view.inputs if a.name not in used_arrays]
     if u.runtime_params and not prog.parameters:
         view.unused.insert(0, "p")
+    pairs = _sincos_pairs(prog) if u.trig == "poly" else {}
     for a in prog.temps:
+        if a.symbol in pairs:
+            pair, field_name, first = pairs[a.symbol]
+            if first:
+                arg = printer.doprint(a.expr.args[0])
+                lines.append(f"const {u.prefix}_sincos_pair {pair} = {u.prefix}_sincos({arg});")
+            lines.append(f"const {s} {a.symbol.name} = {pair}.{field_name};")
+            continue
         lines.append(f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};")
     if view.returns_scalar:
         lines.append(f"return {printer.doprint(prog.outputs[0].expr)};")
@@ -166,6 +177,33 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
         for o in prog.outputs:
             lines.append(f"{o.array}[{o.index}] = {printer.doprint(o.expr)};")
     view.c_lines = lines
+
+
+def _sincos_pairs(prog: Program) -> dict[sp.Symbol, tuple[str, str, bool]]:
+    """--trig poly: temporary -> (its angle's pair variable, "s" or "c", whether it is the
+    angle's first temporary, which calls the sincos)."""
+    taken = {a.symbol.name for a in prog.temps}
+    pair_of: dict[sp.Expr, str] = {}
+    out: dict[sp.Symbol, tuple[str, str, bool]] = {}
+    for a in prog.temps:
+        if not isinstance(a.expr, (sp.sin, sp.cos)):
+            continue
+        arg = a.expr.args[0]
+        first = arg not in pair_of
+        if first:
+            name = "sc" + a.symbol.name[1:]
+            while name in taken:
+                name += "_"
+            taken.add(name)
+            pair_of[arg] = name
+        out[a.symbol] = (pair_of[arg], "s" if isinstance(a.expr, sp.sin) else "c", first)
+    return out
+
+
+def uses_sincos(views: Sequence["FunctionView"]) -> bool:
+    """Whether any printed function calls the --trig poly sincos."""
+    return any(v.program is not None and any(isinstance(a.expr, (sp.sin, sp.cos))
+                                             for a in v.program.temps) for v in views)
 
 
 def _numpy_lines(prog: Program, printer: PythonPrinter) -> list[str]:
@@ -217,15 +255,18 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
 
 def function_views(unit: Unit, options: Options, u: UnitView,
                    programs: dict[str, Program] | None = None,
-                   choice: dict[str, int] | None = None) -> list[FunctionView]:
+                   choice: dict[str, int] | None = None,
+                   progress: Progress | None = None) -> list[FunctionView]:
     """Lowered and printed functions, callees first; ``programs`` caches lowerings."""
     params = tuple(unit.parameters) if unit.runtime_params else ()
     programs = {} if programs is None else programs
+    progress = progress or Progress.quiet()
     views = []
     for fn in unit.functions:
         if isinstance(fn, ExprFunction):
             if fn.name not in programs:
-                programs[fn.name] = lower(fn, params, options, choice)
+                with progress.step(f"simplifying {fn.name} (cse, sharing)"):
+                    programs[fn.name] = lower(fn, params, options, choice)
             prog = programs[fn.name]
             v = FunctionView(fn, fn.name, fn.doc, fn.inputs, tuple(a for a, _ in fn.outputs),
                              program=prog, ops=prog.ops, libm=prog.functions_used,
@@ -283,16 +324,19 @@ def environment(template_dirs: Sequence[pathlib.Path] = ()) -> jinja2.Environmen
 def _unit_view(unit: Unit, options: Options, lang: str) -> UnitView:
     return UnitView(prefix=unit.name, upper=unit.name.upper(), sizes=dict(unit.sizes),
                     scalar=options.scalar if lang == "c" else "double", lang=lang,
-                    runtime_params=unit.runtime_params)
+                    runtime_params=unit.runtime_params,
+                    trig=options.trig if lang == "c" else "libm")
 
 
 def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("c", "python"),
-         template_dirs: Sequence[pathlib.Path] = (), cache: dict | None = None
-         ) -> dict[str, str]:
+         template_dirs: Sequence[pathlib.Path] = (), cache: dict | None = None,
+         progress: Progress | None = None) -> dict[str, str]:
     """Every file of ``<unit.name>/`` as text, rendered in memory.
 
     ``cache`` (an empty dict, reused across calls for the same unit) keeps lowerings and
-    self-test references, so a float build after a double one costs only the printing."""
+    self-test references, so a float build after a double one costs only the printing.
+    ``progress`` times the stages: lowering each function, printing, the references."""
+    progress = progress or Progress.quiet()
     # the unit decides: a spec without parameters has nothing to pass at run time
     options = dataclasses.replace(options, runtime_params=unit.runtime_params)
     for lang in languages:
@@ -311,19 +355,26 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         if lang not in built:
             u = _unit_view(unit, options, lang)
             views = function_views(unit, options, u, programs,
-                                   cache.setdefault("cse_choice", {}))
+                                   cache.setdefault("cse_choice", {}), progress)
             u.functions = {v.name: v for v in views}
             built[lang] = (u, views)
         u, views = built[lang]
         macros = {v.name: env.get_template(f"{lang}/{v.fn.macro}.jinja").module
                   for v in views if v.is_template}
         libm = sorted({u.math(f) for v in views for f in v.libm})
-        return env.get_template(template).render(
-            unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
-            params=params, macros=macros, template=template, libm=libm,
-            max_temps=max((v.temporaries for v in views), default=0),
-            scalar_bytes=4 if u.scalar == "float" else 8,
-            width=max((len(unit.name) + 1 + len(v.name) for v in views), default=0), **extra)
+        sincos = None
+        if u.trig == "poly" and uses_sincos(views):
+            sincos = {"constants": trig_poly.CONSTANTS[u.scalar],
+                      "x_max": f"{trig_poly.X_MAX:g}", "error_ulp": f"{trig_poly.ERROR_ULP:g}"}
+        with progress.step(f"printing {template.split('/')[-1].split('.')[0]} ({u.lang}, "
+                           f"{u.scalar})"):
+            return env.get_template(template).render(
+                unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
+                params=params, macros=macros, template=template, libm=libm, sincos=sincos,
+                max_temps=max((v.temporaries for v in views), default=0),
+                scalar_bytes=4 if u.scalar == "float" else 8,
+                width=max((len(unit.name) + 1 + len(v.name) for v in views), default=0),
+                **extra)
 
     files: dict[str, str] = {}
     python = None
@@ -333,7 +384,8 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         files[f"{unit.name}.h"] = render("c", "c/header.h.jinja")
         files[f"{unit.name}.c"] = render("c", "c/source.c.jinja")
         if "cases" not in cache:
-            cache["cases"] = reference_cases(unit, python)
+            with progress.step("self-test reference values (mpmath, 30 digits)"):
+                cache["cases"] = reference_cases(unit, python)
         files[f"test_{unit.name}.c"] = render(
             "c", "c/selftest.c.jinja", cases=cache["cases"],
             tolerance=SELFTEST_TOLERANCE[options.scalar])

@@ -19,6 +19,7 @@ from derive.codegen.build import build_unit
 from derive.codegen.emit import emit
 from derive.codegen.options import Options
 from derive.errors import CodegenError, SpecError
+from derive.printing.progress import Progress
 from derive.version import VERSION
 
 DEFAULT_OUT = "generated"
@@ -28,13 +29,14 @@ BUILDS = ("cmake", "pkgconfig")
 
 
 def render_spec(path: str, options: Options, langs: tuple[str, ...], *,
-                prefix: str | None = None, build: tuple[str, ...] = (), snap="spec"
-                ) -> tuple[str, dict[str, str]]:
+                prefix: str | None = None, build: tuple[str, ...] = (), snap="spec",
+                progress: Progress | None = None) -> tuple[str, dict[str, str]]:
     """(name, {filename: text}) for one spec; raises NoProvider for kinds without one.
 
     ``prefix`` replaces the spec's name as the C symbol prefix, Python module name and folder
     name; ``build`` adds build-system files (:data:`BUILDS`); ``snap``: URDF recognition, as
-    for :func:`derive.spec.load.load_spec`."""
+    for :func:`derive.spec.load.load_spec`; ``progress`` (the command's) reports this spec's
+    long stages."""
     from derive.spec.load import load_spec
     from derive.spec.serial import c_prefix_problem
     spec = load_spec(path, snap=snap)
@@ -43,14 +45,17 @@ def render_spec(path: str, options: Options, langs: tuple[str, ...], *,
         if problem:
             raise SpecError(problem.replace("name", "prefix", 1), field="--prefix")
         spec = dataclasses.replace(spec, name=prefix)
+    prog = (progress or Progress.quiet()).for_spec(spec.name)
     try:
-        with budget.stage("deriving the functions to emit"):
+        with budget.stage("deriving the functions to emit"), \
+                prog.step("deriving the model and every function's expressions"):
             unit = build_unit(spec, runtime_params=options.runtime_params)
         with budget.stage("simplifying and emitting code"):
             cache: dict = {}
             if unit.runtime_params:
-                cache["cse_choice"] = baked_choices(spec, options)
-            files = emit(unit, options, langs, cache=cache)
+                with prog.step("choosing each function's CSE variant on the baked build"):
+                    cache["cse_choice"] = baked_choices(spec, options)
+            files = emit(unit, options, langs, cache=cache, progress=prog)
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
     if build:

@@ -12,8 +12,9 @@ from typing import TextIO
 
 import numpy as np
 
+from derive.printing.progress import Progress
 from derive.report.document import Report, Section
-from derive.report.sections import (Progress, figure_section, kinematics_section,
+from derive.report.sections import (figure_section, kinematics_section,
                                     manipulability_section, singularity_section, spec_section,
                                     statics_section, timing_section, verification_section)
 
@@ -35,7 +36,7 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
         return _closed_report(spec_path, stream, progress, verify)
     model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link, snap=snap)
     name = model.spec.name
-    prog = Progress(name, stream, progress)
+    prog = Progress("report", name, enabled=progress, stream=stream, budget_stages=True)
     rng = np.random.default_rng(SEED)
     sections: list[Section] = [spec_section(model), kinematics_section(model, prog, rng),
                                statics_section(model, prog, rng)]
@@ -64,7 +65,7 @@ def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Repo
     from derive.report.closed import closed_sections
     from derive.spec.load import load_spec
     name = load_spec(spec_path).name
-    prog = Progress(name, stream, progress)
+    prog = Progress("report", name, enabled=progress, stream=stream, budget_stages=True)
     name, sections, exprs, _, _ = closed_sections(spec_path, prog)
     verification, emitted_ops, verified = verification_section(spec_path, prog, run=verify)
     sections.append(verification)

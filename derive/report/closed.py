@@ -12,9 +12,10 @@ import sympy as sp
 
 from derive.analysis.manipulability import (condition_number, force_ellipsoid, velocity_ellipsoid,
                                             yoshikawa)
+from derive.printing.progress import Progress
 from derive.report import figures
 from derive.report.document import Code, Line, Math, Section, Table, Text
-from derive.report.sections import LONG_LATEX, Progress, number_text, shown_path
+from derive.report.sections import LONG_LATEX, number_text, shown_path
 
 ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
 

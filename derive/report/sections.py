@@ -8,16 +8,11 @@ functions' op counts) are marked pending with the reason, and show nothing inven
 from __future__ import annotations
 
 import math
-import sys
-import time
 import pathlib
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 import numpy as np
 import sympy as sp
 
-from derive import budget
 from derive.analysis.manipulability import (Isotropy, TaskJacobian, condition_number,
                                             force_ellipsoid, grid_evaluator, isotropy, joint_range,
                                             nominal_configuration, part_jacobian, part_rows,
@@ -27,35 +22,13 @@ from derive.analysis.statics import (WRENCH_ROWS, inward_recursion, joint_torque
                                      joint_torques_by_recursion, wrench_symbols)
 from derive.kinematics.serial import ROWS, SerialModel
 from derive.printing import notation
+from derive.printing.progress import Progress
 from derive.report import figures
 from derive.report.document import Code, Line, Math, Section, Table, Text
 
 LONG_LATEX = 420          # longer entries are shown as text, not typeset
 CHECK_CONFIGS = 8
 SYMBOLIC_MAX_JOINTS = 4   # tau and w printed (and proved in the trig ring) up to this size
-
-
-class Progress:
-    """Timed steps, reported on stderr as they finish (long derivations show progress)."""
-
-    def __init__(self, name: str, stream=None, enabled: bool = True) -> None:
-        self.name = name
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = enabled
-        self.seconds: dict[str, float] = {}
-
-    @contextmanager
-    def step(self, what: str) -> Iterator[None]:
-        if self.enabled:
-            print(f"derive report {self.name}: {what} ...", file=self.stream, flush=True)
-        t0 = time.perf_counter()
-        with budget.stage(what):
-            yield
-        dt = time.perf_counter() - t0
-        self.seconds[what] = self.seconds.get(what, 0.0) + dt
-        if self.enabled:
-            print(f"derive report {self.name}: {what} done in {dt:.2f} s", file=self.stream,
-                  flush=True)
 
 
 def _wrench_names() -> dict[sp.Symbol, str]:
