@@ -23,7 +23,7 @@ import numpy as np
 import sympy as sp
 
 from ..codegen.checks import Caller, Inputs, Oracle, Score
-from ..codegen.unit import Array, ExprFunction, TemplateFunction
+from ..codegen.unit import Array, ExprFunction, SpecialCase, TemplateFunction
 from . import solve
 from .model import ClosedChainModel
 
@@ -120,9 +120,10 @@ def functions(model: ClosedChainModel) -> list[ExprFunction | TemplateFunction]:
                "locals": {"jacobian_eq": (m * m + m * n + 6 * m + 4, m + 5),
                           "kstar_rcond": (m * m + m + 6, m + 5),
                           "solve_passive": (m * m + 4 * m + 9, m + 7)}}
-    singular = Array("status", (1,), f"0 ok; {solve.SINGULAR} K* numerically singular")
-    newton = Array("status", (1,), f"0 converged; {solve.NO_CONVERGENCE} no convergence; "
-                   f"{solve.SINGULAR} K* numerically singular")
+    singular = Array("status", (1,), f"0 ok; {solve.SINGULAR} K* numerically singular; 3 "
+                     "non-finite input or result")
+    newton = Array("status", (1,), f"0 converged; {solve.SINGULAR} K* numerically singular; "
+                   f"{solve.NO_CONVERGENCE} no convergence; 3 non-finite input or solution")
     out += [
         TemplateFunction(
             "kstar_rcond", "Reciprocal condition number of K* in the 1-norm, "
@@ -133,9 +134,10 @@ def functions(model: ClosedChainModel) -> list[ExprFunction | TemplateFunction]:
         TemplateFunction(
             "jacobian_eq", "Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output "
             "twist [v; w] per actuated rate on the constraint manifold, base frame. K*^-1 K by "
-            "LU with partial pivoting (no inverse). C returns 0, or 2 when K* is numerically "
-            "singular (a pivot below 1e-12 of its largest entry, float builds 1e-6), leaving Jeq "
-            "unwritten; Python returns (Jeq, status) with Jeq NaN there.",
+            "LU with partial pivoting (no inverse). Returns 0, SINGULAR when K* is numerically "
+            "singular (a pivot below 1e-12 of its largest entry, float builds 1e-6), NONFINITE "
+            "for a non-finite input or result, with Jeq = 0 on either; Python returns "
+            "(Jeq, status).",
             "closed_jacobian_eq", inputs=ins,
             outputs=(Array("Jeq", (6, n), "row-major 6xN, twist [v; w]", extent="6*N"),
                      singular),
@@ -146,9 +148,10 @@ def functions(model: ClosedChainModel) -> list[ExprFunction | TemplateFunction]:
             "(phi, status)). Each step solves "
             f"K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when max "
             f"|eta| <= {solve.TOLERANCE:g} (float builds {TOL_FLOAT:g}) or a full step is "
-            "below working precision (8 eps (1 + max |phi|)), 1 after "
-            f"{solve.MAX_ITERATIONS} iterations without that, 2 when K* is singular; on "
-            "failure phi keeps the guess.",
+            f"below working precision (8 eps (1 + max |phi|)), {solve.NO_CONVERGENCE} after "
+            f"{solve.MAX_ITERATIONS} iterations without that, {solve.SINGULAR} when K* is "
+            "singular, 3 (NONFINITE) for a non-finite input or solution; on failure phi keeps "
+            "the guess.",
             "closed_solve_passive", inputs=ins,
             outputs=(Array("phi", (m,), "the solution", extent="M"), newton),
             context=context, requires=("constraints", "Kstar"), returns="int", inout=("phi",)),
@@ -341,3 +344,14 @@ def _twist(call: Caller, plus: Inputs, minus: Inputs, span: float, body: bool) -
 
 
 __all__ = ["KINDS", "functions", "notes", "sizes", "oracles", "checks"]
+
+
+def cases(model: ClosedChainModel) -> list[SpecialCase]:
+    """A self-test case that must converge: theta at home, the phi guess 0.01 from home's
+    solution (both rounded to 6 decimals), so the target build proves a converged solve
+    and J_eq with status 0 (random draws near home may leave the workspace)."""
+    theta0, phi0 = solve.home_configuration(model)
+    theta = tuple((i, round(float(x), 6)) for i, x in enumerate(theta0))
+    phi = tuple((i, round(float(x) + 0.01, 6)) for i, x in enumerate(phi0))
+    return [SpecialCase("home, phi guess 0.01 from the solution", {"theta": theta, "phi": phi},
+                        converges=("solve_passive",))]

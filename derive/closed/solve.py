@@ -13,9 +13,10 @@ import numpy as np
 from .model import ClosedChainModel
 
 # Status codes shared with the emitted code.
+# the status codes of generated code (derive.codegen.status; a test keeps them equal)
 OK = 0
-NO_CONVERGENCE = 1
-SINGULAR = 2
+SINGULAR = 1
+NO_CONVERGENCE = 2
 STATUS_TEXT = {OK: "ok", NO_CONVERGENCE: "no convergence within the iteration cap",
                SINGULAR: "K* numerically singular"}
 

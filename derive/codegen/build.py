@@ -3,7 +3,8 @@
 Adding a capability to the generated code is one line here: append the provider's module
 path to :data:`PROVIDERS`. A provider module (see :mod:`.serial_kinematics`, the first one)
 declares ``KINDS`` (spec kinds it serves) and ``functions(model)``, and optionally
-``notes(model)``, ``sizes(model)`` and ``oracles(model, python)``. A new spec kind also needs its model
+``notes(model)``, ``sizes(model)``, ``cases(model)`` (self-test cases,
+:class:`~.unit.SpecialCase`) and ``oracles(model, python)``. A new spec kind also needs its model
 constructor in :data:`MODELS`. Providers run in the order listed; function names must be
 unique across them.
 """
@@ -102,4 +103,6 @@ def build_unit(spec: Any, *, runtime_params: bool = False, model: Any = None) ->
             unit.notes.extend(provider.notes(model))
         if hasattr(provider, "sizes"):
             unit.sizes.update(provider.sizes(model))
+        if hasattr(provider, "cases"):
+            unit.cases.extend(provider.cases(model))
     return unit

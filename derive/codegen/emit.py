@@ -20,6 +20,7 @@ import sympy as sp
 from .options import Options
 from .printers import CPrinter, PythonPrinter, double_literal, float_literal
 from .reference import reference_cases
+from .status import CODES, contract_notes
 from .straightline import OpCount, Program, lower
 from .unit import Array, ExprFunction, TemplateFunction, Unit
 
@@ -98,6 +99,7 @@ class FunctionView:
     py_shapes: str = "()"
     py_shape_list: list[str] = field(default_factory=list)
     py_offsets: list[int] = field(default_factory=list)
+    py_arrays: list[Array] = field(default_factory=list)    # what the numpy body returns
     ops: OpCount | None = None
     libm: tuple[str, ...] = ()
     temporaries: int = 0
@@ -110,6 +112,25 @@ class FunctionView:
     @property
     def returns_scalar(self) -> bool:
         return isinstance(self.fn, ExprFunction) and self.fn.returns_scalar
+
+    @property
+    def returns_int(self) -> bool:
+        return self.fn.returns == "int"
+
+    @property
+    def guarded(self) -> bool:
+        return isinstance(self.fn, ExprFunction) and self.fn.guard is not None
+
+
+GUARD = "guard"      # the program output that holds an ExprFunction's guard value
+
+
+def lowered(fn: ExprFunction) -> ExprFunction:
+    """``fn`` with its guard (if any) as one more output, lowered with the others."""
+    if fn.guard is None:
+        return fn
+    return dataclasses.replace(fn, outputs=(*fn.outputs, (Array(GUARD, (1,), ""),
+                                                          sp.Matrix([[fn.guard]]))))
 
 
 def _c_names(program: Program, runtime: bool) -> dict[sp.Symbol, str]:
@@ -125,11 +146,12 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     s = u.scalar
     args = [u.params_arg.rstrip(", ")] if u.runtime_params else []
     args += [f"const {s} {a.name}[{u.extent(a)}]" for a in view.inputs]
+    results = [a for a in view.outputs if a.name != "status"] if view.guarded else view.outputs
     if view.returns_scalar:
         ret = s
     else:
-        ret = "void"
-        args += [f"{s} {a.name}[{u.extent(a)}]" for a in view.outputs]
+        ret = "int" if view.guarded else "void"
+        args += [f"{s} {a.name}[{u.extent(a)}]" for a in results]
     view.c_signature = f"{ret} {u.prefix}_{view.name}({', '.join(args)})"
     prog = view.program
     assert prog is not None
@@ -142,14 +164,37 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     view.unused = [a.name for a in view.inputs if a.name not in used_arrays]
     if u.runtime_params and not prog.parameters:
         view.unused.insert(0, "p")
-    for a in prog.temps:
-        lines.append(f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};")
+    body = [f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};" for a in prog.temps]
     if view.returns_scalar:
-        lines.append(f"return {printer.doprint(prog.outputs[0].expr)};")
+        body.append(f"return {printer.doprint(prog.outputs[0].expr)};")
+    elif not view.guarded:
+        body += [f"{o.array}[{o.index}] = {printer.doprint(o.expr)};" for o in prog.outputs]
     else:
-        for o in prog.outputs:
-            lines.append(f"{o.array}[{o.index}] = {printer.doprint(o.expr)};")
-    view.c_lines = lines
+        assert isinstance(view.fn, ExprFunction)
+        tol = u.lit(dict(view.fn.guard_tol)[s])
+        guard = next(o for o in prog.outputs if o.array == GUARD)
+        zero = [line for a in results for line in (
+            f"for (i = 0; i < {u.extent(a)}; ++i) {{", f"    {a.name}[i] = {u.lit(0)};", "}")]
+
+        def finite(arrays) -> list[str]:
+            return [line for a in arrays for line in (
+                f"for (i = 0; i < {u.extent(a)}; ++i) {{",
+                f"    bad |= !isfinite({a.name}[i]);", "}")]
+        ind = "    "
+        lines = ["int i;", "int bad = 0;", *finite(view.inputs), "if (bad) {",
+                 *[ind + z for z in zero], f"{ind}return {u.upper}_NONFINITE;", "}", "{",
+                 *[ind + b for b in body],
+                 f"{ind}const {s} {GUARD} = {printer.doprint(guard.expr)};",
+                 f"{ind}/* the representation singularity: {GUARD} <= {tol} */",
+                 f"{ind}if (!({GUARD} > {tol})) {{", *[2 * ind + z for z in zero],
+                 f"{2 * ind}return {u.upper}_SINGULAR;", f"{ind}}}",
+                 *[f"{ind}{o.array}[{o.index}] = {printer.doprint(o.expr)};"
+                   for o in prog.outputs if o.array != GUARD],
+                 "}", *finite(results), "if (bad) {", *[ind + z for z in zero],
+                 f"{ind}return {u.upper}_NONFINITE;", "}", f"return {u.upper}_OK;"]
+        view.c_lines = lines
+        return
+    view.c_lines = body
 
 
 def _numpy_lines(prog: Program, printer: PythonPrinter) -> list[str]:
@@ -189,11 +234,16 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
     ret = "return (" + ", ".join(entries) + ("," if len(entries) == 1 else "") + ")"
     view.py_lines = lines + [ret]
     view.py_np_lines = _numpy_lines(prog, printer) + [ret]
-    shapes = [() if view.returns_scalar else a.shape for a in view.outputs]
+    arrays = [a for a in view.outputs if a.name != "status"] if view.guarded else view.outputs
+    if view.guarded:
+        arrays = [*arrays, Array(GUARD, (1,), "")]
+    shapes = [() if view.returns_scalar or a.name == GUARD and view.guarded else a.shape
+              for a in arrays]
+    view.py_arrays = list(arrays)
     view.py_shapes = repr(tuple(shapes))
     view.py_shape_list = [repr(tuple(s)) for s in shapes]
     offsets, k = [], 0
-    for a in view.outputs:
+    for a in arrays:
         offsets.append(k)
         k += a.size
     view.py_offsets = offsets
@@ -209,9 +259,9 @@ def function_views(unit: Unit, options: Options, u: UnitView,
     for fn in unit.functions:
         if isinstance(fn, ExprFunction):
             if fn.name not in programs:
-                programs[fn.name] = lower(fn, params, options, choice)
+                programs[fn.name] = lower(lowered(fn), params, options, choice)
             prog = programs[fn.name]
-            v = FunctionView(fn, fn.name, fn.doc, fn.inputs, tuple(a for a, _ in fn.outputs),
+            v = FunctionView(fn, fn.name, fn.doc, fn.inputs, fn.result_arrays,
                              program=prog, ops=prog.ops, libm=prog.functions_used,
                              temporaries=len(prog.temps))
         else:
@@ -305,6 +355,7 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         return env.get_template(template).render(
             unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
             params=params, macros=macros, template=template, libm=libm,
+            status_codes=CODES, contract=contract_notes(u.upper + "_" if lang == "c" else ""),
             max_temps=max((v.temporaries for v in views), default=0),
             scalar_bytes=4 if u.scalar == "float" else 8,
             width=max((len(unit.name) + 1 + len(v.name) for v in views), default=0), **extra)

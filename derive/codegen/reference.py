@@ -16,6 +16,7 @@ import mpmath
 import sympy as sp
 from sympy.printing.pycode import MpmathPrinter as _MpmathPrinter
 
+from . import status
 from .unit import Array, ExprFunction, TemplateFunction, Unit
 
 SEED = 20261213
@@ -27,6 +28,7 @@ MAX_MAGNITUDE = 1e3     # skip draws near a singularity (analytical Jacobians bl
 class Case:
     inputs: dict[str, list[float]]
     expected: dict[str, list[list[float]]]     # function -> one flat list per output
+    label: str = ""                            # a special case: what it exercises
 
 
 def input_arrays(unit: Unit) -> dict[str, Array]:
@@ -55,6 +57,9 @@ def _mp_evaluator(fn: ExprFunction, unit: Unit):
     args = [s for a in fn.inputs for s in a.symbols]
     values = {p: v for p, v in unit.parameters.items()}
     flat = [sp.sympify(e).xreplace(values) for _, M in fn.outputs for e in M]
+    if fn.guard is not None:
+        flat.append(sp.sympify(fn.guard).xreplace(values))
+    guard_tol = dict(fn.guard_tol).get("double", 0.0)
     # cse=True shares repeated subtrees while evaluating; nothing is simplified
     f = sp.lambdify(args, flat, modules="mpmath", cse=True, printer=_MpmathPrinter(
         {"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": False,
@@ -69,6 +74,11 @@ def _mp_evaluator(fn: ExprFunction, unit: Unit):
         for n in sizes:
             out.append(vals[k:k + n])
             k += n
+        if fn.guard is not None:
+            if vals[-1] > guard_tol:
+                out.append([float(status.OK)])
+            else:
+                out = [[0.0] * n for n in sizes] + [[float(status.SINGULAR)]]
         return out
     return call
 
@@ -81,6 +91,74 @@ def _py_evaluator(fn: TemplateFunction, module: dict):
         res = res if isinstance(res, tuple) else (res,)
         return [[float(x) for x in np.asarray(r).ravel()] for r in res]
     return call
+
+
+# template-function kinds whose status is a rank decision on the task Jacobian J_t (with
+# lambda = 0 for dls, scheme 0 and the quaternion error for clik)
+RANK_KINDS = ("inverse", "pinv", "nullspace", "dls", "manipulability", "clik")
+SINGULAR_RATIO = 1e-12     # sigma_min / sigma_max of J_t (30 digits) at an exact singularity
+RANK_BY_VALUE = {"lambda": 0.0, "scheme": 0.0, "orientation": 1.0}
+
+
+def _sigma_ratio(jacobian: ExprFunction, unit: Unit, q: list[float], rows) -> float:
+    values = dict(unit.parameters)
+    J = jacobian.outputs[0][1].xreplace(values)
+    if len(rows) > J.shape[1]:          # more task rows than joints: J_t J_t^T is singular
+        return 0.0
+    f = sp.lambdify(list(jacobian.inputs[0].symbols), [J[r, c] for r in rows
+                                                       for c in range(J.shape[1])],
+                    modules="mpmath")
+    with mpmath.workdps(30):
+        vals = f(*[mpmath.mpf(x) for x in q])
+        A = mpmath.matrix(len(rows), J.shape[1])
+        for k, v in enumerate(vals):
+            A[k // J.shape[1], k % J.shape[1]] = v
+        sv = mpmath.svd_r(A.T if A.rows > A.cols else A, compute_uv=False)
+        big = max(abs(x) for x in sv)
+        return float(min(abs(x) for x in sv) / big) if big else 0.0
+
+
+def special_cases(unit: Unit, evaluators: dict, rnd: random.Random) -> list[Case]:
+    """The unit's :class:`SpecialCase` configurations with the functions they exercise:
+    at an exact singularity every rank-deciding function whose task Jacobian is
+    rank-deficient there must return SINGULAR, and a ``converges`` function OK; anything
+    else is a defect of the emitted code, so generation fails."""
+    arrays = input_arrays(unit)
+    by_name = {f.name: f for f in unit.functions}
+    out = []
+    for sc in unit.cases:
+        inputs = draw(arrays, rnd)
+        for name, entries in sc.inputs.items():
+            for i, x in entries:
+                inputs[name][i] = x
+        expected = {}
+        if sc.rank_singular:
+            for name, x in RANK_BY_VALUE.items():
+                if name in inputs:
+                    inputs[name] = [x]
+            for f in unit.functions:
+                if not (isinstance(f, TemplateFunction) and f.returns == "int"
+                        and f.context.get("kind") in RANK_KINDS):
+                    continue
+                jac = by_name[f.context["jacobian"]]
+                if _sigma_ratio(jac, unit, inputs["q"], f.context["rows"]) > SINGULAR_RATIO:
+                    continue
+                got = evaluators[f.name](inputs)
+                if got[-1] != [float(status.SINGULAR)]:
+                    raise ValueError(f"{unit.name}: {f.name} returns status {got[-1][0]:g}, "
+                                     f"not SINGULAR, at the exact singularity {sc.label}")
+                expected[f.name] = got
+        for name in sc.converges:
+            got = evaluators[name](inputs)
+            if got[-1] != [float(status.OK)]:
+                raise ValueError(f"{unit.name}: {name} returns status {got[-1][0]:g}, not OK, "
+                                 f"at {sc.label}")
+            expected[name] = got
+        if expected:
+            used = {a.name for name in expected for a in by_name[name].inputs}
+            out.append(Case({k: v for k, v in inputs.items() if k in used}, expected,
+                            sc.label))
+    return out
 
 
 def reference_cases(unit: Unit, python_source: str | None) -> list[Case]:
@@ -104,6 +182,6 @@ def reference_cases(unit: Unit, python_source: str | None) -> list[Case]:
         if all(math.isfinite(x) and abs(x) < MAX_MAGNITUDE for x in flat):
             cases.append(Case(inputs, expected))
         if len(cases) == CASES:
-            return cases
+            return cases + special_cases(unit, evaluators, rnd)
     raise ValueError(f"{unit.name}: no configuration away from singularities for the "
                      "self-test")

@@ -17,6 +17,7 @@ import pathlib
 import sympy as sp
 
 from ..serial import SerialModel
+from .status import rank_tolerance
 from .unit import Array, ExprFunction
 
 KINDS = ("serial",)
@@ -84,12 +85,20 @@ def functions(model: SerialModel) -> list[ExprFunction]:
     for angles in ("zyz", "rpy"):
         if singular_everywhere(model, angles):
             continue
+        R = model.fk[:3, :3]
+        tol = tuple((s, rank_tolerance(s, 3, 3)) for s in ("double", "float"))
+        which = "sin(beta)" if angles == "zyz" else "cos(pitch)"
         out.append(ExprFunction(
             f"analytical_jacobian_{angles}",
             f"Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: "
-            f"[v; phi_dot] = JA qd with phi the {descriptions[angles]}.",
+            f"[v; phi_dot] = JA qd with phi the {descriptions[angles]}. Returns "
+            f"SINGULAR (JA = 0) where {which} <= {tol[0][1]:.3g} (float {tol[1][1]:.3g}), "
+            "the 3x3 rank tolerance of derive.codegen.status, NONFINITE for a non-finite q.",
             (q,), ((Array("JA", (6, n), "row-major 6xN, [v; phi_dot]", extent="6*N"),
-                    model.analytical_jacobian(angles)),)))  # type: ignore[arg-type]
+                    model.analytical_jacobian(angles)),),  # type: ignore[arg-type]
+            guard=sp.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2 if angles == "zyz"
+                          else R[0, 0] ** 2 + R[1, 0] ** 2),
+            guard_tol=tol))
     out.append(ExprFunction(
         "jacobian_dot_qdot", "J-dot times q-dot (6), base frame, tool origin: the tool "
         "acceleration is [a; alpha] = J qdd + Jdqd.",

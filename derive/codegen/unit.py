@@ -97,6 +97,10 @@ class Array:
         return n
 
 
+STATUS_ARRAY = Array("status", (1,), "status (0 OK, 1 SINGULAR, 3 NONFINITE; "
+                     "derive.codegen.status)")
+
+
 @dataclass(frozen=True)
 class ExprFunction:
     """``void <prefix>_<name>(inputs..., outputs...)`` with outputs given as expressions."""
@@ -106,6 +110,22 @@ class ExprFunction:
     inputs: tuple[Array, ...]
     outputs: tuple[tuple[Array, sp.Matrix], ...]
     returns_scalar: bool = False               # True: one 1x1 output returned by value
+    # A representation singularity: with ``guard`` set the function returns an int status
+    # (derive.codegen.status): SINGULAR, outputs zero, where guard <= tol (per scalar type,
+    # ``guard_tol`` pairs); NONFINITE for a non-finite input or output. Python returns
+    # (outputs..., status).
+    guard: sp.Expr | None = None
+    guard_tol: tuple[tuple[str, float], ...] = ()
+
+    @property
+    def returns(self) -> str:
+        return "int" if self.guard is not None else ""
+
+    @property
+    def result_arrays(self) -> tuple[Array, ...]:
+        """The outputs as callers see them: the status last when there is a guard."""
+        arrays = tuple(a for a, _ in self.outputs)
+        return arrays + (STATUS_ARRAY,) if self.guard is not None else arrays
 
 
 @dataclass(frozen=True)
@@ -123,6 +143,23 @@ class TemplateFunction:
     inout: tuple[str, ...] = ()                # inputs the C function overwrites (outputs too)
 
 
+@dataclass(frozen=True)
+class SpecialCase:
+    """A self-test case chosen for what it exercises, not drawn at random.
+
+    ``inputs`` fixes entries of input arrays, name -> ((index, value), ...) (the rest are
+    drawn as for a random case);
+    ``rank_singular``: the configuration is an exact singularity (``derive singularities``
+    printed it), so every rank-deciding function whose task Jacobian is rank-deficient there
+    must return SINGULAR; ``converges``: functions that must return OK here (a solve
+    from a guess near its solution)."""
+
+    label: str
+    inputs: dict[str, tuple[tuple[int, float], ...]]
+    rank_singular: bool = False
+    converges: tuple[str, ...] = ()
+
+
 @dataclass
 class Unit:
     """Everything one generated module holds."""
@@ -135,3 +172,4 @@ class Unit:
     parameters: dict[sp.Symbol, sp.Expr]       # geometry symbols -> default values
     runtime_params: bool = False               # True: parameters are a struct argument
     functions: list[ExprFunction | TemplateFunction] = field(default_factory=list)
+    cases: list[SpecialCase] = field(default_factory=list)     # self-test cases to add

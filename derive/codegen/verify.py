@@ -70,7 +70,7 @@ def available_compilers() -> list[str]:
 
 
 def outputs_of(fn: ExprFunction | TemplateFunction) -> tuple[Array, ...]:
-    return tuple(a for a, _ in fn.outputs) if isinstance(fn, ExprFunction) else fn.outputs
+    return fn.result_arrays if isinstance(fn, ExprFunction) else fn.outputs
 
 
 class CLibrary:
@@ -116,7 +116,7 @@ class CLibrary:
         if isinstance(fn, ExprFunction) and fn.returns_scalar:
             f.restype = self.ctype
             return [np.array([f(*args)], dtype=float)]
-        returns = fn.returns if isinstance(fn, TemplateFunction) else ""
+        returns = fn.returns
         f.restype = {"int": ctypes.c_int, "scalar": self.ctype}.get(returns)
         passed = outs[:-1] if returns else outs
         bufs = {a.name: np.zeros(a.size, dtype=self.dtype) for a in passed
@@ -230,6 +230,8 @@ def _symbolic(fn: ExprFunction, unit: Unit, runtime: bool):
         for n in sizes:
             out.append(vals[k:k + n])
             k += n
+        if fn.guard is not None:       # drawn configurations keep away from the guard
+            out.append(np.zeros(1))
         return out
     return call
 

@@ -2,24 +2,22 @@
 
 Per task (:mod:`derive.ik.tasks`) with M rows of the twist and N joints:
 
-* ``rates_inverse`` (M = N): J_t qdot = v_t by LU with partial pivoting; returns 1 (and
-  qdot = 0) when a pivot falls below 1e-12 (float: 1e-6) of the largest |J_t| entry.
-* ``rates_pinv`` (M <= N): qdot = J_t^T (J_t J_t^T)^-1 v_t, Cholesky of the M x M Gram
-  matrix; returns 1 (qdot = 0) when a pivot falls below 1e-13 (float: 1e-6) of its largest
-  diagonal entry, i.e. sigma_min / sigma_max of J_t below about 3e-7 (1e-3).
-* ``rates_dls`` (any M): qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t (Cholesky, positive
-  definite for lambda > 0).
+* ``rates_inverse`` (M = N) and ``rates_pinv`` (M <= N): the least-norm solution of
+  J_t qdot = v_t, qdot = Q [R^-T P^T v_t; 0] from Householder QR with column pivoting of
+  J_t^T (A P = Q R); status SINGULAR (qdot = 0) when some |R_kk| <= tol |R_00|, the rank
+  test of :mod:`derive.codegen.status` (tol = 8 max(M, N) eps).
+* ``rates_dls`` (any M): qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the same QR of the
+  stacked [J_t^T; lambda I] (R^T R = J_t J_t^T + lambda^2 I); SINGULAR only when lambda is
+  too small for the rank of J_t.
 * ``rates_nullspace`` (M <= N): qdot = J_t^+ v_t + (I - J_t^+ J_t) qdot_a, computed as
   qdot_a + J_t^+ (v_t - J_t qdot_a) (one solve).
 * ``manipulability_gradient`` (M <= N): d/dq sqrt(det(J_t J_t^T)).
 * ``clik_step`` (M <= N): one Euler step of closed-loop inverse kinematics.
 
-Why these factorizations: LU keeps the square case at cond(J) (not its square) for about
-M^3/3 flops; the Gram matrix of a redundant or position-only task is symmetric positive
-definite, so Cholesky is the cheapest stable solver for it (M^3/6 flops, no pivoting, no
-iteration count to bound, unlike a Jacobi SVD), and it gives det(J_t J_t^T) as the squared
-product of its diagonal for free. Its cost is cond(J)^2: near singularities use
-``rates_dls``. Task-independent: ``jacobian_dot`` (J-dot at q, qd, used for the
+Why pivoted QR: it reveals rank (the Cholesky pivots of J_t J_t^T did not: a PUMA elbow
+singularity with sigma_min = 2e-17 passed a 1e-13 pivot test), it works on J_t itself, so a
+solve costs cond(J_t) and not its square, and it has no iteration count to bound, unlike a
+Jacobi SVD; it gives sqrt(det(J_t J_t^T)) = prod |R_kk| for free. About 2 M^2 N flops. Task-independent: ``jacobian_dot`` (J-dot at q, qd, used for the
 manipulability gradient through dJ/dq_i = J-dot(q, e_i)) and ``joint_limits_gradient``
 (when every joint has ``qlim``).
 """
@@ -28,19 +26,28 @@ from __future__ import annotations
 import sympy as sp
 
 from ..codegen.serial_kinematics import q_array, qd_array
+from ..codegen.status import CODES, rank_tolerance
 from ..codegen.unit import Array, ExprFunction, TemplateFunction
 from ..serial import SerialModel
 from .tasks import row_names, tasks_of
 
 KINDS = ("serial",)
-TOL_LU = {"double": 1e-12, "float": 1e-6}
-TOL_CHOL = {"double": 1e-13, "float": 1e-6}
-# float builds against double (derive verify): the Cholesky route loses cond(J_t)^2 * 6e-8
-# and LU cond(J_t) * 6e-8; verify's random configurations reach cond(J_t) ~ 1e3
+# float builds against double (derive verify): a QR solve loses about cond(J_t) * 6e-8 and
+# the manipulability gradient, through J-dot, twice that; verify's random configurations
+# reach cond(J_t) ~ 1e3
 FLOAT_TOLERANCE_LU = (1e-4, 1e-3)
 FLOAT_TOLERANCE_CHOL = (1e-3, 1e-1)
 SCHEMES = ("inverse", "transpose", "second_order")
 ORIENTATIONS = ("angle_axis", "quaternion", "zyz")
+
+
+def status_array(doc: str) -> Array:
+    codes = ", ".join(f"{v} {name}" for name, v, _ in CODES if v == 0 or name in doc)
+    return Array("status", (1,), f"status ({codes}; derive.codegen.status)")
+
+
+def tolerances(rows: int, cols: int) -> dict[str, float]:
+    return {s: rank_tolerance(s, rows, cols) for s in ("double", "float")}
 
 
 def twist_array() -> Array:
@@ -84,41 +91,45 @@ def functions(model: SerialModel) -> list[ExprFunction | TemplateFunction]:
         where = (f"task rows {row_names(rows)} "
                  + (f"(spec task {name!r})" if explicit else
                     "(default: the rows of J not identically zero)"))
-        ctx = {"rows": rows, "M": m, "jacobian": "jacobian", "tol_lu": TOL_LU,
-               "tol_chol": TOL_CHOL, "float_tolerance": FLOAT_TOLERANCE_CHOL}
+        ctx = {"rows": rows, "M": m, "jacobian": "jacobian", "tol": tolerances(m, n),
+               "tol3": tolerances(3, 3), "float_tolerance": FLOAT_TOLERANCE_CHOL}
+        test = (f"rank test: pivoted QR of J_t^T, |R_kk| <= {ctx['tol']['double']:.3g} "
+                f"|R_00| (float {ctx['tol']['float']:.3g})")
 
         def fn(base: str, doc: str, macro: str, inputs, outputs, kind: str, extra=(),
-               **more):
-            return TemplateFunction(base + suffix, f"{doc} On the {where}.", macro,
-                                    inputs=inputs, outputs=outputs,
+               codes: str = "SINGULAR NONFINITE", **more):
+            return TemplateFunction(base + suffix, f"{doc} On the {where}; {test}.", macro,
+                                    inputs=inputs, outputs=(*outputs, status_array(codes)),
                                     context={**ctx, "kind": kind, **more},
-                                    requires=("jacobian", *extra))
+                                    requires=("jacobian", *extra), returns="int")
         if m == n:
-            out.append(fn("rates_inverse", "Joint rates qdot = J_t^-1 v_t (LU with partial "
-                          "pivoting). Returns 0, or 1 with qdot = 0 when J_t is singular "
-                          "(a pivot below 1e-12, float 1e-6, of max |J_t|).", "ik_rates",
+            out.append(fn("rates_inverse", "Joint rates qdot = J_t^-1 v_t (pivoted QR of "
+                          "J_t^T). Returns 0, or SINGULAR with qdot = 0 when J_t is "
+                          "rank-deficient, NONFINITE for a NaN or infinite input.", "ik_rates",
                           (q, twist_array()), (qdot,), "inverse",
                           float_tolerance=FLOAT_TOLERANCE_LU))
         if m <= n:
             out.append(fn("rates_pinv", "Joint rates qdot = J_t^+ v_t = J_t^T (J_t J_t^T)^-1 "
-                          "v_t, the least-norm solution (Cholesky of J_t J_t^T). Returns 0, "
-                          "or 1 with qdot = 0 when J_t J_t^T is singular (a Cholesky pivot "
-                          "below 1e-13, float 1e-6, of its largest diagonal entry).",
+                          "v_t, the least-norm solution (pivoted QR of J_t^T). Returns 0, "
+                          "or SINGULAR with qdot = 0 when J_t is rank-deficient, NONFINITE "
+                          "for a NaN or infinite input.",
                           "ik_rates", (q, twist_array()), (qdot,), "pinv"))
         out.append(fn("rates_dls", "Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 "
                       "I)^-1 v_t, the minimiser of |v_t - J_t qdot|^2 + lambda^2 |qdot|^2 "
-                      "(Cholesky). lambda > 0 keeps it defined at singularities; with lambda "
-                      "= 0 at a singularity qdot = 0.", "ik_rates",
+                      "(pivoted QR of [J_t^T; lambda I]). lambda > 0 keeps it defined at "
+                      "singularities; returns SINGULAR (qdot = 0) when [J_t^T; lambda I] fails "
+                      "the rank test (lambda = 0 at a singularity), NONFINITE for a NaN or "
+                      "infinite input.", "ik_rates",
                       (q, twist_array(),
                        Array("lambda", (1,), "damping factor (>= 0)", by_value="scalar",
                              sample=((0.05, 0.5),))),
-                      (qdot,), "dls", tol_chol={"double": 0.0, "float": 0.0},
-                      float_tolerance=FLOAT_TOLERANCE_LU))
+                      (qdot,), "dls", float_tolerance=FLOAT_TOLERANCE_LU))
         if m <= n:
             out.append(fn("rates_nullspace", "Joint rates qdot = J_t^+ v_t + (I - J_t^+ J_t) "
                           "qdot_a: the task rates plus the secondary velocity qdot_a "
                           "projected into the null space of J_t (e.g. qdot_a = k_a * a "
-                          "gradient below). Returns 0, or 1 with qdot = 0 as rates_pinv.",
+                          "gradient below). Returns 0, SINGULAR or NONFINITE as rates_pinv, "
+                          "with qdot = 0.",
                           "ik_rates",
                           (q, twist_array(), Array("qdot_a", (n,), "secondary joint "
                                                    "velocity (rad/s, m/s)", extent="N")),
@@ -126,7 +137,9 @@ def functions(model: SerialModel) -> list[ExprFunction | TemplateFunction]:
             out.append(fn("manipulability_gradient", "Gradient (N) of the manipulability "
                           "measure w(q) = sqrt(det(J_t J_t^T)) (seed 004), from "
                           "dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = "
-                          "J-dot(q, e_i). Returns 0, or 1 with grad = 0 at a singularity.",
+                          "J-dot(q, e_i), w = prod |R_kk| of the pivoted QR of J_t^T. Returns "
+                          "0, or SINGULAR (grad = 0) where J_t is rank-deficient (w is not "
+                          "differentiable there), NONFINITE for a NaN or infinite input.",
                           "ik_manipulability", (q,),
                           (Array("grad", (n,), "dw/dq", extent="N"),), "manipulability",
                           extra=("jacobian_dot",), jacobian_dot="jacobian_dot"))
@@ -174,9 +187,12 @@ def clik_function(model: SerialModel, fn) -> TemplateFunction:
               "(angle-axis), w_d + K_O e_O (quaternion), T(phi)(phidot_d + K_O e_O) "
               "(ZYZ). scheme 1: qdot = J_t^T K e (ZYZ: J_A^T K e). scheme 2: qddot = "
               "J_t^-1 (a* - Jdot qdot) with a* = a_d + KD (v_d - v) + K e (angle-axis and "
-              "quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0; 1 "
-              "at a singular J_t, L or T(phi) (outputs q_next = q, qd_next = 0); 2 for an "
-              "unknown scheme or orientation.", "ik_clik", inputs, outputs, "clik",
+              "quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0; "
+              "SINGULAR at a rank-deficient J_t, L or T(phi) (sin(beta) <= the 3x3 rank "
+              "tolerance), with q_next = q, qd_next = 0; BAD_ARGUMENT for an unknown scheme "
+              "or orientation or a zero quaternion (q_next = q); NONFINITE for a NaN or "
+              "infinite input or result (every output 0).", "ik_clik", inputs, outputs, "clik",
+              codes="SINGULAR NONFINITE BAD_ARGUMENT",
               extra=("fk", "jacobian_dot_qdot"), fk="fk",
               jacobian_dot_qdot="jacobian_dot_qdot")
 
@@ -188,9 +204,10 @@ def notes(model: SerialModel) -> list[str]:
         how = f"spec task {name!r}" if explicit else "default: rows of J not identically zero"
         lines.append(f"inverse kinematics{' (functions *' + suffix + ')' if suffix else ''}: "
                      f"task rows {row_names(rows)} of [v; w] ({how}); M = {len(rows)}")
-    lines.append("inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T "
-                 "(+ lambda^2 I) otherwise, written out in fixed-size loops; int results "
-                 "are status codes, 0 = ok; libm sqrt, fabs, sin, cos, atan2")
+    lines.append("inverse kinematics: least-norm solves by Householder QR with column "
+                 "pivoting of J_t^T (stacked with lambda I for damped least squares), "
+                 "written out in fixed-size loops; rank test |R_kk| <= tol |R_00|, tol = 8 "
+                 "max(M, N) eps (derive.codegen.status)")
     return lines
 
 

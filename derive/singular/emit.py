@@ -9,9 +9,10 @@ cheap one to evaluate.
 """
 from __future__ import annotations
 
+import mpmath
 import sympy as sp
 
-from ..codegen.unit import Array, ExprFunction
+from ..codegen.unit import Array, ExprFunction, SpecialCase
 from ..serial import SerialModel
 from .conditions import Condition, explain
 from .determinant import Singularities, analyse
@@ -80,3 +81,31 @@ def _tag(c: Condition, k: int) -> str:
 
 def _dropped(n: int, columns: tuple[int, ...]) -> str:
     return ",".join(str(j + 1) for j in range(n) if j not in columns)
+
+
+def cases(model: SerialModel) -> list[SpecialCase]:
+    """Self-test configurations on the printed singularities: for each condition in one
+    joint with a closed-form solution, that joint at its first solution (refined to 30
+    digits by mpmath, then rounded to a double: the same on every machine), the others
+    drawn. The rank-deciding functions must return SINGULAR there."""
+    result = analyse(model)
+    values = {s: v for s, v in model.spec.parameter_values().items()}
+    out = []
+    for c in explain(result, verify=False):
+        if len(c.joints) != 1 or not c.solutions:
+            continue
+        j = c.joints[0]
+        x = model.q[j]
+        expr = sp.sympify(c.factor.expr).xreplace(values)
+        if expr.free_symbols - {x}:
+            continue
+        f = sp.lambdify(x, expr, modules="mpmath")
+        with mpmath.workdps(30):
+            root = mpmath.findroot(f, mpmath.mpf(float(sp.sympify(c.solutions[0])
+                                                       .xreplace(values))))
+            if abs(f(root)) > mpmath.mpf(10) ** -25:
+                continue
+        out.append(SpecialCase(f"{sum_text(c.factor.expr, model.q)} = 0 at q{j + 1} = "
+                               f"{float(root)!r}", {"q": ((j, float(root)),)},
+                               rank_singular=True))
+    return out

@@ -99,74 +99,141 @@ void anthropomorphic_jacobian_tool(const double q[ANTHROPOMORPHIC_N], double J[6
     J[17] = 1.0;
 }
 
-void anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N])
+int anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double t0 = 0.4*c23;
-    const double t1 = t0 + 0.5*c2;
-    const double t2 = 0.4*s23;
-    const double t3 = -t2 - 0.5*s2;
-    JA[0] = -s1*t1;
-    JA[1] = c1*t3;
-    JA[2] = -c1*t2;
-    JA[3] = c1*t1;
-    JA[4] = s1*t3;
-    JA[5] = -s1*t2;
-    JA[6] = 0.0;
-    JA[7] = t1;
-    JA[8] = t0;
-    JA[9] = 1.0;
-    JA[10] = 0.0;
-    JA[11] = 0.0;
-    JA[12] = 0.0;
-    JA[13] = 0.0;
-    JA[14] = 0.0;
-    JA[15] = 0.0;
-    JA[16] = 1.0;
-    JA[17] = 1.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < ANTHROPOMORPHIC_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*ANTHROPOMORPHIC_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return ANTHROPOMORPHIC_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s23 = c2*s3 + c3*s2;
+        const double c23 = c2*c3 - s2*s3;
+        const double t0 = 0.4*c23;
+        const double t1 = t0 + 0.5*c2;
+        const double t2 = 0.4*s23;
+        const double t3 = -t2 - 0.5*s2;
+        const double guard = sqrt(c1*c1 + s1*s1);
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*ANTHROPOMORPHIC_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return ANTHROPOMORPHIC_SINGULAR;
+        }
+        JA[0] = -s1*t1;
+        JA[1] = c1*t3;
+        JA[2] = -c1*t2;
+        JA[3] = c1*t1;
+        JA[4] = s1*t3;
+        JA[5] = -s1*t2;
+        JA[6] = 0.0;
+        JA[7] = t1;
+        JA[8] = t0;
+        JA[9] = 1.0;
+        JA[10] = 0.0;
+        JA[11] = 0.0;
+        JA[12] = 0.0;
+        JA[13] = 0.0;
+        JA[14] = 0.0;
+        JA[15] = 0.0;
+        JA[16] = 1.0;
+        JA[17] = 1.0;
+    }
+    for (i = 0; i < 6*ANTHROPOMORPHIC_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*ANTHROPOMORPHIC_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return ANTHROPOMORPHIC_NONFINITE;
+    }
+    return ANTHROPOMORPHIC_OK;
 }
 
-void anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N])
+int anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double t0 = 0.4*c23;
-    const double t1 = t0 + 0.5*c2;
-    const double t2 = 0.4*s23;
-    const double t3 = -t2 - 0.5*s2;
-    const double t4 = c1*c1 + s1*s1;
-    const double t5 = -c23*sqrt(t4)/fabs(c23);
-    JA[0] = -s1*t1;
-    JA[1] = c1*t3;
-    JA[2] = -c1*t2;
-    JA[3] = c1*t1;
-    JA[4] = s1*t3;
-    JA[5] = -s1*t2;
-    JA[6] = 0.0;
-    JA[7] = t1;
-    JA[8] = t0;
-    JA[9] = 0.0;
-    JA[10] = 0.0;
-    JA[11] = 0.0;
-    JA[12] = 0.0;
-    JA[13] = t5;
-    JA[14] = t5;
-    JA[15] = 1.0;
-    JA[16] = 0.0;
-    JA[17] = 0.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < ANTHROPOMORPHIC_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*ANTHROPOMORPHIC_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return ANTHROPOMORPHIC_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s23 = c2*s3 + c3*s2;
+        const double c23 = c2*c3 - s2*s3;
+        const double t0 = 0.4*c23;
+        const double t1 = t0 + 0.5*c2;
+        const double t2 = 0.4*s23;
+        const double t3 = -t2 - 0.5*s2;
+        const double t4 = c1*c1;
+        const double t5 = c23*c23;
+        const double t6 = s1*s1;
+        const double t7 = t4 + t6;
+        const double t8 = sqrt(t5*t7);
+        const double t9 = c23/t8;
+        const double t10 = -t7*t9;
+        const double guard = t8;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*ANTHROPOMORPHIC_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return ANTHROPOMORPHIC_SINGULAR;
+        }
+        JA[0] = -s1*t1;
+        JA[1] = c1*t3;
+        JA[2] = -c1*t2;
+        JA[3] = c1*t1;
+        JA[4] = s1*t3;
+        JA[5] = -s1*t2;
+        JA[6] = 0.0;
+        JA[7] = t1;
+        JA[8] = t0;
+        JA[9] = 0.0;
+        JA[10] = 0.0;
+        JA[11] = 0.0;
+        JA[12] = 0.0;
+        JA[13] = t10;
+        JA[14] = t10;
+        JA[15] = 1.0;
+        JA[16] = 0.0;
+        JA[17] = 0.0;
+    }
+    for (i = 0; i < 6*ANTHROPOMORPHIC_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*ANTHROPOMORPHIC_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return ANTHROPOMORPHIC_NONFINITE;
+    }
+    return ANTHROPOMORPHIC_OK;
 }
 
 void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jdqd[6])
@@ -479,94 +546,169 @@ void anthropomorphic_jacobian_dot(const double q[ANTHROPOMORPHIC_N], const doubl
     Jd[17] = 0.0;
 }
 
-void anthropomorphic_rates_dls(const double q[ANTHROPOMORPHIC_N], const double twist[6], double lambda, double qdot[ANTHROPOMORPHIC_N])
+int anthropomorphic_rates_dls(const double q[ANTHROPOMORPHIC_N], const double twist[6], double lambda, double qdot[ANTHROPOMORPHIC_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * ANTHROPOMORPHIC_N];
-    double Jt[6 * ANTHROPOMORPHIC_N];
-    anthropomorphic_jacobian(q, Jfull);
-    for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
-        Jt[0 * ANTHROPOMORPHIC_N + c] = Jfull[0 * ANTHROPOMORPHIC_N + c];
-        Jt[1 * ANTHROPOMORPHIC_N + c] = Jfull[1 * ANTHROPOMORPHIC_N + c];
-        Jt[2 * ANTHROPOMORPHIC_N + c] = Jfull[2 * ANTHROPOMORPHIC_N + c];
-        Jt[3 * ANTHROPOMORPHIC_N + c] = Jfull[3 * ANTHROPOMORPHIC_N + c];
-        Jt[4 * ANTHROPOMORPHIC_N + c] = Jfull[4 * ANTHROPOMORPHIC_N + c];
-        Jt[5 * ANTHROPOMORPHIC_N + c] = Jfull[5 * ANTHROPOMORPHIC_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[9];
+    double A[9 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < ANTHROPOMORPHIC_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < ANTHROPOMORPHIC_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return ANTHROPOMORPHIC_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * ANTHROPOMORPHIC_N];
+        double Jt[6 * ANTHROPOMORPHIC_N];
+        anthropomorphic_jacobian(q, Jfull);
+        for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
+            Jt[0 * ANTHROPOMORPHIC_N + c] = Jfull[0 * ANTHROPOMORPHIC_N + c];
+            Jt[1 * ANTHROPOMORPHIC_N + c] = Jfull[1 * ANTHROPOMORPHIC_N + c];
+            Jt[2 * ANTHROPOMORPHIC_N + c] = Jfull[2 * ANTHROPOMORPHIC_N + c];
+            Jt[3 * ANTHROPOMORPHIC_N + c] = Jfull[3 * ANTHROPOMORPHIC_N + c];
+            Jt[4 * ANTHROPOMORPHIC_N + c] = Jfull[4 * ANTHROPOMORPHIC_N + c];
+            Jt[5 * ANTHROPOMORPHIC_N + c] = Jfull[5 * ANTHROPOMORPHIC_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * ANTHROPOMORPHIC_N + c];
+            }
+        }
+        for (c = 3; c < 9; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = c - 3 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
-                    acc += Jt[i * ANTHROPOMORPHIC_N + c] * Jt[j * ANTHROPOMORPHIC_N + c];
+                for (qi = qk; qi < 9; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 6 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 9; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 9; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 9; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 9; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < ANTHROPOMORPHIC_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return ANTHROPOMORPHIC_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 9; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 9; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 9; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < ANTHROPOMORPHIC_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * ANTHROPOMORPHIC_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < ANTHROPOMORPHIC_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < ANTHROPOMORPHIC_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return ANTHROPOMORPHIC_NONFINITE;
+        }
+    }
+    return ANTHROPOMORPHIC_OK;
 }

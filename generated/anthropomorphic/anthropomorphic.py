@@ -14,9 +14,14 @@ statics: wrench [f; n] = force and moment about the tool origin, base frame; tau
   [f; n]
 inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
   identically zero); M = 6
-inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
-  lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
-  0 = ok; libm sqrt, fabs, sin, cos, atan2
+inverse kinematics: least-norm solves by Householder QR with column pivoting of J_t^T
+  (stacked with lambda I for damped least squares), written out in fixed-size loops;
+  rank test |R_kk| <= tol |R_00|, tol = 8 max(M, N) eps (derive.codegen.status)
+status: every function that can fail returns int: OK 0, SINGULAR 1, NOT_CONVERGED 2,
+  NONFINITE 3, BAD_ARGUMENT 4; on a non-zero status array outputs are zero (in/out
+  guesses keep their value, clik_step keeps q_next = q); status 0 means every output is
+  finite. Non-finite inputs (every slot, by-value ones included) give NONFINITE. void
+  and value functions cannot fail: finite inputs give finite outputs
 geometry: baked in (a2 = 0.5, a3 = 0.4)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -30,6 +35,13 @@ import numpy as np
 
 N = 3
 M = 6
+
+# status codes (derive.codegen.status), the same values as the C header's
+OK = 0  # ok: every output finite and as documented
+SINGULAR = 1  # singular: rank-deficient matrix or representation singularity
+NOT_CONVERGED = 2  # an iteration did not converge
+NONFINITE = 3  # a NaN or infinite input, or a result that overflowed
+BAD_ARGUMENT = 4  # an enumeration out of range or a zero quaternion
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 _asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
@@ -220,7 +232,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
     t3 = -t2 - 0.5*s2
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, sqrt(c1*c1 + s1*s1))
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
@@ -233,26 +245,51 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
     t3 = -t2 - 0.5*s2
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, sqrt(c1*c1 + s1*s1))
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("18d").pack
+_ANALYTICAL_JACOBIAN_ZYZ_GUARD = struct.Struct("1d").pack
+
+
+def _analytical_jacobian_zyz_values(q):
+    """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
+    phi_dot] = JA qd with phi the ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha)
+    Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0. Returns SINGULAR
+    (JA = 0) where sin(beta) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+    derive.codegen.status, NONFINITE for a non-finite q.
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: JA (..., 6, 3), guard (..., 1)
+    ops: 16 mul, 5 add, 0 div, 3 neg, 3 cos, 3 sin, 1 sqrt
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_zyz(*q.tolist())
+        return (_ndarray((6, 3), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat[0:18]))), _ndarray((), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_GUARD(*flat[18:19]))), )
+    return _batch(_analytical_jacobian_zyz_np, (q,), (3,), ((6, 3), ()),
+                  ())
 
 
 def analytical_jacobian_zyz(q):
     """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
     phi_dot] = JA qd with phi the ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha)
-    Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
+    Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0. Returns SINGULAR
+    (JA = 0) where sin(beta) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+    derive.codegen.status, NONFINITE for a non-finite q.
 
-    q: (..., 3) joint positions (rad for revolute, m for prismatic)
-    returns: JA (..., 6, 3)
-    ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
+    returns (JA (..., 6, 3), status): SINGULAR with zeros where the guard
+    is <= 5.329070518200751e-15, NONFINITE for a non-finite input or output
     """
+    finite = np.ones(np.broadcast_shapes(np.shape(q)[:-1], ), dtype=bool)
     q = _asarray(q)
-    if q.shape == (3,) and q.dtype.kind in "fiu":
-        return _ndarray((6, 3), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*_analytical_jacobian_zyz(*q.tolist()))))
-    return _batch(_analytical_jacobian_zyz_np, (q,), (3,), ((6, 3),),
-                  ())
+    finite &= np.isfinite(q).all(axis=-1)
+    with np.errstate(all="ignore"):
+        values, guard = _analytical_jacobian_zyz_values(np.where(finite[..., None], q, 0))
+        status = np.where(~finite, NONFINITE, np.where(np.real(guard) > 5.329070518200751e-15, OK, SINGULAR))
+        status = np.where((status == OK) & ~np.isfinite(values).all(axis=(-1, -2, )), NONFINITE, status)
+    values = np.where((status == OK)[..., None, None], values, 0)
+    return values, (int(status) if status.ndim == 0 else status)
 
 
 def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
@@ -268,9 +305,14 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
     t3 = -t2 - 0.5*s2
-    t4 = c1*c1 + s1*s1
-    t5 = -c23*sqrt(t4)/abs(c23)
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t5, t5, 1.0, 0.0, 0.0)
+    t4 = c1*c1
+    t5 = c23*c23
+    t6 = s1*s1
+    t7 = t4 + t6
+    t8 = sqrt(t5*t7)
+    t9 = c23/t8
+    t10 = -t7*t9
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t10, t10, 1.0, 0.0, 0.0, t8)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
@@ -283,28 +325,58 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
     t3 = -t2 - 0.5*s2
-    t4 = c1*c1 + s1*s1
-    t5 = -c23*sqrt(t4)/abs(c23)
-    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t5, t5, 1.0, 0.0, 0.0)
+    t4 = c1*c1
+    t5 = c23*c23
+    t6 = s1*s1
+    t7 = t4 + t6
+    t8 = sqrt(t5*t7)
+    t9 = c23/t8
+    t10 = -t7*t9
+    return (-s1*t1, c1*t3, -c1*t2, c1*t1, s1*t3, -s1*t2, 0.0, t1, t0, 0.0, 0.0, 0.0, 0.0, t10, t10, 1.0, 0.0, 0.0, t8)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("18d").pack
+_ANALYTICAL_JACOBIAN_RPY_GUARD = struct.Struct("1d").pack
+
+
+def _analytical_jacobian_rpy_values(q):
+    """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
+    phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
+    Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0. Returns SINGULAR (JA =
+    0) where cos(pitch) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+    derive.codegen.status, NONFINITE for a non-finite q.
+
+    q: (..., 3) joint positions (rad for revolute, m for prismatic)
+    returns: JA (..., 6, 3), guard (..., 1)
+    ops: 19 mul, 5 add, 1 div, 4 neg, 3 cos, 3 sin, 1 sqrt
+    """
+    q = _asarray(q)
+    if q.shape == (3,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_rpy(*q.tolist())
+        return (_ndarray((6, 3), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat[0:18]))), _ndarray((), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_GUARD(*flat[18:19]))), )
+    return _batch(_analytical_jacobian_rpy_np, (q,), (3,), ((6, 3), ()),
+                  ())
 
 
 def analytical_jacobian_rpy(q):
     """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
     phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
-    Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
+    Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0. Returns SINGULAR (JA =
+    0) where cos(pitch) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+    derive.codegen.status, NONFINITE for a non-finite q.
 
-    q: (..., 3) joint positions (rad for revolute, m for prismatic)
-    returns: JA (..., 6, 3)
-    ops: 17 mul, 5 add, 1 div, 4 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
+    returns (JA (..., 6, 3), status): SINGULAR with zeros where the guard
+    is <= 5.329070518200751e-15, NONFINITE for a non-finite input or output
     """
+    finite = np.ones(np.broadcast_shapes(np.shape(q)[:-1], ), dtype=bool)
     q = _asarray(q)
-    if q.shape == (3,) and q.dtype.kind in "fiu":
-        return _ndarray((6, 3), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*_analytical_jacobian_rpy(*q.tolist()))))
-    return _batch(_analytical_jacobian_rpy_np, (q,), (3,), ((6, 3),),
-                  ())
+    finite &= np.isfinite(q).all(axis=-1)
+    with np.errstate(all="ignore"):
+        values, guard = _analytical_jacobian_rpy_values(np.where(finite[..., None], q, 0))
+        status = np.where(~finite, NONFINITE, np.where(np.real(guard) > 5.329070518200751e-15, OK, SINGULAR))
+        status = np.where((status == OK) & ~np.isfinite(values).all(axis=(-1, -2, )), NONFINITE, status)
+    values = np.where((status == OK)[..., None, None], values, 0)
+    return values, (int(status) if status.ndim == 0 else status)
 
 
 def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
@@ -656,28 +728,67 @@ def jacobian_dot(q, qd):
 
 def rates_dls(q, twist, lambda_):
     """Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
-    - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
-    singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
-    wx, wy, wz (default: the rows of J not identically zero).
+    - J_t qdot|^2 + lambda^2 |qdot|^2 (pivoted QR of [J_t^T; lambda I]). lambda > 0 keeps it
+    defined at singularities; returns SINGULAR (qdot = 0) when [J_t^T; lambda I] fails the
+    rank test (lambda = 0 at a singularity), NONFINITE for a NaN or infinite input. On the
+    task rows vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank
+    test: pivoted QR of J_t^T, |R_kk| <= 1.07e-14 |R_00| (float 5.72e-06).
     """
+    def _qr(A, tol):
+        A = np.array(A, dtype=float)
+        rows, cols = A.shape
+        perm = list(range(cols))
+        beta = np.zeros(cols)
+        r = np.zeros(cols)
+        for k in range(cols):
+            norms = np.sum(A[k:, k:] ** 2, axis=0)
+            best = k + int(np.argmax(norms))
+            if best != k:
+                perm[k], perm[best] = perm[best], perm[k]
+                A[:, [k, best]] = A[:, [best, k]]
+            alpha = np.sqrt(norms[best - k])
+            if A[k, k] > 0:
+                alpha = -alpha
+            r[k] = alpha
+            A[k, k] -= alpha
+            vv = A[k:, k] @ A[k:, k]
+            beta[k] = 2.0 / vv if vv > 0 else 0.0
+            A[k:, k + 1:] -= np.outer(A[k:, k], beta[k] * (A[k:, k] @ A[k:, k + 1:]))
+        if not np.all(np.abs(r) > tol * abs(r[0])):
+            return None
+        return A, beta, r, perm
+
+
+    def _qr_solve(F, v):
+        A, beta, r, perm = F
+        rows, cols = A.shape
+        w = np.zeros(rows)
+        for k in range(cols):
+            w[k] = (v[perm[k]] - A[:k, k] @ w[:k]) / r[k]
+        for k in range(cols - 1, -1, -1):
+            w[k:] -= beta[k] * (A[k:, k] @ w[k:]) * A[k:, k]
+        return w
+
+
+    def _finite(*xs):
+        return all(np.all(np.isfinite(x)) for x in xs)
+
+
     def _one(q, twist, lam):
+        zero = np.zeros(3)
+        if not _finite(q, twist, lam):
+            return zero, NONFINITE
         Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
         y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
-        zero = np.zeros(3)
-        S = Jt @ Jt.T + lam * lam * np.eye(6)
-        scale = S.diagonal().max()
-        L = np.zeros_like(S)
-        for k in range(6):
-            d = S[k, k] - L[k, :k] @ L[k, :k]
-            if not d > 0.0 * scale:
-                return zero
-            L[k, k] = np.sqrt(d)
-            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
-        for i in range(6):
-            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
-        for i in range(6 - 1, -1, -1):
-            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
-        return Jt.T @ y
+        A = np.vstack([Jt.T, lam * np.eye(6)])
+        F = _qr(A, 1.0658141036401503e-14)
+        if F is None:
+            return zero, SINGULAR
+        with np.errstate(all="ignore"):
+            qdot = _qr_solve(F, y)[:3]
+        if not _finite(qdot):
+            return zero, NONFINITE
+        return qdot, OK
 
 
     _args = []
@@ -688,9 +799,9 @@ def rates_dls(q, twist, lambda_):
     if not _batch:
         return _one(*_args)
     _out = [np.empty(_batch + s) for s in ((3,), )]
+    _out.append(np.empty(_batch, dtype=int))
     for _idx in np.ndindex(*_batch):
         _res = _one(*[a[_idx] if a.ndim else a for a in _args])
-        _res = _res if isinstance(_res, tuple) else (_res,)
         for _o, _r in zip(_out, _res):
             _o[_idx] = _r
-    return _out[0] if len(_out) == 1 else tuple(_out)
+    return tuple(_out)

@@ -250,6 +250,22 @@ int delta_jacobian_eq(const double theta[DELTA_N], const double phi[DELTA_M], do
     double X[DELTA_M * DELTA_N];
     double Jp[6 * DELTA_M];
     int c;
+    {
+        int bad = 0;
+        for (i = 0; i < DELTA_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*DELTA_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return DELTA_NONFINITE;
+        }
+    }
     delta_Kstar(theta, phi, A);
     scale = 0.0;
     for (i = 0; i < DELTA_M * DELTA_M; ++i) {
@@ -270,7 +286,11 @@ int delta_jacobian_eq(const double theta[DELTA_N], const double phi[DELTA_M], do
         }
         piv[k] = best;
         if (!(big > 1e-12 * scale)) {
-            return 2;
+            for (i = 0; i < 6*DELTA_N; ++i) {
+        Jeq[i] = 0.0;
+    }
+
+    return DELTA_SINGULAR;
         }
         if (best != k) {
             for (j = 0; j < DELTA_M; ++j) {
@@ -322,7 +342,20 @@ int delta_jacobian_eq(const double theta[DELTA_N], const double phi[DELTA_M], do
             Jeq[i * DELTA_N + c] = acc;
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < 6*DELTA_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*DELTA_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return DELTA_NONFINITE;
+        }
+    }
+    return DELTA_OK;
 }
 
 int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
@@ -341,6 +374,19 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
     int status = 0;
     int it;
     int h;
+    {
+        int bad = 0;
+        for (i = 0; i < DELTA_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            
+            return DELTA_NONFINITE;
+        }
+    }
     for (i = 0; i < DELTA_M; ++i) {
         guess[i] = phi[i];
     }
@@ -355,10 +401,10 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
         double big_step = 0.0;
         double big_phi = 0.0;
         if (norm <= 1e-12) {
-            return 0;
+            break;
         }
         if (norm != norm || it == 50) {
-            status = 1;
+            status = DELTA_NOT_CONVERGED;
             break;
         }
         delta_Kstar(theta, phi, A);
@@ -381,7 +427,7 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
             }
             piv[k] = best;
             if (!(big > 1e-12 * scale)) {
-                status = 2;
+                status = DELTA_SINGULAR;
                 break;
             }
             if (best != k) {
@@ -436,7 +482,7 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
             for (i = 0; i < DELTA_M; ++i) {
                 phi[i] += step[i];
             }
-            return 0;
+            break;
         }
         for (h = 0; h < 31; ++h) {
             for (i = 0; i < DELTA_M; ++i) {
@@ -458,8 +504,18 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
         }
         norm = r;
     }
-    for (i = 0; i < DELTA_M; ++i) {
-        phi[i] = guess[i];
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < DELTA_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = DELTA_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < DELTA_M; ++i) {
+            phi[i] = guess[i];
+        }
     }
     return status;
 }

@@ -10,6 +10,11 @@ twist order [v; w]: rows 0-2 velocity of the output point platform, rows 3-5 ang
 J_eq = J - J* K*^-1 K holds on the constraint manifold (solve_passive puts phi there)
 layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
 units: metres and radians
+status: every function that can fail returns int: OK 0, SINGULAR 1, NOT_CONVERGED 2,
+  NONFINITE 3, BAD_ARGUMENT 4; on a non-zero status array outputs are zero (in/out
+  guesses keep their value, clik_step keeps q_next = q); status 0 means every output is
+  finite. Non-finite inputs (every slot, by-value ones included) give NONFINITE. void
+  and value functions cannot fail: finite inputs give finite outputs
 geometry: baked in (rb = 0.2, rp = 0.05, la = 0.2, lb = 0.5)
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
@@ -23,6 +28,13 @@ import numpy as np
 
 N = 3
 M = 3
+
+# status codes (derive.codegen.status), the same values as the C header's
+OK = 0  # ok: every output finite and as documented
+SINGULAR = 1  # singular: rank-deficient matrix or representation singularity
+NOT_CONVERGED = 2  # an iteration did not converge
+NONFINITE = 3  # a NaN or infinite input, or a result that overflowed
+BAD_ARGUMENT = 4  # an enumeration out of range or a zero quaternion
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 _asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
@@ -382,9 +394,9 @@ def kstar_rcond(theta, phi):
 def jacobian_eq(theta, phi):
     """Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
     actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
-    pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
-    1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
-    (Jeq, status) with Jeq NaN there.
+    pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
+    below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
+    or result, with Jeq = 0 on either; Python returns (Jeq, status).
     """
     def _lu(A):
         A = np.array(A, dtype=float)
@@ -430,8 +442,10 @@ def jacobian_eq(theta, phi):
         A, piv, ok = _lu(Kstar(t, p))
         X = _solve(A, piv, K(t, p))
         Jeq = jacobian(t, p) - np.einsum("bik,bkc->bic", jacobian_passive(t, p), X)
-    Jeq = np.where(ok[:, None, None], Jeq, np.nan)
-    status = np.where(ok, 0, 2)
+    finite = np.isfinite(t).all(axis=1) & np.isfinite(p).all(axis=1)
+    status = np.where(~finite, NONFINITE, np.where(ok, OK, SINGULAR))
+    status = np.where((status == OK) & ~np.isfinite(Jeq).all(axis=(1, 2)), NONFINITE, status)
+    Jeq = np.where((status == OK)[:, None, None], Jeq, 0.0)
     return Jeq.reshape(batch + (6, N)), status.reshape(batch)
 
 
@@ -440,8 +454,8 @@ def solve_passive(theta, phi):
     guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
     step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
     max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
-    (1 + max |phi|)), 1 after 50 iterations without that, 2 when K* is singular; on failure
-    phi keeps the guess.
+    (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
+    (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
     """
     def _lu(A):
         A = np.array(A, dtype=float)
@@ -489,20 +503,21 @@ def solve_passive(theta, phi):
     p = p.copy()
     guess = p.copy()
     status = np.full(len(p), -1)
+    status[~(np.isfinite(t).all(axis=1) & np.isfinite(p).all(axis=1))] = NONFINITE
     with np.errstate(all="ignore"):
         norm = _norm(t, p)
         for it in range(50 + 1):
             running = status == -1
-            status[running & (norm != norm)] = 1
+            status[running & (norm != norm)] = 2
             status[running & (norm <= 1e-12)] = 0
             if it == 50:
-                status[status == -1] = 1
+                status[status == -1] = 2
             active = np.flatnonzero(status == -1)
             if not len(active):
                 break
             ta, pa, na = t[active], p[active], norm[active]
             A, piv, ok = _lu(Kstar(ta, pa))
-            status[active[~ok]] = 2
+            status[active[~ok]] = 1
             step = _solve(A, piv, -constraints(ta, pa)[:, :, None])[:, :, 0]
             small = ok & (np.abs(step).max(axis=1) <= 1.7763568394002505e-15 * (1.0 + np.abs(pa).max(axis=1)))
             p[active[small]] = pa[small] + step[small]
@@ -525,5 +540,6 @@ def solve_passive(theta, phi):
             keep = ok
             p[active[keep]] = new_p[keep]
             norm[active[keep]] = new_n[keep]
+    status[(status == 0) & ~np.isfinite(p).all(axis=1)] = NONFINITE
     p[status != 0] = guess[status != 0]
     return p.reshape(batch + (M,)), status.reshape(batch)

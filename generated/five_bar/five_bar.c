@@ -228,6 +228,22 @@ int five_bar_jacobian_eq(const double theta[FIVE_BAR_N], const double phi[FIVE_B
     double X[FIVE_BAR_M * FIVE_BAR_N];
     double Jp[6 * FIVE_BAR_M];
     int c;
+    {
+        int bad = 0;
+        for (i = 0; i < FIVE_BAR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return FIVE_BAR_NONFINITE;
+        }
+    }
     five_bar_Kstar(theta, phi, A);
     scale = 0.0;
     for (i = 0; i < FIVE_BAR_M * FIVE_BAR_M; ++i) {
@@ -248,7 +264,11 @@ int five_bar_jacobian_eq(const double theta[FIVE_BAR_N], const double phi[FIVE_B
         }
         piv[k] = best;
         if (!(big > 1e-12 * scale)) {
-            return 2;
+            for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+        Jeq[i] = 0.0;
+    }
+
+    return FIVE_BAR_SINGULAR;
         }
         if (best != k) {
             for (j = 0; j < FIVE_BAR_M; ++j) {
@@ -300,7 +320,20 @@ int five_bar_jacobian_eq(const double theta[FIVE_BAR_N], const double phi[FIVE_B
             Jeq[i * FIVE_BAR_N + c] = acc;
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return FIVE_BAR_NONFINITE;
+        }
+    }
+    return FIVE_BAR_OK;
 }
 
 int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M])
@@ -319,6 +352,19 @@ int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M
     int status = 0;
     int it;
     int h;
+    {
+        int bad = 0;
+        for (i = 0; i < FIVE_BAR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            
+            return FIVE_BAR_NONFINITE;
+        }
+    }
     for (i = 0; i < FIVE_BAR_M; ++i) {
         guess[i] = phi[i];
     }
@@ -333,10 +379,10 @@ int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M
         double big_step = 0.0;
         double big_phi = 0.0;
         if (norm <= 1e-12) {
-            return 0;
+            break;
         }
         if (norm != norm || it == 50) {
-            status = 1;
+            status = FIVE_BAR_NOT_CONVERGED;
             break;
         }
         five_bar_Kstar(theta, phi, A);
@@ -359,7 +405,7 @@ int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M
             }
             piv[k] = best;
             if (!(big > 1e-12 * scale)) {
-                status = 2;
+                status = FIVE_BAR_SINGULAR;
                 break;
             }
             if (best != k) {
@@ -414,7 +460,7 @@ int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M
             for (i = 0; i < FIVE_BAR_M; ++i) {
                 phi[i] += step[i];
             }
-            return 0;
+            break;
         }
         for (h = 0; h < 31; ++h) {
             for (i = 0; i < FIVE_BAR_M; ++i) {
@@ -436,8 +482,18 @@ int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M
         }
         norm = r;
     }
-    for (i = 0; i < FIVE_BAR_M; ++i) {
-        phi[i] = guess[i];
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = FIVE_BAR_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            phi[i] = guess[i];
+        }
     }
     return status;
 }

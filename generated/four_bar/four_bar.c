@@ -206,6 +206,22 @@ int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_B
     double X[FOUR_BAR_M * FOUR_BAR_N];
     double Jp[6 * FOUR_BAR_M];
     int c;
+    {
+        int bad = 0;
+        for (i = 0; i < FOUR_BAR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return FOUR_BAR_NONFINITE;
+        }
+    }
     four_bar_Kstar(theta, phi, A);
     scale = 0.0;
     for (i = 0; i < FOUR_BAR_M * FOUR_BAR_M; ++i) {
@@ -226,7 +242,11 @@ int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_B
         }
         piv[k] = best;
         if (!(big > 1e-12 * scale)) {
-            return 2;
+            for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+        Jeq[i] = 0.0;
+    }
+
+    return FOUR_BAR_SINGULAR;
         }
         if (best != k) {
             for (j = 0; j < FOUR_BAR_M; ++j) {
@@ -278,7 +298,20 @@ int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_B
             Jeq[i * FOUR_BAR_N + c] = acc;
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return FOUR_BAR_NONFINITE;
+        }
+    }
+    return FOUR_BAR_OK;
 }
 
 int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M])
@@ -297,6 +330,19 @@ int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M
     int status = 0;
     int it;
     int h;
+    {
+        int bad = 0;
+        for (i = 0; i < FOUR_BAR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            
+            return FOUR_BAR_NONFINITE;
+        }
+    }
     for (i = 0; i < FOUR_BAR_M; ++i) {
         guess[i] = phi[i];
     }
@@ -311,10 +357,10 @@ int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M
         double big_step = 0.0;
         double big_phi = 0.0;
         if (norm <= 1e-12) {
-            return 0;
+            break;
         }
         if (norm != norm || it == 50) {
-            status = 1;
+            status = FOUR_BAR_NOT_CONVERGED;
             break;
         }
         four_bar_Kstar(theta, phi, A);
@@ -337,7 +383,7 @@ int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M
             }
             piv[k] = best;
             if (!(big > 1e-12 * scale)) {
-                status = 2;
+                status = FOUR_BAR_SINGULAR;
                 break;
             }
             if (best != k) {
@@ -392,7 +438,7 @@ int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M
             for (i = 0; i < FOUR_BAR_M; ++i) {
                 phi[i] += step[i];
             }
-            return 0;
+            break;
         }
         for (h = 0; h < 31; ++h) {
             for (i = 0; i < FOUR_BAR_M; ++i) {
@@ -414,8 +460,18 @@ int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M
         }
         norm = r;
     }
-    for (i = 0; i < FOUR_BAR_M; ++i) {
-        phi[i] = guess[i];
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = FOUR_BAR_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            phi[i] = guess[i];
+        }
     }
     return status;
 }

@@ -11,6 +11,12 @@
  * J_eq = J - J* K*^-1 K holds on the constraint manifold (solve_passive puts phi there)
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians
+ * status: every function that can fail returns int: FOUR_BAR_OK 0, FOUR_BAR_SINGULAR 1,
+ *   FOUR_BAR_NOT_CONVERGED 2, FOUR_BAR_NONFINITE 3, FOUR_BAR_BAD_ARGUMENT 4; on a non-zero
+ *   status array outputs are zero (in/out guesses keep their value, clik_step keeps q_next
+ *   = q); status 0 means every output is finite. Non-finite inputs (every slot, by-value
+ *   ones included) give FOUR_BAR_NONFINITE. void and value functions cannot fail: finite
+ *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (l0 = 1.0, l1 = 0.4, l2 = 1.0, l3 = 0.8)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -37,6 +43,13 @@ extern "C" {
 
 #define FOUR_BAR_N 1
 #define FOUR_BAR_M 2
+
+/* Status codes returned by every function that can fail (derive.codegen.status). */
+#define FOUR_BAR_OK 0  /* ok: every output finite and as documented */
+#define FOUR_BAR_SINGULAR 1  /* singular: rank-deficient matrix or representation singularity */
+#define FOUR_BAR_NOT_CONVERGED 2  /* an iteration did not converge */
+#define FOUR_BAR_NONFINITE 3  /* a NaN or infinite input, or a result that overflowed */
+#define FOUR_BAR_BAD_ARGUMENT 4  /* an enumeration out of range or a zero quaternion */
 
 /*
  * Loop-closure equations eta(theta, phi) (2), zero on the constraint manifold; rows:
@@ -109,13 +122,13 @@ double four_bar_kstar_rcond(const double theta[FOUR_BAR_N], const double phi[FOU
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
  * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
- * 1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
- * (Jeq, status) with Jeq NaN there.
+ * pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
+ * below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
+ * or result, with Jeq = 0 on either; Python returns (Jeq, status).
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Jeq[6*FOUR_BAR_N] (out): row-major 6xN, twist [v; w]
- *   returns: 0 ok; 2 K* numerically singular
+ *   returns: 0 ok; 1 K* numerically singular; 3 non-finite input or result
  */
 int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Jeq[6 * FOUR_BAR_N]);
 
@@ -124,12 +137,12 @@ int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_B
  * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
  * step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
  * max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
- * (1 + max |phi|)), 1 after 50 iterations without that, 2 when K* is singular; on failure
- * phi keeps the guess.
+ * (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
+ * (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   phi[FOUR_BAR_M] (in/out): the solution
- *   returns: 0 converged; 1 no convergence; 2 K* numerically singular
+ *   returns: 0 converged; 1 K* numerically singular; 2 no convergence; 3 non-finite input or solution
  */
 int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M]);
 

@@ -304,280 +304,344 @@ void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N])
     J[41] = 1.0;
 }
 
-void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N])
+int iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double t0 = 0.126*c6;
-    const double t1 = 0.4 + t0;
-    const double t2 = 0.126*s6;
-    const double t3 = c4*t2;
-    const double t4 = c5*t3;
-    const double t5 = s4*t1;
-    const double t6 = t4 - t5;
-    const double t7 = s5*t2;
-    const double t8 = -c3*t7 - s3*t6;
-    const double t9 = c1*t8;
-    const double t10 = c3*t6 - s3*t7;
-    const double t11 = c2*t10;
-    const double t12 = s4*t2;
-    const double t13 = c5*t12;
-    const double t14 = c4*t1;
-    const double t15 = -t13 - t14;
-    const double t16 = 0.42 - t15;
-    const double t17 = s2*t16;
-    const double t18 = t11 + t17;
-    const double t19 = c2*t16 - s2*t10;
-    const double t20 = t5 - t4;
-    const double t21 = c3*t15;
-    const double t22 = c2*t21 - s2*t20;
-    const double t23 = s3*t15;
-    const double t24 = c4*s5;
-    const double t25 = -c3*t24 - c5*s3;
-    const double t26 = s4*s5;
-    const double t27 = c2*t25 - s2*t26;
-    const double t28 = c3*c5 - s3*t24;
-    const double t29 = c1*t27 - s1*t28;
-    const double t30 = c5*t0;
-    const double t31 = t12 + c4*t30;
-    const double t32 = s5*t0;
-    const double t33 = c3*t31 - s3*t32;
-    const double t34 = t3 - s4*t30;
-    const double t35 = c2*t33 - s2*t34;
-    const double t36 = c3*t32 + s3*t31;
-    const double t37 = s1*t8;
-    const double t38 = c1*t28 + s1*t27;
-    const double t39 = c2*t26 + s2*t25;
-    const double t40 = c5*s6;
-    const double t41 = -c4*c6 - s4*t40;
-    const double t42 = c4*t40 - c6*s4;
-    const double t43 = s5*s6;
-    const double t44 = c3*t42 - s3*t43;
-    const double t45 = c2*t41 + s2*t44;
-    const double t46 = c2*t44 - s2*t41;
-    const double t47 = c3*t43 + s3*t42;
-    const double t48 = c1*t46 - s1*t47;
-    const double t49 = c1*t47 + s1*t46;
-    const double t50 = t48*t48 + t49*t49;
-    const double t51 = 1.0/t50;
-    const double t52 = s1*t48;
-    const double t53 = c1*t49;
-    const double t54 = t52 - t53;
-    const double t55 = -t51*t54;
-    const double t56 = c1*t48;
-    const double t57 = s1*t49;
-    const double t58 = t56 + t57;
-    const double t59 = s2*t51*t58;
-    const double t60 = c2*s3;
-    const double t61 = c1*t60 + c3*s1;
-    const double t62 = s1*t60 - c1*c3;
-    const double t63 = t48*t61 + t49*t62;
-    const double t64 = c3*s4;
-    const double t65 = c4*s2 - c2*t64;
-    const double t66 = s3*s4;
-    const double t67 = c1*t65 + s1*t66;
-    const double t68 = s1*t65 - c1*t66;
-    const double t69 = t51*(t48*t67 + t49*t68);
-    const double t70 = t29*t48 + t38*t49;
-    const double t71 = 1.0/sqrt(t50);
-    const double t72 = t45*t51;
-    JA[0] = t9 - s1*t18;
-    JA[1] = c1*t19;
-    JA[2] = c2*t9 - s1*t10;
-    JA[3] = c1*t22 - s1*t23;
-    JA[4] = t2*t29;
-    JA[5] = c1*t35 - s1*t36;
-    JA[6] = 0.0;
-    JA[7] = t37 + c1*t18;
-    JA[8] = s1*t19;
-    JA[9] = c1*t10 + c2*t37;
-    JA[10] = c1*t23 + s1*t22;
-    JA[11] = t2*t38;
-    JA[12] = c1*t36 + s1*t35;
-    JA[13] = 0.0;
-    JA[14] = 0.0;
-    JA[15] = -t18;
-    JA[16] = -s2*t8;
-    JA[17] = -c2*t20 - s2*t21;
-    JA[18] = -t2*t39;
-    JA[19] = -c2*t34 - s2*t33;
-    JA[20] = 0.0;
-    JA[21] = 1.0;
-    JA[22] = t45*t55;
-    JA[23] = c2 + t45*t59;
-    JA[24] = t63*t72 - s2*s3;
-    JA[25] = c2*c4 + s2*t64 + t45*t69;
-    JA[26] = -t39 + t70*t72;
-    JA[27] = 0.0;
-    JA[28] = 0.0;
-    JA[29] = t58*t71;
-    JA[30] = s2*t54*t71;
-    JA[31] = t71*(t48*t62 - t49*t61);
-    JA[32] = t71*(t48*t68 - t49*t67);
-    JA[33] = t71*(t38*t48 - t29*t49);
-    JA[34] = 0.0;
-    JA[35] = 0.0;
-    JA[36] = t55;
-    JA[37] = t59;
-    JA[38] = t51*t63;
-    JA[39] = t69;
-    JA[40] = t51*t70;
-    JA[41] = 1.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < IIWA14_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*IIWA14_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return IIWA14_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s5 = sin(q[4]);
+        const double c5 = cos(q[4]);
+        const double s6 = sin(q[5]);
+        const double c6 = cos(q[5]);
+        const double t0 = 0.126*c6;
+        const double t1 = 0.4 + t0;
+        const double t2 = 0.126*s6;
+        const double t3 = c4*t2;
+        const double t4 = c5*t3;
+        const double t5 = s4*t1;
+        const double t6 = t4 - t5;
+        const double t7 = s5*t2;
+        const double t8 = -c3*t7 - s3*t6;
+        const double t9 = c1*t8;
+        const double t10 = c3*t6 - s3*t7;
+        const double t11 = c2*t10;
+        const double t12 = s4*t2;
+        const double t13 = c5*t12;
+        const double t14 = c4*t1;
+        const double t15 = -t13 - t14;
+        const double t16 = 0.42 - t15;
+        const double t17 = s2*t16;
+        const double t18 = t11 + t17;
+        const double t19 = c2*t16 - s2*t10;
+        const double t20 = t5 - t4;
+        const double t21 = c3*t15;
+        const double t22 = c2*t21 - s2*t20;
+        const double t23 = s3*t15;
+        const double t24 = c4*s5;
+        const double t25 = -c3*t24 - c5*s3;
+        const double t26 = s4*s5;
+        const double t27 = c2*t25 - s2*t26;
+        const double t28 = c3*c5 - s3*t24;
+        const double t29 = c1*t27 - s1*t28;
+        const double t30 = c5*t0;
+        const double t31 = t12 + c4*t30;
+        const double t32 = s5*t0;
+        const double t33 = c3*t31 - s3*t32;
+        const double t34 = t3 - s4*t30;
+        const double t35 = c2*t33 - s2*t34;
+        const double t36 = c3*t32 + s3*t31;
+        const double t37 = s1*t8;
+        const double t38 = c1*t28 + s1*t27;
+        const double t39 = c2*t26 + s2*t25;
+        const double t40 = c5*s6;
+        const double t41 = -c4*c6 - s4*t40;
+        const double t42 = c4*t40 - c6*s4;
+        const double t43 = s5*s6;
+        const double t44 = c3*t42 - s3*t43;
+        const double t45 = c2*t41 + s2*t44;
+        const double t46 = c2*t44 - s2*t41;
+        const double t47 = c3*t43 + s3*t42;
+        const double t48 = c1*t46 - s1*t47;
+        const double t49 = c1*t47 + s1*t46;
+        const double t50 = t48*t48 + t49*t49;
+        const double t51 = 1.0/t50;
+        const double t52 = s1*t48;
+        const double t53 = c1*t49;
+        const double t54 = t52 - t53;
+        const double t55 = -t51*t54;
+        const double t56 = c1*t48;
+        const double t57 = s1*t49;
+        const double t58 = t56 + t57;
+        const double t59 = s2*t51*t58;
+        const double t60 = c2*s3;
+        const double t61 = c1*t60 + c3*s1;
+        const double t62 = s1*t60 - c1*c3;
+        const double t63 = t48*t61 + t49*t62;
+        const double t64 = c3*s4;
+        const double t65 = c4*s2 - c2*t64;
+        const double t66 = s3*s4;
+        const double t67 = c1*t65 + s1*t66;
+        const double t68 = s1*t65 - c1*t66;
+        const double t69 = t51*(t48*t67 + t49*t68);
+        const double t70 = t29*t48 + t38*t49;
+        const double t71 = sqrt(t50);
+        const double t72 = 1.0/t71;
+        const double t73 = t45*t51;
+        const double guard = t71;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*IIWA14_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return IIWA14_SINGULAR;
+        }
+        JA[0] = t9 - s1*t18;
+        JA[1] = c1*t19;
+        JA[2] = c2*t9 - s1*t10;
+        JA[3] = c1*t22 - s1*t23;
+        JA[4] = t2*t29;
+        JA[5] = c1*t35 - s1*t36;
+        JA[6] = 0.0;
+        JA[7] = t37 + c1*t18;
+        JA[8] = s1*t19;
+        JA[9] = c1*t10 + c2*t37;
+        JA[10] = c1*t23 + s1*t22;
+        JA[11] = t2*t38;
+        JA[12] = c1*t36 + s1*t35;
+        JA[13] = 0.0;
+        JA[14] = 0.0;
+        JA[15] = -t18;
+        JA[16] = -s2*t8;
+        JA[17] = -c2*t20 - s2*t21;
+        JA[18] = -t2*t39;
+        JA[19] = -c2*t34 - s2*t33;
+        JA[20] = 0.0;
+        JA[21] = 1.0;
+        JA[22] = t45*t55;
+        JA[23] = c2 + t45*t59;
+        JA[24] = t63*t73 - s2*s3;
+        JA[25] = c2*c4 + s2*t64 + t45*t69;
+        JA[26] = -t39 + t70*t73;
+        JA[27] = 0.0;
+        JA[28] = 0.0;
+        JA[29] = t58*t72;
+        JA[30] = s2*t54*t72;
+        JA[31] = t72*(t48*t62 - t49*t61);
+        JA[32] = t72*(t48*t68 - t49*t67);
+        JA[33] = t72*(t38*t48 - t29*t49);
+        JA[34] = 0.0;
+        JA[35] = 0.0;
+        JA[36] = t55;
+        JA[37] = t59;
+        JA[38] = t51*t63;
+        JA[39] = t69;
+        JA[40] = t51*t70;
+        JA[41] = 1.0;
+    }
+    for (i = 0; i < 6*IIWA14_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*IIWA14_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return IIWA14_NONFINITE;
+    }
+    return IIWA14_OK;
 }
 
-void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N])
+int iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double s7 = sin(q[6]);
-    const double c7 = cos(q[6]);
-    const double t0 = 0.126*c6;
-    const double t1 = 0.4 + t0;
-    const double t2 = 0.126*s6;
-    const double t3 = c4*t2;
-    const double t4 = c5*t3;
-    const double t5 = s4*t1;
-    const double t6 = t4 - t5;
-    const double t7 = s5*t2;
-    const double t8 = -c3*t7 - s3*t6;
-    const double t9 = c1*t8;
-    const double t10 = c3*t6 - s3*t7;
-    const double t11 = c2*t10;
-    const double t12 = s4*t2;
-    const double t13 = c5*t12;
-    const double t14 = c4*t1;
-    const double t15 = -t13 - t14;
-    const double t16 = 0.42 - t15;
-    const double t17 = s2*t16;
-    const double t18 = t11 + t17;
-    const double t19 = c2*t16 - s2*t10;
-    const double t20 = t5 - t4;
-    const double t21 = c3*t15;
-    const double t22 = c2*t21 - s2*t20;
-    const double t23 = s3*t15;
-    const double t24 = c4*s5;
-    const double t25 = -c3*t24 - c5*s3;
-    const double t26 = s4*s5;
-    const double t27 = c2*t25 - s2*t26;
-    const double t28 = c3*c5 - s3*t24;
-    const double t29 = c1*t27 - s1*t28;
-    const double t30 = c5*t0;
-    const double t31 = t12 + c4*t30;
-    const double t32 = s5*t0;
-    const double t33 = c3*t31 - s3*t32;
-    const double t34 = t3 - s4*t30;
-    const double t35 = c2*t33 - s2*t34;
-    const double t36 = c3*t32 + s3*t31;
-    const double t37 = s1*t8;
-    const double t38 = c1*t28 + s1*t27;
-    const double t39 = c2*t26 + s2*t25;
-    const double t40 = c6*c7;
-    const double t41 = c5*t40 - s5*s7;
-    const double t42 = c7*s6;
-    const double t43 = c4*t41 + s4*t42;
-    const double t44 = c5*s7 + s5*t40;
-    const double t45 = c3*t43 - s3*t44;
-    const double t46 = c4*t42 - s4*t41;
-    const double t47 = c2*t45 - s2*t46;
-    const double t48 = c3*t44 + s3*t43;
-    const double t49 = c1*t47 - s1*t48;
-    const double t50 = c1*t48 + s1*t47;
-    const double t51 = t49*t49 + t50*t50;
-    const double t52 = 1.0/t51;
-    const double t53 = s1*t49;
-    const double t54 = c1*t50;
-    const double t55 = t53 - t54;
-    const double t56 = -t52*t55;
-    const double t57 = c1*t49;
-    const double t58 = s1*t50;
-    const double t59 = t57 + t58;
-    const double t60 = s2*t52*t59;
-    const double t61 = c2*s3;
-    const double t62 = c1*t61 + c3*s1;
-    const double t63 = s1*t61 - c1*c3;
-    const double t64 = t49*t62 + t50*t63;
-    const double t65 = c3*s4;
-    const double t66 = c4*s2 - c2*t65;
-    const double t67 = s3*s4;
-    const double t68 = c1*t66 + s1*t67;
-    const double t69 = s1*t66 - c1*t67;
-    const double t70 = t52*(t49*t68 + t50*t69);
-    const double t71 = t29*t49 + t38*t50;
-    const double t72 = c5*s6;
-    const double t73 = c4*t72 - c6*s4;
-    const double t74 = s5*s6;
-    const double t75 = c3*t73 - s3*t74;
-    const double t76 = -c4*c6 - s4*t72;
-    const double t77 = c2*t75 - s2*t76;
-    const double t78 = c3*t74 + s3*t73;
-    const double t79 = c1*t77 - s1*t78;
-    const double t80 = c1*t78 + s1*t77;
-    const double t81 = t49*t79 + t50*t80;
-    const double t82 = 1.0/sqrt(t51);
-    const double t83 = c2*t46 + s2*t45;
-    const double t84 = t52*t83;
-    JA[0] = t9 - s1*t18;
-    JA[1] = c1*t19;
-    JA[2] = c2*t9 - s1*t10;
-    JA[3] = c1*t22 - s1*t23;
-    JA[4] = t2*t29;
-    JA[5] = c1*t35 - s1*t36;
-    JA[6] = 0.0;
-    JA[7] = t37 + c1*t18;
-    JA[8] = s1*t19;
-    JA[9] = c1*t10 + c2*t37;
-    JA[10] = c1*t23 + s1*t22;
-    JA[11] = t2*t38;
-    JA[12] = c1*t36 + s1*t35;
-    JA[13] = 0.0;
-    JA[14] = 0.0;
-    JA[15] = -t18;
-    JA[16] = -s2*t8;
-    JA[17] = -c2*t20 - s2*t21;
-    JA[18] = -t2*t39;
-    JA[19] = -c2*t34 - s2*t33;
-    JA[20] = 0.0;
-    JA[21] = 0.0;
-    JA[22] = t56;
-    JA[23] = t60;
-    JA[24] = t52*t64;
-    JA[25] = t70;
-    JA[26] = t52*t71;
-    JA[27] = t52*t81;
-    JA[28] = 0.0;
-    JA[29] = t59*t82;
-    JA[30] = s2*t55*t82;
-    JA[31] = t82*(t49*t63 - t50*t62);
-    JA[32] = t82*(t49*t69 - t50*t68);
-    JA[33] = t82*(t38*t49 - t29*t50);
-    JA[34] = t82*(t49*t80 - t50*t79);
-    JA[35] = 1.0;
-    JA[36] = t56*t83;
-    JA[37] = c2 + t60*t83;
-    JA[38] = t64*t84 - s2*s3;
-    JA[39] = c2*c4 + s2*t65 + t70*t83;
-    JA[40] = -t39 + t71*t84;
-    JA[41] = t81*t84 - c2*t76 - s2*t75;
+    int i;
+    int bad = 0;
+    for (i = 0; i < IIWA14_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*IIWA14_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return IIWA14_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s5 = sin(q[4]);
+        const double c5 = cos(q[4]);
+        const double s6 = sin(q[5]);
+        const double c6 = cos(q[5]);
+        const double s7 = sin(q[6]);
+        const double c7 = cos(q[6]);
+        const double t0 = 0.126*c6;
+        const double t1 = 0.4 + t0;
+        const double t2 = 0.126*s6;
+        const double t3 = c4*t2;
+        const double t4 = c5*t3;
+        const double t5 = s4*t1;
+        const double t6 = t4 - t5;
+        const double t7 = s5*t2;
+        const double t8 = -c3*t7 - s3*t6;
+        const double t9 = c1*t8;
+        const double t10 = c3*t6 - s3*t7;
+        const double t11 = c2*t10;
+        const double t12 = s4*t2;
+        const double t13 = c5*t12;
+        const double t14 = c4*t1;
+        const double t15 = -t13 - t14;
+        const double t16 = 0.42 - t15;
+        const double t17 = s2*t16;
+        const double t18 = t11 + t17;
+        const double t19 = c2*t16 - s2*t10;
+        const double t20 = t5 - t4;
+        const double t21 = c3*t15;
+        const double t22 = c2*t21 - s2*t20;
+        const double t23 = s3*t15;
+        const double t24 = c4*s5;
+        const double t25 = -c3*t24 - c5*s3;
+        const double t26 = s4*s5;
+        const double t27 = c2*t25 - s2*t26;
+        const double t28 = c3*c5 - s3*t24;
+        const double t29 = c1*t27 - s1*t28;
+        const double t30 = c5*t0;
+        const double t31 = t12 + c4*t30;
+        const double t32 = s5*t0;
+        const double t33 = c3*t31 - s3*t32;
+        const double t34 = t3 - s4*t30;
+        const double t35 = c2*t33 - s2*t34;
+        const double t36 = c3*t32 + s3*t31;
+        const double t37 = s1*t8;
+        const double t38 = c1*t28 + s1*t27;
+        const double t39 = c2*t26 + s2*t25;
+        const double t40 = c6*c7;
+        const double t41 = c5*t40 - s5*s7;
+        const double t42 = c7*s6;
+        const double t43 = c4*t41 + s4*t42;
+        const double t44 = c5*s7 + s5*t40;
+        const double t45 = c3*t43 - s3*t44;
+        const double t46 = c4*t42 - s4*t41;
+        const double t47 = c2*t45 - s2*t46;
+        const double t48 = c3*t44 + s3*t43;
+        const double t49 = c1*t47 - s1*t48;
+        const double t50 = c1*t48 + s1*t47;
+        const double t51 = t49*t49 + t50*t50;
+        const double t52 = 1.0/t51;
+        const double t53 = s1*t49;
+        const double t54 = c1*t50;
+        const double t55 = t53 - t54;
+        const double t56 = -t52*t55;
+        const double t57 = c1*t49;
+        const double t58 = s1*t50;
+        const double t59 = t57 + t58;
+        const double t60 = s2*t52*t59;
+        const double t61 = c2*s3;
+        const double t62 = c1*t61 + c3*s1;
+        const double t63 = s1*t61 - c1*c3;
+        const double t64 = t49*t62 + t50*t63;
+        const double t65 = c3*s4;
+        const double t66 = c4*s2 - c2*t65;
+        const double t67 = s3*s4;
+        const double t68 = c1*t66 + s1*t67;
+        const double t69 = s1*t66 - c1*t67;
+        const double t70 = t52*(t49*t68 + t50*t69);
+        const double t71 = t29*t49 + t38*t50;
+        const double t72 = c5*s6;
+        const double t73 = c4*t72 - c6*s4;
+        const double t74 = s5*s6;
+        const double t75 = c3*t73 - s3*t74;
+        const double t76 = -c4*c6 - s4*t72;
+        const double t77 = c2*t75 - s2*t76;
+        const double t78 = c3*t74 + s3*t73;
+        const double t79 = c1*t77 - s1*t78;
+        const double t80 = c1*t78 + s1*t77;
+        const double t81 = t49*t79 + t50*t80;
+        const double t82 = sqrt(t51);
+        const double t83 = 1.0/t82;
+        const double t84 = c2*t46 + s2*t45;
+        const double t85 = t52*t84;
+        const double guard = t82;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*IIWA14_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return IIWA14_SINGULAR;
+        }
+        JA[0] = t9 - s1*t18;
+        JA[1] = c1*t19;
+        JA[2] = c2*t9 - s1*t10;
+        JA[3] = c1*t22 - s1*t23;
+        JA[4] = t2*t29;
+        JA[5] = c1*t35 - s1*t36;
+        JA[6] = 0.0;
+        JA[7] = t37 + c1*t18;
+        JA[8] = s1*t19;
+        JA[9] = c1*t10 + c2*t37;
+        JA[10] = c1*t23 + s1*t22;
+        JA[11] = t2*t38;
+        JA[12] = c1*t36 + s1*t35;
+        JA[13] = 0.0;
+        JA[14] = 0.0;
+        JA[15] = -t18;
+        JA[16] = -s2*t8;
+        JA[17] = -c2*t20 - s2*t21;
+        JA[18] = -t2*t39;
+        JA[19] = -c2*t34 - s2*t33;
+        JA[20] = 0.0;
+        JA[21] = 0.0;
+        JA[22] = t56;
+        JA[23] = t60;
+        JA[24] = t52*t64;
+        JA[25] = t70;
+        JA[26] = t52*t71;
+        JA[27] = t52*t81;
+        JA[28] = 0.0;
+        JA[29] = t59*t83;
+        JA[30] = s2*t55*t83;
+        JA[31] = t83*(t49*t63 - t50*t62);
+        JA[32] = t83*(t49*t69 - t50*t68);
+        JA[33] = t83*(t38*t49 - t29*t50);
+        JA[34] = t83*(t49*t80 - t50*t79);
+        JA[35] = 1.0;
+        JA[36] = t56*t84;
+        JA[37] = c2 + t60*t84;
+        JA[38] = t64*t85 - s2*s3;
+        JA[39] = c2*c4 + s2*t65 + t70*t84;
+        JA[40] = -t39 + t71*t85;
+        JA[41] = t81*t85 - c2*t76 - s2*t75;
+    }
+    for (i = 0; i < 6*IIWA14_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*IIWA14_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return IIWA14_NONFINITE;
+    }
+    return IIWA14_OK;
 }
 
 void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jdqd[6])
@@ -1335,289 +1399,504 @@ void iiwa14_joint_limits_gradient(const double q[IIWA14_N], double grad[IIWA14_N
 int iiwa14_rates_pinv(const double q[IIWA14_N], const double twist[6], double qdot[IIWA14_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * IIWA14_N];
-    double Jt[6 * IIWA14_N];
-    iiwa14_jacobian(q, Jfull);
-    for (c = 0; c < IIWA14_N; ++c) {
-        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
-        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
-        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
-        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
-        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
-        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[7];
+    double A[7 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * IIWA14_N];
+        double Jt[6 * IIWA14_N];
+        iiwa14_jacobian(q, Jfull);
+        for (c = 0; c < IIWA14_N; ++c) {
+            Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+            Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+            Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+            Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+            Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+            Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < IIWA14_N; ++c) {
-                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 7; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 7; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
             }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < IIWA14_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return 1;
+    }
+    if (singular) {
+        for (i = 0; i < IIWA14_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return IIWA14_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 7; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 7; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 7; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * IIWA14_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
 
-void iiwa14_rates_dls(const double q[IIWA14_N], const double twist[6], double lambda, double qdot[IIWA14_N])
+int iiwa14_rates_dls(const double q[IIWA14_N], const double twist[6], double lambda, double qdot[IIWA14_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * IIWA14_N];
-    double Jt[6 * IIWA14_N];
-    iiwa14_jacobian(q, Jfull);
-    for (c = 0; c < IIWA14_N; ++c) {
-        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
-        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
-        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
-        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
-        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
-        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[13];
+    double A[13 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * IIWA14_N];
+        double Jt[6 * IIWA14_N];
+        iiwa14_jacobian(q, Jfull);
+        for (c = 0; c < IIWA14_N; ++c) {
+            Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+            Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+            Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+            Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+            Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+            Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
+        }
+        for (c = 7; c < 13; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = c - 7 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < IIWA14_N; ++c) {
-                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                for (qi = qk; qi < 13; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 6 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 13; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 13; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 13; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 13; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < IIWA14_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < IIWA14_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return IIWA14_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 13; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 13; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 13; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * IIWA14_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
 
 int iiwa14_rates_nullspace(const double q[IIWA14_N], const double twist[6], const double qdot_a[IIWA14_N], double qdot[IIWA14_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * IIWA14_N];
-    double Jt[6 * IIWA14_N];
-    iiwa14_jacobian(q, Jfull);
-    for (c = 0; c < IIWA14_N; ++c) {
-        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
-        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
-        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
-        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
-        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
-        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
-    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
-    for (i = 0; i < 6; ++i) {
-        for (c = 0; c < IIWA14_N; ++c) {
-            y[i] -= Jt[i * IIWA14_N + c] * qdot_a[c];
+    double w[7];
+    double A[7 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
         }
     }
     {
-        double S[6 * 6];
+        double Jfull[6 * IIWA14_N];
+        double Jt[6 * IIWA14_N];
+        iiwa14_jacobian(q, Jfull);
+        for (c = 0; c < IIWA14_N; ++c) {
+            Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+            Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+            Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+            Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+            Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+            Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+        /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double acc = 0.0;
-                for (c = 0; c < IIWA14_N; ++c) {
-                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
-                }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
-            }
-        }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
-                singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
-            }
-        }
-        if (singular) {
             for (c = 0; c < IIWA14_N; ++c) {
-                qdot[c] = 0.0;
+                y[i] -= Jt[i * IIWA14_N + c] * qdot_a[c];
             }
-            return 1;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
-            }
-            y[i] /= S[i * 6 + i];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            y[i] /= S[i * 6 + i];
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 7; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 7; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < IIWA14_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return IIWA14_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 6; qi < 7; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 7; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 7; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
-        double acc = qdot_a[c];
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * IIWA14_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c] + qdot_a[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
 
 int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_N])
 {
     int i;
-    int j;
     int k;
     int c;
     int singular = 0;
@@ -1625,82 +1904,142 @@ int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_
     double Y[6 * IIWA14_N];
     double e[IIWA14_N];
     double Jd[6 * IIWA14_N];
-    double Jfull[6 * IIWA14_N];
-    double Jt[6 * IIWA14_N];
-    iiwa14_jacobian(q, Jfull);
-    for (c = 0; c < IIWA14_N; ++c) {
-        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
-        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
-        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
-        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
-        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
-        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
-    }
-    double S[6 * 6];
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j <= i; ++j) {
-            double acc = 0.0;
-            for (c = 0; c < IIWA14_N; ++c) {
-                acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+    double A[7 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                grad[i] = 0.0;
             }
-            S[i * 6 + j] = acc;
-            S[j * 6 + i] = acc;
+
+            return IIWA14_NONFINITE;
         }
     }
-    double scale = 0.0;
-    for (k = 0; k < 6; ++k) {
-        if (S[k * 6 + k] > scale) {
-            scale = S[k * 6 + k];
+    {
+        double Jfull[6 * IIWA14_N];
+        double Jt[6 * IIWA14_N];
+        iiwa14_jacobian(q, Jfull);
+        for (c = 0; c < IIWA14_N; ++c) {
+            Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+            Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+            Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+            Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+            Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+            Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+        }
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
         }
     }
-    for (k = 0; k < 6 && !singular; ++k) {
-        double d = S[k * 6 + k];
-        for (j = 0; j < k; ++j) {
-            d -= S[k * 6 + j] * S[k * 6 + j];
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
         }
-        if (!(d > 1e-13 * scale)) {
-            singular = 1;
-        } else {
-            d = sqrt(d);
-            S[k * 6 + k] = d;
-            for (i = k + 1; i < 6; ++i) {
-                double x = S[i * 6 + k];
-                for (j = 0; j < k; ++j) {
-                    x -= S[i * 6 + j] * S[k * 6 + j];
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + k] = x / d;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 7; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 7; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
     }
     if (singular) {
-        for (c = 0; c < IIWA14_N; ++c) {
-            grad[c] = 0.0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            grad[i] = 0.0;
         }
-        return 1;
+
+        return IIWA14_SINGULAR;
     }
     for (k = 0; k < 6; ++k) {
-        w *= S[k * 6 + k];
+        w *= fabs(A_r[k]);
     }
-    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
-    for (c = 0; c < IIWA14_N; ++c) {
-        double y[6];
-        for (i = 0; i < 6; ++i) {
-            y[i] = Jt[i * IIWA14_N + c];
+    /* Y = (J_t J_t^T)^-1 J_t = (J_t^+)^T, one row (J_t^+ e_i) at a time */
+    for (i = 0; i < 6; ++i) {
+        double v[6];
+        for (k = 0; k < 6; ++k) {
+            v[k] = k == i ? 1.0 : 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 6; ++qk) {
+                double acc = v[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 6 + qk] * e[qi];
+                }
+                e[qk] = acc / A_r[qk];
             }
-            y[i] /= S[i * 6 + i];
-        }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+            for (qi = 6; qi < 7; ++qi) {
+                e[qi] = 0.0;
             }
-            y[i] /= S[i * 6 + i];
+            for (qk = 6 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * e[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    e[qi] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        for (i = 0; i < 6; ++i) {
-            Y[i * IIWA14_N + c] = y[i];
+        for (c = 0; c < IIWA14_N; ++c) {
+            Y[i * IIWA14_N + c] = e[c];
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
@@ -1721,7 +2060,20 @@ int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_
         }
         grad[k] = w * acc;
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(grad[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                grad[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
 
 int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[IIWA14_N], double dt, int scheme, int orientation, double q_next[IIWA14_N], double qd_next[IIWA14_N], double e[6])
@@ -1742,8 +2094,57 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
     double x[IIWA14_N];
     double A3[9];
     double b3[3];
-    int piv3[3];
+    double w3[3];
     double nq;
+    double B3[3 * 3];
+    double B3_beta[3];
+    double B3_r[3];
+    int B3_perm[3];
+    double A[7 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qd[i]);
+        }
+        for (i = 0; i < 7; ++i) {
+            bad |= !isfinite(pose_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(v_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(a_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(K[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(KD[i]);
+        }
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        bad |= !isfinite(dt);
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < IIWA14_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
     double Jfull[6 * IIWA14_N];
     double Jt[6 * IIWA14_N];
     iiwa14_jacobian(q, Jfull);
@@ -1763,11 +2164,11 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
         qd_next[c] = 0.0;
     }
     if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
-        return 2;
+        return IIWA14_BAD_ARGUMENT;
     }
     nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
     if (!(nq > 0.0)) {
-        return 2;
+        return IIWA14_BAD_ARGUMENT;
     }
     for (c = 0; c < 4; ++c) {
         Qd[c] = pose_d[3 + c] / nq;
@@ -1834,62 +2235,100 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
                     b3[i] += A3[j * 3 + i] * v_d[3 + j];
                 }
             }
+            /* L w = b: least-norm solve with A = L^T */
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = A3[j * 3 + i];
+                }
+            }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
+                        }
+                    }
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
                     }
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
             if (singular) {
-                return 1;
+                return IIWA14_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
-            }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         }
     } else if (orientation == 1) {
@@ -1948,8 +2387,8 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
         e[3] = atan2(sin(ald - al), cos(ald - al));
         e[4] = atan2(sin(bed - be), cos(bed - be));
         e[5] = atan2(sin(gad - ga), cos(gad - ga));
-        if (!(fabs(sb) > 1e-12)) {
-            return 1;
+        if (!(fabs(sb) > 5.329070518200751e-15)) {
+            return IIWA14_SINGULAR;
         }
         /* w = T(phi) phidot */
         Tphi[0] = 0.0;
@@ -1971,125 +2410,195 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
             }
         } else if (scheme == 1) {
             /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 9; ++i) {
+                B3[i] = Tphi[i];
+            }
             for (i = 0; i < 3; ++i) {
                 b3[i] = K[3 + i] * e[3 + i];
-                for (j = 0; j < 3; ++j) {
-                    A3[i * 3 + j] = Tphi[j * 3 + i];
-                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
+            if (singular) {
+                return IIWA14_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         } else {
             /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
             double Tdot[9];
-            for (i = 0; i < 9; ++i) {
-                A3[i] = Tphi[i];
-            }
             for (i = 0; i < 3; ++i) {
-                phid[i] = W[3 + i];
+                b3[i] = W[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = Tphi[j * 3 + i];
+                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = phid[k];
-                phid[k] = phid[piv3[k]];
-                phid[piv3[k]] = t;
+            if (singular) {
+                return IIWA14_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    phid[i] -= A3[i * 3 + k] * phid[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * phid[qi];
+                    }
+                    phid[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    phid[i] -= A3[i * 3 + j] * phid[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    phid[qi] = 0.0;
                 }
-                phid[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * phid[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        phid[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             Tdot[0] = 0.0;
             Tdot[1] = -ca * phid[0];
@@ -2150,65 +2659,99 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
                 y[i] -= Jt[i * IIWA14_N + c] * qdot_a[c];
             }
         }
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
+        }
         {
-            double S[6 * 6];
-            for (i = 0; i < 6; ++i) {
-                for (j = 0; j <= i; ++j) {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < 6; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < 6; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < 6; ++qj) {
                     double acc = 0.0;
-                    for (c = 0; c < IIWA14_N; ++c) {
-                        acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                    for (qi = qk; qi < 7; ++qi) {
+                        acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                     }
-                    S[i * 6 + j] = acc;
-                    S[j * 6 + i] = acc;
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < 7; ++qi) {
+                        const double x = A[qi * 6 + qk];
+                        A[qi * 6 + qk] = A[qi * 6 + best];
+                        A[qi * 6 + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * 6 + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * 6 + qk] -= alpha;
+                for (qi = qk; qi < 7; ++qi) {
+                    vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < 6; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 7; ++qi) {
+                        acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < 7; ++qi) {
+                        A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                    }
                 }
             }
-            double scale = 0.0;
-            for (k = 0; k < 6; ++k) {
-                if (S[k * 6 + k] > scale) {
-                    scale = S[k * 6 + k];
-                }
-            }
-            for (k = 0; k < 6 && !singular; ++k) {
-                double d = S[k * 6 + k];
-                for (j = 0; j < k; ++j) {
-                    d -= S[k * 6 + j] * S[k * 6 + j];
-                }
-                if (!(d > 1e-13 * scale)) {
+            for (qk = 0; qk < 6; ++qk) {
+                if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
                     singular = 1;
-                } else {
-                    d = sqrt(d);
-                    S[k * 6 + k] = d;
-                    for (i = k + 1; i < 6; ++i) {
-                        double x = S[i * 6 + k];
-                        for (j = 0; j < k; ++j) {
-                            x -= S[i * 6 + j] * S[k * 6 + j];
-                        }
-                        S[i * 6 + k] = x / d;
-                    }
                 }
             }
-            if (singular) {
-                return 1;
-            }
-            for (i = 0; i < 6; ++i) {
-                for (j = 0; j < i; ++j) {
-                    y[i] -= S[i * 6 + j] * y[j];
+        }
+        if (singular) {
+            return IIWA14_SINGULAR;
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 6; ++qk) {
+                double acc = y[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 6 + qk] * x[qi];
                 }
-                y[i] /= S[i * 6 + i];
+                x[qk] = acc / A_r[qk];
             }
-            for (i = 6 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 6; ++j) {
-                    y[i] -= S[j * 6 + i] * y[j];
+            for (qi = 6; qi < 7; ++qi) {
+                x[qi] = 0.0;
+            }
+            for (qk = 6 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * x[qi];
                 }
-                y[i] /= S[i * 6 + i];
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    x[qi] -= acc * A[qi * 6 + qk];
+                }
             }
         }
         for (c = 0; c < IIWA14_N; ++c) {
-            double acc = qdot_a[c];
-            for (i = 0; i < 6; ++i) {
-                acc += Jt[i * IIWA14_N + c] * y[i];
-            }
-            x[c] = acc;
+            x[c] += qdot_a[c];
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
@@ -2220,5 +2763,30 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
             qd_next[c] = x[c];
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q_next[i]);
+        }
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qd_next[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(e[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < IIWA14_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }

@@ -14,9 +14,15 @@
  *   [f; n]
  * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
  *   identically zero); M = 6
- * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
- *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
- *   0 = ok; libm sqrt, fabs, sin, cos, atan2
+ * inverse kinematics: least-norm solves by Householder QR with column pivoting of J_t^T
+ *   (stacked with lambda I for damped least squares), written out in fixed-size loops;
+ *   rank test |R_kk| <= tol |R_00|, tol = 8 max(M, N) eps (derive.codegen.status)
+ * status: every function that can fail returns int: IIWA14_OK 0, IIWA14_SINGULAR 1,
+ *   IIWA14_NOT_CONVERGED 2, IIWA14_NONFINITE 3, IIWA14_BAD_ARGUMENT 4; on a non-zero
+ *   status array outputs are zero (in/out guesses keep their value, clik_step keeps q_next
+ *   = q); status 0 means every output is finite. Non-finite inputs (every slot, by-value
+ *   ones included) give IIWA14_NONFINITE. void and value functions cannot fail: finite
+ *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -46,6 +52,13 @@ extern "C" {
 
 #define IIWA14_N 7
 #define IIWA14_M 6
+
+/* Status codes returned by every function that can fail (derive.codegen.status). */
+#define IIWA14_OK 0  /* ok: every output finite and as documented */
+#define IIWA14_SINGULAR 1  /* singular: rank-deficient matrix or representation singularity */
+#define IIWA14_NOT_CONVERGED 2  /* an iteration did not converge */
+#define IIWA14_NONFINITE 3  /* a NaN or infinite input, or a result that overflowed */
+#define IIWA14_BAD_ARGUMENT 4  /* an enumeration out of range or a zero quaternion */
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -77,22 +90,28 @@ void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
 /*
  * Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
  * phi_dot] = JA qd with phi the ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha)
- * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
+ * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0. Returns SINGULAR
+ * (JA = 0) where sin(beta) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+ * derive.codegen.status, NONFINITE for a non-finite q.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 141 mul, 58 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt; 85 const temporaries
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
+ * ops: 141 mul, 58 add, 2 div, 4 neg, 6 cos, 6 sin, 1 sqrt; 86 const temporaries
  */
-void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N]);
+int iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
 /*
  * Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
  * phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
- * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
+ * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0. Returns SINGULAR (JA =
+ * 0) where cos(pitch) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+ * derive.codegen.status, NONFINITE for a non-finite q.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*IIWA14_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 170 mul, 71 add, 2 div, 4 neg, 7 cos, 7 sin, 1 sqrt; 99 const temporaries
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
+ * ops: 170 mul, 71 add, 2 div, 4 neg, 7 cos, 7 sin, 1 sqrt; 100 const temporaries
  */
-void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N]);
+int iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N]);
 
 /*
  * J-dot times q-dot (6), base frame, tool origin: the tool acceleration is [a; alpha] = J
@@ -194,46 +213,56 @@ void iiwa14_joint_limits_gradient(const double q[IIWA14_N], double grad[IIWA14_N
 
 /*
  * Joint rates qdot = J_t^+ v_t = J_t^T (J_t J_t^T)^-1 v_t, the least-norm solution
- * (Cholesky of J_t J_t^T). Returns 0, or 1 with qdot = 0 when J_t J_t^T is singular (a
- * Cholesky pivot below 1e-13, float 1e-6, of its largest diagonal entry). On the task rows
- * vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+ * (pivoted QR of J_t^T). Returns 0, or SINGULAR with qdot = 0 when J_t is rank-deficient,
+ * NONFINITE for a NaN or infinite input. On the task rows vx, vy, vz, wx, wy, wz (default:
+ * the rows of J not identically zero); rank test: pivoted QR of J_t^T, |R_kk| <= 1.24e-14
+ * |R_00| (float 6.68e-06).
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
  *   qdot[IIWA14_N] (out): joint rates (rad/s, m/s)
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
 int iiwa14_rates_pinv(const double q[IIWA14_N], const double twist[6], double qdot[IIWA14_N]);
 
 /*
  * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
- * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
- * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
- * wx, wy, wz (default: the rows of J not identically zero).
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (pivoted QR of [J_t^T; lambda I]). lambda > 0 keeps it
+ * defined at singularities; returns SINGULAR (qdot = 0) when [J_t^T; lambda I] fails the
+ * rank test (lambda = 0 at a singularity), NONFINITE for a NaN or infinite input. On the
+ * task rows vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank
+ * test: pivoted QR of J_t^T, |R_kk| <= 1.24e-14 |R_00| (float 6.68e-06).
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
  *   lambda: damping factor (>= 0)
  *   qdot[IIWA14_N] (out): joint rates (rad/s, m/s)
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
-void iiwa14_rates_dls(const double q[IIWA14_N], const double twist[6], double lambda, double qdot[IIWA14_N]);
+int iiwa14_rates_dls(const double q[IIWA14_N], const double twist[6], double lambda, double qdot[IIWA14_N]);
 
 /*
  * Joint rates qdot = J_t^+ v_t + (I - J_t^+ J_t) qdot_a: the task rates plus the secondary
  * velocity qdot_a projected into the null space of J_t (e.g. qdot_a = k_a * a gradient
- * below). Returns 0, or 1 with qdot = 0 as rates_pinv. On the task rows vx, vy, vz, wx,
- * wy, wz (default: the rows of J not identically zero).
+ * below). Returns 0, SINGULAR or NONFINITE as rates_pinv, with qdot = 0. On the task rows
+ * vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank test: pivoted
+ * QR of J_t^T, |R_kk| <= 1.24e-14 |R_00| (float 6.68e-06).
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
  *   qdot_a[IIWA14_N]: secondary joint velocity (rad/s, m/s)
  *   qdot[IIWA14_N] (out): joint rates (rad/s, m/s)
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
 int iiwa14_rates_nullspace(const double q[IIWA14_N], const double twist[6], const double qdot_a[IIWA14_N], double qdot[IIWA14_N]);
 
 /*
  * Gradient (N) of the manipulability measure w(q) = sqrt(det(J_t J_t^T)) (seed 004), from
- * dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i). Returns 0,
- * or 1 with grad = 0 at a singularity. On the task rows vx, vy, vz, wx, wy, wz (default:
- * the rows of J not identically zero).
+ * dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i), w = prod
+ * |R_kk| of the pivoted QR of J_t^T. Returns 0, or SINGULAR (grad = 0) where J_t is rank-
+ * deficient (w is not differentiable there), NONFINITE for a NaN or infinite input. On the
+ * task rows vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank
+ * test: pivoted QR of J_t^T, |R_kk| <= 1.24e-14 |R_00| (float 6.68e-06).
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   grad[IIWA14_N] (out): dw/dq
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
 int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_N]);
 
@@ -246,9 +275,12 @@ int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_
  * K_O e_O (quaternion), T(phi)(phidot_d + K_O e_O) (ZYZ). scheme 1: qdot = J_t^T K e (ZYZ:
  * J_A^T K e). scheme 2: qddot = J_t^-1 (a* - Jdot qdot) with a* = a_d + KD (v_d - v) + K e
  * (angle-axis and quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0;
- * 1 at a singular J_t, L or T(phi) (outputs q_next = q, qd_next = 0); 2 for an unknown
- * scheme or orientation. On the task rows vx, vy, vz, wx, wy, wz (default: the rows of J
- * not identically zero).
+ * SINGULAR at a rank-deficient J_t, L or T(phi) (sin(beta) <= the 3x3 rank tolerance),
+ * with q_next = q, qd_next = 0; BAD_ARGUMENT for an unknown scheme or orientation or a
+ * zero quaternion (q_next = q); NONFINITE for a NaN or infinite input or result (every
+ * output 0). On the task rows vx, vy, vz, wx, wy, wz (default: the rows of J not
+ * identically zero); rank test: pivoted QR of J_t^T, |R_kk| <= 1.24e-14 |R_00| (float
+ * 6.68e-06).
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[IIWA14_N]: joint velocities (rad/s, m/s); second_order only
  *   pose_d[7]: desired pose: position p_d (m), then unit quaternion (eta, eps_x, eps_y, eps_z) of R_d (normalised here)
@@ -263,6 +295,7 @@ int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_
  *   q_next[IIWA14_N] (out): q + qdot dt (second_order: q + qd dt)
  *   qd_next[IIWA14_N] (out): the rates used, qdot (second_order: qd + qddot dt)
  *   e[6] (out): error [e_P; e_O] at q, before the step (e_O per orientation)
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
  */
 int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[IIWA14_N], double dt, int scheme, int orientation, double q_next[IIWA14_N], double qd_next[IIWA14_N], double e[6]);
 

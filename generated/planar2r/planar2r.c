@@ -76,28 +76,59 @@ void planar2r_jacobian_tool(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
     J[11] = 1.0;
 }
 
-void planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLANAR2R_N])
+int planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLANAR2R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double t0 = 1.0*s12;
-    const double t1 = 1.0*c12;
-    JA[0] = -t0 - 1.0*s1;
-    JA[1] = -t0;
-    JA[2] = t1 + 1.0*c1;
-    JA[3] = t1;
-    JA[4] = 0.0;
-    JA[5] = 0.0;
-    JA[6] = 0.0;
-    JA[7] = 0.0;
-    JA[8] = 0.0;
-    JA[9] = 0.0;
-    JA[10] = 1.0;
-    JA[11] = 1.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < PLANAR2R_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*PLANAR2R_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return PLANAR2R_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s12 = c1*s2 + c2*s1;
+        const double c12 = c1*c2 - s1*s2;
+        const double t0 = 1.0*s12;
+        const double t1 = 1.0*c12;
+        const double guard = sqrt(c12*c12 + s12*s12);
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*PLANAR2R_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return PLANAR2R_SINGULAR;
+        }
+        JA[0] = -t0 - 1.0*s1;
+        JA[1] = -t0;
+        JA[2] = t1 + 1.0*c1;
+        JA[3] = t1;
+        JA[4] = 0.0;
+        JA[5] = 0.0;
+        JA[6] = 0.0;
+        JA[7] = 0.0;
+        JA[8] = 0.0;
+        JA[9] = 0.0;
+        JA[10] = 1.0;
+        JA[11] = 1.0;
+    }
+    for (i = 0; i < 6*PLANAR2R_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*PLANAR2R_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return PLANAR2R_NONFINITE;
+    }
+    return PLANAR2R_OK;
 }
 
 void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jdqd[6])
@@ -358,88 +389,163 @@ void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_
     Jd[11] = 0.0;
 }
 
-void planar2r_rates_dls(const double q[PLANAR2R_N], const double twist[6], double lambda, double qdot[PLANAR2R_N])
+int planar2r_rates_dls(const double q[PLANAR2R_N], const double twist[6], double lambda, double qdot[PLANAR2R_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[3];
-    double Jfull[6 * PLANAR2R_N];
-    double Jt[3 * PLANAR2R_N];
-    planar2r_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR2R_N; ++c) {
-        Jt[0 * PLANAR2R_N + c] = Jfull[0 * PLANAR2R_N + c];
-        Jt[1 * PLANAR2R_N + c] = Jfull[1 * PLANAR2R_N + c];
-        Jt[2 * PLANAR2R_N + c] = Jfull[5 * PLANAR2R_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[5];
+    double w[5];
+    double A[5 * 3];
+    double A_beta[3];
+    double A_r[3];
+    int A_perm[3];
     {
-        double S[3 * 3];
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j <= i; ++j) {
+        int bad = 0;
+        for (i = 0; i < PLANAR2R_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < PLANAR2R_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PLANAR2R_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PLANAR2R_N];
+        double Jt[3 * PLANAR2R_N];
+        planar2r_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR2R_N; ++c) {
+            Jt[0 * PLANAR2R_N + c] = Jfull[0 * PLANAR2R_N + c];
+            Jt[1 * PLANAR2R_N + c] = Jfull[1 * PLANAR2R_N + c];
+            Jt[2 * PLANAR2R_N + c] = Jfull[5 * PLANAR2R_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < PLANAR2R_N; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = Jt[i * PLANAR2R_N + c];
+            }
+        }
+        for (c = 2; c < 5; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = c - 2 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 3; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 3; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 3; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < PLANAR2R_N; ++c) {
-                    acc += Jt[i * PLANAR2R_N + c] * Jt[j * PLANAR2R_N + c];
+                for (qi = qk; qi < 5; ++qi) {
+                    acc += A[qi * 3 + qj] * A[qi * 3 + qj];
                 }
-                S[i * 3 + j] = acc;
-                S[j * 3 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 3 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 5; ++qi) {
+                    const double x = A[qi * 3 + qk];
+                    A[qi * 3 + qk] = A[qi * 3 + best];
+                    A[qi * 3 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 3 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 3 + qk] -= alpha;
+            for (qi = qk; qi < 5; ++qi) {
+                vv += A[qi * 3 + qk] * A[qi * 3 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 5; ++qi) {
+                    acc += A[qi * 3 + qk] * A[qi * 3 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 5; ++qi) {
+                    A[qi * 3 + qj] -= acc * A[qi * 3 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 3; ++k) {
-            if (S[k * 3 + k] > scale) {
-                scale = S[k * 3 + k];
-            }
-        }
-        for (k = 0; k < 3 && !singular; ++k) {
-            double d = S[k * 3 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 3 + j] * S[k * 3 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 3; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 3 + k] = d;
-                for (i = k + 1; i < 3; ++i) {
-                    double x = S[i * 3 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 3 + j] * S[k * 3 + j];
-                    }
-                    S[i * 3 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < PLANAR2R_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < PLANAR2R_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 3 + j] * y[j];
+
+        return PLANAR2R_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 3; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 3 + qk] * w[qi];
             }
-            y[i] /= S[i * 3 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 3 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 3; ++j) {
-                y[i] -= S[j * 3 + i] * y[j];
+        for (qi = 3; qi < 5; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 3 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 5; ++qi) {
+                acc += A[qi * 3 + qk] * w[qi];
             }
-            y[i] /= S[i * 3 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 5; ++qi) {
+                w[qi] -= acc * A[qi * 3 + qk];
+            }
         }
     }
     for (c = 0; c < PLANAR2R_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 3; ++i) {
-            acc += Jt[i * PLANAR2R_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR2R_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR2R_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PLANAR2R_NONFINITE;
+        }
+    }
+    return PLANAR2R_OK;
 }

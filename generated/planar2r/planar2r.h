@@ -16,19 +16,25 @@
  *   [f; n]
  * inverse kinematics: task rows vx, vy, wz of [v; w] (default: rows of J not identically
  *   zero); M = 3
- * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
- *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
- *   0 = ok; libm sqrt, fabs, sin, cos, atan2
+ * inverse kinematics: least-norm solves by Householder QR with column pivoting of J_t^T
+ *   (stacked with lambda I for damped least squares), written out in fixed-size loops;
+ *   rank test |R_kk| <= tol |R_00|, tol = 8 max(M, N) eps (derive.codegen.status)
+ * status: every function that can fail returns int: PLANAR2R_OK 0, PLANAR2R_SINGULAR 1,
+ *   PLANAR2R_NOT_CONVERGED 2, PLANAR2R_NONFINITE 3, PLANAR2R_BAD_ARGUMENT 4; on a non-zero
+ *   status array outputs are zero (in/out guesses keep their value, clik_step keeps q_next
+ *   = q); status 0 means every output is finite. Non-finite inputs (every slot, by-value
+ *   ones included) give PLANAR2R_NONFINITE. void and value functions cannot fail: finite
+ *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (a1 = 1.0, a2 = 1.0)
- * libm: cos, fabs, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
+ * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
  * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
  *   per function (88 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   planar2r_fk                         8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian                   8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian_tool              2 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
- *   planar2r_analytical_jacobian_rpy    8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_analytical_jacobian_rpy    10 mul, 5 add, 0 div, 1 neg, 2 cos, 2 sin, 1 sqrt
  *   planar2r_jacobian_dot_qdot          14 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
  *   planar2r_det_jacobian               0 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar2r_manipulability             0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
@@ -45,6 +51,13 @@ extern "C" {
 
 #define PLANAR2R_N 2
 #define PLANAR2R_M 3
+
+/* Status codes returned by every function that can fail (derive.codegen.status). */
+#define PLANAR2R_OK 0  /* ok: every output finite and as documented */
+#define PLANAR2R_SINGULAR 1  /* singular: rank-deficient matrix or representation singularity */
+#define PLANAR2R_NOT_CONVERGED 2  /* an iteration did not converge */
+#define PLANAR2R_NONFINITE 3  /* a NaN or infinite input, or a result that overflowed */
+#define PLANAR2R_BAD_ARGUMENT 4  /* an enumeration out of range or a zero quaternion */
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -76,12 +89,15 @@ void planar2r_jacobian_tool(const double q[PLANAR2R_N], double J[6*PLANAR2R_N]);
 /*
  * Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
  * phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
- * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
+ * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0. Returns SINGULAR (JA =
+ * 0) where cos(pitch) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+ * derive.codegen.status, NONFINITE for a non-finite q.
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PLANAR2R_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 8 const temporaries
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
+ * ops: 10 mul, 5 add, 0 div, 1 neg, 2 cos, 2 sin, 1 sqrt; 8 const temporaries
  */
-void planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLANAR2R_N]);
+int planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLANAR2R_N]);
 
 /*
  * J-dot times q-dot (6), base frame, tool origin: the tool acceleration is [a; alpha] = J
@@ -163,15 +179,18 @@ void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_
 
 /*
  * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
- * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
- * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, wz
- * (default: the rows of J not identically zero).
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (pivoted QR of [J_t^T; lambda I]). lambda > 0 keeps it
+ * defined at singularities; returns SINGULAR (qdot = 0) when [J_t^T; lambda I] fails the
+ * rank test (lambda = 0 at a singularity), NONFINITE for a NaN or infinite input. On the
+ * task rows vx, vy, wz (default: the rows of J not identically zero); rank test: pivoted
+ * QR of J_t^T, |R_kk| <= 5.33e-15 |R_00| (float 2.86e-06).
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
  *   lambda: damping factor (>= 0)
  *   qdot[PLANAR2R_N] (out): joint rates (rad/s, m/s)
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
-void planar2r_rates_dls(const double q[PLANAR2R_N], const double twist[6], double lambda, double qdot[PLANAR2R_N]);
+int planar2r_rates_dls(const double q[PLANAR2R_N], const double twist[6], double lambda, double qdot[PLANAR2R_N]);
 
 #ifdef __cplusplus
 }

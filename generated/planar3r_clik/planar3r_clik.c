@@ -104,40 +104,71 @@ void planar3r_clik_jacobian_tool(const double q[PLANAR3R_CLIK_N], double J[6*PLA
     J[17] = 1.0;
 }
 
-void planar3r_clik_analytical_jacobian_rpy(const double q[PLANAR3R_CLIK_N], double JA[6*PLANAR3R_CLIK_N])
+int planar3r_clik_analytical_jacobian_rpy(const double q[PLANAR3R_CLIK_N], double JA[6*PLANAR3R_CLIK_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double s123 = c12*s3 + c3*s12;
-    const double c123 = c12*c3 - s12*s3;
-    const double t0 = s12 + s123;
-    const double t1 = c12 + c123;
-    const double t2 = 0.5*t0;
-    const double t3 = 0.5*t1;
-    JA[0] = -t2 - 0.5*s1;
-    JA[1] = -t2;
-    JA[2] = -0.5*s123;
-    JA[3] = t3 + 0.5*c1;
-    JA[4] = t3;
-    JA[5] = 0.5*c123;
-    JA[6] = 0.0;
-    JA[7] = 0.0;
-    JA[8] = 0.0;
-    JA[9] = 0.0;
-    JA[10] = 0.0;
-    JA[11] = 0.0;
-    JA[12] = 0.0;
-    JA[13] = 0.0;
-    JA[14] = 0.0;
-    JA[15] = 1.0;
-    JA[16] = 1.0;
-    JA[17] = 1.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*PLANAR3R_CLIK_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return PLANAR3R_CLIK_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s12 = c1*s2 + c2*s1;
+        const double c12 = c1*c2 - s1*s2;
+        const double s123 = c12*s3 + c3*s12;
+        const double c123 = c12*c3 - s12*s3;
+        const double t0 = s12 + s123;
+        const double t1 = c12 + c123;
+        const double t2 = 0.5*t0;
+        const double t3 = 0.5*t1;
+        const double guard = sqrt(c123*c123 + s123*s123);
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*PLANAR3R_CLIK_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return PLANAR3R_CLIK_SINGULAR;
+        }
+        JA[0] = -t2 - 0.5*s1;
+        JA[1] = -t2;
+        JA[2] = -0.5*s123;
+        JA[3] = t3 + 0.5*c1;
+        JA[4] = t3;
+        JA[5] = 0.5*c123;
+        JA[6] = 0.0;
+        JA[7] = 0.0;
+        JA[8] = 0.0;
+        JA[9] = 0.0;
+        JA[10] = 0.0;
+        JA[11] = 0.0;
+        JA[12] = 0.0;
+        JA[13] = 0.0;
+        JA[14] = 0.0;
+        JA[15] = 1.0;
+        JA[16] = 1.0;
+        JA[17] = 1.0;
+    }
+    for (i = 0; i < 6*PLANAR3R_CLIK_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*PLANAR3R_CLIK_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return PLANAR3R_CLIK_NONFINITE;
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 void planar3r_clik_jacobian_dot_qdot(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], double Jdqd[6])
@@ -439,358 +470,641 @@ void planar3r_clik_joint_limits_gradient(const double q[PLANAR3R_CLIK_N], double
 int planar3r_clik_rates_inverse(const double q[PLANAR3R_CLIK_N], const double twist[6], double qdot[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[3];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[3 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-        Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[5];
+    double w[3];
+    double A[3 * 3];
+    double A_beta[3];
+    double A_r[3];
+    int A_perm[3];
     {
-        int piv[3];
-        {
-            double amax = 0.0;
-            for (i = 0; i < 3 * 3; ++i) {
-                if (fabs(Jt[i]) > amax) {
-                    amax = fabs(Jt[i]);
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[3 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+            Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 3; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 3; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qj] * A[qi * 3 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
                 }
             }
-            for (k = 0; k < 3 && !singular; ++k) {
-                int p = k;
-                for (i = k + 1; i < 3; ++i) {
-                    if (fabs(Jt[i * 3 + k]) > fabs(Jt[p * 3 + k])) {
-                        p = i;
-                    }
-                }
-                piv[k] = p;
-                if (!(fabs(Jt[p * 3 + k]) > 1e-12 * amax)) {
-                    singular = 1;
-                } else {
-                    if (p != k) {
-                        for (j = 0; j < 3; ++j) {
-                            const double t = Jt[k * 3 + j];
-                            Jt[k * 3 + j] = Jt[p * 3 + j];
-                            Jt[p * 3 + j] = t;
-                        }
-                    }
-                    for (i = k + 1; i < 3; ++i) {
-                        const double m = Jt[i * 3 + k] / Jt[k * 3 + k];
-                        Jt[i * 3 + k] = m;
-                        for (j = k + 1; j < 3; ++j) {
-                            Jt[i * 3 + j] -= m * Jt[k * 3 + j];
-                        }
-                    }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 3; ++qi) {
+                    const double x = A[qi * 3 + qk];
+                    A[qi * 3 + qk] = A[qi * 3 + best];
+                    A[qi * 3 + best] = x;
                 }
             }
-        }
-        if (singular) {
-            for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                qdot[c] = 0.0;
+            alpha = sqrt(big);
+            if (A[qk * 3 + qk] > 0.0) {
+                alpha = -alpha;
             }
-            return 1;
-        }
-        for (k = 0; k < 3; ++k) {
-            const double t = y[k];
-            y[k] = y[piv[k]];
-            y[piv[k]] = t;
-        }
-        for (k = 0; k < 3; ++k) {
-            for (i = k + 1; i < 3; ++i) {
-                y[i] -= Jt[i * 3 + k] * y[k];
+            A_r[qk] = alpha;
+            A[qk * 3 + qk] -= alpha;
+            for (qi = qk; qi < 3; ++qi) {
+                vv += A[qi * 3 + qk] * A[qi * 3 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qk] * A[qi * 3 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    A[qi * 3 + qj] -= acc * A[qi * 3 + qk];
+                }
             }
         }
-        for (i = 3 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 3; ++j) {
-                y[i] -= Jt[i * 3 + j] * y[j];
+        for (qk = 0; qk < 3; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
-            y[i] /= Jt[i * 3 + i];
+        }
+    }
+    if (singular) {
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return PLANAR3R_CLIK_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 3; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 3 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 3; qi < 3; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 3 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 3; ++qi) {
+                acc += A[qi * 3 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 3; ++qi) {
+                w[qi] -= acc * A[qi * 3 + qk];
+            }
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        qdot[c] = y[c];
+        qdot[c] = w[c];
     }
-    (void)j;
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 int planar3r_clik_rates_pinv(const double q[PLANAR3R_CLIK_N], const double twist[6], double qdot[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[3];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[3 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-        Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[5];
+    double w[3];
+    double A[3 * 3];
+    double A_beta[3];
+    double A_r[3];
+    int A_perm[3];
     {
-        double S[3 * 3];
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j <= i; ++j) {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[3 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+            Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 3; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 3; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 3; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                    acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qj] * A[qi * 3 + qj];
                 }
-                S[i * 3 + j] = acc;
-                S[j * 3 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 3; ++qi) {
+                    const double x = A[qi * 3 + qk];
+                    A[qi * 3 + qk] = A[qi * 3 + best];
+                    A[qi * 3 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 3 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 3 + qk] -= alpha;
+            for (qi = qk; qi < 3; ++qi) {
+                vv += A[qi * 3 + qk] * A[qi * 3 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qk] * A[qi * 3 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    A[qi * 3 + qj] -= acc * A[qi * 3 + qk];
+                }
             }
         }
-        double scale = 0.0;
-        for (k = 0; k < 3; ++k) {
-            if (S[k * 3 + k] > scale) {
-                scale = S[k * 3 + k];
-            }
-        }
-        for (k = 0; k < 3 && !singular; ++k) {
-            double d = S[k * 3 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 3 + j] * S[k * 3 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
+        for (qk = 0; qk < 3; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 3 + k] = d;
-                for (i = k + 1; i < 3; ++i) {
-                    double x = S[i * 3 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 3 + j] * S[k * 3 + j];
-                    }
-                    S[i * 3 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return 1;
+    }
+    if (singular) {
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 3 + j] * y[j];
+
+        return PLANAR3R_CLIK_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 3; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 3 + qk] * w[qi];
             }
-            y[i] /= S[i * 3 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 3 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 3; ++j) {
-                y[i] -= S[j * 3 + i] * y[j];
+        for (qi = 3; qi < 3; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 3 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 3; ++qi) {
+                acc += A[qi * 3 + qk] * w[qi];
             }
-            y[i] /= S[i * 3 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 3; ++qi) {
+                w[qi] -= acc * A[qi * 3 + qk];
+            }
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 3; ++i) {
-            acc += Jt[i * PLANAR3R_CLIK_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
-void planar3r_clik_rates_dls(const double q[PLANAR3R_CLIK_N], const double twist[6], double lambda, double qdot[PLANAR3R_CLIK_N])
+int planar3r_clik_rates_dls(const double q[PLANAR3R_CLIK_N], const double twist[6], double lambda, double qdot[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[3];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[3 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-        Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[5];
+    double w[6];
+    double A[6 * 3];
+    double A_beta[3];
+    double A_r[3];
+    int A_perm[3];
     {
-        double S[3 * 3];
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j <= i; ++j) {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[3 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+            Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
+        }
+        for (c = 3; c < 6; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = c - 3 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 3; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 3; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 3; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                    acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 3 + qj] * A[qi * 3 + qj];
                 }
-                S[i * 3 + j] = acc;
-                S[j * 3 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 3 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 3 + qk];
+                    A[qi * 3 + qk] = A[qi * 3 + best];
+                    A[qi * 3 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 3 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 3 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 3 + qk] * A[qi * 3 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 3 + qk] * A[qi * 3 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 3 + qj] -= acc * A[qi * 3 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 3; ++k) {
-            if (S[k * 3 + k] > scale) {
-                scale = S[k * 3 + k];
-            }
-        }
-        for (k = 0; k < 3 && !singular; ++k) {
-            double d = S[k * 3 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 3 + j] * S[k * 3 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 3; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 3 + k] = d;
-                for (i = k + 1; i < 3; ++i) {
-                    double x = S[i * 3 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 3 + j] * S[k * 3 + j];
-                    }
-                    S[i * 3 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 3 + j] * y[j];
+
+        return PLANAR3R_CLIK_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 3; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 3 + qk] * w[qi];
             }
-            y[i] /= S[i * 3 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 3 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 3; ++j) {
-                y[i] -= S[j * 3 + i] * y[j];
+        for (qi = 3; qi < 6; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 3 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 6; ++qi) {
+                acc += A[qi * 3 + qk] * w[qi];
             }
-            y[i] /= S[i * 3 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 6; ++qi) {
+                w[qi] -= acc * A[qi * 3 + qk];
+            }
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 3; ++i) {
-            acc += Jt[i * PLANAR3R_CLIK_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 int planar3r_clik_rates_nullspace(const double q[PLANAR3R_CLIK_N], const double twist[6], const double qdot_a[PLANAR3R_CLIK_N], double qdot[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[3];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[3 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-        Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[5];
-    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
-    for (i = 0; i < 3; ++i) {
-        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-            y[i] -= Jt[i * PLANAR3R_CLIK_N + c] * qdot_a[c];
+    double w[3];
+    double A[3 * 3];
+    double A_beta[3];
+    double A_r[3];
+    int A_perm[3];
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
         }
     }
     {
-        double S[3 * 3];
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[3 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+            Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[5];
+        /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
         for (i = 0; i < 3; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double acc = 0.0;
-                for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                    acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
-                }
-                S[i * 3 + j] = acc;
-                S[j * 3 + i] = acc;
-            }
-        }
-        double scale = 0.0;
-        for (k = 0; k < 3; ++k) {
-            if (S[k * 3 + k] > scale) {
-                scale = S[k * 3 + k];
-            }
-        }
-        for (k = 0; k < 3 && !singular; ++k) {
-            double d = S[k * 3 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 3 + j] * S[k * 3 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
-                singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 3 + k] = d;
-                for (i = k + 1; i < 3; ++i) {
-                    double x = S[i * 3 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 3 + j] * S[k * 3 + j];
-                    }
-                    S[i * 3 + k] = x / d;
-                }
-            }
-        }
-        if (singular) {
             for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                qdot[c] = 0.0;
+                y[i] -= Jt[i * PLANAR3R_CLIK_N + c] * qdot_a[c];
             }
-            return 1;
         }
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 3 + j] * y[j];
-            }
-            y[i] /= S[i * 3 + i];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 3; ++qj) {
+            A_perm[qj] = qj;
         }
-        for (i = 3 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 3; ++j) {
-                y[i] -= S[j * 3 + i] * y[j];
+        for (qk = 0; qk < 3; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qj] * A[qi * 3 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            y[i] /= S[i * 3 + i];
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 3; ++qi) {
+                    const double x = A[qi * 3 + qk];
+                    A[qi * 3 + qk] = A[qi * 3 + best];
+                    A[qi * 3 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 3 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 3 + qk] -= alpha;
+            for (qi = qk; qi < 3; ++qi) {
+                vv += A[qi * 3 + qk] * A[qi * 3 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qk] * A[qi * 3 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    A[qi * 3 + qj] -= acc * A[qi * 3 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 3; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return PLANAR3R_CLIK_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 3; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 3 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 3; qi < 3; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 3 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 3; ++qi) {
+                acc += A[qi * 3 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 3; ++qi) {
+                w[qi] -= acc * A[qi * 3 + qk];
+            }
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        double acc = qdot_a[c];
-        for (i = 0; i < 3; ++i) {
-            acc += Jt[i * PLANAR3R_CLIK_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c] + qdot_a[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 int planar3r_clik_manipulability_gradient(const double q[PLANAR3R_CLIK_N], double grad[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
     int k;
     int c;
     int singular = 0;
@@ -798,79 +1112,139 @@ int planar3r_clik_manipulability_gradient(const double q[PLANAR3R_CLIK_N], doubl
     double Y[3 * PLANAR3R_CLIK_N];
     double e[PLANAR3R_CLIK_N];
     double Jd[6 * PLANAR3R_CLIK_N];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[3 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-        Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
-    }
-    double S[3 * 3];
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j <= i; ++j) {
-            double acc = 0.0;
-            for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
+    double A[3 * 3];
+    double A_beta[3];
+    double A_r[3];
+    int A_perm[3];
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                grad[i] = 0.0;
             }
-            S[i * 3 + j] = acc;
-            S[j * 3 + i] = acc;
+
+            return PLANAR3R_CLIK_NONFINITE;
         }
     }
-    double scale = 0.0;
-    for (k = 0; k < 3; ++k) {
-        if (S[k * 3 + k] > scale) {
-            scale = S[k * 3 + k];
+    {
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[3 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+            Jt[2 * PLANAR3R_CLIK_N + c] = Jfull[5 * PLANAR3R_CLIK_N + c];
+        }
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
         }
     }
-    for (k = 0; k < 3 && !singular; ++k) {
-        double d = S[k * 3 + k];
-        for (j = 0; j < k; ++j) {
-            d -= S[k * 3 + j] * S[k * 3 + j];
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 3; ++qj) {
+            A_perm[qj] = qj;
         }
-        if (!(d > 1e-13 * scale)) {
-            singular = 1;
-        } else {
-            d = sqrt(d);
-            S[k * 3 + k] = d;
-            for (i = k + 1; i < 3; ++i) {
-                double x = S[i * 3 + k];
-                for (j = 0; j < k; ++j) {
-                    x -= S[i * 3 + j] * S[k * 3 + j];
+        for (qk = 0; qk < 3; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qj] * A[qi * 3 + qj];
                 }
-                S[i * 3 + k] = x / d;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 3; ++qi) {
+                    const double x = A[qi * 3 + qk];
+                    A[qi * 3 + qk] = A[qi * 3 + best];
+                    A[qi * 3 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 3 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 3 + qk] -= alpha;
+            for (qi = qk; qi < 3; ++qi) {
+                vv += A[qi * 3 + qk] * A[qi * 3 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 3; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qk] * A[qi * 3 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    A[qi * 3 + qj] -= acc * A[qi * 3 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 3; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
     }
     if (singular) {
-        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-            grad[c] = 0.0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            grad[i] = 0.0;
         }
-        return 1;
+
+        return PLANAR3R_CLIK_SINGULAR;
     }
     for (k = 0; k < 3; ++k) {
-        w *= S[k * 3 + k];
+        w *= fabs(A_r[k]);
     }
-    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        double y[3];
-        for (i = 0; i < 3; ++i) {
-            y[i] = Jt[i * PLANAR3R_CLIK_N + c];
+    /* Y = (J_t J_t^T)^-1 J_t = (J_t^+)^T, one row (J_t^+ e_i) at a time */
+    for (i = 0; i < 3; ++i) {
+        double v[3];
+        for (k = 0; k < 3; ++k) {
+            v[k] = k == i ? 1.0 : 0.0;
         }
-        for (i = 0; i < 3; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 3 + j] * y[j];
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 3; ++qk) {
+                double acc = v[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 3 + qk] * e[qi];
+                }
+                e[qk] = acc / A_r[qk];
             }
-            y[i] /= S[i * 3 + i];
-        }
-        for (i = 3 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 3; ++j) {
-                y[i] -= S[j * 3 + i] * y[j];
+            for (qi = 3; qi < 3; ++qi) {
+                e[qi] = 0.0;
             }
-            y[i] /= S[i * 3 + i];
+            for (qk = 3 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qk] * e[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    e[qi] -= acc * A[qi * 3 + qk];
+                }
+            }
         }
-        for (i = 0; i < 3; ++i) {
-            Y[i * PLANAR3R_CLIK_N + c] = y[i];
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Y[i * PLANAR3R_CLIK_N + c] = e[c];
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
@@ -888,7 +1262,20 @@ int planar3r_clik_manipulability_gradient(const double q[PLANAR3R_CLIK_N], doubl
         }
         grad[k] = w * acc;
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(grad[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                grad[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 int planar3r_clik_clik_step(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[PLANAR3R_CLIK_N], double dt, int scheme, int orientation, double q_next[PLANAR3R_CLIK_N], double qd_next[PLANAR3R_CLIK_N], double e[6])
@@ -909,8 +1296,57 @@ int planar3r_clik_clik_step(const double q[PLANAR3R_CLIK_N], const double qd[PLA
     double x[PLANAR3R_CLIK_N];
     double A3[9];
     double b3[3];
-    int piv3[3];
+    double w3[3];
     double nq;
+    double B3[3 * 3];
+    double B3_beta[3];
+    double B3_r[3];
+    int B3_perm[3];
+    double A[3 * 3];
+    double A_beta[3];
+    double A_r[3];
+    int A_perm[3];
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qd[i]);
+        }
+        for (i = 0; i < 7; ++i) {
+            bad |= !isfinite(pose_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(v_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(a_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(K[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(KD[i]);
+        }
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        bad |= !isfinite(dt);
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
     double Jfull[6 * PLANAR3R_CLIK_N];
     double Jt[3 * PLANAR3R_CLIK_N];
     planar3r_clik_jacobian(q, Jfull);
@@ -927,11 +1363,11 @@ int planar3r_clik_clik_step(const double q[PLANAR3R_CLIK_N], const double qd[PLA
         qd_next[c] = 0.0;
     }
     if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
-        return 2;
+        return PLANAR3R_CLIK_BAD_ARGUMENT;
     }
     nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
     if (!(nq > 0.0)) {
-        return 2;
+        return PLANAR3R_CLIK_BAD_ARGUMENT;
     }
     for (c = 0; c < 4; ++c) {
         Qd[c] = pose_d[3 + c] / nq;
@@ -998,62 +1434,100 @@ int planar3r_clik_clik_step(const double q[PLANAR3R_CLIK_N], const double qd[PLA
                     b3[i] += A3[j * 3 + i] * v_d[3 + j];
                 }
             }
+            /* L w = b: least-norm solve with A = L^T */
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = A3[j * 3 + i];
+                }
+            }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
+                        }
+                    }
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
                     }
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
             if (singular) {
-                return 1;
+                return PLANAR3R_CLIK_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
-            }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         }
     } else if (orientation == 1) {
@@ -1112,8 +1586,8 @@ int planar3r_clik_clik_step(const double q[PLANAR3R_CLIK_N], const double qd[PLA
         e[3] = atan2(sin(ald - al), cos(ald - al));
         e[4] = atan2(sin(bed - be), cos(bed - be));
         e[5] = atan2(sin(gad - ga), cos(gad - ga));
-        if (!(fabs(sb) > 1e-12)) {
-            return 1;
+        if (!(fabs(sb) > 5.329070518200751e-15)) {
+            return PLANAR3R_CLIK_SINGULAR;
         }
         /* w = T(phi) phidot */
         Tphi[0] = 0.0;
@@ -1135,125 +1609,195 @@ int planar3r_clik_clik_step(const double q[PLANAR3R_CLIK_N], const double qd[PLA
             }
         } else if (scheme == 1) {
             /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 9; ++i) {
+                B3[i] = Tphi[i];
+            }
             for (i = 0; i < 3; ++i) {
                 b3[i] = K[3 + i] * e[3 + i];
-                for (j = 0; j < 3; ++j) {
-                    A3[i * 3 + j] = Tphi[j * 3 + i];
-                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
+            if (singular) {
+                return PLANAR3R_CLIK_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         } else {
             /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
             double Tdot[9];
-            for (i = 0; i < 9; ++i) {
-                A3[i] = Tphi[i];
-            }
             for (i = 0; i < 3; ++i) {
-                phid[i] = W[3 + i];
+                b3[i] = W[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = Tphi[j * 3 + i];
+                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = phid[k];
-                phid[k] = phid[piv3[k]];
-                phid[piv3[k]] = t;
+            if (singular) {
+                return PLANAR3R_CLIK_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    phid[i] -= A3[i * 3 + k] * phid[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * phid[qi];
+                    }
+                    phid[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    phid[i] -= A3[i * 3 + j] * phid[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    phid[qi] = 0.0;
                 }
-                phid[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * phid[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        phid[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             Tdot[0] = 0.0;
             Tdot[1] = -ca * phid[0];
@@ -1303,66 +1847,96 @@ int planar3r_clik_clik_step(const double q[PLANAR3R_CLIK_N], const double qd[PLA
         y[0] = target[0] - Jdqd[0];
         y[1] = target[1] - Jdqd[1];
         y[2] = target[5] - Jdqd[5];
-        (void)qdot_a;   /* no null space in a square task */
-        {
-            int piv[3];
-            {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(Jt[i]) > amax) {
-                        amax = fabs(Jt[i]);
-                    }
-                }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(Jt[i * 3 + k]) > fabs(Jt[p * 3 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv[k] = p;
-                    if (!(fabs(Jt[p * 3 + k]) > 1e-12 * amax)) {
-                        singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = Jt[k * 3 + j];
-                                Jt[k * 3 + j] = Jt[p * 3 + j];
-                                Jt[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = Jt[i * 3 + k] / Jt[k * 3 + k];
-                            Jt[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                Jt[i * 3 + j] -= m * Jt[k * 3 + j];
-                            }
-                        }
-                    }
-                }
-            }
-            if (singular) {
-                return 1;
-            }
-            for (k = 0; k < 3; ++k) {
-                const double t = y[k];
-                y[k] = y[piv[k]];
-                y[piv[k]] = t;
-            }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    y[i] -= Jt[i * 3 + k] * y[k];
-                }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    y[i] -= Jt[i * 3 + j] * y[j];
-                }
-                y[i] /= Jt[i * 3 + i];
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 3; ++i) {
+                A[c * 3 + i] = Jt[i * PLANAR3R_CLIK_N + c];
             }
         }
-        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-            x[c] = y[c];
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < 3; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < 3; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < 3; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += A[qi * 3 + qj] * A[qi * 3 + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < 3; ++qi) {
+                        const double x = A[qi * 3 + qk];
+                        A[qi * 3 + qk] = A[qi * 3 + best];
+                        A[qi * 3 + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * 3 + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * 3 + qk] -= alpha;
+                for (qi = qk; qi < 3; ++qi) {
+                    vv += A[qi * 3 + qk] * A[qi * 3 + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < 3; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += A[qi * 3 + qk] * A[qi * 3 + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        A[qi * 3 + qj] -= acc * A[qi * 3 + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < 3; ++qk) {
+                if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            return PLANAR3R_CLIK_SINGULAR;
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 3; ++qk) {
+                double acc = y[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 3 + qk] * x[qi];
+                }
+                x[qk] = acc / A_r[qk];
+            }
+            for (qi = 3; qi < 3; ++qi) {
+                x[qi] = 0.0;
+            }
+            for (qk = 3 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 3 + qk] * x[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    x[qi] -= acc * A[qi * 3 + qk];
+                }
+            }
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
@@ -1374,271 +1948,511 @@ int planar3r_clik_clik_step(const double q[PLANAR3R_CLIK_N], const double qd[PLA
             qd_next[c] = x[c];
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q_next[i]);
+        }
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qd_next[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(e[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 int planar3r_clik_rates_pinv_position(const double q[PLANAR3R_CLIK_N], const double twist[6], double qdot[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[2];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[2 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
+    double w[3];
+    double A[3 * 2];
+    double A_beta[2];
+    double A_r[2];
+    int A_perm[2];
     {
-        double S[2 * 2];
-        for (i = 0; i < 2; ++i) {
-            for (j = 0; j <= i; ++j) {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[2 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 2; ++i) {
+                A[c * 2 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 2; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 2; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 2; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                    acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 2 + qj] * A[qi * 2 + qj];
                 }
-                S[i * 2 + j] = acc;
-                S[j * 2 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 3; ++qi) {
+                    const double x = A[qi * 2 + qk];
+                    A[qi * 2 + qk] = A[qi * 2 + best];
+                    A[qi * 2 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 2 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 2 + qk] -= alpha;
+            for (qi = qk; qi < 3; ++qi) {
+                vv += A[qi * 2 + qk] * A[qi * 2 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 2; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 2 + qk] * A[qi * 2 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    A[qi * 2 + qj] -= acc * A[qi * 2 + qk];
+                }
             }
         }
-        double scale = 0.0;
-        for (k = 0; k < 2; ++k) {
-            if (S[k * 2 + k] > scale) {
-                scale = S[k * 2 + k];
-            }
-        }
-        for (k = 0; k < 2 && !singular; ++k) {
-            double d = S[k * 2 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 2 + j] * S[k * 2 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
+        for (qk = 0; qk < 2; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 2 + k] = d;
-                for (i = k + 1; i < 2; ++i) {
-                    double x = S[i * 2 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 2 + j] * S[k * 2 + j];
-                    }
-                    S[i * 2 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return 1;
+    }
+    if (singular) {
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 2; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 2 + j] * y[j];
+
+        return PLANAR3R_CLIK_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 2; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 2 + qk] * w[qi];
             }
-            y[i] /= S[i * 2 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 2 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 2; ++j) {
-                y[i] -= S[j * 2 + i] * y[j];
+        for (qi = 2; qi < 3; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 2 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 3; ++qi) {
+                acc += A[qi * 2 + qk] * w[qi];
             }
-            y[i] /= S[i * 2 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 3; ++qi) {
+                w[qi] -= acc * A[qi * 2 + qk];
+            }
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 2; ++i) {
-            acc += Jt[i * PLANAR3R_CLIK_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
-void planar3r_clik_rates_dls_position(const double q[PLANAR3R_CLIK_N], const double twist[6], double lambda, double qdot[PLANAR3R_CLIK_N])
+int planar3r_clik_rates_dls_position(const double q[PLANAR3R_CLIK_N], const double twist[6], double lambda, double qdot[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[2];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[2 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
+    double w[5];
+    double A[5 * 2];
+    double A_beta[2];
+    double A_r[2];
+    int A_perm[2];
     {
-        double S[2 * 2];
-        for (i = 0; i < 2; ++i) {
-            for (j = 0; j <= i; ++j) {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[2 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 2; ++i) {
+                A[c * 2 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
+        }
+        for (c = 3; c < 5; ++c) {
+            for (i = 0; i < 2; ++i) {
+                A[c * 2 + i] = c - 3 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 2; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 2; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 2; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                    acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
+                for (qi = qk; qi < 5; ++qi) {
+                    acc += A[qi * 2 + qj] * A[qi * 2 + qj];
                 }
-                S[i * 2 + j] = acc;
-                S[j * 2 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 2 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 5; ++qi) {
+                    const double x = A[qi * 2 + qk];
+                    A[qi * 2 + qk] = A[qi * 2 + best];
+                    A[qi * 2 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 2 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 2 + qk] -= alpha;
+            for (qi = qk; qi < 5; ++qi) {
+                vv += A[qi * 2 + qk] * A[qi * 2 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 2; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 5; ++qi) {
+                    acc += A[qi * 2 + qk] * A[qi * 2 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 5; ++qi) {
+                    A[qi * 2 + qj] -= acc * A[qi * 2 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 2; ++k) {
-            if (S[k * 2 + k] > scale) {
-                scale = S[k * 2 + k];
-            }
-        }
-        for (k = 0; k < 2 && !singular; ++k) {
-            double d = S[k * 2 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 2 + j] * S[k * 2 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 2; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 2 + k] = d;
-                for (i = k + 1; i < 2; ++i) {
-                    double x = S[i * 2 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 2 + j] * S[k * 2 + j];
-                    }
-                    S[i * 2 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 2; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 2 + j] * y[j];
+
+        return PLANAR3R_CLIK_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 2; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 2 + qk] * w[qi];
             }
-            y[i] /= S[i * 2 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 2 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 2; ++j) {
-                y[i] -= S[j * 2 + i] * y[j];
+        for (qi = 2; qi < 5; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 2 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 5; ++qi) {
+                acc += A[qi * 2 + qk] * w[qi];
             }
-            y[i] /= S[i * 2 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 5; ++qi) {
+                w[qi] -= acc * A[qi * 2 + qk];
+            }
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 2; ++i) {
-            acc += Jt[i * PLANAR3R_CLIK_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 int planar3r_clik_rates_nullspace_position(const double q[PLANAR3R_CLIK_N], const double twist[6], const double qdot_a[PLANAR3R_CLIK_N], double qdot[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[2];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[2 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
-    for (i = 0; i < 2; ++i) {
-        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-            y[i] -= Jt[i * PLANAR3R_CLIK_N + c] * qdot_a[c];
+    double w[3];
+    double A[3 * 2];
+    double A_beta[2];
+    double A_r[2];
+    int A_perm[2];
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
         }
     }
     {
-        double S[2 * 2];
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[2 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 2; ++i) {
+                A[c * 2 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
         for (i = 0; i < 2; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double acc = 0.0;
-                for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                    acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
-                }
-                S[i * 2 + j] = acc;
-                S[j * 2 + i] = acc;
-            }
-        }
-        double scale = 0.0;
-        for (k = 0; k < 2; ++k) {
-            if (S[k * 2 + k] > scale) {
-                scale = S[k * 2 + k];
-            }
-        }
-        for (k = 0; k < 2 && !singular; ++k) {
-            double d = S[k * 2 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 2 + j] * S[k * 2 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
-                singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 2 + k] = d;
-                for (i = k + 1; i < 2; ++i) {
-                    double x = S[i * 2 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 2 + j] * S[k * 2 + j];
-                    }
-                    S[i * 2 + k] = x / d;
-                }
-            }
-        }
-        if (singular) {
             for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                qdot[c] = 0.0;
+                y[i] -= Jt[i * PLANAR3R_CLIK_N + c] * qdot_a[c];
             }
-            return 1;
         }
-        for (i = 0; i < 2; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 2 + j] * y[j];
-            }
-            y[i] /= S[i * 2 + i];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 2; ++qj) {
+            A_perm[qj] = qj;
         }
-        for (i = 2 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 2; ++j) {
-                y[i] -= S[j * 2 + i] * y[j];
+        for (qk = 0; qk < 2; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 2; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 2 + qj] * A[qi * 2 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            y[i] /= S[i * 2 + i];
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 3; ++qi) {
+                    const double x = A[qi * 2 + qk];
+                    A[qi * 2 + qk] = A[qi * 2 + best];
+                    A[qi * 2 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 2 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 2 + qk] -= alpha;
+            for (qi = qk; qi < 3; ++qi) {
+                vv += A[qi * 2 + qk] * A[qi * 2 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 2; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 2 + qk] * A[qi * 2 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    A[qi * 2 + qj] -= acc * A[qi * 2 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 2; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return PLANAR3R_CLIK_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 2; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 2 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 2; qi < 3; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 2 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 3; ++qi) {
+                acc += A[qi * 2 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 3; ++qi) {
+                w[qi] -= acc * A[qi * 2 + qk];
+            }
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        double acc = qdot_a[c];
-        for (i = 0; i < 2; ++i) {
-            acc += Jt[i * PLANAR3R_CLIK_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c] + qdot_a[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 int planar3r_clik_manipulability_gradient_position(const double q[PLANAR3R_CLIK_N], double grad[PLANAR3R_CLIK_N])
 {
     int i;
-    int j;
     int k;
     int c;
     int singular = 0;
@@ -1646,78 +2460,138 @@ int planar3r_clik_manipulability_gradient_position(const double q[PLANAR3R_CLIK_
     double Y[2 * PLANAR3R_CLIK_N];
     double e[PLANAR3R_CLIK_N];
     double Jd[6 * PLANAR3R_CLIK_N];
-    double Jfull[6 * PLANAR3R_CLIK_N];
-    double Jt[2 * PLANAR3R_CLIK_N];
-    planar3r_clik_jacobian(q, Jfull);
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
-        Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
-    }
-    double S[2 * 2];
-    for (i = 0; i < 2; ++i) {
-        for (j = 0; j <= i; ++j) {
-            double acc = 0.0;
-            for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
+    double A[3 * 2];
+    double A_beta[2];
+    double A_r[2];
+    int A_perm[2];
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                grad[i] = 0.0;
             }
-            S[i * 2 + j] = acc;
-            S[j * 2 + i] = acc;
+
+            return PLANAR3R_CLIK_NONFINITE;
         }
     }
-    double scale = 0.0;
-    for (k = 0; k < 2; ++k) {
-        if (S[k * 2 + k] > scale) {
-            scale = S[k * 2 + k];
+    {
+        double Jfull[6 * PLANAR3R_CLIK_N];
+        double Jt[2 * PLANAR3R_CLIK_N];
+        planar3r_clik_jacobian(q, Jfull);
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Jt[0 * PLANAR3R_CLIK_N + c] = Jfull[0 * PLANAR3R_CLIK_N + c];
+            Jt[1 * PLANAR3R_CLIK_N + c] = Jfull[1 * PLANAR3R_CLIK_N + c];
+        }
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 2; ++i) {
+                A[c * 2 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
         }
     }
-    for (k = 0; k < 2 && !singular; ++k) {
-        double d = S[k * 2 + k];
-        for (j = 0; j < k; ++j) {
-            d -= S[k * 2 + j] * S[k * 2 + j];
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 2; ++qj) {
+            A_perm[qj] = qj;
         }
-        if (!(d > 1e-13 * scale)) {
-            singular = 1;
-        } else {
-            d = sqrt(d);
-            S[k * 2 + k] = d;
-            for (i = k + 1; i < 2; ++i) {
-                double x = S[i * 2 + k];
-                for (j = 0; j < k; ++j) {
-                    x -= S[i * 2 + j] * S[k * 2 + j];
+        for (qk = 0; qk < 2; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 2; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 2 + qj] * A[qi * 2 + qj];
                 }
-                S[i * 2 + k] = x / d;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 3; ++qi) {
+                    const double x = A[qi * 2 + qk];
+                    A[qi * 2 + qk] = A[qi * 2 + best];
+                    A[qi * 2 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 2 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 2 + qk] -= alpha;
+            for (qi = qk; qi < 3; ++qi) {
+                vv += A[qi * 2 + qk] * A[qi * 2 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 2; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 2 + qk] * A[qi * 2 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    A[qi * 2 + qj] -= acc * A[qi * 2 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 2; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
     }
     if (singular) {
-        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-            grad[c] = 0.0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            grad[i] = 0.0;
         }
-        return 1;
+
+        return PLANAR3R_CLIK_SINGULAR;
     }
     for (k = 0; k < 2; ++k) {
-        w *= S[k * 2 + k];
+        w *= fabs(A_r[k]);
     }
-    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
-    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-        double y[2];
-        for (i = 0; i < 2; ++i) {
-            y[i] = Jt[i * PLANAR3R_CLIK_N + c];
+    /* Y = (J_t J_t^T)^-1 J_t = (J_t^+)^T, one row (J_t^+ e_i) at a time */
+    for (i = 0; i < 2; ++i) {
+        double v[2];
+        for (k = 0; k < 2; ++k) {
+            v[k] = k == i ? 1.0 : 0.0;
         }
-        for (i = 0; i < 2; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 2 + j] * y[j];
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 2; ++qk) {
+                double acc = v[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 2 + qk] * e[qi];
+                }
+                e[qk] = acc / A_r[qk];
             }
-            y[i] /= S[i * 2 + i];
-        }
-        for (i = 2 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 2; ++j) {
-                y[i] -= S[j * 2 + i] * y[j];
+            for (qi = 2; qi < 3; ++qi) {
+                e[qi] = 0.0;
             }
-            y[i] /= S[i * 2 + i];
+            for (qk = 2 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 2 + qk] * e[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    e[qi] -= acc * A[qi * 2 + qk];
+                }
+            }
         }
-        for (i = 0; i < 2; ++i) {
-            Y[i * PLANAR3R_CLIK_N + c] = y[i];
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            Y[i * PLANAR3R_CLIK_N + c] = e[c];
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
@@ -1734,7 +2608,20 @@ int planar3r_clik_manipulability_gradient_position(const double q[PLANAR3R_CLIK_
         }
         grad[k] = w * acc;
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(grad[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                grad[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }
 
 int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[PLANAR3R_CLIK_N], double dt, int scheme, int orientation, double q_next[PLANAR3R_CLIK_N], double qd_next[PLANAR3R_CLIK_N], double e[6])
@@ -1755,8 +2642,57 @@ int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const doub
     double x[PLANAR3R_CLIK_N];
     double A3[9];
     double b3[3];
-    int piv3[3];
+    double w3[3];
     double nq;
+    double B3[3 * 3];
+    double B3_beta[3];
+    double B3_r[3];
+    int B3_perm[3];
+    double A[3 * 2];
+    double A_beta[2];
+    double A_r[2];
+    int A_perm[2];
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qd[i]);
+        }
+        for (i = 0; i < 7; ++i) {
+            bad |= !isfinite(pose_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(v_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(a_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(K[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(KD[i]);
+        }
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        bad |= !isfinite(dt);
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
     double Jfull[6 * PLANAR3R_CLIK_N];
     double Jt[2 * PLANAR3R_CLIK_N];
     planar3r_clik_jacobian(q, Jfull);
@@ -1772,11 +2708,11 @@ int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const doub
         qd_next[c] = 0.0;
     }
     if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
-        return 2;
+        return PLANAR3R_CLIK_BAD_ARGUMENT;
     }
     nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
     if (!(nq > 0.0)) {
-        return 2;
+        return PLANAR3R_CLIK_BAD_ARGUMENT;
     }
     for (c = 0; c < 4; ++c) {
         Qd[c] = pose_d[3 + c] / nq;
@@ -1843,62 +2779,100 @@ int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const doub
                     b3[i] += A3[j * 3 + i] * v_d[3 + j];
                 }
             }
+            /* L w = b: least-norm solve with A = L^T */
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = A3[j * 3 + i];
+                }
+            }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
+                        }
+                    }
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
                     }
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
             if (singular) {
-                return 1;
+                return PLANAR3R_CLIK_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
-            }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         }
     } else if (orientation == 1) {
@@ -1957,8 +2931,8 @@ int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const doub
         e[3] = atan2(sin(ald - al), cos(ald - al));
         e[4] = atan2(sin(bed - be), cos(bed - be));
         e[5] = atan2(sin(gad - ga), cos(gad - ga));
-        if (!(fabs(sb) > 1e-12)) {
-            return 1;
+        if (!(fabs(sb) > 5.329070518200751e-15)) {
+            return PLANAR3R_CLIK_SINGULAR;
         }
         /* w = T(phi) phidot */
         Tphi[0] = 0.0;
@@ -1980,125 +2954,195 @@ int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const doub
             }
         } else if (scheme == 1) {
             /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 9; ++i) {
+                B3[i] = Tphi[i];
+            }
             for (i = 0; i < 3; ++i) {
                 b3[i] = K[3 + i] * e[3 + i];
-                for (j = 0; j < 3; ++j) {
-                    A3[i * 3 + j] = Tphi[j * 3 + i];
-                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
+            if (singular) {
+                return PLANAR3R_CLIK_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         } else {
             /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
             double Tdot[9];
-            for (i = 0; i < 9; ++i) {
-                A3[i] = Tphi[i];
-            }
             for (i = 0; i < 3; ++i) {
-                phid[i] = W[3 + i];
+                b3[i] = W[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = Tphi[j * 3 + i];
+                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = phid[k];
-                phid[k] = phid[piv3[k]];
-                phid[piv3[k]] = t;
+            if (singular) {
+                return PLANAR3R_CLIK_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    phid[i] -= A3[i * 3 + k] * phid[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * phid[qi];
+                    }
+                    phid[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    phid[i] -= A3[i * 3 + j] * phid[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    phid[qi] = 0.0;
                 }
-                phid[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * phid[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        phid[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             Tdot[0] = 0.0;
             Tdot[1] = -ca * phid[0];
@@ -2151,65 +3195,99 @@ int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const doub
                 y[i] -= Jt[i * PLANAR3R_CLIK_N + c] * qdot_a[c];
             }
         }
+        for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
+            for (i = 0; i < 2; ++i) {
+                A[c * 2 + i] = Jt[i * PLANAR3R_CLIK_N + c];
+            }
+        }
         {
-            double S[2 * 2];
-            for (i = 0; i < 2; ++i) {
-                for (j = 0; j <= i; ++j) {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < 2; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < 2; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < 2; ++qj) {
                     double acc = 0.0;
-                    for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-                        acc += Jt[i * PLANAR3R_CLIK_N + c] * Jt[j * PLANAR3R_CLIK_N + c];
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += A[qi * 2 + qj] * A[qi * 2 + qj];
                     }
-                    S[i * 2 + j] = acc;
-                    S[j * 2 + i] = acc;
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < 3; ++qi) {
+                        const double x = A[qi * 2 + qk];
+                        A[qi * 2 + qk] = A[qi * 2 + best];
+                        A[qi * 2 + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * 2 + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * 2 + qk] -= alpha;
+                for (qi = qk; qi < 3; ++qi) {
+                    vv += A[qi * 2 + qk] * A[qi * 2 + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < 2; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += A[qi * 2 + qk] * A[qi * 2 + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        A[qi * 2 + qj] -= acc * A[qi * 2 + qk];
+                    }
                 }
             }
-            double scale = 0.0;
-            for (k = 0; k < 2; ++k) {
-                if (S[k * 2 + k] > scale) {
-                    scale = S[k * 2 + k];
-                }
-            }
-            for (k = 0; k < 2 && !singular; ++k) {
-                double d = S[k * 2 + k];
-                for (j = 0; j < k; ++j) {
-                    d -= S[k * 2 + j] * S[k * 2 + j];
-                }
-                if (!(d > 1e-13 * scale)) {
+            for (qk = 0; qk < 2; ++qk) {
+                if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
                     singular = 1;
-                } else {
-                    d = sqrt(d);
-                    S[k * 2 + k] = d;
-                    for (i = k + 1; i < 2; ++i) {
-                        double x = S[i * 2 + k];
-                        for (j = 0; j < k; ++j) {
-                            x -= S[i * 2 + j] * S[k * 2 + j];
-                        }
-                        S[i * 2 + k] = x / d;
-                    }
                 }
             }
-            if (singular) {
-                return 1;
-            }
-            for (i = 0; i < 2; ++i) {
-                for (j = 0; j < i; ++j) {
-                    y[i] -= S[i * 2 + j] * y[j];
+        }
+        if (singular) {
+            return PLANAR3R_CLIK_SINGULAR;
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 2; ++qk) {
+                double acc = y[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 2 + qk] * x[qi];
                 }
-                y[i] /= S[i * 2 + i];
+                x[qk] = acc / A_r[qk];
             }
-            for (i = 2 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 2; ++j) {
-                    y[i] -= S[j * 2 + i] * y[j];
+            for (qi = 2; qi < 3; ++qi) {
+                x[qi] = 0.0;
+            }
+            for (qk = 2 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 3; ++qi) {
+                    acc += A[qi * 2 + qk] * x[qi];
                 }
-                y[i] /= S[i * 2 + i];
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 3; ++qi) {
+                    x[qi] -= acc * A[qi * 2 + qk];
+                }
             }
         }
         for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
-            double acc = qdot_a[c];
-            for (i = 0; i < 2; ++i) {
-                acc += Jt[i * PLANAR3R_CLIK_N + c] * y[i];
-            }
-            x[c] = acc;
+            x[c] += qdot_a[c];
         }
     }
     for (c = 0; c < PLANAR3R_CLIK_N; ++c) {
@@ -2221,5 +3299,30 @@ int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const doub
             qd_next[c] = x[c];
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(q_next[i]);
+        }
+        for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+            bad |= !isfinite(qd_next[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(e[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < PLANAR3R_CLIK_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return PLANAR3R_CLIK_NONFINITE;
+        }
+    }
+    return PLANAR3R_CLIK_OK;
 }

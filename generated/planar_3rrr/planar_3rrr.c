@@ -296,6 +296,22 @@ int planar_3rrr_jacobian_eq(const double theta[PLANAR_3RRR_N], const double phi[
     double X[PLANAR_3RRR_M * PLANAR_3RRR_N];
     double Jp[6 * PLANAR_3RRR_M];
     int c;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR_3RRR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < PLANAR_3RRR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*PLANAR_3RRR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return PLANAR_3RRR_NONFINITE;
+        }
+    }
     planar_3rrr_Kstar(theta, phi, A);
     scale = 0.0;
     for (i = 0; i < PLANAR_3RRR_M * PLANAR_3RRR_M; ++i) {
@@ -316,7 +332,11 @@ int planar_3rrr_jacobian_eq(const double theta[PLANAR_3RRR_N], const double phi[
         }
         piv[k] = best;
         if (!(big > 1e-12 * scale)) {
-            return 2;
+            for (i = 0; i < 6*PLANAR_3RRR_N; ++i) {
+        Jeq[i] = 0.0;
+    }
+
+    return PLANAR_3RRR_SINGULAR;
         }
         if (best != k) {
             for (j = 0; j < PLANAR_3RRR_M; ++j) {
@@ -368,7 +388,20 @@ int planar_3rrr_jacobian_eq(const double theta[PLANAR_3RRR_N], const double phi[
             Jeq[i * PLANAR_3RRR_N + c] = acc;
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < 6*PLANAR_3RRR_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*PLANAR_3RRR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return PLANAR_3RRR_NONFINITE;
+        }
+    }
+    return PLANAR_3RRR_OK;
 }
 
 int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLANAR_3RRR_M])
@@ -387,6 +420,19 @@ int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLAN
     int status = 0;
     int it;
     int h;
+    {
+        int bad = 0;
+        for (i = 0; i < PLANAR_3RRR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < PLANAR_3RRR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            
+            return PLANAR_3RRR_NONFINITE;
+        }
+    }
     for (i = 0; i < PLANAR_3RRR_M; ++i) {
         guess[i] = phi[i];
     }
@@ -401,10 +447,10 @@ int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLAN
         double big_step = 0.0;
         double big_phi = 0.0;
         if (norm <= 1e-12) {
-            return 0;
+            break;
         }
         if (norm != norm || it == 50) {
-            status = 1;
+            status = PLANAR_3RRR_NOT_CONVERGED;
             break;
         }
         planar_3rrr_Kstar(theta, phi, A);
@@ -427,7 +473,7 @@ int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLAN
             }
             piv[k] = best;
             if (!(big > 1e-12 * scale)) {
-                status = 2;
+                status = PLANAR_3RRR_SINGULAR;
                 break;
             }
             if (best != k) {
@@ -482,7 +528,7 @@ int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLAN
             for (i = 0; i < PLANAR_3RRR_M; ++i) {
                 phi[i] += step[i];
             }
-            return 0;
+            break;
         }
         for (h = 0; h < 31; ++h) {
             for (i = 0; i < PLANAR_3RRR_M; ++i) {
@@ -504,8 +550,18 @@ int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLAN
         }
         norm = r;
     }
-    for (i = 0; i < PLANAR_3RRR_M; ++i) {
-        phi[i] = guess[i];
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < PLANAR_3RRR_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = PLANAR_3RRR_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < PLANAR_3RRR_M; ++i) {
+            phi[i] = guess[i];
+        }
     }
     return status;
 }

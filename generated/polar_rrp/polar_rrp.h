@@ -16,9 +16,15 @@
  *   configuration, so its directions are not unique
  * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
  *   identically zero); M = 6
- * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
- *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
- *   0 = ok; libm sqrt, fabs, sin, cos, atan2
+ * inverse kinematics: least-norm solves by Householder QR with column pivoting of J_t^T
+ *   (stacked with lambda I for damped least squares), written out in fixed-size loops;
+ *   rank test |R_kk| <= tol |R_00|, tol = 8 max(M, N) eps (derive.codegen.status)
+ * status: every function that can fail returns int: POLAR_RRP_OK 0, POLAR_RRP_SINGULAR
+ *   1, POLAR_RRP_NOT_CONVERGED 2, POLAR_RRP_NONFINITE 3, POLAR_RRP_BAD_ARGUMENT 4; on a
+ *   non-zero status array outputs are zero (in/out guesses keep their value, clik_step
+ *   keeps q_next = q); status 0 means every output is finite. Non-finite inputs (every
+ *   slot, by-value ones included) give POLAR_RRP_NONFINITE. void and value functions
+ *   cannot fail: finite inputs give finite outputs
  * scalar: double
  * geometry: baked in (l0 = 0.5)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -28,8 +34,8 @@
  *   polar_rrp_fk                        7 mul, 1 add, 0 div, 2 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian                  8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian_tool             1 mul, 0 add, 0 div, 1 neg, 1 cos, 1 sin
- *   polar_rrp_analytical_jacobian_zyz   11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
- *   polar_rrp_analytical_jacobian_rpy   11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
+ *   polar_rrp_analytical_jacobian_zyz   12 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
+ *   polar_rrp_analytical_jacobian_rpy   12 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
  *   polar_rrp_jacobian_dot_qdot         32 mul, 12 add, 0 div, 2 neg, 2 cos, 2 sin
  *   polar_rrp_det_jacobian              2 mul, 0 add, 0 div, 1 neg, 1 sin
  *   polar_rrp_manipulability            2 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
@@ -47,6 +53,13 @@ extern "C" {
 
 #define POLAR_RRP_N 3
 #define POLAR_RRP_M 6
+
+/* Status codes returned by every function that can fail (derive.codegen.status). */
+#define POLAR_RRP_OK 0  /* ok: every output finite and as documented */
+#define POLAR_RRP_SINGULAR 1  /* singular: rank-deficient matrix or representation singularity */
+#define POLAR_RRP_NOT_CONVERGED 2  /* an iteration did not converge */
+#define POLAR_RRP_NONFINITE 3  /* a NaN or infinite input, or a result that overflowed */
+#define POLAR_RRP_BAD_ARGUMENT 4  /* an enumeration out of range or a zero quaternion */
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -78,22 +91,28 @@ void polar_rrp_jacobian_tool(const double q[POLAR_RRP_N], double J[6*POLAR_RRP_N
 /*
  * Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
  * phi_dot] = JA qd with phi the ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha)
- * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
+ * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0. Returns SINGULAR
+ * (JA = 0) where sin(beta) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+ * derive.codegen.status, NONFINITE for a non-finite q.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*POLAR_RRP_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 7 const temporaries
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
+ * ops: 12 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 9 const temporaries
  */
-void polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
+int polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
 
 /*
  * Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
  * phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
- * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
+ * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0. Returns SINGULAR (JA =
+ * 0) where cos(pitch) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+ * derive.codegen.status, NONFINITE for a non-finite q.
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*POLAR_RRP_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 11 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 7 const temporaries
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
+ * ops: 12 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 9 const temporaries
  */
-void polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
+int polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*POLAR_RRP_N]);
 
 /*
  * J-dot times q-dot (6), base frame, tool origin: the tool acceleration is [a; alpha] = J
@@ -173,15 +192,18 @@ void polar_rrp_jacobian_dot(const double q[POLAR_RRP_N], const double qd[POLAR_R
 
 /*
  * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
- * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
- * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
- * wx, wy, wz (default: the rows of J not identically zero).
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (pivoted QR of [J_t^T; lambda I]). lambda > 0 keeps it
+ * defined at singularities; returns SINGULAR (qdot = 0) when [J_t^T; lambda I] fails the
+ * rank test (lambda = 0 at a singularity), NONFINITE for a NaN or infinite input. On the
+ * task rows vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank
+ * test: pivoted QR of J_t^T, |R_kk| <= 1.07e-14 |R_00| (float 5.72e-06).
  *   q[POLAR_RRP_N]: joint positions (rad for revolute, m for prismatic)
  *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
  *   lambda: damping factor (>= 0)
  *   qdot[POLAR_RRP_N] (out): joint rates (rad/s, m/s)
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
-void polar_rrp_rates_dls(const double q[POLAR_RRP_N], const double twist[6], double lambda, double qdot[POLAR_RRP_N]);
+int polar_rrp_rates_dls(const double q[POLAR_RRP_N], const double twist[6], double lambda, double qdot[POLAR_RRP_N]);
 
 #ifdef __cplusplus
 }

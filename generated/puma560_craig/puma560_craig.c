@@ -187,176 +187,240 @@ void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUM
     J[35] = 1.0;
 }
 
-void puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N])
+int puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double t0 = 0.0203*c23 - 0.4318*s23;
-    const double t1 = t0 + 0.4318*c2;
-    const double t2 = 0.0203*s23 + 0.4318*c23;
-    const double t3 = -t2 - 0.4318*s2;
-    const double t4 = c4*s5;
-    const double t5 = c23*c5 - s23*t4;
-    const double t6 = -c23*t4 - c5*s23;
-    const double t7 = s4*s5;
-    const double t8 = c1*t6 - s1*t7;
-    const double t9 = c1*t7 + s1*t6;
-    const double t10 = t8*t8 + t9*t9;
-    const double t11 = 1.0/t10;
-    const double t12 = s1*t8;
-    const double t13 = c1*t9;
-    const double t14 = t13 - t12;
-    const double t15 = t11*t14;
-    const double t16 = t15*t5;
-    const double t17 = c1*t8;
-    const double t18 = s1*t9;
-    const double t19 = -t17 - t18;
-    const double t20 = c23*s4;
-    const double t21 = c1*c4 + s1*t20;
-    const double t22 = c1*t20 - c4*s1;
-    const double t23 = t21*t9 + t22*t8;
-    const double t24 = 1.0/sqrt(t10);
-    const double t25 = -t19*t24;
-    const double t26 = s23*t11;
-    const double t27 = t19*t26;
-    const double t28 = t11*t23;
-    JA[0] = -0.15005*c1 - s1*t1;
-    JA[1] = c1*t3;
-    JA[2] = -c1*t2;
-    JA[3] = 0.0;
-    JA[4] = 0.0;
-    JA[5] = 0.0;
-    JA[6] = -0.15005*s1 + c1*t1;
-    JA[7] = s1*t3;
-    JA[8] = -s1*t2;
-    JA[9] = 0.0;
-    JA[10] = 0.0;
-    JA[11] = 0.0;
-    JA[12] = 0.0;
-    JA[13] = -t1;
-    JA[14] = -t0;
-    JA[15] = 0.0;
-    JA[16] = 0.0;
-    JA[17] = 0.0;
-    JA[18] = 1.0;
-    JA[19] = t16;
-    JA[20] = t16;
-    JA[21] = -c23 + t27*t5;
-    JA[22] = t28*t5 - s23*s4;
-    JA[23] = 0.0;
-    JA[24] = 0.0;
-    JA[25] = t25;
-    JA[26] = t25;
-    JA[27] = s23*t14*t24;
-    JA[28] = t24*(t21*t8 - t22*t9);
-    JA[29] = 0.0;
-    JA[30] = 0.0;
-    JA[31] = t15;
-    JA[32] = t15;
-    JA[33] = t27;
-    JA[34] = t28;
-    JA[35] = 1.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*PUMA560_CRAIG_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return PUMA560_CRAIG_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s5 = sin(q[4]);
+        const double c5 = cos(q[4]);
+        const double s23 = c2*s3 + c3*s2;
+        const double c23 = c2*c3 - s2*s3;
+        const double t0 = 0.0203*c23 - 0.4318*s23;
+        const double t1 = t0 + 0.4318*c2;
+        const double t2 = 0.0203*s23 + 0.4318*c23;
+        const double t3 = -t2 - 0.4318*s2;
+        const double t4 = c4*s5;
+        const double t5 = c23*c5 - s23*t4;
+        const double t6 = -c23*t4 - c5*s23;
+        const double t7 = s4*s5;
+        const double t8 = c1*t6 - s1*t7;
+        const double t9 = c1*t7 + s1*t6;
+        const double t10 = t8*t8 + t9*t9;
+        const double t11 = 1.0/t10;
+        const double t12 = s1*t8;
+        const double t13 = c1*t9;
+        const double t14 = t13 - t12;
+        const double t15 = t11*t14;
+        const double t16 = t15*t5;
+        const double t17 = c1*t8;
+        const double t18 = s1*t9;
+        const double t19 = -t17 - t18;
+        const double t20 = c23*s4;
+        const double t21 = c1*c4 + s1*t20;
+        const double t22 = c1*t20 - c4*s1;
+        const double t23 = t21*t9 + t22*t8;
+        const double t24 = sqrt(t10);
+        const double t25 = 1.0/t24;
+        const double t26 = -t19*t25;
+        const double t27 = s23*t11;
+        const double t28 = t19*t27;
+        const double t29 = t11*t23;
+        const double guard = t24;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*PUMA560_CRAIG_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return PUMA560_CRAIG_SINGULAR;
+        }
+        JA[0] = -0.15005*c1 - s1*t1;
+        JA[1] = c1*t3;
+        JA[2] = -c1*t2;
+        JA[3] = 0.0;
+        JA[4] = 0.0;
+        JA[5] = 0.0;
+        JA[6] = -0.15005*s1 + c1*t1;
+        JA[7] = s1*t3;
+        JA[8] = -s1*t2;
+        JA[9] = 0.0;
+        JA[10] = 0.0;
+        JA[11] = 0.0;
+        JA[12] = 0.0;
+        JA[13] = -t1;
+        JA[14] = -t0;
+        JA[15] = 0.0;
+        JA[16] = 0.0;
+        JA[17] = 0.0;
+        JA[18] = 1.0;
+        JA[19] = t16;
+        JA[20] = t16;
+        JA[21] = -c23 + t28*t5;
+        JA[22] = t29*t5 - s23*s4;
+        JA[23] = 0.0;
+        JA[24] = 0.0;
+        JA[25] = t26;
+        JA[26] = t26;
+        JA[27] = s23*t14*t25;
+        JA[28] = t25*(t21*t8 - t22*t9);
+        JA[29] = 0.0;
+        JA[30] = 0.0;
+        JA[31] = t15;
+        JA[32] = t15;
+        JA[33] = t28;
+        JA[34] = t29;
+        JA[35] = 1.0;
+    }
+    for (i = 0; i < 6*PUMA560_CRAIG_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*PUMA560_CRAIG_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return PUMA560_CRAIG_NONFINITE;
+    }
+    return PUMA560_CRAIG_OK;
 }
 
-void puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N])
+int puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double t0 = 0.0203*c23 - 0.4318*s23;
-    const double t1 = t0 + 0.4318*c2;
-    const double t2 = 0.0203*s23 + 0.4318*c23;
-    const double t3 = -t2 - 0.4318*s2;
-    const double t4 = c5*c6;
-    const double t5 = c4*t4 - s4*s6;
-    const double t6 = c6*s5;
-    const double t7 = c23*t5 - s23*t6;
-    const double t8 = -c4*s6 - s4*t4;
-    const double t9 = c1*t7 - s1*t8;
-    const double t10 = c1*t8 + s1*t7;
-    const double t11 = t10*t10 + t9*t9;
-    const double t12 = 1.0/t11;
-    const double t13 = s1*t9;
-    const double t14 = c1*t10;
-    const double t15 = t14 - t13;
-    const double t16 = t12*t15;
-    const double t17 = c1*t9;
-    const double t18 = s1*t10;
-    const double t19 = -t17 - t18;
-    const double t20 = c23*s4;
-    const double t21 = c1*c4 + s1*t20;
-    const double t22 = c1*t20 - c4*s1;
-    const double t23 = t10*t21 + t22*t9;
-    const double t24 = c4*s5;
-    const double t25 = -c23*t24 - c5*s23;
-    const double t26 = s4*s5;
-    const double t27 = c1*t25 - s1*t26;
-    const double t28 = c1*t26 + s1*t25;
-    const double t29 = t12*(t10*t28 + t27*t9);
-    const double t30 = 1.0/sqrt(t11);
-    const double t31 = -t19*t30;
-    const double t32 = c23*t6 + s23*t5;
-    const double t33 = t16*t32;
-    const double t34 = s23*t12;
-    const double t35 = t12*t23;
-    const double t36 = t19*t34;
-    JA[0] = -0.15005*c1 - s1*t1;
-    JA[1] = c1*t3;
-    JA[2] = -c1*t2;
-    JA[3] = 0.0;
-    JA[4] = 0.0;
-    JA[5] = 0.0;
-    JA[6] = -0.15005*s1 + c1*t1;
-    JA[7] = s1*t3;
-    JA[8] = -s1*t2;
-    JA[9] = 0.0;
-    JA[10] = 0.0;
-    JA[11] = 0.0;
-    JA[12] = 0.0;
-    JA[13] = -t1;
-    JA[14] = -t0;
-    JA[15] = 0.0;
-    JA[16] = 0.0;
-    JA[17] = 0.0;
-    JA[18] = 0.0;
-    JA[19] = t16;
-    JA[20] = t16;
-    JA[21] = t36;
-    JA[22] = t35;
-    JA[23] = t29;
-    JA[24] = 0.0;
-    JA[25] = t31;
-    JA[26] = t31;
-    JA[27] = s23*t15*t30;
-    JA[28] = t30*(t21*t9 - t10*t22);
-    JA[29] = t30*(t28*t9 - t10*t27);
-    JA[30] = 1.0;
-    JA[31] = t33;
-    JA[32] = t33;
-    JA[33] = -c23 + t32*t36;
-    JA[34] = t32*t35 - s23*s4;
-    JA[35] = s23*t24 + t29*t32 - c23*c5;
+    int i;
+    int bad = 0;
+    for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*PUMA560_CRAIG_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return PUMA560_CRAIG_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s5 = sin(q[4]);
+        const double c5 = cos(q[4]);
+        const double s6 = sin(q[5]);
+        const double c6 = cos(q[5]);
+        const double s23 = c2*s3 + c3*s2;
+        const double c23 = c2*c3 - s2*s3;
+        const double t0 = 0.0203*c23 - 0.4318*s23;
+        const double t1 = t0 + 0.4318*c2;
+        const double t2 = 0.0203*s23 + 0.4318*c23;
+        const double t3 = -t2 - 0.4318*s2;
+        const double t4 = c5*c6;
+        const double t5 = c4*t4 - s4*s6;
+        const double t6 = c6*s5;
+        const double t7 = c23*t5 - s23*t6;
+        const double t8 = -c4*s6 - s4*t4;
+        const double t9 = c1*t7 - s1*t8;
+        const double t10 = c1*t8 + s1*t7;
+        const double t11 = t10*t10 + t9*t9;
+        const double t12 = 1.0/t11;
+        const double t13 = s1*t9;
+        const double t14 = c1*t10;
+        const double t15 = t14 - t13;
+        const double t16 = t12*t15;
+        const double t17 = c1*t9;
+        const double t18 = s1*t10;
+        const double t19 = -t17 - t18;
+        const double t20 = c23*s4;
+        const double t21 = c1*c4 + s1*t20;
+        const double t22 = c1*t20 - c4*s1;
+        const double t23 = t10*t21 + t22*t9;
+        const double t24 = c4*s5;
+        const double t25 = -c23*t24 - c5*s23;
+        const double t26 = s4*s5;
+        const double t27 = c1*t25 - s1*t26;
+        const double t28 = c1*t26 + s1*t25;
+        const double t29 = t12*(t10*t28 + t27*t9);
+        const double t30 = sqrt(t11);
+        const double t31 = 1.0/t30;
+        const double t32 = -t19*t31;
+        const double t33 = c23*t6 + s23*t5;
+        const double t34 = t16*t33;
+        const double t35 = s23*t12;
+        const double t36 = t12*t23;
+        const double t37 = t19*t35;
+        const double guard = t30;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*PUMA560_CRAIG_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return PUMA560_CRAIG_SINGULAR;
+        }
+        JA[0] = -0.15005*c1 - s1*t1;
+        JA[1] = c1*t3;
+        JA[2] = -c1*t2;
+        JA[3] = 0.0;
+        JA[4] = 0.0;
+        JA[5] = 0.0;
+        JA[6] = -0.15005*s1 + c1*t1;
+        JA[7] = s1*t3;
+        JA[8] = -s1*t2;
+        JA[9] = 0.0;
+        JA[10] = 0.0;
+        JA[11] = 0.0;
+        JA[12] = 0.0;
+        JA[13] = -t1;
+        JA[14] = -t0;
+        JA[15] = 0.0;
+        JA[16] = 0.0;
+        JA[17] = 0.0;
+        JA[18] = 0.0;
+        JA[19] = t16;
+        JA[20] = t16;
+        JA[21] = t37;
+        JA[22] = t36;
+        JA[23] = t29;
+        JA[24] = 0.0;
+        JA[25] = t32;
+        JA[26] = t32;
+        JA[27] = s23*t15*t31;
+        JA[28] = t31*(t21*t9 - t10*t22);
+        JA[29] = t31*(t28*t9 - t10*t27);
+        JA[30] = 1.0;
+        JA[31] = t34;
+        JA[32] = t34;
+        JA[33] = -c23 + t33*t37;
+        JA[34] = t33*t36 - s23*s4;
+        JA[35] = s23*t24 + t29*t33 - c23*c5;
+    }
+    for (i = 0; i < 6*PUMA560_CRAIG_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*PUMA560_CRAIG_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return PUMA560_CRAIG_NONFINITE;
+    }
+    return PUMA560_CRAIG_OK;
 }
 
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6])
@@ -762,382 +826,665 @@ void puma560_craig_jacobian_dot(const double q[PUMA560_CRAIG_N], const double qd
 int puma560_craig_rates_inverse(const double q[PUMA560_CRAIG_N], const double twist[6], double qdot[PUMA560_CRAIG_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * PUMA560_CRAIG_N];
-    double Jt[6 * PUMA560_CRAIG_N];
-    puma560_craig_jacobian(q, Jfull);
-    for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
-        Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
-        Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
-        Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
-        Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
-        Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[6];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        int piv[6];
-        {
-            double amax = 0.0;
-            for (i = 0; i < 6 * 6; ++i) {
-                if (fabs(Jt[i]) > amax) {
-                    amax = fabs(Jt[i]);
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PUMA560_CRAIG_N];
+        double Jt[6 * PUMA560_CRAIG_N];
+        puma560_craig_jacobian(q, Jfull);
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
+            Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
+            Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
+            Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
+            Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
+            Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * PUMA560_CRAIG_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
                 }
             }
-            for (k = 0; k < 6 && !singular; ++k) {
-                int p = k;
-                for (i = k + 1; i < 6; ++i) {
-                    if (fabs(Jt[i * 6 + k]) > fabs(Jt[p * 6 + k])) {
-                        p = i;
-                    }
-                }
-                piv[k] = p;
-                if (!(fabs(Jt[p * 6 + k]) > 1e-12 * amax)) {
-                    singular = 1;
-                } else {
-                    if (p != k) {
-                        for (j = 0; j < 6; ++j) {
-                            const double t = Jt[k * 6 + j];
-                            Jt[k * 6 + j] = Jt[p * 6 + j];
-                            Jt[p * 6 + j] = t;
-                        }
-                    }
-                    for (i = k + 1; i < 6; ++i) {
-                        const double m = Jt[i * 6 + k] / Jt[k * 6 + k];
-                        Jt[i * 6 + k] = m;
-                        for (j = k + 1; j < 6; ++j) {
-                            Jt[i * 6 + j] -= m * Jt[k * 6 + j];
-                        }
-                    }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
                 }
             }
-        }
-        if (singular) {
-            for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-                qdot[c] = 0.0;
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
             }
-            return 1;
-        }
-        for (k = 0; k < 6; ++k) {
-            const double t = y[k];
-            y[k] = y[piv[k]];
-            y[piv[k]] = t;
-        }
-        for (k = 0; k < 6; ++k) {
-            for (i = k + 1; i < 6; ++i) {
-                y[i] -= Jt[i * 6 + k] * y[k];
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
             }
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= Jt[i * 6 + j] * y[j];
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                singular = 1;
             }
-            y[i] /= Jt[i * 6 + i];
+        }
+    }
+    if (singular) {
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return PUMA560_CRAIG_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 6; qi < 6; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 6; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 6; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        qdot[c] = y[c];
+        qdot[c] = w[c];
     }
-    (void)j;
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    return PUMA560_CRAIG_OK;
 }
 
 int puma560_craig_rates_pinv(const double q[PUMA560_CRAIG_N], const double twist[6], double qdot[PUMA560_CRAIG_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * PUMA560_CRAIG_N];
-    double Jt[6 * PUMA560_CRAIG_N];
-    puma560_craig_jacobian(q, Jfull);
-    for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
-        Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
-        Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
-        Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
-        Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
-        Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[6];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PUMA560_CRAIG_N];
+        double Jt[6 * PUMA560_CRAIG_N];
+        puma560_craig_jacobian(q, Jfull);
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
+            Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
+            Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
+            Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
+            Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
+            Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * PUMA560_CRAIG_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-                    acc += Jt[i * PUMA560_CRAIG_N + c] * Jt[j * PUMA560_CRAIG_N + c];
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
             }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return 1;
+    }
+    if (singular) {
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return PUMA560_CRAIG_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 6; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 6; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 6; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * PUMA560_CRAIG_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    return PUMA560_CRAIG_OK;
 }
 
-void puma560_craig_rates_dls(const double q[PUMA560_CRAIG_N], const double twist[6], double lambda, double qdot[PUMA560_CRAIG_N])
+int puma560_craig_rates_dls(const double q[PUMA560_CRAIG_N], const double twist[6], double lambda, double qdot[PUMA560_CRAIG_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * PUMA560_CRAIG_N];
-    double Jt[6 * PUMA560_CRAIG_N];
-    puma560_craig_jacobian(q, Jfull);
-    for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
-        Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
-        Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
-        Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
-        Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
-        Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[12];
+    double A[12 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * PUMA560_CRAIG_N];
+        double Jt[6 * PUMA560_CRAIG_N];
+        puma560_craig_jacobian(q, Jfull);
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
+            Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
+            Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
+            Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
+            Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
+            Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * PUMA560_CRAIG_N + c];
+            }
+        }
+        for (c = 6; c < 12; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = c - 6 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-                    acc += Jt[i * PUMA560_CRAIG_N + c] * Jt[j * PUMA560_CRAIG_N + c];
+                for (qi = qk; qi < 12; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 6 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 12; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 12; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 12; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 12; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return PUMA560_CRAIG_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 12; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 12; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 12; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * PUMA560_CRAIG_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    return PUMA560_CRAIG_OK;
 }
 
 int puma560_craig_rates_nullspace(const double q[PUMA560_CRAIG_N], const double twist[6], const double qdot_a[PUMA560_CRAIG_N], double qdot[PUMA560_CRAIG_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * PUMA560_CRAIG_N];
-    double Jt[6 * PUMA560_CRAIG_N];
-    puma560_craig_jacobian(q, Jfull);
-    for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
-        Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
-        Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
-        Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
-        Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
-        Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
-    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
-    for (i = 0; i < 6; ++i) {
-        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-            y[i] -= Jt[i * PUMA560_CRAIG_N + c] * qdot_a[c];
+    double w[6];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return PUMA560_CRAIG_NONFINITE;
         }
     }
     {
-        double S[6 * 6];
+        double Jfull[6 * PUMA560_CRAIG_N];
+        double Jt[6 * PUMA560_CRAIG_N];
+        puma560_craig_jacobian(q, Jfull);
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
+            Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
+            Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
+            Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
+            Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
+            Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * PUMA560_CRAIG_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+        /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double acc = 0.0;
-                for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-                    acc += Jt[i * PUMA560_CRAIG_N + c] * Jt[j * PUMA560_CRAIG_N + c];
-                }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
-            }
-        }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
-                singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
-            }
-        }
-        if (singular) {
             for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-                qdot[c] = 0.0;
+                y[i] -= Jt[i * PUMA560_CRAIG_N + c] * qdot_a[c];
             }
-            return 1;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
-            }
-            y[i] /= S[i * 6 + i];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            y[i] /= S[i * 6 + i];
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return PUMA560_CRAIG_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 6; qi < 6; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 6; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 6; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        double acc = qdot_a[c];
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * PUMA560_CRAIG_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c] + qdot_a[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    return PUMA560_CRAIG_OK;
 }
 
 int puma560_craig_manipulability_gradient(const double q[PUMA560_CRAIG_N], double grad[PUMA560_CRAIG_N])
 {
     int i;
-    int j;
     int k;
     int c;
     int singular = 0;
@@ -1145,82 +1492,142 @@ int puma560_craig_manipulability_gradient(const double q[PUMA560_CRAIG_N], doubl
     double Y[6 * PUMA560_CRAIG_N];
     double e[PUMA560_CRAIG_N];
     double Jd[6 * PUMA560_CRAIG_N];
-    double Jfull[6 * PUMA560_CRAIG_N];
-    double Jt[6 * PUMA560_CRAIG_N];
-    puma560_craig_jacobian(q, Jfull);
-    for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
-        Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
-        Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
-        Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
-        Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
-        Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
-    }
-    double S[6 * 6];
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j <= i; ++j) {
-            double acc = 0.0;
-            for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-                acc += Jt[i * PUMA560_CRAIG_N + c] * Jt[j * PUMA560_CRAIG_N + c];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                grad[i] = 0.0;
             }
-            S[i * 6 + j] = acc;
-            S[j * 6 + i] = acc;
+
+            return PUMA560_CRAIG_NONFINITE;
         }
     }
-    double scale = 0.0;
-    for (k = 0; k < 6; ++k) {
-        if (S[k * 6 + k] > scale) {
-            scale = S[k * 6 + k];
+    {
+        double Jfull[6 * PUMA560_CRAIG_N];
+        double Jt[6 * PUMA560_CRAIG_N];
+        puma560_craig_jacobian(q, Jfull);
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            Jt[0 * PUMA560_CRAIG_N + c] = Jfull[0 * PUMA560_CRAIG_N + c];
+            Jt[1 * PUMA560_CRAIG_N + c] = Jfull[1 * PUMA560_CRAIG_N + c];
+            Jt[2 * PUMA560_CRAIG_N + c] = Jfull[2 * PUMA560_CRAIG_N + c];
+            Jt[3 * PUMA560_CRAIG_N + c] = Jfull[3 * PUMA560_CRAIG_N + c];
+            Jt[4 * PUMA560_CRAIG_N + c] = Jfull[4 * PUMA560_CRAIG_N + c];
+            Jt[5 * PUMA560_CRAIG_N + c] = Jfull[5 * PUMA560_CRAIG_N + c];
+        }
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * PUMA560_CRAIG_N + c];
+            }
         }
     }
-    for (k = 0; k < 6 && !singular; ++k) {
-        double d = S[k * 6 + k];
-        for (j = 0; j < k; ++j) {
-            d -= S[k * 6 + j] * S[k * 6 + j];
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
         }
-        if (!(d > 1e-13 * scale)) {
-            singular = 1;
-        } else {
-            d = sqrt(d);
-            S[k * 6 + k] = d;
-            for (i = k + 1; i < 6; ++i) {
-                double x = S[i * 6 + k];
-                for (j = 0; j < k; ++j) {
-                    x -= S[i * 6 + j] * S[k * 6 + j];
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + k] = x / d;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
     }
     if (singular) {
-        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-            grad[c] = 0.0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            grad[i] = 0.0;
         }
-        return 1;
+
+        return PUMA560_CRAIG_SINGULAR;
     }
     for (k = 0; k < 6; ++k) {
-        w *= S[k * 6 + k];
+        w *= fabs(A_r[k]);
     }
-    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
-    for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-        double y[6];
-        for (i = 0; i < 6; ++i) {
-            y[i] = Jt[i * PUMA560_CRAIG_N + c];
+    /* Y = (J_t J_t^T)^-1 J_t = (J_t^+)^T, one row (J_t^+ e_i) at a time */
+    for (i = 0; i < 6; ++i) {
+        double v[6];
+        for (k = 0; k < 6; ++k) {
+            v[k] = k == i ? 1.0 : 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 6; ++qk) {
+                double acc = v[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 6 + qk] * e[qi];
+                }
+                e[qk] = acc / A_r[qk];
             }
-            y[i] /= S[i * 6 + i];
-        }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+            for (qi = 6; qi < 6; ++qi) {
+                e[qi] = 0.0;
             }
-            y[i] /= S[i * 6 + i];
+            for (qk = 6 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * e[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    e[qi] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        for (i = 0; i < 6; ++i) {
-            Y[i * PUMA560_CRAIG_N + c] = y[i];
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            Y[i * PUMA560_CRAIG_N + c] = e[c];
         }
     }
     for (c = 0; c < PUMA560_CRAIG_N; ++c) {
@@ -1241,7 +1648,20 @@ int puma560_craig_manipulability_gradient(const double q[PUMA560_CRAIG_N], doubl
         }
         grad[k] = w * acc;
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(grad[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                grad[i] = 0.0;
+            }
+
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    return PUMA560_CRAIG_OK;
 }
 
 int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[PUMA560_CRAIG_N], double dt, int scheme, int orientation, double q_next[PUMA560_CRAIG_N], double qd_next[PUMA560_CRAIG_N], double e[6])
@@ -1262,8 +1682,57 @@ int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUM
     double x[PUMA560_CRAIG_N];
     double A3[9];
     double b3[3];
-    int piv3[3];
+    double w3[3];
     double nq;
+    double B3[3 * 3];
+    double B3_beta[3];
+    double B3_r[3];
+    int B3_perm[3];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(qd[i]);
+        }
+        for (i = 0; i < 7; ++i) {
+            bad |= !isfinite(pose_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(v_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(a_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(K[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(KD[i]);
+        }
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        bad |= !isfinite(dt);
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
     double Jfull[6 * PUMA560_CRAIG_N];
     double Jt[6 * PUMA560_CRAIG_N];
     puma560_craig_jacobian(q, Jfull);
@@ -1283,11 +1752,11 @@ int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUM
         qd_next[c] = 0.0;
     }
     if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
-        return 2;
+        return PUMA560_CRAIG_BAD_ARGUMENT;
     }
     nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
     if (!(nq > 0.0)) {
-        return 2;
+        return PUMA560_CRAIG_BAD_ARGUMENT;
     }
     for (c = 0; c < 4; ++c) {
         Qd[c] = pose_d[3 + c] / nq;
@@ -1354,62 +1823,100 @@ int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUM
                     b3[i] += A3[j * 3 + i] * v_d[3 + j];
                 }
             }
+            /* L w = b: least-norm solve with A = L^T */
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = A3[j * 3 + i];
+                }
+            }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
+                        }
+                    }
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
                     }
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
             if (singular) {
-                return 1;
+                return PUMA560_CRAIG_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
-            }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         }
     } else if (orientation == 1) {
@@ -1468,8 +1975,8 @@ int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUM
         e[3] = atan2(sin(ald - al), cos(ald - al));
         e[4] = atan2(sin(bed - be), cos(bed - be));
         e[5] = atan2(sin(gad - ga), cos(gad - ga));
-        if (!(fabs(sb) > 1e-12)) {
-            return 1;
+        if (!(fabs(sb) > 5.329070518200751e-15)) {
+            return PUMA560_CRAIG_SINGULAR;
         }
         /* w = T(phi) phidot */
         Tphi[0] = 0.0;
@@ -1491,125 +1998,195 @@ int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUM
             }
         } else if (scheme == 1) {
             /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 9; ++i) {
+                B3[i] = Tphi[i];
+            }
             for (i = 0; i < 3; ++i) {
                 b3[i] = K[3 + i] * e[3 + i];
-                for (j = 0; j < 3; ++j) {
-                    A3[i * 3 + j] = Tphi[j * 3 + i];
-                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
+            if (singular) {
+                return PUMA560_CRAIG_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         } else {
             /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
             double Tdot[9];
-            for (i = 0; i < 9; ++i) {
-                A3[i] = Tphi[i];
-            }
             for (i = 0; i < 3; ++i) {
-                phid[i] = W[3 + i];
+                b3[i] = W[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = Tphi[j * 3 + i];
+                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = phid[k];
-                phid[k] = phid[piv3[k]];
-                phid[piv3[k]] = t;
+            if (singular) {
+                return PUMA560_CRAIG_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    phid[i] -= A3[i * 3 + k] * phid[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * phid[qi];
+                    }
+                    phid[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    phid[i] -= A3[i * 3 + j] * phid[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    phid[qi] = 0.0;
                 }
-                phid[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * phid[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        phid[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             Tdot[0] = 0.0;
             Tdot[1] = -ca * phid[0];
@@ -1665,66 +2242,96 @@ int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUM
         y[3] = target[3] - Jdqd[3];
         y[4] = target[4] - Jdqd[4];
         y[5] = target[5] - Jdqd[5];
-        (void)qdot_a;   /* no null space in a square task */
-        {
-            int piv[6];
-            {
-                double amax = 0.0;
-                for (i = 0; i < 6 * 6; ++i) {
-                    if (fabs(Jt[i]) > amax) {
-                        amax = fabs(Jt[i]);
-                    }
-                }
-                for (k = 0; k < 6 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 6; ++i) {
-                        if (fabs(Jt[i * 6 + k]) > fabs(Jt[p * 6 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv[k] = p;
-                    if (!(fabs(Jt[p * 6 + k]) > 1e-12 * amax)) {
-                        singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 6; ++j) {
-                                const double t = Jt[k * 6 + j];
-                                Jt[k * 6 + j] = Jt[p * 6 + j];
-                                Jt[p * 6 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 6; ++i) {
-                            const double m = Jt[i * 6 + k] / Jt[k * 6 + k];
-                            Jt[i * 6 + k] = m;
-                            for (j = k + 1; j < 6; ++j) {
-                                Jt[i * 6 + j] -= m * Jt[k * 6 + j];
-                            }
-                        }
-                    }
-                }
-            }
-            if (singular) {
-                return 1;
-            }
-            for (k = 0; k < 6; ++k) {
-                const double t = y[k];
-                y[k] = y[piv[k]];
-                y[piv[k]] = t;
-            }
-            for (k = 0; k < 6; ++k) {
-                for (i = k + 1; i < 6; ++i) {
-                    y[i] -= Jt[i * 6 + k] * y[k];
-                }
-            }
-            for (i = 6 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 6; ++j) {
-                    y[i] -= Jt[i * 6 + j] * y[j];
-                }
-                y[i] /= Jt[i * 6 + i];
+        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * PUMA560_CRAIG_N + c];
             }
         }
-        for (c = 0; c < PUMA560_CRAIG_N; ++c) {
-            x[c] = y[c];
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < 6; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < 6; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < 6; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 6; ++qi) {
+                        acc += A[qi * 6 + qj] * A[qi * 6 + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < 6; ++qi) {
+                        const double x = A[qi * 6 + qk];
+                        A[qi * 6 + qk] = A[qi * 6 + best];
+                        A[qi * 6 + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * 6 + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * 6 + qk] -= alpha;
+                for (qi = qk; qi < 6; ++qi) {
+                    vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < 6; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 6; ++qi) {
+                        acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < 6; ++qi) {
+                        A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < 6; ++qk) {
+                if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            return PUMA560_CRAIG_SINGULAR;
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 6; ++qk) {
+                double acc = y[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 6 + qk] * x[qi];
+                }
+                x[qk] = acc / A_r[qk];
+            }
+            for (qi = 6; qi < 6; ++qi) {
+                x[qi] = 0.0;
+            }
+            for (qk = 6 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * x[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    x[qi] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
     }
     for (c = 0; c < PUMA560_CRAIG_N; ++c) {
@@ -1736,5 +2343,30 @@ int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUM
             qd_next[c] = x[c];
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(q_next[i]);
+        }
+        for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+            bad |= !isfinite(qd_next[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(e[i]);
+        }
+        if (bad) {
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < PUMA560_CRAIG_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return PUMA560_CRAIG_NONFINITE;
+        }
+    }
+    return PUMA560_CRAIG_OK;
 }

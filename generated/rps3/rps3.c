@@ -376,6 +376,22 @@ int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], doubl
     double X[RPS3_M * RPS3_N];
     double Jp[6 * RPS3_M];
     int c;
+    {
+        int bad = 0;
+        for (i = 0; i < RPS3_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*RPS3_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return RPS3_NONFINITE;
+        }
+    }
     rps3_Kstar(theta, phi, A);
     scale = 0.0;
     for (i = 0; i < RPS3_M * RPS3_M; ++i) {
@@ -396,7 +412,11 @@ int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], doubl
         }
         piv[k] = best;
         if (!(big > 1e-12 * scale)) {
-            return 2;
+            for (i = 0; i < 6*RPS3_N; ++i) {
+        Jeq[i] = 0.0;
+    }
+
+    return RPS3_SINGULAR;
         }
         if (best != k) {
             for (j = 0; j < RPS3_M; ++j) {
@@ -448,7 +468,20 @@ int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], doubl
             Jeq[i * RPS3_N + c] = acc;
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < 6*RPS3_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*RPS3_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return RPS3_NONFINITE;
+        }
+    }
+    return RPS3_OK;
 }
 
 int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
@@ -467,6 +500,19 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
     int status = 0;
     int it;
     int h;
+    {
+        int bad = 0;
+        for (i = 0; i < RPS3_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            
+            return RPS3_NONFINITE;
+        }
+    }
     for (i = 0; i < RPS3_M; ++i) {
         guess[i] = phi[i];
     }
@@ -481,10 +527,10 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
         double big_step = 0.0;
         double big_phi = 0.0;
         if (norm <= 1e-12) {
-            return 0;
+            break;
         }
         if (norm != norm || it == 50) {
-            status = 1;
+            status = RPS3_NOT_CONVERGED;
             break;
         }
         rps3_Kstar(theta, phi, A);
@@ -507,7 +553,7 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
             }
             piv[k] = best;
             if (!(big > 1e-12 * scale)) {
-                status = 2;
+                status = RPS3_SINGULAR;
                 break;
             }
             if (best != k) {
@@ -562,7 +608,7 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
             for (i = 0; i < RPS3_M; ++i) {
                 phi[i] += step[i];
             }
-            return 0;
+            break;
         }
         for (h = 0; h < 31; ++h) {
             for (i = 0; i < RPS3_M; ++i) {
@@ -584,8 +630,18 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
         }
         norm = r;
     }
-    for (i = 0; i < RPS3_M; ++i) {
-        phi[i] = guess[i];
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < RPS3_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = RPS3_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < RPS3_M; ++i) {
+            phi[i] = guess[i];
+        }
     }
     return status;
 }

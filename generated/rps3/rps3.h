@@ -12,6 +12,12 @@
  * J_eq = J - J* K*^-1 K holds on the constraint manifold (solve_passive puts phi there)
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians
+ * status: every function that can fail returns int: RPS3_OK 0, RPS3_SINGULAR 1,
+ *   RPS3_NOT_CONVERGED 2, RPS3_NONFINITE 3, RPS3_BAD_ARGUMENT 4; on a non-zero status
+ *   array outputs are zero (in/out guesses keep their value, clik_step keeps q_next = q);
+ *   status 0 means every output is finite. Non-finite inputs (every slot, by-value ones
+ *   included) give RPS3_NONFINITE. void and value functions cannot fail: finite inputs
+ *   give finite outputs
  * scalar: double
  * geometry: baked in (rb = 1.0, a = 0.5)
  * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -39,6 +45,13 @@ extern "C" {
 
 #define RPS3_N 3
 #define RPS3_M 3
+
+/* Status codes returned by every function that can fail (derive.codegen.status). */
+#define RPS3_OK 0  /* ok: every output finite and as documented */
+#define RPS3_SINGULAR 1  /* singular: rank-deficient matrix or representation singularity */
+#define RPS3_NOT_CONVERGED 2  /* an iteration did not converge */
+#define RPS3_NONFINITE 3  /* a NaN or infinite input, or a result that overflowed */
+#define RPS3_BAD_ARGUMENT 4  /* an enumeration out of range or a zero quaternion */
 
 /*
  * Loop-closure equations eta(theta, phi) (3), zero on the constraint manifold; rows:
@@ -120,13 +133,13 @@ double rps3_kstar_rcond(const double theta[RPS3_N], const double phi[RPS3_M]);
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
  * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
- * 1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
- * (Jeq, status) with Jeq NaN there.
+ * pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
+ * below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
+ * or result, with Jeq = 0 on either; Python returns (Jeq, status).
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   Jeq[6*RPS3_N] (out): row-major 6xN, twist [v; w]
- *   returns: 0 ok; 2 K* numerically singular
+ *   returns: 0 ok; 1 K* numerically singular; 3 non-finite input or result
  */
 int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], double Jeq[6 * RPS3_N]);
 
@@ -135,12 +148,12 @@ int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], doubl
  * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
  * step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
  * max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
- * (1 + max |phi|)), 1 after 50 iterations without that, 2 when K* is singular; on failure
- * phi keeps the guess.
+ * (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
+ * (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[RPS3_M] (in/out): the solution
- *   returns: 0 converged; 1 no convergence; 2 K* numerically singular
+ *   returns: 0 converged; 1 K* numerically singular; 2 no convergence; 3 non-finite input or solution
  */
 int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M]);
 

@@ -108,40 +108,75 @@ void scara_jacobian_tool(const double q[SCARA_N], double J[6*SCARA_N])
     J[23] = 1.0;
 }
 
-void scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N])
+int scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double t0 = 0.3*s12;
-    const double t1 = 0.3*c12;
-    JA[0] = -t0 - 0.35*s1;
-    JA[1] = -t0;
-    JA[2] = 0.0;
-    JA[3] = 0.0;
-    JA[4] = t1 + 0.35*c1;
-    JA[5] = t1;
-    JA[6] = 0.0;
-    JA[7] = 0.0;
-    JA[8] = 0.0;
-    JA[9] = 0.0;
-    JA[10] = -1.0;
-    JA[11] = 0.0;
-    JA[12] = 0.0;
-    JA[13] = 0.0;
-    JA[14] = 0.0;
-    JA[15] = 0.0;
-    JA[16] = 0.0;
-    JA[17] = 0.0;
-    JA[18] = 0.0;
-    JA[19] = 0.0;
-    JA[20] = 1.0;
-    JA[21] = 1.0;
-    JA[22] = 0.0;
-    JA[23] = -1.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < SCARA_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*SCARA_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return SCARA_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s12 = c1*s2 + c2*s1;
+        const double c12 = c1*c2 - s1*s2;
+        const double t0 = 0.3*s12;
+        const double t1 = 0.3*c12;
+        const double u0 = c12*c4 + s12*s4;
+        const double u1 = c4*s12 - c12*s4;
+        const double guard = sqrt(u0*u0 + u1*u1);
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*SCARA_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return SCARA_SINGULAR;
+        }
+        JA[0] = -t0 - 0.35*s1;
+        JA[1] = -t0;
+        JA[2] = 0.0;
+        JA[3] = 0.0;
+        JA[4] = t1 + 0.35*c1;
+        JA[5] = t1;
+        JA[6] = 0.0;
+        JA[7] = 0.0;
+        JA[8] = 0.0;
+        JA[9] = 0.0;
+        JA[10] = -1.0;
+        JA[11] = 0.0;
+        JA[12] = 0.0;
+        JA[13] = 0.0;
+        JA[14] = 0.0;
+        JA[15] = 0.0;
+        JA[16] = 0.0;
+        JA[17] = 0.0;
+        JA[18] = 0.0;
+        JA[19] = 0.0;
+        JA[20] = 1.0;
+        JA[21] = 1.0;
+        JA[22] = 0.0;
+        JA[23] = -1.0;
+    }
+    for (i = 0; i < 6*SCARA_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*SCARA_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return SCARA_NONFINITE;
+    }
+    return SCARA_OK;
 }
 
 void scara_jacobian_dot_qdot(const double q[SCARA_N], const double qd[SCARA_N], double Jdqd[6])
@@ -419,366 +454,649 @@ void scara_jacobian_dot(const double q[SCARA_N], const double qd[SCARA_N], doubl
 int scara_rates_inverse(const double q[SCARA_N], const double twist[6], double qdot[SCARA_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[4];
-    double Jfull[6 * SCARA_N];
-    double Jt[4 * SCARA_N];
-    scara_jacobian(q, Jfull);
-    for (c = 0; c < SCARA_N; ++c) {
-        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
-        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
-        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
-        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[5];
+    double w[4];
+    double A[4 * 4];
+    double A_beta[4];
+    double A_r[4];
+    int A_perm[4];
     {
-        int piv[4];
-        {
-            double amax = 0.0;
-            for (i = 0; i < 4 * 4; ++i) {
-                if (fabs(Jt[i]) > amax) {
-                    amax = fabs(Jt[i]);
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return SCARA_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * SCARA_N];
+        double Jt[4 * SCARA_N];
+        scara_jacobian(q, Jfull);
+        for (c = 0; c < SCARA_N; ++c) {
+            Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+            Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+            Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+            Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < SCARA_N; ++c) {
+            for (i = 0; i < 4; ++i) {
+                A[c * 4 + i] = Jt[i * SCARA_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 4; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 4; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 4; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qj] * A[qi * 4 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
                 }
             }
-            for (k = 0; k < 4 && !singular; ++k) {
-                int p = k;
-                for (i = k + 1; i < 4; ++i) {
-                    if (fabs(Jt[i * 4 + k]) > fabs(Jt[p * 4 + k])) {
-                        p = i;
-                    }
-                }
-                piv[k] = p;
-                if (!(fabs(Jt[p * 4 + k]) > 1e-12 * amax)) {
-                    singular = 1;
-                } else {
-                    if (p != k) {
-                        for (j = 0; j < 4; ++j) {
-                            const double t = Jt[k * 4 + j];
-                            Jt[k * 4 + j] = Jt[p * 4 + j];
-                            Jt[p * 4 + j] = t;
-                        }
-                    }
-                    for (i = k + 1; i < 4; ++i) {
-                        const double m = Jt[i * 4 + k] / Jt[k * 4 + k];
-                        Jt[i * 4 + k] = m;
-                        for (j = k + 1; j < 4; ++j) {
-                            Jt[i * 4 + j] -= m * Jt[k * 4 + j];
-                        }
-                    }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 4; ++qi) {
+                    const double x = A[qi * 4 + qk];
+                    A[qi * 4 + qk] = A[qi * 4 + best];
+                    A[qi * 4 + best] = x;
                 }
             }
-        }
-        if (singular) {
-            for (c = 0; c < SCARA_N; ++c) {
-                qdot[c] = 0.0;
+            alpha = sqrt(big);
+            if (A[qk * 4 + qk] > 0.0) {
+                alpha = -alpha;
             }
-            return 1;
-        }
-        for (k = 0; k < 4; ++k) {
-            const double t = y[k];
-            y[k] = y[piv[k]];
-            y[piv[k]] = t;
-        }
-        for (k = 0; k < 4; ++k) {
-            for (i = k + 1; i < 4; ++i) {
-                y[i] -= Jt[i * 4 + k] * y[k];
+            A_r[qk] = alpha;
+            A[qk * 4 + qk] -= alpha;
+            for (qi = qk; qi < 4; ++qi) {
+                vv += A[qi * 4 + qk] * A[qi * 4 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 4; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qk] * A[qi * 4 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 4; ++qi) {
+                    A[qi * 4 + qj] -= acc * A[qi * 4 + qk];
+                }
             }
         }
-        for (i = 4 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 4; ++j) {
-                y[i] -= Jt[i * 4 + j] * y[j];
+        for (qk = 0; qk < 4; ++qk) {
+            if (!(fabs(A_r[qk]) > 7.105427357601002e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
-            y[i] /= Jt[i * 4 + i];
+        }
+    }
+    if (singular) {
+        for (i = 0; i < SCARA_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return SCARA_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 4; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 4 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 4; qi < 4; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 4 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 4; ++qi) {
+                acc += A[qi * 4 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 4; ++qi) {
+                w[qi] -= acc * A[qi * 4 + qk];
+            }
         }
     }
     for (c = 0; c < SCARA_N; ++c) {
-        qdot[c] = y[c];
+        qdot[c] = w[c];
     }
-    (void)j;
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return SCARA_NONFINITE;
+        }
+    }
+    return SCARA_OK;
 }
 
 int scara_rates_pinv(const double q[SCARA_N], const double twist[6], double qdot[SCARA_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[4];
-    double Jfull[6 * SCARA_N];
-    double Jt[4 * SCARA_N];
-    scara_jacobian(q, Jfull);
-    for (c = 0; c < SCARA_N; ++c) {
-        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
-        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
-        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
-        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[5];
+    double w[4];
+    double A[4 * 4];
+    double A_beta[4];
+    double A_r[4];
+    int A_perm[4];
     {
-        double S[4 * 4];
-        for (i = 0; i < 4; ++i) {
-            for (j = 0; j <= i; ++j) {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return SCARA_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * SCARA_N];
+        double Jt[4 * SCARA_N];
+        scara_jacobian(q, Jfull);
+        for (c = 0; c < SCARA_N; ++c) {
+            Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+            Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+            Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+            Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < SCARA_N; ++c) {
+            for (i = 0; i < 4; ++i) {
+                A[c * 4 + i] = Jt[i * SCARA_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 4; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 4; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 4; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < SCARA_N; ++c) {
-                    acc += Jt[i * SCARA_N + c] * Jt[j * SCARA_N + c];
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qj] * A[qi * 4 + qj];
                 }
-                S[i * 4 + j] = acc;
-                S[j * 4 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 4; ++qi) {
+                    const double x = A[qi * 4 + qk];
+                    A[qi * 4 + qk] = A[qi * 4 + best];
+                    A[qi * 4 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 4 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 4 + qk] -= alpha;
+            for (qi = qk; qi < 4; ++qi) {
+                vv += A[qi * 4 + qk] * A[qi * 4 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 4; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qk] * A[qi * 4 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 4; ++qi) {
+                    A[qi * 4 + qj] -= acc * A[qi * 4 + qk];
+                }
             }
         }
-        double scale = 0.0;
-        for (k = 0; k < 4; ++k) {
-            if (S[k * 4 + k] > scale) {
-                scale = S[k * 4 + k];
-            }
-        }
-        for (k = 0; k < 4 && !singular; ++k) {
-            double d = S[k * 4 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 4 + j] * S[k * 4 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
+        for (qk = 0; qk < 4; ++qk) {
+            if (!(fabs(A_r[qk]) > 7.105427357601002e-15 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 4 + k] = d;
-                for (i = k + 1; i < 4; ++i) {
-                    double x = S[i * 4 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 4 + j] * S[k * 4 + j];
-                    }
-                    S[i * 4 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < SCARA_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return 1;
+    }
+    if (singular) {
+        for (i = 0; i < SCARA_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 4; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 4 + j] * y[j];
+
+        return SCARA_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 4; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 4 + qk] * w[qi];
             }
-            y[i] /= S[i * 4 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 4 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 4; ++j) {
-                y[i] -= S[j * 4 + i] * y[j];
+        for (qi = 4; qi < 4; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 4 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 4; ++qi) {
+                acc += A[qi * 4 + qk] * w[qi];
             }
-            y[i] /= S[i * 4 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 4; ++qi) {
+                w[qi] -= acc * A[qi * 4 + qk];
+            }
         }
     }
     for (c = 0; c < SCARA_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 4; ++i) {
-            acc += Jt[i * SCARA_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return SCARA_NONFINITE;
+        }
+    }
+    return SCARA_OK;
 }
 
-void scara_rates_dls(const double q[SCARA_N], const double twist[6], double lambda, double qdot[SCARA_N])
+int scara_rates_dls(const double q[SCARA_N], const double twist[6], double lambda, double qdot[SCARA_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[4];
-    double Jfull[6 * SCARA_N];
-    double Jt[4 * SCARA_N];
-    scara_jacobian(q, Jfull);
-    for (c = 0; c < SCARA_N; ++c) {
-        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
-        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
-        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
-        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[5];
+    double w[8];
+    double A[8 * 4];
+    double A_beta[4];
+    double A_r[4];
+    int A_perm[4];
     {
-        double S[4 * 4];
-        for (i = 0; i < 4; ++i) {
-            for (j = 0; j <= i; ++j) {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return SCARA_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * SCARA_N];
+        double Jt[4 * SCARA_N];
+        scara_jacobian(q, Jfull);
+        for (c = 0; c < SCARA_N; ++c) {
+            Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+            Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+            Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+            Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < SCARA_N; ++c) {
+            for (i = 0; i < 4; ++i) {
+                A[c * 4 + i] = Jt[i * SCARA_N + c];
+            }
+        }
+        for (c = 4; c < 8; ++c) {
+            for (i = 0; i < 4; ++i) {
+                A[c * 4 + i] = c - 4 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 4; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 4; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 4; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < SCARA_N; ++c) {
-                    acc += Jt[i * SCARA_N + c] * Jt[j * SCARA_N + c];
+                for (qi = qk; qi < 8; ++qi) {
+                    acc += A[qi * 4 + qj] * A[qi * 4 + qj];
                 }
-                S[i * 4 + j] = acc;
-                S[j * 4 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 4 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 8; ++qi) {
+                    const double x = A[qi * 4 + qk];
+                    A[qi * 4 + qk] = A[qi * 4 + best];
+                    A[qi * 4 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 4 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 4 + qk] -= alpha;
+            for (qi = qk; qi < 8; ++qi) {
+                vv += A[qi * 4 + qk] * A[qi * 4 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 4; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 8; ++qi) {
+                    acc += A[qi * 4 + qk] * A[qi * 4 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 8; ++qi) {
+                    A[qi * 4 + qj] -= acc * A[qi * 4 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 4; ++k) {
-            if (S[k * 4 + k] > scale) {
-                scale = S[k * 4 + k];
-            }
-        }
-        for (k = 0; k < 4 && !singular; ++k) {
-            double d = S[k * 4 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 4 + j] * S[k * 4 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 4; ++qk) {
+            if (!(fabs(A_r[qk]) > 7.105427357601002e-15 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 4 + k] = d;
-                for (i = k + 1; i < 4; ++i) {
-                    double x = S[i * 4 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 4 + j] * S[k * 4 + j];
-                    }
-                    S[i * 4 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < SCARA_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < SCARA_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 4; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 4 + j] * y[j];
+
+        return SCARA_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 4; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 4 + qk] * w[qi];
             }
-            y[i] /= S[i * 4 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 4 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 4; ++j) {
-                y[i] -= S[j * 4 + i] * y[j];
+        for (qi = 4; qi < 8; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 4 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 8; ++qi) {
+                acc += A[qi * 4 + qk] * w[qi];
             }
-            y[i] /= S[i * 4 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 8; ++qi) {
+                w[qi] -= acc * A[qi * 4 + qk];
+            }
         }
     }
     for (c = 0; c < SCARA_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 4; ++i) {
-            acc += Jt[i * SCARA_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return SCARA_NONFINITE;
+        }
+    }
+    return SCARA_OK;
 }
 
 int scara_rates_nullspace(const double q[SCARA_N], const double twist[6], const double qdot_a[SCARA_N], double qdot[SCARA_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[4];
-    double Jfull[6 * SCARA_N];
-    double Jt[4 * SCARA_N];
-    scara_jacobian(q, Jfull);
-    for (c = 0; c < SCARA_N; ++c) {
-        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
-        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
-        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
-        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[5];
-    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
-    for (i = 0; i < 4; ++i) {
-        for (c = 0; c < SCARA_N; ++c) {
-            y[i] -= Jt[i * SCARA_N + c] * qdot_a[c];
+    double w[4];
+    double A[4 * 4];
+    double A_beta[4];
+    double A_r[4];
+    int A_perm[4];
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return SCARA_NONFINITE;
         }
     }
     {
-        double S[4 * 4];
+        double Jfull[6 * SCARA_N];
+        double Jt[4 * SCARA_N];
+        scara_jacobian(q, Jfull);
+        for (c = 0; c < SCARA_N; ++c) {
+            Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+            Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+            Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+            Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < SCARA_N; ++c) {
+            for (i = 0; i < 4; ++i) {
+                A[c * 4 + i] = Jt[i * SCARA_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[5];
+        /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
         for (i = 0; i < 4; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double acc = 0.0;
-                for (c = 0; c < SCARA_N; ++c) {
-                    acc += Jt[i * SCARA_N + c] * Jt[j * SCARA_N + c];
-                }
-                S[i * 4 + j] = acc;
-                S[j * 4 + i] = acc;
-            }
-        }
-        double scale = 0.0;
-        for (k = 0; k < 4; ++k) {
-            if (S[k * 4 + k] > scale) {
-                scale = S[k * 4 + k];
-            }
-        }
-        for (k = 0; k < 4 && !singular; ++k) {
-            double d = S[k * 4 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 4 + j] * S[k * 4 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
-                singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 4 + k] = d;
-                for (i = k + 1; i < 4; ++i) {
-                    double x = S[i * 4 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 4 + j] * S[k * 4 + j];
-                    }
-                    S[i * 4 + k] = x / d;
-                }
-            }
-        }
-        if (singular) {
             for (c = 0; c < SCARA_N; ++c) {
-                qdot[c] = 0.0;
+                y[i] -= Jt[i * SCARA_N + c] * qdot_a[c];
             }
-            return 1;
         }
-        for (i = 0; i < 4; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 4 + j] * y[j];
-            }
-            y[i] /= S[i * 4 + i];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 4; ++qj) {
+            A_perm[qj] = qj;
         }
-        for (i = 4 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 4; ++j) {
-                y[i] -= S[j * 4 + i] * y[j];
+        for (qk = 0; qk < 4; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 4; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qj] * A[qi * 4 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            y[i] /= S[i * 4 + i];
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 4; ++qi) {
+                    const double x = A[qi * 4 + qk];
+                    A[qi * 4 + qk] = A[qi * 4 + best];
+                    A[qi * 4 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 4 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 4 + qk] -= alpha;
+            for (qi = qk; qi < 4; ++qi) {
+                vv += A[qi * 4 + qk] * A[qi * 4 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 4; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qk] * A[qi * 4 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 4; ++qi) {
+                    A[qi * 4 + qj] -= acc * A[qi * 4 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 4; ++qk) {
+            if (!(fabs(A_r[qk]) > 7.105427357601002e-15 * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < SCARA_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return SCARA_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 4; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 4 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 4; qi < 4; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 4 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 4; ++qi) {
+                acc += A[qi * 4 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 4; ++qi) {
+                w[qi] -= acc * A[qi * 4 + qk];
+            }
         }
     }
     for (c = 0; c < SCARA_N; ++c) {
-        double acc = qdot_a[c];
-        for (i = 0; i < 4; ++i) {
-            acc += Jt[i * SCARA_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c] + qdot_a[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return SCARA_NONFINITE;
+        }
+    }
+    return SCARA_OK;
 }
 
 int scara_manipulability_gradient(const double q[SCARA_N], double grad[SCARA_N])
 {
     int i;
-    int j;
     int k;
     int c;
     int singular = 0;
@@ -786,80 +1104,140 @@ int scara_manipulability_gradient(const double q[SCARA_N], double grad[SCARA_N])
     double Y[4 * SCARA_N];
     double e[SCARA_N];
     double Jd[6 * SCARA_N];
-    double Jfull[6 * SCARA_N];
-    double Jt[4 * SCARA_N];
-    scara_jacobian(q, Jfull);
-    for (c = 0; c < SCARA_N; ++c) {
-        Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
-        Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
-        Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
-        Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
-    }
-    double S[4 * 4];
-    for (i = 0; i < 4; ++i) {
-        for (j = 0; j <= i; ++j) {
-            double acc = 0.0;
-            for (c = 0; c < SCARA_N; ++c) {
-                acc += Jt[i * SCARA_N + c] * Jt[j * SCARA_N + c];
+    double A[4 * 4];
+    double A_beta[4];
+    double A_r[4];
+    int A_perm[4];
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                grad[i] = 0.0;
             }
-            S[i * 4 + j] = acc;
-            S[j * 4 + i] = acc;
+
+            return SCARA_NONFINITE;
         }
     }
-    double scale = 0.0;
-    for (k = 0; k < 4; ++k) {
-        if (S[k * 4 + k] > scale) {
-            scale = S[k * 4 + k];
+    {
+        double Jfull[6 * SCARA_N];
+        double Jt[4 * SCARA_N];
+        scara_jacobian(q, Jfull);
+        for (c = 0; c < SCARA_N; ++c) {
+            Jt[0 * SCARA_N + c] = Jfull[0 * SCARA_N + c];
+            Jt[1 * SCARA_N + c] = Jfull[1 * SCARA_N + c];
+            Jt[2 * SCARA_N + c] = Jfull[2 * SCARA_N + c];
+            Jt[3 * SCARA_N + c] = Jfull[5 * SCARA_N + c];
+        }
+        for (c = 0; c < SCARA_N; ++c) {
+            for (i = 0; i < 4; ++i) {
+                A[c * 4 + i] = Jt[i * SCARA_N + c];
+            }
         }
     }
-    for (k = 0; k < 4 && !singular; ++k) {
-        double d = S[k * 4 + k];
-        for (j = 0; j < k; ++j) {
-            d -= S[k * 4 + j] * S[k * 4 + j];
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 4; ++qj) {
+            A_perm[qj] = qj;
         }
-        if (!(d > 1e-13 * scale)) {
-            singular = 1;
-        } else {
-            d = sqrt(d);
-            S[k * 4 + k] = d;
-            for (i = k + 1; i < 4; ++i) {
-                double x = S[i * 4 + k];
-                for (j = 0; j < k; ++j) {
-                    x -= S[i * 4 + j] * S[k * 4 + j];
+        for (qk = 0; qk < 4; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 4; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qj] * A[qi * 4 + qj];
                 }
-                S[i * 4 + k] = x / d;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 4; ++qi) {
+                    const double x = A[qi * 4 + qk];
+                    A[qi * 4 + qk] = A[qi * 4 + best];
+                    A[qi * 4 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 4 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 4 + qk] -= alpha;
+            for (qi = qk; qi < 4; ++qi) {
+                vv += A[qi * 4 + qk] * A[qi * 4 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 4; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qk] * A[qi * 4 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 4; ++qi) {
+                    A[qi * 4 + qj] -= acc * A[qi * 4 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 4; ++qk) {
+            if (!(fabs(A_r[qk]) > 7.105427357601002e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
     }
     if (singular) {
-        for (c = 0; c < SCARA_N; ++c) {
-            grad[c] = 0.0;
+        for (i = 0; i < SCARA_N; ++i) {
+            grad[i] = 0.0;
         }
-        return 1;
+
+        return SCARA_SINGULAR;
     }
     for (k = 0; k < 4; ++k) {
-        w *= S[k * 4 + k];
+        w *= fabs(A_r[k]);
     }
-    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
-    for (c = 0; c < SCARA_N; ++c) {
-        double y[4];
-        for (i = 0; i < 4; ++i) {
-            y[i] = Jt[i * SCARA_N + c];
+    /* Y = (J_t J_t^T)^-1 J_t = (J_t^+)^T, one row (J_t^+ e_i) at a time */
+    for (i = 0; i < 4; ++i) {
+        double v[4];
+        for (k = 0; k < 4; ++k) {
+            v[k] = k == i ? 1.0 : 0.0;
         }
-        for (i = 0; i < 4; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 4 + j] * y[j];
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 4; ++qk) {
+                double acc = v[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 4 + qk] * e[qi];
+                }
+                e[qk] = acc / A_r[qk];
             }
-            y[i] /= S[i * 4 + i];
-        }
-        for (i = 4 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 4; ++j) {
-                y[i] -= S[j * 4 + i] * y[j];
+            for (qi = 4; qi < 4; ++qi) {
+                e[qi] = 0.0;
             }
-            y[i] /= S[i * 4 + i];
+            for (qk = 4 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qk] * e[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 4; ++qi) {
+                    e[qi] -= acc * A[qi * 4 + qk];
+                }
+            }
         }
-        for (i = 0; i < 4; ++i) {
-            Y[i * SCARA_N + c] = y[i];
+        for (c = 0; c < SCARA_N; ++c) {
+            Y[i * SCARA_N + c] = e[c];
         }
     }
     for (c = 0; c < SCARA_N; ++c) {
@@ -878,7 +1256,20 @@ int scara_manipulability_gradient(const double q[SCARA_N], double grad[SCARA_N])
         }
         grad[k] = w * acc;
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(grad[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                grad[i] = 0.0;
+            }
+
+            return SCARA_NONFINITE;
+        }
+    }
+    return SCARA_OK;
 }
 
 int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[SCARA_N], double dt, int scheme, int orientation, double q_next[SCARA_N], double qd_next[SCARA_N], double e[6])
@@ -899,8 +1290,57 @@ int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const dou
     double x[SCARA_N];
     double A3[9];
     double b3[3];
-    int piv3[3];
+    double w3[3];
     double nq;
+    double B3[3 * 3];
+    double B3_beta[3];
+    double B3_r[3];
+    int B3_perm[3];
+    double A[4 * 4];
+    double A_beta[4];
+    double A_r[4];
+    int A_perm[4];
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(qd[i]);
+        }
+        for (i = 0; i < 7; ++i) {
+            bad |= !isfinite(pose_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(v_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(a_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(K[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(KD[i]);
+        }
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        bad |= !isfinite(dt);
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < SCARA_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return SCARA_NONFINITE;
+        }
+    }
     double Jfull[6 * SCARA_N];
     double Jt[4 * SCARA_N];
     scara_jacobian(q, Jfull);
@@ -918,11 +1358,11 @@ int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const dou
         qd_next[c] = 0.0;
     }
     if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
-        return 2;
+        return SCARA_BAD_ARGUMENT;
     }
     nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
     if (!(nq > 0.0)) {
-        return 2;
+        return SCARA_BAD_ARGUMENT;
     }
     for (c = 0; c < 4; ++c) {
         Qd[c] = pose_d[3 + c] / nq;
@@ -989,62 +1429,100 @@ int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const dou
                     b3[i] += A3[j * 3 + i] * v_d[3 + j];
                 }
             }
+            /* L w = b: least-norm solve with A = L^T */
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = A3[j * 3 + i];
+                }
+            }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
+                        }
+                    }
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
                     }
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
             if (singular) {
-                return 1;
+                return SCARA_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
-            }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         }
     } else if (orientation == 1) {
@@ -1103,8 +1581,8 @@ int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const dou
         e[3] = atan2(sin(ald - al), cos(ald - al));
         e[4] = atan2(sin(bed - be), cos(bed - be));
         e[5] = atan2(sin(gad - ga), cos(gad - ga));
-        if (!(fabs(sb) > 1e-12)) {
-            return 1;
+        if (!(fabs(sb) > 5.329070518200751e-15)) {
+            return SCARA_SINGULAR;
         }
         /* w = T(phi) phidot */
         Tphi[0] = 0.0;
@@ -1126,125 +1604,195 @@ int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const dou
             }
         } else if (scheme == 1) {
             /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 9; ++i) {
+                B3[i] = Tphi[i];
+            }
             for (i = 0; i < 3; ++i) {
                 b3[i] = K[3 + i] * e[3 + i];
-                for (j = 0; j < 3; ++j) {
-                    A3[i * 3 + j] = Tphi[j * 3 + i];
-                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
+            if (singular) {
+                return SCARA_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         } else {
             /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
             double Tdot[9];
-            for (i = 0; i < 9; ++i) {
-                A3[i] = Tphi[i];
-            }
             for (i = 0; i < 3; ++i) {
-                phid[i] = W[3 + i];
+                b3[i] = W[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = Tphi[j * 3 + i];
+                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = phid[k];
-                phid[k] = phid[piv3[k]];
-                phid[piv3[k]] = t;
+            if (singular) {
+                return SCARA_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    phid[i] -= A3[i * 3 + k] * phid[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * phid[qi];
+                    }
+                    phid[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    phid[i] -= A3[i * 3 + j] * phid[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    phid[qi] = 0.0;
                 }
-                phid[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * phid[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        phid[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             Tdot[0] = 0.0;
             Tdot[1] = -ca * phid[0];
@@ -1296,66 +1844,96 @@ int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const dou
         y[1] = target[1] - Jdqd[1];
         y[2] = target[2] - Jdqd[2];
         y[3] = target[5] - Jdqd[5];
-        (void)qdot_a;   /* no null space in a square task */
-        {
-            int piv[4];
-            {
-                double amax = 0.0;
-                for (i = 0; i < 4 * 4; ++i) {
-                    if (fabs(Jt[i]) > amax) {
-                        amax = fabs(Jt[i]);
-                    }
-                }
-                for (k = 0; k < 4 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 4; ++i) {
-                        if (fabs(Jt[i * 4 + k]) > fabs(Jt[p * 4 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv[k] = p;
-                    if (!(fabs(Jt[p * 4 + k]) > 1e-12 * amax)) {
-                        singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 4; ++j) {
-                                const double t = Jt[k * 4 + j];
-                                Jt[k * 4 + j] = Jt[p * 4 + j];
-                                Jt[p * 4 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 4; ++i) {
-                            const double m = Jt[i * 4 + k] / Jt[k * 4 + k];
-                            Jt[i * 4 + k] = m;
-                            for (j = k + 1; j < 4; ++j) {
-                                Jt[i * 4 + j] -= m * Jt[k * 4 + j];
-                            }
-                        }
-                    }
-                }
-            }
-            if (singular) {
-                return 1;
-            }
-            for (k = 0; k < 4; ++k) {
-                const double t = y[k];
-                y[k] = y[piv[k]];
-                y[piv[k]] = t;
-            }
-            for (k = 0; k < 4; ++k) {
-                for (i = k + 1; i < 4; ++i) {
-                    y[i] -= Jt[i * 4 + k] * y[k];
-                }
-            }
-            for (i = 4 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 4; ++j) {
-                    y[i] -= Jt[i * 4 + j] * y[j];
-                }
-                y[i] /= Jt[i * 4 + i];
+        for (c = 0; c < SCARA_N; ++c) {
+            for (i = 0; i < 4; ++i) {
+                A[c * 4 + i] = Jt[i * SCARA_N + c];
             }
         }
-        for (c = 0; c < SCARA_N; ++c) {
-            x[c] = y[c];
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < 4; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < 4; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < 4; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 4; ++qi) {
+                        acc += A[qi * 4 + qj] * A[qi * 4 + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < 4; ++qi) {
+                        const double x = A[qi * 4 + qk];
+                        A[qi * 4 + qk] = A[qi * 4 + best];
+                        A[qi * 4 + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * 4 + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * 4 + qk] -= alpha;
+                for (qi = qk; qi < 4; ++qi) {
+                    vv += A[qi * 4 + qk] * A[qi * 4 + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < 4; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 4; ++qi) {
+                        acc += A[qi * 4 + qk] * A[qi * 4 + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < 4; ++qi) {
+                        A[qi * 4 + qj] -= acc * A[qi * 4 + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < 4; ++qk) {
+                if (!(fabs(A_r[qk]) > 7.105427357601002e-15 * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            return SCARA_SINGULAR;
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 4; ++qk) {
+                double acc = y[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 4 + qk] * x[qi];
+                }
+                x[qk] = acc / A_r[qk];
+            }
+            for (qi = 4; qi < 4; ++qi) {
+                x[qi] = 0.0;
+            }
+            for (qk = 4 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 4; ++qi) {
+                    acc += A[qi * 4 + qk] * x[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 4; ++qi) {
+                    x[qi] -= acc * A[qi * 4 + qk];
+                }
+            }
         }
     }
     for (c = 0; c < SCARA_N; ++c) {
@@ -1367,5 +1945,30 @@ int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const dou
             qd_next[c] = x[c];
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(q_next[i]);
+        }
+        for (i = 0; i < SCARA_N; ++i) {
+            bad |= !isfinite(qd_next[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(e[i]);
+        }
+        if (bad) {
+            for (i = 0; i < SCARA_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < SCARA_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return SCARA_NONFINITE;
+        }
+    }
+    return SCARA_OK;
 }

@@ -14,19 +14,26 @@
  *   [f; n]
  * inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
  *   identically zero); M = 6
- * inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
- *   lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
- *   0 = ok; libm sqrt, fabs, sin, cos, atan2
+ * inverse kinematics: least-norm solves by Householder QR with column pivoting of J_t^T
+ *   (stacked with lambda I for damped least squares), written out in fixed-size loops;
+ *   rank test |R_kk| <= tol |R_00|, tol = 8 max(M, N) eps (derive.codegen.status)
+ * status: every function that can fail returns int: SPHERICAL_WRIST_OK 0,
+ *   SPHERICAL_WRIST_SINGULAR 1, SPHERICAL_WRIST_NOT_CONVERGED 2, SPHERICAL_WRIST_NONFINITE
+ *   3, SPHERICAL_WRIST_BAD_ARGUMENT 4; on a non-zero status array outputs are zero (in/out
+ *   guesses keep their value, clik_step keeps q_next = q); status 0 means every output is
+ *   finite. Non-finite inputs (every slot, by-value ones included) give
+ *   SPHERICAL_WRIST_NONFINITE. void and value functions cannot fail: finite inputs give
+ *   finite outputs
  * scalar: double
  * geometry: baked in (d6 = 0.1)
  * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 22 const double temporaries
- *   per function (176 bytes before register allocation)
+ * stack: no arrays, no recursion, no allocation; at most 23 const double temporaries
+ *   per function (184 bytes before register allocation)
  * ops (as printed, before compiler optimisation):
  *   spherical_wrist_fk                         15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
  *   spherical_wrist_jacobian                   8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin
  *   spherical_wrist_jacobian_tool              6 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
- *   spherical_wrist_analytical_jacobian_zyz    9 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
+ *   spherical_wrist_analytical_jacobian_zyz    10 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt
  *   spherical_wrist_analytical_jacobian_rpy    28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt
  *   spherical_wrist_jacobian_dot_qdot          28 mul, 8 add, 0 div, 1 neg, 2 cos, 2 sin
  *   spherical_wrist_det_jacobian               0 mul, 0 add, 0 div, 1 neg, 1 sin
@@ -44,6 +51,13 @@ extern "C" {
 
 #define SPHERICAL_WRIST_N 3
 #define SPHERICAL_WRIST_M 6
+
+/* Status codes returned by every function that can fail (derive.codegen.status). */
+#define SPHERICAL_WRIST_OK 0  /* ok: every output finite and as documented */
+#define SPHERICAL_WRIST_SINGULAR 1  /* singular: rank-deficient matrix or representation singularity */
+#define SPHERICAL_WRIST_NOT_CONVERGED 2  /* an iteration did not converge */
+#define SPHERICAL_WRIST_NONFINITE 3  /* a NaN or infinite input, or a result that overflowed */
+#define SPHERICAL_WRIST_BAD_ARGUMENT 4  /* an enumeration out of range or a zero quaternion */
 
 /*
  * Pose of the tool frame in the base frame: T (4x4, row-major), rotation in T[0..2][0..2],
@@ -75,22 +89,28 @@ void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6
 /*
  * Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
  * phi_dot] = JA qd with phi the ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha)
- * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
+ * Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0. Returns SINGULAR
+ * (JA = 0) where sin(beta) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+ * derive.codegen.status, NONFINITE for a non-finite q.
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SPHERICAL_WRIST_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 9 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 7 const temporaries
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
+ * ops: 10 mul, 1 add, 1 div, 2 neg, 2 cos, 1 fabs, 2 sin, 1 sqrt; 9 const temporaries
  */
-void spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
+int spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
 
 /*
  * Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
  * phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
- * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
+ * Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0. Returns SINGULAR (JA =
+ * 0) where cos(pitch) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+ * derive.codegen.status, NONFINITE for a non-finite q.
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SPHERICAL_WRIST_N] (out): row-major 6xN, [v; phi_dot]
- * ops: 28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt; 22 const temporaries
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
+ * ops: 28 mul, 6 add, 2 div, 3 neg, 3 cos, 3 sin, 1 sqrt; 23 const temporaries
  */
-void spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
+int spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], double JA[6*SPHERICAL_WRIST_N]);
 
 /*
  * J-dot times q-dot (6), base frame, tool origin: the tool acceleration is [a; alpha] = J
@@ -172,15 +192,18 @@ void spherical_wrist_jacobian_dot(const double q[SPHERICAL_WRIST_N], const doubl
 
 /*
  * Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
- * - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
- * singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
- * wx, wy, wz (default: the rows of J not identically zero).
+ * - J_t qdot|^2 + lambda^2 |qdot|^2 (pivoted QR of [J_t^T; lambda I]). lambda > 0 keeps it
+ * defined at singularities; returns SINGULAR (qdot = 0) when [J_t^T; lambda I] fails the
+ * rank test (lambda = 0 at a singularity), NONFINITE for a NaN or infinite input. On the
+ * task rows vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank
+ * test: pivoted QR of J_t^T, |R_kk| <= 1.07e-14 |R_00| (float 5.72e-06).
  *   q[SPHERICAL_WRIST_N]: joint positions (rad for revolute, m for prismatic)
  *   twist[6]: desired twist [v; w] in the base frame (m/s, rad/s); rows outside the task are ignored
  *   lambda: damping factor (>= 0)
  *   qdot[SPHERICAL_WRIST_N] (out): joint rates (rad/s, m/s)
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
-void spherical_wrist_rates_dls(const double q[SPHERICAL_WRIST_N], const double twist[6], double lambda, double qdot[SPHERICAL_WRIST_N]);
+int spherical_wrist_rates_dls(const double q[SPHERICAL_WRIST_N], const double twist[6], double lambda, double qdot[SPHERICAL_WRIST_N]);
 
 #ifdef __cplusplus
 }

@@ -197,180 +197,244 @@ void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N])
     J[35] = 1.0;
 }
 
-void stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STANFORD_N])
+int stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STANFORD_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double t0 = 0.1*s5;
-    const double t1 = -0.2 - s4*t0;
-    const double t2 = 0.1*c5;
-    const double t3 = q[2] + t2;
-    const double t4 = c2*t0;
-    const double t5 = c4*t4;
-    const double t6 = s2*t3;
-    const double t7 = t5 + t6;
-    const double t8 = s2*t0;
-    const double t9 = c2*t3 - c4*t8;
-    const double t10 = c2*s4;
-    const double t11 = -c1*t10 - c4*s1;
-    const double t12 = c4*t2;
-    const double t13 = -t8 + c2*t12;
-    const double t14 = s4*t2;
-    const double t15 = c1*c4 - s1*t10;
-    const double t16 = s2*s4;
-    const double t17 = c4*s5;
-    const double t18 = s2*t17 - c2*c5;
-    const double t19 = c2*t17 + c5*s2;
-    const double t20 = s4*s5;
-    const double t21 = c1*t19 - s1*t20;
-    const double t22 = c1*t20 + s1*t19;
-    const double t23 = t21*t21 + t22*t22;
-    const double t24 = 1.0/t23;
-    const double t25 = s1*t21;
-    const double t26 = c1*t22;
-    const double t27 = t25 - t26;
-    const double t28 = -t24*t27;
-    const double t29 = c1*t21;
-    const double t30 = s1*t22;
-    const double t31 = t29 + t30;
-    const double t32 = s2*t24*t31;
-    const double t33 = t24*(t11*t21 + t15*t22);
-    const double t34 = 1.0/sqrt(t23);
-    JA[0] = c1*t1 - s1*t7;
-    JA[1] = c1*t9;
-    JA[2] = c1*s2;
-    JA[3] = t0*t11;
-    JA[4] = c1*t13 - s1*t14;
-    JA[5] = 0.0;
-    JA[6] = c1*t7 + s1*t1;
-    JA[7] = s1*t9;
-    JA[8] = s1*s2;
-    JA[9] = t0*t15;
-    JA[10] = c1*t14 + s1*t13;
-    JA[11] = 0.0;
-    JA[12] = 0.0;
-    JA[13] = -t7;
-    JA[14] = c2;
-    JA[15] = t0*t16;
-    JA[16] = -t4 - s2*t12;
-    JA[17] = 0.0;
-    JA[18] = 1.0;
-    JA[19] = t18*t28;
-    JA[20] = 0.0;
-    JA[21] = c2 + t18*t32;
-    JA[22] = t16 + t18*t33;
-    JA[23] = 0.0;
-    JA[24] = 0.0;
-    JA[25] = t31*t34;
-    JA[26] = 0.0;
-    JA[27] = s2*t27*t34;
-    JA[28] = t34*(t15*t21 - t11*t22);
-    JA[29] = 0.0;
-    JA[30] = 0.0;
-    JA[31] = t28;
-    JA[32] = 0.0;
-    JA[33] = t32;
-    JA[34] = t33;
-    JA[35] = 1.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < STANFORD_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*STANFORD_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return STANFORD_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s5 = sin(q[4]);
+        const double c5 = cos(q[4]);
+        const double t0 = 0.1*s5;
+        const double t1 = -0.2 - s4*t0;
+        const double t2 = 0.1*c5;
+        const double t3 = q[2] + t2;
+        const double t4 = c2*t0;
+        const double t5 = c4*t4;
+        const double t6 = s2*t3;
+        const double t7 = t5 + t6;
+        const double t8 = s2*t0;
+        const double t9 = c2*t3 - c4*t8;
+        const double t10 = c2*s4;
+        const double t11 = -c1*t10 - c4*s1;
+        const double t12 = c4*t2;
+        const double t13 = -t8 + c2*t12;
+        const double t14 = s4*t2;
+        const double t15 = c1*c4 - s1*t10;
+        const double t16 = s2*s4;
+        const double t17 = c4*s5;
+        const double t18 = s2*t17 - c2*c5;
+        const double t19 = c2*t17 + c5*s2;
+        const double t20 = s4*s5;
+        const double t21 = c1*t19 - s1*t20;
+        const double t22 = c1*t20 + s1*t19;
+        const double t23 = t21*t21 + t22*t22;
+        const double t24 = 1.0/t23;
+        const double t25 = s1*t21;
+        const double t26 = c1*t22;
+        const double t27 = t25 - t26;
+        const double t28 = -t24*t27;
+        const double t29 = c1*t21;
+        const double t30 = s1*t22;
+        const double t31 = t29 + t30;
+        const double t32 = s2*t24*t31;
+        const double t33 = t24*(t11*t21 + t15*t22);
+        const double t34 = sqrt(t23);
+        const double t35 = 1.0/t34;
+        const double guard = t34;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*STANFORD_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return STANFORD_SINGULAR;
+        }
+        JA[0] = c1*t1 - s1*t7;
+        JA[1] = c1*t9;
+        JA[2] = c1*s2;
+        JA[3] = t0*t11;
+        JA[4] = c1*t13 - s1*t14;
+        JA[5] = 0.0;
+        JA[6] = c1*t7 + s1*t1;
+        JA[7] = s1*t9;
+        JA[8] = s1*s2;
+        JA[9] = t0*t15;
+        JA[10] = c1*t14 + s1*t13;
+        JA[11] = 0.0;
+        JA[12] = 0.0;
+        JA[13] = -t7;
+        JA[14] = c2;
+        JA[15] = t0*t16;
+        JA[16] = -t4 - s2*t12;
+        JA[17] = 0.0;
+        JA[18] = 1.0;
+        JA[19] = t18*t28;
+        JA[20] = 0.0;
+        JA[21] = c2 + t18*t32;
+        JA[22] = t16 + t18*t33;
+        JA[23] = 0.0;
+        JA[24] = 0.0;
+        JA[25] = t31*t35;
+        JA[26] = 0.0;
+        JA[27] = s2*t27*t35;
+        JA[28] = t35*(t15*t21 - t11*t22);
+        JA[29] = 0.0;
+        JA[30] = 0.0;
+        JA[31] = t28;
+        JA[32] = 0.0;
+        JA[33] = t32;
+        JA[34] = t33;
+        JA[35] = 1.0;
+    }
+    for (i = 0; i < 6*STANFORD_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*STANFORD_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return STANFORD_NONFINITE;
+    }
+    return STANFORD_OK;
 }
 
-void stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STANFORD_N])
+int stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STANFORD_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double t0 = 0.1*s5;
-    const double t1 = -0.2 - s4*t0;
-    const double t2 = 0.1*c5;
-    const double t3 = q[2] + t2;
-    const double t4 = c2*t0;
-    const double t5 = c4*t4;
-    const double t6 = s2*t3;
-    const double t7 = t5 + t6;
-    const double t8 = s2*t0;
-    const double t9 = c2*t3 - c4*t8;
-    const double t10 = c2*s4;
-    const double t11 = -c1*t10 - c4*s1;
-    const double t12 = c4*t2;
-    const double t13 = -t8 + c2*t12;
-    const double t14 = s4*t2;
-    const double t15 = c1*c4 - s1*t10;
-    const double t16 = s2*s4;
-    const double t17 = c5*c6;
-    const double t18 = c4*t17 - s4*s6;
-    const double t19 = c6*s5;
-    const double t20 = c2*t18 - s2*t19;
-    const double t21 = c4*s6 + s4*t17;
-    const double t22 = c1*t20 - s1*t21;
-    const double t23 = c1*t21 + s1*t20;
-    const double t24 = t22*t22 + t23*t23;
-    const double t25 = 1.0/t24;
-    const double t26 = s1*t22;
-    const double t27 = c1*t23;
-    const double t28 = t26 - t27;
-    const double t29 = -t25*t28;
-    const double t30 = c1*t22;
-    const double t31 = s1*t23;
-    const double t32 = t30 + t31;
-    const double t33 = s2*t25*t32;
-    const double t34 = t25*(t11*t22 + t15*t23);
-    const double t35 = c4*s5;
-    const double t36 = c2*t35 + c5*s2;
-    const double t37 = s4*s5;
-    const double t38 = c1*t36 - s1*t37;
-    const double t39 = c1*t37 + s1*t36;
-    const double t40 = t25*(t22*t38 + t23*t39);
-    const double t41 = 1.0/sqrt(t24);
-    const double t42 = c2*t19 + s2*t18;
-    JA[0] = c1*t1 - s1*t7;
-    JA[1] = c1*t9;
-    JA[2] = c1*s2;
-    JA[3] = t0*t11;
-    JA[4] = c1*t13 - s1*t14;
-    JA[5] = 0.0;
-    JA[6] = c1*t7 + s1*t1;
-    JA[7] = s1*t9;
-    JA[8] = s1*s2;
-    JA[9] = t0*t15;
-    JA[10] = c1*t14 + s1*t13;
-    JA[11] = 0.0;
-    JA[12] = 0.0;
-    JA[13] = -t7;
-    JA[14] = c2;
-    JA[15] = t0*t16;
-    JA[16] = -t4 - s2*t12;
-    JA[17] = 0.0;
-    JA[18] = 0.0;
-    JA[19] = t29;
-    JA[20] = 0.0;
-    JA[21] = t33;
-    JA[22] = t34;
-    JA[23] = t40;
-    JA[24] = 0.0;
-    JA[25] = t32*t41;
-    JA[26] = 0.0;
-    JA[27] = s2*t28*t41;
-    JA[28] = t41*(t15*t22 - t11*t23);
-    JA[29] = t41*(t22*t39 - t23*t38);
-    JA[30] = 1.0;
-    JA[31] = t29*t42;
-    JA[32] = 0.0;
-    JA[33] = c2 + t33*t42;
-    JA[34] = t16 + t34*t42;
-    JA[35] = c2*c5 + t40*t42 - s2*t35;
+    int i;
+    int bad = 0;
+    for (i = 0; i < STANFORD_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*STANFORD_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return STANFORD_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s5 = sin(q[4]);
+        const double c5 = cos(q[4]);
+        const double s6 = sin(q[5]);
+        const double c6 = cos(q[5]);
+        const double t0 = 0.1*s5;
+        const double t1 = -0.2 - s4*t0;
+        const double t2 = 0.1*c5;
+        const double t3 = q[2] + t2;
+        const double t4 = c2*t0;
+        const double t5 = c4*t4;
+        const double t6 = s2*t3;
+        const double t7 = t5 + t6;
+        const double t8 = s2*t0;
+        const double t9 = c2*t3 - c4*t8;
+        const double t10 = c2*s4;
+        const double t11 = -c1*t10 - c4*s1;
+        const double t12 = c4*t2;
+        const double t13 = -t8 + c2*t12;
+        const double t14 = s4*t2;
+        const double t15 = c1*c4 - s1*t10;
+        const double t16 = s2*s4;
+        const double t17 = c5*c6;
+        const double t18 = c4*t17 - s4*s6;
+        const double t19 = c6*s5;
+        const double t20 = c2*t18 - s2*t19;
+        const double t21 = c4*s6 + s4*t17;
+        const double t22 = c1*t20 - s1*t21;
+        const double t23 = c1*t21 + s1*t20;
+        const double t24 = t22*t22 + t23*t23;
+        const double t25 = 1.0/t24;
+        const double t26 = s1*t22;
+        const double t27 = c1*t23;
+        const double t28 = t26 - t27;
+        const double t29 = -t25*t28;
+        const double t30 = c1*t22;
+        const double t31 = s1*t23;
+        const double t32 = t30 + t31;
+        const double t33 = s2*t25*t32;
+        const double t34 = t25*(t11*t22 + t15*t23);
+        const double t35 = c4*s5;
+        const double t36 = c2*t35 + c5*s2;
+        const double t37 = s4*s5;
+        const double t38 = c1*t36 - s1*t37;
+        const double t39 = c1*t37 + s1*t36;
+        const double t40 = t25*(t22*t38 + t23*t39);
+        const double t41 = sqrt(t24);
+        const double t42 = 1.0/t41;
+        const double t43 = c2*t19 + s2*t18;
+        const double guard = t41;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*STANFORD_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return STANFORD_SINGULAR;
+        }
+        JA[0] = c1*t1 - s1*t7;
+        JA[1] = c1*t9;
+        JA[2] = c1*s2;
+        JA[3] = t0*t11;
+        JA[4] = c1*t13 - s1*t14;
+        JA[5] = 0.0;
+        JA[6] = c1*t7 + s1*t1;
+        JA[7] = s1*t9;
+        JA[8] = s1*s2;
+        JA[9] = t0*t15;
+        JA[10] = c1*t14 + s1*t13;
+        JA[11] = 0.0;
+        JA[12] = 0.0;
+        JA[13] = -t7;
+        JA[14] = c2;
+        JA[15] = t0*t16;
+        JA[16] = -t4 - s2*t12;
+        JA[17] = 0.0;
+        JA[18] = 0.0;
+        JA[19] = t29;
+        JA[20] = 0.0;
+        JA[21] = t33;
+        JA[22] = t34;
+        JA[23] = t40;
+        JA[24] = 0.0;
+        JA[25] = t32*t42;
+        JA[26] = 0.0;
+        JA[27] = s2*t28*t42;
+        JA[28] = t42*(t15*t22 - t11*t23);
+        JA[29] = t42*(t22*t39 - t23*t38);
+        JA[30] = 1.0;
+        JA[31] = t29*t43;
+        JA[32] = 0.0;
+        JA[33] = c2 + t33*t43;
+        JA[34] = t16 + t34*t43;
+        JA[35] = c2*c5 + t40*t43 - s2*t35;
+    }
+    for (i = 0; i < 6*STANFORD_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*STANFORD_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return STANFORD_NONFINITE;
+    }
+    return STANFORD_OK;
 }
 
 void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jdqd[6])
@@ -825,382 +889,665 @@ void stanford_jacobian_dot(const double q[STANFORD_N], const double qd[STANFORD_
 int stanford_rates_inverse(const double q[STANFORD_N], const double twist[6], double qdot[STANFORD_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * STANFORD_N];
-    double Jt[6 * STANFORD_N];
-    stanford_jacobian(q, Jfull);
-    for (c = 0; c < STANFORD_N; ++c) {
-        Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
-        Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
-        Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
-        Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
-        Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
-        Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[6];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        int piv[6];
-        {
-            double amax = 0.0;
-            for (i = 0; i < 6 * 6; ++i) {
-                if (fabs(Jt[i]) > amax) {
-                    amax = fabs(Jt[i]);
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return STANFORD_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * STANFORD_N];
+        double Jt[6 * STANFORD_N];
+        stanford_jacobian(q, Jfull);
+        for (c = 0; c < STANFORD_N; ++c) {
+            Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
+            Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
+            Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
+            Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
+            Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
+            Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < STANFORD_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * STANFORD_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
                 }
             }
-            for (k = 0; k < 6 && !singular; ++k) {
-                int p = k;
-                for (i = k + 1; i < 6; ++i) {
-                    if (fabs(Jt[i * 6 + k]) > fabs(Jt[p * 6 + k])) {
-                        p = i;
-                    }
-                }
-                piv[k] = p;
-                if (!(fabs(Jt[p * 6 + k]) > 1e-12 * amax)) {
-                    singular = 1;
-                } else {
-                    if (p != k) {
-                        for (j = 0; j < 6; ++j) {
-                            const double t = Jt[k * 6 + j];
-                            Jt[k * 6 + j] = Jt[p * 6 + j];
-                            Jt[p * 6 + j] = t;
-                        }
-                    }
-                    for (i = k + 1; i < 6; ++i) {
-                        const double m = Jt[i * 6 + k] / Jt[k * 6 + k];
-                        Jt[i * 6 + k] = m;
-                        for (j = k + 1; j < 6; ++j) {
-                            Jt[i * 6 + j] -= m * Jt[k * 6 + j];
-                        }
-                    }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
                 }
             }
-        }
-        if (singular) {
-            for (c = 0; c < STANFORD_N; ++c) {
-                qdot[c] = 0.0;
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
             }
-            return 1;
-        }
-        for (k = 0; k < 6; ++k) {
-            const double t = y[k];
-            y[k] = y[piv[k]];
-            y[piv[k]] = t;
-        }
-        for (k = 0; k < 6; ++k) {
-            for (i = k + 1; i < 6; ++i) {
-                y[i] -= Jt[i * 6 + k] * y[k];
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
             }
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= Jt[i * 6 + j] * y[j];
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                singular = 1;
             }
-            y[i] /= Jt[i * 6 + i];
+        }
+    }
+    if (singular) {
+        for (i = 0; i < STANFORD_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return STANFORD_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 6; qi < 6; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 6; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 6; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < STANFORD_N; ++c) {
-        qdot[c] = y[c];
+        qdot[c] = w[c];
     }
-    (void)j;
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return STANFORD_NONFINITE;
+        }
+    }
+    return STANFORD_OK;
 }
 
 int stanford_rates_pinv(const double q[STANFORD_N], const double twist[6], double qdot[STANFORD_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * STANFORD_N];
-    double Jt[6 * STANFORD_N];
-    stanford_jacobian(q, Jfull);
-    for (c = 0; c < STANFORD_N; ++c) {
-        Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
-        Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
-        Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
-        Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
-        Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
-        Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[6];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return STANFORD_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * STANFORD_N];
+        double Jt[6 * STANFORD_N];
+        stanford_jacobian(q, Jfull);
+        for (c = 0; c < STANFORD_N; ++c) {
+            Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
+            Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
+            Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
+            Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
+            Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
+            Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < STANFORD_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * STANFORD_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < STANFORD_N; ++c) {
-                    acc += Jt[i * STANFORD_N + c] * Jt[j * STANFORD_N + c];
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
             }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < STANFORD_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return 1;
+    }
+    if (singular) {
+        for (i = 0; i < STANFORD_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return STANFORD_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 6; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 6; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 6; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < STANFORD_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * STANFORD_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return STANFORD_NONFINITE;
+        }
+    }
+    return STANFORD_OK;
 }
 
-void stanford_rates_dls(const double q[STANFORD_N], const double twist[6], double lambda, double qdot[STANFORD_N])
+int stanford_rates_dls(const double q[STANFORD_N], const double twist[6], double lambda, double qdot[STANFORD_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * STANFORD_N];
-    double Jt[6 * STANFORD_N];
-    stanford_jacobian(q, Jfull);
-    for (c = 0; c < STANFORD_N; ++c) {
-        Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
-        Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
-        Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
-        Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
-        Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
-        Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[12];
+    double A[12 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return STANFORD_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * STANFORD_N];
+        double Jt[6 * STANFORD_N];
+        stanford_jacobian(q, Jfull);
+        for (c = 0; c < STANFORD_N; ++c) {
+            Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
+            Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
+            Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
+            Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
+            Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
+            Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < STANFORD_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * STANFORD_N + c];
+            }
+        }
+        for (c = 6; c < 12; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = c - 6 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < STANFORD_N; ++c) {
-                    acc += Jt[i * STANFORD_N + c] * Jt[j * STANFORD_N + c];
+                for (qi = qk; qi < 12; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 6 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 12; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 12; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 12; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 12; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < STANFORD_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < STANFORD_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return STANFORD_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 12; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 12; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 12; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < STANFORD_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * STANFORD_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return STANFORD_NONFINITE;
+        }
+    }
+    return STANFORD_OK;
 }
 
 int stanford_rates_nullspace(const double q[STANFORD_N], const double twist[6], const double qdot_a[STANFORD_N], double qdot[STANFORD_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * STANFORD_N];
-    double Jt[6 * STANFORD_N];
-    stanford_jacobian(q, Jfull);
-    for (c = 0; c < STANFORD_N; ++c) {
-        Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
-        Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
-        Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
-        Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
-        Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
-        Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
-    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
-    for (i = 0; i < 6; ++i) {
-        for (c = 0; c < STANFORD_N; ++c) {
-            y[i] -= Jt[i * STANFORD_N + c] * qdot_a[c];
+    double w[6];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return STANFORD_NONFINITE;
         }
     }
     {
-        double S[6 * 6];
+        double Jfull[6 * STANFORD_N];
+        double Jt[6 * STANFORD_N];
+        stanford_jacobian(q, Jfull);
+        for (c = 0; c < STANFORD_N; ++c) {
+            Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
+            Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
+            Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
+            Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
+            Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
+            Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < STANFORD_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * STANFORD_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+        /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double acc = 0.0;
-                for (c = 0; c < STANFORD_N; ++c) {
-                    acc += Jt[i * STANFORD_N + c] * Jt[j * STANFORD_N + c];
-                }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
-            }
-        }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
-                singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
-            }
-        }
-        if (singular) {
             for (c = 0; c < STANFORD_N; ++c) {
-                qdot[c] = 0.0;
+                y[i] -= Jt[i * STANFORD_N + c] * qdot_a[c];
             }
-            return 1;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
-            }
-            y[i] /= S[i * 6 + i];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            y[i] /= S[i * 6 + i];
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < STANFORD_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return STANFORD_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 6; qi < 6; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 6; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 6; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < STANFORD_N; ++c) {
-        double acc = qdot_a[c];
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * STANFORD_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c] + qdot_a[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return STANFORD_NONFINITE;
+        }
+    }
+    return STANFORD_OK;
 }
 
 int stanford_manipulability_gradient(const double q[STANFORD_N], double grad[STANFORD_N])
 {
     int i;
-    int j;
     int k;
     int c;
     int singular = 0;
@@ -1208,82 +1555,142 @@ int stanford_manipulability_gradient(const double q[STANFORD_N], double grad[STA
     double Y[6 * STANFORD_N];
     double e[STANFORD_N];
     double Jd[6 * STANFORD_N];
-    double Jfull[6 * STANFORD_N];
-    double Jt[6 * STANFORD_N];
-    stanford_jacobian(q, Jfull);
-    for (c = 0; c < STANFORD_N; ++c) {
-        Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
-        Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
-        Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
-        Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
-        Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
-        Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
-    }
-    double S[6 * 6];
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j <= i; ++j) {
-            double acc = 0.0;
-            for (c = 0; c < STANFORD_N; ++c) {
-                acc += Jt[i * STANFORD_N + c] * Jt[j * STANFORD_N + c];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                grad[i] = 0.0;
             }
-            S[i * 6 + j] = acc;
-            S[j * 6 + i] = acc;
+
+            return STANFORD_NONFINITE;
         }
     }
-    double scale = 0.0;
-    for (k = 0; k < 6; ++k) {
-        if (S[k * 6 + k] > scale) {
-            scale = S[k * 6 + k];
+    {
+        double Jfull[6 * STANFORD_N];
+        double Jt[6 * STANFORD_N];
+        stanford_jacobian(q, Jfull);
+        for (c = 0; c < STANFORD_N; ++c) {
+            Jt[0 * STANFORD_N + c] = Jfull[0 * STANFORD_N + c];
+            Jt[1 * STANFORD_N + c] = Jfull[1 * STANFORD_N + c];
+            Jt[2 * STANFORD_N + c] = Jfull[2 * STANFORD_N + c];
+            Jt[3 * STANFORD_N + c] = Jfull[3 * STANFORD_N + c];
+            Jt[4 * STANFORD_N + c] = Jfull[4 * STANFORD_N + c];
+            Jt[5 * STANFORD_N + c] = Jfull[5 * STANFORD_N + c];
+        }
+        for (c = 0; c < STANFORD_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * STANFORD_N + c];
+            }
         }
     }
-    for (k = 0; k < 6 && !singular; ++k) {
-        double d = S[k * 6 + k];
-        for (j = 0; j < k; ++j) {
-            d -= S[k * 6 + j] * S[k * 6 + j];
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
         }
-        if (!(d > 1e-13 * scale)) {
-            singular = 1;
-        } else {
-            d = sqrt(d);
-            S[k * 6 + k] = d;
-            for (i = k + 1; i < 6; ++i) {
-                double x = S[i * 6 + k];
-                for (j = 0; j < k; ++j) {
-                    x -= S[i * 6 + j] * S[k * 6 + j];
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + k] = x / d;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 6; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 6; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
     }
     if (singular) {
-        for (c = 0; c < STANFORD_N; ++c) {
-            grad[c] = 0.0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            grad[i] = 0.0;
         }
-        return 1;
+
+        return STANFORD_SINGULAR;
     }
     for (k = 0; k < 6; ++k) {
-        w *= S[k * 6 + k];
+        w *= fabs(A_r[k]);
     }
-    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
-    for (c = 0; c < STANFORD_N; ++c) {
-        double y[6];
-        for (i = 0; i < 6; ++i) {
-            y[i] = Jt[i * STANFORD_N + c];
+    /* Y = (J_t J_t^T)^-1 J_t = (J_t^+)^T, one row (J_t^+ e_i) at a time */
+    for (i = 0; i < 6; ++i) {
+        double v[6];
+        for (k = 0; k < 6; ++k) {
+            v[k] = k == i ? 1.0 : 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 6; ++qk) {
+                double acc = v[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 6 + qk] * e[qi];
+                }
+                e[qk] = acc / A_r[qk];
             }
-            y[i] /= S[i * 6 + i];
-        }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+            for (qi = 6; qi < 6; ++qi) {
+                e[qi] = 0.0;
             }
-            y[i] /= S[i * 6 + i];
+            for (qk = 6 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * e[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    e[qi] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        for (i = 0; i < 6; ++i) {
-            Y[i * STANFORD_N + c] = y[i];
+        for (c = 0; c < STANFORD_N; ++c) {
+            Y[i * STANFORD_N + c] = e[c];
         }
     }
     for (c = 0; c < STANFORD_N; ++c) {
@@ -1304,7 +1711,20 @@ int stanford_manipulability_gradient(const double q[STANFORD_N], double grad[STA
         }
         grad[k] = w * acc;
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(grad[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                grad[i] = 0.0;
+            }
+
+            return STANFORD_NONFINITE;
+        }
+    }
+    return STANFORD_OK;
 }
 
 int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[STANFORD_N], double dt, int scheme, int orientation, double q_next[STANFORD_N], double qd_next[STANFORD_N], double e[6])
@@ -1325,8 +1745,57 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
     double x[STANFORD_N];
     double A3[9];
     double b3[3];
-    int piv3[3];
+    double w3[3];
     double nq;
+    double B3[3 * 3];
+    double B3_beta[3];
+    double B3_r[3];
+    int B3_perm[3];
+    double A[6 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(qd[i]);
+        }
+        for (i = 0; i < 7; ++i) {
+            bad |= !isfinite(pose_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(v_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(a_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(K[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(KD[i]);
+        }
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        bad |= !isfinite(dt);
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < STANFORD_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return STANFORD_NONFINITE;
+        }
+    }
     double Jfull[6 * STANFORD_N];
     double Jt[6 * STANFORD_N];
     stanford_jacobian(q, Jfull);
@@ -1346,11 +1815,11 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
         qd_next[c] = 0.0;
     }
     if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
-        return 2;
+        return STANFORD_BAD_ARGUMENT;
     }
     nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
     if (!(nq > 0.0)) {
-        return 2;
+        return STANFORD_BAD_ARGUMENT;
     }
     for (c = 0; c < 4; ++c) {
         Qd[c] = pose_d[3 + c] / nq;
@@ -1417,62 +1886,100 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
                     b3[i] += A3[j * 3 + i] * v_d[3 + j];
                 }
             }
+            /* L w = b: least-norm solve with A = L^T */
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = A3[j * 3 + i];
+                }
+            }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
+                        }
+                    }
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
                     }
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
             if (singular) {
-                return 1;
+                return STANFORD_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
-            }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         }
     } else if (orientation == 1) {
@@ -1531,8 +2038,8 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
         e[3] = atan2(sin(ald - al), cos(ald - al));
         e[4] = atan2(sin(bed - be), cos(bed - be));
         e[5] = atan2(sin(gad - ga), cos(gad - ga));
-        if (!(fabs(sb) > 1e-12)) {
-            return 1;
+        if (!(fabs(sb) > 5.329070518200751e-15)) {
+            return STANFORD_SINGULAR;
         }
         /* w = T(phi) phidot */
         Tphi[0] = 0.0;
@@ -1554,125 +2061,195 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
             }
         } else if (scheme == 1) {
             /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 9; ++i) {
+                B3[i] = Tphi[i];
+            }
             for (i = 0; i < 3; ++i) {
                 b3[i] = K[3 + i] * e[3 + i];
-                for (j = 0; j < 3; ++j) {
-                    A3[i * 3 + j] = Tphi[j * 3 + i];
-                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
+            if (singular) {
+                return STANFORD_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         } else {
             /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
             double Tdot[9];
-            for (i = 0; i < 9; ++i) {
-                A3[i] = Tphi[i];
-            }
             for (i = 0; i < 3; ++i) {
-                phid[i] = W[3 + i];
+                b3[i] = W[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = Tphi[j * 3 + i];
+                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = phid[k];
-                phid[k] = phid[piv3[k]];
-                phid[piv3[k]] = t;
+            if (singular) {
+                return STANFORD_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    phid[i] -= A3[i * 3 + k] * phid[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * phid[qi];
+                    }
+                    phid[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    phid[i] -= A3[i * 3 + j] * phid[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    phid[qi] = 0.0;
                 }
-                phid[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * phid[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        phid[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             Tdot[0] = 0.0;
             Tdot[1] = -ca * phid[0];
@@ -1728,66 +2305,96 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
         y[3] = target[3] - Jdqd[3];
         y[4] = target[4] - Jdqd[4];
         y[5] = target[5] - Jdqd[5];
-        (void)qdot_a;   /* no null space in a square task */
-        {
-            int piv[6];
-            {
-                double amax = 0.0;
-                for (i = 0; i < 6 * 6; ++i) {
-                    if (fabs(Jt[i]) > amax) {
-                        amax = fabs(Jt[i]);
-                    }
-                }
-                for (k = 0; k < 6 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 6; ++i) {
-                        if (fabs(Jt[i * 6 + k]) > fabs(Jt[p * 6 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv[k] = p;
-                    if (!(fabs(Jt[p * 6 + k]) > 1e-12 * amax)) {
-                        singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 6; ++j) {
-                                const double t = Jt[k * 6 + j];
-                                Jt[k * 6 + j] = Jt[p * 6 + j];
-                                Jt[p * 6 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 6; ++i) {
-                            const double m = Jt[i * 6 + k] / Jt[k * 6 + k];
-                            Jt[i * 6 + k] = m;
-                            for (j = k + 1; j < 6; ++j) {
-                                Jt[i * 6 + j] -= m * Jt[k * 6 + j];
-                            }
-                        }
-                    }
-                }
-            }
-            if (singular) {
-                return 1;
-            }
-            for (k = 0; k < 6; ++k) {
-                const double t = y[k];
-                y[k] = y[piv[k]];
-                y[piv[k]] = t;
-            }
-            for (k = 0; k < 6; ++k) {
-                for (i = k + 1; i < 6; ++i) {
-                    y[i] -= Jt[i * 6 + k] * y[k];
-                }
-            }
-            for (i = 6 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 6; ++j) {
-                    y[i] -= Jt[i * 6 + j] * y[j];
-                }
-                y[i] /= Jt[i * 6 + i];
+        for (c = 0; c < STANFORD_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * STANFORD_N + c];
             }
         }
-        for (c = 0; c < STANFORD_N; ++c) {
-            x[c] = y[c];
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < 6; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < 6; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < 6; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 6; ++qi) {
+                        acc += A[qi * 6 + qj] * A[qi * 6 + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < 6; ++qi) {
+                        const double x = A[qi * 6 + qk];
+                        A[qi * 6 + qk] = A[qi * 6 + best];
+                        A[qi * 6 + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * 6 + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * 6 + qk] -= alpha;
+                for (qi = qk; qi < 6; ++qi) {
+                    vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < 6; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 6; ++qi) {
+                        acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < 6; ++qi) {
+                        A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < 6; ++qk) {
+                if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            return STANFORD_SINGULAR;
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 6; ++qk) {
+                double acc = y[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 6 + qk] * x[qi];
+                }
+                x[qk] = acc / A_r[qk];
+            }
+            for (qi = 6; qi < 6; ++qi) {
+                x[qi] = 0.0;
+            }
+            for (qk = 6 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 6; ++qi) {
+                    acc += A[qi * 6 + qk] * x[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 6; ++qi) {
+                    x[qi] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
     }
     for (c = 0; c < STANFORD_N; ++c) {
@@ -1799,5 +2406,30 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
             qd_next[c] = x[c];
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(q_next[i]);
+        }
+        for (i = 0; i < STANFORD_N; ++i) {
+            bad |= !isfinite(qd_next[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(e[i]);
+        }
+        if (bad) {
+            for (i = 0; i < STANFORD_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < STANFORD_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return STANFORD_NONFINITE;
+        }
+    }
+    return STANFORD_OK;
 }

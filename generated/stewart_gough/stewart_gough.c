@@ -541,6 +541,22 @@ int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double 
     double X[STEWART_GOUGH_M * STEWART_GOUGH_N];
     double Jp[6 * STEWART_GOUGH_M];
     int c;
+    {
+        int bad = 0;
+        for (i = 0; i < STEWART_GOUGH_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return STEWART_GOUGH_NONFINITE;
+        }
+    }
     stewart_gough_Kstar(theta, phi, A);
     scale = 0.0;
     for (i = 0; i < STEWART_GOUGH_M * STEWART_GOUGH_M; ++i) {
@@ -561,7 +577,11 @@ int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double 
         }
         piv[k] = best;
         if (!(big > 1e-12 * scale)) {
-            return 2;
+            for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+        Jeq[i] = 0.0;
+    }
+
+    return STEWART_GOUGH_SINGULAR;
         }
         if (best != k) {
             for (j = 0; j < STEWART_GOUGH_M; ++j) {
@@ -613,7 +633,20 @@ int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double 
             Jeq[i * STEWART_GOUGH_N + c] = acc;
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return STEWART_GOUGH_NONFINITE;
+        }
+    }
+    return STEWART_GOUGH_OK;
 }
 
 int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[STEWART_GOUGH_M])
@@ -632,6 +665,19 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
     int status = 0;
     int it;
     int h;
+    {
+        int bad = 0;
+        for (i = 0; i < STEWART_GOUGH_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        if (bad) {
+            
+            return STEWART_GOUGH_NONFINITE;
+        }
+    }
     for (i = 0; i < STEWART_GOUGH_M; ++i) {
         guess[i] = phi[i];
     }
@@ -646,10 +692,10 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
         double big_step = 0.0;
         double big_phi = 0.0;
         if (norm <= 1e-12) {
-            return 0;
+            break;
         }
         if (norm != norm || it == 50) {
-            status = 1;
+            status = STEWART_GOUGH_NOT_CONVERGED;
             break;
         }
         stewart_gough_Kstar(theta, phi, A);
@@ -672,7 +718,7 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
             }
             piv[k] = best;
             if (!(big > 1e-12 * scale)) {
-                status = 2;
+                status = STEWART_GOUGH_SINGULAR;
                 break;
             }
             if (best != k) {
@@ -727,7 +773,7 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
             for (i = 0; i < STEWART_GOUGH_M; ++i) {
                 phi[i] += step[i];
             }
-            return 0;
+            break;
         }
         for (h = 0; h < 31; ++h) {
             for (i = 0; i < STEWART_GOUGH_M; ++i) {
@@ -749,8 +795,18 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
         }
         norm = r;
     }
-    for (i = 0; i < STEWART_GOUGH_M; ++i) {
-        phi[i] = guess[i];
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = STEWART_GOUGH_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            phi[i] = guess[i];
+        }
     }
     return status;
 }

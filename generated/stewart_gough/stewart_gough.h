@@ -11,6 +11,13 @@
  * J_eq = J - J* K*^-1 K holds on the constraint manifold (solve_passive puts phi there)
  * layout: matrices are row-major, entry (r, c) of an R x C matrix at [r*C + c]
  * units: metres and radians
+ * status: every function that can fail returns int: STEWART_GOUGH_OK 0,
+ *   STEWART_GOUGH_SINGULAR 1, STEWART_GOUGH_NOT_CONVERGED 2, STEWART_GOUGH_NONFINITE 3,
+ *   STEWART_GOUGH_BAD_ARGUMENT 4; on a non-zero status array outputs are zero (in/out
+ *   guesses keep their value, clik_step keeps q_next = q); status 0 means every output is
+ *   finite. Non-finite inputs (every slot, by-value ones included) give
+ *   STEWART_GOUGH_NONFINITE. void and value functions cannot fail: finite inputs give
+ *   finite outputs
  * scalar: double
  * geometry: baked in (rb = 1.0, rp = 0.6, beta_b = 0.26179938779914946, beta_p = 0.7853981633974483)
  * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
@@ -38,6 +45,13 @@ extern "C" {
 
 #define STEWART_GOUGH_N 6
 #define STEWART_GOUGH_M 6
+
+/* Status codes returned by every function that can fail (derive.codegen.status). */
+#define STEWART_GOUGH_OK 0  /* ok: every output finite and as documented */
+#define STEWART_GOUGH_SINGULAR 1  /* singular: rank-deficient matrix or representation singularity */
+#define STEWART_GOUGH_NOT_CONVERGED 2  /* an iteration did not converge */
+#define STEWART_GOUGH_NONFINITE 3  /* a NaN or infinite input, or a result that overflowed */
+#define STEWART_GOUGH_BAD_ARGUMENT 4  /* an enumeration out of range or a zero quaternion */
 
 /*
  * Loop-closure equations eta(theta, phi) (6), zero on the constraint manifold; rows:
@@ -119,13 +133,13 @@ double stewart_gough_kstar_rcond(const double theta[STEWART_GOUGH_N], const doub
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
  * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). C returns 0, or 2 when K* is numerically singular (a pivot below
- * 1e-12 of its largest entry, float builds 1e-6), leaving Jeq unwritten; Python returns
- * (Jeq, status) with Jeq NaN there.
+ * pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
+ * below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
+ * or result, with Jeq = 0 on either; Python returns (Jeq, status).
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   Jeq[6*STEWART_GOUGH_N] (out): row-major 6xN, twist [v; w]
- *   returns: 0 ok; 2 K* numerically singular
+ *   returns: 0 ok; 1 K* numerically singular; 3 non-finite input or result
  */
 int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double Jeq[6 * STEWART_GOUGH_N]);
 
@@ -134,12 +148,12 @@ int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double 
  * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
  * step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
  * max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
- * (1 + max |phi|)), 1 after 50 iterations without that, 2 when K* is singular; on failure
- * phi keeps the guess.
+ * (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
+ * (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   phi[STEWART_GOUGH_M] (in/out): the solution
- *   returns: 0 converged; 1 no convergence; 2 K* numerically singular
+ *   returns: 0 converged; 1 K* numerically singular; 2 no convergence; 3 non-finite input or solution
  */
 int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[STEWART_GOUGH_M]);
 

@@ -15,9 +15,14 @@ statics: wrench [f; n] = force and moment about the tool origin, base frame; tau
   [f; n]
 inverse kinematics: task rows vx, vy, vz, wx, wy, wz of [v; w] (default: rows of J not
   identically zero); M = 6
-inverse kinematics: LU with partial pivoting (square), Cholesky of J_t J_t^T (+
-  lambda^2 I) otherwise, written out in fixed-size loops; int results are status codes,
-  0 = ok; libm sqrt, fabs, sin, cos, atan2
+inverse kinematics: least-norm solves by Householder QR with column pivoting of J_t^T
+  (stacked with lambda I for damped least squares), written out in fixed-size loops;
+  rank test |R_kk| <= tol |R_00|, tol = 8 max(M, N) eps (derive.codegen.status)
+status: every function that can fail returns int: OK 0, SINGULAR 1, NOT_CONVERGED 2,
+  NONFINITE 3, BAD_ARGUMENT 4; on a non-zero status array outputs are zero (in/out
+  guesses keep their value, clik_step keeps q_next = q); status 0 means every output is
+  finite. Non-finite inputs (every slot, by-value ones included) give NONFINITE. void
+  and value functions cannot fail: finite inputs give finite outputs
 
 Every function takes one configuration, shape (N,), or a batch, shape (..., N), and returns
 (..., rows, cols). Real inputs of shape (N,) run on the math module (fastest for one call);
@@ -30,6 +35,13 @@ import numpy as np
 
 N = 6
 M = 6
+
+# status codes (derive.codegen.status), the same values as the C header's
+OK = 0  # ok: every output finite and as documented
+SINGULAR = 1  # singular: rank-deficient matrix or representation singularity
+NOT_CONVERGED = 2  # an iteration did not converge
+NONFINITE = 3  # a NaN or infinite input, or a result that overflowed
+BAD_ARGUMENT = 4  # an enumeration out of range or a zero quaternion
 
 _sin, _cos, _sqrt = math.sin, math.cos, math.sqrt
 _asarray, _ndarray, _F64 = np.asarray, np.ndarray, np.dtype(float)
@@ -350,11 +362,12 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t19 = c1*t11
     t20 = s1*t10
     t21 = -t19 - t20
-    t22 = 1.0/sqrt(t12)
-    t23 = -t21*t22
-    t24 = t13*t21
-    t25 = c234*t0
-    return (c1*t1 - s1*t5, c1*t8, -c1*t7, -c1*t6, c1*t25 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t8, -s1*t7, -s1*t6, s1*t25 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 1.0, t18, t18, t18, -c234 + s5*t24*s234*s234, 0.0, 0.0, t23, t23, t23, s234*t16*t22, 0.0, 0.0, t17, t17, t17, s234*t24, 1.0)
+    t22 = sqrt(t12)
+    t23 = 1.0/t22
+    t24 = -t21*t23
+    t25 = t13*t21
+    t26 = c234*t0
+    return (c1*t1 - s1*t5, c1*t8, -c1*t7, -c1*t6, c1*t26 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t8, -s1*t7, -s1*t6, s1*t26 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 1.0, t18, t18, t18, -c234 + s5*t25*s234*s234, 0.0, 0.0, t24, t24, t24, s234*t16*t23, 0.0, 0.0, t17, t17, t17, s234*t25, 1.0, t22)
 
 
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -389,30 +402,56 @@ def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t19 = c1*t11
     t20 = s1*t10
     t21 = -t19 - t20
-    t22 = 1.0/sqrt(t12)
-    t23 = -t21*t22
-    t24 = t13*t21
-    t25 = c234*t0
-    return (c1*t1 - s1*t5, c1*t8, -c1*t7, -c1*t6, c1*t25 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t8, -s1*t7, -s1*t6, s1*t25 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 1.0, t18, t18, t18, -c234 + s5*t24*s234*s234, 0.0, 0.0, t23, t23, t23, s234*t16*t22, 0.0, 0.0, t17, t17, t17, s234*t24, 1.0)
+    t22 = sqrt(t12)
+    t23 = 1.0/t22
+    t24 = -t21*t23
+    t25 = t13*t21
+    t26 = c234*t0
+    return (c1*t1 - s1*t5, c1*t8, -c1*t7, -c1*t6, c1*t26 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t8, -s1*t7, -s1*t6, s1*t26 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 1.0, t18, t18, t18, -c234 + s5*t25*s234*s234, 0.0, 0.0, t24, t24, t24, s234*t16*t23, 0.0, 0.0, t17, t17, t17, s234*t25, 1.0, t22)
 
 
 _ANALYTICAL_JACOBIAN_ZYZ_JA = struct.Struct("36d").pack
+_ANALYTICAL_JACOBIAN_ZYZ_GUARD = struct.Struct("1d").pack
+
+
+def _analytical_jacobian_zyz_values(q):
+    """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
+    phi_dot] = JA qd with phi the ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha)
+    Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0. Returns SINGULAR
+    (JA = 0) where sin(beta) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+    derive.codegen.status, NONFINITE for a non-finite q.
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    returns: JA (..., 6, 6), guard (..., 1)
+    ops: 56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt
+    """
+    q = _asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_zyz(*q.tolist())
+        return (_ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*flat[0:36]))), _ndarray((), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_GUARD(*flat[36:37]))), )
+    return _batch(_analytical_jacobian_zyz_np, (q,), (6,), ((6, 6), ()),
+                  ())
 
 
 def analytical_jacobian_zyz(q):
     """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
     phi_dot] = JA qd with phi the ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha)
-    Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0.
+    Ry(beta) Rz(gamma), branch sin(beta) > 0, singular where sin(beta) = 0. Returns SINGULAR
+    (JA = 0) where sin(beta) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+    derive.codegen.status, NONFINITE for a non-finite q.
 
-    q: (..., 6) joint positions (rad for revolute, m for prismatic)
-    returns: JA (..., 6, 6)
-    ops: 56 mul, 21 add, 2 div, 9 neg, 5 cos, 5 sin, 1 sqrt
+    returns (JA (..., 6, 6), status): SINGULAR with zeros where the guard
+    is <= 5.329070518200751e-15, NONFINITE for a non-finite input or output
     """
+    finite = np.ones(np.broadcast_shapes(np.shape(q)[:-1], ), dtype=bool)
     q = _asarray(q)
-    if q.shape == (6,) and q.dtype.kind in "fiu":
-        return _ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_ZYZ_JA(*_analytical_jacobian_zyz(*q.tolist()))))
-    return _batch(_analytical_jacobian_zyz_np, (q,), (6,), ((6, 6),),
-                  ())
+    finite &= np.isfinite(q).all(axis=-1)
+    with np.errstate(all="ignore"):
+        values, guard = _analytical_jacobian_zyz_values(np.where(finite[..., None], q, 0))
+        status = np.where(~finite, NONFINITE, np.where(np.real(guard) > 5.329070518200751e-15, OK, SINGULAR))
+        status = np.where((status == OK) & ~np.isfinite(values).all(axis=(-1, -2, )), NONFINITE, status)
+    values = np.where((status == OK)[..., None, None], values, 0)
+    return values, (int(status) if status.ndim == 0 else status)
 
 
 def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
@@ -460,15 +499,16 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     t25 = c1*c5 + s1*t24
     t26 = c1*t24 - c5*s1
     t27 = t13*t26 + t14*t25
-    t28 = 1.0/sqrt(t15)
-    t29 = -t23*t28
-    t30 = -c234*s6 - s234*t10
-    t31 = t20*t30
-    t32 = s234*t16
-    t33 = c234*t0
-    t34 = t16*t27
-    t35 = t23*t32
-    return (c1*t1 - s1*t5, c1*t9, -c1*t8, -c1*t7, c1*t33 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t9, -s1*t8, -s1*t7, s1*t33 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 0.0, t20, t20, t20, t35, t34, 0.0, t29, t29, t29, s234*t19*t28, t28*(t13*t25 - t14*t26), 1.0, t31, t31, t31, -c234 + t30*t35, -t6 + t30*t34)
+    t28 = sqrt(t15)
+    t29 = 1.0/t28
+    t30 = -t23*t29
+    t31 = -c234*s6 - s234*t10
+    t32 = t20*t31
+    t33 = s234*t16
+    t34 = c234*t0
+    t35 = t16*t27
+    t36 = t23*t33
+    return (c1*t1 - s1*t5, c1*t9, -c1*t8, -c1*t7, c1*t34 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t9, -s1*t8, -s1*t7, s1*t34 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 0.0, t20, t20, t20, t36, t35, 0.0, t30, t30, t30, s234*t19*t29, t29*(t13*t25 - t14*t26), 1.0, t32, t32, t32, -c234 + t31*t36, -t6 + t31*t35, t28)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -510,34 +550,60 @@ def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     t25 = c1*c5 + s1*t24
     t26 = c1*t24 - c5*s1
     t27 = t13*t26 + t14*t25
-    t28 = 1.0/sqrt(t15)
-    t29 = -t23*t28
-    t30 = -c234*s6 - s234*t10
-    t31 = t20*t30
-    t32 = s234*t16
-    t33 = c234*t0
-    t34 = t16*t27
-    t35 = t23*t32
-    return (c1*t1 - s1*t5, c1*t9, -c1*t8, -c1*t7, c1*t33 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t9, -s1*t8, -s1*t7, s1*t33 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 0.0, t20, t20, t20, t35, t34, 0.0, t29, t29, t29, s234*t19*t28, t28*(t13*t25 - t14*t26), 1.0, t31, t31, t31, -c234 + t30*t35, -t6 + t30*t34)
+    t28 = sqrt(t15)
+    t29 = 1.0/t28
+    t30 = -t23*t29
+    t31 = -c234*s6 - s234*t10
+    t32 = t20*t31
+    t33 = s234*t16
+    t34 = c234*t0
+    t35 = t16*t27
+    t36 = t23*t33
+    return (c1*t1 - s1*t5, c1*t9, -c1*t8, -c1*t7, c1*t34 + s1*t2, 0.0, c1*t5 + s1*t1, s1*t9, -s1*t8, -s1*t7, s1*t34 - c1*t2, 0.0, 0.0, -t5, -t4, -t3, -s234*t0, 0.0, 0.0, t20, t20, t20, t36, t35, 0.0, t30, t30, t30, s234*t19*t29, t29*(t13*t25 - t14*t26), 1.0, t32, t32, t32, -c234 + t31*t36, -t6 + t31*t35, t28)
 
 
 _ANALYTICAL_JACOBIAN_RPY_JA = struct.Struct("36d").pack
+_ANALYTICAL_JACOBIAN_RPY_GUARD = struct.Struct("1d").pack
+
+
+def _analytical_jacobian_rpy_values(q):
+    """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
+    phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
+    Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0. Returns SINGULAR (JA =
+    0) where cos(pitch) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+    derive.codegen.status, NONFINITE for a non-finite q.
+
+    q: (..., 6) joint positions (rad for revolute, m for prismatic)
+    returns: JA (..., 6, 6), guard (..., 1)
+    ops: 71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt
+    """
+    q = _asarray(q)
+    if q.shape == (6,) and q.dtype.kind in "fiu":
+        flat = _analytical_jacobian_rpy(*q.tolist())
+        return (_ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*flat[0:36]))), _ndarray((), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_GUARD(*flat[36:37]))), )
+    return _batch(_analytical_jacobian_rpy_np, (q,), (6,), ((6, 6), ()),
+                  ())
 
 
 def analytical_jacobian_rpy(q):
     """Analytical Jacobian JA (6xN, row-major) in the base frame at the tool origin: [v;
     phi_dot] = JA qd with phi the roll-pitch-yaw (roll, pitch, yaw), R = Rz(yaw) Ry(pitch)
-    Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0.
+    Rx(roll), branch cos(pitch) > 0, singular where cos(pitch) = 0. Returns SINGULAR (JA =
+    0) where cos(pitch) <= 5.33e-15 (float 2.86e-06), the 3x3 rank tolerance of
+    derive.codegen.status, NONFINITE for a non-finite q.
 
-    q: (..., 6) joint positions (rad for revolute, m for prismatic)
-    returns: JA (..., 6, 6)
-    ops: 71 mul, 28 add, 2 div, 9 neg, 6 cos, 6 sin, 1 sqrt
+    returns (JA (..., 6, 6), status): SINGULAR with zeros where the guard
+    is <= 5.329070518200751e-15, NONFINITE for a non-finite input or output
     """
+    finite = np.ones(np.broadcast_shapes(np.shape(q)[:-1], ), dtype=bool)
     q = _asarray(q)
-    if q.shape == (6,) and q.dtype.kind in "fiu":
-        return _ndarray((6, 6), _F64, bytearray(_ANALYTICAL_JACOBIAN_RPY_JA(*_analytical_jacobian_rpy(*q.tolist()))))
-    return _batch(_analytical_jacobian_rpy_np, (q,), (6,), ((6, 6),),
-                  ())
+    finite &= np.isfinite(q).all(axis=-1)
+    with np.errstate(all="ignore"):
+        values, guard = _analytical_jacobian_rpy_values(np.where(finite[..., None], q, 0))
+        status = np.where(~finite, NONFINITE, np.where(np.real(guard) > 5.329070518200751e-15, OK, SINGULAR))
+        status = np.where((status == OK) & ~np.isfinite(values).all(axis=(-1, -2, )), NONFINITE, status)
+    values = np.where((status == OK)[..., None, None], values, 0)
+    return values, (int(status) if status.ndim == 0 else status)
 
 
 def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin, cos=_cos, sqrt=_sqrt):
@@ -1118,29 +1184,66 @@ def joint_limits_gradient(q):
 
 
 def rates_inverse(q, twist):
-    """Joint rates qdot = J_t^-1 v_t (LU with partial pivoting). Returns 0, or 1 with qdot = 0
-    when J_t is singular (a pivot below 1e-12, float 1e-6, of max |J_t|). On the task rows
-    vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+    """Joint rates qdot = J_t^-1 v_t (pivoted QR of J_t^T). Returns 0, or SINGULAR with qdot =
+    0 when J_t is rank-deficient, NONFINITE for a NaN or infinite input. On the task rows
+    vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank test: pivoted
+    QR of J_t^T, |R_kk| <= 1.07e-14 |R_00| (float 5.72e-06).
     """
+    def _qr(A, tol):
+        A = np.array(A, dtype=float)
+        rows, cols = A.shape
+        perm = list(range(cols))
+        beta = np.zeros(cols)
+        r = np.zeros(cols)
+        for k in range(cols):
+            norms = np.sum(A[k:, k:] ** 2, axis=0)
+            best = k + int(np.argmax(norms))
+            if best != k:
+                perm[k], perm[best] = perm[best], perm[k]
+                A[:, [k, best]] = A[:, [best, k]]
+            alpha = np.sqrt(norms[best - k])
+            if A[k, k] > 0:
+                alpha = -alpha
+            r[k] = alpha
+            A[k, k] -= alpha
+            vv = A[k:, k] @ A[k:, k]
+            beta[k] = 2.0 / vv if vv > 0 else 0.0
+            A[k:, k + 1:] -= np.outer(A[k:, k], beta[k] * (A[k:, k] @ A[k:, k + 1:]))
+        if not np.all(np.abs(r) > tol * abs(r[0])):
+            return None
+        return A, beta, r, perm
+
+
+    def _qr_solve(F, v):
+        A, beta, r, perm = F
+        rows, cols = A.shape
+        w = np.zeros(rows)
+        for k in range(cols):
+            w[k] = (v[perm[k]] - A[:k, k] @ w[:k]) / r[k]
+        for k in range(cols - 1, -1, -1):
+            w[k:] -= beta[k] * (A[k:, k] @ w[k:]) * A[k:, k]
+        return w
+
+
+    def _finite(*xs):
+        return all(np.all(np.isfinite(x)) for x in xs)
+
+
     def _one(q, twist):
+        zero = np.zeros(6)
+        if not _finite(q, twist):
+            return zero, NONFINITE
         Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
         y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
-        zero = np.zeros(6)
-        # LU with partial pivoting, the pivot test of the C code
-        A = Jt.copy()
-        amax = np.abs(A).max()
-        for k in range(6):
-            p = k + int(np.argmax(np.abs(A[k:, k])))
-            if not abs(A[p, k]) > 1e-12 * amax:
-                return zero
-            A[[k, p]] = A[[p, k]]
-            y[[k, p]] = y[[p, k]]
-            A[k + 1:, k] /= A[k, k]
-            A[k + 1:, k + 1:] -= np.outer(A[k + 1:, k], A[k, k + 1:])
-            y[k + 1:] -= A[k + 1:, k] * y[k]
-        for i in range(6 - 1, -1, -1):
-            y[i] = (y[i] - A[i, i + 1:] @ y[i + 1:]) / A[i, i]
-        return y
+        A = Jt.T
+        F = _qr(A, 1.0658141036401503e-14)
+        if F is None:
+            return zero, SINGULAR
+        with np.errstate(all="ignore"):
+            qdot = _qr_solve(F, y)[:6]
+        if not _finite(qdot):
+            return zero, NONFINITE
+        return qdot, OK
 
 
     _args = []
@@ -1151,38 +1254,76 @@ def rates_inverse(q, twist):
     if not _batch:
         return _one(*_args)
     _out = [np.empty(_batch + s) for s in ((6,), )]
+    _out.append(np.empty(_batch, dtype=int))
     for _idx in np.ndindex(*_batch):
         _res = _one(*[a[_idx] if a.ndim else a for a in _args])
-        _res = _res if isinstance(_res, tuple) else (_res,)
         for _o, _r in zip(_out, _res):
             _o[_idx] = _r
-    return _out[0] if len(_out) == 1 else tuple(_out)
+    return tuple(_out)
 
 
 def rates_pinv(q, twist):
     """Joint rates qdot = J_t^+ v_t = J_t^T (J_t J_t^T)^-1 v_t, the least-norm solution
-    (Cholesky of J_t J_t^T). Returns 0, or 1 with qdot = 0 when J_t J_t^T is singular (a
-    Cholesky pivot below 1e-13, float 1e-6, of its largest diagonal entry). On the task rows
-    vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero).
+    (pivoted QR of J_t^T). Returns 0, or SINGULAR with qdot = 0 when J_t is rank-deficient,
+    NONFINITE for a NaN or infinite input. On the task rows vx, vy, vz, wx, wy, wz (default:
+    the rows of J not identically zero); rank test: pivoted QR of J_t^T, |R_kk| <= 1.07e-14
+    |R_00| (float 5.72e-06).
     """
+    def _qr(A, tol):
+        A = np.array(A, dtype=float)
+        rows, cols = A.shape
+        perm = list(range(cols))
+        beta = np.zeros(cols)
+        r = np.zeros(cols)
+        for k in range(cols):
+            norms = np.sum(A[k:, k:] ** 2, axis=0)
+            best = k + int(np.argmax(norms))
+            if best != k:
+                perm[k], perm[best] = perm[best], perm[k]
+                A[:, [k, best]] = A[:, [best, k]]
+            alpha = np.sqrt(norms[best - k])
+            if A[k, k] > 0:
+                alpha = -alpha
+            r[k] = alpha
+            A[k, k] -= alpha
+            vv = A[k:, k] @ A[k:, k]
+            beta[k] = 2.0 / vv if vv > 0 else 0.0
+            A[k:, k + 1:] -= np.outer(A[k:, k], beta[k] * (A[k:, k] @ A[k:, k + 1:]))
+        if not np.all(np.abs(r) > tol * abs(r[0])):
+            return None
+        return A, beta, r, perm
+
+
+    def _qr_solve(F, v):
+        A, beta, r, perm = F
+        rows, cols = A.shape
+        w = np.zeros(rows)
+        for k in range(cols):
+            w[k] = (v[perm[k]] - A[:k, k] @ w[:k]) / r[k]
+        for k in range(cols - 1, -1, -1):
+            w[k:] -= beta[k] * (A[k:, k] @ w[k:]) * A[k:, k]
+        return w
+
+
+    def _finite(*xs):
+        return all(np.all(np.isfinite(x)) for x in xs)
+
+
     def _one(q, twist):
+        zero = np.zeros(6)
+        if not _finite(q, twist):
+            return zero, NONFINITE
         Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
         y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
-        zero = np.zeros(6)
-        S = Jt @ Jt.T
-        scale = S.diagonal().max()
-        L = np.zeros_like(S)
-        for k in range(6):
-            d = S[k, k] - L[k, :k] @ L[k, :k]
-            if not d > 1e-13 * scale:
-                return zero
-            L[k, k] = np.sqrt(d)
-            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
-        for i in range(6):
-            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
-        for i in range(6 - 1, -1, -1):
-            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
-        return Jt.T @ y
+        A = Jt.T
+        F = _qr(A, 1.0658141036401503e-14)
+        if F is None:
+            return zero, SINGULAR
+        with np.errstate(all="ignore"):
+            qdot = _qr_solve(F, y)[:6]
+        if not _finite(qdot):
+            return zero, NONFINITE
+        return qdot, OK
 
 
     _args = []
@@ -1193,38 +1334,77 @@ def rates_pinv(q, twist):
     if not _batch:
         return _one(*_args)
     _out = [np.empty(_batch + s) for s in ((6,), )]
+    _out.append(np.empty(_batch, dtype=int))
     for _idx in np.ndindex(*_batch):
         _res = _one(*[a[_idx] if a.ndim else a for a in _args])
-        _res = _res if isinstance(_res, tuple) else (_res,)
         for _o, _r in zip(_out, _res):
             _o[_idx] = _r
-    return _out[0] if len(_out) == 1 else tuple(_out)
+    return tuple(_out)
 
 
 def rates_dls(q, twist, lambda_):
     """Damped least squares qdot = J_t^T (J_t J_t^T + lambda^2 I)^-1 v_t, the minimiser of |v_t
-    - J_t qdot|^2 + lambda^2 |qdot|^2 (Cholesky). lambda > 0 keeps it defined at
-    singularities; with lambda = 0 at a singularity qdot = 0. On the task rows vx, vy, vz,
-    wx, wy, wz (default: the rows of J not identically zero).
+    - J_t qdot|^2 + lambda^2 |qdot|^2 (pivoted QR of [J_t^T; lambda I]). lambda > 0 keeps it
+    defined at singularities; returns SINGULAR (qdot = 0) when [J_t^T; lambda I] fails the
+    rank test (lambda = 0 at a singularity), NONFINITE for a NaN or infinite input. On the
+    task rows vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank
+    test: pivoted QR of J_t^T, |R_kk| <= 1.07e-14 |R_00| (float 5.72e-06).
     """
+    def _qr(A, tol):
+        A = np.array(A, dtype=float)
+        rows, cols = A.shape
+        perm = list(range(cols))
+        beta = np.zeros(cols)
+        r = np.zeros(cols)
+        for k in range(cols):
+            norms = np.sum(A[k:, k:] ** 2, axis=0)
+            best = k + int(np.argmax(norms))
+            if best != k:
+                perm[k], perm[best] = perm[best], perm[k]
+                A[:, [k, best]] = A[:, [best, k]]
+            alpha = np.sqrt(norms[best - k])
+            if A[k, k] > 0:
+                alpha = -alpha
+            r[k] = alpha
+            A[k, k] -= alpha
+            vv = A[k:, k] @ A[k:, k]
+            beta[k] = 2.0 / vv if vv > 0 else 0.0
+            A[k:, k + 1:] -= np.outer(A[k:, k], beta[k] * (A[k:, k] @ A[k:, k + 1:]))
+        if not np.all(np.abs(r) > tol * abs(r[0])):
+            return None
+        return A, beta, r, perm
+
+
+    def _qr_solve(F, v):
+        A, beta, r, perm = F
+        rows, cols = A.shape
+        w = np.zeros(rows)
+        for k in range(cols):
+            w[k] = (v[perm[k]] - A[:k, k] @ w[:k]) / r[k]
+        for k in range(cols - 1, -1, -1):
+            w[k:] -= beta[k] * (A[k:, k] @ w[k:]) * A[k:, k]
+        return w
+
+
+    def _finite(*xs):
+        return all(np.all(np.isfinite(x)) for x in xs)
+
+
     def _one(q, twist, lam):
+        zero = np.zeros(6)
+        if not _finite(q, twist, lam):
+            return zero, NONFINITE
         Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
         y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
-        zero = np.zeros(6)
-        S = Jt @ Jt.T + lam * lam * np.eye(6)
-        scale = S.diagonal().max()
-        L = np.zeros_like(S)
-        for k in range(6):
-            d = S[k, k] - L[k, :k] @ L[k, :k]
-            if not d > 0.0 * scale:
-                return zero
-            L[k, k] = np.sqrt(d)
-            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
-        for i in range(6):
-            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
-        for i in range(6 - 1, -1, -1):
-            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
-        return Jt.T @ y
+        A = np.vstack([Jt.T, lam * np.eye(6)])
+        F = _qr(A, 1.0658141036401503e-14)
+        if F is None:
+            return zero, SINGULAR
+        with np.errstate(all="ignore"):
+            qdot = _qr_solve(F, y)[:6]
+        if not _finite(qdot):
+            return zero, NONFINITE
+        return qdot, OK
 
 
     _args = []
@@ -1235,40 +1415,78 @@ def rates_dls(q, twist, lambda_):
     if not _batch:
         return _one(*_args)
     _out = [np.empty(_batch + s) for s in ((6,), )]
+    _out.append(np.empty(_batch, dtype=int))
     for _idx in np.ndindex(*_batch):
         _res = _one(*[a[_idx] if a.ndim else a for a in _args])
-        _res = _res if isinstance(_res, tuple) else (_res,)
         for _o, _r in zip(_out, _res):
             _o[_idx] = _r
-    return _out[0] if len(_out) == 1 else tuple(_out)
+    return tuple(_out)
 
 
 def rates_nullspace(q, twist, qdot_a):
     """Joint rates qdot = J_t^+ v_t + (I - J_t^+ J_t) qdot_a: the task rates plus the secondary
     velocity qdot_a projected into the null space of J_t (e.g. qdot_a = k_a * a gradient
-    below). Returns 0, or 1 with qdot = 0 as rates_pinv. On the task rows vx, vy, vz, wx,
-    wy, wz (default: the rows of J not identically zero).
+    below). Returns 0, SINGULAR or NONFINITE as rates_pinv, with qdot = 0. On the task rows
+    vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank test: pivoted
+    QR of J_t^T, |R_kk| <= 1.07e-14 |R_00| (float 5.72e-06).
     """
+    def _qr(A, tol):
+        A = np.array(A, dtype=float)
+        rows, cols = A.shape
+        perm = list(range(cols))
+        beta = np.zeros(cols)
+        r = np.zeros(cols)
+        for k in range(cols):
+            norms = np.sum(A[k:, k:] ** 2, axis=0)
+            best = k + int(np.argmax(norms))
+            if best != k:
+                perm[k], perm[best] = perm[best], perm[k]
+                A[:, [k, best]] = A[:, [best, k]]
+            alpha = np.sqrt(norms[best - k])
+            if A[k, k] > 0:
+                alpha = -alpha
+            r[k] = alpha
+            A[k, k] -= alpha
+            vv = A[k:, k] @ A[k:, k]
+            beta[k] = 2.0 / vv if vv > 0 else 0.0
+            A[k:, k + 1:] -= np.outer(A[k:, k], beta[k] * (A[k:, k] @ A[k:, k + 1:]))
+        if not np.all(np.abs(r) > tol * abs(r[0])):
+            return None
+        return A, beta, r, perm
+
+
+    def _qr_solve(F, v):
+        A, beta, r, perm = F
+        rows, cols = A.shape
+        w = np.zeros(rows)
+        for k in range(cols):
+            w[k] = (v[perm[k]] - A[:k, k] @ w[:k]) / r[k]
+        for k in range(cols - 1, -1, -1):
+            w[k:] -= beta[k] * (A[k:, k] @ w[k:]) * A[k:, k]
+        return w
+
+
+    def _finite(*xs):
+        return all(np.all(np.isfinite(x)) for x in xs)
+
+
     def _one(q, twist, qdot_a):
+        zero = np.zeros(6)
+        if not _finite(q, twist, qdot_a):
+            return zero, NONFINITE
         Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
         y = np.asarray(twist, dtype=float)[[0, 1, 2, 3, 4, 5]]
-        zero = np.zeros(6)
         qdot_a = np.asarray(qdot_a, dtype=float)
         y = y - Jt @ qdot_a
-        S = Jt @ Jt.T
-        scale = S.diagonal().max()
-        L = np.zeros_like(S)
-        for k in range(6):
-            d = S[k, k] - L[k, :k] @ L[k, :k]
-            if not d > 1e-13 * scale:
-                return zero
-            L[k, k] = np.sqrt(d)
-            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
-        for i in range(6):
-            y[i] = (y[i] - L[i, :i] @ y[:i]) / L[i, i]
-        for i in range(6 - 1, -1, -1):
-            y[i] = (y[i] - L[i + 1:, i] @ y[i + 1:]) / L[i, i]
-        return Jt.T @ y + qdot_a
+        A = Jt.T
+        F = _qr(A, 1.0658141036401503e-14)
+        if F is None:
+            return zero, SINGULAR
+        with np.errstate(all="ignore"):
+            qdot = _qr_solve(F, y)[:6] + qdot_a
+        if not _finite(qdot):
+            return zero, NONFINITE
+        return qdot, OK
 
 
     _args = []
@@ -1279,40 +1497,81 @@ def rates_nullspace(q, twist, qdot_a):
     if not _batch:
         return _one(*_args)
     _out = [np.empty(_batch + s) for s in ((6,), )]
+    _out.append(np.empty(_batch, dtype=int))
     for _idx in np.ndindex(*_batch):
         _res = _one(*[a[_idx] if a.ndim else a for a in _args])
-        _res = _res if isinstance(_res, tuple) else (_res,)
         for _o, _r in zip(_out, _res):
             _o[_idx] = _r
-    return _out[0] if len(_out) == 1 else tuple(_out)
+    return tuple(_out)
 
 
 def manipulability_gradient(q):
     """Gradient (N) of the manipulability measure w(q) = sqrt(det(J_t J_t^T)) (seed 004), from
-    dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i). Returns 0,
-    or 1 with grad = 0 at a singularity. On the task rows vx, vy, vz, wx, wy, wz (default:
-    the rows of J not identically zero).
+    dw/dq_i = w tr((J_t J_t^T)^-1 J_t dJ_t/dq_i^T) with dJ/dq_i = J-dot(q, e_i), w = prod
+    |R_kk| of the pivoted QR of J_t^T. Returns 0, or SINGULAR (grad = 0) where J_t is rank-
+    deficient (w is not differentiable there), NONFINITE for a NaN or infinite input. On the
+    task rows vx, vy, vz, wx, wy, wz (default: the rows of J not identically zero); rank
+    test: pivoted QR of J_t^T, |R_kk| <= 1.07e-14 |R_00| (float 5.72e-06).
     """
+    def _qr(A, tol):
+        A = np.array(A, dtype=float)
+        rows, cols = A.shape
+        perm = list(range(cols))
+        beta = np.zeros(cols)
+        r = np.zeros(cols)
+        for k in range(cols):
+            norms = np.sum(A[k:, k:] ** 2, axis=0)
+            best = k + int(np.argmax(norms))
+            if best != k:
+                perm[k], perm[best] = perm[best], perm[k]
+                A[:, [k, best]] = A[:, [best, k]]
+            alpha = np.sqrt(norms[best - k])
+            if A[k, k] > 0:
+                alpha = -alpha
+            r[k] = alpha
+            A[k, k] -= alpha
+            vv = A[k:, k] @ A[k:, k]
+            beta[k] = 2.0 / vv if vv > 0 else 0.0
+            A[k:, k + 1:] -= np.outer(A[k:, k], beta[k] * (A[k:, k] @ A[k:, k + 1:]))
+        if not np.all(np.abs(r) > tol * abs(r[0])):
+            return None
+        return A, beta, r, perm
+
+
+    def _qr_solve(F, v):
+        A, beta, r, perm = F
+        rows, cols = A.shape
+        w = np.zeros(rows)
+        for k in range(cols):
+            w[k] = (v[perm[k]] - A[:k, k] @ w[:k]) / r[k]
+        for k in range(cols - 1, -1, -1):
+            w[k:] -= beta[k] * (A[k:, k] @ w[k:]) * A[k:, k]
+        return w
+
+
+    def _finite(*xs):
+        return all(np.all(np.isfinite(x)) for x in xs)
+
+
     def _one(q):
+        zero = np.zeros(6)
+        if not _finite(q):
+            return zero, NONFINITE
         Jt = np.asarray(jacobian(q))[[0, 1, 2, 3, 4, 5], :]
-        S = Jt @ Jt.T
-        scale = S.diagonal().max()
-        L = np.zeros_like(S)
-        for k in range(6):
-            d = S[k, k] - L[k, :k] @ L[k, :k]
-            if not d > 1e-13 * scale:
-                return np.zeros(6)
-            L[k, k] = np.sqrt(d)
-            L[k + 1:, k] = (S[k + 1:, k] - L[k + 1:, :k] @ L[k, :k]) / L[k, k]
-        w = np.prod(L.diagonal())
-        Y = np.linalg.solve(S, Jt)
+        F = _qr(Jt.T, 1.0658141036401503e-14)
+        if F is None:
+            return zero, SINGULAR
+        w = np.prod(np.abs(F[2]))
+        Y = np.array([_qr_solve(F, np.eye(6)[i]) for i in range(6)])
         grad = np.empty(6)
         for k in range(6):
             e = np.zeros(6)
             e[k] = 1.0
             Jd = np.asarray(jacobian_dot(q, e))[[0, 1, 2, 3, 4, 5], :]
             grad[k] = w * np.sum(Y * Jd)
-        return grad
+        if not _finite(grad):
+            return zero, NONFINITE
+        return grad, OK
 
 
     _args = []
@@ -1323,12 +1582,12 @@ def manipulability_gradient(q):
     if not _batch:
         return _one(*_args)
     _out = [np.empty(_batch + s) for s in ((6,), )]
+    _out.append(np.empty(_batch, dtype=int))
     for _idx in np.ndindex(*_batch):
         _res = _one(*[a[_idx] if a.ndim else a for a in _args])
-        _res = _res if isinstance(_res, tuple) else (_res,)
         for _o, _r in zip(_out, _res):
             _o[_idx] = _r
-    return _out[0] if len(_out) == 1 else tuple(_out)
+    return tuple(_out)
 
 
 def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
@@ -1340,42 +1599,74 @@ def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
     K_O e_O (quaternion), T(phi)(phidot_d + K_O e_O) (ZYZ). scheme 1: qdot = J_t^T K e (ZYZ:
     J_A^T K e). scheme 2: qddot = J_t^-1 (a* - Jdot qdot) with a* = a_d + KD (v_d - v) + K e
     (angle-axis and quaternion use w directly; ZYZ maps through T(phi) and Tdot). Returns 0;
-    1 at a singular J_t, L or T(phi) (outputs q_next = q, qd_next = 0); 2 for an unknown
-    scheme or orientation. On the task rows vx, vy, vz, wx, wy, wz (default: the rows of J
-    not identically zero).
+    SINGULAR at a rank-deficient J_t, L or T(phi) (sin(beta) <= the 3x3 rank tolerance),
+    with q_next = q, qd_next = 0; BAD_ARGUMENT for an unknown scheme or orientation or a
+    zero quaternion (q_next = q); NONFINITE for a NaN or infinite input or result (every
+    output 0). On the task rows vx, vy, vz, wx, wy, wz (default: the rows of J not
+    identically zero); rank test: pivoted QR of J_t^T, |R_kk| <= 1.07e-14 |R_00| (float
+    5.72e-06).
     """
-    def lu_solve(A, b, tol):
-        # the C code's LU with partial pivoting and pivot test; None when singular
+    def _qr(A, tol):
         A = np.array(A, dtype=float)
-        b = np.array(b, dtype=float)
-        amax = np.abs(A).max()
-        m = len(b)
-        for k in range(m):
-            p = k + int(np.argmax(np.abs(A[k:, k])))
-            if not abs(A[p, k]) > tol * amax:
-                return None
-            A[[k, p]] = A[[p, k]]
-            b[[k, p]] = b[[p, k]]
-            A[k + 1:, k] /= A[k, k]
-            A[k + 1:, k + 1:] -= np.outer(A[k + 1:, k], A[k, k + 1:])
-            b[k + 1:] -= A[k + 1:, k] * b[k]
-        for i in range(m - 1, -1, -1):
-            b[i] = (b[i] - A[i, i + 1:] @ b[i + 1:]) / A[i, i]
-        return b
+        rows, cols = A.shape
+        perm = list(range(cols))
+        beta = np.zeros(cols)
+        r = np.zeros(cols)
+        for k in range(cols):
+            norms = np.sum(A[k:, k:] ** 2, axis=0)
+            best = k + int(np.argmax(norms))
+            if best != k:
+                perm[k], perm[best] = perm[best], perm[k]
+                A[:, [k, best]] = A[:, [best, k]]
+            alpha = np.sqrt(norms[best - k])
+            if A[k, k] > 0:
+                alpha = -alpha
+            r[k] = alpha
+            A[k, k] -= alpha
+            vv = A[k:, k] @ A[k:, k]
+            beta[k] = 2.0 / vv if vv > 0 else 0.0
+            A[k:, k + 1:] -= np.outer(A[k:, k], beta[k] * (A[k:, k] @ A[k:, k + 1:]))
+        if not np.all(np.abs(r) > tol * abs(r[0])):
+            return None
+        return A, beta, r, perm
+
+
+    def _qr_solve(F, v):
+        A, beta, r, perm = F
+        rows, cols = A.shape
+        w = np.zeros(rows)
+        for k in range(cols):
+            w[k] = (v[perm[k]] - A[:k, k] @ w[:k]) / r[k]
+        for k in range(cols - 1, -1, -1):
+            w[k:] -= beta[k] * (A[k:, k] @ w[k:]) * A[k:, k]
+        return w
+
+
+    def _finite(*xs):
+        return all(np.all(np.isfinite(x)) for x in xs)
+
+
+    def solve(A, b, tol):
+        # the least-norm x with A x = b by the C code's pivoted QR of A^T; None when singular
+        F = _qr(np.asarray(A, dtype=float).T, tol)
+        return None if F is None else _qr_solve(F, np.asarray(b, dtype=float))
 
 
     def _one(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
-        tol = 1e-12
-        scheme, orientation = int(scheme), int(orientation)
+        tol = 1.0658141036401503e-14
+        tol3 = 5.329070518200751e-15
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
         e = np.zeros(6)
-        stay = (q.copy(), np.zeros(6), e)
+        if not _finite(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt):
+            return np.zeros(6), np.zeros(6), e, NONFINITE
+        scheme, orientation = int(scheme), int(orientation)
+        stay = (q.copy(), np.zeros(6), e, SINGULAR)
         if scheme not in (0, 1, 2) or orientation not in (0, 1, 2):
-            return stay
+            return q.copy(), np.zeros(6), e, BAD_ARGUMENT
         nq = np.sqrt(np.sum(np.asarray(pose_d[3:7]) ** 2))
         if not nq > 0:
-            return stay
+            return q.copy(), np.zeros(6), e, BAD_ARGUMENT
         eta_d, ex, ey, ez = np.asarray(pose_d[3:7]) / nq
         eps_d = np.array([ex, ey, ez])
         Rd = np.array([[1 - 2 * (ey * ey + ez * ez), 2 * (ex * ey - eta_d * ez), 2 * (ex * ez + eta_d * ey)],
@@ -1399,7 +1690,7 @@ def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
             e[3:] = 0.5 * sum(np.cross(R[:, k], Rd[:, k]) for k in range(3))
             L = 0.5 * (np.sum(R * Rd) * np.eye(3) - R @ Rd.T)
             if scheme == 0:
-                w = lu_solve(L, L.T @ v_d[3:] + K[3:] * e[3:], tol)
+                w = solve(L, L.T @ v_d[3:] + K[3:] * e[3:], tol3)
                 if w is None:
                     return stay
                 target[3:] = w
@@ -1435,15 +1726,20 @@ def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
             d = zyz(Rd) - phi
             e[3:] = np.arctan2(np.sin(d), np.cos(d))
             sa, ca, sb, cb = np.sin(phi[0]), np.cos(phi[0]), np.sin(phi[1]), np.cos(phi[1])
-            if not abs(sb) > tol:
+            if not abs(sb) > tol3:
                 return stay
             Tphi = np.array([[0, -sa, ca * sb], [0, ca, sa * sb], [1, 0, cb]])
             if scheme == 0:
                 target[3:] = Tphi @ (v_d[3:] + K[3:] * e[3:])
             elif scheme == 1:
-                target[3:] = lu_solve(Tphi.T, K[3:] * e[3:], tol)
+                b = solve(Tphi.T, K[3:] * e[3:], tol3)
+                if b is None:
+                    return stay
+                target[3:] = b
             else:
-                phid = lu_solve(Tphi, W[3:], tol)
+                phid = solve(Tphi, W[3:], tol3)
+                if phid is None:
+                    return stay
                 Tdot = np.array([[0, -ca * phid[0], -sa * phid[0] * sb + ca * cb * phid[1]],
                                  [0, -sa * phid[0], ca * phid[0] * sb + sa * cb * phid[1]],
                                  [0, 0, -sb * phid[1]]])
@@ -1458,12 +1754,15 @@ def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
         else:
             Jdqd = np.asarray(jacobian_dot_qdot(q, qd)) if scheme == 2 else np.zeros(6)
             y = target[[0, 1, 2, 3, 4, 5]] - Jdqd[[0, 1, 2, 3, 4, 5]]
-            x = lu_solve(Jt, y, tol)
+            with np.errstate(all="ignore"):
+                x = solve(Jt, y, tol)
             if x is None:
                 return stay
-        if scheme == 2:
-            return q + qd * dt, qd + x * dt, e
-        return q + x * dt, x, e
+        with np.errstate(all="ignore"):
+            out = (q + qd * dt, qd + x * dt) if scheme == 2 else (q + x * dt, x)
+        if not _finite(*out, e):
+            return np.zeros(6), np.zeros(6), np.zeros(6), NONFINITE
+        return out[0], out[1], e, OK
 
 
     _args = []
@@ -1474,9 +1773,9 @@ def clik_step(q, qd, pose_d, v_d, a_d, K, KD, qdot_a, dt, scheme, orientation):
     if not _batch:
         return _one(*_args)
     _out = [np.empty(_batch + s) for s in ((6,), (6,), (6,), )]
+    _out.append(np.empty(_batch, dtype=int))
     for _idx in np.ndindex(*_batch):
         _res = _one(*[a[_idx] if a.ndim else a for a in _args])
-        _res = _res if isinstance(_res, tuple) else (_res,)
         for _o, _r in zip(_out, _res):
             _o[_idx] = _r
-    return _out[0] if len(_out) == 1 else tuple(_out)
+    return tuple(_out)
