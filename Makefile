@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 JOBS   ?= 2
 
-.PHONY: demo test test-all generate check-generated bench clean clik-demo
+.PHONY: demo test test-all test-hostile generate check-generated bench clean clik-demo
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,11 @@ test: $(STAMP)
 ## test-all: everything, slow tests included
 test-all: $(STAMP)
 	$(PY) -m pytest -n $(JOBS) -q
+
+## test-hostile: every generated/ robot under ASan+UBSan, 1e4 hostile calls per function,
+## asserting the status contract (gcc; clang where installed, else skipped with a reason)
+test-hostile: $(STAMP)
+	$(PY) -m derive.codegen.hostile generated/*/ --calls 10000
 
 ## generate: rebuild generated/ from every spec in robots/ (byte-identical when unchanged)
 generate: $(STAMP)

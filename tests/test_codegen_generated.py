@@ -30,7 +30,7 @@ def _check_c_rules(name: str, files: dict[str, str]) -> None:
         assert "pow(" not in body and "malloc" not in body
         assert not re.search(r"\b_[A-Z]\w*", body), "reserved identifier"
         for m in re.finditer(r"\b([a-z]\w*)\(", body):
-            assert m.group(1) in {"sin", "cos", "sqrt", "fabs", "atan2"} or \
+            assert m.group(1) in {"sin", "cos", "sqrt", "fabs", "atan2", "isfinite"} or \
                 m.group(1).startswith(name + "_"), \
                 m.group(1)
     # every definition is prefixed; no mutable file-scope objects

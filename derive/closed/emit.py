@@ -115,11 +115,7 @@ def functions(model: ClosedChainModel) -> list[ExprFunction | TemplateFunction]:
                "pivot": PIVOT, "pivot_float": PIVOT_FLOAT, "singular": solve.SINGULAR,
                "no_convergence": solve.NO_CONVERGENCE, "tol": solve.TOLERANCE,
                "tol_float": TOL_FLOAT, "max_iter": solve.MAX_ITERATIONS,
-               "step_tol": STEP_TOL, "step_tol_float": STEP_TOL_FLOAT,
-               # (scalars, ints) declared by each algorithm, for the header's stack note
-               "locals": {"jacobian_eq": (m * m + m * n + 6 * m + 4, m + 5),
-                          "kstar_rcond": (m * m + m + 6, m + 5),
-                          "solve_passive": (m * m + 4 * m + 9, m + 7)}}
+               "step_tol": STEP_TOL, "step_tol_float": STEP_TOL_FLOAT}
     singular = Array("status", (1,), f"0 ok; {solve.SINGULAR} K* numerically singular; 3 "
                      "non-finite input or result")
     newton = Array("status", (1,), f"0 converged; {solve.SINGULAR} K* numerically singular; "

@@ -276,6 +276,44 @@ def function_views(unit: Unit, options: Options, u: UnitView,
     return order
 
 
+LIBM = ("sin", "cos", "sqrt", "fabs", "atan2")
+_DECL = re.compile(r"^\s*(?:const\s+)?(double|float|int)\s+(\w+)\[([^\]]+)\];", re.M)
+_BYTES = {"double": 8, "float": 4, "int": 4}
+
+
+def libm_calls(text: str, names: Sequence[str] = LIBM) -> set[str]:
+    """The math functions a C text calls (``sinf`` counts as ``sinf``)."""
+    pattern = r"\b(" + "|".join(names) + r")(f?)\("
+    return {m.group(1) + m.group(2) for m in re.finditer(pattern, text)}
+
+
+def local_array_bytes(views: list[FunctionView], bodies: dict[str, str], u: UnitView
+                      ) -> dict[str, int]:
+    """Bytes of the local arrays each template function declares, plus the largest of its
+    callees' (they are live at once), from the rendered C: fixed sizes, so the figure is
+    the same on every machine (an int counted as 4 bytes)."""
+    sizes = {f"{u.upper}_{k}": v for k, v in u.sizes.items()}
+    own: dict[str, int] = {}
+    for name, body in bodies.items():
+        total = 0
+        for kind, _, extent in _DECL.findall(body):
+            expr = re.sub(r"\b[A-Z][A-Z0-9_]*\b", lambda m: str(sizes[m.group()]), extent)
+            if not re.fullmatch(r"[0-9 *+()]+", expr):
+                raise ValueError(f"{name}: array extent {extent!r} is not a constant")
+            total += _BYTES[kind] * int(eval(expr, {"__builtins__": {}}))   # digits, * + ( )
+        own[name] = total
+    by_name = {v.name: v for v in views}
+    out: dict[str, int] = {}
+
+    def total(name: str) -> int:
+        if name not in out:
+            v = by_name[name]
+            callees = v.fn.requires if isinstance(v.fn, TemplateFunction) else ()
+            out[name] = own.get(name, 0) + max((total(c) for c in callees), default=0)
+        return out[name]
+    return {name: total(name) for name in bodies}
+
+
 def _callees_first(views: list[FunctionView]) -> list[FunctionView]:
     by_name = {v.name: v for v in views}
     done: list[FunctionView] = []
@@ -352,11 +390,16 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         macros = {v.name: env.get_template(f"{lang}/{v.fn.macro}.jinja").module
                   for v in views if v.is_template}
         libm = sorted({u.math(f) for v in views for f in v.libm})
+        arrays: dict[str, int] = {}
+        if lang == "c":
+            bodies = {v.name: macros[v.name].body(v.fn, u) for v in views if v.is_template}
+            libm = sorted(set(libm) | {m for b in bodies.values() for m in libm_calls(b)})
+            arrays = local_array_bytes(views, bodies, u)
         return env.get_template(template).render(
             unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
             params=params, macros=macros, template=template, libm=libm,
             status_codes=CODES, contract=contract_notes(u.upper + "_" if lang == "c" else ""),
-            max_temps=max((v.temporaries for v in views), default=0),
+            max_temps=max((v.temporaries for v in views), default=0), arrays=arrays,
             scalar_bytes=4 if u.scalar == "float" else 8,
             width=max((len(unit.name) + 1 + len(v.name) for v in views), default=0), **extra)
 

@@ -447,6 +447,9 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
             want = o.reference(inputs, caller)
             if want is None:
                 continue
+            fn = next(f for f in unit.functions if f.name == o.function)
+            if fn.returns == "int" and len(want) == len(outputs_of(fn)) - 1:
+                want = [*want, np.zeros(1)]     # an oracle of the values expects status OK
             score(o.function, f"C gcc double vs {o.name}", o.atol, o.rtol).add(
                 ref_lib.call(o.function, inputs), want)
 

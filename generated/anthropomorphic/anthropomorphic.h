@@ -26,9 +26,15 @@
  *   finite outputs
  * scalar: double
  * geometry: baked in (a2 = 0.5, a3 = 0.4)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 21 const double temporaries
- *   per function (168 bytes before register allocation)
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   21 const double temporaries (168 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   anthropomorphic_velocity_ellipsoid_linear  180 bytes
+ *   anthropomorphic_velocity_ellipsoid_angular 180 bytes
+ *   anthropomorphic_rates_dls                  960 bytes
  * ops (as printed, before compiler optimisation):
  *   anthropomorphic_fk                         14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
  *   anthropomorphic_jacobian                   14 mul, 4 add, 0 div, 5 neg, 3 cos, 3 sin

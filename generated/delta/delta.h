@@ -18,13 +18,15 @@
  *   give finite outputs
  * scalar: double
  * geometry: baked in (rb = 0.2, rp = 0.05, la = 0.2, lb = 0.5)
- * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 13 const double temporaries
- *   per function (104 bytes before register allocation)
- *   except these algorithms, with fixed-size local arrays:
- *   delta_kstar_rcond: 18 double and 8 int locals (176 bytes)
- *   delta_jacobian_eq: 40 double and 8 int locals (352 bytes)
- *   delta_solve_passive: 30 double and 10 int locals (280 bytes)
+ * libm: cos, sin: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   13 const double temporaries (104 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   delta_kstar_rcond      108 bytes
+ *   delta_jacobian_eq      300 bytes
+ *   delta_solve_passive    180 bytes
  * ops (as printed, before compiler optimisation):
  *   delta_constraints      16 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
  *   delta_K                10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin

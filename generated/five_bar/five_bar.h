@@ -19,13 +19,15 @@
  *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (d = 0.3, l1 = 0.25, l2 = 0.35)
- * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 12 const double temporaries
- *   per function (96 bytes before register allocation)
- *   except these algorithms, with fixed-size local arrays:
- *   five_bar_kstar_rcond: 12 double and 7 int locals (124 bytes)
- *   five_bar_jacobian_eq: 24 double and 7 int locals (220 bytes)
- *   five_bar_solve_passive: 21 double and 9 int locals (204 bytes)
+ * libm: cos, sin: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   12 const double temporaries (96 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   five_bar_kstar_rcond      56 bytes
+ *   five_bar_jacobian_eq      168 bytes
+ *   five_bar_solve_passive    104 bytes
  * ops (as printed, before compiler optimisation):
  *   five_bar_constraints      16 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
  *   five_bar_K                16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin

@@ -19,13 +19,15 @@
  *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (l0 = 1.0, l1 = 0.4, l2 = 1.0, l3 = 0.8)
- * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 8 const double temporaries
- *   per function (64 bytes before register allocation)
- *   except these algorithms, with fixed-size local arrays:
- *   four_bar_kstar_rcond: 12 double and 7 int locals (124 bytes)
- *   four_bar_jacobian_eq: 22 double and 7 int locals (204 bytes)
- *   four_bar_solve_passive: 21 double and 9 int locals (204 bytes)
+ * libm: cos, sin: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   8 const double temporaries (64 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   four_bar_kstar_rcond      56 bytes
+ *   four_bar_jacobian_eq      152 bytes
+ *   four_bar_solve_passive    104 bytes
  * ops (as printed, before compiler optimisation):
  *   four_bar_constraints      10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
  *   four_bar_K                8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin

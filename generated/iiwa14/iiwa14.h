@@ -25,9 +25,19 @@
  *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 183 const double temporaries
- *   per function (1464 bytes before register allocation)
+ * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   183 const double temporaries (1464 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   iiwa14_velocity_ellipsoid_linear  372 bytes
+ *   iiwa14_velocity_ellipsoid_angular 372 bytes
+ *   iiwa14_rates_pinv                 1232 bytes
+ *   iiwa14_rates_dls                  1568 bytes
+ *   iiwa14_rates_nullspace            1232 bytes
+ *   iiwa14_manipulability_gradient    1904 bytes
+ *   iiwa14_clik_step                  2132 bytes
  * ops (as printed, before compiler optimisation):
  *   iiwa14_fk                         77 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
  *   iiwa14_jacobian                   107 mul, 45 add, 0 div, 4 neg, 6 cos, 6 sin

@@ -27,9 +27,15 @@
  *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (a1 = 1.0, a2 = 1.0)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 11 const double temporaries
- *   per function (88 bytes before register allocation)
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   11 const double temporaries (88 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   planar2r_velocity_ellipsoid_linear  120 bytes
+ *   planar2r_velocity_ellipsoid_angular 108 bytes
+ *   planar2r_rates_dls                  388 bytes
  * ops (as printed, before compiler optimisation):
  *   planar2r_fk                         8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian                   8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin

@@ -29,9 +29,25 @@
  *   finite outputs
  * scalar: double
  * geometry: baked in (a1 = 0.5, a2 = 0.5, a3 = 0.5)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
- *   per function (160 bytes before register allocation)
+ * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   20 const double temporaries (160 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   planar3r_clik_velocity_ellipsoid_linear        168 bytes
+ *   planar3r_clik_velocity_ellipsoid_angular       156 bytes
+ *   planar3r_clik_rates_inverse                    396 bytes
+ *   planar3r_clik_rates_pinv                       396 bytes
+ *   planar3r_clik_rates_dls                        492 bytes
+ *   planar3r_clik_rates_nullspace                  396 bytes
+ *   planar3r_clik_manipulability_gradient          612 bytes
+ *   planar3r_clik_clik_step                        1296 bytes
+ *   planar3r_clik_rates_pinv_position              320 bytes
+ *   planar3r_clik_rates_dls_position               368 bytes
+ *   planar3r_clik_rates_nullspace_position         320 bytes
+ *   planar3r_clik_manipulability_gradient_position 512 bytes
+ *   planar3r_clik_clik_step_position               1220 bytes
  * ops (as printed, before compiler optimisation):
  *   planar3r_clik_fk                               14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
  *   planar3r_clik_jacobian                         14 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin

@@ -20,13 +20,15 @@
  *   outputs
  * scalar: double
  * geometry: baked in (ra = 1.0, rp = 0.25, l1 = 0.6, l2 = 0.6)
- * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 32 const double temporaries
- *   per function (256 bytes before register allocation)
- *   except these algorithms, with fixed-size local arrays:
- *   planar_3rrr_kstar_rcond: 18 double and 8 int locals (176 bytes)
- *   planar_3rrr_jacobian_eq: 40 double and 8 int locals (352 bytes)
- *   planar_3rrr_solve_passive: 30 double and 10 int locals (280 bytes)
+ * libm: cos, sin: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   32 const double temporaries (256 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   planar_3rrr_kstar_rcond      108 bytes
+ *   planar_3rrr_jacobian_eq      300 bytes
+ *   planar_3rrr_solve_passive    180 bytes
  * ops (as printed, before compiler optimisation):
  *   planar_3rrr_constraints      28 mul, 30 add, 0 div, 0 neg, 4 cos, 4 sin
  *   planar_3rrr_K                14 mul, 14 add, 0 div, 0 neg, 4 cos, 4 sin

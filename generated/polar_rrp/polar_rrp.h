@@ -27,9 +27,14 @@
  *   cannot fail: finite inputs give finite outputs
  * scalar: double
  * geometry: baked in (l0 = 0.5)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 20 const double temporaries
- *   per function (160 bytes before register allocation)
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   20 const double temporaries (160 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   polar_rrp_velocity_ellipsoid_linear 180 bytes
+ *   polar_rrp_rates_dls                 960 bytes
  * ops (as printed, before compiler optimisation):
  *   polar_rrp_fk                        7 mul, 1 add, 0 div, 2 neg, 2 cos, 2 sin
  *   polar_rrp_jacobian                  8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin

@@ -26,9 +26,20 @@
  *   finite outputs
  * scalar: double
  * geometry: baked in (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005, d4 = 0.4318)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 52 const double temporaries
- *   per function (416 bytes before register allocation)
+ * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   52 const double temporaries (416 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   puma560_craig_velocity_ellipsoid_linear  324 bytes
+ *   puma560_craig_velocity_ellipsoid_angular 324 bytes
+ *   puma560_craig_rates_inverse              1080 bytes
+ *   puma560_craig_rates_pinv                 1080 bytes
+ *   puma560_craig_rates_dls                  1416 bytes
+ *   puma560_craig_rates_nullspace            1080 bytes
+ *   puma560_craig_manipulability_gradient    1656 bytes
+ *   puma560_craig_clik_step                  1980 bytes
  * ops (as printed, before compiler optimisation):
  *   puma560_craig_fk                         49 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_craig_jacobian                   36 mul, 14 add, 0 div, 10 neg, 5 cos, 5 sin

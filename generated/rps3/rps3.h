@@ -20,13 +20,15 @@
  *   give finite outputs
  * scalar: double
  * geometry: baked in (rb = 1.0, a = 0.5)
- * libm: cos, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 37 const double temporaries
- *   per function (296 bytes before register allocation)
- *   except these algorithms, with fixed-size local arrays:
- *   rps3_kstar_rcond: 18 double and 8 int locals (176 bytes)
- *   rps3_jacobian_eq: 40 double and 8 int locals (352 bytes)
- *   rps3_solve_passive: 30 double and 10 int locals (280 bytes)
+ * libm: cos, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   37 const double temporaries (296 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   rps3_kstar_rcond      108 bytes
+ *   rps3_jacobian_eq      300 bytes
+ *   rps3_solve_passive    180 bytes
  * ops (as printed, before compiler optimisation):
  *   rps3_constraints      20 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
  *   rps3_K                21 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin

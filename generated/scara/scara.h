@@ -27,9 +27,20 @@
  *   give finite outputs
  * scalar: double
  * geometry: baked in (d1 = 0.4, a1 = 0.35, a2 = 0.3, d4 = 0.05)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 12 const double temporaries
- *   per function (96 bytes before register allocation)
+ * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   12 const double temporaries (96 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   scara_velocity_ellipsoid_linear  228 bytes
+ *   scara_velocity_ellipsoid_angular 204 bytes
+ *   scara_rates_inverse              592 bytes
+ *   scara_rates_pinv                 592 bytes
+ *   scara_rates_dls                  752 bytes
+ *   scara_rates_nullspace            592 bytes
+ *   scara_manipulability_gradient    912 bytes
+ *   scara_clik_step                  1492 bytes
  * ops (as printed, before compiler optimisation):
  *   scara_fk                         12 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
  *   scara_jacobian                   8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin

@@ -26,9 +26,15 @@
  *   finite outputs
  * scalar: double
  * geometry: baked in (d6 = 0.1)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 23 const double temporaries
- *   per function (184 bytes before register allocation)
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   23 const double temporaries (184 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   spherical_wrist_velocity_ellipsoid_linear  180 bytes
+ *   spherical_wrist_velocity_ellipsoid_angular 180 bytes
+ *   spherical_wrist_rates_dls                  960 bytes
  * ops (as printed, before compiler optimisation):
  *   spherical_wrist_fk                         15 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
  *   spherical_wrist_jacobian                   8 mul, 0 add, 0 div, 3 neg, 2 cos, 2 sin

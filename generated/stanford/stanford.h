@@ -25,9 +25,20 @@
  *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (d2 = 0.2, d6 = 0.1)
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 78 const double temporaries
- *   per function (624 bytes before register allocation)
+ * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   78 const double temporaries (624 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   stanford_velocity_ellipsoid_linear  324 bytes
+ *   stanford_velocity_ellipsoid_angular 324 bytes
+ *   stanford_rates_inverse              1080 bytes
+ *   stanford_rates_pinv                 1080 bytes
+ *   stanford_rates_dls                  1416 bytes
+ *   stanford_rates_nullspace            1080 bytes
+ *   stanford_manipulability_gradient    1656 bytes
+ *   stanford_clik_step                  1980 bytes
  * ops (as printed, before compiler optimisation):
  *   stanford_fk                         45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
  *   stanford_jacobian                   44 mul, 16 add, 0 div, 2 neg, 4 cos, 4 sin

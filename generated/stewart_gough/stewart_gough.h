@@ -20,13 +20,15 @@
  *   finite outputs
  * scalar: double
  * geometry: baked in (rb = 1.0, rp = 0.6, beta_b = 0.26179938779914946, beta_p = 0.7853981633974483)
- * libm: cos, sin (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 150 const double temporaries
- *   per function (1200 bytes before register allocation)
- *   except these algorithms, with fixed-size local arrays:
- *   stewart_gough_kstar_rcond: 48 double and 11 int locals (428 bytes)
- *   stewart_gough_jacobian_eq: 112 double and 11 int locals (940 bytes)
- *   stewart_gough_solve_passive: 69 double and 13 int locals (604 bytes)
+ * libm: cos, sin: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   150 const double temporaries (1200 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   stewart_gough_kstar_rcond      360 bytes
+ *   stewart_gough_jacobian_eq      888 bytes
+ *   stewart_gough_solve_passive    504 bytes
  * ops (as printed, before compiler optimisation):
  *   stewart_gough_constraints      72 mul, 61 add, 0 div, 0 neg, 3 cos, 3 sin
  *   stewart_gough_K                6 mul, 0 add, 0 div, 0 neg

@@ -25,9 +25,20 @@
  *   give UR5_NONFINITE. void and value functions cannot fail: finite inputs give finite
  *   outputs
  * scalar: double
- * libm: cos, fabs, sin, sqrt (gcc and clang fuse sin and cos of one angle into one sincos call at -O2)
- * stack: no arrays, no recursion, no allocation; at most 53 const double temporaries
- *   per function (424 bytes before register allocation)
+ * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
+ *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ * stack: no recursion, no allocation; expression functions have no arrays and at most
+ *   53 const double temporaries (424 bytes before register allocation)
+ *   local arrays, largest use per function (its own plus its deepest callee's, from the
+ *   declarations in the templates; int = 4 bytes):
+ *   ur5_velocity_ellipsoid_linear  324 bytes
+ *   ur5_velocity_ellipsoid_angular 324 bytes
+ *   ur5_rates_inverse              1080 bytes
+ *   ur5_rates_pinv                 1080 bytes
+ *   ur5_rates_dls                  1416 bytes
+ *   ur5_rates_nullspace            1080 bytes
+ *   ur5_manipulability_gradient    1656 bytes
+ *   ur5_clik_step                  1980 bytes
  * ops (as printed, before compiler optimisation):
  *   ur5_fk                         45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin
  *   ur5_jacobian                   42 mul, 17 add, 0 div, 15 neg, 5 cos, 5 sin

@@ -1,0 +1,279 @@
+"""The hostile-input harness (``make test-hostile``): the status contract under sanitizers.
+
+For one generated directory ``<dir>/<name>.h, <name>.c`` it writes a C driver that calls every
+function the header declares ``calls`` times with random inputs (uniform in +-3, with some
+entries 1e300, -0.0 or denormal), exactly singular joint values (the ``= 0 at qJ = x``
+configurations of the self-test), and NaN or +-inf in one random slot (by-value ones
+included), builds it with ``-fsanitize=address,undefined -fno-sanitize-recover=all`` and runs
+it. It asserts derive.codegen.status's contract:
+
+* an ``int`` function given a non-finite input returns NONFINITE;
+* an ``int`` function that returns OK leaves every output finite, and never returns a code
+  outside the contract;
+* a ``void`` or value function given moderate finite inputs (|x| <= 3) returns finite
+  outputs.
+
+The prototypes are read from the header (one per line, as the templates write them), so the
+harness tests what a firmware build sees.
+"""
+from __future__ import annotations
+
+import pathlib
+import re
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+
+from . import status
+
+SANITIZE = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all")
+_PROTO = re.compile(r"^(int|void|double|float) (\w+)\((.*)\);$", re.M)
+_DEFINE = re.compile(r"^#define (\w+) (\d+)\b", re.M)
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    kind: str            # "in", "out", "scalar", "int", "params"
+    size: int = 1
+
+
+@dataclass(frozen=True)
+class Prototype:
+    ret: str
+    name: str
+    params: tuple[Param, ...]
+
+
+def prototypes(header: str) -> list[Prototype]:
+    defines = {k: int(v) for k, v in _DEFINE.findall(header)}
+
+    def size(extent: str) -> int:
+        expr = re.sub(r"\b[A-Z]\w*\b", lambda m: str(defines[m.group()]), extent)
+        if not re.fullmatch(r"[0-9 *+]+", expr):
+            raise ValueError(f"extent {extent!r}")
+        return int(eval(expr, {"__builtins__": {}}))     # digits, * and +
+
+    out = []
+    for ret, name, args in _PROTO.findall(header):
+        params = []
+        for arg in (a.strip() for a in args.split(",")):
+            if arg.endswith("*p"):
+                params.append(Param("p", "params"))
+                continue
+            m = re.fullmatch(r"(const )?(double|float|int) (\w+)(?:\[(.+)\])?", arg)
+            if m is None:
+                raise ValueError(f"{name}: cannot read parameter {arg!r}")
+            const, ctype, pname, extent = m.groups()
+            if extent is None:
+                params.append(Param(pname, "int" if ctype == "int" else "scalar"))
+            else:
+                params.append(Param(pname, "in" if const else "out", size(extent)))
+        out.append(Prototype(ret, name, tuple(params)))
+    return out
+
+
+def singular_joints(selftest: str) -> list[tuple[int, float]]:
+    """(joint index, value) of the self-test's exact singular configurations."""
+    return [(int(j) - 1, float(x)) for j, x in
+            re.findall(r"= 0 at q(\d+) = ([-+0-9.eE]+) \*/", selftest)]
+
+
+def driver(name: str, protos: list[Prototype], scalar: str, singular: list[tuple[int, float]],
+           calls: int, inout: dict[str, set[str]]) -> str:
+    """C source of the harness for one unit."""
+    upper = name.upper()
+    s = scalar
+    lines = [
+        f'#include "{name}.h"', "#include <float.h>", "#include <math.h>", "#include <stdio.h>",
+        "#include <stdlib.h>", "",
+        "static unsigned long long state = 88172645463325252ULL;",
+        "static double uniform(void)",
+        "{",
+        "    state ^= state << 13;", "    state ^= state >> 7;", "    state ^= state << 17;",
+        "    return (double)(state >> 11) * (1.0 / 9007199254740992.0);",
+        "}",
+        f"static {s} entry(void)",
+        "{",
+        "    const double u = uniform();",
+        f"    if (u < 0.01) return ({s})1e300;",
+        f"    if (u < 0.02) return ({s})-0.0;",
+        f"    if (u < 0.03) return ({s})(DBL_MIN / 4);",
+        f"    return ({s})(6.0 * uniform() - 3.0);",
+        "}",
+        f"static {s} poison(void)",
+        "{",
+        "    const double u = uniform();",
+        f"    return u < 0.34 ? ({s})NAN : (u < 0.67 ? ({s})INFINITY : ({s})-INFINITY);",
+        "}",
+        f"static int finite_all(const {s} *x, int n)",
+        "{",
+        "    int i;",
+        "    for (i = 0; i < n; ++i) {",
+        "        if (!isfinite(x[i])) return 0;",
+        "    }",
+        "    return 1;",
+        "}",
+        f"static int moderate_all(const {s} *x, int n)",
+        "{",
+        "    int i;",
+        "    for (i = 0; i < n; ++i) {",
+        "        if (!(fabs((double)x[i]) <= 3.0)) return 0;",
+        "    }",
+        "    return 1;",
+        "}",
+        "static int failures = 0;",
+        "static void fail(const char *fn, const char *what, long call)",
+        "{",
+        '    printf("FAIL %s call %ld: %s\\n", fn, call, what);',
+        "    if (++failures > 20) exit(1);",
+        "}",
+        "",
+        "int main(void)",
+        "{",
+        "    long call;",
+        "    int k;",
+    ]
+    sing = ", ".join(f"{{{j}, {x!r}}}" for j, x in singular) or "{0, 0.0}"
+    lines.append(f"    static const double singular[][2] = {{{sing}}};")
+    lines.append(f"    const int n_singular = {len(singular)};")
+    lines.append("    (void)singular;")
+    lines.append("    (void)n_singular;")
+    for p in protos:
+        body = [f"    /* {p.name} */", "    for (call = 0; call < %d; ++call) {" % calls]
+        ind = "        "
+        args = []
+        ins = [a for a in p.params if a.kind in ("in", "scalar")]
+        body.append(f"{ind}int bad = 0;")
+        body.append(f"{ind}int poisoned = -1;")
+        body.append(f"{ind}int moderate = 1;")
+        for a in p.params:
+            if a.kind in ("in", "out"):
+                body.append(f"{ind}{s} {a.name}[{a.size}];")
+            elif a.kind == "scalar":
+                body.append(f"{ind}{s} {a.name};")
+            elif a.kind == "int":
+                body.append(f"{ind}int {a.name} = (int)(uniform() * 7.0) - 2;")
+        for a in p.params:
+            if a.kind == "in":
+                body.append(f"{ind}for (k = 0; k < {a.size}; ++k) {a.name}[k] = entry();")
+            elif a.kind == "scalar":
+                body.append(f"{ind}{a.name} = ({s})(0.5 * uniform());")
+            elif a.kind == "out":
+                body.append(f"{ind}for (k = 0; k < {a.size}; ++k) {a.name}[k] = ({s})7.0;")
+        if any(a.name == "q" for a in ins) and singular:
+            body.append(f"{ind}if (n_singular && uniform() < 0.3) {{")
+            body.append(f"{ind}    const int c = (int)(uniform() * n_singular) % n_singular;")
+            body.append(f"{ind}    q[(int)singular[c][0]] = ({s})singular[c][1];")
+            body.append(f"{ind}}}")
+        if ins:
+            body.append(f"{ind}if (uniform() < 0.25) {{")
+            body.append(f"{ind}    poisoned = (int)(uniform() * {len(ins)}) % {len(ins)};")
+            for i, a in enumerate(ins):
+                target = f"{a.name}[(int)(uniform() * {a.size}) % {a.size}]" \
+                    if a.kind == "in" else a.name
+                body.append(f"{ind}    if (poisoned == {i}) {target} = poison();")
+            body.append(f"{ind}}}")
+        for a in ins:
+            ref = a.name if a.kind == "in" else f"&{a.name}"
+            body.append(f"{ind}moderate &= moderate_all({ref}, {a.size});")
+        for a in p.params:
+            if a.kind == "params":
+                args.append(f"&{name}_default_params")
+            else:
+                args.append(a.name)
+        call = f"{upper.lower()}_{p.name[len(name) + 1:]}" if False else p.name
+        outs = [a for a in p.params if a.kind == "out"]
+        if p.ret == "int":
+            body.append(f"{ind}{{")
+            body.append(f"{ind}    const int st = {call}({', '.join(args)});")
+            body.append(f"{ind}    if (poisoned >= 0 && st != {upper}_NONFINITE) fail(\"{p.name}\", "
+                        f"\"non-finite input without {upper}_NONFINITE\", call);")
+            body.append(f"{ind}    if (st < {upper}_OK || st > {upper}_BAD_ARGUMENT) fail(\"{p.name}\", "
+                        "\"status outside the contract\", call);")
+            for a in outs:
+                body.append(f"{ind}    if (st == {upper}_OK && !finite_all({a.name}, {a.size})) "
+                            f"fail(\"{p.name}\", \"status OK with a non-finite {a.name}\", "
+                            "call);")
+            body.append(f"{ind}}}")
+        else:
+            res = f"{ind}{{\n{ind}    const {s} r[1] = {{{call}({', '.join(args)})}};\n" \
+                if p.ret in ("double", "float") else f"{ind}{call}({', '.join(args)});\n{ind}{{\n"
+            body.append(res.rstrip("\n"))
+            checks = [("r", 1)] if p.ret in ("double", "float") else []
+            checks += [(a.name, a.size) for a in outs]
+            for arr, n in checks:
+                body.append(f"{ind}    if (poisoned < 0 && moderate && !finite_all({arr}, {n})) "
+                            f"fail(\"{p.name}\", \"finite inputs, non-finite {arr}\", call);")
+            body.append(f"{ind}}}")
+        body.append(f"{ind}(void)bad;")
+        body.append("    }")
+        lines += body
+    lines += [
+        f'    printf("hostile {name}: {len(protos)} functions x {calls} calls, %d failures\\n", '
+        "failures);",
+        "    return failures != 0;",
+        "}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def compilers() -> tuple[list[str], list[str]]:
+    """(available, missing) of gcc and clang."""
+    have = [cc for cc in ("gcc", "clang") if shutil.which(cc)]
+    return have, [cc for cc in ("gcc", "clang") if cc not in have]
+
+
+def run(directory: pathlib.Path, calls: int, cc: str, work: pathlib.Path) -> tuple[bool, str]:
+    """Build the harness for one generated directory with ``cc`` and run it."""
+    name = directory.name
+    header = (directory / f"{name}.h").read_text(encoding="utf-8")
+    selftest_path = directory / f"test_{name}.c"
+    selftest = selftest_path.read_text(encoding="utf-8") if selftest_path.exists() else ""
+    scalar = "float" if re.search(r"^ \* scalar: float", header, re.M) else "double"
+    src = driver(name, prototypes(header), scalar, singular_joints(selftest), calls, {})
+    work.mkdir(parents=True, exist_ok=True)
+    (work / f"hostile_{name}.c").write_text(src, encoding="utf-8")
+    exe = work / f"hostile_{name}_{cc}"
+    cmd = [cc, "-std=c99", "-O1", "-g", *SANITIZE, "-I", str(directory),
+           str(work / f"hostile_{name}.c"), str(directory / f"{name}.c"), "-o", str(exe), "-lm"]
+    build = subprocess.run(cmd, capture_output=True, text=True)
+    if build.returncode != 0:
+        return False, f"{cc} failed: {(build.stdout + build.stderr)[:2000]}"
+    res = subprocess.run([str(exe)], capture_output=True, text=True,
+                         env={"ASAN_OPTIONS": "detect_leaks=0", "PATH": "/usr/bin:/bin"})
+    return res.returncode == 0, (res.stdout + res.stderr).strip()[-3000:]
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    import tempfile
+    ap = argparse.ArgumentParser(prog="python -m derive.codegen.hostile",
+                                 description=__doc__.split("\n")[0])
+    ap.add_argument("dirs", nargs="+", type=pathlib.Path, help="generated/<name> directories")
+    ap.add_argument("--calls", type=int, default=10_000, help="calls per function")
+    args = ap.parse_args(argv)
+    have, missing = compilers()
+    if not have:
+        print("test-hostile: skipped: no C compiler (gcc or clang) found")
+        return 0
+    for cc in missing:
+        print(f"test-hostile: {cc} skipped: `{cc}` is not installed")
+    ok = True
+    with tempfile.TemporaryDirectory() as tmp:
+        for d in args.dirs:
+            for cc in have:
+                good, text = run(d, args.calls, cc, pathlib.Path(tmp) / cc)
+                print(f"{cc}: {text.splitlines()[-1] if text else ''}")
+                if not good:
+                    print(text)
+                    ok = False
+    return 0 if ok else 1
+
+
+assert status.OK == 0   # the driver tests the header's macros, which come from status.CODES
+
+if __name__ == "__main__":
+    sys.exit(main())

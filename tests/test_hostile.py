@@ -1,0 +1,62 @@
+"""The hostile-input harness (derive.codegen.hostile) on generated/: a fast subset here, every
+robot with 1e4 calls per function in `make test-all` and `make test-hostile`."""
+from __future__ import annotations
+
+import pathlib
+import re
+import shutil
+
+import pytest
+
+from derive.codegen import hostile
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+GENERATED = ROOT / "generated"
+ALL = sorted(p.name for p in GENERATED.iterdir() if (p / f"{p.name}.h").exists())
+
+needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
+
+
+@needs_gcc
+@pytest.mark.parametrize("name", ["puma560", "rps3", "stewart_gough"])
+def test_hostile_fast_subset(name, tmp_path):
+    ok, text = hostile.run(GENERATED / name, 1000, "gcc", tmp_path)
+    assert ok, text
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("name", ALL)
+def test_hostile_every_robot(name, cc, tmp_path):
+    if shutil.which(cc) is None:
+        pytest.skip(f"{cc} is not installed")
+    ok, text = hostile.run(GENERATED / name, 10_000, cc, tmp_path)
+    assert ok, text
+
+
+def test_prototypes_cover_every_declared_function():
+    header = (GENERATED / "puma560" / "puma560.h").read_text()
+    protos = hostile.prototypes(header)
+    declared = re.findall(r"^[a-z]+ puma560_\w+\(", header, re.M)
+    assert len(protos) == len(declared) == 22
+    pinv = next(p for p in protos if p.name == "puma560_rates_pinv")
+    assert pinv.ret == "int"
+    assert [(a.name, a.kind, a.size) for a in pinv.params] == [
+        ("q", "in", 6), ("twist", "in", 6), ("qdot", "out", 6)]
+    assert hostile.singular_joints((GENERATED / "puma560" / "test_puma560.c").read_text())
+
+
+@needs_gcc
+def test_harness_catches_a_missing_nonfinite_check(tmp_path):
+    """Remove the twist check from the PUMA's source: rates_* return 0 with NaN qdot."""
+    d = tmp_path / "puma560"
+    d.mkdir()
+    for f in ("puma560.h", "puma560.c", "test_puma560.c"):
+        text = (GENERATED / "puma560" / f).read_text()
+        if f.endswith(".c") and not f.startswith("test_"):
+            assert "bad |= !isfinite(twist[i]);" in text
+            text = text.replace("bad |= !isfinite(twist[i]);", "")
+        (d / f).write_text(text)
+    ok, text = hostile.run(d, 300, "gcc", tmp_path / "work")
+    assert not ok
+    assert "non-finite input without PUMA560_NONFINITE" in text
