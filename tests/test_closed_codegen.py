@@ -37,7 +37,8 @@ def test_generated_closed_chain_code_is_fresh_and_verifies(path):
     assert not stale, f"generated/{name} is stale ({', '.join(stale)}): run `make generate`"
     source = re.sub(r"/\*.*?\*/", "", prep.files[f"{name}.c"], flags=re.S)
     for m in re.finditer(r"\b([a-z]\w*)\(", source):
-        assert m.group(1) in {"sin", "cos", "sqrt"} or m.group(1).startswith(name + "_")
+        assert m.group(1) in {"sin", "cos", "sqrt", "isfinite"} or \
+            m.group(1).startswith(name + "_")
     assert "malloc" not in source and "pow(" not in source
     report = verify.run_checks(prep, configs=3)
     assert report.ok, "\n" + report.table()
@@ -73,13 +74,14 @@ def _ptr(x: np.ndarray):
 
 
 def test_jacobian_eq_reports_a_singular_Kstar(tmp_path):
-    """Coupler and rocker aligned (theta1 + phi2 - phi1 = 0): det K* = 0, status 2."""
+    """Coupler and rocker aligned (theta1 + phi2 - phi1 = 0): det K* = 0, status SINGULAR
+    with Jeq zero."""
     py = _python("four_bar")
     lib = _library("four_bar", tmp_path)
     theta = np.array([0.3])
     phi = np.array([1.1, 0.8])                      # 0.3 + 0.8 - 1.1 = 0
     Jeq, status = py["jacobian_eq"](theta, phi)
-    assert int(status) == solve.SINGULAR and np.isnan(Jeq).all()
+    assert int(status) == solve.SINGULAR and (Jeq == 0).all()
     assert py["kstar_rcond"](theta, phi) == 0.0 or py["kstar_rcond"](theta, phi) < 1e-12
     out = np.zeros(6)
     lib.four_bar_jacobian_eq.restype = ctypes.c_int
@@ -95,8 +97,8 @@ def test_jacobian_eq_reports_a_singular_Kstar(tmp_path):
 
 
 def test_solve_passive_status_and_guess(tmp_path):
-    """The five-bar's arms cannot meet when the elbows are farther apart than 2 l2: status 1
-    and phi keeps the guess; from a good guess the solution satisfies the constraints."""
+    """The five-bar's arms cannot meet when the elbows are farther apart than 2 l2: status
+    NOT_CONVERGED and phi keeps the guess; from a good guess the solution satisfies the constraints."""
     py = _python("five_bar")
     lib = _library("five_bar", tmp_path)
     lib.five_bar_solve_passive.restype = ctypes.c_int

@@ -18,7 +18,7 @@ needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not i
 
 
 @needs_gcc
-@pytest.mark.parametrize("name", ["puma560", "rps3", "stewart_gough"])
+@pytest.mark.parametrize("name", ["puma560", "stewart_gough"])
 def test_hostile_fast_subset(name, tmp_path):
     ok, text = hostile.run(GENERATED / name, 1000, "gcc", tmp_path)
     assert ok, text

@@ -1,0 +1,154 @@
+"""The status contract (derive.codegen.status) on the rows of issue 14's table, through the
+compiled generated/ code (ctypes) and the generated Python: every row returns a non-zero
+status, or status 0 with a correct result."""
+from __future__ import annotations
+
+import ctypes
+import math
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+from derive.closed import solve
+from derive.codegen import status
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+GENERATED = ROOT / "generated"
+D = ctypes.POINTER(ctypes.c_double)
+
+
+@pytest.fixture(scope="module")
+def libs(tmp_path_factory):
+    out = {}
+    d = tmp_path_factory.mktemp("status")
+    for name in ("puma560", "iiwa14", "stanford", "stewart_gough", "rps3"):
+        lib = d / f"lib{name}.so"
+        subprocess.run(["gcc", "-std=c99", "-O2", "-fPIC", "-shared",
+                        str(GENERATED / name / f"{name}.c"), "-o", str(lib), "-lm"],
+                       check=True, capture_output=True)
+        out[name] = ctypes.CDLL(str(lib))
+    return out
+
+
+def _python(name: str) -> dict:
+    ns: dict = {}
+    exec(compile((GENERATED / name / f"{name}.py").read_text(), f"{name}.py", "exec"), ns)
+    return ns
+
+
+def _p(x: np.ndarray):
+    return x.ctypes.data_as(D)
+
+
+def _call(lib, fn: str, *args) -> int:
+    f = getattr(lib, fn)
+    f.restype = ctypes.c_int
+    return f(*[_p(a) if isinstance(a, np.ndarray) else a for a in args])
+
+
+def test_status_codes_are_defined_once():
+    header = (GENERATED / "puma560" / "puma560.h").read_text()
+    py = _python("puma560")
+    for name, value, _ in status.CODES:
+        assert f"#define PUMA560_{name} {value} " in header
+        assert py[name] == value
+    assert (solve.OK, solve.SINGULAR, solve.NO_CONVERGENCE) == (
+        status.OK, status.SINGULAR, status.NOT_CONVERGED)
+
+
+PUMA_ELBOW = np.array([0.3, -0.5, math.atan2(-0.4318, 0.0203), 0.7, 0.0, -0.2])
+
+
+def test_puma_exact_elbow_singularity_is_singular(libs):
+    lib, py = libs["puma560"], _python("puma560")
+    J = py["jacobian"](PUMA_ELBOW)
+    s = np.linalg.svd(J, compute_uv=False)
+    assert s[-1] < 1e-15 * s[0]
+    twist = np.array([0.1, -0.2, 0.3, 0.05, 0.1, -0.1])
+    qdot = np.full(6, 7.0)
+    for fn, args in (("rates_pinv", (twist,)), ("rates_inverse", (twist,)),
+                     ("rates_nullspace", (twist, np.ones(6)))):
+        assert _call(lib, f"puma560_{fn}", PUMA_ELBOW, *args, qdot) == status.SINGULAR
+        assert (qdot == 0).all()
+        qdot[:] = 7.0
+        got, st = py[fn](PUMA_ELBOW, *args)
+        assert st == status.SINGULAR and (got == 0).all()
+    assert _call(lib, "puma560_manipulability_gradient", PUMA_ELBOW, qdot) == status.SINGULAR
+    assert py["manipulability_gradient"](PUMA_ELBOW)[1] == status.SINGULAR
+    # near (not at) the singularity the solve is correct, with status 0
+    q = PUMA_ELBOW + np.array([0, 0, 1e-3, 0, 0.3, 0])
+    assert _call(lib, "puma560_rates_pinv", q, twist, qdot) == status.OK
+    assert np.allclose(qdot, np.linalg.pinv(py["jacobian"](q)) @ twist, rtol=1e-8, atol=1e-9)
+
+
+@pytest.mark.parametrize("slot", [0, 3, 5])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_nonfinite_twist_and_gain(libs, slot, bad):
+    lib = libs["puma560"]
+    q = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
+    twist = np.full(6, 0.1)
+    twist[slot] = bad
+    qdot = np.full(6, 7.0)
+    for fn in ("rates_inverse", "rates_pinv"):
+        assert _call(lib, f"puma560_{fn}", q, twist, qdot) == status.NONFINITE
+        assert (qdot == 0).all()
+    assert _call(lib, "puma560_rates_nullspace", q, twist, np.zeros(6), qdot) \
+        == status.NONFINITE
+    lib.puma560_rates_dls.argtypes = [D, D, ctypes.c_double, D]
+    assert _call(lib, "puma560_rates_dls", q, np.full(6, 0.1), bad, qdot) == status.NONFINITE
+    K = np.ones(6)
+    K[slot] = bad
+    pose = np.array([0.3, 0.1, 0.5, 1.0, 0.0, 0.0, 0.0])
+    z = np.zeros(6)
+    outs = [np.full(6, 7.0) for _ in range(3)]
+    lib.puma560_clik_step.argtypes = [D] * 8 + [ctypes.c_double, ctypes.c_int,
+                                                ctypes.c_int] + [D] * 3
+    for scheme in range(3):
+        assert _call(lib, "puma560_clik_step", q, z, pose, z, z, K, np.ones(6), z, 0.01,
+                     scheme, 0, *outs) == status.NONFINITE
+        assert all((o == 0).all() for o in outs)
+    assert _call(lib, "puma560_clik_step", q, z, pose, z, z, np.ones(6), np.ones(6), z,
+                 bad, 0, 0, *outs) == status.NONFINITE
+
+
+@pytest.mark.parametrize("name", ["puma560", "iiwa14", "stanford"])
+def test_zyz_at_beta_zero(libs, name):
+    lib, py = libs[name], _python(name)
+    q = np.zeros(py["N"])
+    JA = np.full(6 * py["N"], 7.0)
+    R = py["fk"](q)[:3, :3]
+    assert math.hypot(R[0, 2], R[1, 2]) < 1e-15       # beta = 0 (or pi) at q = 0
+    assert _call(lib, f"{name}_analytical_jacobian_zyz", q, JA) == status.SINGULAR
+    assert (JA == 0).all()
+    got, st = py["analytical_jacobian_zyz"](q)
+    assert st == status.SINGULAR and (got == 0).all()
+    q[1] = 0.4
+    got, st = py["analytical_jacobian_zyz"](q)
+    assert st == status.OK and np.isfinite(got).all()
+
+
+@pytest.mark.parametrize("leg", [1e300, math.inf, math.nan])
+def test_stewart_gough_extreme_legs(libs, leg):
+    lib, py = libs["stewart_gough"], _python("stewart_gough")
+    theta = np.full(6, 1.0)
+    theta[2] = leg
+    guess = np.full(6, 0.1)
+    phi = guess.copy()
+    st = _call(lib, "stewart_gough_solve_passive", theta, phi)
+    assert st != status.OK and np.array_equal(phi, guess)
+    p2, st2 = py["solve_passive"](theta, guess)
+    assert int(st2) != status.OK and np.array_equal(p2, guess)
+    Jeq = np.full(36, 7.0)
+    st = _call(lib, "stewart_gough_jacobian_eq", theta, guess, Jeq)
+    if not math.isfinite(leg):
+        assert st == status.NONFINITE
+    assert st != status.OK or np.isfinite(Jeq).all()
+
+
+def test_rps3_converges_from_home_in_its_selftest():
+    text = (GENERATED / "rps3" / "test_rps3.c").read_text()
+    assert "/* home, phi guess 0.01 from the solution */" in text
+    last = text.rindex("solve_passive_status_")
+    assert "{\n    0.0,\n}" in text[last:last + 80]
