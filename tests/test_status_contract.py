@@ -6,6 +6,7 @@ from __future__ import annotations
 import ctypes
 import math
 import pathlib
+import re
 import subprocess
 
 import numpy as np
@@ -149,6 +150,7 @@ def test_stewart_gough_extreme_legs(libs, leg):
 
 def test_rps3_converges_from_home_in_its_selftest():
     text = (GENERATED / "rps3" / "test_rps3.c").read_text()
-    assert "/* home, phi guess 0.01 from the solution */" in text
-    last = text.rindex("solve_passive_status_")
-    assert "{\n    0.0,\n}" in text[last:last + 80]
+    home = text.index("/* home, phi guess 0.01 from the solution */")
+    m = re.compile(r"solve_passive_status_(\d+)\[1\] = \{\n    ([-0-9.]+),").search(text, home)
+    assert m and float(m.group(2)) == status.OK
+    assert f"rps3_solve_passive(theta_{m.group(1)}, solve_passive_phi)" in text

@@ -32,6 +32,7 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from ..errors import SpecError, VerificationError
+from . import status
 from .build import build_unit, model_for, providers_for
 from .checks import Oracle, Report, Score
 from .emit import emit
@@ -356,6 +357,8 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
         usage = _stack_usage(root)
         _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
                  configs, seed, list(extra_oracles))
+        report.scores += nonfinite_checks(unit, libs, prep.python,
+                                          np.random.default_rng(seed + 2))
         for provider in providers_for(unit.kind):
             # checks that need several calls per configuration (closed chains: along the
             # constraint manifold, re-solving the passive variables)
@@ -466,6 +469,38 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
             s.add([np.ravel(r[k]) for r in res], [np.ravel(o) for o in one])
     order = {n: i for i, n in enumerate(names)}
     report.scores += sorted(scores.values(), key=lambda s: (order[s.function], s.check))
+
+
+def nonfinite_checks(unit: Unit, libs: dict, python: dict, rng: np.random.Generator
+                     ) -> list[Score]:
+    """The status contract on non-finite inputs: every function returning a status gives
+    NONFINITE, in every build and in Python, for NaN, +inf and -inf in each input slot (a
+    random entry of each array, and each by-value scalar)."""
+    out = []
+    for fn in unit.functions:
+        if fn.returns != "int":
+            continue
+        s = Score(fn.name, "status NONFINITE for NaN/inf in every input slot (every build, "
+                  "Python)", 0, 0, samples=1, numeric=False)
+        inputs = _draw(unit, rng)
+        for a in fn.inputs:
+            if a.by_value == "int":
+                continue
+            for bad in (np.nan, np.inf, -np.inf):
+                x = {k: v.copy() for k, v in inputs.items()}
+                x[a.name][rng.integers(a.size)] = bad
+                got = {f"C {cc} {v.label}": lib.call(fn.name, x, dict(
+                    (p.name, float(val)) for p, val in unit.parameters.items()))[-1][0]
+                    if v.runtime else lib.call(fn.name, x)[-1][0]
+                    for (cc, v), lib in libs.items()}
+                res = python[fn.name](*[x[b.name] for b in fn.inputs])
+                got["Python"] = float(np.ravel(res[-1])[0])
+                wrong = [k for k, st in got.items() if st != status.NONFINITE]
+                if wrong and not s.failed_reason:
+                    s.failed_reason = (f"{a.name} = {bad}: status {got[wrong[0]]:g} from "
+                                       f"{', '.join(wrong)}")
+        out.append(s)
+    return out
 
 
 def cmd_verify(args: argparse.Namespace) -> int:

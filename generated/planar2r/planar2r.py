@@ -260,8 +260,12 @@ def analytical_jacobian_rpy(q):
     finite = np.ones(np.broadcast_shapes(np.shape(q)[:-1], ), dtype=bool)
     q = _asarray(q)
     finite &= np.isfinite(q).all(axis=-1)
+    # the numpy path (a batch of one for one configuration): math raises at a zero divisor
+    one = finite.ndim == 0
     with np.errstate(all="ignore"):
-        values, guard = _analytical_jacobian_rpy_values(np.where(finite[..., None], q, 0))
+        values, guard = _analytical_jacobian_rpy_values(np.where(finite[..., None], q, 0)[None] if one else np.where(finite[..., None], q, 0))
+        if one:
+            values, guard = values[0], guard[0]
         status = np.where(~finite, NONFINITE, np.where(np.real(guard) > 5.329070518200751e-15, OK, SINGULAR))
         status = np.where((status == OK) & ~np.isfinite(values).all(axis=(-1, -2, )), NONFINITE, status)
     values = np.where((status == OK)[..., None, None], values, 0)
