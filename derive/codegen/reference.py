@@ -16,8 +16,8 @@ import mpmath
 import sympy as sp
 from sympy.printing.pycode import MpmathPrinter as _MpmathPrinter
 
-from . import status
-from .unit import Array, ExprFunction, TemplateFunction, Unit
+from derive.codegen import status
+from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 
 SEED = 20261213
 CASES = 3
