@@ -12,7 +12,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from derive.closed import solve
+from derive.kinematics import closed_solve as solve
 from derive.codegen import status
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -25,7 +25,7 @@ import subprocess
 import sys
 from dataclasses import dataclass
 
-from . import status
+from derive.codegen import status
 
 SANITIZE = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all")
 _PROTO = re.compile(r"^(int|void|double|float) (\w+)\((.*)\);$", re.M)
@@ -248,13 +248,19 @@ def run(directory: pathlib.Path, calls: int, cc: str, work: pathlib.Path) -> tup
 
 
 def main(argv: list[str] | None = None) -> int:
-    import argparse
+    """``python -m derive.codegen.hostile DIR... [--calls N]`` (the Makefile's entry point;
+    not a derive subcommand, so no argparse here)."""
     import tempfile
-    ap = argparse.ArgumentParser(prog="python -m derive.codegen.hostile",
-                                 description=__doc__.split("\n")[0])
-    ap.add_argument("dirs", nargs="+", type=pathlib.Path, help="generated/<name> directories")
-    ap.add_argument("--calls", type=int, default=10_000, help="calls per function")
-    args = ap.parse_args(argv)
+    args = list(sys.argv[1:] if argv is None else argv)
+    calls = 10_000
+    if "--calls" in args:
+        k = args.index("--calls")
+        calls = int(args[k + 1])
+        del args[k:k + 2]
+    dirs = [pathlib.Path(a) for a in args]
+    if not dirs:
+        print("usage: python -m derive.codegen.hostile generated/<name>... [--calls N]")
+        return 2
     have, missing = compilers()
     if not have:
         print("test-hostile: skipped: no C compiler (gcc or clang) found")
@@ -263,9 +269,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"test-hostile: {cc} skipped: `{cc}` is not installed")
     ok = True
     with tempfile.TemporaryDirectory() as tmp:
-        for d in args.dirs:
+        for d in dirs:
             for cc in have:
-                good, text = run(d, args.calls, cc, pathlib.Path(tmp) / cc)
+                good, text = run(d, calls, cc, pathlib.Path(tmp) / cc)
                 print(f"{cc}: {text.splitlines()[-1] if text else ''}")
                 if not good:
                     print(text)
