@@ -203,12 +203,24 @@ class Model:
 
     def statics(self, wrench: Sequence[Any] | None = None) -> Matrix:
         """tau = J^T [f; n] (N x 1) for a wrench at the tool origin in the base frame; symbols
-        fx..nz unless ``wrench`` gives its six components."""
-        from derive.analysis.statics import joint_torques
-        w = None if wrench is None else sp.Matrix([sp.sympify(x) for x in wrench])
-        if w is not None and w.shape != (6, 1):
+        fx..nz unless ``wrench`` gives its six components. Closed chains: tau = J_eq^T F for a
+        wrench at the output point, where J_eq is symbolic (m <= 3 passive variables);
+        ``derive closed --at ... --wrench`` evaluates it anywhere."""
+        from derive.analysis.statics import wrench_symbols
+        w = sp.Matrix(wrench_symbols()) if wrench is None else \
+            sp.Matrix([sp.sympify(x) for x in wrench])
+        if w.shape != (6, 1):
             raise SpecError("a wrench has six components: fx, fy, fz, nx, ny, nz")
-        return _matrix(joint_torques(self.serial, w))
+        if self.kind == "closed_chain":
+            from derive.analysis.closed_statics import actuator_forces_symbolic
+            JeqT = actuator_forces_symbolic(self.closed())
+            if JeqT is None:
+                raise NotApplicable(f"{self.spec.name}: J_eq is composed numerically (more "
+                                    "than three passive variables); use derive closed --at "
+                                    "... --wrench", file=self.spec.path)
+            return _matrix(JeqT * w)
+        from derive.analysis.statics import joint_torques
+        return _matrix(joint_torques(self.serial, None if wrench is None else w))
 
     def _located(self, build: Callable[[], sp.Matrix]) -> sp.Matrix:
         try:
@@ -286,11 +298,12 @@ class Model:
         write_atomically(root, name, files)
         return [root / name / f for f in sorted(files)]
 
-    def verify(self, *, configs: int = 8, seed: int = 0):
-        """Compile the emitted C and prove it numerically (``derive verify``): a report whose
-        ``table()`` is what the command prints and whose ``ok`` says whether all passed."""
+    def verify(self, *, configs: int = 8, seed: int = 0, directory: str | None = None):
+        """Compile the emitted C and prove it numerically (``derive verify``, with
+        ``directory`` the files already generated there): a report whose ``table()`` is what
+        the command prints and whose ``ok`` says whether all passed."""
         from derive.codegen.verify import verify_spec
-        return verify_spec(self.spec.path, configs=configs, seed=seed)
+        return verify_spec(self.spec.path, configs=configs, seed=seed, directory=directory)
 
 
 def _determinant(det: Any, conditions: Sequence[Any], q: Sequence[sp.Symbol]) -> Determinant:

@@ -16,6 +16,7 @@ Every error names file, line and field (:class:`derive.errors.SpecError`, exit c
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -23,8 +24,9 @@ import sympy as sp
 import yaml
 
 from derive.errors import SpecError
-from derive.spec.serial import (Convention, Joint, Pose, check_identifier, check_new_symbol_name,
-                                load_joint, load_name, load_parameters, load_pose, number_value)
+from derive.spec.serial import (MAX_JOINTS, Convention, Joint, Pose, check_identifier,
+                                check_new_symbol_name, load_joint, load_name, load_parameters,
+                                load_pose, number_value)
 from derive.spec.yamlnodes import Doc, line_of
 
 VarType = Literal["revolute", "prismatic"]
@@ -173,6 +175,9 @@ def _load_variables(doc: Doc, fields, key: Role, taken: set[str],
     items = doc.sequence(node, key)
     if not items:
         raise doc.error(node, key, f"the list of {key} variables is empty")
+    if len(items) + len(taken) - len(params) > MAX_JOINTS:
+        raise doc.error(node, key, f"more than {MAX_JOINTS} actuated and passive variables; "
+                        f"derive handles closed chains of at most {MAX_JOINTS}")
     out = []
     for i, item in enumerate(items):
         where = f"{key}[{i + 1}]"
@@ -204,11 +209,11 @@ def _load_variables(doc: Doc, fields, key: Role, taken: set[str],
     return out
 
 
-def _qlim(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr]):
+def _qlim(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr], angle: bool):
     items = doc.sequence(node, where)
     if len(items) != 2:
         raise doc.error(node, where, f"expected [lower, upper], got {len(items)} values")
-    lo, hi = (number_value(doc, it, where, env) for it in items)
+    lo, hi = (number_value(doc, it, where, env, angle=angle) for it in items)
     if not (lo.is_number and hi.is_number):
         raise doc.error(node, where, "limits must be numbers")
     if not float(lo) < float(hi):
@@ -217,17 +222,19 @@ def _qlim(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr]):
 
 
 # -- geometry helpers -----------------------------------------------------------------------
-def _vector(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr]) -> Vec:
+def _vector(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr], *,
+            angle: bool = False) -> Vec:
     items = doc.sequence(node, where)
     if len(items) != 3:
         raise doc.error(node, where, f"expected [x, y, z], got {len(items)} values")
-    return tuple(_expression(doc, it, f"{where}[{i}]", env)  # type: ignore[return-value]
+    return tuple(_expression(doc, it, f"{where}[{i}]", env, angle=angle)  # type: ignore
                  for i, it in enumerate(items))
 
 
-def _expression(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr]) -> sp.Expr:
+def _expression(doc: Doc, node: yaml.Node, where: str, env: dict[str, sp.Expr], *,
+                angle: bool = False) -> sp.Expr:
     """A real expression of parameters and variables."""
-    return number_value(doc, node, where, env)
+    return number_value(doc, node, where, env, angle=angle)
 
 
 def _relocated(exc: SpecError, prefix: str) -> SpecError:
@@ -325,8 +332,8 @@ def _load_bodies(doc: Doc, node: yaml.Node, params: dict[str, sp.Expr],
                             "frame, as expressions of the variables)")
         xyz = _vector(doc, fields["xyz"][1], f"{where}.xyz", env)
         zero = sp.Integer(0)
-        rpy = (_vector(doc, fields["rpy"][1], f"{where}.rpy", env) if "rpy" in fields
-               else (zero, zero, zero))
+        rpy = (_vector(doc, fields["rpy"][1], f"{where}.rpy", env, angle=True)
+               if "rpy" in fields else (zero, zero, zero))
         points: dict[str, Vec] = {}
         if "points" in fields:
             for pname, (pk, pnode) in doc.mapping(fields["points"][1],
@@ -462,6 +469,27 @@ def _load_output(doc: Doc, node: yaml.Node, known: set[str], chains: dict, bodie
                   body_line=line_of(fields["body"][0]) if "body" in fields else None)
 
 
+def _variable_uses(constraints, points, bodies) -> tuple[set[sp.Symbol], set[sp.Symbol]]:
+    """(symbols turned by a sine, cosine or a body's rpy; symbols appearing elsewhere)."""
+    angles: set[sp.Symbol] = set()
+    plain: list[sp.Expr] = []
+    for c in constraints:
+        plain += [e for e in (c.expr, c.length) if e is not None]
+    for pt in points.values():
+        plain += list(pt.coords or ())
+    for body in bodies.values():
+        plain += list(body.pose.xyz)
+        for e in body.pose.rpy:
+            angles |= sp.sympify(e).free_symbols
+    lengths: set[sp.Symbol] = set()
+    for e in plain:
+        e = sp.sympify(e)
+        for f in e.atoms(sp.sin, sp.cos, sp.tan):
+            angles |= f.args[0].free_symbols
+        lengths |= e.free_symbols
+    return angles, lengths
+
+
 def load_closed_chain(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]
                       ) -> ClosedChainSpec:
     doc.check_keys(fields, CLOSED_FIELDS, "")
@@ -498,7 +526,8 @@ def load_closed_chain(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]
     for e in entries:
         qlim = e["qlim"]
         if e["qlim_node"] is not None:
-            qlim = _qlim(doc, e["qlim_node"], f"{e['field']}.qlim", dict(params))
+            qlim = _qlim(doc, e["qlim_node"], f"{e['field']}.qlim", dict(params),
+                         angle=(e["type"] or "revolute") == "revolute")
         variables.append(Variable(name=e["name"], symbol=sp.Symbol(e["name"], real=True),
                                   type=e["type"] or "revolute", role=e["role"], qlim=qlim,
                                   line=e["line"]))
@@ -510,6 +539,16 @@ def load_closed_chain(doc: Doc, fields: dict[str, tuple[yaml.Node, yaml.Node]]
                         "equations eta(theta, phi) = 0)")
     cnode = fields["constraints"][1]
     constraints = _load_constraints(doc, cnode, env, {v.symbol for v in variables}, known)
+    untyped = {e["name"] for e in entries if e["type"] is None}
+    if untyped:
+        # a bare name that drives no joint: an angle if it turns something (inside sin or
+        # cos, or a body's rpy), a length if it only appears outside them (a slider)
+        angles, lengths = _variable_uses(constraints, points, bodies)
+        variables = [dataclasses.replace(v, type="prismatic")
+                     if v.name in untyped and v.symbol in lengths and v.symbol not in angles
+                     else v for v in variables]
+        actuated = tuple(v for v in variables if v.role == "actuated")
+        passive = tuple(v for v in variables if v.role == "passive")
     count = sum(c.count for c in constraints)
     if count != len(passive):
         raise doc.error(cnode, "constraints", f"{count} equations for {len(passive)} passive "
@@ -541,7 +580,8 @@ def _load_home(doc: Doc, node: yaml.Node, variables: list[Variable],
                         "every variable)")
     out: dict[sp.Symbol, sp.Expr] = {}
     for key, (_, vnode) in fields.items():
-        value = number_value(doc, vnode, f"home.{key}", dict(params))
+        value = number_value(doc, vnode, f"home.{key}", dict(params),
+                             angle=names[key].type == "revolute")
         if not value.is_number:
             raise doc.error(vnode, f"home.{key}", "home values must be numbers")
         out[names[key].symbol] = value
