@@ -19,6 +19,7 @@ import sympy as sp
 
 from derive.errors import SpecError
 from derive.printing import notation
+from derive.printing.progress import Progress
 
 _JOINT = re.compile(r"q(\d+)\Z")
 
@@ -229,13 +230,15 @@ class Model:
             raise SpecError(str(exc), file=self.spec.path) from None
 
     # -- singularities ----------------------------------------------------------------------
-    def singularities(self, rows: str | None = None, at: str | Sequence[float] | None = None
-                      ) -> Singularities:
+    def singularities(self, rows: str | None = None, at: str | Sequence[float] | None = None,
+                      *, progress: Progress | None = None) -> Singularities:
         """The factored singularity conditions (``derive singularities``): det of the task
         Jacobian on ``rows`` (e.g. ``"position"``, ``"vx,vy,wz"``; default from the rank), or
         the maximal minors of a redundant arm. With ``at`` (``"q1=..,q2=.."`` or numbers) the
         rank and lost directions there too (``.local``). Closed chains give their gain, loss,
-        constraint and det K conditions (:class:`ClosedSingularities`)."""
+        constraint and det K conditions (:class:`ClosedSingularities`). ``progress`` (the
+        command's) reports the stages that take over a second."""
+        prog = progress or Progress.quiet()
         if self.kind != "serial":
             return self._closed_singularities(rows)
         from derive.analysis.singularities.conditions import explain, local
@@ -251,10 +254,14 @@ class Model:
                 where = np.asarray(at, dtype=float)
         except SpecError as exc:
             raise exc.located(file=self.spec.path) from None
-        result = analyse(model, chosen)
-        conditions = explain(result)
-        minors = [(m, explain(result, m)) for m in result.minors]
-        loc = local(result, where, conditions) if where is not None else None
+        with prog.step("Jacobian, determinant and minors"):
+            result = analyse(model, chosen)
+        with prog.step("factoring and explaining the conditions"):
+            conditions = explain(result)
+        with prog.step(f"conditions of {len(result.minors)} minors"):
+            minors = [(m, explain(result, m)) for m in result.minors]
+        with prog.step("analysis at the --at configuration"):
+            loc = local(result, where, conditions) if where is not None else None
         data = json.loads(to_json(result, conditions, minors, loc))
         q = model.q
         return Singularities(
@@ -314,9 +321,11 @@ def _determinant(det: Any, conditions: Sequence[Any], q: Sequence[sp.Symbol]) ->
 
 
 def load(path: str | pathlib.Path, *, base: str | None = None, tip: str | None = None,
-         numeric: bool = False) -> Model:
+         numeric: bool = False, snap: Any = "spec") -> Model:
     """Load any spec file (DH table, ``kind: urdf``, ``kind: closed_chain``) or a ``.urdf``
     file (the chain from link ``base`` to link ``tip``). Bad input raises
-    :class:`derive.errors.SpecError` naming file, line and field."""
+    :class:`derive.errors.SpecError` naming file, line and field. ``snap`` recognises URDF
+    geometry (:mod:`derive.spec.snap`): a ``Tolerance``, None to read the file exactly as
+    written, or "spec" (the spec's own ``snap`` field, else the default tolerances)."""
     from derive.spec.load import load_spec
-    return Model(load_spec(str(path), base_link=base, tip_link=tip), numeric=numeric)
+    return Model(load_spec(str(path), base_link=base, tip_link=tip, snap=snap), numeric=numeric)

@@ -125,9 +125,11 @@ def _math_count(md: str) -> int:
     return displays + md.replace("$$", "").count("$") // 2
 
 
-def test_report_of_the_planar_2r(tmp_path, capsys):
+def test_report_of_the_planar_2r(tmp_path, capsys, monkeypatch):
     """One build (they cost seconds): files, progress, sections, the seed results, the
     checks, and the self-contained HTML with every formula typeset."""
+    import derive.printing.progress
+    monkeypatch.setattr(derive.printing.progress, "THRESHOLD_SECONDS", 0.0)  # all stages print
     files, err = _write_2r(tmp_path, capsys)
     assert "derive report planar2r: Jacobian" in err and "isotropy conditions done" in err
     assert "is pending" not in err
@@ -355,9 +357,9 @@ def test_closed_chain_report_from_j_eq():
     from derive.kinematics import closed_solve as solve
     from derive.report.closed import closed_sections
     from derive.report.document import Figure, Table
-    from derive.report.sections import Progress
+    from derive.printing.progress import Progress
     name, sections, _, model, (theta, phi) = closed_sections(
-        str(ROOT / "robots" / "rps3.yaml"), Progress("rps3", enabled=False))
+        str(ROOT / "robots" / "rps3.yaml"), Progress("report", "rps3", enabled=False))
     assert name == "rps3"
     titles = [s.title for s in sections]
     assert titles == ["Mechanism", "Loop closure and the equivalent Jacobian", "Statics",

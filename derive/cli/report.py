@@ -5,6 +5,7 @@ import argparse
 import pathlib
 import sys
 
+from derive.cli.common import add_recognition, recognition
 from derive.errors import VerificationError
 
 
@@ -13,10 +14,12 @@ def cmd_report(args: argparse.Namespace) -> int:
     from derive.spec.load import load_spec
     outdir = args.output
     if outdir is None:
-        name = load_spec(args.spec, base_link=args.base, tip_link=args.tip).name
+        name = load_spec(args.spec, base_link=args.base, tip_link=args.tip,
+                         snap=recognition(args)).name
         outdir = str(pathlib.Path("out") / "report" / name)
     report = build_report(args.spec, progress=not args.quiet, base_link=args.base,
-                          tip_link=args.tip, verify=not args.no_verify)
+                          tip_link=args.tip, verify=not args.no_verify,
+                          snap=recognition(args))
     paths = write_report(report, outdir)
     for p in paths:
         print(p)
@@ -39,4 +42,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--no-verify", action="store_true",
                    help="skip derive verify (compiling and running the emitted code)")
+    add_recognition(p)
     p.set_defaults(handler=cmd_report)

@@ -24,7 +24,7 @@ import shutil
 import subprocess
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
@@ -38,6 +38,7 @@ from derive.codegen.emit import emit
 from derive.codegen.options import Options
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 from derive.errors import CodegenError, SpecError, VerificationError
+from derive.printing.progress import Progress
 
 WARNINGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wvla"]
 FLOAT_WARNINGS = ["-Wdouble-promotion"]
@@ -137,10 +138,12 @@ def _run(cmd: list[str], cwd: pathlib.Path) -> None:
 
 
 def _renames(unit: Unit, variant: Variant) -> list[tuple[str, str]]:
-    """External symbols of a secondary build and their verify-only names."""
+    """File-scope symbols of a secondary build and their verify-only names."""
     if not variant.tag:
         return []
     names = [f"{unit.name}_{f.name}" for f in unit.functions]
+    # file-scope names of --trig poly (static, but every build shares one translation unit)
+    names += [f"{unit.name}_sincos", f"{unit.name}_sincos_pair"]
     if unit.runtime_params:
         names += [f"{unit.name}_params", f"{unit.name}_default_params"]
     return [(n, unit.name + f"_{variant.tag}" + n[len(unit.name):]) for n in names]
@@ -272,13 +275,19 @@ class Prepared:
     sources: dict[Variant, dict[str, str]]
     files: dict[str, str]              # the primary build's files, Python included
     python: dict                       # the emitted Python module's namespace
+    progress: Progress = field(default_factory=Progress.quiet)   # this spec's stages
 
 
-def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
+def prepare(path: str, *, template_dirs=(), extra_functions=(), snap="spec",
+            trig: str = "libm", progress: Progress | None = None) -> Prepared:
+    """Every build's files in memory, emitted with ``--trig trig``; ``progress`` (the
+    command's) reports long stages."""
     from derive.spec.load import load_spec
-    spec = load_spec(path)
+    spec = load_spec(path, snap=snap)
+    prog = (progress or Progress.quiet()).for_spec(spec.name)
     try:
-        with budget.stage("deriving the functions to emit"):
+        with budget.stage("deriving the functions to emit"), \
+                prog.step("deriving the model and every function's expressions"):
             model = model_for(spec)
             baked = build_unit(spec, model=model)
             runtime = build_unit(spec, runtime_params=True)
@@ -286,22 +295,24 @@ def prepare(path: str, *, template_dirs=(), extra_functions=()) -> Prepared:
             u.functions.extend(extra_functions)
         with budget.stage("simplifying and emitting code"):
             cache: dict = {}
-            files = emit(baked, Options(), ("c", "python"), template_dirs, cache=cache)
+            files = emit(baked, Options(trig=trig), ("c", "python"), template_dirs,
+                         cache=cache, progress=prog)
             sources = {
                 VARIANTS[0]: {k: v for k, v in files.items() if not k.endswith(".py")},
-                VARIANTS[1]: emit(baked, Options(scalar="float"), ("c",), template_dirs,
-                                  cache=cache),
+                VARIANTS[1]: emit(baked, Options(scalar="float", trig=trig), ("c",),
+                                  template_dirs, cache=cache, progress=prog),
                 # its own references: a provider may normalise symbolic results differently
                 # (a singularity factor a2*c2 + ... against 0.4318*c2 + ...)
-                VARIANTS[2]: emit(runtime, Options(runtime_params=True), ("c",),
-                                  template_dirs, cache={"cse_choice": cache["cse_choice"]}),
+                VARIANTS[2]: emit(runtime, Options(runtime_params=True, trig=trig), ("c",),
+                                  template_dirs, cache={"cse_choice": cache["cse_choice"]},
+                                  progress=prog.for_spec(f"{spec.name} (runtime parameters)")),
             }
     except CodegenError as exc:
         raise SpecError(f"cannot generate code: {exc}", file=path) from None
     python: dict = {}
     exec(compile(files[f"{baked.name}.py"], f"<{baked.name}.py>", "exec"), python)
     units = {VARIANTS[0]: baked, VARIANTS[1]: baked, VARIANTS[2]: runtime}
-    return Prepared(spec, model, units, sources, files, python)
+    return Prepared(spec, model, units, sources, files, python, prog)
 
 
 _PROTOTYPE = re.compile(r"^(?:int|void|double|float) (\w+)\(", re.M)
@@ -358,11 +369,14 @@ def on_disk(prep: Prepared, folder: pathlib.Path) -> tuple[Prepared, str]:
 
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
-                extra_functions=(), extra_oracles=(), directory: str | None = None) -> Report:
+                extra_functions=(), extra_oracles=(), directory: str | None = None,
+                snap="spec", trig: str = "libm", progress: Progress | None = None) -> Report:
     """Generate, compile, load and compare; the report's ``ok`` is False on any failure.
     With ``directory``, the files already generated there are compiled and checked instead
-    of freshly generated ones (:func:`on_disk`)."""
-    prep = prepare(path, template_dirs=template_dirs, extra_functions=extra_functions)
+    of freshly generated ones (:func:`on_disk`). ``snap``: URDF recognition, as for
+    :func:`derive.spec.load.load_spec`; ``trig``: the ``--trig`` of the C builds."""
+    prep = prepare(path, template_dirs=template_dirs, extra_functions=extra_functions,
+                   snap=snap, trig=trig, progress=progress)
     note = None
     if directory is not None:
         prep, note = on_disk(prep, pathlib.Path(directory))
@@ -384,10 +398,12 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
         raise SpecError("derive verify needs gcc on PATH")
     unit = prep.units[VARIANTS[0]]
     report = Report()
+    prog = prep.progress
     with tempfile.TemporaryDirectory(prefix="derive-verify-") as tmp:
         root = pathlib.Path(tmp)
         lib_source, test_sources = write_combined(root, prep.units, prep.sources)
-        dirs = compile_all(root, compilers, lib_source, test_sources, opt)
+        with prog.step(f"compiling every build ({', '.join(compilers)})"):
+            dirs = compile_all(root, compilers, lib_source, test_sources, opt)
         libs = {}
         for cc, d in dirs.items():
             handle = ctypes.CDLL(str(d / "libbuilds.so"))
@@ -416,8 +432,9 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
                 s.failed_reason = res.stderr.strip().splitlines()[0] if res.stderr else "g++"
             report.scores.append(s)
         usage = _stack_usage(root)
-        _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
-                 configs, seed, list(extra_oracles))
+        with prog.step(f"comparing at {configs} configurations with every reference"):
+            _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
+                     configs, seed, list(extra_oracles))
         report.scores += nonfinite_checks(unit, libs, prep.python,
                                           np.random.default_rng(seed + 2))
         for provider in providers_for(unit.kind):
@@ -425,9 +442,10 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
             # constraint manifold, re-solving the passive variables)
             if hasattr(provider, "checks"):
                 ref = libs[("gcc", VARIANTS[0])]
-                report.scores += provider.checks(prep.model, lambda name, x: ref.call(name, x),
-                                                 prep.python, np.random.default_rng(seed + 1),
-                                                 configs)
+                with prog.step(f"checks of {provider.__name__.rsplit('.', 1)[-1]}"):
+                    report.scores += provider.checks(
+                        prep.model, lambda name, x: ref.call(name, x), prep.python,
+                        np.random.default_rng(seed + 1), configs)
         if usage:
             report.lines.append("stack (gcc -fstack-usage, bytes, double build): " + ", ".join(
                 f"{k} {v}" for k, v in sorted(usage.items()) if "_verify_" not in k))

@@ -12,8 +12,9 @@ from typing import TextIO
 
 import numpy as np
 
+from derive.printing.progress import Progress
 from derive.report.document import Report, Section
-from derive.report.sections import (Progress, figure_section, kinematics_section,
+from derive.report.sections import (figure_section, kinematics_section,
                                     manipulability_section, singularity_section, spec_section,
                                     statics_section, timing_section, verification_section)
 
@@ -22,19 +23,20 @@ SEED = 20261213
 
 def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool = True,
                  base_link: str | None = None, tip_link: str | None = None,
-                 verify: bool = True) -> Report:
+                 verify: bool = True, snap="spec") -> Report:
     """Everything the report shows; ``verify`` runs ``derive verify`` (compiles the emitted
-    code, seconds) for its section."""
+    code, seconds) for its section; ``snap``: URDF recognition, as for
+    :func:`derive.spec.load.load_spec`."""
     from derive.analysis.manipulability import task_jacobian
     from derive.analysis.statics import joint_torques
     from derive.kinematics.model import load_serial_model
     from derive.spec.load import load_spec
-    spec = load_spec(spec_path, base_link=base_link, tip_link=tip_link)
+    spec = load_spec(spec_path, base_link=base_link, tip_link=tip_link, snap=snap)
     if spec.kind == "closed_chain":
         return _closed_report(spec_path, stream, progress, verify)
-    model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link)
+    model = load_serial_model(spec_path, base_link=base_link, tip_link=tip_link, snap=snap)
     name = model.spec.name
-    prog = Progress(name, stream, progress)
+    prog = Progress("report", name, enabled=progress, stream=stream, budget_stages=True)
     rng = np.random.default_rng(SEED)
     sections: list[Section] = [spec_section(model), kinematics_section(model, prog, rng),
                                statics_section(model, prog, rng)]
@@ -63,7 +65,7 @@ def _closed_report(spec_path: str, stream, progress: bool, verify: bool) -> Repo
     from derive.report.closed import closed_sections
     from derive.spec.load import load_spec
     name = load_spec(spec_path).name
-    prog = Progress(name, stream, progress)
+    prog = Progress("report", name, enabled=progress, stream=stream, budget_stages=True)
     name, sections, exprs, _, _ = closed_sections(spec_path, prog)
     verification, emitted_ops, verified = verification_section(spec_path, prog, run=verify)
     sections.append(verification)

@@ -8,16 +8,11 @@ functions' op counts) are marked pending with the reason, and show nothing inven
 from __future__ import annotations
 
 import math
-import sys
-import time
 import pathlib
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 import numpy as np
 import sympy as sp
 
-from derive import budget
 from derive.analysis.manipulability import (Isotropy, TaskJacobian, condition_number,
                                             force_ellipsoid, grid_evaluator, isotropy, joint_range,
                                             nominal_configuration, part_jacobian, part_rows,
@@ -27,35 +22,13 @@ from derive.analysis.statics import (WRENCH_ROWS, inward_recursion, joint_torque
                                      joint_torques_by_recursion, wrench_symbols)
 from derive.kinematics.serial import ROWS, SerialModel
 from derive.printing import notation
+from derive.printing.progress import Progress
 from derive.report import figures
 from derive.report.document import Code, Line, Math, Section, Table, Text
 
 LONG_LATEX = 420          # longer entries are shown as text, not typeset
 CHECK_CONFIGS = 8
 SYMBOLIC_MAX_JOINTS = 4   # tau and w printed (and proved in the trig ring) up to this size
-
-
-class Progress:
-    """Timed steps, reported on stderr as they finish (long derivations show progress)."""
-
-    def __init__(self, name: str, stream=None, enabled: bool = True) -> None:
-        self.name = name
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = enabled
-        self.seconds: dict[str, float] = {}
-
-    @contextmanager
-    def step(self, what: str) -> Iterator[None]:
-        if self.enabled:
-            print(f"derive report {self.name}: {what} ...", file=self.stream, flush=True)
-        t0 = time.perf_counter()
-        with budget.stage(what):
-            yield
-        dt = time.perf_counter() - t0
-        self.seconds[what] = self.seconds.get(what, 0.0) + dt
-        if self.enabled:
-            print(f"derive report {self.name}: {what} done in {dt:.2f} s", file=self.stream,
-                  flush=True)
 
 
 def _wrench_names() -> dict[sp.Symbol, str]:
@@ -110,6 +83,7 @@ def spec_section(model: SerialModel) -> Section:
                                     for k, v in spec.parameters.items()),
                               "Named geometry (kept symbolic in every formula below)."))
     if spec.convention == "urdf":
+        s.blocks.append(Text("URDF geometry: " + spec.snap_summary() + "."))
         s.blocks.append(_urdf_table(model))
         return s
     a_name, alpha_name = ("a", "alpha") if spec.convention == "standard" else \
@@ -391,8 +365,13 @@ def singularity_section(model: SerialModel, progress: Progress) -> tuple[Section
     q = model.q
     det = result.determinant
     rows = " ".join(result.rows)
-    what = ("det(J J^T), the sum of the squared maximal minors (a redundant arm)"
-            if result.redundant else "det J")
+    if result.tall:
+        what = (f"det(J^T J), the sum of the squared {model.n}x{model.n} minors (fewer joints "
+                "than rows: the conditions are the minors' common factors)")
+    elif result.redundant:
+        what = "det(J J^T), the sum of the squared maximal minors (a redundant arm)"
+    else:
+        what = "det J"
     s.blocks.append(Line((f"From derive singularities: {what} over rows {rows}, factored in "
                           "the ring of s_i, c_i:",)))
     latex = product_text(det, q, notation.latex, times=" ")
