@@ -22,6 +22,7 @@ from derive.codegen.opcount import OpCount
 from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
 from derive.codegen.reference import reference_cases
+from derive.codegen.status import CODES, contract_notes
 from derive.codegen.straightline import Program, lower
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 from derive.printing.progress import Progress
@@ -117,6 +118,7 @@ class FunctionView:
     py_shapes: str = "()"
     py_shape_list: list[str] = field(default_factory=list)
     py_offsets: list[int] = field(default_factory=list)
+    py_arrays: list[Array] = field(default_factory=list)    # what the numpy body returns
     ops: OpCount | None = None
     libm: tuple[str, ...] = ()
     temporaries: int = 0
@@ -129,6 +131,25 @@ class FunctionView:
     @property
     def returns_scalar(self) -> bool:
         return isinstance(self.fn, ExprFunction) and self.fn.returns_scalar
+
+    @property
+    def returns_int(self) -> bool:
+        return self.fn.returns == "int"
+
+    @property
+    def guarded(self) -> bool:
+        return isinstance(self.fn, ExprFunction) and self.fn.guard is not None
+
+
+GUARD = "guard"      # the program output that holds an ExprFunction's guard value
+
+
+def lowered(fn: ExprFunction) -> ExprFunction:
+    """``fn`` with its guard (if any) as one more output, lowered with the others."""
+    if fn.guard is None:
+        return fn
+    return dataclasses.replace(fn, outputs=(*fn.outputs, (Array(GUARD, (1,), ""),
+                                                          sp.Matrix([[fn.guard]]))))
 
 
 def _c_names(program: Program, runtime: bool) -> dict[sp.Symbol, str]:
@@ -144,16 +165,16 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     s = u.scalar
     args = [u.params_arg.rstrip(", ")] if u.runtime_params else []
     args += [f"const {s} {a.name}[{u.extent(a)}]" for a in view.inputs]
+    results = [a for a in view.outputs if a.name != "status"] if view.guarded else view.outputs
     if view.returns_scalar:
         ret = s
     else:
-        ret = "void"
-        args += [f"{s} {a.name}[{u.extent(a)}]" for a in view.outputs]
+        ret = "int" if view.guarded else "void"
+        args += [f"{s} {a.name}[{u.extent(a)}]" for a in results]
     view.c_signature = f"{ret} {u.prefix}_{view.name}({', '.join(args)})"
     prog = view.program
     assert prog is not None
     printer = CPrinter(s, _c_names(prog, u.runtime_params))
-    lines = []
     used_arrays = {prog.inputs[x][0] for a in prog.temps for x in a.expr.free_symbols
                    if x in prog.inputs}
     used_arrays |= {prog.inputs[x][0] for o in prog.outputs for x in o.expr.free_symbols
@@ -162,21 +183,46 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     if u.runtime_params and not prog.parameters:
         view.unused.insert(0, "p")
     pairs = _sincos_pairs(prog) if u.trig == "poly" else {}
+    body: list[str] = []
     for a in prog.temps:
         if a.symbol in pairs:
             pair, field_name, first = pairs[a.symbol]
             if first:
                 arg = printer.doprint(a.expr.args[0])
-                lines.append(f"const {u.prefix}_sincos_pair {pair} = {u.prefix}_sincos({arg});")
-            lines.append(f"const {s} {a.symbol.name} = {pair}.{field_name};")
+                body.append(f"const {u.prefix}_sincos_pair {pair} = {u.prefix}_sincos({arg});")
+            body.append(f"const {s} {a.symbol.name} = {pair}.{field_name};")
             continue
-        lines.append(f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};")
+        body.append(f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};")
     if view.returns_scalar:
-        lines.append(f"return {printer.doprint(prog.outputs[0].expr)};")
+        body.append(f"return {printer.doprint(prog.outputs[0].expr)};")
+    elif not view.guarded:
+        body += [f"{o.array}[{o.index}] = {printer.doprint(o.expr)};" for o in prog.outputs]
     else:
-        for o in prog.outputs:
-            lines.append(f"{o.array}[{o.index}] = {printer.doprint(o.expr)};")
-    view.c_lines = lines
+        assert isinstance(view.fn, ExprFunction)
+        tol = u.lit(dict(view.fn.guard_tol)[s])
+        guard = next(o for o in prog.outputs if o.array == GUARD)
+        zero = [line for a in results for line in (
+            f"for (i = 0; i < {u.extent(a)}; ++i) {{", f"    {a.name}[i] = {u.lit(0)};", "}")]
+
+        def finite(arrays) -> list[str]:
+            return [line for a in arrays for line in (
+                f"for (i = 0; i < {u.extent(a)}; ++i) {{",
+                f"    bad |= !isfinite({a.name}[i]);", "}")]
+        ind = "    "
+        lines = ["int i;", "int bad = 0;", *finite(view.inputs), "if (bad) {",
+                 *[ind + z for z in zero], f"{ind}return {u.upper}_NONFINITE;", "}", "{",
+                 *[ind + b for b in body],
+                 f"{ind}const {s} {GUARD} = {printer.doprint(guard.expr)};",
+                 f"{ind}/* the representation singularity: {GUARD} <= {tol} */",
+                 f"{ind}if (!({GUARD} > {tol})) {{", *[2 * ind + z for z in zero],
+                 f"{2 * ind}return {u.upper}_SINGULAR;", f"{ind}}}",
+                 *[f"{ind}{o.array}[{o.index}] = {printer.doprint(o.expr)};"
+                   for o in prog.outputs if o.array != GUARD],
+                 "}", *finite(results), "if (bad) {", *[ind + z for z in zero],
+                 f"{ind}return {u.upper}_NONFINITE;", "}", f"return {u.upper}_OK;"]
+        view.c_lines = lines
+        return
+    view.c_lines = body
 
 
 def _sincos_pairs(prog: Program) -> dict[sp.Symbol, tuple[str, str, bool]]:
@@ -243,11 +289,16 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
     ret = "return (" + ", ".join(entries) + ("," if len(entries) == 1 else "") + ")"
     view.py_lines = lines + [ret]
     view.py_np_lines = _numpy_lines(prog, printer) + [ret]
-    shapes = [() if view.returns_scalar else a.shape for a in view.outputs]
+    arrays = [a for a in view.outputs if a.name != "status"] if view.guarded else view.outputs
+    if view.guarded:
+        arrays = [*arrays, Array(GUARD, (1,), "")]
+    shapes = [() if view.returns_scalar or a.name == GUARD and view.guarded else a.shape
+              for a in arrays]
+    view.py_arrays = list(arrays)
     view.py_shapes = repr(tuple(shapes))
     view.py_shape_list = [repr(tuple(s)) for s in shapes]
     offsets, k = [], 0
-    for a in view.outputs:
+    for a in arrays:
         offsets.append(k)
         k += a.size
     view.py_offsets = offsets
@@ -266,9 +317,9 @@ def function_views(unit: Unit, options: Options, u: UnitView,
         if isinstance(fn, ExprFunction):
             if fn.name not in programs:
                 with progress.step(f"simplifying {fn.name} (cse, sharing)"):
-                    programs[fn.name] = lower(fn, params, options, choice)
+                    programs[fn.name] = lower(lowered(fn), params, options, choice)
             prog = programs[fn.name]
-            v = FunctionView(fn, fn.name, fn.doc, fn.inputs, tuple(a for a, _ in fn.outputs),
+            v = FunctionView(fn, fn.name, fn.doc, fn.inputs, fn.result_arrays,
                              program=prog, ops=prog.ops, libm=prog.functions_used,
                              temporaries=len(prog.temps))
         else:
@@ -281,6 +332,44 @@ def function_views(unit: Unit, options: Options, u: UnitView,
         else:
             _py_view(v, u)
     return order
+
+
+LIBM = ("sin", "cos", "sqrt", "fabs", "atan2")
+_DECL = re.compile(r"^\s*(?:const\s+)?(double|float|int)\s+(\w+)\[([^\]]+)\];", re.M)
+_BYTES = {"double": 8, "float": 4, "int": 4}
+
+
+def libm_calls(text: str, names: Sequence[str] = LIBM) -> set[str]:
+    """The math functions a C text calls (``sinf`` counts as ``sinf``)."""
+    pattern = r"\b(" + "|".join(names) + r")(f?)\("
+    return {m.group(1) + m.group(2) for m in re.finditer(pattern, text)}
+
+
+def local_array_bytes(views: list[FunctionView], bodies: dict[str, str], u: UnitView
+                      ) -> dict[str, int]:
+    """Bytes of the local arrays each template function declares, plus the largest of its
+    callees' (they are live at once), from the rendered C: fixed sizes, so the figure is
+    the same on every machine (an int counted as 4 bytes)."""
+    sizes = {f"{u.upper}_{k}": v for k, v in u.sizes.items()}
+    own: dict[str, int] = {}
+    for name, body in bodies.items():
+        total = 0
+        for kind, _, extent in _DECL.findall(body):
+            expr = re.sub(r"\b[A-Z][A-Z0-9_]*\b", lambda m: str(sizes[m.group()]), extent)
+            if not re.fullmatch(r"[0-9 *+()]+", expr):
+                raise ValueError(f"{name}: array extent {extent!r} is not a constant")
+            total += _BYTES[kind] * int(eval(expr, {"__builtins__": {}}))   # digits, * + ( )
+        own[name] = total
+    by_name = {v.name: v for v in views}
+    out: dict[str, int] = {}
+
+    def total(name: str) -> int:
+        if name not in out:
+            v = by_name[name]
+            callees = v.fn.requires if isinstance(v.fn, TemplateFunction) else ()
+            out[name] = own.get(name, 0) + max((total(c) for c in callees), default=0)
+        return out[name]
+    return {name: total(name) for name in bodies}
 
 
 def _callees_first(views: list[FunctionView]) -> list[FunctionView]:
@@ -362,6 +451,11 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         macros = {v.name: env.get_template(f"{lang}/{v.fn.macro}.jinja").module
                   for v in views if v.is_template}
         libm = sorted({u.math(f) for v in views for f in v.libm})
+        arrays: dict[str, int] = {}
+        if lang == "c":
+            bodies = {v.name: macros[v.name].body(v.fn, u) for v in views if v.is_template}
+            libm = sorted(set(libm) | {m for b in bodies.values() for m in libm_calls(b)})
+            arrays = local_array_bytes(views, bodies, u)
         sincos = None
         if u.trig == "poly" and uses_sincos(views):
             sincos = {"constants": trig_poly.CONSTANTS[u.scalar],
@@ -371,6 +465,8 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
             return env.get_template(template).render(
                 unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
                 params=params, macros=macros, template=template, libm=libm, sincos=sincos,
+                status_codes=CODES, arrays=arrays,
+                contract=contract_notes(u.upper + "_" if lang == "c" else ""),
                 max_temps=max((v.temporaries for v in views), default=0),
                 scalar_bytes=4 if u.scalar == "float" else 8,
                 width=max((len(unit.name) + 1 + len(v.name) for v in views), default=0),

@@ -31,6 +31,7 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from derive import budget
+from derive.codegen import status
 from derive.codegen.build import build_unit, model_for, providers_for
 from derive.codegen.checks import Oracle, Report, Score
 from derive.codegen.emit import emit
@@ -70,7 +71,7 @@ def available_compilers() -> list[str]:
 
 
 def outputs_of(fn: ExprFunction | TemplateFunction) -> tuple[Array, ...]:
-    return tuple(a for a, _ in fn.outputs) if isinstance(fn, ExprFunction) else fn.outputs
+    return fn.result_arrays if isinstance(fn, ExprFunction) else fn.outputs
 
 
 class CLibrary:
@@ -116,7 +117,7 @@ class CLibrary:
         if isinstance(fn, ExprFunction) and fn.returns_scalar:
             f.restype = self.ctype
             return [np.array([f(*args)], dtype=float)]
-        returns = fn.returns if isinstance(fn, TemplateFunction) else ""
+        returns = fn.returns
         f.restype = {"int": ctypes.c_int, "scalar": self.ctype}.get(returns)
         passed = outs[:-1] if returns else outs
         bufs = {a.name: np.zeros(a.size, dtype=self.dtype) for a in passed
@@ -232,6 +233,8 @@ def _symbolic(fn: ExprFunction, unit: Unit, runtime: bool):
         for n in sizes:
             out.append(vals[k:k + n])
             k += n
+        if fn.guard is not None:       # drawn configurations keep away from the guard
+            out.append(np.zeros(1))
         return out
     return call
 
@@ -432,6 +435,8 @@ def run_checks(prep: Prepared, *, configs: int = 8, seed: int = 0,
         with prog.step(f"comparing at {configs} configurations with every reference"):
             _compare(report, unit, prep.units[VARIANTS[2]], libs, prep.python, prep.model,
                      configs, seed, list(extra_oracles))
+        report.scores += nonfinite_checks(unit, libs, prep.python,
+                                          np.random.default_rng(seed + 2))
         for provider in providers_for(unit.kind):
             # checks that need several calls per configuration (closed chains: along the
             # constraint manifold, re-solving the passive variables)
@@ -524,6 +529,9 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
             want = o.reference(inputs, caller)
             if want is None:
                 continue
+            fn = next(f for f in unit.functions if f.name == o.function)
+            if fn.returns == "int" and len(want) == len(outputs_of(fn)) - 1:
+                want = [*want, np.zeros(1)]     # an oracle of the values expects status OK
             score(o.function, f"C gcc double vs {o.name}", o.atol, o.rtol).add(
                 ref_lib.call(o.function, inputs), want)
 
@@ -540,3 +548,36 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
             s.add([np.ravel(r[k]) for r in res], [np.ravel(o) for o in one])
     order = {n: i for i, n in enumerate(names)}
     report.scores += sorted(scores.values(), key=lambda s: (order[s.function], s.check))
+
+
+def nonfinite_checks(unit: Unit, libs: dict, python: dict, rng: np.random.Generator
+                     ) -> list[Score]:
+    """The status contract on non-finite inputs: every function returning a status gives
+    NONFINITE, in every build and in Python, for NaN, +inf and -inf in each input slot (a
+    random entry of each array, and each by-value scalar)."""
+    out = []
+    for fn in unit.functions:
+        if fn.returns != "int":
+            continue
+        s = Score(fn.name, "status NONFINITE for NaN/inf in every input slot (every build, "
+                  "Python)", 0, 0, samples=1, numeric=False)
+        inputs = _draw(unit, rng)
+        for a in fn.inputs:
+            if a.by_value == "int":
+                continue
+            for bad in (np.nan, np.inf, -np.inf):
+                x = {k: v.copy() for k, v in inputs.items()}
+                x[a.name][rng.integers(a.size)] = bad
+                got = {f"C {cc} {v.label}": lib.call(fn.name, x, dict(
+                    (p.name, float(val)) for p, val in unit.parameters.items()))[-1][0]
+                    if v.runtime else lib.call(fn.name, x)[-1][0]
+                    for (cc, v), lib in libs.items()}
+                res = python[fn.name](*[x[b.name] for b in fn.inputs])
+                got["Python"] = float(np.ravel(res[-1])[0])
+                wrong = [k for k, st in got.items() if st != status.NONFINITE]
+                if wrong and not s.failed_reason:
+                    s.failed_reason = (f"{a.name} = {bad}: status {got[wrong[0]]:g} from "
+                                       f"{', '.join(wrong)}")
+        out.append(s)
+    return out
+

@@ -281,246 +281,308 @@ void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N])
     J[41] = 1.0;
 }
 
-void iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N])
+int iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double t0 = 0.4 + 0.126*c6;
-    const double t1 = 0.126*s6;
-    const double t2 = s3*s5;
-    const double t3 = c3*s5;
-    const double t4 = c1*s3;
-    const double t5 = s1*s3;
-    const double t6 = c5*s4;
-    const double t7 = c4*c5;
-    const double t8 = c3*s4;
-    const double t9 = s4*s5;
-    const double t10 = s4*t0 - t1*t7;
-    const double t11 = s3*t10 - t1*t3;
-    const double t12 = c1*t11;
-    const double t13 = c3*t10 + t1*t2;
-    const double t14 = c4*t0 + t1*t6;
-    const double t15 = c3*t14;
-    const double t16 = c2*t15 + s2*t10;
-    const double t17 = s1*t11;
-    const double t18 = c6*s4 - s6*t7;
-    const double t19 = c3*t18 + s6*t2;
-    const double t20 = c4*c6 + s6*t6;
-    const double t21 = c2*t19 - s2*t20;
-    const double t22 = s3*t18 - s6*t3;
-    const double t23 = c1*t21 - s1*t22;
-    const double t24 = c1*t22 + s1*t21;
-    const double t25 = -t23*t23 - t24*t24;
-    const double t26 = c2*t4 + c3*s1;
-    const double t27 = c1*c3 - c2*t5;
-    const double t28 = c4*s2 - c2*t8;
-    const double t29 = c1*t28 + s4*t5;
-    const double t30 = s1*t28 - s4*t4;
-    const double t31 = c4*t3 + c5*s3;
-    const double t32 = c2*t31 + s2*t9;
-    const double t33 = c3*c5 - c4*t2;
-    const double t34 = -c1*t32 - s1*t33;
-    const double t35 = c1*t33 - s1*t32;
-    const double t36 = sqrt(-t25);
-    const double t37 = c6*t7 + s4*s6;
-    const double t38 = c6*t2 - c3*t37;
-    const double t39 = c4*s6 - c6*t6;
-    const double t40 = c2*t38 + s2*t39;
-    const double t41 = c6*t3 + s3*t37;
-    const double t42 = c1*t40 + s1*t41;
-    const double t43 = c1*t41 - s1*t40;
-    const double t44 = s2*t31 - c2*t9;
-    const double t45 = c2*t39 - s2*t38;
-    const double t46 = c1*t24 - s1*t23;
-    const double t47 = c1*t23 + s1*t24;
-    const double t48 = t23*t26 - t24*t27;
-    const double t49 = t23*t29 + t24*t30;
-    const double t50 = t23*t34 + t24*t35;
-    const double t51 = (-c2*t20 - s2*t19)/t25;
-    const double t52 = s2*t47;
-    const double t53 = 0.42 + t14;
-    const double t54 = c2*t13 - s2*t53;
-    const double t55 = c2*t53 + s2*t13;
-    JA[0] = t12 + s1*t54;
-    JA[1] = c1*t55;
-    JA[2] = c2*t12 + s1*t13;
-    JA[3] = t14*t5 - c1*t16;
-    JA[4] = t1*t34;
-    JA[5] = -0.126*t42;
-    JA[6] = 0.0;
-    JA[7] = t17 - c1*t54;
-    JA[8] = s1*t55;
-    JA[9] = c2*t17 - c1*t13;
-    JA[10] = -s1*t16 - t14*t4;
-    JA[11] = t1*t35;
-    JA[12] = 0.126*t43;
-    JA[13] = 0.0;
-    JA[14] = 0.0;
-    JA[15] = t54;
-    JA[16] = -s2*t11;
-    JA[17] = s2*t15 - c2*t10;
-    JA[18] = t1*t44;
-    JA[19] = -0.126*t45;
-    JA[20] = 0.0;
-    JA[21] = 1.0;
-    JA[22] = t46*t51;
-    JA[23] = c2 + t51*t52;
-    JA[24] = t48*t51 - s2*s3;
-    JA[25] = c2*c4 + s2*t8 + t49*t51;
-    JA[26] = t44 + t50*t51;
-    JA[27] = 0.0;
-    JA[28] = 0.0;
-    JA[29] = -t47/t36;
-    JA[30] = s2*t46/t36;
-    JA[31] = (t23*t27 + t24*t26)/t36;
-    JA[32] = (t24*t29 - t23*t30)/t36;
-    JA[33] = (t24*t34 - t23*t35)/t36;
-    JA[34] = 0.0;
-    JA[35] = 0.0;
-    JA[36] = t46/t25;
-    JA[37] = t52/t25;
-    JA[38] = t48/t25;
-    JA[39] = t49/t25;
-    JA[40] = t50/t25;
-    JA[41] = 1.0;
+    int i;
+    int bad = 0;
+    for (i = 0; i < IIWA14_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*IIWA14_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return IIWA14_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s5 = sin(q[4]);
+        const double c5 = cos(q[4]);
+        const double s6 = sin(q[5]);
+        const double c6 = cos(q[5]);
+        const double t0 = 0.4 + 0.126*c6;
+        const double t1 = 0.126*s6;
+        const double t2 = s3*s5;
+        const double t3 = c3*s5;
+        const double t4 = c1*s3;
+        const double t5 = s1*s3;
+        const double t6 = c5*s4;
+        const double t7 = c4*c5;
+        const double t8 = c3*s4;
+        const double t9 = s4*s5;
+        const double t10 = s4*t0 - t1*t7;
+        const double t11 = s3*t10 - t1*t3;
+        const double t12 = c1*t11;
+        const double t13 = c3*t10 + t1*t2;
+        const double t14 = c4*t0 + t1*t6;
+        const double t15 = c3*t14;
+        const double t16 = c2*t15 + s2*t10;
+        const double t17 = s1*t11;
+        const double t18 = c6*s4 - s6*t7;
+        const double t19 = c3*t18 + s6*t2;
+        const double t20 = c4*c6 + s6*t6;
+        const double t21 = c2*t19 - s2*t20;
+        const double t22 = s3*t18 - s6*t3;
+        const double t23 = c1*t21 - s1*t22;
+        const double t24 = c1*t22 + s1*t21;
+        const double t25 = -t23*t23 - t24*t24;
+        const double t26 = c2*t4 + c3*s1;
+        const double t27 = c1*c3 - c2*t5;
+        const double t28 = c4*s2 - c2*t8;
+        const double t29 = c1*t28 + s4*t5;
+        const double t30 = s1*t28 - s4*t4;
+        const double t31 = c4*t3 + c5*s3;
+        const double t32 = c2*t31 + s2*t9;
+        const double t33 = c3*c5 - c4*t2;
+        const double t34 = -c1*t32 - s1*t33;
+        const double t35 = c1*t33 - s1*t32;
+        const double t36 = sqrt(-t25);
+        const double t37 = c6*t7 + s4*s6;
+        const double t38 = c6*t2 - c3*t37;
+        const double t39 = c4*s6 - c6*t6;
+        const double t40 = c2*t38 + s2*t39;
+        const double t41 = c6*t3 + s3*t37;
+        const double t42 = c1*t40 + s1*t41;
+        const double t43 = c1*t41 - s1*t40;
+        const double t44 = s2*t31 - c2*t9;
+        const double t45 = c2*t39 - s2*t38;
+        const double t46 = c1*t24 - s1*t23;
+        const double t47 = c1*t23 + s1*t24;
+        const double t48 = t23*t26 - t24*t27;
+        const double t49 = t23*t29 + t24*t30;
+        const double t50 = t23*t34 + t24*t35;
+        const double t51 = (-c2*t20 - s2*t19)/t25;
+        const double t52 = s2*t47;
+        const double t53 = 0.42 + t14;
+        const double t54 = c2*t13 - s2*t53;
+        const double t55 = c2*t53 + s2*t13;
+        const double guard = t36;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*IIWA14_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return IIWA14_SINGULAR;
+        }
+        JA[0] = t12 + s1*t54;
+        JA[1] = c1*t55;
+        JA[2] = c2*t12 + s1*t13;
+        JA[3] = t14*t5 - c1*t16;
+        JA[4] = t1*t34;
+        JA[5] = -0.126*t42;
+        JA[6] = 0.0;
+        JA[7] = t17 - c1*t54;
+        JA[8] = s1*t55;
+        JA[9] = c2*t17 - c1*t13;
+        JA[10] = -s1*t16 - t14*t4;
+        JA[11] = t1*t35;
+        JA[12] = 0.126*t43;
+        JA[13] = 0.0;
+        JA[14] = 0.0;
+        JA[15] = t54;
+        JA[16] = -s2*t11;
+        JA[17] = s2*t15 - c2*t10;
+        JA[18] = t1*t44;
+        JA[19] = -0.126*t45;
+        JA[20] = 0.0;
+        JA[21] = 1.0;
+        JA[22] = t46*t51;
+        JA[23] = c2 + t51*t52;
+        JA[24] = t48*t51 - s2*s3;
+        JA[25] = c2*c4 + s2*t8 + t49*t51;
+        JA[26] = t44 + t50*t51;
+        JA[27] = 0.0;
+        JA[28] = 0.0;
+        JA[29] = -t47/t36;
+        JA[30] = s2*t46/t36;
+        JA[31] = (t23*t27 + t24*t26)/t36;
+        JA[32] = (t24*t29 - t23*t30)/t36;
+        JA[33] = (t24*t34 - t23*t35)/t36;
+        JA[34] = 0.0;
+        JA[35] = 0.0;
+        JA[36] = t46/t25;
+        JA[37] = t52/t25;
+        JA[38] = t48/t25;
+        JA[39] = t49/t25;
+        JA[40] = t50/t25;
+        JA[41] = 1.0;
+    }
+    for (i = 0; i < 6*IIWA14_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*IIWA14_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return IIWA14_NONFINITE;
+    }
+    return IIWA14_OK;
 }
 
-void iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N])
+int iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double s7 = sin(q[6]);
-    const double c7 = cos(q[6]);
-    const double t0 = 0.4 + 0.126*c6;
-    const double t1 = c5*s7 + c6*c7*s5;
-    const double t2 = s4*s6;
-    const double t3 = c4*s6;
-    const double t4 = 0.126*s6;
-    const double t5 = s3*s5;
-    const double t6 = c3*s5;
-    const double t7 = c1*s3;
-    const double t8 = s1*s3;
-    const double t9 = c5*c6;
-    const double t10 = c3*s4;
-    const double t11 = s4*s5;
-    const double t12 = c5*t4;
-    const double t13 = s4*t0 - c4*t12;
-    const double t14 = s3*t13 - t4*t6;
-    const double t15 = c1*t14;
-    const double t16 = c3*t13 + t4*t5;
-    const double t17 = c4*t0 + s4*t12;
-    const double t18 = c3*t17;
-    const double t19 = c2*t18 + s2*t13;
-    const double t20 = s1*t14;
-    const double t21 = s5*s7 - c7*t9;
-    const double t22 = c4*t21 - c7*t2;
-    const double t23 = c3*t22 + s3*t1;
-    const double t24 = c7*t3 + s4*t21;
-    const double t25 = c2*t23 + s2*t24;
-    const double t26 = c3*t1 - s3*t22;
-    const double t27 = c1*t25 + s1*t26;
-    const double t28 = c1*t26 - s1*t25;
-    const double t29 = t27*t27 + t28*t28;
-    const double t30 = c2*t7 + c3*s1;
-    const double t31 = c1*c3 - c2*t8;
-    const double t32 = c4*s2 - c2*t10;
-    const double t33 = c1*t32 + s4*t8;
-    const double t34 = s1*t32 - s4*t7;
-    const double t35 = c4*t6 + c5*s3;
-    const double t36 = c2*t35 + s2*t11;
-    const double t37 = c3*c5 - c4*t5;
-    const double t38 = -c1*t36 - s1*t37;
-    const double t39 = c1*t37 - s1*t36;
-    const double t40 = c6*s4 - c5*t3;
-    const double t41 = c3*t40 + s6*t5;
-    const double t42 = c4*c6 + c5*t2;
-    const double t43 = c2*t41 - s2*t42;
-    const double t44 = s3*t40 - s6*t6;
-    const double t45 = c1*t43 - s1*t44;
-    const double t46 = c1*t44 + s1*t43;
-    const double t47 = sqrt(t29);
-    const double t48 = t2 + c4*t9;
-    const double t49 = c6*t5 - c3*t48;
-    const double t50 = t3 - s4*t9;
-    const double t51 = c2*t49 + s2*t50;
-    const double t52 = c6*t6 + s3*t48;
-    const double t53 = c1*t51 + s1*t52;
-    const double t54 = c1*t52 - s1*t51;
-    const double t55 = s2*t35 - c2*t11;
-    const double t56 = c2*t50 - s2*t49;
-    const double t57 = c1*t28 + s1*t27;
-    const double t58 = c1*t27 - s1*t28;
-    const double t59 = -t27*t30 - t28*t31;
-    const double t60 = t28*t34 - t27*t33;
-    const double t61 = t28*t39 - t27*t38;
-    const double t62 = t27*t45 - t28*t46;
-    const double t63 = s2*t58;
-    const double t64 = (c2*t24 - s2*t23)/t29;
-    const double t65 = 0.42 + t17;
-    const double t66 = c2*t16 - s2*t65;
-    const double t67 = c2*t65 + s2*t16;
-    JA[0] = t15 + s1*t66;
-    JA[1] = c1*t67;
-    JA[2] = c2*t15 + s1*t16;
-    JA[3] = t17*t8 - c1*t19;
-    JA[4] = t38*t4;
-    JA[5] = -0.126*t53;
-    JA[6] = 0.0;
-    JA[7] = t20 - c1*t66;
-    JA[8] = s1*t67;
-    JA[9] = c2*t20 - c1*t16;
-    JA[10] = -s1*t19 - t17*t7;
-    JA[11] = t39*t4;
-    JA[12] = 0.126*t54;
-    JA[13] = 0.0;
-    JA[14] = 0.0;
-    JA[15] = t66;
-    JA[16] = -s2*t14;
-    JA[17] = s2*t18 - c2*t13;
-    JA[18] = t4*t55;
-    JA[19] = -0.126*t56;
-    JA[20] = 0.0;
-    JA[21] = 0.0;
-    JA[22] = t57/t29;
-    JA[23] = -t63/t29;
-    JA[24] = t59/t29;
-    JA[25] = t60/t29;
-    JA[26] = t61/t29;
-    JA[27] = t62/t29;
-    JA[28] = 0.0;
-    JA[29] = -t58/t47;
-    JA[30] = -s2*t57/t47;
-    JA[31] = (t27*t31 - t28*t30)/t47;
-    JA[32] = (-t27*t34 - t28*t33)/t47;
-    JA[33] = (-t27*t39 - t28*t38)/t47;
-    JA[34] = (t27*t46 + t28*t45)/t47;
-    JA[35] = 1.0;
-    JA[36] = t57*t64;
-    JA[37] = c2 - t63*t64;
-    JA[38] = t59*t64 - s2*s3;
-    JA[39] = c2*c4 + s2*t10 + t60*t64;
-    JA[40] = t55 + t61*t64;
-    JA[41] = c2*t42 + s2*t41 + t62*t64;
+    int i;
+    int bad = 0;
+    for (i = 0; i < IIWA14_N; ++i) {
+        bad |= !isfinite(q[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*IIWA14_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return IIWA14_NONFINITE;
+    }
+    {
+        const double s1 = sin(q[0]);
+        const double c1 = cos(q[0]);
+        const double s2 = sin(q[1]);
+        const double c2 = cos(q[1]);
+        const double s3 = sin(q[2]);
+        const double c3 = cos(q[2]);
+        const double s4 = sin(q[3]);
+        const double c4 = cos(q[3]);
+        const double s5 = sin(q[4]);
+        const double c5 = cos(q[4]);
+        const double s6 = sin(q[5]);
+        const double c6 = cos(q[5]);
+        const double s7 = sin(q[6]);
+        const double c7 = cos(q[6]);
+        const double t0 = 0.4 + 0.126*c6;
+        const double t1 = c5*s7 + c6*c7*s5;
+        const double t2 = s4*s6;
+        const double t3 = c4*s6;
+        const double t4 = 0.126*s6;
+        const double t5 = s3*s5;
+        const double t6 = c3*s5;
+        const double t7 = c1*s3;
+        const double t8 = s1*s3;
+        const double t9 = c5*c6;
+        const double t10 = c3*s4;
+        const double t11 = s4*s5;
+        const double t12 = c5*t4;
+        const double t13 = s4*t0 - c4*t12;
+        const double t14 = s3*t13 - t4*t6;
+        const double t15 = c1*t14;
+        const double t16 = c3*t13 + t4*t5;
+        const double t17 = c4*t0 + s4*t12;
+        const double t18 = c3*t17;
+        const double t19 = c2*t18 + s2*t13;
+        const double t20 = s1*t14;
+        const double t21 = s5*s7 - c7*t9;
+        const double t22 = c4*t21 - c7*t2;
+        const double t23 = c3*t22 + s3*t1;
+        const double t24 = c7*t3 + s4*t21;
+        const double t25 = c2*t23 + s2*t24;
+        const double t26 = c3*t1 - s3*t22;
+        const double t27 = c1*t25 + s1*t26;
+        const double t28 = c1*t26 - s1*t25;
+        const double t29 = t27*t27 + t28*t28;
+        const double t30 = c2*t7 + c3*s1;
+        const double t31 = c1*c3 - c2*t8;
+        const double t32 = c4*s2 - c2*t10;
+        const double t33 = c1*t32 + s4*t8;
+        const double t34 = s1*t32 - s4*t7;
+        const double t35 = c4*t6 + c5*s3;
+        const double t36 = c2*t35 + s2*t11;
+        const double t37 = c3*c5 - c4*t5;
+        const double t38 = -c1*t36 - s1*t37;
+        const double t39 = c1*t37 - s1*t36;
+        const double t40 = c6*s4 - c5*t3;
+        const double t41 = c3*t40 + s6*t5;
+        const double t42 = c4*c6 + c5*t2;
+        const double t43 = c2*t41 - s2*t42;
+        const double t44 = s3*t40 - s6*t6;
+        const double t45 = c1*t43 - s1*t44;
+        const double t46 = c1*t44 + s1*t43;
+        const double t47 = sqrt(t29);
+        const double t48 = t2 + c4*t9;
+        const double t49 = c6*t5 - c3*t48;
+        const double t50 = t3 - s4*t9;
+        const double t51 = c2*t49 + s2*t50;
+        const double t52 = c6*t6 + s3*t48;
+        const double t53 = c1*t51 + s1*t52;
+        const double t54 = c1*t52 - s1*t51;
+        const double t55 = s2*t35 - c2*t11;
+        const double t56 = c2*t50 - s2*t49;
+        const double t57 = c1*t28 + s1*t27;
+        const double t58 = c1*t27 - s1*t28;
+        const double t59 = -t27*t30 - t28*t31;
+        const double t60 = t28*t34 - t27*t33;
+        const double t61 = t28*t39 - t27*t38;
+        const double t62 = t27*t45 - t28*t46;
+        const double t63 = s2*t58;
+        const double t64 = (c2*t24 - s2*t23)/t29;
+        const double t65 = 0.42 + t17;
+        const double t66 = c2*t16 - s2*t65;
+        const double t67 = c2*t65 + s2*t16;
+        const double guard = t47;
+        /* the representation singularity: guard <= 5.329070518200751e-15 */
+        if (!(guard > 5.329070518200751e-15)) {
+            for (i = 0; i < 6*IIWA14_N; ++i) {
+                JA[i] = 0.0;
+            }
+            return IIWA14_SINGULAR;
+        }
+        JA[0] = t15 + s1*t66;
+        JA[1] = c1*t67;
+        JA[2] = c2*t15 + s1*t16;
+        JA[3] = t17*t8 - c1*t19;
+        JA[4] = t38*t4;
+        JA[5] = -0.126*t53;
+        JA[6] = 0.0;
+        JA[7] = t20 - c1*t66;
+        JA[8] = s1*t67;
+        JA[9] = c2*t20 - c1*t16;
+        JA[10] = -s1*t19 - t17*t7;
+        JA[11] = t39*t4;
+        JA[12] = 0.126*t54;
+        JA[13] = 0.0;
+        JA[14] = 0.0;
+        JA[15] = t66;
+        JA[16] = -s2*t14;
+        JA[17] = s2*t18 - c2*t13;
+        JA[18] = t4*t55;
+        JA[19] = -0.126*t56;
+        JA[20] = 0.0;
+        JA[21] = 0.0;
+        JA[22] = t57/t29;
+        JA[23] = -t63/t29;
+        JA[24] = t59/t29;
+        JA[25] = t60/t29;
+        JA[26] = t61/t29;
+        JA[27] = t62/t29;
+        JA[28] = 0.0;
+        JA[29] = -t58/t47;
+        JA[30] = -s2*t57/t47;
+        JA[31] = (t27*t31 - t28*t30)/t47;
+        JA[32] = (-t27*t34 - t28*t33)/t47;
+        JA[33] = (-t27*t39 - t28*t38)/t47;
+        JA[34] = (t27*t46 + t28*t45)/t47;
+        JA[35] = 1.0;
+        JA[36] = t57*t64;
+        JA[37] = c2 - t63*t64;
+        JA[38] = t59*t64 - s2*s3;
+        JA[39] = c2*c4 + s2*t10 + t60*t64;
+        JA[40] = t55 + t61*t64;
+        JA[41] = c2*t42 + s2*t41 + t62*t64;
+    }
+    for (i = 0; i < 6*IIWA14_N; ++i) {
+        bad |= !isfinite(JA[i]);
+    }
+    if (bad) {
+        for (i = 0; i < 6*IIWA14_N; ++i) {
+            JA[i] = 0.0;
+        }
+        return IIWA14_NONFINITE;
+    }
+    return IIWA14_OK;
 }
 
 void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jdqd[6])
@@ -1126,289 +1188,504 @@ void iiwa14_joint_limits_gradient(const double q[IIWA14_N], double grad[IIWA14_N
 int iiwa14_rates_pinv(const double q[IIWA14_N], const double twist[6], double qdot[IIWA14_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * IIWA14_N];
-    double Jt[6 * IIWA14_N];
-    iiwa14_jacobian(q, Jfull);
-    for (c = 0; c < IIWA14_N; ++c) {
-        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
-        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
-        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
-        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
-        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
-        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[7];
+    double A[7 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * IIWA14_N];
+        double Jt[6 * IIWA14_N];
+        iiwa14_jacobian(q, Jfull);
+        for (c = 0; c < IIWA14_N; ++c) {
+            Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+            Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+            Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+            Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+            Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+            Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < IIWA14_N; ++c) {
-                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 7; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 7; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
             }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < IIWA14_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return 1;
+    }
+    if (singular) {
+        for (i = 0; i < IIWA14_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return IIWA14_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 7; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 7; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 7; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * IIWA14_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
 
-void iiwa14_rates_dls(const double q[IIWA14_N], const double twist[6], double lambda, double qdot[IIWA14_N])
+int iiwa14_rates_dls(const double q[IIWA14_N], const double twist[6], double lambda, double qdot[IIWA14_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * IIWA14_N];
-    double Jt[6 * IIWA14_N];
-    iiwa14_jacobian(q, Jfull);
-    for (c = 0; c < IIWA14_N; ++c) {
-        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
-        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
-        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
-        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
-        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
-        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
+    double w[13];
+    double A[13 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
     {
-        double S[6 * 6];
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
+            bad |= !isfinite(twist[i]);
+        }
+        bad |= !isfinite(lambda);
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
+    {
+        double Jfull[6 * IIWA14_N];
+        double Jt[6 * IIWA14_N];
+        iiwa14_jacobian(q, Jfull);
+        for (c = 0; c < IIWA14_N; ++c) {
+            Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+            Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+            Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+            Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+            Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+            Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+        }
+        /* A = J_t^T; lambda I below it */
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
+        }
+        for (c = 7; c < 13; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = c - 7 == i ? lambda : 0.0;
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
                 double acc = 0.0;
-                for (c = 0; c < IIWA14_N; ++c) {
-                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                for (qi = qk; qi < 13; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            S[i * 6 + i] += lambda * lambda;
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 13; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 13; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 13; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 13; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 0.0 * scale)) {
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
                 singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
             }
         }
-        if (singular) {
-            for (c = 0; c < IIWA14_N; ++c) {
-                qdot[c] = 0.0;
-            }
-            return;
+    }
+    if (singular) {
+        for (i = 0; i < IIWA14_N; ++i) {
+            qdot[i] = 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+
+        return IIWA14_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            w[qk] = acc / A_r[qk];
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qi = 6; qi < 13; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 13; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
             }
-            y[i] /= S[i * 6 + i];
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 13; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
-        double acc = 0.0;
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * IIWA14_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c];
     }
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
 
 int iiwa14_rates_nullspace(const double q[IIWA14_N], const double twist[6], const double qdot_a[IIWA14_N], double qdot[IIWA14_N])
 {
     int i;
-    int j;
-    int k;
     int c;
     int singular = 0;
     double y[6];
-    double Jfull[6 * IIWA14_N];
-    double Jt[6 * IIWA14_N];
-    iiwa14_jacobian(q, Jfull);
-    for (c = 0; c < IIWA14_N; ++c) {
-        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
-        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
-        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
-        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
-        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
-        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
-    }
-    y[0] = twist[0];
-    y[1] = twist[1];
-    y[2] = twist[2];
-    y[3] = twist[3];
-    y[4] = twist[4];
-    y[5] = twist[5];
-    /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
-    for (i = 0; i < 6; ++i) {
-        for (c = 0; c < IIWA14_N; ++c) {
-            y[i] -= Jt[i * IIWA14_N + c] * qdot_a[c];
+    double w[7];
+    double A[7 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(twist[i]);
+        }
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
         }
     }
     {
-        double S[6 * 6];
+        double Jfull[6 * IIWA14_N];
+        double Jt[6 * IIWA14_N];
+        iiwa14_jacobian(q, Jfull);
+        for (c = 0; c < IIWA14_N; ++c) {
+            Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+            Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+            Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+            Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+            Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+            Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+        }
+        /* A = J_t^T */
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
+        }
+        y[0] = twist[0];
+        y[1] = twist[1];
+        y[2] = twist[2];
+        y[3] = twist[3];
+        y[4] = twist[4];
+        y[5] = twist[5];
+        /* J+ v + (I - J+ J) qdot_a = qdot_a + J+ (v - J qdot_a): one solve */
         for (i = 0; i < 6; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double acc = 0.0;
-                for (c = 0; c < IIWA14_N; ++c) {
-                    acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
-                }
-                S[i * 6 + j] = acc;
-                S[j * 6 + i] = acc;
-            }
-        }
-        double scale = 0.0;
-        for (k = 0; k < 6; ++k) {
-            if (S[k * 6 + k] > scale) {
-                scale = S[k * 6 + k];
-            }
-        }
-        for (k = 0; k < 6 && !singular; ++k) {
-            double d = S[k * 6 + k];
-            for (j = 0; j < k; ++j) {
-                d -= S[k * 6 + j] * S[k * 6 + j];
-            }
-            if (!(d > 1e-13 * scale)) {
-                singular = 1;
-            } else {
-                d = sqrt(d);
-                S[k * 6 + k] = d;
-                for (i = k + 1; i < 6; ++i) {
-                    double x = S[i * 6 + k];
-                    for (j = 0; j < k; ++j) {
-                        x -= S[i * 6 + j] * S[k * 6 + j];
-                    }
-                    S[i * 6 + k] = x / d;
-                }
-            }
-        }
-        if (singular) {
             for (c = 0; c < IIWA14_N; ++c) {
-                qdot[c] = 0.0;
+                y[i] -= Jt[i * IIWA14_N + c] * qdot_a[c];
             }
-            return 1;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
-            }
-            y[i] /= S[i * 6 + i];
+    }
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
         }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
             }
-            y[i] /= S[i * 6 + i];
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 7; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 7; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < IIWA14_N; ++i) {
+            qdot[i] = 0.0;
+        }
+
+        return IIWA14_SINGULAR;
+    }
+    {
+        int qi;
+        int qk;
+        for (qk = 0; qk < 6; ++qk) {
+            double acc = y[A_perm[qk]];
+            for (qi = 0; qi < qk; ++qi) {
+                acc -= A[qi * 6 + qk] * w[qi];
+            }
+            w[qk] = acc / A_r[qk];
+        }
+        for (qi = 6; qi < 7; ++qi) {
+            w[qi] = 0.0;
+        }
+        for (qk = 6 - 1; qk >= 0; --qk) {
+            double acc = 0.0;
+            for (qi = qk; qi < 7; ++qi) {
+                acc += A[qi * 6 + qk] * w[qi];
+            }
+            acc *= A_beta[qk];
+            for (qi = qk; qi < 7; ++qi) {
+                w[qi] -= acc * A[qi * 6 + qk];
+            }
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
-        double acc = qdot_a[c];
-        for (i = 0; i < 6; ++i) {
-            acc += Jt[i * IIWA14_N + c] * y[i];
-        }
-        qdot[c] = acc;
+        qdot[c] = w[c] + qdot_a[c];
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                qdot[i] = 0.0;
+            }
 
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
 
 int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_N])
 {
     int i;
-    int j;
     int k;
     int c;
     int singular = 0;
@@ -1416,82 +1693,142 @@ int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_
     double Y[6 * IIWA14_N];
     double e[IIWA14_N];
     double Jd[6 * IIWA14_N];
-    double Jfull[6 * IIWA14_N];
-    double Jt[6 * IIWA14_N];
-    iiwa14_jacobian(q, Jfull);
-    for (c = 0; c < IIWA14_N; ++c) {
-        Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
-        Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
-        Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
-        Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
-        Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
-        Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
-    }
-    double S[6 * 6];
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j <= i; ++j) {
-            double acc = 0.0;
-            for (c = 0; c < IIWA14_N; ++c) {
-                acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+    double A[7 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                grad[i] = 0.0;
             }
-            S[i * 6 + j] = acc;
-            S[j * 6 + i] = acc;
+
+            return IIWA14_NONFINITE;
         }
     }
-    double scale = 0.0;
-    for (k = 0; k < 6; ++k) {
-        if (S[k * 6 + k] > scale) {
-            scale = S[k * 6 + k];
+    {
+        double Jfull[6 * IIWA14_N];
+        double Jt[6 * IIWA14_N];
+        iiwa14_jacobian(q, Jfull);
+        for (c = 0; c < IIWA14_N; ++c) {
+            Jt[0 * IIWA14_N + c] = Jfull[0 * IIWA14_N + c];
+            Jt[1 * IIWA14_N + c] = Jfull[1 * IIWA14_N + c];
+            Jt[2 * IIWA14_N + c] = Jfull[2 * IIWA14_N + c];
+            Jt[3 * IIWA14_N + c] = Jfull[3 * IIWA14_N + c];
+            Jt[4 * IIWA14_N + c] = Jfull[4 * IIWA14_N + c];
+            Jt[5 * IIWA14_N + c] = Jfull[5 * IIWA14_N + c];
+        }
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
         }
     }
-    for (k = 0; k < 6 && !singular; ++k) {
-        double d = S[k * 6 + k];
-        for (j = 0; j < k; ++j) {
-            d -= S[k * 6 + j] * S[k * 6 + j];
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < 6; ++qj) {
+            A_perm[qj] = qj;
         }
-        if (!(d > 1e-13 * scale)) {
-            singular = 1;
-        } else {
-            d = sqrt(d);
-            S[k * 6 + k] = d;
-            for (i = k + 1; i < 6; ++i) {
-                double x = S[i * 6 + k];
-                for (j = 0; j < k; ++j) {
-                    x -= S[i * 6 + j] * S[k * 6 + j];
+        for (qk = 0; qk < 6; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                 }
-                S[i * 6 + k] = x / d;
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < 7; ++qi) {
+                    const double x = A[qi * 6 + qk];
+                    A[qi * 6 + qk] = A[qi * 6 + best];
+                    A[qi * 6 + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * 6 + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * 6 + qk] -= alpha;
+            for (qi = qk; qi < 7; ++qi) {
+                vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < 6; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < 6; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
     }
     if (singular) {
-        for (c = 0; c < IIWA14_N; ++c) {
-            grad[c] = 0.0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            grad[i] = 0.0;
         }
-        return 1;
+
+        return IIWA14_SINGULAR;
     }
     for (k = 0; k < 6; ++k) {
-        w *= S[k * 6 + k];
+        w *= fabs(A_r[k]);
     }
-    /* Y = (J_t J_t^T)^-1 J_t, one column at a time */
-    for (c = 0; c < IIWA14_N; ++c) {
-        double y[6];
-        for (i = 0; i < 6; ++i) {
-            y[i] = Jt[i * IIWA14_N + c];
+    /* Y = (J_t J_t^T)^-1 J_t = (J_t^+)^T, one row (J_t^+ e_i) at a time */
+    for (i = 0; i < 6; ++i) {
+        double v[6];
+        for (k = 0; k < 6; ++k) {
+            v[k] = k == i ? 1.0 : 0.0;
         }
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < i; ++j) {
-                y[i] -= S[i * 6 + j] * y[j];
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 6; ++qk) {
+                double acc = v[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 6 + qk] * e[qi];
+                }
+                e[qk] = acc / A_r[qk];
             }
-            y[i] /= S[i * 6 + i];
-        }
-        for (i = 6 - 1; i >= 0; --i) {
-            for (j = i + 1; j < 6; ++j) {
-                y[i] -= S[j * 6 + i] * y[j];
+            for (qi = 6; qi < 7; ++qi) {
+                e[qi] = 0.0;
             }
-            y[i] /= S[i * 6 + i];
+            for (qk = 6 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * e[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    e[qi] -= acc * A[qi * 6 + qk];
+                }
+            }
         }
-        for (i = 0; i < 6; ++i) {
-            Y[i * IIWA14_N + c] = y[i];
+        for (c = 0; c < IIWA14_N; ++c) {
+            Y[i * IIWA14_N + c] = e[c];
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
@@ -1512,7 +1849,20 @@ int iiwa14_manipulability_gradient(const double q[IIWA14_N], double grad[IIWA14_
         }
         grad[k] = w * acc;
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(grad[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                grad[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
 
 int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const double pose_d[7], const double v_d[6], const double a_d[6], const double K[6], const double KD[6], const double qdot_a[IIWA14_N], double dt, int scheme, int orientation, double q_next[IIWA14_N], double qd_next[IIWA14_N], double e[6])
@@ -1533,8 +1883,57 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
     double x[IIWA14_N];
     double A3[9];
     double b3[3];
-    int piv3[3];
+    double w3[3];
     double nq;
+    double B3[3 * 3];
+    double B3_beta[3];
+    double B3_r[3];
+    int B3_perm[3];
+    double A[7 * 6];
+    double A_beta[6];
+    double A_r[6];
+    int A_perm[6];
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q[i]);
+        }
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qd[i]);
+        }
+        for (i = 0; i < 7; ++i) {
+            bad |= !isfinite(pose_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(v_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(a_d[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(K[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(KD[i]);
+        }
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qdot_a[i]);
+        }
+        bad |= !isfinite(dt);
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < IIWA14_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
     double Jfull[6 * IIWA14_N];
     double Jt[6 * IIWA14_N];
     iiwa14_jacobian(q, Jfull);
@@ -1554,11 +1953,11 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
         qd_next[c] = 0.0;
     }
     if (scheme < 0 || scheme > 2 || orientation < 0 || orientation > 2) {
-        return 2;
+        return IIWA14_BAD_ARGUMENT;
     }
     nq = sqrt(pose_d[3] * pose_d[3] + pose_d[4] * pose_d[4] + pose_d[5] * pose_d[5] + pose_d[6] * pose_d[6]);
     if (!(nq > 0.0)) {
-        return 2;
+        return IIWA14_BAD_ARGUMENT;
     }
     for (c = 0; c < 4; ++c) {
         Qd[c] = pose_d[3 + c] / nq;
@@ -1625,62 +2024,100 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
                     b3[i] += A3[j * 3 + i] * v_d[3 + j];
                 }
             }
+            /* L w = b: least-norm solve with A = L^T */
+            for (i = 0; i < 3; ++i) {
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = A3[j * 3 + i];
+                }
+            }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
+                        }
+                    }
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
                     }
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
-                        }
-                    }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
             if (singular) {
-                return 1;
+                return IIWA14_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
-            }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         }
     } else if (orientation == 1) {
@@ -1739,8 +2176,8 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
         e[3] = atan2(sin(ald - al), cos(ald - al));
         e[4] = atan2(sin(bed - be), cos(bed - be));
         e[5] = atan2(sin(gad - ga), cos(gad - ga));
-        if (!(fabs(sb) > 1e-12)) {
-            return 1;
+        if (!(fabs(sb) > 5.329070518200751e-15)) {
+            return IIWA14_SINGULAR;
         }
         /* w = T(phi) phidot */
         Tphi[0] = 0.0;
@@ -1762,125 +2199,195 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
             }
         } else if (scheme == 1) {
             /* J_A^T K e = J^T T^-T K_O e_O: solve T^T b = K_O e_O */
+            for (i = 0; i < 9; ++i) {
+                B3[i] = Tphi[i];
+            }
             for (i = 0; i < 3; ++i) {
                 b3[i] = K[3 + i] * e[3 + i];
-                for (j = 0; j < 3; ++j) {
-                    A3[i * 3 + j] = Tphi[j * 3 + i];
-                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = b3[k];
-                b3[k] = b3[piv3[k]];
-                b3[piv3[k]] = t;
+            if (singular) {
+                return IIWA14_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    b3[i] -= A3[i * 3 + k] * b3[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * w3[qi];
+                    }
+                    w3[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    b3[i] -= A3[i * 3 + j] * b3[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    w3[qi] = 0.0;
                 }
-                b3[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * w3[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        w3[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             for (i = 0; i < 3; ++i) {
-                target[3 + i] = b3[i];
+                target[3 + i] = w3[i];
             }
         } else {
             /* phidot = T^-1 w; wdot* = T phiddot* + Tdot phidot */
             double Tdot[9];
-            for (i = 0; i < 9; ++i) {
-                A3[i] = Tphi[i];
-            }
             for (i = 0; i < 3; ++i) {
-                phid[i] = W[3 + i];
+                b3[i] = W[3 + i];
+                for (j = 0; j < 3; ++j) {
+                    B3[i * 3 + j] = Tphi[j * 3 + i];
+                }
             }
             {
-                double amax = 0.0;
-                for (i = 0; i < 3 * 3; ++i) {
-                    if (fabs(A3[i]) > amax) {
-                        amax = fabs(A3[i]);
-                    }
+                int qi;
+                int qj;
+                int qk;
+                for (qj = 0; qj < 3; ++qj) {
+                    B3_perm[qj] = qj;
                 }
-                for (k = 0; k < 3 && !singular; ++k) {
-                    int p = k;
-                    for (i = k + 1; i < 3; ++i) {
-                        if (fabs(A3[i * 3 + k]) > fabs(A3[p * 3 + k])) {
-                            p = i;
+                for (qk = 0; qk < 3; ++qk) {
+                    int best = qk;
+                    double big = -1.0;
+                    double alpha;
+                    double vv = 0.0;
+                    for (qj = qk; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qj] * B3[qi * 3 + qj];
+                        }
+                        if (acc > big) {
+                            big = acc;
+                            best = qj;
                         }
                     }
-                    piv3[k] = p;
-                    if (!(fabs(A3[p * 3 + k]) > 1e-12 * amax)) {
+                    if (best != qk) {
+                        const int t = B3_perm[qk];
+                        B3_perm[qk] = B3_perm[best];
+                        B3_perm[best] = t;
+                        for (qi = 0; qi < 3; ++qi) {
+                            const double x = B3[qi * 3 + qk];
+                            B3[qi * 3 + qk] = B3[qi * 3 + best];
+                            B3[qi * 3 + best] = x;
+                        }
+                    }
+                    alpha = sqrt(big);
+                    if (B3[qk * 3 + qk] > 0.0) {
+                        alpha = -alpha;
+                    }
+                    B3_r[qk] = alpha;
+                    B3[qk * 3 + qk] -= alpha;
+                    for (qi = qk; qi < 3; ++qi) {
+                        vv += B3[qi * 3 + qk] * B3[qi * 3 + qk];
+                    }
+                    B3_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                    for (qj = qk + 1; qj < 3; ++qj) {
+                        double acc = 0.0;
+                        for (qi = qk; qi < 3; ++qi) {
+                            acc += B3[qi * 3 + qk] * B3[qi * 3 + qj];
+                        }
+                        acc *= B3_beta[qk];
+                        for (qi = qk; qi < 3; ++qi) {
+                            B3[qi * 3 + qj] -= acc * B3[qi * 3 + qk];
+                        }
+                    }
+                }
+                for (qk = 0; qk < 3; ++qk) {
+                    if (!(fabs(B3_r[qk]) > 5.329070518200751e-15 * fabs(B3_r[0]))) {
                         singular = 1;
-                    } else {
-                        if (p != k) {
-                            for (j = 0; j < 3; ++j) {
-                                const double t = A3[k * 3 + j];
-                                A3[k * 3 + j] = A3[p * 3 + j];
-                                A3[p * 3 + j] = t;
-                            }
-                        }
-                        for (i = k + 1; i < 3; ++i) {
-                            const double m = A3[i * 3 + k] / A3[k * 3 + k];
-                            A3[i * 3 + k] = m;
-                            for (j = k + 1; j < 3; ++j) {
-                                A3[i * 3 + j] -= m * A3[k * 3 + j];
-                            }
-                        }
                     }
                 }
             }
-            for (k = 0; k < 3; ++k) {
-                const double t = phid[k];
-                phid[k] = phid[piv3[k]];
-                phid[piv3[k]] = t;
+            if (singular) {
+                return IIWA14_SINGULAR;
             }
-            for (k = 0; k < 3; ++k) {
-                for (i = k + 1; i < 3; ++i) {
-                    phid[i] -= A3[i * 3 + k] * phid[k];
+            {
+                int qi;
+                int qk;
+                for (qk = 0; qk < 3; ++qk) {
+                    double acc = b3[B3_perm[qk]];
+                    for (qi = 0; qi < qk; ++qi) {
+                        acc -= B3[qi * 3 + qk] * phid[qi];
+                    }
+                    phid[qk] = acc / B3_r[qk];
                 }
-            }
-            for (i = 3 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 3; ++j) {
-                    phid[i] -= A3[i * 3 + j] * phid[j];
+                for (qi = 3; qi < 3; ++qi) {
+                    phid[qi] = 0.0;
                 }
-                phid[i] /= A3[i * 3 + i];
+                for (qk = 3 - 1; qk >= 0; --qk) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 3; ++qi) {
+                        acc += B3[qi * 3 + qk] * phid[qi];
+                    }
+                    acc *= B3_beta[qk];
+                    for (qi = qk; qi < 3; ++qi) {
+                        phid[qi] -= acc * B3[qi * 3 + qk];
+                    }
+                }
             }
             Tdot[0] = 0.0;
             Tdot[1] = -ca * phid[0];
@@ -1941,65 +2448,99 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
                 y[i] -= Jt[i * IIWA14_N + c] * qdot_a[c];
             }
         }
+        for (c = 0; c < IIWA14_N; ++c) {
+            for (i = 0; i < 6; ++i) {
+                A[c * 6 + i] = Jt[i * IIWA14_N + c];
+            }
+        }
         {
-            double S[6 * 6];
-            for (i = 0; i < 6; ++i) {
-                for (j = 0; j <= i; ++j) {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < 6; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < 6; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < 6; ++qj) {
                     double acc = 0.0;
-                    for (c = 0; c < IIWA14_N; ++c) {
-                        acc += Jt[i * IIWA14_N + c] * Jt[j * IIWA14_N + c];
+                    for (qi = qk; qi < 7; ++qi) {
+                        acc += A[qi * 6 + qj] * A[qi * 6 + qj];
                     }
-                    S[i * 6 + j] = acc;
-                    S[j * 6 + i] = acc;
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < 7; ++qi) {
+                        const double x = A[qi * 6 + qk];
+                        A[qi * 6 + qk] = A[qi * 6 + best];
+                        A[qi * 6 + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * 6 + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * 6 + qk] -= alpha;
+                for (qi = qk; qi < 7; ++qi) {
+                    vv += A[qi * 6 + qk] * A[qi * 6 + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < 6; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < 7; ++qi) {
+                        acc += A[qi * 6 + qk] * A[qi * 6 + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < 7; ++qi) {
+                        A[qi * 6 + qj] -= acc * A[qi * 6 + qk];
+                    }
                 }
             }
-            double scale = 0.0;
-            for (k = 0; k < 6; ++k) {
-                if (S[k * 6 + k] > scale) {
-                    scale = S[k * 6 + k];
-                }
-            }
-            for (k = 0; k < 6 && !singular; ++k) {
-                double d = S[k * 6 + k];
-                for (j = 0; j < k; ++j) {
-                    d -= S[k * 6 + j] * S[k * 6 + j];
-                }
-                if (!(d > 1e-13 * scale)) {
+            for (qk = 0; qk < 6; ++qk) {
+                if (!(fabs(A_r[qk]) > 1.2434497875801753e-14 * fabs(A_r[0]))) {
                     singular = 1;
-                } else {
-                    d = sqrt(d);
-                    S[k * 6 + k] = d;
-                    for (i = k + 1; i < 6; ++i) {
-                        double x = S[i * 6 + k];
-                        for (j = 0; j < k; ++j) {
-                            x -= S[i * 6 + j] * S[k * 6 + j];
-                        }
-                        S[i * 6 + k] = x / d;
-                    }
                 }
             }
-            if (singular) {
-                return 1;
-            }
-            for (i = 0; i < 6; ++i) {
-                for (j = 0; j < i; ++j) {
-                    y[i] -= S[i * 6 + j] * y[j];
+        }
+        if (singular) {
+            return IIWA14_SINGULAR;
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < 6; ++qk) {
+                double acc = y[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * 6 + qk] * x[qi];
                 }
-                y[i] /= S[i * 6 + i];
+                x[qk] = acc / A_r[qk];
             }
-            for (i = 6 - 1; i >= 0; --i) {
-                for (j = i + 1; j < 6; ++j) {
-                    y[i] -= S[j * 6 + i] * y[j];
+            for (qi = 6; qi < 7; ++qi) {
+                x[qi] = 0.0;
+            }
+            for (qk = 6 - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < 7; ++qi) {
+                    acc += A[qi * 6 + qk] * x[qi];
                 }
-                y[i] /= S[i * 6 + i];
+                acc *= A_beta[qk];
+                for (qi = qk; qi < 7; ++qi) {
+                    x[qi] -= acc * A[qi * 6 + qk];
+                }
             }
         }
         for (c = 0; c < IIWA14_N; ++c) {
-            double acc = qdot_a[c];
-            for (i = 0; i < 6; ++i) {
-                acc += Jt[i * IIWA14_N + c] * y[i];
-            }
-            x[c] = acc;
+            x[c] += qdot_a[c];
         }
     }
     for (c = 0; c < IIWA14_N; ++c) {
@@ -2011,5 +2552,30 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
             qd_next[c] = x[c];
         }
     }
-    return 0;
+    {
+        int bad = 0;
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(q_next[i]);
+        }
+        for (i = 0; i < IIWA14_N; ++i) {
+            bad |= !isfinite(qd_next[i]);
+        }
+        for (i = 0; i < 6; ++i) {
+            bad |= !isfinite(e[i]);
+        }
+        if (bad) {
+            for (i = 0; i < IIWA14_N; ++i) {
+                q_next[i] = 0.0;
+            }
+            for (i = 0; i < IIWA14_N; ++i) {
+                qd_next[i] = 0.0;
+            }
+            for (i = 0; i < 6; ++i) {
+                e[i] = 0.0;
+            }
+
+            return IIWA14_NONFINITE;
+        }
+    }
+    return IIWA14_OK;
 }
