@@ -18,6 +18,7 @@ import jinja2
 import sympy as sp
 
 from derive.codegen import trig_poly
+from derive.codegen.escape import c_comment, py_doc
 from derive.codegen.opcount import OpCount
 from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
@@ -402,6 +403,10 @@ def environment(template_dirs: Sequence[pathlib.Path] = ()) -> jinja2.Environmen
                              keep_trailing_newline=True, trim_blocks=True,
                              lstrip_blocks=True, autoescape=False)
     env.filters["split_lines"] = lambda text: text.split("\n")
+    # text from inputs (paths, link and joint names, docs built from them): inert in a C
+    # comment or a Python docstring (derive.codegen.escape)
+    env.filters["c_comment"] = c_comment
+    env.filters["py_doc"] = py_doc
     env.filters["repr17"] = lambda x: double_literal(sp.Float(x))
     env.filters["suffix"] = lambda text, s: f"{text}{s}"
     env.filters["prefix"] = lambda text, s: f"{s}{text}"
