@@ -17,6 +17,7 @@ from test_seeds import model
 
 from derive.analysis.manipulability import task_jacobian
 from derive.cli.main import main
+from derive.codegen.verify import available_compilers
 from derive.report import figures, mathsvg
 from derive.report.document import Code, Math
 
@@ -153,7 +154,9 @@ def test_report_of_the_planar_2r(tmp_path, capsys, monkeypatch):
     for fn in ("fk", "jacobian", "manipulability", "joint_torques",
                "velocity_ellipsoid_linear", "velocity_ellipsoid_angular"):
         done, total = table[fn][0].split("/")
-        assert done == total and int(total) >= 6
+        # two Python checks, and at least two C builds (double, float) per compiler found:
+        # gcc alone gives 4 (an ellipsoid) to 8 (J), gcc and clang 6 to 14
+        assert done == total and int(total) >= 2 + 2 * len(available_compilers())
         assert float(table[fn][1]) < 1e-9 and float(table[fn][2]) < 2e-5
     assert "SVD (numpy) of J by casadi AD" in table["velocity_ellipsoid_linear"][3]
     assert "J^T F, J by casadi AD" in table["joint_torques"][3]

@@ -46,10 +46,20 @@ def test_c_ellipsoid_and_torques_verify_for_a_rank_deficient_part():
     report = verify.run_checks(_prep("anthropomorphic"), configs=4)
     ours = [s for s in report.scores if s.function.startswith(("velocity_ellipsoid",
                                                                 "joint_torques"))]
-    assert len(ours) >= 16 and all(s.ok for s in ours), "\n" + report.table()
+    compilers = verify.available_compilers()
+    # gcc: tau against symbolic, perturbed geometry, casadi, FD and float (5), each ellipsoid
+    # against casadi's SVD and float against double (4), Python 2 + 2 * 2; each further
+    # compiler (clang): tau double, runtime and float (3), each ellipsoid double and float
+    # against gcc's (4)
+    assert len(ours) >= 15 + 7 * (len(compilers) - 1) and all(s.ok for s in ours), \
+        "\n" + report.table()
     checks = {s.check for s in ours}
-    assert "C gcc double vs SVD (numpy) of J by casadi AD" in checks
     assert "C gcc double vs J^T F, J by casadi AD of an FK built from the spec" in checks
+    for part in ("linear", "angular"):
+        mine = {s.check for s in ours if s.function == f"velocity_ellipsoid_{part}"}
+        assert "C gcc double vs SVD (numpy) of J by casadi AD" in mine
+        for cc in compilers[1:]:
+            assert f"C {cc} double vs C gcc double" in mine
 
 
 def test_structurally_repeated_axes_are_omitted():
