@@ -15,22 +15,19 @@ from derive.errors import SpecError, VerificationError
 from derive.printing.progress import Progress
 
 
-def languages(text: str) -> tuple[str, ...]:
-    langs = tuple(x.strip() for x in text.split(",") if x.strip())
-    bad = [x for x in langs if x not in LANGUAGES]
-    if bad or not langs:
-        raise argparse.ArgumentTypeError(
-            f"--lang takes a comma-separated list of {', '.join(LANGUAGES)}, got {text!r}")
-    return langs
+def comma_list(flag: str, choices: tuple[str, ...]):
+    """An argparse type: a comma-separated, non-empty selection among ``choices``."""
+    def parse(text: str) -> tuple[str, ...]:
+        chosen = tuple(x.strip() for x in text.split(",") if x.strip())
+        if not chosen or any(x not in choices for x in chosen):
+            raise argparse.ArgumentTypeError(
+                f"{flag} takes a comma-separated list of {', '.join(choices)}, got {text!r}")
+        return chosen
+    return parse
 
 
-def builds(text: str) -> tuple[str, ...]:
-    chosen = tuple(x.strip() for x in text.split(",") if x.strip())
-    bad = [x for x in chosen if x not in BUILDS]
-    if bad or not chosen:
-        raise argparse.ArgumentTypeError(
-            f"--build takes a comma-separated list of {', '.join(BUILDS)}, got {text!r}")
-    return chosen
+languages = comma_list("--lang", LANGUAGES)
+builds = comma_list("--build", BUILDS)
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
