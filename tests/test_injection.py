@@ -175,7 +175,7 @@ def test_hostile_urdf_names_stay_in_comments_and_docstrings(tmp_path):
 
 def test_hostile_urdf_robot_name_becomes_an_identifier(tmp_path):
     """A raw .urdf names the unit after its robot: the name is made an identifier."""
-    from derive.urdf import c_name
+    from derive.spec.urdf import c_name
     robot = PAYLOAD + " arm"
     names = ("base", "middle", "tip", "j1", "j2")
     for which, r in (("clean", c_name(robot)), ("hostile", robot)):
