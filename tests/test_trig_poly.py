@@ -208,8 +208,10 @@ def test_libm_default_is_unchanged():
     assert Options().trig == "libm"
     default = emit(unit, Options(), ("c", "python"))
     assert emit(unit, Options(trig="libm"), ("c", "python")) == default
-    assert "sincos" not in default["planar2r.c"]
-    assert "sin(q[0])" in default["planar2r.c"]
+    assert "planar2r_sincos" not in default["planar2r.c"]
+    # libm's sin and cos of each angle, by one sincos call where glibc has it
+    assert "PLANAR2R_SINCOS(q[0], &s1, &c1);" in default["planar2r.c"]
+    assert "(*(s) = sin(x), *(c) = cos(x))" in default["planar2r.c"]
 
 
 def test_verify_passes_with_trig_poly():

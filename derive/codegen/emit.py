@@ -124,6 +124,7 @@ class FunctionView:
     libm: tuple[str, ...] = ()
     temporaries: int = 0
     unused: list[str] = field(default_factory=list)
+    libm_sincos: bool = False      # C: calls <PREFIX>_SINCOS (libm's sin and cos of one angle)
 
     @property
     def is_template(self) -> bool:
@@ -149,8 +150,9 @@ def lowered(fn: ExprFunction) -> ExprFunction:
     """``fn`` with its guard (if any) as one more output, lowered with the others."""
     if fn.guard is None:
         return fn
-    return dataclasses.replace(fn, outputs=(*fn.outputs, (Array(GUARD, (1,), ""),
-                                                          sp.Matrix([[fn.guard]]))))
+    guard = (Array(GUARD, (1,), ""), sp.Matrix([[fn.guard]]))
+    return dataclasses.replace(fn, outputs=(*fn.outputs, guard), alternatives=tuple(
+        (*alt, guard[1]) for alt in fn.alternatives))
 
 
 def _c_names(program: Program, runtime: bool) -> dict[sp.Symbol, str]:
@@ -184,8 +186,19 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     if u.runtime_params and not prog.parameters:
         view.unused.insert(0, "p")
     pairs = _sincos_pairs(prog) if u.trig == "poly" else {}
+    libm_pairs = _libm_pairs(prog) if u.trig == "libm" else {}
+    second = {c for _, c in libm_pairs.values()}
     body: list[str] = []
     for a in prog.temps:
+        if a.symbol in libm_pairs:
+            arg, c_sym = libm_pairs[a.symbol]
+            body += [f"{s} {a.symbol.name};", f"{s} {c_sym.name};",
+                     f"{u.upper}_SINCOS({printer.doprint(arg)}, &{a.symbol.name}, "
+                     f"&{c_sym.name});"]
+            view.libm_sincos = True
+            continue
+        if a.symbol in second:
+            continue
         if a.symbol in pairs:
             pair, field_name, first = pairs[a.symbol]
             if first:
@@ -251,6 +264,14 @@ def _sincos_pairs(prog: Program) -> dict[sp.Symbol, tuple[str, str, bool]]:
             pair_of[arg] = name
         out[a.symbol] = (pair_of[arg], "s" if isinstance(a.expr, sp.sin) else "c", first)
     return out
+
+
+def _libm_pairs(prog: Program) -> dict[sp.Symbol, tuple[sp.Expr, sp.Symbol]]:
+    """--trig libm: the sine temporary of every angle whose cosine is a temporary too ->
+    (the angle, the cosine temporary): both come from one ``<PREFIX>_SINCOS``."""
+    cos_of = {a.expr.args[0]: a.symbol for a in prog.temps if isinstance(a.expr, sp.cos)}
+    return {a.symbol: (a.expr.args[0], cos_of[a.expr.args[0]]) for a in prog.temps
+            if isinstance(a.expr, sp.sin) and a.expr.args[0] in cos_of}
 
 
 def uses_sincos(views: Sequence["FunctionView"]) -> bool:
@@ -475,6 +496,7 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
             return env.get_template(template).render(
                 unit=unit, u=u, functions=views, options=options, spec_path=spec_path,
                 params=params, macros=macros, template=template, libm=libm, sincos=sincos,
+                libm_sincos=any(v.libm_sincos for v in views),
                 status_codes=CODES, stack=stack, save_area=footprint.SAVE_AREA,
                 pointer_bytes=footprint.POINTER, stack_title=footprint.HEADER_TITLE,
                 contract=contract_notes(u.upper + "_" if lang == "c" else ""),

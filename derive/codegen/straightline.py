@@ -17,6 +17,7 @@ the one the generated headers quote.
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -381,11 +382,37 @@ def _renumber(names: list[sp.Symbol], program: list[sp.Expr], fresh
 
 
 def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
-          options: Options = Options(), choice: dict[str, int] | None = None) -> Program:
-    """The straight-line program computing all outputs of ``fn``.
+          options: Options = Options(), choice: dict | None = None) -> Program:
+    """The straight-line program computing all outputs of ``fn``: of its ``outputs`` and
+    of each of its ``alternatives`` (the same values written another way), the one with the
+    fewest operations after optimisation, the first of equals.
 
-    ``choice`` (function name -> which CSE variant won) lets a second lowering of the same
-    function, e.g. with runtime parameters, skip the variant that lost the first time."""
+    ``choice`` (function name -> which CSE variant won; name + ``"/form"`` -> which form)
+    lets a second lowering of the same function, e.g. with runtime parameters, skip the
+    variants and forms that lost the first time."""
+    if not fn.alternatives:
+        return _lower_form(fn, parameters, options, choice)
+    forms = [tuple(M for _, M in fn.outputs), *fn.alternatives]
+    key = fn.name + "/form"
+    picked = [choice[key]] if choice is not None and key in choice else range(len(forms))
+    best: tuple[int, int, Program] | None = None
+    for i in picked:
+        form = dataclasses.replace(fn, name=fn.name if i == 0 else f"{fn.name}/{i}",
+                                   outputs=tuple((arr, M) for (arr, _), M in
+                                                 zip(fn.outputs, forms[i])),
+                                   alternatives=())
+        prog = _lower_form(form, parameters, options, choice)
+        if best is None or prog.ops.arithmetic < best[0]:
+            best = (prog.ops.arithmetic, i, prog)
+    assert best is not None
+    if choice is not None:
+        choice[key] = best[1]
+    return dataclasses.replace(best[2], name=fn.name)
+
+
+def _lower_form(fn: ExprFunction, parameters: Sequence[sp.Symbol],
+                options: Options, choice: dict | None) -> Program:
+    """The straight-line program of ``fn.outputs`` (one form)."""
     inputs: dict[sp.Symbol, tuple[str, int]] = {}
     for arr in fn.inputs:
         for i, s in enumerate(arr.symbols):

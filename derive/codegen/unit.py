@@ -116,6 +116,11 @@ class ExprFunction:
     # (outputs..., status).
     guard: sp.Expr | None = None
     guard_tol: tuple[tuple[str, float], ...] = ()
+    # The same outputs written another way, equal in value (e.g. the Jacobian as a chain of
+    # rotations and cross products instead of simplified entries): the lowering optimises each
+    # and emits the cheapest, the first of equals (``outputs`` before any of these). Self-test
+    # references and documentation always use ``outputs``.
+    alternatives: tuple[tuple[sp.Matrix, ...], ...] = ()
 
     @property
     def returns(self) -> str:

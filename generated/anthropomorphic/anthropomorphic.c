@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define ANTHROPOMORPHIC_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define ANTHROPOMORPHIC_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void anthropomorphic_fk(const double q[ANTHROPOMORPHIC_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    ANTHROPOMORPHIC_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.5*c2 + 0.4*c23;
@@ -39,12 +53,15 @@ void anthropomorphic_fk(const double q[ANTHROPOMORPHIC_N], double T[16])
 
 void anthropomorphic_jacobian(const double q[ANTHROPOMORPHIC_N], double J[6*ANTHROPOMORPHIC_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    ANTHROPOMORPHIC_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.4*c23;
@@ -73,10 +90,12 @@ void anthropomorphic_jacobian(const double q[ANTHROPOMORPHIC_N], double J[6*ANTH
 
 void anthropomorphic_jacobian_tool(const double q[ANTHROPOMORPHIC_N], double J[6*ANTHROPOMORPHIC_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     J[0] = 0.0;
@@ -113,12 +132,15 @@ int anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], d
         return ANTHROPOMORPHIC_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
+        double s1;
+        double c1;
+        ANTHROPOMORPHIC_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
         const double s23 = c2*s3 + c3*s2;
         const double c23 = c2*c3 - s2*s3;
         const double t0 = 0.4*c23;
@@ -171,12 +193,15 @@ int anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], d
         return ANTHROPOMORPHIC_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
+        double s1;
+        double c1;
+        ANTHROPOMORPHIC_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
         const double s23 = c2*s3 + c3*s2;
         const double c23 = c2*c3 - s2*s3;
         const double t0 = 0.4*c23;
@@ -227,12 +252,15 @@ int anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], d
 
 void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    ANTHROPOMORPHIC_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.5*s2 + 0.4*s23;
@@ -257,20 +285,24 @@ void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const 
 
 double anthropomorphic_det_jacobian(const double q[ANTHROPOMORPHIC_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double c23 = c2*c3 - s2*s3;
     return -0.1*s3*(c2 + 0.8*c23);
 }
 
 double anthropomorphic_manipulability(const double q[ANTHROPOMORPHIC_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double c23 = c2*c3 - s2*s3;
     return 0.1*fabs(s3*(c2 + 0.8*c23));
 }
@@ -283,22 +315,27 @@ double anthropomorphic_singularity_elbow(const double q[ANTHROPOMORPHIC_N])
 
 double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double c23 = c2*c3 - s2*s3;
     return c2 + 0.8*c23;
 }
 
 void anthropomorphic_joint_torques(const double q[ANTHROPOMORPHIC_N], const double wrench[6], double tau[ANTHROPOMORPHIC_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    ANTHROPOMORPHIC_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.4*c23;
@@ -491,12 +528,15 @@ void anthropomorphic_velocity_ellipsoid_angular(const double q[ANTHROPOMORPHIC_N
 
 void anthropomorphic_jacobian_dot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jd[6*ANTHROPOMORPHIC_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    ANTHROPOMORPHIC_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.4*c23;
@@ -872,3 +912,5 @@ int anthropomorphic_rates_dls_tol(const double q[ANTHROPOMORPHIC_N], const doubl
     }
     return ANTHROPOMORPHIC_OK;
 }
+
+#undef ANTHROPOMORPHIC_SINCOS

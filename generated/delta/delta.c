@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define DELTA_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define DELTA_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void delta_constraints(const double theta[DELTA_N], const double phi[DELTA_M], double eta[DELTA_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(theta[2]);
-    const double c3 = cos(theta[2]);
+    double s1;
+    double c1;
+    DELTA_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    DELTA_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    DELTA_SINCOS(theta[2], &s3, &c3);
     const double t0 = 0.2598076211353316*phi[1];
     const double t1 = 0.34641016151377546*phi[1];
     const double t2 = 0.06000000000000001 + 0.2*phi[0];
@@ -29,12 +43,15 @@ void delta_constraints(const double theta[DELTA_N], const double phi[DELTA_M], d
 
 void delta_K(const double theta[DELTA_N], const double phi[DELTA_M], double K[DELTA_M*DELTA_N])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(theta[2]);
-    const double c3 = cos(theta[2]);
+    double s1;
+    double c1;
+    DELTA_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    DELTA_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    DELTA_SINCOS(theta[2], &s3, &c3);
     const double t0 = 0.34641016151377546*phi[1];
     const double t1 = 0.4*phi[2];
     const double t2 = 0.06000000000000001 + 0.2*phi[0];
@@ -51,12 +68,15 @@ void delta_K(const double theta[DELTA_N], const double phi[DELTA_M], double K[DE
 
 void delta_Kstar(const double theta[DELTA_N], const double phi[DELTA_M], double Kstar[DELTA_M*DELTA_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(theta[2]);
-    const double c3 = cos(theta[2]);
+    double s1;
+    double c1;
+    DELTA_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    DELTA_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    DELTA_SINCOS(theta[2], &s3, &c3);
     const double t0 = 2.0*phi[0];
     const double t1 = 2.0*phi[1];
     const double t2 = 2.0*phi[2];
@@ -517,3 +537,5 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
     }
     return status;
 }
+
+#undef DELTA_SINCOS

@@ -19,7 +19,8 @@
  * scalar: double
  * geometry: baked in (rb = 0.2, rp = 0.05, la = 0.2, lb = 0.5)
  * libm: cos, sin: every function the code calls ("isfinite" is the
- *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ *   <math.h> macro); the sine and cosine of one angle: one sincos call with glibc
+ *   (declared in delta.c), sin and cos elsewhere
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
  *   of them, as the templates declare them; "bound", an upper bound on the stack one call

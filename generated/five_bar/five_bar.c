@@ -8,16 +8,31 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define FIVE_BAR_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define FIVE_BAR_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double eta[FIVE_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(phi[0]);
-    const double c3 = cos(phi[0]);
-    const double s4 = sin(phi[1]);
-    const double c4 = cos(phi[1]);
+    double s1;
+    double c1;
+    FIVE_BAR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    FIVE_BAR_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
+    double s4;
+    double c4;
+    FIVE_BAR_SINCOS(phi[1], &s4, &c4);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     const double s24 = c2*s4 + c4*s2;
@@ -32,14 +47,18 @@ void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_
 
 void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double K[FIVE_BAR_M*FIVE_BAR_N])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(phi[0]);
-    const double c3 = cos(phi[0]);
-    const double s4 = sin(phi[1]);
-    const double c4 = cos(phi[1]);
+    double s1;
+    double c1;
+    FIVE_BAR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    FIVE_BAR_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
+    double s4;
+    double c4;
+    FIVE_BAR_SINCOS(phi[1], &s4, &c4);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     const double s24 = c2*s4 + c4*s2;
@@ -52,14 +71,18 @@ void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], do
 
 void five_bar_Kstar(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Kstar[FIVE_BAR_M*FIVE_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(phi[0]);
-    const double c3 = cos(phi[0]);
-    const double s4 = sin(phi[1]);
-    const double c4 = cos(phi[1]);
+    double s1;
+    double c1;
+    FIVE_BAR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    FIVE_BAR_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
+    double s4;
+    double c4;
+    FIVE_BAR_SINCOS(phi[1], &s4, &c4);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     const double s24 = c2*s4 + c4*s2;
@@ -72,10 +95,12 @@ void five_bar_Kstar(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M]
 
 void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double J[6*FIVE_BAR_N])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[0]);
-    const double c3 = cos(phi[0]);
+    double s1;
+    double c1;
+    FIVE_BAR_SINCOS(theta[0], &s1, &c1);
+    double s3;
+    double c3;
+    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     J[0] = -0.25*s1 - 0.35*s13;
@@ -94,10 +119,12 @@ void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR
 
 void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Jp[6*FIVE_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[0]);
-    const double c3 = cos(phi[0]);
+    double s1;
+    double c1;
+    FIVE_BAR_SINCOS(theta[0], &s1, &c1);
+    double s3;
+    double c3;
+    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     Jp[0] = -0.35*s13;
@@ -116,10 +143,12 @@ void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[
 
 void five_bar_output_point(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double point[3])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[0]);
-    const double c3 = cos(phi[0]);
+    double s1;
+    double c1;
+    FIVE_BAR_SINCOS(theta[0], &s1, &c1);
+    double s3;
+    double c3;
+    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     point[0] = -0.15 + 0.25*c1 + 0.35*c13;
@@ -501,3 +530,5 @@ int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M
     }
     return status;
 }
+
+#undef FIVE_BAR_SINCOS

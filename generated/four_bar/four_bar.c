@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define FOUR_BAR_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define FOUR_BAR_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double eta[FOUR_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(phi[0]);
-    const double c2 = cos(phi[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    FOUR_BAR_SINCOS(phi[0], &s2, &c2);
+    double s3;
+    double c3;
+    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     eta[0] = -1.0 + c13 + 0.4*c1 - 0.8*c2;
@@ -24,10 +38,12 @@ void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_
 
 void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double K[FOUR_BAR_M*FOUR_BAR_N])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s3;
+    double c3;
+    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     K[0] = -s13 - 0.4*s1;
@@ -36,12 +52,15 @@ void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], do
 
 void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Kstar[FOUR_BAR_M*FOUR_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(phi[0]);
-    const double c2 = cos(phi[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    FOUR_BAR_SINCOS(phi[0], &s2, &c2);
+    double s3;
+    double c3;
+    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     Kstar[0] = 0.8*s2;
@@ -52,10 +71,12 @@ void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M]
 
 void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double J[6*FOUR_BAR_N])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s3;
+    double c3;
+    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     J[0] = -s13 - 0.4*s1;
@@ -68,10 +89,12 @@ void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR
 
 void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Jp[6*FOUR_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s3;
+    double c3;
+    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     Jp[0] = 0.0;
@@ -90,10 +113,12 @@ void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[
 
 void four_bar_output_point(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double point[3])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s3;
+    double c3;
+    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
     const double s13 = c1*s3 + c3*s1;
     const double c13 = c1*c3 - s1*s3;
     point[0] = c13 + 0.4*c1;
@@ -475,3 +500,5 @@ int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M
     }
     return status;
 }
+
+#undef FOUR_BAR_SINCOS

@@ -8,22 +8,40 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define IIWA14_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define IIWA14_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void iiwa14_fk(const double q[IIWA14_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double s7 = sin(q[6]);
-    const double c7 = cos(q[6]);
+    double s1;
+    double c1;
+    IIWA14_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
+    double s7;
+    double c7;
+    IIWA14_SINCOS(q[6], &s7, &c7);
     const double t0 = s5*s7;
     const double t1 = c5*s7;
     const double t2 = c7*s5;
@@ -80,117 +98,121 @@ void iiwa14_fk(const double q[IIWA14_N], double T[16])
 
 void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double t0 = 0.126*c6;
-    const double t1 = 0.4 + t0;
-    const double t2 = 0.126*s6;
-    const double t3 = s3*s5;
-    const double t4 = c3*s5;
-    const double t5 = c1*s3;
-    const double t6 = s1*s3;
-    const double t7 = c5*s4;
-    const double t8 = c4*c5;
-    const double t9 = c4*t4 + c5*s3;
-    const double t10 = c3*c5 - c4*t3;
-    const double t11 = c6*s4 - s6*t8;
-    const double t12 = c3*t11 + s6*t3;
-    const double t13 = c4*c6 + s6*t7;
-    const double t14 = c2*t12 - s2*t13;
-    const double t15 = s3*t11 - s6*t4;
-    const double t16 = s2*s4;
-    const double t17 = c2*s4;
-    const double t18 = c4*s2 - c3*t17;
-    const double t19 = c2*t9 + s5*t16;
-    const double t20 = -c1*t19 - s1*t10;
-    const double t21 = c1*t10 - s1*t19;
-    const double t22 = s2*t9 - s5*t17;
-    const double t23 = s5*t2;
-    const double t24 = c5*t2;
-    const double t25 = s4*t1 - c4*t24;
-    const double t26 = c3*t23 - s3*t25;
-    const double t27 = c1*t26;
-    const double t28 = c3*t25 + s3*t23;
-    const double t29 = c4*t1 + s4*t24;
-    const double t30 = c3*t29;
-    const double t31 = c2*t30 + s2*t25;
-    const double t32 = s4*t2 + t0*t8;
-    const double t33 = c3*t32 - t0*t3;
-    const double t34 = c4*t2 - t0*t7;
-    const double t35 = c2*t33 - s2*t34;
-    const double t36 = s3*t32 + t0*t4;
-    const double t37 = s1*t26;
-    const double t38 = 0.42 + t29;
-    const double t39 = c2*t28 - s2*t38;
-    const double t40 = c2*t38 + s2*t28;
-    J[0] = -t27 + s1*t39;
-    J[1] = c1*t40;
-    J[2] = s1*t28 - c2*t27;
-    J[3] = t29*t6 - c1*t31;
-    J[4] = t2*t20;
-    J[5] = c1*t35 - s1*t36;
+    double s1;
+    double c1;
+    IIWA14_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
+    const double t0 = c1*s3;
+    const double t1 = c1*c3;
+    const double t2 = s1*s3;
+    const double t3 = c3*s1;
+    const double t4 = c1*s2;
+    const double t5 = s1*s2;
+    const double t6 = s2*s3;
+    const double t7 = c3*s2;
+    const double t8 = t0 + c2*t3;
+    const double t9 = c4*t5 - s4*t8;
+    const double t10 = c4*t8 + s4*t5;
+    const double t11 = -t1 + c2*t2;
+    const double t12 = c2*s4 - c4*t7;
+    const double t13 = c2*c4 + s4*t7;
+    const double t14 = -c5*t11 - s5*t10;
+    const double t15 = c5*t6 - s5*t12;
+    const double t16 = c6*t9 + s6*(c5*t10 - s5*t11);
+    const double t17 = c6*t13 + s6*(c5*t12 + s5*t6);
+    const double t18 = t2 - c2*t1;
+    const double t19 = c4*t18 - s4*t4;
+    const double t20 = t3 + c2*t0;
+    const double t21 = c4*t4 + s4*t18;
+    const double t22 = s5*t19 - c5*t20;
+    const double t23 = c6*t21 - s6*(c5*t19 + s5*t20);
+    const double t24 = t14*t17 - t15*t16;
+    const double t25 = t15*t23 - t17*t22;
+    const double t26 = t14*t23 - t16*t22;
+    const double t27 = 0.126*t16 + 0.4*t9;
+    const double t28 = 0.126*t17 + 0.4*t13;
+    const double t29 = -0.126*t23 - 0.4*t21;
+    const double t30 = -t27 - 0.42*t5;
+    const double t31 = t28 + 0.42*c2;
+    const double t32 = -t29 + 0.42*t4;
+    J[0] = t30;
+    J[1] = c1*t31;
+    J[2] = c2*t30 + t31*t5;
+    J[3] = t11*t28 + t27*t6;
+    J[4] = t28*t9 - t13*t27;
+    J[5] = 0.126*t24;
     J[6] = 0.0;
-    J[7] = -t37 - c1*t39;
-    J[8] = s1*t40;
-    J[9] = -c1*t28 - c2*t37;
-    J[10] = -s1*t31 - t29*t5;
-    J[11] = t2*t21;
-    J[12] = c1*t36 + s1*t35;
+    J[7] = t32;
+    J[8] = s1*t31;
+    J[9] = c2*t32 - t31*t4;
+    J[10] = t29*t6 - t20*t28;
+    J[11] = -t13*t29 - t21*t28;
+    J[12] = 0.126*t25;
     J[13] = 0.0;
     J[14] = 0.0;
-    J[15] = t39;
-    J[16] = s2*t26;
-    J[17] = s2*t30 - c2*t25;
-    J[18] = t2*t22;
-    J[19] = -c2*t34 - s2*t33;
+    J[15] = s1*t30 - c1*t32;
+    J[16] = -t30*t4 - t32*t5;
+    J[17] = t11*t29 + t20*t27;
+    J[18] = t21*t27 + t29*t9;
+    J[19] = -0.126*t26;
     J[20] = 0.0;
     J[21] = 0.0;
     J[22] = -s1;
-    J[23] = c1*s2;
-    J[24] = c2*t5 + c3*s1;
-    J[25] = c1*t18 + s4*t6;
-    J[26] = t20;
-    J[27] = s1*t15 - c1*t14;
+    J[23] = t4;
+    J[24] = t20;
+    J[25] = t21;
+    J[26] = t22;
+    J[27] = t23;
     J[28] = 0.0;
     J[29] = c1;
-    J[30] = s1*s2;
-    J[31] = c2*t6 - c1*c3;
-    J[32] = s1*t18 - s4*t5;
-    J[33] = t21;
-    J[34] = -c1*t15 - s1*t14;
+    J[30] = t5;
+    J[31] = t11;
+    J[32] = t9;
+    J[33] = t14;
+    J[34] = t16;
     J[35] = 1.0;
     J[36] = 0.0;
     J[37] = c2;
-    J[38] = -s2*s3;
-    J[39] = c2*c4 + c3*t16;
-    J[40] = t22;
-    J[41] = c2*t13 + s2*t12;
+    J[38] = -t6;
+    J[39] = t13;
+    J[40] = t15;
+    J[41] = t17;
 }
 
 void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double s7 = sin(q[6]);
-    const double c7 = cos(q[6]);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
+    double s7;
+    double c7;
+    IIWA14_SINCOS(q[6], &s7, &c7);
     const double t0 = 0.4 + 0.126*c6;
     const double t1 = c3*s5;
     const double t2 = 0.126*s6*s6 + c6*t0;
@@ -295,18 +317,24 @@ int iiwa14_analytical_jacobian_zyz(const double q[IIWA14_N], double JA[6*IIWA14_
         return IIWA14_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
-        const double s6 = sin(q[5]);
-        const double c6 = cos(q[5]);
+        double s1;
+        double c1;
+        IIWA14_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        IIWA14_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        IIWA14_SINCOS(q[2], &s3, &c3);
+        double s4;
+        double c4;
+        IIWA14_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        IIWA14_SINCOS(q[4], &s5, &c5);
+        double s6;
+        double c6;
+        IIWA14_SINCOS(q[5], &s6, &c6);
         const double t0 = 0.4 + 0.126*c6;
         const double t1 = 0.126*s6;
         const double t2 = s3*s5;
@@ -440,20 +468,27 @@ int iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_
         return IIWA14_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
-        const double s6 = sin(q[5]);
-        const double c6 = cos(q[5]);
-        const double s7 = sin(q[6]);
-        const double c7 = cos(q[6]);
+        double s1;
+        double c1;
+        IIWA14_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        IIWA14_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        IIWA14_SINCOS(q[2], &s3, &c3);
+        double s4;
+        double c4;
+        IIWA14_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        IIWA14_SINCOS(q[4], &s5, &c5);
+        double s6;
+        double c6;
+        IIWA14_SINCOS(q[5], &s6, &c6);
+        double s7;
+        double c7;
+        IIWA14_SINCOS(q[6], &s7, &c7);
         const double t0 = 0.4 + 0.126*c6;
         const double t1 = c5*s7 + c6*c7*s5;
         const double t2 = s4*s6;
@@ -587,18 +622,24 @@ int iiwa14_analytical_jacobian_rpy(const double q[IIWA14_N], double JA[6*IIWA14_
 
 void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s1;
+    double c1;
+    IIWA14_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
     const double t0 = 0.4 + 0.126*c6;
     const double t1 = s1*s3;
     const double t2 = s2*s4;
@@ -697,16 +738,21 @@ void iiwa14_jacobian_dot_qdot(const double q[IIWA14_N], const double qd[IIWA14_N
 
 double iiwa14_det_jjt(const double q[IIWA14_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
     const double t0 = -s6*(0.9523809523809523 + c4) + c5*c6*s4;
     const double t1 = c4*s2 - c2*c3*s4;
     const double t2 = s2 + 0.9523809523809523*t1;
@@ -719,16 +765,21 @@ double iiwa14_det_jjt(const double q[IIWA14_N])
 
 void iiwa14_maximal_minors(const double q[IIWA14_N], double minors[6])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
     const double t0 = s4*s4;
     const double t1 = s2*s6;
     const double t2 = s4*t1;
@@ -748,16 +799,21 @@ void iiwa14_maximal_minors(const double q[IIWA14_N], double minors[6])
 
 double iiwa14_manipulability(const double q[IIWA14_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
     const double t0 = -s6*(0.9523809523809523 + c4) + c5*c6*s4;
     const double t1 = c4*s2 - c2*c3*s4;
     const double t2 = s2 + 0.9523809523809523*t1;
@@ -776,18 +832,24 @@ double iiwa14_singularity_elbow(const double q[IIWA14_N])
 
 void iiwa14_joint_torques(const double q[IIWA14_N], const double wrench[6], double tau[IIWA14_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s1;
+    double c1;
+    IIWA14_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
     const double t0 = 0.126*c6;
     const double t1 = 0.4 + t0;
     const double t2 = c2*wrench[5];
@@ -1012,18 +1074,24 @@ void iiwa14_velocity_ellipsoid_angular(const double q[IIWA14_N], double axes[3],
 
 void iiwa14_jacobian_dot(const double q[IIWA14_N], const double qd[IIWA14_N], double Jd[6*IIWA14_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s1;
+    double c1;
+    IIWA14_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    IIWA14_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    IIWA14_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    IIWA14_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    IIWA14_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    IIWA14_SINCOS(q[5], &s6, &c6);
     const double t0 = 0.126*c6;
     const double t1 = 0.4 + t0;
     const double t2 = c1*qd[0];
@@ -3299,3 +3367,5 @@ int iiwa14_clik_step(const double q[IIWA14_N], const double qd[IIWA14_N], const 
     }
     return IIWA14_OK;
 }
+
+#undef IIWA14_SINCOS

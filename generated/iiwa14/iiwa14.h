@@ -26,7 +26,8 @@
  * scalar: double
  * geometry: baked in (d1 = 0.36, d3 = 0.42, d5 = 0.4, d7 = 0.126)
  * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
- *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ *   <math.h> macro); the sine and cosine of one angle: one sincos call with glibc
+ *   (declared in iiwa14.c), sin and cos elsewhere
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
  *   of them, as the templates declare them; "bound", an upper bound on the stack one call
@@ -39,7 +40,7 @@
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function           arrays  bound
  *   iiwa14_fk                               0    520
- *   iiwa14_jacobian                         0    544
+ *   iiwa14_jacobian                         0    480
  *   iiwa14_jacobian_tool                    0    584
  *   iiwa14_analytical_jacobian_zyz          0    680
  *   iiwa14_analytical_jacobian_rpy          0    792
@@ -49,22 +50,22 @@
  *   iiwa14_manipulability                   0    248
  *   iiwa14_singularity_elbow                0    120
  *   iiwa14_joint_torques                    0    504
- *   iiwa14_velocity_ellipsoid_linear      612   1420
- *   iiwa14_velocity_ellipsoid_angular     612   1420
+ *   iiwa14_velocity_ellipsoid_linear      612   1356
+ *   iiwa14_velocity_ellipsoid_angular     612   1356
  *   iiwa14_jacobian_dot                     0   1072
  *   iiwa14_joint_limits_gradient            0    120
- *   iiwa14_rates_pinv                    1232   2016
- *   iiwa14_rates_pinv_tol                1232   2024
- *   iiwa14_rates_dls                     1568   2360
- *   iiwa14_rates_dls_tol                 1568   2368
- *   iiwa14_rates_nullspace               1232   2024
- *   iiwa14_rates_nullspace_tol           1232   2032
+ *   iiwa14_rates_pinv                    1232   1952
+ *   iiwa14_rates_pinv_tol                1232   1960
+ *   iiwa14_rates_dls                     1568   2296
+ *   iiwa14_rates_dls_tol                 1568   2304
+ *   iiwa14_rates_nullspace               1232   1960
+ *   iiwa14_rates_nullspace_tol           1232   1968
  *   iiwa14_manipulability_gradient       1904   3228
  *   iiwa14_manipulability_gradient_tol   1904   3236
  *   iiwa14_clik_step                     2132   3800
  * ops (as printed, before compiler optimisation):
  *   iiwa14_fk                          76 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
- *   iiwa14_jacobian                    106 mul, 44 add, 0 div, 2 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian                    82 mul, 38 add, 0 div, 2 neg, 6 cos, 6 sin
  *   iiwa14_jacobian_tool               126 mul, 51 add, 0 div, 2 neg, 6 cos, 6 sin
  *   iiwa14_analytical_jacobian_zyz     130 mul, 57 add, 11 div, 3 neg, 6 cos, 6 sin, 1 sqrt
  *   iiwa14_analytical_jacobian_rpy     156 mul, 70 add, 13 div, 4 neg, 7 cos, 7 sin, 1 sqrt
@@ -108,7 +109,7 @@ void iiwa14_fk(const double q[IIWA14_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 106 mul, 44 add, 0 div, 2 neg, 6 cos, 6 sin; 53 const temporaries
+ * ops: 82 mul, 38 add, 0 div, 2 neg, 6 cos, 6 sin; 45 const temporaries
  */
 void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
 

@@ -227,48 +227,40 @@ def _jacobian(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    t0 = 0.126*c6
-    t1 = 0.4 + t0
-    t2 = 0.126*s6
-    t3 = s3*s5
-    t4 = c3*s5
-    t5 = c1*s3
-    t6 = s1*s3
-    t7 = c5*s4
-    t8 = c4*c5
-    t9 = c4*t4 + c5*s3
-    t10 = c3*c5 - c4*t3
-    t11 = c6*s4 - s6*t8
-    t12 = c3*t11 + s6*t3
-    t13 = c4*c6 + s6*t7
-    t14 = c2*t12 - s2*t13
-    t15 = s3*t11 - s6*t4
-    t16 = s2*s4
-    t17 = c2*s4
-    t18 = c4*s2 - c3*t17
-    t19 = c2*t9 + s5*t16
-    t20 = -c1*t19 - s1*t10
-    t21 = c1*t10 - s1*t19
-    t22 = s2*t9 - s5*t17
-    t23 = s5*t2
-    t24 = c5*t2
-    t25 = s4*t1 - c4*t24
-    t26 = c3*t23 - s3*t25
-    t27 = c1*t26
-    t28 = c3*t25 + s3*t23
-    t29 = c4*t1 + s4*t24
-    t30 = c3*t29
-    t31 = c2*t30 + s2*t25
-    t32 = s4*t2 + t0*t8
-    t33 = c3*t32 - t0*t3
-    t34 = c4*t2 - t0*t7
-    t35 = c2*t33 - s2*t34
-    t36 = s3*t32 + t0*t4
-    t37 = s1*t26
-    t38 = 0.42 + t29
-    t39 = c2*t28 - s2*t38
-    t40 = c2*t38 + s2*t28
-    return (-t27 + s1*t39, c1*t40, s1*t28 - c2*t27, t29*t6 - c1*t31, t2*t20, c1*t35 - s1*t36, 0.0, -t37 - c1*t39, s1*t40, -c1*t28 - c2*t37, -s1*t31 - t29*t5, t2*t21, c1*t36 + s1*t35, 0.0, 0.0, t39, s2*t26, s2*t30 - c2*t25, t2*t22, -c2*t34 - s2*t33, 0.0, 0.0, -s1, c1*s2, c2*t5 + c3*s1, c1*t18 + s4*t6, t20, s1*t15 - c1*t14, 0.0, c1, s1*s2, c2*t6 - c1*c3, s1*t18 - s4*t5, t21, -c1*t15 - s1*t14, 1.0, 0.0, c2, -s2*s3, c2*c4 + c3*t16, t22, c2*t13 + s2*t12)
+    t0 = c1*s3
+    t1 = c1*c3
+    t2 = s1*s3
+    t3 = c3*s1
+    t4 = c1*s2
+    t5 = s1*s2
+    t6 = s2*s3
+    t7 = c3*s2
+    t8 = t0 + c2*t3
+    t9 = c4*t5 - s4*t8
+    t10 = c4*t8 + s4*t5
+    t11 = -t1 + c2*t2
+    t12 = c2*s4 - c4*t7
+    t13 = c2*c4 + s4*t7
+    t14 = -c5*t11 - s5*t10
+    t15 = c5*t6 - s5*t12
+    t16 = c6*t9 + s6*(c5*t10 - s5*t11)
+    t17 = c6*t13 + s6*(c5*t12 + s5*t6)
+    t18 = t2 - c2*t1
+    t19 = c4*t18 - s4*t4
+    t20 = t3 + c2*t0
+    t21 = c4*t4 + s4*t18
+    t22 = s5*t19 - c5*t20
+    t23 = c6*t21 - s6*(c5*t19 + s5*t20)
+    t24 = t14*t17 - t15*t16
+    t25 = t15*t23 - t17*t22
+    t26 = t14*t23 - t16*t22
+    t27 = 0.126*t16 + 0.4*t9
+    t28 = 0.126*t17 + 0.4*t13
+    t29 = -0.126*t23 - 0.4*t21
+    t30 = -t27 - 0.42*t5
+    t31 = t28 + 0.42*c2
+    t32 = -t29 + 0.42*t4
+    return (t30, c1*t31, c2*t30 + t31*t5, t11*t28 + t27*t6, t28*t9 - t13*t27, 0.126*t24, 0.0, t32, s1*t31, c2*t32 - t31*t4, t29*t6 - t20*t28, -t13*t29 - t21*t28, 0.126*t25, 0.0, 0.0, s1*t30 - c1*t32, -t30*t4 - t32*t5, t11*t29 + t20*t27, t21*t27 + t29*t9, -0.126*t26, 0.0, 0.0, -s1, t4, t20, t21, t22, t23, 0.0, c1, t5, t11, t9, t14, t16, 1.0, 0.0, c2, -t6, t13, t15, t17)
 
 
 def _jacobian_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -278,48 +270,40 @@ def _jacobian_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    t0 = 0.126*c6
-    t1 = 0.4 + t0
-    t2 = 0.126*s6
-    t3 = s3*s5
-    t4 = c3*s5
-    t5 = c1*s3
-    t6 = s1*s3
-    t7 = c5*s4
-    t8 = c4*c5
-    t9 = c4*t4 + c5*s3
-    t10 = c3*c5 - c4*t3
-    t11 = c6*s4 - s6*t8
-    t12 = c3*t11 + s6*t3
-    t13 = c4*c6 + s6*t7
-    t14 = c2*t12 - s2*t13
-    t15 = s3*t11 - s6*t4
-    t16 = s2*s4
-    t17 = c2*s4
-    t18 = c4*s2 - c3*t17
-    t19 = c2*t9 + s5*t16
-    t20 = -c1*t19 - s1*t10
-    t21 = c1*t10 - s1*t19
-    t22 = s2*t9 - s5*t17
-    t23 = s5*t2
-    t24 = c5*t2
-    t25 = s4*t1 - c4*t24
-    t26 = c3*t23 - s3*t25
-    t27 = c1*t26
-    t28 = c3*t25 + s3*t23
-    t29 = c4*t1 + s4*t24
-    t30 = c3*t29
-    t31 = c2*t30 + s2*t25
-    t32 = s4*t2 + t0*t8
-    t33 = c3*t32 - t0*t3
-    t34 = c4*t2 - t0*t7
-    t35 = c2*t33 - s2*t34
-    t36 = s3*t32 + t0*t4
-    t37 = s1*t26
-    t38 = 0.42 + t29
-    t39 = c2*t28 - s2*t38
-    t40 = c2*t38 + s2*t28
-    return (-t27 + s1*t39, c1*t40, s1*t28 - c2*t27, t29*t6 - c1*t31, t2*t20, c1*t35 - s1*t36, 0.0, -t37 - c1*t39, s1*t40, -c1*t28 - c2*t37, -s1*t31 - t29*t5, t2*t21, c1*t36 + s1*t35, 0.0, 0.0, t39, s2*t26, s2*t30 - c2*t25, t2*t22, -c2*t34 - s2*t33, 0.0, 0.0, -s1, c1*s2, c2*t5 + c3*s1, c1*t18 + s4*t6, t20, s1*t15 - c1*t14, 0.0, c1, s1*s2, c2*t6 - c1*c3, s1*t18 - s4*t5, t21, -c1*t15 - s1*t14, 1.0, 0.0, c2, -s2*s3, c2*c4 + c3*t16, t22, c2*t13 + s2*t12)
+    t0 = c1*s3
+    t1 = c1*c3
+    t2 = s1*s3
+    t3 = c3*s1
+    t4 = c1*s2
+    t5 = s1*s2
+    t6 = s2*s3
+    t7 = c3*s2
+    t8 = t0 + c2*t3
+    t9 = c4*t5 - s4*t8
+    t10 = c4*t8 + s4*t5
+    t11 = -t1 + c2*t2
+    t12 = c2*s4 - c4*t7
+    t13 = c2*c4 + s4*t7
+    t14 = -c5*t11 - s5*t10
+    t15 = c5*t6 - s5*t12
+    t16 = c6*t9 + s6*(c5*t10 - s5*t11)
+    t17 = c6*t13 + s6*(c5*t12 + s5*t6)
+    t18 = t2 - c2*t1
+    t19 = c4*t18 - s4*t4
+    t20 = t3 + c2*t0
+    t21 = c4*t4 + s4*t18
+    t22 = s5*t19 - c5*t20
+    t23 = c6*t21 - s6*(c5*t19 + s5*t20)
+    t24 = t14*t17 - t15*t16
+    t25 = t15*t23 - t17*t22
+    t26 = t14*t23 - t16*t22
+    t27 = 0.126*t16 + 0.4*t9
+    t28 = 0.126*t17 + 0.4*t13
+    t29 = -0.126*t23 - 0.4*t21
+    t30 = -t27 - 0.42*t5
+    t31 = t28 + 0.42*c2
+    t32 = -t29 + 0.42*t4
+    return (t30, c1*t31, c2*t30 + t31*t5, t11*t28 + t27*t6, t28*t9 - t13*t27, 0.126*t24, 0.0, t32, s1*t31, c2*t32 - t31*t4, t29*t6 - t20*t28, -t13*t29 - t21*t28, 0.126*t25, 0.0, 0.0, s1*t30 - c1*t32, -t30*t4 - t32*t5, t11*t29 + t20*t27, t21*t27 + t29*t9, -0.126*t26, 0.0, 0.0, -s1, t4, t20, t21, t22, t23, 0.0, c1, t5, t11, t9, t14, t16, 1.0, 0.0, c2, -t6, t13, t15, t17)
 
 
 _JACOBIAN_J = struct.Struct("42d").pack
@@ -331,7 +315,7 @@ def jacobian(q):
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 7)
-    ops: 106 mul, 44 add, 0 div, 2 neg, 6 cos, 6 sin
+    ops: 82 mul, 38 add, 0 div, 2 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":

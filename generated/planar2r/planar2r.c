@@ -8,12 +8,25 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define PLANAR2R_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define PLANAR2R_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void planar2r_fk(const double q[PLANAR2R_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR2R_SINCOS(q[1], &s2, &c2);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     T[0] = c12;
@@ -36,16 +49,18 @@ void planar2r_fk(const double q[PLANAR2R_N], double T[16])
 
 void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    J[0] = -s1 - s12;
-    J[1] = -s12;
-    J[2] = c1 + c12;
-    J[3] = c12;
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR2R_SINCOS(q[1], &s2, &c2);
+    const double t0 = -c1*s2 - c2*s1;
+    const double t1 = c1*c2 - s1*s2;
+    J[0] = t0 - s1;
+    J[1] = t0;
+    J[2] = c1 + t1;
+    J[3] = t1;
     J[4] = 0.0;
     J[5] = 0.0;
     J[6] = 0.0;
@@ -58,8 +73,9 @@ void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
 
 void planar2r_jacobian_tool(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s2;
+    double c2;
+    PLANAR2R_SINCOS(q[1], &s2, &c2);
     J[0] = s2;
     J[1] = 0.0;
     J[2] = 1.0 + c2;
@@ -88,10 +104,12 @@ int planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLA
         return PLANAR2R_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
+        double s1;
+        double c1;
+        PLANAR2R_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        PLANAR2R_SINCOS(q[1], &s2, &c2);
         const double s12 = c1*s2 + c2*s1;
         const double c12 = c1*c2 - s1*s2;
         /* the representation singularity: never (guard = 1.0 at every configuration) */
@@ -122,10 +140,12 @@ int planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLA
 
 void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR2R_SINCOS(q[1], &s2, &c2);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double t0 = c12*qd[1];
@@ -159,10 +179,12 @@ double planar2r_singularity_elbow(const double q[PLANAR2R_N])
 
 void planar2r_joint_torques(const double q[PLANAR2R_N], const double wrench[6], double tau[PLANAR2R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR2R_SINCOS(q[1], &s2, &c2);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double t0 = wrench[5] + c12*wrench[1] - wrench[0]*s12;
@@ -350,10 +372,12 @@ void planar2r_velocity_ellipsoid_angular(const double q[PLANAR2R_N], double axes
 
 void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jd[6*PLANAR2R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR2R_SINCOS(q[1], &s2, &c2);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double t0 = qd[0] + qd[1];
@@ -704,3 +728,5 @@ int planar2r_rates_dls_tol(const double q[PLANAR2R_N], const double twist[6], do
     }
     return PLANAR2R_OK;
 }
+
+#undef PLANAR2R_SINCOS

@@ -28,7 +28,8 @@
  * scalar: double
  * geometry: baked in (a1 = 1.0, a2 = 1.0)
  * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
- *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ *   <math.h> macro); the sine and cosine of one angle: one sincos call with glibc
+ *   (declared in planar2r.c), sin and cos elsewhere
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
  *   of them, as the templates declare them; "bound", an upper bound on the stack one call
@@ -56,7 +57,7 @@
  *   planar2r_rates_dls_tol                 388    812
  * ops (as printed, before compiler optimisation):
  *   planar2r_fk                         4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian                   4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian                   4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
  *   planar2r_jacobian_tool              0 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
  *   planar2r_analytical_jacobian_rpy    4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian_dot_qdot          12 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
@@ -97,7 +98,7 @@ void planar2r_fk(const double q[PLANAR2R_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR2R_N] (out): row-major 6xN, twist [v; w]
- * ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N]);
 

@@ -138,17 +138,17 @@ def _jacobian(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    t0 = -c1*s2 - c2*s1
+    t1 = c1*c2 - s1*s2
+    return (t0 - s1, t0, c1 + t1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 def _jacobian_np(q1, q2, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    t0 = -c1*s2 - c2*s1
+    t1 = c1*c2 - s1*s2
+    return (t0 - s1, t0, c1 + t1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 _JACOBIAN_J = struct.Struct("12d").pack
@@ -160,7 +160,7 @@ def jacobian(q):
 
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 2)
-    ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (2,) and q.dtype.kind in "fiu":

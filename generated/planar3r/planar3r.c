@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define PLANAR3R_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define PLANAR3R_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void planar3r_fk(const double q[PLANAR3R_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_SINCOS(q[2], &s3, &c3);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double s123 = c12*s3 + c3*s12;
@@ -40,26 +54,29 @@ void planar3r_fk(const double q[PLANAR3R_N], double T[16])
 
 void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double s123 = c12*s3 + c3*s12;
-    const double c123 = c12*c3 - s12*s3;
-    const double t0 = 0.5*s123;
-    const double t1 = -t0 - 0.8*s12;
-    const double t2 = 0.5*c123;
-    const double t3 = t2 + 0.8*c12;
-    J[0] = t1 - s1;
-    J[1] = t1;
-    J[2] = -t0;
-    J[3] = c1 + t3;
-    J[4] = t3;
-    J[5] = t2;
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_SINCOS(q[2], &s3, &c3);
+    const double t0 = c1*s2 + c2*s1;
+    const double t1 = c1*c2 - s1*s2;
+    const double t2 = 0.5*c3;
+    const double t3 = 0.5*s3;
+    const double t4 = -t0*t2 - t1*t3;
+    const double t5 = t1*t2 - t0*t3;
+    const double t6 = t4 - 0.8*t0;
+    const double t7 = t5 + 0.8*t1;
+    J[0] = t6 - s1;
+    J[1] = t6;
+    J[2] = t4;
+    J[3] = c1 + t7;
+    J[4] = t7;
+    J[5] = t5;
     J[6] = 0.0;
     J[7] = 0.0;
     J[8] = 0.0;
@@ -76,10 +93,12 @@ void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N])
 
 void planar3r_jacobian_tool(const double q[PLANAR3R_N], double J[6*PLANAR3R_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    PLANAR3R_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.8*s3;
@@ -118,12 +137,15 @@ int planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PLA
         return PLANAR3R_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
+        double s1;
+        double c1;
+        PLANAR3R_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        PLANAR3R_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        PLANAR3R_SINCOS(q[2], &s3, &c3);
         const double s12 = c1*s2 + c2*s1;
         const double c12 = c1*c2 - s1*s2;
         const double s123 = c12*s3 + c3*s12;
@@ -166,12 +188,15 @@ int planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PLA
 
 void planar3r_jacobian_dot_qdot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_SINCOS(q[2], &s3, &c3);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double s123 = c12*s3 + c3*s12;
@@ -213,12 +238,15 @@ double planar3r_singularity_elbow(const double q[PLANAR3R_N])
 
 void planar3r_joint_torques(const double q[PLANAR3R_N], const double wrench[6], double tau[PLANAR3R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_SINCOS(q[2], &s3, &c3);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double s123 = c12*s3 + c3*s12;
@@ -412,12 +440,15 @@ void planar3r_velocity_ellipsoid_angular(const double q[PLANAR3R_N], double axes
 
 void planar3r_jacobian_dot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jd[6*PLANAR3R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_SINCOS(q[2], &s3, &c3);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double s123 = c12*s3 + c3*s12;
@@ -2819,3 +2850,5 @@ int planar3r_clik_step(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], 
     }
     return PLANAR3R_OK;
 }
+
+#undef PLANAR3R_SINCOS

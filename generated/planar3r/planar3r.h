@@ -28,7 +28,8 @@
  * scalar: double
  * geometry: baked in (l1 = 1.0, l2 = 0.8, l3 = 0.5)
  * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
- *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ *   <math.h> macro); the sine and cosine of one angle: one sincos call with glibc
+ *   (declared in planar3r.c), sin and cos elsewhere
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
  *   of them, as the templates declare them; "bound", an upper bound on the stack one call
@@ -65,7 +66,7 @@
  *   planar3r_clik_step                     1296   2316
  * ops (as printed, before compiler optimisation):
  *   planar3r_fk                          12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_jacobian                    12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_jacobian                    12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_jacobian_tool               6 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
  *   planar3r_analytical_jacobian_rpy     12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
  *   planar3r_jacobian_dot_qdot           26 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
@@ -106,7 +107,7 @@ void planar3r_fk(const double q[PLANAR3R_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_N] (out): row-major 6xN, twist [v; w]
- * ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
 

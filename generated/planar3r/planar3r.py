@@ -147,30 +147,30 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
-    t0 = 0.5*s123
-    t1 = -t0 - 0.8*s12
-    t2 = 0.5*c123
-    t3 = t2 + 0.8*c12
-    return (t1 - s1, t1, -t0, c1 + t3, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t0 = c1*s2 + c2*s1
+    t1 = c1*c2 - s1*s2
+    t2 = 0.5*c3
+    t3 = 0.5*s3
+    t4 = -t0*t2 - t1*t3
+    t5 = t1*t2 - t0*t3
+    t6 = t4 - 0.8*t0
+    t7 = t5 + 0.8*t1
+    return (t6 - s1, t6, t4, c1 + t7, t7, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _jacobian_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
     s3, c3 = sincos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
-    t0 = 0.5*s123
-    t1 = -t0 - 0.8*s12
-    t2 = 0.5*c123
-    t3 = t2 + 0.8*c12
-    return (t1 - s1, t1, -t0, c1 + t3, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t0 = c1*s2 + c2*s1
+    t1 = c1*c2 - s1*s2
+    t2 = 0.5*c3
+    t3 = 0.5*s3
+    t4 = -t0*t2 - t1*t3
+    t5 = t1*t2 - t0*t3
+    t6 = t4 - 0.8*t0
+    t7 = t5 + 0.8*t1
+    return (t6 - s1, t6, t4, c1 + t7, t7, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _JACOBIAN_J = struct.Struct("18d").pack
@@ -182,7 +182,7 @@ def jacobian(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":

@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define PLANAR3R_CLIK_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define PLANAR3R_CLIK_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void planar3r_clik_fk(const double q[PLANAR3R_CLIK_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    PLANAR3R_CLIK_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_CLIK_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_CLIK_SINCOS(q[2], &s3, &c3);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double s123 = c12*s3 + c3*s12;
@@ -42,26 +56,29 @@ void planar3r_clik_fk(const double q[PLANAR3R_CLIK_N], double T[16])
 
 void planar3r_clik_jacobian(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R_CLIK_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double s123 = c12*s3 + c3*s12;
-    const double c123 = c12*c3 - s12*s3;
-    const double t0 = s12 + s123;
-    const double t1 = c12 + c123;
-    const double t2 = s1 + t0;
-    const double t3 = c1 + t1;
-    J[0] = -0.5*t2;
-    J[1] = -0.5*t0;
-    J[2] = -0.5*s123;
-    J[3] = 0.5*t3;
-    J[4] = 0.5*t1;
-    J[5] = 0.5*c123;
+    double s1;
+    double c1;
+    PLANAR3R_CLIK_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_CLIK_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_CLIK_SINCOS(q[2], &s3, &c3);
+    const double t0 = c1*s2 + c2*s1;
+    const double t1 = c1*c2 - s1*s2;
+    const double t2 = 0.5*t0;
+    const double t3 = 0.5*t1;
+    const double t4 = -c3*t2 - s3*t3;
+    const double t5 = c3*t3 - s3*t2;
+    const double t6 = t3 + t5;
+    const double t7 = t4 - t2;
+    J[0] = t7 - 0.5*s1;
+    J[1] = t7;
+    J[2] = t4;
+    J[3] = t6 + 0.5*c1;
+    J[4] = t6;
+    J[5] = t5;
     J[6] = 0.0;
     J[7] = 0.0;
     J[8] = 0.0;
@@ -78,10 +95,12 @@ void planar3r_clik_jacobian(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R
 
 void planar3r_clik_jacobian_tool(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R_CLIK_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    PLANAR3R_CLIK_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_CLIK_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = s23 + s3;
@@ -121,12 +140,15 @@ int planar3r_clik_analytical_jacobian_rpy(const double q[PLANAR3R_CLIK_N], doubl
         return PLANAR3R_CLIK_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
+        double s1;
+        double c1;
+        PLANAR3R_CLIK_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        PLANAR3R_CLIK_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        PLANAR3R_CLIK_SINCOS(q[2], &s3, &c3);
         const double s12 = c1*s2 + c2*s1;
         const double c12 = c1*c2 - s1*s2;
         const double s123 = c12*s3 + c3*s12;
@@ -169,12 +191,15 @@ int planar3r_clik_analytical_jacobian_rpy(const double q[PLANAR3R_CLIK_N], doubl
 
 void planar3r_clik_jacobian_dot_qdot(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    PLANAR3R_CLIK_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_CLIK_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_CLIK_SINCOS(q[2], &s3, &c3);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double s123 = c12*s3 + c3*s12;
@@ -213,12 +238,15 @@ double planar3r_clik_singularity_elbow(const double q[PLANAR3R_CLIK_N])
 
 void planar3r_clik_joint_torques(const double q[PLANAR3R_CLIK_N], const double wrench[6], double tau[PLANAR3R_CLIK_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    PLANAR3R_CLIK_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_CLIK_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_CLIK_SINCOS(q[2], &s3, &c3);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double s123 = c12*s3 + c3*s12;
@@ -412,12 +440,15 @@ void planar3r_clik_velocity_ellipsoid_angular(const double q[PLANAR3R_CLIK_N], d
 
 void planar3r_clik_jacobian_dot(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], double Jd[6*PLANAR3R_CLIK_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    PLANAR3R_CLIK_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR3R_CLIK_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR3R_CLIK_SINCOS(q[2], &s3, &c3);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double s123 = c12*s3 + c3*s12;
@@ -4868,3 +4899,5 @@ int planar3r_clik_clik_step_position(const double q[PLANAR3R_CLIK_N], const doub
     }
     return PLANAR3R_CLIK_OK;
 }
+
+#undef PLANAR3R_CLIK_SINCOS

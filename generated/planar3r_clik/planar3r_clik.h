@@ -30,7 +30,8 @@
  * scalar: double
  * geometry: baked in (a1 = 0.5, a2 = 0.5, a3 = 0.5)
  * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
- *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ *   <math.h> macro); the sine and cosine of one angle: one sincos call with glibc
+ *   (declared in planar3r_clik.c), sin and cos elsewhere
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
  *   of them, as the templates declare them; "bound", an upper bound on the stack one call
@@ -77,7 +78,7 @@
  *   planar3r_clik_clik_step_position                     1220   2216
  * ops (as printed, before compiler optimisation):
  *   planar3r_clik_fk                                   10 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_clik_jacobian                             14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_jacobian                             12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_jacobian_tool                        8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
  *   planar3r_clik_analytical_jacobian_rpy              14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_jacobian_dot_qdot                    21 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
@@ -120,7 +121,7 @@ void planar3r_clik_fk(const double q[PLANAR3R_CLIK_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_CLIK_N] (out): row-major 6xN, twist [v; w]
- * ops: 14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_clik_jacobian(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R_CLIK_N]);
 

@@ -153,30 +153,30 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
-    t0 = s12 + s123
-    t1 = c12 + c123
-    t2 = s1 + t0
-    t3 = c1 + t1
-    return (-0.5*t2, -0.5*t0, -0.5*s123, 0.5*t3, 0.5*t1, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t0 = c1*s2 + c2*s1
+    t1 = c1*c2 - s1*s2
+    t2 = 0.5*t0
+    t3 = 0.5*t1
+    t4 = -c3*t2 - s3*t3
+    t5 = c3*t3 - s3*t2
+    t6 = t3 + t5
+    t7 = t4 - t2
+    return (t7 - 0.5*s1, t7, t4, t6 + 0.5*c1, t6, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _jacobian_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
     s3, c3 = sincos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
-    t0 = s12 + s123
-    t1 = c12 + c123
-    t2 = s1 + t0
-    t3 = c1 + t1
-    return (-0.5*t2, -0.5*t0, -0.5*s123, 0.5*t3, 0.5*t1, 0.5*c123, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    t0 = c1*s2 + c2*s1
+    t1 = c1*c2 - s1*s2
+    t2 = 0.5*t0
+    t3 = 0.5*t1
+    t4 = -c3*t2 - s3*t3
+    t5 = c3*t3 - s3*t2
+    t6 = t3 + t5
+    t7 = t4 - t2
+    return (t7 - 0.5*s1, t7, t4, t6 + 0.5*c1, t6, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _JACOBIAN_J = struct.Struct("18d").pack
@@ -188,7 +188,7 @@ def jacobian(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":

@@ -8,16 +8,31 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define PLANAR_3RRR_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define PLANAR_3RRR_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void planar_3rrr_constraints(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double eta[PLANAR_3RRR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(theta[2]);
-    const double c3 = cos(theta[2]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s1;
+    double c1;
+    PLANAR_3RRR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR_3RRR_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR_3RRR_SINCOS(theta[2], &s3, &c3);
+    double s6;
+    double c6;
+    PLANAR_3RRR_SINCOS(phi[2], &s6, &c6);
     const double t0 = 1.2*s1;
     const double t1 = 0.5*c6;
     const double t2 = s6*phi[0];
@@ -39,14 +54,18 @@ void planar_3rrr_constraints(const double theta[PLANAR_3RRR_N], const double phi
 
 void planar_3rrr_K(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double K[PLANAR_3RRR_M*PLANAR_3RRR_N])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(theta[2]);
-    const double c3 = cos(theta[2]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s1;
+    double c1;
+    PLANAR_3RRR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR_3RRR_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR_3RRR_SINCOS(theta[2], &s3, &c3);
+    double s6;
+    double c6;
+    PLANAR_3RRR_SINCOS(phi[2], &s6, &c6);
     const double t0 = 1.2*phi[1];
     const double t1 = 1.2*phi[0];
     const double t2 = 0.25980762113533157*s6;
@@ -66,14 +85,18 @@ void planar_3rrr_K(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3R
 
 void planar_3rrr_Kstar(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double Kstar[PLANAR_3RRR_M*PLANAR_3RRR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(theta[1]);
-    const double c2 = cos(theta[1]);
-    const double s3 = sin(theta[2]);
-    const double c3 = cos(theta[2]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s1;
+    double c1;
+    PLANAR_3RRR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    PLANAR_3RRR_SINCOS(theta[1], &s2, &c2);
+    double s3;
+    double c3;
+    PLANAR_3RRR_SINCOS(theta[2], &s3, &c3);
+    double s6;
+    double c6;
+    PLANAR_3RRR_SINCOS(phi[2], &s6, &c6);
     const double t0 = 2.0*phi[0];
     const double t1 = 0.5*s6;
     const double t2 = 2.0*phi[1];
@@ -162,8 +185,9 @@ void planar_3rrr_output_point(const double theta[PLANAR_3RRR_N], const double ph
 void planar_3rrr_output_rotation(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double R[9])
 {
     (void)theta;
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s6;
+    double c6;
+    PLANAR_3RRR_SINCOS(phi[2], &s6, &c6);
     R[0] = c6;
     R[1] = -s6;
     R[2] = 0.0;
@@ -549,3 +573,5 @@ int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLAN
     }
     return status;
 }
+
+#undef PLANAR_3RRR_SINCOS

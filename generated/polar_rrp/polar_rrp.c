@@ -8,12 +8,25 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define POLAR_RRP_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define POLAR_RRP_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void polar_rrp_fk(const double q[POLAR_RRP_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    POLAR_RRP_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    POLAR_RRP_SINCOS(q[1], &s2, &c2);
     const double t0 = c1*s2;
     const double t1 = s1*s2;
     T[0] = c1*c2;
@@ -36,10 +49,12 @@ void polar_rrp_fk(const double q[POLAR_RRP_N], double T[16])
 
 void polar_rrp_jacobian(const double q[POLAR_RRP_N], double J[6*POLAR_RRP_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    POLAR_RRP_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    POLAR_RRP_SINCOS(q[1], &s2, &c2);
     const double t0 = q[2]*s2;
     const double t1 = c2*q[2];
     J[0] = -s1*t0;
@@ -64,8 +79,9 @@ void polar_rrp_jacobian(const double q[POLAR_RRP_N], double J[6*POLAR_RRP_N])
 
 void polar_rrp_jacobian_tool(const double q[POLAR_RRP_N], double J[6*POLAR_RRP_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s2;
+    double c2;
+    POLAR_RRP_SINCOS(q[1], &s2, &c2);
     J[0] = 0.0;
     J[1] = q[2];
     J[2] = 0.0;
@@ -100,10 +116,12 @@ int polar_rrp_analytical_jacobian_zyz(const double q[POLAR_RRP_N], double JA[6*P
         return POLAR_RRP_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
+        double s1;
+        double c1;
+        POLAR_RRP_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        POLAR_RRP_SINCOS(q[1], &s2, &c2);
         const double t0 = q[2]*s2;
         const double t1 = fabs(s2);
         const double t2 = c2*q[2];
@@ -160,10 +178,12 @@ int polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*P
         return POLAR_RRP_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
+        double s1;
+        double c1;
+        POLAR_RRP_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        POLAR_RRP_SINCOS(q[1], &s2, &c2);
         const double t0 = q[2]*s2;
         const double t1 = fabs(c2);
         const double t2 = c2*q[2];
@@ -208,10 +228,12 @@ int polar_rrp_analytical_jacobian_rpy(const double q[POLAR_RRP_N], double JA[6*P
 
 void polar_rrp_jacobian_dot_qdot(const double q[POLAR_RRP_N], const double qd[POLAR_RRP_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    POLAR_RRP_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    POLAR_RRP_SINCOS(q[1], &s2, &c2);
     const double t0 = c2*q[2];
     const double t1 = -qd[0]*qd[1];
     const double t2 = 2.0*qd[2];
@@ -251,10 +273,12 @@ double polar_rrp_singularity_elbow(const double q[POLAR_RRP_N])
 
 void polar_rrp_joint_torques(const double q[POLAR_RRP_N], const double wrench[6], double tau[POLAR_RRP_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    POLAR_RRP_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    POLAR_RRP_SINCOS(q[1], &s2, &c2);
     const double t0 = c1*wrench[0] + wrench[1]*s1;
     tau[0] = wrench[5] + q[2]*s2*(c1*wrench[1] - wrench[0]*s1);
     tau[1] = c1*wrench[4] - wrench[3]*s1 - q[2]*(wrench[2]*s2 - c2*t0);
@@ -352,10 +376,12 @@ void polar_rrp_velocity_ellipsoid_linear(const double q[POLAR_RRP_N], double axe
 
 void polar_rrp_jacobian_dot(const double q[POLAR_RRP_N], const double qd[POLAR_RRP_N], double Jd[6*POLAR_RRP_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    POLAR_RRP_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    POLAR_RRP_SINCOS(q[1], &s2, &c2);
     const double t0 = c1*qd[0];
     const double t1 = qd[0]*s1;
     const double t2 = c2*q[2];
@@ -726,3 +752,5 @@ int polar_rrp_rates_dls_tol(const double q[POLAR_RRP_N], const double twist[6], 
     }
     return POLAR_RRP_OK;
 }
+
+#undef POLAR_RRP_SINCOS

@@ -8,20 +8,37 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define PUMA560_CRAIG_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define PUMA560_CRAIG_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void puma560_craig_fk(const double q[PUMA560_CRAIG_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s1;
+    double c1;
+    PUMA560_CRAIG_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    PUMA560_CRAIG_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    PUMA560_CRAIG_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    PUMA560_CRAIG_SINCOS(q[5], &s6, &c6);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = s4*s6;
@@ -61,16 +78,21 @@ void puma560_craig_fk(const double q[PUMA560_CRAIG_N], double T[16])
 
 void puma560_craig_jacobian(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_CRAIG_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    PUMA560_CRAIG_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    PUMA560_CRAIG_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    PUMA560_CRAIG_SINCOS(q[4], &s5, &c5);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = -0.0203*s23 - 0.4318*c23;
@@ -121,16 +143,21 @@ void puma560_craig_jacobian(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_
 
 void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_CRAIG_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    PUMA560_CRAIG_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    PUMA560_CRAIG_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    PUMA560_CRAIG_SINCOS(q[5], &s6, &c6);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.0203 + 0.4318*c3;
@@ -205,16 +232,21 @@ int puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doubl
         return PUMA560_CRAIG_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
+        double s1;
+        double c1;
+        PUMA560_CRAIG_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
+        double s4;
+        double c4;
+        PUMA560_CRAIG_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        PUMA560_CRAIG_SINCOS(q[4], &s5, &c5);
         const double s23 = c2*s3 + c3*s2;
         const double c23 = c2*c3 - s2*s3;
         const double t0 = 0.0203*c23;
@@ -313,18 +345,24 @@ int puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doubl
         return PUMA560_CRAIG_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
-        const double s6 = sin(q[5]);
-        const double c6 = cos(q[5]);
+        double s1;
+        double c1;
+        PUMA560_CRAIG_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
+        double s4;
+        double c4;
+        PUMA560_CRAIG_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        PUMA560_CRAIG_SINCOS(q[4], &s5, &c5);
+        double s6;
+        double c6;
+        PUMA560_CRAIG_SINCOS(q[5], &s6, &c6);
         const double s23 = c2*s3 + c3*s2;
         const double c23 = c2*c3 - s2*s3;
         const double t0 = 0.0203*c23;
@@ -419,16 +457,21 @@ int puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doubl
 
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    PUMA560_CRAIG_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    PUMA560_CRAIG_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    PUMA560_CRAIG_SINCOS(q[4], &s5, &c5);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.0203*s23 + 0.4318*c23;
@@ -461,10 +504,12 @@ void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const doub
 
 double puma560_craig_det_jacobian(const double q[PUMA560_CRAIG_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
     const double s5 = sin(q[4]);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
@@ -473,10 +518,12 @@ double puma560_craig_det_jacobian(const double q[PUMA560_CRAIG_N])
 
 double puma560_craig_manipulability(const double q[PUMA560_CRAIG_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
     const double s5 = sin(q[4]);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
@@ -485,17 +532,20 @@ double puma560_craig_manipulability(const double q[PUMA560_CRAIG_N])
 
 double puma560_craig_singularity_elbow(const double q[PUMA560_CRAIG_N])
 {
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
     return c3 + 0.04701250578971746*s3;
 }
 
 double puma560_craig_singularity_shoulder(const double q[PUMA560_CRAIG_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     return c2 - s23 + 0.04701250578971746*c23;
@@ -509,16 +559,21 @@ double puma560_craig_singularity_wrist(const double q[PUMA560_CRAIG_N])
 
 void puma560_craig_joint_torques(const double q[PUMA560_CRAIG_N], const double wrench[6], double tau[PUMA560_CRAIG_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    PUMA560_CRAIG_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    PUMA560_CRAIG_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    PUMA560_CRAIG_SINCOS(q[4], &s5, &c5);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.0203*c23;
@@ -719,16 +774,21 @@ void puma560_craig_velocity_ellipsoid_angular(const double q[PUMA560_CRAIG_N], d
 
 void puma560_craig_jacobian_dot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jd[6*PUMA560_CRAIG_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    PUMA560_CRAIG_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    PUMA560_CRAIG_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    PUMA560_CRAIG_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    PUMA560_CRAIG_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    PUMA560_CRAIG_SINCOS(q[4], &s5, &c5);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double t0 = 0.0203*s23 + 0.4318*c23;
@@ -3229,3 +3289,5 @@ int puma560_craig_clik_step(const double q[PUMA560_CRAIG_N], const double qd[PUM
     }
     return PUMA560_CRAIG_OK;
 }
+
+#undef PUMA560_CRAIG_SINCOS

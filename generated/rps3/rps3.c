@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define RPS3_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define RPS3_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void rps3_constraints(const double theta[RPS3_N], const double phi[RPS3_M], double eta[RPS3_M])
 {
-    const double s4 = sin(phi[0]);
-    const double c4 = cos(phi[0]);
-    const double s5 = sin(phi[1]);
-    const double c5 = cos(phi[1]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s4;
+    double c4;
+    RPS3_SINCOS(phi[0], &s4, &c4);
+    double s5;
+    double c5;
+    RPS3_SINCOS(phi[1], &s5, &c5);
+    double s6;
+    double c6;
+    RPS3_SINCOS(phi[2], &s6, &c6);
     const double t0 = c4*theta[0];
     const double t1 = theta[1] - 3.0*c5;
     const double t2 = theta[2] - 3.0*c6;
@@ -28,12 +42,15 @@ void rps3_constraints(const double theta[RPS3_N], const double phi[RPS3_M], doub
 
 void rps3_K(const double theta[RPS3_N], const double phi[RPS3_M], double K[RPS3_M*RPS3_N])
 {
-    const double s4 = sin(phi[0]);
-    const double c4 = cos(phi[0]);
-    const double s5 = sin(phi[1]);
-    const double c5 = cos(phi[1]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s4;
+    double c4;
+    RPS3_SINCOS(phi[0], &s4, &c4);
+    double s5;
+    double c5;
+    RPS3_SINCOS(phi[1], &s5, &c5);
+    double s6;
+    double c6;
+    RPS3_SINCOS(phi[2], &s6, &c6);
     const double t0 = c5*c6 - 2.0*s5*s6;
     const double t1 = 2.0*s4;
     const double t2 = c4*c5 - s5*t1;
@@ -54,12 +71,15 @@ void rps3_K(const double theta[RPS3_N], const double phi[RPS3_M], double K[RPS3_
 
 void rps3_Kstar(const double theta[RPS3_N], const double phi[RPS3_M], double Kstar[RPS3_M*RPS3_M])
 {
-    const double s4 = sin(phi[0]);
-    const double c4 = cos(phi[0]);
-    const double s5 = sin(phi[1]);
-    const double c5 = cos(phi[1]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s4;
+    double c4;
+    RPS3_SINCOS(phi[0], &s4, &c4);
+    double s5;
+    double c5;
+    RPS3_SINCOS(phi[1], &s5, &c5);
+    double s6;
+    double c6;
+    RPS3_SINCOS(phi[2], &s6, &c6);
     const double t0 = c5*theta[1];
     const double t1 = c4*theta[0];
     const double t2 = c6*theta[2];
@@ -88,12 +108,15 @@ void rps3_Kstar(const double theta[RPS3_N], const double phi[RPS3_M], double Kst
 
 void rps3_jacobian(const double theta[RPS3_N], const double phi[RPS3_M], double J[6*RPS3_N])
 {
-    const double s4 = sin(phi[0]);
-    const double c4 = cos(phi[0]);
-    const double s5 = sin(phi[1]);
-    const double c5 = cos(phi[1]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s4;
+    double c4;
+    RPS3_SINCOS(phi[0], &s4, &c4);
+    double s5;
+    double c5;
+    RPS3_SINCOS(phi[1], &s5, &c5);
+    double s6;
+    double c6;
+    RPS3_SINCOS(phi[2], &s6, &c6);
     const double t0 = theta[0]*s4;
     const double t1 = -t0 + theta[1]*s5;
     const double t2 = t0 - theta[2]*s6;
@@ -140,12 +163,15 @@ void rps3_jacobian(const double theta[RPS3_N], const double phi[RPS3_M], double 
 
 void rps3_jacobian_passive(const double theta[RPS3_N], const double phi[RPS3_M], double Jp[6*RPS3_M])
 {
-    const double s4 = sin(phi[0]);
-    const double c4 = cos(phi[0]);
-    const double s5 = sin(phi[1]);
-    const double c5 = cos(phi[1]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s4;
+    double c4;
+    RPS3_SINCOS(phi[0], &s4, &c4);
+    double s5;
+    double c5;
+    RPS3_SINCOS(phi[1], &s5, &c5);
+    double s6;
+    double c6;
+    RPS3_SINCOS(phi[2], &s6, &c6);
     const double t0 = theta[1]*s5;
     const double t1 = theta[0]*s4;
     const double t2 = t0 - t1;
@@ -197,12 +223,15 @@ void rps3_jacobian_passive(const double theta[RPS3_N], const double phi[RPS3_M],
 
 void rps3_output_point(const double theta[RPS3_N], const double phi[RPS3_M], double point[3])
 {
-    const double s4 = sin(phi[0]);
-    const double c4 = cos(phi[0]);
-    const double s5 = sin(phi[1]);
-    const double c5 = cos(phi[1]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s4;
+    double c4;
+    RPS3_SINCOS(phi[0], &s4, &c4);
+    double s5;
+    double c5;
+    RPS3_SINCOS(phi[1], &s5, &c5);
+    double s6;
+    double c6;
+    RPS3_SINCOS(phi[2], &s6, &c6);
     const double t0 = c5*theta[1];
     const double t1 = c6*theta[2];
     const double t2 = t0 + t1;
@@ -215,12 +244,15 @@ void rps3_output_point(const double theta[RPS3_N], const double phi[RPS3_M], dou
 
 void rps3_output_rotation(const double theta[RPS3_N], const double phi[RPS3_M], double R[9])
 {
-    const double s4 = sin(phi[0]);
-    const double c4 = cos(phi[0]);
-    const double s5 = sin(phi[1]);
-    const double c5 = cos(phi[1]);
-    const double s6 = sin(phi[2]);
-    const double c6 = cos(phi[2]);
+    double s4;
+    double c4;
+    RPS3_SINCOS(phi[0], &s4, &c4);
+    double s5;
+    double c5;
+    RPS3_SINCOS(phi[1], &s5, &c5);
+    double s6;
+    double c6;
+    RPS3_SINCOS(phi[2], &s6, &c6);
     const double t0 = theta[0]*s4;
     const double t1 = -t0 + theta[1]*s5;
     const double t2 = t0 - theta[2]*s6;
@@ -625,3 +657,5 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
     }
     return status;
 }
+
+#undef RPS3_SINCOS

@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define SCARA_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define SCARA_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void scara_fk(const double q[SCARA_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
+    double s1;
+    double c1;
+    SCARA_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SCARA_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    SCARA_SINCOS(q[3], &s4, &c4);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double t0 = c12*c4 + s12*s4;
@@ -40,20 +54,22 @@ void scara_fk(const double q[SCARA_N], double T[16])
 
 void scara_jacobian(const double q[SCARA_N], double J[6*SCARA_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double t0 = 0.3*s12;
-    const double t1 = 0.3*c12;
-    J[0] = -t0 - 0.35*s1;
-    J[1] = -t0;
+    double s1;
+    double c1;
+    SCARA_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SCARA_SINCOS(q[1], &s2, &c2);
+    const double t0 = 0.3*s1;
+    const double t1 = 0.3*c1;
+    const double t2 = -c2*t0 - s2*t1;
+    const double t3 = c2*t1 - s2*t0;
+    J[0] = t2 - 0.35*s1;
+    J[1] = t2;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = t1 + 0.35*c1;
-    J[5] = t1;
+    J[4] = t3 + 0.35*c1;
+    J[5] = t3;
     J[6] = 0.0;
     J[7] = 0.0;
     J[8] = 0.0;
@@ -76,10 +92,12 @@ void scara_jacobian(const double q[SCARA_N], double J[6*SCARA_N])
 
 void scara_jacobian_tool(const double q[SCARA_N], double J[6*SCARA_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
+    double s2;
+    double c2;
+    SCARA_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    SCARA_SINCOS(q[3], &s4, &c4);
     const double t0 = 0.3 + 0.35*c2;
     const double t1 = 0.35*s2;
     J[0] = c4*t1 - s4*t0;
@@ -122,10 +140,12 @@ int scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N])
         return SCARA_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
+        double s1;
+        double c1;
+        SCARA_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        SCARA_SINCOS(q[1], &s2, &c2);
         const double s12 = c1*s2 + c2*s1;
         const double c12 = c1*c2 - s1*s2;
         const double t0 = 0.3*s12;
@@ -170,10 +190,12 @@ int scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N])
 
 void scara_jacobian_dot_qdot(const double q[SCARA_N], const double qd[SCARA_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    SCARA_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SCARA_SINCOS(q[1], &s2, &c2);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double t0 = qd[0]*qd[0];
@@ -208,10 +230,12 @@ double scara_singularity_elbow(const double q[SCARA_N])
 
 void scara_joint_torques(const double q[SCARA_N], const double wrench[6], double tau[SCARA_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    SCARA_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SCARA_SINCOS(q[1], &s2, &c2);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double t0 = c12*wrench[1] - wrench[0]*s12;
@@ -403,10 +427,12 @@ void scara_velocity_ellipsoid_angular(const double q[SCARA_N], double axes[1], d
 
 void scara_jacobian_dot(const double q[SCARA_N], const double qd[SCARA_N], double Jd[6*SCARA_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    SCARA_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SCARA_SINCOS(q[1], &s2, &c2);
     const double s12 = c1*s2 + c2*s1;
     const double c12 = c1*c2 - s1*s2;
     const double t0 = qd[0] + qd[1];
@@ -2832,3 +2858,5 @@ int scara_clik_step(const double q[SCARA_N], const double qd[SCARA_N], const dou
     }
     return SCARA_OK;
 }
+
+#undef SCARA_SINCOS

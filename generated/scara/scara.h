@@ -28,7 +28,8 @@
  * scalar: double
  * geometry: baked in (d1 = 0.4, a1 = 0.35, a2 = 0.3, d4 = 0.05)
  * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
- *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ *   <math.h> macro); the sine and cosine of one angle: one sincos call with glibc
+ *   (declared in scara.c), sin and cos elsewhere
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
  *   of them, as the templates declare them; "bound", an upper bound on the stack one call
@@ -65,7 +66,7 @@
  *   scara_clik_step                     1492   2440
  * ops (as printed, before compiler optimisation):
  *   scara_fk                          12 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
- *   scara_jacobian                    8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   scara_jacobian                    8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
  *   scara_jacobian_tool               8 mul, 3 add, 0 div, 0 neg, 2 cos, 2 sin
  *   scara_analytical_jacobian_rpy     8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   scara_jacobian_dot_qdot           13 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
@@ -106,7 +107,7 @@ void scara_fk(const double q[SCARA_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*SCARA_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
  */
 void scara_jacobian(const double q[SCARA_N], double J[6*SCARA_N]);
 

@@ -145,21 +145,21 @@ def _jacobian(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    t0 = 0.3*s12
-    t1 = 0.3*c12
-    return (-t0 - 0.35*s1, -t0, 0.0, 0.0, t1 + 0.35*c1, t1, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0)
+    t0 = 0.3*s1
+    t1 = 0.3*c1
+    t2 = -c2*t0 - s2*t1
+    t3 = c2*t1 - s2*t0
+    return (t2 - 0.35*s1, t2, 0.0, 0.0, t3 + 0.35*c1, t3, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0)
 
 
 def _jacobian_np(q1, q2, q3, q4, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    t0 = 0.3*s12
-    t1 = 0.3*c12
-    return (-t0 - 0.35*s1, -t0, 0.0, 0.0, t1 + 0.35*c1, t1, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0)
+    t0 = 0.3*s1
+    t1 = 0.3*c1
+    t2 = -c2*t0 - s2*t1
+    t3 = c2*t1 - s2*t0
+    return (t2 - 0.35*s1, t2, 0.0, 0.0, t3 + 0.35*c1, t3, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0)
 
 
 _JACOBIAN_J = struct.Struct("24d").pack
@@ -171,7 +171,7 @@ def jacobian(q):
 
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 4)
-    ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (4,) and q.dtype.kind in "fiu":

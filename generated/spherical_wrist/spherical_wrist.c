@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define SPHERICAL_WRIST_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define SPHERICAL_WRIST_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void spherical_wrist_fk(const double q[SPHERICAL_WRIST_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s1;
+    double c1;
+    SPHERICAL_WRIST_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    SPHERICAL_WRIST_SINCOS(q[2], &s3, &c3);
     const double t0 = s1*s3;
     const double t1 = c3*s1;
     const double t2 = c1*s2;
@@ -42,10 +56,12 @@ void spherical_wrist_fk(const double q[SPHERICAL_WRIST_N], double T[16])
 
 void spherical_wrist_jacobian(const double q[SPHERICAL_WRIST_N], double J[6*SPHERICAL_WRIST_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    SPHERICAL_WRIST_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
     const double t0 = 0.1*s2;
     const double t1 = 0.1*c2;
     J[0] = -s1*t0;
@@ -70,10 +86,12 @@ void spherical_wrist_jacobian(const double q[SPHERICAL_WRIST_N], double J[6*SPHE
 
 void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6*SPHERICAL_WRIST_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
+    double s2;
+    double c2;
+    SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    SPHERICAL_WRIST_SINCOS(q[2], &s3, &c3);
     const double t0 = 0.1*c3;
     const double t1 = 0.1*s3;
     J[0] = s2*t1;
@@ -110,10 +128,12 @@ int spherical_wrist_analytical_jacobian_zyz(const double q[SPHERICAL_WRIST_N], d
         return SPHERICAL_WRIST_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
+        double s1;
+        double c1;
+        SPHERICAL_WRIST_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
         const double t0 = 0.1*s2;
         const double t1 = fabs(s2);
         const double t2 = 0.1*c2;
@@ -170,12 +190,15 @@ int spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], d
         return SPHERICAL_WRIST_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
+        double s1;
+        double c1;
+        SPHERICAL_WRIST_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        SPHERICAL_WRIST_SINCOS(q[2], &s3, &c3);
         const double t0 = 0.1*s2;
         const double t1 = 0.1*c2;
         const double t2 = c2*c3;
@@ -228,10 +251,12 @@ int spherical_wrist_analytical_jacobian_rpy(const double q[SPHERICAL_WRIST_N], d
 
 void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    SPHERICAL_WRIST_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
     const double t0 = qd[1]*qd[1];
     const double t1 = qd[1]*(qd[0] - c2*qd[2]);
     const double t2 = qd[2]*s2;
@@ -266,10 +291,12 @@ double spherical_wrist_singularity_wrist(const double q[SPHERICAL_WRIST_N])
 
 void spherical_wrist_joint_torques(const double q[SPHERICAL_WRIST_N], const double wrench[6], double tau[SPHERICAL_WRIST_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    SPHERICAL_WRIST_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
     const double t0 = 0.1*s2;
     const double t1 = 0.1*c2;
     tau[0] = wrench[5] + t0*(c1*wrench[1] - wrench[0]*s1);
@@ -457,10 +484,12 @@ void spherical_wrist_velocity_ellipsoid_angular(const double q[SPHERICAL_WRIST_N
 
 void spherical_wrist_jacobian_dot(const double q[SPHERICAL_WRIST_N], const double qd[SPHERICAL_WRIST_N], double Jd[6*SPHERICAL_WRIST_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s1;
+    double c1;
+    SPHERICAL_WRIST_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
     const double t0 = c1*qd[0];
     const double t1 = qd[0]*s1;
     const double t2 = qd[1]*s2;
@@ -832,3 +861,5 @@ int spherical_wrist_rates_dls_tol(const double q[SPHERICAL_WRIST_N], const doubl
     }
     return SPHERICAL_WRIST_OK;
 }
+
+#undef SPHERICAL_WRIST_SINCOS

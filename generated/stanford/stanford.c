@@ -8,18 +8,34 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define STANFORD_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define STANFORD_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void stanford_fk(const double q[STANFORD_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    STANFORD_SINCOS(q[5], &s6, &c6);
     const double t0 = s4*s6;
     const double t1 = c4*s6;
     const double t2 = c6*s4;
@@ -59,14 +75,18 @@ void stanford_fk(const double q[STANFORD_N], double T[16])
 
 void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
     const double t0 = 0.1*c5;
     const double t1 = q[2] + t0;
     const double t2 = c1*s2;
@@ -125,14 +145,18 @@ void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N])
 
 void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    STANFORD_SINCOS(q[5], &s6, &c6);
     const double t0 = q[2] + 0.1*c5;
     const double t1 = -c6*s5;
     const double t2 = s5*s6;
@@ -201,14 +225,18 @@ int stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STA
         return STANFORD_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
+        double s1;
+        double c1;
+        STANFORD_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        STANFORD_SINCOS(q[1], &s2, &c2);
+        double s4;
+        double c4;
+        STANFORD_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        STANFORD_SINCOS(q[4], &s5, &c5);
         const double t0 = q[2] + 0.1*c5;
         const double t1 = s2*s4;
         const double t2 = 0.1*s5;
@@ -306,16 +334,21 @@ int stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STA
         return STANFORD_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
-        const double s6 = sin(q[5]);
-        const double c6 = cos(q[5]);
+        double s1;
+        double c1;
+        STANFORD_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        STANFORD_SINCOS(q[1], &s2, &c2);
+        double s4;
+        double c4;
+        STANFORD_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        STANFORD_SINCOS(q[4], &s5, &c5);
+        double s6;
+        double c6;
+        STANFORD_SINCOS(q[5], &s6, &c6);
         const double t0 = q[2] + 0.1*c5;
         const double t1 = s2*s5;
         const double t2 = c2*s5;
@@ -410,14 +443,18 @@ int stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STA
 
 void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
     const double t0 = 0.1*c5;
     const double t1 = q[2] + t0;
     const double t2 = c1*c4;
@@ -508,14 +545,18 @@ double stanford_singularity_wrist(const double q[STANFORD_N])
 
 void stanford_joint_torques(const double q[STANFORD_N], const double wrench[6], double tau[STANFORD_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
     const double t0 = 0.1*c5;
     const double t1 = q[2] + t0;
     const double t2 = c2*wrench[2];
@@ -718,14 +759,18 @@ void stanford_velocity_ellipsoid_angular(const double q[STANFORD_N], double axes
 
 void stanford_jacobian_dot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jd[6*STANFORD_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
     const double t0 = 0.1*c5;
     const double t1 = q[2] + t0;
     const double t2 = -qd[1]*s2;
@@ -3252,3 +3297,5 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
     }
     return STANFORD_OK;
 }
+
+#undef STANFORD_SINCOS

@@ -8,14 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define STEWART_GOUGH_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define STEWART_GOUGH_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void stewart_gough_constraints(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double eta[STEWART_GOUGH_M])
 {
-    const double s10 = sin(phi[3]);
-    const double c10 = cos(phi[3]);
-    const double s11 = sin(phi[4]);
-    const double c11 = cos(phi[4]);
-    const double s12 = sin(phi[5]);
-    const double c12 = cos(phi[5]);
+    double s10;
+    double c10;
+    STEWART_GOUGH_SINCOS(phi[3], &s10, &c10);
+    double s11;
+    double c11;
+    STEWART_GOUGH_SINCOS(phi[4], &s11, &c11);
+    double s12;
+    double c12;
+    STEWART_GOUGH_SINCOS(phi[5], &s12, &c12);
     const double t0 = s10*s11;
     const double t1 = c11*c12;
     const double t2 = c11*s12;
@@ -84,12 +98,15 @@ void stewart_gough_K(const double theta[STEWART_GOUGH_N], const double phi[STEWA
 void stewart_gough_Kstar(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double Kstar[STEWART_GOUGH_M*STEWART_GOUGH_M])
 {
     (void)theta;
-    const double s10 = sin(phi[3]);
-    const double c10 = cos(phi[3]);
-    const double s11 = sin(phi[4]);
-    const double c11 = cos(phi[4]);
-    const double s12 = sin(phi[5]);
-    const double c12 = cos(phi[5]);
+    double s10;
+    double c10;
+    STEWART_GOUGH_SINCOS(phi[3], &s10, &c10);
+    double s11;
+    double c11;
+    STEWART_GOUGH_SINCOS(phi[4], &s11, &c11);
+    double s12;
+    double c12;
+    STEWART_GOUGH_SINCOS(phi[5], &s12, &c12);
     const double t0 = 2.0*phi[0];
     const double t1 = 2.0*phi[1];
     const double t2 = 2.0*phi[2];
@@ -240,10 +257,12 @@ void stewart_gough_jacobian(const double theta[STEWART_GOUGH_N], const double ph
 void stewart_gough_jacobian_passive(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double Jp[6*STEWART_GOUGH_M])
 {
     (void)theta;
-    const double s11 = sin(phi[4]);
-    const double c11 = cos(phi[4]);
-    const double s12 = sin(phi[5]);
-    const double c12 = cos(phi[5]);
+    double s11;
+    double c11;
+    STEWART_GOUGH_SINCOS(phi[4], &s11, &c11);
+    double s12;
+    double c12;
+    STEWART_GOUGH_SINCOS(phi[5], &s12, &c12);
     Jp[0] = 1.0;
     Jp[1] = 0.0;
     Jp[2] = 0.0;
@@ -293,12 +312,15 @@ void stewart_gough_output_point(const double theta[STEWART_GOUGH_N], const doubl
 void stewart_gough_output_rotation(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double R[9])
 {
     (void)theta;
-    const double s10 = sin(phi[3]);
-    const double c10 = cos(phi[3]);
-    const double s11 = sin(phi[4]);
-    const double c11 = cos(phi[4]);
-    const double s12 = sin(phi[5]);
-    const double c12 = cos(phi[5]);
+    double s10;
+    double c10;
+    STEWART_GOUGH_SINCOS(phi[3], &s10, &c10);
+    double s11;
+    double c11;
+    STEWART_GOUGH_SINCOS(phi[4], &s11, &c11);
+    double s12;
+    double c12;
+    STEWART_GOUGH_SINCOS(phi[5], &s12, &c12);
     const double t0 = c10*s12;
     const double t1 = s10*s12;
     const double t2 = c10*c12;
@@ -688,3 +710,5 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
     }
     return status;
 }
+
+#undef STEWART_GOUGH_SINCOS

@@ -8,20 +8,37 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define UR5_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define UR5_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void ur5_fk(const double q[UR5_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    UR5_SINCOS(q[5], &s6, &c6);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double s234 = c23*s4 + c4*s23;
@@ -57,16 +74,21 @@ void ur5_fk(const double q[UR5_N], double T[16])
 
 void ur5_jacobian(const double q[UR5_N], double J[6*UR5_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double s234 = c23*s4 + c4*s23;
@@ -125,16 +147,21 @@ void ur5_jacobian(const double q[UR5_N], double J[6*UR5_N])
 
 void ur5_jacobian_tool(const double q[UR5_N], double J[6*UR5_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    UR5_SINCOS(q[5], &s6, &c6);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double s34 = c3*s4 + c4*s3;
@@ -207,16 +234,21 @@ int ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N])
         return UR5_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
+        double s1;
+        double c1;
+        UR5_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        UR5_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        UR5_SINCOS(q[2], &s3, &c3);
+        double s4;
+        double c4;
+        UR5_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        UR5_SINCOS(q[4], &s5, &c5);
         const double s23 = c2*s3 + c3*s2;
         const double c23 = c2*c3 - s2*s3;
         const double s234 = c23*s4 + c4*s23;
@@ -316,18 +348,24 @@ int ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N])
         return UR5_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
-        const double s6 = sin(q[5]);
-        const double c6 = cos(q[5]);
+        double s1;
+        double c1;
+        UR5_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        UR5_SINCOS(q[1], &s2, &c2);
+        double s3;
+        double c3;
+        UR5_SINCOS(q[2], &s3, &c3);
+        double s4;
+        double c4;
+        UR5_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        UR5_SINCOS(q[4], &s5, &c5);
+        double s6;
+        double c6;
+        UR5_SINCOS(q[5], &s6, &c6);
         const double s23 = c2*s3 + c3*s2;
         const double c23 = c2*c3 - s2*s3;
         const double s234 = c23*s4 + c4*s23;
@@ -420,16 +458,21 @@ int ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N])
 
 void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double s234 = c23*s4 + c4*s23;
@@ -480,12 +523,15 @@ void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double
 
 double ur5_det_jacobian(const double q[UR5_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
     const double s5 = sin(q[4]);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
@@ -495,12 +541,15 @@ double ur5_det_jacobian(const double q[UR5_N])
 
 double ur5_manipulability(const double q[UR5_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
     const double s5 = sin(q[4]);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
@@ -516,12 +565,15 @@ double ur5_singularity_elbow(const double q[UR5_N])
 
 double ur5_singularity_shoulder(const double q[UR5_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double s234 = c23*s4 + c4*s23;
@@ -536,16 +588,21 @@ double ur5_singularity_wrist(const double q[UR5_N])
 
 void ur5_joint_torques(const double q[UR5_N], const double wrench[6], double tau[UR5_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double s234 = c23*s4 + c4*s23;
@@ -750,16 +807,21 @@ void ur5_velocity_ellipsoid_angular(const double q[UR5_N], double axes[3], doubl
 
 void ur5_jacobian_dot(const double q[UR5_N], const double qd[UR5_N], double Jd[6*UR5_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double s234 = c23*s4 + c4*s23;
@@ -3288,3 +3350,5 @@ int ur5_clik_step(const double q[UR5_N], const double qd[UR5_N], const double po
     }
     return UR5_OK;
 }
+
+#undef UR5_SINCOS

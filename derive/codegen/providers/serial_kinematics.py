@@ -107,6 +107,47 @@ def analytical_jacobian(model: SerialModel, angles: str, squared: sp.Expr) -> sp
     return JA
 
 
+def _rotation(axis: str, angle: sp.Expr) -> sp.Matrix:
+    c, s = sp.cos(angle), sp.sin(angle)
+    if axis == "x":
+        return sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
+    if axis == "y":
+        return sp.Matrix([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def chain_jacobian(model: SerialModel) -> sp.Matrix:
+    """J (base frame, tool origin) in evaluation form, as a casadi user builds it by hand: the
+    rotation of each motion's frame by one product per motion along the chain (exact zeros
+    and ones of constant twists fall out), each joint axis z read off it, and v = z x r with
+    r, the tool origin relative to the joint's frame, summed backwards over the translations
+    after it (no subtraction of positions). Equal to :attr:`SerialModel.J`; on arms whose
+    every column shares the chain (the iiwa14) cheaper to evaluate than its entries."""
+    axis_index = {"x": 0, "y": 1, "z": 2}
+    R = sp.eye(3)
+    frames: list[sp.Matrix] = []                  # rotation before each motion
+    steps: list[sp.Matrix | None] = []            # the translation each motion adds
+    for m in model.motions:
+        frames.append(R)
+        if m.kind == "rot":
+            R = R * _rotation(m.axis, m.value)
+            steps.append(None)
+        else:
+            steps.append(R[:, axis_index[m.axis]] * m.value)
+    after: list[sp.Matrix] = [sp.zeros(3, 1)] * (len(steps) + 1)
+    for pos in reversed(range(len(steps))):
+        step = steps[pos]
+        after[pos] = after[pos + 1] if step is None else after[pos + 1] + step
+    cols = []
+    for ax in model.axes:
+        z = frames[ax.position][:, axis_index[ax.axis]] * ax.sign
+        if ax.type == "prismatic":
+            cols.append(sp.Matrix.vstack(z, sp.zeros(3, 1)))
+        else:
+            cols.append(sp.Matrix.vstack(z.cross(after[ax.position]), z))
+    return sp.Matrix.hstack(*cols)
+
+
 def functions(model: SerialModel) -> list[ExprFunction]:
     n = model.n
     q = q_array(model)
@@ -119,7 +160,7 @@ def functions(model: SerialModel) -> list[ExprFunction]:
         ExprFunction(
             "jacobian", "Geometric Jacobian J (6xN, row-major) in the base frame at the tool "
             "origin: [v; w] = J qd, v the tool origin's velocity, w the angular velocity.",
-            (q,), ((jac, model.J),)),
+            (q,), ((jac, model.J),), alternatives=((chain_jacobian(model),),)),
         ExprFunction(
             "jacobian_tool", "Geometric Jacobian J (6xN, row-major) in the tool frame at the "
             "tool origin: [v; w] = J qd with both parts expressed in the tool frame.",
