@@ -19,7 +19,8 @@ of one timing executable, called through a function pointer:
 
 Each timing is the median over ``--repeats`` runs of the mean over 2^16 calls cycling through
 1024 random configurations. With valgrind present, callgrind instruction counts per call are
-printed too (repeatable where wall-clock times are not). Python: the emitted module per
+printed too, for gcc and for clang, with their ratios to casadi (repeatable where wall-clock
+times are not: the figures the README quotes). Python: the emitted module per
 call (one configuration) and batched (10^4 configurations per call).
 """
 from __future__ import annotations
@@ -386,9 +387,8 @@ def bench_robot(name: str, repeats: int, simplify_baseline: bool) -> dict:
                                  text=True).stdout
             times = {line.split()[0]: float(line.split()[1]) for line in out.splitlines()}
             result[cc] = times
-            if cc == "gcc":
-                result["ir"] = {label: callgrind_ir(exe, k) for k, (label, _) in
-                                enumerate(entries)}
+            result.setdefault("ir", {})[cc] = {label: callgrind_ir(exe, k) for k, (label, _)
+                                               in enumerate(entries)}
         # the emitted Python
         ns: dict = {}
         exec(compile(emit(unit, Options(), ("python",))[f"{name}.py"], name, "exec"), ns)
@@ -430,11 +430,18 @@ def report(results: list[dict]) -> str:
             lines.append(f"{cc} ratios: derive/casadi_strong = {strong:.2f}, "
                          f"derive/casadi(AD) = {ratio:.2f}, derive/sympy_cse = "
                          f"{t['derive'] / t['sympy_cse']:.2f}{extra}, identities/calls = "
-                         f"{t['derive'] / t['derive_calls']:.2f}, derive_trig_poly/casadi = "
-                         f"{t['derive_trig_poly'] / t['casadi']:.2f}")
-        if r.get("ir"):
-            lines.append("callgrind instructions per call (gcc): " + ", ".join(
-                f"{k} {v:.0f}" for k, v in r["ir"].items() if v is not None))
+                         f"{t['derive'] / t['derive_calls']:.2f}, derive_trig_poly/casadi_strong = "
+                         f"{t['derive_trig_poly'] / t['casadi_strong']:.2f}")
+        for cc, ir in r.get("ir", {}).items():
+            if ir.get("derive") is None:
+                continue
+            lines.append(f"callgrind instructions per call ({cc}): " + ", ".join(
+                f"{k} {v:.0f}" for k, v in ir.items() if v is not None))
+            strong = ir["casadi_strong"]
+            lines.append(f"callgrind ratios ({cc}): derive/casadi_strong = "
+                         f"{ir['derive'] / strong:.2f}, derive_trig_poly/casadi_strong = "
+                         f"{ir['derive_trig_poly'] / strong:.2f}, derive/casadi(AD) = "
+                         f"{ir['derive'] / ir['casadi']:.2f}")
         lines.append(f"python: {r['python_us']:.2f} us per call, "
                      f"{r['python_batch_us']:.3f} us per configuration batched (10^4)")
         lines.append("")

@@ -197,7 +197,9 @@ def test_poly_leaves_no_libm_sin_in_the_expression_functions():
             body = src.split(f" puma560_{name}(", 1)[1].split("\n}\n", 1)[0]
             assert not re.search(rf"\b(sin|cos){f}\(", body), (scalar, name)
         jac = src.split(" puma560_jacobian(", 1)[1].split("\n}\n", 1)[0]
-        assert [int(i) for i in re.findall(r"puma560_sincos\(q\[(\d)\]\)", jac)] == [0, 1, 2, 3, 4]
+        # one per angle J needs: q3 only through q2 + q3, so that sum has its own
+        assert re.findall(r"puma560_sincos\((.*?)\);", jac) == [
+            "q[0]", "q[1]", "q[3]", "q[4]", "q[1] + q[2]"]
         assert "2 ulp" in files["puma560.h"] and "|angle| <= 10000 rad" in files["puma560.h"]
 
 

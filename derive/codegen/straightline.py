@@ -241,6 +241,46 @@ class TrigTable:
         self.defs.sort(key=self._def_order)
         return replaced(exprs, mapping)
 
+    def call_lone_parts(self, exprs: list[sp.Expr]) -> None:
+        """A joint angle whose sine and cosine feed nothing but one sum (q3 in q2 + q3 on the
+        PUMA, where J needs s23 and c23 but never s3 or c3): the sum's sine and cosine come
+        from one call of its own instead, and the part's from none. As many sin/cos
+        evaluations as before (one angle's for another's), none of the angle-addition
+        products. A part that then feeds nothing (q2 if it too fed only that sum) is
+        dropped."""
+        if self.mode != "identity":
+            return
+        outside: set[sp.Symbol] = set()
+        for e in exprs:
+            outside |= e.free_symbols
+        changed = True
+        while changed:
+            changed = False
+            by_key: dict[Key, list[Assignment]] = {}
+            for a in self.defs:
+                by_key.setdefault(self._keys[a.symbol], []).append(a)
+            for key, defs in by_key.items():
+                if len(key) != 1 or any(a.symbol in outside for a in defs):
+                    continue
+                names = {a.symbol for a in defs}
+                users = {self._keys[d.symbol] for d in self.defs
+                         if d.symbol not in names and d.expr.free_symbols & names}
+                if len(users) != 1:
+                    continue
+                (user,) = users
+                fns = {"s": sp.sin, "c": sp.cos}
+                self.defs = [
+                    Assignment(d.symbol, fns[d.symbol.name[0]](self._angle(user)))
+                    if self._keys[d.symbol] == user else d
+                    for d in self.defs if d.symbol not in names]
+                changed = True
+                break
+        live = set(outside)
+        for a in reversed(self.defs):
+            if a.symbol in live:
+                live |= a.expr.free_symbols
+        self.defs = [a for a in self.defs if a.symbol in live]
+
     def _def_order(self, a: Assignment) -> tuple:
         key = self._keys[a.symbol]
         return (len(key), [self._order(t[0]) for t in key], a.symbol.name[0] == "c")
@@ -436,6 +476,7 @@ def _lower_form(fn: ExprFunction, parameters: Sequence[sp.Symbol],
     angles = list(inputs) + [p for p in params if p not in inputs]
     trig = TrigTable(angles, options.trig_sums)
     exprs = trig.replace(exprs)
+    trig.call_lone_parts(exprs)
     temps = list(trig.defs)
     taken = {a.symbol.name for a in temps} | {s.name for s in known}
     fresh = _numbered("t", taken)

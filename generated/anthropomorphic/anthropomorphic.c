@@ -27,11 +27,9 @@ void anthropomorphic_fk(const double q[ANTHROPOMORPHIC_N], double T[16])
     double s2;
     double c2;
     ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
-    double s3;
-    double c3;
-    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
+    double s23;
+    double c23;
+    ANTHROPOMORPHIC_SINCOS(q[1] + q[2], &s23, &c23);
     const double t0 = 0.5*c2 + 0.4*c23;
     T[0] = c1*c23;
     T[1] = -c1*s23;
@@ -59,11 +57,9 @@ void anthropomorphic_jacobian(const double q[ANTHROPOMORPHIC_N], double J[6*ANTH
     double s2;
     double c2;
     ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
-    double s3;
-    double c3;
-    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
+    double s23;
+    double c23;
+    ANTHROPOMORPHIC_SINCOS(q[1] + q[2], &s23, &c23);
     const double t0 = 0.4*c23;
     const double t1 = t0 + 0.5*c2;
     const double t2 = -0.4*s23;
@@ -138,11 +134,9 @@ int anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], d
         double s2;
         double c2;
         ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
-        double s3;
-        double c3;
-        ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
-        const double s23 = c2*s3 + c3*s2;
-        const double c23 = c2*c3 - s2*s3;
+        double s23;
+        double c23;
+        ANTHROPOMORPHIC_SINCOS(q[1] + q[2], &s23, &c23);
         const double t0 = 0.4*c23;
         const double t1 = t0 + 0.5*c2;
         const double t2 = -0.4*s23;
@@ -199,11 +193,9 @@ int anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], d
         double s2;
         double c2;
         ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
-        double s3;
-        double c3;
-        ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
-        const double s23 = c2*s3 + c3*s2;
-        const double c23 = c2*c3 - s2*s3;
+        double s23;
+        double c23;
+        ANTHROPOMORPHIC_SINCOS(q[1] + q[2], &s23, &c23);
         const double t0 = 0.4*c23;
         const double t1 = t0 + 0.5*c2;
         const double t2 = -0.4*s23;
@@ -258,11 +250,9 @@ void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const 
     double s2;
     double c2;
     ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
-    double s3;
-    double c3;
-    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
+    double s23;
+    double c23;
+    ANTHROPOMORPHIC_SINCOS(q[1] + q[2], &s23, &c23);
     const double t0 = 0.5*s2 + 0.4*s23;
     const double t1 = c1*qd[0];
     const double t2 = qd[0]*s1;
@@ -315,13 +305,8 @@ double anthropomorphic_singularity_elbow(const double q[ANTHROPOMORPHIC_N])
 
 double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N])
 {
-    double s2;
-    double c2;
-    ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
-    double s3;
-    double c3;
-    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
-    const double c23 = c2*c3 - s2*s3;
+    const double c2 = cos(q[1]);
+    const double c23 = cos(q[1] + q[2]);
     return c2 + 0.8*c23;
 }
 
@@ -333,11 +318,9 @@ void anthropomorphic_joint_torques(const double q[ANTHROPOMORPHIC_N], const doub
     double s2;
     double c2;
     ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
-    double s3;
-    double c3;
-    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
+    double s23;
+    double c23;
+    ANTHROPOMORPHIC_SINCOS(q[1] + q[2], &s23, &c23);
     const double t0 = 0.4*c23;
     const double t1 = t0 + 0.5*c2;
     const double t2 = 0.4*s23;
@@ -534,11 +517,9 @@ void anthropomorphic_jacobian_dot(const double q[ANTHROPOMORPHIC_N], const doubl
     double s2;
     double c2;
     ANTHROPOMORPHIC_SINCOS(q[1], &s2, &c2);
-    double s3;
-    double c3;
-    ANTHROPOMORPHIC_SINCOS(q[2], &s3, &c3);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
+    double s23;
+    double c23;
+    ANTHROPOMORPHIC_SINCOS(q[1] + q[2], &s23, &c23);
     const double t0 = 0.4*c23;
     const double t1 = t0 + 0.5*c2;
     const double t2 = -0.4*s23;

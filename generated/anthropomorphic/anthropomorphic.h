@@ -40,35 +40,35 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function                   arrays  bound
- *   anthropomorphic_fk                              0    192
- *   anthropomorphic_jacobian                        0    216
+ *   anthropomorphic_fk                              0    176
+ *   anthropomorphic_jacobian                        0    200
  *   anthropomorphic_jacobian_tool                   0    168
- *   anthropomorphic_analytical_jacobian_zyz         0    224
- *   anthropomorphic_analytical_jacobian_rpy         0    256
- *   anthropomorphic_jacobian_dot_qdot               0    288
+ *   anthropomorphic_analytical_jacobian_zyz         0    208
+ *   anthropomorphic_analytical_jacobian_rpy         0    240
+ *   anthropomorphic_jacobian_dot_qdot               0    272
  *   anthropomorphic_det_jacobian                    0    152
  *   anthropomorphic_manipulability                  0    152
  *   anthropomorphic_singularity_elbow               0    120
- *   anthropomorphic_singularity_shoulder            0    152
- *   anthropomorphic_joint_torques                   0    232
- *   anthropomorphic_velocity_ellipsoid_linear     324    804
- *   anthropomorphic_velocity_ellipsoid_angular    324    804
- *   anthropomorphic_jacobian_dot                    0    272
- *   anthropomorphic_rates_dls                     960   1424
- *   anthropomorphic_rates_dls_tol                 960   1432
+ *   anthropomorphic_singularity_shoulder            0    128
+ *   anthropomorphic_joint_torques                   0    216
+ *   anthropomorphic_velocity_ellipsoid_linear     324    788
+ *   anthropomorphic_velocity_ellipsoid_angular    324    788
+ *   anthropomorphic_jacobian_dot                    0    256
+ *   anthropomorphic_rates_dls                     960   1408
+ *   anthropomorphic_rates_dls_tol                 960   1416
  * ops (as printed, before compiler optimisation):
- *   anthropomorphic_fk                         14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
- *   anthropomorphic_jacobian                   14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
+ *   anthropomorphic_fk                         10 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
+ *   anthropomorphic_jacobian                   10 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
  *   anthropomorphic_jacobian_tool              8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   anthropomorphic_analytical_jacobian_zyz    14 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
- *   anthropomorphic_analytical_jacobian_rpy    18 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
- *   anthropomorphic_jacobian_dot_qdot          31 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   anthropomorphic_analytical_jacobian_zyz    10 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   anthropomorphic_analytical_jacobian_rpy    14 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
+ *   anthropomorphic_jacobian_dot_qdot          27 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
  *   anthropomorphic_det_jacobian               5 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
  *   anthropomorphic_manipulability             5 mul, 2 add, 0 div, 0 neg, 2 cos, 1 fabs, 2 sin
  *   anthropomorphic_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   anthropomorphic_singularity_shoulder       3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
- *   anthropomorphic_joint_torques              19 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
- *   anthropomorphic_jacobian_dot               28 mul, 13 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   anthropomorphic_singularity_shoulder       1 mul, 2 add, 0 div, 0 neg, 2 cos
+ *   anthropomorphic_joint_torques              15 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   anthropomorphic_jacobian_dot               24 mul, 13 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef ANTHROPOMORPHIC_H
 #define ANTHROPOMORPHIC_H
@@ -92,7 +92,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin; 9 const temporaries
+ * ops: 10 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin; 7 const temporaries
  */
 void anthropomorphic_fk(const double q[ANTHROPOMORPHIC_N], double T[16]);
 
@@ -101,7 +101,7 @@ void anthropomorphic_fk(const double q[ANTHROPOMORPHIC_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, twist [v; w]
- * ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin; 12 const temporaries
+ * ops: 10 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin; 10 const temporaries
  */
 void anthropomorphic_jacobian(const double q[ANTHROPOMORPHIC_N], double J[6*ANTHROPOMORPHIC_N]);
 
@@ -123,7 +123,7 @@ void anthropomorphic_jacobian_tool(const double q[ANTHROPOMORPHIC_N], double J[6
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 14 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin; 12 const temporaries
+ * ops: 10 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin; 10 const temporaries
  */
 int anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N]);
 
@@ -136,7 +136,7 @@ int anthropomorphic_analytical_jacobian_zyz(const double q[ANTHROPOMORPHIC_N], d
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 18 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt; 15 const temporaries
+ * ops: 14 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt; 13 const temporaries
  */
 int anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], double JA[6*ANTHROPOMORPHIC_N]);
 
@@ -146,7 +146,7 @@ int anthropomorphic_analytical_jacobian_rpy(const double q[ANTHROPOMORPHIC_N], d
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[ANTHROPOMORPHIC_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 31 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 20 const temporaries
+ * ops: 27 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin; 18 const temporaries
  */
 void anthropomorphic_jacobian_dot_qdot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jdqd[6]);
 
@@ -182,7 +182,7 @@ double anthropomorphic_singularity_elbow(const double q[ANTHROPOMORPHIC_N]);
  * from it
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
- * ops: 3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin; 5 const temporaries
+ * ops: 1 mul, 2 add, 0 div, 0 neg, 2 cos; 2 const temporaries
  */
 double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N]);
 
@@ -192,7 +192,7 @@ double anthropomorphic_singularity_shoulder(const double q[ANTHROPOMORPHIC_N]);
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[ANTHROPOMORPHIC_N] (out): joint torques / forces
- * ops: 19 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 13 const temporaries
+ * ops: 15 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 11 const temporaries
  */
 void anthropomorphic_joint_torques(const double q[ANTHROPOMORPHIC_N], const double wrench[6], double tau[ANTHROPOMORPHIC_N]);
 
@@ -224,7 +224,7 @@ void anthropomorphic_velocity_ellipsoid_angular(const double q[ANTHROPOMORPHIC_N
  *   q[ANTHROPOMORPHIC_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[ANTHROPOMORPHIC_N]: joint velocities (rad/s, m/s)
  *   Jd[6*ANTHROPOMORPHIC_N] (out): row-major 6xN, twist [v; w]
- * ops: 28 mul, 13 add, 0 div, 0 neg, 3 cos, 3 sin; 18 const temporaries
+ * ops: 24 mul, 13 add, 0 div, 0 neg, 3 cos, 3 sin; 16 const temporaries
  */
 void anthropomorphic_jacobian_dot(const double q[ANTHROPOMORPHIC_N], const double qd[ANTHROPOMORPHIC_N], double Jd[6*ANTHROPOMORPHIC_N]);
 

@@ -100,10 +100,8 @@ def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.5*c2 + 0.4*c23
     return (c1*c23, -c1*s23, s1, c1*t0, c23*s1, -s1*s23, -c1, s1*t0, s23, c23, 0.0, 0.5*s2 + 0.4*s23, 0.0, 0.0, 0.0, 1.0)
 
@@ -111,9 +109,7 @@ def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _fk_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.5*c2 + 0.4*c23
     return (c1*c23, -c1*s23, s1, c1*t0, c23*s1, -s1*s23, -c1, s1*t0, s23, c23, 0.0, 0.5*s2 + 0.4*s23, 0.0, 0.0, 0.0, 1.0)
 
@@ -127,7 +123,7 @@ def fk(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
+    ops: 10 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -141,10 +137,8 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = -0.4*s23
@@ -155,9 +149,7 @@ def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _jacobian_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = -0.4*s23
@@ -174,7 +166,7 @@ def jacobian(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 14 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
+    ops: 10 mul, 4 add, 0 div, 3 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -224,10 +216,8 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = -0.4*s23
@@ -238,9 +228,7 @@ def _analytical_jacobian_zyz(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _analytical_jacobian_zyz_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = -0.4*s23
@@ -261,7 +249,7 @@ def _analytical_jacobian_zyz_values(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3), guard (..., 1)
-    ops: 14 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 10 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -301,10 +289,8 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = -0.4*s23
@@ -318,9 +304,7 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = -0.4*s23
@@ -344,7 +328,7 @@ def _analytical_jacobian_rpy_values(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3), guard (..., 1)
-    ops: 18 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
+    ops: 14 mul, 5 add, 1 div, 2 neg, 3 cos, 1 fabs, 3 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -384,10 +368,8 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.5*s2 + 0.4*s23
     t1 = c1*qd1
     t2 = qd1*s1
@@ -406,9 +388,7 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.5*s2 + 0.4*s23
     t1 = c1*qd1
     t2 = qd1*s1
@@ -434,7 +414,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 31 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 27 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -540,18 +520,14 @@ def singularity_elbow(q):
 
 
 def _singularity_shoulder(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    c23 = c2*c3 - s2*s3
+    c23 = cos(q2 + q3)
     return (c2 + 0.8*c23,)
 
 
 def _singularity_shoulder_np(q1, q2, q3, sincos, sqrt):
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    c23 = c2*c3 - s2*s3
+    _, c2 = sincos(q2)
+    _, c23 = sincos(q2 + q3)
     return (c2 + 0.8*c23,)
 
 
@@ -565,7 +541,7 @@ def singularity_shoulder(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: singularity_shoulder (..., 1)
-    ops: 3 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 1 mul, 2 add, 0 div, 0 neg, 2 cos
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -579,10 +555,8 @@ def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
@@ -594,9 +568,7 @@ def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=
 def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = 0.4*s23
@@ -615,7 +587,7 @@ def joint_torques(q, wrench):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 3)
-    ops: 19 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 15 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -658,10 +630,8 @@ def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = -0.4*s23
@@ -678,9 +648,7 @@ def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4*c23
     t1 = t0 + 0.5*c2
     t2 = -0.4*s23
@@ -704,7 +672,7 @@ def jacobian_dot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 3)
-    ops: 28 mul, 13 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 24 mul, 13 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -27,16 +27,12 @@ void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_
     double s2;
     double c2;
     FIVE_BAR_SINCOS(theta[1], &s2, &c2);
-    double s3;
-    double c3;
-    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
-    double s4;
-    double c4;
-    FIVE_BAR_SINCOS(phi[1], &s4, &c4);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
-    const double s24 = c2*s4 + c4*s2;
-    const double c24 = c2*c4 - s2*s4;
+    double s13;
+    double c13;
+    FIVE_BAR_SINCOS(phi[0] + theta[0], &s13, &c13);
+    double s24;
+    double c24;
+    FIVE_BAR_SINCOS(phi[1] + theta[1], &s24, &c24);
     const double t0 = c1 - c2;
     const double t1 = c13 - c24;
     const double t2 = s1 - s2;
@@ -53,16 +49,12 @@ void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], do
     double s2;
     double c2;
     FIVE_BAR_SINCOS(theta[1], &s2, &c2);
-    double s3;
-    double c3;
-    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
-    double s4;
-    double c4;
-    FIVE_BAR_SINCOS(phi[1], &s4, &c4);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
-    const double s24 = c2*s4 + c4*s2;
-    const double c24 = c2*c4 - s2*s4;
+    double s13;
+    double c13;
+    FIVE_BAR_SINCOS(phi[0] + theta[0], &s13, &c13);
+    double s24;
+    double c24;
+    FIVE_BAR_SINCOS(phi[1] + theta[1], &s24, &c24);
     K[0] = -0.25*s1 - 0.35*s13;
     K[1] = 0.25*s2 + 0.35*s24;
     K[2] = 0.25*c1 + 0.35*c13;
@@ -71,22 +63,12 @@ void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], do
 
 void five_bar_Kstar(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Kstar[FIVE_BAR_M*FIVE_BAR_M])
 {
-    double s1;
-    double c1;
-    FIVE_BAR_SINCOS(theta[0], &s1, &c1);
-    double s2;
-    double c2;
-    FIVE_BAR_SINCOS(theta[1], &s2, &c2);
-    double s3;
-    double c3;
-    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
-    double s4;
-    double c4;
-    FIVE_BAR_SINCOS(phi[1], &s4, &c4);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
-    const double s24 = c2*s4 + c4*s2;
-    const double c24 = c2*c4 - s2*s4;
+    double s13;
+    double c13;
+    FIVE_BAR_SINCOS(phi[0] + theta[0], &s13, &c13);
+    double s24;
+    double c24;
+    FIVE_BAR_SINCOS(phi[1] + theta[1], &s24, &c24);
     Kstar[0] = -0.35*s13;
     Kstar[1] = 0.35*s24;
     Kstar[2] = 0.35*c13;
@@ -98,11 +80,9 @@ void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR
     double s1;
     double c1;
     FIVE_BAR_SINCOS(theta[0], &s1, &c1);
-    double s3;
-    double c3;
-    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FIVE_BAR_SINCOS(phi[0] + theta[0], &s13, &c13);
     J[0] = -0.25*s1 - 0.35*s13;
     J[1] = 0.0;
     J[2] = 0.25*c1 + 0.35*c13;
@@ -119,14 +99,9 @@ void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR
 
 void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Jp[6*FIVE_BAR_M])
 {
-    double s1;
-    double c1;
-    FIVE_BAR_SINCOS(theta[0], &s1, &c1);
-    double s3;
-    double c3;
-    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FIVE_BAR_SINCOS(phi[0] + theta[0], &s13, &c13);
     Jp[0] = -0.35*s13;
     Jp[1] = 0.0;
     Jp[2] = 0.35*c13;
@@ -146,11 +121,9 @@ void five_bar_output_point(const double theta[FIVE_BAR_N], const double phi[FIVE
     double s1;
     double c1;
     FIVE_BAR_SINCOS(theta[0], &s1, &c1);
-    double s3;
-    double c3;
-    FIVE_BAR_SINCOS(phi[0], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FIVE_BAR_SINCOS(phi[0] + theta[0], &s13, &c13);
     point[0] = -0.15 + 0.25*c1 + 0.35*c13;
     point[1] = 0.25*s1 + 0.35*s13;
     point[2] = 0.0;

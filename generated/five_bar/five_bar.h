@@ -33,22 +33,22 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function  arrays  bound
- *   five_bar_constraints           0    256
- *   five_bar_K                     0    224
- *   five_bar_Kstar                 0    224
- *   five_bar_jacobian              0    176
- *   five_bar_jacobian_passive      0    176
- *   five_bar_output_point          0    176
- *   five_bar_kstar_rcond          56    524
- *   five_bar_jacobian_eq         168    628
- *   five_bar_solve_passive       104    656
+ *   five_bar_constraints           0    224
+ *   five_bar_K                     0    192
+ *   five_bar_Kstar                 0    160
+ *   five_bar_jacobian              0    160
+ *   five_bar_jacobian_passive      0    144
+ *   five_bar_output_point          0    160
+ *   five_bar_kstar_rcond          56    460
+ *   five_bar_jacobian_eq         168    596
+ *   five_bar_solve_passive       104    624
  * ops (as printed, before compiler optimisation):
- *   five_bar_constraints      12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_K                16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_Kstar            12 mul, 4 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_jacobian         8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   five_bar_jacobian_passive 6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
- *   five_bar_output_point     8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_constraints      4 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   five_bar_K                8 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   five_bar_Kstar            4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_jacobian         4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_jacobian_passive 2 mul, 2 add, 0 div, 0 neg, 1 cos, 1 sin
+ *   five_bar_output_point     4 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef FIVE_BAR_H
 #define FIVE_BAR_H
@@ -73,7 +73,7 @@ extern "C" {
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   eta[FIVE_BAR_M] (out): eta(theta, phi)
- * ops: 12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin; 16 const temporaries
+ * ops: 4 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin; 12 const temporaries
  */
 void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double eta[FIVE_BAR_M]);
 
@@ -82,7 +82,7 @@ void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   K[FIVE_BAR_M*FIVE_BAR_N] (out): row-major MxN
- * ops: 16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin; 12 const temporaries
+ * ops: 8 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin; 8 const temporaries
  */
 void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double K[FIVE_BAR_M*FIVE_BAR_N]);
 
@@ -91,7 +91,7 @@ void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], do
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Kstar[FIVE_BAR_M*FIVE_BAR_M] (out): row-major MxM
- * ops: 12 mul, 4 add, 0 div, 0 neg, 4 cos, 4 sin; 12 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void five_bar_Kstar(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Kstar[FIVE_BAR_M*FIVE_BAR_M]);
 
@@ -102,7 +102,7 @@ void five_bar_Kstar(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M]
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   J[6*FIVE_BAR_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double J[6*FIVE_BAR_N]);
 
@@ -112,7 +112,7 @@ void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Jp[6*FIVE_BAR_M] (out): row-major 6xM, twist [v; w]
- * ops: 6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 2 mul, 2 add, 0 div, 0 neg, 1 cos, 1 sin; 2 const temporaries
  */
 void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Jp[6*FIVE_BAR_M]);
 
@@ -121,7 +121,7 @@ void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   point[3] (out): x, y, z
- * ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 4 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void five_bar_output_point(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double point[3]);
 

@@ -94,14 +94,10 @@ def _constraints(theta1, theta2, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(theta1)
     s2 = sin(theta2)
     c2 = cos(theta2)
-    s3 = sin(phi1)
-    c3 = cos(phi1)
-    s4 = sin(phi2)
-    c4 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
-    s24 = c2*s4 + c4*s2
-    c24 = c2*c4 - s2*s4
+    s13 = sin(phi1 + theta1)
+    c13 = cos(phi1 + theta1)
+    s24 = sin(phi2 + theta2)
+    c24 = cos(phi2 + theta2)
     t0 = c1 - c2
     t1 = c13 - c24
     t2 = s1 - s2
@@ -112,12 +108,8 @@ def _constraints(theta1, theta2, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _constraints_np(theta1, theta2, phi1, phi2, sincos, sqrt):
     s1, c1 = sincos(theta1)
     s2, c2 = sincos(theta2)
-    s3, c3 = sincos(phi1)
-    s4, c4 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
-    s24 = c2*s4 + c4*s2
-    c24 = c2*c4 - s2*s4
+    s13, c13 = sincos(phi1 + theta1)
+    s24, c24 = sincos(phi2 + theta2)
     t0 = c1 - c2
     t1 = c13 - c24
     t2 = s1 - s2
@@ -135,7 +127,7 @@ def constraints(theta, phi):
     theta: (..., 2) actuated variables theta1 (rad), theta2 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: eta (..., 2)
-    ops: 12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
+    ops: 4 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -150,26 +142,18 @@ def _K(theta1, theta2, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(theta1)
     s2 = sin(theta2)
     c2 = cos(theta2)
-    s3 = sin(phi1)
-    c3 = cos(phi1)
-    s4 = sin(phi2)
-    c4 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
-    s24 = c2*s4 + c4*s2
-    c24 = c2*c4 - s2*s4
+    s13 = sin(phi1 + theta1)
+    c13 = cos(phi1 + theta1)
+    s24 = sin(phi2 + theta2)
+    c24 = cos(phi2 + theta2)
     return (-0.25*s1 - 0.35*s13, 0.25*s2 + 0.35*s24, 0.25*c1 + 0.35*c13, -0.25*c2 - 0.35*c24)
 
 
 def _K_np(theta1, theta2, phi1, phi2, sincos, sqrt):
     s1, c1 = sincos(theta1)
     s2, c2 = sincos(theta2)
-    s3, c3 = sincos(phi1)
-    s4, c4 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
-    s24 = c2*s4 + c4*s2
-    c24 = c2*c4 - s2*s4
+    s13, c13 = sincos(phi1 + theta1)
+    s24, c24 = sincos(phi2 + theta2)
     return (-0.25*s1 - 0.35*s13, 0.25*s2 + 0.35*s24, 0.25*c1 + 0.35*c13, -0.25*c2 - 0.35*c24)
 
 
@@ -182,7 +166,7 @@ def K(theta, phi):
     theta: (..., 2) actuated variables theta1 (rad), theta2 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: K (..., 2, 2)
-    ops: 16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
+    ops: 8 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -193,30 +177,16 @@ def K(theta, phi):
 
 
 def _Kstar(theta1, theta2, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s1 = sin(theta1)
-    c1 = cos(theta1)
-    s2 = sin(theta2)
-    c2 = cos(theta2)
-    s3 = sin(phi1)
-    c3 = cos(phi1)
-    s4 = sin(phi2)
-    c4 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
-    s24 = c2*s4 + c4*s2
-    c24 = c2*c4 - s2*s4
+    s13 = sin(phi1 + theta1)
+    c13 = cos(phi1 + theta1)
+    s24 = sin(phi2 + theta2)
+    c24 = cos(phi2 + theta2)
     return (-0.35*s13, 0.35*s24, 0.35*c13, -0.35*c24)
 
 
 def _Kstar_np(theta1, theta2, phi1, phi2, sincos, sqrt):
-    s1, c1 = sincos(theta1)
-    s2, c2 = sincos(theta2)
-    s3, c3 = sincos(phi1)
-    s4, c4 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
-    s24 = c2*s4 + c4*s2
-    c24 = c2*c4 - s2*s4
+    s13, c13 = sincos(phi1 + theta1)
+    s24, c24 = sincos(phi2 + theta2)
     return (-0.35*s13, 0.35*s24, 0.35*c13, -0.35*c24)
 
 
@@ -229,7 +199,7 @@ def Kstar(theta, phi):
     theta: (..., 2) actuated variables theta1 (rad), theta2 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: Kstar (..., 2, 2)
-    ops: 12 mul, 4 add, 0 div, 0 neg, 4 cos, 4 sin
+    ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -242,18 +212,14 @@ def Kstar(theta, phi):
 def _jacobian(theta1, theta2, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(theta1)
     c1 = cos(theta1)
-    s3 = sin(phi1)
-    c3 = cos(phi1)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi1 + theta1)
+    c13 = cos(phi1 + theta1)
     return (-0.25*s1 - 0.35*s13, 0.0, 0.25*c1 + 0.35*c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_np(theta1, theta2, phi1, phi2, sincos, sqrt):
     s1, c1 = sincos(theta1)
-    s3, c3 = sincos(phi1)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi1 + theta1)
     return (-0.25*s1 - 0.35*s13, 0.0, 0.25*c1 + 0.35*c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -268,7 +234,7 @@ def jacobian(theta, phi):
     theta: (..., 2) actuated variables theta1 (rad), theta2 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: J (..., 6, 2)
-    ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -279,20 +245,13 @@ def jacobian(theta, phi):
 
 
 def _jacobian_passive(theta1, theta2, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s1 = sin(theta1)
-    c1 = cos(theta1)
-    s3 = sin(phi1)
-    c3 = cos(phi1)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi1 + theta1)
+    c13 = cos(phi1 + theta1)
     return (-0.35*s13, 0.0, 0.35*c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_passive_np(theta1, theta2, phi1, phi2, sincos, sqrt):
-    s1, c1 = sincos(theta1)
-    s3, c3 = sincos(phi1)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi1 + theta1)
     return (-0.35*s13, 0.0, 0.35*c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -306,7 +265,7 @@ def jacobian_passive(theta, phi):
     theta: (..., 2) actuated variables theta1 (rad), theta2 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: Jp (..., 6, 2)
-    ops: 6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 2 mul, 2 add, 0 div, 0 neg, 1 cos, 1 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -319,18 +278,14 @@ def jacobian_passive(theta, phi):
 def _output_point(theta1, theta2, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(theta1)
     c1 = cos(theta1)
-    s3 = sin(phi1)
-    c3 = cos(phi1)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi1 + theta1)
+    c13 = cos(phi1 + theta1)
     return (-0.15 + 0.25*c1 + 0.35*c13, 0.25*s1 + 0.35*s13, 0.0)
 
 
 def _output_point_np(theta1, theta2, phi1, phi2, sincos, sqrt):
     s1, c1 = sincos(theta1)
-    s3, c3 = sincos(phi1)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi1 + theta1)
     return (-0.15 + 0.25*c1 + 0.35*c13, 0.25*s1 + 0.35*s13, 0.0)
 
 
@@ -343,7 +298,7 @@ def output_point(theta, phi):
     theta: (..., 2) actuated variables theta1 (rad), theta2 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: point (..., 3)
-    ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 4 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)

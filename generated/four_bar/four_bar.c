@@ -27,11 +27,9 @@ void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_
     double s2;
     double c2;
     FOUR_BAR_SINCOS(phi[0], &s2, &c2);
-    double s3;
-    double c3;
-    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     eta[0] = -1.0 + c13 + 0.4*c1 - 0.8*c2;
     eta[1] = s13 + 0.4*s1 - 0.8*s2;
 }
@@ -41,28 +39,21 @@ void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], do
     double s1;
     double c1;
     FOUR_BAR_SINCOS(theta[0], &s1, &c1);
-    double s3;
-    double c3;
-    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     K[0] = -s13 - 0.4*s1;
     K[1] = c13 + 0.4*c1;
 }
 
 void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Kstar[FOUR_BAR_M*FOUR_BAR_M])
 {
-    double s1;
-    double c1;
-    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
     double s2;
     double c2;
     FOUR_BAR_SINCOS(phi[0], &s2, &c2);
-    double s3;
-    double c3;
-    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     Kstar[0] = 0.8*s2;
     Kstar[1] = -s13;
     Kstar[2] = -0.8*c2;
@@ -74,11 +65,9 @@ void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR
     double s1;
     double c1;
     FOUR_BAR_SINCOS(theta[0], &s1, &c1);
-    double s3;
-    double c3;
-    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     J[0] = -s13 - 0.4*s1;
     J[1] = c13 + 0.4*c1;
     J[2] = 0.0;
@@ -89,14 +78,9 @@ void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR
 
 void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Jp[6*FOUR_BAR_M])
 {
-    double s1;
-    double c1;
-    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
-    double s3;
-    double c3;
-    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     Jp[0] = 0.0;
     Jp[1] = -s13;
     Jp[2] = 0.0;
@@ -116,11 +100,9 @@ void four_bar_output_point(const double theta[FOUR_BAR_N], const double phi[FOUR
     double s1;
     double c1;
     FOUR_BAR_SINCOS(theta[0], &s1, &c1);
-    double s3;
-    double c3;
-    FOUR_BAR_SINCOS(phi[1], &s3, &c3);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     point[0] = c13 + 0.4*c1;
     point[1] = s13 + 0.4*s1;
     point[2] = 0.0;

@@ -33,22 +33,22 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function  arrays  bound
- *   four_bar_constraints           0    192
- *   four_bar_K                     0    176
- *   four_bar_Kstar                 0    192
- *   four_bar_jacobian              0    176
- *   four_bar_jacobian_passive      0    176
- *   four_bar_output_point          0    176
- *   four_bar_kstar_rcond          56    492
- *   four_bar_jacobian_eq         152    580
- *   four_bar_solve_passive       104    592
+ *   four_bar_constraints           0    176
+ *   four_bar_K                     0    160
+ *   four_bar_Kstar                 0    160
+ *   four_bar_jacobian              0    160
+ *   four_bar_jacobian_passive      0    144
+ *   four_bar_output_point          0    160
+ *   four_bar_kstar_rcond          56    460
+ *   four_bar_jacobian_eq         152    548
+ *   four_bar_solve_passive       104    576
  * ops (as printed, before compiler optimisation):
- *   four_bar_constraints      8 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
- *   four_bar_K                6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   four_bar_Kstar            6 mul, 2 add, 0 div, 1 neg, 3 cos, 3 sin
- *   four_bar_jacobian         6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   four_bar_jacobian_passive 4 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin
- *   four_bar_output_point     6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_constraints      4 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   four_bar_K                2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_Kstar            2 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   four_bar_jacobian         2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_jacobian_passive 0 mul, 2 add, 0 div, 1 neg, 1 cos, 1 sin
+ *   four_bar_output_point     2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef FOUR_BAR_H
 #define FOUR_BAR_H
@@ -73,7 +73,7 @@ extern "C" {
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   eta[FOUR_BAR_M] (out): eta(theta, phi)
- * ops: 8 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin; 8 const temporaries
+ * ops: 4 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin; 6 const temporaries
  */
 void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double eta[FOUR_BAR_M]);
 
@@ -82,7 +82,7 @@ void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   K[FOUR_BAR_M*FOUR_BAR_N] (out): row-major MxN
- * ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double K[FOUR_BAR_M*FOUR_BAR_N]);
 
@@ -91,7 +91,7 @@ void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], do
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Kstar[FOUR_BAR_M*FOUR_BAR_M] (out): row-major MxM
- * ops: 6 mul, 2 add, 0 div, 1 neg, 3 cos, 3 sin; 8 const temporaries
+ * ops: 2 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Kstar[FOUR_BAR_M*FOUR_BAR_M]);
 
@@ -102,7 +102,7 @@ void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M]
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   J[6*FOUR_BAR_N] (out): row-major 6xN, twist [v; w]
- * ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double J[6*FOUR_BAR_N]);
 
@@ -112,7 +112,7 @@ void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Jp[6*FOUR_BAR_M] (out): row-major 6xM, twist [v; w]
- * ops: 4 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 0 mul, 2 add, 0 div, 1 neg, 1 cos, 1 sin; 2 const temporaries
  */
 void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Jp[6*FOUR_BAR_M]);
 
@@ -121,7 +121,7 @@ void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   point[3] (out): x, y, z
- * ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void four_bar_output_point(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double point[3]);
 

@@ -94,19 +94,15 @@ def _constraints(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(theta1)
     s2 = sin(phi1)
     c2 = cos(phi1)
-    s3 = sin(phi2)
-    c3 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi2 + theta1)
+    c13 = cos(phi2 + theta1)
     return (-1.0 + c13 + 0.4*c1 - 0.8*c2, s13 + 0.4*s1 - 0.8*s2)
 
 
 def _constraints_np(theta1, phi1, phi2, sincos, sqrt):
     s1, c1 = sincos(theta1)
     s2, c2 = sincos(phi1)
-    s3, c3 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi2 + theta1)
     return (-1.0 + c13 + 0.4*c1 - 0.8*c2, s13 + 0.4*s1 - 0.8*s2)
 
 
@@ -120,7 +116,7 @@ def constraints(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: eta (..., 2)
-    ops: 8 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 4 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -133,18 +129,14 @@ def constraints(theta, phi):
 def _K(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(theta1)
     c1 = cos(theta1)
-    s3 = sin(phi2)
-    c3 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi2 + theta1)
+    c13 = cos(phi2 + theta1)
     return (-s13 - 0.4*s1, c13 + 0.4*c1)
 
 
 def _K_np(theta1, phi1, phi2, sincos, sqrt):
     s1, c1 = sincos(theta1)
-    s3, c3 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi2 + theta1)
     return (-s13 - 0.4*s1, c13 + 0.4*c1)
 
 
@@ -157,7 +149,7 @@ def K(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: K (..., 2, 1)
-    ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -168,23 +160,16 @@ def K(theta, phi):
 
 
 def _Kstar(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s1 = sin(theta1)
-    c1 = cos(theta1)
     s2 = sin(phi1)
     c2 = cos(phi1)
-    s3 = sin(phi2)
-    c3 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi2 + theta1)
+    c13 = cos(phi2 + theta1)
     return (0.8*s2, -s13, -0.8*c2, c13)
 
 
 def _Kstar_np(theta1, phi1, phi2, sincos, sqrt):
-    s1, c1 = sincos(theta1)
     s2, c2 = sincos(phi1)
-    s3, c3 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi2 + theta1)
     return (0.8*s2, -s13, -0.8*c2, c13)
 
 
@@ -197,7 +182,7 @@ def Kstar(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: Kstar (..., 2, 2)
-    ops: 6 mul, 2 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 2 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -210,18 +195,14 @@ def Kstar(theta, phi):
 def _jacobian(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(theta1)
     c1 = cos(theta1)
-    s3 = sin(phi2)
-    c3 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi2 + theta1)
+    c13 = cos(phi2 + theta1)
     return (-s13 - 0.4*s1, c13 + 0.4*c1, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_np(theta1, phi1, phi2, sincos, sqrt):
     s1, c1 = sincos(theta1)
-    s3, c3 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi2 + theta1)
     return (-s13 - 0.4*s1, c13 + 0.4*c1, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -236,7 +217,7 @@ def jacobian(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: J (..., 6, 1)
-    ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -247,20 +228,13 @@ def jacobian(theta, phi):
 
 
 def _jacobian_passive(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s1 = sin(theta1)
-    c1 = cos(theta1)
-    s3 = sin(phi2)
-    c3 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi2 + theta1)
+    c13 = cos(phi2 + theta1)
     return (0.0, -s13, 0.0, c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _jacobian_passive_np(theta1, phi1, phi2, sincos, sqrt):
-    s1, c1 = sincos(theta1)
-    s3, c3 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi2 + theta1)
     return (0.0, -s13, 0.0, c13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -274,7 +248,7 @@ def jacobian_passive(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: Jp (..., 6, 2)
-    ops: 4 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 0 mul, 2 add, 0 div, 1 neg, 1 cos, 1 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)
@@ -287,18 +261,14 @@ def jacobian_passive(theta, phi):
 def _output_point(theta1, phi1, phi2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(theta1)
     c1 = cos(theta1)
-    s3 = sin(phi2)
-    c3 = cos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13 = sin(phi2 + theta1)
+    c13 = cos(phi2 + theta1)
     return (c13 + 0.4*c1, s13 + 0.4*s1, 0.0)
 
 
 def _output_point_np(theta1, phi1, phi2, sincos, sqrt):
     s1, c1 = sincos(theta1)
-    s3, c3 = sincos(phi2)
-    s13 = c1*s3 + c3*s1
-    c13 = c1*c3 - s1*s3
+    s13, c13 = sincos(phi2 + theta1)
     return (c13 + 0.4*c1, s13 + 0.4*s1, 0.0)
 
 
@@ -311,7 +281,7 @@ def output_point(theta, phi):
     theta: (..., 1) actuated variables theta1 (rad)
     phi: (..., 2) passive variables phi1 (rad), phi2 (rad)
     returns: point (..., 3)
-    ops: 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 2 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     theta = _asarray(theta)
     phi = _asarray(phi)

@@ -39,7 +39,7 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function           arrays  bound
- *   iiwa14_fk                               0    520
+ *   iiwa14_fk                               0    472
  *   iiwa14_jacobian                         0    480
  *   iiwa14_jacobian_tool                    0    584
  *   iiwa14_analytical_jacobian_zyz          0    680
@@ -64,7 +64,7 @@
  *   iiwa14_manipulability_gradient_tol   1904   3236
  *   iiwa14_clik_step                     2132   3800
  * ops (as printed, before compiler optimisation):
- *   iiwa14_fk                          76 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
+ *   iiwa14_fk                          70 mul, 36 add, 0 div, 0 neg, 7 cos, 7 sin
  *   iiwa14_jacobian                    82 mul, 38 add, 0 div, 2 neg, 6 cos, 6 sin
  *   iiwa14_jacobian_tool               126 mul, 51 add, 0 div, 2 neg, 6 cos, 6 sin
  *   iiwa14_analytical_jacobian_zyz     130 mul, 57 add, 11 div, 3 neg, 6 cos, 6 sin, 1 sqrt
@@ -100,7 +100,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 76 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin; 50 const temporaries
+ * ops: 70 mul, 36 add, 0 div, 0 neg, 7 cos, 7 sin; 44 const temporaries
  */
 void iiwa14_fk(const double q[IIWA14_N], double T[16]);
 

@@ -110,43 +110,37 @@ def _fk(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     c6 = cos(q6)
     s7 = sin(q7)
     c7 = cos(q7)
-    t0 = s5*s7
-    t1 = c5*s7
-    t2 = c7*s5
-    t3 = c5*c7
-    t4 = 0.4 + 0.126*c6
-    t5 = c4*s6
-    t6 = s5*s6
-    t7 = s4*s6
-    t8 = c3*t6
-    t9 = c5*t5
-    t10 = c5*t7
-    t11 = s3*t6
-    t12 = t0 - c6*t3
-    t13 = c4*t12 - c7*t7
-    t14 = t1 + c6*t2
-    t15 = c3*t13 + s3*t14
-    t16 = c7*t5 + s4*t12
-    t17 = c2*t15 + s2*t16
-    t18 = c3*t14 - s3*t13
-    t19 = t2 + c6*t1
-    t20 = c4*t19 + s7*t7
-    t21 = t3 - c6*t0
-    t22 = c3*t20 + s3*t21
-    t23 = s4*t19 - s7*t5
-    t24 = c2*t22 + s2*t23
-    t25 = c3*t21 - s3*t20
-    t26 = -t9 + c6*s4
-    t27 = t11 + c3*t26
-    t28 = t10 + c4*c6
-    t29 = c2*t27 - s2*t28
-    t30 = t8 - s3*t26
-    t31 = -0.126*t9 + s4*t4
-    t32 = 0.126*t11 + c3*t31
-    t33 = 0.42 + 0.126*t10 + c4*t4
-    t34 = c2*t32 - s2*t33
-    t35 = -0.126*t8 + s3*t31
-    return (-c1*t17 - s1*t18, -c1*t24 - s1*t25, -c1*t29 - s1*t30, s1*t35 - c1*t34, c1*t18 - s1*t17, c1*t25 - s1*t24, c1*t30 - s1*t29, -c1*t35 - s1*t34, s2*t15 - c2*t16, s2*t22 - c2*t23, c2*t28 + s2*t27, 0.36 + c2*t33 + s2*t32, 0.0, 0.0, 0.0, 1.0)
+    t0 = s1*s3
+    t1 = c3*s1
+    t2 = c1*s3
+    t3 = c1*c3
+    t4 = 0.42*s2
+    t5 = c4*s2
+    t6 = s2*s4
+    t7 = s2*s3
+    t8 = t0 - c2*t3
+    t9 = c4*t8 - c1*t6
+    t10 = t1 + c2*t2
+    t11 = c5*t9 + s5*t10
+    t12 = c1*t5 + s4*t8
+    t13 = c6*t11 + s6*t12
+    t14 = c5*t10 - s5*t9
+    t15 = s6*t11
+    t16 = t2 + c2*t1
+    t17 = c4*t16 + s1*t6
+    t18 = t3 - c2*t0
+    t19 = c5*t17 + s5*t18
+    t20 = s4*t16 - s1*t5
+    t21 = c6*t19 + s6*t20
+    t22 = c5*t18 - s5*t17
+    t23 = s6*t19 - c6*t20
+    t24 = c2*s4 - c3*t5
+    t25 = c5*t24 + s5*t7
+    t26 = c2*c4 + c3*t6
+    t27 = c6*t25 - s6*t26
+    t28 = s5*t24 - c5*t7
+    t29 = c6*t26 + s6*t25
+    return (-c7*t13 - s7*t14, s7*t13 - c7*t14, -t15 + c6*t12, -0.126*t15 + c1*t4 + t12*(0.4 + 0.126*c6), c7*t21 + s7*t22, c7*t22 - s7*t21, t23, 0.126*t23 - 0.4*t20 + s1*t4, c7*t27 - s7*t28, -c7*t28 - s7*t27, t29, 0.36 + 0.126*t29 + 0.4*t26 + 0.42*c2, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -157,43 +151,37 @@ def _fk_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
     s7, c7 = sincos(q7)
-    t0 = s5*s7
-    t1 = c5*s7
-    t2 = c7*s5
-    t3 = c5*c7
-    t4 = 0.4 + 0.126*c6
-    t5 = c4*s6
-    t6 = s5*s6
-    t7 = s4*s6
-    t8 = c3*t6
-    t9 = c5*t5
-    t10 = c5*t7
-    t11 = s3*t6
-    t12 = t0 - c6*t3
-    t13 = c4*t12 - c7*t7
-    t14 = t1 + c6*t2
-    t15 = c3*t13 + s3*t14
-    t16 = c7*t5 + s4*t12
-    t17 = c2*t15 + s2*t16
-    t18 = c3*t14 - s3*t13
-    t19 = t2 + c6*t1
-    t20 = c4*t19 + s7*t7
-    t21 = t3 - c6*t0
-    t22 = c3*t20 + s3*t21
-    t23 = s4*t19 - s7*t5
-    t24 = c2*t22 + s2*t23
-    t25 = c3*t21 - s3*t20
-    t26 = -t9 + c6*s4
-    t27 = t11 + c3*t26
-    t28 = t10 + c4*c6
-    t29 = c2*t27 - s2*t28
-    t30 = t8 - s3*t26
-    t31 = -0.126*t9 + s4*t4
-    t32 = 0.126*t11 + c3*t31
-    t33 = 0.42 + 0.126*t10 + c4*t4
-    t34 = c2*t32 - s2*t33
-    t35 = -0.126*t8 + s3*t31
-    return (-c1*t17 - s1*t18, -c1*t24 - s1*t25, -c1*t29 - s1*t30, s1*t35 - c1*t34, c1*t18 - s1*t17, c1*t25 - s1*t24, c1*t30 - s1*t29, -c1*t35 - s1*t34, s2*t15 - c2*t16, s2*t22 - c2*t23, c2*t28 + s2*t27, 0.36 + c2*t33 + s2*t32, 0.0, 0.0, 0.0, 1.0)
+    t0 = s1*s3
+    t1 = c3*s1
+    t2 = c1*s3
+    t3 = c1*c3
+    t4 = 0.42*s2
+    t5 = c4*s2
+    t6 = s2*s4
+    t7 = s2*s3
+    t8 = t0 - c2*t3
+    t9 = c4*t8 - c1*t6
+    t10 = t1 + c2*t2
+    t11 = c5*t9 + s5*t10
+    t12 = c1*t5 + s4*t8
+    t13 = c6*t11 + s6*t12
+    t14 = c5*t10 - s5*t9
+    t15 = s6*t11
+    t16 = t2 + c2*t1
+    t17 = c4*t16 + s1*t6
+    t18 = t3 - c2*t0
+    t19 = c5*t17 + s5*t18
+    t20 = s4*t16 - s1*t5
+    t21 = c6*t19 + s6*t20
+    t22 = c5*t18 - s5*t17
+    t23 = s6*t19 - c6*t20
+    t24 = c2*s4 - c3*t5
+    t25 = c5*t24 + s5*t7
+    t26 = c2*c4 + c3*t6
+    t27 = c6*t25 - s6*t26
+    t28 = s5*t24 - c5*t7
+    t29 = c6*t26 + s6*t25
+    return (-c7*t13 - s7*t14, s7*t13 - c7*t14, -t15 + c6*t12, -0.126*t15 + c1*t4 + t12*(0.4 + 0.126*c6), c7*t21 + s7*t22, c7*t22 - s7*t21, t23, 0.126*t23 - 0.4*t20 + s1*t4, c7*t27 - s7*t28, -c7*t28 - s7*t27, t29, 0.36 + 0.126*t29 + 0.4*t26 + 0.42*c2, 0.0, 0.0, 0.0, 1.0)
 
 
 _FK_T = struct.Struct("16d").pack
@@ -205,7 +193,7 @@ def fk(q):
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 76 mul, 39 add, 0 div, 0 neg, 7 cos, 7 sin
+    ops: 70 mul, 36 add, 0 div, 0 neg, 7 cos, 7 sin
     """
     q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":

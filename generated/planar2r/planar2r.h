@@ -41,31 +41,31 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function            arrays  bound
- *   planar2r_fk                              0    168
- *   planar2r_jacobian                        0    168
+ *   planar2r_fk                              0    152
+ *   planar2r_jacobian                        0    152
  *   planar2r_jacobian_tool                   0    136
- *   planar2r_analytical_jacobian_rpy         0    176
- *   planar2r_jacobian_dot_qdot               0    200
+ *   planar2r_analytical_jacobian_rpy         0    160
+ *   planar2r_jacobian_dot_qdot               0    184
  *   planar2r_det_jacobian                    0    120
  *   planar2r_manipulability                  0    120
  *   planar2r_singularity_elbow               0    120
- *   planar2r_joint_torques                   0    184
- *   planar2r_velocity_ellipsoid_linear     184    616
- *   planar2r_velocity_ellipsoid_angular    132    564
- *   planar2r_jacobian_dot                    0    200
- *   planar2r_rates_dls                     388    804
- *   planar2r_rates_dls_tol                 388    812
+ *   planar2r_joint_torques                   0    168
+ *   planar2r_velocity_ellipsoid_linear     184    600
+ *   planar2r_velocity_ellipsoid_angular    132    548
+ *   planar2r_jacobian_dot                    0    184
+ *   planar2r_rates_dls                     388    788
+ *   planar2r_rates_dls_tol                 388    796
  * ops (as printed, before compiler optimisation):
- *   planar2r_fk                         4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian                   4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_fk                         0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian                   0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   planar2r_jacobian_tool              0 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
- *   planar2r_analytical_jacobian_rpy    4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   planar2r_jacobian_dot_qdot          12 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_analytical_jacobian_rpy    0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_dot_qdot          8 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
  *   planar2r_det_jacobian               0 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar2r_manipulability             0 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   planar2r_singularity_elbow          0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   planar2r_joint_torques              8 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
- *   planar2r_jacobian_dot               8 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   planar2r_joint_torques              4 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar2r_jacobian_dot               4 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
  */
 #ifndef PLANAR2R_H
 #define PLANAR2R_H
@@ -89,7 +89,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void planar2r_fk(const double q[PLANAR2R_N], double T[16]);
 
@@ -98,7 +98,7 @@ void planar2r_fk(const double q[PLANAR2R_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR2R_N] (out): row-major 6xN, twist [v; w]
- * ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N]);
 
@@ -120,7 +120,7 @@ void planar2r_jacobian_tool(const double q[PLANAR2R_N], double J[6*PLANAR2R_N]);
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PLANAR2R_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 4 const temporaries
  */
 int planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLANAR2R_N]);
 
@@ -130,7 +130,7 @@ int planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLA
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR2R_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 12 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 9 const temporaries
+ * ops: 8 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin; 7 const temporaries
  */
 void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jdqd[6]);
 
@@ -166,7 +166,7 @@ double planar2r_singularity_elbow(const double q[PLANAR2R_N]);
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PLANAR2R_N] (out): joint torques / forces
- * ops: 8 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin; 7 const temporaries
+ * ops: 4 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin; 5 const temporaries
  */
 void planar2r_joint_torques(const double q[PLANAR2R_N], const double wrench[6], double tau[PLANAR2R_N]);
 
@@ -198,7 +198,7 @@ void planar2r_velocity_ellipsoid_angular(const double q[PLANAR2R_N], double axes
  *   q[PLANAR2R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR2R_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PLANAR2R_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin; 9 const temporaries
+ * ops: 4 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin; 7 const temporaries
  */
 void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jd[6*PLANAR2R_N]);
 

@@ -100,18 +100,14 @@ def _batch(body, inputs, sizes, shapes, extra):
 def _fk(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     return (c12, -s12, 0.0, c1 + c12, s12, c12, 0.0, s1 + s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     return (c12, -s12, 0.0, c1 + c12, s12, c12, 0.0, s1 + s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
@@ -124,7 +120,7 @@ def fk(q):
 
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (2,) and q.dtype.kind in "fiu":
@@ -136,19 +132,15 @@ def fk(q):
 def _jacobian(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    t0 = -c1*s2 - c2*s1
-    t1 = c1*c2 - s1*s2
-    return (t0 - s1, t0, c1 + t1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
+    return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 def _jacobian_np(q1, q2, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    t0 = -c1*s2 - c2*s1
-    t1 = c1*c2 - s1*s2
-    return (t0 - s1, t0, c1 + t1, t1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    s12, c12 = sincos(q1 + q2)
+    return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
 
 
 _JACOBIAN_J = struct.Struct("12d").pack
@@ -160,7 +152,7 @@ def jacobian(q):
 
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 2)
-    ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (2,) and q.dtype.kind in "fiu":
@@ -201,18 +193,14 @@ def jacobian_tool(q):
 def _analytical_jacobian_rpy(q1, q2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _analytical_jacobian_rpy_np(q1, q2, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     return (-s1 - s12, -s12, c1 + c12, c12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
@@ -229,7 +217,7 @@ def _analytical_jacobian_rpy_values(q):
 
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 2), guard (..., 1)
-    ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 0 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (2,) and q.dtype.kind in "fiu":
@@ -267,10 +255,8 @@ def analytical_jacobian_rpy(q):
 def _jacobian_dot_qdot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     t0 = c12*qd2
     t1 = qd2*s12
     t2 = qd1 + qd2
@@ -279,9 +265,7 @@ def _jacobian_dot_qdot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
 
 def _jacobian_dot_qdot_np(q1, q2, qd1, qd2, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     t0 = c12*qd2
     t1 = qd2*s12
     t2 = qd1 + qd2
@@ -298,7 +282,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     qd: (..., 2) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 12 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 8 mul, 9 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -394,19 +378,15 @@ def singularity_elbow(q):
 def _joint_torques(q1, q2, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     t0 = nz + c12*fy - fx*s12
     return (t0 + c1*fy - fx*s1, t0)
 
 
 def _joint_torques_np(q1, q2, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     t0 = nz + c12*fy - fx*s12
     return (t0 + c1*fy - fx*s1, t0)
 
@@ -421,7 +401,7 @@ def joint_torques(q, wrench):
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 2)
-    ops: 8 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 4 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -462,10 +442,8 @@ def velocity_ellipsoid_angular(q):
 def _jacobian_dot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     t0 = qd1 + qd2
     t1 = c12*t0
     t2 = s12*t0
@@ -474,9 +452,7 @@ def _jacobian_dot(q1, q2, qd1, qd2, sin=_sin, cos=_cos, sqrt=_sqrt):
 
 def _jacobian_dot_np(q1, q2, qd1, qd2, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     t0 = qd1 + qd2
     t1 = c12*t0
     t2 = s12*t0
@@ -493,7 +469,7 @@ def jacobian_dot(q, qd):
     q: (..., 2) joint positions (rad for revolute, m for prismatic)
     qd: (..., 2) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 2)
-    ops: 8 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
+    ops: 4 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -41,40 +41,40 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function             arrays  bound
- *   planar3r_fk                               0    200
- *   planar3r_jacobian                         0    232
- *   planar3r_jacobian_tool                    0    184
- *   planar3r_analytical_jacobian_rpy          0    240
- *   planar3r_jacobian_dot_qdot                0    280
+ *   planar3r_fk                               0    168
+ *   planar3r_jacobian                         0    200
+ *   planar3r_jacobian_tool                    0    168
+ *   planar3r_analytical_jacobian_rpy          0    208
+ *   planar3r_jacobian_dot_qdot                0    248
  *   planar3r_det_jacobian                     0    120
  *   planar3r_manipulability                   0    120
  *   planar3r_singularity_elbow                0    120
- *   planar3r_joint_torques                    0    240
- *   planar3r_velocity_ellipsoid_linear      248    744
- *   planar3r_velocity_ellipsoid_angular     188    684
- *   planar3r_jacobian_dot                     0    272
- *   planar3r_rates_inverse                  396    868
- *   planar3r_rates_inverse_tol              396    876
- *   planar3r_rates_pinv                     396    868
- *   planar3r_rates_pinv_tol                 396    876
- *   planar3r_rates_dls                      492    972
- *   planar3r_rates_dls_tol                  492    980
- *   planar3r_rates_nullspace                396    876
- *   planar3r_rates_nullspace_tol            396    884
- *   planar3r_manipulability_gradient        612   1136
- *   planar3r_manipulability_gradient_tol    612   1144
- *   planar3r_clik_step                     1296   2316
+ *   planar3r_joint_torques                    0    208
+ *   planar3r_velocity_ellipsoid_linear      248    712
+ *   planar3r_velocity_ellipsoid_angular     188    652
+ *   planar3r_jacobian_dot                     0    240
+ *   planar3r_rates_inverse                  396    836
+ *   planar3r_rates_inverse_tol              396    844
+ *   planar3r_rates_pinv                     396    836
+ *   planar3r_rates_pinv_tol                 396    844
+ *   planar3r_rates_dls                      492    940
+ *   planar3r_rates_dls_tol                  492    948
+ *   planar3r_rates_nullspace                396    844
+ *   planar3r_rates_nullspace_tol            396    852
+ *   planar3r_manipulability_gradient        612   1104
+ *   planar3r_manipulability_gradient_tol    612   1112
+ *   planar3r_clik_step                     1296   2284
  * ops (as printed, before compiler optimisation):
- *   planar3r_fk                          12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_jacobian                    12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
- *   planar3r_jacobian_tool               6 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
- *   planar3r_analytical_jacobian_rpy     12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_jacobian_dot_qdot           26 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_fk                          4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_jacobian                    4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_tool               2 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar3r_analytical_jacobian_rpy     4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_dot_qdot           18 mul, 22 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_det_jacobian                1 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar3r_manipulability              1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   planar3r_singularity_elbow           0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   planar3r_joint_torques               16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
- *   planar3r_jacobian_dot                22 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_joint_torques               8 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_jacobian_dot                14 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
  */
 #ifndef PLANAR3R_H
 #define PLANAR3R_H
@@ -98,7 +98,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 10 const temporaries
+ * ops: 4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin; 6 const temporaries
  */
 void planar3r_fk(const double q[PLANAR3R_N], double T[16]);
 
@@ -107,7 +107,7 @@ void planar3r_fk(const double q[PLANAR3R_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_N] (out): row-major 6xN, twist [v; w]
- * ops: 12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin; 10 const temporaries
  */
 void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
 
@@ -116,7 +116,7 @@ void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
  * qd with both parts expressed in the tool frame.
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_N] (out): row-major 6xN, twist [v; w]
- * ops: 6 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 2 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void planar3r_jacobian_tool(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
 
@@ -129,7 +129,7 @@ void planar3r_jacobian_tool(const double q[PLANAR3R_N], double J[6*PLANAR3R_N]);
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PLANAR3R_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin; 10 const temporaries
  */
 int planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PLANAR3R_N]);
 
@@ -139,7 +139,7 @@ int planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PLA
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 26 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin; 19 const temporaries
+ * ops: 18 mul, 22 add, 0 div, 0 neg, 3 cos, 3 sin; 15 const temporaries
  */
 void planar3r_jacobian_dot_qdot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jdqd[6]);
 
@@ -175,7 +175,7 @@ double planar3r_singularity_elbow(const double q[PLANAR3R_N]);
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PLANAR3R_N] (out): joint torques / forces
- * ops: 16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 8 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 10 const temporaries
  */
 void planar3r_joint_torques(const double q[PLANAR3R_N], const double wrench[6], double tau[PLANAR3R_N]);
 
@@ -207,7 +207,7 @@ void planar3r_velocity_ellipsoid_angular(const double q[PLANAR3R_N], double axes
  *   q[PLANAR3R_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PLANAR3R_N] (out): row-major 6xN, twist [v; w]
- * ops: 22 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin; 18 const temporaries
+ * ops: 14 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
  */
 void planar3r_jacobian_dot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jd[6*PLANAR3R_N]);
 

@@ -100,25 +100,17 @@ def _batch(body, inputs, sizes, shapes, extra):
 def _fk(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
+    s123 = sin(q1 + q2 + q3)
+    c123 = cos(q1 + q2 + q3)
     return (c123, -s123, 0.0, c1 + 0.5*c123 + 0.8*c12, s123, c123, 0.0, s1 + 0.5*s123 + 0.8*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12, c12 = sincos(q1 + q2)
+    s123, c123 = sincos(q1 + q2 + q3)
     return (c123, -s123, 0.0, c1 + 0.5*c123 + 0.8*c12, s123, c123, 0.0, s1 + 0.5*s123 + 0.8*s12, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
@@ -131,7 +123,7 @@ def fk(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -143,34 +135,26 @@ def fk(q):
 def _jacobian(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    t0 = c1*s2 + c2*s1
-    t1 = c1*c2 - s1*s2
-    t2 = 0.5*c3
-    t3 = 0.5*s3
-    t4 = -t0*t2 - t1*t3
-    t5 = t1*t2 - t0*t3
-    t6 = t4 - 0.8*t0
-    t7 = t5 + 0.8*t1
-    return (t6 - s1, t6, t4, c1 + t7, t7, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
+    s123 = sin(q1 + q2 + q3)
+    c123 = cos(q1 + q2 + q3)
+    t0 = 0.5*s123
+    t1 = -t0 - 0.8*s12
+    t2 = 0.5*c123
+    t3 = t2 + 0.8*c12
+    return (t1 - s1, t1, -t0, c1 + t3, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _jacobian_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    t0 = c1*s2 + c2*s1
-    t1 = c1*c2 - s1*s2
-    t2 = 0.5*c3
-    t3 = 0.5*s3
-    t4 = -t0*t2 - t1*t3
-    t5 = t1*t2 - t0*t3
-    t6 = t4 - 0.8*t0
-    t7 = t5 + 0.8*t1
-    return (t6 - s1, t6, t4, c1 + t7, t7, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
+    s12, c12 = sincos(q1 + q2)
+    s123, c123 = sincos(q1 + q2 + q3)
+    t0 = 0.5*s123
+    t1 = -t0 - 0.8*s12
+    t2 = 0.5*c123
+    t3 = t2 + 0.8*c12
+    return (t1 - s1, t1, -t0, c1 + t3, t3, t2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 _JACOBIAN_J = struct.Struct("18d").pack
@@ -182,7 +166,7 @@ def jacobian(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -192,22 +176,18 @@ def jacobian(q):
 
 
 def _jacobian_tool(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s2 = sin(q2)
-    c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.8*s3
     t1 = 0.5 + 0.8*c3
     return (s23 + t0, t0, 0.0, c23 + t1, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, sincos, sqrt):
-    s2, c2 = sincos(q2)
     s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.8*s3
     t1 = 0.5 + 0.8*c3
     return (s23 + t0, t0, 0.0, c23 + t1, t1, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)
@@ -222,7 +202,7 @@ def jacobian_tool(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 3)
-    ops: 6 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 2 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -234,14 +214,10 @@ def jacobian_tool(q):
 def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
+    s123 = sin(q1 + q2 + q3)
+    c123 = cos(q1 + q2 + q3)
     t0 = 0.5*s123
     t1 = -t0 - 0.8*s12
     t2 = 0.5*c123
@@ -251,12 +227,8 @@ def _analytical_jacobian_rpy(q1, q2, q3, sin=_sin, cos=_cos, sqrt=_sqrt):
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12, c12 = sincos(q1 + q2)
+    s123, c123 = sincos(q1 + q2 + q3)
     t0 = 0.5*s123
     t1 = -t0 - 0.8*s12
     t2 = 0.5*c123
@@ -277,7 +249,7 @@ def _analytical_jacobian_rpy_values(q):
 
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 3), guard (..., 1)
-    ops: 12 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 4 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (3,) and q.dtype.kind in "fiu":
@@ -315,14 +287,10 @@ def analytical_jacobian_rpy(q):
 def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
+    s123 = sin(q1 + q2 + q3)
+    c123 = cos(q1 + q2 + q3)
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
     t2 = 0.5*s123
@@ -337,12 +305,8 @@ def _jacobian_dot_qdot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt
 
 def _jacobian_dot_qdot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12, c12 = sincos(q1 + q2)
+    s123, c123 = sincos(q1 + q2 + q3)
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
     t2 = 0.5*s123
@@ -365,7 +329,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 26 mul, 20 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 18 mul, 22 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -461,14 +425,10 @@ def singularity_elbow(q):
 def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
+    s123 = sin(q1 + q2 + q3)
+    c123 = cos(q1 + q2 + q3)
     t0 = c123*fy - fx*s123
     t1 = nz + 0.5*t0
     t2 = fx*s12 - c12*fy
@@ -478,12 +438,8 @@ def _joint_torques(q1, q2, q3, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=
 
 def _joint_torques_np(q1, q2, q3, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12, c12 = sincos(q1 + q2)
+    s123, c123 = sincos(q1 + q2 + q3)
     t0 = c123*fy - fx*s123
     t1 = nz + 0.5*t0
     t2 = fx*s12 - c12*fy
@@ -501,7 +457,7 @@ def joint_torques(q, wrench):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 3)
-    ops: 16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 8 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -542,14 +498,10 @@ def velocity_ellipsoid_angular(q):
 def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
+    s123 = sin(q1 + q2 + q3)
+    c123 = cos(q1 + q2 + q3)
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
     t2 = 0.5*s123
@@ -563,12 +515,8 @@ def _jacobian_dot(q1, q2, q3, qd1, qd2, qd3, sin=_sin, cos=_cos, sqrt=_sqrt):
 
 def _jacobian_dot_np(q1, q2, q3, qd1, qd2, qd3, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
-    s123 = c12*s3 + c3*s12
-    c123 = c12*c3 - s12*s3
+    s12, c12 = sincos(q1 + q2)
+    s123, c123 = sincos(q1 + q2 + q3)
     t0 = 0.5*c123
     t1 = t0 + 0.8*c12
     t2 = 0.5*s123
@@ -590,7 +538,7 @@ def jacobian_dot(q, qd):
     q: (..., 3) joint positions (rad for revolute, m for prismatic)
     qd: (..., 3) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 3)
-    ops: 22 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 14 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

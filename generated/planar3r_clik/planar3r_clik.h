@@ -43,50 +43,50 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function                           arrays  bound
- *   planar3r_clik_fk                                        0    216
- *   planar3r_clik_jacobian                                  0    232
- *   planar3r_clik_jacobian_tool                             0    192
- *   planar3r_clik_analytical_jacobian_rpy                   0    240
- *   planar3r_clik_jacobian_dot_qdot                         0    256
+ *   planar3r_clik_fk                                        0    184
+ *   planar3r_clik_jacobian                                  0    200
+ *   planar3r_clik_jacobian_tool                             0    176
+ *   planar3r_clik_analytical_jacobian_rpy                   0    208
+ *   planar3r_clik_jacobian_dot_qdot                         0    224
  *   planar3r_clik_det_jacobian                              0    120
  *   planar3r_clik_manipulability                            0    120
  *   planar3r_clik_singularity_elbow                         0    120
- *   planar3r_clik_joint_torques                             0    240
- *   planar3r_clik_velocity_ellipsoid_linear               248    744
- *   planar3r_clik_velocity_ellipsoid_angular              188    684
- *   planar3r_clik_jacobian_dot                              0    296
+ *   planar3r_clik_joint_torques                             0    208
+ *   planar3r_clik_velocity_ellipsoid_linear               248    712
+ *   planar3r_clik_velocity_ellipsoid_angular              188    652
+ *   planar3r_clik_jacobian_dot                              0    264
  *   planar3r_clik_joint_limits_gradient                     0    120
- *   planar3r_clik_rates_inverse                           396    868
- *   planar3r_clik_rates_inverse_tol                       396    876
- *   planar3r_clik_rates_pinv                              396    868
- *   planar3r_clik_rates_pinv_tol                          396    876
- *   planar3r_clik_rates_dls                               492    972
- *   planar3r_clik_rates_dls_tol                           492    980
- *   planar3r_clik_rates_nullspace                         396    876
- *   planar3r_clik_rates_nullspace_tol                     396    884
- *   planar3r_clik_manipulability_gradient                 612   1160
- *   planar3r_clik_manipulability_gradient_tol             612   1168
- *   planar3r_clik_clik_step                              1296   2292
- *   planar3r_clik_rates_pinv_position                     320    792
- *   planar3r_clik_rates_pinv_position_tol                 320    800
- *   planar3r_clik_rates_dls_position                      368    848
- *   planar3r_clik_rates_dls_position_tol                  368    856
- *   planar3r_clik_rates_nullspace_position                320    800
- *   planar3r_clik_rates_nullspace_position_tol            320    808
- *   planar3r_clik_manipulability_gradient_position        512   1060
- *   planar3r_clik_manipulability_gradient_position_tol    512   1068
- *   planar3r_clik_clik_step_position                     1220   2216
+ *   planar3r_clik_rates_inverse                           396    836
+ *   planar3r_clik_rates_inverse_tol                       396    844
+ *   planar3r_clik_rates_pinv                              396    836
+ *   planar3r_clik_rates_pinv_tol                          396    844
+ *   planar3r_clik_rates_dls                               492    940
+ *   planar3r_clik_rates_dls_tol                           492    948
+ *   planar3r_clik_rates_nullspace                         396    844
+ *   planar3r_clik_rates_nullspace_tol                     396    852
+ *   planar3r_clik_manipulability_gradient                 612   1128
+ *   planar3r_clik_manipulability_gradient_tol             612   1136
+ *   planar3r_clik_clik_step                              1296   2260
+ *   planar3r_clik_rates_pinv_position                     320    760
+ *   planar3r_clik_rates_pinv_position_tol                 320    768
+ *   planar3r_clik_rates_dls_position                      368    816
+ *   planar3r_clik_rates_dls_position_tol                  368    824
+ *   planar3r_clik_rates_nullspace_position                320    768
+ *   planar3r_clik_rates_nullspace_position_tol            320    776
+ *   planar3r_clik_manipulability_gradient_position        512   1028
+ *   planar3r_clik_manipulability_gradient_position_tol    512   1036
+ *   planar3r_clik_clik_step_position                     1220   2184
  * ops (as printed, before compiler optimisation):
- *   planar3r_clik_fk                                   10 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin
- *   planar3r_clik_jacobian                             12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
- *   planar3r_clik_jacobian_tool                        8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
- *   planar3r_clik_analytical_jacobian_rpy              14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin
- *   planar3r_clik_jacobian_dot_qdot                    21 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_fk                                   2 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   planar3r_clik_jacobian                             6 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_jacobian_tool                        4 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   planar3r_clik_analytical_jacobian_rpy              6 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_jacobian_dot_qdot                    13 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_det_jacobian                         1 mul, 0 add, 0 div, 0 neg, 1 sin
  *   planar3r_clik_manipulability                       1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   planar3r_clik_singularity_elbow                    0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   planar3r_clik_joint_torques                        16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin
- *   planar3r_clik_jacobian_dot                         23 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_joint_torques                        8 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   planar3r_clik_jacobian_dot                         15 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
  *   planar3r_clik_joint_limits_gradient                3 mul, 1 add, 0 div, 0 neg
  */
 #ifndef PLANAR3R_CLIK_H
@@ -112,7 +112,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 10 mul, 8 add, 0 div, 1 neg, 3 cos, 3 sin; 12 const temporaries
+ * ops: 2 mul, 10 add, 0 div, 1 neg, 3 cos, 3 sin; 8 const temporaries
  */
 void planar3r_clik_fk(const double q[PLANAR3R_CLIK_N], double T[16]);
 
@@ -121,7 +121,7 @@ void planar3r_clik_fk(const double q[PLANAR3R_CLIK_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_CLIK_N] (out): row-major 6xN, twist [v; w]
- * ops: 12 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 6 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin; 10 const temporaries
  */
 void planar3r_clik_jacobian(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R_CLIK_N]);
 
@@ -130,7 +130,7 @@ void planar3r_clik_jacobian(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R
  * qd with both parts expressed in the tool frame.
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PLANAR3R_CLIK_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 9 const temporaries
+ * ops: 4 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 7 const temporaries
  */
 void planar3r_clik_jacobian_tool(const double q[PLANAR3R_CLIK_N], double J[6*PLANAR3R_CLIK_N]);
 
@@ -143,7 +143,7 @@ void planar3r_clik_jacobian_tool(const double q[PLANAR3R_CLIK_N], double J[6*PLA
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PLANAR3R_CLIK_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 14 mul, 8 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 6 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin; 10 const temporaries
  */
 int planar3r_clik_analytical_jacobian_rpy(const double q[PLANAR3R_CLIK_N], double JA[6*PLANAR3R_CLIK_N]);
 
@@ -153,7 +153,7 @@ int planar3r_clik_analytical_jacobian_rpy(const double q[PLANAR3R_CLIK_N], doubl
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_CLIK_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 21 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin; 16 const temporaries
+ * ops: 13 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin; 12 const temporaries
  */
 void planar3r_clik_jacobian_dot_qdot(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], double Jdqd[6]);
 
@@ -189,7 +189,7 @@ double planar3r_clik_singularity_elbow(const double q[PLANAR3R_CLIK_N]);
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PLANAR3R_CLIK_N] (out): joint torques / forces
- * ops: 16 mul, 10 add, 0 div, 0 neg, 3 cos, 3 sin; 14 const temporaries
+ * ops: 8 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin; 10 const temporaries
  */
 void planar3r_clik_joint_torques(const double q[PLANAR3R_CLIK_N], const double wrench[6], double tau[PLANAR3R_CLIK_N]);
 
@@ -221,7 +221,7 @@ void planar3r_clik_velocity_ellipsoid_angular(const double q[PLANAR3R_CLIK_N], d
  *   q[PLANAR3R_CLIK_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PLANAR3R_CLIK_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PLANAR3R_CLIK_N] (out): row-major 6xN, twist [v; w]
- * ops: 23 mul, 16 add, 0 div, 0 neg, 3 cos, 3 sin; 21 const temporaries
+ * ops: 15 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin; 17 const temporaries
  */
 void planar3r_clik_jacobian_dot(const double q[PLANAR3R_CLIK_N], const double qd[PLANAR3R_CLIK_N], double Jd[6*PLANAR3R_CLIK_N]);
 

@@ -39,47 +39,47 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function            arrays  bound
- *   puma560_fk                               0    376
- *   puma560_jacobian                         0    392
+ *   puma560_fk                               0    360
+ *   puma560_jacobian                         0    376
  *   puma560_jacobian_tool                    0    392
- *   puma560_analytical_jacobian_zyz          0    504
- *   puma560_analytical_jacobian_rpy          0    560
- *   puma560_jacobian_dot_qdot                0    568
+ *   puma560_analytical_jacobian_zyz          0    488
+ *   puma560_analytical_jacobian_rpy          0    544
+ *   puma560_jacobian_dot_qdot                0    552
  *   puma560_det_jacobian                     0    168
  *   puma560_manipulability                   0    168
  *   puma560_singularity_elbow                0    128
- *   puma560_singularity_shoulder             0    160
+ *   puma560_singularity_shoulder             0    136
  *   puma560_singularity_wrist                0    120
- *   puma560_joint_torques                    0    344
- *   puma560_velocity_ellipsoid_linear      540   1196
- *   puma560_velocity_ellipsoid_angular     540   1196
- *   puma560_jacobian_dot                     0    648
+ *   puma560_joint_torques                    0    328
+ *   puma560_velocity_ellipsoid_linear      540   1180
+ *   puma560_velocity_ellipsoid_angular     540   1180
+ *   puma560_jacobian_dot                     0    632
  *   puma560_joint_limits_gradient            0    120
- *   puma560_rates_inverse                 1080   1712
- *   puma560_rates_inverse_tol             1080   1720
- *   puma560_rates_pinv                    1080   1712
- *   puma560_rates_pinv_tol                1080   1720
- *   puma560_rates_dls                     1416   2056
- *   puma560_rates_dls_tol                 1416   2064
- *   puma560_rates_nullspace               1080   1720
- *   puma560_rates_nullspace_tol           1080   1728
- *   puma560_manipulability_gradient       1656   2556
- *   puma560_manipulability_gradient_tol   1656   2564
- *   puma560_clik_step                     1980   3288
+ *   puma560_rates_inverse                 1080   1696
+ *   puma560_rates_inverse_tol             1080   1704
+ *   puma560_rates_pinv                    1080   1696
+ *   puma560_rates_pinv_tol                1080   1704
+ *   puma560_rates_dls                     1416   2040
+ *   puma560_rates_dls_tol                 1416   2048
+ *   puma560_rates_nullspace               1080   1704
+ *   puma560_rates_nullspace_tol           1080   1712
+ *   puma560_manipulability_gradient       1656   2540
+ *   puma560_manipulability_gradient_tol   1656   2548
+ *   puma560_clik_step                     1980   3272
  * ops (as printed, before compiler optimisation):
- *   puma560_fk                          53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
- *   puma560_jacobian                    53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
+ *   puma560_fk                          49 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
+ *   puma560_jacobian                    49 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
  *   puma560_jacobian_tool               66 mul, 29 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_analytical_jacobian_zyz     66 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_analytical_jacobian_rpy     85 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_jacobian_dot_qdot           118 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_analytical_jacobian_zyz     62 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_analytical_jacobian_rpy     81 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_jacobian_dot_qdot           114 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin
  *   puma560_det_jacobian                9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
  *   puma560_manipulability              9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
  *   puma560_singularity_elbow           1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
- *   puma560_singularity_shoulder        5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   puma560_singularity_shoulder        1 mul, 4 add, 0 div, 0 neg, 2 cos, 1 sin
  *   puma560_singularity_wrist           0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   puma560_joint_torques               55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin
- *   puma560_jacobian_dot                134 mul, 68 add, 0 div, 1 neg, 5 cos, 5 sin
+ *   puma560_joint_torques               51 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_jacobian_dot                130 mul, 68 add, 0 div, 1 neg, 5 cos, 5 sin
  *   puma560_joint_limits_gradient       6 mul, 0 add, 0 div, 0 neg
  */
 #ifndef PUMA560_H
@@ -104,7 +104,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin; 32 const temporaries
+ * ops: 49 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin; 30 const temporaries
  */
 void puma560_fk(const double q[PUMA560_N], double T[16]);
 
@@ -113,7 +113,7 @@ void puma560_fk(const double q[PUMA560_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_N] (out): row-major 6xN, twist [v; w]
- * ops: 53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin; 34 const temporaries
+ * ops: 49 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin; 32 const temporaries
  */
 void puma560_jacobian(const double q[PUMA560_N], double J[6*PUMA560_N]);
 
@@ -135,7 +135,7 @@ void puma560_jacobian_tool(const double q[PUMA560_N], double J[6*PUMA560_N]);
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 66 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 46 const temporaries
+ * ops: 62 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 44 const temporaries
  */
 int puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 
@@ -148,7 +148,7 @@ int puma560_analytical_jacobian_zyz(const double q[PUMA560_N], double JA[6*PUMA5
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 85 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt; 53 const temporaries
+ * ops: 81 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt; 51 const temporaries
  */
 int puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA560_N]);
 
@@ -158,7 +158,7 @@ int puma560_analytical_jacobian_rpy(const double q[PUMA560_N], double JA[6*PUMA5
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 118 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin; 55 const temporaries
+ * ops: 114 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin; 53 const temporaries
  */
 void puma560_jacobian_dot_qdot(const double q[PUMA560_N], const double qd[PUMA560_N], double Jdqd[6]);
 
@@ -196,7 +196,7 @@ double puma560_singularity_elbow(const double q[PUMA560_N]);
  * its magnitude a measure of the distance from it
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
- * ops: 5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 1 mul, 4 add, 0 div, 0 neg, 2 cos, 1 sin; 3 const temporaries
  */
 double puma560_singularity_shoulder(const double q[PUMA560_N]);
 
@@ -215,7 +215,7 @@ double puma560_singularity_wrist(const double q[PUMA560_N]);
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PUMA560_N] (out): joint torques / forces
- * ops: 55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin; 27 const temporaries
+ * ops: 51 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin; 25 const temporaries
  */
 void puma560_joint_torques(const double q[PUMA560_N], const double wrench[6], double tau[PUMA560_N]);
 
@@ -247,7 +247,7 @@ void puma560_velocity_ellipsoid_angular(const double q[PUMA560_N], double axes[3
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PUMA560_N] (out): row-major 6xN, twist [v; w]
- * ops: 134 mul, 68 add, 0 div, 1 neg, 5 cos, 5 sin; 65 const temporaries
+ * ops: 130 mul, 68 add, 0 div, 1 neg, 5 cos, 5 sin; 63 const temporaries
  */
 void puma560_jacobian_dot(const double q[PUMA560_N], const double qd[PUMA560_N], double Jd[6*PUMA560_N]);
 

@@ -100,16 +100,14 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = s4*s6
     t1 = c4*s6
     t2 = c6*s4
@@ -134,12 +132,10 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = s4*s6
     t1 = c4*s6
     t2 = c6*s4
@@ -170,7 +166,7 @@ def fk(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 53 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
+    ops: 49 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -184,14 +180,12 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4318 + 0.05*c5
     t1 = c5*s23
     t2 = s23*s4
@@ -220,11 +214,9 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4318 + 0.05*c5
     t1 = c5*s23
     t2 = s23*s4
@@ -259,7 +251,7 @@ def jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 53 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
+    ops: 49 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -362,14 +354,12 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4318 + 0.05*c5
     t1 = c5*s23
     t2 = c23*c5
@@ -410,11 +400,9 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4318 + 0.05*c5
     t1 = c5*s23
     t2 = c23*c5
@@ -465,7 +453,7 @@ def _analytical_jacobian_zyz_values(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6), guard (..., 1)
-    ops: 66 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 62 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -505,16 +493,14 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4318 + 0.05*c5
     t1 = c4*s6 + c5*c6*s4
     t2 = s23*s4
@@ -560,12 +546,10 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4318 + 0.05*c5
     t1 = c4*s6 + c5*c6*s4
     t2 = s23*s4
@@ -621,7 +605,7 @@ def _analytical_jacobian_rpy_values(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6), guard (..., 1)
-    ops: 85 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 81 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -661,14 +645,12 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.05*c5
     t1 = 0.4318 + t0
     t2 = c23*c5
@@ -718,11 +700,9 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.05*c5
     t1 = 0.4318 + t0
     t2 = c23*c5
@@ -779,7 +759,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 118 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 114 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -896,20 +876,15 @@ def singularity_elbow(q):
 
 
 def _singularity_shoulder(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     return (c2 - s23 + 0.04701250578971746*c23,)
 
 
 def _singularity_shoulder_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    _, c2 = sincos(q2)
+    s23, c23 = sincos(q2 + q3)
     return (c2 - s23 + 0.04701250578971746*c23,)
 
 
@@ -923,7 +898,7 @@ def singularity_shoulder(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: singularity_shoulder (..., 1)
-    ops: 5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 1 mul, 4 add, 0 div, 0 neg, 2 cos, 1 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -965,14 +940,12 @@ def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.05*c5
     t1 = 0.4318 + t0
     t2 = c23*nz
@@ -994,11 +967,9 @@ def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos
 def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.05*c5
     t1 = 0.4318 + t0
     t2 = c23*nz
@@ -1027,7 +998,7 @@ def joint_torques(q, wrench):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 6)
-    ops: 55 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 51 mul, 34 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -1070,14 +1041,12 @@ def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.4318 + 0.05*c5
     t1 = c1*qd1
     t2 = s1*s4
@@ -1137,11 +1106,9 @@ def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin
 def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.4318 + 0.05*c5
     t1 = c1*qd1
     t2 = s1*s4
@@ -1208,7 +1175,7 @@ def jacobian_dot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 6)
-    ops: 134 mul, 68 add, 0 div, 1 neg, 5 cos, 5 sin
+    ops: 130 mul, 68 add, 0 div, 1 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -40,46 +40,46 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function                  arrays  bound
- *   puma560_craig_fk                               0    368
- *   puma560_craig_jacobian                         0    280
+ *   puma560_craig_fk                               0    352
+ *   puma560_craig_jacobian                         0    264
  *   puma560_craig_jacobian_tool                    0    376
- *   puma560_craig_analytical_jacobian_zyz          0    432
- *   puma560_craig_analytical_jacobian_rpy          0    512
- *   puma560_craig_jacobian_dot_qdot                0    384
+ *   puma560_craig_analytical_jacobian_zyz          0    416
+ *   puma560_craig_analytical_jacobian_rpy          0    496
+ *   puma560_craig_jacobian_dot_qdot                0    368
  *   puma560_craig_det_jacobian                     0    168
  *   puma560_craig_manipulability                   0    168
  *   puma560_craig_singularity_elbow                0    128
- *   puma560_craig_singularity_shoulder             0    160
+ *   puma560_craig_singularity_shoulder             0    136
  *   puma560_craig_singularity_wrist                0    120
- *   puma560_craig_joint_torques                    0    304
- *   puma560_craig_velocity_ellipsoid_linear      540   1084
- *   puma560_craig_velocity_ellipsoid_angular     540   1084
- *   puma560_craig_jacobian_dot                     0    400
- *   puma560_craig_rates_inverse                 1080   1600
- *   puma560_craig_rates_inverse_tol             1080   1608
- *   puma560_craig_rates_pinv                    1080   1600
- *   puma560_craig_rates_pinv_tol                1080   1608
- *   puma560_craig_rates_dls                     1416   1944
- *   puma560_craig_rates_dls_tol                 1416   1952
- *   puma560_craig_rates_nullspace               1080   1608
- *   puma560_craig_rates_nullspace_tol           1080   1616
- *   puma560_craig_manipulability_gradient       1656   2308
- *   puma560_craig_manipulability_gradient_tol   1656   2316
- *   puma560_craig_clik_step                     1980   3104
+ *   puma560_craig_joint_torques                    0    288
+ *   puma560_craig_velocity_ellipsoid_linear      540   1068
+ *   puma560_craig_velocity_ellipsoid_angular     540   1068
+ *   puma560_craig_jacobian_dot                     0    384
+ *   puma560_craig_rates_inverse                 1080   1584
+ *   puma560_craig_rates_inverse_tol             1080   1592
+ *   puma560_craig_rates_pinv                    1080   1584
+ *   puma560_craig_rates_pinv_tol                1080   1592
+ *   puma560_craig_rates_dls                     1416   1928
+ *   puma560_craig_rates_dls_tol                 1416   1936
+ *   puma560_craig_rates_nullspace               1080   1592
+ *   puma560_craig_rates_nullspace_tol           1080   1600
+ *   puma560_craig_manipulability_gradient       1656   2292
+ *   puma560_craig_manipulability_gradient_tol   1656   2300
+ *   puma560_craig_clik_step                     1980   3088
  * ops (as printed, before compiler optimisation):
- *   puma560_craig_fk                          47 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
- *   puma560_craig_jacobian                    36 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin
+ *   puma560_craig_fk                          43 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
+ *   puma560_craig_jacobian                    32 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin
  *   puma560_craig_jacobian_tool               57 mul, 26 add, 0 div, 3 neg, 5 cos, 5 sin
- *   puma560_craig_analytical_jacobian_zyz     49 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
- *   puma560_craig_analytical_jacobian_rpy     68 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt
- *   puma560_craig_jacobian_dot_qdot           65 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_craig_analytical_jacobian_zyz     45 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+ *   puma560_craig_analytical_jacobian_rpy     64 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt
+ *   puma560_craig_jacobian_dot_qdot           61 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin
  *   puma560_craig_det_jacobian                9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin
  *   puma560_craig_manipulability              9 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 3 sin
  *   puma560_craig_singularity_elbow           1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin
- *   puma560_craig_singularity_shoulder        5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   puma560_craig_singularity_shoulder        1 mul, 4 add, 0 div, 0 neg, 2 cos, 1 sin
  *   puma560_craig_singularity_wrist           0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   puma560_craig_joint_torques               38 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin
- *   puma560_craig_jacobian_dot                76 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin
+ *   puma560_craig_joint_torques               34 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   puma560_craig_jacobian_dot                72 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin
  */
 #ifndef PUMA560_CRAIG_H
 #define PUMA560_CRAIG_H
@@ -103,7 +103,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 47 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin; 31 const temporaries
+ * ops: 43 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin; 29 const temporaries
  */
 void puma560_craig_fk(const double q[PUMA560_CRAIG_N], double T[16]);
 
@@ -112,7 +112,7 @@ void puma560_craig_fk(const double q[PUMA560_CRAIG_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_CRAIG_N] (out): row-major 6xN, twist [v; w]
- * ops: 36 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin; 20 const temporaries
+ * ops: 32 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin; 18 const temporaries
  */
 void puma560_craig_jacobian(const double q[PUMA560_CRAIG_N], double J[6*PUMA560_CRAIG_N]);
 
@@ -134,7 +134,7 @@ void puma560_craig_jacobian_tool(const double q[PUMA560_CRAIG_N], double J[6*PUM
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 49 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 37 const temporaries
+ * ops: 45 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 35 const temporaries
  */
 int puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -147,7 +147,7 @@ int puma560_craig_analytical_jacobian_zyz(const double q[PUMA560_CRAIG_N], doubl
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*PUMA560_CRAIG_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 68 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt; 47 const temporaries
+ * ops: 64 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt; 45 const temporaries
  */
 int puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], double JA[6*PUMA560_CRAIG_N]);
 
@@ -157,7 +157,7 @@ int puma560_craig_analytical_jacobian_rpy(const double q[PUMA560_CRAIG_N], doubl
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_CRAIG_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 65 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin; 32 const temporaries
+ * ops: 61 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin; 30 const temporaries
  */
 void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jdqd[6]);
 
@@ -196,7 +196,7 @@ double puma560_craig_singularity_elbow(const double q[PUMA560_CRAIG_N]);
  * its magnitude a measure of the distance from it
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
- * ops: 5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 1 mul, 4 add, 0 div, 0 neg, 2 cos, 1 sin; 3 const temporaries
  */
 double puma560_craig_singularity_shoulder(const double q[PUMA560_CRAIG_N]);
 
@@ -215,7 +215,7 @@ double puma560_craig_singularity_wrist(const double q[PUMA560_CRAIG_N]);
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[PUMA560_CRAIG_N] (out): joint torques / forces
- * ops: 38 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin; 22 const temporaries
+ * ops: 34 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin; 20 const temporaries
  */
 void puma560_craig_joint_torques(const double q[PUMA560_CRAIG_N], const double wrench[6], double tau[PUMA560_CRAIG_N]);
 
@@ -247,7 +247,7 @@ void puma560_craig_velocity_ellipsoid_angular(const double q[PUMA560_CRAIG_N], d
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[PUMA560_CRAIG_N]: joint velocities (rad/s, m/s)
  *   Jd[6*PUMA560_CRAIG_N] (out): row-major 6xN, twist [v; w]
- * ops: 76 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin; 34 const temporaries
+ * ops: 72 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin; 32 const temporaries
  */
 void puma560_craig_jacobian_dot(const double q[PUMA560_CRAIG_N], const double qd[PUMA560_CRAIG_N], double Jd[6*PUMA560_CRAIG_N]);
 

@@ -100,16 +100,14 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = s4*s6
     t1 = c4*s6
     t2 = c6*s4
@@ -133,12 +131,10 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = s4*s6
     t1 = c4*s6
     t2 = c6*s4
@@ -168,7 +164,7 @@ def fk(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 47 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
+    ops: 43 mul, 24 add, 0 div, 0 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -182,14 +178,12 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = -0.0203*s23 - 0.4318*c23
     t1 = 0.4318*s23 - 0.0203*c23
     t2 = c1*s4
@@ -204,11 +198,9 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = -0.0203*s23 - 0.4318*c23
     t1 = 0.4318*s23 - 0.0203*c23
     t2 = c1*s4
@@ -229,7 +221,7 @@ def jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 36 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin
+    ops: 32 mul, 14 add, 0 div, 6 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -328,14 +320,12 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.0203*c23
     t1 = 0.0203*s23
     t2 = -t1 - 0.4318*c23
@@ -367,11 +357,9 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.0203*c23
     t1 = 0.0203*s23
     t2 = -t1 - 0.4318*c23
@@ -413,7 +401,7 @@ def _analytical_jacobian_zyz_values(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6), guard (..., 1)
-    ops: 49 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 45 mul, 23 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -453,16 +441,14 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.0203*c23
     t1 = 0.0203*s23
     t2 = -t1 - 0.4318*c23
@@ -502,12 +488,10 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.0203*c23
     t1 = 0.0203*s23
     t2 = -t1 - 0.4318*c23
@@ -557,7 +541,7 @@ def _analytical_jacobian_rpy_values(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6), guard (..., 1)
-    ops: 68 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 64 mul, 32 add, 9 div, 2 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -597,14 +581,12 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.0203*s23 + 0.4318*c23
     t1 = 0.0203*c23 - 0.4318*s23
     t2 = qd3*t0
@@ -631,11 +613,9 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.0203*s23 + 0.4318*c23
     t1 = 0.0203*c23 - 0.4318*s23
     t2 = qd3*t0
@@ -669,7 +649,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 65 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 61 mul, 37 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -787,20 +767,15 @@ def singularity_elbow(q):
 
 
 def _singularity_shoulder(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     return (c2 - s23 + 0.04701250578971746*c23,)
 
 
 def _singularity_shoulder_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    _, c2 = sincos(q2)
+    s23, c23 = sincos(q2 + q3)
     return (c2 - s23 + 0.04701250578971746*c23,)
 
 
@@ -814,7 +789,7 @@ def singularity_shoulder(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: singularity_shoulder (..., 1)
-    ops: 5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 1 mul, 4 add, 0 div, 0 neg, 2 cos, 1 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -856,14 +831,12 @@ def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.0203*c23
     t1 = 0.0203*s23 + 0.4318*c23
     t2 = c23*nz
@@ -880,11 +853,9 @@ def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos
 def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.0203*c23
     t1 = 0.0203*s23 + 0.4318*c23
     t2 = c23*nz
@@ -908,7 +879,7 @@ def joint_torques(q, wrench):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 6)
-    ops: 38 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 34 mul, 24 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -951,14 +922,12 @@ def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
     s4 = sin(q4)
     c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
     t0 = 0.0203*s23 + 0.4318*c23
     t1 = 0.0203*c23 - 0.4318*s23
     t2 = -c1*qd1
@@ -987,11 +956,9 @@ def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin
 def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
+    s23, c23 = sincos(q2 + q3)
     t0 = 0.0203*s23 + 0.4318*c23
     t1 = 0.0203*c23 - 0.4318*s23
     t2 = -c1*qd1
@@ -1027,7 +994,7 @@ def jacobian_dot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 6)
-    ops: 76 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin
+    ops: 72 mul, 36 add, 0 div, 2 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

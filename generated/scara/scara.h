@@ -41,40 +41,40 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function          arrays  bound
- *   scara_fk                               0    200
- *   scara_jacobian                         0    184
+ *   scara_fk                               0    184
+ *   scara_jacobian                         0    168
  *   scara_jacobian_tool                    0    168
- *   scara_analytical_jacobian_rpy          0    192
- *   scara_jacobian_dot_qdot                0    208
+ *   scara_analytical_jacobian_rpy          0    176
+ *   scara_jacobian_dot_qdot                0    192
  *   scara_det_jacobian                     0    120
  *   scara_manipulability                   0    120
  *   scara_singularity_elbow                0    120
- *   scara_joint_torques                    0    200
- *   scara_velocity_ellipsoid_linear      396    844
- *   scara_velocity_ellipsoid_angular     244    692
- *   scara_jacobian_dot                     0    216
- *   scara_rates_inverse                  592   1016
- *   scara_rates_inverse_tol              592   1024
- *   scara_rates_pinv                     592   1016
- *   scara_rates_pinv_tol                 592   1024
- *   scara_rates_dls                      752   1184
- *   scara_rates_dls_tol                  752   1192
- *   scara_rates_nullspace                592   1024
- *   scara_rates_nullspace_tol            592   1032
- *   scara_manipulability_gradient        912   1380
- *   scara_manipulability_gradient_tol    912   1388
- *   scara_clik_step                     1492   2440
+ *   scara_joint_torques                    0    184
+ *   scara_velocity_ellipsoid_linear      396    828
+ *   scara_velocity_ellipsoid_angular     244    676
+ *   scara_jacobian_dot                     0    200
+ *   scara_rates_inverse                  592   1000
+ *   scara_rates_inverse_tol              592   1008
+ *   scara_rates_pinv                     592   1000
+ *   scara_rates_pinv_tol                 592   1008
+ *   scara_rates_dls                      752   1168
+ *   scara_rates_dls_tol                  752   1176
+ *   scara_rates_nullspace                592   1008
+ *   scara_rates_nullspace_tol            592   1016
+ *   scara_manipulability_gradient        912   1364
+ *   scara_manipulability_gradient_tol    912   1372
+ *   scara_clik_step                     1492   2424
  * ops (as printed, before compiler optimisation):
- *   scara_fk                          12 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
- *   scara_jacobian                    8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   scara_fk                          8 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   scara_jacobian                    4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
  *   scara_jacobian_tool               8 mul, 3 add, 0 div, 0 neg, 2 cos, 2 sin
- *   scara_analytical_jacobian_rpy     8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
- *   scara_jacobian_dot_qdot           13 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   scara_analytical_jacobian_rpy     4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   scara_jacobian_dot_qdot           9 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
  *   scara_det_jacobian                1 mul, 0 add, 0 div, 0 neg, 1 sin
  *   scara_manipulability              1 mul, 0 add, 0 div, 0 neg, 1 fabs, 1 sin
  *   scara_singularity_elbow           0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   scara_joint_torques               10 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin
- *   scara_jacobian_dot                10 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   scara_joint_torques               6 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   scara_jacobian_dot                6 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
  */
 #ifndef SCARA_H
 #define SCARA_H
@@ -98,7 +98,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 12 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin; 10 const temporaries
+ * ops: 8 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin; 8 const temporaries
  */
 void scara_fk(const double q[SCARA_N], double T[16]);
 
@@ -107,7 +107,7 @@ void scara_fk(const double q[SCARA_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*SCARA_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
  */
 void scara_jacobian(const double q[SCARA_N], double J[6*SCARA_N]);
 
@@ -129,7 +129,7 @@ void scara_jacobian_tool(const double q[SCARA_N], double J[6*SCARA_N]);
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*SCARA_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 8 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin; 6 const temporaries
  */
 int scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N]);
 
@@ -139,7 +139,7 @@ int scara_analytical_jacobian_rpy(const double q[SCARA_N], double JA[6*SCARA_N])
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[SCARA_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 13 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin; 10 const temporaries
+ * ops: 9 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin; 8 const temporaries
  */
 void scara_jacobian_dot_qdot(const double q[SCARA_N], const double qd[SCARA_N], double Jdqd[6]);
 
@@ -175,7 +175,7 @@ double scara_singularity_elbow(const double q[SCARA_N]);
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[SCARA_N] (out): joint torques / forces
- * ops: 10 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin; 9 const temporaries
+ * ops: 6 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin; 7 const temporaries
  */
 void scara_joint_torques(const double q[SCARA_N], const double wrench[6], double tau[SCARA_N]);
 
@@ -207,7 +207,7 @@ void scara_velocity_ellipsoid_angular(const double q[SCARA_N], double axes[1], d
  *   q[SCARA_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[SCARA_N]: joint velocities (rad/s, m/s)
  *   Jd[6*SCARA_N] (out): row-major 6xN, twist [v; w]
- * ops: 10 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin; 11 const temporaries
+ * ops: 6 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin; 9 const temporaries
  */
 void scara_jacobian_dot(const double q[SCARA_N], const double qd[SCARA_N], double Jd[6*SCARA_N]);
 

@@ -100,12 +100,10 @@ def _batch(body, inputs, sizes, shapes, extra):
 def _fk(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
     s4 = sin(q4)
     c4 = cos(q4)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     t0 = c12*c4 + s12*s4
     t1 = c4*s12 - c12*s4
     return (t0, t1, 0.0, 0.35*c1 + 0.3*c12, t1, -t0, 0.0, 0.35*s1 + 0.3*s12, 0.0, 0.0, -1.0, 0.35000000000000003 - q3, 0.0, 0.0, 0.0, 1.0)
@@ -113,10 +111,8 @@ def _fk(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
 
 def _fk_np(q1, q2, q3, q4, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
     s4, c4 = sincos(q4)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     t0 = c12*c4 + s12*s4
     t1 = c4*s12 - c12*s4
     return (t0, t1, 0.0, 0.35*c1 + 0.3*c12, t1, -t0, 0.0, 0.35*s1 + 0.3*s12, 0.0, 0.0, -1.0, 0.35000000000000003 - q3, 0.0, 0.0, 0.0, 1.0)
@@ -131,7 +127,7 @@ def fk(q):
 
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 12 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
+    ops: 8 mul, 7 add, 0 div, 1 neg, 3 cos, 3 sin
     """
     q = _asarray(q)
     if q.shape == (4,) and q.dtype.kind in "fiu":
@@ -143,23 +139,19 @@ def fk(q):
 def _jacobian(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    t0 = 0.3*s1
-    t1 = 0.3*c1
-    t2 = -c2*t0 - s2*t1
-    t3 = c2*t1 - s2*t0
-    return (t2 - 0.35*s1, t2, 0.0, 0.0, t3 + 0.35*c1, t3, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0)
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
+    t0 = 0.3*s12
+    t1 = 0.3*c12
+    return (-t0 - 0.35*s1, -t0, 0.0, 0.0, t1 + 0.35*c1, t1, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0)
 
 
 def _jacobian_np(q1, q2, q3, q4, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    t0 = 0.3*s1
-    t1 = 0.3*c1
-    t2 = -c2*t0 - s2*t1
-    t3 = c2*t1 - s2*t0
-    return (t2 - 0.35*s1, t2, 0.0, 0.0, t3 + 0.35*c1, t3, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0)
+    s12, c12 = sincos(q1 + q2)
+    t0 = 0.3*s12
+    t1 = 0.3*c12
+    return (-t0 - 0.35*s1, -t0, 0.0, 0.0, t1 + 0.35*c1, t1, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0)
 
 
 _JACOBIAN_J = struct.Struct("24d").pack
@@ -171,7 +163,7 @@ def jacobian(q):
 
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 4)
-    ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (4,) and q.dtype.kind in "fiu":
@@ -219,10 +211,8 @@ def jacobian_tool(q):
 def _analytical_jacobian_rpy(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     t0 = 0.3*s12
     t1 = 0.3*c12
     return (-t0 - 0.35*s1, -t0, 0.0, 0.0, t1 + 0.35*c1, t1, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0)
@@ -230,9 +220,7 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, sin=_sin, cos=_cos, sqrt=_sqrt):
 
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     t0 = 0.3*s12
     t1 = 0.3*c12
     return (-t0 - 0.35*s1, -t0, 0.0, 0.0, t1 + 0.35*c1, t1, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0)
@@ -251,7 +239,7 @@ def _analytical_jacobian_rpy_values(q):
 
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 4), guard (..., 1)
-    ops: 8 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
+    ops: 4 mul, 4 add, 0 div, 1 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     if q.shape == (4,) and q.dtype.kind in "fiu":
@@ -289,10 +277,8 @@ def analytical_jacobian_rpy(q):
 def _jacobian_dot_qdot(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     t0 = qd1*qd1
     t1 = t0 + qd2*(qd2 + 2.0*qd1)
     t2 = 0.3*t1
@@ -302,9 +288,7 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sin=_sin, cos=_cos, s
 
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     t0 = qd1*qd1
     t1 = t0 + qd2*(qd2 + 2.0*qd1)
     t2 = 0.3*t1
@@ -322,7 +306,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     qd: (..., 4) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 13 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
+    ops: 9 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -418,10 +402,8 @@ def singularity_elbow(q):
 def _joint_torques(q1, q2, q3, q4, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     t0 = c12*fy - fx*s12
     t1 = nz + 0.3*t0
     t2 = fx*s1 - c1*fy
@@ -430,9 +412,7 @@ def _joint_torques(q1, q2, q3, q4, fx, fy, fz, nx, ny, nz, sin=_sin, cos=_cos, s
 
 def _joint_torques_np(q1, q2, q3, q4, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     t0 = c12*fy - fx*s12
     t1 = nz + 0.3*t0
     t2 = fx*s1 - c1*fy
@@ -449,7 +429,7 @@ def joint_torques(q, wrench):
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 4)
-    ops: 10 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin
+    ops: 6 mul, 6 add, 0 div, 2 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -490,10 +470,8 @@ def velocity_ellipsoid_angular(q):
 def _jacobian_dot(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sin=_sin, cos=_cos, sqrt=_sqrt):
     s1 = sin(q1)
     c1 = cos(q1)
-    s2 = sin(q2)
-    c2 = cos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12 = sin(q1 + q2)
+    c12 = cos(q1 + q2)
     t0 = qd1 + qd2
     t1 = 0.3*t0
     t2 = c12*t1
@@ -504,9 +482,7 @@ def _jacobian_dot(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sin=_sin, cos=_cos, sqrt=_
 
 def _jacobian_dot_np(q1, q2, q3, q4, qd1, qd2, qd3, qd4, sincos, sqrt):
     s1, c1 = sincos(q1)
-    s2, c2 = sincos(q2)
-    s12 = c1*s2 + c2*s1
-    c12 = c1*c2 - s1*s2
+    s12, c12 = sincos(q1 + q2)
     t0 = qd1 + qd2
     t1 = 0.3*t0
     t2 = c12*t1
@@ -525,7 +501,7 @@ def jacobian_dot(q, qd):
     q: (..., 4) joint positions (rad for revolute, m for prismatic)
     qd: (..., 4) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 4)
-    ops: 10 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
+    ops: 6 mul, 5 add, 0 div, 2 neg, 2 cos, 2 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

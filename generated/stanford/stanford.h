@@ -39,7 +39,7 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function             arrays  bound
- *   stanford_fk                               0    352
+ *   stanford_fk                               0    344
  *   stanford_jacobian                         0    328
  *   stanford_jacobian_tool                    0    312
  *   stanford_analytical_jacobian_zyz          0    408
@@ -66,7 +66,7 @@
  *   stanford_manipulability_gradient_tol   1656   2508
  *   stanford_clik_step                     1980   3304
  * ops (as printed, before compiler optimisation):
- *   stanford_fk                          45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   stanford_fk                          44 mul, 21 add, 0 div, 0 neg, 5 cos, 5 sin
  *   stanford_jacobian                    43 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin
  *   stanford_jacobian_tool               52 mul, 18 add, 0 div, 1 neg, 4 cos, 4 sin
  *   stanford_analytical_jacobian_zyz     61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt
@@ -102,7 +102,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin; 29 const temporaries
+ * ops: 44 mul, 21 add, 0 div, 0 neg, 5 cos, 5 sin; 28 const temporaries
  */
 void stanford_fk(const double q[STANFORD_N], double T[16]);
 

@@ -106,26 +106,25 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    t0 = s4*s6
-    t1 = c4*s6
-    t2 = c6*s4
-    t3 = c4*c6
-    t4 = q3 + 0.1*c5
-    t5 = c2*s5
-    t6 = s2*s5
-    t7 = s4*s5
-    t8 = c4*t5
-    t9 = c4*t6
-    t10 = t0 - c5*t3
-    t11 = c2*t10 + c6*t6
-    t12 = t1 + c5*t2
-    t13 = t2 + c5*t1
-    t14 = c2*t13 - s6*t6
-    t15 = t3 - c5*t0
-    t16 = t8 + c5*s2
-    t17 = 0.1*t8 + s2*t4
-    t18 = 0.2 + 0.1*t7
-    return (-c1*t11 - s1*t12, -c1*t14 - s1*t15, c1*t16 - s1*t7, c1*t17 - s1*t18, c1*t12 - s1*t11, c1*t15 - s1*t14, c1*t7 + s1*t16, c1*t18 + s1*t17, s2*t10 - c6*t5, s2*t13 + s6*t5, -t9 + c2*c5, -0.1*t9 + c2*t4, 0.0, 0.0, 0.0, 1.0)
+    t0 = s1*s4
+    t1 = c4*s1
+    t2 = c1*s4
+    t3 = c1*c4
+    t4 = q3*s2
+    t5 = s2*s5
+    t6 = c5*s2
+    t7 = s2*s4
+    t8 = t0 - c2*t3
+    t9 = c1*t5 + c5*t8
+    t10 = t1 + c2*t2
+    t11 = c1*t6 - s5*t8
+    t12 = t2 + c2*t1
+    t13 = c5*t12 - s1*t5
+    t14 = t3 - c2*t0
+    t15 = s1*t6 + s5*t12
+    t16 = c2*s5 + c4*t6
+    t17 = c2*c5 - c4*t5
+    return (-c6*t9 - s6*t10, s6*t9 - c6*t10, t11, 0.1*t11 - 0.2*s1 + c1*t4, c6*t13 + s6*t14, c6*t14 - s6*t13, t15, 0.1*t15 + 0.2*c1 + s1*t4, s6*t7 - c6*t16, c6*t7 + s6*t16, t17, 0.1*t17 + c2*q3, 0.0, 0.0, 0.0, 1.0)
 
 
 def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -134,26 +133,25 @@ def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    t0 = s4*s6
-    t1 = c4*s6
-    t2 = c6*s4
-    t3 = c4*c6
-    t4 = q3 + 0.1*c5
-    t5 = c2*s5
-    t6 = s2*s5
-    t7 = s4*s5
-    t8 = c4*t5
-    t9 = c4*t6
-    t10 = t0 - c5*t3
-    t11 = c2*t10 + c6*t6
-    t12 = t1 + c5*t2
-    t13 = t2 + c5*t1
-    t14 = c2*t13 - s6*t6
-    t15 = t3 - c5*t0
-    t16 = t8 + c5*s2
-    t17 = 0.1*t8 + s2*t4
-    t18 = 0.2 + 0.1*t7
-    return (-c1*t11 - s1*t12, -c1*t14 - s1*t15, c1*t16 - s1*t7, c1*t17 - s1*t18, c1*t12 - s1*t11, c1*t15 - s1*t14, c1*t7 + s1*t16, c1*t18 + s1*t17, s2*t10 - c6*t5, s2*t13 + s6*t5, -t9 + c2*c5, -0.1*t9 + c2*t4, 0.0, 0.0, 0.0, 1.0)
+    t0 = s1*s4
+    t1 = c4*s1
+    t2 = c1*s4
+    t3 = c1*c4
+    t4 = q3*s2
+    t5 = s2*s5
+    t6 = c5*s2
+    t7 = s2*s4
+    t8 = t0 - c2*t3
+    t9 = c1*t5 + c5*t8
+    t10 = t1 + c2*t2
+    t11 = c1*t6 - s5*t8
+    t12 = t2 + c2*t1
+    t13 = c5*t12 - s1*t5
+    t14 = t3 - c2*t0
+    t15 = s1*t6 + s5*t12
+    t16 = c2*s5 + c4*t6
+    t17 = c2*c5 - c4*t5
+    return (-c6*t9 - s6*t10, s6*t9 - c6*t10, t11, 0.1*t11 - 0.2*s1 + c1*t4, c6*t13 + s6*t14, c6*t14 - s6*t13, t15, 0.1*t15 + 0.2*c1 + s1*t4, s6*t7 - c6*t16, c6*t7 + s6*t16, t17, 0.1*t17 + c2*q3, 0.0, 0.0, 0.0, 1.0)
 
 
 _FK_T = struct.Struct("16d").pack
@@ -165,7 +163,7 @@ def fk(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 44 mul, 21 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":

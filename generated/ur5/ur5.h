@@ -40,47 +40,47 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function        arrays  bound
- *   ur5_fk                               0    336
- *   ur5_jacobian                         0    344
+ *   ur5_fk                               0    304
+ *   ur5_jacobian                         0    312
  *   ur5_jacobian_tool                    0    360
- *   ur5_analytical_jacobian_zyz          0    440
- *   ur5_analytical_jacobian_rpy          0    496
- *   ur5_jacobian_dot_qdot                0    528
- *   ur5_det_jacobian                     0    192
- *   ur5_manipulability                   0    192
+ *   ur5_analytical_jacobian_zyz          0    408
+ *   ur5_analytical_jacobian_rpy          0    464
+ *   ur5_jacobian_dot_qdot                0    496
+ *   ur5_det_jacobian                     0    168
+ *   ur5_manipulability                   0    168
  *   ur5_singularity_elbow                0    120
- *   ur5_singularity_shoulder             0    184
+ *   ur5_singularity_shoulder             0    136
  *   ur5_singularity_wrist                0    120
- *   ur5_joint_torques                    0    336
- *   ur5_velocity_ellipsoid_linear      540   1148
- *   ur5_velocity_ellipsoid_angular     540   1148
- *   ur5_jacobian_dot                     0    544
+ *   ur5_joint_torques                    0    304
+ *   ur5_velocity_ellipsoid_linear      540   1116
+ *   ur5_velocity_ellipsoid_angular     540   1116
+ *   ur5_jacobian_dot                     0    512
  *   ur5_joint_limits_gradient            0    120
- *   ur5_rates_inverse                 1080   1664
- *   ur5_rates_inverse_tol             1080   1672
- *   ur5_rates_pinv                    1080   1664
- *   ur5_rates_pinv_tol                1080   1672
- *   ur5_rates_dls                     1416   2008
- *   ur5_rates_dls_tol                 1416   2016
- *   ur5_rates_nullspace               1080   1672
- *   ur5_rates_nullspace_tol           1080   1680
- *   ur5_manipulability_gradient       1656   2452
- *   ur5_manipulability_gradient_tol   1656   2460
- *   ur5_clik_step                     1980   3248
+ *   ur5_rates_inverse                 1080   1632
+ *   ur5_rates_inverse_tol             1080   1640
+ *   ur5_rates_pinv                    1080   1632
+ *   ur5_rates_pinv_tol                1080   1640
+ *   ur5_rates_dls                     1416   1976
+ *   ur5_rates_dls_tol                 1416   1984
+ *   ur5_rates_nullspace               1080   1640
+ *   ur5_rates_nullspace_tol           1080   1648
+ *   ur5_manipulability_gradient       1656   2420
+ *   ur5_manipulability_gradient_tol   1656   2428
+ *   ur5_clik_step                     1980   3216
  * ops (as printed, before compiler optimisation):
- *   ur5_fk                          45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin
- *   ur5_jacobian                    42 mul, 17 add, 0 div, 7 neg, 5 cos, 5 sin
+ *   ur5_fk                          37 mul, 26 add, 0 div, 1 neg, 6 cos, 6 sin
+ *   ur5_jacobian                    34 mul, 19 add, 0 div, 7 neg, 5 cos, 5 sin
  *   ur5_jacobian_tool               58 mul, 26 add, 0 div, 4 neg, 5 cos, 5 sin
- *   ur5_analytical_jacobian_zyz     52 mul, 21 add, 4 div, 1 neg, 5 cos, 5 sin, 1 sqrt
- *   ur5_analytical_jacobian_rpy     65 mul, 28 add, 7 div, 2 neg, 6 cos, 6 sin, 1 sqrt
- *   ur5_jacobian_dot_qdot           77 mul, 49 add, 0 div, 0 neg, 5 cos, 5 sin
- *   ur5_det_jacobian                11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin
- *   ur5_manipulability              11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin
+ *   ur5_analytical_jacobian_zyz     44 mul, 23 add, 4 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+ *   ur5_analytical_jacobian_rpy     57 mul, 30 add, 7 div, 2 neg, 6 cos, 6 sin, 1 sqrt
+ *   ur5_jacobian_dot_qdot           69 mul, 51 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   ur5_det_jacobian                7 mul, 5 add, 0 div, 0 neg, 2 cos, 4 sin
+ *   ur5_manipulability              7 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 4 sin
  *   ur5_singularity_elbow           0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   ur5_singularity_shoulder        8 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   ur5_singularity_shoulder        2 mul, 5 add, 0 div, 0 neg, 2 cos, 1 sin
  *   ur5_singularity_wrist           0 mul, 0 add, 0 div, 0 neg, 1 sin
- *   ur5_joint_torques               43 mul, 29 add, 0 div, 0 neg, 5 cos, 5 sin
- *   ur5_jacobian_dot                93 mul, 52 add, 0 div, 2 neg, 5 cos, 5 sin
+ *   ur5_joint_torques               35 mul, 31 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   ur5_jacobian_dot                85 mul, 54 add, 0 div, 2 neg, 5 cos, 5 sin
  *   ur5_joint_limits_gradient       6 mul, 0 add, 0 div, 0 neg
  */
 #ifndef UR5_H
@@ -105,7 +105,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin; 27 const temporaries
+ * ops: 37 mul, 26 add, 0 div, 1 neg, 6 cos, 6 sin; 23 const temporaries
  */
 void ur5_fk(const double q[UR5_N], double T[16]);
 
@@ -114,7 +114,7 @@ void ur5_fk(const double q[UR5_N], double T[16]);
  * qd, v the tool origin's velocity, w the angular velocity.
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*UR5_N] (out): row-major 6xN, twist [v; w]
- * ops: 42 mul, 17 add, 0 div, 7 neg, 5 cos, 5 sin; 28 const temporaries
+ * ops: 34 mul, 19 add, 0 div, 7 neg, 5 cos, 5 sin; 24 const temporaries
  */
 void ur5_jacobian(const double q[UR5_N], double J[6*UR5_N]);
 
@@ -136,7 +136,7 @@ void ur5_jacobian_tool(const double q[UR5_N], double J[6*UR5_N]);
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*UR5_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 52 mul, 21 add, 4 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 38 const temporaries
+ * ops: 44 mul, 23 add, 4 div, 1 neg, 5 cos, 5 sin, 1 sqrt; 34 const temporaries
  */
 int ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N]);
 
@@ -149,7 +149,7 @@ int ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N]);
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   JA[6*UR5_N] (out): row-major 6xN, [v; phi_dot]
  *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
- * ops: 65 mul, 28 add, 7 div, 2 neg, 6 cos, 6 sin, 1 sqrt; 45 const temporaries
+ * ops: 57 mul, 30 add, 7 div, 2 neg, 6 cos, 6 sin, 1 sqrt; 41 const temporaries
  */
 int ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
 
@@ -159,7 +159,7 @@ int ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N]);
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[UR5_N]: joint velocities (rad/s, m/s)
  *   Jdqd[6] (out): [linear; angular] bias acceleration
- * ops: 77 mul, 49 add, 0 div, 0 neg, 5 cos, 5 sin; 50 const temporaries
+ * ops: 69 mul, 51 add, 0 div, 0 neg, 5 cos, 5 sin; 46 const temporaries
  */
 void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double Jdqd[6]);
 
@@ -169,7 +169,7 @@ void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double
  * * s3 * (c2 + 0.922941176470588*c23 - 0.222705882352941*s234) * s5
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
- * ops: 11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin; 10 const temporaries
+ * ops: 7 mul, 5 add, 0 div, 0 neg, 2 cos, 4 sin; 7 const temporaries
  */
 double ur5_det_jacobian(const double q[UR5_N]);
 
@@ -177,7 +177,7 @@ double ur5_det_jacobian(const double q[UR5_N]);
  * Yoshikawa manipulability |det J| of rows vx vy vz wx wy wz
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
- * ops: 11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin; 10 const temporaries
+ * ops: 7 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 4 sin; 7 const temporaries
  */
 double ur5_manipulability(const double q[UR5_N]);
 
@@ -196,7 +196,7 @@ double ur5_singularity_elbow(const double q[UR5_N]);
  * zero on that singularity, its magnitude a measure of the distance from it
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
- * ops: 8 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin; 9 const temporaries
+ * ops: 2 mul, 5 add, 0 div, 0 neg, 2 cos, 1 sin; 3 const temporaries
  */
 double ur5_singularity_shoulder(const double q[UR5_N]);
 
@@ -215,7 +215,7 @@ double ur5_singularity_wrist(const double q[UR5_N]);
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   wrench[6]: tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
  *   tau[UR5_N] (out): joint torques / forces
- * ops: 43 mul, 29 add, 0 div, 0 neg, 5 cos, 5 sin; 26 const temporaries
+ * ops: 35 mul, 31 add, 0 div, 0 neg, 5 cos, 5 sin; 22 const temporaries
  */
 void ur5_joint_torques(const double q[UR5_N], const double wrench[6], double tau[UR5_N]);
 
@@ -247,7 +247,7 @@ void ur5_velocity_ellipsoid_angular(const double q[UR5_N], double axes[3], doubl
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   qd[UR5_N]: joint velocities (rad/s, m/s)
  *   Jd[6*UR5_N] (out): row-major 6xN, twist [v; w]
- * ops: 93 mul, 52 add, 0 div, 2 neg, 5 cos, 5 sin; 52 const temporaries
+ * ops: 85 mul, 54 add, 0 div, 2 neg, 5 cos, 5 sin; 48 const temporaries
  */
 void ur5_jacobian_dot(const double q[UR5_N], const double qd[UR5_N], double Jd[6*UR5_N]);
 

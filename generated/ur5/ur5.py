@@ -101,18 +101,14 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
+    s234 = sin(q2 + q3 + q4)
+    c234 = cos(q2 + q3 + q4)
     t0 = s234*s6
     t1 = c6*s234
     t2 = 0.39225*c23 + 0.425*c2 - 0.09465*s234 + 0.0823*c234*s5
@@ -130,14 +126,10 @@ def _fk(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _fk_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23, c23 = sincos(q2 + q3)
+    s234, c234 = sincos(q2 + q3 + q4)
     t0 = s234*s6
     t1 = c6*s234
     t2 = 0.39225*c23 + 0.425*c2 - 0.09465*s234 + 0.0823*c234*s5
@@ -161,7 +153,7 @@ def fk(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: T (..., 4, 4)
-    ops: 45 mul, 24 add, 0 div, 1 neg, 6 cos, 6 sin
+    ops: 37 mul, 26 add, 0 div, 1 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -175,16 +167,12 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
+    s234 = sin(q2 + q3 + q4)
+    c234 = cos(q2 + q3 + q4)
     t0 = -0.0823*c5
     t1 = 0.10915 - t0
     t2 = c5*s1
@@ -205,13 +193,9 @@ def _jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
 def _jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23, c23 = sincos(q2 + q3)
+    s234, c234 = sincos(q2 + q3 + q4)
     t0 = -0.0823*c5
     t1 = 0.10915 - t0
     t2 = c5*s1
@@ -238,7 +222,7 @@ def jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 42 mul, 17 add, 0 div, 7 neg, 5 cos, 5 sin
+    ops: 34 mul, 19 add, 0 div, 7 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -333,16 +317,12 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
+    s234 = sin(q2 + q3 + q4)
+    c234 = cos(q2 + q3 + q4)
     t0 = -0.0823*c5
     t1 = 0.10915 - t0
     t2 = c1*c5
@@ -373,13 +353,9 @@ def _analytical_jacobian_zyz(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
 def _analytical_jacobian_zyz_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23, c23 = sincos(q2 + q3)
+    s234, c234 = sincos(q2 + q3 + q4)
     t0 = -0.0823*c5
     t1 = 0.10915 - t0
     t2 = c1*c5
@@ -420,7 +396,7 @@ def _analytical_jacobian_zyz_values(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6), guard (..., 1)
-    ops: 52 mul, 21 add, 4 div, 1 neg, 5 cos, 5 sin, 1 sqrt
+    ops: 44 mul, 23 add, 4 div, 1 neg, 5 cos, 5 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -460,18 +436,14 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
+    s234 = sin(q2 + q3 + q4)
+    c234 = cos(q2 + q3 + q4)
     t0 = -0.0823*c5
     t1 = 0.10915 - t0
     t2 = 0.09465*s234 - 0.0823*c234*s5
@@ -507,14 +479,10 @@ def _analytical_jacobian_rpy(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_s
 def _analytical_jacobian_rpy_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23, c23 = sincos(q2 + q3)
+    s234, c234 = sincos(q2 + q3 + q4)
     t0 = -0.0823*c5
     t1 = 0.10915 - t0
     t2 = 0.09465*s234 - 0.0823*c234*s5
@@ -560,7 +528,7 @@ def _analytical_jacobian_rpy_values(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: JA (..., 6, 6), guard (..., 1)
-    ops: 65 mul, 28 add, 7 div, 2 neg, 6 cos, 6 sin, 1 sqrt
+    ops: 57 mul, 30 add, 7 div, 2 neg, 6 cos, 6 sin, 1 sqrt
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -600,16 +568,12 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
+    s234 = sin(q2 + q3 + q4)
+    c234 = cos(q2 + q3 + q4)
     t0 = 0.0823*c5
     t1 = qd2 + qd3 + qd4
     t2 = qd5*s234
@@ -652,13 +616,9 @@ def _jacobian_dot_qdot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin
 def _jacobian_dot_qdot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23, c23 = sincos(q2 + q3)
+    s234, c234 = sincos(q2 + q3 + q4)
     t0 = 0.0823*c5
     t1 = qd2 + qd3 + qd4
     t2 = qd5*s234
@@ -708,7 +668,7 @@ def jacobian_dot_qdot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jdqd (..., 6)
-    ops: 77 mul, 49 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 69 mul, 51 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)
@@ -723,23 +683,18 @@ def _det_jacobian(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
-    s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
+    s234 = sin(q2 + q3 + q4)
     return (-0.07085015625*s3*s5*(c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234),)
 
 
 def _det_jacobian_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s2, c2 = sincos(q2)
     s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, _ = sincos(q5)
-    s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
+    s234, _ = sincos(q2 + q3 + q4)
     return (-0.07085015625*s3*s5*(c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234),)
 
 
@@ -753,7 +708,7 @@ def det_jacobian(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: det_jacobian (..., 1)
-    ops: 11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin
+    ops: 7 mul, 5 add, 0 div, 0 neg, 2 cos, 4 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -767,23 +722,18 @@ def _manipulability(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c2 = cos(q2)
     s3 = sin(q3)
     c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
-    s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
+    s234 = sin(q2 + q3 + q4)
     return (0.07085015625*abs(s3*s5*(c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234)),)
 
 
 def _manipulability_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s2, c2 = sincos(q2)
     s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, _ = sincos(q5)
-    s23 = c2*s3 + c3*s2
     c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
+    s234, _ = sincos(q2 + q3 + q4)
     return (0.07085015625*abs(s3*s5*(c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234)),)
 
 
@@ -795,7 +745,7 @@ def manipulability(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: manipulability (..., 1)
-    ops: 11 mul, 5 add, 0 div, 0 neg, 3 cos, 1 fabs, 4 sin
+    ops: 7 mul, 5 add, 0 div, 0 neg, 2 cos, 1 fabs, 4 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -833,25 +783,16 @@ def singularity_elbow(q):
 
 
 def _singularity_shoulder(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
-    s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
+    c23 = cos(q2 + q3)
+    s234 = sin(q2 + q3 + q4)
     return (c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234,)
 
 
 def _singularity_shoulder_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
-    s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
+    _, c2 = sincos(q2)
+    _, c23 = sincos(q2 + q3)
+    s234, _ = sincos(q2 + q3 + q4)
     return (c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234,)
 
 
@@ -865,7 +806,7 @@ def singularity_shoulder(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: singularity_shoulder (..., 1)
-    ops: 8 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
+    ops: 2 mul, 5 add, 0 div, 0 neg, 2 cos, 1 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":
@@ -907,16 +848,12 @@ def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
+    s234 = sin(q2 + q3 + q4)
+    c234 = cos(q2 + q3 + q4)
     t0 = 0.0823*c5
     t1 = 0.39225*c23
     t2 = c1*fx + fy*s1
@@ -935,13 +872,9 @@ def _joint_torques(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sin=_sin, cos
 def _joint_torques_np(q1, q2, q3, q4, q5, q6, fx, fy, fz, nx, ny, nz, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23, c23 = sincos(q2 + q3)
+    s234, c234 = sincos(q2 + q3 + q4)
     t0 = 0.0823*c5
     t1 = 0.39225*c23
     t2 = c1*fx + fy*s1
@@ -967,7 +900,7 @@ def joint_torques(q, wrench):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     wrench: (..., 6) tool wrench [f; n]: force (N) and moment about the tool origin (N m), base frame
     returns: tau (..., 6)
-    ops: 43 mul, 29 add, 0 div, 0 neg, 5 cos, 5 sin
+    ops: 35 mul, 31 add, 0 div, 0 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     wrench = _asarray(wrench)
@@ -1010,16 +943,12 @@ def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin
     c1 = cos(q1)
     s2 = sin(q2)
     c2 = cos(q2)
-    s3 = sin(q3)
-    c3 = cos(q3)
-    s4 = sin(q4)
-    c4 = cos(q4)
     s5 = sin(q5)
     c5 = cos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23 = sin(q2 + q3)
+    c23 = cos(q2 + q3)
+    s234 = sin(q2 + q3 + q4)
+    c234 = cos(q2 + q3 + q4)
     t0 = -c1*qd1
     t1 = s1*s5
     t2 = -qd1*s1
@@ -1064,13 +993,9 @@ def _jacobian_dot(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sin=_sin
 def _jacobian_dot_np(q1, q2, q3, q4, q5, q6, qd1, qd2, qd3, qd4, qd5, qd6, sincos, sqrt):
     s1, c1 = sincos(q1)
     s2, c2 = sincos(q2)
-    s3, c3 = sincos(q3)
-    s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    s234 = c23*s4 + c4*s23
-    c234 = c23*c4 - s23*s4
+    s23, c23 = sincos(q2 + q3)
+    s234, c234 = sincos(q2 + q3 + q4)
     t0 = -c1*qd1
     t1 = s1*s5
     t2 = -qd1*s1
@@ -1122,7 +1047,7 @@ def jacobian_dot(q, qd):
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     qd: (..., 6) joint velocities (rad/s, m/s)
     returns: Jd (..., 6, 6)
-    ops: 93 mul, 52 add, 0 div, 2 neg, 5 cos, 5 sin
+    ops: 85 mul, 54 add, 0 div, 2 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     qd = _asarray(qd)

@@ -116,6 +116,23 @@ def _rotation(axis: str, angle: sp.Expr) -> sp.Matrix:
     return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
+def chain_fk(model: SerialModel) -> sp.Matrix:
+    """The tool pose in evaluation form: the rotation by one product per motion along the
+    chain and the origin as the sum of each translation along its frame's axis. Equal to
+    :attr:`SerialModel.fk`; cheaper to evaluate on some arms (iiwa14, Stanford)."""
+    axis_index = {"x": 0, "y": 1, "z": 2}
+    R, p = sp.eye(3), sp.zeros(3, 1)
+    for m in model.motions:
+        if m.kind == "rot":
+            R = R * _rotation(m.axis, m.value)
+        else:
+            p = p + R[:, axis_index[m.axis]] * m.value
+    T = sp.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
 def chain_jacobian(model: SerialModel) -> sp.Matrix:
     """J (base frame, tool origin) in evaluation form, as a casadi user builds it by hand: the
     rotation of each motion's frame by one product per motion along the chain (exact zeros
@@ -156,7 +173,8 @@ def functions(model: SerialModel) -> list[ExprFunction]:
         ExprFunction(
             "fk", "Pose of the tool frame in the base frame: T (4x4, row-major), rotation in "
             "T[0..2][0..2], tool origin in T[0..2][3] (m).",
-            (q,), ((Array("T", (4, 4), "row-major 4x4 homogeneous transform"), model.fk),)),
+            (q,), ((Array("T", (4, 4), "row-major 4x4 homogeneous transform"), model.fk),),
+            alternatives=((chain_fk(model),),)),
         ExprFunction(
             "jacobian", "Geometric Jacobian J (6xN, row-major) in the base frame at the tool "
             "origin: [v; w] = J qd, v the tool origin's velocity, w the angular velocity.",
