@@ -49,7 +49,7 @@ def test_generated_closed_chain_code_is_fresh_and_verifies(path):
     _assert_fresh(name, prep.files)
     source = re.sub(r"/\*.*?\*/", "", prep.files[f"{name}.c"], flags=re.S)
     for m in re.finditer(r"\b([a-z]\w*)\(", source):
-        assert m.group(1) in {"sin", "cos", "sqrt", "isfinite"} or \
+        assert m.group(1) in {"sin", "cos", "sqrt", "fabs", "isfinite"} or \
             m.group(1).startswith(name + "_")
     assert "malloc" not in source and "pow(" not in source
     report = verify.run_checks(prep, configs=3)

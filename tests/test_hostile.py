@@ -60,3 +60,22 @@ def test_harness_catches_a_missing_nonfinite_check(tmp_path):
     ok, text = hostile.run(d, 300, "gcc", tmp_path / "work")
     assert not ok
     assert "non-finite input without PUMA560_NONFINITE" in text
+
+
+@needs_gcc
+@pytest.mark.slow
+def test_harness_catches_a_missing_rank_test_at_a_gain_singularity(tmp_path):
+    """Disable the four-bar's QR rank test: at the self-test's exact gain singularity
+    (det K* = 0) kstar_rcond and jacobian_eq no longer fail."""
+    d = tmp_path / "four_bar"
+    d.mkdir()
+    for f in ("four_bar.h", "four_bar.c", "test_four_bar.c"):
+        text = (GENERATED / "four_bar" / f).read_text()
+        if f == "four_bar.c":
+            assert "singular = 1;" in text
+            text = text.replace("singular = 1;", "singular = 0;")
+        (d / f).write_text(text)
+    assert hostile.gain_singularities((d / "test_four_bar.c").read_text())
+    ok, text = hostile.run(d, 300, "gcc", tmp_path / "work")
+    assert not ok
+    assert "at an exact gain singularity" in text

@@ -43,16 +43,18 @@ def test_qr_pivots_like_the_c_code_and_reveals_rank():
             tr.QR.of(mpf_rows([[1, 0], [0, 1e-9]])).singular(TOL)
 
 
-def test_lu_solves_and_tests_pivots_like_the_c_code():
+def test_kstar_qr_solves_kstar_and_tests_its_rank_like_the_c_code():
+    """closed chains factor K*^T: solve(b) is K*^-1 b and the rank test is the serial one."""
     with mp.workdps(tr.DPS):
         A = mpf_rows([[1, 2, 0], [2, 1, 1], [0, 1, 3]])
-        F = tr.LU.of(A)
-        assert F.piv[0] == 1
+        F = tr.kstar_qr(A)
+        assert F.perm[0] == 2                  # row 2 of K* (column 2 of K*^T) is longest
         b = [mp.mpf(1), mp.mpf(-1), mp.mpf(2)]
-        x = tr.LU.of(A).solve(b)
-        assert close(tr.matvec(A, x), b)
-        assert not F.singular({"double": 1e-12, "float": 1e-6})
-        assert tr.LU.of(mpf_rows([[1, 2], [2, 4]])).singular({"double": 1e-12, "float": 1e-6})
+        assert close(tr.matvec(A, F.solve(b)), b)
+        assert not F.singular(TOL)
+        assert tr.kstar_qr(mpf_rows([[1, 2], [2, 4]])).singular(TOL)
+        # LU pivots 1e-8 and 1e-8 (a 1e-12 pivot test passes it), sigma_min / sigma_max 1e-16
+        assert tr.kstar_qr(mpf_rows([[1e-8, 1], [0, 1e-8]])).singular(TOL)
 
 
 def test_decide_refuses_the_band_between_the_thresholds():
@@ -63,7 +65,8 @@ def test_decide_refuses_the_band_between_the_thresholds():
             tr.decide(mp.mpf(x), TOL, "x")
 
 
-NEWTON = {"tol": 1e-12, "step_tol": 8 * 2.0 ** -52, "pivot": 1e-12, "pivot_float": 1e-6}
+NEWTON = {"newton_tol": 1e-12, "step_tol": 8 * 2.0 ** -52,
+          "tol": {"double": 8 * 2.0 ** -52, "float": 8 * 2.0 ** -23}}
 
 
 def _sqrt2(ctx, guess):

@@ -4,10 +4,14 @@ For one generated directory ``<dir>/<name>.h, <name>.c`` it writes a C driver th
 function the header declares ``calls`` times with random inputs (uniform in +-3, with some
 entries 1e300, -0.0 or denormal), exactly singular joint values (the ``= 0 at qJ = x``
 configurations of the self-test), and NaN or +-inf in one random slot (by-value ones
-included), builds it with ``-fsanitize=address,undefined -fno-sanitize-recover=all`` and runs
-it. It asserts derive.codegen.status's contract:
+included), and for closed chains the self-test's exact gain singularities (every theta and phi
+entry, ``gain singularity ... at theta = (...), phi = (...)``), builds it with
+``-fsanitize=address,undefined -fno-sanitize-recover=all`` and runs it. It asserts
+derive.codegen.status's contract:
 
 * an ``int`` function given a non-finite input returns NONFINITE;
+* at a closed chain's exact gain singularity (det K* = 0) every function of theta and phi
+  that decides the rank of K* fails: ``int`` ones do not return OK, ``kstar_rcond`` returns 0;
 * an ``int`` function that returns OK leaves every output finite, and never returns a code
   outside the contract;
 * a ``void`` or value function given moderate finite inputs (|x| <= 3) returns finite
@@ -83,8 +87,21 @@ def singular_joints(selftest: str) -> list[tuple[int, float]]:
             re.findall(r"= 0 at q(\d+) = ([-+0-9.eE]+) \*/", selftest)]
 
 
+def gain_singularities(selftest: str) -> list[tuple[list[float], list[float]]]:
+    """(theta, phi) of a closed chain self-test's exact gain singularities."""
+    return [([float(x) for x in t.split(",")], [float(x) for x in p.split(",")])
+            for t, p in re.findall(r"gain singularity .* = 0 at theta = \(([^)]*)\), "
+                                   r"phi = \(([^)]*)\) \*/", selftest)]
+
+
+# functions of theta and phi that do not decide the rank of K* (expression functions)
+_NOT_RANK = ("_constraints", "_K", "_Kstar", "_jacobian", "_jacobian_passive",
+             "_output_point", "_output_rotation")
+
+
 def driver(name: str, protos: list[Prototype], scalar: str, singular: list[tuple[int, float]],
-           calls: int, inout: dict[str, set[str]]) -> str:
+           calls: int, inout: dict[str, set[str]],
+           gain: list[tuple[list[float], list[float]]] = ()) -> str:
     """C source of the harness for one unit."""
     upper = name.upper()
     s = scalar
@@ -143,6 +160,10 @@ def driver(name: str, protos: list[Prototype], scalar: str, singular: list[tuple
     lines.append(f"    const int n_singular = {len(singular)};")
     lines.append("    (void)singular;")
     lines.append("    (void)n_singular;")
+    if gain:
+        rows = lambda k: ", ".join("{" + ", ".join(repr(x) for x in g[k]) + "}" for g in gain)
+        lines.append(f"    static const double gain_theta[][{len(gain[0][0])}] = {{{rows(0)}}};")
+        lines.append(f"    static const double gain_phi[][{len(gain[0][1])}] = {{{rows(1)}}};")
     for p in protos:
         body = [f"    /* {p.name} */", "    for (call = 0; call < %d; ++call) {" % calls]
         ind = "        "
@@ -151,6 +172,7 @@ def driver(name: str, protos: list[Prototype], scalar: str, singular: list[tuple
         body.append(f"{ind}int bad = 0;")
         body.append(f"{ind}int poisoned = -1;")
         body.append(f"{ind}int moderate = 1;")
+        body.append(f"{ind}int at_gain = 0;")
         for a in p.params:
             if a.kind in ("in", "out"):
                 body.append(f"{ind}{s} {a.name}[{a.size}];")
@@ -169,6 +191,18 @@ def driver(name: str, protos: list[Prototype], scalar: str, singular: list[tuple
             body.append(f"{ind}if (n_singular && uniform() < 0.3) {{")
             body.append(f"{ind}    const int c = (int)(uniform() * n_singular) % n_singular;")
             body.append(f"{ind}    q[(int)singular[c][0]] = ({s})singular[c][1];")
+            body.append(f"{ind}}}")
+        names = {a.name: a for a in p.params}
+        rank = gain and "theta" in names and "phi" in names and p.ret != "void" \
+            and not p.name.endswith(_NOT_RANK)
+        if rank:
+            body.append(f"{ind}if (uniform() < 0.3) {{")
+            body.append(f"{ind}    const int c = (int)(uniform() * {len(gain)}) % {len(gain)};")
+            body.append(f"{ind}    for (k = 0; k < {names['theta'].size}; ++k) "
+                        f"theta[k] = ({s})gain_theta[c][k];")
+            body.append(f"{ind}    for (k = 0; k < {names['phi'].size}; ++k) "
+                        f"phi[k] = ({s})gain_phi[c][k];")
+            body.append(f"{ind}    at_gain = 1;")
             body.append(f"{ind}}}")
         if ins:
             body.append(f"{ind}if (uniform() < 0.25) {{")
@@ -195,6 +229,10 @@ def driver(name: str, protos: list[Prototype], scalar: str, singular: list[tuple
                         f"\"non-finite input without {upper}_NONFINITE\", call);")
             body.append(f"{ind}    if (st < {upper}_OK || st > {upper}_BAD_ARGUMENT) fail(\"{p.name}\", "
                         "\"status outside the contract\", call);")
+            if rank:
+                body.append(f"{ind}    if (at_gain && poisoned < 0 && st == {upper}_OK) "
+                            f"fail(\"{p.name}\", \"status OK at an exact gain singularity\", "
+                            "call);")
             for a in outs:
                 body.append(f"{ind}    if (st == {upper}_OK && !finite_all({a.name}, {a.size})) "
                             f"fail(\"{p.name}\", \"status OK with a non-finite {a.name}\", "
@@ -204,6 +242,10 @@ def driver(name: str, protos: list[Prototype], scalar: str, singular: list[tuple
             res = f"{ind}{{\n{ind}    const {s} r[1] = {{{call}({', '.join(args)})}};\n" \
                 if p.ret in ("double", "float") else f"{ind}{call}({', '.join(args)});\n{ind}{{\n"
             body.append(res.rstrip("\n"))
+            if rank:
+                body.append(f"{ind}    if (at_gain && poisoned < 0 && r[0] != 0) "
+                            f"fail(\"{p.name}\", \"non-zero value at an exact gain "
+                            "singularity\", call);")
             checks = [("r", 1)] if p.ret in ("double", "float") else []
             checks += [(a.name, a.size) for a in outs]
             for arr, n in checks:
@@ -211,6 +253,7 @@ def driver(name: str, protos: list[Prototype], scalar: str, singular: list[tuple
                             f"fail(\"{p.name}\", \"finite inputs, non-finite {arr}\", call);")
             body.append(f"{ind}}}")
         body.append(f"{ind}(void)bad;")
+        body.append(f"{ind}(void)at_gain;")
         body.append("    }")
         lines += body
     lines += [
@@ -236,7 +279,8 @@ def run(directory: pathlib.Path, calls: int, cc: str, work: pathlib.Path) -> tup
     selftest_path = directory / f"test_{name}.c"
     selftest = selftest_path.read_text(encoding="utf-8") if selftest_path.exists() else ""
     scalar = "float" if re.search(r"^ \* scalar: float", header, re.M) else "double"
-    src = driver(name, prototypes(header), scalar, singular_joints(selftest), calls, {})
+    src = driver(name, prototypes(header), scalar, singular_joints(selftest), calls, {},
+                 gain_singularities(selftest))
     work.mkdir(parents=True, exist_ok=True)
     (work / f"hostile_{name}.c").write_text(src, encoding="utf-8")
     exe = work / f"hostile_{name}_{cc}"

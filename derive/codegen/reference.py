@@ -160,14 +160,20 @@ def special_cases(unit: Unit, evaluate, rnd: random.Random) -> list[Case]:
         with mpmath.workdps(DPS):
             if sc.rank_singular:
                 for f in unit.functions:
-                    if not (isinstance(f, TemplateFunction) and f.returns == "int"
-                            and f.context.get("kind") in RANK_KINDS):
+                    if not isinstance(f, TemplateFunction):
+                        continue
+                    # closed chains: every function deciding the rank of K* (kstar_rcond
+                    # returns 0 there)
+                    kstar = f.context.get("rank") == "kstar"
+                    if not (kstar or (f.returns == "int"
+                                      and f.context.get("kind") in RANK_KINDS)):
                         continue
                     try:
                         got = _rounded(evaluate(f.name, x))
                     except (ZeroDivisionError, NoReference):
                         continue
-                    if got[-1] == [float(status.SINGULAR)]:
+                    if got[-1] == [float(status.SINGULAR)] or (
+                            kstar and f.returns == "scalar" and got[-1] == [0.0]):
                         expected[f.name] = got
             for name in sc.converges:
                 try:

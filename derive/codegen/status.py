@@ -15,7 +15,8 @@ outputs are polynomials in sines and cosines of the inputs) return ``void`` or a
 inputs give finite outputs, and a non-finite input propagates.
 
 Rank decisions: Householder QR with column pivoting, A P = Q R, of the matrix whose
-transpose is solved (A = J_t^T, with [J_t^T; lambda I] for damped least squares). The matrix
+transpose is solved (A = J_t^T, with [J_t^T; lambda I] for damped least squares; closed
+chains A = K*^T, M x M, for jacobian_eq, solve_passive and kstar_rcond). The matrix
 is rank-deficient when some |R_kk| <= tol |R_00|; |R_00| is within sqrt(cols) of sigma_max
 and the smallest |R_kk| tracks sigma_min, so this is the scale-aware test
 sigma_min <= tol sigma_max. The default ``tol`` is RANK_FACTOR * max(rows, cols) * eps of

@@ -1,8 +1,8 @@
 """High-precision references for the template algorithms, one per macro of ``templates/``.
 
 The self-test ``test_<name>.c`` compares each template function with values computed here at
-generation time: the algorithm the emitted code runs (pivoted Householder QR, LU with partial
-pivoting, one CLIK step, damped Newton), written again in mpmath at :data:`DPS` digits and
+generation time: the algorithm the emitted code runs (pivoted Householder QR, one CLIK step,
+damped Newton), written again in mpmath at :data:`DPS` digits and
 applied to the unit's expression functions evaluated from their unsimplified symbolic outputs
 at the same precision. Nothing here runs emitted code, numpy or libm, so every value is
 rounded once (by :mod:`.reference`) and the printed digits are the same on every machine.
@@ -36,7 +36,7 @@ from derive.codegen import status
 from derive.codegen.unit import TemplateFunction
 
 DPS = 30
-# a decision's quantity must be this factor away from its threshold (rank ratios, LU pivots,
+# a decision's quantity must be this factor away from its threshold (rank ratios,
 # the ZYZ sin(beta), guards): a target computes it with an error of a few eps times its
 # scale, far below a tenth of any threshold here (the rank tolerance is 8 max(rows, cols) eps)
 MARGIN = 10
@@ -174,50 +174,6 @@ def least_norm(A: list[list], b: list, tol: dict[str, float]) -> list | None:
     test: the emitted ``solve`` of the IK templates."""
     F = QR.of(transpose(A))
     return None if F.singular(tol) else F.solve(b)
-
-
-@dataclass
-class LU:
-    """LU with partial pivoting, P A = L U, as ``factor()`` in templates/c/closed_lu.jinja:
-    the pivot in column k is the first row of largest |entry| at or below k."""
-
-    a: list[list]
-    piv: list[int]
-    ratio: object          # min_k |pivot_k| / max |A|, what the pivot test compares
-
-    @classmethod
-    def of(cls, A: list[list]) -> LU:
-        a = [list(row) for row in A]
-        m = len(a)
-        scale = max(abs(x) for row in a for x in row)
-        piv, smallest = [], None
-        for k in range(m):
-            best = max(range(k, m), key=lambda i: (abs(a[i][k]), -i))
-            piv.append(best)
-            big = abs(a[best][k])
-            smallest = big if smallest is None or big < smallest else smallest
-            if not big > 0:
-                return cls(a, piv, mp.mpf(0))
-            a[k], a[best] = a[best], a[k]
-            for i in range(k + 1, m):
-                f = a[i][k] / a[k][k]
-                a[i][k] = f
-                for j in range(k + 1, m):
-                    a[i][j] -= f * a[k][j]
-        return cls(a, piv, smallest / scale if scale else mp.mpf(0))
-
-    def singular(self, pivot: dict[str, float]) -> bool:
-        return decide(self.ratio, pivot, "LU pivot ratio")
-
-    def solve(self, b: list) -> list:
-        x, a, m = list(b), self.a, len(self.a)
-        for k in range(m):
-            x[k], x[self.piv[k]] = x[self.piv[k]], x[k]
-        for i in range(1, m):
-            x[i] -= mp.fsum(a[i][k] * x[k] for k in range(i))
-        for i in range(m - 1, -1, -1):
-            x[i] = (x[i] - mp.fsum(a[i][k] * x[k] for k in range(i + 1, m))) / a[i][i]
-        return x
 
 
 def code(name: str) -> list:
@@ -470,21 +426,23 @@ def ik_clik(f: TemplateFunction, call: Caller, x: dict) -> list:
 
 
 # -- closed chains ----------------------------------------------------------------------------
-def _pivot(ctx: dict) -> dict[str, float]:
-    return {"double": ctx["pivot"], "float": ctx["pivot_float"]}
-
-
 def _square(call: Caller, name: str, x: dict, cols: int) -> list[list]:
     return rows_of(call(name, x)[0], cols)
 
 
+def kstar_qr(kstar: list[list]) -> QR:
+    """The pivoted QR of K*^T that decides the rank of K* and solves with it
+    (templates/c/closed_qr.jinja): ``.solve(b)`` is K*^-1 b."""
+    return QR.of(transpose(kstar))
+
+
 @register("closed_kstar_rcond")
 def closed_kstar_rcond(f: TemplateFunction, call: Caller, x: dict) -> list:
-    """1 / (|K*|_1 |K*^-1|_1), 0 when the LU pivot test finds K* singular."""
+    """1 / (|K*|_1 |K*^-1|_1), 0 when K* fails the rank test of the pivoted QR of K*^T."""
     m = len(x["phi"])
     A = _square(call, f.context["kstar"], x, m)
-    F = LU.of(A)
-    if F.singular(_pivot(f.context)):
+    F = kstar_qr(A)
+    if F.singular(_rank_tol(f, x)):
         return [[mp.mpf(0)]]
     inverse = transpose([F.solve([mp.mpf(int(i == c)) for i in range(m)]) for c in range(m)])
 
@@ -495,11 +453,12 @@ def closed_kstar_rcond(f: TemplateFunction, call: Caller, x: dict) -> list:
 
 @register("closed_jacobian_eq")
 def closed_jacobian_eq(f: TemplateFunction, call: Caller, x: dict) -> list:
-    """J - J* K*^-1 K and OK; zeros and SINGULAR where the LU pivot test fails."""
+    """J - J* K*^-1 K and OK; zeros and SINGULAR where K* fails the rank test (the caller's
+    tol in jacobian_eq_tol)."""
     ctx = f.context
     n, m = len(x["theta"]), len(x["phi"])
-    F = LU.of(_square(call, ctx["kstar"], x, m))
-    if F.singular(_pivot(ctx)):
+    F = kstar_qr(_square(call, ctx["kstar"], x, m))
+    if F.singular(_rank_tol(f, x)):
         return [zeros(6 * n), code("SINGULAR")]
     X = transpose([F.solve(col) for col in transpose(_square(call, ctx["K"], x, n))])
     J = _square(call, ctx["jacobian"], x, n)
@@ -515,9 +474,10 @@ def _far(value, threshold: float, what: str) -> None:
 
 
 def newton(ctx: dict, eta: Callable[[list], list], kstar: Callable[[list], list[list]],
-           guess: list) -> tuple[list, str]:
+           guess: list, rank_tol: dict[str, float] | None = None) -> tuple[list, str]:
     """(phi, status) of templates/<lang>/closed_solve_passive.jinja from ``guess``: Newton
-    steps by LU, halved until max |eta| decreases (up to 30 times); OK when max |eta| <= tol
+    steps by the pivoted QR of K*^T (SINGULAR when K* fails the rank test with
+    ``rank_tol``, default ``ctx["tol"]``), halved until max |eta| decreases (up to 30 times); OK when max |eta| <= tol
     or a full step is below step_tol (1 + max |phi|), then phi is polished to working
     precision (the target's last iterate is within tol |K*^-1| of it); NOT_CONVERGED after
     max_iter iterations, SINGULAR at a singular K*, with phi the guess.
@@ -527,7 +487,8 @@ def newton(ctx: dict, eta: Callable[[list], list], kstar: Callable[[list], list[
     1e6 tol all along (the mechanism does not assemble near the guess: Newton stalls at a
     local minimum of max |eta|, where a target's rounding moves the iterates about but cannot
     bring the norm down by six orders)."""
-    tol, pivot = ctx["tol"], _pivot(ctx)
+    tol = ctx["newton_tol"]
+    rank_tol = ctx["tol"] if rank_tol is None else rank_tol
 
     def norm(phi):
         return max(abs(v) for v in eta(phi))
@@ -542,8 +503,8 @@ def newton(ctx: dict, eta: Callable[[list], list], kstar: Callable[[list], list[
             return polish(eta, kstar, phi), "OK"
         if it == ctx["max_iter"]:
             break
-        F = LU.of(kstar(phi))
-        if F.singular(pivot):
+        F = kstar_qr(kstar(phi))
+        if F.singular(rank_tol):
             if it:
                 raise NoReference("K* singular on the Newton path")
             return list(guess), "SINGULAR"
@@ -574,7 +535,7 @@ def polish(eta, kstar, phi: list) -> list:
     """Newton from an iterate within tol of a root, to working precision."""
     floor = mp.mpf(10) ** (-(mp.dps - 5))
     for _ in range(20):
-        step = LU.of(kstar(phi)).solve([-v for v in eta(phi)])
+        step = kstar_qr(kstar(phi)).solve([-v for v in eta(phi)])
         phi = [p + s for p, s in zip(phi, step)]
         if max(abs(s) for s in step) <= floor * (1 + max(abs(p) for p in phi)):
             return phi
@@ -583,6 +544,8 @@ def polish(eta, kstar, phi: list) -> list:
 
 @register("closed_solve_passive")
 def closed_solve_passive(f: TemplateFunction, call: Caller, x: dict) -> list:
+    """Newton's (phi, status) from the guess x["phi"] (:func:`newton`); the caller's rank
+    tol in solve_passive_tol."""
     ctx = f.context
     m = len(x["phi"])
 
@@ -591,5 +554,5 @@ def closed_solve_passive(f: TemplateFunction, call: Caller, x: dict) -> list:
 
     def kstar(phi):
         return _square(call, ctx["kstar"], {**x, "phi": phi}, m)
-    phi, name = newton(ctx, eta, kstar, x["phi"])
+    phi, name = newton(ctx, eta, kstar, x["phi"], _rank_tol(f, x))
     return [phi, code(name)]

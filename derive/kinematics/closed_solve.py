@@ -2,7 +2,7 @@
 J_eq by a linear solve, and the finite-difference references the checks compare against.
 
 These are the reference the emitted code is verified against; they use numpy's LAPACK solves,
-so they are a second implementation, not a copy, of the emitted LU and Newton code.
+so they are a second implementation, not a copy, of the emitted QR and Newton code.
 """
 from __future__ import annotations
 

@@ -146,86 +146,133 @@ void delta_output_rotation(const double theta[DELTA_N], const double phi[DELTA_M
 double delta_kstar_rcond(const double theta[DELTA_N], const double phi[DELTA_M])
 {
     double A[DELTA_M * DELTA_M];
-    int piv[DELTA_M];
+    double A_beta[DELTA_M];
+    double A_r[DELTA_M];
+    int A_perm[DELTA_M];
+    double qv[DELTA_M];
+    double qw[DELTA_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double e[DELTA_M];
     double norm_a = 0.0;
     double norm_inv = 0.0;
     int c;
     delta_Kstar(theta, phi, A);
-    for (c = 0; c < DELTA_M; ++c) {
+    for (i = 0; i < DELTA_M; ++i) {
+        for (j = i + 1; j < DELTA_M; ++j) {
+            const double swap = A[i * DELTA_M + j];
+            A[i * DELTA_M + j] = A[j * DELTA_M + i];
+            A[j * DELTA_M + i] = swap;
+        }
+    }
+    /* |K*|_1, the largest column sum of K*: the largest row sum of A = K*^T */
+    for (i = 0; i < DELTA_M; ++i) {
         double sum = 0.0;
-        for (i = 0; i < DELTA_M; ++i) {
-            sum += A[i * DELTA_M + c] < 0.0 ? -A[i * DELTA_M + c] : A[i * DELTA_M + c];
+        for (j = 0; j < DELTA_M; ++j) {
+            sum += A[i * DELTA_M + j] < 0.0 ? -A[i * DELTA_M + j] : A[i * DELTA_M + j];
         }
         if (sum > norm_a) {
             norm_a = sum;
         }
     }
-    scale = 0.0;
-    for (i = 0; i < DELTA_M * DELTA_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < DELTA_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < DELTA_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < DELTA_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qj] * A[qi * DELTA_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < DELTA_M; ++qi) {
+                    const double x = A[qi * DELTA_M + qk];
+                    A[qi * DELTA_M + qk] = A[qi * DELTA_M + best];
+                    A[qi * DELTA_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * DELTA_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * DELTA_M + qk] -= alpha;
+            for (qi = qk; qi < DELTA_M; ++qi) {
+                vv += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < DELTA_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    A[qi * DELTA_M + qj] -= acc * A[qi * DELTA_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < DELTA_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
+            }
         }
     }
-    for (k = 0; k < DELTA_M; ++k) {
-        int best = k;
-        double big = A[k * DELTA_M + k] < 0.0 ? -A[k * DELTA_M + k] : A[k * DELTA_M + k];
-        for (i = k + 1; i < DELTA_M; ++i) {
-            const double a = A[i * DELTA_M + k] < 0.0 ? -A[i * DELTA_M + k] : A[i * DELTA_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            return 0.0;
-        }
-        if (best != k) {
-            for (j = 0; j < DELTA_M; ++j) {
-                const double swap = A[k * DELTA_M + j];
-                A[k * DELTA_M + j] = A[best * DELTA_M + j];
-                A[best * DELTA_M + j] = swap;
-            }
-        }
-        for (i = k + 1; i < DELTA_M; ++i) {
-            const double l = A[i * DELTA_M + k] / A[k * DELTA_M + k];
-            A[i * DELTA_M + k] = l;
-            for (j = k + 1; j < DELTA_M; ++j) {
-                A[i * DELTA_M + j] -= l * A[k * DELTA_M + j];
-            }
-        }
+    if (singular) {
+        return 0.0;
     }
     for (c = 0; c < DELTA_M; ++c) {
         double sum = 0.0;
         for (i = 0; i < DELTA_M; ++i) {
             e[i] = i == c ? 1.0 : 0.0;
         }
-        for (k = 0; k < DELTA_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = e[k * 1 + 0];
-                e[k * 1 + 0] = e[piv[k] * 1 + 0];
-                e[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < DELTA_M; ++i) {
+            qv[i] = e[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * DELTA_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = DELTA_M; qi < DELTA_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = DELTA_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    qw[qi] -= acc * A[qi * DELTA_M + qk];
+                }
             }
         }
-        for (i = 1; i < DELTA_M; ++i) {
-            double acc = e[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * DELTA_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc;
-        }
-        for (i = DELTA_M - 1; i >= 0; --i) {
-            double acc = e[i * 1 + 0];
-            for (k = i + 1; k < DELTA_M; ++k) {
-                acc -= A[i * DELTA_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc / A[i * DELTA_M + i];
+        for (i = 0; i < DELTA_M; ++i) {
+            e[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < DELTA_M; ++i) {
             sum += e[i] < 0.0 ? -e[i] : e[i];
@@ -240,14 +287,18 @@ double delta_kstar_rcond(const double theta[DELTA_N], const double phi[DELTA_M])
 int delta_jacobian_eq(const double theta[DELTA_N], const double phi[DELTA_M], double Jeq[6 * DELTA_N])
 {
     double A[DELTA_M * DELTA_M];
-    int piv[DELTA_M];
+    double A_beta[DELTA_M];
+    double A_r[DELTA_M];
+    int A_perm[DELTA_M];
+    double qv[DELTA_M];
+    double qw[DELTA_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double X[DELTA_M * DELTA_N];
     double Jp[6 * DELTA_M];
     int c;
+    int k;
     {
         int bad = 0;
         for (i = 0; i < DELTA_N; ++i) {
@@ -264,69 +315,286 @@ int delta_jacobian_eq(const double theta[DELTA_N], const double phi[DELTA_M], do
             return DELTA_NONFINITE;
         }
     }
-    delta_Kstar(theta, phi, A);
-    scale = 0.0;
-    for (i = 0; i < DELTA_M * DELTA_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
-        }
-    }
-    for (k = 0; k < DELTA_M; ++k) {
-        int best = k;
-        double big = A[k * DELTA_M + k] < 0.0 ? -A[k * DELTA_M + k] : A[k * DELTA_M + k];
-        for (i = k + 1; i < DELTA_M; ++i) {
-            const double a = A[i * DELTA_M + k] < 0.0 ? -A[i * DELTA_M + k] : A[i * DELTA_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            for (i = 0; i < 6*DELTA_N; ++i) {
-        Jeq[i] = 0.0;
-    }
 
-    return DELTA_SINGULAR;
+    delta_Kstar(theta, phi, A);
+    for (i = 0; i < DELTA_M; ++i) {
+        for (j = i + 1; j < DELTA_M; ++j) {
+            const double swap = A[i * DELTA_M + j];
+            A[i * DELTA_M + j] = A[j * DELTA_M + i];
+            A[j * DELTA_M + i] = swap;
         }
-        if (best != k) {
-            for (j = 0; j < DELTA_M; ++j) {
-                const double swap = A[k * DELTA_M + j];
-                A[k * DELTA_M + j] = A[best * DELTA_M + j];
-                A[best * DELTA_M + j] = swap;
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < DELTA_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < DELTA_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < DELTA_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qj] * A[qi * DELTA_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < DELTA_M; ++qi) {
+                    const double x = A[qi * DELTA_M + qk];
+                    A[qi * DELTA_M + qk] = A[qi * DELTA_M + best];
+                    A[qi * DELTA_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * DELTA_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * DELTA_M + qk] -= alpha;
+            for (qi = qk; qi < DELTA_M; ++qi) {
+                vv += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < DELTA_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    A[qi * DELTA_M + qj] -= acc * A[qi * DELTA_M + qk];
+                }
             }
         }
-        for (i = k + 1; i < DELTA_M; ++i) {
-            const double l = A[i * DELTA_M + k] / A[k * DELTA_M + k];
-            A[i * DELTA_M + k] = l;
-            for (j = k + 1; j < DELTA_M; ++j) {
-                A[i * DELTA_M + j] -= l * A[k * DELTA_M + j];
+        for (qk = 0; qk < DELTA_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
+    }
+    if (singular) {
+        for (i = 0; i < 6*DELTA_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return DELTA_SINGULAR;
     }
     delta_K(theta, phi, X);
     for (c = 0; c < DELTA_N; ++c) {
-        for (k = 0; k < DELTA_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = X[k * DELTA_N + c];
-                X[k * DELTA_N + c] = X[piv[k] * DELTA_N + c];
-                X[piv[k] * DELTA_N + c] = swap;
+        for (i = 0; i < DELTA_M; ++i) {
+            qv[i] = X[i * DELTA_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * DELTA_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = DELTA_M; qi < DELTA_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = DELTA_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    qw[qi] -= acc * A[qi * DELTA_M + qk];
+                }
             }
         }
-        for (i = 1; i < DELTA_M; ++i) {
-            double acc = X[i * DELTA_N + c];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * DELTA_M + k] * X[k * DELTA_N + c];
-            }
-            X[i * DELTA_N + c] = acc;
+        for (i = 0; i < DELTA_M; ++i) {
+            X[i * DELTA_N + c] = qw[i];
         }
-        for (i = DELTA_M - 1; i >= 0; --i) {
-            double acc = X[i * DELTA_N + c];
-            for (k = i + 1; k < DELTA_M; ++k) {
-                acc -= A[i * DELTA_M + k] * X[k * DELTA_N + c];
+    }
+    delta_jacobian(theta, phi, Jeq);
+    delta_jacobian_passive(theta, phi, Jp);
+    for (i = 0; i < 6; ++i) {
+        for (c = 0; c < DELTA_N; ++c) {
+            double acc = Jeq[i * DELTA_N + c];
+            for (k = 0; k < DELTA_M; ++k) {
+                acc -= Jp[i * DELTA_M + k] * X[k * DELTA_N + c];
             }
-            X[i * DELTA_N + c] = acc / A[i * DELTA_M + i];
+            Jeq[i * DELTA_N + c] = acc;
+        }
+    }
+    {
+        int bad = 0;
+        for (i = 0; i < 6*DELTA_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*DELTA_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return DELTA_NONFINITE;
+        }
+    }
+    return DELTA_OK;
+}
+
+int delta_jacobian_eq_tol(const double theta[DELTA_N], const double phi[DELTA_M], double tol, double Jeq[6 * DELTA_N])
+{
+    double A[DELTA_M * DELTA_M];
+    double A_beta[DELTA_M];
+    double A_r[DELTA_M];
+    int A_perm[DELTA_M];
+    double qv[DELTA_M];
+    double qw[DELTA_M];
+    int i;
+    int j;
+    int singular;
+    double X[DELTA_M * DELTA_N];
+    double Jp[6 * DELTA_M];
+    int c;
+    int k;
+    {
+        int bad = 0;
+        for (i = 0; i < DELTA_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            for (i = 0; i < 6*DELTA_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return DELTA_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        for (i = 0; i < 6*DELTA_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+
+        return DELTA_BAD_ARGUMENT;
+    }
+
+    delta_Kstar(theta, phi, A);
+    for (i = 0; i < DELTA_M; ++i) {
+        for (j = i + 1; j < DELTA_M; ++j) {
+            const double swap = A[i * DELTA_M + j];
+            A[i * DELTA_M + j] = A[j * DELTA_M + i];
+            A[j * DELTA_M + i] = swap;
+        }
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < DELTA_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < DELTA_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < DELTA_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qj] * A[qi * DELTA_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < DELTA_M; ++qi) {
+                    const double x = A[qi * DELTA_M + qk];
+                    A[qi * DELTA_M + qk] = A[qi * DELTA_M + best];
+                    A[qi * DELTA_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * DELTA_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * DELTA_M + qk] -= alpha;
+            for (qi = qk; qi < DELTA_M; ++qi) {
+                vv += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < DELTA_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    A[qi * DELTA_M + qj] -= acc * A[qi * DELTA_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < DELTA_M; ++qk) {
+            if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < 6*DELTA_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return DELTA_SINGULAR;
+    }
+    delta_K(theta, phi, X);
+    for (c = 0; c < DELTA_N; ++c) {
+        for (i = 0; i < DELTA_M; ++i) {
+            qv[i] = X[i * DELTA_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * DELTA_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = DELTA_M; qi < DELTA_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = DELTA_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    qw[qi] -= acc * A[qi * DELTA_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            X[i * DELTA_N + c] = qw[i];
         }
     }
     delta_jacobian(theta, phi, Jeq);
@@ -359,11 +627,14 @@ int delta_jacobian_eq(const double theta[DELTA_N], const double phi[DELTA_M], do
 int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
 {
     double A[DELTA_M * DELTA_M];
-    int piv[DELTA_M];
+    double A_beta[DELTA_M];
+    double A_r[DELTA_M];
+    int A_perm[DELTA_M];
+    double qv[DELTA_M];
+    double qw[DELTA_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double eta[DELTA_M];
     double step[DELTA_M];
     double trial[DELTA_M];
@@ -406,69 +677,318 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
             break;
         }
         delta_Kstar(theta, phi, A);
-        scale = 0.0;
-        for (i = 0; i < DELTA_M * DELTA_M; ++i) {
-            const double a = A[i] < 0.0 ? -A[i] : A[i];
-            if (a > scale) {
-                scale = a;
+        for (i = 0; i < DELTA_M; ++i) {
+            for (j = i + 1; j < DELTA_M; ++j) {
+                const double swap = A[i * DELTA_M + j];
+                A[i * DELTA_M + j] = A[j * DELTA_M + i];
+                A[j * DELTA_M + i] = swap;
             }
         }
-        for (k = 0; k < DELTA_M; ++k) {
-            int best = k;
-            double big = A[k * DELTA_M + k] < 0.0 ? -A[k * DELTA_M + k] : A[k * DELTA_M + k];
-            for (i = k + 1; i < DELTA_M; ++i) {
-                const double a = A[i * DELTA_M + k] < 0.0 ? -A[i * DELTA_M + k] : A[i * DELTA_M + k];
-                if (a > big) {
-                    big = a;
-                    best = i;
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < DELTA_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < DELTA_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < DELTA_M; ++qi) {
+                        acc += A[qi * DELTA_M + qj] * A[qi * DELTA_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < DELTA_M; ++qi) {
+                        const double x = A[qi * DELTA_M + qk];
+                        A[qi * DELTA_M + qk] = A[qi * DELTA_M + best];
+                        A[qi * DELTA_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * DELTA_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * DELTA_M + qk] -= alpha;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    vv += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < DELTA_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < DELTA_M; ++qi) {
+                        acc += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < DELTA_M; ++qi) {
+                        A[qi * DELTA_M + qj] -= acc * A[qi * DELTA_M + qk];
+                    }
                 }
             }
-            piv[k] = best;
-            if (!(big > 1e-12 * scale)) {
-                status = DELTA_SINGULAR;
-                break;
-            }
-            if (best != k) {
-                for (j = 0; j < DELTA_M; ++j) {
-                    const double swap = A[k * DELTA_M + j];
-                    A[k * DELTA_M + j] = A[best * DELTA_M + j];
-                    A[best * DELTA_M + j] = swap;
-                }
-            }
-            for (i = k + 1; i < DELTA_M; ++i) {
-                const double l = A[i * DELTA_M + k] / A[k * DELTA_M + k];
-                A[i * DELTA_M + k] = l;
-                for (j = k + 1; j < DELTA_M; ++j) {
-                    A[i * DELTA_M + j] -= l * A[k * DELTA_M + j];
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                    singular = 1;
                 }
             }
         }
-        if (status) {
+        if (singular) {
+            status = DELTA_SINGULAR;
             break;
         }
         for (i = 0; i < DELTA_M; ++i) {
             step[i] = -eta[i];
         }
-        for (k = 0; k < DELTA_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = step[k * 1 + 0];
-                step[k * 1 + 0] = step[piv[k] * 1 + 0];
-                step[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < DELTA_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * DELTA_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = DELTA_M; qi < DELTA_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = DELTA_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    qw[qi] -= acc * A[qi * DELTA_M + qk];
+                }
             }
         }
-        for (i = 1; i < DELTA_M; ++i) {
-            double acc = step[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * DELTA_M + k] * step[k * 1 + 0];
-            }
-            step[i * 1 + 0] = acc;
+        for (i = 0; i < DELTA_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
-        for (i = DELTA_M - 1; i >= 0; --i) {
-            double acc = step[i * 1 + 0];
-            for (k = i + 1; k < DELTA_M; ++k) {
-                acc -= A[i * DELTA_M + k] * step[k * 1 + 0];
+        for (i = 0; i < DELTA_M; ++i) {
+            const double a = step[i] < 0.0 ? -step[i] : step[i];
+            const double b = phi[i] < 0.0 ? -phi[i] : phi[i];
+            big_step = a > big_step ? a : big_step;
+            big_phi = b > big_phi ? b : big_phi;
+        }
+        if (big_step <= 1.7763568394002505e-15 * (1.0 + big_phi)) {
+            for (i = 0; i < DELTA_M; ++i) {
+                phi[i] += step[i];
             }
-            step[i * 1 + 0] = acc / A[i * DELTA_M + i];
+            break;
+        }
+        for (h = 0; h < 31; ++h) {
+            for (i = 0; i < DELTA_M; ++i) {
+                trial[i] = phi[i] + t * step[i];
+            }
+            delta_constraints(theta, trial, eta);
+            r = 0.0;
+            for (i = 0; i < DELTA_M; ++i) {
+                const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+                r = (a > r || a != a) ? a : r;
+            }
+            if (r < norm || t < 1e-09) {
+                break;
+            }
+            t *= 0.5;
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            phi[i] = trial[i];
+        }
+        norm = r;
+    }
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < DELTA_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = DELTA_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < DELTA_M; ++i) {
+            phi[i] = guess[i];
+        }
+    }
+    return status;
+}
+
+int delta_solve_passive_tol(const double theta[DELTA_N], double phi[DELTA_M], double tol)
+{
+    double A[DELTA_M * DELTA_M];
+    double A_beta[DELTA_M];
+    double A_r[DELTA_M];
+    int A_perm[DELTA_M];
+    double qv[DELTA_M];
+    double qw[DELTA_M];
+    int i;
+    int j;
+    int singular;
+    double eta[DELTA_M];
+    double step[DELTA_M];
+    double trial[DELTA_M];
+    double guess[DELTA_M];
+    double norm = 0.0;
+    int status = 0;
+    int it;
+    int h;
+    {
+        int bad = 0;
+        for (i = 0; i < DELTA_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            
+            return DELTA_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        return DELTA_BAD_ARGUMENT;
+    }
+    for (i = 0; i < DELTA_M; ++i) {
+        guess[i] = phi[i];
+    }
+    delta_constraints(theta, phi, eta);
+    for (i = 0; i < DELTA_M; ++i) {
+        const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+        norm = (a > norm || a != a) ? a : norm;
+    }
+    for (it = 0; ; ++it) {
+        double t = 1.0;
+        double r = 0.0;
+        double big_step = 0.0;
+        double big_phi = 0.0;
+        if (norm <= 1e-12) {
+            break;
+        }
+        if (norm != norm || it == 50) {
+            status = DELTA_NOT_CONVERGED;
+            break;
+        }
+        delta_Kstar(theta, phi, A);
+        for (i = 0; i < DELTA_M; ++i) {
+            for (j = i + 1; j < DELTA_M; ++j) {
+                const double swap = A[i * DELTA_M + j];
+                A[i * DELTA_M + j] = A[j * DELTA_M + i];
+                A[j * DELTA_M + i] = swap;
+            }
+        }
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < DELTA_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < DELTA_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < DELTA_M; ++qi) {
+                        acc += A[qi * DELTA_M + qj] * A[qi * DELTA_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < DELTA_M; ++qi) {
+                        const double x = A[qi * DELTA_M + qk];
+                        A[qi * DELTA_M + qk] = A[qi * DELTA_M + best];
+                        A[qi * DELTA_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * DELTA_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * DELTA_M + qk] -= alpha;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    vv += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < DELTA_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < DELTA_M; ++qi) {
+                        acc += A[qi * DELTA_M + qk] * A[qi * DELTA_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < DELTA_M; ++qi) {
+                        A[qi * DELTA_M + qj] -= acc * A[qi * DELTA_M + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            status = DELTA_SINGULAR;
+            break;
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            step[i] = -eta[i];
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < DELTA_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * DELTA_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = DELTA_M; qi < DELTA_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = DELTA_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    acc += A[qi * DELTA_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < DELTA_M; ++qi) {
+                    qw[qi] -= acc * A[qi * DELTA_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < DELTA_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < DELTA_M; ++i) {
             const double a = step[i] < 0.0 ? -step[i] : step[i];

@@ -18,7 +18,7 @@
  *   give finite outputs
  * scalar: double
  * geometry: baked in (rb = 0.2, rp = 0.05, la = 0.2, lb = 0.5)
- * libm: cos, sin: every function the code calls ("isfinite" is the
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
  *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
@@ -31,24 +31,26 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function arrays  bound
- *   delta_constraints           0    224
- *   delta_K                     0    200
- *   delta_Kstar                 0    208
- *   delta_jacobian              0    128
- *   delta_jacobian_passive      0    128
- *   delta_output_point          0    128
- *   delta_output_rotation       0    128
- *   delta_kstar_rcond         108    560
- *   delta_jacobian_eq         300    744
- *   delta_solve_passive       180    700
+ *   delta_constraints            0    224
+ *   delta_K                      0    200
+ *   delta_Kstar                  0    208
+ *   delta_jacobian               0    128
+ *   delta_jacobian_passive       0    128
+ *   delta_output_point           0    128
+ *   delta_output_rotation        0    128
+ *   delta_kstar_rcond          204    680
+ *   delta_jacobian_eq          396    868
+ *   delta_jacobian_eq_tol      396    876
+ *   delta_solve_passive        276    820
+ *   delta_solve_passive_tol    276    828
  * ops (as printed, before compiler optimisation):
- *   delta_constraints      16 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
- *   delta_K                10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
- *   delta_Kstar            11 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
- *   delta_jacobian         0 mul, 0 add, 0 div, 0 neg
- *   delta_jacobian_passive 0 mul, 0 add, 0 div, 0 neg
- *   delta_output_point     0 mul, 0 add, 0 div, 0 neg
- *   delta_output_rotation  0 mul, 0 add, 0 div, 0 neg
+ *   delta_constraints       16 mul, 18 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   delta_K                 10 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   delta_Kstar             11 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   delta_jacobian          0 mul, 0 add, 0 div, 0 neg
+ *   delta_jacobian_passive  0 mul, 0 add, 0 div, 0 neg
+ *   delta_output_point      0 mul, 0 add, 0 div, 0 neg
+ *   delta_output_rotation   0 mul, 0 add, 0 div, 0 neg
  */
 #ifndef DELTA_H
 #define DELTA_H
@@ -134,9 +136,10 @@ void delta_output_point(const double theta[DELTA_N], const double phi[DELTA_M], 
 void delta_output_rotation(const double theta[DELTA_N], const double phi[DELTA_M], double R[9]);
 
 /*
- * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from one LU
- * factorization and M solves; 0 when a pivot vanishes. Small values warn of a gain
- * singularity.
+ * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from the
+ * pivoted QR of K*^T and M solves; 0 when K* is rank-deficient (rank test: pivoted QR of
+ * K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol =
+ * 5.33e-15, float builds 2.86e-06)). Small values warn of a gain singularity.
  *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
  *   returns: reciprocal condition number
@@ -145,30 +148,67 @@ double delta_kstar_rcond(const double theta[DELTA_N], const double phi[DELTA_M])
 
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
- * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
- * below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
- * or result, with Jeq = 0 on either; Python returns (Jeq, status).
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status); rank test:
+ * pivoted QR of K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol
+ * sigma_max; tol = 5.33e-15, float builds 2.86e-06).
  *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
  *   Jeq[6*DELTA_N] (out): row-major 6xN, twist [v; w]
- *   returns: 0 ok; 1 K* numerically singular; 3 non-finite input or result
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
 int delta_jacobian_eq(const double theta[DELTA_N], const double phi[DELTA_M], double Jeq[6 * DELTA_N]);
 
 /*
+ * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status). As jacobian_eq
+ * with the caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted
+ * QR of K*^T (jacobian_eq uses tol = 5.33e-15, float 2.86e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
+ *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   Jeq[6*DELTA_N] (out): row-major 6xN, twist [v; w]
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int delta_jacobian_eq_tol(const double theta[DELTA_N], const double phi[DELTA_M], double tol, double Jeq[6 * DELTA_N]);
+
+/*
  * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
  * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
- * step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
- * max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
- * (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
- * (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
+ * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15,
+ * float builds 2.86e-06).
  *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
  *   phi[DELTA_M] (in/out): the solution
- *   returns: 0 converged; 1 K* numerically singular; 2 no convergence; 3 non-finite input or solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE; derive.codegen.status)
  */
 int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M]);
+
+/*
+ * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
+ * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess. As solve_passive with the
+ * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
+ * K*^T (solve_passive uses tol = 5.33e-15, float 2.86e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
+ *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   phi[DELTA_M] (in/out): the solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int delta_solve_passive_tol(const double theta[DELTA_N], double phi[DELTA_M], double tol);
 
 #ifdef __cplusplus
 }

@@ -130,86 +130,133 @@ void five_bar_output_point(const double theta[FIVE_BAR_N], const double phi[FIVE
 double five_bar_kstar_rcond(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M])
 {
     double A[FIVE_BAR_M * FIVE_BAR_M];
-    int piv[FIVE_BAR_M];
+    double A_beta[FIVE_BAR_M];
+    double A_r[FIVE_BAR_M];
+    int A_perm[FIVE_BAR_M];
+    double qv[FIVE_BAR_M];
+    double qw[FIVE_BAR_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double e[FIVE_BAR_M];
     double norm_a = 0.0;
     double norm_inv = 0.0;
     int c;
     five_bar_Kstar(theta, phi, A);
-    for (c = 0; c < FIVE_BAR_M; ++c) {
+    for (i = 0; i < FIVE_BAR_M; ++i) {
+        for (j = i + 1; j < FIVE_BAR_M; ++j) {
+            const double swap = A[i * FIVE_BAR_M + j];
+            A[i * FIVE_BAR_M + j] = A[j * FIVE_BAR_M + i];
+            A[j * FIVE_BAR_M + i] = swap;
+        }
+    }
+    /* |K*|_1, the largest column sum of K*: the largest row sum of A = K*^T */
+    for (i = 0; i < FIVE_BAR_M; ++i) {
         double sum = 0.0;
-        for (i = 0; i < FIVE_BAR_M; ++i) {
-            sum += A[i * FIVE_BAR_M + c] < 0.0 ? -A[i * FIVE_BAR_M + c] : A[i * FIVE_BAR_M + c];
+        for (j = 0; j < FIVE_BAR_M; ++j) {
+            sum += A[i * FIVE_BAR_M + j] < 0.0 ? -A[i * FIVE_BAR_M + j] : A[i * FIVE_BAR_M + j];
         }
         if (sum > norm_a) {
             norm_a = sum;
         }
     }
-    scale = 0.0;
-    for (i = 0; i < FIVE_BAR_M * FIVE_BAR_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < FIVE_BAR_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < FIVE_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qj] * A[qi * FIVE_BAR_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < FIVE_BAR_M; ++qi) {
+                    const double x = A[qi * FIVE_BAR_M + qk];
+                    A[qi * FIVE_BAR_M + qk] = A[qi * FIVE_BAR_M + best];
+                    A[qi * FIVE_BAR_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * FIVE_BAR_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * FIVE_BAR_M + qk] -= alpha;
+            for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                vv += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < FIVE_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    A[qi * FIVE_BAR_M + qj] -= acc * A[qi * FIVE_BAR_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 3.552713678800501e-15 * fabs(A_r[0]))) {
+                singular = 1;
+            }
         }
     }
-    for (k = 0; k < FIVE_BAR_M; ++k) {
-        int best = k;
-        double big = A[k * FIVE_BAR_M + k] < 0.0 ? -A[k * FIVE_BAR_M + k] : A[k * FIVE_BAR_M + k];
-        for (i = k + 1; i < FIVE_BAR_M; ++i) {
-            const double a = A[i * FIVE_BAR_M + k] < 0.0 ? -A[i * FIVE_BAR_M + k] : A[i * FIVE_BAR_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            return 0.0;
-        }
-        if (best != k) {
-            for (j = 0; j < FIVE_BAR_M; ++j) {
-                const double swap = A[k * FIVE_BAR_M + j];
-                A[k * FIVE_BAR_M + j] = A[best * FIVE_BAR_M + j];
-                A[best * FIVE_BAR_M + j] = swap;
-            }
-        }
-        for (i = k + 1; i < FIVE_BAR_M; ++i) {
-            const double l = A[i * FIVE_BAR_M + k] / A[k * FIVE_BAR_M + k];
-            A[i * FIVE_BAR_M + k] = l;
-            for (j = k + 1; j < FIVE_BAR_M; ++j) {
-                A[i * FIVE_BAR_M + j] -= l * A[k * FIVE_BAR_M + j];
-            }
-        }
+    if (singular) {
+        return 0.0;
     }
     for (c = 0; c < FIVE_BAR_M; ++c) {
         double sum = 0.0;
         for (i = 0; i < FIVE_BAR_M; ++i) {
             e[i] = i == c ? 1.0 : 0.0;
         }
-        for (k = 0; k < FIVE_BAR_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = e[k * 1 + 0];
-                e[k * 1 + 0] = e[piv[k] * 1 + 0];
-                e[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            qv[i] = e[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FIVE_BAR_M; qi < FIVE_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FIVE_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FIVE_BAR_M + qk];
+                }
             }
         }
-        for (i = 1; i < FIVE_BAR_M; ++i) {
-            double acc = e[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * FIVE_BAR_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc;
-        }
-        for (i = FIVE_BAR_M - 1; i >= 0; --i) {
-            double acc = e[i * 1 + 0];
-            for (k = i + 1; k < FIVE_BAR_M; ++k) {
-                acc -= A[i * FIVE_BAR_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc / A[i * FIVE_BAR_M + i];
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            e[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < FIVE_BAR_M; ++i) {
             sum += e[i] < 0.0 ? -e[i] : e[i];
@@ -224,14 +271,18 @@ double five_bar_kstar_rcond(const double theta[FIVE_BAR_N], const double phi[FIV
 int five_bar_jacobian_eq(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Jeq[6 * FIVE_BAR_N])
 {
     double A[FIVE_BAR_M * FIVE_BAR_M];
-    int piv[FIVE_BAR_M];
+    double A_beta[FIVE_BAR_M];
+    double A_r[FIVE_BAR_M];
+    int A_perm[FIVE_BAR_M];
+    double qv[FIVE_BAR_M];
+    double qw[FIVE_BAR_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double X[FIVE_BAR_M * FIVE_BAR_N];
     double Jp[6 * FIVE_BAR_M];
     int c;
+    int k;
     {
         int bad = 0;
         for (i = 0; i < FIVE_BAR_N; ++i) {
@@ -248,69 +299,286 @@ int five_bar_jacobian_eq(const double theta[FIVE_BAR_N], const double phi[FIVE_B
             return FIVE_BAR_NONFINITE;
         }
     }
-    five_bar_Kstar(theta, phi, A);
-    scale = 0.0;
-    for (i = 0; i < FIVE_BAR_M * FIVE_BAR_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
-        }
-    }
-    for (k = 0; k < FIVE_BAR_M; ++k) {
-        int best = k;
-        double big = A[k * FIVE_BAR_M + k] < 0.0 ? -A[k * FIVE_BAR_M + k] : A[k * FIVE_BAR_M + k];
-        for (i = k + 1; i < FIVE_BAR_M; ++i) {
-            const double a = A[i * FIVE_BAR_M + k] < 0.0 ? -A[i * FIVE_BAR_M + k] : A[i * FIVE_BAR_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            for (i = 0; i < 6*FIVE_BAR_N; ++i) {
-        Jeq[i] = 0.0;
-    }
 
-    return FIVE_BAR_SINGULAR;
+    five_bar_Kstar(theta, phi, A);
+    for (i = 0; i < FIVE_BAR_M; ++i) {
+        for (j = i + 1; j < FIVE_BAR_M; ++j) {
+            const double swap = A[i * FIVE_BAR_M + j];
+            A[i * FIVE_BAR_M + j] = A[j * FIVE_BAR_M + i];
+            A[j * FIVE_BAR_M + i] = swap;
         }
-        if (best != k) {
-            for (j = 0; j < FIVE_BAR_M; ++j) {
-                const double swap = A[k * FIVE_BAR_M + j];
-                A[k * FIVE_BAR_M + j] = A[best * FIVE_BAR_M + j];
-                A[best * FIVE_BAR_M + j] = swap;
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < FIVE_BAR_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < FIVE_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qj] * A[qi * FIVE_BAR_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < FIVE_BAR_M; ++qi) {
+                    const double x = A[qi * FIVE_BAR_M + qk];
+                    A[qi * FIVE_BAR_M + qk] = A[qi * FIVE_BAR_M + best];
+                    A[qi * FIVE_BAR_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * FIVE_BAR_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * FIVE_BAR_M + qk] -= alpha;
+            for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                vv += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < FIVE_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    A[qi * FIVE_BAR_M + qj] -= acc * A[qi * FIVE_BAR_M + qk];
+                }
             }
         }
-        for (i = k + 1; i < FIVE_BAR_M; ++i) {
-            const double l = A[i * FIVE_BAR_M + k] / A[k * FIVE_BAR_M + k];
-            A[i * FIVE_BAR_M + k] = l;
-            for (j = k + 1; j < FIVE_BAR_M; ++j) {
-                A[i * FIVE_BAR_M + j] -= l * A[k * FIVE_BAR_M + j];
+        for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 3.552713678800501e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
+    }
+    if (singular) {
+        for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return FIVE_BAR_SINGULAR;
     }
     five_bar_K(theta, phi, X);
     for (c = 0; c < FIVE_BAR_N; ++c) {
-        for (k = 0; k < FIVE_BAR_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = X[k * FIVE_BAR_N + c];
-                X[k * FIVE_BAR_N + c] = X[piv[k] * FIVE_BAR_N + c];
-                X[piv[k] * FIVE_BAR_N + c] = swap;
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            qv[i] = X[i * FIVE_BAR_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FIVE_BAR_M; qi < FIVE_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FIVE_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FIVE_BAR_M + qk];
+                }
             }
         }
-        for (i = 1; i < FIVE_BAR_M; ++i) {
-            double acc = X[i * FIVE_BAR_N + c];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * FIVE_BAR_M + k] * X[k * FIVE_BAR_N + c];
-            }
-            X[i * FIVE_BAR_N + c] = acc;
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            X[i * FIVE_BAR_N + c] = qw[i];
         }
-        for (i = FIVE_BAR_M - 1; i >= 0; --i) {
-            double acc = X[i * FIVE_BAR_N + c];
-            for (k = i + 1; k < FIVE_BAR_M; ++k) {
-                acc -= A[i * FIVE_BAR_M + k] * X[k * FIVE_BAR_N + c];
+    }
+    five_bar_jacobian(theta, phi, Jeq);
+    five_bar_jacobian_passive(theta, phi, Jp);
+    for (i = 0; i < 6; ++i) {
+        for (c = 0; c < FIVE_BAR_N; ++c) {
+            double acc = Jeq[i * FIVE_BAR_N + c];
+            for (k = 0; k < FIVE_BAR_M; ++k) {
+                acc -= Jp[i * FIVE_BAR_M + k] * X[k * FIVE_BAR_N + c];
             }
-            X[i * FIVE_BAR_N + c] = acc / A[i * FIVE_BAR_M + i];
+            Jeq[i * FIVE_BAR_N + c] = acc;
+        }
+    }
+    {
+        int bad = 0;
+        for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return FIVE_BAR_NONFINITE;
+        }
+    }
+    return FIVE_BAR_OK;
+}
+
+int five_bar_jacobian_eq_tol(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double tol, double Jeq[6 * FIVE_BAR_N])
+{
+    double A[FIVE_BAR_M * FIVE_BAR_M];
+    double A_beta[FIVE_BAR_M];
+    double A_r[FIVE_BAR_M];
+    int A_perm[FIVE_BAR_M];
+    double qv[FIVE_BAR_M];
+    double qw[FIVE_BAR_M];
+    int i;
+    int j;
+    int singular;
+    double X[FIVE_BAR_M * FIVE_BAR_N];
+    double Jp[6 * FIVE_BAR_M];
+    int c;
+    int k;
+    {
+        int bad = 0;
+        for (i = 0; i < FIVE_BAR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return FIVE_BAR_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+
+        return FIVE_BAR_BAD_ARGUMENT;
+    }
+
+    five_bar_Kstar(theta, phi, A);
+    for (i = 0; i < FIVE_BAR_M; ++i) {
+        for (j = i + 1; j < FIVE_BAR_M; ++j) {
+            const double swap = A[i * FIVE_BAR_M + j];
+            A[i * FIVE_BAR_M + j] = A[j * FIVE_BAR_M + i];
+            A[j * FIVE_BAR_M + i] = swap;
+        }
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < FIVE_BAR_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < FIVE_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qj] * A[qi * FIVE_BAR_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < FIVE_BAR_M; ++qi) {
+                    const double x = A[qi * FIVE_BAR_M + qk];
+                    A[qi * FIVE_BAR_M + qk] = A[qi * FIVE_BAR_M + best];
+                    A[qi * FIVE_BAR_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * FIVE_BAR_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * FIVE_BAR_M + qk] -= alpha;
+            for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                vv += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < FIVE_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    A[qi * FIVE_BAR_M + qj] -= acc * A[qi * FIVE_BAR_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+            if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < 6*FIVE_BAR_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return FIVE_BAR_SINGULAR;
+    }
+    five_bar_K(theta, phi, X);
+    for (c = 0; c < FIVE_BAR_N; ++c) {
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            qv[i] = X[i * FIVE_BAR_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FIVE_BAR_M; qi < FIVE_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FIVE_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FIVE_BAR_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            X[i * FIVE_BAR_N + c] = qw[i];
         }
     }
     five_bar_jacobian(theta, phi, Jeq);
@@ -343,11 +611,14 @@ int five_bar_jacobian_eq(const double theta[FIVE_BAR_N], const double phi[FIVE_B
 int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M])
 {
     double A[FIVE_BAR_M * FIVE_BAR_M];
-    int piv[FIVE_BAR_M];
+    double A_beta[FIVE_BAR_M];
+    double A_r[FIVE_BAR_M];
+    int A_perm[FIVE_BAR_M];
+    double qv[FIVE_BAR_M];
+    double qw[FIVE_BAR_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double eta[FIVE_BAR_M];
     double step[FIVE_BAR_M];
     double trial[FIVE_BAR_M];
@@ -390,69 +661,318 @@ int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M
             break;
         }
         five_bar_Kstar(theta, phi, A);
-        scale = 0.0;
-        for (i = 0; i < FIVE_BAR_M * FIVE_BAR_M; ++i) {
-            const double a = A[i] < 0.0 ? -A[i] : A[i];
-            if (a > scale) {
-                scale = a;
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            for (j = i + 1; j < FIVE_BAR_M; ++j) {
+                const double swap = A[i * FIVE_BAR_M + j];
+                A[i * FIVE_BAR_M + j] = A[j * FIVE_BAR_M + i];
+                A[j * FIVE_BAR_M + i] = swap;
             }
         }
-        for (k = 0; k < FIVE_BAR_M; ++k) {
-            int best = k;
-            double big = A[k * FIVE_BAR_M + k] < 0.0 ? -A[k * FIVE_BAR_M + k] : A[k * FIVE_BAR_M + k];
-            for (i = k + 1; i < FIVE_BAR_M; ++i) {
-                const double a = A[i * FIVE_BAR_M + k] < 0.0 ? -A[i * FIVE_BAR_M + k] : A[i * FIVE_BAR_M + k];
-                if (a > big) {
-                    big = a;
-                    best = i;
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < FIVE_BAR_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < FIVE_BAR_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                        acc += A[qi * FIVE_BAR_M + qj] * A[qi * FIVE_BAR_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < FIVE_BAR_M; ++qi) {
+                        const double x = A[qi * FIVE_BAR_M + qk];
+                        A[qi * FIVE_BAR_M + qk] = A[qi * FIVE_BAR_M + best];
+                        A[qi * FIVE_BAR_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * FIVE_BAR_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * FIVE_BAR_M + qk] -= alpha;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    vv += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < FIVE_BAR_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                        acc += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                        A[qi * FIVE_BAR_M + qj] -= acc * A[qi * FIVE_BAR_M + qk];
+                    }
                 }
             }
-            piv[k] = best;
-            if (!(big > 1e-12 * scale)) {
-                status = FIVE_BAR_SINGULAR;
-                break;
-            }
-            if (best != k) {
-                for (j = 0; j < FIVE_BAR_M; ++j) {
-                    const double swap = A[k * FIVE_BAR_M + j];
-                    A[k * FIVE_BAR_M + j] = A[best * FIVE_BAR_M + j];
-                    A[best * FIVE_BAR_M + j] = swap;
-                }
-            }
-            for (i = k + 1; i < FIVE_BAR_M; ++i) {
-                const double l = A[i * FIVE_BAR_M + k] / A[k * FIVE_BAR_M + k];
-                A[i * FIVE_BAR_M + k] = l;
-                for (j = k + 1; j < FIVE_BAR_M; ++j) {
-                    A[i * FIVE_BAR_M + j] -= l * A[k * FIVE_BAR_M + j];
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                if (!(fabs(A_r[qk]) > 3.552713678800501e-15 * fabs(A_r[0]))) {
+                    singular = 1;
                 }
             }
         }
-        if (status) {
+        if (singular) {
+            status = FIVE_BAR_SINGULAR;
             break;
         }
         for (i = 0; i < FIVE_BAR_M; ++i) {
             step[i] = -eta[i];
         }
-        for (k = 0; k < FIVE_BAR_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = step[k * 1 + 0];
-                step[k * 1 + 0] = step[piv[k] * 1 + 0];
-                step[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FIVE_BAR_M; qi < FIVE_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FIVE_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FIVE_BAR_M + qk];
+                }
             }
         }
-        for (i = 1; i < FIVE_BAR_M; ++i) {
-            double acc = step[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * FIVE_BAR_M + k] * step[k * 1 + 0];
-            }
-            step[i * 1 + 0] = acc;
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
-        for (i = FIVE_BAR_M - 1; i >= 0; --i) {
-            double acc = step[i * 1 + 0];
-            for (k = i + 1; k < FIVE_BAR_M; ++k) {
-                acc -= A[i * FIVE_BAR_M + k] * step[k * 1 + 0];
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            const double a = step[i] < 0.0 ? -step[i] : step[i];
+            const double b = phi[i] < 0.0 ? -phi[i] : phi[i];
+            big_step = a > big_step ? a : big_step;
+            big_phi = b > big_phi ? b : big_phi;
+        }
+        if (big_step <= 1.7763568394002505e-15 * (1.0 + big_phi)) {
+            for (i = 0; i < FIVE_BAR_M; ++i) {
+                phi[i] += step[i];
             }
-            step[i * 1 + 0] = acc / A[i * FIVE_BAR_M + i];
+            break;
+        }
+        for (h = 0; h < 31; ++h) {
+            for (i = 0; i < FIVE_BAR_M; ++i) {
+                trial[i] = phi[i] + t * step[i];
+            }
+            five_bar_constraints(theta, trial, eta);
+            r = 0.0;
+            for (i = 0; i < FIVE_BAR_M; ++i) {
+                const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+                r = (a > r || a != a) ? a : r;
+            }
+            if (r < norm || t < 1e-09) {
+                break;
+            }
+            t *= 0.5;
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            phi[i] = trial[i];
+        }
+        norm = r;
+    }
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = FIVE_BAR_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            phi[i] = guess[i];
+        }
+    }
+    return status;
+}
+
+int five_bar_solve_passive_tol(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M], double tol)
+{
+    double A[FIVE_BAR_M * FIVE_BAR_M];
+    double A_beta[FIVE_BAR_M];
+    double A_r[FIVE_BAR_M];
+    int A_perm[FIVE_BAR_M];
+    double qv[FIVE_BAR_M];
+    double qw[FIVE_BAR_M];
+    int i;
+    int j;
+    int singular;
+    double eta[FIVE_BAR_M];
+    double step[FIVE_BAR_M];
+    double trial[FIVE_BAR_M];
+    double guess[FIVE_BAR_M];
+    double norm = 0.0;
+    int status = 0;
+    int it;
+    int h;
+    {
+        int bad = 0;
+        for (i = 0; i < FIVE_BAR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            
+            return FIVE_BAR_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        return FIVE_BAR_BAD_ARGUMENT;
+    }
+    for (i = 0; i < FIVE_BAR_M; ++i) {
+        guess[i] = phi[i];
+    }
+    five_bar_constraints(theta, phi, eta);
+    for (i = 0; i < FIVE_BAR_M; ++i) {
+        const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+        norm = (a > norm || a != a) ? a : norm;
+    }
+    for (it = 0; ; ++it) {
+        double t = 1.0;
+        double r = 0.0;
+        double big_step = 0.0;
+        double big_phi = 0.0;
+        if (norm <= 1e-12) {
+            break;
+        }
+        if (norm != norm || it == 50) {
+            status = FIVE_BAR_NOT_CONVERGED;
+            break;
+        }
+        five_bar_Kstar(theta, phi, A);
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            for (j = i + 1; j < FIVE_BAR_M; ++j) {
+                const double swap = A[i * FIVE_BAR_M + j];
+                A[i * FIVE_BAR_M + j] = A[j * FIVE_BAR_M + i];
+                A[j * FIVE_BAR_M + i] = swap;
+            }
+        }
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < FIVE_BAR_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < FIVE_BAR_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                        acc += A[qi * FIVE_BAR_M + qj] * A[qi * FIVE_BAR_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < FIVE_BAR_M; ++qi) {
+                        const double x = A[qi * FIVE_BAR_M + qk];
+                        A[qi * FIVE_BAR_M + qk] = A[qi * FIVE_BAR_M + best];
+                        A[qi * FIVE_BAR_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * FIVE_BAR_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * FIVE_BAR_M + qk] -= alpha;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    vv += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < FIVE_BAR_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                        acc += A[qi * FIVE_BAR_M + qk] * A[qi * FIVE_BAR_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                        A[qi * FIVE_BAR_M + qj] -= acc * A[qi * FIVE_BAR_M + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            status = FIVE_BAR_SINGULAR;
+            break;
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            step[i] = -eta[i];
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FIVE_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FIVE_BAR_M; qi < FIVE_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FIVE_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    acc += A[qi * FIVE_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FIVE_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FIVE_BAR_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < FIVE_BAR_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < FIVE_BAR_M; ++i) {
             const double a = step[i] < 0.0 ? -step[i] : step[i];

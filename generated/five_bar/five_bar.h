@@ -19,7 +19,7 @@
  *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (d = 0.3, l1 = 0.25, l2 = 0.35)
- * libm: cos, sin: every function the code calls ("isfinite" is the
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
  *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
@@ -31,23 +31,25 @@
  *   the Cortex-M4F and M3 (make firmware-test) and on x86-64 (derive verify); gcc -O0 with
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
- *   stack bytes per function  arrays  bound
- *   five_bar_constraints           0    256
- *   five_bar_K                     0    224
- *   five_bar_Kstar                 0    224
- *   five_bar_jacobian              0    176
- *   five_bar_jacobian_passive      0    176
- *   five_bar_output_point          0    176
- *   five_bar_kstar_rcond          56    524
- *   five_bar_jacobian_eq         168    628
- *   five_bar_solve_passive       104    656
+ *   stack bytes per function   arrays  bound
+ *   five_bar_constraints            0    256
+ *   five_bar_K                      0    224
+ *   five_bar_Kstar                  0    224
+ *   five_bar_jacobian               0    176
+ *   five_bar_jacobian_passive       0    176
+ *   five_bar_output_point           0    176
+ *   five_bar_kstar_rcond          120    612
+ *   five_bar_jacobian_eq          232    720
+ *   five_bar_jacobian_eq_tol      232    728
+ *   five_bar_solve_passive        168    744
+ *   five_bar_solve_passive_tol    168    752
  * ops (as printed, before compiler optimisation):
- *   five_bar_constraints      12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_K                16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_Kstar            12 mul, 4 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_jacobian         8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   five_bar_jacobian_passive 6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
- *   five_bar_output_point     8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_constraints       12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   five_bar_K                 16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   five_bar_Kstar             12 mul, 4 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   five_bar_jacobian          8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_jacobian_passive  6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_output_point      8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef FIVE_BAR_H
 #define FIVE_BAR_H
@@ -125,9 +127,10 @@ void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[
 void five_bar_output_point(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double point[3]);
 
 /*
- * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from one LU
- * factorization and M solves; 0 when a pivot vanishes. Small values warn of a gain
- * singularity.
+ * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from the
+ * pivoted QR of K*^T and M solves; 0 when K* is rank-deficient (rank test: pivoted QR of
+ * K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol =
+ * 3.55e-15, float builds 1.91e-06)). Small values warn of a gain singularity.
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   returns: reciprocal condition number
@@ -136,30 +139,67 @@ double five_bar_kstar_rcond(const double theta[FIVE_BAR_N], const double phi[FIV
 
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
- * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
- * below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
- * or result, with Jeq = 0 on either; Python returns (Jeq, status).
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status); rank test:
+ * pivoted QR of K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol
+ * sigma_max; tol = 3.55e-15, float builds 1.91e-06).
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Jeq[6*FIVE_BAR_N] (out): row-major 6xN, twist [v; w]
- *   returns: 0 ok; 1 K* numerically singular; 3 non-finite input or result
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
 int five_bar_jacobian_eq(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Jeq[6 * FIVE_BAR_N]);
 
 /*
+ * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status). As jacobian_eq
+ * with the caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted
+ * QR of K*^T (jacobian_eq uses tol = 3.55e-15, float 1.91e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
+ *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   Jeq[6*FIVE_BAR_N] (out): row-major 6xN, twist [v; w]
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int five_bar_jacobian_eq_tol(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double tol, double Jeq[6 * FIVE_BAR_N]);
+
+/*
  * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
  * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
- * step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
- * max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
- * (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
- * (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
+ * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 3.55e-15,
+ * float builds 1.91e-06).
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   phi[FIVE_BAR_M] (in/out): the solution
- *   returns: 0 converged; 1 K* numerically singular; 2 no convergence; 3 non-finite input or solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE; derive.codegen.status)
  */
 int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M]);
+
+/*
+ * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
+ * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess. As solve_passive with the
+ * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
+ * K*^T (solve_passive uses tol = 3.55e-15, float 1.91e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
+ *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   phi[FIVE_BAR_M] (in/out): the solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int five_bar_solve_passive_tol(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M], double tol);
 
 #ifdef __cplusplus
 }

@@ -354,42 +354,45 @@ def output_point(theta, phi):
 
 
 def kstar_rcond(theta, phi):
-    """Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from one LU
-    factorization and M solves; 0 when a pivot vanishes. Small values warn of a gain
-    singularity.
+    """Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from the
+    pivoted QR of K*^T and M solves; 0 when K* is rank-deficient (rank test: pivoted QR of
+    K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol =
+    3.55e-15, float builds 1.91e-06)). Small values warn of a gain singularity.
     """
-    def _lu(A):
-        A = np.array(A, dtype=float)
+    def _qr(Kstar, tol):
+        A = np.array(np.swapaxes(Kstar, 1, 2), dtype=float)
         count = A.shape[0]
         rows = np.arange(count)
-        piv = np.zeros((count, M), dtype=np.intp)
-        scale = np.abs(A).reshape(count, -1).max(axis=1)
-        ok = np.ones(count, dtype=bool)
+        perm = np.tile(np.arange(M), (count, 1))
+        beta = np.zeros((count, M))
+        r = np.zeros((count, M))
         for k in range(M):
-            best = k + np.argmax(np.abs(A[:, k:, k]), axis=1)
-            ok &= np.abs(A[rows, best, k]) > 1e-12 * scale
-            piv[:, k] = best
-            top = A[rows, k, :].copy()
-            A[rows, k, :] = A[rows, best, :]
-            A[rows, best, :] = top
-            if k + 1 < M:
-                A[:, k + 1:, k] /= np.where(ok, A[:, k, k], 1.0)[:, None]
-                A[:, k + 1:, k + 1:] -= A[:, k + 1:, k:k + 1] * A[:, k:k + 1, k + 1:]
-        return A, piv, ok
+            norms = np.sum(A[:, k:, k:] ** 2, axis=1)
+            best = k + np.argmax(norms, axis=1)
+            perm[rows, k], perm[rows, best] = perm[rows, best], perm[rows, k].copy()
+            A[rows, :, k], A[rows, :, best] = A[rows, :, best], A[rows, :, k].copy()
+            alpha = np.sqrt(norms[rows, best - k])
+            alpha = np.where(A[:, k, k] > 0, -alpha, alpha)
+            r[:, k] = alpha
+            A[:, k, k] -= alpha
+            vv = np.sum(A[:, k:, k] ** 2, axis=1)
+            beta[:, k] = np.where(vv > 0, 2.0 / np.where(vv > 0, vv, 1.0), 0.0)
+            dots = np.einsum("bi,bij->bj", A[:, k:, k], A[:, k:, k + 1:]) * beta[:, k, None]
+            A[:, k:, k + 1:] -= A[:, k:, k, None] * dots[:, None, :]
+        ok = np.all(np.abs(r) > np.reshape(tol, (-1, 1)) * np.abs(r[:, :1]), axis=1)
+        return (A, beta, r, perm), ok
 
-    def _solve(A, piv, b):
-        b = np.array(b, dtype=float)
-        rows = np.arange(b.shape[0])
+    def _solve(F, b):
+        A, beta, r, perm = F
+        rows = np.arange(A.shape[0])
+        v = np.asarray(b, dtype=float)[rows[:, None], perm, :]
+        w = np.zeros(v.shape)
         for k in range(M):
-            top = b[rows, k, :].copy()
-            b[rows, k, :] = b[rows, piv[:, k], :]
-            b[rows, piv[:, k], :] = top
-        for i in range(1, M):
-            b[:, i, :] -= np.einsum("bk,bkr->br", A[:, i, :i], b[:, :i, :])
-        for i in range(M - 1, -1, -1):
-            b[:, i, :] = ((b[:, i, :] - np.einsum("bk,bkr->br", A[:, i, i + 1:], b[:, i + 1:, :]))
-                          / A[:, i, i:i + 1])
-        return b
+            w[:, k, :] = (v[:, k, :] - np.einsum("bi,bic->bc", A[:, :k, k], w[:, :k, :])) / r[:, k, None]
+        for k in range(M - 1, -1, -1):
+            acc = np.einsum("bi,bic->bc", A[:, k:, k], w[:, k:, :]) * beta[:, k, None]
+            w[:, k:, :] -= A[:, k:, k, None] * acc[:, None, :]
+        return w
 
     theta = np.asarray(theta, dtype=float)
     phi = np.asarray(phi, dtype=float)
@@ -398,54 +401,61 @@ def kstar_rcond(theta, phi):
     batch = np.broadcast_shapes(theta.shape[:-1], phi.shape[:-1])
     t = np.broadcast_to(theta, batch + (N,)).reshape(-1, N)
     p = np.broadcast_to(phi, batch + (M,)).reshape(-1, M)
+    tolerance = 3.552713678800501e-15
+    finite = np.isfinite(t).all(axis=1) & np.isfinite(p).all(axis=1)
+    bad_tol = np.zeros(len(t), dtype=bool)
+
     with np.errstate(all="ignore"):
         A = Kstar(t, p)
         norm_a = np.abs(A).sum(axis=1).max(axis=1)
-        LU, piv, ok = _lu(A)
-        inverse = _solve(LU, piv, np.broadcast_to(np.eye(M), A.shape))
+        F, ok = _qr(A, tolerance)
+        inverse = _solve(F, np.broadcast_to(np.eye(M), A.shape))
         rcond = 1.0 / (norm_a * np.abs(inverse).sum(axis=1).max(axis=1))
     return np.where(ok, rcond, 0.0).reshape(batch)
 
 
 def jacobian_eq(theta, phi):
     """Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
-    actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
-    pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
-    below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
-    or result, with Jeq = 0 on either; Python returns (Jeq, status).
+    actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+    (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+    input or result, with Jeq = 0 on either; Python returns (Jeq, status); rank test:
+    pivoted QR of K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol
+    sigma_max; tol = 3.55e-15, float builds 1.91e-06).
     """
-    def _lu(A):
-        A = np.array(A, dtype=float)
+    def _qr(Kstar, tol):
+        A = np.array(np.swapaxes(Kstar, 1, 2), dtype=float)
         count = A.shape[0]
         rows = np.arange(count)
-        piv = np.zeros((count, M), dtype=np.intp)
-        scale = np.abs(A).reshape(count, -1).max(axis=1)
-        ok = np.ones(count, dtype=bool)
+        perm = np.tile(np.arange(M), (count, 1))
+        beta = np.zeros((count, M))
+        r = np.zeros((count, M))
         for k in range(M):
-            best = k + np.argmax(np.abs(A[:, k:, k]), axis=1)
-            ok &= np.abs(A[rows, best, k]) > 1e-12 * scale
-            piv[:, k] = best
-            top = A[rows, k, :].copy()
-            A[rows, k, :] = A[rows, best, :]
-            A[rows, best, :] = top
-            if k + 1 < M:
-                A[:, k + 1:, k] /= np.where(ok, A[:, k, k], 1.0)[:, None]
-                A[:, k + 1:, k + 1:] -= A[:, k + 1:, k:k + 1] * A[:, k:k + 1, k + 1:]
-        return A, piv, ok
+            norms = np.sum(A[:, k:, k:] ** 2, axis=1)
+            best = k + np.argmax(norms, axis=1)
+            perm[rows, k], perm[rows, best] = perm[rows, best], perm[rows, k].copy()
+            A[rows, :, k], A[rows, :, best] = A[rows, :, best], A[rows, :, k].copy()
+            alpha = np.sqrt(norms[rows, best - k])
+            alpha = np.where(A[:, k, k] > 0, -alpha, alpha)
+            r[:, k] = alpha
+            A[:, k, k] -= alpha
+            vv = np.sum(A[:, k:, k] ** 2, axis=1)
+            beta[:, k] = np.where(vv > 0, 2.0 / np.where(vv > 0, vv, 1.0), 0.0)
+            dots = np.einsum("bi,bij->bj", A[:, k:, k], A[:, k:, k + 1:]) * beta[:, k, None]
+            A[:, k:, k + 1:] -= A[:, k:, k, None] * dots[:, None, :]
+        ok = np.all(np.abs(r) > np.reshape(tol, (-1, 1)) * np.abs(r[:, :1]), axis=1)
+        return (A, beta, r, perm), ok
 
-    def _solve(A, piv, b):
-        b = np.array(b, dtype=float)
-        rows = np.arange(b.shape[0])
+    def _solve(F, b):
+        A, beta, r, perm = F
+        rows = np.arange(A.shape[0])
+        v = np.asarray(b, dtype=float)[rows[:, None], perm, :]
+        w = np.zeros(v.shape)
         for k in range(M):
-            top = b[rows, k, :].copy()
-            b[rows, k, :] = b[rows, piv[:, k], :]
-            b[rows, piv[:, k], :] = top
-        for i in range(1, M):
-            b[:, i, :] -= np.einsum("bk,bkr->br", A[:, i, :i], b[:, :i, :])
-        for i in range(M - 1, -1, -1):
-            b[:, i, :] = ((b[:, i, :] - np.einsum("bk,bkr->br", A[:, i, i + 1:], b[:, i + 1:, :]))
-                          / A[:, i, i:i + 1])
-        return b
+            w[:, k, :] = (v[:, k, :] - np.einsum("bi,bic->bc", A[:, :k, k], w[:, :k, :])) / r[:, k, None]
+        for k in range(M - 1, -1, -1):
+            acc = np.einsum("bi,bic->bc", A[:, k:, k], w[:, k:, :]) * beta[:, k, None]
+            w[:, k:, :] -= A[:, k:, k, None] * acc[:, None, :]
+        return w
 
     theta = np.asarray(theta, dtype=float)
     phi = np.asarray(phi, dtype=float)
@@ -454,12 +464,82 @@ def jacobian_eq(theta, phi):
     batch = np.broadcast_shapes(theta.shape[:-1], phi.shape[:-1])
     t = np.broadcast_to(theta, batch + (N,)).reshape(-1, N)
     p = np.broadcast_to(phi, batch + (M,)).reshape(-1, M)
-    with np.errstate(all="ignore"):
-        A, piv, ok = _lu(Kstar(t, p))
-        X = _solve(A, piv, K(t, p))
-        Jeq = jacobian(t, p) - np.einsum("bik,bkc->bic", jacobian_passive(t, p), X)
+    tolerance = 3.552713678800501e-15
     finite = np.isfinite(t).all(axis=1) & np.isfinite(p).all(axis=1)
-    status = np.where(~finite, NONFINITE, np.where(ok, OK, SINGULAR))
+    bad_tol = np.zeros(len(t), dtype=bool)
+
+    with np.errstate(all="ignore"):
+        F, ok = _qr(Kstar(t, p), tolerance)
+        X = _solve(F, K(t, p))
+        Jeq = jacobian(t, p) - np.einsum("bik,bkc->bic", jacobian_passive(t, p), X)
+    status = np.where(~finite, NONFINITE, np.where(bad_tol, BAD_ARGUMENT, np.where(ok, OK, SINGULAR)))
+    status = np.where((status == OK) & ~np.isfinite(Jeq).all(axis=(1, 2)), NONFINITE, status)
+    Jeq = np.where((status == OK)[:, None, None], Jeq, 0.0)
+    return Jeq.reshape(batch + (6, N)), status.reshape(batch)
+
+
+def jacobian_eq_tol(theta, phi, tol):
+    """Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
+    actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+    (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+    input or result, with Jeq = 0 on either; Python returns (Jeq, status). As jacobian_eq
+    with the caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted
+    QR of K*^T (jacobian_eq uses tol = 3.55e-15, float 1.91e-06); BAD_ARGUMENT for tol < 0.
+    """
+    def _qr(Kstar, tol):
+        A = np.array(np.swapaxes(Kstar, 1, 2), dtype=float)
+        count = A.shape[0]
+        rows = np.arange(count)
+        perm = np.tile(np.arange(M), (count, 1))
+        beta = np.zeros((count, M))
+        r = np.zeros((count, M))
+        for k in range(M):
+            norms = np.sum(A[:, k:, k:] ** 2, axis=1)
+            best = k + np.argmax(norms, axis=1)
+            perm[rows, k], perm[rows, best] = perm[rows, best], perm[rows, k].copy()
+            A[rows, :, k], A[rows, :, best] = A[rows, :, best], A[rows, :, k].copy()
+            alpha = np.sqrt(norms[rows, best - k])
+            alpha = np.where(A[:, k, k] > 0, -alpha, alpha)
+            r[:, k] = alpha
+            A[:, k, k] -= alpha
+            vv = np.sum(A[:, k:, k] ** 2, axis=1)
+            beta[:, k] = np.where(vv > 0, 2.0 / np.where(vv > 0, vv, 1.0), 0.0)
+            dots = np.einsum("bi,bij->bj", A[:, k:, k], A[:, k:, k + 1:]) * beta[:, k, None]
+            A[:, k:, k + 1:] -= A[:, k:, k, None] * dots[:, None, :]
+        ok = np.all(np.abs(r) > np.reshape(tol, (-1, 1)) * np.abs(r[:, :1]), axis=1)
+        return (A, beta, r, perm), ok
+
+    def _solve(F, b):
+        A, beta, r, perm = F
+        rows = np.arange(A.shape[0])
+        v = np.asarray(b, dtype=float)[rows[:, None], perm, :]
+        w = np.zeros(v.shape)
+        for k in range(M):
+            w[:, k, :] = (v[:, k, :] - np.einsum("bi,bic->bc", A[:, :k, k], w[:, :k, :])) / r[:, k, None]
+        for k in range(M - 1, -1, -1):
+            acc = np.einsum("bi,bic->bc", A[:, k:, k], w[:, k:, :]) * beta[:, k, None]
+            w[:, k:, :] -= A[:, k:, k, None] * acc[:, None, :]
+        return w
+
+    theta = np.asarray(theta, dtype=float)
+    phi = np.asarray(phi, dtype=float)
+    if theta.ndim == 0 or theta.shape[-1] != N or phi.ndim == 0 or phi.shape[-1] != M:
+        raise ValueError(f"expected theta (..., {N}) and phi (..., {M}), got {theta.shape} and {phi.shape}")
+    batch = np.broadcast_shapes(theta.shape[:-1], phi.shape[:-1])
+    t = np.broadcast_to(theta, batch + (N,)).reshape(-1, N)
+    p = np.broadcast_to(phi, batch + (M,)).reshape(-1, M)
+    tol = np.asarray(tol, dtype=float)
+    if tol.ndim and tol.shape[-1] == 1 and tol.shape[:-1] == batch:
+        tol = tol[..., 0]
+    tolerance = np.broadcast_to(tol, batch).reshape(-1)
+    finite = np.isfinite(t).all(axis=1) & np.isfinite(p).all(axis=1) & np.isfinite(tolerance)
+    bad_tol = finite & (tolerance < 0)
+
+    with np.errstate(all="ignore"):
+        F, ok = _qr(Kstar(t, p), tolerance)
+        X = _solve(F, K(t, p))
+        Jeq = jacobian(t, p) - np.einsum("bik,bkc->bic", jacobian_passive(t, p), X)
+    status = np.where(~finite, NONFINITE, np.where(bad_tol, BAD_ARGUMENT, np.where(ok, OK, SINGULAR)))
     status = np.where((status == OK) & ~np.isfinite(Jeq).all(axis=(1, 2)), NONFINITE, status)
     Jeq = np.where((status == OK)[:, None, None], Jeq, 0.0)
     return Jeq.reshape(batch + (6, N)), status.reshape(batch)
@@ -468,43 +548,48 @@ def jacobian_eq(theta, phi):
 def solve_passive(theta, phi):
     """Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
     guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
-    step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
-    max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
-    (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
-    (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
+    step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+    decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+    below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+    without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+    finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
+    K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 3.55e-15,
+    float builds 1.91e-06).
     """
-    def _lu(A):
-        A = np.array(A, dtype=float)
+    def _qr(Kstar, tol):
+        A = np.array(np.swapaxes(Kstar, 1, 2), dtype=float)
         count = A.shape[0]
         rows = np.arange(count)
-        piv = np.zeros((count, M), dtype=np.intp)
-        scale = np.abs(A).reshape(count, -1).max(axis=1)
-        ok = np.ones(count, dtype=bool)
+        perm = np.tile(np.arange(M), (count, 1))
+        beta = np.zeros((count, M))
+        r = np.zeros((count, M))
         for k in range(M):
-            best = k + np.argmax(np.abs(A[:, k:, k]), axis=1)
-            ok &= np.abs(A[rows, best, k]) > 1e-12 * scale
-            piv[:, k] = best
-            top = A[rows, k, :].copy()
-            A[rows, k, :] = A[rows, best, :]
-            A[rows, best, :] = top
-            if k + 1 < M:
-                A[:, k + 1:, k] /= np.where(ok, A[:, k, k], 1.0)[:, None]
-                A[:, k + 1:, k + 1:] -= A[:, k + 1:, k:k + 1] * A[:, k:k + 1, k + 1:]
-        return A, piv, ok
+            norms = np.sum(A[:, k:, k:] ** 2, axis=1)
+            best = k + np.argmax(norms, axis=1)
+            perm[rows, k], perm[rows, best] = perm[rows, best], perm[rows, k].copy()
+            A[rows, :, k], A[rows, :, best] = A[rows, :, best], A[rows, :, k].copy()
+            alpha = np.sqrt(norms[rows, best - k])
+            alpha = np.where(A[:, k, k] > 0, -alpha, alpha)
+            r[:, k] = alpha
+            A[:, k, k] -= alpha
+            vv = np.sum(A[:, k:, k] ** 2, axis=1)
+            beta[:, k] = np.where(vv > 0, 2.0 / np.where(vv > 0, vv, 1.0), 0.0)
+            dots = np.einsum("bi,bij->bj", A[:, k:, k], A[:, k:, k + 1:]) * beta[:, k, None]
+            A[:, k:, k + 1:] -= A[:, k:, k, None] * dots[:, None, :]
+        ok = np.all(np.abs(r) > np.reshape(tol, (-1, 1)) * np.abs(r[:, :1]), axis=1)
+        return (A, beta, r, perm), ok
 
-    def _solve(A, piv, b):
-        b = np.array(b, dtype=float)
-        rows = np.arange(b.shape[0])
+    def _solve(F, b):
+        A, beta, r, perm = F
+        rows = np.arange(A.shape[0])
+        v = np.asarray(b, dtype=float)[rows[:, None], perm, :]
+        w = np.zeros(v.shape)
         for k in range(M):
-            top = b[rows, k, :].copy()
-            b[rows, k, :] = b[rows, piv[:, k], :]
-            b[rows, piv[:, k], :] = top
-        for i in range(1, M):
-            b[:, i, :] -= np.einsum("bk,bkr->br", A[:, i, :i], b[:, :i, :])
-        for i in range(M - 1, -1, -1):
-            b[:, i, :] = ((b[:, i, :] - np.einsum("bk,bkr->br", A[:, i, i + 1:], b[:, i + 1:, :]))
-                          / A[:, i, i:i + 1])
-        return b
+            w[:, k, :] = (v[:, k, :] - np.einsum("bi,bic->bc", A[:, :k, k], w[:, :k, :])) / r[:, k, None]
+        for k in range(M - 1, -1, -1):
+            acc = np.einsum("bi,bic->bc", A[:, k:, k], w[:, k:, :]) * beta[:, k, None]
+            w[:, k:, :] -= A[:, k:, k, None] * acc[:, None, :]
+        return w
 
     def _norm(t_, p_):
         return np.abs(constraints(t_, p_)).max(axis=1)
@@ -516,10 +601,15 @@ def solve_passive(theta, phi):
     batch = np.broadcast_shapes(theta.shape[:-1], phi.shape[:-1])
     t = np.broadcast_to(theta, batch + (N,)).reshape(-1, N)
     p = np.broadcast_to(phi, batch + (M,)).reshape(-1, M)
+    tolerance = 3.552713678800501e-15
+    finite = np.isfinite(t).all(axis=1) & np.isfinite(p).all(axis=1)
+    bad_tol = np.zeros(len(t), dtype=bool)
+
     p = p.copy()
     guess = p.copy()
     status = np.full(len(p), -1)
-    status[~(np.isfinite(t).all(axis=1) & np.isfinite(p).all(axis=1))] = NONFINITE
+    status[~finite] = NONFINITE
+    status[bad_tol] = BAD_ARGUMENT
     with np.errstate(all="ignore"):
         norm = _norm(t, p)
         for it in range(50 + 1):
@@ -532,9 +622,118 @@ def solve_passive(theta, phi):
             if not len(active):
                 break
             ta, pa, na = t[active], p[active], norm[active]
-            A, piv, ok = _lu(Kstar(ta, pa))
+            F, ok = _qr(Kstar(ta, pa), tolerance if np.ndim(tolerance) == 0 else tolerance[active])
             status[active[~ok]] = 1
-            step = _solve(A, piv, -constraints(ta, pa)[:, :, None])[:, :, 0]
+            step = _solve(F, -constraints(ta, pa)[:, :, None])[:, :, 0]
+            small = ok & (np.abs(step).max(axis=1) <= 1.7763568394002505e-15 * (1.0 + np.abs(pa).max(axis=1)))
+            p[active[small]] = pa[small] + step[small]
+            status[active[small]] = 0
+            ok &= ~small
+            scale = np.ones(len(active))
+            pending = ok.copy()
+            new_p, new_n = pa.copy(), na.copy()
+            for h in range(31):
+                if not pending.any():
+                    break
+                k = np.flatnonzero(pending)
+                trial = pa[k] + scale[k, None] * step[k]
+                r = _norm(ta[k], trial)
+                accept = (r < na[k]) | (scale[k] < 1e-9)
+                new_p[k] = trial
+                new_n[k] = r
+                pending[k[accept]] = False
+                scale[k[~accept]] *= 0.5
+            keep = ok
+            p[active[keep]] = new_p[keep]
+            norm[active[keep]] = new_n[keep]
+    status[(status == 0) & ~np.isfinite(p).all(axis=1)] = NONFINITE
+    p[status != 0] = guess[status != 0]
+    return p.reshape(batch + (M,)), status.reshape(batch)
+
+
+def solve_passive_tol(theta, phi, tol):
+    """Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
+    guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
+    step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+    decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+    below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+    without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+    finite input or solution; on failure phi keeps the guess. As solve_passive with the
+    caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
+    K*^T (solve_passive uses tol = 3.55e-15, float 1.91e-06); BAD_ARGUMENT for tol < 0.
+    """
+    def _qr(Kstar, tol):
+        A = np.array(np.swapaxes(Kstar, 1, 2), dtype=float)
+        count = A.shape[0]
+        rows = np.arange(count)
+        perm = np.tile(np.arange(M), (count, 1))
+        beta = np.zeros((count, M))
+        r = np.zeros((count, M))
+        for k in range(M):
+            norms = np.sum(A[:, k:, k:] ** 2, axis=1)
+            best = k + np.argmax(norms, axis=1)
+            perm[rows, k], perm[rows, best] = perm[rows, best], perm[rows, k].copy()
+            A[rows, :, k], A[rows, :, best] = A[rows, :, best], A[rows, :, k].copy()
+            alpha = np.sqrt(norms[rows, best - k])
+            alpha = np.where(A[:, k, k] > 0, -alpha, alpha)
+            r[:, k] = alpha
+            A[:, k, k] -= alpha
+            vv = np.sum(A[:, k:, k] ** 2, axis=1)
+            beta[:, k] = np.where(vv > 0, 2.0 / np.where(vv > 0, vv, 1.0), 0.0)
+            dots = np.einsum("bi,bij->bj", A[:, k:, k], A[:, k:, k + 1:]) * beta[:, k, None]
+            A[:, k:, k + 1:] -= A[:, k:, k, None] * dots[:, None, :]
+        ok = np.all(np.abs(r) > np.reshape(tol, (-1, 1)) * np.abs(r[:, :1]), axis=1)
+        return (A, beta, r, perm), ok
+
+    def _solve(F, b):
+        A, beta, r, perm = F
+        rows = np.arange(A.shape[0])
+        v = np.asarray(b, dtype=float)[rows[:, None], perm, :]
+        w = np.zeros(v.shape)
+        for k in range(M):
+            w[:, k, :] = (v[:, k, :] - np.einsum("bi,bic->bc", A[:, :k, k], w[:, :k, :])) / r[:, k, None]
+        for k in range(M - 1, -1, -1):
+            acc = np.einsum("bi,bic->bc", A[:, k:, k], w[:, k:, :]) * beta[:, k, None]
+            w[:, k:, :] -= A[:, k:, k, None] * acc[:, None, :]
+        return w
+
+    def _norm(t_, p_):
+        return np.abs(constraints(t_, p_)).max(axis=1)
+
+    theta = np.asarray(theta, dtype=float)
+    phi = np.asarray(phi, dtype=float)
+    if theta.ndim == 0 or theta.shape[-1] != N or phi.ndim == 0 or phi.shape[-1] != M:
+        raise ValueError(f"expected theta (..., {N}) and phi (..., {M}), got {theta.shape} and {phi.shape}")
+    batch = np.broadcast_shapes(theta.shape[:-1], phi.shape[:-1])
+    t = np.broadcast_to(theta, batch + (N,)).reshape(-1, N)
+    p = np.broadcast_to(phi, batch + (M,)).reshape(-1, M)
+    tol = np.asarray(tol, dtype=float)
+    if tol.ndim and tol.shape[-1] == 1 and tol.shape[:-1] == batch:
+        tol = tol[..., 0]
+    tolerance = np.broadcast_to(tol, batch).reshape(-1)
+    finite = np.isfinite(t).all(axis=1) & np.isfinite(p).all(axis=1) & np.isfinite(tolerance)
+    bad_tol = finite & (tolerance < 0)
+
+    p = p.copy()
+    guess = p.copy()
+    status = np.full(len(p), -1)
+    status[~finite] = NONFINITE
+    status[bad_tol] = BAD_ARGUMENT
+    with np.errstate(all="ignore"):
+        norm = _norm(t, p)
+        for it in range(50 + 1):
+            running = status == -1
+            status[running & (norm != norm)] = 2
+            status[running & (norm <= 1e-12)] = 0
+            if it == 50:
+                status[status == -1] = 2
+            active = np.flatnonzero(status == -1)
+            if not len(active):
+                break
+            ta, pa, na = t[active], p[active], norm[active]
+            F, ok = _qr(Kstar(ta, pa), tolerance if np.ndim(tolerance) == 0 else tolerance[active])
+            status[active[~ok]] = 1
+            step = _solve(F, -constraints(ta, pa)[:, :, None])[:, :, 0]
             small = ok & (np.abs(step).max(axis=1) <= 1.7763568394002505e-15 * (1.0 + np.abs(pa).max(axis=1)))
             p[active[small]] = pa[small] + step[small]
             status[active[small]] = 0

@@ -104,86 +104,133 @@ void four_bar_output_point(const double theta[FOUR_BAR_N], const double phi[FOUR
 double four_bar_kstar_rcond(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M])
 {
     double A[FOUR_BAR_M * FOUR_BAR_M];
-    int piv[FOUR_BAR_M];
+    double A_beta[FOUR_BAR_M];
+    double A_r[FOUR_BAR_M];
+    int A_perm[FOUR_BAR_M];
+    double qv[FOUR_BAR_M];
+    double qw[FOUR_BAR_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double e[FOUR_BAR_M];
     double norm_a = 0.0;
     double norm_inv = 0.0;
     int c;
     four_bar_Kstar(theta, phi, A);
-    for (c = 0; c < FOUR_BAR_M; ++c) {
+    for (i = 0; i < FOUR_BAR_M; ++i) {
+        for (j = i + 1; j < FOUR_BAR_M; ++j) {
+            const double swap = A[i * FOUR_BAR_M + j];
+            A[i * FOUR_BAR_M + j] = A[j * FOUR_BAR_M + i];
+            A[j * FOUR_BAR_M + i] = swap;
+        }
+    }
+    /* |K*|_1, the largest column sum of K*: the largest row sum of A = K*^T */
+    for (i = 0; i < FOUR_BAR_M; ++i) {
         double sum = 0.0;
-        for (i = 0; i < FOUR_BAR_M; ++i) {
-            sum += A[i * FOUR_BAR_M + c] < 0.0 ? -A[i * FOUR_BAR_M + c] : A[i * FOUR_BAR_M + c];
+        for (j = 0; j < FOUR_BAR_M; ++j) {
+            sum += A[i * FOUR_BAR_M + j] < 0.0 ? -A[i * FOUR_BAR_M + j] : A[i * FOUR_BAR_M + j];
         }
         if (sum > norm_a) {
             norm_a = sum;
         }
     }
-    scale = 0.0;
-    for (i = 0; i < FOUR_BAR_M * FOUR_BAR_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < FOUR_BAR_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < FOUR_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qj] * A[qi * FOUR_BAR_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < FOUR_BAR_M; ++qi) {
+                    const double x = A[qi * FOUR_BAR_M + qk];
+                    A[qi * FOUR_BAR_M + qk] = A[qi * FOUR_BAR_M + best];
+                    A[qi * FOUR_BAR_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * FOUR_BAR_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * FOUR_BAR_M + qk] -= alpha;
+            for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                vv += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < FOUR_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    A[qi * FOUR_BAR_M + qj] -= acc * A[qi * FOUR_BAR_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 3.552713678800501e-15 * fabs(A_r[0]))) {
+                singular = 1;
+            }
         }
     }
-    for (k = 0; k < FOUR_BAR_M; ++k) {
-        int best = k;
-        double big = A[k * FOUR_BAR_M + k] < 0.0 ? -A[k * FOUR_BAR_M + k] : A[k * FOUR_BAR_M + k];
-        for (i = k + 1; i < FOUR_BAR_M; ++i) {
-            const double a = A[i * FOUR_BAR_M + k] < 0.0 ? -A[i * FOUR_BAR_M + k] : A[i * FOUR_BAR_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            return 0.0;
-        }
-        if (best != k) {
-            for (j = 0; j < FOUR_BAR_M; ++j) {
-                const double swap = A[k * FOUR_BAR_M + j];
-                A[k * FOUR_BAR_M + j] = A[best * FOUR_BAR_M + j];
-                A[best * FOUR_BAR_M + j] = swap;
-            }
-        }
-        for (i = k + 1; i < FOUR_BAR_M; ++i) {
-            const double l = A[i * FOUR_BAR_M + k] / A[k * FOUR_BAR_M + k];
-            A[i * FOUR_BAR_M + k] = l;
-            for (j = k + 1; j < FOUR_BAR_M; ++j) {
-                A[i * FOUR_BAR_M + j] -= l * A[k * FOUR_BAR_M + j];
-            }
-        }
+    if (singular) {
+        return 0.0;
     }
     for (c = 0; c < FOUR_BAR_M; ++c) {
         double sum = 0.0;
         for (i = 0; i < FOUR_BAR_M; ++i) {
             e[i] = i == c ? 1.0 : 0.0;
         }
-        for (k = 0; k < FOUR_BAR_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = e[k * 1 + 0];
-                e[k * 1 + 0] = e[piv[k] * 1 + 0];
-                e[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            qv[i] = e[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FOUR_BAR_M; qi < FOUR_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FOUR_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FOUR_BAR_M + qk];
+                }
             }
         }
-        for (i = 1; i < FOUR_BAR_M; ++i) {
-            double acc = e[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * FOUR_BAR_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc;
-        }
-        for (i = FOUR_BAR_M - 1; i >= 0; --i) {
-            double acc = e[i * 1 + 0];
-            for (k = i + 1; k < FOUR_BAR_M; ++k) {
-                acc -= A[i * FOUR_BAR_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc / A[i * FOUR_BAR_M + i];
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            e[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < FOUR_BAR_M; ++i) {
             sum += e[i] < 0.0 ? -e[i] : e[i];
@@ -198,14 +245,18 @@ double four_bar_kstar_rcond(const double theta[FOUR_BAR_N], const double phi[FOU
 int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Jeq[6 * FOUR_BAR_N])
 {
     double A[FOUR_BAR_M * FOUR_BAR_M];
-    int piv[FOUR_BAR_M];
+    double A_beta[FOUR_BAR_M];
+    double A_r[FOUR_BAR_M];
+    int A_perm[FOUR_BAR_M];
+    double qv[FOUR_BAR_M];
+    double qw[FOUR_BAR_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double X[FOUR_BAR_M * FOUR_BAR_N];
     double Jp[6 * FOUR_BAR_M];
     int c;
+    int k;
     {
         int bad = 0;
         for (i = 0; i < FOUR_BAR_N; ++i) {
@@ -222,69 +273,286 @@ int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_B
             return FOUR_BAR_NONFINITE;
         }
     }
-    four_bar_Kstar(theta, phi, A);
-    scale = 0.0;
-    for (i = 0; i < FOUR_BAR_M * FOUR_BAR_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
-        }
-    }
-    for (k = 0; k < FOUR_BAR_M; ++k) {
-        int best = k;
-        double big = A[k * FOUR_BAR_M + k] < 0.0 ? -A[k * FOUR_BAR_M + k] : A[k * FOUR_BAR_M + k];
-        for (i = k + 1; i < FOUR_BAR_M; ++i) {
-            const double a = A[i * FOUR_BAR_M + k] < 0.0 ? -A[i * FOUR_BAR_M + k] : A[i * FOUR_BAR_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            for (i = 0; i < 6*FOUR_BAR_N; ++i) {
-        Jeq[i] = 0.0;
-    }
 
-    return FOUR_BAR_SINGULAR;
+    four_bar_Kstar(theta, phi, A);
+    for (i = 0; i < FOUR_BAR_M; ++i) {
+        for (j = i + 1; j < FOUR_BAR_M; ++j) {
+            const double swap = A[i * FOUR_BAR_M + j];
+            A[i * FOUR_BAR_M + j] = A[j * FOUR_BAR_M + i];
+            A[j * FOUR_BAR_M + i] = swap;
         }
-        if (best != k) {
-            for (j = 0; j < FOUR_BAR_M; ++j) {
-                const double swap = A[k * FOUR_BAR_M + j];
-                A[k * FOUR_BAR_M + j] = A[best * FOUR_BAR_M + j];
-                A[best * FOUR_BAR_M + j] = swap;
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < FOUR_BAR_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < FOUR_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qj] * A[qi * FOUR_BAR_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < FOUR_BAR_M; ++qi) {
+                    const double x = A[qi * FOUR_BAR_M + qk];
+                    A[qi * FOUR_BAR_M + qk] = A[qi * FOUR_BAR_M + best];
+                    A[qi * FOUR_BAR_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * FOUR_BAR_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * FOUR_BAR_M + qk] -= alpha;
+            for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                vv += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < FOUR_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    A[qi * FOUR_BAR_M + qj] -= acc * A[qi * FOUR_BAR_M + qk];
+                }
             }
         }
-        for (i = k + 1; i < FOUR_BAR_M; ++i) {
-            const double l = A[i * FOUR_BAR_M + k] / A[k * FOUR_BAR_M + k];
-            A[i * FOUR_BAR_M + k] = l;
-            for (j = k + 1; j < FOUR_BAR_M; ++j) {
-                A[i * FOUR_BAR_M + j] -= l * A[k * FOUR_BAR_M + j];
+        for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 3.552713678800501e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
+    }
+    if (singular) {
+        for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return FOUR_BAR_SINGULAR;
     }
     four_bar_K(theta, phi, X);
     for (c = 0; c < FOUR_BAR_N; ++c) {
-        for (k = 0; k < FOUR_BAR_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = X[k * FOUR_BAR_N + c];
-                X[k * FOUR_BAR_N + c] = X[piv[k] * FOUR_BAR_N + c];
-                X[piv[k] * FOUR_BAR_N + c] = swap;
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            qv[i] = X[i * FOUR_BAR_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FOUR_BAR_M; qi < FOUR_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FOUR_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FOUR_BAR_M + qk];
+                }
             }
         }
-        for (i = 1; i < FOUR_BAR_M; ++i) {
-            double acc = X[i * FOUR_BAR_N + c];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * FOUR_BAR_M + k] * X[k * FOUR_BAR_N + c];
-            }
-            X[i * FOUR_BAR_N + c] = acc;
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            X[i * FOUR_BAR_N + c] = qw[i];
         }
-        for (i = FOUR_BAR_M - 1; i >= 0; --i) {
-            double acc = X[i * FOUR_BAR_N + c];
-            for (k = i + 1; k < FOUR_BAR_M; ++k) {
-                acc -= A[i * FOUR_BAR_M + k] * X[k * FOUR_BAR_N + c];
+    }
+    four_bar_jacobian(theta, phi, Jeq);
+    four_bar_jacobian_passive(theta, phi, Jp);
+    for (i = 0; i < 6; ++i) {
+        for (c = 0; c < FOUR_BAR_N; ++c) {
+            double acc = Jeq[i * FOUR_BAR_N + c];
+            for (k = 0; k < FOUR_BAR_M; ++k) {
+                acc -= Jp[i * FOUR_BAR_M + k] * X[k * FOUR_BAR_N + c];
             }
-            X[i * FOUR_BAR_N + c] = acc / A[i * FOUR_BAR_M + i];
+            Jeq[i * FOUR_BAR_N + c] = acc;
+        }
+    }
+    {
+        int bad = 0;
+        for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return FOUR_BAR_NONFINITE;
+        }
+    }
+    return FOUR_BAR_OK;
+}
+
+int four_bar_jacobian_eq_tol(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double tol, double Jeq[6 * FOUR_BAR_N])
+{
+    double A[FOUR_BAR_M * FOUR_BAR_M];
+    double A_beta[FOUR_BAR_M];
+    double A_r[FOUR_BAR_M];
+    int A_perm[FOUR_BAR_M];
+    double qv[FOUR_BAR_M];
+    double qw[FOUR_BAR_M];
+    int i;
+    int j;
+    int singular;
+    double X[FOUR_BAR_M * FOUR_BAR_N];
+    double Jp[6 * FOUR_BAR_M];
+    int c;
+    int k;
+    {
+        int bad = 0;
+        for (i = 0; i < FOUR_BAR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return FOUR_BAR_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+
+        return FOUR_BAR_BAD_ARGUMENT;
+    }
+
+    four_bar_Kstar(theta, phi, A);
+    for (i = 0; i < FOUR_BAR_M; ++i) {
+        for (j = i + 1; j < FOUR_BAR_M; ++j) {
+            const double swap = A[i * FOUR_BAR_M + j];
+            A[i * FOUR_BAR_M + j] = A[j * FOUR_BAR_M + i];
+            A[j * FOUR_BAR_M + i] = swap;
+        }
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < FOUR_BAR_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < FOUR_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qj] * A[qi * FOUR_BAR_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < FOUR_BAR_M; ++qi) {
+                    const double x = A[qi * FOUR_BAR_M + qk];
+                    A[qi * FOUR_BAR_M + qk] = A[qi * FOUR_BAR_M + best];
+                    A[qi * FOUR_BAR_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * FOUR_BAR_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * FOUR_BAR_M + qk] -= alpha;
+            for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                vv += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < FOUR_BAR_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    A[qi * FOUR_BAR_M + qj] -= acc * A[qi * FOUR_BAR_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+            if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < 6*FOUR_BAR_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return FOUR_BAR_SINGULAR;
+    }
+    four_bar_K(theta, phi, X);
+    for (c = 0; c < FOUR_BAR_N; ++c) {
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            qv[i] = X[i * FOUR_BAR_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FOUR_BAR_M; qi < FOUR_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FOUR_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FOUR_BAR_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            X[i * FOUR_BAR_N + c] = qw[i];
         }
     }
     four_bar_jacobian(theta, phi, Jeq);
@@ -317,11 +585,14 @@ int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_B
 int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M])
 {
     double A[FOUR_BAR_M * FOUR_BAR_M];
-    int piv[FOUR_BAR_M];
+    double A_beta[FOUR_BAR_M];
+    double A_r[FOUR_BAR_M];
+    int A_perm[FOUR_BAR_M];
+    double qv[FOUR_BAR_M];
+    double qw[FOUR_BAR_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double eta[FOUR_BAR_M];
     double step[FOUR_BAR_M];
     double trial[FOUR_BAR_M];
@@ -364,69 +635,318 @@ int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M
             break;
         }
         four_bar_Kstar(theta, phi, A);
-        scale = 0.0;
-        for (i = 0; i < FOUR_BAR_M * FOUR_BAR_M; ++i) {
-            const double a = A[i] < 0.0 ? -A[i] : A[i];
-            if (a > scale) {
-                scale = a;
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            for (j = i + 1; j < FOUR_BAR_M; ++j) {
+                const double swap = A[i * FOUR_BAR_M + j];
+                A[i * FOUR_BAR_M + j] = A[j * FOUR_BAR_M + i];
+                A[j * FOUR_BAR_M + i] = swap;
             }
         }
-        for (k = 0; k < FOUR_BAR_M; ++k) {
-            int best = k;
-            double big = A[k * FOUR_BAR_M + k] < 0.0 ? -A[k * FOUR_BAR_M + k] : A[k * FOUR_BAR_M + k];
-            for (i = k + 1; i < FOUR_BAR_M; ++i) {
-                const double a = A[i * FOUR_BAR_M + k] < 0.0 ? -A[i * FOUR_BAR_M + k] : A[i * FOUR_BAR_M + k];
-                if (a > big) {
-                    big = a;
-                    best = i;
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < FOUR_BAR_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < FOUR_BAR_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                        acc += A[qi * FOUR_BAR_M + qj] * A[qi * FOUR_BAR_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < FOUR_BAR_M; ++qi) {
+                        const double x = A[qi * FOUR_BAR_M + qk];
+                        A[qi * FOUR_BAR_M + qk] = A[qi * FOUR_BAR_M + best];
+                        A[qi * FOUR_BAR_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * FOUR_BAR_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * FOUR_BAR_M + qk] -= alpha;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    vv += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < FOUR_BAR_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                        acc += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                        A[qi * FOUR_BAR_M + qj] -= acc * A[qi * FOUR_BAR_M + qk];
+                    }
                 }
             }
-            piv[k] = best;
-            if (!(big > 1e-12 * scale)) {
-                status = FOUR_BAR_SINGULAR;
-                break;
-            }
-            if (best != k) {
-                for (j = 0; j < FOUR_BAR_M; ++j) {
-                    const double swap = A[k * FOUR_BAR_M + j];
-                    A[k * FOUR_BAR_M + j] = A[best * FOUR_BAR_M + j];
-                    A[best * FOUR_BAR_M + j] = swap;
-                }
-            }
-            for (i = k + 1; i < FOUR_BAR_M; ++i) {
-                const double l = A[i * FOUR_BAR_M + k] / A[k * FOUR_BAR_M + k];
-                A[i * FOUR_BAR_M + k] = l;
-                for (j = k + 1; j < FOUR_BAR_M; ++j) {
-                    A[i * FOUR_BAR_M + j] -= l * A[k * FOUR_BAR_M + j];
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                if (!(fabs(A_r[qk]) > 3.552713678800501e-15 * fabs(A_r[0]))) {
+                    singular = 1;
                 }
             }
         }
-        if (status) {
+        if (singular) {
+            status = FOUR_BAR_SINGULAR;
             break;
         }
         for (i = 0; i < FOUR_BAR_M; ++i) {
             step[i] = -eta[i];
         }
-        for (k = 0; k < FOUR_BAR_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = step[k * 1 + 0];
-                step[k * 1 + 0] = step[piv[k] * 1 + 0];
-                step[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FOUR_BAR_M; qi < FOUR_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FOUR_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FOUR_BAR_M + qk];
+                }
             }
         }
-        for (i = 1; i < FOUR_BAR_M; ++i) {
-            double acc = step[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * FOUR_BAR_M + k] * step[k * 1 + 0];
-            }
-            step[i * 1 + 0] = acc;
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
-        for (i = FOUR_BAR_M - 1; i >= 0; --i) {
-            double acc = step[i * 1 + 0];
-            for (k = i + 1; k < FOUR_BAR_M; ++k) {
-                acc -= A[i * FOUR_BAR_M + k] * step[k * 1 + 0];
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            const double a = step[i] < 0.0 ? -step[i] : step[i];
+            const double b = phi[i] < 0.0 ? -phi[i] : phi[i];
+            big_step = a > big_step ? a : big_step;
+            big_phi = b > big_phi ? b : big_phi;
+        }
+        if (big_step <= 1.7763568394002505e-15 * (1.0 + big_phi)) {
+            for (i = 0; i < FOUR_BAR_M; ++i) {
+                phi[i] += step[i];
             }
-            step[i * 1 + 0] = acc / A[i * FOUR_BAR_M + i];
+            break;
+        }
+        for (h = 0; h < 31; ++h) {
+            for (i = 0; i < FOUR_BAR_M; ++i) {
+                trial[i] = phi[i] + t * step[i];
+            }
+            four_bar_constraints(theta, trial, eta);
+            r = 0.0;
+            for (i = 0; i < FOUR_BAR_M; ++i) {
+                const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+                r = (a > r || a != a) ? a : r;
+            }
+            if (r < norm || t < 1e-09) {
+                break;
+            }
+            t *= 0.5;
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            phi[i] = trial[i];
+        }
+        norm = r;
+    }
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = FOUR_BAR_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            phi[i] = guess[i];
+        }
+    }
+    return status;
+}
+
+int four_bar_solve_passive_tol(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M], double tol)
+{
+    double A[FOUR_BAR_M * FOUR_BAR_M];
+    double A_beta[FOUR_BAR_M];
+    double A_r[FOUR_BAR_M];
+    int A_perm[FOUR_BAR_M];
+    double qv[FOUR_BAR_M];
+    double qw[FOUR_BAR_M];
+    int i;
+    int j;
+    int singular;
+    double eta[FOUR_BAR_M];
+    double step[FOUR_BAR_M];
+    double trial[FOUR_BAR_M];
+    double guess[FOUR_BAR_M];
+    double norm = 0.0;
+    int status = 0;
+    int it;
+    int h;
+    {
+        int bad = 0;
+        for (i = 0; i < FOUR_BAR_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            
+            return FOUR_BAR_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        return FOUR_BAR_BAD_ARGUMENT;
+    }
+    for (i = 0; i < FOUR_BAR_M; ++i) {
+        guess[i] = phi[i];
+    }
+    four_bar_constraints(theta, phi, eta);
+    for (i = 0; i < FOUR_BAR_M; ++i) {
+        const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+        norm = (a > norm || a != a) ? a : norm;
+    }
+    for (it = 0; ; ++it) {
+        double t = 1.0;
+        double r = 0.0;
+        double big_step = 0.0;
+        double big_phi = 0.0;
+        if (norm <= 1e-12) {
+            break;
+        }
+        if (norm != norm || it == 50) {
+            status = FOUR_BAR_NOT_CONVERGED;
+            break;
+        }
+        four_bar_Kstar(theta, phi, A);
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            for (j = i + 1; j < FOUR_BAR_M; ++j) {
+                const double swap = A[i * FOUR_BAR_M + j];
+                A[i * FOUR_BAR_M + j] = A[j * FOUR_BAR_M + i];
+                A[j * FOUR_BAR_M + i] = swap;
+            }
+        }
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < FOUR_BAR_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < FOUR_BAR_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                        acc += A[qi * FOUR_BAR_M + qj] * A[qi * FOUR_BAR_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < FOUR_BAR_M; ++qi) {
+                        const double x = A[qi * FOUR_BAR_M + qk];
+                        A[qi * FOUR_BAR_M + qk] = A[qi * FOUR_BAR_M + best];
+                        A[qi * FOUR_BAR_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * FOUR_BAR_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * FOUR_BAR_M + qk] -= alpha;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    vv += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < FOUR_BAR_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                        acc += A[qi * FOUR_BAR_M + qk] * A[qi * FOUR_BAR_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                        A[qi * FOUR_BAR_M + qj] -= acc * A[qi * FOUR_BAR_M + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            status = FOUR_BAR_SINGULAR;
+            break;
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            step[i] = -eta[i];
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < FOUR_BAR_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = FOUR_BAR_M; qi < FOUR_BAR_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = FOUR_BAR_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    acc += A[qi * FOUR_BAR_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < FOUR_BAR_M; ++qi) {
+                    qw[qi] -= acc * A[qi * FOUR_BAR_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < FOUR_BAR_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < FOUR_BAR_M; ++i) {
             const double a = step[i] < 0.0 ? -step[i] : step[i];

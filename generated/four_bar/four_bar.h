@@ -19,7 +19,7 @@
  *   inputs give finite outputs
  * scalar: double
  * geometry: baked in (l0 = 1.0, l1 = 0.4, l2 = 1.0, l3 = 0.8)
- * libm: cos, sin: every function the code calls ("isfinite" is the
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
  *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
@@ -31,23 +31,25 @@
  *   the Cortex-M4F and M3 (make firmware-test) and on x86-64 (derive verify); gcc -O0 with
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
- *   stack bytes per function  arrays  bound
- *   four_bar_constraints           0    192
- *   four_bar_K                     0    176
- *   four_bar_Kstar                 0    192
- *   four_bar_jacobian              0    176
- *   four_bar_jacobian_passive      0    176
- *   four_bar_output_point          0    176
- *   four_bar_kstar_rcond          56    492
- *   four_bar_jacobian_eq         152    580
- *   four_bar_solve_passive       104    592
+ *   stack bytes per function   arrays  bound
+ *   four_bar_constraints            0    192
+ *   four_bar_K                      0    176
+ *   four_bar_Kstar                  0    192
+ *   four_bar_jacobian               0    176
+ *   four_bar_jacobian_passive       0    176
+ *   four_bar_output_point           0    176
+ *   four_bar_kstar_rcond          120    580
+ *   four_bar_jacobian_eq          216    672
+ *   four_bar_jacobian_eq_tol      216    680
+ *   four_bar_solve_passive        168    680
+ *   four_bar_solve_passive_tol    168    688
  * ops (as printed, before compiler optimisation):
- *   four_bar_constraints      8 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
- *   four_bar_K                6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   four_bar_Kstar            6 mul, 2 add, 0 div, 1 neg, 3 cos, 3 sin
- *   four_bar_jacobian         6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   four_bar_jacobian_passive 4 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin
- *   four_bar_output_point     6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_constraints       8 mul, 7 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   four_bar_K                 6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_Kstar             6 mul, 2 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   four_bar_jacobian          6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   four_bar_jacobian_passive  4 mul, 2 add, 0 div, 1 neg, 2 cos, 2 sin
+ *   four_bar_output_point      6 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef FOUR_BAR_H
 #define FOUR_BAR_H
@@ -125,9 +127,10 @@ void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[
 void four_bar_output_point(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double point[3]);
 
 /*
- * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from one LU
- * factorization and M solves; 0 when a pivot vanishes. Small values warn of a gain
- * singularity.
+ * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from the
+ * pivoted QR of K*^T and M solves; 0 when K* is rank-deficient (rank test: pivoted QR of
+ * K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol =
+ * 3.55e-15, float builds 1.91e-06)). Small values warn of a gain singularity.
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   returns: reciprocal condition number
@@ -136,30 +139,67 @@ double four_bar_kstar_rcond(const double theta[FOUR_BAR_N], const double phi[FOU
 
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
- * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
- * below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
- * or result, with Jeq = 0 on either; Python returns (Jeq, status).
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status); rank test:
+ * pivoted QR of K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol
+ * sigma_max; tol = 3.55e-15, float builds 1.91e-06).
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Jeq[6*FOUR_BAR_N] (out): row-major 6xN, twist [v; w]
- *   returns: 0 ok; 1 K* numerically singular; 3 non-finite input or result
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
 int four_bar_jacobian_eq(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Jeq[6 * FOUR_BAR_N]);
 
 /*
+ * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status). As jacobian_eq
+ * with the caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted
+ * QR of K*^T (jacobian_eq uses tol = 3.55e-15, float 1.91e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
+ *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   Jeq[6*FOUR_BAR_N] (out): row-major 6xN, twist [v; w]
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int four_bar_jacobian_eq_tol(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double tol, double Jeq[6 * FOUR_BAR_N]);
+
+/*
  * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
  * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
- * step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
- * max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
- * (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
- * (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
+ * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 3.55e-15,
+ * float builds 1.91e-06).
  *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
  *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   phi[FOUR_BAR_M] (in/out): the solution
- *   returns: 0 converged; 1 K* numerically singular; 2 no convergence; 3 non-finite input or solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE; derive.codegen.status)
  */
 int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M]);
+
+/*
+ * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
+ * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess. As solve_passive with the
+ * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
+ * K*^T (solve_passive uses tol = 3.55e-15, float 1.91e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[FOUR_BAR_N]: actuated variables theta1 (rad)
+ *   phi[FOUR_BAR_M]: passive variables phi1 (rad), phi2 (rad)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   phi[FOUR_BAR_M] (in/out): the solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int four_bar_solve_passive_tol(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M], double tol);
 
 #ifdef __cplusplus
 }

@@ -254,86 +254,133 @@ void rps3_output_rotation(const double theta[RPS3_N], const double phi[RPS3_M], 
 double rps3_kstar_rcond(const double theta[RPS3_N], const double phi[RPS3_M])
 {
     double A[RPS3_M * RPS3_M];
-    int piv[RPS3_M];
+    double A_beta[RPS3_M];
+    double A_r[RPS3_M];
+    int A_perm[RPS3_M];
+    double qv[RPS3_M];
+    double qw[RPS3_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double e[RPS3_M];
     double norm_a = 0.0;
     double norm_inv = 0.0;
     int c;
     rps3_Kstar(theta, phi, A);
-    for (c = 0; c < RPS3_M; ++c) {
+    for (i = 0; i < RPS3_M; ++i) {
+        for (j = i + 1; j < RPS3_M; ++j) {
+            const double swap = A[i * RPS3_M + j];
+            A[i * RPS3_M + j] = A[j * RPS3_M + i];
+            A[j * RPS3_M + i] = swap;
+        }
+    }
+    /* |K*|_1, the largest column sum of K*: the largest row sum of A = K*^T */
+    for (i = 0; i < RPS3_M; ++i) {
         double sum = 0.0;
-        for (i = 0; i < RPS3_M; ++i) {
-            sum += A[i * RPS3_M + c] < 0.0 ? -A[i * RPS3_M + c] : A[i * RPS3_M + c];
+        for (j = 0; j < RPS3_M; ++j) {
+            sum += A[i * RPS3_M + j] < 0.0 ? -A[i * RPS3_M + j] : A[i * RPS3_M + j];
         }
         if (sum > norm_a) {
             norm_a = sum;
         }
     }
-    scale = 0.0;
-    for (i = 0; i < RPS3_M * RPS3_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < RPS3_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < RPS3_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < RPS3_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qj] * A[qi * RPS3_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < RPS3_M; ++qi) {
+                    const double x = A[qi * RPS3_M + qk];
+                    A[qi * RPS3_M + qk] = A[qi * RPS3_M + best];
+                    A[qi * RPS3_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * RPS3_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * RPS3_M + qk] -= alpha;
+            for (qi = qk; qi < RPS3_M; ++qi) {
+                vv += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < RPS3_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    A[qi * RPS3_M + qj] -= acc * A[qi * RPS3_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < RPS3_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
+            }
         }
     }
-    for (k = 0; k < RPS3_M; ++k) {
-        int best = k;
-        double big = A[k * RPS3_M + k] < 0.0 ? -A[k * RPS3_M + k] : A[k * RPS3_M + k];
-        for (i = k + 1; i < RPS3_M; ++i) {
-            const double a = A[i * RPS3_M + k] < 0.0 ? -A[i * RPS3_M + k] : A[i * RPS3_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            return 0.0;
-        }
-        if (best != k) {
-            for (j = 0; j < RPS3_M; ++j) {
-                const double swap = A[k * RPS3_M + j];
-                A[k * RPS3_M + j] = A[best * RPS3_M + j];
-                A[best * RPS3_M + j] = swap;
-            }
-        }
-        for (i = k + 1; i < RPS3_M; ++i) {
-            const double l = A[i * RPS3_M + k] / A[k * RPS3_M + k];
-            A[i * RPS3_M + k] = l;
-            for (j = k + 1; j < RPS3_M; ++j) {
-                A[i * RPS3_M + j] -= l * A[k * RPS3_M + j];
-            }
-        }
+    if (singular) {
+        return 0.0;
     }
     for (c = 0; c < RPS3_M; ++c) {
         double sum = 0.0;
         for (i = 0; i < RPS3_M; ++i) {
             e[i] = i == c ? 1.0 : 0.0;
         }
-        for (k = 0; k < RPS3_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = e[k * 1 + 0];
-                e[k * 1 + 0] = e[piv[k] * 1 + 0];
-                e[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < RPS3_M; ++i) {
+            qv[i] = e[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * RPS3_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = RPS3_M; qi < RPS3_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = RPS3_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    qw[qi] -= acc * A[qi * RPS3_M + qk];
+                }
             }
         }
-        for (i = 1; i < RPS3_M; ++i) {
-            double acc = e[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * RPS3_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc;
-        }
-        for (i = RPS3_M - 1; i >= 0; --i) {
-            double acc = e[i * 1 + 0];
-            for (k = i + 1; k < RPS3_M; ++k) {
-                acc -= A[i * RPS3_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc / A[i * RPS3_M + i];
+        for (i = 0; i < RPS3_M; ++i) {
+            e[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < RPS3_M; ++i) {
             sum += e[i] < 0.0 ? -e[i] : e[i];
@@ -348,14 +395,18 @@ double rps3_kstar_rcond(const double theta[RPS3_N], const double phi[RPS3_M])
 int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], double Jeq[6 * RPS3_N])
 {
     double A[RPS3_M * RPS3_M];
-    int piv[RPS3_M];
+    double A_beta[RPS3_M];
+    double A_r[RPS3_M];
+    int A_perm[RPS3_M];
+    double qv[RPS3_M];
+    double qw[RPS3_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double X[RPS3_M * RPS3_N];
     double Jp[6 * RPS3_M];
     int c;
+    int k;
     {
         int bad = 0;
         for (i = 0; i < RPS3_N; ++i) {
@@ -372,69 +423,286 @@ int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], doubl
             return RPS3_NONFINITE;
         }
     }
-    rps3_Kstar(theta, phi, A);
-    scale = 0.0;
-    for (i = 0; i < RPS3_M * RPS3_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
-        }
-    }
-    for (k = 0; k < RPS3_M; ++k) {
-        int best = k;
-        double big = A[k * RPS3_M + k] < 0.0 ? -A[k * RPS3_M + k] : A[k * RPS3_M + k];
-        for (i = k + 1; i < RPS3_M; ++i) {
-            const double a = A[i * RPS3_M + k] < 0.0 ? -A[i * RPS3_M + k] : A[i * RPS3_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            for (i = 0; i < 6*RPS3_N; ++i) {
-        Jeq[i] = 0.0;
-    }
 
-    return RPS3_SINGULAR;
+    rps3_Kstar(theta, phi, A);
+    for (i = 0; i < RPS3_M; ++i) {
+        for (j = i + 1; j < RPS3_M; ++j) {
+            const double swap = A[i * RPS3_M + j];
+            A[i * RPS3_M + j] = A[j * RPS3_M + i];
+            A[j * RPS3_M + i] = swap;
         }
-        if (best != k) {
-            for (j = 0; j < RPS3_M; ++j) {
-                const double swap = A[k * RPS3_M + j];
-                A[k * RPS3_M + j] = A[best * RPS3_M + j];
-                A[best * RPS3_M + j] = swap;
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < RPS3_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < RPS3_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < RPS3_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qj] * A[qi * RPS3_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < RPS3_M; ++qi) {
+                    const double x = A[qi * RPS3_M + qk];
+                    A[qi * RPS3_M + qk] = A[qi * RPS3_M + best];
+                    A[qi * RPS3_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * RPS3_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * RPS3_M + qk] -= alpha;
+            for (qi = qk; qi < RPS3_M; ++qi) {
+                vv += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < RPS3_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    A[qi * RPS3_M + qj] -= acc * A[qi * RPS3_M + qk];
+                }
             }
         }
-        for (i = k + 1; i < RPS3_M; ++i) {
-            const double l = A[i * RPS3_M + k] / A[k * RPS3_M + k];
-            A[i * RPS3_M + k] = l;
-            for (j = k + 1; j < RPS3_M; ++j) {
-                A[i * RPS3_M + j] -= l * A[k * RPS3_M + j];
+        for (qk = 0; qk < RPS3_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
+    }
+    if (singular) {
+        for (i = 0; i < 6*RPS3_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return RPS3_SINGULAR;
     }
     rps3_K(theta, phi, X);
     for (c = 0; c < RPS3_N; ++c) {
-        for (k = 0; k < RPS3_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = X[k * RPS3_N + c];
-                X[k * RPS3_N + c] = X[piv[k] * RPS3_N + c];
-                X[piv[k] * RPS3_N + c] = swap;
+        for (i = 0; i < RPS3_M; ++i) {
+            qv[i] = X[i * RPS3_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * RPS3_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = RPS3_M; qi < RPS3_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = RPS3_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    qw[qi] -= acc * A[qi * RPS3_M + qk];
+                }
             }
         }
-        for (i = 1; i < RPS3_M; ++i) {
-            double acc = X[i * RPS3_N + c];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * RPS3_M + k] * X[k * RPS3_N + c];
-            }
-            X[i * RPS3_N + c] = acc;
+        for (i = 0; i < RPS3_M; ++i) {
+            X[i * RPS3_N + c] = qw[i];
         }
-        for (i = RPS3_M - 1; i >= 0; --i) {
-            double acc = X[i * RPS3_N + c];
-            for (k = i + 1; k < RPS3_M; ++k) {
-                acc -= A[i * RPS3_M + k] * X[k * RPS3_N + c];
+    }
+    rps3_jacobian(theta, phi, Jeq);
+    rps3_jacobian_passive(theta, phi, Jp);
+    for (i = 0; i < 6; ++i) {
+        for (c = 0; c < RPS3_N; ++c) {
+            double acc = Jeq[i * RPS3_N + c];
+            for (k = 0; k < RPS3_M; ++k) {
+                acc -= Jp[i * RPS3_M + k] * X[k * RPS3_N + c];
             }
-            X[i * RPS3_N + c] = acc / A[i * RPS3_M + i];
+            Jeq[i * RPS3_N + c] = acc;
+        }
+    }
+    {
+        int bad = 0;
+        for (i = 0; i < 6*RPS3_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*RPS3_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return RPS3_NONFINITE;
+        }
+    }
+    return RPS3_OK;
+}
+
+int rps3_jacobian_eq_tol(const double theta[RPS3_N], const double phi[RPS3_M], double tol, double Jeq[6 * RPS3_N])
+{
+    double A[RPS3_M * RPS3_M];
+    double A_beta[RPS3_M];
+    double A_r[RPS3_M];
+    int A_perm[RPS3_M];
+    double qv[RPS3_M];
+    double qw[RPS3_M];
+    int i;
+    int j;
+    int singular;
+    double X[RPS3_M * RPS3_N];
+    double Jp[6 * RPS3_M];
+    int c;
+    int k;
+    {
+        int bad = 0;
+        for (i = 0; i < RPS3_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            for (i = 0; i < 6*RPS3_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return RPS3_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        for (i = 0; i < 6*RPS3_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+
+        return RPS3_BAD_ARGUMENT;
+    }
+
+    rps3_Kstar(theta, phi, A);
+    for (i = 0; i < RPS3_M; ++i) {
+        for (j = i + 1; j < RPS3_M; ++j) {
+            const double swap = A[i * RPS3_M + j];
+            A[i * RPS3_M + j] = A[j * RPS3_M + i];
+            A[j * RPS3_M + i] = swap;
+        }
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < RPS3_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < RPS3_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < RPS3_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qj] * A[qi * RPS3_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < RPS3_M; ++qi) {
+                    const double x = A[qi * RPS3_M + qk];
+                    A[qi * RPS3_M + qk] = A[qi * RPS3_M + best];
+                    A[qi * RPS3_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * RPS3_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * RPS3_M + qk] -= alpha;
+            for (qi = qk; qi < RPS3_M; ++qi) {
+                vv += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < RPS3_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    A[qi * RPS3_M + qj] -= acc * A[qi * RPS3_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < RPS3_M; ++qk) {
+            if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < 6*RPS3_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return RPS3_SINGULAR;
+    }
+    rps3_K(theta, phi, X);
+    for (c = 0; c < RPS3_N; ++c) {
+        for (i = 0; i < RPS3_M; ++i) {
+            qv[i] = X[i * RPS3_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * RPS3_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = RPS3_M; qi < RPS3_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = RPS3_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    qw[qi] -= acc * A[qi * RPS3_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            X[i * RPS3_N + c] = qw[i];
         }
     }
     rps3_jacobian(theta, phi, Jeq);
@@ -467,11 +735,14 @@ int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], doubl
 int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
 {
     double A[RPS3_M * RPS3_M];
-    int piv[RPS3_M];
+    double A_beta[RPS3_M];
+    double A_r[RPS3_M];
+    int A_perm[RPS3_M];
+    double qv[RPS3_M];
+    double qw[RPS3_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double eta[RPS3_M];
     double step[RPS3_M];
     double trial[RPS3_M];
@@ -514,69 +785,318 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
             break;
         }
         rps3_Kstar(theta, phi, A);
-        scale = 0.0;
-        for (i = 0; i < RPS3_M * RPS3_M; ++i) {
-            const double a = A[i] < 0.0 ? -A[i] : A[i];
-            if (a > scale) {
-                scale = a;
+        for (i = 0; i < RPS3_M; ++i) {
+            for (j = i + 1; j < RPS3_M; ++j) {
+                const double swap = A[i * RPS3_M + j];
+                A[i * RPS3_M + j] = A[j * RPS3_M + i];
+                A[j * RPS3_M + i] = swap;
             }
         }
-        for (k = 0; k < RPS3_M; ++k) {
-            int best = k;
-            double big = A[k * RPS3_M + k] < 0.0 ? -A[k * RPS3_M + k] : A[k * RPS3_M + k];
-            for (i = k + 1; i < RPS3_M; ++i) {
-                const double a = A[i * RPS3_M + k] < 0.0 ? -A[i * RPS3_M + k] : A[i * RPS3_M + k];
-                if (a > big) {
-                    big = a;
-                    best = i;
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < RPS3_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < RPS3_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < RPS3_M; ++qi) {
+                        acc += A[qi * RPS3_M + qj] * A[qi * RPS3_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < RPS3_M; ++qi) {
+                        const double x = A[qi * RPS3_M + qk];
+                        A[qi * RPS3_M + qk] = A[qi * RPS3_M + best];
+                        A[qi * RPS3_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * RPS3_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * RPS3_M + qk] -= alpha;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    vv += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < RPS3_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < RPS3_M; ++qi) {
+                        acc += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < RPS3_M; ++qi) {
+                        A[qi * RPS3_M + qj] -= acc * A[qi * RPS3_M + qk];
+                    }
                 }
             }
-            piv[k] = best;
-            if (!(big > 1e-12 * scale)) {
-                status = RPS3_SINGULAR;
-                break;
-            }
-            if (best != k) {
-                for (j = 0; j < RPS3_M; ++j) {
-                    const double swap = A[k * RPS3_M + j];
-                    A[k * RPS3_M + j] = A[best * RPS3_M + j];
-                    A[best * RPS3_M + j] = swap;
-                }
-            }
-            for (i = k + 1; i < RPS3_M; ++i) {
-                const double l = A[i * RPS3_M + k] / A[k * RPS3_M + k];
-                A[i * RPS3_M + k] = l;
-                for (j = k + 1; j < RPS3_M; ++j) {
-                    A[i * RPS3_M + j] -= l * A[k * RPS3_M + j];
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                if (!(fabs(A_r[qk]) > 5.329070518200751e-15 * fabs(A_r[0]))) {
+                    singular = 1;
                 }
             }
         }
-        if (status) {
+        if (singular) {
+            status = RPS3_SINGULAR;
             break;
         }
         for (i = 0; i < RPS3_M; ++i) {
             step[i] = -eta[i];
         }
-        for (k = 0; k < RPS3_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = step[k * 1 + 0];
-                step[k * 1 + 0] = step[piv[k] * 1 + 0];
-                step[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < RPS3_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * RPS3_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = RPS3_M; qi < RPS3_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = RPS3_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    qw[qi] -= acc * A[qi * RPS3_M + qk];
+                }
             }
         }
-        for (i = 1; i < RPS3_M; ++i) {
-            double acc = step[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * RPS3_M + k] * step[k * 1 + 0];
-            }
-            step[i * 1 + 0] = acc;
+        for (i = 0; i < RPS3_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
-        for (i = RPS3_M - 1; i >= 0; --i) {
-            double acc = step[i * 1 + 0];
-            for (k = i + 1; k < RPS3_M; ++k) {
-                acc -= A[i * RPS3_M + k] * step[k * 1 + 0];
+        for (i = 0; i < RPS3_M; ++i) {
+            const double a = step[i] < 0.0 ? -step[i] : step[i];
+            const double b = phi[i] < 0.0 ? -phi[i] : phi[i];
+            big_step = a > big_step ? a : big_step;
+            big_phi = b > big_phi ? b : big_phi;
+        }
+        if (big_step <= 1.7763568394002505e-15 * (1.0 + big_phi)) {
+            for (i = 0; i < RPS3_M; ++i) {
+                phi[i] += step[i];
             }
-            step[i * 1 + 0] = acc / A[i * RPS3_M + i];
+            break;
+        }
+        for (h = 0; h < 31; ++h) {
+            for (i = 0; i < RPS3_M; ++i) {
+                trial[i] = phi[i] + t * step[i];
+            }
+            rps3_constraints(theta, trial, eta);
+            r = 0.0;
+            for (i = 0; i < RPS3_M; ++i) {
+                const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+                r = (a > r || a != a) ? a : r;
+            }
+            if (r < norm || t < 1e-09) {
+                break;
+            }
+            t *= 0.5;
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            phi[i] = trial[i];
+        }
+        norm = r;
+    }
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < RPS3_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = RPS3_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < RPS3_M; ++i) {
+            phi[i] = guess[i];
+        }
+    }
+    return status;
+}
+
+int rps3_solve_passive_tol(const double theta[RPS3_N], double phi[RPS3_M], double tol)
+{
+    double A[RPS3_M * RPS3_M];
+    double A_beta[RPS3_M];
+    double A_r[RPS3_M];
+    int A_perm[RPS3_M];
+    double qv[RPS3_M];
+    double qw[RPS3_M];
+    int i;
+    int j;
+    int singular;
+    double eta[RPS3_M];
+    double step[RPS3_M];
+    double trial[RPS3_M];
+    double guess[RPS3_M];
+    double norm = 0.0;
+    int status = 0;
+    int it;
+    int h;
+    {
+        int bad = 0;
+        for (i = 0; i < RPS3_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            
+            return RPS3_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        return RPS3_BAD_ARGUMENT;
+    }
+    for (i = 0; i < RPS3_M; ++i) {
+        guess[i] = phi[i];
+    }
+    rps3_constraints(theta, phi, eta);
+    for (i = 0; i < RPS3_M; ++i) {
+        const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+        norm = (a > norm || a != a) ? a : norm;
+    }
+    for (it = 0; ; ++it) {
+        double t = 1.0;
+        double r = 0.0;
+        double big_step = 0.0;
+        double big_phi = 0.0;
+        if (norm <= 1e-12) {
+            break;
+        }
+        if (norm != norm || it == 50) {
+            status = RPS3_NOT_CONVERGED;
+            break;
+        }
+        rps3_Kstar(theta, phi, A);
+        for (i = 0; i < RPS3_M; ++i) {
+            for (j = i + 1; j < RPS3_M; ++j) {
+                const double swap = A[i * RPS3_M + j];
+                A[i * RPS3_M + j] = A[j * RPS3_M + i];
+                A[j * RPS3_M + i] = swap;
+            }
+        }
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < RPS3_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < RPS3_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < RPS3_M; ++qi) {
+                        acc += A[qi * RPS3_M + qj] * A[qi * RPS3_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < RPS3_M; ++qi) {
+                        const double x = A[qi * RPS3_M + qk];
+                        A[qi * RPS3_M + qk] = A[qi * RPS3_M + best];
+                        A[qi * RPS3_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * RPS3_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * RPS3_M + qk] -= alpha;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    vv += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < RPS3_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < RPS3_M; ++qi) {
+                        acc += A[qi * RPS3_M + qk] * A[qi * RPS3_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < RPS3_M; ++qi) {
+                        A[qi * RPS3_M + qj] -= acc * A[qi * RPS3_M + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            status = RPS3_SINGULAR;
+            break;
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            step[i] = -eta[i];
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < RPS3_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * RPS3_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = RPS3_M; qi < RPS3_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = RPS3_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    acc += A[qi * RPS3_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < RPS3_M; ++qi) {
+                    qw[qi] -= acc * A[qi * RPS3_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < RPS3_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < RPS3_M; ++i) {
             const double a = step[i] < 0.0 ? -step[i] : step[i];

@@ -20,7 +20,7 @@
  *   give finite outputs
  * scalar: double
  * geometry: baked in (rb = 1.0, a = 0.5)
- * libm: cos, sin, sqrt: every function the code calls ("isfinite" is the
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
  *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
@@ -33,24 +33,26 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function arrays  bound
- *   rps3_constraints           0    216
- *   rps3_K                     0    232
- *   rps3_Kstar                 0    296
- *   rps3_jacobian              0    368
- *   rps3_jacobian_passive      0    408
- *   rps3_output_point          0    216
- *   rps3_output_rotation       0    328
- *   rps3_kstar_rcond         108    648
- *   rps3_jacobian_eq         300    944
- *   rps3_solve_passive       180    772
+ *   rps3_constraints            0    216
+ *   rps3_K                      0    232
+ *   rps3_Kstar                  0    296
+ *   rps3_jacobian               0    368
+ *   rps3_jacobian_passive       0    408
+ *   rps3_output_point           0    216
+ *   rps3_output_rotation        0    328
+ *   rps3_kstar_rcond          204    768
+ *   rps3_jacobian_eq          396   1068
+ *   rps3_jacobian_eq_tol      396   1076
+ *   rps3_solve_passive        276    892
+ *   rps3_solve_passive_tol    276    900
  * ops (as printed, before compiler optimisation):
- *   rps3_constraints      19 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
- *   rps3_K                20 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
- *   rps3_Kstar            21 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
- *   rps3_jacobian         64 mul, 32 add, 6 div, 2 neg, 3 cos, 3 sin
- *   rps3_jacobian_passive 68 mul, 32 add, 6 div, 1 neg, 3 cos, 3 sin
- *   rps3_output_point     10 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
- *   rps3_output_rotation  32 mul, 17 add, 7 div, 0 neg, 3 cos, 3 sin, 2 sqrt
+ *   rps3_constraints       19 mul, 14 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   rps3_K                 20 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   rps3_Kstar             21 mul, 12 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   rps3_jacobian          64 mul, 32 add, 6 div, 2 neg, 3 cos, 3 sin
+ *   rps3_jacobian_passive  68 mul, 32 add, 6 div, 1 neg, 3 cos, 3 sin
+ *   rps3_output_point      10 mul, 5 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   rps3_output_rotation   32 mul, 17 add, 7 div, 0 neg, 3 cos, 3 sin, 2 sqrt
  */
 #ifndef RPS3_H
 #define RPS3_H
@@ -137,9 +139,10 @@ void rps3_output_point(const double theta[RPS3_N], const double phi[RPS3_M], dou
 void rps3_output_rotation(const double theta[RPS3_N], const double phi[RPS3_M], double R[9]);
 
 /*
- * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from one LU
- * factorization and M solves; 0 when a pivot vanishes. Small values warn of a gain
- * singularity.
+ * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from the
+ * pivoted QR of K*^T and M solves; 0 when K* is rank-deficient (rank test: pivoted QR of
+ * K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol =
+ * 5.33e-15, float builds 2.86e-06)). Small values warn of a gain singularity.
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   returns: reciprocal condition number
@@ -148,30 +151,67 @@ double rps3_kstar_rcond(const double theta[RPS3_N], const double phi[RPS3_M]);
 
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
- * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
- * below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
- * or result, with Jeq = 0 on either; Python returns (Jeq, status).
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status); rank test:
+ * pivoted QR of K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol
+ * sigma_max; tol = 5.33e-15, float builds 2.86e-06).
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   Jeq[6*RPS3_N] (out): row-major 6xN, twist [v; w]
- *   returns: 0 ok; 1 K* numerically singular; 3 non-finite input or result
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
 int rps3_jacobian_eq(const double theta[RPS3_N], const double phi[RPS3_M], double Jeq[6 * RPS3_N]);
 
 /*
+ * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status). As jacobian_eq
+ * with the caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted
+ * QR of K*^T (jacobian_eq uses tol = 5.33e-15, float 2.86e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
+ *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   Jeq[6*RPS3_N] (out): row-major 6xN, twist [v; w]
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int rps3_jacobian_eq_tol(const double theta[RPS3_N], const double phi[RPS3_M], double tol, double Jeq[6 * RPS3_N]);
+
+/*
  * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
  * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
- * step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
- * max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
- * (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
- * (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
+ * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15,
+ * float builds 2.86e-06).
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[RPS3_M] (in/out): the solution
- *   returns: 0 converged; 1 K* numerically singular; 2 no convergence; 3 non-finite input or solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE; derive.codegen.status)
  */
 int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M]);
+
+/*
+ * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
+ * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess. As solve_passive with the
+ * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
+ * K*^T (solve_passive uses tol = 5.33e-15, float 2.86e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
+ *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   phi[RPS3_M] (in/out): the solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int rps3_solve_passive_tol(const double theta[RPS3_N], double phi[RPS3_M], double tol);
 
 #ifdef __cplusplus
 }

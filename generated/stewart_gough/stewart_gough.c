@@ -317,86 +317,133 @@ void stewart_gough_output_rotation(const double theta[STEWART_GOUGH_N], const do
 double stewart_gough_kstar_rcond(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M])
 {
     double A[STEWART_GOUGH_M * STEWART_GOUGH_M];
-    int piv[STEWART_GOUGH_M];
+    double A_beta[STEWART_GOUGH_M];
+    double A_r[STEWART_GOUGH_M];
+    int A_perm[STEWART_GOUGH_M];
+    double qv[STEWART_GOUGH_M];
+    double qw[STEWART_GOUGH_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double e[STEWART_GOUGH_M];
     double norm_a = 0.0;
     double norm_inv = 0.0;
     int c;
     stewart_gough_Kstar(theta, phi, A);
-    for (c = 0; c < STEWART_GOUGH_M; ++c) {
+    for (i = 0; i < STEWART_GOUGH_M; ++i) {
+        for (j = i + 1; j < STEWART_GOUGH_M; ++j) {
+            const double swap = A[i * STEWART_GOUGH_M + j];
+            A[i * STEWART_GOUGH_M + j] = A[j * STEWART_GOUGH_M + i];
+            A[j * STEWART_GOUGH_M + i] = swap;
+        }
+    }
+    /* |K*|_1, the largest column sum of K*: the largest row sum of A = K*^T */
+    for (i = 0; i < STEWART_GOUGH_M; ++i) {
         double sum = 0.0;
-        for (i = 0; i < STEWART_GOUGH_M; ++i) {
-            sum += A[i * STEWART_GOUGH_M + c] < 0.0 ? -A[i * STEWART_GOUGH_M + c] : A[i * STEWART_GOUGH_M + c];
+        for (j = 0; j < STEWART_GOUGH_M; ++j) {
+            sum += A[i * STEWART_GOUGH_M + j] < 0.0 ? -A[i * STEWART_GOUGH_M + j] : A[i * STEWART_GOUGH_M + j];
         }
         if (sum > norm_a) {
             norm_a = sum;
         }
     }
-    scale = 0.0;
-    for (i = 0; i < STEWART_GOUGH_M * STEWART_GOUGH_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < STEWART_GOUGH_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < STEWART_GOUGH_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qj] * A[qi * STEWART_GOUGH_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < STEWART_GOUGH_M; ++qi) {
+                    const double x = A[qi * STEWART_GOUGH_M + qk];
+                    A[qi * STEWART_GOUGH_M + qk] = A[qi * STEWART_GOUGH_M + best];
+                    A[qi * STEWART_GOUGH_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * STEWART_GOUGH_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * STEWART_GOUGH_M + qk] -= alpha;
+            for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                vv += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < STEWART_GOUGH_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    A[qi * STEWART_GOUGH_M + qj] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                singular = 1;
+            }
         }
     }
-    for (k = 0; k < STEWART_GOUGH_M; ++k) {
-        int best = k;
-        double big = A[k * STEWART_GOUGH_M + k] < 0.0 ? -A[k * STEWART_GOUGH_M + k] : A[k * STEWART_GOUGH_M + k];
-        for (i = k + 1; i < STEWART_GOUGH_M; ++i) {
-            const double a = A[i * STEWART_GOUGH_M + k] < 0.0 ? -A[i * STEWART_GOUGH_M + k] : A[i * STEWART_GOUGH_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            return 0.0;
-        }
-        if (best != k) {
-            for (j = 0; j < STEWART_GOUGH_M; ++j) {
-                const double swap = A[k * STEWART_GOUGH_M + j];
-                A[k * STEWART_GOUGH_M + j] = A[best * STEWART_GOUGH_M + j];
-                A[best * STEWART_GOUGH_M + j] = swap;
-            }
-        }
-        for (i = k + 1; i < STEWART_GOUGH_M; ++i) {
-            const double l = A[i * STEWART_GOUGH_M + k] / A[k * STEWART_GOUGH_M + k];
-            A[i * STEWART_GOUGH_M + k] = l;
-            for (j = k + 1; j < STEWART_GOUGH_M; ++j) {
-                A[i * STEWART_GOUGH_M + j] -= l * A[k * STEWART_GOUGH_M + j];
-            }
-        }
+    if (singular) {
+        return 0.0;
     }
     for (c = 0; c < STEWART_GOUGH_M; ++c) {
         double sum = 0.0;
         for (i = 0; i < STEWART_GOUGH_M; ++i) {
             e[i] = i == c ? 1.0 : 0.0;
         }
-        for (k = 0; k < STEWART_GOUGH_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = e[k * 1 + 0];
-                e[k * 1 + 0] = e[piv[k] * 1 + 0];
-                e[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            qv[i] = e[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = STEWART_GOUGH_M; qi < STEWART_GOUGH_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = STEWART_GOUGH_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    qw[qi] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                }
             }
         }
-        for (i = 1; i < STEWART_GOUGH_M; ++i) {
-            double acc = e[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * STEWART_GOUGH_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc;
-        }
-        for (i = STEWART_GOUGH_M - 1; i >= 0; --i) {
-            double acc = e[i * 1 + 0];
-            for (k = i + 1; k < STEWART_GOUGH_M; ++k) {
-                acc -= A[i * STEWART_GOUGH_M + k] * e[k * 1 + 0];
-            }
-            e[i * 1 + 0] = acc / A[i * STEWART_GOUGH_M + i];
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            e[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < STEWART_GOUGH_M; ++i) {
             sum += e[i] < 0.0 ? -e[i] : e[i];
@@ -411,14 +458,18 @@ double stewart_gough_kstar_rcond(const double theta[STEWART_GOUGH_N], const doub
 int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double Jeq[6 * STEWART_GOUGH_N])
 {
     double A[STEWART_GOUGH_M * STEWART_GOUGH_M];
-    int piv[STEWART_GOUGH_M];
+    double A_beta[STEWART_GOUGH_M];
+    double A_r[STEWART_GOUGH_M];
+    int A_perm[STEWART_GOUGH_M];
+    double qv[STEWART_GOUGH_M];
+    double qw[STEWART_GOUGH_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double X[STEWART_GOUGH_M * STEWART_GOUGH_N];
     double Jp[6 * STEWART_GOUGH_M];
     int c;
+    int k;
     {
         int bad = 0;
         for (i = 0; i < STEWART_GOUGH_N; ++i) {
@@ -435,69 +486,286 @@ int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double 
             return STEWART_GOUGH_NONFINITE;
         }
     }
-    stewart_gough_Kstar(theta, phi, A);
-    scale = 0.0;
-    for (i = 0; i < STEWART_GOUGH_M * STEWART_GOUGH_M; ++i) {
-        const double a = A[i] < 0.0 ? -A[i] : A[i];
-        if (a > scale) {
-            scale = a;
-        }
-    }
-    for (k = 0; k < STEWART_GOUGH_M; ++k) {
-        int best = k;
-        double big = A[k * STEWART_GOUGH_M + k] < 0.0 ? -A[k * STEWART_GOUGH_M + k] : A[k * STEWART_GOUGH_M + k];
-        for (i = k + 1; i < STEWART_GOUGH_M; ++i) {
-            const double a = A[i * STEWART_GOUGH_M + k] < 0.0 ? -A[i * STEWART_GOUGH_M + k] : A[i * STEWART_GOUGH_M + k];
-            if (a > big) {
-                big = a;
-                best = i;
-            }
-        }
-        piv[k] = best;
-        if (!(big > 1e-12 * scale)) {
-            for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
-        Jeq[i] = 0.0;
-    }
 
-    return STEWART_GOUGH_SINGULAR;
+    stewart_gough_Kstar(theta, phi, A);
+    for (i = 0; i < STEWART_GOUGH_M; ++i) {
+        for (j = i + 1; j < STEWART_GOUGH_M; ++j) {
+            const double swap = A[i * STEWART_GOUGH_M + j];
+            A[i * STEWART_GOUGH_M + j] = A[j * STEWART_GOUGH_M + i];
+            A[j * STEWART_GOUGH_M + i] = swap;
         }
-        if (best != k) {
-            for (j = 0; j < STEWART_GOUGH_M; ++j) {
-                const double swap = A[k * STEWART_GOUGH_M + j];
-                A[k * STEWART_GOUGH_M + j] = A[best * STEWART_GOUGH_M + j];
-                A[best * STEWART_GOUGH_M + j] = swap;
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < STEWART_GOUGH_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < STEWART_GOUGH_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qj] * A[qi * STEWART_GOUGH_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < STEWART_GOUGH_M; ++qi) {
+                    const double x = A[qi * STEWART_GOUGH_M + qk];
+                    A[qi * STEWART_GOUGH_M + qk] = A[qi * STEWART_GOUGH_M + best];
+                    A[qi * STEWART_GOUGH_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * STEWART_GOUGH_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * STEWART_GOUGH_M + qk] -= alpha;
+            for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                vv += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < STEWART_GOUGH_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    A[qi * STEWART_GOUGH_M + qj] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                }
             }
         }
-        for (i = k + 1; i < STEWART_GOUGH_M; ++i) {
-            const double l = A[i * STEWART_GOUGH_M + k] / A[k * STEWART_GOUGH_M + k];
-            A[i * STEWART_GOUGH_M + k] = l;
-            for (j = k + 1; j < STEWART_GOUGH_M; ++j) {
-                A[i * STEWART_GOUGH_M + j] -= l * A[k * STEWART_GOUGH_M + j];
+        for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+            if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                singular = 1;
             }
         }
+    }
+    if (singular) {
+        for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return STEWART_GOUGH_SINGULAR;
     }
     stewart_gough_K(theta, phi, X);
     for (c = 0; c < STEWART_GOUGH_N; ++c) {
-        for (k = 0; k < STEWART_GOUGH_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = X[k * STEWART_GOUGH_N + c];
-                X[k * STEWART_GOUGH_N + c] = X[piv[k] * STEWART_GOUGH_N + c];
-                X[piv[k] * STEWART_GOUGH_N + c] = swap;
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            qv[i] = X[i * STEWART_GOUGH_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = STEWART_GOUGH_M; qi < STEWART_GOUGH_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = STEWART_GOUGH_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    qw[qi] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                }
             }
         }
-        for (i = 1; i < STEWART_GOUGH_M; ++i) {
-            double acc = X[i * STEWART_GOUGH_N + c];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * STEWART_GOUGH_M + k] * X[k * STEWART_GOUGH_N + c];
-            }
-            X[i * STEWART_GOUGH_N + c] = acc;
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            X[i * STEWART_GOUGH_N + c] = qw[i];
         }
-        for (i = STEWART_GOUGH_M - 1; i >= 0; --i) {
-            double acc = X[i * STEWART_GOUGH_N + c];
-            for (k = i + 1; k < STEWART_GOUGH_M; ++k) {
-                acc -= A[i * STEWART_GOUGH_M + k] * X[k * STEWART_GOUGH_N + c];
+    }
+    stewart_gough_jacobian(theta, phi, Jeq);
+    stewart_gough_jacobian_passive(theta, phi, Jp);
+    for (i = 0; i < 6; ++i) {
+        for (c = 0; c < STEWART_GOUGH_N; ++c) {
+            double acc = Jeq[i * STEWART_GOUGH_N + c];
+            for (k = 0; k < STEWART_GOUGH_M; ++k) {
+                acc -= Jp[i * STEWART_GOUGH_M + k] * X[k * STEWART_GOUGH_N + c];
             }
-            X[i * STEWART_GOUGH_N + c] = acc / A[i * STEWART_GOUGH_M + i];
+            Jeq[i * STEWART_GOUGH_N + c] = acc;
+        }
+    }
+    {
+        int bad = 0;
+        for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+            bad |= !isfinite(Jeq[i]);
+        }
+        if (bad) {
+            for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return STEWART_GOUGH_NONFINITE;
+        }
+    }
+    return STEWART_GOUGH_OK;
+}
+
+int stewart_gough_jacobian_eq_tol(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double tol, double Jeq[6 * STEWART_GOUGH_N])
+{
+    double A[STEWART_GOUGH_M * STEWART_GOUGH_M];
+    double A_beta[STEWART_GOUGH_M];
+    double A_r[STEWART_GOUGH_M];
+    int A_perm[STEWART_GOUGH_M];
+    double qv[STEWART_GOUGH_M];
+    double qw[STEWART_GOUGH_M];
+    int i;
+    int j;
+    int singular;
+    double X[STEWART_GOUGH_M * STEWART_GOUGH_N];
+    double Jp[6 * STEWART_GOUGH_M];
+    int c;
+    int k;
+    {
+        int bad = 0;
+        for (i = 0; i < STEWART_GOUGH_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+                Jeq[i] = 0.0;
+            }
+
+            return STEWART_GOUGH_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+
+        return STEWART_GOUGH_BAD_ARGUMENT;
+    }
+
+    stewart_gough_Kstar(theta, phi, A);
+    for (i = 0; i < STEWART_GOUGH_M; ++i) {
+        for (j = i + 1; j < STEWART_GOUGH_M; ++j) {
+            const double swap = A[i * STEWART_GOUGH_M + j];
+            A[i * STEWART_GOUGH_M + j] = A[j * STEWART_GOUGH_M + i];
+            A[j * STEWART_GOUGH_M + i] = swap;
+        }
+    }
+    singular = 0;
+    {
+        int qi;
+        int qj;
+        int qk;
+        for (qj = 0; qj < STEWART_GOUGH_M; ++qj) {
+            A_perm[qj] = qj;
+        }
+        for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+            int best = qk;
+            double big = -1.0;
+            double alpha;
+            double vv = 0.0;
+            for (qj = qk; qj < STEWART_GOUGH_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qj] * A[qi * STEWART_GOUGH_M + qj];
+                }
+                if (acc > big) {
+                    big = acc;
+                    best = qj;
+                }
+            }
+            if (best != qk) {
+                const int t = A_perm[qk];
+                A_perm[qk] = A_perm[best];
+                A_perm[best] = t;
+                for (qi = 0; qi < STEWART_GOUGH_M; ++qi) {
+                    const double x = A[qi * STEWART_GOUGH_M + qk];
+                    A[qi * STEWART_GOUGH_M + qk] = A[qi * STEWART_GOUGH_M + best];
+                    A[qi * STEWART_GOUGH_M + best] = x;
+                }
+            }
+            alpha = sqrt(big);
+            if (A[qk * STEWART_GOUGH_M + qk] > 0.0) {
+                alpha = -alpha;
+            }
+            A_r[qk] = alpha;
+            A[qk * STEWART_GOUGH_M + qk] -= alpha;
+            for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                vv += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qk];
+            }
+            A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+            for (qj = qk + 1; qj < STEWART_GOUGH_M; ++qj) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qj];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    A[qi * STEWART_GOUGH_M + qj] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                }
+            }
+        }
+        for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+            if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                singular = 1;
+            }
+        }
+    }
+    if (singular) {
+        for (i = 0; i < 6*STEWART_GOUGH_N; ++i) {
+            Jeq[i] = 0.0;
+        }
+        return STEWART_GOUGH_SINGULAR;
+    }
+    stewart_gough_K(theta, phi, X);
+    for (c = 0; c < STEWART_GOUGH_N; ++c) {
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            qv[i] = X[i * STEWART_GOUGH_N + c];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = STEWART_GOUGH_M; qi < STEWART_GOUGH_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = STEWART_GOUGH_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    qw[qi] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            X[i * STEWART_GOUGH_N + c] = qw[i];
         }
     }
     stewart_gough_jacobian(theta, phi, Jeq);
@@ -530,11 +798,14 @@ int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double 
 int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[STEWART_GOUGH_M])
 {
     double A[STEWART_GOUGH_M * STEWART_GOUGH_M];
-    int piv[STEWART_GOUGH_M];
+    double A_beta[STEWART_GOUGH_M];
+    double A_r[STEWART_GOUGH_M];
+    int A_perm[STEWART_GOUGH_M];
+    double qv[STEWART_GOUGH_M];
+    double qw[STEWART_GOUGH_M];
     int i;
     int j;
-    int k;
-    double scale;
+    int singular;
     double eta[STEWART_GOUGH_M];
     double step[STEWART_GOUGH_M];
     double trial[STEWART_GOUGH_M];
@@ -577,69 +848,318 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
             break;
         }
         stewart_gough_Kstar(theta, phi, A);
-        scale = 0.0;
-        for (i = 0; i < STEWART_GOUGH_M * STEWART_GOUGH_M; ++i) {
-            const double a = A[i] < 0.0 ? -A[i] : A[i];
-            if (a > scale) {
-                scale = a;
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            for (j = i + 1; j < STEWART_GOUGH_M; ++j) {
+                const double swap = A[i * STEWART_GOUGH_M + j];
+                A[i * STEWART_GOUGH_M + j] = A[j * STEWART_GOUGH_M + i];
+                A[j * STEWART_GOUGH_M + i] = swap;
             }
         }
-        for (k = 0; k < STEWART_GOUGH_M; ++k) {
-            int best = k;
-            double big = A[k * STEWART_GOUGH_M + k] < 0.0 ? -A[k * STEWART_GOUGH_M + k] : A[k * STEWART_GOUGH_M + k];
-            for (i = k + 1; i < STEWART_GOUGH_M; ++i) {
-                const double a = A[i * STEWART_GOUGH_M + k] < 0.0 ? -A[i * STEWART_GOUGH_M + k] : A[i * STEWART_GOUGH_M + k];
-                if (a > big) {
-                    big = a;
-                    best = i;
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < STEWART_GOUGH_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < STEWART_GOUGH_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                        acc += A[qi * STEWART_GOUGH_M + qj] * A[qi * STEWART_GOUGH_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < STEWART_GOUGH_M; ++qi) {
+                        const double x = A[qi * STEWART_GOUGH_M + qk];
+                        A[qi * STEWART_GOUGH_M + qk] = A[qi * STEWART_GOUGH_M + best];
+                        A[qi * STEWART_GOUGH_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * STEWART_GOUGH_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * STEWART_GOUGH_M + qk] -= alpha;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    vv += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < STEWART_GOUGH_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                        acc += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                        A[qi * STEWART_GOUGH_M + qj] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                    }
                 }
             }
-            piv[k] = best;
-            if (!(big > 1e-12 * scale)) {
-                status = STEWART_GOUGH_SINGULAR;
-                break;
-            }
-            if (best != k) {
-                for (j = 0; j < STEWART_GOUGH_M; ++j) {
-                    const double swap = A[k * STEWART_GOUGH_M + j];
-                    A[k * STEWART_GOUGH_M + j] = A[best * STEWART_GOUGH_M + j];
-                    A[best * STEWART_GOUGH_M + j] = swap;
-                }
-            }
-            for (i = k + 1; i < STEWART_GOUGH_M; ++i) {
-                const double l = A[i * STEWART_GOUGH_M + k] / A[k * STEWART_GOUGH_M + k];
-                A[i * STEWART_GOUGH_M + k] = l;
-                for (j = k + 1; j < STEWART_GOUGH_M; ++j) {
-                    A[i * STEWART_GOUGH_M + j] -= l * A[k * STEWART_GOUGH_M + j];
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                if (!(fabs(A_r[qk]) > 1.0658141036401503e-14 * fabs(A_r[0]))) {
+                    singular = 1;
                 }
             }
         }
-        if (status) {
+        if (singular) {
+            status = STEWART_GOUGH_SINGULAR;
             break;
         }
         for (i = 0; i < STEWART_GOUGH_M; ++i) {
             step[i] = -eta[i];
         }
-        for (k = 0; k < STEWART_GOUGH_M; ++k) {
-            if (piv[k] != k) {
-                const double swap = step[k * 1 + 0];
-                step[k * 1 + 0] = step[piv[k] * 1 + 0];
-                step[piv[k] * 1 + 0] = swap;
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = STEWART_GOUGH_M; qi < STEWART_GOUGH_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = STEWART_GOUGH_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    qw[qi] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                }
             }
         }
-        for (i = 1; i < STEWART_GOUGH_M; ++i) {
-            double acc = step[i * 1 + 0];
-            for (k = 0; k < i; ++k) {
-                acc -= A[i * STEWART_GOUGH_M + k] * step[k * 1 + 0];
-            }
-            step[i * 1 + 0] = acc;
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
-        for (i = STEWART_GOUGH_M - 1; i >= 0; --i) {
-            double acc = step[i * 1 + 0];
-            for (k = i + 1; k < STEWART_GOUGH_M; ++k) {
-                acc -= A[i * STEWART_GOUGH_M + k] * step[k * 1 + 0];
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            const double a = step[i] < 0.0 ? -step[i] : step[i];
+            const double b = phi[i] < 0.0 ? -phi[i] : phi[i];
+            big_step = a > big_step ? a : big_step;
+            big_phi = b > big_phi ? b : big_phi;
+        }
+        if (big_step <= 1.7763568394002505e-15 * (1.0 + big_phi)) {
+            for (i = 0; i < STEWART_GOUGH_M; ++i) {
+                phi[i] += step[i];
             }
-            step[i * 1 + 0] = acc / A[i * STEWART_GOUGH_M + i];
+            break;
+        }
+        for (h = 0; h < 31; ++h) {
+            for (i = 0; i < STEWART_GOUGH_M; ++i) {
+                trial[i] = phi[i] + t * step[i];
+            }
+            stewart_gough_constraints(theta, trial, eta);
+            r = 0.0;
+            for (i = 0; i < STEWART_GOUGH_M; ++i) {
+                const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+                r = (a > r || a != a) ? a : r;
+            }
+            if (r < norm || t < 1e-09) {
+                break;
+            }
+            t *= 0.5;
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            phi[i] = trial[i];
+        }
+        norm = r;
+    }
+    if (!status) {
+        /* converged: the contract promises a finite phi (a huge theta can overflow eta) */
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            if (!isfinite(phi[i])) {
+                status = STEWART_GOUGH_NONFINITE;
+            }
+        }
+    }
+    if (status) {
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            phi[i] = guess[i];
+        }
+    }
+    return status;
+}
+
+int stewart_gough_solve_passive_tol(const double theta[STEWART_GOUGH_N], double phi[STEWART_GOUGH_M], double tol)
+{
+    double A[STEWART_GOUGH_M * STEWART_GOUGH_M];
+    double A_beta[STEWART_GOUGH_M];
+    double A_r[STEWART_GOUGH_M];
+    int A_perm[STEWART_GOUGH_M];
+    double qv[STEWART_GOUGH_M];
+    double qw[STEWART_GOUGH_M];
+    int i;
+    int j;
+    int singular;
+    double eta[STEWART_GOUGH_M];
+    double step[STEWART_GOUGH_M];
+    double trial[STEWART_GOUGH_M];
+    double guess[STEWART_GOUGH_M];
+    double norm = 0.0;
+    int status = 0;
+    int it;
+    int h;
+    {
+        int bad = 0;
+        for (i = 0; i < STEWART_GOUGH_N; ++i) {
+            bad |= !isfinite(theta[i]);
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            bad |= !isfinite(phi[i]);
+        }
+        bad |= !isfinite(tol);
+        if (bad) {
+            
+            return STEWART_GOUGH_NONFINITE;
+        }
+    }
+    if (tol < 0.0) {
+        return STEWART_GOUGH_BAD_ARGUMENT;
+    }
+    for (i = 0; i < STEWART_GOUGH_M; ++i) {
+        guess[i] = phi[i];
+    }
+    stewart_gough_constraints(theta, phi, eta);
+    for (i = 0; i < STEWART_GOUGH_M; ++i) {
+        const double a = eta[i] < 0.0 ? -eta[i] : eta[i];
+        norm = (a > norm || a != a) ? a : norm;
+    }
+    for (it = 0; ; ++it) {
+        double t = 1.0;
+        double r = 0.0;
+        double big_step = 0.0;
+        double big_phi = 0.0;
+        if (norm <= 1e-12) {
+            break;
+        }
+        if (norm != norm || it == 50) {
+            status = STEWART_GOUGH_NOT_CONVERGED;
+            break;
+        }
+        stewart_gough_Kstar(theta, phi, A);
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            for (j = i + 1; j < STEWART_GOUGH_M; ++j) {
+                const double swap = A[i * STEWART_GOUGH_M + j];
+                A[i * STEWART_GOUGH_M + j] = A[j * STEWART_GOUGH_M + i];
+                A[j * STEWART_GOUGH_M + i] = swap;
+            }
+        }
+        singular = 0;
+        {
+            int qi;
+            int qj;
+            int qk;
+            for (qj = 0; qj < STEWART_GOUGH_M; ++qj) {
+                A_perm[qj] = qj;
+            }
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                int best = qk;
+                double big = -1.0;
+                double alpha;
+                double vv = 0.0;
+                for (qj = qk; qj < STEWART_GOUGH_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                        acc += A[qi * STEWART_GOUGH_M + qj] * A[qi * STEWART_GOUGH_M + qj];
+                    }
+                    if (acc > big) {
+                        big = acc;
+                        best = qj;
+                    }
+                }
+                if (best != qk) {
+                    const int t = A_perm[qk];
+                    A_perm[qk] = A_perm[best];
+                    A_perm[best] = t;
+                    for (qi = 0; qi < STEWART_GOUGH_M; ++qi) {
+                        const double x = A[qi * STEWART_GOUGH_M + qk];
+                        A[qi * STEWART_GOUGH_M + qk] = A[qi * STEWART_GOUGH_M + best];
+                        A[qi * STEWART_GOUGH_M + best] = x;
+                    }
+                }
+                alpha = sqrt(big);
+                if (A[qk * STEWART_GOUGH_M + qk] > 0.0) {
+                    alpha = -alpha;
+                }
+                A_r[qk] = alpha;
+                A[qk * STEWART_GOUGH_M + qk] -= alpha;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    vv += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qk];
+                }
+                A_beta[qk] = vv > 0.0 ? 2.0 / vv : 0.0;
+                for (qj = qk + 1; qj < STEWART_GOUGH_M; ++qj) {
+                    double acc = 0.0;
+                    for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                        acc += A[qi * STEWART_GOUGH_M + qk] * A[qi * STEWART_GOUGH_M + qj];
+                    }
+                    acc *= A_beta[qk];
+                    for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                        A[qi * STEWART_GOUGH_M + qj] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                    }
+                }
+            }
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                if (!(fabs(A_r[qk]) > tol * fabs(A_r[0]))) {
+                    singular = 1;
+                }
+            }
+        }
+        if (singular) {
+            status = STEWART_GOUGH_SINGULAR;
+            break;
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            step[i] = -eta[i];
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            qv[i] = step[i * 1 + 0];
+        }
+        {
+            int qi;
+            int qk;
+            for (qk = 0; qk < STEWART_GOUGH_M; ++qk) {
+                double acc = qv[A_perm[qk]];
+                for (qi = 0; qi < qk; ++qi) {
+                    acc -= A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                qw[qk] = acc / A_r[qk];
+            }
+            for (qi = STEWART_GOUGH_M; qi < STEWART_GOUGH_M; ++qi) {
+                qw[qi] = 0.0;
+            }
+            for (qk = STEWART_GOUGH_M - 1; qk >= 0; --qk) {
+                double acc = 0.0;
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    acc += A[qi * STEWART_GOUGH_M + qk] * qw[qi];
+                }
+                acc *= A_beta[qk];
+                for (qi = qk; qi < STEWART_GOUGH_M; ++qi) {
+                    qw[qi] -= acc * A[qi * STEWART_GOUGH_M + qk];
+                }
+            }
+        }
+        for (i = 0; i < STEWART_GOUGH_M; ++i) {
+            step[i * 1 + 0] = qw[i];
         }
         for (i = 0; i < STEWART_GOUGH_M; ++i) {
             const double a = step[i] < 0.0 ? -step[i] : step[i];

@@ -20,7 +20,7 @@
  *   finite outputs
  * scalar: double
  * geometry: baked in (rb = 1.0, rp = 0.6, beta_b = 0.26179938779914946, beta_p = 0.7853981633974483)
- * libm: cos, sin: every function the code calls ("isfinite" is the
+ * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
  *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
@@ -32,25 +32,27 @@
  *   the Cortex-M4F and M3 (make firmware-test) and on x86-64 (derive verify); gcc -O0 with
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
- *   stack bytes per function       arrays  bound
- *   stewart_gough_constraints           0    304
- *   stewart_gough_K                     0    128
- *   stewart_gough_Kstar                 0    712
- *   stewart_gough_jacobian              0    128
- *   stewart_gough_jacobian_passive      0    160
- *   stewart_gough_output_point          0    128
- *   stewart_gough_output_rotation       0    208
- *   stewart_gough_kstar_rcond         360   1316
- *   stewart_gough_jacobian_eq         888   1836
- *   stewart_gough_solve_passive       504   1512
+ *   stack bytes per function        arrays  bound
+ *   stewart_gough_constraints            0    304
+ *   stewart_gough_K                      0    128
+ *   stewart_gough_Kstar                  0    712
+ *   stewart_gough_jacobian               0    128
+ *   stewart_gough_jacobian_passive       0    160
+ *   stewart_gough_output_point           0    128
+ *   stewart_gough_output_rotation        0    208
+ *   stewart_gough_kstar_rcond          552   1532
+ *   stewart_gough_jacobian_eq         1080   2056
+ *   stewart_gough_jacobian_eq_tol     1080   2064
+ *   stewart_gough_solve_passive        696   1728
+ *   stewart_gough_solve_passive_tol    696   1736
  * ops (as printed, before compiler optimisation):
- *   stewart_gough_constraints      44 mul, 40 add, 0 div, 0 neg, 3 cos, 3 sin
- *   stewart_gough_K                6 mul, 0 add, 0 div, 0 neg
- *   stewart_gough_Kstar            90 mul, 91 add, 0 div, 0 neg, 3 cos, 3 sin
- *   stewart_gough_jacobian         0 mul, 0 add, 0 div, 0 neg
- *   stewart_gough_jacobian_passive 2 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
- *   stewart_gough_output_point     0 mul, 0 add, 0 div, 0 neg
- *   stewart_gough_output_rotation  12 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
+ *   stewart_gough_constraints       44 mul, 40 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   stewart_gough_K                 6 mul, 0 add, 0 div, 0 neg
+ *   stewart_gough_Kstar             90 mul, 91 add, 0 div, 0 neg, 3 cos, 3 sin
+ *   stewart_gough_jacobian          0 mul, 0 add, 0 div, 0 neg
+ *   stewart_gough_jacobian_passive  2 mul, 0 add, 0 div, 2 neg, 2 cos, 2 sin
+ *   stewart_gough_output_point      0 mul, 0 add, 0 div, 0 neg
+ *   stewart_gough_output_rotation   12 mul, 4 add, 0 div, 1 neg, 3 cos, 3 sin
  */
 #ifndef STEWART_GOUGH_H
 #define STEWART_GOUGH_H
@@ -137,9 +139,10 @@ void stewart_gough_output_point(const double theta[STEWART_GOUGH_N], const doubl
 void stewart_gough_output_rotation(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double R[9]);
 
 /*
- * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from one LU
- * factorization and M solves; 0 when a pivot vanishes. Small values warn of a gain
- * singularity.
+ * Reciprocal condition number of K* in the 1-norm, 1 / (|K*|_1 |K*^-1|_1), from the
+ * pivoted QR of K*^T and M solves; 0 when K* is rank-deficient (rank test: pivoted QR of
+ * K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol =
+ * 1.07e-14, float builds 5.72e-06)). Small values warn of a gain singularity.
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   returns: reciprocal condition number
@@ -148,30 +151,67 @@ double stewart_gough_kstar_rcond(const double theta[STEWART_GOUGH_N], const doub
 
 /*
  * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
- * actuated rate on the constraint manifold, base frame. K*^-1 K by LU with partial
- * pivoting (no inverse). Returns 0, SINGULAR when K* is numerically singular (a pivot
- * below 1e-12 of its largest entry, float builds 1e-6), NONFINITE for a non-finite input
- * or result, with Jeq = 0 on either; Python returns (Jeq, status).
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status); rank test:
+ * pivoted QR of K*^T, K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol
+ * sigma_max; tol = 1.07e-14, float builds 5.72e-06).
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   Jeq[6*STEWART_GOUGH_N] (out): row-major 6xN, twist [v; w]
- *   returns: 0 ok; 1 K* numerically singular; 3 non-finite input or result
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE; derive.codegen.status)
  */
 int stewart_gough_jacobian_eq(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double Jeq[6 * STEWART_GOUGH_N]);
 
 /*
+ * Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output twist [v; w] per
+ * actuated rate on the constraint manifold, base frame. K*^-1 K by the pivoted QR of K*^T
+ * (no inverse). Returns 0, SINGULAR when K* is rank-deficient, NONFINITE for a non-finite
+ * input or result, with Jeq = 0 on either; Python returns (Jeq, status). As jacobian_eq
+ * with the caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted
+ * QR of K*^T (jacobian_eq uses tol = 1.07e-14, float 5.72e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
+ *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   Jeq[6*STEWART_GOUGH_N] (out): row-major 6xN, twist [v; w]
+ *   returns: status (0 OK, 1 SINGULAR, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int stewart_gough_jacobian_eq_tol(const double theta[STEWART_GOUGH_N], const double phi[STEWART_GOUGH_M], double tol, double Jeq[6 * STEWART_GOUGH_N]);
+
+/*
  * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
  * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
- * step solves K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when
- * max |eta| <= 1e-12 (float builds 1e-06) or a full step is below working precision (8 eps
- * (1 + max |phi|)), 2 after 50 iterations without that, 1 when K* is singular, 3
- * (NONFINITE) for a non-finite input or solution; on failure phi keeps the guess.
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
+ * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 1.07e-14,
+ * float builds 5.72e-06).
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   phi[STEWART_GOUGH_M] (in/out): the solution
- *   returns: 0 converged; 1 K* numerically singular; 2 no convergence; 3 non-finite input or solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE; derive.codegen.status)
  */
 int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[STEWART_GOUGH_M]);
+
+/*
+ * Direct kinematics: the passive variables with eta(theta, phi) = 0, by Newton from the
+ * guess in phi (C overwrites phi with the solution; Python returns (phi, status)). Each
+ * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
+ * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
+ * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
+ * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
+ * finite input or solution; on failure phi keeps the guess. As solve_passive with the
+ * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
+ * K*^T (solve_passive uses tol = 1.07e-14, float 5.72e-06); BAD_ARGUMENT for tol < 0.
+ *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
+ *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
+ *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T
+ *   phi[STEWART_GOUGH_M] (in/out): the solution
+ *   returns: status (0 OK, 1 SINGULAR, 2 NOT_CONVERGED, 3 NONFINITE, 4 BAD_ARGUMENT; derive.codegen.status)
+ */
+int stewart_gough_solve_passive_tol(const double theta[STEWART_GOUGH_N], double phi[STEWART_GOUGH_M], double tol);
 
 #ifdef __cplusplus
 }

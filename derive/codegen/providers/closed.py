@@ -4,13 +4,21 @@ Expression functions (straight-line code from the symbolic model): ``constraints
 ``K``, ``Kstar``, ``jacobian`` (J), ``jacobian_passive`` (J*), ``output_point`` and, where the
 output body is defined, ``output_rotation``. Template functions (``templates/<lang>/closed_*``):
 
-* ``jacobian_eq``: J_eq = J - J* K*^-1 K by LU with partial pivoting (no inverse); status 0,
-  SINGULAR (1) when a pivot of K* is below 1e-12 (float: 1e-6) of its largest entry,
-  NONFINITE (3);
+* ``jacobian_eq``: J_eq = J - J* K*^-1 K by the pivoted QR of K*^T (no inverse); status 0,
+  SINGULAR (1) when K* fails the rank test, NONFINITE (3);
 * ``kstar_rcond``: the reciprocal 1-norm condition number of K*, 0 when singular;
 * ``solve_passive``: the direct kinematics, Newton from the guess in phi with step halving;
   status 0 (max |eta| <= 1e-12, float 1e-6, or a full step below working precision),
-  SINGULAR (1, K* singular), NOT_CONVERGED (2, after 50 iterations), NONFINITE (3).
+  SINGULAR (1, K* singular), NOT_CONVERGED (2, after 50 iterations), NONFINITE (3);
+* ``jacobian_eq_tol``, ``solve_passive_tol``: the same with the caller's rank tolerance
+  (last input), BAD_ARGUMENT (4) for tol < 0.
+
+The rank test is the serial one (:mod:`derive.codegen.status`): Householder QR with column
+pivoting of A = K*^T (the templates' ``qr()``), K* singular when some |R_kk| <= tol |R_00|,
+tol = 8 M eps of the build's scalar by default, and every solve with K* uses that
+factorization. It replaced an LU pivot test (pivot <= 1e-12 of the largest |K*| entry),
+which is not a test of sigma_min against sigma_max: K* = [[t, 1], [0, t]] at t = 1e-8 has
+pivots 1e-8 and sigma_min / sigma_max = 1e-16 (tests/test_closed_rank.py).
 
 Test inputs are drawn near the spec's ``home`` configuration (:func:`home`, polished in
 mpmath), so phi is a guess in home's assembly mode; the self-test's expected values are
@@ -20,12 +28,16 @@ Newton from numpy, and checks along the constraint manifold.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import mpmath
 import numpy as np
 import sympy as sp
 
+from derive.analysis.singularities.closed import gain_condition
 from derive.codegen.checks import Caller, Inputs, Oracle, Score
-from derive.codegen.template_references import DPS, polish
+from derive.codegen.status import CODES, rank_tolerance
+from derive.codegen.template_references import DPS, MARGIN, QR, polish, transpose
 from derive.codegen.unit import Array, ExprFunction, SpecialCase, TemplateFunction
 from derive.kinematics import closed_solve as solve
 from derive.kinematics.closed import ClosedChainModel
@@ -34,12 +46,13 @@ KINDS = ("closed_chain",)
 
 THETA_SPREAD = 0.05        # rad, or relative for lengths: test inputs around home
 PHI_SPREAD = 0.02          # the passive guess around home's passive values
-PIVOT = 1e-12
-PIVOT_FLOAT = 1e-6
 TOL_FLOAT = 1e-6
 STEP_TOL = 8 * 2.0 ** -52      # a full Newton step below this (1 + max |phi|): converged
 STEP_TOL_FLOAT = 8 * 2.0 ** -23
 FD_STEP = 1e-6
+# the tol input of the *_tol twins in verify's and the self-test's draws (near home, where
+# K* is far from singular), as the serial twins (derive.codegen.providers.ik.TOL_SAMPLE)
+TOL_SAMPLE = (1e-6, 1e-5)
 
 
 def _ranges(values: np.ndarray, variables, spread: float) -> tuple[tuple[float, float], ...]:
@@ -134,49 +147,75 @@ def functions(model: ClosedChainModel) -> list[ExprFunction | TemplateFunction]:
         out.append(ExprFunction("output_rotation", "Orientation of the output body in the base "
                                 "frame (3x3, row-major, columns its axes).", ins,
                                 ((Array("R", (3, 3), "row-major 3x3 rotation"), R),)))
+    tol = {s: rank_tolerance(s, m, m) for s in ("double", "float")}
+    test = (f"rank test: pivoted QR of K*^T, K* singular when some |R_kk| <= tol |R_00| "
+            f"(sigma_min <= tol sigma_max; tol = {tol['double']:.3g}, float builds "
+            f"{tol['float']:.3g})")
     context = {"K": "K", "kstar": "Kstar", "jacobian": "jacobian",
                "jacobian_passive": "jacobian_passive", "constraints": "constraints",
-               "pivot": PIVOT, "pivot_float": PIVOT_FLOAT, "singular": solve.SINGULAR,
-               "no_convergence": solve.NO_CONVERGENCE, "tol": solve.TOLERANCE,
-               "tol_float": TOL_FLOAT, "max_iter": solve.MAX_ITERATIONS,
+               "tol": tol, "user_tol": False, "rank": "kstar", "singular": solve.SINGULAR,
+               "no_convergence": solve.NO_CONVERGENCE, "newton_tol": solve.TOLERANCE,
+               "newton_tol_float": TOL_FLOAT, "max_iter": solve.MAX_ITERATIONS,
                "step_tol": STEP_TOL, "step_tol_float": STEP_TOL_FLOAT}
-    singular = Array("status", (1,), f"0 ok; {solve.SINGULAR} K* numerically singular; 3 "
-                     "non-finite input or result")
-    newton = Array("status", (1,), f"0 converged; {solve.SINGULAR} K* numerically singular; "
-                   f"{solve.NO_CONVERGENCE} no convergence; 3 non-finite input or solution")
+    jeq = TemplateFunction(
+        "jacobian_eq", "Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output "
+        "twist [v; w] per actuated rate on the constraint manifold, base frame. K*^-1 K by "
+        "the pivoted QR of K*^T (no inverse). Returns 0, SINGULAR when K* is rank-deficient, "
+        "NONFINITE for a non-finite input or result, with Jeq = 0 on either; Python returns "
+        f"(Jeq, status); {test}.",
+        "closed_jacobian_eq", inputs=ins,
+        outputs=(Array("Jeq", (6, n), "row-major 6xN, twist [v; w]", extent="6*N"),
+                 _status("SINGULAR NONFINITE")),
+        context=context, requires=needs, returns="int")
+    newton = TemplateFunction(
+        "solve_passive", "Direct kinematics: the passive variables with eta(theta, phi) = 0, "
+        "by Newton from the guess in phi (C overwrites phi with the solution; Python returns "
+        "(phi, status)). Each step solves "
+        f"K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta| decreases. "
+        f"Returns 0 when max |eta| <= {solve.TOLERANCE:g} (float builds {TOL_FLOAT:g}) or a "
+        f"full step is below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after "
+        f"{solve.MAX_ITERATIONS} iterations without that, SINGULAR when K* is rank-deficient "
+        "at an iterate, NONFINITE for a non-finite input or solution; on failure phi keeps "
+        f"the guess; {test}.",
+        "closed_solve_passive", inputs=ins,
+        outputs=(Array("phi", (m,), "the solution", extent="M"),
+                 _status("SINGULAR NOT_CONVERGED NONFINITE")),
+        context=context, requires=("constraints", "Kstar"), returns="int", inout=("phi",))
     out += [
         TemplateFunction(
             "kstar_rcond", "Reciprocal condition number of K* in the 1-norm, "
-            "1 / (|K*|_1 |K*^-1|_1), from one LU factorization and M solves; 0 when a pivot "
-            "vanishes. Small values warn of a gain singularity.", "closed_kstar_rcond",
+            "1 / (|K*|_1 |K*^-1|_1), from the pivoted QR of K*^T and M solves; 0 when K* "
+            f"is rank-deficient ({test}). Small values warn of a gain singularity.",
+            "closed_kstar_rcond",
             inputs=ins, outputs=(Array("rcond", (1,), "reciprocal condition number"),),
             context=context, requires=("Kstar",), returns="scalar"),
-        TemplateFunction(
-            "jacobian_eq", "Equivalent Jacobian J_eq = J - J* K*^-1 K (6xN, row-major): output "
-            "twist [v; w] per actuated rate on the constraint manifold, base frame. K*^-1 K by "
-            "LU with partial pivoting (no inverse). Returns 0, SINGULAR when K* is numerically "
-            "singular (a pivot below 1e-12 of its largest entry, float builds 1e-6), NONFINITE "
-            "for a non-finite input or result, with Jeq = 0 on either; Python returns "
-            "(Jeq, status).",
-            "closed_jacobian_eq", inputs=ins,
-            outputs=(Array("Jeq", (6, n), "row-major 6xN, twist [v; w]", extent="6*N"),
-                     singular),
-            context=context, requires=needs, returns="int"),
-        TemplateFunction(
-            "solve_passive", "Direct kinematics: the passive variables with eta(theta, phi) = 0, "
-            "by Newton from the guess in phi (C overwrites phi with the solution; Python returns "
-            "(phi, status)). Each step solves "
-            f"K* dphi = -eta by LU and is halved until max |eta| decreases. Returns 0 when max "
-            f"|eta| <= {solve.TOLERANCE:g} (float builds {TOL_FLOAT:g}) or a full step is "
-            f"below working precision (8 eps (1 + max |phi|)), {solve.NO_CONVERGENCE} after "
-            f"{solve.MAX_ITERATIONS} iterations without that, {solve.SINGULAR} when K* is "
-            "singular, 3 (NONFINITE) for a non-finite input or solution; on failure phi keeps "
-            "the guess.",
-            "closed_solve_passive", inputs=ins,
-            outputs=(Array("phi", (m,), "the solution", extent="M"), newton),
-            context=context, requires=("constraints", "Kstar"), returns="int", inout=("phi",)),
+        jeq, _with_tol(jeq, tol, "SINGULAR NONFINITE"), newton,
+        _with_tol(newton, tol, "SINGULAR NOT_CONVERGED NONFINITE"),
     ]
     return out
+
+
+def _status(codes: str) -> Array:
+    names = ", ".join(f"{v} {name}" for name, v, _ in CODES if v == 0 or name in codes)
+    return Array("status", (1,), f"status ({names}; derive.codegen.status)")
+
+
+def _with_tol(f: TemplateFunction, default: dict[str, float], codes: str
+              ) -> TemplateFunction:
+    """``f``'s twin ``<f.name>_tol``: the caller's rank tolerance for K* (last input) in
+    place of the default, BAD_ARGUMENT for tol < 0; the same algorithm otherwise."""
+    doc = (f.doc.split("; rank test")[0] + f". As {f.name} with the caller's rank "
+           f"tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T "
+           f"({f.name} uses tol = {default['double']:.3g}, float {default['float']:.3g}); "
+           "BAD_ARGUMENT for tol < 0.")
+    *outs, _ = f.outputs
+    tol = Array("tol", (1,), "relative rank tolerance (>= 0): K* is rank-deficient when some "
+                "|R_kk| <= tol |R_00| of the pivoted QR of K*^T", by_value="scalar",
+                sample=(TOL_SAMPLE,))
+    return dataclasses.replace(
+        f, name=f.name + "_tol", doc=doc, inputs=(*f.inputs, tol),
+        outputs=(*outs, _status(codes + " BAD_ARGUMENT")),
+        context={**f.context, "user_tol": True})
 
 
 def notes(model: ClosedChainModel) -> list[str]:
@@ -367,11 +406,96 @@ __all__ = ["KINDS", "functions", "notes", "sizes", "oracles", "checks"]
 
 
 def cases(model: ClosedChainModel) -> list[SpecialCase]:
-    """A self-test case that must converge: theta at home, the phi guess 0.01 from home's
-    solution (both rounded to 6 decimals), so the target build proves a converged solve
-    and J_eq with status 0 (random draws near home may leave the workspace)."""
+    """Self-test cases: one that must converge (theta at home, the phi guess 0.01 from home's
+    solution, both rounded to 6 decimals, so the target build proves a converged solve and
+    J_eq with status 0; random draws near home may leave the workspace), and one exact gain
+    singularity per factor of det K* that `derive singularities` prints
+    (:func:`singular_cases`), where every function deciding the rank of K* must fail."""
     theta0, phi0 = home(model)
     theta = tuple((i, round(float(x), 6)) for i, x in enumerate(theta0))
     phi = tuple((i, round(float(x) + 0.01, 6)) for i, x in enumerate(phi0))
     return [SpecialCase("home, phi guess 0.01 from the solution", {"theta": theta, "phi": phi},
-                        converges=("solve_passive",))]
+                        converges=("solve_passive", "solve_passive_tol")),
+            *singular_cases(model)]
+
+
+# base points for the gain-singularity search: home moved by these multiples of the spread
+SEARCH_SHIFTS = (0.0, 1.0, -1.0, 2.0, -2.0, 4.0, -4.0)
+
+
+def singular_points(model: ClosedChainModel) -> list[tuple[str, list[float], list[float]]]:
+    """(factor text, theta, phi) on each printed gain factor of det K* in the variables:
+    every variable but one near home (rounded to 6 decimals), the last one solved for in
+    mpmath at 30 digits and rounded once, kept when the pivoted QR of K*^T at the rounded
+    point finds a rank ratio MARGIN times below the double build's tolerance (so the emitted
+    rank test must fail in every build, and the references can say so). Passive variables
+    are solved for first. Factors without a root near home give no point."""
+    cond = gain_condition(model)
+    if not cond.available:
+        return []
+    theta0, phi0 = home(model)
+    values = model.parameter_values()
+    variables = [*model.theta, *model.phi]
+    start = [*theta0, *phi0]
+    m = model.m
+    spreads = [THETA_SPREAD if v.type == "revolute" else THETA_SPREAD * max(abs(x), 0.1)
+               for v, x in zip(model.spec.actuated, theta0)]
+    spreads += [PHI_SPREAD if v.type == "revolute" else PHI_SPREAD * max(abs(x), 0.1)
+                for v, x in zip(model.spec.passive, phi0)]
+    kstar = sp.lambdify(variables, [sp.sympify(e).xreplace(values) for e in model.Kstar],
+                        "mpmath")
+    tol = rank_tolerance("double", m, m)
+    out = []
+    for number, factor in enumerate(cond.factors, 1):
+        expr = sp.sympify(factor.expression).xreplace(values)
+        free = [k for k, v in enumerate(variables) if v in expr.free_symbols]
+        if not free:
+            continue
+        f = sp.lambdify(variables, expr, "mpmath")
+        point = None
+        for idx in sorted(free, key=lambda k: (k < model.n, k)):
+            for shift in SEARCH_SHIFTS:
+                base = [round(x + shift * d * (1 if k % 2 else -1), 6)
+                        for k, (x, d) in enumerate(zip(start, spreads))]
+                with mpmath.workdps(DPS):
+                    args = [mpmath.mpf(x) for x in base]
+
+                    def g(v, args=args, idx=idx):
+                        args = list(args)
+                        args[idx] = v
+                        return f(*args)
+                    try:
+                        root = mpmath.findroot(g, args[idx])
+                    except (ValueError, ZeroDivisionError, TypeError):
+                        continue
+                    if not isinstance(root, mpmath.mpf) or abs(g(root)) > mpmath.mpf(10) ** -25 \
+                            or abs(root - args[idx]) > 1:
+                        continue
+                    base[idx] = float(root)
+                    rounded = [mpmath.mpf(x) for x in base]
+                    flat = kstar(*rounded)
+                    F = QR.of(transpose([list(flat[r * m:(r + 1) * m]) for r in range(m)]))
+                    if F.ratio() * MARGIN <= tol:
+                        point = base
+                        break
+            if point is not None:
+                break
+        if point is not None:
+            text = sp.sstr(factor.expression)
+            if len(text) > 60:
+                text = f"factor {number} of det K* (in {', '.join(factor.variables)})"
+            out.append((text, point[:model.n], point[model.n:]))
+    return out
+
+
+def singular_cases(model: ClosedChainModel) -> list[SpecialCase]:
+    """:func:`singular_points` as rank-singular self-test cases (every entry of theta and phi
+    fixed); the label carries the configuration, which ``make test-hostile`` reads."""
+    out = []
+    for text, theta, phi in singular_points(model):
+        where = (f"theta = ({', '.join(repr(x) for x in theta)}), "
+                 f"phi = ({', '.join(repr(x) for x in phi)})")
+        out.append(SpecialCase(f"gain singularity {text} = 0 at {where}",
+                               {"theta": tuple(enumerate(theta)), "phi": tuple(enumerate(phi))},
+                               rank_singular=True))
+    return out
