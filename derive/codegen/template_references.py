@@ -476,11 +476,12 @@ def _far(value, threshold: float, what: str) -> None:
 def newton(ctx: dict, eta: Callable[[list], list], kstar: Callable[[list], list[list]],
            guess: list, rank_tol: dict[str, float] | None = None) -> tuple[list, str]:
     """(phi, status) of templates/<lang>/closed_solve_passive.jinja from ``guess``: Newton
-    steps by the pivoted QR of K*^T (SINGULAR when K* fails the rank test with
-    ``rank_tol``, default ``ctx["tol"]``), halved until max |eta| decreases (up to 30 times); OK when max |eta| <= tol
+    steps by the pivoted QR of K*^T (its rank test with ``rank_tol``, default ``ctx["tol"]``),
+    halved until max |eta| decreases (up to 30 times); OK when max |eta| <= newton_tol
     or a full step is below step_tol (1 + max |phi|), then phi is polished to working
     precision (the target's last iterate is within tol |K*^-1| of it); NOT_CONVERGED after
-    max_iter iterations, SINGULAR at a singular K*, with phi the guess.
+    max_iter iterations or at a later iterate whose K* fails the rank test, SINGULAR when the
+    guess's K* fails it, with phi the guess.
 
     The path is followed step by step, and every comparison on it must be clear of its
     threshold. A run that does not converge is a reference only when max |eta| stays above
@@ -505,9 +506,9 @@ def newton(ctx: dict, eta: Callable[[list], list], kstar: Callable[[list], list[
             break
         F = kstar_qr(kstar(phi))
         if F.singular(rank_tol):
-            if it:
-                raise NoReference("K* singular on the Newton path")
-            return list(guess), "SINGULAR"
+            if not it:
+                return list(guess), "SINGULAR"
+            break
         step = F.solve([-v for v in eta(phi)])
         big_step, big_phi = max(abs(s) for s in step), max(abs(p) for p in phi)
         _far(big_step, ctx["step_tol"] * (1 + big_phi), "Newton step")

@@ -745,7 +745,7 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M])
             }
         }
         if (singular) {
-            status = DELTA_SINGULAR;
+            status = it ? DELTA_NOT_CONVERGED : DELTA_SINGULAR;
             break;
         }
         for (i = 0; i < DELTA_M; ++i) {
@@ -954,7 +954,7 @@ int delta_solve_passive_tol(const double theta[DELTA_N], double phi[DELTA_M], do
             }
         }
         if (singular) {
-            status = DELTA_SINGULAR;
+            status = it ? DELTA_NOT_CONVERGED : DELTA_SINGULAR;
             break;
         }
         for (i = 0; i < DELTA_M; ++i) {

@@ -181,10 +181,10 @@ int delta_jacobian_eq_tol(const double theta[DELTA_N], const double phi[DELTA_M]
  * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
  * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
  * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
- * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
- * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
- * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15,
- * float builds 2.86e-06).
+ * without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+ * deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+ * keeps the guess; rank test: pivoted QR of K*^T, K* singular when some |R_kk| <= tol
+ * |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15, float builds 2.86e-06).
  *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
  *   phi[DELTA_M] (in/out): the solution
@@ -198,10 +198,11 @@ int delta_solve_passive(const double theta[DELTA_N], double phi[DELTA_M]);
  * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
  * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
  * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
- * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
- * finite input or solution; on failure phi keeps the guess. As solve_passive with the
- * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
- * K*^T (solve_passive uses tol = 5.33e-15, float 2.86e-06); BAD_ARGUMENT for tol < 0.
+ * without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+ * deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+ * keeps the guess. As solve_passive with the caller's rank tolerance: SINGULAR when some
+ * |R_kk| <= tol |R_00| of the pivoted QR of K*^T (solve_passive uses tol = 5.33e-15, float
+ * 2.86e-06); BAD_ARGUMENT for tol < 0.
  *   theta[DELTA_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[DELTA_M]: passive variables x (m), y (m), z (m)
  *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T

@@ -729,7 +729,7 @@ int five_bar_solve_passive(const double theta[FIVE_BAR_N], double phi[FIVE_BAR_M
             }
         }
         if (singular) {
-            status = FIVE_BAR_SINGULAR;
+            status = it ? FIVE_BAR_NOT_CONVERGED : FIVE_BAR_SINGULAR;
             break;
         }
         for (i = 0; i < FIVE_BAR_M; ++i) {
@@ -938,7 +938,7 @@ int five_bar_solve_passive_tol(const double theta[FIVE_BAR_N], double phi[FIVE_B
             }
         }
         if (singular) {
-            status = FIVE_BAR_SINGULAR;
+            status = it ? FIVE_BAR_NOT_CONVERGED : FIVE_BAR_SINGULAR;
             break;
         }
         for (i = 0; i < FIVE_BAR_M; ++i) {

@@ -703,7 +703,7 @@ int four_bar_solve_passive(const double theta[FOUR_BAR_N], double phi[FOUR_BAR_M
             }
         }
         if (singular) {
-            status = FOUR_BAR_SINGULAR;
+            status = it ? FOUR_BAR_NOT_CONVERGED : FOUR_BAR_SINGULAR;
             break;
         }
         for (i = 0; i < FOUR_BAR_M; ++i) {
@@ -912,7 +912,7 @@ int four_bar_solve_passive_tol(const double theta[FOUR_BAR_N], double phi[FOUR_B
             }
         }
         if (singular) {
-            status = FOUR_BAR_SINGULAR;
+            status = it ? FOUR_BAR_NOT_CONVERGED : FOUR_BAR_SINGULAR;
             break;
         }
         for (i = 0; i < FOUR_BAR_M; ++i) {

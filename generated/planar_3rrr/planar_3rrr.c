@@ -777,7 +777,7 @@ int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLAN
             }
         }
         if (singular) {
-            status = PLANAR_3RRR_SINGULAR;
+            status = it ? PLANAR_3RRR_NOT_CONVERGED : PLANAR_3RRR_SINGULAR;
             break;
         }
         for (i = 0; i < PLANAR_3RRR_M; ++i) {
@@ -986,7 +986,7 @@ int planar_3rrr_solve_passive_tol(const double theta[PLANAR_3RRR_N], double phi[
             }
         }
         if (singular) {
-            status = PLANAR_3RRR_SINGULAR;
+            status = it ? PLANAR_3RRR_NOT_CONVERGED : PLANAR_3RRR_SINGULAR;
             break;
         }
         for (i = 0; i < PLANAR_3RRR_M; ++i) {

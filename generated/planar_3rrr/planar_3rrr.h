@@ -183,10 +183,10 @@ int planar_3rrr_jacobian_eq_tol(const double theta[PLANAR_3RRR_N], const double 
  * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
  * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
  * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
- * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
- * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
- * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15,
- * float builds 2.86e-06).
+ * without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+ * deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+ * keeps the guess; rank test: pivoted QR of K*^T, K* singular when some |R_kk| <= tol
+ * |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15, float builds 2.86e-06).
  *   theta[PLANAR_3RRR_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[PLANAR_3RRR_M]: passive variables x (m), y (m), psi (rad)
  *   phi[PLANAR_3RRR_M] (in/out): the solution
@@ -200,10 +200,11 @@ int planar_3rrr_solve_passive(const double theta[PLANAR_3RRR_N], double phi[PLAN
  * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
  * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
  * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
- * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
- * finite input or solution; on failure phi keeps the guess. As solve_passive with the
- * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
- * K*^T (solve_passive uses tol = 5.33e-15, float 2.86e-06); BAD_ARGUMENT for tol < 0.
+ * without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+ * deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+ * keeps the guess. As solve_passive with the caller's rank tolerance: SINGULAR when some
+ * |R_kk| <= tol |R_00| of the pivoted QR of K*^T (solve_passive uses tol = 5.33e-15, float
+ * 2.86e-06); BAD_ARGUMENT for tol < 0.
  *   theta[PLANAR_3RRR_N]: actuated variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[PLANAR_3RRR_M]: passive variables x (m), y (m), psi (rad)
  *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T

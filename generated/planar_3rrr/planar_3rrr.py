@@ -594,10 +594,10 @@ def solve_passive(theta, phi):
     step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
     decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
     below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
-    without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
-    finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
-    K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15,
-    float builds 2.86e-06).
+    without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+    deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+    keeps the guess; rank test: pivoted QR of K*^T, K* singular when some |R_kk| <= tol
+    |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15, float builds 2.86e-06).
     """
     def _qr(Kstar, tol):
         A = np.array(np.swapaxes(Kstar, 1, 2), dtype=float)
@@ -666,7 +666,7 @@ def solve_passive(theta, phi):
                 break
             ta, pa, na = t[active], p[active], norm[active]
             F, ok = _qr(Kstar(ta, pa), tolerance if np.ndim(tolerance) == 0 else tolerance[active])
-            status[active[~ok]] = 1
+            status[active[~ok]] = 1 if it == 0 else 2
             step = _solve(F, -constraints(ta, pa)[:, :, None])[:, :, 0]
             small = ok & (np.abs(step).max(axis=1) <= 1.7763568394002505e-15 * (1.0 + np.abs(pa).max(axis=1)))
             p[active[small]] = pa[small] + step[small]
@@ -700,10 +700,11 @@ def solve_passive_tol(theta, phi, tol):
     step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
     decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
     below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
-    without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
-    finite input or solution; on failure phi keeps the guess. As solve_passive with the
-    caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
-    K*^T (solve_passive uses tol = 5.33e-15, float 2.86e-06); BAD_ARGUMENT for tol < 0.
+    without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+    deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+    keeps the guess. As solve_passive with the caller's rank tolerance: SINGULAR when some
+    |R_kk| <= tol |R_00| of the pivoted QR of K*^T (solve_passive uses tol = 5.33e-15, float
+    2.86e-06); BAD_ARGUMENT for tol < 0.
     """
     def _qr(Kstar, tol):
         A = np.array(np.swapaxes(Kstar, 1, 2), dtype=float)
@@ -775,7 +776,7 @@ def solve_passive_tol(theta, phi, tol):
                 break
             ta, pa, na = t[active], p[active], norm[active]
             F, ok = _qr(Kstar(ta, pa), tolerance if np.ndim(tolerance) == 0 else tolerance[active])
-            status[active[~ok]] = 1
+            status[active[~ok]] = 1 if it == 0 else 2
             step = _solve(F, -constraints(ta, pa)[:, :, None])[:, :, 0]
             small = ok & (np.abs(step).max(axis=1) <= 1.7763568394002505e-15 * (1.0 + np.abs(pa).max(axis=1)))
             p[active[small]] = pa[small] + step[small]

@@ -853,7 +853,7 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M])
             }
         }
         if (singular) {
-            status = RPS3_SINGULAR;
+            status = it ? RPS3_NOT_CONVERGED : RPS3_SINGULAR;
             break;
         }
         for (i = 0; i < RPS3_M; ++i) {
@@ -1062,7 +1062,7 @@ int rps3_solve_passive_tol(const double theta[RPS3_N], double phi[RPS3_M], doubl
             }
         }
         if (singular) {
-            status = RPS3_SINGULAR;
+            status = it ? RPS3_NOT_CONVERGED : RPS3_SINGULAR;
             break;
         }
         for (i = 0; i < RPS3_M; ++i) {

@@ -184,10 +184,10 @@ int rps3_jacobian_eq_tol(const double theta[RPS3_N], const double phi[RPS3_M], d
  * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
  * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
  * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
- * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
- * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
- * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15,
- * float builds 2.86e-06).
+ * without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+ * deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+ * keeps the guess; rank test: pivoted QR of K*^T, K* singular when some |R_kk| <= tol
+ * |R_00| (sigma_min <= tol sigma_max; tol = 5.33e-15, float builds 2.86e-06).
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   phi[RPS3_M] (in/out): the solution
@@ -201,10 +201,11 @@ int rps3_solve_passive(const double theta[RPS3_N], double phi[RPS3_M]);
  * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
  * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
  * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
- * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
- * finite input or solution; on failure phi keeps the guess. As solve_passive with the
- * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
- * K*^T (solve_passive uses tol = 5.33e-15, float 2.86e-06); BAD_ARGUMENT for tol < 0.
+ * without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+ * deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+ * keeps the guess. As solve_passive with the caller's rank tolerance: SINGULAR when some
+ * |R_kk| <= tol |R_00| of the pivoted QR of K*^T (solve_passive uses tol = 5.33e-15, float
+ * 2.86e-06); BAD_ARGUMENT for tol < 0.
  *   theta[RPS3_N]: actuated variables l1 (m), l2 (m), l3 (m)
  *   phi[RPS3_M]: passive variables theta1 (rad), theta2 (rad), theta3 (rad)
  *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T

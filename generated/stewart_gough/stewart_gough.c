@@ -916,7 +916,7 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
             }
         }
         if (singular) {
-            status = STEWART_GOUGH_SINGULAR;
+            status = it ? STEWART_GOUGH_NOT_CONVERGED : STEWART_GOUGH_SINGULAR;
             break;
         }
         for (i = 0; i < STEWART_GOUGH_M; ++i) {
@@ -1125,7 +1125,7 @@ int stewart_gough_solve_passive_tol(const double theta[STEWART_GOUGH_N], double 
             }
         }
         if (singular) {
-            status = STEWART_GOUGH_SINGULAR;
+            status = it ? STEWART_GOUGH_NOT_CONVERGED : STEWART_GOUGH_SINGULAR;
             break;
         }
         for (i = 0; i < STEWART_GOUGH_M; ++i) {

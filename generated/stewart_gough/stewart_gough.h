@@ -184,10 +184,10 @@ int stewart_gough_jacobian_eq_tol(const double theta[STEWART_GOUGH_N], const dou
  * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
  * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
  * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
- * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
- * finite input or solution; on failure phi keeps the guess; rank test: pivoted QR of K*^T,
- * K* singular when some |R_kk| <= tol |R_00| (sigma_min <= tol sigma_max; tol = 1.07e-14,
- * float builds 5.72e-06).
+ * without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+ * deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+ * keeps the guess; rank test: pivoted QR of K*^T, K* singular when some |R_kk| <= tol
+ * |R_00| (sigma_min <= tol sigma_max; tol = 1.07e-14, float builds 5.72e-06).
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   phi[STEWART_GOUGH_M] (in/out): the solution
@@ -201,10 +201,11 @@ int stewart_gough_solve_passive(const double theta[STEWART_GOUGH_N], double phi[
  * step solves K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta|
  * decreases. Returns 0 when max |eta| <= 1e-12 (float builds 1e-06) or a full step is
  * below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after 50 iterations
- * without that, SINGULAR when K* is rank-deficient at an iterate, NONFINITE for a non-
- * finite input or solution; on failure phi keeps the guess. As solve_passive with the
- * caller's rank tolerance: SINGULAR when some |R_kk| <= tol |R_00| of the pivoted QR of
- * K*^T (solve_passive uses tol = 1.07e-14, float 5.72e-06); BAD_ARGUMENT for tol < 0.
+ * without that or at an iterate whose K* is rank-deficient, SINGULAR when K* is rank-
+ * deficient at the guess, NONFINITE for a non-finite input or solution; on failure phi
+ * keeps the guess. As solve_passive with the caller's rank tolerance: SINGULAR when some
+ * |R_kk| <= tol |R_00| of the pivoted QR of K*^T (solve_passive uses tol = 1.07e-14, float
+ * 5.72e-06); BAD_ARGUMENT for tol < 0.
  *   theta[STEWART_GOUGH_N]: actuated variables l1 (m), l2 (m), l3 (m), l4 (m), l5 (m), l6 (m)
  *   phi[STEWART_GOUGH_M]: passive variables x (m), y (m), z (m), roll (rad), pitch (rad), yaw (rad)
  *   tol: relative rank tolerance (>= 0): K* is rank-deficient when some |R_kk| <= tol |R_00| of the pivoted QR of K*^T

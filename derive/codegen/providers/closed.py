@@ -9,7 +9,8 @@ output body is defined, ``output_rotation``. Template functions (``templates/<la
 * ``kstar_rcond``: the reciprocal 1-norm condition number of K*, 0 when singular;
 * ``solve_passive``: the direct kinematics, Newton from the guess in phi with step halving;
   status 0 (max |eta| <= 1e-12, float 1e-6, or a full step below working precision),
-  SINGULAR (1, K* singular), NOT_CONVERGED (2, after 50 iterations), NONFINITE (3);
+  SINGULAR (1, K* singular at the guess), NOT_CONVERGED (2, after 50 iterations or at a
+  later iterate with a singular K*), NONFINITE (3);
 * ``jacobian_eq_tol``, ``solve_passive_tol``: the same with the caller's rank tolerance
   (last input), BAD_ARGUMENT (4) for tol < 0.
 
@@ -174,9 +175,9 @@ def functions(model: ClosedChainModel) -> list[ExprFunction | TemplateFunction]:
         f"K* dphi = -eta by the pivoted QR of K*^T and is halved until max |eta| decreases. "
         f"Returns 0 when max |eta| <= {solve.TOLERANCE:g} (float builds {TOL_FLOAT:g}) or a "
         f"full step is below working precision (8 eps (1 + max |phi|)), NOT_CONVERGED after "
-        f"{solve.MAX_ITERATIONS} iterations without that, SINGULAR when K* is rank-deficient "
-        "at an iterate, NONFINITE for a non-finite input or solution; on failure phi keeps "
-        f"the guess; {test}.",
+        f"{solve.MAX_ITERATIONS} iterations without that or at an iterate whose K* is "
+        "rank-deficient, SINGULAR when K* is rank-deficient at the guess, NONFINITE for a "
+        f"non-finite input or solution; on failure phi keeps the guess; {test}.",
         "closed_solve_passive", inputs=ins,
         outputs=(Array("phi", (m,), "the solution", extent="M"),
                  _status("SINGULAR NOT_CONVERGED NONFINITE")),
