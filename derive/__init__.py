@@ -9,8 +9,6 @@ import importlib.util
 import os
 import sys
 
-from derive.version import VERSION as __version__
-
 
 def keep_sympy_ground_types() -> None:
     """Keep sympy's ground types what they were before python-flint became a dependency.
@@ -32,6 +30,10 @@ __all__ = ["load", "Model", "Matrix", "__version__"]
 
 
 def __getattr__(name: str):
+    if name == "__version__":
+        # importlib.metadata costs more than the rest of the command line's start-up
+        from derive.version import VERSION
+        return VERSION
     if name in ("load", "Model", "Matrix", "Singularities", "ClosedSingularities"):
         from derive import api
         return getattr(api, name)

@@ -77,6 +77,18 @@ def test_no_wrist_is_one_line_error(capsys):
     assert len(err.strip().splitlines()) == 1 and "no wrist centre" in err
 
 
+def test_command_line_parser_imports_no_heavy_library():
+    # every command pays for what building the parser imports; sympy and numpy alone are
+    # about 0.4 s of a command's start-up, so only the chosen handler imports them
+    code = ("import sys; from derive.cli.main import build_parser; build_parser(); "
+            "print(sorted(m for m in ('sympy', 'numpy', 'jinja2', 'casadi', 'mpmath', 'flint', "
+            "'importlib.metadata') if m in sys.modules))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[]"
+
+
 def test_help_lists_every_command():
     res = subprocess.run([sys.executable, "-m", "derive", "--help"], capture_output=True,
                          text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})

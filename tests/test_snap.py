@@ -16,8 +16,9 @@ from derive.kinematics.chain import drop_roundoff
 from derive.kinematics.numeric import evaluator
 from derive.kinematics.serial import SerialModel
 from derive.spec.load import load_spec
-from derive.spec.snap import (Tolerance, exact_angle, exact_axis, exact_length, link_frames,
-                              numeric_joint, rotation_distance, sample_configurations)
+from derive.spec.snap import (exact_angle, exact_axis, exact_length, link_frames, numeric_joint,
+                              rotation_distance, sample_configurations)
+from derive.spec.tolerance import Tolerance
 from derive.spec.urdf import load_urdf
 
 DATA = ROOT / "tests" / "data"

@@ -3,14 +3,14 @@ H), or their values at one configuration."""
 from __future__ import annotations
 
 import argparse
-
-import numpy as np
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from derive import budget
 from derive.errors import SpecError
-from derive.kinematics.serial import ROWS
-from derive.printing import render
+
+if TYPE_CHECKING:
+    import numpy as np
+    import sympy as sp
 
 QUANTITIES = ("eta", "K", "Kstar", "det", "J", "Jstar", "Jeq", "H")
 
@@ -35,6 +35,7 @@ def _matrix_text(M: sp.Matrix, spec, rows, cols) -> list[str]:
 
 
 def _wrench(text: str | None) -> np.ndarray | None:
+    import numpy as np
     if text is None:
         return None
     try:
@@ -49,10 +50,15 @@ def _wrench(text: str | None) -> np.ndarray | None:
 
 
 def cmd_closed(args: argparse.Namespace) -> int:
+    import numpy as np
+    import sympy as sp
+
     from derive.analysis import closed_statics as statics
     from derive.analysis.singularities.closed import configuration_at, model_with, parse_at
     from derive.kinematics import closed_solve as solve
+    from derive.kinematics.serial import ROWS
     from derive.printing import closed as printing
+    from derive.printing import render
     model = _load(args.spec, args.numeric)
     spec = model.spec
     show = set(QUANTITIES) if args.show is None else set(args.show.split(","))
@@ -178,6 +184,8 @@ def cmd_closed(args: argparse.Namespace) -> int:
 def _det_json(det) -> dict | None:
     if det is None:
         return None
+    import sympy as sp
+
     from derive.simplify.trig import product
     const, factors = det
     return {"determinant": sp.sstr(product(const, factors), order=None),

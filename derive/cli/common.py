@@ -34,7 +34,7 @@ def loaded(args: argparse.Namespace, *, serial: bool = True):
 
 
 def tolerance_arg(text: str):
-    from derive.spec.snap import parse_tolerance
+    from derive.spec.tolerance import parse_tolerance
     try:
         return parse_tolerance(text)
     except ValueError as exc:
@@ -43,7 +43,7 @@ def tolerance_arg(text: str):
 
 def add_recognition(p: argparse.ArgumentParser) -> None:
     """``--snap`` and ``--exact-input``: how URDF geometry is recognised (derive.spec.snap)."""
-    from derive.spec.snap import DEFAULT_ANGLE, DEFAULT_LENGTH
+    from derive.spec.tolerance import DEFAULT_ANGLE, DEFAULT_LENGTH
     g = p.add_mutually_exclusive_group()
     g.add_argument("--snap", metavar="ANGLE[,LENGTH]", type=tolerance_arg, default=None,
                    help="URDF input: take angles within ANGLE rad of a multiple of pi/12, "

@@ -10,11 +10,13 @@ import argparse
 import json
 import os
 import tempfile
-
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from derive.cli.common import add_common, recognition
 from derive.errors import SpecError
+
+if TYPE_CHECKING:
+    import sympy as sp
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -41,6 +43,8 @@ def _variable(value: sp.Expr, q: str, flip: bool) -> str:
 
 
 def table_rows(conv) -> list[dict[str, str]]:
+    import sympy as sp
+
     from derive.kinematics.dh_table import spec_text
     rows = conv.table.rows
     out = []

@@ -7,12 +7,8 @@ import pathlib
 import sys
 
 from derive.cli.common import add_recognition, recognition
-from derive.codegen.build import NoProvider
-from derive.codegen.generate import (BUILDS, DEFAULT_OUT, foreign_output, render_spec,
-                                     stale_files, write_atomically)
-from derive.codegen.options import LANGUAGES, TRIG, Options
+from derive.codegen.options import BUILDS, DEFAULT_OUT, LANGUAGES, TRIG
 from derive.errors import SpecError, VerificationError
-from derive.printing.progress import Progress
 
 
 def comma_list(flag: str, choices: tuple[str, ...]):
@@ -31,6 +27,11 @@ builds = comma_list("--build", BUILDS)
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    from derive.codegen.build import NoProvider
+    from derive.codegen.generate import (foreign_output, render_spec, stale_files,
+                                         write_atomically)
+    from derive.codegen.options import Options
+    from derive.printing.progress import Progress
     options = Options(scalar=args.scalar, runtime_params=args.runtime_params, trig=args.trig)
     out = pathlib.Path(args.out)
     progress = Progress("generate", enabled=not args.quiet)

@@ -2,12 +2,15 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from derive.cli.common import add_recognition, loaded
 from derive.errors import SpecError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def _model(args: argparse.Namespace):
@@ -63,6 +66,8 @@ class UsageError(Exception):
 
 
 def _configuration(text: str | None, model) -> np.ndarray:
+    import numpy as np
+
     from derive.analysis.manipulability import nominal_configuration
     if text is None:
         return nominal_configuration(model)
@@ -81,7 +86,7 @@ def _configuration(text: str | None, model) -> np.ndarray:
 
 def _finite(x: float) -> float | None:
     """JSON has no infinity: an unbounded force axis or condition number is null."""
-    return float(x) if np.isfinite(x) else None
+    return float(x) if math.isfinite(x) else None
 
 
 def _fmt(x: float | None) -> str:

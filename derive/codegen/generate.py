@@ -22,21 +22,15 @@ from derive.errors import CodegenError, SpecError
 from derive.printing.progress import Progress
 from derive.version import VERSION
 
-DEFAULT_OUT = "generated"
-
-
-BUILDS = ("cmake", "pkgconfig")
-
-
 def render_spec(path: str, options: Options, langs: tuple[str, ...], *,
                 prefix: str | None = None, build: tuple[str, ...] = (), snap="spec",
                 progress: Progress | None = None) -> tuple[str, dict[str, str]]:
     """(name, {filename: text}) for one spec; raises NoProvider for kinds without one.
 
     ``prefix`` replaces the spec's name as the C symbol prefix, Python module name and folder
-    name; ``build`` adds build-system files (:data:`BUILDS`); ``snap``: URDF recognition, as
-    for :func:`derive.spec.load.load_spec`; ``progress`` (the command's) reports this spec's
-    long stages."""
+    name; ``build`` adds build-system files (:data:`derive.codegen.options.BUILDS`);
+    ``snap``: URDF recognition, as for :func:`derive.spec.load.load_spec`; ``progress`` (the
+    command's) reports this spec's long stages."""
     from derive.spec.load import load_spec
     from derive.spec.serial import c_prefix_problem
     spec = load_spec(path, snap=snap)

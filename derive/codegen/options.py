@@ -9,6 +9,8 @@ TrigSums = Literal["identity", "call"]
 Trig = Literal["libm", "poly"]
 TRIG = ("libm", "poly")
 LANGUAGES = ("c", "python")
+BUILDS = ("cmake", "pkgconfig")   # build-system files `--build` can add
+DEFAULT_OUT = "generated"
 
 
 @dataclass(frozen=True)

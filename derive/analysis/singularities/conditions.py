@@ -25,6 +25,7 @@ from derive.analysis.singularities.determinant import (Determinant, Factor, Sing
                                                        has_wrist, random_configuration)
 from derive.analysis.singularities.frames import NumericChain, row_indices
 from derive.errors import VerificationError
+from derive.kinematics.numeric import Program
 from derive.kinematics.serial import SerialModel
 from derive.simplify.trig import TrigRing
 
@@ -63,7 +64,7 @@ class FactorRoots:
                                                          values.items()}))
                        for e in ring.opaque}
         self.values.update({s: v for s, v in values.items() if s in ring.gens})
-        self.f = sp.lambdify(ring.gens, P.as_expr(), modules="numpy")
+        self.f = Program([P.as_expr()], ring.gens)
 
     def gen_values(self, q: Sequence[float]) -> list[float]:
         out = []
@@ -80,7 +81,7 @@ class FactorRoots:
         return out
 
     def value(self, q: Sequence[float]) -> float:
-        return float(self.f(*self.gen_values(q)))
+        return float(self.f.run(self.gen_values(q))[0])
 
     def solve(self, q: np.ndarray, j: int) -> list[float]:
         """Values of q_j making P vanish with the other joints as in ``q``."""
@@ -409,9 +410,9 @@ def local(result: Singularities, q: np.ndarray, conditions: Sequence[Condition] 
     fv = []
     for c in conditions:
         if c.factor.poly is None:
-            f = sp.lambdify(model.q, c.factor.expr.xreplace({k: sp.Float(v) for k, v in
-                                                            values.items()}), "numpy")
-            fv.append(float(f(*q)))
+            f = Program([c.factor.expr.xreplace({k: sp.Float(v) for k, v in values.items()})],
+                        model.q)
+            fv.append(float(f.run(list(q))[0]))
         else:
             fv.append(FactorRoots(result.ring, c.factor.poly, values).value(q))
     return Local(np.asarray(q, float), sv, rank, lost, tuple(fv))

@@ -13,6 +13,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import sympy as sp
 
+from derive.kinematics.numeric import Program
 from derive.kinematics.serial import ROWS, SerialModel
 
 
@@ -38,11 +39,11 @@ class NumericChain:
         left = set().union(*(e.free_symbols for e in exprs)) - set(model.q) if exprs else set()
         if left:
             raise ValueError(f"no value for {', '.join(sorted(map(str, left)))}")
-        self._values = sp.lambdify(model.q, exprs, modules="numpy") if exprs else None
+        self._values = Program(exprs, model.q) if exprs else None
 
     def transforms(self, q: Sequence[float]) -> list[np.ndarray]:
         """World pose of the frame at every motion position 0..len(motions)."""
-        values = self._values(*q) if self._values else []
+        values = self._values.run(list(q)) if self._values else []
         T = np.eye(4)
         out = [T]
         for m, v in zip(self.model.motions, values):
