@@ -42,6 +42,7 @@ from derive.codegen.template_references import DPS, MARGIN, QR, polish, transpos
 from derive.codegen.unit import Array, ExprFunction, SpecialCase, TemplateFunction
 from derive.kinematics import closed_solve as solve
 from derive.kinematics.closed import ClosedChainModel
+from derive.kinematics.numeric import Program
 
 KINDS = ("closed_chain",)
 
@@ -443,8 +444,7 @@ def singular_points(model: ClosedChainModel) -> list[tuple[str, list[float], lis
                for v, x in zip(model.spec.actuated, theta0)]
     spreads += [PHI_SPREAD if v.type == "revolute" else PHI_SPREAD * max(abs(x), 0.1)
                 for v, x in zip(model.spec.passive, phi0)]
-    kstar = sp.lambdify(variables, [sp.sympify(e).xreplace(values) for e in model.Kstar],
-                        "mpmath")
+    kstar = Program([sp.sympify(e).xreplace(values) for e in model.Kstar], variables)
     tol = rank_tolerance("double", m, m)
     out = []
     for number, factor in enumerate(cond.factors, 1):
@@ -452,7 +452,7 @@ def singular_points(model: ClosedChainModel) -> list[tuple[str, list[float], lis
         free = [k for k, v in enumerate(variables) if v in expr.free_symbols]
         if not free:
             continue
-        f = sp.lambdify(variables, expr, "mpmath")
+        f = Program([expr], variables)
         point = None
         for idx in sorted(free, key=lambda k: (k < model.n, k)):
             for shift in SEARCH_SHIFTS:
@@ -464,7 +464,7 @@ def singular_points(model: ClosedChainModel) -> list[tuple[str, list[float], lis
                     def g(v, args=args, idx=idx):
                         args = list(args)
                         args[idx] = v
-                        return f(*args)
+                        return f.run(args, precision="mpmath")[0]
                     try:
                         root = mpmath.findroot(g, args[idx])
                     except (ValueError, ZeroDivisionError, TypeError):
@@ -474,7 +474,7 @@ def singular_points(model: ClosedChainModel) -> list[tuple[str, list[float], lis
                         continue
                     base[idx] = float(root)
                     rounded = [mpmath.mpf(x) for x in base]
-                    flat = kstar(*rounded)
+                    flat = kstar.run(rounded, precision="mpmath")
                     F = QR.of(transpose([list(flat[r * m:(r + 1) * m]) for r in range(m)]))
                     if F.ratio() * MARGIN <= tol:
                         point = base
