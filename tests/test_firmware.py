@@ -6,6 +6,7 @@ installs them; these tests never install anything)."""
 from __future__ import annotations
 
 import pathlib
+import re
 import shutil
 import subprocess
 
@@ -53,7 +54,8 @@ def test_a_wrong_result_fails_on_target(tmp_path):
     c = src / "planar2r.c"
     text = c.read_text()
     assert "const double" in text
-    c.write_text(text.replace("cos(", "sin(", 1))
+    # the first call (the sin/cos fallback of <NAME>_SINCOS, which newlib builds take)
+    c.write_text(re.sub(r"\bcos\(", "sin(", text, count=1))
     b = harness.build_and_run(harness.Build("planar2r", "double", M3, tmp_path / "b"), src)
     assert not b.ok
     assert "self-test failed (exit 1)" in b.detail

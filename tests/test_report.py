@@ -161,7 +161,7 @@ def test_report_of_the_planar_2r(tmp_path, capsys, monkeypatch):
     assert "SVD (numpy) of J by casadi AD" in table["velocity_ellipsoid_linear"][3]
     assert "J^T F, J by casadi AD" in table["joint_torques"][3]
     ops = md.split("## Operation counts and timings\n")[1]
-    assert "| joint_torques | 8 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin |" in ops
+    assert "| joint_torques | 4 mul, 6 add, 0 div, 0 neg, 2 cos, 2 sin |" in ops
     assert "`q2 = 3*pi/4 (135 deg), a1 = sqrt(2)*a2`" in md
     assert "`q2 = -3*pi/4 (-135 deg), a1 = sqrt(2)*a2`" in md
     assert r"$\left\|{a_{1} a_{2} s_{2}}\right\|$" in md    # w = |a1 a2 s2| (seed 004)
