@@ -17,10 +17,17 @@ ALL = sorted(p.name for p in GENERATED.iterdir() if (p / f"{p.name}.h").exists()
 needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is not installed")
 
 
+# The fast subset builds at -O0: the sanitizers instrument the same code (at -O0 every
+# access, where -O1 may drop some), and gcc -O1 with ASan and UBSan takes 6.5 CPU-s on the
+# PUMA's source against 1.2 s at -O0. `make test-hostile` and the slow test below build at
+# hostile.OPT (gcc -O1).
+FAST_OPT = "-O0"
+
+
 @needs_gcc
 @pytest.mark.parametrize("name", ["puma560", "stewart_gough"])
 def test_hostile_fast_subset(name, tmp_path):
-    ok, text = hostile.run(GENERATED / name, 1000, "gcc", tmp_path)
+    ok, text = hostile.run(GENERATED / name, 1000, "gcc", tmp_path, opt=FAST_OPT)
     assert ok, text
 
 
@@ -47,16 +54,21 @@ def test_prototypes_cover_every_declared_function():
 
 
 @needs_gcc
-def test_harness_catches_a_missing_nonfinite_check(tmp_path):
-    """Remove the twist check from the PUMA's source: rates_* return 0 with NaN qdot."""
-    d = tmp_path / "puma560"
+@pytest.mark.parametrize("name", ["planar2r"])
+def test_harness_catches_a_missing_nonfinite_check(name, tmp_path):
+    """Remove the twist check from a source: rates_dls returns 0 with NaN qdot. The planar
+    2R's source (20 KB) has the same rates_dls check as the PUMA's (100 KB), and the driver
+    is the one every robot gets."""
+    d = tmp_path / name
     d.mkdir()
-    for f in ("puma560.h", "puma560.c", "test_puma560.c"):
-        text = (GENERATED / "puma560" / f).read_text()
+    for f in (f"{name}.h", f"{name}.c", f"test_{name}.c"):
+        text = (GENERATED / name / f).read_text()
         if f.endswith(".c") and not f.startswith("test_"):
             assert "bad |= !isfinite(twist[i]);" in text
             text = text.replace("bad |= !isfinite(twist[i]);", "")
         (d / f).write_text(text)
-    ok, text = hostile.run(d, 300, "gcc", tmp_path / "work")
+    ok, text = hostile.run(GENERATED / name, 300, "gcc", tmp_path / "clean", opt=FAST_OPT)
+    assert ok, text                       # the same harness passes on the unbroken source
+    ok, text = hostile.run(d, 300, "gcc", tmp_path / "work", opt=FAST_OPT)
     assert not ok
-    assert "non-finite input without PUMA560_NONFINITE" in text
+    assert f"non-finite input without {name.upper()}_NONFINITE" in text

@@ -229,8 +229,10 @@ def compilers() -> tuple[list[str], list[str]]:
     return have, [cc for cc in ("gcc", "clang") if cc not in have]
 
 
-def run(directory: pathlib.Path, calls: int, cc: str, work: pathlib.Path) -> tuple[bool, str]:
-    """Build the harness for one generated directory with ``cc`` and run it."""
+def run(directory: pathlib.Path, calls: int, cc: str, work: pathlib.Path,
+        opt: str | None = None) -> tuple[bool, str]:
+    """Build the harness for one generated directory with ``cc`` (at ``opt``, default
+    :data:`OPT`) and run it."""
     name = directory.name
     header = (directory / f"{name}.h").read_text(encoding="utf-8")
     selftest_path = directory / f"test_{name}.c"
@@ -240,7 +242,7 @@ def run(directory: pathlib.Path, calls: int, cc: str, work: pathlib.Path) -> tup
     work.mkdir(parents=True, exist_ok=True)
     (work / f"hostile_{name}.c").write_text(src, encoding="utf-8")
     exe = work / f"hostile_{name}_{cc}"
-    cmd = [cc, "-std=c99", OPT.get(cc, "-O0"), "-g", *SANITIZE, "-I", str(directory),
+    cmd = [cc, "-std=c99", opt or OPT.get(cc, "-O0"), "-g", *SANITIZE, "-I", str(directory),
            str(work / f"hostile_{name}.c"), str(directory / f"{name}.c"), "-o", str(exe), "-lm"]
     build = subprocess.run(cmd, capture_output=True, text=True)
     if build.returncode != 0:
