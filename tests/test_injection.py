@@ -10,10 +10,12 @@ preprocessing, so splices and trigraphs count; Python by ``tokenize``) must equa
 build's. Fields that become identifiers refuse such text at load time."""
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import pathlib
 import re
+import runpy
 import subprocess
 import sys
 import tokenize
@@ -22,6 +24,8 @@ from xml.sax.saxutils import quoteattr
 import pytest
 
 from conftest import ROOT
+
+from derive.cli.main import main
 
 MARK = "INJECTED"
 # each closing sequence, then something that would compile or run if it escaped
@@ -71,11 +75,26 @@ def _yaml_str(text: str) -> str:
     return '"' + "".join(out) + '"'
 
 
-def _generate(spec: pathlib.Path, out: pathlib.Path, cwd: pathlib.Path) -> dict[str, str]:
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    res = subprocess.run([sys.executable, "-m", "derive", "generate", str(spec), "--out",
-                          str(out)], capture_output=True, text=True, cwd=cwd, env=env)
-    assert res.returncode == 0, res.stderr
+def _generate(spec: pathlib.Path, out: pathlib.Path, cwd: pathlib.Path,
+              in_process: bool = True) -> dict[str, str]:
+    """``derive generate spec --out out`` run from ``cwd``: in this process (derive.cli.main),
+    or as a real ``python -m derive`` where the hostile text is in the command line itself
+    (the spec's path), so that it goes through the OS's argv."""
+    if in_process:
+        err = io.StringIO()
+        old = os.getcwd()
+        os.chdir(cwd)
+        try:
+            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+                code = main(["generate", str(spec), "--out", str(out)])
+        finally:
+            os.chdir(old)
+        assert code == 0, err.getvalue()
+    else:
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        res = subprocess.run([sys.executable, "-m", "derive", "generate", str(spec), "--out",
+                              str(out)], capture_output=True, text=True, cwd=cwd, env=env)
+        assert res.returncode == 0, res.stderr
     (target,) = [p for p in out.iterdir() if p.is_dir()]
     return {p.name: p.read_text(encoding="utf-8") for p in sorted(target.iterdir())}
 
@@ -115,18 +134,17 @@ def _compile_and_run(directory: pathlib.Path, name: str) -> None:
 
 
 def _import(path: pathlib.Path) -> None:
-    probe = ("import runpy, sys; ns = runpy.run_path(sys.argv[1]); "
-             f"bad = [k for k in ns if {MARK!r} in k]; "
-             "sys.exit('defined: ' + ' '.join(bad) if bad else 0)")
-    res = subprocess.run([sys.executable, "-c", probe, str(path)], capture_output=True,
-                         text=True, cwd=path.parent)
-    assert res.returncode == 0, res.stderr
+    """The emitted module runs and defines nothing of the payload."""
+    ns = runpy.run_path(str(path))
+    bad = [k for k in ns if MARK in k]
+    assert not bad, "defined: " + " ".join(bad)
 
 
-def _compare(tmp: pathlib.Path, clean_spec: pathlib.Path, hostile_spec: pathlib.Path) -> None:
+def _compare(tmp: pathlib.Path, clean_spec: pathlib.Path, hostile_spec: pathlib.Path,
+             hostile_argv: bool = False) -> None:
     clean_out, hostile_out = tmp / "out_clean", tmp / "out_hostile"
     clean = _generate(clean_spec, clean_out, tmp)
-    hostile = _generate(hostile_spec, hostile_out, tmp)
+    hostile = _generate(hostile_spec, hostile_out, tmp, in_process=not hostile_argv)
     assert sorted(clean) == sorted(hostile)
     # derive generate ran nothing of what it emitted: nothing new beside the inputs
     assert not [p for p in tmp.rglob(f"*{MARK}*") if p.is_file() and p.suffix != ".yaml"
@@ -152,7 +170,7 @@ def test_hostile_spec_path_stays_in_comments_and_docstrings(tmp_path):
     hostile = tmp_path.joinpath(*PATH_PARTS, "*??/ \r \'\'\'.yaml")
     hostile.parent.mkdir(parents=True)
     hostile.write_text(source + f"description: {_yaml_str(PAYLOAD)}\n")
-    _compare(tmp_path, clean, hostile)
+    _compare(tmp_path, clean, hostile, hostile_argv=True)
 
 
 def test_hostile_urdf_names_stay_in_comments_and_docstrings(tmp_path):
@@ -188,7 +206,7 @@ def test_hostile_urdf_robot_name_becomes_an_identifier(tmp_path):
 @pytest.mark.parametrize("field,text", [
     ("name", "arm */ int x; /*"), ("name", "arm\nint"), ("name", 'arm"""'),
     ("parameters", "a1 */"), ("tasks", "pose */"), ("tasks", "pose\u2028x")])
-def test_identifier_fields_refuse_closing_sequences(tmp_path, field, text):
+def test_identifier_fields_refuse_closing_sequences(tmp_path, field, text, capsys):
     base = "convention: standard\njoints:\n  - {type: revolute, a: 1, alpha: 0, d: 0}\n"
     key = _yaml_str(text)
     spec = {"name": f"name: {key}\n{base}",
@@ -196,11 +214,13 @@ def test_identifier_fields_refuse_closing_sequences(tmp_path, field, text):
             "tasks": f"name: arm\n{base}tasks:\n  {key}: [vx]\n"}[field]
     path = tmp_path / "arm.yaml"
     path.write_text(spec, encoding="utf-8")
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    res = subprocess.run([sys.executable, "-m", "derive", "generate", str(path), "--out",
-                          str(tmp_path / "out")], capture_output=True, text=True, env=env)
-    assert res.returncode == 2, res.stderr
-    assert str(path) in res.stderr and "Traceback" not in res.stderr
+    # in process: the text is in the file, not on the command line (test_malformed_corpus
+    # runs a sample of refusals, a newline in a spec's file name among them, through a real
+    # `python -m derive`, and test_a_nul_in_a_urdf_name_is_refused below is one too)
+    code = main(["generate", str(path), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert str(path) in err and "Traceback" not in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()
 
 
