@@ -20,17 +20,26 @@ GENERATED = ROOT / "generated"
 D = ctypes.POINTER(ctypes.c_double)
 
 
-@pytest.fixture(scope="module")
-def libs(tmp_path_factory):
-    out = {}
-    d = tmp_path_factory.mktemp("status")
-    for name in ("puma560", "iiwa14", "stanford", "stewart_gough", "rps3"):
-        lib = d / f"lib{name}.so"
+class _Libraries(dict):
+    """generated/<name>/<name>.c built with gcc -O2 as a shared library on first use: a worker
+    builds only the robots its tests call (each build is about a CPU-second)."""
+
+    def __init__(self, root: pathlib.Path) -> None:
+        super().__init__()
+        self.root = root
+
+    def __missing__(self, name: str) -> ctypes.CDLL:
+        lib = self.root / f"lib{name}.so"
         subprocess.run(["gcc", "-std=c99", "-O2", "-fPIC", "-shared",
                         str(GENERATED / name / f"{name}.c"), "-o", str(lib), "-lm"],
                        check=True, capture_output=True)
-        out[name] = ctypes.CDLL(str(lib))
-    return out
+        self[name] = ctypes.CDLL(str(lib))
+        return self[name]
+
+
+@pytest.fixture(scope="module")
+def libs(tmp_path_factory):
+    return _Libraries(tmp_path_factory.mktemp("status"))
 
 
 def _python(name: str) -> dict:
