@@ -10,7 +10,10 @@ from derive.codegen.checks import Oracle
 from derive.codegen.unit import Array, TemplateFunction
 
 TEMPLATES = ROOT / "tests" / "data" / "templates"
-SPEC = str(ROOT / "robots" / "planar3r.yaml")
+# the smallest spec with a Jacobian and geometry parameters (the runtime-parameter build
+# passes them on): the mechanism does not depend on the robot, and the compilers' cost
+# grows with the source (planar2r.c is a quarter of planar3r.c)
+SPEC = str(ROOT / "robots" / "planar2r.yaml")
 
 
 @template_references.register("twist")
@@ -24,24 +27,24 @@ def _twist_reference(f, call, x):
 def _twist() -> TemplateFunction:
     return TemplateFunction(
         "twist", "Tool twist [v; w] = J qd in the base frame.", "twist",
-        inputs=(Array("q", (3,), "joint positions", extent="N"),
-                Array("qd", (3,), "joint velocities", extent="N")),
+        inputs=(Array("q", (2,), "joint positions", extent="N"),
+                Array("qd", (2,), "joint velocities", extent="N")),
         outputs=(Array("V", (6,), "twist [v; w]"),),
         context={"jacobian": "jacobian"}, requires=("jacobian",))
 
 
 def test_template_function_renders_compiles_and_verifies():
     def j_times_qd(inputs, call):
-        return [call("jacobian", inputs)[0].reshape(6, 3) @ inputs["qd"]]
+        return [call("jacobian", inputs)[0].reshape(6, 2) @ inputs["qd"]]
 
     prep = verify.prepare(SPEC, template_dirs=(TEMPLATES,), extra_functions=(_twist(),))
-    header = prep.files["planar3r.h"]
-    assert "void planar3r_twist(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], " \
+    header = prep.files["planar2r.h"]
+    assert "void planar2r_twist(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], " \
            "double V[6]);" in header
-    source = prep.files["planar3r.c"]
-    assert source.index("void planar3r_jacobian(") < source.index("void planar3r_twist(")
-    rt = prep.sources[verify.VARIANTS[2]]["planar3r.c"]
-    assert "planar3r_jacobian(p, q, J);" in rt
+    source = prep.files["planar2r.c"]
+    assert source.index("void planar2r_jacobian(") < source.index("void planar2r_twist(")
+    rt = prep.sources[verify.VARIANTS[2]]["planar2r.c"]
+    assert "planar2r_jacobian(p, q, J);" in rt
     report = verify.run_checks(prep, configs=3, extra_oracles=(
         Oracle("twist", "J qd from the compiled jacobian", j_times_qd, 1e-14, 1e-14),))
     assert report.ok, "\n" + report.table()
@@ -50,7 +53,7 @@ def test_template_function_renders_compiles_and_verifies():
     assert any("float" in c for c in checks) and any("clang" in c for c in checks) or \
         not verify.available_compilers()[1:]
     ns = prep.python
-    q, qd = np.array([0.1, 0.2, 0.3]), np.array([1.0, -1.0, 0.5])
+    q, qd = np.array([0.1, 0.2]), np.array([1.0, -1.0])
     np.testing.assert_allclose(ns["twist"](q, qd), ns["jacobian"](q) @ qd, atol=1e-15)
 
 
@@ -70,5 +73,5 @@ def test_generation_never_runs_the_emitted_module(tmp_path):
     unit = build_unit(load_spec(SPEC))
     unit.functions.append(_twist())
     files = emit(unit, languages=("c", "python"), template_dirs=(tmp_path,))
-    assert 'raise RuntimeError("the emitted module ran")' in files["planar3r.py"]
-    assert "static const double twist_V_0[6]" in files["test_planar3r.c"]
+    assert 'raise RuntimeError("the emitted module ran")' in files["planar2r.py"]
+    assert "static const double twist_V_0[6]" in files["test_planar2r.c"]
