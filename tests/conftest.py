@@ -29,3 +29,12 @@ def _kinds() -> dict[pathlib.Path, str]:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)
+
+
+@pytest.fixture
+def gcc_only(monkeypatch):
+    """derive verify builds with gcc alone, as on a machine without clang: for tests whose
+    point is not the compiler matrix (progress lines, --dir, a failing check). The full
+    matrix of those robots is verified elsewhere (test_codegen_generated and others)."""
+    from derive.codegen import verify
+    monkeypatch.setattr(verify, "available_compilers", lambda: ["gcc"])

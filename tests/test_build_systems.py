@@ -152,7 +152,7 @@ def verify(capsys, *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-def test_verify_dir_checks_the_files_on_disk(tmp_path, capsys):
+def test_verify_dir_checks_the_files_on_disk(tmp_path, capsys, gcc_only):
     assert generate(capsys, SPEC, "--out", str(tmp_path), "--scalar", "float")[0] == 0
     code, out, _ = verify(capsys, "--dir", str(tmp_path))
     assert code == 0 and "the float build, as derive generates it now" in out

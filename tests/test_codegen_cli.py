@@ -94,7 +94,7 @@ def test_specs_without_a_provider_are_skipped_explicitly(tmp_path, monkeypatch, 
     assert not (tmp_path / "planar2r").exists()
 
 
-def test_verify_fails_when_the_emitted_code_is_wrong(monkeypatch, capsys):
+def test_verify_fails_when_the_emitted_code_is_wrong(monkeypatch, capsys, gcc_only):
     """A printer bug (every literal 1% off) must make verify fail with exit 1."""
     from derive.codegen import printers
     real = printers.double_literal

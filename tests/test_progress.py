@@ -58,7 +58,9 @@ COMMANDS = {
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_progress_goes_to_stderr_only_and_quiet_silences_it(command, tmp_path, capsys,
-                                                             monkeypatch):
+                                                             monkeypatch, gcc_only):
+    # gcc_only: the stages are the same with one compiler; the planar 2R's full matrix is
+    # test_codegen_generated's
     monkeypatch.setattr(derive.printing.progress, "THRESHOLD_SECONDS", 0.0)  # all stages print
     code, out, err = _run(COMMANDS[command](tmp_path / "a"), capsys)
     assert code == 0, err
