@@ -2,6 +2,8 @@
 references, the C build against it through derive verify, and the omitted-part rule."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 import reference as ref
@@ -11,7 +13,10 @@ from derive.codegen import verify
 from derive.codegen.providers.statics import canonical_svd, repeated_everywhere
 
 
+@functools.lru_cache(maxsize=None)
 def _prep(name: str):
+    """verify.prepare once per robot: the Python test and the C test of the anthropomorphic
+    arm use the same build (run_checks reads it and changes nothing)."""
     return verify.prepare(str(ROOT / "robots" / f"{name}.yaml"))
 
 
