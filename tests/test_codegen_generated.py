@@ -7,6 +7,7 @@ import re
 
 import pytest
 from conftest import ROOT, robot_specs
+from test_machine_independence import QUICK
 
 from derive.codegen import generate, verify
 from derive.codegen.options import Options
@@ -64,11 +65,28 @@ def _check_fresh(name: str, files: dict[str, str]) -> None:
     _check_c_rules(name, files)
 
 
-@pytest.mark.parametrize("path", [p for p in SERIAL if p.stem not in VERIFIED_BY_DEFAULT],
-                         ids=[p.stem for p in SERIAL if p.stem not in VERIFIED_BY_DEFAULT])
+# test_machine_independence regenerates these in make test (a subprocess under reduced numpy
+# CPU dispatch and another hash seed, `derive generate --check` against generated/, extra
+# files included): their freshness is checked there, and in process only by `make test-all`;
+# their C rules are checked here on the committed files.
+FRESH_ELSEWHERE = set(QUICK)
+
+
+def _fresh_params():
+    return [pytest.param(p, id=p.stem, marks=[pytest.mark.slow] if p.stem in FRESH_ELSEWHERE
+                         else []) for p in SERIAL if p.stem not in VERIFIED_BY_DEFAULT]
+
+
+@pytest.mark.parametrize("path", _fresh_params())
 def test_generated_code_is_fresh(path):
     name, files = generate.render_spec(str(path), Options(), ("c", "python"))
     _check_fresh(name, files)
+
+
+@pytest.mark.parametrize("name", sorted(FRESH_ELSEWHERE & set(IDS)))
+def test_committed_code_follows_the_c_rules(name):
+    files = {p.name: p.read_text(encoding="utf-8") for p in (GENERATED / name).iterdir()}
+    _check_c_rules(name, files)
 
 
 def _verify_params():
@@ -91,6 +109,8 @@ def test_generated_code_is_fresh_and_verifies(path):
 
 def test_the_default_verification_set_names_robots_that_exist():
     assert VERIFIED_BY_DEFAULT <= set(IDS)
+    # every serial robot's freshness is checked in make test: here or there
+    assert FRESH_ELSEWHERE & set(IDS) and not FRESH_ELSEWHERE & VERIFIED_BY_DEFAULT
 
 
 def test_no_generated_directory_without_a_spec():
