@@ -23,8 +23,11 @@ demo: $(STAMP)
 ## test: the default suite (parallel, slow tests excluded)
 # A fixed hash seed makes runs reproducible: sympy's term order (and so the cost of some
 # factorizations) follows set iteration order. Generated code does not depend on it (tested).
+# --dist loadfile: each test file runs in one worker, so a module's fixtures and caches (a
+# compiled library, a derived model) are built once, not once per worker. test-all keeps
+# per-test distribution: its slow files hold many long tests.
 test: $(STAMP)
-	PYTHONHASHSEED=0 $(PY) -m pytest -n $(JOBS) -m "not slow" -q
+	PYTHONHASHSEED=0 $(PY) -m pytest -n $(JOBS) --dist loadfile -m "not slow" -q
 
 ## test-all: everything, slow tests included
 test-all: $(STAMP)
