@@ -14,6 +14,7 @@ import pytest
 import reference as ref
 import sympy as sp
 from conftest import ROOT, robot_specs
+from label_geometry import check_conditions
 
 from derive.analysis.singularities.conditions import explain, zero_set
 from derive.analysis.singularities.determinant import analyse
@@ -308,6 +309,19 @@ def test_conditions_solutions_and_limits():
     for x in elbow.solutions:
         v = float(x.xreplace({s: sp.Float(v) for s, v in values(result("puma560").model).items()}))
         assert a3 * np.sin(v) + d4 * np.cos(v) == pytest.approx(0, abs=1e-12)
+
+
+@pytest.mark.parametrize("stem", [pytest.param(s, marks=() if s == "puma560" else pytest.mark.slow)
+                                  for s in IDS])            # PUMA in `make test`, the rest slow
+def test_every_factor_is_labelled_with_geometry_that_holds(stem, rng):
+    """Every factor with a zero set (of det J, of each maximal minor) carries a label whose
+    claim holds on the zero set and not at random configurations, and realising that
+    geometry by sweeping one joint makes the factor vanish (tests/label_geometry.py)."""
+    res = result(stem)
+    dets = [(res.determinant, explain(res))] + [(m, explain(res, m)) for m in res.minors
+                                                 if not m.is_zero]
+    realised = sum(check_conditions(res, det, conds, rng) for det, conds in dets)
+    assert realised >= 1
 
 
 # -- redundant arms ----------------------------------------------------------------------------

@@ -158,7 +158,7 @@ def test_text_and_json_say_what_was_snapped(exported, capsys):
 def test_exact_input_keeps_the_files_numbers(exported, capsys):
     assert main(["jacobian", exported, "--exact-input", "--format", "json"]) == 0
     matrix = json.dumps(json.loads(capsys.readouterr().out)["matrix"])
-    assert "3.67320510334657393e-6" in matrix        # cos(1.5708): the rounding survives
+    assert "3.6732051033466e-6" in matrix        # cos(1.5708): the rounding survives
     assert main(["jacobian", exported, "--format", "json"]) == 0
     matrix = json.dumps(json.loads(capsys.readouterr().out)["matrix"])
     assert "e-" not in matrix and "1.9707" not in matrix and "sin(q2 + 0.4)" in matrix
@@ -236,3 +236,45 @@ def test_numeric_factors_of_det_are_constants_not_conditions(capsys):
     assert main(["singularities", path, "--rows", "position"]) == 0
     text = capsys.readouterr().out
     assert "architecture" not in text and "1.4142135623731 = 0" not in text
+
+
+def test_decimals_print_with_at_most_15_digits_and_no_binary_roundoff(rng):
+    """derive/printing/notation.py: a Float prints as the shortest decimal of at most 15
+    significant digits within 1e-14 of it (relative): sines computed to 18 digits inside
+    derive print like every other number, the roundoff of adding a file's decimals in binary
+    does not print, and what prints is that close to the value."""
+    from derive.printing import notation
+    assert notation.plain(sp.Float("-0.0079") + sp.Float("0.0080778")) == "0.0001778"
+    assert notation.plain(sp.Float("0.00790125538621740035", 18)) == "0.0079012553862174"
+    assert notation.plain(sp.Float("-0.0303992")) == "-0.0303992"
+    for _ in range(200):
+        x = sp.Float(float(rng.lognormal(0, 6)) * rng.choice([-1, 1]), 18)
+        text = notation.plain(x)
+        digits = len(text.lstrip("-").split("e")[0].replace(".", "").strip("0"))
+        assert digits <= 15 and abs(float(text) - float(x)) <= 1e-14 * abs(float(x)), (x, text)
+    # emitted code keeps every digit a double holds
+    from derive.codegen.printers import double_literal
+    assert double_literal(sp.Float("0.00790125538621740035", 18)) == "0.007901255386217401"
+
+
+def test_so101_tip_prints_readable_decimals(capsys):
+    """SO-101's tip sits behind a real 2.8 deg rotation (the file's wrist_roll rpy): its
+    coefficients print with at most 15 significant digits, none a run of 9s or 0s left by
+    binary roundoff, in text and JSON."""
+    import re
+
+    import test_urdf as tu
+    path = tu._path("erd:so_arm_description/urdf/so101.urdf")
+    for fmt in ("text", "json"):
+        assert main(["jacobian", path, "--base", "base_link", "--tip", "gripper_frame_link",
+                     "--format", fmt]) == 0
+        out = capsys.readouterr().out
+        body = out if fmt == "text" else json.dumps(json.loads(out)["matrix"])
+        if fmt == "text":
+            body = body[body.index("column 1"):]          # the entries, not the geometry note
+        numbers = re.findall(r"\d+\.\d+(?:e-?\d+)?", body)
+        assert numbers and "0.0079012553862174*" in body
+        for n in numbers:
+            mantissa = n.split("e")[0].replace(".", "").lstrip("0")
+            assert len(mantissa) <= 15, n
+            assert "9999999" not in mantissa and "0000000" not in mantissa, n

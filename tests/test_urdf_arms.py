@@ -19,6 +19,7 @@ import pytest
 import reference as ref
 import test_urdf as tu
 from conftest import ROOT
+from label_geometry import check_conditions
 
 from derive.analysis.singularities.conditions import explain
 from derive.analysis.singularities.determinant import analyse
@@ -69,7 +70,8 @@ def test_singularities_drop_the_rank_of_pinocchios_jacobian(name, file, base, ti
     common factors of a 5-joint arm's minors) is singular for Pinocchio too: at
     configurations on its zero set, the matching block of Pinocchio's J of the file as
     written has a smallest singular value within the deviation bound of 0, while at random
-    configurations it is far from 0. (Which factors get a label is in bench_urdf.py.)"""
+    configurations it is far from 0. Every such factor carries a label whose geometry holds
+    there, and realising that geometry makes the factor vanish (tests/label_geometry.py)."""
     path = tu._path("erd:" + file)
     spec = load_urdf(path, base, tip)
     model = SerialModel(spec)
@@ -103,6 +105,7 @@ def test_singularities_drop_the_rank_of_pinocchios_jacobian(name, file, base, ti
                 sv = np.linalg.svd(J, compute_uv=False)
                 assert sv[-1] <= bound + 1e-8 * sv[0], (cond.factor.expr, z, sv[-1], bound)
                 checked += 1
+        check_conditions(res, det, conditions, np.random.default_rng(len(cols)))
     assert checked >= 3
 
 

@@ -17,7 +17,7 @@ def text(expr: sp.Expr, q: Sequence[sp.Symbol]) -> str:
 
 def plain(expr: sp.Expr) -> str:
     """A string ``sympy.sympify`` reads back (decimals without padding zeros)."""
-    return sp.sstr(expr, order=None, full_prec=False)
+    return notation.DecimalStrPrinter({"order": None, "full_prec": False}).doprint(expr)
 
 
 def _terms_first_positive(expr: sp.Expr) -> list[sp.Expr]:

@@ -2,14 +2,53 @@
 
 Only sines and cosines of sums of joint variables with unit coefficients get the short form;
 anything else (an offset, a difference) prints as written, so nothing is hidden.
+
+Decimals print for people (text, LaTeX and JSON alike) as the shortest decimal of at most 15
+significant digits (what a double holds, DBL_DIG) within 1e-14 of the value, relatively. So a
+sine computed to more digits inside derive (kinematics/chain.py) prints like every other
+number, and the roundoff of adding a file's decimals in binary (0.000177799999999999 for
+0.0001778) does not print; a change below 1e-14 is a hundred times under what counts as
+noise (1e-12 of an entry's scale). Emitted code prints the model's values in full
+(codegen/printers.py).
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import sympy as sp
 from sympy.printing.latex import LatexPrinter
 from sympy.printing.str import StrPrinter
+
+
+SIGNIFICANT = 15       # digits a double holds
+RELATIVE = 1e-14       # what the printed decimal may differ by
+
+
+def decimal_digits(value: sp.Float) -> int:
+    """How many significant digits ``value`` prints with (see the module docstring)."""
+    x = float(value)
+    if x == 0 or not math.isfinite(x):
+        return 1
+    for digits in range(1, SIGNIFICANT):
+        if abs(float(f"{x:.{digits - 1}e}") - x) <= RELATIVE * abs(x):
+            return digits
+    return SIGNIFICANT
+
+
+def decimal(value: sp.Float) -> sp.Float:
+    """``value`` as the Float it prints as: no more digits than :func:`decimal_digits`."""
+    digits = decimal_digits(value)
+    return sp.Float(f"{float(value):.{digits - 1}e}", max(digits, 1))
+
+
+class DecimalStrPrinter(StrPrinter):
+    """StrPrinter writing decimals as :func:`decimal` does, without padding zeros."""
+
+    _default_settings = {**StrPrinter._default_settings, "full_prec": False}
+
+    def _print_Float(self, expr: sp.Float) -> str:
+        return super()._print_Float(decimal(expr))
 
 
 def joint_indices(arg: sp.Expr, joints: Sequence[sp.Symbol]) -> list[int] | None:
@@ -32,7 +71,7 @@ def _suffix(ids: list[int]) -> str:
     return "_".join(str(i) for i in ids)
 
 
-class TrigStrPrinter(StrPrinter):
+class TrigStrPrinter(DecimalStrPrinter):
     """StrPrinter writing sin/cos of joint sums as s1, c23."""
 
     def __init__(self, joints: Sequence[sp.Symbol], settings: dict | None = None) -> None:
@@ -66,6 +105,9 @@ class TrigLatexPrinter(LatexPrinter):
                 return f"{base}^{{{exp}}}" if exp else base
         return super()._print_Function(expr, exp)
 
+    def _print_Float(self, expr: sp.Float) -> str:
+        return super()._print_Float(decimal(expr))
+
     def _print_Symbol(self, expr: sp.Symbol, style: str = "plain") -> str:
         name = expr.name
         if len(name) > 1 and name[0].isalpha() and name[1:].isdigit():
@@ -82,5 +124,6 @@ def latex(expr: sp.Expr, joints: Sequence[sp.Symbol]) -> str:
 
 
 def plain(expr: sp.Expr) -> str:
-    """A string that ``sympy.sympify`` reads back to the same expression."""
-    return sp.sstr(expr, order=None)
+    """A string that ``sympy.sympify`` reads back to the same expression (decimals as
+    :func:`decimal` prints them)."""
+    return DecimalStrPrinter({"order": None}).doprint(expr)

@@ -186,8 +186,9 @@ void iiwa14_maximal_minors(const double q[IIWA14_N], double minors[6]);
 double iiwa14_manipulability(const double q[IIWA14_N]);
 
 /*
- * s4 = 0 (q4): elbow: arm stretched or folded (workspace boundary). Returns the factor:
- * zero on that singularity, its magnitude a measure of the distance from it
+ * s4 = 0 (q4): elbow: the distance from the common point of axes q1 q2 q3 to the wrist
+ * centre stationary in q4, the arm stretched or folded (workspace boundary). Returns the
+ * factor: zero on that singularity, its magnitude a measure of the distance from it
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
  * ops: 0 mul, 0 add, 0 div, 0 neg, 1 sin; 1 const temporaries

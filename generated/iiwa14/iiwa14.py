@@ -1281,8 +1281,9 @@ _SINGULARITY_ELBOW_SINGULARITY_ELBOW = struct.Struct("1d").pack
 
 
 def singularity_elbow(q):
-    """s4 = 0 (q4): elbow: arm stretched or folded (workspace boundary). Returns the factor:
-    zero on that singularity, its magnitude a measure of the distance from it
+    """s4 = 0 (q4): elbow: the distance from the common point of axes q1 q2 q3 to the wrist
+    centre stationary in q4, the arm stretched or folded (workspace boundary). Returns the
+    factor: zero on that singularity, its magnitude a measure of the distance from it
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: singularity_elbow (..., 1)

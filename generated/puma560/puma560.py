@@ -815,7 +815,7 @@ _DET_JACOBIAN_DET_JACOBIAN = struct.Struct("1d").pack
 def det_jacobian(q):
     """det of the 6x6 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w], base
     frame, tool point; the value does not depend on the frame or the point) = 0.080509645432
-    * (0.0470125057897175*s3 + c3) * (c2 + 0.0470125057897175*c23 - s23) * s5
+    * (0.047012505789717*s3 + c3) * (c2 + 0.047012505789717*c23 - s23) * s5
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: det_jacobian (..., 1)
@@ -880,9 +880,9 @@ _SINGULARITY_ELBOW_SINGULARITY_ELBOW = struct.Struct("1d").pack
 
 
 def singularity_elbow(q):
-    """0.0470125057897175*s3 + c3 = 0 (q3): elbow: arm stretched or folded (workspace
-    boundary). Returns the factor: zero on that singularity, its magnitude a measure of the
-    distance from it
+    """0.047012505789717*s3 + c3 = 0 (q3): elbow: arm stretched or folded (workspace boundary).
+    Returns the factor: zero on that singularity, its magnitude a measure of the distance
+    from it
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: singularity_elbow (..., 1)
@@ -917,9 +917,9 @@ _SINGULARITY_SHOULDER_SINGULARITY_SHOULDER = struct.Struct("1d").pack
 
 
 def singularity_shoulder(q):
-    """c2 + 0.0470125057897175*c23 - s23 = 0 (q2 q3): shoulder: wrist centre in the plane of
-    the first two axes (workspace interior). Returns the factor: zero on that singularity,
-    its magnitude a measure of the distance from it
+    """c2 + 0.047012505789717*c23 - s23 = 0 (q2 q3): shoulder: wrist centre in the plane of the
+    first two axes (workspace interior). Returns the factor: zero on that singularity, its
+    magnitude a measure of the distance from it
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: singularity_shoulder (..., 1)

@@ -683,7 +683,7 @@ static const double KD_3[6] = {0.259899, 5.559935, 3.463341, 6.910488, 8.774186,
 static const double dt_3[1] = {0.002398};
 static const double scheme_3[1] = {0.0};
 static const double orientation_3[1] = {1.0};
-/* 0.0470125057897175*s3 + c3 = 0 at q3 = -1.5238184104468135 */
+/* 0.047012505789717*s3 + c3 = 0 at q3 = -1.5238184104468135 */
 static const double rates_inverse_qdot_3[6] = {
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0,

@@ -163,8 +163,7 @@ void puma560_craig_jacobian_dot_qdot(const double q[PUMA560_CRAIG_N], const doub
 /*
  * det of the 6x6 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w], base
  * frame, tool point; the value does not depend on the frame or the point) =
- * -0.080509645432 * (0.0470125057897175*s3 + c3) * (c2 + 0.0470125057897175*c23 - s23) *
- * s5
+ * -0.080509645432 * (0.047012505789717*s3 + c3) * (c2 + 0.047012505789717*c23 - s23) * s5
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
  * ops: 9 mul, 5 add, 0 div, 0 neg, 2 cos, 3 sin; 7 const temporaries
@@ -180,9 +179,9 @@ double puma560_craig_det_jacobian(const double q[PUMA560_CRAIG_N]);
 double puma560_craig_manipulability(const double q[PUMA560_CRAIG_N]);
 
 /*
- * 0.0470125057897175*s3 + c3 = 0 (q3): elbow: arm stretched or folded (workspace
- * boundary). Returns the factor: zero on that singularity, its magnitude a measure of the
- * distance from it
+ * 0.047012505789717*s3 + c3 = 0 (q3): elbow: arm stretched or folded (workspace boundary).
+ * Returns the factor: zero on that singularity, its magnitude a measure of the distance
+ * from it
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
  * ops: 1 mul, 1 add, 0 div, 0 neg, 1 cos, 1 sin; 2 const temporaries
@@ -190,9 +189,9 @@ double puma560_craig_manipulability(const double q[PUMA560_CRAIG_N]);
 double puma560_craig_singularity_elbow(const double q[PUMA560_CRAIG_N]);
 
 /*
- * c2 + 0.0470125057897175*c23 - s23 = 0 (q2 q3): shoulder: wrist centre in the plane of
- * the first two axes (workspace interior). Returns the factor: zero on that singularity,
- * its magnitude a measure of the distance from it
+ * c2 + 0.047012505789717*c23 - s23 = 0 (q2 q3): shoulder: wrist centre in the plane of the
+ * first two axes (workspace interior). Returns the factor: zero on that singularity, its
+ * magnitude a measure of the distance from it
  *   q[PUMA560_CRAIG_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
  * ops: 5 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries

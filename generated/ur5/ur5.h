@@ -165,7 +165,7 @@ void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double
 /*
  * det of the 6x6 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w], base
  * frame, tool point; the value does not depend on the frame or the point) = -0.07085015625
- * * s3 * (c2 + 0.922941176470588*c23 - 0.222705882352941*s234) * s5
+ * * s3 * (c2 + 0.92294117647059*c23 - 0.22270588235294*s234) * s5
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)
  *   returns the value (double)
  * ops: 11 mul, 5 add, 0 div, 0 neg, 3 cos, 4 sin; 10 const temporaries
@@ -190,7 +190,7 @@ double ur5_manipulability(const double q[UR5_N]);
 double ur5_singularity_elbow(const double q[UR5_N]);
 
 /*
- * c2 + 0.922941176470588*c23 - 0.222705882352941*s234 = 0 (q2 q3 q4): shoulder: origin of
+ * c2 + 0.92294117647059*c23 - 0.22270588235294*s234 = 0 (q2 q3 q4): shoulder: origin of
  * frame 6 in the plane of the first two axes (workspace interior). Returns the factor:
  * zero on that singularity, its magnitude a measure of the distance from it
  *   q[UR5_N]: joint positions (rad for revolute, m for prismatic)

@@ -749,7 +749,7 @@ _DET_JACOBIAN_DET_JACOBIAN = struct.Struct("1d").pack
 def det_jacobian(q):
     """det of the 6x6 Jacobian rows vx vy vz wx wy wz (geometric Jacobian, twist [v; w], base
     frame, tool point; the value does not depend on the frame or the point) = -0.07085015625
-    * s3 * (c2 + 0.922941176470588*c23 - 0.222705882352941*s234) * s5
+    * s3 * (c2 + 0.92294117647059*c23 - 0.22270588235294*s234) * s5
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: det_jacobian (..., 1)
@@ -859,7 +859,7 @@ _SINGULARITY_SHOULDER_SINGULARITY_SHOULDER = struct.Struct("1d").pack
 
 
 def singularity_shoulder(q):
-    """c2 + 0.922941176470588*c23 - 0.222705882352941*s234 = 0 (q2 q3 q4): shoulder: origin of
+    """c2 + 0.92294117647059*c23 - 0.22270588235294*s234 = 0 (q2 q3 q4): shoulder: origin of
     frame 6 in the plane of the first two axes (workspace interior). Returns the factor:
     zero on that singularity, its magnitude a measure of the distance from it
 

@@ -3,15 +3,8 @@
 Every factor is sampled on its zero set (solved for one joint, the others random), and there
 the determinant must vanish and the Jacobian's rank must drop, while at generic
 configurations it does not; a failure is a :class:`~derive.errors.VerificationError`. The
-same samples decide the label from the geometry at those configurations:
-
-* axes aligned: two revolute axes that are not generically parallel become parallel there
-  ("wrist: ..." when both belong to the spherical wrist);
-* shoulder: the reference point lies on the first axis, or in the plane of the first two;
-* elbow: one joint, parallel to the one before it (or a slide), at a stationary distance of
-  the reference point from that previous axis: the arm stretched or folded.
-
-Elbow conditions are workspace-boundary singularities; the others are interior.
+same samples decide the label from the geometry at those configurations
+(:mod:`.labels`: axes aligned, elbow, shoulder, the incidences of the axes, the lost wrench).
 """
 from __future__ import annotations
 
@@ -22,8 +15,9 @@ import numpy as np
 import sympy as sp
 
 from derive.analysis.singularities.determinant import (Determinant, Factor, Singularities,
-                                                       has_wrist, random_configuration)
+                                                       random_configuration)
 from derive.analysis.singularities.frames import NumericChain, row_indices
+from derive.analysis.singularities.labels import Claim, Geometry, TallMinor, label
 from derive.errors import VerificationError
 from derive.kinematics.serial import SerialModel
 from derive.simplify.trig import TrigRing
@@ -42,6 +36,7 @@ class Condition:
     label: str
     samples: tuple[np.ndarray, ...]         # configurations on the zero set
     note: str = ""                          # e.g. "outside the joint limits"
+    claim: Claim | None = None              # the label's geometry, checkable (labels.py)
 
     @property
     def joints(self) -> tuple[int, ...]:
@@ -241,93 +236,6 @@ def _limit_note(model: SerialModel, factor: Factor, sols: tuple[sp.Expr, ...]) -
     return f"{' and '.join(outside)} outside the joint limits" if outside else ""
 
 
-# -- labels -----------------------------------------------------------------------------------
-class Geometry:
-    """Axes and the reference point at given configurations, with default geometry."""
-
-    def __init__(self, model: SerialModel, chain: NumericChain, point_pos: int) -> None:
-        self.model, self.chain, self.point_pos = model, chain, point_pos
-        scale = [abs(float(v)) for v in default_values(model).values()] + [1.0]
-        self.length = max(scale)
-
-    def at(self, q: np.ndarray):
-        Ts = self.chain.transforms(q)
-        dirs, points = self.chain.axes(q, Ts)
-        return dirs, points, Ts[self.point_pos][:3, 3]
-
-
-def label(model: SerialModel, geometry: Geometry, factor: Factor, samples: list[np.ndarray],
-          point: str, rng: np.random.Generator, columns: Sequence[int] | None = None) -> str:
-    """What the factor's zero set is, geometrically, for the joints in ``columns`` (all by
-    default; a redundant arm's minor locks the others). Empty when nothing applies."""
-    if not samples:
-        return ""
-    cols = list(range(model.n)) if columns is None else list(columns)
-    generic = [random_configuration(model, rng) for _ in range(GENERIC)]
-    at_samples = [geometry.at(q) for q in samples]
-    at_generic = [geometry.at(q) for q in generic]
-    L = geometry.length
-    revolute = [ax.type == "revolute" for ax in model.axes]
-
-    def holds(pred) -> bool:
-        """True on the zero set and not at generic configurations."""
-        return all(pred(g) for g in at_samples) and not all(pred(g) for g in at_generic)
-
-    def parallel(a: int, b: int):
-        return lambda g: np.linalg.norm(np.cross(g[0][a], g[0][b])) < 1e-6
-
-    def off_axis(k: int, on: int | None = None):
-        """Distance from axis k of the reference point (or of the point on axis ``on``)."""
-        return lambda g: float(np.linalg.norm(np.cross(g[0][k], (g[2] if on is None else
-                                                                 g[1][on]) - g[1][k])))
-
-    aligned = [(a, b) for i, a in enumerate(cols) for b in cols[i + 1:]
-               if revolute[a] and revolute[b] and holds(parallel(a, b))]
-    # the wrist: the last three joints (an N = 3 arm only if they meet like one)
-    wrist = set(range(model.n - 3, model.n)) if model.n > 3 or has_wrist(model) else set()
-    for a, b in sorted(aligned, key=lambda p: (-p[0], p[1])):
-        if {a, b} <= wrist:
-            return f"wrist: axes of q{a + 1} and q{b + 1} aligned (workspace interior)"
-    where = {"wrist": "wrist centre", "tool": "tool point"}.get(point, f"origin of frame {point}")
-    first = cols[0]
-    # elbow: one joint past the shoulder (or a planar arm's second joint) at a stationary
-    # distance from the previous axis of the reference point, or of the next joint's axis:
-    # the arm stretched or folded
-    j = factor.joints[0] if len(factor.joints) == 1 else None
-    if j is not None and j in cols and cols.index(j) >= 1:
-        at = cols.index(j)
-        k = cols[at - 1]
-        planar_pair = len(cols) > 1 and all(parallel(cols[0], cols[1])(g) for g in at_generic)
-        if at >= 2 or planar_pair:
-            def stationary(q, d) -> bool:
-                h = 1e-6
-                up, dn = q.copy(), q.copy()
-                up[j] += h
-                dn[j] -= h
-                g = (d(geometry.at(up)) ** 2 - d(geometry.at(dn)) ** 2) / (2 * h)
-                return abs(g) < 1e-6 * L * L
-            for d in [off_axis(k)] + ([off_axis(k, cols[at + 1])] if at + 1 < len(cols) else []):
-                if all(stationary(q, d) for q in samples) and \
-                        not all(stationary(q, d) for q in generic):
-                    what = "arm stretched or folded" if revolute[j] else \
-                        "slide retracted onto the previous axis"
-                    return f"elbow: {what} (workspace boundary)"
-    if revolute[first] and all(off_axis(first)(g) < 1e-6 * L for g in at_samples):
-        return f"shoulder: {where} on the first axis (workspace interior)"
-    if len(cols) >= 2 and revolute[first]:
-        second = cols[1]
-
-        def coplanar(g) -> bool:
-            dirs, points, p = g
-            return abs(np.dot(dirs[first], np.cross(dirs[second], p - points[first]))) < 1e-6 * L
-        if holds(coplanar):
-            return f"shoulder: {where} in the plane of the first two axes (workspace interior)"
-    if aligned:
-        a, b = max(aligned, key=lambda p: (p[0], -p[1]))     # the nearest pair, last first
-        return f"axes of q{a + 1} and q{b + 1} aligned (workspace interior)"
-    return ""
-
-
 # -- the whole explanation and its proof -------------------------------------------------------
 def explain(result: Singularities, det: Determinant | None = None, *, verify: bool = True
             ) -> list[Condition]:
@@ -339,7 +247,15 @@ def explain(result: Singularities, det: Determinant | None = None, *, verify: bo
     # labels speak of the point on the most trailing axes (the wrist centre when there is
     # one), whichever point the determinant was computed at
     point = result.setup.points[0][0] if result.setup is not None else "tool"
-    geometry = Geometry(model, chain, model.point_position(point))
+    scale = [abs(float(v)) for v in values.values()] + [1.0]
+    geometry = Geometry(model, chain, model.point_position(point), max(scale))
+    minor = None
+    if det.rows and det.blocks:          # a tall chain's row-subset minor
+        frame = det.blocks[0].frame
+        where = {"wrist": "at the wrist centre", "tool": "at the tool point"}.get(
+            str(det.point), f"at the origin of frame {det.point}")
+        minor = TallMinor(det.rows, model.position_of(frame), model.point_position(det.point),
+                          f"in frame {frame}, {where}")
     rng = np.random.default_rng(7 + len(det.columns))
     out = []
     for factor in det.factors:
@@ -354,9 +270,10 @@ def explain(result: Singularities, det: Determinant | None = None, *, verify: bo
             continue
         if verify:
             _verify(result, det, factor, samples, chain, rng)
-        out.append(Condition(factor, sols, label(model, geometry, factor, samples, str(point),
-                                                  rng, det.columns), tuple(samples),
-                             _limit_note(model, factor, sols)))
+        named = label(model, geometry, factor, samples, str(point), rng, det.columns,
+                      result.rows, minor)
+        out.append(Condition(factor, sols, named.text, tuple(samples),
+                             _limit_note(model, factor, sols), named.claim))
     return out
 
 
