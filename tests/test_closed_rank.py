@@ -29,6 +29,7 @@ from derive.codegen import status
 from derive.codegen import template_references as tr
 from derive.codegen.build import model_for
 from derive.codegen.generate import render_spec
+from derive.codegen.hostile import gain_singularities
 from derive.codegen.options import Options
 from derive.codegen.providers import closed
 from derive.spec.load import load_spec
@@ -146,6 +147,9 @@ def test_qr_test_catches_a_rank_drop_the_old_lu_test_missed(tmp_path):
     assert _c(lib, "toy_solve_passive_tol", theta, guess, 1e-10) == status.SINGULAR
     assert int(py["solve_passive_tol"](theta, phi, 1e-10)[1]) == status.SINGULAR
     assert int(py["solve_passive_tol"](theta, phi, -1.0)[1]) == status.BAD_ARGUMENT
+    guess = phi.copy()
+    assert _c(lib, "toy_solve_passive_tol", theta, guess, -1.0) == status.BAD_ARGUMENT
+    assert np.array_equal(guess, phi)
     # and a generic configuration converges to the root phi = 0 with either
     p, st = py["solve_passive"](np.array([0.5]), phi)
     assert int(st) == status.OK and np.abs(p).max() < 1e-12
@@ -161,7 +165,6 @@ def _kstar_samples(name: str, count: int, rng: np.random.Generator):
     conditioning from regular to exactly singular."""
     py = _python(GENERATED / name / f"{name}.py")
     text = (GENERATED / name / f"test_{name}.c").read_text()
-    from derive.codegen.hostile import gain_singularities
     spec = load_spec(str(ROOT / "robots" / f"{name}.yaml"))
     theta0, phi0 = closed.home(model_for(spec))
     points = [(np.array(theta0), np.array(phi0))]

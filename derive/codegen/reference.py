@@ -2,7 +2,7 @@
 
 Inputs come from a fixed-seed :class:`random.Random` (the same on every platform) and are
 rounded to 6 decimals. Expression functions are evaluated from their *unsimplified* symbolic
-outputs with mpmath at 30 digits; template functions (pivoted QR solves, SVDs, LU, CLIK,
+outputs with mpmath at 30 digits; template functions (pivoted QR solves, SVDs, CLIK,
 Newton) by the same algorithm as the emitted code, in mpmath at the same precision, on those
 values (:mod:`.template_references`). Each value is rounded to a double once, at the end, so
 the printed digits are the same on every machine: no numpy, BLAS or libm is involved, and no

@@ -10,7 +10,7 @@ Two kinds of function:
 * :class:`ExprFunction`: outputs are sympy matrices of the inputs' symbols. The printer
   shares sin/cos, eliminates common subexpressions across all outputs and writes straight-line
   code.
-* :class:`TemplateFunction`: an algorithm (LU solve, Newton iteration, damped least squares)
+* :class:`TemplateFunction`: an algorithm (QR solve, Newton iteration, damped least squares)
   written once per language as a jinja2 macro in ``templates/<lang>/``, calling the unit's
   expression functions. Its ``context`` carries the sizes and names the macro needs.
 

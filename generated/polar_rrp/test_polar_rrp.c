@@ -5,7 +5,7 @@
  *
  * Evaluates every function at 5 configurations and compares each entry with
  * values computed at generation time in mpmath at 30 digits, each rounded once: the
- * unsimplified symbolic expressions, and the template algorithms (QR, LU, SVD, CLIK, Newton)
+ * unsimplified symbolic expressions, and the template algorithms (QR, SVD, CLIK, Newton)
  * run again on them: |got - expected| <= 1e-09 * (1 + |expected|) (in a float build, an
  * algorithm that declares its float accuracy uses that relative tolerance instead).
  * Build: cc -std=c99 test_polar_rrp.c polar_rrp.c -lm && ./a.out ; exit status 0 = pass.
