@@ -5,7 +5,7 @@
  *
  * Evaluates every function at 5 configurations and compares each entry with
  * values computed at generation time in mpmath at 30 digits, each rounded once: the
- * unsimplified symbolic expressions, and the template algorithms (QR, LU, SVD, CLIK, Newton)
+ * unsimplified symbolic expressions, and the template algorithms (QR, SVD, CLIK, Newton)
  * run again on them: |got - expected| <= 1e-09 * (1 + |expected|) (in a float build, an
  * algorithm that declares its float accuracy uses that relative tolerance instead).
  * Build: cc -std=c99 test_puma560_craig.c puma560_craig.c -lm && ./a.out ; exit status 0 = pass.
@@ -671,7 +671,7 @@ static const double KD_3[6] = {0.259899, 5.559935, 3.463341, 6.910488, 8.774186,
 static const double dt_3[1] = {0.002398};
 static const double scheme_3[1] = {0.0};
 static const double orientation_3[1] = {1.0};
-/* 0.0470125057897175*s3 + c3 = 0 at q3 = -1.5238184104468135 */
+/* 0.047012505789717*s3 + c3 = 0 at q3 = -1.5238184104468135 */
 static const double rates_inverse_qdot_3[6] = {
     0.0, 0.0, 0.0, 0.0,
     0.0, 0.0,
