@@ -314,17 +314,20 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
 def function_views(unit: Unit, options: Options, u: UnitView,
                    programs: dict[str, Program] | None = None,
                    choice: dict[str, int] | None = None,
-                   progress: Progress | None = None) -> list[FunctionView]:
-    """Lowered and printed functions, callees first; ``programs`` caches lowerings."""
+                   progress: Progress | None = None,
+                   dags: dict | None = None) -> list[FunctionView]:
+    """Lowered and printed functions, callees first; ``programs`` caches lowerings, ``dags``
+    the DAG of each function family (:func:`.straightline.lower`)."""
     params = tuple(unit.parameters) if unit.runtime_params else ()
     programs = {} if programs is None else programs
+    dags = {} if dags is None else dags
     progress = progress or Progress.quiet()
     views = []
     for fn in unit.functions:
         if isinstance(fn, ExprFunction):
             if fn.name not in programs:
                 with progress.step(f"simplifying {fn.name} (cse, sharing)"):
-                    programs[fn.name] = lower(lowered(fn), params, options, choice)
+                    programs[fn.name] = lower(lowered(fn), params, options, choice, dags)
             prog = programs[fn.name]
             v = FunctionView(fn, fn.name, fn.doc, fn.inputs, fn.result_arrays,
                              program=prog, ops=prog.ops, libm=prog.functions_used,
@@ -446,7 +449,9 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         if lang not in built:
             u = _unit_view(unit, options, lang)
             views = function_views(unit, options, u, programs,
-                                   cache.setdefault("cse_choice", {}), progress)
+                                   cache.setdefault("cse_choice", {}), progress,
+                                   cache.setdefault(("dags", options.trig_sums, options.cse),
+                                                    {}))
             u.functions = {v.name: v for v in views}
             built[lang] = (u, views)
         u, views = built[lang]

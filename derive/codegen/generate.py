@@ -88,10 +88,11 @@ def baked_choices(spec, options: Options) -> dict[str, int]:
     from derive.codegen.straightline import lower
     from derive.codegen.unit import ExprFunction
     choice: dict[str, int] = {}
+    dags: dict = {}             # one DAG per function family, as emit lowers them
     baked = build_unit(spec)
     for fn in baked.functions:
         if isinstance(fn, ExprFunction):
-            lower(fn, (), dataclasses.replace(options, runtime_params=False), choice)
+            lower(fn, (), dataclasses.replace(options, runtime_params=False), choice, dags)
     return choice
 
 

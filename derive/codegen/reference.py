@@ -16,11 +16,11 @@ from dataclasses import dataclass
 
 import mpmath
 import sympy as sp
-from sympy.printing.pycode import MpmathPrinter as _MpmathPrinter
 
 from derive.codegen import status
 from derive.codegen.template_references import DPS, NoReference, decide, reference_of
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
+from derive.kinematics.numeric import Program
 
 SEED = 20261213
 CASES = 3
@@ -73,14 +73,14 @@ def _mp_evaluator(fn: ExprFunction, unit: Unit):
     if fn.guard is not None:
         flat.append(sp.sympify(fn.guard).xreplace(values))
     guard_tol = dict(fn.guard_tol)
-    # cse=True shares repeated subtrees while evaluating; nothing is simplified
-    f = sp.lambdify(args, flat, modules="mpmath", cse=True, printer=_MpmathPrinter(
-        {"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": False,
-         "user_functions": {}, "order": "none"}))
+    # one straight-line program over the unique subtrees, run in mpmath; nothing is
+    # simplified (printing the expressions for lambdify cost seconds on a 7-joint arm)
+    program = Program(flat, args)
     sizes = [a.size for a, _ in fn.outputs]
 
     def call(x: dict[str, list]) -> list[list]:
-        vals = [_real(v) for v in f(*[v for a in fn.inputs for v in x[a.name]])]
+        xs = [v for a in fn.inputs for v in x[a.name]]
+        vals = [_real(v) for v in program.run(xs, precision="mpmath")]
         out, k = [], 0
         for n in sizes:
             out.append(vals[k:k + n])
@@ -123,8 +123,15 @@ def unit_evaluator(unit: Unit):
     return evaluate
 
 
+NOISE = mpmath.mpf(10) ** (5 - DPS)
+"""Below this magnitude a reference value is working-precision noise: an entry that is zero
+in exact arithmetic evaluates to +-1e-32 or so, its digits set by the order of evaluation,
+not by the robot. It is printed as 0.0, so the references do not depend on how the
+evaluator happens to associate sums (the self-test's tolerance is absolute near zero)."""
+
+
 def _rounded(outs: list[list]) -> list[list[float]]:
-    return [[float(v) for v in o] for o in outs]
+    return [[0.0 if abs(v) < NOISE else float(v) for v in o] for o in outs]
 
 
 def _mp_inputs(inputs: dict[str, list[float]]) -> dict[str, list]:

@@ -356,12 +356,13 @@ def atoms_of(exprs: Sequence[sp.Expr], *types: type) -> set[sp.Expr]:
     return out
 
 
-def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None]
+def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None], dag: Dag | None = None
                ) -> tuple[int, Dag, list]:
     """(index of the winning strategy, the DAG, its roots): common subexpressions shared
     through the hash-consed DAG and, for a strategy other than None, optimised by
-    :func:`.sharing.optimise`; the DAG's op count is the printed program's."""
-    dag = Dag()
+    :func:`.sharing.optimise`; the DAG's op count is the printed program's. ``dag``: an
+    earlier function's DAG to work in (its passes' memo answers for the parts they share)."""
+    dag = Dag() if dag is None else dag
     start = [dag.from_sympy(e) for e in exprs]
     best = None
     for k, strategy in enumerate(strategies):
@@ -381,11 +382,15 @@ def _renumber(names: list[sp.Symbol], program: list[sp.Expr], fresh
 
 
 def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
-          options: Options = Options(), choice: dict[str, int] | None = None) -> Program:
+          options: Options = Options(), choice: dict[str, int] | None = None,
+          dags: dict[str, Dag] | None = None) -> Program:
     """The straight-line program computing all outputs of ``fn``.
 
     ``choice`` (function name -> which CSE variant won) lets a second lowering of the same
-    function, e.g. with runtime parameters, skip the variant that lost the first time."""
+    function, e.g. with runtime parameters, skip the variant that lost the first time.
+    ``dags`` (family -> DAG, one dict per unit and lowering mode) keeps the DAG of each
+    :attr:`~.unit.ExprFunction.family`: a function of a family is optimised in the DAG of
+    the family's functions lowered before it."""
     inputs: dict[sp.Symbol, tuple[str, int]] = {}
     for arr in fn.inputs:
         for i, s in enumerate(arr.symbols):
@@ -419,7 +424,10 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
         variants: list[str | None] = list(sharing.STRATEGIES) if options.share else [None]
         if choice is not None and fn.name in choice:     # decided by an earlier lowering
             variants = [variants[choice[fn.name]]]
-        k, dag, roots = _optimised(exprs, variants)
+        family = dags.get(fn.family) if dags is not None and fn.family else None
+        k, dag, roots = _optimised(exprs, variants, family)
+        if dags is not None and fn.family:
+            dags[fn.family] = dag
         if choice is not None and len(variants) > 1:
             choice[fn.name] = k
         names, program = dag.to_sympy(roots, fresh)

@@ -116,6 +116,11 @@ class ExprFunction:
     # (outputs..., status).
     guard: sp.Expr | None = None
     guard_tol: tuple[tuple[str, float], ...] = ()
+    # Functions of one unit with the same family are lowered one after another in one
+    # expression DAG (derive.codegen.straightline.lower): for functions built on each
+    # other's expressions (det J J^T is the sum of the squared maximal minors, the
+    # manipulability its root) the optimiser's memo then answers the shared parts once.
+    family: str = ""
 
     @property
     def returns(self) -> str:

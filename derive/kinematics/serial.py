@@ -116,6 +116,11 @@ class SerialModel:
                        for m in motions]
         self.motions: list[Motion] = motions
         self.frame_position: dict[Frame, int] = frames
+        # origins and joint twists by motion positions: the Jacobians in every frame and at
+        # every point that the singularity analysis compares share them (term lists are
+        # never mutated, so one copy serves every caller)
+        self._origins: dict[tuple[int, int], Terms] = {}
+        self._twists: dict[tuple[JointAxis, int], tuple[Terms, Vec]] = {}
         self.axes: list[JointAxis] = []
         for pos, m in enumerate(motions):
             if m.joint is not None:
@@ -142,10 +147,15 @@ class SerialModel:
         return apply([m.inverse() for m in self.motions[src:dst]], terms, translate=False)
 
     def _origin_terms(self, of: int, rel: int) -> Terms:
-        if of >= rel:
-            return apply(list(reversed(self.motions[rel:of])), terms_of(ZERO), translate=True)
-        back = map_terms(self._origin_terms(rel, of), "z", neg)
-        return self._carry(back, of, rel)
+        got = self._origins.get((of, rel))
+        if got is None:
+            if of >= rel:
+                got = apply(list(reversed(self.motions[rel:of])), terms_of(ZERO),
+                            translate=True)
+            else:
+                got = self._carry(map_terms(self._origin_terms(rel, of), "z", neg), of, rel)
+            self._origins[(of, rel)] = got
+        return got
 
     def direction(self, v: Vec, src: int, dst: int) -> Vec:
         """A direction given in the frame at motion position ``src``, expressed at ``dst``."""
@@ -213,11 +223,16 @@ class SerialModel:
         The linear part stays a term list: e x (Re(t) r) = Re(t) (e x r) for rotations about
         the joint's axis e, so the cross product goes under pending rotations about e and angle
         sums survive into the result."""
-        e = scale(sp.Integer(ax.sign), unit(ax.axis))
-        if ax.type == "prismatic":
-            return terms_of(e), ZERO
-        return map_terms(self._origin_terms(ref, ax.position), ax.axis,
-                         lambda r: cross(e, r)), e
+        got = self._twists.get((ax, ref))
+        if got is None:
+            e = scale(sp.Integer(ax.sign), unit(ax.axis))
+            if ax.type == "prismatic":
+                got = terms_of(e), ZERO
+            else:
+                got = map_terms(self._origin_terms(ref, ax.position), ax.axis,
+                                lambda r: cross(e, r)), e
+            self._twists[(ax, ref)] = got
+        return got
 
     def jacobian(self, frame: Frame = "base", point: Point = "tool") -> sp.Matrix:
         """Geometric Jacobian [v; w] (6 x N): v of ``point``, both parts expressed in ``frame``."""

@@ -308,10 +308,10 @@ static const double velocity_ellipsoid_linear_axes_2[3] = {
 static const double velocity_ellipsoid_linear_directions_2[9] = {
     0.9134286402173956, 0.40609319743479194, -0.027137321676738893, 0.02479713925103848,
     0.011024341828490682, 0.9996317150692114, -0.4062428105401551, 0.9137651661583711,
-    2.0695482423490448e-32,
+    0.0,
 };
 static const double velocity_ellipsoid_angular_axes_2[3] = {
-    1.4142135623730951, 1.0, 4.357881996052624e-33,
+    1.4142135623730951, 1.0, 0.0,
 };
 static const double velocity_ellipsoid_angular_directions_2[9] = {
     -0.027137321676738893, 0.0, 0.9996317150692114, 0.9996317150692114,

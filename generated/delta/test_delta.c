@@ -211,7 +211,7 @@ static const double theta_3[3] = {0.523599, 0.523599, 0.523599};
 static const double phi_3[3] = {0.01, 0.01, -0.471495};
 /* home, phi guess 0.01 from the solution */
 static const double solve_passive_phi_3[3] = {
-    2.862535192588769e-17, -3.487965485454577e-34, -0.4814951112845619,
+    2.862535192588768e-17, 0.0, -0.4814951112845619,
 };
 static const double solve_passive_status_3[1] = {
     0.0,

@@ -761,11 +761,11 @@ double iiwa14_manipulability(const double q[IIWA14_N])
     const double t0 = -s6*(0.9523809523809523 + c4) + c5*c6*s4;
     const double t1 = c4*s2 - c2*c3*s4;
     const double t2 = s2 + 0.9523809523809523*t1;
-    const double t3 = s6*s6;
-    const double t4 = s4*s4;
-    const double t5 = s2*s2;
-    const double t6 = t3*t2*t2 + t5*(t0*t0 + t4*(c5*c5 + t3*s5*s5));
-    return sqrt(0.004978713599999999*t6 + 0.004515839999999999*t3*t4*(c3*c3 + t5*s3*s3))*fabs(s4);
+    const double t3 = s4*s4;
+    const double t4 = s2*s2;
+    const double t5 = s6*s6;
+    const double t6 = t4*(t0*t0 + t3*(c5*c5 + t5*s5*s5)) + t5*t2*t2;
+    return sqrt(0.004978713599999999*t6 + 0.004515839999999999*t3*t5*(c3*c3 + t4*s3*s3))*fabs(s4);
 }
 
 double iiwa14_singularity_elbow(const double q[IIWA14_N])

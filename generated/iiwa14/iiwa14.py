@@ -1227,11 +1227,11 @@ def _manipulability(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     t0 = -s6*(0.9523809523809523 + c4) + c5*c6*s4
     t1 = c4*s2 - c2*c3*s4
     t2 = s2 + 0.9523809523809523*t1
-    t3 = s6*s6
-    t4 = s4*s4
-    t5 = s2*s2
-    t6 = t3*t2*t2 + t5*(t0*t0 + t4*(c5*c5 + t3*s5*s5))
-    return (sqrt(0.004978713599999999*t6 + 0.004515839999999999*t3*t4*(c3*c3 + t5*s3*s3))*abs(s4),)
+    t3 = s4*s4
+    t4 = s2*s2
+    t5 = s6*s6
+    t6 = t4*(t0*t0 + t3*(c5*c5 + t5*s5*s5)) + t5*t2*t2
+    return (sqrt(0.004978713599999999*t6 + 0.004515839999999999*t3*t5*(c3*c3 + t4*s3*s3))*abs(s4),)
 
 
 def _manipulability_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -1243,11 +1243,11 @@ def _manipulability_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     t0 = -s6*(0.9523809523809523 + c4) + c5*c6*s4
     t1 = c4*s2 - c2*c3*s4
     t2 = s2 + 0.9523809523809523*t1
-    t3 = s6*s6
-    t4 = s4*s4
-    t5 = s2*s2
-    t6 = t3*t2*t2 + t5*(t0*t0 + t4*(c5*c5 + t3*s5*s5))
-    return (sqrt(0.004978713599999999*t6 + 0.004515839999999999*t3*t4*(c3*c3 + t5*s3*s3))*abs(s4),)
+    t3 = s4*s4
+    t4 = s2*s2
+    t5 = s6*s6
+    t6 = t4*(t0*t0 + t3*(c5*c5 + t5*s5*s5)) + t5*t2*t2
+    return (sqrt(0.004978713599999999*t6 + 0.004515839999999999*t3*t5*(c3*c3 + t4*s3*s3))*abs(s4),)
 
 
 _MANIPULABILITY_MANIPULABILITY = struct.Struct("1d").pack

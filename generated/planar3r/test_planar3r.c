@@ -162,13 +162,13 @@ static const double rates_nullspace_tol_status_0[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_0[3] = {
-    2.6016996602563398e-31, 0.0746525682606419, 1.2763054937106573e-31,
+    0.0, 0.0746525682606419, 0.0,
 };
 static const double manipulability_gradient_status_0[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_0[3] = {
-    2.6016996602563398e-31, 0.0746525682606419, 1.2763054937106573e-31,
+    0.0, 0.0746525682606419, 0.0,
 };
 static const double manipulability_gradient_tol_status_0[1] = {
     0.0,
@@ -317,13 +317,13 @@ static const double rates_nullspace_tol_status_1[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_1[3] = {
-    -1.0810680916099889e-31, -0.7976780603736424, 3.603560305366629e-32,
+    0.0, -0.7976780603736424, 0.0,
 };
 static const double manipulability_gradient_status_1[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_1[3] = {
-    -1.0810680916099889e-31, -0.7976780603736424, 3.603560305366629e-32,
+    0.0, -0.7976780603736424, 0.0,
 };
 static const double manipulability_gradient_tol_status_1[1] = {
     0.0,
@@ -472,13 +472,13 @@ static const double rates_nullspace_tol_status_2[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_2[3] = {
-    -2.763046223706441e-32, -0.47937100968160273, 5.624772669688113e-32,
+    0.0, -0.47937100968160273, 0.0,
 };
 static const double manipulability_gradient_status_2[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_2[3] = {
-    -2.763046223706441e-32, -0.47937100968160273, 5.624772669688113e-32,
+    0.0, -0.47937100968160273, 0.0,
 };
 static const double manipulability_gradient_tol_status_2[1] = {
     0.0,

@@ -165,13 +165,13 @@ static const double rates_nullspace_tol_status_0[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_0[3] = {
-    -6.607181889850131e-32, -0.16832671817723613, -4.784511023684578e-32,
+    0.0, -0.16832671817723613, 0.0,
 };
 static const double manipulability_gradient_status_0[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_0[3] = {
-    -6.607181889850131e-32, -0.16832671817723613, -4.784511023684578e-32,
+    0.0, -0.16832671817723613, 0.0,
 };
 static const double manipulability_gradient_tol_status_0[1] = {
     0.0,
@@ -226,13 +226,13 @@ static const double rates_nullspace_position_tol_status_0[1] = {
     0.0,
 };
 static const double manipulability_gradient_position_grad_0[3] = {
-    1.0194603718696953e-31, 0.14718405742646037, 0.2578914602851083,
+    0.0, 0.14718405742646037, 0.2578914602851083,
 };
 static const double manipulability_gradient_position_status_0[1] = {
     0.0,
 };
 static const double manipulability_gradient_position_tol_grad_0[3] = {
-    1.0194603718696953e-31, 0.14718405742646037, 0.2578914602851083,
+    0.0, 0.14718405742646037, 0.2578914602851083,
 };
 static const double manipulability_gradient_position_tol_status_0[1] = {
     0.0,
@@ -384,13 +384,13 @@ static const double rates_nullspace_tol_status_1[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_1[3] = {
-    -2.441682966806526e-32, -0.24981853260586054, 4.507722400258202e-32,
+    0.0, -0.24981853260586054, 0.0,
 };
 static const double manipulability_gradient_status_1[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_1[3] = {
-    -2.441682966806526e-32, -0.24981853260586054, 4.507722400258202e-32,
+    0.0, -0.24981853260586054, 0.0,
 };
 static const double manipulability_gradient_tol_status_1[1] = {
     0.0,
@@ -445,13 +445,13 @@ static const double rates_nullspace_position_tol_status_1[1] = {
     0.0,
 };
 static const double manipulability_gradient_position_grad_1[3] = {
-    -1.968999591062307e-32, 0.0555357221210245, 0.30903603054223244,
+    0.0, 0.0555357221210245, 0.30903603054223244,
 };
 static const double manipulability_gradient_position_status_1[1] = {
     0.0,
 };
 static const double manipulability_gradient_position_tol_grad_1[3] = {
-    -1.968999591062307e-32, 0.0555357221210245, 0.30903603054223244,
+    0.0, 0.0555357221210245, 0.30903603054223244,
 };
 static const double manipulability_gradient_position_tol_status_1[1] = {
     0.0,
@@ -603,13 +603,13 @@ static const double rates_nullspace_tol_status_2[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_2[3] = {
-    9.403109606372649e-32, 0.11191311324377123, -4.822107490447512e-33,
+    0.0, 0.11191311324377123, 0.0,
 };
 static const double manipulability_gradient_status_2[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_2[3] = {
-    9.403109606372649e-32, 0.11191311324377123, -4.822107490447512e-33,
+    0.0, 0.11191311324377123, 0.0,
 };
 static const double manipulability_gradient_tol_status_2[1] = {
     0.0,
@@ -664,13 +664,13 @@ static const double rates_nullspace_position_tol_status_2[1] = {
     0.0,
 };
 static const double manipulability_gradient_position_grad_2[3] = {
-    1.0334716150102458e-32, 0.04598821200761526, 0.3385002851692831,
+    0.0, 0.04598821200761526, 0.3385002851692831,
 };
 static const double manipulability_gradient_position_status_2[1] = {
     0.0,
 };
 static const double manipulability_gradient_position_tol_grad_2[3] = {
-    1.0334716150102458e-32, 0.04598821200761526, 0.3385002851692831,
+    0.0, 0.04598821200761526, 0.3385002851692831,
 };
 static const double manipulability_gradient_position_tol_status_2[1] = {
     0.0,

@@ -168,13 +168,13 @@ static const double rates_nullspace_tol_status_0[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_0[4] = {
-    1.0089505922194604e-32, -0.023572645114381955, 0.0, 0.0,
+    0.0, -0.023572645114381955, 0.0, 0.0,
 };
 static const double manipulability_gradient_status_0[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_0[4] = {
-    1.0089505922194604e-32, -0.023572645114381955, 0.0, 0.0,
+    0.0, -0.023572645114381955, 0.0, 0.0,
 };
 static const double manipulability_gradient_tol_status_0[1] = {
     0.0,
@@ -329,13 +329,13 @@ static const double rates_nullspace_tol_status_1[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_1[4] = {
-    -2.91442214331712e-32, -0.052485954932207264, 0.0, 0.0,
+    0.0, -0.052485954932207264, 0.0, 0.0,
 };
 static const double manipulability_gradient_status_1[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_1[4] = {
-    -2.91442214331712e-32, -0.052485954932207264, 0.0, 0.0,
+    0.0, -0.052485954932207264, 0.0, 0.0,
 };
 static const double manipulability_gradient_tol_status_1[1] = {
     0.0,
@@ -490,13 +490,13 @@ static const double rates_nullspace_tol_status_2[1] = {
     0.0,
 };
 static const double manipulability_gradient_grad_2[4] = {
-    1.262562983211132e-32, 0.08322558112474825, 0.0, 0.0,
+    0.0, 0.08322558112474825, 0.0, 0.0,
 };
 static const double manipulability_gradient_status_2[1] = {
     0.0,
 };
 static const double manipulability_gradient_tol_grad_2[4] = {
-    1.262562983211132e-32, 0.08322558112474825, 0.0, 0.0,
+    0.0, 0.08322558112474825, 0.0, 0.0,
 };
 static const double manipulability_gradient_tol_status_2[1] = {
     0.0,

@@ -289,8 +289,8 @@ static const double theta_3[6] = {1.149247, 1.149247, 1.149247, 1.149247, 1.1492
 static const double phi_3[6] = {0.01, 0.01, 1.01, 0.01, 0.01, 0.01};
 /* home, phi guess 0.01 from the solution */
 static const double solve_passive_phi_3[6] = {
-    -1.1622198032315526e-32, -8.364659259603227e-32, 0.9999995757750731, -7.239670963283486e-32,
-    -3.115289229466767e-32, 5.083334417261579e-32,
+    0.0, 0.0, 0.9999995757750731, 0.0,
+    0.0, 0.0,
 };
 static const double solve_passive_status_3[1] = {
     0.0,

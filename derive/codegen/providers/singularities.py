@@ -60,17 +60,21 @@ def functions_of(result: Singularities) -> list[ExprFunction]:
              "depend on the frame" + (" or the point" if len(result.rows) == 6 else ""))
     out: list[ExprFunction] = []
 
-    def scalar(name: str, doc: str, expr: sp.Expr) -> ExprFunction:
+    # the determinant, the minors and the manipulability are built on one another: lowered
+    # in one DAG (ExprFunction.family), the minors' optimisation is done once for all three
+    family = "singularities"
+
+    def scalar(name: str, doc: str, expr: sp.Expr, family: str = "") -> ExprFunction:
         return ExprFunction(name, doc, (q,), ((Array(name, (1,), doc), sp.Matrix([[expr]])),),
-                            returns_scalar=True)
+                            returns_scalar=True, family=family)
 
     conditions = conditions_of(result)
     if not result.redundant:
         out.append(scalar("det_jacobian",
                           f"det of the {shape} Jacobian rows {rows} ({where}) = "
-                          f"{product_text(det, model.q)}", det.expr))
+                          f"{product_text(det, model.q)}", det.expr, family))
         out.append(scalar("manipulability", f"Yoshikawa manipulability |det J| of rows {rows}",
-                          sp.Abs(det.expr)))
+                          sp.Abs(det.expr), family))
     elif result.tall:
         live = [m for m in result.minors if not m.is_zero]
         at = _point_text(live[0]) if live else "the tool point"
@@ -78,7 +82,7 @@ def functions_of(result: Singularities) -> list[ExprFunction]:
                  "vanishes, does not depend on the frame or the point")
         out.append(scalar("det_jtj", f"det(J^T J) of the {shape} Jacobian rows {rows} "
                           f"({where}): the sum of the squared {model.n}x{model.n} minors",
-                          det.expr))
+                          det.expr, family))
         names = ", ".join(f"without {_dropped_rows(result.rows, m.rows)}" for m in live)
         doc = (f"the {len(live)} {model.n}x{model.n} minors of rows {rows} that are not "
                f"identically zero ({names}; each in the frame and at the point it was "
@@ -86,22 +90,22 @@ def functions_of(result: Singularities) -> list[ExprFunction]:
                "all vanish")
         out.append(ExprFunction("maximal_minors", doc, (q,),
                                 ((Array("minors", (len(live),), doc),
-                                  sp.Matrix([m.expr for m in live])),)))
+                                  sp.Matrix([m.expr for m in live])),), family=family))
         out.append(scalar("manipulability", f"Yoshikawa manipulability sqrt(det(J^T J)) of rows "
-                          f"{rows}", result.manipulability))
+                          f"{rows}", result.manipulability, family))
         conditions = [c for c in conditions if c.factor.poly is not None]
     else:
         live = [m for m in result.minors if not m.is_zero]
         out.append(scalar("det_jjt", f"det(J J^T) of the {shape} Jacobian rows {rows} "
-                          f"({where}): the sum of the squared maximal minors", det.expr))
+                          f"({where}): the sum of the squared maximal minors", det.expr, family))
         names = ", ".join(f"without q{_dropped(model.n, m.columns)}" for m in live)
         doc = (f"the {len(live)} maximal minors of rows {rows} that are not identically zero "
                f"({names}); the arm is singular where all vanish")
         out.append(ExprFunction("maximal_minors", doc, (q,),
                                 ((Array("minors", (len(live),), doc),
-                                  sp.Matrix([m.expr for m in live])),)))
+                                  sp.Matrix([m.expr for m in live])),), family=family))
         out.append(scalar("manipulability", f"Yoshikawa manipulability sqrt(det(J J^T)) of rows "
-                          f"{rows}", result.manipulability))
+                          f"{rows}", result.manipulability, family))
         conditions = [c for c in conditions if c.factor.poly is not None]
     used: dict[str, int] = {}
     for k, c in enumerate(conditions):
