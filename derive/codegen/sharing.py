@@ -210,10 +210,11 @@ class _Factoring:
         while stack:
             n = stack.pop()
             total += ops[n]
-            for c in kids[n]:
-                if c not in seen:
-                    looked.add(c)
-                    if c not in shared:
+            ks = kids[n]
+            if ks:
+                looked.update(ks)        # every child is looked at (shared or not)
+                for c in ks:
+                    if c not in seen and c not in shared:
                         seen.add(c)
                         stack.append(c)
         return total
@@ -291,7 +292,7 @@ class _Factoring:
         here exactly as they were there."""
         shared = self.shared
         for looked, was_shared, result in self.dag.memo.get(("factor", a), ()):
-            if was_shared == frozenset(n for n in looked if n in shared):
+            if was_shared == looked & shared:
                 return result, looked
         return None
 
@@ -301,8 +302,7 @@ class _Factoring:
             result = self._factor(a)
         finally:
             looked = frozenset(self.looked.pop())
-        shared = self.shared
-        entry = (looked, frozenset(n for n in looked if n in shared), result)
+        entry = (looked, looked & self.shared, result)
         self.dag.memo.setdefault(("factor", a), []).append(entry)
         return result, looked
 
