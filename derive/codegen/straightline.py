@@ -397,12 +397,13 @@ def atoms_of(exprs: Sequence[sp.Expr], *types: type) -> set[sp.Expr]:
     return out
 
 
-def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None]
+def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None], dag: Dag | None = None
                ) -> tuple[int, Dag, list]:
     """(index of the winning strategy, the DAG, its roots): common subexpressions shared
     through the hash-consed DAG and, for a strategy other than None, optimised by
-    :func:`.sharing.optimise`; the DAG's op count is the printed program's."""
-    dag = Dag()
+    :func:`.sharing.optimise`; the DAG's op count is the printed program's. ``dag``: an
+    earlier function's DAG to work in (its passes' memo answers for the parts they share)."""
+    dag = Dag() if dag is None else dag
     start = [dag.from_sympy(e) for e in exprs]
     best = None
     for k, strategy in enumerate(strategies):
@@ -422,16 +423,20 @@ def _renumber(names: list[sp.Symbol], program: list[sp.Expr], fresh
 
 
 def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
-          options: Options = Options(), choice: dict | None = None) -> Program:
+          options: Options = Options(), choice: dict | None = None,
+          dags: dict[str, Dag] | None = None) -> Program:
     """The straight-line program computing all outputs of ``fn``: of its ``outputs`` and
     of each of its ``alternatives`` (the same values written another way), the one with the
     fewest operations after optimisation, the first of equals.
 
     ``choice`` (function name -> which CSE variant won; name + ``"/form"`` -> which form)
     lets a second lowering of the same function, e.g. with runtime parameters, skip the
-    variants and forms that lost the first time."""
+    variants and forms that lost the first time. ``dags`` (family -> DAG, one dict per unit
+    and lowering mode) keeps the DAG of each :attr:`~.unit.ExprFunction.family`: a function
+    of a family is optimised in the DAG of the family's functions lowered before it (its
+    alternatives in DAGs of their own)."""
     if not fn.alternatives:
-        return _lower_form(fn, parameters, options, choice)
+        return _lower_form(fn, parameters, options, choice, dags)
     forms = [tuple(M for _, M in fn.outputs), *fn.alternatives]
     key = fn.name + "/form"
     picked = [choice[key]] if choice is not None and key in choice else range(len(forms))
@@ -441,7 +446,7 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
                                    outputs=tuple((arr, M) for (arr, _), M in
                                                  zip(fn.outputs, forms[i])),
                                    alternatives=())
-        prog = _lower_form(form, parameters, options, choice)
+        prog = _lower_form(form, parameters, options, choice, dags if i == 0 else None)
         if best is None or prog.ops.arithmetic < best[0]:
             best = (prog.ops.arithmetic, i, prog)
     assert best is not None
@@ -451,7 +456,8 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
 
 
 def _lower_form(fn: ExprFunction, parameters: Sequence[sp.Symbol],
-                options: Options, choice: dict | None) -> Program:
+                options: Options, choice: dict | None, dags: dict[str, Dag] | None
+                ) -> Program:
     """The straight-line program of ``fn.outputs`` (one form)."""
     inputs: dict[sp.Symbol, tuple[str, int]] = {}
     for arr in fn.inputs:
@@ -487,7 +493,10 @@ def _lower_form(fn: ExprFunction, parameters: Sequence[sp.Symbol],
         variants: list[str | None] = list(sharing.STRATEGIES) if options.share else [None]
         if choice is not None and fn.name in choice:     # decided by an earlier lowering
             variants = [variants[choice[fn.name]]]
-        k, dag, roots = _optimised(exprs, variants)
+        family = dags.get(fn.family) if dags is not None and fn.family else None
+        k, dag, roots = _optimised(exprs, variants, family)
+        if dags is not None and fn.family:
+            dags[fn.family] = dag
         if choice is not None and len(variants) > 1:
             choice[fn.name] = k
         names, program = dag.to_sympy(roots, fresh)

@@ -121,6 +121,11 @@ class ExprFunction:
     # and emits the cheapest, the first of equals (``outputs`` before any of these). Self-test
     # references and documentation always use ``outputs``.
     alternatives: tuple[tuple[sp.Matrix, ...], ...] = ()
+    # Functions of one unit with the same family are lowered one after another in one
+    # expression DAG (derive.codegen.straightline.lower): for functions built on each
+    # other's expressions (det J J^T is the sum of the squared maximal minors, the
+    # manipulability its root) the optimiser's memo then answers the shared parts once.
+    family: str = ""
 
     @property
     def returns(self) -> str:

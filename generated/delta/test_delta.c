@@ -263,13 +263,13 @@ static const double phi_3[3] = {0.01, 0.01, -0.471495};
 static const double tol_3[1] = {3e-06};
 /* home, phi guess 0.01 from the solution */
 static const double solve_passive_phi_3[3] = {
-    2.862535192588769e-17, -4.259544098439773e-34, -0.4814951112845619,
+    2.862535192588768e-17, 0.0, -0.4814951112845619,
 };
 static const double solve_passive_status_3[1] = {
     0.0,
 };
 static const double solve_passive_tol_phi_3[3] = {
-    2.862535192588769e-17, -4.259544098439773e-34, -0.4814951112845619,
+    2.862535192588768e-17, 0.0, -0.4814951112845619,
 };
 static const double solve_passive_tol_status_3[1] = {
     0.0,

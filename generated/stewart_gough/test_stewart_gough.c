@@ -356,15 +356,15 @@ static const double phi_3[6] = {0.01, 0.01, 1.01, 0.01, 0.01, 0.01};
 static const double tol_3[1] = {5e-06};
 /* home, phi guess 0.01 from the solution */
 static const double solve_passive_phi_3[6] = {
-    4.0459842539504385e-32, 3.234918199952401e-33, 0.9999995757750731, 7.260109885164462e-32,
-    3.3923843213378464e-32, -3.8109811111760653e-32,
+    0.0, 0.0, 0.9999995757750731, 0.0,
+    0.0, 0.0,
 };
 static const double solve_passive_status_3[1] = {
     0.0,
 };
 static const double solve_passive_tol_phi_3[6] = {
-    4.0459842539504385e-32, 3.234918199952401e-33, 0.9999995757750731, 7.260109885164462e-32,
-    3.3923843213378464e-32, -3.8109811111760653e-32,
+    0.0, 0.0, 0.9999995757750731, 0.0,
+    0.0, 0.0,
 };
 static const double solve_passive_tol_status_3[1] = {
     0.0,
