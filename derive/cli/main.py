@@ -7,6 +7,7 @@ failure, 2 bad input or usage.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 from collections.abc import Sequence
 
@@ -53,8 +54,16 @@ def _input_file(args: argparse.Namespace) -> str | None:
     return spec if isinstance(spec, str) else None
 
 
+@functools.lru_cache(maxsize=1)
+def _parser() -> argparse.ArgumentParser:
+    """The parser, built once per process: parse_args leaves it unchanged, and building it
+    (eight subcommands, about a hundred options) costs milliseconds that a process calling
+    main() many times (the test suite, a script) would pay on every call."""
+    return build_parser()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    parser = _parser()
     args = parser.parse_args(argv)
     budget.reset()
     budget.subject(_input_file(args))
