@@ -24,7 +24,9 @@ def readme_examples() -> str:
     return "\n".join(blocks)
 
 
-def test_readme_python_api_examples_run_as_doctests(monkeypatch):
+def test_readme_python_api_examples_run_as_doctests(monkeypatch, gcc_only):
+    # gcc_only: the example's arm.verify() is the planar 2R, whose gcc and clang builds
+    # test_codegen_generated verifies; here the point is the API call and its .ok
     monkeypatch.chdir(ROOT)
     parser = doctest.DocTestParser()
     test = parser.get_doctest(readme_examples(), {}, "README.md (Python API)", "README.md", 0)
