@@ -108,6 +108,21 @@ def test_singular_loci_need_a_square_task():
         figures.singular_loci(m, task_jacobian(m), (1, 3))
 
 
+def test_a_one_joint_chain_says_why_it_has_no_figures(tmp_path):
+    # the figures are drawn over two joints; a 1-joint chain used to end in an IndexError
+    from derive.kinematics.serial import SerialModel
+    from derive.printing.progress import Progress
+    from derive.report.sections import figure_section
+    from derive.spec.load import load_spec
+    path = tmp_path / "one.yaml"
+    path.write_text("name: one\nconvention: standard\njoints:\n"
+                    "  - {type: revolute, a: 0.5, alpha: 0, d: 0}\n")
+    m = SerialModel(load_spec(str(path)))
+    s = figure_section(m, task_jacobian(m), Progress("report", enabled=False))
+    assert [b.text for b in s.blocks] == [
+        "No figures: they are drawn over a grid of two joints, and this chain has one."]
+
+
 # -- the report and its command line ---------------------------------------------------------------
 def _write_2r(tmp_path, capsys) -> tuple[dict[str, bytes], str]:
     out = tmp_path / "r"

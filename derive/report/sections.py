@@ -492,6 +492,11 @@ def timing_section(model: SerialModel | None, progress: Progress,
 def figure_section(model: SerialModel, task: TaskJacobian, progress: Progress,
                    factors: list[tuple[sp.Expr, str]] = ()) -> Section:
     s = Section("Figures")
+    if model.n < 2:
+        # every figure is drawn over two joints (the ellipses' grid, the maps' plane)
+        s.blocks.append(Text("No figures: they are drawn over a grid of two joints, and this "
+                             "chain has one."))
+        return s
     if figures.is_planar(model):
         with progress.step("velocity and force ellipses"):
             s.blocks.append(figures.planar_ellipses(model))
