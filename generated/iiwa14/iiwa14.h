@@ -41,7 +41,7 @@
  *   stack bytes per function           arrays  bound
  *   iiwa14_fk                               0    472
  *   iiwa14_jacobian                         0    480
- *   iiwa14_jacobian_tool                    0    584
+ *   iiwa14_jacobian_tool                    0    488
  *   iiwa14_analytical_jacobian_zyz          0    680
  *   iiwa14_analytical_jacobian_rpy          0    792
  *   iiwa14_jacobian_dot_qdot                0    928
@@ -66,7 +66,7 @@
  * ops (as printed, before compiler optimisation):
  *   iiwa14_fk                          70 mul, 36 add, 0 div, 0 neg, 7 cos, 7 sin
  *   iiwa14_jacobian                    82 mul, 38 add, 0 div, 2 neg, 6 cos, 6 sin
- *   iiwa14_jacobian_tool               126 mul, 51 add, 0 div, 2 neg, 6 cos, 6 sin
+ *   iiwa14_jacobian_tool               81 mul, 38 add, 0 div, 2 neg, 6 cos, 6 sin
  *   iiwa14_analytical_jacobian_zyz     130 mul, 57 add, 11 div, 3 neg, 6 cos, 6 sin, 1 sqrt
  *   iiwa14_analytical_jacobian_rpy     156 mul, 70 add, 13 div, 4 neg, 7 cos, 7 sin, 1 sqrt
  *   iiwa14_jacobian_dot_qdot           278 mul, 155 add, 0 div, 0 neg, 6 cos, 6 sin
@@ -118,7 +118,7 @@ void iiwa14_jacobian(const double q[IIWA14_N], double J[6*IIWA14_N]);
  * qd with both parts expressed in the tool frame.
  *   q[IIWA14_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*IIWA14_N] (out): row-major 6xN, twist [v; w]
- * ops: 126 mul, 51 add, 0 div, 2 neg, 6 cos, 6 sin; 58 const temporaries
+ * ops: 81 mul, 38 add, 0 div, 2 neg, 6 cos, 6 sin; 46 const temporaries
  */
 void iiwa14_jacobian_tool(const double q[IIWA14_N], double J[6*IIWA14_N]);
 

@@ -325,53 +325,41 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, q7, sin=_sin, cos=_cos, sqrt=_sqrt):
     c6 = cos(q6)
     s7 = sin(q7)
     c7 = cos(q7)
-    t0 = 0.4 + 0.126*c6
-    t1 = c3*s5
-    t2 = 0.126*s6*s6 + c6*t0
-    t3 = c5*t2
-    t4 = -0.4*s6
-    t5 = 0.126*s6
-    t6 = s3*s5
-    t7 = s4*s5
-    t8 = c5*s3
-    t9 = c5*s4
-    t10 = c7*s5
-    t11 = c3*c4
-    t12 = c4*t5
-    t13 = s3*s4
-    t14 = c3*s4
-    t15 = s5*s7
-    t16 = s4*t0 - c5*t12
-    t17 = c3*t16 + t5*t6
-    t18 = 0.42 + c4*t0 + t5*t9
-    t19 = c2*t17 - s2*t18
-    t20 = s3*t16 - t1*t5
-    t21 = c2*t20
-    t22 = s3*t19 - c3*t21
-    t23 = s2*t20
-    t24 = c4*t22 - s4*t23
-    t25 = c3*t19 + s3*t21
-    t26 = c5*t24 + s5*t25
-    t27 = c4*t23 + s4*t22
-    t28 = c6*t26 + s6*t27
-    t29 = c5*t25 - s5*t24
-    t30 = s4*t17 + t11*t18
-    t31 = c5*t30 - t18*t6
-    t32 = c4*t17 - t14*t18
-    t33 = c6*t31 - s6*t32
-    t34 = s5*t30 + t18*t8
-    t35 = c5*t16 - t12*s5*s5
-    t36 = c2*s4 - s2*t11
-    t37 = c5*t36 + s2*t6
-    t38 = c2*c4 + s2*t14
-    t39 = c6*t37 - s6*t38
-    t40 = s5*t36 - s2*t8
-    t41 = t1 + c4*t8
-    t42 = c6*t41 + s6*t13
-    t43 = c3*c5 - c4*t6
-    t44 = c4*s6 - c6*t9
-    t45 = t2*t7
-    return (-c7*t28 - s7*t29, c7*t33 - s7*t34, -c7*t45 - s7*t35, t0*t15 - c7*t3, s7*t5, 0.126*c7, 0.0, s7*t28 - c7*t29, -c7*t34 - s7*t33, s7*t45 - c7*t35, s7*t3 + t0*t10, c7*t5, -0.126*s7, 0.0, c6*t27 - s6*t26, c6*t32 + s6*t31, t4*t7, c5*t4, 0.0, 0.0, 0.0, c7*t39 - s7*t40, c7*t42 + s7*t43, -c7*t44 - s7*t7, -c5*s7 - c6*t10, -c7*s6, s7, 0.0, -c7*t40 - s7*t39, c7*t43 - s7*t42, s7*t44 - c7*t7, c6*t15 - c5*c7, s6*s7, c7, 0.0, c6*t38 + s6*t37, s6*t41 - c6*t13, c4*c6 + s6*t9, -s5*s6, c6, 0.0, 1.0)
+    t0 = c7*s5
+    t1 = c5*c7
+    t2 = 0.126 + 0.4*c6
+    t3 = s5*s7
+    t4 = c5*s7
+    t5 = c7*s6
+    t6 = s6*s7
+    t7 = s5*s6
+    t8 = c5*s6
+    t9 = t0 + c6*t4
+    t10 = c4*t6 - s4*t9
+    t11 = c4*t9 + s4*t6
+    t12 = -t1 + c6*t3
+    t13 = c2*t10 + s2*(c3*t11 - s3*t12)
+    t14 = c4*c6 + s4*t8
+    t15 = c6*s4 - c4*t8
+    t16 = c2*t14 + s2*(c3*t15 + s3*t7)
+    t17 = 0.4*t6
+    t18 = -c3*t12 - s3*t11
+    t19 = c3*t7 - s3*t15
+    t20 = t3 - c6*t1
+    t21 = -c4*t5 - s4*t20
+    t22 = c4*t20 - s4*t5
+    t23 = -t4 - c6*t0
+    t24 = 0.4*t5
+    t25 = c2*t21 + s2*(c3*t22 - s3*t23)
+    t26 = -c3*t23 - s3*t22
+    t27 = t17 + 0.42*t10
+    t28 = t24 - 0.42*t21
+    t29 = t2 + 0.42*t14
+    t30 = t29 + 0.36*t16
+    t31 = -t27 - 0.36*t13
+    t32 = t28 - 0.36*t25
+    t33 = 0.4*s6*s6
+    return (t13*t30 + t16*t31, t18*t29 - t19*t27, t10*t29 - t14*t27, t12*t2 + t3*t33, 0.126*t6, 0.126*c7, 0.0, -t16*t32 - t25*t30, -t19*t28 - t26*t29, -t14*t28 - t21*t29, t0*t33 - t2*t23, 0.126*t5, -0.126*s7, 0.0, t13*t32 - t25*t31, t18*t28 + t26*t27, t10*t28 + t21*t27, t12*t24 + t17*t23, 0.0, 0.0, 0.0, t25, t26, t21, t23, -t5, s7, 0.0, t13, t18, t10, t12, t6, c7, 0.0, t16, t19, t14, -t7, c6, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
@@ -381,53 +369,41 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, q7, sincos, sqrt):
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
     s7, c7 = sincos(q7)
-    t0 = 0.4 + 0.126*c6
-    t1 = c3*s5
-    t2 = 0.126*s6*s6 + c6*t0
-    t3 = c5*t2
-    t4 = -0.4*s6
-    t5 = 0.126*s6
-    t6 = s3*s5
-    t7 = s4*s5
-    t8 = c5*s3
-    t9 = c5*s4
-    t10 = c7*s5
-    t11 = c3*c4
-    t12 = c4*t5
-    t13 = s3*s4
-    t14 = c3*s4
-    t15 = s5*s7
-    t16 = s4*t0 - c5*t12
-    t17 = c3*t16 + t5*t6
-    t18 = 0.42 + c4*t0 + t5*t9
-    t19 = c2*t17 - s2*t18
-    t20 = s3*t16 - t1*t5
-    t21 = c2*t20
-    t22 = s3*t19 - c3*t21
-    t23 = s2*t20
-    t24 = c4*t22 - s4*t23
-    t25 = c3*t19 + s3*t21
-    t26 = c5*t24 + s5*t25
-    t27 = c4*t23 + s4*t22
-    t28 = c6*t26 + s6*t27
-    t29 = c5*t25 - s5*t24
-    t30 = s4*t17 + t11*t18
-    t31 = c5*t30 - t18*t6
-    t32 = c4*t17 - t14*t18
-    t33 = c6*t31 - s6*t32
-    t34 = s5*t30 + t18*t8
-    t35 = c5*t16 - t12*s5*s5
-    t36 = c2*s4 - s2*t11
-    t37 = c5*t36 + s2*t6
-    t38 = c2*c4 + s2*t14
-    t39 = c6*t37 - s6*t38
-    t40 = s5*t36 - s2*t8
-    t41 = t1 + c4*t8
-    t42 = c6*t41 + s6*t13
-    t43 = c3*c5 - c4*t6
-    t44 = c4*s6 - c6*t9
-    t45 = t2*t7
-    return (-c7*t28 - s7*t29, c7*t33 - s7*t34, -c7*t45 - s7*t35, t0*t15 - c7*t3, s7*t5, 0.126*c7, 0.0, s7*t28 - c7*t29, -c7*t34 - s7*t33, s7*t45 - c7*t35, s7*t3 + t0*t10, c7*t5, -0.126*s7, 0.0, c6*t27 - s6*t26, c6*t32 + s6*t31, t4*t7, c5*t4, 0.0, 0.0, 0.0, c7*t39 - s7*t40, c7*t42 + s7*t43, -c7*t44 - s7*t7, -c5*s7 - c6*t10, -c7*s6, s7, 0.0, -c7*t40 - s7*t39, c7*t43 - s7*t42, s7*t44 - c7*t7, c6*t15 - c5*c7, s6*s7, c7, 0.0, c6*t38 + s6*t37, s6*t41 - c6*t13, c4*c6 + s6*t9, -s5*s6, c6, 0.0, 1.0)
+    t0 = c7*s5
+    t1 = c5*c7
+    t2 = 0.126 + 0.4*c6
+    t3 = s5*s7
+    t4 = c5*s7
+    t5 = c7*s6
+    t6 = s6*s7
+    t7 = s5*s6
+    t8 = c5*s6
+    t9 = t0 + c6*t4
+    t10 = c4*t6 - s4*t9
+    t11 = c4*t9 + s4*t6
+    t12 = -t1 + c6*t3
+    t13 = c2*t10 + s2*(c3*t11 - s3*t12)
+    t14 = c4*c6 + s4*t8
+    t15 = c6*s4 - c4*t8
+    t16 = c2*t14 + s2*(c3*t15 + s3*t7)
+    t17 = 0.4*t6
+    t18 = -c3*t12 - s3*t11
+    t19 = c3*t7 - s3*t15
+    t20 = t3 - c6*t1
+    t21 = -c4*t5 - s4*t20
+    t22 = c4*t20 - s4*t5
+    t23 = -t4 - c6*t0
+    t24 = 0.4*t5
+    t25 = c2*t21 + s2*(c3*t22 - s3*t23)
+    t26 = -c3*t23 - s3*t22
+    t27 = t17 + 0.42*t10
+    t28 = t24 - 0.42*t21
+    t29 = t2 + 0.42*t14
+    t30 = t29 + 0.36*t16
+    t31 = -t27 - 0.36*t13
+    t32 = t28 - 0.36*t25
+    t33 = 0.4*s6*s6
+    return (t13*t30 + t16*t31, t18*t29 - t19*t27, t10*t29 - t14*t27, t12*t2 + t3*t33, 0.126*t6, 0.126*c7, 0.0, -t16*t32 - t25*t30, -t19*t28 - t26*t29, -t14*t28 - t21*t29, t0*t33 - t2*t23, 0.126*t5, -0.126*s7, 0.0, t13*t32 - t25*t31, t18*t28 + t26*t27, t10*t28 + t21*t27, t12*t24 + t17*t23, 0.0, 0.0, 0.0, t25, t26, t21, t23, -t5, s7, 0.0, t13, t18, t10, t12, t6, c7, 0.0, t16, t19, t14, -t7, c6, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("42d").pack
@@ -439,7 +415,7 @@ def jacobian_tool(q):
 
     q: (..., 7) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 7)
-    ops: 126 mul, 51 add, 0 div, 2 neg, 6 cos, 6 sin
+    ops: 81 mul, 38 add, 0 div, 2 neg, 6 cos, 6 sin
     """
     q = _asarray(q)
     if q.shape == (7,) and q.dtype.kind in "fiu":

@@ -41,7 +41,7 @@
  *   stack bytes per function            arrays  bound
  *   puma560_fk                               0    360
  *   puma560_jacobian                         0    376
- *   puma560_jacobian_tool                    0    392
+ *   puma560_jacobian_tool                    0    416
  *   puma560_analytical_jacobian_zyz          0    488
  *   puma560_analytical_jacobian_rpy          0    544
  *   puma560_jacobian_dot_qdot                0    552
@@ -69,7 +69,7 @@
  * ops (as printed, before compiler optimisation):
  *   puma560_fk                          49 mul, 27 add, 0 div, 0 neg, 6 cos, 6 sin
  *   puma560_jacobian                    49 mul, 21 add, 0 div, 4 neg, 5 cos, 5 sin
- *   puma560_jacobian_tool               66 mul, 29 add, 0 div, 3 neg, 5 cos, 5 sin
+ *   puma560_jacobian_tool               60 mul, 31 add, 0 div, 3 neg, 5 cos, 5 sin
  *   puma560_analytical_jacobian_zyz     62 mul, 28 add, 7 div, 1 neg, 5 cos, 5 sin, 1 sqrt
  *   puma560_analytical_jacobian_rpy     81 mul, 37 add, 9 div, 1 neg, 6 cos, 6 sin, 1 sqrt
  *   puma560_jacobian_dot_qdot           114 mul, 64 add, 0 div, 0 neg, 5 cos, 5 sin
@@ -122,7 +122,7 @@ void puma560_jacobian(const double q[PUMA560_N], double J[6*PUMA560_N]);
  * qd with both parts expressed in the tool frame.
  *   q[PUMA560_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*PUMA560_N] (out): row-major 6xN, twist [v; w]
- * ops: 66 mul, 29 add, 0 div, 3 neg, 5 cos, 5 sin; 34 const temporaries
+ * ops: 60 mul, 31 add, 0 div, 3 neg, 5 cos, 5 sin; 37 const temporaries
  */
 void puma560_jacobian_tool(const double q[PUMA560_N], double J[6*PUMA560_N]);
 

@@ -271,31 +271,34 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    t0 = 0.4318 + 0.05*c5
-    t1 = s4*s5
-    t2 = c6*s4
+    t0 = c6*s4
+    t1 = 0.4318*c5
+    t2 = c4*c6
     t3 = s4*s6
-    t4 = -0.05*s5
-    t5 = c4*c5
-    t6 = c4*s5
-    t7 = 0.0203 + c4*t4
-    t8 = 0.4318*c2 + c23*t7 - s23*t0
-    t9 = 0.15005 - s4*t4
-    t10 = c23*t9
-    t11 = c4*t10 + s4*t8
-    t12 = s23*t9
-    t13 = c5*t11 - s5*t12
-    t14 = c4*t8 - s4*t10
-    t15 = s5*t7 - t0*t5
-    t16 = c23*s5 + s23*t5
-    t17 = -c4*s6 - c5*t2
-    t18 = c5*t3 - c4*c6
-    t19 = t7 + 0.4318*c3
-    t20 = t0 - 0.4318*s3
-    t21 = s5*t19 - t20*t5
-    return (c6*t13 + s6*t14, c6*t21 + t20*t3, c6*t15 + t0*t3, s6*t4, -0.05*c6, 0.0, c6*t14 - s6*t13, t2*t20 - s6*t21, t0*t2 - s6*t15, c6*t4, 0.05*s6, 0.0, -c5*t12 - s5*t11, c5*t19 + t20*t6, c5*t7 + t0*t6, 0.0, 0.0, 0.0, c6*t16 - s23*t3, t17, t17, c6*s5, -s6, 0.0, -s23*t2 - s6*t16, t18, t18, -s5*s6, -c6, 0.0, c23*c5 - s23*t6, t1, t1, c5, 0.0, 1.0)
+    t4 = c4*s6
+    t5 = c6*s5
+    t6 = s5*s6
+    t7 = s4*s5
+    t8 = 0.4318*c3
+    t9 = c4*s5
+    t10 = 0.4318*t6
+    t11 = -t2 + c5*t3
+    t12 = 0.05 + t1 + 0.15005*t7 - 0.0203*t9
+    t13 = 0.4318*t5
+    t14 = -t4 - c5*t0
+    t15 = t0 + c5*t4
+    t16 = t3 - c5*t2
+    t17 = t13 + 0.15005*t14 - 0.0203*t16
+    t18 = t10 + 0.0203*t15 - 0.15005*t11
+    t19 = t12 - s3*t1 - t8*t9
+    t20 = t18 + t15*t8 - s3*t10
+    t21 = -t17 + s3*t13 + t16*t8
+    t22 = c2*c3 - s2*s3
+    t23 = c2*s3 + c3*s2
+    t24 = c5*t22 - t23*t9
+    t25 = -t15*t23 - t22*t6
+    t26 = t22*t5 - t16*t23
+    return (t19*t25 + t20*t24, t11*t19 + t20*t7, t11*t12 + t18*t7, -0.05*t6, -0.05*c6, 0.0, -t19*t26 - t21*t24, -t14*t19 - t21*t7, t17*t7 - t12*t14, -0.05*t5, 0.05*s6, 0.0, t21*t25 - t20*t26, t11*t21 - t14*t20, -t11*t17 - t14*t18, 0.0, 0.0, 0.0, t26, t14, t14, t5, -s6, 0.0, t25, t11, t11, -t6, -c6, 0.0, t24, t7, t7, c5, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -304,31 +307,34 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    s23 = c2*s3 + c3*s2
-    c23 = c2*c3 - s2*s3
-    t0 = 0.4318 + 0.05*c5
-    t1 = s4*s5
-    t2 = c6*s4
+    t0 = c6*s4
+    t1 = 0.4318*c5
+    t2 = c4*c6
     t3 = s4*s6
-    t4 = -0.05*s5
-    t5 = c4*c5
-    t6 = c4*s5
-    t7 = 0.0203 + c4*t4
-    t8 = 0.4318*c2 + c23*t7 - s23*t0
-    t9 = 0.15005 - s4*t4
-    t10 = c23*t9
-    t11 = c4*t10 + s4*t8
-    t12 = s23*t9
-    t13 = c5*t11 - s5*t12
-    t14 = c4*t8 - s4*t10
-    t15 = s5*t7 - t0*t5
-    t16 = c23*s5 + s23*t5
-    t17 = -c4*s6 - c5*t2
-    t18 = c5*t3 - c4*c6
-    t19 = t7 + 0.4318*c3
-    t20 = t0 - 0.4318*s3
-    t21 = s5*t19 - t20*t5
-    return (c6*t13 + s6*t14, c6*t21 + t20*t3, c6*t15 + t0*t3, s6*t4, -0.05*c6, 0.0, c6*t14 - s6*t13, t2*t20 - s6*t21, t0*t2 - s6*t15, c6*t4, 0.05*s6, 0.0, -c5*t12 - s5*t11, c5*t19 + t20*t6, c5*t7 + t0*t6, 0.0, 0.0, 0.0, c6*t16 - s23*t3, t17, t17, c6*s5, -s6, 0.0, -s23*t2 - s6*t16, t18, t18, -s5*s6, -c6, 0.0, c23*c5 - s23*t6, t1, t1, c5, 0.0, 1.0)
+    t4 = c4*s6
+    t5 = c6*s5
+    t6 = s5*s6
+    t7 = s4*s5
+    t8 = 0.4318*c3
+    t9 = c4*s5
+    t10 = 0.4318*t6
+    t11 = -t2 + c5*t3
+    t12 = 0.05 + t1 + 0.15005*t7 - 0.0203*t9
+    t13 = 0.4318*t5
+    t14 = -t4 - c5*t0
+    t15 = t0 + c5*t4
+    t16 = t3 - c5*t2
+    t17 = t13 + 0.15005*t14 - 0.0203*t16
+    t18 = t10 + 0.0203*t15 - 0.15005*t11
+    t19 = t12 - s3*t1 - t8*t9
+    t20 = t18 + t15*t8 - s3*t10
+    t21 = -t17 + s3*t13 + t16*t8
+    t22 = c2*c3 - s2*s3
+    t23 = c2*s3 + c3*s2
+    t24 = c5*t22 - t23*t9
+    t25 = -t15*t23 - t22*t6
+    t26 = t22*t5 - t16*t23
+    return (t19*t25 + t20*t24, t11*t19 + t20*t7, t11*t12 + t18*t7, -0.05*t6, -0.05*c6, 0.0, -t19*t26 - t21*t24, -t14*t19 - t21*t7, t17*t7 - t12*t14, -0.05*t5, 0.05*s6, 0.0, t21*t25 - t20*t26, t11*t21 - t14*t20, -t11*t17 - t14*t18, 0.0, 0.0, 0.0, t26, t14, t14, t5, -s6, 0.0, t25, t11, t11, -t6, -c6, 0.0, t24, t7, t7, c5, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
@@ -340,7 +346,7 @@ def jacobian_tool(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 66 mul, 29 add, 0 div, 3 neg, 5 cos, 5 sin
+    ops: 60 mul, 31 add, 0 div, 3 neg, 5 cos, 5 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":

@@ -41,7 +41,7 @@
  *   stack bytes per function             arrays  bound
  *   stanford_fk                               0    344
  *   stanford_jacobian                         0    328
- *   stanford_jacobian_tool                    0    312
+ *   stanford_jacobian_tool                    0    304
  *   stanford_analytical_jacobian_zyz          0    408
  *   stanford_analytical_jacobian_rpy          0    496
  *   stanford_jacobian_dot_qdot                0    584
@@ -68,7 +68,7 @@
  * ops (as printed, before compiler optimisation):
  *   stanford_fk                          44 mul, 21 add, 0 div, 0 neg, 5 cos, 5 sin
  *   stanford_jacobian                    43 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin
- *   stanford_jacobian_tool               52 mul, 18 add, 0 div, 1 neg, 4 cos, 4 sin
+ *   stanford_jacobian_tool               40 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin
  *   stanford_analytical_jacobian_zyz     61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt
  *   stanford_analytical_jacobian_rpy     79 mul, 32 add, 9 div, 2 neg, 5 cos, 5 sin, 1 sqrt
  *   stanford_jacobian_dot_qdot           121 mul, 66 add, 0 div, 0 neg, 4 cos, 4 sin
@@ -120,7 +120,7 @@ void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N]);
  * qd with both parts expressed in the tool frame.
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   J[6*STANFORD_N] (out): row-major 6xN, twist [v; w]
- * ops: 52 mul, 18 add, 0 div, 1 neg, 4 cos, 4 sin; 24 const temporaries
+ * ops: 40 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin; 23 const temporaries
  */
 void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N]);
 

@@ -255,23 +255,22 @@ def _jacobian_tool(q1, q2, q3, q4, q5, q6, sin=_sin, cos=_cos, sqrt=_sqrt):
     c5 = cos(q5)
     s6 = sin(q6)
     c6 = cos(q6)
-    t0 = q3 + 0.1*c5
-    t1 = -c6*s5
-    t2 = s5*s6
-    t3 = c4*(0.1*s5*s5 + c5*t0)
-    t4 = 0.1*s5
-    t5 = c6*s4
-    t6 = s4*s6
-    t7 = c5*s2
-    t8 = s2*s5
-    t9 = c2*c4
-    t10 = s2*t0 + t4*t9
-    t11 = 0.2 + s4*t4
-    t12 = s4*t10 - t11*t9
-    t13 = c5*t12 + t11*t8
-    t14 = c4*t10 + c2*s4*t11
-    t15 = c2*s5 + c4*t7
-    return (c6*t13 + s6*t14, c6*t3 - t0*t6, t1, s6*t4, 0.1*c6, 0.0, c6*t14 - s6*t13, -s6*t3 - t0*t5, t2, c6*t4, -0.1*s6, 0.0, s5*t12 - t11*t7, c4*q3*s5, c5, 0.0, 0.0, 0.0, s2*t6 - c6*t15, c4*s6 + c5*t5, 0.0, t1, s6, 0.0, s2*t5 + s6*t15, c4*c6 - c5*t6, 0.0, t2, c6, 0.0, c2*c5 - c4*t8, s4*s5, 0.0, c5, 0.0, 1.0)
+    t0 = -c6*s5
+    t1 = s5*s6
+    t2 = s4*s5
+    t3 = 0.1 + 0.2*t2 + c5*q3
+    t4 = c5*s4
+    t5 = c4*c6 - s6*t4
+    t6 = c4*s6 + c6*t4
+    t7 = 0.2*t5 + q3*t1
+    t8 = -0.2*t6 - q3*t0
+    t9 = c4*s2
+    t10 = s2*s4
+    t11 = c2*c5 - s5*t9
+    t12 = c2*s5 + c5*t9
+    t13 = c6*t10 + s6*t12
+    t14 = s6*t10 - c6*t12
+    return (t13*t3 - t11*t7, t3*t5 - t2*t7, t0, 0.1*t1, 0.1*c6, 0.0, -t11*t8 - t14*t3, -t2*t8 - t3*t6, t1, -0.1*t0, -0.1*s6, 0.0, t13*t8 + t14*t7, t5*t8 + t6*t7, c5, 0.0, 0.0, 0.0, t14, t6, 0.0, t0, s6, 0.0, t13, t5, 0.0, t1, c6, 0.0, t11, t2, 0.0, c5, 0.0, 1.0)
 
 
 def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
@@ -279,23 +278,22 @@ def _jacobian_tool_np(q1, q2, q3, q4, q5, q6, sincos, sqrt):
     s4, c4 = sincos(q4)
     s5, c5 = sincos(q5)
     s6, c6 = sincos(q6)
-    t0 = q3 + 0.1*c5
-    t1 = -c6*s5
-    t2 = s5*s6
-    t3 = c4*(0.1*s5*s5 + c5*t0)
-    t4 = 0.1*s5
-    t5 = c6*s4
-    t6 = s4*s6
-    t7 = c5*s2
-    t8 = s2*s5
-    t9 = c2*c4
-    t10 = s2*t0 + t4*t9
-    t11 = 0.2 + s4*t4
-    t12 = s4*t10 - t11*t9
-    t13 = c5*t12 + t11*t8
-    t14 = c4*t10 + c2*s4*t11
-    t15 = c2*s5 + c4*t7
-    return (c6*t13 + s6*t14, c6*t3 - t0*t6, t1, s6*t4, 0.1*c6, 0.0, c6*t14 - s6*t13, -s6*t3 - t0*t5, t2, c6*t4, -0.1*s6, 0.0, s5*t12 - t11*t7, c4*q3*s5, c5, 0.0, 0.0, 0.0, s2*t6 - c6*t15, c4*s6 + c5*t5, 0.0, t1, s6, 0.0, s2*t5 + s6*t15, c4*c6 - c5*t6, 0.0, t2, c6, 0.0, c2*c5 - c4*t8, s4*s5, 0.0, c5, 0.0, 1.0)
+    t0 = -c6*s5
+    t1 = s5*s6
+    t2 = s4*s5
+    t3 = 0.1 + 0.2*t2 + c5*q3
+    t4 = c5*s4
+    t5 = c4*c6 - s6*t4
+    t6 = c4*s6 + c6*t4
+    t7 = 0.2*t5 + q3*t1
+    t8 = -0.2*t6 - q3*t0
+    t9 = c4*s2
+    t10 = s2*s4
+    t11 = c2*c5 - s5*t9
+    t12 = c2*s5 + c5*t9
+    t13 = c6*t10 + s6*t12
+    t14 = s6*t10 - c6*t12
+    return (t13*t3 - t11*t7, t3*t5 - t2*t7, t0, 0.1*t1, 0.1*c6, 0.0, -t11*t8 - t14*t3, -t2*t8 - t3*t6, t1, -0.1*t0, -0.1*s6, 0.0, t13*t8 + t14*t7, t5*t8 + t6*t7, c5, 0.0, 0.0, 0.0, t14, t6, 0.0, t0, s6, 0.0, t13, t5, 0.0, t1, c6, 0.0, t11, t2, 0.0, c5, 0.0, 1.0)
 
 
 _JACOBIAN_TOOL_J = struct.Struct("36d").pack
@@ -307,7 +305,7 @@ def jacobian_tool(q):
 
     q: (..., 6) joint positions (rad for revolute, m for prismatic)
     returns: J (..., 6, 6)
-    ops: 52 mul, 18 add, 0 div, 1 neg, 4 cos, 4 sin
+    ops: 40 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin
     """
     q = _asarray(q)
     if q.shape == (6,) and q.dtype.kind in "fiu":

@@ -165,6 +165,34 @@ def chain_jacobian(model: SerialModel) -> sp.Matrix:
     return sp.Matrix.hstack(*cols)
 
 
+def chain_jacobian_tool(model: SerialModel) -> sp.Matrix:
+    """J in the tool frame at the tool origin, in evaluation form: the chain walked backwards
+    from the tool, the rotation from each motion's frame to the tool's by one product per
+    motion, each joint axis z read off it and v = z x r with r summed backwards over the
+    translations after the joint, all in tool coordinates. Equal to
+    ``model.jacobian("tool")``; cheaper to evaluate on some arms (iiwa14 179 -> 121 ops)."""
+    axis_index = {"x": 0, "y": 1, "z": 2}
+    n = len(model.motions)
+    to_tool: list[sp.Matrix] = [sp.eye(3)] * (n + 1)      # frame before motion k -> tool
+    after: list[sp.Matrix] = [sp.zeros(3, 1)] * (n + 1)   # translations from motion k on
+    for pos in reversed(range(n)):
+        m = model.motions[pos]
+        if m.kind == "rot":
+            to_tool[pos] = to_tool[pos + 1] * _rotation(m.axis, m.value).T
+            after[pos] = after[pos + 1]
+        else:
+            to_tool[pos] = to_tool[pos + 1]
+            after[pos] = after[pos + 1] + to_tool[pos][:, axis_index[m.axis]] * m.value
+    cols = []
+    for ax in model.axes:
+        z = to_tool[ax.position][:, axis_index[ax.axis]] * ax.sign
+        if ax.type == "prismatic":
+            cols.append(sp.Matrix.vstack(z, sp.zeros(3, 1)))
+        else:
+            cols.append(sp.Matrix.vstack(z.cross(after[ax.position]), z))
+    return sp.Matrix.hstack(*cols)
+
+
 def functions(model: SerialModel) -> list[ExprFunction]:
     n = model.n
     q = q_array(model)
@@ -182,7 +210,8 @@ def functions(model: SerialModel) -> list[ExprFunction]:
         ExprFunction(
             "jacobian_tool", "Geometric Jacobian J (6xN, row-major) in the tool frame at the "
             "tool origin: [v; w] = J qd with both parts expressed in the tool frame.",
-            (q,), ((jac, model.jacobian("tool")),)),
+            (q,), ((jac, model.jacobian("tool")),),
+            alternatives=((chain_jacobian_tool(model),),)),
     ]
     descriptions = {
         "zyz": "ZYZ Euler angles (alpha, beta, gamma), R = Rz(alpha) Ry(beta) Rz(gamma), "
