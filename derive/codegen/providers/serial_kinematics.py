@@ -107,6 +107,9 @@ def analytical_jacobian(model: SerialModel, angles: str, squared: sp.Expr) -> sp
     return JA
 
 
+_AXIS_INDEX = {"x": 0, "y": 1, "z": 2}   # the axis an elementary motion acts along
+
+
 def _rotation(axis: str, angle: sp.Expr) -> sp.Matrix:
     c, s = sp.cos(angle), sp.sin(angle)
     if axis == "x":
@@ -120,13 +123,12 @@ def chain_fk(model: SerialModel) -> sp.Matrix:
     """The tool pose in evaluation form: the rotation by one product per motion along the
     chain and the origin as the sum of each translation along its frame's axis. Equal to
     :attr:`SerialModel.fk`; cheaper to evaluate on some arms (iiwa14, Stanford)."""
-    axis_index = {"x": 0, "y": 1, "z": 2}
     R, p = sp.eye(3), sp.zeros(3, 1)
     for m in model.motions:
         if m.kind == "rot":
             R = R * _rotation(m.axis, m.value)
         else:
-            p = p + R[:, axis_index[m.axis]] * m.value
+            p = p + R[:, _AXIS_INDEX[m.axis]] * m.value
     T = sp.eye(4)
     T[:3, :3] = R
     T[:3, 3] = p
@@ -140,7 +142,6 @@ def chain_jacobian(model: SerialModel) -> sp.Matrix:
     r, the tool origin relative to the joint's frame, summed backwards over the translations
     after it (no subtraction of positions). Equal to :attr:`SerialModel.J`; on arms whose
     every column shares the chain (the iiwa14) cheaper to evaluate than its entries."""
-    axis_index = {"x": 0, "y": 1, "z": 2}
     R = sp.eye(3)
     frames: list[sp.Matrix] = []                  # rotation before each motion
     steps: list[sp.Matrix | None] = []            # the translation each motion adds
@@ -150,14 +151,22 @@ def chain_jacobian(model: SerialModel) -> sp.Matrix:
             R = R * _rotation(m.axis, m.value)
             steps.append(None)
         else:
-            steps.append(R[:, axis_index[m.axis]] * m.value)
+            steps.append(R[:, _AXIS_INDEX[m.axis]] * m.value)
     after: list[sp.Matrix] = [sp.zeros(3, 1)] * (len(steps) + 1)
     for pos in reversed(range(len(steps))):
         step = steps[pos]
         after[pos] = after[pos + 1] if step is None else after[pos + 1] + step
+    return _columns(model, frames, after)
+
+
+def _columns(model: SerialModel, rotations: list[sp.Matrix], after: list[sp.Matrix]
+             ) -> sp.Matrix:
+    """J's columns from the rotation of the frame before each motion and the translations
+    from each motion to the tool, both in the frame J is expressed in: [z x r; z] for a
+    revolute joint, [z; 0] for a prismatic one."""
     cols = []
     for ax in model.axes:
-        z = frames[ax.position][:, axis_index[ax.axis]] * ax.sign
+        z = rotations[ax.position][:, _AXIS_INDEX[ax.axis]] * ax.sign
         if ax.type == "prismatic":
             cols.append(sp.Matrix.vstack(z, sp.zeros(3, 1)))
         else:
@@ -171,7 +180,6 @@ def chain_jacobian_tool(model: SerialModel) -> sp.Matrix:
     motion, each joint axis z read off it and v = z x r with r summed backwards over the
     translations after the joint, all in tool coordinates. Equal to
     ``model.jacobian("tool")``; cheaper to evaluate on some arms (iiwa14 179 -> 121 ops)."""
-    axis_index = {"x": 0, "y": 1, "z": 2}
     n = len(model.motions)
     to_tool: list[sp.Matrix] = [sp.eye(3)] * (n + 1)      # frame before motion k -> tool
     after: list[sp.Matrix] = [sp.zeros(3, 1)] * (n + 1)   # translations from motion k on
@@ -182,15 +190,8 @@ def chain_jacobian_tool(model: SerialModel) -> sp.Matrix:
             after[pos] = after[pos + 1]
         else:
             to_tool[pos] = to_tool[pos + 1]
-            after[pos] = after[pos + 1] + to_tool[pos][:, axis_index[m.axis]] * m.value
-    cols = []
-    for ax in model.axes:
-        z = to_tool[ax.position][:, axis_index[ax.axis]] * ax.sign
-        if ax.type == "prismatic":
-            cols.append(sp.Matrix.vstack(z, sp.zeros(3, 1)))
-        else:
-            cols.append(sp.Matrix.vstack(z.cross(after[ax.position]), z))
-    return sp.Matrix.hstack(*cols)
+            after[pos] = after[pos + 1] + to_tool[pos][:, _AXIS_INDEX[m.axis]] * m.value
+    return _columns(model, to_tool, after)
 
 
 def functions(model: SerialModel) -> list[ExprFunction]:
