@@ -103,6 +103,28 @@ def test_cli_prints_the_table_and_writes_a_spec_derive_loads(tmp_path, capsys, r
     assert main(["fk", str(out)]) == 0
 
 
+def test_written_spec_loads_without_warnings_when_limits_pass_two_pi(tmp_path, capsys):
+    """ur_description writes limits of +-6.28318530718 (4e-13 past 2 pi): the written spec
+    states them in degrees, so loading it warns of no unitless angle, and the limits are
+    the file's."""
+    urdf = tmp_path / "ur5.urdf"
+    urdf.write_text((ROOT / "robots" / "ur5.urdf").read_text().replace("6.283185307179586",
+                                                                     "6.28318530718"))
+    out = tmp_path / "ur5_dh.yaml"
+    assert main(["dh", str(urdf), "--out", str(out)]) == 0
+    capsys.readouterr()
+    written = load_spec(str(out))
+    assert main(["fk", str(out)]) == 0
+    assert "no unit" not in capsys.readouterr().err
+    assert "deg" in out.read_text()
+    source = load_spec(str(urdf))
+    wide = 0
+    for a, b in zip(written.joints, source.joints):
+        assert float(a.qlim[1]) == pytest.approx(float(b.qlim[1]), rel=1e-14)
+        wide += float(b.qlim[1]) > 2 * np.pi
+    assert wide >= 2
+
+
 def test_cli_json(capsys):
     assert main(["dh", str(ROOT / "robots" / "puma560.yaml"), "--format", "json"]) == 0
     data = json.loads(capsys.readouterr().out)

@@ -381,6 +381,14 @@ def _float_text(x: float) -> str:
     return repr(float(f"{x:.15g}"))       # the digits the 15-digit inputs support
 
 
+def _limit_text(x: sp.Expr, kind: str) -> str:
+    """A joint limit as a spec expression; a revolute limit beyond 2 pi in degrees, which
+    say their unit (a bare number that large reads as a likely slip, and warns)."""
+    if kind == "revolute" and abs(float(x)) > 2 * math.pi:
+        return f"{_float_text(math.degrees(float(x)))}deg"
+    return spec_text(x)
+
+
 def spec_text(x: sp.Expr) -> str:
     """``x`` as a spec expression: exact where the grammar can say it, else a decimal."""
     x = sp.sympify(x)
@@ -440,10 +448,11 @@ def to_yaml(table: DHTable, convention: Convention, *, name: str, source: str,
         lines.append("parameters:")
         lines += [f"  {k}: {spec_text(v)}" for k, v in params.items()]
     lines.append("joints:")
-    for fields, jname, qlim in zip(rows, names, qlims):
+    for fields, jname, qlim, row in zip(rows, names, qlims, table.rows):
         items = [f"{k}: {v}" for k, v in fields.items()]
         if qlim is not None:
-            items.append(f"qlim: [{spec_text(qlim[0])}, {spec_text(qlim[1])}]")
+            items.append(f"qlim: [{_limit_text(qlim[0], row.type)}, "
+                         f"{_limit_text(qlim[1], row.type)}]")
         lines.append(f"  - {{{', '.join(items)}}}" + (f"   # {jname}" if jname else ""))
     for key, (p, r) in (("base", table.base_pose()), ("tool", table.tool_pose())):
         lines.append(f"{key}: {{xyz: [{', '.join(spec_text(v) for v in p)}], "
