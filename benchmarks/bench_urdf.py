@@ -2,16 +2,22 @@
 singularity analysis and code generation take (figures, not pass/fail tests).
 
 Every serial arm example-robot-data ships (UR3/5/10, Panda, JACO2, xArm7, Z1, SO-100, SO-101,
-the arms of Baxter, Talos and TIAGo) plus robots/ur5.urdf, each with derive's default
-recognition (derive.spec.snap). Columns:
+the arms of Baxter, Talos and TIAGo) plus robots/ur5.urdf, and two vendor arms beyond issue
+12's list (PR2's and TIAGo Pro's left arms), each with derive's default recognition
+(derive.spec.snap). Columns:
 
-- snaps: values recognised; dev: the printed bound on how far any link frame moves (m, rad);
+- snaps: values recognised; rep: every snap reported (the text note's count and largest
+  change and the JSON ``snapped`` list agree with the recognition's record: "ok");
+  dev: the printed bound on how far any link frame moves (m, rad);
 - J/joint: characters of ``derive jacobian --format json``'s matrix per joint (target 2,000);
 - ops(J) and, where a published DH table of the same robot is in benchmarks/dh_tables/, the
   ratio to that table's ops(J) (target at most 1.5);
 - sing: ``derive singularities`` (analyse and explain): det J of a 6-joint arm, the maximal
   minors of a 7-joint arm, the row-subset minors of a 5-joint one; CPU seconds (target 10,
   and 5 for the Panda's minors, issue 13), with the number of factors and how many got a label;
+- dh: ``derive dh``'s standard table written as a spec, loaded back, and its FK compared with
+  the URDF chain's at 20 random configurations (largest position error, m; "none" with the
+  reason's start when the chain has no DH table);
 - gen: ``derive generate`` of a ``kind: urdf`` spec (C and Python), CPU seconds (target 10).
 
 CPU seconds (time.process_time) are given because the machine may be shared (the load average
@@ -60,6 +66,16 @@ ARMS = [
      None),
     ("TIAGo arm", "tiago_description/robots/tiago_no_hand.urdf", "torso_lift_link",
      "arm_tool_link", None),
+    # other vendors' arms, beyond issue 12's list
+    ("PR2 left", "pr2_description/urdf/pr2.urdf", "torso_lift_link", "l_wrist_roll_link",
+     None),
+]
+# run only when named with --only: TIAGo Pro's left arm writes pi as 3.14 (0.0016 rad off,
+# past the default tolerance) and mounts the arm at -118.5 and -70 deg, so its J is
+# 9,000 chars per joint and its minors take minutes (README, URDF input)
+EXTRA = [
+    ("TIAGoPro L", "tiago_pro_description/robots/tiago_pro.urdf", "torso_lift_link",
+     "arm_left_7_link", None),
 ]
 
 
@@ -110,8 +126,53 @@ def row(label: str, path: str, base, tip, dh, generate: bool) -> str:
             _, t_gen = cpu(lambda: render_spec(str(yaml), Options(), ("c", "python")))
         gen = f"{t_gen:.1f}"
     bound = "-" if dev is None else f"{dev.bound_position:.1e} m {dev.bound_orientation:.1e}"
-    return (f"{label:<12}{spec.n:>3}{len(spec.snaps):>6}  {bound:<20}{chars // spec.n:>8}"
-            f"{ops:>7}{ratio:>6}{t_sing:>8.1f} {kind:<7}{labelled:>2}/{factors:<3}{gen:>7}")
+    return (f"{label:<12}{spec.n:>3}{len(spec.snaps):>6} {reported(spec):<4} {bound:<20}"
+            f"{chars // spec.n:>8}{ops:>7}{ratio:>6}{t_sing:>8.1f} {kind:<7}"
+            f"{labelled:>2}/{factors:<3}{dh_fk(spec):>9}{gen:>7}")
+
+
+def reported(spec) -> str:
+    """'ok' when the text note and the JSON list report every snap the recognition made."""
+    import re
+
+    from derive.spec.urdf import recognition_json, recognition_lines
+    text = " ".join(recognition_lines(spec))
+    doc = recognition_json(spec)
+    n = len(spec.snaps)
+    if n == 0:
+        return "ok" if doc.get("snapped") == [] else "BAD"
+    m = re.search(r"snapped (\d+) values?", text)
+    ok = (m is not None and int(m.group(1)) == n and "largest change" in text
+          and len(doc.get("snapped", [])) == n
+          and all({"line", "field", "written", "used"} <= set(e) for e in doc["snapped"]))
+    return "ok" if ok else "BAD"
+
+
+def dh_fk(spec) -> str:
+    """FK of ``derive dh``'s table, written and loaded back, against the URDF chain's."""
+    import numpy as np
+
+    from derive.errors import SpecError
+    from derive.kinematics.dh_table import convert
+    from derive.kinematics.numeric import Program
+    model = SerialModel(spec, numeric_geometry=True)
+    try:
+        conv = convert(model, "standard", name="arm_dh", source=spec.path or "")
+    except SpecError:
+        return "none"
+    with tempfile.TemporaryDirectory() as tmp:
+        path = pathlib.Path(tmp) / "arm_dh.yaml"
+        path.write_text(conv.yaml)
+        dh = SerialModel(load_spec(str(path)), numeric_geometry=True)
+    a = Program(list(model.fk[:3, :]), model.q)
+    b = Program(list(dh.fk[:3, :]), dh.q)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for _ in range(20):
+        q = rng.uniform(-np.pi, np.pi, spec.n)
+        x, y = np.asarray(a.run(q), float), np.asarray(b.run(q), float)
+        worst = max(worst, float(np.abs(x - y).max()))
+    return f"{worst:.0e}"
 
 
 def main() -> int:
@@ -119,8 +180,9 @@ def main() -> int:
     only = sys.argv[sys.argv.index("--only") + 1].split(",") if "--only" in sys.argv else None
     erd = robots_dir()
     print(f"load average {os.getloadavg()[0]:.1f} (2 cores); CPU seconds")
-    print(f"{'arm':<12}{'n':>3}{'snaps':>6}  {'dev (m, rad)':<20}{'J/joint':>8}{'ops(J)':>7}"
-          f"{'/DH':>6}{'sing s':>8} {'of':<7}{'lab':>6}{'gen s':>7}", flush=True)
+    print(f"{'arm':<12}{'n':>3}{'snaps':>6} {'rep':<4} {'dev (m, rad)':<20}{'J/joint':>8}"
+          f"{'ops(J)':>7}{'/DH':>6}{'sing s':>8} {'of':<7}{'lab':>6}{'dh FK':>9}{'gen s':>7}",
+          flush=True)
     if only is None:
         print(row("robots/ur5", str(ROOT / "robots" / "ur5.urdf"), None, None, "ur5",
                   generate), flush=True)
@@ -128,8 +190,8 @@ def main() -> int:
         print("(example-robot-data is not installed: robots/ur5.urdf only)")
         reading_scales()
         return 0
-    for label, rel, base, tip, dh in ARMS:
-        if only is None or label in only:
+    for label, rel, base, tip, dh in ARMS + EXTRA:
+        if (only is None and (label, rel, base, tip, dh) in ARMS) or (only and label in only):
             print(row(label, str(erd / rel), base, tip, dh, generate), flush=True)
     if only is None:
         reading_scales()
