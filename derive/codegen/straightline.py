@@ -17,6 +17,7 @@ the one the generated headers quote.
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -240,6 +241,46 @@ class TrigTable:
         self.defs.sort(key=self._def_order)
         return replaced(exprs, mapping)
 
+    def call_lone_parts(self, exprs: list[sp.Expr]) -> None:
+        """A joint angle whose sine and cosine feed nothing but one sum (q3 in q2 + q3 on the
+        PUMA, where J needs s23 and c23 but never s3 or c3): the sum's sine and cosine come
+        from one call of its own instead, and the part's from none. As many sin/cos
+        evaluations as before (one angle's for another's), none of the angle-addition
+        products. A part that then feeds nothing (q2 if it too fed only that sum) is
+        dropped."""
+        if self.mode != "identity":
+            return
+        outside: set[sp.Symbol] = set()
+        for e in exprs:
+            outside |= e.free_symbols
+        changed = True
+        while changed:
+            changed = False
+            by_key: dict[Key, list[Assignment]] = {}
+            for a in self.defs:
+                by_key.setdefault(self._keys[a.symbol], []).append(a)
+            for key, defs in by_key.items():
+                if len(key) != 1 or any(a.symbol in outside for a in defs):
+                    continue
+                names = {a.symbol for a in defs}
+                users = {self._keys[d.symbol] for d in self.defs
+                         if d.symbol not in names and d.expr.free_symbols & names}
+                if len(users) != 1:
+                    continue
+                (user,) = users
+                fns = {"s": sp.sin, "c": sp.cos}
+                self.defs = [
+                    Assignment(d.symbol, fns[d.symbol.name[0]](self._angle(user)))
+                    if self._keys[d.symbol] == user else d
+                    for d in self.defs if d.symbol not in names]
+                changed = True
+                break
+        live = set(outside)
+        for a in reversed(self.defs):
+            if a.symbol in live:
+                live |= a.expr.free_symbols
+        self.defs = [a for a in self.defs if a.symbol in live]
+
     def _def_order(self, a: Assignment) -> tuple:
         key = self._keys[a.symbol]
         return (len(key), [self._order(t[0]) for t in key], a.symbol.name[0] == "c")
@@ -382,15 +423,42 @@ def _renumber(names: list[sp.Symbol], program: list[sp.Expr], fresh
 
 
 def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
-          options: Options = Options(), choice: dict[str, int] | None = None,
+          options: Options = Options(), choice: dict | None = None,
           dags: dict[str, Dag] | None = None) -> Program:
-    """The straight-line program computing all outputs of ``fn``.
+    """The straight-line program computing all outputs of ``fn``: of its ``outputs`` and
+    of each of its ``alternatives`` (the same values written another way), the one with the
+    fewest operations after optimisation, the first of equals.
 
-    ``choice`` (function name -> which CSE variant won) lets a second lowering of the same
-    function, e.g. with runtime parameters, skip the variant that lost the first time.
-    ``dags`` (family -> DAG, one dict per unit and lowering mode) keeps the DAG of each
-    :attr:`~.unit.ExprFunction.family`: a function of a family is optimised in the DAG of
-    the family's functions lowered before it."""
+    ``choice`` (function name -> which CSE variant won; name + ``"/form"`` -> which form)
+    lets a second lowering of the same function, e.g. with runtime parameters, skip the
+    variants and forms that lost the first time. ``dags`` (family -> DAG, one dict per unit
+    and lowering mode) keeps the DAG of each :attr:`~.unit.ExprFunction.family`: a function
+    of a family is optimised in the DAG of the family's functions lowered before it (its
+    alternatives in DAGs of their own)."""
+    if not fn.alternatives:
+        return _lower_form(fn, parameters, options, choice, dags)
+    forms = [tuple(M for _, M in fn.outputs), *fn.alternatives]
+    key = fn.name + "/form"
+    picked = [choice[key]] if choice is not None and key in choice else range(len(forms))
+    best: tuple[int, int, Program] | None = None
+    for i in picked:
+        form = dataclasses.replace(fn, name=fn.name if i == 0 else f"{fn.name}/{i}",
+                                   outputs=tuple((arr, M) for (arr, _), M in
+                                                 zip(fn.outputs, forms[i])),
+                                   alternatives=())
+        prog = _lower_form(form, parameters, options, choice, dags if i == 0 else None)
+        if best is None or prog.ops.arithmetic < best[0]:
+            best = (prog.ops.arithmetic, i, prog)
+    assert best is not None
+    if choice is not None:
+        choice[key] = best[1]
+    return dataclasses.replace(best[2], name=fn.name)
+
+
+def _lower_form(fn: ExprFunction, parameters: Sequence[sp.Symbol],
+                options: Options, choice: dict | None, dags: dict[str, Dag] | None
+                ) -> Program:
+    """The straight-line program of ``fn.outputs`` (one form)."""
     inputs: dict[sp.Symbol, tuple[str, int]] = {}
     for arr in fn.inputs:
         for i, s in enumerate(arr.symbols):
@@ -414,6 +482,7 @@ def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
     angles = list(inputs) + [p for p in params if p not in inputs]
     trig = TrigTable(angles, options.trig_sums)
     exprs = trig.replace(exprs)
+    trig.call_lone_parts(exprs)
     temps = list(trig.defs)
     taken = {a.symbol.name for a in temps} | {s.name for s in known}
     fresh = _numbered("t", taken)

@@ -20,7 +20,8 @@
  * scalar: double
  * geometry: baked in (d = 0.3, l1 = 0.25, l2 = 0.35)
  * libm: cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
- *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ *   <math.h> macro); the sine and cosine of one angle: one sincos call with glibc
+ *   (declared in five_bar.c), sin and cos elsewhere
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
  *   of them, as the templates declare them; "bound", an upper bound on the stack one call
@@ -32,24 +33,24 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function   arrays  bound
- *   five_bar_constraints            0    256
- *   five_bar_K                      0    224
- *   five_bar_Kstar                  0    224
- *   five_bar_jacobian               0    176
- *   five_bar_jacobian_passive       0    176
- *   five_bar_output_point           0    176
- *   five_bar_kstar_rcond          120    612
- *   five_bar_jacobian_eq          232    720
- *   five_bar_jacobian_eq_tol      232    728
- *   five_bar_solve_passive        168    744
- *   five_bar_solve_passive_tol    168    752
+ *   five_bar_constraints            0    224
+ *   five_bar_K                      0    192
+ *   five_bar_Kstar                  0    160
+ *   five_bar_jacobian               0    160
+ *   five_bar_jacobian_passive       0    144
+ *   five_bar_output_point           0    160
+ *   five_bar_kstar_rcond          120    548
+ *   five_bar_jacobian_eq          232    688
+ *   five_bar_jacobian_eq_tol      232    696
+ *   five_bar_solve_passive        168    712
+ *   five_bar_solve_passive_tol    168    720
  * ops (as printed, before compiler optimisation):
- *   five_bar_constraints       12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_K                 16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_Kstar             12 mul, 4 add, 0 div, 0 neg, 4 cos, 4 sin
- *   five_bar_jacobian          8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
- *   five_bar_jacobian_passive  6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin
- *   five_bar_output_point      8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_constraints       4 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   five_bar_K                 8 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin
+ *   five_bar_Kstar             4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_jacobian          4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin
+ *   five_bar_jacobian_passive  2 mul, 2 add, 0 div, 0 neg, 1 cos, 1 sin
+ *   five_bar_output_point      4 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin
  */
 #ifndef FIVE_BAR_H
 #define FIVE_BAR_H
@@ -74,7 +75,7 @@ extern "C" {
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   eta[FIVE_BAR_M] (out): eta(theta, phi)
- * ops: 12 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin; 16 const temporaries
+ * ops: 4 mul, 11 add, 0 div, 0 neg, 4 cos, 4 sin; 12 const temporaries
  */
 void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double eta[FIVE_BAR_M]);
 
@@ -83,7 +84,7 @@ void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   K[FIVE_BAR_M*FIVE_BAR_N] (out): row-major MxN
- * ops: 16 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin; 12 const temporaries
+ * ops: 8 mul, 8 add, 0 div, 0 neg, 4 cos, 4 sin; 8 const temporaries
  */
 void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double K[FIVE_BAR_M*FIVE_BAR_N]);
 
@@ -92,7 +93,7 @@ void five_bar_K(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], do
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Kstar[FIVE_BAR_M*FIVE_BAR_M] (out): row-major MxM
- * ops: 12 mul, 4 add, 0 div, 0 neg, 4 cos, 4 sin; 12 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void five_bar_Kstar(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Kstar[FIVE_BAR_M*FIVE_BAR_M]);
 
@@ -103,7 +104,7 @@ void five_bar_Kstar(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M]
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   J[6*FIVE_BAR_N] (out): row-major 6xN, twist [v; w]
- * ops: 8 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 4 mul, 4 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double J[6*FIVE_BAR_N]);
 
@@ -113,7 +114,7 @@ void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   Jp[6*FIVE_BAR_M] (out): row-major 6xM, twist [v; w]
- * ops: 6 mul, 2 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 2 mul, 2 add, 0 div, 0 neg, 1 cos, 1 sin; 2 const temporaries
  */
 void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double Jp[6*FIVE_BAR_M]);
 
@@ -122,7 +123,7 @@ void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[
  *   theta[FIVE_BAR_N]: actuated variables theta1 (rad), theta2 (rad)
  *   phi[FIVE_BAR_M]: passive variables phi1 (rad), phi2 (rad)
  *   point[3] (out): x, y, z
- * ops: 8 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 6 const temporaries
+ * ops: 4 mul, 5 add, 0 div, 0 neg, 2 cos, 2 sin; 4 const temporaries
  */
 void five_bar_output_point(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR_M], double point[3]);
 

@@ -8,42 +8,52 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define FOUR_BAR_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define FOUR_BAR_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void four_bar_constraints(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double eta[FOUR_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(phi[0]);
-    const double c2 = cos(phi[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s2;
+    double c2;
+    FOUR_BAR_SINCOS(phi[0], &s2, &c2);
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     eta[0] = -1.0 + c13 + 0.4*c1 - 0.8*c2;
     eta[1] = s13 + 0.4*s1 - 0.8*s2;
 }
 
 void four_bar_K(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double K[FOUR_BAR_M*FOUR_BAR_N])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     K[0] = -s13 - 0.4*s1;
     K[1] = c13 + 0.4*c1;
 }
 
 void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Kstar[FOUR_BAR_M*FOUR_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s2 = sin(phi[0]);
-    const double c2 = cos(phi[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s2;
+    double c2;
+    FOUR_BAR_SINCOS(phi[0], &s2, &c2);
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     Kstar[0] = 0.8*s2;
     Kstar[1] = -s13;
     Kstar[2] = -0.8*c2;
@@ -52,12 +62,12 @@ void four_bar_Kstar(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M]
 
 void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double J[6*FOUR_BAR_N])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     J[0] = -s13 - 0.4*s1;
     J[1] = c13 + 0.4*c1;
     J[2] = 0.0;
@@ -68,12 +78,9 @@ void four_bar_jacobian(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR
 
 void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double Jp[6*FOUR_BAR_M])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     Jp[0] = 0.0;
     Jp[1] = -s13;
     Jp[2] = 0.0;
@@ -90,12 +97,12 @@ void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[
 
 void four_bar_output_point(const double theta[FOUR_BAR_N], const double phi[FOUR_BAR_M], double point[3])
 {
-    const double s1 = sin(theta[0]);
-    const double c1 = cos(theta[0]);
-    const double s3 = sin(phi[1]);
-    const double c3 = cos(phi[1]);
-    const double s13 = c1*s3 + c3*s1;
-    const double c13 = c1*c3 - s1*s3;
+    double s1;
+    double c1;
+    FOUR_BAR_SINCOS(theta[0], &s1, &c1);
+    double s13;
+    double c13;
+    FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
     point[0] = c13 + 0.4*c1;
     point[1] = s13 + 0.4*s1;
     point[2] = 0.0;
@@ -995,3 +1002,5 @@ int four_bar_solve_passive_tol(const double theta[FOUR_BAR_N], double phi[FOUR_B
     }
     return status;
 }
+
+#undef FOUR_BAR_SINCOS

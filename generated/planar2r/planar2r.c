@@ -8,14 +8,25 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define PLANAR2R_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define PLANAR2R_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void planar2r_fk(const double q[PLANAR2R_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR2R_SINCOS(q[0] + q[1], &s12, &c12);
     T[0] = c12;
     T[1] = -s12;
     T[2] = 0.0;
@@ -36,12 +47,12 @@ void planar2r_fk(const double q[PLANAR2R_N], double T[16])
 
 void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR2R_SINCOS(q[0] + q[1], &s12, &c12);
     J[0] = -s1 - s12;
     J[1] = -s12;
     J[2] = c1 + c12;
@@ -58,8 +69,9 @@ void planar2r_jacobian(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
 
 void planar2r_jacobian_tool(const double q[PLANAR2R_N], double J[6*PLANAR2R_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
+    double s2;
+    double c2;
+    PLANAR2R_SINCOS(q[1], &s2, &c2);
     J[0] = s2;
     J[1] = 0.0;
     J[2] = 1.0 + c2;
@@ -88,12 +100,12 @@ int planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLA
         return PLANAR2R_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s12 = c1*s2 + c2*s1;
-        const double c12 = c1*c2 - s1*s2;
+        double s1;
+        double c1;
+        PLANAR2R_SINCOS(q[0], &s1, &c1);
+        double s12;
+        double c12;
+        PLANAR2R_SINCOS(q[0] + q[1], &s12, &c12);
         /* the representation singularity: never (guard = 1.0 at every configuration) */
         JA[0] = -s1 - s12;
         JA[1] = -s12;
@@ -122,12 +134,12 @@ int planar2r_analytical_jacobian_rpy(const double q[PLANAR2R_N], double JA[6*PLA
 
 void planar2r_jacobian_dot_qdot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR2R_SINCOS(q[0] + q[1], &s12, &c12);
     const double t0 = c12*qd[1];
     const double t1 = qd[1]*s12;
     const double t2 = qd[0] + qd[1];
@@ -159,12 +171,12 @@ double planar2r_singularity_elbow(const double q[PLANAR2R_N])
 
 void planar2r_joint_torques(const double q[PLANAR2R_N], const double wrench[6], double tau[PLANAR2R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR2R_SINCOS(q[0] + q[1], &s12, &c12);
     const double t0 = wrench[5] + c12*wrench[1] - wrench[0]*s12;
     tau[0] = t0 + c1*wrench[1] - wrench[0]*s1;
     tau[1] = t0;
@@ -350,12 +362,12 @@ void planar2r_velocity_ellipsoid_angular(const double q[PLANAR2R_N], double axes
 
 void planar2r_jacobian_dot(const double q[PLANAR2R_N], const double qd[PLANAR2R_N], double Jd[6*PLANAR2R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
+    double s1;
+    double c1;
+    PLANAR2R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR2R_SINCOS(q[0] + q[1], &s12, &c12);
     const double t0 = qd[0] + qd[1];
     const double t1 = c12*t0;
     const double t2 = s12*t0;
@@ -704,3 +716,5 @@ int planar2r_rates_dls_tol(const double q[PLANAR2R_N], const double twist[6], do
     }
     return PLANAR2R_OK;
 }
+
+#undef PLANAR2R_SINCOS

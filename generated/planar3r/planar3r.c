@@ -8,18 +8,28 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define PLANAR3R_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define PLANAR3R_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void planar3r_fk(const double q[PLANAR3R_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double s123 = c12*s3 + c3*s12;
-    const double c123 = c12*c3 - s12*s3;
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR3R_SINCOS(q[0] + q[1], &s12, &c12);
+    double s123;
+    double c123;
+    PLANAR3R_SINCOS(q[0] + q[1] + q[2], &s123, &c123);
     T[0] = c123;
     T[1] = -s123;
     T[2] = 0.0;
@@ -40,16 +50,15 @@ void planar3r_fk(const double q[PLANAR3R_N], double T[16])
 
 void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double s123 = c12*s3 + c3*s12;
-    const double c123 = c12*c3 - s12*s3;
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR3R_SINCOS(q[0] + q[1], &s12, &c12);
+    double s123;
+    double c123;
+    PLANAR3R_SINCOS(q[0] + q[1] + q[2], &s123, &c123);
     const double t0 = 0.5*s123;
     const double t1 = -t0 - 0.8*s12;
     const double t2 = 0.5*c123;
@@ -76,12 +85,12 @@ void planar3r_jacobian(const double q[PLANAR3R_N], double J[6*PLANAR3R_N])
 
 void planar3r_jacobian_tool(const double q[PLANAR3R_N], double J[6*PLANAR3R_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
+    double s3;
+    double c3;
+    PLANAR3R_SINCOS(q[2], &s3, &c3);
+    double s23;
+    double c23;
+    PLANAR3R_SINCOS(q[1] + q[2], &s23, &c23);
     const double t0 = 0.8*s3;
     const double t1 = 0.5 + 0.8*c3;
     J[0] = s23 + t0;
@@ -118,16 +127,15 @@ int planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PLA
         return PLANAR3R_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s12 = c1*s2 + c2*s1;
-        const double c12 = c1*c2 - s1*s2;
-        const double s123 = c12*s3 + c3*s12;
-        const double c123 = c12*c3 - s12*s3;
+        double s1;
+        double c1;
+        PLANAR3R_SINCOS(q[0], &s1, &c1);
+        double s12;
+        double c12;
+        PLANAR3R_SINCOS(q[0] + q[1], &s12, &c12);
+        double s123;
+        double c123;
+        PLANAR3R_SINCOS(q[0] + q[1] + q[2], &s123, &c123);
         const double t0 = 0.5*s123;
         const double t1 = -t0 - 0.8*s12;
         const double t2 = 0.5*c123;
@@ -166,16 +174,15 @@ int planar3r_analytical_jacobian_rpy(const double q[PLANAR3R_N], double JA[6*PLA
 
 void planar3r_jacobian_dot_qdot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double s123 = c12*s3 + c3*s12;
-    const double c123 = c12*c3 - s12*s3;
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR3R_SINCOS(q[0] + q[1], &s12, &c12);
+    double s123;
+    double c123;
+    PLANAR3R_SINCOS(q[0] + q[1] + q[2], &s123, &c123);
     const double t0 = 0.5*c123;
     const double t1 = t0 + 0.8*c12;
     const double t2 = 0.5*s123;
@@ -213,16 +220,15 @@ double planar3r_singularity_elbow(const double q[PLANAR3R_N])
 
 void planar3r_joint_torques(const double q[PLANAR3R_N], const double wrench[6], double tau[PLANAR3R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double s123 = c12*s3 + c3*s12;
-    const double c123 = c12*c3 - s12*s3;
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR3R_SINCOS(q[0] + q[1], &s12, &c12);
+    double s123;
+    double c123;
+    PLANAR3R_SINCOS(q[0] + q[1] + q[2], &s123, &c123);
     const double t0 = c123*wrench[1] - wrench[0]*s123;
     const double t1 = wrench[5] + 0.5*t0;
     const double t2 = wrench[0]*s12 - c12*wrench[1];
@@ -412,16 +418,15 @@ void planar3r_velocity_ellipsoid_angular(const double q[PLANAR3R_N], double axes
 
 void planar3r_jacobian_dot(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], double Jd[6*PLANAR3R_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s12 = c1*s2 + c2*s1;
-    const double c12 = c1*c2 - s1*s2;
-    const double s123 = c12*s3 + c3*s12;
-    const double c123 = c12*c3 - s12*s3;
+    double s1;
+    double c1;
+    PLANAR3R_SINCOS(q[0], &s1, &c1);
+    double s12;
+    double c12;
+    PLANAR3R_SINCOS(q[0] + q[1], &s12, &c12);
+    double s123;
+    double c123;
+    PLANAR3R_SINCOS(q[0] + q[1] + q[2], &s123, &c123);
     const double t0 = 0.5*c123;
     const double t1 = t0 + 0.8*c12;
     const double t2 = 0.5*s123;
@@ -2819,3 +2824,5 @@ int planar3r_clik_step(const double q[PLANAR3R_N], const double qd[PLANAR3R_N], 
     }
     return PLANAR3R_OK;
 }
+
+#undef PLANAR3R_SINCOS

@@ -8,49 +8,64 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define STANFORD_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define STANFORD_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void stanford_fk(const double q[STANFORD_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double t0 = s4*s6;
-    const double t1 = c4*s6;
-    const double t2 = c6*s4;
-    const double t3 = c4*c6;
-    const double t4 = q[2] + 0.1*c5;
-    const double t5 = c2*s5;
-    const double t6 = s2*s5;
-    const double t7 = s4*s5;
-    const double t8 = c4*t5;
-    const double t9 = c4*t6;
-    const double t10 = t0 - c5*t3;
-    const double t11 = c2*t10 + c6*t6;
-    const double t12 = t1 + c5*t2;
-    const double t13 = t2 + c5*t1;
-    const double t14 = c2*t13 - s6*t6;
-    const double t15 = t3 - c5*t0;
-    const double t16 = t8 + c5*s2;
-    const double t17 = 0.1*t8 + s2*t4;
-    const double t18 = 0.2 + 0.1*t7;
-    T[0] = -c1*t11 - s1*t12;
-    T[1] = -c1*t14 - s1*t15;
-    T[2] = c1*t16 - s1*t7;
-    T[3] = c1*t17 - s1*t18;
-    T[4] = c1*t12 - s1*t11;
-    T[5] = c1*t15 - s1*t14;
-    T[6] = c1*t7 + s1*t16;
-    T[7] = c1*t18 + s1*t17;
-    T[8] = s2*t10 - c6*t5;
-    T[9] = s2*t13 + s6*t5;
-    T[10] = -t9 + c2*c5;
-    T[11] = -0.1*t9 + c2*t4;
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    STANFORD_SINCOS(q[5], &s6, &c6);
+    const double t0 = s1*s4;
+    const double t1 = c4*s1;
+    const double t2 = c1*s4;
+    const double t3 = c1*c4;
+    const double t4 = q[2]*s2;
+    const double t5 = s2*s5;
+    const double t6 = c5*s2;
+    const double t7 = s2*s4;
+    const double t8 = t0 - c2*t3;
+    const double t9 = c1*t5 + c5*t8;
+    const double t10 = t1 + c2*t2;
+    const double t11 = c1*t6 - s5*t8;
+    const double t12 = t2 + c2*t1;
+    const double t13 = c5*t12 - s1*t5;
+    const double t14 = t3 - c2*t0;
+    const double t15 = s1*t6 + s5*t12;
+    const double t16 = c2*s5 + c4*t6;
+    const double t17 = c2*c5 - c4*t5;
+    T[0] = -c6*t9 - s6*t10;
+    T[1] = s6*t9 - c6*t10;
+    T[2] = t11;
+    T[3] = 0.1*t11 - 0.2*s1 + c1*t4;
+    T[4] = c6*t13 + s6*t14;
+    T[5] = c6*t14 - s6*t13;
+    T[6] = t15;
+    T[7] = 0.1*t15 + 0.2*c1 + s1*t4;
+    T[8] = s6*t7 - c6*t16;
+    T[9] = c6*t7 + s6*t16;
+    T[10] = t17;
+    T[11] = 0.1*t17 + c2*q[2];
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
@@ -59,14 +74,18 @@ void stanford_fk(const double q[STANFORD_N], double T[16])
 
 void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
     const double t0 = 0.1*c5;
     const double t1 = q[2] + t0;
     const double t2 = c1*s2;
@@ -125,14 +144,18 @@ void stanford_jacobian(const double q[STANFORD_N], double J[6*STANFORD_N])
 
 void stanford_jacobian_tool(const double q[STANFORD_N], double J[6*STANFORD_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    STANFORD_SINCOS(q[5], &s6, &c6);
     const double t0 = q[2] + 0.1*c5;
     const double t1 = -c6*s5;
     const double t2 = s5*s6;
@@ -201,14 +224,18 @@ int stanford_analytical_jacobian_zyz(const double q[STANFORD_N], double JA[6*STA
         return STANFORD_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
+        double s1;
+        double c1;
+        STANFORD_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        STANFORD_SINCOS(q[1], &s2, &c2);
+        double s4;
+        double c4;
+        STANFORD_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        STANFORD_SINCOS(q[4], &s5, &c5);
         const double t0 = q[2] + 0.1*c5;
         const double t1 = s2*s4;
         const double t2 = 0.1*s5;
@@ -306,16 +333,21 @@ int stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STA
         return STANFORD_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
-        const double s6 = sin(q[5]);
-        const double c6 = cos(q[5]);
+        double s1;
+        double c1;
+        STANFORD_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        STANFORD_SINCOS(q[1], &s2, &c2);
+        double s4;
+        double c4;
+        STANFORD_SINCOS(q[3], &s4, &c4);
+        double s5;
+        double c5;
+        STANFORD_SINCOS(q[4], &s5, &c5);
+        double s6;
+        double c6;
+        STANFORD_SINCOS(q[5], &s6, &c6);
         const double t0 = q[2] + 0.1*c5;
         const double t1 = s2*s5;
         const double t2 = c2*s5;
@@ -410,14 +442,18 @@ int stanford_analytical_jacobian_rpy(const double q[STANFORD_N], double JA[6*STA
 
 void stanford_jacobian_dot_qdot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
     const double t0 = 0.1*c5;
     const double t1 = q[2] + t0;
     const double t2 = c1*c4;
@@ -508,14 +544,18 @@ double stanford_singularity_wrist(const double q[STANFORD_N])
 
 void stanford_joint_torques(const double q[STANFORD_N], const double wrench[6], double tau[STANFORD_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
     const double t0 = 0.1*c5;
     const double t1 = q[2] + t0;
     const double t2 = c2*wrench[2];
@@ -718,14 +758,18 @@ void stanford_velocity_ellipsoid_angular(const double q[STANFORD_N], double axes
 
 void stanford_jacobian_dot(const double q[STANFORD_N], const double qd[STANFORD_N], double Jd[6*STANFORD_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
+    double s1;
+    double c1;
+    STANFORD_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    STANFORD_SINCOS(q[1], &s2, &c2);
+    double s4;
+    double c4;
+    STANFORD_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    STANFORD_SINCOS(q[4], &s5, &c5);
     const double t0 = 0.1*c5;
     const double t1 = q[2] + t0;
     const double t2 = -qd[1]*s2;
@@ -3252,3 +3296,5 @@ int stanford_clik_step(const double q[STANFORD_N], const double qd[STANFORD_N], 
     }
     return STANFORD_OK;
 }
+
+#undef STANFORD_SINCOS

@@ -26,7 +26,8 @@
  * scalar: double
  * geometry: baked in (d2 = 0.2, d6 = 0.1)
  * libm: atan2, cos, fabs, sin, sqrt: every function the code calls ("isfinite" is the
- *   <math.h> macro); gcc and clang fuse sin and cos of one angle into one sincos call at -O2
+ *   <math.h> macro); the sine and cosine of one angle: one sincos call with glibc
+ *   (declared in stanford.c), sin and cos elsewhere
  * stack: no recursion, no allocation, no VLAs. Per function, in bytes
  *   (derive.codegen.footprint): "arrays", the local arrays on its call chain with the most
  *   of them, as the templates declare them; "bound", an upper bound on the stack one call
@@ -38,7 +39,7 @@
  *   software doubles can exceed it by about 1.5%, and an ABI that saves more registers per
  *   frame (AArch64: 160 bytes) by the difference
  *   stack bytes per function             arrays  bound
- *   stanford_fk                               0    352
+ *   stanford_fk                               0    344
  *   stanford_jacobian                         0    328
  *   stanford_jacobian_tool                    0    312
  *   stanford_analytical_jacobian_zyz          0    408
@@ -65,7 +66,7 @@
  *   stanford_manipulability_gradient_tol   1656   2508
  *   stanford_clik_step                     1980   3304
  * ops (as printed, before compiler optimisation):
- *   stanford_fk                          45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin
+ *   stanford_fk                          44 mul, 21 add, 0 div, 0 neg, 5 cos, 5 sin
  *   stanford_jacobian                    43 mul, 16 add, 0 div, 1 neg, 4 cos, 4 sin
  *   stanford_jacobian_tool               52 mul, 18 add, 0 div, 1 neg, 4 cos, 4 sin
  *   stanford_analytical_jacobian_zyz     61 mul, 23 add, 7 div, 1 neg, 4 cos, 4 sin, 1 sqrt
@@ -101,7 +102,7 @@ extern "C" {
  * tool origin in T[0..2][3] (m).
  *   q[STANFORD_N]: joint positions (rad for revolute, m for prismatic)
  *   T[16] (out): row-major 4x4 homogeneous transform
- * ops: 45 mul, 22 add, 0 div, 0 neg, 5 cos, 5 sin; 29 const temporaries
+ * ops: 44 mul, 21 add, 0 div, 0 neg, 5 cos, 5 sin; 28 const temporaries
  */
 void stanford_fk(const double q[STANFORD_N], double T[16]);
 

@@ -8,24 +8,37 @@
 
 #include <math.h>
 
+/* The sine and cosine of one angle from one libm call where the C library has one: glibc's
+ * sincos, which C99's <math.h> does not declare (a GNU extension). gcc fuses sin and
+ * cos of one angle by itself only where it can prove the argument unchanged, clang not at
+ * all under C99's errno rules; elsewhere (newlib's sincos calls both anyway) the two calls. */
+#if defined(__GLIBC__) && !defined(__cplusplus)
+void sincos(double x, double *s, double *c);
+#define UR5_SINCOS(x, s, c) sincos((x), (s), (c))
+#else
+#define UR5_SINCOS(x, s, c) (*(s) = sin(x), *(c) = cos(x))
+#endif
+
 void ur5_fk(const double q[UR5_N], double T[16])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double s234 = c23*s4 + c4*s23;
-    const double c234 = c23*c4 - s23*s4;
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    UR5_SINCOS(q[5], &s6, &c6);
+    double s23;
+    double c23;
+    UR5_SINCOS(q[1] + q[2], &s23, &c23);
+    double s234;
+    double c234;
+    UR5_SINCOS(q[1] + q[2] + q[3], &s234, &c234);
     const double t0 = s234*s6;
     const double t1 = c6*s234;
     const double t2 = 0.39225*c23 + 0.425*c2 - 0.09465*s234 + 0.0823*c234*s5;
@@ -57,20 +70,21 @@ void ur5_fk(const double q[UR5_N], double T[16])
 
 void ur5_jacobian(const double q[UR5_N], double J[6*UR5_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double s234 = c23*s4 + c4*s23;
-    const double c234 = c23*c4 - s23*s4;
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
+    double s23;
+    double c23;
+    UR5_SINCOS(q[1] + q[2], &s23, &c23);
+    double s234;
+    double c234;
+    UR5_SINCOS(q[1] + q[2] + q[3], &s234, &c234);
     const double t0 = -0.0823*c5;
     const double t1 = 0.10915 - t0;
     const double t2 = c5*s1;
@@ -125,16 +139,21 @@ void ur5_jacobian(const double q[UR5_N], double J[6*UR5_N])
 
 void ur5_jacobian_tool(const double q[UR5_N], double J[6*UR5_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s6 = sin(q[5]);
-    const double c6 = cos(q[5]);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
+    double s4;
+    double c4;
+    UR5_SINCOS(q[3], &s4, &c4);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
+    double s6;
+    double c6;
+    UR5_SINCOS(q[5], &s6, &c6);
     const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
     const double s34 = c3*s4 + c4*s3;
@@ -207,20 +226,21 @@ int ur5_analytical_jacobian_zyz(const double q[UR5_N], double JA[6*UR5_N])
         return UR5_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
-        const double s23 = c2*s3 + c3*s2;
-        const double c23 = c2*c3 - s2*s3;
-        const double s234 = c23*s4 + c4*s23;
-        const double c234 = c23*c4 - s23*s4;
+        double s1;
+        double c1;
+        UR5_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        UR5_SINCOS(q[1], &s2, &c2);
+        double s5;
+        double c5;
+        UR5_SINCOS(q[4], &s5, &c5);
+        double s23;
+        double c23;
+        UR5_SINCOS(q[1] + q[2], &s23, &c23);
+        double s234;
+        double c234;
+        UR5_SINCOS(q[1] + q[2] + q[3], &s234, &c234);
         const double t0 = -0.0823*c5;
         const double t1 = 0.10915 - t0;
         const double t2 = c1*c5;
@@ -316,22 +336,24 @@ int ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N])
         return UR5_NONFINITE;
     }
     {
-        const double s1 = sin(q[0]);
-        const double c1 = cos(q[0]);
-        const double s2 = sin(q[1]);
-        const double c2 = cos(q[1]);
-        const double s3 = sin(q[2]);
-        const double c3 = cos(q[2]);
-        const double s4 = sin(q[3]);
-        const double c4 = cos(q[3]);
-        const double s5 = sin(q[4]);
-        const double c5 = cos(q[4]);
-        const double s6 = sin(q[5]);
-        const double c6 = cos(q[5]);
-        const double s23 = c2*s3 + c3*s2;
-        const double c23 = c2*c3 - s2*s3;
-        const double s234 = c23*s4 + c4*s23;
-        const double c234 = c23*c4 - s23*s4;
+        double s1;
+        double c1;
+        UR5_SINCOS(q[0], &s1, &c1);
+        double s2;
+        double c2;
+        UR5_SINCOS(q[1], &s2, &c2);
+        double s5;
+        double c5;
+        UR5_SINCOS(q[4], &s5, &c5);
+        double s6;
+        double c6;
+        UR5_SINCOS(q[5], &s6, &c6);
+        double s23;
+        double c23;
+        UR5_SINCOS(q[1] + q[2], &s23, &c23);
+        double s234;
+        double c234;
+        UR5_SINCOS(q[1] + q[2] + q[3], &s234, &c234);
         const double t0 = -0.0823*c5;
         const double t1 = 0.10915 - t0;
         const double t2 = 0.09465*s234 - 0.0823*c234*s5;
@@ -420,20 +442,21 @@ int ur5_analytical_jacobian_rpy(const double q[UR5_N], double JA[6*UR5_N])
 
 void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double Jdqd[6])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double s234 = c23*s4 + c4*s23;
-    const double c234 = c23*c4 - s23*s4;
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
+    double s23;
+    double c23;
+    UR5_SINCOS(q[1] + q[2], &s23, &c23);
+    double s234;
+    double c234;
+    UR5_SINCOS(q[1] + q[2] + q[3], &s234, &c234);
     const double t0 = 0.0823*c5;
     const double t1 = qd[1] + qd[2] + qd[3];
     const double t2 = qd[4]*s234;
@@ -480,31 +503,29 @@ void ur5_jacobian_dot_qdot(const double q[UR5_N], const double qd[UR5_N], double
 
 double ur5_det_jacobian(const double q[UR5_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
     const double s5 = sin(q[4]);
-    const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
-    const double s234 = c23*s4 + c4*s23;
+    const double s234 = sin(q[1] + q[2] + q[3]);
     return -0.07085015625*s3*s5*(c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234);
 }
 
 double ur5_manipulability(const double q[UR5_N])
 {
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s3;
+    double c3;
+    UR5_SINCOS(q[2], &s3, &c3);
     const double s5 = sin(q[4]);
-    const double s23 = c2*s3 + c3*s2;
     const double c23 = c2*c3 - s2*s3;
-    const double s234 = c23*s4 + c4*s23;
+    const double s234 = sin(q[1] + q[2] + q[3]);
     return 0.07085015625*fabs(s3*s5*(c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234));
 }
 
@@ -516,15 +537,9 @@ double ur5_singularity_elbow(const double q[UR5_N])
 
 double ur5_singularity_shoulder(const double q[UR5_N])
 {
-    const double s2 = sin(q[1]);
     const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double s234 = c23*s4 + c4*s23;
+    const double c23 = cos(q[1] + q[2]);
+    const double s234 = sin(q[1] + q[2] + q[3]);
     return c2 + 0.9229411764705883*c23 - 0.22270588235294117*s234;
 }
 
@@ -536,20 +551,21 @@ double ur5_singularity_wrist(const double q[UR5_N])
 
 void ur5_joint_torques(const double q[UR5_N], const double wrench[6], double tau[UR5_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double s234 = c23*s4 + c4*s23;
-    const double c234 = c23*c4 - s23*s4;
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
+    double s23;
+    double c23;
+    UR5_SINCOS(q[1] + q[2], &s23, &c23);
+    double s234;
+    double c234;
+    UR5_SINCOS(q[1] + q[2] + q[3], &s234, &c234);
     const double t0 = 0.0823*c5;
     const double t1 = 0.39225*c23;
     const double t2 = c1*wrench[0] + wrench[1]*s1;
@@ -750,20 +766,21 @@ void ur5_velocity_ellipsoid_angular(const double q[UR5_N], double axes[3], doubl
 
 void ur5_jacobian_dot(const double q[UR5_N], const double qd[UR5_N], double Jd[6*UR5_N])
 {
-    const double s1 = sin(q[0]);
-    const double c1 = cos(q[0]);
-    const double s2 = sin(q[1]);
-    const double c2 = cos(q[1]);
-    const double s3 = sin(q[2]);
-    const double c3 = cos(q[2]);
-    const double s4 = sin(q[3]);
-    const double c4 = cos(q[3]);
-    const double s5 = sin(q[4]);
-    const double c5 = cos(q[4]);
-    const double s23 = c2*s3 + c3*s2;
-    const double c23 = c2*c3 - s2*s3;
-    const double s234 = c23*s4 + c4*s23;
-    const double c234 = c23*c4 - s23*s4;
+    double s1;
+    double c1;
+    UR5_SINCOS(q[0], &s1, &c1);
+    double s2;
+    double c2;
+    UR5_SINCOS(q[1], &s2, &c2);
+    double s5;
+    double c5;
+    UR5_SINCOS(q[4], &s5, &c5);
+    double s23;
+    double c23;
+    UR5_SINCOS(q[1] + q[2], &s23, &c23);
+    double s234;
+    double c234;
+    UR5_SINCOS(q[1] + q[2] + q[3], &s234, &c234);
     const double t0 = -c1*qd[0];
     const double t1 = s1*s5;
     const double t2 = -qd[0]*s1;
@@ -3288,3 +3305,5 @@ int ur5_clik_step(const double q[UR5_N], const double qd[UR5_N], const double po
     }
     return UR5_OK;
 }
+
+#undef UR5_SINCOS
