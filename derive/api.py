@@ -144,9 +144,12 @@ class Model:
     With ``numeric=True`` the parameters' default values are substituted (``--numeric``).
     """
 
-    def __init__(self, spec: Any, *, numeric: bool = False) -> None:
+    def __init__(self, spec: Any, *, numeric: bool = False, base: str | None = None,
+                 tip: str | None = None, snap: Any = "spec") -> None:
         self.spec = spec
         self.numeric = numeric
+        # how the spec was loaded, so that generate and verify emit this very chain
+        self._loaded_with = {"base_link": base, "tip_link": tip, "snap": snap}
         self.kind: str = spec.kind
         self._serial: Any = None
         self._closed: Any = None
@@ -300,7 +303,8 @@ class Model:
         if scalar not in ("double", "float"):
             raise SpecError(f"scalar must be double or float, not {scalar!r}")
         name, files = render_spec(self.spec.path, Options(scalar=scalar,
-                                                          runtime_params=runtime_params), langs)
+                                                          runtime_params=runtime_params), langs,
+                                  **self._loaded_with)
         root = pathlib.Path(out)
         write_atomically(root, name, files)
         return [root / name / f for f in sorted(files)]
@@ -310,7 +314,8 @@ class Model:
         ``directory`` the files already generated there): a report whose ``table()`` is what
         the command prints and whose ``ok`` says whether all passed."""
         from derive.codegen.verify import verify_spec
-        return verify_spec(self.spec.path, configs=configs, seed=seed, directory=directory)
+        return verify_spec(self.spec.path, configs=configs, seed=seed, directory=directory,
+                           **self._loaded_with)
 
 
 def _determinant(det: Any, conditions: Sequence[Any], q: Sequence[sp.Symbol]) -> Determinant:
@@ -328,4 +333,5 @@ def load(path: str | pathlib.Path, *, base: str | None = None, tip: str | None =
     geometry (:mod:`derive.spec.snap`): a ``Tolerance``, None to read the file exactly as
     written, or "spec" (the spec's own ``snap`` field, else the default tolerances)."""
     from derive.spec.load import load_spec
-    return Model(load_spec(str(path), base_link=base, tip_link=tip, snap=snap), numeric=numeric)
+    return Model(load_spec(str(path), base_link=base, tip_link=tip, snap=snap), numeric=numeric,
+                 base=base, tip=tip, snap=snap)

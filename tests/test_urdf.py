@@ -297,3 +297,39 @@ def test_commands_print_urdf_chains(capsys):
     doc = json.loads(capsys.readouterr().out)
     assert doc["joint_names"] == ["shoulder_lift_joint", "elbow_joint", "wrist_1_joint"]
     assert doc["matrix"][3] == ["0", "0", "0", "1"]
+
+
+def _ur5_sub_chain(tmp_path, capsys):
+    import derive
+    from derive.cli.main import main
+    ur5 = str(ROOT / "robots" / "ur5.urdf")
+    links = ["--base", "shoulder_link", "--tip", "wrist_1_link"]
+    assert main(["generate", ur5, *links, "--out", str(tmp_path / "cli"), "--quiet"]) == 0
+    capsys.readouterr()
+    return ur5, links, derive.load(ur5, base="shoulder_link", tip="wrist_1_link")
+
+
+def test_generate_takes_the_chain_of_a_urdf(tmp_path, capsys):
+    # a sub-chain of the UR5 (3 joints) through the command line and through the API: both
+    # emit that chain, not the file's default one
+    from derive.cli.main import main
+    ur5, _, model = _ur5_sub_chain(tmp_path, capsys)
+    assert "#define UR5_N 3" in (tmp_path / "cli" / "ur5" / "ur5.h").read_text()
+    model.generate(tmp_path / "api")
+    for name in ("ur5.h", "ur5.c", "ur5.py", "test_ur5.c"):
+        assert (tmp_path / "api" / "ur5" / name).read_bytes() == \
+            (tmp_path / "cli" / "ur5" / name).read_bytes(), name
+    assert main(["generate", ur5, ur5, "--base", "shoulder_link", "--out",
+                 str(tmp_path / "two")]) == 2
+    assert "--base selects the chain of one .urdf file" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_verify_takes_the_chain_of_a_urdf(tmp_path, capsys, gcc_only):
+    from derive.cli.main import main
+    ur5, links, model = _ur5_sub_chain(tmp_path, capsys)
+    report = model.verify(configs=2)
+    assert report.ok and report.scores
+    assert main(["verify", ur5, *links, "--configs", "2", "--quiet", "--dir",
+                 str(tmp_path / "cli")]) == 0
+    assert "checks passed" in capsys.readouterr().out

@@ -63,14 +63,19 @@ def recognition(args: argparse.Namespace):
     return SPEC_SNAP if snap is None else snap
 
 
+def add_links(p: argparse.ArgumentParser) -> None:
+    """``--base`` and ``--tip``: the chain of a ``.urdf`` file."""
+    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain "
+                   "(default: the root link)")
+    p.add_argument("--tip", metavar="LINK", help="URDF input: last link of the chain, the tool "
+                   "frame (default: the one leaf below the base)")
+
+
 def add_common(p: argparse.ArgumentParser, formats: bool = True) -> None:
     p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
     if formats:
         p.add_argument("--format", choices=("text", "latex", "json"), default="text")
     p.add_argument("--numeric", action="store_true",
                    help="substitute the parameters' default values")
-    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain "
-                   "(default: the root link)")
-    p.add_argument("--tip", metavar="LINK", help="URDF input: last link of the chain, the tool "
-                   "frame (default: the one leaf below the base)")
+    add_links(p)
     add_recognition(p)

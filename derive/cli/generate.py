@@ -6,7 +6,7 @@ import argparse
 import pathlib
 import sys
 
-from derive.cli.common import add_recognition, recognition
+from derive.cli.common import add_links, add_recognition, recognition
 from derive.codegen.options import BUILDS, DEFAULT_OUT, LANGUAGES, TRIG
 from derive.errors import SpecError, VerificationError
 
@@ -37,12 +37,17 @@ def cmd_generate(args: argparse.Namespace) -> int:
     progress = Progress("generate", enabled=not args.quiet)
     if args.prefix is not None and len(args.spec) > 1:
         raise SpecError("--prefix names one output; give one spec with it", field="--prefix")
+    for flag, value in (("--base", args.base), ("--tip", args.tip)):
+        if value is not None and len(args.spec) > 1:
+            raise SpecError(f"{flag} selects the chain of one .urdf file; give one spec with "
+                            "it", field=flag)
     rendered: list[tuple[str, dict[str, str]]] = []
     sources: dict[str, str] = {}
     for path in args.spec:
         try:
             rendered.append(render_spec(path, options, args.lang, prefix=args.prefix,
                                         build=args.build, snap=recognition(args),
+                                        base_link=args.base, tip_link=args.tip,
                                         progress=progress))
         except NoProvider as exc:
             print(f"derive: skip {path}: {exc.message}", file=sys.stderr)
@@ -83,7 +88,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("generate", help="emit C and Python code for one or more specs",
                        description="Write DIR/<name>/ for each SPEC: <name>.h, <name>.c, "
                        "test_<name>.c (C) and <name>.py (Python).")
-    p.add_argument("spec", nargs="+", help="robot spec file(s) (robots/<name>.yaml)")
+    p.add_argument("spec", nargs="+", help="robot spec file(s) (robots/<name>.yaml) or .urdf "
+                   "files")
     p.add_argument("--lang", type=languages, default=LANGUAGES,
                    help="comma-separated languages: c,python (default both)")
     p.add_argument("--scalar", choices=("double", "float"), default="double",
@@ -109,5 +115,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 if DIR/<name>/ differs from what would be "
                    "generated")
+    add_links(p)
     add_recognition(p)
     p.set_defaults(handler=cmd_generate)

@@ -5,7 +5,7 @@ import argparse
 import pathlib
 import sys
 
-from derive.cli.common import add_recognition, recognition
+from derive.cli.common import add_links, add_recognition, recognition
 from derive.errors import VerificationError
 
 
@@ -35,8 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("report", help="write a Markdown and a self-contained HTML report "
                        "(formulas, statics, manipulability, plots)")
     p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
-    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain")
-    p.add_argument("--tip", metavar="LINK", help="URDF input: last link, the tool frame")
+    add_links(p)
     p.add_argument("-o", "--output", metavar="DIR",
                    help="output directory (default out/report/<name>)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")

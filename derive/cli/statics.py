@@ -6,7 +6,7 @@ import math
 import sys
 from typing import TYPE_CHECKING
 
-from derive.cli.common import add_recognition, loaded
+from derive.cli.common import add_links, add_recognition, loaded
 from derive.errors import SpecError
 
 if TYPE_CHECKING:
@@ -19,8 +19,7 @@ def _model(args: argparse.Namespace):
 
 def _add_spec(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="robot spec file (robots/<name>.yaml) or a .urdf file")
-    p.add_argument("--base", metavar="LINK", help="URDF input: first link of the chain")
-    p.add_argument("--tip", metavar="LINK", help="URDF input: last link, the tool frame")
+    add_links(p)
     add_recognition(p)
 
 

@@ -24,16 +24,18 @@ from derive.version import VERSION
 
 def render_spec(path: str, options: Options, langs: tuple[str, ...], *,
                 prefix: str | None = None, build: tuple[str, ...] = (), snap="spec",
+                base_link: str | None = None, tip_link: str | None = None,
                 progress: Progress | None = None) -> tuple[str, dict[str, str]]:
     """(name, {filename: text}) for one spec; raises NoProvider for kinds without one.
 
     ``prefix`` replaces the spec's name as the C symbol prefix, Python module name and folder
     name; ``build`` adds build-system files (:data:`derive.codegen.options.BUILDS`);
-    ``snap``: URDF recognition, as for :func:`derive.spec.load.load_spec`; ``progress`` (the
-    command's) reports this spec's long stages."""
+    ``snap``, ``base_link``, ``tip_link``: URDF recognition and the chain of a ``.urdf`` file,
+    as for :func:`derive.spec.load.load_spec`; ``progress`` (the command's) reports this
+    spec's long stages."""
     from derive.spec.load import load_spec
     from derive.spec.serial import c_prefix_problem
-    spec = load_spec(path, snap=snap)
+    spec = load_spec(path, base_link=base_link, tip_link=tip_link, snap=snap)
     if prefix is not None:
         problem = c_prefix_problem(prefix)
         if problem:

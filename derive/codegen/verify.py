@@ -332,11 +332,13 @@ class Prepared:
 
 
 def prepare(path: str, *, template_dirs=(), extra_functions=(), snap="spec",
+            base_link: str | None = None, tip_link: str | None = None,
             trig: str = "libm", progress: Progress | None = None) -> Prepared:
     """Every build's files in memory, emitted with ``--trig trig``; ``progress`` (the
-    command's) reports long stages."""
+    command's) reports long stages. ``snap``, ``base_link``, ``tip_link``: as for
+    :func:`derive.spec.load.load_spec`."""
     from derive.spec.load import load_spec
-    spec = load_spec(path, snap=snap)
+    spec = load_spec(path, base_link=base_link, tip_link=tip_link, snap=snap)
     prog = (progress or Progress.quiet()).for_spec(spec.name)
     try:
         with budget.stage("deriving the functions to emit"), \
@@ -428,13 +430,16 @@ def on_disk(prep: Prepared, folder: pathlib.Path) -> tuple[Prepared, str]:
 def verify_spec(path: str, *, configs: int = 8, seed: int = 0,
                 compilers: list[str] | None = None, opt: str = "-O2", template_dirs=(),
                 extra_functions=(), extra_oracles=(), directory: str | None = None,
-                snap="spec", trig: str = "libm", progress: Progress | None = None) -> Report:
+                snap="spec", base_link: str | None = None, tip_link: str | None = None,
+                trig: str = "libm", progress: Progress | None = None) -> Report:
     """Generate, compile, load and compare; the report's ``ok`` is False on any failure.
     With ``directory``, the files already generated there are compiled and checked instead
-    of freshly generated ones (:func:`on_disk`). ``snap``: URDF recognition, as for
-    :func:`derive.spec.load.load_spec`; ``trig``: the ``--trig`` of the C builds."""
+    of freshly generated ones (:func:`on_disk`). ``snap``, ``base_link``, ``tip_link``: URDF
+    recognition and the chain of a ``.urdf`` file, as for :func:`derive.spec.load.load_spec`;
+    ``trig``: the ``--trig`` of the C builds."""
     prep = prepare(path, template_dirs=template_dirs, extra_functions=extra_functions,
-                   snap=snap, trig=trig, progress=progress)
+                   snap=snap, base_link=base_link, tip_link=tip_link, trig=trig,
+                   progress=progress)
     note = None
     if directory is not None:
         prep, note = on_disk(prep, pathlib.Path(directory))

@@ -50,7 +50,7 @@ def build_report(spec_path: str, *, stream: TextIO | None = None, progress: bool
     factors = [(c.factor.expr, c.label) for c in conditions]
     sections.append(figure_section(model, task, prog, factors))
     verification, emitted_ops, verified = verification_section(
-        spec_path, prog, run=verify, urdf_links=base_link is not None or tip_link is not None)
+        spec_path, prog, run=verify, base_link=base_link, tip_link=tip_link, snap=snap)
     sections.append(verification)
     _typeset(sections, prog)
     with prog.step("operation counts"):

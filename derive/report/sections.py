@@ -405,24 +405,22 @@ VERIFY_CONFIGS = 8
 
 
 def verification_section(spec_path: str, progress: Progress, *, run: bool = True,
-                         urdf_links: bool = False) -> tuple[Section, list[tuple], bool]:
+                         base_link: str | None = None, tip_link: str | None = None,
+                         snap="spec") -> tuple[Section, list[tuple], bool]:
     """``derive verify`` on this spec: every emitted function compiled (gcc and clang; double,
     float, runtime parameters), run and compared with its references. Returns the section,
     the op counts of the emitted expression functions (name, ops summary) and whether every
-    check passed (True when verification was not run)."""
+    check passed (True when verification was not run). ``base_link``, ``tip_link``, ``snap``:
+    the chain of a ``.urdf`` file and its recognition, as the report loaded it."""
     from derive.codegen import verify
     from derive.codegen.build import NoProvider
     from derive.codegen.straightline import lower
     from derive.codegen.unit import ExprFunction
     from derive.errors import SpecError
     s = Section("Verification of the emitted code")
-    if urdf_links:
-        s.blocks.append(Text("Not run: derive verify takes a spec file; a .urdf chain chosen "
-                             "with --base/--tip needs a spec of kind urdf naming its links."))
-        return s, [], True
     try:
         with progress.step("generating code"):
-            prep = verify.prepare(spec_path)
+            prep = verify.prepare(spec_path, base_link=base_link, tip_link=tip_link, snap=snap)
     except NoProvider as exc:
         s.blocks.append(Text(f"Not run: {exc.message}."))
         return s, [], True
