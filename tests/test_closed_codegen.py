@@ -53,7 +53,9 @@ def test_generated_closed_chain_code_is_fresh_and_verifies(path):
                               "defined"} or \
             m.group(1).startswith(name + "_")
     assert "malloc" not in source and "pow(" not in source
-    report = verify.run_checks(prep, configs=3)
+    # verify's default 8 draws: the numpy Newton comparison needs a draw whose guess converges
+    # (rps3: 4 of the 8 do; none of the first 3 since the _tol twins changed the draws)
+    report = verify.run_checks(prep, configs=8)
     assert report.ok, "\n" + report.table()
     checks = {(s.function, s.check) for s in report.scores}
     for fn, words in (("K", "central differences of the compiled constraints"),
