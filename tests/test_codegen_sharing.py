@@ -13,7 +13,6 @@ from derive.codegen import sharing
 from derive.codegen.build import build_unit
 from derive.codegen.dag import Dag
 from derive.codegen.opcount import count_ops
-from derive.codegen.options import Options
 from derive.codegen.straightline import TrigTable, fold_numbers
 from derive.codegen.unit import ExprFunction
 from derive.spec.load import load_spec

@@ -27,9 +27,13 @@ import math
 from dataclasses import dataclass
 from functools import reduce
 from itertools import product
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
+
+if TYPE_CHECKING:
+    from derive.spec.tolerance import Tolerance
 
 SPEC_SNAP = "spec"       # load_spec's snap: as the spec says (else the default tolerances)
 MAX_AXIS_INTEGER = 12    # largest integer component of a recognised axis direction

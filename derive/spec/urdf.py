@@ -430,7 +430,7 @@ def _recognised_joint(j: RobotJoint, tol: Tolerance, snaps: list[Snap]) -> tuple
     xyz, rpy = list(j.origin.xyz), list(j.origin.rpy)
     if j.origin_text is not None:
         line, xyz_text, rpy_text = j.origin_text
-        for values, texts, names, field, recognise, limit, unit in (
+        for values, texts, names, attribute, recognise, limit, unit in (
                 (xyz, xyz_text, "xyz", "xyz", exact_length, tol.length, "m"),
                 (rpy, rpy_text, ("roll", "pitch", "yaw"), "rpy", exact_angle, tol.angle, "rad")):
             for i, (value, text) in enumerate(zip(values, texts.split())):
@@ -440,7 +440,7 @@ def _recognised_joint(j: RobotJoint, tol: Tolerance, snaps: list[Snap]) -> tuple
                 if used is None:
                     continue
                 values[i] = used
-                snaps.append(Snap(line, f"{where} <origin> {field} {names[i]}", text, used,
+                snaps.append(Snap(line, f"{where} <origin> {attribute} {names[i]}", text, used,
                                   abs(float(value) - float(used)), unit))
     axis = j.axis
     if j.axis_text is not None and any(isinstance(c, sp.Float) for c in axis):

@@ -279,7 +279,7 @@ static const double solve_passive_tol_status_3[1] = {
 static const double theta_4[3] = {0.523599, 0.523599, 0.523599};
 static const double phi_4[3] = {0.0, 0.0, -0.10000003886751226};
 static const double tol_4[1] = {2e-06};
-/* gain singularity factor 1 of det K* (in theta1, theta2, theta3, x, y, z) = 0 at theta = (0.523599, 0.523599, 0.523599), phi = (0.0, -0.0, -0.10000003886751226) */
+/* gain singularity factor 1 of det K* (in theta1, theta2, theta3, x, y, z) = 0 at theta = (0.523599, 0.523599, 0.523599), phi = (0.0, 0.0, -0.10000003886751226) */
 static const double kstar_rcond_rcond_4[1] = {
     0.0,
 };

@@ -77,16 +77,17 @@ def home(model: ClosedChainModel) -> tuple[list[float], list[float]]:
     values = model.parameter_values()
     args = [*model.theta, *model.phi]
     m = model.m
-    eta = sp.lambdify(args, [sp.sympify(e).xreplace(values) for e in model.eta], "mpmath")
-    kstar = sp.lambdify(args, [sp.sympify(e).xreplace(values) for e in model.Kstar], "mpmath")
+    eta = Program([sp.sympify(e).xreplace(values) for e in model.eta], args)
+    kstar = Program([sp.sympify(e).xreplace(values) for e in model.Kstar], args)
     theta = [float(x) for x in theta0]
     with mpmath.workdps(DPS):
         th = [mpmath.mpf(x) for x in theta]
 
         def rows(p):
-            flat = kstar(*th, *p)
+            flat = kstar.run([*th, *p], precision="mpmath")
             return [flat[r * m:(r + 1) * m] for r in range(m)]
-        phi = polish(lambda p: list(eta(*th, *p)), rows, [mpmath.mpf(float(x)) for x in phi0])
+        phi = polish(lambda p: eta.run([*th, *p], precision="mpmath"), rows,
+                     [mpmath.mpf(float(x)) for x in phi0])
         return theta, [float(x) for x in phi]
 
 
