@@ -75,3 +75,24 @@ def test_generation_never_runs_the_emitted_module(tmp_path):
     files = emit(unit, languages=("c", "python"), template_dirs=(tmp_path,))
     assert 'raise RuntimeError("the emitted module ran")' in files["planar2r.py"]
     assert "static const double twist_V_0[6]" in files["test_planar2r.c"]
+
+
+def test_template_environment_is_reused_and_its_bytecode_cache_optional(tmp_path):
+    """One environment per process and template directories; a template whose file changes
+    is compiled again, and an unwritable bytecode cache only costs the compile."""
+    from derive.codegen import emit
+    (tmp_path / "c").mkdir()
+    page = tmp_path / "c" / "page.jinja"
+    page.write_text("one {{ x }}\n")
+    env = emit.environment((tmp_path,))
+    assert emit.environment((tmp_path,)) is env
+    assert emit.environment() is not env
+    assert env.get_template("c/page.jinja").render(x=1) == "one 1\n"
+    page.write_text("two {{ x }}\n")
+    import os
+    os.utime(page, (1, 1))                 # a different mtime whatever the clock's grain
+    assert env.get_template("c/page.jinja").render(x=2) == "two 2\n"
+    fresh = emit._new_environment((str(tmp_path),))
+    if fresh.bytecode_cache is not None:
+        fresh.bytecode_cache.directory = str(tmp_path / "missing" / "dir")
+    assert fresh.get_template("c/page.jinja").render(x=3) == "two 3\n"

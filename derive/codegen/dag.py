@@ -47,6 +47,7 @@ class Dag:
         self.kind: list[str] = []
         self.data: list = []
         self.kids: list[tuple[int, ...]] = []     # children, by node
+        self.branches: list[tuple[int, ...]] = []  # children that are not leaves, by node
         self.ops: list[int] = []                  # own_cost, by node
         self._ids: dict[tuple, int] = {}
         self._from: dict[sp.Expr, Signed] = {}
@@ -70,7 +71,9 @@ class Dag:
             self._ids[k] = n
             self.kind.append(kind)
             self.data.append(data)
-            self.kids.append(self._children(kind, data))
+            kids = self._children(kind, data)
+            self.kids.append(kids)
+            self.branches.append(tuple(c for c in kids if self.kind[c] not in ("sym", "num")))
             self.ops.append(self._own_cost(kind, data))
         return n
 
@@ -216,6 +219,23 @@ class Dag:
         if len(out) == 1 and out[0][1] == 1:
             return out[0][0], sign
         return self._intern("mul", tuple(out)), sign
+
+    def reduced(self, n: int, i: int, e: int) -> Signed:
+        """The product n with its i-th entry's exponent set to e, of the same sign and
+        between 0 and that exponent (a factor divided out): what :meth:`mul` makes of those
+        entries, built without it. The entries stay sorted and no coefficient merges; a
+        square root's exponent only moves towards 0, so ``x**q * sqrt(x)**r`` keeps r in
+        {0, 1}."""
+        entries = self.data[n]
+        if e:
+            out = entries[:i] + ((entries[i][0], e),) + entries[i + 1:]
+        else:
+            out = entries[:i] + entries[i + 1:]
+        if not out:
+            return self.num(1)
+        if len(out) == 1 and out[0][1] == 1:
+            return out[0][0], 1
+        return self._intern("mul", out), 1
 
     def unsigned(self, sn: Signed) -> int:
         n, s = sn

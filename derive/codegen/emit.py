@@ -418,11 +418,61 @@ def _callees_first(views: list[FunctionView]) -> list[FunctionView]:
     return done
 
 
+# the options every template is compiled with (they are part of the compiled code's cache key)
+_ENV_OPTIONS = {"keep_trailing_newline": True, "trim_blocks": True, "lstrip_blocks": True,
+                "autoescape": False}
+
+
+class _BytecodeCache(jinja2.FileSystemBytecodeCache):
+    """jinja2's cache of compiled templates in a private directory of the user's (jinja2
+    makes it mode 0700 and refuses one owned by another user): compiling every template
+    costs about 0.2 CPU s per process, loading them compiled about 0.01 s. A template's entry is keyed by its
+    name, file and a checksum of its source; the file names carry jinja2's and Python's
+    versions and the options above, so a stale entry is never used. The cache is only ever
+    an accelerator: when it cannot be read or written, templates are compiled as without it."""
+
+    def load_bytecode(self, bucket: jinja2.bccache.Bucket) -> None:
+        try:
+            super().load_bytecode(bucket)
+        except (OSError, EOFError, ValueError):
+            bucket.reset()
+
+    def dump_bytecode(self, bucket: jinja2.bccache.Bucket) -> None:
+        try:
+            super().dump_bytecode(bucket)
+        except OSError:
+            pass
+
+
+def _bytecode_cache() -> jinja2.BytecodeCache | None:
+    import hashlib
+    import sys
+    tag = hashlib.sha1(repr((jinja2.__version__, sys.version, sorted(_ENV_OPTIONS.items())))
+                       .encode()).hexdigest()[:16]
+    try:
+        return _BytecodeCache(pattern=f"__derive_{tag}_%s.cache")
+    except (OSError, RuntimeError):          # no safe directory for it: compile every time
+        return None
+
+
+_ENVIRONMENTS: dict[tuple[str, ...], jinja2.Environment] = {}
+
+
 def environment(template_dirs: Sequence[pathlib.Path] = ()) -> jinja2.Environment:
-    loader = jinja2.FileSystemLoader([str(p) for p in (*template_dirs, TEMPLATES)])
-    env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
-                             keep_trailing_newline=True, trim_blocks=True,
-                             lstrip_blocks=True, autoescape=False)
+    """The template environment for ``template_dirs`` (searched before ``templates/``), one
+    per process and directories: it keeps the templates it has compiled (a template whose
+    file changes is compiled again), so a run over many specs compiles each once."""
+    dirs = tuple(str(p) for p in (*template_dirs, TEMPLATES))
+    env = _ENVIRONMENTS.get(dirs)
+    if env is None:
+        env = _ENVIRONMENTS[dirs] = _new_environment(dirs)
+    return env
+
+
+def _new_environment(dirs: tuple[str, ...]) -> jinja2.Environment:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(list(dirs)),
+                             undefined=jinja2.StrictUndefined,
+                             bytecode_cache=_bytecode_cache(), **_ENV_OPTIONS)
     env.filters["split_lines"] = lambda text: text.split("\n")
     # text from inputs (paths, link and joint names, docs built from them): inert in a C
     # comment or a Python docstring (derive.codegen.escape)

@@ -53,8 +53,18 @@ def memoised(fn: Callable[..., Roots]) -> Callable[..., Roots]:
 
 
 def rebuilt(dag: Dag, n: int, new: dict[int, Signed]) -> Signed:
-    """Node n built again from its children as rewritten in ``new``."""
-    k, d = dag.kind[n], dag.data[n]
+    """Node n built again from its children as rewritten in ``new``: n itself when no child
+    changed (every node is interned in canonical form), except a negation, which becomes a
+    sign on its edge."""
+    k = dag.kind[n]
+    if k != "neg":
+        for c in dag.kids[n]:
+            m, s = new[c]
+            if m != c or s != 1:
+                break
+        else:
+            return n, 1
+    d = dag.data[n]
     if k == "add":
         return dag.add([(new[c][0], s * new[c][1]) for c, s in d])
     if k == "mul":
@@ -201,8 +211,10 @@ class _Factoring:
         self.looked: list[set[int]] = []      # per _factor call in progress: nodes looked at
 
     def tree_cost(self, roots: Sequence[Signed]) -> int:
-        """Ops of the inline trees under ``roots``; nodes shared before the pass are paid."""
-        ops, kids, shared = self.dag.ops, self.dag.kids, self.shared
+        """Ops of the inline trees under ``roots``; nodes shared before the pass are paid.
+        Leaves cost nothing and have no children, so whether one is shared changes no cost:
+        only the other children are walked and looked at."""
+        ops, branches, shared = self.dag.ops, self.dag.branches, self.shared
         stack = [n for n, _ in roots]
         seen = set(stack)
         looked = self.looked[-1]
@@ -210,9 +222,9 @@ class _Factoring:
         while stack:
             n = stack.pop()
             total += ops[n]
-            ks = kids[n]
+            ks = branches[n]
             if ks:
-                looked.update(ks)        # every child is looked at (shared or not)
+                looked.update(ks)        # every such child is looked at (shared or not)
                 for c in ks:
                     if c not in seen and c not in shared:
                         seen.add(c)
@@ -263,9 +275,7 @@ class _Factoring:
         entries = dag.data[t]
         for i, (c, e) in enumerate(entries):
             if c == node and e * direction > 0:
-                rest = [((x, 1), ex) for x, ex in entries]
-                rest[i] = ((c, 1), e - direction)
-                return dag.mul(rest)
+                return dag.reduced(t, i, e - direction)
         if depth < LOOK_THROUGH:
             for i, (c, e) in enumerate(entries):
                 if e == 1 and dag.kind[c] == "mul":
