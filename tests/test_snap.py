@@ -279,3 +279,33 @@ def test_so101_tip_prints_readable_decimals(capsys):
             mantissa = n.split("e")[0].replace(".", "").lstrip("0")
             assert len(mantissa) <= 15, n
             assert "9999999" not in mantissa and "0000000" not in mantissa, n
+
+
+def test_text_moves_signs_out_of_sums_without_changing_the_value(capsys, rng):
+    """derive/printing/notation.py: ``-(-a*s5 - b*c5)*s234`` prints as ``(a*s5 + b*c5)*s234``.
+    The SO-101 Jacobian printed 24 such double negations before; the rewritten expression
+    is the same function (random points), and JSON keeps derive's form."""
+    import re
+
+    import test_urdf as tu
+    from derive.printing import notation
+    path = tu._path("erd:so_arm_description/urdf/so101.urdf")
+    assert main(["jacobian", path, "--base", "base_link", "--tip", "gripper_frame_link"]) == 0
+    out = capsys.readouterr().out
+    body = out[out.index("column 1"):]
+    assert "0.0079012553862174*c5)*s234" in body
+    assert not re.search(r"-\(-", body), re.search(r".{40}-\(-.{40}", body).group(0)
+    spec = load_urdf(path, "base_link", "gripper_frame_link")
+    model = SerialModel(spec)
+    J = model.J
+    moved = J.applyfunc(notation.signs_outward)
+    assert moved != J                           # something was rewritten
+    diff = evaluator(J - moved, model.q)
+    for _ in range(5):
+        q = rng.uniform(-math.pi, math.pi, len(model.q))
+        assert np.max(np.abs(diff(*q))) < 1e-14
+    x, y, z = sp.symbols("x y z")
+    assert notation.plain(sp.Mul(-1, -x - y, z)) == "-z*(-x - y)"       # JSON: as computed
+    assert notation.text(sp.Mul(-1, -x - y, z), []) == "z*(x + y)"
+    assert notation.text(sp.Mul(-x - y, z), []) == "-z*(x + y)"
+    assert notation.text(sp.Mul(x - y, z), []) == "z*(x - y)"

@@ -10,6 +10,13 @@ number, and the roundoff of adding a file's decimals in binary (0.00017779999999
 0.0001778) does not print; a change below 1e-14 is a hundred times under what counts as
 noise (1e-12 of an entry's scale). Emitted code prints the model's values in full
 (codegen/printers.py).
+
+Text and LaTeX move signs out of sums for people: in a product, a sum factor whose terms are
+all negative, or mostly negative (half, when it prints first) while the product's sign is
+negative, is negated and the
+product's sign flips, so ``-(-a*s5 - b*c5)*s234`` prints as ``(a*s5 + b*c5)*s234`` and no sign
+is added in front of a product that had none over a mixed sum. The value is the same
+expression; JSON keeps the form derive computed (``plain`` reads back to it exactly).
 """
 from __future__ import annotations
 
@@ -115,12 +122,51 @@ class TrigLatexPrinter(LatexPrinter):
         return super()._print_Symbol(expr, style)
 
 
+def _negative_terms(s: sp.Add) -> int:
+    return sum(1 for t in s.args if t.could_extract_minus_sign())
+
+
+def signs_outward(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with signs moved out of sum factors of products (equal as an expression;
+    see the module docstring)."""
+    done: dict[sp.Expr, sp.Expr] = {}
+
+    def walk(e: sp.Expr) -> sp.Expr:
+        if e.is_Atom or not isinstance(e, sp.Expr):
+            return e
+        got = done.get(e)
+        if got is not None:
+            return got
+        args = [walk(a) for a in e.args]
+        if e.is_Mul:
+            negative = e.could_extract_minus_sign()
+            flips = 0
+            for i, a in enumerate(args):
+                if not a.is_Add:
+                    continue
+                minus, n = _negative_terms(a), len(a.args)
+                leads_minus = a.as_ordered_terms()[0].could_extract_minus_sign()
+                if minus == n or (negative and (2 * minus > n or 2 * minus == n and leads_minus)):
+                    args[i] = -a
+                    negative = not negative
+                    flips += 1
+            out = -sp.Mul(*args) if flips % 2 else sp.Mul(*args)
+        elif any(a is not b for a, b in zip(args, e.args)):
+            out = e.func(*args)
+        else:
+            out = e
+        done[e] = out
+        return out
+
+    return walk(expr)
+
+
 def text(expr: sp.Expr, joints: Sequence[sp.Symbol]) -> str:
-    return TrigStrPrinter(joints).doprint(expr)
+    return TrigStrPrinter(joints).doprint(signs_outward(expr))
 
 
 def latex(expr: sp.Expr, joints: Sequence[sp.Symbol]) -> str:
-    return TrigLatexPrinter(joints).doprint(expr)
+    return TrigLatexPrinter(joints).doprint(signs_outward(expr))
 
 
 def plain(expr: sp.Expr) -> str:
