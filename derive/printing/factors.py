@@ -10,14 +10,8 @@ from derive.analysis.singularities.determinant import Determinant
 from derive.printing import notation
 
 
-def text(expr: sp.Expr, q: Sequence[sp.Symbol]) -> str:
-    """Seed notation (s1, c23); decimals without padding zeros."""
-    return notation.TrigStrPrinter(q, {"full_prec": False}).doprint(expr)
-
-
-def plain(expr: sp.Expr) -> str:
-    """A string ``sympy.sympify`` reads back (decimals without padding zeros)."""
-    return notation.DecimalStrPrinter({"order": None, "full_prec": False}).doprint(expr)
+text = notation.text      # seed notation (s1, c23), signs out of sums
+plain = notation.plain    # a string sympy.sympify reads back
 
 
 def _terms_first_positive(expr: sp.Expr) -> list[sp.Expr]:
