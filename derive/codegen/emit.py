@@ -24,7 +24,8 @@ from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
 from derive.codegen.reference import reference_cases
 from derive.codegen.status import CODES, contract_notes
-from derive.codegen.straightline import Program, lower
+from derive.codegen.schedule import schedule
+from derive.codegen.straightline import OutputEntry, Program, lower
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 from derive.printing.progress import Progress
 
@@ -189,7 +190,14 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     libm_pairs = _libm_pairs(prog) if u.trig == "libm" else {}
     second = {c for _, c in libm_pairs.values()}
     body: list[str] = []
-    for a in prog.temps:
+    # stores right after what they read (derive.codegen.schedule), but not past the guard
+    sequence = prog.temps if view.returns_scalar or view.guarded else schedule(
+        prog.temps, prog.outputs, pinned={a.symbol for a in prog.temps
+                                          if isinstance(a.expr, (sp.sin, sp.cos))})
+    for a in sequence:
+        if isinstance(a, OutputEntry):
+            body.append(f"{a.array}[{a.index}] = {printer.doprint(a.expr)};")
+            continue
         if a.symbol in libm_pairs:
             arg, c_sym = libm_pairs[a.symbol]
             body += [f"{s} {a.symbol.name};", f"{s} {c_sym.name};",
@@ -209,9 +217,7 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
         body.append(f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};")
     if view.returns_scalar:
         body.append(f"return {printer.doprint(prog.outputs[0].expr)};")
-    elif not view.guarded:
-        body += [f"{o.array}[{o.index}] = {printer.doprint(o.expr)};" for o in prog.outputs]
-    else:
+    elif view.guarded:
         assert isinstance(view.fn, ExprFunction)
         tol = u.lit(dict(view.fn.guard_tol)[s])
         guard = next(o for o in prog.outputs if o.array == GUARD)

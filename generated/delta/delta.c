@@ -30,13 +30,13 @@ void delta_constraints(const double theta[DELTA_N], const double phi[DELTA_M], d
     double s3;
     double c3;
     DELTA_SINCOS(theta[2], &s3, &c3);
+    const double t3 = 0.4*phi[2];
+    const double t4 = phi[0]*phi[0] + phi[1]*phi[1] + phi[2]*phi[2];
+    eta[0] = -0.18749999999999997 + t4 + 0.06000000000000001*c1 + s1*t3 - phi[0]*(0.30000000000000004 + 0.4*c1);
     const double t0 = 0.2598076211353316*phi[1];
     const double t1 = 0.34641016151377546*phi[1];
     const double t2 = 0.06000000000000001 + 0.2*phi[0];
-    const double t3 = 0.4*phi[2];
-    const double t4 = phi[0]*phi[0] + phi[1]*phi[1] + phi[2]*phi[2];
     const double t5 = 0.1875 - t4 - 0.15000000000000002*phi[0];
-    eta[0] = -0.18749999999999997 + t4 + 0.06000000000000001*c1 + s1*t3 - phi[0]*(0.30000000000000004 + 0.4*c1);
     eta[1] = -t0 - t5 + s2*t3 - c2*(t1 - t2);
     eta[2] = t0 - t5 + c3*(t1 + t2) + s3*t3;
 }
@@ -52,18 +52,18 @@ void delta_K(const double theta[DELTA_N], const double phi[DELTA_M], double K[DE
     double s3;
     double c3;
     DELTA_SINCOS(theta[2], &s3, &c3);
-    const double t0 = 0.34641016151377546*phi[1];
     const double t1 = 0.4*phi[2];
-    const double t2 = 0.06000000000000001 + 0.2*phi[0];
     K[0] = c1*t1 - s1*(0.06000000000000001 - 0.4*phi[0]);
+    const double t0 = 0.34641016151377546*phi[1];
+    const double t2 = 0.06000000000000001 + 0.2*phi[0];
+    K[4] = c2*t1 + s2*(t0 - t2);
+    K[8] = c3*t1 - s3*(t0 + t2);
     K[1] = 0.0;
     K[2] = 0.0;
     K[3] = 0.0;
-    K[4] = c2*t1 + s2*(t0 - t2);
     K[5] = 0.0;
     K[6] = 0.0;
     K[7] = 0.0;
-    K[8] = c3*t1 - s3*(t0 + t2);
 }
 
 void delta_Kstar(const double theta[DELTA_N], const double phi[DELTA_M], double Kstar[DELTA_M*DELTA_M])
@@ -78,18 +78,18 @@ void delta_Kstar(const double theta[DELTA_N], const double phi[DELTA_M], double 
     double c3;
     DELTA_SINCOS(theta[2], &s3, &c3);
     const double t0 = 2.0*phi[0];
-    const double t1 = 2.0*phi[1];
-    const double t2 = 2.0*phi[2];
-    const double t3 = 0.15000000000000002 + t0;
     Kstar[0] = -0.30000000000000004 + t0 - 0.4*c1;
-    Kstar[1] = t1;
+    const double t2 = 2.0*phi[2];
     Kstar[2] = t2 + 0.4*s1;
-    Kstar[3] = t3 + 0.2*c2;
-    Kstar[4] = -0.2598076211353316 + t1 - 0.34641016151377546*c2;
     Kstar[5] = t2 + 0.4*s2;
-    Kstar[6] = t3 + 0.2*c3;
-    Kstar[7] = 0.2598076211353316 + t1 + 0.34641016151377546*c3;
     Kstar[8] = t2 + 0.4*s3;
+    const double t3 = 0.15000000000000002 + t0;
+    Kstar[3] = t3 + 0.2*c2;
+    Kstar[6] = t3 + 0.2*c3;
+    const double t1 = 2.0*phi[1];
+    Kstar[4] = -0.2598076211353316 + t1 - 0.34641016151377546*c2;
+    Kstar[7] = 0.2598076211353316 + t1 + 0.34641016151377546*c3;
+    Kstar[1] = t1;
 }
 
 void delta_jacobian(const double theta[DELTA_N], const double phi[DELTA_M], double J[6*DELTA_N])

@@ -35,9 +35,9 @@ void five_bar_constraints(const double theta[FIVE_BAR_N], const double phi[FIVE_
     FIVE_BAR_SINCOS(phi[1] + theta[1], &s24, &c24);
     const double t0 = c1 - c2;
     const double t1 = c13 - c24;
+    eta[0] = -0.3 + 0.25*t0 + 0.35*t1;
     const double t2 = s1 - s2;
     const double t3 = s13 - s24;
-    eta[0] = -0.3 + 0.25*t0 + 0.35*t1;
     eta[1] = 0.25*t2 + 0.35*t3;
 }
 
@@ -84,8 +84,8 @@ void five_bar_jacobian(const double theta[FIVE_BAR_N], const double phi[FIVE_BAR
     double c13;
     FIVE_BAR_SINCOS(phi[0] + theta[0], &s13, &c13);
     J[0] = -0.25*s1 - 0.35*s13;
-    J[1] = 0.0;
     J[2] = 0.25*c1 + 0.35*c13;
+    J[1] = 0.0;
     J[3] = 0.0;
     J[4] = 0.0;
     J[5] = 0.0;
@@ -103,8 +103,8 @@ void five_bar_jacobian_passive(const double theta[FIVE_BAR_N], const double phi[
     double c13;
     FIVE_BAR_SINCOS(phi[0] + theta[0], &s13, &c13);
     Jp[0] = -0.35*s13;
-    Jp[1] = 0.0;
     Jp[2] = 0.35*c13;
+    Jp[1] = 0.0;
     Jp[3] = 0.0;
     Jp[4] = 0.0;
     Jp[5] = 0.0;

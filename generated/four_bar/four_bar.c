@@ -81,10 +81,10 @@ void four_bar_jacobian_passive(const double theta[FOUR_BAR_N], const double phi[
     double s13;
     double c13;
     FOUR_BAR_SINCOS(phi[1] + theta[0], &s13, &c13);
-    Jp[0] = 0.0;
     Jp[1] = -s13;
-    Jp[2] = 0.0;
     Jp[3] = c13;
+    Jp[0] = 0.0;
+    Jp[2] = 0.0;
     Jp[4] = 0.0;
     Jp[5] = 0.0;
     Jp[6] = 0.0;

@@ -38,16 +38,16 @@ void planar_3rrr_constraints(const double theta[PLANAR_3RRR_N], const double phi
     const double t2 = s6*phi[0];
     const double t3 = c1*s6 - c6*s1;
     const double t4 = 1.2*phi[0];
+    const double t12 = 1.0625 + phi[0]*phi[0] + phi[1]*phi[1] - t1;
+    eta[0] = t0 + t12 + 0.3*t3 - 0.5*t2 - c1*t4 - phi[1]*(2.0 + t0 - t1);
     const double t5 = 0.25980762113533157*s6;
-    const double t6 = -t2 + c6*phi[1];
-    const double t7 = c6*phi[0] + s6*phi[1];
     const double t8 = 1.0392304845413263 - 0.25980762113533157*c6;
     const double t9 = t4 + 0.15*s6;
     const double t10 = 0.6 + 1.2*phi[1] - 0.15*c6;
+    const double t7 = c6*phi[0] + s6*phi[1];
     const double t11 = 1.7320508075688772*phi[0] - 0.4330127018922193*t7;
-    const double t12 = 1.0625 + phi[0]*phi[0] + phi[1]*phi[1] - t1;
+    const double t6 = -t2 + c6*phi[1];
     const double t13 = t12 + phi[1] - 0.25*t6;
-    eta[0] = t0 + t12 + 0.3*t3 - 0.5*t2 - c1*t4 - phi[1]*(2.0 + t0 - t1);
     eta[1] = t11 + t13 + s2*(t5 - t10) - c2*(t8 + t9);
     eta[2] = t13 - t11 + c3*(t8 - t9) - s3*(t10 + t5);
 }
@@ -68,19 +68,19 @@ void planar_3rrr_K(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3R
     PLANAR_3RRR_SINCOS(phi[2], &s6, &c6);
     const double t0 = 1.2*phi[1];
     const double t1 = 1.2*phi[0];
+    K[0] = c1*(1.2 - t0 - 0.3*c6) + s1*(t1 - 0.3*s6);
     const double t2 = 0.25980762113533157*s6;
     const double t3 = 1.0392304845413263 - 0.25980762113533157*c6;
     const double t4 = t1 + 0.15*s6;
     const double t5 = -0.6 - t0 + 0.15*c6;
-    K[0] = c1*(1.2 - t0 - 0.3*c6) + s1*(t1 - 0.3*s6);
+    K[4] = c2*(t2 + t5) + s2*(t3 + t4);
+    K[8] = -c3*(t2 - t5) - s3*(t3 - t4);
     K[1] = 0.0;
     K[2] = 0.0;
     K[3] = 0.0;
-    K[4] = c2*(t2 + t5) + s2*(t3 + t4);
     K[5] = 0.0;
     K[6] = 0.0;
     K[7] = 0.0;
-    K[8] = -c3*(t2 - t5) - s3*(t3 - t4);
 }
 
 void planar_3rrr_Kstar(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double Kstar[PLANAR_3RRR_M*PLANAR_3RRR_M])
@@ -97,33 +97,33 @@ void planar_3rrr_Kstar(const double theta[PLANAR_3RRR_N], const double phi[PLANA
     double s6;
     double c6;
     PLANAR_3RRR_SINCOS(phi[2], &s6, &c6);
-    const double t0 = 2.0*phi[0];
     const double t1 = 0.5*s6;
-    const double t2 = 2.0*phi[1];
     const double t3 = 0.5*c6;
-    const double t4 = 0.25*s6;
-    const double t5 = 0.4330127018922193*c6;
-    const double t6 = 0.25*c6;
-    const double t7 = 0.4330127018922193*s6;
     const double t8 = c1*c6 + s1*s6;
+    Kstar[2] = t1 + 0.3*t8 - t1*phi[1] - t3*phi[0];
+    const double t2 = 2.0*phi[1];
+    Kstar[1] = -2.0 + t2 + t3 - 1.2*s1;
+    const double t0 = 2.0*phi[0];
+    Kstar[0] = t0 - t1 - 1.2*c1;
+    const double t7 = 0.4330127018922193*s6;
+    const double t6 = 0.25*c6;
+    const double t15 = -1.0 + t6 - t2;
+    Kstar[4] = -t15 - t7 - 1.2*s2;
+    Kstar[7] = t7 - t15 - 1.2*s3;
     const double t9 = 0.15*c6;
     const double t10 = 0.25980762113533157*s6;
     const double t11 = 0.25980762113533157*c6;
     const double t12 = 0.15*s6;
+    const double t5 = 0.4330127018922193*c6;
+    const double t16 = t7*phi[0] - t5*phi[1];
+    const double t4 = 0.25*s6;
+    const double t17 = t1 + t4*phi[1] + t6*phi[0];
+    Kstar[5] = t16 + t17 + s2*(t11 - t12) - c2*(t10 + t9);
+    Kstar[8] = t17 - t16 - c3*(t9 - t10) - s3*(t11 + t12);
     const double t13 = t0 + t4;
     const double t14 = 1.7320508075688772 - t5;
-    const double t15 = -1.0 + t6 - t2;
-    const double t16 = t7*phi[0] - t5*phi[1];
-    const double t17 = t1 + t4*phi[1] + t6*phi[0];
-    Kstar[0] = t0 - t1 - 1.2*c1;
-    Kstar[1] = -2.0 + t2 + t3 - 1.2*s1;
-    Kstar[2] = t1 + 0.3*t8 - t1*phi[1] - t3*phi[0];
     Kstar[3] = t13 + t14 - 1.2*c2;
-    Kstar[4] = -t15 - t7 - 1.2*s2;
-    Kstar[5] = t16 + t17 + s2*(t11 - t12) - c2*(t10 + t9);
     Kstar[6] = t13 - t14 - 1.2*c3;
-    Kstar[7] = t7 - t15 - 1.2*s3;
-    Kstar[8] = t17 - t16 - c3*(t9 - t10) - s3*(t11 + t12);
 }
 
 void planar_3rrr_jacobian(const double theta[PLANAR_3RRR_N], const double phi[PLANAR_3RRR_M], double J[6*PLANAR_3RRR_N])
@@ -189,10 +189,10 @@ void planar_3rrr_output_rotation(const double theta[PLANAR_3RRR_N], const double
     double c6;
     PLANAR_3RRR_SINCOS(phi[2], &s6, &c6);
     R[0] = c6;
-    R[1] = -s6;
-    R[2] = 0.0;
-    R[3] = s6;
     R[4] = c6;
+    R[1] = -s6;
+    R[3] = s6;
+    R[2] = 0.0;
     R[5] = 0.0;
     R[6] = 0.0;
     R[7] = 0.0;

@@ -30,16 +30,10 @@ void scara_fk(const double q[SCARA_N], double T[16])
     double s12;
     double c12;
     SCARA_SINCOS(q[0] + q[1], &s12, &c12);
-    const double t0 = c12*c4 + s12*s4;
-    const double t1 = c4*s12 - c12*s4;
-    T[0] = t0;
-    T[1] = t1;
-    T[2] = 0.0;
     T[3] = 0.35*c1 + 0.3*c12;
-    T[4] = t1;
-    T[5] = -t0;
-    T[6] = 0.0;
     T[7] = 0.35*s1 + 0.3*s12;
+    T[2] = 0.0;
+    T[6] = 0.0;
     T[8] = 0.0;
     T[9] = 0.0;
     T[10] = -1.0;
@@ -48,6 +42,12 @@ void scara_fk(const double q[SCARA_N], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+    const double t0 = c12*c4 + s12*s4;
+    T[0] = t0;
+    const double t1 = c4*s12 - c12*s4;
+    T[1] = t1;
+    T[4] = t1;
+    T[5] = -t0;
 }
 
 void scara_jacobian(const double q[SCARA_N], double J[6*SCARA_N])
@@ -59,13 +59,13 @@ void scara_jacobian(const double q[SCARA_N], double J[6*SCARA_N])
     double c12;
     SCARA_SINCOS(q[0] + q[1], &s12, &c12);
     const double t0 = 0.3*s12;
-    const double t1 = 0.3*c12;
     J[0] = -t0 - 0.35*s1;
+    const double t1 = 0.3*c12;
+    J[4] = t1 + 0.35*c1;
     J[1] = -t0;
+    J[5] = t1;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = t1 + 0.35*c1;
-    J[5] = t1;
     J[6] = 0.0;
     J[7] = 0.0;
     J[8] = 0.0;
@@ -97,11 +97,11 @@ void scara_jacobian_tool(const double q[SCARA_N], double J[6*SCARA_N])
     const double t0 = 0.3 + 0.35*c2;
     const double t1 = 0.35*s2;
     J[0] = c4*t1 - s4*t0;
+    J[4] = -c4*t0 - s4*t1;
     J[1] = -0.3*s4;
+    J[5] = -0.3*c4;
     J[2] = 0.0;
     J[3] = 0.0;
-    J[4] = -c4*t0 - s4*t1;
-    J[5] = -0.3*c4;
     J[6] = 0.0;
     J[7] = 0.0;
     J[8] = 0.0;
@@ -423,17 +423,8 @@ void scara_jacobian_dot(const double q[SCARA_N], const double qd[SCARA_N], doubl
     double s12;
     double c12;
     SCARA_SINCOS(q[0] + q[1], &s12, &c12);
-    const double t0 = qd[0] + qd[1];
-    const double t1 = 0.3*t0;
-    const double t2 = c12*t1;
-    const double t3 = s12*t1;
-    const double t4 = 0.35*qd[0];
-    Jd[0] = -t2 - c1*t4;
-    Jd[1] = -t2;
     Jd[2] = 0.0;
     Jd[3] = 0.0;
-    Jd[4] = -t3 - s1*t4;
-    Jd[5] = -t3;
     Jd[6] = 0.0;
     Jd[7] = 0.0;
     Jd[8] = 0.0;
@@ -452,6 +443,15 @@ void scara_jacobian_dot(const double q[SCARA_N], const double qd[SCARA_N], doubl
     Jd[21] = 0.0;
     Jd[22] = 0.0;
     Jd[23] = 0.0;
+    const double t0 = qd[0] + qd[1];
+    const double t1 = 0.3*t0;
+    const double t2 = c12*t1;
+    const double t4 = 0.35*qd[0];
+    Jd[0] = -t2 - c1*t4;
+    const double t3 = s12*t1;
+    Jd[4] = -t3 - s1*t4;
+    Jd[1] = -t2;
+    Jd[5] = -t3;
 }
 
 int scara_rates_inverse(const double q[SCARA_N], const double twist[6], double qdot[SCARA_N])

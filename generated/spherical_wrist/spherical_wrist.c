@@ -30,20 +30,6 @@ void spherical_wrist_fk(const double q[SPHERICAL_WRIST_N], double T[16])
     double s3;
     double c3;
     SPHERICAL_WRIST_SINCOS(q[2], &s3, &c3);
-    const double t0 = s1*s3;
-    const double t1 = c3*s1;
-    const double t2 = c1*s2;
-    const double t3 = c1*s3;
-    const double t4 = c1*c3;
-    const double t5 = s1*s2;
-    T[0] = -t0 + c2*t4;
-    T[1] = -t1 - c2*t3;
-    T[2] = t2;
-    T[3] = 0.1*t2;
-    T[4] = t3 + c2*t1;
-    T[5] = t4 - c2*t0;
-    T[6] = t5;
-    T[7] = 0.1*t5;
     T[8] = -c3*s2;
     T[9] = s2*s3;
     T[10] = c2;
@@ -52,6 +38,20 @@ void spherical_wrist_fk(const double q[SPHERICAL_WRIST_N], double T[16])
     T[13] = 0.0;
     T[14] = 0.0;
     T[15] = 1.0;
+    const double t2 = c1*s2;
+    T[2] = t2;
+    T[3] = 0.1*t2;
+    const double t5 = s1*s2;
+    T[6] = t5;
+    T[7] = 0.1*t5;
+    const double t0 = s1*s3;
+    const double t4 = c1*c3;
+    T[0] = -t0 + c2*t4;
+    const double t1 = c3*s1;
+    const double t3 = c1*s3;
+    T[1] = -t1 - c2*t3;
+    T[4] = t3 + c2*t1;
+    T[5] = t4 - c2*t0;
 }
 
 void spherical_wrist_jacobian(const double q[SPHERICAL_WRIST_N], double J[6*SPHERICAL_WRIST_N])
@@ -62,16 +62,9 @@ void spherical_wrist_jacobian(const double q[SPHERICAL_WRIST_N], double J[6*SPHE
     double s2;
     double c2;
     SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
-    const double t0 = 0.1*s2;
-    const double t1 = 0.1*c2;
-    J[0] = -s1*t0;
-    J[1] = c1*t1;
     J[2] = 0.0;
-    J[3] = c1*t0;
-    J[4] = s1*t1;
     J[5] = 0.0;
     J[6] = 0.0;
-    J[7] = -t0;
     J[8] = 0.0;
     J[9] = 0.0;
     J[10] = -s1;
@@ -79,9 +72,16 @@ void spherical_wrist_jacobian(const double q[SPHERICAL_WRIST_N], double J[6*SPHE
     J[12] = 0.0;
     J[13] = c1;
     J[14] = s1*s2;
+    const double t0 = 0.1*s2;
+    J[0] = -s1*t0;
+    const double t1 = 0.1*c2;
+    J[4] = s1*t1;
+    J[1] = c1*t1;
+    J[3] = c1*t0;
+    J[7] = -t0;
+    J[17] = c2;
     J[15] = 1.0;
     J[16] = 0.0;
-    J[17] = c2;
 }
 
 void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6*SPHERICAL_WRIST_N])
@@ -92,13 +92,8 @@ void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6
     double s3;
     double c3;
     SPHERICAL_WRIST_SINCOS(q[2], &s3, &c3);
-    const double t0 = 0.1*c3;
-    const double t1 = 0.1*s3;
-    J[0] = s2*t1;
-    J[1] = t0;
+    J[15] = c2;
     J[2] = 0.0;
-    J[3] = s2*t0;
-    J[4] = -t1;
     J[5] = 0.0;
     J[6] = 0.0;
     J[7] = 0.0;
@@ -107,9 +102,14 @@ void spherical_wrist_jacobian_tool(const double q[SPHERICAL_WRIST_N], double J[6
     J[10] = s3;
     J[11] = 0.0;
     J[12] = s2*s3;
+    const double t1 = 0.1*s3;
+    J[0] = s2*t1;
+    J[4] = -t1;
+    const double t0 = 0.1*c3;
+    J[3] = s2*t0;
+    J[1] = t0;
     J[13] = c3;
     J[14] = 0.0;
-    J[15] = c2;
     J[16] = 0.0;
     J[17] = 1.0;
 }
@@ -258,17 +258,17 @@ void spherical_wrist_jacobian_dot_qdot(const double q[SPHERICAL_WRIST_N], const 
     double c2;
     SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
     const double t0 = qd[1]*qd[1];
-    const double t1 = qd[1]*(qd[0] - c2*qd[2]);
-    const double t2 = qd[2]*s2;
-    const double t3 = qd[0]*t2;
+    Jdqd[2] = -0.1*c2*t0;
     const double t4 = 0.1*s2*(t0 + qd[0]*qd[0]);
     const double t5 = 0.2*c2*qd[0]*qd[1];
     Jdqd[0] = -c1*t4 - s1*t5;
     Jdqd[1] = c1*t5 - s1*t4;
-    Jdqd[2] = -0.1*c2*t0;
+    const double t2 = qd[2]*s2;
+    Jdqd[5] = -qd[1]*t2;
+    const double t1 = qd[1]*(qd[0] - c2*qd[2]);
+    const double t3 = qd[0]*t2;
     Jdqd[3] = -c1*t1 - s1*t3;
     Jdqd[4] = c1*t3 - s1*t1;
-    Jdqd[5] = -qd[1]*t2;
 }
 
 double spherical_wrist_det_jacobian(const double q[SPHERICAL_WRIST_N])
@@ -297,11 +297,11 @@ void spherical_wrist_joint_torques(const double q[SPHERICAL_WRIST_N], const doub
     double s2;
     double c2;
     SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
+    tau[2] = c2*wrench[5] + s2*(c1*wrench[3] + wrench[4]*s1);
     const double t0 = 0.1*s2;
     const double t1 = 0.1*c2;
-    tau[0] = wrench[5] + t0*(c1*wrench[1] - wrench[0]*s1);
     tau[1] = c1*(wrench[4] + wrench[0]*t1) - wrench[2]*t0 - s1*(wrench[3] - wrench[1]*t1);
-    tau[2] = c2*wrench[5] + s2*(c1*wrench[3] + wrench[4]*s1);
+    tau[0] = wrench[5] + t0*(c1*wrench[1] - wrench[0]*s1);
 }
 
 void spherical_wrist_velocity_ellipsoid_linear(const double q[SPHERICAL_WRIST_N], double axes[3], double directions[9])
@@ -490,31 +490,31 @@ void spherical_wrist_jacobian_dot(const double q[SPHERICAL_WRIST_N], const doubl
     double s2;
     double c2;
     SPHERICAL_WRIST_SINCOS(q[1], &s2, &c2);
-    const double t0 = c1*qd[0];
-    const double t1 = qd[0]*s1;
-    const double t2 = qd[1]*s2;
-    const double t3 = c2*qd[1];
-    const double t4 = c1*t3 - s2*t1;
-    const double t5 = s1*t3 + s2*t0;
-    const double t6 = c1*t2 + c2*t1;
-    const double t7 = c2*t0 - s1*t2;
-    Jd[0] = -0.1*t5;
-    Jd[1] = -0.1*t6;
     Jd[2] = 0.0;
-    Jd[3] = 0.1*t4;
-    Jd[4] = 0.1*t7;
     Jd[5] = 0.0;
     Jd[6] = 0.0;
-    Jd[7] = -0.1*t3;
     Jd[8] = 0.0;
     Jd[9] = 0.0;
-    Jd[10] = -t0;
-    Jd[11] = t4;
     Jd[12] = 0.0;
-    Jd[13] = -t1;
-    Jd[14] = t5;
     Jd[15] = 0.0;
     Jd[16] = 0.0;
+    const double t3 = c2*qd[1];
+    Jd[7] = -0.1*t3;
+    const double t0 = c1*qd[0];
+    Jd[10] = -t0;
+    const double t2 = qd[1]*s2;
+    const double t7 = c2*t0 - s1*t2;
+    Jd[4] = 0.1*t7;
+    const double t1 = qd[0]*s1;
+    const double t6 = c1*t2 + c2*t1;
+    Jd[1] = -0.1*t6;
+    const double t5 = s1*t3 + s2*t0;
+    Jd[0] = -0.1*t5;
+    const double t4 = c1*t3 - s2*t1;
+    Jd[3] = 0.1*t4;
+    Jd[11] = t4;
+    Jd[13] = -t1;
+    Jd[14] = t5;
     Jd[17] = -t2;
 }
 
