@@ -48,6 +48,7 @@ class Dag:
         self.data: list = []
         self.kids: list[tuple[int, ...]] = []     # children, by node
         self.branches: list[tuple[int, ...]] = []  # children that are not leaves, by node
+        self._leaf: list[bool] = []               # sym or num, by node
         self.ops: list[int] = []                  # own_cost, by node
         self._ids: dict[tuple, int] = {}
         self._from: dict[sp.Expr, Signed] = {}
@@ -73,7 +74,9 @@ class Dag:
             self.data.append(data)
             kids = self._children(kind, data)
             self.kids.append(kids)
-            self.branches.append(tuple(c for c in kids if self.kind[c] not in ("sym", "num")))
+            leaf = self._leaf
+            self.branches.append(tuple([c for c in kids if not leaf[c]]))
+            leaf.append(kind in ("sym", "num"))
             self.ops.append(self._own_cost(kind, data))
         return n
 
@@ -159,7 +162,11 @@ class Dag:
     def _cancel_through(self, terms: list[Signed]) -> list[Signed]:
         """A sum term that is itself a sum is opened when its terms cancel enough of their
         siblings to save operations: (q3 + t0) - t0 is q3."""
-        if not any(self.kind[n] == "add" for n, _ in terms):
+        kind = self.kind
+        for n, _ in terms:
+            if kind[n] == "add":
+                break
+        else:
             return terms
         for i, (n, s) in enumerate(terms):
             if self.kind[n] != "add":
@@ -313,7 +320,7 @@ class Dag:
     @staticmethod
     def _children(k: str, d) -> tuple[int, ...]:
         if k in ("add", "mul"):
-            return tuple(c for c, _ in d)
+            return tuple([c for c, _ in d])
         if k in ("sqrt", "neg"):
             return (d,)
         if k == "fn":
