@@ -6,8 +6,11 @@ The emitted function (``templates/c/sincos.jinja``) computes sin and cos of one 
    into parts whose leading ones have so few significant bits that ``k * part`` is exact for
    every ``|k| <= K_MAX``, so ``x - k*P1`` (and the next parts) lose nothing; ``|r| <=
    R_MAX``;
-2. minimax polynomials on ``|r| <= R_MAX``, in ``z = r*r``:
-   ``sin r = r + r*z*S(z)`` and ``cos r = 1 - z/2 + z*z*C(z)``;
+2. a minimax polynomial on ``|r| <= R_MAX``, in ``z = r*r``: ``sin r = r + r*z*S(z)``;
+   in float also ``cos r = 1 - z/2 + z*z*C(z)``, in double ``cos r = sqrt(1 - sin^2 r)``
+   instead (cos r >= 0.70 there, so the root is well conditioned: one multiply, one
+   subtraction and one square root in place of 17 operations, within the same 2 ulp; in
+   float the Cortex-M4F's 14-cycle ``vsqrt.f32`` would cost more than the 3-term C);
 3. the quadrant ``k mod 4`` swaps and negates the pair.
 
 Outside ``|x| <= X_MAX`` (and for NaN) it calls libm's sin and cos.
@@ -26,8 +29,8 @@ X_MAX = 1.0e4            # valid input range |x| <= X_MAX, beyond it libm
 R_MAX = 0.787            # |r| after reduction (pi/4 = 0.7854, plus rounding of k in float)
 PRECISION = {"double": 53, "float": 24}
 # coefficients per format: terms of S and of C, the fewest whose rounded minimax error
-# leaves room for the evaluation's roundings within ERROR_ULP
-TERMS = {"double": (6, 6), "float": (3, 3)}
+# leaves room for the evaluation's roundings within ERROR_ULP; no C: cos r = sqrt(1 - sin^2 r)
+TERMS = {"double": (6, 0), "float": (3, 3)}
 SPLIT_PARTS = {"double": 3, "float": 4}
 ERROR_ULP = 2.0          # the bound the header states; the tests measure below it
 
@@ -40,9 +43,9 @@ class Constants:
     two_over_pi: str
     split: tuple[str, ...]          # pi/2 = sum(split) to within 2^-(p*parts) or so
     sin: tuple[str, ...]            # S(z) = sin[0] + sin[1]*z + ...
-    cos: tuple[str, ...]            # C(z) = cos[0] + cos[1]*z + ...
+    cos: tuple[str, ...]            # C(z) = cos[0] + cos[1]*z + ...; () for sqrt(1 - sin^2)
     sin_error: float                # max relative error of the rounded polynomial on |r| <= R_MAX
-    cos_error: float
+    cos_error: float                # the same for C (0.0 without C)
 
 
 # -- derivation (mpmath) ---------------------------------------------------------------------
@@ -193,14 +196,15 @@ def derive_constants(scalar: str) -> Constants:
         hi = mp.mpf(R_MAX) ** 2
         n_sin, n_cos = TERMS[scalar]
         s = [_round(c, scalar) for c in _remez(_sin_target, _sin_weight, mp.mpf(0), hi, n_sin)]
-        c = [_round(x, scalar) for x in _remez(_cos_target, _cos_weight, mp.mpf(0), hi, n_cos)]
+        c = [_round(x, scalar) for x in _remez(_cos_target, _cos_weight, mp.mpf(0), hi, n_cos)
+             ] if n_cos else []
         split = _split(scalar, SPLIT_PARTS[scalar])
         return Constants(
             two_over_pi=_text(_round(2 / mp.pi, scalar), scalar),
             split=tuple(_text(v, scalar) for v in split),
             sin=tuple(_text(v, scalar) for v in s), cos=tuple(_text(v, scalar) for v in c),
             sin_error=float(f"{_max_relative_error(s, True):.3g}"),
-            cos_error=float(f"{_max_relative_error(c, False):.3g}"))
+            cos_error=float(f"{_max_relative_error(c, False):.3g}") if c else 0.0)
 
 
 # -- the committed constants (python -m derive.codegen.trig_poly prints them) ----------------
@@ -220,15 +224,8 @@ CONSTANTS: dict[str, Constants] = {
             '-2.50507366194052e-08',
             '1.589556609656913e-10',
         ),
-        cos=(
-            '0.04166666666666659',
-            '-0.0013888888888872726',
-            '2.4801587288639766e-05',
-            '-2.7557314116564384e-07',
-            '2.0875692119589846e-09',
-            '-1.1358075228093644e-11',
-        ),
-        sin_error=5.23e-18, cos_error=1.72e-18),
+        cos=(),
+        sin_error=5.23e-18, cos_error=0.0),
     'float': Constants(
         two_over_pi='6.3661975e-01',
         split=(
@@ -259,6 +256,9 @@ def constants_source(constants: dict[str, Constants]) -> str:
         lines.append(f"        two_over_pi={c.two_over_pi!r},")
         for name in ("split", "sin", "cos"):
             values = getattr(c, name)
+            if not values:
+                lines.append(f"        {name}=(),")
+                continue
             lines.append(f"        {name}=(")
             lines += [f"            {v!r}," for v in values]
             lines.append("        ),")
