@@ -131,16 +131,25 @@ def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
         floats = True
     x, y, z = v
     if axis == "x":
-        out = (x, c * y - s * z, s * y + c * z)
+        out = (x, _times(c, y) - _times(s, z), _times(s, y) + _times(c, z))
     elif axis == "y":
-        out = (c * x + s * z, y, -s * x + c * z)
+        out = (_times(c, x) + _times(s, z), y, -_times(s, x) + _times(c, z))
     else:
-        out = (c * x - s * y, s * x + c * y, z)
+        out = (_times(c, x) - _times(s, y), _times(s, x) + _times(c, y), z)
     if not (floats or any(_computed(e) for e in v)):
         return out
     sizes: dict = {}
     size = max(magnitude(e, sizes) for e in v)
     return tuple(drop_roundoff(e, ROUNDOFF * size, sizes) for e in out)  # type: ignore
+
+
+def _times(k: sp.Expr, e: sp.Expr) -> sp.Expr:
+    """k * e, with an exact zero on either side giving 0 at once: sympy's 0 * e asks whether
+    e is finite (an assumption query through the whole tree, the larger part of building a
+    Jacobian in many frames), and the chain's expressions always are."""
+    if k is sp.S.Zero or e is sp.S.Zero:
+        return sp.S.Zero
+    return k * e
 
 
 ROUNDOFF = 1e-12   # relative size below which a coefficient of a Float product is roundoff
@@ -218,15 +227,17 @@ def neg(v: Vec) -> Vec:
 
 
 def scale(k: sp.Expr, v: Vec) -> Vec:
-    return (k * v[0], k * v[1], k * v[2])
+    return (_times(k, v[0]), _times(k, v[1]), _times(k, v[2]))
 
 
 def cross(u: Vec, v: Vec) -> Vec:
-    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+    t = _times
+    return (t(u[1], v[2]) - t(u[2], v[1]), t(u[2], v[0]) - t(u[0], v[2]),
+            t(u[0], v[1]) - t(u[1], v[0]))
 
 
 def dot(u: Vec, v: Vec) -> sp.Expr:
-    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+    return _times(u[0], v[0]) + _times(u[1], v[1]) + _times(u[2], v[2])
 
 
 Terms = list[tuple["Axis | None", sp.Expr, Vec]]
