@@ -48,7 +48,8 @@ from __future__ import annotations
 
 import random
 from collections.abc import Iterable, Sequence
-from math import lcm
+from functools import lru_cache
+from math import comb, gcd, lcm
 
 import flint
 import sympy as sp
@@ -311,6 +312,44 @@ class TrigRing:
             out[key] = out.get(key, 0) + sp.Rational(coeff)
         return out
 
+    # -- determinants ----------------------------------------------------------------------
+    def det_terms(self, M: sp.Matrix) -> tuple[tuple[sp.Symbol, ...], dict]:
+        """det M for a square matrix of expressions in the ring, as (generators, terms):
+        monomial -> rational, the form :meth:`factor_terms` takes. The entries go into
+        the ring, the determinant is expanded in minors of the leading rows (each computed
+        once, 2^n of them) with FLINT's polynomial arithmetic."""
+        entries = [[self.to_ring(M[i, j]) for j in range(M.cols)] for i in range(M.rows)]
+        gens = self.gens                  # after to_ring: the opaque constants it met
+        K = sp.QQ[gens]
+        ctx = flint.fmpq_mpoly_ctx.get(tuple(f"x{i}" for i in range(len(gens))), "lex")
+
+        def into(e: sp.Expr):
+            p = K.from_sympy(sp.expand(e))
+            return ctx.from_dict({m: flint.fmpq(int(sp.QQ.numer(c)), int(sp.QQ.denom(c)))
+                                  for m, c in p.items()})
+        A = [[into(e) for e in row] for row in entries]
+        n = M.rows
+        minors = {(): ctx.from_dict({(0,) * len(gens): 1})}
+        for k in range(n):               # minors of rows 0..k over every set of k+1 columns
+            row = A[k]
+            nxt = {}
+            for cols, D in minors.items():
+                if D == 0:
+                    continue
+                for j in range(n):
+                    if j in cols or row[j] == 0:
+                        continue
+                    key = tuple(sorted(cols + (j,)))
+                    sign = -1 if (k + key.index(j)) % 2 else 1
+                    term = row[j] * D
+                    nxt[key] = nxt[key] + sign * term if key in nxt else sign * term
+            minors = nxt
+        det = minors.get(tuple(range(n)))
+        if det is None:
+            return gens, {}
+        return gens, {tuple(map(int, m)): sp.QQ(int(c.p), int(c.q))
+                      for m, c in det.to_dict().items() if c}
+
     # -- factoring -------------------------------------------------------------------------
     def factor(self, P: sp.Poly) -> tuple[sp.Rational, list[tuple[sp.Poly, int]]]:
         """P = constant * prod(f^m) modulo s_i^2 + c_i^2 = 1, each f primitive over the
@@ -318,9 +357,22 @@ class TrigRing:
         normal form (degree <= 1 in each s_i)."""
         if P.is_zero:
             return sp.Integer(0), []
-        constant, raw = self._factor_list(P)
+        if P.domain != sp.QQ:
+            P = P.set_domain(sp.QQ)
+        return self.factor_terms(P.gens, P.rep.to_dict())
+
+    def factor_terms(self, gens: tuple[sp.Symbol, ...], terms: dict
+                     ) -> tuple[sp.Rational, list[tuple[sp.Poly, int]]]:
+        """:meth:`factor` of the polynomial with ``terms`` (monomial -> rational) over
+        ``gens``. The work runs on term dicts and FLINT polynomials (:class:`_Sparse`): a
+        sympy Poly in twenty generators is a dense recursive list, and walking it was most
+        of the time. Only the factors returned are sympy Polys."""
+        terms = {m: c for m, c in terms.items() if c}
+        if not terms:
+            return sp.Integer(0), []
+        constant, raw = self._factor_list(_Sparse(gens, terms))
         constant = sp.Rational(constant)
-        forms: list[tuple[sp.Poly, int, bool]] = []  # (factor, multiplicity, half-angle form?)
+        forms: list[tuple[_Sparse, int, bool]] = []  # (factor, multiplicity, half-angle form?)
         for R, m in raw:
             joints = self._trig_joints(R)
             if self._multilinear(R) and len(joints) != 1:
@@ -331,7 +383,7 @@ class TrigRing:
                 # factors do go through, so that (1 - c)(1 + c) becomes s^2.
                 forms.append((R, m, False))
                 continue
-            if R not in self._halves:
+            if R.key not in self._halves:
                 # only the joints where R has degree 2 or more go to half angles: in a joint
                 # of degree 1 a ring factorization leaves the joint to one factor, linear in
                 # (s, c), whose product with the others needs no s^2 + c^2 = 1 in that joint
@@ -339,64 +391,68 @@ class TrigRing:
                 if len(joints) > 1:
                     joints = [i for i in joints if self._degree(R, i) >= 2]
                 H = self._homogenize(R, joints)
-                if H.is_zero:
-                    self._halves[R] = (sp.Integer(0), [])
+                if not H.terms:
+                    self._halves[R.key] = (sp.Integer(0), [])
                 elif self._stays_irreducible(R, H, joints):
-                    self._halves[R] = None
+                    self._halves[R.key] = None
                 else:
-                    self._halves[R] = factor_poly(H)
-            if self._halves[R] is None:
+                    self._halves[R.key] = _factor_sparse(H)
+            if self._halves[R.key] is None:
                 forms.append((R, m, False))
                 continue
-            content, parts = self._halves[R]
+            content, parts = self._halves[R.key]
             if content == 0:
                 return sp.Integer(0), []
             constant *= sp.Rational(content) ** m
             forms += [(F, e * m, True) for F, e in parts]
-        out: dict[sp.Poly, int] = {}
+        out: dict[_Sparse, int] = {}
         for F, m in self._full_angle(forms):
             k, G = _primitive(F)
             constant *= k ** m
             if G.total_degree() == 0:
-                constant *= sp.Rational(G.as_expr()) ** m
+                constant *= sp.Rational(_rational(G.terms[(0,) * len(G.gens)])) ** m
             else:
                 out[G] = out.get(G, 0) + m
-        return constant, sorted(out.items(), key=lambda t: _poly_key(t[0]))
+        return constant, [(G.poly(), m) for G, m in sorted(out.items(),
+                                                             key=lambda t: _SortKey(t[0]))]
 
-    def _factor_list(self, P: sp.Poly) -> tuple[sp.Expr, list[tuple[sp.Poly, int]]]:
-        """P.factor_list(), with the irreducible factors of earlier calls divided out first.
+    def _factor_list(self, P: "_Sparse") -> tuple[sp.Expr, list[tuple["_Sparse", int]]]:
+        """P's factor list, with the irreducible factors of earlier calls divided out first.
 
         The minors of a redundant arm, and the blocks of one determinant, share most of their
         factors (s2, c5, an elbow factor): exact division by a known factor is cheap next to
         multivariate factoring, and what is left to factor is smaller."""
-        found: list[tuple[sp.Poly, int]] = []
-        rest = P
+        found: list[tuple[_Sparse, int]] = []
+        rest = P.flint()
+        degrees = rest.degrees()
         for K in self._known:
-            if K.gens != rest.gens:
+            if K.gens != P.gens:
                 continue
             m = 0
-            while rest.total_degree() >= K.total_degree() and all(
-                    a >= b for a, b in zip(rest.degree_list(), K.degree_list())):
-                quotient, remainder = rest.div(K)
-                if not remainder.is_zero:
+            Kf = K.flint()
+            while rest.total_degree() >= Kf.total_degree() and all(
+                    a >= b for a, b in zip(degrees, Kf.degrees())):
+                quotient, remainder = divmod(rest, Kf)
+                if remainder != 0:
                     break
                 rest, m = quotient, m + 1
+                degrees = rest.degrees()
             if m:
                 found.append((K, m))
-        constant, raw = factor_poly(rest)
+        constant, raw = _factor_sparse(_Sparse.of_flint(P.gens, rest))
         for R, _ in raw:
             if R not in self._known:
                 self._known.append(R)
         return constant, found + raw
 
-    def _multilinear(self, R: sp.Poly) -> bool:
-        pos = {g: k for k, g in enumerate(R.gens)}
+    def _multilinear(self, R: "_Sparse") -> bool:
+        pos = R.pos
         return all(m[pos[self.s[i]]] + m[pos[self.c[i]]] <= 1
-                   for i in self.s if self.s[i] in pos for m in R.monoms())
+                   for i in self.s if self.s[i] in pos for m in R.terms)
 
-    def _trig_joints(self, R: sp.Poly) -> list[int]:
+    def _trig_joints(self, R: "_Sparse") -> list[int]:
         return [i for i in self.s
-                if self.s[i] in R.gens and (R.degree(self.s[i]) > 0 or R.degree(self.c[i]) > 0)]
+                if self.s[i] in R.pos and (R.degree(self.s[i]) > 0 or R.degree(self.c[i]) > 0)]
 
     @property
     def half(self) -> dict[int, tuple[sp.Dummy, sp.Dummy]]:
@@ -405,7 +461,7 @@ class TrigRing:
             self._half = {i: (sp.Dummy(f"u{i + 1}"), sp.Dummy(f"v{i + 1}")) for i in self.s}
         return self._half
 
-    def _stays_irreducible(self, R: sp.Poly, H: sp.Poly, joints: list[int]) -> bool:
+    def _stays_irreducible(self, R: "_Sparse", H: "_Sparse", joints: list[int]) -> bool:
         """True when the half-angle form ``H`` of ``R`` is shown irreducible cheaply, so that
         R (irreducible as a polynomial, degree <= 1 in the sines of ``joints``) is its own
         factorization in the ring: the half-angle factoring would give back exactly R.
@@ -415,18 +471,18 @@ class TrigRing:
         (each of A, B has positive degree in some (u_i, v_i), and while the degree of H in each
         u_i is kept, no v_i divides H and no degree drops), so if the specialization is
         irreducible, H is. Otherwise nothing is decided and H is factored in full."""
-        pos = {g: k for k, g in enumerate(R.gens)}
-        if any(m[pos[self.s[i]]] > 1 for i in joints for m in R.monoms()):
+        pos = R.pos
+        if any(m[pos[self.s[i]]] > 1 for i in joints for m in R.terms):
             return False
-        hpos = {g: k for k, g in enumerate(H.gens)}
+        hpos = H.pos
         t = [hpos[self.half[i][0]] for i in joints]
         skip = set(t) | {hpos[self.half[i][1]] for i in joints}
         rng = random.Random(0)
         value = {k: rng.randrange(2, 2 ** 20) for k in range(len(H.gens)) if k not in skip}
-        special: dict[tuple[int, ...], sp.Rational] = {}
-        for monom, coeff in H.terms():
+        special: dict[tuple[int, ...], object] = {}
+        for monom, coeff in H.terms.items():
             key = tuple(monom[k] for k in t)
-            x = sp.Rational(coeff)
+            x = coeff
             for k, e in enumerate(monom):
                 if e and k in value:
                     x *= value[k] ** e
@@ -435,57 +491,70 @@ class TrigRing:
         if not special:
             return False
         for n, i in enumerate(joints):
-            if max(k[n] for k in special) != _form_degree(H, *self.half[i]):
+            if max(k[n] for k in special) != H.form_degree(*self.half[i]):
                 return False
-        gens = [self.half[i][0] for i in joints]
-        S = sp.Poly.from_dict(special, *gens, domain=sp.QQ)
-        _, parts = factor_poly(S)
+        gens = tuple(self.half[i][0] for i in joints)
+        _, parts = _factor_sparse(_Sparse(gens, special))
         return len(parts) == 1 and parts[0][1] == 1
 
-    def _degree(self, R: sp.Poly, i: int) -> int:
+    def _degree(self, R: "_Sparse", i: int) -> int:
         """The degree of ``R`` in joint i's (s_i, c_i) together."""
-        ks, kc = R.gens.index(self.s[i]), R.gens.index(self.c[i])
-        return max(m[ks] + m[kc] for m in R.monoms())
+        return R.form_degree(self.s[i], self.c[i])
 
-    def _full_angle(self, forms: list[tuple[sp.Poly, int, bool]]) -> list[tuple[sp.Poly, int]]:
+    def _full_angle(self, forms: list[tuple["_Sparse", int, bool]]
+                    ) -> list[tuple["_Sparse", int]]:
         """Half-angle forms back to trig polynomials: u^2 + v^2 (= 1) dropped, odd forms
         multiplied in pairs (u v -> s/2 before u u -> (1 - c)/2), then u, v eliminated."""
-        plain: list[tuple[sp.Poly, int]] = []
-        even: list[sp.Poly] = []
-        odd: list[tuple[sp.Poly, tuple[int, ...]]] = []
-        units = {(u ** 2 + v ** 2) for u, v in self.half.values()}
+        plain: list[tuple[_Sparse, int]] = []
+        even: list[_Sparse] = []
+        odd: list[tuple[_Sparse, tuple[int, ...]]] = []
         joints = sorted(self.half)
         for F, m, form in forms:
             if not form:
                 plain.append((F, m))
                 continue
-            if F.as_expr() in units:
+            if self._is_unit(F):
                 continue
-            parity = tuple(_form_degree(F, *self.half[i]) % 2 for i in joints)
+            parity = tuple(F.form_degree(*self.half[i]) % 2 for i in joints)
             for _ in range(m):
                 (odd.append((F, parity)) if any(parity) else even.append(F))
-        even += _pair(odd, lambda F: len(self._from_half(F).terms()))
-        counted: dict[sp.Poly, int] = {}
+        even += _pair(odd, lambda F: len(self._from_half(F).terms))
+        counted: dict[_Sparse, int] = {}
         for F in even:
             counted[F] = counted.get(F, 0) + 1
         return plain + [(self._from_half(F), m) for F, m in counted.items()]
 
-    def _homogenize(self, R: sp.Poly, joints: list[int]) -> sp.Poly:
+    def _is_unit(self, F: "_Sparse") -> bool:
+        """F is u_i^2 + v_i^2 for some joint i (which is 1)."""
+        if len(F.terms) != 2 or any(c != 1 for c in F.terms.values()):
+            return False
+        pos = F.pos
+        for u, v in self.half.values():
+            if u in pos and v in pos:
+                square = [0] * len(F.gens)
+                square[pos[u]] = 2
+                other = list(square)
+                other[pos[u]], other[pos[v]] = 0, 2
+                if set(F.terms) == {tuple(square), tuple(other)}:
+                    return True
+        return False
+
+    def _homogenize(self, R: "_Sparse", joints: list[int]) -> "_Sparse":
         """R as a form in the half angles of ``joints``: each joint's (s, c) degree made
         uniform with 1 = u^2 + v^2, then s = 2uv, c = v^2 - u^2. Over the ring's generators
         and every u_i, v_i; the s_i, c_i of the other joints stay as they are."""
         gens = self.gens + tuple(g for i in sorted(self.half) for g in self.half[i])
         gpos = {g: k for k, g in enumerate(gens)}
         move = [gpos[g] for g in R.gens]
-        expand: dict[tuple, dict[tuple[int, int], sp.Rational]] = {}
+        rpos = R.pos
         sites = []
         for i in joints:
-            ks, kc = R.gens.index(self.s[i]), R.gens.index(self.c[i])
-            top = max(m[ks] + m[kc] for m in R.monoms())
+            ks, kc = rpos[self.s[i]], rpos[self.c[i]]
+            top = R.form_degree(self.s[i], self.c[i])
             u, v = self.half[i]
             sites.append((ks, kc, top, gpos[u], gpos[v]))
-        out: dict[tuple[int, ...], sp.Rational] = {}
-        for monom, coeff in R.terms():
+        out: dict[tuple[int, ...], object] = {}
+        for monom, coeff in R.terms.items():
             base = [0] * len(gens)
             for k, e in enumerate(monom):
                 base[move[k]] = e
@@ -493,26 +562,20 @@ class TrigRing:
             for ks, kc, top, pu, pv in sites:
                 es, ec = monom[ks], monom[kc]
                 base[move[ks]] = base[move[kc]] = 0
-                key = (es, ec, top)
-                if key not in expand:
-                    expand[key] = _half_expansion(es, ec, top)
-                parts.append((pu, pv, expand[key]))
+                parts.append((pu, pv, _half_expansion(es, ec, top)))
             _accumulate(out, base, coeff, parts)
-        return sp.Poly.from_dict({m: c for m, c in out.items() if c} or {(0,) * len(gens): 0},
-                                 *gens, domain=sp.QQ)
+        return _Sparse(gens, {m: c for m, c in out.items() if c})
 
-    def _from_half(self, F: sp.Poly) -> sp.Poly:
+    def _from_half(self, F: "_Sparse") -> "_Sparse":
         """An even form back in the ring: u^2 -> (1 - c)/2, v^2 -> (1 + c)/2, u v -> s/2."""
         gens = self.gens
-        n = len(gens)
         gpos = {g: k for k, g in enumerate(gens)}
-        fpos = {g: k for k, g in enumerate(F.gens)}
+        fpos = F.pos
         move = [(k, gpos[g]) for k, g in enumerate(F.gens) if g in gpos]
         sites = [(fpos[u], fpos[v], gpos[self.s[i]], gpos[self.c[i]])
                  for i, (u, v) in self.half.items() if u in fpos]
-        expand: dict[tuple[int, int], dict[tuple[int, int], sp.Rational]] = {}
-        out: dict[tuple[int, ...], sp.Rational] = {}
-        for monom, coeff in F.terms():
+        out: dict[tuple[int, ...], object] = {}
+        for monom, coeff in F.terms.items():
             base = [0] * len(gens)
             for k, n in move:
                 base[n] = monom[k]
@@ -521,13 +584,9 @@ class TrigRing:
                 a, b = monom[ku], monom[kv]
                 if a == b == 0:
                     continue
-                if (a, b) not in expand:
-                    expand[(a, b)] = _full_expansion(a, b)
-                parts.append((ps, pc, expand[(a, b)]))
+                parts.append((ps, pc, _full_expansion(a, b)))
             _accumulate(out, base, coeff, parts)
-        return sp.Poly.from_dict({m: c for m, c in out.items() if c} or {(0,) * len(gens): 0},
-                                 *gens, domain=sp.QQ)
-
+        return _Sparse(gens, {m: c for m, c in out.items() if c})
 
 # -- FLINT ---------------------------------------------------------------------------------
 def _context(n: int) -> flint.fmpz_mpoly_ctx:
@@ -582,49 +641,187 @@ def factor_poly(P: sp.Poly) -> tuple[sp.Expr, list[tuple[sp.Poly, int]]]:
     return constant, out
 
 
-def _binomial_terms(a: tuple[int, int, int], b: tuple[int, int, int], n: int
-                    ) -> dict[tuple[int, int], sp.Rational]:
+# -- term dicts ----------------------------------------------------------------------------
+_QQ = sp.QQ
+
+
+def _rational(c) -> sp.Rational:
+    """A QQ domain element (or int) as a sympy Rational."""
+    return sp.Rational(int(_QQ.numer(_QQ.convert(c))), int(_QQ.denom(_QQ.convert(c))))
+
+
+class _Sparse:
+    """A polynomial as a dict monomial -> nonzero QQ coefficient over ``gens``: what the trig
+    ring's factoring works on (a sympy Poly is dense and recursive, so walking its terms
+    costs as much as the arithmetic). Equal polynomials over the same generators are equal
+    (and hash alike); :meth:`poly` is the sympy Poly."""
+
+    __slots__ = ("gens", "terms", "_key", "_pos", "_flint")
+
+    def __init__(self, gens: tuple[sp.Symbol, ...], terms: dict) -> None:
+        self.gens = tuple(gens)
+        self.terms = terms
+        self._key = self._pos = self._flint = None
+
+    @classmethod
+    def of_flint(cls, gens: tuple[sp.Symbol, ...], F) -> "_Sparse":
+        out = cls(gens, {tuple(map(int, m)): _QQ(int(c.p), int(c.q))
+                         for m, c in F.to_dict().items() if c})
+        out._flint = F
+        return out
+
+    @property
+    def key(self) -> tuple:
+        if self._key is None:
+            self._key = (self.gens, frozenset(self.terms.items()))
+        return self._key
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, _Sparse) and self.gens == other.gens and \
+            self.terms == other.terms
+
+    @property
+    def pos(self) -> dict[sp.Symbol, int]:
+        if self._pos is None:
+            self._pos = {g: k for k, g in enumerate(self.gens)}
+        return self._pos
+
+    def degree(self, g: sp.Symbol) -> int:
+        k = self.pos[g]
+        return max((m[k] for m in self.terms), default=0)
+
+    def form_degree(self, a: sp.Symbol, b: sp.Symbol) -> int:
+        """Degree in the two generators together (0 when absent)."""
+        pos = self.pos
+        if a not in pos or b not in pos:
+            return 0
+        i, j = pos[a], pos[b]
+        return max(m[i] + m[j] for m in self.terms)
+
+    def total_degree(self) -> int:
+        return max((sum(m) for m in self.terms), default=0)
+
+    def flint(self):
+        """The same polynomial in FLINT (fmpq_mpoly, lex order of ``gens``)."""
+        if self._flint is None:
+            ctx = flint.fmpq_mpoly_ctx.get(tuple(f"x{i}" for i in range(len(self.gens))),
+                                           "lex")
+            self._flint = ctx.from_dict({m: flint.fmpq(int(_QQ.numer(c)), int(_QQ.denom(c)))
+                                         for m, c in self.terms.items()})
+        return self._flint
+
+    def __mul__(self, other: "_Sparse") -> "_Sparse":
+        assert self.gens == other.gens
+        return _Sparse.of_flint(self.gens, self.flint() * other.flint())
+
+    def poly(self) -> sp.Poly:
+        return sp.Poly.from_dict(self.terms or {(0,) * len(self.gens): 0}, *self.gens,
+                                 domain=sp.QQ)
+
+    def text(self) -> str:
+        return str(self.poly().as_expr())
+
+
+class _SortKey:
+    """The order of factors: total degree, then term count, then printed form (made only
+    to break a tie)."""
+
+    __slots__ = ("F", "head", "_text")
+
+    def __init__(self, F: _Sparse) -> None:
+        self.F, self.head, self._text = F, (F.total_degree(), len(F.terms)), None
+
+    @property
+    def text(self) -> str:
+        if self._text is None:
+            self._text = self.F.text()
+        return self._text
+
+    def __lt__(self, other: "_SortKey") -> bool:
+        if self.head != other.head:
+            return self.head < other.head
+        return self.text < other.text
+
+
+def _factor_sparse(P: _Sparse) -> tuple[sp.Rational, list[tuple[_Sparse, int]]]:
+    """:func:`factor_poly` on a term dict: FLINT's factoring (deterministic and fast) of P
+    over the generators it uses, each factor primitive over the integers with a positive
+    leading coefficient in the lex order of the generators, over all of P's generators."""
+    terms = P.terms
+    if not terms:
+        return sp.Integer(0), []
+    n = len(P.gens)
+    used = [k for k in range(n) if any(m[k] for m in terms)]
+    if not used:
+        return _rational(terms[(0,) * n]), []
+    den = lcm(*(int(_QQ.denom(c)) for c in terms.values()))
+    ctx = _context(len(used))
+    F = ctx.from_dict({tuple(m[k] for k in used): int(_QQ.numer(c)) * (den // int(_QQ.denom(c)))
+                       for m, c in terms.items()})
+    content, parts = F.factor()
+    constant = sp.Rational(int(content), den)
+    out: list[tuple[_Sparse, int]] = []
+    for G, m in parts:
+        d = {}
+        for monom, c in G.to_dict().items():
+            full = [0] * n
+            for k, e in zip(used, monom):
+                full[k] = int(e)
+            d[tuple(full)] = _QQ(int(c))
+        if d[max(d)] < 0:                   # the leading coefficient in lex order
+            d = {k: -c for k, c in d.items()}
+            constant *= (-1) ** int(m)
+        out.append((_Sparse(P.gens, d), int(m)))
+    return constant, out
+
+
+def _binomial_terms(a: tuple, b: tuple, n: int) -> dict[tuple[int, int], object]:
     """(a0 x^a1 y^a2 + b0 x^b1 y^b2)^n as {(x exponent, y exponent): coefficient}."""
-    out: dict[tuple[int, int], sp.Rational] = {}
+    out: dict[tuple[int, int], object] = {}
+    a0, b0 = _QQ.convert(a[0]), _QQ.convert(b[0])
     for k in range(n + 1):
         key = (a[1] * (n - k) + b[1] * k, a[2] * (n - k) + b[2] * k)
-        out[key] = out.get(key, 0) + sp.binomial(n, k) * sp.Rational(a[0]) ** (n - k) \
-            * sp.Rational(b[0]) ** k
+        out[key] = out.get(key, _QQ(0)) + _QQ(comb(n, k)) * a0 ** (n - k) * b0 ** k
     return out
 
 
-def _times(p: dict[tuple[int, int], sp.Rational], q: dict[tuple[int, int], sp.Rational]
-           ) -> dict[tuple[int, int], sp.Rational]:
-    out: dict[tuple[int, int], sp.Rational] = {}
+def _times(p: dict[tuple[int, int], object], q: dict[tuple[int, int], object]
+           ) -> dict[tuple[int, int], object]:
+    out: dict[tuple[int, int], object] = {}
     for (a, b), x in p.items():
         for (c, d), y in q.items():
             out[(a + c, b + d)] = out.get((a + c, b + d), 0) + x * y
     return {k: v for k, v in out.items() if v}
 
 
-def _half_expansion(es: int, ec: int, top: int) -> dict[tuple[int, int], sp.Rational]:
-    """s^es c^ec (s^2 + c^2)^(top - es - ec) with s = 2uv, c = v^2 - u^2, as {(u, v): coeff}."""
-    out = {(es, es): sp.Integer(2) ** es}
+@lru_cache(maxsize=None)
+def _half_expansion(es: int, ec: int, top: int) -> dict[tuple[int, int], object]:
+    """s^es c^ec (s^2 + c^2)^(top - es - ec) with s = 2uv, c = v^2 - u^2, as {(u, v): coeff}
+    (memoised: callers only read it)."""
+    out = {(es, es): _QQ(2) ** es}
     out = _times(out, _binomial_terms((1, 0, 2), (-1, 2, 0), ec))
     return _times(out, _binomial_terms((1, 2, 0), (1, 0, 2), top - es - ec))
 
 
-def _full_expansion(a: int, b: int) -> dict[tuple[int, int], sp.Rational]:
+@lru_cache(maxsize=None)
+def _full_expansion(a: int, b: int) -> dict[tuple[int, int], object]:
     """u^a v^b (a + b even) with u v -> s/2, then u^2 -> (1 - c)/2, v^2 -> (1 + c)/2, as
-    {(s, c): coeff}."""
-    out = {(0, 0): sp.Integer(1)}
+    {(s, c): coeff} (memoised: callers only read it)."""
+    half = _QQ(1, 2)
+    out = {(0, 0): _QQ(1)}
     if a % 2:
-        out, a, b = {(1, 0): sp.Rational(1, 2)}, a - 1, b - 1
-    out = _times(out, _binomial_terms((sp.Rational(1, 2), 0, 0), (sp.Rational(-1, 2), 0, 1),
-                                      a // 2))
-    return _times(out, _binomial_terms((sp.Rational(1, 2), 0, 0), (sp.Rational(1, 2), 0, 1),
-                                       b // 2))
+        out, a, b = {(1, 0): half}, a - 1, b - 1
+    out = _times(out, _binomial_terms((half, 0, 0), (-half, 0, 1), a // 2))
+    return _times(out, _binomial_terms((half, 0, 0), (half, 0, 1), b // 2))
 
 
-def _accumulate(out: dict[tuple[int, ...], sp.Rational], base: list[int], coeff: sp.Rational,
-                parts: list[tuple[int, int, dict[tuple[int, int], sp.Rational]]]) -> None:
+def _accumulate(out: dict[tuple[int, ...], object], base: list[int], coeff,
+                parts: list[tuple[int, int, dict[tuple[int, int], object]]]) -> None:
     """out += coeff * x^base * prod(expansion at its two generator positions)."""
-    terms = [(tuple(base), sp.Rational(coeff))]
+    terms = [(tuple(base), coeff)]
     for p1, p2, expansion in parts:
         nxt = []
         for monom, c in terms:
@@ -638,16 +835,10 @@ def _accumulate(out: dict[tuple[int, ...], sp.Rational], base: list[int], coeff:
         out[monom] = out.get(monom, 0) + c
 
 
-def _form_degree(F: sp.Poly, u: sp.Symbol, v: sp.Symbol) -> int:
-    """Degree of the homogeneous form F in (u, v)."""
-    iu, iv = F.gens.index(u), F.gens.index(v)
-    return max(m[iu] + m[iv] for m in F.monoms())
-
-
-def _pair(odd: list[tuple[sp.Poly, tuple[int, ...]]], size) -> list[sp.Poly]:
+def _pair(odd: list[tuple[_Sparse, tuple[int, ...]]], size) -> list[_Sparse]:
     """Multiply half-angle factors into even forms, cheapest products first (u*v -> s)."""
-    out: list[sp.Poly] = []
-    pending = sorted(odd, key=lambda t: _poly_key(t[0]))
+    out: list[_Sparse] = []
+    pending = sorted(odd, key=lambda t: _SortKey(t[0]))
     while pending:
         F, p = pending.pop(0)
         best = None
@@ -667,18 +858,17 @@ def _pair(odd: list[tuple[sp.Poly, tuple[int, ...]]], size) -> list[sp.Poly]:
     return out
 
 
-def _primitive(F: sp.Poly) -> tuple[sp.Rational, sp.Poly]:
-    """F = k * G with G having coprime integer coefficients (sign fixed later by callers)."""
-    den, G = F.clear_denoms()
-    content, G = G.primitive()
-    k = sp.Rational(content) / sp.Rational(den)
-    if G.LC() < 0:
-        k, G = -k, -G
-    return k, G.set_domain(sp.QQ)
-
-
-def _poly_key(P: sp.Poly) -> tuple:
-    return (P.total_degree(), len(P.terms()), str(P.as_expr()))
+def _primitive(F: _Sparse) -> tuple[sp.Rational, _Sparse]:
+    """F = k * G with G having coprime integer coefficients and a positive leading
+    coefficient (lex order)."""
+    terms = F.terms
+    den = lcm(*(int(_QQ.denom(c)) for c in terms.values()))
+    nums = {m: int(_QQ.numer(c)) * (den // int(_QQ.denom(c))) for m, c in terms.items()}
+    content = gcd(*nums.values())
+    k = sp.Rational(content, den)
+    if nums[max(nums)] < 0:
+        k, content = -k, -content
+    return k, _Sparse(F.gens, {m: _QQ(c // content) for m, c in nums.items()})
 
 
 def _atom_key(atom: tuple[str, frozenset[int]]) -> tuple:

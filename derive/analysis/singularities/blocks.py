@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from itertools import permutations
 
 Pattern = Sequence[Sequence[bool]]   # pattern[i][j]: entry (i, j) may be nonzero
 
@@ -126,14 +125,17 @@ def _tarjan(succ: list[list[int]]) -> list[list[int]]:
 
 def permanent(cost: Sequence[Sequence[int]]) -> int:
     """Sum over permutations of the product of entries: the number of terms a cofactor
-    expansion multiplies out before anything cancels."""
+    expansion multiplies out before anything cancels. By rows over the sets of columns
+    already used (2^n partial sums, not n! products), zero entries skipped."""
     n = len(cost)
-    total = 0
-    for p in permutations(range(n)):
-        prod = 1
-        for i, j in enumerate(p):
-            prod *= cost[i][j]
-            if prod == 0:
-                break
-        total += prod
-    return total
+    partial = {0: 1}                      # columns used by rows 0..k-1 (bit mask) -> sum
+    for row in cost:
+        nxt: dict[int, int] = {}
+        for used, value in partial.items():
+            for j in range(n):
+                c = row[j]
+                if c and not used >> j & 1:
+                    key = used | 1 << j
+                    nxt[key] = nxt.get(key, 0) + value * c
+        partial = nxt
+    return sum(partial.values())

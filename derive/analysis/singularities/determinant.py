@@ -17,12 +17,12 @@ Twists are [v; w]; rows are named ``vx vy vz wx wy wz`` (:data:`derive.serial.RO
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from itertools import combinations
 from math import prod
 
 import numpy as np
 import sympy as sp
-from sympy.polys.matrices import DomainMatrix
 
 from derive.analysis.singularities import blocks
 from derive.analysis.singularities.frames import (NumericChain, maximal_minors, numeric_rank,
@@ -334,8 +334,10 @@ def has_wrist(model: SerialModel) -> bool:
 
 
 # -- the symbolic determinant ------------------------------------------------------------------
+@lru_cache(maxsize=1 << 16)
 def terms(expr: sp.Expr) -> int:
-    """How many monomials ``expr`` becomes in the ring, estimated from its tree."""
+    """How many monomials ``expr`` becomes in the ring, estimated from its tree (memoised:
+    the Jacobians in the frames and at the points compared share most subexpressions)."""
     if expr.is_Add:
         return sum(terms(a) for a in expr.args)
     if expr.is_Mul:
@@ -420,7 +422,7 @@ def determinant(setup: Setup, columns: tuple[int, ...]) -> Determinant:
         return Determinant(columns, sp.Integer(0), ())
     ring = setup.ring
     sign = plan.sign
-    polys: list[sp.Poly] = []
+    polys: list[tuple[tuple[sp.Symbol, ...], dict]] = []
     used: list[Block] = []
     for rows_b, cols_b, frame in plan.parts:
         M = setup.jacobian(frame, plan.point[0])[:, list(columns)][list(rows_b), list(cols_b)]
@@ -436,22 +438,27 @@ def determinant(setup: Setup, columns: tuple[int, ...]) -> Determinant:
     return replace(det, block_sign=plan.sign)
 
 
-def _ring_det(ring: TrigRing, M: sp.Matrix) -> sp.Poly:
-    entries = [[ring.to_ring(M[i, j]) for j in range(M.cols)] for i in range(M.rows)]
-    K = sp.QQ[ring.gens]
-    dm = DomainMatrix([[K.from_sympy(sp.expand(e)) for e in row] for row in entries],
-                      (M.rows, M.cols), K)
-    return sp.Poly(K.to_sympy(dm.det()), *ring.gens, domain=sp.QQ)
+def _ring_det(ring: TrigRing, M: sp.Matrix) -> tuple[tuple[sp.Symbol, ...], dict]:
+    return ring.det_terms(M)
 
 
-def _assemble(setup: Setup, columns, constant: sp.Expr, polys: list[sp.Poly], point,
-              used) -> Determinant:
+def _assemble(setup: Setup, columns, constant: sp.Expr,
+              polys: list[tuple[tuple[sp.Symbol, ...], dict]], point, used) -> Determinant:
+    """The blocks' determinants (generators, terms) factored in the ring and collected."""
     ring = setup.ring
     collected: dict[sp.Poly, int] = {}
     k = sp.Integer(1)
-    for P in polys:
-        P = sp.Poly(P.as_expr(), *ring.gens, domain=sp.QQ)   # one set of generators for all
-        c, parts = ring.factor(P)
+    gens = ring.gens                       # one set of generators for all
+    where = {g: n for n, g in enumerate(gens)}
+    for block_gens, terms in polys:
+        moved = [where[g] for g in block_gens]
+        full = {}
+        for monom, coeff in terms.items():
+            m = [0] * len(gens)
+            for n, e in zip(moved, monom):
+                m[n] = e
+            full[tuple(m)] = coeff
+        c, parts = ring.factor_terms(gens, full)
         k *= c
         for F, m in parts:
             collected[F] = collected.get(F, 0) + m
