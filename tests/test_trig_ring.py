@@ -42,6 +42,22 @@ def test_the_normal_form_knows_both_identities():
     assert ring_normal(sp.sin(t) ** 3) == sp.sin(t) - sp.sin(t) * sp.cos(t) ** 2
 
 
+def test_normal_sizes_count_the_terms_of_both_normal_forms():
+    """trig.normal_sizes (FLINT division) counts what ring_normal and its cosine twin print."""
+    t, u, a = sp.symbols("t u a")
+    cases = [sp.sin(t) ** 3, (sp.cos(t + u) + sp.sin(t)) ** 3 * sp.cos(u) - sp.sin(u) ** 2,
+             (sp.sqrt(2) * sp.cos(t) + sp.sin(u)) ** 2 + sp.sqrt(3) * sp.sin(t + u) ** 3,
+             sp.sin(t) ** 2 + sp.cos(t) ** 2 - 1, a * sp.cos(t) ** 4 + sp.Rational(1, 3)]
+    for e in cases:
+        normal = ring_normal(e)
+        cosines = sp.expand(normal.xreplace({p: sp.cos(p.base.args[0]) ** (int(p.exp) % 2) * (
+            1 - sp.sin(p.base.args[0]) ** 2) ** (int(p.exp) // 2) for p in normal.atoms(sp.Pow)
+            if isinstance(p.base, sp.cos) and p.exp >= 2}))
+        expected = tuple(0 if x == 0 else len(sp.Add.make_args(x)) for x in (normal, cosines))
+        assert trig.normal_sizes(e) == expected, e
+    assert trig.normal_sizes(sp.sqrt(a) * sp.sin(t) ** 2) is None   # a root of a parameter
+
+
 def test_ring_factoring_finds_what_polynomial_factoring_misses():
     """1 - 2 cos^2 is irreducible as a polynomial in cos, but is (s - c)(s + c) in the ring."""
     t = sp.Symbol("t")

@@ -956,6 +956,72 @@ def ring_normal(expr: sp.Expr) -> sp.Expr:
     return ring.to_expr(ring.normal(ring.poly(expr)))
 
 
+def normal_sizes(expr: sp.Expr) -> tuple[int, int] | None:
+    """The number of terms of :func:`ring_normal` of ``expr`` (degree at most one in every
+    sine) and of its other normal form (degree at most one in every cosine), found with
+    FLINT: ``expr`` goes into the ring unexpanded and is reduced modulo s_i^2 + c_i^2 - 1 by
+    division, with s_i (then c_i) leading. Much cheaper than expanding a large ``expr`` in
+    sympy, for callers that only need to know whether a normal form is a single term. Opaque
+    roots of numbers (sqrt(3)^2 = 3) are reduced as :meth:`TrigRing.normal` does; None when
+    the ring meets another kind (a root of a parameter), which only that method reduces."""
+    ring = TrigRing.over((), [expr])
+    e = ring.to_ring(expr)
+    roots = []                            # opaque k = b^(p/q) with b^p a number: k^q = b^p
+    for x, k in ring.opaque.items():
+        if x.is_Pow and x.exp.is_Rational and x.exp.q > 1:
+            value = x.base ** x.exp.p
+            if not value.is_Rational:
+                return None
+            roots.append((k, int(x.exp.q), value))
+    gens = ring.gens
+    n = len(gens)
+    names = tuple(f"x{i}" for i in range(n))
+    ctx = flint.fmpq_mpoly_ctx.get(names, "lex")
+    P = _into_flint(e, dict(zip(gens, ctx.gens())), ctx, {})
+    pairs = [(gens.index(ring.s[i]), gens.index(ring.c[i])) for i in ring.s]
+    for ks, kc in pairs:                  # s_i before c_i: s_i^2 leads s_i^2 + c_i^2 - 1
+        s_, c_ = ctx.gens()[ks], ctx.gens()[kc]
+        P = divmod(P, s_ ** 2 + c_ ** 2 - 1)[1]
+    for k, q, value in roots:             # k^q leads k^q - b^p
+        P = divmod(P, ctx.gens()[gens.index(k)] ** q - flint.fmpq(int(value.p), int(value.q)))[1]
+    sines = len(P)
+    swap = list(range(n))                 # the same with c_i before s_i
+    for ks, kc in pairs:
+        swap[ks], swap[kc] = kc, ks
+    Q = ctx.from_dict({tuple(m[swap[k]] for k in range(n)): c for m, c in P.to_dict().items()})
+    for ks, kc in pairs:
+        c_, s_ = ctx.gens()[ks], ctx.gens()[kc]
+        Q = divmod(Q, c_ ** 2 + s_ ** 2 - 1)[1]
+    return sines, len(Q)
+
+
+def _into_flint(e: sp.Expr, gen: dict, ctx, memo: dict):
+    """A polynomial expression in the ring's generators (:meth:`TrigRing.to_ring`) as a
+    FLINT polynomial, shared subexpressions converted once."""
+    got = memo.get(e)
+    if got is not None:
+        return got
+    if e.is_Rational:
+        out = ctx.from_dict({(0,) * ctx.nvars(): flint.fmpq(int(e.p), int(e.q))}) if e \
+            else ctx.from_dict({})
+    elif e.is_Symbol:
+        out = gen[e]
+    elif e.is_Add:
+        out = ctx.from_dict({})
+        for a in e.args:
+            out += _into_flint(a, gen, ctx, memo)
+    elif e.is_Mul:
+        out = ctx.from_dict({(0,) * ctx.nvars(): 1})
+        for a in e.args:
+            out *= _into_flint(a, gen, ctx, memo)
+    elif e.is_Pow and e.exp.is_Integer and e.exp >= 0:
+        out = _into_flint(e.base, gen, ctx, memo) ** int(e.exp)
+    else:
+        raise NotTrigPolynomial(f"{e} is not a polynomial in the ring's generators")
+    memo[e] = out
+    return out
+
+
 def fold(expr: sp.Expr) -> sp.Expr:
     """A small sum of products of sines and cosines folded into functions of sums."""
     if not expr.has(sp.sin, sp.cos) or sp.count_ops(expr) > FOLD_LIMIT:

@@ -19,7 +19,7 @@ import sympy as sp
 from derive.codegen.status import rank_tolerance
 from derive.codegen.unit import Array, ExprFunction
 from derive.kinematics.serial import SerialModel, guard_squared
-from derive.simplify.trig import ring_normal
+from derive.simplify.trig import normal_sizes, ring_normal
 
 KINDS = ("serial",)
 
@@ -83,6 +83,9 @@ def representation_squared(model: SerialModel, angles: str) -> sp.Expr:
 def _one_term(expr: sp.Expr) -> sp.Expr | None:
     """A normal form of ``expr`` in the trig ring that is a single term (0, 1, s2*c3^2...),
     else None."""
+    sizes = normal_sizes(expr)            # cheap: most guards of a 7-joint arm are long
+    if sizes is not None and min(sizes) > 1:
+        return None
     normal = ring_normal(expr)
     for form in (normal, _cosines_as_sines(normal)):
         if len(sp.Add.make_args(form)) == 1:
