@@ -38,3 +38,32 @@ def gcc_only(monkeypatch):
     matrix of those robots is verified elsewhere (test_codegen_generated and others)."""
     from derive.codegen import verify
     monkeypatch.setattr(verify, "available_compilers", lambda: ["gcc"])
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _session_caches(tmp_path_factory):
+    """One jinja2 environment for derive's templates, and derive verify's builds compiled
+    once per distinct source (tests/session_cache.py)."""
+    from derive.codegen import emit, verify
+    from session_cache import cached_compile_all, cached_environment
+    base = tmp_path_factory.getbasetemp()
+    store = (base.parent if base.name.startswith("popen-gw") else base) / "verify-builds"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(emit, "environment", cached_environment(emit.environment))
+        mp.setattr(verify, "compile_all", cached_compile_all(verify.compile_all, store))
+        yield
+
+
+@pytest.fixture(scope="session")
+def _derived_specs():
+    from session_cache import DerivedOnce
+    return DerivedOnce()
+
+
+@pytest.fixture
+def derived_once(_derived_specs, monkeypatch):
+    """verify.prepare and generate.render_spec of a robots/ spec derive it once per worker
+    (tests/session_cache.py): for tests whose point is not the derivation. Not for a test
+    that patches the pipeline."""
+    with _derived_specs.active(monkeypatch) as cache:
+        yield cache

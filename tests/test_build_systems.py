@@ -13,6 +13,9 @@ from conftest import ROOT
 from derive.cli.main import main
 
 SPEC = str(ROOT / "robots" / "planar2r.yaml")
+
+# robots/ specs are derived once per worker (tests/session_cache.py)
+pytestmark = pytest.mark.usefixtures("derived_once")
 needs_cmake = pytest.mark.skipif(shutil.which("cmake") is None,
                                  reason="cmake is not installed (Debian package cmake)")
 needs_pkgconfig = pytest.mark.skipif(shutil.which("pkg-config") is None,

@@ -20,7 +20,9 @@ from derive.kinematics import closed_solve as solve
 
 CLOSED = robot_specs("closed_chain")
 GENERATED = ROOT / "generated"
-FAST = {"four_bar", "five_bar"}
+# verified in make test; the others (five_bar, 2.8 CPU-s, among them) in make test-all and CI,
+# and their freshness in make test
+FAST = {"four_bar"}
 
 
 def _params(path: pathlib.Path):

@@ -10,6 +10,8 @@ from conftest import ROOT
 from derive.cli.main import main
 
 PLANAR = str(ROOT / "robots" / "planar2r.yaml")
+# derived_once (tests/session_cache.py): on the tests that need the planar 2R's files, not on
+# the byte-identical regeneration nor on the tests that patch the pipeline
 
 
 def usage_error(*args: str) -> int:
@@ -18,6 +20,7 @@ def usage_error(*args: str) -> int:
     return exc.value.code
 
 
+@pytest.mark.usefixtures("derived_once")
 def test_generate_writes_every_file(tmp_path):
     assert main(["generate", PLANAR, "--out", str(tmp_path)]) == 0
     assert sorted(p.name for p in (tmp_path / "planar2r").iterdir()) == [
@@ -44,6 +47,7 @@ def test_generate_replaces_the_directory_and_is_byte_identical(tmp_path):
     assert {p.name: p.read_bytes() for p in (tmp_path / "planar2r").iterdir()} == first
 
 
+@pytest.mark.usefixtures("derived_once")
 def test_float_and_runtime_params_builds(tmp_path):
     assert main(["generate", PLANAR, "--out", str(tmp_path), "--scalar", "float",
                  "--runtime-params", "--lang", "c"]) == 0
@@ -75,6 +79,7 @@ def test_usage_errors_exit_2(tmp_path, capsys):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.usefixtures("derived_once")
 def test_check_reports_stale_output(tmp_path):
     assert main(["generate", PLANAR, "--out", str(tmp_path)]) == 0
     assert main(["generate", "--check", PLANAR, "--out", str(tmp_path)]) == 0
@@ -129,6 +134,7 @@ def test_python_module_shapes_batches_and_complex_step(rng):
         ns["jacobian"](np.zeros(5))
 
 
+@pytest.mark.usefixtures("derived_once")
 def test_runtime_params_python_matches_baked(tmp_path, rng):
     spec = ROOT / "robots" / "planar3r.yaml"
     assert main(["generate", str(spec), "--out", str(tmp_path), "--lang", "python",
@@ -146,6 +152,7 @@ def test_runtime_params_python_matches_baked(tmp_path, rng):
     np.testing.assert_allclose(T0, ref.fk(load_spec(str(spec)), q), atol=1e-14)
 
 
+@pytest.mark.usefixtures("derived_once")
 def test_verify_compiles_exactly_what_generate_writes():
     from derive.codegen import generate, verify
     from derive.codegen.options import Options

@@ -12,6 +12,9 @@ from test_machine_independence import QUICK
 from derive.codegen import generate, verify
 from derive.codegen.options import Options
 
+# a spec another test file derived on this worker is not derived again (tests/session_cache.py)
+pytestmark = pytest.mark.usefixtures("derived_once")
+
 SERIAL = robot_specs("serial")
 IDS = [p.stem for p in SERIAL]
 GENERATED = ROOT / "generated"
@@ -50,11 +53,12 @@ def _check_c_rules(name: str, files: dict[str, str]) -> None:
 
 # The full verification matrix (gcc and clang; double, float and runtime parameters; casadi AD,
 # FD and complex step) costs seconds per robot, most of it in the compilers. `make test` runs
-# it on a few robots that between them have every kind of emitted function (revolute and
-# prismatic joints, a spherical wrist, the 6R arm with every IK, statics and singularity
-# function); `make test-all` and CI (.ci/run) run it on every robot. Freshness of generated/
-# is checked for every robot in both.
-VERIFIED_BY_DEFAULT = {"planar2r", "polar_rrp", "spherical_wrist", "puma560"}
+# it on a few small robots that between them have revolute and prismatic joints, a spherical
+# wrist, statics and singularity functions; `make test-all` and CI (.ci/run) run it on every
+# robot, the PUMA 560 (the 6R arm with every IK, 12 CPU-s alone) included. Freshness of
+# generated/ is checked for every robot in both. make test still compiles and runs the PUMA's
+# emitted C: its status contract (test_status_contract) and its hostile subset (test_hostile).
+VERIFIED_BY_DEFAULT = {"planar2r", "polar_rrp", "spherical_wrist"}
 
 
 def _check_fresh(name: str, files: dict[str, str]) -> None:

@@ -13,6 +13,9 @@ from derive.cli.main import main
 from derive.codegen import footprint
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+# robots/ specs are derived once per worker (tests/session_cache.py)
+pytestmark = pytest.mark.usefixtures("derived_once")
 GENERATED = ROOT / "generated"
 ALL = sorted(p.name for p in GENERATED.iterdir() if (p / f"{p.name}.h").exists())
 SIZES = {"X_N": 6}

@@ -2,6 +2,7 @@
 independent numeric references at random configurations."""
 from __future__ import annotations
 
+import functools
 import numpy as np
 import pytest
 import reference as ref
@@ -17,7 +18,10 @@ IDS = [p.stem for p in SERIAL]
 CONFIGS = 4
 
 
+@functools.lru_cache(maxsize=None)
 def _model(path) -> SerialModel:
+    """One model per spec for the whole file: its FK, J and twists are derived once (the
+    tests only read them)."""
     return SerialModel(load_spec(str(path)))
 
 

@@ -79,11 +79,14 @@ def test_malformed_input_is_one_located_line(case: Case, tmp_path, capsys):
         assert not out_dir.exists() or not any(out_dir.iterdir())
 
 
-SUBPROCESS_SAMPLE = ["power-0", "nest-flow-5000", "alias-bomb", "urdf-entity-bomb",
-                     "newline-in-name", "closed-tower-constraint"]
+# one serial, one URDF and one closed-chain case in make test (each process is about 0.7 CPU-s
+# of imports); the others under make test-all. Every case also runs in process above.
+SUBPROCESS_SAMPLE = ["power-0", "urdf-entity-bomb", "closed-tower-constraint"]
+SUBPROCESS_SLOW = ["nest-flow-5000", "alias-bomb", "newline-in-name"]
 
 
-@pytest.mark.parametrize("cid", SUBPROCESS_SAMPLE)
+@pytest.mark.parametrize("cid", SUBPROCESS_SAMPLE + [
+    pytest.param(c, marks=pytest.mark.slow) for c in SUBPROCESS_SLOW])
 def test_no_traceback_reaches_stderr(cid, tmp_path):
     case = next(c for c in CASES if c.id == cid)
     path = _write(case, tmp_path)

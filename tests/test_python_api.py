@@ -15,6 +15,9 @@ from derive.api import Model, NotApplicable
 from derive.cli.main import main
 from derive.errors import SpecError
 
+# robots/ specs are derived once per worker (tests/session_cache.py)
+pytestmark = pytest.mark.usefixtures("derived_once")
+
 
 def readme_examples() -> str:
     text = (ROOT / "README.md").read_text()

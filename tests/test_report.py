@@ -24,6 +24,9 @@ from derive.report.document import Code, Math
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PLANAR2R = str(ROOT / "robots" / "planar2r.yaml")
 
+# robots/ specs are derived once per worker (tests/session_cache.py)
+pytestmark = pytest.mark.usefixtures("derived_once")
+
 
 # -- the numbers behind the figures ------------------------------------------------------------
 def test_planar_ellipses_numbers():

@@ -12,6 +12,9 @@ from conftest import ROOT
 from derive.codegen import verify
 from derive.codegen.providers.statics import canonical_svd, repeated_everywhere
 
+# robots/ specs are derived once per worker (tests/session_cache.py)
+pytestmark = pytest.mark.usefixtures("derived_once")
+
 
 @functools.lru_cache(maxsize=None)
 def _prep(name: str):

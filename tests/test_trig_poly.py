@@ -164,6 +164,7 @@ def test_sincos_is_odd_and_even(sincos):
         np.testing.assert_array_equal(c2, c)
 
 
+@pytest.mark.slow      # the minimax fits from scratch: 2.6 CPU-s (make test-all)
 def test_committed_constants_are_what_the_script_derives():
     for scalar in ("double", "float"):
         assert trig_poly.derive_constants(scalar) == trig_poly.CONSTANTS[scalar], scalar
