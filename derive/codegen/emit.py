@@ -24,7 +24,8 @@ from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
 from derive.codegen.reference import reference_cases
 from derive.codegen.status import CODES, contract_notes
-from derive.codegen.straightline import Program, lower
+from derive.codegen.schedule import schedule
+from derive.codegen.straightline import OutputEntry, Program, lower
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
 from derive.printing.progress import Progress
 
@@ -189,7 +190,14 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     libm_pairs = _libm_pairs(prog) if u.trig == "libm" else {}
     second = {c for _, c in libm_pairs.values()}
     body: list[str] = []
-    for a in prog.temps:
+    # stores right after what they read (derive.codegen.schedule), but not past the guard
+    sequence = prog.temps if view.returns_scalar or view.guarded else schedule(
+        prog.temps, prog.outputs, pinned={a.symbol for a in prog.temps
+                                          if isinstance(a.expr, (sp.sin, sp.cos))})
+    for a in sequence:
+        if isinstance(a, OutputEntry):
+            body.append(f"{a.array}[{a.index}] = {printer.doprint(a.expr)};")
+            continue
         if a.symbol in libm_pairs:
             arg, c_sym = libm_pairs[a.symbol]
             body += [f"{s} {a.symbol.name};", f"{s} {c_sym.name};",
@@ -209,9 +217,7 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
         body.append(f"const {s} {a.symbol.name} = {printer.doprint(a.expr)};")
     if view.returns_scalar:
         body.append(f"return {printer.doprint(prog.outputs[0].expr)};")
-    elif not view.guarded:
-        body += [f"{o.array}[{o.index}] = {printer.doprint(o.expr)};" for o in prog.outputs]
-    else:
+    elif view.guarded:
         assert isinstance(view.fn, ExprFunction)
         tol = u.lit(dict(view.fn.guard_tol)[s])
         guard = next(o for o in prog.outputs if o.array == GUARD)
@@ -418,11 +424,61 @@ def _callees_first(views: list[FunctionView]) -> list[FunctionView]:
     return done
 
 
+# the options every template is compiled with (they are part of the compiled code's cache key)
+_ENV_OPTIONS = {"keep_trailing_newline": True, "trim_blocks": True, "lstrip_blocks": True,
+                "autoescape": False}
+
+
+class _BytecodeCache(jinja2.FileSystemBytecodeCache):
+    """jinja2's cache of compiled templates in a private directory of the user's (jinja2
+    makes it mode 0700 and refuses one owned by another user): compiling every template
+    costs about 0.2 CPU s per process, loading them compiled about 0.01 s. A template's entry is keyed by its
+    name, file and a checksum of its source; the file names carry jinja2's and Python's
+    versions and the options above, so a stale entry is never used. The cache is only ever
+    an accelerator: when it cannot be read or written, templates are compiled as without it."""
+
+    def load_bytecode(self, bucket: jinja2.bccache.Bucket) -> None:
+        try:
+            super().load_bytecode(bucket)
+        except (OSError, EOFError, ValueError):
+            bucket.reset()
+
+    def dump_bytecode(self, bucket: jinja2.bccache.Bucket) -> None:
+        try:
+            super().dump_bytecode(bucket)
+        except OSError:
+            pass
+
+
+def _bytecode_cache() -> jinja2.BytecodeCache | None:
+    import hashlib
+    import sys
+    tag = hashlib.sha1(repr((jinja2.__version__, sys.version, sorted(_ENV_OPTIONS.items())))
+                       .encode()).hexdigest()[:16]
+    try:
+        return _BytecodeCache(pattern=f"__derive_{tag}_%s.cache")
+    except (OSError, RuntimeError):          # no safe directory for it: compile every time
+        return None
+
+
+_ENVIRONMENTS: dict[tuple[str, ...], jinja2.Environment] = {}
+
+
 def environment(template_dirs: Sequence[pathlib.Path] = ()) -> jinja2.Environment:
-    loader = jinja2.FileSystemLoader([str(p) for p in (*template_dirs, TEMPLATES)])
-    env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined,
-                             keep_trailing_newline=True, trim_blocks=True,
-                             lstrip_blocks=True, autoescape=False)
+    """The template environment for ``template_dirs`` (searched before ``templates/``), one
+    per process and directories: it keeps the templates it has compiled (a template whose
+    file changes is compiled again), so a run over many specs compiles each once."""
+    dirs = tuple(str(p) for p in (*template_dirs, TEMPLATES))
+    env = _ENVIRONMENTS.get(dirs)
+    if env is None:
+        env = _ENVIRONMENTS[dirs] = _new_environment(dirs)
+    return env
+
+
+def _new_environment(dirs: tuple[str, ...]) -> jinja2.Environment:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(list(dirs)),
+                             undefined=jinja2.StrictUndefined,
+                             bytecode_cache=_bytecode_cache(), **_ENV_OPTIONS)
     env.filters["split_lines"] = lambda text: text.split("\n")
     # text from inputs (paths, link and joint names, docs built from them): inert in a C
     # comment or a Python docstring (derive.codegen.escape)
