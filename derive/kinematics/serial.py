@@ -121,6 +121,7 @@ class SerialModel:
         # never mutated, so one copy serves every caller)
         self._origins: dict[tuple[int, int], Terms] = {}
         self._twists: dict[tuple[JointAxis, int], tuple[Terms, Vec]] = {}
+        self._carried: dict[tuple, dict[int, Terms]] = {}      # see _carry_from
         self.axes: list[JointAxis] = []
         for pos, m in enumerate(motions):
             if m.joint is not None:
@@ -145,6 +146,25 @@ class SerialModel:
         if src >= dst:
             return apply(list(reversed(self.motions[dst:src])), terms, translate=False)
         return apply([m.inverse() for m in self.motions[src:dst]], terms, translate=False)
+
+    def _carry_from(self, key: tuple, terms: Terms, src: int, dst: int) -> Terms:
+        """:meth:`_carry` of the term list named ``key`` (never mutated), continuing from the
+        nearest destination already reached on the way: carrying applies the motions one at
+        a time, so the list at ``dst`` is the list at any position between ``src`` and
+        ``dst`` moved on from there (the Jacobians in every frame share these)."""
+        reached = self._carried.setdefault((key, src), {src: terms})
+        got = reached.get(dst)
+        if got is not None:
+            return got
+        if src >= dst:
+            start = min(p for p in reached if dst <= p <= src)
+            got = apply(list(reversed(self.motions[dst:start])), reached[start], translate=False)
+        else:
+            start = max(p for p in reached if src <= p <= dst)
+            got = apply([m.inverse() for m in self.motions[start:dst]], reached[start],
+                        translate=False)
+        reached[dst] = got
+        return got
 
     def _origin_terms(self, of: int, rel: int) -> Terms:
         got = self._origins.get((of, rel))
@@ -241,8 +261,8 @@ class SerialModel:
         cols: list[list[sp.Expr]] = []
         for ax in self.axes:
             v, w = self.joint_twist(ax, ref)
-            cols.append(list(total(self._carry(v, ax.position, dst))) +
-                        list(self.direction(w, ax.position, dst)))
+            cols.append(list(total(self._carry_from(("v", ax, ref), v, ax.position, dst))) +
+                        list(total(self._carry_from(("w", ax), terms_of(w), ax.position, dst))))
         return sp.Matrix(6, self.n, lambda r, c: cols[c][r])
 
     @cached_property

@@ -281,7 +281,15 @@ class TrigRing:
         """``P`` in trig form with angle sums contracted (c2*c3 - s2*s3 -> cos(q2 + q3)).
 
         With ``floats`` non-integer rational coefficients print as decimals again."""
-        terms = contract(self._trig_terms(P))
+        return self.contracted_terms(self.contraction(P), floats)
+
+    def contraction(self, P: sp.Poly) -> dict[tuple, sp.Rational]:
+        """The contracted terms :meth:`contracted` prints (those of -P are these negated)."""
+        return contract(self._trig_terms(P))
+
+    def contracted_terms(self, terms: dict[tuple, sp.Rational], floats: bool = False
+                         ) -> sp.Expr:
+        """:meth:`contracted` from a :meth:`contraction`."""
         subs = {d: e for e, d in self.opaque.items()}
         out = []
         for (rest, atoms), coeff in sorted(terms.items(), key=lambda t: _term_key(t[0])):
@@ -320,14 +328,9 @@ class TrigRing:
         once, 2^n of them) with FLINT's polynomial arithmetic."""
         entries = [[self.to_ring(M[i, j]) for j in range(M.cols)] for i in range(M.rows)]
         gens = self.gens                  # after to_ring: the opaque constants it met
-        K = sp.QQ[gens]
         ctx = flint.fmpq_mpoly_ctx.get(tuple(f"x{i}" for i in range(len(gens))), "lex")
-
-        def into(e: sp.Expr):
-            p = K.from_sympy(sp.expand(e))
-            return ctx.from_dict({m: flint.fmpq(int(sp.QQ.numer(c)), int(sp.QQ.denom(c)))
-                                  for m, c in p.items()})
-        A = [[into(e) for e in row] for row in entries]
+        gen, memo = dict(zip(gens, ctx.gens())), {}
+        A = [[_into_flint(e, gen, ctx, memo) for e in row] for row in entries]
         n = M.rows
         minors = {(): ctx.from_dict({(0,) * len(gens): 1})}
         for k in range(n):               # minors of rows 0..k over every set of k+1 columns

@@ -477,13 +477,33 @@ def _assemble(setup: Setup, columns, constant: sp.Expr,
         scale, F, expr = present(ring, F)
         k *= scale ** m
         factors.append(Factor(expr, m, joints, F))
-    factors.sort(key=lambda f: (f.joints[::-1], len(f.poly.terms()), str(f.expr)))
+    factors.sort(key=lambda f: _Ordered((f.joints[::-1], len(f.poly.terms())), f.expr))
     architecture.sort(key=lambda t: str(t[0]))
     number = constant * k
     if ring.saw_float:
         number = sp.Float(number.evalf(15), 15) if not number.is_Integer else number
     const = number * sp.Mul(*[e ** m for e, m in architecture])
     return Determinant(columns, const, tuple(factors), tuple(architecture), point, used)
+
+
+class _Ordered:
+    """Sort key (head, str(expr)), the expression printed only to break a tie in head (the
+    sum of squared minors of a 7-joint arm is long to print)."""
+
+    __slots__ = ("head", "expr", "_text")
+
+    def __init__(self, head: tuple, expr: sp.Expr) -> None:
+        self.head, self.expr, self._text = head, expr, None
+
+    def text(self) -> str:
+        if self._text is None:
+            self._text = str(self.expr)
+        return self._text
+
+    def __lt__(self, other: "_Ordered") -> bool:
+        if self.head != other.head:
+            return self.head < other.head
+        return self.text() < other.text()
 
 
 def present(ring: TrigRing, F: sp.Poly) -> tuple[sp.Rational, sp.Poly, sp.Expr]:
@@ -493,14 +513,16 @@ def present(ring: TrigRing, F: sp.Poly) -> tuple[sp.Rational, sp.Poly, sp.Expr]:
     if ring.saw_float:
         top = max(abs(sp.Rational(c)) for c in F.coeffs())
         scale, F = top, F * (1 / top)
-    expr = ring.contracted(F)
+    terms = ring.contraction(F)          # contracted once: -F's are these negated
+    expr = ring.contracted_terms(terms)
     neg = [t for t in sp.Add.make_args(expr) if t.could_extract_minus_sign()]
     total = len(sp.Add.make_args(expr))
     first = _first_term(expr)
     if 2 * len(neg) > total or (2 * len(neg) == total and first.could_extract_minus_sign()):
         scale, F = -scale, -F
-        expr = ring.contracted(F)
-    return scale, F, ring.contracted(F, floats=ring.saw_float)
+        terms = {k: -v for k, v in terms.items()}
+        expr = ring.contracted_terms(terms)
+    return scale, F, ring.contracted_terms(terms, floats=True) if ring.saw_float else expr
 
 
 def _first_term(expr: sp.Expr) -> sp.Expr:
@@ -608,6 +630,6 @@ def _gram(setup: Setup, minors: tuple[Determinant, ...]) -> Determinant:
         factors.append(Factor(remainder, 1, tuple(involved), None))
     else:
         constant *= remainder
-    factors.sort(key=lambda f: (f.poly is None, f.joints[::-1], str(f.expr)))
+    factors.sort(key=lambda f: _Ordered((f.poly is None, f.joints[::-1]), f.expr))
     return Determinant(tuple(range(setup.model.n)), constant, tuple(factors),
                        tuple(sorted(((e, 2 * k) for e, k in arch.items()), key=lambda t: str(t[0]))))
