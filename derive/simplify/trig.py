@@ -95,6 +95,7 @@ class TrigRing:
         self._gens: tuple[sp.Symbol, ...] | None = None
         self._constant_gen = sp.Dummy("one")
         self._known: list[sp.Poly] = []           # irreducible factors met so far
+        self._rings: dict[sp.Expr, sp.Expr] = {}         # to_ring of compound expressions
         self._halves: dict[sp.Poly, tuple | None] = {}   # raw factor -> half-angle factoring (None: irreducible)
 
     @classmethod
@@ -165,6 +166,15 @@ class TrigRing:
             if i is not None or expr in self.parameters or expr in self._own:
                 return expr
             return self._opaque(expr)
+        got = self._rings.get(expr)
+        if got is None:
+            got = self._rings[expr] = self._to_ring(expr)
+        return got
+
+    def _to_ring(self, expr: sp.Expr) -> sp.Expr:
+        """:meth:`to_ring` of a compound expression (memoised there: the entries of the
+        Jacobians an analysis compares share most subexpressions; the memo's side effects,
+        opaque generators and ``saw_float``, happened on the first call)."""
         if expr.is_Add:
             return sp.Add(*[self.to_ring(a) for a in expr.args])
         if expr.is_Mul:

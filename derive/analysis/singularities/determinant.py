@@ -25,8 +25,8 @@ import numpy as np
 import sympy as sp
 
 from derive.analysis.singularities import blocks
-from derive.analysis.singularities.frames import (NumericChain, maximal_minors, numeric_rank,
-                                                  row_indices)
+from derive.analysis.singularities.frames import (NumericChain, cross, maximal_minors,
+                                                  numeric_rank, row_indices)
 from derive.errors import SpecError
 from derive.kinematics.serial import ROWS, Frame, Point, SerialModel
 from derive.simplify.trig import NotTrigPolynomial, TrigRing
@@ -318,7 +318,7 @@ def _axes_through(setup: Setup, pos: int, Ts: list[list[np.ndarray]]) -> int:
             break
         for T in Ts:
             dirs, points = setup.chain.axes(None, T)
-            if np.linalg.norm(np.cross(dirs[k], T[pos][:3, 3] - points[k])) > 1e-9:
+            if np.linalg.norm(cross(dirs[k], T[pos][:3, 3] - points[k])) > 1e-9:
                 return count
         count += 1
     return count

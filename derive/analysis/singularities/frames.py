@@ -69,14 +69,18 @@ class NumericChain:
         p = Ts[self.model.position_of("tool") if point is None else point][:3, 3]
         dirs, origins = self.axes(q, Ts)
         J = np.zeros((6, self.model.n))
-        for k, ax in enumerate(self.model.axes):
-            if ax.type == "revolute":
-                J[:3, k] = np.cross(dirs[k], p - origins[k])
-                J[3:, k] = dirs[k]
-            else:
-                J[:3, k] = dirs[k]
+        revolute = np.array([ax.type == "revolute" for ax in self.model.axes])
+        J[:3] = np.where(revolute, np.cross(dirs, p - origins).T, dirs.T)   # one cross for all
+        J[3:] = np.where(revolute, dirs.T, 0.0)
         R = Ts[frame][:3, :3]
         return np.vstack([R.T @ J[:3], R.T @ J[3:]])
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors with the products and differences np.cross forms (the same
+    numbers), without its broadcasting set-up: the labels take thousands."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def row_indices(rows: Sequence[str]) -> list[int]:

@@ -44,7 +44,7 @@ from itertools import combinations
 import numpy as np
 
 from derive.analysis.singularities.determinant import Factor, has_wrist, random_configuration
-from derive.analysis.singularities.frames import NumericChain, row_indices
+from derive.analysis.singularities.frames import NumericChain, cross, row_indices
 from derive.kinematics.serial import ROWS, SerialModel
 
 GENERIC = 4           # configurations used to show a property is not generic
@@ -105,31 +105,31 @@ class TallMinor:
 # -- numbers the rules and the tests share ----------------------------------------------------
 def closest_point(pa: np.ndarray, da: np.ndarray, pb: np.ndarray, db: np.ndarray) -> np.ndarray:
     """The point of line a nearest to line b (the meeting point when they meet)."""
-    n = np.cross(da, db)
+    n = cross(da, db)
     nn = float(n @ n)
     if nn < PARALLEL ** 2:
         return pa
-    t = np.dot(np.cross(pb - pa, db), n) / nn
+    t = np.dot(cross(pb - pa, db), n) / nn
     return pa + t * da
 
 
 def line_distance(pa: np.ndarray, da: np.ndarray, pb: np.ndarray, db: np.ndarray) -> float:
-    n = np.cross(da, db)
+    n = cross(da, db)
     if np.linalg.norm(n) < PARALLEL:
-        return float(np.linalg.norm(np.cross(da, pb - pa)))
+        return float(np.linalg.norm(cross(da, pb - pa)))
     return float(abs(np.dot(n / np.linalg.norm(n), pb - pa)))
 
 
 def point_line_distance(x: np.ndarray, p: np.ndarray, d: np.ndarray) -> float:
-    return float(np.linalg.norm(np.cross(d, x - p)))
+    return float(np.linalg.norm(cross(d, x - p)))
 
 
 def plane_normal(pa: np.ndarray, da: np.ndarray, pb: np.ndarray, db: np.ndarray
                  ) -> np.ndarray | None:
     """Unit normal of the plane of two lines that meet or are parallel (None if collinear)."""
-    n = np.cross(da, db)
+    n = cross(da, db)
     if np.linalg.norm(n) < PARALLEL:
-        n = np.cross(da, pb - pa)
+        n = cross(da, pb - pa)
     size = np.linalg.norm(n)
     return None if size < 1e-12 else n / size
 
@@ -141,7 +141,7 @@ def lost_wrench(model: SerialModel, dirs: np.ndarray, points: np.ndarray, p: np.
     J = np.zeros((6, len(columns)))
     for c, k in enumerate(columns):
         if model.axes[k].type == "revolute":
-            J[:3, c] = np.cross(dirs[k], p - points[k])
+            J[:3, c] = cross(dirs[k], p - points[k])
             J[3:, c] = dirs[k]
         else:
             J[:3, c] = dirs[k]
@@ -180,7 +180,7 @@ def meeting_points(model: SerialModel, geometry: Geometry, cols: Sequence[int],
     rev = [k for k in cols if model.axes[k].type == "revolute"]
     groups: list[list[int]] = []
     for a, b in combinations(rev, 2):
-        if not all(np.linalg.norm(np.cross(g[0][a], g[0][b])) > PARALLEL and
+        if not all(np.linalg.norm(cross(g[0][a], g[0][b])) > PARALLEL and
                    line_distance(g[1][a], g[0][a], g[1][b], g[0][b]) < NEAR * L
                    for g in at_generic):
             continue
@@ -221,7 +221,7 @@ def label(model: SerialModel, geometry: Geometry, factor: Factor, samples: list[
         return all(pred(g) for g in at_samples) and not all(pred(g) for g in at_generic)
 
     def parallel(a: int, b: int):
-        return lambda g: np.linalg.norm(np.cross(g[0][a], g[0][b])) < PARALLEL
+        return lambda g: np.linalg.norm(cross(g[0][a], g[0][b])) < PARALLEL
 
     def collinear(a: int, b: int):
         return lambda g: parallel(a, b)(g) and \
@@ -229,7 +229,7 @@ def label(model: SerialModel, geometry: Geometry, factor: Factor, samples: list[
 
     def off_axis(k: int, on: int | None = None):
         """Distance from axis k of the reference point (or of the point on axis ``on``)."""
-        return lambda g: float(np.linalg.norm(np.cross(g[0][k], (g[2] if on is None else
+        return lambda g: float(np.linalg.norm(cross(g[0][k], (g[2] if on is None else
                                                                  g[1][on]) - g[1][k])))
 
     ref = Point((), geometry.point_pos)
@@ -296,7 +296,7 @@ def label(model: SerialModel, geometry: Geometry, factor: Factor, samples: list[
 
         def coplanar(g) -> bool:
             dirs, points, p = g
-            return abs(np.dot(dirs[first], np.cross(dirs[second], p - points[first]))) < \
+            return abs(np.dot(dirs[first], cross(dirs[second], p - points[first]))) < \
                 NEAR * L
         if holds(coplanar):
             return Label(f"shoulder: {where} in the plane of the first two axes (workspace "
@@ -355,7 +355,7 @@ def _incidence(model, geometry, cols, at_generic, holds, ref, where, planes: boo
     pairs = []
     for a, b in combinations([k for k in cols if revolute[k]], 2):
         if all(plane_normal(g[1][a], g[0][a], g[1][b], g[0][b]) is not None and
-               (np.linalg.norm(np.cross(g[0][a], g[0][b])) < PARALLEL or
+               (np.linalg.norm(cross(g[0][a], g[0][b])) < PARALLEL or
                 line_distance(g[1][a], g[0][a], g[1][b], g[0][b]) < NEAR * L)
                for g in at_generic):
             pairs.append((a, b))
@@ -397,7 +397,7 @@ def _elbow(model, geometry, factor, cols, at_generic, holds, ref, where) -> Labe
                 def flat(g, x=x, y=y) -> bool:
                     dirs, pts, _ = g
                     X, Y = geometry.position(x, g) - pts[j], geometry.position(y, g) - pts[j]
-                    return abs(np.dot(dirs[j], np.cross(X, Y))) < NEAR * L * L
+                    return abs(np.dot(dirs[j], cross(X, Y))) < NEAR * L * L
                 if holds(flat):
                     return Label(f"elbow: the distance from {name(x)} to {name(y)} stationary "
                                  f"in q{j + 1}, the arm stretched or folded (workspace boundary)",
@@ -417,7 +417,7 @@ def _wrench(model, geometry, cols, at_samples, at_generic, ref, where) -> Label:
             continue
         pitch = float(f @ m) / nf ** 2
         kinds.append("line" if abs(pitch) < NEAR * L else "complex")
-        lines.append((g[2] + np.cross(f, m) / nf ** 2, f / nf))
+        lines.append((g[2] + cross(f, m) / nf ** 2, f / nf))
     joints = _names(cols)
     if all(k == "couple" for k in kinds):
         return Label(f"the axes of {joints} all parallel to one plane (J loses a pure "
