@@ -26,12 +26,16 @@ demo: $(STAMP)
 # --dist loadfile: each test file runs in one worker, so a module's fixtures and caches (a
 # compiled library, a derived model) are built once, not once per worker. test-all keeps
 # per-test distribution: its slow files hold many long tests.
+# PYTHONDONTWRITEBYTECODE= : where the environment sets it, every worker and every `python -m
+# derive` the tests start would recompile derive and re-rewrite every test module's asserts
+# (about 2 CPU-s a worker); the __pycache__ directories are git-ignored.
 test: $(STAMP)
-	PYTHONHASHSEED=0 $(PY) -m pytest -n $(JOBS) --dist loadfile -m "not slow" -q
+	PYTHONDONTWRITEBYTECODE= PYTHONHASHSEED=0 $(PY) -m pytest -n $(JOBS) --dist loadfile \
+	  -m "not slow" -q
 
 ## test-all: everything, slow tests included
 test-all: $(STAMP)
-	$(PY) -m pytest -n $(JOBS) -q
+	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest -n $(JOBS) -q
 
 ## test-hostile: every generated/ robot under ASan+UBSan, 1e4 hostile calls per function,
 ## asserting the status contract (gcc; clang where installed, else skipped with a reason)

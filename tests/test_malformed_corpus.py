@@ -112,11 +112,12 @@ def test_budget_stops_generic_geometry_naming_the_stage(tmp_path, capsys):
                    for i in range(8))
     spec = tmp_path / "g8.yaml"
     spec.write_text(f"name: g8\nconvention: standard\njoints:\n{rows}")
-    rc = main(["--budget", "2", "generate", str(spec), "--out", str(tmp_path / "out"),
+    # 1 s: loading the spec takes a few hundredths, so the budget runs out in the derivation
+    rc = main(["--budget", "1", "generate", str(spec), "--out", str(tmp_path / "out"),
                "--quiet"])
     err = _one_error(capsys)
     assert rc == 2 and err.startswith(f"derive: error: {spec}:3: joints: "), err
-    assert "2 s of CPU time" in err, err
+    assert "1 s of CPU time" in err, err
     stage = err.split(": ")[4]
     assert stage in ("building the kinematic model", "deriving the functions to emit",
                      "simplifying and emitting code"), err

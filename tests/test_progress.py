@@ -17,6 +17,9 @@ from derive.printing.progress import Progress
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PLANAR2R = str(ROOT / "robots" / "planar2r.yaml")
 LINE = re.compile(r"^derive (\w+) (\S+): (.+) done in \d+\.\d\d s$")
+# derived_once: a stage that prints (the threshold lowered to 0) always runs; what runs
+# without a Progress of its own (the report's verification section) is derived once
+pytestmark = pytest.mark.usefixtures("derived_once")
 
 
 def progress_lines(text: str, command: str) -> list[str]:

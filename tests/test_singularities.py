@@ -375,15 +375,13 @@ def check_redundant_json(res, rng) -> None:
 
 
 # -- the command line ---------------------------------------------------------------------------
-def derive(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "derive", *args], cwd=ROOT,
-                          capture_output=True, text=True, env={"PYTHONPATH": str(ROOT)})
-
-
-def test_cli_json_contract(rng):
-    out = derive("singularities", "robots/puma560.yaml", "--format", "json")
-    assert out.returncode == 0, out.stderr
-    doc = json.loads(out.stdout)
+def test_cli_json_contract(rng, capsys):
+    # in process: capsys holds stdout alone, as a pipe would (the real `python -m derive` is
+    # run by test_cli, test_malformed_corpus, test_injection and test_urdf_errors)
+    code, stdout, stderr = run_main(capsys, "singularities", "robots/puma560.yaml",
+                                    "--format", "json")
+    assert code == 0, stderr
+    doc = json.loads(stdout)
     assert set(doc) == {"name", "joints", "parameters", "determinant", "constant", "factors"}
     assert doc["joints"] == [f"q{i}" for i in range(1, 7)]
     assert doc["parameters"] == {"a2": 0.4318, "a3": 0.0203, "d3": 0.15005, "d4": 0.4318}
