@@ -20,7 +20,8 @@ of one timing executable, called through a function pointer:
 Each timing is the median over ``--repeats`` runs of the mean over 2^16 calls cycling through
 1024 random configurations. With valgrind present, callgrind instruction counts per call are
 printed too, for gcc and for clang, with their ratios to casadi (repeatable where wall-clock
-times are not: the figures the README quotes). Python: the emitted module per
+times are not: the figures the README quotes), and how many of them run in libm (sin, cos,
+sincos; the rest is the function's own code and the timing loop's, about 20). Python: the emitted module per
 call (one configuration) and batched (10^4 configurations per call).
 """
 from __future__ import annotations
@@ -322,21 +323,50 @@ def build_harness(tmp: pathlib.Path, n: int, entries: list[tuple[str, str]],
     return exe
 
 
-def callgrind_ir(exe: pathlib.Path, index: int, calls: int = 2000) -> float | None:
-    """Instructions per call of function ``index`` (a run of 2 calls subtracted)."""
+def _libm_self(profile: str) -> int:
+    """The instructions a callgrind profile counts in libm's own functions (self cost: the
+    inclusive cost line after each ``calls=`` is skipped)."""
+    objects: dict[str, str] = {}
+    current, skip, libm = "", False, 0
+    for line in profile.splitlines():
+        if line.startswith(("ob=", "cob=")):    # "(id) name" the first time, then "(id)"
+            key, _, value = line.partition("=")
+            ref, _, name = value.partition(" ")
+            if name:
+                objects[ref] = name
+            if key == "ob":
+                current = objects.get(ref, ref)
+        elif line.startswith("calls="):
+            skip = True
+        elif line[:1].isdigit() or line[:1] in "+-*":
+            costs = line.split()[1:]          # a missing cost is 0
+            if not skip and costs and "/libm" in current:
+                libm += int(costs[0])
+            skip = False
+    return libm
+
+
+def callgrind_ir(exe: pathlib.Path, index: int, calls: int = 2000
+                 ) -> tuple[float, float] | None:
+    """Instructions per call of function ``index``, and how many of them run in libm (a run of
+    2 calls subtracted from one of ``calls``)."""
     if not shutil.which("valgrind"):
         return None
 
-    def total(k: int) -> int:
+    def total(k: int) -> tuple[int, int]:
         out = exe.parent / f"cg.{index}.{k}.out"
         subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
                         str(exe), "1", str(index), str(k)], check=True,
                        capture_output=True, cwd=exe.parent)
+        everything = None
         for line in out.read_text().splitlines():
             if line.startswith("summary:") or line.startswith("totals:"):
-                return int(line.split()[1])
-        raise RuntimeError("no callgrind totals")
-    return (total(calls) - total(2)) / (calls - 2)
+                everything = int(line.split()[1])
+        if everything is None:
+            raise RuntimeError("no callgrind totals")
+        return everything, _libm_self(out.read_text())
+    (a, la), (b, lb) = total(calls), total(2)
+    return (a - b) / (calls - 2), (la - lb) / (calls - 2)
 
 
 # -- the benchmark -----------------------------------------------------------------------------
@@ -387,8 +417,9 @@ def bench_robot(name: str, repeats: int, simplify_baseline: bool) -> dict:
                                  text=True).stdout
             times = {line.split()[0]: float(line.split()[1]) for line in out.splitlines()}
             result[cc] = times
-            result.setdefault("ir", {})[cc] = {label: callgrind_ir(exe, k) for k, (label, _)
-                                               in enumerate(entries)}
+            counts = {label: callgrind_ir(exe, k) for k, (label, _) in enumerate(entries)}
+            result.setdefault("ir", {})[cc] = {k: v and v[0] for k, v in counts.items()}
+            result.setdefault("ir_libm", {})[cc] = {k: v and v[1] for k, v in counts.items()}
         # the emitted Python
         ns: dict = {}
         exec(compile(emit(unit, Options(), ("python",))[f"{name}.py"], name, "exec"), ns)
@@ -438,6 +469,9 @@ def report(results: list[dict]) -> str:
             lines.append(f"callgrind instructions per call ({cc}): " + ", ".join(
                 f"{k} {v:.0f}" for k, v in ir.items() if v is not None))
             strong = ir["casadi_strong"]
+            libm = r["ir_libm"][cc]
+            lines.append(f"of which in libm ({cc}): " + ", ".join(
+                f"{k} {v:.0f}" for k, v in libm.items() if v is not None))
             lines.append(f"callgrind ratios ({cc}): derive/casadi_strong = "
                          f"{ir['derive'] / strong:.2f}, derive_trig_poly/casadi_strong = "
                          f"{ir['derive_trig_poly'] / strong:.2f}, derive/casadi(AD) = "
