@@ -17,7 +17,7 @@ k-th moving joint and ``"tool"`` the tip link.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Literal, Protocol, Union
 
 import sympy as sp
@@ -122,6 +122,7 @@ class SerialModel:
         self._origins: dict[tuple[int, int], Terms] = {}
         self._twists: dict[tuple[JointAxis, int], tuple[Terms, Vec]] = {}
         self._carried: dict[tuple, dict[int, Terms]] = {}      # see _carry_from
+        self._jdots: dict[tuple, sp.Matrix] = {}               # see jacobian_dot
         self.axes: list[JointAxis] = []
         for pos, m in enumerate(motions):
             if m.joint is not None:
@@ -271,13 +272,18 @@ class SerialModel:
 
     def jacobian_dot(self, frame: Frame = "base", point: Point = "tool") -> sp.Matrix:
         """dJ/dt = sum_k dJ/dq_k qd_k, a function of q and qd."""
-        J = self.J if (frame, point) == ("base", "tool") else self.jacobian(frame, point)
-        return J.applyfunc(lambda e: sum((sp.diff(e, qk) * qdk
-                                          for qk, qdk in zip(self.q, self.qd)), sp.Integer(0)))
+        got = self._jdots.get((frame, point))
+        if got is None:
+            J = self.J if (frame, point) == ("base", "tool") else self.jacobian(frame, point)
+            memo: dict = {}
+            got = self._jdots[(frame, point)] = J.applyfunc(lambda e: sum(
+                (derivative(e, qk, memo) * qdk for qk, qdk in zip(self.q, self.qd)),
+                sp.Integer(0)))
+        return got.copy()
 
     def jacobian_dot_qdot(self) -> sp.Matrix:
         """J-dot times q-dot (6 x 1), the bias term of the tool acceleration."""
-        return self.jacobian_dot() * sp.Matrix(self.qd)
+        return matmul(self.jacobian_dot(), sp.Matrix(self.qd))
 
     # -- velocity propagation (second route) -------------------------------------------------
     def propagate_velocities(self) -> list[tuple[Vec, Vec]]:
@@ -320,7 +326,76 @@ class SerialModel:
         two squared entries of R (:func:`euler_rate_map_inverse`).
         """
         R = self.fk[:3, :3]
-        return sp.diag(sp.eye(3), euler_rate_map_inverse(R, angles, squared)) * self.J
+        return matmul(sp.diag(sp.eye(3), euler_rate_map_inverse(R, angles, squared)), self.J)
+
+
+def matmul(A: sp.Matrix, B: sp.Matrix) -> sp.Matrix:
+    """A * B, the same matrix sympy's product makes (each entry the sum, one Add, of the
+    products A[i, k] * B[k, j] of nonzero entries), without its check of every entry of A for
+    an infinity (0 * A[i, k], an assumption query through each large entry) that the finite
+    expressions of a chain do not need."""
+    if A.cols != B.rows:
+        raise sp.ShapeError(f"cannot multiply {A.shape} by {B.shape}")
+    rows = [{k: a for k, a in enumerate(A.row(i)) if a} for i in range(A.rows)]
+    cols = [{k: b for k, b in enumerate(B.col(j)) if b} for j in range(B.cols)]
+    return sp.Matrix(A.rows, B.cols, lambda i, j: sp.Add(*[
+        a * cols[j][k] for k, a in rows[i].items() if k in cols[j]]))
+
+
+def vcross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
+    """``a.cross(b)`` (the same entries, a's shape), an exact zero times an entry being 0 at
+    once (:func:`derive.kinematics.chain.cross`)."""
+    x = cross((a[0], a[1], a[2]), (b[0], b[1], b[2]))
+    return sp.Matrix(a.rows, a.cols, list(x))
+
+
+def derivative(e: sp.Expr, x: sp.Symbol, memo: dict | None = None) -> sp.Expr:
+    """``sp.diff(e, x)``, the same expression, for the sums, products, sines and cosines a
+    chain's expressions are made of: built as sympy builds it (a sum term by term, a product
+    by the terms of the general Leibniz rule in sympy's order, each one Mul of its factors,
+    sin' = cos and cos' = -sin times the argument's derivative), without sympy's Derivative
+    machinery, which asks every intermediate result whether it is zero (an assumption query
+    through its tree, most of the time of a 7-joint J-dot). A result that is a zero number is
+    0, as sympy makes it (no sum or product of the chain's is zero otherwise); any other kind
+    of node goes to sympy. ``memo`` (keyed by (e, x)) shares the subexpressions of many
+    entries."""
+    memo = {} if memo is None else memo
+    key = (e, x)
+    got = memo.get(key)
+    if got is not None:
+        return got
+    if x not in e.free_symbols:
+        out = sp.S.Zero
+    elif e == x:
+        out = sp.S.One
+    elif e.is_Add:
+        out = sp.Add(*[derivative(a, x, memo) for a in e.args])
+    elif e.is_Mul:
+        terms = []
+        for kvals, c in _leibniz(len(e.args)):
+            terms.append(c * sp.Mul(*[derivative(a, x, memo) if k else a
+                                      for k, a in zip(kvals, e.args)]))
+        out = sp.Add(*terms)
+    elif isinstance(e, (sp.sin, sp.cos)):
+        da = derivative(e.args[0], x, memo)
+        if da.is_zero:
+            out = sp.Add()
+        else:
+            df = sp.cos(e.args[0]) if isinstance(e, sp.sin) else -sp.sin(e.args[0])
+            out = sp.Add(df * da)
+    else:
+        out = sp.diff(e, x)
+    if out.is_Number and out.is_zero:
+        out = sp.S.Zero
+    memo[key] = out
+    return out
+
+
+@lru_cache(maxsize=None)
+def _leibniz(m: int) -> tuple:
+    """The first-derivative terms of a product of m factors, in sympy's order."""
+    from sympy.ntheory.multinomial import multinomial_coefficients_iterator
+    return tuple(multinomial_coefficients_iterator(m, 1))
 
 
 def euler_rate_matrix(angles: Literal["zyz", "rpy"], phi: tuple[sp.Expr, sp.Expr, sp.Expr]
@@ -368,4 +443,5 @@ def twist_vector(v: Vec, w: Vec) -> sp.Matrix:
 
 
 __all__ = ["SerialModel", "ChainSpec", "JointAxis", "dh_chain", "ROWS", "Frame", "Point", "euler_rate_matrix",
+           "matmul", "vcross", "derivative",
            "euler_rate_map_inverse", "guard_squared", "twist_vector", "add"]

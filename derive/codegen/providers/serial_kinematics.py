@@ -18,7 +18,7 @@ import sympy as sp
 
 from derive.codegen.status import rank_tolerance
 from derive.codegen.unit import Array, ExprFunction
-from derive.kinematics.serial import SerialModel, guard_squared
+from derive.kinematics.serial import SerialModel, guard_squared, matmul, vcross
 from derive.simplify.trig import normal_sizes, ring_normal
 
 KINDS = ("serial",)
@@ -129,7 +129,7 @@ def chain_fk(model: SerialModel) -> sp.Matrix:
     R, p = sp.eye(3), sp.zeros(3, 1)
     for m in model.motions:
         if m.kind == "rot":
-            R = R * _rotation(m.axis, m.value)
+            R = matmul(R, _rotation(m.axis, m.value))
         else:
             p = p + R[:, _AXIS_INDEX[m.axis]] * m.value
     T = sp.eye(4)
@@ -151,7 +151,7 @@ def chain_jacobian(model: SerialModel) -> sp.Matrix:
     for m in model.motions:
         frames.append(R)
         if m.kind == "rot":
-            R = R * _rotation(m.axis, m.value)
+            R = matmul(R, _rotation(m.axis, m.value))
             steps.append(None)
         else:
             steps.append(R[:, _AXIS_INDEX[m.axis]] * m.value)
@@ -173,7 +173,7 @@ def _columns(model: SerialModel, rotations: list[sp.Matrix], after: list[sp.Matr
         if ax.type == "prismatic":
             cols.append(sp.Matrix.vstack(z, sp.zeros(3, 1)))
         else:
-            cols.append(sp.Matrix.vstack(z.cross(after[ax.position]), z))
+            cols.append(sp.Matrix.vstack(vcross(z, after[ax.position]), z))
     return sp.Matrix.hstack(*cols)
 
 
@@ -189,7 +189,7 @@ def chain_jacobian_tool(model: SerialModel) -> sp.Matrix:
     for pos in reversed(range(n)):
         m = model.motions[pos]
         if m.kind == "rot":
-            to_tool[pos] = to_tool[pos + 1] * _rotation(m.axis, m.value).T
+            to_tool[pos] = matmul(to_tool[pos + 1], _rotation(m.axis, m.value).T)
             after[pos] = after[pos + 1]
         else:
             to_tool[pos] = to_tool[pos + 1]
