@@ -174,3 +174,25 @@ def test_euler_rate_map_inverse_is_an_inverse(angles, rng):
     for _ in range(5):
         x = rng.uniform(0.2, 1.3, size=3)
         np.testing.assert_allclose(np.array(f(*x), dtype=float), np.eye(3), atol=1e-12)
+
+
+def test_derivative_and_matmul_build_what_sympy_builds():
+    """serial.derivative and serial.matmul (J-dot, chain forms) give sympy's diff and matrix
+    product expression for expression (srepr), not only equal values: generated/ depends on
+    their exact shape."""
+    from derive.kinematics.serial import derivative, matmul, vcross
+    for name in ("puma560", "stanford", "iiwa14"):
+        model = _model(f"robots/{name}.yaml")
+        J = model.J
+        for e in list(J)[::3]:
+            for x in model.q[:4]:
+                assert sp.srepr(derivative(e, x)) == sp.srepr(sp.diff(e, x))
+        R = model.fk[:3, :3]
+        assert sp.srepr(matmul(R, J[:3, :])) == sp.srepr(R * J[:3, :])
+        assert sp.srepr(matmul(J[:, :3].T, J[:, :3])) == sp.srepr(J[:, :3].T * J[:, :3])
+        a, b = R[:, 2], J[:3, 1]
+        assert sp.srepr(vcross(a, b)) == sp.srepr(a.cross(b))
+    x, y = sp.symbols("x y")
+    assert derivative(sp.Float(0.0) * x + 2, x) == 0
+    with pytest.raises(sp.ShapeError):
+        matmul(sp.ones(2, 3), sp.ones(2, 3))
