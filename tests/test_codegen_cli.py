@@ -1,6 +1,7 @@
 """derive generate / verify from the command line: outputs, atomicity, errors, staleness."""
 from __future__ import annotations
 
+import re
 import shutil
 
 import numpy as np
@@ -60,14 +61,20 @@ def test_float_and_runtime_params_builds(tmp_path):
     assert "sinf(" in c and " sin(" not in c
 
 
-def test_bad_spec_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys):
+def test_bad_spec_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    # every stage prints its progress line, as the good spec's stages do on a slow machine:
+    # the error is still one line of its own
+    monkeypatch.setattr("derive.printing.progress.THRESHOLD_SECONDS", 0.0)
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: bad\nconvention: standard\njoints:\n  - {type: revolute, a: 1, "
                    "alpha: 0, d: oops}\n")
     out = tmp_path / "out"
     assert main(["generate", PLANAR, str(bad), "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "bad.yaml:4" in err and "joints[1].d" in err
+    lines = [ln for ln in err.splitlines()
+             if not re.fullmatch(r"derive generate planar2r: .* done in \d+\.\d\d s", ln)]
+    assert len(lines) == 1 and "bad.yaml:4" in lines[0] and "joints[1].d" in lines[0], err
+    assert len(err.splitlines()) > 1                  # the progress lines were there
     assert not out.exists()          # the good spec was not written either
 
 
