@@ -94,6 +94,21 @@ def _expired(signum: int, frame: object) -> None:
                          "large or too irregular to derive within it", BudgetExceeded)
 
 
+def _budget_cause(exc: BaseException) -> BudgetExceeded | None:
+    """The budget error ``exc`` was raised from or while handling, if any."""
+    seen: set[int] = set()
+    todo: list[BaseException | None] = [exc]
+    while todo:
+        e = todo.pop()
+        if e is None or id(e) in seen:
+            continue
+        seen.add(id(e))
+        if isinstance(e, BudgetExceeded):
+            return e
+        todo += [e.__cause__, e.__context__]
+    return None
+
+
 @contextmanager
 def limited(seconds: float | None) -> Iterator[None]:
     """Run the body under a CPU-time limit of ``seconds`` (None or 0: no limit). Only in the
@@ -110,6 +125,16 @@ def limited(seconds: float | None) -> Iterator[None]:
     signal.setitimer(signal.ITIMER_PROF, _limit, _RETRY_SECONDS)
     try:
         yield
+    except BudgetExceeded:
+        raise
+    except Exception as exc:
+        # library code that wraps what it catches (numpy's polynomial arithmetic turns any
+        # exception into "ValueError: Coefficient arrays have no common type") would turn
+        # the budget's one line into a traceback: the spent budget is the error
+        spent = _budget_cause(exc)
+        if spent is None:
+            raise
+        raise spent from None
     finally:
         _armed = False
         signal.setitimer(signal.ITIMER_PROF, 0)

@@ -163,6 +163,28 @@ def test_a_budget_error_in_a_urdf_names_the_chain_at_its_first_joint(capsys):
     assert rc == 2 and err.startswith(f"derive: error: {urdf}:{line}: chain "), err
 
 
+def test_a_budget_error_that_library_code_wraps_is_still_the_budget_error():
+    """numpy's polynomial arithmetic catches any exception and raises "ValueError: Coefficient
+    arrays have no common type" from it; the budget's signal landing there once turned the
+    one-line error into a traceback (a CI run of the URDF case above). The budget error in
+    the chain is what comes out."""
+    from derive import budget
+
+    def wrapping_library():
+        try:
+            while True:
+                pass
+        except Exception as exc:
+            raise ValueError("Coefficient arrays have no common type") from exc
+
+    with pytest.raises(budget.BudgetExceeded, match="stopped after 0.05 s"):
+        with budget.limited(0.05):
+            wrapping_library()
+    with pytest.raises(ValueError, match="not the budget"):   # other errors pass unchanged
+        with budget.limited(5):
+            raise ValueError("not the budget")
+
+
 def test_a_budget_error_before_the_chain_is_known_says_there_is_no_line(tmp_path, capsys):
     """Still reading a 30,000-link URDF when the budget runs out: no line or field exists
     for the work yet, and the error says so."""
