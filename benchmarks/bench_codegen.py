@@ -21,8 +21,8 @@ Each timing is the median over ``--repeats`` runs of the mean over 2^16 calls cy
 1024 random configurations. With valgrind present, callgrind instruction counts per call are
 printed too, for gcc and for clang, with their ratios to casadi (repeatable where wall-clock
 times are not: the figures the README quotes), and how many of them run in libm (sin, cos,
-sincos; the rest is the function's own code and the timing loop's, about 20). Python: the emitted module per
-call (one configuration) and batched (10^4 configurations per call).
+sincos; the rest is the function's own code and the timing loop's, about 20). Python: the
+emitted module per call (one configuration) and batched (10^4 configurations per call).
 """
 from __future__ import annotations
 

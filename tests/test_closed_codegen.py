@@ -115,7 +115,8 @@ def test_jacobian_eq_reports_a_singular_Kstar(tmp_path):
 
 def test_solve_passive_status_and_guess(tmp_path):
     """The five-bar's arms cannot meet when the elbows are farther apart than 2 l2: status
-    NOT_CONVERGED and phi keeps the guess; from a good guess the solution satisfies the constraints."""
+    NOT_CONVERGED and phi keeps the guess; from a good guess the solution satisfies the
+    constraints."""
     py = _python("five_bar")
     lib = _library("five_bar", tmp_path)
     lib.five_bar_solve_passive.restype = ctypes.c_int

@@ -150,7 +150,8 @@ def test_analytical_jacobian_is_derivative_of_angles(path, angles, extract, rng)
         for k in range(model.n):
             dq = np.zeros(model.n)
             dq[k] = h
-            d = extract(ref.fk(model.spec, q + dq)[:3, :3]) - extract(ref.fk(model.spec, q - dq)[:3, :3])
+            d = (extract(ref.fk(model.spec, q + dq)[:3, :3])
+                 - extract(ref.fk(model.spec, q - dq)[:3, :3]))
             fd[:, k] = (d + np.pi) % (2 * np.pi) - np.pi
         fd /= 2 * h
         got = JA(*q)

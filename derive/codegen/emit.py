@@ -432,10 +432,11 @@ _ENV_OPTIONS = {"keep_trailing_newline": True, "trim_blocks": True, "lstrip_bloc
 class _BytecodeCache(jinja2.FileSystemBytecodeCache):
     """jinja2's cache of compiled templates in a private directory of the user's (jinja2
     makes it mode 0700 and refuses one owned by another user): compiling every template
-    costs about 0.2 CPU s per process, loading them compiled about 0.01 s. A template's entry is keyed by its
-    name, file and a checksum of its source; the file names carry jinja2's and Python's
-    versions and the options above, so a stale entry is never used. The cache is only ever
-    an accelerator: when it cannot be read or written, templates are compiled as without it."""
+    costs about 0.2 CPU s per process, loading them compiled about 0.01 s. A template's
+    entry is keyed by its name, file and a checksum of its source; the file names carry
+    jinja2's and Python's versions and the options above, so a stale entry is never used.
+    The cache is only ever an accelerator: when it cannot be read or written, templates are
+    compiled as without it."""
 
     def load_bytecode(self, bucket: jinja2.bccache.Bucket) -> None:
         try:

@@ -11,8 +11,8 @@ temporaries (the sine and cosine calls, which clobber every floating-point regis
 x86-64 and so come first) in their order, then one output store after another, each
 preceded by the temporaries it needs that are not yet printed (in their order), choosing
 each time the store that leaves the fewest values live: the fewest new temporaries minus
-the values whose last reader it is, ties to the store that frees more, then to the lower output index. The result is
-deterministic and every temporary still comes after the ones it reads.
+the values whose last reader it is, ties to the store that frees more, then to the lower
+output index. The result is deterministic and every temporary still comes after the ones it reads.
 """
 from __future__ import annotations
 

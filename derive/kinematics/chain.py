@@ -2,11 +2,12 @@
 
 Both DH conventions, base and tool poses and URDF joints reduce to one sequence of
 elementary rotations and translations about or along x, y or z (a URDF joint about any other
-direction is a coordinate-axis motion between a fixed alignment rotation and its inverse). Frames are positions in that
-sequence. Vectors are carried from one frame to another by applying the motions one at a time;
-consecutive rotations about the same axis are merged into one rotation by the sum of their
-angles before anything is multiplied out. That is what makes a planar pair come out as
-``a2*c2 + a3*c23`` rather than ``c2*(a2 + a3*c3) - a3*s2*s3``, with no simplification pass.
+direction is a coordinate-axis motion between a fixed alignment rotation and its inverse).
+Frames are positions in that sequence. Vectors are carried from one frame to another by
+applying the motions one at a time; consecutive rotations about the same axis are merged into
+one rotation by the sum of their angles before anything is multiplied out. That is what makes
+a planar pair come out as ``a2*c2 + a3*c23`` rather than ``c2*(a2 + a3*c3) - a3*s2*s3``, with
+no simplification pass.
 """
 from __future__ import annotations
 

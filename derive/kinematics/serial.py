@@ -1,9 +1,9 @@
 """Symbolic kinematics of a serial chain: frames, forward kinematics, Jacobians, J-dot and the
 link velocity recursion.
 
-Every quantity is built from the chain's elementary motions (:mod:`derive.kinematics.chain`) in the frame
-where it is simplest, then carried to the frame asked for, so entries come out in the factored
-form a person writes (``-s1*(a2*c2 + a3*c23)``) with no call to ``simplify``.
+Every quantity is built from the chain's elementary motions (:mod:`derive.kinematics.chain`)
+in the frame where it is simplest, then carried to the frame asked for, so entries come out
+in the factored form a person writes (``-s1*(a2*c2 + a3*c23)``) with no call to ``simplify``.
 
 Twists are [v; w]: linear velocity first, then angular velocity. Frames are named ``"base"``
 (the world frame, before the spec's base transform), ``0`` .. ``N`` (link frames) and
@@ -442,6 +442,6 @@ def twist_vector(v: Vec, w: Vec) -> sp.Matrix:
     return sp.Matrix(list(v) + list(w))
 
 
-__all__ = ["SerialModel", "ChainSpec", "JointAxis", "dh_chain", "ROWS", "Frame", "Point", "euler_rate_matrix",
-           "matmul", "vcross", "derivative",
+__all__ = ["SerialModel", "ChainSpec", "JointAxis", "dh_chain", "ROWS", "Frame", "Point",
+           "euler_rate_matrix", "matmul", "vcross", "derivative",
            "euler_rate_map_inverse", "guard_squared", "twist_vector", "add"]

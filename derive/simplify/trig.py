@@ -96,7 +96,8 @@ class TrigRing:
         self._constant_gen = sp.Dummy("one")
         self._known: list[sp.Poly] = []           # irreducible factors met so far
         self._rings: dict[sp.Expr, sp.Expr] = {}         # to_ring of compound expressions
-        self._halves: dict[sp.Poly, tuple | None] = {}   # raw factor -> half-angle factoring (None: irreducible)
+        # raw factor -> half-angle factoring (None: irreducible)
+        self._halves: dict[sp.Poly, tuple | None] = {}
 
     @classmethod
     def over(cls, symbols: Sequence[sp.Symbol], exprs: Iterable[sp.Expr]) -> "TrigRing":

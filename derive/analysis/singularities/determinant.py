@@ -632,4 +632,5 @@ def _gram(setup: Setup, minors: tuple[Determinant, ...]) -> Determinant:
         constant *= remainder
     factors.sort(key=lambda f: _Ordered((f.poly is None, f.joints[::-1]), f.expr))
     return Determinant(tuple(range(setup.model.n)), constant, tuple(factors),
-                       tuple(sorted(((e, 2 * k) for e, k in arch.items()), key=lambda t: str(t[0]))))
+                       tuple(sorted(((e, 2 * k) for e, k in arch.items()),
+                                    key=lambda t: str(t[0]))))
