@@ -309,3 +309,6 @@ def test_text_moves_signs_out_of_sums_without_changing_the_value(capsys, rng):
     assert notation.text(sp.Mul(-1, -x - y, z), []) == "z*(x + y)"
     assert notation.text(sp.Mul(-x - y, z), []) == "-z*(x + y)"
     assert notation.text(sp.Mul(x - y, z), []) == "z*(x - y)"
+    a, b = sp.symbols("a b")
+    assert notation.text(-b * (-x * a + y * a + z), []) == "b*(a*x - a*y - z)"   # no -(-
+    assert notation.text(-b * (-x * a + y * a + z + b**2), []) == "-b*(-a*x + a*y + b**2 + z)"

@@ -11,11 +11,11 @@ number, and the roundoff of adding a file's decimals in binary (0.00017779999999
 noise (1e-12 of an entry's scale). Emitted code prints the model's values in full
 (codegen/printers.py).
 
-Text and LaTeX move signs out of sums for people: in a product, a sum factor whose terms are
-all negative, or mostly negative (half, when it prints first) while the product's sign is
-negative, is negated and the
-product's sign flips, so ``-(-a*s5 - b*c5)*s234`` prints as ``(a*s5 + b*c5)*s234`` and no sign
-is added in front of a product that had none over a mixed sum. The value is the same
+Text and LaTeX move signs out of sums for people. In a product, a sum factor is negated and
+the product's sign flipped when all its terms are negative, or, under a minus, when that
+leaves fewer signs or as many without a ``-(-``. So ``-(-a*s5 - b*c5)*s234`` prints as
+``(a*s5 + b*c5)*s234`` and ``-(-x*s3 + y*s3 + z)*s2`` as ``(x*s3 - y*s3 - z)*s2``, and no
+sign is added in front of a product that had none over a mixed sum. The value is the same
 expression; JSON keeps the form derive computed (``plain`` reads back to it exactly).
 """
 from __future__ import annotations
@@ -146,7 +146,9 @@ def signs_outward(expr: sp.Expr) -> sp.Expr:
                     continue
                 minus, n = _negative_terms(a), len(a.args)
                 leads_minus = a.as_ordered_terms()[0].could_extract_minus_sign()
-                if minus == n or (negative and (2 * minus > n or 2 * minus == n and leads_minus)):
+                # under a minus: flip when that leaves fewer signs, or as many and no "-(-"
+                if minus == n or (negative and (2 * minus > n
+                                                or leads_minus and n - minus <= minus + 1)):
                     args[i] = -a
                     negative = not negative
                     flips += 1
