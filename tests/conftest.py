@@ -42,14 +42,12 @@ def gcc_only(monkeypatch):
 
 @pytest.fixture(scope="session", autouse=True)
 def _session_caches(tmp_path_factory):
-    """One jinja2 environment for derive's templates, and derive verify's builds compiled
-    once per distinct source (tests/session_cache.py)."""
-    from derive.codegen import emit, verify
-    from session_cache import cached_compile_all, cached_environment
+    """derive verify's builds compiled once per distinct source (tests/session_cache.py)."""
+    from derive.codegen import verify
+    from session_cache import cached_compile_all
     base = tmp_path_factory.getbasetemp()
     store = (base.parent if base.name.startswith("popen-gw") else base) / "verify-builds"
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(emit, "environment", cached_environment(emit.environment))
         mp.setattr(verify, "compile_all", cached_compile_all(verify.compile_all, store))
         yield
 

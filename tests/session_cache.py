@@ -1,11 +1,7 @@
 """What the test session derives or compiles once and reuses (installed by conftest.py).
 
-Three caches, each keyed by everything its result depends on:
-
-- **The templates' jinja2 environment** (:func:`cached_environment`, on for the whole session):
-  ``emit`` makes a new environment per call, so every call compiles every template again
-  (about 0.1 CPU-s); with derive's own templates (no ``template_dirs``) one environment per
-  worker serves every call. jinja2 still reloads a template whose file changed.
+Two caches, each keyed by everything its result depends on (derive itself keeps one jinja2
+environment per process and template directories, ``emit.environment``):
 
 - **Compiled verify builds** (:func:`cached_compile_all`, on for the whole session): ``derive
   verify`` compiles one translation unit per compiler. Many tests verify the same spec with the
@@ -34,22 +30,6 @@ import signal
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
-
-
-# ---- the templates' environment ------------------------------------------------------
-
-def cached_environment(original):
-    """A drop-in for ``emit.environment``: one environment for derive's own templates."""
-    made: dict = {}
-
-    def environment(template_dirs=()):
-        if tuple(template_dirs):
-            return original(template_dirs)
-        if "env" not in made:
-            made["env"] = original()
-        return made["env"]
-
-    return environment
 
 
 # ---- compiled builds -------------------------------------------------------------------

@@ -138,23 +138,23 @@ def signs_outward(expr: sp.Expr) -> sp.Expr:
         if got is not None:
             return got
         args = [walk(a) for a in e.args]
+        flips = 0
         if e.is_Mul:
             negative = e.could_extract_minus_sign()
-            flips = 0
             for i, a in enumerate(args):
                 if not a.is_Add:
                     continue
                 minus, n = _negative_terms(a), len(a.args)
-                leads_minus = a.as_ordered_terms()[0].could_extract_minus_sign()
                 # under a minus: flip when that leaves fewer signs, or as many and no "-(-"
-                if minus == n or (negative and (2 * minus > n
-                                                or leads_minus and n - minus <= minus + 1)):
+                if minus == n or (negative and (
+                        2 * minus > n or n - minus <= minus + 1
+                        and a.as_ordered_terms()[0].could_extract_minus_sign())):
                     args[i] = -a
                     negative = not negative
                     flips += 1
-            out = -sp.Mul(*args) if flips % 2 else sp.Mul(*args)
-        elif any(a is not b for a, b in zip(args, e.args)):
+        if flips or any(a is not b for a, b in zip(args, e.args)):
             out = e.func(*args)
+            out = -out if flips % 2 else out
         else:
             out = e
         done[e] = out
