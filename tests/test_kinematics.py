@@ -197,3 +197,46 @@ def test_derivative_and_matmul_build_what_sympy_builds():
     assert derivative(sp.Float(0.0) * x + 2, x) == 0
     with pytest.raises(sp.ShapeError):
         matmul(sp.ones(2, 3), sp.ones(2, 3))
+
+
+def test_rotate_is_memoised_and_equals_its_computation():
+    """chain.rotate keeps its results (the singularity analysis and the emitted functions
+    rotate the same vectors by the same angles many times): a repeated call is a hit and
+    gives what the function computes."""
+    from derive.kinematics.chain import rotate
+    q1, q2, a = sp.symbols("q1 q2 a", real=True)
+    v = (a * sp.cos(q2), sp.Integer(0), a * sp.sin(q2) + sp.Float("0.4318"))
+    for axis in ("x", "y", "z"):
+        first = rotate(axis, q1 + q2, v)
+        hits = rotate.cache_info().hits
+        assert rotate(axis, q1 + q2, v) is first
+        assert rotate.cache_info().hits == hits + 1
+        assert first == rotate.__wrapped__(axis, q1 + q2, v)
+    # a numeric angle goes through Float sines and the roundoff filter, memoised alike
+    assert rotate("x", sp.Integer(-1), v) == rotate.__wrapped__("x", sp.Integer(-1), v)
+
+
+def test_derivative_leaves_out_products_with_a_zero_factor():
+    """The Leibniz terms whose differentiated factor is zero are skipped (never multiplied
+    by 0): the result is still sympy's, and a product whose factors are all constant in x
+    has derivative 0."""
+    from derive.kinematics.serial import derivative
+    q1, q2, a = sp.symbols("q1 q2 a", real=True)
+    e = a * sp.cos(q1) * sp.sin(q1 + q2) * (q2 + 2) + sp.sin(q2) * a
+    for x in (q1, q2, a):
+        assert sp.srepr(derivative(e, x)) == sp.srepr(sp.diff(e, x))
+    assert derivative(a * sp.cos(q2), q1) is sp.S.Zero
+
+
+@pytest.mark.parametrize("path", SERIAL, ids=IDS)
+def test_singular_everywhere_is_the_expansion_test(path):
+    """The analytical-Jacobian provider's "singular at every configuration" (a numeric
+    probe first, the expansion only where the probe is near zero) answers as
+    ``expand(guard^2) == 0`` does."""
+    from derive.codegen.providers.serial_kinematics import singular_everywhere
+    from derive.kinematics.serial import guard_squared
+    model = _model(path)
+    for angles in ("zyz", "rpy"):
+        want = sp.expand(guard_squared(model.fk[:3, :3], angles)) == 0
+        assert singular_everywhere(model, angles) == want
+    assert any(singular_everywhere(_model(p), "zyz") for p in SERIAL)   # a planar arm

@@ -73,3 +73,16 @@ def test_evaluator_broadcasts_and_keeps_the_matrix_shape(rng):
     h = 1e-30
     d = f(np.array(0.3 + 1j * h), np.array(0.2))[0, 0].imag / h
     assert d == pytest.approx(np.cos(0.3), rel=1e-15)
+
+
+def test_mpmath_constants_follow_the_working_precision():
+    """The mpmath constants of a program are evaluated once per precision: a run at a higher
+    precision gets pi to that precision, not the digits cached at a lower one."""
+    program = Program([sp.pi * x + sp.Rational(1, 3)], [x])
+    with mpmath.workdps(20):
+        low = program.run([mpmath.mpf(1)], precision="mpmath")[0]
+        assert program.run([mpmath.mpf(1)], precision="mpmath")[0] == low
+    with mpmath.workdps(60):
+        high = program.run([mpmath.mpf(1)], precision="mpmath")[0]
+        assert abs(high - (mpmath.pi + mpmath.mpf(1) / 3)) < mpmath.mpf(10) ** -55
+        assert abs(high - low) > mpmath.mpf(10) ** -30

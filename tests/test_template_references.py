@@ -136,3 +136,36 @@ def test_a_macro_without_a_reference_is_an_error_naming_it():
     unit = Unit("u", "u.yaml", "serial", [], {"N": 1}, {}, functions=[fn])
     with pytest.raises(ValueError, match="no_such_macro"):
         reference.reference_cases(unit)
+
+
+def test_qr_is_memoised_per_matrix_and_precision():
+    """QR.of keeps its factorizations (the references of one configuration factor the same
+    J_t^T many times): the same values at the same precision give the same object, with the
+    factors QR._of computes; another precision or another matrix is factored again."""
+    A = [[0.3, -1.2], [2.0, 0.7], [-0.4, 0.1]]
+    with mp.workdps(tr.DPS):
+        F = tr.QR.of(mpf_rows(A))
+        assert tr.QR.of(mpf_rows(A)) is F
+        G = tr.QR._of(mpf_rows(A))
+        assert (F.r, F.beta, F.perm, F.a) == (G.r, G.beta, G.perm, G.a)
+        assert tr.QR.of(mpf_rows([[0.3, -1.2], [2.0, 0.7], [-0.4, 0.2]])) is not F
+    with mp.workdps(2 * tr.DPS):
+        H = tr.QR.of(mpf_rows(A))
+        assert H is not F and H.r[0] == tr.QR._of(mpf_rows(A)).r[0]
+
+
+def test_references_substitute_parameters_only_where_they_occur():
+    """Expressions without parameters are compiled as they are; with parameters (a
+    runtime-parameter unit) the defaults are substituted; a symbol that is neither an
+    argument nor a parameter is still refused."""
+    import sympy as sp
+    q, d, e = sp.symbols("q d e", real=True)
+    values = {d: sp.Float(0.5)}
+    with mp.workdps(tr.DPS):
+        for expr, want in ((sp.sin(q) * d + 1, mp.sin(1) / 2 + 1), (sp.sin(q) + 1,
+                                                                     mp.sin(1) + 1)):
+            got = reference._program([expr], [q], values).run([mp.mpf(1)],
+                                                              precision="mpmath")[0]
+            assert abs(got - want) < mp.mpf(10) ** -25
+    with pytest.raises(ValueError, match="not an argument"):
+        reference._program([sp.sin(q) * e], [q], values)

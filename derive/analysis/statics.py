@@ -21,7 +21,7 @@ import sympy as sp
 
 from derive.kinematics.chain import (AXES, Terms, Vec, add_terms, apply, cross, map_terms, scale,
                                      terms_of, total, unit)
-from derive.kinematics.serial import Frame, Point, SerialModel
+from derive.kinematics.serial import Frame, Point, SerialModel, matmul
 
 WRENCH_ROWS = ("fx", "fy", "fz", "nx", "ny", "nz")
 
@@ -40,7 +40,7 @@ def joint_torques(model: SerialModel, wrench: sp.Matrix | None = None, *,
     if gamma.shape != (6, 1):
         raise ValueError(f"a wrench has 6 components [f; n], got shape {gamma.shape}")
     J = model.J if (frame, point) == ("base", "tool") else model.jacobian(frame, point)
-    return J.T * gamma
+    return matmul(J.T, gamma)
 
 
 @dataclass(frozen=True)

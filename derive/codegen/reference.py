@@ -64,18 +64,32 @@ def _real(v) -> mpmath.mpf:
     return mpmath.mpf(v)
 
 
+def _program(flat: list[sp.Expr], args: list[sp.Symbol], values: dict) -> Program:
+    """``Program`` of ``flat`` with the parameters substituted by ``values``. A baked unit's
+    expressions hold no parameter (the geometry went in when the model was built), so they
+    are compiled as they are first: the substitution would only walk every tree to give
+    them back unchanged. Compiling fails on a symbol that is not an argument, and only
+    then are the parameters substituted (a runtime-parameter unit)."""
+    if not values.keys() & set(args):
+        try:
+            return Program(flat, args)
+        except ValueError:
+            pass
+    return Program([e.xreplace(values) for e in flat], args)
+
+
 def _mp_evaluator(fn: ExprFunction, unit: Unit):
     """fn's outputs (flat lists of mpf; with a guard, its status last) from its unsimplified
     expressions; call inside ``mpmath.workdps(DPS)``."""
     args = [s for a in fn.inputs for s in a.symbols]
     values = {p: v for p, v in unit.parameters.items()}
-    flat = [sp.sympify(e).xreplace(values) for _, M in fn.outputs for e in M]
+    flat = [sp.sympify(e) for _, M in fn.outputs for e in M]
     if fn.guard is not None:
-        flat.append(sp.sympify(fn.guard).xreplace(values))
+        flat.append(sp.sympify(fn.guard))
     guard_tol = dict(fn.guard_tol)
     # one straight-line program over the unique subtrees, run in mpmath; nothing is
     # simplified (printing the expressions for lambdify cost seconds on a 7-joint arm)
-    program = Program(flat, args)
+    program = _program(flat, args, values)
     sizes = [a.size for a, _ in fn.outputs]
 
     def call(x: dict[str, list]) -> list[list]:

@@ -110,6 +110,9 @@ def cross(a: list, b: list) -> list:
     return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
+_FACTORED: dict[tuple, "QR"] = {}      # QR.of's memo
+
+
 @dataclass
 class QR:
     """Householder QR with column pivoting, A P = Q R, as ``qr()`` in
@@ -123,6 +126,20 @@ class QR:
 
     @classmethod
     def of(cls, A: list[list]) -> QR:
+        """The factorization of ``A`` at the working precision. Memoised by the entries'
+        values and the precision (the rates, null-space, manipulability and CLIK references
+        of one configuration all factor the same J_t^T, and each *_tol twin again); a QR is
+        only read after it is made."""
+        key = (mp.prec, tuple(tuple(row) for row in A))
+        got = _FACTORED.get(key)
+        if got is None:
+            if len(_FACTORED) >= 256:
+                _FACTORED.clear()
+            got = _FACTORED[key] = cls._of(A)
+        return got
+
+    @classmethod
+    def _of(cls, A: list[list]) -> QR:
         a = [list(row) for row in A]
         rows, cols = len(a), len(a[0])
         perm = list(range(cols))

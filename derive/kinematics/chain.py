@@ -111,8 +111,14 @@ def _angle(y: sp.Expr, x: sp.Expr) -> sp.Expr:
     return angle
 
 
+@lru_cache(maxsize=1 << 14)
 def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
     """R(axis, angle) @ v, written out so that zero and unit sines and cosines vanish.
+
+    Memoised (a pure function of immutable expressions): the Jacobians in every frame and at
+    every point that the singularity analysis compares, and the functions a build emits,
+    rotate the same vectors by the same angles again and again (two calls in three on a
+    7-joint arm).
 
     A numeric angle that is not a multiple of pi/12 (a rotation the file did not mean to be
     special: ``-1.8``, ``-1``) has no exact sine worth keeping (``cos(1)**2 + sin(1)**2``

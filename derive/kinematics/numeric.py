@@ -38,6 +38,7 @@ class Program:
             slot[a] = len(self.code)
             self.code.append((_ARG, k))
         self.outputs = [self._compile(sp.sympify(e), slot) for e in exprs]
+        self._mp_constants: dict[int, dict[int, Any]] = {}   # mpmath precision -> constants
 
     def _emit(self, node: sp.Basic, slot: dict, instr: tuple) -> int:
         slot[node] = len(self.code)
@@ -116,6 +117,18 @@ class Program:
             return [node.base, node.exp]
         return list(node.args)
 
+    def _constants(self) -> dict[int, Any]:
+        """The program's constants as mpmath numbers at the working precision, each
+        evaluated by sympy to 5 more digits, once per precision (evaluating them on every
+        run was a good part of a run)."""
+        prec = mpmath.mp.prec
+        got = self._mp_constants.get(prec)
+        if got is None:
+            got = self._mp_constants[prec] = {
+                i: mpmath.mpmathify(sp.N(instr[1], mpmath.mp.dps + 5))
+                for i, instr in enumerate(self.code) if instr[0] == _CONST}
+        return got
+
     def run(self, values: Sequence[Any], *, precision: str = "numpy") -> list[Any]:
         """The outputs at argument ``values``: numpy arrays or scalars (broadcast like the
         arguments) with ``precision="numpy"``, mpmath numbers at the caller's working
@@ -124,14 +137,14 @@ class Program:
         if len(values) != len(self.args):
             raise ValueError(f"{len(self.args)} arguments expected, {len(values)} given")
         reg: list[Any] = [None] * len(self.code)
+        constants = self._constants() if mp else None
         for i, instr in enumerate(self.code):
             op = instr[0]
             if op == _ARG:
                 v = values[instr[1]]
                 reg[i] = mpmath.mpmathify(v) if mp else v
             elif op == _CONST:
-                reg[i] = (mpmath.mpmathify(sp.N(instr[1], mpmath.mp.dps + 5)) if mp
-                          else instr[2])
+                reg[i] = constants[i] if mp else instr[2]  # type: ignore[index]
             elif op == _ADD:
                 ids = instr[1]
                 acc = reg[ids[0]]

@@ -373,8 +373,12 @@ def derivative(e: sp.Expr, x: sp.Symbol, memo: dict | None = None) -> sp.Expr:
     elif e.is_Mul:
         terms = []
         for kvals, c in _leibniz(len(e.args)):
-            terms.append(c * sp.Mul(*[derivative(a, x, memo) if k else a
-                                      for k, a in zip(kvals, e.args)]))
+            factors = [derivative(a, x, memo) if k else a for k, a in zip(kvals, e.args)]
+            if any(f is sp.S.Zero for f in factors):
+                # 0 times the rest is 0 (an Add drops it), known without asking each other
+                # factor whether it is finite (an assumption query through its tree)
+                continue
+            terms.append(c * sp.Mul(*factors))
         out = sp.Add(*terms)
     elif isinstance(e, (sp.sin, sp.cos)):
         da = derivative(e.args[0], x, memo)

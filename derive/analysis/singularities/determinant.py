@@ -514,15 +514,34 @@ def present(ring: TrigRing, F: sp.Poly) -> tuple[sp.Rational, sp.Poly, sp.Expr]:
         top = max(abs(sp.Rational(c)) for c in F.coeffs())
         scale, F = top, F * (1 / top)
     terms = ring.contraction(F)          # contracted once: -F's are these negated
-    expr = ring.contracted_terms(terms)
-    neg = [t for t in sp.Add.make_args(expr) if t.could_extract_minus_sign()]
-    total = len(sp.Add.make_args(expr))
-    first = _first_term(expr)
-    if 2 * len(neg) > total or (2 * len(neg) == total and first.could_extract_minus_sign()):
+    floats = ring.saw_float
+    # the sign is decided on the printed terms; with decimals the decimal form has the same
+    # terms and signs, so it is built first and decides unless the count is a tie (the tie
+    # rule reads the first term in sympy's order: there the exact form decides, as always)
+    expr = ring.contracted_terms(terms, floats=floats)
+    args = sp.Add.make_args(expr)
+    neg = sum(1 for t in args if _negative(t))
+    if floats and 2 * neg == len(args):
+        floats = False
+        expr = ring.contracted_terms(terms)
+        args = sp.Add.make_args(expr)
+        neg = sum(1 for t in args if _negative(t))
+    if 2 * neg > len(args) or (2 * neg == len(args) and _negative(_first_term(expr))):
         scale, F = -scale, -F
         terms = {k: -v for k, v in terms.items()}
-        expr = ring.contracted_terms(terms)
-    return scale, F, ring.contracted_terms(terms, floats=True) if ring.saw_float else expr
+        return scale, F, ring.contracted_terms(terms, floats=ring.saw_float)
+    return scale, F, ring.contracted_terms(terms, floats=True) if ring.saw_float and not floats \
+        else expr
+
+
+def _negative(term: sp.Expr) -> bool:
+    """``term.could_extract_minus_sign()`` for a term of a printed factor: a product's is
+    the sign of its numeric coefficient (sympy's method first builds -term to compare it
+    with term, which only an infinite coefficient makes equal)."""
+    if term.is_Mul:
+        c = term.args[0]
+        return bool(c.is_Number and c.is_extended_negative)
+    return term.could_extract_minus_sign()
 
 
 def _first_term(expr: sp.Expr) -> sp.Expr:
