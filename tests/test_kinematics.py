@@ -240,3 +240,37 @@ def test_singular_everywhere_is_the_expansion_test(path):
         want = sp.expand(guard_squared(model.fk[:3, :3], angles)) == 0
         assert singular_everywhere(model, angles) == want
     assert any(singular_everywhere(_model(p), "zyz") for p in SERIAL)   # a planar arm
+
+
+def test_power_and_root_build_what_sympy_builds():
+    """chain.power and chain.root (squares and square roots of long sums without sympy's
+    infinity query) give sympy's expression, for sums, products and numbers alike."""
+    from derive.kinematics.chain import power, root
+    model = _model("robots/puma560.yaml")
+    R = model.fk[:3, :3]
+    q1, a = sp.symbols("q1 a", real=True)
+    for e in (R[0, 2], R[1, 0], R[0, 2] ** 2 + R[1, 2] ** 2, a * sp.cos(q1), sp.sqrt(2) + 1,
+              sp.Integer(3), sp.cos(q1) + sp.Float("0.5")):
+        for k in (2, 3):
+            assert sp.srepr(power(e, k)) == sp.srepr(e ** k)
+        assert sp.srepr(root(e)) == sp.srepr(sp.sqrt(e))
+
+
+def test_frames_and_origins_do_not_depend_on_the_order_asked():
+    """The carried term lists and origins are kept at every position passed (continued from
+    the nearest one reached): asking for the frames in any order gives the same Jacobians
+    and origins, expression for expression."""
+    spec = load_spec("robots/stanford.yaml")
+    up, down = SerialModel(spec), SerialModel(spec)
+    frames = [*range(spec.n + 1), "tool"]
+    points = ["tool", *range(spec.n, -1, -1)]
+    got_up = {(f, p): up.jacobian(f, p) for f in frames for p in points}
+    got_down = {(f, p): down.jacobian(f, p) for f in reversed(frames) for p in reversed(points)}
+    for key, J in got_up.items():
+        assert sp.srepr(J) == sp.srepr(got_down[key]), key
+    fresh = SerialModel(spec)
+    n = len(up.motions)
+    for of in range(n + 1):
+        for rel in range(n + 1):
+            assert sp.srepr(up.origin(of, rel)) == sp.srepr(fresh.origin(of, rel)) == \
+                sp.srepr(SerialModel(spec).origin(of, rel)), (of, rel)

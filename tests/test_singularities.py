@@ -547,3 +547,49 @@ def test_arm_without_a_spherical_wrist_ur5(tmp_path, rng):
         assert det(x) == pytest.approx(np.linalg.det(J), abs=1e-7 * _scale(J))
     labels = [c.label.split(":")[0] for c in explain(res)]
     assert labels == ["elbow", "shoulder", "wrist"]
+
+
+def test_the_rings_memos_give_what_a_fresh_ring_computes():
+    """TrigRing.factor_terms and determinant.present keep their results per ring (the
+    minors of a redundant arm repeat blocks and factors): a repeated call returns the first
+    result (a fresh list), equal to what a fresh ring computes."""
+    from derive.analysis.singularities import determinant as D
+    model = SerialModel(load_spec("robots/puma560.yaml"), numeric_geometry=True)
+    ring = TrigRing(model.q, [True] * model.n)
+    M = model.J[:3, :3]
+    gens, terms = ring.det_terms(M)
+    c, parts = ring.factor_terms(gens, terms)
+    parts.append(None)                      # the caller's list is its own
+    c2, parts2 = ring.factor_terms(gens, terms)
+    assert (c2, parts2) == (c, parts[:-1]) and len(ring._factored) == 1
+    other = TrigRing(model.q, [True] * model.n)
+    c3, parts3 = other.factor_terms(*other.det_terms(M))
+    assert c3 == c and [(other.to_expr(P), m) for P, m in parts3] == \
+        [(ring.to_expr(P), m) for P, m in parts2]
+    shown = D.present(ring, parts2[-1][0])
+    assert D.present(ring, parts2[-1][0]) is shown
+    again = D.present(other, parts3[-1][0])
+    assert again[0] == shown[0] and again[2] == shown[2]
+    assert other.to_expr(again[1]) == ring.to_expr(shown[1])
+
+
+def test_split_is_memoised_by_pattern():
+    from derive.analysis.singularities import blocks
+    pattern = [[1, 1, 0], [0, 1, 0], [1, 0, 1]]
+    got = blocks.split(pattern)
+    assert blocks.split([[bool(x) for x in r] for r in pattern]) is got
+    assert got == blocks._split.__wrapped__(tuple(tuple(bool(x) for x in r) for r in pattern))
+    assert got.blocks == (((0,), (0,)), ((1,), (1,)), ((2,), (2,)))
+
+
+def test_setup_numeric_jacobians_equal_the_chain_s():
+    """Setup.numeric reuses each sample's frames: the same numbers as the chain's own
+    Jacobian in every admissible frame and at every point."""
+    from derive.analysis.singularities.determinant import prepare
+    from derive.analysis.singularities.frames import row_indices
+    setup = prepare(SerialModel(load_spec("robots/puma560.yaml")))
+    idx = row_indices(setup.rows)
+    for _, fpos in setup.frames:
+        for _, ppos in setup.points:
+            for q, J in zip(setup.samples, setup.numeric(fpos, ppos)):
+                np.testing.assert_array_equal(J, setup.chain.jacobian(q, fpos, ppos)[idx])

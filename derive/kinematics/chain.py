@@ -150,6 +150,25 @@ def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
     return tuple(drop_roundoff(e, ROUNDOFF * size, sizes) for e in out)  # type: ignore
 
 
+def power(base: sp.Expr, k: int) -> sp.Expr:
+    """``base ** k`` for an integer k >= 2, the same expression. For a sum of two terms
+    sympy's power first asks both whether they are infinite (an assumption query through
+    each tree: a third of the time of squaring two long entries of R), and for any sum that
+    is not a number it then leaves the power as it is; the finite sums of a chain (and of
+    the trig ring) skip the question."""
+    if base.is_Add and k >= 2 and not base.is_number:
+        return sp.Pow(base, sp.Integer(k), evaluate=False)
+    return base ** k
+
+
+def root(base: sp.Expr) -> sp.Expr:
+    """``sp.sqrt(base)``, the same expression, asking no assumption of a sum that is not a
+    number (see :func:`power`)."""
+    if base.is_Add and not base.is_number:
+        return sp.Pow(base, sp.S.Half, evaluate=False)
+    return sp.sqrt(base)
+
+
 def _times(k: sp.Expr, e: sp.Expr) -> sp.Expr:
     """k * e, with an exact zero on either side giving 0 at once: sympy's 0 * e asks whether
     e is finite (an assumption query through the whole tree, the larger part of building a

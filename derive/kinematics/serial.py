@@ -23,8 +23,8 @@ from typing import Literal, Protocol, Union
 import sympy as sp
 
 from derive.kinematics.chain import (AXES, ZERO, Axis, Motion, Terms, Vec, add, apply, cross,
-                                     map_terms, neg, origin_motions, rotate, scale, terms_of,
-                                     total, unit)
+                                     map_terms, neg, origin_motions, power, root, rotate,
+                                     scale, terms_of, total, unit)
 from derive.spec.serial import Joint, Pose, SerialSpec
 
 Frame = Union[Literal["base", "tool"], int]
@@ -122,6 +122,7 @@ class SerialModel:
         self._origins: dict[tuple[int, int], Terms] = {}
         self._twists: dict[tuple[JointAxis, int], tuple[Terms, Vec]] = {}
         self._carried: dict[tuple, dict[int, Terms]] = {}      # see _carry_from
+        self._totals: dict[tuple, Vec] = {}                    # see _carried_total
         self._jdots: dict[tuple, sp.Matrix] = {}               # see jacobian_dot
         self.axes: list[JointAxis] = []
         for pos, m in enumerate(motions):
@@ -152,30 +153,55 @@ class SerialModel:
         """:meth:`_carry` of the term list named ``key`` (never mutated), continuing from the
         nearest destination already reached on the way: carrying applies the motions one at
         a time, so the list at ``dst`` is the list at any position between ``src`` and
-        ``dst`` moved on from there (the Jacobians in every frame share these)."""
+        ``dst`` moved on from there (the Jacobians in every frame share these). Every
+        position passed on the way is kept too: the frames are asked for in order, each
+        one further from ``src`` on the same road."""
         reached = self._carried.setdefault((key, src), {src: terms})
         got = reached.get(dst)
         if got is not None:
             return got
         if src >= dst:
             start = min(p for p in reached if dst <= p <= src)
-            got = apply(list(reversed(self.motions[dst:start])), reached[start], translate=False)
+            got = reached[start]
+            for pos in range(start - 1, dst - 1, -1):
+                got = reached[pos] = apply([self.motions[pos]], got, translate=False)
         else:
             start = max(p for p in reached if src <= p <= dst)
-            got = apply([m.inverse() for m in self.motions[start:dst]], reached[start],
-                        translate=False)
-        reached[dst] = got
+            got = reached[start]
+            for pos in range(start, dst):
+                got = reached[pos + 1] = apply([self.motions[pos].inverse()], got,
+                                               translate=False)
+        return got
+
+    def _carried_total(self, key: tuple, terms: Terms, src: int, dst: int) -> Vec:
+        """``total`` of :meth:`_carry_from`, kept: a joint's angular velocity carried to a
+        frame is the same column of the Jacobian at every reference point."""
+        got = self._totals.get((key, src, dst))
+        if got is None:
+            got = self._totals[(key, src, dst)] = total(self._carry_from(key, terms, src, dst))
         return got
 
     def _origin_terms(self, of: int, rel: int) -> Terms:
+        """The origin at position ``of`` relative to ``rel`` as a term list. For of >= rel it
+        is the motions from ``of`` back to ``rel`` applied to the zero vector one at a time:
+        continued from the nearest position already reached from ``of``, and every position
+        passed is kept (the joint twists at one point need it relative to every joint)."""
         got = self._origins.get((of, rel))
         if got is None:
             if of >= rel:
-                got = apply(list(reversed(self.motions[rel:of])), terms_of(ZERO),
-                            translate=True)
+                start = min((p for p in range(rel, of + 1) if (of, p) in self._origins),
+                            default=None)
+                if start is None:
+                    start, got = of, terms_of(ZERO)
+                    self._origins[(of, of)] = got
+                else:
+                    got = self._origins[(of, start)]
+                for pos in range(start - 1, rel - 1, -1):
+                    got = self._origins[(of, pos)] = apply([self.motions[pos]], got,
+                                                           translate=True)
             else:
                 got = self._carry(map_terms(self._origin_terms(rel, of), "z", neg), of, rel)
-            self._origins[(of, rel)] = got
+                self._origins[(of, rel)] = got
         return got
 
     def direction(self, v: Vec, src: int, dst: int) -> Vec:
@@ -263,7 +289,7 @@ class SerialModel:
         for ax in self.axes:
             v, w = self.joint_twist(ax, ref)
             cols.append(list(total(self._carry_from(("v", ax, ref), v, ax.position, dst))) +
-                        list(total(self._carry_from(("w", ax), terms_of(w), ax.position, dst))))
+                        list(self._carried_total(("w", ax), terms_of(w), ax.position, dst)))
         return sp.Matrix(6, self.n, lambda r, c: cols[c][r])
 
     @cached_property
@@ -420,7 +446,8 @@ def euler_rate_matrix(angles: Literal["zyz", "rpy"], phi: tuple[sp.Expr, sp.Expr
 def guard_squared(R: sp.Matrix, angles: Literal["zyz", "rpy"]) -> sp.Expr:
     """sin(beta)^2 (ZYZ) or cos(pitch)^2 (rpy) of R as a sum of two squared entries of R: zero
     exactly where the representation is singular."""
-    return R[0, 2] ** 2 + R[1, 2] ** 2 if angles == "zyz" else R[0, 0] ** 2 + R[1, 0] ** 2
+    a, b = (R[0, 2], R[1, 2]) if angles == "zyz" else (R[0, 0], R[1, 0])
+    return power(a, 2) + power(b, 2)
 
 
 def euler_rate_map_inverse(R: sp.Matrix, angles: Literal["zyz", "rpy"],
@@ -431,12 +458,12 @@ def euler_rate_map_inverse(R: sp.Matrix, angles: Literal["zyz", "rpy"],
         squared = guard_squared(R, angles)
     if angles == "zyz":
         s2 = squared                              # sin(beta)^2
-        sb = sp.sqrt(s2)
+        sb = root(s2)
         return sp.Matrix([[-R[2, 2] * R[0, 2] / s2, -R[2, 2] * R[1, 2] / s2, 1],
                           [-R[1, 2] / sb, R[0, 2] / sb, 0],
                           [R[0, 2] / s2, R[1, 2] / s2, 0]])
     c2 = squared                                  # cos(pitch)^2
-    cp = sp.sqrt(c2)
+    cp = root(c2)
     return sp.Matrix([[R[0, 0] / c2, R[1, 0] / c2, 0],
                       [-R[1, 0] / cp, R[0, 0] / cp, 0],
                       [-R[2, 0] * R[0, 0] / c2, -R[2, 0] * R[1, 0] / c2, 1]])

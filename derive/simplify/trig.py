@@ -55,6 +55,8 @@ import flint
 import sympy as sp
 from sympy.simplify.fu import TR10i
 
+from derive.kinematics.chain import power
+
 
 
 def exact(value: sp.Float) -> sp.Rational:
@@ -98,6 +100,9 @@ class TrigRing:
         self._rings: dict[sp.Expr, sp.Expr] = {}         # to_ring of compound expressions
         # raw factor -> half-angle factoring (None: irreducible)
         self._halves: dict[sp.Poly, tuple | None] = {}
+        # factor_terms' results by (gens, terms): the blocks of the minors of a redundant
+        # arm repeat (its result does not depend on the order of calls: see there)
+        self._factored: dict[tuple, tuple[sp.Rational, list[tuple[sp.Poly, int]]]] = {}
 
     @classmethod
     def over(cls, symbols: Sequence[sp.Symbol], exprs: Iterable[sp.Expr]) -> "TrigRing":
@@ -181,7 +186,7 @@ class TrigRing:
         if expr.is_Mul:
             return sp.Mul(*[self.to_ring(a) for a in expr.args])
         if expr.is_Pow and expr.exp.is_Integer and expr.exp >= 0:
-            return self.to_ring(expr.base) ** int(expr.exp)
+            return power(self.to_ring(expr.base), int(expr.exp))
         if isinstance(expr, (sp.sin, sp.cos)) and expr.args[0].has(*self.q):
             try:
                 return self._trig(expr.args[0], isinstance(expr, sp.cos))
@@ -302,13 +307,23 @@ class TrigRing:
                          ) -> sp.Expr:
         """:meth:`contracted` from a :meth:`contraction`."""
         subs = {d: e for e, d in self.opaque.items()}
+        rest_gens = self._rest_gens
+        rests: dict[tuple, sp.Expr] = {}            # each piece built once per call
+        trig: dict[tuple, sp.Expr] = {}
         out = []
         for (rest, atoms), coeff in sorted(terms.items(), key=lambda t: _term_key(t[0])):
             value = sp.Float(coeff, 15) if floats and not coeff.is_Integer else coeff
-            factor = sp.Mul(*[g ** e for g, e in zip(self._rest_gens, rest)]).xreplace(subs)
-            for kind, joints in atoms:
-                angle = sp.Add(*[self.q[j] for j in sorted(joints)])
-                factor *= sp.sin(angle) if kind == "s" else sp.cos(angle)
+            factor = rests.get(rest)
+            if factor is None:
+                factor = rests[rest] = sp.Mul(*[g ** e for g, e in zip(rest_gens, rest)]
+                                              ).xreplace(subs)
+            for atom in atoms:
+                f = trig.get(atom)
+                if f is None:
+                    kind, joints = atom
+                    angle = sp.Add(*[self.q[j] for j in sorted(joints)])
+                    f = trig[atom] = sp.sin(angle) if kind == "s" else sp.cos(angle)
+                factor *= f
             out.append(value * factor)
         return sp.Add(*out)
 
@@ -380,10 +395,24 @@ class TrigRing:
         """:meth:`factor` of the polynomial with ``terms`` (monomial -> rational) over
         ``gens``. The work runs on term dicts and FLINT polynomials (:class:`_Sparse`): a
         sympy Poly in twenty generators is a dense recursive list, and walking it was most
-        of the time. Only the factors returned are sympy Polys."""
+        of the time. Only the factors returned are sympy Polys.
+
+        Memoised by (gens, terms): the result is a function of them alone. Earlier calls
+        only decide which factors are found by division instead of factoring
+        (:meth:`_factor_list`), and every later step orders what it meets canonically
+        (odd half-angle forms are paired in :class:`_SortKey` order, the factors are returned
+        in it)."""
         terms = {m: c for m, c in terms.items() if c}
         if not terms:
             return sp.Integer(0), []
+        key = (tuple(gens), frozenset(terms.items()))
+        got = self._factored.get(key)
+        if got is None:
+            got = self._factored[key] = self._factor_terms(gens, terms)
+        return got[0], list(got[1])
+
+    def _factor_terms(self, gens: tuple[sp.Symbol, ...], terms: dict
+                      ) -> tuple[sp.Rational, list[tuple[sp.Poly, int]]]:
         constant, raw = self._factor_list(_Sparse(gens, terms))
         constant = sp.Rational(constant)
         forms: list[tuple[_Sparse, int, bool]] = []  # (factor, multiplicity, half-angle form?)

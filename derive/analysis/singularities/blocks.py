@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 Pattern = Sequence[Sequence[bool]]   # pattern[i][j]: entry (i, j) may be nonzero
 
@@ -45,7 +46,14 @@ def matching(pattern: Pattern) -> list[int] | None:
 
 
 def split(pattern: Pattern) -> Split | None:
-    """The finest block-triangular split of a square pattern (None if structurally 0)."""
+    """The finest block-triangular split of a square pattern (None if structurally 0).
+    Memoised by the pattern (the analysis of a redundant arm splits the same patterns of
+    its frames and points for every minor)."""
+    return _split(tuple(tuple(bool(x) for x in row) for row in pattern))
+
+
+@lru_cache(maxsize=1 << 12)
+def _split(pattern: tuple[tuple[bool, ...], ...]) -> Split | None:
     n = len(pattern)
     col_of = matching(pattern)
     if col_of is None:

@@ -16,6 +16,7 @@ Twists are [v; w]; rows are named ``vx vy vz wx wy wz`` (:data:`derive.serial.RO
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from itertools import combinations
@@ -150,14 +151,17 @@ class Setup:
     jacobians: dict = field(default_factory=dict)
     sizes: dict = field(default_factory=dict)
     values: dict = field(default_factory=dict)
+    transforms: list = field(default_factory=list)    # chain.transforms at each sample
 
     def numeric(self, fpos: int, ppos: int) -> list[np.ndarray]:
         """The rows of the Jacobian at the sample configurations, frame and point given by
         motion position."""
         key = (fpos, ppos)
         if key not in self.values:
-            self.values[key] = [self.chain.jacobian(q, fpos, ppos)[row_indices(self.rows)]
-                                for q in self.samples]
+            if not self.transforms:                  # the frames at each sample, once
+                self.transforms = [self.chain.transforms(q) for q in self.samples]
+            self.values[key] = [self.chain.jacobian(q, fpos, ppos, Ts=T)[row_indices(self.rows)]
+                                for q, T in zip(self.samples, self.transforms)]
         return self.values[key]
 
     def jacobian(self, frame: Frame, point: Point) -> sp.Matrix:
@@ -506,9 +510,24 @@ class _Ordered:
         return self.text() < other.text()
 
 
+_PRESENTED: "weakref.WeakKeyDictionary[TrigRing, dict]" = weakref.WeakKeyDictionary()
+
+
 def present(ring: TrigRing, F: sp.Poly) -> tuple[sp.Rational, sp.Poly, sp.Expr]:
     """F = scale * G with G printed as people write it: the sign with fewer minus signs,
-    and, when the geometry had decimals, largest coefficient 1 (decimals back)."""
+    and, when the geometry had decimals, largest coefficient 1 (decimals back).
+
+    Memoised per ring (the minors of a redundant arm share factors): by F and what of the
+    ring the result depends on (whether it met decimals, its generators)."""
+    memo = _PRESENTED.setdefault(ring, {})
+    key = (F, ring.saw_float, ring.gens)
+    got = memo.get(key)
+    if got is None:
+        got = memo[key] = _present(ring, F)
+    return got
+
+
+def _present(ring: TrigRing, F: sp.Poly) -> tuple[sp.Rational, sp.Poly, sp.Expr]:
     scale = sp.Integer(1)
     if ring.saw_float:
         top = max(abs(sp.Rational(c)) for c in F.coeffs())
@@ -610,10 +629,9 @@ def _tall(setup: Setup) -> Singularities:
 
 
 def _minor(setup: Setup, columns: tuple[int, ...]) -> Determinant:
-    idx = row_indices(setup.rows)
-    values = [np.linalg.det(setup.chain.jacobian(q)[idx][:, list(columns)])
-              for q in setup.samples]
-    scale = max(np.abs(setup.chain.jacobian(q)[idx]).max() for q in setup.samples)
+    full = setup.numeric(0, setup.model.position_of("tool"))   # the rows at each sample
+    values = [np.linalg.det(J[:, list(columns)]) for J in full]
+    scale = max(np.abs(J).max() for J in full)
     if max(abs(v) for v in values) < 1e-10 * scale ** len(columns):
         return Determinant(columns, sp.Integer(0), ())
     return determinant(setup, columns)

@@ -18,6 +18,7 @@ import sympy as sp
 
 from derive.codegen.status import rank_tolerance
 from derive.codegen.unit import Array, ExprFunction
+from derive.kinematics.chain import root
 from derive.kinematics.serial import SerialModel, guard_squared, matmul, vcross
 from derive.simplify.trig import normal_sizes, ring_normal
 
@@ -253,7 +254,7 @@ def functions(model: SerialModel) -> list[ExprFunction]:
         if singular_everywhere(model, angles):
             continue
         squared = representation_squared(model, angles)
-        guard = sp.sqrt(squared)
+        guard = root(squared)
         tol = tuple((s, rank_tolerance(s, 3, 3)) for s in ("double", "float"))
         which = "sin(beta)" if angles == "zyz" else "cos(pitch)"
         if guard.is_number:
