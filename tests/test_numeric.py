@@ -86,3 +86,32 @@ def test_mpmath_constants_follow_the_working_precision():
         high = program.run([mpmath.mpf(1)], precision="mpmath")[0]
         assert abs(high - (mpmath.pi + mpmath.mpf(1) / 3)) < mpmath.mpf(10) ** -55
         assert abs(high - low) > mpmath.mpf(10) ** -30
+
+
+def test_reuse_gives_program_run_values_and_keeps_what_did_not_change():
+    """Reuse runs parts of one program: the same mpf values as Program.run, and a value is
+    recomputed only when an argument it depends on (or the precision) changed."""
+    from derive.kinematics.numeric import Reuse
+    a = sp.sin(x) * sp.cos(y) + sp.pi * x            # in x, y
+    b = a * z + sp.sqrt(z ** 2 + 1)                  # shares a, also in z
+    program = Program([], [x, y, z])
+    sa, sb = program.add([a]), program.add([b])
+    reuse = Reuse(program)
+    with mpmath.workdps(30):
+        v = {0: mpmath.mpf("0.3"), 1: mpmath.mpf("-1.1"), 2: mpmath.mpf("0.7")}
+        assert reuse.run(sa, v) == Program([a], [x, y, z]).run(list(v.values()),
+                                                              precision="mpmath")
+        kept = list(reuse.reg)
+        got = reuse.run(sb, {**v, 2: mpmath.mpf("0.9")})
+        assert got == Program([b], [x, y, z]).run([v[0], v[1], mpmath.mpf("0.9")],
+                                                 precision="mpmath")
+        # a's subtree (x, y only) was kept, not recomputed
+        assert all(reuse.reg[i] is kept[i] for i in range(len(kept))
+                   if kept[i] is not None and not reuse.masks[i] & 0b100)
+        x4 = mpmath.mpf("0.4")
+        got = reuse.run(sa, {0: x4, 1: v[1]})
+        assert got == Program([a], [x, y]).run([x4, v[1]], precision="mpmath")
+    with mpmath.workdps(60):             # the same arguments, another precision
+        high = reuse.run(sa, {0: x4, 1: v[1]})[0]
+        assert abs(high - got[0]) > mpmath.mpf(10) ** -40     # recomputed at 60 digits
+        assert high == Program([a], [x, y]).run([x4, v[1]], precision="mpmath")[0]

@@ -20,7 +20,7 @@ import sympy as sp
 from derive.codegen import status
 from derive.codegen.template_references import DPS, NoReference, decide, reference_of
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction, Unit
-from derive.kinematics.numeric import Program
+from derive.kinematics.numeric import Program, Reuse
 
 SEED = 20261213
 CASES = 3
@@ -70,18 +70,43 @@ def _program(flat: list[sp.Expr], args: list[sp.Symbol], values: dict) -> Progra
     are compiled as they are first: the substitution would only walk every tree to give
     them back unchanged. Compiling fails on a symbol that is not an argument, and only
     then are the parameters substituted (a runtime-parameter unit)."""
-    if not values.keys() & set(args):
+    program = Program([], args)
+    program.outputs = _add(program, flat, values)
+    return program
+
+
+def _add(program: Program, flat: list[sp.Expr], values: dict) -> list[int]:
+    """:meth:`Program.add` of ``flat``, the parameters substituted only where compiling
+    meets one (see :func:`_program`)."""
+    if not values.keys() & set(program.args):
         try:
-            return Program(flat, args)
+            return program.add(flat)
         except ValueError:
             pass
-    return Program([e.xreplace(values) for e in flat], args)
+    return program.add([e.xreplace(values) for e in flat])
 
 
-def _mp_evaluator(fn: ExprFunction, unit: Unit):
+class _Shared:
+    """One program for every expression function of a unit, run through
+    :class:`~derive.kinematics.numeric.Reuse`: the functions evaluated at one configuration
+    share their subtrees in q, computed once (the same values as one program each)."""
+
+    def __init__(self, unit: Unit) -> None:
+        args: dict[sp.Symbol, None] = {}
+        for f in unit.functions:
+            if isinstance(f, ExprFunction):
+                args.update(dict.fromkeys(s for a in f.inputs for s in a.symbols))
+        self.program = Program([], list(args))
+        self.index = {s: k for k, s in enumerate(self.program.args)}
+        self.reuse = Reuse(self.program)
+
+
+def _mp_evaluator(fn: ExprFunction, unit: Unit, shared: _Shared | None = None):
     """fn's outputs (flat lists of mpf; with a guard, its status last) from its unsimplified
-    expressions; call inside ``mpmath.workdps(DPS)``."""
-    args = [s for a in fn.inputs for s in a.symbols]
+    expressions; call inside ``mpmath.workdps(DPS)``. ``shared``: the unit's one program
+    (:class:`_Shared`), made here when not given."""
+    shared = shared or _Shared(unit)
+    args = [shared.index[s] for a in fn.inputs for s in a.symbols]
     values = {p: v for p, v in unit.parameters.items()}
     flat = [sp.sympify(e) for _, M in fn.outputs for e in M]
     if fn.guard is not None:
@@ -89,12 +114,12 @@ def _mp_evaluator(fn: ExprFunction, unit: Unit):
     guard_tol = dict(fn.guard_tol)
     # one straight-line program over the unique subtrees, run in mpmath; nothing is
     # simplified (printing the expressions for lambdify cost seconds on a 7-joint arm)
-    program = _program(flat, args, values)
+    slots = _add(shared.program, flat, values)
     sizes = [a.size for a, _ in fn.outputs]
 
     def call(x: dict[str, list]) -> list[list]:
         xs = [v for a in fn.inputs for v in x[a.name]]
-        vals = [_real(v) for v in program.run(xs, precision="mpmath")]
+        vals = [_real(v) for v in shared.reuse.run(slots, dict(zip(args, xs)))]
         out, k = [], 0
         for n in sizes:
             out.append(vals[k:k + n])
@@ -116,6 +141,7 @@ def unit_evaluator(unit: Unit):
     by_name = {f.name: f for f in unit.functions}
     exprs: dict[str, object] = {}
     memo: dict[tuple, list[list]] = {}
+    shared = _Shared(unit)
 
     def evaluate(name: str, x: dict[str, list]) -> list[list]:
         fn = by_name[name]
@@ -124,7 +150,7 @@ def unit_evaluator(unit: Unit):
             return memo[key]
         if isinstance(fn, ExprFunction):
             if name not in exprs:
-                exprs[name] = _mp_evaluator(fn, unit)
+                exprs[name] = _mp_evaluator(fn, unit, shared)
             outs = exprs[name](x)
         else:
             outs = reference_of(fn)(fn, evaluate, x)

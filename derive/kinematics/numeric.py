@@ -37,8 +37,16 @@ class Program:
         for k, a in enumerate(self.args):
             slot[a] = len(self.code)
             self.code.append((_ARG, k))
+        self._slot = slot
         self.outputs = [self._compile(sp.sympify(e), slot) for e in exprs]
         self._mp_constants: dict[int, dict[int, Any]] = {}   # mpmath precision -> constants
+        self._covered: dict[int, int] = {}     # mpmath precision -> code length converted
+
+    def add(self, exprs: Sequence[sp.Expr]) -> list[int]:
+        """Compile more expressions into this program (sharing its subtrees); their slots,
+        for :class:`Reuse`. A symbol that is not an argument raises ValueError, as in the
+        constructor (instructions already emitted stay, unused)."""
+        return [self._compile(sp.sympify(e), self._slot) for e in exprs]
 
     def _emit(self, node: sp.Basic, slot: dict, instr: tuple) -> int:
         slot[node] = len(self.code)
@@ -121,12 +129,12 @@ class Program:
         """The program's constants as mpmath numbers at the working precision, each
         evaluated by sympy to 5 more digits, once per precision (evaluating them on every
         run was a good part of a run)."""
-        prec = mpmath.mp.prec
-        got = self._mp_constants.get(prec)
-        if got is None:
-            got = self._mp_constants[prec] = {
-                i: mpmath.mpmathify(sp.N(instr[1], mpmath.mp.dps + 5))
-                for i, instr in enumerate(self.code) if instr[0] == _CONST}
+        got = self._mp_constants.setdefault(mpmath.mp.prec, {})
+        for i in range(self._covered.get(mpmath.mp.prec, 0), len(self.code)):
+            instr = self.code[i]                 # the code since the last call (add grows it)
+            if instr[0] == _CONST:
+                got[i] = mpmath.mpmathify(sp.N(instr[1], mpmath.mp.dps + 5))
+        self._covered[mpmath.mp.prec] = len(self.code)
         return got
 
     def run(self, values: Sequence[Any], *, precision: str = "numpy") -> list[Any]:
@@ -176,6 +184,118 @@ class Program:
                 _, ids, f_np, f_mp = instr
                 reg[i] = (f_mp if mp else f_np)(*[reg[j] for j in ids])
         return [reg[k] for k in self.outputs]
+
+
+def _operands(instr: tuple) -> list[int]:
+    """The slots an instruction reads (an _OTHER reads its free symbols' slots)."""
+    op = instr[0]
+    if op in (_ADD, _MUL, _OTHER):
+        return list(instr[1])
+    if op in (_POWI, _SQRT, _RSQRT):
+        return [instr[1]]
+    if op in (_POW, _ATAN2):
+        return [instr[1], instr[2]]
+    if op == _FUNC:
+        return [instr[2]]
+    return []
+
+
+class Reuse:
+    """Parts of one :class:`Program` run in mpmath at changing arguments, every value kept
+    while the arguments it depends on keep their values (at the same precision).
+
+    The expression functions of a unit evaluated at one configuration share every subtree
+    in q alone (FK, J, the analytical Jacobians, J-dot at each unit q-dot); compiled into
+    one program they are computed once. Each value is the same operation on the same
+    operands as in :meth:`Program.run`, so the results are identical."""
+
+    def __init__(self, program: Program) -> None:
+        self.program = program
+        self.masks: list[int] = []        # per slot: the arguments it depends on (bits)
+        self.reg: list[Any] = []
+        self.version: list[int] = []      # the version of its mask the register holds
+        self.current: dict[int, tuple[tuple, int]] = {}    # mask -> (argument key, version)
+        self.plans: dict[tuple[int, ...], list[int]] = {}
+
+    def _extend(self) -> None:
+        code = self.program.code
+        for i in range(len(self.masks), len(code)):
+            instr = code[i]
+            mask = 1 << instr[1] if instr[0] == _ARG else 0
+            for j in _operands(instr):
+                mask |= self.masks[j]
+            self.masks.append(mask)
+            self.reg.append(None)
+            self.version.append(-1)
+
+    def _plan(self, outputs: tuple[int, ...]) -> list[int]:
+        got = self.plans.get(outputs)
+        if got is None:
+            code, need, stack = self.program.code, set(), list(outputs)
+            while stack:
+                i = stack.pop()
+                if i not in need:
+                    need.add(i)
+                    stack.extend(_operands(code[i]))
+            got = self.plans[outputs] = sorted(need)
+        return got
+
+    def run(self, outputs: Sequence[int], values: Mapping[int, Any]) -> list[Any]:
+        """The values of the slots ``outputs`` with argument k at ``values[k]`` (every
+        argument they depend on given), in mpmath at the working precision."""
+        self._extend()
+        plan = self._plan(tuple(outputs))
+        code, masks, reg, version = self.program.code, self.masks, self.reg, self.version
+        prec = mpmath.mp.prec
+        live: dict[int, int] = {}         # mask -> its version for these arguments
+        for mask in {masks[i] for i in plan}:
+            key = (prec, tuple(values[k] for k in range(mask.bit_length()) if mask >> k & 1))
+            old = self.current.get(mask)
+            if old is None:
+                old = self.current[mask] = (key, 0)
+            elif old[0] != key:
+                old = self.current[mask] = (key, old[1] + 1)
+            live[mask] = old[1]
+        constants = self.program._constants()
+        for i in plan:
+            v = live[masks[i]]
+            if version[i] == v:
+                continue
+            instr = code[i]
+            op = instr[0]
+            if op == _ARG:
+                reg[i] = mpmath.mpmathify(values[instr[1]])
+            elif op == _CONST:
+                reg[i] = constants[i]
+            elif op == _ADD:
+                ids = instr[1]
+                acc = reg[ids[0]]
+                for j in ids[1:]:
+                    acc = acc + reg[j]
+                reg[i] = acc
+            elif op == _MUL:
+                ids = instr[1]
+                acc = reg[ids[0]]
+                for j in ids[1:]:
+                    acc = acc * reg[j]
+                reg[i] = acc
+            elif op == _POWI:
+                reg[i] = reg[instr[1]] ** instr[2]
+            elif op == _SQRT:
+                reg[i] = mpmath.sqrt(reg[instr[1]])
+            elif op == _RSQRT:
+                reg[i] = 1 / mpmath.sqrt(reg[instr[1]])
+            elif op == _POW:
+                reg[i] = mpmath.power(reg[instr[1]], reg[instr[2]])
+            elif op == _FUNC:
+                reg[i] = getattr(mpmath, _FUNCTIONS[instr[1]][1])(reg[instr[2]])
+            elif op == _ATAN2:
+                reg[i] = mpmath.atan2(reg[instr[1]], reg[instr[2]])
+            else:
+                _, ids, _, f_mp = instr
+                reg[i] = f_mp(*[reg[j] for j in ids])
+            version[i] = v
+        return [reg[k] for k in outputs]
 
 
 def evaluator(exprs: sp.Matrix | sp.Expr, args: Sequence[sp.Symbol],
