@@ -99,3 +99,126 @@ def test_pairs_and_factors_are_found():
     best = min(dag.cost(sharing.optimise(dag, start, s)) for s in sharing.STRATEGIES)
     # a*b once (1), times c and d (2), a*(c + d) + e (3)
     assert dag.cost(start) == 8 and best == 6
+
+
+# -- the optimiser's shortcuts give the answers of the plain search ---------------------------
+def _random_dag(seed: int) -> tuple[Dag, list]:
+    """Sums of products of a few symbols, numbers and nested (some of them shared) products,
+    some sums shared between the roots: what factoring and pair sharing work on."""
+    rng = random.Random(seed)
+    dag = Dag()
+    syms = [dag.sym(s) for s in sp.symbols("a:h", real=True)]
+    nums = [dag.num(sp.Float(x)) for x in (0.5, 0.081, 0.4)]
+    nested = [dag.mul([(rng.choice(syms), 1), (rng.choice(syms), 1)]) for _ in range(4)]
+
+    def product():
+        k = rng.randint(1, 4)
+        fs = [(rng.choice(syms + nested), rng.choice((1, 1, 1, 2, -1))) for _ in range(k)]
+        if rng.random() < 0.4:
+            fs.append((rng.choice(nums), 1))
+        return dag.mul(fs)
+
+    def total(n):
+        return dag.add([(m, s * rng.choice((1, -1))) for m, s in
+                        (product() for _ in range(n))])
+    common = total(rng.randint(2, 5))
+    roots = []
+    for _ in range(rng.randint(1, 3)):
+        parts = [total(rng.randint(2, 30))]
+        if rng.random() < 0.5:
+            parts.append(dag.mul([(common, 1), (rng.choice(syms), 1)]))
+        roots.append(dag.add(parts))
+    return dag, roots
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_big_sum_bookkeeping_gives_the_plain_search_answers(seed, monkeypatch):
+    """Factoring a big sum keeps its terms' trees and earlier extractions; factoring it
+    without them makes every node the same, in the same order."""
+    got = []
+    for big in (10 ** 9, 2):
+        monkeypatch.setattr(sharing, "BIG_SUM", big)
+        dag, roots = _random_dag(seed)
+        out = [sharing.factor_sums(dag, roots)]
+        for strategy in ("factor-first", "pairs-first+newest", "expanded"):
+            out.append(sharing.optimise(dag, roots, strategy))
+        got.append((out, dag.kind, dag.data))
+    assert got[0] == got[1]
+
+
+def test_pair_sharing_skips_the_other_age_order_only_without_ties():
+    """share_pairs answers the other tie order from its memo when no tie was broken by
+    age; computing that order afresh gives the same answer either way."""
+    served = computed = 0
+    for seed in range(30):
+        for kind in ("mul", "add"):
+            answers = []
+            for fresh in (False, True):
+                dag, roots = _random_dag(seed)
+                roots = sharing.flatten(dag, roots)
+                sharing.share_pairs(dag, roots, kind, False)
+                key = ("share_pairs", (kind, True), tuple(roots))
+                if fresh:
+                    dag.memo.pop(key, None)
+                else:
+                    hit = key in dag.memo
+                    served += hit
+                    computed += not hit
+                answers.append((sharing.share_pairs(dag, roots, kind, True), len(dag)))
+            assert answers[0] == answers[1], (seed, kind)
+    assert served and computed         # both cases occur
+
+
+def _plain_divide(f: sharing._Factoring, t: int, g: tuple[int, int], depth: int = 0):
+    """The quotient search without its shortcuts (a linear scan of the entries, every
+    product factor tried)."""
+    dag = f.dag
+    node, direction = g
+    if t == node and direction > 0:
+        return dag.num(1)
+    if dag.kind[t] != "mul":
+        return None
+    entries = dag.data[t]
+    for i, (c, e) in enumerate(entries):
+        if c == node and e * direction > 0:
+            return dag.reduced(t, i, e - direction)
+    if depth < sharing.LOOK_THROUGH:
+        for i, (c, e) in enumerate(entries):
+            if e == 1 and dag.kind[c] == "mul":
+                q = _plain_divide(f, c, g, depth + 1)
+                if q is not None:
+                    rest = [((x, 1), ex) for x, ex in entries]
+                    rest[i] = (q, 1)
+                    return dag.mul(rest)
+    return None
+
+
+def test_quotients_match_a_plain_search():
+    dag, roots = _random_dag(5)
+    a, b, c, d = (dag.sym(s) for s in sp.symbols("a:d", real=True))
+    deep = dag.mul([(a, 1), (dag.mul([(b, 1), (dag.mul([(c, 1), (d, 2)]), 1)]), 1)])
+    f = sharing._Factoring(dag, roots + [deep])
+    checked = 0
+    for t in range(len(dag)):
+        if dag.kind[t] != "mul":
+            continue
+        for g in sorted(f.factor_set(t)) + [(t, 1), (a[0], 1), (d[0], -1)]:
+            want = _plain_divide(f, t, g)
+            assert f.divide(t, g) == want, (t, g)
+            checked += want is not None
+    assert checked > 50
+
+
+def test_optimising_pauses_the_cyclic_collector_and_restores_it():
+    import gc
+
+    from derive.codegen import straightline
+    x, y = sp.symbols("x y", real=True)
+    for enabled in (True, False):
+        (gc.enable if enabled else gc.disable)()
+        try:
+            k, dag, roots = straightline._optimised([x * y + x], list(sharing.STRATEGIES))
+            assert gc.isenabled() == enabled
+        finally:
+            gc.enable()
+    assert dag.cost(roots) == 2          # x*(y + 1)

@@ -60,6 +60,7 @@ class Dag:
         self._ints: dict[int, Signed] = {}        # num(k) of a Python int, once made
         self._unit: dict[int, bool] = {}          # num node -> it is 1 or 1.0
         self._zero: set[int] = set()              # num nodes equal to 0
+        self._last_live: tuple[tuple, tuple[list[int], dict[int, int]]] | None = None
 
     def __len__(self) -> int:
         return len(self.kind)
@@ -159,6 +160,25 @@ class Dag:
             out = [(n, -s) for n, s in out]
         return self._intern("add", tuple(out)), sign
 
+    def joined(self, terms: list[Signed], extra: Signed) -> Signed:
+        """``add(terms + [extra])`` where ``terms`` are some of one sum's terms, in its order,
+        none of them a sum, and ``extra`` is no number, sum or negation and none of
+        ``terms``: nothing merges, so the node is built without add's general pass."""
+        n = extra[0]
+        out = terms[:]
+        lo, hi = 0, len(out)
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if out[mid][0] < n:
+                lo = mid + 1
+            else:
+                hi = mid
+        out.insert(lo, extra)
+        sign = out[0][1]
+        if sign < 0:
+            out = [(m, -s) for m, s in out]
+        return self._intern("add", tuple(out)), sign
+
     def _cancel_through(self, terms: list[Signed]) -> list[Signed]:
         """A sum term that is itself a sum is opened when its terms cancel enough of their
         siblings to save operations: (q3 + t0) - t0 is q3."""
@@ -168,12 +188,16 @@ class Dag:
                 break
         else:
             return terms
+        # a term's own terms are younger than it, so its siblings are every other term
+        present = set(terms)
         for i, (n, s) in enumerate(terms):
-            if self.kind[n] != "add":
+            if kind[n] != "add":
                 continue
-            siblings = {(m, sm) for j, (m, sm) in enumerate(terms) if j != i}
             inner = self.data[n]
-            cancelled = sum((c, -s * sc) in siblings for c, sc in inner)
+            cancelled = 0
+            for c, sc in inner:
+                if (c, -s * sc) in present:
+                    cancelled += 1
             if len(inner) - 2 * cancelled - 1 < 0:
                 return self._cancel_through(
                     terms[:i] + terms[i + 1:] + [(c, s * sc) for c, sc in inner])
@@ -226,6 +250,16 @@ class Dag:
         if len(out) == 1 and out[0][1] == 1:
             return out[0][0], sign
         return self._intern("mul", tuple(out)), sign
+
+    def times(self, f: tuple[int, int], sn: Signed) -> Signed:
+        """``mul([((f[0], 1), f[1]), (sn, 1)])``: a factor (or divisor, f[1] = -1) times a
+        signed node, the common case of two plain distinct entries built directly."""
+        n, s = sn
+        c, e = f
+        kind = self.kind
+        if n == c or kind[n] in ("num", "sqrt") or kind[c] in ("num", "sqrt"):
+            return self.mul([((c, 1), e), (sn, 1)])
+        return self._intern("mul", ((c, e), (n, 1)) if c < n else ((n, 1), (c, e))), s
 
     def reduced(self, n: int, i: int, e: int) -> Signed:
         """The product n with its i-th entry's exponent set to e, of the same sign and
@@ -329,7 +363,16 @@ class Dag:
 
     def live(self, roots: Sequence[Signed]) -> tuple[list[int], dict[int, int]]:
         """Nodes reachable from ``roots`` in topological order (by id) and their use counts
-        (edges from live parents plus root references)."""
+        (edges from live parents plus root references). The last answer is kept: passes
+        often ask twice for the same roots (treat it as read-only)."""
+        key = tuple(roots)
+        if self._last_live is not None and self._last_live[0] == key:
+            return self._last_live[1]
+        got = self._live(roots)
+        self._last_live = (key, got)
+        return got
+
+    def _live(self, roots: Sequence[Signed]) -> tuple[list[int], dict[int, int]]:
         refs: dict[int, int] = {}
         stack = []
         for n, _ in roots:

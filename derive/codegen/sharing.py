@@ -25,12 +25,14 @@ trees until the final program is printed.
 from __future__ import annotations
 
 import heapq
+from bisect import bisect_left
 from collections.abc import Callable, Sequence
 
 from derive.codegen.dag import Dag, Signed
 
 Roots = list[Signed]
 LOOK_THROUGH = 4          # how deep a factor is looked for inside product factors
+BIG_SUM = 8               # terms from which factoring a sum keeps per-term trees and extractions
 
 
 def memoised(fn: Callable[..., Roots]) -> Callable[..., Roots]:
@@ -209,6 +211,14 @@ class _Factoring:
         self.shared = {n for n, r in refs.items() if r >= 2}
         self.memo: dict[int, tuple[Signed, frozenset[int]]] = {}
         self.looked: list[set[int]] = []      # per _factor call in progress: nodes looked at
+        # (factor, the terms holding it) -> (the factor times their factored quotients,
+        # the nodes that factoring looked at): a big sum factored again after an extraction
+        # meets most of its candidates again
+        self.extracted: dict[tuple, tuple[Signed, frozenset[int]]] = {}
+        self._factor_sets: dict[int, frozenset[tuple[int, int]]] = \
+            dag.memo.setdefault(("factor sets",), {})
+        self._quotients: dict[tuple[int, tuple[int, int]], Signed] = \
+            dag.memo.setdefault(("quotients",), {})
 
     def tree_cost(self, roots: Sequence[Signed]) -> int:
         """Ops of the inline trees under ``roots``; nodes shared before the pass are paid.
@@ -246,21 +256,20 @@ class _Factoring:
 
     def factor_set(self, t: int) -> frozenset[tuple[int, int]]:
         """The distinct :meth:`factors` of t (memoised in the DAG)."""
-        key = ("factors", t)
-        got = self.dag.memo.get(key)
+        got = self._factor_sets.get(t)
         if got is None:
-            got = self.dag.memo[key] = frozenset(self.factors(t))
+            got = self._factor_sets[t] = frozenset(self.factors(t))
         return got
 
     def quotient(self, t: int, f: tuple[int, int]) -> Signed:
         """t / f for a factor f of t, or for f = t (memoised in the DAG: a term is divided
         the same way wherever it occurs)."""
-        key = ("quotient", t, f)
-        got = self.dag.memo.get(key)
+        key = (t, f)
+        got = self._quotients.get(key)
         if got is None:
             got = self.divide(t, f)
             assert got is not None
-            self.dag.memo[key] = got
+            self._quotients[key] = got
         return got
 
     def divide(self, t: int, f: tuple[int, int], depth: int = 0) -> Signed | None:
@@ -273,12 +282,13 @@ class _Factoring:
         if dag.kind[t] != "mul":
             return None
         entries = dag.data[t]
-        for i, (c, e) in enumerate(entries):
-            if c == node and e * direction > 0:
-                return dag.reduced(t, i, e - direction)
+        i = bisect_left(dag.kids[t], node)      # entries are sorted by child
+        if i < len(entries) and entries[i][0] == node and entries[i][1] * direction > 0:
+            return dag.reduced(t, i, entries[i][1] - direction)
         if depth < LOOK_THROUGH:
             for i, (c, e) in enumerate(entries):
-                if e == 1 and dag.kind[c] == "mul":
+                # a product factor without f anywhere within reach cannot give it
+                if e == 1 and dag.kind[c] == "mul" and f in self.factor_set(c):
                     q = self.divide(c, f, depth + 1)
                     if q is not None:
                         rest = [((x, 1), ex) for x, ex in entries]
@@ -287,15 +297,20 @@ class _Factoring:
         return None
 
     def sum(self, sn: Signed) -> Signed:
+        got, looked = self._sum(sn)
+        if self.looked:
+            self.looked[-1].update(looked)
+        return got
+
+    def _sum(self, sn: Signed) -> tuple[Signed, frozenset[int]]:
+        """The factored sum and the nodes its factoring looked at."""
         n, s = sn
         if self.dag.kind[n] != "add":
-            return sn
+            return sn, frozenset()
         got = self.memo.get(n)
         if got is None:
             got = self.memo[n] = self._recalled(n) or self._factored(n)
-        if self.looked:
-            self.looked[-1].update(got[1])
-        return got[0][0], s * got[0][1]
+        return (got[0][0], s * got[0][1]), got[1]
 
     def _recalled(self, a: int) -> tuple[Signed, frozenset[int]] | None:
         """An earlier pass's answer for sum ``a``, when the nodes it looked at are shared
@@ -319,30 +334,69 @@ class _Factoring:
     def _factor(self, a: int) -> Signed:
         dag = self.dag
         terms = dag.data[a]
-        counts: dict[tuple[int, int], int] = {}
-        factor_sets = [self.factor_set(t) for t, _ in terms]
-        for fs in factor_sets:
-            for f in fs:
-                counts[f] = counts.get(f, 0) + 1
-        candidates = sorted(f for f, c in counts.items()
-                            if c >= 2 and not dag.is_num(f[0], 1))
+        kind = dag.kind
+        holders: dict[tuple[int, int], list[int]] = {}
+        for i, (t, _) in enumerate(terms):
+            for f in self.factor_set(t):
+                got = holders.get(f)
+                if got is None:
+                    holders[f] = [i]
+                else:
+                    got.append(i)
+        candidates = sorted(f for f, h in holders.items()
+                            if len(h) >= 2 and not dag.is_num(f[0], 1))
         if not candidates:
             return a, 1
-        base = self.tree_cost([(a, 1)])
+        big = len(terms) >= BIG_SUM
+        if big:
+            trees, count, base = self._trees(a)
+            below = base - dag.ops[a]
+        else:
+            base = self.tree_cost([(a, 1)])
+        position = {t: i for i, (t, _) in enumerate(terms)}
+        # the new sum is the rest of the terms and one product: Dag.add's merging can only
+        # apply when a term is a sum or the product is a number, a sum or a rest term
+        plain = all(kind[t] != "add" for t, _ in terms)
+        quotients = self._quotients
+        extracted = self.extracted
+        looked = self.looked[-1]
         best: tuple[int, Signed] | None = None
         for f in candidates:
-            inner, rest = [], []
-            for (t, s), fs in zip(terms, factor_sets):
-                if f in fs or f == (t, 1):
-                    q = self.quotient(t, f)
+            inside = holders[f]
+            if f[1] > 0 and kind[f[0]] == "mul":
+                own = position.get(f[0])
+                if own is not None:           # the term that is f itself
+                    inside = sorted(inside + [own])
+            key = (f, tuple([terms[i] for i in inside])) if big else None
+            got = extracted.get(key) if big else None
+            if got is None:
+                inner = []
+                for i in inside:
+                    t, s = terms[i]
+                    q = quotients.get((t, f))
+                    if q is None:
+                        q = self.quotient(t, f)
                     inner.append((q[0], s * q[1]))
-                else:
-                    rest.append((t, s))
-            if len(inner) < 2:
-                continue
-            inner_sum = self.sum(dag.add(inner))
-            new = dag.add([dag.mul([((f[0], 1), f[1]), (inner_sum, 1)])] + rest)
-            gain = base - self.tree_cost([new])
+                inner_sum, seen = self._sum(dag.add(inner))
+                looked.update(seen)
+                prod = dag.times(f, inner_sum)
+                if big:
+                    extracted[key] = prod, seen
+            else:
+                prod, seen = got
+                looked.update(seen)
+            rest = [terms[i] for i in range(len(terms)) if i not in inside] \
+                if len(inside) < 3 else [terms[i] for i in _others(len(terms), inside)]
+            at = position.get(prod[0])
+            if plain and rest and kind[prod[0]] not in ("num", "neg", "add") and (
+                    at is None or at in inside):
+                new = dag.joined(rest, prod)
+                cost = self._joined_cost(len(rest), inside, prod, trees, count, below) \
+                    if big else self.tree_cost([new])
+            else:
+                new = dag.add([prod] + rest)
+                cost = self.tree_cost([new])
+            gain = base - cost
             if gain >= 0 and (best is None or gain > best[0]):
                 best = (gain, new)
         if best is None:
@@ -351,6 +405,88 @@ class _Factoring:
         if gain > 0:            # the extracted product is one term now: look again
             new = self.sum(new)
         return new
+
+    def _trees(self, a: int) -> tuple[list[list[int]], dict[int, int], int]:
+        """Sum a's inline tree term by term: the nodes under each term (the term itself
+        included, each once; none for a leaf or a shared term), how many terms each node
+        is under, and :meth:`tree_cost` of a (with the same nodes looked at)."""
+        dag = self.dag
+        branches, shared, ops = dag.branches, self.shared, dag.ops
+        looked = self.looked[-1]
+        looked.update(branches[a])
+        trees: list[list[int]] = []
+        count: dict[int, int] = {}
+        for c in dag.kids[a]:
+            if c in shared or dag.is_leaf(c):
+                trees.append([])
+                continue
+            tree = [c]
+            seen = {c}
+            i = 0
+            while i < len(tree):
+                ks = branches[tree[i]]
+                i += 1
+                if ks:
+                    looked.update(ks)
+                    for k in ks:
+                        if k not in seen and k not in shared:
+                            seen.add(k)
+                            tree.append(k)
+            trees.append(tree)
+            for n in tree:
+                count[n] = count.get(n, 0) + 1
+        return trees, count, ops[a] + sum(ops[n] for n in count)
+
+    def _joined_cost(self, n_rest: int, inside: list[int], prod: Signed,
+                     trees: list[list[int]], count: dict[int, int], below: int) -> int:
+        """:meth:`tree_cost` of the sum of ``prod`` and the terms not in ``inside`` when
+        nothing merges (:meth:`Dag.joined`): its own n_rest ops, the rest terms' trees (all
+        the terms' trees less the nodes found only under terms in ``inside``) and the
+        product's tree outside them, with the same nodes looked at."""
+        dag = self.dag
+        ops = dag.ops
+        only: dict[int, int] = {}
+        for i in inside:
+            for n in trees[i]:
+                only[n] = only.get(n, 0) + 1
+        total = n_rest + below
+        for n, k in only.items():
+            if count[n] == k:
+                total -= ops[n]
+        p = prod[0]
+        if dag.is_leaf(p):
+            return total
+        looked = self.looked[-1]
+        looked.add(p)
+        shared = self.shared
+        if p in shared or count.get(p, 0) > only.get(p, 0):
+            return total
+        branches = dag.branches
+        stack = [p]
+        seen = {p}
+        while stack:
+            n = stack.pop()
+            total += ops[n]
+            ks = branches[n]
+            if ks:
+                looked.update(ks)
+                for c in ks:
+                    if c not in seen and c not in shared and \
+                            count.get(c, 0) <= only.get(c, 0):
+                        seen.add(c)
+                        stack.append(c)
+        return total
+
+
+def _others(n: int, inside: list[int]) -> list[int]:
+    """0 .. n - 1 without the sorted indices ``inside``."""
+    out: list[int] = []
+    start = 0
+    for i in inside:
+        out.extend(range(start, i))
+        start = i + 1
+    out.extend(range(start, n))
+    return out
 
 
 @memoised
@@ -378,7 +514,6 @@ def _pair_node(dag: Dag, key, kind: str) -> int:
     return dag.add([(a, 1), (b, rel)])[0]
 
 
-@memoised
 def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool = False
                 ) -> Roots:
     """Greedy pair extraction for products (``kind="mul"``) or sums (``"add"``), one pair
@@ -387,6 +522,20 @@ def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
     and replaces both elements wherever it occurs. A pair that already is a node of its
     own gains every occurrence, a new one all but one; among equal gains reuse goes
     first, then the pair of the oldest nodes (or of the newest)."""
+    key = ("share_pairs", (kind, newest_first), tuple(roots))
+    got = dag.memo.get(key)
+    if got is None:
+        result, tied = _pairs(dag, roots, kind, newest_first)
+        got = dag.memo[key] = tuple(result)
+        if not tied:        # no tie was broken by age: the other order picks the same pairs
+            dag.memo.setdefault(("share_pairs", (kind, not newest_first), tuple(roots)), got)
+    return list(got)
+
+
+def _pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
+           ) -> tuple[Roots, bool]:
+    """:func:`share_pairs`, and whether a tie between pairs of equal gain was broken by
+    their age at any step (else ``newest_first`` made no difference)."""
     nodes, _ = dag.live(roots)
     work: dict[int, dict[int, int]] = {}        # node -> {child: exp or sign}
     where: dict[tuple, set[int]] = {}           # pair key -> nodes holding it
@@ -399,18 +548,30 @@ def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
             defined.add(_pair_key(kind, *dag.data[n])[0])
             continue
         work[n] = entries
-        items = list(dag.data[n])
-        for i in range(len(items)):
-            for j in range(i + 1, len(items)):
-                where.setdefault(_pair_key(kind, items[i], items[j])[0], set()).add(n)
+        items = dag.data[n]             # sorted by child: each pair comes in key order
+        for i, x in enumerate(items):
+            for y in items[i + 1:]:
+                k2 = (x, y) if kind == "mul" else (x[0], y[0], x[1] * y[1])
+                got = where.get(k2)
+                if got is None:
+                    where[k2] = {n}
+                else:
+                    got.add(n)
     flip = -1 if newest_first else 1
 
+    order: dict[tuple, tuple[int, ...]] = {}    # pair key -> its age order
+
     def rank(key) -> tuple:
-        gain = len(where.get(key, ())) - (0 if key in defined else 1)
-        return (-gain, key not in defined, tuple(flip * x for x in _flat(key)), key)
+        d = key in defined
+        gain = len(where.get(key, ())) - (0 if d else 1)
+        got = order.get(key)
+        if got is None:
+            got = order[key] = tuple([flip * x for x in _flat(key)])
+        return (-gain, not d, got, key)
 
     heap = [rank(key) for key in where]
     heapq.heapify(heap)
+    tied = False
     made: dict[int, tuple] = {}                 # pair node -> its key
     while heap:
         entry = heapq.heappop(heap)
@@ -422,6 +583,8 @@ def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
             continue
         if -entry[0] < 1:
             break
+        if not tied:
+            tied = _tie(heap, entry, rank)
         p = _pair_node(dag, key, kind)
         made[p] = key
         defined.add(key)
@@ -454,7 +617,7 @@ def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
                     heapq.heappush(heap, rank(k2))
             entries[p] = value
     if not made:
-        return list(roots)
+        return list(roots), tied
 
     def build(entries: list[tuple[Signed, int]]) -> Signed:
         if kind == "mul":
@@ -484,7 +647,29 @@ def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
             new[n] = build([(resolve(c), v) for c, v in sorted(work[n].items())])
         else:
             new[n] = rebuilt(dag, n, new)
-    return [(new[n][0], s * new[n][1]) for n, s in roots]
+    return [(new[n][0], s * new[n][1]) for n, s in roots], tied
+
+
+def _tie(heap: list, entry: tuple, rank: Callable[[tuple], tuple]) -> bool:
+    """Whether another pair ties with the one just chosen (``entry``) on gain and reuse,
+    so that the age order decided. The pair chosen is the one of least current rank (an
+    entry goes stale when its pair's count changes and is pushed again as it is when
+    popped), so stale entries on top are brought up to date first, and copies of the
+    chosen entry are dropped (its pair is used up)."""
+    key = entry[-1]
+    while heap:
+        top = heap[0]
+        if top[-1] == key:
+            heapq.heappop(heap)
+            continue
+        current = rank(top[-1])
+        if current != top:
+            heapq.heappop(heap)
+            if -current[0] >= 1:
+                heapq.heappush(heap, current)
+            continue
+        return top[0] == entry[0] and top[1] == entry[1]
+    return False
 
 
 def _flat(key) -> tuple[int, ...]:

@@ -18,6 +18,7 @@ the one the generated headers quote.
 from __future__ import annotations
 
 import dataclasses
+import gc
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -404,13 +405,22 @@ def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None], dag: Dag 
     :func:`.sharing.optimise`; the DAG's op count is the printed program's. ``dag``: an
     earlier function's DAG to work in (its passes' memo answers for the parts they share)."""
     dag = Dag() if dag is None else dag
-    start = [dag.from_sympy(e) for e in exprs]
-    best = None
-    for k, strategy in enumerate(strategies):
-        roots = start if strategy is None else sharing.optimise(dag, start, strategy)
-        cost = dag.cost(roots)
-        if best is None or cost < best[0]:
-            best = (cost, k, roots)
+    # the DAG is hundreds of thousands of tuples that form no reference cycles: the cyclic
+    # collector's passes over them were a sixth of the optimiser's time, so it is paused
+    # here (what little cyclic garbage the passes make is collected afterwards)
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        start = [dag.from_sympy(e) for e in exprs]
+        best = None
+        for k, strategy in enumerate(strategies):
+            roots = start if strategy is None else sharing.optimise(dag, start, strategy)
+            cost = dag.cost(roots)
+            if best is None or cost < best[0]:
+                best = (cost, k, roots)
+    finally:
+        if paused:
+            gc.enable()
     assert best is not None
     return best[1], dag, best[2]
 
