@@ -10,7 +10,7 @@ import sympy as sp
 
 from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
-from derive.codegen.straightline import lower
+from derive.codegen.straightline import fold_numbers, lower
 from derive.codegen.unit import Array, ExprFunction
 from derive.errors import CodegenError
 
@@ -113,3 +113,30 @@ def test_cse_shares_across_outputs():
     assert prog.ops.add == 1
     no_cse = lower(_fn([common * q1, common * q2, common * q3]), options=Options(cse=False))
     assert no_cse.ops.add == 3
+
+
+def test_fold_numbers_makes_equal_copies_one_object():
+    """fold_numbers hash-conses: equal subtrees that are distinct objects (sympy's cache
+    does not always share them) come back as one, folded the same way, with unchanged
+    subtrees kept rather than rebuilt."""
+    def distinct(e):      # an equal copy of e that shares no compound node with it
+        return type(e)._from_args([distinct(a) for a in e.args]) if e.args else e
+
+    inner = sp.Add(q1 * q2, sp.pi * q3)
+    copy = distinct(inner)
+    assert copy == inner and copy is not inner and copy.args[0] is not inner.args[0]
+    kept = q1 + q2 * q3
+    memo: dict = {}
+    a = fold_numbers(sp.sin(q1) * inner, memo)
+    b = fold_numbers(sp.cos(q2) * copy, memo)
+    folded_inner = next(x for x in a.args if isinstance(x, sp.Add))
+    folded_copy = next(x for x in b.args if isinstance(x, sp.Add))
+    assert folded_inner is folded_copy
+    assert folded_inner == q1 * q2 + sp.Float(sp.pi.evalf(30), 30) * q3
+    sp.core.cache.clear_cache()      # a rebuilt node would be a new object, not `kept`
+    assert fold_numbers(kept, memo) is kept
+    # the structure key tells node types apart: same arguments, another operation
+    assert fold_numbers(q2 * q3 * q1, memo) == q1 * q2 * q3
+    assert fold_numbers(q1 + q2 * q3 + sp.sqrt(2), memo) == q1 + q2 * q3 + sp.Float(
+        sp.sqrt(2).evalf(30), 30)
+    assert fold_numbers(sp.sqrt(distinct(kept)), memo).base is kept

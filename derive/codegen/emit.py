@@ -286,16 +286,16 @@ def uses_sincos(views: Sequence["FunctionView"]) -> bool:
                                              for a in v.program.temps) for v in views)
 
 
-def _numpy_lines(prog: Program, printer: PythonPrinter) -> list[str]:
+def _numpy_lines(prog: Program, printer: PythonPrinter, texts: Sequence[str]) -> list[str]:
     """The body's lines for numpy: each angle's sine and cosine from one ``sincos`` call
     (on real arrays a half-angle tangent, which numpy evaluates many times faster than
-    sin and cos)."""
+    sin and cos); ``texts``: each temporary's expression as the printer prints it."""
     pairs: dict[sp.Expr, dict[str, sp.Symbol]] = {}
     for a in prog.temps:
         if isinstance(a.expr, (sp.sin, sp.cos)):
             pairs.setdefault(a.expr.args[0], {})[type(a.expr).__name__] = a.symbol
     lines, done = [], set()
-    for a in prog.temps:
+    for a, text in zip(prog.temps, texts):
         if isinstance(a.expr, (sp.sin, sp.cos)):
             arg = a.expr.args[0]
             if arg in done:
@@ -306,7 +306,7 @@ def _numpy_lines(prog: Program, printer: PythonPrinter) -> list[str]:
             c_name = got["cos"].name if "cos" in got else "_"
             lines.append(f"{s_name}, {c_name} = sincos({printer.doprint(arg)})")
         else:
-            lines.append(f"{a.symbol.name} = {printer.doprint(a.expr)}")
+            lines.append(f"{a.symbol.name} = {text}")
     return lines
 
 
@@ -318,11 +318,12 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
     names = {p: f"p_{p.name}" for p in prog.parameters}
     printer = PythonPrinter(names)
     view.py_args = [s.name for s in prog.inputs] + [names[p] for p in prog.parameters]
-    lines = [f"{a.symbol.name} = {printer.doprint(a.expr)}" for a in prog.temps]
+    texts = [printer.doprint(a.expr) for a in prog.temps]
+    lines = [f"{a.symbol.name} = {text}" for a, text in zip(prog.temps, texts)]
     entries = [printer.doprint(o.expr) for o in prog.outputs]
     ret = "return (" + ", ".join(entries) + ("," if len(entries) == 1 else "") + ")"
     view.py_lines = lines + [ret]
-    view.py_np_lines = _numpy_lines(prog, printer) + [ret]
+    view.py_np_lines = _numpy_lines(prog, printer, texts) + [ret]
     arrays = [a for a in view.outputs if a.name != "status"] if view.guarded else view.outputs
     if view.guarded:
         arrays = [*arrays, Array(GUARD, (1,), "")]

@@ -69,42 +69,60 @@ def fold_numbers(expr: sp.Expr, memo: dict | None = None) -> sp.Expr:
     """Replace maximal numeric subtrees that are not rationals by 30-digit Floats.
 
     ``memo`` (shared across the outputs of one function) visits each distinct subtree once:
-    kinematic expressions repeat subtrees many times over."""
+    kinematic expressions repeat subtrees many times over. The result is hash-consed: equal
+    subtrees are one object (:func:`_fold`), so the passes after this one, which memoise by
+    subtree, find each repeat by identity instead of comparing two equal trees node by
+    node."""
     memo = {} if memo is None else memo
-    got = memo.get(expr)
-    if got is None:
-        got = memo[expr] = _fold(expr, memo)
-    return got
+    return _fold(expr, memo)[0]
 
 
-def _fold(expr: sp.Expr, memo: dict) -> sp.Expr:
-    if expr.is_Atom:
-        if expr.is_number and not expr.is_Rational and not expr.is_Float:
-            return sp.Float(expr.evalf(30), 30)
-        return expr
-    if _is_number(expr, memo):
-        if expr.is_Rational:
-            return expr
-        value = expr.evalf(30)
-        if not value.is_real:
-            raise CodegenError(f"constant {expr} is not real")
-        return sp.Float(value, 30)
-    if isinstance(expr, sp.Pow) and expr.exp.is_Rational:
-        return sp.Pow(fold_numbers(expr.base, memo), expr.exp)
-    return expr.func(*[fold_numbers(a, memo) for a in expr.args])
+def _fold(e: sp.Expr, memo: dict) -> tuple[sp.Expr, bool, bool]:
+    """(the folded ``e``, whether folding changed its value, whether it is a number).
 
-
-def _is_number(expr: sp.Expr, memo: dict) -> bool:
-    """``expr.is_number`` (no free symbols, no undefined functions), each subtree once."""
-    key = ("number", expr)
-    got = memo.get(key)
-    if got is None:
-        if expr.is_Atom or not isinstance(expr, (sp.Add, sp.Mul, sp.Pow)):
-            got = bool(expr.is_number)
+    ``memo`` holds ``id(e) -> (e, answer)`` for every subtree visited (the object is kept,
+    so its id is never reused) and one canonical object per structure: an atom by its type
+    and content, a compound node by its type and its folded arguments' identities. An equal
+    copy of a subtree seen before comes back as that subtree's object."""
+    hit = memo.get(id(e))
+    if hit is not None and hit[0] is e:
+        return hit[1]
+    if e.is_Atom:
+        number = bool(e.is_number)
+        changed = number and not e.is_Rational and not e.is_Float
+        out = _canonical_atom(sp.Float(e.evalf(30), 30) if changed else e, memo)
+    else:
+        kids = [_fold(a, memo) for a in e.args]
+        if isinstance(e, (sp.Add, sp.Mul, sp.Pow)):
+            number = all(k[2] for k in kids)
         else:
-            got = all(_is_number(a, memo) for a in expr.args)
-        memo[key] = got
+            number = bool(e.is_number)
+        if number and not e.is_Rational:
+            value = e.evalf(30)
+            if not value.is_real:
+                raise CodegenError(f"constant {e} is not real")
+            out, changed = _canonical_atom(sp.Float(value, 30), memo), True
+        else:
+            changed = any(k[1] for k in kids)
+            key = (type(e), tuple([id(k[0]) for k in kids]))
+            out = memo.get(key)
+            if out is None:
+                args = [k[0] for k in kids]
+                if all(a is b for a, b in zip(args, e.args)):
+                    out = e
+                elif not changed and isinstance(e, (sp.Add, sp.Mul)):
+                    # equal arguments in the same (canonical) order: no flattening to redo
+                    out = type(e)._from_args(args, e.is_commutative)
+                else:
+                    out = e.func(*args)
+                memo[key] = out
+    got = (out, changed, number)
+    memo[id(e)] = (e, got)
     return got
+
+
+def _canonical_atom(a: sp.Expr, memo: dict) -> sp.Expr:
+    return memo.setdefault(("atom", type(a), a._hashable_content()), a)
 
 
 # -- 2. sines and cosines -------------------------------------------------------------------
@@ -364,6 +382,7 @@ def check_allowed(expr: sp.Expr, known: set[sp.Symbol],
 def replaced(exprs: Sequence[sp.Expr], mapping: dict[sp.Expr, sp.Expr]) -> list[sp.Expr]:
     """``[e.xreplace(mapping) for e in exprs]``, each distinct subtree rewritten once."""
     memo: dict[sp.Expr, sp.Expr] = {}
+    same = object()
 
     def visit(e: sp.Expr) -> sp.Expr:
         got = memo.get(e)
@@ -375,8 +394,9 @@ def replaced(exprs: Sequence[sp.Expr], mapping: dict[sp.Expr, sp.Expr]) -> list[
             else:
                 args = [visit(a) for a in e.args]
                 got = e.func(*args) if any(a is not b for a, b in zip(args, e.args)) else e
-            memo[e] = got
-        return got
+            # an equal copy of an unchanged subtree comes back as itself
+            memo[e] = same if got is e else got
+        return e if got is same else got
     return [visit(e) for e in exprs]
 
 
@@ -413,13 +433,6 @@ def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None], dag: Dag 
             best = (cost, k, roots)
     assert best is not None
     return best[1], dag, best[2]
-
-
-def _renumber(names: list[sp.Symbol], program: list[sp.Expr], fresh
-              ) -> tuple[list[sp.Symbol], list[sp.Expr]]:
-    """Temporaries named t0, t1, ... in evaluation order."""
-    mapping = {old: next(fresh) for old in names}
-    return [mapping[s] for s in names], [e.xreplace(mapping) for e in program]
 
 
 def lower(fn: ExprFunction, parameters: Sequence[sp.Symbol] = (),
@@ -499,8 +512,8 @@ def _lower_form(fn: ExprFunction, parameters: Sequence[sp.Symbol],
             dags[fn.family] = dag
         if choice is not None and len(variants) > 1:
             choice[fn.name] = k
+        # temporaries t0, t1, ... in evaluation order: to_sympy names them in that order
         names, program = dag.to_sympy(roots, fresh)
-        names, program = _renumber(names, program, _numbered("t", taken))
         n = len(names)
         temps += [Assignment(s, e) for s, e in zip(names, program[:n])]
         exprs = program[n:]
