@@ -1,6 +1,8 @@
 """The command line: JSON that sympify reads back to the model, help, formats, frames."""
 from __future__ import annotations
 
+import ast
+import gc
 import json
 import pathlib
 import subprocess
@@ -97,3 +99,20 @@ def test_help_lists_every_command():
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     for name in sub.choices:
         assert name in res.stdout
+
+
+def test_the_command_process_tunes_the_garbage_collector_and_callers_keep_theirs():
+    # `derive` / `python -m derive` (main() with no argv) collects rarely; main(argv), as a
+    # test or a script calls it, leaves the caller's thresholds as they were
+    code = ("import gc, sys\nfrom derive.cli import main as m\nbefore = gc.get_threshold()\n"
+            "sys.argv = ['derive', '--help']\ntry:\n    m.main()\nexcept SystemExit:\n    pass\n"
+            "print(repr((before, gc.get_threshold(), m.GC_THRESHOLDS)), file=sys.stderr)\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
+    assert res.returncode == 0, res.stderr
+    before, after, wanted = ast.literal_eval(res.stderr.strip().splitlines()[-1])
+    assert after == wanted != before
+    mine = gc.get_threshold()
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert gc.get_threshold() == mine

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import gc
 import sys
 from collections.abc import Sequence
 
@@ -62,7 +63,32 @@ def _parser() -> argparse.ArgumentParser:
     return build_parser()
 
 
+# the cyclic garbage collector's thresholds for a process that runs one command (see main)
+GC_THRESHOLDS = (100_000, 50, 100)
+
+
+def _collect_rarely() -> None:
+    """Tune the cyclic garbage collector for one command's process.
+
+    Symbolic work allocates millions of small objects that live long (derived expressions,
+    sympy's caches, the optimiser's DAGs), and with Python's default thresholds (700, 10,
+    10) the collector traverses them again and again: 12% of a PUMA 560 ``generate`` and
+    17% of a 7-joint arm's (ten full collections of the whole heap). What the imports made
+    is frozen (it lives as long as the process) and the young generation is collected
+    every 100,000 allocations instead of 700: most of that time goes, and the garbage in
+    cycles is still collected (a command's peak memory grows by a few percent, where
+    turning the collector off would add 20-40% and more with every spec)."""
+    gc.freeze()
+    gc.set_threshold(*GC_THRESHOLDS)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; ``argv`` None: the process's own command line (the ``derive``
+    script, ``python -m derive``), whose process then runs this command only, so the
+    garbage collector is tuned for it (:func:`_collect_rarely`). A caller passing ``argv``
+    (a test, a script running several commands) keeps its own collector settings."""
+    if argv is None:
+        _collect_rarely()
     parser = _parser()
     args = parser.parse_args(argv)
     budget.reset()

@@ -519,21 +519,22 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
     spec_path = _repo_relative(unit.spec_path)
     params = [(p.name, double_literal(unit.parameters[p])) for p in unit.parameters]
 
-    built: dict[str, tuple[UnitView, list[FunctionView]]] = {}
+    built: dict[str, tuple] = {}
     cache = {} if cache is None else cache
     programs: dict[str, Program] = cache.setdefault(
         ("programs", options.trig_sums, options.cse), {})
 
-    def render(lang: str, template: str, **extra: Any) -> str:
-        if lang not in built:
-            u = _unit_view(unit, options, lang)
-            views = function_views(unit, options, u, programs,
-                                   cache.setdefault("cse_choice", {}), progress,
-                                   cache.setdefault(("dags", options.trig_sums, options.cse),
-                                                    {}))
-            u.functions = {v.name: v for v in views}
-            built[lang] = (u, views)
-        u, views = built[lang]
+    def language_view(lang: str) -> tuple:
+        """What every template of ``lang`` shares (computed once, for the header, the
+        source and the self-test alike): the unit and function views, the template
+        functions' macro modules, the libm functions, the --trig poly constants and the
+        stack figures."""
+        u = _unit_view(unit, options, lang)
+        views = function_views(unit, options, u, programs,
+                               cache.setdefault("cse_choice", {}), progress,
+                               cache.setdefault(("dags", options.trig_sums, options.cse),
+                                                {}))
+        u.functions = {v.name: v for v in views}
         macros = {v.name: env.get_template(f"{lang}/{v.fn.macro}.jinja").module
                   for v in views if v.is_template}
         libm = sorted({u.math(f) for v in views for f in v.libm})
@@ -554,6 +555,12 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
                         u, sincos["constants"], sincos["x_max"], sincos["error_ulp"]),
                     u.prefix)
             stack = stack_figures(texts, u)
+        return u, views, macros, libm, sincos, stack
+
+    def render(lang: str, template: str, **extra: Any) -> str:
+        if lang not in built:
+            built[lang] = language_view(lang)
+        u, views, macros, libm, sincos, stack = built[lang]
         with progress.step(f"printing {template.split('/')[-1].split('.')[0]} ({u.lang}, "
                            f"{u.scalar})"):
             return env.get_template(template).render(

@@ -20,7 +20,6 @@ from derive.codegen.emit import emit
 from derive.codegen.options import Options
 from derive.errors import CodegenError, SpecError
 from derive.printing.progress import Progress
-from derive.version import VERSION
 
 def render_spec(path: str, options: Options, langs: tuple[str, ...], *,
                 prefix: str | None = None, build: tuple[str, ...] = (), snap="spec",
@@ -66,6 +65,7 @@ def build_files(name: str, source: str, build: tuple[str, ...], prefixed: bool
     """CMakeLists.txt (static library ``name::name``, install rules, exported config) and
     ``name.pc.in`` (pkg-config, filled in by the CMake install), from templates/build/."""
     from derive.codegen.emit import comment_path, environment
+    from derive.version import VERSION       # importlib.metadata: only the build files need it
     env = environment()
     view = {"name": name, "source": comment_path(source), "version": VERSION,
             "command": f"derive generate {comment_path(source)} --build {','.join(build)}"

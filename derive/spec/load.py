@@ -7,11 +7,17 @@ from __future__ import annotations
 
 from derive import budget
 from derive.errors import SpecError
-from derive.spec import urdf
-from derive.spec.closed import load_closed_chain
 from derive.spec.serial import load_serial
 from derive.spec.snap import SPEC_SNAP
 from derive.spec.yamlnodes import read_doc
+
+# what makes a path a URDF file; the URDF and closed-chain loaders are imported only for
+# input of their kind (a DH table's command does not pay for them)
+URDF_SUFFIXES = (".urdf", ".xml")
+
+
+def is_urdf_path(path: str) -> bool:
+    return path.lower().endswith(URDF_SUFFIXES)
 
 
 def load_spec(path: str, *, base_link: str | None = None, tip_link: str | None = None,
@@ -37,13 +43,14 @@ def work_location(spec) -> tuple[str, int | None, str]:
     ``constraints``, a URDF's chain from its first moving joint's element."""
     if spec.kind == "closed_chain":
         return spec.path, spec.lines.get("constraints"), "constraints"
-    if isinstance(spec, urdf.UrdfSpec):
+    if spec.convention == "urdf":         # derive.spec.urdf.UrdfSpec
         return spec.urdf, spec.joints[0].line, f"chain {spec.base_link} -> {spec.tip_link}"
     return spec.path, spec.lines.get("joints"), "joints"
 
 
 def _load_any(path: str, base_link: str | None, tip_link: str | None, snap):
-    if urdf.is_urdf_path(path):
+    if is_urdf_path(path):
+        from derive.spec import urdf
         return urdf.load_urdf(path, base_link, tip_link,
                               urdf.DEFAULT_RECOGNITION if snap == SPEC_SNAP else snap)
     if base_link is not None or tip_link is not None:
@@ -55,6 +62,7 @@ def _load_any(path: str, base_link: str | None, tip_link: str | None, snap):
     if "kind" in fields:
         kind = doc.string(fields["kind"][1], "kind")
     if kind == "urdf":
+        from derive.spec import urdf
         return urdf.load_urdf_kind(doc, fields, snap)
     if snap != SPEC_SNAP:
         raise SpecError("--snap/--exact-input recognise the geometry of URDF input; a spec "
@@ -62,6 +70,7 @@ def _load_any(path: str, base_link: str | None, tip_link: str | None, snap):
     if kind == "serial":
         return load_serial(doc, fields)
     if kind == "closed_chain":
+        from derive.spec.closed import load_closed_chain
         return load_closed_chain(doc, fields)
     raise doc.error(fields["kind"][1], "kind",
                     f"unknown kind {kind!r} (serial, urdf, closed_chain)")

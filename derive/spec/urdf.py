@@ -42,7 +42,6 @@ from derive.spec.yamlnodes import Doc
 
 MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
-URDF_SUFFIXES = (".urdf", ".xml")
 
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 _INTEGER = re.compile(r"[+-]?[0-9]+\Z")
@@ -50,10 +49,6 @@ _INTEGER = re.compile(r"[+-]?[0-9]+\Z")
 _PI_MULTIPLES = {float(sp.N(k * sp.pi / 4, 30)): k * sp.pi / 4 for k in range(-8, 9) if k}
 _C_NAME = re.compile(r"[^A-Za-z0-9_]")
 _IDENTITY = Pose((sp.Integer(0),) * 3, (sp.Integer(0),) * 3)
-
-
-def is_urdf_path(path: str) -> bool:
-    return path.lower().endswith(URDF_SUFFIXES)
 
 
 # -- the file: links and joints -----------------------------------------------------------
