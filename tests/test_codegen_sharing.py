@@ -133,17 +133,22 @@ def _random_dag(seed: int) -> tuple[Dag, list]:
 
 @pytest.mark.parametrize("seed", range(12))
 def test_big_sum_bookkeeping_gives_the_plain_search_answers(seed, monkeypatch):
-    """Factoring a big sum keeps its terms' trees and earlier extractions; factoring it
-    without them makes every node the same, in the same order."""
+    """Factoring a big sum keeps its terms' trees and earlier extractions, a sum of two
+    terms has a path of its own; factoring without them makes every node the same, in the
+    same order."""
     got = []
-    for big in (10 ** 9, 2):
-        monkeypatch.setattr(sharing, "BIG_SUM", big)
+    for big in (10 ** 9, 2, None):
+        if big is None:     # two-term sums by the general path too
+            monkeypatch.setattr(sharing._Factoring, "_factor_pair",
+                                sharing._Factoring._factor_terms)
+        else:
+            monkeypatch.setattr(sharing, "BIG_SUM", big)
         dag, roots = _random_dag(seed)
         out = [sharing.factor_sums(dag, roots)]
         for strategy in ("factor-first", "pairs-first+newest", "expanded"):
             out.append(sharing.optimise(dag, roots, strategy))
         got.append((out, dag.kind, dag.data))
-    assert got[0] == got[1]
+    assert got[0] == got[1] == got[2]
 
 
 def test_pair_sharing_skips_the_other_age_order_only_without_ties():
@@ -222,3 +227,97 @@ def test_optimising_pauses_the_cyclic_collector_and_restores_it():
         finally:
             gc.enable()
     assert dag.cost(roots) == 2          # x*(y + 1)
+
+
+def _plain_pairs(dag: Dag, roots, kind: str, newest_first: bool):
+    """Pair sharing as the plain sequential greedy: every step counts every pair afresh and
+    takes the best by gain, reuse and age (what share_pairs keeps up to date
+    incrementally, with a lazy heap)."""
+    work = {n: dict(dag.data[n]) for n in dag.live(roots)[0]
+            if dag.kind[n] == kind and len(dag.data[n]) > 2}
+    defined = {sharing._pair_key(kind, *dag.data[n])[0] for n in dag.live(roots)[0]
+               if dag.kind[n] == kind and len(dag.data[n]) == 2}
+    made: dict[int, tuple] = {}
+    used: set[tuple] = set()
+    flip = -1 if newest_first else 1
+    while True:
+        where: dict[tuple, set[int]] = {}
+        for n, entries in work.items():
+            if len(entries) < 3:
+                continue
+            items = sorted(entries.items())
+            for i, x in enumerate(items):
+                for y in items[i + 1:]:
+                    key = sharing._pair_key(kind, x, y)[0]
+                    if key not in used:
+                        where.setdefault(key, set()).add(n)
+        ranked = [(-(len(h) - (0 if k in defined else 1)), k not in defined,
+                   tuple(flip * x for x in sharing._flat(k)), k) for k, h in where.items()]
+        ranked = [r for r in ranked if -r[0] >= 1]
+        if not ranked:
+            break
+        key = min(ranked)[-1]
+        used.add(key)
+        p = sharing._pair_node(dag, key, kind)
+        made[p] = key
+        defined.add(key)
+        a, b = (key[0][0], key[1][0]) if kind == "mul" else key[:2]
+        for n in sorted(where[key]):
+            entries = work[n]
+            if p in entries:
+                continue
+            value = 1 if kind == "mul" else entries[a]
+            del entries[a], entries[b]
+            if len(entries) == 1:
+                defined.add(sharing._pair_key(kind, (p, value), next(iter(entries.items())))[0])
+            entries[p] = value
+    if not made:
+        return list(roots)
+
+    def build(entries):
+        if kind == "mul":
+            return dag.mul(entries)
+        return dag.add([(sn[0], sn[1] * v) for sn, v in entries])
+    new: dict = {}
+
+    def resolve(x):
+        if x in new:
+            return new[x]
+        key = made[x]
+        c1, v1, c2, v2 = (*key[0], *key[1]) if kind == "mul" else (key[0], 1, *key[1:])
+        new[x] = build([(resolve(c1), v1), (resolve(c2), v2)])
+        return new[x]
+    for n in dag.live(roots)[0]:
+        new[n] = build([(resolve(c), v) for c, v in sorted(work[n].items())]) \
+            if n in work else sharing.rebuilt(dag, n, new)
+    return [(new[n][0], s * new[n][1]) for n, s in roots]
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_pair_sharing_is_the_plain_sequential_greedy(seed):
+    for kind in ("mul", "add"):
+        for newest in (False, True):
+            (d1, r1), (d2, r2) = _random_dag(seed), _random_dag(seed)
+            r1, r2 = sharing.flatten(d1, r1), sharing.flatten(d2, r2)
+            got = sharing._pairs(d1, r1, kind, newest)[0]
+            want = _plain_pairs(d2, r2, kind, newest)
+            # the same nodes made in the same order, the same roots
+            assert (got, d1.kind, d1.data) == (want, d2.kind, d2.data), (seed, kind, newest)
+
+
+def test_root_factors_are_kept_per_radicand():
+    from derive.codegen import dag as dag_module
+    x, y = sp.symbols("x y", real=True)
+    e = sp.sqrt(x**2 * (y**2 + 1)) + 1 / sp.sqrt(4 * y**2 + 4)
+    got = []
+    for keep in (False, True):
+        if not keep:
+            dag_module._ROOT_PARTS.clear()
+        d = Dag()
+        r = [d.from_sympy(e)]
+        got.append((d.kind, d.data, r))
+    assert got[0] == got[1]
+    assert dag_module._ROOT_PARTS          # the radicands were kept
+    d = Dag()
+    names, program = d.to_sympy([d.from_sympy(e)], iter(sp.symbols("t0:9")))
+    assert "Abs" in str(program)           # |x| came out of the root

@@ -40,6 +40,27 @@ def _num_key(x: sp.Number) -> tuple:
     return ("q", int(x.p), int(x.q))
 
 
+_ROOT_PARTS: dict[sp.Expr, tuple[sp.Expr, ...]] = {}
+
+
+def _root_parts(b: sp.Expr) -> tuple[sp.Expr, ...]:
+    """The factors of sqrt(b) as sympy writes them once the radicand's common factors are
+    out (kept per process: the functions of a unit repeat their radicands)."""
+    got = _ROOT_PARTS.get(b)
+    if got is None:
+        # common factors out of the radicand first, so that sympy takes the square ones out
+        # of the root: sqrt(s2**2*(c1**2 + s1**2)) is Abs(s2)*sqrt(c1**2 + s1**2)
+        root = sp.sqrt(sp.factor_terms(b))
+        got = sp.Mul.make_args(root)
+        if all(p.is_Number or (p.is_Pow and p.exp == sp.Rational(1, 2))
+               for p in got):          # nothing came out of the root
+            got = (sp.sqrt(b),)
+        if len(_ROOT_PARTS) > 4096:
+            _ROOT_PARTS.clear()
+        _ROOT_PARTS[b] = got
+    return got
+
+
 class Dag:
     """The table of interned nodes; constructors return signed nodes."""
 
@@ -333,13 +354,7 @@ class Dag:
     def _root_factors(self, b: sp.Expr, sign: int) -> list[tuple[Signed, int]]:
         """The factors of sqrt(b) (sign 1) or 1/sqrt(b) (sign -1), once per radicand: a
         function's entries repeat one root many times."""
-        # common factors out of the radicand first, so that sympy takes the square ones out
-        # of the root: sqrt(s2**2*(c1**2 + s1**2)) is Abs(s2)*sqrt(c1**2 + s1**2)
-        root = sp.sqrt(sp.factor_terms(b))
-        parts = sp.Mul.make_args(root)
-        if all(p.is_Number or (p.is_Pow and p.exp == sp.Rational(1, 2))
-               for p in parts):       # nothing came out of the root
-            parts = (sp.sqrt(b),)
+        parts = _root_parts(b)
         out = []
         for p in parts:
             if p.is_Pow and p.exp == sp.Rational(1, 2):

@@ -332,6 +332,13 @@ class _Factoring:
         return result, looked
 
     def _factor(self, a: int) -> Signed:
+        """Sum a with the factor whose extraction saves the most pulled out (the first in
+        sorted order among equals), recursively."""
+        if len(self.dag.data[a]) == 2:
+            return self._factor_pair(a)
+        return self._factor_terms(a)
+
+    def _factor_terms(self, a: int) -> Signed:
         dag = self.dag
         terms = dag.data[a]
         kind = dag.kind
@@ -403,6 +410,42 @@ class _Factoring:
             return a, 1
         gain, new = best
         if gain > 0:            # the extracted product is one term now: look again
+            new = self.sum(new)
+        return new
+
+    def _factor_pair(self, a: int) -> Signed:
+        """:meth:`_factor` of a sum of two terms: every candidate is a factor of both, the
+        new sum is the product alone."""
+        dag = self.dag
+        (t1, s1), (t2, s2) = dag.data[a]
+        fs1, fs2 = self.factor_set(t1), self.factor_set(t2)
+        if len(fs2) < len(fs1):
+            fs1, fs2 = fs2, fs1
+        candidates = sorted(f for f in fs1 if f in fs2 and not dag.is_num(f[0], 1))
+        if not candidates:
+            return a, 1
+        base = self.tree_cost([(a, 1)])
+        quotients = self._quotients
+        kind = dag.kind
+        best: tuple[int, Signed] | None = None
+        for f in candidates:
+            q1 = quotients.get((t1, f))
+            if q1 is None:
+                q1 = self.quotient(t1, f)
+            q2 = quotients.get((t2, f))
+            if q2 is None:
+                q2 = self.quotient(t2, f)
+            inner_sum = self.sum(dag.add([(q1[0], s1 * q1[1]), (q2[0], s2 * q2[1])]))
+            new = dag.times(f, inner_sum)
+            if kind[new[0]] in ("num", "neg"):
+                new = dag.add([new])
+            gain = base - self.tree_cost([new])
+            if gain >= 0 and (best is None or gain > best[0]):
+                best = (gain, new)
+        if best is None:
+            return a, 1
+        gain, new = best
+        if gain > 0:
             new = self.sum(new)
         return new
 
@@ -569,7 +612,10 @@ def _pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
             got = order[key] = tuple([flip * x for x in _flat(key)])
         return (-gain, not d, got, key)
 
-    heap = [rank(key) for key in where]
+    # a pair that gains nothing yet enters the heap when it does (its count or reuse
+    # grows only where it is pushed)
+    heap = [rank(key) for key, holders in where.items()
+            if len(holders) >= (1 if key in defined else 2)]
     heapq.heapify(heap)
     tied = False
     made: dict[int, tuple] = {}                 # pair node -> its key

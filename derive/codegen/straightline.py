@@ -440,6 +440,8 @@ def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None], dag: Dag 
                 best = (cost, k, roots)
     finally:
         if paused:
+            gc.freeze()     # what was made here is old now: no young pass over it
+            gc.unfreeze()
             gc.enable()
     assert best is not None
     return best[1], dag, best[2]
