@@ -8,6 +8,11 @@ importing sympy. Printed per arm: wall time and CPU time (user + system of the c
 what a loaded machine does not inflate much), with the target of issue 13's table where it
 has one. The machine's load average is printed first: wall times mean little above about 1.5.
 
+Python's bytecode for derive's own modules is compiled once before timing (``compileall``),
+as installing a package does: where the environment sets PYTHONDONTWRITEBYTECODE (so an
+editable checkout never keeps any), every command would otherwise compile the 70-odd modules
+it imports again, about 0.1-0.2 CPU s that an installed derive does not spend.
+
 Arms: the PUMA 560 and the iiwa14 from robots/, and two 7-joint DH arms kept in
 benchmarks/dh_tables/ (not in robots/, so generated/ and the test suite do not grow):
 the Kinova Gen3 (the user guide's classic DH table) and a Sawyer-class arm (issue 13's table:
@@ -57,6 +62,9 @@ def main() -> int:
     ap.add_argument("--no-verify", action="store_true", help="time generate only")
     args = ap.parse_args()
     arms = args.arms.split(",")
+    # bytecode as an install leaves it (see above); stale files are recompiled, none removed
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "derive")],
+                   cwd=ROOT, stdout=subprocess.DEVNULL, check=True)
     load = os.getloadavg()[0]
     print(f"derive generate / verify, one process each (load average {load:.2f} at start)")
     print(f"{'command':<10} {'arm':<13} {'wall s':>8} {'CPU s':>8} {'target s':>9}  result")

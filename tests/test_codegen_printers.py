@@ -140,3 +140,23 @@ def test_fold_numbers_makes_equal_copies_one_object():
     assert fold_numbers(q1 + q2 * q3 + sp.sqrt(2), memo) == q1 + q2 * q3 + sp.Float(
         sp.sqrt(2).evalf(30), 30)
     assert fold_numbers(sp.sqrt(distinct(kept)), memo).base is kept
+
+
+@pytest.mark.parametrize("scalar", ["double", "float"])
+def test_c_printer_prints_as_sympys_code_printer(scalar, rng):
+    """CPrinter.doprint's shortcut gives sympy's CodePrinter.doprint text exactly, and
+    leaves what it does not cover (number constants, assignments) to sympy."""
+    from sympy.printing.codeprinter import CodePrinter
+    printer = CPrinter(scalar, {q1: "q[0]"})
+    exprs = [q1 * q2 - sp.Float(0.25, 30) * sp.sqrt(q3), -q1 / (q2 + 1) ** 2,
+             sp.sin(q1) * sp.cos(q2) + sp.Abs(q3) - 3 * q1 ** 3, -(q1 + q2) * q3,
+             sp.Float(-1.5) * q1 * q2 ** -3 + sp.Rational(1, 3)]
+    for _ in range(20):
+        a, b, c = (sp.Float(x, 30) for x in rng.uniform(-2, 2, 3))
+        exprs.append(a * q1 * (b - q2) + c / (q3 * q1 - a))
+    for e in exprs:
+        assert printer.doprint(e) == CodePrinter.doprint(printer, e)
+    with_pi = sp.pi * q1
+    assert printer.doprint(with_pi) == CodePrinter.doprint(printer, with_pi)
+    assert "M_PI" in printer.doprint(with_pi)
+    assert printer.doprint(q1 + q2, assign_to="x") == "x = q[0] + q2;"

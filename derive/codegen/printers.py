@@ -67,6 +67,24 @@ class CPrinter(C99CodePrinter):
     def literal(self, value: sp.Expr) -> str:
         return float_literal(value) if self.scalar == "float" else double_literal(value)
 
+    def doprint(self, expr, assign_to=None) -> str:
+        """sympy's ``CodePrinter.doprint``, without its two passes over the whole tree where
+        they cannot change the text (a fifth of the C printing time): rewriting ``re`` of
+        real UnevaluatedExpr, which the lowering never emits (``re`` is outside the
+        allow-list and fails in :meth:`_print_Function` either way), and indenting a code
+        block, which one printed expression is not. Anything else (an assignment, number
+        constants or unsupported nodes to declare first, several lines) takes sympy's
+        own path."""
+        if assign_to is not None or not isinstance(expr, sp.Basic):
+            return super().doprint(expr, assign_to)
+        self._not_supported = set()
+        self._number_symbols = set()
+        text = self._print(expr)
+        plain = not self._not_supported and not self._number_symbols and "\n" not in text
+        self._not_supported = set()
+        self._number_symbols = set()
+        return text.lstrip(" \t") if plain else super().doprint(expr)
+
     def _print_Symbol(self, expr: sp.Symbol) -> str:
         return self.names.get(expr, expr.name)
 

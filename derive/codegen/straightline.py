@@ -268,9 +268,9 @@ class TrigTable:
         dropped."""
         if self.mode != "identity":
             return
-        outside: set[sp.Symbol] = set()
-        for e in exprs:
-            outside |= e.free_symbols
+        # the symbols the outputs read (each distinct subtree visited once: free_symbols
+        # would walk a shared subtree once per use)
+        outside: set[sp.Symbol] = atoms_of(exprs, sp.Symbol)
         changed = True
         while changed:
             changed = False
