@@ -10,7 +10,7 @@ import sympy as sp
 
 from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
-from derive.codegen.straightline import lower
+from derive.codegen.straightline import fold_numbers, lower
 from derive.codegen.unit import Array, ExprFunction
 from derive.errors import CodegenError
 
@@ -113,3 +113,50 @@ def test_cse_shares_across_outputs():
     assert prog.ops.add == 1
     no_cse = lower(_fn([common * q1, common * q2, common * q3]), options=Options(cse=False))
     assert no_cse.ops.add == 3
+
+
+def test_fold_numbers_makes_equal_copies_one_object():
+    """fold_numbers hash-conses: equal subtrees that are distinct objects (sympy's cache
+    does not always share them) come back as one, folded the same way, with unchanged
+    subtrees kept rather than rebuilt."""
+    def distinct(e):      # an equal copy of e that shares no compound node with it
+        return type(e)._from_args([distinct(a) for a in e.args]) if e.args else e
+
+    inner = sp.Add(q1 * q2, sp.pi * q3)
+    copy = distinct(inner)
+    assert copy == inner and copy is not inner and copy.args[0] is not inner.args[0]
+    kept = q1 + q2 * q3
+    memo: dict = {}
+    a = fold_numbers(sp.sin(q1) * inner, memo)
+    b = fold_numbers(sp.cos(q2) * copy, memo)
+    folded_inner = next(x for x in a.args if isinstance(x, sp.Add))
+    folded_copy = next(x for x in b.args if isinstance(x, sp.Add))
+    assert folded_inner is folded_copy
+    assert folded_inner == q1 * q2 + sp.Float(sp.pi.evalf(30), 30) * q3
+    sp.core.cache.clear_cache()      # a rebuilt node would be a new object, not `kept`
+    assert fold_numbers(kept, memo) is kept
+    # the structure key tells node types apart: same arguments, another operation
+    assert fold_numbers(q2 * q3 * q1, memo) == q1 * q2 * q3
+    assert fold_numbers(q1 + q2 * q3 + sp.sqrt(2), memo) == q1 + q2 * q3 + sp.Float(
+        sp.sqrt(2).evalf(30), 30)
+    assert fold_numbers(sp.sqrt(distinct(kept)), memo).base is kept
+
+
+@pytest.mark.parametrize("scalar", ["double", "float"])
+def test_c_printer_prints_as_sympys_code_printer(scalar, rng):
+    """CPrinter.doprint's shortcut gives sympy's CodePrinter.doprint text exactly, and
+    leaves what it does not cover (number constants, assignments) to sympy."""
+    from sympy.printing.codeprinter import CodePrinter
+    printer = CPrinter(scalar, {q1: "q[0]"})
+    exprs = [q1 * q2 - sp.Float(0.25, 30) * sp.sqrt(q3), -q1 / (q2 + 1) ** 2,
+             sp.sin(q1) * sp.cos(q2) + sp.Abs(q3) - 3 * q1 ** 3, -(q1 + q2) * q3,
+             sp.Float(-1.5) * q1 * q2 ** -3 + sp.Rational(1, 3)]
+    for _ in range(20):
+        a, b, c = (sp.Float(x, 30) for x in rng.uniform(-2, 2, 3))
+        exprs.append(a * q1 * (b - q2) + c / (q3 * q1 - a))
+    for e in exprs:
+        assert printer.doprint(e) == CodePrinter.doprint(printer, e)
+    with_pi = sp.pi * q1
+    assert printer.doprint(with_pi) == CodePrinter.doprint(printer, with_pi)
+    assert "M_PI" in printer.doprint(with_pi)
+    assert printer.doprint(q1 + q2, assign_to="x") == "x = q[0] + q2;"

@@ -40,6 +40,27 @@ def _num_key(x: sp.Number) -> tuple:
     return ("q", int(x.p), int(x.q))
 
 
+_ROOT_PARTS: dict[sp.Expr, tuple[sp.Expr, ...]] = {}
+
+
+def _root_parts(b: sp.Expr) -> tuple[sp.Expr, ...]:
+    """The factors of sqrt(b) as sympy writes them once the radicand's common factors are
+    out (kept per process: the functions of a unit repeat their radicands)."""
+    got = _ROOT_PARTS.get(b)
+    if got is None:
+        # common factors out of the radicand first, so that sympy takes the square ones out
+        # of the root: sqrt(s2**2*(c1**2 + s1**2)) is Abs(s2)*sqrt(c1**2 + s1**2)
+        root = sp.sqrt(sp.factor_terms(b))
+        got = sp.Mul.make_args(root)
+        if all(p.is_Number or (p.is_Pow and p.exp == sp.Rational(1, 2))
+               for p in got):          # nothing came out of the root
+            got = (sp.sqrt(b),)
+        if len(_ROOT_PARTS) > 4096:
+            _ROOT_PARTS.clear()
+        _ROOT_PARTS[b] = got
+    return got
+
+
 class Dag:
     """The table of interned nodes; constructors return signed nodes."""
 
@@ -60,6 +81,7 @@ class Dag:
         self._ints: dict[int, Signed] = {}        # num(k) of a Python int, once made
         self._unit: dict[int, bool] = {}          # num node -> it is 1 or 1.0
         self._zero: set[int] = set()              # num nodes equal to 0
+        self._last_live: tuple[tuple, tuple[list[int], dict[int, int]]] | None = None
 
     def __len__(self) -> int:
         return len(self.kind)
@@ -159,6 +181,25 @@ class Dag:
             out = [(n, -s) for n, s in out]
         return self._intern("add", tuple(out)), sign
 
+    def joined(self, terms: list[Signed], extra: Signed) -> Signed:
+        """``add(terms + [extra])`` where ``terms`` are some of one sum's terms, in its order,
+        none of them a sum, and ``extra`` is no number, sum or negation and none of
+        ``terms``: nothing merges, so the node is built without add's general pass."""
+        n = extra[0]
+        out = terms[:]
+        lo, hi = 0, len(out)
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if out[mid][0] < n:
+                lo = mid + 1
+            else:
+                hi = mid
+        out.insert(lo, extra)
+        sign = out[0][1]
+        if sign < 0:
+            out = [(m, -s) for m, s in out]
+        return self._intern("add", tuple(out)), sign
+
     def _cancel_through(self, terms: list[Signed]) -> list[Signed]:
         """A sum term that is itself a sum is opened when its terms cancel enough of their
         siblings to save operations: (q3 + t0) - t0 is q3."""
@@ -168,12 +209,16 @@ class Dag:
                 break
         else:
             return terms
+        # a term's own terms are younger than it, so its siblings are every other term
+        present = set(terms)
         for i, (n, s) in enumerate(terms):
-            if self.kind[n] != "add":
+            if kind[n] != "add":
                 continue
-            siblings = {(m, sm) for j, (m, sm) in enumerate(terms) if j != i}
             inner = self.data[n]
-            cancelled = sum((c, -s * sc) in siblings for c, sc in inner)
+            cancelled = 0
+            for c, sc in inner:
+                if (c, -s * sc) in present:
+                    cancelled += 1
             if len(inner) - 2 * cancelled - 1 < 0:
                 return self._cancel_through(
                     terms[:i] + terms[i + 1:] + [(c, s * sc) for c, sc in inner])
@@ -226,6 +271,16 @@ class Dag:
         if len(out) == 1 and out[0][1] == 1:
             return out[0][0], sign
         return self._intern("mul", tuple(out)), sign
+
+    def times(self, f: tuple[int, int], sn: Signed) -> Signed:
+        """``mul([((f[0], 1), f[1]), (sn, 1)])``: a factor (or divisor, f[1] = -1) times a
+        signed node, the common case of two plain distinct entries built directly."""
+        n, s = sn
+        c, e = f
+        kind = self.kind
+        if n == c or kind[n] in ("num", "sqrt") or kind[c] in ("num", "sqrt"):
+            return self.mul([((c, 1), e), (sn, 1)])
+        return self._intern("mul", ((c, e), (n, 1)) if c < n else ((n, 1), (c, e))), s
 
     def reduced(self, n: int, i: int, e: int) -> Signed:
         """The product n with its i-th entry's exponent set to e, of the same sign and
@@ -299,13 +354,7 @@ class Dag:
     def _root_factors(self, b: sp.Expr, sign: int) -> list[tuple[Signed, int]]:
         """The factors of sqrt(b) (sign 1) or 1/sqrt(b) (sign -1), once per radicand: a
         function's entries repeat one root many times."""
-        # common factors out of the radicand first, so that sympy takes the square ones out
-        # of the root: sqrt(s2**2*(c1**2 + s1**2)) is Abs(s2)*sqrt(c1**2 + s1**2)
-        root = sp.sqrt(sp.factor_terms(b))
-        parts = sp.Mul.make_args(root)
-        if all(p.is_Number or (p.is_Pow and p.exp == sp.Rational(1, 2))
-               for p in parts):       # nothing came out of the root
-            parts = (sp.sqrt(b),)
+        parts = _root_parts(b)
         out = []
         for p in parts:
             if p.is_Pow and p.exp == sp.Rational(1, 2):
@@ -329,7 +378,16 @@ class Dag:
 
     def live(self, roots: Sequence[Signed]) -> tuple[list[int], dict[int, int]]:
         """Nodes reachable from ``roots`` in topological order (by id) and their use counts
-        (edges from live parents plus root references)."""
+        (edges from live parents plus root references). The last answer is kept: passes
+        often ask twice for the same roots (treat it as read-only)."""
+        key = tuple(roots)
+        if self._last_live is not None and self._last_live[0] == key:
+            return self._last_live[1]
+        got = self._live(roots)
+        self._last_live = (key, got)
+        return got
+
+    def _live(self, roots: Sequence[Signed]) -> tuple[list[int], dict[int, int]]:
         refs: dict[int, int] = {}
         stack = []
         for n, _ in roots:

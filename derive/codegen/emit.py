@@ -286,16 +286,16 @@ def uses_sincos(views: Sequence["FunctionView"]) -> bool:
                                              for a in v.program.temps) for v in views)
 
 
-def _numpy_lines(prog: Program, printer: PythonPrinter) -> list[str]:
+def _numpy_lines(prog: Program, printer: PythonPrinter, texts: Sequence[str]) -> list[str]:
     """The body's lines for numpy: each angle's sine and cosine from one ``sincos`` call
     (on real arrays a half-angle tangent, which numpy evaluates many times faster than
-    sin and cos)."""
+    sin and cos); ``texts``: each temporary's expression as the printer prints it."""
     pairs: dict[sp.Expr, dict[str, sp.Symbol]] = {}
     for a in prog.temps:
         if isinstance(a.expr, (sp.sin, sp.cos)):
             pairs.setdefault(a.expr.args[0], {})[type(a.expr).__name__] = a.symbol
     lines, done = [], set()
-    for a in prog.temps:
+    for a, text in zip(prog.temps, texts):
         if isinstance(a.expr, (sp.sin, sp.cos)):
             arg = a.expr.args[0]
             if arg in done:
@@ -306,7 +306,7 @@ def _numpy_lines(prog: Program, printer: PythonPrinter) -> list[str]:
             c_name = got["cos"].name if "cos" in got else "_"
             lines.append(f"{s_name}, {c_name} = sincos({printer.doprint(arg)})")
         else:
-            lines.append(f"{a.symbol.name} = {printer.doprint(a.expr)}")
+            lines.append(f"{a.symbol.name} = {text}")
     return lines
 
 
@@ -318,11 +318,12 @@ def _py_view(view: FunctionView, u: UnitView) -> None:
     names = {p: f"p_{p.name}" for p in prog.parameters}
     printer = PythonPrinter(names)
     view.py_args = [s.name for s in prog.inputs] + [names[p] for p in prog.parameters]
-    lines = [f"{a.symbol.name} = {printer.doprint(a.expr)}" for a in prog.temps]
+    texts = [printer.doprint(a.expr) for a in prog.temps]
+    lines = [f"{a.symbol.name} = {text}" for a, text in zip(prog.temps, texts)]
     entries = [printer.doprint(o.expr) for o in prog.outputs]
     ret = "return (" + ", ".join(entries) + ("," if len(entries) == 1 else "") + ")"
     view.py_lines = lines + [ret]
-    view.py_np_lines = _numpy_lines(prog, printer) + [ret]
+    view.py_np_lines = _numpy_lines(prog, printer, texts) + [ret]
     arrays = [a for a in view.outputs if a.name != "status"] if view.guarded else view.outputs
     if view.guarded:
         arrays = [*arrays, Array(GUARD, (1,), "")]
@@ -518,21 +519,22 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
     spec_path = _repo_relative(unit.spec_path)
     params = [(p.name, double_literal(unit.parameters[p])) for p in unit.parameters]
 
-    built: dict[str, tuple[UnitView, list[FunctionView]]] = {}
+    built: dict[str, tuple] = {}
     cache = {} if cache is None else cache
     programs: dict[str, Program] = cache.setdefault(
         ("programs", options.trig_sums, options.cse), {})
 
-    def render(lang: str, template: str, **extra: Any) -> str:
-        if lang not in built:
-            u = _unit_view(unit, options, lang)
-            views = function_views(unit, options, u, programs,
-                                   cache.setdefault("cse_choice", {}), progress,
-                                   cache.setdefault(("dags", options.trig_sums, options.cse),
-                                                    {}))
-            u.functions = {v.name: v for v in views}
-            built[lang] = (u, views)
-        u, views = built[lang]
+    def language_view(lang: str) -> tuple:
+        """What every template of ``lang`` shares (computed once, for the header, the
+        source and the self-test alike): the unit and function views, the template
+        functions' macro modules, the libm functions, the --trig poly constants and the
+        stack figures."""
+        u = _unit_view(unit, options, lang)
+        views = function_views(unit, options, u, programs,
+                               cache.setdefault("cse_choice", {}), progress,
+                               cache.setdefault(("dags", options.trig_sums, options.cse),
+                                                {}))
+        u.functions = {v.name: v for v in views}
         macros = {v.name: env.get_template(f"{lang}/{v.fn.macro}.jinja").module
                   for v in views if v.is_template}
         libm = sorted({u.math(f) for v in views for f in v.libm})
@@ -553,6 +555,12 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
                         u, sincos["constants"], sincos["x_max"], sincos["error_ulp"]),
                     u.prefix)
             stack = stack_figures(texts, u)
+        return u, views, macros, libm, sincos, stack
+
+    def render(lang: str, template: str, **extra: Any) -> str:
+        if lang not in built:
+            built[lang] = language_view(lang)
+        u, views, macros, libm, sincos, stack = built[lang]
         with progress.step(f"printing {template.split('/')[-1].split('.')[0]} ({u.lang}, "
                            f"{u.scalar})"):
             return env.get_template(template).render(
