@@ -246,13 +246,14 @@ def test_power_and_root_build_what_sympy_builds():
     """chain.power and chain.root (squares and square roots of long sums without sympy's
     infinity query) give sympy's expression, for sums, products and numbers alike."""
     from derive.kinematics.chain import power, root
+    from derive.simplify.trig import _power
     model = _model("robots/puma560.yaml")
     R = model.fk[:3, :3]
     q1, a = sp.symbols("q1 a", real=True)
     for e in (R[0, 2], R[1, 0], R[0, 2] ** 2 + R[1, 2] ** 2, a * sp.cos(q1), sp.sqrt(2) + 1,
               sp.Integer(3), sp.cos(q1) + sp.Float("0.5")):
         for k in (2, 3):
-            assert sp.srepr(power(e, k)) == sp.srepr(e ** k)
+            assert sp.srepr(power(e, k)) == sp.srepr(e ** k) == sp.srepr(_power(e, k))
         assert sp.srepr(root(e)) == sp.srepr(sp.sqrt(e))
 
 

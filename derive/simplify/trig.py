@@ -55,8 +55,15 @@ import flint
 import sympy as sp
 from sympy.simplify.fu import TR10i
 
-from derive.kinematics.chain import power
 
+
+def _power(base: sp.Expr, k: int) -> sp.Expr:
+    """``base ** k``, the same expression, without sympy's infinity query on a sum of two
+    terms (as :func:`derive.kinematics.chain.power`; this module imports nothing of
+    derive): a sum that is not a number keeps its power unevaluated either way."""
+    if base.is_Add and k >= 2 and not base.is_number:
+        return sp.Pow(base, sp.Integer(k), evaluate=False)
+    return base ** k
 
 
 def exact(value: sp.Float) -> sp.Rational:
@@ -186,7 +193,7 @@ class TrigRing:
         if expr.is_Mul:
             return sp.Mul(*[self.to_ring(a) for a in expr.args])
         if expr.is_Pow and expr.exp.is_Integer and expr.exp >= 0:
-            return power(self.to_ring(expr.base), int(expr.exp))
+            return _power(self.to_ring(expr.base), int(expr.exp))
         if isinstance(expr, (sp.sin, sp.cos)) and expr.args[0].has(*self.q):
             try:
                 return self._trig(expr.args[0], isinstance(expr, sp.cos))
