@@ -206,3 +206,14 @@ def test_cli_statics_tool_frame_prints_the_seed_form(capsys):
     out = capsys.readouterr().out
     assert "tau1  = l1*(tfx*s23 + tfy*c23) + l2*(tfx*s3 + tfy*c3) + l3*tfy + tnz" in out
     assert "tau3  = l3*tfy + tnz" in out
+
+
+def test_the_casadi_reference_chain_is_built_once_per_spec():
+    """The kinematics and statics oracles share one casadi chain per spec (the last one)."""
+    from derive.codegen.oracles.serial import CasadiChain, casadi_chain
+    a, b = load_spec("robots/puma560.yaml"), load_spec("robots/stanford.yaml")
+    chain = casadi_chain(a)
+    assert isinstance(chain, CasadiChain) and casadi_chain(a) is chain
+    other = casadi_chain(b)
+    assert other is not chain and casadi_chain(b) is other
+    assert casadi_chain(a) is not chain        # only the last spec is kept

@@ -530,8 +530,11 @@ def _compare(report: Report, unit: Unit, rt_unit: Unit, libs: dict, python: dict
 
     symbolic = {f.name: _symbolic(f, unit, False) for f in unit.functions
                 if isinstance(f, ExprFunction)}
-    symbolic_rt = {f.name: _symbolic(f, rt_unit, True) for f in rt_unit.functions
-                   if isinstance(f, ExprFunction)}
+    # without parameters the runtime-parameter unit is the baked one and its programs are
+    # the same: compiled once
+    symbolic_rt = symbolic if rt_unit is unit and not unit.parameters else {
+        f.name: _symbolic(f, rt_unit, True) for f in rt_unit.functions
+        if isinstance(f, ExprFunction)}
     oracles: list[Oracle] = list(extra_oracles)
     for provider in providers_for(unit.kind):
         if hasattr(provider, "oracles"):

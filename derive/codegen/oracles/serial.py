@@ -176,8 +176,19 @@ def _complex_step_jacobian(python_fk, q: np.ndarray) -> np.ndarray:
     return J
 
 
+_CHAINS: list = [None, None]          # [spec, its CasadiChain]: the verification in progress
+
+
+def casadi_chain(spec: SerialSpec) -> CasadiChain:
+    """``CasadiChain(spec)``, built once per spec (the kinematics and the statics oracles
+    both take it); only the last spec is kept."""
+    if _CHAINS[0] is not spec:
+        _CHAINS[:] = [spec, CasadiChain(spec)]
+    return _CHAINS[1]
+
+
 def oracles(model: SerialModel, python_module: dict | None = None) -> list[Oracle]:
-    chain = CasadiChain(model.spec)
+    chain = casadi_chain(model.spec)
     names = set(chain.functions)
     out: list[Oracle] = []
 

@@ -128,8 +128,8 @@ def canonical_svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def oracles(model: SerialModel, python: dict | None = None):
     from derive.codegen.checks import Oracle
-    from derive.codegen.oracles.serial import CasadiChain, fd_jacobian
-    chain = CasadiChain(model.spec)
+    from derive.codegen.oracles.serial import casadi_chain, fd_jacobian
+    chain = casadi_chain(model.spec)
     n = model.n
 
     def casadi_j(q: np.ndarray) -> np.ndarray:
