@@ -223,3 +223,22 @@ def test_cli_manipulability(capsys):
     assert main(["manipulability", m.spec.path, "--at", "0.3"]) == 2
     err = capsys.readouterr().err
     assert err == "derive: error: --at: expected 2 values, got 1\n"
+
+
+def test_expands_nonzero_is_the_expansion_test():
+    """part_rows' entry test (a 30-digit probe first, the expansion near 0) answers as
+    ``sp.expand(e) != 0``, on every serial robot's J and on entries that are zero only
+    after expanding."""
+    from conftest import robot_specs
+
+    from derive.analysis.manipulability import expands_nonzero
+    from derive.kinematics.serial import SerialModel
+    from derive.spec.load import load_spec
+    for path in robot_specs("serial")[:6]:
+        J = SerialModel(load_spec(str(path))).J
+        for e in list(J)[::5]:
+            assert expands_nonzero(e) == (sp.expand(e) != 0)
+    q, a = sp.symbols("q a", real=True)
+    hidden = a * (sp.cos(q) + 1) * (sp.cos(q) - 1) - a * sp.cos(q) ** 2 + a
+    assert not expands_nonzero(hidden) and sp.expand(hidden) == 0
+    assert expands_nonzero(a * sp.cos(q)) and not expands_nonzero(sp.S.Zero)

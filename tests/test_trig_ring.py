@@ -223,3 +223,21 @@ def test_closed_chain_outputs_are_byte_identical_under_every_hash_seed(name):
     assert all(rc == 0 for rc, _ in first.values())
     for seed in seeds[1:]:
         assert _outputs(spec, seed, COMMANDS, True) == first, f"PYTHONHASHSEED={seed}"
+
+
+def test_half_angle_sums_in_flint_rationals_are_the_rings_rationals():
+    """_accumulate sums in FLINT rationals; the expansions it reads are the memoised ones
+    converted once, and the sums come back as the ring's rationals, zeros dropped."""
+    from derive.simplify import trig
+    exp = trig._full_expansion(2, 2)
+    fq = trig._fmpq_terms(exp)
+    assert trig._fmpq_terms(exp) is fq
+    assert {k: sp.Rational(int(v.p), int(v.q)) for k, v in fq.items()} == \
+        {k: sp.Rational(v) for k, v in exp.items()}
+    out: dict = {}
+    trig._accumulate(out, [0, 0, 0, 0], trig._to_fmpq(trig._QQ(3, 7)), [(0, 1, fq)])
+    trig._accumulate(out, [0, 0, 0, 0], trig._to_fmpq(trig._QQ(-3, 7)), [(0, 1, fq)])
+    trig._accumulate(out, [0, 0, 1, 0], trig._to_fmpq(trig._QQ(1, 3)), [(2, 3, fq)])
+    back = trig._from_fmpq(out)
+    want = {(0, 0, 1 + a, b): trig._QQ(1, 3) * c for (a, b), c in exp.items()}
+    assert back == want and all(type(c) is type(trig._QQ(1)) for c in back.values())

@@ -612,9 +612,9 @@ class TrigRing:
             for ks, kc, top, pu, pv in sites:
                 es, ec = monom[ks], monom[kc]
                 base[move[ks]] = base[move[kc]] = 0
-                parts.append((pu, pv, _half_expansion(es, ec, top)))
-            _accumulate(out, base, coeff, parts)
-        return _Sparse(gens, {m: c for m, c in out.items() if c})
+                parts.append((pu, pv, _fmpq_terms(_half_expansion(es, ec, top))))
+            _accumulate(out, base, _to_fmpq(coeff), parts)
+        return _Sparse(gens, _from_fmpq(out))
 
     def _from_half(self, F: "_Sparse") -> "_Sparse":
         """An even form back in the ring: u^2 -> (1 - c)/2, v^2 -> (1 + c)/2, u v -> s/2."""
@@ -634,9 +634,9 @@ class TrigRing:
                 a, b = monom[ku], monom[kv]
                 if a == b == 0:
                     continue
-                parts.append((ps, pc, _full_expansion(a, b)))
-            _accumulate(out, base, coeff, parts)
-        return _Sparse(gens, {m: c for m, c in out.items() if c})
+                parts.append((ps, pc, _fmpq_terms(_full_expansion(a, b))))
+            _accumulate(out, base, _to_fmpq(coeff), parts)
+        return _Sparse(gens, _from_fmpq(out))
 
 # -- FLINT ---------------------------------------------------------------------------------
 def _context(n: int) -> flint.fmpz_mpoly_ctx:
@@ -866,6 +866,28 @@ def _full_expansion(a: int, b: int) -> dict[tuple[int, int], object]:
         out, a, b = {(1, 0): half}, a - 1, b - 1
     out = _times(out, _binomial_terms((half, 0, 0), (-half, 0, 1), a // 2))
     return _times(out, _binomial_terms((half, 0, 0), (half, 0, 1), b // 2))
+
+
+def _to_fmpq(c) -> flint.fmpq:
+    return flint.fmpq(int(c.numerator), int(c.denominator))
+
+
+_FMPQ_TERMS: dict[int, tuple[dict, dict]] = {}   # id of a memoised expansion -> (it, in fmpq)
+
+
+def _fmpq_terms(expansion: dict) -> dict:
+    """A memoised expansion's coefficients as FLINT rationals (kept with it): the sums of
+    :func:`_accumulate` run in C, exact as the rationals they replace."""
+    got = _FMPQ_TERMS.get(id(expansion))
+    if got is None or got[0] is not expansion:
+        got = _FMPQ_TERMS[id(expansion)] = (expansion, {k: _to_fmpq(v)
+                                                        for k, v in expansion.items()})
+    return got[1]
+
+
+def _from_fmpq(out: dict) -> dict:
+    """:func:`_accumulate`'s sums back as the ring's rationals, zeros dropped."""
+    return {m: _QQ(int(c.p), int(c.q)) for m, c in out.items() if c != 0}
 
 
 def _accumulate(out: dict[tuple[int, ...], object], base: list[int], coeff,
