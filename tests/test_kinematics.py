@@ -226,6 +226,10 @@ def test_derivative_leaves_out_products_with_a_zero_factor():
     for x in (q1, q2, a):
         assert sp.srepr(derivative(e, x)) == sp.srepr(sp.diff(e, x))
     assert derivative(a * sp.cos(q2), q1) is sp.S.Zero
+    # the recursion itself finds what does not depend on x (no free-symbol walk per node)
+    f = sp.sqrt(a) * sp.sin(q2) + sp.pi * q1 ** 2 + sp.exp(q2)
+    for x in (q1, q2, a):
+        assert sp.srepr(derivative(f, x)) == sp.srepr(sp.diff(f, x))
 
 
 @pytest.mark.parametrize("path", SERIAL, ids=IDS)

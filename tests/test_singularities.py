@@ -593,3 +593,12 @@ def test_setup_numeric_jacobians_equal_the_chain_s():
         for _, ppos in setup.points:
             for q, J in zip(setup.samples, setup.numeric(fpos, ppos)):
                 np.testing.assert_array_equal(J, setup.chain.jacobian(q, fpos, ppos)[idx])
+
+
+def test_permanent_is_memoised_by_its_entries():
+    from derive.analysis.singularities import blocks
+    cost = [[2, 0, 1], [1, 3, 0], [0, 1, 4]]
+    assert blocks.permanent(cost) == 2 * 3 * 4 + 1 * 1 * 1 == 25
+    hits = blocks._permanent.cache_info().hits
+    assert blocks.permanent([tuple(r) for r in cost]) == 25
+    assert blocks._permanent.cache_info().hits == hits + 1

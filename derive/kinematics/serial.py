@@ -390,10 +390,8 @@ def derivative(e: sp.Expr, x: sp.Symbol, memo: dict | None = None) -> sp.Expr:
     got = memo.get(key)
     if got is not None:
         return got
-    if x not in e.free_symbols:
-        out = sp.S.Zero
-    elif e == x:
-        out = sp.S.One
+    if e.is_Symbol or e.is_Number or e.is_NumberSymbol:
+        out = sp.S.One if e == x else sp.S.Zero
     elif e.is_Add:
         out = sp.Add(*[derivative(a, x, memo) for a in e.args])
     elif e.is_Mul:
@@ -414,7 +412,7 @@ def derivative(e: sp.Expr, x: sp.Symbol, memo: dict | None = None) -> sp.Expr:
             df = sp.cos(e.args[0]) if isinstance(e, sp.sin) else -sp.sin(e.args[0])
             out = sp.Add(df * da)
     else:
-        out = sp.diff(e, x)
+        out = sp.diff(e, x) if x in e.free_symbols else sp.S.Zero
     if out.is_Number and out.is_zero:
         out = sp.S.Zero
     memo[key] = out

@@ -134,7 +134,13 @@ def _tarjan(succ: list[list[int]]) -> list[list[int]]:
 def permanent(cost: Sequence[Sequence[int]]) -> int:
     """Sum over permutations of the product of entries: the number of terms a cofactor
     expansion multiplies out before anything cancels. By rows over the sets of columns
-    already used (2^n partial sums, not n! products), zero entries skipped."""
+    already used (2^n partial sums, not n! products), zero entries skipped. Memoised by the
+    entries (the frames and points compared for each minor repeat many)."""
+    return _permanent(tuple(tuple(row) for row in cost))
+
+
+@lru_cache(maxsize=1 << 12)
+def _permanent(cost: tuple[tuple[int, ...], ...]) -> int:
     n = len(cost)
     partial = {0: 1}                      # columns used by rows 0..k-1 (bit mask) -> sum
     for row in cost:

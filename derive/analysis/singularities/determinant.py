@@ -559,7 +559,7 @@ def _negative(term: sp.Expr) -> bool:
     with term, which only an infinite coefficient makes equal)."""
     if term.is_Mul:
         c = term.args[0]
-        return bool(c.is_Number and c.is_extended_negative)
+        return bool(c.is_Number and c < 0)   # a Float's sign without an assumption query
     return term.could_extract_minus_sign()
 
 
