@@ -90,16 +90,29 @@ class Dag:
         k = (kind, data if key is None else key)
         n = self._ids.get(k)
         if n is None:
-            n = len(self.kind)
-            self._ids[k] = n
-            self.kind.append(kind)
-            self.data.append(data)
-            kids = self._children(kind, data)
-            self.kids.append(kids)
-            leaf = self._leaf
-            self.branches.append(tuple([c for c in kids if not leaf[c]]))
-            leaf.append(kind in ("sym", "num"))
-            self.ops.append(self._own_cost(kind, data))
+            n = self._made(k, kind, data, self._children(kind, data),
+                           self._own_cost(kind, data))
+        return n
+
+    def _made(self, k: tuple, kind: str, data, kids: tuple[int, ...], ops: int) -> int:
+        """A new node under key k, its children and own cost given."""
+        n = len(self.kind)
+        self._ids[k] = n
+        self.kind.append(kind)
+        self.data.append(data)
+        self.kids.append(kids)
+        leaf = self._leaf
+        self.branches.append(tuple([c for c in kids if not leaf[c]]))
+        leaf.append(kind in ("sym", "num"))
+        self.ops.append(ops)
+        return n
+
+    def _sum_node(self, terms: tuple[Signed, ...]) -> int:
+        """_intern("add", terms) for canonical terms."""
+        k = ("add", terms)
+        n = self._ids.get(k)
+        if n is None:
+            n = self._made(k, "add", terms, tuple([c for c, _ in terms]), len(terms) - 1)
         return n
 
     # leaves ---------------------------------------------------------------------------------
@@ -179,7 +192,7 @@ class Dag:
         sign = out[0][1]
         if sign < 0:
             out = [(n, -s) for n, s in out]
-        return self._intern("add", tuple(out)), sign
+        return self._sum_node(tuple(out)), sign
 
     def joined(self, terms: list[Signed], extra: Signed) -> Signed:
         """``add(terms + [extra])`` where ``terms`` are some of one sum's terms, in its order,
@@ -198,7 +211,7 @@ class Dag:
         sign = out[0][1]
         if sign < 0:
             out = [(m, -s) for m, s in out]
-        return self._intern("add", tuple(out)), sign
+        return self._sum_node(tuple(out)), sign
 
     def _cancel_through(self, terms: list[Signed]) -> list[Signed]:
         """A sum term that is itself a sum is opened when its terms cancel enough of their
@@ -280,7 +293,12 @@ class Dag:
         kind = self.kind
         if n == c or kind[n] in ("num", "sqrt") or kind[c] in ("num", "sqrt"):
             return self.mul([((c, 1), e), (sn, 1)])
-        return self._intern("mul", ((c, e), (n, 1)) if c < n else ((n, 1), (c, e))), s
+        data = ((c, e), (n, 1)) if c < n else ((n, 1), (c, e))
+        k = ("mul", data)
+        m = self._ids.get(k)
+        if m is None:               # one factor and one factor or divisor: one operation
+            m = self._made(k, "mul", data, (data[0][0], data[1][0]), 1)
+        return m, s
 
     def reduced(self, n: int, i: int, e: int) -> Signed:
         """The product n with its i-th entry's exponent set to e, of the same sign and
