@@ -64,20 +64,22 @@ def _parser() -> argparse.ArgumentParser:
 
 
 # the cyclic garbage collector's thresholds for a process that runs one command (see main)
-GC_THRESHOLDS = (100_000, 50, 100)
+GC_THRESHOLDS = (3_000_000, 50, 100)
 
 
 def _collect_rarely() -> None:
     """Tune the cyclic garbage collector for one command's process.
 
     Symbolic work allocates millions of small objects that live long (derived expressions,
-    sympy's caches, the optimiser's DAGs), and with Python's default thresholds (700, 10,
-    10) the collector traverses them again and again: 12% of a PUMA 560 ``generate`` and
-    17% of a 7-joint arm's (ten full collections of the whole heap). What the imports made
-    is frozen (it lives as long as the process) and the young generation is collected
-    every 100,000 allocations instead of 700: most of that time goes, and the garbage in
-    cycles is still collected (a command's peak memory grows by a few percent, where
-    turning the collector off would add 20-40% and more with every spec)."""
+    sympy's caches, the optimiser's DAGs), and the collector traverses every one that
+    outlives a collection: with Python's default thresholds (700, 10, 10) that was 12% of a
+    PUMA 560 ``generate`` and 17% of a 7-joint arm's (ten full collections of the heap
+    among them). What the imports made is frozen (it lives as long as the process), and the
+    collector runs once the command holds three million objects more than at its last
+    collection: no 7-joint arm's ``generate`` gets there (a Sawyer-class arm makes about two
+    million), so none pays for collecting, for about 16% more peak memory; a longer command
+    (many specs, a runaway input until the budget stops it) is still collected, every three
+    million objects."""
     gc.freeze()
     gc.set_threshold(*GC_THRESHOLDS)
 
