@@ -317,6 +317,21 @@ class Dag:
             return out[0][0], 1
         return self._intern("mul", out), 1
 
+    def replaced(self, n: int, i: int, sn: Signed) -> Signed:
+        """The product n with its i-th entry, of exponent 1, replaced by the signed node sn:
+        ``mul`` of those entries, built directly when nothing can merge (sn is no number or
+        root and none of n's entries, n has no root and no power of a number)."""
+        entries = self.data[n]
+        m, s = sn
+        kind = self.kind
+        if kind[m] in ("num", "sqrt") or m in self.kids[n] or any(
+                kind[c] == "sqrt" or (e != 1 and kind[c] == "num") for c, e in entries):
+            rest = [((x, 1), ex) for x, ex in entries]
+            rest[i] = (sn, 1)
+            return self.mul(rest)
+        out = sorted(entries[:i] + entries[i + 1:] + ((m, 1),))
+        return self._intern("mul", tuple(out)), s
+
     def unsigned(self, sn: Signed) -> int:
         n, s = sn
         if s > 0:

@@ -291,9 +291,7 @@ class _Factoring:
                 if e == 1 and dag.kind[c] == "mul" and f in self.factor_set(c):
                     q = self.divide(c, f, depth + 1)
                     if q is not None:
-                        rest = [((x, 1), ex) for x, ex in entries]
-                        rest[i] = (q, 1)
-                        return dag.mul(rest)
+                        return dag.replaced(t, i, q)
         return None
 
     def sum(self, sn: Signed) -> Signed:
