@@ -96,3 +96,22 @@ def test_template_environment_is_reused_and_its_bytecode_cache_optional(tmp_path
     if fresh.bytecode_cache is not None:
         fresh.bytecode_cache.directory = str(tmp_path / "missing" / "dir")
     assert fresh.get_template("c/page.jinja").render(x=3) == "two 3\n"
+
+
+def test_providers_registry_names_each_providers_kinds():
+    """build.PROVIDERS says which spec kinds each provider serves, so that a command imports
+    only its kind's providers: each entry matches the module's own KINDS, and a serial
+    spec's providers leave the closed-chain one unimported."""
+    import importlib
+    import subprocess
+    import sys
+
+    from derive.codegen.build import PROVIDERS
+    for path, kinds in PROVIDERS.items():
+        assert tuple(importlib.import_module(path).KINDS) == kinds, path
+    code = ("import sys; from derive.codegen.build import providers_for; "
+            "names = [m.__name__ for m in providers_for('serial')]; "
+            "print('derive.codegen.providers.closed' in sys.modules, len(names))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["False", str(sum("serial" in k for k in PROVIDERS.values()))]

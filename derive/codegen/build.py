@@ -1,7 +1,7 @@
 """The build step: a spec and the registered providers give one :class:`~.unit.Unit`.
 
-Adding a capability to the generated code is one line here: append the provider's module
-path to :data:`PROVIDERS`. A provider module (``derive/codegen/providers/``; see
+Adding a capability to the generated code is one line here: add the provider's module
+path and the spec kinds it serves to :data:`PROVIDERS`. A provider module (``derive/codegen/providers/``; see
 :mod:`.providers.serial_kinematics`, the first one)
 declares ``KINDS`` (spec kinds it serves) and ``functions(model)``, and optionally
 ``notes(model)``, ``sizes(model)``, ``cases(model)`` (self-test cases,
@@ -20,13 +20,15 @@ from typing import Any
 from derive.codegen.unit import ExprFunction, TemplateFunction, Unit
 from derive.errors import SpecError
 
-PROVIDERS: tuple[str, ...] = (
-    "derive.codegen.providers.serial_kinematics",
-    "derive.codegen.providers.singularities",
-    "derive.codegen.providers.statics",
-    "derive.codegen.providers.closed",
-    "derive.codegen.providers.ik",
-)
+# module path -> the spec kinds it serves (the module's KINDS, which providers_for checks):
+# a command imports the providers of its spec's kind only
+PROVIDERS: dict[str, tuple[str, ...]] = {
+    "derive.codegen.providers.serial_kinematics": ("serial",),
+    "derive.codegen.providers.singularities": ("serial",),
+    "derive.codegen.providers.statics": ("serial",),
+    "derive.codegen.providers.closed": ("closed_chain",),
+    "derive.codegen.providers.ik": ("serial",),
+}
 
 
 def _serial_model(spec: Any, numeric_geometry: bool) -> Any:
@@ -64,8 +66,16 @@ class NoProvider(SpecError):
 
 
 def providers_for(kind: str) -> list[ModuleType]:
-    return [m for m in (importlib.import_module(p) for p in PROVIDERS)
-            if kind in getattr(m, "KINDS", ())]
+    out = []
+    for path, kinds in PROVIDERS.items():
+        if kind not in kinds:
+            continue
+        module = importlib.import_module(path)
+        if tuple(getattr(module, "KINDS", ())) != kinds:
+            raise ValueError(f"{path} serves {getattr(module, 'KINDS', ())}, PROVIDERS says "
+                             f"{kinds}")
+        out.append(module)
+    return out
 
 
 def model_for(spec: Any, *, runtime_params: bool = False) -> Any:
