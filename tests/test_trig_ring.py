@@ -241,3 +241,15 @@ def test_half_angle_sums_in_flint_rationals_are_the_rings_rationals():
     back = trig._from_fmpq(out)
     want = {(0, 0, 1 + a, b): trig._QQ(1, 3) * c for (a, b), c in exp.items()}
     assert back == want and all(type(c) is type(trig._QQ(1)) for c in back.values())
+
+
+def test_sparse_text_is_printed_once_per_polynomial():
+    from derive.simplify import trig
+    x, y = sp.symbols("x y")
+    F = trig._Sparse((x, y), {(1, 0): trig._QQ(2), (0, 2): trig._QQ(-1, 3)})
+    text = F.text()
+    assert text == str(sp.Poly.from_dict({(1, 0): 2, (0, 2): sp.Rational(-1, 3)}, x, y,
+                                         domain=sp.QQ).as_expr())
+    again = trig._Sparse((x, y), dict(F.terms))
+    assert again.text() is text
+    assert trig._Sparse((y, x), dict(F.terms)).text() != text

@@ -772,7 +772,17 @@ class _Sparse:
                                  domain=sp.QQ)
 
     def text(self) -> str:
-        return str(self.poly().as_expr())
+        """The printed polynomial (the tie-break of :class:`_SortKey`), printed once per
+        polynomial: every factoring and pairing sorts the same factors again."""
+        got = _TEXTS.get(self.key)
+        if got is None:
+            if len(_TEXTS) >= 1 << 12:
+                _TEXTS.clear()
+            got = _TEXTS[self.key] = str(self.poly().as_expr())
+        return got
+
+
+_TEXTS: dict[tuple, str] = {}       # _Sparse.key -> _Sparse.text
 
 
 class _SortKey:
