@@ -279,3 +279,13 @@ def test_frames_and_origins_do_not_depend_on_the_order_asked():
         for rel in range(n + 1):
             assert sp.srepr(up.origin(of, rel)) == sp.srepr(fresh.origin(of, rel)) == \
                 sp.srepr(SerialModel(spec).origin(of, rel)), (of, rel)
+
+
+def test_plus_and_minus_skip_only_exact_zeros():
+    from derive.kinematics.chain import _minus, _plus
+    q1, a = sp.symbols("q1 a", real=True)
+    e = a * sp.cos(q1) + sp.Float("0.4318") * sp.sin(q1)
+    for x, y in ((sp.S.Zero, e), (e, sp.S.Zero), (e, a * sp.sin(q1)), (sp.Float(0.0), e),
+                 (sp.S.Zero, sp.S.Zero)):
+        assert sp.srepr(_plus(x, y)) == sp.srepr(x + y)
+        assert sp.srepr(_minus(x, y)) == sp.srepr(x - y)

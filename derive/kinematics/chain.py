@@ -137,12 +137,13 @@ def rotate(axis: Axis, angle: sp.Expr, v: Vec) -> Vec:
             sp.Float(s.evalf(TRIG_DIGITS), TRIG_DIGITS)
         floats = True
     x, y, z = v
+    t = _times
     if axis == "x":
-        out = (x, _times(c, y) - _times(s, z), _times(s, y) + _times(c, z))
+        out = (x, _minus(t(c, y), t(s, z)), _plus(t(s, y), t(c, z)))
     elif axis == "y":
-        out = (_times(c, x) + _times(s, z), y, -_times(s, x) + _times(c, z))
+        out = (_plus(t(c, x), t(s, z)), y, _plus(-t(s, x), t(c, z)))
     else:
-        out = (_times(c, x) - _times(s, y), _times(s, x) + _times(c, y), z)
+        out = (_minus(t(c, x), t(s, y)), _plus(t(s, x), t(c, y)), z)
     if not (floats or any(_computed(e) for e in v)):
         return out
     sizes: dict = {}
@@ -167,6 +168,25 @@ def root(base: sp.Expr) -> sp.Expr:
     if base.is_Add and not base.is_number:
         return sp.Pow(base, sp.S.Half, evaluate=False)
     return sp.sqrt(base)
+
+
+def _plus(a: sp.Expr, b: sp.Expr) -> sp.Expr:
+    """a + b, an exact zero on either side giving the other at once (sympy's 0 + b is b,
+    after a pass of its sum constructor over b's terms)."""
+    if a is sp.S.Zero:
+        return b
+    if b is sp.S.Zero:
+        return a
+    return a + b
+
+
+def _minus(a: sp.Expr, b: sp.Expr) -> sp.Expr:
+    """a - b, as :func:`_plus` (0 - b is -b)."""
+    if b is sp.S.Zero:
+        return a
+    if a is sp.S.Zero:
+        return -b
+    return a - b
 
 
 def _times(k: sp.Expr, e: sp.Expr) -> sp.Expr:
@@ -241,7 +261,7 @@ def drop_roundoff(e: sp.Expr, below: float, memo: dict | None = None) -> sp.Expr
 
 
 def add(u: Vec, v: Vec) -> Vec:
-    return (u[0] + v[0], u[1] + v[1], u[2] + v[2])
+    return (_plus(u[0], v[0]), _plus(u[1], v[1]), _plus(u[2], v[2]))
 
 
 def sub(u: Vec, v: Vec) -> Vec:
