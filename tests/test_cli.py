@@ -101,6 +101,22 @@ def test_help_lists_every_command():
         assert name in res.stdout
 
 
+def test_the_command_process_freezes_its_objects_at_the_end_and_callers_do_not():
+    # the process's own command freezes what it made when it ends (no collection at exit);
+    # main(argv) leaves a caller's objects to the collector
+    code = ("import gc, sys\nfrom derive.cli import main as m\ncalls = []\n"
+            "freeze = gc.freeze\ngc.freeze = lambda: (calls.append(1), freeze())\n"
+            "rc = m.main(['fk', 'no-such-spec.yaml'])\nafter_argv = len(calls)\n"
+            "sys.argv = ['derive', 'fk', 'no-such-spec.yaml']\nrc2 = m.main()\n"
+            "print(repr((rc, after_argv, rc2, len(calls))), file=sys.stderr)\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
+    assert res.returncode == 0, res.stderr
+    rc, after_argv, rc2, calls = ast.literal_eval(res.stderr.strip().splitlines()[-1])
+    # an error exit too: after the imports' freeze (_collect_rarely) and at the end
+    assert (rc, after_argv, rc2, calls) == (2, 0, 2, 2)
+
+
 def test_the_command_process_tunes_the_garbage_collector_and_callers_keep_theirs():
     # `derive` / `python -m derive` (main() with no argv) collects rarely; main(argv), as a
     # test or a script calls it, leaves the caller's thresholds as they were

@@ -123,3 +123,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         error = SpecError(f"cannot write: {exc.strerror or exc}", file=name)
         print(f"derive: error: {error}", file=sys.stderr)
         return 2
+    finally:
+        if argv is None:
+            # the process ends with this command: what it made needs no collection at exit
+            # (the interpreter's last pass over the heap was 0.4 s of a PUMA 560 generate
+            # and 0.8 s of a Sawyer-class one)
+            gc.freeze()
