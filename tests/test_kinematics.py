@@ -286,6 +286,6 @@ def test_plus_and_minus_skip_only_exact_zeros():
     q1, a = sp.symbols("q1 a", real=True)
     e = a * sp.cos(q1) + sp.Float("0.4318") * sp.sin(q1)
     for x, y in ((sp.S.Zero, e), (e, sp.S.Zero), (e, a * sp.sin(q1)), (sp.Float(0.0), e),
-                 (sp.S.Zero, sp.S.Zero)):
+                 (sp.S.Zero, sp.S.Zero), (sp.S.Zero, 0), (0, sp.S.Zero), (0, e)):
         assert sp.srepr(_plus(x, y)) == sp.srepr(x + y)
         assert sp.srepr(_minus(x, y)) == sp.srepr(x - y)

@@ -173,18 +173,18 @@ def root(base: sp.Expr) -> sp.Expr:
 def _plus(a: sp.Expr, b: sp.Expr) -> sp.Expr:
     """a + b, an exact zero on either side giving the other at once (sympy's 0 + b is b,
     after a pass of its sum constructor over b's terms)."""
-    if a is sp.S.Zero:
+    if a is sp.S.Zero and isinstance(b, sp.Basic):
         return b
-    if b is sp.S.Zero:
+    if b is sp.S.Zero and isinstance(a, sp.Basic):
         return a
     return a + b
 
 
 def _minus(a: sp.Expr, b: sp.Expr) -> sp.Expr:
     """a - b, as :func:`_plus` (0 - b is -b)."""
-    if b is sp.S.Zero:
+    if b is sp.S.Zero and isinstance(a, sp.Basic):
         return a
-    if a is sp.S.Zero:
+    if a is sp.S.Zero and isinstance(b, sp.Basic):
         return -b
     return a - b
 
