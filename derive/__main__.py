@@ -1,5 +1,3 @@
-import sys
+from derive.cli.main import run
 
-from derive.cli.main import main
-
-sys.exit(main())
+run()

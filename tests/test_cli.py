@@ -101,17 +101,29 @@ def test_help_lists_every_command():
         assert name in res.stdout
 
 
-def test_the_command_process_tunes_the_garbage_collector_and_callers_keep_theirs():
-    # `derive` / `python -m derive` (main() with no argv) collects rarely; main(argv), as a
-    # test or a script calls it, leaves the caller's thresholds as they were
-    code = ("import gc, sys\nfrom derive.cli import main as m\nbefore = gc.get_threshold()\n"
-            "sys.argv = ['derive', '--help']\ntry:\n    m.main()\nexcept SystemExit:\n    pass\n"
-            "print(repr((before, gc.get_threshold(), m.GC_THRESHOLDS)), file=sys.stderr)\n")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
+def test_the_command_process_tunes_the_collector_and_exits_without_teardown(capsys):
+    # `derive` / `python -m derive` (cli.main.run): the collector is tuned, and the process
+    # ends by os._exit once stdout is flushed and the atexit handlers have run, with the
+    # command's exit code; main(argv), as a test or a script calls it, changes neither
+    spec = str(ROOT / "robots" / "planar2r.yaml")
+    code = ("import atexit, gc, sys\nfrom derive.cli import main as m\n"
+            "atexit.register(lambda: print('atexit', gc.get_threshold() == m.GC_THRESHOLDS, "
+            "file=sys.stderr))\n"
+            # an object only the interpreter's teardown would finalise
+            "class Torn:\n    def __del__(self):\n        print('teardown', file=sys.stderr)\n"
+            "torn = Torn()\nsys.argv = ['derive'] + sys.argv[1:]\nm.run()\n"
+            "print('not reached', file=sys.stderr)\n")
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"}
+    res = subprocess.run([sys.executable, "-c", code, "fk", spec], capture_output=True,
+                         text=True, cwd=ROOT, env=env)
     assert res.returncode == 0, res.stderr
-    before, after, wanted = ast.literal_eval(res.stderr.strip().splitlines()[-1])
-    assert after == wanted != before
+    assert res.stderr.split() == ["atexit", "True"]
+    assert main(["fk", spec]) == 0
+    assert res.stdout == capsys.readouterr().out != ""
+    bad = subprocess.run([sys.executable, "-c", code, "fk", spec + ".missing"],
+                         capture_output=True, text=True, cwd=ROOT, env=env)
+    assert bad.returncode == 2 and "derive: error:" in bad.stderr
+    assert "atexit True" in bad.stderr and "teardown" not in bad.stderr
     mine = gc.get_threshold()
     with pytest.raises(SystemExit):
         main(["--help"])

@@ -7,9 +7,12 @@ failure, 2 bad input or usage.
 from __future__ import annotations
 
 import argparse
+import atexit
 import functools
 import gc
+import os
 import sys
+import threading
 from collections.abc import Sequence
 
 from derive import budget
@@ -63,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     return build_parser()
 
 
-# the cyclic garbage collector's thresholds for a process that runs one command (see main)
+# the cyclic garbage collector's thresholds for a process that runs one command (see run)
 GC_THRESHOLDS = (3_000_000, 50, 100)
 
 
@@ -84,13 +87,46 @@ def _collect_rarely() -> None:
     gc.set_threshold(*GC_THRESHOLDS)
 
 
+def run() -> None:
+    """The ``derive`` command (the console script and ``python -m derive``): the process
+    runs this one command, so the garbage collector is tuned for it
+    (:func:`_collect_rarely`), and it ends without tearing the interpreter down
+    (:func:`_exit`). :func:`main` is the same command without either, for a caller that
+    goes on (a test, a script running several commands)."""
+    _collect_rarely()
+    _exit(main())
+
+
+def _exit(code: int) -> None:
+    """End the process with ``code`` once the command is done, skipping the interpreter's
+    teardown: a final collection over the whole heap and the freeing of every object one by
+    one, which took 0.3 CPU s after a PUMA 560 ``generate`` and 0.7 s after a 7-joint arm's.
+    What the process owes the outside world is done first: the outputs are written and
+    closed by then, stdout and stderr are flushed and the ``atexit`` handlers run (the
+    temporary files a library cleans up at exit among them). Where that cannot be relied
+    on the normal exit is taken: another thread still running, a profiler or tracer
+    attached (it writes its results at exit), a flush that fails (a closed pipe, which
+    Python's own exit reports)."""
+    if threading.active_count() > 1 or sys.getprofile() is not None \
+            or sys.gettrace() is not None:
+        sys.exit(code)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        sys.exit(code)
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
+    os._exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command; ``argv`` None: the process's own command line (the ``derive``
-    script, ``python -m derive``), whose process then runs this command only, so the
-    garbage collector is tuned for it (:func:`_collect_rarely`). A caller passing ``argv``
-    (a test, a script running several commands) keeps its own collector settings."""
-    if argv is None:
-        _collect_rarely()
+    """Run one command (``argv`` None: the process's command line) and return its exit
+    code; the process itself runs :func:`run`."""
     parser = _parser()
     args = parser.parse_args(argv)
     budget.reset()
