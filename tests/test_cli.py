@@ -128,3 +128,17 @@ def test_the_command_process_tunes_the_collector_and_exits_without_teardown(caps
     with pytest.raises(SystemExit):
         main(["--help"])
     assert gc.get_threshold() == mine
+
+
+def test_the_normal_exit_when_a_profiler_is_attached_still_freezes_the_heap():
+    # with a profiler attached run() takes Python's normal exit (the profiler writes its
+    # results then), after freezing what the command made (no collection over it at exit)
+    code = ("import gc, sys\nfrom derive.cli import main as m\ncalls = []\n"
+            "freeze = gc.freeze\ngc.freeze = lambda: (calls.append(1), freeze())\n"
+            "sys.setprofile(lambda *a: None)\nsys.argv = ['derive', 'fk', 'no-such-spec.yaml']\n"
+            "try:\n    m.run()\nexcept SystemExit as exc:\n    sys.setprofile(None)\n"
+            "    print(repr((exc.code, len(calls))), file=sys.stderr)\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
+    # after the imports' freeze (_collect_rarely) and at the end
+    assert ast.literal_eval(res.stderr.strip().splitlines()[-1]) == (2, 2), res.stderr

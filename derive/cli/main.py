@@ -106,7 +106,9 @@ def _exit(code: int) -> None:
     temporary files a library cleans up at exit among them). Where that cannot be relied
     on the normal exit is taken: another thread still running, a profiler or tracer
     attached (it writes its results at exit), a flush that fails (a closed pipe, which
-    Python's own exit reports)."""
+    Python's own exit reports); what the command made is frozen first, so that even then
+    the interpreter's last collection skips it (0.4 s of a PUMA 560 generate)."""
+    gc.freeze()
     if threading.active_count() > 1 or sys.getprofile() is not None \
             or sys.gettrace() is not None:
         sys.exit(code)

@@ -1,8 +1,8 @@
 """The build step: a spec and the registered providers give one :class:`~.unit.Unit`.
 
 Adding a capability to the generated code is one line here: add the provider's module
-path and the spec kinds it serves to :data:`PROVIDERS`. A provider module (``derive/codegen/providers/``; see
-:mod:`.providers.serial_kinematics`, the first one)
+path and the spec kinds it serves to :data:`PROVIDERS`. A provider module
+(``derive/codegen/providers/``; see :mod:`.providers.serial_kinematics`, the first one)
 declares ``KINDS`` (spec kinds it serves) and ``functions(model)``, and optionally
 ``notes(model)``, ``sizes(model)``, ``cases(model)`` (self-test cases,
 :class:`~.unit.SpecialCase`) and ``oracles(model, python)``. A new spec kind also needs its model
