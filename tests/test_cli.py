@@ -101,34 +101,44 @@ def test_help_lists_every_command():
         assert name in res.stdout
 
 
-def test_the_command_process_freezes_its_objects_at_the_end_and_callers_do_not():
-    # the process's own command freezes what it made when it ends (no collection at exit);
-    # main(argv) leaves a caller's objects to the collector
-    code = ("import gc, sys\nfrom derive.cli import main as m\ncalls = []\n"
-            "freeze = gc.freeze\ngc.freeze = lambda: (calls.append(1), freeze())\n"
-            "rc = m.main(['fk', 'no-such-spec.yaml'])\nafter_argv = len(calls)\n"
-            "sys.argv = ['derive', 'fk', 'no-such-spec.yaml']\nrc2 = m.main()\n"
-            "print(repr((rc, after_argv, rc2, len(calls))), file=sys.stderr)\n")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
+def test_the_command_process_tunes_the_collector_and_exits_without_teardown(capsys):
+    # `derive` / `python -m derive` (cli.main.run): the collector is tuned, and the process
+    # ends by os._exit once stdout is flushed and the atexit handlers have run, with the
+    # command's exit code; main(argv), as a test or a script calls it, changes neither
+    spec = str(ROOT / "robots" / "planar2r.yaml")
+    code = ("import atexit, gc, sys\nfrom derive.cli import main as m\n"
+            "atexit.register(lambda: print('atexit', gc.get_threshold() == m.GC_THRESHOLDS, "
+            "file=sys.stderr))\n"
+            # an object only the interpreter's teardown would finalise
+            "class Torn:\n    def __del__(self):\n        print('teardown', file=sys.stderr)\n"
+            "torn = Torn()\nsys.argv = ['derive'] + sys.argv[1:]\nm.run()\n"
+            "print('not reached', file=sys.stderr)\n")
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"}
+    res = subprocess.run([sys.executable, "-c", code, "fk", spec], capture_output=True,
+                         text=True, cwd=ROOT, env=env)
     assert res.returncode == 0, res.stderr
-    rc, after_argv, rc2, calls = ast.literal_eval(res.stderr.strip().splitlines()[-1])
-    # an error exit too: after the imports' freeze (_collect_rarely) and at the end
-    assert (rc, after_argv, rc2, calls) == (2, 0, 2, 2)
-
-
-def test_the_command_process_tunes_the_garbage_collector_and_callers_keep_theirs():
-    # `derive` / `python -m derive` (main() with no argv) collects rarely; main(argv), as a
-    # test or a script calls it, leaves the caller's thresholds as they were
-    code = ("import gc, sys\nfrom derive.cli import main as m\nbefore = gc.get_threshold()\n"
-            "sys.argv = ['derive', '--help']\ntry:\n    m.main()\nexcept SystemExit:\n    pass\n"
-            "print(repr((before, gc.get_threshold(), m.GC_THRESHOLDS)), file=sys.stderr)\n")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
-    assert res.returncode == 0, res.stderr
-    before, after, wanted = ast.literal_eval(res.stderr.strip().splitlines()[-1])
-    assert after == wanted != before
+    assert res.stderr.split() == ["atexit", "True"]
+    assert main(["fk", spec]) == 0
+    assert res.stdout == capsys.readouterr().out != ""
+    bad = subprocess.run([sys.executable, "-c", code, "fk", spec + ".missing"],
+                         capture_output=True, text=True, cwd=ROOT, env=env)
+    assert bad.returncode == 2 and "derive: error:" in bad.stderr
+    assert "atexit True" in bad.stderr and "teardown" not in bad.stderr
     mine = gc.get_threshold()
     with pytest.raises(SystemExit):
         main(["--help"])
     assert gc.get_threshold() == mine
+
+
+def test_the_normal_exit_when_a_profiler_is_attached_still_freezes_the_heap():
+    # with a profiler attached run() takes Python's normal exit (the profiler writes its
+    # results then), after freezing what the command made (no collection over it at exit)
+    code = ("import gc, sys\nfrom derive.cli import main as m\ncalls = []\n"
+            "freeze = gc.freeze\ngc.freeze = lambda: (calls.append(1), freeze())\n"
+            "sys.setprofile(lambda *a: None)\nsys.argv = ['derive', 'fk', 'no-such-spec.yaml']\n"
+            "try:\n    m.run()\nexcept SystemExit as exc:\n    sys.setprofile(None)\n"
+            "    print(repr((exc.code, len(calls))), file=sys.stderr)\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
+    # after the imports' freeze (_collect_rarely) and at the end
+    assert ast.literal_eval(res.stderr.strip().splitlines()[-1]) == (2, 2), res.stderr
