@@ -147,43 +147,50 @@ class Program:
         reg: list[Any] = [None] * len(self.code)
         constants = self._constants() if mp else None
         for i, instr in enumerate(self.code):
-            op = instr[0]
-            if op == _ARG:
-                v = values[instr[1]]
-                reg[i] = mpmath.mpmathify(v) if mp else v
-            elif op == _CONST:
-                reg[i] = constants[i] if mp else instr[2]  # type: ignore[index]
-            elif op == _ADD:
-                ids = instr[1]
-                acc = reg[ids[0]]
-                for j in ids[1:]:
-                    acc = acc + reg[j]
-                reg[i] = acc
-            elif op == _MUL:
-                ids = instr[1]
-                acc = reg[ids[0]]
-                for j in ids[1:]:
-                    acc = acc * reg[j]
-                reg[i] = acc
-            elif op == _POWI:
-                reg[i] = reg[instr[1]] ** instr[2]
-            elif op == _SQRT:
-                reg[i] = mpmath.sqrt(reg[instr[1]]) if mp else np.sqrt(reg[instr[1]])
-            elif op == _RSQRT:
-                reg[i] = 1 / (mpmath.sqrt(reg[instr[1]]) if mp else np.sqrt(reg[instr[1]]))
-            elif op == _POW:
-                reg[i] = (mpmath.power(reg[instr[1]], reg[instr[2]]) if mp
-                          else np.power(reg[instr[1]], reg[instr[2]]))
-            elif op == _FUNC:
-                fnp, fmp = _FUNCTIONS[instr[1]]
-                reg[i] = getattr(mpmath, fmp)(reg[instr[2]]) if mp else fnp(reg[instr[2]])
-            elif op == _ATAN2:
-                reg[i] = (mpmath.atan2(reg[instr[1]], reg[instr[2]]) if mp
-                          else np.arctan2(reg[instr[1]], reg[instr[2]]))
-            else:
-                _, ids, f_np, f_mp = instr
-                reg[i] = (f_mp if mp else f_np)(*[reg[j] for j in ids])
+            reg[i] = _value(instr, i, reg, values, mp, constants)
         return [reg[k] for k in self.outputs]
+
+
+def _value(instr: tuple, i: int, reg: list[Any], values: Any, mp: bool,
+           constants: Mapping[int, Any] | None) -> Any:
+    """Slot i's value (instruction ``instr``) from the registers it reads: in mpmath at the
+    working precision (``mp``; ``constants``: the program's constants converted there, by
+    slot) or in numpy."""
+    op = instr[0]
+    if op == _ARG:
+        v = values[instr[1]]
+        return mpmath.mpmathify(v) if mp else v
+    if op == _CONST:
+        return constants[i] if mp else instr[2]  # type: ignore[index]
+    if op == _ADD:
+        ids = instr[1]
+        acc = reg[ids[0]]
+        for j in ids[1:]:
+            acc = acc + reg[j]
+        return acc
+    if op == _MUL:
+        ids = instr[1]
+        acc = reg[ids[0]]
+        for j in ids[1:]:
+            acc = acc * reg[j]
+        return acc
+    if op == _POWI:
+        return reg[instr[1]] ** instr[2]
+    if op == _SQRT:
+        return mpmath.sqrt(reg[instr[1]]) if mp else np.sqrt(reg[instr[1]])
+    if op == _RSQRT:
+        return 1 / (mpmath.sqrt(reg[instr[1]]) if mp else np.sqrt(reg[instr[1]]))
+    if op == _POW:
+        return (mpmath.power(reg[instr[1]], reg[instr[2]]) if mp
+                else np.power(reg[instr[1]], reg[instr[2]]))
+    if op == _FUNC:
+        fnp, fmp = _FUNCTIONS[instr[1]]
+        return getattr(mpmath, fmp)(reg[instr[2]]) if mp else fnp(reg[instr[2]])
+    if op == _ATAN2:
+        return (mpmath.atan2(reg[instr[1]], reg[instr[2]]) if mp
+                else np.arctan2(reg[instr[1]], reg[instr[2]]))
+    _, ids, f_np, f_mp = instr
+    return (f_mp if mp else f_np)(*[reg[j] for j in ids])
 
 
 def _operands(instr: tuple) -> list[int]:
@@ -261,39 +268,7 @@ class Reuse:
             v = live[masks[i]]
             if version[i] == v:
                 continue
-            instr = code[i]
-            op = instr[0]
-            if op == _ARG:
-                reg[i] = mpmath.mpmathify(values[instr[1]])
-            elif op == _CONST:
-                reg[i] = constants[i]
-            elif op == _ADD:
-                ids = instr[1]
-                acc = reg[ids[0]]
-                for j in ids[1:]:
-                    acc = acc + reg[j]
-                reg[i] = acc
-            elif op == _MUL:
-                ids = instr[1]
-                acc = reg[ids[0]]
-                for j in ids[1:]:
-                    acc = acc * reg[j]
-                reg[i] = acc
-            elif op == _POWI:
-                reg[i] = reg[instr[1]] ** instr[2]
-            elif op == _SQRT:
-                reg[i] = mpmath.sqrt(reg[instr[1]])
-            elif op == _RSQRT:
-                reg[i] = 1 / mpmath.sqrt(reg[instr[1]])
-            elif op == _POW:
-                reg[i] = mpmath.power(reg[instr[1]], reg[instr[2]])
-            elif op == _FUNC:
-                reg[i] = getattr(mpmath, _FUNCTIONS[instr[1]][1])(reg[instr[2]])
-            elif op == _ATAN2:
-                reg[i] = mpmath.atan2(reg[instr[1]], reg[instr[2]])
-            else:
-                _, ids, _, f_mp = instr
-                reg[i] = f_mp(*[reg[j] for j in ids])
+            reg[i] = _value(code[i], i, reg, values, True, constants)
             version[i] = v
         return [reg[k] for k in outputs]
 
