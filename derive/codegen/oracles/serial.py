@@ -203,7 +203,8 @@ def oracles(model: SerialModel, python_module: dict | None = None) -> list[Oracl
         return ref
 
     for name in sorted(names):
-        out.append(Oracle(name, "casadi AD of an FK built from the spec", ad(name), atol=1e-10, rtol=1e-9))
+        out.append(Oracle(name, "casadi AD of an FK built from the spec", ad(name),
+                          atol=1e-10, rtol=1e-9))
 
     def fd_j(inputs: Inputs, call: Caller):
         return [fd_jacobian(call, inputs["q"]).ravel()]
