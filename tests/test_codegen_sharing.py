@@ -139,8 +139,8 @@ def test_big_sum_bookkeeping_gives_the_plain_search_answers(seed, monkeypatch):
     got = []
     for big in (10 ** 9, 2, None):
         if big is None:     # two-term sums by the general path too
-            monkeypatch.setattr(sharing._Factoring, "_factor_pair",
-                                sharing._Factoring._factor_terms)
+            monkeypatch.setattr(sharing._Factoring, "_best_pair",
+                                sharing._Factoring._best_terms)
         else:
             monkeypatch.setattr(sharing, "BIG_SUM", big)
         dag, roots = _random_dag(seed)
@@ -227,6 +227,22 @@ def test_optimising_pauses_the_cyclic_collector_and_restores_it():
         finally:
             gc.enable()
     assert dag.cost(roots) == 2          # x*(y + 1)
+
+
+def test_optimising_keeps_what_the_caller_froze_frozen():
+    """The command process freezes its imports; optimising must not thaw them."""
+    import gc
+
+    from derive.codegen import straightline
+    x, y = sp.symbols("x y", real=True)
+    gc.freeze()
+    try:
+        frozen = gc.get_freeze_count()
+        assert frozen > 0
+        straightline._optimised([x * y + x], list(sharing.STRATEGIES))
+        assert gc.get_freeze_count() >= frozen
+    finally:
+        gc.unfreeze()
 
 
 def _plain_pairs(dag: Dag, roots, kind: str, newest_first: bool):

@@ -161,11 +161,13 @@ def test_references_substitute_parameters_only_where_they_occur():
     import sympy as sp
     q, d, e = sp.symbols("q d e", real=True)
     values = {d: sp.Float(0.5)}
+    from derive.kinematics.numeric import Program, Reuse
+    program = Program([], [q])
     with mp.workdps(tr.DPS):
         for expr, want in ((sp.sin(q) * d + 1, mp.sin(1) / 2 + 1), (sp.sin(q) + 1,
                                                                      mp.sin(1) + 1)):
-            got = reference._program([expr], [q], values).run([mp.mpf(1)],
-                                                              precision="mpmath")[0]
+            slots = reference._add(program, [expr], values)
+            got = Reuse(program).run(slots, {0: mp.mpf(1)})[0]
             assert abs(got - want) < mp.mpf(10) ** -25
     with pytest.raises(ValueError, match="not an argument"):
-        reference._program([sp.sin(q) * e], [q], values)
+        reference._add(program, [sp.sin(q) * e], values)

@@ -27,6 +27,7 @@ temporaries, the others are printed inline where their single use is.
 """
 from __future__ import annotations
 
+from bisect import insort
 from collections.abc import Iterable, Sequence
 
 import sympy as sp
@@ -198,16 +199,8 @@ class Dag:
         """``add(terms + [extra])`` where ``terms`` are some of one sum's terms, in its order,
         none of them a sum, and ``extra`` is no number, sum or negation and none of
         ``terms``: nothing merges, so the node is built without add's general pass."""
-        n = extra[0]
         out = terms[:]
-        lo, hi = 0, len(out)
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if out[mid][0] < n:
-                lo = mid + 1
-            else:
-                hi = mid
-        out.insert(lo, extra)
+        insort(out, extra)          # by child: extra's child is none of the terms'
         sign = out[0][1]
         if sign < 0:
             out = [(m, -s) for m, s in out]

@@ -64,20 +64,12 @@ def _real(v) -> mpmath.mpf:
     return mpmath.mpf(v)
 
 
-def _program(flat: list[sp.Expr], args: list[sp.Symbol], values: dict) -> Program:
-    """``Program`` of ``flat`` with the parameters substituted by ``values``. A baked unit's
-    expressions hold no parameter (the geometry went in when the model was built), so they
-    are compiled as they are first: the substitution would only walk every tree to give
-    them back unchanged. Compiling fails on a symbol that is not an argument, and only
-    then are the parameters substituted (a runtime-parameter unit)."""
-    program = Program([], args)
-    program.outputs = _add(program, flat, values)
-    return program
-
-
 def _add(program: Program, flat: list[sp.Expr], values: dict) -> list[int]:
     """:meth:`Program.add` of ``flat``, the parameters substituted only where compiling
-    meets one (see :func:`_program`)."""
+    meets one. A baked unit's expressions hold no parameter (the geometry went in when the
+    model was built), so they are compiled as they are first: the substitution would only
+    walk every tree to give them back unchanged. Compiling fails on a symbol that is not an
+    argument, and only then are the parameters substituted (a runtime-parameter unit)."""
     if not values.keys() & set(program.args):
         try:
             return program.add(flat)

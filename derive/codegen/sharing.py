@@ -332,11 +332,16 @@ class _Factoring:
     def _factor(self, a: int) -> Signed:
         """Sum a with the factor whose extraction saves the most pulled out (the first in
         sorted order among equals), recursively."""
-        if len(self.dag.data[a]) == 2:
-            return self._factor_pair(a)
-        return self._factor_terms(a)
+        best = self._best_pair(a) if len(self.dag.data[a]) == 2 else self._best_terms(a)
+        if best is None:
+            return a, 1
+        gain, new = best
+        if gain > 0:            # the extracted product is one term now: look again
+            new = self.sum(new)
+        return new
 
-    def _factor_terms(self, a: int) -> Signed:
+    def _best_terms(self, a: int) -> tuple[int, Signed] | None:
+        """(gain, new sum) of the best extraction from sum a, or None."""
         dag = self.dag
         terms = dag.data[a]
         kind = dag.kind
@@ -351,7 +356,7 @@ class _Factoring:
         candidates = sorted(f for f, h in holders.items()
                             if len(h) >= 2 and not dag.is_num(f[0], 1))
         if not candidates:
-            return a, 1
+            return None
         big = len(terms) >= BIG_SUM
         if big:
             trees, count, base = self._trees(a)
@@ -404,16 +409,11 @@ class _Factoring:
             gain = base - cost
             if gain >= 0 and (best is None or gain > best[0]):
                 best = (gain, new)
-        if best is None:
-            return a, 1
-        gain, new = best
-        if gain > 0:            # the extracted product is one term now: look again
-            new = self.sum(new)
-        return new
+        return best
 
-    def _factor_pair(self, a: int) -> Signed:
-        """:meth:`_factor` of a sum of two terms: every candidate is a factor of both, the
-        new sum is the product alone."""
+    def _best_pair(self, a: int) -> tuple[int, Signed] | None:
+        """:meth:`_best_terms` of a sum of two terms: every candidate is a factor of both,
+        the new sum is the product alone."""
         dag = self.dag
         (t1, s1), (t2, s2) = dag.data[a]
         fs1, fs2 = self.factor_set(t1), self.factor_set(t2)
@@ -421,7 +421,7 @@ class _Factoring:
             fs1, fs2 = fs2, fs1
         candidates = sorted(f for f in fs1 if f in fs2 and not dag.is_num(f[0], 1))
         if not candidates:
-            return a, 1
+            return None
         base = self.tree_cost([(a, 1)])
         quotients = self._quotients
         kind = dag.kind
@@ -440,12 +440,7 @@ class _Factoring:
             gain = base - self.tree_cost([new])
             if gain >= 0 and (best is None or gain > best[0]):
                 best = (gain, new)
-        if best is None:
-            return a, 1
-        gain, new = best
-        if gain > 0:
-            new = self.sum(new)
-        return new
+        return best
 
     def _trees(self, a: int) -> tuple[list[list[int]], dict[int, int], int]:
         """Sum a's inline tree term by term: the nodes under each term (the term itself

@@ -429,6 +429,9 @@ def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None], dag: Dag 
     # collector's passes over them were a sixth of the optimiser's time, so it is paused
     # here (what little cyclic garbage the passes make is collected afterwards)
     paused = gc.isenabled()
+    # freezing and unfreezing ages what was made here at once, but unfreezing would also
+    # thaw what the caller froze (the command process freezes its imports)
+    age = paused and gc.get_freeze_count() == 0
     gc.disable()
     try:
         start = [dag.from_sympy(e) for e in exprs]
@@ -439,9 +442,10 @@ def _optimised(exprs: list[sp.Expr], strategies: Sequence[str | None], dag: Dag 
             if best is None or cost < best[0]:
                 best = (cost, k, roots)
     finally:
-        if paused:
+        if age:
             gc.freeze()     # what was made here is old now: no young pass over it
             gc.unfreeze()
+        if paused:
             gc.enable()
     assert best is not None
     return best[1], dag, best[2]
