@@ -1,6 +1,9 @@
 from __future__ import annotations
 
+import atexit
 import functools
+import logging
+import os
 import pathlib
 import sys
 
@@ -13,6 +16,35 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
 ROBOTS = sorted(p for p in (ROOT / "robots").glob("*.yaml"))
+
+
+def _end_worker_without_teardown() -> None:
+    """An xdist worker's last exit handler: end the process with os._exit once its results
+    are sent and the other exit handlers have run (they run first: they registered later),
+    skipping the interpreter's teardown, a last collection and the freeing of every object
+    the tests made (sympy's caches among them: about a second, during which the controller
+    waits for the process before it prints the summary). As ``derive.cli.main.run`` does
+    for the command; here only where xdist started the process and the session finished
+    (pytest_unconfigure ran): otherwise the normal exit, as always."""
+    if not _SESSION_DONE or sys.getprofile() is not None or sys.gettrace() is not None:
+        return
+    logging.shutdown()                      # registered before this module was imported
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        return
+    os._exit(0)
+
+
+_SESSION_DONE = False
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    atexit.register(_end_worker_without_teardown)
+
+
+def pytest_unconfigure(config) -> None:
+    global _SESSION_DONE
+    _SESSION_DONE = hasattr(config, "workerinput")
 
 
 def robot_specs(kind: str = "serial") -> list[pathlib.Path]:

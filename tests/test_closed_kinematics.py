@@ -19,6 +19,7 @@ from closed_helpers import ROBOTS, central_difference, close, model
 from conftest import robot_specs
 
 from derive.kinematics import closed_solve as solve
+from derive.kinematics.numeric import evaluator
 from derive.simplify.trig import product
 from derive.spec.load import load_spec
 
@@ -123,13 +124,15 @@ def test_symbolic_Jeq_and_factored_det_Kstar_match_numerics(name, rng):
     sym = m.Jeq_symbolic
     assert sym is not None
     N, d = sym
-    f = sp.lambdify(list(m.variables), (N / d).xreplace(m.parameter_values()), "numpy")
+    # the compiled evaluator (derive/kinematics/numeric.py, checked against sympy in
+    # test_numeric): lambdify prints the rps3's adjugate for most of a CPU second
+    f = evaluator(N / d, list(m.variables), m.parameter_values())
     const, factors = m.det_Kstar
-    g = sp.lambdify(list(m.variables), product(const, factors).xreplace(m.parameter_values()))
+    g = evaluator(sp.Matrix([product(const, factors)]), list(m.variables), m.parameter_values())
     for theta, phi in solve.sample_configurations(m, rng, 3):
         Jeq, _ = solve.jacobian_eq(m, theta, phi)
-        assert close(np.array(f(*theta, *phi), dtype=float), Jeq)
-        assert np.isclose(g(*theta, *phi), np.linalg.det(m.numeric("Kstar", theta, phi)),
+        assert close(f(*theta, *phi), Jeq)
+        assert np.isclose(g(*theta, *phi)[0, 0], np.linalg.det(m.numeric("Kstar", theta, phi)),
                           rtol=1e-9, atol=1e-12)
 
 

@@ -2,6 +2,7 @@
 classification of exact gain, loss and constraint configurations, and the command's output."""
 from __future__ import annotations
 
+import functools
 import json
 import pathlib
 
@@ -18,12 +19,19 @@ ROBOTS = pathlib.Path(__file__).resolve().parent.parent / "robots"
 SMALL = ["four_bar", "five_bar", "delta", "planar_3rrr"]
 
 
+@functools.lru_cache(maxsize=None)
+def _lambdified(m, name):
+    """sympy's lambdify of the model's matrix ``name`` over its variables and its geometry
+    symbols, once per model and matrix (each point used to print it again)."""
+    symbols = list(m.spec.symbols.values())
+    return symbols, sp.lambdify(list(m.variables) + symbols, getattr(m, name))
+
+
 def _numeric(m, name, point):
     theta = [point[s] for s in m.theta]
     phi = [point[s] for s in m.phi]
-    values = {s: point[s] for s in m.spec.symbols.values()}
-    f = sp.lambdify(list(m.variables) + list(values), getattr(m, name))
-    return np.array(f(*theta, *phi, *values.values()), dtype=float)
+    symbols, f = _lambdified(m, name)
+    return np.array(f(*theta, *phi, *(point[s] for s in symbols)), dtype=float)
 
 
 @pytest.mark.parametrize("name", SMALL)

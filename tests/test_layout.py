@@ -4,6 +4,7 @@ function-level imports included, so a lazy import cannot hide a cycle."""
 from __future__ import annotations
 
 import ast
+import functools
 import pathlib
 
 import pytest
@@ -34,11 +35,18 @@ def absolute(name: str, level: int, module: str | None) -> str:
     return ".".join(base + ([module] if module else []))
 
 
-def imports_of(name: str) -> list[tuple[str, str | None, int]]:
+@functools.cache
+def nodes_of(name: str) -> tuple[ast.AST, ...]:
+    """Every node of module ``name``'s syntax tree, in ``ast.walk`` order: parsed once per
+    test process (the tests below walk each module up to four times)."""
+    return tuple(ast.walk(ast.parse(MODULES[name].read_text(), str(MODULES[name]))))
+
+
+@functools.cache
+def imports_of(name: str) -> tuple[tuple[str, str | None, int], ...]:
     """(imported module, imported member or None, line) for every import in module ``name``."""
-    tree = ast.parse(MODULES[name].read_text(), str(MODULES[name]))
     out: list[tuple[str, str | None, int]] = []
-    for node in ast.walk(tree):
+    for node in nodes_of(name):
         if isinstance(node, ast.Import):
             out += [(a.name, None, node.lineno) for a in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -49,10 +57,14 @@ def imports_of(name: str) -> list[tuple[str, str | None, int]]:
                     out.append((sub, None, node.lineno))
                 else:
                     out.append((target, a.name, node.lineno))
-    return [(m, member, line) for m, member, line in out if m in MODULES]
+    return tuple((m, member, line) for m, member, line in out if m in MODULES)
 
 
-GRAPH = {name: sorted({m for m, _, _ in imports_of(name) if m != name}) for name in MODULES}
+@functools.cache
+def graph() -> dict[str, list[str]]:
+    """Module -> the modules of derive/ it imports (built when a test first asks, not when
+    every worker collects this file)."""
+    return {name: sorted({m for m, _, _ in imports_of(name) if m != name}) for name in MODULES}
 
 
 def cycles(graph: dict[str, list[str]]) -> list[list[str]]:
@@ -91,7 +103,7 @@ def cycles(graph: dict[str, list[str]]) -> list[list[str]]:
 
 
 def test_no_import_cycles_between_modules():
-    assert cycles(GRAPH) == []
+    assert cycles(graph()) == []
 
 
 def test_the_cycle_finder_finds_a_cycle():
@@ -109,9 +121,8 @@ def test_no_private_attribute_of_another_module_is_used():
     """``from derive.x import y`` then ``y._private`` is reaching in too."""
     bad = []
     for name, path in MODULES.items():
-        tree = ast.parse(path.read_text())
         aliases: dict[str, str] = {}
-        for node in ast.walk(tree):
+        for node in nodes_of(name):
             if isinstance(node, ast.ImportFrom):
                 target = absolute(name, node.level, node.module)
                 for a in node.names:
@@ -121,7 +132,7 @@ def test_no_private_attribute_of_another_module_is_used():
                 for a in node.names:
                     if a.asname and a.name in MODULES:
                         aliases[a.asname] = a.name
-        for node in ast.walk(tree):
+        for node in nodes_of(name):
             if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
                     and node.value.id in aliases and node.attr.startswith("_")
                     and not node.attr.startswith("__")):
@@ -150,9 +161,8 @@ def test_no_module_is_left_loose_at_the_top():
 def test_argparse_lives_in_the_cli_package_only():
     users = sorted(name for name in MODULES if not name.startswith("derive.cli")
                    and any(m == "argparse" for m, _, _ in
-                           [(a.name, None, 0) for node in ast.walk(ast.parse(
-                               MODULES[name].read_text())) if isinstance(node, ast.Import)
-                            for a in node.names]))
+                           [(a.name, None, 0) for node in nodes_of(name)
+                            if isinstance(node, ast.Import) for a in node.names]))
     assert users == []
 
 
@@ -172,16 +182,16 @@ def stage_of(name: str) -> str:
 
 
 def test_imports_point_downstream_only():
-    bad = [f"{a} -> {b}" for a, targets in GRAPH.items() for b in targets
+    bad = [f"{a} -> {b}" for a, targets in graph().items() for b in targets
            if ORDER.index(stage_of(b)) > ORDER.index(stage_of(a)) and (a, b) not in UPSTREAM]
     assert bad == []
 
 
 def test_the_allowed_upstream_imports_are_still_needed():
-    assert all(b in GRAPH[a] for a, b in UPSTREAM)
+    assert all(b in graph()[a] for a, b in UPSTREAM)
 
 
 def test_the_shared_vocabulary_imports_nothing_of_derive():
     """chain.py and the trig ring import nothing of derive."""
-    assert GRAPH["derive.kinematics.chain"] == []
-    assert GRAPH["derive.simplify.trig"] == []
+    assert graph()["derive.kinematics.chain"] == []
+    assert graph()["derive.simplify.trig"] == []

@@ -47,29 +47,30 @@ on = [f for f in sys.argv[1].split() if m.__cpu_features__.get(f)]
 if on:
     sys.exit("still enabled: " + " ".join(on))
 from derive.cli.main import main
-sys.exit(main(["generate", "-q", "--check", sys.argv[2], "--out", sys.argv[3]]))
+sys.exit(main(["generate", "-q", "--check", *sys.argv[3:], "--out", sys.argv[2]]))
 """
 
 
-def regenerate_reduced(spec) -> subprocess.CompletedProcess:
+def regenerate_reduced(*specs) -> subprocess.CompletedProcess:
     features = dispatched_features()
     env = dict(os.environ, NPY_DISABLE_CPU_FEATURES=" ".join(features),
                PYTHONHASHSEED=HASH_SEED, PYTHONPATH=str(ROOT))
-    return subprocess.run([sys.executable, "-c", CHILD, " ".join(features), str(spec),
-                           str(ROOT / "generated")], env=env, capture_output=True, text=True,
-                          cwd=ROOT)
+    return subprocess.run([sys.executable, "-c", CHILD, " ".join(features),
+                           str(ROOT / "generated"), *map(str, specs)], env=env,
+                          capture_output=True, text=True, cwd=ROOT)
 
 
-def _check(spec) -> None:
-    res = regenerate_reduced(spec)
+def _check(*specs) -> None:
+    res = regenerate_reduced(*specs)
     assert res.returncode == 0, (
         f"with NPY_DISABLE_CPU_FEATURES={' '.join(dispatched_features())!r} and "
         f"PYTHONHASHSEED={HASH_SEED}:\n{res.stdout}{res.stderr}")
 
 
-@pytest.mark.parametrize("name", QUICK)
-def test_generated_bytes_do_not_depend_on_cpu_dispatch_or_hash_seed(name):
-    _check(ROOT / "robots" / f"{name}.yaml")
+def test_generated_bytes_do_not_depend_on_cpu_dispatch_or_hash_seed():
+    # one child for the three (`derive generate --check` names each stale spec's files): a
+    # child's imports cost more than the scara or the five-bar
+    _check(*(ROOT / "robots" / f"{name}.yaml" for name in QUICK))
 
 
 @pytest.mark.slow

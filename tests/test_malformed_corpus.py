@@ -112,12 +112,12 @@ def test_budget_stops_generic_geometry_naming_the_stage(tmp_path, capsys):
                    for i in range(8))
     spec = tmp_path / "g8.yaml"
     spec.write_text(f"name: g8\nconvention: standard\njoints:\n{rows}")
-    # 1 s: loading the spec takes a few hundredths, so the budget runs out in the derivation
-    rc = main(["--budget", "1", "generate", str(spec), "--out", str(tmp_path / "out"),
+    # 0.3 s: loading the spec takes a few hundredths, so the budget runs out in the derivation
+    rc = main(["--budget", "0.3", "generate", str(spec), "--out", str(tmp_path / "out"),
                "--quiet"])
     err = _one_error(capsys)
     assert rc == 2 and err.startswith(f"derive: error: {spec}:3: joints: "), err
-    assert "1 s of CPU time" in err, err
+    assert "0.3 s of CPU time" in err, err
     stage = err.split(": ")[4]
     assert stage in ("building the kinematic model", "deriving the functions to emit",
                      "simplifying and emitting code"), err
@@ -136,7 +136,12 @@ def test_a_budget_error_names_the_spec_it_stopped_in_among_several(tmp_path, cap
     iiwa = ROBOTS_DIR / "iiwa14.yaml"
     line = next(i for i, t in enumerate(iiwa.read_text().splitlines(), 1)
                 if t.startswith("joints:"))
-    rc = main(["--budget", "1.5", "generate", str(first), str(iiwa), "--out",
+    # the one-joint spec costs a few hundredths once this process has generated it (the first
+    # generate of a process also imports what generating needs); the iiwa14, over a CPU
+    # second: a budget of 0.5 s runs out in the second spec with a wide margin either way
+    assert main(["generate", str(first), "--out", str(tmp_path / "warm"), "--quiet"]) == 0
+    capsys.readouterr()
+    rc = main(["--budget", "0.5", "generate", str(first), str(iiwa), "--out",
                str(tmp_path / "out"), "--quiet"])
     err = _one_error(capsys)
     assert rc == 2 and err.startswith(f"derive: error: {iiwa}:{line}: joints: "), err
@@ -148,7 +153,8 @@ def test_a_budget_error_in_a_closed_chain_names_its_constraints(tmp_path, capsys
     spec = ROBOTS_DIR / "rps3.yaml"
     line = next(i for i, t in enumerate(spec.read_text().splitlines(), 1)
                 if t.startswith("constraints:"))
-    rc = main(["--budget", "0.5", "generate", str(spec), "--out", str(tmp_path / "out"),
+    # loading the spec takes a few hundredths, generating it about half a CPU second
+    rc = main(["--budget", "0.2", "generate", str(spec), "--out", str(tmp_path / "out"),
                "--quiet"])
     err = _one_error(capsys)
     assert rc == 2 and err.startswith(f"derive: error: {spec}:{line}: constraints: "), err

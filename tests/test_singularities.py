@@ -18,6 +18,7 @@ from label_geometry import check_conditions
 
 from derive.analysis.singularities.conditions import explain, zero_set
 from derive.analysis.singularities.determinant import analyse
+from derive.kinematics.numeric import evaluator
 from derive.kinematics.serial import ROWS, SerialModel
 from derive.simplify.trig import TrigRing, flint_factor_list
 from derive.spec.load import load_spec
@@ -39,8 +40,10 @@ def values(model: SerialModel) -> dict:
 
 
 def numeric(model: SerialModel, expr: sp.Expr):
-    f = sp.lambdify(model.q, sp.sympify(expr).xreplace(values(model)), "numpy")
-    return lambda q: float(f(*q))
+    # the compiled evaluator (derive/kinematics/numeric.py, checked against sympy in
+    # test_numeric), not lambdify, which prints every expression first
+    f = evaluator(sp.Matrix([sp.sympify(expr)]), model.q, values(model))
+    return lambda q: float(f(*q)[0, 0])
 
 
 def reference_rows(model: SerialModel, rows, q) -> np.ndarray:
@@ -465,7 +468,7 @@ def check_emitted(res, rng) -> dict:
     model = res.model
     funcs = {f.name: f for f in functions_of(res)}
     idx = [ROWS.index(r) for r in res.rows]
-    Jf = sp.lambdify(model.q, model.J[idx, :].xreplace(values(model)), "numpy")
+    Jf = evaluator(model.J[idx, :], model.q, values(model))
     one = {k: numeric(model, f.outputs[0][1][0, 0]) for k, f in funcs.items()
            if f.returns_scalar}
     vals = {s: float(v) for s, v in model.spec.parameter_values().items()}

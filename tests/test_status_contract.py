@@ -124,19 +124,33 @@ def test_nonfinite_twist_and_gain(libs, slot, bad):
 
 
 @pytest.mark.parametrize("name", ["puma560", "iiwa14", "stanford"])
-def test_zyz_at_beta_zero(libs, name):
-    lib, py = libs[name], _python(name)
+def test_zyz_at_beta_zero(name):
+    py = _python(name)
     q = np.zeros(py["N"])
-    JA = np.full(6 * py["N"], 7.0)
     R = py["fk"](q)[:3, :3]
     assert math.hypot(R[0, 2], R[1, 2]) < 1e-15       # beta = 0 (or pi) at q = 0
-    assert _call(lib, f"{name}_analytical_jacobian_zyz", q, JA) == status.SINGULAR
-    assert (JA == 0).all()
     got, st = py["analytical_jacobian_zyz"](q)
     assert st == status.SINGULAR and (got == 0).all()
     q[1] = 0.4
     got, st = py["analytical_jacobian_zyz"](q)
     assert st == status.OK and np.isfinite(got).all()
+
+
+# The C guard is one template's code on every arm: make test runs it on the PUMA 560, whose
+# library the other rows load anyway; the 7-joint iiwa14 and the Stanford arm (a gcc -O2
+# build of about a CPU-second each, for this row alone) run under -m slow.
+@pytest.mark.parametrize("name", ["puma560", pytest.param("iiwa14", marks=pytest.mark.slow),
+                                  pytest.param("stanford", marks=pytest.mark.slow)])
+def test_zyz_at_beta_zero_in_c(libs, name):
+    lib, py = libs[name], _python(name)
+    q = np.zeros(py["N"])
+    JA = np.full(6 * py["N"], 7.0)
+    assert _call(lib, f"{name}_analytical_jacobian_zyz", q, JA) == status.SINGULAR
+    assert (JA == 0).all()
+    q[1] = 0.4
+    assert _call(lib, f"{name}_analytical_jacobian_zyz", q, JA) == status.OK
+    got, _ = py["analytical_jacobian_zyz"](q)
+    assert np.isfinite(JA).all() and np.allclose(JA.reshape(got.shape), got, atol=1e-12)
 
 
 @pytest.mark.parametrize("leg", [1e300, math.inf, math.nan])
