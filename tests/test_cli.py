@@ -7,6 +7,7 @@ import json
 import pathlib
 import subprocess
 import sys
+import textwrap
 
 import pytest
 import sympy as sp
@@ -128,6 +129,47 @@ def test_the_command_process_tunes_the_collector_and_exits_without_teardown(caps
     with pytest.raises(SystemExit):
         main(["--help"])
     assert gc.get_threshold() == mine
+
+
+def test_the_command_process_imports_sympys_tensor_module_only_when_used():
+    # run() stands in for sympy.tensor.tensor (imported by every sum's constructor, with
+    # sympy.combinatorics, only to test for tensor terms) until something else needs it
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"}
+    code = ("import atexit, sys\nfrom derive.cli import main as m\n"
+            "atexit.register(lambda: print(sorted(k for k in sys.modules if k.startswith("
+            "('sympy.combinatorics', 'sympy.tensor.tensor'))), file=sys.stderr))\n"
+            "sys.argv = ['derive'] + sys.argv[1:]\nm.run()\n")
+    spec = str(ROOT / "robots" / "planar2r.yaml")
+    res = subprocess.run([sys.executable, "-c", code, "singularities", spec], capture_output=True,
+                         text=True, cwd=ROOT, env=env)
+    assert res.returncode == 0, res.stderr
+    assert "cos" in res.stdout or "sin" in res.stdout
+    assert ast.literal_eval(res.stderr.strip().splitlines()[-1]) == ["sympy.tensor.tensor"]
+    # sums build as before; then the first other use imports the real module everywhere
+    code = textwrap.dedent("""\
+        import sys
+        from derive.cli.main import defer_sympy_tensor
+        defer_sympy_tensor()
+        import sympy as sp
+        x = sp.Symbol("x")
+        assert str(sp.Add(x, 2 * x ** 2, 1)) == "2*x**2 + x + 1"
+        held = sys.modules["sympy.tensor.tensor"]
+        assert type(held).__name__ == "_TensorStandIn"
+        assert "sympy.combinatorics" not in sys.modules
+        from sympy.tensor.tensor import TensExpr
+        import sympy.tensor.tensor as T
+        assert issubclass(TensExpr, sp.Expr) and T.TensExpr is TensExpr
+        assert sys.modules["sympy.tensor.tensor"] is T is sp.tensor.tensor is not held
+        assert held.TensExpr is TensExpr and held.TensAdd is T.TensAdd
+        L = T.TensorIndexType("L")
+        i = T.tensor_indices("i", L)
+        A, B = T.tensor_heads("A,B", [L])
+        assert isinstance(sp.Add(A(i), B(i)), T.TensAdd)
+        print("ok")
+        """)
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, env=env)
+    assert res.returncode == 0 and res.stdout == "ok\n", res.stderr
 
 
 def test_the_normal_exit_when_a_profiler_is_attached_still_freezes_the_heap():

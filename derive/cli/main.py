@@ -10,9 +10,12 @@ import argparse
 import atexit
 import functools
 import gc
+import importlib
+import importlib.machinery
 import os
 import sys
 import threading
+import types
 from collections.abc import Sequence
 
 from derive import budget
@@ -94,7 +97,84 @@ def run() -> None:
     (:func:`_exit`). :func:`main` is the same command without either, for a caller that
     goes on (a test, a script running several commands)."""
     _collect_rarely()
+    defer_sympy_tensor()
     _exit(main())
+
+
+# what sympy's sum constructor imports on its first call, only to test for tensor terms
+TENSOR_MODULE = "sympy.tensor.tensor"
+
+
+class _NoInstance:
+    """A class nothing is an instance of: what :class:`_TensorStandIn` gives ``Add.flatten``
+    for ``TensExpr`` and ``TensAdd``."""
+
+
+class _TensorStandIn(types.ModuleType):
+    """``sympy.tensor.tensor`` in the command's process until something needs more of it
+    than sympy's sum constructor.
+
+    ``Add.flatten`` imports ``TensExpr`` and ``TensAdd`` from it on every call, only to ask
+    whether a term is an instance of ``TensExpr`` (``TensAdd`` is used only when one is).
+    The first call imports the module and, with it, ``sympy.combinatorics``, which builds
+    its polyhedra as it is imported: 7% of the instructions of a ``derive singularities``
+    (about 0.03 s), for a class of which no instance can exist until that module has been
+    imported. So ``Add.flatten`` gets :class:`_NoInstance` for both names (its test answers
+    False, as it would), and anything else (another name, or those two names asked for by
+    any other code) imports the real module, which then replaces this one in
+    ``sys.modules`` and in the ``sympy.tensor`` package: every later import gets the real
+    module, ``Add.flatten``'s included, and the stand-in forwards to it whoever kept it."""
+
+    def __getattr__(self, name: str):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        if name in ("TensExpr", "TensAdd") and self.__dict__.get("_real") is None \
+                and sys._getframe(1).f_code is _flatten_code():
+            return _NoInstance
+        return getattr(self._import_real(), name)
+
+    def _import_real(self) -> types.ModuleType:
+        real = self.__dict__.get("_real")
+        if real is None:
+            if sys.modules.get(self.__name__) is self:
+                del sys.modules[self.__name__]
+            real = self.__dict__["_real"] = importlib.import_module(self.__name__)
+        return real
+
+
+@functools.lru_cache(maxsize=1)
+def _flatten_code() -> types.CodeType:
+    from sympy.core.add import Add
+    return Add.flatten.__func__.__code__
+
+
+class _TensorFinder:
+    """Creates :class:`_TensorStandIn` the first time ``sympy.tensor.tensor`` is imported
+    (after its package, which the import system then gives the attribute as for any
+    submodule), and leaves the import system at once: it is asked once."""
+
+    @classmethod
+    def find_spec(cls, name, path=None, target=None):
+        if name != TENSOR_MODULE:
+            return None
+        if cls in sys.meta_path:
+            sys.meta_path.remove(cls)
+        return importlib.machinery.ModuleSpec(name, cls)
+
+    @staticmethod
+    def create_module(spec) -> types.ModuleType:
+        return _TensorStandIn(spec.name)
+
+    @staticmethod
+    def exec_module(module: types.ModuleType) -> None:
+        pass
+
+
+def defer_sympy_tensor() -> None:
+    """Let the command's process (:func:`run`) do without ``sympy.tensor.tensor`` until it
+    needs it (see :class:`_TensorStandIn`); nothing changes once it has been imported."""
+    if TENSOR_MODULE not in sys.modules and _TensorFinder not in sys.meta_path:
+        sys.meta_path.insert(0, _TensorFinder)
 
 
 def _exit(code: int) -> None:
