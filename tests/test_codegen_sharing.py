@@ -337,3 +337,50 @@ def test_root_factors_are_kept_per_radicand():
     d = Dag()
     names, program = d.to_sympy([d.from_sympy(e)], iter(sp.symbols("t0:9")))
     assert "Abs" in str(program)           # |x| came out of the root
+
+
+def _root_parts_by_factoring(b):
+    """dag._root_parts without its shortcut: the radicand's common factors out, then the root."""
+    got = sp.Mul.make_args(sp.sqrt(sp.factor_terms(b)))
+    if all(p.is_Number or (p.is_Pow and p.exp == sp.Rational(1, 2)) for p in got):
+        return (sp.sqrt(b),)
+    return got
+
+
+def test_a_radicand_with_nothing_in_common_is_not_factored():
+    import random
+    from derive.codegen import dag as dag_module
+    s1, c1, s2, c2, s3, c3, a = sp.symbols("s1 c1 s2 c2 s3 c3 a", real=True)
+    # something comes out: a factor of all terms, at the top or inside each term's sum
+    # (the shortcut must see past the first symbol test: s1's terms all have s1)
+    for b in (s2**2 * c1**2 + s2**2 * s1**2,
+              (s1 * c2 + s1 * s2) ** 2 + (s1 * c3 + s1 * a) ** 2,
+              (a * s1 + a * c2) ** 2 + 4 * (a * s3 + a) ** 2 + a**2 * c1**2):
+        assert not dag_module._nothing_in_common(b)
+        assert _root_parts_by_factoring(b) != (sp.sqrt(b),)
+    # nothing does: a term whose factors each miss a symbol of another term
+    b = (s1 * c2 + c1) ** 2 + 0.5 * s3**2 * (c3 + a) ** 2 + (s2 * c3 - s3) ** 2
+    assert dag_module._nothing_in_common(b)
+    assert _root_parts_by_factoring(b) == (sp.sqrt(b),)
+    # random sums of squares, some with a factor in common: the shortcut answers only when
+    # factoring finds nothing
+    atoms = [s1, c1, s2, c2, s3, c3, a]
+    rng = random.Random(5)
+    answered = 0
+    for _ in range(60):
+        common = rng.choice([None, None, rng.choice(atoms), s2 + c3])
+
+        def term():
+            k = rng.randint(1, 3)
+            inner = sp.Add(*[rng.randint(1, 3) * sp.Mul(*rng.sample(atoms, rng.randint(1, 3)))
+                             for _ in range(k)])
+            if common is not None:
+                inner = sp.expand(common * inner) if rng.random() < 0.5 else common * inner
+            return sp.Rational(rng.randint(1, 4), rng.randint(1, 3)) * inner ** 2
+        b = sp.Add(*[term() for _ in range(rng.randint(2, 4))])
+        if dag_module._nothing_in_common(b):
+            answered += 1
+            assert _root_parts_by_factoring(b) == (sp.sqrt(b),), b
+        dag_module._ROOT_PARTS.clear()
+        assert dag_module._root_parts(b) == _root_parts_by_factoring(b), b
+    assert answered >= 10

@@ -51,8 +51,7 @@ def _root_parts(b: sp.Expr) -> tuple[sp.Expr, ...]:
     if got is None:
         # common factors out of the radicand first, so that sympy takes the square ones out
         # of the root: sqrt(s2**2*(c1**2 + s1**2)) is Abs(s2)*sqrt(c1**2 + s1**2)
-        root = sp.sqrt(sp.factor_terms(b))
-        got = sp.Mul.make_args(root)
+        got = () if _nothing_in_common(b) else sp.Mul.make_args(sp.sqrt(sp.factor_terms(b)))
         if all(p.is_Number or (p.is_Pow and p.exp == sp.Rational(1, 2))
                for p in got):          # nothing came out of the root
             got = (sp.sqrt(b),)
@@ -60,6 +59,93 @@ def _root_parts(b: sp.Expr) -> tuple[sp.Expr, ...]:
             _ROOT_PARTS.clear()
         _ROOT_PARTS[b] = got
     return got
+
+
+# a witness term is factored only when it is this small (in tree nodes): the point is to
+# skip factoring the whole radicand
+_WITNESS_NODES = 400
+
+
+def _nothing_in_common(b: sp.Expr) -> bool:
+    """True when ``factor_terms(b)`` provably has no factor but a positive number and one sum
+    (so :func:`_root_parts` would find nothing out of the root), decided without it: it
+    rewrites every subtree of a long radicand (0.12 s of a 7-joint arm's manipulability,
+    whose det(J J^T) has nothing in common to take out).
+
+    ``b`` must be a sum of terms that are each a positive number times even powers of
+    symbols and sums (a sum of squares: det(J J^T), |r|**2). ``factor_terms`` takes out of a
+    sum what all its terms have, after doing the same inside each term; inside a term an
+    even power of a sum B is one of what it makes of B, raised to that power. One term,
+    the witness, is so treated here alone: only the bases of what comes of
+    it can be common to all terms (the rest are numbers, and even powers leave them
+    positive: no sign comes out either). A base none of whose symbols are all in some
+    other term is in no factor of that term, so no base is common to every term when each
+    of the witness's has a term lacking one of its symbols (any term will do as the
+    witness: the small ones are tried, smallest first). Anything else is left to
+    ``factor_terms`` itself."""
+    if not b.is_Add:
+        return False
+    terms = b.args
+    shapes = [_even_powers(t) for t in terms]
+    if any(sh is None for sh in shapes):
+        return False
+    sizes = [_nodes(t, _WITNESS_NODES) for t in terms]
+    symbols = [t.free_symbols for t in terms]
+    for j in sorted(range(len(terms)), key=sizes.__getitem__):
+        if sizes[j] > _WITNESS_NODES:
+            break
+        others = symbols[:j] + symbols[j + 1:]
+        if _witness(shapes[j], others):
+            return True
+    return False
+
+
+def _witness(bases: list[sp.Expr], others: list[set]) -> bool:
+    """Every factor of what ``factor_terms`` makes of a term with these ``bases`` misses
+    a symbol of some other term (whose ``others`` are its free symbols)."""
+    def excluded(base: sp.Expr) -> bool:
+        fs = base.free_symbols
+        return any(not fs <= f for f in others)
+
+    if not all(excluded(base) for base in bases):     # their factors' symbols are theirs
+        return False
+    for base in bases:
+        if base.is_Symbol:
+            continue
+        for part in sp.Mul.make_args(sp.factor_terms(base)):
+            if part.is_Number:
+                continue
+            inner, exp = part.as_base_exp()
+            if not (exp.is_Integer and exp > 0 and (inner.is_Symbol or inner.is_Add)) \
+                    or not excluded(inner):
+                return False
+    return True
+
+
+def _even_powers(term: sp.Expr) -> list[sp.Expr] | None:
+    """The bases of ``term`` when it is a positive number times positive even powers of
+    symbols and sums, else None."""
+    bases = []
+    for part in sp.Mul.make_args(term):
+        if part.is_Number:
+            if part.is_positive is not True:
+                return None
+            continue
+        if not (part.is_Pow and part.exp.is_Integer and part.exp > 0 and part.exp % 2 == 0
+                and (part.base.is_Symbol or part.base.is_Add)):
+            return None
+        bases.append(part.base)
+    return bases
+
+
+def _nodes(e: sp.Expr, limit: int) -> int:
+    """Tree nodes of ``e``, counted up to just past ``limit``."""
+    count, stack = 0, [e]
+    while stack and count <= limit:
+        a = stack.pop()
+        count += 1
+        stack.extend(a.args)
+    return count
 
 
 class Dag:
