@@ -23,14 +23,16 @@ demo: $(STAMP)
 ## test: the default suite (parallel, slow tests excluded)
 # A fixed hash seed makes runs reproducible: sympy's term order (and so the cost of some
 # factorizations) follows set iteration order. Generated code does not depend on it (tested).
-# --dist loadfile: each test file runs in one worker, so a module's fixtures and caches (a
-# compiled library, a derived model) are built once, not once per worker. test-all keeps
-# per-test distribution: its slow files hold many long tests.
+# --dist loadgroup: each test file runs in one worker (tests/conftest.py makes each file a
+# group, as --dist loadfile would), so a module's fixtures and caches (a compiled library, a
+# derived model) are built once, not once per worker, and the closed-chain files share one
+# worker and its derived models. test-all keeps per-test distribution: its slow files hold
+# many long tests.
 # PYTHONDONTWRITEBYTECODE= : where the environment sets it, every worker and every `python -m
 # derive` the tests start would recompile derive and re-rewrite every test module's asserts
 # (about 2 CPU-s a worker); the __pycache__ directories are git-ignored.
 test: $(STAMP)
-	PYTHONDONTWRITEBYTECODE= PYTHONHASHSEED=0 $(PY) -m pytest -n $(JOBS) --dist loadfile \
+	PYTHONDONTWRITEBYTECODE= PYTHONHASHSEED=0 $(PY) -m pytest -n $(JOBS) --dist loadgroup \
 	  -m "not slow" -q
 
 ## test-all: everything, slow tests included

@@ -47,6 +47,25 @@ def pytest_unconfigure(config) -> None:
     _SESSION_DONE = hasattr(config, "workerinput")
 
 
+# `make test` distributes with --dist loadgroup: each test file is one unit that runs in one
+# worker, as with loadfile, so a module's fixtures and caches are built once, and the
+# closed-chain files are one unit: they share closed_helpers.model's derived models (and the
+# attributes each model derives lazily), which the other worker would derive again.
+SAME_WORKER = {name: "closed-chain models" for name in (
+    "test_closed_codegen.py", "test_closed_kinematics.py",
+    "test_closed_seed.py", "test_closed_singularities.py", "test_closed_statics.py",
+    "test_trig_ring.py")}
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    # (a worker runs with dist "no" and xdist's own loadgroup flag)
+    if not getattr(config.option, "loadgroup", False):
+        return
+    for item in items:
+        name = item.path.name
+        item.add_marker(pytest.mark.xdist_group(SAME_WORKER.get(name, name)))
+
+
 def robot_specs(kind: str = "serial") -> list[pathlib.Path]:
     return [p for p in ROBOTS if _kinds()[p] == kind]
 
