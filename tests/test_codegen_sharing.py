@@ -337,3 +337,25 @@ def test_root_factors_are_kept_per_radicand():
     d = Dag()
     names, program = d.to_sympy([d.from_sympy(e)], iter(sp.symbols("t0:9")))
     assert "Abs" in str(program)           # |x| came out of the root
+
+
+@pytest.mark.parametrize("seed", [s for s in range(12) if s != 7])   # 7: nothing to gain
+def test_a_wrapped_root_is_answered_as_the_plain_passes_answer_it(seed, monkeypatch):
+    """A lone root sqrt(x) or Abs(x) takes every pass's answer from the pass over x (in the
+    memo already when x was optimised before, as det_jjt before manipulability); passing
+    the wrapper through every pass instead makes every node the same, in the same order."""
+    got = []
+    for unwrap in (True, False):
+        monkeypatch.setattr(sharing, "UNWRAP", unwrap)
+        dag, roots = _random_dag(seed)
+        x = dag.add(roots) if len(roots) > 1 else roots[0]
+        wrapped = [dag.sqrt(x)] if seed % 2 else [dag.fn(sp.Abs, (x[0], -x[1]))]
+        out = []
+        changed = False
+        for first in ([x], wrapped) if seed % 4 < 2 else (wrapped, [x]):
+            for strategy in sharing.STRATEGIES:
+                out.append(sharing.optimise(dag, first, strategy))
+                changed = changed or (first is wrapped and out[-1] != wrapped)
+        got.append((out, dag.kind, dag.data))
+    assert got[0] == got[1]
+    assert changed          # the optimiser rewrote the wrapped root: the check is not vacuous

@@ -39,19 +39,53 @@ def memoised(fn: Callable[..., Roots]) -> Callable[..., Roots]:
     """A pass remembered in ``dag.memo`` by its arguments and the roots it was given.
     Strategies often reach the same state (a variant that changes nothing on this function,
     two greedy tie orders that agree), and a pass is a function of the DAG and its roots;
-    the DAG only grows, so an answer stays valid. The caller gets a copy."""
+    the DAG only grows, so an answer stays valid. The caller gets a copy. A lone root that
+    is a square root or a function is answered from the pass over its argument
+    (:func:`_unwrapped`)."""
     name = fn.__name__
 
     def wrapper(dag: Dag, roots: Sequence[Signed], *args) -> Roots:
         key = (name, args, tuple(roots))
         got = dag.memo.get(key)
         if got is None:
-            got = dag.memo[key] = tuple(fn(dag, roots, *args))
+            inner = _unwrapped(dag, roots)
+            got = dag.memo[key] = tuple(
+                fn(dag, roots, *args) if inner is None else
+                _wrapped(dag, roots[0], wrapper(dag, [(inner, 1)], *args)[0]))
         return list(got)
     wrapper.__name__ = name
     wrapper.__doc__ = fn.__doc__
     wrapper.__wrapped__ = fn
     return wrapper
+
+
+UNWRAP = True             # off only to test the plain computation
+
+
+def _unwrapped(dag: Dag, roots: Sequence[Signed]) -> int | None:
+    """The argument of ``roots``' only node when that node is a square root or a function
+    (Abs). Every pass rewrites such an argument exactly as it would as a root of its own:
+    the argument has one use either way (so no node's sharing changes), the wrapper is the
+    newest live node (so it is rebuilt last, after every node the argument's pass makes)
+    and no pass rewrites the wrapper itself. So the pass over the argument, often in the
+    memo already, answers for the wrapper: ``manipulability`` is ``sqrt(det_jjt)``,
+    optimised in det_jjt's DAG after it."""
+    if len(roots) != 1 or not UNWRAP:
+        return None
+    n = roots[0][0]
+    k = dag.kind[n]
+    if k == "sqrt":
+        return dag.data[n]
+    if k == "fn":
+        return dag.data[n][1]
+    return None
+
+
+def _wrapped(dag: Dag, root: Signed, inner: Signed) -> Roots:
+    """``root`` rebuilt around its argument as rewritten to ``inner`` (:func:`rebuilt`)."""
+    n, s = root
+    m, ms = rebuilt(dag, n, {dag.kids[n][0]: inner})
+    return [(m, s * ms)]
 
 
 def rebuilt(dag: Dag, n: int, new: dict[int, Signed]) -> Signed:
@@ -561,6 +595,11 @@ def share_pairs(dag: Dag, roots: Sequence[Signed], kind: str, newest_first: bool
     key = ("share_pairs", (kind, newest_first), tuple(roots))
     got = dag.memo.get(key)
     if got is None:
+        inner = _unwrapped(dag, roots)
+        if inner is not None:
+            got = dag.memo[key] = tuple(_wrapped(
+                dag, roots[0], share_pairs(dag, [(inner, 1)], kind, newest_first)[0]))
+            return list(got)
         result, tied = _pairs(dag, roots, kind, newest_first)
         got = dag.memo[key] = tuple(result)
         if not tied:        # no tie was broken by age: the other order picks the same pairs
