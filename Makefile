@@ -73,6 +73,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_closed.py
 	$(PY) benchmarks/bench_dh.py
 	$(PY) benchmarks/bench_generate.py
+	$(PY) benchmarks/bench_optimiser.py
 
 ## clik-demo: seed 004's comparison of CLIK schemes through the emitted C (table + plots)
 clik-demo: $(STAMP)

@@ -33,6 +33,7 @@ from derive.codegen.dag import Dag, Signed
 Roots = list[Signed]
 LOOK_THROUGH = 4          # how deep a factor is looked for inside product factors
 BIG_SUM = 8               # terms from which factoring a sum keeps per-term trees and extractions
+WORK: dict[str, int] = {"exact": 0}     # terms of the sums factored (benchmarks/bench_optimiser)
 
 
 def memoised(fn: Callable[..., Roots]) -> Callable[..., Roots]:
@@ -354,6 +355,7 @@ class _Factoring:
         return None
 
     def _factored(self, a: int) -> tuple[Signed, frozenset[int]]:
+        WORK["exact"] += len(self.dag.data[a])
         self.looked.append(set())
         try:
             result = self._factor(a)

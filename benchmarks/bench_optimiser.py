@@ -1,0 +1,99 @@
+"""Benchmark (not a test): how the op-count optimiser's work grows with the expression DAG.
+
+    python benchmarks/bench_optimiser.py [--set robots,dh] [--calls]
+
+Every function of every spec of the set is lowered as ``derive generate`` lowers it (one DAG
+per function family, every strategy), and each optimiser call (``straightline._optimised``)
+is measured: the live nodes of its input DAG (the function's outputs after CSE), the work of
+the factoring search (terms of the sums it factors: ``sharing.WORK``), and its CPU time.
+Printed per spec: calls, input nodes, work and CPU s, work per node and CPU ms per 100
+nodes; then, over all calls with at least 50 nodes, the slope of log(work) and of log(CPU)
+against log(nodes) (1 means linear) and the calls with the most work per node. ``--calls``
+prints every call.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+
+def slope(points: list[tuple[float, float]]) -> float:
+    """Least-squares slope of log y against log x."""
+    xs = [math.log(x) for x, _ in points]
+    ys = [math.log(max(y, 1e-9)) for _, y in points]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    sxx = sum((x - mx) ** 2 for x in xs)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx else float("nan")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--set", default="robots,dh")
+    ap.add_argument("--calls", action="store_true")
+    args = ap.parse_args()
+    import opcounts
+    from sympy.core.cache import clear_cache
+
+    from derive.codegen import sharing, straightline
+    plain = straightline._optimised
+    calls: list[tuple[str, int, int, int, float]] = []   # spec, exprs, nodes, work, CPU s
+    label = ""
+
+    def measured(exprs, strategies, dag=None):
+        d = straightline.Dag() if dag is None else dag
+        nodes = len(d.live([d.from_sympy(e) for e in exprs])[0])   # made first as before
+        before = dict(sharing.WORK)
+        t0 = time.process_time()
+        got = plain(exprs, strategies, d)
+        dt = time.process_time() - t0
+        work = sum(sharing.WORK.values()) - sum(before.values())
+        calls.append((label, len(exprs), nodes, work, dt))
+        return got
+
+    straightline._optimised = measured
+    print(f"{'spec':<22} {'calls':>5} {'nodes':>7} {'work':>8} {'CPU s':>6} "
+          f"{'work/node':>9} {'ms/100 nodes':>12}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, path, runtime in opcounts.specs(set(args.set.split(",")), pathlib.Path(tmp)):
+            clear_cache()
+            first = len(calls)
+            opcounts.lowered_counts(path, runtime)
+            mine = calls[first:]
+            if not mine:
+                continue
+            n = sum(c[2] for c in mine)
+            w = sum(c[3] for c in mine)
+            t = sum(c[4] for c in mine)
+            print(f"{label:<22} {len(mine):>5} {n:>7} {w:>8} {t:>6.2f} {w / n:>9.2f} "
+                  f"{100e3 * t / n:>12.2f}", flush=True)
+    if args.calls:
+        for c in calls:
+            print(f"  {c[0]:<22} {c[1]:>3} exprs {c[2]:>6} nodes {c[3]:>7} work "
+                  f"{c[4]:6.3f} s")
+    big = [c for c in calls if c[2] >= 50]
+    n = sum(c[2] for c in calls)
+    w = sum(c[3] for c in calls)
+    t = sum(c[4] for c in calls)
+    print(f"all: {len(calls)} calls, {n} nodes, work {w} ({w / n:.2f} per node), "
+          f"{t:.2f} CPU s ({100e3 * t / n:.2f} ms per 100 nodes)")
+    if len(big) >= 2:
+        print(f"calls of 50 nodes or more ({len(big)}): slope of log(work) on log(nodes) "
+              f"{slope([(c[2], c[3]) for c in big]):.2f}, of log(CPU) "
+              f"{slope([(c[2], c[4]) for c in big]):.2f} (1 = linear)")
+        print("most work per node:")
+        for c in sorted(big, key=lambda c: -c[3] / c[2])[:5]:
+            print(f"  {c[0]:<22} {c[1]:>3} exprs {c[2]:>6} nodes {c[3]:>7} work "
+                  f"({c[3] / c[2]:.1f} per node) {c[4]:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
