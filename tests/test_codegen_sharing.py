@@ -2,6 +2,7 @@
 value, its op count is the printed program's, and hash-consing shares what repeats."""
 from __future__ import annotations
 
+import copy
 import math
 import pathlib
 import random
@@ -406,3 +407,114 @@ def test_a_radicand_with_nothing_in_common_is_not_factored():
         dag_module._ROOT_PARTS.clear()
         assert dag_module._root_parts(b) == _root_parts_by_factoring(b), b
     assert answered >= 10
+
+
+# -- the bounded search ------------------------------------------------------------------------
+def _shape(dag: Dag, sn, memo=None):
+    """A signed node as nested tuples of kinds, children and leaves: equal across DAGs
+    exactly when the expressions are written the same way."""
+    memo = {} if memo is None else memo
+    n, s = sn
+    got = memo.get(n)
+    if got is None:
+        k, d = dag.kind[n], dag.data[n]
+        if k in ("sym", "num"):
+            got = (k, str(d))
+        elif k in ("add", "mul"):
+            got = (k, tuple(sorted((_shape(dag, (c, 1), memo), e) for c, e in d)))
+        elif k == "fn":
+            got = (k, d[0].__name__, _shape(dag, (d[1], 1), memo))
+        else:
+            got = (k, _shape(dag, (d, 1), memo))
+        memo[n] = got
+    return s, got
+
+
+def _plain_one_level(f: sharing._Factoring, sn):
+    """One-level-deep factoring without the search's shortcuts: every candidate costed with
+    its inner sum as it stands (the whole new sum's tree walked), the winner's inner sum
+    then factored the same way, and the new sum looked at again while that gains."""
+    dag = f.dag
+    n, s = sn
+    if dag.kind[n] != "add":
+        return sn
+    terms = dag.data[n]
+    holders: dict = {}
+    for i, (t, _) in enumerate(terms):
+        for g in f.factor_set(t):
+            holders.setdefault(g, []).append(i)
+    f.looked.append(set())
+    try:
+        base = f.tree_cost([(n, 1)])
+        best = None
+        for g in sorted(g for g, h in holders.items() if len(h) >= 2 and not dag.is_num(g[0], 1)):
+            inside = holders[g]
+            own = [i for i, (t, _) in enumerate(terms) if t == g[0]]
+            if g[1] > 0 and dag.kind[g[0]] == "mul" and own:
+                inside = sorted(inside + own)
+            raw = dag.add([(f.quotient(terms[i][0], g)[0], terms[i][1] * f.quotient(
+                terms[i][0], g)[1]) for i in inside])
+            rest = [terms[i] for i in range(len(terms)) if i not in inside]
+            new = dag.add([dag.times(g, raw)] + rest)
+            gain = base - f.tree_cost([new])
+            if gain >= 0 and (best is None or gain > best[0]):
+                best = (gain, g, raw, rest)
+    finally:
+        f.looked.pop()
+    if best is None:
+        return sn
+    gain, g, raw, rest = best
+    new = dag.add([dag.times(g, _plain_one_level(f, raw))] + rest)
+    if gain > 0:
+        new = _plain_one_level(f, new)
+    return new[0], s * new[1]
+
+
+@pytest.mark.parametrize("seed", [s for s in range(11) if s != 7])   # 7: nothing to gain
+def test_one_level_factoring_matches_a_plain_search(seed):
+    dag, roots = _random_dag(seed)
+    sums = [n for n in dag.live(roots)[0] if dag.kind[n] == "add"]
+    f = sharing._Factoring(dag, roots)
+    got = [f.sum((n, 1), 1) for n in sums]
+    plain = sharing._Factoring(dag, roots)
+    want = [_plain_one_level(plain, (n, 1)) for n in sums]
+    assert got == want
+    assert any(g != (n, 1) for g, n in zip(got, sums))     # something was factored
+
+
+def _factored(monkeypatch, seed: int, work: int, limited_from: int, dag=None):
+    """factor_sums over the random DAG of ``seed`` (or over ``dag``, built from it) with
+    that budget, and the shapes of its answer."""
+    monkeypatch.setattr(sharing, "EXACT_WORK", work)
+    monkeypatch.setattr(sharing, "LIMITED_FROM", limited_from)
+    built, roots = _random_dag(seed)
+    dag = built if dag is None else dag         # built the same way: the same root ids
+    return dag, [_shape(dag, r) for r in sharing.factor_sums(dag, roots)]
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_over_budget_sums_are_factored_one_level_deep_and_exact_answers_stay_exact(
+        seed, monkeypatch):
+    """A top sum whose exact factoring would need more than its budget is factored as if it
+    had gone one level deep at once (the aborted attempt leaves no trace in the answer), and
+    the exact answers kept in the memo meanwhile are the plain exact search's."""
+    dag, over = _factored(monkeypatch, seed, 0, 10 ** 9)    # over budget at the first sum
+    assert dag.memo[("over budget",)]
+    assert over == _factored(monkeypatch, seed, 10 ** 9, 0)[1]  # one level deep at once
+    # the budget lifted, in this DAG: with the memo's exact answers (the one-level ones
+    # beside them) and with none, every sum factored afresh
+    answers = []
+    for keep in (True, False):
+        again = copy.deepcopy(dag)
+        again.memo = {k: v for k, v in again.memo.items() if k[0] not in (
+            "factor_sums", "over budget") and (keep or k[0] != "factor")}
+        answers.append(_factored(monkeypatch, seed, 10 ** 9, 10 ** 9, again)[1])
+    assert answers[0] == answers[1]
+
+
+def test_the_two_modes_differ_somewhere(monkeypatch):
+    """Factoring one level deep gives other answers than the exact search on some of these
+    DAGs (else the checks above would be vacuous)."""
+    differ = sum(_factored(monkeypatch, seed, 10 ** 9, 10 ** 9)[1]
+                 != _factored(monkeypatch, seed, 10 ** 9, 0)[1] for seed in range(10))
+    assert differ >= 2

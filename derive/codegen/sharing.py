@@ -9,8 +9,9 @@ sweep over its live nodes:
 
 * :func:`factor_sums`: inside each sum, the factor shared by several terms whose extraction
   saves the most operations (counted exactly on the sum's inline tree, shared nodes free) is
-  pulled out, ``a*f + b*f -> f*(a + b)``, recursively inside the new inner sum; a factor may
-  sit inside a factor that is itself a product;
+  pulled out, ``a*f + b*f -> f*(a + b)``, recursively inside the new inner sum, within a
+  work budget per sum (:class:`_Factoring`); a factor may sit inside a factor that is itself
+  a product;
 * :func:`share_pairs` (``"mul"``): the pair of factors occurring in the most products
   becomes one node, every non-overlapping best pair per round, until no pair occurs twice;
   a numeric coefficient is a factor like any other;
@@ -18,9 +19,10 @@ sweep over its live nodes:
 
 :func:`optimise` alternates them until a round saves nothing and keeps the cheapest DAG seen.
 Every rewrite keeps the value exactly (same operations up to association and distribution;
-``derive verify`` measures the rounding). Work per round is proportional to the live DAG
-times the (small, bounded) number of factors or terms per node; nothing rebuilds sympy
-trees until the final program is printed.
+``derive verify`` measures the rounding). Pair sharing, flattening, powers and
+distribution are one sweep over the live DAG each; the factoring search's work is bounded
+per sum (``benchmarks/bench_optimiser.py`` measures it against the DAG); nothing rebuilds
+sympy trees until the final program is printed.
 """
 from __future__ import annotations
 
@@ -33,7 +35,10 @@ from derive.codegen.dag import Dag, Signed
 Roots = list[Signed]
 LOOK_THROUGH = 4          # how deep a factor is looked for inside product factors
 BIG_SUM = 8               # terms from which factoring a sum keeps per-term trees and extractions
-WORK: dict[str, int] = {"exact": 0}     # terms of the sums factored (benchmarks/bench_optimiser)
+EXACT_WORK = 64           # terms of the sums the exact search may factor per term of a top sum
+LIMITED_FROM = 40         # terms from which a top sum is factored one level deep at once
+WORK: dict[str, int] = {"exact": 0, "limited": 0}   # terms of the sums factored, by mode
+# (benchmarks/bench_optimiser.py)
 
 
 def memoised(fn: Callable[..., Roots]) -> Callable[..., Roots]:
@@ -232,19 +237,31 @@ def _entries(dag: Dag, x: int, unshared: bool) -> list[tuple[int, int]]:
 
 
 # -- factoring sums ----------------------------------------------------------------------------
+class _OverBudget(Exception):
+    """The exact factoring of a top sum needs more work than its budget."""
+
+
 class _Factoring:
     """One factoring pass. How a sum is factored depends on the DAG and on which nodes are
     shared in the pass's roots (they are paid for elsewhere, so :meth:`tree_cost` counts them
     as free), and only on whether the nodes that cost looked at are shared. So each answer
     is kept in the DAG's memo with those nodes and the ones among them that were shared:
     a later pass (another round, another strategy) where the same nodes are shared reuses
-    it instead of trying every candidate factor again."""
+    it instead of trying every candidate factor again.
+
+    The exact search costs every candidate factor by factoring its inner sum the same way,
+    recursively, and that grows faster than the sum: a top sum (one the pass meets, not an
+    inner sum) gets :data:`EXACT_WORK` times its terms of work (terms of the sums it
+    factors, memo answers free). Beyond that, or from :data:`LIMITED_FROM` terms on, it is
+    factored *one level deep*: each candidate is costed with its inner sum as it stands,
+    the winner's inner sum is then factored the same way. Answers are kept by mode."""
 
     def __init__(self, dag: Dag, roots: Sequence[Signed]) -> None:
         self.dag = dag
         _, refs = dag.live(roots)
         self.shared = {n for n, r in refs.items() if r >= 2}
-        self.memo: dict[int, tuple[Signed, frozenset[int]]] = {}
+        self.memo: dict = {}      # sum -> exact answer, (sum, depth) -> one of that depth
+        self.budget: int | None = None    # work the top sum in progress may still do
         self.looked: list[set[int]] = []      # per _factor call in progress: nodes looked at
         # (factor, the terms holding it) -> (the factor times their factored quotients,
         # the nodes that factoring looked at): a big sum factored again after an extraction
@@ -329,55 +346,107 @@ class _Factoring:
                         return dag.replaced(t, i, q)
         return None
 
-    def sum(self, sn: Signed) -> Signed:
-        got, looked = self._sum(sn)
+    def sum(self, sn: Signed, depth: int | None = None) -> Signed:
+        """Sum sn factored: exactly (``depth`` None) or with every candidate's inner sum
+        factored ``depth - 1`` levels deep (0: as it stands)."""
+        if depth is None and not self.looked and self.budget is None:
+            return self._top(sn)
+        got, looked = self._sum(sn, depth)
         if self.looked:
             self.looked[-1].update(looked)
         return got
 
-    def _sum(self, sn: Signed) -> tuple[Signed, frozenset[int]]:
-        """The factored sum and the nodes its factoring looked at."""
+    def _top(self, sn: Signed) -> Signed:
+        """A sum the pass meets: exactly within its budget, else one level deep. A sum
+        once over budget is factored one level deep at once in every later pass."""
+        n = sn[0]
+        dag = self.dag
+        if dag.kind[n] != "add" or n in self.memo:
+            return self._sum(sn)[0]
+        over = dag.memo.setdefault(("over budget",), set())
+        size = len(dag.data[n])
+        if n not in over and size < LIMITED_FROM:
+            self.budget = EXACT_WORK * size
+            try:
+                return self._sum(sn)[0]
+            except _OverBudget:
+                over.add(n)
+            finally:
+                self.budget = None
+        return self._sum(sn, 1)[0]
+
+    def _sum(self, sn: Signed, depth: int | None = None) -> tuple[Signed, frozenset[int]]:
+        """The factored sum and the nodes its factoring looked at. A sum factored ``depth``
+        levels deep takes the exact answer where there is one."""
         n, s = sn
-        if self.dag.kind[n] != "add":
+        if self.dag.kind[n] != "add" or depth == 0:
             return sn, frozenset()
         got = self.memo.get(n)
         if got is None:
-            got = self.memo[n] = self._recalled(n) or self._factored(n)
+            if depth is None:
+                got = self.memo[n] = self._recalled(n, None) or self._factored(n, None)
+            else:
+                got = self.memo.get((n, depth))
+                if got is None:
+                    got = self._recalled(n, None)
+                    if got is not None:
+                        self.memo[n] = got
+                    else:
+                        got = self.memo[(n, depth)] = self._recalled(n, depth) or \
+                            self._factored(n, depth)
         return (got[0][0], s * got[0][1]), got[1]
 
-    def _recalled(self, a: int) -> tuple[Signed, frozenset[int]] | None:
-        """An earlier pass's answer for sum ``a``, when the nodes it looked at are shared
-        here exactly as they were there."""
+    def _recalled(self, a: int, depth: int | None) -> tuple[Signed, frozenset[int]] | None:
+        """An earlier pass's answer for sum ``a`` (of that depth), when the nodes it looked
+        at are shared here exactly as they were there."""
         shared = self.shared
-        for looked, was_shared, result in self.dag.memo.get(("factor", a), ()):
+        key = ("factor", a) if depth is None else ("factor", a, depth)
+        for looked, was_shared, result in self.dag.memo.get(key, ()):
             if was_shared == looked & shared:
                 return result, looked
         return None
 
-    def _factored(self, a: int) -> tuple[Signed, frozenset[int]]:
-        WORK["exact"] += len(self.dag.data[a])
+    def _factored(self, a: int, depth: int | None) -> tuple[Signed, frozenset[int]]:
+        size = len(self.dag.data[a])
+        WORK["exact" if depth is None else "limited"] += size
+        if self.budget is not None:
+            self.budget -= size
+            if self.budget < 0:
+                raise _OverBudget
         self.looked.append(set())
         try:
-            result = self._factor(a)
+            result = self._factor(a, depth)
         finally:
             looked = frozenset(self.looked.pop())
         entry = (looked, looked & self.shared, result)
-        self.dag.memo.setdefault(("factor", a), []).append(entry)
+        key = ("factor", a) if depth is None else ("factor", a, depth)
+        self.dag.memo.setdefault(key, []).append(entry)
         return result, looked
 
-    def _factor(self, a: int) -> Signed:
+    def _factor(self, a: int, depth: int | None) -> Signed:
         """Sum a with the factor whose extraction saves the most pulled out (the first in
         sorted order among equals), recursively."""
-        best = self._best_pair(a) if len(self.dag.data[a]) == 2 else self._best_terms(a)
+        inner = None if depth is None else depth - 1
+        best = self._best_pair(a, inner) if len(self.dag.data[a]) == 2 \
+            else self._best_terms(a, inner)
         if best is None:
             return a, 1
-        gain, new = best
+        gain, new, (f, raw, rest) = best
+        if depth is not None:       # the winner's inner sum factored as deep as this sum
+            dag = self.dag
+            new = dag.times(f, self.sum(raw, depth))
+            if rest:
+                new = dag.add([new] + rest)
+            elif dag.kind[new[0]] in ("num", "neg"):
+                new = dag.add([new])
         if gain > 0:            # the extracted product is one term now: look again
-            new = self.sum(new)
+            new = self.sum(new, depth)
         return new
 
-    def _best_terms(self, a: int) -> tuple[int, Signed] | None:
-        """(gain, new sum) of the best extraction from sum a, or None."""
+    def _best_terms(self, a: int, depth: int | None = None
+                    ) -> tuple[int, Signed, tuple] | None:
+        """(gain, new sum, (factor, its inner sum as it stands, the other terms)) of the
+        best extraction from sum a, or None; inner sums factored ``depth`` levels deep."""
         dag = self.dag
         terms = dag.data[a]
         kind = dag.kind
@@ -406,14 +475,14 @@ class _Factoring:
         quotients = self._quotients
         extracted = self.extracted
         looked = self.looked[-1]
-        best: tuple[int, Signed] | None = None
+        best: tuple[int, Signed, tuple] | None = None
         for f in candidates:
             inside = holders[f]
             if f[1] > 0 and kind[f[0]] == "mul":
                 own = position.get(f[0])
                 if own is not None:           # the term that is f itself
                     inside = sorted(inside + [own])
-            key = (f, tuple([terms[i] for i in inside])) if big else None
+            key = (f, depth, tuple([terms[i] for i in inside])) if big else None
             got = extracted.get(key) if big else None
             if got is None:
                 inner = []
@@ -423,13 +492,14 @@ class _Factoring:
                     if q is None:
                         q = self.quotient(t, f)
                     inner.append((q[0], s * q[1]))
-                inner_sum, seen = self._sum(dag.add(inner))
+                raw = dag.add(inner)
+                inner_sum, seen = self._sum(raw, depth)
                 looked.update(seen)
                 prod = dag.times(f, inner_sum)
                 if big:
-                    extracted[key] = prod, seen
+                    extracted[key] = prod, seen, raw
             else:
-                prod, seen = got
+                prod, seen, raw = got
                 looked.update(seen)
             rest = [terms[i] for i in range(len(terms)) if i not in inside] \
                 if len(inside) < 3 else [terms[i] for i in _others(len(terms), inside)]
@@ -444,10 +514,11 @@ class _Factoring:
                 cost = self.tree_cost([new])
             gain = base - cost
             if gain >= 0 and (best is None or gain > best[0]):
-                best = (gain, new)
+                best = (gain, new, (f, raw, rest))
         return best
 
-    def _best_pair(self, a: int) -> tuple[int, Signed] | None:
+    def _best_pair(self, a: int, depth: int | None = None
+                   ) -> tuple[int, Signed, tuple] | None:
         """:meth:`_best_terms` of a sum of two terms: every candidate is a factor of both,
         the new sum is the product alone."""
         dag = self.dag
@@ -461,7 +532,7 @@ class _Factoring:
         base = self.tree_cost([(a, 1)])
         quotients = self._quotients
         kind = dag.kind
-        best: tuple[int, Signed] | None = None
+        best: tuple[int, Signed, tuple] | None = None
         for f in candidates:
             q1 = quotients.get((t1, f))
             if q1 is None:
@@ -469,13 +540,13 @@ class _Factoring:
             q2 = quotients.get((t2, f))
             if q2 is None:
                 q2 = self.quotient(t2, f)
-            inner_sum = self.sum(dag.add([(q1[0], s1 * q1[1]), (q2[0], s2 * q2[1])]))
-            new = dag.times(f, inner_sum)
+            raw = dag.add([(q1[0], s1 * q1[1]), (q2[0], s2 * q2[1])])
+            new = dag.times(f, self.sum(raw, depth))
             if kind[new[0]] in ("num", "neg"):
                 new = dag.add([new])
             gain = base - self.tree_cost([new])
             if gain >= 0 and (best is None or gain > best[0]):
-                best = (gain, new)
+                best = (gain, new, (f, raw, None))
         return best
 
     def _trees(self, a: int) -> tuple[list[list[int]], dict[int, int], int]:
