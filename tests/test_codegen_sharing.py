@@ -432,8 +432,9 @@ def _shape(dag: Dag, sn, memo=None):
 
 def _plain_one_level(f: sharing._Factoring, sn):
     """One-level-deep factoring without the search's shortcuts: every candidate costed with
-    its inner sum as it stands (the whole new sum's tree walked), the winner's inner sum
-    then factored the same way, and the new sum looked at again while that gains."""
+    its inner sum as it stands (the whole new sum's tree walked) plus half an operation per
+    term of that sum, the winner's inner sum then factored the same way, and the new sum
+    looked at again while that gains."""
     dag = f.dag
     n, s = sn
     if dag.kind[n] != "add":
@@ -457,13 +458,14 @@ def _plain_one_level(f: sharing._Factoring, sn):
             rest = [terms[i] for i in range(len(terms)) if i not in inside]
             new = dag.add([dag.times(g, raw)] + rest)
             gain = base - f.tree_cost([new])
-            if gain >= 0 and (best is None or gain > best[0]):
-                best = (gain, g, raw, rest)
+            # the inner sum's terms count half an operation each, equals by gain
+            if gain >= 0 and (best is None or (2 * gain + len(inside), gain) > best[4]):
+                best = (gain, g, raw, rest, (2 * gain + len(inside), gain))
     finally:
         f.looked.pop()
     if best is None:
         return sn
-    gain, g, raw, rest = best
+    gain, g, raw, rest, _ = best
     new = dag.add([dag.times(g, _plain_one_level(f, raw))] + rest)
     if gain > 0:
         new = _plain_one_level(f, new)

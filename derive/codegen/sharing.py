@@ -253,8 +253,9 @@ class _Factoring:
     recursively, and that grows faster than the sum: a top sum (one the pass meets, not an
     inner sum) gets :data:`EXACT_WORK` times its terms of work (terms of the sums it
     factors, memo answers free). Beyond that, or from :data:`LIMITED_FROM` terms on, it is
-    factored *one level deep*: each candidate is costed with its inner sum as it stands,
-    the winner's inner sum is then factored the same way. Answers are kept by mode."""
+    factored *one level deep*: each candidate is costed with its inner sum as it stands
+    (whose terms count half an operation each that they may still save), the winner's inner
+    sum is then factored the same way. Answers are kept by mode."""
 
     def __init__(self, dag: Dag, roots: Sequence[Signed]) -> None:
         self.dag = dag
@@ -476,6 +477,7 @@ class _Factoring:
         extracted = self.extracted
         looked = self.looked[-1]
         best: tuple[int, Signed, tuple] | None = None
+        top = (0, 0)
         for f in candidates:
             inside = holders[f]
             if f[1] > 0 and kind[f[0]] == "mul":
@@ -513,8 +515,13 @@ class _Factoring:
                 new = dag.add([prod] + rest)
                 cost = self.tree_cost([new])
             gain = base - cost
-            if gain >= 0 and (best is None or gain > best[0]):
-                best = (gain, new, (f, raw, rest))
+            if gain < 0:
+                continue
+            # one level deep, an inner sum as it stands is not yet factored: each of its
+            # terms is counted half an operation it may still save, equals by gain
+            score = (gain, 0) if depth != 0 else (2 * gain + len(inside), gain)
+            if best is None or score > top:
+                best, top = (gain, new, (f, raw, rest)), score
         return best
 
     def _best_pair(self, a: int, depth: int | None = None
