@@ -92,6 +92,25 @@ def test_command_line_parser_imports_no_heavy_library():
     assert res.stdout.strip() == "[]"
 
 
+def test_a_dh_specs_singularities_import_no_urdf_module():
+    # the URDF reader and its recognition (numpy, sympy constants, XML) are imported for
+    # URDF input only; a URDF spec's output still carries what recognition did
+    code = ("import sys; from derive.cli.main import main; main(sys.argv[1:]); "
+            "print(sorted(m for m in sys.modules if m.startswith(('derive.spec.urdf', "
+            "'derive.spec.snap', 'derive.spec.xmltree'))), file=sys.stderr)")
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"}
+    res = subprocess.run([sys.executable, "-c", code, "singularities", "--format", "json",
+                          str(ROOT / "robots" / "planar2r.yaml")],
+                         capture_output=True, text=True, cwd=ROOT, env=env)
+    assert res.returncode == 0 and res.stderr.strip().splitlines()[-1] == "[]", res.stderr
+    assert "snapped" not in json.loads(res.stdout)
+    res = subprocess.run([sys.executable, "-c", code, "singularities", "--format", "json",
+                          str(ROOT / "robots" / "ur5.urdf")],
+                         capture_output=True, text=True, cwd=ROOT, env=env)
+    assert res.returncode == 0, res.stderr
+    assert "snapped" in json.loads(res.stdout)
+
+
 def test_help_lists_every_command():
     res = subprocess.run([sys.executable, "-m", "derive", "--help"], capture_output=True,
                          text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})

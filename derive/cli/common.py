@@ -56,7 +56,7 @@ def add_recognition(p: argparse.ArgumentParser) -> None:
 
 def recognition(args: argparse.Namespace):
     """The ``snap`` argument of load_spec from --snap / --exact-input."""
-    from derive.spec.snap import SPEC_SNAP
+    from derive.spec.tolerance import SPEC_SNAP
     if getattr(args, "exact_input", False):
         return None
     snap = getattr(args, "snap", None)

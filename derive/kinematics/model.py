@@ -5,7 +5,7 @@ from derive import budget
 from derive.errors import SpecError
 from derive.kinematics.serial import SerialModel
 from derive.spec.load import load_spec
-from derive.spec.snap import SPEC_SNAP
+from derive.spec.tolerance import SPEC_SNAP
 
 
 def load_serial_model(path: str, *, numeric: bool = False, base_link: str | None = None,

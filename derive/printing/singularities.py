@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import re
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -14,7 +15,26 @@ from derive.kinematics.serial import SerialModel
 from derive.printing import notation, render
 from derive.printing.factors import plain, product_text, sum_text, text
 from derive.spec.expr import parse_expression
-from derive.spec.urdf import recognition_json, recognition_lines
+
+URDF_MODULE = "derive.spec.urdf"
+
+
+def recognition_lines(spec) -> list[str]:
+    """:func:`derive.spec.urdf.recognition_lines`; the module (a fifth of what this command
+    imports of derive) is imported only once a spec could be a URDF chain: a chain is read
+    from a URDF by that module, so without it none exists."""
+    if URDF_MODULE not in sys.modules:
+        return []
+    from derive.spec.urdf import recognition_lines as lines
+    return lines(spec)
+
+
+def recognition_json(spec) -> dict:
+    """:func:`derive.spec.urdf.recognition_json`, imported as :func:`recognition_lines`."""
+    if URDF_MODULE not in sys.modules:
+        return {}
+    from derive.spec.urdf import recognition_json as json_of
+    return json_of(spec)
 
 
 def parse_configuration(text: str, model: SerialModel) -> np.ndarray:

@@ -8,7 +8,7 @@ from __future__ import annotations
 from derive import budget
 from derive.errors import SpecError
 from derive.spec.serial import load_serial
-from derive.spec.snap import SPEC_SNAP
+from derive.spec.tolerance import SPEC_SNAP
 from derive.spec.yamlnodes import read_doc
 
 # what makes a path a URDF file; the URDF and closed-chain loaders are imported only for

@@ -35,7 +35,6 @@ import sympy as sp
 if TYPE_CHECKING:
     from derive.spec.tolerance import Tolerance
 
-SPEC_SNAP = "spec"       # load_spec's snap: as the spec says (else the default tolerances)
 MAX_AXIS_INTEGER = 12    # largest integer component of a recognised axis direction
 _STEP = sp.pi / 12
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+SPEC_SNAP = "spec"       # load_spec's snap: as the spec says (else the default tolerances)
 DEFAULT_ANGLE = 5e-5     # rad; also the tolerance on unit-axis components
 DEFAULT_LENGTH = 1e-6    # m
 

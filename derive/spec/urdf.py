@@ -34,9 +34,9 @@ from derive.kinematics.chain import Motion, Vec, axis_motions, is_zero, origin_m
 from derive.spec.expr import check_number_text
 from derive.spec.inputfile import file_problem
 from derive.spec.serial import C_KEYWORDS, MAX_JOINTS, Pose, joint_symbols, load_name
-from derive.spec.snap import (SPEC_SNAP, Deviation, Snap, exact_angle, exact_axis, exact_length,
+from derive.spec.snap import (Deviation, Snap, exact_angle, exact_axis, exact_length,
                               frame_deviation, numeric_joint, summary)
-from derive.spec.tolerance import Tolerance, parse_tolerance
+from derive.spec.tolerance import SPEC_SNAP, Tolerance, parse_tolerance
 from derive.spec.xmltree import Element, read_xml
 from derive.spec.yamlnodes import Doc
 
