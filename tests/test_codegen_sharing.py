@@ -353,7 +353,9 @@ def test_a_wrapped_root_is_answered_as_the_plain_passes_answer_it(seed, monkeypa
         out = []
         changed = False
         for first in ([x], wrapped) if seed % 4 < 2 else (wrapped, [x]):
-            for strategy in sharing.STRATEGIES:
+            # every pass, both tie orders, shared reciprocals and multiplied out
+            for strategy in ("factor-first", "pairs-first+newest", "expanded+reciprocals",
+                             "expanded-pairs-first+newest"):
                 out.append(sharing.optimise(dag, first, strategy))
                 changed = changed or (first is wrapped and out[-1] != wrapped)
         got.append((out, dag.kind, dag.data))
