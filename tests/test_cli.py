@@ -191,6 +191,22 @@ def test_the_command_process_imports_sympys_tensor_module_only_when_used():
     assert res.returncode == 0 and res.stdout == "ok\n", res.stderr
 
 
+def test_the_command_process_runs_blas_on_its_own_thread():
+    # numpy's OpenBLAS would start a spinning thread per further core: run() gives it one
+    # (the process has no other thread), unless the environment has chosen
+    code = ("import atexit, sys\nfrom derive.cli import main as m\n"
+            "atexit.register(lambda: print('threads', open('/proc/self/status').read()"
+            ".split('Threads:')[1].split()[0], 'numpy' in sys.modules, file=sys.stderr))\n"
+            "sys.argv = ['derive'] + sys.argv[1:]\nm.run()\n")
+    spec = str(ROOT / "robots" / "planar2r.yaml")
+    for env, threads in (({}, "1"), ({"OPENBLAS_NUM_THREADS": "2"}, "2")):
+        res = subprocess.run([sys.executable, "-c", code, "singularities", spec],
+                             capture_output=True, text=True, cwd=ROOT,
+                             env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin", **env})
+        assert res.returncode == 0, res.stderr
+        assert res.stderr.split()[-3:] == ["threads", threads, "True"], res.stderr
+
+
 def test_the_normal_exit_when_a_profiler_is_attached_still_freezes_the_heap():
     # with a profiler attached run() takes Python's normal exit (the profiler writes its
     # results then), after freezing what the command made (no collection over it at exit)

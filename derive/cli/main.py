@@ -98,7 +98,24 @@ def run() -> None:
     goes on (a test, a script running several commands)."""
     _collect_rarely()
     defer_sympy_tensor()
+    one_blas_thread()
     _exit(main())
+
+
+# numpy's OpenBLAS, as the command's process runs it (see one_blas_thread)
+BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1"}
+
+
+def one_blas_thread() -> None:
+    """Let numpy's OpenBLAS run on the command's own thread (unless the environment already
+    says how many threads it gets): loaded with numpy, it starts a thread for each further
+    core, and each spins between the calls it is given. Every matrix derive hands it is
+    far too small for OpenBLAS to split it over threads (a 6 x 7 Jacobian, a stack of
+    them), so the only work those threads did was spinning: 16% of a ``derive
+    singularities``'s CPU time on two cores. Set before numpy is imported (building the
+    parser imports none), so it applies from its first call."""
+    for name, value in BLAS_THREADS.items():
+        os.environ.setdefault(name, value)
 
 
 # what sympy's sum constructor imports on its first call, only to test for tensor terms
