@@ -397,15 +397,18 @@ def _plan_at(setup: Setup, columns: tuple[int, ...], point: tuple[Point, int]) -
     coarse = blocks.split(pattern)
     if coarse is None:
         return None
-    numeric = {f: [N[:, list(columns)] for N in setup.numeric(fpos, point[1])]
-               for f, fpos in setup.frames}
+    # the rows at the samples, frame by frame: (frames, samples, rows, columns)
+    numeric = np.array([setup.numeric(fpos, point[1]) for _, fpos in setup.frames]
+                       )[:, :, :, list(columns)]
     total, parts = 0, []
     for rows_b, cols_b in coarse.blocks:
-        ref_frame = setup.frames[0][0]
-        ref = [np.linalg.det(N[np.ix_(rows_b, cols_b)]) for N in numeric[ref_frame]]
+        # the block's determinant in every frame at every sample, one call (each matrix's
+        # determinant is the number np.linalg.det gives it alone); the first frame's is
+        # the reference
+        dets = np.linalg.det(numeric[:, :, list(rows_b)][:, :, :, list(cols_b)])
+        ref = dets[0]
         best = None
-        for f, _ in setup.frames:
-            vals = [np.linalg.det(N[np.ix_(rows_b, cols_b)]) for N in numeric[f]]
+        for (f, _), vals in zip(setup.frames, dets):
             if not np.allclose(vals, ref, rtol=1e-8, atol=1e-12 * max(1.0, np.abs(ref).max())):
                 continue
             T, P = setup.terms(f, point[0])
