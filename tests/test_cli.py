@@ -92,6 +92,25 @@ def test_command_line_parser_imports_no_heavy_library():
     assert res.stdout.strip() == "[]"
 
 
+def test_a_dh_specs_singularities_import_no_urdf_module():
+    # the URDF reader and its recognition (numpy, sympy constants, XML) are imported for
+    # URDF input only; a URDF spec's output still carries what recognition did
+    code = ("import sys; from derive.cli.main import main; main(sys.argv[1:]); "
+            "print(sorted(m for m in sys.modules if m.startswith(('derive.spec.urdf', "
+            "'derive.spec.snap', 'derive.spec.xmltree'))), file=sys.stderr)")
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"}
+    res = subprocess.run([sys.executable, "-c", code, "singularities", "--format", "json",
+                          str(ROOT / "robots" / "planar2r.yaml")],
+                         capture_output=True, text=True, cwd=ROOT, env=env)
+    assert res.returncode == 0 and res.stderr.strip().splitlines()[-1] == "[]", res.stderr
+    assert "snapped" not in json.loads(res.stdout)
+    res = subprocess.run([sys.executable, "-c", code, "singularities", "--format", "json",
+                          str(ROOT / "robots" / "ur5.urdf")],
+                         capture_output=True, text=True, cwd=ROOT, env=env)
+    assert res.returncode == 0, res.stderr
+    assert "snapped" in json.loads(res.stdout)
+
+
 def test_help_lists_every_command():
     res = subprocess.run([sys.executable, "-m", "derive", "--help"], capture_output=True,
                          text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
@@ -170,6 +189,22 @@ def test_the_command_process_imports_sympys_tensor_module_only_when_used():
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, env=env)
     assert res.returncode == 0 and res.stdout == "ok\n", res.stderr
+
+
+def test_the_command_process_runs_blas_on_its_own_thread():
+    # numpy's OpenBLAS would start a spinning thread per further core: run() gives it one
+    # (the process has no other thread), unless the environment has chosen
+    code = ("import atexit, sys\nfrom derive.cli import main as m\n"
+            "atexit.register(lambda: print('threads', open('/proc/self/status').read()"
+            ".split('Threads:')[1].split()[0], 'numpy' in sys.modules, file=sys.stderr))\n"
+            "sys.argv = ['derive'] + sys.argv[1:]\nm.run()\n")
+    spec = str(ROOT / "robots" / "planar2r.yaml")
+    for env, threads in (({}, "1"), ({"OPENBLAS_NUM_THREADS": "2"}, "2")):
+        res = subprocess.run([sys.executable, "-c", code, "singularities", spec],
+                             capture_output=True, text=True, cwd=ROOT,
+                             env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin", **env})
+        assert res.returncode == 0, res.stderr
+        assert res.stderr.split()[-3:] == ["threads", threads, "True"], res.stderr
 
 
 def test_the_normal_exit_when_a_profiler_is_attached_still_freezes_the_heap():
