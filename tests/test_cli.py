@@ -4,6 +4,7 @@ from __future__ import annotations
 import ast
 import gc
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -92,25 +93,6 @@ def test_command_line_parser_imports_no_heavy_library():
     assert res.stdout.strip() == "[]"
 
 
-def test_a_dh_specs_singularities_import_no_urdf_module():
-    # the URDF reader and its recognition (numpy, sympy constants, XML) are imported for
-    # URDF input only; a URDF spec's output still carries what recognition did
-    code = ("import sys; from derive.cli.main import main; main(sys.argv[1:]); "
-            "print(sorted(m for m in sys.modules if m.startswith(('derive.spec.urdf', "
-            "'derive.spec.snap', 'derive.spec.xmltree'))), file=sys.stderr)")
-    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"}
-    res = subprocess.run([sys.executable, "-c", code, "singularities", "--format", "json",
-                          str(ROOT / "robots" / "planar2r.yaml")],
-                         capture_output=True, text=True, cwd=ROOT, env=env)
-    assert res.returncode == 0 and res.stderr.strip().splitlines()[-1] == "[]", res.stderr
-    assert "snapped" not in json.loads(res.stdout)
-    res = subprocess.run([sys.executable, "-c", code, "singularities", "--format", "json",
-                          str(ROOT / "robots" / "ur5.urdf")],
-                         capture_output=True, text=True, cwd=ROOT, env=env)
-    assert res.returncode == 0, res.stderr
-    assert "snapped" in json.loads(res.stdout)
-
-
 def test_help_lists_every_command():
     res = subprocess.run([sys.executable, "-m", "derive", "--help"], capture_output=True,
                          text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
@@ -150,20 +132,40 @@ def test_the_command_process_tunes_the_collector_and_exits_without_teardown(caps
     assert gc.get_threshold() == mine
 
 
-def test_the_command_process_imports_sympys_tensor_module_only_when_used():
+def test_the_command_process_imports_and_threads_only_what_it_uses():
     # run() stands in for sympy.tensor.tensor (imported by every sum's constructor, with
-    # sympy.combinatorics, only to test for tensor terms) until something else needs it
-    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"}
-    code = ("import atexit, sys\nfrom derive.cli import main as m\n"
-            "atexit.register(lambda: print(sorted(k for k in sys.modules if k.startswith("
-            "('sympy.combinatorics', 'sympy.tensor.tensor'))), file=sys.stderr))\n"
+    # sympy.combinatorics, only to test for tensor terms) and gives numpy's OpenBLAS one
+    # thread (it would start a spinning one per further core); a DH spec imports no URDF
+    # module (the reader, its recognition, XML)
+    code = ("import atexit, json, sys\nfrom derive.cli import main as m\n"
+            "atexit.register(lambda: print(json.dumps([sorted(k for k in sys.modules "
+            "if k.startswith(('sympy.combinatorics', 'sympy.tensor.tensor', "
+            "'derive.spec.urdf', 'derive.spec.snap', 'derive.spec.xmltree'))), "
+            "open('/proc/self/status').read().split('Threads:')[1].split()[0], "
+            "'numpy' in sys.modules]), file=sys.stderr))\n"
             "sys.argv = ['derive'] + sys.argv[1:]\nm.run()\n")
-    spec = str(ROOT / "robots" / "planar2r.yaml")
-    res = subprocess.run([sys.executable, "-c", code, "singularities", spec], capture_output=True,
-                         text=True, cwd=ROOT, env=env)
+    res = subprocess.run([sys.executable, "-c", code, "singularities", "--format", "json",
+                          str(ROOT / "robots" / "planar2r.yaml")], capture_output=True,
+                         text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
     assert res.returncode == 0, res.stderr
-    assert "cos" in res.stdout or "sin" in res.stdout
-    assert ast.literal_eval(res.stderr.strip().splitlines()[-1]) == ["sympy.tensor.tensor"]
+    assert json.loads(res.stderr.strip().splitlines()[-1]) == [["sympy.tensor.tensor"], "1",
+                                                               True]
+    assert "determinant" in json.loads(res.stdout) and "snapped" not in res.stdout
+
+
+def test_an_environments_blas_threads_stand(monkeypatch):
+    from derive.cli.main import BLAS_THREADS, one_blas_thread
+    for name in BLAS_THREADS:
+        monkeypatch.delenv(name, raising=False)
+    one_blas_thread()
+    assert all(os.environ[name] == "1" for name in BLAS_THREADS)
+    for name in BLAS_THREADS:
+        monkeypatch.setenv(name, "2")
+    one_blas_thread()
+    assert all(os.environ[name] == "2" for name in BLAS_THREADS)
+
+
+def test_sympys_tensor_module_is_imported_past_the_stand_in_on_first_other_use():
     # sums build as before; then the first other use imports the real module everywhere
     code = textwrap.dedent("""\
         import sys
@@ -187,24 +189,13 @@ def test_the_command_process_imports_sympys_tensor_module_only_when_used():
         print("ok")
         """)
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         cwd=ROOT, env=env)
+                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin"})
     assert res.returncode == 0 and res.stdout == "ok\n", res.stderr
 
 
-def test_the_command_process_runs_blas_on_its_own_thread():
-    # numpy's OpenBLAS would start a spinning thread per further core: run() gives it one
-    # (the process has no other thread), unless the environment has chosen
-    code = ("import atexit, sys\nfrom derive.cli import main as m\n"
-            "atexit.register(lambda: print('threads', open('/proc/self/status').read()"
-            ".split('Threads:')[1].split()[0], 'numpy' in sys.modules, file=sys.stderr))\n"
-            "sys.argv = ['derive'] + sys.argv[1:]\nm.run()\n")
-    spec = str(ROOT / "robots" / "planar2r.yaml")
-    for env, threads in (({}, "1"), ({"OPENBLAS_NUM_THREADS": "2"}, "2")):
-        res = subprocess.run([sys.executable, "-c", code, "singularities", spec],
-                             capture_output=True, text=True, cwd=ROOT,
-                             env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin", **env})
-        assert res.returncode == 0, res.stderr
-        assert res.stderr.split()[-3:] == ["threads", threads, "True"], res.stderr
+def test_a_urdf_chains_singularities_still_say_what_recognition_did(capsys):
+    assert main(["singularities", "--format", "json", str(ROOT / "robots" / "ur5.urdf")]) == 0
+    assert "snapped" in json.loads(capsys.readouterr().out)
 
 
 def test_the_normal_exit_when_a_profiler_is_attached_still_freezes_the_heap():
