@@ -27,6 +27,7 @@ _stages: list[str] = []
 _failed: list[str] = []   # the innermost stage an exception left, until the next command
 _armed = False
 _limit = 0.0
+_raised: list[BudgetExceeded] = []   # the first budget error the timer raised, while armed
 # (file, line, field) of the input the running work is about; set by the spec loader
 _subject: list[tuple[str | None, int | None, str | None]] = []
 
@@ -89,9 +90,12 @@ def work_error(message: str, cls: type[SpecError] = SpecError) -> SpecError:
 
 def _expired(signum: int, frame: object) -> None:
     if _armed:
-        raise work_error(f"{current_stage()}: stopped after {_limit:g} s of CPU time, the "
-                         "budget for symbolic work (derive --budget SECONDS); the spec is too "
-                         "large or too irregular to derive within it", BudgetExceeded)
+        error = work_error(f"{current_stage()}: stopped after {_limit:g} s of CPU time, the "
+                           "budget for symbolic work (derive --budget SECONDS); the spec is "
+                           "too large or too irregular to derive within it", BudgetExceeded)
+        if not _raised:
+            _raised.append(error)
+        raise error
 
 
 def _budget_cause(exc: BaseException) -> BudgetExceeded | None:
@@ -121,6 +125,7 @@ def limited(seconds: float | None) -> Iterator[None]:
         return
     previous = signal.signal(signal.SIGPROF, _expired)
     _limit = float(seconds)
+    _raised.clear()
     _armed = True
     signal.setitimer(signal.ITIMER_PROF, _limit, _RETRY_SECONDS)
     try:
@@ -129,13 +134,16 @@ def limited(seconds: float | None) -> Iterator[None]:
         raise
     except Exception as exc:
         # library code that wraps what it catches (numpy's polynomial arithmetic turns any
-        # exception into "ValueError: Coefficient arrays have no common type") would turn
-        # the budget's one line into a traceback: the spent budget is the error
-        spent = _budget_cause(exc)
+        # exception into "ValueError: Coefficient arrays have no common type") or swallows
+        # it (numpy's Polynomial.__add__ answers NotImplemented, and Python then raises a
+        # TypeError with no trace of the budget) would turn the budget's one line into a
+        # traceback: once the budget has been spent, whatever comes out is that error
+        spent = _budget_cause(exc) or (_raised[0] if _raised else None)
         if spent is None:
             raise
         raise spent from None
     finally:
+        _raised.clear()
         _armed = False
         signal.setitimer(signal.ITIMER_PROF, 0)
         signal.signal(signal.SIGPROF, previous)

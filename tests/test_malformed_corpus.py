@@ -164,6 +164,9 @@ def test_a_budget_error_in_a_urdf_names_the_chain_at_its_first_joint(capsys):
     urdf = pathlib.Path(__file__).resolve().parent / "data" / "integer_axes.urdf"
     line = next(i for i, t in enumerate(urdf.read_text().splitlines(), 1)
                 if "<joint" in t and 'type="fixed"' not in t)
+    # the URDF reader is imported when the first URDF is read: in a process that has read
+    # none yet, importing it would spend most of a 0.05 s budget before the chain is known
+    from derive.spec import urdf as _reader  # noqa: F401
     rc = main(["--budget", "0.05", "singularities", str(urdf)])
     err = _one_error(capsys)
     assert rc == 2 and err.startswith(f"derive: error: {urdf}:{line}: chain "), err
@@ -189,6 +192,29 @@ def test_a_budget_error_that_library_code_wraps_is_still_the_budget_error():
     with pytest.raises(ValueError, match="not the budget"):   # other errors pass unchanged
         with budget.limited(5):
             raise ValueError("not the budget")
+
+
+def test_a_budget_error_that_library_code_swallows_is_still_the_budget_error():
+    """numpy's ``Polynomial.__add__`` catches any exception and answers NotImplemented, so
+    Python raises "TypeError: unsupported operand type(s) for +" with no trace of the budget
+    (a CI run of the URDF case above, when the signal landed there). Once the budget is
+    spent, what comes out is the budget error; a command within its budget keeps its own."""
+    from derive import budget
+
+    def swallowing_library() -> object:
+        try:
+            while True:
+                pass
+        except Exception:
+            return NotImplemented
+
+    with pytest.raises(budget.BudgetExceeded, match="stopped after 0.05 s"):
+        with budget.limited(0.05):
+            if swallowing_library() is NotImplemented:
+                raise TypeError("unsupported operand type(s) for +")
+    with pytest.raises(TypeError, match="within the budget"):
+        with budget.limited(5):
+            raise TypeError("within the budget")
 
 
 def test_a_budget_error_before_the_chain_is_known_says_there_is_no_line(tmp_path, capsys):
