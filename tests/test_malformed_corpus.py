@@ -8,6 +8,7 @@ they fail (closed chains that do not assemble, a 100k-link URDF) are marked slow
 from __future__ import annotations
 
 import collections
+import importlib
 import os
 import pathlib
 import subprocess
@@ -166,7 +167,7 @@ def test_a_budget_error_in_a_urdf_names_the_chain_at_its_first_joint(capsys):
                 if "<joint" in t and 'type="fixed"' not in t)
     # the URDF reader is imported when the first URDF is read: in a process that has read
     # none yet, importing it would spend most of a 0.05 s budget before the chain is known
-    from derive.spec import urdf as _reader  # noqa: F401
+    importlib.import_module("derive.spec.urdf")
     rc = main(["--budget", "0.05", "singularities", str(urdf)])
     err = _one_error(capsys)
     assert rc == 2 and err.startswith(f"derive: error: {urdf}:{line}: chain "), err
