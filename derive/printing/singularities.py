@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import re
-import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -16,14 +15,10 @@ from derive.printing import notation, render
 from derive.printing.factors import plain, product_text, sum_text, text
 from derive.spec.expr import parse_expression
 
-URDF_MODULE = "derive.spec.urdf"
-
-
 def recognition_lines(spec) -> list[str]:
-    """:func:`derive.spec.urdf.recognition_lines`; the module (a fifth of what this command
-    imports of derive) is imported only once a spec could be a URDF chain: a chain is read
-    from a URDF by that module, so without it none exists."""
-    if URDF_MODULE not in sys.modules:
+    """:func:`derive.spec.urdf.recognition_lines`, whose module (a fifth of what this command
+    imports of derive) is imported only for a URDF chain: a DH table has no recognition."""
+    if getattr(spec, "convention", None) != "urdf":
         return []
     from derive.spec.urdf import recognition_lines as lines
     return lines(spec)
@@ -31,7 +26,7 @@ def recognition_lines(spec) -> list[str]:
 
 def recognition_json(spec) -> dict:
     """:func:`derive.spec.urdf.recognition_json`, imported as :func:`recognition_lines`."""
-    if URDF_MODULE not in sys.modules:
+    if getattr(spec, "convention", None) != "urdf":
         return {}
     from derive.spec.urdf import recognition_json as json_of
     return json_of(spec)
