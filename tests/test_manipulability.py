@@ -231,7 +231,7 @@ def test_expands_nonzero_is_the_expansion_test():
     after expanding."""
     from conftest import robot_specs
 
-    from derive.analysis.manipulability import expands_nonzero
+    from derive.kinematics.numeric import expands_nonzero
     from derive.kinematics.serial import SerialModel
     from derive.spec.load import load_spec
     for path in robot_specs("serial")[:6]:

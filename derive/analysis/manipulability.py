@@ -26,7 +26,7 @@ from typing import Literal
 import numpy as np
 import sympy as sp
 
-from derive.kinematics.numeric import evaluator
+from derive.kinematics.numeric import evaluator, expands_nonzero
 from derive.kinematics.serial import ROWS, Frame, SerialModel
 from derive.simplify.trig import TrigRing
 
@@ -38,31 +38,6 @@ PART_ROWS: dict[str, tuple[int, int, int]] = {"linear": (0, 1, 2), "angular": (3
 def part_rows(J: sp.Matrix, part: Part) -> list[int]:
     """Rows of ``part`` that are not identically zero (some entry's expansion is not 0)."""
     return [r for r in PART_ROWS[part] if any(expands_nonzero(e) for e in J.row(r))]
-
-
-PROBE = (0.5, -0.75, 1.25, -0.3, 0.9, -1.1, 0.2)   # fixed values, symbol k (by name): k % 7
-
-
-def expands_nonzero(e: sp.Expr) -> bool:
-    """``sp.expand(e) != 0``. An expansion keeps the value, so an entry whose value at fixed
-    values of its symbols (:data:`PROBE`, 30 digits) is clearly not 0 is answered without
-    expanding it (a long Jacobian entry of a 7-joint arm expands for a good while); near 0
-    the expansion decides."""
-    if e is sp.S.Zero:
-        return False
-    import mpmath
-
-    from derive.kinematics.numeric import Program
-    symbols = sorted(e.free_symbols, key=lambda x: x.name)
-    try:
-        with mpmath.workdps(30):
-            v = Program([e], symbols).run([mpmath.mpf(PROBE[k % len(PROBE)])
-                                           for k in range(len(symbols))], precision="mpmath")[0]
-            if abs(v) > mpmath.mpf(10) ** -12:
-                return True
-    except (ValueError, TypeError, ZeroDivisionError, ArithmeticError):
-        pass
-    return sp.expand(e) != 0
 
 
 def part_jacobian(model: SerialModel, part: Part, frame: Frame = "base"

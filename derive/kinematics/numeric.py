@@ -273,6 +273,28 @@ class Reuse:
         return [reg[k] for k in outputs]
 
 
+PROBE = (0.5, -0.75, 1.25, -0.3, 0.9, -1.1, 0.2)   # fixed values, symbol k (by name): k % 7
+
+
+def expands_nonzero(e: sp.Expr) -> bool:
+    """``sp.expand(e) != 0``. An expansion keeps the value, so an entry whose value at fixed
+    values of its symbols (:data:`PROBE`, 30 digits) is clearly not 0 is answered without
+    expanding it (a long Jacobian entry, or a sum of squared entries of R, of a 7-joint arm
+    expands for a good while); near 0 the expansion decides."""
+    if e is sp.S.Zero:
+        return False
+    symbols = sorted(e.free_symbols, key=lambda x: x.name)
+    try:
+        with mpmath.workdps(30):
+            v = Program([e], symbols).run([mpmath.mpf(PROBE[k % len(PROBE)])
+                                           for k in range(len(symbols))], precision="mpmath")[0]
+            if abs(v) > mpmath.mpf(10) ** -12:
+                return True
+    except (ValueError, TypeError, ZeroDivisionError, ArithmeticError):
+        pass
+    return sp.expand(e) != 0
+
+
 def evaluator(exprs: sp.Matrix | sp.Expr, args: Sequence[sp.Symbol],
               values: Mapping[sp.Symbol, sp.Expr] | None = None) -> Callable[..., np.ndarray]:
     """f(*arg_values) -> ndarray of the matrix's shape (plus the arguments' broadcast shape),

@@ -19,6 +19,7 @@ import sympy as sp
 from derive.codegen.status import rank_tolerance
 from derive.codegen.unit import Array, ExprFunction
 from derive.kinematics.chain import root
+from derive.kinematics.numeric import expands_nonzero
 from derive.kinematics.serial import SerialModel, guard_squared, matmul, vcross
 from derive.simplify.trig import normal_sizes, ring_normal
 
@@ -54,34 +55,10 @@ def qd_array(model: SerialModel) -> Array:
 
 
 def singular_everywhere(model: SerialModel, angles: str) -> bool:
-    """ZYZ angles of a planar arm have sin(beta) = 0 at every configuration.
-
-    The test is ``expand(sin(beta)^2) == 0``. An expansion keeps the value, so where the
-    square is clearly nonzero at a fixed configuration (every arm that is not planar) the
-    answer is False without expanding a long sum of squared entries of R."""
-    value = guard_squared(model.fk[:3, :3], angles)
-    if value == 0:
-        return True
-    if _clearly_nonzero(model, value):
-        return False
-    return sp.expand(value) == 0
-
-
-PROBE = (0.5, -0.75, 1.25, -0.3, 0.9, -1.1, 0.2)     # a fixed configuration, joint k: PROBE[k % 7]
-
-
-def _clearly_nonzero(model: SerialModel, value: sp.Expr) -> bool:
-    """``value`` evaluates (geometry at its defaults) to at least 1e-9 at :data:`PROBE`: it
-    is not zero as a function, so no expansion of it is 0. False means "not known"."""
-    from derive.kinematics.numeric import Program
-    expr = sp.sympify(value).xreplace(dict(model.spec.parameter_values()))
-    if expr.free_symbols - set(model.q):
-        return False
-    try:
-        got = Program([expr], model.q).run([PROBE[k % len(PROBE)] for k in range(model.n)])[0]
-        return bool(abs(complex(got)) >= 1e-9)
-    except (ValueError, TypeError, ZeroDivisionError, OverflowError):
-        return False
+    """ZYZ angles of a planar arm have sin(beta) = 0 at every configuration: the expansion
+    of sin(beta)^2 is 0 (decided numerically first where it is clearly not,
+    :func:`~derive.kinematics.numeric.expands_nonzero`)."""
+    return not expands_nonzero(guard_squared(model.fk[:3, :3], angles))
 
 
 def _cosines_as_sines(expr: sp.Expr) -> sp.Expr:
