@@ -10,7 +10,7 @@ import sympy as sp
 
 from derive.codegen.options import Options
 from derive.codegen.printers import CPrinter, PythonPrinter, double_literal, float_literal
-from derive.codegen.straightline import fold_numbers, lower
+from derive.codegen.straightline import fold_numbers, lower, replaced
 from derive.codegen.unit import Array, ExprFunction
 from derive.errors import CodegenError
 
@@ -140,6 +140,113 @@ def test_fold_numbers_makes_equal_copies_one_object():
     assert fold_numbers(q1 + q2 * q3 + sp.sqrt(2), memo) == q1 + q2 * q3 + sp.Float(
         sp.sqrt(2).evalf(30), 30)
     assert fold_numbers(sp.sqrt(distinct(kept)), memo).base is kept
+
+
+def _random_trig_expr(rng, atoms, symbols, depth=3):
+    """A sum or product of random terms over sines, cosines, symbols and numbers."""
+    if depth == 0 or rng.random() < 0.2:
+        pick = rng.integers(4)
+        if pick == 0:
+            return sp.Float(float(rng.uniform(-2, 2)), 30)
+        if pick == 1:
+            return sp.Rational(int(rng.integers(-5, 6)), int(rng.integers(1, 4)))
+        pool = atoms if pick == 2 else symbols
+        return pool[int(rng.integers(len(pool)))]
+    kids = [_random_trig_expr(rng, atoms, symbols, depth - 1)
+            for _ in range(int(rng.integers(2, 4)))]
+    pick = rng.integers(4)
+    if pick == 0:
+        return sp.Add(*kids)
+    if pick == 1:
+        return sp.Mul(*kids)
+    if pick == 2:
+        return sp.Pow(kids[0], int(rng.integers(-2, 4)))
+    return sp.sqrt(kids[0] ** 2 + 1)
+
+
+def _same_tree(a, b):
+    return a == b and sp.srepr(a) == sp.srepr(b)
+
+
+def test_replaced_is_xreplace(rng):
+    """straightline.replaced gives exactly what xreplace gives (the same tree, argument order
+    included), where it puts renamed sums and products together itself and where it must
+    leave them to sympy: atoms renamed alike or to a symbol already there (terms and factors
+    then merge), a number times a sum, two numbers, like terms and repeated bases that
+    sympy's constructors never leave but unevaluated nodes can hold."""
+    x, y = sp.symbols("x y", real=True)
+    s1, c1, s12, c2 = sp.symbols("s1 c1 s12 c2", real=True)
+    atoms = [sp.sin(q1), sp.cos(q1), sp.sin(q1 + q2), sp.cos(q2)]
+    fresh = dict(zip(atoms, [s1, c1, s12, c2]))
+    exprs = [_random_trig_expr(rng, atoms, [x, y, q3]) for _ in range(300)]
+    unevaluated = [sp.Mul(2, x + sp.sin(q1), evaluate=False),
+                   sp.Mul(sp.Float(0.5, 30), x + sp.cos(q1), evaluate=False),
+                   sp.Add(sp.sin(q1) * x, 2 * x * sp.sin(q1), evaluate=False),
+                   sp.Add(x, sp.sin(q1), 2, 3, evaluate=False),
+                   sp.Mul(sp.sin(q1), sp.sin(q1) ** 2, x, evaluate=False),
+                   sp.Mul(sp.sqrt(2), sp.sqrt(3), sp.cos(q1), evaluate=False),
+                   sp.Mul(1, x, sp.cos(q1), evaluate=False),
+                   sp.Add(0, x, sp.cos(q2), evaluate=False),
+                   sp.Pow(2 + 4 * sp.sin(q1), 2, evaluate=False) * x,
+                   sp.Add(sp.Mul(0, x, evaluate=False), sp.sin(q1), evaluate=False),
+                   sp.Add(sp.Pow(2, -1, evaluate=False), sp.sin(q1), evaluate=False),
+                   sp.Mul(sp.exp(x), sp.exp(sp.sin(q1)), evaluate=False)]
+    merging = {**fresh, sp.cos(q1): s1, sp.cos(q2): x}
+    for mapping in (fresh, merging, {**fresh, sp.sin(q1): -s1, sp.cos(q2): sp.Float(0.5)}):
+        got = replaced(exprs + unevaluated, mapping)
+        for e, g in zip(exprs + unevaluated, got):
+            assert _same_tree(g, e.xreplace(mapping)), e
+    # an unchanged subtree comes back as the object passed in, not an equal copy
+    kept = x * y + q3
+    assert replaced([kept, kept * sp.sin(q1)], fresh)[0] is kept
+
+
+def _printer_corpus(rng):
+    x, y = sp.symbols("x y", real=True)
+    atoms = [sp.sin(q1), sp.cos(q2), sp.Abs(q3), sp.sqrt(x)]
+    exprs = [_random_trig_expr(rng, atoms, [x, y, q1, q2]) for _ in range(400)]
+    exprs += [-x, -2 * x, sp.Float(-1.0, 30) * x, -x * (x + y), -(x + y) * y ** 2,
+              -x / y, -2 * x / (y + 1), sp.Rational(-2, 3) * x * y, sp.Rational(3, 2) * x,
+              x * y ** -2, -sp.sqrt(x) * y, (x + y) ** 2 * -3, 2 * sp.sin(x) / sp.cos(y),
+              sp.Mul(2, x + y, evaluate=False), sp.Mul(-1, x + y, evaluate=False),
+              sp.Mul(1, x, y, evaluate=False), sp.Mul(x, 3, evaluate=False),
+              sp.Mul(x, sp.Pow(2, 3, evaluate=False), evaluate=False), x * sp.pi,
+              sp.Mul(-1, x * y, evaluate=False), sp.Mul(-1, sp.Rational(2, 3), evaluate=False),
+              sp.Add(x, y + q1, evaluate=False), sp.Mul(-2, x + y, evaluate=False),
+              2 / sp.pi, sp.pi / 2, sp.oo * x, -x * sp.zoo, x - y, -x - y, x * y - 2]
+    return exprs
+
+
+@pytest.mark.parametrize("scalar", ["double", "float"])
+def test_printers_print_sums_and_products_as_sympy(scalar, rng):
+    """The printers' own parenthesize, _print_Add and _print_Mul (sympy's, with a cheaper
+    precedence and sign) give the text of sympy's methods on every shape: negative and
+    rational coefficients, divisions, powers, unevaluated products and infinities (those
+    go to sympy)."""
+    from sympy.printing.c import C99CodePrinter
+    from sympy.printing.str import StrPrinter
+
+    class SympysC(CPrinter):
+        parenthesize = StrPrinter.parenthesize
+        _print_Add = StrPrinter._print_Add
+        _print_Mul = C99CodePrinter._print_Mul
+
+    class SympysPython(PythonPrinter):
+        parenthesize = StrPrinter.parenthesize
+        _print_Add = StrPrinter._print_Add
+        _print_Mul = StrPrinter._print_Mul
+
+    pairs = [(CPrinter(scalar, {q1: "q[0]"}), SympysC(scalar, {q1: "q[0]"})),
+             (PythonPrinter({q2: "p_q2"}), SympysPython({q2: "p_q2"}))]
+    for e in _printer_corpus(rng):
+        for ours, theirs in pairs:
+            try:
+                want = theirs.doprint(e)
+            except Exception as exc:        # outside the allow-list, or no C for zoo
+                with pytest.raises(type(exc)):
+                    ours.doprint(e)
+                continue
+            assert ours.doprint(e) == want, e
 
 
 @pytest.mark.parametrize("scalar", ["double", "float"])

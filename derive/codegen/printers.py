@@ -13,13 +13,16 @@ import numpy as np
 import sympy as sp
 from sympy.codegen.ast import float32, float64, real
 from sympy.printing.c import C99CodePrinter
-from sympy.printing.precedence import PRECEDENCE
+from sympy.printing.precedence import (PRECEDENCE, PRECEDENCE_FUNCTIONS, PRECEDENCE_VALUES,
+                                       precedence, precedence_Mul)
 from sympy.printing.str import StrPrinter
 
 from derive.codegen.straightline import ALLOWED_FUNCTIONS
 from derive.errors import CodegenError
 
 _POW = PRECEDENCE["Pow"]
+# CodePrinter's level for the one factor after a unary minus: between a product and a power
+_UNARY_MINUS = 0.5 * (PRECEDENCE["Pow"] + PRECEDENCE["Mul"])
 
 
 def double_literal(value: sp.Expr) -> str:
@@ -51,7 +54,112 @@ def _int_power(printer, base: sp.Expr, n: int) -> str:
     return "*".join([b] * n)
 
 
-class CPrinter(C99CodePrinter):
+# -- sympy's printing of sums and products, without its costly steps ----------------------
+# sympy's printers ask ``precedence`` of every term and factor twice, and the precedence of
+# a product asks whether it could extract a minus sign, which builds the negated product;
+# printing a product with a negative coefficient builds the product without the sign. That
+# was most of the printing time. The methods below print exactly the same text (the tests
+# compare them with sympy's on the shapes they cover) and hand every other shape to sympy.
+
+_RULES: dict[type, tuple] = {}      # expression type -> its precedence rule, as sympy finds it
+
+
+def fast_precedence(item) -> int:
+    """``sympy.printing.precedence.precedence(item)``, the same number, with the rule found
+    once per type and a product's sign read off its coefficient."""
+    if hasattr(item, "precedence") or isinstance(item, type):
+        return precedence(item)
+    rule = _RULES.get(type(item))
+    if rule is None:
+        rule = _RULES[type(item)] = _rule(type(item))
+    if rule is precedence_Mul:
+        return _precedence_mul(item)
+    return rule(item) if callable(rule) else rule
+
+
+def _rule(t: type):
+    for cls in t.mro():
+        if cls.__name__ in PRECEDENCE_FUNCTIONS:
+            return PRECEDENCE_FUNCTIONS[cls.__name__]
+        if cls.__name__ in PRECEDENCE_VALUES:
+            return PRECEDENCE_VALUES[cls.__name__]
+    return PRECEDENCE["Atom"]
+
+
+def _precedence_mul(item: sp.Mul) -> int:
+    """``precedence_Mul``: ``could_extract_minus_sign`` of a product is the sign of a finite
+    numeric coefficient (the negated product it builds equals the product only for an
+    infinite one, which goes to sympy)."""
+    if any(hasattr(a, "precedence") and isinstance(a, sp.Function)
+           and a.precedence < PRECEDENCE["Mul"] for a in item.args):
+        return PRECEDENCE["Mul"]
+    c = item.args[0]
+    if not c.is_Number:
+        return PRECEDENCE["Mul"]
+    if not _finite_number(c):
+        return precedence_Mul(item)
+    return PRECEDENCE["Add"] if c.is_extended_negative else PRECEDENCE["Mul"]
+
+
+def _finite_number(c: sp.Expr) -> bool:
+    return c.is_Rational or (c.is_Float and c.is_finite)
+
+
+def _plain_factors(expr: sp.Mul) -> tuple[str, list[sp.Expr]] | None:
+    """(sign, factors) as sympy's product printers find them (``as_coeff_Mul``, then
+    ``_keep_coeff`` of the negated coefficient), for a commutative product with a finite
+    numeric coefficient or none, no other number, no nested product and no power but of a
+    non-number to a positive rational exponent (nothing for a denominator); None for any
+    other product."""
+    if not expr.is_commutative:
+        return None
+    args = expr.args
+    c = args[0]
+    number = c.is_Number
+    if number and not _finite_number(c):
+        return None
+    for a in args[1:] if number else args:
+        # (a nested product is flattened by sympy's printers, a power of a number printed
+        # as an unevaluated product's factor)
+        if a.is_Number or a.is_Mul or a.is_Pow and (
+                a.base.is_Number or not (a.exp.is_Rational and a.exp.is_positive)):
+            return None
+    if number and c.is_extended_negative:
+        c = -c
+        return "-", ([] if c is sp.S.One else [c]) + list(args[1:])
+    return "", list(args)
+
+
+class _Arithmetic:
+    """The parts both printers take from sympy's StrPrinter: ``parenthesize`` and
+    ``_print_Add`` (as in sympy, with :func:`fast_precedence`)."""
+
+    def parenthesize(self, item, level, strict=False) -> str:
+        prec = fast_precedence(item)
+        if prec < level or (not strict and prec <= level):
+            return "(%s)" % self._print(item)
+        return self._print(item)
+
+    def _print_Add(self, expr, order=None) -> str:
+        terms = self._as_ordered_terms(expr, order=order)
+        prec = fast_precedence(expr)
+        parts = []
+        for term in terms:
+            t = self._print(term)
+            if t.startswith("-") and not term.is_Add:
+                sign = "-"
+                t = t[1:]
+            else:
+                sign = "+"
+            if term.is_Add or fast_precedence(term) < prec:
+                parts.extend([sign, "(%s)" % t])
+            else:
+                parts.extend([sign, t])
+        sign = parts.pop(0)
+        return ("" if sign == "+" else sign) + " ".join(parts)
+
+
+class CPrinter(_Arithmetic, C99CodePrinter):
     """C99 in double or float. ``names`` maps input and parameter symbols to C lvalues
     (``q[0]``, ``p->a2``); temporaries print as their own names."""
 
@@ -87,6 +195,18 @@ class CPrinter(C99CodePrinter):
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:
         return self.names.get(expr, expr.name)
+
+    def _print_Mul(self, expr: sp.Mul, **kwargs) -> str:
+        """sympy's CodePrinter ``_print_Mul`` text, for the products :func:`_plain_factors`
+        covers (a product that is a math macro, ``M_2_PI``, goes to sympy as well)."""
+        found = None if kwargs or expr in self.math_macros else _plain_factors(expr)
+        if found is None:
+            return super()._print_Mul(expr, **kwargs)
+        sign, factors = found
+        if len(factors) == 1 and sign == "-":
+            return sign + self.parenthesize(factors[0], _UNARY_MINUS)
+        prec = fast_precedence(expr)
+        return sign + "*".join([self.parenthesize(f, prec) for f in factors])
 
     def _print_Float(self, expr: sp.Float) -> str:
         return self.literal(expr)
@@ -129,7 +249,7 @@ class CPrinter(C99CodePrinter):
         raise CodegenError("Piecewise is not emitted (no branches in generated code)")
 
 
-class PythonPrinter(StrPrinter):
+class PythonPrinter(_Arithmetic, StrPrinter):
     """Python arithmetic over whatever ``sin``, ``cos`` and ``sqrt`` are bound to (math for
     one real configuration, numpy for batches and complex steps)."""
 
@@ -139,6 +259,17 @@ class PythonPrinter(StrPrinter):
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:
         return self.names.get(expr, expr.name)
+
+    def _print_Mul(self, expr: sp.Mul) -> str:
+        """StrPrinter's ``_print_Mul`` text, for the products :func:`_plain_factors` covers
+        with an integer coefficient or none (a rational one prints as a division)."""
+        found = _plain_factors(expr)
+        c = expr.args[0]
+        if found is None or (c.is_Rational and c.q != 1):
+            return super()._print_Mul(expr)
+        sign, factors = found
+        prec = fast_precedence(expr)
+        return sign + "*".join([self.parenthesize(f, prec, strict=False) for f in factors])
 
     def _print_Float(self, expr: sp.Float) -> str:
         return double_literal(expr)

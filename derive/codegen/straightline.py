@@ -18,6 +18,7 @@ the one the generated headers quote.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import gc
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -381,7 +382,13 @@ def check_allowed(expr: sp.Expr, known: set[sp.Symbol],
 
 
 def replaced(exprs: Sequence[sp.Expr], mapping: dict[sp.Expr, sp.Expr]) -> list[sp.Expr]:
-    """``[e.xreplace(mapping) for e in exprs]``, each distinct subtree rewritten once."""
+    """``[e.xreplace(mapping) for e in exprs]``, each distinct subtree rewritten once.
+
+    A sum or product whose new arguments can only be sorted again by sympy's constructor is
+    sorted here instead (:func:`_resorted`): renaming the sines and cosines to their
+    temporaries was two thirds of the lowering outside the optimiser on a 7-joint arm,
+    nearly all of it in sympy's constructors looking for terms and factors to combine where
+    there were none."""
     memo: dict[sp.Expr, sp.Expr] = {}
     same = object()
 
@@ -394,11 +401,60 @@ def replaced(exprs: Sequence[sp.Expr], mapping: dict[sp.Expr, sp.Expr]) -> list[
                 got = e
             else:
                 args = [visit(a) for a in e.args]
-                got = e.func(*args) if any(a is not b for a, b in zip(args, e.args)) else e
+                if all(a is b for a, b in zip(args, e.args)):
+                    got = e
+                else:
+                    got = _resorted(e, args)
+                    if got is None:
+                        got = e.func(*args)
             # an equal copy of an unchanged subtree comes back as itself
             memo[e] = same if got is e else got
         return e if got is same else got
     return [visit(e) for e in exprs]
+
+
+# sympy's canonical order of a sum's terms and a product's factors (what its constructors
+# sort them by)
+_CANONICAL = functools.cmp_to_key(sp.Basic.compare)
+
+
+def _resorted(e: sp.Expr, args: list[sp.Expr]) -> sp.Expr | None:
+    """``e.func(*args)`` for a sum or product ``e`` of commutative terms or factors
+    ``args`` of which the constructor would change nothing but the order: nothing to merge
+    (a nested sum or product), to fold (a second number, a zero or unit coefficient, a
+    power of a number), to collect (two terms alike but for their coefficients, two
+    factors with one base) or to distribute (a number times a sum). It would sort them (by
+    ``Basic.compare``) behind the numeric coefficient, and so does this. None otherwise,
+    and for anything but a sum or product."""
+    t = type(e)
+    if (t is not sp.Add and t is not sp.Mul) or not e.is_commutative:
+        return None
+    head = args[0]
+    number = head.is_Number
+    if number and (head.is_zero or t is sp.Mul and head == 1
+                   or not (head.is_Rational or head.is_Float and head.is_finite)):
+        return None
+    rest = args[1:] if number else list(args)
+    keys = []
+    for a in rest:
+        if type(a) is t or a.is_Number or not a.is_commutative \
+                or type(a) is sp.Pow and a.base.is_Number:
+            return None
+        if t is sp.Mul:
+            keys.append(a.as_base_exp()[0])
+        elif type(a) is sp.Mul:
+            c = a.args[0]
+            if c.is_Number and c.is_zero:
+                return None
+            keys.append(a.args[1:] if c.is_Number else a.args)
+        else:
+            keys.append((a,))
+    if len(set(keys)) != len(keys):
+        return None
+    if t is sp.Mul and number and len(rest) == 1 and rest[0].is_Add:
+        return None
+    rest.sort(key=_CANONICAL)
+    return t._from_args([head, *rest] if number else rest, True)
 
 
 def atoms_of(exprs: Sequence[sp.Expr], *types: type) -> set[sp.Expr]:
