@@ -31,7 +31,12 @@ def test_literals_round_trip_exactly(rng):
         if text is not None:
             assert text.endswith("F")
             assert np.float32(text[:-1]) == np.float32(x)
+        # a float as it is, as the templates pass their numbers
+        assert double_literal(float(x)) == double_literal(sp.Float(float(x)))
+        if text is not None:
+            assert float_literal(float(x)) == text
     assert double_literal(sp.Rational(1, 4)) == "0.25"
+    assert double_literal(3) == double_literal(sp.Float(3)) == "3.0"
     assert double_literal(sp.Integer(2)) == "2.0"
 
 

@@ -68,3 +68,78 @@ def test_deterministic():
     temps, outputs = _program()
     first = schedule(temps, outputs)
     assert all(schedule(temps, outputs) == first for _ in range(3))
+
+
+def _plain_schedule(temps, outputs, pinned=()):
+    """The schedule's rule, spelled out with nothing remembered between choices: the
+    pinned temporaries first, then each time the store (among the first WINDOW left) that
+    leaves the fewest values live, ties to the one that frees more, then the lower index."""
+    from derive.codegen.schedule import WINDOW
+    index = {a.symbol: k for k, a in enumerate(temps)}
+
+    def deps_of(e):
+        return sorted({index[s] for s in e.free_symbols if s in index})
+    deps = [deps_of(a.expr) for a in temps]
+    out_deps = [deps_of(o.expr) for o in outputs]
+    done: list[int] = []
+
+    def needed(roots):
+        out: list[int] = []
+
+        def visit(k):
+            if k in done or k in out:
+                return
+            for d in deps[k]:
+                visit(d)
+            out.append(k)
+        for r in roots:
+            visit(r)
+        return out
+
+    def readers_left(k):
+        users = [j for j in range(len(temps)) if j not in done and k in deps[j]]
+        return len(users) + sum(1 for j in left if k in out_deps[j])
+    order = []
+    for k, a in enumerate(temps):
+        if a.symbol in pinned:
+            for m in needed([k]):
+                done.append(m)
+                order.append(temps[m])
+    left = list(range(len(outputs)))
+    while left:
+        def score(j):
+            new = needed(out_deps[j])
+            reads: dict[int, int] = {}
+            for k in new:
+                for d in deps[k]:
+                    reads[d] = reads.get(d, 0) + 1
+            for d in out_deps[j]:
+                reads[d] = reads.get(d, 0) + 1
+            freed = sum(1 for d, n in reads.items() if readers_left(d) == n)
+            return len(new) - freed, -freed, j
+        best = min(left[:WINDOW] if len(outputs) > WINDOW else left, key=score)
+        for m in needed(out_deps[best]):
+            done.append(m)
+            order.append(temps[m])
+        order.append(outputs[best])
+        left.remove(best)
+    order += [temps[k] for k in range(len(temps)) if k not in done]
+    return order
+
+
+def test_the_order_is_the_rules_order(rng):
+    """schedule remembers what each store needed at its last score (printed temporaries
+    drop out of it); the order is the one the rule gives when everything is searched
+    again each time, on random programs with shared temporaries, pinned calls and more
+    stores than the window."""
+    for n_temps, n_out in ((30, 12), (60, 70)):
+        for _ in range(3):
+            syms = sp.symbols(f"t0:{n_temps}")
+            temps = []
+            for k in range(n_temps):
+                reads = [syms[int(i)] for i in rng.integers(0, k, size=min(k, 3))] if k else []
+                temps.append(Assignment(syms[k], sp.Add(sp.Symbol(f"x{k}"), *reads)))
+            outputs = [OutputEntry("J", j, sp.Add(*[syms[int(i)] for i in rng.integers(
+                0, n_temps, size=int(rng.integers(1, 4)))])) for j in range(n_out)]
+            pinned = {syms[int(i)] for i in rng.integers(0, n_temps, size=3)}
+            assert schedule(temps, outputs, pinned) == _plain_schedule(temps, outputs, pinned)

@@ -73,9 +73,10 @@ class UnitView:
     functions: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def lit(self, x: float) -> str:
+        x = _literal_value(x)
         if self.lang == "c" and self.scalar == "float":
-            return float_literal(sp.Float(x))
-        return double_literal(sp.Float(x))
+            return float_literal(x)
+        return double_literal(x)
 
     def math(self, name: str) -> str:
         if self.lang == "python":
@@ -100,6 +101,13 @@ class UnitView:
         return re.sub(r"[A-Za-z_]\w*",
                       lambda m: f"{self.upper}_{m.group()}" if m.group() in self.sizes
                       else m.group(), arr.extent)
+
+
+def _literal_value(x) -> float | sp.Float:
+    """What the literal printers take for a template's number: a float or int as it is
+    (``float`` of it is what ``float`` of its ``sp.Float`` gives, without making one: the
+    self-test prints thousands), anything else as a ``sp.Float``."""
+    return x if type(x) in (float, int) else sp.Float(x)
 
 
 @dataclass(repr=False)
@@ -486,7 +494,7 @@ def _new_environment(dirs: tuple[str, ...]) -> jinja2.Environment:
     # comment or a Python docstring (derive.codegen.escape)
     env.filters["c_comment"] = c_comment
     env.filters["py_doc"] = py_doc
-    env.filters["repr17"] = lambda x: double_literal(sp.Float(x))
+    env.filters["repr17"] = lambda x: double_literal(_literal_value(x))
     env.filters["suffix"] = lambda text, s: f"{text}{s}"
     env.filters["prefix"] = lambda text, s: f"{s}{text}"
     # a C parameter may be a Python keyword (lambda): Python spells it with a trailing _

@@ -69,8 +69,19 @@ def schedule(temps: Sequence[Assignment], outputs: Sequence[OutputEntry],
         if a.symbol in pinned and not done[k]:
             emit_temps(pending([k]))
 
+    # pending(out_deps[j]) of each store, as last computed: a temporary is printed only
+    # after all it needs, so what a store needs later is what it needed then that is still
+    # unprinted, in the same order (printed temporaries only drop out of the search)
+    needs: dict[int, list[int]] = {}
+
+    def store_pending(j: int) -> list[int]:
+        got = needs.get(j)
+        got = pending(out_deps[j]) if got is None else [k for k in got if not done[k]]
+        needs[j] = got
+        return got
+
     def score(j: int) -> tuple[int, int, int]:
-        new = pending(out_deps[j])
+        new = store_pending(j)
         reads: dict[int, int] = {}
         for k in new:
             for d in deps[k]:
@@ -83,7 +94,7 @@ def schedule(temps: Sequence[Assignment], outputs: Sequence[OutputEntry],
     left = list(range(len(outputs)))
     while left:
         best = min(left[:WINDOW] if len(outputs) > WINDOW else left, key=score)
-        emit_temps(pending(out_deps[best]))
+        emit_temps(store_pending(best))
         for d in out_deps[best]:
             remaining[d] -= 1
         order.append(outputs[best])
