@@ -34,11 +34,89 @@ def slope(points: list[tuple[float, float]]) -> float:
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx else float("nan")
 
 
+# the Sawyer-class arm's joint offsets d (m), then two more for 8 and 9 joints
+SCALING_D = (0.317, 0.1925, 0.4, 0.1685, 0.4, 0.1363, 0.13375, 0.21, 0.17)
+SCALING_FUNCTIONS = ("fk", "jacobian", "jacobian_tool", "jacobian_dot_qdot", "jacobian_dot")
+
+
+def scaling_spec(n: int) -> str:
+    """A standard DH table of ``n`` revolute joints: a1 = 0.081, d from SCALING_D, alpha =
+    -pi/2 on every joint but the last."""
+    lines = [f"name: offsets{n}", "convention: standard", "joints:"]
+    for i in range(n):
+        alpha = "-pi/2" if i < n - 1 else "0"
+        lines.append(f"  - {{type: revolute, a: {0.081 if i == 0 else 0}, alpha: {alpha}, "
+                     f"d: {SCALING_D[i]}}}")
+    return "\n".join(lines) + "\n"
+
+
+def scaling(tmp: pathlib.Path) -> None:
+    """The scaling table (module docstring)."""
+    from sympy.core.cache import clear_cache
+
+    from derive.codegen import sharing, straightline
+    from derive.codegen.build import model_for
+    from derive.codegen.emit import lowered
+    from derive.codegen.providers import ik, serial_kinematics
+    from derive.spec.load import load_spec
+    plain = straightline._optimised
+    seen: list[tuple[int, int]] = []            # (input nodes, work) of each optimiser call
+
+    def measured(exprs, strategies, dag=None):
+        d = straightline.Dag() if dag is None else dag
+        seen.append((len(d.live([d.from_sympy(e) for e in exprs])[0]), 0))
+        before = sum(sharing.WORK.values())
+        got = plain(exprs, strategies, d)
+        seen[-1] = (seen[-1][0], sum(sharing.WORK.values()) - before)
+        return got
+
+    straightline._optimised = measured
+    rows: dict[str, list[tuple[int, int, int, float, int]]] = {}   # n, nodes, work, CPU, ops
+    try:
+        print(f"\nscaling: {'function':<18} {'joints':>6} {'nodes':>6} {'work':>7} "
+              f"{'CPU s':>6} {'ms/100 nodes':>12} {'ops':>5}")
+        for n in range(3, len(SCALING_D) + 1):
+            path = tmp / f"offsets{n}.yaml"
+            path.write_text(scaling_spec(n))
+            clear_cache()
+            model = model_for(load_spec(str(path)))
+            # only the providers of these functions: the singularity analysis of a 9-joint
+            # arm would be most of the run
+            fns = {f.name: f for p in (serial_kinematics, ik) for f in p.functions(model)}
+            for fn in [fns[name] for name in SCALING_FUNCTIONS]:
+                times = []
+                for _ in range(3):
+                    seen.clear()
+                    t0 = time.process_time()
+                    program = straightline.lower(lowered(fn))
+                    times.append(time.process_time() - t0)
+                cpu = sorted(times)[1]
+                nodes = sum(c[0] for c in seen)
+                work = sum(c[1] for c in seen)
+                ops = program.ops.arithmetic
+                rows.setdefault(fn.name, []).append((n, nodes, work, cpu, ops))
+                print(f"scaling: {fn.name:<18} {n:>6} {nodes:>6} {work:>7} {cpu:>6.3f} "
+                      f"{100e3 * cpu / nodes:>12.2f} {ops:>5}", flush=True)
+    finally:
+        straightline._optimised = plain
+    print("scaling, 5 to 9 joints: slope of log(CPU) and of log(work) on log(input nodes)")
+    for name, got in rows.items():
+        big = [r for r in got if r[0] >= 5]
+        print(f"  {name:<18} CPU {slope([(r[1], r[3]) for r in big]):.2f}, work "
+              f"{slope([(r[1], r[2]) for r in big]):.2f}; nodes {big[0][1]} -> {big[-1][1]}, "
+              f"ops {big[0][4]} -> {big[-1][4]}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", default="robots,dh")
     ap.add_argument("--calls", action="store_true")
+    ap.add_argument("--scaling-only", action="store_true")
     args = ap.parse_args()
+    if args.scaling_only:
+        with tempfile.TemporaryDirectory() as tmp:
+            scaling(pathlib.Path(tmp))
+        return 0
     import opcounts
     from sympy.core.cache import clear_cache
 
@@ -92,6 +170,9 @@ def main() -> int:
         for c in sorted(big, key=lambda c: -c[3] / c[2])[:5]:
             print(f"  {c[0]:<22} {c[1]:>3} exprs {c[2]:>6} nodes {c[3]:>7} work "
                   f"({c[3] / c[2]:.1f} per node) {c[4]:.2f} s")
+    straightline._optimised = plain
+    with tempfile.TemporaryDirectory() as tmp:
+        scaling(pathlib.Path(tmp))
     return 0
 
 
