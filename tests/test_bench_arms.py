@@ -83,3 +83,19 @@ def test_sawyer_class_arm_is_the_issue_table():
         for (a, alpha, d), th in zip(SAWYER, q):
             T = T @ _dh_standard(a, alpha, d, th)
         assert np.allclose(fk(q), T, atol=1e-12), q
+
+
+def test_the_optimiser_scaling_arm_of_seven_joints_is_the_sawyer_class_arm(tmp_path):
+    """bench_optimiser's scaling table says its 7-joint chain is the Sawyer-class arm."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "bench_optimiser", TABLES.parent / "bench_optimiser.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    (tmp_path / "offsets7.yaml").write_text(bench.scaling_spec(7))
+    fk = _fk_function(tmp_path / "offsets7.yaml")
+    sawyer = _fk_function(TABLES / "sawyer.yaml")
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = rng.uniform(-np.pi, np.pi, 7)
+        assert np.allclose(fk(q), sawyer(q), atol=1e-12), q
