@@ -43,6 +43,36 @@ void sweep(const {s} *x, {s} *s, {s} *c, int n)
     }}
 }}
 """
+# the two-angle sincos (double): x[i] and x[i + 1] in one call
+HARNESS2 = """
+void sweep2(const {s} *x, {s} *s, {s} *c, int n)
+{{
+    int i;
+    for (i = 0; i + 1 < n; i += 2) {{
+        {name}_sincos_pair a;
+        {name}_sincos_pair b;
+        {name}_sincos2(x[i], x[i + 1], &a, &b);
+        s[i] = a.s;
+        c[i] = a.c;
+        s[i + 1] = b.s;
+        c[i + 1] = b.c;
+    }}
+    if (i < n) {{
+        const {name}_sincos_pair p = {name}_sincos(x[i]);
+        s[i] = p.s;
+        c[i] = p.c;
+    }}
+}}
+"""
+# the build as a compiler whose FLT_EVAL_METHOD is not 0 sees it (x87 doubles): k by a
+# conversion to int, and the two-angle sincos as two calls
+NO_EVAL_METHOD_0 = ["-U__FLT_EVAL_METHOD__", "-D__FLT_EVAL_METHOD__=2"]
+# what the fixture builds: name -> (scalar, the harness's sweep, extra compiler flags)
+BUILDS = {"double": ("double", "sweep", []), "float": ("float", "sweep", []),
+          "double2": ("double", "sweep2", []),
+          "double_conv": ("double", "sweep", NO_EVAL_METHOD_0),
+          "double2_conv": ("double", "sweep2", NO_EVAL_METHOD_0),
+          "float_conv": ("float", "sweep", NO_EVAL_METHOD_0)}
 
 
 @pytest.fixture(scope="module")
@@ -51,29 +81,36 @@ def sincos(tmp_path_factory):
     if not shutil.which("gcc"):
         pytest.skip("gcc not on PATH")
     unit = build_unit(load_spec(SPEC))
-    out = {}
+    libs = {}
     for scalar in ("double", "float"):
         d = tmp_path_factory.mktemp(f"sincos_{scalar}")
         files = emit(unit, Options(scalar=scalar, trig="poly"), ("c",))
         for fname, text in files.items():
             (d / fname).write_text(text)
-        (d / "harness.c").write_text(HARNESS.format(name=unit.name, s=scalar))
-        subprocess.run(["gcc", *FLAGS, "-fPIC", "-shared", "-I", str(d), str(d / "harness.c"),
-                        "-o", str(d / "lib.so"), "-lm"], check=True, capture_output=True)
-        lib = ctypes.CDLL(str(d / "lib.so"))
-        out[scalar] = _caller(lib, scalar)
-    return out
+        harness = HARNESS.format(name=unit.name, s=scalar)
+        if scalar == "double":
+            assert f"{unit.name}_sincos2(" in files[f"{unit.name}.c"]
+            harness += HARNESS2.format(name=unit.name, s=scalar)
+        (d / "harness.c").write_text(harness)
+        for extra in ([], NO_EVAL_METHOD_0):
+            lib = d / f"lib{len(extra)}.so"
+            subprocess.run(["gcc", *FLAGS, *extra, "-fPIC", "-shared", "-I", str(d),
+                            str(d / "harness.c"), "-o", str(lib), "-lm"], check=True,
+                           capture_output=True)
+            libs[scalar, bool(extra)] = ctypes.CDLL(str(lib))
+    return {name: _caller(libs[scalar, bool(extra)], scalar, fn)
+            for name, (scalar, fn, extra) in BUILDS.items()}
 
 
-def _caller(lib, scalar: str):
+def _caller(lib, scalar: str, fn: str = "sweep"):
     dt, ct = DTYPE[scalar], CTYPE[scalar]
 
     def call(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x = np.ascontiguousarray(x, dtype=dt)
         s, c = np.empty_like(x), np.empty_like(x)
         ptr = ctypes.POINTER(ct)
-        lib.sweep(x.ctypes.data_as(ptr), s.ctypes.data_as(ptr), c.ctypes.data_as(ptr),
-                  ctypes.c_int(len(x)))
+        getattr(lib, fn)(x.ctypes.data_as(ptr), s.ctypes.data_as(ptr), c.ctypes.data_as(ptr),
+                         ctypes.c_int(len(x)))
         return s, c
     return call
 
@@ -125,8 +162,9 @@ def sweep_points(scalar: str, n_uniform: int, ks, seed: int) -> np.ndarray:
 HARD_K = (1, 2, 3, 29, 161, 355, 710, 6366)
 
 
-def _check(sincos, scalar: str, x: np.ndarray) -> None:
-    s, c = sincos[scalar](x)
+def _check(sincos, build: str, x: np.ndarray) -> None:
+    scalar = BUILDS[build][0]
+    s, c = sincos[build](x)
     es, ec = ulp_errors(x, s, c, scalar)
     worst = max(es.max(), ec.max())
     i = int(np.argmax(np.maximum(es, ec)))
@@ -134,32 +172,59 @@ def _check(sincos, scalar: str, x: np.ndarray) -> None:
         f"{scalar}: {worst:.3f} ulp at x = {float(x[i])!r} (sin {es[i]:.3f}, cos {ec[i]:.3f})")
 
 
-@pytest.mark.parametrize("scalar", ["double", "float"])
-def test_sincos_within_two_ulp(sincos, scalar):
+@pytest.mark.parametrize("build", ["double", "float", "double2"])
+def test_sincos_within_two_ulp(sincos, build):
+    scalar = BUILDS[build][0]
     ks = sorted(set(HARD_K) | set(range(1, 6367, 97)))
-    _check(sincos, scalar, sweep_points(scalar, 3000, ks, seed=1))
+    _check(sincos, build, sweep_points(scalar, 3000, ks, seed=1))
+
+
+@pytest.mark.parametrize("build", ["double_conv", "float_conv"])
+def test_sincos_within_two_ulp_rounding_k_by_conversion(sincos, build):
+    """The path a compiler with FLT_EVAL_METHOD != 0 takes."""
+    scalar = BUILDS[build][0]
+    _check(sincos, build, sweep_points(scalar, 1000, HARD_K, seed=4))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scalar", ["double", "float"])
-def test_sincos_within_two_ulp_dense(sincos, scalar):
+@pytest.mark.parametrize("build", ["double", "float", "double2"])
+def test_sincos_within_two_ulp_dense(sincos, build):
+    scalar = BUILDS[build][0]
     x = sweep_points(scalar, 200_000, range(1, trig_poly.k_max() + 1), seed=2)
-    _check(sincos, scalar, x)
+    _check(sincos, build, x)
 
 
-def test_sincos_falls_back_to_libm_outside_its_range(sincos):
-    x = np.array([1.0001e4, -2e4, 1e6, 1e300, np.inf, np.nan])
-    s, c = sincos["double"](x)
+@pytest.mark.parametrize("build", ["double", "double2", "double2_conv"])
+def test_sincos_falls_back_to_libm_outside_its_range(sincos, build):
+    x = np.array([1.0001e4, -2e4, 1e6, 1e300, np.inf, np.nan, -np.inf])
+    s, c = sincos[build](x)
     with np.errstate(invalid="ignore"):
         np.testing.assert_array_equal(s, np.sin(x))
         np.testing.assert_array_equal(c, np.cos(x))
+    # one lane in range and one not: each as by itself
+    x = np.array([0.5, 2e4, np.nan, -1.0, 1e4, -1e4, -1.0001e4, 3.0])
+    s, c = sincos[build](x)
+    s1, c1 = sincos["double"](x)
+    np.testing.assert_array_equal(s, s1)
+    np.testing.assert_array_equal(c, c1)
+
+
+def test_two_angle_sincos_is_the_one_angle_sincos_on_both_lanes(sincos):
+    """The vector path does the scalar path's operations in the same order (bit for bit
+    under these flags), in either lane."""
+    x = sweep_points("double", 2000, HARD_K, seed=5)
+    for got in (sincos["double2"](x), sincos["double2"](x[1:])):
+        n = len(got[0])
+        want = sincos["double"](x[len(x) - n:])
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])
 
 
 def test_sincos_is_odd_and_even(sincos):
-    for scalar in ("double", "float"):
-        x = sweep_points(scalar, 500, HARD_K, seed=3)
-        s, c = sincos[scalar](x)
-        s2, c2 = sincos[scalar](-x)
+    for build in ("double", "float", "double2"):
+        x = sweep_points(BUILDS[build][0], 500, HARD_K, seed=3)
+        s, c = sincos[build](x)
+        s2, c2 = sincos[build](-x)
         np.testing.assert_array_equal(s2, -s)
         np.testing.assert_array_equal(c2, c)
 
@@ -198,9 +263,15 @@ def test_poly_leaves_no_libm_sin_in_the_expression_functions():
             body = src.split(f" puma560_{name}(", 1)[1].split("\n}\n", 1)[0]
             assert not re.search(rf"\b(sin|cos){f}\(", body), (scalar, name)
         jac = src.split(" puma560_jacobian(", 1)[1].split("\n}\n", 1)[0]
-        # one per angle J needs: q3 only through q2 + q3, so that sum has its own
-        assert re.findall(r"puma560_sincos\((.*?)\);", jac) == [
-            "q[0]", "q[1]", "q[3]", "q[4]", "q[1] + q[2]"]
+        # one per angle J needs: q3 only through q2 + q3, so that sum has its own; in
+        # double two angles a call where the next reads no temporary
+        calls = re.findall(r"puma560_sincos(2?)\((.*?)\);", jac)
+        if scalar == "double":
+            assert calls == [("2", "q[0], q[1], &sc1, &sc2"), ("2", "q[3], q[4], &sc4, &sc5"),
+                             ("", "q[1] + q[2]")]
+        else:
+            assert calls == [("", "q[0]"), ("", "q[1]"), ("", "q[3]"), ("", "q[4]"),
+                             ("", "q[1] + q[2]")]
         assert "2 ulp" in files["puma560.h"] and "|angle| <= 10000 rad" in files["puma560.h"]
 
 

@@ -126,6 +126,7 @@ class FunctionView:
     temporaries: int = 0
     unused: list[str] = field(default_factory=list)
     libm_sincos: bool = False      # C: calls <PREFIX>_SINCOS (libm's sin and cos of one angle)
+    sincos2: bool = False          # C, --trig poly: calls <prefix>_sincos2 (two angles at once)
 
     @property
     def is_template(self) -> bool:
@@ -186,14 +187,17 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
     view.unused = [a.name for a in view.inputs if a.name not in used_arrays]
     if u.runtime_params and not prog.parameters:
         view.unused.insert(0, "p")
-    pairs = _sincos_pairs(prog) if u.trig == "poly" else {}
-    libm_pairs = _libm_pairs(prog) if u.trig == "libm" else {}
-    second = {c for _, c in libm_pairs.values()}
-    body: list[str] = []
     # stores right after what they read (derive.codegen.schedule), but not past the guard
     sequence = prog.temps if view.returns_scalar or view.guarded else schedule(
         prog.temps, prog.outputs, pinned={a.symbol for a in prog.temps
                                           if isinstance(a.expr, (sp.sin, sp.cos))})
+    pairs = _sincos_pairs(prog) if u.trig == "poly" else {}
+    twos = _sincos_twos(prog, sequence, pairs) if u.trig == "poly" and u.scalar in PAIRED \
+        else {}
+    later = {b.symbol for b in twos.values()}
+    libm_pairs = _libm_pairs(prog) if u.trig == "libm" else {}
+    second = {c for _, c in libm_pairs.values()}
+    body: list[str] = []
     for a in sequence:
         if isinstance(a, OutputEntry):
             body.append(f"{a.array}[{a.index}] = {printer.doprint(a.expr)};")
@@ -209,7 +213,14 @@ def _c_view(view: FunctionView, u: UnitView) -> None:
             continue
         if a.symbol in pairs:
             pair, field_name, first = pairs[a.symbol]
-            if first:
+            if a.symbol in twos:
+                other = twos[a.symbol]
+                pair_b = pairs[other.symbol][0]
+                body += [f"{u.prefix}_sincos_pair {pair};", f"{u.prefix}_sincos_pair {pair_b};",
+                         f"{u.prefix}_sincos2({printer.doprint(a.expr.args[0])}, "
+                         f"{printer.doprint(other.expr.args[0])}, &{pair}, &{pair_b});"]
+                view.sincos2 = True
+            elif first and a.symbol not in later:
                 arg = printer.doprint(a.expr.args[0])
                 body.append(f"const {u.prefix}_sincos_pair {pair} = {u.prefix}_sincos({arg});")
             body.append(f"const {s} {a.symbol.name} = {pair}.{field_name};")
@@ -269,6 +280,31 @@ def _sincos_pairs(prog: Program) -> dict[sp.Symbol, tuple[str, str, bool]]:
             taken.add(name)
             pair_of[arg] = name
         out[a.symbol] = (pair_of[arg], "s" if isinstance(a.expr, sp.sin) else "c", first)
+    return out
+
+
+# --trig poly: the scalar types whose two-angle sincos has a vector path (SSE2 doubles)
+PAIRED = ("double",)
+
+
+def _sincos_twos(prog: Program, sequence: Sequence, pairs: dict[sp.Symbol, tuple[str, str, bool]]
+                 ) -> dict[sp.Symbol, Any]:
+    """--trig poly: the angles whose sines and cosines come two at a time from one
+    ``<prefix>_sincos2``: first temporary of one angle -> the first temporary (entry) of the
+    next, in the order the body calls them, where the next angle reads no temporary (so the
+    call can compute it where the first is)."""
+    temps = {a.symbol for a in prog.temps}
+    firsts = [a for a in sequence if not isinstance(a, OutputEntry) and a.symbol in pairs
+              and pairs[a.symbol][2]]
+    out: dict[sp.Symbol, Any] = {}
+    i = 0
+    while i + 1 < len(firsts):
+        a, b = firsts[i], firsts[i + 1]
+        if not (b.expr.args[0].free_symbols & temps):
+            out[a.symbol] = b
+            i += 2
+        else:
+            i += 1
     return out
 
 
@@ -393,12 +429,17 @@ def stack_figures(texts: dict[str, tuple[str, str]], u: UnitView
     return footprint.figures(frames)
 
 
-def _sincos_text(definition: str, prefix: str) -> tuple[str, str]:
-    m = re.search(rf"^({prefix}_sincos_pair {prefix}_sincos\(.*?\))\n\{{\n(.*)\n\}}",
-                  definition, re.M | re.S)
-    if m is None:
-        raise ValueError("the --trig poly sincos definition has an unexpected form")
-    return m.group(1), m.group(2)
+def _sincos_texts(definition: str, prefix: str) -> dict[str, tuple[str, str]]:
+    """The --trig poly functions' (signature, body) texts, by name."""
+    out = {}
+    for name, ret in (("sincos", f"{prefix}_sincos_pair"), ("sincos2", "void")):
+        m = re.search(rf"^({ret} {prefix}_{name}\(.*?\))\n\{{\n(.*?)\n\}}$",
+                      definition, re.M | re.S)
+        if m is None and name == "sincos":
+            raise ValueError("the --trig poly sincos definition has an unexpected form")
+        if m is not None:
+            out[f"{prefix}_{name}"] = (m.group(1), m.group(2))
+    return out
 
 
 def _callees_first(views: list[FunctionView]) -> list[FunctionView]:
@@ -541,7 +582,8 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
         sincos = None
         if u.trig == "poly" and uses_sincos(views):
             sincos = {"constants": trig_poly.CONSTANTS[u.scalar],
-                      "x_max": f"{trig_poly.X_MAX:g}", "error_ulp": f"{trig_poly.ERROR_ULP:g}"}
+                      "x_max": f"{trig_poly.X_MAX:g}", "error_ulp": f"{trig_poly.ERROR_ULP:g}",
+                      "pairs": any(v.sincos2 for v in views)}
         stack: dict[str, footprint.StackFigure] = {}
         if lang == "c":
             bodies = {v.name: macros[v.name].body(v.fn, u) for v in views if v.is_template}
@@ -550,10 +592,10 @@ def emit(unit: Unit, options: Options = Options(), languages: Sequence[str] = ("
                 (macros[v.name].signature(v.fn, u), bodies[v.name]) if v.is_template
                 else (v.c_signature, "\n".join(v.c_lines))) for v in views}
             if sincos:
-                texts[f"{u.prefix}_sincos"] = _sincos_text(
+                texts.update(_sincos_texts(
                     env.get_template("c/sincos.jinja").module.definition(
-                        u, sincos["constants"], sincos["x_max"], sincos["error_ulp"]),
-                    u.prefix)
+                        u, sincos["constants"], sincos["x_max"], sincos["error_ulp"],
+                        sincos["pairs"]), u.prefix))
             stack = stack_figures(texts, u)
         return u, views, macros, libm, sincos, stack
 

@@ -38,7 +38,8 @@ _COMMENT = re.compile(r"/\*.*?\*/", re.S)
 
 
 def _types(prefix: str) -> str:
-    return rf"(?:double|float|int|unsigned|{re.escape(prefix)}_sincos_pair)"
+    p = re.escape(prefix)
+    return rf"(?:double|float|int|unsigned|{p}_sincos_pair|{p}_v2u|{p}_v2)"
 
 
 @dataclass(frozen=True)
@@ -72,9 +73,11 @@ def frame(name: str, signature: str, body: str, sizes: Mapping[str, int], scalar
     type name followed by an identifier that is not a declaration this parser reads is an
     error, not a miss."""
     types = _types(prefix)
-    scalar_slot = {**SLOT, f"{prefix}_sincos_pair": 2 * SLOT[scalar]}
+    scalar_slot = {**SLOT, f"{prefix}_sincos_pair": 2 * SLOT[scalar], f"{prefix}_v2": 16,
+                   f"{prefix}_v2u": 16}
     text = _COMMENT.sub("", body)
-    decl = re.compile(rf"(?P<static>\bstatic\s+)?(?:\bconst\s+)?\b(?P<type>{types})\s+"
+    decl = re.compile(rf"(?P<static>\bstatic\s+)?(?:\bconst\s+)?(?:\bvolatile\s+)?\b"
+                      rf"(?P<type>{types})\s+"
                       rf"(?P<name>[A-Za-z_]\w*)(?P<dims>(?:\s*\[[^\]]*\])*)\s*(?:=|;)")
     found = list(decl.finditer(text))
     every = re.findall(rf"\b{types}\s+[A-Za-z_]", text)

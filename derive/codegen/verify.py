@@ -144,7 +144,7 @@ def _renames(unit: Unit, variant: Variant) -> list[tuple[str, str]]:
         return []
     names = [f"{unit.name}_{f.name}" for f in unit.functions]
     # file-scope names of --trig poly (static, but every build shares one translation unit)
-    names += [f"{unit.name}_sincos", f"{unit.name}_sincos_pair"]
+    names += [f"{unit.name}_{n}" for n in ("sincos", "sincos_pair", "sincos2", "v2", "v2u")]
     if unit.runtime_params:
         names += [f"{unit.name}_params", f"{unit.name}_default_params"]
     return [(n, unit.name + f"_{variant.tag}" + n[len(unit.name):]) for n in names]
