@@ -67,12 +67,15 @@ void sweep2(const {s} *x, {s} *s, {s} *c, int n)
 # the build as a compiler whose FLT_EVAL_METHOD is not 0 sees it (x87 doubles): k by a
 # conversion to int, and the two-angle sincos as two calls
 NO_EVAL_METHOD_0 = ["-U__FLT_EVAL_METHOD__", "-D__FLT_EVAL_METHOD__=2"]
+# -ffast-math may reassociate (t + M) - M into t: that build takes the conversion too
+FAST_MATH = ["-ffast-math"]
 # what the fixture builds: name -> (scalar, the harness's sweep, extra compiler flags)
 BUILDS = {"double": ("double", "sweep", []), "float": ("float", "sweep", []),
           "double2": ("double", "sweep2", []),
           "double_conv": ("double", "sweep", NO_EVAL_METHOD_0),
           "double2_conv": ("double", "sweep2", NO_EVAL_METHOD_0),
-          "float_conv": ("float", "sweep", NO_EVAL_METHOD_0)}
+          "float_conv": ("float", "sweep", NO_EVAL_METHOD_0),
+          "double2_fast": ("double", "sweep2", FAST_MATH), "float_fast": ("float", "sweep", FAST_MATH)}
 
 
 @pytest.fixture(scope="module")
@@ -92,13 +95,13 @@ def sincos(tmp_path_factory):
             assert f"{unit.name}_sincos2(" in files[f"{unit.name}.c"]
             harness += HARNESS2.format(name=unit.name, s=scalar)
         (d / "harness.c").write_text(harness)
-        for extra in ([], NO_EVAL_METHOD_0):
-            lib = d / f"lib{len(extra)}.so"
+        for i, extra in enumerate(([], NO_EVAL_METHOD_0, FAST_MATH)):
+            lib = d / f"lib{i}.so"
             subprocess.run(["gcc", *FLAGS, *extra, "-fPIC", "-shared", "-I", str(d),
                             str(d / "harness.c"), "-o", str(lib), "-lm"], check=True,
                            capture_output=True)
-            libs[scalar, bool(extra)] = ctypes.CDLL(str(lib))
-    return {name: _caller(libs[scalar, bool(extra)], scalar, fn)
+            libs[scalar, " ".join(extra)] = ctypes.CDLL(str(lib))
+    return {name: _caller(libs[scalar, " ".join(extra)], scalar, fn)
             for name, (scalar, fn, extra) in BUILDS.items()}
 
 
@@ -184,6 +187,19 @@ def test_sincos_within_two_ulp_rounding_k_by_conversion(sincos, build):
     """The path a compiler with FLT_EVAL_METHOD != 0 takes."""
     scalar = BUILDS[build][0]
     _check(sincos, build, sweep_points(scalar, 1000, HARD_K, seed=4))
+
+
+@pytest.mark.parametrize("build, tol", [("double2_fast", 1e-11), ("float_fast", 4e-3)])
+def test_sincos_under_fast_math_rounds_k_by_conversion(sincos, build, tol):
+    """-ffast-math may fold (t + M) - M into t (then every angle would be reduced to about
+    0): the code takes the conversion there. Reassociation also spoils the Cody-Waite
+    reduction's exactness (errors about ulp(x)), which the 2 ulp bound does not cover; this
+    only checks nothing worse."""
+    scalar = BUILDS[build][0]
+    x = sweep_points(scalar, 2000, HARD_K, seed=6)
+    s, c = sincos[build](x)
+    np.testing.assert_allclose(s, np.sin(x.astype(np.float64)), rtol=0, atol=tol)
+    np.testing.assert_allclose(c, np.cos(x.astype(np.float64)), rtol=0, atol=tol)
 
 
 @pytest.mark.slow
