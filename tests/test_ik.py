@@ -102,3 +102,22 @@ def test_task_rows_errors(tmp_path):
         load_spec(str(bad))
     assert "tasks.position" in str(exc.value) and "vq" in str(exc.value)
     assert f"{bad}:" in str(exc.value)
+
+
+def test_default_task_rows_by_the_probe_are_the_expanded_rows():
+    """The code generator's default task rows (model_tasks: an entry's value at the probe
+    decides it is not 0, the expansion only near 0) are the rows sympy's expansion finds
+    not identically zero, on arms with rows that are (planar, SCARA) and with runtime
+    geometry."""
+    from derive.analysis.ik import model_tasks
+    from derive.kinematics.serial import SerialModel
+    from derive.spec.tasks import tasks_of
+    seen = set()
+    for name in ("planar2r", "planar3r", "scara", "polar_rrp", "puma560"):
+        spec = load_spec(str(ROOT / "robots" / f"{name}.yaml"))
+        for numeric in (True, False):
+            model = SerialModel(spec, numeric_geometry=numeric)
+            got = model_tasks(model)
+            assert got == tasks_of(spec, model.J), name
+            seen.add(len(got[0][1]))
+    assert seen >= {3, 4, 6}

@@ -49,17 +49,25 @@ def load_tasks(doc: Doc, node: yaml.Node) -> tuple[tuple[str, tuple[int, ...]], 
     return tuple(out)
 
 
-def default_rows(J: sp.Matrix) -> tuple[int, ...]:
-    """Rows of the Jacobian that are not identically zero."""
-    return tuple(r for r in range(6) if any(sp.expand(e) != 0 for e in J.row(r)))
+def _expands_nonzero(e: sp.Expr) -> bool:
+    return sp.expand(e) != 0
 
 
-def tasks_of(spec, J: sp.Matrix) -> tuple[tuple[str, tuple[int, ...], bool], ...]:
-    """(name, rows, explicit) for every task of a spec; the first one is the primary."""
+def default_rows(J: sp.Matrix, nonzero=_expands_nonzero) -> tuple[int, ...]:
+    """Rows of the Jacobian that are not identically zero. ``nonzero(entry)``: whether an
+    entry is, ``sp.expand(entry) != 0`` or a test that answers the same
+    (:func:`derive.kinematics.numeric.expands_nonzero`, which the code generator passes)."""
+    return tuple(r for r in range(6) if any(nonzero(e) for e in J.row(r)))
+
+
+def tasks_of(spec, J: sp.Matrix, nonzero=_expands_nonzero
+             ) -> tuple[tuple[str, tuple[int, ...], bool], ...]:
+    """(name, rows, explicit) for every task of a spec; the first one is the primary
+    (``nonzero`` as for :func:`default_rows`)."""
     given = getattr(spec, "tasks", ())
     if given:
         return tuple((name, rows, True) for name, rows in given)
-    return (("task", default_rows(J), False),)
+    return (("task", default_rows(J, nonzero), False),)
 
 
 def row_names(rows: tuple[int, ...]) -> str:

@@ -13,10 +13,9 @@ import dataclasses
 
 import numpy as np
 
-from derive.analysis.ik import joint_limits_objective
+from derive.analysis.ik import joint_limits_objective, model_tasks
 from derive.codegen.checks import Oracle
 from derive.kinematics.serial import SerialModel
-from derive.spec.tasks import tasks_of
 
 FD_STEP = 6e-6
 COND_MAX = 1e4        # skip configurations this close to a singularity
@@ -148,7 +147,7 @@ def oracles(model: SerialModel) -> list[Oracle]:
                               for d in np.eye(n)])]
         out.append(Oracle("joint_limits_gradient", "central differences of w(q)", jl,
                           1e-8, 1e-6))
-    for k, (name, rows, _) in enumerate(tasks_of(model.spec, model.J)):
+    for k, (name, rows, _) in enumerate(model_tasks(model)):
         sfx = "" if k == 0 else f"_{name}"
         m = len(rows)
 
@@ -222,7 +221,7 @@ TWINNED = ("rates_inverse", "rates_pinv", "rates_dls", "rates_nullspace",
 
 
 def _suffix(function: str, model: SerialModel) -> str:
-    for k, (name, _, _) in enumerate(tasks_of(model.spec, model.J)):
+    for k, (name, _, _) in enumerate(model_tasks(model)):
         sfx = "" if k == 0 else f"_{name}"
         if sfx and function.endswith(sfx):
             return sfx

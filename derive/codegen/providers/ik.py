@@ -27,12 +27,12 @@ import dataclasses
 
 import sympy as sp
 
-from derive.analysis.ik import joint_limits_objective
+from derive.analysis.ik import joint_limits_objective, model_tasks
 from derive.codegen.providers.serial_kinematics import q_array, qd_array
 from derive.codegen.status import CODES, rank_tolerance
 from derive.codegen.unit import Array, ExprFunction, TemplateFunction
 from derive.kinematics.serial import SerialModel
-from derive.spec.tasks import row_names, tasks_of
+from derive.spec.tasks import row_names
 
 KINDS = ("serial",)
 # float builds against double (derive verify): a QR solve loses about cond(J_t) * 6e-8 and
@@ -104,7 +104,7 @@ def functions(model: SerialModel) -> list[ExprFunction | TemplateFunction]:
             "(seed 004) w(q) = -1/(2N) sum_i ((q_i - qbar_i)/(q_iM - q_im))^2, qbar the "
             "middle of qlim; secondary task qdot_a = k_a * grad.",
             (q,), ((Array("grad", (n,), "dw/dq", extent="N"), grad),)))
-    for k, (name, rows, explicit) in enumerate(tasks_of(model.spec, model.J)):
+    for k, (name, rows, explicit) in enumerate(model_tasks(model)):
         suffix = "" if k == 0 else f"_{name}"
         m = len(rows)
         where = (f"task rows {row_names(rows)} "
@@ -225,7 +225,7 @@ def clik_function(model: SerialModel, fn) -> TemplateFunction:
 
 def notes(model: SerialModel) -> list[str]:
     lines = []
-    for k, (name, rows, explicit) in enumerate(tasks_of(model.spec, model.J)):
+    for k, (name, rows, explicit) in enumerate(model_tasks(model)):
         suffix = "" if k == 0 else f"_{name}"
         how = f"spec task {name!r}" if explicit else "default: rows of J not identically zero"
         lines.append(f"inverse kinematics{' (functions *' + suffix + ')' if suffix else ''}: "
@@ -239,7 +239,7 @@ def notes(model: SerialModel) -> list[str]:
 
 def sizes(model: SerialModel) -> dict[str, int]:
     out = {}
-    for k, (name, rows, _) in enumerate(tasks_of(model.spec, model.J)):
+    for k, (name, rows, _) in enumerate(model_tasks(model)):
         out["M" if k == 0 else f"M_{name.upper()}"] = len(rows)
     return out
 
