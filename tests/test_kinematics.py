@@ -289,3 +289,13 @@ def test_plus_and_minus_skip_only_exact_zeros():
                  (sp.S.Zero, sp.S.Zero), (sp.S.Zero, 0), (0, sp.S.Zero), (0, e)):
         assert sp.srepr(_plus(x, y)) == sp.srepr(x + y)
         assert sp.srepr(_minus(x, y)) == sp.srepr(x - y)
+
+
+def test_from_columns_is_the_matrix_of_those_columns():
+    from derive.kinematics.serial import from_columns
+    a, b = sp.symbols("a b", real=True)
+    cols = [[a, 0, 1], [sp.sin(b), a * b, 2], [0, 0, b]]
+    M = from_columns(cols)
+    assert M.shape == (3, 3) and M == sp.Matrix(3, 3, lambda r, c: cols[c][r])
+    assert from_columns([[a], [b]]) == sp.Matrix([[a, b]])
+    assert from_columns([[a, b]]) == sp.Matrix([[a], [b]])

@@ -23,7 +23,8 @@ import sympy as sp
 from derive.kinematics.chain import (AXES, Motion, Vec, apply, cross, dot, sub, terms_of, total,
                                      unit)
 from derive.kinematics.numeric import evaluator
-from derive.kinematics.serial import ROWS, SerialModel, euler_rate_matrix, pose_motions
+from derive.kinematics.serial import (ROWS, SerialModel, euler_rate_matrix, from_columns,
+                                      pose_motions)
 from derive.simplify.trig import (factor_det, factor_list, product, quotient, reduce_pythagorean,
                                   sparse_adjugate, sparse_det)
 from derive.spec.closed import ClosedChainSpec, Constraint
@@ -304,7 +305,7 @@ class ClosedChainModel:
             return model.fk[:3, :3].xreplace(rename)
         motions = list(reversed(self._body_motions(name)))
         cols = [total(apply(motions, terms_of(unit(a)), translate=False)) for a in AXES]
-        return sp.Matrix(3, 3, lambda r, c: cols[c][r])
+        return from_columns(cols)
 
     def orientation_numeric(self, name: str) -> Callable[..., np.ndarray]:
         return evaluator(self.orientation(name), self.variables, self.parameter_values())

@@ -216,7 +216,7 @@ class SerialModel:
         """Orientation of ``frame`` in ``wrt``: columns are its axes."""
         src, dst = self.position_of(frame), self.position_of(wrt)
         cols = [self.direction(unit(a), src, dst) for a in AXES]
-        return sp.Matrix(3, 3, lambda r, c: cols[c][r])
+        return from_columns(cols)
 
     def pose(self, frame: Frame, wrt: Frame = "base") -> sp.Matrix:
         """Homogeneous transform of ``frame`` in ``wrt``."""
@@ -290,7 +290,7 @@ class SerialModel:
             v, w = self.joint_twist(ax, ref)
             cols.append(list(total(self._carry_from(("v", ax, ref), v, ax.position, dst))) +
                         list(self._carried_total(("w", ax), terms_of(w), ax.position, dst)))
-        return sp.Matrix(6, self.n, lambda r, c: cols[c][r])
+        return from_columns(cols)
 
     @cached_property
     def J(self) -> sp.Matrix:
@@ -362,10 +362,17 @@ def matmul(A: sp.Matrix, B: sp.Matrix) -> sp.Matrix:
     expressions of a chain do not need."""
     if A.cols != B.rows:
         raise sp.ShapeError(f"cannot multiply {A.shape} by {B.shape}")
-    rows = [{k: a for k, a in enumerate(A.row(i)) if a} for i in range(A.rows)]
-    cols = [{k: b for k, b in enumerate(B.col(j)) if b} for j in range(B.cols)]
-    return sp.Matrix(A.rows, B.cols, lambda i, j: sp.Add(*[
-        a * cols[j][k] for k, a in rows[i].items() if k in cols[j]]))
+    rows = [{k: a for k, a in enumerate(row) if a} for row in A.tolist()]
+    cols = [{k: b for k, b in enumerate(col) if b} for col in B.T.tolist()]
+    return sp.Matrix(A.rows, B.cols, [sp.Add(*[a * col[k] for k, a in row.items() if k in col])
+                                      for row in rows for col in cols])
+
+
+def from_columns(cols: list) -> sp.Matrix:
+    """The matrix with these columns (each a sequence of entries). A flat list: given a
+    function, sympy's constructor calls it with sympy integers for the indices, which cost
+    more than the matrix itself."""
+    return sp.Matrix(len(cols[0]), len(cols), [c[r] for r in range(len(cols[0])) for c in cols])
 
 
 def vcross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:

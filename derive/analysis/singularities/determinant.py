@@ -176,8 +176,7 @@ class Setup:
         key = (frame, point)
         if key not in self.sizes:
             M = self.jacobian(frame, point)
-            self.sizes[key] = ([[terms(M[i, j]) for j in range(M.cols)] for i in range(M.rows)],
-                               _pattern(M))
+            self.sizes[key] = ([[terms(e) for e in row] for row in M.tolist()], _pattern(M))
         return self.sizes[key]
 
 
@@ -367,7 +366,7 @@ def _cost(T: list[list[int]], nonzero: list[list[bool]]) -> tuple[int, blocks.Sp
 
 
 def _pattern(M: sp.Matrix) -> list[list[bool]]:
-    return [[M[i, j] != 0 for j in range(M.cols)] for i in range(M.rows)]
+    return [[e != 0 for e in row] for row in M.tolist()]
 
 
 @dataclass
