@@ -1,6 +1,8 @@
 """derive.codegen.schedule: the emitted body's order keeps every dependency and few live values."""
 from __future__ import annotations
 
+from collections import Counter
+
 import sympy as sp
 
 from derive.codegen.schedule import schedule
@@ -109,12 +111,8 @@ def _plain_schedule(temps, outputs, pinned=()):
     while left:
         def score(j):
             new = needed(out_deps[j])
-            reads: dict[int, int] = {}
-            for k in new:
-                for d in deps[k]:
-                    reads[d] = reads.get(d, 0) + 1
-            for d in out_deps[j]:
-                reads[d] = reads.get(d, 0) + 1
+            # a value is freed when this store and what it prints are all its readers left
+            reads = Counter(d for k in new for d in deps[k]) + Counter(out_deps[j])
             freed = sum(1 for d, n in reads.items() if readers_left(d) == n)
             return len(new) - freed, -freed, j
         best = min(left[:WINDOW] if len(outputs) > WINDOW else left, key=score)
