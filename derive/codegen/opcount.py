@@ -40,13 +40,20 @@ class OpCount:
 
 def count_ops(expr: sp.Expr, *, in_sum: bool = False) -> OpCount:
     ops = OpCount()
+    _count(expr, in_sum, ops)
+    return ops
+
+
+def _count(expr: sp.Expr, in_sum: bool, ops: OpCount) -> None:
+    """Add ``expr``'s operations to ``ops`` (one count for the whole tree: a temporary's
+    count is made of thousands of nodes' on a 7-joint arm)."""
     if expr.is_Atom:
-        return ops
+        return
     if isinstance(expr, sp.Add):
         ops.add += len(expr.args) - 1
         for a in expr.args:
-            ops += count_ops(a, in_sum=True)
-        return ops
+            _count(a, True, ops)
+        return
     if isinstance(expr, sp.Mul):
         coeff, rest = expr.as_coeff_Mul()
         num, den = [], []
@@ -62,11 +69,11 @@ def count_ops(expr: sp.Expr, *, in_sum: bool = False) -> OpCount:
         ops.mul += max(len(num) - 1, 0) + max(len(den) - 1, 0)
         ops.div += 1 if den else 0
         for f in num + den:
-            ops += count_ops(f)
-        return ops
+            _count(f, False, ops)
+        return
     if isinstance(expr, sp.Pow):
         e = expr.exp
-        ops += count_ops(expr.base)
+        _count(expr.base, False, ops)
         if e.is_Integer:
             n = int(e)
             ops.mul += abs(n) - 1
@@ -78,11 +85,11 @@ def count_ops(expr: sp.Expr, *, in_sum: bool = False) -> OpCount:
             ops.div += 1
         else:
             raise CodegenError(f"power {expr} is not an integer power or a square root")
-        return ops
+        return
     if isinstance(expr, sp.Function):
         name = type(expr).__name__
         ops.calls["fabs" if name == "Abs" else name] += 1
         for a in expr.args:
-            ops += count_ops(a)
-        return ops
+            _count(a, False, ops)
+        return
     raise CodegenError(f"cannot count operations of {type(expr).__name__}")
