@@ -75,7 +75,8 @@ BUILDS = {"double": ("double", "sweep", []), "float": ("float", "sweep", []),
           "double_conv": ("double", "sweep", NO_EVAL_METHOD_0),
           "double2_conv": ("double", "sweep2", NO_EVAL_METHOD_0),
           "float_conv": ("float", "sweep", NO_EVAL_METHOD_0),
-          "double2_fast": ("double", "sweep2", FAST_MATH), "float_fast": ("float", "sweep", FAST_MATH)}
+          "double2_fast": ("double", "sweep2", FAST_MATH),
+          "float_fast": ("float", "sweep", FAST_MATH)}
 
 
 @pytest.fixture(scope="module")
