@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import sympy as sp
 from conftest import ROOT
 
 from derive.errors import SpecError
@@ -118,6 +119,6 @@ def test_default_task_rows_by_the_probe_are_the_expanded_rows():
         for numeric in (True, False):
             model = SerialModel(spec, numeric_geometry=numeric)
             got = model_tasks(model)
-            assert got == tasks_of(spec, model.J), name
+            assert got == tasks_of(spec, model.J, lambda e: sp.expand(e) != 0), name
             seen.add(len(got[0][1]))
     assert seen >= {3, 4, 6}

@@ -13,6 +13,8 @@ The header of the generated code states the rows each function uses.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import sympy as sp
 import yaml
 
@@ -49,18 +51,14 @@ def load_tasks(doc: Doc, node: yaml.Node) -> tuple[tuple[str, tuple[int, ...]], 
     return tuple(out)
 
 
-def _expands_nonzero(e: sp.Expr) -> bool:
-    return sp.expand(e) != 0
-
-
-def default_rows(J: sp.Matrix, nonzero=_expands_nonzero) -> tuple[int, ...]:
+def default_rows(J: sp.Matrix, nonzero: Callable[[sp.Expr], bool]) -> tuple[int, ...]:
     """Rows of the Jacobian that are not identically zero. ``nonzero(entry)``: whether an
-    entry is, ``sp.expand(entry) != 0`` or a test that answers the same
-    (:func:`derive.kinematics.numeric.expands_nonzero`, which the code generator passes)."""
+    entry is (:func:`derive.kinematics.numeric.expands_nonzero`, which answers as
+    ``sp.expand(entry) != 0`` does; this module comes before the kinematics)."""
     return tuple(r for r in range(6) if any(nonzero(e) for e in J.row(r)))
 
 
-def tasks_of(spec, J: sp.Matrix, nonzero=_expands_nonzero
+def tasks_of(spec, J: sp.Matrix, nonzero: Callable[[sp.Expr], bool]
              ) -> tuple[tuple[str, tuple[int, ...], bool], ...]:
     """(name, rows, explicit) for every task of a spec; the first one is the primary
     (``nonzero`` as for :func:`default_rows`)."""
