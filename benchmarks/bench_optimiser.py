@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 import pathlib
 import sys
 import tempfile
@@ -32,6 +34,33 @@ def slope(points: list[tuple[float, float]]) -> float:
     mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
     sxx = sum((x - mx) ** 2 for x in xs)
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx else float("nan")
+
+
+@contextmanager
+def recorded() -> Iterator[list[tuple[int, int, int, float]]]:
+    """Every optimiser call (``straightline._optimised``) while the block runs, as (exprs,
+    input nodes, work, CPU s): the live nodes of its input DAG (the outputs after CSE, made
+    before the call so that the call finds them), the terms of the sums the factoring search
+    factored (``sharing.WORK``) and the call's CPU time."""
+    from derive.codegen import sharing, straightline
+    plain = straightline._optimised
+    calls: list[tuple[int, int, int, float]] = []
+
+    def measured(exprs, strategies, dag=None):
+        d = straightline.Dag() if dag is None else dag
+        nodes = len(d.live([d.from_sympy(e) for e in exprs])[0])
+        before = sum(sharing.WORK.values())
+        t0 = time.process_time()
+        got = plain(exprs, strategies, d)
+        calls.append((len(exprs), nodes, sum(sharing.WORK.values()) - before,
+                      time.process_time() - t0))
+        return got
+
+    straightline._optimised = measured
+    try:
+        yield calls
+    finally:
+        straightline._optimised = plain
 
 
 # the Sawyer-class arm's joint offsets d (m), then two more for 8 and 9 joints
@@ -54,51 +83,36 @@ def scaling(tmp: pathlib.Path) -> None:
     """The scaling table (module docstring)."""
     from sympy.core.cache import clear_cache
 
-    from derive.codegen import sharing, straightline
+    from derive.codegen import straightline
     from derive.codegen.build import model_for
     from derive.codegen.emit import lowered
     from derive.codegen.providers import ik, serial_kinematics
     from derive.spec.load import load_spec
-    plain = straightline._optimised
-    seen: list[tuple[int, int]] = []            # (input nodes, work) of each optimiser call
-
-    def measured(exprs, strategies, dag=None):
-        d = straightline.Dag() if dag is None else dag
-        seen.append((len(d.live([d.from_sympy(e) for e in exprs])[0]), 0))
-        before = sum(sharing.WORK.values())
-        got = plain(exprs, strategies, d)
-        seen[-1] = (seen[-1][0], sum(sharing.WORK.values()) - before)
-        return got
-
-    straightline._optimised = measured
     rows: dict[str, list[tuple[int, int, int, float, int]]] = {}   # n, nodes, work, CPU, ops
-    try:
-        print(f"\nscaling: {'function':<18} {'joints':>6} {'nodes':>6} {'work':>7} "
-              f"{'CPU s':>6} {'ms/100 nodes':>12} {'ops':>5}")
-        for n in range(3, len(SCALING_D) + 1):
-            path = tmp / f"offsets{n}.yaml"
-            path.write_text(scaling_spec(n))
-            clear_cache()
-            model = model_for(load_spec(str(path)))
-            # only the providers of these functions: the singularity analysis of a 9-joint
-            # arm would be most of the run
-            fns = {f.name: f for p in (serial_kinematics, ik) for f in p.functions(model)}
-            for fn in [fns[name] for name in SCALING_FUNCTIONS]:
-                times = []
-                for _ in range(3):
-                    seen.clear()
+    print(f"\nscaling: {'function':<18} {'joints':>6} {'nodes':>6} {'work':>7} "
+          f"{'CPU s':>6} {'ms/100 nodes':>12} {'ops':>5}")
+    for n in range(3, len(SCALING_D) + 1):
+        path = tmp / f"offsets{n}.yaml"
+        path.write_text(scaling_spec(n))
+        clear_cache()
+        model = model_for(load_spec(str(path)))
+        # only the providers of these functions: the singularity analysis of a 9-joint arm
+        # would be most of the run
+        fns = {f.name: f for p in (serial_kinematics, ik) for f in p.functions(model)}
+        for fn in [fns[name] for name in SCALING_FUNCTIONS]:
+            times = []
+            for _ in range(3):
+                with recorded() as seen:
                     t0 = time.process_time()
                     program = straightline.lower(lowered(fn))
                     times.append(time.process_time() - t0)
-                cpu = sorted(times)[1]
-                nodes = sum(c[0] for c in seen)
-                work = sum(c[1] for c in seen)
-                ops = program.ops.arithmetic
-                rows.setdefault(fn.name, []).append((n, nodes, work, cpu, ops))
-                print(f"scaling: {fn.name:<18} {n:>6} {nodes:>6} {work:>7} {cpu:>6.3f} "
-                      f"{100e3 * cpu / nodes:>12.2f} {ops:>5}", flush=True)
-    finally:
-        straightline._optimised = plain
+            cpu = sorted(times)[1]
+            nodes = sum(c[1] for c in seen)
+            work = sum(c[2] for c in seen)
+            ops = program.ops.arithmetic
+            rows.setdefault(fn.name, []).append((n, nodes, work, cpu, ops))
+            print(f"scaling: {fn.name:<18} {n:>6} {nodes:>6} {work:>7} {cpu:>6.3f} "
+                  f"{100e3 * cpu / nodes:>12.2f} {ops:>5}", flush=True)
     print("scaling, 5 to 9 joints: slope of log(CPU) and of log(work) on log(input nodes)")
     for name, got in rows.items():
         big = [r for r in got if r[0] >= 5]
@@ -119,34 +133,18 @@ def main() -> int:
         return 0
     import opcounts
     from sympy.core.cache import clear_cache
-
-    from derive.codegen import sharing, straightline
-    plain = straightline._optimised
     calls: list[tuple[str, int, int, int, float]] = []   # spec, exprs, nodes, work, CPU s
-    label = ""
-
-    def measured(exprs, strategies, dag=None):
-        d = straightline.Dag() if dag is None else dag
-        nodes = len(d.live([d.from_sympy(e) for e in exprs])[0])   # made first as before
-        before = dict(sharing.WORK)
-        t0 = time.process_time()
-        got = plain(exprs, strategies, d)
-        dt = time.process_time() - t0
-        work = sum(sharing.WORK.values()) - sum(before.values())
-        calls.append((label, len(exprs), nodes, work, dt))
-        return got
-
-    straightline._optimised = measured
     print(f"{'spec':<22} {'calls':>5} {'nodes':>7} {'work':>8} {'CPU s':>6} "
           f"{'work/node':>9} {'ms/100 nodes':>12}")
     with tempfile.TemporaryDirectory() as tmp:
         for label, path, runtime in opcounts.specs(set(args.set.split(",")), pathlib.Path(tmp)):
             clear_cache()
-            first = len(calls)
-            opcounts.lowered_counts(path, runtime)
-            mine = calls[first:]
+            with recorded() as got:
+                opcounts.lowered_counts(path, runtime)
+            mine = [(label, *c) for c in got]
             if not mine:
                 continue
+            calls += mine
             n = sum(c[2] for c in mine)
             w = sum(c[3] for c in mine)
             t = sum(c[4] for c in mine)
@@ -170,7 +168,6 @@ def main() -> int:
         for c in sorted(big, key=lambda c: -c[3] / c[2])[:5]:
             print(f"  {c[0]:<22} {c[1]:>3} exprs {c[2]:>6} nodes {c[3]:>7} work "
                   f"({c[3] / c[2]:.1f} per node) {c[4]:.2f} s")
-    straightline._optimised = plain
     with tempfile.TemporaryDirectory() as tmp:
         scaling(pathlib.Path(tmp))
     return 0
